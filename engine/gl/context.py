@@ -1,0 +1,26 @@
+"""OpenGL context creation: headless EGL (tests, ``umbra render``) or the current window."""
+
+from __future__ import annotations
+
+import moderngl
+
+REQUIRED_GL = 430  # compute shaders for the GLSL parity tests; llvmpipe gives 4.5
+
+
+def create_headless() -> moderngl.Context:
+    """Create a standalone OpenGL 4.3+ core context without any window.
+
+    Uses EGL first (works with no X server, e.g. Mesa llvmpipe), then the platform default.
+    """
+    errors = []
+    for kwargs in ({"backend": "egl"}, {}):
+        try:
+            return moderngl.create_standalone_context(require=REQUIRED_GL, **kwargs)
+        except Exception as exc:  # each backend fails with its own exception type
+            errors.append(f"{kwargs.get('backend', 'default')}: {exc}")
+    raise RuntimeError("no headless OpenGL 4.3 context available (" + "; ".join(errors) + ")")
+
+
+def from_window() -> moderngl.Context:
+    """Wrap the OpenGL context of the current window (pygame with OPENGL flag)."""
+    return moderngl.create_context(require=330)

@@ -1,0 +1,41 @@
+"""Where the bundled data lives: a checkout's ``shaders/`` and ``levels/``, or the wheel's copy."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+_ROOT = Path(__file__).resolve().parent.parent
+
+
+def _data_dir(package: str, checkout_name: str) -> Path:
+    checkout = _ROOT / checkout_name
+    if checkout.is_dir():
+        return checkout
+    return Path(str(resources.files(package)))
+
+
+def shader_dir() -> Path:
+    """Directory holding the GLSL sources."""
+    return _data_dir("umbra.shaders", "shaders")
+
+
+def level_dir() -> Path:
+    """Directory holding the bundled level files."""
+    return _data_dir("umbra.levels", "levels")
+
+
+DEFAULT_LEVEL = "warehouse"
+
+
+def resolve_level(name_or_path: str | Path) -> Path:
+    """Turn ``levels/x.toml``, ``x.toml`` or a bundled level name ``x`` into a path.
+
+    A path that exists wins; otherwise the name is looked up among the bundled levels.
+    The returned path may not exist (the loader reports that as a level error).
+    """
+    p = Path(name_or_path)
+    if p.exists():
+        return p
+    bundled = level_dir() / (p.name if p.suffix == ".toml" else p.name + ".toml")
+    return bundled if bundled.exists() else p
