@@ -1,0 +1,53 @@
+"""Where the lights of a level are at a given moment: lamps and guards' carried lights.
+
+This is the one place that turns a guard's pose into its spotlight, so the renderer
+(through :mod:`game.scene`) and the detection model light the world identically.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.cone import Spotlight
+from game.level import GuardLight, Level
+
+
+def sweep_offset(light: GuardLight, time: float, phase: float = 0.0) -> float:
+    """Yaw offset (radians) of the side-to-side sweep at ``time``.
+
+    A sine of amplitude ``light.sweep_angle`` and period ``light.sweep_period``;
+    ``phase`` (in periods) keeps several guards from sweeping in lockstep.
+    """
+    if light.sweep_period <= 0 or light.sweep_angle == 0:
+        return 0.0
+    return float(light.sweep_angle * np.sin(2 * np.pi * (time / light.sweep_period + phase)))
+
+
+def guard_spotlight(light: GuardLight, pos_xz, heading: float, yaw_offset: float = 0.0) -> Spotlight:
+    """The spotlight carried by a guard standing at ``pos_xz`` facing ``heading``.
+
+    The lamp is held at ``light.height`` above the floor and points along the heading
+    (plus the sweep ``yaw_offset``), pitched down by ``light.pitch``.
+    """
+    yaw = heading + yaw_offset
+    cp = np.cos(light.pitch)
+    direction = (cp * np.cos(yaw), -np.sin(light.pitch), cp * np.sin(yaw))
+    position = (float(pos_xz[0]), light.height, float(pos_xz[1]))
+    return Spotlight(position=position, direction=direction, outer_angle=light.outer_angle,
+                     inner_angle=light.inner_angle, range=light.range,
+                     intensity=light.intensity, color=tuple(light.color))
+
+
+def level_lights(level: Level, guard_pos: np.ndarray, guard_heading: np.ndarray,
+                 time: float, guard_yaw: np.ndarray | None = None) -> tuple[Spotlight, ...]:
+    """All spotlights of the level: lamps first, then one per guard.
+
+    ``guard_yaw`` overrides the sweep offsets (the simulation tracks them itself);
+    by default they follow :func:`sweep_offset` with a per-guard phase.
+    """
+    lights = [lamp.light for lamp in level.lamps]
+    for g, guard in enumerate(level.guards):
+        off = (sweep_offset(guard.light, time, phase=0.37 * g) if guard_yaw is None
+               else float(guard_yaw[g]))
+        lights.append(guard_spotlight(guard.light, guard_pos[g], float(guard_heading[g]), off))
+    return tuple(lights)

@@ -1,0 +1,76 @@
+"""Game state -> :class:`engine.frame.FrameDescription` (what the renderer draws).
+
+The renderer never sees game objects; this module is the only bridge.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.frame import Camera, FrameDescription, Mesh
+from game.level import Level
+from game.lights import level_lights
+from game.patrol import Route
+
+GUARD_SIZE = (0.55, 1.8, 0.55)   # body box (x, y, z) in metres
+GUARD_COLOR = (0.55, 0.12, 0.1)
+PLAYER_RADIUS = 0.3
+PLAYER_HEIGHT = 1.7
+PLAYER_COLOR = (0.15, 0.35, 0.6)
+
+
+def guard_poses_at(level: Level, time: float) -> tuple[np.ndarray, np.ndarray]:
+    """Guards' (G, 2) positions and (G,) headings at ``time`` walking their patrols undisturbed."""
+    pos = np.zeros((len(level.guards), 2))
+    head = np.zeros(len(level.guards))
+    for g, guard in enumerate(level.guards):
+        p, h = Route.from_patrol(guard.patrol, guard.mode).pose(guard.speed * time)
+        pos[g], head[g] = p, h
+    return pos, head
+
+
+def default_camera(level: Level) -> Camera:
+    """A camera above the south edge looking at the centre, framing the whole floor."""
+    lo, hi = np.asarray(level.world_min, float), np.asarray(level.world_max, float)
+    centre = (lo + hi) / 2
+    extent = float(np.max(hi - lo))
+    eye = (centre[0], 0.75 * extent, lo[1] - 0.35 * extent)
+    return Camera(eye=tuple(eye), target=(centre[0], 0.0, centre[1] + 0.05 * extent),
+                  fov_y=55.0, far=max(200.0, 4 * extent))
+
+
+def _body_boxes(pos_xz: np.ndarray, size) -> tuple[np.ndarray, np.ndarray]:
+    half = np.array([size[0] / 2, 0.0, size[2] / 2])
+    base = np.column_stack([pos_xz[:, 0], np.zeros(len(pos_xz)), pos_xz[:, 1]])
+    return base - half, base + half + np.array([0.0, size[1], 0.0])
+
+
+def build_frame(level: Level, camera: Camera, time: float,
+                guard_pos: np.ndarray | None = None, guard_heading: np.ndarray | None = None,
+                guard_yaw: np.ndarray | None = None, player_xz=None,
+                player_height: float = PLAYER_HEIGHT) -> FrameDescription:
+    """Describe one frame of ``level``.
+
+    Guards default to their undisturbed patrol poses at ``time``; ``player_xz`` (2,)
+    adds the player's body (omitted when None, e.g. for level previews).
+    """
+    if guard_pos is None or guard_heading is None:
+        guard_pos, guard_heading = guard_poses_at(level, time)
+    mins, maxs, cols = [level.box_min], [level.box_max], [np.array([b.color for b in level.boxes]).reshape(-1, 3)]
+    if len(level.guards):
+        gmin, gmax = _body_boxes(np.asarray(guard_pos, float).reshape(-1, 2), GUARD_SIZE)
+        mins.append(gmin), maxs.append(gmax), cols.append(np.tile(GUARD_COLOR, (len(gmin), 1)))
+    if player_xz is not None:
+        pmin, pmax = _body_boxes(np.asarray(player_xz, float).reshape(1, 2),
+                                 (2 * PLAYER_RADIUS, player_height, 2 * PLAYER_RADIUS))
+        mins.append(pmin), maxs.append(pmax), cols.append(np.array([PLAYER_COLOR]))
+    meshes = tuple(Mesh(key=f"{level.path}:{m.name}", vertices=m.vertices, faces=m.faces,
+                        color=tuple(m.color)) for m in level.meshes)
+    return FrameDescription(
+        camera=camera,
+        box_min=np.vstack(mins), box_max=np.vstack(maxs), box_color=np.vstack(cols),
+        spotlights=level_lights(level, guard_pos, guard_heading, time, guard_yaw),
+        meshes=meshes, ambient=level.ambient,
+        floor_min=np.asarray(level.world_min, float), floor_max=np.asarray(level.world_max, float),
+        floor_color=np.asarray(level.floor_color, float), time=time,
+    )
