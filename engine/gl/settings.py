@@ -1,0 +1,81 @@
+"""Renderer settings: every approximation's knob in one place, plus quality presets."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """Knobs of the deferred pipeline.
+
+    Attributes
+    ----------
+    width, height : int
+        Output size in pixels.
+    shadow_size : int
+        Side of each spotlight's shadow map (texels).
+    shadow_pcf : int
+        PCF kernel radius in texels (0 = single hard lookup).
+    ao : bool
+        Enable Alchemy AO (otherwise AO = 1).
+    ao_samples : int
+        Samples per pixel ``s`` of the Alchemy estimator (seed: 12).
+    ao_radius : float
+        World-space sampling radius ``r`` in metres.
+    ao_sigma, ao_beta, ao_epsilon, ao_contrast : float
+        Alchemy's strength sigma, self-occlusion bias beta, epsilon and contrast k
+        (seed values sigma = 1.0, beta = 0.005, epsilon = 0.01).
+    ao_blur : bool
+        Depth-aware separable Gaussian on the raw AO.
+    ao_blur_radius : int
+        Gaussian half-width in pixels.
+    vl : bool
+        Enable volumetric spotlights.
+    vl_steps : int
+        Step budget of the volumetric march (max samples per pixel per light).
+    vl_density : float
+        Scattering density (per metre) of the air.
+    vl_extinction : float
+        Extinction coefficient (per metre); 0 disables attenuation.
+    vl_phase_g : float
+        Henyey-Greenstein asymmetry g (0 = isotropic).
+    vl_half_res : bool
+        March at half resolution.
+    vl_filter : float
+        Strength of the depth-aware cross filter (0 = off).
+    """
+
+    width: int = 960
+    height: int = 540
+    shadow_size: int = 1024
+    shadow_pcf: int = 1
+    ao: bool = True
+    ao_samples: int = 12
+    ao_radius: float = 0.6
+    ao_sigma: float = 1.0
+    ao_beta: float = 0.005
+    ao_epsilon: float = 0.01
+    ao_contrast: float = 1.0
+    ao_blur: bool = True
+    ao_blur_radius: int = 4
+    vl: bool = True
+    vl_steps: int = 16
+    vl_density: float = 0.04
+    vl_extinction: float = 0.0
+    vl_phase_g: float = 0.0
+    vl_half_res: bool = True
+    vl_filter: float = 1.0
+
+    def with_(self, **changes) -> "RenderSettings":
+        """A copy with some fields changed."""
+        return replace(self, **changes)
+
+
+PRESETS = {
+    "low": RenderSettings(width=640, height=360, shadow_size=512, shadow_pcf=0, ao_samples=6,
+                          ao_blur_radius=2, vl_steps=8, vl_half_res=True),
+    "medium": RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10, vl_steps=12),
+    "high": RenderSettings(width=1280, height=720, shadow_size=2048, shadow_pcf=2, ao_samples=16,
+                           vl_steps=24, vl_half_res=False),
+}
