@@ -2,27 +2,28 @@
 
 from __future__ import annotations
 
-from importlib import resources
 from pathlib import Path
 
 _ROOT = Path(__file__).resolve().parent.parent
 
 
-def _data_dir(package: str, checkout_name: str) -> Path:
+def _data_dir(checkout_name: str) -> Path:
+    # A checkout keeps shaders/ and levels/ beside umbra/; an installed wheel holds them
+    # as umbra/shaders and umbra/levels (see the package-dir mapping in pyproject.toml).
     checkout = _ROOT / checkout_name
     if checkout.is_dir():
         return checkout
-    return Path(str(resources.files(package)))
+    return Path(__file__).resolve().parent / checkout_name
 
 
 def shader_dir() -> Path:
     """Directory holding the GLSL sources."""
-    return _data_dir("umbra.shaders", "shaders")
+    return _data_dir("shaders")
 
 
 def level_dir() -> Path:
     """Directory holding the bundled level files."""
-    return _data_dir("umbra.levels", "levels")
+    return _data_dir("levels")
 
 
 DEFAULT_LEVEL = "warehouse"
