@@ -1,0 +1,331 @@
+"""Walkable floor as a boolean grid, plus the 2D footprint geometry it is built from.
+
+The level loader uses it to prove that the exit can be reached on foot; the game uses
+the same grid for guard path finding (A*), so a level that validates is also a level
+guards can path through.
+
+Conventions
+-----------
+* Floor coordinates are ``(x, z)`` in metres (y is up and ignored here).
+* Cell ``(i, j)`` covers ``[x0 + i*cell, x0 + (i+1)*cell) x [z0 + j*cell, z0 + (j+1)*cell)``
+  where ``(x0, z0)`` is the world's minimum corner; ``free[i, j]`` is indexed x first.
+* A cell is free when a disc of radius ``radius`` centred at the cell *centre* lies
+  inside the world rectangle and touches no blocking footprint. The obstacles are thus
+  inflated by the walker's radius and a walker may be treated as a point on the grid.
+* Reachability uses 4-connectivity (no diagonal squeezing between two blocked cells
+  that meet at a corner), which is the conservative choice for "can walk there".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+PLAYER_RADIUS = 0.3
+"""Radius (m) of the player's (and a guard's) body disc."""
+
+BLOCK_HEIGHT = 1.8
+"""A box whose bottom is at or above this height (m) is walked under, not around."""
+
+DEFAULT_CELL = 0.25
+
+
+@dataclass(frozen=True, eq=False)
+class Footprint:
+    """The floor outline of one blocking object: a convex polygon, counter-clockwise.
+
+    ``kind`` is ``'box'`` or ``'mesh'``, used in messages ("inside box 'crate-3'").
+    """
+
+    kind: str
+    name: str
+    polygon: np.ndarray  # (K, 2) convex, counter-clockwise in (x, z)
+
+    @property
+    def label(self) -> str:
+        return f"{self.kind} '{self.name}'"
+
+    @cached_property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.polygon.min(axis=0), self.polygon.max(axis=0)
+
+    def distance(self, points) -> np.ndarray:
+        """Distance (…,) from floor points (…, 2) to the polygon; 0 inside."""
+        return polygon_distance(self.polygon, points)
+
+    def segment_distance(self, a, b) -> float:
+        """Distance from the segment a-b to the polygon (0 when they touch or cross)."""
+        return segment_polygon_distance(np.asarray(a, float), np.asarray(b, float), self.polygon)
+
+
+def box_footprint(name: str, bmin, bmax) -> Footprint:
+    """Footprint of an axis-aligned box given its (3,) corners."""
+    x0, z0, x1, z1 = float(bmin[0]), float(bmin[2]), float(bmax[0]), float(bmax[2])
+    poly = np.array([[x0, z0], [x1, z0], [x1, z1], [x0, z1]])
+    return Footprint("box", name, poly)
+
+
+def convex_hull_2d(points) -> np.ndarray:
+    """Counter-clockwise convex hull of (N, 2) points (monotone chain; no scipy Qhull
+    failures on flat or tiny inputs). Degenerate inputs give a 1- or 2-point hull."""
+    pts = np.unique(np.asarray(points, float).reshape(-1, 2), axis=0)
+    if len(pts) <= 2:
+        return pts
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower, upper = [], []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(tuple(p))
+    for p in pts[::-1]:
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(tuple(p))
+    return np.array(lower[:-1] + upper[:-1], float)
+
+
+def mesh_footprint(name: str, vertices) -> Footprint:
+    """Footprint of a mesh: the convex hull of its vertices projected on the floor."""
+    v = np.asarray(vertices, float).reshape(-1, 3)
+    return Footprint("mesh", name, convex_hull_2d(v[:, [0, 2]]))
+
+
+def polygon_distance(poly: np.ndarray, points) -> np.ndarray:
+    """Distance from points (…, 2) to a convex CCW polygon (K, 2); 0 inside or on it."""
+    p = np.asarray(points, float)
+    shape = p.shape[:-1]
+    p = p.reshape(-1, 2)
+    poly = np.asarray(poly, float)
+    if len(poly) == 1:
+        return np.linalg.norm(p - poly[0], axis=1).reshape(shape)
+    a = poly
+    b = np.roll(poly, -1, axis=0)
+    if len(poly) == 2:  # a segment: do not count it twice, and it has no inside
+        a, b = poly[:1], poly[1:]
+    e = b - a                                   # (K, 2)
+    ap = p[:, None, :] - a[None]                # (N, K, 2)
+    ee = np.maximum((e * e).sum(-1), 1e-300)
+    t = np.clip((ap * e[None]).sum(-1) / ee, 0.0, 1.0)
+    closest = a[None] + t[..., None] * e[None]
+    d = np.linalg.norm(p[:, None, :] - closest, axis=-1).min(axis=1)
+    if len(poly) >= 3:
+        crossz = e[None, :, 0] * ap[..., 1] - e[None, :, 1] * ap[..., 0]
+        inside = (crossz >= 0).all(axis=1)
+        d = np.where(inside, 0.0, d)
+    return d.reshape(shape)
+
+
+def _seg_seg_distance(p0, p1, q0, q1) -> float:
+    """Distance between segments p0-p1 and q0-q1 in 2D."""
+    d1, d2 = p1 - p0, q1 - q0
+
+    def orient(a, b, c):
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+    o1, o2 = orient(p0, p1, q0), orient(p0, p1, q1)
+    o3, o4 = orient(q0, q1, p0), orient(q0, q1, p1)
+    if ((o1 > 0) != (o2 > 0)) and ((o3 > 0) != (o4 > 0)) and o1 * o2 < 0 and o3 * o4 < 0:
+        return 0.0
+
+    def pt_seg(x, a, d):
+        dd = float(d @ d)
+        t = 0.0 if dd == 0 else min(max(float((x - a) @ d) / dd, 0.0), 1.0)
+        return float(np.linalg.norm(x - (a + t * d)))
+
+    return min(pt_seg(q0, p0, d1), pt_seg(q1, p0, d1), pt_seg(p0, q0, d2), pt_seg(p1, q0, d2))
+
+
+def segment_polygon_distance(a: np.ndarray, b: np.ndarray, poly: np.ndarray) -> float:
+    """Distance from segment a-b to a convex CCW polygon; 0 if they touch or overlap."""
+    poly = np.asarray(poly, float)
+    if float(polygon_distance(poly, np.stack([a, b])).min()) == 0.0:
+        return 0.0
+    k = len(poly)
+    edges = [(poly[i], poly[(i + 1) % k]) for i in range(k if k > 2 else max(k - 1, 1))]
+    if k == 1:
+        edges = [(poly[0], poly[0])]
+    return min(_seg_seg_distance(a, b, q0, q1) for q0, q1 in edges)
+
+
+def level_footprints(level) -> list[Footprint]:
+    """Blocking footprints of a :class:`game.level.Level`: boxes below BLOCK_HEIGHT, meshes."""
+    out = [box_footprint(b.name, b.min, b.max) for b in level.boxes
+           if blocks_walking(b.min, b.max)]
+    out += [mesh_footprint(m.name, m.vertices) for m in level.meshes
+            if blocks_walking(*m.bounds)]
+    return out
+
+
+def blocks_walking(bmin, bmax) -> bool:
+    """Whether an object spanning heights bmin[1]..bmax[1] stands in a walker's way."""
+    return float(bmin[1]) < BLOCK_HEIGHT and float(bmax[1]) > 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class WalkGrid:
+    """Boolean occupancy grid of the floor for a walker of radius ``radius``.
+
+    Attributes
+    ----------
+    origin : (2,) array
+        World minimum corner (x, z); cell (0, 0) starts here.
+    cell : float
+        Cell size in metres.
+    radius : float
+        Walker radius the obstacles were inflated by.
+    free : (nx, nz) bool array, read-only
+        ``free[i, j]`` is True where the walker's centre may stand.
+    """
+
+    origin: np.ndarray
+    cell: float
+    radius: float
+    free: np.ndarray
+
+    # -- construction -----------------------------------------------------------------
+    @classmethod
+    def from_level(cls, level, cell: float = DEFAULT_CELL, radius: float = PLAYER_RADIUS) -> "WalkGrid":
+        """Grid of a loaded :class:`game.level.Level`."""
+        return cls.from_footprints(level.world_min, level.world_max, level_footprints(level),
+                                   cell=cell, radius=radius)
+
+    @classmethod
+    def from_footprints(cls, world_min, world_max, footprints, cell: float = DEFAULT_CELL,
+                        radius: float = PLAYER_RADIUS) -> "WalkGrid":
+        """Rasterise blocking ``footprints`` (iterable of :class:`Footprint`) in the world."""
+        if not cell > 0:
+            raise ValueError("cell must be > 0")
+        lo = np.asarray(world_min, float)
+        hi = np.asarray(world_max, float)
+        n = np.maximum(np.ceil((hi - lo) / cell - 1e-9).astype(int), 1)
+        cx = lo[0] + (np.arange(n[0]) + 0.5) * cell
+        cz = lo[1] + (np.arange(n[1]) + 0.5) * cell
+        # Inside the world rectangle shrunk by the radius.
+        free = ((cx >= lo[0] + radius) & (cx <= hi[0] - radius))[:, None] & \
+               ((cz >= lo[1] + radius) & (cz <= hi[1] - radius))[None, :]
+        for fp in footprints:
+            fmin, fmax = fp.bounds
+            # Only the cells whose centre can be within `radius` of the footprint.
+            i0 = max(int(np.floor((fmin[0] - radius - lo[0]) / cell)), 0)
+            i1 = min(int(np.ceil((fmax[0] + radius - lo[0]) / cell)) + 1, n[0])
+            j0 = max(int(np.floor((fmin[1] - radius - lo[1]) / cell)), 0)
+            j1 = min(int(np.ceil((fmax[1] + radius - lo[1]) / cell)) + 1, n[1])
+            if i0 >= i1 or j0 >= j1:
+                continue
+            gx, gz = np.meshgrid(cx[i0:i1], cz[j0:j1], indexing="ij")
+            d = fp.distance(np.stack([gx, gz], axis=-1))
+            free[i0:i1, j0:j1] &= d >= radius
+        free.setflags(write=False)
+        origin = lo.copy()
+        origin.setflags(write=False)
+        return cls(origin=origin, cell=float(cell), radius=float(radius), free=free)
+
+    # -- coordinates ------------------------------------------------------------------
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.free.shape
+
+    def to_cell(self, xz) -> np.ndarray:
+        """Cell indices (…, 2) int of floor points (…, 2); may lie outside the grid."""
+        xz = np.asarray(xz, float)
+        return np.floor((xz - self.origin) / self.cell).astype(int)
+
+    def to_world(self, ij) -> np.ndarray:
+        """Floor coordinates (…, 2) of the centres of cells (…, 2)."""
+        return self.origin + (np.asarray(ij, float) + 0.5) * self.cell
+
+    def in_grid(self, ij) -> np.ndarray:
+        ij = np.asarray(ij)
+        return (ij[..., 0] >= 0) & (ij[..., 0] < self.shape[0]) & \
+               (ij[..., 1] >= 0) & (ij[..., 1] < self.shape[1])
+
+    def is_free(self, xz) -> np.ndarray:
+        """Whether the cells containing floor points (…, 2) are free (False off the grid)."""
+        ij = self.to_cell(xz)
+        ok = self.in_grid(ij)
+        out = np.zeros(ij.shape[:-1], bool)
+        out[ok] = self.free[ij[ok][:, 0], ij[ok][:, 1]]
+        return out
+
+    def nearest_free(self, xz, max_dist: float | None = None):
+        """Free cell (i, j) closest to the floor point ``xz``, or None if none is within
+        ``max_dist`` metres (default: one cell diagonal)."""
+        if max_dist is None:
+            max_dist = self.cell * 1.5
+        p = np.asarray(xz, float)
+        c = self.to_cell(p)
+        r = int(np.ceil(max_dist / self.cell)) + 1
+        i0, i1 = max(c[0] - r, 0), min(c[0] + r + 1, self.shape[0])
+        j0, j1 = max(c[1] - r, 0), min(c[1] + r + 1, self.shape[1])
+        if i0 >= i1 or j0 >= j1:
+            return None
+        sub = self.free[i0:i1, j0:j1]
+        if not sub.any():
+            return None
+        ii, jj = np.nonzero(sub)
+        cells = np.column_stack([ii + i0, jj + j0])
+        d = np.linalg.norm(self.to_world(cells) - p, axis=1)
+        k = int(np.argmin(d))
+        return tuple(int(v) for v in cells[k]) if d[k] <= max_dist else None
+
+    # -- connectivity -----------------------------------------------------------------
+    @cached_property
+    def labels(self) -> np.ndarray:
+        """Connected-component label of each free cell (0 for blocked), 4-connected."""
+        from scipy import ndimage
+
+        lab, _ = ndimage.label(self.free)
+        lab.setflags(write=False)
+        return lab
+
+    def component(self, xz) -> int:
+        """Component label at a floor point (nearest free cell within one cell); 0 if none."""
+        ij = self.nearest_free(xz)
+        return 0 if ij is None else int(self.labels[ij])
+
+    def reachable(self, a_xz, b_xz) -> bool:
+        """Whether a walker can go from floor point ``a_xz`` to ``b_xz``."""
+        la = self.component(a_xz)
+        return la != 0 and la == self.component(b_xz)
+
+    def reachable_rect(self, a_xz, rect_min, rect_max) -> bool:
+        """Whether some free cell whose centre is in the rectangle can be reached from a."""
+        la = self.component(a_xz)
+        if la == 0:
+            return False
+        return bool((self.rect_labels(rect_min, rect_max) == la).any())
+
+    def rect_labels(self, rect_min, rect_max) -> np.ndarray:
+        """Labels of the cells whose centres lie in the rectangle (flat array)."""
+        i0, j0 = np.ceil((np.asarray(rect_min, float) - self.origin) / self.cell - 0.5).astype(int)
+        i1, j1 = np.floor((np.asarray(rect_max, float) - self.origin) / self.cell - 0.5).astype(int)
+        i0, j0 = max(i0, 0), max(j0, 0)
+        i1, j1 = min(i1, self.shape[0] - 1), min(j1, self.shape[1] - 1)
+        if i0 > i1 or j0 > j1:
+            return np.zeros(0, int)
+        return self.labels[i0:i1 + 1, j0:j1 + 1].ravel()
+
+    def neighbours(self, ij, diagonal: bool = True):
+        """Free neighbour cells of ``ij`` for path finding, with step costs in metres.
+
+        Diagonal steps are only offered when both orthogonal cells they pass are free
+        (no corner cutting)."""
+        i, j = ij
+        out = []
+        nx, nz = self.shape
+        for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            a, b = i + di, j + dj
+            if 0 <= a < nx and 0 <= b < nz and self.free[a, b]:
+                out.append(((a, b), self.cell))
+        if diagonal:
+            for di, dj in ((1, 1), (1, -1), (-1, 1), (-1, -1)):
+                a, b = i + di, j + dj
+                if (0 <= a < nx and 0 <= b < nz and self.free[a, b]
+                        and self.free[i + di, j] and self.free[i, j + dj]):
+                    out.append(((a, b), self.cell * np.sqrt(2.0)))
+        return out
