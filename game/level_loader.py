@@ -105,6 +105,8 @@ def _typename(v) -> str:
 
 
 def _show(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
     s = repr(v) if not isinstance(v, dict) else "{...}"
     return s if len(s) <= 40 else s[:37] + "..."
 
@@ -127,7 +129,8 @@ class _Checker:
                 close = difflib.get_close_matches(k, allowed, n=1, cutoff=0.6)
                 hint = f"; did you mean '{close[0]}'?" if close else \
                     f" (allowed: {', '.join(allowed)})"
-                self.err(f"{path}.{k}" if path else k, f"unknown key{hint}")
+                what = "key" if path else "table"
+                self.err(f"{path}.{k}" if path else k, f"unknown {what}{hint}")
         for k in required:
             if k not in table:
                 self.err(path, f"missing required key '{k}'")

@@ -1,0 +1,496 @@
+"""Top-down map of a level, drawn with pygame into an off-screen surface (no window).
+
+What a designer sees: the floor with a 1 m grid, walls and boxes with their names,
+mesh footprints, the exit, the player start, every guard's patrol route with walking
+direction arrows, and the floor footprint of every spotlight's lit volume: the summed
+irradiance ``exposure * visibility`` (shadows of boxes included) sampled on a floor grid,
+drawn as a warm overlay whose opacity follows the irradiance, outlined where it crosses
+the level's ``see_threshold``. Guards' lights are shown at their first patrol point
+facing the second (no sweep). A legend and a scale bar sit on the right.
+
+Screen orientation: x grows to the right and z grows downward, which is the true view
+from above (y up, right-handed).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from game.walkgrid import BLOCK_HEIGHT, convex_hull_2d
+
+FLOOR_Y = 0.02          # sample the lit footprint just above the floor plane
+MAX_SAMPLES = 250_000   # floor samples for the light overlay (then smooth-scaled)
+PANEL_W = 250           # legend panel width (px)
+MIN_H = 470             # minimum image height (px), so the legend always fits
+
+BACKGROUND = (24, 26, 30)
+EXIT_COLOR = (46, 196, 96)
+START_COLOR = (70, 150, 255)
+LAMP_COLOR = (255, 214, 64)
+LIGHT_COLOR = (255, 178, 72)       # warm overlay
+THRESHOLD_COLOR = (255, 110, 40)
+TEXT = (235, 235, 235)
+TEXT_DARK = (20, 20, 20)
+GUARD_COLORS = [(235, 64, 64), (230, 80, 200), (255, 140, 30), (160, 100, 255),
+                (240, 230, 60), (60, 220, 220), (255, 110, 140), (150, 230, 90)]
+
+
+def default_scale(level) -> float:
+    """Pixels per metre that fit the level in about 1000 x 800 px (8..64 px/m)."""
+    size = np.asarray(level.world_max, float) - np.asarray(level.world_min, float)
+    return float(np.clip(math.floor(min(1000.0 / size[0], 800.0 / size[1])), 8.0, 64.0))
+
+
+def _margin(scale: float) -> int:
+    return int(max(30, round(0.8 * scale)))
+
+
+def map_size(level, scale: float) -> tuple[int, int]:
+    """Size (w, h) in pixels of the map of ``level`` at ``scale`` px/m."""
+    size = np.asarray(level.world_max, float) - np.asarray(level.world_min, float)
+    m = _margin(scale)
+    w = int(math.ceil(size[0] * scale)) + 2 * m + PANEL_W
+    h = max(int(math.ceil(size[1] * scale)) + 2 * m, MIN_H)
+    return w, h
+
+
+def world_to_px(level, scale: float, xz) -> np.ndarray:
+    """Pixel coordinates (…, 2) float of floor points (…, 2)."""
+    xz = np.asarray(xz, float)
+    return (xz - np.asarray(level.world_min, float)) * scale + _margin(scale)
+
+
+def map_lights(level) -> list[tuple[str, object]]:
+    """(label, Spotlight) of every lamp and of each guard's light at its first patrol
+    point, facing the second."""
+    from game.lights import guard_spotlight
+
+    out = [(lamp.name, lamp.light) for lamp in level.lamps]
+    for g in level.guards:
+        p0, p1 = np.asarray(g.patrol[0], float), np.asarray(g.patrol[1], float)
+        heading = math.atan2(p1[1] - p0[1], p1[0] - p0[0])
+        out.append((g.name, guard_spotlight(g.light, p0, heading)))
+    return out
+
+
+def _fallback_visibility(bmin, bmax, light, points):
+    """Boxes-only slab test, used only while engine.occlusion is not available."""
+    a = np.asarray(light.position, float)
+    d = np.asarray(points, float) - a
+    vis = np.ones(len(d))
+    for lo, hi in zip(bmin, bmax):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1, t2 = (lo - a) / d, (hi - a) / d
+        t1 = np.where(np.isnan(t1), -np.inf, t1)
+        t2 = np.where(np.isnan(t2), np.inf, t2)
+        tn = np.minimum(t1, t2).max(axis=1)
+        tf = np.maximum(t1, t2).min(axis=1)
+        vis[(tn <= tf) & (tf > 1e-6) & (tn < 1 - 1e-6)] = 0.0
+    return vis
+
+
+def _occluders(level):
+    """engine.occlusion.Occluders of the level's boxes (and meshes where supported)."""
+    try:
+        from engine.occlusion import Occluders
+    except ImportError:  # engine.occlusion not there yet: boxes and mesh bounds only
+        mins = np.vstack([level.box_min] + [m.bounds[0] for m in level.meshes])
+        maxs = np.vstack([level.box_max] + [m.bounds[1] for m in level.meshes])
+        return ("fallback", mins, maxs)
+
+    bmin, bmax = level.box_min, level.box_max
+    if level.meshes:
+        try:
+            return Occluders(bmin, bmax, meshes=tuple(level.meshes))
+        except (TypeError, ValueError, AttributeError):
+            # Older Occluders without mesh support: use the meshes' bounding boxes.
+            mins = np.vstack([bmin] + [m.bounds[0] for m in level.meshes])
+            maxs = np.vstack([bmax] + [m.bounds[1] for m in level.meshes])
+            return Occluders(mins, maxs)
+    return Occluders(bmin, bmax)
+
+
+def floor_irradiance(level, points_xz: np.ndarray, lights=None) -> np.ndarray:
+    """Summed irradiance ``sum_l exposure_l * visibility_l`` at floor points (N, 2).
+
+    Only points inside a light's lit volume are ray-cast for visibility, so the cost
+    follows the lit area, not the floor area times the number of lights."""
+    from engine.cone import exposure
+    try:
+        from engine.occlusion import visibility
+    except ImportError:
+        def visibility(occ, light, points):
+            return _fallback_visibility(occ[1], occ[2], light, points)
+
+    pts_xz = np.asarray(points_xz, float).reshape(-1, 2)
+    pts = np.column_stack([pts_xz[:, 0], np.full(len(pts_xz), FLOOR_Y), pts_xz[:, 1]])
+    if lights is None:
+        lights = [light for _, light in map_lights(level)]
+    occ = _occluders(level)
+    total = np.zeros(len(pts))
+    for light in lights:
+        # Cheap pre-cull by the range ball before the exact cone exposure.
+        near = np.linalg.norm(pts - np.asarray(light.position, float), axis=1) <= light.range
+        if not near.any():
+            continue
+        idx = np.nonzero(near)[0]
+        e = np.asarray(exposure(light, pts[idx]), float)
+        lit = e > 0
+        if not lit.any():
+            continue
+        idx, e = idx[lit], e[lit]
+        vis = np.asarray(visibility(occ, light, pts[idx]), float)
+        total[idx] += e * vis
+    return total
+
+
+def _pygame():
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    import pygame
+
+    if not pygame.font.get_init():
+        pygame.font.init()
+    return pygame
+
+
+def _rgb(c) -> tuple[int, int, int]:
+    c = np.clip(np.asarray(c, float), 0.0, 1.0)
+    return tuple(int(round(v * 255)) for v in c)
+
+
+def _shade(c, f) -> tuple[int, int, int]:
+    return tuple(int(max(0, min(255, v * f))) for v in c)
+
+
+def _arrow(pg, surf, color, a, b, size):
+    """Arrowhead at b pointing from a to b."""
+    d = np.asarray(b, float) - np.asarray(a, float)
+    n = np.linalg.norm(d)
+    if n < 1e-9:
+        return
+    d /= n
+    perp = np.array([-d[1], d[0]])
+    tip = np.asarray(b, float)
+    base = tip - d * size
+    pg.draw.polygon(surf, color, [tuple(tip), tuple(base + perp * size * 0.55),
+                                  tuple(base - perp * size * 0.55)])
+
+
+def _text(surf, font, s, pos, color=TEXT, center=False, shadow=True):
+    img = font.render(s, True, color)
+    r = img.get_rect()
+    if center:
+        r.center = (int(pos[0]), int(pos[1]))
+    else:
+        r.topleft = (int(pos[0]), int(pos[1]))
+    if shadow:
+        sh = font.render(s, True, (0, 0, 0))
+        surf.blit(sh, r.move(1, 1))
+    surf.blit(img, r)
+    return r
+
+
+def _light_overlay(pg, level, scale, w_px, h_px):
+    """RGBA surface of the world area: warm light with alpha following irradiance."""
+    lo = np.asarray(level.world_min, float)
+    step = max(1, int(math.ceil(math.sqrt(w_px * h_px / MAX_SAMPLES))))
+    nx, nz = max(1, w_px // step), max(1, h_px // step)
+    xs = lo[0] + (np.arange(nx) + 0.5) * (w_px / nx) / scale
+    zs = lo[1] + (np.arange(nz) + 0.5) * (h_px / nz) / scale
+    gx, gz = np.meshgrid(xs, zs, indexing="ij")
+    e = floor_irradiance(level, np.column_stack([gx.ravel(), gz.ravel()])).reshape(nx, nz)
+    thr = float(level.tuning.see_threshold)
+    # Opacity: a soft saturating curve so both faint fringes and hot spots read.
+    e_ref = max(3.0 * thr, 0.3)
+    alpha = 225.0 * (1.0 - np.exp(-e / e_ref))
+    surf = pg.Surface((nx, nz), pg.SRCALPHA)
+    rgb = pg.surfarray.pixels3d(surf)
+    # Hotter light tends to white.
+    heat = np.clip(e / (8.0 * e_ref), 0.0, 1.0)[..., None]
+    col = np.array(LIGHT_COLOR, float) * (1 - heat) + np.array([255.0, 250.0, 225.0]) * heat
+    rgb[...] = col.astype(np.uint8)
+    del rgb
+    a = pg.surfarray.pixels_alpha(surf)
+    a[...] = alpha.astype(np.uint8)
+    del a
+    if (nx, nz) != (w_px, h_px):
+        surf = pg.transform.smoothscale(surf, (w_px, h_px))
+    above = e >= thr if thr > 0 else e > 0
+    return surf, above, (nx, nz)
+
+
+def _threshold_outline(pg, above, shape, w_px, h_px):
+    """Pixels on the boundary of the "seen" region (irradiance >= see_threshold)."""
+    edge = np.zeros_like(above)
+    edge[1:, :] |= above[1:, :] != above[:-1, :]
+    edge[:, 1:] |= above[:, 1:] != above[:, :-1]
+    surf = pg.Surface(shape, pg.SRCALPHA)
+    if edge.any():
+        rgb = pg.surfarray.pixels3d(surf)
+        rgb[...] = THRESHOLD_COLOR
+        del rgb
+        a = pg.surfarray.pixels_alpha(surf)
+        a[...] = np.where(edge, 235, 0).astype(np.uint8)
+        del a
+    if shape != (w_px, h_px):
+        surf = pg.transform.scale(surf, (w_px, h_px))
+    return surf
+
+
+def render_map(level, scale: float | None = None):
+    """Draw ``level`` from above; returns a ``pygame.Surface`` of :func:`map_size`."""
+    pg = _pygame()
+    if scale is None:
+        scale = default_scale(level)
+    scale = float(scale)
+    W, H = map_size(level, scale)
+    m = _margin(scale)
+    lo = np.asarray(level.world_min, float)
+    hi = np.asarray(level.world_max, float)
+    w_px = int(math.ceil((hi[0] - lo[0]) * scale))
+    h_px = int(math.ceil((hi[1] - lo[1]) * scale))
+    surf = pg.Surface((W, H))
+    surf.fill(BACKGROUND)
+    font = pg.font.Font(None, max(14, min(22, int(scale * 0.55) + 8)))
+    small = pg.font.Font(None, 16)
+    big = pg.font.Font(None, 30)
+
+    def px(p):
+        q = world_to_px(level, scale, p)
+        return (float(q[0]), float(q[1]))
+
+    map_clip = pg.Rect(0, 0, W - PANEL_W, H)
+    surf.set_clip(map_clip)
+
+    # Floor, dimmed: unlit floor must read as dark so the light footprints stand out.
+    floor = _shade(_rgb(level.floor_color), 0.42)
+    pg.draw.rect(surf, floor, pg.Rect(m, m, w_px, h_px))
+    grid1, grid5 = _shade(floor, 1.18), _shade(floor, 1.45)
+    for x in range(int(math.ceil(lo[0])), int(math.floor(hi[0])) + 1):
+        X = px((x, lo[1]))[0]
+        pg.draw.line(surf, grid5 if x % 5 == 0 else grid1, (X, m), (X, m + h_px - 1))
+    for z in range(int(math.ceil(lo[1])), int(math.floor(hi[1])) + 1):
+        Z = px((lo[0], z))[1]
+        pg.draw.line(surf, grid5 if z % 5 == 0 else grid1, (m, Z), (m + w_px - 1, Z))
+
+    # Light footprints.
+    overlay, above, shape = _light_overlay(pg, level, scale, w_px, h_px)
+    surf.blit(overlay, (m, m))
+    surf.blit(_threshold_outline(pg, above, shape, w_px, h_px), (m, m))
+
+    # Exit (opaque: it must stay readable under a lamp).
+    ex0, ex1 = px(level.exit_min), px(level.exit_max)
+    exit_rect = pg.Rect(round(ex0[0]), round(ex0[1]), max(1, round(ex1[0] - ex0[0])),
+                        max(1, round(ex1[1] - ex0[1])))
+    pg.draw.rect(surf, EXIT_COLOR, exit_rect)
+    pg.draw.rect(surf, _shade(EXIT_COLOR, 0.55), exit_rect, 2)
+    lbl = font.render("EXIT", True, TEXT_DARK)
+    if lbl.get_width() < exit_rect.width - 2 and lbl.get_height() < exit_rect.height - 2:
+        surf.blit(lbl, lbl.get_rect(center=exit_rect.center))
+
+    # Boxes: blocking ones filled; overhead ones (walked under) only outlined.
+    for b in sorted(level.boxes, key=lambda b: float(b.max[1])):
+        p0, p1 = px((b.min[0], b.min[2])), px((b.max[0], b.max[2]))
+        r = pg.Rect(round(p0[0]), round(p0[1]), max(1, round(p1[0] - p0[0])),
+                    max(1, round(p1[1] - p0[1])))
+        col = _rgb(b.color)
+        if float(b.min[1]) >= BLOCK_HEIGHT:
+            pg.draw.rect(surf, _shade(col, 1.3), r, 1)
+            continue
+        # Brighter for taller boxes so height reads at a glance.
+        f = 0.75 + 0.35 * min(float(b.max[1]) / 3.0, 1.0)
+        pg.draw.rect(surf, _shade(col, f), r)
+        pg.draw.rect(surf, _shade(col, 0.45), r, 1)
+        _box_label(pg, surf, small, b.name, float(b.max[1]), r)
+
+    # Meshes: their floor footprint (convex hull of the vertices).
+    for mi in level.meshes:
+        hull = convex_hull_2d(np.asarray(mi.vertices)[:, [0, 2]])
+        pts = [px(q) for q in hull]
+        col = _rgb(mi.color)
+        if len(pts) >= 3:
+            pg.draw.polygon(surf, col, pts)
+            pg.draw.polygon(surf, _shade(col, 0.45), pts, 2)
+        c = px(hull.mean(axis=0))
+        _text(surf, small, mi.name, (c[0], c[1]), center=True)
+
+    # Lamps.
+    for lamp in level.lamps:
+        lt = lamp.light
+        c = px((lt.position[0], lt.position[2]))
+        d = np.array([lt.direction[0], lt.direction[2]])
+        if np.linalg.norm(d) > 1e-6:
+            tip = np.asarray(c) + d / np.linalg.norm(d) * max(10.0, 0.8 * scale)
+            pg.draw.line(surf, LAMP_COLOR, c, tuple(tip), 2)
+        pg.draw.circle(surf, (0, 0, 0), c, 7)
+        pg.draw.circle(surf, LAMP_COLOR, c, 5)
+        _text(surf, small, lamp.name, (c[0] + 8, c[1] + 4), color=LAMP_COLOR)
+
+    # Guards' routes.
+    for gi, g in enumerate(level.guards):
+        col = GUARD_COLORS[gi % len(GUARD_COLORS)]
+        pts = [px(q) for q in g.patrol]
+        loop = g.mode == "loop" and len(pts) > 2
+        segs = list(zip(pts[:-1], pts[1:])) + ([(pts[-1], pts[0])] if loop else [])
+        for a, b in segs:
+            pg.draw.line(surf, _shade(col, 0.35), a, b, 5)
+            pg.draw.line(surf, col, a, b, 2)
+        asz = max(7.0, 0.3 * scale)
+        for a, b in segs:
+            a_, b_ = np.asarray(a), np.asarray(b)
+            if np.linalg.norm(b_ - a_) < 3 * asz:
+                continue
+            mid = (a_ + b_) / 2
+            dirv = (b_ - a_) / np.linalg.norm(b_ - a_)
+            if g.mode == "pingpong":
+                q1, q2 = a_ + (b_ - a_) / 3, a_ + 2 * (b_ - a_) / 3
+                perp = np.array([-dirv[1], dirv[0]]) * 4
+                _arrow(pg, surf, col, q1 + perp - dirv, q1 + perp + dirv * asz * 0.5, asz)
+                _arrow(pg, surf, col, q2 - perp + dirv, q2 - perp - dirv * asz * 0.5, asz)
+            else:
+                _arrow(pg, surf, col, mid - dirv, mid + dirv * asz * 0.5, asz)
+        for k, q in enumerate(pts):
+            pg.draw.circle(surf, col, q, 3)
+            if k > 0:
+                _text(surf, small, str(k), (q[0] + 5, q[1] - 14), color=col)
+        # Guard at its start, with its heading.
+        p0 = np.asarray(pts[0])
+        rad = max(5.0, 0.3 * scale)
+        pg.draw.circle(surf, (0, 0, 0), p0, rad + 2)
+        pg.draw.circle(surf, col, p0, rad)
+        d = np.asarray(pts[1]) - p0
+        if np.linalg.norm(d) > 0:
+            tip = p0 + d / np.linalg.norm(d) * (rad + max(8.0, 0.5 * scale))
+            pg.draw.line(surf, (255, 255, 255), p0, tuple(tip), 2)
+        _text(surf, small, f"{g.name} {g.speed:g} m/s", (p0[0] + rad + 3, p0[1] + 3), color=col)
+
+    # Player start.
+    ps = px(level.player_start)
+    rad = max(5.0, 0.3 * scale)
+    pg.draw.circle(surf, (0, 0, 0), ps, rad + 2)
+    pg.draw.circle(surf, START_COLOR, ps, rad)
+    _text(surf, small, "START", (ps[0] + rad + 3, ps[1] - 6), color=START_COLOR)
+
+    # World border.
+    pg.draw.rect(surf, (120, 120, 130), pg.Rect(m - 1, m - 1, w_px + 2, h_px + 2), 1)
+
+    surf.set_clip(None)
+    _legend(pg, surf, big, small, level, scale, W, H)
+    _scale_bar(pg, surf, small, scale, W - PANEL_W + 14, H - 16)
+    return surf
+
+
+def _box_label(pg, surf, font, name, height, r):
+    text = font.render(name, True, TEXT_DARK)
+    sub = font.render(f"h {height:g}", True, TEXT_DARK)
+    if text.get_width() <= r.width - 4 and text.get_height() <= r.height - 2:
+        if text.get_height() + sub.get_height() <= r.height - 2 and sub.get_width() <= r.width - 4:
+            surf.blit(text, text.get_rect(midbottom=r.center))
+            surf.blit(sub, sub.get_rect(midtop=r.center))
+        else:
+            surf.blit(text, text.get_rect(center=r.center))
+    elif text.get_width() <= r.height - 4 and text.get_height() <= r.width - 2:
+        rot = pg.transform.rotate(text, 90)
+        surf.blit(rot, rot.get_rect(center=r.center))
+
+
+def _scale_bar(pg, surf, font, scale, x0, y0):
+    # The largest "nice" length that fits the legend panel.
+    for metres in (50, 20, 10, 5, 2, 1):
+        if metres * scale <= PANEL_W - 40:
+            break
+    L = int(round(metres * scale))
+    pg.draw.line(surf, TEXT, (x0, y0), (x0 + L, y0), 2)
+    for x in (x0, x0 + L):
+        pg.draw.line(surf, TEXT, (x, y0 - 5), (x, y0 + 3), 2)
+    img = font.render(f"{metres} m", True, TEXT)
+    surf.blit(img, img.get_rect(midbottom=(x0 + L / 2, y0 - 2)))
+
+
+def _wrap(font, text, width):
+    words, lines, cur = text.split(), [], ""
+    for w in words:
+        t = (cur + " " + w).strip()
+        if font.size(t)[0] <= width:
+            cur = t
+        else:
+            if cur:
+                lines.append(cur)
+            cur = w
+    if cur:
+        lines.append(cur)
+    return lines
+
+
+def _legend(pg, surf, big, small, level, scale, W, H):
+    x0 = W - PANEL_W
+    pg.draw.rect(surf, (36, 38, 44), pg.Rect(x0, 0, PANEL_W, H))
+    pg.draw.line(surf, (80, 80, 90), (x0, 0), (x0, H))
+    x, y = x0 + 12, 12
+    _text(surf, big, level.name, (x, y))
+    y += 30
+    for line in _wrap(small, level.description, PANEL_W - 24)[:4]:
+        _text(surf, small, line, (x, y), color=(190, 190, 190), shadow=False)
+        y += 15
+    size = np.asarray(level.world_max) - np.asarray(level.world_min)
+    _text(surf, small, f"{size[0]:g} x {size[1]:g} m, {scale:.3g} px/m", (x, y),
+          color=(160, 160, 160), shadow=False)
+    y += 22
+
+    def row(draw, label):
+        nonlocal y
+        draw(pg.Rect(x, y, 26, 14))
+        _text(surf, small, label, (x + 36, y + 1), shadow=False)
+        y += 21
+
+    floor = _shade(_rgb(level.floor_color), 0.42)
+    row(lambda r: pg.draw.rect(surf, floor, r), "floor in darkness")
+    def light_swatch(r):
+        for i in range(r.width):
+            a = (i + 1) / r.width
+            c = tuple(int(f * (1 - a) + l * a) for f, l in zip(floor, LIGHT_COLOR))
+            pg.draw.line(surf, c, (r.x + i, r.y), (r.x + i, r.bottom - 1))
+    row(light_swatch, "lit floor (opacity ~ light)")
+    row(lambda r: pg.draw.rect(surf, THRESHOLD_COLOR, r, 2),
+        f"edge of 'seen' light (>= {level.tuning.see_threshold:g})")
+    row(lambda r: (pg.draw.rect(surf, (140, 100, 60), r), pg.draw.rect(surf, (60, 45, 25), r, 1)),
+        "box / wall (name, height m)")
+    row(lambda r: pg.draw.rect(surf, (170, 170, 180), r, 1), f"overhead (bottom >= {BLOCK_HEIGHT:g} m)")
+    row(lambda r: pg.draw.polygon(surf, (150, 150, 150), [r.midtop, r.bottomright, r.bottomleft]),
+        "mesh footprint")
+    row(lambda r: pg.draw.rect(surf, EXIT_COLOR, r), "exit zone")
+    row(lambda r: pg.draw.circle(surf, START_COLOR, r.center, 6), "player start")
+    row(lambda r: (pg.draw.circle(surf, (0, 0, 0), r.center, 7), pg.draw.circle(surf, LAMP_COLOR, r.center, 5)),
+        "lamp (line: aim)")
+    def guard_swatch(r):
+        pg.draw.line(surf, GUARD_COLORS[0], r.midleft, r.midright, 2)
+        _arrow(pg, surf, GUARD_COLORS[0], r.midleft, (r.right, r.centery), 8)
+    row(guard_swatch, "patrol route, walking direction")
+    row(lambda r: (pg.draw.circle(surf, GUARD_COLORS[0], r.center, 6),
+                   pg.draw.line(surf, (255, 255, 255), r.center, (r.right + 2, r.centery), 2)),
+        "guard start, light at 1st point")
+    y += 6
+    _text(surf, small, "view from above: x ->, z down", (x, y), color=(160, 160, 160), shadow=False)
+    y += 18
+    for gi, g in enumerate(level.guards[:8]):
+        col = GUARD_COLORS[gi % len(GUARD_COLORS)]
+        _text(surf, small, f"{g.name}: {g.mode}, {g.speed:g} m/s", (x, y), color=col, shadow=False)
+        y += 15
+    if len(level.guards) > 8:
+        _text(surf, small, f"... and {len(level.guards) - 8} more guards", (x, y), shadow=False)
+
+
+def save_map(level, out, scale: float | None = None) -> tuple[int, int]:
+    """Render and save the map as PNG at ``out``; returns its size (w, h)."""
+    pg = _pygame()
+    surf = render_map(level, scale)
+    out = Path(out)
+    if out.parent and not out.parent.exists():
+        out.parent.mkdir(parents=True, exist_ok=True)
+    pg.image.save(surf, str(out))
+    return surf.get_size()
