@@ -450,7 +450,8 @@ def ray_segment(light: Spotlight, origins, directions, t_max=np.inf, *, dtype=np
         raise ValueError("t_max must not be NaN")
     if tm.ndim > 1 or (tm.ndim == 1 and tm.shape[0] != n):
         raise ValueError(f"t_max must be a scalar or shape ({n},), got {tm.shape}")
-    tm = np.broadcast_to(tm, (n,)).astype(dt)
+    with np.errstate(over="ignore"):  # t_max beyond float32 is +inf: no limit
+        tm = np.broadcast_to(tm, (n,)).astype(dt)
     d = _normalise_rows(d)
     with np.errstate(all="ignore"):
         ol = _to_local(light, o, dt)
