@@ -1,0 +1,62 @@
+"""Alchemy ambient obscurance (raw, noisy): target ``ao_raw`` (R16F, 1 = unoccluded).
+
+The estimator and its constants are in ``shaders/ao_alchemy.frag``; here they are
+injected as ``#define`` from :class:`~engine.gl.settings.RenderSettings`:
+
+- ``ao_samples`` s (seed: 12), ``ao_sigma`` (1.0), ``ao_beta`` (0.005),
+  ``ao_epsilon`` (0.01): as in the seed report.
+- ``ao_radius`` r: world-space radius of the sampled ball (metres). Larger r darkens
+  wider creases but needs more samples for the same noise.
+- ``ao_contrast`` k: exponent on the result; k > 1 deepens mid-tones of the
+  obscurance without changing what is fully open (1) or fully closed (0).
+
+With AO off the target is cleared to 1 and nothing is sampled.
+"""
+
+from __future__ import annotations
+
+from engine.gl import shaders
+from engine.gl.geometry import fullscreen_vao
+from engine.gl.passes.base import Pass, bind_textures, set_uniforms
+
+
+def ao_defines(settings) -> dict:
+    """The #defines of ao_alchemy.frag for ``settings``."""
+    return {
+        "AO_SAMPLES": int(settings.ao_samples),
+        "AO_SIGMA": float(settings.ao_sigma),
+        "AO_BETA": float(settings.ao_beta),
+        "AO_EPSILON": float(settings.ao_epsilon),
+        "AO_CONTRAST": float(settings.ao_contrast),
+        "AO_RADIUS": float(settings.ao_radius),
+    }
+
+
+class AOPass(Pass):
+    name = "ao"
+    reads = ("depth", "normal")
+    writes = ("ao_raw",)
+
+    def __init__(self, ctx, targets, settings):
+        super().__init__(ctx, targets, settings)
+        self.prog = shaders.program(ctx, "fullscreen.vert", "ao_alchemy.frag",
+                                    defines=ao_defines(settings))
+        self.vao = fullscreen_vao(ctx, self.prog)
+
+    def resize(self, w, h):
+        self.targets.ensure("ao_raw", (w, h), 1, "f2")
+
+    def execute(self, frame, view):
+        fbo = self.targets.framebuffer(("ao_raw",))
+        fbo.use()
+        if not self.settings.ao:
+            fbo.clear(1.0, 1.0, 1.0, 1.0)
+            return
+        w, h = view.size
+        bind_textures(self.prog, self.targets, u_depth="depth", u_normal="normal")
+        set_uniforms(self.prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),
+                     u_proj_scale=float(view.proj[1, 1]) * h / 2.0, u_far=float(view.far))
+        self.vao.render()
+
+    def release(self):
+        self.vao.release(), self.prog.release()

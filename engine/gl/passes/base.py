@@ -1,0 +1,201 @@
+"""The pass interface of the deferred pipeline, and the per-frame :class:`ViewInfo`.
+
+A pass is one stage of :class:`engine.gl.renderer.Renderer`, one module per pass. It
+owns its programs and its output targets, reads other targets only by name from the
+shared :class:`engine.gl.targets.TargetPool`, and never changes game state.
+
+Writing a pass
+--------------
+::
+
+    class MyPass(Pass):
+        name = "volumetric"                 # unique; used by Renderer.insert_after/get
+        reads = ("depth", "normal")         # targets it samples (documentation + checks)
+        writes = ("volumetric",)            # targets it creates in resize() and fills
+
+        def __init__(self, ctx, targets, settings):
+            super().__init__(ctx, targets, settings)
+            self.prog = shaders.program(ctx, "fullscreen.vert", "my.frag",
+                                        defines={"STEPS": settings.vl_steps})
+
+        def resize(self, w, h):
+            self.targets.ensure("volumetric", (w, h), 4, "f2")
+
+        def execute(self, frame, view):
+            fbo = self.targets.framebuffer(("volumetric",))
+            fbo.use(); fbo.clear(0, 0, 0, 0)
+            ...
+
+and insert it with ``renderer.insert_after("spotlights", MyPass)``. The resolve pass
+adds target ``volumetric`` (RGB, linear HDR radiance) if it exists, else 0.
+
+Conventions every pass can rely on
+----------------------------------
+- Target ``depth``: R32F **linear view depth in metres** (positive; background =
+  ``view.far``). Target ``normal``: RGBA16F view-space unit normal in xyz (w = 1 on
+  geometry, 0 on background). ``albedo``: RGBA8 linear albedo. ``zbuffer``: the
+  hardware depth buffer of the G-buffer (depth24), attachable for depth tests.
+- ``direct``: RGBA16F additive HDR direct light from the spotlights (rgb).
+- Shadow map of visible light ``i`` is target ``shadow_map{i}`` (depth24, comparison
+  sampling enabled, bind it to a ``sampler2DShadow``), with its matrices in
+  ``view.lights[i]``. ``shaders/common/shadow.glsl`` has ``shadow_visibility`` (one
+  filtered tap, for per-sample use in a march) and ``shadow_visibility_pcf``.
+- Matrices in :class:`ViewInfo` are float32 numpy arrays for column vectors
+  (``x_view = view @ x_world``); write them to a uniform with :func:`mat_bytes`
+  (GLSL is column-major).
+- A pass leaves blending, depth test and culling disabled when it returns.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import moderngl
+import numpy as np
+
+from engine.frame import FrameDescription
+from engine.gl.settings import RenderSettings
+from engine.gl.targets import TargetPool
+
+
+def mat_bytes(m: np.ndarray) -> bytes:
+    """Bytes of a 4x4 / 3x3 matrix for a GLSL ``mat4``/``mat3`` uniform (column-major)."""
+    return np.ascontiguousarray(np.asarray(m, dtype=np.float32).T).tobytes()
+
+
+@dataclass(frozen=True, eq=False)
+class LightView:
+    """A spotlight that can reach the view, with its shadow map.
+
+    Attributes
+    ----------
+    light : engine.cone.Spotlight
+    index : int
+        Index among the visible lights; its shadow map is target ``shadow_map{index}``.
+    shadow_map : str
+        Name of that target.
+    view, proj, view_proj : (4, 4) float32
+        The light's shadow camera (perspective from the apex along the axis, far = range).
+    near, far : float
+        Depth range of the shadow camera.
+    position_view, axis_view : (3,) float32
+        Apex and unit axis in the camera's view space (where the deferred passes work).
+    """
+
+    light: object
+    index: int
+    shadow_map: str
+    view: np.ndarray
+    proj: np.ndarray
+    view_proj: np.ndarray
+    near: float
+    far: float
+    position_view: np.ndarray
+    axis_view: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class ViewInfo:
+    """Everything per frame that passes share; built once by the renderer.
+
+    Attributes
+    ----------
+    view, proj, view_proj, inv_view, inv_proj : (4, 4) float32
+        Camera matrices (column vectors).
+    eye : (3,) float32
+        Camera position in world space.
+    near, far : float
+        Clip planes (metres); ``far`` is also the linear depth of background pixels.
+    size : (int, int)
+        Framebuffer size (w, h).
+    lights : tuple of LightView
+        The spotlights that can reach the view, in frame order (culled lights are absent).
+    culled : int
+        How many spotlights of the frame were culled (cost nothing).
+    time : float
+        Game time in seconds.
+    scene : engine.gl.geometry.SceneGeometry
+        The frame's geometry already uploaded (boxes, floor, meshes) with draw helpers.
+    """
+
+    view: np.ndarray
+    proj: np.ndarray
+    view_proj: np.ndarray
+    inv_view: np.ndarray
+    inv_proj: np.ndarray
+    eye: np.ndarray
+    near: float
+    far: float
+    size: tuple[int, int]
+    lights: tuple[LightView, ...] = ()
+    culled: int = 0
+    time: float = 0.0
+    scene: object = field(default=None, repr=False)
+
+
+class Pass:
+    """Base class of a pipeline pass (see the module docstring).
+
+    Class attributes
+    ----------------
+    name : str
+        Unique name within the renderer.
+    reads : tuple of str
+        Targets the pass samples. A name ending in ``?`` is optional.
+    writes : tuple of str
+        Targets the pass creates (in :meth:`resize`) and fills (in :meth:`execute`).
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    targets : TargetPool
+    settings : RenderSettings
+    """
+
+    name: str = "pass"
+    reads: tuple[str, ...] = ()
+    writes: tuple[str, ...] = ()
+
+    def __init__(self, ctx: moderngl.Context, targets: TargetPool, settings: RenderSettings):
+        self.ctx = ctx
+        self.targets = targets
+        self.settings = settings
+        self.enabled = True
+
+    def resize(self, w: int, h: int) -> None:
+        """(Re)create the pass's output targets for a (w, h) frame."""
+
+    def execute(self, frame: FrameDescription, view: ViewInfo) -> None:
+        """Render the pass for one frame."""
+        raise NotImplementedError
+
+    def release(self) -> None:
+        """Free GL objects the pass owns (targets belong to the pool)."""
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.name}: {self.reads} -> {self.writes}>"
+
+
+def set_uniforms(prog: moderngl.Program, **values) -> None:
+    """Set uniforms by name, skipping ones the compiler optimised away.
+
+    numpy 4x4 / 3x3 arrays are written column-major (see :func:`mat_bytes`).
+    """
+    for name, value in values.items():
+        if name not in prog:
+            continue
+        u = prog[name]
+        if isinstance(value, np.ndarray) and value.ndim == 2:
+            u.write(mat_bytes(value))
+        elif isinstance(value, np.ndarray):
+            u.value = tuple(float(x) for x in value)
+        else:
+            u.value = value
+
+
+def bind_textures(prog: moderngl.Program, targets: TargetPool, **samplers: str) -> None:
+    """Bind target textures to sampler uniforms (``u_depth="depth"``), units in order."""
+    for unit, (uniform, target) in enumerate(samplers.items()):
+        targets.get(target).use(location=unit)
+        if uniform in prog:
+            prog[uniform].value = unit

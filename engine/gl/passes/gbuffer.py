@@ -1,0 +1,46 @@
+"""G-buffer: albedo, view-space normal and linear view depth of the nearest surface.
+
+Targets: ``albedo`` RGBA8, ``normal`` RGBA16F (xyz view-space unit normal, w = 1 on
+geometry), ``depth`` R32F linear depth in metres (background = camera far), and the
+hardware depth buffer ``zbuffer`` that the deferred spotlights test their volumes
+against. Depth is stored linear and in 32 bits because AO and the lights rebuild
+positions from it: the hyperbolic z-buffer loses metres of precision far away.
+"""
+
+from __future__ import annotations
+
+import moderngl
+
+from engine.gl import shaders
+from engine.gl.passes.base import Pass, set_uniforms
+from engine.gl.targets import DEPTH
+
+
+class GBufferPass(Pass):
+    name = "gbuffer"
+    reads = ()
+    writes = ("albedo", "normal", "depth", "zbuffer")
+
+    def __init__(self, ctx, targets, settings):
+        super().__init__(ctx, targets, settings)
+        self.prog = shaders.program(ctx, "gbuffer.vert", "gbuffer.frag")
+
+    def resize(self, w, h):
+        t = self.targets
+        t.ensure("albedo", (w, h), 4, "f1")
+        t.ensure("normal", (w, h), 4, "f2")
+        t.ensure("depth", (w, h), 1, "f4")
+        t.ensure("zbuffer", (w, h), 1, DEPTH)
+
+    def execute(self, frame, view):
+        gbuf = self.targets.framebuffer(("albedo", "normal", "depth"), "zbuffer")
+        gbuf.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        # Background must read as "far" in the linear depth, not 0.
+        self.targets.framebuffer(("depth",)).clear(float(view.far), 0.0, 0.0, 0.0)
+        gbuf.use()
+        ctx = self.ctx
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.depth_func = "<"
+        set_uniforms(self.prog, u_view=view.view, u_proj=view.proj)
+        view.scene.draw(self.prog)
+        ctx.disable(moderngl.DEPTH_TEST)

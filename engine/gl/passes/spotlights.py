@@ -1,0 +1,109 @@
+"""Deferred spotlights: each visible light's lit volume adds its direct light.
+
+Per light, the bounding cone (``engine.gl.geometry.cone_volume``, height R, radius
+R tan(outer)) is drawn with back faces only and depth test ``>=`` against the G-buffer's
+``zbuffer``: a fragment survives only where the visible surface lies in front of the
+volume's back side, which works with the camera inside the volume too (no front faces
+to lose at the near plane). The fragment shader evaluates the shared light model of
+``common/cone.glsl`` and the shadow map and blends additively into HDR targets:
+
+- ``direct`` RGBA16F: sum of colour * E(x) * max(0, n.l) * visibility (rgb).
+- ``shadow`` RG16F: x = sum of shadow visibility, y = number of lit volumes covering
+  the pixel (debug view and tests).
+"""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from engine.gl import shaders
+from engine.gl.geometry import cone_volume
+from engine.gl.passes.base import Pass, bind_textures, set_uniforms
+
+SHADOW_NORMAL_OFFSET = 1.5  # shadow texels
+VOLUME_MARGIN = 1.02        # the drawn cone is this much larger than the bound
+
+
+def light_model_matrix(light, basis: np.ndarray) -> np.ndarray:
+    """World matrix placing the unit cone of :func:`cone_volume` over ``light``'s volume."""
+    r = float(light.range) * VOLUME_MARGIN
+    rad = r * np.tan(float(light.outer_angle))
+    m = np.eye(4)
+    m[:3, 0] = basis[0] * rad
+    m[:3, 1] = basis[1] * rad
+    m[:3, 2] = basis[2] * r
+    m[:3, 3] = np.asarray(light.position, float)
+    return m
+
+
+def light_basis(axis: np.ndarray) -> np.ndarray:
+    """Rows u, v, axis of a right-handed orthonormal frame (any u, v: the cone is round)."""
+    a = np.asarray(axis, float)
+    a = a / np.linalg.norm(a)
+    h = np.array([0.0, 1.0, 0.0]) if abs(a[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    u = np.cross(h, a)
+    u /= np.linalg.norm(u)
+    return np.array([u, np.cross(a, u), a])
+
+
+class SpotlightPass(Pass):
+    name = "spotlights"
+    reads = ("depth", "normal", "zbuffer", "shadow_map0")
+    writes = ("direct", "shadow")
+
+    def __init__(self, ctx, targets, settings):
+        super().__init__(ctx, targets, settings)
+        self.prog = shaders.program(ctx, "spot_deferred.vert", "spot_deferred.frag", defines={
+            "SHADOW_PCF": int(settings.shadow_pcf),
+            "SHADOW_NORMAL_OFFSET": float(SHADOW_NORMAL_OFFSET),
+        })
+        self.vbo = ctx.buffer(cone_volume().tobytes())
+        self.vao = ctx.vertex_array(self.prog, [(self.vbo, "3f", "in_position")])
+
+    def resize(self, w, h):
+        self.targets.ensure("direct", (w, h), 4, "f2")
+        self.targets.ensure("shadow", (w, h), 2, "f2")
+
+    def execute(self, frame, view):
+        # Clear through a colour-only framebuffer: the zbuffer belongs to the G-buffer.
+        self.targets.framebuffer(("direct", "shadow")).clear(0.0, 0.0, 0.0, 0.0)
+        fbo = self.targets.framebuffer(("direct", "shadow"), "zbuffer")
+        fbo.use()
+        if not view.lights:
+            return
+        ctx = self.ctx
+        w, h = view.size
+        ctx.enable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+        ctx.depth_func = ">="
+        ctx.cull_face = "front"
+        ctx.blend_func = moderngl.ONE, moderngl.ONE
+        fbo.depth_mask = False
+        try:
+            set_uniforms(self.prog, u_inv_proj=view.inv_proj, u_inv_view=view.inv_view,
+                         u_size=(float(w), float(h)), u_far=float(view.far))
+            for lv in view.lights:
+                light = lv.light
+                model = light_model_matrix(light, light_basis(light.direction))
+                bind_textures(self.prog, self.targets, u_depth="depth", u_normal="normal",
+                              u_shadow_map=lv.shadow_map)
+                fov = 2.0 * np.arctan(1.0 / lv.proj[1, 1])
+                set_uniforms(
+                    self.prog,
+                    u_model_view_proj=(view.proj.astype(float) @ view.view.astype(float) @ model),
+                    u_light_view_proj=lv.view_proj,
+                    u_light_pos=lv.position_view, u_light_axis=lv.axis_view,
+                    u_cos_outer=float(np.cos(light.outer_angle)),
+                    u_cos_inner=float(np.cos(light.inner_angle)),
+                    u_range=float(light.range), u_intensity=float(light.intensity),
+                    u_color=np.asarray(light.color, float),
+                    u_texel_angle=float(2.0 * np.tan(fov / 2.0) / self.settings.shadow_size),
+                )
+                self.vao.render(moderngl.TRIANGLES)
+        finally:
+            fbo.depth_mask = True
+            ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+            ctx.cull_face = "back"
+
+    def release(self):
+        self.vao.release(), self.vbo.release(), self.prog.release()

@@ -1,0 +1,263 @@
+"""The deferred renderer: an ordered list of passes over a pool of named targets.
+
+::
+
+    renderer = Renderer(ctx, settings)
+    renderer.render(frame)                 # FrameDescription -> every target filled
+    img = renderer.read("final")           # (H, W, 4) float32, row 0 at the top
+    renderer.blit(ctx.screen)              # draw "final" into a window's framebuffer
+
+The pass order is ``shadow, gbuffer, ao, blur, spotlights, resolve``
+(:data:`DEFAULT_PASSES`); another pass goes in with :meth:`Renderer.insert_after`, e.g.
+``renderer.insert_after("spotlights", VolumetricPass)``. Per frame the renderer builds
+one :class:`~engine.gl.passes.base.ViewInfo`: camera matrices, and the spotlights that
+can reach the view (bounding sphere of each lit volume against the view frustum, in
+numpy); a culled light gets neither a shadow map nor a draw.
+"""
+
+from __future__ import annotations
+
+import time as _time
+
+import moderngl
+import numpy as np
+
+from engine.frame import Camera, FrameDescription
+from engine.gl import shaders
+from engine.gl.geometry import SceneGeometry, fullscreen_vao
+from engine.gl.passes.ao import AOPass
+from engine.gl.passes.base import LightView, Pass, ViewInfo
+from engine.gl.passes.blur import BlurPass
+from engine.gl.passes.gbuffer import GBufferPass
+from engine.gl.passes.resolve import ResolvePass
+from engine.gl.passes.shadow import ShadowPass, shadow_map_name
+from engine.gl.passes.spotlights import SpotlightPass
+from engine.gl.settings import RenderSettings
+from engine.gl.targets import TargetPool
+
+DEFAULT_PASSES = (ShadowPass, GBufferPass, AOPass, BlurPass, SpotlightPass, ResolvePass)
+SHADOW_FOV_MARGIN = np.radians(2.0)   # shadow frustum a little wider than the cone
+
+
+# -- culling --------------------------------------------------------------------------
+def frustum_planes(view_proj: np.ndarray) -> np.ndarray:
+    """(6, 4) inward planes (a, b, c, d), normalised, of a view-projection (Gribb-Hartmann)."""
+    m = np.asarray(view_proj, float)
+    planes = np.array([m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[3] + m[2], m[3] - m[2]])
+    return planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+
+
+def spot_bounding_sphere(light) -> tuple[np.ndarray, float]:
+    """Smallest sphere around a spotlight's lit volume (cone of half-angle a cut by ball R).
+
+    For a <= 45 degrees the sphere through the apex and the rim circle, centre R / (2 cos a)
+    along the axis; wider cones are bounded by the rim circle's own sphere.
+    """
+    p = np.asarray(light.position, float)
+    axis = np.asarray(light.direction, float)
+    axis = axis / np.linalg.norm(axis)
+    a, r = float(light.outer_angle), float(light.range)
+    if a <= np.pi / 4:
+        c = r / (2.0 * np.cos(a))
+        return p + axis * c, c
+    return p + axis * (r * np.cos(a)), r * np.sin(a)
+
+
+def light_reaches_view(light, planes: np.ndarray) -> bool:
+    """False only when the light's lit volume lies entirely outside the view frustum."""
+    centre, radius = spot_bounding_sphere(light)
+    dist = planes[:, :3] @ centre + planes[:, 3]
+    return bool(np.all(dist >= -radius))
+
+
+def light_view(light, index: int, view: np.ndarray) -> LightView:
+    """Shadow camera and view-space placement of a visible light."""
+    p = np.asarray(light.position, float)
+    axis = np.asarray(light.direction, float)
+    axis = axis / np.linalg.norm(axis)
+    r = float(light.range)
+    near = max(0.02, r / 500.0)
+    fov = 2.0 * float(light.outer_angle) + SHADOW_FOV_MARGIN
+    # Up must not be parallel to the axis (lamps often point straight down).
+    up = (0.0, 1.0, 0.0) if abs(axis[1]) < 0.99 else (1.0, 0.0, 0.0)
+    cam = Camera(eye=tuple(p), target=tuple(p + axis), up=up, fov_y=np.degrees(fov), near=near, far=r)
+    lv, lp = cam.view_matrix(), cam.projection_matrix(1.0)
+    f32 = np.float32
+    return LightView(
+        light=light, index=index, shadow_map=shadow_map_name(index),
+        view=lv.astype(f32), proj=lp.astype(f32), view_proj=(lp @ lv).astype(f32),
+        near=near, far=r,
+        position_view=(view[:3, :3] @ p + view[:3, 3]).astype(f32),
+        axis_view=(view[:3, :3] @ axis).astype(f32),
+    )
+
+
+class Renderer:
+    """Deferred pipeline of :class:`~engine.gl.passes.base.Pass` objects.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    settings : RenderSettings, optional
+        Output size and every knob; ``width``/``height`` give the initial size.
+    passes : sequence of Pass subclasses, optional
+        Pipeline order (default :data:`DEFAULT_PASSES`).
+
+    Attributes
+    ----------
+    passes : list of Pass
+        The pipeline, in execution order; edit it or use :meth:`insert_after`.
+    targets : TargetPool
+    size : (int, int)
+    pass_times : dict
+        Wall-clock seconds per pass of the last :meth:`render` with ``timed=True``.
+    last_view : ViewInfo or None
+    """
+
+    def __init__(self, ctx: moderngl.Context, settings: RenderSettings | None = None,
+                 passes=DEFAULT_PASSES):
+        self.ctx = ctx
+        self.settings = settings or RenderSettings()
+        self.targets = TargetPool(ctx)
+        self.scene = SceneGeometry(ctx)
+        self.size = (int(self.settings.width), int(self.settings.height))
+        self.passes: list[Pass] = [cls(ctx, self.targets, self.settings) for cls in passes]
+        self.pass_times: dict[str, float] = {}
+        self.last_view: ViewInfo | None = None
+        self._blit_prog = None
+        for p in self.passes:
+            p.resize(*self.size)
+
+    # -- pipeline editing -------------------------------------------------------------
+    def get(self, name: str) -> Pass:
+        """The pass called ``name`` (KeyError if none)."""
+        for p in self.passes:
+            if p.name == name:
+                return p
+        raise KeyError(f"no pass {name!r} (have: {', '.join(p.name for p in self.passes)})")
+
+    def insert_after(self, after: str, pass_or_cls) -> Pass:
+        """Insert a pass (class or instance) right after pass ``after``; returns it, resized."""
+        p = pass_or_cls(self.ctx, self.targets, self.settings) if isinstance(pass_or_cls, type) else pass_or_cls
+        i = self.passes.index(self.get(after))
+        self.passes.insert(i + 1, p)
+        p.resize(*self.size)
+        return p
+
+    def resize(self, w: int, h: int) -> None:
+        """Change the output size; every pass recreates its targets."""
+        w, h = max(1, int(w)), max(1, int(h))
+        if (w, h) == self.size:
+            return
+        self.size = (w, h)
+        for p in self.passes:
+            p.resize(w, h)
+
+    def view_names(self) -> list[str]:
+        """Every target name a view can show: declared writes of all passes, then extras."""
+        names: list[str] = []
+        for p in self.passes:
+            for n in p.writes:
+                if n not in names:
+                    names.append(n)
+        for n in self.targets.names():
+            if n not in names and not n.endswith("_tmp"):
+                names.append(n)
+        return names
+
+    # -- one frame --------------------------------------------------------------------
+    def view_info(self, frame: FrameDescription) -> ViewInfo:
+        """Camera matrices and the visible spotlights of ``frame`` at the current size."""
+        w, h = self.size
+        cam = frame.camera
+        view = cam.view_matrix()
+        proj = cam.projection_matrix(w / h)
+        vp = proj @ view
+        planes = frustum_planes(vp)
+        visible = [l for l in frame.spotlights if light_reaches_view(l, planes)]
+        f32 = np.float32
+        return ViewInfo(
+            view=view.astype(f32), proj=proj.astype(f32), view_proj=vp.astype(f32),
+            inv_view=np.linalg.inv(view).astype(f32), inv_proj=np.linalg.inv(proj).astype(f32),
+            eye=np.asarray(cam.eye, f32), near=float(cam.near), far=float(cam.far), size=(w, h),
+            lights=tuple(light_view(l, i, view) for i, l in enumerate(visible)),
+            culled=len(frame.spotlights) - len(visible), time=float(frame.time), scene=self.scene,
+        )
+
+    def render(self, frame: FrameDescription, timed: bool = False) -> ViewInfo:
+        """Run every enabled pass on ``frame``; returns the frame's ViewInfo.
+
+        With ``timed``, each pass is bracketed by ``ctx.finish()`` and its wall-clock time
+        stored in :attr:`pass_times` (GL timer queries report submission on llvmpipe).
+        """
+        self.scene.update(frame)
+        view = self.view_info(frame)
+        self.last_view = view
+        vl = next((p for p in self.passes if "volumetric" in p.writes), None)
+        resolve = next((p for p in self.passes if isinstance(p, ResolvePass)), None)
+        if resolve is not None:
+            resolve.use_volumetric = vl is not None and vl.enabled
+        if timed:
+            self.ctx.finish()
+            self.pass_times = {}
+        for p in self.passes:
+            if not p.enabled:
+                continue
+            t0 = _time.perf_counter()
+            p.execute(frame, view)
+            if timed:
+                self.ctx.finish()
+                self.pass_times[p.name] = _time.perf_counter() - t0
+        return view
+
+    # -- output -----------------------------------------------------------------------
+    def read(self, name: str) -> np.ndarray:
+        """Target ``name`` as float32 (H, W, C), top row first (``shadow_map`` = light 0's)."""
+        if name == "shadow_map":
+            name = shadow_map_name(0)
+        return self.targets.read(name)
+
+    @property
+    def final_texture(self) -> moderngl.Texture:
+        """The RGBA8 sRGB output of the last frame."""
+        return self.targets.get("final")
+
+    def blit(self, fbo: moderngl.Framebuffer | None = None, name: str = "final") -> None:
+        """Draw target ``name`` (default the final image) into ``fbo`` (default the screen),
+        scaled to its viewport."""
+        if self._blit_prog is None:
+            self._blit_prog = shaders.program(self.ctx, "fullscreen.vert", "blit.frag")
+            self._blit_vao = fullscreen_vao(self.ctx, self._blit_prog)
+        fbo = fbo if fbo is not None else self.ctx.screen
+        fbo.use()
+        tex = self.targets.get(name)
+        tex.use(location=0)
+        self._blit_prog["u_src"].value = 0
+        self._blit_vao.render()
+
+    def release(self) -> None:
+        for p in self.passes:
+            p.release()
+        self.scene.release()
+        self.targets.release()
+
+
+# Passes that other modules provide, inserted when their module exists:
+# (module, class name, insert after).
+OPTIONAL_PASSES = (("engine.gl.passes.volumetric", "VolumetricPass", "spotlights"),)
+
+
+def standard_renderer(ctx: moderngl.Context, settings: RenderSettings | None = None) -> Renderer:
+    """The game's full pipeline: :data:`DEFAULT_PASSES` plus every available optional pass."""
+    import importlib
+
+    r = Renderer(ctx, settings)
+    for module, cls_name, after in OPTIONAL_PASSES:
+        try:
+            mod = importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            if exc.name == module:
+                continue   # not written yet
+            raise
+        r.insert_after(after, getattr(mod, cls_name))
+    return r

@@ -1,0 +1,46 @@
+// Depth-aware separable Gaussian (one axis per run; u_axis = (1,0) then (0,1)).
+// Like SAO's bilateral filter, a tap only counts if it lies on the centre pixel's
+// surface: close to the centre's tangent plane (relative to depth, so the tolerance
+// scales with the depth error) and with a similar normal. AO therefore never bleeds
+// across silhouettes or from a wall onto the floor at its foot.
+// Constants: BLUR_RADIUS (taps each side), BLUR_SIGMA (pixels), BLUR_PLANE_TOL
+// (plane distance / depth), BLUR_NORMAL_POWER.
+#include "common/camera.glsl"
+
+uniform sampler2D u_src;
+uniform sampler2D u_depth;
+uniform sampler2D u_normal;
+uniform mat4 u_inv_proj;
+uniform vec2 u_size;
+uniform ivec2 u_axis;
+uniform float u_far;
+
+out float f_ao;
+
+void main() {
+    ivec2 px = ivec2(gl_FragCoord.xy);
+    float a0 = texelFetch(u_src, px, 0).r;
+    float d0 = texelFetch(u_depth, px, 0).r;
+    if (d0 >= 0.999 * u_far) { f_ao = a0; return; }
+    vec3 p0 = camera_view_position(px, d0, u_size, u_inv_proj);
+    vec3 n0 = texelFetch(u_normal, px, 0).xyz;
+    ivec2 hi = ivec2(u_size) - 1;
+    float tol = BLUR_PLANE_TOL * d0;
+
+    float wsum = 1.0, asum = a0;
+    for (int i = -BLUR_RADIUS; i <= BLUR_RADIUS; ++i) {
+        if (i == 0) continue;
+        ivec2 q = px + i * u_axis;
+        if (any(lessThan(q, ivec2(0))) || any(greaterThan(q, hi))) continue;
+        float d = texelFetch(u_depth, q, 0).r;
+        vec3 p = camera_view_position(q, d, u_size, u_inv_proj);
+        vec3 n = texelFetch(u_normal, q, 0).xyz;
+        float g = exp(-float(i * i) / (2.0 * BLUR_SIGMA * BLUR_SIGMA));
+        float w_plane = max(0.0, 1.0 - abs(dot(p - p0, n0)) / tol);
+        float w_normal = pow(max(0.0, dot(n, n0)), BLUR_NORMAL_POWER);
+        float w = g * w_plane * w_normal;
+        wsum += w;
+        asum += w * texelFetch(u_src, q, 0).r;
+    }
+    f_ao = asum / wsum;
+}

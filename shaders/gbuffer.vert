@@ -1,0 +1,25 @@
+// Scene geometry into view space. Boxes are instances of the unit cube [-0.5, 0.5]^3
+// mapped onto [i_min, i_max]; meshes are one instance with i_min = -0.5, i_max = 0.5.
+in vec3 in_position;
+in vec3 in_normal;
+in vec3 i_min;
+in vec3 i_max;
+in vec3 i_color;
+
+uniform mat4 u_view;
+uniform mat4 u_proj;
+
+out vec3 v_pos_view;
+out vec3 v_normal_view;
+out vec3 v_color;
+
+void main() {
+    vec3 world = i_min + (in_position + 0.5) * (i_max - i_min);
+    vec4 pv = u_view * vec4(world, 1.0);
+    v_pos_view = pv.xyz;
+    // The view matrix is rigid and a box only scales along its own (axis-aligned) face
+    // normals, so the normal needs no inverse-transpose.
+    v_normal_view = mat3(u_view) * in_normal;
+    v_color = i_color;
+    gl_Position = u_proj * pv;
+}

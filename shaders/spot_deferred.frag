@@ -1,0 +1,49 @@
+// Deferred spotlight: direct = colour * E(x) * max(0, n.l) * shadow, added into the
+// HDR target. E(x) = I * A * D comes from common/cone.glsl (the mirror of engine/cone.py),
+// evaluated in the light's frame (apex at the origin) so large coordinates do not cancel.
+// Second output (target "shadow"): x += visibility, y += 1 for points inside the cone,
+// so x / y is the shadow-map visibility where one light covers a pixel.
+#include "common/camera.glsl"
+#include "common/cone.glsl"
+#include "common/shadow.glsl"
+
+uniform sampler2D u_depth;
+uniform sampler2D u_normal;
+uniform sampler2DShadow u_shadow_map;
+uniform mat4 u_inv_proj;
+uniform mat4 u_inv_view;
+uniform mat4 u_light_view_proj;
+uniform vec2 u_size;
+uniform float u_far;
+uniform vec3 u_light_pos;     // view space
+uniform vec3 u_light_axis;    // view space, unit
+uniform float u_cos_outer;
+uniform float u_cos_inner;
+uniform float u_range;
+uniform float u_intensity;
+uniform vec3 u_color;
+uniform float u_texel_angle;  // shadow-map texel size at distance 1 from the apex
+
+layout(location = 0) out vec4 f_direct;
+layout(location = 1) out vec4 f_shadow;
+
+void main() {
+    ivec2 px = ivec2(gl_FragCoord.xy);
+    float depth = texelFetch(u_depth, px, 0).r;
+    if (depth >= 0.999 * u_far) discard;
+    vec3 P = camera_view_position(px, depth, u_size, u_inv_proj);
+    vec3 local = cone_basis(u_light_axis) * (P - u_light_pos);
+    float e = cone_exposure_local(local, u_cos_outer, u_cos_inner, u_range, u_intensity);
+    if (e <= 0.0) discard;    // inside the bounding cone but outside the lit volume
+    vec3 n = texelFetch(u_normal, px, 0).xyz;
+    vec3 L = u_light_pos - P;
+    float dist = length(L);
+    float ndl = max(0.0, dot(n, L / max(dist, 1e-6)));
+    // Normal offset of ~1.5 shadow texels (their footprint grows with distance) keeps
+    // surfaces from shadowing themselves where the light grazes them.
+    vec3 Pn = P + n * (SHADOW_NORMAL_OFFSET * u_texel_angle * dist);
+    vec3 Pw = (u_inv_view * vec4(Pn, 1.0)).xyz;
+    float vis = shadow_visibility_pcf(u_shadow_map, u_light_view_proj, Pw, SHADOW_PCF);
+    f_direct = vec4(u_color * (e * ndl * vis), 0.0);
+    f_shadow = vec4(vis, 1.0, 0.0, 0.0);
+}

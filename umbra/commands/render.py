@@ -1,0 +1,206 @@
+"""``umbra render``: draw one frame of a level headless, as PNG or lossless .npy.
+
+::
+
+    umbra render warehouse --out frame.png
+    umbra render warehouse --view ao-raw --size 480x270 --out ao.png
+    umbra render warehouse --view direct --out direct.npy    # float32 (H, W, C)
+
+``--view`` names any render target of the pipeline (``final``, ``albedo``,
+``normal``, ``depth``, ``ao-raw``, ``ao``, ``direct``, ``shadow``, ``shadow-map``, and
+whatever later passes add, e.g. ``volumetric``); dashes and underscores are the same.
+PNG views are mapped for the eye (normals to 0.5 + n/2, depth and shadow maps
+normalised, HDR light tone-mapped); ``.npy`` holds the raw target.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from umbra.cli import UserError
+from umbra.paths import DEFAULT_LEVEL, resolve_level
+
+DEFAULT_SIZE = (960, 540)
+STATIC_VIEWS = ("final", "albedo", "normal", "depth", "ao-raw", "ao", "direct", "shadow",
+                "shadow-map", "zbuffer")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "render", help="render one frame of a level to PNG / .npy (headless)",
+        description="Render one frame of a level with the deferred pipeline, headless.")
+    p.add_argument("level", nargs="?", default=DEFAULT_LEVEL, metavar="LEVEL",
+                   help=f"level file or bundled level name (default {DEFAULT_LEVEL})")
+    p.add_argument("--out", "-o", required=True, type=Path,
+                   help="output file: .png (for viewing) or .npy (raw float32 target)")
+    p.add_argument("--size", default=None, metavar="WxH",
+                   help=f"image size (default {DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]})")
+    p.add_argument("--camera", default=None, metavar="X,Y,Z", help="eye position (world metres)")
+    p.add_argument("--target", default=None, metavar="X,Y,Z", help="point looked at")
+    p.add_argument("--view", default="final", metavar="NAME",
+                   help="render target to write: " + ", ".join(STATIC_VIEWS)
+                        + ", or any target a later pass adds (default final)")
+    p.add_argument("--ao-samples", type=int, default=None, metavar="N", help="AO samples per pixel")
+    p.add_argument("--ao-radius", type=float, default=None, metavar="R", help="AO radius (metres)")
+    p.add_argument("--no-ao", action="store_true", help="disable ambient obscurance")
+    p.add_argument("--time", type=float, default=0.0, metavar="T",
+                   help="game time (s): guards stand at their patrol poses at T (default 0)")
+    p.add_argument("--quality", choices=("low", "medium", "high"), default=None,
+                   help="settings preset (size still comes from --size)")
+    p.set_defaults(func=cmd_render)
+
+
+def parse_size(text: str | None) -> tuple[int, int]:
+    if text is None:
+        return DEFAULT_SIZE
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise UserError(f"--size must look like 960x540, got {text!r}") from None
+    if not (1 <= w <= 8192 and 1 <= h <= 8192):
+        raise UserError(f"--size must be between 1x1 and 8192x8192, got {text!r}")
+    return w, h
+
+
+def parse_vec3(text: str, option: str) -> tuple[float, float, float]:
+    try:
+        v = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        v = ()
+    if len(v) != 3 or not np.all(np.isfinite(v)):
+        raise UserError(f"{option} must be three finite numbers X,Y,Z, got {text!r}")
+    return v
+
+
+def make_settings(args, size):
+    from engine.gl.settings import PRESETS, RenderSettings
+
+    s = PRESETS[args.quality] if args.quality else RenderSettings()
+    changes = {"width": size[0], "height": size[1]}
+    if args.ao_samples is not None:
+        if not 1 <= args.ao_samples <= 1024:
+            raise UserError(f"--ao-samples must be in 1..1024, got {args.ao_samples}")
+        changes["ao_samples"] = args.ao_samples
+    if args.ao_radius is not None:
+        if not (np.isfinite(args.ao_radius) and args.ao_radius > 0):
+            raise UserError(f"--ao-radius must be a positive number of metres, got {args.ao_radius}")
+        changes["ao_radius"] = args.ao_radius
+    if args.no_ao:
+        changes["ao"] = False
+    return s.with_(**changes)
+
+
+def make_camera(args, level):
+    from engine.frame import Camera
+    from game.scene import default_camera
+
+    cam = default_camera(level)
+    if args.camera is None and args.target is None:
+        return cam
+    eye = parse_vec3(args.camera, "--camera") if args.camera else cam.eye
+    target = parse_vec3(args.target, "--target") if args.target else cam.target
+    if np.linalg.norm(np.subtract(target, eye)) < 1e-6:
+        raise UserError("--camera and --target must differ")
+    return Camera(eye=eye, target=target, fov_y=cam.fov_y, near=cam.near, far=cam.far)
+
+
+def _tonemap(x: np.ndarray) -> np.ndarray:
+    x = np.maximum(x, 0.0)
+    y = x / (1.0 + x)
+    return np.where(y <= 0.0031308, 12.92 * y, 1.055 * np.power(y, 1 / 2.4) - 0.055)
+
+
+def _normalise(x: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+    vals = x[mask] if mask is not None else x
+    if vals.size == 0:
+        return np.zeros_like(x)
+    lo, hi = float(vals.min()), float(vals.max())
+    out = (x - lo) / (hi - lo) if hi > lo else np.zeros_like(x)
+    return np.where(mask, out, 0.0) if mask is not None else out
+
+
+def to_display(name: str, data: np.ndarray, far: float) -> np.ndarray:
+    """Map target ``name`` (H, W, C float32) to displayable RGB in [0, 1]."""
+    c = data.shape[2]
+    if name == "final":
+        rgb = data[..., :3]
+    elif name == "normal":
+        rgb = np.where(data[..., 3:4] > 0, data[..., :3] * 0.5 + 0.5, 0.0)
+    elif name == "depth":
+        d = data[..., 0]
+        g = 1.0 - _normalise(d, d < 0.999 * far)   # near = bright
+        rgb = np.repeat(np.where(d < 0.999 * far, g, 0.0)[..., None], 3, axis=2)
+    elif name == "shadow":
+        vis, cover = data[..., 0], data[..., 1]
+        g = np.where(cover > 0, 0.25 + 0.75 * vis / np.maximum(cover, 1e-6), 0.0)
+        rgb = np.repeat(g[..., None], 3, axis=2)   # black: no light; dark: shadowed; white: lit
+    elif name.startswith("shadow_map") or name == "zbuffer":
+        d = data[..., 0]
+        rgb = np.repeat(_normalise(d, d < 1.0)[..., None], 3, axis=2)
+    elif c == 1:
+        rgb = np.repeat(np.clip(data, 0, 1), 3, axis=2) if data.max() <= 1.0 else \
+            np.repeat(_tonemap(data), 3, axis=2)
+    elif name == "albedo":
+        rgb = data[..., :3]
+    else:  # HDR light (direct, volumetric, ...)
+        rgb = _tonemap(data[..., :3]) if c >= 3 else np.concatenate(
+            [_tonemap(data), np.zeros(data.shape[:2] + (3 - c,), np.float32)], axis=2)
+    return np.clip(np.nan_to_num(rgb), 0.0, 1.0)
+
+
+def save_png(path: Path, rgb: np.ndarray) -> None:
+    import os
+    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    import pygame
+
+    img = (np.clip(rgb, 0, 1) * 255 + 0.5).astype(np.uint8)
+    surf = pygame.surfarray.make_surface(np.ascontiguousarray(img.transpose(1, 0, 2)))
+    pygame.image.save(surf, str(path))
+
+
+def cmd_render(args) -> int:
+    from game.level import load_level
+    from game.scene import build_frame
+
+    size = parse_size(args.size)
+    settings = make_settings(args, size)
+    suffix = args.out.suffix.lower()
+    if suffix not in (".png", ".npy"):
+        raise UserError(f"--out must end in .png or .npy, got {str(args.out)!r}")
+    if not np.isfinite(args.time):
+        raise UserError(f"--time must be finite, got {args.time}")
+    level = load_level(resolve_level(args.level))
+    camera = make_camera(args, level)
+    frame = build_frame(level, camera, args.time)
+
+    from engine.gl.context import create_headless
+    from engine.gl.renderer import standard_renderer
+
+    try:
+        ctx = create_headless()
+    except RuntimeError as exc:
+        raise UserError(str(exc)) from None
+    renderer = standard_renderer(ctx, settings)
+    names = renderer.view_names()
+    view_name = args.view.replace("-", "_")
+    if view_name == "shadow_map":
+        view_name = "shadow_map0"
+    view = renderer.render(frame)
+    names = renderer.view_names()
+    if view_name not in names:
+        shown = sorted({n.replace("_", "-") for n in names})
+        raise UserError(f"unknown --view {args.view!r}; choose from: {', '.join(shown)}")
+    data = renderer.read(view_name)
+    if not args.out.parent.exists():
+        raise UserError(f"output folder does not exist: {args.out.parent}")
+    if suffix == ".npy":
+        np.save(args.out, data)
+    else:
+        save_png(args.out, to_display(view_name, data, view.far))
+    print(f"{args.out}: {level.name} {args.view} {size[0]}x{size[1]}, "
+          f"{len(view.lights)} spotlights drawn, {view.culled} culled")
+    renderer.release()
+    ctx.release()
+    return 0
