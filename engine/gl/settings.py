@@ -44,6 +44,18 @@ class RenderSettings:
         March at half resolution.
     vl_filter : float
         Strength of the depth-aware cross filter (0 = off).
+    vl_method : str
+        Estimator of the volumetric march (``VL_METHOD`` of volumetric.frag):
+        ``"naive"`` (uniform from the camera to the depth buffer), ``"clipped"``
+        (uniform on the segment inside the lit volume), ``"jittered"`` (the seed's
+        clipped, randomised, length-adaptive march) or ``"equiangular"`` (default:
+        clipped, importance-sampled in 1/(d^2+1), angle-adaptive budget).
+    vl_falloff : str
+        Distance falloff of the volumetric integrand: ``"design"`` (DESIGN.md's
+        windowed inverse square), or the test switches ``"soft"`` (plain 1/(d^2+1))
+        and ``"inverse_square"`` (plain 1/d^2) whose integral has a closed form.
+    vl_shadows : bool
+        Shadow-map visibility in the volumetric march (off only in tests).
     """
 
     width: int = 960
@@ -61,11 +73,14 @@ class RenderSettings:
     ao_blur_radius: int = 4
     vl: bool = True
     vl_steps: int = 16
-    vl_density: float = 0.04
+    vl_density: float = 0.25
     vl_extinction: float = 0.0
     vl_phase_g: float = 0.0
     vl_half_res: bool = True
     vl_filter: float = 1.0
+    vl_method: str = "equiangular"
+    vl_falloff: str = "design"
+    vl_shadows: bool = True
 
     def with_(self, **changes) -> "RenderSettings":
         """A copy with some fields changed."""

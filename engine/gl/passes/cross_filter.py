@@ -1,0 +1,79 @@
+"""Depth-aware cross filter of the volumetric buffer (``shaders/cross_filter.frag``).
+
+The seed blurred its noisy volumetric buffer with a cross-shaped kernel, which also
+makes strong lights bleed out into a cross. Here the cross is Gaussian along its arms,
+normalised and depth-aware (taps at another depth are ignored), and upsamples a
+half-resolution march in the same pass. ``RenderSettings.vl_filter`` is its strength:
+the Gaussian width in source texels is ``SIGMA_PER_STRENGTH * vl_filter``; 0 keeps only
+the depth-aware upsampling.
+
+Used by :class:`engine.gl.passes.volumetric.VolumetricPass` (it is not a pass of its own:
+the renderer composites ``volumetric`` only when the pass that writes it is enabled).
+"""
+
+from __future__ import annotations
+
+import math
+
+from engine.gl import shaders
+from engine.gl.geometry import fullscreen_vao
+from engine.gl.passes.base import bind_textures
+
+SIGMA_PER_STRENGTH = 2.0   # source texels of Gaussian width per unit of vl_filter
+RADIUS_SIGMAS = 2.5        # arm length in Gaussian widths
+MAX_TAPS = 12              # taps per arm; longer arms space their taps out
+DEPTH_SIGMA = 0.04         # relative depth difference that weights a tap by exp(-1)
+
+
+def filter_defines(settings, scale: int) -> dict:
+    """``#define`` constants of cross_filter.frag for ``settings`` and the source ``scale``."""
+    strength = max(0.0, float(settings.vl_filter))
+    sigma = SIGMA_PER_STRENGTH * strength
+    reach = int(math.ceil(RADIUS_SIGMAS * sigma))
+    if reach == 0 and scale > 1:
+        reach, sigma = 1, 0.5    # upsampling still looks at the neighbours
+    step = max(1, int(math.ceil(reach / MAX_TAPS)))
+    return {
+        "CF_SCALE": int(scale),
+        "CF_RADIUS": reach // step,
+        "CF_STEP": step,
+        "CF_SIGMA": float(max(sigma, 1e-3)),
+        "CF_DEPTH_SIGMA": float(DEPTH_SIGMA),
+    }
+
+
+class CrossFilter:
+    """The filter's program; :meth:`apply` filters one target into another.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    targets : engine.gl.targets.TargetPool
+    settings : RenderSettings
+    """
+
+    def __init__(self, ctx, targets, settings):
+        self.ctx = ctx
+        self.targets = targets
+        self.settings = settings
+        self._progs: dict[int, tuple] = {}
+
+    def _program(self, scale: int):
+        if scale not in self._progs:
+            prog = shaders.program(self.ctx, "fullscreen.vert", "cross_filter.frag",
+                                   defines=filter_defines(self.settings, scale))
+            self._progs[scale] = (prog, fullscreen_vao(self.ctx, prog))
+        return self._progs[scale]
+
+    def apply(self, view, src: str, dst: str, scale: int) -> None:
+        """Filter target ``src`` (``scale`` times smaller than ``dst``) into ``dst``."""
+        prog, vao = self._program(scale)
+        fbo = self.targets.framebuffer((dst,))
+        fbo.use()
+        bind_textures(prog, self.targets, u_src=src, u_depth="depth")
+        vao.render()
+
+    def release(self):
+        for prog, vao in self._progs.values():
+            vao.release(), prog.release()
+        self._progs.clear()

@@ -1,0 +1,194 @@
+"""Volumetric spotlights: single scattering in each visible light's lit volume.
+
+Per visible light, the light's bounding cone (``engine.gl.geometry.cone_volume``) is drawn
+with front faces culled and no depth test, so every pixel whose view ray can meet the
+lit volume gets one fragment, also with the camera inside the cone (or, when the
+camera is within a near-plane margin of the volume, one fullscreen triangle: the near
+plane could otherwise clip the back faces). The fragment shader
+(``shaders/volumetric.frag``) turns the view ray into the light's frame, intersects it
+with the lit volume (``common/cone.glsl``), clips the segment to the G-buffer's linear
+depth and marches only that segment, with the estimator chosen by
+``RenderSettings.vl_method``. Results blend additively:
+
+- ``volumetric-raw`` RGBA16F, half or full resolution (``vl_half_res``): linear HDR
+  in-scattered radiance, rgb.
+- ``volumetric-count`` R32F, same size: samples taken per pixel, summed over lights
+  (the benchmark and tests read it back; see :meth:`VolumetricPass.sample_stats`).
+- ``volumetric`` RGBA16F, full resolution: ``volumetric-raw`` after the depth-aware
+  cross filter (:mod:`engine.gl.passes.cross_filter`), added by the resolve pass.
+
+The numpy reference of what a pixel should hold is :mod:`engine.volumetric_ref`.
+"""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from engine.gl import shaders
+from engine.gl.geometry import FULLSCREEN, cone_volume
+from engine.gl.passes.base import Pass, bind_textures, set_uniforms
+from engine.gl.passes.cross_filter import CrossFilter
+
+METHODS = {"naive": 0, "clipped": 1, "jittered": 2, "equiangular": 3}
+"""``RenderSettings.vl_method`` -> the shader's ``VL_METHOD`` code."""
+
+FALLOFFS = {"design": 0, "soft": 1, "inverse_square": 2}
+"""``RenderSettings.vl_falloff`` -> ``VL_FALLOFF`` (names as in engine.volumetric_ref)."""
+
+MIN_STEPS = 2          # adaptive budgets never go below this (one sample cannot stratify)
+VOLUME_MARGIN = 1.02   # the drawn cone is this much larger than the lit volume's bound
+NEAR_MARGIN = 4.0      # camera within this many near distances of the volume: fullscreen
+
+
+def _setting(settings, name, default):
+    return getattr(settings, name, default)
+
+
+def shader_defines(settings) -> dict:
+    """The ``#define`` constants of ``volumetric.frag`` for ``settings``."""
+    method = _setting(settings, "vl_method", "equiangular")
+    falloff = _setting(settings, "vl_falloff", "design")
+    if method not in METHODS:
+        raise ValueError(f"vl_method must be one of {sorted(METHODS)}, got {method!r}")
+    if falloff not in FALLOFFS:
+        raise ValueError(f"vl_falloff must be one of {sorted(FALLOFFS)}, got {falloff!r}")
+    steps = max(1, int(settings.vl_steps))
+    return {
+        "VL_METHOD": METHODS[method],
+        "VL_STEPS": steps,
+        "VL_MIN_STEPS": min(MIN_STEPS, steps),
+        "VL_SCALE": 2 if settings.vl_half_res else 1,
+        "VL_FALLOFF": FALLOFFS[falloff],
+        "VL_SHADOWS": bool(_setting(settings, "vl_shadows", True)),
+        "VL_PHASE_HG": float(settings.vl_phase_g) != 0.0,
+        "VL_EXTINCTION": float(settings.vl_extinction) > 0.0,
+    }
+
+
+def camera_near_volume(light, eye, margin: float) -> bool:
+    """True if ``eye`` lies inside the light's bounding cone grown by ``margin`` metres.
+
+    Then the back faces of the cone may be closer than the near plane somewhere; the
+    pass draws a fullscreen triangle instead (the ray/cone test in the shader rejects
+    the pixels that miss).
+    """
+    local = light.basis() @ (np.asarray(eye, float) - light.position)
+    r = float(np.hypot(local[0], local[1]))
+    z = float(local[2])
+    tan_a = float(np.tan(light.outer_angle))
+    rng = float(light.range) * VOLUME_MARGIN
+    # distance to the cone surface measured perpendicular to it is >= (r - z tan) cos
+    side = (r - max(z, 0.0) * tan_a) * np.cos(light.outer_angle)
+    return -margin <= z <= rng + margin and side <= margin
+
+
+class VolumetricPass(Pass):
+    """Volumetric in-scattering of every visible spotlight, then the cross filter."""
+
+    name = "volumetric"
+    reads = ("depth", "shadow_map0")
+    writes = ("volumetric-raw", "volumetric-count", "volumetric")
+
+    def __init__(self, ctx, targets, settings):
+        super().__init__(ctx, targets, settings)
+        self.enabled = bool(settings.vl)
+        self.defines = shader_defines(settings)
+        self.prog = shaders.program(ctx, "volumetric.vert", "volumetric.frag",
+                                    defines=self.defines)
+        self.cone_vbo = ctx.buffer(cone_volume().tobytes())
+        self.cone_vao = ctx.vertex_array(self.prog, [(self.cone_vbo, "3f", "in_position")])
+        tri = np.column_stack([FULLSCREEN.reshape(3, 2), np.zeros(3)]).astype(np.float32)
+        self.tri_vbo = ctx.buffer(tri.tobytes())
+        self.tri_vao = ctx.vertex_array(self.prog, [(self.tri_vbo, "3f", "in_position")])
+        self.filter = CrossFilter(ctx, targets, settings)
+        self.fullscreen_draws = 0   # of the last frame (tests look at it)
+
+    @property
+    def scale(self) -> int:
+        return int(self.defines["VL_SCALE"])
+
+    def resize(self, w, h):
+        s = self.scale
+        raw = (max(1, (w + s - 1) // s), max(1, (h + s - 1) // s))
+        self.targets.ensure("volumetric-raw", raw, 4, "f2")
+        self.targets.ensure("volumetric-count", raw, 1, "f4")
+        self.targets.ensure("volumetric", (w, h), 4, "f2")
+
+    def execute(self, frame, view):
+        self.march(frame, view)
+        self.filter.apply(view, "volumetric-raw", "volumetric", self.scale)
+
+    def march(self, frame, view) -> None:
+        """Fill ``volumetric-raw`` and ``volumetric-count`` (no filter)."""
+        fbo = self.targets.framebuffer(("volumetric-raw", "volumetric-count"))
+        fbo.use()
+        fbo.clear(0.0, 0.0, 0.0, 0.0)
+        self.fullscreen_draws = 0
+        if not view.lights:
+            return
+        st = self.settings
+        ctx = self.ctx
+        ctx.disable(moderngl.DEPTH_TEST)
+        ctx.enable(moderngl.BLEND | moderngl.CULL_FACE)
+        ctx.cull_face = "front"   # back faces: one fragment per pixel, camera inside too
+        ctx.blend_func = moderngl.ONE, moderngl.ONE
+        w, h = view.size
+        set_uniforms(self.prog, u_inv_proj=view.inv_proj, u_inv_view=view.inv_view,
+                     u_view_proj=view.view_proj, u_depth_size=(float(w), float(h)),
+                     u_eye=np.asarray(view.eye, float), u_density=float(st.vl_density),
+                     u_extinction=float(st.vl_extinction), u_phase_g=float(st.vl_phase_g),
+                     u_time=float(view.time))
+        try:
+            for lv in view.lights:
+                light = lv.light
+                bind_textures(self.prog, self.targets, u_depth="depth", u_shadow_map=lv.shadow_map)
+                rng = float(light.range) * VOLUME_MARGIN
+                rad = rng * float(np.tan(light.outer_angle))
+                near = camera_near_volume(light, view.eye, NEAR_MARGIN * view.near)
+                set_uniforms(
+                    self.prog,
+                    u_light_view_proj=lv.view_proj,
+                    u_light_pos=np.asarray(light.position, float),
+                    u_light_axis=np.asarray(light.direction, float),
+                    u_volume_scale=(rad, rad, rng), u_fullscreen=int(near),
+                    u_cos_outer=light.cos_outer, u_cos_inner=light.cos_inner,
+                    u_sin_outer=float(np.sin(light.outer_angle)),
+                    u_range=float(light.range), u_intensity=float(light.intensity),
+                    u_color=np.asarray(light.color, float),
+                )
+                if near:
+                    self.fullscreen_draws += 1
+                    ctx.disable(moderngl.CULL_FACE)
+                    self.tri_vao.render(moderngl.TRIANGLES)
+                    ctx.enable(moderngl.CULL_FACE)
+                else:
+                    self.cone_vao.render(moderngl.TRIANGLES)
+        finally:
+            ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
+            ctx.cull_face = "back"
+
+    def sample_stats(self, mask: np.ndarray | None = None) -> dict:
+        """Samples per pixel of the last frame over the pixels that took any.
+
+        Parameters
+        ----------
+        mask : (H, W) bool, optional
+            Restrict to these pixels of ``volumetric-count``.
+
+        Returns
+        -------
+        dict
+            ``mean``, ``max`` (samples per pixel, summed over lights) and ``pixels``.
+        """
+        count = self.targets.read("volumetric-count")[..., 0]
+        sel = count > 0 if mask is None else (mask & (count > 0))
+        if not np.any(sel):
+            return {"mean": 0.0, "max": 0.0, "pixels": 0}
+        return {"mean": float(count[sel].mean()), "max": float(count[sel].max()),
+                "pixels": int(sel.sum())}
+
+    def release(self):
+        self.filter.release()
+        for obj in (self.cone_vao, self.tri_vao, self.cone_vbo, self.tri_vbo, self.prog):
+            obj.release()
