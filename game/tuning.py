@@ -1,7 +1,9 @@
 """Per-level gameplay tuning with documented defaults (the ``[tuning]`` table of a level).
 
-Every field may be overridden in a level file; ``docs/levels.md`` lists them. The
-detection model that reads these lives in :mod:`game.detection`.
+Every field may be overridden in a level file; ``docs/levels.md`` lists them and
+``docs/gameplay.md`` explains how the detection model (:mod:`game.detection`) and the
+guards (:mod:`game.guards`) use them. Angles are degrees (as everywhere in level files),
+distances metres, times seconds.
 """
 
 from __future__ import annotations
@@ -11,32 +13,59 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Tuning:
-    """Detection and movement constants.
+    """Detection, movement and guard-behaviour constants.
 
     Attributes
     ----------
-    see_threshold : float
-        Irradiance above which a lit sample point of the player can be seen.
-    fill_rate : float
-        Detection meter fill per second at exposure 1.0 above threshold, next to the guard.
-    decay_rate : float
+    see_threshold : float = 0.15
+        Irradiance (the spotlight model's ``I * A * D``, ambient included) above which a
+        lit sample point of the player can be seen.
+    fill_rate : float = 1.5
+        Detection meter fill per second at exposure 1.0 above threshold, next to the
+        guard (the exposure term saturates there: brighter light fills no faster).
+    decay_rate : float = 0.35
         Meter drain per second while unseen.
-    falloff_distance : float
-        Distance (m) at which the fill rate halves.
-    suspicious_at, alert_at : float
-        Meter levels (0..1) at which a guard becomes suspicious / raises the alarm.
-    peripheral_margin : float
+    falloff_distance : float = 8.0
+        Distance (m) at which the fill rate halves: ``1 / (1 + (d / falloff)^2)``.
+    suspicious_at, alert_at : float = 0.35, 1.0
+        Meter levels (0..1) at which a guard becomes suspicious / raises the alarm
+        (the alarm ends the episode: the player is caught).
+    peripheral_margin : float = 15.0
         Degrees added to the spotlight's outer half-angle to make the view cone.
-    view_distance : float
+    view_distance : float = 14.0
         A guard sees no further than this (m).
-    close_radius : float
-        A player this close (m) is perceived even in darkness.
-    noise_radius : float
+    close_radius : float = 1.0
+        A player this close (m, on the floor) is perceived even in darkness (still only
+        with a line of sight).
+    noise_radius : float = 6.0
         Sprinting is heard within this radius (m).
-    search_time : float
-        Seconds a suspicious guard searches before returning to patrol.
-    walk_speed, sneak_speed, sprint_speed : float
+    search_time : float = 6.0
+        Seconds a suspicious guard searches after its last stimulus before returning to
+        its patrol.
+    walk_speed, sneak_speed, sprint_speed : float = 2.5, 1.2, 4.5
         Player speeds (m/s).
+    sneak_visibility, walk_visibility, sprint_visibility : float = 0.6, 1.0, 1.5
+        Multipliers of the fill rate per stance (sneaking is harder to notice,
+        sprinting easier), on top of the stance's sample points.
+    player_radius : float = 0.3
+        Radius (m) of the player's collision disc.
+    player_height, sneak_height : float = 1.7, 1.1
+        Height (m) of the player's body standing and crouched; the head sample point
+        sits 0.1 m below it.
+    guard_eye_height : float = 1.7
+        Height (m) of a guard's eyes, the origin of its line-of-sight tests.
+    guard_turn_rate : float = 180.0
+        Maximum turning speed of a guard (degrees per second).
+    guard_turn_stop : float = 45.0
+        A guard whose heading is off its walking direction by more than this (degrees)
+        turns on the spot before walking on (corners, pingpong ends).
+    investigate_speed : float = 1.0
+        Speed (m/s) at which a suspicious guard walks to the point it investigates.
+    suspicious_pause : float = 1.0
+        Seconds a guard stands still, turning to the stimulus, before investigating.
+    search_radius : float = 2.5
+        Radius (m) around the investigated point within which a guard that got there
+        wanders to random (seeded) spots until the search times out.
     """
 
     see_threshold: float = 0.15
@@ -53,3 +82,15 @@ class Tuning:
     walk_speed: float = 2.5
     sneak_speed: float = 1.2
     sprint_speed: float = 4.5
+    sneak_visibility: float = 0.6
+    walk_visibility: float = 1.0
+    sprint_visibility: float = 1.5
+    player_radius: float = 0.3
+    player_height: float = 1.7
+    sneak_height: float = 1.1
+    guard_eye_height: float = 1.7
+    guard_turn_rate: float = 180.0
+    guard_turn_stop: float = 45.0
+    investigate_speed: float = 1.0
+    suspicious_pause: float = 1.0
+    search_radius: float = 2.5

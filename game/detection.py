@@ -1,0 +1,138 @@
+"""Detection: how lit the player is, which guards perceive it, how fast their meters fill.
+
+Everything here is the renderer's own light model: a sample point's exposure is
+
+    E(x) = ambient + sum over spotlights l of  exposure_l(x) * visibility_l(x)
+
+with :func:`engine.cone.exposure` (``I * A * D``) and the ray-cast visibility of
+:mod:`engine.occlusion` (what the shadow maps approximate on the GPU), through
+:func:`engine.occlusion.lit_exposure`. The player's light meter is the largest E over its
+sample points, the very number the guards test against ``see_threshold``.
+
+A guard g perceives the player when, for some sample point x,
+
+* x is in g's view cone: the cone of g's own spotlight (apex at the lamp, its axis,
+  sweep included) with the half-angle widened by ``peripheral_margin``, and
+  ``|x - eye| <= view_distance``;
+* x is in line of sight from g's eye (``guard_eye_height`` above its feet), tested
+  against the level's static occluders;
+* E(x) > ``see_threshold``;
+
+or when the player's centre is within ``close_radius`` on the floor and in line of
+sight (a guard notices someone brushing past in the dark). The meter rate of a
+perceiving guard is
+
+    rate = fill_rate * stance_visibility * min(E_seen - see_threshold, 1)
+           / (1 + (d / falloff_distance)^2)
+
+(``E_seen`` the brightest perceived point, ``d`` the eye-to-player-centre distance; the
+close-range term uses 1 for the exposure factor), and ``-decay_rate`` while unperceived.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.cone import exposure as cone_exposure  # noqa: F401  (re-exported for tests)
+from engine.occlusion import lit_exposure
+
+
+def point_exposure(occluders, lights, points, ambient: float) -> np.ndarray:
+    """Exposure E (P,) of points (P, 3): ambient plus every spotlight, occlusion applied."""
+    pts = np.asarray(points, float).reshape(-1, 3)
+    if len(lights) == 0:
+        return np.full(len(pts), float(ambient))
+    return float(ambient) + np.asarray(lit_exposure(occluders, tuple(lights), pts), float).reshape(-1)
+
+
+def _light_arrays(lights):
+    pos = np.array([l.position for l in lights], float).reshape(-1, 3)
+    axis = np.array([l.direction for l in lights], float).reshape(-1, 3)
+    axis /= np.maximum(np.linalg.norm(axis, axis=1, keepdims=True), 1e-300)
+    outer = np.array([l.outer_angle for l in lights], float)
+    return pos, axis, outer
+
+
+def in_view_cone(guard_lights, eyes, points, tuning) -> np.ndarray:
+    """(G, P) whether points are inside each guard's view cone and view distance.
+
+    ``guard_lights`` are the G guards' spotlights (as built by
+    :func:`game.lights.guard_spotlight`), ``eyes`` (G, 3) their eye positions.
+    """
+    pts = np.asarray(points, float).reshape(-1, 3)
+    apex, axis, outer = _light_arrays(guard_lights)
+    v = pts[None, :, :] - apex[:, None, :]                       # (G, P, 3)
+    dist = np.linalg.norm(v, axis=-1)
+    cos_view = np.cos(np.minimum(outer + np.radians(tuning.peripheral_margin), np.pi))
+    inside = np.einsum("gpk,gk->gp", v, axis) >= dist * cos_view[:, None]
+    near = np.linalg.norm(pts[None] - np.asarray(eyes, float)[:, None], axis=-1) <= tuning.view_distance
+    return inside & near
+
+
+def line_of_sight(occluders, eyes, points) -> np.ndarray:
+    """(G, P) whether each eye (G, 3) sees each point (P, 3) past the static occluders."""
+    eyes = np.asarray(eyes, float).reshape(-1, 3)
+    pts = np.asarray(points, float).reshape(-1, 3)
+    a = np.repeat(eyes, len(pts), axis=0)
+    b = np.tile(pts, (len(eyes), 1))
+    if len(a) == 0:
+        return np.zeros((len(eyes), len(pts)), bool)
+    vis = np.asarray(occluders.segment_visible(a, b), bool).reshape(len(eyes), len(pts))
+    return vis
+
+
+def perceive(occluders, guard_lights, eyes, guard_xz, player_xz, points, exposure_pts, tuning,
+             stance_visibility: float = 1.0):
+    """Which guards perceive the player this step, and their meter fill rates.
+
+    Parameters
+    ----------
+    occluders : engine.occlusion.Occluders
+    guard_lights : sequence of Spotlight
+        The G guards' carried lights, in guard order.
+    eyes : (G, 3) array
+    guard_xz : (G, 2) array
+    player_xz : (2,) array
+    points : (P, 3) array
+        The player's sample points; ``points[1]`` is the body centre.
+    exposure_pts : (P,) array
+        Their exposures (:func:`point_exposure`).
+    tuning : Tuning
+    stance_visibility : float
+        The stance's fill-rate multiplier.
+
+    Returns
+    -------
+    seen : (G, P) bool
+        Point-wise sight (cone, distance, line of sight, light).
+    perceived : (G,) bool
+        Sight of any point, or the close-range rule.
+    rate : (G,) float
+        Meter fill rate per second (0 where not perceived).
+    """
+    G = len(guard_lights)
+    pts = np.asarray(points, float).reshape(-1, 3)
+    if G == 0:
+        return np.zeros((0, len(pts)), bool), np.zeros(0, bool), np.zeros(0)
+    e = np.asarray(exposure_pts, float).reshape(-1)
+    eyes = np.asarray(eyes, float).reshape(G, 3)
+    los = line_of_sight(occluders, eyes, pts)                      # (G, P)
+    lit = e > tuning.see_threshold                                 # (P,)
+    seen = in_view_cone(guard_lights, eyes, pts, tuning) & los & lit[None, :]
+    centre = pts[min(1, len(pts) - 1)]
+    floor_d = np.linalg.norm(np.asarray(guard_xz, float).reshape(G, 2) - np.asarray(player_xz, float), axis=1)
+    close = (floor_d <= tuning.close_radius) & los[:, min(1, len(pts) - 1)]
+    d = np.linalg.norm(eyes - centre, axis=1)
+    falloff = 1.0 / (1.0 + (d / tuning.falloff_distance) ** 2)
+    e_seen = np.where(seen, e[None, :], -np.inf).max(axis=1)
+    light_term = np.where(seen.any(axis=1), np.clip(e_seen - tuning.see_threshold, 0.0, 1.0), 0.0)
+    light_term = np.where(close, 1.0, light_term)
+    perceived = seen.any(axis=1) | close
+    rate = np.where(perceived, tuning.fill_rate * stance_visibility * light_term * falloff, 0.0)
+    return seen, perceived, rate
+
+
+def update_meters(meter, perceived, rate, dt: float, tuning) -> np.ndarray:
+    """Fill perceiving guards' meters by ``rate * dt``, drain the others; clip to [0, alert_at]."""
+    m = np.where(perceived, meter + rate * dt, meter - tuning.decay_rate * dt)
+    return np.clip(m, 0.0, tuning.alert_at)

@@ -1,0 +1,137 @@
+"""Guards: patrol routes as padded arrays, turning, and the walking rule shared by states.
+
+Alert states (``World.guard_state``)::
+
+    PATROL --meter >= suspicious_at, or noise--> SUSPICIOUS --meter >= alert_at--> ALERT
+      ^                                              |
+      +---- RETURNING <--- search_time without a stimulus
+
+* PATROL: walk the route at the guard's speed (loop or pingpong), turning at most
+  ``guard_turn_rate``; a guard more than ``guard_turn_stop`` off its walking direction
+  turns on the spot first (corners, the ends of a pingpong route). The carried light
+  sweeps side to side (:func:`game.lights.sweep_offset`).
+* SUSPICIOUS: stop and turn to the last seen or heard position for
+  ``suspicious_pause`` seconds, then walk there (grid path, ``investigate_speed``); once
+  there, wander to seeded random spots within ``search_radius``. Each new sight or
+  noise moves the target and restarts the search clock.
+* ALERT: the player is caught; the episode is lost.
+* RETURNING: walk a grid path back to the nearest point of the route, then PATROL from
+  there.
+
+All per-guard state is (G, …) arrays; the only loop over guards is the one that picks
+up the next waypoint of a guard that reached one, which happens once per waypoint.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from game.patrol import Route
+
+PATROL, SUSPICIOUS, ALERT, RETURNING = 0, 1, 2, 3
+STATE_NAMES = ("patrol", "suspicious", "alert", "returning")
+
+
+def wrap_angle(a):
+    """Angles wrapped into [-pi, pi)."""
+    return (np.asarray(a, float) + np.pi) % (2 * np.pi) - np.pi
+
+
+def turn_towards(heading, desired, max_step):
+    """Turn ``heading`` toward ``desired`` by at most ``max_step`` radians (…,); also
+    returns the remaining absolute heading error."""
+    err = wrap_angle(np.asarray(desired, float) - heading)
+    turn = np.clip(err, -max_step, max_step)
+    return wrap_angle(heading + turn), np.abs(err - turn)
+
+
+@dataclass(frozen=True, eq=False)
+class RouteTable:
+    """All guards' routes as (G, K) padded arc-length tables, for vectorised poses.
+
+    Shorter routes are padded by repeating their last vertex (zero-length segments that
+    :meth:`pose` never lands in, since the arc length is wrapped below the route length).
+    """
+
+    points: np.ndarray   # (G, K, 2)
+    cumlen: np.ndarray   # (G, K)
+    length: np.ndarray   # (G,)
+
+    @classmethod
+    def from_guards(cls, guards) -> "RouteTable":
+        routes = [Route.from_patrol(g.patrol, g.mode) for g in guards]
+        k = max((len(r.points) for r in routes), default=2)
+        pts = np.zeros((len(routes), k, 2))
+        cum = np.zeros((len(routes), k))
+        for g, r in enumerate(routes):
+            n = len(r.points)
+            pts[g, :n], pts[g, n:] = r.points, r.points[-1]
+            cum[g, :n], cum[g, n:] = r.cumlen, r.cumlen[-1]
+        return cls(pts, cum, cum[:, -1].copy())
+
+    def pose(self, s) -> tuple[np.ndarray, np.ndarray]:
+        """Positions (G, 2) and walking headings (G,) at arc lengths ``s`` (G,)."""
+        G, K = self.cumlen.shape
+        s = np.asarray(s, float)
+        L = np.where(self.length > 0, self.length, 1.0)
+        s = np.where(self.length > 0, np.mod(s, L), 0.0)
+        # Segment index: last vertex at or before s that starts a non-empty segment.
+        seglen = np.diff(self.cumlen, axis=1)                       # (G, K-1)
+        starts = (self.cumlen[:, :-1] <= s[:, None]) & (seglen > 0)
+        any_seg = starts.any(axis=1)
+        i = np.where(any_seg, K - 2 - np.argmax(starts[:, ::-1], axis=1), 0)
+        rows = np.arange(G)
+        a, b = self.points[rows, i], self.points[rows, i + 1]
+        sl = seglen[rows, i]
+        frac = np.where(sl > 0, (s - self.cumlen[rows, i]) / np.where(sl > 0, sl, 1.0), 0.0)
+        pos = a + np.clip(frac, 0.0, 1.0)[:, None] * (b - a)
+        d = b - a
+        return pos, np.arctan2(d[:, 1], d[:, 0])
+
+    def nearest_progress(self, xz) -> np.ndarray:
+        """Arc length (G,) of the route point closest to each guard's ``xz`` (G, 2)."""
+        p = np.asarray(xz, float)[:, None, :]                       # (G, 1, 2)
+        a, b = self.points[:, :-1], self.points[:, 1:]              # (G, K-1, 2)
+        d = b - a
+        dd = (d * d).sum(-1)
+        t = np.clip(((p - a) * d).sum(-1) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+        t = np.where(dd > 0, t, 0.0)
+        q = a + t[..., None] * d
+        dist = np.linalg.norm(p - q, axis=-1)
+        k = np.argmin(dist, axis=1)
+        rows = np.arange(len(k))
+        return self.cumlen[rows, k] + t[rows, k] * np.sqrt(dd[rows, k])
+
+
+def walk_towards(pos, heading, goal, speed, dt: float, turn_rate: float, turn_stop: float,
+                 moving):
+    """One step of the shared walking rule for guards heading to ``goal`` points.
+
+    Guards turn toward the goal at ``turn_rate`` (rad/s) and advance ``speed * dt``
+    (never past the goal) only while within ``turn_stop`` radians of facing it.
+
+    Parameters
+    ----------
+    pos, goal : (G, 2) arrays
+    heading, speed : (G,) arrays
+    moving : (G,) bool
+        Which guards take part; the others are returned unchanged.
+
+    Returns
+    -------
+    pos, heading : new (G, 2) / (G,) arrays
+    arrived : (G,) bool
+        Moving guards now standing on their goal.
+    """
+    d = goal - pos
+    dist = np.hypot(d[:, 0], d[:, 1])
+    want = np.where(dist > 1e-9, np.arctan2(d[:, 1], d[:, 0]), heading)
+    new_h, err = turn_towards(heading, want, turn_rate * dt)
+    adv = np.where(err <= turn_stop, np.minimum(speed * dt, dist), 0.0)
+    unit = d / np.where(dist > 1e-9, dist, 1.0)[:, None]
+    new_pos = pos + adv[:, None] * unit
+    arrived = moving & (dist - adv <= 1e-6)
+    new_pos = np.where(arrived[:, None], goal, new_pos)
+    return (np.where(moving[:, None], new_pos, pos), np.where(moving, new_h, heading), arrived)

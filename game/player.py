@@ -1,0 +1,156 @@
+"""The player: inputs, stances, movement with collision, and the body's sample points.
+
+Collision treats the player as a disc of radius ``tuning.player_radius`` on the floor
+and every blocking box and mesh as its axis-aligned floor rectangle (mesh bounds), the
+same set of obstacles the walk grid uses (:func:`game.walkgrid.blocks_walking`). A move
+is cut into substeps of at most half the radius; since the disc starts each substep
+clear of every rectangle, its centre can never enter one, so the push-out always goes
+back the way it came and nothing is tunnelled through at any speed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+STANCE_WALK, STANCE_SNEAK, STANCE_SPRINT = 0, 1, 2
+STANCE_NAMES = ("walk", "sneak", "sprint")
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """One step's player input.
+
+    Attributes
+    ----------
+    move_x, move_z : float
+        Desired walking direction in world floor axes, each in [-1, 1]; the vector is
+        clipped to the unit disc (diagonals are not faster). The window turns keys into
+        world axes relative to its camera.
+    sprint, sneak : bool
+        Stance requests; sneak wins when both are held.
+    """
+
+    move_x: float = 0.0
+    move_z: float = 0.0
+    sprint: bool = False
+    sneak: bool = False
+
+    @classmethod
+    def from_array(cls, a) -> "Inputs":
+        """From ``[move_x, move_z, sprint, sneak]`` (the array form used by rollouts)."""
+        a = np.asarray(a, float).ravel()
+        return cls(float(a[0]), float(a[1]), bool(a[2] > 0.5), bool(a[3] > 0.5))
+
+    def to_array(self) -> np.ndarray:
+        return np.array([self.move_x, self.move_z, float(self.sprint), float(self.sneak)])
+
+    @property
+    def stance(self) -> int:
+        if self.sneak:
+            return STANCE_SNEAK
+        return STANCE_SPRINT if self.sprint else STANCE_WALK
+
+
+IDLE = Inputs()
+
+
+def desired_velocity(inputs: Inputs, tuning) -> np.ndarray:
+    """Floor velocity (2,) the inputs ask for, at the stance's speed."""
+    m = np.clip(np.array([inputs.move_x, inputs.move_z], float), -1.0, 1.0)
+    n = float(np.hypot(*m))
+    if n > 1.0:
+        m /= n
+    speed = (tuning.walk_speed, tuning.sneak_speed, tuning.sprint_speed)[inputs.stance]
+    return m * speed
+
+
+def colliders(level) -> tuple[np.ndarray, np.ndarray]:
+    """Floor rectangles (B, 2) min/max of every object that blocks walking."""
+    from game.walkgrid import blocks_walking
+
+    mins, maxs = [], []
+    for b in level.boxes:
+        if blocks_walking(b.min, b.max):
+            mins.append(np.asarray(b.min, float)[[0, 2]])
+            maxs.append(np.asarray(b.max, float)[[0, 2]])
+    for m in level.meshes:
+        lo, hi = m.bounds
+        if blocks_walking(lo, hi):
+            mins.append(np.asarray(lo, float)[[0, 2]])
+            maxs.append(np.asarray(hi, float)[[0, 2]])
+    return np.array(mins, float).reshape(-1, 2), np.array(maxs, float).reshape(-1, 2)
+
+
+def push_out(pos: np.ndarray, radius: float, rmin: np.ndarray, rmax: np.ndarray,
+             iterations: int = 4) -> np.ndarray:
+    """Move a disc centre (2,) out of every rectangle it overlaps (deepest first).
+
+    Only the deepest overlap is resolved per iteration: where two boxes meet in one flat
+    wall both report the same push, and adding them would shove the disc off the wall.
+    """
+    p = np.array(pos, float)
+    if len(rmin) == 0:
+        return p
+    for _ in range(iterations):
+        closest = np.clip(p, rmin, rmax)                 # (B, 2)
+        delta = p - closest
+        dist = np.hypot(delta[:, 0], delta[:, 1])
+        depth = np.where(dist > 0, radius - dist, np.inf)  # centre inside: deepest
+        k = int(np.argmax(depth))
+        if depth[k] <= 1e-12:
+            break
+        if dist[k] > 0:
+            p += delta[k] / dist[k] * depth[k]
+        else:  # centre inside the rectangle (spawned there): leave by the nearest side
+            gaps = np.array([p[0] - rmin[k, 0], rmax[k, 0] - p[0], p[1] - rmin[k, 1], rmax[k, 1] - p[1]])
+            side = int(np.argmin(gaps))
+            axis, sign = side // 2, (-1.0, 1.0)[side % 2]
+            p[axis] += sign * (gaps[side] + radius)
+    return p
+
+
+def move(pos, velocity, dt: float, radius: float, rmin, rmax, world_min, world_max):
+    """Move a disc by ``velocity * dt`` with sliding collision.
+
+    Returns
+    -------
+    pos : (2,) array
+        New centre.
+    velocity : (2,) array
+        The velocity actually achieved (displacement / dt), i.e. with the components
+        into walls removed.
+    """
+    p0 = np.asarray(pos, float)
+    v = np.asarray(velocity, float)
+    lo = np.asarray(world_min, float) + radius
+    hi = np.asarray(world_max, float) + (-radius)
+    dist = float(np.hypot(*v)) * dt
+    n = max(1, int(np.ceil(dist / (0.5 * radius))))
+    step = v * (dt / n)
+    p = p0.copy()
+    for _ in range(n):  # n is 1 at walking speeds; more only for absurd speeds
+        p = push_out(np.clip(p + step, lo, hi), radius, rmin, rmax)
+    return p, (p - p0) / dt if dt > 0 else np.zeros(2)
+
+
+def sample_points(pos, stance: int, tuning) -> np.ndarray:
+    """The player's sample points (P, 3) for exposure and sight.
+
+    Standing (walk, sprint): feet (0.1 m), centre (half height) and head (0.1 m below
+    the top). Sneaking: feet and a crouched centre only, lower and fewer, so less of the
+    body can be caught by a beam.
+    """
+    x, z = float(pos[0]), float(pos[1])
+    if stance == STANCE_SNEAK:
+        hs = (0.1, 0.5 * tuning.sneak_height)
+    else:
+        h = tuning.player_height
+        hs = (0.1, 0.5 * h, h - 0.1)
+    return np.array([[x, y, z] for y in hs])
+
+
+def body_height(stance: int, tuning) -> float:
+    """Drawn body height for a stance."""
+    return tuning.sneak_height if stance == STANCE_SNEAK else tuning.player_height

@@ -1,0 +1,92 @@
+"""Helpers shared by the game-logic tests (no tests here): small levels built from TOML,
+and a tiny planner that walks the player along a grid path."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import numpy as np
+
+from game.level_loader import load_level
+
+
+def toml_level(tmp_path: Path, body: str, *, world=(20.0, 10.0), start=(1.0, 1.0),
+               exit_=((18.5, 8.5), (19.8, 9.8)), ambient=0.05, tuning: str = "",
+               name: str = "t") -> "Level":
+    """Write a level file with the given extra tables (boxes, lamps, guards) and load it."""
+    text = textwrap.dedent(f"""
+        [level]
+        name = "{name}"
+        ambient = {ambient}
+        [world]
+        min = [0.0, 0.0]
+        max = [{world[0]}, {world[1]}]
+        [player]
+        start = [{start[0]}, {start[1]}]
+        [exit]
+        min = [{exit_[0][0]}, {exit_[0][1]}]
+        max = [{exit_[1][0]}, {exit_[1][1]}]
+    """) + textwrap.dedent(body)
+    if tuning:
+        text += "\n[tuning]\n" + textwrap.dedent(tuning)
+    p = tmp_path / f"{name}.toml"
+    p.write_text(text)
+    return load_level(p)
+
+
+def guard_toml(patrol, *, speed=1.0, mode="pingpong", pitch=25.0, sweep=0.0, intensity=18.0,
+               outer=22.0, inner=14.0, rng=9.0, name="g") -> str:
+    pts = ", ".join(f"[{x}, {z}]" for x, z in patrol)
+    return f"""
+[[guard]]
+name = "{name}"
+patrol = [{pts}]
+mode = "{mode}"
+speed = {speed}
+[guard.light]
+outer_angle = {outer}
+inner_angle = {inner}
+range = {rng}
+intensity = {intensity}
+pitch = {pitch}
+sweep_angle = {sweep}
+sweep_period = 4.0
+"""
+
+
+def box_toml(name, lo, hi) -> str:
+    return f"""
+[[box]]
+name = "{name}"
+min = [{lo[0]}, {lo[1]}, {lo[2]}]
+max = [{hi[0]}, {hi[1]}, {hi[2]}]
+"""
+
+
+def walk_path_inputs(world, waypoints, *, sneak=False, sprint=False, max_steps=6000,
+                     reach=0.08):
+    """Inputs that steer the player through ``waypoints`` (K, 2), stepping as it goes.
+
+    Returns the list of worlds visited (a closed-loop controller: each step's input
+    points at the next waypoint from where the player actually is).
+    """
+    from game.player import Inputs
+    from game.world import step
+
+    out = [world]
+    k = 0
+    wps = np.asarray(waypoints, float).reshape(-1, 2)
+    for _ in range(max_steps):
+        if world.status != "playing" or k >= len(wps):
+            break
+        d = wps[k] - world.player_pos
+        n = float(np.hypot(*d))
+        if n < reach:
+            k += 1
+            continue
+        # Slow down on the last few centimetres so the controller does not orbit a point.
+        speed_scale = min(1.0, n / 0.1)
+        world = step(world, Inputs(d[0] / n * speed_scale, d[1] / n * speed_scale, sprint, sneak))
+        out.append(world)
+    return out
