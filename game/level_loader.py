@@ -375,7 +375,9 @@ def _build(ck: _Checker, doc: dict, path: Path):
         ck.keys(t, "exit", ("min", "max"), required=("min", "max"))
         emin = ck.vec(t, "min", "exit", 2)
         emax = ck.vec(t, "max", "exit", 2)
-        if emin is not None and emax is not None and ((emax - emin) <= 0).any():
+        if emin is None or emax is None:
+            emin = emax = None
+        elif ((emax - emin) <= 0).any():
             ck.err("exit", f"max {_pt(emax)} must be greater than min {_pt(emin)} on both axes")
             emin = emax = None
 

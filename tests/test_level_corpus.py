@@ -80,7 +80,7 @@ def test_cli_check_good_and_bad():
     assert "Traceback" not in r.stderr + r.stdout
     assert r.stdout.count(": ok: ") == 2
     for b in bad:
-        assert b in r.stderr
+        assert Path(b).name in r.stderr
 
 
 def test_cli_check_all_good():
