@@ -38,6 +38,10 @@ class TargetPool:
         self._tex: dict[str, moderngl.Texture] = {}
         self._spec: dict[str, TargetSpec] = {}
         self._fbos: dict[tuple, moderngl.Framebuffer] = {}
+        # Releasing the bound framebuffer leaves moderngl re-binding a deleted name on
+        # the next framebuffer creation (GL_INVALID_OPERATION): park on this one first.
+        self._park_rb = ctx.renderbuffer((1, 1))
+        self._park = ctx.framebuffer(color_attachments=[self._park_rb])
 
     # -- textures ---------------------------------------------------------------------
     def ensure(self, name: str, size: tuple[int, int], components: int = 4,
@@ -92,7 +96,7 @@ class TargetPool:
         tex = self._tex.pop(name)
         self._spec.pop(name)
         for key in [k for k in self._fbos if name in k[0] or k[1] == name]:
-            self._fbos.pop(key).release()
+            self._release_fbo(self._fbos.pop(key))
         tex.release()
 
     # -- framebuffers -----------------------------------------------------------------
@@ -129,9 +133,19 @@ class TargetPool:
             data = np.frombuffer(tex.read(), dtype=np.float32).reshape(h, w, spec.components)
         return np.ascontiguousarray(data[::-1])  # GL rows go bottom-up
 
+    def _release_fbo(self, fbo: moderngl.Framebuffer) -> None:
+        if self.ctx.fbo is fbo:
+            self._park.use()
+        fbo.release()
+
     def release(self) -> None:
+        """Release every target and framebuffer (leaves a valid framebuffer bound)."""
         for fbo in self._fbos.values():
-            fbo.release()
+            self._release_fbo(fbo)
         for tex in self._tex.values():
             tex.release()
         self._fbos.clear(), self._tex.clear(), self._spec.clear()
+        if self.ctx.fbo is self._park:
+            # the context's own default framebuffer (0) stays valid after we go
+            self.ctx.detect_framebuffer(0).use()
+        self._park.release(), self._park_rb.release()

@@ -1,0 +1,73 @@
+"""Shared fixtures. ``gl_ctx``: ONE standalone headless OpenGL context for the whole
+session (creating contexts is slow on llvmpipe and some drivers leak them), with
+``ctx.error`` checked before and after every test that uses it; tests are skipped where
+no OpenGL 4.3 context can be made."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope="session")
+def _gl_session():
+    try:
+        from engine.gl.context import create_headless
+
+        ctx = create_headless()
+    except Exception as exc:  # no GL at all on this machine: skip, don't fail
+        pytest.skip(f"no OpenGL 4.3 context: {exc}")
+    yield ctx
+    ctx.release()
+
+
+@pytest.fixture
+def gl_ctx(_gl_session):
+    ctx = _gl_session
+    assert ctx.error == "GL_NO_ERROR", "GL error left over from an earlier test"
+    yield ctx
+    ctx.finish()
+    assert ctx.error == "GL_NO_ERROR"
+
+
+# -- scene helpers (no GL; used through the ``kit`` fixture) ------------------------
+SIZE = (128, 96)
+
+
+def frame(camera, boxes=(), spotlights=(), floor=50.0, ambient=0.1, color=(0.5, 0.5, 0.5)):
+    from engine.frame import FrameDescription
+
+    boxes = np.asarray(boxes, float).reshape(-1, 2, 3)
+    return FrameDescription(
+        camera=camera, box_min=boxes[:, 0], box_max=boxes[:, 1],
+        box_color=np.tile(color, (len(boxes), 1)), spotlights=tuple(spotlights),
+        floor_min=np.array([-floor, -floor]), floor_max=np.array([floor, floor]),
+        ambient=ambient)
+
+
+def world_positions(renderer, view) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(H, W, 3) world positions and normals of every pixel, float64, and a geometry mask."""
+    w, h = view.size
+    depth = renderer.read("depth")[..., 0].astype(float)
+    normal = renderer.read("normal").astype(float)
+    xs = (np.arange(w) + 0.5) / w * 2 - 1
+    ys = 1 - (np.arange(h) + 0.5) / h * 2          # row 0 is the top of the image
+    ndc = np.stack(np.broadcast_arrays(xs[None, :], ys[:, None], 1.0, 1.0), axis=-1)
+    inv_proj = np.linalg.inv(renderer.last_view.proj.astype(float))
+    ray = ndc @ inv_proj.T
+    ray = ray[..., :3] / ray[..., 3:]
+    ray = ray / -ray[..., 2:3]
+    pv = ray * depth[..., None]
+    inv_view = np.linalg.inv(view.view.astype(float))
+    pw = pv @ inv_view[:3, :3].T + inv_view[:3, 3]
+    nw = normal[..., :3] @ inv_view[:3, :3].T
+    mask = depth < 0.999 * view.far
+    return pw, nw, mask
+
+
+@pytest.fixture
+def kit():
+    """Scene helpers for the renderer tests: ``kit.frame(...)``, ``kit.world_positions(...)``."""
+    import types
+
+    return types.SimpleNamespace(frame=frame, world_positions=world_positions, SIZE=SIZE)
