@@ -104,13 +104,11 @@ def _occluders(level):
 
     bmin, bmax = level.box_min, level.box_max
     if level.meshes:
-        try:
-            return Occluders(bmin, bmax, meshes=tuple(level.meshes))
-        except (TypeError, ValueError, AttributeError):
-            # Older Occluders without mesh support: use the meshes' bounding boxes.
-            mins = np.vstack([bmin] + [m.bounds[0] for m in level.meshes])
-            maxs = np.vstack([bmax] + [m.bounds[1] for m in level.meshes])
-            return Occluders(mins, maxs)
+        import trimesh
+
+        meshes = [trimesh.Trimesh(vertices=np.array(m.vertices), faces=np.array(m.faces),
+                                  process=False) for m in level.meshes]
+        return Occluders(bmin, bmax, meshes=meshes)
     return Occluders(bmin, bmax)
 
 
