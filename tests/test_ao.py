@@ -1,0 +1,133 @@
+"""Alchemy AO: open floor is unoccluded, creases darken monotonically, noise is
+stationary, the bilateral blur keeps AO from crossing depth edges."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.frame import Camera
+from engine.gl.passes.base import ViewInfo
+from engine.gl.passes.blur import BlurPass
+from engine.gl.renderer import Renderer
+from engine.gl.settings import RenderSettings
+from engine.gl.targets import TargetPool
+
+pytestmark = pytest.mark.gl
+
+SETTINGS = RenderSettings(width=128, height=96, shadow_size=256)
+
+
+def render_ao(ctx, kit, camera, boxes=(), **changes):
+    r = Renderer(ctx, SETTINGS.with_(**changes))
+    try:
+        view = r.render(kit.frame(camera, boxes=boxes))
+        pw, nw, mask = kit.world_positions(r, view)
+        return r.read("ao_raw")[..., 0], r.read("ao")[..., 0], pw, nw, mask
+    finally:
+        r.release()
+
+
+@pytest.mark.parametrize("camera", [
+    Camera(eye=(0.0, 0.4, 0.0), target=(0.0, 0.0, -12.0)),   # grazing: ~2 degrees at the horizon
+    Camera(eye=(0.0, 6.0, 0.0), target=(0.3, 0.0, -1.0)),    # steep
+    Camera(eye=(0.0, 1.7, 0.0), target=(0.0, 0.0, -4.0)),    # eye height
+], ids=["grazing", "steep", "standing"])
+def test_open_floor_is_unoccluded(gl_ctx, kit, camera):
+    raw, ao, pw, nw, mask = render_ao(gl_ctx, kit, camera, ao_samples=16)
+    floor = mask & (nw[..., 1] > 0.999)
+    assert floor.sum() > 0.3 * floor.size
+    assert np.all(np.abs(raw[floor] - 1.0) <= 0.02), raw[floor].min()
+    assert np.all(np.abs(ao[floor] - 1.0) <= 0.02), ao[floor].min()
+
+
+WALLS = [[[-6.0, 0.0, -0.3], [6.0, 2.5, 0.0]],     # wall along x, its face at z = 0
+         [[-0.3, 0.0, -0.3], [0.0, 2.5, 6.0]]]     # wall along z, its face at x = 0
+CORNER_CAM = Camera(eye=(2.6, 2.4, 2.8), target=(0.6, 0.0, 0.6))
+
+
+def binned(values, dist, edges):
+    idx = np.digitize(dist, edges) - 1
+    return np.array([values[idx == i].mean() for i in range(len(edges) - 1)])
+
+
+def test_wall_foot_and_corner_darken_towards_the_crease(gl_ctx, kit):
+    radius = 0.6
+    _, ao, pw, nw, mask = render_ao(gl_ctx, kit, CORNER_CAM, boxes=WALLS, ao_samples=32,
+                                    ao_radius=radius)
+    floor = mask & (nw[..., 1] > 0.999)
+    x, z, a = pw[..., 0][floor], pw[..., 2][floor], ao[floor]
+    edges = np.linspace(0.0, radius, 7)
+    # foot of the wall z = 0, far from the other wall
+    foot = x > 1.2
+    prof = binned(a[foot], z[foot], edges)
+    open_floor = a[(x > 1.2) & (z > 1.2)].mean()
+    assert open_floor > 0.98
+    assert prof[0] < open_floor - 0.15, prof
+    assert np.all(np.diff(prof) >= -0.01), prof           # brighter away from the crease
+    # inside corner, along the diagonal x = z
+    diag = np.abs(x - z) < 0.08
+    cprof = binned(a[diag], np.maximum(x, z)[diag], edges)
+    assert np.all(np.diff(cprof) >= -0.01), cprof
+    assert cprof[0] < prof[0] - 0.05, (cprof, prof)       # the corner is darker than one wall
+
+
+def test_ao_is_stationary(gl_ctx, kit):
+    r = Renderer(gl_ctx, SETTINGS)
+    try:
+        fr = kit.frame(CORNER_CAM, boxes=WALLS)
+        r.render(fr)
+        first = r.read("ao_raw")
+        r.render(kit.frame(Camera(eye=(5.0, 1.0, 5.0), target=(0.0, 0.0, 0.0)), boxes=WALLS))
+        for _ in range(2):
+            r.render(fr)
+            assert np.array_equal(r.read("ao_raw"), first)
+        assert first.std() > 0.01, "the scene must actually have some obscurance"
+    finally:
+        r.release()
+
+
+def _synthetic_blur(ctx, ao_left, ao_right, depth_left, depth_right, noise=0.0):
+    """Run BlurPass on a hand-made G-buffer: two flat screen-facing planes split at x = w/2."""
+    w, h = 64, 16
+    settings = SETTINGS.with_(width=w, height=h, ao_blur_radius=4)
+    pool = TargetPool(ctx)
+    blur = BlurPass(ctx, pool, settings)
+    blur.resize(w, h)
+    left = np.arange(w) < w // 2
+    depth = np.where(left, depth_left, depth_right).astype(np.float32)[None].repeat(h, 0)
+    rng = np.random.default_rng(1)
+    ao = np.where(left, ao_left, ao_right)[None].repeat(h, 0) + noise * rng.standard_normal((h, w))
+    normal = np.zeros((h, w, 4), np.float16)
+    normal[..., 2], normal[..., 3] = 1.0, 1.0
+    pool.ensure("depth", (w, h), 1, "f4").write(depth.tobytes())
+    pool.ensure("normal", (w, h), 4, "f2").write(normal.tobytes())
+    pool.ensure("ao_raw", (w, h), 1, "f2").write(ao.astype(np.float16).tobytes())
+    proj = Camera(eye=(0, 0, 0), target=(0, 0, -1)).projection_matrix(w / h)
+    view = ViewInfo(view=np.eye(4, dtype=np.float32), proj=proj.astype(np.float32),
+                    view_proj=proj.astype(np.float32), inv_view=np.eye(4, dtype=np.float32),
+                    inv_proj=np.linalg.inv(proj).astype(np.float32), eye=np.zeros(3, np.float32),
+                    near=0.05, far=200.0, size=(w, h))
+    blur.execute(None, view)
+    out = pool.read("ao")[..., 0][::-1]    # back to GL row order, like the inputs
+    blur.release(), pool.release()
+    return out, left
+
+
+BLUR_EDGE_BOUND = 0.02   # darkening allowed across a depth edge
+
+
+def test_blur_does_not_cross_depth_edges(gl_ctx):
+    # dark near plane (2 m) in front of an open far plane (10 m)
+    out, left = _synthetic_blur(gl_ctx, 0.0, 1.0, 2.0, 10.0)
+    assert np.all(out[:, ~left] >= 1.0 - BLUR_EDGE_BOUND)
+    assert np.all(out[:, left] <= BLUR_EDGE_BOUND)
+    # ... and the other way round
+    out, left = _synthetic_blur(gl_ctx, 1.0, 0.0, 2.0, 10.0)
+    assert np.all(out[:, left] >= 1.0 - BLUR_EDGE_BOUND)
+
+
+def test_blur_smooths_noise_on_one_surface(gl_ctx):
+    out, left = _synthetic_blur(gl_ctx, 0.5, 0.5, 4.0, 4.0, noise=0.1)
+    assert out[4:-4, 8:-8].std() < 0.35 * 0.1
+    assert abs(out.mean() - 0.5) < 0.01
