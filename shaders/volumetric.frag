@@ -1,6 +1,6 @@
 // Volumetric spotlight: single scattering along the view ray, one light per draw,
-// added into the HDR target "volumetric-raw" (and the number of samples taken into
-// "volumetric-count"). The integral, per unit light colour, is
+// added into the HDR target "volumetric_raw" (and the number of samples taken into
+// "volumetric_count"). The integral, per unit light colour, is
 //   L = sigma_s int_{t0}^{t1} I A(theta) D(d) V p(cos_s) exp(-sigma_t (t + d)) dt
 // (see engine/volumetric_ref.py, its numpy reference). Everything is evaluated in the
 // light's frame (apex at the origin, axis +z), as in cone.glsl.

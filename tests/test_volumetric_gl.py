@@ -2,7 +2,7 @@
 
 Closed form (hard-edged cone, no shadows, plain inverse-square falloff), adaptive
 quadrature (real falloffs, a box shadowing the beam) and hard camera placements, all
-from small read-backs (64 x 48) of ``volumetric-raw`` at full resolution.
+from small read-backs (64 x 48) of ``volumetric_raw`` at full resolution.
 """
 
 from __future__ import annotations
@@ -80,7 +80,7 @@ def test_closed_form_many_steps(gl_ctx, kit, method, steps, tol):
     r, vp, view, _ = render(gl_ctx, kit, SIDE, [HARD], vl_method=method, vl_steps=steps,
                             vl_falloff="soft", vl_shadows=False)
     try:
-        got = luminance_of(r.read("volumetric-raw"), HARD)
+        got = luminance_of(r.read("volumetric_raw"), HARD)
         cf = closed_form_image(r, view, HARD, "soft", BASE.vl_density)
         sel = cf > 0.05 * cf.max()
         assert sel.sum() > 200, "the beam must cover a good part of the image"
@@ -96,7 +96,7 @@ def test_closed_form_inverse_square(gl_ctx, kit):
     r, vp, view, _ = render(gl_ctx, kit, SIDE, [HARD], vl_method="equiangular", vl_steps=16,
                             vl_falloff="inverse_square", vl_shadows=False)
     try:
-        got = luminance_of(r.read("volumetric-raw"), HARD)
+        got = luminance_of(r.read("volumetric_raw"), HARD)
         cf = closed_form_image(r, view, HARD, "inverse_square", BASE.vl_density)
         sel = cf > 0.01 * cf.max()   # 1/d^2 peaks sharply where rays pass the apex
         rel = np.abs(got[sel] - cf[sel]) / cf[sel]
@@ -118,7 +118,7 @@ def test_closed_form_default_budget(gl_ctx, kit, method):
     r, vp, view, _ = render(gl_ctx, kit, SIDE, [HARD], vl_method=method,
                             vl_falloff="soft", vl_shadows=False)
     try:
-        got = luminance_of(r.read("volumetric-raw"), HARD)
+        got = luminance_of(r.read("volumetric_raw"), HARD)
         cf = closed_form_image(r, view, HARD, "soft", BASE.vl_density)
         sel = cf > 0.05 * cf.max()
         rel = np.abs(got[sel] - cf[sel]) / cf[sel]
@@ -142,8 +142,8 @@ def test_shadowed_beam_matches_quadrature(gl_ctx, kit, method, steps):
     r, vp, view, fr = render(gl_ctx, kit, SIDE, [SOFT], boxes=[BOX], **common)
     r2, _, _, _ = render(gl_ctx, kit, SIDE, [SOFT], boxes=[BOX], vl_shadows=False, **common)
     try:
-        lit = luminance_of(r.read("volumetric-raw"), SOFT)
-        free = luminance_of(r2.read("volumetric-raw"), SOFT)
+        lit = luminance_of(r.read("volumetric_raw"), SOFT)
+        free = luminance_of(r2.read("volumetric_raw"), SOFT)
         eye, dirs, t_max = pixel_rays(r, view)
         # pixels whose ray crosses the box's shadow for a good part of its beam segment
         frac = np.divide(lit, free, out=np.ones_like(lit), where=free > 0)

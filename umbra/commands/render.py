@@ -45,6 +45,11 @@ def register(subparsers) -> None:
     p.add_argument("--ao-samples", type=int, default=None, metavar="N", help="AO samples per pixel")
     p.add_argument("--ao-radius", type=float, default=None, metavar="R", help="AO radius (metres)")
     p.add_argument("--no-ao", action="store_true", help="disable ambient obscurance")
+    p.add_argument("--vl-steps", type=int, default=None, metavar="N",
+                   help="volumetric step budget (max samples per pixel per light)")
+    p.add_argument("--vl-density", type=float, default=None, metavar="S",
+                   help="volumetric scattering density (per metre)")
+    p.add_argument("--no-vl", action="store_true", help="disable volumetric spotlights")
     p.add_argument("--time", type=float, default=0.0, metavar="T",
                    help="game time (s): guards stand at their patrol poses at T (default 0)")
     p.add_argument("--quality", choices=("low", "medium", "high"), default=None,
@@ -89,6 +94,16 @@ def make_settings(args, size):
         changes["ao_radius"] = args.ao_radius
     if args.no_ao:
         changes["ao"] = False
+    if args.vl_steps is not None:
+        if not 1 <= args.vl_steps <= 4096:
+            raise UserError(f"--vl-steps must be in 1..4096, got {args.vl_steps}")
+        changes["vl_steps"] = args.vl_steps
+    if args.vl_density is not None:
+        if not (np.isfinite(args.vl_density) and args.vl_density >= 0):
+            raise UserError(f"--vl-density must be a finite number >= 0, got {args.vl_density}")
+        changes["vl_density"] = args.vl_density
+    if args.no_vl:
+        changes["vl"] = False
     return s.with_(**changes)
 
 

@@ -10,11 +10,11 @@ with the lit volume (``common/cone.glsl``), clips the segment to the G-buffer's 
 depth and marches only that segment, with the estimator chosen by
 ``RenderSettings.vl_method``. Results blend additively:
 
-- ``volumetric-raw`` RGBA16F, half or full resolution (``vl_half_res``): linear HDR
+- ``volumetric_raw`` RGBA16F, half or full resolution (``vl_half_res``): linear HDR
   in-scattered radiance, rgb.
-- ``volumetric-count`` R32F, same size: samples taken per pixel, summed over lights
+- ``volumetric_count`` R32F, same size: samples taken per pixel, summed over lights
   (the benchmark and tests read it back; see :meth:`VolumetricPass.sample_stats`).
-- ``volumetric`` RGBA16F, full resolution: ``volumetric-raw`` after the depth-aware
+- ``volumetric`` RGBA16F, full resolution: ``volumetric_raw`` after the depth-aware
   cross filter (:mod:`engine.gl.passes.cross_filter`), added by the resolve pass.
 
 The numpy reference of what a pixel should hold is :mod:`engine.volumetric_ref`.
@@ -88,7 +88,7 @@ class VolumetricPass(Pass):
 
     name = "volumetric"
     reads = ("depth", "shadow_map0")
-    writes = ("volumetric-raw", "volumetric-count", "volumetric")
+    writes = ("volumetric_raw", "volumetric_count", "volumetric")
 
     def __init__(self, ctx, targets, settings):
         super().__init__(ctx, targets, settings)
@@ -111,17 +111,17 @@ class VolumetricPass(Pass):
     def resize(self, w, h):
         s = self.scale
         raw = (max(1, (w + s - 1) // s), max(1, (h + s - 1) // s))
-        self.targets.ensure("volumetric-raw", raw, 4, "f2")
-        self.targets.ensure("volumetric-count", raw, 1, "f4")
+        self.targets.ensure("volumetric_raw", raw, 4, "f2")
+        self.targets.ensure("volumetric_count", raw, 1, "f4")
         self.targets.ensure("volumetric", (w, h), 4, "f2")
 
     def execute(self, frame, view):
         self.march(frame, view)
-        self.filter.apply(view, "volumetric-raw", "volumetric", self.scale)
+        self.filter.apply(view, "volumetric_raw", "volumetric", self.scale)
 
     def march(self, frame, view) -> None:
-        """Fill ``volumetric-raw`` and ``volumetric-count`` (no filter)."""
-        fbo = self.targets.framebuffer(("volumetric-raw", "volumetric-count"))
+        """Fill ``volumetric_raw`` and ``volumetric_count`` (no filter)."""
+        fbo = self.targets.framebuffer(("volumetric_raw", "volumetric_count"))
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0)
         self.fullscreen_draws = 0
@@ -174,14 +174,14 @@ class VolumetricPass(Pass):
         Parameters
         ----------
         mask : (H, W) bool, optional
-            Restrict to these pixels of ``volumetric-count``.
+            Restrict to these pixels of ``volumetric_count``.
 
         Returns
         -------
         dict
             ``mean``, ``max`` (samples per pixel, summed over lights) and ``pixels``.
         """
-        count = self.targets.read("volumetric-count")[..., 0]
+        count = self.targets.read("volumetric_count")[..., 0]
         sel = count > 0 if mask is None else (mask & (count > 0))
         if not np.any(sel):
             return {"mean": 0.0, "max": 0.0, "pixels": 0}
