@@ -37,6 +37,7 @@ __all__ = [
 ]
 
 _DTYPES = (np.float32, np.float64)
+_F32_LIMIT = 1e37
 
 
 def _check_dtype(dtype) -> type:
@@ -295,6 +296,11 @@ def _as_points(name: str, x) -> tuple[np.ndarray, bool]:
 def _to_local(light: Spotlight, pts: np.ndarray, dt) -> np.ndarray:
     """(x - p) rotated into the light frame, in dtype ``dt``, as the GPU does it."""
     basis = light.basis(dt)
+    if dt is np.float32:
+        # Beyond this a rotated component can round to inf and meet another inf in
+        # z / |x|; the GPU never sees such coordinates, so say so instead of guessing.
+        if np.any(np.abs(pts) > _F32_LIMIT) or np.any(np.abs(pts - light.position) > _F32_LIMIT):
+            raise ValueError("coordinates beyond 1e37 are not representable in the float32 path")
     with np.errstate(over="ignore", invalid="ignore"):
         rel = pts.astype(dt) - light.position.astype(dt)
         return _rotate(basis, rel)

@@ -80,7 +80,7 @@ def ref_segment(light: Spotlight, origin, direction, t_max=math.inf) -> RefSegme
         T = dist + R
         if t_max < T:
             T = mpmath.mpf(float(t_max))
-        if T < 0:
+        if T <= 0:  # nothing of positive length can lie in [0, t_max]
             return RefSegment(False, 0.0, 0.0, -1.0, None, None, scale)
 
         # golden section for the max of the concave m on [0, T]
