@@ -158,3 +158,99 @@ def test_shadowed_beam_matches_quadrature(gl_ctx, kit, method, steps):
             assert lit[i, j] == pytest.approx(q, rel=0.01), (i, j, lit[i, j], q)
     finally:
         r.release(), r2.release()
+
+
+def _generator(light, angle_frac=1.0):
+    """Unit direction on the cone at angle_frac * outer from the axis."""
+    b = light.basis()
+    a = light.outer_angle * angle_frac
+    return np.cos(a) * b[2] + np.sin(a) * b[0]
+
+
+P = np.asarray(HARD.position)
+AX = np.asarray(HARD.direction)
+HARD_CAMERAS = {
+    "inside-beam": Camera(eye=tuple(P + 2.0 * AX + 0.3 * HARD.basis()[1]),
+                          target=tuple(P + 2.0 * AX + HARD.basis()[0]), fov_y=70.0),
+    "at-apex-down-axis": Camera(eye=tuple(P), target=tuple(P + AX), fov_y=70.0),
+    "at-apex-oblique": Camera(eye=tuple(P), target=tuple(P + HARD.basis()[0] + AX), fov_y=90.0),
+    "along-generator": Camera(eye=tuple(P - 1.0 * _generator(HARD)),
+                              target=tuple(P + _generator(HARD)), fov_y=40.0),
+    "near-plane-crossing": Camera(eye=tuple(P + 2.5 * _generator(HARD, 1.03)),
+                                  target=tuple(P + 2.5 * _generator(HARD, 1.03) + HARD.basis()[1]),
+                                  fov_y=60.0, near=0.2),
+}
+
+
+def _speckles(img, thresh):
+    """Pixels differing from their 3x3 neighbourhood median by more than thresh."""
+    from scipy.ndimage import median_filter
+    med = median_filter(img, size=3, mode="nearest")
+    return np.abs(img - med) > thresh
+
+
+@pytest.mark.parametrize("name", sorted(HARD_CAMERAS))
+def test_hard_cameras_closed_form(gl_ctx, kit, name):
+    """Hard placements, unshadowed hard cone: finite, and the closed form pixel by pixel."""
+    cam = HARD_CAMERAS[name]
+    r, vp, view, _ = render(gl_ctx, kit, cam, [HARD], vl_falloff="soft", vl_shadows=False)
+    try:
+        raw = r.read("volumetric_raw")
+        assert np.all(np.isfinite(raw)) and raw.min() >= 0
+        got = luminance_of(raw, HARD)
+        cf = closed_form_image(r, view, HARD, "soft", BASE.vl_density)
+        assert cf.max() > 0, "the camera must see the beam"
+        # 0.2 % of the brightest pixel absolute: rays grazing the cone's surface have
+        # segments of float32-rounding length whose relative error means nothing
+        err = np.abs(got - cf)
+        assert np.all(err <= 0.01 * cf + 2e-3 * cf.max()), (name, (err / cf.max()).max())
+    finally:
+        r.release()
+
+
+@pytest.mark.parametrize("name", sorted(HARD_CAMERAS))
+def test_hard_cameras_default_pipeline_no_speckles(gl_ctx, kit, name):
+    """Full default volumetric settings (half res, filter, shadows, a box in the beam)."""
+    cam = HARD_CAMERAS[name]
+    r, vp, view, _ = render(gl_ctx, kit, cam, [SOFT], boxes=[BOX], vl_half_res=True,
+                            vl_filter=1.0)
+    try:
+        for target in ("volumetric_raw", "volumetric", "final"):
+            data = r.read(target)
+            assert np.all(np.isfinite(data)), (name, target)
+        vol = r.read("volumetric")[..., :3].astype(float).sum(axis=2)
+        assert vol.max() > 0
+        bad = _speckles(vol, 0.25 * vol.max())
+        assert bad.mean() < 0.002, (name, bad.sum())
+        stats = vp.sample_stats()
+        assert stats["max"] <= BASE.vl_steps
+    finally:
+        r.release()
+
+
+def test_camera_inside_draws_fullscreen_and_outside_draws_cone(gl_ctx, kit):
+    r, vp, view, _ = render(gl_ctx, kit, HARD_CAMERAS["inside-beam"], [HARD])
+    assert vp.fullscreen_draws == 1
+    r.release()
+    r, vp, view, _ = render(gl_ctx, kit, SIDE, [HARD])
+    assert vp.fullscreen_draws == 0
+    r.release()
+
+
+def test_noise_moves_with_time(gl_ctx, kit):
+    """The seed's grain changes from frame to frame (dust), but its mean does not."""
+    imgs = []
+    for t in (0.0, 0.37):
+        st = BASE.with_(vl_method="jittered")
+        r = Renderer(gl_ctx, st)
+        vp = r.get("volumetric") if "volumetric" in [p.name for p in r.passes] else \
+            r.insert_after("spotlights", VolumetricPass)
+        fr = kit.frame(SIDE, boxes=[BOX], spotlights=[SOFT])
+        fr = type(fr)(**{**fr.__dict__, "time": t})
+        r.render(fr)
+        imgs.append(luminance_of(r.read("volumetric_raw"), SOFT))
+        r.release()
+    a, b = imgs
+    beam = (a > 0.1 * a.max()) & (b > 0.1 * b.max())
+    assert np.mean(a[beam] != b[beam]) > 0.5
+    assert a[beam].mean() == pytest.approx(b[beam].mean(), rel=0.03)
