@@ -1,0 +1,206 @@
+"""Throughput of the cone model and CPU occlusion against a plain-Python baseline.
+
+    python bench/cone.py [--rays N] [--points N]
+
+Uses ``levels/stress.toml`` through ``game.level.load_level`` when both exist (its
+lamps and boxes), else a synthetic scene of 12 lights and 160 boxes. The baseline is
+the same maths per ray / per point / per box with the ``math`` module, timed in the
+same run; both sides' results are compared so the speedup is for equal answers.
+Timings belong here, never in tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from engine.cone import Spotlight, exposure, ray_segment  # noqa: E402
+from engine.occlusion import END_EPS, Occluders, lit_exposure  # noqa: E402
+
+
+def load_scene(rng):
+    try:
+        from game.level import load_level
+        from umbra.paths import level_dir
+
+        level = load_level(level_dir() / "stress.toml")
+        lights = [lamp.light for lamp in level.lamps]
+        if len(lights) >= 12 and len(level.box_min) >= 100:
+            return "levels/stress.toml", lights[:12], level.box_min, level.box_max
+    except Exception as exc:  # loader not there yet, or no stress level
+        print(f"(stress level unavailable: {exc}; using a synthetic scene)")
+    lo = rng.uniform(0, 60, (160, 3)) * [1, 0, 1]
+    hi = lo + rng.uniform(0.5, 4, (160, 3))
+    lights = [Spotlight(position=[x, 3.0, z], direction=rng.normal(size=3) * [0.3, 0, 0.3] + [0, -1, 0],
+                        outer_angle=math.radians(35), inner_angle=math.radians(25),
+                        range=9.0, intensity=10.0)
+              for x, z in rng.uniform(0, 60, (12, 2))]
+    return "synthetic", lights, lo, hi
+
+
+# -- plain Python baseline ---------------------------------------------------------
+
+def py_ray_segment(light, o, d, t_max=math.inf):
+    """Per-ray scalar version of engine.cone's algorithm (math module only)."""
+    B = light.basis().tolist()
+    p = light.position.tolist()
+    n = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+    d = [x / n for x in d]
+    r = [o[i] - p[i] for i in range(3)]
+    ol = [sum(B[k][i] * r[i] for i in range(3)) for k in range(3)]
+    dl = [sum(B[k][i] * d[i] for i in range(3)) for k in range(3)]
+    c, R = light.cos_outer, light.range
+    t0 = -sum(ol[i] * dl[i] for i in range(3))
+    px, py, pz = (ol[i] + t0 * dl[i] for i in range(3))
+    dx, dy, dz = dl
+    big = 2 * R
+    disc_b = R * R - (px * px + py * py + pz * pz)
+    if disc_b < 0:
+        return 0.0, 0.0, False
+    sb = math.sqrt(disc_b)
+    s2, c2 = (1 - c) * (1 + c), c * c
+    A = s2 * dz * dz - c2 * (dx * dx + dy * dy)
+    Bq = s2 * pz * dz - c2 * (px * dx + py * dy)
+    C = s2 * pz * pz - c2 * (px * px + py * py)
+    disc = Bq * Bq - A * C
+    sq = math.sqrt(max(disc, 0.0))
+    q = -(Bq + (sq if Bq >= 0 else -sq))
+    near = C / q if q != 0 else 0.0
+    far = q / A if abs(q) < big * abs(A) else (big if (A > 0) == (q >= 0) else -big)
+    lo_r, hi_r = min(near, far), max(near, far)
+    if A > 0:
+        cl, ch = (-big, big) if disc < 0 else ((hi_r, big) if dz > 0 else (-big, lo_r))
+    elif A == 0 and Bq == 0:
+        cl, ch = (-big, big) if C >= 0 else (big, -big)
+    else:
+        cl, ch = (big, -big) if disc < 0 else (lo_r, hi_r)
+    if dz != 0:
+        zr = -pz / dz if abs(pz) < big * abs(dz) else ((-big) if (pz > 0) == (dz > 0) else big)
+        hl, hh = (zr, big) if dz > 0 else (-big, zr)
+    else:
+        hl, hh = (-big, big) if pz >= 0 else (big, -big)
+    te = max(t0 + max(-sb, cl, hl), 0.0)
+    tx = min(t0 + min(sb, ch, hh), t_max)
+    return (te, tx, True) if tx > te else (0.0, 0.0, False)
+
+
+def py_exposure(light, x):
+    r = [x[i] - light.position[i] for i in range(3)]
+    d = math.sqrt(sum(v * v for v in r))
+    ct = sum(r[i] * light.direction[i] for i in range(3)) / d if d > 0 else 1.0
+    co, ci = light.cos_outer, light.cos_inner
+    if ci == co:
+        a = 1.0 if ct >= co else 0.0
+    else:
+        t = min(max((ct - co) / (ci - co), 0.0), 1.0)
+        a = t * t * (3 - 2 * t)
+    w = min(max(1 - (d / light.range) ** 4, 0.0), 1.0)
+    return light.intensity * a * w * w / (d * d + 1)
+
+
+def py_segment_blocked(a, b, boxes):
+    d = [b[i] - a[i] for i in range(3)]
+    for lo, hi in boxes:
+        u0, u1 = END_EPS, 1 - END_EPS
+        for k in range(3):
+            if d[k] == 0:
+                if not lo[k] < a[k] < hi[k]:
+                    break
+            else:
+                v0, v1 = (lo[k] - a[k]) / d[k], (hi[k] - a[k]) / d[k]
+                u0, u1 = max(u0, min(v0, v1)), min(u1, max(v0, v1))
+        else:
+            if u0 < u1:
+                return True
+    return False
+
+
+def py_lit(lights, boxes, x):
+    total = 0.0
+    for L in lights:
+        e = py_exposure(L, x)
+        if e > 0 and not py_segment_blocked(x, L.position.tolist(), boxes):
+            total += e
+    return total
+
+
+def timed(fn, repeat=3):
+    best = math.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rays", type=int, default=200_000)
+    ap.add_argument("--points", type=int, default=20_000)
+    ap.add_argument("--baseline", type=int, default=2_000, help="rays/points for the Python loop")
+    args = ap.parse_args(argv)
+    rng = np.random.default_rng(0)
+    name, lights, bmin, bmax = load_scene(rng)
+    occ = Occluders(bmin, bmax)
+    lo = bmin.min(axis=0)
+    hi = bmax.max(axis=0)
+    print(f"scene: {name}, {len(lights)} lights, {len(bmin)} boxes, "
+          f"extent {np.round(hi - lo, 1).tolist()} m")
+
+    # rays from camera-like origins through the lights' volumes
+    L = lights[0]
+    o = L.position + rng.uniform(-15, 15, (args.rays, 3))
+    tgt = L.position + L.direction * rng.uniform(0, L.range, (args.rays, 1)) + rng.normal(0, 2, (args.rays, 3))
+    d = tgt - o
+    rows = []
+    t64, r64 = timed(lambda: ray_segment(L, o, d))
+    t32, r32 = timed(lambda: ray_segment(L, o, d, dtype=np.float32))
+    nb = args.baseline
+    tpy, rpy = timed(lambda: [py_ray_segment(L, o[i].tolist(), d[i].tolist()) for i in range(nb)], 1)
+    rpy = np.array(rpy, dtype=float)
+    agree = np.max(np.abs(rpy[:, :2] - np.stack([r64[0][:nb], r64[1][:nb]], 1)))
+    base = nb / tpy
+    rows.append(("ray_segment float64", args.rays / t64, base, f"{r64[2].mean():.0%} hit"))
+    rows.append(("ray_segment float32", args.rays / t32, base, ""))
+    rows.append(("ray_segment Python loop", base, base, f"max |dt| vs numpy {agree:.1e} m"))
+
+    # exposure * visibility at player-height points over the level
+    pts = np.column_stack([rng.uniform(lo[0], hi[0], args.points),
+                           rng.uniform(0.0, 1.8, args.points),
+                           rng.uniform(lo[2], hi[2], args.points)])
+    tl, el = timed(lambda: lit_exposure(occ, lights, pts))
+    boxes = list(zip(bmin.tolist(), bmax.tolist()))
+    tpl, epl = timed(lambda: [py_lit(lights, boxes, pts[i].tolist()) for i in range(nb)], 1)
+    agree_e = np.max(np.abs(np.array(epl) - el[:nb]))
+    base_e = nb / tpl
+    lit = np.mean(el > 0)
+    rows.append(("lit_exposure (12 lights)", args.points / tl, base_e, f"{lit:.0%} lit"))
+    rows.append(("lit_exposure Python loop", base_e, base_e, f"max |dE| vs numpy {agree_e:.1e}"))
+    # the hard case for occlusion: every point under some lamp, most of them lit
+    k = rng.integers(0, len(lights), args.points)
+    cen = np.array([lights[i].position for i in k])
+    near = cen + rng.uniform(-4, 4, (args.points, 3)) * [1, 0, 1]
+    near[:, 1] = rng.uniform(0.0, 1.8, args.points)
+    tn, en = timed(lambda: lit_exposure(occ, lights, near))
+    tpn, epn = timed(lambda: [py_lit(lights, boxes, near[i].tolist()) for i in range(nb)], 1)
+    agree_n = np.max(np.abs(np.array(epn) - en[:nb]))
+    rows.append(("lit_exposure, under lamps", args.points / tn, nb / tpn,
+                 f"{np.mean(en > 0):.0%} lit, baseline {nb / tpn:,.0f}/s, max |dE| {agree_n:.1e}"))
+    te, _ = timed(lambda: [exposure(Lk, pts) for Lk in lights])
+    rows.append(("exposure only (12 lights)", args.points / te, base_e, "no occlusion"))
+
+    print(f"\n| {'what':<28} | {'per second':>12} | {'speedup':>8} | note")
+    print(f"|{'-' * 30}|{'-' * 14}|{'-' * 10}|------")
+    for what, rate, b, note in rows:
+        print(f"| {what:<28} | {rate:>12,.0f} | {rate / b:>7.1f}x | {note}")
+
+
+if __name__ == "__main__":
+    main()
