@@ -191,3 +191,21 @@ def test_glsl_matches_numpy(gl, which):
     # Exposure is a product of smooth terms in [0, I]: float32 cos_theta costs ~1e-7
     # relative, amplified by the smoothstep slope 1.5/(cos_i - cos_o) for narrow bands.
     assert float(np.max(np.abs(g_e - f_e))) <= 1e-3 * max(1.0, max(L.intensity for L in lights))
+
+
+def test_cone_glsl_guard_allows_double_inclusion(gl):
+    """Pasted twice by hand (not through the loader, which includes once) the guard
+    must keep the second copy out, or the functions would be redefined."""
+    ctx, _ = gl
+    from engine.gl.shaders import GLSL_VERSION
+    from umbra.paths import shader_dir
+    body = (shader_dir() / "common" / "cone.glsl").read_text()
+    src = (f"#version {GLSL_VERSION}\nlayout(local_size_x = 1) in;\n{body}\n{body}\n"
+           "layout(std430, binding = 0) buffer O { float v[]; };\n"
+           "void main() { v[0] = cone_distance_falloff(v[1], 10.0); }\n")
+    cs = ctx.compute_shader(src)
+    buf = ctx.buffer(np.array([0.0, 5.0], dtype=np.float32).tobytes())
+    buf.bind_to_storage_buffer(0)
+    cs.run(1)
+    got = np.frombuffer(buf.read(), dtype=np.float32)[0]
+    assert got == pytest.approx((1 - 0.5 ** 4) ** 2 / 26, rel=1e-6)
