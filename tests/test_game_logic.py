@@ -287,7 +287,7 @@ def test_fixed_clock_accumulates_and_caps():
 
 
 def test_game_world_imports_no_gl():
-    code = ("import sys, game.world, game.clock, game.detection; "
+    code = ("import sys, game.world, game.clock, game.detection, game.play; "
             "bad = [m for m in ('moderngl', 'pygame', 'engine.gl', 'glcontext') if m in sys.modules]; "
             "print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
