@@ -4,7 +4,7 @@
 // scales with the depth error) and with a similar normal. AO therefore never bleeds
 // across silhouettes or from a wall onto the floor at its foot.
 // Constants: BLUR_RADIUS (taps each side), BLUR_SIGMA (pixels), BLUR_PLANE_TOL
-// (plane distance / depth), BLUR_NORMAL_POWER.
+// (plane distance / depth); the normal weight is cos^8 of the angle between normals.
 #include "common/camera.glsl"
 
 uniform sampler2D u_src;
@@ -22,7 +22,12 @@ void main() {
     float a0 = texelFetch(u_src, px, 0).r;
     float d0 = texelFetch(u_depth, px, 0).r;
     if (d0 >= 0.999 * u_far) { f_ao = a0; return; }
-    vec3 p0 = camera_view_position(px, d0, u_size, u_inv_proj);
+    // The view ray is affine in the pixel coordinate, so one step along the axis is
+    // a constant increment: no matrix product per tap.
+    vec2 ndc0 = camera_pixel_ndc(px, u_size);
+    vec3 ray0 = camera_view_ray(ndc0, u_inv_proj);
+    vec3 ray_step = camera_view_ray(ndc0 + 2.0 * vec2(u_axis) / u_size, u_inv_proj) - ray0;
+    vec3 p0 = ray0 * d0;
     vec3 n0 = texelFetch(u_normal, px, 0).xyz;
     ivec2 hi = ivec2(u_size) - 1;
     float tol = BLUR_PLANE_TOL * d0;
@@ -33,12 +38,13 @@ void main() {
         ivec2 q = px + i * u_axis;
         if (any(lessThan(q, ivec2(0))) || any(greaterThan(q, hi))) continue;
         float d = texelFetch(u_depth, q, 0).r;
-        vec3 p = camera_view_position(q, d, u_size, u_inv_proj);
+        vec3 p = (ray0 + float(i) * ray_step) * d;
         vec3 n = texelFetch(u_normal, q, 0).xyz;
-        float g = exp(-float(i * i) / (2.0 * BLUR_SIGMA * BLUR_SIGMA));
+        float g = exp(-float(i * i) / (2.0 * BLUR_SIGMA * BLUR_SIGMA));   // folded: i is unrolled
         float w_plane = max(0.0, 1.0 - abs(dot(p - p0, n0)) / tol);
-        float w_normal = pow(max(0.0, dot(n, n0)), BLUR_NORMAL_POWER);
-        float w = g * w_plane * w_normal;
+        float c = max(0.0, dot(n, n0));
+        c *= c; c *= c; c *= c;     // cos^8: 30 degrees apart keeps 0.32, 60 degrees 0.004
+        float w = g * w_plane * c;
         wsum += w;
         asum += w * texelFetch(u_src, q, 0).r;
     }

@@ -14,13 +14,12 @@ from engine.gl.geometry import fullscreen_vao
 from engine.gl.passes.base import Pass, bind_textures, set_uniforms
 
 BLUR_PLANE_TOL = 0.02      # plane distance / depth; about 10x the depth error of ao_raw taps
-BLUR_NORMAL_POWER = 8.0    # cos^8: 30 degrees apart keeps ~0.3 of the weight, 60 degrees ~0
 
 
 def blur_defines(settings) -> dict:
     r = max(1, int(settings.ao_blur_radius))
     return {"BLUR_RADIUS": r, "BLUR_SIGMA": max(0.5, r / 2.0),
-            "BLUR_PLANE_TOL": BLUR_PLANE_TOL, "BLUR_NORMAL_POWER": BLUR_NORMAL_POWER}
+            "BLUR_PLANE_TOL": BLUR_PLANE_TOL}
 
 
 class BlurPass(Pass):

@@ -1,0 +1,259 @@
+"""Alchemy AO: speed against error.
+
+For AO samples s in {4, 8, 12, 16, 24, 32, 64}, with and without the bilateral blur,
+on two shipped levels, prints the mean absolute error against
+
+(a) the same estimator converged (s = 1024, unblurred), over every geometry pixel, and
+(b) ray-traced ambient obscurance of the same radius, computed on the CPU from the
+    G-buffer's world positions and normals: 1 - fraction of cosine-weighted rays of
+    length r that hit a box or mesh (``engine.occlusion.Occluders.segment_visible``:
+    vectorised slab tests, trimesh rays for meshes), on every ``--stride``-th pixel,
+
+and the wall-clock time of the AO and blur passes (``ctx.finish()`` around each,
+median of ``--runs``; GL timer queries report submission on llvmpipe). Then the
+per-pass times of a full frame (standard pipeline) at the same size. Writes a plot.
+
+Note (b) is a different quantity: Alchemy's sigma and 1/(v.v) weighting are not the
+cosine-weighted visibility, so its error floor is the estimator's bias, not noise.
+
+Usage: ``python bench/ao.py [--size 960x540] [--levels warehouse courtyard] [--plot docs/ao_bench.png]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from engine.frame import Camera  # noqa: E402
+from engine.gl.context import create_headless  # noqa: E402
+from engine.gl.passes.ao import AOPass  # noqa: E402
+from engine.gl.passes.blur import BlurPass  # noqa: E402
+from engine.gl.renderer import Renderer, standard_renderer  # noqa: E402
+from engine.gl.settings import RenderSettings  # noqa: E402
+from engine.occlusion import Occluders  # noqa: E402
+from game.level import load_level  # noqa: E402
+from game.scene import build_frame, default_camera  # noqa: E402
+from umbra.paths import resolve_level  # noqa: E402
+
+SAMPLES = (4, 8, 12, 16, 24, 32, 64)
+CONVERGED = 1024
+
+
+def bench_camera(level) -> Camera:
+    """The default camera moved halfway to its target, so AO creases span many pixels."""
+    c = default_camera(level)
+    eye, tgt = np.asarray(c.eye), np.asarray(c.target)
+    return Camera(eye=tuple(tgt + 0.5 * (eye - tgt)), target=c.target, fov_y=c.fov_y,
+                  near=c.near, far=c.far)
+
+
+def world_gbuffer(r: Renderer, view):
+    """World positions, world normals and geometry mask of every pixel (float64)."""
+    w, h = view.size
+    depth = r.read("depth")[..., 0].astype(float)
+    normal = r.read("normal")[..., :3].astype(float)
+    xs = (np.arange(w) + 0.5) / w * 2 - 1
+    ys = 1 - (np.arange(h) + 0.5) / h * 2
+    ndc = np.stack(np.broadcast_arrays(xs[None, :], ys[:, None], 1.0, 1.0), axis=-1)
+    ray = ndc @ np.linalg.inv(view.proj.astype(float)).T
+    ray = ray[..., :3] / ray[..., 3:]
+    ray = ray / -ray[..., 2:3]
+    inv_view = np.linalg.inv(view.view.astype(float))
+    pw = (ray * depth[..., None]) @ inv_view[:3, :3].T + inv_view[:3, 3]
+    nw = normal @ inv_view[:3, :3].T
+    return pw, nw, depth < 0.999 * view.far
+
+
+def raytraced_ao(occ: Occluders, p: np.ndarray, n: np.ndarray, radius: float, rays: int,
+                 seed: int = 0) -> np.ndarray:
+    """1 - fraction of cosine-weighted rays of length ``radius`` from p (N, 3) that are blocked."""
+    rng = np.random.default_rng(seed)
+    n = n / np.linalg.norm(n, axis=1, keepdims=True)
+    h = np.where(np.abs(n[:, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
+    t = np.cross(n, h)
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    b = np.cross(n, t)
+    start = p + 1e-3 * n      # off the surface, so a ray does not start inside its own box
+    free = np.zeros(len(p))
+    # stratified cosine-weighted directions (Malley), the same strata for every point
+    k = int(np.sqrt(rays))
+    for i in range(rays):
+        u1 = (i // k + rng.random(len(p))) / k if k * k == rays else rng.random(len(p))
+        u2 = (i % k + rng.random(len(p))) / k if k * k == rays else rng.random(len(p))
+        rr, phi = np.sqrt(u1), 2 * np.pi * u2
+        d = (rr * np.cos(phi))[:, None] * t + (rr * np.sin(phi))[:, None] * b \
+            + np.sqrt(np.maximum(0, 1 - u1))[:, None] * n
+        free += occ.segment_visible(start, start + radius * d)
+    return free / rays
+
+
+def timed(ctx, fn, runs: int) -> float:
+    fn()   # warm-up: llvmpipe compiles a program's shaders at its first draw
+    out = []
+    for _ in range(runs):
+        ctx.finish()
+        t0 = time.perf_counter()
+        fn()
+        ctx.finish()
+        out.append(time.perf_counter() - t0)
+    return statistics.median(out)
+
+
+def level_occluders(frame) -> Occluders:
+    import trimesh
+
+    fmin, fmax = frame.floor_min, frame.floor_max
+    bmin = np.vstack([frame.box_min, [[fmin[0], -0.1, fmin[1]]]])
+    bmax = np.vstack([frame.box_max, [[fmax[0], 0.0, fmax[1]]]])
+    meshes = [trimesh.Trimesh(m.vertices, m.faces, process=False) for m in frame.meshes]
+    return Occluders(bmin, bmax, meshes)
+
+
+def bench_level(ctx, name: str, size, runs: int, rays: int, stride: int):
+    level = load_level(resolve_level(name))
+    frame = build_frame(level, bench_camera(level), 0.0)
+    base = RenderSettings(width=size[0], height=size[1])
+    r = Renderer(ctx, base)
+    view = r.render(frame)
+    pw, nw, mask = world_gbuffer(r, view)
+    i_ao = [p.name for p in r.passes].index("ao")
+
+    def ao_with(s):
+        p = AOPass(ctx, r.targets, base.with_(ao_samples=s))
+        p.resize(*size)
+        return p
+
+    conv = ao_with(CONVERGED)
+    conv.execute(frame, view)
+    converged = r.read("ao_raw")[..., 0].astype(float)
+    conv.release()
+
+    sub = np.zeros_like(mask)
+    sub[::stride, ::stride] = True
+    sub &= mask
+    occ = level_occluders(frame)
+    t0 = time.perf_counter()
+    rt = raytraced_ao(occ, pw[sub], nw[sub], base.ao_radius, rays)
+    rt_time = time.perf_counter() - t0
+
+    blur = BlurPass(ctx, r.targets, base)
+    blur.resize(*size)
+    rows = []
+    for s in SAMPLES:
+        ao = ao_with(s)
+        r.passes[i_ao] = ao
+        t_ao = timed(ctx, lambda: ao.execute(frame, view), runs)
+        raw = r.read("ao_raw")[..., 0].astype(float)
+        t_blur = timed(ctx, lambda: blur.execute(frame, view), runs)
+        blurred = r.read("ao")[..., 0].astype(float)
+        for label, img, t in (("raw", raw, t_ao), ("blur", blurred, t_ao + t_blur)):
+            rows.append(dict(level=name, s=s, blur=label == "blur",
+                             mae_conv=float(np.abs(img[mask] - converged[mask]).mean()),
+                             mae_rt=float(np.abs(img[sub] - rt).mean()),
+                             t_ao=t_ao, t_blur=t_blur if label == "blur" else 0.0, t=t))
+        ao.release()
+    blur.release()
+    base_rt = float(np.abs(converged[sub] - rt).mean())
+    r.release()
+    return rows, dict(level=name, converged_vs_rt=base_rt, rt_points=int(sub.sum()),
+                      rt_rays=rays, rt_time=rt_time, pixels=int(mask.sum()))
+
+
+def frame_times(ctx, name: str, size, runs: int) -> dict:
+    level = load_level(resolve_level(name))
+    frame = build_frame(level, default_camera(level), 0.0)
+    r = standard_renderer(ctx, RenderSettings(width=size[0], height=size[1]))
+    r.render(frame)   # warm-up: shader compilation, uploads
+    per: dict[str, list] = {}
+    totals = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        r.render(frame, timed=True)
+        totals.append(time.perf_counter() - t0)
+        for k, v in r.pass_times.items():
+            per.setdefault(k, []).append(v)
+    out = {k: statistics.median(v) for k, v in per.items()}
+    out["total"] = statistics.median(totals)
+    out["lights"] = len(r.last_view.lights)
+    r.release()
+    return out
+
+
+def plot(rows, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for ax, key, title in ((axes[0], "mae_conv", "vs converged estimator (s=1024)"),
+                           (axes[1], "mae_rt", "vs ray-traced obscurance")):
+        for level in sorted({r["level"] for r in rows}):
+            for blur, style in ((False, "--o"), (True, "-s")):
+                sel = [r for r in rows if r["level"] == level and r["blur"] == blur]
+                ax.plot([r["t"] * 1e3 for r in sel], [r[key] for r in sel], style,
+                        label=f"{level}, {'blur' if blur else 'raw'}")
+                for r in sel:
+                    ax.annotate(str(r["s"]), (r["t"] * 1e3, r[key]), fontsize=7,
+                                xytext=(3, 3), textcoords="offset points")
+        ax.set_xscale("log")
+        ax.set_xlabel("AO (+ blur) pass time, ms (llvmpipe)")
+        ax.set_ylabel("mean absolute error")
+        ax.set_title(title)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--size", default="960x540")
+    ap.add_argument("--levels", nargs="+", default=["warehouse", "courtyard"])
+    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--rays", type=int, default=64)
+    ap.add_argument("--stride", type=int, default=4)
+    ap.add_argument("--plot", type=Path, default=Path("docs/ao_bench.png"))
+    args = ap.parse_args(argv)
+    size = tuple(int(x) for x in args.size.split("x"))
+    ctx = create_headless()
+    print(f"# {ctx.info['GL_RENDERER']}, {size[0]}x{size[1]}, median of {args.runs} runs\n")
+    rows, refs = [], []
+    for name in args.levels:
+        lr, ref = bench_level(ctx, name, size, args.runs, args.rays, args.stride)
+        rows += lr
+        refs.append(ref)
+    print("| level | s | blur | MAE vs s=1024 | MAE vs ray-traced | AO ms | blur ms | total ms |")
+    print("|---|---:|:---:|---:|---:|---:|---:|---:|")
+    for r in rows:
+        print(f"| {r['level']} | {r['s']} | {'yes' if r['blur'] else 'no'} | {r['mae_conv']:.4f} | "
+              f"{r['mae_rt']:.4f} | {r['t_ao'] * 1e3:.1f} | {r['t_blur'] * 1e3:.1f} | {r['t'] * 1e3:.1f} |")
+    print()
+    for ref in refs:
+        print(f"{ref['level']}: converged (s=1024) vs ray-traced MAE {ref['converged_vs_rt']:.4f} "
+              f"({ref['rt_points']} points x {ref['rt_rays']} rays, {ref['rt_time']:.1f} s CPU; "
+              f"{ref['pixels']} geometry pixels)")
+    print("\n| level | lights | " + " | ".join(["shadow", "gbuffer", "ao", "blur", "spotlights",
+                                                  "volumetric", "resolve", "total"]) + " |")
+    print("|---|---:|" + "---:|" * 8)
+    for name in args.levels:
+        ft = frame_times(ctx, name, size, args.runs)
+        cols = [ft.get(k) for k in ("shadow", "gbuffer", "ao", "blur", "spotlights", "volumetric",
+                                    "resolve", "total")]
+        print(f"| {name} | {ft['lights']} | " + " | ".join("-" if c is None else f"{c * 1e3:.1f}"
+                                                          for c in cols) + " |")
+    plot(rows, args.plot)
+    print(f"\nplot: {args.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,45 @@
+"""``umbra render``: every view of a shipped level, lossless .npy, one-line errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from umbra.cli import main
+
+pytestmark = pytest.mark.gl
+
+
+def run(*args) -> int:
+    return main(["render", *args])
+
+
+def test_every_view_renders(gl_ctx, tmp_path, capsys):
+    for view in ("final", "albedo", "normal", "depth", "ao-raw", "ao", "direct", "shadow",
+                 "shadow-map"):
+        out = tmp_path / f"{view}.png"
+        assert run("tutorial", "--size", "64x40", "--view", view, "--out", str(out)) == 0
+        assert out.stat().st_size > 0
+
+
+def test_npy_is_the_raw_float_target(gl_ctx, tmp_path):
+    out = tmp_path / "depth.npy"
+    assert run("warehouse", "--size", "48x32", "--view", "depth", "--time", "3.5",
+               "--ao-samples", "4", "--out", str(out)) == 0
+    depth = np.load(out)
+    assert depth.shape == (32, 48, 1) and depth.dtype == np.float32
+    assert np.all(np.isfinite(depth)) and depth.min() > 0
+
+
+@pytest.mark.parametrize("bad", [
+    ["--size", "12"], ["--size", "0x10"], ["--camera", "1,2"], ["--camera", "1,1,1", "--target", "1,1,1"],
+    ["--view", "nope"], ["--ao-samples", "0"], ["--ao-radius", "-1"], ["--out-suffix"],
+])
+def test_bad_input_is_one_line_error(gl_ctx, tmp_path, capsys, bad):
+    out = str(tmp_path / ("x.jpg" if bad == ["--out-suffix"] else "x.png"))
+    args = [] if bad == ["--out-suffix"] else list(bad)
+    if "--size" not in args:
+        args += ["--size", "32x24"]
+    assert run("tutorial", *args, "--out", out) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("umbra render:") and "\n" not in err
