@@ -12,8 +12,8 @@
 //   2 jittered:     the seed's method: the clipped segment, randomised step sizes
 //                   (stratified jitter) and a budget that adapts to the segment length
 //   3 equiangular:  the clipped segment sampled in proportion to 1/(d^2 + 1)
-//                   (equi-angular, Kulla & Fajardo 2012), stratified and jittered, with
-//                   a budget from the angle the segment subtends at the lamp
+//                   (equi-angular, Kulla & Fajardo 2012) on a randomly shifted grid of
+//                   strata, with a budget from the angle the segment subtends at the lamp
 // Other defines (injected from RenderSettings by engine/gl/passes/volumetric.py):
 //   VL_STEPS, VL_MIN_STEPS  step budget (max and min samples per pixel per light)
 //   VL_SCALE                1 full resolution, 2 half resolution
@@ -149,8 +149,13 @@ void main() {
     float th_b = atan(t1 - tc, hp);
     float dth = th_b - th_a;
     n = vl_budget_angle(dth);
+    // One random rotation of the stratum grid per pixel (Cranley-Patterson) instead of a
+    // jitter per stratum: after the equi-angular map the integrand is smooth and ~0 at
+    // both ends of a segment that leaves through the cone's side or range (smoothstep
+    // and window), where a shifted grid has the midpoint rule's O(1/n^2) error; shadow
+    // edges still get unbiased noise rather than bands, moving with time as above.
+    float xi = seed_random(hash_in, RANDOM_K1 + VL_K_DIST * t0);
     for (int i = 0; i < n; ++i) {
-        float xi = seed_random(hash_in, RANDOM_K1 + VL_K_STEP * float(i) + VL_K_DIST * t0);
         float t = vl_equiangular_t(tc, hp, th_a + (float(i) + xi) / float(n) * dth);
         t = clamp(t, t0, t1);                       // tan() rounding at the ends
         vec3 x = o_l + t * d_l;

@@ -20,7 +20,7 @@ int vl_budget_length(float seg_len, float range, float sin_outer) {
 // resolves the same angle, so this is the number of shadow features the ray can meet;
 // a segment passing right by the lamp spans nearly pi and gets the whole budget.
 int vl_budget_angle(float dtheta) {
-    return clamp(int(ceil(float(VL_STEPS) * dtheta / VL_PI)), VL_MIN_STEPS, VL_STEPS);
+    return clamp(int(ceil(float(VL_STEPS) * sqrt(dtheta / VL_PI))), VL_MIN_STEPS, VL_STEPS);
 }
 
 // Equi-angular sampling (Kulla & Fajardo 2012): t with density proportional to
