@@ -138,16 +138,17 @@ def move(pos, velocity, dt: float, radius: float, rmin, rmax, world_min, world_m
 def sample_points(pos, stance: int, tuning) -> np.ndarray:
     """The player's sample points (P, 3) for exposure and sight.
 
-    Standing (walk, sprint): feet (0.1 m), centre (half height) and head (0.1 m below
-    the top). Sneaking: feet and a crouched centre only, lower and fewer, so less of the
-    body can be caught by a beam.
+    Standing (walk, sprint): feet, centre (half height) and head (0.1 m below the top).
+    Sneaking: feet and a crouched centre only, lower and fewer, so less of the body can
+    be caught by a beam. The feet point is on the floor itself (y = 0): the very surface
+    point the renderer lights, so the GPU light probe and the game agree on it exactly.
     """
     x, z = float(pos[0]), float(pos[1])
     if stance == STANCE_SNEAK:
-        hs = (0.1, 0.5 * tuning.sneak_height)
+        hs = (0.0, 0.5 * tuning.sneak_height)
     else:
         h = tuning.player_height
-        hs = (0.1, 0.5 * h, h - 0.1)
+        hs = (0.0, 0.5 * h, h - 0.1)
     return np.array([[x, y, z] for y in hs])
 
 
