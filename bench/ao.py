@@ -143,6 +143,7 @@ def bench_level(ctx, name: str, size, runs: int, rays: int, stride: int):
     rt = raytraced_ao(occ, pw[sub], nw[sub], base.ao_radius, rays)
     rt_time = time.perf_counter() - t0
 
+    crease = mask & (converged < 0.9)   # where there is obscurance to get right
     blur = BlurPass(ctx, r.targets, base)
     blur.resize(*size)
     rows = []
@@ -156,6 +157,7 @@ def bench_level(ctx, name: str, size, runs: int, rays: int, stride: int):
         for label, img, t in (("raw", raw, t_ao), ("blur", blurred, t_ao + t_blur)):
             rows.append(dict(level=name, s=s, blur=label == "blur",
                              mae_conv=float(np.abs(img[mask] - converged[mask]).mean()),
+                             mae_crease=float(np.abs(img[crease] - converged[crease]).mean()),
                              mae_rt=float(np.abs(img[sub] - rt).mean()),
                              t_ao=t_ao, t_blur=t_blur if label == "blur" else 0.0, t=t))
         ao.release()
@@ -163,7 +165,8 @@ def bench_level(ctx, name: str, size, runs: int, rays: int, stride: int):
     base_rt = float(np.abs(converged[sub] - rt).mean())
     r.release()
     return rows, dict(level=name, converged_vs_rt=base_rt, rt_points=int(sub.sum()),
-                      rt_rays=rays, rt_time=rt_time, pixels=int(mask.sum()))
+                      rt_rays=rays, rt_time=rt_time, pixels=int(mask.sum()),
+                      creases=int(crease.sum()))
 
 
 def frame_times(ctx, name: str, size, runs: int) -> dict:
@@ -231,16 +234,16 @@ def main(argv=None) -> int:
         lr, ref = bench_level(ctx, name, size, args.runs, args.rays, args.stride)
         rows += lr
         refs.append(ref)
-    print("| level | s | blur | MAE vs s=1024 | MAE vs ray-traced | AO ms | blur ms | total ms |")
-    print("|---|---:|:---:|---:|---:|---:|---:|---:|")
+    print("| level | s | blur | MAE vs s=1024 | same, creases only | MAE vs ray-traced | AO ms | blur ms | total ms |")
+    print("|---|---:|:---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         print(f"| {r['level']} | {r['s']} | {'yes' if r['blur'] else 'no'} | {r['mae_conv']:.4f} | "
-              f"{r['mae_rt']:.4f} | {r['t_ao'] * 1e3:.1f} | {r['t_blur'] * 1e3:.1f} | {r['t'] * 1e3:.1f} |")
+              f"{r['mae_crease']:.4f} | {r['mae_rt']:.4f} | {r['t_ao'] * 1e3:.1f} | {r['t_blur'] * 1e3:.1f} | {r['t'] * 1e3:.1f} |")
     print()
     for ref in refs:
         print(f"{ref['level']}: converged (s=1024) vs ray-traced MAE {ref['converged_vs_rt']:.4f} "
               f"({ref['rt_points']} points x {ref['rt_rays']} rays, {ref['rt_time']:.1f} s CPU; "
-              f"{ref['pixels']} geometry pixels)")
+              f"{ref['pixels']} geometry pixels, {ref['creases']} crease pixels (converged < 0.9))")
     print("\n| level | lights | " + " | ".join(["shadow", "gbuffer", "ao", "blur", "spotlights",
                                                   "volumetric", "resolve", "total"]) + " |")
     print("|---|---:|" + "---:|" * 8)
