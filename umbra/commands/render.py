@@ -184,6 +184,8 @@ def cmd_render(args) -> int:
     suffix = args.out.suffix.lower()
     if suffix not in (".png", ".npy"):
         raise UserError(f"--out must end in .png or .npy, got {str(args.out)!r}")
+    if not args.out.parent.exists():
+        raise UserError(f"output folder does not exist: {args.out.parent}")
     if not np.isfinite(args.time):
         raise UserError(f"--time must be finite, got {args.time}")
     level = load_level(resolve_level(args.level))
@@ -198,18 +200,22 @@ def cmd_render(args) -> int:
     except RuntimeError as exc:
         raise UserError(str(exc)) from None
     renderer = standard_renderer(ctx, settings)
-    names = renderer.view_names()
     view_name = args.view.replace("-", "_")
     if view_name == "shadow_map":
         view_name = "shadow_map0"
-    view = renderer.render(frame)
-    names = renderer.view_names()
-    if view_name not in names:
-        shown = sorted({n.replace("_", "-") for n in names})
+
+    def check(names):
+        if view_name in names:
+            return
+        shown = sorted({n.replace("_", "-") for n in names} | {"shadow-map"})
         raise UserError(f"unknown --view {args.view!r}; choose from: {', '.join(shown)}")
+
+    # Shadow maps exist only for lights on screen: those names are checked after the frame.
+    if not view_name.startswith("shadow_map"):
+        check(renderer.view_names())
+    view = renderer.render(frame)
+    check(renderer.view_names())
     data = renderer.read(view_name)
-    if not args.out.parent.exists():
-        raise UserError(f"output folder does not exist: {args.out.parent}")
     if suffix == ".npy":
         np.save(args.out, data)
     else:
