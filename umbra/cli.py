@@ -19,8 +19,9 @@ import sys
 COMMAND_MODULES = ("play", "level", "render", "sim", "bench")
 
 
-class UserError(Exception):
-    """An error caused by the user's input; printed as one line, exit code 2."""
+# Defined in its own module so that `python -m umbra.cli` (which loads this file as
+# __main__) and the commands share one UserError class.
+from umbra.errors import UserError  # noqa: E402  (re-exported for the commands)
 
 
 def build_parser() -> argparse.ArgumentParser:
