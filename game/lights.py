@@ -11,6 +11,10 @@ import numpy as np
 from engine.cone import Spotlight
 from game.level import GuardLight, Level
 
+# The lamp is held this far in front of the guard's centre (m). It must clear the guard's
+# own body box (0.55 m wide, half-diagonal 0.39 m), or the body would shadow its own light.
+HAND_REACH = 0.45
+
 
 def sweep_offset(light: GuardLight, time: float, phase: float = 0.0) -> float:
     """Yaw offset (radians) of the side-to-side sweep at ``time``.
@@ -26,13 +30,15 @@ def sweep_offset(light: GuardLight, time: float, phase: float = 0.0) -> float:
 def guard_spotlight(light: GuardLight, pos_xz, heading: float, yaw_offset: float = 0.0) -> Spotlight:
     """The spotlight carried by a guard standing at ``pos_xz`` facing ``heading``.
 
-    The lamp is held at ``light.height`` above the floor and points along the heading
-    (plus the sweep ``yaw_offset``), pitched down by ``light.pitch``.
+    The lamp is held at ``light.height`` above the floor, :data:`HAND_REACH` in front of
+    the guard, and points along the heading (plus the sweep ``yaw_offset``), pitched down
+    by ``light.pitch``.
     """
     yaw = heading + yaw_offset
     cp = np.cos(light.pitch)
     direction = (cp * np.cos(yaw), -np.sin(light.pitch), cp * np.sin(yaw))
-    position = (float(pos_xz[0]), light.height, float(pos_xz[1]))
+    position = (float(pos_xz[0]) + HAND_REACH * np.cos(heading), light.height,
+                float(pos_xz[1]) + HAND_REACH * np.sin(heading))
     return Spotlight(position=position, direction=direction, outer_angle=light.outer_angle,
                      inner_angle=light.inner_angle, range=light.range,
                      intensity=light.intensity, color=tuple(light.color))
