@@ -68,6 +68,44 @@ def simulate(world, follower, move, n, sneak):
     return world, f, True
 
 
+def dark_path(level, pf, goal):
+    """Grid path to ``goal`` that prefers darkness and keeps off patrol routes.
+
+    The path finder's own graph, re-weighted: each edge costs its length times
+    ``1 + 30 * lamp light + 4 * (near a patrol route)`` averaged over its two cells.
+    Unsmoothed (smoothing would cut back across the light it avoids).
+    """
+    from scipy.sparse.csgraph import dijkstra
+
+    from engine.occlusion import Occluders, lit_exposure
+    from game.guards import RouteTable
+
+    xz = pf.grid.to_world(pf.cells)
+    occ = Occluders(level.box_min, level.box_max)
+    pts = np.column_stack([xz[:, 0], np.full(len(xz), 0.85), xz[:, 1]])
+    lit = lit_exposure(occ, [l.light for l in level.lamps], pts) if level.lamps else np.zeros(len(xz))
+    routes = RouteTable.from_guards(level.guards)
+    near = np.zeros(len(xz))
+    for g in range(len(level.guards)):  # distance of every cell to the route polyline
+        a, b = routes.points[g, :-1], routes.points[g, 1:]
+        d = b - a
+        dd = np.maximum((d * d).sum(-1), 1e-12)
+        t = np.clip(((xz[:, None, :] - a[None]) * d[None]).sum(-1) / dd, 0, 1)
+        dist = np.linalg.norm(xz[:, None, :] - (a[None] + t[..., None] * d[None]), axis=-1).min(1)
+        near = np.maximum(near, dist < 3.0)
+    pen = 1.0 + 30.0 * np.minimum(lit, 1.0) + 4.0 * near
+    g = pf.graph.copy().tocsr()
+    rows = np.repeat(np.arange(g.shape[0]), np.diff(g.indptr))
+    g.data = g.data * 0.5 * (pen[rows] + pen[g.indices])
+    src = int(pf.node[pf.grid.nearest_free(level.player_start)])
+    dst = int(pf.node[pf.grid.nearest_free(goal, max_dist=1.0)])
+    _, pred = dijkstra(g, directed=False, indices=src, return_predecessors=True)
+    chain = [dst]
+    while chain[-1] != src:
+        chain.append(int(pred[chain[-1]]))
+    return xz[np.array(chain[::-1])]
+
+
 def plan_escape(level, max_expansions=1500, seed=0):
     """Depth-first stop-and-go search to the exit.
 
@@ -80,8 +118,7 @@ def plan_escape(level, max_expansions=1500, seed=0):
     """
     pf = PathFinder.from_level(level)
     goal = (np.asarray(level.exit_min) + np.asarray(level.exit_max)) / 2
-    path = pf.path(level.player_start, goal)
-    assert path is not None, "exit unreachable"
+    path = dark_path(level, pf, goal)
     start = new_world(level, seed=seed)
     # Stack entries: [world, follower, moves left to try, inputs that led here].
     stack = [[start, PathFollower(np.vstack([level.player_start, path])), [1, 0, -1], []]]
