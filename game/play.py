@@ -181,7 +181,15 @@ def unblocked_eye(occluders, target, eye, samples: int = 24, keep: float = 0.9) 
     return target + max(t_ok * keep, 0.05) * (cands[-1] - target)
 
 
-def follow_camera(occluders, player_xz, yaw: float, prev=None, dt: float = 1 / 60):
+def start_yaw(level) -> float:
+    """Initial camera yaw: from the player's start toward the exit, so W heads that way."""
+    d = (np.asarray(level.exit_min, float) + np.asarray(level.exit_max, float)) / 2 \
+        - np.asarray(level.player_start, float)
+    return float(np.arctan2(d[1], d[0])) if np.hypot(*d) > 1e-9 else np.pi / 2
+
+
+def follow_camera(occluders, player_xz, yaw: float, prev=None, dt: float = 1 / 60,
+                  bounds=None):
     """The third-person camera for this frame.
 
     The wanted eye (behind and above, :func:`desired_eye`) is smoothed over time, then
@@ -193,6 +201,8 @@ def follow_camera(occluders, player_xz, yaw: float, prev=None, dt: float = 1 / 6
     ----------
     prev : tuple or None
         The state returned by the previous call (None on the first frame or a cut).
+    bounds : ((2,), (2,)) or None
+        The floor rectangle; the wanted eye is kept above it.
 
     Returns
     -------
@@ -203,6 +213,10 @@ def follow_camera(occluders, player_xz, yaw: float, prev=None, dt: float = 1 / 6
     from engine.frame import Camera
 
     want = desired_eye(player_xz, yaw)
+    if bounds is not None:
+        # Stay over the floor: behind the outer wall the view would be all wall.
+        lo, hi = (np.asarray(b, float) for b in bounds)
+        want[[0, 2]] = np.clip(want[[0, 2]], lo + 0.3, hi - 0.3)
     target = look_target(player_xz)
     a = 1.0 - np.exp(-CAMERA_SMOOTHING * dt)
     if prev is None:
@@ -285,6 +299,7 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
             a = float(world.awareness[g])
             x, y = int(px[g, 0]), int(px[g, 1])
             pygame.draw.rect(surface, (0, 0, 0, 170), (x - 26, y - 8, 52, 10))
+            pygame.draw.rect(surface, (200, 200, 200, 140), (x - 27, y - 9, 54, 12), 1)
             pygame.draw.rect(surface, (*_meter_colour(a), 255), (x - 25, y - 7, int(50 * a), 8))
             state = world.guard_state_names[g]
             if state != "patrol":
@@ -391,6 +406,28 @@ class HudLayer:
 
 
 # -- the session ------------------------------------------------------------------------
+def reload_level(path, seed: int = 0):
+    """Load the level file again for F5.
+
+    Returns
+    -------
+    (arena, world, None) on success, or (None, None, message) when the file no longer
+    loads (the caller keeps playing the old level and shows the message).
+    """
+    from game.level import load_level
+    from game.level_loader import LevelError
+    from game.world import Arena, new_world
+
+    try:
+        arena = Arena.from_level(load_level(path))
+    except LevelError as exc:
+        return None, None, "reload failed (still playing the old level):\n" + str(exc)
+    except Exception as exc:  # a mesh file that fails to parse, etc.
+        return None, None, f"reload failed (still playing the old level): {type(exc).__name__}: {exc}"
+    return arena, new_world(arena, seed=seed), None
+
+
+
 class NoDisplay(RuntimeError):
     """No window can be opened here (no display server, or no OpenGL 3.3 for it)."""
 
@@ -472,7 +509,7 @@ def run(opts: PlayOptions) -> dict:
     lockstep = opts.lockstep or bool(opts.script) or opts.frames is not None
     script = list(opts.script)
     held: set[str] = set()
-    yaw = np.pi / 2          # look along +z
+    yaw = start_yaw(level)
     prev_eye = None
     view_idx = DEBUG_VIEWS.index(opts.view) if opts.view in DEBUG_VIEWS else 0
     paused = False
@@ -496,23 +533,17 @@ def run(opts: PlayOptions) -> dict:
         return str(path)
 
     def reload():
-        nonlocal arena, world, error, message, message_until
-        from game.level_loader import LevelError
-
-        try:
-            lv = load_level(arena.level.path)
-            arena = Arena.from_level(lv)
-            world = new_world(arena, seed=opts.seed)
-            error = None
-            message, message_until = "level reloaded", _time.perf_counter() + 2.0
-        except LevelError as exc:
-            error = "reload failed (still playing the old level):\n" + str(exc)
-        except Exception as exc:  # a bad mesh file, etc.: keep playing the old level
-            error = f"reload failed (still playing the old level): {type(exc).__name__}: {exc}"
+        nonlocal arena, world, error, message, message_until, prev_eye
+        new_arena, new_w, err = reload_level(arena.level.path, opts.seed)
+        if err is not None:
+            error = err
+            return
+        arena, world, error, prev_eye = new_arena, new_w, None, None
+        message, message_until = "level reloaded", _time.perf_counter() + 2.0
 
     def key_down(name: str) -> bool:
         """Handle an action key; returns False to quit."""
-        nonlocal world, paused, view_idx, prev_eye
+        nonlocal world, paused, view_idx, prev_eye, yaw
         if paused:
             if name == "escape":
                 return False
@@ -523,6 +554,7 @@ def run(opts: PlayOptions) -> dict:
         elif name == "r":
             world = new_world(arena, seed=opts.seed)
             prev_eye = None
+            yaw = start_yaw(arena.level)
         elif name == "f5":
             reload()
         elif name == "f1":
@@ -564,17 +596,19 @@ def run(opts: PlayOptions) -> dict:
         if not running:
             break
 
+        # Increasing yaw turns the view to the right (d forward / d yaw = right).
         if any(k in held for k in ROTATE_LEFT_KEYS):
-            yaw += CAMERA_TURN_RATE * (clock.dt if lockstep else elapsed)
-        if any(k in held for k in ROTATE_RIGHT_KEYS):
             yaw -= CAMERA_TURN_RATE * (clock.dt if lockstep else elapsed)
+        if any(k in held for k in ROTATE_RIGHT_KEYS):
+            yaw += CAMERA_TURN_RATE * (clock.dt if lockstep else elapsed)
         inputs = inputs_from_keys(held, yaw)
         if not paused:
             n = clock.tick() if lockstep else clock.advance(elapsed)
             for _ in range(n):
                 world = step(world, inputs, clock.dt)
         cam_dt = clock.dt if lockstep else elapsed
-        camera, prev_eye = follow_camera(arena.occluders, world.player_pos, yaw, prev_eye, cam_dt)
+        camera, prev_eye = follow_camera(arena.occluders, world.player_pos, yaw, prev_eye, cam_dt,
+                                         bounds=(arena.level.world_min, arena.level.world_max))
 
         frame = world.frame_description(camera)
         renderer.render(frame)
@@ -606,6 +640,7 @@ def run(opts: PlayOptions) -> dict:
                            "meter": round(float(light_meter_fraction(world.exposure, world.tuning)), 6),
                            "awareness": [round(float(a), 5) for a in world.awareness],
                            "states": list(world.guard_state_names), "status": world.status,
+                           "yaw": round(float(yaw), 6),
                            "view": shown})
         n_frame += 1
         if opts.frames is not None and n_frame >= opts.frames:

@@ -18,8 +18,9 @@ from game.play import (inputs_from_keys, light_meter_fraction, parse_script, pro
 ROOT = Path(__file__).resolve().parent.parent
 UMBRA = [sys.executable, "-c", "import sys; from umbra.cli import main; sys.exit(main(sys.argv[1:]))"]
 
-# A corridor: the player starts in the dark and walks north (W, the camera looks along
-# +z) into a lamp's pool of light; a guard far away looks at the wall.
+# A corridor: the player starts in the dark and walks north (W: the camera starts
+# looking from the start toward the exit, due north) into a lamp's pool of light; a
+# guard far away looks at the floor.
 BEAM_LEVEL = """
 [level]
 name = "Beam test"
@@ -30,8 +31,8 @@ max = [8.0, 14.0]
 [player]
 start = [4.0, 1.5]
 [exit]
-min = [6.5, 12.5]
-max = [7.8, 13.8]
+min = [3.4, 12.5]
+max = [4.6, 13.8]
 [[box]]
 name = "crate"
 min = [0.5, 0.0, 4.0]
@@ -95,6 +96,19 @@ def test_project_centre():
     cam = Camera(eye=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0))
     px, front = project(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 10.0]]), cam, (200, 100))
     assert px[0] == pytest.approx((100.0, 50.0)) and front.tolist() == [True, False]
+
+
+def test_reload_keeps_old_level_on_error(tmp_path):
+    from game.play import reload_level
+
+    p = tmp_path / "beam.toml"
+    p.write_text(BEAM_LEVEL)
+    arena, world, err = reload_level(p)
+    assert err is None and world.level.name == "Beam test"
+    p.write_text(BEAM_LEVEL.replace("speed = 0.05", "speed = -1"))
+    arena2, world2, err = reload_level(p)
+    assert arena2 is None and world2 is None
+    assert "reload failed" in err and "guard[0].speed" in err
 
 
 def test_no_display_is_one_line(tmp_path):
