@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import moderngl
 
-REQUIRED_GL = 430  # compute shaders for the GLSL parity tests; llvmpipe gives 4.5
+REQUIRED_GL = 430  # the shaders are GLSL 4.30 (compute shaders in the parity tests); llvmpipe gives 4.5
 
 
 def create_headless() -> moderngl.Context:
@@ -22,5 +22,5 @@ def create_headless() -> moderngl.Context:
 
 
 def from_window() -> moderngl.Context:
-    """Wrap the OpenGL context of the current window (pygame with OPENGL flag)."""
-    return moderngl.create_context(require=330)
+    """Wrap the OpenGL 4.3+ context of the current window (pygame with OPENGL flag)."""
+    return moderngl.create_context(require=REQUIRED_GL)
