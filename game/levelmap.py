@@ -147,7 +147,8 @@ def floor_irradiance(level, points_xz: np.ndarray, lights=None) -> np.ndarray:
 
 
 def _pygame():
-    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    # Surfaces, fonts and image.save need no video driver, so the map never touches
+    # SDL_VIDEODRIVER: setting it here would leak into a later window in the same process.
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     import pygame
 

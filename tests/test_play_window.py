@@ -136,7 +136,9 @@ def test_play_under_xvfb(tmp_path):
         + ["play", str(level), "--quality", "low", "--size", "320x180", "--script",
            str(tmp_path / "keys.json"), "--frames", "200", "--log", str(log),
            "--screenshot-dir", str(shots)],
-        capture_output=True, text=True, cwd=ROOT, timeout=500)
+        capture_output=True, text=True, cwd=ROOT, timeout=500,
+        # A dummy SDL video driver inherited from the caller would forbid the GL window.
+        env={k: v for k, v in os.environ.items() if k != "SDL_VIDEODRIVER"})
     assert r.returncode == 0, r.stdout + r.stderr
     data = json.loads(log.read_text())
     frames = data["frames"]
