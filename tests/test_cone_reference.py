@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 
 import mpmath
-import numpy as np
 import pytest
 
 from engine.cone import Spotlight

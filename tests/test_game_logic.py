@@ -203,7 +203,7 @@ def test_patrol_to_suspicious_to_alert(tmp_path):
             break
     assert w.status == "caught"
     assert states[0] == PATROL and SUSPICIOUS in states and states[-1] == ALERT
-    first_sus = states.index(SUSPICIOUS)
+    assert states.index(SUSPICIOUS) < states.index(ALERT)  # suspicious comes first
     assert w.guard_meter[0] == lv.tuning.alert_at
 
 

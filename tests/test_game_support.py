@@ -8,12 +8,13 @@ from pathlib import Path
 
 import numpy as np
 
+from game.level import Level
 from game.level_loader import load_level
 
 
 def toml_level(tmp_path: Path, body: str, *, world=(20.0, 10.0), start=(1.0, 1.0),
                exit_=((18.5, 8.5), (19.8, 9.8)), ambient=0.05, tuning: str = "",
-               name: str = "t") -> "Level":
+               name: str = "t") -> Level:
     """Write a level file with the given extra tables (boxes, lamps, guards) and load it."""
     text = textwrap.dedent(f"""
         [level]

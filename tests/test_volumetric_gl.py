@@ -243,7 +243,7 @@ def test_noise_moves_with_time(gl_ctx, kit):
     for t in (0.0, 0.37):
         st = BASE.with_(vl_method="jittered")
         r = Renderer(gl_ctx, st)
-        vp = r.get("volumetric") if "volumetric" in [p.name for p in r.passes] else \
+        if "volumetric" not in [p.name for p in r.passes]:
             r.insert_after("spotlights", VolumetricPass)
         fr = kit.frame(SIDE, boxes=[BOX], spotlights=[SOFT])
         fr = type(fr)(**{**fr.__dict__, "time": t})

@@ -7,7 +7,6 @@ is disabled, it counts as 0. ``final`` is RGBA8 holding sRGB-encoded colour.
 
 from __future__ import annotations
 
-import moderngl
 
 from engine.gl import shaders
 from engine.gl.geometry import fullscreen_vao
