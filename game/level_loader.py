@@ -587,6 +587,9 @@ def _guard_light(ck: _Checker, t, p: str):
 
 
 def _load_mesh(ck: _Checker, mesh_path: Path, p: str, file: str):
+    if mesh_path.is_dir():
+        ck.err(p, f"mesh file {file!r} is a directory ({mesh_path}), not a mesh file")
+        return None, None
     if not mesh_path.is_file():
         ck.err(p, f"mesh file {file!r} not found (looked for {mesh_path})")
         return None, None

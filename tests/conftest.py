@@ -5,8 +5,21 @@ no OpenGL 4.3 context can be made."""
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
+
+# CI sets UMBRA_REQUIRE_GL=1: there a missing OpenGL context is a failure, not a skip,
+# so a machine with broken Mesa cannot pass green by skipping every GL test.
+REQUIRE_GL = os.environ.get("UMBRA_REQUIRE_GL") == "1"
+
+
+def no_gl(reason: str):
+    """Skip (or, with UMBRA_REQUIRE_GL=1, fail) a test that needs OpenGL."""
+    if REQUIRE_GL:
+        pytest.fail(f"UMBRA_REQUIRE_GL=1 but {reason}")
+    pytest.skip(reason)
 
 
 @pytest.fixture(scope="session")
@@ -16,7 +29,7 @@ def _gl_session():
 
         ctx = create_headless()
     except Exception as exc:  # no GL at all on this machine: skip, don't fail
-        pytest.skip(f"no OpenGL 4.3 context: {exc}")
+        no_gl(f"no OpenGL 4.3 context: {exc}")
     yield ctx
     ctx.release()
 

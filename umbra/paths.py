@@ -10,8 +10,10 @@ _ROOT = Path(__file__).resolve().parent.parent
 def _data_dir(checkout_name: str) -> Path:
     # A checkout keeps shaders/ and levels/ beside umbra/; an installed wheel holds them
     # as umbra/shaders and umbra/levels (see the package-dir mapping in pyproject.toml).
+    # pyproject.toml marks a checkout: an installed umbra sits in site-packages, where a
+    # folder called shaders/ or levels/ could belong to some other distribution.
     checkout = _ROOT / checkout_name
-    if checkout.is_dir():
+    if (_ROOT / "pyproject.toml").is_file() and checkout.is_dir():
         return checkout
     return Path(__file__).resolve().parent / checkout_name
 
