@@ -1,0 +1,153 @@
+"""Headless episodes (game.sim) and the ``umbra sim`` command."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from game.sim import OUTCOMES, POLICIES, EpisodeResult, load_arena, run_episode, run_many
+from umbra.cli import main
+from umbra.paths import level_dir
+
+ROOT = Path(__file__).resolve().parent.parent
+TUTORIAL = level_dir() / "tutorial.toml"
+WAREHOUSE = level_dir() / "warehouse.toml"
+
+
+@pytest.mark.parametrize("policy", POLICIES)
+def test_episode_is_reproducible(policy):
+    a = run_episode(TUTORIAL, policy, seed=3, max_seconds=4)
+    b = run_episode(TUTORIAL, policy, seed=3, max_seconds=4)
+    assert isinstance(a, EpisodeResult) and a == b
+    assert a.status in OUTCOMES and a.policy == policy and a.seed == 3
+    assert a.steps <= 240 and a.time == pytest.approx(a.steps / 60)
+    assert a.max_exposure >= load_arena(TUTORIAL).level.ambient
+    assert len(a.player_pos) == 2 and len(a.guard_pos) == load_arena(TUTORIAL).n_guards
+
+
+def test_idle_times_out_at_the_start():
+    r = run_episode(WAREHOUSE, "idle", seed=0, max_seconds=2)
+    assert r.status == "timeout" and r.steps == 120 and r.time == pytest.approx(2.0)
+    assert np.allclose(r.player_pos, load_arena(WAREHOUSE).level.player_start)
+
+
+def test_random_walk_depends_on_the_seed():
+    runs = {run_episode(WAREHOUSE, "random", seed=s, max_seconds=3).player_pos for s in range(3)}
+    assert len(runs) == 3
+
+
+def test_planner_episode_escapes_and_matches_its_plan():
+    from game.planner import plan_escape
+
+    r = run_episode(TUTORIAL, "planner", seed=0, max_seconds=60)
+    plan = plan_escape(load_arena(TUTORIAL), seed=0)
+    assert r.status == "escaped" and r.steps == plan.steps
+    assert np.array_equal(r.player_pos, plan.world.player_pos)
+
+
+def test_run_many_is_identical_for_any_worker_count():
+    seeds = [5, 0, 2, 7]
+    seen = []
+    one = run_many(WAREHOUSE, "random", seeds, workers=1, max_seconds=3)
+    two = run_many(WAREHOUSE, "random", seeds, workers=2, max_seconds=3,
+                   progress=lambda done, total, r: seen.append((done, total, r.seed)))
+    assert one == two
+    assert [r.seed for r in two] == seeds
+    assert sorted(s for _, _, s in seen) == sorted(seeds)
+    assert [d for d, _, _ in seen] == [1, 2, 3, 4] and {t for _, t, _ in seen} == {4}
+    assert one[1] == run_episode(WAREHOUSE, "random", 0, 3)
+
+
+def test_run_many_rejects_bad_arguments():
+    from game.level_loader import LevelError
+
+    with pytest.raises(ValueError, match="policy"):
+        run_many(TUTORIAL, "dance", [0])
+    with pytest.raises(ValueError, match="workers"):
+        run_many(TUTORIAL, "idle", [0], workers=0)
+    with pytest.raises(LevelError):
+        run_many(ROOT / "tests" / "levels" / "bad" / "exit_blocked.toml", "idle", [0], workers=2)
+
+
+# -- the command ----------------------------------------------------------------------
+def test_cli_prints_a_table_and_a_summary(capsys, tmp_path):
+    out_json = tmp_path / "runs.json"
+    rc = main(["sim", "tutorial", "--policy", "random", "--episodes", "3", "--seed", "1",
+               "--seconds", "2", "--json", str(out_json)])
+    out, err = capsys.readouterr()
+    assert rc == 0
+    lines = out.strip().splitlines()
+    assert lines[0].startswith("Tutorial (tutorial.toml), policy random, 3 episodes")
+    assert lines[1].split() == ["seed", "outcome", "time", "(s)", "steps", "max", "light", "seen"]
+    rows = [l.split() for l in lines[2:5]]
+    assert [r[0] for r in rows] == ["1", "2", "3"]
+    assert all(r[1] in OUTCOMES for r in rows)
+    assert lines[5].startswith("won ") and "/3 " in lines[5] and "mean time" in lines[5]
+    assert len(err.strip().splitlines()) == 3 and "[3/3]" in err  # progress on stderr
+    doc = json.loads(out_json.read_text())
+    assert [e["seed"] for e in doc["episodes"]] == [1, 2, 3]
+    assert doc["summary"]["episodes"] == 3
+    ref = run_episode(TUTORIAL, "random", 2, 2)
+    assert doc["episodes"][1] == json.loads(json.dumps(ref.to_dict()))
+
+
+def test_cli_same_table_with_two_workers(capsys):
+    args = ["sim", "warehouse", "--policy", "random", "--episodes", "2", "--seconds", "2"]
+    assert main(args) == 0
+    one = capsys.readouterr().out
+    assert main(args + ["--workers", "2"]) == 0
+    assert capsys.readouterr().out == one
+
+
+def test_cli_policy_names_match_game_sim():
+    from umbra.commands.sim import POLICY_NAMES
+
+    assert POLICY_NAMES == POLICIES
+
+
+def test_cli_planner_wins_the_tutorial(capsys):
+    assert main(["sim", "tutorial"]) == 0
+    out = capsys.readouterr().out
+    assert "policy planner" in out and " escaped " in out
+    assert "won 1/1 " in out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["sim", "no-such-level"], "no-such-level: no such file"),
+    (["sim", "tests/levels/bad/exit_blocked.toml"], "exit_blocked.toml: exit:"),
+    (["sim", "tutorial", "--policy", "dance"], "--policy must be one of planner, idle, random, rush"),
+    (["sim", "tutorial", "--episodes", "0"], "--episodes must be >= 1"),
+    (["sim", "tutorial", "--workers", "0"], "--workers must be >= 1"),
+    (["sim", "tutorial", "--seconds", "-1"], "--seconds must be a positive number"),
+    (["sim", "tutorial", "--json", "no/such/dir/x.json"], "does not exist"),
+])
+def test_cli_bad_input_is_one_line(argv, message, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert len(err.strip().splitlines()) == 1 and err.startswith("umbra sim: ")
+    assert message in err
+
+
+def test_headless_episode_imports_no_gl():
+    code = (
+        "import sys\n"
+        "from game.sim import run_episode\n"
+        "from umbra.cli import main\n"
+        "r = run_episode('levels/tutorial.toml', 'rush', 0, 3)\n"
+        "p = run_episode('levels/tutorial.toml', 'planner', 0, 3)\n"
+        "assert main(['sim', 'tutorial', '--policy', 'random', '--seconds', '1']) == 0\n"
+        "bad = [m for m in ('moderngl', 'pygame', 'engine.gl', 'glcontext') if m in sys.modules]\n"
+        "print('GL:', bad, r.steps, p.steps)\n"
+        "sys.exit(1 if bad else 0)\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "GL: [] 180 180" in res.stdout

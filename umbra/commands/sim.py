@@ -1,0 +1,108 @@
+"""``umbra sim LEVEL``: play episodes headless (no window, no OpenGL) and report them.
+
+::
+
+    umbra sim warehouse                                   # the planner, seed 0
+    umbra sim courtyard --policy random --episodes 8 --workers 2 --json runs.json
+    umbra sim stress --policy rush --seconds 30
+
+Prints one table row per episode (seed, outcome, game time, steps, highest light
+meter reading, sightings) and a summary line; with several episodes a progress line
+per finished episode goes to stderr. Episodes use seeds S, S+1, ..., S+N-1 and are
+reproducible: the same command prints the same table for any ``--workers``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from umbra.cli import UserError
+from umbra.paths import resolve_level
+
+DEFAULT_SECONDS = 120.0
+
+
+# game.sim.POLICIES, spelled here so that building the parser imports no game code.
+POLICY_NAMES = ("planner", "idle", "random", "rush")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "sim", help="play episodes headless with a scripted policy",
+        description="Play a level headless (no window, no OpenGL) with a scripted policy "
+                    "and print one row per episode and a summary.")
+    p.add_argument("level", metavar="LEVEL", help="level file or bundled level name")
+    # Checked in cmd_sim, not by argparse choices, so a bad value is one line, exit 2.
+    p.add_argument("--policy", default="planner", metavar="NAME",
+                   help=f"{' | '.join(POLICY_NAMES)} (default planner)")
+    p.add_argument("--episodes", type=int, default=1, metavar="N", help="episodes to play (default 1)")
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="seed of the first episode; episode i uses S+i (default 0)")
+    p.add_argument("--workers", type=int, default=1, metavar="K",
+                   help="worker processes (default 1: run in this process)")
+    p.add_argument("--seconds", type=float, default=DEFAULT_SECONDS, metavar="T",
+                   help=f"game seconds before an episode ends as a timeout (default {DEFAULT_SECONDS:g})")
+    p.add_argument("--json", type=Path, default=None, metavar="FILE",
+                   help="also write every episode and the summary as JSON")
+    p.set_defaults(func=cmd_sim)
+
+
+def format_table(results) -> str:
+    """The per-episode table printed by ``umbra sim``."""
+    lines = [f"{'seed':>6}  {'outcome':<8}  {'time (s)':>8}  {'steps':>6}  {'max light':>9}  {'seen':>4}"]
+    for r in results:
+        lines.append(f"{r.seed:>6}  {r.status:<8}  {r.time:>8.2f}  {r.steps:>6}  "
+                     f"{r.max_exposure:>9.3f}  {r.times_seen:>4}")
+    return "\n".join(lines)
+
+
+def format_summary(summary: dict) -> str:
+    mean = summary["mean_time_won"]
+    return (f"won {summary['won']}/{summary['episodes']} (caught {summary['caught']}, "
+            f"timeout {summary['timeout']}), mean time to escape "
+            + ("-" if mean is None else f"{mean:.2f} s"))
+
+
+def cmd_sim(args) -> int:
+    from game.level_loader import LevelError
+    from game.sim import POLICIES, load_arena, run_many, summarize
+
+    if args.policy not in POLICIES:
+        raise UserError(f"--policy must be one of {', '.join(POLICIES)}, got {args.policy!r}")
+    if args.episodes < 1:
+        raise UserError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.workers < 1:
+        raise UserError(f"--workers must be >= 1, got {args.workers}")
+    if not args.seconds > 0 or args.seconds != args.seconds or args.seconds == float("inf"):
+        raise UserError(f"--seconds must be a positive number, got {args.seconds:g}")
+    if args.json is not None and not args.json.parent.is_dir():
+        raise UserError(f"--json {args.json}: directory {args.json.parent} does not exist")
+    path = resolve_level(args.level)
+    try:
+        arena = load_arena(path)
+    except LevelError as exc:
+        more = len(exc.errors) - 1
+        raise UserError(exc.errors[0] + (f" (and {more} more; see `umbra level check`)" if more else "")) from None
+
+    seeds = range(args.seed, args.seed + args.episodes)
+
+    def progress(done, total, r):
+        print(f"[{done}/{total}] seed {r.seed}: {r.status} at {r.time:.2f} s", file=sys.stderr, flush=True)
+
+    results = run_many(path, args.policy, seeds, workers=args.workers, max_seconds=args.seconds,
+                       progress=progress if args.episodes > 1 else None)
+    summary = summarize(results)
+    print(f"{arena.level.name} ({path.name}), policy {args.policy}, {args.episodes} episode"
+          f"{'s' if args.episodes != 1 else ''}, up to {args.seconds:g} s each")
+    print(format_table(results))
+    print(format_summary(summary))
+    if args.json is not None:
+        doc = {"level": str(path), "policy": args.policy, "seconds": args.seconds,
+               "episodes": [r.to_dict() for r in results], "summary": summary}
+        try:
+            args.json.write_text(json.dumps(doc, indent=2) + "\n")
+        except OSError as exc:
+            raise UserError(f"--json {args.json}: cannot write: {exc.strerror or exc}") from None
+    return 0
