@@ -3,7 +3,8 @@
     python bench/cone.py [--rays N] [--points N]
 
 Uses ``levels/stress.toml`` through ``game.level.load_level`` when both exist (its
-lamps and boxes), else a synthetic scene of 12 lights and 160 boxes. The baseline is
+boxes, its lamps and the guards' carried lights at ``SCENE_TIME`` on their patrols,
+from ``game.scene.guard_poses_at`` and ``game.lights.level_lights``), else a synthetic scene of 12 lights and 160 boxes. The baseline is
 the same maths per ray / per point / per box with the ``math`` module, timed in the
 same run; both sides' results are compared so the speedup is for equal answers.
 Timings belong here, never in tests.
@@ -25,15 +26,25 @@ from engine.cone import Spotlight, exposure, ray_segment  # noqa: E402
 from engine.occlusion import END_EPS, Occluders, lit_exposure  # noqa: E402
 
 
+SCENE_TIME = 7.0  # s into the guards' patrols
+
+
 def load_scene(rng):
     try:
         from game.level import load_level
         from umbra.paths import level_dir
 
+        from game.lights import level_lights
+        from game.scene import guard_poses_at
+
         level = load_level(level_dir() / "stress.toml")
-        lights = [lamp.light for lamp in level.lamps]
-        if len(lights) >= 12 and len(level.box_min) >= 100:
-            return "levels/stress.toml", lights[:12], level.box_min, level.box_max
+        # Lamps and the guards' carried lights at one moment of their patrols: what
+        # detection evaluates every tick.
+        pos, head = guard_poses_at(level, SCENE_TIME)
+        lights = list(level_lights(level, pos, head, SCENE_TIME))
+        if len(level.lamps) >= 12 and len(level.box_min) >= 100:
+            return (f"levels/stress.toml at t = {SCENE_TIME:g} s ({len(level.lamps)} lamps + "
+                    f"{len(level.guards)} guard lights)", lights, level.box_min, level.box_max)
     except Exception as exc:  # loader not there yet, or no stress level
         print(f"(stress level unavailable: {exc}; using a synthetic scene)")
     lo = rng.uniform(0, 60, (160, 3)) * [1, 0, 1]
@@ -181,7 +192,8 @@ def main(argv=None):
     agree_e = np.max(np.abs(np.array(epl) - el[:nb]))
     base_e = nb / tpl
     lit = np.mean(el > 0)
-    rows.append(("lit_exposure (12 lights)", args.points / tl, base_e, f"{lit:.0%} lit"))
+    nl = len(lights)
+    rows.append((f"lit_exposure ({nl} lights)", args.points / tl, base_e, f"{lit:.0%} lit"))
     rows.append(("lit_exposure Python loop", base_e, base_e, f"max |dE| vs numpy {agree_e:.1e}"))
     # the hard case for occlusion: every point under some lamp, most of them lit
     k = rng.integers(0, len(lights), args.points)
@@ -191,10 +203,10 @@ def main(argv=None):
     tn, en = timed(lambda: lit_exposure(occ, lights, near))
     tpn, epn = timed(lambda: [py_lit(lights, boxes, near[i].tolist()) for i in range(nb)], 1)
     agree_n = np.max(np.abs(np.array(epn) - en[:nb]))
-    rows.append(("lit_exposure, under lamps", args.points / tn, nb / tpn,
+    rows.append(("lit_exposure, under lights", args.points / tn, nb / tpn,
                  f"{np.mean(en > 0):.0%} lit, baseline {nb / tpn:,.0f}/s, max |dE| {agree_n:.1e}"))
     te, _ = timed(lambda: [exposure(Lk, pts) for Lk in lights])
-    rows.append(("exposure only (12 lights)", args.points / te, base_e, "no occlusion"))
+    rows.append((f"exposure only ({nl} lights)", args.points / te, base_e, "no occlusion"))
 
     print(f"\n| {'what':<28} | {'per second':>12} | {'speedup':>8} | note")
     print(f"|{'-' * 30}|{'-' * 14}|{'-' * 10}|------")

@@ -20,6 +20,19 @@ operation is rounded to float32 in the same order as the GLSL (which marks its
 variables ``precise`` so that the compiler may not fuse multiply-adds). Ray directions
 are normalised in float64 before rounding in both paths; the GLSL functions take
 already normalised directions.
+
+Accepted domain
+---------------
+Every coordinate (points, ray origins, the light's position) and the range must be at
+most :data:`MAX_MAGNITUDE_F64` = 1e150 m in absolute value in the float64 path and
+:data:`MAX_MAGNITUDE_F32` = 1e18 m in the float32 path; float32 exposure also needs
+``intensity <= MAX_INTENSITY_F32`` (1e38). Within these limits no difference, square
+or product formed here (or in cone.glsl) can overflow, and every function returns
+finite values for finite input. Beyond them ``ray_segment`` and ``exposure`` raise
+``ValueError`` naming the dtype instead of returning NaN or a clamped, wrong finite
+answer (x - p overflowed at 1e308; R*R at 1e154, or 1.8e19 in float32). Squares of
+magnitudes below ~1e-154 (float32: 1e-19) underflow; the errors that causes are far
+below the absolute floor of the tolerances (``scale >= 1 m``, docs/accuracy.md).
 """
 
 from __future__ import annotations
@@ -29,15 +42,30 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = [
+    "MAX_INTENSITY_F32",
+    "MAX_MAGNITUDE_F32",
+    "MAX_MAGNITUDE_F64",
     "Spotlight",
-    "ray_segment",
-    "exposure",
     "angular_falloff",
+    "check_magnitudes",
     "distance_falloff",
+    "exposure",
+    "ray_segment",
 ]
 
 _DTYPES = (np.float32, np.float64)
-_F32_LIMIT = 1e37
+
+#: Largest accepted |coordinate| (any component of a point, ray origin or light
+#: position) and range in the float64 path. The algorithms square and multiply
+#: differences of these: |x - p| <= 2 sqrt(3) L, so every square, discriminant and
+#: product stays below ~24 L^2 = 2.4e301, well inside float64 (1.8e308).
+MAX_MAGNITUDE_F64 = 1e150
+#: The same limit for the float32 path (the GPU's arithmetic): 24 L^2 = 2.4e37 stays
+#: below the float32 maximum 3.4e38. cone.glsl squares the same quantities, so this
+#: is also the domain in which the shaders are exact to their tolerances.
+MAX_MAGNITUDE_F32 = 1e18
+#: Largest intensity for float32 exposure (float32 overflows at 3.4e38).
+MAX_INTENSITY_F32 = 1e38
 
 
 def _check_dtype(dtype) -> type:
@@ -67,6 +95,43 @@ def _finite_scalar(name: str, value) -> float:
     if not np.isfinite(x):
         raise ValueError(f"{name} must be finite, got {x}")
     return x
+
+
+def _magnitude_limit(dt) -> float:
+    return MAX_MAGNITUDE_F32 if dt is np.float32 else MAX_MAGNITUDE_F64
+
+
+def check_magnitudes(light: Spotlight, *points, dtype=np.float64) -> None:
+    """Raise unless ``light`` and ``points`` lie in the accepted domain of ``dtype``.
+
+    Parameters
+    ----------
+    light : Spotlight
+        Its position components and its range must be <= the limit.
+    *points : ndarray, shape (N, 3)
+        Already finite float64 coordinates (points, ray origins).
+    dtype : {np.float64, np.float32}
+        Selects the limit: :data:`MAX_MAGNITUDE_F64` (1e150) or
+        :data:`MAX_MAGNITUDE_F32` (1e18).
+
+    Raises
+    ------
+    ValueError
+        If a coordinate or the range exceeds the limit; the message names the dtype.
+    """
+    dt = _check_dtype(dtype)
+    lim = _magnitude_limit(dt)
+    name = np.dtype(dt).name
+    if np.any(np.abs(light.position) > lim):
+        raise ValueError(f"light position beyond {lim:g} m is outside the {name} path's "
+                         f"accepted domain, got {light.position}")
+    if light.range > lim:
+        raise ValueError(f"range beyond {lim:g} m is outside the {name} path's accepted "
+                         f"domain, got {light.range}")
+    for pts in points:
+        if pts.size and np.max(np.abs(pts)) > lim:
+            raise ValueError(f"coordinates beyond {lim:g} m are outside the {name} path's "
+                             f"accepted domain")
 
 
 def _readonly(arr: np.ndarray) -> np.ndarray:
@@ -220,6 +285,18 @@ class Spotlight:
 # Falloffs
 
 
+def _float_array(name: str, x) -> np.ndarray:
+    try:
+        arr = np.asarray(x)
+        if arr.dtype not in (np.float32, np.float64):
+            arr = arr.astype(np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be numbers, got {x!r}") from exc
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite")
+    return arr
+
+
 def angular_falloff(cos_theta, cos_outer, cos_inner):
     """Smooth angular falloff ``smoothstep(cos_outer, cos_inner, cos_theta)``.
 
@@ -235,10 +312,20 @@ def angular_falloff(cos_theta, cos_outer, cos_inner):
     ndarray
         In [0, 1], same dtype as ``cos_theta`` (float64 for Python scalars). When
         ``cos_outer == cos_inner`` it is a step: 1 where ``cos_theta >= cos_outer``.
+
+    Raises
+    ------
+    ValueError
+        If ``cos_theta`` is not finite, or unless ``-1 <= cos_outer <= cos_inner <= 1``.
     """
-    ct = np.asarray(cos_theta)
-    if ct.dtype not in (np.float32, np.float64):
-        ct = ct.astype(np.float64)
+    ct = _float_array("cos_theta", cos_theta)
+    co_, ci_ = _finite_scalar("cos_outer", cos_outer), _finite_scalar("cos_inner", cos_inner)
+    if not -1.0 <= co_ <= ci_ <= 1.0:
+        raise ValueError(f"need -1 <= cos_outer <= cos_inner <= 1, got {co_}, {ci_}")
+    return _angular(ct, cos_outer, cos_inner)
+
+
+def _angular(ct, cos_outer, cos_inner):
     dt = ct.dtype.type
     co, ci = dt(cos_outer), dt(cos_inner)
     zero, one = dt(0.0), dt(1.0)
@@ -263,10 +350,20 @@ def distance_falloff(d, range):
     -------
     ndarray
         In [0, 1], 1 at d = 0, same dtype as ``d`` (float64 for Python scalars).
+
+    Raises
+    ------
+    ValueError
+        If ``d`` is not finite or ``range`` is not finite and > 0.
     """
-    d = np.asarray(d)
-    if d.dtype not in (np.float32, np.float64):
-        d = d.astype(np.float64)
+    d = _float_array("d", d)
+    r = _finite_scalar("range", range)
+    if r <= 0.0:
+        raise ValueError(f"range must be > 0, got {r}")
+    return _distance(d, range)
+
+
+def _distance(d, range):
     dt = d.dtype.type
     zero, one = dt(0.0), dt(1.0)
     with np.errstate(over="ignore", invalid="ignore"):
@@ -295,12 +392,9 @@ def _as_points(name: str, x) -> tuple[np.ndarray, bool]:
 
 def _to_local(light: Spotlight, pts: np.ndarray, dt) -> np.ndarray:
     """(x - p) rotated into the light frame, in dtype ``dt``, as the GPU does it."""
+    # Callers have run check_magnitudes: |pts|, |p| <= L, so the difference cannot
+    # overflow and its squares stay finite.
     basis = light.basis(dt)
-    if dt is np.float32:
-        # Beyond this a rotated component can round to inf and meet another inf in
-        # z / |x|; the GPU never sees such coordinates, so say so instead of guessing.
-        if np.any(np.abs(pts) > _F32_LIMIT) or np.any(np.abs(pts - light.position) > _F32_LIMIT):
-            raise ValueError("coordinates beyond 1e37 are not representable in the float32 path")
     with np.errstate(over="ignore", invalid="ignore"):
         rel = pts.astype(dt) - light.position.astype(dt)
         return _rotate(basis, rel)
@@ -429,8 +523,9 @@ def ray_segment(light: Spotlight, origins, directions, t_max=np.inf, *, dtype=np
     Raises
     ------
     ValueError
-        On non-finite origins or directions, zero directions, NaN ``t_max`` or
-        mismatched shapes.
+        On non-finite origins or directions, zero directions, NaN ``t_max``,
+        mismatched shapes, or origins, light position or range beyond the dtype's
+        limit (:data:`MAX_MAGNITUDE_F64` = 1e150, :data:`MAX_MAGNITUDE_F32` = 1e18).
 
     Notes
     -----
@@ -458,6 +553,7 @@ def ray_segment(light: Spotlight, origins, directions, t_max=np.inf, *, dtype=np
         raise ValueError(f"t_max must be a scalar or shape ({n},), got {tm.shape}")
     with np.errstate(over="ignore"):  # t_max beyond float32 is +inf: no limit
         tm = np.broadcast_to(tm, (n,)).astype(dt)
+    check_magnitudes(light, o, dtype=dt)
     d = _normalise_rows(d)
     with np.errstate(all="ignore"):
         ol = _to_local(light, o, dt)
@@ -476,8 +572,8 @@ def _exposure_local(x, cos_outer, cos_inner, rng, intensity, dt):
     pos = d > zero
     # The apex itself counts as on the axis (cos theta = 1), so A = 1 there.
     cos_t = np.where(pos, x[:, 2] / np.where(pos, d, one), one)
-    a = angular_falloff(cos_t, dt(cos_outer), dt(cos_inner))
-    return (dt(intensity) * a) * distance_falloff(d, dt(rng))
+    a = _angular(cos_t, dt(cos_outer), dt(cos_inner))
+    return (dt(intensity) * a) * _distance(d, dt(rng))
 
 
 def exposure(light: Spotlight, points, *, dtype=np.float64):
@@ -502,10 +598,16 @@ def exposure(light: Spotlight, points, *, dtype=np.float64):
     Raises
     ------
     ValueError
-        On non-finite points or a wrong shape.
+        On non-finite points, a wrong shape, points, light position or range beyond
+        the dtype's limit (:data:`MAX_MAGNITUDE_F64` = 1e150, :data:`MAX_MAGNITUDE_F32`
+        = 1e18), or in float32 an intensity above :data:`MAX_INTENSITY_F32` (1e38).
     """
     dt = _check_dtype(dtype)
     pts, single = _as_points("points", points)
+    check_magnitudes(light, pts, dtype=dt)
+    if dt is np.float32 and light.intensity > MAX_INTENSITY_F32:
+        raise ValueError(f"intensity beyond {MAX_INTENSITY_F32:g} overflows the float32 "
+                         f"path, got {light.intensity}")
     with np.errstate(all="ignore"):
         x = _to_local(light, pts, dt)
         e = _exposure_local(x, light.cos_outer, light.cos_inner, light.range,

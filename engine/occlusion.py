@@ -7,6 +7,16 @@ maps: a guard sees the player where ``lit_exposure`` says the player is lit.
 "Model only what a scene needs": a light whose range ball misses every point is
 skipped, points with zero exposure cast no ray, and a segment is slab-tested only
 against the boxes its bounding box overlaps.
+
+Accepted domain: every coordinate (segment ends, box corners, mesh vertices, light
+positions) and every light range must be at most
+:data:`engine.cone.MAX_MAGNITUDE_F64` (1e150 m) in absolute value, the float64 limit
+of :mod:`engine.cone`. Within it no difference, square or norm formed here can
+overflow; beyond it the functions raise ``ValueError`` instead of answering from an
+overflowed ``inf`` (which made the slab test report a blocked segment as visible).
+Resolution is relative, as for any float64 segment test: an occluder thinner than
+~1e-15 of the segment's length (a 2 m crate on a 2e150 m segment, or a 1e-14 m sliver
+on a 10 m one) is below the rounding of the segment parameter and may be missed.
 """
 
 from __future__ import annotations
@@ -15,7 +25,7 @@ from typing import Sequence
 
 import numpy as np
 
-from engine.cone import Spotlight, exposure
+from engine.cone import MAX_MAGNITUDE_F64, Spotlight, check_magnitudes, exposure
 
 __all__ = ["Occluders", "visibility", "lit_exposure"]
 
@@ -37,7 +47,14 @@ def _points(name: str, x) -> np.ndarray:
         raise ValueError(f"{name} must have shape (N, 3) or (3,), got {np.shape(x)}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite")
+    _check_limit(name, arr)
     return arr
+
+
+def _check_limit(name: str, arr: np.ndarray) -> None:
+    if arr.size and np.max(np.abs(arr)) > MAX_MAGNITUDE_F64:
+        raise ValueError(f"{name}: coordinates beyond {MAX_MAGNITUDE_F64:g} m are outside "
+                         f"the accepted domain")
 
 
 class Occluders:
@@ -55,7 +72,8 @@ class Occluders:
     Raises
     ------
     ValueError
-        On wrong shapes, non-finite corners or ``box_min > box_max``.
+        On wrong shapes, non-finite corners, ``box_min > box_max``, or a corner or
+        mesh vertex beyond ``MAX_MAGNITUDE_F64`` (1e150 m).
     """
 
     def __init__(self, box_min, box_max, meshes: Sequence = ()):
@@ -74,6 +92,8 @@ class Occluders:
             raise ValueError("box corners must be finite")
         if np.any(bmin > bmax):
             raise ValueError("box_min must be <= box_max on every axis")
+        _check_limit("box corners", bmin)
+        _check_limit("box corners", bmax)
         bmin.setflags(write=False)
         bmax.setflags(write=False)
         self.box_min = bmin
@@ -88,6 +108,7 @@ class Occluders:
             mesh = trimesh.util.concatenate(meshes) if len(meshes) > 1 else meshes[0]
             if not np.all(np.isfinite(mesh.vertices)):
                 raise ValueError("mesh vertices must be finite")
+            _check_limit("mesh vertices", np.asarray(mesh.vertices))
             self._mesh = mesh
             self._ray = mesh.ray
             self._mesh_lo, self._mesh_hi = mesh.bounds
@@ -112,6 +133,12 @@ class Occluders:
             1.0 where the segment meets no box interior and no triangle, 0.0 where
             it does. Hits within ``END_EPS`` of the segment length from either end
             are ignored; a segment that only touches a box face or edge is visible.
+
+        Raises
+        ------
+        ValueError
+            On wrong or mismatched shapes, non-finite coordinates, or a coordinate
+            beyond ``MAX_MAGNITUDE_F64`` (1e150 m).
         """
         a = _points("a", a)
         b = _points("b", b)
@@ -200,8 +227,15 @@ def visibility(occluders: Occluders | None, light: Spotlight, points) -> np.ndar
     ndarray of float64, shape (N,)
         1.0 where the segment point -> apex is unobstructed. Computed for every point,
         lit or not; ``lit_exposure`` is the call that skips unlit points.
+
+    Raises
+    ------
+    ValueError
+        On a wrong shape, non-finite points, or points or a light position beyond
+        ``MAX_MAGNITUDE_F64`` (1e150 m).
     """
     pts = _points("points", points)
+    _check_limit("light position", light.position)
     if occluders is None:
         return np.ones(len(pts))
     return occluders.segment_visible(pts, light.position)
@@ -221,6 +255,13 @@ def lit_exposure(occluders: Occluders | None, lights: Sequence[Spotlight], point
     ndarray of float64, shape (N,)
         Scalar intensity (colour ignored), >= 0.
 
+    Raises
+    ------
+    ValueError
+        On a wrong shape, non-finite points, or points, a light position or a light
+        range beyond ``MAX_MAGNITUDE_F64`` (1e150 m), whether or not that light
+        reaches the points.
+
     Notes
     -----
     Rays are cast only for points with non-zero exposure, and lights whose range
@@ -230,6 +271,8 @@ def lit_exposure(occluders: Occluders | None, lights: Sequence[Spotlight], point
     total = np.zeros(len(pts))
     if len(pts) == 0:
         return total
+    for light in lights:  # validate all up front: a skipped light must not hide an error
+        check_magnitudes(light, dtype=np.float64)
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     for light in lights:
         gap = np.maximum(np.maximum(lo - light.position, light.position - hi), 0.0)

@@ -13,7 +13,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from engine.cone import Spotlight, angular_falloff, distance_falloff, exposure
+from engine.cone import (
+    MAX_MAGNITUDE_F32,
+    MAX_MAGNITUDE_F64,
+    Spotlight,
+    angular_falloff,
+    distance_falloff,
+    exposure,
+)
 
 DEG = math.pi / 180
 
@@ -139,20 +146,81 @@ def test_exposure_values():
 
 
 finite = st.floats(allow_nan=False, allow_infinity=False)
+LIMIT = {np.float64: MAX_MAGNITUDE_F64, np.float32: MAX_MAGNITUDE_F32}
 
 
-@settings(max_examples=300, deadline=None)
-@given(st.tuples(finite, finite, finite), st.floats(1e-6, 1e12), st.floats(0.001, 89.99),
-       st.floats(0.0, 1.0), st.sampled_from([np.float32, np.float64]))
-def test_exposure_finite_for_any_finite_input(x, rng, outer, frac, dtype):
-    L = spot(range=rng, outer_angle=outer * DEG, inner_angle=max(outer * frac, 1e-4) * DEG)
-    if dtype is np.float32 and max(map(abs, x)) > 1e37:
-        with pytest.raises(ValueError, match="float32"):
+def log_uniform(lo_exp, hi_exp):
+    return st.one_of(st.just(0.0), st.builds(lambda e, s: s * min(10.0 ** e, 10.0 ** hi_exp),
+                                             st.floats(lo_exp, hi_exp),
+                                             st.sampled_from([-1.0, 1.0])))
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.data(), st.sampled_from([np.float32, np.float64]), st.floats(0.001, 89.99),
+       st.floats(0.0, 1.0))
+def test_exposure_finite_over_the_accepted_domain(data, dtype, outer, frac):
+    """Light position, point, range and intensity log-uniform over the whole accepted
+    domain of the dtype; now and then anything finite, which must raise or answer."""
+    top = math.log10(LIMIT[dtype])
+    mag = log_uniform(-6, top)
+    pos = data.draw(st.tuples(mag, mag, mag))
+    x = np.array(data.draw(st.tuples(mag, mag, mag)))
+    if data.draw(st.booleans()):  # near the light
+        x = np.clip(np.asarray(pos) + x / 10 ** data.draw(st.floats(0, top + 6)),
+                    -LIMIT[dtype], LIMIT[dtype])
+    rng = 10 ** data.draw(st.floats(-6, top))
+    inten = 10 ** data.draw(st.floats(-6, 38 if dtype is np.float32 else 308))
+    wild = data.draw(st.integers(0, 9)) == 0
+    if wild:
+        x = np.array(data.draw(st.tuples(finite, finite, finite)))
+        pos = data.draw(st.tuples(finite, finite, finite))
+        rng = data.draw(st.floats(1e-6, 1.7e308))
+    L = spot(position=pos, range=rng, intensity=inten, outer_angle=outer * DEG,
+             inner_angle=max(outer * frac, 1e-4) * DEG)
+    if max(np.max(np.abs(x)), np.max(np.abs(L.position)), rng) > LIMIT[dtype]:
+        with pytest.raises(ValueError, match=np.dtype(dtype).name):
             exposure(L, x, dtype=dtype)
         return
     e = exposure(L, np.array([x, L.position, L.position + 1e-300]), dtype=dtype)
     assert np.all(np.isfinite(e)) and np.all(e >= 0) and np.all(e <= L.intensity)
     assert e[1] == pytest.approx(L.intensity, rel=1e-6)
+
+
+def test_exposure_reviewer_case_far_apart():
+    """Regression: light at (-1e308, 0, 0), point at (1e308, 1e308, -1e308) returned
+    NaN in float64 (x - p overflowed). Beyond the limit it now raises; at the limit the
+    same geometry is exact."""
+    L = spot(position=[-1e308, 0, 0], direction=[1, 0, 0])
+    with pytest.raises(ValueError, match="float64"):
+        exposure(L, [1e308, 1e308, -1e308], dtype=np.float64)
+    lim = MAX_MAGNITUDE_F64
+    L = spot(position=[-lim, 0, 0], direction=[2, 1, -1], range=lim, intensity=1e300)
+    assert exposure(L, [lim, lim, -lim]) == 0.0          # sqrt(6) lim > range
+    d = 0.5 * lim                                         # on the axis, inside the range
+    x = L.position + d * L.direction
+    want = 1e300 * (1 - 0.5 ** 4) ** 2 / (d * d)
+    assert exposure(L, x) == pytest.approx(want, rel=1e-12)
+    L32 = spot(position=[-1e18, 0, 0], direction=[1, 0, 0], range=1e18, intensity=1e38)
+    x32 = [-1e18 + 5e17, 0, 0]
+    assert float(exposure(L32, x32, dtype=np.float32)) == pytest.approx(
+        1e38 * (1 - 0.5 ** 4) ** 2 / 25e34, rel=1e-5)
+    with pytest.raises(ValueError, match="intensity"):
+        exposure(spot(intensity=1e39), [0, 0, 0], dtype=np.float32)
+
+
+def test_falloffs_reject_non_finite_and_bad_parameters():
+    with pytest.raises(ValueError):
+        distance_falloff(np.nan, 1.0)
+    with pytest.raises(ValueError):
+        distance_falloff(1.0, 0.0)
+    with pytest.raises(ValueError):
+        distance_falloff(1.0, np.inf)
+    with pytest.raises(ValueError):
+        angular_falloff(np.inf, 0.5, 0.6)
+    with pytest.raises(ValueError):
+        angular_falloff(np.float32(0.5), -1e300, 1e300)   # was NaN in float32
+    with pytest.raises(ValueError):
+        angular_falloff(0.5, 0.7, 0.6)
 
 
 def test_exposure_rejects_non_finite():

@@ -29,9 +29,9 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
-
-from engine.cone import Spotlight, ray_segment
 from test_cone_reference import assert_segment_close, ref_segment
+
+from engine.cone import MAX_MAGNITUDE_F32, MAX_MAGNITUDE_F64, Spotlight, ray_segment
 
 EPS64 = 1e-13
 EPS32 = 2e-6
@@ -331,24 +331,124 @@ def test_random_rays_against_reference(scene):
 
 
 finite = st.floats(allow_nan=False, allow_infinity=False)
+LIMIT = {np.float64: MAX_MAGNITUDE_F64, np.float32: MAX_MAGNITUDE_F32}
 
 
-@settings(max_examples=300, deadline=None)
-@given(st.tuples(finite, finite, finite), st.tuples(finite, finite, finite),
-       st.floats(1e-3, 1e6), st.floats(0.01, 89.9), st.sampled_from([np.float32, np.float64]),
-       st.one_of(finite, st.just(math.inf)))
-def test_no_nan_or_inf_for_any_finite_input(o, d, rng, outer, dtype, tmax):
-    assume(any(d))
-    L = light(outer=outer, rng=rng, pos=(1.0, -2.0, 3.0), axis=(0.2, 0.9, -0.3))
-    if dtype is np.float32 and max(map(abs, o)) > 1e37:
-        with pytest.raises(ValueError, match="float32"):
-            ray_segment(L, o, d, tmax, dtype=dtype)
-        return
-    te, tx, hit = ray_segment(L, o, d, tmax, dtype=dtype)
-    assert np.isfinite(te) and np.isfinite(tx)
-    if hit:
-        assert 0 <= te < tx
-        # Inside the clip range and within reach of the ball.
-        assert float(tx) <= tmax
+def log_uniform(lo_exp, hi_exp, signed=True):
+    """10**e with e uniform in [lo_exp, hi_exp], random sign, or 0 now and then."""
+    signs = st.sampled_from([-1.0, 1.0]) if signed else st.just(1.0)
+    mags = st.builds(lambda e, s: s * min(10.0 ** e, 10.0 ** hi_exp),
+                     st.floats(lo_exp, hi_exp), signs)
+    return st.one_of(st.just(0.0), mags) if signed else mags
+
+
+@st.composite
+def domain_scenes(draw):
+    """Light position, range, origin and direction spread log-uniformly over the whole
+    accepted domain of the dtype; now and then anything finite (out of the domain)."""
+    dt = draw(st.sampled_from([np.float32, np.float64]))
+    top = math.log10(LIMIT[dt])
+    mag = log_uniform(-6, top)
+    pos = np.array(draw(st.tuples(mag, mag, mag)))
+    rng = draw(log_uniform(-3, top, signed=False))
+    axis = np.array(draw(st.tuples(mag, mag, mag)))
+    assume(np.any(axis))
+    if draw(st.booleans()):
+        o = np.array(draw(st.tuples(mag, mag, mag)))
+    else:  # near the light, at a log-uniform distance
+        o = np.clip(pos + np.array(draw(st.tuples(mag, mag, mag))), -LIMIT[dt], LIMIT[dt])
+    if draw(st.booleans()):  # aim into the lit volume, so that hits are common
+        frac = draw(st.floats(0, 1))
+        jit = np.array(draw(st.tuples(*[st.floats(-0.3, 0.3)] * 3)))
+        d = (pos + frac * rng * unit(axis) + jit * rng) - o
     else:
+        d = np.array(draw(st.tuples(mag, mag, mag)))
+    assume(np.all(np.isfinite(d)) and np.any(d))
+    if draw(st.integers(0, 9)) == 0:  # out of the domain: must raise, never answer
+        o = np.array(draw(st.tuples(finite, finite, finite)))
+        pos = np.array(draw(st.tuples(finite, finite, finite)))
+        rng = draw(st.floats(1e-3, 1.7e308))
+    tmax = draw(st.one_of(st.just(math.inf), log_uniform(-3, 300, signed=False)))
+    return dt, pos, rng, axis, o, d, tmax
+
+
+def _ball_bounds(pos, o, d, R, dm):
+    """t of the closest approach, its distance h and the half chord of the ball grown
+    by the backward error dm, in mpmath (exact for these float64 inputs to ~1e-40 of
+    the scale)."""
+    with mpmath.workdps(40):
+        p = [mpmath.mpf(float(x)) for x in pos]
+        oo = [mpmath.mpf(float(x)) for x in o]
+        dd = [mpmath.mpf(float(x)) for x in d]
+        n = mpmath.sqrt(sum(x * x for x in dd))
+        u = [x / n for x in dd]
+        rel = [a - b for a, b in zip(oo, p)]
+        t0 = -sum(a * b for a, b in zip(rel, u))
+        h = mpmath.sqrt(sum((r + t0 * w) ** 2 for r, w in zip(rel, u)))
+        Rg = mpmath.mpf(R) + dm
+        half = mpmath.sqrt(max(Rg * Rg - h * h, 0))
+        return float(t0), float(h), float(half)
+
+
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                    HealthCheck.filter_too_much])
+@given(domain_scenes(), st.floats(0.01, 89.9))
+def test_no_nan_or_inf_over_the_accepted_domain(scene, outer):
+    dt, pos, rng, axis, o, d, tmax = scene
+    L = light(outer=outer, rng=rng, pos=pos, axis=axis)
+    lim = LIMIT[dt]
+    if max(np.max(np.abs(o)), np.max(np.abs(pos)), rng) > lim:
+        with pytest.raises(ValueError, match=np.dtype(dt).name):
+            ray_segment(L, o, d, tmax, dtype=dt)
+        return
+    te, tx, hit = ray_segment(L, o, d, tmax, dtype=dt)
+    assert np.isfinite(te) and np.isfinite(tx)
+    if not hit:
         assert te == 0 and tx == 0
+        return
+    assert 0 <= te < tx and float(tx) <= tmax
+    # Within reach of the ball: the segment lies inside |s| <= sqrt(R^2 - h^2) around
+    # the closest approach, up to the backward error dm of the path (float32: for the
+    # float32-rounded origin and apex it actually receives).
+    if dt is np.float32:
+        o, pos = o.astype(np.float32).astype(float), pos.astype(np.float32).astype(float)
+    eps = EPS32 if dt is np.float32 else EPS64
+    dm = eps * max(1.0, rng, float(np.linalg.norm((o - pos) / lim)) * lim)
+    t0, h, half = _ball_bounds(pos, o, d, rng, dm)
+    assert h <= rng + dm
+    assert float(tx) <= t0 + half + dm
+    assert float(te) >= t0 - half - dm
+
+
+@pytest.mark.parametrize("dt, R", [(np.float64, 1e150), (np.float64, 1e100),
+                                   (np.float32, 1e18), (np.float32, 1e10)])
+def test_huge_range_exits_through_the_ball(dt, R):
+    """Regression: R*R overflowed and t_exit came back as the 2R clamp (2e200 for
+    R = 1e200, 2e20 in float32 for R = 1e20). Now exact up to the limit."""
+    L = light(outer=30, rng=R)
+    te, tx, hit = ray_segment(L, [1.0, 0.0, -10.0], [0, 0, 1], dtype=dt)
+    assert hit
+    assert float(tx) == pytest.approx(10.0 + math.sqrt(R * R - 1.0), rel=1e-6)
+    assert float(te) == pytest.approx(10.0 + 1.0 / math.tan(30 * DEG), rel=1e-6)
+
+
+@pytest.mark.parametrize("dt, R", [(np.float64, 1e200), (np.float32, 1e20)])
+def test_range_beyond_the_limit_raises(dt, R):
+    with pytest.raises(ValueError, match="range beyond"):
+        ray_segment(light(rng=R), [1.0, 0.0, -10.0], [0, 0, 1], dtype=dt)
+
+
+@pytest.mark.parametrize("dt", [np.float32, np.float64])
+def test_coordinates_beyond_the_limit_raise(dt):
+    lim = LIMIT[dt]
+    with pytest.raises(ValueError, match="coordinates beyond"):
+        ray_segment(light(), [2 * lim, 0, 0], [1, 0, 0], dtype=dt)
+    with pytest.raises(ValueError, match="light position beyond"):
+        ray_segment(light(pos=(0, -2 * lim, 0)), [0, 0, 0], [1, 0, 0], dtype=dt)
+    # at the limit: opposite corners, ray from one to the other through the apex
+    L = light(outer=45, rng=lim, pos=(-lim, -lim, -lim), axis=(1, 1, 1))
+    te, tx, hit = ray_segment(L, [lim, lim, lim], [-1, -1, -1], dtype=dt)
+    assert hit and np.isfinite(tx)
+    dist = 2 * math.sqrt(3) * lim
+    assert float(te) == pytest.approx(dist - lim, rel=1e-5)
+    assert float(tx) == pytest.approx(dist, rel=1e-5)
