@@ -1,4 +1,4 @@
-"""The game window: pygame + an OpenGL 3.3+ core context, the renderer, camera and HUD.
+"""The game window: pygame + an OpenGL 4.3+ core context, the renderer, camera and HUD.
 
 Only this module of :mod:`game` touches pygame, moderngl or :mod:`engine.gl`, and only
 inside functions, so ``import game.play`` (and everything else in ``game``) works where
@@ -17,6 +17,7 @@ rate; interactive play uses the real-time accumulator.
 
 from __future__ import annotations
 
+import difflib
 import json
 import os
 import sys
@@ -41,6 +42,11 @@ ROTATE_RIGHT_KEYS = ("e",)
 KEY_ALIASES = {"shift": "left shift", "lshift": "left shift", "rshift": "right shift",
                "ctrl": "left ctrl", "lctrl": "left ctrl", "rctrl": "right ctrl",
                "esc": "escape", "space": "space", "enter": "return"}
+# Keys with an action (key_down); space / return only resume from pause, like any key.
+ACTION_KEYS = ("escape", "r", "f5", "f1", "f12", "space", "return")
+# The key names a script may use (after canonical_key).
+SCRIPT_KEYS = frozenset(FORWARD_KEYS + BACK_KEYS + LEFT_KEYS + RIGHT_KEYS + SPRINT_KEYS
+                        + SNEAK_KEYS + ROTATE_LEFT_KEYS + ROTATE_RIGHT_KEYS + ACTION_KEYS)
 
 DEBUG_VIEWS = ("final", "ao", "volumetric", "direct", "albedo", "normal", "depth")
 # How the HUD program shows each debug view: (mode, scale), see shaders/hud.frag.
@@ -93,6 +99,8 @@ def parse_script(data) -> list[KeyEvent]:
 
     Accepts a list (or ``{"events": [...]}``) whose items are ``[frame, key, "down"|"up"]``
     or ``{"frame": F, "key": K, "down": true}``. Returned sorted by frame (stable).
+    Frames are JSON integers (not 1.7, not true); keys are those in :data:`SCRIPT_KEYS`
+    (the keys the game reacts to) or their :data:`KEY_ALIASES`.
 
     Raises
     ------
@@ -108,21 +116,34 @@ def parse_script(data) -> list[KeyEvent]:
         try:
             if isinstance(ev, dict):
                 frame, key, down = ev["frame"], ev["key"], ev.get("down", True)
-                if isinstance(down, str):
-                    down = down
-            else:
+            elif isinstance(ev, list):
                 frame, key, down = ev
-            if isinstance(down, str):
-                if down.lower() not in ("down", "up"):
-                    raise ValueError
+            else:
+                raise TypeError
+            if isinstance(down, str) and down.lower() in ("down", "up"):
                 down = down.lower() == "down"
-            frame = int(frame)
-            if frame < 0 or not isinstance(key, str) or not key:
+            # bool is an int in Python: true / false are not frame numbers.
+            if (not isinstance(frame, int) or isinstance(frame, bool) or frame < 0
+                    or not isinstance(key, str) or not key.strip() or not isinstance(down, bool)):
                 raise ValueError
         except (ValueError, TypeError, KeyError):
-            raise ValueError(f"script event {i}: expected [frame >= 0, key, 'down'|'up'], got {ev!r}") from None
-        out.append(KeyEvent(frame, canonical_key(key), bool(down)))
+            raise ValueError(f"script event {i}: expected [frame >= 0 (an integer), key, "
+                             f"'down'|'up'], got {ev!r}") from None
+        name = canonical_key(key)
+        if name not in SCRIPT_KEYS:
+            raise ValueError(f"script event {i}: unknown key {key!r}{_did_you_mean(name)}; "
+                             f"valid keys: {', '.join(_valid_key_names())}")
+        out.append(KeyEvent(frame, name, down))
     return sorted(out, key=lambda e: e.frame)
+
+
+def _valid_key_names() -> list[str]:
+    return sorted(SCRIPT_KEYS | {a for a, k in KEY_ALIASES.items() if k in SCRIPT_KEYS})
+
+
+def _did_you_mean(name: str) -> str:
+    close = difflib.get_close_matches(name, _valid_key_names(), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def load_script(path) -> list[KeyEvent]:
@@ -247,6 +268,21 @@ def project(points, camera, size) -> tuple[np.ndarray, np.ndarray]:
 
 
 # -- HUD --------------------------------------------------------------------------------
+# The light meter bar (bottom left): x from the left edge, gap from the bottom edge to
+# the bar's top, width, height, in window pixels.
+METER_X, METER_BOTTOM, METER_W, METER_H = 20, 44, 240, 18
+
+
+def meter_bar_rect(size) -> tuple[int, int, int, int]:
+    """(x, y, w, h) of the light meter bar (origin top-left) in a window of ``size``."""
+    return METER_X, int(size[1]) - METER_BOTTOM, METER_W, METER_H
+
+
+def meter_lit_width(frac: float) -> int:
+    """Pixels of the meter bar filled at meter fraction ``frac``."""
+    return round(METER_W * frac)
+
+
 METER_COLOURS = ((0.35, (90, 200, 90)), (0.7, (230, 200, 60)), (1.01, (230, 70, 50)))
 
 
@@ -278,10 +314,10 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
 
     # Light meter (bottom left): the player's exposure, with the see-threshold tick.
     frac = light_meter_fraction(world.exposure, T)
-    bx, by, bw, bh = 20, h - 44, 240, 18
+    bx, by, bw, bh = meter_bar_rect(size)
     pygame.draw.rect(surface, (0, 0, 0, 150), (bx - 4, by - 24, bw + 8, bh + 30), border_radius=4)
     pygame.draw.rect(surface, (40, 40, 40, 220), (bx, by, bw, bh))
-    lit = int(round(bw * frac))
+    lit = meter_lit_width(frac)
     col = (int(60 + 195 * frac), int(60 + 170 * frac), int(40 + 60 * frac), 240)
     pygame.draw.rect(surface, col, (bx, by, lit, bh))
     pygame.draw.line(surface, (255, 80, 60, 255), (bx + bw // 2, by - 3), (bx + bw // 2, by + bh + 3), 2)
@@ -429,7 +465,11 @@ def reload_level(path, seed: int = 0):
 
 
 class NoDisplay(RuntimeError):
-    """No window can be opened here (no display server, or no OpenGL 3.3 for it)."""
+    """No window can be opened here (no display server, or no OpenGL 4.3 for it)."""
+
+
+class PlayOutputError(RuntimeError):
+    """The screenshot folder or the log cannot be written (the CLI reports it in one line)."""
 
 
 def has_display() -> bool:
@@ -462,7 +502,10 @@ def run(opts: PlayOptions) -> dict:
     Raises
     ------
     NoDisplay
-        When no window with an OpenGL 3.3+ core context can be opened.
+        When no window with an OpenGL 4.3+ core context can be opened.
+    PlayOutputError
+        When the screenshot folder cannot be made (before the window opens) or
+        ``opts.log_path`` cannot be written after the session.
     game.level_loader.LevelError
         When the level does not load at start (later reloads report on screen).
     """
@@ -472,6 +515,11 @@ def run(opts: PlayOptions) -> dict:
     from game.world import Arena, new_world, step
 
     level = load_level(opts.level_path)   # a bad level fails before any window opens
+    try:  # an unusable screenshot folder too
+        opts.screenshot_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise PlayOutputError(f"cannot create screenshot folder {opts.screenshot_dir}: "
+                              f"{exc.strerror or exc}") from None
 
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     import moderngl
@@ -484,9 +532,9 @@ def run(opts: PlayOptions) -> dict:
     size = opts.size or (settings.width, settings.height)
     settings = settings.with_(width=size[0], height=size[1])
 
-    pygame.display.init()
-    pygame.font.init()
     try:
+        pygame.display.init()   # fails when $DISPLAY names no running server
+        pygame.font.init()
         # The pipeline's shaders are GLSL 4.30 (engine.gl.context.REQUIRED_GL).
         pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MAJOR_VERSION, 4)
         pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MINOR_VERSION, 3)
@@ -497,9 +545,10 @@ def run(opts: PlayOptions) -> dict:
         from engine.gl.context import from_window
 
         ctx = from_window()
-    except (pygame.error, moderngl.Error, Exception) as exc:  # no GLX, too old a GL, ...
+    except (pygame.error, moderngl.Error, RuntimeError) as exc:  # no GLX, too old a GL, ...
         pygame.quit()
-        raise NoDisplay(f"cannot open an OpenGL 3.3 core window ({str(exc).strip() or type(exc).__name__})") from None
+        raise NoDisplay(f"cannot open an OpenGL 4.3 core window "
+                        f"({str(exc).strip() or type(exc).__name__})") from None
 
     renderer = standard_renderer(ctx, settings)
     hud = HudLayer(ctx, size)
@@ -520,16 +569,21 @@ def run(opts: PlayOptions) -> dict:
     shots: list[str] = []
     frames_log: list[dict] = []
     frame_times: list[float] = []
-    opts.screenshot_dir.mkdir(parents=True, exist_ok=True)
     shot_counter = [0]
 
-    def screenshot() -> str:
+    def screenshot() -> str | None:
+        nonlocal message, message_until
         w, h = size
         data = ctx.screen.read(viewport=(0, 0, w, h), components=3, alignment=1)
         img = pygame.image.frombytes(data, (w, h), "RGB", True)
         shot_counter[0] += 1
         path = opts.screenshot_dir / f"umbra-{world.level.path.stem}-{shot_counter[0]:03d}.png"
-        pygame.image.save(img, str(path))
+        try:
+            pygame.image.save(img, str(path))
+        except pygame.error as exc:  # e.g. the folder went away: say so, keep playing
+            message = f"screenshot failed: {str(exc).strip()}"
+            message_until = _time.perf_counter() + 3.0
+            return None
         shots.append(str(path))
         return str(path)
 
@@ -654,9 +708,12 @@ def run(opts: PlayOptions) -> dict:
            "gl": ctx.info.get("GL_RENDERER", "?"), "gl_version": ctx.info.get("GL_VERSION", "?"),
            "frames": frames_log, "screenshots": shots, "status": world.status,
            "fps": (len(steady) / sum(steady)) if steady and sum(steady) > 0 else None}
-    if opts.log_path is not None:
-        opts.log_path.parent.mkdir(parents=True, exist_ok=True)
-        opts.log_path.write_text(json.dumps(log))
     renderer.release()
     pygame.quit()
+    if opts.log_path is not None:
+        try:
+            opts.log_path.parent.mkdir(parents=True, exist_ok=True)
+            opts.log_path.write_text(json.dumps(log))
+        except OSError as exc:
+            raise PlayOutputError(f"cannot write log {opts.log_path}: {exc.strerror or exc}") from None
     return log

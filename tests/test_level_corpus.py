@@ -96,3 +96,33 @@ def test_cli_check_missing_dir_binary(tmp_path):
     assert r.returncode == 1
     assert "Traceback" not in r.stderr
     assert "no such file" in r.stderr and "is a directory" in r.stderr and "UTF-8" in r.stderr
+
+
+def _map(*args):
+    return subprocess.run([sys.executable, "-m", "umbra.cli", "level", "map", *args], check=False,
+                          capture_output=True, text=True, cwd=Path(__file__).parent.parent)
+
+
+def test_cli_map_writes_png(tmp_path):
+    out = tmp_path / "map.png"
+    r = _map("tutorial", "--scale", "10", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("out, words", [
+    ("/proc/x.png", ["cannot write", "/proc/x.png"]),          # pygame.error from image.save
+    ("TMP/map.txt", ["must end in .png"]),                      # was silently written as TGA
+    ("TMP/missing/map.png", ["output folder does not exist"]),  # was created
+    ("TMP/folder.png", ["is a folder"]),
+])
+def test_cli_map_bad_out_is_one_line_error(tmp_path, out, words):
+    (tmp_path / "folder.png").mkdir()
+    out = out.replace("TMP", str(tmp_path))
+    r = _map("tutorial", "--scale", "10", "--out", out)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    err = r.stderr.strip()
+    assert err.startswith("umbra level:") and "\n" not in err, err
+    for w in words:
+        assert w in err, err
+    assert not (tmp_path / "missing").exists() and not Path(out).is_file()

@@ -13,7 +13,6 @@ import math
 import tomllib
 from pathlib import Path
 
-import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -120,11 +119,9 @@ def _load(name, text):
 @given(mutated_doc())
 def test_mutated_documents_load_or_raise_level_error(case):
     name, doc = case
-    try:
-        text = dumps(doc)
-    except TypeError:
-        pytest.skip("unwritable")
-    _load(name, text)
+    # dumps writes every type the mutations produce; a TypeError is a bug of the writer
+    # (pytest.skip here would have skipped the whole test at the first such example).
+    _load(name, dumps(doc))
 
 
 @settings(max_examples=80, deadline=None)

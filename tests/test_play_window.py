@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import shutil
@@ -12,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from game.play import (inputs_from_keys, light_meter_fraction, parse_script, project,
-                       unblocked_eye)
+from game.play import (inputs_from_keys, light_meter_fraction, meter_bar_rect, meter_lit_width,
+                       parse_script, project, unblocked_eye)
 
 ROOT = Path(__file__).resolve().parent.parent
 UMBRA = [sys.executable, "-c", "import sys; from umbra.cli import main; sys.exit(main(sys.argv[1:]))"]
@@ -65,6 +66,26 @@ def test_script_parsing_and_keys():
         parse_script([[1, "w", "sideways"]])
     with pytest.raises(ValueError):
         parse_script({"nope": 1})
+    assert parse_script({"events": [{"frame": 0, "key": "esc", "down": "up"}]})[0].down is False
+
+
+@pytest.mark.parametrize("event", [
+    [1.7, "w", "down"], [True, "w", "down"], [False, "w", "up"], ["3", "w", "down"],
+    [-1, "w", "down"], [2, "w", 1], [2, "", "down"], "w1d", {"frame": 2.5, "key": "w"},
+])
+def test_script_rejects_malformed_events(event):
+    with pytest.raises(ValueError, match="script event 1:"):
+        parse_script([[0, "w", "down"], event])
+
+
+def test_script_unknown_key_names_it_and_suggests():
+    with pytest.raises(ValueError) as info:
+        parse_script([[0, "w", "down"], [5, "shfit", "down"]])
+    msg = str(info.value)
+    assert "script event 1" in msg and "'shfit'" in msg and "did you mean 'shift'?" in msg
+    assert "valid keys:" in msg and "f12" in msg and "left shift" in msg and "\n" not in msg
+    with pytest.raises(ValueError, match="unknown key 'x'"):
+        parse_script([[0, "x", "down"]])
     # W walks along the camera's yaw, D to its right (right-handed, y up).
     inp = inputs_from_keys({"w"}, np.pi / 2)
     assert (inp.move_x, inp.move_z) == pytest.approx((0.0, 1.0))
@@ -117,7 +138,101 @@ def test_no_display_is_one_line(tmp_path):
     assert r.returncode != 0
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in r.stderr
-    assert "umbra render" in lines[0] and "umbra sim" in lines[0]
+    assert "umbra render" in lines[0]
+    # `umbra sim` is named only where it is built.
+    has_sim = importlib.util.find_spec("umbra.commands.sim") is not None
+    assert ("umbra sim" in lines[0]) == has_sim
+
+
+def test_no_display_hint_names_only_existing_commands(monkeypatch):
+    import umbra.cli
+    from umbra.commands.play import headless_hint
+
+    monkeypatch.setattr(umbra.cli, "COMMAND_MODULES", ("play", "level", "render"))
+    assert "umbra render" in headless_hint() and "umbra sim" not in headless_hint()
+    real = importlib.util.find_spec
+    monkeypatch.setattr(umbra.cli, "COMMAND_MODULES", ("play", "level", "render", "sim"))
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "umbra.commands.sim" else real(name, *a))
+    assert "umbra sim" not in headless_hint()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--screenshot-dir", "/proc/nope"], ["--screenshot-dir", "/proc/nope"]),
+    (["--log", "/proc/log.json"], ["--log", "/proc/log.json"]),
+    (["--log", "DIR"], ["--log", "folder"]),
+    (["--screenshot-dir", "FILE"], ["--screenshot-dir", "not a folder"]),
+])
+def test_unwritable_outputs_fail_before_the_window(tmp_path, monkeypatch, capsys, args, words):
+    from umbra.cli import main
+
+    # No display: were the outputs not checked first, this would end in "no display".
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    (tmp_path / "file").write_text("x")
+    args = [{"DIR": str(tmp_path), "FILE": str(tmp_path / "file")}.get(a, a) for a in args]
+    assert main(["play", "tutorial", *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("umbra play:") and "\n" not in err and "no display" not in err
+    for w in words:
+        assert w in err
+
+
+def test_log_check_leaves_no_file_and_keeps_an_old_one(tmp_path):
+    from umbra.commands.play import check_outputs
+
+    check_outputs(tmp_path / "shots" / "deep", tmp_path / "logs" / "new.json")
+    assert (tmp_path / "shots" / "deep").is_dir() and (tmp_path / "logs").is_dir()
+    assert not (tmp_path / "logs" / "new.json").exists()
+    old = tmp_path / "old.json"
+    old.write_text("{}")
+    check_outputs(tmp_path, old)
+    assert old.read_text() == "{}"
+
+
+def _open_window_with(monkeypatch, tmp_path, set_mode=None, from_window=None):
+    """Run game.play.run with a pretend display and a patched window / context call."""
+    import pygame
+
+    import engine.gl.context
+    from game import play
+
+    monkeypatch.setattr(play, "has_display", lambda: True)
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")   # no OpenGL windows there
+    if set_mode is not None:
+        monkeypatch.setattr(pygame.display, "set_mode", set_mode)
+    if from_window is not None:
+        monkeypatch.setattr(engine.gl.context, "from_window", from_window)
+    level = tmp_path / "beam.toml"
+    level.write_text(BEAM_LEVEL)
+    try:
+        return play.run(play.PlayOptions(level_path=level, frames=1, screenshot_dir=tmp_path))
+    finally:
+        pygame.quit()
+
+
+def test_window_failure_is_no_display_naming_gl_4_3(tmp_path, monkeypatch):
+    import moderngl
+
+    from game.play import NoDisplay
+
+    with pytest.raises(NoDisplay, match="OpenGL 4.3 core"):
+        _open_window_with(monkeypatch, tmp_path)     # the dummy driver has no OpenGL
+
+    def too_old():
+        raise moderngl.Error("OpenGL 4.3 required, got 3.1")
+
+    with pytest.raises(NoDisplay, match="4.3 required"):
+        _open_window_with(monkeypatch, tmp_path, set_mode=lambda *a, **k: None,
+                          from_window=too_old)
+
+
+def test_programming_error_in_window_setup_is_not_no_display(tmp_path, monkeypatch):
+    def broken():
+        raise TypeError("a bug, not a missing display")
+
+    with pytest.raises(TypeError, match="a bug"):
+        _open_window_with(monkeypatch, tmp_path, set_mode=lambda *a, **k: None, from_window=broken)
 
 
 @pytest.mark.slow
@@ -125,9 +240,12 @@ def test_no_display_is_one_line(tmp_path):
 def test_play_under_xvfb(tmp_path):
     level = tmp_path / "beam.toml"
     level.write_text(BEAM_LEVEL)
-    # Walk north for 4.5 s (from z = 1.5 to the lamp pool around z = 7 and beyond at
-    # 2.5 m/s it reaches the pool's centre at ~2.2 s), then stop; screenshot in the pool.
-    script = [[2, "w", "down"], [140, "w", "up"], [150, "f12", "down"], [151, "f12", "up"]]
+    # Screenshot in the dark at the start; walk north for 4.5 s (from z = 1.5 to the
+    # lamp pool around z = 7 and beyond at 2.5 m/s it reaches the pool's centre at
+    # ~2.2 s), then stop; screenshot in the pool.
+    early, lit = 1, 150
+    script = [[early, "f12", "down"], [early + 1, "f12", "up"], [2, "w", "down"], [140, "w", "up"],
+              [lit, "f12", "down"], [lit + 1, "f12", "up"]]
     (tmp_path / "keys.json").write_text(json.dumps(script))
     log = tmp_path / "log.json"
     shots = tmp_path / "shots"
@@ -155,6 +273,28 @@ def test_play_under_xvfb(tmp_path):
     from game.tuning import Tuning
 
     assert meters[-1] == pytest.approx(light_meter_fraction(exposures[-1], Tuning()), abs=1e-5)
-    assert len(data["screenshots"]) == 1
-    png = Path(data["screenshots"][0])
-    assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(data["screenshots"]) == 2
+    for shot in data["screenshots"]:
+        assert Path(shot).is_file() and Path(shot).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # The drawn HUD: the meter bar's filled part is as long as the logged meter says,
+    # and it grew from the dark screenshot to the one in the beam.
+    early_px = drawn_meter_width(data["screenshots"][0], data["size"])
+    lit_px = drawn_meter_width(data["screenshots"][1], data["size"])
+    assert early_px == pytest.approx(meter_lit_width(frames[early]["meter"]), abs=3)
+    assert lit_px == pytest.approx(meter_lit_width(frames[lit]["meter"]), abs=3)
+    assert frames[lit]["meter"] > 0.6 and lit_px > early_px + 0.3 * meter_bar_rect(data["size"])[2]
+
+
+def drawn_meter_width(png, size) -> int:
+    """Filled pixels of the HUD light meter bar in a screenshot: the run of fill-coloured
+    pixels from the bar's left end along its middle row. The fill is warm (red above
+    blue by 20 + 135 * meter, at alpha 240/255); the empty bar is neutral grey (40 at
+    alpha 220/255 over a dark scene: about 39, red ~ blue)."""
+    import pygame
+
+    rgb = pygame.surfarray.array3d(pygame.image.load(str(png))).astype(int)   # (W, H, 3)
+    assert rgb.shape[:2] == tuple(size)
+    x, y, w, h = meter_bar_rect(size)
+    row = rgb[x:x + w, y + h // 2]
+    filled = (row[:, 0] - row[:, 2] > 15) & (row[:, 0] > 50)
+    return int(w if filled.all() else np.argmin(filled))

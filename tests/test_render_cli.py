@@ -34,6 +34,10 @@ def test_npy_is_the_raw_float_target(gl_ctx, tmp_path):
 @pytest.mark.parametrize("bad", [
     ["--size", "12"], ["--size", "0x10"], ["--camera", "1,2"], ["--camera", "1,1,1", "--target", "1,1,1"],
     ["--view", "nope"], ["--ao-samples", "0"], ["--ao-radius", "-1"], ["--out-suffix"],
+    ["--ao-radius", "10.5"], ["--ao-radius", "nan"], ["--ao-radius", "0"],
+    ["--camera", "1e5,2,3"], ["--target", "0,-20000,0"], ["--camera", "nan,1,1"],
+    ["--target", "inf,0,0"], ["--ao-samples", "1025"], ["--vl-steps", "0"], ["--vl-steps", "4097"],
+    ["--vl-density", "-0.1"], ["--vl-density", "inf"], ["--time", "nan"], ["--time=-inf"],
 ])
 def test_bad_input_is_one_line_error(gl_ctx, tmp_path, capsys, bad):
     out = str(tmp_path / ("x.jpg" if bad == ["--out-suffix"] else "x.png"))
@@ -43,3 +47,32 @@ def test_bad_input_is_one_line_error(gl_ctx, tmp_path, capsys, bad):
     assert run("tutorial", *args, "--out", out) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("umbra render:") and "\n" not in err
+
+
+@pytest.mark.parametrize("out, words", [
+    ("/proc/x.png", ["cannot write", "/proc/x.png"]),    # pygame.error from image.save
+    ("/proc/x.npy", ["cannot write", "/proc/x.npy"]),    # FileNotFoundError from np.save
+    ("TMP/missing/x.png", ["output folder does not exist"]),
+    ("TMP/folder.npy", ["is a folder"]),
+])
+def test_unwritable_out_is_one_line_error(gl_ctx, tmp_path, capsys, out, words):
+    (tmp_path / "folder.npy").mkdir()
+    out = out.replace("TMP", str(tmp_path))
+    assert run("tutorial", "--size", "32x24", "--out", out) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("umbra render:") and "\n" not in err, err
+    for w in words:
+        assert w in err, err
+
+
+def test_upper_case_npy_suffix_is_kept(gl_ctx, tmp_path):
+    out = tmp_path / "depth.NPY"
+    assert run("tutorial", "--size", "16x12", "--view", "depth", "--out", str(out)) == 0
+    assert np.load(out).shape == (12, 16, 1) and not (tmp_path / "depth.NPY.npy").exists()
+
+
+def test_bounds_at_the_limits_are_accepted(gl_ctx, tmp_path):
+    out = tmp_path / "x.png"
+    assert run("tutorial", "--size", "16x12", "--ao-radius", "10", "--ao-samples", "1",
+               "--vl-steps", "1", "--vl-density", "0", "--camera", "1e4,5,-1e4",
+               "--target", "0,0,0", "--out", str(out)) == 0

@@ -8,6 +8,7 @@ level from above (see :mod:`game.levelmap`).
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -34,7 +35,8 @@ def register(subparsers) -> None:
                                    "patrol routes and the floor footprint of every light.")
     m.add_argument("level", nargs="?", default=DEFAULT_LEVEL, metavar="LEVEL",
                    help=f"level file or bundled level name (default {DEFAULT_LEVEL})")
-    m.add_argument("--out", "-o", required=True, type=Path, help="PNG file to write")
+    m.add_argument("--out", "-o", required=True, type=Path,
+                   help="PNG file to write (must end in .png; its folder must exist)")
     m.add_argument("--scale", type=float, default=None, metavar="PX_PER_M",
                    help="pixels per metre (default: fit the level in about 1000 px)")
     m.set_defaults(func=cmd_map)
@@ -79,18 +81,34 @@ def cmd_check(args) -> int:
     return 1 if bad else 0
 
 
+def check_png_out(out: Path) -> None:
+    """``--out`` must name a .png file in an existing folder (like ``umbra render``)."""
+    if out.suffix.lower() != ".png":
+        raise UserError(f"--out must end in .png, got {str(out)!r}")
+    if not out.parent.is_dir():
+        raise UserError(f"output folder does not exist: {out.parent}")
+    if out.is_dir():
+        raise UserError(f"--out is a folder, not a file: {out}")
+
+
 def cmd_map(args) -> int:
     from game.level_loader import load_level
 
     if args.scale is not None and not (0 < args.scale <= 400):
         raise UserError(f"--scale must be in (0, 400] pixels per metre, got {args.scale:g}")
+    check_png_out(args.out)
     level = load_level(_resolve(args.level))
     from game.levelmap import save_map
+
+    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    import pygame
 
     try:
         size = save_map(level, args.out, scale=args.scale)
     except OSError as exc:
         raise UserError(f"cannot write {args.out}: {exc.strerror or exc}") from None
+    except pygame.error as exc:  # pygame.image.save reports an unwritable file this way
+        raise UserError(f"cannot write {args.out}: {str(exc).strip() or 'pygame error'}") from None
     print(f"{args.out}: {size[0]} x {size[1]} px map of {level.name!r}")
     return 0
 

@@ -9,13 +9,16 @@
 Keys: WASD / arrows move (relative to the camera), Shift sprint, Ctrl or C sneak, Q / E
 turn the camera, R restart, F5 reload the level file, F1 cycle debug views, F12
 screenshot, Esc pause (Esc again quits). ``--script`` feeds key events from a JSON list
-of ``[frame, key, "down"|"up"]`` (key names as pygame spells them: ``w``, ``left shift``,
-``f12``; ``shift``, ``ctrl`` and ``esc`` also work), and runs in lock step: one fixed
-60 Hz game step per drawn frame.
+of ``[frame, key, "down"|"up"]`` (integer frames; the keys above as pygame spells them:
+``w``, ``left shift``, ``f12``; ``shift``, ``ctrl`` and ``esc`` also work; any other name
+is an error), and runs in lock step: one fixed 60 Hz game step per drawn frame. The
+screenshot folder and the log's folder are created, and checked, before the window opens.
 """
 
 from __future__ import annotations
 
+import importlib.util
+import os
 from pathlib import Path
 
 from umbra.cli import UserError
@@ -35,15 +38,58 @@ def register(subparsers) -> None:
                    help="JSON key events [[frame, key, 'down'|'up'], ...] to play back")
     p.add_argument("--frames", type=int, default=None, metavar="N", help="quit after N frames")
     p.add_argument("--screenshot-dir", type=Path, default=Path("."), metavar="DIR",
-                   help="where F12 writes PNG screenshots (default: current directory)")
+                   help="where F12 writes PNG screenshots, created if missing "
+                        "(default: current directory)")
     p.add_argument("--screenshot-at-end", action="store_true",
                    help="also take a screenshot of the last frame (with --frames)")
     p.add_argument("--log", type=Path, default=None, metavar="FILE",
-                   help="write a JSON log of per-frame player position, light meter and guards")
+                   help="write a JSON log of per-frame player position, light meter and guards "
+                        "(its folder is created if missing)")
     p.add_argument("--seed", type=int, default=0, help="random seed of the world (default 0)")
     p.add_argument("--view", default="final", metavar="NAME",
                    help="debug view to start in: final, ao, volumetric, direct, albedo, normal, depth")
     p.set_defaults(func=cmd_play)
+
+
+def headless_hint() -> str:
+    """What to run instead of ``umbra play`` where no window opens: only commands that exist."""
+    from umbra.cli import COMMAND_MODULES
+
+    def exists(name: str) -> bool:
+        return name in COMMAND_MODULES and importlib.util.find_spec(f"umbra.commands.{name}") is not None
+
+    alternatives = []
+    if exists("render"):
+        alternatives.append("`umbra render LEVEL --out frame.png` for a still frame")
+    if exists("sim"):
+        alternatives.append("`umbra sim LEVEL` for a headless run")
+    return "try " + " or ".join(alternatives) if alternatives else ""
+
+
+def check_outputs(screenshot_dir: Path, log: Path | None) -> None:
+    """Make the screenshot folder and check the log can be written, before any window opens."""
+    try:
+        screenshot_dir.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise UserError(f"--screenshot-dir is not a folder: {screenshot_dir}") from None
+    except OSError as exc:
+        raise UserError(f"cannot create --screenshot-dir {screenshot_dir}: "
+                        f"{exc.strerror or exc}") from None
+    if not os.access(screenshot_dir, os.W_OK | os.X_OK):
+        raise UserError(f"cannot write to --screenshot-dir {screenshot_dir}")
+    if log is None:
+        return
+    if log.is_dir():
+        raise UserError(f"--log is a folder, not a file: {log}")
+    existed = log.exists()
+    try:
+        log.parent.mkdir(parents=True, exist_ok=True)
+        with open(log, "a"):   # opened for append: an existing log is not emptied yet
+            pass
+    except OSError as exc:
+        raise UserError(f"cannot write --log {log}: {exc.strerror or exc}") from None
+    if not existed:
+        log.unlink(missing_ok=True)   # written for real after the session
 
 
 def cmd_play(args) -> int:
@@ -64,6 +110,7 @@ def cmd_play(args) -> int:
             script = play.load_script(args.script)
         except ValueError as exc:
             raise UserError(str(exc)) from None
+    check_outputs(args.screenshot_dir, args.log)
     opts = play.PlayOptions(level_path=resolve_level(args.level), quality=args.quality, size=size,
                             script=script, frames=args.frames, screenshot_dir=args.screenshot_dir,
                             log_path=args.log, seed=args.seed, view=args.view,
@@ -71,8 +118,10 @@ def cmd_play(args) -> int:
     try:
         log = play.run(opts)
     except play.NoDisplay as exc:
-        raise UserError(f"{exc}: cannot open a game window here; try `umbra render LEVEL --out "
-                        f"frame.png` for a still frame or `umbra sim LEVEL` for a headless run") from None
+        hint = headless_hint()
+        raise UserError(f"{exc}: cannot open a game window here" + (f"; {hint}" if hint else "")) from None
+    except play.PlayOutputError as exc:
+        raise UserError(str(exc)) from None
     if log.get("fps"):
         print(f"{log['status']} after {len(log['frames'])} frames, {log['fps']:.1f} fps "
               f"({log['quality']}, {log['size'][0]}x{log['size'][1]}, {log['gl']})")

@@ -23,6 +23,8 @@ from umbra.cli import UserError
 from umbra.paths import DEFAULT_LEVEL, resolve_level
 
 DEFAULT_SIZE = (960, 540)
+MAX_COORD = 1e4          # m: --camera / --target coordinates
+MAX_AO_RADIUS = 10.0     # m
 STATIC_VIEWS = ("final", "albedo", "normal", "depth", "ao-raw", "ao", "direct", "shadow",
                 "shadow-map", "zbuffer")
 
@@ -37,18 +39,21 @@ def register(subparsers) -> None:
                    help="output file: .png (for viewing) or .npy (raw float32 target)")
     p.add_argument("--size", default=None, metavar="WxH",
                    help=f"image size (default {DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]})")
-    p.add_argument("--camera", default=None, metavar="X,Y,Z", help="eye position (world metres)")
+    p.add_argument("--camera", default=None, metavar="X,Y,Z",
+                   help=f"eye position (world metres, each within +-{MAX_COORD:g})")
     p.add_argument("--target", default=None, metavar="X,Y,Z", help="point looked at")
     p.add_argument("--view", default="final", metavar="NAME",
                    help="render target to write: " + ", ".join(STATIC_VIEWS)
                         + ", or any target a later pass adds (default final)")
-    p.add_argument("--ao-samples", type=int, default=None, metavar="N", help="AO samples per pixel")
-    p.add_argument("--ao-radius", type=float, default=None, metavar="R", help="AO radius (metres)")
+    p.add_argument("--ao-samples", type=int, default=None, metavar="N",
+                   help="AO samples per pixel (1..1024)")
+    p.add_argument("--ao-radius", type=float, default=None, metavar="R",
+                   help=f"AO radius (metres, at most {MAX_AO_RADIUS:g})")
     p.add_argument("--no-ao", action="store_true", help="disable ambient obscurance")
     p.add_argument("--vl-steps", type=int, default=None, metavar="N",
-                   help="volumetric step budget (max samples per pixel per light)")
+                   help="volumetric step budget (max samples per pixel per light, 1..4096)")
     p.add_argument("--vl-density", type=float, default=None, metavar="S",
-                   help="volumetric scattering density (per metre)")
+                   help="volumetric scattering density (per metre, >= 0)")
     p.add_argument("--no-vl", action="store_true", help="disable volumetric spotlights")
     p.add_argument("--time", type=float, default=0.0, metavar="T",
                    help="game time (s): guards stand at their patrol poses at T (default 0)")
@@ -76,6 +81,8 @@ def parse_vec3(text: str, option: str) -> tuple[float, float, float]:
         v = ()
     if len(v) != 3 or not np.all(np.isfinite(v)):
         raise UserError(f"{option} must be three finite numbers X,Y,Z, got {text!r}")
+    if max(abs(x) for x in v) > MAX_COORD:
+        raise UserError(f"{option} coordinates must be within +-{MAX_COORD:g} m, got {text!r}")
     return v
 
 
@@ -89,8 +96,9 @@ def make_settings(args, size):
             raise UserError(f"--ao-samples must be in 1..1024, got {args.ao_samples}")
         changes["ao_samples"] = args.ao_samples
     if args.ao_radius is not None:
-        if not (np.isfinite(args.ao_radius) and args.ao_radius > 0):
-            raise UserError(f"--ao-radius must be a positive number of metres, got {args.ao_radius}")
+        if not (np.isfinite(args.ao_radius) and 0 < args.ao_radius <= MAX_AO_RADIUS):
+            raise UserError(f"--ao-radius must be in (0, {MAX_AO_RADIUS:g}] metres, "
+                            f"got {args.ao_radius}")
         changes["ao_radius"] = args.ao_radius
     if args.no_ao:
         changes["ao"] = False
@@ -172,7 +180,18 @@ def save_png(path: Path, rgb: np.ndarray) -> None:
 
     img = (np.clip(rgb, 0, 1) * 255 + 0.5).astype(np.uint8)
     surf = pygame.surfarray.make_surface(np.ascontiguousarray(img.transpose(1, 0, 2)))
-    pygame.image.save(surf, str(path))
+    try:
+        pygame.image.save(surf, str(path))
+    except pygame.error as exc:  # an unwritable file: pygame says "Couldn't open ..."
+        raise UserError(f"cannot write {path}: {str(exc).strip() or 'pygame error'}") from None
+
+
+def save_npy(path: Path, data: np.ndarray) -> None:
+    try:
+        with open(path, "wb") as f:   # a file object: np.save would append .npy to "x.NPY"
+            np.save(f, data)
+    except OSError as exc:
+        raise UserError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
 def cmd_render(args) -> int:
@@ -184,8 +203,10 @@ def cmd_render(args) -> int:
     suffix = args.out.suffix.lower()
     if suffix not in (".png", ".npy"):
         raise UserError(f"--out must end in .png or .npy, got {str(args.out)!r}")
-    if not args.out.parent.exists():
+    if not args.out.parent.is_dir():
         raise UserError(f"output folder does not exist: {args.out.parent}")
+    if args.out.is_dir():
+        raise UserError(f"--out is a folder, not a file: {args.out}")
     if not np.isfinite(args.time):
         raise UserError(f"--time must be finite, got {args.time}")
     level = load_level(resolve_level(args.level))
@@ -200,28 +221,30 @@ def cmd_render(args) -> int:
     except RuntimeError as exc:
         raise UserError(str(exc)) from None
     renderer = standard_renderer(ctx, settings)
-    view_name = args.view.replace("-", "_")
-    if view_name == "shadow_map":
-        view_name = "shadow_map0"
+    try:
+        view_name = args.view.replace("-", "_")
+        if view_name == "shadow_map":
+            view_name = "shadow_map0"
 
-    def check(names):
-        if view_name in names:
-            return
-        shown = sorted({n.replace("_", "-") for n in names} | {"shadow-map"})
-        raise UserError(f"unknown --view {args.view!r}; choose from: {', '.join(shown)}")
+        def check(names):
+            if view_name in names:
+                return
+            shown = sorted({n.replace("_", "-") for n in names} | {"shadow-map"})
+            raise UserError(f"unknown --view {args.view!r}; choose from: {', '.join(shown)}")
 
-    # Shadow maps exist only for lights on screen: those names are checked after the frame.
-    if not view_name.startswith("shadow_map"):
+        # Shadow maps exist only for lights on screen: those names are checked after the frame.
+        if not view_name.startswith("shadow_map"):
+            check(renderer.view_names())
+        view = renderer.render(frame)
         check(renderer.view_names())
-    view = renderer.render(frame)
-    check(renderer.view_names())
-    data = renderer.read(view_name)
-    if suffix == ".npy":
-        np.save(args.out, data)
-    else:
-        save_png(args.out, to_display(view_name, data, view.far))
-    print(f"{args.out}: {level.name} {args.view} {size[0]}x{size[1]}, "
-          f"{len(view.lights)} spotlights drawn, {view.culled} culled")
-    renderer.release()
-    ctx.release()
+        data = renderer.read(view_name)
+        if suffix == ".npy":
+            save_npy(args.out, data)
+        else:
+            save_png(args.out, to_display(view_name, data, view.far))
+        print(f"{args.out}: {level.name} {args.view} {size[0]}x{size[1]}, "
+              f"{len(view.lights)} spotlights drawn, {view.culled} culled")
+    finally:
+        renderer.release()
+        ctx.release()
     return 0
