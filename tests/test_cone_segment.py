@@ -406,7 +406,9 @@ def test_no_nan_or_inf_over_the_accepted_domain(scene, outer):
     if not hit:
         assert te == 0 and tx == 0
         return
-    assert 0 <= te < tx and float(tx) <= tmax
+    with np.errstate(over="ignore"):  # the path clips at t_max rounded to its dtype
+        tmax_dt = float(dt(tmax))
+    assert 0 <= te < tx and float(tx) <= tmax_dt
     # Within reach of the ball: the segment lies inside |s| <= sqrt(R^2 - h^2) around
     # the closest approach, up to the backward error dm of the path (float32: for the
     # float32-rounded origin and apex it actually receives).
