@@ -38,7 +38,24 @@ from engine.occlusion import lit_exposure
 
 
 def point_exposure(occluders, lights, points, ambient: float) -> np.ndarray:
-    """Exposure E (P,) of points (P, 3): ambient plus every spotlight, occlusion applied."""
+    """Exposure E (P,) of points (P, 3): ambient plus every spotlight, occlusion applied.
+
+    Parameters
+    ----------
+    occluders : engine.occlusion.Occluders or None
+        None: nothing casts shadows.
+    lights : sequence of Spotlight
+    points : array_like, shape (P, 3)
+        World positions, metres (reshaped to (-1, 3)).
+    ambient : float
+        Added to every point.
+
+    Returns
+    -------
+    ndarray of float64, shape (P,)
+        ``ambient + lit_exposure(occluders, lights, points)``: scalar intensity,
+        colour ignored.
+    """
     pts = np.asarray(points, float).reshape(-1, 3)
     if len(lights) == 0:
         return np.full(len(pts), float(ambient))
@@ -58,6 +75,23 @@ def in_view_cone(guard_lights, eyes, points, tuning) -> np.ndarray:
 
     ``guard_lights`` are the G guards' spotlights (as built by
     :func:`game.lights.guard_spotlight`), ``eyes`` (G, 3) their eye positions.
+
+    Parameters
+    ----------
+    guard_lights : sequence of Spotlight, length G
+        The view cone has the light's apex and axis and half-angle ``outer_angle +
+        tuning.peripheral_margin`` (degrees, converted; capped at pi).
+    eyes : array_like, shape (G, 3)
+        Used only for the view distance.
+    points : array_like, shape (P, 3)
+    tuning : Tuning
+        Supplies ``peripheral_margin`` (degrees) and ``view_distance`` (metres).
+
+    Returns
+    -------
+    ndarray of bool, shape (G, P)
+        True where the point is inside guard g's view cone and within
+        ``view_distance`` of its eye. No occlusion and no light level are considered.
     """
     pts = np.asarray(points, float).reshape(-1, 3)
     apex, axis, outer = _light_arrays(guard_lights)
@@ -70,7 +104,22 @@ def in_view_cone(guard_lights, eyes, points, tuning) -> np.ndarray:
 
 
 def line_of_sight(occluders, eyes, points) -> np.ndarray:
-    """(G, P) whether each eye (G, 3) sees each point (P, 3) past the static occluders."""
+    """(G, P) whether each eye (G, 3) sees each point (P, 3) past the static occluders.
+
+    Parameters
+    ----------
+    occluders : engine.occlusion.Occluders
+        Not None: its :meth:`segment_visible` is called.
+    eyes : array_like, shape (G, 3)
+    points : array_like, shape (P, 3)
+
+    Returns
+    -------
+    ndarray of bool, shape (G, P)
+        True where the segment eye -> point meets no occluder (ends within ``END_EPS``
+        of the segment ignored). All False, shape (G, 0) or (0, P), when either is
+        empty.
+    """
     eyes = np.asarray(eyes, float).reshape(-1, 3)
     pts = np.asarray(points, float).reshape(-1, 3)
     a = np.repeat(eyes, len(pts), axis=0)
@@ -133,6 +182,25 @@ def perceive(occluders, guard_lights, eyes, guard_xz, player_xz, points, exposur
 
 
 def update_meters(meter, perceived, rate, dt: float, tuning) -> np.ndarray:
-    """Fill perceiving guards' meters by ``rate * dt``, drain the others; clip to [0, alert_at]."""
+    """Fill perceiving guards' meters by ``rate * dt``, drain the others; clip to [0, alert_at].
+
+    Parameters
+    ----------
+    meter : ndarray, shape (G,)
+        Current meters.
+    perceived : ndarray of bool, shape (G,)
+    rate : ndarray, shape (G,)
+        Fill rates per second (:func:`perceive`).
+    dt : float
+        Seconds.
+    tuning : Tuning
+        Supplies ``decay_rate`` (per second) and ``alert_at`` (the upper clip).
+
+    Returns
+    -------
+    ndarray of float64, shape (G,)
+        A new array: ``meter + rate * dt`` where perceived, ``meter - decay_rate * dt``
+        elsewhere, clipped to [0, alert_at].
+    """
     m = np.where(perceived, meter + rate * dt, meter - tuning.decay_rate * dt)
     return np.clip(m, 0.0, tuning.alert_at)

@@ -35,13 +35,39 @@ STATE_NAMES = ("patrol", "suspicious", "alert", "returning")
 
 
 def wrap_angle(a):
-    """Angles wrapped into [-pi, pi)."""
+    """Angles wrapped into [-pi, pi).
+
+    Parameters
+    ----------
+    a : array_like
+        Radians.
+
+    Returns
+    -------
+    ndarray of float64
+        Same shape; ``a`` plus a multiple of 2 pi.
+    """
     return (np.asarray(a, float) + np.pi) % (2 * np.pi) - np.pi
 
 
 def turn_towards(heading, desired, max_step):
     """Turn ``heading`` toward ``desired`` by at most ``max_step`` radians (…,); also
-    returns the remaining absolute heading error."""
+    returns the remaining absolute heading error.
+
+    Parameters
+    ----------
+    heading, desired : array_like
+        Radians, broadcast together.
+    max_step : float or array_like
+        Largest turn this step, radians, >= 0. The turn goes the short way round.
+
+    Returns
+    -------
+    heading : ndarray
+        New heading wrapped into [-pi, pi).
+    error : ndarray
+        Remaining ``|wrap(desired - heading)|`` after the turn, radians in [0, pi].
+    """
     err = wrap_angle(np.asarray(desired, float) - heading)
     turn = np.clip(err, -max_step, max_step)
     return wrap_angle(heading + turn), np.abs(err - turn)
@@ -61,6 +87,18 @@ class RouteTable:
 
     @classmethod
     def from_guards(cls, guards) -> "RouteTable":
+        """Build the table from the guards' patrols.
+
+        Parameters
+        ----------
+        guards : sequence of Guard
+            Each route is ``Route.from_patrol(guard.patrol, guard.mode)``.
+
+        Returns
+        -------
+        RouteTable
+            With K the most vertices of any route (2 when there are no guards).
+        """
         routes = [Route.from_patrol(g.patrol, g.mode) for g in guards]
         k = max((len(r.points) for r in routes), default=2)
         pts = np.zeros((len(routes), k, 2))
@@ -72,7 +110,21 @@ class RouteTable:
         return cls(pts, cum, cum[:, -1].copy())
 
     def pose(self, s) -> tuple[np.ndarray, np.ndarray]:
-        """Positions (G, 2) and walking headings (G,) at arc lengths ``s`` (G,)."""
+        """Positions (G, 2) and walking headings (G,) at arc lengths ``s`` (G,).
+
+        Parameters
+        ----------
+        s : array_like, shape (G,)
+            Arc length along each route, metres; wrapped modulo the route length (a
+            zero-length route stays at its first point).
+
+        Returns
+        -------
+        pos : ndarray, shape (G, 2)
+            Floor positions (x, z).
+        heading : ndarray, shape (G,)
+            ``atan2(dz, dx)`` of the segment being walked, radians.
+        """
         G, K = self.cumlen.shape
         s = np.asarray(s, float)
         L = np.where(self.length > 0, self.length, 1.0)
@@ -91,7 +143,19 @@ class RouteTable:
         return pos, np.arctan2(d[:, 1], d[:, 0])
 
     def nearest_progress(self, xz) -> np.ndarray:
-        """Arc length (G,) of the route point closest to each guard's ``xz`` (G, 2)."""
+        """Arc length (G,) of the route point closest to each guard's ``xz`` (G, 2).
+
+        Parameters
+        ----------
+        xz : array_like, shape (G, 2)
+            One floor position per guard, metres.
+
+        Returns
+        -------
+        ndarray, shape (G,)
+            Arc length along guard g's own route, metres, of its point nearest
+            ``xz[g]``; ties go to the earliest segment.
+        """
         p = np.asarray(xz, float)[:, None, :]                       # (G, 1, 2)
         a, b = self.points[:, :-1], self.points[:, 1:]              # (G, K-1, 2)
         d = b - a

@@ -270,6 +270,17 @@ class _Checker:
 def load_level(path) -> "Level":  # noqa: F821 (Level imported lazily below)
     """Load and validate the level file at ``path``.
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A TOML level file (format in ``docs/levels.md``); mesh files it names are
+        resolved relative to its folder.
+
+    Returns
+    -------
+    Level
+        Validated and immutable; angles in radians.
+
     Raises
     ------
     LevelError
@@ -296,8 +307,27 @@ def load_level(path) -> "Level":  # noqa: F821 (Level imported lazily below)
 
 
 def load_level_text(text: str, path) -> "Level":  # noqa: F821
-    """Validate level source ``text`` as if read from ``path`` (mesh files are resolved
-    relative to ``path``'s folder). Raises :class:`LevelError`."""
+    """Validate level source ``text`` as if read from ``path``.
+
+    Parameters
+    ----------
+    text : str
+        TOML source of a level.
+    path : str or os.PathLike
+        Where the text claims to come from: used in error messages, as
+        ``Level.path``, and to resolve mesh files relative to its folder (need not
+        exist itself).
+
+    Returns
+    -------
+    Level
+
+    Raises
+    ------
+    LevelError
+        On a TOML syntax error, or listing every invalid value and impossible geometry
+        found.
+    """
     path = Path(path)
     ck = _Checker(str(path))
     try:

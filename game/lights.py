@@ -33,6 +33,22 @@ def guard_spotlight(light: GuardLight, pos_xz, heading: float, yaw_offset: float
     The lamp is held at ``light.height`` above the floor, :data:`HAND_REACH` in front of
     the guard, and points along the heading (plus the sweep ``yaw_offset``), pitched down
     by ``light.pitch``.
+
+    Parameters
+    ----------
+    light : GuardLight
+        Cone angles, range, intensity, colour, hand height (m) and pitch (radians).
+    pos_xz : array_like, shape (2,)
+        The guard's floor position (x, z), metres.
+    heading : float
+        Facing, radians in the floor plane: direction ``(cos, sin)`` in (x, z).
+    yaw_offset : float
+        Added to the heading for the beam's direction only (the hand stays in front of
+        the body), radians.
+
+    Returns
+    -------
+    Spotlight
     """
     yaw = heading + yaw_offset
     cp = np.cos(light.pitch)
@@ -50,6 +66,25 @@ def level_lights(level: Level, guard_pos: np.ndarray, guard_heading: np.ndarray,
 
     ``guard_yaw`` overrides the sweep offsets (the simulation tracks them itself);
     by default they follow :func:`sweep_offset` with a per-guard phase.
+
+    Parameters
+    ----------
+    level : Level
+    guard_pos : ndarray, shape (G, 2)
+        Guards' floor positions (x, z), metres, in level order.
+    guard_heading : ndarray, shape (G,)
+        Guards' headings, radians.
+    time : float
+        Seconds; only used for the default sweeps (phase ``0.37 * g`` periods for
+        guard g).
+    guard_yaw : ndarray, shape (G,), optional
+        Sweep offsets in radians, overriding the default.
+
+    Returns
+    -------
+    tuple of Spotlight
+        The level's lamps in file order, then one light per guard
+        (:func:`guard_spotlight`).
     """
     lights = [lamp.light for lamp in level.lamps]
     for g, guard in enumerate(level.guards):

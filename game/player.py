@@ -114,13 +114,32 @@ def push_out(pos: np.ndarray, radius: float, rmin: np.ndarray, rmax: np.ndarray,
 def move(pos, velocity, dt: float, radius: float, rmin, rmax, world_min, world_max):
     """Move a disc by ``velocity * dt`` with sliding collision.
 
+    The displacement is split into sub-steps of at most half the radius; each is clipped
+    to the world rectangle shrunk by ``radius`` and then pushed out of the rectangles
+    (:func:`push_out`).
+
+    Parameters
+    ----------
+    pos : array_like, shape (2,)
+        Centre (x, z), metres.
+    velocity : array_like, shape (2,)
+        Metres per second.
+    dt : float
+        Seconds.
+    radius : float
+        Disc radius, metres.
+    rmin, rmax : ndarray, shape (R, 2)
+        Corners of the floor rectangles the disc collides with (:func:`colliders`).
+    world_min, world_max : array_like, shape (2,)
+        The world's floor rectangle.
+
     Returns
     -------
     pos : (2,) array
         New centre.
     velocity : (2,) array
         The velocity actually achieved (displacement / dt), i.e. with the components
-        into walls removed.
+        into walls removed; zeros when ``dt <= 0``.
     """
     p0 = np.asarray(pos, float)
     v = np.asarray(velocity, float)
@@ -142,6 +161,21 @@ def sample_points(pos, stance: int, tuning) -> np.ndarray:
     Sneaking: feet and a crouched centre only, lower and fewer, so less of the body can
     be caught by a beam. The feet point is on the floor itself (y = 0): the very surface
     point the renderer lights, so the GPU light probe and the game agree on it exactly.
+
+    Parameters
+    ----------
+    pos : array_like, shape (2,)
+        Floor position (x, z), metres.
+    stance : int
+        ``STANCE_WALK``, ``STANCE_SPRINT`` or ``STANCE_SNEAK``.
+    tuning : Tuning
+        Supplies ``player_height`` and ``sneak_height`` (metres).
+
+    Returns
+    -------
+    ndarray, shape (P, 3)
+        World points (x, y, z), P = 3 standing (y = 0, h/2, h - 0.1) and P = 2 sneaking
+        (y = 0, sneak_height / 2). Index 1 is the body centre.
     """
     x, z = float(pos[0]), float(pos[1])
     if stance == STANCE_SNEAK:

@@ -53,6 +53,33 @@ def build_frame(level: Level, camera: Camera, time: float,
 
     Guards default to their undisturbed patrol poses at ``time``; ``player_xz`` (2,)
     adds the player's body (omitted when None, e.g. for level previews).
+
+    Parameters
+    ----------
+    level : Level
+    camera : Camera
+    time : float
+        Seconds since the episode start: sets the default guard poses and sweeps and
+        is passed on as ``FrameDescription.time``.
+    guard_pos : ndarray, shape (G, 2), optional
+        Guards' floor positions (x, z), metres. Used only together with
+        ``guard_heading``; if either is None both come from :func:`guard_poses_at`.
+    guard_heading : ndarray, shape (G,), optional
+        Headings in radians (0 = +x, towards +z as it grows).
+    guard_yaw : ndarray, shape (G,), optional
+        Sweep offsets of the guards' lights (radians); None follows
+        :func:`game.lights.sweep_offset`.
+    player_xz : array_like, shape (2,), optional
+        The player's floor position; None draws no player.
+    player_height : float
+        Height of the player's body box, metres.
+
+    Returns
+    -------
+    FrameDescription
+        The level's boxes, then one :data:`GUARD_SIZE` body box per guard, then the
+        player's box (``2 * PLAYER_RADIUS`` square); the level's meshes; every light
+        from :func:`game.lights.level_lights`; ambient, floor rectangle and colour.
     """
     if guard_pos is None or guard_heading is None:
         guard_pos, guard_heading = guard_poses_at(level, time)

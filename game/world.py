@@ -225,7 +225,23 @@ class World:
 
 # -- construction ---------------------------------------------------------------------
 def new_world(level: Level | Arena, seed: int = 0) -> World:
-    """The world at the start of an episode: player at the start, guards at route start."""
+    """The world at the start of an episode: player at the start, guards at route start.
+
+    Parameters
+    ----------
+    level : Level or Arena
+        A Level is turned into an :class:`Arena` first (occluders, path finder,
+        route table); pass an Arena to reuse those across episodes.
+    seed : int
+        Seeds the world's PCG64 generator (its state is stored in ``rng_state``).
+
+    Returns
+    -------
+    World
+        Frame 0, time 0, status ``"playing"``, walking stance, guards patrolling at
+        arc length 0 with zero meters, and the player's point exposures already
+        evaluated under the lights at time 0.
+    """
     arena = level if isinstance(level, Arena) else Arena.from_level(level)
     G = arena.n_guards
     pos, heading = arena.routes.pose(np.zeros(G))
@@ -265,6 +281,22 @@ def step(world: World, inputs: Inputs | np.ndarray | None = None, dt: float = DT
     are placed at the new poses -> exposure and perception -> meters -> state
     transitions -> episode status. A world that is no longer 'playing' is returned
     unchanged.
+
+    Parameters
+    ----------
+    world : World
+        Not modified.
+    inputs : Inputs or array_like, shape (4,), optional
+        ``[move_x, move_z, sprint, sneak]`` rows are converted by
+        :meth:`Inputs.from_array`; None means no input (stand still, walking stance).
+    dt : float
+        Step length in seconds, default :data:`DT` (1/60 s).
+
+    Returns
+    -------
+    World
+        The next world: frame + 1, time + dt, and status ``"playing"``, ``"escaped"``
+        or ``"caught"``.
     """
     if world.status != "playing":
         return world
@@ -416,8 +448,24 @@ def _path_or_empty(arena: Arena, a, b) -> np.ndarray:
 
 
 def rollout(world: World, inputs, dt: float = DT) -> list[World]:
-    """Step through a sequence of inputs (each an :class:`Inputs` or a (4,) array row);
-    returns every world after the first, stopping early when the episode ends."""
+    """Step through a sequence of inputs, stopping early when the episode ends.
+
+    Parameters
+    ----------
+    world : World
+        The starting world (not included in the result).
+    inputs : iterable
+        Each an :class:`Inputs` or a (4,) array row ``[move_x, move_z, sprint,
+        sneak]``, e.g. an (N, 4) array.
+    dt : float
+        Step length in seconds, default :data:`DT`.
+
+    Returns
+    -------
+    list of World
+        One world per step taken: ``len(inputs)`` worlds, or fewer when a step ends
+        the episode (that world is the last one).
+    """
     out = []
     for inp in inputs:
         world = step(world, inp, dt)

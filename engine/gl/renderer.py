@@ -41,7 +41,20 @@ SHADOW_FOV_MARGIN = np.radians(2.0)   # shadow frustum a little wider than the c
 
 # -- culling --------------------------------------------------------------------------
 def frustum_planes(view_proj: np.ndarray) -> np.ndarray:
-    """(6, 4) inward planes (a, b, c, d), normalised, of a view-projection (Gribb-Hartmann)."""
+    """Inward frustum planes of a view-projection matrix (Gribb-Hartmann).
+
+    Parameters
+    ----------
+    view_proj : array_like, shape (4, 4)
+        Projection @ view, column-vector convention.
+
+    Returns
+    -------
+    ndarray, shape (6, 4)
+        Planes (a, b, c, d) in the order left, right, bottom, top, near, far, scaled so
+        that (a, b, c) is a unit normal: ``(a, b, c) . x + d`` is the signed distance
+        in world units, >= 0 inside.
+    """
     m = np.asarray(view_proj, float)
     planes = np.array([m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[3] + m[2], m[3] - m[2]])
     return planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
@@ -52,6 +65,18 @@ def spot_bounding_sphere(light) -> tuple[np.ndarray, float]:
 
     For a <= 45 degrees the sphere through the apex and the rim circle, centre R / (2 cos a)
     along the axis; wider cones are bounded by the rim circle's own sphere.
+
+    Parameters
+    ----------
+    light : Spotlight
+        Supplies position, direction (normalised here), outer angle and range.
+
+    Returns
+    -------
+    centre : ndarray, shape (3,)
+        World position, metres.
+    radius : float
+        Metres.
     """
     p = np.asarray(light.position, float)
     axis = np.asarray(light.direction, float)
@@ -64,14 +89,46 @@ def spot_bounding_sphere(light) -> tuple[np.ndarray, float]:
 
 
 def light_reaches_view(light, planes: np.ndarray) -> bool:
-    """False only when the light's lit volume lies entirely outside the view frustum."""
+    """False only when the light's lit volume lies entirely outside the view frustum.
+
+    Conservative: tests the bounding sphere (:func:`spot_bounding_sphere`) against each
+    plane, so a light near a frustum corner may be kept although it lights nothing.
+
+    Parameters
+    ----------
+    light : Spotlight
+    planes : ndarray, shape (6, 4)
+        Normalised inward planes from :func:`frustum_planes`.
+
+    Returns
+    -------
+    bool
+    """
     centre, radius = spot_bounding_sphere(light)
     dist = planes[:, :3] @ centre + planes[:, 3]
     return bool(np.all(dist >= -radius))
 
 
 def light_view(light, index: int, view: np.ndarray) -> LightView:
-    """Shadow camera and view-space placement of a visible light."""
+    """Shadow camera and view-space placement of a visible light.
+
+    The shadow camera sits at the apex looking along the axis, with vertical field of
+    view ``2 * outer_angle + SHADOW_FOV_MARGIN``, aspect 1, near ``max(0.02, range /
+    500)`` and far = range.
+
+    Parameters
+    ----------
+    light : Spotlight
+    index : int
+        Index among the visible lights; names the shadow map target.
+    view : ndarray, shape (4, 4)
+        The main camera's view matrix (world -> view space).
+
+    Returns
+    -------
+    LightView
+        Matrices, position and axis in view space as float32.
+    """
     p = np.asarray(light.position, float)
     axis = np.asarray(light.direction, float)
     axis = axis / np.linalg.norm(axis)
@@ -236,6 +293,7 @@ class Renderer:
         self._blit_vao.render()
 
     def release(self) -> None:
+        """Free every pass's GL objects, the scene's buffers and all targets."""
         for p in self.passes:
             p.release()
         self.scene.release()
@@ -248,7 +306,25 @@ OPTIONAL_PASSES = (("engine.gl.passes.volumetric", "VolumetricPass", "spotlights
 
 
 def standard_renderer(ctx: moderngl.Context, settings: RenderSettings | None = None) -> Renderer:
-    """The game's full pipeline: :data:`DEFAULT_PASSES` plus every available optional pass."""
+    """The game's full pipeline: :data:`DEFAULT_PASSES` plus every available optional pass.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    settings : RenderSettings, optional
+        Defaults to ``RenderSettings()`` (through :class:`Renderer`).
+
+    Returns
+    -------
+    Renderer
+        With each entry of ``OPTIONAL_PASSES`` whose module can be imported inserted
+        after its named pass; a module that is missing is skipped.
+
+    Raises
+    ------
+    ModuleNotFoundError
+        When an optional pass's module exists but one of its own imports is missing.
+    """
     import importlib
 
     r = Renderer(ctx, settings)

@@ -21,7 +21,20 @@ from engine.gl.passes.base import Pass, bind_textures, set_uniforms
 
 
 def ao_defines(settings) -> dict:
-    """The #defines of ao_alchemy.frag for ``settings``."""
+    """The #defines of ao_alchemy.frag for ``settings``.
+
+    Parameters
+    ----------
+    settings : RenderSettings
+        Supplies ``ao_samples``, ``ao_sigma``, ``ao_beta``, ``ao_epsilon``,
+        ``ao_contrast`` and ``ao_radius``.
+
+    Returns
+    -------
+    dict
+        ``AO_SAMPLES`` (int) and ``AO_SIGMA``, ``AO_BETA``, ``AO_EPSILON``,
+        ``AO_CONTRAST``, ``AO_RADIUS`` (float, the radius in metres).
+    """
     return {
         "AO_SAMPLES": int(settings.ao_samples),
         "AO_SIGMA": float(settings.ao_sigma),
@@ -33,6 +46,19 @@ def ao_defines(settings) -> dict:
 
 
 class AOPass(Pass):
+    """Raw Alchemy ambient obscurance: ``depth`` and ``normal`` -> ``ao_raw``.
+
+    Target ``ao_raw`` is R16F at frame size, 1 = unoccluded. With ``settings.ao`` off it
+    is cleared to 1 and nothing is sampled.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    targets : TargetPool
+    settings : RenderSettings
+        The AO constants are compiled into the shader as ``#define`` (:func:`ao_defines`),
+        so changing them needs a new pass.
+    """
     name = "ao"
     reads = ("depth", "normal")
     writes = ("ao_raw",)
@@ -44,9 +70,25 @@ class AOPass(Pass):
         self.vao = fullscreen_vao(ctx, self.prog)
 
     def resize(self, w, h):
+        """(Re)create ``ao_raw`` (R16F) at (w, h).
+
+        Parameters
+        ----------
+        w, h : int
+            Frame size in pixels.
+        """
         self.targets.ensure("ao_raw", (w, h), 1, "f2")
 
     def execute(self, frame, view):
+        """Render ``ao_raw`` for one frame (or clear it to 1 when AO is off).
+
+        Parameters
+        ----------
+        frame : FrameDescription
+            The frame being drawn.
+        view : ViewInfo
+            Camera matrices, size and the visible lights shared by all passes.
+        """
         fbo = self.targets.framebuffer(("ao_raw",))
         fbo.use()
         if not self.settings.ao:
@@ -59,4 +101,5 @@ class AOPass(Pass):
         self.vao.render()
 
     def release(self):
+        """Free the shader program and its vertex array."""
         self.vao.release(), self.prog.release()

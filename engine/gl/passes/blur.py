@@ -17,12 +17,38 @@ BLUR_PLANE_TOL = 0.02      # plane distance / depth; about 10x the depth error o
 
 
 def blur_defines(settings) -> dict:
+    """The #defines of blur_bilateral.frag for ``settings``.
+
+    Parameters
+    ----------
+    settings : RenderSettings
+        Supplies ``ao_blur_radius`` (pixels).
+
+    Returns
+    -------
+    dict
+        ``BLUR_RADIUS`` (int, at least 1), ``BLUR_SIGMA`` (``max(0.5, radius / 2)``
+        pixels) and ``BLUR_PLANE_TOL`` (:data:`BLUR_PLANE_TOL`, plane distance / depth).
+    """
     r = max(1, int(settings.ao_blur_radius))
     return {"BLUR_RADIUS": r, "BLUR_SIGMA": max(0.5, r / 2.0),
             "BLUR_PLANE_TOL": BLUR_PLANE_TOL}
 
 
 class BlurPass(Pass):
+    """Depth- and normal-aware separable Gaussian: ``ao_raw`` -> ``ao``.
+
+    Two passes (horizontal into ``ao_blur_tmp``, vertical into ``ao``). With
+    ``settings.ao_blur`` off ``ao`` is a copy of ``ao_raw``; with ``settings.ao`` off it is
+    cleared to 1.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    targets : TargetPool
+    settings : RenderSettings
+        The radius is compiled into the shader (:func:`blur_defines`).
+    """
     name = "blur"
     reads = ("ao_raw", "depth", "normal")
     writes = ("ao",)
@@ -34,10 +60,26 @@ class BlurPass(Pass):
         self.vao = fullscreen_vao(ctx, self.prog)
 
     def resize(self, w, h):
+        """(Re)create ``ao_blur_tmp`` and ``ao`` (both R16F) at (w, h).
+
+        Parameters
+        ----------
+        w, h : int
+            Frame size in pixels.
+        """
         self.targets.ensure("ao_blur_tmp", (w, h), 1, "f2")
         self.targets.ensure("ao", (w, h), 1, "f2")
 
     def execute(self, frame, view):
+        """Fill ``ao`` for one frame: blurred, copied or cleared as the settings say.
+
+        Parameters
+        ----------
+        frame : FrameDescription
+            The frame being drawn.
+        view : ViewInfo
+            Camera matrices, size and the visible lights shared by all passes.
+        """
         out = self.targets.framebuffer(("ao",))
         if not self.settings.ao:
             out.use()
@@ -57,4 +99,5 @@ class BlurPass(Pass):
             self.vao.render()
 
     def release(self):
+        """Free the shader program and its vertex array."""
         self.vao.release(), self.prog.release()

@@ -74,6 +74,7 @@ class CrossFilter:
         vao.render()
 
     def release(self):
+        """Free every compiled filter program and its vertex array."""
         for prog, vao in self._progs.values():
             vao.release(), prog.release()
         self._progs.clear()

@@ -17,6 +17,18 @@ from engine.gl.targets import DEPTH
 
 
 class GBufferPass(Pass):
+    """Rasterise the scene into ``albedo``, ``normal``, ``depth`` and ``zbuffer``.
+
+    ``albedo`` RGBA8, ``normal`` RGBA16F (view-space unit normal, w = 1 on geometry),
+    ``depth`` R32F linear view depth in metres (the camera's far distance on the
+    background) and the hardware depth buffer ``zbuffer``.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    targets : TargetPool
+    settings : RenderSettings
+    """
     name = "gbuffer"
     reads = ()
     writes = ("albedo", "normal", "depth", "zbuffer")
@@ -26,6 +38,13 @@ class GBufferPass(Pass):
         self.prog = shaders.program(ctx, "gbuffer.vert", "gbuffer.frag")
 
     def resize(self, w, h):
+        """(Re)create the four G-buffer targets at (w, h).
+
+        Parameters
+        ----------
+        w, h : int
+            Frame size in pixels.
+        """
         t = self.targets
         t.ensure("albedo", (w, h), 4, "f1")
         t.ensure("normal", (w, h), 4, "f2")
@@ -33,6 +52,15 @@ class GBufferPass(Pass):
         t.ensure("zbuffer", (w, h), 1, DEPTH)
 
     def execute(self, frame, view):
+        """Clear the G-buffer and draw the scene into it with depth test ``<``.
+
+        Parameters
+        ----------
+        frame : FrameDescription
+            The frame being drawn.
+        view : ViewInfo
+            Camera matrices, size and the visible lights shared by all passes.
+        """
         gbuf = self.targets.framebuffer(("albedo", "normal", "depth"), "zbuffer")
         gbuf.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         # Background must read as "far" in the linear depth, not 0.

@@ -16,6 +16,19 @@ EXPOSURE = 1.0
 
 
 class ResolvePass(Pass):
+    """Compose the final image: albedo x (ambient x AO + direct) + volumetric -> ``final``.
+
+    Tone mapped with exposure :data:`EXPOSURE` and sRGB encoded into ``final`` (RGBA8,
+    linear filtering). ``volumetric`` is optional: it counts as 0 when that target is
+    missing or ``use_volumetric`` is False (the renderer clears it when the volumetric
+    pass is disabled).
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    targets : TargetPool
+    settings : RenderSettings
+    """
     name = "resolve"
     reads = ("albedo", "ao", "direct", "volumetric?")
     writes = ("final",)
@@ -27,9 +40,25 @@ class ResolvePass(Pass):
         self.use_volumetric = True   # the renderer turns this off when that pass is off
 
     def resize(self, w, h):
+        """(Re)create ``final`` (RGBA8, linear filtering) at (w, h).
+
+        Parameters
+        ----------
+        w, h : int
+            Frame size in pixels.
+        """
         self.targets.ensure("final", (w, h), 4, "f1", filter_linear=True)
 
     def execute(self, frame, view):
+        """Draw ``final`` for one frame; ``frame.ambient`` scales the AO term.
+
+        Parameters
+        ----------
+        frame : FrameDescription
+            The frame being drawn.
+        view : ViewInfo
+            Camera matrices, size and the visible lights shared by all passes.
+        """
         fbo = self.targets.framebuffer(("final",))
         fbo.use()
         has_vl = self.use_volumetric and self.targets.has("volumetric")
@@ -44,4 +73,5 @@ class ResolvePass(Pass):
         self.vao.render()
 
     def release(self):
+        """Free the shader program and its vertex array."""
         self.vao.release(), self.prog.release()

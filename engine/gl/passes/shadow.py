@@ -22,12 +22,35 @@ POLYGON_OFFSET = (2.0, 4.0)
 
 
 def shadow_map_name(index: int) -> str:
-    """Target name of the shadow map of visible light ``index``."""
+    """Target name of the shadow map of visible light ``index``.
+
+    Parameters
+    ----------
+    index : int
+        Index among the lights that reach the view (:class:`LightView.index`).
+
+    Returns
+    -------
+    str
+        ``"shadow_map{index}"``.
+    """
     return f"shadow_map{index}"
 
 
 class ShadowPass(Pass):
-    """One depth map per visible spotlight."""
+    """One depth map per visible spotlight: targets ``shadow_map0``, ``shadow_map1``, ...
+
+    Each map is a square depth24 texture of ``settings.shadow_size`` texels, rendered
+    through the light's perspective camera (:class:`LightView`) with polygon offset
+    :data:`POLYGON_OFFSET`, and left set up for comparison sampling (``<=``, linear
+    filtering: a 2x2 PCF per lookup). Lights the renderer culled get no map.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    targets : TargetPool
+    settings : RenderSettings
+    """
 
     name = "shadow"
     reads = ()
@@ -38,6 +61,17 @@ class ShadowPass(Pass):
         self.prog = shaders.program(ctx, "shadow.vert", "shadow.frag")
 
     def execute(self, frame, view):
+        """Render the depth map of every light in ``view.lights``.
+
+        The polygon offset and depth test are restored even if drawing fails.
+
+        Parameters
+        ----------
+        frame : FrameDescription
+            The frame being drawn.
+        view : ViewInfo
+            Camera matrices, size and the visible lights shared by all passes.
+        """
         size = (self.settings.shadow_size, self.settings.shadow_size)
         ctx = self.ctx
         ctx.enable(moderngl.DEPTH_TEST)

@@ -26,7 +26,21 @@ VOLUME_MARGIN = 1.02        # the drawn cone is this much larger than the bound
 
 
 def light_model_matrix(light, basis: np.ndarray) -> np.ndarray:
-    """World matrix placing the unit cone of :func:`cone_volume` over ``light``'s volume."""
+    """World matrix placing the unit cone of :func:`cone_volume` over ``light``'s volume.
+
+    Parameters
+    ----------
+    light : Spotlight
+        Supplies position, range and outer angle.
+    basis : ndarray, shape (3, 3)
+        Rows u, v, axis of the light frame (:func:`light_basis`).
+
+    Returns
+    -------
+    ndarray, shape (4, 4)
+        float64; scales the unit cone to height ``range * VOLUME_MARGIN`` and base
+        radius ``height * tan(outer_angle)`` and moves its apex to the light.
+    """
     r = float(light.range) * VOLUME_MARGIN
     rad = r * np.tan(float(light.outer_angle))
     m = np.eye(4)
@@ -38,7 +52,19 @@ def light_model_matrix(light, basis: np.ndarray) -> np.ndarray:
 
 
 def light_basis(axis: np.ndarray) -> np.ndarray:
-    """Rows u, v, axis of a right-handed orthonormal frame (any u, v: the cone is round)."""
+    """Rows u, v, axis of a right-handed orthonormal frame (any u, v: the cone is round).
+
+    Parameters
+    ----------
+    axis : array_like, shape (3,)
+        Any non-zero length; normalised here.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        float64 rows ``u, v, axis``. Not the same u, v as
+        :meth:`engine.cone.Spotlight.basis`; only the axis matters for drawing the cone.
+    """
     a = np.asarray(axis, float)
     a = a / np.linalg.norm(a)
     h = np.array([0.0, 1.0, 0.0]) if abs(a[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
@@ -48,6 +74,21 @@ def light_basis(axis: np.ndarray) -> np.ndarray:
 
 
 class SpotlightPass(Pass):
+    """Deferred spotlights: each visible light's cone volume is drawn and shaded.
+
+    Writes ``direct`` (RGBA16F, additive sum of every light's shadowed direct light) and
+    ``shadow`` (RG16F). The volume's back faces are drawn (front faces culled) with depth
+    test ``>=`` against the G-buffer's ``zbuffer``, so only pixels whose surface lies in
+    front of the volume's far side are shaded; the shader discards the rest (background,
+    and points inside the bounding cone but outside the lit volume).
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    targets : TargetPool
+    settings : RenderSettings
+        ``shadow_pcf`` is compiled into the shader.
+    """
     name = "spotlights"
     reads = ("depth", "normal", "zbuffer", "shadow_map0")
     writes = ("direct", "shadow")
@@ -62,10 +103,26 @@ class SpotlightPass(Pass):
         self.vao = ctx.vertex_array(self.prog, [(self.vbo, "3f", "in_position")])
 
     def resize(self, w, h):
+        """(Re)create ``direct`` (RGBA16F) and ``shadow`` (RG16F) at (w, h).
+
+        Parameters
+        ----------
+        w, h : int
+            Frame size in pixels.
+        """
         self.targets.ensure("direct", (w, h), 4, "f2")
         self.targets.ensure("shadow", (w, h), 2, "f2")
 
     def execute(self, frame, view):
+        """Clear ``direct`` and ``shadow``, then add the light of every ``view.lights``.
+
+        Parameters
+        ----------
+        frame : FrameDescription
+            The frame being drawn.
+        view : ViewInfo
+            Camera matrices, size and the visible lights shared by all passes.
+        """
         # Clear through a colour-only framebuffer: the zbuffer belongs to the G-buffer.
         self.targets.framebuffer(("direct", "shadow")).clear(0.0, 0.0, 0.0, 0.0)
         fbo = self.targets.framebuffer(("direct", "shadow"), "zbuffer")
@@ -106,4 +163,5 @@ class SpotlightPass(Pass):
             ctx.cull_face = "back"
 
     def release(self):
+        """Free the shader program, the cone's vertex buffer and vertex array."""
         self.vao.release(), self.vbo.release(), self.prog.release()

@@ -106,9 +106,24 @@ class VolumetricPass(Pass):
 
     @property
     def scale(self) -> int:
+        """Downscale factor of the ray march (``VL_SCALE``).
+
+        Returns
+        -------
+        int
+            The march runs at ``ceil(w / scale) x ceil(h / scale)``.
+        """
         return int(self.defines["VL_SCALE"])
 
     def resize(self, w, h):
+        """(Re)create ``volumetric_raw`` (RGBA16F) and ``volumetric_count`` (R32F) at
+        ``ceil(size / scale)`` and ``volumetric`` (RGBA16F) at (w, h).
+
+        Parameters
+        ----------
+        w, h : int
+            Frame size in pixels.
+        """
         s = self.scale
         raw = (max(1, (w + s - 1) // s), max(1, (h + s - 1) // s))
         self.targets.ensure("volumetric_raw", raw, 4, "f2")
@@ -116,6 +131,15 @@ class VolumetricPass(Pass):
         self.targets.ensure("volumetric", (w, h), 4, "f2")
 
     def execute(self, frame, view):
+        """March the lights at reduced resolution, then filter up into ``volumetric``.
+
+        Parameters
+        ----------
+        frame : FrameDescription
+            The frame being drawn.
+        view : ViewInfo
+            Camera matrices, size and the visible lights shared by all passes.
+        """
         self.march(frame, view)
         self.filter.apply(view, "volumetric_raw", "volumetric", self.scale)
 
@@ -189,6 +213,7 @@ class VolumetricPass(Pass):
                 "pixels": int(sel.sum())}
 
     def release(self):
+        """Free the filter, shader program, vertex buffers and vertex arrays."""
         self.filter.release()
         for obj in (self.cone_vao, self.tri_vao, self.cone_vbo, self.tri_vbo, self.prog):
             obj.release()
