@@ -38,7 +38,9 @@ def gl():
         from engine.gl.shaders import compute
         ctx = create_headless()
     except Exception as exc:  # no EGL / no GL 4.3: nothing to compare against
-        pytest.skip(f"no OpenGL 4.3 context: {exc}")
+        from conftest import no_gl
+
+        no_gl(f"no OpenGL 4.3 context: {exc}")
     prog = compute(ctx, "tests/cone_parity.comp")
     yield ctx, prog
     ctx.release()
