@@ -13,6 +13,13 @@ The loop::
 With ``--script`` or ``--frames`` the loop runs in lock step (exactly one fixed step
 per drawn frame), so a scripted run does the same thing on any machine at any frame
 rate; interactive play uses the real-time accumulator.
+
+With ``--replay`` (:attr:`PlayOptions.replay`, rows from ``umbra sim --save-inputs``)
+the movement comes from the file instead of the keys: exactly
+:attr:`PlayOptions.steps_per_frame` rows are stepped per drawn frame (4 from the
+command line), never wall time, with the same ``game.world.step`` and ``dt`` as
+:func:`game.sim.replay_inputs`, so the window's world is bit-identical to the headless
+one. The keys still turn the camera, pause, restart the replay and take screenshots.
 """
 
 from __future__ import annotations
@@ -57,6 +64,10 @@ CAMERA_HEIGHT = 5.0        # m above the floor
 CAMERA_LOOK_HEIGHT = 0.9   # m: the point looked at, above the player's feet
 CAMERA_TURN_RATE = np.radians(90.0)   # Q / E
 CAMERA_SMOOTHING = 8.0     # 1/s: exponential follow rate of the eye
+CAMERA_FOV_Y = 60.0        # degrees
+CAMERA_WALL_TOP = 2.5      # m: keep the top of the view below this height at the world's edge
+CAMERA_MAX_TILT = 0.5      # extra pitch allowed, as a fraction of the half fov (player stays in view)
+CAMERA_MIN_BACK = 1.5      # m: the eye stays at least this far behind the player at the edge
 
 
 def canonical_key(name: str) -> str:
@@ -235,9 +246,14 @@ def follow_camera(occluders, player_xz, yaw: float, prev=None, dt: float = 1 / 6
 
     want = desired_eye(player_xz, yaw)
     if bounds is not None:
-        # Stay over the floor: behind the outer wall the view would be all wall.
-        lo, hi = (np.asarray(b, float) for b in bounds)
-        want[[0, 2]] = np.clip(want[[0, 2]], lo + 0.3, hi - 0.3)
+        # Stay over the floor: behind the outer wall the view would be all wall. Pull
+        # the eye in along the yaw (not clipping x and z apart, which at a corner turns
+        # the view sideways, out over the wall), then clip what is left.
+        lo, hi = np.asarray(bounds[0], float) + 0.3, np.asarray(bounds[1], float) - 0.3
+        p = np.asarray(player_xz, float)
+        back = -np.array([np.cos(yaw), np.sin(yaw)])
+        d = min(CAMERA_DISTANCE, max(CAMERA_MIN_BACK, _ray_to_bounds(p, back, lo, hi)))
+        want[[0, 2]] = np.clip(p + d * back, lo, hi)
     target = look_target(player_xz)
     a = 1.0 - np.exp(-CAMERA_SMOOTHING * dt)
     if prev is None:
@@ -249,9 +265,59 @@ def follow_camera(occluders, player_xz, yaw: float, prev=None, dt: float = 1 / 6
         eye = prev[1] + a * (free - prev[1])
         if occluders is not None and not occluders.segment_visible(target[None], eye[None])[0] > 0:
             eye = free
+    if bounds is not None:
+        target = _tilt_into_level(eye, target, bounds)
     cam = Camera(eye=tuple(float(v) for v in eye), target=tuple(float(v) for v in target),
-                 fov_y=60.0, near=0.05, far=200.0)
+                 fov_y=CAMERA_FOV_Y, near=0.05, far=200.0)
     return cam, (smooth, eye)
+
+
+def _ray_to_bounds(p, d, lo, hi) -> float:
+    """Distance from floor point ``p`` (inside) along unit ``d`` to the rectangle's edge."""
+    t = np.inf
+    for k in range(2):
+        if d[k] > 1e-9:
+            t = min(t, (hi[k] - p[k]) / d[k])
+        elif d[k] < -1e-9:
+            t = min(t, (lo[k] - p[k]) / d[k])
+    return float(max(t, 0.0))
+
+
+def _tilt_into_level(eye, target, bounds, aspect: float = 16 / 9) -> np.ndarray:
+    """Pitch the view down so its top edge meets the floor or the outer walls, not the
+    black void beyond them.
+
+    The top ray of the view (centre and both top corners' directions on the floor) is
+    kept below :data:`CAMERA_WALL_TOP` where it crosses the world's edge; the pitch is
+    raised by at most :data:`CAMERA_MAX_TILT` of the half fov, so the looked-at player
+    stays in the picture. Returns the new look target (same distance from the eye).
+    """
+    eye = np.asarray(eye, float)
+    target = np.asarray(target, float)
+    v = target - eye
+    L = float(np.linalg.norm(v))
+    f = np.array([v[0], v[2]])
+    fn = float(np.hypot(*f))
+    if L < 1e-9 or fn < 1e-9:
+        return target
+    f /= fn
+    lo, hi = np.asarray(bounds[0], float), np.asarray(bounds[1], float)
+    pitch = float(np.arctan2(-v[1], fn))          # down is positive
+    half = np.radians(CAMERA_FOV_Y) / 2
+    half_w = np.arctan(np.tan(half) * aspect)
+    p = np.clip(eye[[0, 2]], lo, hi)
+    D = np.inf
+    for a in (-0.6 * half_w, 0.0, 0.6 * half_w):   # mostly the middle of the top edge
+        c, s = np.cos(a), np.sin(a)
+        D = min(D, _ray_to_bounds(p, np.array([c * f[0] - s * f[1], s * f[0] + c * f[1]]), lo, hi))
+    rise = eye[1] - CAMERA_WALL_TOP
+    if rise <= 0 or not np.isfinite(D):
+        return target
+    need = half + float(np.arctan2(rise, max(D, 1e-3)))
+    new = min(max(pitch, need), pitch + CAMERA_MAX_TILT * half, np.radians(89.0))
+    if new <= pitch:
+        return target
+    return eye + L * np.array([np.cos(new) * f[0], -np.sin(new), np.cos(new) * f[1]])
 
 
 def project(points, camera, size) -> tuple[np.ndarray, np.ndarray]:
@@ -303,7 +369,7 @@ def light_meter_fraction(exposure: float, tuning) -> float:
 
 
 def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | None,
-             error: str | None, paused: bool, fps: float | None) -> None:
+             error: str | None, paused: bool, fps: float | None, extra: str | None = None) -> None:
     """Draw the HUD into a pygame Surface with per-pixel alpha (cleared first)."""
     import pygame
 
@@ -353,6 +419,8 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
     if fps is not None:
         info += f"   {fps:.0f} fps"
     surface.blit(small.render(info, True, (210, 210, 210)), (16, 12))
+    if extra:
+        surface.blit(small.render(extra, True, (190, 190, 190)), (16, 34))
 
     # Messages (centre).
     lines = []
@@ -494,6 +562,13 @@ class PlayOptions:
     lockstep: bool = False
     view: str = "final"
     screenshot_at_end: bool = False
+    replay: np.ndarray | None = None   # (T, 4) input rows (game.sim.load_inputs)
+    steps_per_frame: int = 1           # rows stepped per drawn frame in replay mode
+    exit_on_end: bool = False          # quit END_HOLD_FRAMES frames after the episode ends
+
+
+END_HOLD_FRAMES = 12      # lock step: frames still drawn after the end (message, camera settles)
+END_HOLD_SECONDS = 2.0    # real time: the same, interactively
 
 
 def run(opts: PlayOptions) -> dict:
@@ -556,7 +631,11 @@ def run(opts: PlayOptions) -> dict:
     arena = Arena.from_level(level)
     world = new_world(arena, seed=opts.seed)
     clock = FixedClock()
-    lockstep = opts.lockstep or bool(opts.script) or opts.frames is not None
+    replay = None if opts.replay is None else np.asarray(opts.replay, float).reshape(-1, 4)
+    per_frame = max(1, int(opts.steps_per_frame)) if replay is not None else 1
+    lockstep = opts.lockstep or bool(opts.script) or opts.frames is not None or replay is not None
+    replay_idx = 0
+    end_at = None        # (frame, wall time) when the episode ended / the replay ran out
     script = list(opts.script)
     held: set[str] = set()
     yaw = start_yaw(level)
@@ -588,17 +667,18 @@ def run(opts: PlayOptions) -> dict:
         return str(path)
 
     def reload():
-        nonlocal arena, world, error, message, message_until, prev_eye
+        nonlocal arena, world, error, message, message_until, prev_eye, replay_idx, end_at
         new_arena, new_w, err = reload_level(arena.level.path, opts.seed)
         if err is not None:
             error = err
             return
         arena, world, error, prev_eye = new_arena, new_w, None, None
+        replay_idx, end_at = 0, None
         message, message_until = "level reloaded", _time.perf_counter() + 2.0
 
     def key_down(name: str) -> bool:
         """Handle an action key; returns False to quit."""
-        nonlocal world, paused, view_idx, prev_eye, yaw
+        nonlocal world, paused, view_idx, prev_eye, yaw, replay_idx, end_at
         if paused:
             if name == "escape":
                 return False
@@ -610,6 +690,7 @@ def run(opts: PlayOptions) -> dict:
             world = new_world(arena, seed=opts.seed)
             prev_eye = None
             yaw = start_yaw(arena.level)
+            replay_idx, end_at = 0, None
         elif name == "f5":
             reload()
         elif name == "f1":
@@ -657,11 +738,24 @@ def run(opts: PlayOptions) -> dict:
         if any(k in held for k in ROTATE_RIGHT_KEYS):
             yaw += CAMERA_TURN_RATE * (clock.dt if lockstep else elapsed)
         inputs = inputs_from_keys(held, yaw)
-        if not paused:
+        if paused:
+            pass
+        elif replay is not None:
+            # Exactly per_frame rows per drawn frame, whatever the frame took.
+            for _ in range(per_frame):
+                if world.status != "playing" or replay_idx >= len(replay):
+                    break
+                world = step(world, replay[replay_idx], clock.dt)
+                clock.tick()
+                replay_idx += 1
+        else:
             n = clock.tick() if lockstep else clock.advance(elapsed)
             for _ in range(n):
                 world = step(world, inputs, clock.dt)
-        cam_dt = clock.dt if lockstep else elapsed
+        if end_at is None and (world.status != "playing"
+                               or (replay is not None and replay_idx >= len(replay))):
+            end_at = (n_frame, now)
+        cam_dt = clock.dt * per_frame if lockstep else elapsed
         camera, prev_eye = follow_camera(arena.occluders, world.player_pos, yaw, prev_eye, cam_dt,
                                          bounds=(arena.level.world_min, arena.level.world_max))
 
@@ -678,10 +772,22 @@ def run(opts: PlayOptions) -> dict:
             hud.show_view(ctx.screen, renderer.targets.get(shown), shown)
         fps = None if fps_smooth is None else 1.0 / fps_smooth
         msg = message if _time.perf_counter() < message_until else None
+        extra = None
+        if replay is not None:
+            extra = f"replay {replay_idx}/{len(replay)}  x{per_frame}"
+            if world.status == "playing" and replay_idx >= len(replay):
+                msg = msg or "replay ended (still playing)"
         draw_hud(hud.surface, hud.fonts, world, camera, size,
                  view=shown if shown == view else f"{view} (n/a)", message=msg, error=error,
-                 paused=paused, fps=fps)
+                 paused=paused, fps=fps, extra=extra)
         hud.draw(ctx.screen)
+        # Is this the last frame? (--frames, or --exit-on-end a little after the end.)
+        last_frame = opts.frames is not None and n_frame + 1 >= opts.frames
+        if opts.exit_on_end and end_at is not None and not paused:
+            last_frame = last_frame or (n_frame - end_at[0] >= END_HOLD_FRAMES if lockstep
+                                        else now - end_at[1] >= END_HOLD_SECONDS)
+        if last_frame and opts.screenshot_at_end:
+            pending_shot[0] = True   # read before the flip, like F12
         if pending_shot[0]:
             screenshot()
             pending_shot[0] = False
@@ -698,15 +804,20 @@ def run(opts: PlayOptions) -> dict:
                            "yaw": round(float(yaw), 6),
                            "view": shown})
         n_frame += 1
-        if opts.frames is not None and n_frame >= opts.frames:
-            if opts.screenshot_at_end:
-                screenshot()
+        if last_frame:
             running = False
 
     steady = frame_times[min(10, len(frame_times) // 2):]
     log = {"level": str(arena.level.path), "quality": opts.quality, "size": list(size),
            "gl": ctx.info.get("GL_RENDERER", "?"), "gl_version": ctx.info.get("GL_VERSION", "?"),
            "frames": frames_log, "screenshots": shots, "status": world.status,
+           # Full precision (JSON floats round-trip): compare with a headless run.
+           "final": {"status": world.status, "frame": int(world.frame), "time": float(world.time),
+                     "player": [float(v) for v in world.player_pos],
+                     "guards": [[float(v) for v in p] for p in world.guard_pos],
+                     "states": list(world.guard_state_names)},
+           "replay": None if replay is None else {"rows": int(len(replay)), "played": int(replay_idx),
+                                                  "steps_per_frame": per_frame},
            "fps": (len(steady) / sum(steady)) if steady and sum(steady) > 0 else None}
     renderer.release()
     pygame.quit()

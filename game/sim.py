@@ -14,7 +14,14 @@ A policy turns the current world into the next step's inputs; :data:`POLICIES` a
   at the start of the episode (in the episode's own seeded world) and then played back;
 * ``idle``: stand still at the start;
 * ``random``: a seeded random walk (a new heading every 0.5-2 s, walking or sneaking);
-* ``rush``: walk the shortest grid path straight to the exit, ignoring the guards.
+* ``rush``: walk the shortest grid path straight to the exit, ignoring the guards;
+* ``capture``: :func:`game.planner.plan_capture`, walking at the nearest guard (the
+  losing run).
+
+``run_episode(..., record_inputs=True)`` also keeps the (T, 4) input rows the episode
+played (:attr:`EpisodeResult.inputs`); :func:`save_inputs` / :func:`load_inputs` write
+and check them as ``.npy`` files and :func:`replay_inputs` steps them again from a fresh
+world, bit-identically (``umbra sim --save-inputs``, ``umbra play --replay``).
 
 Everything is deterministic: the world is seeded (:func:`game.world.new_world`), the
 random walk draws from its own generator seeded from the episode seed, and
@@ -28,7 +35,7 @@ runs an episode in a subprocess and checks ``sys.modules``).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
 
@@ -37,7 +44,7 @@ import numpy as np
 from game.player import IDLE, Inputs
 from game.world import DT, Arena, World, new_world, step
 
-POLICIES = ("planner", "idle", "random", "rush")
+POLICIES = ("planner", "idle", "random", "rush", "capture")
 """Names accepted by :func:`make_policy`."""
 
 OUTCOMES = ("escaped", "caught", "timeout")
@@ -70,6 +77,10 @@ class EpisodeResult:
         Final player floor position (x, z).
     guard_pos : tuple of tuple of float
         Final guard floor positions, in level order.
+    inputs : (steps, 4) float array or None
+        The input rows ``[move_x, move_z, sprint, sneak]`` played, one per step, when
+        the episode was run with ``record_inputs=True`` (else None). Not part of
+        equality, ``repr`` or :meth:`to_dict`.
     """
 
     level: str
@@ -83,6 +94,7 @@ class EpisodeResult:
     seen_steps: int
     player_pos: tuple
     guard_pos: tuple
+    inputs: np.ndarray | None = field(default=None, compare=False, repr=False)
 
     @property
     def won(self) -> bool:
@@ -90,6 +102,7 @@ class EpisodeResult:
 
     def to_dict(self) -> dict:
         d = asdict(self)
+        d.pop("inputs", None)
         d["player_pos"] = list(self.player_pos)
         d["guard_pos"] = [list(p) for p in self.guard_pos]
         return d
@@ -178,6 +191,10 @@ def make_policy(name: str, arena: Arena, seed: int = 0) -> Policy:
         from game.planner import plan_escape
 
         return _Playback(plan_escape(arena, seed=seed).inputs)
+    if name == "capture":
+        from game.planner import plan_capture
+
+        return _Playback(plan_capture(arena, seed=seed).inputs)
     raise ValueError(f"unknown policy {name!r}; expected one of {', '.join(POLICIES)}")
 
 
@@ -207,7 +224,7 @@ def load_arena(level) -> Arena:
 
 
 def run_episode(level_path, policy: str = "planner", seed: int = 0,
-                max_seconds: float = 120.0) -> EpisodeResult:
+                max_seconds: float = 120.0, record_inputs: bool = False) -> EpisodeResult:
     """Play one episode headless.
 
     Parameters
@@ -221,6 +238,8 @@ def run_episode(level_path, policy: str = "planner", seed: int = 0,
         World seed (and the policy's).
     max_seconds : float
         Game time after which a still running episode ends as 'timeout'.
+    record_inputs : bool
+        Keep the input rows played in :attr:`EpisodeResult.inputs`.
 
     Returns
     -------
@@ -237,8 +256,12 @@ def run_episode(level_path, policy: str = "planner", seed: int = 0,
     max_e = float(world.exposure)
     sightings = seen_steps = 0
     before = np.zeros(arena.n_guards, bool)
+    rows = [] if record_inputs else None
     while world.status == "playing" and world.frame < max_steps:
-        world = step(world, act(world))
+        inp = act(world)
+        if rows is not None:
+            rows.append(inp.to_array())
+        world = step(world, inp)
         max_e = max(max_e, float(world.exposure))
         sees = world.guard_sees
         sightings += int((sees & ~before).sum())
@@ -250,16 +273,19 @@ def run_episode(level_path, policy: str = "planner", seed: int = 0,
         time=round(float(world.time), 9), steps=int(world.frame), max_exposure=max_e,
         times_seen=sightings, seen_steps=seen_steps,
         player_pos=tuple(float(v) for v in world.player_pos),
-        guard_pos=tuple(tuple(float(v) for v in p) for p in world.guard_pos))
+        guard_pos=tuple(tuple(float(v) for v in p) for p in world.guard_pos),
+        inputs=None if rows is None else np.array(rows, float).reshape(-1, 4))
 
 
-def _job(path: str, policy: str, seed: int, max_seconds: float) -> EpisodeResult:
-    return run_episode(path, policy, seed, max_seconds)
+def _job(path: str, policy: str, seed: int, max_seconds: float,
+         record_inputs: bool = False) -> EpisodeResult:
+    return run_episode(path, policy, seed, max_seconds, record_inputs)
 
 
 def run_many(level_path, policy: str = "planner", seeds: Iterable[int] = (0,), workers: int = 1,
              max_seconds: float = 120.0,
-             progress: Callable[[int, int, EpisodeResult], None] | None = None) -> list[EpisodeResult]:
+             progress: Callable[[int, int, EpisodeResult], None] | None = None,
+             record_inputs: bool = False) -> list[EpisodeResult]:
     """Play one episode per seed, in parallel worker processes.
 
     Parameters
@@ -276,6 +302,8 @@ def run_many(level_path, policy: str = "planner", seeds: Iterable[int] = (0,), w
     progress : callable, optional
         ``progress(done, total, result)``, called in this process as each episode
         finishes (in completion order).
+    record_inputs : bool
+        Keep each episode's input rows (:attr:`EpisodeResult.inputs`).
 
     Returns
     -------
@@ -293,14 +321,14 @@ def run_many(level_path, policy: str = "planner", seeds: Iterable[int] = (0,), w
     results: list[EpisodeResult | None] = [None] * total
     if workers == 1 or total <= 1:
         for i, s in enumerate(seeds):
-            results[i] = run_episode(path, policy, s, max_seconds)
+            results[i] = run_episode(path, policy, s, max_seconds, record_inputs)
             if progress:
                 progress(i + 1, total, results[i])
         return results
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     with ProcessPoolExecutor(max_workers=min(workers, total)) as pool:
-        futures = {pool.submit(_job, path, policy, s, max_seconds): i for i, s in enumerate(seeds)}
+        futures = {pool.submit(_job, path, policy, s, max_seconds, record_inputs): i for i, s in enumerate(seeds)}
         for n, fut in enumerate(as_completed(futures), 1):
             i = futures[fut]
             results[i] = fut.result()
@@ -319,5 +347,78 @@ def summarize(results: list[EpisodeResult]) -> dict:
             "mean_time": (sum(r.time for r in results) / len(results)) if results else None}
 
 
+# -- input files ----------------------------------------------------------------------
+def check_inputs(rows, what: str = "inputs") -> np.ndarray:
+    """``rows`` as a (T, 4) float64 array of finite ``[move_x, move_z, sprint, sneak]``.
+
+    Raises
+    ------
+    ValueError
+        With a one-line message naming ``what`` when the shape is not (T, 4), the
+        values are not numbers, or any is NaN or infinite.
+    """
+    try:
+        a = np.asarray(rows)
+    except Exception as exc:  # ragged lists and the like
+        raise ValueError(f"{what}: not an array ({type(exc).__name__})") from None
+    if a.dtype == object or not (np.issubdtype(a.dtype, np.number) or a.dtype == bool):
+        raise ValueError(f"{what}: expected numbers, got dtype {a.dtype}")
+    if a.ndim != 2 or a.shape[1] != 4:
+        raise ValueError(f"{what}: expected shape (T, 4) rows [move_x, move_z, sprint, sneak], "
+                         f"got {a.shape}")
+    if np.iscomplexobj(a):
+        raise ValueError(f"{what}: expected real numbers, got dtype {a.dtype}")
+    a = a.astype(float)
+    bad = ~np.isfinite(a)
+    if bad.any():
+        r, c = np.argwhere(bad)[0]
+        raise ValueError(f"{what}: row {r} column {c} is {a[r, c]} (values must be finite)")
+    return a
+
+
+def save_inputs(path, rows) -> Path:
+    """Write input rows as a ``.npy`` file (checked with :func:`check_inputs`); returns the path."""
+    p = Path(path)
+    np.save(p, check_inputs(rows), allow_pickle=False)
+    return p
+
+
+def load_inputs(path) -> np.ndarray:
+    """Read and check a ``.npy`` file of input rows.
+
+    Raises
+    ------
+    ValueError
+        One line: the file is missing or unreadable, is not a ``.npy`` array (pickled
+        objects are refused), or fails :func:`check_inputs`.
+    """
+    p = Path(path)
+    try:
+        a = np.load(p, allow_pickle=False)
+    except FileNotFoundError:
+        raise ValueError(f"{p}: no such file") from None
+    except IsADirectoryError:
+        raise ValueError(f"{p}: is a folder, not a .npy file") from None
+    except OSError as exc:
+        raise ValueError(f"{p}: cannot read: {exc.strerror or exc}") from None
+    except (ValueError, EOFError) as exc:
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ValueError(f"{p}: not a .npy array of input rows ({msg})") from None
+    if not isinstance(a, np.ndarray):   # an .npz archive
+        raise ValueError(f"{p}: not a .npy array of input rows (an .npz archive)")
+    return check_inputs(a, str(p))
+
+
+def replay_inputs(level, rows, seed: int = 0) -> World:
+    """Step ``rows`` from ``new_world(level, seed)``, one per 60 Hz step, stopping when the
+    episode ends; returns the last world (the window's ``--replay`` does the same steps)."""
+    world = new_world(load_arena(level), seed=seed)
+    for r in check_inputs(rows):
+        if world.status != "playing":
+            break
+        world = step(world, r)
+    return world
+
+
 __all__ = ["POLICIES", "OUTCOMES", "EpisodeResult", "make_policy", "load_arena", "run_episode",
-           "run_many", "summarize"]
+           "run_many", "summarize", "check_inputs", "save_inputs", "load_inputs", "replay_inputs"]

@@ -298,3 +298,114 @@ def drawn_meter_width(png, size) -> int:
     row = rgb[x:x + w, y + h // 2]
     filled = (row[:, 0] - row[:, 2] > 15) & (row[:, 0] > 50)
     return int(w if filled.all() else np.argmin(filled))
+
+
+# -- exact replays (umbra sim --save-inputs -> umbra play --replay) --------------------
+TUTORIAL = ROOT / "levels" / "tutorial.toml"
+
+
+def _need_xvfb():
+    if shutil.which("xvfb-run") is None:
+        if os.environ.get("UMBRA_REQUIRE_GL") == "1":
+            pytest.fail("UMBRA_REQUIRE_GL=1 but xvfb-run is not installed")
+        pytest.skip("xvfb-run not installed")
+
+
+def _play_replay(tmp_path, rows, name, extra=()):
+    from game.sim import save_inputs
+
+    npy = save_inputs(tmp_path / f"{name}.npy", rows)
+    log = tmp_path / f"{name}.json"
+    r = subprocess.run(
+        ["xvfb-run", "-a", "-s", "-screen 0 1280x720x24"] + UMBRA
+        + ["play", "tutorial", "--replay", str(npy), "--quality", "low", "--size", "320x180",
+           "--exit-on-end", "--screenshot-at-end", "--screenshot-dir", str(tmp_path / name),
+           "--log", str(log), *extra],
+        capture_output=True, text=True, cwd=ROOT, timeout=120,
+        env={k: v for k, v in os.environ.items() if k != "SDL_VIDEODRIVER"})
+    assert r.returncode == 0, r.stdout + r.stderr
+    return json.loads(log.read_text())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind, status", [("escape", "escaped"), ("capture", "caught")])
+def test_replay_in_the_window_is_the_headless_episode(tmp_path, kind, status):
+    """The planner's inputs, replayed in a real window, end exactly like headless."""
+    _need_xvfb()
+    from game.planner import plan_capture, plan_escape
+    from game.sim import load_arena, replay_inputs
+
+    arena = load_arena(TUTORIAL)
+    plan = (plan_escape if kind == "escape" else plan_capture)(arena, seed=0)
+    assert plan.status == status
+    ref = replay_inputs(arena, plan.inputs, seed=0)
+    assert ref.frame == plan.world.frame and np.array_equal(ref.player_pos, plan.world.player_pos)
+    data = _play_replay(tmp_path, plan.inputs, kind)
+    final = data["final"]
+    assert data["status"] == final["status"] == status
+    assert final["frame"] == ref.frame == plan.steps
+    assert final["time"] == ref.time
+    assert final["player"] == [float(v) for v in ref.player_pos]          # bit-identical
+    assert final["guards"] == [[float(v) for v in p] for p in ref.guard_pos]
+    assert data["replay"] == {"rows": plan.steps, "played": plan.steps, "steps_per_frame": 4}
+    # 4 steps per frame, then END_HOLD_FRAMES more frames showing the message.
+    from game.play import END_HOLD_FRAMES
+
+    frames = data["frames"]
+    assert len(frames) == -(-plan.steps // 4) + END_HOLD_FRAMES
+    assert [f["step"] for f in frames[:3]] == [4, 8, 12]
+    assert frames[-1]["status"] == status
+    assert len(data["screenshots"]) == 1 and Path(data["screenshots"][0]).is_file()
+
+
+@pytest.mark.parametrize("content, words", [
+    ("shape", "expected shape (T, 4)"), ("nan", "must be finite"),
+    ("text", "not a .npy array"), ("missing", "no such file"), ("object", "not a .npy array"),
+])
+def test_replay_file_is_checked_in_one_line(tmp_path, monkeypatch, capsys, content, words):
+    from umbra.cli import main
+
+    monkeypatch.delenv("DISPLAY", raising=False)   # checked before any window would open
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    p = tmp_path / "in.npy"
+    if content == "shape":
+        np.save(p, np.zeros((10, 3)))
+    elif content == "nan":
+        a = np.zeros((10, 4))
+        a[3, 1] = np.nan
+        np.save(p, a)
+    elif content == "text":
+        p.write_text("not numpy")
+    elif content == "object":
+        np.save(p, np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    assert main(["play", "tutorial", "--replay", str(p)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("umbra play: --replay") and "\n" not in err and words in err
+
+
+def test_steps_per_frame_needs_replay(capsys):
+    from umbra.cli import main
+
+    assert main(["play", "tutorial", "--steps-per-frame", "3"]) == 2
+    assert "only applies with --replay" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("level", ["tutorial", "warehouse", "courtyard", "stress"])
+def test_start_camera_looks_into_the_level(level):
+    """The first frame's view points from inside the walls toward the exit, tilted down
+    enough that its top edge meets the far wall or the floor (no view out over the edge
+    that the old clamp gave at a corner start)."""
+    from game.level import load_level
+    from game.play import follow_camera, start_yaw
+    from game.world import Arena
+
+    arena = Arena.from_level(load_level(ROOT / "levels" / f"{level}.toml"))
+    lv = arena.level
+    yaw = start_yaw(lv)
+    cam, _ = follow_camera(arena.occluders, np.asarray(lv.player_start, float), yaw,
+                           bounds=(lv.world_min, lv.world_max))
+    eye, target = np.array(cam.eye), np.array(cam.target)
+    assert np.all(eye[[0, 2]] >= np.asarray(lv.world_min)) and np.all(eye[[0, 2]] <= np.asarray(lv.world_max))
+    look = (target - eye)[[0, 2]]
+    cosang = look @ np.array([np.cos(yaw), np.sin(yaw)]) / np.hypot(*look)
+    assert cosang > np.cos(np.radians(20))        # toward the exit, not sideways

@@ -151,3 +151,53 @@ def test_headless_episode_imports_no_gl():
                          timeout=120)
     assert res.returncode == 0, res.stdout + res.stderr
     assert "GL: [] 180 180" in res.stdout
+
+
+# -- recorded inputs (--save-inputs) --------------------------------------------------
+@pytest.mark.parametrize("policy", ["rush", "random", "capture"])
+def test_recorded_inputs_replay_to_the_same_end(policy):
+    from game.sim import replay_inputs
+
+    r = run_episode(TUTORIAL, policy, seed=1, max_seconds=8, record_inputs=True)
+    assert r.inputs.shape == (r.steps, 4) and r == run_episode(TUTORIAL, policy, seed=1, max_seconds=8)
+    assert "inputs" not in r.to_dict()
+    w = replay_inputs(TUTORIAL, r.inputs, seed=1)
+    assert w.frame == r.steps and (w.status if w.status != "playing" else "timeout") == r.status
+    assert tuple(float(v) for v in w.player_pos) == r.player_pos
+
+
+def test_cli_save_inputs_writes_what_the_episode_played(tmp_path, capsys):
+    from game.planner import plan_escape
+    from game.sim import load_inputs
+
+    out = tmp_path / "win.npy"
+    assert main(["sim", "tutorial", "--save-inputs", str(out)]) == 0
+    assert "replay with `umbra play tutorial --replay" in capsys.readouterr().out
+    assert np.array_equal(load_inputs(out), plan_escape(load_arena(TUTORIAL), seed=0).inputs)
+    pattern = str(tmp_path / "r-{seed}.npy")
+    assert main(["sim", "tutorial", "--policy", "rush", "--episodes", "2", "--seed", "4",
+                 "--seconds", "2", "--workers", "2", "--save-inputs", pattern]) == 0
+    for s in (4, 5):
+        rows = load_inputs(tmp_path / f"r-{s}.npy")
+        assert np.array_equal(rows, run_episode(TUTORIAL, "rush", s, 2, record_inputs=True).inputs)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--episodes", "2", "--save-inputs", "x.npy"], "must contain {seed}"),
+    (["--save-inputs", "no/such/dir/x.npy"], "does not exist"),
+])
+def test_cli_save_inputs_bad_paths(argv, message, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["sim", "tutorial", "--seconds", "1", *argv]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and message in err
+
+
+def test_check_inputs_rejects_bad_rows():
+    from game.sim import check_inputs
+
+    assert check_inputs([[0, 1, 0, 1]]).dtype == np.float64
+    for bad, words in [(np.zeros((3, 5)), "shape"), (np.zeros(4), "shape"),
+                       (np.array([[0, np.inf, 0, 0]]), "finite"), (np.array([["a"] * 4]), "numbers")]:
+        with pytest.raises(ValueError, match=words):
+            check_inputs(bad)

@@ -5,6 +5,8 @@
     umbra play                         # the default level, medium quality
     umbra play courtyard --quality low
     umbra play warehouse --script keys.json --frames 600 --log play.json --screenshot-dir shots
+    umbra sim warehouse --save-inputs win.npy && \
+    umbra play warehouse --replay win.npy --quality low --exit-on-end --screenshot-at-end
 
 Keys: WASD / arrows move (relative to the camera), Shift sprint, Ctrl or C sneak, Q / E
 turn the camera, R restart, F5 reload the level file, F1 cycle debug views, F12
@@ -13,6 +15,13 @@ of ``[frame, key, "down"|"up"]`` (integer frames; the keys above as pygame spell
 ``w``, ``left shift``, ``f12``; ``shift``, ``ctrl`` and ``esc`` also work; any other name
 is an error), and runs in lock step: one fixed 60 Hz game step per drawn frame. The
 screenshot folder and the log's folder are created, and checked, before the window opens.
+
+``--replay FILE`` plays a ``.npy`` of (T, 4) input rows ``[move_x, move_z, sprint,
+sneak]`` (``umbra sim --save-inputs``) instead of the movement keys: ``--steps-per-frame``
+rows (default 4) per drawn frame, decoupled from wall time, so the window's world is
+bit-identical to the headless run of the same rows and ``--seed``. ``--exit-on-end``
+quits a few frames after the episode ends (or the rows run out); the log's ``final``
+holds the end status, step and full-precision positions.
 """
 
 from __future__ import annotations
@@ -23,6 +32,11 @@ from pathlib import Path
 
 from umbra.cli import UserError
 from umbra.paths import DEFAULT_LEVEL, resolve_level
+
+
+# Replay speed: 4 steps (1/15 s of game time) per drawn frame is about real time at the
+# ~15-18 fps llvmpipe draws `--quality low`, and keeps a 60 s level near a minute.
+REPLAY_STEPS_PER_FRAME = 4
 
 
 def register(subparsers) -> None:
@@ -41,11 +55,18 @@ def register(subparsers) -> None:
                    help="where F12 writes PNG screenshots, created if missing "
                         "(default: current directory)")
     p.add_argument("--screenshot-at-end", action="store_true",
-                   help="also take a screenshot of the last frame (with --frames)")
+                   help="also take a screenshot of the last frame (with --frames or --exit-on-end)")
     p.add_argument("--log", type=Path, default=None, metavar="FILE",
                    help="write a JSON log of per-frame player position, light meter and guards "
                         "(its folder is created if missing)")
     p.add_argument("--seed", type=int, default=0, help="random seed of the world (default 0)")
+    p.add_argument("--replay", type=Path, default=None, metavar="FILE",
+                   help="play the (T, 4) input rows of a .npy file (umbra sim --save-inputs), "
+                        "one per 60 Hz step, instead of the movement keys")
+    p.add_argument("--steps-per-frame", type=int, default=None, metavar="K",
+                   help=f"with --replay: game steps per drawn frame (default {REPLAY_STEPS_PER_FRAME})")
+    p.add_argument("--exit-on-end", action="store_true",
+                   help="quit shortly after the episode ends (escaped, caught, or the replay ran out)")
     p.add_argument("--view", default="final", metavar="NAME",
                    help="debug view to start in: final, ao, volumetric, direct, albedo, normal, depth")
     p.set_defaults(func=cmd_play)
@@ -110,11 +131,26 @@ def cmd_play(args) -> int:
             script = play.load_script(args.script)
         except ValueError as exc:
             raise UserError(str(exc)) from None
+    replay = None
+    steps = args.steps_per_frame
+    if args.replay is not None:
+        from game.sim import load_inputs
+
+        try:
+            replay = load_inputs(args.replay)
+        except ValueError as exc:
+            raise UserError(f"--replay {exc}") from None
+        steps = REPLAY_STEPS_PER_FRAME if steps is None else steps
+        if steps < 1:
+            raise UserError(f"--steps-per-frame must be >= 1, got {steps}")
+    elif steps is not None:
+        raise UserError("--steps-per-frame only applies with --replay")
     check_outputs(args.screenshot_dir, args.log)
     opts = play.PlayOptions(level_path=resolve_level(args.level), quality=args.quality, size=size,
                             script=script, frames=args.frames, screenshot_dir=args.screenshot_dir,
                             log_path=args.log, seed=args.seed, view=args.view,
-                            screenshot_at_end=args.screenshot_at_end)
+                            screenshot_at_end=args.screenshot_at_end, replay=replay,
+                            steps_per_frame=steps or 1, exit_on_end=args.exit_on_end)
     try:
         log = play.run(opts)
     except play.NoDisplay as exc:

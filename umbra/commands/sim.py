@@ -5,11 +5,18 @@
     umbra sim warehouse                                   # the planner, seed 0
     umbra sim courtyard --policy random --episodes 8 --workers 2 --json runs.json
     umbra sim stress --policy rush --seconds 30
+    umbra sim warehouse --save-inputs win.npy             # then: umbra play warehouse --replay win.npy
+    umbra sim warehouse --policy capture --episodes 3 --save-inputs 'lose-{seed}.npy'
 
 Prints one table row per episode (seed, outcome, game time, steps, highest light
 meter reading, sightings) and a summary line; with several episodes a progress line
 per finished episode goes to stderr. Episodes use seeds S, S+1, ..., S+N-1 and are
 reproducible: the same command prints the same table for any ``--workers``.
+
+``--save-inputs FILE`` writes the (T, 4) input rows ``[move_x, move_z, sprint, sneak]``
+each episode played, one per 60 Hz step, as a ``.npy`` file: ``umbra play LEVEL
+--replay FILE --seed S`` steps them again in the window, bit-identically. With several
+episodes FILE must contain ``{seed}``, replaced by each episode's seed.
 """
 
 from __future__ import annotations
@@ -25,7 +32,7 @@ DEFAULT_SECONDS = 120.0
 
 
 # game.sim.POLICIES, spelled here so that building the parser imports no game code.
-POLICY_NAMES = ("planner", "idle", "random", "rush")
+POLICY_NAMES = ("planner", "idle", "random", "rush", "capture")
 
 
 def register(subparsers) -> None:
@@ -46,6 +53,9 @@ def register(subparsers) -> None:
                    help=f"game seconds before an episode ends as a timeout (default {DEFAULT_SECONDS:g})")
     p.add_argument("--json", type=Path, default=None, metavar="FILE",
                    help="also write every episode and the summary as JSON")
+    p.add_argument("--save-inputs", default=None, metavar="FILE",
+                   help="write each episode's per-step input rows (T, 4) as .npy, for "
+                        "`umbra play --replay`; with several episodes FILE must contain {seed}")
     p.set_defaults(func=cmd_sim)
 
 
@@ -79,6 +89,21 @@ def cmd_sim(args) -> int:
         raise UserError(f"--seconds must be a positive number, got {args.seconds:g}")
     if args.json is not None and not args.json.parent.is_dir():
         raise UserError(f"--json {args.json}: directory {args.json.parent} does not exist")
+    save = args.save_inputs
+    if save is not None:
+        if args.episodes > 1 and "{seed}" not in save:
+            raise UserError("--save-inputs: with several episodes the file name must contain "
+                            f"{{seed}} (e.g. inputs-{{seed}}.npy), got {save!r}")
+        try:
+            names = [Path(save.replace("{seed}", str(s)))
+                     for s in range(args.seed, args.seed + args.episodes)]
+        except ValueError as exc:
+            raise UserError(f"--save-inputs {save!r}: {exc}") from None
+        for n in names:
+            if n.is_dir():
+                raise UserError(f"--save-inputs {n}: is a folder, not a file")
+            if not n.parent.is_dir():
+                raise UserError(f"--save-inputs {n}: directory {n.parent} does not exist")
     path = resolve_level(args.level)
     try:
         arena = load_arena(path)
@@ -92,12 +117,24 @@ def cmd_sim(args) -> int:
         print(f"[{done}/{total}] seed {r.seed}: {r.status} at {r.time:.2f} s", file=sys.stderr, flush=True)
 
     results = run_many(path, args.policy, seeds, workers=args.workers, max_seconds=args.seconds,
-                       progress=progress if args.episodes > 1 else None)
+                       progress=progress if args.episodes > 1 else None,
+                       record_inputs=save is not None)
     summary = summarize(results)
     print(f"{arena.level.name} ({path.name}), policy {args.policy}, {args.episodes} episode"
           f"{'s' if args.episodes != 1 else ''}, up to {args.seconds:g} s each")
     print(format_table(results))
     print(format_summary(summary))
+    if save is not None:
+        from game.sim import save_inputs
+
+        for n, r in zip(names, results):
+            try:
+                save_inputs(n, r.inputs)
+            except OSError as exc:
+                raise UserError(f"--save-inputs {n}: cannot write: {exc.strerror or exc}") from None
+        first = names[0]
+        print(f"inputs saved: {', '.join(str(n) for n in names) if len(names) <= 3 else f'{len(names)} files'}; "
+              f"replay with `umbra play {args.level} --replay {first} --seed {args.seed}`")
     if args.json is not None:
         doc = {"level": str(path), "policy": args.policy, "seconds": args.seconds,
                "episodes": [r.to_dict() for r in results], "summary": summary}
