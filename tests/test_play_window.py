@@ -236,8 +236,8 @@ def test_programming_error_in_window_setup_is_not_no_display(tmp_path, monkeypat
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run not installed")
 def test_play_under_xvfb(tmp_path):
+    _need_xvfb()
     level = tmp_path / "beam.toml"
     level.write_text(BEAM_LEVEL)
     # Screenshot in the dark at the start; walk north for 4.5 s (from z = 1.5 to the
