@@ -1,17 +1,27 @@
 """Alchemy AO: speed against error.
 
-For AO samples s in {4, 8, 12, 16, 24, 32, 64}, with and without the bilateral blur,
-on two shipped levels, prints the mean absolute error against
+For both sample patterns (``ao_pattern``: the seed's independent samples and the
+stratified spiral), AO samples s in {4, 6, 8, 12, 16, 24, 32, 64}, raw and with the
+bilateral blur at radius 2 and 4, on two shipped levels, prints the mean absolute
+error against
 
-(a) the same estimator converged (s = 1024, unblurred), over every geometry pixel, and
+(a) the same estimator converged (s = 1024, unblurred, stratified pattern: the seed
+    pattern is not converged at s = 1024, its chained float32 ``fract(sin)`` sequence
+    leaves a per-pixel error; the run prints how far it is), over every geometry
+    pixel, and
 (b) ray-traced ambient obscurance of the same radius, computed on the CPU from the
     G-buffer's world positions and normals: 1 - fraction of cosine-weighted rays of
     length r that hit a box or mesh (``engine.occlusion.Occluders.segment_visible``:
     vectorised slab tests, trimesh rays for meshes), on every ``--stride``-th pixel,
 
 and the wall-clock time of the AO and blur passes (``ctx.finish()`` around each,
-median of ``--runs``; GL timer queries report submission on llvmpipe). Then the
-per-pass times of a full frame (standard pipeline) at the same size. Writes a plot.
+median of ``--runs``; GL timer queries report submission on llvmpipe; the blur does
+not depend on s or the pattern, so it is timed once per radius and level). Then the
+seed -> stratified comparison: the error reduction at equal s and the speedup at
+equal error (the seed's time and samples to reach the stratified pattern's crease
+error, log-log interpolation along the seed's curve), and the per-pass times of a full
+frame (standard pipeline, default settings) at the same size. Prints the load average
+before and after (the machine is shared). Writes a plot.
 
 Note (b) is a different quantity: Alchemy's sigma and 1/(v.v) weighting are not the
 cosine-weighted visibility, so its error floor is the estimator's bias, not noise.
@@ -22,6 +32,7 @@ Usage: ``python bench/ao.py [--size 960x540] [--levels warehouse courtyard] [--p
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -42,8 +53,11 @@ from game.level import load_level  # noqa: E402
 from game.scene import build_frame, default_camera  # noqa: E402
 from umbra.paths import resolve_level  # noqa: E402
 
-SAMPLES = (4, 8, 12, 16, 24, 32, 64)
+SAMPLES = (4, 6, 8, 12, 16, 24, 32, 64)
+PATTERNS = ("seed", "stratified")
+BLUR_RADII = (2, 4)
 CONVERGED = 1024
+REF_PATTERN = "stratified"
 
 
 def bench_camera(level) -> Camera:
@@ -125,15 +139,24 @@ def bench_level(ctx, name: str, size, runs: int, rays: int, stride: int):
     pw, nw, mask = world_gbuffer(r, view)
     i_ao = [p.name for p in r.passes].index("ao")
 
-    def ao_with(s):
-        p = AOPass(ctx, r.targets, base.with_(ao_samples=s))
+    def ao_with(s, pattern):
+        p = AOPass(ctx, r.targets, base.with_(ao_samples=s, ao_pattern=pattern))
         p.resize(*size)
         return p
 
-    conv = ao_with(CONVERGED)
-    conv.execute(frame, view)
-    converged = r.read("ao_raw")[..., 0].astype(float)
-    conv.release()
+    def raw_ao(s, pattern):
+        p = ao_with(s, pattern)
+        p.execute(frame, view)
+        out = r.read("ao_raw")[..., 0].astype(float)
+        p.release()
+        return out
+
+    converged = raw_ao(CONVERGED, REF_PATTERN)
+    crease = mask & (converged < 0.9)   # where there is obscurance to get right
+    seed_conv = raw_ao(CONVERGED, "seed")
+    ref_check = dict(
+        seed_1024_vs_ref=float(np.abs(seed_conv - converged)[crease].mean()),
+        ref_4096_vs_ref=float(np.abs(raw_ao(4 * CONVERGED, REF_PATTERN) - converged)[crease].mean()))
 
     sub = np.zeros_like(mask)
     sub[::stride, ::stride] = True
@@ -143,30 +166,68 @@ def bench_level(ctx, name: str, size, runs: int, rays: int, stride: int):
     rt = raytraced_ao(occ, pw[sub], nw[sub], base.ao_radius, rays)
     rt_time = time.perf_counter() - t0
 
-    crease = mask & (converged < 0.9)   # where there is obscurance to get right
-    blur = BlurPass(ctx, r.targets, base)
-    blur.resize(*size)
+    blurs = {}
+    for br in BLUR_RADII:
+        b = BlurPass(ctx, r.targets, base.with_(ao_blur_radius=br))
+        b.resize(*size)
+        blurs[br] = b
+    t_blurs = {br: timed(ctx, lambda: b.execute(frame, view), 2 * runs) for br, b in blurs.items()}
     rows = []
-    for s in SAMPLES:
-        ao = ao_with(s)
-        r.passes[i_ao] = ao
-        t_ao = timed(ctx, lambda: ao.execute(frame, view), runs)
-        raw = r.read("ao_raw")[..., 0].astype(float)
-        t_blur = timed(ctx, lambda: blur.execute(frame, view), runs)
-        blurred = r.read("ao")[..., 0].astype(float)
-        for label, img, t in (("raw", raw, t_ao), ("blur", blurred, t_ao + t_blur)):
-            rows.append(dict(level=name, s=s, blur=label == "blur",
-                             mae_conv=float(np.abs(img[mask] - converged[mask]).mean()),
-                             mae_crease=float(np.abs(img[crease] - converged[crease]).mean()),
-                             mae_rt=float(np.abs(img[sub] - rt).mean()),
-                             t_ao=t_ao, t_blur=t_blur if label == "blur" else 0.0, t=t))
-        ao.release()
-    blur.release()
+    for pattern in PATTERNS:
+        for s in SAMPLES:
+            ao = ao_with(s, pattern)
+            r.passes[i_ao] = ao
+            t_ao = timed(ctx, lambda: ao.execute(frame, view), runs)
+            imgs = [("raw", 0, r.read("ao_raw")[..., 0].astype(float), 0.0)]
+            for br, b in blurs.items():
+                b.execute(frame, view)
+                imgs.append((f"r{br}", br, r.read("ao")[..., 0].astype(float), t_blurs[br]))
+            for label, br, img, t_blur in imgs:
+                rows.append(dict(level=name, pattern=pattern, s=s, blur=label, blur_radius=br,
+                                 mae_conv=float(np.abs(img[mask] - converged[mask]).mean()),
+                                 mae_crease=float(np.abs(img[crease] - converged[crease]).mean()),
+                                 mae_rt=float(np.abs(img[sub] - rt).mean()),
+                                 t_ao=t_ao, t_blur=t_blur, t=t_ao + t_blur))
+            ao.release()
+    for b in blurs.values():
+        b.release()
     base_rt = float(np.abs(converged[sub] - rt).mean())
     r.release()
     return rows, dict(level=name, converged_vs_rt=base_rt, rt_points=int(sub.sum()),
                       rt_rays=rays, rt_time=rt_time, pixels=int(mask.sum()),
-                      creases=int(crease.sum()))
+                      creases=int(crease.sum()), **ref_check)
+
+
+def _interp_loglog(x, xs, ys):
+    """y at x on the piecewise log-log line through (xs, ys), xs decreasing; None outside."""
+    lx, lxs, lys = np.log(x), np.log(xs), np.log(ys)
+    for i in range(len(xs) - 1):
+        a, b = lxs[i], lxs[i + 1]
+        if min(a, b) <= lx <= max(a, b):
+            f = 0.0 if a == b else (lx - a) / (b - a)
+            return float(np.exp(lys[i] + f * (lys[i + 1] - lys[i])))
+    return None
+
+
+def compare_patterns(rows):
+    """Seed -> stratified at each (level, blur, s): error reduction at equal s and the
+    seed's samples and time needed for the stratified crease error (None: beyond s=64)."""
+    out = []
+    for level in dict.fromkeys(r["level"] for r in rows):
+        for blur in dict.fromkeys(r["blur"] for r in rows):
+            sel = {p: [r for r in rows if r["level"] == level and r["blur"] == blur
+                       and r["pattern"] == p] for p in PATTERNS}
+            seed = sel["seed"]
+            errs = [r["mae_crease"] for r in seed]
+            for a, b in zip(seed, sel["stratified"]):
+                s_eq = _interp_loglog(b["mae_crease"], errs, [r["s"] for r in seed])
+                t_eq = _interp_loglog(b["mae_crease"], errs, [r["t"] for r in seed])
+                out.append(dict(level=level, blur=blur, s=a["s"],
+                                red_conv=1 - b["mae_conv"] / a["mae_conv"],
+                                red_crease=1 - b["mae_crease"] / a["mae_crease"],
+                                red_rt=1 - b["mae_rt"] / a["mae_rt"],
+                                s_eq=s_eq, speedup=None if t_eq is None else t_eq / b["t"]))
+    return out
 
 
 def frame_times(ctx, name: str, size, runs: int) -> dict:
@@ -195,23 +256,32 @@ def plot(rows, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    for ax, key, title in ((axes[0], "mae_conv", "vs converged estimator (s=1024)"),
-                           (axes[1], "mae_rt", "vs ray-traced obscurance")):
-        for level in sorted({r["level"] for r in rows}):
-            for blur, style in ((False, "--o"), (True, "-s")):
-                sel = [r for r in rows if r["level"] == level and r["blur"] == blur]
-                ax.plot([r["t"] * 1e3 for r in sel], [r[key] for r in sel], style,
-                        label=f"{level}, {'blur' if blur else 'raw'}")
-                for r in sel:
-                    ax.annotate(str(r["s"]), (r["t"] * 1e3, r[key]), fontsize=7,
-                                xytext=(3, 3), textcoords="offset points")
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
+    colors = {"seed": "tab:red", "stratified": "tab:blue"}
+    styles = {"raw": "--", "r2": ":", "r4": "-"}
+    markers = {"warehouse": "o", "courtyard": "s"}
+    for ax, key, title in ((axes[0], "mae_crease", f"creases: vs converged (s={CONVERGED})"),
+                           (axes[1], "mae_rt", "all pixels: vs ray-traced obscurance")):
+        for level in dict.fromkeys(r["level"] for r in rows):
+            for pattern in PATTERNS:
+                for blur in dict.fromkeys(r["blur"] for r in rows):
+                    sel = [r for r in rows if r["level"] == level and r["blur"] == blur
+                           and r["pattern"] == pattern]
+                    ax.plot([r["t"] * 1e3 for r in sel], [r[key] for r in sel],
+                            styles.get(blur, "-"), marker=markers.get(level, "o"), ms=3.5,
+                            color=colors[pattern], lw=1.0,
+                            label=f"{level}, {pattern}, {'raw' if blur == 'raw' else 'blur ' + blur}")
+                    if level == rows[0]["level"] and blur in ("raw", "r4"):
+                        for r in sel:
+                            ax.annotate(str(r["s"]), (r["t"] * 1e3, r[key]), fontsize=6,
+                                        xytext=(2, 2), textcoords="offset points")
         ax.set_xscale("log")
+        ax.set_yscale("log")
         ax.set_xlabel("AO (+ blur) pass time, ms (llvmpipe)")
         ax.set_ylabel("mean absolute error")
         ax.set_title(title)
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[1].legend(fontsize=6, ncol=2)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
@@ -225,36 +295,57 @@ def main(argv=None) -> int:
     ap.add_argument("--rays", type=int, default=64)
     ap.add_argument("--stride", type=int, default=4)
     ap.add_argument("--plot", type=Path, default=Path("docs/ao_bench.png"))
+    ap.add_argument("--no-frame", action="store_true", help="skip the full-frame table")
     args = ap.parse_args(argv)
     size = tuple(int(x) for x in args.size.split("x"))
     ctx = create_headless()
-    print(f"# {ctx.info['GL_RENDERER']}, {size[0]}x{size[1]}, median of {args.runs} runs\n")
+    load0 = os.getloadavg()
+    print(f"# {ctx.info['GL_RENDERER']}, {size[0]}x{size[1]}, median of {args.runs} runs "
+          f"(blur: {2 * args.runs}); load average at start {load0[0]:.2f} {load0[1]:.2f} "
+          f"{load0[2]:.2f} on {os.cpu_count()} cores\n")
     rows, refs = [], []
     for name in args.levels:
         lr, ref = bench_level(ctx, name, size, args.runs, args.rays, args.stride)
         rows += lr
         refs.append(ref)
-    print("| level | s | blur | MAE vs s=1024 | same, creases only | MAE vs ray-traced | AO ms | blur ms | total ms |")
-    print("|---|---:|:---:|---:|---:|---:|---:|---:|---:|")
+    print("| level | pattern | s | blur | MAE vs s=1024 | same, creases only | MAE vs ray-traced "
+          "| AO ms | blur ms | total ms |")
+    print("|---|---|---:|:---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
-        print(f"| {r['level']} | {r['s']} | {'yes' if r['blur'] else 'no'} | {r['mae_conv']:.4f} | "
-              f"{r['mae_crease']:.4f} | {r['mae_rt']:.4f} | {r['t_ao'] * 1e3:.1f} | {r['t_blur'] * 1e3:.1f} | {r['t'] * 1e3:.1f} |")
+        print(f"| {r['level']} | {r['pattern']} | {r['s']} | {r['blur']} | {r['mae_conv']:.4f} | "
+              f"{r['mae_crease']:.4f} | {r['mae_rt']:.4f} | {r['t_ao'] * 1e3:.1f} | "
+              f"{r['t_blur'] * 1e3:.1f} | {r['t'] * 1e3:.1f} |")
     print()
     for ref in refs:
-        print(f"{ref['level']}: converged (s=1024) vs ray-traced MAE {ref['converged_vs_rt']:.4f} "
-              f"({ref['rt_points']} points x {ref['rt_rays']} rays, {ref['rt_time']:.1f} s CPU; "
-              f"{ref['pixels']} geometry pixels, {ref['creases']} crease pixels (converged < 0.9))")
-    print("\n| level | lights | " + " | ".join(["shadow", "gbuffer", "ao", "blur", "spotlights",
-                                                  "volumetric", "resolve", "total"]) + " |")
-    print("|---|---:|" + "---:|" * 8)
-    for name in args.levels:
-        ft = frame_times(ctx, name, size, args.runs)
-        cols = [ft.get(k) for k in ("shadow", "gbuffer", "ao", "blur", "spotlights", "volumetric",
-                                    "resolve", "total")]
-        print(f"| {name} | {ft['lights']} | " + " | ".join("-" if c is None else f"{c * 1e3:.1f}"
-                                                          for c in cols) + " |")
+        print(f"- {ref['level']}: converged ({REF_PATTERN}, s={CONVERGED}) vs ray-traced MAE "
+              f"{ref['converged_vs_rt']:.4f} ({ref['rt_points']} points x {ref['rt_rays']} rays, "
+              f"{ref['rt_time']:.1f} s CPU; {ref['pixels']} geometry pixels, {ref['creases']} "
+              f"crease pixels (converged < 0.9)); on creases, {REF_PATTERN} s={4 * CONVERGED} "
+              f"differs from it by {ref['ref_4096_vs_ref']:.4f} MAE, seed s={CONVERGED} by "
+              f"{ref['seed_1024_vs_ref']:.4f}")
+    print("\nSeed -> stratified: error reduction at equal s (1 - MAE_strat / MAE_seed), and the "
+          "seed's samples and time for the stratified crease error (equal-error speedup)\n")
+    print("| level | blur | s | reduction, all | creases | vs ray-traced | seed s for same "
+          "crease error | equal-error speedup |")
+    print("|---|:---:|---:|---:|---:|---:|---:|---:|")
+    for c in compare_patterns(rows):
+        s_eq = "> 64" if c["s_eq"] is None else f"{c['s_eq']:.1f}"
+        sp = "-" if c["speedup"] is None else f"{c['speedup']:.2f}x"
+        print(f"| {c['level']} | {c['blur']} | {c['s']} | {100 * c['red_conv']:.0f} % | "
+              f"{100 * c['red_crease']:.0f} % | {100 * c['red_rt']:.0f} % | {s_eq} | {sp} |")
+    if not args.no_frame:
+        print("\n| level | lights | " + " | ".join(["shadow", "gbuffer", "ao", "blur", "spotlights",
+                                                      "volumetric", "resolve", "total"]) + " |")
+        print("|---|---:|" + "---:|" * 8)
+        for name in args.levels:
+            ft = frame_times(ctx, name, size, args.runs)
+            cols = [ft.get(k) for k in ("shadow", "gbuffer", "ao", "blur", "spotlights",
+                                        "volumetric", "resolve", "total")]
+            print(f"| {name} | {ft['lights']} | " + " | ".join(
+                "-" if c is None else f"{c * 1e3:.1f}" for c in cols) + " |")
     plot(rows, args.plot)
-    print(f"\nplot: {args.plot}")
+    load1 = os.getloadavg()
+    print(f"\nplot: {args.plot}; load average at end {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f}")
     return 0
 
 

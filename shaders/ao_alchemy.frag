@@ -8,7 +8,10 @@
 // negative (-linear depth), so "+ z_C beta" *subtracts* beta * depth: the bias grows
 // with distance like the depth error, and stops flat surfaces occluding themselves.
 // Constants are #defines injected from RenderSettings (engine/gl/passes/ao.py):
-// AO_SAMPLES (s), AO_SIGMA, AO_BETA, AO_EPSILON, AO_CONTRAST (k), AO_RADIUS (r).
+// AO_SAMPLES (s), AO_SIGMA, AO_BETA, AO_EPSILON, AO_CONTRAST (k), AO_RADIUS (r),
+// AO_PATTERN (0: the seed's independent samples, 1: stratified; RenderSettings.ao_pattern).
+// Both draw every random number from the seed's chained fract(sin) sequence seeded by
+// the pixel position, so the noise is a pure function of the pixel (stationary).
 #include "common/camera.glsl"
 #include "common/random.glsl"
 
@@ -33,11 +36,23 @@ void main() {
     ivec2 hi = ivec2(u_size) - 1;
     vec2 a = gl_FragCoord.xy;                         // seed: the pixel position
     float sum = 0.0;
+    float rot = 0.0;                                  // stratified: the pixel's spiral rotation
     for (int i = 0; i < AO_SAMPLES; ++i) {
         vec2 x = seed_random2(a);
         a = x;                                        // next sample seeded by these two
-        float rad = r_px * sqrt(x.x);                 // uniform over the disc's area
+#if AO_PATTERN == 0
+        // seed: every sample independent, uniform over the disc's area
+        float rad = r_px * sqrt(x.x);
         float ang = 6.28318530718 * x.y;
+#else
+        // stratified: sample i is jittered (x.x) inside the i-th of s equal-area annuli
+        // and placed on a golden-angle spiral that the pixel's first value rotates.
+        // Each sample is still uniform over its annulus, so the estimator's expectation
+        // is unchanged; only the variance drops.
+        if (i == 0) rot = x.y;
+        float rad = r_px * sqrt((float(i) + x.x) / float(AO_SAMPLES));
+        float ang = 6.28318530718 * (float(i) * 0.61803398875 + rot);
+#endif
         ivec2 q = px + ivec2(round(rad * vec2(cos(ang), sin(ang))));
         // Off-screen samples carry no information; they count as unoccluded.
         if (any(lessThan(q, ivec2(0))) || any(greaterThan(q, hi))) continue;

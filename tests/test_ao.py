@@ -1,5 +1,6 @@
 """Alchemy AO: open floor is unoccluded, creases darken monotonically, noise is
-stationary, the bilateral blur keeps AO from crossing depth edges."""
+stationary (all for both sample patterns), the stratified pattern is less noisy than
+the seed's, the bilateral blur keeps AO from crossing depth edges."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import numpy as np
 import pytest
 
 from engine.frame import Camera
+from engine.gl.passes.ao import AO_PATTERNS, ao_defines
 from engine.gl.passes.base import ViewInfo
 from engine.gl.passes.blur import BlurPass
 from engine.gl.renderer import Renderer
@@ -16,6 +18,7 @@ from engine.gl.targets import TargetPool
 pytestmark = pytest.mark.gl
 
 SETTINGS = RenderSettings(width=128, height=96, shadow_size=256)
+PATTERNS = pytest.mark.parametrize("pattern", sorted(AO_PATTERNS))
 
 
 def render_ao(ctx, kit, camera, boxes=(), **changes):
@@ -33,8 +36,9 @@ def render_ao(ctx, kit, camera, boxes=(), **changes):
     Camera(eye=(0.0, 6.0, 0.0), target=(0.3, 0.0, -1.0)),    # steep
     Camera(eye=(0.0, 1.7, 0.0), target=(0.0, 0.0, -4.0)),    # eye height
 ], ids=["grazing", "steep", "standing"])
-def test_open_floor_is_unoccluded(gl_ctx, kit, camera):
-    raw, ao, pw, nw, mask = render_ao(gl_ctx, kit, camera, ao_samples=16)
+@PATTERNS
+def test_open_floor_is_unoccluded(gl_ctx, kit, camera, pattern):
+    raw, ao, pw, nw, mask = render_ao(gl_ctx, kit, camera, ao_samples=16, ao_pattern=pattern)
     floor = mask & (nw[..., 1] > 0.999)
     assert floor.sum() > 0.3 * floor.size
     assert np.all(np.abs(raw[floor] - 1.0) <= 0.02), raw[floor].min()
@@ -51,10 +55,11 @@ def binned(values, dist, edges):
     return np.array([values[idx == i].mean() for i in range(len(edges) - 1)])
 
 
-def test_wall_foot_and_corner_darken_towards_the_crease(gl_ctx, kit):
+@PATTERNS
+def test_wall_foot_and_corner_darken_towards_the_crease(gl_ctx, kit, pattern):
     radius = 0.6
     _, ao, pw, nw, mask = render_ao(gl_ctx, kit, CORNER_CAM, boxes=WALLS, ao_samples=32,
-                                    ao_radius=radius)
+                                    ao_radius=radius, ao_pattern=pattern)
     floor = mask & (nw[..., 1] > 0.999)
     x, z, a = pw[..., 0][floor], pw[..., 2][floor], ao[floor]
     edges = np.linspace(0.0, radius, 7)
@@ -72,8 +77,9 @@ def test_wall_foot_and_corner_darken_towards_the_crease(gl_ctx, kit):
     assert cprof[0] < prof[0] - 0.05, (cprof, prof)       # the corner is darker than one wall
 
 
-def test_ao_is_stationary(gl_ctx, kit):
-    r = Renderer(gl_ctx, SETTINGS)
+@PATTERNS
+def test_ao_is_stationary(gl_ctx, kit, pattern):
+    r = Renderer(gl_ctx, SETTINGS.with_(ao_pattern=pattern))
     try:
         fr = kit.frame(CORNER_CAM, boxes=WALLS)
         r.render(fr)
@@ -85,6 +91,32 @@ def test_ao_is_stationary(gl_ctx, kit):
         assert first.std() > 0.01, "the scene must actually have some obscurance"
     finally:
         r.release()
+
+
+def test_stratified_pattern_is_less_noisy_than_the_seed(gl_ctx, kit):
+    # Wall foot and corner, s = 8, raw AO: mean |AO - AO_ref| over the crease pixels,
+    # AO_ref the stratified pattern at s = 1024 (the seed pattern is not converged
+    # there: its chained float32 fract(sin) sequence leaves a per-pixel error).
+    ref = render_ao(gl_ctx, kit, CORNER_CAM, boxes=WALLS, ao_samples=1024,
+                    ao_pattern="stratified")[0].astype(float)
+    ref4 = render_ao(gl_ctx, kit, CORNER_CAM, boxes=WALLS, ao_samples=4096,
+                     ao_pattern="stratified")[0].astype(float)
+    crease = ref < 0.9
+    assert crease.sum() > 500
+    assert np.abs(ref4 - ref)[crease].mean() < 0.01          # the reference has converged
+    err = {p: render_ao(gl_ctx, kit, CORNER_CAM, boxes=WALLS, ao_samples=8,
+                        ao_pattern=p)[0][crease] - ref[crease] for p in AO_PATTERNS}
+    mae = {p: float(np.abs(e).mean()) for p, e in err.items()}
+    assert mae["stratified"] < 0.75 * mae["seed"], mae
+    # Same expectation before eq. 1's max(0, .) clamp; the clamp biases a noisy estimate
+    # upwards, so the less noisy pattern must not have the larger bias.
+    bias = {p: float(e.mean()) for p, e in err.items()}
+    assert abs(bias["stratified"]) <= abs(bias["seed"]) + 0.005, (bias, mae)
+
+
+def test_unknown_pattern_is_refused():
+    with pytest.raises(ValueError, match="ao_pattern"):
+        ao_defines(SETTINGS.with_(ao_pattern="blue_noise"))
 
 
 def _synthetic_blur(ctx, ao_left, ao_right, depth_left, depth_right, noise=0.0):

@@ -26,6 +26,12 @@ class RenderSettings:
     ao_sigma, ao_beta, ao_epsilon, ao_contrast : float
         Alchemy's strength sigma, self-occlusion bias beta, epsilon and contrast k
         (seed values sigma = 1.0, beta = 0.005, epsilon = 0.01).
+    ao_pattern : str
+        Sample placement of the AO estimator (``AO_PATTERN`` of ao_alchemy.frag), both
+        driven by the seed's chained ``fract(sin)`` sequence: ``"seed"`` (the report's
+        independent uniform samples over the disc) or ``"stratified"`` (one sample per
+        equal-area annulus on a per-pixel rotated golden-angle spiral; same
+        expectation, lower noise).
     ao_blur : bool
         Depth-aware separable Gaussian on the raw AO.
     ao_blur_radius : int
@@ -69,6 +75,7 @@ class RenderSettings:
     ao_beta: float = 0.005
     ao_epsilon: float = 0.01
     ao_contrast: float = 1.0
+    ao_pattern: str = "stratified"
     ao_blur: bool = True
     ao_blur_radius: int = 4
     vl: bool = True
@@ -91,6 +98,8 @@ PRESETS = {
     "low": RenderSettings(width=640, height=360, shadow_size=512, shadow_pcf=0, ao_samples=6,
                           ao_blur_radius=2, vl_steps=8, vl_half_res=True),
     "medium": RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10, vl_steps=12),
+    # With the stratified pattern a 2-pixel blur beats the 4-pixel one from s = 12 up
+    # (its bias at creases outweighs the noise it removes; docs/benchmarks.md).
     "high": RenderSettings(width=1280, height=720, shadow_size=2048, shadow_pcf=2, ao_samples=16,
-                           vl_steps=24, vl_half_res=False),
+                           ao_blur_radius=2, vl_steps=24, vl_half_res=False),
 }

@@ -9,6 +9,14 @@ injected as ``#define`` from :class:`~engine.gl.settings.RenderSettings`:
   wider creases but needs more samples for the same noise.
 - ``ao_contrast`` k: exponent on the result; k > 1 deepens mid-tones of the
   obscurance without changing what is fully open (1) or fully closed (0).
+- ``ao_pattern``: where the s samples go (``AO_PATTERN``). ``"seed"``: the seed's
+  literal version, each sample independent and uniform over the disc (radius
+  r_px sqrt(x.x), angle 2 pi x.y). ``"stratified"``: sample i uniform inside the i-th of
+  s equal-area annuli (radius r_px sqrt((i + x.x) / s)) on a golden-angle spiral
+  rotated per pixel by the first value's x.y. Both take every random number from the
+  seed's chained ``seed_random2`` sequence started at the pixel position (noise
+  stationary on screen) and have the same expectation; the stratified pattern has
+  about half the noise at equal s (``bench/ao.py``, ``docs/benchmarks.md``).
 
 With AO off the target is cleared to 1 and nothing is sampled.
 """
@@ -20,6 +28,10 @@ from engine.gl.geometry import fullscreen_vao
 from engine.gl.passes.base import Pass, bind_textures, set_uniforms
 
 
+#: ``RenderSettings.ao_pattern`` -> ``AO_PATTERN`` of ao_alchemy.frag.
+AO_PATTERNS = {"seed": 0, "stratified": 1}
+
+
 def ao_defines(settings) -> dict:
     """The #defines of ao_alchemy.frag for ``settings``.
 
@@ -27,14 +39,23 @@ def ao_defines(settings) -> dict:
     ----------
     settings : RenderSettings
         Supplies ``ao_samples``, ``ao_sigma``, ``ao_beta``, ``ao_epsilon``,
-        ``ao_contrast`` and ``ao_radius``.
+        ``ao_contrast``, ``ao_radius`` and ``ao_pattern``.
 
     Returns
     -------
     dict
         ``AO_SAMPLES`` (int) and ``AO_SIGMA``, ``AO_BETA``, ``AO_EPSILON``,
-        ``AO_CONTRAST``, ``AO_RADIUS`` (float, the radius in metres).
+        ``AO_CONTRAST``, ``AO_RADIUS`` (float, the radius in metres) and ``AO_PATTERN``
+        (int, :data:`AO_PATTERNS`).
+
+    Raises
+    ------
+    ValueError
+        ``ao_pattern`` is not a key of :data:`AO_PATTERNS`.
     """
+    if settings.ao_pattern not in AO_PATTERNS:
+        raise ValueError(f"ao_pattern must be one of {sorted(AO_PATTERNS)}, "
+                         f"not {settings.ao_pattern!r}")
     return {
         "AO_SAMPLES": int(settings.ao_samples),
         "AO_SIGMA": float(settings.ao_sigma),
@@ -42,6 +63,7 @@ def ao_defines(settings) -> dict:
         "AO_EPSILON": float(settings.ao_epsilon),
         "AO_CONTRAST": float(settings.ao_contrast),
         "AO_RADIUS": float(settings.ao_radius),
+        "AO_PATTERN": AO_PATTERNS[settings.ao_pattern],
     }
 
 
