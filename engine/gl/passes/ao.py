@@ -92,25 +92,11 @@ class AOPass(Pass):
         self.vao = fullscreen_vao(ctx, self.prog)
 
     def resize(self, w, h):
-        """(Re)create ``ao_raw`` (R16F) at (w, h).
-
-        Parameters
-        ----------
-        w, h : int
-            Frame size in pixels.
-        """
+        """(Re)create ``ao_raw`` (R16F) at (w, h)."""
         self.targets.ensure("ao_raw", (w, h), 1, "f2")
 
     def execute(self, frame, view):
-        """Render ``ao_raw`` for one frame (or clear it to 1 when AO is off).
-
-        Parameters
-        ----------
-        frame : FrameDescription
-            The frame being drawn.
-        view : ViewInfo
-            Camera matrices, size and the visible lights shared by all passes.
-        """
+        """Render ``ao_raw`` for one frame (or clear it to 1 when AO is off)."""
         fbo = self.targets.framebuffer(("ao_raw",))
         fbo.use()
         if not self.settings.ao:

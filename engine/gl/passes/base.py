@@ -163,10 +163,28 @@ class Pass:
         self.enabled = True
 
     def resize(self, w: int, h: int) -> None:
-        """(Re)create the pass's output targets for a (w, h) frame."""
+        """(Re)create the pass's output targets for a (w, h) frame.
+
+        Subclasses document only what they create; the parameters are always these.
+
+        Parameters
+        ----------
+        w, h : int
+            Frame size in pixels.
+        """
 
     def execute(self, frame: FrameDescription, view: ViewInfo) -> None:
-        """Render the pass for one frame."""
+        """Render the pass for one frame.
+
+        Subclasses document only what they draw; the parameters are always these.
+
+        Parameters
+        ----------
+        frame : FrameDescription
+            The frame being drawn.
+        view : ViewInfo
+            Camera matrices, size and the visible lights shared by all passes.
+        """
         raise NotImplementedError
 
     def release(self) -> None:

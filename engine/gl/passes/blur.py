@@ -60,26 +60,12 @@ class BlurPass(Pass):
         self.vao = fullscreen_vao(ctx, self.prog)
 
     def resize(self, w, h):
-        """(Re)create ``ao_blur_tmp`` and ``ao`` (both R16F) at (w, h).
-
-        Parameters
-        ----------
-        w, h : int
-            Frame size in pixels.
-        """
+        """(Re)create ``ao_blur_tmp`` and ``ao`` (both R16F) at (w, h)."""
         self.targets.ensure("ao_blur_tmp", (w, h), 1, "f2")
         self.targets.ensure("ao", (w, h), 1, "f2")
 
     def execute(self, frame, view):
-        """Fill ``ao`` for one frame: blurred, copied or cleared as the settings say.
-
-        Parameters
-        ----------
-        frame : FrameDescription
-            The frame being drawn.
-        view : ViewInfo
-            Camera matrices, size and the visible lights shared by all passes.
-        """
+        """Fill ``ao`` for one frame: blurred, copied or cleared as the settings say."""
         out = self.targets.framebuffer(("ao",))
         if not self.settings.ao:
             out.use()

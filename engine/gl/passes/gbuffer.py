@@ -38,13 +38,7 @@ class GBufferPass(Pass):
         self.prog = shaders.program(ctx, "gbuffer.vert", "gbuffer.frag")
 
     def resize(self, w, h):
-        """(Re)create the four G-buffer targets at (w, h).
-
-        Parameters
-        ----------
-        w, h : int
-            Frame size in pixels.
-        """
+        """(Re)create the four G-buffer targets at (w, h)."""
         t = self.targets
         t.ensure("albedo", (w, h), 4, "f1")
         t.ensure("normal", (w, h), 4, "f2")
@@ -52,15 +46,7 @@ class GBufferPass(Pass):
         t.ensure("zbuffer", (w, h), 1, DEPTH)
 
     def execute(self, frame, view):
-        """Clear the G-buffer and draw the scene into it with depth test ``<``.
-
-        Parameters
-        ----------
-        frame : FrameDescription
-            The frame being drawn.
-        view : ViewInfo
-            Camera matrices, size and the visible lights shared by all passes.
-        """
+        """Clear the G-buffer and draw the scene into it with depth test ``<``."""
         gbuf = self.targets.framebuffer(("albedo", "normal", "depth"), "zbuffer")
         gbuf.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         # Background must read as "far" in the linear depth, not 0.

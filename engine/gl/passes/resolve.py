@@ -40,25 +40,11 @@ class ResolvePass(Pass):
         self.use_volumetric = True   # the renderer turns this off when that pass is off
 
     def resize(self, w, h):
-        """(Re)create ``final`` (RGBA8, linear filtering) at (w, h).
-
-        Parameters
-        ----------
-        w, h : int
-            Frame size in pixels.
-        """
+        """(Re)create ``final`` (RGBA8, linear filtering) at (w, h)."""
         self.targets.ensure("final", (w, h), 4, "f1", filter_linear=True)
 
     def execute(self, frame, view):
-        """Draw ``final`` for one frame; ``frame.ambient`` scales the AO term.
-
-        Parameters
-        ----------
-        frame : FrameDescription
-            The frame being drawn.
-        view : ViewInfo
-            Camera matrices, size and the visible lights shared by all passes.
-        """
+        """Draw ``final`` for one frame; ``frame.ambient`` scales the AO term."""
         fbo = self.targets.framebuffer(("final",))
         fbo.use()
         has_vl = self.use_volumetric and self.targets.has("volumetric")

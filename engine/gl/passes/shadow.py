@@ -63,15 +63,7 @@ class ShadowPass(Pass):
     def execute(self, frame, view):
         """Render the depth map of every light in ``view.lights``.
 
-        The polygon offset and depth test are restored even if drawing fails.
-
-        Parameters
-        ----------
-        frame : FrameDescription
-            The frame being drawn.
-        view : ViewInfo
-            Camera matrices, size and the visible lights shared by all passes.
-        """
+        The polygon offset and depth test are restored even if drawing fails."""
         size = (self.settings.shadow_size, self.settings.shadow_size)
         ctx = self.ctx
         ctx.enable(moderngl.DEPTH_TEST)

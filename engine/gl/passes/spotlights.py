@@ -103,26 +103,12 @@ class SpotlightPass(Pass):
         self.vao = ctx.vertex_array(self.prog, [(self.vbo, "3f", "in_position")])
 
     def resize(self, w, h):
-        """(Re)create ``direct`` (RGBA16F) and ``shadow`` (RG16F) at (w, h).
-
-        Parameters
-        ----------
-        w, h : int
-            Frame size in pixels.
-        """
+        """(Re)create ``direct`` (RGBA16F) and ``shadow`` (RG16F) at (w, h)."""
         self.targets.ensure("direct", (w, h), 4, "f2")
         self.targets.ensure("shadow", (w, h), 2, "f2")
 
     def execute(self, frame, view):
-        """Clear ``direct`` and ``shadow``, then add the light of every ``view.lights``.
-
-        Parameters
-        ----------
-        frame : FrameDescription
-            The frame being drawn.
-        view : ViewInfo
-            Camera matrices, size and the visible lights shared by all passes.
-        """
+        """Clear ``direct`` and ``shadow``, then add the light of every ``view.lights``."""
         # Clear through a colour-only framebuffer: the zbuffer belongs to the G-buffer.
         self.targets.framebuffer(("direct", "shadow")).clear(0.0, 0.0, 0.0, 0.0)
         fbo = self.targets.framebuffer(("direct", "shadow"), "zbuffer")

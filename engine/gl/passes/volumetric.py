@@ -117,13 +117,7 @@ class VolumetricPass(Pass):
 
     def resize(self, w, h):
         """(Re)create ``volumetric_raw`` (RGBA16F) and ``volumetric_count`` (R32F) at
-        ``ceil(size / scale)`` and ``volumetric`` (RGBA16F) at (w, h).
-
-        Parameters
-        ----------
-        w, h : int
-            Frame size in pixels.
-        """
+        ``ceil(size / scale)`` and ``volumetric`` (RGBA16F) at (w, h)."""
         s = self.scale
         raw = (max(1, (w + s - 1) // s), max(1, (h + s - 1) // s))
         self.targets.ensure("volumetric_raw", raw, 4, "f2")
@@ -131,15 +125,7 @@ class VolumetricPass(Pass):
         self.targets.ensure("volumetric", (w, h), 4, "f2")
 
     def execute(self, frame, view):
-        """March the lights at reduced resolution, then filter up into ``volumetric``.
-
-        Parameters
-        ----------
-        frame : FrameDescription
-            The frame being drawn.
-        view : ViewInfo
-            Camera matrices, size and the visible lights shared by all passes.
-        """
+        """March the lights at reduced resolution, then filter up into ``volumetric``."""
         self.march(frame, view)
         self.filter.apply(view, "volumetric_raw", "volumetric", self.scale)
 
