@@ -12,7 +12,10 @@ The pass order is ``shadow, gbuffer, ao, blur, spotlights, resolve``
 ``renderer.insert_after("spotlights", VolumetricPass)``. Per frame the renderer builds
 one :class:`~engine.gl.passes.base.ViewInfo`: camera matrices, and the spotlights that
 can reach the view (bounding sphere of each lit volume against the view frustum, in
-numpy); a culled light gets neither a shadow map nor a draw.
+numpy); a culled light gets neither a shadow map nor a draw. With
+``settings.shadow_cache`` (default) the shadow pass keeps each light's map across frames
+and re-renders it only when the light's shadow camera or the geometry in its frustum
+changes (``engine/gl/passes/shadow.py``).
 """
 
 from __future__ import annotations
@@ -120,7 +123,8 @@ def light_view(light, index: int, view: np.ndarray) -> LightView:
     ----------
     light : Spotlight
     index : int
-        Index among the visible lights; names the shadow map target.
+        Index among the visible lights; names the shadow map target (``shadow_map{index}``,
+        an alias of a cache slot when the shadow cache is on).
     view : ndarray, shape (4, 4)
         The main camera's view matrix (world -> view space).
 
@@ -211,14 +215,17 @@ class Renderer:
             p.resize(w, h)
 
     def view_names(self) -> list[str]:
-        """Every target name a view can show: declared writes of all passes, then extras."""
+        """Every target name a view can show: declared writes of all passes, then extras.
+
+        The shadow cache's slots (``shadow_cache{k}``) are left out: the visible lights'
+        maps are shown as ``shadow_map{i}`` (aliases of those slots)."""
         names: list[str] = []
         for p in self.passes:
             for n in p.writes:
                 if n not in names:
                     names.append(n)
         for n in self.targets.names():
-            if n not in names and not n.endswith("_tmp"):
+            if n not in names and not n.endswith("_tmp") and not n.startswith("shadow_cache"):
                 names.append(n)
         return names
 

@@ -17,6 +17,10 @@ class RenderSettings:
         Side of each spotlight's shadow map (texels).
     shadow_pcf : int
         PCF kernel radius in texels (0 = single hard lookup).
+    shadow_cache : bool
+        Keep each light's shadow map across frames and re-render it only when the
+        light's shadow camera or the geometry inside its shadow frustum changes
+        (``engine/gl/passes/shadow.py``); the output is the same either way.
     ao : bool
         Enable Alchemy AO (otherwise AO = 1).
     ao_samples : int
@@ -68,6 +72,7 @@ class RenderSettings:
     height: int = 540
     shadow_size: int = 1024
     shadow_pcf: int = 1
+    shadow_cache: bool = True
     ao: bool = True
     ao_samples: int = 12
     ao_radius: float = 0.6

@@ -38,6 +38,9 @@ class TargetPool:
         self._tex: dict[str, moderngl.Texture] = {}
         self._spec: dict[str, TargetSpec] = {}
         self._fbos: dict[tuple, moderngl.Framebuffer] = {}
+        # alias name -> target name: a second name for an existing texture (the shadow
+        # cache points ``shadow_map{i}`` at the cache slot that holds light i's map).
+        self._alias: dict[str, str] = {}
         # Releasing the bound framebuffer leaves moderngl re-binding a deleted name on
         # the next framebuffer creation (GL_INVALID_OPERATION): park on this one first.
         self._park_rb = ctx.renderbuffer((1, 1))
@@ -55,6 +58,7 @@ class TargetPool:
         """
         size = (int(size[0]), int(size[1]))
         spec = TargetSpec(size, int(components), dtype)
+        self._alias.pop(name, None)   # a real target replaces an alias of the same name
         old = self._tex.get(name)
         if old is not None and self._spec[name] == spec:
             return old
@@ -71,30 +75,54 @@ class TargetPool:
         self._tex[name], self._spec[name] = tex, spec
         return tex
 
+    def resolve(self, name: str) -> str:
+        """The target an alias points to (``name`` itself when it is not an alias)."""
+        return self._alias.get(name, name)
+
     def get(self, name: str) -> moderngl.Texture:
-        """The texture of target ``name`` (KeyError if no pass created it)."""
+        """The texture of target or alias ``name`` (KeyError if no pass created it)."""
         try:
-            return self._tex[name]
+            return self._tex[self.resolve(name)]
         except KeyError:
             raise KeyError(f"no render target {name!r} (have: {', '.join(self.names())})") from None
 
     def has(self, name: str) -> bool:
-        return name in self._tex
+        return self.resolve(name) in self._tex
 
     def spec(self, name: str) -> TargetSpec:
-        return self._spec[name]
+        return self._spec[self.resolve(name)]
 
     def names(self) -> list[str]:
-        return sorted(self._tex)
+        """Every target and alias name, sorted."""
+        return sorted(set(self._tex) | set(self._alias))
+
+    def alias(self, name: str, target: str) -> None:
+        """Make ``name`` another name of existing target ``target`` (reads, views, binds).
+
+        A real target called ``name`` is released first; ``target`` must not be an alias.
+        """
+        if target not in self._tex:
+            raise KeyError(f"no render target {target!r} to alias as {name!r}")
+        if name in self._tex:
+            self._drop(name)
+        self._alias[name] = target
+
+    def unalias(self, name: str) -> None:
+        """Remove alias ``name`` (the target it pointed to stays)."""
+        self._alias.pop(name, None)
 
     def discard(self, name: str) -> None:
-        """Release target ``name`` if it exists."""
-        if name in self._tex:
+        """Release target ``name`` if it exists (an alias is only removed)."""
+        if name in self._alias:
+            self._alias.pop(name)
+        elif name in self._tex:
             self._drop(name)
 
     def _drop(self, name: str) -> None:
         tex = self._tex.pop(name)
         self._spec.pop(name)
+        for a in [a for a, t in self._alias.items() if t == name]:
+            self._alias.pop(a)
         for key in [k for k in self._fbos if name in k[0] or k[1] == name]:
             self._release_fbo(self._fbos.pop(key))
         tex.release()
@@ -102,7 +130,9 @@ class TargetPool:
     # -- framebuffers -----------------------------------------------------------------
     def framebuffer(self, colors: tuple[str, ...] | list[str], depth: str | None = None) -> moderngl.Framebuffer:
         """A framebuffer over the named targets (cached until one of them is recreated)."""
-        key = (tuple(colors), depth)
+        colors = tuple(self.resolve(c) for c in colors)
+        depth = self.resolve(depth) if depth else depth
+        key = (colors, depth)
         fbo = self._fbos.get(key)
         if fbo is None:
             fbo = self.ctx.framebuffer(
@@ -119,7 +149,7 @@ class TargetPool:
         8-bit targets are scaled to [0, 1]; float and depth targets are returned as
         stored (lossless).
         """
-        tex, spec = self.get(name), self._spec[name]
+        tex, spec = self.get(name), self.spec(name)
         w, h = spec.size
         if spec.dtype == DEPTH:
             data = np.frombuffer(tex.read(), dtype=np.float32).reshape(h, w, 1)
@@ -144,7 +174,7 @@ class TargetPool:
             self._release_fbo(fbo)
         for tex in self._tex.values():
             tex.release()
-        self._fbos.clear(), self._tex.clear(), self._spec.clear()
+        self._fbos.clear(), self._tex.clear(), self._spec.clear(), self._alias.clear()
         if self.ctx.fbo is self._park:
             # the context's own default framebuffer (0) stays valid after we go
             self.ctx.detect_framebuffer(0).use()

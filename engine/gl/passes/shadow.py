@@ -1,24 +1,58 @@
-"""Shadow maps: scene depth from each spotlight that can reach the view.
+"""Shadow maps: scene depth from each spotlight that can reach the view, cached.
 
-Lights the renderer culled get no map at all. Each visible light ``i`` renders into
-target ``shadow_map{i}`` (depth24, square, ``settings.shadow_size``) through the light's
-perspective camera from :class:`~engine.gl.passes.base.LightView`. A slope-scaled
-polygon offset biases the stored depth where surfaces are steep to the light; the
-maps then carry comparison sampling (``sampler2DShadow``) with linear filtering so each
-lookup is already a 2x2 PCF (``shaders/common/shadow.glsl``).
+Lights the renderer culled get no map at all. Each visible light ``i`` has its map
+under target name ``shadow_map{i}`` (depth24, square, ``settings.shadow_size``),
+rendered through the light's perspective camera from
+:class:`~engine.gl.passes.base.LightView`. A slope-scaled polygon offset biases the
+stored depth where surfaces are steep to the light; the maps then carry comparison
+sampling (``sampler2DShadow``) with linear filtering so each lookup is already a 2x2
+PCF (``shaders/common/shadow.glsl``).
+
+Caching (``settings.shadow_cache``, default on)
+------------------------------------------------
+A shadow map depends only on the light's shadow camera (position, direction, outer
+angle and range, through ``LightView.view_proj``), the map size and the geometry the
+shadow camera can see. So each map is kept across frames in a small pool of cache
+slots (targets ``shadow_cache0``, ``shadow_cache1``, ...) keyed by
+
+- the bytes of the light's ``view_proj`` and the map size, and
+- a fingerprint of the geometry inside the light's shadow frustum: a hash of the
+  float32 min/max of every box (floor slab included) that is not entirely outside one
+  of the frustum's six planes, plus the keys of the meshes whose bounds pass the same
+  test. Geometry outside the frustum cannot produce a fragment, so the cached map is
+  exactly the map a re-render would give (the frustum holds the light's range ball's
+  lit part; it is tested instead of the ball because it bounds what is rasterised).
+
+A light re-renders only when its key changes: static lamps cost nothing per frame,
+guards' lamps (which move) and lamps whose frustum a moving body enters re-render.
+``shadow_map{i}`` is then an alias (:meth:`TargetPool.alias`) of the slot holding
+visible light ``i``'s map, so every reader, ``Renderer.read("shadow_map0")`` and the
+debug views are unchanged. Slots are recycled least recently used first, except that
+a light that misses reuses the slot it (same index in ``frame.spotlights``) had
+before, so a moving guard keeps one texture and a lamp that leaves the view keeps its
+map for when it comes back, while at most ``len(view.lights) + SPARE_SLOTS`` slots
+are kept. Intensity, colour and inner angle do not change the map and do not
+re-render it. A mesh is identified by its ``key`` (as the GPU upload is): changing a
+mesh's vertices under the same key needs :meth:`ShadowPass.invalidate`.
 """
 
 from __future__ import annotations
 
+import hashlib
+from dataclasses import dataclass
+
 import moderngl
+import numpy as np
 
 from engine.gl import shaders
+from engine.gl.geometry import FLOOR_THICKNESS
 from engine.gl.passes.base import Pass, set_uniforms
 from engine.gl.targets import DEPTH
 
 # glPolygonOffset(factor, units): factor scales with the depth slope, units are
 # minimum resolvable depth steps. Chosen on the warehouse floor at grazing light.
 POLYGON_OFFSET = (2.0, 4.0)
+SPARE_SLOTS = 4    # cache slots kept beyond the visible lights (lights off screen for now)
 
 
 def shadow_map_name(index: int) -> str:
@@ -32,18 +66,57 @@ def shadow_map_name(index: int) -> str:
     Returns
     -------
     str
-        ``"shadow_map{index}"``.
+        ``"shadow_map{index}"`` (with the cache on, an alias of a ``shadow_cache{k}`` slot).
     """
     return f"shadow_map{index}"
 
 
+def frame_boxes(frame) -> tuple[np.ndarray, np.ndarray]:
+    """float32 (B + 1, 3) min and max of what the scene draws as boxes: floor slab first."""
+    fmin, fmax = np.asarray(frame.floor_min, float), np.asarray(frame.floor_max, float)
+    floor_min = np.array([[fmin[0], -FLOOR_THICKNESS, fmin[1]]])
+    floor_max = np.array([[fmax[0], 0.0, fmax[1]]])
+    bmin = np.asarray(frame.box_min, float).reshape(-1, 3)
+    bmax = np.asarray(frame.box_max, float).reshape(-1, 3)
+    return (np.vstack([floor_min, bmin]).astype(np.float32),
+            np.vstack([floor_max, bmax]).astype(np.float32))
+
+
+def boxes_in_frustum(planes: np.ndarray, bmin: np.ndarray, bmax: np.ndarray) -> np.ndarray:
+    """Boolean (B,): boxes not entirely on the outer side of any of the inward ``planes``.
+
+    Conservative (a box near a frustum corner may pass): each plane is tested at the
+    box corner farthest along its normal.
+    """
+    n, d = planes[:, :3], planes[:, 3]                        # (6, 3), (6,)
+    pos = n[:, None, :] > 0                                   # (6, 1, 3)
+    far_corner = np.where(pos, bmax[None].astype(float), bmin[None].astype(float))  # (6, B, 3)
+    dist = np.einsum("pbk,pk->pb", far_corner, n) + d[:, None]
+    return np.all(dist >= -1e-6, axis=0)
+
+
+@dataclass
+class _Slot:
+    key: bytes | None
+    last_used: int
+    owner: int
+
+
 class ShadowPass(Pass):
-    """One depth map per visible spotlight: targets ``shadow_map0``, ``shadow_map1``, ...
+    """One depth map per visible spotlight: ``shadow_map0``, ``shadow_map1``, ...
 
     Each map is a square depth24 texture of ``settings.shadow_size`` texels, rendered
     through the light's perspective camera (:class:`LightView`) with polygon offset
     :data:`POLYGON_OFFSET`, and left set up for comparison sampling (``<=``, linear
-    filtering: a 2x2 PCF per lookup). Lights the renderer culled get no map.
+    filtering: a 2x2 PCF per lookup). Lights the renderer culled get no map. With
+    ``settings.shadow_cache`` the maps are cached across frames (module docstring).
+
+    Attributes
+    ----------
+    renders : int
+        Shadow maps drawn since the pass was made.
+    last_renders, last_hits : int
+        Maps drawn / reused from the cache in the last frame.
 
     Parameters
     ----------
@@ -59,26 +132,134 @@ class ShadowPass(Pass):
     def __init__(self, ctx, targets, settings):
         super().__init__(ctx, targets, settings)
         self.prog = shaders.program(ctx, "shadow.vert", "shadow.frag")
+        self.renders = 0
+        self.last_renders = 0
+        self.last_hits = 0
+        self._slots: dict[str, _Slot] = {}
+        self._frame_no = 0
+        self._aliased = 0                      # shadow_map0.. aliases set last frame
+        self._mesh_bounds: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+
+    # -- cache ------------------------------------------------------------------------
+    def invalidate(self) -> None:
+        """Forget every cached map's key (each visible light re-renders next frame)."""
+        for s in self._slots.values():
+            s.key = None
+
+    def _mesh_bound(self, mesh) -> tuple[np.ndarray, np.ndarray]:
+        b = self._mesh_bounds.get(mesh.key)
+        if b is None:
+            v = np.asarray(mesh.vertices, float).reshape(-1, 3)
+            b = (v.min(axis=0), v.max(axis=0)) if len(v) else (np.zeros(3), np.zeros(3))
+            self._mesh_bounds[mesh.key] = b
+        return b
+
+    def cache_key(self, frame, lv, boxes=None) -> bytes:
+        """The cache key of light ``lv``'s map in ``frame`` (module docstring)."""
+        bmin, bmax = boxes if boxes is not None else frame_boxes(frame)
+        vp = np.asarray(lv.view_proj, np.float64)
+        m = vp
+        planes = np.array([m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[3] + m[2], m[3] - m[2]])
+        planes /= np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+        inside = boxes_in_frustum(planes, bmin, bmax)
+        h = hashlib.blake2b(digest_size=16)
+        h.update(np.asarray(lv.view_proj, np.float32).tobytes())
+        h.update(np.int64(self.settings.shadow_size).tobytes())
+        h.update(np.flatnonzero(inside).astype(np.int64).tobytes())   # order/position
+        h.update(bmin[inside].tobytes())
+        h.update(bmax[inside].tobytes())
+        for mesh in frame.meshes:
+            lo, hi = self._mesh_bound(mesh)
+            if boxes_in_frustum(planes, lo[None], hi[None])[0]:
+                h.update(b"\0mesh:" + str(mesh.key).encode())
+        return h.digest()
+
+    def _pick_slot(self, owner: int, used: set, capacity: int) -> str:
+        for name, s in self._slots.items():        # the slot this light had before
+            if s.owner == owner and name not in used:
+                return name
+        if len(self._slots) < capacity:
+            k = 0
+            while f"shadow_cache{k}" in self._slots:
+                k += 1
+            name = f"shadow_cache{k}"
+            self._slots[name] = _Slot(None, -1, owner)
+            return name
+        free = [(s.last_used, name) for name, s in self._slots.items() if name not in used]
+        return min(free)[1]
+
+    # -- drawing ----------------------------------------------------------------------
+    def _draw(self, view, lv, target: str) -> None:
+        size = (self.settings.shadow_size, self.settings.shadow_size)
+        tex = self.targets.ensure(target, size, 1, DEPTH)
+        fbo = self.targets.framebuffer((), target)
+        fbo.use()
+        fbo.clear(depth=1.0)
+        set_uniforms(self.prog, u_light_view_proj=lv.view_proj)
+        view.scene.draw(self.prog)
+        tex.compare_func = "<="      # sampler2DShadow: 1 where lit
+        tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        self.renders += 1
+        self.last_renders += 1
 
     def execute(self, frame, view):
-        """Render the depth map of every light in ``view.lights``.
+        """Render (or reuse from the cache) the depth map of every light in ``view.lights``.
 
         The polygon offset and depth test are restored even if drawing fails."""
-        size = (self.settings.shadow_size, self.settings.shadow_size)
         ctx = self.ctx
+        self.last_renders = self.last_hits = 0
+        self._frame_no += 1
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = "<"
         ctx.polygon_offset = POLYGON_OFFSET
         try:
-            for lv in view.lights:
-                tex = self.targets.ensure(lv.shadow_map, size, 1, DEPTH)
-                fbo = self.targets.framebuffer((), lv.shadow_map)
-                fbo.use()
-                fbo.clear(depth=1.0)
-                set_uniforms(self.prog, u_light_view_proj=lv.view_proj)
-                view.scene.draw(self.prog)
-                tex.compare_func = "<="      # sampler2DShadow: 1 where lit
-                tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            if getattr(self.settings, "shadow_cache", True):
+                self._execute_cached(frame, view)
+            else:
+                for lv in view.lights:
+                    self._draw(view, lv, lv.shadow_map)
         finally:
             ctx.polygon_offset = (0.0, 0.0)
             ctx.disable(moderngl.DEPTH_TEST)
+
+    def _execute_cached(self, frame, view) -> None:
+        lights = view.lights
+        owners = {id(l): j for j, l in enumerate(frame.spotlights)}
+        boxes = frame_boxes(frame) if lights else None
+        keys = [self.cache_key(frame, lv, boxes) for lv in lights]
+        by_key = {s.key: name for name, s in self._slots.items() if s.key is not None}
+        capacity = len(lights) + SPARE_SLOTS
+        used: set = set()
+        assigned: list[str | None] = [None] * len(lights)
+        for i, k in enumerate(keys):                 # hits first: they keep their slot
+            name = by_key.get(k)
+            if name is not None and name not in used:
+                assigned[i] = name
+                used.add(name)
+                self.last_hits += 1
+        for i, lv in enumerate(lights):
+            owner = owners.get(id(lv.light), -1 - i)
+            if assigned[i] is None:
+                name = self._pick_slot(owner, used, capacity)
+                used.add(name)
+                assigned[i] = name
+                self._slots[name].key = None         # stays invalid if drawing fails
+                self._draw(view, lv, name)
+                self._slots[name].key = keys[i]
+            s = self._slots[assigned[i]]
+            s.last_used, s.owner = self._frame_no, owner
+        # visible light i's map under its usual name
+        for i, lv in enumerate(lights):
+            self.targets.alias(lv.shadow_map, assigned[i])
+        for i in range(len(lights), self._aliased):
+            self.targets.unalias(shadow_map_name(i))
+        self._aliased = len(lights)
+        # shrink to capacity, least recently used first
+        while len(self._slots) > capacity:
+            name = min((s.last_used, n) for n, s in self._slots.items() if n not in used)[1]
+            self._slots.pop(name)
+            self.targets.discard(name)
+
+    def release(self):
+        """Free the shader program (cache slots are targets: the pool frees them)."""
+        self.prog.release()
