@@ -5,48 +5,84 @@
 // across silhouettes or from a wall onto the floor at its foot.
 // Constants: BLUR_RADIUS (taps each side), BLUR_SIGMA (pixels), BLUR_PLANE_TOL
 // (plane distance / depth); the normal weight is cos^8 of the angle between normals.
+//
+// One texel per tap: BLUR_STAGE 0 packs (ao, depth, normal) of each pixel losslessly
+// into an RGBA32UI texel (x = depth's float bits, y = half(ao) | half(n.z) << 16,
+// z = half(n.x) | half(n.y) << 16; ao_raw and normal are half floats already);
+// BLUR_STAGE 1 blurs along u_axis reading only that texel and writes it again with the
+// blurred AO rounded to half (the first axis, into ao_blur_tmp); BLUR_STAGE 2 does the
+// same and writes the AO alone (the second axis, into ao).
 #include "common/camera.glsl"
 
-uniform sampler2D u_src;
-uniform sampler2D u_depth;
-uniform sampler2D u_normal;
 uniform mat4 u_inv_proj;
 uniform vec2 u_size;
 uniform ivec2 u_axis;
 uniform float u_far;
 
+#if BLUR_STAGE == 0
+uniform sampler2D u_src;
+uniform sampler2D u_depth;
+uniform sampler2D u_normal;
+out uvec4 f_pack;
+void main() {
+    ivec2 px = ivec2(gl_FragCoord.xy);
+    float a = texelFetch(u_src, px, 0).r;
+    float d = texelFetch(u_depth, px, 0).r;
+    vec3 n = texelFetch(u_normal, px, 0).xyz;
+    f_pack = uvec4(floatBitsToUint(d), packHalf2x16(vec2(a, n.z)), packHalf2x16(n.xy), 0u);
+}
+#else
+uniform usampler2D u_pack;
+#if BLUR_STAGE == 1
+out uvec4 f_pack;
+#else
 out float f_ao;
+#endif
 
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
-    float a0 = texelFetch(u_src, px, 0).r;
-    float d0 = texelFetch(u_depth, px, 0).r;
-    if (d0 >= 0.999 * u_far) { f_ao = a0; return; }
-    // The view ray is affine in the pixel coordinate, so one step along the axis is
-    // a constant increment: no matrix product per tap.
-    vec2 ndc0 = camera_pixel_ndc(px, u_size);
-    vec3 ray0 = camera_view_ray(ndc0, u_inv_proj);
-    vec3 ray_step = camera_view_ray(ndc0 + 2.0 * vec2(u_axis) / u_size, u_inv_proj) - ray0;
-    vec3 p0 = ray0 * d0;
-    vec3 n0 = texelFetch(u_normal, px, 0).xyz;
-    ivec2 hi = ivec2(u_size) - 1;
-    float tol = BLUR_PLANE_TOL * d0;
+    uvec4 t0 = texelFetch(u_pack, px, 0);
+    float d0 = uintBitsToFloat(t0.x);
+    vec2 az0 = unpackHalf2x16(t0.y);
+    float a0 = az0.x;
+    float result;
+    if (d0 >= 0.999 * u_far) {
+        result = a0;
+    } else {
+        // The view ray is affine in the pixel coordinate, so one step along the axis is
+        // a constant increment: no matrix product per tap.
+        vec2 ndc0 = camera_pixel_ndc(px, u_size);
+        vec3 ray0 = camera_view_ray(ndc0, u_inv_proj);
+        vec3 ray_step = camera_view_ray(ndc0 + 2.0 * vec2(u_axis) / u_size, u_inv_proj) - ray0;
+        vec3 p0 = ray0 * d0;
+        vec3 n0 = vec3(unpackHalf2x16(t0.z), az0.y);
+        ivec2 hi = ivec2(u_size) - 1;
+        float tol = BLUR_PLANE_TOL * d0;
 
-    float wsum = 1.0, asum = a0;
-    for (int i = -BLUR_RADIUS; i <= BLUR_RADIUS; ++i) {
-        if (i == 0) continue;
-        ivec2 q = px + i * u_axis;
-        if (any(lessThan(q, ivec2(0))) || any(greaterThan(q, hi))) continue;
-        float d = texelFetch(u_depth, q, 0).r;
-        vec3 p = (ray0 + float(i) * ray_step) * d;
-        vec3 n = texelFetch(u_normal, q, 0).xyz;
-        float g = exp(-float(i * i) / (2.0 * BLUR_SIGMA * BLUR_SIGMA));   // folded: i is unrolled
-        float w_plane = max(0.0, 1.0 - abs(dot(p - p0, n0)) / tol);
-        float c = max(0.0, dot(n, n0));
-        c *= c; c *= c; c *= c;     // cos^8: 30 degrees apart keeps 0.32, 60 degrees 0.004
-        float w = g * w_plane * c;
-        wsum += w;
-        asum += w * texelFetch(u_src, q, 0).r;
+        float wsum = 1.0, asum = a0;
+        for (int i = -BLUR_RADIUS; i <= BLUR_RADIUS; ++i) {
+            if (i == 0) continue;
+            ivec2 q = px + i * u_axis;
+            if (any(lessThan(q, ivec2(0))) || any(greaterThan(q, hi))) continue;
+            uvec4 t = texelFetch(u_pack, q, 0);
+            float d = uintBitsToFloat(t.x);
+            vec2 az = unpackHalf2x16(t.y);
+            vec3 p = (ray0 + float(i) * ray_step) * d;
+            vec3 n = vec3(unpackHalf2x16(t.z), az.y);
+            float g = exp(-float(i * i) / (2.0 * BLUR_SIGMA * BLUR_SIGMA));   // folded: i is unrolled
+            float w_plane = max(0.0, 1.0 - abs(dot(p - p0, n0)) / tol);
+            float c = max(0.0, dot(n, n0));
+            c *= c; c *= c; c *= c;     // cos^8: 30 degrees apart keeps 0.32, 60 degrees 0.004
+            float w = g * w_plane * c;
+            wsum += w;
+            asum += w * az.x;
+        }
+        result = asum / wsum;
     }
-    f_ao = asum / wsum;
+#if BLUR_STAGE == 1
+    f_pack = uvec4(t0.x, packHalf2x16(vec2(result, az0.y)), t0.z, 0u);
+#else
+    f_ao = result;
+#endif
 }
+#endif

@@ -105,3 +105,58 @@ def test_cache_slots_stay_bounded(pair, kit):
     slots = [n for n in cached.targets.names() if n.startswith("shadow_cache")]
     assert len(slots) <= 2 + 4
     assert shadow.last_renders == 1
+
+
+def _reference_blur(ao_raw, depth, normal, inv_proj, far, radius, tol):
+    """numpy version of the three-fetch-per-tap blur this pass had before it packed its
+    inputs (two axes, intermediate rounded to half like the old R16F ao_blur_tmp)."""
+    h, w = depth.shape
+    xs = (np.arange(w) + 0.5) / w * 2 - 1
+    ys = (np.arange(h) + 0.5) / h * 2 - 1       # GL row order (row 0 at the bottom)
+    ndc = np.stack(np.broadcast_arrays(xs[None, :], ys[:, None], 1.0, 1.0), axis=-1)
+    ray = ndc @ inv_proj.T
+    ray = ray[..., :3] / ray[..., 3:]
+    ray = ray / -ray[..., 2:3]
+    p = ray * depth[..., None]
+    sigma = max(0.5, radius / 2.0)
+    src = ao_raw
+    for axis in (1, 0):                         # x first, then y
+        asum, wsum = src.copy(), np.ones_like(src)
+        for i in range(-radius, radius + 1):
+            if i == 0:
+                continue
+            sh = [0, 0]
+            sh[axis] = i
+            valid = np.zeros((h, w), bool)
+            ys_, xs_ = np.meshgrid(np.arange(h), np.arange(w), indexing="ij")
+            qy, qx = ys_ + sh[0], xs_ + sh[1]
+            valid = (qy >= 0) & (qy < h) & (qx >= 0) & (qx < w)
+            qy, qx = np.clip(qy, 0, h - 1), np.clip(qx, 0, w - 1)
+            pq, nq, aq = p[qy, qx], normal[qy, qx], src[qy, qx]
+            g = np.exp(-i * i / (2 * sigma * sigma))
+            w_plane = np.maximum(0, 1 - np.abs(np.sum((pq - p) * normal, -1)) / (tol * depth))
+            c = np.maximum(0, np.sum(nq * normal, -1)) ** 8
+            wt = np.where(valid, g * w_plane * c, 0.0)
+            wsum += wt
+            asum += wt * aq
+        out = np.where(depth >= 0.999 * far, src, asum / wsum)
+        src = out.astype(np.float16).astype(np.float64) if axis == 1 else out
+    return src
+
+
+def test_packed_blur_matches_three_fetch_blur(gl_ctx, kit):
+    from engine.gl.passes.blur import BLUR_PLANE_TOL
+
+    r = standard_renderer(gl_ctx, SETTINGS)
+    try:
+        view = r.render(kit.frame(TOP, boxes=[PILLAR, NEAR_BOX, [[-1, 0, 1], [0, 0.6, 3]]],
+                                  spotlights=[LAMP]))
+        gl = lambda name: r.read(name)[::-1].astype(np.float64)   # GL row order
+        ref = _reference_blur(gl("ao_raw")[..., 0], gl("depth")[..., 0], gl("normal")[..., :3],
+                              view.inv_proj.astype(np.float64), view.far,
+                              SETTINGS.ao_blur_radius, BLUR_PLANE_TOL)
+        got = gl("ao")[..., 0]
+        assert np.abs(gl("ao_raw")[..., 0] - ref).max() > 0.05     # the blur does something
+        assert np.abs(got - ref).max() <= 1e-3
+    finally:
+        r.release()
