@@ -368,6 +368,16 @@ def light_meter_fraction(exposure: float, tuning) -> float:
     return float(min(1.0, 0.5 + 0.5 * (exposure - t)))
 
 
+def _blit_backed(surface, text, pos) -> None:
+    """Blit rendered text on a translucent dark plate, readable over any debug view."""
+    import pygame
+
+    x, y = pos
+    pygame.draw.rect(surface, (0, 0, 0, 140), (x - 6, y - 2, text.get_width() + 12,
+                                               text.get_height() + 4), border_radius=4)
+    surface.blit(text, pos)
+
+
 def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | None,
              error: str | None, paused: bool, fps: float | None, extra: str | None = None) -> None:
     """Draw the HUD into a pygame Surface with per-pixel alpha (cleared first)."""
@@ -412,15 +422,15 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
     # Timer and view (top right / top left).
     mins, secs = divmod(world.time, 60.0)
     t = small.render(f"{int(mins):02d}:{secs:04.1f}", True, (240, 240, 240))
-    surface.blit(t, (w - t.get_width() - 16, 12))
+    _blit_backed(surface, t, (w - t.get_width() - 16, 12))
     info = f"{world.level.name}"
     if view != "final":
         info += f"   view: {view} (F1)"
     if fps is not None:
         info += f"   {fps:.0f} fps"
-    surface.blit(small.render(info, True, (210, 210, 210)), (16, 12))
+    _blit_backed(surface, small.render(info, True, (210, 210, 210)), (16, 12))
     if extra:
-        surface.blit(small.render(extra, True, (190, 190, 190)), (16, 34))
+        _blit_backed(surface, small.render(extra, True, (190, 190, 190)), (16, 34))
 
     # Messages (centre).
     lines = []
