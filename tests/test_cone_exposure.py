@@ -73,11 +73,11 @@ def test_fields_are_normalised_and_read_only():
 
 @pytest.mark.parametrize("axis", [[0, 0, 1], [0, 0, -1], [1, 0, 0], [0, -1, 0],
                                   [1e-9, 0, -1], [-1e-9, 1e-9, -1], [0.3, -0.4, 0.5],
-                                  [0, 0, -0.0]])
+                                  # z = -0.0 takes the other branch of the sign in
+                                  # Duff et al.'s construction.
+                                  [1.0, 0.0, -0.0], [0.0, 1.0, -0.0]])
 @pytest.mark.parametrize("dtype, tol", [(np.float64, 4e-16), (np.float32, 3e-7)])
 def test_basis_is_a_rotation_to_the_light_frame(axis, dtype, tol):
-    if not any(axis):
-        return
     L = spot(direction=axis)
     B = L.basis(dtype)
     assert B.dtype == dtype
