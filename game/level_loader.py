@@ -21,6 +21,7 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
+import unicodedata
 from dataclasses import fields as dc_fields
 from pathlib import Path
 from typing import Any
@@ -36,6 +37,13 @@ MAX_WORLD_SIZE = 500.0
 
 MAX_COORD = 1.0e5
 """Largest absolute coordinate accepted anywhere (m)."""
+
+MAX_NAME_LENGTH = 80
+"""Longest level name or object name (characters)."""
+MAX_DESCRIPTION_LENGTH = 500
+"""Longest level description (characters)."""
+MAX_PATH_LENGTH = 1024
+"""Longest mesh file name (characters)."""
 
 DEFAULT_BOX_COLOR = (0.5, 0.5, 0.5)
 DEFAULT_FLOOR_COLOR = (0.45, 0.44, 0.42)
@@ -229,7 +237,9 @@ class _Checker:
             return None
         return arr
 
-    def string(self, table, key, path, default=_MISSING, nonempty=True):
+    def string(self, table, key, path, default=_MISSING, nonempty=True,
+               max_len=MAX_NAME_LENGTH):
+        """A string of at most ``max_len`` characters with no control characters."""
         v = table.get(key, _MISSING)
         if v is _MISSING:
             return None if default is _MISSING else default
@@ -239,6 +249,14 @@ class _Checker:
             return None
         if nonempty and not v.strip():
             self.err(p, "must not be empty")
+            return None
+        if len(v) > max_len:
+            self.err(p, f"is {len(v)} characters long; at most {max_len} are allowed")
+            return None
+        bad = next((i for i, c in enumerate(v) if unicodedata.category(c) == "Cc"), None)
+        if bad is not None:
+            self.err(p, f"contains a control character U+{ord(v[bad]):04X} at position {bad} "
+                        f"(tabs, newlines and NUL are not allowed in strings)")
             return None
         return v
 
@@ -334,6 +352,9 @@ def load_level_text(text: str, path) -> "Level":  # noqa: F821
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise LevelError([f"{ck.display}: TOML syntax error: {exc}"], path) from None
+    except RecursionError:   # tomllib parses nested arrays / inline tables recursively
+        raise LevelError([f"{ck.display}: TOML nesting too deep (arrays or inline tables "
+                          f"nested hundreds of levels)"], path) from None
     level = _build(ck, doc, path)
     if ck.errors:
         raise LevelError(ck.errors, path)
@@ -350,9 +371,44 @@ _LAMP_KEYS = ("name", "position", "direction", "target", "outer_angle", "inner_a
 _GUARD_KEYS = ("name", "patrol", "mode", "speed", "light")
 _GUARD_LIGHT_KEYS = tuple(GUARD_LIGHT_DEFAULTS)
 
-# Tuning fields that may be 0 (the others must be > 0).
+# Tuning fields that may be 0 (the others must be > 0, or >= their lower bound below).
 _TUNING_MAY_BE_ZERO = {"see_threshold", "decay_rate", "peripheral_margin", "close_radius",
                        "noise_radius", "search_time", "suspicious_at"}
+
+PLAYER_MAX_SPEED = 20.0
+"""Fastest player speed (m/s) a level may set: walk, sneak and sprint."""
+
+# Accepted range (lo, hi) of every [tuning] field, both ends inclusive, except that a
+# lower bound of 0 is exclusive for the fields not in _TUNING_MAY_BE_ZERO. Units as in
+# game.tuning: m, m/s, s, degrees, meter levels; docs/levels.md lists the same table.
+_TUNING_BOUNDS: dict[str, tuple[float, float]] = {
+    "see_threshold": (0.0, 1000.0),       # irradiance
+    "fill_rate": (0.0, 100.0),            # meter per s
+    "decay_rate": (0.0, 100.0),           # meter per s
+    "falloff_distance": (0.0, 1000.0),    # m
+    "suspicious_at": (0.0, 1000.0),       # meter level (also <= alert_at)
+    "alert_at": (0.0, 1000.0),            # meter level
+    "peripheral_margin": (0.0, 90.0),     # degrees
+    "view_distance": (0.0, 1000.0),       # m
+    "close_radius": (0.0, 100.0),         # m
+    "noise_radius": (0.0, 1000.0),        # m
+    "search_time": (0.0, 3600.0),         # s
+    "walk_speed": (0.0, PLAYER_MAX_SPEED),    # m/s
+    "sneak_speed": (0.0, PLAYER_MAX_SPEED),   # m/s
+    "sprint_speed": (0.0, PLAYER_MAX_SPEED),  # m/s
+    "sneak_visibility": (0.0, 100.0),     # fill-rate multiplier
+    "walk_visibility": (0.0, 100.0),
+    "sprint_visibility": (0.0, 100.0),
+    "player_radius": (0.05, 2.0),         # m
+    "player_height": (0.2, 3.0),          # m (the head point is 0.1 m below the top)
+    "sneak_height": (0.2, 3.0),           # m
+    "guard_eye_height": (0.1, 3.0),       # m
+    "guard_turn_rate": (0.0, 3600.0),     # degrees per s
+    "guard_turn_stop": (0.0, 180.0),      # degrees
+    "investigate_speed": (0.0, GUARD_MAX_SPEED),  # m/s, as a guard's patrol speed
+    "suspicious_pause": (0.0, 60.0),      # s
+    "search_radius": (0.0, 100.0),        # m
+}
 
 
 def _build(ck: _Checker, doc: dict, path: Path):
@@ -367,7 +423,8 @@ def _build(ck: _Checker, doc: dict, path: Path):
     if t is not None:
         ck.keys(t, "level", _LEVEL_KEYS, required=("name",))
         name = ck.string(t, "name", "level") or path.stem
-        description = ck.string(t, "description", "level", "", nonempty=False) or ""
+        description = ck.string(t, "description", "level", "", nonempty=False,
+                                max_len=MAX_DESCRIPTION_LENGTH) or ""
         ambient = ck.number(t, "ambient", "level", 0.05, ge=0.0, le=1.0)
 
     # [world] ----------------------------------------------------------------------------
@@ -453,7 +510,7 @@ def _build(ck: _Checker, doc: dict, path: Path):
         n0 = len(ck.errors)
         ck.keys(t, p, _MESH_KEYS, required=("name", "file", "position"))
         nm = ck.string(t, "name", p)
-        file = ck.string(t, "file", p)
+        file = ck.string(t, "file", p, max_len=MAX_PATH_LENGTH)
         pos = ck.vec(t, "position", p, 3)
         yaw = ck.number(t, "yaw", p, 0.0, ge=-360.0, le=360.0)
         scale = ck.number(t, "scale", p, 1.0, gt=0.0, le=1000.0)
@@ -540,8 +597,11 @@ def _build(ck: _Checker, doc: dict, path: Path):
         values = {}
         for k in tfields:
             if k in t:
-                v = ck.number(t, k, "tuning", ge=0.0) if k in _TUNING_MAY_BE_ZERO else \
-                    ck.number(t, k, "tuning", gt=0.0)
+                lo, hi = _TUNING_BOUNDS[k]
+                if lo == 0.0 and k not in _TUNING_MAY_BE_ZERO:
+                    v = ck.number(t, k, "tuning", gt=lo, le=hi)
+                else:
+                    v = ck.number(t, k, "tuning", ge=lo, le=hi)
                 if v is not None:
                     values[k] = v
         tuning = Tuning(**values)

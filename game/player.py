@@ -5,7 +5,11 @@ and every blocking box and mesh as its axis-aligned floor rectangle (mesh bounds
 same set of obstacles the walk grid uses (:func:`game.walkgrid.blocks_walking`). A move
 is cut into substeps of at most half the radius; since the disc starts each substep
 clear of every rectangle, its centre can never enter one, so the push-out always goes
-back the way it came and nothing is tunnelled through at any speed.
+back the way it came and nothing is tunnelled through at any speed. The number of
+substeps is capped (:data:`MAX_SUBSTEPS`): a move longer than that many half radii is
+shortened to it (the disc travels less far that step) rather than taken in longer
+substeps, so an absurd speed or a tiny radius costs bounded time and still never
+tunnels. Levels cannot reach the cap (the loader bounds speeds and the radius).
 """
 
 from __future__ import annotations
@@ -16,6 +20,10 @@ import numpy as np
 
 STANCE_WALK, STANCE_SNEAK, STANCE_SPRINT = 0, 1, 2
 STANCE_NAMES = ("walk", "sneak", "sprint")
+
+MAX_SUBSTEPS = 64
+"""Most collision substeps per :func:`move` (each at most half the radius). Loader bounds
+(speed <= 20 m/s, radius >= 0.05 m) need at most 14 at 60 Hz."""
 
 
 @dataclass(frozen=True)
@@ -116,7 +124,8 @@ def move(pos, velocity, dt: float, radius: float, rmin, rmax, world_min, world_m
 
     The displacement is split into sub-steps of at most half the radius; each is clipped
     to the world rectangle shrunk by ``radius`` and then pushed out of the rectangles
-    (:func:`push_out`).
+    (:func:`push_out`). At most :data:`MAX_SUBSTEPS` sub-steps are taken: a longer
+    displacement is shortened to ``MAX_SUBSTEPS * radius / 2`` (same direction).
 
     Parameters
     ----------
@@ -127,7 +136,7 @@ def move(pos, velocity, dt: float, radius: float, rmin, rmax, world_min, world_m
     dt : float
         Seconds.
     radius : float
-        Disc radius, metres.
+        Disc radius, metres (> 0).
     rmin, rmax : ndarray, shape (R, 2)
         Corners of the floor rectangles the disc collides with (:func:`colliders`).
     world_min, world_max : array_like, shape (2,)
@@ -145,9 +154,16 @@ def move(pos, velocity, dt: float, radius: float, rmin, rmax, world_min, world_m
     v = np.asarray(velocity, float)
     lo = np.asarray(world_min, float) + radius
     hi = np.asarray(world_max, float) + (-radius)
+    if not radius > 0:
+        raise ValueError(f"radius must be > 0, got {radius}")
     dist = float(np.hypot(*v)) * dt
-    n = max(1, int(np.ceil(dist / (0.5 * radius))))
+    if not np.isfinite(dist):
+        raise ValueError(f"velocity * dt must be finite, got {v} * {dt}")
+    sub = 0.5 * radius
+    n = max(1, int(np.ceil(dist / sub))) if dist <= MAX_SUBSTEPS * sub else MAX_SUBSTEPS
     step = v * (dt / n)
+    if n == MAX_SUBSTEPS and dist > n * sub:   # shorten, never lengthen a substep
+        step = step * (n * sub / dist)
     p = p0.copy()
     for _ in range(n):  # n is 1 at walking speeds; more only for absurd speeds
         p = push_out(np.clip(p + step, lo, hi), radius, rmin, rmax)

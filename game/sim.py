@@ -42,7 +42,7 @@ from typing import Callable, Iterable
 import numpy as np
 
 from game.player import IDLE, Inputs
-from game.world import DT, Arena, World, new_world, step
+from game.world import DT, Arena, World, check_seed, new_world, step
 
 POLICIES = ("planner", "idle", "random", "rush", "capture")
 """Names accepted by :func:`make_policy`."""
@@ -235,7 +235,7 @@ def run_episode(level_path, policy: str = "planner", seed: int = 0,
     policy : str
         One of :data:`POLICIES`.
     seed : int
-        World seed (and the policy's).
+        World seed (and the policy's), ``0 .. 2**63 - 1`` (ValueError otherwise).
     max_seconds : float
         Game time after which a still running episode ends as 'timeout'.
     record_inputs : bool
@@ -249,6 +249,7 @@ def run_episode(level_path, policy: str = "planner", seed: int = 0,
         raise ValueError(f"unknown policy {policy!r}; expected one of {', '.join(POLICIES)}")
     if not max_seconds > 0:
         raise ValueError(f"max_seconds must be > 0, got {max_seconds}")
+    seed = check_seed(seed)
     arena = load_arena(level_path)
     act = make_policy(policy, arena, seed)
     world = new_world(arena, seed=seed)

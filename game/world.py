@@ -224,6 +224,22 @@ class World:
 
 
 # -- construction ---------------------------------------------------------------------
+MAX_SEED = 2**63 - 1
+"""Largest world seed: seeds are integers in ``0 .. MAX_SEED`` (a signed 64-bit range)."""
+
+
+def check_seed(seed) -> int:
+    """``seed`` as an int, or ValueError unless it is an integer in ``0 .. MAX_SEED``."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise ValueError(f"seed must be an integer, got {seed!r}")
+    seed = int(seed)
+    if seed < 0:
+        raise ValueError(f"seed must be >= 0, got {seed}")
+    if seed > MAX_SEED:
+        raise ValueError(f"seed must be <= {MAX_SEED} (2**63 - 1), got {seed}")
+    return seed
+
+
 def new_world(level: Level | Arena, seed: int = 0) -> World:
     """The world at the start of an episode: player at the start, guards at route start.
 
@@ -233,7 +249,8 @@ def new_world(level: Level | Arena, seed: int = 0) -> World:
         A Level is turned into an :class:`Arena` first (occluders, path finder,
         route table); pass an Arena to reuse those across episodes.
     seed : int
-        Seeds the world's PCG64 generator (its state is stored in ``rng_state``).
+        Seeds the world's PCG64 generator (its state is stored in ``rng_state``);
+        ``0 <= seed <= MAX_SEED``, else ValueError.
 
     Returns
     -------
@@ -242,6 +259,7 @@ def new_world(level: Level | Arena, seed: int = 0) -> World:
         arc length 0 with zero meters, and the player's point exposures already
         evaluated under the lights at time 0.
     """
+    seed = check_seed(seed)
     arena = level if isinstance(level, Arena) else Arena.from_level(level)
     G = arena.n_guards
     pos, heading = arena.routes.pose(np.zeros(G))

@@ -80,15 +80,57 @@ def test_wall_stops_and_slides(tmp_path):
     assert w4.player_pos[0] > 9.3
 
 
-@pytest.mark.parametrize("speed", [50.0, 500.0, 5000.0])
+@pytest.mark.parametrize("speed", [20.0, 50.0, 500.0, 5000.0, 1e9])
 def test_no_tunnelling_at_any_speed(tmp_path, speed):
     # A wall 2 cm thin and a player fast enough to cross it hundreds of times per step.
-    lv = toml_level(tmp_path, box_toml("thin", (10, 0, 0), (10.02, 2, 8)) + FAR_GUARD,
-                    tuning=f"sprint_speed = {speed}\n")
+    # Level files cap speeds at 20 m/s, so the faster ones are set on the loaded level.
+    lv = toml_level(tmp_path, box_toml("thin", (10, 0, 0), (10.02, 2, 8)) + FAR_GUARD)
+    lv = replace(lv, tuning=replace(lv.tuning, sprint_speed=speed))
     w = replace(new_world(lv), player_pos=np.array([5.0, 5.0]))
     for _ in range(10):
         w = step(w, Inputs(1.0, 0.0, sprint=True))
         assert w.player_pos[0] <= 10.0 - 0.3 + 1e-9
+
+
+@pytest.mark.parametrize("radius, speed", [(1e-4, 1e4), (0.3, 1e12), (0.05, 5000.0)])
+def test_substeps_are_capped_and_still_never_tunnel(monkeypatch, radius, speed):
+    """A tiny radius or an absurd speed used to take dist / (radius / 2) substeps (a hang
+    for player_radius = 0.0001); now at most MAX_SUBSTEPS, each still <= radius / 2."""
+    import game.player as player
+
+    calls = []
+    real = player.push_out
+
+    def counting(p, *a, **k):
+        calls.append(np.array(p))
+        if len(calls) > 10 * player.MAX_SUBSTEPS:
+            raise AssertionError("too many collision substeps")
+        return real(p, *a, **k)
+
+    monkeypatch.setattr(player, "push_out", counting)
+    rmin, rmax = np.array([[10.0, 0.0]]), np.array([[10.02, 8.0]])   # 2 cm wall
+    start = np.array([10.0 - radius - 1.0, 5.0])
+    p, v = move(start, (speed, 0.0), DT, radius, rmin, rmax, (0, 0), (1e6, 10))
+    assert 1 <= len(calls) <= player.MAX_SUBSTEPS
+    assert p[0] <= 10.0 - radius + 1e-9 and np.isfinite(v).all()
+    # No substep moved further than half the radius.
+    pts = np.vstack([start] + calls)
+    assert (np.hypot(*np.diff(pts, axis=0).T) <= 0.5 * radius + 1e-9).all()
+
+
+def test_substep_cap_is_not_reached_by_loadable_levels():
+    from game.level_loader import _TUNING_BOUNDS
+    from game.player import MAX_SUBSTEPS
+
+    fastest = max(_TUNING_BOUNDS[k][1] for k in ("walk_speed", "sneak_speed", "sprint_speed"))
+    smallest = _TUNING_BOUNDS["player_radius"][0]
+    assert np.ceil(fastest * DT / (0.5 * smallest)) <= MAX_SUBSTEPS
+
+
+@pytest.mark.parametrize("radius, v", [(0.0, (1.0, 0.0)), (0.3, (np.inf, 0.0)), (0.3, (np.nan, 0.0))])
+def test_move_rejects_zero_radius_and_non_finite_velocity(radius, v):
+    with pytest.raises(ValueError):
+        move((1.0, 1.0), v, DT, radius, np.zeros((0, 2)), np.zeros((0, 2)), (0, 0), (5, 5))
 
 
 @settings(max_examples=200, deadline=None)

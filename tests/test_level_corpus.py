@@ -126,3 +126,66 @@ def test_cli_map_bad_out_is_one_line_error(tmp_path, out, words):
     for w in words:
         assert w in err, err
     assert not (tmp_path / "missing").exists() and not Path(out).is_file()
+
+
+# -- limits: nesting, strings, tuning bounds -------------------------------------------
+def test_tuning_bounds_cover_every_field_and_hold_the_defaults():
+    from dataclasses import fields
+
+    from game.level_loader import _TUNING_BOUNDS
+    from game.tuning import Tuning
+
+    assert set(_TUNING_BOUNDS) == {f.name for f in fields(Tuning)}
+    for f in fields(Tuning):
+        lo, hi = _TUNING_BOUNDS[f.name]
+        assert lo <= f.default <= hi and lo < hi, f.name
+
+
+def _base_text() -> str:
+    return (BAD / "tuning_negative.toml").read_text("utf-8").split("[tuning]")[0]
+
+
+def test_tuning_at_the_bounds_is_accepted(tmp_path):
+    from game.level_loader import load_level_text
+
+    text = _base_text() + ("[tuning]\nwalk_speed = 20.0\nsprint_speed = 20.0\nplayer_radius = 0.05\n"
+                           "investigate_speed = 10.0\nguard_turn_stop = 180.0\n")
+    lv = load_level_text(text, tmp_path / "limits.toml")
+    assert lv.tuning.walk_speed == 20.0 and lv.tuning.player_radius == 0.05
+
+
+@pytest.mark.parametrize("depth", [10, 200, 400, 900, 1000, 3000, 20000])
+@pytest.mark.parametrize("kind", ["array", "table"])
+def test_any_nesting_depth_is_a_level_error(tmp_path, depth, kind):
+    from game.level_loader import load_level_text
+
+    value = "[" * depth + "]" * depth if kind == "array" else "{a = " * depth + "1" + "}" * depth
+    with pytest.raises(LevelError) as info:   # never a RecursionError
+        load_level_text(_base_text() + f"[tuning]\nwalk_speed = {value}\n", tmp_path / "deep.toml")
+    assert all(line.startswith(str(tmp_path / "deep.toml")) for line in info.value.errors)
+
+
+@pytest.mark.parametrize("char", ["\x00", "\t", "\n", "\x1b", "\x7f", "\x85"])
+def test_control_characters_in_strings_are_rejected(tmp_path, char):
+    from game.level_loader import load_level_text
+
+    esc = f"\\u{ord(char):04x}"
+    text = _base_text().replace('name = "guard-1"', f'name = "guard{esc}1"')
+    err = pytest.raises(LevelError, load_level_text, text, tmp_path / "c.toml").value
+    assert f"guard[0].name: contains a control character U+{ord(char):04X}" in str(err)
+
+
+def test_unicode_names_are_still_fine(tmp_path):
+    from game.level_loader import load_level_text
+
+    text = _base_text().replace('name = "Bad base"', 'name = "Entrepôt – 倉庫 ✓"')
+    assert load_level_text(text, tmp_path / "u.toml").name == "Entrepôt – 倉庫 ✓"
+
+
+def test_cli_map_of_nul_name_is_one_line_error(tmp_path):
+    """Used to pass `level check` and then crash pygame ('embedded null character')."""
+    r = _map(str(BAD / "name_control_char.toml"), "--scale", "10", "--out", str(tmp_path / "m.png"))
+    assert r.returncode != 0 and "Traceback" not in r.stderr, r.stderr
+    err = r.stderr.strip()
+    assert "\n" not in err and "control character U+0000" in err, err
+    assert not (tmp_path / "m.png").exists()

@@ -178,6 +178,23 @@ def test_unwritable_outputs_fail_before_the_window(tmp_path, monkeypatch, capsys
         assert w in err
 
 
+@pytest.mark.parametrize("seed, words", [
+    ("-1", ["--seed must be in 0 .. 9223372036854775807", "got -1"]),
+    (str(2**63), ["--seed must be in 0 .. 9223372036854775807", f"got {2**63}"]),
+])
+def test_bad_seed_fails_before_the_window(monkeypatch, capsys, seed, words):
+    """--seed=-1 used to open the window and then die in np.random (a traceback)."""
+    from umbra.cli import main
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["play", "tutorial", f"--seed={seed}"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("umbra play:") and "\n" not in err and "no display" not in err, err
+    for w in words:
+        assert w in err, err
+
+
 def test_log_check_leaves_no_file_and_keeps_an_old_one(tmp_path):
     from umbra.commands.play import check_outputs
 

@@ -38,6 +38,7 @@ def test_npy_is_the_raw_float_target(gl_ctx, tmp_path):
     ["--camera", "1e5,2,3"], ["--target", "0,-20000,0"], ["--camera", "nan,1,1"],
     ["--target", "inf,0,0"], ["--ao-samples", "1025"], ["--vl-steps", "0"], ["--vl-steps", "4097"],
     ["--vl-density", "-0.1"], ["--vl-density", "inf"], ["--time", "nan"], ["--time=-inf"],
+    ["--vl-density", "1e300"], ["--vl-density", "1000.5"],
 ])
 def test_bad_input_is_one_line_error(gl_ctx, tmp_path, capsys, bad):
     out = str(tmp_path / ("x.jpg" if bad == ["--out-suffix"] else "x.png"))
@@ -76,3 +77,16 @@ def test_bounds_at_the_limits_are_accepted(gl_ctx, tmp_path):
     assert run("tutorial", "--size", "16x12", "--ao-radius", "10", "--ao-samples", "1",
                "--vl-steps", "1", "--vl-density", "0", "--camera", "1e4,5,-1e4",
                "--target", "0,0,0", "--out", str(out)) == 0
+    raw = tmp_path / "vl.npy"
+    assert run("tutorial", "--size", "16x12", "--vl-density", "1000", "--view", "volumetric-raw",
+               "--out", str(raw)) == 0
+    assert np.isfinite(np.load(raw)).all()
+
+
+def test_huge_vl_density_is_rejected_without_gl(tmp_path, capsys):
+    """1e300 per metre used to render and write inf; now a one-line error before any GL."""
+    out = tmp_path / "d.npy"
+    assert run("tutorial", "--vl-density", "1e300", "--view", "volumetric-raw", "--out", str(out)) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("umbra render:") and "\n" not in err and "--vl-density" in err, err
+    assert "1000" in err and not out.exists()

@@ -125,6 +125,15 @@ def test_cli_planner_wins_the_tutorial(capsys):
     (["sim", "tutorial", "--workers", "0"], "--workers must be >= 1"),
     (["sim", "tutorial", "--seconds", "-1"], "--seconds must be a positive number"),
     (["sim", "tutorial", "--json", "no/such/dir/x.json"], "does not exist"),
+    (["sim", "tutorial", "--seed=-1"], "--seed must be >= 0, got -1"),
+    (["sim", "tutorial", "--seed", str(2**63)], "must be <= 9223372036854775807"),
+    (["sim", "tutorial", "--seed", str(2**63 - 1), "--episodes", "2"], "must be <= 9223372036854775807"),
+    (["sim", "tutorial", "--policy", "random", "--episodes", "3", "--json", "tests"], "--json tests: is a folder"),
+    (["sim", "tutorial", "--json", "/proc/x.json"], "--json /proc/x.json: cannot write"),
+    (["sim", "tests/levels/bad/tuning_speed_huge.toml", "--policy", "rush"],
+     "tuning.walk_speed: must be <= 20, got 99999"),
+    (["sim", "tests/levels/bad/tuning_radius_tiny.toml", "--policy", "rush"],
+     "tuning.player_radius: must be >= 0.05, got 0.0001"),
 ])
 def test_cli_bad_input_is_one_line(argv, message, capsys, monkeypatch):
     monkeypatch.chdir(ROOT)
@@ -133,6 +142,40 @@ def test_cli_bad_input_is_one_line(argv, message, capsys, monkeypatch):
     assert out == ""
     assert len(err.strip().splitlines()) == 1 and err.startswith("umbra sim: ")
     assert message in err
+
+
+@pytest.mark.parametrize("seed, message", [(-1, "seed must be >= 0, got -1"),
+                                           (2**63, "seed must be <= 9223372036854775807"),
+                                           (1.5, "seed must be an integer")])
+def test_negative_or_huge_seed_is_a_value_error(seed, message):
+    from game.world import new_world
+
+    with pytest.raises(ValueError, match=message):
+        run_episode(TUTORIAL, "random", seed=seed, max_seconds=1)
+    with pytest.raises(ValueError, match=message):
+        new_world(load_arena(TUTORIAL), seed=seed)
+
+
+def test_largest_seed_is_accepted():
+    r = run_episode(TUTORIAL, "random", seed=2**63 - 1, max_seconds=0.5)
+    assert r.seed == 2**63 - 1 and r.status in OUTCOMES
+
+
+def test_cli_json_existing_file_is_kept_until_written(tmp_path, capsys):
+    out = tmp_path / "runs.json"
+    out.write_text("old")
+    assert main(["sim", "tutorial", "--policy", "idle", "--seconds", "0.5", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["summary"]["episodes"] == 1
+    fresh = tmp_path / "fresh.json"
+    assert main(["sim", "no-such-level", "--json", str(fresh)]) == 2   # fails after the check
+    assert not fresh.exists()   # the write check leaves nothing behind
+
+
+def test_cli_negative_seed_subprocess_has_no_traceback():
+    r = subprocess.run([sys.executable, "-m", "umbra.cli", "sim", "tutorial", "--seed=-1"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.strip() == "umbra sim: --seed must be >= 0, got -1"
 
 
 def test_headless_episode_imports_no_gl():

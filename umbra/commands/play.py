@@ -37,6 +37,7 @@ from umbra.paths import DEFAULT_LEVEL, resolve_level
 # Replay speed: 4 steps (1/15 s of game time) per drawn frame is about real time at the
 # ~15-18 fps llvmpipe draws `--quality low`, and keeps a 60 s level near a minute.
 REPLAY_STEPS_PER_FRAME = 4
+MAX_SEED = 2**63 - 1   # game.world.MAX_SEED, spelled here so the parser imports no game code
 
 
 def register(subparsers) -> None:
@@ -114,6 +115,8 @@ def check_outputs(screenshot_dir: Path, log: Path | None) -> None:
 
 
 def cmd_play(args) -> int:
+    if not 0 <= args.seed <= MAX_SEED:
+        raise UserError(f"--seed must be in 0 .. {MAX_SEED} (2**63 - 1), got {args.seed}")
     from game import play
 
     size = None

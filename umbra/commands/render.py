@@ -25,6 +25,7 @@ from umbra.paths import DEFAULT_LEVEL, resolve_level
 DEFAULT_SIZE = (960, 540)
 MAX_COORD = 1e4          # m: --camera / --target coordinates
 MAX_AO_RADIUS = 10.0     # m
+MAX_VL_DENSITY = 1000.0  # per metre: far past opaque fog; larger overflows the float32 targets
 STATIC_VIEWS = ("final", "albedo", "normal", "depth", "ao-raw", "ao", "direct", "shadow",
                 "shadow-map", "zbuffer")
 
@@ -53,7 +54,7 @@ def register(subparsers) -> None:
     p.add_argument("--vl-steps", type=int, default=None, metavar="N",
                    help="volumetric step budget (max samples per pixel per light, 1..4096)")
     p.add_argument("--vl-density", type=float, default=None, metavar="S",
-                   help="volumetric scattering density (per metre, >= 0)")
+                   help=f"volumetric scattering density (per metre, 0..{MAX_VL_DENSITY:g})")
     p.add_argument("--no-vl", action="store_true", help="disable volumetric spotlights")
     p.add_argument("--time", type=float, default=0.0, metavar="T",
                    help="game time (s): guards stand at their patrol poses at T (default 0)")
@@ -107,8 +108,9 @@ def make_settings(args, size):
             raise UserError(f"--vl-steps must be in 1..4096, got {args.vl_steps}")
         changes["vl_steps"] = args.vl_steps
     if args.vl_density is not None:
-        if not (np.isfinite(args.vl_density) and args.vl_density >= 0):
-            raise UserError(f"--vl-density must be a finite number >= 0, got {args.vl_density}")
+        if not (np.isfinite(args.vl_density) and 0 <= args.vl_density <= MAX_VL_DENSITY):
+            raise UserError(f"--vl-density must be in 0..{MAX_VL_DENSITY:g} (per metre), "
+                            f"got {args.vl_density:g}")
         changes["vl_density"] = args.vl_density
     if args.no_vl:
         changes["vl"] = False

@@ -29,6 +29,7 @@ from umbra.cli import UserError
 from umbra.paths import resolve_level
 
 DEFAULT_SECONDS = 120.0
+MAX_SEED = 2**63 - 1   # game.world.MAX_SEED, spelled here so the parser imports no game code
 
 
 # game.sim.POLICIES, spelled here so that building the parser imports no game code.
@@ -75,6 +76,22 @@ def format_summary(summary: dict) -> str:
             + ("-" if mean is None else f"{mean:.2f} s"))
 
 
+def check_json_out(path: Path) -> None:
+    """UserError unless ``path`` can be written as the --json file (checked before running)."""
+    if path.is_dir():
+        raise UserError(f"--json {path}: is a folder, not a file")
+    if not path.parent.is_dir():
+        raise UserError(f"--json {path}: directory {path.parent} does not exist")
+    existed = path.exists()
+    try:
+        with open(path, "a"):   # append: an existing file is not emptied before the run
+            pass
+    except OSError as exc:
+        raise UserError(f"--json {path}: cannot write: {exc.strerror or exc}") from None
+    if not existed:
+        path.unlink(missing_ok=True)
+
+
 def cmd_sim(args) -> int:
     from game.level_loader import LevelError
     from game.sim import POLICIES, load_arena, run_many, summarize
@@ -83,12 +100,17 @@ def cmd_sim(args) -> int:
         raise UserError(f"--policy must be one of {', '.join(POLICIES)}, got {args.policy!r}")
     if args.episodes < 1:
         raise UserError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.seed < 0:
+        raise UserError(f"--seed must be >= 0, got {args.seed}")
+    if args.seed + args.episodes - 1 > MAX_SEED:
+        raise UserError(f"--seed: episode seeds S .. S+N-1 must be <= {MAX_SEED} (2**63 - 1), "
+                        f"got {args.seed} .. {args.seed + args.episodes - 1}")
     if args.workers < 1:
         raise UserError(f"--workers must be >= 1, got {args.workers}")
     if not args.seconds > 0 or args.seconds != args.seconds or args.seconds == float("inf"):
         raise UserError(f"--seconds must be a positive number, got {args.seconds:g}")
-    if args.json is not None and not args.json.parent.is_dir():
-        raise UserError(f"--json {args.json}: directory {args.json.parent} does not exist")
+    if args.json is not None:
+        check_json_out(args.json)
     save = args.save_inputs
     if save is not None:
         if args.episodes > 1 and "{seed}" not in save:
