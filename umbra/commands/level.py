@@ -13,7 +13,8 @@ import sys
 from pathlib import Path
 
 from umbra.cli import UserError
-from umbra.paths import DEFAULT_LEVEL, level_dir, resolve_level
+from umbra.commands import add_level_argument
+from umbra.paths import level_dir, resolve_level
 
 
 def register(subparsers) -> None:
@@ -33,8 +34,7 @@ def register(subparsers) -> None:
     m = sub.add_parser("map", help="draw a top-down map of a level as PNG",
                        description="Draw the level from above: geometry, exit, start, "
                                    "patrol routes and the floor footprint of every light.")
-    m.add_argument("level", nargs="?", default=DEFAULT_LEVEL, metavar="LEVEL",
-                   help=f"level file or bundled level name (default {DEFAULT_LEVEL})")
+    add_level_argument(m)
     m.add_argument("--out", "-o", required=True, type=Path,
                    help="PNG file to write (must end in .png; its folder must exist)")
     m.add_argument("--scale", type=float, default=None, metavar="PX_PER_M",

@@ -31,7 +31,8 @@ import os
 from pathlib import Path
 
 from umbra.cli import UserError
-from umbra.paths import DEFAULT_LEVEL, resolve_level
+from umbra.commands import add_level_argument
+from umbra.paths import resolve_level
 
 
 # Replay speed: 4 steps (1/15 s of game time) per drawn frame is about real time at the
@@ -44,8 +45,7 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "play", help="play a level in a window",
         description="Play a level: sneak past the guards' spotlights to the exit.")
-    p.add_argument("level", nargs="?", default=DEFAULT_LEVEL, metavar="LEVEL",
-                   help=f"level file or bundled level name (default {DEFAULT_LEVEL})")
+    add_level_argument(p)
     p.add_argument("--quality", choices=("low", "medium", "high"), default="medium",
                    help="renderer preset (default medium)")
     p.add_argument("--size", default=None, metavar="WxH", help="window size (default: the preset's)")

@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from umbra.cli import UserError
-from umbra.paths import DEFAULT_LEVEL, resolve_level
+from umbra.commands import add_level_argument
+from umbra.paths import resolve_level
 
 DEFAULT_SIZE = (960, 540)
 MAX_COORD = 1e4          # m: --camera / --target coordinates
@@ -34,8 +35,7 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "render", help="render one frame of a level to PNG / .npy (headless)",
         description="Render one frame of a level with the deferred pipeline, headless.")
-    p.add_argument("level", nargs="?", default=DEFAULT_LEVEL, metavar="LEVEL",
-                   help=f"level file or bundled level name (default {DEFAULT_LEVEL})")
+    add_level_argument(p)
     p.add_argument("--out", "-o", required=True, type=Path,
                    help="output file: .png (for viewing) or .npy (raw float32 target)")
     p.add_argument("--size", default=None, metavar="WxH",
