@@ -458,6 +458,10 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
             surface.blit(r, (16, 42 + i * 20))
 
 
+# Substrings of GL_RENDERER that mean software rasterisation (Mesa).
+SOFTWARE_GL = ("llvmpipe", "softpipe", "swrast")
+
+
 class HudLayer:
     """The HUD as an alpha-blended textured quad (shaders/hud.vert, hud.frag)."""
 
@@ -635,6 +639,11 @@ def run(opts: PlayOptions) -> dict:
         raise NoDisplay(f"cannot open an OpenGL 4.3 core window "
                         f"({str(exc).strip() or type(exc).__name__})") from None
 
+    gl_renderer = ctx.info.get("GL_RENDERER", "")
+    if opts.quality != "low" and any(k in gl_renderer.lower() for k in SOFTWARE_GL):
+        # Software rasterisation runs the default preset at ~7 fps; say how to get ~17.
+        print(f"umbra play: software OpenGL ({gl_renderer}); --quality low plays smoother",
+              file=sys.stderr)
     renderer = standard_renderer(ctx, settings)
     hud = HudLayer(ctx, size)
     ctx.screen.viewport = (0, 0, *size)
