@@ -1,6 +1,7 @@
 """Frame time per pass at 960x540, with and without the shadow-map cache.
 
     python bench/frame.py [--runs 7] [--size 960x540] [--levels warehouse courtyard stress]
+                          [--clock wall|gpu]
 
 One full frame of the standard pipeline (with the volumetric pass) from each level's
 default camera, default ``RenderSettings``; wall clock per pass around ``ctx.finish()``
@@ -41,7 +42,7 @@ PASSES = ("shadow", "gbuffer", "ao", "blur", "spotlights", "volumetric", "resolv
 MODES = ("no cache", "cache, first", "cache, static", "cache, moving")
 
 
-def measure(ctx, name: str, size, runs: int, mode: str, t0: float = 0.0) -> dict:
+def measure(ctx, name: str, size, runs: int, mode: str, t0: float = 0.0, clock: str = "wall") -> dict:
     level = load_level(resolve_level(name))
     cam = default_camera(level)
     settings = RenderSettings(width=size[0], height=size[1], shadow_cache=mode != "no cache")
@@ -57,7 +58,7 @@ def measure(ctx, name: str, size, runs: int, mode: str, t0: float = 0.0) -> dict
             shadow.invalidate()
         ctx.finish()
         t = time.perf_counter()
-        r.render(fr, timed=True)
+        r.render(fr, timed=clock)
         totals.append(time.perf_counter() - t)
         maps.append(shadow.last_renders)
         for k, v in r.pass_times.items():
@@ -75,17 +76,21 @@ def main(argv=None) -> int:
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--size", default="960x540")
     ap.add_argument("--levels", nargs="+", default=["warehouse", "courtyard", "stress"])
+    ap.add_argument("--clock", choices=("wall", "gpu"), default="wall",
+                    help="per-pass clock: wall (around ctx.finish(); llvmpipe) or gpu "
+                         "(GL timer queries; only meaningful on a real GPU)")
     args = ap.parse_args(argv)
     size = tuple(int(x) for x in args.size.lower().split("x"))
     ctx = create_headless()
     load = os.getloadavg()[0]
-    print(f"{args.size}, median of {args.runs}, load average {load:.2f} at start", file=sys.stderr)
+    print(f"{ctx.info['GL_RENDERER']}, {args.size}, median of {args.runs}, {args.clock} clock, "
+          f"load average {load:.2f} at start", file=sys.stderr)
     cols = [p for p in PASSES]
     print("| level | frame | lights | maps | " + " | ".join(cols) + " | total |")
     print("|---|---|---:|---:|" + "---:|" * len(cols) + "---:|")
     for name in args.levels:
         for mode in MODES:
-            m = measure(ctx, name, size, args.runs, mode)
+            m = measure(ctx, name, size, args.runs, mode, clock=args.clock)
             cells = [f"{m[c] * 1e3:.1f}" if c in m else "-" for c in cols]
             print(f"| {name} | {mode} | {m['lights']} | {m['maps']:g} | " + " | ".join(cells)
                   + f" | {m['total'] * 1e3:.1f} |", flush=True)

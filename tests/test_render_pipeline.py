@@ -134,3 +134,17 @@ def test_resize_and_read_shapes(renderer, kit):
     assert renderer.read("final").shape == (40, 64, 4)
     assert renderer.read("depth").shape == (40, 64, 1)
     assert renderer.read("shadow_map").shape == (512, 512, 1)
+
+
+@pytest.mark.parametrize("clock", ["wall", "gpu"])
+def test_timed_render_reports_every_enabled_pass(renderer, kit, clock):
+    renderer.render(kit.frame(TOP, spotlights=[LAMP]), timed=clock)
+    enabled = {p.name for p in renderer.passes if p.enabled}
+    assert set(renderer.pass_times) == enabled
+    assert all(np.isfinite(t) and t >= 0 for t in renderer.pass_times.values())
+    assert sum(renderer.pass_times.values()) > 0
+
+
+def test_timed_render_rejects_an_unknown_clock(renderer, kit):
+    with pytest.raises(ValueError, match="timed"):
+        renderer.render(kit.frame(TOP), timed="sundial")

@@ -248,12 +248,22 @@ class Renderer:
             culled=len(frame.spotlights) - len(visible), time=float(frame.time), scene=self.scene,
         )
 
-    def render(self, frame: FrameDescription, timed: bool = False) -> ViewInfo:
+    def render(self, frame: FrameDescription, timed: bool | str = False) -> ViewInfo:
         """Run every enabled pass on ``frame``; returns the frame's ViewInfo.
 
-        With ``timed``, each pass is bracketed by ``ctx.finish()`` and its wall-clock time
-        stored in :attr:`pass_times` (GL timer queries report submission on llvmpipe).
+        Parameters
+        ----------
+        frame : FrameDescription
+            What to draw.
+        timed : bool or {"wall", "gpu"}
+            ``True`` / ``"wall"``: bracket each pass by ``ctx.finish()`` and store its
+            wall-clock seconds in :attr:`pass_times` (the only honest clock on llvmpipe,
+            whose timer queries report submission, not rasterisation). ``"gpu"``: time
+            each pass with a GL timer query instead (for real GPUs; no stall between
+            passes), read back after the frame.
         """
+        if timed not in (False, True, "wall", "gpu"):
+            raise ValueError(f"timed must be False, True, 'wall' or 'gpu', got {timed!r}")
         self.scene.update(frame)
         view = self.view_info(frame)
         self.last_view = view
@@ -261,6 +271,8 @@ class Renderer:
         resolve = next((p for p in self.passes if isinstance(p, ResolvePass)), None)
         if resolve is not None:
             resolve.use_volumetric = vl is not None and vl.enabled
+        wall = timed in (True, "wall")
+        queries = {}
         if timed:
             self.ctx.finish()
             self.pass_times = {}
@@ -268,10 +280,18 @@ class Renderer:
             if not p.enabled:
                 continue
             t0 = _time.perf_counter()
-            p.execute(frame, view)
-            if timed:
+            if timed == "gpu":
+                queries[p.name] = q = self.ctx.query(time=True)
+                with q:
+                    p.execute(frame, view)
+            else:
+                p.execute(frame, view)
+            if wall:
                 self.ctx.finish()
                 self.pass_times[p.name] = _time.perf_counter() - t0
+        if queries:
+            self.ctx.finish()
+            self.pass_times = {name: q.elapsed * 1e-9 for name, q in queries.items()}
         return view
 
     # -- output -----------------------------------------------------------------------
