@@ -244,3 +244,39 @@ def test_check_inputs_rejects_bad_rows():
                        (np.array([[0, np.inf, 0, 0]]), "finite"), (np.array([["a"] * 4]), "numbers")]:
         with pytest.raises(ValueError, match=words):
             check_inputs(bad)
+
+
+def test_game_sim_works_without_ray():
+    # Ray is an optional extra: game.sim must not import it, the process backend must
+    # work when it is missing, and backend='ray' must say how to install it.
+    code = (
+        "import sys\n"
+        "sys.modules['ray'] = None   # as if not installed: import ray raises ImportError\n"
+        "from game.sim import run_many\n"
+        "from umbra.cli import main\n"
+        "rs = run_many('levels/tutorial.toml', 'rush', [0, 1], workers=1, max_seconds=2, backend='process')\n"
+        "try:\n"
+        "    run_many('levels/tutorial.toml', 'rush', [0], backend='ray')\n"
+        "except ImportError as exc:\n"
+        "    print('ERR:', exc)\n"
+        "rc = main(['sim', 'tutorial', '--policy', 'rush', '--seconds', '1', '--backend', 'ray'])\n"
+        "print('RC:', rc, [r.steps for r in rs])\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "ERR: backend='ray' needs Ray, which is not installed: pip install 'umbra[ray]'" in res.stdout
+    assert "RC: 2 [120, 120]" in res.stdout
+    assert res.stderr.strip().splitlines()[-1] == (
+        "umbra sim: --backend ray needs Ray, which is not installed: pip install 'umbra[ray]'")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--backend", "dask"], "--backend must be one of process, ray, got 'dask'"),
+    (["--ray-address", "auto"], "--ray-address needs --backend ray"),
+    (["--backend", "ray", "--ray-address", " "], "--ray-address must not be empty"),
+])
+def test_cli_bad_backend_is_one_line(argv, message, capsys):
+    assert main(["sim", "tutorial", "--seconds", "1", *argv]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and len(err.strip().splitlines()) == 1 and message in err

@@ -7,11 +7,15 @@
     umbra sim stress --policy rush --seconds 30
     umbra sim warehouse --save-inputs win.npy             # then: umbra play warehouse --replay win.npy
     umbra sim warehouse --policy capture --episodes 3 --save-inputs 'lose-{seed}.npy'
+    umbra sim stress --policy random --episodes 64 --backend ray --workers 2
+    umbra sim stress --policy random --episodes 1000 --backend ray --ray-address auto
 
 Prints one table row per episode (seed, outcome, game time, steps, highest light
 meter reading, sightings) and a summary line; with several episodes a progress line
 per finished episode goes to stderr. Episodes use seeds S, S+1, ..., S+N-1 and are
-reproducible: the same command prints the same table for any ``--workers``.
+reproducible: the same command prints the same table for any ``--workers`` and
+either ``--backend`` (``ray``: one Ray task per episode, on a local Ray of ``--workers``
+CPUs or, with ``--ray-address``, an existing cluster).
 
 ``--save-inputs FILE`` writes the (T, 4) input rows ``[move_x, move_z, sprint, sneak]``
 each episode played, one per 60 Hz step, as a ``.npy`` file: ``umbra play LEVEL
@@ -34,6 +38,7 @@ MAX_SEED = 2**63 - 1   # game.world.MAX_SEED, spelled here so the parser imports
 
 # game.sim.POLICIES, spelled here so that building the parser imports no game code.
 POLICY_NAMES = ("planner", "idle", "random", "rush", "capture")
+BACKEND_NAMES = ("process", "ray")   # game.sim.BACKENDS
 
 
 def register(subparsers) -> None:
@@ -50,6 +55,12 @@ def register(subparsers) -> None:
                    help="seed of the first episode; episode i uses S+i (default 0)")
     p.add_argument("--workers", type=int, default=1, metavar="K",
                    help="worker processes (default 1: run in this process)")
+    p.add_argument("--backend", default="process", metavar="NAME",
+                   help="process (default: a process pool of --workers) | ray (one Ray task "
+                        "per episode; needs pip install 'umbra[ray]')")
+    p.add_argument("--ray-address", default=None, metavar="ADDR",
+                   help="with --backend ray: join this Ray cluster (e.g. auto, host:6379, "
+                        "ray://host:10001) instead of starting a local Ray of --workers CPUs")
     p.add_argument("--seconds", type=float, default=DEFAULT_SECONDS, metavar="T",
                    help=f"game seconds before an episode ends as a timeout (default {DEFAULT_SECONDS:g})")
     p.add_argument("--json", type=Path, default=None, metavar="FILE",
@@ -107,6 +118,19 @@ def cmd_sim(args) -> int:
                         f"got {args.seed} .. {args.seed + args.episodes - 1}")
     if args.workers < 1:
         raise UserError(f"--workers must be >= 1, got {args.workers}")
+    if args.backend not in BACKEND_NAMES:
+        raise UserError(f"--backend must be one of {', '.join(BACKEND_NAMES)}, got {args.backend!r}")
+    if args.ray_address is not None:
+        if args.backend != "ray":
+            raise UserError("--ray-address needs --backend ray")
+        if not args.ray_address.strip():
+            raise UserError("--ray-address must not be empty (use auto for the running cluster)")
+    if args.backend == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise UserError("--backend ray needs Ray, which is not installed: "
+                            "pip install 'umbra[ray]'") from None
     if not args.seconds > 0 or args.seconds != args.seconds or args.seconds == float("inf"):
         raise UserError(f"--seconds must be a positive number, got {args.seconds:g}")
     if args.json is not None:
@@ -138,9 +162,16 @@ def cmd_sim(args) -> int:
     def progress(done, total, r):
         print(f"[{done}/{total}] seed {r.seed}: {r.status} at {r.time:.2f} s", file=sys.stderr, flush=True)
 
-    results = run_many(path, args.policy, seeds, workers=args.workers, max_seconds=args.seconds,
-                       progress=progress if args.episodes > 1 else None,
-                       record_inputs=save is not None)
+    try:
+        results = run_many(path, args.policy, seeds, workers=args.workers, max_seconds=args.seconds,
+                           progress=progress if args.episodes > 1 else None,
+                           record_inputs=save is not None, backend=args.backend,
+                           ray_address=args.ray_address)
+    except ConnectionError as exc:   # ray.init could not reach --ray-address
+        if args.backend != "ray":
+            raise
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise UserError(f"--ray-address {args.ray_address or '(local)'}: {msg}") from None
     summary = summarize(results)
     print(f"{arena.level.name} ({path.name}), policy {args.policy}, {args.episodes} episode"
           f"{'s' if args.episodes != 1 else ''}, up to {args.seconds:g} s each")
