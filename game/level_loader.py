@@ -28,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from engine.cone import Spotlight
+from game.level import Box, Guard, GuardLight, Lamp, Level, MeshInstance, _ro
 from game.tuning import Tuning
 from game.walkgrid import (BLOCK_HEIGHT, DEFAULT_CELL, PLAYER_RADIUS, Footprint, WalkGrid,
                            blocks_walking, box_footprint, mesh_footprint)
@@ -412,9 +414,6 @@ _TUNING_BOUNDS: dict[str, tuple[float, float]] = {
 
 
 def _build(ck: _Checker, doc: dict, path: Path):
-    from engine.cone import Spotlight
-    from game.level import Box, Guard, GuardLight, Lamp, Level, MeshInstance, _ro
-
     ck.keys(doc, "", _TOP)
 
     # [level] ----------------------------------------------------------------------------
@@ -671,8 +670,7 @@ def _guard_light(ck: _Checker, t, p: str):
         return None
     for k in ("outer_angle", "inner_angle", "pitch", "sweep_angle"):
         out[k] = math.radians(out[k])
-    out["color"] = np.array(out["color"], float)
-    out["color"].setflags(write=False)
+    out["color"] = _ro(out["color"])
     return out
 
 
