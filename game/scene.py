@@ -14,8 +14,6 @@ from game.patrol import Route
 
 GUARD_SIZE = (0.55, 1.8, 0.55)   # body box (x, y, z) in metres
 GUARD_COLOR = (0.55, 0.12, 0.1)
-PLAYER_RADIUS = 0.3
-PLAYER_HEIGHT = 1.7
 PLAYER_COLOR = (0.15, 0.35, 0.6)
 
 
@@ -48,7 +46,7 @@ def _body_boxes(pos_xz: np.ndarray, size) -> tuple[np.ndarray, np.ndarray]:
 def build_frame(level: Level, camera: Camera, time: float,
                 guard_pos: np.ndarray | None = None, guard_heading: np.ndarray | None = None,
                 guard_yaw: np.ndarray | None = None, player_xz=None,
-                player_height: float = PLAYER_HEIGHT) -> FrameDescription:
+                player_height: float | None = None) -> FrameDescription:
     """Describe one frame of ``level``.
 
     Guards default to their undisturbed patrol poses at ``time``; ``player_xz`` (2,)
@@ -71,14 +69,15 @@ def build_frame(level: Level, camera: Camera, time: float,
         :func:`game.lights.sweep_offset`.
     player_xz : array_like, shape (2,), optional
         The player's floor position; None draws no player.
-    player_height : float
-        Height of the player's body box, metres.
+    player_height : float, optional
+        Height of the player's body box, metres (default: ``level.tuning.player_height``;
+        the world passes its stance's height).
 
     Returns
     -------
     FrameDescription
         The level's boxes, then one :data:`GUARD_SIZE` body box per guard, then the
-        player's box (``2 * PLAYER_RADIUS`` square); the level's meshes; every light
+        player's box (``2 * tuning.player_radius`` square); the level's meshes; every light
         from :func:`game.lights.level_lights`; ambient, floor rectangle and colour.
     """
     if guard_pos is None or guard_heading is None:
@@ -88,8 +87,10 @@ def build_frame(level: Level, camera: Camera, time: float,
         gmin, gmax = _body_boxes(np.asarray(guard_pos, float).reshape(-1, 2), GUARD_SIZE)
         mins.append(gmin), maxs.append(gmax), cols.append(np.tile(GUARD_COLOR, (len(gmin), 1)))
     if player_xz is not None:
-        pmin, pmax = _body_boxes(np.asarray(player_xz, float).reshape(1, 2),
-                                 (2 * PLAYER_RADIUS, player_height, 2 * PLAYER_RADIUS))
+        # The body drawn is the body that collides: both come from the level's tuning.
+        r = level.tuning.player_radius
+        h = level.tuning.player_height if player_height is None else player_height
+        pmin, pmax = _body_boxes(np.asarray(player_xz, float).reshape(1, 2), (2 * r, h, 2 * r))
         mins.append(pmin), maxs.append(pmax), cols.append(np.array([PLAYER_COLOR]))
     meshes = tuple(Mesh(key=f"{level.path}:{m.name}", vertices=m.vertices, faces=m.faces,
                         color=tuple(m.color)) for m in level.meshes)

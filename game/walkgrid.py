@@ -23,8 +23,10 @@ from functools import cached_property
 
 import numpy as np
 
-PLAYER_RADIUS = 0.3
-"""Radius (m) of the player's (and a guard's) body disc."""
+from game.tuning import Tuning
+
+PLAYER_RADIUS = Tuning.player_radius
+"""Default radius (m) of the player's (and a guard's) body disc: the tuning default."""
 
 BLOCK_HEIGHT = 1.8
 """A box whose bottom is at or above this height (m) is walked under, not around."""
