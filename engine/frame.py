@@ -1,6 +1,6 @@
 """The frame description: everything the renderer needs to draw one frame.
 
-Built by the game layer from its state (``game.scene``); read by ``engine.gl``, which
+Built by the game layer from its state (``game.view.scene``); read by ``engine.gl``, which
 never changes game state. Pure data, no GL.
 """
 
@@ -86,6 +86,10 @@ class FrameDescription:
     floor_color : (3,) array
     time : float
         Seconds of game time (drives the volumetric noise).
+    cut : bool
+        True when this frame does not continue the previous one (a level (re)load, a
+        restart, a teleport): the renderer drops its temporal history. Large camera
+        jumps are detected without it.
     """
 
     camera: Camera
@@ -99,3 +103,4 @@ class FrameDescription:
     floor_max: np.ndarray = field(default_factory=lambda: np.array([10.0, 10.0]))
     floor_color: np.ndarray = field(default_factory=lambda: np.array([0.5, 0.5, 0.5]))
     time: float = 0.0
+    cut: bool = False

@@ -12,8 +12,26 @@
 // AO_PATTERN (0: the seed's independent samples, 1: stratified; RenderSettings.ao_pattern).
 // Both draw every random number from the seed's chained fract(sin) sequence seeded by
 // the pixel position, so the noise is a pure function of the pixel (stationary).
+//
+// AO_SCALE 2 (the reduced-resolution pipeline): one fragment per 2x2 block, standing for
+// full-resolution pixel 2 * fragment (its depth, normal and sample disc, in full-res
+// pixels); it writes the effects texel (common/pack.glsl) for the half-resolution blur,
+// the raw value into ao_raw and the depth into effects_depth (for the upsample). With AO_TEMPORAL the pixel's seed is
+// shifted every frame (u_seed_shift) and the result is blended with last frame's
+// reprojected history (common/temporal.glsl): the texel's second half then holds the
+// history length k, and the blend weight of this frame is 1 / min(k, AO_TEMPORAL_N).
+#ifndef AO_SCALE
+#define AO_SCALE 1
+#endif
+#ifndef AO_TEMPORAL
+#define AO_TEMPORAL 0
+#endif
 #include "common/camera.glsl"
 #include "common/random.glsl"
+#if AO_SCALE > 1
+#include "common/pack.glsl"
+#include "common/temporal.glsl"
+#endif
 
 uniform sampler2D u_depth;
 uniform sampler2D u_normal;
@@ -22,6 +40,7 @@ uniform vec2 u_size;
 uniform float u_proj_scale;   // pixels per metre at depth 1: proj[1][1] * h / 2
 uniform float u_far;
 
+#if AO_SCALE == 1
 out float f_ao;
 
 void main() {
@@ -30,11 +49,71 @@ void main() {
     if (depth >= 0.999 * u_far) { f_ao = 1.0; return; }   // background: nothing to occlude
     vec3 C = camera_view_position(px, depth, u_size, u_inv_proj);
     vec3 n = texelFetch(u_normal, px, 0).xyz;
+    vec2 a = gl_FragCoord.xy;                         // seed: the pixel position
+#else
+layout(location = 0) out uvec4 f_pack;
+layout(location = 1) out float f_ao;
+layout(location = 2) out float f_depth;   // effects_depth: the upsample gathers it
+uniform vec2 u_seed_shift;         // per-frame shift of the seed's input (0 without temporal)
+#if AO_TEMPORAL
+uniform usampler2D u_history;      // last frame's effects texels (depth 0: no history)
+uniform mat4 u_inv_view;
+uniform mat4 u_prev_view;
+uniform mat4 u_prev_proj;
+uniform vec3 u_prev_ray0;
+uniform vec3 u_prev_ray_dx;
+uniform vec3 u_prev_ray_dy;
+uniform float u_prev_far;
+uniform int u_has_history;         // 0: first frame, cut, resize or reload
+#endif
+
+float ao_estimate(ivec2 px, float depth, vec3 C, vec3 n, vec2 a);
+
+void main() {
+    ivec2 px = ivec2(gl_FragCoord.xy) * AO_SCALE;    // the full-res pixel this texel stands for
+    float depth = texelFetch(u_depth, px, 0).r;
+    vec3 n = texelFetch(u_normal, px, 0).xyz;
+    f_depth = depth;
+    if (depth >= 0.999 * u_far) {                     // background: nothing to occlude
+        f_ao = 1.0;
+        f_pack = pack_effects(depth, 1.0, vec3(0.0), n);
+        return;
+    }
+    vec3 C = camera_view_position(px, depth, u_size, u_inv_proj);
+    float ao = ao_estimate(px, depth, C, n, gl_FragCoord.xy + u_seed_shift);
+    f_ao = ao;
+    float k = 1.0;
+#if AO_TEMPORAL
+    if (u_has_history != 0) {
+    vec3 pw = (u_inv_view * vec4(C, 1.0)).xyz;
+    vec3 p_prev = (u_prev_view * vec4(pw, 1.0)).xyz;
+    vec3 n_prev = mat3(u_prev_view) * (mat3(u_inv_view) * n);
+    uvec4 taps[4];
+    float w[4];
+    temporal_taps(u_history, p_prev, n_prev, u_prev_proj, u_prev_ray0, u_prev_ray_dx, u_prev_ray_dy, u_size, AO_SCALE,
+                  u_prev_far, taps, w);
+    float wsum = 0.0, hist = 0.0, hk = 0.0;
+    for (int i = 0; i < 4; ++i) {
+        vec2 ak = unpack_ao_a(taps[i]);
+        wsum += w[i]; hist += w[i] * ak.x; hk += w[i] * ak.y;
+    }
+    if (wsum > 1e-3) {
+        // A partly rejected neighbourhood keeps proportionally less of its history.
+        k = min(hk / wsum * min(1.0, wsum / 0.75), float(AO_TEMPORAL_N - 1)) + 1.0;
+        ao = mix(hist / wsum, ao, 1.0 / k);
+    }
+    }
+#endif
+    f_pack = pack_effects(depth, ao, vec3(k, 0.0, 0.0), n);
+}
+
+float ao_estimate(ivec2 px, float depth, vec3 C, vec3 n, vec2 a) {
+    if (AO_SAMPLES == 0) return 1.0;                  // AO off: the texel carries depth, normal
+#endif
     float z_c = -depth;
 
     float r_px = AO_RADIUS * u_proj_scale / depth;   // disc radius on screen
     ivec2 hi = ivec2(u_size) - 1;
-    vec2 a = gl_FragCoord.xy;                         // seed: the pixel position
     float sum = 0.0;
     float rot = 0.0;                                  // stratified: the pixel's spiral rotation
     for (int i = 0; i < AO_SAMPLES; ++i) {
@@ -61,5 +140,9 @@ void main() {
         if (vv > AO_RADIUS * AO_RADIUS) continue;     // outside the ball of radius r
         sum += max(0.0, dot(v, n) + z_c * AO_BETA) / (vv + AO_EPSILON);
     }
+#if AO_SCALE == 1
     f_ao = pow(max(0.0, 1.0 - 2.0 * AO_SIGMA / float(AO_SAMPLES) * sum), AO_CONTRAST);
+#else
+    return pow(max(0.0, 1.0 - 2.0 * AO_SIGMA / float(max(AO_SAMPLES, 1)) * sum), AO_CONTRAST);
+#endif
 }

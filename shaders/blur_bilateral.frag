@@ -12,7 +12,27 @@
 // BLUR_STAGE 1 blurs along u_axis reading only that texel and writes it again with the
 // blurred AO rounded to half (the first axis, into ao_blur_tmp); BLUR_STAGE 2 does the
 // same and writes the AO alone (the second axis, into ao).
+//
+// BLUR_EFFECTS 1 (the reduced-resolution pipeline): there is no pack stage; the taps are
+// the effects texels (common/pack.glsl) that the half-resolution AO pass wrote, one per
+// 2x2 block (u_size is then the full-resolution size and texel c stands for pixel
+// BLUR_SCALE * c); stage 2 writes (ao, 0, 0, 0) into the half-resolution effects values
+// (RGBA16F; the volumetric pass fills in its light, the resolve upsamples them) and the
+// AO alone for the debug view.
+#ifndef BLUR_EFFECTS
+#define BLUR_EFFECTS 0
+#endif
 #include "common/camera.glsl"
+#if BLUR_EFFECTS
+#include "common/pack.glsl"
+#define TAP_AO(t) unpackHalf2x16(t.y).x
+#define TAP_NORMAL(t) unpack_normal(t.w)
+#define TAP_PX(q) ((q) * BLUR_SCALE)
+#else
+#define TAP_AO(t) unpackHalf2x16(t.y).x
+#define TAP_NORMAL(t) vec3(unpackHalf2x16(t.z), unpackHalf2x16(t.y).y)
+#define TAP_PX(q) (q)
+#endif
 
 uniform mat4 u_inv_proj;
 uniform vec2 u_size;
@@ -35,6 +55,9 @@ void main() {
 uniform usampler2D u_pack;
 #if BLUR_STAGE == 1
 out uvec4 f_pack;
+#elif BLUR_EFFECTS
+layout(location = 0) out vec4 f_value;
+layout(location = 1) out float f_ao;
 #else
 out float f_ao;
 #endif
@@ -43,20 +66,19 @@ void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
     uvec4 t0 = texelFetch(u_pack, px, 0);
     float d0 = uintBitsToFloat(t0.x);
-    vec2 az0 = unpackHalf2x16(t0.y);
-    float a0 = az0.x;
+    float a0 = TAP_AO(t0);
     float result;
     if (d0 >= 0.999 * u_far) {
         result = a0;
     } else {
         // The view ray is affine in the pixel coordinate, so one step along the axis is
         // a constant increment: no matrix product per tap.
-        vec2 ndc0 = camera_pixel_ndc(px, u_size);
+        vec2 ndc0 = camera_pixel_ndc(TAP_PX(px), u_size);
         vec3 ray0 = camera_view_ray(ndc0, u_inv_proj);
-        vec3 ray_step = camera_view_ray(ndc0 + 2.0 * vec2(u_axis) / u_size, u_inv_proj) - ray0;
+        vec3 ray_step = camera_view_ray(ndc0 + 2.0 * vec2(TAP_PX(u_axis)) / u_size, u_inv_proj) - ray0;
         vec3 p0 = ray0 * d0;
-        vec3 n0 = vec3(unpackHalf2x16(t0.z), az0.y);
-        ivec2 hi = ivec2(u_size) - 1;
+        vec3 n0 = TAP_NORMAL(t0);
+        ivec2 hi = textureSize(u_pack, 0) - 1;
         float tol = BLUR_PLANE_TOL * d0;
 
         float wsum = 1.0, asum = a0;
@@ -66,21 +88,25 @@ void main() {
             if (any(lessThan(q, ivec2(0))) || any(greaterThan(q, hi))) continue;
             uvec4 t = texelFetch(u_pack, q, 0);
             float d = uintBitsToFloat(t.x);
-            vec2 az = unpackHalf2x16(t.y);
             vec3 p = (ray0 + float(i) * ray_step) * d;
-            vec3 n = vec3(unpackHalf2x16(t.z), az.y);
+            vec3 n = TAP_NORMAL(t);
             float g = exp(-float(i * i) / (2.0 * BLUR_SIGMA * BLUR_SIGMA));   // folded: i is unrolled
             float w_plane = max(0.0, 1.0 - abs(dot(p - p0, n0)) / tol);
             float c = max(0.0, dot(n, n0));
             c *= c; c *= c; c *= c;     // cos^8: 30 degrees apart keeps 0.32, 60 degrees 0.004
             float w = g * w_plane * c;
             wsum += w;
-            asum += w * az.x;
+            asum += w * TAP_AO(t);
         }
         result = asum / wsum;
     }
-#if BLUR_STAGE == 1
-    f_pack = uvec4(t0.x, packHalf2x16(vec2(result, az0.y)), t0.z, 0u);
+#if BLUR_STAGE == 1 && BLUR_EFFECTS
+    f_pack = uvec4(t0.x, packHalf2x16(vec2(result, 0.0)), t0.z, t0.w);
+#elif BLUR_STAGE == 1
+    f_pack = uvec4(t0.x, packHalf2x16(vec2(result, unpackHalf2x16(t0.y).y)), t0.z, 0u);
+#elif BLUR_EFFECTS
+    f_value = vec4(result, 0.0, 0.0, 0.0);
+    f_ao = result;
 #else
     f_ao = result;
 #endif

@@ -20,6 +20,14 @@
 //   VL_FALLOFF              0 DESIGN.md's windowed 1/(d^2+1), 1 plain 1/(d^2+1),
 //                           2 plain 1/d^2 (test switches for the closed form)
 //   VL_SHADOWS, VL_PHASE_HG, VL_EXTINCTION  features (0/1)
+//   VL_TEMPORAL             1: shift the hash input by u_seed_shift every frame, so that
+//                           temporal accumulation averages different sample patterns
+// Second output: x = samples taken; y = 1 per light drawn with u_moved (a light that
+// moved since last frame, or, with u_flag_only, where one was last frame), which
+// makes the temporal accumulation drop its history there.
+#ifndef VL_TEMPORAL
+#define VL_TEMPORAL 0
+#endif
 #include "common/camera.glsl"
 #include "common/cone.glsl"
 #include "common/shadow.glsl"
@@ -67,6 +75,11 @@ uniform float u_density;
 uniform float u_extinction;
 uniform float u_phase_g;
 uniform float u_time;
+uniform float u_moved;                // 1: this light moved since last frame
+uniform int u_flag_only;              // 1: only flag the pixels (a light's old pose)
+#if VL_TEMPORAL
+uniform vec2 u_seed_shift;
+#endif
 
 layout(location = 0) out vec4 f_scatter;
 layout(location = 1) out vec4 f_count;
@@ -116,8 +129,17 @@ void main() {
     float sum = 0.0;
     int n = 0;
     vec2 hash_in = gl_FragCoord.xy + VL_NOISE_SHIFT * fract(u_time * VL_NOISE_SPEED);
+#if VL_TEMPORAL
+    hash_in += u_seed_shift;
+#endif
     float t0, t1;
     bool hit = cone_ray_segment_local(o_l, d_l, u_cos_outer, u_range, t_max, t0, t1);
+    if (u_flag_only != 0) {
+        if (!hit) discard;
+        f_scatter = vec4(0.0);
+        f_count = vec4(0.0, 1.0, 0.0, 0.0);
+        return;
+    }
 
 #if VL_METHOD == VL_NAIVE
     n = VL_STEPS;
@@ -168,5 +190,5 @@ void main() {
 #endif
 #endif
     f_scatter = vec4(u_color * (u_density * sum), 0.0);
-    f_count = vec4(float(n), 0.0, 0.0, 0.0);
+    f_count = vec4(float(n), u_moved, 0.0, 0.0);
 }

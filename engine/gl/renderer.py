@@ -20,6 +20,7 @@ changes (``engine/gl/passes/shadow.py``).
 
 from __future__ import annotations
 
+import dataclasses
 import time as _time
 
 import moderngl
@@ -40,6 +41,35 @@ from engine.gl.targets import TargetPool
 
 DEFAULT_PASSES = (ShadowPass, GBufferPass, AOPass, BlurPass, SpotlightPass, ResolvePass)
 SHADOW_FOV_MARGIN = np.radians(2.0)   # shadow frustum a little wider than the cone
+# A camera that moves farther than this in one frame, or turns more, has cut: nothing
+# of last frame is worth reprojecting (the game's camera moves ~0.1 m per frame).
+CUT_DISTANCE = 2.0                    # metres
+CUT_ANGLE = np.radians(30.0)
+R2_STEP = np.array([0.7548776662466927, 0.5698402909980532])   # R2 sequence (Roberts 2018)
+SEED_SHIFT_SCALE = 97.0               # pixels; any shift decorrelates the fract(sin) hash
+
+
+def seed_shift(frame_index: int) -> np.ndarray:
+    """Per-frame shift of the random generators' input: ``97 * frac(k * R2)``.
+
+    Parameters
+    ----------
+    frame_index : int
+
+    Returns
+    -------
+    ndarray, shape (2,), float32
+        Low-discrepancy over frames, so successive frames' patterns differ evenly.
+    """
+    return (SEED_SHIFT_SCALE * np.modf(frame_index * R2_STEP)[0]).astype(np.float32)
+
+
+def camera_cut(prev: ViewInfo, view: ViewInfo) -> bool:
+    """True when the camera jumped (more than :data:`CUT_DISTANCE` or :data:`CUT_ANGLE`)."""
+    if float(np.linalg.norm(view.eye - prev.eye)) > CUT_DISTANCE:
+        return True
+    f0, f1 = -prev.inv_view[:3, 2], -view.inv_view[:3, 2]
+    return float(np.dot(f0, f1)) < np.cos(CUT_ANGLE)
 
 
 # -- culling --------------------------------------------------------------------------
@@ -186,6 +216,9 @@ class Renderer:
         self.pass_times: dict[str, float] = {}
         self.last_view: ViewInfo | None = None
         self._blit_prog = None
+        self.frame_index = 0
+        self._prev: ViewInfo | None = None
+        self._scene_key = None
         for p in self.passes:
             p.resize(*self.size)
 
@@ -211,8 +244,17 @@ class Renderer:
         if (w, h) == self.size:
             return
         self.size = (w, h)
+        self.reset_history()
         for p in self.passes:
             p.resize(w, h)
+
+    def reset_history(self) -> None:
+        """Forget last frame: the next frame's temporal passes start from scratch.
+
+        Called on a resize; the game calls it on a level (re)load (or sets
+        ``FrameDescription.cut``); a camera jump is detected by :func:`camera_cut`.
+        """
+        self._prev = None
 
     def view_names(self) -> list[str]:
         """Every target name a view can show: declared writes of all passes, then extras.
@@ -265,7 +307,7 @@ class Renderer:
         if timed not in (False, True, "wall", "gpu"):
             raise ValueError(f"timed must be False, True, 'wall' or 'gpu', got {timed!r}")
         self.scene.update(frame)
-        view = self.view_info(frame)
+        view = self._with_history(frame, self.view_info(frame))
         self.last_view = view
         vl = next((p for p in self.passes if "volumetric" in p.writes), None)
         resolve = next((p for p in self.passes if isinstance(p, ResolvePass)), None)
@@ -293,6 +335,25 @@ class Renderer:
             self.ctx.finish()
             self.pass_times = {name: q.elapsed * 1e-9 for name, q in queries.items()}
         return view
+
+    def _with_history(self, frame: FrameDescription, view: ViewInfo) -> ViewInfo:
+        """``view`` with the temporal fields: last frame's camera and lights, if valid."""
+        key = (len(frame.box_min), tuple(m.key for m in frame.meshes),
+               tuple(np.asarray(frame.floor_min, float)), tuple(np.asarray(frame.floor_max, float)))
+        prev = self._prev
+        ok = (prev is not None and not getattr(frame, "cut", False) and key == self._scene_key
+              and prev.size == view.size and not camera_cut(prev, view))
+        src = prev if ok else view
+        k = self.frame_index
+        self.frame_index += 1
+        self._scene_key = key
+        out = dataclasses.replace(
+            view, frame_index=k, history=ok, prev_view=src.view, prev_proj=src.proj,
+            prev_inv_proj=src.inv_proj, prev_far=src.far,
+            prev_lights=tuple(lv.light for lv in prev.lights) if ok else (),
+            seed_shift=seed_shift(k) if self.settings.temporal else np.zeros(2, np.float32))
+        self._prev = out
+        return out
 
     # -- output -----------------------------------------------------------------------
     def read(self, name: str) -> np.ndarray:

@@ -66,6 +66,30 @@ class RenderSettings:
         and ``"inverse_square"`` (plain 1/d^2) whose integral has a closed form.
     vl_shadows : bool
         Shadow-map visibility in the volumetric march (off only in tests).
+    effects_scale : int
+        1: every effect at full resolution, each with its own full-resolution output
+        (the pipeline of the ``baseline`` preset). 2: the reduced-resolution pipeline:
+        AO and its blur at half resolution, the volumetric march at ``vl_scale``, both
+        merged into one half-resolution texel per pixel that the resolve pass upsamples
+        (depth- and normal-aware, :mod:`engine.gl.passes.upsample`).
+    vl_scale : int
+        Downscale of the volumetric march in the reduced-resolution pipeline (2 or 4;
+        with ``effects_scale`` 1 ``vl_half_res`` decides). The cross filter runs at the
+        march's resolution there.
+    temporal : bool
+        Temporal accumulation of AO and volumetric light (reduced-resolution pipeline
+        only): last frame's result is reprojected, rejected where depth or normal
+        disagree or a light moved, and blended with this frame's, whose sample pattern
+        is shifted every frame (:mod:`engine.gl.passes.temporal`).
+    temporal_frames : int
+        History length N: frame k (since the history started) is blended with weight
+        ``1 / min(k, N)``, so a static view averages N frames' samples.
+    ambient_hemi : float
+        Strength h of the normal-dependent ambient: the ambient term is multiplied by
+        ``1 + h * dot(n, AMBIENT_AXIS)`` (a two-colour hemisphere around a tilted sky
+        axis; average 1 over the sphere), so faces lit only by ambient differ. 0: flat.
+    fxaa : bool
+        FXAA-style anti-aliasing of ``final`` (:mod:`engine.gl.passes.fxaa`).
     """
 
     width: int = 960
@@ -93,13 +117,26 @@ class RenderSettings:
     vl_method: str = "equiangular"
     vl_falloff: str = "design"
     vl_shadows: bool = True
+    effects_scale: int = 1
+    vl_scale: int = 2
+    temporal: bool = False
+    temporal_frames: int = 16
+    ambient_hemi: float = 0.0
+    fxaa: bool = False
 
     def with_(self, **changes) -> "RenderSettings":
         """A copy with some fields changed."""
         return replace(self, **changes)
 
 
+#: The ``medium`` pipeline before the reduced-resolution effects (issue 10): every effect
+#: at full resolution, no temporal accumulation. Kept unchanged so that every speedup is
+#: measured against it in the same run (``bench/frame.py``); a test keeps its buffers equal
+#: to the ones stored before the change (``tests/data/frame_budget_baseline.npz``).
+BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10, vl_steps=12)
+
 PRESETS = {
+    "baseline": BASELINE,
     "low": RenderSettings(width=640, height=360, shadow_size=512, shadow_pcf=0, ao_samples=6,
                           ao_blur_radius=2, vl_steps=8, vl_half_res=True),
     "medium": RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10, vl_steps=12),

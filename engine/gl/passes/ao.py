@@ -19,6 +19,17 @@ injected as ``#define`` from :class:`~engine.gl.settings.RenderSettings`:
   about half the noise at equal s (``bench/ao.py``, ``docs/benchmarks.md``).
 
 With AO off the target is cleared to 1 and nothing is sampled.
+
+Reduced-resolution pipeline (``RenderSettings.effects_scale`` 2): the estimator runs once
+per 2x2 block (for the block's top-left full-resolution pixel, its disc still measured in
+full-resolution pixels) and writes the block's effects texel (``common/pack.glsl``:
+depth, AO, normal) for the half-resolution blur and the upsample, plus ``ao_raw`` at half
+resolution and the block's depth into ``effects_depth`` (R32F, half resolution, which
+the upsample gathers). With ``RenderSettings.temporal`` the effects texels are the history:
+two targets ``ao_history{0,1}_tmp`` alternate, last frame's is reprojected and blended
+(``common/temporal.glsl``), and the seed's input is shifted by ``ViewInfo.seed_shift``
+each frame so the blend averages different sample patterns. ``ao_pack`` is an alias of
+this frame's effects texels.
 """
 
 from __future__ import annotations
@@ -26,6 +37,13 @@ from __future__ import annotations
 from engine.gl import shaders
 from engine.gl.geometry import fullscreen_vao
 from engine.gl.passes.base import Pass, bind_textures, set_uniforms
+
+EFFECTS_DTYPE = (4, "u4")   # the effects texel: RGBA32UI (common/pack.glsl)
+
+
+def effects_size(w: int, h: int, scale: int) -> tuple[int, int]:
+    """Size of a target with one texel per ``scale`` x ``scale`` block of a (w, h) frame."""
+    return max(1, (w + scale - 1) // scale), max(1, (h + scale - 1) // scale)
 
 
 #: ``RenderSettings.ao_pattern`` -> ``AO_PATTERN`` of ao_alchemy.frag.
@@ -87,16 +105,36 @@ class AOPass(Pass):
 
     def __init__(self, ctx, targets, settings):
         super().__init__(ctx, targets, settings)
-        self.prog = shaders.program(ctx, "fullscreen.vert", "ao_alchemy.frag",
-                                    defines=ao_defines(settings))
+        self.scale = int(settings.effects_scale)
+        if self.scale not in (1, 2):
+            raise ValueError(f"effects_scale must be 1 or 2, not {settings.effects_scale!r}")
+        self.temporal = bool(settings.temporal) and self.scale > 1
+        defines = ao_defines(settings)
+        if self.scale > 1:
+            defines.update(AO_SCALE=self.scale, AO_TEMPORAL=int(self.temporal),
+                           AO_TEMPORAL_N=max(1, int(settings.temporal_frames)))
+            if not settings.ao:
+                defines["AO_SAMPLES"] = 0    # still write depth and normal for the upsample
+        self.prog = shaders.program(ctx, "fullscreen.vert", "ao_alchemy.frag", defines=defines)
         self.vao = fullscreen_vao(ctx, self.prog)
 
     def resize(self, w, h):
-        """(Re)create ``ao_raw`` (R16F) at (w, h)."""
-        self.targets.ensure("ao_raw", (w, h), 1, "f2")
+        """(Re)create ``ao_raw`` (R16F) at (w, h), or at half size with the effects texels."""
+        if self.scale == 1:
+            self.targets.ensure("ao_raw", (w, h), 1, "f2")
+            return
+        size = effects_size(w, h, self.scale)
+        self.targets.ensure("ao_raw", size, 1, "f2")
+        self.targets.ensure("effects_depth", size, 1, "f4")
+        for k in range(2 if self.temporal else 1):
+            self.targets.ensure(f"ao_history{k}_tmp", size, *EFFECTS_DTYPE)
+        self.targets.alias("ao_pack", "ao_history0_tmp")
 
     def execute(self, frame, view):
         """Render ``ao_raw`` for one frame (or clear it to 1 when AO is off)."""
+        if self.scale > 1:
+            self._execute_effects(frame, view)
+            return
         fbo = self.targets.framebuffer(("ao_raw",))
         fbo.use()
         if not self.settings.ao:
@@ -106,6 +144,24 @@ class AOPass(Pass):
         bind_textures(self.prog, self.targets, u_depth="depth", u_normal="normal")
         set_uniforms(self.prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),
                      u_proj_scale=float(view.proj[1, 1]) * h / 2.0, u_far=float(view.far))
+        self.vao.render()
+
+    def _execute_effects(self, frame, view):
+        k = view.frame_index % 2 if self.temporal else 0
+        cur, prev = f"ao_history{k}_tmp", f"ao_history{1 - k}_tmp"
+        self.targets.alias("ao_pack", cur)
+        fbo = self.targets.framebuffer((cur, "ao_raw", "effects_depth"))
+        fbo.use()
+        w, h = view.size
+        samplers = dict(u_depth="depth", u_normal="normal")
+        if self.temporal:
+            samplers["u_history"] = prev
+        bind_textures(self.prog, self.targets, **samplers)
+        set_uniforms(self.prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),
+                     u_proj_scale=float(view.proj[1, 1]) * h / 2.0, u_far=float(view.far),
+                     u_seed_shift=tuple(float(x) for x in view.seed_shift),
+                     u_has_history=int(view.history),
+                     **(view.temporal_uniforms() if self.temporal else {}))
         self.vao.render()
 
     def release(self):

@@ -116,6 +116,21 @@ class ViewInfo:
         Game time in seconds.
     scene : engine.gl.geometry.SceneGeometry
         The frame's geometry already uploaded (boxes, floor, meshes) with draw helpers.
+    frame_index : int
+        Frames rendered by this renderer before this one (drives the per-frame shift of
+        the sample patterns under temporal accumulation).
+    history : bool
+        True when last frame's buffers describe the same scene from a nearby camera at
+        the same size, so temporal passes may reproject them; False on the first frame,
+        after a camera cut, a resize, a level reload or :meth:`Renderer.reset_history`.
+    prev_view, prev_proj, prev_inv_proj : (4, 4) float32
+        Last frame's camera (this frame's when ``history`` is False).
+    prev_far : float
+    prev_lights : tuple of Spotlight
+        Last frame's visible spotlights (empty without history).
+    seed_shift : (2,) float32
+        Shift of the random generators' input this frame (0 without temporal
+        accumulation): an R2 low-discrepancy sequence of the frame index, times 97.
     """
 
     view: np.ndarray
@@ -131,6 +146,39 @@ class ViewInfo:
     culled: int = 0
     time: float = 0.0
     scene: object = field(default=None, repr=False)
+    frame_index: int = 0
+    history: bool = False
+    prev_view: np.ndarray | None = None
+    prev_proj: np.ndarray | None = None
+    prev_inv_proj: np.ndarray | None = None
+    prev_far: float = 0.0
+    prev_lights: tuple = ()
+    seed_shift: np.ndarray = field(default_factory=lambda: np.zeros(2, np.float32))
+
+    def ray_uniforms(self, prefix: str = "u_", inv_proj: np.ndarray | None = None) -> dict:
+        """``{prefix}ray0``, ``{prefix}ray_dx``, ``{prefix}ray_dy``: the view ray (scaled to
+        z = -1) through the centre of full-resolution pixel (0, 0) and its change per pixel.
+
+        For a perspective projection that ray is affine in the pixel, so a shader gets any
+        pixel's ray as ``ray0 + x ray_dx + y ray_dy`` without a matrix product.
+        """
+        m = np.asarray(self.inv_proj if inv_proj is None else inv_proj, float)
+        w, h = self.size
+
+        def ray(x, y):
+            r = m @ np.array([(x + 0.5) / w * 2 - 1, (y + 0.5) / h * 2 - 1, 1.0, 1.0])
+            r = r[:3] / r[3]
+            return r / -r[2]
+
+        r0 = ray(0, 0)
+        return {f"{prefix}ray0": r0.astype(np.float32), f"{prefix}ray_dx": (ray(1, 0) - r0).astype(np.float32),
+                f"{prefix}ray_dy": (ray(0, 1) - r0).astype(np.float32)}
+
+    def temporal_uniforms(self) -> dict:
+        """The reprojection uniforms of ``common/temporal.glsl`` users, by name."""
+        return dict(u_inv_view=self.inv_view, u_prev_view=self.prev_view,
+                    u_prev_proj=self.prev_proj, u_prev_far=float(self.prev_far),
+                    **self.ray_uniforms("u_prev_", self.prev_inv_proj))
 
 
 class Pass:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from engine.gl import shaders
 from engine.gl.geometry import fullscreen_vao
+from engine.gl.passes.ao import EFFECTS_DTYPE, effects_size
 from engine.gl.passes.base import Pass, bind_textures, set_uniforms
 
 BLUR_PLANE_TOL = 0.02      # plane distance / depth; about 10x the depth error of ao_raw taps
@@ -60,18 +61,36 @@ class BlurPass(Pass):
     def __init__(self, ctx, targets, settings):
         super().__init__(ctx, targets, settings)
         d = blur_defines(settings)
-        self.progs = [shaders.program(ctx, "fullscreen.vert", "blur_bilateral.frag",
-                                      defines={**d, "BLUR_STAGE": k}) for k in range(3)]
+        self.scale = int(settings.effects_scale)
+        if self.scale > 1:
+            d.update(BLUR_EFFECTS=1, BLUR_SCALE=self.scale)
+            radius0 = {**d, "BLUR_RADIUS": 0}
+            stages = [{**d, "BLUR_STAGE": 1}, {**(d if settings.ao_blur else radius0), "BLUR_STAGE": 2}]
+            stages.insert(0, stages[0])   # no pack stage: keep the indices of the full pipeline
+        else:
+            stages = [{**d, "BLUR_STAGE": k} for k in range(3)]
+        self.progs = [shaders.program(ctx, "fullscreen.vert", "blur_bilateral.frag", defines=st)
+                      for st in stages]
         self.vaos = [fullscreen_vao(ctx, p) for p in self.progs]
 
     def resize(self, w, h):
         """(Re)create ``ao_blur_pack``, ``ao_blur_tmp`` (RGBA32UI) and ``ao`` (R16F) at (w, h)."""
+        if self.scale > 1:
+            size = effects_size(w, h, self.scale)
+            self.targets.ensure("ao_blur_tmp", size, *EFFECTS_DTYPE)
+            self.targets.ensure("effects_ao_tmp", size, 4, "f2", filter_linear=True)
+            self.targets.ensure("ao", size, 1, "f2")
+            self.targets.alias("effects", "effects_ao_tmp")
+            return
         self.targets.ensure("ao_blur_pack_tmp", (w, h), 4, "u4")
         self.targets.ensure("ao_blur_tmp", (w, h), 4, "u4")
         self.targets.ensure("ao", (w, h), 1, "f2")
 
     def execute(self, frame, view):
         """Fill ``ao`` for one frame: blurred, copied or cleared as the settings say."""
+        if self.scale > 1:
+            self._execute_effects(view)
+            return
         out = self.targets.framebuffer(("ao",))
         if not self.settings.ao:
             out.use()
@@ -94,6 +113,20 @@ class BlurPass(Pass):
             fbo.use()
             bind_textures(prog, self.targets, u_pack=src)
             vao.render()
+
+    def _execute_effects(self, view):
+        w, h = view.size
+        self.targets.alias("effects", "effects_ao_tmp")
+        steps = [(1, "ao_pack", ("ao_blur_tmp",), (1, 0)), (2, "ao_blur_tmp", ("effects_ao_tmp", "ao"), (0, 1))]
+        if not self.settings.ao_blur:
+            steps = [(2, "ao_pack", ("effects_ao_tmp", "ao"), (0, 1))]
+        for k, src, dst, axis in steps:
+            prog = self.progs[k]
+            set_uniforms(prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),
+                         u_far=float(view.far), u_axis=axis)
+            self.targets.framebuffer(dst).use()
+            bind_textures(prog, self.targets, u_pack=src)
+            self.vaos[k].render()
 
     def release(self):
         """Free the shader program and its vertex array."""

@@ -25,8 +25,9 @@ MAX_TAPS = 12              # taps per arm; longer arms space their taps out
 DEPTH_SIGMA = 0.04         # relative depth difference that weights a tap by exp(-1)
 
 
-def filter_defines(settings, scale: int) -> dict:
-    """``#define`` constants of cross_filter.frag for ``settings`` and the source ``scale``."""
+def filter_defines(settings, scale: int, effects: bool = False) -> dict:
+    """``#define`` constants of cross_filter.frag for ``settings`` and the source ``scale``
+    (``effects``: the effects-texel variant of the reduced-resolution pipeline)."""
     strength = max(0.0, float(settings.vl_filter))
     sigma = SIGMA_PER_STRENGTH * strength
     reach = int(math.ceil(RADIUS_SIGMAS * sigma))
@@ -34,6 +35,7 @@ def filter_defines(settings, scale: int) -> dict:
         reach, sigma = 1, 0.5    # upsampling still looks at the neighbours
     step = max(1, int(math.ceil(reach / MAX_TAPS)))
     return {
+        "CF_EFFECTS": int(effects),
         "CF_SCALE": int(scale),
         "CF_RADIUS": reach // step,
         "CF_STEP": step,
@@ -58,12 +60,13 @@ class CrossFilter:
         self.settings = settings
         self._progs: dict[int, tuple] = {}
 
-    def _program(self, scale: int):
-        if scale not in self._progs:
+    def _program(self, scale: int, effects: bool = False):
+        key = (scale, effects)
+        if key not in self._progs:
             prog = shaders.program(self.ctx, "fullscreen.vert", "cross_filter.frag",
-                                   defines=filter_defines(self.settings, scale))
-            self._progs[scale] = (prog, fullscreen_vao(self.ctx, prog))
-        return self._progs[scale]
+                                   defines=filter_defines(self.settings, scale, effects))
+            self._progs[key] = (prog, fullscreen_vao(self.ctx, prog))
+        return self._progs[key]
 
     def apply(self, view, src: str, dst: str, scale: int) -> None:
         """Filter target ``src`` (``scale`` times smaller than ``dst``) into ``dst``."""
@@ -71,6 +74,15 @@ class CrossFilter:
         fbo = self.targets.framebuffer((dst,))
         fbo.use()
         bind_textures(prog, self.targets, u_src=src, u_depth="depth")
+        vao.render()
+
+    def apply_effects(self, src: str, base: str, dst: tuple[str, str], scale: int) -> None:
+        """Filter volumetric effects texels ``src`` (``scale`` times smaller than ``base``)
+        into a copy of the effects values ``base`` (AO kept, light filled in):
+        ``dst`` = (effects values, RGBA16F light alone)."""
+        prog, vao = self._program(scale, effects=True)
+        self.targets.framebuffer(dst).use()
+        bind_textures(prog, self.targets, u_src=src, u_dst=base, u_dst_depth="effects_depth")
         vao.render()
 
     def release(self):

@@ -18,6 +18,14 @@ depth and marches only that segment, with the estimator chosen by
   cross filter (:mod:`engine.gl.passes.cross_filter`), added by the resolve pass.
 
 The numpy reference of what a pixel should hold is :mod:`engine.volumetric_ref`.
+
+Reduced-resolution pipeline (``RenderSettings.effects_scale`` 2): the march runs at
+``1 / vl_scale`` resolution (``volumetric_count`` is then RG32F, y > 0 where a light
+moved or was last frame); ``vl_accumulate.frag`` packs it with depth and normal into
+effects texels (``vl_history{0,1}_tmp``), blending last frame's reprojected history with
+``RenderSettings.temporal``; the cross filter then filters those texels and writes them
+into the half-resolution effects texels the AO blur left (``effects_vl_tmp``, alias
+``effects``; ``volumetric`` is its light alone, half resolution, for the debug view).
 """
 
 from __future__ import annotations
@@ -26,7 +34,8 @@ import moderngl
 import numpy as np
 
 from engine.gl import shaders
-from engine.gl.geometry import FULLSCREEN, cone_volume
+from engine.gl.geometry import FULLSCREEN, cone_volume, fullscreen_vao
+from engine.gl.passes.ao import EFFECTS_DTYPE, effects_size
 from engine.gl.passes.base import Pass, bind_textures, set_uniforms
 from engine.gl.passes.cross_filter import CrossFilter
 
@@ -54,16 +63,30 @@ def shader_defines(settings) -> dict:
     if falloff not in FALLOFFS:
         raise ValueError(f"vl_falloff must be one of {sorted(FALLOFFS)}, got {falloff!r}")
     steps = max(1, int(settings.vl_steps))
-    return {
+    effects = int(_setting(settings, "effects_scale", 1)) > 1
+    if effects and int(settings.vl_scale) not in (2, 4):
+        raise ValueError(f"vl_scale must be 2 or 4, got {settings.vl_scale!r}")
+    scale = int(settings.vl_scale) if effects else (2 if settings.vl_half_res else 1)
+    extra = {"VL_TEMPORAL": 1} if effects and bool(_setting(settings, "temporal", False)) else {}
+    return {**extra,
         "VL_METHOD": METHODS[method],
         "VL_STEPS": steps,
         "VL_MIN_STEPS": min(MIN_STEPS, steps),
-        "VL_SCALE": 2 if settings.vl_half_res else 1,
+        "VL_SCALE": scale,
         "VL_FALLOFF": FALLOFFS[falloff],
         "VL_SHADOWS": bool(_setting(settings, "vl_shadows", True)),
         "VL_PHASE_HG": float(settings.vl_phase_g) != 0.0,
         "VL_EXTINCTION": float(settings.vl_extinction) > 0.0,
     }
+
+
+def same_light(a, b) -> bool:
+    """True when spotlights ``a`` and ``b`` light the same volume the same way."""
+    return (np.allclose(a.position, b.position, rtol=0, atol=1e-6)
+            and np.allclose(a.direction, b.direction, rtol=0, atol=1e-6)
+            and abs(a.outer_angle - b.outer_angle) < 1e-9 and abs(a.inner_angle - b.inner_angle) < 1e-9
+            and abs(a.range - b.range) < 1e-9 and abs(a.intensity - b.intensity) < 1e-9
+            and np.allclose(a.color, b.color, rtol=0, atol=1e-9))
 
 
 def camera_near_volume(light, eye, margin: float) -> bool:
@@ -103,6 +126,13 @@ class VolumetricPass(Pass):
         self.tri_vao = ctx.vertex_array(self.prog, [(self.tri_vbo, "3f", "in_position")])
         self.filter = CrossFilter(ctx, targets, settings)
         self.fullscreen_draws = 0   # of the last frame (tests look at it)
+        self.effects = int(settings.effects_scale) > 1
+        self.temporal = self.effects and bool(settings.temporal)
+        if self.effects:
+            acc = {"VL_SCALE": self.scale, "VL_TEMPORAL": int(self.temporal),
+                   "VL_TEMPORAL_N": max(1, int(settings.temporal_frames))}
+            self.acc_prog = shaders.program(ctx, "fullscreen.vert", "vl_accumulate.frag", defines=acc)
+            self.acc_vao = fullscreen_vao(ctx, self.acc_prog)
 
     @property
     def scale(self) -> int:
@@ -121,13 +151,42 @@ class VolumetricPass(Pass):
         s = self.scale
         raw = (max(1, (w + s - 1) // s), max(1, (h + s - 1) // s))
         self.targets.ensure("volumetric_raw", raw, 4, "f2")
+        if self.effects:
+            half = effects_size(w, h, int(self.settings.effects_scale))
+            self.targets.ensure("volumetric_count", raw, 2, "f4")
+            for k in range(2 if self.temporal else 1):
+                self.targets.ensure(f"vl_history{k}_tmp", raw, *EFFECTS_DTYPE)
+            self.targets.ensure("effects_vl_tmp", half, 4, "f2", filter_linear=True)
+            self.targets.ensure("volumetric", half, 4, "f2")
+            return
         self.targets.ensure("volumetric_count", raw, 1, "f4")
         self.targets.ensure("volumetric", (w, h), 4, "f2")
 
     def execute(self, frame, view):
         """March the lights at reduced resolution, then filter up into ``volumetric``."""
         self.march(frame, view)
+        if self.effects:
+            self._accumulate_and_filter(view)
+            return
         self.filter.apply(view, "volumetric_raw", "volumetric", self.scale)
+
+    def _accumulate_and_filter(self, view):
+        k = view.frame_index % 2 if self.temporal else 0
+        cur, prev = f"vl_history{k}_tmp", f"vl_history{1 - k}_tmp"
+        w, h = view.size
+        self.targets.framebuffer((cur,)).use()
+        samplers = dict(u_raw="volumetric_raw", u_count="volumetric_count", u_depth="depth",
+                        u_normal="normal")
+        if self.temporal:
+            samplers["u_history"] = prev
+        bind_textures(self.acc_prog, self.targets, **samplers)
+        set_uniforms(self.acc_prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),
+                     u_far=float(view.far), u_has_history=int(view.history),
+                     **(view.temporal_uniforms() if self.temporal else {}))
+        self.acc_vao.render()
+        src_scale = self.scale // int(self.settings.effects_scale)
+        self.filter.apply_effects(cur, "effects_ao_tmp", ("effects_vl_tmp", "volumetric"), src_scale)
+        self.targets.alias("effects", "effects_vl_tmp")
 
     def march(self, frame, view) -> None:
         """Fill ``volumetric_raw`` and ``volumetric_count`` (no filter)."""
@@ -135,7 +194,11 @@ class VolumetricPass(Pass):
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0)
         self.fullscreen_draws = 0
-        if not view.lights:
+        flag_only = ()
+        if self.temporal and view.history:
+            flag_only = tuple(p for p in view.prev_lights
+                              if not any(same_light(p, lv.light) for lv in view.lights))
+        if not view.lights and not flag_only:
             return
         st = self.settings
         ctx = self.ctx
@@ -149,16 +212,25 @@ class VolumetricPass(Pass):
                      u_eye=np.asarray(view.eye, float), u_density=float(st.vl_density),
                      u_extinction=float(st.vl_extinction), u_phase_g=float(st.vl_phase_g),
                      u_time=float(view.time))
+        draws = [(lv.light, lv.shadow_map, lv.view_proj, False) for lv in view.lights]
+        draws += [(light, None, np.eye(4, dtype=np.float32), True) for light in flag_only]
         try:
-            for lv in view.lights:
-                light = lv.light
-                bind_textures(self.prog, self.targets, u_depth="depth", u_shadow_map=lv.shadow_map)
+            for light, shadow_map, light_vp, only in draws:
+                if shadow_map is not None:
+                    bind_textures(self.prog, self.targets, u_depth="depth", u_shadow_map=shadow_map)
+                else:   # never sampled (flags only), but the unit must hold a depth texture
+                    dummy = self.targets.ensure("vl_dummy_shadow_tmp", (1, 1), 1, "depth24")
+                    dummy.compare_func = "<="
+                    bind_textures(self.prog, self.targets, u_depth="depth", u_shadow_map="vl_dummy_shadow_tmp")
+                moved = self.temporal and not (view.history and any(same_light(light, p) for p in view.prev_lights))
+                set_uniforms(self.prog, u_flag_only=int(only), u_moved=float(moved or only),
+                             u_seed_shift=tuple(float(x) for x in view.seed_shift))
                 rng = float(light.range) * VOLUME_MARGIN
                 rad = rng * float(np.tan(light.outer_angle))
                 near = camera_near_volume(light, view.eye, NEAR_MARGIN * view.near)
                 set_uniforms(
                     self.prog,
-                    u_light_view_proj=lv.view_proj,
+                    u_light_view_proj=light_vp,
                     u_light_pos=np.asarray(light.position, float),
                     u_light_axis=np.asarray(light.direction, float),
                     u_volume_scale=(rad, rad, rng), u_fullscreen=int(near),
@@ -203,3 +275,5 @@ class VolumetricPass(Pass):
         self.filter.release()
         for obj in (self.cone_vao, self.tri_vao, self.cone_vbo, self.tri_vbo, self.prog):
             obj.release()
+        if self.effects:
+            self.acc_vao.release(), self.acc_prog.release()
