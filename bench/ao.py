@@ -50,7 +50,7 @@ from engine.gl.renderer import Renderer, standard_renderer  # noqa: E402
 from engine.gl.settings import RenderSettings  # noqa: E402
 from engine.occlusion import Occluders  # noqa: E402
 from game.level import load_level  # noqa: E402
-from game.scene import build_frame, default_camera  # noqa: E402
+from game.view.scene import build_frame, default_camera  # noqa: E402
 from umbra.paths import resolve_level  # noqa: E402
 
 SAMPLES = (4, 6, 8, 12, 16, 24, 32, 64)

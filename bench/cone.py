@@ -4,7 +4,7 @@
 
 Uses ``levels/stress.toml`` through ``game.level.load_level`` when both exist (its
 boxes, its lamps and the guards' carried lights at ``SCENE_TIME`` on their patrols,
-from ``game.scene.guard_poses_at`` and ``game.lights.level_lights``), else a synthetic scene of 12 lights and 160 boxes. The baseline is
+from ``game.view.scene.guard_poses_at`` and ``game.world.lights.level_lights``), else a synthetic scene of 12 lights and 160 boxes. The baseline is
 the same maths per ray / per point / per box with the ``math`` module, timed in the
 same run; both sides' results are compared so the speedup is for equal answers.
 Timings belong here, never in tests.
@@ -25,17 +25,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from engine.cone import Spotlight, exposure, ray_segment  # noqa: E402
 from engine.occlusion import END_EPS, Occluders, lit_exposure  # noqa: E402
 
-
 SCENE_TIME = 7.0  # s into the guards' patrols
 
 
 def load_scene(rng):
     try:
         from game.level import load_level
+        from game.view.scene import guard_poses_at
+        from game.world.lights import level_lights
         from umbra.paths import level_dir
-
-        from game.lights import level_lights
-        from game.scene import guard_poses_at
 
         level = load_level(level_dir() / "stress.toml")
         # Lamps and the guards' carried lights at one moment of their patrols: what

@@ -6,15 +6,14 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from test_game_support import box_toml, guard_toml, toml_level
 
 from engine.cone import exposure
 from engine.occlusion import Occluders, visibility
 from game.level import load_level
-from game.lights import guard_spotlight
-from game.player import Inputs
-from game.world import new_world, step
+from game.world import Inputs, new_world, step
+from game.world.lights import guard_spotlight
 from umbra.paths import resolve_level
-from test_game_support import box_toml, guard_toml, toml_level
 
 
 def direct_exposure(level, lights, points):

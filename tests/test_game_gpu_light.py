@@ -3,7 +3,7 @@
 The renderer's ``direct`` buffer holds ``colour * E * max(0, n.l) * shadow`` per pixel.
 For a white lamp and the floor's normal (0, 1, 0), dividing out the Lambert cosine
 leaves ``E * shadow``: the GPU's shadow-mapped version of what
-:func:`game.detection.point_exposure` computes with ray-cast occlusion, minus the
+:func:`game.world.detection.point_exposure` computes with ray-cast occlusion, minus the
 ambient term. The player is put exactly where a chosen pixel's centre ray meets the
 floor, and drawn without its body (which would cover that pixel and shadow it).
 """
@@ -14,12 +14,11 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from test_game_support import box_toml, guard_toml, toml_level
 
 from engine.frame import Camera
-from game.player import Inputs
-from game.scene import build_frame
-from game.world import new_world, step
-from test_game_support import box_toml, guard_toml, toml_level
+from game.view.scene import build_frame
+from game.world import Inputs, new_world, step
 
 pytestmark = pytest.mark.gl
 

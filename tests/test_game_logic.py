@@ -8,14 +8,21 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
-
-from game.clock import FixedClock
-from game.guards import ALERT, PATROL, RETURNING, SUSPICIOUS, RouteTable, wrap_angle
-from game.pathing import PathFinder
-from game.player import Inputs, move, push_out
-from game.world import DT, new_world, step
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from test_game_support import box_toml, guard_toml, toml_level, walk_path_inputs
+
+from game.world import DT, FixedClock, Inputs, new_world, step
+from game.world.guards import (
+    ALERT,
+    PATROL,
+    RETURNING,
+    SUSPICIOUS,
+    RouteTable,
+    wrap_angle,
+)
+from game.world.pathing import PathFinder
+from game.world.player import move, push_out
 
 # A guard far away in a corner facing the wall, so it never interferes.
 FAR_GUARD = guard_toml([(19.0, 0.6), (19.2, 0.6)], speed=0.01)
@@ -96,7 +103,7 @@ def test_no_tunnelling_at_any_speed(tmp_path, speed):
 def test_substeps_are_capped_and_still_never_tunnel(monkeypatch, radius, speed):
     """A tiny radius or an absurd speed used to take dist / (radius / 2) substeps (a hang
     for player_radius = 0.0001); now at most MAX_SUBSTEPS, each still <= radius / 2."""
-    import game.player as player
+    import game.world.player as player
 
     calls = []
     real = player.push_out
@@ -119,8 +126,8 @@ def test_substeps_are_capped_and_still_never_tunnel(monkeypatch, radius, speed):
 
 
 def test_substep_cap_is_not_reached_by_loadable_levels():
-    from game.level_loader import _TUNING_BOUNDS
-    from game.player import MAX_SUBSTEPS
+    from game.level.limits import _TUNING_BOUNDS
+    from game.world.player import MAX_SUBSTEPS
 
     fastest = max(_TUNING_BOUNDS[k][1] for k in ("walk_speed", "sneak_speed", "sprint_speed"))
     smallest = _TUNING_BOUNDS["player_radius"][0]
@@ -217,7 +224,7 @@ def test_meter_fills_in_beam_and_decays_in_dark(tmp_path):
 
 
 def test_fill_rate_grows_with_light_and_falls_with_distance(tmp_path):
-    from game import detection
+    from game.world import detection
 
     lv = beam_level(tmp_path)
     w = new_world(lv)
@@ -329,7 +336,7 @@ def test_fixed_clock_accumulates_and_caps():
 
 
 def test_game_world_imports_no_gl():
-    code = ("import sys, game.world, game.clock, game.detection, game.play; "
+    code = ("import sys, game.level, game.world, game.agents, game.sim, game.view.session; "
             "bad = [m for m in ('moderngl', 'pygame', 'engine.gl', 'glcontext') if m in sys.modules]; "
             "print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

@@ -9,10 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from game.level import Level
-from game.level_loader import GUARD_LIGHT_DEFAULTS, LevelError, load_level, load_level_text
-from game.tuning import Tuning
-from game.walkgrid import WalkGrid
+from game.level import (
+    GUARD_LIGHT_DEFAULTS,
+    Level,
+    LevelError,
+    Tuning,
+    load_level,
+    load_level_text,
+)
+from game.level.walkgrid import WalkGrid
 
 LEVELS = Path(__file__).parent.parent / "levels"
 ALL = ["tutorial", "warehouse", "courtyard", "stress"]

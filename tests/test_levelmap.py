@@ -11,9 +11,15 @@ import pytest
 
 pygame = pytest.importorskip("pygame")
 
-from game.level_loader import load_level, load_level_text  # noqa: E402
-from game.levelmap import (EXIT_COLOR, default_scale, floor_irradiance, map_size,  # noqa: E402
-                           save_map, world_to_px)
+from game.level import load_level, load_level_text  # noqa: E402
+from game.view.levelmap import (
+    EXIT_COLOR,
+    default_scale,
+    map_size,
+    save_map,
+    world_to_px,
+)
+from game.view.mapfield import floor_irradiance
 
 LEVELS = Path(__file__).parent.parent / "levels"
 

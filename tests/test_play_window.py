@@ -13,8 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from game.play import (inputs_from_keys, light_meter_fraction, meter_bar_rect, meter_lit_width,
-                       parse_script, project, unblocked_eye)
+from game.view.camera import project, unblocked_eye
+from game.view.hud import light_meter_fraction, meter_bar_rect, meter_lit_width
+from game.view.keys import inputs_from_keys, parse_script
 
 ROOT = Path(__file__).resolve().parent.parent
 UMBRA = [sys.executable, "-c", "import sys; from umbra.cli import main; sys.exit(main(sys.argv[1:]))"]
@@ -120,7 +121,7 @@ def test_project_centre():
 
 
 def test_reload_keeps_old_level_on_error(tmp_path):
-    from game.play import reload_level
+    from game.view.reload import reload_level
 
     p = tmp_path / "beam.toml"
     p.write_text(BEAM_LEVEL)
@@ -208,11 +209,11 @@ def test_log_check_leaves_no_file_and_keeps_an_old_one(tmp_path):
 
 
 def _open_window_with(monkeypatch, tmp_path, set_mode=None, from_window=None):
-    """Run game.play.run with a pretend display and a patched window / context call."""
+    """Run game.view.session.run with a pretend display and a patched window / context call."""
     import pygame
 
     import engine.gl.context
-    from game import play
+    from game.view import session as play
 
     monkeypatch.setattr(play, "has_display", lambda: True)
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")   # no OpenGL windows there
@@ -231,7 +232,7 @@ def _open_window_with(monkeypatch, tmp_path, set_mode=None, from_window=None):
 def test_window_failure_is_no_display_naming_gl_4_3(tmp_path, monkeypatch):
     import moderngl
 
-    from game.play import NoDisplay
+    from game.view.session import NoDisplay
 
     with pytest.raises(NoDisplay, match="OpenGL 4.3 core"):
         _open_window_with(monkeypatch, tmp_path)     # the dummy driver has no OpenGL
@@ -287,7 +288,7 @@ def test_play_under_xvfb(tmp_path):
     assert meters.max() > 0.6               # the HUD meter rose in the pool of light
     assert exposures.max() > 0.5
     # The HUD meter is the game's own exposure, mapped.
-    from game.tuning import Tuning
+    from game.level import Tuning
 
     assert meters[-1] == pytest.approx(light_meter_fraction(exposures[-1], Tuning()), abs=1e-5)
     assert len(data["screenshots"]) == 2
@@ -349,7 +350,7 @@ def _play_replay(tmp_path, rows, name, extra=()):
 def test_replay_in_the_window_is_the_headless_episode(tmp_path, kind, status):
     """The planner's inputs, replayed in a real window, end exactly like headless."""
     _need_xvfb()
-    from game.planner import plan_capture, plan_escape
+    from game.agents import plan_capture, plan_escape
     from game.sim import load_arena, replay_inputs
 
     arena = load_arena(TUTORIAL)
@@ -366,7 +367,7 @@ def test_replay_in_the_window_is_the_headless_episode(tmp_path, kind, status):
     assert final["guards"] == [[float(v) for v in p] for p in ref.guard_pos]
     assert data["replay"] == {"rows": plan.steps, "played": plan.steps, "steps_per_frame": 4}
     # 4 steps per frame, then END_HOLD_FRAMES more frames showing the message.
-    from game.play import END_HOLD_FRAMES
+    from game.view.session import END_HOLD_FRAMES
 
     frames = data["frames"]
     assert len(frames) == -(-plan.steps // 4) + END_HOLD_FRAMES
@@ -413,7 +414,7 @@ def test_start_camera_looks_into_the_level(level):
     enough that its top edge meets the far wall or the floor (no view out over the edge
     that the old clamp gave at a corner start)."""
     from game.level import load_level
-    from game.play import follow_camera, start_yaw
+    from game.view.camera import follow_camera, start_yaw
     from game.world import Arena
 
     arena = Arena.from_level(load_level(ROOT / "levels" / f"{level}.toml"))

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from game.sim import OUTCOMES, POLICIES, EpisodeResult, load_arena, run_episode, run_many
+from game.agents import POLICIES
+from game.sim import OUTCOMES, EpisodeResult, load_arena, run_episode, run_many
 from umbra.cli import main
 from umbra.paths import level_dir
 
@@ -42,7 +43,7 @@ def test_random_walk_depends_on_the_seed():
 
 
 def test_planner_episode_escapes_and_matches_its_plan():
-    from game.planner import plan_escape
+    from game.agents import plan_escape
 
     r = run_episode(TUTORIAL, "planner", seed=0, max_seconds=60)
     plan = plan_escape(load_arena(TUTORIAL), seed=0)
@@ -64,7 +65,7 @@ def test_run_many_is_identical_for_any_worker_count():
 
 
 def test_run_many_rejects_bad_arguments():
-    from game.level_loader import LevelError
+    from game.level import LevelError
 
     with pytest.raises(ValueError, match="policy"):
         run_many(TUTORIAL, "dance", [0])
@@ -210,7 +211,7 @@ def test_recorded_inputs_replay_to_the_same_end(policy):
 
 
 def test_cli_save_inputs_writes_what_the_episode_played(tmp_path, capsys):
-    from game.planner import plan_escape
+    from game.agents import plan_escape
     from game.sim import load_inputs
 
     out = tmp_path / "win.npy"

@@ -7,9 +7,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from game.level_loader import load_level
-from game.walkgrid import (PLAYER_RADIUS, WalkGrid, box_footprint, convex_hull_2d,
-                           polygon_distance, segment_polygon_distance)
+from game.level import load_level
+from game.level.walkgrid import (
+    PLAYER_RADIUS,
+    WalkGrid,
+    box_footprint,
+    convex_hull_2d,
+    polygon_distance,
+    segment_polygon_distance,
+)
 
 LEVELS = Path(__file__).parent.parent / "levels"
 

@@ -43,7 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``umbra`` console script."""
-    from game.level_loader import LevelError
+    from game.level import LevelError
 
     parser = build_parser()
     args = parser.parse_args(argv)

@@ -3,7 +3,7 @@
 ``umbra level check LEVEL...`` validates each file (all of them, even after a bad one)
 and prints one summary line per valid file or every error of a bad one; exit code 0
 when all are valid, 1 otherwise. ``umbra level map LEVEL --out map.png`` draws the
-level from above (see :mod:`game.levelmap`).
+level from above (see :mod:`game.view.levelmap`).
 """
 
 from __future__ import annotations
@@ -62,7 +62,7 @@ def _resolve(name) -> Path:
 
 
 def cmd_check(args) -> int:
-    from game.level_loader import LevelError, load_level
+    from game.level import LevelError, load_level
 
     bad = 0
     for name in args.levels:
@@ -92,13 +92,13 @@ def check_png_out(out: Path) -> None:
 
 
 def cmd_map(args) -> int:
-    from game.level_loader import load_level
+    from game.level import load_level
 
     if args.scale is not None and not (0 < args.scale <= 400):
         raise UserError(f"--scale must be in (0, 400] pixels per metre, got {args.scale:g}")
     check_png_out(args.out)
     level = load_level(_resolve(args.level))
-    from game.levelmap import save_map
+    from game.view.levelmap import save_map
 
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     import pygame
@@ -114,7 +114,7 @@ def cmd_map(args) -> int:
 
 
 def cmd_list(args) -> int:
-    from game.level_loader import LevelError, load_level
+    from game.level import LevelError, load_level
 
     for path in sorted(level_dir().glob("*.toml")):
         try:

@@ -34,7 +34,6 @@ from umbra.cli import UserError
 from umbra.commands import add_level_argument
 from umbra.paths import resolve_level
 
-
 # Replay speed: 4 steps (1/15 s of game time) per drawn frame is about real time at the
 # ~15-18 fps llvmpipe draws `--quality low`, and keeps a 60 s level near a minute.
 REPLAY_STEPS_PER_FRAME = 4
@@ -117,7 +116,9 @@ def check_outputs(screenshot_dir: Path, log: Path | None) -> None:
 def cmd_play(args) -> int:
     if not 0 <= args.seed <= MAX_SEED:
         raise UserError(f"--seed must be in 0 .. {MAX_SEED} (2**63 - 1), got {args.seed}")
-    from game import play
+    from game.view import session as play
+    from game.view.hud import DEBUG_VIEWS
+    from game.view.keys import load_script
 
     size = None
     if args.size:
@@ -126,12 +127,12 @@ def cmd_play(args) -> int:
         size = parse_size(args.size)
     if args.frames is not None and args.frames < 1:
         raise UserError(f"--frames must be >= 1, got {args.frames}")
-    if args.view not in play.DEBUG_VIEWS:
-        raise UserError(f"--view must be one of {', '.join(play.DEBUG_VIEWS)}, got {args.view!r}")
+    if args.view not in DEBUG_VIEWS:
+        raise UserError(f"--view must be one of {', '.join(DEBUG_VIEWS)}, got {args.view!r}")
     script = []
     if args.script is not None:
         try:
-            script = play.load_script(args.script)
+            script = load_script(args.script)
         except ValueError as exc:
             raise UserError(str(exc)) from None
     replay = None

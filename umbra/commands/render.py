@@ -119,7 +119,7 @@ def make_settings(args, size):
 
 def make_camera(args, level):
     from engine.frame import Camera
-    from game.scene import default_camera
+    from game.view.scene import default_camera
 
     cam = default_camera(level)
     if args.camera is None and args.target is None:
@@ -198,7 +198,7 @@ def save_npy(path: Path, data: np.ndarray) -> None:
 
 def cmd_render(args) -> int:
     from game.level import load_level
-    from game.scene import build_frame
+    from game.view.scene import build_frame
 
     size = parse_size(args.size)
     settings = make_settings(args, size)

@@ -104,8 +104,9 @@ def check_json_out(path: Path) -> None:
 
 
 def cmd_sim(args) -> int:
-    from game.level_loader import LevelError
-    from game.sim import POLICIES, load_arena, run_many, summarize
+    from game.agents import POLICIES
+    from game.level import LevelError
+    from game.sim import load_arena, run_many, summarize
 
     if args.policy not in POLICIES:
         raise UserError(f"--policy must be one of {', '.join(POLICIES)}, got {args.policy!r}")

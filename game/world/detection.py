@@ -74,7 +74,7 @@ def in_view_cone(guard_lights, eyes, points, tuning) -> np.ndarray:
     """(G, P) whether points are inside each guard's view cone and view distance.
 
     ``guard_lights`` are the G guards' spotlights (as built by
-    :func:`game.lights.guard_spotlight`), ``eyes`` (G, 3) their eye positions.
+    :func:`game.world.lights.guard_spotlight`), ``eyes`` (G, 3) their eye positions.
 
     Parameters
     ----------

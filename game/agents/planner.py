@@ -18,7 +18,7 @@ Two things make the search cheap without changing a single decision it takes:
   simulated. A run of advances costs ``decide`` steps per decision instead of
   ``decide + lookahead``.
 * **Out-of-range skip.** A guard can only perceive the player within
-  ``max(view_distance, close_radius)`` of it (:func:`game.detection.perceive`); when
+  ``max(view_distance, close_radius)`` of it (:func:`game.world.detection.perceive`); when
   every guard is farther than that plus the distance both could close during the
   look-ahead (fastest guard and fastest player stance) plus a margin, the look-ahead
   is known to be unseen and is not simulated at all.
@@ -32,8 +32,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from game.player import Inputs
-from game.world import DT, Arena, World, new_world, rollout, step
+from game.agents.darkpath import dark_path
+from game.world.arena import Arena
+from game.world.player import Inputs
+from game.world.state import DT, World, new_world
+from game.world.update import rollout, step
 
 DECIDE = 10
 """Steps per decision of :func:`plan_escape` (1/6 s at 60 Hz)."""
@@ -55,7 +58,7 @@ class Plan:
     ----------
     inputs : (T, 4) float array
         One row ``[move_x, move_z, sprint, sneak]`` per 60 Hz step
-        (:meth:`game.player.Inputs.from_array`); replaying them from
+        (:meth:`game.world.player.Inputs.from_array`); replaying them from
         ``new_world(arena, seed)`` reproduces :attr:`world` exactly.
     world : World
         The world after the last input.
@@ -158,72 +161,6 @@ class PathFollower:
         if self.k > 0 and self._dist(back, pos) < self.reach:
             self.k -= 1
         return towards(pos, self.wps[max(self.k - 1, 0)], sneak)
-
-
-def dark_path(level, goal, paths=None) -> np.ndarray:
-    """Grid path from the player start to ``goal`` that prefers darkness and keeps off
-    patrol routes.
-
-    The path finder's own graph, re-weighted: each edge costs its length times
-    ``1 + 30 * lamp light + 4 * (within 3 m of a patrol route)`` averaged over its two
-    cells (lamp light is the static lamps' occluded exposure at 0.85 m). Unsmoothed:
-    smoothing would cut back across the light it avoids.
-
-    Parameters
-    ----------
-    level : Level or Arena
-    goal : (2,) array
-    paths : PathFinder, optional
-        Defaults to the arena's (the walk grid the guards use).
-
-    Returns
-    -------
-    (K, 2) array
-        Cell centres from the start's cell to the goal's.
-    """
-    from scipy.sparse.csgraph import dijkstra
-
-    from engine.occlusion import lit_exposure
-    from game.guards import RouteTable
-
-    arena = level if isinstance(level, Arena) else None
-    level = arena.level if arena is not None else level
-    if paths is None:
-        paths = (arena or Arena.from_level(level)).paths
-    xz = paths.grid.to_world(paths.cells)
-    if level.lamps:
-        if arena is not None:
-            occ = arena.occluders
-        else:
-            from engine.occlusion import Occluders
-
-            occ = Occluders(level.box_min, level.box_max)
-        pts = np.column_stack([xz[:, 0], np.full(len(xz), 0.85), xz[:, 1]])
-        lit = lit_exposure(occ, [l.light for l in level.lamps], pts)
-    else:
-        lit = np.zeros(len(xz))
-    routes = arena.routes if arena is not None else RouteTable.from_guards(level.guards)
-    near = np.zeros(len(xz), bool)
-    for g in range(len(level.guards)):  # distance of every cell to the route polyline
-        a, b = routes.points[g, :-1], routes.points[g, 1:]
-        d = b - a
-        dd = np.maximum((d * d).sum(-1), 1e-12)
-        t = np.clip(((xz[:, None, :] - a[None]) * d[None]).sum(-1) / dd, 0, 1)
-        dist = np.linalg.norm(xz[:, None, :] - (a[None] + t[..., None] * d[None]), axis=-1).min(1)
-        near |= dist < 3.0
-    pen = 1.0 + 30.0 * np.minimum(lit, 1.0) + 4.0 * near
-    g = paths.graph.copy().tocsr()
-    rows = np.repeat(np.arange(g.shape[0]), np.diff(g.indptr))
-    g.data = g.data * 0.5 * (pen[rows] + pen[g.indices])
-    src = int(paths.node[paths.grid.nearest_free(level.player_start)])
-    dst = int(paths.node[paths.grid.nearest_free(goal, max_dist=1.0)])
-    _, pred = dijkstra(g, directed=False, indices=src, return_predecessors=True)
-    chain = [dst]
-    while chain[-1] != src:
-        if chain[-1] < 0:
-            raise ValueError("the exit cannot be reached from the player start")
-        chain.append(int(pred[chain[-1]]))
-    return xz[np.array(chain[::-1])]
 
 
 def exit_centre(level) -> np.ndarray:
@@ -440,7 +377,3 @@ def plan_capture(level, seed: int = 0, max_steps: int = 60 * 90, *, repath_every
         world = step(world, inp)
     return Plan(inputs=np.array(rows, float).reshape(-1, 4), world=world, seed=int(seed),
                 steps_simulated=len(rows))
-
-
-__all__ = ["DECIDE", "LOOKAHEAD", "MOVES", "Plan", "PathFollower", "dark_path", "exit_centre",
-           "plan_capture", "plan_escape", "towards"]

@@ -1,7 +1,7 @@
 """Where the lights of a level are at a given moment: lamps and guards' carried lights.
 
 This is the one place that turns a guard's pose into its spotlight, so the renderer
-(through :mod:`game.scene`) and the detection model light the world identically.
+(through :mod:`game.view.scene`) and the detection model light the world identically.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.cone import Spotlight
-from game.level import GuardLight, Level
+from game.level.model import GuardLight, Level
 
 # The lamp is held this far in front of the guard's centre (m). It must clear the guard's
 # own body box (0.55 m wide, half-diagonal 0.39 m), or the body would shadow its own light.
@@ -25,6 +25,14 @@ def sweep_offset(light: GuardLight, time: float, phase: float = 0.0) -> float:
     if light.sweep_period <= 0 or light.sweep_angle == 0:
         return 0.0
     return float(light.sweep_angle * np.sin(2 * np.pi * (time / light.sweep_period + phase)))
+
+
+def sweep_yaws(level: Level, time: float, amp: np.ndarray) -> np.ndarray:
+    """Every guard's sweep yaw offset (radians) at ``time`` for sweep amplitudes ``amp``."""
+    # Same per-guard phase as level_lights' default, so a guard that never deviates
+    # from its patrol sweeps exactly like the level preview.
+    return np.array([amp[g] * sweep_offset(guard.light, time, phase=0.37 * g)
+                     for g, guard in enumerate(level.guards)], float)
 
 
 def guard_spotlight(light: GuardLight, pos_xz, heading: float, yaw_offset: float = 0.0) -> Spotlight:

@@ -23,7 +23,7 @@ from functools import cached_property
 
 import numpy as np
 
-from game.tuning import Tuning
+from game.level.tuning import Tuning
 
 PLAYER_RADIUS = Tuning.player_radius
 """Default radius (m) of the player's (and a guard's) body disc: the tuning default."""

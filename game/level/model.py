@@ -1,7 +1,7 @@
 """The typed, immutable level model that every layer reads.
 
 A level file (TOML, see ``docs/levels.md``) is parsed and validated by
-:mod:`game.level_loader` into a :class:`Level`. Everything downstream (the
+:mod:`game.level.loader` into a :class:`Level`. Everything downstream (the
 renderer's frame description, the simulation, the map) reads these objects and never
 the TOML. Geometry conventions: metres, right-handed, y up; the floor is the plane
 y = 0 and 2D points in the level file are (x, z) floor coordinates. Angles are degrees
@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from engine.cone import Spotlight
-from game.tuning import Tuning
+from game.level.tuning import Tuning
 
 
 def _ro(a, dtype=np.float64) -> np.ndarray:
@@ -130,10 +130,3 @@ class Level:
     def __repr__(self) -> str:
         return (f"Level({self.name!r}, {len(self.boxes)} boxes, {len(self.meshes)} meshes, "
                 f"{len(self.lamps)} lamps, {len(self.guards)} guards)")
-
-
-def load_level(path) -> Level:
-    """Load and validate a level file; raises :class:`game.level_loader.LevelError`."""
-    from game.level_loader import load_level as _load
-
-    return _load(path)

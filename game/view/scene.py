@@ -8,9 +8,9 @@ from __future__ import annotations
 import numpy as np
 
 from engine.frame import Camera, FrameDescription, Mesh
-from game.level import Level
-from game.lights import level_lights
-from game.patrol import Route
+from game.level.model import Level
+from game.world.lights import level_lights
+from game.world.patrol import Route
 
 GUARD_SIZE = (0.55, 1.8, 0.55)   # body box (x, y, z) in metres
 GUARD_COLOR = (0.55, 0.12, 0.1)
@@ -66,7 +66,7 @@ def build_frame(level: Level, camera: Camera, time: float,
         Headings in radians (0 = +x, towards +z as it grows).
     guard_yaw : ndarray, shape (G,), optional
         Sweep offsets of the guards' lights (radians); None follows
-        :func:`game.lights.sweep_offset`.
+        :func:`game.world.lights.sweep_offset`.
     player_xz : array_like, shape (2,), optional
         The player's floor position; None draws no player.
     player_height : float, optional
@@ -78,7 +78,7 @@ def build_frame(level: Level, camera: Camera, time: float,
     FrameDescription
         The level's boxes, then one :data:`GUARD_SIZE` body box per guard, then the
         player's box (``2 * tuning.player_radius`` square); the level's meshes; every light
-        from :func:`game.lights.level_lights`; ambient, floor rectangle and colour.
+        from :func:`game.world.lights.level_lights`; ambient, floor rectangle and colour.
     """
     if guard_pos is None or guard_heading is None:
         guard_pos, guard_heading = guard_poses_at(level, time)
@@ -102,3 +102,9 @@ def build_frame(level: Level, camera: Camera, time: float,
         floor_min=np.asarray(level.world_min, float), floor_max=np.asarray(level.world_max, float),
         floor_color=np.asarray(level.floor_color, float), time=time,
     )
+
+
+def frame_of(world, camera) -> FrameDescription:
+    """What the renderer draws for ``world`` (a :class:`game.world.World`) seen by ``camera``."""
+    return build_frame(world.level, camera, world.time, world.guard_pos, world.guard_heading,
+                       world.guard_yaw, world.player_pos, world.player_height)

@@ -1,0 +1,115 @@
+"""Scripted policies for headless episodes: ``policy(world) -> Inputs``.
+
+:data:`POLICIES` names them; :func:`make_policy` builds a fresh one per episode:
+
+* ``planner``: the stop-and-go search of :func:`game.agents.planner.plan_escape`,
+  planned once at the start (in the episode's own seeded world) and played back;
+* ``idle``: stand still at the start;
+* ``random``: a seeded random walk (a new heading every 0.5-2 s, walking or sneaking);
+* ``rush``: walk the shortest grid path straight to the exit, ignoring the guards;
+* ``capture``: :func:`game.agents.planner.plan_capture`, walking at the nearest guard.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+
+from game.agents.planner import towards
+from game.world.arena import Arena
+from game.world.player import IDLE, Inputs
+from game.world.state import World
+
+POLICIES = ("planner", "idle", "random", "rush", "capture")
+"""Names accepted by :func:`make_policy`."""
+
+
+Policy = Callable[[World], Inputs]
+
+
+# -- policies -------------------------------------------------------------------------
+class _Playback:
+    """Plays a fixed (T, 4) input sequence by frame, then stands still."""
+
+    def __init__(self, rows: np.ndarray):
+        self.rows = [Inputs.from_array(r) for r in np.asarray(rows, float).reshape(-1, 4)]
+
+    def __call__(self, world: World) -> Inputs:
+        return self.rows[world.frame] if world.frame < len(self.rows) else IDLE
+
+
+class _Waypoints:
+    """Walks a waypoint list (the rush policy)."""
+
+    def __init__(self, waypoints, reach: float = 0.2):
+        self.wps = np.asarray(waypoints, float).reshape(-1, 2)
+        self.reach = reach
+        self.k = 0
+
+    def __call__(self, world: World) -> Inputs:
+
+        if not len(self.wps):
+            return IDLE
+        p = world.player_pos
+        while self.k < len(self.wps) - 1 and np.hypot(*(self.wps[self.k] - p)) < self.reach:
+            self.k += 1
+        return towards(p, self.wps[self.k])
+
+
+class _RandomWalk:
+    """A seeded random walk: hold a random heading and stance for 0.5-2 s, then redraw
+    (sooner when a wall stops the player)."""
+
+    def __init__(self, seed: int):
+        # Its own stream, independent of the world's generator of the same seed.
+        self.rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(seed), 0x5EED])))
+        self.until = -1
+        self.inputs = IDLE
+
+    def __call__(self, world: World) -> Inputs:
+        stuck = world.frame > 0 and float(np.hypot(*world.player_vel)) < 0.05 and self.inputs != IDLE
+        if world.frame >= self.until or stuck:
+            a = self.rng.uniform(-math.pi, math.pi)
+            sneak = bool(self.rng.random() < 0.3)
+            self.inputs = Inputs(math.cos(a), math.sin(a), sneak=sneak)
+            self.until = world.frame + int(self.rng.integers(30, 121))
+        return self.inputs
+
+
+def make_policy(name: str, arena: Arena, seed: int = 0) -> Policy:
+    """A fresh policy for one episode.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`POLICIES`.
+    arena : Arena
+    seed : int
+        The episode seed (the planner plans in the world of this seed; the random walk
+        seeds its own generator from it).
+
+    Returns
+    -------
+    callable
+        ``policy(world) -> Inputs``; it may keep state, so use one per episode.
+    """
+    if name == "idle":
+        return lambda world: IDLE
+    if name == "random":
+        return _RandomWalk(seed)
+    if name == "rush":
+        from game.agents.planner import exit_centre
+
+        path = arena.paths.path(arena.level.player_start, exit_centre(arena))
+        return _Waypoints(np.zeros((0, 2)) if path is None else path)
+    if name == "planner":
+        from game.agents.planner import plan_escape
+
+        return _Playback(plan_escape(arena, seed=seed).inputs)
+    if name == "capture":
+        from game.agents.planner import plan_capture
+
+        return _Playback(plan_capture(arena, seed=seed).inputs)
+    raise ValueError(f"unknown policy {name!r}; expected one of {', '.join(POLICIES)}")

@@ -1,0 +1,370 @@
+"""Readers of a level document's sections, in file order: one function per TOML table.
+
+:func:`build` calls them in order and assembles the :class:`~game.level.model.Level`.
+Each reader records its problems on the :class:`~game.level.checker._Checker` and
+returns only the elements that passed, so one typo does not cascade into geometric
+follow-up errors.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from dataclasses import fields as dc_fields
+from pathlib import Path
+
+import numpy as np
+
+from engine.cone import Spotlight
+from game.level.checker import _MISSING, _Checker, _fmt, _pt, _show, _typename
+from game.level.geometry import check_geometry
+from game.level.limits import (
+    _TUNING_BOUNDS,
+    _TUNING_MAY_BE_ZERO,
+    DEFAULT_BOX_COLOR,
+    DEFAULT_FLOOR_COLOR,
+    DEFAULT_LAMP_COLOR,
+    DEFAULT_MESH_COLOR,
+    GUARD_DEFAULT_SPEED,
+    GUARD_LIGHT_DEFAULTS,
+    GUARD_MAX_SPEED,
+    MAX_DESCRIPTION_LENGTH,
+    MAX_PATH_LENGTH,
+    MAX_WORLD_SIZE,
+)
+from game.level.model import Box, Guard, GuardLight, Lamp, Level, MeshInstance, _ro
+from game.level.tuning import Tuning
+from game.level.walkgrid import PLAYER_RADIUS
+
+_TOP = ("level", "world", "player", "exit", "box", "mesh", "lamp", "guard", "tuning")
+_LEVEL_KEYS = ("name", "description", "ambient")
+_WORLD_KEYS = ("min", "max", "floor_color")
+_BOX_KEYS = ("name", "min", "max", "color")
+_MESH_KEYS = ("name", "file", "position", "yaw", "scale", "color")
+_LAMP_KEYS = ("name", "position", "direction", "target", "outer_angle", "inner_angle",
+              "range", "intensity", "color")
+_GUARD_KEYS = ("name", "patrol", "mode", "speed", "light")
+_GUARD_LIGHT_KEYS = tuple(GUARD_LIGHT_DEFAULTS)
+
+
+@dataclass
+class _Names:
+    """Object names claimed so far, across boxes, meshes, lamps and guards."""
+
+    ck: _Checker
+    owner: dict = field(default_factory=dict)
+
+    def claim(self, name, p: str) -> None:
+        if name is None:
+            return
+        if name in self.owner:
+            self.ck.err(f"{p}.name", f"duplicate name {name!r} (already used by {self.owner[name]})")
+        else:
+            self.owner[name] = p
+
+
+def build(ck: _Checker, doc: dict, path: Path):
+    """The :class:`Level` of a parsed document, or None when ``ck`` collected errors."""
+    ck.keys(doc, "", _TOP)
+    name, description, ambient = _read_level(ck, doc, path)
+    wmin, wmax, floor_color, world_ok = _read_world(ck, doc)
+    start = _read_player(ck, doc)
+    emin, emax = _read_exit(ck, doc)
+    names = _Names(ck)
+    boxes = _read_boxes(ck, doc, names, wmin, wmax, world_ok)
+    meshes = _read_meshes(ck, doc, names, path)
+    lamps = _read_lamps(ck, doc, names)
+    guards = _read_guards(ck, doc, names)
+    tuning = _read_tuning(ck, doc)
+    if world_ok:
+        check_geometry(ck, wmin, wmax, start, emin, emax, boxes, meshes, lamps, guards,
+                       getattr(tuning, "player_radius", PLAYER_RADIUS))
+    if ck.errors:
+        return None
+    return Level(path=path, name=name, description=description, world_min=_ro(wmin),
+                 world_max=_ro(wmax), floor_color=_ro(floor_color), ambient=float(ambient),
+                 boxes=tuple(boxes), meshes=tuple(meshes), lamps=tuple(lamps),
+                 player_start=_ro(start), exit_min=_ro(emin), exit_max=_ro(emax),
+                 guards=tuple(guards), tuning=tuning)
+
+
+def _read_level(ck: _Checker, doc: dict, path: Path):
+    name, description, ambient = path.stem, "", 0.05
+    t = ck.table(doc, "level", "level")
+    if t is not None:
+        ck.keys(t, "level", _LEVEL_KEYS, required=("name",))
+        name = ck.string(t, "name", "level") or path.stem
+        description = ck.string(t, "description", "level", "", nonempty=False,
+                                max_len=MAX_DESCRIPTION_LENGTH) or ""
+        ambient = ck.number(t, "ambient", "level", 0.05, ge=0.0, le=1.0)
+    return name, description, ambient
+
+
+def _read_world(ck: _Checker, doc: dict):
+    world_ok = False
+    wmin = wmax = None
+    floor_color = np.array(DEFAULT_FLOOR_COLOR)
+    t = ck.table(doc, "world", "world")
+    if t is not None:
+        ck.keys(t, "world", _WORLD_KEYS, required=("min", "max"))
+        wmin = ck.vec(t, "min", "world", 2)
+        wmax = ck.vec(t, "max", "world", 2)
+        floor_color = ck.color(t, "floor_color", "world", DEFAULT_FLOOR_COLOR)
+        if wmin is not None and wmax is not None:
+            size = wmax - wmin
+            if (size <= 0).any():
+                ck.err("world", f"max {_pt(wmax)} must be greater than min {_pt(wmin)} "
+                                f"on both axes")
+            elif (size > MAX_WORLD_SIZE).any():
+                ck.err("world", f"world is {_fmt(size[0])} x {_fmt(size[1])} m; "
+                                f"at most {MAX_WORLD_SIZE:g} m per side is supported")
+            else:
+                world_ok = True
+    return wmin, wmax, floor_color, world_ok
+
+
+def _read_player(ck: _Checker, doc: dict):
+    t = ck.table(doc, "player", "player")
+    if t is None:
+        return None
+    ck.keys(t, "player", ("start",), required=("start",))
+    return ck.vec(t, "start", "player", 2)
+
+
+def _read_exit(ck: _Checker, doc: dict):
+    t = ck.table(doc, "exit", "exit")
+    if t is None:
+        return None, None
+    ck.keys(t, "exit", ("min", "max"), required=("min", "max"))
+    emin = ck.vec(t, "min", "exit", 2)
+    emax = ck.vec(t, "max", "exit", 2)
+    if emin is None or emax is None:
+        return None, None
+    if ((emax - emin) <= 0).any():
+        ck.err("exit", f"max {_pt(emax)} must be greater than min {_pt(emin)} on both axes")
+        return None, None
+    return emin, emax
+
+
+def _read_boxes(ck: _Checker, doc: dict, names: _Names, wmin, wmax, world_ok: bool) -> list:
+    boxes = []
+    for i, t in enumerate(ck.table_array(doc, "box")):
+        p = f"box[{i}]"
+        n0 = len(ck.errors)
+        ck.keys(t, p, _BOX_KEYS, required=("name", "min", "max"))
+        nm = ck.string(t, "name", p)
+        bmin = ck.vec(t, "min", p, 3)
+        bmax = ck.vec(t, "max", p, 3)
+        col = ck.color(t, "color", p, DEFAULT_BOX_COLOR)
+        names.claim(nm, p)
+        if bmin is not None and bmax is not None:
+            if ((bmax - bmin) <= 0).any():
+                axes = ", ".join("xyz"[k] for k in range(3) if bmax[k] - bmin[k] <= 0)
+                ck.err(p, f"max {_pt(bmax)} must be greater than min {_pt(bmin)} "
+                          f"(zero or negative size along {axes})")
+            elif bmax[1] <= 0:
+                ck.err(p, f"box is entirely below the floor (max y = {_fmt(bmax[1])})")
+            elif world_ok and ((bmax[[0, 2]] < wmin).any() or (bmin[[0, 2]] > wmax).any()):
+                ck.err(p, f"box {_pt(bmin)}-{_pt(bmax)} lies entirely outside the world")
+        if len(ck.errors) == n0:
+            boxes.append(Box(name=nm, min=_ro(bmin), max=_ro(bmax), color=_ro(col)))
+    return boxes
+
+
+def _read_meshes(ck: _Checker, doc: dict, names: _Names, path: Path) -> list:
+    meshes = []
+    for i, t in enumerate(ck.table_array(doc, "mesh")):
+        p = f"mesh[{i}]"
+        n0 = len(ck.errors)
+        ck.keys(t, p, _MESH_KEYS, required=("name", "file", "position"))
+        nm = ck.string(t, "name", p)
+        file = ck.string(t, "file", p, max_len=MAX_PATH_LENGTH)
+        pos = ck.vec(t, "position", p, 3)
+        yaw = ck.number(t, "yaw", p, 0.0, ge=-360.0, le=360.0)
+        scale = ck.number(t, "scale", p, 1.0, gt=0.0, le=1000.0)
+        col = ck.color(t, "color", p, DEFAULT_MESH_COLOR)
+        names.claim(nm, p)
+        verts = faces = None
+        mesh_path = None
+        if file is not None:
+            mesh_path = (path.parent / file)
+            verts, faces = _load_mesh(ck, mesh_path, f"{p}.file", file)
+        if len(ck.errors) == n0 and verts is not None:
+            c, s = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
+            # Rotation about +y by `yaw` (right-hand rule), then scale, then translate.
+            rot = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+            world_v = (verts * scale) @ rot.T + pos
+            meshes.append(MeshInstance(name=nm, path=mesh_path, position=_ro(pos),
+                                       yaw=math.radians(yaw), scale=scale, color=_ro(col),
+                                       vertices=_ro(world_v), faces=_ro(faces, np.int64)))
+    return meshes
+
+
+def _lamp_direction(ck: _Checker, t: dict, p: str, pos):
+    has_dir, has_tgt = "direction" in t, "target" in t
+    if has_dir and has_tgt:
+        ck.err(p, "give either 'direction' or 'target', not both")
+        return None
+    if not has_dir and not has_tgt:
+        ck.err(p, "missing required key 'direction' or 'target'")
+        return None
+    if has_dir:
+        direction = ck.vec(t, "direction", p, 3)
+        if direction is not None and np.linalg.norm(direction) == 0:
+            ck.err(f"{p}.direction", "direction must not be the zero vector")
+            return None
+        return direction
+    tgt = ck.vec(t, "target", p, 3)
+    if tgt is None or pos is None:
+        return None
+    direction = tgt - pos
+    if np.linalg.norm(direction) < 1e-9:
+        ck.err(f"{p}.target", "target is the lamp's own position")
+        return None
+    return direction
+
+
+def _read_lamps(ck: _Checker, doc: dict, names: _Names) -> list:
+    lamps = []
+    for i, t in enumerate(ck.table_array(doc, "lamp")):
+        p = f"lamp[{i}]"
+        n0 = len(ck.errors)
+        ck.keys(t, p, _LAMP_KEYS, required=("name", "position", "outer_angle", "range",
+                                             "intensity"))
+        nm = ck.string(t, "name", p)
+        pos = ck.vec(t, "position", p, 3)
+        direction = _lamp_direction(ck, t, p, pos)
+        outer, inner = ck.angles(t, p)
+        rng = ck.number(t, "range", p, gt=0.0, le=1000.0)
+        inten = ck.number(t, "intensity", p, gt=0.0)
+        col = ck.color(t, "color", p, DEFAULT_LAMP_COLOR)
+        names.claim(nm, p)
+        if len(ck.errors) == n0 and all(v is not None for v in (pos, direction, outer, inner, rng, inten)):
+            try:
+                light = Spotlight(position=tuple(pos), direction=tuple(direction),
+                                  outer_angle=math.radians(outer), inner_angle=math.radians(inner),
+                                  range=rng, intensity=inten, color=tuple(col))
+            except ValueError as exc:
+                ck.err(p, f"invalid spotlight: {exc}")
+                continue
+            lamps.append(Lamp(name=nm, light=light))
+    return lamps
+
+
+def _read_guards(ck: _Checker, doc: dict, names: _Names) -> list:
+    guards = []
+    for i, t in enumerate(ck.table_array(doc, "guard")):
+        p = f"guard[{i}]"
+        n0 = len(ck.errors)
+        ck.keys(t, p, _GUARD_KEYS, required=("name", "patrol"))
+        nm = ck.string(t, "name", p)
+        patrol = _patrol(ck, t.get("patrol", _MISSING), f"{p}.patrol")
+        mode = ck.choice(t, "mode", p, ("loop", "pingpong"), "loop")
+        speed = ck.number(t, "speed", p, GUARD_DEFAULT_SPEED, gt=0.0, le=GUARD_MAX_SPEED)
+        names.claim(nm, p)
+        light = _guard_light(ck, t.get("light", {}), f"{p}.light")
+        if len(ck.errors) == n0 and patrol is not None and light is not None:
+            guards.append(Guard(name=nm, patrol=_ro(patrol), mode=mode, speed=speed,
+                                light=GuardLight(**light)))
+    return guards
+
+
+def _read_tuning(ck: _Checker, doc: dict) -> Tuning:
+    t = ck.table(doc, "tuning", "tuning", required=False)
+    if t is None:
+        return Tuning()
+    tfields = [f.name for f in dc_fields(Tuning)]
+    ck.keys(t, "tuning", tfields)
+    values = {}
+    for k in tfields:
+        if k in t:
+            lo, hi = _TUNING_BOUNDS[k]
+            if lo == 0.0 and k not in _TUNING_MAY_BE_ZERO:
+                v = ck.number(t, k, "tuning", gt=lo, le=hi)
+            else:
+                v = ck.number(t, k, "tuning", ge=lo, le=hi)
+            if v is not None:
+                values[k] = v
+    tuning = Tuning(**values)
+    if tuning.suspicious_at > tuning.alert_at:
+        ck.err("tuning.suspicious_at", f"must be <= alert_at ({tuning.alert_at:g}), "
+                                       f"got {tuning.suspicious_at:g}")
+    return tuning
+
+
+def _patrol(ck: _Checker, v, p: str):
+    if v is _MISSING:
+        return None
+    if not isinstance(v, list):
+        ck.err(p, f"expected an array of [x, z] points, got {_typename(v)} {_show(v)}")
+        return None
+    if len(v) < 2:
+        ck.err(p, f"a patrol needs at least 2 points, got {len(v)}")
+        return None
+    pts, ok = [], True
+    for k, q in enumerate(v):
+        arr = ck.vector(q, f"{p}[{k}]", 2, "a point [x, z]")
+        if arr is None:
+            ok = False
+        pts.append(arr)
+    if not ok:
+        return None
+    pts = np.array(pts)
+    for k in range(1, len(pts)):
+        if np.allclose(pts[k], pts[k - 1], atol=1e-6):
+            ck.err(f"{p}[{k}]", f"point {_pt(pts[k])} repeats the previous point")
+            ok = False
+    return pts if ok else None
+
+
+def _guard_light(ck: _Checker, t, p: str):
+    if not isinstance(t, dict):
+        ck.err(p, f"expected a table [guard.light], got {_typename(t)}")
+        return None
+    n0 = len(ck.errors)
+    ck.keys(t, p, _GUARD_LIGHT_KEYS)
+    d = GUARD_LIGHT_DEFAULTS
+    inner_default = d["inner_angle"] if "outer_angle" not in t else _MISSING
+    outer, inner = ck.angles(t, p, d["outer_angle"], inner_default)
+    out = dict(
+        outer_angle=outer, inner_angle=inner,
+        range=ck.number(t, "range", p, d["range"], gt=0.0, le=1000.0),
+        intensity=ck.number(t, "intensity", p, d["intensity"], gt=0.0),
+        height=ck.number(t, "height", p, d["height"], gt=0.0, le=3.0),
+        pitch=ck.number(t, "pitch", p, d["pitch"], gt=-90.0, lt=90.0),
+        color=ck.color(t, "color", p, d["color"]),
+        sweep_angle=ck.number(t, "sweep_angle", p, d["sweep_angle"], ge=0.0, lt=90.0),
+        sweep_period=ck.number(t, "sweep_period", p, d["sweep_period"], gt=0.0),
+    )
+    if len(ck.errors) != n0 or any(v is None for v in out.values()):
+        return None
+    for k in ("outer_angle", "inner_angle", "pitch", "sweep_angle"):
+        out[k] = math.radians(out[k])
+    out["color"] = _ro(out["color"])
+    return out
+
+
+def _load_mesh(ck: _Checker, mesh_path: Path, p: str, file: str):
+    if mesh_path.is_dir():
+        ck.err(p, f"mesh file {file!r} is a directory ({mesh_path}), not a mesh file")
+        return None, None
+    if not mesh_path.is_file():
+        ck.err(p, f"mesh file {file!r} not found (looked for {mesh_path})")
+        return None, None
+    try:
+        import trimesh
+
+        mesh = trimesh.load(str(mesh_path), force="mesh")
+        verts = np.asarray(mesh.vertices, float).reshape(-1, 3)
+        faces = np.asarray(mesh.faces, np.int64).reshape(-1, 3)
+    except Exception as exc:  # trimesh raises many types for broken files
+        ck.err(p, f"cannot load mesh {file!r}: {type(exc).__name__}: {exc}")
+        return None, None
+    if len(verts) == 0 or len(faces) == 0:
+        ck.err(p, f"mesh {file!r} has no triangles")
+        return None, None
+    if not np.isfinite(verts).all():
+        ck.err(p, f"mesh {file!r} has non-finite vertex coordinates")
+        return None, None
+    return verts, faces
+

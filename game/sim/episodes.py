@@ -1,0 +1,167 @@
+"""One headless episode: a level, a policy, a seed -> :class:`EpisodeResult`.
+
+Everything is deterministic: the world is seeded (:func:`game.world.new_world`) and the
+random walk draws from its own generator seeded from the episode seed. No GL here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from game.agents.scripted import POLICIES, make_policy
+from game.world.arena import Arena
+from game.world.state import DT, check_seed, new_world
+from game.world.update import step
+
+OUTCOMES = ("escaped", "caught", "timeout")
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """What happened in one headless episode (plain values: picklable, JSON-friendly).
+
+    Attributes
+    ----------
+    level : str
+        Level name.
+    policy : str
+    seed : int
+    status : str
+        'escaped', 'caught', or 'timeout' (still playing after ``max_seconds``).
+    time : float
+        Game seconds played.
+    steps : int
+        60 Hz steps played.
+    max_exposure : float
+        Highest light meter reading (:attr:`game.world.World.exposure`) of the episode.
+    times_seen : int
+        Sightings: how many times a guard started perceiving the player (a guard that
+        keeps perceiving it for several steps counts once).
+    seen_steps : int
+        Steps on which at least one guard perceived the player.
+    player_pos : tuple of float
+        Final player floor position (x, z).
+    guard_pos : tuple of tuple of float
+        Final guard floor positions, in level order.
+    inputs : (steps, 4) float array or None
+        The input rows ``[move_x, move_z, sprint, sneak]`` played, one per step, when
+        the episode was run with ``record_inputs=True`` (else None). Not part of
+        equality, ``repr`` or :meth:`to_dict`.
+    """
+
+    level: str
+    policy: str
+    seed: int
+    status: str
+    time: float
+    steps: int
+    max_exposure: float
+    times_seen: int
+    seen_steps: int
+    player_pos: tuple
+    guard_pos: tuple
+    inputs: np.ndarray | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def won(self) -> bool:
+        return self.status == "escaped"
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d.pop("inputs", None)
+        d["player_pos"] = list(self.player_pos)
+        d["guard_pos"] = [list(p) for p in self.guard_pos]
+        return d
+
+
+# -- episodes -------------------------------------------------------------------------
+_ARENAS: dict[str, Arena] = {}
+
+
+def load_arena(level) -> Arena:
+    """An :class:`Arena` from a level path, a :class:`Level` or an arena (returned as is).
+
+    A file's arena is built once per process and reused (a worker runs many episodes
+    of one level). Raises :class:`game.level.LevelError` for a missing or broken
+    level file, naming the path as given.
+    """
+    if isinstance(level, Arena):
+        return level
+    if isinstance(level, (str, Path)):
+        from game.level.loader import load_level
+
+        key = str(Path(level).resolve())
+        if key not in _ARENAS:
+            if len(_ARENAS) >= 8:
+                _ARENAS.clear()
+            _ARENAS[key] = Arena.from_level(load_level(level))
+        return _ARENAS[key]
+    return Arena.from_level(level)
+
+
+def run_episode(level_path, policy: str = "planner", seed: int = 0,
+                max_seconds: float = 120.0, record_inputs: bool = False) -> EpisodeResult:
+    """Play one episode headless.
+
+    Parameters
+    ----------
+    level_path : str, Path, Level or Arena
+        A level file (an arena is built once per file per process and reused), or a
+        loaded level or arena.
+    policy : str
+        One of :data:`POLICIES`.
+    seed : int
+        World seed (and the policy's), ``0 .. 2**63 - 1`` (ValueError otherwise).
+    max_seconds : float
+        Game time after which a still running episode ends as 'timeout'.
+    record_inputs : bool
+        Keep the input rows played in :attr:`EpisodeResult.inputs`.
+
+    Returns
+    -------
+    EpisodeResult
+    """
+    if policy not in POLICIES:
+        raise ValueError(f"unknown policy {policy!r}; expected one of {', '.join(POLICIES)}")
+    if not max_seconds > 0:
+        raise ValueError(f"max_seconds must be > 0, got {max_seconds}")
+    seed = check_seed(seed)
+    arena = load_arena(level_path)
+    act = make_policy(policy, arena, seed)
+    world = new_world(arena, seed=seed)
+    max_steps = int(round(max_seconds / DT))
+    max_e = float(world.exposure)
+    sightings = seen_steps = 0
+    before = np.zeros(arena.n_guards, bool)
+    rows = [] if record_inputs else None
+    while world.status == "playing" and world.frame < max_steps:
+        inp = act(world)
+        if rows is not None:
+            rows.append(inp.to_array())
+        world = step(world, inp)
+        max_e = max(max_e, float(world.exposure))
+        sees = world.guard_sees
+        sightings += int((sees & ~before).sum())
+        seen_steps += bool(sees.any())
+        before = sees
+    return EpisodeResult(
+        level=arena.level.name, policy=policy, seed=int(seed),
+        status="timeout" if world.status == "playing" else world.status,
+        time=round(float(world.time), 9), steps=int(world.frame), max_exposure=max_e,
+        times_seen=sightings, seen_steps=seen_steps,
+        player_pos=tuple(float(v) for v in world.player_pos),
+        guard_pos=tuple(tuple(float(v) for v in p) for p in world.guard_pos),
+        inputs=None if rows is None else np.array(rows, float).reshape(-1, 4))
+
+
+def summarize(results: list[EpisodeResult]) -> dict:
+    """Counts per outcome and the mean game time of the won episodes (None if none)."""
+    won = [r for r in results if r.won]
+    return {"episodes": len(results), "won": len(won),
+            "caught": sum(r.status == "caught" for r in results),
+            "timeout": sum(r.status == "timeout" for r in results),
+            "mean_time_won": (sum(r.time for r in won) / len(won)) if won else None,
+            "mean_time": (sum(r.time for r in results) / len(results)) if results else None}

@@ -1,0 +1,202 @@
+"""The HUD: light meter, guard awareness, messages, and the overlay layer that draws it.
+
+:func:`draw_hud` paints onto a pygame surface; :class:`HudLayer` uploads it as a
+texture and blends it over the frame. pygame and moderngl are imported lazily.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from game.view.camera import project
+
+DEBUG_VIEWS = ("final", "ao", "volumetric", "direct", "albedo", "normal", "depth")
+# How the HUD program shows each debug view: (mode, scale), see shaders/hud.frag.
+VIEW_DISPLAY = {"ao": (1, 1.0), "depth": (1, 1.0 / 40.0), "normal": (2, 1.0),
+                "direct": (3, 1.0), "volumetric": (3, 4.0), "albedo": (0, 1.0)}
+
+
+# -- HUD --------------------------------------------------------------------------------
+# The light meter bar (bottom left): x from the left edge, gap from the bottom edge to
+# the bar's top, width, height, in window pixels.
+METER_X, METER_BOTTOM, METER_W, METER_H = 20, 44, 240, 18
+
+
+def meter_bar_rect(size) -> tuple[int, int, int, int]:
+    """(x, y, w, h) of the light meter bar (origin top-left) in a window of ``size``."""
+    return METER_X, int(size[1]) - METER_BOTTOM, METER_W, METER_H
+
+
+def meter_lit_width(frac: float) -> int:
+    """Pixels of the meter bar filled at meter fraction ``frac``."""
+    return round(METER_W * frac)
+
+
+METER_COLOURS = ((0.35, (90, 200, 90)), (0.7, (230, 200, 60)), (1.01, (230, 70, 50)))
+
+
+def _meter_colour(frac: float):
+    for lim, col in METER_COLOURS:
+        if frac < lim:
+            return col
+    return METER_COLOURS[-1][1]
+
+
+def light_meter_fraction(exposure: float, tuning) -> float:
+    """Fill of the HUD light bar: 0 in the dark, half at ``see_threshold``, full at
+    1.0 above it (where the fill rate saturates)."""
+    t = tuning.see_threshold
+    if exposure <= t:
+        return 0.5 * exposure / t if t > 0 else 0.0
+    return float(min(1.0, 0.5 + 0.5 * (exposure - t)))
+
+
+def _blit_backed(surface, text, pos) -> None:
+    """Blit rendered text on a translucent dark plate, readable over any debug view."""
+    import pygame
+
+    x, y = pos
+    pygame.draw.rect(surface, (0, 0, 0, 140), (x - 6, y - 2, text.get_width() + 12,
+                                               text.get_height() + 4), border_radius=4)
+    surface.blit(text, pos)
+
+
+def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | None,
+             error: str | None, paused: bool, fps: float | None, extra: str | None = None) -> None:
+    """Draw the HUD into a pygame Surface with per-pixel alpha (cleared first)."""
+    import pygame
+
+    w, h = size
+    surface.fill((0, 0, 0, 0))
+    small, big = fonts
+    T = world.tuning
+
+    # Light meter (bottom left): the player's exposure, with the see-threshold tick.
+    frac = light_meter_fraction(world.exposure, T)
+    bx, by, bw, bh = meter_bar_rect(size)
+    pygame.draw.rect(surface, (0, 0, 0, 150), (bx - 4, by - 24, bw + 8, bh + 30), border_radius=4)
+    pygame.draw.rect(surface, (40, 40, 40, 220), (bx, by, bw, bh))
+    lit = meter_lit_width(frac)
+    col = (int(60 + 195 * frac), int(60 + 170 * frac), int(40 + 60 * frac), 240)
+    pygame.draw.rect(surface, col, (bx, by, lit, bh))
+    pygame.draw.line(surface, (255, 80, 60, 255), (bx + bw // 2, by - 3), (bx + bw // 2, by + bh + 3), 2)
+    label = f"light {world.exposure:.2f}   {world.stance_name}" + ("  (noise!)" if world.player_noise else "")
+    surface.blit(small.render(label, True, (230, 230, 230)), (bx, by - 21))
+
+    # Guards' awareness above their heads.
+    G = len(world.guard_pos)
+    if G:
+        heads = np.column_stack([world.guard_pos[:, 0], np.full(G, 2.15), world.guard_pos[:, 1]])
+        px, front = project(heads, camera, size)
+        for g in range(G):
+            if not front[g] or not (-50 <= px[g, 0] <= w + 50 and -50 <= px[g, 1] <= h + 50):
+                continue
+            a = float(world.awareness[g])
+            x, y = int(px[g, 0]), int(px[g, 1])
+            pygame.draw.rect(surface, (0, 0, 0, 170), (x - 26, y - 8, 52, 10))
+            pygame.draw.rect(surface, (200, 200, 200, 140), (x - 27, y - 9, 54, 12), 1)
+            pygame.draw.rect(surface, (*_meter_colour(a), 255), (x - 25, y - 7, int(50 * a), 8))
+            state = world.guard_state_names[g]
+            if state != "patrol":
+                mark = {"suspicious": "?", "alert": "!", "returning": "..."}[state]
+                t = big.render(mark, True, _meter_colour(a if state != "alert" else 1.0))
+                surface.blit(t, (x - t.get_width() // 2, y - 12 - t.get_height()))
+
+    # Timer and view (top right / top left).
+    mins, secs = divmod(world.time, 60.0)
+    t = small.render(f"{int(mins):02d}:{secs:04.1f}", True, (240, 240, 240))
+    _blit_backed(surface, t, (w - t.get_width() - 16, 12))
+    info = f"{world.level.name}"
+    if view != "final":
+        info += f"   view: {view} (F1)"
+    if fps is not None:
+        info += f"   {fps:.0f} fps"
+    _blit_backed(surface, small.render(info, True, (210, 210, 210)), (16, 12))
+    if extra:
+        _blit_backed(surface, small.render(extra, True, (190, 190, 190)), (16, 34))
+
+    # Messages (centre).
+    lines = []
+    if world.status == "caught":
+        lines = [("CAUGHT", (240, 80, 60)), ("R to restart, Esc to quit", (230, 230, 230))]
+    elif world.status == "escaped":
+        lines = [("ESCAPED", (120, 230, 120)),
+                 (f"in {world.time:.1f} s - R to play again", (230, 230, 230))]
+    elif paused:
+        lines = [("PAUSED", (230, 230, 230)), ("Esc to quit, any other key to resume", (230, 230, 230))]
+    if message and not lines:
+        lines = [(message, (230, 230, 230))]
+    y = h // 2 - 40
+    for i, (text, colour) in enumerate(lines):
+        font = big if i == 0 else small
+        r = font.render(text, True, colour)
+        box = pygame.Rect(w // 2 - r.get_width() // 2 - 10, y - 4, r.get_width() + 20, r.get_height() + 8)
+        pygame.draw.rect(surface, (0, 0, 0, 160), box, border_radius=6)
+        surface.blit(r, (w // 2 - r.get_width() // 2, y))
+        y += r.get_height() + 14
+    if error:
+        for i, line in enumerate(error.splitlines()[:6]):
+            r = small.render(line, True, (255, 120, 100))
+            pygame.draw.rect(surface, (0, 0, 0, 190), (10, 40 + i * 20, r.get_width() + 12, 20))
+            surface.blit(r, (16, 42 + i * 20))
+
+
+class HudLayer:
+    """The HUD as an alpha-blended textured quad (shaders/hud.vert, hud.frag)."""
+
+    def __init__(self, ctx, size):
+        import pygame
+
+        from engine.gl.shaders import program
+
+        self.ctx = ctx
+        self.prog = program(ctx, "hud.vert", "hud.frag")
+        self.vao = ctx.vertex_array(self.prog, [])
+        self.texture = None
+        self.surface = None
+        self.fonts = (pygame.font.Font(None, 24), pygame.font.Font(None, 44))
+        self.resize(size)
+
+    def resize(self, size):
+        import moderngl
+        import pygame
+
+        if self.texture is not None and self.texture.size == tuple(size):
+            return
+        if self.texture is not None:
+            self.texture.release()
+        self.size = tuple(int(v) for v in size)
+        self.surface = pygame.Surface(self.size, pygame.SRCALPHA, 32)
+        self.texture = self.ctx.texture(self.size, 4)
+        self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)  # 1:1 pixels, no blur
+
+    def _quad(self, texture, mode: int, scale: float = 1.0) -> None:
+        import moderngl
+
+        texture.use(location=0)
+        self.prog["u_hud"].value = 0
+        self.prog["u_mode"].value = mode
+        self.prog["u_scale"].value = scale
+        self.vao.render(moderngl.TRIANGLE_STRIP, vertices=4)
+
+    def show_view(self, fbo, texture, name: str) -> None:
+        """Draw a debug buffer full-screen, mapped for the eye (grey, normals, HDR)."""
+        import moderngl
+
+        fbo.use()
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+        mode, scale = VIEW_DISPLAY.get(name, (0, 1.0))
+        self._quad(texture, mode, scale)
+
+    def draw(self, fbo):
+        import moderngl
+        import pygame
+
+        # Bottom row first: GL textures start at the bottom, Surfaces at the top.
+        self.texture.write(pygame.image.tobytes(self.surface, "RGBA", True))
+        fbo.use()
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        self.ctx.enable(moderngl.BLEND)
+        self.ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        self._quad(self.texture, 0)
+        self.ctx.disable(moderngl.BLEND)

@@ -1,0 +1,52 @@
+"""``umbra play --replay``: step saved input rows in the window, a fixed number per frame.
+
+Exactly :attr:`Replay.per_frame` rows are stepped per drawn frame, never wall time, with
+the same :func:`game.world.step` and ``dt`` as :func:`game.sim.replay_inputs`, so the
+window's world is bit-identical to the headless one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from game.world import step
+
+
+@dataclass
+class Replay:
+    """Input rows (T, 4) being played back, ``per_frame`` rows per drawn frame."""
+
+    rows: np.ndarray
+    per_frame: int = 1
+    index: int = 0
+
+    @classmethod
+    def of(cls, opts) -> "Replay | None":
+        """The replay of :class:`~game.view.session.PlayOptions`, or None without one."""
+        if opts.replay is None:
+            return None
+        return cls(np.asarray(opts.replay, float).reshape(-1, 4),
+                   max(1, int(opts.steps_per_frame)))
+
+    @property
+    def done(self) -> bool:
+        return self.index >= len(self.rows)
+
+    def play(self, world, clock):
+        """Step up to ``per_frame`` rows (fewer when the episode ends or the rows run out)."""
+        for _ in range(self.per_frame):
+            if world.status != "playing" or self.done:
+                break
+            world = step(world, self.rows[self.index], clock.dt)
+            clock.tick()
+            self.index += 1
+        return world
+
+    def status_line(self) -> str:
+        return f"replay {self.index}/{len(self.rows)}  x{self.per_frame}"
+
+    def summary(self) -> dict:
+        return {"rows": int(len(self.rows)), "played": int(self.index),
+                "steps_per_frame": self.per_frame}

@@ -1,0 +1,346 @@
+"""The game window: pygame + an OpenGL 4.3+ core context, the renderer, camera and HUD.
+
+Only this module of :mod:`game` touches pygame, moderngl or :mod:`engine.gl`, and only
+inside functions, so ``import game.view.session`` (and everything else in ``game``) works where
+no OpenGL or display exists. The pure parts (camera, key mapping, scripts, projection)
+are plain numpy functions at module level and are tested without a window.
+
+The loop::
+
+    events (window + scripted) -> Inputs -> step() k times (FixedClock) -> camera
+      -> game.view.scene.frame_of -> Renderer.render -> blit view -> HUD overlay -> flip
+
+With ``--script`` or ``--frames`` the loop runs in lock step (exactly one fixed step
+per drawn frame), so a scripted run does the same thing on any machine at any frame
+rate; interactive play uses the real-time accumulator.
+
+With ``--replay`` (:attr:`PlayOptions.replay`, rows from ``umbra sim --save-inputs``)
+the movement comes from the file instead of the keys: exactly
+:attr:`PlayOptions.steps_per_frame` rows are stepped per drawn frame (4 from the
+command line), never wall time, with the same ``game.world.step`` and ``dt`` as
+:func:`game.sim.replay_inputs`, so the window's world is bit-identical to the headless
+one. The keys still turn the camera, pause, restart the replay and take screenshots.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from game.level import load_level
+from game.view.camera import CAMERA_TURN_RATE, follow_camera, start_yaw
+from game.view.hud import DEBUG_VIEWS, HudLayer, draw_hud, light_meter_fraction
+from game.view.keys import ROTATE_LEFT_KEYS, ROTATE_RIGHT_KEYS, inputs_from_keys
+from game.view.reload import reload_level
+from game.view.replay import Replay
+from game.view.scene import frame_of
+from game.view.window import NoDisplay, Window, has_display, open_window  # noqa: F401 (NoDisplay re-exported)
+from game.world import Arena, FixedClock, new_world, step
+
+
+class PlayOutputError(RuntimeError):
+    """The screenshot folder or the log cannot be written (the CLI reports it in one line)."""
+
+
+@dataclass
+class PlayOptions:
+    """What ``umbra play`` asked for."""
+
+    level_path: Path
+    quality: str = "medium"
+    size: tuple[int, int] | None = None
+    script: list = field(default_factory=list)
+    frames: int | None = None
+    screenshot_dir: Path = Path(".")
+    log_path: Path | None = None
+    seed: int = 0
+    lockstep: bool = False
+    view: str = "final"
+    screenshot_at_end: bool = False
+    replay: np.ndarray | None = None   # (T, 4) input rows (game.sim.load_inputs)
+    steps_per_frame: int = 1           # rows stepped per drawn frame in replay mode
+    exit_on_end: bool = False          # quit END_HOLD_FRAMES frames after the episode ends
+
+
+END_HOLD_FRAMES = 12      # lock step: frames still drawn after the end (message, camera settles)
+END_HOLD_SECONDS = 2.0    # real time: the same, interactively
+
+
+def run(opts: PlayOptions) -> dict:
+    """Open the window and play until quit (or ``opts.frames`` frames); returns the log.
+
+    Raises
+    ------
+    NoDisplay
+        When no window with an OpenGL 4.3+ core context can be opened.
+    PlayOutputError
+        When the screenshot folder cannot be made (before the window opens) or
+        ``opts.log_path`` cannot be written after the session.
+    game.level.LevelError
+        When the level does not load at start (later reloads report on screen).
+    """
+    if not has_display():
+        raise NoDisplay("no display")
+    level = load_level(opts.level_path)   # a bad level fails before any window opens
+    try:  # an unusable screenshot folder too
+        opts.screenshot_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise PlayOutputError(f"cannot create screenshot folder {opts.screenshot_dir}: "
+                              f"{exc.strerror or exc}") from None
+    from engine.gl.settings import PRESETS
+
+    settings = PRESETS[opts.quality]
+    size = opts.size or (settings.width, settings.height)
+    window = open_window(size, f"Umbra - {level.name}")
+    if opts.quality != "low" and window.software:
+        # Software rasterisation runs the default preset at ~7 fps; say how to get ~17.
+        print(f"umbra play: software OpenGL ({window.gl_renderer}); --quality low plays smoother",
+              file=sys.stderr)
+    session = Session(opts, window, settings.with_(width=size[0], height=size[1]),
+                      Arena.from_level(level))
+    try:
+        while session.frame():
+            pass
+    finally:
+        log = session.log()
+        session.close()
+    if opts.log_path is not None:
+        try:
+            opts.log_path.parent.mkdir(parents=True, exist_ok=True)
+            opts.log_path.write_text(json.dumps(log))
+        except OSError as exc:
+            raise PlayOutputError(f"cannot write log {opts.log_path}: {exc.strerror or exc}") from None
+    return log
+
+
+class Session:
+    """One play session in an open window: the world, the keys, the camera, the HUD.
+
+    :meth:`frame` runs one iteration of the loop (events, steps, draw, flip) and says
+    whether to go on; :meth:`log` is what :func:`run` returns.
+    """
+
+    def __init__(self, opts: PlayOptions, window: Window, settings, arena: Arena):
+        from engine.gl.renderer import standard_renderer
+
+        self.opts, self.window, self.ctx = opts, window, window.ctx
+        self.size = window.size
+        self.renderer = standard_renderer(self.ctx, settings)
+        self.hud = HudLayer(self.ctx, self.size)
+        self.ctx.screen.viewport = (0, 0, *self.size)
+        self.arena = arena
+        self.clock = FixedClock()
+        self.replay = Replay.of(opts)
+        self.lockstep = (opts.lockstep or bool(opts.script) or opts.frames is not None
+                         or self.replay is not None)
+        self.script = list(opts.script)
+        self.held: set[str] = set()
+        self.view_idx = DEBUG_VIEWS.index(opts.view) if opts.view in DEBUG_VIEWS else 0
+        self.paused = False
+        self.error = None
+        self.message, self.message_until = None, 0.0
+        self.shots: list[str] = []
+        self.frames_log: list[dict] = []
+        self.frame_times: list[float] = []
+        self.pending_shot = False
+        self.n_frame = 0
+        self.last = _time.perf_counter()
+        self.fps_smooth = None
+        self.restart()
+
+    # -- state changes ------------------------------------------------------------------
+    def restart(self) -> None:
+        """A fresh world of the current arena (R, start, reload)."""
+        self.world = new_world(self.arena, seed=self.opts.seed)
+        self.yaw = start_yaw(self.arena.level)
+        self.prev_eye = None
+        self.end_at = None        # (frame, wall time) when the episode ended / the replay ran out
+        if self.replay is not None:
+            self.replay.index = 0
+
+    def say(self, message: str, seconds: float) -> None:
+        self.message, self.message_until = message, _time.perf_counter() + seconds
+
+    def reload(self) -> None:
+        new_arena, _, err = reload_level(self.arena.level.path, self.opts.seed)
+        if err is not None:
+            self.error = err
+            return
+        self.arena, self.error = new_arena, None
+        self.restart()
+        self.say("level reloaded", 2.0)
+
+    def key_down(self, name: str) -> bool:
+        """Handle an action key; returns False to quit."""
+        if self.paused:
+            if name == "escape":
+                return False
+            self.paused = False
+            return True
+        if name == "escape":
+            self.paused = True
+        elif name == "r":
+            self.restart()
+        elif name == "f5":
+            self.reload()
+        elif name == "f1":
+            self.view_idx = (self.view_idx + 1) % len(DEBUG_VIEWS)
+        elif name == "f12":
+            self.pending_shot = True
+        return True
+
+    # -- one frame ------------------------------------------------------------------------
+    def frame(self) -> bool:
+        """One loop iteration; False when the session is over."""
+        now = _time.perf_counter()
+        elapsed, self.last = now - self.last, now
+        if not self.handle_events():
+            return False
+        self.advance(elapsed, now)
+        camera = self.update_camera(elapsed)
+        shown = self.draw(camera)
+        last_frame = self.is_last_frame(now)
+        if last_frame and self.opts.screenshot_at_end:
+            self.pending_shot = True   # read before the flip, like F12
+        if self.pending_shot:
+            self.screenshot()
+            self.pending_shot = False
+        self.window.flip()
+        t_frame = _time.perf_counter() - now
+        self.frame_times.append(t_frame)
+        self.fps_smooth = t_frame if self.fps_smooth is None else 0.9 * self.fps_smooth + 0.1 * t_frame
+        self.frames_log.append(self.frame_entry(shown))
+        self.n_frame += 1
+        return not last_frame
+
+    def handle_events(self) -> bool:
+        """Window events and due script events; False to quit."""
+        running = True
+        for kind, value in self.window.events():
+            if kind == "quit":
+                running = False
+            elif kind == "resize":
+                self.size = value
+                self.renderer.resize(*value)
+                self.hud.resize(value)
+                self.ctx.screen.viewport = (0, 0, *value)
+            elif kind == "down":
+                self.held.add(value)
+                running = self.key_down(value) and running
+            else:
+                self.held.discard(value)
+        while self.script and self.script[0].frame <= self.n_frame:
+            ev = self.script.pop(0)
+            if ev.down:
+                self.held.add(ev.key)
+                running = self.key_down(ev.key) and running
+            else:
+                self.held.discard(ev.key)
+        return running
+
+    def advance(self, elapsed: float, now: float) -> None:
+        """Turn the camera by Q / E and step the world (keys, or the replay's rows)."""
+        dt = self.clock.dt if self.lockstep else elapsed
+        # Increasing yaw turns the view to the right (d forward / d yaw = right).
+        if any(k in self.held for k in ROTATE_LEFT_KEYS):
+            self.yaw -= CAMERA_TURN_RATE * dt
+        if any(k in self.held for k in ROTATE_RIGHT_KEYS):
+            self.yaw += CAMERA_TURN_RATE * dt
+        if self.paused:
+            pass
+        elif self.replay is not None:
+            self.world = self.replay.play(self.world, self.clock)
+        else:
+            inputs = inputs_from_keys(self.held, self.yaw)
+            n = self.clock.tick() if self.lockstep else self.clock.advance(elapsed)
+            for _ in range(n):
+                self.world = step(self.world, inputs, self.clock.dt)
+        if self.end_at is None and (self.world.status != "playing"
+                                    or (self.replay is not None and self.replay.done)):
+            self.end_at = (self.n_frame, now)
+
+    def update_camera(self, elapsed: float):
+        per_frame = self.replay.per_frame if self.replay is not None else 1
+        cam_dt = self.clock.dt * per_frame if self.lockstep else elapsed
+        level = self.arena.level
+        camera, self.prev_eye = follow_camera(self.arena.occluders, self.world.player_pos, self.yaw,
+                                              self.prev_eye, cam_dt,
+                                              bounds=(level.world_min, level.world_max))
+        return camera
+
+    def draw(self, camera) -> str:
+        """Render the frame and the HUD; returns the name of the view shown."""
+        self.renderer.render(frame_of(self.world, camera))
+        view = DEBUG_VIEWS[self.view_idx]
+        shown = view if view in self.renderer.view_names() else "final"
+        self.ctx.screen.use()
+        self.ctx.clear(0.0, 0.0, 0.0, 1.0)
+        if shown == "final":
+            self.renderer.blit(self.ctx.screen)
+        else:
+            self.hud.show_view(self.ctx.screen, self.renderer.targets.get(shown), shown)
+        fps = None if self.fps_smooth is None else 1.0 / self.fps_smooth
+        msg = self.message if _time.perf_counter() < self.message_until else None
+        extra = None
+        if self.replay is not None:
+            extra = self.replay.status_line()
+            if self.world.status == "playing" and self.replay.done:
+                msg = msg or "replay ended (still playing)"
+        draw_hud(self.hud.surface, self.hud.fonts, self.world, camera, self.size,
+                 view=shown if shown == view else f"{view} (n/a)", message=msg, error=self.error,
+                 paused=self.paused, fps=fps, extra=extra)
+        self.hud.draw(self.ctx.screen)
+        return shown
+
+    def is_last_frame(self, now: float) -> bool:
+        """--frames reached, or --exit-on-end a little after the end."""
+        last = self.opts.frames is not None and self.n_frame + 1 >= self.opts.frames
+        if self.opts.exit_on_end and self.end_at is not None and not self.paused:
+            last = last or (self.n_frame - self.end_at[0] >= END_HOLD_FRAMES if self.lockstep
+                            else now - self.end_at[1] >= END_HOLD_SECONDS)
+        return last
+
+    def screenshot(self) -> str | None:
+        self.window.counter += 1
+        path = self.opts.screenshot_dir / f"umbra-{self.world.level.path.stem}-{self.window.counter:03d}.png"
+        err = self.window.save_screen(path)
+        if err is not None:   # e.g. the folder went away: say so, keep playing
+            self.say(f"screenshot failed: {err}", 3.0)
+            return None
+        self.shots.append(str(path))
+        return str(path)
+
+    # -- the record -----------------------------------------------------------------------
+    def frame_entry(self, shown: str) -> dict:
+        w = self.world
+        return {"frame": self.n_frame, "step": w.frame,
+                "player": [round(float(v), 5) for v in w.player_pos],
+                "exposure": round(float(w.exposure), 6),
+                "meter": round(float(light_meter_fraction(w.exposure, w.tuning)), 6),
+                "awareness": [round(float(a), 5) for a in w.awareness],
+                "states": list(w.guard_state_names), "status": w.status,
+                "yaw": round(float(self.yaw), 6), "view": shown}
+
+    def log(self) -> dict:
+        w, info = self.world, self.ctx.info
+        steady = self.frame_times[min(10, len(self.frame_times) // 2):]
+        return {"level": str(self.arena.level.path), "quality": self.opts.quality,
+                "size": list(self.size), "gl": info.get("GL_RENDERER", "?"),
+                "gl_version": info.get("GL_VERSION", "?"), "frames": self.frames_log,
+                "screenshots": self.shots, "status": w.status,
+                # Full precision (JSON floats round-trip): compare with a headless run.
+                "final": {"status": w.status, "frame": int(w.frame), "time": float(w.time),
+                          "player": [float(v) for v in w.player_pos],
+                          "guards": [[float(v) for v in p] for p in w.guard_pos],
+                          "states": list(w.guard_state_names)},
+                "replay": None if self.replay is None else self.replay.summary(),
+                "fps": (len(steady) / sum(steady)) if steady and sum(steady) > 0 else None}
+
+    def close(self) -> None:
+        self.renderer.release()
+        self.window.close()

@@ -1,0 +1,66 @@
+"""Everything static about a level that the step needs: the :class:`Arena`.
+
+Built once per level and shared by every world of that level (the occluders, the walk
+grid and its path graph, route tables, colliders). No GL here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from game.level.model import Level
+from game.world.guards import RouteTable
+from game.world.pathing import PathFinder
+from game.world.player import colliders
+
+
+@dataclass(frozen=True, eq=False)
+class Arena:
+    """Everything static about a level that the step needs, built once per level.
+
+    Attributes
+    ----------
+    level : Level
+    tuning : Tuning
+    occluders : engine.occlusion.Occluders
+        Static boxes and meshes (guards' and player's bodies do not occlude).
+    paths : PathFinder
+        Walk grid and its graph, for guards' paths.
+    routes : RouteTable
+    rect_min, rect_max : (B, 2) arrays
+        Floor rectangles the player collides with.
+    guard_speed : (G,) array
+    """
+
+    level: Level
+    tuning: object
+    occluders: object
+    paths: PathFinder
+    routes: RouteTable
+    rect_min: np.ndarray
+    rect_max: np.ndarray
+    guard_speed: np.ndarray
+
+    @classmethod
+    def from_level(cls, level: Level, cell: float = 0.25) -> "Arena":
+        from engine.occlusion import Occluders
+
+        tuning = level.tuning
+        meshes = ()
+        if level.meshes:  # only levels with meshes pay for trimesh
+            import trimesh
+
+            meshes = tuple(trimesh.Trimesh(vertices=m.vertices, faces=m.faces, process=False)
+                           for m in level.meshes)
+        occ = Occluders(level.box_min, level.box_max, meshes=meshes)
+        rmin, rmax = colliders(level)
+        return cls(level=level, tuning=tuning, occluders=occ,
+                   paths=PathFinder.from_level(level, cell=cell, radius=tuning.player_radius),
+                   routes=RouteTable.from_guards(level.guards), rect_min=rmin, rect_max=rmax,
+                   guard_speed=np.array([g.speed for g in level.guards], float))
+
+    @property
+    def n_guards(self) -> int:
+        return len(self.level.guards)
