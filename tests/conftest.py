@@ -9,6 +9,30 @@ import os
 
 import numpy as np
 import pytest
+from hypothesis import settings
+
+# Hypothesis profiles. "ci" (selected by .ci/run through HYPOTHESIS_PROFILE=ci) is
+# derandomised: the same examples on every run, so CI cannot fail on a random day; a
+# failure prints the reproducing blob. "dev" explores more examples for local runs
+# (HYPOTHESIS_PROFILE=dev python -m pytest). Without the variable: Hypothesis' default.
+settings.register_profile("ci", derandomize=True, print_blob=True, database=None, deadline=None)
+settings.register_profile("dev", max_examples=500, deadline=None)
+if os.environ.get("HYPOTHESIS_PROFILE"):
+    settings.load_profile(os.environ["HYPOTHESIS_PROFILE"])
+
+# Under CI=true a skipped test fails the run: "0 skipped" is enforced, not observed.
+FAIL_ON_SKIP = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    report = outcome.get_result()
+    if FAIL_ON_SKIP and report.skipped and not hasattr(report, "wasxfail"):
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        report.outcome = "failed"
+        report.longrepr = f"skipped under CI=true (skips fail in CI): {reason}"
+
 
 # CI sets UMBRA_REQUIRE_GL=1: there a missing OpenGL context is a failure, not a skip,
 # so a machine with broken Mesa cannot pass green by skipping every GL test.

@@ -27,7 +27,7 @@ import math
 import mpmath
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 from test_cone_reference import assert_segment_close, ref_segment
 
@@ -317,6 +317,12 @@ def scenes(draw):
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenes())
+# Two found by Hypothesis: a t_max that float32 rounds to 0 (the reference used to keep
+# it in float64 and report a hit the float32 path cannot see).
+@example(scene=(light(outer=1.0, rng=2.0, pos=(0, 0, -1), axis=(0, 0, -1)), np.zeros(3),
+                np.array([0.0, 0.0, -1.0]), 3.3e-64))
+@example(scene=(light(outer=1.0, rng=2.0, pos=(0, 0, 1), axis=(0, 1, 0)), np.array([0.0, 1.0, 1.0]),
+                np.array([0.0, 0.0, 1.0]), 7.107330857598081e-150))
 def test_random_rays_against_reference(scene):
     L, o, d, tmax = scene
     ref = ref_segment(L, o, d, tmax)
@@ -325,7 +331,8 @@ def test_random_rays_against_reference(scene):
     L32 = Spotlight(position=L.position.astype(np.float32).astype(float),
                     direction=L.direction, outer_angle=L.outer_angle,
                     inner_angle=L.inner_angle, range=L.range)
-    ref32 = ref_segment(L32, o32, d, tmax)
+    # The float32 path sees t_max rounded to float32, so the reference must too.
+    ref32 = ref_segment(L32, o32, d, float(np.float32(tmax)))
     assert_segment_close(ray_segment(L32, o32, d, tmax, dtype=np.float32), ref32,
                          EPS32 * ref32.scale, "f32")
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pygame = pytest.importorskip("pygame")
+import pygame  # noqa: E402  (a hard dependency: imported, never skipped)
 
 from game.level import load_level, load_level_text  # noqa: E402
 from game.view.levelmap import (

@@ -48,7 +48,7 @@ def test_direct_light_matches_cone_model(renderer, kit):
 
 
 def test_shadow_behind_box_matches_occlusion(renderer, kit):
-    occlusion = pytest.importorskip("engine.occlusion")
+    from engine import occlusion
     box = [[-0.1, 1.5, -1.2], [1.1, 1.9, -0.1]]   # a floating slab under the lamp
     # seen from the far side of its shadow, so the slab does not hide it
     cam = Camera(eye=(5.0, 8.0, -5.0), target=(1.2, 0.0, -0.6))

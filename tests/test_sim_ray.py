@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-ray = pytest.importorskip("ray")
+import ray  # noqa: E402  (in the test extra: imported, never skipped)
 
 from game.sim import run_episode, run_many  # noqa: E402
 from umbra.cli import main  # noqa: E402

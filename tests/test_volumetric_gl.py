@@ -137,7 +137,7 @@ def _pick(mask, n, seed=0):
 
 @pytest.mark.parametrize("method,steps", [("equiangular", 1024), ("jittered", 2048)])
 def test_shadowed_beam_matches_quadrature(gl_ctx, kit, method, steps):
-    occlusion = pytest.importorskip("engine.occlusion")
+    from engine import occlusion
     common = dict(vl_method=method, vl_steps=steps, shadow_size=2048)
     r, vp, view, fr = render(gl_ctx, kit, SIDE, [SOFT], boxes=[BOX], **common)
     r2, _, _, _ = render(gl_ctx, kit, SIDE, [SOFT], boxes=[BOX], vl_shadows=False, **common)

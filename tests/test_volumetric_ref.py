@@ -94,7 +94,7 @@ def test_phase_and_extinction_in_integrand():
 
 
 def test_shadow_breakpoints_and_quadrature():
-    occlusion = pytest.importorskip("engine.occlusion")
+    from engine import occlusion
     light = Spotlight(position=(0.0, 4.0, 0.0), direction=(0.0, -1.0, 0.0),
                       outer_angle=np.radians(40), inner_angle=np.radians(30), range=6.0,
                       intensity=10.0)
