@@ -8,6 +8,20 @@ maps: a guard sees the player where ``lit_exposure`` says the player is lit.
 skipped, points with zero exposure cast no ray, and a segment is slab-tested only
 against the boxes its bounding box overlaps.
 
+Dynamic occluders (guards' bodies, the very boxes the renderer draws and shadows with)
+are passed per call (``extra_min`` / ``extra_max``), not baked into :class:`Occluders`:
+they move every step, and the caller decides which of them a given light or eye must
+ignore (a guard's own body for its own lamp and eyes, the player's body for its own
+sample points).
+
+Ends are exact for boxes: the test is whether the *open* segment meets the box's
+*open* interior, with no tolerance at either end. A point on a box face is lit only
+from the side the face looks to (a segment from it into the box enters the interior
+at once), a lamp inside a box lights nothing outside it, and a segment that merely
+touches a face, edge or corner is visible. For triangle meshes a relative tolerance
+:data:`MESH_END_EPS` remains: a point on a mesh surface has no exact inside/outside
+here, and the ray caster's own rounding would otherwise make it shadow itself.
+
 Accepted domain: every coordinate (segment ends, box corners, mesh vertices, light
 positions) and every light range must be at most
 :data:`engine.cone.MAX_MAGNITUDE_F64` (1e150 m) in absolute value, the float64 limit
@@ -27,12 +41,16 @@ import numpy as np
 
 from engine.cone import MAX_MAGNITUDE_F64, Spotlight, check_magnitudes, exposure
 
-__all__ = ["Occluders", "visibility", "lit_exposure"]
+__all__ = ["Occluders", "visibility", "lit_exposure", "boxes_block", "first_entry"]
 
-# Hits closer than this fraction of the segment to either end are ignored, so a point
-# lying on a box face (a foot on the floor, a player on a crate) or a lamp mounted on
-# a wall does not shadow itself.
-END_EPS = 1e-6
+# Boxes: no hit is ignored near either end (the slab test is on the open segment
+# against the open box, which already keeps a point on a face from shadowing itself
+# from the side it faces). Kept as a name for the reference implementations.
+END_EPS = 0.0
+
+# Meshes: triangle hits closer than this fraction of the segment to either end are
+# ignored, so a point on a mesh surface does not shadow itself through rounding.
+MESH_END_EPS = 1e-6
 
 # Rows of the (segments x boxes) overlap mask processed at once: bounds the
 # temporaries to ~ _CHUNK * B * 3 booleans.
@@ -55,6 +73,99 @@ def _check_limit(name: str, arr: np.ndarray) -> None:
     if arr.size and np.max(np.abs(arr)) > MAX_MAGNITUDE_F64:
         raise ValueError(f"{name}: coordinates beyond {MAX_MAGNITUDE_F64:g} m are outside "
                          f"the accepted domain")
+
+
+def _extra_boxes(extra_min, extra_max) -> tuple[np.ndarray, np.ndarray]:
+    if extra_min is None or extra_max is None:
+        raise ValueError("extra_min and extra_max must be given together")
+    emin = np.asarray(extra_min, dtype=np.float64).reshape(-1, 3)
+    emax = np.asarray(extra_max, dtype=np.float64).reshape(-1, 3)
+    if emin.shape != emax.shape:
+        raise ValueError(f"extra_min {emin.shape} and extra_max {emax.shape} differ")
+    if not (np.all(np.isfinite(emin)) and np.all(np.isfinite(emax))):
+        raise ValueError("extra box corners must be finite")
+    _check_limit("extra box corners", emin)
+    _check_limit("extra box corners", emax)
+    return emin, emax
+
+
+def boxes_block(a: np.ndarray, b: np.ndarray, box_min: np.ndarray, box_max: np.ndarray,
+                skip: np.ndarray | None = None) -> np.ndarray:
+    """Whether each open segment a -> b (N, 3) enters the open interior of any box (B, 3).
+
+    The slab test on the open parameter interval (0, 1), with no tolerance: the segment
+    is blocked iff ``max(0, entry) < min(1, exit)`` over the box's three slabs. Inputs
+    must already be validated (finite, within the magnitude limit). ``skip`` (N,) int
+    names one box per segment that it ignores (-1: none).
+    """
+    lo = np.minimum(a, b)
+    hi = np.maximum(a, b)
+    # Strict: a segment whose bounding box only touches a box cannot enter its
+    # interior. This prefilter is where nearly all pairs are dropped.
+    cand = np.all(lo[:, None, :] < box_max[None, :, :], axis=2) & \
+        np.all(hi[:, None, :] > box_min[None, :, :], axis=2)
+    si, bi = np.nonzero(cand)
+    if skip is not None:
+        own = bi != skip[si]
+        si, bi = si[own], bi[own]
+    out = np.zeros(len(a), dtype=bool)
+    if len(si) == 0:
+        return out
+    o = a[si]
+    d = b[si] - o
+    bmin = box_min[bi]
+    bmax = box_max[bi]
+    nz = d != 0
+    safe = np.where(nz, d, 1.0)
+    u1 = (bmin - o) / safe
+    u2 = (bmax - o) / safe
+    # A segment parallel to a slab is inside it for all u or for none; strict so
+    # that a segment lying in a face plane does not count as entering.
+    inside = (bmin < o) & (o < bmax)
+    lo_k = np.where(nz, np.minimum(u1, u2), np.where(inside, -np.inf, np.inf))
+    hi_k = np.where(nz, np.maximum(u1, u2), np.where(inside, np.inf, -np.inf))
+    u_near = np.maximum(lo_k.max(axis=1), 0.0)
+    u_far = np.minimum(hi_k.min(axis=1), 1.0)
+    hit = u_near < u_far
+    np.logical_or.at(out, si[hit], True)
+    return out
+
+
+def first_entry(a, b, box_min, box_max) -> np.ndarray:
+    """Where each segment a -> b (N, 3) first enters the open interior of a box.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (N, 3)
+    box_min, box_max : array_like, shape (B, 3)
+
+    Returns
+    -------
+    ndarray of float64, shape (N,)
+        The smallest segment parameter u in [0, 1) at which the open segment is inside
+        some box (0 when ``a`` is inside one), ``inf`` where it enters none. Same exact
+        slab test as :func:`boxes_block`.
+    """
+    a = _points("a", a)
+    b = _points("b", b)
+    bmin = np.asarray(box_min, float).reshape(-1, 3)
+    bmax = np.asarray(box_max, float).reshape(-1, 3)
+    out = np.full(len(a), np.inf)
+    if len(bmin) == 0 or len(a) == 0:
+        return out
+    d = (b - a)[:, None, :]
+    o = a[:, None, :]
+    nz = d != 0
+    safe = np.where(nz, d, 1.0)
+    u1 = (bmin[None] - o) / safe
+    u2 = (bmax[None] - o) / safe
+    inside = (bmin[None] < o) & (o < bmax[None])
+    lo_k = np.where(nz, np.minimum(u1, u2), np.where(inside, -np.inf, np.inf))
+    hi_k = np.where(nz, np.maximum(u1, u2), np.where(inside, np.inf, -np.inf))
+    u_near = np.maximum(lo_k.max(axis=2), 0.0)
+    u_far = np.minimum(hi_k.min(axis=2), 1.0)
+    u = np.where(u_near < u_far, u_near, np.inf)
+    return u.min(axis=1)
 
 
 class Occluders:
@@ -117,7 +228,7 @@ class Occluders:
     def n_boxes(self) -> int:
         return len(self.box_min)
 
-    def segment_visible(self, a, b) -> np.ndarray:
+    def segment_visible(self, a, b, extra_min=None, extra_max=None, extra_skip=None) -> np.ndarray:
         """Whether each open segment a -> b is free of boxes and triangles.
 
         Parameters
@@ -126,13 +237,20 @@ class Occluders:
             Segment starts (e.g. the points to light).
         b : array_like, shape (N, 3) or (3,)
             Segment ends (e.g. one light position for all).
+        extra_min, extra_max : array_like, shape (E, 3), optional
+            Extra boxes for this call only (dynamic bodies), tested exactly like the
+            static ones. Both or neither.
+        extra_skip : int or array_like of int, shape (N,), optional
+            Per segment, the index of one extra box it ignores (-1: none): a guard's
+            own body for its own eye or lamp.
 
         Returns
         -------
         ndarray of float64, shape (N,)
             1.0 where the segment meets no box interior and no triangle, 0.0 where
-            it does. Hits within ``END_EPS`` of the segment length from either end
-            are ignored; a segment that only touches a box face or edge is visible.
+            it does. Box tests are exact at both ends (no tolerance); a segment that
+            only touches a box face or edge is visible. Triangle hits within
+            ``MESH_END_EPS`` of the segment length from either end are ignored.
 
         Raises
         ------
@@ -147,45 +265,24 @@ class Occluders:
         if a.shape != b.shape:
             raise ValueError(f"a {a.shape} and b {b.shape} differ")
         blocked = np.zeros(len(a), dtype=bool)
-        if self.n_boxes:
+        box_sets = [(self.box_min, self.box_max, None)] if self.n_boxes else []
+        if extra_min is not None or extra_max is not None:
+            emin, emax = _extra_boxes(extra_min, extra_max)
+            skip = None
+            if extra_skip is not None:
+                skip = np.broadcast_to(np.asarray(extra_skip, dtype=np.int64), (len(a),))
+            if len(emin):
+                box_sets.append((emin, emax, skip))
+        for bmin, bmax, skip in box_sets:
             for s in range(0, len(a), _CHUNK):
                 sl = slice(s, s + _CHUNK)
-                blocked[sl] = self._boxes_block(a[sl], b[sl])
+                blocked[sl] |= boxes_block(a[sl], b[sl], bmin, bmax,
+                                           None if skip is None else skip[sl])
         if self._ray is not None:
             todo = np.nonzero(~blocked)[0]
             if len(todo):
                 blocked[todo] = self._mesh_blocks(a[todo], b[todo])
         return np.where(blocked, 0.0, 1.0)
-
-    def _boxes_block(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        lo = np.minimum(a, b)
-        hi = np.maximum(a, b)
-        # Strict: a segment whose bounding box only touches a box cannot enter its
-        # interior. This prefilter is where nearly all pairs are dropped.
-        cand = np.all(lo[:, None, :] < self.box_max[None, :, :], axis=2) & \
-            np.all(hi[:, None, :] > self.box_min[None, :, :], axis=2)
-        si, bi = np.nonzero(cand)
-        out = np.zeros(len(a), dtype=bool)
-        if len(si) == 0:
-            return out
-        o = a[si]
-        d = b[si] - o
-        bmin = self.box_min[bi]
-        bmax = self.box_max[bi]
-        nz = d != 0
-        safe = np.where(nz, d, 1.0)
-        u1 = (bmin - o) / safe
-        u2 = (bmax - o) / safe
-        # A segment parallel to a slab is inside it for all u or for none; strict so
-        # that a segment lying in a face plane does not count as entering.
-        inside = (bmin < o) & (o < bmax)
-        lo_k = np.where(nz, np.minimum(u1, u2), np.where(inside, -np.inf, np.inf))
-        hi_k = np.where(nz, np.maximum(u1, u2), np.where(inside, np.inf, -np.inf))
-        u_near = np.maximum(lo_k.max(axis=1), END_EPS)
-        u_far = np.minimum(hi_k.min(axis=1), 1.0 - END_EPS)
-        hit = u_near < u_far
-        np.logical_or.at(out, si[hit], True)
-        return out
 
     def _mesh_blocks(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         out = np.zeros(len(a), dtype=bool)
@@ -207,7 +304,7 @@ class Occluders:
         if len(ray_i):
             t = np.einsum("ij,ij->i", loc - o[ray_i], u[ray_i])
             L = length[ray_i]
-            inner = (t > END_EPS * L) & (t < (1.0 - END_EPS) * L)
+            inner = (t > MESH_END_EPS * L) & (t < (1.0 - MESH_END_EPS) * L)
             out[idx[ray_i[inner]]] = True
         return out
 
@@ -241,7 +338,18 @@ def visibility(occluders: Occluders | None, light: Spotlight, points) -> np.ndar
     return occluders.segment_visible(pts, light.position)
 
 
-def lit_exposure(occluders: Occluders | None, lights: Sequence[Spotlight], points) -> np.ndarray:
+_EMPTY = None
+
+
+def _empty() -> "Occluders":
+    global _EMPTY
+    if _EMPTY is None:
+        _EMPTY = Occluders(np.zeros((0, 3)), np.zeros((0, 3)))
+    return _EMPTY
+
+
+def lit_exposure(occluders: Occluders | None, lights: Sequence[Spotlight], points,
+                 extra_min=None, extra_max=None, skip_extra=None) -> np.ndarray:
     """Occluded irradiance: sum over lights of ``exposure * visibility``.
 
     Parameters
@@ -249,6 +357,12 @@ def lit_exposure(occluders: Occluders | None, lights: Sequence[Spotlight], point
     occluders : Occluders or None
     lights : sequence of Spotlight
     points : array_like, shape (N, 3)
+    extra_min, extra_max : array_like, shape (E, 3), optional
+        Dynamic boxes (bodies) that block every light for this call, on top of the
+        static occluders.
+    skip_extra : sequence of int, length len(lights), optional
+        For each light, the index of one extra box it ignores (-1: none), e.g. the
+        body of the guard carrying it.
 
     Returns
     -------
@@ -273,8 +387,15 @@ def lit_exposure(occluders: Occluders | None, lights: Sequence[Spotlight], point
         return total
     for light in lights:  # validate all up front: a skipped light must not hide an error
         check_magnitudes(light, dtype=np.float64)
+    emin = emax = None
+    if extra_min is not None or extra_max is not None:
+        emin, emax = _extra_boxes(extra_min, extra_max)
+        if occluders is None:
+            occluders = _empty()
+    if skip_extra is not None and len(skip_extra) != len(lights):
+        raise ValueError(f"skip_extra has {len(skip_extra)} entries for {len(lights)} lights")
     lo, hi = pts.min(axis=0), pts.max(axis=0)
-    for light in lights:
+    for k, light in enumerate(lights):
         gap = np.maximum(np.maximum(lo - light.position, light.position - hi), 0.0)
         if float(np.sqrt(gap @ gap)) >= light.range:  # distance falloff is 0 at range
             continue
@@ -283,6 +404,7 @@ def lit_exposure(occluders: Occluders | None, lights: Sequence[Spotlight], point
         if len(lit) == 0:
             continue
         if occluders is not None:
-            e[lit] *= occluders.segment_visible(pts[lit], light.position)
+            sk = None if skip_extra is None else int(skip_extra[k])
+            e[lit] *= occluders.segment_visible(pts[lit], light.position, emin, emax, sk)
         total += e
     return total

@@ -12,17 +12,33 @@ from engine.cone import exposure
 from engine.occlusion import Occluders, visibility
 from game.level import load_level
 from game.world import Inputs, new_world, step
-from game.world.lights import guard_spotlight
+from game.world.bodies import guard_bodies
+from game.world.lights import guard_spotlight, level_solids
 from umbra.paths import resolve_level
 
 
-def direct_exposure(level, lights, points):
-    """The formula of docs/gameplay.md written out longhand, one light at a time."""
-    occ = Occluders(level.box_min, level.box_max)
+def occluders_without(level, guard_pos, own):
+    """Static boxes plus every guard's body but guard ``own``'s (-1: all bodies)."""
+    bmin, bmax = guard_bodies(guard_pos)
+    keep = np.arange(len(bmin)) != own
+    return Occluders(np.vstack([level.box_min, bmin[keep]]), np.vstack([level.box_max, bmax[keep]]))
+
+
+def direct_exposure(level, lights, points, guard_pos):
+    """The formula of docs/gameplay.md written out longhand, one light at a time: the
+    guards' bodies block every light but their own lamp."""
     total = np.full(len(points), level.ambient)
-    for light in lights:
+    n_lamps = len(lights) - len(guard_pos)
+    for k, light in enumerate(lights):
+        occ = occluders_without(level, guard_pos, k - n_lamps)
         total += exposure(light, points) * visibility(occ, light, points)
     return total
+
+
+def carried(level, w, i):
+    g = level.guards[i]
+    return guard_spotlight(g.light, w.guard_pos[i], w.guard_heading[i], w.guard_yaw[i],
+                           solids=level_solids(level), eye_height=level.tuning.guard_eye_height)
 
 
 @pytest.fixture(scope="module")
@@ -44,9 +60,8 @@ def test_light_meter_is_the_direct_exposure(warehouse):
         pts = w.sample_points()
         # Lights rebuilt here from the state, through the one guard-pose -> light function.
         lights = [l.light for l in warehouse.lamps] + [
-            guard_spotlight(g.light, w.guard_pos[i], w.guard_heading[i], w.guard_yaw[i])
-            for i, g in enumerate(warehouse.guards)]
-        ref = direct_exposure(warehouse, lights, pts)
+            carried(warehouse, w, i) for i in range(len(warehouse.guards))]
+        ref = direct_exposure(warehouse, lights, pts, w.guard_pos)
         np.testing.assert_allclose(w.point_exposure, ref, rtol=1e-12, atol=1e-12)
         assert w.exposure == pytest.approx(ref.max(), rel=1e-12)
         checked_lit += ref.max() > warehouse.ambient
@@ -56,12 +71,12 @@ def test_light_meter_is_the_direct_exposure(warehouse):
 def perception_reference(level, w):
     """Guard-by-guard, point-by-point sight from the documented rules."""
     T = level.tuning
-    occ = Occluders(level.box_min, level.box_max)
     pts = w.sample_points()
     e = w.point_exposure
     out = []
     for g, guard in enumerate(level.guards):
-        light = guard_spotlight(guard.light, w.guard_pos[g], w.guard_heading[g], w.guard_yaw[g])
+        occ = occluders_without(level, w.guard_pos, g)   # a guard sees past its own body
+        light = carried(level, w, g)
         eye = np.array([w.guard_pos[g, 0], T.guard_eye_height, w.guard_pos[g, 1]])
         seen = False
         for k, x in enumerate(pts):

@@ -65,14 +65,17 @@ def test_degenerate_and_parallel_segments():
     assert occ.segment_visible([[-1, .5, .5], [-1, 1.5, .5]], [[3, .5, .5], [3, 1.5, .5]]).tolist() == [0, 1]
 
 
-def test_end_tolerance_is_relative():
+def test_no_tolerance_at_the_ends():
     occ = crate()
     L = 100.0
-    # ends 1e-7 of the length inside the box: ignored; 1e-5 inside: a real hit
-    start_in = [[1 - 1e-7 * L, .5, .5]]
-    assert occ.segment_visible(start_in, [[1 - 1e-7 * L + L, .5, .5]]).tolist() == [1]
-    start_in = [[1 - 1e-5 * L, .5, .5]]
-    assert occ.segment_visible(start_in, [[1 - 1e-5 * L + L, .5, .5]]).tolist() == [0]
+    # A segment starting 1e-7 of its length (or 1e-12 m) inside the box is blocked: an
+    # apex inside a box lights nothing outside it. Starting exactly on the face and
+    # leaving it is visible.
+    for depth in (1e-7 * L, 1e-5 * L, 1e-12):
+        start_in = [[1 - depth, .5, .5]]
+        assert occ.segment_visible(start_in, [[1 - depth + L, .5, .5]]).tolist() == [0]
+    assert occ.segment_visible([[1.0, .5, .5]], [[1 + L, .5, .5]]).tolist() == [1]
+    assert occ.segment_visible([[1.0, .5, .5]], [[-L, .5, .5]]).tolist() == [0]
 
 
 def _box_meshes(bmin, bmax):

@@ -9,10 +9,10 @@ import numpy as np
 
 from engine.frame import Camera, FrameDescription, Mesh
 from game.level.model import Level
+from game.world.bodies import GUARD_SIZE, body_boxes
 from game.world.lights import level_lights
 from game.world.patrol import Route
 
-GUARD_SIZE = (0.55, 1.8, 0.55)   # body box (x, y, z) in metres
 GUARD_COLOR = (0.55, 0.12, 0.1)
 PLAYER_COLOR = (0.15, 0.35, 0.6)
 
@@ -35,12 +35,6 @@ def default_camera(level: Level) -> Camera:
     eye = (centre[0], 0.75 * extent, lo[1] - 0.35 * extent)
     return Camera(eye=tuple(eye), target=(centre[0], 0.0, centre[1] + 0.05 * extent),
                   fov_y=55.0, far=max(200.0, 4 * extent))
-
-
-def _body_boxes(pos_xz: np.ndarray, size) -> tuple[np.ndarray, np.ndarray]:
-    half = np.array([size[0] / 2, 0.0, size[2] / 2])
-    base = np.column_stack([pos_xz[:, 0], np.zeros(len(pos_xz)), pos_xz[:, 1]])
-    return base - half, base + half + np.array([0.0, size[1], 0.0])
 
 
 def build_frame(level: Level, camera: Camera, time: float,
@@ -84,13 +78,13 @@ def build_frame(level: Level, camera: Camera, time: float,
         guard_pos, guard_heading = guard_poses_at(level, time)
     mins, maxs, cols = [level.box_min], [level.box_max], [np.array([b.color for b in level.boxes]).reshape(-1, 3)]
     if len(level.guards):
-        gmin, gmax = _body_boxes(np.asarray(guard_pos, float).reshape(-1, 2), GUARD_SIZE)
+        gmin, gmax = body_boxes(np.asarray(guard_pos, float).reshape(-1, 2), GUARD_SIZE)
         mins.append(gmin), maxs.append(gmax), cols.append(np.tile(GUARD_COLOR, (len(gmin), 1)))
     if player_xz is not None:
         # The body drawn is the body that collides: both come from the level's tuning.
         r = level.tuning.player_radius
         h = level.tuning.player_height if player_height is None else player_height
-        pmin, pmax = _body_boxes(np.asarray(player_xz, float).reshape(1, 2), (2 * r, h, 2 * r))
+        pmin, pmax = body_boxes(np.asarray(player_xz, float).reshape(1, 2), (2 * r, h, 2 * r))
         mins.append(pmin), maxs.append(pmax), cols.append(np.array([PLAYER_COLOR]))
     meshes = tuple(Mesh(key=f"{level.path}:{m.name}", vertices=m.vertices, faces=m.faces,
                         color=tuple(m.color)) for m in level.meshes)

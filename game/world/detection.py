@@ -15,7 +15,7 @@ A guard g perceives the player when, for some sample point x,
   sweep included) with the half-angle widened by ``peripheral_margin``, and
   ``|x - eye| <= view_distance``;
 * x is in line of sight from g's eye (``guard_eye_height`` above its feet), tested
-  against the level's static occluders;
+  against the level's static occluders and the other guards' bodies;
 * E(x) > ``see_threshold``;
 
 or when the player's centre is within ``close_radius`` on the floor and in line of
@@ -37,8 +37,21 @@ from engine.cone import exposure as cone_exposure  # noqa: F401  (re-exported fo
 from engine.occlusion import lit_exposure
 
 
-def point_exposure(occluders, lights, points, ambient: float) -> np.ndarray:
+def _owners(n_lights: int, n_bodies: int) -> list[int]:
+    """Per light, the body it ignores: lamps none (-1), the trailing lights their guard's."""
+    lamps = n_lights - n_bodies
+    if lamps < 0:
+        raise ValueError(f"{n_bodies} bodies but only {n_lights} lights")
+    return [-1] * lamps + list(range(n_bodies))
+
+
+def point_exposure(occluders, lights, points, ambient: float, bodies=None) -> np.ndarray:
     """Exposure E (P,) of points (P, 3): ambient plus every spotlight, occlusion applied.
+
+    Bodies occlude exactly as the renderer shadows with them: every light is blocked by
+    the guards' body boxes except the lamp a guard carries, which ignores its own body
+    (it is held in front of it). The player's body is never passed here, so it does not
+    shadow its own sample points.
 
     Parameters
     ----------
@@ -49,17 +62,26 @@ def point_exposure(occluders, lights, points, ambient: float) -> np.ndarray:
         World positions, metres (reshaped to (-1, 3)).
     ambient : float
         Added to every point.
+    bodies : (box_min, box_max), each (G, 3), optional
+        The guards' body boxes (:func:`game.world.bodies.guard_bodies`). The lights
+        must then be in :func:`game.world.lights.level_lights` order: the level's lamps,
+        then guard g's lamp as light ``len(lights) - G + g``.
 
     Returns
     -------
     ndarray of float64, shape (P,)
-        ``ambient + lit_exposure(occluders, lights, points)``: scalar intensity,
+        ``ambient + lit_exposure(occluders, lights, points, bodies)``: scalar intensity,
         colour ignored.
     """
     pts = np.asarray(points, float).reshape(-1, 3)
     if len(lights) == 0:
         return np.full(len(pts), float(ambient))
-    return float(ambient) + np.asarray(lit_exposure(occluders, tuple(lights), pts), float).reshape(-1)
+    if bodies is None or len(bodies[0]) == 0:
+        lit = lit_exposure(occluders, tuple(lights), pts)
+    else:
+        lit = lit_exposure(occluders, tuple(lights), pts, bodies[0], bodies[1],
+                           _owners(len(lights), len(bodies[0])))
+    return float(ambient) + np.asarray(lit, float).reshape(-1)
 
 
 def _light_arrays(lights):
@@ -103,8 +125,8 @@ def in_view_cone(guard_lights, eyes, points, tuning) -> np.ndarray:
     return inside & near
 
 
-def line_of_sight(occluders, eyes, points) -> np.ndarray:
-    """(G, P) whether each eye (G, 3) sees each point (P, 3) past the static occluders.
+def line_of_sight(occluders, eyes, points, bodies=None) -> np.ndarray:
+    """(G, P) whether each eye (G, 3) sees each point (P, 3) past the occluders.
 
     Parameters
     ----------
@@ -112,13 +134,15 @@ def line_of_sight(occluders, eyes, points) -> np.ndarray:
         Not None: its :meth:`segment_visible` is called.
     eyes : array_like, shape (G, 3)
     points : array_like, shape (P, 3)
+    bodies : (box_min, box_max), each (G, 3), optional
+        The guards' body boxes, in the same order as ``eyes``: eye g looks past every
+        body but its own.
 
     Returns
     -------
     ndarray of bool, shape (G, P)
-        True where the segment eye -> point meets no occluder (ends within ``END_EPS``
-        of the segment ignored). All False, shape (G, 0) or (0, P), when either is
-        empty.
+        True where the segment eye -> point meets no occluder (exact at both ends
+        for boxes). All False, shape (G, 0) or (0, P), when either is empty.
     """
     eyes = np.asarray(eyes, float).reshape(-1, 3)
     pts = np.asarray(points, float).reshape(-1, 3)
@@ -126,12 +150,16 @@ def line_of_sight(occluders, eyes, points) -> np.ndarray:
     b = np.tile(pts, (len(eyes), 1))
     if len(a) == 0:
         return np.zeros((len(eyes), len(pts)), bool)
-    vis = np.asarray(occluders.segment_visible(a, b), bool).reshape(len(eyes), len(pts))
-    return vis
+    if bodies is None or len(bodies[0]) == 0:
+        vis = occluders.segment_visible(a, b)
+    else:
+        own = np.repeat(np.arange(len(eyes)), len(pts))
+        vis = occluders.segment_visible(a, b, bodies[0], bodies[1], own)
+    return np.asarray(vis, bool).reshape(len(eyes), len(pts))
 
 
 def perceive(occluders, guard_lights, eyes, guard_xz, player_xz, points, exposure_pts, tuning,
-             stance_visibility: float = 1.0):
+             stance_visibility: float = 1.0, bodies=None):
     """Which guards perceive the player this step, and their meter fill rates.
 
     Parameters
@@ -149,6 +177,8 @@ def perceive(occluders, guard_lights, eyes, guard_xz, player_xz, points, exposur
     tuning : Tuning
     stance_visibility : float
         The stance's fill-rate multiplier.
+    bodies : (box_min, box_max), each (G, 3), optional
+        The guards' body boxes in guard order; they block the other guards' sight.
 
     Returns
     -------
@@ -165,7 +195,7 @@ def perceive(occluders, guard_lights, eyes, guard_xz, player_xz, points, exposur
         return np.zeros((0, len(pts)), bool), np.zeros(0, bool), np.zeros(0)
     e = np.asarray(exposure_pts, float).reshape(-1)
     eyes = np.asarray(eyes, float).reshape(G, 3)
-    los = line_of_sight(occluders, eyes, pts)                      # (G, P)
+    los = line_of_sight(occluders, eyes, pts, bodies)              # (G, P)
     lit = e > tuning.see_threshold                                 # (P,)
     seen = in_view_cone(guard_lights, eyes, pts, tuning) & los & lit[None, :]
     centre = pts[min(1, len(pts) - 1)]

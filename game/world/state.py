@@ -22,6 +22,7 @@ import numpy as np
 from game.level.model import Level
 from game.world import detection
 from game.world.arena import Arena
+from game.world.bodies import guard_bodies
 from game.world.guards import PATROL, STATE_NAMES
 from game.world.lights import level_lights, sweep_yaws
 from game.world.player import STANCE_NAMES, STANCE_WALK, body_height, sample_points
@@ -215,5 +216,5 @@ def new_world(level: Level | Arena, seed: int = 0) -> World:
               rng_state=rng.bit_generator.state)
     yaw = sweep_yaws(arena.level, 0.0, w.guard_sweep)
     e = detection.point_exposure(arena.occluders, level_lights(arena.level, pos, heading, 0.0, yaw),
-                                 w.sample_points(), arena.level.ambient)
+                                 w.sample_points(), arena.level.ambient, guard_bodies(pos))
     return replace(w, guard_yaw=yaw, point_exposure=e, exposure=float(e.max()))

@@ -12,6 +12,7 @@ import numpy as np
 
 from game.world import detection
 from game.world.arena import Arena
+from game.world.bodies import guard_bodies
 from game.world.guards import (
     ALERT,
     PATROL,
@@ -151,11 +152,12 @@ def step(world: World, inputs: Inputs | np.ndarray | None = None, dt: float = DT
     lights = level_lights(level, pos, heading, time, yaw)
     guard_lights = lights[len(level.lamps):]
     points = sample_points(ppos, stance, T)
-    e = detection.point_exposure(A.occluders, lights, points, level.ambient)
+    bodies = guard_bodies(pos)   # the boxes the renderer draws: they block light and sight
+    e = detection.point_exposure(A.occluders, lights, points, level.ambient, bodies)
     eyes = np.column_stack([pos[:, 0], np.full(G, T.guard_eye_height), pos[:, 1]])
     vis = (T.walk_visibility, T.sneak_visibility, T.sprint_visibility)[stance]
     _, perceived, rate = detection.perceive(A.occluders, guard_lights, eyes, pos, ppos, points, e,
-                                            T, stance_visibility=vis)
+                                            T, stance_visibility=vis, bodies=bodies)
     meter = detection.update_meters(world.guard_meter, perceived, rate, dt, T)
     heard = np.zeros(G, bool)
     if noise and G:
