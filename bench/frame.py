@@ -1,23 +1,33 @@
-"""Frame time per pass at 960x540, with and without the shadow-map cache.
+"""Frame time and error of the render presets against ``baseline``, interleaved in one run.
 
-    python bench/frame.py [--runs 7] [--size 960x540] [--levels warehouse courtyard stress]
-                          [--clock wall|gpu]
+    python bench/frame.py [presets] [--presets baseline low medium high] [--levels warehouse]
+                          [--runs 7] [--size 960x540] [--moving 60] [--clock wall|gpu]
+    python bench/frame.py cache [--runs 7] [--levels warehouse courtyard stress]
 
-One full frame of the standard pipeline (with the volumetric pass) from each level's
-default camera, default ``RenderSettings``; wall clock per pass around ``ctx.finish()``
-(``Renderer.render(timed=True)``), median of ``--runs`` after one warm-up frame
-(shader compilation, uploads). Four rows per level:
+``presets`` (default): for each level, one renderer per preset (``PRESETS``, at
+``--size``), all alive at once, and
 
-- ``no cache``: ``shadow_cache=False``, the same frame again (every visible map drawn,
-  the behaviour before the cache);
-- ``cache, first``: the cache emptied (``ShadowPass.invalidate``) before each frame,
-  i.e. the first frame after a level load or a cut;
-- ``cache, static``: the same frame again, cache warm (nothing moved: no map drawn);
-- ``cache, moving``: consecutive frames 1/30 s apart with the guards walking their
-  patrols (``build_frame(level, camera, t)``): guards' lamps re-render, and so does a
-  static lamp whose frustum a walking guard's body is in.
+1. **time**: ``--runs`` rounds; in each round every preset renders the level's default
+   view once more (static camera, shadow cache and temporal history warm), in a rotating
+   order, timed per pass (wall clock around ``ctx.finish()``, ``Renderer.render(timed=True)``)
+   and in total; the table gives medians, and the ratio of each preset's median total
+   to ``baseline``'s from the same rounds;
+2. **static error**: a fresh history (``Renderer.reset_history``), then the same frame
+   16 times; mean absolute error of ``final`` over pixels and channels (0-255) after 1,
+   4, 8 and 16 frames against a converged reference;
+3. **moving error**: ``--moving`` frames 1/30 s apart with the camera panning along
+   its right axis (5 cm per frame, towards its target, a slow turn) and the guards
+   walking their patrols; mean over the frames of the MAE against the reference of
+   each frame, and the median frame time over the sequence (shadow maps re-render);
+4. **NaN/Inf** in every target after each static frame and each moving frame.
 
-``maps`` is the median number of shadow maps drawn per frame.
+The reference of a preset is the same preset with every approximation converged:
+full resolution (``effects_scale=1``), AO s = 512 unblurred, volumetric 512 steps at
+full resolution with no cross filter, no temporal accumulation, no FXAA; its shading
+model (``ambient_hemi``) is the preset's own, so presets that change the model are
+measured against their own model.
+
+``cache``: the shadow-map cache table (no cache / first / static / moving frames).
 """
 
 from __future__ import annotations
@@ -29,20 +39,175 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from engine.frame import Camera  # noqa: E402
 from engine.gl.context import create_headless  # noqa: E402
 from engine.gl.renderer import standard_renderer  # noqa: E402
-from engine.gl.settings import RenderSettings  # noqa: E402
+from engine.gl.settings import PRESETS, RenderSettings  # noqa: E402
 from game.level import load_level  # noqa: E402
-from game.scene import build_frame, default_camera  # noqa: E402
+from game.view.scene import build_frame, default_camera  # noqa: E402
 from umbra.paths import resolve_level  # noqa: E402
 
-PASSES = ("shadow", "gbuffer", "ao", "blur", "spotlights", "volumetric", "resolve")
+PASSES = ("shadow", "gbuffer", "ao", "blur", "spotlights", "volumetric", "resolve", "fxaa")
 MODES = ("no cache", "cache, first", "cache, static", "cache, moving")
+STATIC_FRAMES = (1, 4, 8, 16)
+PAN = 0.05   # metres per frame of the moving sequence
 
 
-def measure(ctx, name: str, size, runs: int, mode: str, t0: float = 0.0, clock: str = "wall") -> dict:
+def reference_settings(s: RenderSettings) -> RenderSettings:
+    """``s`` with every approximation converged (see the module docstring)."""
+    return s.with_(effects_scale=1, temporal=False, fxaa=False, ao_samples=512, ao_blur=False,
+                   vl_steps=512, vl_half_res=False, vl_filter=0.0)
+
+
+def moving_cameras(cam: Camera, n: int) -> list[Camera]:
+    """The moving sequence's cameras: a pan along the camera's right axis, turning slowly."""
+    eye, target = np.asarray(cam.eye, float), np.asarray(cam.target, float)
+    fwd = target - eye
+    right = np.cross(fwd, np.asarray(cam.up, float))
+    right /= np.linalg.norm(right)
+    out = []
+    for k in range(n):
+        off = right * PAN * k
+        out.append(Camera(eye=tuple(eye + off), target=tuple(target + 0.5 * off), up=cam.up,
+                          fov_y=cam.fov_y, near=cam.near, far=cam.far))
+    return out
+
+
+def mae(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.abs(a[..., :3] - b[..., :3]).mean() * 255.0)
+
+
+def bad_targets(r) -> list[str]:
+    """Names of float targets holding a NaN or an infinity."""
+    bad = []
+    for name in r.targets.names():
+        spec = r.targets.spec(name)
+        if spec.dtype in ("f2", "f4") and not np.isfinite(r.targets.read(name)).all():
+            bad.append(name)
+    return bad
+
+
+def measure_presets(ctx, level_name: str, names, size, runs: int, n_moving: int, clock: str) -> dict:
+    level = load_level(resolve_level(level_name))
+    cam = default_camera(level)
+    static = build_frame(level, cam, 0.0)
+    settings = {n: PRESETS[n].with_(width=size[0], height=size[1]) for n in names}
+    rs = {n: standard_renderer(ctx, s) for n, s in settings.items()}
+    out = {n: {"per": {}, "totals": [], "bad": set()} for n in names}
+    # -- 1. time, interleaved -----------------------------------------------------------
+    for r in rs.values():
+        for _ in range(3):            # warm-up: compile, shadow cache, temporal history
+            r.render(static)
+    for k in range(runs):
+        order = list(names[k % len(names):]) + list(names[:k % len(names)])
+        for n in order:
+            r = rs[n]
+            ctx.finish()
+            t0 = time.perf_counter()
+            r.render(static, timed=clock)
+            out[n]["totals"].append(time.perf_counter() - t0)
+            for p, v in r.pass_times.items():
+                out[n]["per"].setdefault(p, []).append(v)
+    # -- 2. static error ---------------------------------------------------------------
+    refs: dict = {}
+
+    def reference(s, frame):
+        key = (reference_settings(s), id(frame))
+        if key not in refs:
+            rr = standard_renderer(ctx, reference_settings(s))
+            rr.render(frame)
+            refs[key] = rr.read("final")
+            rr.release()
+        return refs[key]
+
+    for n in names:
+        r = rs[n]
+        r.reset_history()
+        ref = reference(settings[n], static)
+        errs = {}
+        for k in range(1, max(STATIC_FRAMES) + 1):
+            r.render(static)
+            out[n]["bad"].update(bad_targets(r))
+            if k in STATIC_FRAMES:
+                errs[k] = mae(r.read("final"), ref)
+        out[n]["static"] = errs
+    # -- 3. moving sequence ------------------------------------------------------------
+    frames = [build_frame(level, c, 1.0 + k / 30.0) for k, c in enumerate(moving_cameras(cam, n_moving))]
+    ref_settings = {n: reference_settings(settings[n]) for n in names}
+    moving_err = {n: [] for n in names}
+    moving_time = {n: [] for n in names}
+    for n in names:
+        rs[n].reset_history()
+    ref_r = {}
+    for s in set(ref_settings.values()):
+        ref_r[s] = standard_renderer(ctx, s)
+    for fr in frames:
+        ref_img = {}
+        for s, rr in ref_r.items():
+            rr.render(fr)
+            ref_img[s] = rr.read("final")
+        for n in names:
+            r = rs[n]
+            ctx.finish()
+            t0 = time.perf_counter()
+            r.render(fr)
+            ctx.finish()
+            moving_time[n].append(time.perf_counter() - t0)
+            out[n]["bad"].update(bad_targets(r))
+            moving_err[n].append(mae(r.read("final"), ref_img[ref_settings[n]]))
+    for rr in ref_r.values():
+        rr.release()
+    for n in names:
+        o = out[n]
+        o["pass_ms"] = {p: statistics.median(v) * 1e3 for p, v in o["per"].items()}
+        o["total_ms"] = statistics.median(o["totals"]) * 1e3
+        o["moving_err"] = float(np.mean(moving_err[n]))
+        o["moving_ms"] = statistics.median(moving_time[n]) * 1e3
+        o["lights"] = len(rs[n].last_view.lights)
+        rs[n].release()
+    base = out.get("baseline")
+    if base:
+        for n in names:
+            # ratio of medians over the same interleaved rounds
+            o = out[n]
+            o["speedup"] = base["total_ms"] / o["total_ms"]
+            o["moving_speedup"] = base["moving_ms"] / o["moving_ms"]
+    return out
+
+
+def run_presets(args, ctx, size) -> None:
+    names = args.presets
+    for level in args.levels:
+        res = measure_presets(ctx, level, names, size, args.runs, args.moving, args.clock)
+        print(f"\n### {level}, {args.size}\n")
+        cols = [p for p in PASSES if any(p in res[n]["pass_ms"] for n in names)]
+        print("| preset | " + " | ".join(cols) + " | total ms | x baseline |")
+        print("|---|" + "---:|" * (len(cols) + 2))
+        for n in names:
+            o = res[n]
+            cells = [f"{o['pass_ms'][c]:.1f}" if c in o["pass_ms"] else "-" for c in cols]
+            print(f"| {n} | " + " | ".join(cells) + f" | {o['total_ms']:.1f} | {o.get('speedup', 1):.2f} |")
+        print()
+        print("| preset | MAE 1 frame | 4 frames | 8 frames | 16 frames | moving MAE | moving / baseline"
+              " | moving ms | x baseline | NaN/Inf |")
+        print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+        b = res.get("baseline")
+        for n in names:
+            o = res[n]
+            st = o["static"]
+            rel = o["moving_err"] / b["moving_err"] if b else float("nan")
+            bad = ", ".join(sorted(o["bad"])) or "none"
+            print(f"| {n} | " + " | ".join(f"{st[k]:.3f}" for k in STATIC_FRAMES)
+                  + f" | {o['moving_err']:.3f} | {rel:.2f} | {o['moving_ms']:.1f} | "
+                  f"{o.get('moving_speedup', 1):.2f} | {bad} |", flush=True)
+
+
+# -- the shadow-cache table -------------------------------------------------------------
+def measure_cache(ctx, name: str, size, runs: int, mode: str, t0: float = 0.0, clock: str = "wall") -> dict:
     level = load_level(resolve_level(name))
     cam = default_camera(level)
     settings = RenderSettings(width=size[0], height=size[1], shadow_cache=mode != "no cache")
@@ -71,29 +236,39 @@ def measure(ctx, name: str, size, runs: int, mode: str, t0: float = 0.0, clock: 
     return out
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=7)
-    ap.add_argument("--size", default="960x540")
-    ap.add_argument("--levels", nargs="+", default=["warehouse", "courtyard", "stress"])
-    ap.add_argument("--clock", choices=("wall", "gpu"), default="wall",
-                    help="per-pass clock: wall (around ctx.finish(); llvmpipe) or gpu "
-                         "(GL timer queries; only meaningful on a real GPU)")
-    args = ap.parse_args(argv)
-    size = tuple(int(x) for x in args.size.lower().split("x"))
-    ctx = create_headless()
-    load = os.getloadavg()[0]
-    print(f"{ctx.info['GL_RENDERER']}, {args.size}, median of {args.runs}, {args.clock} clock, "
-          f"load average {load:.2f} at start", file=sys.stderr)
-    cols = [p for p in PASSES]
+def run_cache(args, ctx, size) -> None:
+    cols = [p for p in PASSES if p != "fxaa"]
     print("| level | frame | lights | maps | " + " | ".join(cols) + " | total |")
     print("|---|---|---:|---:|" + "---:|" * len(cols) + "---:|")
     for name in args.levels:
         for mode in MODES:
-            m = measure(ctx, name, size, args.runs, mode, clock=args.clock)
+            m = measure_cache(ctx, name, size, args.runs, mode, clock=args.clock)
             cells = [f"{m[c] * 1e3:.1f}" if c in m else "-" for c in cols]
             print(f"| {name} | {mode} | {m['lights']} | {m['maps']:g} | " + " | ".join(cells)
                   + f" | {m['total'] * 1e3:.1f} |", flush=True)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("what", nargs="?", choices=("presets", "cache"), default="presets")
+    ap.add_argument("--presets", nargs="+", default=["baseline", "low", "medium", "high"],
+                    choices=sorted(PRESETS))
+    ap.add_argument("--runs", type=int, default=7)
+    ap.add_argument("--size", default="960x540")
+    ap.add_argument("--moving", type=int, default=60, help="frames of the moving sequence")
+    ap.add_argument("--levels", nargs="+", default=None,
+                    help="default: warehouse (presets), warehouse courtyard stress (cache)")
+    ap.add_argument("--clock", choices=("wall", "gpu"), default="wall",
+                    help="per-pass clock: wall (around ctx.finish(); llvmpipe) or gpu "
+                         "(GL timer queries; only meaningful on a real GPU)")
+    args = ap.parse_args(argv)
+    if args.levels is None:
+        args.levels = ["warehouse"] if args.what == "presets" else ["warehouse", "courtyard", "stress"]
+    size = tuple(int(x) for x in args.size.lower().split("x"))
+    ctx = create_headless()
+    print(f"{ctx.info['GL_RENDERER']}, {args.size}, median of {args.runs}, {args.clock} clock, "
+          f"load average {os.getloadavg()[0]:.2f} at start", file=sys.stderr)
+    (run_presets if args.what == "presets" else run_cache)(args, ctx, size)
     print(f"load average {os.getloadavg()[0]:.2f} at end", file=sys.stderr)
     return 0
 

@@ -15,13 +15,17 @@
 //
 // AO_SCALE 2 (the reduced-resolution pipeline): one fragment per 2x2 block, standing for
 // full-resolution pixel 2 * fragment (its depth, normal and sample disc, in full-res
-// pixels); it writes the effects texel (common/pack.glsl) for the half-resolution blur,
-// the raw value into ao_raw and the depth into effects_depth (for the upsample). With AO_TEMPORAL the pixel's seed is
+// pixels); it writes the effects texel (common/pack.glsl) for the half-resolution blur
+// and the depth into effects_depth (for the upsample); with AO_WRITE_VALUES (no blur)
+// also the effects values (ao, 0, 0, 0) themselves. With AO_TEMPORAL the pixel's seed is
 // shifted every frame (u_seed_shift) and the result is blended with last frame's
 // reprojected history (common/temporal.glsl): the texel's second half then holds the
 // history length k, and the blend weight of this frame is 1 / min(k, AO_TEMPORAL_N).
 #ifndef AO_SCALE
 #define AO_SCALE 1
+#endif
+#ifndef AO_WRITE_VALUES
+#define AO_WRITE_VALUES 0
 #endif
 #ifndef AO_TEMPORAL
 #define AO_TEMPORAL 0
@@ -52,8 +56,10 @@ void main() {
     vec2 a = gl_FragCoord.xy;                         // seed: the pixel position
 #else
 layout(location = 0) out uvec4 f_pack;
-layout(location = 1) out float f_ao;
-layout(location = 2) out float f_depth;   // effects_depth: the upsample gathers it
+layout(location = 1) out float f_depth;   // effects_depth: the upsample gathers it
+#if AO_WRITE_VALUES
+layout(location = 2) out vec4 f_value;    // effects values (ao, 0, 0, 0): no blur runs
+#endif
 uniform vec2 u_seed_shift;         // per-frame shift of the seed's input (0 without temporal)
 #if AO_TEMPORAL
 uniform usampler2D u_history;      // last frame's effects texels (depth 0: no history)
@@ -75,36 +81,38 @@ void main() {
     vec3 n = texelFetch(u_normal, px, 0).xyz;
     f_depth = depth;
     if (depth >= 0.999 * u_far) {                     // background: nothing to occlude
-        f_ao = 1.0;
         f_pack = pack_effects(depth, 1.0, vec3(0.0), n);
+#if AO_WRITE_VALUES
+        f_value = vec4(1.0, 0.0, 0.0, 0.0);
+#endif
         return;
     }
     vec3 C = camera_view_position(px, depth, u_size, u_inv_proj);
     float ao = ao_estimate(px, depth, C, n, gl_FragCoord.xy + u_seed_shift);
-    f_ao = ao;
     float k = 1.0;
 #if AO_TEMPORAL
     if (u_has_history != 0) {
     vec3 pw = (u_inv_view * vec4(C, 1.0)).xyz;
     vec3 p_prev = (u_prev_view * vec4(pw, 1.0)).xyz;
     vec3 n_prev = mat3(u_prev_view) * (mat3(u_inv_view) * n);
-    uvec4 taps[4];
-    float w[4];
-    temporal_taps(u_history, p_prev, n_prev, u_prev_proj, u_prev_ray0, u_prev_ray_dx, u_prev_ray_dy, u_size, AO_SCALE,
-                  u_prev_far, taps, w);
-    float wsum = 0.0, hist = 0.0, hk = 0.0;
-    for (int i = 0; i < 4; ++i) {
-        vec2 ak = unpack_ao_a(taps[i]);
-        wsum += w[i]; hist += w[i] * ak.x; hk += w[i] * ak.y;
-    }
-    if (wsum > 1e-3) {
-        // A partly rejected neighbourhood keeps proportionally less of its history.
-        k = min(hk / wsum * min(1.0, wsum / 0.75), float(AO_TEMPORAL_N - 1)) + 1.0;
-        ao = mix(hist / wsum, ao, 1.0 / k);
-    }
+    uvec4 g1, g2;
+    vec4 w = temporal_weights(u_history, p_prev, n_prev, u_prev_proj, u_prev_ray0, u_prev_ray_dx,
+                              u_prev_ray_dy, u_size, AO_SCALE, u_prev_far, g1, g2);
+    vec2 t0 = unpackHalf2x16(g1.x), t1 = unpackHalf2x16(g1.y);
+    vec2 t2 = unpackHalf2x16(g1.z), t3 = unpackHalf2x16(g1.w);
+    float wsum = w.x + w.y + w.z + w.w;
+    // (ao, history length) of the accepted texels; a partly rejected neighbourhood keeps
+    // proportionally less of its history (k = 1: this frame alone)
+    float hist = dot(w, vec4(t0.x, t1.x, t2.x, t3.x)) / max(wsum, 1e-6);
+    float hk = dot(w, vec4(t0.y, t1.y, t2.y, t3.y)) / max(wsum, 1e-6);
+    k = min(hk * min(1.0, wsum / 0.75), float(AO_TEMPORAL_N - 1)) + 1.0;
+    ao = mix(hist, ao, 1.0 / k);
     }
 #endif
     f_pack = pack_effects(depth, ao, vec3(k, 0.0, 0.0), n);
+#if AO_WRITE_VALUES
+    f_value = vec4(ao, 0.0, 0.0, 0.0);
+#endif
 }
 
 float ao_estimate(ivec2 px, float depth, vec3 C, vec3 n, vec2 a) {

@@ -17,8 +17,7 @@
 // the effects texels (common/pack.glsl) that the half-resolution AO pass wrote, one per
 // 2x2 block (u_size is then the full-resolution size and texel c stands for pixel
 // BLUR_SCALE * c); stage 2 writes (ao, 0, 0, 0) into the half-resolution effects values
-// (RGBA16F; the volumetric pass fills in its light, the resolve upsamples them) and the
-// AO alone for the debug view.
+// (RGBA16F; the volumetric pass fills in its light, the resolve upsamples them).
 #ifndef BLUR_EFFECTS
 #define BLUR_EFFECTS 0
 #endif
@@ -56,8 +55,7 @@ uniform usampler2D u_pack;
 #if BLUR_STAGE == 1
 out uvec4 f_pack;
 #elif BLUR_EFFECTS
-layout(location = 0) out vec4 f_value;
-layout(location = 1) out float f_ao;
+out vec4 f_value;
 #else
 out float f_ao;
 #endif
@@ -106,7 +104,6 @@ void main() {
     f_pack = uvec4(t0.x, packHalf2x16(vec2(result, unpackHalf2x16(t0.y).y)), t0.z, 0u);
 #elif BLUR_EFFECTS
     f_value = vec4(result, 0.0, 0.0, 0.0);
-    f_ao = result;
 #else
     f_ao = result;
 #endif

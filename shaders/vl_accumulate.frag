@@ -5,6 +5,9 @@
 // with VL_TEMPORAL, blends it with last frame's reprojected history at weight
 // 1 / min(k, VL_TEMPORAL_N). History is rejected where the surface behind the pixel
 // changed (common/temporal.glsl) and where a light moved or was (volumetric_count.y > 0).
+// VL_DIRECT 1 (march at the effects' half resolution, no cross filter): also writes the
+// effects values (AO from u_ao_values, this light) that the resolve upsamples, so no
+// filter pass runs.
 #include "common/camera.glsl"
 #include "common/pack.glsl"
 #include "common/temporal.glsl"
@@ -28,7 +31,13 @@ uniform float u_prev_far;
 uniform int u_has_history;
 #endif
 
+#if VL_DIRECT
+uniform sampler2D u_ao_values;    // effects values (ao, 0, 0, 0) from the AO blur
+layout(location = 0) out uvec4 f_pack;
+layout(location = 1) out vec4 f_value;
+#else
 out uvec4 f_pack;
+#endif
 
 void main() {
     ivec2 c = ivec2(gl_FragCoord.xy);
@@ -43,22 +52,23 @@ void main() {
         vec3 pw = (u_inv_view * vec4(C, 1.0)).xyz;
         vec3 p_prev = (u_prev_view * vec4(pw, 1.0)).xyz;
         vec3 n_prev = mat3(u_prev_view) * (mat3(u_inv_view) * n);
-        uvec4 taps[4];
-        float w[4];
-        temporal_taps(u_history, p_prev, n_prev, u_prev_proj, u_prev_ray0, u_prev_ray_dx, u_prev_ray_dy, u_size, VL_SCALE,
-                      u_prev_far, taps, w);
-        float wsum = 0.0, hk = 0.0;
-        vec3 hist = vec3(0.0);
-        for (int i = 0; i < 4; ++i) {
-            wsum += w[i];
-            hk += w[i] * unpack_ao_a(taps[i]).x;
-            hist += w[i] * unpack_vol(taps[i]);
-        }
-        if (wsum > 1e-3) {
-            k = min(hk / wsum * min(1.0, wsum / 0.75), float(VL_TEMPORAL_N - 1)) + 1.0;
-            vol = mix(hist / wsum, vol, 1.0 / k);
-        }
+        uvec4 g1, g2;
+        vec4 w = temporal_weights(u_history, p_prev, n_prev, u_prev_proj, u_prev_ray0, u_prev_ray_dx,
+                                  u_prev_ray_dy, u_size, VL_SCALE, u_prev_far, g1, g2);
+        vec2 a0 = unpackHalf2x16(g1.x), a1 = unpackHalf2x16(g1.y);
+        vec2 a2 = unpackHalf2x16(g1.z), a3 = unpackHalf2x16(g1.w);
+        vec2 b0 = unpackHalf2x16(g2.x), b1 = unpackHalf2x16(g2.y);
+        vec2 b2 = unpackHalf2x16(g2.z), b3 = unpackHalf2x16(g2.w);
+        float wsum = w.x + w.y + w.z + w.w;
+        float inv = 1.0 / max(wsum, 1e-6);
+        float hk = dot(w, vec4(a0.x, a1.x, a2.x, a3.x)) * inv;
+        vec3 hist = (w.x * vec3(a0.y, b0) + w.y * vec3(a1.y, b1) + w.z * vec3(a2.y, b2) + w.w * vec3(a3.y, b3)) * inv;
+        k = min(hk * min(1.0, wsum / 0.75), float(VL_TEMPORAL_N - 1)) + 1.0;
+        vol = mix(hist, vol, 1.0 / k);
     }
 #endif
     f_pack = pack_effects(depth, k, vol, n);
+#if VL_DIRECT
+    f_value = vec4(texelFetch(u_ao_values, c, 0).r, vol);
+#endif
 }

@@ -7,12 +7,13 @@
 // silhouettes. A pixel none of whose texels fits (a sliver thinner than the grid) takes
 // the best-fitting one.
 //
-// Cost (llvmpipe pays per fetch and per instruction): one textureGather of the
-// half-resolution depth gives the four texels' depths; where all four are within
-// UP_FAST_TOL of the pixel's depth (the inside of every surface, nearly every pixel:
-// neighbours two pixels apart differ by ~1 % even on a floor seen at a grazing angle),
-// the hardware's bilinear fetch of the values is the answer, and only pixels near a
-// depth edge weigh and fetch the four texels one by one.
+// Cost (llvmpipe pays per fetch and per instruction, and runs both sides of a branch):
+// one textureGather of the half-resolution depth gives the four texels' depths, and one
+// bilinear fetch of the values at a shifted coordinate applies the weights: the
+// bilateral weights w (bilinear x fit) are turned into the bilinear fractions that put
+// the same mass on the right column and the top row. That is exact whenever w is
+// separable (an edge along a row or a column of the grid: one column or row weighs 0)
+// and close for a diagonal one. Straight-line code, no per-texel fetches.
 // Texel c stands for full-resolution pixel 2c (UP_SCALE = 2).
 
 #ifndef UP_SCALE
@@ -21,7 +22,6 @@
 #ifndef UP_PLANE_TOL
 #define UP_PLANE_TOL 0.01
 #endif
-#define UP_FAST_TOL 0.03    // relative depth spread below which plain bilinear is used
 
 // (ao, volumetric rgb) at full-resolution pixel px (view position P, normal n, linear
 // depth z; background when z >= 0.999 far). The view ray (z = -1) of pixel q is
@@ -30,45 +30,27 @@
 vec4 upsample_effects(sampler2D values, sampler2D depths, ivec2 px, vec3 P, vec3 n, float z,
                       vec3 ray0, vec3 ray_dx, vec3 ray_dy, float far) {
     vec2 hsize = vec2(textureSize(depths, 0));
-    // texel c's centre is where full-resolution pixel 2c's centre is
-    vec2 uv = (vec2(px) / float(UP_SCALE) + 0.5) / hsize;
-    vec4 d4 = textureGather(depths, uv, 0);
-    // gather order: (0,1), (1,1), (1,0), (0,0) relative to the footprint's lower-left texel
-    ivec2 c0 = ivec2(floor(vec2(px) / float(UP_SCALE)));
-    vec2 f = vec2(px) / float(UP_SCALE) - vec2(c0);
-    // Texel offsets of the footprint: it starts at floor(u - 0.5) in texel units, which
-    // is c0 (f = 0 lands exactly on a centre: the second column/row has weight 0).
-    const ivec2 offs[4] = ivec2[4](ivec2(0, 1), ivec2(1, 1), ivec2(1, 0), ivec2(0, 0));
-    bool bg = z >= 0.999 * far;
-    vec4 dd = abs(d4 - z);
-    if (max(max(dd.x, dd.y), max(dd.z, dd.w)) < UP_FAST_TOL * z) return texture(values, uv);
-    float fit[4];
-    for (int i = 0; i < 4; ++i) {
-        float d = d4[i];
-        float ft;
-        if (bg) {
-            ft = d >= 0.999 * far ? 1.0 : 0.0;
-        } else if (d >= 0.999 * far) {
-            ft = 0.0;
-        } else {
-            vec2 q = vec2((c0 + offs[i]) * UP_SCALE);
-            vec3 pt = (ray0 + q.x * ray_dx + q.y * ray_dy) * d;
-            float r = dot(pt - P, n) / (UP_PLANE_TOL * z);
-            ft = exp(-r * r);
-        }
-        fit[i] = ft;
-    }
-    ivec2 hi = ivec2(hsize) - 1;
-    vec4 sum = vec4(0.0);
-    float wsum = 0.0, best_fit = -1.0;
-    vec4 best = vec4(1.0, 0.0, 0.0, 0.0);
-    for (int i = 0; i < 4; ++i) {
-        ivec2 o = offs[i];
-        vec4 v = texelFetch(values, min(c0 + o, hi), 0);
-        float bil = (o.x == 1 ? f.x : 1.0 - f.x) * (o.y == 1 ? f.y : 1.0 - f.y);
-        if (fit[i] > best_fit) { best_fit = fit[i]; best = v; }
-        sum += bil * fit[i] * v;
-        wsum += bil * fit[i];
-    }
-    return wsum > 1e-4 ? sum / wsum : best;
+    vec2 u = vec2(px) / float(UP_SCALE);          // texel c's centre sits at u = c
+    vec2 c0 = floor(u);
+    vec2 f = u - c0;
+    // the footprint of a bilinear fetch at (c0 + 0.5) / hsize is texels c0 .. c0 + 1;
+    // gather order: (0,1), (1,1), (1,0), (0,0)
+    vec4 d4 = textureGather(depths, (c0 + 0.5) / hsize, 0);
+    vec3 r00 = ray0 + (float(UP_SCALE) * c0.x) * ray_dx + (float(UP_SCALE) * c0.y) * ray_dy;
+    vec3 sx = float(UP_SCALE) * ray_dx, sy = float(UP_SCALE) * ray_dy;
+    // distance of each texel's point (ray * depth) to the pixel's tangent plane
+    vec4 rn = vec4(dot(r00 + sy, n), dot(r00 + sx + sy, n), dot(r00 + sx, n), dot(r00, n));
+    vec4 dist = (d4 * rn - dot(P, n)) / (UP_PLANE_TOL * z);
+    vec4 fit = exp(-dist * dist);
+    vec4 tap_bg = step(0.999 * far, d4);
+    fit = z >= 0.999 * far ? tap_bg : fit * (1.0 - tap_bg);
+    vec4 w = vec4((1.0 - f.x) * f.y, f.x * f.y, f.x * (1.0 - f.y), (1.0 - f.x) * (1.0 - f.y)) * fit;
+    float wsum = w.x + w.y + w.z + w.w;
+    // No texel fits (a sliver thinner than the grid): the best-fitting one alone.
+    float m = max(max(fit.x, fit.y), max(fit.z, fit.w));
+    vec4 best = step(m, fit);
+    w = wsum > 1e-4 ? w : best;
+    wsum = max(w.x + w.y + w.z + w.w, 1e-12);
+    vec2 g = vec2(w.y + w.z, w.x + w.y) / wsum;   // mass on the right column, the top row
+    return texture(values, (c0 + 0.5 + g) / hsize);
 }

@@ -23,9 +23,10 @@ With AO off the target is cleared to 1 and nothing is sampled.
 Reduced-resolution pipeline (``RenderSettings.effects_scale`` 2): the estimator runs once
 per 2x2 block (for the block's top-left full-resolution pixel, its disc still measured in
 full-resolution pixels) and writes the block's effects texel (``common/pack.glsl``:
-depth, AO, normal) for the half-resolution blur and the upsample, plus ``ao_raw`` at half
-resolution and the block's depth into ``effects_depth`` (R32F, half resolution, which
-the upsample gathers). With ``RenderSettings.temporal`` the effects texels are the history:
+depth, AO, normal) for the half-resolution blur, and its depth into ``effects_depth``
+(R32F, half resolution, which the upsample gathers); with ``ao_blur`` off it writes the
+half-resolution effects values ``effects_ao_tmp`` (ao, 0, 0, 0) itself. There is no
+``ao_raw`` in that pipeline. With ``RenderSettings.temporal`` the effects texels are the history:
 two targets ``ao_history{0,1}_tmp`` alternate, last frame's is reprojected and blended
 (``common/temporal.glsl``), and the seed's input is shifted by ``ViewInfo.seed_shift``
 each frame so the blend averages different sample patterns. ``ao_pack`` is an alias of
@@ -112,6 +113,7 @@ class AOPass(Pass):
         defines = ao_defines(settings)
         if self.scale > 1:
             defines.update(AO_SCALE=self.scale, AO_TEMPORAL=int(self.temporal),
+                           AO_WRITE_VALUES=int(not settings.ao_blur),
                            AO_TEMPORAL_N=max(1, int(settings.temporal_frames)))
             if not settings.ao:
                 defines["AO_SAMPLES"] = 0    # still write depth and normal for the upsample
@@ -124,7 +126,6 @@ class AOPass(Pass):
             self.targets.ensure("ao_raw", (w, h), 1, "f2")
             return
         size = effects_size(w, h, self.scale)
-        self.targets.ensure("ao_raw", size, 1, "f2")
         self.targets.ensure("effects_depth", size, 1, "f4")
         for k in range(2 if self.temporal else 1):
             self.targets.ensure(f"ao_history{k}_tmp", size, *EFFECTS_DTYPE)
@@ -150,7 +151,8 @@ class AOPass(Pass):
         k = view.frame_index % 2 if self.temporal else 0
         cur, prev = f"ao_history{k}_tmp", f"ao_history{1 - k}_tmp"
         self.targets.alias("ao_pack", cur)
-        fbo = self.targets.framebuffer((cur, "ao_raw", "effects_depth"))
+        outs = (cur, "effects_depth") + (() if self.settings.ao_blur else ("effects_ao_tmp",))
+        fbo = self.targets.framebuffer(outs)
         fbo.use()
         w, h = view.size
         samplers = dict(u_depth="depth", u_normal="normal")

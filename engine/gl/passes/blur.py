@@ -64,8 +64,7 @@ class BlurPass(Pass):
         self.scale = int(settings.effects_scale)
         if self.scale > 1:
             d.update(BLUR_EFFECTS=1, BLUR_SCALE=self.scale)
-            radius0 = {**d, "BLUR_RADIUS": 0}
-            stages = [{**d, "BLUR_STAGE": 1}, {**(d if settings.ao_blur else radius0), "BLUR_STAGE": 2}]
+            stages = [{**d, "BLUR_STAGE": 1}, {**d, "BLUR_STAGE": 2}]
             stages.insert(0, stages[0])   # no pack stage: keep the indices of the full pipeline
         else:
             stages = [{**d, "BLUR_STAGE": k} for k in range(3)]
@@ -79,8 +78,8 @@ class BlurPass(Pass):
             size = effects_size(w, h, self.scale)
             self.targets.ensure("ao_blur_tmp", size, *EFFECTS_DTYPE)
             self.targets.ensure("effects_ao_tmp", size, 4, "f2", filter_linear=True)
-            self.targets.ensure("ao", size, 1, "f2")
             self.targets.alias("effects", "effects_ao_tmp")
+            self.targets.alias("ao", "effects_ao_tmp")      # debug view: AO in red
             return
         self.targets.ensure("ao_blur_pack_tmp", (w, h), 4, "u4")
         self.targets.ensure("ao_blur_tmp", (w, h), 4, "u4")
@@ -117,9 +116,9 @@ class BlurPass(Pass):
     def _execute_effects(self, view):
         w, h = view.size
         self.targets.alias("effects", "effects_ao_tmp")
-        steps = [(1, "ao_pack", ("ao_blur_tmp",), (1, 0)), (2, "ao_blur_tmp", ("effects_ao_tmp", "ao"), (0, 1))]
         if not self.settings.ao_blur:
-            steps = [(2, "ao_pack", ("effects_ao_tmp", "ao"), (0, 1))]
+            return
+        steps = [(1, "ao_pack", ("ao_blur_tmp",), (1, 0)), (2, "ao_blur_tmp", ("effects_ao_tmp",), (0, 1))]
         for k, src, dst, axis in steps:
             prog = self.progs[k]
             set_uniforms(prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),

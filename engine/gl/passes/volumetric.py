@@ -24,8 +24,11 @@ Reduced-resolution pipeline (``RenderSettings.effects_scale`` 2): the march runs
 moved or was last frame); ``vl_accumulate.frag`` packs it with depth and normal into
 effects texels (``vl_history{0,1}_tmp``), blending last frame's reprojected history with
 ``RenderSettings.temporal``; the cross filter then filters those texels and writes them
-into the half-resolution effects texels the AO blur left (``effects_vl_tmp``, alias
+into the half-resolution effects values the AO blur left (``effects_vl_tmp``, alias
 ``effects``; ``volumetric`` is its light alone, half resolution, for the debug view).
+With ``vl_scale`` 2 and ``vl_filter`` 0 the accumulation writes ``effects_vl_tmp``
+itself and no filter runs (temporal accumulation is the denoiser); ``volumetric`` is
+then an alias of it.
 """
 
 from __future__ import annotations
@@ -129,7 +132,10 @@ class VolumetricPass(Pass):
         self.effects = int(settings.effects_scale) > 1
         self.temporal = self.effects and bool(settings.temporal)
         if self.effects:
-            acc = {"VL_SCALE": self.scale, "VL_TEMPORAL": int(self.temporal),
+            # march at the effects' resolution and no filter: the accumulation writes the
+            # effects values itself (no filter pass)
+            self.direct = self.scale == int(settings.effects_scale) and float(settings.vl_filter) == 0.0
+            acc = {"VL_SCALE": self.scale, "VL_TEMPORAL": int(self.temporal), "VL_DIRECT": int(self.direct),
                    "VL_TEMPORAL_N": max(1, int(settings.temporal_frames))}
             self.acc_prog = shaders.program(ctx, "fullscreen.vert", "vl_accumulate.frag", defines=acc)
             self.acc_vao = fullscreen_vao(ctx, self.acc_prog)
@@ -157,7 +163,10 @@ class VolumetricPass(Pass):
             for k in range(2 if self.temporal else 1):
                 self.targets.ensure(f"vl_history{k}_tmp", raw, *EFFECTS_DTYPE)
             self.targets.ensure("effects_vl_tmp", half, 4, "f2", filter_linear=True)
-            self.targets.ensure("volumetric", half, 4, "f2")
+            if self.direct:   # debug view: the effects values, light in green-blue-alpha
+                self.targets.alias("volumetric", "effects_vl_tmp")
+            else:
+                self.targets.ensure("volumetric", half, 4, "f2")
             return
         self.targets.ensure("volumetric_count", raw, 1, "f4")
         self.targets.ensure("volumetric", (w, h), 4, "f2")
@@ -174,9 +183,12 @@ class VolumetricPass(Pass):
         k = view.frame_index % 2 if self.temporal else 0
         cur, prev = f"vl_history{k}_tmp", f"vl_history{1 - k}_tmp"
         w, h = view.size
-        self.targets.framebuffer((cur,)).use()
+        outs = (cur, "effects_vl_tmp") if self.direct else (cur,)
+        self.targets.framebuffer(outs).use()
         samplers = dict(u_raw="volumetric_raw", u_count="volumetric_count", u_depth="depth",
                         u_normal="normal")
+        if self.direct:
+            samplers["u_ao_values"] = "effects_ao_tmp"
         if self.temporal:
             samplers["u_history"] = prev
         bind_textures(self.acc_prog, self.targets, **samplers)
@@ -184,8 +196,9 @@ class VolumetricPass(Pass):
                      u_far=float(view.far), u_has_history=int(view.history),
                      **(view.temporal_uniforms() if self.temporal else {}))
         self.acc_vao.render()
-        src_scale = self.scale // int(self.settings.effects_scale)
-        self.filter.apply_effects(cur, "effects_ao_tmp", ("effects_vl_tmp", "volumetric"), src_scale)
+        if not self.direct:
+            src_scale = self.scale // int(self.settings.effects_scale)
+            self.filter.apply_effects(cur, "effects_ao_tmp", ("effects_vl_tmp", "volumetric"), src_scale)
         self.targets.alias("effects", "effects_vl_tmp")
 
     def march(self, frame, view) -> None:
