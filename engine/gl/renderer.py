@@ -7,8 +7,8 @@
     img = renderer.read("final")           # (H, W, 4) float32, row 0 at the top
     renderer.blit(ctx.screen)              # draw "final" into a window's framebuffer
 
-The pass order is ``shadow, gbuffer, ao, blur, spotlights, resolve``
-(:data:`DEFAULT_PASSES`); another pass goes in with :meth:`Renderer.insert_after`, e.g.
+The pass order is ``shadow, gbuffer, ao, blur, spotlights, resolve, fxaa``
+(:data:`DEFAULT_PASSES`; ``fxaa`` runs only with ``RenderSettings.fxaa``); another pass goes in with :meth:`Renderer.insert_after`, e.g.
 ``renderer.insert_after("spotlights", VolumetricPass)``. Per frame the renderer builds
 one :class:`~engine.gl.passes.base.ViewInfo`: camera matrices, and the spotlights that
 can reach the view (bounding sphere of each lit volume against the view frustum, in
@@ -32,6 +32,7 @@ from engine.gl.geometry import SceneGeometry, fullscreen_vao
 from engine.gl.passes.ao import AOPass
 from engine.gl.passes.base import LightView, Pass, ViewInfo
 from engine.gl.passes.blur import BlurPass
+from engine.gl.passes.fxaa import FXAAPass
 from engine.gl.passes.gbuffer import GBufferPass
 from engine.gl.passes.resolve import ResolvePass
 from engine.gl.passes.shadow import ShadowPass, shadow_map_name
@@ -39,7 +40,7 @@ from engine.gl.passes.spotlights import SpotlightPass
 from engine.gl.settings import RenderSettings
 from engine.gl.targets import TargetPool
 
-DEFAULT_PASSES = (ShadowPass, GBufferPass, AOPass, BlurPass, SpotlightPass, ResolvePass)
+DEFAULT_PASSES = (ShadowPass, GBufferPass, AOPass, BlurPass, SpotlightPass, ResolvePass, FXAAPass)
 SHADOW_FOV_MARGIN = np.radians(2.0)   # shadow frustum a little wider than the cone
 # A camera that moves farther than this in one frame, or turns more, has cut: nothing
 # of last frame is worth reprojecting (the game's camera moves ~0.1 m per frame).
@@ -217,6 +218,7 @@ class Renderer:
         self.last_view: ViewInfo | None = None
         self._blit_prog = None
         self.frame_index = 0
+        self.history_frames = 0   # frames since the history (re)started
         self._prev: ViewInfo | None = None
         self._scene_key = None
         for p in self.passes:
@@ -260,7 +262,8 @@ class Renderer:
         """Every target name a view can show: declared writes of all passes, then extras.
 
         The shadow cache's slots (``shadow_cache{k}``) are left out: the visible lights'
-        maps are shown as ``shadow_map{i}`` (aliases of those slots)."""
+        maps are shown as ``shadow_map{i}`` (aliases of those slots); so are targets
+        that do not exist at these settings and packed (RGBA32UI) ones."""
         names: list[str] = []
         for p in self.passes:
             for n in p.writes:
@@ -269,7 +272,10 @@ class Renderer:
         for n in self.targets.names():
             if n not in names and not n.endswith("_tmp") and not n.startswith("shadow_cache"):
                 names.append(n)
-        return names
+        # only what exists and reads back as numbers (the packed RGBA32UI texels do not;
+        # the reduced-resolution pipeline has no ao_raw)
+        return [n for n in names if not self.targets.has(n) or self.targets.spec(n).dtype != "u4"
+                if self.targets.has(n) or n.startswith("shadow_map")]
 
     # -- one frame --------------------------------------------------------------------
     def view_info(self, frame: FrameDescription) -> ViewInfo:
@@ -346,12 +352,15 @@ class Renderer:
         src = prev if ok else view
         k = self.frame_index
         self.frame_index += 1
+        # The sample patterns follow the frames since the history began, so the frame
+        # after a reset renders exactly what a new renderer's first frame does.
+        self.history_frames = self.history_frames + 1 if ok else 0
         self._scene_key = key
         out = dataclasses.replace(
             view, frame_index=k, history=ok, prev_view=src.view, prev_proj=src.proj,
             prev_inv_proj=src.inv_proj, prev_far=src.far,
             prev_lights=tuple(lv.light for lv in prev.lights) if ok else (),
-            seed_shift=seed_shift(k) if self.settings.temporal else np.zeros(2, np.float32))
+            seed_shift=seed_shift(self.history_frames) if self.settings.temporal else np.zeros(2, np.float32))
         self._prev = out
         return out
 

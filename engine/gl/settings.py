@@ -135,13 +135,21 @@ class RenderSettings:
 #: to the ones stored before the change (``tests/data/frame_budget_baseline.npz``).
 BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10, vl_steps=12)
 
+# The presets run the reduced-resolution pipeline with temporal accumulation: AO at half
+# resolution without a blur and the volumetric march at half resolution without the
+# cross filter (the accumulation over frames is the denoiser), fewer samples per frame,
+# and the normal-dependent ambient. bench/frame.py measures them against "baseline"
+# (docs/benchmarks.md, "Frame budget").
+_FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
+             ambient_hemi=0.5)
+
 PRESETS = {
     "baseline": BASELINE,
-    "low": RenderSettings(width=640, height=360, shadow_size=512, shadow_pcf=0, ao_samples=6,
-                          ao_blur_radius=2, vl_steps=8, vl_half_res=True),
-    "medium": RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10, vl_steps=12),
-    # With the stratified pattern a 2-pixel blur beats the 4-pixel one from s = 12 up
-    # (its bias at creases outweighs the noise it removes; docs/benchmarks.md).
-    "high": RenderSettings(width=1280, height=720, shadow_size=2048, shadow_pcf=2, ao_samples=16,
-                           ao_blur_radius=2, vl_steps=24, vl_half_res=False),
+    "low": RenderSettings(width=640, height=360, shadow_size=512, shadow_pcf=0, ao_samples=4,
+                          vl_steps=4, **_FAST),
+    "medium": RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=4, vl_steps=6,
+                             **_FAST),
+    # high keeps a 2-pixel blur on the half-resolution AO and adds FXAA.
+    "high": RenderSettings(width=1280, height=720, shadow_size=2048, shadow_pcf=2, ao_samples=8,
+                           vl_steps=12, **{**_FAST, "ao_blur": True}, ao_blur_radius=2, fxaa=True),
 }

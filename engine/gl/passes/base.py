@@ -130,7 +130,8 @@ class ViewInfo:
         Last frame's visible spotlights (empty without history).
     seed_shift : (2,) float32
         Shift of the random generators' input this frame (0 without temporal
-        accumulation): an R2 low-discrepancy sequence of the frame index, times 97.
+        accumulation): an R2 low-discrepancy sequence of the number of frames since the
+        history began, times 97 (so the first frame after a reset is a new renderer's).
     """
 
     view: np.ndarray
