@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from game.level.limits import MAX_COORD, MAX_NAME_LENGTH
+from game.level.limits import MAX_ARRAY, MAX_COORD, MAX_NAME_LENGTH
 
 _MISSING = object()
 
@@ -30,13 +30,26 @@ class LevelError(Exception):
         The level file.
 
     ``str(error)`` is all messages, one per line.
+
+
+    places : list
+        One entry per message: where on the floor the problem is, or None. A place is
+        ``("point", (x, z))``, ``("segment", ((x0, z0), (x1, z1)))`` or
+        ``("rect", ((x0, z0), (x1, z1)))`` (a box's or zone's floor rectangle).
+    partial : game.level.model.Level or None
+        What did parse: a :class:`Level` of the elements that passed their structural
+        checks (``player_start`` / ``exit_min`` / ``exit_max`` may be None), for drawing
+        the errors on a map (``umbra level map``); None when nothing parsed.
     """
 
-    def __init__(self, errors, path=None):
+    def __init__(self, errors, path=None, places=None, partial=None):
         if isinstance(errors, str):
             errors = [errors]
         self.errors = list(errors)
         self.path = Path(path) if path is not None else None
+        places = list(places) if places is not None else []
+        self.places = (places + [None] * len(self.errors))[:len(self.errors)]
+        self.partial = partial
         super().__init__("\n".join(self.errors))
 
 
@@ -69,15 +82,27 @@ def _show(v) -> str:
     return s if len(s) <= 40 else s[:37] + "..."
 
 
+def _plain(v):
+    """Nested tuples of Python floats (a place's coordinates, free of numpy scalars)."""
+    if isinstance(v, (tuple, list, np.ndarray)):
+        return tuple(_plain(x) for x in v)
+    return float(v)
+
+
 class _Checker:
     """Collects errors for one file; helpers return the value or ``None`` when bad."""
 
     def __init__(self, display: str):
         self.display = display
         self.errors: list[str] = []
+        self.places: list = []
+        self.partial = None   # set by sections.build when there are errors
 
-    def err(self, path: str, msg: str) -> None:
+    def err(self, path: str, msg: str, where=None) -> None:
+        """Record one message; ``where`` is its place on the floor (see LevelError.places)."""
         self.errors.append(f"{self.display}: {path}: {msg}" if path else f"{self.display}: {msg}")
+        self.places.append(None if where is None else (where[0], _plain(where[1])))
+
 
     # -- tables -----------------------------------------------------------------------
     def keys(self, table: dict, path: str, allowed, required=()) -> None:
@@ -110,6 +135,10 @@ class _Checker:
             return []
         if not isinstance(v, list) or not all(isinstance(t, dict) for t in v):
             self.err(key, f"expected an array of tables [[{key}]], got {_typename(v)}")
+            return []
+        cap = MAX_ARRAY.get(key)
+        if cap is not None and len(v) > cap:
+            self.err(key, f"{len(v)} [[{key}]] tables; at most {cap} are allowed")
             return []
         return v
 

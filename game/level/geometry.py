@@ -1,6 +1,18 @@
 """Geometric checks of a level: points and patrols clear of footprints, exit reachable.
 
-Run by the loader after the structural checks, on the elements that passed them.
+Run by the loader after the structural checks, on the elements that passed them. Every
+message carries its place on the floor (a point, a segment or a rectangle) so that
+``umbra level map`` can mark it.
+
+Patrol points and segments are checked against all footprints at once
+(:class:`game.level.walkgrid.PolygonSet`: one numpy pass per guard), not one Python
+call per segment and footprint; ``method="loop"`` keeps the per-pair version
+(``tests/test_level_geometry.py`` checks both give the same messages;
+``python bench/level_load.py`` times them).
+
+Reachability is proved on a walk grid of :func:`game.level.walkgrid.check_cell`
+(0.05 m), with the start and the exit zone joined to it by exact segment clearances, so
+any opening at least ``2 * radius + 2 * cell`` wide counts as open.
 """
 
 from __future__ import annotations
@@ -9,103 +21,176 @@ import numpy as np
 
 from game.level.checker import _pt
 from game.level.walkgrid import (
-    DEFAULT_CELL,
     Footprint,
+    PolygonSet,
     WalkGrid,
     blocks_walking,
     box_footprint,
+    check_cell,
     mesh_footprint,
 )
+
+METHODS = ("vectorised", "loop")
 
 
 def _inside_world(q, wmin, wmax) -> bool:
     return bool((q >= wmin).all() and (q <= wmax).all())
 
 
-def _check_point(ck, p, q, wmin, wmax, footprints, radius, who) -> bool:
-    """Point must be inside the world and at least `radius` from every footprint."""
-    if not _inside_world(q, wmin, wmax):
-        ck.err(p, f"point {_pt(q)} is outside the world {_pt(wmin)}-{_pt(wmax)}")
-        return False
-    ok = True
-    for fp in footprints:
-        d = float(fp.distance(q))
-        if d == 0.0:
-            ck.err(p, f"point {_pt(q)} is inside {fp.label}")
-            ok = False
-        elif d < radius - 1e-9:
-            ck.err(p, f"point {_pt(q)} is {d:.2f} m from {fp.label}; "
-                      f"{who} needs {radius:.2f} m of clearance")
-            ok = False
-    edge = min(q[0] - wmin[0], q[1] - wmin[1], wmax[0] - q[0], wmax[1] - q[1])
-    if ok and edge < radius - 1e-9:
-        ck.err(p, f"point {_pt(q)} is {edge:.2f} m from the edge of the world; "
-                  f"{who} needs {radius:.2f} m of clearance")
-        ok = False
+def _point_distances(points, fps, polys, method, within):
+    if method == "loop":
+        return np.array([[float(fp.distance(q)) for fp in fps] for q in points]).reshape(
+            len(points), len(fps))
+    return polys.point_distances(points, within)
+
+
+def _segment_distances(a, b, fps, polys, method, within):
+    if method == "loop":
+        return np.array([[fp.segment_distance(p, q) for fp in fps]
+                         for p, q in zip(a, b)]).reshape(len(a), len(fps))
+    return polys.segment_distances(a, b, within)
+
+
+def _check_points(ck, paths, pts, wmin, wmax, fps, polys, radius, who, method) -> np.ndarray:
+    """Each point must be inside the world and at least ``radius`` from every footprint.
+
+    Returns (N,) bool: which points passed."""
+    pts = np.asarray(pts, float).reshape(-1, 2)
+    ok = np.ones(len(pts), bool)
+    inside = (pts >= wmin).all(axis=1) & (pts <= wmax).all(axis=1)
+    d = _point_distances(pts, fps, polys, method, radius) if fps else np.zeros((len(pts), 0))
+    for k, (p, q) in enumerate(zip(paths, pts)):
+        where = ("point", tuple(q))
+        if not inside[k]:
+            ck.err(p, f"point {_pt(q)} is outside the world {_pt(wmin)}-{_pt(wmax)}", where)
+            ok[k] = False
+            continue
+        for f in np.flatnonzero(d[k] < radius - 1e-9):
+            if d[k, f] == 0.0:
+                ck.err(p, f"point {_pt(q)} is inside {fps[f].label}", where)
+            else:
+                ck.err(p, f"point {_pt(q)} is {d[k, f]:.2f} m from {fps[f].label}; "
+                          f"{who} needs {radius:.2f} m of clearance", where)
+            ok[k] = False
+        edge = min(q[0] - wmin[0], q[1] - wmin[1], wmax[0] - q[0], wmax[1] - q[1])
+        if ok[k] and edge < radius - 1e-9:
+            ck.err(p, f"point {_pt(q)} is {edge:.2f} m from the edge of the world; "
+                      f"{who} needs {radius:.2f} m of clearance", where)
+            ok[k] = False
     return ok
 
 
+def _labels(fps, limit=4) -> str:
+    names = [fp.label for fp in fps[:limit]]
+    more = len(fps) - limit
+    return ", ".join(names) + (f" and {more} more" if more > 0 else "")
+
+
 def check_geometry(ck, wmin, wmax, start, emin, emax, boxes, meshes, lamps, guards,
-                   radius):
-    """Record every geometric problem of the parsed elements on ``ck``."""
+                   radius, method: str = "vectorised"):
+    """Record every geometric problem of the parsed elements on ``ck``.
+
+    ``method`` is ``"vectorised"`` (default) or ``"loop"`` (one distance call per
+    point/segment and footprint: the former algorithm, same messages in the same order).
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     fps: list[Footprint] = [box_footprint(b.name, b.min, b.max) for b in boxes
                             if blocks_walking(b.min, b.max)]
     fps += [mesh_footprint(m.name, m.vertices) for m in meshes if blocks_walking(*m.bounds)]
+    polys = PolygonSet.of([fp.polygon for fp in fps])
 
     for i, m in enumerate(meshes):
         lo, hi = m.bounds
         if (hi[[0, 2]] < wmin).any() or (lo[[0, 2]] > wmax).any():
-            ck.err(f"mesh[{i}]", f"mesh '{m.name}' lies entirely outside the world")
+            ck.err(f"mesh[{i}]", f"mesh '{m.name}' lies entirely outside the world",
+                   ("rect", (tuple(lo[[0, 2]]), tuple(hi[[0, 2]]))))
 
-    start_ok = start is not None and _check_point(ck, "player.start", start, wmin, wmax, fps,
-                                                  radius, "the player")
+    start_ok = start is not None and bool(_check_points(
+        ck, ["player.start"], [start], wmin, wmax, fps, polys, radius, "the player",
+        method)[0])
 
     exit_ok = False
     if emin is not None:
+        rect = ("rect", (tuple(emin), tuple(emax)))
         if not (_inside_world(emin, wmin, wmax) and _inside_world(emax, wmin, wmax)):
             ck.err("exit", f"exit zone {_pt(emin)}-{_pt(emax)} extends outside the world "
-                           f"{_pt(wmin)}-{_pt(wmax)}")
+                           f"{_pt(wmin)}-{_pt(wmax)}", rect)
         else:
             exit_ok = True
             if start is not None and (start >= emin).all() and (start <= emax).all():
-                ck.err("player.start", f"point {_pt(start)} is inside the exit zone")
+                ck.err("player.start", f"point {_pt(start)} is inside the exit zone",
+                       ("point", tuple(start)))
 
     for i, lamp in enumerate(lamps):
         q = np.asarray(lamp.light.position, float)
         for b in boxes:
             if (q > b.min).all() and (q < b.max).all():
-                ck.err(f"lamp[{i}].position", f"lamp {_pt(q)} is inside box '{b.name}'")
+                ck.err(f"lamp[{i}].position", f"lamp {_pt(q)} is inside box '{b.name}'",
+                       ("point", (float(q[0]), float(q[2]))))
 
     for g, guard in enumerate(guards):
         p = f"guard[{g}].patrol"
-        pts = guard.patrol
-        pts_ok = [_check_point(ck, f"{p}[{k}]", q, wmin, wmax, fps, radius, "a guard")
-                  for k, q in enumerate(pts)]
+        pts = np.asarray(guard.patrol, float)
+        pts_ok = _check_points(ck, [f"{p}[{k}]" for k in range(len(pts))], pts, wmin, wmax,
+                               fps, polys, radius, "a guard", method)
         segs = [(k, k + 1) for k in range(len(pts) - 1)]
         if guard.mode == "loop" and len(pts) > 2:
             segs.append((len(pts) - 1, 0))
-        for a, b in segs:
-            if not (pts_ok[a] and pts_ok[b]):
-                continue
-            for fp in fps:
-                d = fp.segment_distance(pts[a], pts[b])
-                if d == 0.0:
-                    ck.err(f"{p}[{a}->{b}]", f"segment {_pt(pts[a])} -> {_pt(pts[b])} "
-                                             f"crosses {fp.label}")
-                elif d < radius - 1e-9:
-                    ck.err(f"{p}[{a}->{b}]", f"segment {_pt(pts[a])} -> {_pt(pts[b])} passes "
-                                             f"{d:.2f} m from {fp.label}; a guard needs "
-                                             f"{radius:.2f} m of clearance")
+        segs = [(a, b) for a, b in segs if pts_ok[a] and pts_ok[b]]
+        if not segs or not fps:
+            continue
+        ia = np.array([a for a, _ in segs])
+        ib = np.array([b for _, b in segs])
+        d = _segment_distances(pts[ia], pts[ib], fps, polys, method, radius)
+        for s, f in zip(*np.nonzero(d < radius - 1e-9)):   # row-major: segment, then footprint
+            a, b = int(ia[s]), int(ib[s])
+            where = ("segment", (tuple(pts[a]), tuple(pts[b])))
+            if d[s, f] == 0.0:
+                ck.err(f"{p}[{a}->{b}]", f"segment {_pt(pts[a])} -> {_pt(pts[b])} "
+                                         f"crosses {fps[f].label}", where)
+            else:
+                ck.err(f"{p}[{a}->{b}]", f"segment {_pt(pts[a])} -> {_pt(pts[b])} passes "
+                                         f"{d[s, f]:.2f} m from {fps[f].label}; a guard needs "
+                                         f"{radius:.2f} m of clearance", where)
 
     if start_ok and exit_ok:
-        grid = WalkGrid.from_footprints(wmin, wmax, fps, cell=DEFAULT_CELL, radius=radius)
-        labels = grid.rect_labels(emin, emax)
-        if not (labels > 0).any():
-            ck.err("exit", f"exit zone {_pt(emin)}-{_pt(emax)} has no walkable floor "
-                           f"(covered by geometry)")
-        elif grid.component(start) == 0:
-            ck.err("player.start", f"point {_pt(start)} has no walkable floor around it")
-        elif not grid.reachable_rect(start, emin, emax):
-            ck.err("exit", f"exit zone {_pt(emin)}-{_pt(emax)} cannot be reached on foot "
-                           f"from the player start {_pt(start)} (walk grid {DEFAULT_CELL:g} m, "
-                           f"player radius {radius:g} m)")
+        check_reachable(ck, wmin, wmax, start, emin, emax, fps, radius)
+
+
+def check_reachable(ck, wmin, wmax, start, emin, emax, fps, radius) -> None:
+    """The exit zone must hold a point the player can stand on, reachable from the start."""
+    cell = check_cell(wmin, wmax)
+    grid = WalkGrid.from_footprints(wmin, wmax, fps, cell=cell, radius=radius)
+    rect = ("rect", (tuple(emin), tuple(emax)))
+    reach = grid.rect_reach_labels(emin, emax)
+    if len(reach) == 0:
+        # Nowhere in the zone is the player's centre `radius` clear: say of what.
+        ps = PolygonSet.of([fp.polygon for fp in fps])
+        corners = np.array([emin, [emax[0], emin[1]], emax, [emin[0], emax[1]]], float)
+        d = ps.segment_distances(corners, np.roll(corners, -1, axis=0)).min(axis=0) \
+            if fps else np.zeros(0)
+        # A footprint entirely inside the zone touches no edge of it.
+        inside = [(fp.polygon >= emin).all() and (fp.polygon <= emax).all() for fp in fps]
+        near = [fp for f, fp in enumerate(fps) if d[f] < radius or inside[f]]
+        edge = min(emin[0] - wmin[0], emin[1] - wmin[1], wmax[0] - emax[0],
+                   wmax[1] - emax[1]) < radius
+        what = [_labels(near)] if near else []
+        if edge:
+            what.append("the edge of the world")
+        ck.err("exit", f"exit zone {_pt(emin)}-{_pt(emax)} has no point where the player "
+                       f"(radius {radius:g} m) can stand: all of it is closer than "
+                       f"{radius:g} m to " + (" or ".join(what) or "geometry"), rect)
+        return
+    la = grid.component(start)
+    if la == 0:
+        ck.err("player.start", f"point {_pt(start)} is in a pocket of free floor smaller than "
+                               f"the walk grid's {cell:g} m cells: the player cannot move from "
+                               f"it", ("point", tuple(start)))
+    elif la not in reach:
+        walls = grid.blockers(la)
+        by = f" by {_labels(walls)}" if walls else ""
+        ck.err("exit", f"exit zone {_pt(emin)}-{_pt(emax)} cannot be reached on foot from the "
+                       f"player start {_pt(start)}: the start's area is closed off{by} "
+                       f"(every opening is narrower than the player's {2 * radius:g} m "
+                       f"width; player radius {radius:g} m, walk grid {cell:g} m)", rect)

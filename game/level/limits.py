@@ -79,3 +79,24 @@ _TUNING_BOUNDS: dict[str, tuple[float, float]] = {
     "suspicious_pause": (0.0, 60.0),      # s
     "search_radius": (0.0, 100.0),        # m
 }
+
+# -- untrusted input: caps on what a level file may make the loader do ----------------
+# Level files are shared between people, so a file must not be able to make the loader
+# read anything outside its folder, parse a huge mesh, or build unbounded arrays.
+MAX_LEVEL_BYTES = 4 * 1024 * 1024
+"""Largest level file (bytes); a bigger file is refused before it is read."""
+MAX_MESH_BYTES = 32 * 1024 * 1024
+"""Largest mesh file (bytes); checked with ``stat`` before it is opened."""
+MAX_MESH_TRIANGLES = 200_000
+"""Most triangles of one mesh file: estimated from the file's header or face lines
+before trimesh parses it, and checked again after."""
+MESH_SUFFIXES = (".obj", ".glb", ".gltf", ".stl", ".ply", ".off")
+"""Mesh file types a level may name."""
+MAX_BOXES = 5000
+MAX_MESHES = 64
+MAX_LAMPS = 256
+MAX_GUARDS = 256
+MAX_PATROL_POINTS = 5000
+"""Caps of the arrays of a level: ``[[box]]``, ``[[mesh]]``, ``[[lamp]]``, ``[[guard]]``
+tables and points of one ``guard.patrol``."""
+MAX_ARRAY = {"box": MAX_BOXES, "mesh": MAX_MESHES, "lamp": MAX_LAMPS, "guard": MAX_GUARDS}

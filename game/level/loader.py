@@ -26,6 +26,7 @@ from game.level.limits import (  # noqa: F401 (re-exported)
     _TUNING_BOUNDS,
     GUARD_LIGHT_DEFAULTS,
     MAX_COORD,
+    MAX_LEVEL_BYTES,
     MAX_WORLD_SIZE,
 )
 from game.level.model import Level
@@ -61,6 +62,10 @@ def load_level(path) -> Level:
     if path.is_dir():
         raise LevelError([f"{display}: is a directory, not a level file"], path)
     try:
+        size = path.stat().st_size
+        if size > MAX_LEVEL_BYTES:
+            raise LevelError([f"{display}: file is {size} bytes; a level file may be at most "
+                              f"{MAX_LEVEL_BYTES} bytes ({MAX_LEVEL_BYTES / 2**20:g} MiB)"], path)
         raw = path.read_bytes()
     except OSError as exc:
         raise LevelError([f"{display}: cannot read: {exc.strerror or exc}"], path) from None
@@ -106,7 +111,7 @@ def load_level_text(text: str, path) -> Level:
                           f"nested hundreds of levels)"], path) from None
     level = build(ck, doc, path)
     if ck.errors:
-        raise LevelError(ck.errors, path)
+        raise LevelError(ck.errors, path, ck.places, getattr(ck, "partial", None))
     return level
 
 

@@ -29,8 +29,12 @@ from game.level.limits import (
     GUARD_LIGHT_DEFAULTS,
     GUARD_MAX_SPEED,
     MAX_DESCRIPTION_LENGTH,
+    MAX_MESH_BYTES,
+    MAX_MESH_TRIANGLES,
     MAX_PATH_LENGTH,
+    MAX_PATROL_POINTS,
     MAX_WORLD_SIZE,
+    MESH_SUFFIXES,
 )
 from game.level.model import Box, Guard, GuardLight, Lamp, Level, MeshInstance, _ro
 from game.level.tuning import Tuning
@@ -80,12 +84,45 @@ def build(ck: _Checker, doc: dict, path: Path):
         check_geometry(ck, wmin, wmax, start, emin, emax, boxes, meshes, lamps, guards,
                        getattr(tuning, "player_radius", PLAYER_RADIUS))
     if ck.errors:
+        ck.partial = _partial(path, name, description, wmin, wmax, world_ok, floor_color,
+                              ambient, boxes, meshes, lamps, start, emin, emax, guards, tuning)
         return None
     return Level(path=path, name=name, description=description, world_min=_ro(wmin),
                  world_max=_ro(wmax), floor_color=_ro(floor_color), ambient=float(ambient),
                  boxes=tuple(boxes), meshes=tuple(meshes), lamps=tuple(lamps),
                  player_start=_ro(start), exit_min=_ro(emin), exit_max=_ro(emax),
                  guards=tuple(guards), tuning=tuning)
+
+
+def _partial(path, name, description, wmin, wmax, world_ok, floor_color, ambient, boxes,
+             meshes, lamps, start, emin, emax, guards, tuning) -> Level:
+    """What parsed of a level with errors, as a :class:`Level` for ``umbra level map``.
+
+    Only the elements that passed their own checks are in it; a missing start or exit is
+    None. Without a valid ``[world]`` the world is the box around what parsed (1 m
+    margin, at most MAX_WORLD_SIZE a side), or 10 m x 10 m."""
+    if not world_ok:
+        pts = [np.asarray(q, float) for q in (start, emin, emax) if q is not None]
+        pts += [b.min[[0, 2]] for b in boxes] + [b.max[[0, 2]] for b in boxes]
+        pts += [np.asarray(m.bounds[0])[[0, 2]] for m in meshes]
+        pts += [np.asarray(m.bounds[1])[[0, 2]] for m in meshes]
+        pts += [np.asarray(lp.light.position)[[0, 2]] for lp in lamps]
+        pts += [q for g in guards for q in g.patrol]
+        if pts:
+            pts = np.array(pts)
+            wmin = pts.min(axis=0) - 1.0
+            wmax = np.minimum(pts.max(axis=0) + 1.0, wmin + MAX_WORLD_SIZE)
+        else:
+            wmin, wmax = np.zeros(2), np.full(2, 10.0)
+    return Level(path=path, name=name or path.stem, description=description or "",
+                 world_min=_ro(wmin), world_max=_ro(wmax),
+                 floor_color=_ro(floor_color if floor_color is not None else DEFAULT_FLOOR_COLOR),
+                 ambient=float(ambient if ambient is not None else 0.05),
+                 boxes=tuple(boxes), meshes=tuple(meshes), lamps=tuple(lamps),
+                 player_start=None if start is None else _ro(start),
+                 exit_min=None if emin is None else _ro(emin),
+                 exit_max=None if emax is None else _ro(emax),
+                 guards=tuple(guards), tuning=tuning if isinstance(tuning, Tuning) else Tuning())
 
 
 def _read_level(ck: _Checker, doc: dict, path: Path):
@@ -161,11 +198,14 @@ def _read_boxes(ck: _Checker, doc: dict, names: _Names, wmin, wmax, world_ok: bo
             if ((bmax - bmin) <= 0).any():
                 axes = ", ".join("xyz"[k] for k in range(3) if bmax[k] - bmin[k] <= 0)
                 ck.err(p, f"max {_pt(bmax)} must be greater than min {_pt(bmin)} "
-                          f"(zero or negative size along {axes})")
+                          f"(zero or negative size along {axes})",
+                       ("rect", (tuple(bmin[[0, 2]]), tuple(bmax[[0, 2]]))))
             elif bmax[1] <= 0:
-                ck.err(p, f"box is entirely below the floor (max y = {_fmt(bmax[1])})")
+                ck.err(p, f"box is entirely below the floor (max y = {_fmt(bmax[1])})",
+                       ("rect", (tuple(bmin[[0, 2]]), tuple(bmax[[0, 2]]))))
             elif world_ok and ((bmax[[0, 2]] < wmin).any() or (bmin[[0, 2]] > wmax).any()):
-                ck.err(p, f"box {_pt(bmin)}-{_pt(bmax)} lies entirely outside the world")
+                ck.err(p, f"box {_pt(bmin)}-{_pt(bmax)} lies entirely outside the world",
+                       ("rect", (tuple(bmin[[0, 2]]), tuple(bmax[[0, 2]]))))
         if len(ck.errors) == n0:
             boxes.append(Box(name=nm, min=_ro(bmin), max=_ro(bmax), color=_ro(col)))
     return boxes
@@ -187,8 +227,9 @@ def _read_meshes(ck: _Checker, doc: dict, names: _Names, path: Path) -> list:
         verts = faces = None
         mesh_path = None
         if file is not None:
-            mesh_path = (path.parent / file)
-            verts, faces = _load_mesh(ck, mesh_path, f"{p}.file", file)
+            mesh_path = _mesh_path(ck, path, file, f"{p}.file")
+            if mesh_path is not None:
+                verts, faces = _load_mesh(ck, mesh_path, f"{p}.file", file)
         if len(ck.errors) == n0 and verts is not None:
             c, s = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
             # Rotation about +y by `yaw` (right-hand rule), then scale, then translate.
@@ -301,6 +342,9 @@ def _patrol(ck: _Checker, v, p: str):
     if len(v) < 2:
         ck.err(p, f"a patrol needs at least 2 points, got {len(v)}")
         return None
+    if len(v) > MAX_PATROL_POINTS:
+        ck.err(p, f"{len(v)} patrol points; at most {MAX_PATROL_POINTS} are allowed")
+        return None
     pts, ok = [], True
     for k, q in enumerate(v):
         arr = ck.vector(q, f"{p}[{k}]", 2, "a point [x, z]")
@@ -310,10 +354,10 @@ def _patrol(ck: _Checker, v, p: str):
     if not ok:
         return None
     pts = np.array(pts)
-    for k in range(1, len(pts)):
-        if np.allclose(pts[k], pts[k - 1], atol=1e-6):
-            ck.err(f"{p}[{k}]", f"point {_pt(pts[k])} repeats the previous point")
-            ok = False
+    for k in np.flatnonzero((np.abs(np.diff(pts, axis=0)) <= 1e-6).all(axis=1)) + 1:
+        ck.err(f"{p}[{k}]", f"point {_pt(pts[k])} repeats the previous point",
+               ("point", tuple(pts[k])))
+        ok = False
     return pts if ok else None
 
 
@@ -344,6 +388,77 @@ def _guard_light(ck: _Checker, t, p: str):
     return out
 
 
+def _mesh_path(ck: _Checker, level_path: Path, file: str, p: str):
+    """The mesh file a level names, which must lie inside the level's folder.
+
+    Level files are shared, so a level may not make the loader open files elsewhere:
+    an absolute path, or one whose ``..`` or symbolic links lead out of the folder, is an
+    error. Returns the path (as written, under the level's folder) or None."""
+    pure = Path(file)
+    if pure.is_absolute() or file.startswith(("/", "\\")) or (len(file) > 1 and file[1] == ":"):
+        ck.err(p, f"mesh file {file!r} is an absolute path; give a path relative to the "
+                  f"level's folder")
+        return None
+    folder = level_path.parent
+    mesh_path = folder / pure
+    try:
+        inside = mesh_path.resolve().is_relative_to(folder.resolve())
+    except (OSError, RuntimeError):   # a symlink loop
+        inside = False
+    if not inside:
+        ck.err(p, f"mesh file {file!r} lies outside the level's folder ({folder}); mesh "
+                  f"files must be inside it")
+        return None
+    return mesh_path
+
+
+def _count_triangles(data: bytes, suffix: str) -> int | None:
+    """Triangles a mesh file declares, read from its header or face records without
+    parsing it (None when the format does not say). Cheap: no vertex is decoded."""
+    import json
+    import re
+    import struct
+
+    try:
+        if suffix == ".obj":
+            # Each face line "f a b c d ..." is (corners - 2) triangles.
+            n = 0
+            for m in re.finditer(rb"(?m)^[ \t]*f[ \t]+([^\r\n#]*)", data):
+                n += max(len(m.group(1).split()) - 2, 1)
+            return n
+        if suffix == ".stl":
+            if data[:5].lower() == b"solid" and b"facet" in data[:4096]:
+                return data.count(b"facet normal")
+            return struct.unpack_from("<I", data, 80)[0] if len(data) >= 84 else 0
+        if suffix == ".ply":
+            m = re.search(rb"element[ \t]+face[ \t]+(\d+)", data[:65536])
+            return int(m.group(1)) if m else None
+        if suffix == ".off":
+            lines = [ln for ln in data[:65536].splitlines()
+                     if ln.strip() and not ln.lstrip().startswith(b"#")]
+            head = lines[0].split()
+            counts = head[1:] if head[0].upper().endswith(b"OFF") and len(head) > 1 else \
+                lines[1].split()
+            return int(counts[1])
+        if suffix in (".glb", ".gltf"):
+            if suffix == ".glb":
+                length, kind = struct.unpack_from("<I4s", data, 12)
+                doc = json.loads(data[20:20 + length]) if kind == b"JSON" else {}
+            else:
+                doc = json.loads(data)
+            acc = doc.get("accessors", [])
+            n = 0
+            for mesh in doc.get("meshes", []):
+                for prim in mesh.get("primitives", []):
+                    k = prim.get("indices", prim.get("attributes", {}).get("POSITION"))
+                    if isinstance(k, int) and 0 <= k < len(acc):
+                        n += int(acc[k].get("count", 0)) // 3
+            return n
+    except (ValueError, IndexError, KeyError, struct.error, TypeError, AttributeError):
+        return None   # malformed header: trimesh reports it
+    return None
+
+
 def _load_mesh(ck: _Checker, mesh_path: Path, p: str, file: str):
     if mesh_path.is_dir():
         ck.err(p, f"mesh file {file!r} is a directory ({mesh_path}), not a mesh file")
@@ -351,14 +466,42 @@ def _load_mesh(ck: _Checker, mesh_path: Path, p: str, file: str):
     if not mesh_path.is_file():
         ck.err(p, f"mesh file {file!r} not found (looked for {mesh_path})")
         return None, None
+    if mesh_path.suffix.lower() not in MESH_SUFFIXES:
+        ck.err(p, f"mesh file {file!r} is not a supported mesh type "
+                  f"({', '.join(MESH_SUFFIXES)})")
+        return None, None
     try:
+        size = mesh_path.stat().st_size
+        if size > MAX_MESH_BYTES:
+            ck.err(p, f"mesh file {file!r} is {size} bytes; at most {MAX_MESH_BYTES} bytes "
+                      f"({MAX_MESH_BYTES / 2**20:g} MiB) are allowed")
+            return None, None
+        data = mesh_path.read_bytes()
+    except OSError as exc:
+        ck.err(p, f"cannot read mesh file {file!r}: {exc.strerror or exc}")
+        return None, None
+    suffix = mesh_path.suffix.lower()
+    declared = _count_triangles(data, suffix)
+    if declared is not None and declared > MAX_MESH_TRIANGLES:
+        ck.err(p, f"mesh file {file!r} has {declared} triangles; at most "
+                  f"{MAX_MESH_TRIANGLES} are allowed")
+        return None, None
+    try:
+        import io
+
         import trimesh
 
-        mesh = trimesh.load(str(mesh_path), force="mesh")
+        # From memory, not from the path: trimesh then cannot follow references in the
+        # file (OBJ material libraries, glTF external buffers) to other files.
+        mesh = trimesh.load(io.BytesIO(data), file_type=suffix[1:], force="mesh")
         verts = np.asarray(mesh.vertices, float).reshape(-1, 3)
         faces = np.asarray(mesh.faces, np.int64).reshape(-1, 3)
     except Exception as exc:  # trimesh raises many types for broken files
         ck.err(p, f"cannot load mesh {file!r}: {type(exc).__name__}: {exc}")
+        return None, None
+    if len(faces) > MAX_MESH_TRIANGLES:
+        ck.err(p, f"mesh file {file!r} has {len(faces)} triangles; at most "
+                  f"{MAX_MESH_TRIANGLES} are allowed")
         return None, None
     if len(verts) == 0 or len(faces) == 0:
         ck.err(p, f"mesh {file!r} has no triangles")
@@ -367,4 +510,3 @@ def _load_mesh(ck: _Checker, mesh_path: Path, p: str, file: str):
         ck.err(p, f"mesh {file!r} has non-finite vertex coordinates")
         return None, None
     return verts, faces
-

@@ -1,0 +1,192 @@
+"""Geometric level checks: vectorised = loop, openings the player fits through, true reasons."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from game.level import LevelError, load_level_text
+from game.level.checker import _Checker
+from game.level.geometry import check_geometry
+from game.level.walkgrid import (
+    PolygonSet,
+    WalkGrid,
+    box_footprint,
+    check_cell,
+    convex_hull_2d,
+    polygon_distance,
+    segment_polygon_distance,
+)
+
+HEAD = """
+[level]
+name = "g"
+[world]
+min = [0.0, 0.0]
+max = [{W}, {H}]
+[player]
+start = [{sx}, {sz}]
+[exit]
+min = [{ex0}, {ez0}]
+max = [{ex1}, {ez1}]
+"""
+
+
+def level_text(boxes=(), W=12.0, H=8.0, start=(1.0, 4.0), exit_=((10.5, 3.5), (11.5, 4.5)),
+               extra=""):
+    t = HEAD.format(W=W, H=H, sx=start[0], sz=start[1], ex0=exit_[0][0], ez0=exit_[0][1],
+                    ex1=exit_[1][0], ez1=exit_[1][1])
+    for i, (x0, z0, x1, z1) in enumerate(boxes):
+        t += (f'[[box]]\nname = "w{i}"\nmin = [{x0}, 0.0, {z0}]\nmax = [{x1}, 2.5, {z1}]\n')
+    return t + extra
+
+
+def wall_with_door(door: float, x=6.0, H=8.0, centre=4.0):
+    """A wall across the world at x with one door of width ``door`` centred at z=centre."""
+    return [(x - 0.1, 0.0, x + 0.1, centre - door / 2), (x - 0.1, centre + door / 2, x + 0.1, H)]
+
+
+def errors(text):
+    try:
+        load_level_text(text, "t.toml")
+    except LevelError as exc:
+        return exc.errors
+    return []
+
+
+# -- vectorised distances ---------------------------------------------------------------
+def test_polygon_set_matches_scalar_distances():
+    rng = np.random.default_rng(3)
+    polys = [box_footprint("b", (x, 0, z), (x + w, 1, z + h)).polygon
+             for x, z, w, h in rng.uniform(0, 5, (25, 4))]
+    polys += [convex_hull_2d(rng.uniform(2, 4, (15, 2))), np.array([[1.0, 1.0]]),
+              np.array([[1.0, 1.0], [2.0, 3.0]])]
+    ps = PolygonSet.of(polys)
+    a = rng.uniform(-1, 11, (200, 2))
+    b = a + rng.normal(0, 2, (200, 2))
+    b[:10] = a[:10]                      # zero-length segments
+    ref = np.array([[segment_polygon_distance(p, q, poly) for poly in polys]
+                    for p, q in zip(a, b)])
+    np.testing.assert_allclose(ps.segment_distances(a, b), ref, atol=1e-12)
+    refp = np.array([[float(polygon_distance(poly, p)) for poly in polys] for p in a])
+    np.testing.assert_allclose(ps.point_distances(a), refp, atol=1e-12)
+    # `within` only skips pairs farther than it.
+    near = ref < 0.4
+    d = ps.segment_distances(a, b, within=0.4)
+    np.testing.assert_allclose(d[near], ref[near], atol=1e-12)
+    assert (d[~near] >= 0.4).all()
+    assert (ref == 0).any() and (ref > 0).any()
+
+
+def serpentine(n_points, lanes=9):
+    t = np.linspace(0, 1, n_points)
+    lane = np.minimum((t * lanes).astype(int), lanes - 1)
+    f = t * lanes - lane
+    return np.column_stack([10.0 * (lane + 1), np.where(lane % 2 == 0, 2 + 96 * f, 98 - 96 * f)])
+
+
+def big_level(n_points, offset=0.0):
+    boxes = [(10 * i + 4, 10 * j + 4, 10 * i + 6, 10 * j + 6) for i in range(10)
+             for j in range(10)]
+    pts = serpentine(n_points) + [offset, 0.0]
+    patrol = ", ".join(f"[{x:.4f}, {z:.4f}]" for x, z in pts)
+    return level_text(boxes, W=100.0, H=100.0, start=(1.0, 1.0),
+                      exit_=((98.0, 98.0), (99.5, 99.5)),
+                      extra=f'[[guard]]\nname = "g"\nmode = "pingpong"\npatrol = [{patrol}]\n')
+
+
+def test_long_patrol_among_100_boxes_loads():
+    lv = load_level_text(big_level(1500), "t.toml")
+    assert len(lv.boxes) == 100 and len(lv.guards[0].patrol) == 1500
+
+
+def test_vectorised_and_loop_report_the_same_errors(monkeypatch):
+    import game.level.sections as sections
+    from game.level import geometry
+
+    crossing = big_level(200, offset=-5.5)     # lanes at x = 10k + 4.5 run through boxes
+    grazing = big_level(200, offset=-3.9)      # lanes 0.1 m beside the boxes
+    out = {}
+    for method in ("vectorised", "loop"):
+        monkeypatch.setattr(sections, "check_geometry",
+                            lambda *a, m=method, **k: geometry.check_geometry(*a, method=m, **k))
+        for name, text in (("crossing", crossing), ("grazing", grazing)):
+            with pytest.raises(LevelError) as info:
+                load_level_text(text, "t.toml")
+            out[method, name] = (info.value.errors, info.value.places)
+    for name in ("crossing", "grazing"):
+        assert out["vectorised", name] == out["loop", name]
+    errs = out["vectorised", "crossing"][0]
+    assert sum("crosses box" in e for e in errs) > 10
+    assert any("passes 0.10 m from box" in e for e in out["vectorised", "grazing"][0])
+    # Every segment error is placed on its segment.
+    for e, place in zip(*out["vectorised", "crossing"]):
+        if "segment" in e:
+            assert place[0] == "segment"
+
+
+def test_check_geometry_rejects_unknown_method():
+    with pytest.raises(ValueError):
+        check_geometry(_Checker("x"), np.zeros(2), np.ones(2), None, None, None, [], [], [],
+                       [], 0.3, method="fast")
+
+
+# -- openings and the walk grid -----------------------------------------------------------
+@pytest.mark.parametrize("door", [0.8, 0.71, 1.0])
+def test_a_door_the_player_fits_through_is_open(door):
+    assert errors(level_text(wall_with_door(door))) == []
+
+
+@pytest.mark.parametrize("door,centre", [(0.8, 4.013), (0.8, 3.977), (0.75, 4.1)])
+def test_door_open_wherever_it_sits_between_cell_centres(door, centre):
+    assert errors(level_text(wall_with_door(door, centre=centre))) == []
+
+
+@pytest.mark.parametrize("door", [0.59, 0.5, 0.3])
+def test_a_door_narrower_than_the_player_is_closed(door):
+    errs = errors(level_text(wall_with_door(door)))
+    assert len(errs) == 1
+    assert "cannot be reached on foot from the player start (1.0, 4.0)" in errs[0]
+    assert "closed off by box 'w0', box 'w1'" in errs[0]
+    assert "narrower than the player's 0.6 m width" in errs[0]
+
+
+def test_diagonal_gap_between_two_boxes():
+    # Two boxes meeting corner to corner with a 0.8 m diagonal gap between them, in a
+    # wall that closes the rest: the player (0.6 m) walks through the diagonal gap.
+    g = 0.8 / np.sqrt(2)
+    boxes = [(5.0, 0.0, 6.0, 4.0), (6.0 + g, 4.0 + g, 7.0 + g, 8.0)]
+    # A wall closing x = 5..6 above z = 4 and x = 6+g..7+g below: only the gap is open.
+    boxes += [(5.0, 4.0 + g + 0.3, 6.0, 8.0), (6.0 + g, 0.0, 7.0 + g, 4.0 - 0.3)]
+    assert errors(level_text(boxes)) == []
+
+
+def test_tiny_exit_in_an_empty_world_is_reachable():
+    assert errors(level_text(exit_=((10.0, 4.0), (10.01, 4.01)))) == []
+
+
+def test_exit_too_close_to_geometry_names_it():
+    # A 1 cm exit 0.2 m from a box: the player's centre cannot stand there.
+    errs = errors(level_text([(10.2, 3.0, 11.0, 5.0)], exit_=((10.0, 4.0), (10.01, 4.01))))
+    assert len(errs) == 1
+    assert "has no point where the player (radius 0.3 m) can stand" in errs[0]
+    assert "closer than 0.3 m to box 'w0'" in errs[0]
+    errs = errors(level_text(exit_=((11.8, 4.0), (11.9, 4.2))))
+    assert "closer than 0.3 m to the edge of the world" in errs[0]
+
+
+def test_walk_grid_joins_points_between_cell_centres_exactly():
+    fps = [box_footprint("b", (4.0, 0, 0.0), (4.2, 2, 3.7))]
+    g = WalkGrid.from_footprints((0, 0), (8, 4), fps, cell=0.25, radius=0.3)
+    # The free band above the box is z in [4.0 - 0.3] ... only 0.0 m: closed. Cells see
+    # nothing there; a 1 cm rectangle beside the box is joined by an exact segment.
+    assert g.reachable_rect([1, 2], [3.5, 1.0], [3.51, 1.01])
+    assert not g.reachable_rect([1, 2], [3.85, 1.0], [3.86, 1.01])   # 0.15 m from the box
+    assert g.clear_segments([[1.0, 2.0]], [[3.6, 2.0]])[0]
+    assert not g.clear_segments([[1.0, 2.0]], [[3.8, 2.0]])[0]
+    assert not g.clear_segments([[1.0, 2.0]], [[0.2, 2.0]])[0]       # world edge
+
+
+def test_check_cell():
+    assert check_cell((0, 0), (24, 16)) == pytest.approx(0.05)
+    assert check_cell((0, 0), (500, 500)) == pytest.approx(0.25)
