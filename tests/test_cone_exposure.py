@@ -1,11 +1,12 @@
 """Spotlight validation, the light frame, and the exposure falloffs at their edges.
 
-References are the closed forms of DESIGN.md evaluated directly (math module) at the
+References are the closed forms in engine/cone.py's docstrings, evaluated directly (math module) at the
 edges, and mpmath for the frame's orthonormality.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -63,10 +64,11 @@ def test_fields_are_normalised_and_read_only():
     np.testing.assert_allclose(L.direction, [0, 0.6, 0.8], rtol=0, atol=1e-16)
     assert L.position.dtype == L.direction.dtype == L.color.dtype == np.float64
     for arr in (L.position, L.direction, L.color):
-        with pytest.raises(ValueError):
+        with pytest.raises(ValueError, match="read-only"):
             arr[0] = 5.0
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError, match="range"):
         L.range = 3.0
+    assert L.range == spot().range
     assert L == spot(direction=[0, 3, 4]) and hash(L) == hash(spot(direction=[0, 3, 4]))
     assert spot(inner_angle=30 * DEG).inner_angle == spot().outer_angle  # hard edge ok
 
