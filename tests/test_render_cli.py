@@ -48,6 +48,16 @@ def test_bad_input_is_one_line_error(gl_ctx, tmp_path, capsys, bad):
     assert run("tutorial", *args, "--out", out) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("umbra render:") and "\n" not in err
+    # The message names the option that was wrong, and the value given where there is one.
+    option = "--out" if bad == ["--out-suffix"] else bad[0].split("=")[0]
+    assert option in err, err
+    if len(bad) == 4:                      # --camera equal to --target: both are named
+        assert "--target" in err, err
+    else:
+        value = out if bad == ["--out-suffix"] else bad[0].split("=", 1)[1] if "=" in bad[0] else bad[1]
+        as_float = {("--ao-radius", "-1"): "-1.0", ("--ao-radius", "0"): "0.0",
+                    ("--vl-density", "1e300"): "1e+300"}   # echoed as the parsed float
+        assert as_float.get((option, value), value) in err, err
 
 
 @pytest.mark.parametrize("out, words", [
