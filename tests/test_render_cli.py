@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pygame
 import pytest
 
 from umbra.cli import main
@@ -19,7 +20,11 @@ def test_every_view_renders(gl_ctx, tmp_path, capsys):
                  "shadow-map"):
         out = tmp_path / f"{view}.png"
         assert run("tutorial", "--size", "64x40", "--view", view, "--out", str(out)) == 0
-        assert out.stat().st_size > 0
+        # Read back as numbers: the frame's size (the shadow map its own), not blank.
+        # What each view shows is checked in tests/test_gaps_render.py.
+        img = pygame.surfarray.array3d(pygame.image.load(str(out)))
+        assert img.shape == ((1024, 1024, 3) if view == "shadow-map" else (64, 40, 3))
+        assert img.max() > img.min()
 
 
 def test_npy_is_the_raw_float_target(gl_ctx, tmp_path):
