@@ -427,3 +427,19 @@ def test_start_camera_looks_into_the_level(level):
     look = (target - eye)[[0, 2]]
     cosang = look @ np.array([np.cos(yaw), np.sin(yaw)]) / np.hypot(*look)
     assert cosang > np.cos(np.radians(20))        # toward the exit, not sideways
+    # The tilt: the ray through the top edge's centre (fov_y / 2 above the view axis)
+    # meets the floor inside the world, or a wall (a box) before it leaves the world.
+    f = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(f, [0.0, 1.0, 0.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, f)
+    half = np.radians(cam.fov_y) / 2
+    top = np.cos(half) * f + np.sin(half) * up
+    lo, hi = np.asarray(lv.world_min, float), np.asarray(lv.world_max, float)
+    with np.errstate(divide="ignore"):
+        t_edge = np.min(np.where(top[[0, 2]] > 0, (hi - eye[[0, 2]]) / top[[0, 2]],
+                                 np.where(top[[0, 2]] < 0, (lo - eye[[0, 2]]) / top[[0, 2]], np.inf)))
+    t_floor = -eye[1] / top[1] if top[1] < 0 else np.inf
+    meets_floor = t_floor <= t_edge
+    meets_wall = not arena.occluders.segment_visible([eye], [eye + t_edge * top])[0]
+    assert meets_floor or meets_wall, (level, eye, top, t_floor, t_edge)
