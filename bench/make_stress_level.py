@@ -33,7 +33,7 @@ def generate(guards: int = 14, seed: int = 7) -> str:
         "",
         "[level]",
         'name = "Stress"',
-        f'description = "Benchmark level: {nx * nz} crate blocks, {guards} guards."',
+        f'description = "Benchmark level: {nx * nz} crate blocks, {guards + 1} guards."',
         "ambient = 0.05",
         "",
         "[world]",
@@ -113,6 +113,14 @@ def generate(guards: int = 14, seed: int = 7) -> str:
         pts_s = ", ".join(f"[{p[0]:.2f}, {p[1]:.2f}]" for p in pts)
         out.extend(["[[guard]]", f'name = "guard-{g}"', f"patrol = [{pts_s}]", f'mode = "{mode}"',
                     f"speed = {speed}", ""])
+    # The exit watch: a loop round the block next to the exit, so that walking straight
+    # to the exit is seen (a fair level punishes the rush; the planner times its pass).
+    bx, bz = x0 + (nx - 1) * pitch, z0 + (nz - 1) * pitch
+    pts = [(bx - half, bz - half), (bx + block + half, bz - half),
+           (bx + block + half, bz + block + half), (bx - half, bz + block + half)]
+    pts_s = ", ".join(f"[{p[0]:.2f}, {p[1]:.2f}]" for p in pts)
+    out.extend(["[[guard]]", 'name = "exit-watch"', f"patrol = [{pts_s}]", 'mode = "loop"',
+                "speed = 1.2", ""])
     return "\n".join(out)
 
 

@@ -58,6 +58,7 @@ _TUNING_BOUNDS: dict[str, tuple[float, float]] = {
     "falloff_distance": (0.0, 1000.0),    # m
     "suspicious_at": (0.0, 1000.0),       # meter level (also <= alert_at)
     "alert_at": (0.0, 1000.0),            # meter level
+    "suspicious_gain": (0.0, 100.0),      # fill-rate multiplier while suspicious
     "peripheral_margin": (0.0, 90.0),     # degrees
     "view_distance": (0.0, 1000.0),       # m
     "close_radius": (0.0, 100.0),         # m

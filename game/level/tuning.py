@@ -23,13 +23,16 @@ class Tuning:
     fill_rate : float = 1.5
         Detection meter fill per second at exposure 1.0 above threshold, next to the
         guard (the exposure term saturates there: brighter light fills no faster).
-    decay_rate : float = 0.35
-        Meter drain per second while unseen.
+    decay_rate : float = 0.25
+        Meter drain per second while unseen (calm and returning guards; a suspicious
+        guard's meter holds).
     falloff_distance : float = 8.0
         Distance (m) at which the fill rate halves: ``1 / (1 + (d / falloff)^2)``.
     suspicious_at, alert_at : float = 0.35, 1.0
         Meter levels (0..1) at which a guard becomes suspicious / raises the alarm
         (the alarm ends the episode: the player is caught).
+    suspicious_gain : float = 2.0
+        Fill-rate multiplier of a guard that is already suspicious (it looks harder).
     peripheral_margin : float = 15.0
         Degrees added to the spotlight's outer half-angle to make the view cone.
     view_distance : float = 14.0
@@ -44,7 +47,7 @@ class Tuning:
         its patrol.
     walk_speed, sneak_speed, sprint_speed : float = 2.5, 1.2, 4.5
         Player speeds (m/s).
-    sneak_visibility, walk_visibility, sprint_visibility : float = 0.6, 1.0, 1.5
+    sneak_visibility, walk_visibility, sprint_visibility : float = 0.6, 1.0, 2.0
         Multipliers of the fill rate per stance (sneaking is harder to notice,
         sprinting easier), on top of the stance's sample points.
     player_radius : float = 0.3
@@ -70,10 +73,11 @@ class Tuning:
 
     see_threshold: float = 0.15
     fill_rate: float = 1.5
-    decay_rate: float = 0.35
+    decay_rate: float = 0.25
     falloff_distance: float = 8.0
     suspicious_at: float = 0.35
     alert_at: float = 1.0
+    suspicious_gain: float = 2.0
     peripheral_margin: float = 15.0
     view_distance: float = 14.0
     close_radius: float = 1.0
@@ -84,7 +88,7 @@ class Tuning:
     sprint_speed: float = 4.5
     sneak_visibility: float = 0.6
     walk_visibility: float = 1.0
-    sprint_visibility: float = 1.5
+    sprint_visibility: float = 2.0
     player_radius: float = 0.3
     player_height: float = 1.7
     sneak_height: float = 1.1

@@ -27,6 +27,8 @@ perceiving guard is
 
 (``E_seen`` the brightest perceived point, ``d`` the eye-to-player-centre distance; the
 close-range term uses 1 for the exposure factor), and ``-decay_rate`` while unperceived.
+A suspicious guard fills ``suspicious_gain`` times faster and does not drain
+(:func:`update_meters`).
 """
 
 from __future__ import annotations
@@ -211,8 +213,14 @@ def perceive(occluders, guard_lights, eyes, guard_xz, player_xz, points, exposur
     return seen, perceived, rate
 
 
-def update_meters(meter, perceived, rate, dt: float, tuning) -> np.ndarray:
-    """Fill perceiving guards' meters by ``rate * dt``, drain the others; clip to [0, alert_at].
+def update_meters(meter, perceived, rate, dt: float, tuning, suspicious=None) -> np.ndarray:
+    """Fill perceiving guards' meters, drain the calm ones; clip to [0, alert_at].
+
+    Staged alert (as in The Dark Mod): a guard that is already suspicious looks harder
+    (its fill rate is multiplied by ``tuning.suspicious_gain``) and does not forget
+    (its meter holds while it searches; it drains again once the guard gives up and
+    returns to its route). So a player who keeps getting glimpsed, e.g. rushing
+    through one beam after another, is caught even though each glimpse is short.
 
     Parameters
     ----------
@@ -224,13 +232,23 @@ def update_meters(meter, perceived, rate, dt: float, tuning) -> np.ndarray:
     dt : float
         Seconds.
     tuning : Tuning
-        Supplies ``decay_rate`` (per second) and ``alert_at`` (the upper clip).
+        Supplies ``decay_rate`` (per second), ``suspicious_gain`` and ``alert_at``
+        (the upper clip).
+    suspicious : ndarray of bool, shape (G,), optional
+        Guards that are suspicious (searching) at the start of the step; None: none.
 
     Returns
     -------
     ndarray of float64, shape (G,)
-        A new array: ``meter + rate * dt`` where perceived, ``meter - decay_rate * dt``
-        elsewhere, clipped to [0, alert_at].
+        A new array: ``meter + rate * gain * dt`` where perceived (gain
+        ``suspicious_gain`` for suspicious guards, else 1), ``meter`` for unperceiving
+        suspicious guards, ``meter - decay_rate * dt`` elsewhere, clipped to
+        [0, alert_at].
     """
-    m = np.where(perceived, meter + rate * dt, meter - tuning.decay_rate * dt)
+    meter = np.asarray(meter, float)
+    if suspicious is None:
+        suspicious = np.zeros(meter.shape, bool)
+    gain = np.where(suspicious, tuning.suspicious_gain, 1.0)
+    drain = np.where(suspicious, 0.0, tuning.decay_rate)
+    m = np.where(perceived, meter + rate * gain * dt, meter - drain * dt)
     return np.clip(m, 0.0, tuning.alert_at)
