@@ -35,6 +35,14 @@
 #if AO_SCALE > 1
 #include "common/pack.glsl"
 #include "common/temporal.glsl"
+// The view ray (z = -1) of full-resolution pixel q is affine in q: no matrix product
+// per sample (the full-resolution path keeps the inverse projection, bit for bit).
+uniform vec3 u_ray0;
+uniform vec3 u_ray_dx;
+uniform vec3 u_ray_dy;
+#define AO_VIEW_POS(q, d) ((u_ray0 + float((q).x) * u_ray_dx + float((q).y) * u_ray_dy) * (d))
+#else
+#define AO_VIEW_POS(q, d) camera_view_position(q, d, u_size, u_inv_proj)
 #endif
 
 uniform sampler2D u_depth;
@@ -87,7 +95,7 @@ void main() {
 #endif
         return;
     }
-    vec3 C = camera_view_position(px, depth, u_size, u_inv_proj);
+    vec3 C = AO_VIEW_POS(px, depth);
     float ao = ao_estimate(px, depth, C, n, gl_FragCoord.xy + u_seed_shift);
     float k = 1.0;
 #if AO_TEMPORAL
@@ -143,7 +151,7 @@ float ao_estimate(ivec2 px, float depth, vec3 C, vec3 n, vec2 a) {
         ivec2 q = px + ivec2(round(rad * vec2(cos(ang), sin(ang))));
         // Off-screen samples carry no information; they count as unoccluded.
         if (any(lessThan(q, ivec2(0))) || any(greaterThan(q, hi))) continue;
-        vec3 v = camera_view_position(q, texelFetch(u_depth, q, 0).r, u_size, u_inv_proj) - C;
+        vec3 v = AO_VIEW_POS(q, texelFetch(u_depth, q, 0).r) - C;
         float vv = dot(v, v);
         if (vv > AO_RADIUS * AO_RADIUS) continue;     // outside the ball of radius r
         sum += max(0.0, dot(v, n) + z_c * AO_BETA) / (vv + AO_EPSILON);

@@ -16,7 +16,9 @@ uniform sampler2D u_raw;          // volumetric_raw (march resolution)
 uniform sampler2D u_count;        // volumetric_count: y > 0 where a light moved
 uniform sampler2D u_depth;        // full resolution
 uniform sampler2D u_normal;
-uniform mat4 u_inv_proj;
+uniform vec3 u_ray0;              // view ray (z = -1) of pixel (0, 0) and its steps per pixel
+uniform vec3 u_ray_dx;
+uniform vec3 u_ray_dy;
 uniform vec2 u_size;              // full-resolution size
 uniform float u_far;
 #if VL_TEMPORAL
@@ -48,7 +50,7 @@ void main() {
     float k = 1.0;
 #if VL_TEMPORAL
     if (u_has_history != 0 && texelFetch(u_count, c, 0).y == 0.0) {
-        vec3 C = camera_view_position(px, depth, u_size, u_inv_proj);
+        vec3 C = (u_ray0 + float(px.x) * u_ray_dx + float(px.y) * u_ray_dy) * depth;
         vec3 pw = (u_inv_view * vec4(C, 1.0)).xyz;
         vec3 p_prev = (u_prev_view * vec4(pw, 1.0)).xyz;
         vec3 n_prev = mat3(u_prev_view) * (mat3(u_inv_view) * n);

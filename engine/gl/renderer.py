@@ -143,7 +143,7 @@ def light_reaches_view(light, planes: np.ndarray) -> bool:
     return bool(np.all(dist >= -radius))
 
 
-def light_view(light, index: int, view: np.ndarray) -> LightView:
+def light_view(light, index: int, view: np.ndarray, shadow_pose=None) -> LightView:
     """Shadow camera and view-space placement of a visible light.
 
     The shadow camera sits at the apex looking along the axis, with vertical field of
@@ -158,14 +158,21 @@ def light_view(light, index: int, view: np.ndarray) -> LightView:
         an alias of a cache slot when the shadow cache is on).
     view : ndarray, shape (4, 4)
         The main camera's view matrix (world -> view space).
+    shadow_pose : (position, direction), optional
+        Build the shadow camera from this pose instead of the light's (the renderer's
+        shadow hysteresis, ``RenderSettings.shadow_reuse_texels``); the lighting still
+        uses the light's own pose.
 
     Returns
     -------
     LightView
         Matrices, position and axis in view space as float32.
     """
-    p = np.asarray(light.position, float)
-    axis = np.asarray(light.direction, float)
+    p_light = np.asarray(light.position, float)
+    axis_light = np.asarray(light.direction, float)
+    axis_light = axis_light / np.linalg.norm(axis_light)
+    p, axis = (p_light, axis_light) if shadow_pose is None else \
+        (np.asarray(shadow_pose[0], float), np.asarray(shadow_pose[1], float))
     axis = axis / np.linalg.norm(axis)
     r = float(light.range)
     near = max(0.02, r / 500.0)
@@ -179,8 +186,8 @@ def light_view(light, index: int, view: np.ndarray) -> LightView:
         light=light, index=index, shadow_map=shadow_map_name(index),
         view=lv.astype(f32), proj=lp.astype(f32), view_proj=(lp @ lv).astype(f32),
         near=near, far=r,
-        position_view=(view[:3, :3] @ p + view[:3, 3]).astype(f32),
-        axis_view=(view[:3, :3] @ axis).astype(f32),
+        position_view=(view[:3, :3] @ p_light + view[:3, 3]).astype(f32),
+        axis_view=(view[:3, :3] @ axis_light).astype(f32),
     )
 
 
@@ -219,6 +226,7 @@ class Renderer:
         self._blit_prog = None
         self.frame_index = 0
         self.history_frames = 0   # frames since the history (re)started
+        self._shadow_poses: dict = {}   # light index -> pose of its shadow camera
         self._prev: ViewInfo | None = None
         self._scene_key = None
         for p in self.passes:
@@ -286,15 +294,46 @@ class Renderer:
         proj = cam.projection_matrix(w / h)
         vp = proj @ view
         planes = frustum_planes(vp)
-        visible = [l for l in frame.spotlights if light_reaches_view(l, planes)]
+        owners = [j for j, l in enumerate(frame.spotlights) if light_reaches_view(l, planes)]
+        visible = [frame.spotlights[j] for j in owners]
+        poses = [self._shadow_pose(j, l) for j, l in zip(owners, visible)]
         f32 = np.float32
         return ViewInfo(
             view=view.astype(f32), proj=proj.astype(f32), view_proj=vp.astype(f32),
             inv_view=np.linalg.inv(view).astype(f32), inv_proj=np.linalg.inv(proj).astype(f32),
             eye=np.asarray(cam.eye, f32), near=float(cam.near), far=float(cam.far), size=(w, h),
-            lights=tuple(light_view(l, i, view) for i, l in enumerate(visible)),
+            lights=tuple(light_view(l, i, view, pose) for i, (l, pose) in enumerate(zip(visible, poses))),
             culled=len(frame.spotlights) - len(visible), time=float(frame.time), scene=self.scene,
         )
+
+    def _shadow_pose(self, owner: int, light):
+        """The pose to build light ``owner``'s shadow camera from (None: its own).
+
+        With ``settings.shadow_reuse_texels`` t > 0, a light keeps the pose its shadow map
+        was last built from while it moves less than t shadow texels: its apex less than
+        t texel footprints at half its range, its axis less than t texel angles. The
+        cached map then still fits and is not re-rendered; the shadow it casts is where
+        the light stood, at most about t texels off. A change of angle or range, or a
+        larger move, takes the new pose.
+        """
+        t = float(getattr(self.settings, "shadow_reuse_texels", 0.0))
+        if t <= 0.0:
+            return None
+        p = np.asarray(light.position, float)
+        a = np.asarray(light.direction, float)
+        a = a / np.linalg.norm(a)
+        shape = (float(light.outer_angle), float(light.range))
+        old = self._shadow_poses.get(owner)
+        fov = 2.0 * float(light.outer_angle) + SHADOW_FOV_MARGIN
+        texel_angle = fov / float(self.settings.shadow_size)
+        footprint = 2.0 * (0.5 * float(light.range)) * np.tan(fov / 2.0) / float(self.settings.shadow_size)
+        if old is not None and old[2] == shape:
+            moved = float(np.linalg.norm(p - old[0]))
+            turned = float(np.arccos(np.clip(np.dot(a, old[1]), -1.0, 1.0)))
+            if moved < t * footprint and turned < t * texel_angle:
+                return old[0], old[1]
+        self._shadow_poses[owner] = (p, a, shape)
+        return None
 
     def render(self, frame: FrameDescription, timed: bool | str = False) -> ViewInfo:
         """Run every enabled pass on ``frame``; returns the frame's ViewInfo.

@@ -21,6 +21,11 @@ class RenderSettings:
         Keep each light's shadow map across frames and re-render it only when the
         light's shadow camera or the geometry inside its shadow frustum changes
         (``engine/gl/passes/shadow.py``); the output is the same either way.
+    shadow_reuse_texels : float
+        Shadow hysteresis t: a light that moved less than about t shadow texels since
+        its map was drawn keeps that map and the pose it was drawn from (its shadow
+        stays where the light was, at most ~t texels off); 0 (default): every move
+        re-renders (``Renderer._shadow_pose``).
     ao : bool
         Enable Alchemy AO (otherwise AO = 1).
     ao_samples : int
@@ -97,6 +102,7 @@ class RenderSettings:
     shadow_size: int = 1024
     shadow_pcf: int = 1
     shadow_cache: bool = True
+    shadow_reuse_texels: float = 0.0
     ao: bool = True
     ao_samples: int = 12
     ao_radius: float = 0.6
@@ -141,7 +147,7 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # and the normal-dependent ambient. bench/frame.py measures them against "baseline"
 # (docs/benchmarks.md, "Frame budget").
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
-             ambient_hemi=0.5)
+             ambient_hemi=0.5, shadow_reuse_texels=0.5)
 
 PRESETS = {
     "baseline": BASELINE,

@@ -162,7 +162,7 @@ class AOPass(Pass):
         set_uniforms(self.prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),
                      u_proj_scale=float(view.proj[1, 1]) * h / 2.0, u_far=float(view.far),
                      u_seed_shift=tuple(float(x) for x in view.seed_shift),
-                     u_has_history=int(view.history),
+                     u_has_history=int(view.history), **view.ray_uniforms(),
                      **(view.temporal_uniforms() if self.temporal else {}))
         self.vao.render()
 

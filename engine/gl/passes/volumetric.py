@@ -193,7 +193,7 @@ class VolumetricPass(Pass):
             samplers["u_history"] = prev
         bind_textures(self.acc_prog, self.targets, **samplers)
         set_uniforms(self.acc_prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),
-                     u_far=float(view.far), u_has_history=int(view.history),
+                     u_far=float(view.far), u_has_history=int(view.history), **view.ray_uniforms(),
                      **(view.temporal_uniforms() if self.temporal else {}))
         self.acc_vao.render()
         if not self.direct:
