@@ -17,7 +17,6 @@ from game.level import (
     load_level,
     load_level_text,
 )
-from game.level.walkgrid import WalkGrid
 
 LEVELS = Path(__file__).parent.parent / "levels"
 ALL = ["tutorial", "warehouse", "courtyard", "stress"]
@@ -28,12 +27,34 @@ def warehouse() -> Level:
     return load_level(LEVELS / "warehouse.toml")
 
 
+def _seal_exit(level, door: float = 0.0) -> str:
+    """TOML for four 0.1 m walls around the exit zone (0.05 m clear of it), with a
+    ``door`` m wide opening in the middle of the wall facing the world's centre."""
+    lo, hi = level.exit_min - 0.05, level.exit_max + 0.05
+    t = 0.1
+    walls = [((lo[0] - t, lo[1] - t), (hi[0] + t, lo[1])), ((lo[0] - t, hi[1]), (hi[0] + t, hi[1] + t))]
+    side = [((lo[0] - t, lo[1]), (lo[0], hi[1])), ((hi[0], lo[1]), (hi[0] + t, hi[1]))]
+    east_half = (lo[0] + hi[0]) > (level.world_min[0] + level.world_max[0])
+    walls.append(side[1] if east_half else side[0])
+    (x0, z0), (x1, z1) = side[0] if east_half else side[1]
+    zm = (z0 + z1) / 2
+    walls += [((x0, z0), (x1, zm - door / 2)), ((x0, zm + door / 2), (x1, z1))]
+    return "".join(f'\n[[box]]\nname = "seal-{i}"\nmin = [{a[0]}, 0.0, {a[1]}]\nmax = [{b[0]}, 2.0, {b[1]}]\n'
+                   for i, (a, b) in enumerate(walls))
+
+
 @pytest.mark.parametrize("name", ALL)
 def test_bundled_levels_load(name):
-    level = load_level(LEVELS / f"{name}.toml")
+    path = LEVELS / f"{name}.toml"
+    level = load_level(path)
     assert level.boxes and level.guards
-    grid = WalkGrid.from_level(level)
-    assert grid.reachable_rect(level.player_start, level.exit_min, level.exit_max)
+    # The loader proves the exit reachable (re-asking the walk grid here would repeat
+    # it): walled in, the same level is refused with the exit named; with a 1 m door in
+    # the wall it loads again.
+    with pytest.raises(LevelError, match=r"exit: exit zone .* cannot be reached on foot"):
+        load_level_text(path.read_text() + _seal_exit(level), path)
+    opened = load_level_text(path.read_text() + _seal_exit(level, door=1.0), path)
+    assert len(opened.boxes) == len(level.boxes) + 5
 
 
 def test_warehouse_values(warehouse):

@@ -89,7 +89,28 @@ def test_from_level_start_and_patrols_on_free_cells(name):
     lv = load_level(LEVELS / f"{name}.toml")
     g = WalkGrid.from_level(lv)
     assert g.component(lv.player_start) > 0
-    assert g.reachable_rect(lv.player_start, lv.exit_min, lv.exit_max)
+    # Not reachable_rect again (load_level has already asked it): a walk to the exit
+    # found by the guards' path finder ends inside the exit zone, each straight leg at
+    # least the radius from every footprint (less 1 cm: the finder's smoothing tests
+    # line of sight on grid samples, and passes up to ~3 mm closer on the tutorial);
+    # and the same grid with the exit walled in (0.1 m walls 0.05 m around it) cannot
+    # reach it.
+    from game.world.pathing import PathFinder
+
+    centre = (np.asarray(lv.exit_min) + lv.exit_max) / 2
+    path = PathFinder(g).path(lv.player_start, centre)
+    assert path is not None and len(path) > 0
+    legs = np.vstack([lv.player_start, path])
+    assert g.polygons.segment_distances(legs[:-1], legs[1:]).min() >= g.radius - 0.01
+    assert g.is_free(legs).all()
+    assert np.all(path[-1] >= lv.exit_min) and np.all(path[-1] <= lv.exit_max)
+    lo, hi = np.asarray(lv.exit_min) - 0.05, np.asarray(lv.exit_max) + 0.05
+    seal = [box_footprint(f"seal-{i}", (a[0], 0, a[1]), (b[0], 2, b[1])) for i, (a, b) in enumerate([
+        ((lo[0] - 0.1, lo[1] - 0.1), (hi[0] + 0.1, lo[1])), ((lo[0] - 0.1, hi[1]), (hi[0] + 0.1, hi[1] + 0.1)),
+        ((lo[0] - 0.1, lo[1]), (lo[0], hi[1])), ((hi[0], lo[1]), (hi[0] + 0.1, hi[1]))])]
+    sealed = WalkGrid.from_footprints(lv.world_min, lv.world_max, list(g.footprints) + seal,
+                                      cell=g.cell, radius=g.radius)
+    assert not sealed.reachable_rect(lv.player_start, lv.exit_min, lv.exit_max)
     for guard in lv.guards:
         for p in guard.patrol:
             assert g.component(p) > 0
