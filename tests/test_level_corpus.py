@@ -95,7 +95,7 @@ def test_cli_check_missing_dir_binary(tmp_path):
     r = _cli(str(tmp_path / "nope.toml"), str(tmp_path), str(tmp_path / "bin.toml"))
     assert r.returncode == 1
     assert "Traceback" not in r.stderr
-    assert "no such file" in r.stderr and "is a directory" in r.stderr and "UTF-8" in r.stderr
+    assert "no such level file" in r.stderr and "is a directory" in r.stderr and "UTF-8" in r.stderr
 
 
 def _map(*args):
@@ -122,7 +122,7 @@ def test_cli_map_bad_out_is_one_line_error(tmp_path, out, words):
     r = _map("tutorial", "--scale", "10", "--out", out)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     err = r.stderr.strip()
-    assert err.startswith("umbra level:") and "\n" not in err, err
+    assert err.startswith("umbra level map:") and "\n" not in err, err
     for w in words:
         assert w in err, err
     assert not (tmp_path / "missing").exists() and not Path(out).is_file()
@@ -185,7 +185,7 @@ def test_unicode_names_are_still_fine(tmp_path):
 def test_cli_map_of_nul_name_is_one_line_error(tmp_path):
     """Used to pass `level check` and then crash pygame ('embedded null character')."""
     r = _map(str(BAD / "name_control_char.toml"), "--scale", "10", "--out", str(tmp_path / "m.png"))
-    assert r.returncode != 0 and "Traceback" not in r.stderr, r.stderr
-    err = r.stderr.strip()
-    assert "\n" not in err and "control character U+0000" in err, err
-    assert not (tmp_path / "m.png").exists()
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 2 and "control character U+0000" in lines[0], lines
+    assert (tmp_path / "m.png").is_file()   # drawn with the error listed beside the map

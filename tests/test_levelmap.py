@@ -115,4 +115,6 @@ def test_cli_map(tmp_path):
                           str(Path(__file__).parent / "levels/bad/start_in_box.toml"),
                           "--out", str(tmp_path / "x.png")],
                          capture_output=True, text=True, cwd=Path(__file__).parent.parent)
-    assert bad.returncode == 2 and "Traceback" not in bad.stderr and "crate-1" in bad.stderr
+    # A level with errors is still drawn (errors marked in red) and exits 1.
+    assert bad.returncode == 1 and "Traceback" not in bad.stderr and "crate-1" in bad.stderr
+    assert (tmp_path / "x.png").is_file()

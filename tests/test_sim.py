@@ -119,7 +119,7 @@ def test_cli_planner_wins_the_tutorial(capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["sim", "no-such-level"], "no-such-level: no such file"),
+    (["sim", "no-such-level"], "no-such-level: no such level file"),
     (["sim", "tests/levels/bad/exit_blocked.toml"], "exit_blocked.toml: exit:"),
     (["sim", "tutorial", "--policy", "dance"], "--policy must be one of planner, idle, random, rush"),
     (["sim", "tutorial", "--episodes", "0"], "--episodes must be >= 1"),

@@ -42,3 +42,20 @@ def resolve_level(name_or_path: str | Path) -> Path:
         return p
     bundled = level_dir() / (p.name if p.suffix == ".toml" else p.name + ".toml")
     return bundled if bundled.exists() else p
+
+
+def bundled_levels() -> list[str]:
+    """Names of the bundled levels, sorted."""
+    return sorted(p.stem for p in level_dir().glob("*.toml"))
+
+
+def level_not_found(name: str) -> str:
+    """One line for a level that is neither a file nor a bundled level, with a suggestion."""
+    import difflib
+
+    names = bundled_levels()
+    stem = Path(name).stem if Path(name).suffix == ".toml" else Path(name).name
+    close = difflib.get_close_matches(stem, names, n=1, cutoff=0.6)
+    hint = f"; did you mean '{close[0]}'?" if close else \
+        (f" (bundled levels: {', '.join(names)})" if names else "")
+    return f"{name}: no such level file or bundled level{hint}"

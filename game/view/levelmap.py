@@ -155,15 +155,17 @@ def render_map(level, scale: float | None = None):
     surf.blit(overlay, (m, m))
     surf.blit(_threshold_outline(pg, above, shape, w_px, h_px), (m, m))
 
-    # Exit (opaque: it must stay readable under a lamp).
-    ex0, ex1 = px(level.exit_min), px(level.exit_max)
-    exit_rect = pg.Rect(round(ex0[0]), round(ex0[1]), max(1, round(ex1[0] - ex0[0])),
-                        max(1, round(ex1[1] - ex0[1])))
-    pg.draw.rect(surf, EXIT_COLOR, exit_rect)
-    pg.draw.rect(surf, _shade(EXIT_COLOR, 0.55), exit_rect, 2)
-    lbl = font.render("EXIT", True, TEXT_DARK)
-    if lbl.get_width() < exit_rect.width - 2 and lbl.get_height() < exit_rect.height - 2:
-        surf.blit(lbl, lbl.get_rect(center=exit_rect.center))
+    # Exit (opaque: it must stay readable under a lamp). None in a level with errors
+    # (game.view.errormap draws what parsed).
+    if level.exit_min is not None:
+        ex0, ex1 = px(level.exit_min), px(level.exit_max)
+        exit_rect = pg.Rect(round(ex0[0]), round(ex0[1]), max(1, round(ex1[0] - ex0[0])),
+                            max(1, round(ex1[1] - ex0[1])))
+        pg.draw.rect(surf, EXIT_COLOR, exit_rect)
+        pg.draw.rect(surf, _shade(EXIT_COLOR, 0.55), exit_rect, 2)
+        lbl = font.render("EXIT", True, TEXT_DARK)
+        if lbl.get_width() < exit_rect.width - 2 and lbl.get_height() < exit_rect.height - 2:
+            surf.blit(lbl, lbl.get_rect(center=exit_rect.center))
 
     # Boxes: blocking ones filled; overhead ones (walked under) only outlined.
     for b in sorted(level.boxes, key=lambda b: float(b.max[1])):
@@ -241,12 +243,13 @@ def render_map(level, scale: float | None = None):
             pg.draw.line(surf, (255, 255, 255), p0, tuple(tip), 2)
         _text(surf, small, f"{g.name} {g.speed:g} m/s", (p0[0] + rad + 3, p0[1] + 3), color=col)
 
-    # Player start.
-    ps = px(level.player_start)
-    rad = max(5.0, 0.3 * scale)
-    pg.draw.circle(surf, (0, 0, 0), ps, rad + 2)
-    pg.draw.circle(surf, START_COLOR, ps, rad)
-    _text(surf, small, "START", (ps[0] + rad + 3, ps[1] - 6), color=START_COLOR)
+    # Player start (None in a level with errors).
+    if level.player_start is not None:
+        ps = px(level.player_start)
+        rad = max(5.0, 0.3 * scale)
+        pg.draw.circle(surf, (0, 0, 0), ps, rad + 2)
+        pg.draw.circle(surf, START_COLOR, ps, rad)
+        _text(surf, small, "START", (ps[0] + rad + 3, ps[1] - 6), color=START_COLOR)
 
     # World border.
     pg.draw.rect(surf, (120, 120, 130), pg.Rect(m - 1, m - 1, w_px + 2, h_px + 2), 1)

@@ -65,6 +65,7 @@ class PlayOptions:
     replay: np.ndarray | None = None   # (T, 4) input rows (game.sim.load_inputs)
     steps_per_frame: int = 1           # rows stepped per drawn frame in replay mode
     exit_on_end: bool = False          # quit END_HOLD_FRAMES frames after the episode ends
+    watch: bool = False                # reload (as F5) when the level or a mesh file is saved
 
 
 END_HOLD_FRAMES = 12      # lock step: frames still drawn after the end (message, camera settles)
@@ -166,6 +167,16 @@ class Session:
     def say(self, message: str, seconds: float) -> None:
         self.message, self.message_until = message, _time.perf_counter() + seconds
 
+    def watch_files(self) -> None:
+        """``--watch``: reload as F5 does when the level file or a mesh file changed."""
+        if self.opts.watch:
+            from game.level.watch import FileWatch
+
+            if getattr(self, "file_watch", None) is None:
+                self.file_watch = FileWatch(self.opts.level_path)
+            elif self.file_watch.changed():
+                self.reload()
+
     def reload(self) -> None:
         new_arena, _, err = reload_level(self.arena.level.path, self.opts.seed)
         if err is not None:
@@ -201,6 +212,7 @@ class Session:
         elapsed, self.last = now - self.last, now
         if not self.handle_events():
             return False
+        self.watch_files()
         self.advance(elapsed, now)
         camera = self.update_camera(elapsed)
         shown = self.draw(camera)

@@ -1,20 +1,26 @@
-"""``umbra level``: check level files and draw their top-down maps.
+"""``umbra level``: check level files, draw their top-down maps, watch them while editing.
 
 ``umbra level check LEVEL...`` validates each file (all of them, even after a bad one)
 and prints one summary line per valid file or every error of a bad one; exit code 0
 when all are valid, 1 otherwise. ``umbra level map LEVEL --out map.png`` draws the
-level from above (see :mod:`game.view.levelmap`).
+level from above (see :mod:`game.view.levelmap`); a level with errors is drawn too,
+with each error's place marked in red and listed beside the map
+(:mod:`game.view.errormap`), and the command exits 1. ``umbra level watch LEVEL
+[--out map.png]`` re-checks (and redraws) whenever the file or a mesh it names changes
+(:class:`game.level.watch.FileWatch`), printing the errors, until Ctrl-C.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import sys
+import time
 from pathlib import Path
 
 from umbra.cli import UserError
-from umbra.commands import add_level_argument
-from umbra.paths import level_dir, resolve_level
+from umbra.commands import add_level_argument, beatable
+from umbra.paths import level_dir, level_not_found, resolve_level
 
 
 def register(subparsers) -> None:
@@ -29,6 +35,7 @@ def register(subparsers) -> None:
                                    "are valid, 1 when any is not.")
     c.add_argument("levels", nargs="+", metavar="LEVEL",
                    help="level file or bundled level name (e.g. warehouse)")
+    beatable.add_arguments(c)
     c.set_defaults(func=cmd_check)
 
     m = sub.add_parser("map", help="draw a top-down map of a level as PNG",
@@ -40,6 +47,22 @@ def register(subparsers) -> None:
     m.add_argument("--scale", type=float, default=None, metavar="PX_PER_M",
                    help="pixels per metre (default: fit the level in about 1000 px)")
     m.set_defaults(func=cmd_map)
+
+    w = sub.add_parser("watch", help="re-check (and redraw the map) whenever the level changes",
+                       description="Check the level, then again whenever the file or a mesh "
+                                   "file it names is saved, printing every error; with --out, "
+                                   "redraw the map each time (errors marked in red). "
+                                   "Runs until Ctrl-C.")
+    add_level_argument(w)
+    w.add_argument("--out", "-o", type=Path, default=None,
+                   help="PNG map to redraw on each change (default: none, only print)")
+    w.add_argument("--scale", type=float, default=None, metavar="PX_PER_M",
+                   help="pixels per metre of the map (default: fit about 1000 px)")
+    w.add_argument("--interval", type=float, default=0.5, metavar="S",
+                   help="seconds between looks at the files")
+    w.add_argument("--checks", type=int, default=None, metavar="N",
+                   help="stop after N checks (default: run until Ctrl-C)")
+    w.set_defaults(func=cmd_watch)
 
     ls = sub.add_parser("list", help="list the bundled levels")
     ls.set_defaults(func=cmd_list)
@@ -64,9 +87,14 @@ def _resolve(name) -> Path:
 def cmd_check(args) -> int:
     from game.level import LevelError, load_level
 
+    beatable.check_options(args)
     bad = 0
     for name in args.levels:
         path = _resolve(name)
+        if not path.exists():
+            bad += 1
+            print(level_not_found(name), file=sys.stderr)
+            continue
         try:
             level = load_level(path)
         except LevelError as exc:
@@ -75,6 +103,8 @@ def cmd_check(args) -> int:
                 print(line, file=sys.stderr)
             continue
         print(f"{path}: {summary(level)}")
+        if getattr(args, "beatable", False) and not beatable.check(path, args):
+            bad += 1
     if len(args.levels) > 1:
         print(f"{len(args.levels) - bad} of {len(args.levels)} level files valid",
               file=sys.stderr if bad else sys.stdout)
@@ -91,26 +121,93 @@ def check_png_out(out: Path) -> None:
         raise UserError(f"--out is a folder, not a file: {out}")
 
 
-def cmd_map(args) -> int:
-    from game.level import load_level
+def _check_scale(scale) -> None:
+    if scale is not None and not (0 < scale <= 400):
+        raise UserError(f"--scale must be in (0, 400] pixels per metre, got {scale:g}")
 
-    if args.scale is not None and not (0 < args.scale <= 400):
-        raise UserError(f"--scale must be in (0, 400] pixels per metre, got {args.scale:g}")
-    check_png_out(args.out)
-    level = load_level(_resolve(args.level))
-    from game.view.levelmap import save_map
 
+def draw_map(path: Path, out: Path | None, scale=None):
+    """Load ``path`` and, with ``out``, draw its map (errors marked when it has any).
+
+    Returns ``(level or None, error or None, size or None)``."""
+    from game.level import LevelError, load_level
+
+    level = error = size = None
+    try:
+        level = load_level(path)
+    except LevelError as exc:
+        error = exc
+    if out is None:
+        return level, error, None
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     import pygame
 
     try:
-        size = save_map(level, args.out, scale=args.scale)
+        if error is None:
+            from game.view.levelmap import save_map
+
+            size = save_map(level, out, scale=scale)
+        else:
+            from game.view.errormap import save_error_map
+
+            size = save_error_map(error, out, scale=scale, path=path)
     except OSError as exc:
-        raise UserError(f"cannot write {args.out}: {exc.strerror or exc}") from None
+        raise UserError(f"cannot write {out}: {exc.strerror or exc}") from None
     except pygame.error as exc:  # pygame.image.save reports an unwritable file this way
-        raise UserError(f"cannot write {args.out}: {str(exc).strip() or 'pygame error'}") from None
+        raise UserError(f"cannot write {out}: {str(exc).strip() or 'pygame error'}") from None
+    return level, error, size
+
+
+def cmd_map(args) -> int:
+    _check_scale(args.scale)
+    check_png_out(args.out)
+    path = _resolve(args.level)
+    level, error, size = draw_map(path, args.out, args.scale)
+    if error is not None:
+        for line in error.errors:
+            print(line, file=sys.stderr)
+        n = len(error.errors)
+        marked = sum(p is not None for p in error.places)
+        print(f"{args.out}: {size[0]} x {size[1]} px map with {n} error{'s' * (n != 1)} "
+              f"({marked} marked on the map)", file=sys.stderr)
+        return 1
     print(f"{args.out}: {size[0]} x {size[1]} px map of {level.name!r}")
     return 0
+
+
+def cmd_watch(args) -> int:
+    from game.level.watch import FileWatch
+
+    _check_scale(args.scale)
+    if args.out is not None:
+        check_png_out(args.out)
+    if not (math.isfinite(args.interval) and 0.01 <= args.interval <= 3600):
+        raise UserError(f"--interval must be in 0.01..3600 seconds, got {args.interval:g}")
+    if args.checks is not None and args.checks < 1:
+        raise UserError(f"--checks must be >= 1, got {args.checks}")
+    path = _resolve(args.level)
+    watch = FileWatch(path, min_interval=0.0)
+    done = 0
+    try:
+        while True:
+            level, error, _ = draw_map(path, args.out, args.scale)
+            stamp = time.strftime("%H:%M:%S")
+            if error is None:
+                print(f"[{stamp}] {path}: {summary(level)}", flush=True)
+            else:
+                n = len(error.errors)
+                print(f"[{stamp}] {path}: {n} error{'s' * (n != 1)}", flush=True)
+                for line in error.errors:
+                    print(line, flush=True)
+            if args.out is not None:
+                print(f"[{stamp}] map written to {args.out}", flush=True)
+            done += 1
+            if args.checks is not None and done >= args.checks:
+                return 0 if error is None else 1
+            while not watch.changed():
+                time.sleep(args.interval)
+    except KeyboardInterrupt:
+        return 0
 
 
 def cmd_list(args) -> int:

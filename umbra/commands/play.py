@@ -8,9 +8,10 @@
     umbra sim warehouse --save-inputs win.npy && \
     umbra play warehouse --replay win.npy --quality low --exit-on-end --screenshot-at-end
 
-Keys: WASD / arrows move (relative to the camera), Shift sprint, Ctrl or C sneak, Q / E
-turn the camera, R restart, F5 reload the level file, F1 cycle debug views, F12
-screenshot, Esc pause (Esc again quits). ``--script`` feeds key events from a JSON list
+Keys (also in ``umbra play --help``): WASD / arrows move (relative to the camera), Shift
+sprint, Ctrl or C sneak, Q / E turn the camera, R restart, F5 reload the level file, F1
+cycle debug views, F12 screenshot, Esc pause (Esc again quits). ``--watch`` reloads the
+level as F5 does whenever its file (or a mesh file it names) is saved. ``--script`` feeds key events from a JSON list
 of ``[frame, key, "down"|"up"]`` (integer frames; the keys above as pygame spells them:
 ``w``, ``left shift``, ``f12``; ``shift``, ``ctrl`` and ``esc`` also work; any other name
 is an error), and runs in lock step: one fixed 60 Hz game step per drawn frame. The
@@ -38,12 +39,16 @@ from umbra.paths import resolve_level
 # ~15-18 fps llvmpipe draws `--quality low`, and keeps a 60 s level near a minute.
 REPLAY_STEPS_PER_FRAME = 4
 MAX_SEED = 2**63 - 1   # game.world.MAX_SEED, spelled here so the parser imports no game code
+KEYS_HELP = ("keys: W A S D or the arrows move (relative to the camera), Shift sprints, "
+             "Ctrl or C sneaks, Q / E turn the camera, R restarts, F5 reloads the level file, "
+             "F1 cycles the debug views, F12 saves a screenshot, Esc pauses (Esc again quits).")
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "play", help="play a level in a window",
-        description="Play a level: sneak past the guards' spotlights to the exit.")
+        description="Play a level: sneak past the guards' spotlights to the exit.",
+        epilog=KEYS_HELP)
     add_level_argument(p)
     p.add_argument("--quality", choices=("low", "medium", "high"), default="medium",
                    help="renderer preset (default medium)")
@@ -69,6 +74,9 @@ def register(subparsers) -> None:
                    help="quit shortly after the episode ends (escaped, caught, or the replay ran out)")
     p.add_argument("--view", default="final", metavar="NAME",
                    help="debug view to start in: final, ao, volumetric, direct, albedo, normal, depth")
+    p.add_argument("--watch", action="store_true",
+                   help="reload the level (as F5 does) whenever its file or a mesh file it "
+                        "names is saved")
     p.set_defaults(func=cmd_play)
 
 
@@ -143,7 +151,11 @@ def cmd_play(args) -> int:
         try:
             replay = load_inputs(args.replay)
         except ValueError as exc:
-            raise UserError(f"--replay {exc}") from None
+            msg = str(exc)
+            if "pickle" in msg:   # numpy's advice to unpickle an untrusted file: not for users
+                msg = (f"{args.replay}: not a .npy array of input rows (write one with "
+                       f"umbra sim LEVEL --save-inputs FILE)")
+            raise UserError(f"--replay {msg}") from None
         steps = REPLAY_STEPS_PER_FRAME if steps is None else steps
         if steps < 1:
             raise UserError(f"--steps-per-frame must be >= 1, got {steps}")
@@ -154,7 +166,8 @@ def cmd_play(args) -> int:
                             script=script, frames=args.frames, screenshot_dir=args.screenshot_dir,
                             log_path=args.log, seed=args.seed, view=args.view,
                             screenshot_at_end=args.screenshot_at_end, replay=replay,
-                            steps_per_frame=steps or 1, exit_on_end=args.exit_on_end)
+                            steps_per_frame=steps or 1, exit_on_end=args.exit_on_end,
+                            watch=args.watch)
     try:
         log = play.run(opts)
     except play.NoDisplay as exc:

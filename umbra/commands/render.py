@@ -28,7 +28,8 @@ MAX_COORD = 1e4          # m: --camera / --target coordinates
 MAX_AO_RADIUS = 10.0     # m
 MAX_VL_DENSITY = 1000.0  # per metre: far past opaque fog; larger overflows the float32 targets
 STATIC_VIEWS = ("final", "albedo", "normal", "depth", "ao-raw", "ao", "direct", "shadow",
-                "shadow-map", "zbuffer")
+                "shadow-map", "zbuffer", "volumetric")
+MAX_TIME = 1e6           # s: --time (guards' poses are periodic; past this it is a typo)
 
 
 def register(subparsers) -> None:
@@ -41,25 +42,31 @@ def register(subparsers) -> None:
     p.add_argument("--size", default=None, metavar="WxH",
                    help=f"image size (default {DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]})")
     p.add_argument("--camera", default=None, metavar="X,Y,Z",
-                   help=f"eye position (world metres, each within +-{MAX_COORD:g})")
-    p.add_argument("--target", default=None, metavar="X,Y,Z", help="point looked at")
+                   help=f"eye position (world metres, each within +-{MAX_COORD:g}; default: "
+                        f"above the world's minimum-z edge, 0.75 x its larger side up)")
+    p.add_argument("--target", default=None, metavar="X,Y,Z",
+                   help="point looked at (default: the centre of the floor)")
     p.add_argument("--view", default="final", metavar="NAME",
                    help="render target to write: " + ", ".join(STATIC_VIEWS)
                         + ", or any target a later pass adds (default final)")
     p.add_argument("--ao-samples", type=int, default=None, metavar="N",
-                   help="AO samples per pixel (1..1024)")
+                   help="AO samples per pixel (1..1024)").settings_field = "ao_samples"
     p.add_argument("--ao-radius", type=float, default=None, metavar="R",
-                   help=f"AO radius (metres, at most {MAX_AO_RADIUS:g})")
+                   help=f"AO radius (metres, at most {MAX_AO_RADIUS:g})"
+                   ).settings_field = "ao_radius"
     p.add_argument("--no-ao", action="store_true", help="disable ambient obscurance")
     p.add_argument("--vl-steps", type=int, default=None, metavar="N",
-                   help="volumetric step budget (max samples per pixel per light, 1..4096)")
+                   help="volumetric step budget (max samples per pixel per light, 1..4096)"
+                   ).settings_field = "vl_steps"
     p.add_argument("--vl-density", type=float, default=None, metavar="S",
-                   help=f"volumetric scattering density (per metre, 0..{MAX_VL_DENSITY:g})")
+                   help=f"volumetric scattering density (per metre, 0..{MAX_VL_DENSITY:g})"
+                   ).settings_field = "vl_density"
     p.add_argument("--no-vl", action="store_true", help="disable volumetric spotlights")
     p.add_argument("--time", type=float, default=0.0, metavar="T",
                    help="game time (s): guards stand at their patrol poses at T (default 0)")
     p.add_argument("--quality", choices=("low", "medium", "high"), default=None,
-                   help="settings preset (size still comes from --size)")
+                   help="settings preset; size still comes from --size (default: none, "
+                        "RenderSettings' defaults; --ao-* and --vl-* override either)")
     p.set_defaults(func=cmd_render)
 
 
@@ -209,8 +216,8 @@ def cmd_render(args) -> int:
         raise UserError(f"output folder does not exist: {args.out.parent}")
     if args.out.is_dir():
         raise UserError(f"--out is a folder, not a file: {args.out}")
-    if not np.isfinite(args.time):
-        raise UserError(f"--time must be finite, got {args.time}")
+    if not (np.isfinite(args.time) and 0.0 <= args.time <= MAX_TIME):
+        raise UserError(f"--time must be in 0..{MAX_TIME:g} seconds, got {args.time:g}")
     level = load_level(resolve_level(args.level))
     camera = make_camera(args, level)
     frame = build_frame(level, camera, args.time)

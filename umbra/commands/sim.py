@@ -30,6 +30,7 @@ import sys
 from pathlib import Path
 
 from umbra.cli import UserError
+from umbra.commands import level_name
 from umbra.paths import resolve_level
 
 DEFAULT_SECONDS = 120.0
@@ -46,7 +47,8 @@ def register(subparsers) -> None:
         "sim", help="play episodes headless with a scripted policy",
         description="Play a level headless (no window, no OpenGL) with a scripted policy "
                     "and print one row per episode and a summary.")
-    p.add_argument("level", metavar="LEVEL", help="level file or bundled level name")
+    p.add_argument("level", metavar="LEVEL", type=level_name,
+                   help="level file or bundled level name")
     # Checked in cmd_sim, not by argparse choices, so a bad value is one line, exit 2.
     p.add_argument("--policy", default="planner", metavar="NAME",
                    help=f"{' | '.join(POLICY_NAMES)} (default planner)")
