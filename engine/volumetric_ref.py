@@ -23,7 +23,7 @@ Two references live here:
 
       int dt / (h^2 + (t - tc)^2 + e) = [atan((t - tc)/h') ] / h',   h' = sqrt(h^2 + e)
 
-  with e = 1 for DESIGN.md's 1/(d^2 + 1) form and e = 0 for the pure 1/d^2.
+  with e = 1 for the game's 1/(d^2 + 1) form and e = 0 for the pure 1/d^2.
 - :func:`quadrature` for the full integrand (real falloffs, shadows, phase, extinction):
   adaptive Gauss-Kronrod (``scipy.integrate.quad``) with breakpoints where the integrand
   is not smooth: the shadow boundaries (found by bisection on the visibility), the
@@ -34,7 +34,7 @@ Falloff modes (``falloff`` argument; the GPU pass has the same switch,
 ``RenderSettings.vl_falloff``):
 
 ``"design"``
-    DESIGN.md's windowed inverse square ``clamp(1 - (d/R)^4, 0, 1)^2 / (d^2 + 1)``.
+    The game's windowed inverse square ``clamp(1 - (d/R)^4, 0, 1)^2 / (d^2 + 1)``.
 ``"soft"``
     ``1 / (d^2 + 1)``: the closed form's test case.
 ``"inverse_square"``

@@ -17,7 +17,7 @@
 // Other defines (injected from RenderSettings by engine/gl/passes/volumetric.py):
 //   VL_STEPS, VL_MIN_STEPS  step budget (max and min samples per pixel per light)
 //   VL_SCALE                1 full resolution, 2 half resolution
-//   VL_FALLOFF              0 DESIGN.md's windowed 1/(d^2+1), 1 plain 1/(d^2+1),
+//   VL_FALLOFF              0 the game's windowed 1/(d^2+1), 1 plain 1/(d^2+1),
 //                           2 plain 1/d^2 (test switches for the closed form)
 //   VL_SHADOWS, VL_PHASE_HG, VL_EXTINCTION  features (0/1)
 //   VL_TEMPORAL             1: shift the hash input by u_seed_shift every frame, so that

@@ -66,7 +66,7 @@ class RenderSettings:
         clipped, randomised, length-adaptive march) or ``"equiangular"`` (default:
         clipped, importance-sampled in 1/(d^2+1), angle-adaptive budget).
     vl_falloff : str
-        Distance falloff of the volumetric integrand: ``"design"`` (DESIGN.md's
+        Distance falloff of the volumetric integrand: ``"design"`` (the game's
         windowed inverse square), or the test switches ``"soft"`` (plain 1/(d^2+1))
         and ``"inverse_square"`` (plain 1/d^2) whose integral has a closed form.
     vl_shadows : bool
