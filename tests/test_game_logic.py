@@ -235,9 +235,17 @@ def test_fill_rate_grows_with_light_and_falls_with_distance(tmp_path):
     for x in (7.0, 8.5, 10.0):
         pts = np.array([[x, 0.1, 5.0], [x, 0.85, 5.0], [x, 1.6, 5.0]])
         e = detection.point_exposure(w.arena.occluders, lights, pts, lv.ambient)
-        _, perceived, rate = detection.perceive(w.arena.occluders, lights[len(lv.lamps):], eye,
-                                                np.array([[5.0, 5.0]]), np.array([x, 5.0]), pts, e, T)
+        seen, perceived, rate = detection.perceive(w.arena.occluders, lights[len(lv.lamps):], eye,
+                                                   np.array([[5.0, 5.0]]), np.array([x, 5.0]), pts, e, T)
         rates.append(rate[0])
+        # The documented value (docs/gameplay.md, Detection), not only its ordering:
+        # fill_rate * stance (1 here) * min(E_seen - see_threshold, 1) / (1 + (d / falloff)^2),
+        # E_seen the brightest seen point, d eye to body centre.
+        assert perceived[0] and seen[0].any()
+        e_seen = e[seen[0]].max()
+        d = np.linalg.norm(eye[0] - pts[1])
+        want = T.fill_rate * min(e_seen - T.see_threshold, 1.0) / (1 + (d / T.falloff_distance) ** 2)
+        assert rate[0] == pytest.approx(want, rel=1e-12)
     assert rates[0] > rates[1] > rates[2] > 0
 
 
