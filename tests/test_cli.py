@@ -115,3 +115,35 @@ def test_render_help_view_list_has_volumetric(capsys):
         build_parser().parse_args(["render", "--help"])
     out = " ".join(capsys.readouterr().out.split())
     assert "volumetric" in out and "--camera" in out and "default" in out
+
+
+def test_readme_command_table_lists_every_command():
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    rows = [r.split("|")[1].strip(" `") for r in readme.splitlines() if r.startswith("| `umbra ")]
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for name, p in sub.choices.items():
+        inner = [a for a in p._actions if isinstance(a, argparse._SubParsersAction)]
+        names = [f"umbra {name} {n}" for n in inner[0].choices] if inner else [f"umbra {name}"]
+        for n in names:
+            assert any(r.startswith(n) for r in rows), f"README command table lacks {n}"
+
+
+def test_project_cites_no_file_outside_it():
+    import subprocess
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    files = subprocess.run(["git", "ls-files"], cwd=root, capture_output=True, text=True,
+                           check=True).stdout.split()
+    bad = []
+    needles = ("DESIGN" + ".md", "../" + "shared")   # spelled apart: this file must not match
+    for f in files:
+        p = root / f
+        if p.suffix in (".py", ".md", ".glsl", ".frag", ".vert", ".comp", ".toml") and p.is_file():
+            text = p.read_text("utf-8", errors="replace")
+            if any(n in text for n in needles):
+                bad.append(f)
+    assert not bad, bad
