@@ -1,6 +1,6 @@
 """Throughput of the cone model and CPU occlusion against a plain-Python baseline.
 
-    python bench/cone.py [--rays N] [--points N]
+    python bench/cone.py [--rays N] [--points N] [--baseline N] [--repeats R]
 
 Uses ``levels/stress.toml`` through ``game.level.load_level`` when both exist (its
 boxes, its lamps and the guards' carried lights at ``SCENE_TIME`` on their patrols,
@@ -42,7 +42,8 @@ def load_scene(rng):
         lights = list(level_lights(level, pos, head, SCENE_TIME))
         if len(level.lamps) >= 12 and len(level.box_min) >= 100:
             return (f"levels/stress.toml at t = {SCENE_TIME:g} s ({len(level.lamps)} lamps + "
-                    f"{len(level.guards)} guard lights)", lights, level.box_min, level.box_max)
+                    f"{len(level.guards)} guard lights)", lights, len(level.lamps),
+                    level.box_min, level.box_max)
     except Exception as exc:  # loader not there yet, or no stress level
         print(f"(stress level unavailable: {exc}; using a synthetic scene)")
     lo = rng.uniform(0, 60, (160, 3)) * [1, 0, 1]
@@ -51,7 +52,7 @@ def load_scene(rng):
                         outer_angle=math.radians(35), inner_angle=math.radians(25),
                         range=9.0, intensity=10.0)
               for x, z in rng.uniform(0, 60, (12, 2))]
-    return "synthetic", lights, lo, hi
+    return "synthetic", lights, len(lights), lo, hi
 
 
 # -- plain Python baseline ---------------------------------------------------------
@@ -140,13 +141,111 @@ def py_lit(lights, boxes, x):
     return total
 
 
-def timed(fn, repeat=3):
-    best = math.inf
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
+def interleaved(variants: dict, repeats: int) -> dict:
+    """Time every variant the same way: ``repeats`` rounds, each running every variant
+    once in turn (interleaved, so load drifts hit all alike). Returns name -> (median s,
+    min s, last result)."""
+    times = {k: [] for k in variants}
+    out = {}
+    for _ in range(repeats):
+        for k, fn in variants.items():
+            t = time.perf_counter()
+            out[k] = fn()
+            times[k].append(time.perf_counter() - t)
+    return {k: (float(np.median(v)), float(np.min(v)), out[k]) for k, v in times.items()}
+
+
+def measure(rays=200_000, points=20_000, baseline=2_000, repeats=5, log=print):
+    """Rows ``(what, items per second, baseline per second, note)``; rates from the median
+    of ``repeats`` interleaved rounds, numpy and the Python loop timed identically."""
+    rng = np.random.default_rng(0)
+    name, lights, n_lamps, bmin, bmax = load_scene(rng)
+    occ = Occluders(bmin, bmax)
+    lo = bmin.min(axis=0)
+    hi = bmax.max(axis=0)
+    log(f"scene: {name}, {len(lights)} lights, {len(bmin)} boxes, "
+        f"extent {np.round(hi - lo, 1).tolist()} m; median of {repeats} interleaved rounds")
+    nb = baseline
+    rows = []
+
+    # rays from camera-like origins through the first light's volume
+    L = lights[0]
+    o = L.position + rng.uniform(-15, 15, (rays, 3))
+    tgt = L.position + L.direction * rng.uniform(0, L.range, (rays, 1)) + rng.normal(0, 2, (rays, 3))
+    d = tgt - o
+    ol, dl = o[:nb].tolist(), d[:nb].tolist()
+    r = interleaved({
+        "f64": lambda: ray_segment(L, o, d),
+        "f32": lambda: ray_segment(L, o, d, dtype=np.float32),
+        "py": lambda: [py_ray_segment(L, ol[i], dl[i]) for i in range(nb)],
+    }, repeats)
+    r64 = r["f64"][2]
+    rpy = np.array(r["py"][2], dtype=float)
+    agree = np.max(np.abs(rpy[:, :2] - np.stack([r64[0][:nb], r64[1][:nb]], 1)))
+    base = nb / r["py"][0]
+    rows.append(("ray_segment float64", rays / r["f64"][0], base, f"{r64[2].mean():.0%} hit"))
+    rows.append(("ray_segment float32", rays / r["f32"][0], base, ""))
+    rows.append(("ray_segment Python loop", base, base, f"max |dt| vs numpy {agree:.1e} m"))
+
+    # exposure * visibility at player-height points over the level
+    pts = np.column_stack([rng.uniform(lo[0], hi[0], points),
+                           rng.uniform(0.0, 1.8, points),
+                           rng.uniform(lo[2], hi[2], points)])
+    # the hard case for occlusion: every point under some lamp, most of them lit
+    k = rng.integers(0, len(lights), points)
+    cen = np.array([lights[i].position for i in k])
+    near = cen + rng.uniform(-4, 4, (points, 3)) * [1, 0, 1]
+    near[:, 1] = rng.uniform(0.0, 1.8, points)
+    boxes = list(zip(bmin.tolist(), bmax.tolist()))
+    lamps = lights[:n_lamps]
+    pl, nl_ = pts[:nb].tolist(), near[:nb].tolist()
+    r = interleaved({
+        "lit": lambda: lit_exposure(occ, lights, pts),
+        "lit_py": lambda: [py_lit(lights, boxes, pl[i]) for i in range(nb)],
+        "near": lambda: lit_exposure(occ, lights, near),
+        "near_py": lambda: [py_lit(lights, boxes, nl_[i]) for i in range(nb)],
+        "lamps": lambda: lit_exposure(occ, lamps, pts),
+        "lamps_py": lambda: [py_lit(lamps, boxes, pl[i]) for i in range(nb)],
+        "exp": lambda: np.sum([exposure(Lk, pts) for Lk in lights], axis=0),
+        "exp_py": lambda: [sum(py_exposure(Lk, pl[i]) for Lk in lights) for i in range(nb)],
+    }, repeats)
+
+    def row(what, key, note):
+        rate, b = points / r[key][0], nb / r[key + "_py"][0]
+        err = np.max(np.abs(np.array(r[key + "_py"][2]) - np.asarray(r[key][2])[:nb]))
+        rows.append((what, rate, b, f"{note}baseline {b:,.0f}/s, max |dE| vs numpy {err:.1e}"))
+        return rate
+
+    nl = len(lights)
+    all_rate = row(f"lit_exposure ({nl} lights)", "lit", f"{np.mean(r['lit'][2] > 0):.0%} lit, ")
+    row("lit_exposure, under lights", "near", f"{np.mean(r['near'][2] > 0):.0%} lit, ")
+    lamp_rate = row(f"lit_exposure ({n_lamps} lamps only)", "lamps",
+                    f"{np.mean(r['lamps'][2] > 0):.0%} lit, ")
+    row(f"exposure only ({nl} lights)", "exp", "no occlusion, ")
+    log(f"lit_exposure: {nl} lights cost {lamp_rate / all_rate:.1f}x more per point than the "
+        f"{n_lamps} lamps alone")
+    return rows
+
+
+def format_rows(rows) -> str:
+    lines = [f"| {'what':<30} | {'per second':>12} | {'speedup':>8} | note",
+             f"|{'-' * 32}|{'-' * 14}|{'-' * 10}|------"]
+    for what, rate, b, note in rows:
+        lines.append(f"| {what:<30} | {rate:>12,.0f} | {rate / b:>7.1f}x | {note}")
+    return "\n".join(lines)
+
+
+def run(quick: bool = False, progress=None) -> dict:
+    """``umbra bench`` entry: the throughput table as plain data."""
+    notes = []
+    kw = {"rays": 20_000, "points": 2_000, "baseline": 300, "repeats": 3} if quick else {}
+    rows = measure(log=notes.append, **kw)
+    if progress:
+        progress(1, 1, "cone")
+    return {"title": "Cone model and CPU occlusion throughput",
+            "tables": [{"name": "throughput", "columns": ["what", "per second", "speedup", "note"],
+                        "rows": [[w, round(rate), round(rate / b, 1), note] for w, rate, b, note in rows]}],
+            "curves": [], "notes": "\n".join(notes)}
 
 
 def main(argv=None):
@@ -154,62 +253,12 @@ def main(argv=None):
     ap.add_argument("--rays", type=int, default=200_000)
     ap.add_argument("--points", type=int, default=20_000)
     ap.add_argument("--baseline", type=int, default=2_000, help="rays/points for the Python loop")
+    ap.add_argument("--repeats", type=int, default=5,
+                    help="interleaved rounds; every variant's rate is the median over them")
     args = ap.parse_args(argv)
-    rng = np.random.default_rng(0)
-    name, lights, bmin, bmax = load_scene(rng)
-    occ = Occluders(bmin, bmax)
-    lo = bmin.min(axis=0)
-    hi = bmax.max(axis=0)
-    print(f"scene: {name}, {len(lights)} lights, {len(bmin)} boxes, "
-          f"extent {np.round(hi - lo, 1).tolist()} m")
-
-    # rays from camera-like origins through the lights' volumes
-    L = lights[0]
-    o = L.position + rng.uniform(-15, 15, (args.rays, 3))
-    tgt = L.position + L.direction * rng.uniform(0, L.range, (args.rays, 1)) + rng.normal(0, 2, (args.rays, 3))
-    d = tgt - o
-    rows = []
-    t64, r64 = timed(lambda: ray_segment(L, o, d))
-    t32, r32 = timed(lambda: ray_segment(L, o, d, dtype=np.float32))
-    nb = args.baseline
-    tpy, rpy = timed(lambda: [py_ray_segment(L, o[i].tolist(), d[i].tolist()) for i in range(nb)], 1)
-    rpy = np.array(rpy, dtype=float)
-    agree = np.max(np.abs(rpy[:, :2] - np.stack([r64[0][:nb], r64[1][:nb]], 1)))
-    base = nb / tpy
-    rows.append(("ray_segment float64", args.rays / t64, base, f"{r64[2].mean():.0%} hit"))
-    rows.append(("ray_segment float32", args.rays / t32, base, ""))
-    rows.append(("ray_segment Python loop", base, base, f"max |dt| vs numpy {agree:.1e} m"))
-
-    # exposure * visibility at player-height points over the level
-    pts = np.column_stack([rng.uniform(lo[0], hi[0], args.points),
-                           rng.uniform(0.0, 1.8, args.points),
-                           rng.uniform(lo[2], hi[2], args.points)])
-    tl, el = timed(lambda: lit_exposure(occ, lights, pts))
-    boxes = list(zip(bmin.tolist(), bmax.tolist()))
-    tpl, epl = timed(lambda: [py_lit(lights, boxes, pts[i].tolist()) for i in range(nb)], 1)
-    agree_e = np.max(np.abs(np.array(epl) - el[:nb]))
-    base_e = nb / tpl
-    lit = np.mean(el > 0)
-    nl = len(lights)
-    rows.append((f"lit_exposure ({nl} lights)", args.points / tl, base_e, f"{lit:.0%} lit"))
-    rows.append(("lit_exposure Python loop", base_e, base_e, f"max |dE| vs numpy {agree_e:.1e}"))
-    # the hard case for occlusion: every point under some lamp, most of them lit
-    k = rng.integers(0, len(lights), args.points)
-    cen = np.array([lights[i].position for i in k])
-    near = cen + rng.uniform(-4, 4, (args.points, 3)) * [1, 0, 1]
-    near[:, 1] = rng.uniform(0.0, 1.8, args.points)
-    tn, en = timed(lambda: lit_exposure(occ, lights, near))
-    tpn, epn = timed(lambda: [py_lit(lights, boxes, near[i].tolist()) for i in range(nb)], 1)
-    agree_n = np.max(np.abs(np.array(epn) - en[:nb]))
-    rows.append(("lit_exposure, under lights", args.points / tn, nb / tpn,
-                 f"{np.mean(en > 0):.0%} lit, baseline {nb / tpn:,.0f}/s, max |dE| {agree_n:.1e}"))
-    te, _ = timed(lambda: [exposure(Lk, pts) for Lk in lights])
-    rows.append((f"exposure only ({nl} lights)", args.points / te, base_e, "no occlusion"))
-
-    print(f"\n| {'what':<28} | {'per second':>12} | {'speedup':>8} | note")
-    print(f"|{'-' * 30}|{'-' * 14}|{'-' * 10}|------")
-    for what, rate, b, note in rows:
-        print(f"| {what:<28} | {rate:>12,.0f} | {rate / b:>7.1f}x | {note}")
+    rows = measure(args.rays, args.points, args.baseline, args.repeats)
+    print()
+    print(format_rows(rows))
 
 
 if __name__ == "__main__":
