@@ -187,7 +187,7 @@ class Occluders:
         mesh vertex beyond ``MAX_MAGNITUDE_F64`` (1e150 m).
     """
 
-    def __init__(self, box_min, box_max, meshes: Sequence = ()):
+    def __init__(self, box_min, box_max, meshes: Sequence = (), broadphase: str = "grid"):
         bmin = np.array(box_min, dtype=np.float64)  # copies: flags below stay ours
         bmax = np.array(box_max, dtype=np.float64)
         for name, arr in (("box_min", bmin), ("box_max", bmax)):
@@ -209,6 +209,16 @@ class Occluders:
         bmax.setflags(write=False)
         self.box_min = bmin
         self.box_max = bmax
+        # Broad phase for the static boxes (engine.broadphase): "grid" buckets them in a
+        # uniform floor grid, "none" tests every box (the old brute force); same answers.
+        if broadphase not in ("grid", "none"):
+            raise ValueError(f"broadphase must be 'grid' or 'none', got {broadphase!r}")
+        self.broadphase = broadphase
+        self._grid = None
+        if broadphase == "grid" and len(bmin):
+            from engine.broadphase import BoxGrid
+
+            self._grid = BoxGrid(bmin, bmax)
 
         self._mesh = None
         self._ray = None
@@ -265,7 +275,9 @@ class Occluders:
         if a.shape != b.shape:
             raise ValueError(f"a {a.shape} and b {b.shape} differ")
         blocked = np.zeros(len(a), dtype=bool)
-        box_sets = [(self.box_min, self.box_max, None)] if self.n_boxes else []
+        box_sets = [(self.box_min, self.box_max, None)] if self.n_boxes and self._grid is None else []
+        if self._grid is not None:
+            blocked |= self._grid.blocked(a, b)
         if extra_min is not None or extra_max is not None:
             emin, emax = _extra_boxes(extra_min, extra_max)
             skip = None

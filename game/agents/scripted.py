@@ -35,6 +35,8 @@ class _Playback:
 
     def __init__(self, rows: np.ndarray):
         self.rows = [Inputs.from_array(r) for r in np.asarray(rows, float).reshape(-1, 4)]
+        # The same rows as one (T, 4) array, for runners that index all worlds at once.
+        self.rows_array = np.array([r.to_array() for r in self.rows], float).reshape(-1, 4)
 
     def __call__(self, world: World) -> Inputs:
         return self.rows[world.frame] if world.frame < len(self.rows) else IDLE

@@ -109,46 +109,72 @@ class RouteTable:
             cum[g, :n], cum[g, n:] = r.cumlen, r.cumlen[-1]
         return cls(pts, cum, cum[:, -1].copy())
 
+    def __post_init__(self):
+        # Per-segment tables, computed once: the step looks them up instead of
+        # differencing the route every tick.
+        G, K = self.cumlen.shape
+        seglen = np.diff(self.cumlen, axis=1)                       # (G, K-1)
+        d = np.diff(self.points, axis=1)                            # (G, K-1, 2)
+        pre = dict(_seglen=seglen, _pos_seg=seglen > 0, _safe_seg=np.where(seglen > 0, seglen, 1.0),
+                   _has_seg=(seglen > 0).any(axis=1), _cum0=self.cumlen[:, :-1],
+                   _has_len=self.length > 0, _safe_len=np.where(self.length > 0, self.length, 1.0),
+                   _flat_pts=self.points.reshape(-1, 2), _seg_d=d.reshape(-1, 2),
+                   _seg_heading=np.arctan2(d[..., 1], d[..., 0]).reshape(-1),
+                   _flat_seglen=seglen.reshape(-1), _flat_safe=np.where(seglen > 0, seglen, 1.0).reshape(-1),
+                   _flat_cum=self.cumlen[:, :-1].reshape(-1), _row0=np.arange(G) * (K - 1),
+                   _rowp=np.arange(G) * K)
+        for k, v in pre.items():
+            object.__setattr__(self, k, v)
+
+    def _segment(self, s):
+        """Wrapped arc length and the flat index (row * (K-1) + i) of the segment walked."""
+        K = self.cumlen.shape[1]
+        s = np.where(self._has_len, np.mod(np.asarray(s, float), self._safe_len), 0.0)
+        # Segment index: last vertex at or before s that starts a non-empty segment (a
+        # route with no such segment is at its first point, segment 0).
+        starts = (self._cum0 <= s[..., None]) & self._pos_seg
+        i = np.where(self._has_seg, K - 2 - np.argmax(starts[..., ::-1], axis=-1), 0)
+        return s, i
+
+    def heading(self, s) -> np.ndarray:
+        """Walking headings (..., G) at arc lengths ``s`` (..., G): :meth:`pose`'s second half."""
+        _, i = self._segment(s)
+        return self._seg_heading[self._row0 + i]
+
     def pose(self, s) -> tuple[np.ndarray, np.ndarray]:
-        """Positions (G, 2) and walking headings (G,) at arc lengths ``s`` (G,).
+        """Positions (..., G, 2) and walking headings (..., G) at arc lengths ``s`` (..., G).
 
         Parameters
         ----------
-        s : array_like, shape (G,)
+        s : array_like, shape (G,) or (B, G)
             Arc length along each route, metres; wrapped modulo the route length (a
-            zero-length route stays at its first point).
+            zero-length route stays at its first point). A leading batch axis (one row
+            per world) is computed elementwise, row by row the same as alone.
 
         Returns
         -------
-        pos : ndarray, shape (G, 2)
+        pos : ndarray, shape (..., G, 2)
             Floor positions (x, z).
-        heading : ndarray, shape (G,)
+        heading : ndarray, shape (..., G)
             ``atan2(dz, dx)`` of the segment being walked, radians.
         """
-        G, K = self.cumlen.shape
-        s = np.asarray(s, float)
-        L = np.where(self.length > 0, self.length, 1.0)
-        s = np.where(self.length > 0, np.mod(s, L), 0.0)
-        # Segment index: last vertex at or before s that starts a non-empty segment.
-        seglen = np.diff(self.cumlen, axis=1)                       # (G, K-1)
-        starts = (self.cumlen[:, :-1] <= s[:, None]) & (seglen > 0)
-        any_seg = starts.any(axis=1)
-        i = np.where(any_seg, K - 2 - np.argmax(starts[:, ::-1], axis=1), 0)
-        rows = np.arange(G)
-        a, b = self.points[rows, i], self.points[rows, i + 1]
-        sl = seglen[rows, i]
-        frac = np.where(sl > 0, (s - self.cumlen[rows, i]) / np.where(sl > 0, sl, 1.0), 0.0)
-        pos = a + np.clip(frac, 0.0, 1.0)[:, None] * (b - a)
-        d = b - a
-        return pos, np.arctan2(d[:, 1], d[:, 0])
+        K = self.cumlen.shape[1]
+        s, i = self._segment(s)
+        seg = self._row0 + i
+        a = self._flat_pts[self._rowp + i]
+        sl = self._flat_seglen[seg]
+        frac = np.where(sl > 0, (s - self._flat_cum[seg]) / self._flat_safe[seg], 0.0)
+        del K
+        pos = a + np.minimum(np.maximum(frac, 0.0), 1.0)[..., None] * self._seg_d[seg]
+        return pos, self._seg_heading[seg]
 
     def nearest_progress(self, xz) -> np.ndarray:
         """Arc length (G,) of the route point closest to each guard's ``xz`` (G, 2).
 
         Parameters
         ----------
-        xz : array_like, shape (G, 2)
-            One floor position per guard, metres.
+        xz : array_like, shape (G, 2) or (B, G, 2)
+            One floor position per guard (per world), metres.
 
         Returns
         -------
@@ -156,7 +182,7 @@ class RouteTable:
             Arc length along guard g's own route, metres, of its point nearest
             ``xz[g]``; ties go to the earliest segment.
         """
-        p = np.asarray(xz, float)[:, None, :]                       # (G, 1, 2)
+        p = np.asarray(xz, float)[..., None, :]                     # (..., G, 1, 2)
         a, b = self.points[:, :-1], self.points[:, 1:]              # (G, K-1, 2)
         d = b - a
         dd = (d * d).sum(-1)
@@ -164,9 +190,10 @@ class RouteTable:
         t = np.where(dd > 0, t, 0.0)
         q = a + t[..., None] * d
         dist = np.linalg.norm(p - q, axis=-1)
-        k = np.argmin(dist, axis=1)
-        rows = np.arange(len(k))
-        return self.cumlen[rows, k] + t[rows, k] * np.sqrt(dd[rows, k])
+        k = np.argmin(dist, axis=-1)                                # (..., G)
+        rows = np.broadcast_to(np.arange(k.shape[-1]), k.shape)
+        tk = np.take_along_axis(t, k[..., None], -1)[..., 0]
+        return self.cumlen[rows, k] + tk * np.sqrt(dd[rows, k])
 
 
 def walk_towards(pos, heading, goal, speed, dt: float, turn_rate: float, turn_stop: float,
@@ -178,9 +205,9 @@ def walk_towards(pos, heading, goal, speed, dt: float, turn_rate: float, turn_st
 
     Parameters
     ----------
-    pos, goal : (G, 2) arrays
-    heading, speed : (G,) arrays
-    moving : (G,) bool
+    pos, goal : (..., G, 2) arrays
+    heading, speed : (..., G) arrays (a leading batch axis is elementwise)
+    moving : (..., G) bool
         Which guards take part; the others are returned unchanged.
 
     Returns
@@ -190,12 +217,12 @@ def walk_towards(pos, heading, goal, speed, dt: float, turn_rate: float, turn_st
         Moving guards now standing on their goal.
     """
     d = goal - pos
-    dist = np.hypot(d[:, 0], d[:, 1])
-    want = np.where(dist > 1e-9, np.arctan2(d[:, 1], d[:, 0]), heading)
+    dist = np.hypot(d[..., 0], d[..., 1])
+    want = np.where(dist > 1e-9, np.arctan2(d[..., 1], d[..., 0]), heading)
     new_h, err = turn_towards(heading, want, turn_rate * dt)
     adv = np.where(err <= turn_stop, np.minimum(speed * dt, dist), 0.0)
-    unit = d / np.where(dist > 1e-9, dist, 1.0)[:, None]
-    new_pos = pos + adv[:, None] * unit
+    unit = d / np.where(dist > 1e-9, dist, 1.0)[..., None]
+    new_pos = pos + adv[..., None] * unit
     arrived = moving & (dist - adv <= 1e-6)
-    new_pos = np.where(arrived[:, None], goal, new_pos)
-    return (np.where(moving[:, None], new_pos, pos), np.where(moving, new_h, heading), arrived)
+    new_pos = np.where(arrived[..., None], goal, new_pos)
+    return (np.where(moving[..., None], new_pos, pos), np.where(moving, new_h, heading), arrived)

@@ -20,11 +20,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from game.level.model import Level
-from game.world import detection
 from game.world.arena import Arena
-from game.world.bodies import guard_bodies
 from game.world.guards import PATROL, STATE_NAMES
-from game.world.lights import level_lights, sweep_yaws
+from game.world.lights import level_lights
 from game.world.player import STANCE_NAMES, STANCE_WALK, body_height, sample_points
 
 DT = 1.0 / 60.0
@@ -180,8 +178,27 @@ def check_seed(seed) -> int:
     return seed
 
 
+def new_world_fields(arena: Arena, seed: int) -> dict:
+    """The fields of a fresh world before its lights are evaluated (exposure 0)."""
+    G = arena.n_guards
+    pos, heading = arena.routes.pose(np.zeros(G))
+    rng = np.random.Generator(np.random.PCG64(seed))
+    return dict(arena=arena, seed=int(seed), frame=0, time=0.0, status="playing",
+                player_pos=np.asarray(arena.level.player_start, float).copy(), player_vel=np.zeros(2),
+                player_stance=STANCE_WALK, player_noise=False, exposure=0.0,
+                point_exposure=np.zeros(3), guard_pos=pos, guard_heading=heading,
+                guard_progress=np.zeros(G), guard_state=np.full(G, PATROL, np.int8),
+                guard_meter=np.zeros(G), guard_target=pos.copy(), guard_timer=np.zeros(G),
+                guard_pause=np.zeros(G), guard_sweep=np.ones(G), guard_searching=np.zeros(G, bool),
+                guard_yaw=np.zeros(G), guard_sees=np.zeros(G, bool), guard_heard=np.zeros(G, bool),
+                guard_paths=tuple(_NO_PATH for _ in range(G)), guard_wp=np.zeros(G, int),
+                rng_state=rng.bit_generator.state)
+
+
 def new_world(level: Level | Arena, seed: int = 0) -> World:
     """The world at the start of an episode: player at the start, guards at route start.
+
+    The one-world case of :func:`game.world.batch.new_batch`.
 
     Parameters
     ----------
@@ -199,22 +216,8 @@ def new_world(level: Level | Arena, seed: int = 0) -> World:
         arc length 0 with zero meters, and the player's point exposures already
         evaluated under the lights at time 0.
     """
+    from game.world.batch import new_batch
+
     seed = check_seed(seed)
     arena = level if isinstance(level, Arena) else Arena.from_level(level)
-    G = arena.n_guards
-    pos, heading = arena.routes.pose(np.zeros(G))
-    rng = np.random.Generator(np.random.PCG64(seed))
-    w = World(arena=arena, seed=int(seed), frame=0, time=0.0, status="playing",
-              player_pos=np.asarray(arena.level.player_start, float).copy(), player_vel=np.zeros(2),
-              player_stance=STANCE_WALK, player_noise=False, exposure=0.0,
-              point_exposure=np.zeros(3), guard_pos=pos, guard_heading=heading,
-              guard_progress=np.zeros(G), guard_state=np.full(G, PATROL, np.int8),
-              guard_meter=np.zeros(G), guard_target=pos.copy(), guard_timer=np.zeros(G),
-              guard_pause=np.zeros(G), guard_sweep=np.ones(G), guard_searching=np.zeros(G, bool), guard_yaw=np.zeros(G),
-              guard_sees=np.zeros(G, bool), guard_heard=np.zeros(G, bool),
-              guard_paths=tuple(_NO_PATH for _ in range(G)), guard_wp=np.zeros(G, int),
-              rng_state=rng.bit_generator.state)
-    yaw = sweep_yaws(arena.level, 0.0, w.guard_sweep)
-    e = detection.point_exposure(arena.occluders, level_lights(arena.level, pos, heading, 0.0, yaw),
-                                 w.sample_points(), arena.level.ambient, guard_bodies(pos))
-    return replace(w, guard_yaw=yaw, point_exposure=e, exposure=float(e.max()))
+    return new_batch(arena, [seed]).world(0)

@@ -1,0 +1,182 @@
+"""Many episodes of one level in one batched world: :func:`run_batch`.
+
+The worlds of all episodes are stepped together by :func:`game.world.batch.step_batch`
+(one numpy program per tick for every episode still running), and the results equal
+:func:`game.sim.episodes.run_episode` per seed, field for field. Policies that only play
+back stored inputs (``planner``, ``capture``, ``idle``) are evaluated for every world at
+once by indexing a (B, T, 4) table; the others (``random``, ``rush``) are small
+per-world Python objects and are asked one world at a time through a light view of the
+batch (no :class:`~game.world.World` is built for them).
+
+Also gathers what ``umbra sim --heatmap`` draws: where each episode ended caught, and
+optionally the floor cells players walked over (:class:`Coverage`). No GL here.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import numpy as np
+
+from game.agents.scripted import POLICIES, _Playback, make_policy
+from game.sim.episodes import EpisodeResult, load_arena
+from game.world.batch import PLAYING, WorldBatch, new_batch, step_batch
+from game.world.state import DT, STATUSES, check_seed
+
+#: Policies whose inputs :func:`run_batch` gathers for all worlds at once.
+TABLE_POLICIES = ("planner", "capture", "idle")
+
+
+class _View:
+    """World ``i`` of a batch, read through the attributes the scripted policies use."""
+
+    __slots__ = ("b", "i")
+
+    def __init__(self, b: WorldBatch, i: int):
+        self.b, self.i = b, i
+
+    @property
+    def frame(self):
+        return int(self.b.frame[self.i])
+
+    @property
+    def player_pos(self):
+        return self.b.player_pos[self.i]
+
+    @property
+    def player_vel(self):
+        return self.b.player_vel[self.i]
+
+    @property
+    def guard_pos(self):
+        return self.b.guard_pos[self.i]
+
+    def __getattr__(self, name):   # anything else: the full world (rare)
+        return getattr(self.b.world(self.i), name)
+
+
+class Coverage:
+    """Counts of world-ticks per floor cell (the player's path density).
+
+    Parameters
+    ----------
+    level : Level
+    cell : float
+        Cell edge, metres.
+    """
+
+    def __init__(self, level, cell: float = 0.25):
+        self.lo = np.asarray(level.world_min, float)
+        self.hi = np.asarray(level.world_max, float)
+        self.cell = float(cell)
+        self.shape = tuple(int(v) for v in np.ceil((self.hi - self.lo) / cell).clip(1))
+        self.counts = np.zeros(self.shape[::-1], np.int64)      # (nz, nx)
+
+    def add(self, xz: np.ndarray) -> None:
+        """Count floor positions (N, 2)."""
+        if not len(xz):
+            return
+        ij = np.floor((xz - self.lo) / self.cell).astype(np.int64)
+        ij = np.minimum(np.maximum(ij, 0), np.array(self.shape) - 1)
+        np.add.at(self.counts, (ij[:, 1], ij[:, 0]), 1)
+
+
+def _inputs_table(policies) -> np.ndarray:
+    rows = [p.rows_array if isinstance(p, _Playback) else np.zeros((0, 4)) for p in policies]
+    T = max([1] + [len(r) for r in rows])
+    table = np.zeros((len(rows), T + 1, 4))   # the last row stays idle: past the end
+    for i, r in enumerate(rows):
+        table[i, :len(r)] = r
+    return table, np.array([len(r) for r in rows])
+
+
+def run_batch(level_path, policy: str | Sequence[str] = "planner", seeds: Sequence[int] = (0,),
+              max_seconds: float = 120.0, record_inputs: bool = False,
+              progress: Callable[[int, int], None] | None = None,
+              coverage: Coverage | None = None) -> list[EpisodeResult]:
+    """Play one episode per seed, all in one batched world.
+
+    Parameters
+    ----------
+    level_path : str, Path, Level or Arena
+    policy : str or sequence of str
+        One of :data:`game.sim.POLICIES`, or one per seed.
+    seeds : sequence of int
+    max_seconds : float
+        Game time after which a still running episode ends as 'timeout'.
+    record_inputs : bool
+        Keep each episode's input rows.
+    progress : callable, optional
+        ``progress(done, total)`` after each tick in which episodes finished.
+    coverage : Coverage, optional
+        Counts every playing world's floor position each tick.
+
+    Returns
+    -------
+    list of EpisodeResult
+        In seed order, equal to ``[run_episode(level_path, p, s, max_seconds) ...]``.
+    """
+    seeds = [check_seed(s) for s in seeds]
+    names = [policy] * len(seeds) if isinstance(policy, str) else list(policy)
+    if len(names) != len(seeds):
+        raise ValueError(f"{len(names)} policies for {len(seeds)} seeds")
+    for p in names:
+        if p not in POLICIES:
+            raise ValueError(f"unknown policy {p!r}; expected one of {', '.join(POLICIES)}")
+    if not max_seconds > 0:
+        raise ValueError(f"max_seconds must be > 0, got {max_seconds}")
+    if not seeds:
+        return []
+    arena = load_arena(level_path)
+    B = len(seeds)
+    pols = [make_policy(p, arena, s) for p, s in zip(names, seeds)]
+    tab = np.array([isinstance(p, _Playback) or n == "idle" for p, n in zip(pols, names)])
+    table, _ = _inputs_table(pols)
+    T = table.shape[1] - 1
+    live_idx = np.nonzero(~tab)[0]
+    batch = new_batch(arena, seeds)
+    max_steps = int(round(max_seconds / DT))
+    max_e = batch.exposure.copy()
+    sightings = np.zeros(B, np.int64)
+    seen_steps = np.zeros(B, np.int64)
+    before = np.zeros((B, arena.n_guards), bool)
+    rows = [[] for _ in range(B)] if record_inputs else None
+    rb = np.arange(B)
+    done = 0
+    while True:
+        active = (batch.status == PLAYING) & (batch.frame < max_steps)
+        if not active.any():
+            break
+        inputs = table[rb, np.minimum(batch.frame, T)]
+        for i in live_idx:
+            if active[i]:
+                inputs[i] = pols[i](_View(batch, i)).to_array()
+        if rows is not None:
+            for i in np.nonzero(active)[0]:
+                rows[i].append(inputs[i].copy())
+        batch = step_batch(batch, inputs, active=active)
+        max_e = np.where(active, np.maximum(max_e, batch.exposure), max_e)
+        sees = batch.guard_sees
+        sightings += np.where(active, (sees & ~before).sum(axis=1), 0)
+        seen_steps += active & sees.any(axis=1)
+        before = np.where(active[:, None], sees, before)
+        if coverage is not None:
+            coverage.add(batch.player_pos[active])
+        if progress is not None:
+            now = int(np.sum(~((batch.status == PLAYING) & (batch.frame < max_steps))))
+            if now != done:
+                done = now
+                progress(done, B)
+    out = []
+    for i in range(B):
+        st = STATUSES[batch.status[i]]
+        out.append(EpisodeResult(
+            level=arena.level.name, policy=names[i], seed=int(seeds[i]),
+            status="timeout" if st == "playing" else st,
+            time=round(float(batch.time[i]), 9), steps=int(batch.frame[i]),
+            max_exposure=float(max_e[i]), times_seen=int(sightings[i]),
+            seen_steps=int(seen_steps[i]),
+            player_pos=tuple(float(v) for v in batch.player_pos[i]),
+            guard_pos=tuple(tuple(float(v) for v in p) for p in batch.guard_pos[i]),
+            inputs=None if rows is None else np.array(rows[i], float).reshape(-1, 4)))
+    return out
