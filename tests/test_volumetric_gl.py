@@ -85,6 +85,8 @@ def test_closed_form_many_steps(gl_ctx, kit, method, steps, tol):
         sel = cf > 0.05 * cf.max()
         assert sel.sum() > 200, "the beam must cover a good part of the image"
         rel = np.abs(got[sel] - cf[sel]) / cf[sel]
+        # printed for docs/benchmarks.md (pytest -s): the measured figure beside its bound
+        print(f"\n[volumetric] closed form, {method} {steps} steps: max rel. error {rel.max():.2%}")
         assert rel.max() < tol, (method, rel.max())
         # outside the lit volume nothing at all
         assert np.all(got[cf == 0] == 0)
@@ -122,6 +124,8 @@ def test_closed_form_default_budget(gl_ctx, kit, method):
         cf = closed_form_image(r, view, HARD, "soft", BASE.vl_density)
         sel = cf > 0.05 * cf.max()
         rel = np.abs(got[sel] - cf[sel]) / cf[sel]
+        print(f"\n[volumetric] closed form, {method} default budget: max rel. error "
+              f"{rel.max():.2%}, rms {np.sqrt(np.mean(rel ** 2)):.2%}")
         assert rel.max() < DEFAULT_BOUND[method], (method, rel.max())
         stats = vp.sample_stats()
         assert stats["max"] <= BASE.vl_steps
@@ -150,12 +154,16 @@ def test_shadowed_beam_matches_quadrature(gl_ctx, kit, method, steps):
         mask = (free > 0.2 * free.max()) & (frac > 0.2) & (frac < 0.85)
         assert mask.sum() >= 8, "the box must shadow part of the beam"
         occ = occlusion.Occluders(fr.box_min, fr.box_max)
+        worst = 0.0
         for i, j in _pick(mask, 8):
             q = ref.quadrature(SOFT, eye, dirs[i, j], t_max[i, j], density=BASE.vl_density,
                                occluders=occ)
-            # converged march vs quadrature: measured <= 0.4 %, what is left is the shadow
+            # converged march vs quadrature: measured <= 0.2 %, what is left is the shadow
             # map's texels (2048 over 72 deg) and bias moving the shadow's edges
             assert lit[i, j] == pytest.approx(q, rel=0.01), (i, j, lit[i, j], q)
+            worst = max(worst, abs(lit[i, j] - q) / q)
+        print(f"\n[volumetric] shadowed beam, {method} {steps} steps vs quadrature: "
+              f"max rel. error {worst:.2%} on 8 pixels")
     finally:
         r.release(), r2.release()
 
