@@ -66,6 +66,7 @@ class PlayOptions:
     steps_per_frame: int = 1           # rows stepped per drawn frame in replay mode
     exit_on_end: bool = False          # quit END_HOLD_FRAMES frames after the episode ends
     watch: bool = False                # reload (as F5) when the level or a mesh file is saved
+    fps: float = 30.0                  # adaptive internal resolution holds this (0: off)
 
 
 END_HOLD_FRAMES = 12      # lock step: frames still drawn after the end (message, camera settles)
@@ -98,7 +99,7 @@ def run(opts: PlayOptions) -> dict:
     settings = PRESETS[opts.quality]
     size = opts.size or (settings.width, settings.height)
     window = open_window(size, f"Umbra - {level.name}")
-    if opts.quality != "low" and window.software:
+    if opts.quality != "low" and window.software and opts.fps <= 0:
         # Software rasterisation runs the default preset at ~7 fps; say how to get ~17.
         print(f"umbra play: software OpenGL ({window.gl_renderer}); --quality low plays smoother",
               file=sys.stderr)
@@ -131,6 +132,12 @@ class Session:
 
         self.opts, self.window, self.ctx = opts, window, window.ctx
         self.size = window.size
+        from engine.gl.adaptive import AdaptiveScale
+
+        # Play adapts the 3D view's resolution to hold opts.fps (also a timed --frames
+        # run); scripted and replayed runs keep the window's size, reproducibly.
+        lock = opts.lockstep or bool(opts.script) or opts.replay is not None
+        self.adaptive = AdaptiveScale(0.0 if lock else opts.fps)
         self.renderer = standard_renderer(self.ctx, settings)
         self.hud = HudLayer(self.ctx, self.size)
         self.ctx.screen.viewport = (0, 0, *self.size)
@@ -158,6 +165,7 @@ class Session:
     def restart(self) -> None:
         """A fresh world of the current arena (R, start, reload)."""
         self.world = new_world(self.arena, seed=self.opts.seed)
+        self.renderer.reset_history()   # a new start (or a reloaded level): nothing to reproject
         self.yaw = start_yaw(self.arena.level)
         self.prev_eye = None
         self.end_at = None        # (frame, wall time) when the episode ended / the replay ran out
@@ -226,6 +234,8 @@ class Session:
         t_frame = _time.perf_counter() - now
         self.frame_times.append(t_frame)
         self.fps_smooth = t_frame if self.fps_smooth is None else 0.9 * self.fps_smooth + 0.1 * t_frame
+        self.adaptive.update(t_frame)
+        self.renderer.resize(*self.adaptive.internal_size(self.size))   # no-op unless it changed
         self.frames_log.append(self.frame_entry(shown))
         self.n_frame += 1
         return not last_frame
@@ -238,7 +248,7 @@ class Session:
                 running = False
             elif kind == "resize":
                 self.size = value
-                self.renderer.resize(*value)
+                self.renderer.resize(*self.adaptive.internal_size(value))
                 self.hud.resize(value)
                 self.ctx.screen.viewport = (0, 0, *value)
             elif kind == "down":
@@ -299,6 +309,9 @@ class Session:
         fps = None if self.fps_smooth is None else 1.0 / self.fps_smooth
         msg = self.message if _time.perf_counter() < self.message_until else None
         extra = None
+        if self.adaptive.enabled:   # the 3D view's internal size (the HUD is at window size)
+            iw, ih = self.renderer.size
+            extra = f"3D view {iw}x{ih} ({100.0 * iw / max(1, self.size[0]):.0f} %)"
         if self.replay is not None:
             extra = self.replay.status_line()
             if self.world.status == "playing" and self.replay.done:
@@ -342,6 +355,7 @@ class Session:
         w, info = self.world, self.ctx.info
         steady = self.frame_times[min(10, len(self.frame_times) // 2):]
         return {"level": str(self.arena.level.path), "quality": self.opts.quality,
+                "render_size": list(self.renderer.size),
                 "size": list(self.size), "gl": info.get("GL_RENDERER", "?"),
                 "gl_version": info.get("GL_VERSION", "?"), "frames": self.frames_log,
                 "screenshots": self.shots, "status": w.status,

@@ -50,8 +50,11 @@ def register(subparsers) -> None:
         description="Play a level: sneak past the guards' spotlights to the exit.",
         epilog=KEYS_HELP)
     add_level_argument(p)
-    p.add_argument("--quality", choices=("low", "medium", "high"), default="medium",
+    p.add_argument("--quality", choices=("baseline", "low", "medium", "high"), default="medium",
                    help="renderer preset (default medium)")
+    p.add_argument("--fps", type=float, default=30.0, metavar="FPS",
+                   help="frame rate the 3D view's internal resolution adapts to hold while the "
+                        "HUD stays at window size; 0 renders at window size (default 30)")
     p.add_argument("--size", default=None, metavar="WxH", help="window size (default: the preset's)")
     p.add_argument("--script", type=Path, default=None, metavar="FILE",
                    help="JSON key events [[frame, key, 'down'|'up'], ...] to play back")
@@ -161,13 +164,15 @@ def cmd_play(args) -> int:
             raise UserError(f"--steps-per-frame must be >= 1, got {steps}")
     elif steps is not None:
         raise UserError("--steps-per-frame only applies with --replay")
+    if not (0.0 <= args.fps <= 1000.0):
+        raise UserError(f"--fps must be between 0 and 1000, got {args.fps:g}")
     check_outputs(args.screenshot_dir, args.log)
     opts = play.PlayOptions(level_path=resolve_level(args.level), quality=args.quality, size=size,
                             script=script, frames=args.frames, screenshot_dir=args.screenshot_dir,
                             log_path=args.log, seed=args.seed, view=args.view,
                             screenshot_at_end=args.screenshot_at_end, replay=replay,
                             steps_per_frame=steps or 1, exit_on_end=args.exit_on_end,
-                            watch=args.watch)
+                            watch=args.watch, fps=args.fps)
     try:
         log = play.run(opts)
     except play.NoDisplay as exc:

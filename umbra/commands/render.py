@@ -64,7 +64,7 @@ def register(subparsers) -> None:
     p.add_argument("--no-vl", action="store_true", help="disable volumetric spotlights")
     p.add_argument("--time", type=float, default=0.0, metavar="T",
                    help="game time (s): guards stand at their patrol poses at T (default 0)")
-    p.add_argument("--quality", choices=("low", "medium", "high"), default=None,
+    p.add_argument("--quality", choices=("baseline", "low", "medium", "high"), default=None,
                    help="settings preset; size still comes from --size (default: none, "
                         "RenderSettings' defaults; --ao-* and --vl-* override either)")
     p.set_defaults(func=cmd_render)
@@ -244,6 +244,10 @@ def cmd_render(args) -> int:
         # Shadow maps exist only for lights on screen: those names are checked after the frame.
         if not view_name.startswith("shadow_map"):
             check(renderer.view_names())
+        # A preset with temporal accumulation converges over frames: render the still
+        # frame as many times as its history is long, as a player standing still sees it.
+        for _ in range(max(0, settings.temporal_frames - 1) if settings.temporal else 0):
+            renderer.render(frame)
         view = renderer.render(frame)
         check(renderer.view_names())
         data = renderer.read(view_name)
