@@ -20,12 +20,22 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["BoxGrid", "slab_enter"]
+__all__ = ["BoxGrid", "overlaps", "slab_enter"]
 
 # Below this many boxes the dense (segments x boxes) prefilter is cheaper than the grid.
 DENSE_BELOW = 24
+# Up to this many (segment, box) pairs a call tests them all rather than walk the grid.
+DENSE_PAIRS = 4096
 # The grid never has more cells than this (memory of the CSR tables).
 MAX_CELLS = 1 << 14
+
+
+def overlaps(lo, hi, bmin, bmax) -> np.ndarray:
+    """Strict overlap of boxes [lo, hi] and [bmin, bmax] (broadcast, last axis x, y, z),
+    written per axis (cheaper than a reduction over a length-3 axis)."""
+    return ((lo[..., 0] < bmax[..., 0]) & (hi[..., 0] > bmin[..., 0])
+            & (lo[..., 2] < bmax[..., 2]) & (hi[..., 2] > bmin[..., 2])
+            & (lo[..., 1] < bmax[..., 1]) & (hi[..., 1] > bmin[..., 1]))
 
 
 def slab_enter(o: np.ndarray, b: np.ndarray, bmin: np.ndarray, bmax: np.ndarray):
@@ -133,10 +143,8 @@ class BoxGrid:
         """
         if len(self.box_min) == 0 or len(lo) == 0:
             return np.zeros(0, np.int64), np.zeros(0, np.int64)
-        if self.dense:
-            cand = np.all(lo[:, None, :] < self.box_max[None], axis=2) & \
-                np.all(hi[:, None, :] > self.box_min[None], axis=2)
-            return np.nonzero(cand)
+        if self.dense or len(lo) * len(self.box_min) <= DENSE_PAIRS:
+            return np.nonzero(overlaps(lo[:, None, :], hi[:, None, :], self.box_min, self.box_max))
         sx0, sz0 = self._cells(lo[:, 0], lo[:, 2])
         sx1, sz1 = self._cells(hi[:, 0], hi[:, 2])
         cells, seg = self._expand(sx0, sz0, sx1, sz1)
@@ -150,7 +158,7 @@ class BoxGrid:
                + np.maximum(sx0[si], self.bx0[bi]))
         keep = ref == cell_of
         si, bi = si[keep], bi[keep]
-        ok = np.all(lo[si] < self.box_max[bi], axis=1) & np.all(hi[si] > self.box_min[bi], axis=1)
+        ok = overlaps(lo[si], hi[si], self.box_min[bi], self.box_max[bi])
         return si[ok], bi[ok]
 
     def blocked(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:

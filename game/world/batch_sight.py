@@ -25,7 +25,7 @@ import weakref
 
 import numpy as np
 
-from engine.broadphase import BoxGrid, slab_enter
+from engine.broadphase import BoxGrid, overlaps, slab_enter
 from game.world.bodies import GUARD_SIZE
 from game.world.lights import HAND_REACH, LAMP_CLEARANCE, level_solids
 
@@ -136,8 +136,7 @@ class Sight:
             feet = np.stack([body_pos[..., 0], np.zeros(body_pos.shape[:-1]), body_pos[..., 1]], -1)
             bmin = (feet + self.body_lo)[world]              # (N, G, 3)
             bmax = (feet + self.body_hi)[world]
-            cand = np.all(lo[:, None] < bmax, axis=2) & np.all(hi[:, None] > bmin, axis=2)
-            cand &= np.arange(G) != skip[:, None]
+            cand = overlaps(lo[:, None], hi[:, None], bmin, bmax) & (np.arange(G) != skip[:, None])
             si, gi = np.nonzero(cand)
             if len(si):
                 u_near, u_far = slab_enter(a[si], b[si], bmin[si, gi], bmax[si, gi])

@@ -1,0 +1,319 @@
+"""Headless simulation throughput: Umbra's step against MiniGrid, single and batched.
+
+Measures, interleaved in one process (each variant gets a time slice per round, several
+rounds, median reported), so that a machine shared with other work slows every variant
+alike and the ratios stay meaningful:
+
+* MiniGrid Empty-8x8 and FourRooms (gymnasium + minigrid, random actions): steps/s,
+  the baseline;
+* per shipped level: one world stepped alone (``game.world.step``: the B = 1 case of the
+  batched step), the old per-world step (``game.world.reference``, brute-force
+  occlusion) and the batched step at B = 1 ... 1024 (world-ticks/s, finished worlds
+  reset in place as a vector environment does);
+* box scaling: the stress layout with 16 guards and its crates merged or split into
+  ~60 ... ~2000 boxes, single world and B = 256.
+
+Inputs are random held moves (a new direction and stance per world every 0.5 s).
+Prints a table with ratios to MiniGrid Empty-8x8 and writes a plot of world-ticks/s
+against B (``--plot``). ``--profile`` prints cProfile's top lines of the old and the
+new step instead. ``run(quick, progress)`` is the entry point of ``umbra bench``.
+
+    python bench/sim.py --plot docs/img/sim_scaling.png
+    python bench/sim.py --quick
+    python bench/sim.py --profile
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+LEVELS = ("tutorial", "warehouse", "courtyard", "stress")
+BATCHES = (1, 4, 16, 64, 256, 1024)
+
+
+# -- workloads ------------------------------------------------------------------------
+class MiniGrid:
+    def __init__(self, env_id: str):
+        import gymnasium as gym
+        import minigrid  # noqa: F401  (registers the environments)
+
+        self.env = gym.make(env_id)
+        self.env.reset(seed=0)
+        self.rng = np.random.default_rng(0)
+        self.width = 1
+
+    def tick(self) -> None:
+        _, _, term, trunc, _ = self.env.step(int(self.rng.integers(3)))
+        if term or trunc:
+            self.env.reset()
+
+
+class _Inputs:
+    """Random held inputs for B worlds: a new move and stance every 30 ticks."""
+
+    def __init__(self, B: int, seed: int = 0):
+        self.rng = np.random.default_rng(seed)
+        self.B, self.t = B, 0
+        self.rows = self._draw()
+
+    def _draw(self):
+        a = self.rng.uniform(-np.pi, np.pi, self.B)
+        return np.column_stack([np.cos(a), np.sin(a), np.zeros(self.B),
+                                (self.rng.random(self.B) < 0.5).astype(float)])
+
+    def next(self):
+        self.t += 1
+        if self.t % 30 == 0:
+            self.rows = self._draw()
+        return self.rows
+
+
+class Single:
+    """One World stepped alone by ``step`` (or the reference step)."""
+
+    def __init__(self, arena, reference: bool = False):
+        from game.world import new_world, step
+        from game.world.reference import new_world_reference, step_reference
+
+        self.new, self.step = (new_world_reference, step_reference) if reference else (new_world, step)
+        self.arena, self.seed = arena, 0
+        self.world = self.new(arena, 0)
+        self.inputs = _Inputs(1)
+        self.width = 1
+
+    def tick(self) -> None:
+        self.world = self.step(self.world, self.inputs.next()[0])
+        if self.world.status != "playing":
+            self.seed += 1
+            self.world = self.new(self.arena, self.seed)
+
+
+class Batched:
+    """B worlds stepped by ``step_batch``; finished ones reset in place."""
+
+    def __init__(self, arena, B: int):
+        from game.world.batch import new_batch
+
+        self.arena, self.width = arena, B
+        self.batch = new_batch(arena, range(B))
+        self.next_seed = B
+        self.inputs = _Inputs(B)
+
+    def tick(self) -> None:
+        from game.world.batch import PLAYING, reset_where, step_batch
+
+        b = step_batch(self.batch, self.inputs.next())
+        done = b.status != PLAYING
+        if done.any():
+            k = int(done.sum())
+            b = reset_where(b, done, range(self.next_seed, self.next_seed + k))
+            self.next_seed += k
+        self.batch = b
+
+
+def _reference_arena(arena):
+    """The arena with brute-force occlusion (the old algorithm) for the reference step."""
+    from engine.occlusion import Occluders
+    from game.world.arena import Arena
+
+    occ = arena.occluders
+    meshes = () if occ._mesh is None else (occ._mesh,)
+    return Arena(**{**arena.__dict__, "occluders": Occluders(occ.box_min, occ.box_max, meshes=meshes,
+                                                             broadphase="none")})
+
+
+def box_levels(guards: int = 16):
+    """Stress layouts with 16 guards and ~60 / ~220 / ~870 / ~2000 boxes: each crate
+    block as one box, as its 4 crates, or each crate split into 2 x 2 / 3 x 3."""
+    sys.path.insert(0, str(ROOT / "bench"))
+    from make_stress_level import generate
+    from game.level.loader import load_level_text
+
+    text = generate(guards=guards - 1)
+    out = {}
+    for label, mode in (("blocks", 0), ("crates", 1), ("split2", 2), ("split3", 3)):
+        lines, res, i = text.splitlines(), [], 0
+        seen_blocks = set()
+        while i < len(lines):
+            ln = lines[i]
+            if ln == "[[box]]" and i + 1 < len(lines) and (m := re.match(
+                    r'name = "crate-(\d+)-(\d+)-(\d)(\d)"', lines[i + 1])):
+                mn = [float(v) for v in re.findall(r"[-\d.]+", lines[i + 2])]
+                mx = [float(v) for v in re.findall(r"[-\d.]+", lines[i + 3])]
+                col = lines[i + 4]
+                i += 6
+                key = (m.group(1), m.group(2))
+                if mode == 0:
+                    if key in seen_blocks:
+                        continue
+                    seen_blocks.add(key)
+                    mx = [mn[0] + 3.9, 2.0, mn[2] + 3.9]
+                    parts = [(mn, mx)]
+                else:
+                    k = mode
+                    sx, sz = (mx[0] - mn[0]) / k, (mx[2] - mn[2]) / k
+                    parts = [([mn[0] + a * sx, 0.0, mn[2] + c * sz],
+                              [mn[0] + (a + 1) * sx, mx[1], mn[2] + (c + 1) * sz])
+                             for a in range(k) for c in range(k)]
+                for n, (p, q) in enumerate(parts):
+                    res += ["[[box]]", f'name = "c-{key[0]}-{key[1]}-{m.group(3)}{m.group(4)}-{n}"',
+                            f"min = [{p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}]",
+                            f"max = [{q[0]:.3f}, {q[1]:.3f}, {q[2]:.3f}]", col, ""]
+                continue
+            res.append(ln)
+            i += 1
+        level = load_level_text("\n".join(res), ROOT / "levels" / f"stress-{label}.toml")
+        out[f"stress-{label}"] = level
+    return out
+
+
+# -- measurement ----------------------------------------------------------------------
+def measure(variants: dict, rounds: int, slice_s: float, progress=None) -> dict:
+    """Median ticks/s (world-ticks/s) per variant over interleaved rounds."""
+    rates = {k: [] for k in variants}
+    total, done = rounds * len(variants), 0
+    for r in range(rounds):
+        for name, v in variants.items():
+            v.tick()                                   # warm (first tick of a round)
+            n, t0 = 0, time.perf_counter()
+            while True:
+                v.tick()
+                n += 1
+                dt = time.perf_counter() - t0
+                if dt >= slice_s and n >= 3:
+                    break
+            rates[name].append(n * v.width / dt)
+            done += 1
+            if progress:
+                progress(done, total, name)
+    return {k: float(np.median(v)) for k, v in rates.items()}
+
+
+def build_variants(quick: bool):
+    from game.level import load_level
+    from game.world.arena import Arena
+    from umbra.paths import resolve_level
+
+    v = {"minigrid Empty-8x8": MiniGrid("MiniGrid-Empty-8x8-v0"),
+         "minigrid FourRooms": MiniGrid("MiniGrid-FourRooms-v0")}
+    batches = (1, 16, 256) if quick else BATCHES
+    for name in LEVELS:
+        A = Arena.from_level(load_level(resolve_level(name)))
+        v[f"{name} single"] = Single(A)
+        v[f"{name} reference"] = Single(_reference_arena(A), reference=True)
+        for B in batches:
+            v[f"{name} B={B}"] = Batched(A, B)
+    if not quick:
+        for label, level in box_levels().items():
+            A = Arena.from_level(level)
+            nb = len(level.boxes)
+            v[f"{label} ({nb} boxes) single"] = Single(A)
+            v[f"{label} ({nb} boxes) B=256"] = Batched(A, 256)
+    return v
+
+
+def run(quick: bool = False, progress=None) -> dict:
+    """Sweep for ``umbra bench``: the table of rates and ratios, and the scaling curves."""
+    variants = build_variants(quick)
+    rates = measure(variants, rounds=2 if quick else 3, slice_s=0.15 if quick else 0.5,
+                    progress=progress)
+    base = rates["minigrid Empty-8x8"]
+    rows = [[k, round(r, 1), round(r / base, 3)] for k, r in rates.items()]
+    curves = []
+    for name in LEVELS:
+        pts = [(B, rates[f"{name} B={B}"]) for B in BATCHES if f"{name} B={B}" in rates]
+        curves.append({"method": name, "points": pts, "default": None})
+    return {"title": "Headless simulation",
+            "tables": [{"name": "ticks/s (world-ticks/s for B > 1), ratio to MiniGrid Empty-8x8",
+                        "columns": ["variant", "ticks/s", "x MiniGrid Empty-8x8"], "rows": rows}],
+            "curves": curves, "rates": rates}
+
+
+def plot(rates: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
+    for name in LEVELS:
+        pts = [(B, rates[f"{name} B={B}"]) for B in BATCHES if f"{name} B={B}" in rates]
+        if pts:
+            ax.plot(*zip(*pts), marker="o", label=f"Umbra {name} (batched)")
+    for k, ls in (("minigrid Empty-8x8", "--"), ("minigrid FourRooms", ":")):
+        ax.axhline(rates[k], color="k", ls=ls, lw=1, label=f"{k} (single env)")
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.set_xlabel("worlds per batch B")
+    ax.set_ylabel("world-ticks per second")
+    ax.set_title("Umbra batched step vs MiniGrid (one process, interleaved)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+
+
+def profile(ticks: int = 600) -> None:
+    """cProfile top lines (tottime) of the old and the new step, warehouse and stress."""
+    import cProfile
+    import io
+    import pstats
+
+    from game.level import load_level
+    from game.world.arena import Arena
+    from umbra.paths import resolve_level
+
+    for name in ("warehouse", "stress"):
+        A = Arena.from_level(load_level(resolve_level(name)))
+        for label, v in (("before (reference step)", Single(_reference_arena(A), reference=True)),
+                         ("after (step = B=1 batch)", Single(A))):
+            pr = cProfile.Profile()
+            pr.enable()
+            for _ in range(ticks):
+                v.tick()
+            pr.disable()
+            s = io.StringIO()
+            pstats.Stats(pr, stream=s).sort_stats("tottime").print_stats(10)
+            print(f"### {name}, {label}, {ticks} ticks")
+            print("\n".join(line for line in s.getvalue().splitlines()
+                            if line.strip() and not line.startswith(("   Ordered", "   List"))))
+            print()
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer variants, shorter slices")
+    ap.add_argument("--plot", type=Path, default=None, help="write the scaling plot (PNG)")
+    ap.add_argument("--profile", action="store_true", help="print cProfile top lines instead")
+    args = ap.parse_args(argv)
+    if args.profile:
+        profile()
+        return
+
+    def prog(done, total, name):
+        print(f"\r[{done}/{total}] {name:<40}", end="", file=sys.stderr, flush=True)
+
+    res = run(args.quick, prog)
+    print(file=sys.stderr)
+    rates = res["rates"]
+    base, fr = rates["minigrid Empty-8x8"], rates["minigrid FourRooms"]
+    print(f"{'variant':<36} {'ticks/s':>12} {'x Empty-8x8':>12} {'x FourRooms':>12}")
+    for k, r in rates.items():
+        print(f"{k:<36} {r:>12.0f} {r / base:>12.3f} {r / fr:>12.3f}")
+    if args.plot:
+        plot(rates, args.plot)
+        print(f"plot: {args.plot}")
+
+
+if __name__ == "__main__":
+    main()
