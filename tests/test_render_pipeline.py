@@ -56,7 +56,9 @@ def test_shadow_behind_box_matches_occlusion(renderer, kit):
     view = renderer.render(fr)
     pw, nw, mask = kit.world_positions(renderer, view)
     shadow = renderer.read("shadow").astype(float)
-    floor = mask & (nw[..., 1] > 0.99) & (shadow[..., 1] > 0)
+    # The floor only: the slab's top, reconstructed from depth, lies up to ~1e-6 m
+    # inside the slab, where exact occlusion (no end tolerance) rightly says "blocked".
+    floor = mask & (nw[..., 1] > 0.99) & (shadow[..., 1] > 0) & (np.abs(pw[..., 1]) < 0.01)
     pts = pw[floor]
     occ = occlusion.Occluders(fr.box_min, fr.box_max, ())
     cpu = occlusion.visibility(occ, LAMP, pts) > 0.5

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from engine.cone import Spotlight
 from engine.frame import Camera, FrameDescription, Mesh
 from game.level.model import Level
 from game.world.bodies import GUARD_SIZE, body_boxes
@@ -15,6 +16,42 @@ from game.world.patrol import Route
 
 GUARD_COLOR = (0.55, 0.12, 0.1)
 PLAYER_COLOR = (0.15, 0.35, 0.6)
+EXIT_COLOR = (0.2, 0.85, 0.35)
+
+EXIT_MARKER_HEIGHT = 0.02
+"""Height (m) of the exit's floor marker: a flat box over the exit rectangle."""
+
+EXIT_BEACON_ANGLE = 8.0
+"""Half-angle (degrees) of the exit's light column: a spotlight on the exit's centre
+pointing straight up, so its volumetric beam shows the way from afar."""
+
+EXIT_BEACON_INTENSITY = 6.0
+
+
+def exit_marker(level: Level) -> tuple[np.ndarray, np.ndarray]:
+    """(1, 3) min / max of the exit's floor marker box, inset 5 cm from the zone's edge."""
+    lo, hi = np.asarray(level.exit_min, float), np.asarray(level.exit_max, float)
+    inset = np.minimum(0.05, (hi - lo) / 4)
+    return (np.array([[lo[0] + inset[0], 0.0, lo[1] + inset[1]]]),
+            np.array([[hi[0] - inset[0], EXIT_MARKER_HEIGHT, hi[1] - inset[1]]]))
+
+
+def exit_beacon(level: Level) -> Spotlight:
+    """The exit's light column: apex on the marker at the exit's centre, pointing up.
+
+    It is drawn only (not part of :func:`game.world.lights.level_lights`): its lit
+    volume is a narrow upward cone over the exit, so no sample point of a player outside
+    the exit can be in it (a test checks this on every shipped level) and detection,
+    which ignores it, still agrees with the picture everywhere the game is played.
+    """
+    c = (np.asarray(level.exit_min, float) + np.asarray(level.exit_max, float)) / 2
+    half = (np.asarray(level.exit_max, float) - np.asarray(level.exit_min, float)) / 2
+    # Narrow enough that the column stays inside the exit up to the tallest body.
+    reach = max(1e-3, float(half.min()) - 0.05)
+    angle = float(min(np.radians(EXIT_BEACON_ANGLE), np.arctan2(reach, 2.5)))
+    return Spotlight(position=(float(c[0]), EXIT_MARKER_HEIGHT + 1e-3, float(c[1])),
+                     direction=(0.0, 1.0, 0.0), outer_angle=angle, inner_angle=0.6 * angle,
+                     range=12.0, intensity=EXIT_BEACON_INTENSITY, color=EXIT_COLOR)
 
 
 def guard_poses_at(level: Level, time: float) -> tuple[np.ndarray, np.ndarray]:
@@ -40,7 +77,7 @@ def default_camera(level: Level) -> Camera:
 def build_frame(level: Level, camera: Camera, time: float,
                 guard_pos: np.ndarray | None = None, guard_heading: np.ndarray | None = None,
                 guard_yaw: np.ndarray | None = None, player_xz=None,
-                player_height: float | None = None) -> FrameDescription:
+                player_height: float | None = None, show_exit: bool = True) -> FrameDescription:
     """Describe one frame of ``level``.
 
     Guards default to their undisturbed patrol poses at ``time``; ``player_xz`` (2,)
@@ -67,16 +104,23 @@ def build_frame(level: Level, camera: Camera, time: float,
         Height of the player's body box, metres (default: ``level.tuning.player_height``;
         the world passes its stance's height).
 
+    show_exit : bool
+        Draw the exit: its floor marker (a box after the level's boxes) and its light
+        column (:func:`exit_beacon`, after the level's lights).
+
     Returns
     -------
     FrameDescription
-        The level's boxes, then one :data:`GUARD_SIZE` body box per guard, then the
+        The level's boxes, the exit marker, then one :data:`GUARD_SIZE` body box per guard, then the
         player's box (``2 * tuning.player_radius`` square); the level's meshes; every light
         from :func:`game.world.lights.level_lights`; ambient, floor rectangle and colour.
     """
     if guard_pos is None or guard_heading is None:
         guard_pos, guard_heading = guard_poses_at(level, time)
     mins, maxs, cols = [level.box_min], [level.box_max], [np.array([b.color for b in level.boxes]).reshape(-1, 3)]
+    if show_exit:
+        emin, emax = exit_marker(level)
+        mins.append(emin), maxs.append(emax), cols.append(np.array([EXIT_COLOR]))
     if len(level.guards):
         gmin, gmax = body_boxes(np.asarray(guard_pos, float).reshape(-1, 2), GUARD_SIZE)
         mins.append(gmin), maxs.append(gmax), cols.append(np.tile(GUARD_COLOR, (len(gmin), 1)))
@@ -91,7 +135,8 @@ def build_frame(level: Level, camera: Camera, time: float,
     return FrameDescription(
         camera=camera,
         box_min=np.vstack(mins), box_max=np.vstack(maxs), box_color=np.vstack(cols),
-        spotlights=level_lights(level, guard_pos, guard_heading, time, guard_yaw),
+        spotlights=level_lights(level, guard_pos, guard_heading, time, guard_yaw)
+        + ((exit_beacon(level),) if show_exit else ()),
         meshes=meshes, ambient=level.ambient,
         floor_min=np.asarray(level.world_min, float), floor_max=np.asarray(level.world_max, float),
         floor_color=np.asarray(level.floor_color, float), time=time,
