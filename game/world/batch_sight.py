@@ -148,35 +148,26 @@ class Sight:
         return out
 
     # -- exposure -------------------------------------------------------------------
-    def exposure(self, points, apex, basis, guard_pos):
+    def exposure(self, points, apex, basis, guard_pos, beams_only: bool = False):
         """Exposure (B, P) of points (B, P, 3): ambient plus every light, occluded.
 
-        ``apex`` / ``basis`` are the guards' lights (:meth:`guard_lights`)."""
+        ``apex`` / ``basis`` are the guards' lights (:meth:`guard_lights`).
+        ``beams_only``: the guards' lights alone, unoccluded, no ambient (a cheap
+        picture of where the beams fall, for observations)."""
         B, P, _ = points.shape
         Lm, G = self.n_lamps, self.G
+        if beams_only:
+            Lm = 0
         L = Lm + G
         if L == 0:
-            return np.full((B, P), self.ambient)
+            return np.full((B, P), 0.0 if beams_only else self.ambient)
         pos = np.empty((B, L, 3))
-        pos[:, :Lm], pos[:, Lm:] = self.lamp_pos, apex
+        pos[:, :Lm], pos[:, Lm:] = self.lamp_pos[:Lm], apex
         R = np.empty((B, L, 1, 3, 3))
-        R[:, :Lm, 0], R[:, Lm:, 0] = self.lamp_basis, basis
-        rel = points[:, None, :, :] - pos[:, :, None, :]          # (B, L, P, 3)
-        r0, r1, r2 = rel[..., 0], rel[..., 1], rel[..., 2]
-        x0 = (R[..., 0, 0] * r0 + R[..., 0, 1] * r1) + R[..., 0, 2] * r2
-        x1 = (R[..., 1, 0] * r0 + R[..., 1, 1] * r1) + R[..., 1, 2] * r2
-        x2 = (R[..., 2, 0] * r0 + R[..., 2, 1] * r1) + R[..., 2, 2] * r2
-        d = np.sqrt(_sum3(x0 * x0, x1 * x1, x2 * x2))
-        pos_d = d > 0
-        cos_t = np.where(pos_d, x2 / np.where(pos_d, d, 1.0), 1.0)
-        t = np.minimum(np.maximum((cos_t - self._co) / self._edge, 0.0), 1.0)
-        a = t * t * (3.0 - 2.0 * t)
-        if self._any_hard:
-            a = np.where(self._hard, np.where(cos_t >= self._co, 1.0, 0.0), a)
-        r = d / self._range
-        r2 = r * r
-        w = np.minimum(np.maximum(1.0 - r2 * r2, 0.0), 1.0)
-        e = (self._intensity * a) * (w * w / (d * d + 1.0))        # (B, L, P)
+        R[:, :Lm, 0], R[:, Lm:, 0] = self.lamp_basis[:Lm], basis
+        if beams_only:
+            return self._cone(points, pos, R, slice(self.n_lamps, None)).sum(axis=1)
+        e = self._cone(points, pos, R, slice(None))
         wb, lk, pk = np.nonzero(e > 0)
         if len(wb):
             skip = np.where(lk >= Lm, lk - Lm, -1)
@@ -185,6 +176,27 @@ class Sight:
                 e[wb[blk], lk[blk], pk[blk]] = 0.0
         # Lights add up in level_lights order (lamps, then guards), one after another.
         return self.ambient + np.cumsum(e, axis=1)[:, -1]
+
+    def _cone(self, points, pos, R, lights):
+        """Unoccluded ``I * A * D`` (B, L, P) of lights at ``pos`` (B, L, 3) with frames
+        ``R`` (B, L, 1, 3, 3); ``lights`` selects their cone constants."""
+        rel = points[:, None, :, :] - pos[:, :, None, :]          # (B, L, P, 3)
+        r0, r1, r2 = rel[..., 0], rel[..., 1], rel[..., 2]
+        x0 = (R[..., 0, 0] * r0 + R[..., 0, 1] * r1) + R[..., 0, 2] * r2
+        x1 = (R[..., 1, 0] * r0 + R[..., 1, 1] * r1) + R[..., 1, 2] * r2
+        x2 = (R[..., 2, 0] * r0 + R[..., 2, 1] * r1) + R[..., 2, 2] * r2
+        d = np.sqrt(_sum3(x0 * x0, x1 * x1, x2 * x2))
+        pos_d = d > 0
+        cos_t = np.where(pos_d, x2 / np.where(pos_d, d, 1.0), 1.0)
+        co = self._co[lights]
+        t = np.minimum(np.maximum((cos_t - co) / self._edge[lights], 0.0), 1.0)
+        a = t * t * (3.0 - 2.0 * t)
+        if self._any_hard:
+            a = np.where(self._hard[lights], np.where(cos_t >= co, 1.0, 0.0), a)
+        r = d / self._range[lights]
+        r2 = r * r
+        w = np.minimum(np.maximum(1.0 - r2 * r2, 0.0), 1.0)
+        return (self._intensity[lights] * a) * (w * w / (d * d + 1.0))
 
     # -- perception -----------------------------------------------------------------
     def perceive(self, apex, axis, guard_pos, player_xz, points, e, visibility):

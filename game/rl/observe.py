@@ -1,0 +1,205 @@
+"""Observations, actions and rewards of the Umbra environments, for B worlds at once.
+
+Shared by :class:`game.rl.env.UmbraEnv` (B = 1) and :class:`game.rl.vector.UmbraVectorEnv`
+(B = num_envs), so both compute every number the same way. Needs gymnasium only for the
+spaces (:func:`spaces`); the rest is numpy.
+
+Observation (a dict, all float32 but ``stance``):
+
+``player`` (4,)
+    Floor position x, z (m) and velocity vx, vz (m/s).
+``stance`` int
+    0 walk, 1 sneak, 2 sprint (``game.world.player.STANCE_*``).
+``exposure`` (1,)
+    The light meter: the brightest sample point's exposure, ambient included.
+``guards`` (G, 6)
+    Per guard in level order: position relative to the player (dx, dz, m), heading as
+    (cos, sin), alert state (0 patrol, 1 suspicious, 2 alert, 3 returning) and meter as a
+    fraction of ``alert_at``.
+``patch`` (2, N, N)
+    An ego-centric, world-aligned patch of N x N cells of ``cell`` metres centred on the
+    player (row = z, column = x): channel 0 occupancy (1 where a blocking box's
+    footprint or the outside of the level is), channel 1 light at 0.85 m height: the
+    static lamps' occluded exposure (precomputed per level) plus the guards' carried
+    beams this step (unoccluded).
+
+Action (a dict): ``move`` (2,) float32 in [-1, 1] (world x, z; clipped to the unit
+disc) and ``stance`` in {0 walk, 1 sneak, 2 sprint}.
+
+Reward per step (:class:`Reward`, every term configurable): ``time * dt +
+exposure * E * dt`` while playing, plus ``escape`` on the step that reaches the exit
+and ``caught`` on the step a guard raises the alarm.
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from game.world.batch import CAUGHT, ESCAPED, PLAYING, WorldBatch
+from game.world.batch_sight import sight_of
+
+LIGHT_HEIGHT = 0.85   # m: where the patch's light channel is measured (a body's middle)
+
+
+@dataclass(frozen=True)
+class Reward:
+    """Reward terms (see the module docstring). Per-second rates are multiplied by dt."""
+
+    escape: float = 10.0
+    caught: float = -10.0
+    time: float = -0.1
+    exposure: float = -1.0
+
+    @classmethod
+    def of(cls, value) -> "Reward":
+        """A Reward from None (defaults), a Reward or a dict of its fields."""
+        if value is None:
+            return cls()
+        if isinstance(value, cls):
+            return value
+        if isinstance(value, dict):
+            names = {f.name for f in fields(cls)}
+            bad = sorted(set(value) - names)
+            if bad:
+                raise ValueError(f"unknown reward terms {bad}; expected some of {sorted(names)}")
+            vals = {k: float(v) for k, v in value.items()}
+            if not all(np.isfinite(v) for v in vals.values()):
+                raise ValueError("reward terms must be finite")
+            return cls(**vals)
+        raise ValueError(f"reward must be a dict of {[f.name for f in fields(cls)]}, got {value!r}")
+
+
+class Observer:
+    """Per-arena static rasters and the batched observation function."""
+
+    def __init__(self, arena, patch: int = 9, cell: float = 0.5):
+        if patch < 1 or patch % 2 == 0:
+            raise ValueError(f"patch must be an odd number of cells >= 1, got {patch}")
+        if not cell > 0:
+            raise ValueError(f"cell must be > 0 metres, got {cell}")
+        from engine.occlusion import lit_exposure
+
+        level = arena.level
+        self.arena, self.patch, self.cell = arena, int(patch), float(cell)
+        self.lo = np.asarray(level.world_min, float)
+        hi = np.asarray(level.world_max, float)
+        self.extent = float(np.max(hi - self.lo))
+        nx, nz = (int(v) for v in np.ceil((hi - self.lo) / cell))
+        h = patch // 2
+        # Rasters padded by half a patch on every side, so a patch is a plain slice.
+        xs = self.lo[0] + (np.arange(-h, nx + h) + 0.5) * cell
+        zs = self.lo[1] + (np.arange(-h, nz + h) + 0.5) * cell
+        X, Z = np.meshgrid(xs, zs)                                 # (nz + 2h, nx + 2h)
+        inside = (X > self.lo[0]) & (X < hi[0]) & (Z > self.lo[1]) & (Z < hi[1])
+        occ = ~inside
+        for a, b in zip(arena.rect_min, arena.rect_max):
+            occ |= (X >= a[0]) & (X <= b[0]) & (Z >= a[1]) & (Z <= b[1])
+        pts = np.column_stack([X.ravel(), np.full(X.size, LIGHT_HEIGHT), Z.ravel()])
+        lamps = tuple(lamp.light for lamp in level.lamps)
+        light = np.asarray(lit_exposure(arena.occluders, lamps, pts), float).reshape(X.shape) \
+            if lamps else np.zeros(X.shape)
+        self.occ = occ.astype(np.float32)
+        self.light = np.where(inside, light, 0.0).astype(np.float32)
+        self.shape = (nx, nz)
+        off = np.arange(patch) - h
+        self.dz, self.dx = np.meshgrid(off, off, indexing="ij")    # (N, N)
+        self.offsets = np.stack([self.dx * cell, self.dz * cell], -1).reshape(-1, 2)
+
+    def observe(self, b: WorldBatch) -> dict:
+        """Observations of every world of ``b`` (leading axis B)."""
+        B, G = len(b), self.arena.n_guards
+        T = self.arena.tuning
+        player = np.concatenate([b.player_pos, b.player_vel], axis=1).astype(np.float32)
+        guards = np.empty((B, G, 6), np.float32)
+        guards[..., 0:2] = b.guard_pos - b.player_pos[:, None, :]
+        guards[..., 2] = np.cos(b.guard_heading)
+        guards[..., 3] = np.sin(b.guard_heading)
+        guards[..., 4] = b.guard_state
+        guards[..., 5] = b.guard_meter / T.alert_at
+        h = self.patch // 2
+        ij = np.floor((b.player_pos - self.lo) / self.cell).astype(np.int64)
+        ij = np.minimum(np.maximum(ij, 0), np.array(self.shape) - 1)
+        rows = ij[:, 1, None, None] + h + self.dz                  # (B, N, N) in padded raster
+        cols = ij[:, 0, None, None] + h + self.dx
+        patch = np.empty((B, 2, self.patch, self.patch), np.float32)
+        patch[:, 0] = self.occ[rows, cols]
+        light = self.light[rows, cols].astype(float)
+        if G:
+            S = sight_of(self.arena)
+            yaw = b.guard_yaw
+            apex, _, basis = S.guard_lights(b.guard_pos, b.guard_heading, yaw)
+            centres = self.lo + (np.stack([cols, rows], -1) - h + 0.5) * self.cell  # (B, N, N, 2)
+            pts = np.empty((B, self.patch * self.patch, 3))
+            pts[..., 0] = centres[..., 0].reshape(B, -1)
+            pts[..., 1] = LIGHT_HEIGHT
+            pts[..., 2] = centres[..., 1].reshape(B, -1)
+            beams = S.exposure(pts, apex, basis, b.guard_pos, beams_only=True)
+            light = light + beams.reshape(B, self.patch, self.patch)
+        patch[:, 1] = light
+        return {"player": player, "stance": b.player_stance.astype(np.int64),
+                "exposure": b.exposure.astype(np.float32)[:, None], "guards": guards,
+                "patch": patch}
+
+    def spaces(self):
+        """(observation space, action space) of one world."""
+        from gymnasium import spaces
+
+        level, T = self.arena.level, self.arena.tuning
+        G, N = self.arena.n_guards, self.patch
+        lo, hi = np.asarray(level.world_min, np.float32), np.asarray(level.world_max, np.float32)
+        v = np.float32(2.0 * max(T.walk_speed, T.sneak_speed, T.sprint_speed) + 1.0)
+        f32 = np.float32
+        ext = f32(self.extent + 1.0)
+        # Exposure is ambient plus I * A * D per light with A, D <= 1: bounded by the sum.
+        emax = f32(float(level.ambient) + sum(l.light.intensity for l in level.lamps)
+                   + sum(g.light.intensity for g in level.guards) + 1.0)
+        glo = np.tile(np.array([-ext, -ext, -1, -1, 0, 0], f32), (G, 1))
+        ghi = np.tile(np.array([ext, ext, 1, 1, 3, 1], f32), (G, 1))
+        obs = spaces.Dict({
+            "player": spaces.Box(np.array([lo[0], lo[1], -v, -v], f32),
+                                 np.array([hi[0], hi[1], v, v], f32), dtype=f32),
+            "stance": spaces.Discrete(3),
+            "exposure": spaces.Box(0.0, emax, (1,), f32),
+            "guards": spaces.Box(glo.reshape(G, 6), ghi.reshape(G, 6), dtype=f32),
+            "patch": spaces.Box(np.zeros((2, N, N), f32),
+                                np.stack([np.ones((N, N), f32), np.full((N, N), emax, f32)]),
+                                dtype=f32),
+        })
+        act = spaces.Dict({"move": spaces.Box(-1.0, 1.0, (2,), f32), "stance": spaces.Discrete(3)})
+        return obs, act
+
+
+def action_rows(move, stance) -> np.ndarray:
+    """(B, 4) input rows ``[move_x, move_z, sprint, sneak]`` from actions (B, 2), (B,)."""
+    move = np.asarray(move, float).reshape(-1, 2)
+    stance = np.asarray(stance).reshape(-1)
+    if len(stance) != len(move):
+        raise ValueError(f"{len(move)} moves but {len(stance)} stances")
+    if not np.isfinite(move).all():
+        raise ValueError("action 'move' must be finite")
+    if not np.isin(stance, (0, 1, 2)).all():
+        raise ValueError(f"action 'stance' must be 0 (walk), 1 (sneak) or 2 (sprint), got {stance}")
+    return np.column_stack([np.clip(move, -1.0, 1.0), (stance == 2).astype(float),
+                            (stance == 1).astype(float)])
+
+
+def rewards(before: WorldBatch, after: WorldBatch, cfg: Reward, dt: float, stepped) -> np.ndarray:
+    """(B,) reward of the step ``before -> after`` (0 where a world did not step)."""
+    r = cfg.time * dt + cfg.exposure * after.exposure * dt
+    r = r + np.where(after.status == ESCAPED, cfg.escape, 0.0) + np.where(after.status == CAUGHT, cfg.caught, 0.0)
+    return np.where(stepped & (before.status == PLAYING), r, 0.0)
+
+
+_OBSERVERS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def observer_of(arena, patch: int = 9, cell: float = 0.5) -> Observer:
+    """The arena's :class:`Observer` for this patch size and cell (built once)."""
+    per = _OBSERVERS.setdefault(arena, {})
+    key = (int(patch), float(cell))
+    if key not in per:
+        per[key] = Observer(arena, patch, cell)
+    return per[key]

@@ -1,0 +1,103 @@
+"""``UmbraVectorEnv``: N Umbra worlds as one Gymnasium vector environment.
+
+``gymnasium.make_vec("Umbra-v0", num_envs=N, vectorization_mode="vector_entry_point")``
+builds it. All N worlds live in one :class:`game.world.batch.WorldBatch` and are stepped
+by one :func:`~game.world.batch.step_batch` call per ``step``; observations and rewards
+come from the same batched functions as :class:`game.rl.env.UmbraEnv`'s, so the
+trajectories equal those of N single environments (``vectorization_mode="sync"``) with
+the same seeds, step for step.
+
+Autoreset: ``metadata["autoreset_mode"]`` is ``NEXT_STEP`` (Gymnasium's default): the
+step after an episode ends resets that world (its action is ignored, its reward is 0,
+``terminated`` and ``truncated`` are False) and returns the first observation of the
+next episode. Seeds follow :class:`gymnasium.vector.SyncVectorEnv`: ``reset(seed=s)``
+gives world i the seed ``s + i`` and its own generator seeded ``s + i``, from which
+autoresets draw the next world seeds. No rendering (``render_mode`` must be None).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from game.rl.env import resolve
+from game.rl.observe import Reward, action_rows, observer_of, rewards
+from game.world.batch import PLAYING, new_batch, reset_where, step_batch
+from game.world.state import DT, MAX_SEED, STATUSES, check_seed
+
+
+class UmbraVectorEnv(VectorEnv):
+    """N worlds of one level; parameters as :class:`game.rl.env.UmbraEnv` plus ``num_envs``."""
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 1, level="warehouse", render_mode=None,
+                 max_seconds: float = 60.0, reward=None, patch: int = 9, cell: float = 0.5, **_):
+        if render_mode is not None:
+            raise ValueError("UmbraVectorEnv does not render; use render_mode=None")
+        if int(num_envs) < 1:
+            raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        if not (np.isfinite(max_seconds) and max_seconds > 0):
+            raise ValueError(f"max_seconds must be > 0, got {max_seconds}")
+        self.num_envs = int(num_envs)
+        self.arena = resolve(level)
+        self.render_mode = None
+        self.reward_terms = Reward.of(reward)
+        self.max_steps = int(round(max_seconds / DT))
+        self.observer = observer_of(self.arena, patch, cell)
+        self.single_observation_space, self.single_action_space = self.observer.spaces()
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.batch = None
+        self._rngs = None
+        self._autoreset = np.zeros(self.num_envs, bool)
+
+    def reset(self, *, seed=None, options=None):
+        if options:
+            raise ValueError(f"UmbraVectorEnv.reset takes no options, got {sorted(options)}")
+        N = self.num_envs
+        if seed is None:
+            seeds = [None] * N
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(N)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != N:
+                raise ValueError(f"need {N} seeds, got {len(seeds)}")
+        self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        world = [check_seed(s) if s is not None else self._draw(i) for i, s in enumerate(seeds)]
+        self.batch = new_batch(self.arena, world)
+        self._autoreset = np.zeros(N, bool)
+        return self.observer.observe(self.batch), self._infos()
+
+    def _draw(self, i: int) -> int:
+        return int(self._rngs[i].integers(0, MAX_SEED, endpoint=True))
+
+    def step(self, actions):
+        if self.batch is None:
+            raise RuntimeError("call reset() before step()")
+        rows = action_rows(np.asarray(actions["move"]), np.asarray(actions["stance"]))
+        if len(rows) != self.num_envs:
+            raise ValueError(f"need {self.num_envs} actions, got {len(rows)}")
+        before = self.batch
+        stepping = ~self._autoreset
+        after = step_batch(before, rows, active=stepping)
+        if self._autoreset.any():
+            fresh = [self._draw(i) for i in np.nonzero(self._autoreset)[0]]
+            after = reset_where(after, self._autoreset, fresh)
+        r = rewards(before, after, self.reward_terms, DT, stepping)
+        terminated = stepping & (after.status != PLAYING)
+        truncated = stepping & ~terminated & (after.frame >= self.max_steps)
+        self.batch = after
+        self._autoreset = terminated | truncated
+        return (self.observer.observe(after), r.astype(np.float64), terminated, truncated,
+                self._infos())
+
+    def _infos(self):
+        b = self.batch
+        ones = np.ones(self.num_envs, bool)
+        status = np.array([STATUSES[s] for s in b.status], dtype=object)
+        return {"world_seed": b.seed.copy(), "_world_seed": ones, "frame": b.frame.copy(),
+                "_frame": ones, "status": status, "_status": ones.copy()}
