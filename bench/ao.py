@@ -287,6 +287,63 @@ def plot(rows, path: Path) -> None:
     fig.savefig(path, dpi=110)
 
 
+def run(quick: bool = False, progress=None, size=None, levels=None, samples=None) -> dict:
+    """``umbra bench ao``: the sweep as tables and curves (error against time per method).
+
+    ``quick``: 320x180, warehouse only, 3 runs, 16 rays every 8th pixel."""
+    global SAMPLES
+    size = size or ((320, 180) if quick else (960, 540))
+    levels = levels or (["warehouse"] if quick else ["warehouse", "courtyard"])
+    runs, rays, stride = (3, 16, 8) if quick else (5, 64, 4)
+    old = SAMPLES
+    if samples is not None:
+        SAMPLES = tuple(samples)
+    ctx = create_headless()
+    rows, refs = [], []
+    try:
+        for i, name in enumerate(levels):
+            lr, ref = bench_level(ctx, name, size, runs, rays, stride)
+            rows += lr
+            refs.append(ref)
+            if progress:
+                progress(i + 1, len(levels), f"ao: {name}")
+    finally:
+        SAMPLES = old
+        ctx.release()
+    table = [[r["level"], r["pattern"], r["s"], r["blur"], round(r["mae_conv"], 4),
+              round(r["mae_crease"], 4), round(r["mae_rt"], 4), round(r["t_ao"] * 1e3, 2),
+              round(r["t_blur"] * 1e3, 2), round(r["t"] * 1e3, 2)] for r in rows]
+    curves = []
+    d = RenderSettings()
+    for level in dict.fromkeys(r["level"] for r in rows):
+        for pattern in PATTERNS:
+            for blur in dict.fromkeys(r["blur"] for r in rows):
+                sel = [r for r in rows if r["level"] == level and r["pattern"] == pattern
+                       and r["blur"] == blur]
+                dflt = next(((r["t"] * 1e3, r["mae_crease"]) for r in sel
+                             if r["s"] == d.ao_samples and pattern == d.ao_pattern
+                             and r["blur_radius"] == (d.ao_blur_radius if d.ao_blur else 0)), None)
+                curves.append({"method": f"{level}, {pattern}, {blur}",
+                               "points": [(r["t"] * 1e3, r["mae_crease"]) for r in sel],
+                               "labels": [str(r["s"]) for r in sel], "default": dflt})
+    notes = [f"{size[0]}x{size[1]}, median of {runs} runs. Error: mean absolute error on crease "
+             f"pixels against the converged estimator (stratified, s = {CONVERGED}); the "
+             f"ray-traced column is against cosine-weighted ambient obscurance ({rays} rays, "
+             f"every {stride}th pixel)."]
+    for ref in refs:
+        notes.append(f"{ref['level']}: converged vs ray-traced MAE {ref['converged_vs_rt']:.4f}; "
+                     f"seed s={CONVERGED} differs from the reference by "
+                     f"{ref['seed_1024_vs_ref']:.4f} on creases.")
+    return {"title": "Alchemy AO: samples, blur and pattern against error and time",
+            "tables": [{"name": "AO error and time per (pattern, samples, blur)",
+                        "columns": ["level", "pattern", "s", "blur", "MAE vs s=1024",
+                                    "creases only", "vs ray-traced", "AO ms", "blur ms",
+                                    "total ms"], "rows": table}],
+            "curves": curves, "x_label": "AO + blur time per frame (ms)",
+            "y_label": "crease MAE vs converged", "notes": "\n\n".join(notes),
+            "raw": {"rows": rows, "refs": refs}}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--size", default="960x540")

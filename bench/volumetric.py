@@ -96,6 +96,103 @@ def equal_error_speedup(base, other, err):
     return None if tb is None or to is None else tb / to
 
 
+def sweep_budgets(ctx, r, base, frame, view, budgets, repeats, lum, beam, scale,
+                  print_rows=False, progress=None) -> dict:
+    """Every (method, step budget): RMSE against ``lum`` over ``beam``, median time."""
+    w, h = base.width, base.height
+    rows = {}
+    total = sum(len(v) for v in budgets.values())
+    done = 0
+    for method, steps_list in budgets.items():
+        rows[method] = []
+        for steps in steps_list:
+            st = base.with_(vl_method=method, vl_steps=steps)
+            vp = VolumetricPass(ctx, r.targets, st)
+            vp.resize(w, h)
+            vp.march(frame, view)       # compile + warm up
+            t = median_time(lambda: vp.march(frame, view), repeats, ctx)
+            img = r.read("volumetric_raw")[..., :3].astype(np.float64).sum(axis=2)
+            rmse = float(np.sqrt(np.mean((img[beam] - lum[beam]) ** 2)))
+            stats = vp.sample_stats(beam)
+            row = dict(steps=steps, rmse=rmse, rel=rmse / scale, time=t, **stats)
+            rows[method].append(row)
+            if print_rows:
+                print(f"{method:<12} {steps:>6} {rmse:>10.3e} {rmse / scale:>9.2%} "
+                      f"{t * 1e3:>9.2f} {stats['mean']:>9.2f} {stats['max']:>8.0f}")
+            vp.release()
+            done += 1
+            if progress:
+                progress(done, total, f"volumetric: {method} {steps} steps")
+    return rows
+
+
+def run(quick: bool = False, progress=None, size=None, budgets=None) -> dict:
+    """``umbra bench volumetric``: relative RMSE against time per method and budget, the
+    reference (equi-angular, REF_STEPS x REF_SEEDS) from the same run."""
+    w, h = size or ((240, 135) if quick else (480, 270))
+    d = RenderSettings()
+    budgets = {k: list(v) for k, v in (budgets or (QUICK if quick else BUDGETS)).items()}
+    if quick and "naive" in budgets:
+        budgets["naive"] = [s for s in budgets["naive"] if s <= 512]
+    if d.vl_method in budgets and d.vl_steps not in budgets[d.vl_method]:
+        budgets[d.vl_method] = sorted(budgets[d.vl_method] + [d.vl_steps])   # mark the default
+    repeats = 3 if quick else 5
+    ref_steps, ref_seeds = (1024, 2) if quick else (REF_STEPS, REF_SEEDS)
+    ctx = create_headless()
+    base = RenderSettings(width=w, height=h, ao=False, ao_blur=False, vl_half_res=False,
+                          vl_filter=0.0, shadow_size=1024)
+    r = Renderer(ctx, base)
+    try:
+        frame = make_frame()
+        view = r.render(frame)
+        acc = None
+        for s in range(ref_seeds):
+            vp = VolumetricPass(ctx, r.targets, base.with_(vl_method="equiangular",
+                                                           vl_steps=ref_steps))
+            vp.resize(w, h)
+            vp.march(frame, type(view)(**{**view.__dict__, "time": 0.123 * (s + 1)}))
+            img = r.read("volumetric_raw")[..., :3].astype(np.float64)
+            acc = img if acc is None else acc + img
+            vp.release()
+        lum = (acc / ref_seeds).sum(axis=2)
+        beam = lum > 0.01 * lum.max()
+        scale = float(np.sqrt(np.mean(lum[beam] ** 2)))
+        rows = sweep_budgets(ctx, r, base, frame, view, budgets, repeats, lum, beam, scale,
+                             progress=progress)
+    finally:
+        r.release()
+        ctx.release()
+    table, curves = [], []
+    for method, rs in rows.items():
+        for x in rs:
+            table.append([method, x["steps"], f"{100 * x['rel']:.2f} %",
+                          round(x["time"] * 1e3, 3), round(x["mean"], 2), int(x["max"])])
+        dflt = next(((x["time"] * 1e3, x["rel"]) for x in rs
+                     if method == d.vl_method and x["steps"] == d.vl_steps), None)
+        curves.append({"method": method, "points": [(x["time"] * 1e3, x["rel"]) for x in rs],
+                       "labels": [str(x["steps"]) for x in rs], "default": dflt})
+    speed = []
+    for target in (0.20, 0.10, 0.05):
+        cells = [f"{100 * target:.0f} %"]
+        for method in ("clipped", "jittered", "equiangular"):
+            s = equal_error_speedup(rows["naive"], rows[method], target * scale) \
+                if method in rows and "naive" in rows else None
+            cells.append(f"{s:.1f}x" if s else "n/a")
+        speed.append(cells)
+    return {"title": "Volumetric spotlights: march estimators against error and time",
+            "tables": [{"name": "relative RMSE over beam pixels against the converged reference",
+                        "columns": ["method", "steps", "rel. RMSE", "march ms", "spp mean",
+                                    "spp max"], "rows": table},
+                       {"name": "speedup over naive at equal error",
+                        "columns": ["rel. RMSE", "clipped", "jittered", "equiangular"],
+                        "rows": speed}],
+            "curves": curves, "x_label": "march time per frame (ms)",
+            "y_label": "relative RMSE over beam pixels",
+            "notes": f"{w}x{h}, {len(LIGHTS)} lights, {int(beam.sum())} beam pixels; reference: "
+                     f"equi-angular {ref_steps} steps x {ref_seeds} seeds; median of {repeats} runs.",
+            "raw": rows}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--size", default="480x270")
@@ -153,26 +250,11 @@ def main(argv=None) -> int:
         checks.append(abs(q.sum() - lum[i, j]) / q.sum())
     print(f"# reference vs quadrature on 6 pixels: max relative difference {max(checks):.2%}")
 
-    rows = {}
     print(f"{'method':<12} {'steps':>6} {'rmse':>10} {'rel rmse':>9} {'time ms':>9} "
           f"{'spp mean':>9} {'spp max':>8}")
     scale = float(np.sqrt(np.mean(lum[beam] ** 2)))
-    for method, steps_list in budgets.items():
-        rows[method] = []
-        for steps in steps_list:
-            st = base.with_(vl_method=method, vl_steps=steps)
-            vp = VolumetricPass(ctx, r.targets, st)
-            vp.resize(w, h)
-            vp.march(frame, view)       # compile + warm up
-            t = median_time(lambda: vp.march(frame, view), args.repeats, ctx)
-            img = r.read("volumetric_raw")[..., :3].astype(np.float64).sum(axis=2)
-            rmse = float(np.sqrt(np.mean((img[beam] - lum[beam]) ** 2)))
-            stats = vp.sample_stats(beam)
-            row = dict(steps=steps, rmse=rmse, rel=rmse / scale, time=t, **stats)
-            rows[method].append(row)
-            print(f"{method:<12} {steps:>6} {rmse:>10.3e} {rmse / scale:>9.2%} {t * 1e3:>9.2f} "
-                  f"{stats['mean']:>9.2f} {stats['max']:>8.0f}")
-            vp.release()
+    rows = sweep_budgets(ctx, r, base, frame, view, budgets, args.repeats, lum, beam, scale,
+                         print_rows=True)
 
     print("\n# speedup over naive at equal error (relative rmse)")
     for target in (0.20, 0.10, 0.05, 0.03, 0.02):

@@ -1,0 +1,323 @@
+"""``umbra bench``: run the speed-against-error sweeps and write the report.
+
+Each sweep is a script in ``bench/`` that exposes ``run(quick, progress) -> dict``::
+
+    {"title": str,
+     "tables": [{"name": str, "columns": [...], "rows": [[...], ...]}, ...],
+     "curves": [{"method": str, "points": [(time, error), ...], "default": (t, e) or None,
+                 "labels": [str, ...] (optional, one per point)}, ...],
+     "x_label": str, "y_label": str (optional), "notes": str (markdown, optional),
+     ...anything else JSON can hold (raw numbers)}
+
+and :func:`run_sweeps` calls them; a script without ``run()`` is wrapped: its ``main()``
+runs with a small argument list and its printed output goes into the report verbatim,
+marked as such. :func:`write_report` writes ``report.md`` (the tables), one PNG plot per
+sweep with curves (error against time, a curve per method, the default marked) and
+``results.json`` (every number, the machine, the GL renderer, versions, date).
+:func:`write_docs` writes ``docs/benchmarks.md`` from the same results plus the
+hand-written findings in ``docs/bench_notes/<sweep>.md``, copied verbatim under each
+sweep's section, so regenerating never loses them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import io
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+import traceback
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+SWEEPS = {
+    # name: (script, what the script's own name is, argv for a wrapped main())
+    "ao": ("ao.py", ["--size", "320x180", "--levels", "warehouse", "--runs", "3",
+                     "--rays", "16", "--stride", "8", "--no-frame", "--plot", os.devnull]),
+    "volumetric": ("volumetric.py", ["--size", "240x135", "--repeats", "3", "--quick"]),
+    "exposure": ("exposure.py", ["--quick"]),
+    "frame": ("frame.py", ["presets", "--runs", "3", "--size", "320x180", "--moving", "4"]),
+    "sim": ("sim.py", ["--quick"]),
+    "cone": ("cone.py", ["--rays", "20000", "--points", "2000", "--baseline", "300"]),
+    "stability": ("stability.py", []),
+}
+"""The sweeps of ``umbra bench all``, in report order."""
+
+NOTES_DIR = ROOT / "docs" / "bench_notes"
+
+
+def load_module(name: str):
+    """Import ``bench/<script>`` of sweep ``name`` (bench/ is not a package)."""
+    script = ROOT / "bench" / SWEEPS[name][0]
+    if not script.is_file():
+        raise FileNotFoundError(f"{script} not found (umbra bench needs a source checkout)")
+    spec = importlib.util.spec_from_file_location(f"umbra_bench_{name}", script)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _wrapped(mod, name: str, quick: bool) -> dict:
+    """A script without ``run()``: its ``main()`` output, verbatim."""
+    argv = SWEEPS[name][1] if quick else []
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        mod.main(argv)
+    return {"title": (mod.__doc__ or name).strip().splitlines()[0].rstrip("."),
+            "tables": [], "curves": [],
+            "notes": f"(`bench/{SWEEPS[name][0]}` has no `run()` yet: this is its printed "
+                     f"output of `python bench/{SWEEPS[name][0]} {' '.join(argv)}`.)\n\n"
+                     f"```\n{buf.getvalue().rstrip()}\n```",
+            "wrapped": True}
+
+
+def run_sweep(name: str, quick: bool, progress=None) -> dict:
+    """Run one sweep; failures become a result with ``error`` (the report says so)."""
+    t0 = time.perf_counter()
+    try:
+        mod = load_module(name)
+        if hasattr(mod, "run"):
+            res = mod.run(quick=quick, progress=progress)
+        else:
+            res = _wrapped(mod, name, quick)
+    except Exception as exc:   # one broken sweep must not lose the others
+        res = {"title": name, "tables": [], "curves": [],
+               "error": f"{type(exc).__name__}: {exc}",
+               "traceback": traceback.format_exc(limit=6)}
+    res["seconds"] = round(time.perf_counter() - t0, 2)
+    res.setdefault("title", name)
+    return res
+
+
+def gl_renderer() -> str:
+    try:
+        from engine.gl.context import create_headless
+
+        ctx = create_headless()
+        info = f"{ctx.info.get('GL_RENDERER', '?')} (OpenGL {ctx.info.get('GL_VERSION', '?')})"
+        ctx.release()
+        return info
+    except Exception as exc:
+        return f"none ({type(exc).__name__}: {exc})"
+
+
+def machine_info() -> dict:
+    """Where and with what the numbers were measured."""
+    def ver(mod):
+        try:
+            return __import__(mod).__version__
+        except Exception:
+            return None
+
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
+                                capture_output=True, text=True, timeout=5).stdout.strip() or None
+    except Exception:
+        commit = None
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        load = os.getloadavg()
+    except OSError:
+        load = None
+    from umbra.cli import version
+
+    return {"date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "host": platform.node(),
+            "platform": platform.platform(), "cpu": cpu, "cores": os.cpu_count(),
+            "load_average": load, "python": platform.python_version(),
+            "numpy": ver("numpy"), "scipy": ver("scipy"), "moderngl": ver("moderngl"),
+            "matplotlib": ver("matplotlib"), "umbra": version(), "commit": commit,
+            "gl_renderer": gl_renderer()}
+
+
+def run_sweeps(names, quick: bool, progress=None) -> dict:
+    """``{"machine": ..., "quick": ..., "sweeps": {name: result}}``."""
+    out = {"machine": machine_info(), "quick": bool(quick), "sweeps": {}}
+    for i, name in enumerate(names):
+        def prog(done, total, label, _i=i):
+            if progress:
+                progress(_i + done / max(total, 1), len(names), label)
+        if progress:
+            progress(i, len(names), f"{name}: starting")
+        out["sweeps"][name] = run_sweep(name, quick, prog)
+        if progress:
+            progress(i + 1, len(names), f"{name}: done")
+    return out
+
+
+# -- writing ----------------------------------------------------------------------------
+def _cell(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v).replace("|", "\\|")
+
+
+def markdown_table(t: dict) -> str:
+    lines = ["| " + " | ".join(_cell(c) for c in t["columns"]) + " |",
+             "|" + "---|" * len(t["columns"])]
+    lines += ["| " + " | ".join(_cell(c) for c in r) + " |" for r in t["rows"]]
+    return "\n".join(lines)
+
+
+def plot_sweep(res: dict, path: Path) -> bool:
+    """Error against time, a curve per method, the default marked; False if no curves."""
+    curves = [c for c in res.get("curves", []) if c.get("points")]
+    if not curves:
+        return False
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.8), dpi=110)
+    positive = all(x > 0 and y > 0 for c in curves for x, y in c["points"])
+    for c in curves:
+        xs, ys = zip(*c["points"])
+        line, = ax.plot(xs, ys, marker="o", ms=3.5, lw=1.1, label=c["method"])
+        for x, y, lab in zip(xs, ys, c.get("labels") or []):
+            ax.annotate(lab, (x, y), fontsize=6, xytext=(2, 2), textcoords="offset points")
+        if c.get("default"):
+            ax.plot(*c["default"], marker="*", ms=14, color=line.get_color(), mec="k",
+                    ls="none")
+            ax.annotate("default", c["default"], fontsize=7, xytext=(6, -10),
+                        textcoords="offset points")
+    if positive:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+    ax.set_xlabel(res.get("x_label", "time (ms)"))
+    ax.set_ylabel(res.get("y_label", "error"))
+    ax.set_title(res.get("title", ""), fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=6, ncol=2 if len(curves) > 6 else 1)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return True
+
+
+def machine_line(m: dict) -> str:
+    load = m.get("load_average")
+    load = f", load average {load[0]:.2f} at the end" if load else ""
+    return (f"Measured {m['date']} on {m['cpu']} ({m['cores']} cores{load}), "
+            f"{m['platform']}; GL: {m['gl_renderer']}; Python {m['python']}, numpy "
+            f"{m['numpy']}, moderngl {m['moderngl']}; umbra {m['umbra']} at commit "
+            f"{m['commit']}.")
+
+
+def section(name: str, res: dict, image: str | None, quick: bool, notes_dir: Path | None) -> str:
+    cmd = f"umbra bench {name}" + (" --quick" if quick else "")
+    out = [f"## {res.get('title', name)}", ""]
+    if res.get("error"):
+        out += [f"Command: `{cmd}`", "", f"**This sweep failed:** `{res['error']}`", ""]
+    for t in res.get("tables", []):
+        out += [f"Command: `{cmd}` -- {t['name']}", "", markdown_table(t), ""]
+    if image:
+        out += [f"![{res.get('title', name)}]({image})", ""]
+    if res.get("notes"):
+        if not res.get("tables"):
+            out += [f"Command: `{cmd}`", ""]
+        out += [res["notes"], ""]
+    out.append(f"({res.get('seconds', 0):g} s.)")
+    out.append("")
+    if notes_dir is not None:
+        note = notes_dir / f"{name}.md"
+        if note.is_file():
+            out += [f"### Findings ({note.relative_to(ROOT) if note.is_relative_to(ROOT) else note})",
+                    "", note.read_text("utf-8").strip(), ""]
+    return "\n".join(out)
+
+
+def render_markdown(results: dict, images: dict, title: str, notes_dir: Path | None,
+                    intro: str = "") -> str:
+    m = results["machine"]
+    parts = [f"# {title}", "", intro.strip(), "", machine_line(m),
+             "Runs " + ("quick sweeps (`--quick`: small sizes, few rounds)" if results["quick"]
+                        else "the full sweeps") + "; every table names the command that "
+             "reproduces it. Timings vary with the machine's load; errors do not.", ""]
+    for name, res in results["sweeps"].items():
+        parts.append(section(name, res, images.get(name), results["quick"], notes_dir))
+    return "\n".join(p for p in parts if p is not None).rstrip() + "\n"
+
+
+def _json_default(o):
+    try:
+        import numpy as np
+
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        if isinstance(o, np.generic):
+            return o.item()
+    except ImportError:
+        pass
+    if isinstance(o, (set, tuple)):
+        return list(o)
+    return str(o)
+
+
+def _finite(o):
+    """JSON has no NaN/Inf: write them as strings."""
+    if isinstance(o, float) and not math.isfinite(o):
+        return str(o)
+    if isinstance(o, dict):
+        return {str(k): _finite(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_finite(v) for v in o]
+    return o
+
+
+def write_report(results: dict, out_dir: Path, notes_dir: Path | None = NOTES_DIR) -> dict:
+    """Write ``report.md``, ``<sweep>.png`` and ``results.json`` into ``out_dir``.
+
+    Returns ``{"report": path, "json": path, "plots": {sweep: path}}``."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    plots = {}
+    for name, res in results["sweeps"].items():
+        p = out_dir / f"{name}.png"
+        if plot_sweep(res, p):
+            plots[name] = p
+    md = render_markdown(results, {k: v.name for k, v in plots.items()},
+                         "Umbra benchmark report", notes_dir)
+    (out_dir / "report.md").write_text(md, "utf-8")
+    data = json.loads(json.dumps(results, default=_json_default))
+    (out_dir / "results.json").write_text(json.dumps(_finite(data), indent=1,
+                                                     allow_nan=False), "utf-8")
+    return {"report": out_dir / "report.md", "json": out_dir / "results.json", "plots": plots}
+
+
+DOCS_INTRO = """
+Speed against error for every approximation the renderer and the game make, each
+against its reference and its baseline measured in the same run. **This file is
+generated** by `umbra bench all --docs docs/benchmarks.md` (plots in `docs/bench/`);
+do not edit it by hand: hand-written findings live in `docs/bench_notes/<sweep>.md` and
+are copied under their sweep's section ("Findings") on every regeneration. Raw numbers:
+`docs/bench/results.json`.
+"""
+
+
+def write_docs(results: dict, docs_path: Path, plot_dir: Path,
+               notes_dir: Path | None = NOTES_DIR) -> Path:
+    """Write the generated ``docs/benchmarks.md``; plots are linked from ``plot_dir``."""
+    docs_path = Path(docs_path)
+    images = {}
+    for name in results["sweeps"]:
+        p = Path(plot_dir) / f"{name}.png"
+        if p.is_file():
+            images[name] = os.path.relpath(p, docs_path.parent)
+    md = render_markdown(results, images, "Benchmarks", notes_dir, DOCS_INTRO)
+    docs_path.write_text(md, "utf-8")
+    return docs_path
