@@ -290,9 +290,11 @@ def plot(rows, path: Path) -> None:
 def run(quick: bool = False, progress=None, size=None, levels=None, samples=None) -> dict:
     """``umbra bench ao``: the sweep as tables and curves (error against time per method).
 
-    ``quick``: 320x180, warehouse only, 3 runs, 16 rays every 8th pixel."""
+    ``quick``: 320x180, warehouse only, 3 runs, 16 rays every 8th pixel; otherwise
+    480x270 (a quarter of the script's default pixels, so `umbra bench all` stays in
+    minutes on llvmpipe), both levels."""
     global SAMPLES
-    size = size or ((320, 180) if quick else (960, 540))
+    size = size or ((320, 180) if quick else (480, 270))
     levels = levels or (["warehouse"] if quick else ["warehouse", "courtyard"])
     runs, rays, stride = (3, 16, 8) if quick else (5, 64, 4)
     old = SAMPLES
