@@ -77,7 +77,7 @@ def test_png_is_the_displayed_raw_target(views, scene, view):
 
 def test_albedo_holds_the_level_colours(views, scene):
     level, _ = scene
-    png, raw = views["albedo"]
+    png = views["albedo"][0]
     geo, floor = masks(views, level)
     colours = np.array([level.floor_color] + [b.color for b in level.boxes])
     px = png[geo] / 255.0
@@ -122,8 +122,21 @@ def test_depth_grows_with_distance_and_the_png_is_brighter_nearer(views, scene):
     # Nearest pixel white, farthest geometry black-ish, background black.
     assert g[geo].max() == 255 and g[np.unravel_index(np.argmax(np.where(geo, d, -1)), d.shape)] == 0
     assert (g[~geo] == 0).all()
-    # The distance scale: the floor's nearest pixel is at least the camera's height away.
-    assert d[floor].min() >= cam.eye[1] * 0.99 and d[geo].max() < cam.far
+    # The values: a floor pixel's depth (along the view axis) is where its ray through
+    # the pixel centre meets the plane y = 0, from the camera's own parameters.
+    H, W = d.shape
+    t = np.tan(np.radians(cam.fov_y) / 2)
+    xs = ((np.arange(W) + 0.5) / W * 2 - 1) * t * W / H
+    ys = (1 - (np.arange(H) + 0.5) / H * 2) * t
+    f = np.subtract(cam.target, cam.eye)
+    f = f / np.linalg.norm(f)
+    s = np.cross(f, [0.0, 1.0, 0.0])
+    s /= np.linalg.norm(s)
+    u = np.cross(s, f)
+    ray_y = xs[None, :] * s[1] + ys[:, None] * u[1] + f[1]   # world y of the ray per unit depth
+    want = cam.eye[1] / -ray_y
+    np.testing.assert_allclose(d[floor], want[floor], rtol=2e-3)
+    assert d[geo].max() < cam.far
 
 
 @pytest.mark.parametrize("view", ["ao-raw", "ao"])
@@ -149,7 +162,7 @@ def test_ao_in_unit_range_and_darker_in_creases(views, scene, view):
 
 
 def test_direct_light_only_where_the_shadow_view_lets_light_in(views, scene):
-    geo, floor = masks(views, scene[0])
+    geo, _ = masks(views, scene[0])
     shadow = views["shadow"][1]
     direct = views["direct"][1][..., :3].sum(axis=2)
     vis, cover = shadow[..., 0], shadow[..., 1]
@@ -164,7 +177,7 @@ def test_direct_light_only_where_the_shadow_view_lets_light_in(views, scene):
 
 
 def test_final_is_brighter_where_direct_light_falls(views, scene):
-    geo, floor = masks(views, scene[0])
+    _, floor = masks(views, scene[0])
     final = views["final"][0].sum(axis=2)
     direct = views["direct"][1][..., :3].sum(axis=2)
     lit = floor & (direct > 0.3)
