@@ -1,14 +1,17 @@
-"""The play camera: follow the player, stay inside the level, never look into the void.
+"""The play camera: follow the player, frame what is ahead, never look into the void.
 
-Pure numpy functions (no window, no GL), tested on their own.
+The camera sits high behind the player (about 15-20 m of floor in view), looks a little
+ahead in the direction of motion, and shifts its look point toward the nearest guard
+that is aware of the player so that guard stays in frame (:func:`camera_focus`). Pure
+numpy functions (no window, no GL), tested on their own.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-CAMERA_DISTANCE = 5.5      # m behind the player
-CAMERA_HEIGHT = 5.0        # m above the floor
+CAMERA_DISTANCE = 7.0      # m behind the player
+CAMERA_HEIGHT = 9.0        # m above the floor: ~15-20 m of floor in view
 CAMERA_LOOK_HEIGHT = 0.9   # m: the point looked at, above the player's feet
 CAMERA_TURN_RATE = np.radians(90.0)   # Q / E
 CAMERA_SMOOTHING = 8.0     # 1/s: exponential follow rate of the eye
@@ -16,6 +19,49 @@ CAMERA_FOV_Y = 60.0        # degrees
 CAMERA_WALL_TOP = 2.5      # m: keep the top of the view below this height at the world's edge
 CAMERA_MAX_TILT = 0.5      # extra pitch allowed, as a fraction of the half fov (player stays in view)
 CAMERA_MIN_BACK = 1.5      # m: the eye stays at least this far behind the player at the edge
+CAMERA_LOOK_AHEAD = 0.8    # s: the look point leads the player by its velocity times this
+CAMERA_MAX_AHEAD = 3.0     # m: ... but by no more than this
+CAMERA_FOCUS_RANGE = 14.0  # m: an aware guard this close (a guard sees no further by default) pulls the look point
+CAMERA_FOCUS_SHARE = 0.5   # of the way from the player to that guard (the midpoint: both in frame)
+CAMERA_MAX_FOCUS = 7.0     # m: at most this far
+
+
+def camera_focus(world) -> tuple[np.ndarray, np.ndarray | None]:
+    """Look-ahead (2,) and the floor point (2,) of the nearest aware guard (or None).
+
+    The look-ahead is the player's velocity times :data:`CAMERA_LOOK_AHEAD`, at most
+    :data:`CAMERA_MAX_AHEAD` long. A guard is aware when its meter is above zero or it
+    is not patrolling; the nearest one within :data:`CAMERA_FOCUS_RANGE` is returned.
+    """
+    v = np.asarray(world.player_vel, float) * CAMERA_LOOK_AHEAD
+    n = float(np.hypot(*v))
+    if n > CAMERA_MAX_AHEAD:
+        v *= CAMERA_MAX_AHEAD / n
+    focus = None
+    if len(world.guard_pos):
+        aware = (np.asarray(world.guard_meter) > 0) | (np.asarray(world.guard_state) != 0)
+        d = np.hypot(*(np.asarray(world.guard_pos, float) - world.player_pos).T)
+        d = np.where(aware, d, np.inf)
+        g = int(np.argmin(d))
+        if d[g] <= CAMERA_FOCUS_RANGE:
+            focus = np.asarray(world.guard_pos[g], float).copy()
+    return v, focus
+
+
+def look_point(player_xz, ahead=None, focus=None) -> np.ndarray:
+    """Floor point (2,) the camera centres on: the player, led by ``ahead`` and pulled
+    :data:`CAMERA_FOCUS_SHARE` of the way toward ``focus`` (at most
+    :data:`CAMERA_MAX_FOCUS` m)."""
+    p = np.asarray(player_xz, float).copy()
+    if ahead is not None:
+        p = p + np.asarray(ahead, float)
+    if focus is not None:
+        d = (np.asarray(focus, float) - np.asarray(player_xz, float)) * CAMERA_FOCUS_SHARE
+        n = float(np.hypot(*d))
+        if n > CAMERA_MAX_FOCUS:
+            d *= CAMERA_MAX_FOCUS / n
+        p = p + d
+    return p
 
 
 # -- camera -----------------------------------------------------------------------------
@@ -70,7 +116,7 @@ def start_yaw(level) -> float:
 
 
 def follow_camera(occluders, player_xz, yaw: float, prev=None, dt: float = 1 / 60,
-                  bounds=None):
+                  bounds=None, ahead=None, focus=None):
     """The third-person camera for this frame.
 
     The wanted eye (behind and above, :func:`desired_eye`) is smoothed over time, then
@@ -84,6 +130,10 @@ def follow_camera(occluders, player_xz, yaw: float, prev=None, dt: float = 1 / 6
         The state returned by the previous call (None on the first frame or a cut).
     bounds : ((2,), (2,)) or None
         The floor rectangle; the wanted eye is kept above it.
+    ahead, focus : (2,) arrays or None
+        Look-ahead and the aware guard to keep in frame (:func:`camera_focus`); the
+        camera follows :func:`look_point` instead of the player itself, kept inside
+        ``bounds``.
 
     Returns
     -------
@@ -93,6 +143,15 @@ def follow_camera(occluders, player_xz, yaw: float, prev=None, dt: float = 1 / 6
     """
     from engine.frame import Camera
 
+    player_xz = np.asarray(player_xz, float)
+    if ahead is not None or focus is not None:
+        lp = look_point(player_xz, ahead, focus)
+        if bounds is not None:
+            lp = np.clip(lp, np.asarray(bounds[0], float) + 0.5, np.asarray(bounds[1], float) - 0.5)
+        if prev is not None and len(prev) > 2:   # the look point glides, it does not jump
+            a0 = 1.0 - np.exp(-CAMERA_SMOOTHING * 0.5 * dt)
+            lp = prev[2] + a0 * (lp - prev[2])
+        player_xz = lp
     want = desired_eye(player_xz, yaw)
     if bounds is not None:
         # Stay over the floor: behind the outer wall the view would be all wall. Pull
@@ -118,7 +177,7 @@ def follow_camera(occluders, player_xz, yaw: float, prev=None, dt: float = 1 / 6
         target = _tilt_into_level(eye, target, bounds)
     cam = Camera(eye=tuple(float(v) for v in eye), target=tuple(float(v) for v in target),
                  fov_y=CAMERA_FOV_Y, near=0.05, far=200.0)
-    return cam, (smooth, eye)
+    return cam, (smooth, eye, np.asarray(player_xz, float).copy())
 
 
 def _ray_to_bounds(p, d, lo, hi) -> float:

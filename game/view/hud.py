@@ -10,6 +10,9 @@ import numpy as np
 
 from game.view.camera import project
 
+SIGHT_SAMPLES = 25          # rays across a guard's view cone for its floor outline
+SIGHT_HEIGHT = 1.0          # m: the outline stops where a box blocks sight at this height
+
 DEBUG_VIEWS = ("final", "ao", "volumetric", "direct", "albedo", "normal", "depth")
 # How the HUD program shows each debug view: (mode, scale), see shaders/hud.frag.
 VIEW_DISPLAY = {"ao": (1, 1.0), "depth": (1, 1.0 / 40.0), "normal": (2, 1.0),
@@ -51,6 +54,57 @@ def light_meter_fraction(exposure: float, tuning) -> float:
     return float(min(1.0, 0.5 + 0.5 * (exposure - t)))
 
 
+def sight_outline(world, g: int, samples: int = SIGHT_SAMPLES) -> np.ndarray:
+    """Floor outline (K, 2) of what guard ``g`` can see: its view cone (the carried light's
+    cone widened by ``peripheral_margin``, sweep included) out to ``view_distance``, each
+    ray cut where a box blocks sight at :data:`SIGHT_HEIGHT`. The first point is the
+    guard; the polygon closes back to it."""
+    from engine.occlusion import first_entry
+    from game.world.lights import level_solids
+
+    T = world.tuning
+    light = world.lights()[len(world.level.lamps) + g]
+    axis = np.asarray(light.direction, float)
+    yaw = float(np.arctan2(axis[2], axis[0]))
+    half = min(float(light.outer_angle) + np.radians(T.peripheral_margin), np.pi)
+    ang = yaw + np.linspace(-half, half, samples)
+    start = np.asarray(world.guard_pos[g], float)
+    ends = start + T.view_distance * np.column_stack([np.cos(ang), np.sin(ang)])
+    a = np.column_stack([np.full(samples, start[0]), np.full(samples, SIGHT_HEIGHT),
+                         np.full(samples, start[1])])
+    b = np.column_stack([ends[:, 0], np.full(samples, SIGHT_HEIGHT), ends[:, 1]])
+    smin, smax = level_solids(world.level)
+    u = first_entry(a, b, smin, smax)
+    u = np.where(np.isfinite(u), u, 1.0)
+    pts = start + u[:, None] * (ends - start)
+    return np.vstack([start[None], pts, start[None]])
+
+
+def offscreen_pointer(point, camera, size, margin: int = 40):
+    """Where to draw an arrow to a world ``point`` (3,) that is off screen.
+
+    Returns ``None`` when the point projects inside the window (less ``margin``),
+    else ``(x, y, angle)``: a spot on the window's inner border, in the direction of the
+    point from the centre, and that direction (radians, screen axes, y down).
+    """
+    w, h = size
+    px, front = project(np.asarray(point, float)[None], camera, size)
+    x, y = px[0]
+    if front[0] and margin <= x <= w - margin and margin <= y <= h - margin:
+        return None
+    cx, cy = w / 2, h / 2
+    dx, dy = x - cx, y - cy
+    # Behind the camera project() leaves clip x, y undivided by the negative w, so
+    # (dx, dy) still points the true way; straight behind means "down" (back).
+    if not front[0] and abs(dx) + abs(dy) < 1e-6:
+        dy = h
+    ang = float(np.arctan2(dy, dx))
+    sx = (w / 2 - margin) / max(abs(np.cos(ang)), 1e-9)
+    sy = (h / 2 - margin) / max(abs(np.sin(ang)), 1e-9)
+    r = min(sx, sy)
+    return cx + r * np.cos(ang), cy + r * np.sin(ang), ang
+
+
 def _blit_backed(surface, text, pos) -> None:
     """Blit rendered text on a translucent dark plate, readable over any debug view."""
     import pygame
@@ -62,8 +116,16 @@ def _blit_backed(surface, text, pos) -> None:
 
 
 def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | None,
-             error: str | None, paused: bool, fps: float | None, extra: str | None = None) -> None:
-    """Draw the HUD into a pygame Surface with per-pixel alpha (cleared first)."""
+             error: str | None, paused: bool, fps: float | None, extra: str | None = None,
+             show_sight: bool = False) -> None:
+    """Draw the HUD into a pygame Surface with per-pixel alpha (cleared first).
+
+    The light meter's number and bar are the same 0-1 value
+    (:func:`light_meter_fraction`), with the detection threshold marked at 0.5; each
+    guard on screen gets its awareness bar and a facing wedge at its feet;
+    ``show_sight`` adds each guard's floor outline of what it can see
+    (:func:`sight_outline`); an off-screen exit gets a pointer at the window's edge.
+    """
     import pygame
 
     w, h = size
@@ -80,11 +142,54 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
     col = (int(60 + 195 * frac), int(60 + 170 * frac), int(40 + 60 * frac), 240)
     pygame.draw.rect(surface, col, (bx, by, lit, bh))
     pygame.draw.line(surface, (255, 80, 60, 255), (bx + bw // 2, by - 3), (bx + bw // 2, by + bh + 3), 2)
-    label = f"light {world.exposure:.2f}   {world.stance_name}" + ("  (noise!)" if world.player_noise else "")
+    label = f"light {frac:.2f}   {world.stance_name}" + ("  (noise!)" if world.player_noise else "")
     surface.blit(small.render(label, True, (230, 230, 230)), (bx, by - 21))
+    seen = small.render("| seen", True, (255, 120, 100))   # what the tick at 0.5 means
+    surface.blit(seen, (bx + bw - seen.get_width(), by - 21))
+
+    G = len(world.guard_pos)
+    # What each guard can see, as a faint outline on the floor (toggle: V).
+    if show_sight:
+        for g in range(G):
+            poly = sight_outline(world, g)
+            px, front = project(np.column_stack([poly[:, 0], np.full(len(poly), 0.03), poly[:, 1]]),
+                                camera, size)
+            if front.all():
+                a = float(world.awareness[g])
+                pygame.draw.lines(surface, (*_meter_colour(a), 120), False,
+                                  [(int(x), int(y)) for x, y in px], 2)
+    # Facing: a wedge on the floor in front of each guard.
+    if G:
+        hd = np.asarray(world.guard_heading, float)
+        fwd = np.column_stack([np.cos(hd), np.sin(hd)])
+        side = np.column_stack([-fwd[:, 1], fwd[:, 0]])
+        gp = np.asarray(world.guard_pos, float)
+        tip, l, r = gp + 1.1 * fwd, gp + 0.45 * fwd + 0.3 * side, gp + 0.45 * fwd - 0.3 * side
+        tri = np.stack([tip, l, r], axis=1).reshape(-1, 2)
+        px, front = project(np.column_stack([tri[:, 0], np.full(len(tri), 0.03), tri[:, 1]]), camera, size)
+        px, front = px.reshape(G, 3, 2), front.reshape(G, 3)
+        for g in range(G):
+            if front[g].all():
+                pts = [(int(x), int(y)) for x, y in px[g]]
+                pygame.draw.polygon(surface, (255, 235, 180, 200), pts)
+                pygame.draw.polygon(surface, (60, 20, 10, 230), pts, 1)
+
+    # The exit: a pointer at the window's edge while it is off screen.
+    ex = (np.asarray(world.level.exit_min, float) + np.asarray(world.level.exit_max, float)) / 2
+    ptr = offscreen_pointer([ex[0], 0.5, ex[1]], camera, size)
+    if ptr is not None:
+        x, y, ang = ptr
+        c, s_ = np.cos(ang), np.sin(ang)
+        tri = [(x + 16 * c, y + 16 * s_), (x - 10 * c - 9 * s_, y - 10 * s_ + 9 * c),
+               (x - 10 * c + 9 * s_, y - 10 * s_ - 9 * c)]
+        pygame.draw.polygon(surface, (60, 220, 100, 235), [(int(a), int(b)) for a, b in tri])
+        dist = float(np.hypot(*(ex - world.player_pos)))
+        t = small.render(f"EXIT {dist:.0f} m", True, (150, 255, 170))
+        tx = int(np.clip(x - 34 * c - t.get_width() / 2, 4, w - t.get_width() - 4))
+        ty = int(np.clip(y - 26 * s_ - t.get_height() / 2, 4, h - t.get_height() - 4))
+        _blit_backed(surface, t, (tx, ty))
 
     # Guards' awareness above their heads.
-    G = len(world.guard_pos)
     if G:
         heads = np.column_stack([world.guard_pos[:, 0], np.full(G, 2.15), world.guard_pos[:, 1]])
         px, front = project(heads, camera, size)

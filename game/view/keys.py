@@ -25,7 +25,7 @@ KEY_ALIASES = {"shift": "left shift", "lshift": "left shift", "rshift": "right s
                "ctrl": "left ctrl", "lctrl": "left ctrl", "rctrl": "right ctrl",
                "esc": "escape", "space": "space", "enter": "return"}
 # Keys with an action (key_down); space / return only resume from pause, like any key.
-ACTION_KEYS = ("escape", "r", "f5", "f1", "f12", "space", "return")
+ACTION_KEYS = ("escape", "r", "f5", "f1", "f12", "v", "space", "return")
 # The key names a script may use (after canonical_key).
 SCRIPT_KEYS = frozenset(FORWARD_KEYS + BACK_KEYS + LEFT_KEYS + RIGHT_KEYS + SPRINT_KEYS
                         + SNEAK_KEYS + ROTATE_LEFT_KEYS + ROTATE_RIGHT_KEYS + ACTION_KEYS)

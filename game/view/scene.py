@@ -18,6 +18,9 @@ GUARD_COLOR = (0.55, 0.12, 0.1)
 PLAYER_COLOR = (0.15, 0.35, 0.6)
 EXIT_COLOR = (0.2, 0.85, 0.35)
 
+FLOOR_MARGIN = 40.0
+"""Metres the drawn floor extends beyond the world rectangle on every side."""
+
 EXIT_MARKER_HEIGHT = 0.02
 """Height (m) of the exit's floor marker: a flat box over the exit rectangle."""
 
@@ -138,7 +141,10 @@ def build_frame(level: Level, camera: Camera, time: float,
         spotlights=level_lights(level, guard_pos, guard_heading, time, guard_yaw)
         + ((exit_beacon(level),) if show_exit else ()),
         meshes=meshes, ambient=level.ambient,
-        floor_min=np.asarray(level.world_min, float), floor_max=np.asarray(level.world_max, float),
+        # The floor runs on past the outer walls, so a camera looking over them sees
+        # unlit ground, never the void.
+        floor_min=np.asarray(level.world_min, float) - FLOOR_MARGIN,
+        floor_max=np.asarray(level.world_max, float) + FLOOR_MARGIN,
         floor_color=np.asarray(level.floor_color, float), time=time,
     )
 

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from game.level import load_level
-from game.view.camera import CAMERA_TURN_RATE, follow_camera, start_yaw
+from game.view.camera import CAMERA_TURN_RATE, camera_focus, follow_camera, start_yaw
 from game.view.hud import DEBUG_VIEWS, HudLayer, draw_hud, light_meter_fraction
 from game.view.keys import ROTATE_LEFT_KEYS, ROTATE_RIGHT_KEYS, inputs_from_keys
 from game.view.reload import reload_level
@@ -149,6 +149,7 @@ class Session:
         self.script = list(opts.script)
         self.held: set[str] = set()
         self.view_idx = DEBUG_VIEWS.index(opts.view) if opts.view in DEBUG_VIEWS else 0
+        self.show_sight = False
         self.paused = False
         self.error = None
         self.message, self.message_until = None, 0.0
@@ -209,6 +210,8 @@ class Session:
             self.reload()
         elif name == "f1":
             self.view_idx = (self.view_idx + 1) % len(DEBUG_VIEWS)
+        elif name == "v":   # guards' sight outlines on the floor
+            self.show_sight = not self.show_sight
         elif name == "f12":
             self.pending_shot = True
         return True
@@ -290,9 +293,11 @@ class Session:
         per_frame = self.replay.per_frame if self.replay is not None else 1
         cam_dt = self.clock.dt * per_frame if self.lockstep else elapsed
         level = self.arena.level
+        ahead, focus = camera_focus(self.world)   # lead the motion, keep an aware guard in frame
         camera, self.prev_eye = follow_camera(self.arena.occluders, self.world.player_pos, self.yaw,
                                               self.prev_eye, cam_dt,
-                                              bounds=(level.world_min, level.world_max))
+                                              bounds=(level.world_min, level.world_max),
+                                              ahead=ahead, focus=focus)
         return camera
 
     def draw(self, camera) -> str:
@@ -318,7 +323,7 @@ class Session:
                 msg = msg or "replay ended (still playing)"
         draw_hud(self.hud.surface, self.hud.fonts, self.world, camera, self.size,
                  view=shown if shown == view else f"{view} (n/a)", message=msg, error=self.error,
-                 paused=self.paused, fps=fps, extra=extra)
+                 paused=self.paused, fps=fps, extra=extra, show_sight=self.show_sight)
         self.hud.draw(self.ctx.screen)
         return shown
 

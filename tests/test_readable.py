@@ -1,0 +1,163 @@
+"""A readable game: the exit is drawn, the HUD's light number and bar are one 0-1 value,
+guards show their facing and (toggle) what they can see, the camera frames ahead."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from test_game_support import guard_toml, toml_level
+
+from engine.cone import exposure
+from game.level import load_level
+from game.level.tuning import Tuning
+from game.view.camera import camera_focus, follow_camera, look_point, project, start_yaw
+from game.view.hud import light_meter_fraction, offscreen_pointer, sight_outline
+from game.view.scene import FLOOR_MARGIN, build_frame, default_camera, exit_beacon, exit_marker
+from game.world import Arena, new_world
+
+ROOT = Path(__file__).resolve().parent.parent
+LEVELS = ["tutorial", "warehouse", "courtyard", "stress"]
+SIZE = (960, 540)
+
+
+@pytest.fixture(scope="module", params=LEVELS)
+def level(request):
+    return load_level(ROOT / "levels" / f"{request.param}.toml")
+
+
+def test_exit_is_drawn_as_a_marker_and_a_light_column(level):
+    frame = build_frame(level, default_camera(level), 0.0)
+    emin, emax = exit_marker(level)
+    n = len(level.boxes)
+    np.testing.assert_array_equal(frame.box_min[n], emin[0])
+    np.testing.assert_array_equal(frame.box_max[n], emax[0])
+    assert np.all(emin[0, [0, 2]] >= level.exit_min) and np.all(emax[0, [0, 2]] <= level.exit_max)
+    beacon = frame.spotlights[-1]
+    assert beacon == exit_beacon(level)
+    c = (level.exit_min + level.exit_max) / 2
+    assert exposure(beacon, [[c[0], 3.0, c[1]]])[0] > 0.1       # a column of light above it
+    # No sample point of a player outside the exit (heights 0..1.7 m) is in the column,
+    # so detection, which does not count it, agrees with the picture.
+    xs = np.linspace(level.exit_min[0] - 3, level.exit_max[0] + 3, 61)
+    zs = np.linspace(level.exit_min[1] - 3, level.exit_max[1] + 3, 61)
+    X, Z, Y = np.meshgrid(xs, zs, np.linspace(0.0, 1.7, 7))
+    pts = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    outside = ~(np.all(pts[:, [0, 2]] >= level.exit_min, axis=1)
+                & np.all(pts[:, [0, 2]] <= level.exit_max, axis=1))
+    assert np.all(exposure(beacon, pts[outside]) == 0.0)
+
+
+def test_floor_runs_past_the_walls(level):
+    frame = build_frame(level, default_camera(level), 0.0)
+    np.testing.assert_allclose(frame.floor_min, level.world_min - FLOOR_MARGIN)
+    np.testing.assert_allclose(frame.floor_max, level.world_max + FLOOR_MARGIN)
+
+
+def test_light_number_and_bar_are_one_0_1_scale():
+    T = Tuning()
+    e = np.array([0.0, T.see_threshold / 2, T.see_threshold, T.see_threshold + 0.5, 2.79, 3.71])
+    f = np.array([light_meter_fraction(v, T) for v in e])
+    assert np.all((f >= 0) & (f <= 1)) and np.all(np.diff(f) >= 0)
+    assert f[2] == 0.5                     # the threshold is the tick at the bar's middle
+    assert f[-1] == f[-2] == 1.0           # 2.79 and 3.71 both read a full 1.00
+
+
+def test_start_camera_shows_15_to_20_m_and_no_void(level):
+    arena = Arena.from_level(level)
+    yaw = start_yaw(level)
+    cam, _ = follow_camera(arena.occluders, np.asarray(level.player_start, float), yaw,
+                           bounds=(level.world_min, level.world_max))
+    # Floor points within 8 m ahead of the player, and 7 m to each side, are on screen
+    # where the world is that big: about 15 m of floor across.
+    f = np.array([np.cos(yaw), np.sin(yaw)])
+    side = np.array([-f[1], f[0]])
+    p = np.asarray(level.player_start, float)
+    span = 0.5 * min(15.0, float(np.min(level.world_max - level.world_min)))
+    pts = np.array([p + a * f + b * side for a in (0.0, 0.5 * span) for b in (-span, span)])
+    px, front = project(np.column_stack([pts[:, 0], np.zeros(len(pts)), pts[:, 1]]), cam, SIZE)
+    assert front.all()
+    assert np.all((px[:, 0] >= 0) & (px[:, 0] <= SIZE[0]) & (px[:, 1] >= 0) & (px[:, 1] <= SIZE[1]))
+
+
+def test_camera_leads_the_motion_and_keeps_an_aware_guard_in_frame(tmp_path):
+    lv = toml_level(tmp_path, guard_toml([(16.0, 8.0), (16.0, 8.5)], speed=0.001),
+                    world=(20.0, 10.0), start=(4.0, 2.0))
+    w = new_world(lv)
+    moving = SimpleNamespace(player_pos=np.array([4.0, 2.0]), player_vel=np.array([2.5, 0.0]),
+                             guard_pos=w.guard_pos, guard_meter=np.zeros(1), guard_state=np.zeros(1, int))
+    ahead, focus = camera_focus(moving)
+    assert focus is None and ahead[0] == pytest.approx(2.0) and ahead[1] == 0.0
+    aware = SimpleNamespace(**{**moving.__dict__, "player_vel": np.zeros(2), "guard_meter": np.array([0.2])})
+    ahead, focus = camera_focus(aware)
+    np.testing.assert_array_equal(focus, w.guard_pos[0])
+    yaw = 0.0   # looking along +x, the guard far ahead and to the side
+    plain, _ = follow_camera(w.arena.occluders, aware.player_pos, yaw, bounds=(lv.world_min, lv.world_max))
+    framed, _ = follow_camera(w.arena.occluders, aware.player_pos, yaw, bounds=(lv.world_min, lv.world_max),
+                              ahead=ahead, focus=focus)
+    g3 = [[w.guard_pos[0, 0], 1.0, w.guard_pos[0, 1]]]
+    p_plain, _ = project(g3, plain, SIZE)
+    p_framed, front = project(g3, framed, SIZE)
+    centre = np.array(SIZE) / 2
+    assert front[0] and np.all((p_framed[0] >= 0) & (p_framed[0] <= SIZE))
+    assert np.linalg.norm(p_framed[0] - centre) < np.linalg.norm(p_plain[0] - centre)
+    np.testing.assert_allclose(look_point([0, 0], None, [100.0, 0.0]), [7.0, 0.0])   # capped
+
+
+def test_offscreen_pointer():
+    from engine.frame import Camera
+
+    cam = Camera(eye=(0.0, 9.0, -7.0), target=(0.0, 0.9, 0.0), fov_y=60.0)
+    assert offscreen_pointer([0.0, 0.5, 0.0], cam, SIZE) is None           # on screen
+    x, y, ang = offscreen_pointer([40.0, 0.5, 0.0], cam, SIZE)              # far to one side
+    assert (x <= 40.5 or x >= SIZE[0] - 40.5 or y <= 40.5 or y >= SIZE[1] - 40.5)
+    back = offscreen_pointer([0.0, 0.5, -30.0], cam, SIZE)                  # behind the camera
+    assert back is not None and back[1] > SIZE[1] / 2                       # points down/back
+
+
+def test_sight_outline_stops_at_walls(tmp_path):
+    wall = """
+[[box]]
+name = "wall"
+min = [8.0, 0.0, 0.0]
+max = [8.3, 3.0, 8.0]
+"""
+    lv = toml_level(tmp_path, wall + guard_toml([(3.0, 5.0), (3.5, 5.0)], speed=0.001),
+                    world=(20.0, 10.0), start=(1.0, 1.0))
+    w = new_world(lv)
+    poly = sight_outline(w, 0)
+    np.testing.assert_array_equal(poly[0], w.guard_pos[0])
+    np.testing.assert_array_equal(poly[-1], w.guard_pos[0])
+    inner = poly[1:-1]
+    low = inner[:, 1] <= 8.0                                  # rays that meet the wall (z < 8)
+    assert low.sum() > 5 and np.all(inner[low, 0] <= 8.0 + 1e-9)   # never past it
+    assert np.max(inner[low, 0]) == pytest.approx(8.0)        # and they reach it
+
+
+def test_hud_draws_facing_and_exit_pointer(tmp_path):
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    pygame = pytest.importorskip("pygame")
+    pygame.font.init()
+    from engine.frame import Camera
+    from game.view.hud import draw_hud
+
+    lv = toml_level(tmp_path, guard_toml([(5.0, 5.0), (5.5, 5.0)], speed=0.001), start=(4.0, 3.0))
+    w = new_world(lv)
+    cam = Camera(eye=(4.0, 9.0, -3.0), target=(4.0, 0.9, 3.0), fov_y=60.0)   # exit far off screen
+    surf = pygame.Surface(SIZE, pygame.SRCALPHA, 32)
+    fonts = (pygame.font.Font(None, 24), pygame.font.Font(None, 44))
+    draw_hud(surf, fonts, w, cam, SIZE, view="final", message=None, error=None, paused=False,
+             fps=None, show_sight=True)
+    rgba = np.transpose(pygame.surfarray.pixels3d(surf), (1, 0, 2)).astype(int)
+    green = (rgba[..., 1] > 200) & (rgba[..., 0] < 100) & (rgba[..., 2] < 130)
+    ys, xs = np.nonzero(green)
+    assert len(xs) > 50                                           # the exit pointer
+    assert np.all((xs < 80) | (xs > SIZE[0] - 80) | (ys < 80) | (ys > SIZE[1] - 80))
+    # The facing wedge: a pale triangle just ahead (+x) of the guard's feet.
+    tip, _ = project([[w.guard_pos[0, 0] + 0.8, 0.03, w.guard_pos[0, 1]]], cam, SIZE)
+    x, y = int(tip[0, 0]), int(tip[0, 1])
+    patch = rgba[y - 3:y + 4, x - 3:x + 4]
+    assert np.any((patch[..., 0] > 230) & (patch[..., 1] > 210))
