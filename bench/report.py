@@ -236,8 +236,11 @@ def section(name: str, res: dict, image: str | None, quick: bool, notes_dir: Pat
     if notes_dir is not None:
         note = notes_dir / f"{name}.md"
         if note.is_file():
-            out += [f"### Findings ({note.relative_to(ROOT) if note.is_relative_to(ROOT) else note})",
-                    "", note.read_text("utf-8").strip(), ""]
+            # Headings one level down, so the notes nest under this sweep's section.
+            body = "\n".join("#" + ln if ln.startswith("#") else ln
+                              for ln in note.read_text("utf-8").strip().splitlines())
+            shown = note.relative_to(ROOT) if note.is_relative_to(ROOT) else note.name
+            out += [f"### Findings (`{shown}`)", "", body, ""]
     return "\n".join(out)
 
 

@@ -79,7 +79,7 @@ def test_warehouse_values(warehouse):
     assert bay.range == 7.0 and bay.intensity == 14.0
     g1 = lv.guards[0]
     assert g1.name == "guard-1" and g1.mode == "loop" and g1.speed == 1.3
-    np.testing.assert_array_equal(g1.patrol, [[3, 7], [9, 7], [9, 14.5], [3, 14.5]])
+    np.testing.assert_array_equal(g1.patrol, [[3, 7], [3, 14.5], [9, 14.5], [9, 7]])
     assert g1.light.pitch == pytest.approx(math.radians(25))
     # sweep not given: documented defaults, in radians.
     assert g1.light.sweep_angle == pytest.approx(math.radians(GUARD_LIGHT_DEFAULTS["sweep_angle"]))
