@@ -40,8 +40,13 @@ def test_places_of_geometric_errors():
     e = load_error("exit_unreachable")
     assert e.places == [("rect", ((17.0, 9.0), (19.5, 11.5)))]
     e = load_error("many_errors")
-    assert e.places[:2] == [None, None] and e.places[2] == ("point", (7.0, 4.0))
+    # A bad value of a lamp or a guard is marked where that lamp or guard is.
+    assert "lamp[0].range" in e.errors[0] and e.places[0] == ("point", (10.0, 6.0))
+    assert "guard[0].speed" in e.errors[1] and e.places[1] == ("point", (3.0, 8.0))
+    assert e.places[2] == ("point", (7.0, 4.0))
     assert e.partial is not None and len(e.partial.boxes) == 2
+    assert load_error("zero_size_box").places[0][0] == "rect"
+    assert load_error("unknown_key_typo").places[0] is not None      # the guard's typo
     assert load_error("toml_syntax").partial is None
 
 

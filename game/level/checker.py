@@ -103,6 +103,15 @@ class _Checker:
         self.errors.append(f"{self.display}: {path}: {msg}" if path else f"{self.display}: {msg}")
         self.places.append(None if where is None else (where[0], _plain(where[1])))
 
+    def place_since(self, n0: int, where) -> None:
+        """Give the messages recorded since ``n0`` that have no place the place ``where``
+        (the element they belong to: a lamp's position, a box's rectangle)."""
+        if where is None:
+            return
+        for k in range(n0, len(self.places)):
+            if self.places[k] is None:
+                self.places[k] = (where[0], _plain(where[1]))
+
 
     # -- tables -----------------------------------------------------------------------
     def keys(self, table: dict, path: str, allowed, required=()) -> None:

@@ -206,6 +206,8 @@ def _read_boxes(ck: _Checker, doc: dict, names: _Names, wmin, wmax, world_ok: bo
             elif world_ok and ((bmax[[0, 2]] < wmin).any() or (bmin[[0, 2]] > wmax).any()):
                 ck.err(p, f"box {_pt(bmin)}-{_pt(bmax)} lies entirely outside the world",
                        ("rect", (tuple(bmin[[0, 2]]), tuple(bmax[[0, 2]]))))
+        if bmin is not None and bmax is not None:
+            ck.place_since(n0, ("rect", (tuple(bmin[[0, 2]]), tuple(bmax[[0, 2]]))))
         if len(ck.errors) == n0:
             boxes.append(Box(name=nm, min=_ro(bmin), max=_ro(bmax), color=_ro(col)))
     return boxes
@@ -230,6 +232,8 @@ def _read_meshes(ck: _Checker, doc: dict, names: _Names, path: Path) -> list:
             mesh_path = _mesh_path(ck, path, file, f"{p}.file")
             if mesh_path is not None:
                 verts, faces = _load_mesh(ck, mesh_path, f"{p}.file", file)
+        if pos is not None:
+            ck.place_since(n0, ("point", (pos[0], pos[2])))
         if len(ck.errors) == n0 and verts is not None:
             c, s = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
             # Rotation about +y by `yaw` (right-hand rule), then scale, then translate.
@@ -280,6 +284,8 @@ def _read_lamps(ck: _Checker, doc: dict, names: _Names) -> list:
         inten = ck.number(t, "intensity", p, gt=0.0)
         col = ck.color(t, "color", p, DEFAULT_LAMP_COLOR)
         names.claim(nm, p)
+        if pos is not None:
+            ck.place_since(n0, ("point", (pos[0], pos[2])))
         if len(ck.errors) == n0 and all(v is not None for v in (pos, direction, outer, inner, rng, inten)):
             try:
                 light = Spotlight(position=tuple(pos), direction=tuple(direction),
@@ -304,6 +310,8 @@ def _read_guards(ck: _Checker, doc: dict, names: _Names) -> list:
         speed = ck.number(t, "speed", p, GUARD_DEFAULT_SPEED, gt=0.0, le=GUARD_MAX_SPEED)
         names.claim(nm, p)
         light = _guard_light(ck, t.get("light", {}), f"{p}.light")
+        if patrol is not None:   # the guard's errors are marked at its first patrol point
+            ck.place_since(n0, ("point", tuple(patrol[0])))
         if len(ck.errors) == n0 and patrol is not None and light is not None:
             guards.append(Guard(name=nm, patrol=_ro(patrol), mode=mode, speed=speed,
                                 light=GuardLight(**light)))
