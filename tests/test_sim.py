@@ -89,7 +89,9 @@ def test_cli_prints_a_table_and_a_summary(capsys, tmp_path):
     assert [r[0] for r in rows] == ["1", "2", "3"]
     assert all(r[1] in OUTCOMES for r in rows)
     assert lines[5].startswith("won ") and "/3 " in lines[5] and "mean time" in lines[5]
-    assert len(err.strip().splitlines()) == 3 and "[3/3]" in err  # progress on stderr
+    assert lines[6].startswith("win rate ") and "95 % Wilson interval" in lines[6]
+    assert lines[7].startswith("catches per guard: ")
+    assert "Traceback" not in err
     doc = json.loads(out_json.read_text())
     assert [e["seed"] for e in doc["episodes"]] == [1, 2, 3]
     assert doc["summary"]["episodes"] == 3

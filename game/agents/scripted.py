@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import math
+import weakref
 from typing import Callable
 
 import numpy as np
@@ -80,6 +81,31 @@ class _RandomWalk:
         return self.inputs
 
 
+_SEED_FREE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _seed_free_plan(planner, arena: Arena, seed: int) -> np.ndarray:
+    """The inputs of ``planner(arena, seed=seed)``, reused across seeds when exact.
+
+    A world's seed matters only where a step draws from the world's generator (a
+    searching guard picking its next spot). If no step drew while a plan was made, the
+    plan is the same for every seed: every other world of the search would have gone
+    through the very same states. Such a plan is kept per arena and planner and
+    returned for any seed; otherwise each seed plans for itself.
+    """
+    from game.world.batch import DRAWS
+
+    key = planner   # the planning function itself (a test may substitute its own)
+    cached = _SEED_FREE.get(arena, {}).get(key)
+    if cached is not None:
+        return cached
+    before = DRAWS[0]
+    inputs = planner(arena, seed=seed).inputs
+    if DRAWS[0] == before:
+        _SEED_FREE.setdefault(arena, {})[key] = inputs
+    return inputs
+
+
 def make_policy(name: str, arena: Arena, seed: int = 0) -> Policy:
     """A fresh policy for one episode.
 
@@ -109,9 +135,9 @@ def make_policy(name: str, arena: Arena, seed: int = 0) -> Policy:
     if name == "planner":
         from game.agents.planner import plan_escape
 
-        return _Playback(plan_escape(arena, seed=seed).inputs)
+        return _Playback(_seed_free_plan(plan_escape, arena, seed))
     if name == "capture":
         from game.agents.planner import plan_capture
 
-        return _Playback(plan_capture(arena, seed=seed).inputs)
+        return _Playback(_seed_free_plan(plan_capture, arena, seed))
     raise ValueError(f"unknown policy {name!r}; expected one of {', '.join(POLICIES)}")

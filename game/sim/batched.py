@@ -19,7 +19,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from game.agents.scripted import POLICIES, _Playback, make_policy
-from game.sim.episodes import EpisodeResult, load_arena
+from game.sim.episodes import EpisodeResult, caught_by, load_arena
 from game.world.batch import PLAYING, WorldBatch, new_batch, step_batch
 from game.world.state import DT, STATUSES, check_seed
 
@@ -81,6 +81,59 @@ class Coverage:
         np.add.at(self.counts, (ij[:, 1], ij[:, 0]), 1)
 
 
+class LightField:
+    """Time-averaged light on a floor grid (at 0.85 m): lamps and guards' carried lights,
+    occluded, sampled from one running world (round robin over the batch) every
+    ``every`` ticks, so the average runs over episodes and time.
+
+    Parameters
+    ----------
+    arena : Arena
+    cell : float
+        Grid cell edge, metres.
+    every : int
+        Ticks between samples.
+    """
+
+    HEIGHT = 0.85
+
+    def __init__(self, arena, cell: float = 0.5, every: int = 30):
+        from game.world.batch_sight import sight_of
+
+        level = arena.level
+        self.sight = sight_of(arena)
+        self.lo = np.asarray(level.world_min, float)
+        hi = np.asarray(level.world_max, float)
+        nx, nz = (int(v) for v in np.ceil((hi - self.lo) / cell).clip(1))
+        xs = self.lo[0] + (np.arange(nx) + 0.5) * cell
+        zs = self.lo[1] + (np.arange(nz) + 0.5) * cell
+        X, Z = np.meshgrid(xs, zs)
+        self.points = np.stack([X.ravel(), np.full(X.size, self.HEIGHT), Z.ravel()], -1)[None]
+        self.shape, self.cell, self.every = X.shape, float(cell), int(every)
+        self.total = np.zeros(X.size)
+        self.samples, self._tick, self._next = 0, 0, 0
+
+    def maybe_add(self, batch: WorldBatch, active) -> None:
+        self._tick += 1
+        if self._tick % self.every:
+            return
+        idx = np.nonzero(active)[0]
+        if not len(idx):
+            return
+        i = int(idx[self._next % len(idx)])
+        self._next += 1
+        S = self.sight
+        one = batch.take([i])
+        apex, _, basis = S.guard_lights(one.guard_pos, one.guard_heading, one.guard_yaw)
+        self.total += S.exposure(self.points, apex, basis, one.guard_pos)[0]
+        self.samples += 1
+
+    @property
+    def mean(self) -> np.ndarray:
+        """(nz, nx) average exposure (ambient included); zeros before any sample."""
+        return (self.total / max(self.samples, 1)).reshape(self.shape)
+
+
 def _inputs_table(policies) -> np.ndarray:
     rows = [p.rows_array if isinstance(p, _Playback) else np.zeros((0, 4)) for p in policies]
     T = max([1] + [len(r) for r in rows])
@@ -93,7 +146,8 @@ def _inputs_table(policies) -> np.ndarray:
 def run_batch(level_path, policy: str | Sequence[str] = "planner", seeds: Sequence[int] = (0,),
               max_seconds: float = 120.0, record_inputs: bool = False,
               progress: Callable[[int, int], None] | None = None,
-              coverage: Coverage | None = None) -> list[EpisodeResult]:
+              coverage: Coverage | None = None,
+              light: "LightField | None" = None) -> list[EpisodeResult]:
     """Play one episode per seed, all in one batched world.
 
     Parameters
@@ -110,6 +164,8 @@ def run_batch(level_path, policy: str | Sequence[str] = "planner", seeds: Sequen
         ``progress(done, total)`` after each tick in which episodes finished.
     coverage : Coverage, optional
         Counts every playing world's floor position each tick.
+    light : LightField, optional
+        Samples the light field of one running world every ``light.every`` ticks.
 
     Returns
     -------
@@ -162,6 +218,8 @@ def run_batch(level_path, policy: str | Sequence[str] = "planner", seeds: Sequen
         before = np.where(active[:, None], sees, before)
         if coverage is not None:
             coverage.add(batch.player_pos[active])
+        if light is not None:
+            light.maybe_add(batch, active)
         if progress is not None:
             now = int(np.sum(~((batch.status == PLAYING) & (batch.frame < max_steps))))
             if now != done:
@@ -178,5 +236,6 @@ def run_batch(level_path, policy: str | Sequence[str] = "planner", seeds: Sequen
             seen_steps=int(seen_steps[i]),
             player_pos=tuple(float(v) for v in batch.player_pos[i]),
             guard_pos=tuple(tuple(float(v) for v in p) for p in batch.guard_pos[i]),
+            caught_by=caught_by(arena, st, batch.guard_state[i]),
             inputs=None if rows is None else np.array(rows[i], float).reshape(-1, 4)))
     return out

@@ -46,6 +46,9 @@ class EpisodeResult:
         Final player floor position (x, z).
     guard_pos : tuple of tuple of float
         Final guard floor positions, in level order.
+    caught_by : tuple of str
+        Names of the guards that raised the alarm (ALERT at the end); empty unless
+        caught.
     inputs : (steps, 4) float array or None
         The input rows ``[move_x, move_z, sprint, sneak]`` played, one per step, when
         the episode was run with ``record_inputs=True`` (else None). Not part of
@@ -63,6 +66,7 @@ class EpisodeResult:
     seen_steps: int
     player_pos: tuple
     guard_pos: tuple
+    caught_by: tuple = ()
     inputs: np.ndarray | None = field(default=None, compare=False, repr=False)
 
     @property
@@ -74,6 +78,7 @@ class EpisodeResult:
         d.pop("inputs", None)
         d["player_pos"] = list(self.player_pos)
         d["guard_pos"] = [list(p) for p in self.guard_pos]
+        d["caught_by"] = list(self.caught_by)
         return d
 
 
@@ -154,14 +159,47 @@ def run_episode(level_path, policy: str = "planner", seed: int = 0,
         times_seen=sightings, seen_steps=seen_steps,
         player_pos=tuple(float(v) for v in world.player_pos),
         guard_pos=tuple(tuple(float(v) for v in p) for p in world.guard_pos),
+        caught_by=caught_by(arena, world.status, world.guard_state),
         inputs=None if rows is None else np.array(rows, float).reshape(-1, 4))
 
 
+def caught_by(arena: Arena, status: str, guard_state) -> tuple:
+    """Names of the guards in ALERT when an episode ended caught (else empty)."""
+    from game.world.guards import ALERT
+
+    if status != "caught":
+        return ()
+    return tuple(g.name for g, s in zip(arena.level.guards, guard_state) if s == ALERT)
+
+
+def wilson_interval(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """The Wilson score interval (95 % for the default z) of a rate of k in n."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    den = 1.0 + z * z / n
+    mid = (p + z * z / (2 * n)) / den
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, float(mid - half)), min(1.0, float(mid + half)))
+
+
 def summarize(results: list[EpisodeResult]) -> dict:
-    """Counts per outcome and the mean game time of the won episodes (None if none)."""
+    """Counts per outcome, the win rate with its 95 % Wilson interval, mean and median
+    game times (of all episodes and of the won ones; None if none) and how many
+    episodes each guard ended by raising the alarm (guards that never did are absent)."""
     won = [r for r in results if r.won]
+    catches: dict[str, int] = {}
+    for r in results:
+        for name in r.caught_by:
+            catches[name] = catches.get(name, 0) + 1
+    lo, hi = wilson_interval(len(won), len(results))
     return {"episodes": len(results), "won": len(won),
             "caught": sum(r.status == "caught" for r in results),
             "timeout": sum(r.status == "timeout" for r in results),
             "mean_time_won": (sum(r.time for r in won) / len(won)) if won else None,
-            "mean_time": (sum(r.time for r in results) / len(results)) if results else None}
+            "mean_time": (sum(r.time for r in results) / len(results)) if results else None,
+            "win_rate": len(won) / len(results) if results else None,
+            "win_rate_ci95": [lo, hi],
+            "median_time": float(np.median([r.time for r in results])) if results else None,
+            "median_time_won": float(np.median([r.time for r in won])) if won else None,
+            "catches_per_guard": catches}

@@ -1,13 +1,20 @@
-"""Many headless episodes: :func:`run_many` over worker processes or Ray tasks.
+"""Many headless episodes: :func:`run_many` over batched worlds, worker processes or Ray tasks.
 
-:func:`run_many` returns the same results, in seed order, for any number of worker
-processes, and the same again with ``backend="ray"`` (Ray is an optional extra,
-imported only for that backend). No GL here.
+Episodes are played in chunks of up to ``batch_size`` worlds, each chunk one batched
+world (:func:`game.sim.batched.run_batch`: one numpy step per tick for all its
+episodes). A chunk runs in this process, in a worker process, or as one Ray task, so a
+task carries a batch of episodes rather than one. :func:`run_many` returns the same
+results, in seed order, for any chunking, worker count and backend (the batched world is
+bit-identical to single worlds). Ray is an optional extra, imported only for that
+backend; its tasks carry the level's content (TOML text and mesh bytes), not its path,
+and the game's packages travel with the job (``runtime_env`` ``py_modules``), so
+cluster nodes need neither the checkout nor the level files. No GL here.
 """
 
 from __future__ import annotations
 
-import os
+import hashlib
+import tempfile
 from dataclasses import replace
 from pathlib import Path
 from typing import Callable, Iterable
@@ -15,24 +22,80 @@ from typing import Callable, Iterable
 import numpy as np
 
 from game.agents.scripted import POLICIES
-from game.sim.episodes import EpisodeResult, load_arena, run_episode
+from game.sim.batched import run_batch
+from game.sim.episodes import EpisodeResult, load_arena
 from game.world import check_seed
 
 BACKENDS = ("process", "ray")
 """Backends of :func:`run_many`: worker processes, or Ray tasks (optional extra ``ray``)."""
 
+BATCH_SIZE = 256
+"""Default largest number of episodes stepped together in one batched world."""
 
-def _job(path: str, policy: str, seed: int, max_seconds: float,
-         record_inputs: bool = False) -> EpisodeResult:
-    return run_episode(path, policy, seed, max_seconds, record_inputs)
+
+def _job(path: str, policy: str, seeds: list[int], max_seconds: float,
+         record_inputs: bool = False) -> list[EpisodeResult]:
+    return run_batch(path, policy, seeds, max_seconds, record_inputs)
+
+
+# -- level content for tasks that do not share this disk -----------------------------
+def level_package(path) -> dict:
+    """A level file and the mesh files it uses, as bytes (what a remote task needs)."""
+    from game.level.loader import load_level
+
+    path = Path(path).resolve()
+    level = load_level(path)
+    files = {}
+    for m in level.meshes:
+        mp = Path(m.path).resolve()
+        try:
+            rel = mp.relative_to(path.parent)
+        except ValueError:   # the loader keeps meshes inside the level's folder
+            raise ValueError(f"{path}: mesh {mp} is outside the level's folder") from None
+        files[str(rel)] = mp.read_bytes()
+    return {"name": path.name, "toml": path.read_bytes(), "files": files}
+
+
+_UNPACKED: dict[str, str] = {}
+
+
+def unpack_level(pkg: dict) -> str:
+    """Write a :func:`level_package` into a temporary folder (once per content per
+    process) and return the level file's path there."""
+    h = hashlib.sha256(pkg["toml"])
+    for k in sorted(pkg["files"]):
+        h.update(k.encode())
+        h.update(pkg["files"][k])
+    key = h.hexdigest()
+    if key not in _UNPACKED:
+        root = Path(tempfile.mkdtemp(prefix="umbra-level-"))
+        (root / pkg["name"]).write_bytes(pkg["toml"])
+        for rel, data in pkg["files"].items():
+            f = root / rel
+            f.parent.mkdir(parents=True, exist_ok=True)
+            f.write_bytes(data)
+        _UNPACKED[key] = str(root / pkg["name"])
+    return _UNPACKED[key]
+
+
+def _remote_job(pkg: dict, policy: str, seeds: list[int], max_seconds: float,
+                record_inputs: bool = False) -> list[EpisodeResult]:
+    return run_batch(unpack_level(pkg), policy, seeds, max_seconds, record_inputs)
+
+
+def _chunks(seeds: list[int], batch_size: int, parts: int) -> list[list[int]]:
+    n = len(seeds)
+    k = min(n, max(parts, -(-n // batch_size)))
+    bounds = np.linspace(0, n, k + 1).round().astype(int)
+    return [seeds[a:b] for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
 
 
 def run_many(level_path, policy: str = "planner", seeds: Iterable[int] = (0,), workers: int = 1,
              max_seconds: float = 120.0,
-             progress: Callable[[int, int, EpisodeResult], None] | None = None,
+             progress: Callable[[int, int, EpisodeResult | None], None] | None = None,
              record_inputs: bool = False, backend: str = "process",
-             ray_address: str | None = None) -> list[EpisodeResult]:
-    """Play one episode per seed, in parallel worker processes or as Ray tasks.
+             ray_address: str | None = None, batch_size: int = BATCH_SIZE) -> list[EpisodeResult]:
+    """Play one episode per seed, in batched worlds here, in worker processes or as Ray tasks.
 
     Parameters
     ----------
@@ -43,29 +106,32 @@ def run_many(level_path, policy: str = "planner", seeds: Iterable[int] = (0,), w
     seeds : iterable of int
     workers : int
         Worker processes (:class:`concurrent.futures.ProcessPoolExecutor`); 1 runs every
-        episode in this process. With ``backend="ray"`` and a local Ray started here,
+        chunk in this process. With ``backend="ray"`` and a local Ray started here,
         the CPUs that Ray gets (``num_cpus``); ignored when joining an existing cluster.
+        The seeds are cut into at least ``workers`` chunks.
     max_seconds : float
     progress : callable, optional
-        ``progress(done, total, result)``, called in this process as each episode
-        finishes (in completion order).
+        ``progress(done, total, result)``, called in this process once per episode as
+        it finishes (completion order). In this process (``workers=1``) a chunk's
+        episodes finish inside one step loop, and ``result`` is None there.
     record_inputs : bool
         Keep each episode's input rows (:attr:`EpisodeResult.inputs`).
     backend : {'process', 'ray'}
-        ``'ray'`` runs one Ray task per seed (``pip install 'umbra[ray]'``); each task
-        loads the level from its path, so on a multi-node cluster the level file and
-        this package must exist at the same path on every node. Ray is imported only
-        here, only for this backend.
+        ``'ray'`` runs one Ray task per chunk (``pip install 'umbra[ray]'``); a task
+        gets the level's content, not its path. Ray is imported only here.
     ray_address : str, optional
         With ``backend="ray"``: an existing cluster to join (``"auto"``, ``"host:port"``,
         ``"ray://host:10001"``). None starts a local Ray for this call (and shuts it down
         afterwards) unless Ray is already initialized in this process, which is reused
         as is.
+    batch_size : int
+        Most episodes per batched world.
 
     Returns
     -------
     list of EpisodeResult
-        In the order of ``seeds``, identical for any ``workers`` and either backend.
+        In the order of ``seeds``, identical for any ``workers``, ``batch_size`` and
+        either backend.
 
     Raises
     ------
@@ -75,6 +141,8 @@ def run_many(level_path, policy: str = "planner", seeds: Iterable[int] = (0,), w
     seeds = [int(s) for s in seeds]
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be >= 1, got {batch_size}")
     if policy not in POLICIES:
         raise ValueError(f"unknown policy {policy!r}; expected one of {', '.join(POLICIES)}")
     if backend not in BACKENDS:
@@ -86,25 +154,39 @@ def run_many(level_path, policy: str = "planner", seeds: Iterable[int] = (0,), w
     load_arena(level_path)  # fail early on a bad level, before any worker starts
     path = str(Path(level_path).resolve())
     total = len(seeds)
+    if not total:
+        return []
     if backend == "ray":
-        return _run_ray(path, policy, seeds, workers, max_seconds, progress, record_inputs,
-                        ray_address)
+        chunks = _chunks(seeds, batch_size, workers)
+        return _run_ray(path, policy, chunks, workers, max_seconds, progress, record_inputs,
+                        ray_address, total)
     results: list[EpisodeResult | None] = [None] * total
     if workers == 1 or total <= 1:
-        for i, s in enumerate(seeds):
-            results[i] = run_episode(path, policy, s, max_seconds, record_inputs)
-            if progress:
-                progress(i + 1, total, results[i])
+        done, start = 0, 0
+        for chunk in _chunks(seeds, batch_size, 1):
+            def tick(d, _n, base=done):
+                if progress:
+                    progress(base + d, total, None)
+            got = run_batch(path, policy, chunk, max_seconds, record_inputs, progress=tick)
+            results[start:start + len(chunk)] = got
+            start += len(chunk)
+            done += len(chunk)
         return results
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    with ProcessPoolExecutor(max_workers=min(workers, total)) as pool:
-        futures = {pool.submit(_job, path, policy, s, max_seconds, record_inputs): i for i, s in enumerate(seeds)}
-        for n, fut in enumerate(as_completed(futures), 1):
-            i = futures[fut]
-            results[i] = fut.result()
-            if progress:
-                progress(n, total, results[i])
+    chunks = _chunks(seeds, batch_size, workers)
+    starts = np.concatenate([[0], np.cumsum([len(c) for c in chunks])[:-1]])
+    with ProcessPoolExecutor(max_workers=min(workers, len(chunks))) as pool:
+        futures = {pool.submit(_job, path, policy, c, max_seconds, record_inputs): int(a)
+                   for c, a in zip(chunks, starts)}
+        n = 0
+        for fut in as_completed(futures):
+            a = futures[fut]
+            for j, r in enumerate(fut.result()):
+                results[a + j] = r
+                n += 1
+                if progress:
+                    progress(n, total, r)
     return results
 
 
@@ -117,47 +199,52 @@ def _import_ray():
     return ray
 
 
-def _run_ray(path: str, policy: str, seeds: list[int], workers: int, max_seconds: float,
-             progress, record_inputs: bool, ray_address: str | None) -> list[EpisodeResult]:
-    """:func:`run_many` on Ray: one task per seed, gathered with ``ray.wait``."""
+def runtime_env() -> dict:
+    """Ray ``runtime_env`` that ships this game's packages (``engine``, ``game``) with the job."""
+    root = Path(__file__).resolve().parent.parent.parent
+    return {"py_modules": [str(root / "engine"), str(root / "game")],
+            "excludes": ["__pycache__", "*.pyc"]}
+
+
+def _run_ray(path: str, policy: str, chunks: list[list[int]], workers: int, max_seconds: float,
+             progress, record_inputs: bool, ray_address: str | None,
+             total: int) -> list[EpisodeResult]:
+    """:func:`run_many` on Ray: one task per chunk of seeds, gathered with ``ray.wait``."""
     import logging
 
     ray = _import_ray()
     started = not ray.is_initialized()
     if started:
         kw = dict(include_dashboard=False, log_to_driver=False, ignore_reinit_error=True,
-                  logging_level=logging.WARNING)
+                  logging_level=logging.WARNING, runtime_env=runtime_env())
         if ray_address:
             ray.init(address=ray_address, **kw)
         else:
-            # Workers import this package from the same place as this process does (an
-            # editable install elsewhere on the worker's sys.path must not win).
-            root = str(Path(__file__).resolve().parent.parent)
-            pp = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
-            ray.init(address=None, num_cpus=workers,
-                     runtime_env={"env_vars": {"PYTHONPATH": pp}}, **kw)
+            ray.init(address=None, num_cpus=workers, **kw)
     try:
-        task = ray.remote(num_cpus=1)(_job)
-        refs = {task.remote(path, policy, s, max_seconds, record_inputs): i
-                for i, s in enumerate(seeds)}
-        total = len(seeds)
+        pkg = ray.put(level_package(path))
+        task = ray.remote(num_cpus=1)(_remote_job)
+        starts = np.concatenate([[0], np.cumsum([len(c) for c in chunks])[:-1]])
+        refs = {task.remote(pkg, policy, c, max_seconds, record_inputs): int(a)
+                for c, a in zip(chunks, starts)}
         results: list[EpisodeResult | None] = [None] * total
         pending = list(refs)
         done = 0
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
             for ref in ready:
-                r = ray.get(ref)
-                if r.inputs is not None:
-                    # ray.get may hand back a read-only view into Ray's shared-memory
-                    # store; keep an own copy, valid after ray.shutdown().
-                    r = replace(r, inputs=np.array(r.inputs, float))
-                i = refs[ref]
-                results[i] = r
-                done += 1
-                if progress:
-                    progress(done, total, r)
+                a = refs[ref]
+                for j, r in enumerate(ray.get(ref)):
+                    if r.inputs is not None:
+                        # ray.get may hand back a read-only view into Ray's shared-memory
+                        # store; keep an own copy, valid after ray.shutdown().
+                        r = replace(r, inputs=np.array(r.inputs, float))
+                    results[a + j] = r
+                    done += 1
+                    if progress:
+                        progress(done, total, r)
         return results
     finally:
         if started:
             ray.shutdown()
+

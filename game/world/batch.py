@@ -613,6 +613,12 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None) -> W
     return new.select(playing, batch)
 
 
+DRAWS = [0]
+"""How many times any step has opened a world's generator to draw (process-wide count).
+The seed enters a world only through these draws, so a computation during which the
+count did not change would have been the same for every seed (the planner uses this)."""
+
+
 class _Events:
     """Copy-on-write paths and lazily opened generators for the rare per-guard events."""
 
@@ -645,6 +651,7 @@ class _Events:
     def rng(self, b) -> np.random.Generator:
         g = self._gens.get(b)
         if g is None:
+            DRAWS[0] += 1
             g = np.random.Generator(np.random.PCG64())
             g.bit_generator.state = self.batch.rng_state[b]
             self._gens[b] = g

@@ -9,13 +9,20 @@
     umbra sim warehouse --policy capture --episodes 3 --save-inputs 'lose-{seed}.npy'
     umbra sim stress --policy random --episodes 64 --backend ray --workers 2
     umbra sim stress --policy random --episodes 1000 --backend ray --ray-address auto
+    umbra sim warehouse --episodes 200 --heatmap heat.png
 
 Prints one table row per episode (seed, outcome, game time, steps, highest light
-meter reading, sightings) and a summary line; with several episodes a progress line
-per finished episode goes to stderr. Episodes use seeds S, S+1, ..., S+N-1 and are
-reproducible: the same command prints the same table for any ``--workers`` and
-either ``--backend`` (``ray``: one Ray task per episode, on a local Ray of ``--workers``
-CPUs or, with ``--ray-address``, an existing cluster).
+meter reading, sightings) and a summary: outcomes, the win rate with its 95 % Wilson
+interval, median times and how many episodes each guard caught. Episodes are played
+in batched worlds (up to 256 episodes stepped together by one numpy program); a
+progress bar goes to stderr once a run has taken a couple of seconds. Episodes use
+seeds S, S+1, ..., S+N-1 and are reproducible: the same command prints the same table
+for any ``--workers`` and either ``--backend`` (``ray``: one Ray task per chunk of
+episodes, on a local Ray of ``--workers`` CPUs or, with ``--ray-address``, an existing
+cluster; tasks carry the level's content and the job carries the game's packages).
+
+``--heatmap PNG`` draws, on the level's plan, the time-averaged light field, how
+densely the players' paths covered the floor, and where each caught episode ended.
 
 ``--save-inputs FILE`` writes the (T, 4) input rows ``[move_x, move_z, sprint, sneak]``
 each episode played, one per 60 Hz step, as a ``.npy`` file: ``umbra play LEVEL
@@ -67,6 +74,10 @@ def register(subparsers) -> None:
                    help=f"game seconds before an episode ends as a timeout (default {DEFAULT_SECONDS:g})")
     p.add_argument("--json", type=Path, default=None, metavar="FILE",
                    help="also write every episode and the summary as JSON")
+    p.add_argument("--heatmap", type=Path, default=None, metavar="PNG",
+                   help="draw where episodes were caught, how densely paths covered the floor "
+                        "and the time-averaged light field on the level's plan (runs in this "
+                        "process: --workers 1, --backend process)")
     p.add_argument("--save-inputs", default=None, metavar="FILE",
                    help="write each episode's per-step input rows (T, 4) as .npy, for "
                         "`umbra play --replay`; with several episodes FILE must contain {seed}")
@@ -82,11 +93,36 @@ def format_table(results) -> str:
     return "\n".join(lines)
 
 
-def format_summary(summary: dict) -> str:
+def format_summary(summary: dict, guards=()) -> str:
+    """The summary lines: outcomes; win rate with its 95 % Wilson interval and median
+    times; how many episodes each guard (``guards``: names, level order) caught."""
     mean = summary["mean_time_won"]
-    return (f"won {summary['won']}/{summary['episodes']} (caught {summary['caught']}, "
-            f"timeout {summary['timeout']}), mean time to escape "
-            + ("-" if mean is None else f"{mean:.2f} s"))
+    lines = [f"won {summary['won']}/{summary['episodes']} (caught {summary['caught']}, "
+             f"timeout {summary['timeout']}), mean time to escape "
+             + ("-" if mean is None else f"{mean:.2f} s")]
+    if summary.get("win_rate") is not None:
+        lo, hi = summary["win_rate_ci95"]
+        med, medw = summary["median_time"], summary["median_time_won"]
+        lines.append(f"win rate {100 * summary['win_rate']:.1f} % (95 % Wilson interval "
+                     f"{100 * lo:.1f}-{100 * hi:.1f} %), median time {med:.2f} s, median time to "
+                     "escape " + ("-" if medw is None else f"{medw:.2f} s"))
+        catches = summary.get("catches_per_guard", {})
+        names = list(guards) + [n for n in catches if n not in guards]
+        if names:
+            lines.append("catches per guard: " + ", ".join(f"{n} {catches.get(n, 0)}" for n in names))
+    return "\n".join(lines)
+
+
+PROGRESS_DELAY = 2.0
+"""Seconds before the progress bar appears (short runs print none)."""
+
+
+def progress_bar(total: int, desc: str):
+    """A tqdm bar on stderr, shown once the run has taken :data:`PROGRESS_DELAY` seconds."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="ep", file=sys.stderr, delay=PROGRESS_DELAY,
+                dynamic_ncols=True, leave=True)
 
 
 def check_json_out(path: Path) -> None:
@@ -103,6 +139,16 @@ def check_json_out(path: Path) -> None:
         raise UserError(f"--json {path}: cannot write: {exc.strerror or exc}") from None
     if not existed:
         path.unlink(missing_ok=True)
+
+
+def check_png_out(path: Path) -> None:
+    """UserError unless ``path`` is a writable .png file name (checked before running)."""
+    if path.suffix.lower() != ".png":
+        raise UserError(f"--heatmap must end in .png, got {str(path)!r}")
+    if path.is_dir():
+        raise UserError(f"--heatmap {path}: is a folder, not a file")
+    if not path.parent.is_dir():
+        raise UserError(f"--heatmap {path}: directory {path.parent} does not exist")
 
 
 def cmd_sim(args) -> int:
@@ -161,25 +207,54 @@ def cmd_sim(args) -> int:
         raise UserError(exc.errors[0] + (f" (and {more} more; see `umbra level check`)" if more else "")) from None
 
     seeds = range(args.seed, args.seed + args.episodes)
+    if args.heatmap is not None:
+        if args.workers != 1 or args.backend != "process":
+            raise UserError("--heatmap runs the episodes in this process: use --workers 1 "
+                            "and --backend process")
+        check_png_out(args.heatmap)
+
+    bar = progress_bar(args.episodes, f"{arena.level.name} {args.policy}")
 
     def progress(done, total, r):
-        print(f"[{done}/{total}] seed {r.seed}: {r.status} at {r.time:.2f} s", file=sys.stderr, flush=True)
+        bar.update(done - bar.n)
 
     try:
-        results = run_many(path, args.policy, seeds, workers=args.workers, max_seconds=args.seconds,
-                           progress=progress if args.episodes > 1 else None,
-                           record_inputs=save is not None, backend=args.backend,
-                           ray_address=args.ray_address)
+        if args.heatmap is not None:
+            from game.sim.batched import Coverage, LightField, run_batch
+
+            coverage, light = Coverage(arena.level), LightField(arena)
+            results = []
+            for a in range(0, args.episodes, 256):
+                chunk = list(seeds)[a:a + 256]
+                results += run_batch(path, args.policy, chunk, args.seconds, save is not None,
+                                     progress=lambda d, n, base=a: progress(base + d, 0, None),
+                                     coverage=coverage, light=light)
+        else:
+            results = run_many(path, args.policy, seeds, workers=args.workers,
+                               max_seconds=args.seconds, progress=progress,
+                               record_inputs=save is not None, backend=args.backend,
+                               ray_address=args.ray_address)
     except ConnectionError as exc:   # ray.init could not reach --ray-address
         if args.backend != "ray":
             raise
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise UserError(f"--ray-address {args.ray_address or '(local)'}: {msg}") from None
+    finally:
+        bar.close()
     summary = summarize(results)
     print(f"{arena.level.name} ({path.name}), policy {args.policy}, {args.episodes} episode"
           f"{'s' if args.episodes != 1 else ''}, up to {args.seconds:g} s each")
     print(format_table(results))
-    print(format_summary(summary))
+    print(format_summary(summary, [g.name for g in arena.level.guards]))
+    if args.heatmap is not None:
+        from game.sim.heatmap import save_heatmap
+
+        try:
+            save_heatmap(args.heatmap, arena.level, coverage, light, results,
+                         title=f"{arena.level.name}: {args.episodes} episodes, policy {args.policy}")
+        except OSError as exc:
+            raise UserError(f"--heatmap {args.heatmap}: cannot write: {exc.strerror or exc}") from None
+        print(f"heatmap: {args.heatmap}")
     if save is not None:
         from game.sim import save_inputs
 
