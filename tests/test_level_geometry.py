@@ -190,3 +190,28 @@ def test_walk_grid_joins_points_between_cell_centres_exactly():
 def test_check_cell():
     assert check_cell((0, 0), (24, 16)) == pytest.approx(0.05)
     assert check_cell((0, 0), (500, 500)) == pytest.approx(0.25)
+
+
+@pytest.mark.parametrize("angle", [0.0, 17.0, 45.0, 71.0, 90.0])
+def test_rotated_wall_gap_open_with_margin_closed_below_the_width(angle):
+    """A wall across a 12 x 12 m world at any angle, with one gap: open when the gap is
+    at least 2 r + 2 cells wide, closed when it is narrower than 2 r."""
+    from game.level.walkgrid import Footprint
+
+    th = np.radians(angle)
+    along = np.array([np.cos(th), np.sin(th)])
+    normal = np.array([-along[1], along[0]])
+    c = np.array([6.0, 6.0])
+
+    def rect(t0, t1):
+        pts = [c + along * t + normal * s for t in (t0, t1) for s in (-0.1, 0.1)]
+        return Footprint("mesh", f"w{t0}", convex_hull_2d(pts))
+
+    cell = check_cell((0, 0), (12, 12))
+    start, goal = c - normal * 3.0, c + normal * 3.0
+    for gap, open_ in ((2 * 0.3 + 2 * cell, True), (0.9, True), (0.59, False), (0.4, False)):
+        for offset in (0.0, 0.013, 0.031):
+            fps = [rect(-20.0, offset - gap / 2), rect(offset + gap / 2, 20.0)]
+            g = WalkGrid.from_footprints((0, 0), (12, 12), fps, cell=cell, radius=0.3)
+            got = g.reachable_rect(start, goal - 0.2, goal + 0.2)
+            assert got == open_, (angle, gap, offset)
