@@ -16,7 +16,8 @@ sweep with curves (error against time, a curve per method, the default marked) a
 ``results.json`` (every number, the machine, the GL renderer, versions, date).
 :func:`write_docs` writes ``docs/benchmarks.md`` from the same results plus the
 hand-written findings in ``docs/bench_notes/<sweep>.md``, copied verbatim under each
-sweep's section, so regenerating never loses them.
+sweep's section (``_intro.md`` under the page's header), so regenerating never loses
+them.
 """
 
 from __future__ import annotations
@@ -321,6 +322,9 @@ def write_docs(results: dict, docs_path: Path, plot_dir: Path,
         p = Path(plot_dir) / f"{name}.png"
         if p.is_file():
             images[name] = os.path.relpath(p, docs_path.parent)
-    md = render_markdown(results, images, "Benchmarks", notes_dir, DOCS_INTRO)
+    intro = DOCS_INTRO
+    if notes_dir is not None and (Path(notes_dir) / "_intro.md").is_file():
+        intro += "\n" + (Path(notes_dir) / "_intro.md").read_text("utf-8").strip() + "\n"
+    md = render_markdown(results, images, "Benchmarks", notes_dir, intro)
     docs_path.write_text(md, "utf-8")
     return docs_path
