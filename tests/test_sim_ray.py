@@ -47,13 +47,43 @@ def test_ray_backend_records_inputs(local_ray):
     assert np.array_equal(got[0].inputs, want.inputs) and got[0].inputs.flags.writeable
 
 
-def test_cli_ray_table_matches_the_process_table(local_ray, capsys):
+def test_cli_ray_table_matches_the_process_table(local_ray, capsys, monkeypatch):
+    import umbra.commands.sim as sim_cmd
+
+    monkeypatch.setattr(sim_cmd, "PROGRESS_DELAY", 0.0)   # show the bar at once
     args = ["sim", "tutorial", "--policy", "rush", "--episodes", "2"]
     assert main(args) == 0
     process = capsys.readouterr().out
     assert main(args + ["--backend", "ray"]) == 0
     out, err = capsys.readouterr()
-    assert out == process and "[2/2]" in err
+    assert out == process and "2/2" in err
+
+
+def test_one_ray_task_runs_a_batch_of_episodes(local_ray):
+    # Five seeds on two workers: two tasks (chunks of 2 and 3), same results as local.
+    from game.sim.runner import _chunks
+
+    seeds = [0, 1, 2, 3, 4]
+    assert _chunks(seeds, 256, 2) == [[0, 1], [2, 3, 4]]
+    ref = run_many(TUTORIAL, "random", seeds, max_seconds=2)
+    assert run_many(TUTORIAL, "random", seeds, workers=2, max_seconds=2, backend="ray") == ref
+
+
+def test_tasks_carry_the_level_content_not_its_path(tmp_path):
+    # A level with a mesh, copied, packed, then deleted: the task still plays it.
+    import shutil
+
+    from game.sim.batched import run_batch
+    from game.sim.runner import _remote_job, level_package
+
+    src = level_dir()
+    dst = tmp_path / "copy"
+    shutil.copytree(src, dst)
+    pkg = level_package(dst / "courtyard.toml")
+    assert pkg["files"] and all(isinstance(v, bytes) for v in pkg["files"].values())
+    shutil.rmtree(dst)
+    got = _remote_job(pkg, "random", [0, 1], 1.0)
+    assert got == run_batch(src / "courtyard.toml", "random", [0, 1], 1.0)
 
 
 def test_run_many_ray_rejects_bad_arguments():
