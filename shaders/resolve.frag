@@ -14,6 +14,9 @@
 #ifndef AMBIENT_HEMI_ON
 #define AMBIENT_HEMI_ON 0
 #endif
+#ifndef UP_NORMALS
+#define UP_NORMALS 1
+#endif
 #include "common/tonemap.glsl"
 #include "common/random.glsl"
 #if RESOLVE_EFFECTS
@@ -26,10 +29,14 @@ uniform vec3 u_ray0;         // view ray (z = -1) of pixel (0, 0) and its steps 
 uniform vec3 u_ray_dx;
 uniform vec3 u_ray_dy;
 #endif
-#if RESOLVE_EFFECTS || AMBIENT_HEMI_ON
+// In the reduced pipeline the hemisphere factor is already in the effects values' AO
+// (applied at half resolution where the AO is written), so it is not applied here.
+#define RESOLVE_HEMI (AMBIENT_HEMI_ON && !RESOLVE_EFFECTS)
+#define RESOLVE_NORMAL (RESOLVE_HEMI || (RESOLVE_EFFECTS && UP_NORMALS))
+#if RESOLVE_NORMAL
 uniform sampler2D u_normal;
 #endif
-#if AMBIENT_HEMI_ON
+#if RESOLVE_HEMI
 uniform mat4 u_inv_view;
 #endif
 
@@ -49,11 +56,13 @@ void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
     vec3 albedo = texelFetch(u_albedo, px, 0).rgb;
     vec3 direct = texelFetch(u_direct, px, 0).rgb;
-#if RESOLVE_EFFECTS || AMBIENT_HEMI_ON
+#if RESOLVE_NORMAL
     vec3 n = texelFetch(u_normal, px, 0).xyz;
+#else
+    vec3 n = vec3(0.0, 0.0, 1.0);   // unused by a depth-only upsample
 #endif
     float ambient = u_ambient;
-#if AMBIENT_HEMI_ON
+#if RESOLVE_HEMI
     ambient *= 1.0 + AMBIENT_HEMI * dot(mat3(u_inv_view) * n, AMBIENT_AXIS);
 #endif
 #if RESOLVE_EFFECTS

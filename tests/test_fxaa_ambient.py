@@ -48,9 +48,11 @@ def test_fxaa_smooths_edges_and_leaves_flat_areas(gl_ctx, kit):
     assert np.abs(aa[edge] - ldr[edge]).max() > 0.05
 
 
-def test_hemisphere_ambient_tells_faces_apart(gl_ctx, kit):
-    flat = render(gl_ctx, kit, S, ambient=0.3)["final"][..., :3]
-    hemi = render(gl_ctx, kit, S.with_(ambient_hemi=0.5), ambient=0.3)["final"][..., :3]
+@pytest.mark.parametrize("effects_scale", [1, 2])
+def test_hemisphere_ambient_tells_faces_apart(gl_ctx, kit, effects_scale):
+    s = S.with_(effects_scale=effects_scale, upsample_normals=False)
+    flat = render(gl_ctx, kit, s, ambient=0.3)["final"][..., :3]
+    hemi = render(gl_ctx, kit, s.with_(ambient_hemi=0.5), ambient=0.3)["final"][..., :3]
     r = standard_renderer(gl_ctx, S)
     try:
         r.render(kit.frame(CAM, boxes=[BOX], ambient=0.8))

@@ -36,9 +36,10 @@ def render(ctx, kit, settings):
         r.release()
 
 
-def test_upsampled_effects_keep_the_box_edge(gl_ctx, kit):
+@pytest.mark.parametrize("normals", [True, False])
+def test_upsampled_effects_keep_the_box_edge(gl_ctx, kit, normals):
     full, depth = render(gl_ctx, kit, FULL)
-    half, _ = render(gl_ctx, kit, HALF)
+    half, _ = render(gl_ctx, kit, HALF.with_(upsample_normals=normals))
     near = depth < 3.5
     # the silhouette: columns where the box (near) meets the far floor
     edge = np.zeros_like(near)

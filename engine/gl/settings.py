@@ -93,6 +93,10 @@ class RenderSettings:
         Strength h of the normal-dependent ambient: the ambient term is multiplied by
         ``1 + h * dot(n, AMBIENT_AXIS)`` (a two-colour hemisphere around a tilted sky
         axis; average 1 over the sphere), so faces lit only by ambient differ. 0: flat.
+    upsample_normals : bool
+        Reduced-resolution pipeline: the upsample weighs each half-resolution texel by
+        its distance to the pixel's tangent plane (True) or by depth alone (False: no
+        full-resolution normal fetch; ``shaders/common/upsample.glsl``).
     fxaa : bool
         FXAA-style anti-aliasing of ``final`` (:mod:`engine.gl.passes.fxaa`).
     """
@@ -128,6 +132,7 @@ class RenderSettings:
     temporal: bool = False
     temporal_frames: int = 16
     ambient_hemi: float = 0.0
+    upsample_normals: bool = True
     fxaa: bool = False
 
     def with_(self, **changes) -> "RenderSettings":
@@ -147,7 +152,7 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # and the normal-dependent ambient. bench/frame.py measures them against "baseline"
 # (docs/benchmarks.md, "Frame budget").
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
-             ambient_hemi=0.5, shadow_reuse_texels=0.5)
+             ambient_hemi=0.5, shadow_reuse_texels=0.5, upsample_normals=False)
 
 PRESETS = {
     "baseline": BASELINE,

@@ -14,6 +14,10 @@
 // the same mass on the right column and the top row. That is exact whenever w is
 // separable (an edge along a row or a column of the grid: one column or row weighs 0)
 // and close for a diagonal one. Straight-line code, no per-texel fetches.
+// UP_NORMALS 0 (RenderSettings.upsample_normals off): the fit compares depths alone,
+// relative to UP_DEPTH_TOL x depth, and the pixel's normal is not fetched (one
+// full-resolution fetch less; silhouettes still separate, only a crease between two
+// faces at one depth blends over a pixel).
 // Texel c stands for full-resolution pixel 2c (UP_SCALE = 2).
 
 #ifndef UP_SCALE
@@ -22,6 +26,10 @@
 #ifndef UP_PLANE_TOL
 #define UP_PLANE_TOL 0.01
 #endif
+#ifndef UP_NORMALS
+#define UP_NORMALS 1
+#endif
+#define UP_DEPTH_TOL 0.03
 
 // (ao, volumetric rgb) at full-resolution pixel px (view position P, normal n, linear
 // depth z; background when z >= 0.999 far). The view ray (z = -1) of pixel q is
@@ -38,9 +46,15 @@ vec4 upsample_effects(sampler2D values, sampler2D depths, ivec2 px, vec3 P, vec3
     vec4 d4 = textureGather(depths, (c0 + 0.5) / hsize, 0);
     vec3 r00 = ray0 + (float(UP_SCALE) * c0.x) * ray_dx + (float(UP_SCALE) * c0.y) * ray_dy;
     vec3 sx = float(UP_SCALE) * ray_dx, sy = float(UP_SCALE) * ray_dy;
+#if UP_NORMALS
     // distance of each texel's point (ray * depth) to the pixel's tangent plane
     vec4 rn = vec4(dot(r00 + sy, n), dot(r00 + sx + sy, n), dot(r00 + sx, n), dot(r00, n));
     vec4 dist = (d4 * rn - dot(P, n)) / (UP_PLANE_TOL * z);
+#else
+    // depth alone: relative difference (neighbours on one surface differ by ~1 % even
+    // on a floor at a grazing angle; a silhouette by far more)
+    vec4 dist = (d4 - z) / (UP_DEPTH_TOL * z);
+#endif
     vec4 fit = exp(-dist * dist);
     vec4 tap_bg = step(0.999 * far, d4);
     fit = z >= 0.999 * far ? tap_bg : fit * (1.0 - tap_bg);

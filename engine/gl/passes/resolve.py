@@ -9,6 +9,9 @@ come from the half-resolution effects texels (target alias ``effects``), upsampl
 pixel by ``shaders/common/upsample.glsl`` (bilinear weights times how well the pixel lies
 on each texel's tangent plane and shares its normal, so nothing bleeds across a depth
 edge). ``RenderSettings.ambient_hemi`` > 0 makes the ambient term depend on the normal.
+In that pipeline the factor is applied at half resolution where the AO values are
+written (AO or blur pass), and ``RenderSettings.upsample_normals`` off makes the
+upsample compare depths alone (no full-resolution normal fetch).
 With ``RenderSettings.fxaa`` the resolve writes ``ldr`` and the FXAA pass ``final``.
 """
 
@@ -28,12 +31,13 @@ AMBIENT_AXIS = tuple(np.array([0.35, 0.8, 0.5]) / np.linalg.norm([0.35, 0.8, 0.5
 
 
 def resolve_defines(settings) -> dict:
-    """The #defines of resolve.frag: ``RESOLVE_EFFECTS``, ``AMBIENT_HEMI_ON``, ``AMBIENT_HEMI``,
-    ``AMBIENT_AXIS`` (a GLSL vec3 literal) for ``settings``."""
+    """The #defines of resolve.frag: ``UP_NORMALS``, ``RESOLVE_EFFECTS``, ``AMBIENT_HEMI_ON``,
+    ``AMBIENT_HEMI``, ``AMBIENT_AXIS`` (a GLSL vec3 literal) for ``settings``."""
     hemi = float(getattr(settings, "ambient_hemi", 0.0))
     if not 0.0 <= hemi <= 1.0:
         raise ValueError(f"ambient_hemi must be in [0, 1], got {hemi!r}")
     return {
+        "UP_NORMALS": int(bool(getattr(settings, "upsample_normals", True))),
         "RESOLVE_EFFECTS": int(getattr(settings, "effects_scale", 1) > 1),
         "AMBIENT_HEMI_ON": int(hemi > 0.0),
         "AMBIENT_HEMI": hemi,
@@ -79,7 +83,9 @@ class ResolvePass(Pass):
         if self.effects:
             has_vl = self.use_volumetric and self.targets.resolve("effects") == "effects_vl_tmp"
             samplers = dict(u_albedo="albedo", u_direct="direct", u_effects="effects",
-                            u_effects_depth="effects_depth", u_depth="depth", u_normal="normal")
+                            u_effects_depth="effects_depth", u_depth="depth")
+            if self.defines["UP_NORMALS"]:
+                samplers["u_normal"] = "normal"
         else:
             has_vl = self.use_volumetric and self.targets.has("volumetric")
             samplers = dict(u_albedo="albedo", u_ao="ao", u_direct="direct")
