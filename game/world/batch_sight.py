@@ -71,6 +71,7 @@ class Sight:
         self._co = self.cos_outer[:, None]
         self._edge = np.where(hard, 1.0, self.cos_inner - self.cos_outer)[:, None]
         self._range = c[:, 2].reshape(-1, 1)
+        self._reach2 = (c[:, 2] * (1.0 + 1e-9) + 1e-9) ** 2
         self._intensity = c[:, 3].reshape(-1, 1)
         self.lamp_pos = np.array([l.position for l in lamps], float).reshape(-1, 3)
         self.lamp_basis = np.array([l.basis() for l in lamps], float).reshape(-1, 3, 3)
@@ -85,6 +86,8 @@ class Sight:
         self.body_lo = -half
         self.body_hi = half + np.array([0.0, GUARD_SIZE[1], 0.0])
         self.eye_h = float(T.guard_eye_height)
+        # Farthest floor distance at which a guard can perceive the player at all.
+        self._sense = max(T.view_distance, T.close_radius) * (1.0 + 1e-9) + 1e-9
 
     # -- lights ---------------------------------------------------------------------
     def sweep_yaws(self, time, amp):
@@ -163,11 +166,22 @@ class Sight:
             return np.full((B, P), 0.0 if beams_only else self.ambient)
         pos = np.empty((B, L, 3))
         pos[:, :Lm], pos[:, Lm:] = self.lamp_pos[:Lm], apex
-        R = np.empty((B, L, 1, 3, 3))
-        R[:, :Lm, 0], R[:, Lm:, 0] = self.lamp_basis[:Lm], basis
+        R = np.empty((B, L, 3, 3))
+        R[:, :Lm], R[:, Lm:] = self.lamp_basis[:Lm], basis
         if beams_only:
-            return self._cone(points, pos, R, slice(self.n_lamps, None)).sum(axis=1)
-        e = self._cone(points, pos, R, slice(None))
+            bi, li = np.indices((B, L)).reshape(2, -1)
+            e = self._cone(points[bi], pos[bi, li], R[bi, li], li + self.n_lamps)
+            return e.reshape(B, L, P).sum(axis=1)
+        # Only lights whose range reaches the player's column are evaluated: the others
+        # give exactly 0 (the distance window is 0 beyond the range), as in the
+        # reference. The floor distance bounds the distance from below; the margin is
+        # far above rounding.
+        h = points[:, 0, None, :] - pos                            # (B, L, 3)
+        reach = h[..., 0] * h[..., 0] + h[..., 2] * h[..., 2] < self._reach2
+        bi, li = np.nonzero(reach)
+        e = np.zeros((B, L, P))
+        if len(bi):
+            e[bi, li] = self._cone(points[bi], pos[bi, li], R[bi, li], li)
         wb, lk, pk = np.nonzero(e > 0)
         if len(wb):
             skip = np.where(lk >= Lm, lk - Lm, -1)
@@ -177,26 +191,27 @@ class Sight:
         # Lights add up in level_lights order (lamps, then guards), one after another.
         return self.ambient + np.cumsum(e, axis=1)[:, -1]
 
-    def _cone(self, points, pos, R, lights):
-        """Unoccluded ``I * A * D`` (B, L, P) of lights at ``pos`` (B, L, 3) with frames
-        ``R`` (B, L, 1, 3, 3); ``lights`` selects their cone constants."""
-        rel = points[:, None, :, :] - pos[:, :, None, :]          # (B, L, P, 3)
+    def _cone(self, points, pos, R, lk):
+        """Unoccluded ``I * A * D`` (M, P) at points (M, P, 3) of M lights at ``pos``
+        (M, 3) with frames ``R`` (M, 3, 3); ``lk`` (M,) indexes their cone constants."""
+        rel = points - pos[:, None, :]                             # (M, P, 3)
         r0, r1, r2 = rel[..., 0], rel[..., 1], rel[..., 2]
+        R = R[:, None]                                             # (M, 1, 3, 3)
         x0 = (R[..., 0, 0] * r0 + R[..., 0, 1] * r1) + R[..., 0, 2] * r2
         x1 = (R[..., 1, 0] * r0 + R[..., 1, 1] * r1) + R[..., 1, 2] * r2
         x2 = (R[..., 2, 0] * r0 + R[..., 2, 1] * r1) + R[..., 2, 2] * r2
         d = np.sqrt(_sum3(x0 * x0, x1 * x1, x2 * x2))
         pos_d = d > 0
         cos_t = np.where(pos_d, x2 / np.where(pos_d, d, 1.0), 1.0)
-        co = self._co[lights]
-        t = np.minimum(np.maximum((cos_t - co) / self._edge[lights], 0.0), 1.0)
+        co = self._co[lk]
+        t = np.minimum(np.maximum((cos_t - co) / self._edge[lk], 0.0), 1.0)
         a = t * t * (3.0 - 2.0 * t)
         if self._any_hard:
-            a = np.where(self._hard[lights], np.where(cos_t >= co, 1.0, 0.0), a)
-        r = d / self._range[lights]
+            a = np.where(self._hard[lk], np.where(cos_t >= co, 1.0, 0.0), a)
+        r = d / self._range[lk]
         r2 = r * r
         w = np.minimum(np.maximum(1.0 - r2 * r2, 0.0), 1.0)
-        return (self._intensity[lights] * a) * (w * w / (d * d + 1.0))
+        return (self._intensity[lk] * a) * (w * w / (d * d + 1.0))
 
     # -- perception -----------------------------------------------------------------
     def perceive(self, apex, axis, guard_pos, player_xz, points, e, visibility):
@@ -207,42 +222,51 @@ class Sight:
         B = len(points)
         if G == 0:
             return np.zeros((B, 0), bool), np.zeros((B, 0))
-        eyes = np.empty((B, G, 3))
-        eyes[..., 0], eyes[..., 1], eyes[..., 2] = guard_pos[..., 0], self.eye_h, guard_pos[..., 1]
-        # The view cone: the light's axis (normalised once more, as detection does).
-        n = np.sqrt(_sum3(axis[..., 0] ** 2, axis[..., 1] ** 2, axis[..., 2] ** 2))
-        ax = axis / np.maximum(n, 1e-300)[..., None]
-        v = points[:, None, :, :] - apex[:, :, None, :]            # (B, G, P, 3)
-        dist = np.sqrt(_sum3(v[..., 0] ** 2, v[..., 1] ** 2, v[..., 2] ** 2))
-        axp = ax[:, :, None, :]
-        dot = (v[..., 0] * axp[..., 0] + v[..., 2] * axp[..., 2]) + v[..., 1] * axp[..., 1]
-        inside = dot >= dist * self.cos_view[:, None]
-        w = points[:, None, :, :] - eyes[:, :, None, :]
-        near = np.sqrt(_sum3(w[..., 0] ** 2, w[..., 1] ** 2, w[..., 2] ** 2)) <= T.view_distance
-        lit = e > T.see_threshold                                  # (B, P)
+        # Only guards within sight or touch of the player (floor distance: a lower bound
+        # of the eye distance; margin far above rounding) are looked at; the others
+        # perceive nothing, exactly as the full test would find.
         fd = guard_pos - player_xz[:, None, :]
-        floor_d = np.sqrt(fd[..., 0] ** 2 + fd[..., 1] ** 2)
-        close_d = floor_d <= T.close_radius
-        want = inside & near & lit[:, None, :]
+        floor_d = np.sqrt(fd[..., 0] ** 2 + fd[..., 1] ** 2)       # (B, G)
+        bi, gi = np.nonzero(floor_d <= self._sense)
+        perceived, rate = np.zeros((B, G), bool), np.zeros((B, G))
+        if not len(bi):
+            return perceived, rate
+        pts = points[bi]                                           # (M, P, 3)
+        M = len(bi)
+        eyes = np.empty((M, 3))
+        eyes[:, 0], eyes[:, 1], eyes[:, 2] = guard_pos[bi, gi, 0], self.eye_h, guard_pos[bi, gi, 1]
+        # The view cone: the light's axis (normalised once more, as detection does).
+        a = axis[bi, gi]
+        n = np.sqrt(_sum3(a[:, 0] ** 2, a[:, 1] ** 2, a[:, 2] ** 2))
+        ax = (a / np.maximum(n, 1e-300)[:, None])[:, None, :]      # (M, 1, 3)
+        v = pts - apex[bi, gi][:, None, :]                         # (M, P, 3)
+        dist = np.sqrt(_sum3(v[..., 0] ** 2, v[..., 1] ** 2, v[..., 2] ** 2))
+        dot = (v[..., 0] * ax[..., 0] + v[..., 2] * ax[..., 2]) + v[..., 1] * ax[..., 1]
+        inside = dot >= dist * self.cos_view[gi][:, None]
+        w = pts - eyes[:, None, :]
+        near = np.sqrt(_sum3(w[..., 0] ** 2, w[..., 1] ** 2, w[..., 2] ** 2)) <= T.view_distance
+        eb = e[bi]                                                 # (M, P)
+        close_d = floor_d[bi, gi] <= T.close_radius
+        want = inside & near & (eb > T.see_threshold)
         need = want.copy()
-        need[:, :, 1] |= close_d
+        need[:, 1] |= close_d
         if not need.any():   # nobody can see or touch the player: no ray to cast
-            return np.zeros((B, G), bool), np.zeros((B, G))
+            return perceived, rate
         los = np.zeros_like(need)
-        wb, gk, pk = np.nonzero(need)
-        if len(wb):
-            los[wb, gk, pk] = ~self.blocked(eyes[wb, gk], points[wb, pk], wb, gk, guard_pos)
+        mk, pk = np.nonzero(need)
+        los[mk, pk] = ~self.blocked(eyes[mk], pts[mk, pk], bi[mk], gi[mk], guard_pos)
         seen = want & los
-        close = close_d & los[:, :, 1]
-        c = eyes - points[:, 1][:, None, :]
-        d = np.sqrt(_sum3(c[..., 0] ** 2, c[..., 1] ** 2, c[..., 2] ** 2))
+        close = close_d & los[:, 1]
+        c = eyes - pts[:, 1]
+        d = np.sqrt(_sum3(c[:, 0] ** 2, c[:, 1] ** 2, c[:, 2] ** 2))
         falloff = 1.0 / (1.0 + (d / T.falloff_distance) ** 2)
-        any_seen = seen.any(axis=2)
-        e_seen = np.where(seen, e[:, None, :], -np.inf).max(axis=2)
+        any_seen = seen.any(axis=1)
+        e_seen = np.where(seen, eb, -np.inf).max(axis=1)
         light_term = np.where(any_seen, np.minimum(np.maximum(e_seen - T.see_threshold, 0.0), 1.0), 0.0)
         light_term = np.where(close, 1.0, light_term)
-        perceived = any_seen | close
-        rate = np.where(perceived, (T.fill_rate * visibility)[:, None] * light_term * falloff, 0.0)
+        per = any_seen | close
+        perceived[bi, gi] = per
+        rate[bi, gi] = np.where(per, (T.fill_rate * visibility)[bi] * light_term * falloff, 0.0)
         return perceived, rate
 
 
