@@ -9,6 +9,7 @@ when the code and the page disagree (e.g. the light term taken as ``E`` instead 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from dataclasses import replace
@@ -30,17 +31,16 @@ def documented_rate():
     """The published fill-rate formula as a Python function of (tuning, E_seen, d, stance)."""
     text = GAMEPLAY.read_text()
     rate = re.search(r"d meter / dt = (fill_rate[^\n]*)", text)
-    light = re.search(r"^\s*L = (min\([^\n]*?\))", text, re.M)
+    light = re.search(r"^\s*L = (min\([^\n]*?\))", text, re.MULTILINE)
     assert rate and light, "docs/gameplay.md lost its fill-rate formula lines"
     rate_src = rate.group(1).strip().replace("^", "**")
     light_src = light.group(1).strip()
 
     def f(tuning, e_seen, d, stance_visibility):
-        ns = {name: getattr(tuning, name) for name in ("fill_rate", "see_threshold",
-                                                       "falloff_distance")}
+        ns = dataclasses.asdict(tuning)          # every constant the page may name
         ns.update(E_seen=e_seen, d=d, stance_visibility=stance_visibility, min=min)
-        ns["L"] = eval(light_src, {"__builtins__": {}}, ns)  # noqa: S307 (our own doc)
-        return eval(rate_src, {"__builtins__": {}}, ns)     # noqa: S307
+        ns["L"] = eval(light_src, {"__builtins__": {}}, ns)  # our own page's formula
+        return eval(rate_src, {"__builtins__": {}}, ns)
 
     return f
 
