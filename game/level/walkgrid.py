@@ -119,9 +119,18 @@ def convex_hull_2d(points) -> np.ndarray:
 
 
 def mesh_footprint(name: str, vertices) -> Footprint:
-    """Footprint of a mesh: the convex hull of its vertices projected on the floor."""
+    """Footprint of a mesh: the floor rectangle of its bounds (x, z).
+
+    The one footprint a mesh has everywhere: the loader's checks, the walk grid, the
+    guards' paths, the player's collision (:func:`game.world.player.colliders`, the same
+    rectangle) and the level map. The convex hull would hug a rotated mesh more
+    closely, but the player collides with rectangles; two shapes let the walk grid call
+    floor free that collision then pushes the player off.
+    """
     v = np.asarray(vertices, float).reshape(-1, 3)
-    return Footprint("mesh", name, convex_hull_2d(v[:, [0, 2]]))
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    return Footprint("mesh", name, np.array([[lo[0], lo[2]], [hi[0], lo[2]], [hi[0], hi[2]],
+                                             [lo[0], hi[2]]]))
 
 
 def polygon_distance(poly: np.ndarray, points) -> np.ndarray:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from game.level.walkgrid import BLOCK_HEIGHT, convex_hull_2d
+from game.level.walkgrid import BLOCK_HEIGHT, mesh_footprint
 from game.view.mapfield import (
     LIGHT_COLOR,
     THRESHOLD_COLOR,
@@ -182,9 +182,9 @@ def render_map(level, scale: float | None = None):
         pg.draw.rect(surf, _shade(col, 0.45), r, 1)
         _box_label(pg, surf, small, b.name, float(b.max[1]), r)
 
-    # Meshes: their floor footprint (convex hull of the vertices).
+    # Meshes: their floor footprint (the rectangle of their bounds, as everywhere).
     for mi in level.meshes:
-        hull = convex_hull_2d(np.asarray(mi.vertices)[:, [0, 2]])
+        hull = mesh_footprint(mi.name, mi.vertices).polygon   # the one footprint it has
         pts = [px(q) for q in hull]
         col = _rgb(mi.color)
         if len(pts) >= 3:

@@ -93,7 +93,12 @@ class PathFinder:
         i = 0
         while i < len(pts) - 1:
             later = pts[i + 1:]
-            vis = self.line_of_sight(np.broadcast_to(pts[i], later.shape), later)
+            start = np.broadcast_to(pts[i], later.shape)
+            # Sampled line of sight, then the exact clearance: a pulled string must keep
+            # the walker's radius from every footprint (collision uses the same ones).
+            vis = self.line_of_sight(start, later)
+            if vis.any():
+                vis[vis] = self.grid.clear_segments(start[vis], later[vis])
             vis[0] = True  # the next grid neighbour is always reachable
             i = i + 1 + int(np.nonzero(vis)[0].max())
             keep.append(i)

@@ -75,19 +75,17 @@ def desired_velocity(inputs: Inputs, tuning) -> np.ndarray:
 
 
 def colliders(level) -> tuple[np.ndarray, np.ndarray]:
-    """Floor rectangles (B, 2) min/max of every object that blocks walking."""
-    from game.level.walkgrid import blocks_walking
+    """Floor rectangles (B, 2) min/max of every object that blocks walking.
 
-    mins, maxs = [], []
-    for b in level.boxes:
-        if blocks_walking(b.min, b.max):
-            mins.append(np.asarray(b.min, float)[[0, 2]])
-            maxs.append(np.asarray(b.max, float)[[0, 2]])
-    for m in level.meshes:
-        lo, hi = m.bounds
-        if blocks_walking(lo, hi):
-            mins.append(np.asarray(lo, float)[[0, 2]])
-            maxs.append(np.asarray(hi, float)[[0, 2]])
+    They are the walk grid's own footprints (:func:`game.level.walkgrid.level_footprints`:
+    boxes, and meshes by the rectangle of their bounds), so nothing the walk grid calls
+    free is ever pushed by collision.
+    """
+    from game.level.walkgrid import level_footprints
+
+    fps = level_footprints(level)
+    mins = [f.bounds[0] for f in fps]
+    maxs = [f.bounds[1] for f in fps]
     return np.array(mins, float).reshape(-1, 2), np.array(maxs, float).reshape(-1, 2)
 
 
