@@ -38,15 +38,18 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 SWEEPS = {
-    # name: (script, what the script's own name is, argv for a wrapped main())
+    # name: (script, argv of a wrapped main() with --quick, argv of a wrapped main() without)
     "ao": ("ao.py", ["--size", "320x180", "--levels", "warehouse", "--runs", "3",
-                     "--rays", "16", "--stride", "8", "--no-frame", "--plot", os.devnull]),
-    "volumetric": ("volumetric.py", ["--size", "240x135", "--repeats", "3", "--quick"]),
-    "exposure": ("exposure.py", ["--quick"]),
-    "frame": ("frame.py", ["presets", "--runs", "3", "--size", "320x180", "--moving", "4"]),
-    "sim": ("sim.py", ["--quick"]),
-    "cone": ("cone.py", ["--rays", "20000", "--points", "2000", "--baseline", "300"]),
-    "stability": ("stability.py", []),
+                     "--rays", "16", "--stride", "8", "--no-frame", "--plot", os.devnull],
+           ["--size", "480x270", "--runs", "5", "--plot", os.devnull]),
+    "volumetric": ("volumetric.py", ["--size", "240x135", "--repeats", "3", "--quick"],
+                   ["--plot", os.devnull]),
+    "exposure": ("exposure.py", ["--quick"], []),
+    "frame": ("frame.py", ["presets", "--runs", "3", "--size", "320x180", "--moving", "4"],
+              ["presets", "--runs", "3", "--moving", "8"]),
+    "sim": ("sim.py", ["--quick"], []),
+    "cone": ("cone.py", ["--rays", "20000", "--points", "2000", "--baseline", "300"], []),
+    "stability": ("stability.py", [], []),
 }
 """The sweeps of ``umbra bench all``, in report order."""
 
@@ -67,7 +70,7 @@ def load_module(name: str):
 
 def _wrapped(mod, name: str, quick: bool) -> dict:
     """A script without ``run()``: its ``main()`` output, verbatim."""
-    argv = SWEEPS[name][1] if quick else []
+    argv = SWEEPS[name][1] if quick else SWEEPS[name][2]
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         mod.main(argv)
@@ -248,7 +251,7 @@ def section(name: str, res: dict, image: str | None, quick: bool, notes_dir: Pat
 def render_markdown(results: dict, images: dict, title: str, notes_dir: Path | None,
                     intro: str = "") -> str:
     m = results["machine"]
-    parts = [f"# {title}", "", intro.strip(), "", machine_line(m),
+    parts = [f"# {title}", "", intro.strip(), "", machine_line(m), "",
              "Runs " + ("quick sweeps (`--quick`: small sizes, few rounds)" if results["quick"]
                         else "the full sweeps") + "; every table names the command that "
              "reproduces it. Timings vary with the machine's load; errors do not.", ""]
@@ -306,7 +309,8 @@ def write_report(results: dict, out_dir: Path, notes_dir: Path | None = NOTES_DI
 DOCS_INTRO = """
 Speed against error for every approximation the renderer and the game make, each
 against its reference and its baseline measured in the same run. **This file is
-generated** by `umbra bench all --docs docs/benchmarks.md` (plots in `docs/bench/`);
+generated** by `umbra bench all --out docs/bench --docs docs/benchmarks.md` (plots in
+`docs/bench/`);
 do not edit it by hand: hand-written findings live in `docs/bench_notes/<sweep>.md` and
 are copied under their sweep's section ("Findings") on every regeneration. Raw numbers:
 `docs/bench/results.json`.

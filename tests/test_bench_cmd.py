@@ -105,3 +105,17 @@ def test_cli_bench_bad_arguments(tmp_path, capsys):
     f.write_text("x")
     assert main(["bench", "exposure", "--out", str(f)]) == 2
     assert "--out must be a folder" in capsys.readouterr().err
+
+
+def test_cli_bench_reuse_rewrites_from_results_json(tmp_path, tiny_exposure, capsys):
+    out = tmp_path / "b"
+    results = {"machine": report.machine_info(), "quick": True,
+               "sweeps": {"exposure": dict(tiny_exposure, seconds=1.0)}}
+    report.write_report(results, out, notes_dir=None)
+    (out / "report.md").unlink()
+    docs = tmp_path / "bench.md"
+    assert main(["bench", "--reuse", "--out", str(out), "--docs", str(docs)]) == 0
+    assert "## Light meter" in (out / "report.md").read_text()
+    assert "## Light meter" in docs.read_text()
+    assert main(["bench", "--reuse", "--out", str(tmp_path / "none")]) == 2
+    assert "--reuse: cannot read" in capsys.readouterr().err

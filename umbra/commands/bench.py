@@ -13,6 +13,7 @@ run without a GPU (the exposure sweep then skips its GPU probe rows).
     umbra bench all --quick --out /tmp/bench          # under 2 minutes on llvmpipe
     umbra bench ao volumetric --out bench-out
     umbra bench all --out docs/bench --docs docs/benchmarks.md
+    umbra bench --reuse --out docs/bench --docs docs/benchmarks.md   # notes edited: no rerun
 """
 
 from __future__ import annotations
@@ -41,6 +42,9 @@ def register(subparsers) -> None:
     p.add_argument("--docs", type=Path, default=None, metavar="FILE",
                    help="also write the generated docs page (docs/benchmarks.md) linking "
                         "the plots in --out")
+    p.add_argument("--reuse", action="store_true",
+                   help="run nothing: rewrite report.md, the plots and --docs from "
+                        "--out's results.json (after editing docs/bench_notes/)")
     p.set_defaults(func=cmd_bench)
 
 
@@ -109,11 +113,22 @@ def cmd_bench(args) -> int:
         import report
     finally:
         sys.path.pop(0)
-    bar = ProgressBar()
-    try:
-        results = report.run_sweeps(names, args.quick, bar)
-    finally:
-        bar.close()
+    if args.reuse:
+        import json
+
+        src = args.out / "results.json"
+        try:
+            results = json.loads(src.read_text("utf-8"))
+        except (OSError, ValueError) as exc:
+            raise UserError(f"--reuse: cannot read {src}: {exc}") from None
+        if args.sweeps != ["all"]:
+            results["sweeps"] = {k: v for k, v in results["sweeps"].items() if k in names}
+    else:
+        bar = ProgressBar()
+        try:
+            results = report.run_sweeps(names, args.quick, bar)
+        finally:
+            bar.close()
     paths = report.write_report(results, args.out)
     if args.docs is not None:
         report.write_docs(results, args.docs, args.out)
