@@ -147,3 +147,18 @@ def test_project_cites_no_file_outside_it():
             if any(n in text for n in needles):
                 bad.append(f)
     assert not bad, bad
+
+
+def test_play_replay_junk_file_is_one_plain_line(capsys, tmp_path):
+    junk = tmp_path / "junk.npy"
+    junk.write_text("not an array at all")
+    rc, _, err = run(capsys, "play", "tutorial", "--replay", str(junk))
+    assert rc == 2 and "\n" not in err.strip()
+    assert "not a .npy array of input rows" in err and "pickle" not in err
+
+
+def test_render_bad_view_is_one_line(capsys, tmp_path):
+    rc, _, err = run(capsys, "render", "tutorial", "--view", "bogus", "--size", "64x36",
+                     "--out", str(tmp_path / "f.png"))
+    assert rc == 2 and "unknown --view 'bogus'" in err and "volumetric" in err
+    assert not (tmp_path / "f.png").exists()
