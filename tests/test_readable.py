@@ -161,3 +161,72 @@ def test_hud_draws_facing_and_exit_pointer(tmp_path):
     x, y = int(tip[0, 0]), int(tip[0, 1])
     patch = rgba[y - 3:y + 4, x - 3:x + 4]
     assert np.any((patch[..., 0] > 230) & (patch[..., 1] > 210))
+
+
+# -- F5: everything derived from the level follows the file ----------------------------
+RELOAD_LEVEL = """
+[level]
+name = "reload"
+ambient = 0.1
+[world]
+min = [0.0, 0.0]
+max = [12.0, 10.0]
+[player]
+start = [1.0, 1.0]
+[exit]
+min = [10.5, 8.5]
+max = [11.8, 9.8]
+[[mesh]]
+name = "statue"
+file = "statue.obj"
+position = [{x}, 0.0, 5.0]
+yaw = {yaw}
+scale = {scale}
+color = {color}
+[[lamp]]
+name = "lamp"
+position = [6.0, 3.5, 4.0]
+target = [6.0, 0.0, 5.0]
+outer_angle = 45.0
+inner_angle = 30.0
+range = 9.0
+intensity = 12.0
+"""
+BEFORE = dict(x=6.0, yaw=0.0, scale=1.0, color=[0.7, 0.7, 0.7])
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("change", [dict(x=7.0), dict(yaw=40.0), dict(scale=1.5),
+                                    dict(color=[0.9, 0.2, 0.2])], ids=["move", "rotate", "scale", "recolour"])
+def test_reload_rebuilds_what_the_renderer_cached(gl_ctx, tmp_path, change):
+    from engine.gl.renderer import standard_renderer
+    from engine.gl.settings import RenderSettings
+    from engine.frame import Camera
+    from game.view.reload import reload_level
+
+    (tmp_path / "statue.obj").write_bytes((ROOT / "levels" / "meshes" / "statue.obj").read_bytes())
+    path = tmp_path / "reload.toml"
+    path.write_text(RELOAD_LEVEL.format(**BEFORE))
+    cam = Camera(eye=(6.0, 7.0, -2.0), target=(6.0, 0.5, 5.0), fov_y=55.0)
+    settings = RenderSettings(width=96, height=72, shadow_size=512)
+    kept = standard_renderer(gl_ctx, settings)
+    fresh = standard_renderer(gl_ctx, settings)
+    try:
+        old = load_level(path)
+        for _ in range(2):
+            kept.render(build_frame(old, cam, 0.0))
+        path.write_text(RELOAD_LEVEL.format(**{**BEFORE, **change}))
+        arena, world, err = reload_level(path)
+        assert err is None
+        new_frame = build_frame(arena.level, cam, 0.0)
+        assert new_frame.meshes[0].key != build_frame(old, cam, 0.0).meshes[0].key
+        kept.render(new_frame)
+        fresh.render(new_frame)
+        for name in ("albedo", "depth", "shadow_map0", "direct", "final"):
+            np.testing.assert_array_equal(kept.read(name), fresh.read(name), err_msg=name)
+        # ... and the game logic uses the new mesh too (walk grid rebuilt).
+        from game.world.player import colliders
+        np.testing.assert_array_equal(arena.rect_min, colliders(load_level(path))[0])
+    finally:
+        kept.release()
+        fresh.release()

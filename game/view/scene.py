@@ -5,6 +5,9 @@ The renderer never sees game objects; this module is the only bridge.
 
 from __future__ import annotations
 
+import hashlib
+import weakref
+
 import numpy as np
 
 from engine.cone import Spotlight
@@ -29,6 +32,30 @@ EXIT_BEACON_ANGLE = 8.0
 pointing straight up, so its volumetric beam shows the way from afar."""
 
 EXIT_BEACON_INTENSITY = 6.0
+
+
+_MESH_KEYS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def mesh_key(level: Level, mesh) -> str:
+    """The GPU cache key of a placed mesh: level path, name and a digest of its content.
+
+    The renderer caches uploaded meshes, their bounds and the shadow maps that see
+    them by ``Mesh.key``; the digest (world vertices, faces, colour) changes whenever
+    a reload moves, rotates, scales, reshapes or recolours the mesh, so every cache
+    derived from the old one misses and the kept renderer draws what a fresh one would.
+    """
+    got = _MESH_KEYS.get(mesh)
+    if got is None:
+        h = hashlib.blake2b(digest_size=12)
+        for a in (np.ascontiguousarray(mesh.vertices, np.float64),
+                  np.ascontiguousarray(mesh.faces, np.int64),
+                  np.ascontiguousarray(mesh.color, np.float64)):
+            h.update(str(a.shape).encode())
+            h.update(a.tobytes())
+        got = f"{level.path}:{mesh.name}:{h.hexdigest()}"
+        _MESH_KEYS[mesh] = got
+    return got
 
 
 def exit_marker(level: Level) -> tuple[np.ndarray, np.ndarray]:
@@ -133,7 +160,7 @@ def build_frame(level: Level, camera: Camera, time: float,
         h = level.tuning.player_height if player_height is None else player_height
         pmin, pmax = body_boxes(np.asarray(player_xz, float).reshape(1, 2), (2 * r, h, 2 * r))
         mins.append(pmin), maxs.append(pmax), cols.append(np.array([PLAYER_COLOR]))
-    meshes = tuple(Mesh(key=f"{level.path}:{m.name}", vertices=m.vertices, faces=m.faces,
+    meshes = tuple(Mesh(key=mesh_key(level, m), vertices=m.vertices, faces=m.faces,
                         color=tuple(m.color)) for m in level.meshes)
     return FrameDescription(
         camera=camera,
