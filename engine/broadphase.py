@@ -53,8 +53,9 @@ def slab_enter(o: np.ndarray, b: np.ndarray, bmin: np.ndarray, bmax: np.ndarray)
     d = b - o
     nz = d != 0
     safe = np.where(nz, d, 1.0)
-    u1 = (bmin - o) / safe
-    u2 = (bmax - o) / safe
+    with np.errstate(over="ignore"):   # a tiny d: +-inf is the right parameter
+        u1 = (bmin - o) / safe
+        u2 = (bmax - o) / safe
     # A segment parallel to a slab is inside it for all u or for none; strict so that a
     # segment lying in a face plane does not count as entering.
     inside = (bmin < o) & (o < bmax)

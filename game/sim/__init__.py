@@ -8,8 +8,9 @@
     r.status, r.time, r.max_exposure          # ('escaped', 26.73, 0.31)
     rs = run_many("levels/warehouse.toml", "random", seeds=range(8), workers=2)
 
-:mod:`game.sim.episodes` plays one episode, :mod:`game.sim.runner` many (worker
-processes or Ray tasks, identical results for any worker count) and
+:mod:`game.sim.episodes` plays one episode, :mod:`game.sim.batched` many in one
+batched world, :mod:`game.sim.runner` many in chunks of batched worlds (here, worker
+processes or Ray tasks, identical results for any chunking and worker count) and
 :mod:`game.sim.inputs` saves and replays the inputs an episode played. Imports
 :mod:`game.agents`, :mod:`game.world` and :mod:`game.level`: no GL (a test runs an
 episode in a subprocess and checks ``sys.modules``).
@@ -23,9 +24,10 @@ from game.sim.episodes import (
            run_episode,
            summarize,
 )
+from game.sim.batched import run_batch
 from game.sim.inputs import check_inputs, load_inputs, replay_inputs, save_inputs
 from game.sim.runner import BACKENDS, run_many
 
 __all__ = ["BACKENDS", "EpisodeResult", "OUTCOMES", "POLICIES", "check_inputs", "load_arena",
-           "load_inputs", "make_policy", "replay_inputs", "run_episode", "run_many",
+           "load_inputs", "make_policy", "replay_inputs", "run_batch", "run_episode", "run_many",
            "save_inputs", "summarize"]
