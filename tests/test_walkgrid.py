@@ -90,18 +90,16 @@ def test_from_level_start_and_patrols_on_free_cells(name):
     g = WalkGrid.from_level(lv)
     assert g.component(lv.player_start) > 0
     # Not reachable_rect again (load_level has already asked it): a walk to the exit
-    # found by the guards' path finder ends inside the exit zone, each straight leg at
-    # least the radius from every footprint (less 1 cm: the finder's smoothing tests
-    # line of sight on grid samples, and passes up to ~3 mm closer on the tutorial);
-    # and the same grid with the exit walled in (0.1 m walls 0.05 m around it) cannot
-    # reach it.
+    # found by the guards' path finder ends inside the exit zone, each straight leg
+    # clear by the exact segment test; and the same grid with the exit walled in
+    # (0.1 m walls 0.05 m around it) cannot reach it.
     from game.world.pathing import PathFinder
 
     centre = (np.asarray(lv.exit_min) + lv.exit_max) / 2
     path = PathFinder(g).path(lv.player_start, centre)
     assert path is not None and len(path) > 0
     legs = np.vstack([lv.player_start, path])
-    assert g.polygons.segment_distances(legs[:-1], legs[1:]).min() >= g.radius - 0.01
+    assert g.clear_segments(legs[:-1], legs[1:]).all()
     assert g.is_free(legs).all()
     assert np.all(path[-1] >= lv.exit_min) and np.all(path[-1] <= lv.exit_max)
     lo, hi = np.asarray(lv.exit_min) - 0.05, np.asarray(lv.exit_max) + 0.05
