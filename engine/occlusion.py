@@ -117,8 +117,9 @@ def boxes_block(a: np.ndarray, b: np.ndarray, box_min: np.ndarray, box_max: np.n
     bmax = box_max[bi]
     nz = d != 0
     safe = np.where(nz, d, 1.0)
-    u1 = (bmin - o) / safe
-    u2 = (bmax - o) / safe
+    with np.errstate(over="ignore"):   # a tiny d: the slab is at +-inf in u, as it should be
+        u1 = (bmin - o) / safe
+        u2 = (bmax - o) / safe
     # A segment parallel to a slab is inside it for all u or for none; strict so
     # that a segment lying in a face plane does not count as entering.
     inside = (bmin < o) & (o < bmax)
@@ -157,8 +158,9 @@ def first_entry(a, b, box_min, box_max) -> np.ndarray:
     o = a[:, None, :]
     nz = d != 0
     safe = np.where(nz, d, 1.0)
-    u1 = (bmin[None] - o) / safe
-    u2 = (bmax[None] - o) / safe
+    with np.errstate(over="ignore"):   # a tiny d: the slab is at +-inf in u, as it should be
+        u1 = (bmin[None] - o) / safe
+        u2 = (bmax[None] - o) / safe
     inside = (bmin[None] < o) & (o < bmax[None])
     lo_k = np.where(nz, np.minimum(u1, u2), np.where(inside, -np.inf, np.inf))
     hi_k = np.where(nz, np.maximum(u1, u2), np.where(inside, np.inf, -np.inf))
