@@ -31,7 +31,7 @@ EXIT_BEACON_ANGLE = 8.0
 """Half-angle (degrees) of the exit's light column: a spotlight on the exit's centre
 pointing straight up, so its volumetric beam shows the way from afar."""
 
-EXIT_BEACON_INTENSITY = 6.0
+EXIT_BEACON_INTENSITY = 40.0
 
 
 _MESH_KEYS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
