@@ -55,6 +55,9 @@ SWEEPS = {
 
 NOTES_DIR = ROOT / "docs" / "bench_notes"
 
+AXES = {"sim": ("worlds per batch B", "world-ticks per second")}
+"""Plot axis labels of a sweep whose result does not name them (x_label / y_label)."""
+
 
 def load_module(name: str):
     """Import ``bench/<script>`` of sweep ``name`` (bench/ is not a package)."""
@@ -176,7 +179,7 @@ def markdown_table(t: dict) -> str:
     return "\n".join(lines)
 
 
-def plot_sweep(res: dict, path: Path) -> bool:
+def plot_sweep(res: dict, path: Path, name: str = "") -> bool:
     """Error against time, a curve per method, the default marked; False if no curves."""
     curves = [c for c in res.get("curves", []) if c.get("points")]
     if not curves:
@@ -201,8 +204,9 @@ def plot_sweep(res: dict, path: Path) -> bool:
     if positive:
         ax.set_xscale("log")
         ax.set_yscale("log")
-    ax.set_xlabel(res.get("x_label", "time (ms)"))
-    ax.set_ylabel(res.get("y_label", "error"))
+    xl, yl = AXES.get(name, ("time (ms)", "error"))
+    ax.set_xlabel(res.get("x_label", xl))
+    ax.set_ylabel(res.get("y_label", yl))
     ax.set_title(res.get("title", ""), fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=6, ncol=2 if len(curves) > 6 else 1)
@@ -295,7 +299,7 @@ def write_report(results: dict, out_dir: Path, notes_dir: Path | None = NOTES_DI
     plots = {}
     for name, res in results["sweeps"].items():
         p = out_dir / f"{name}.png"
-        if plot_sweep(res, p):
+        if plot_sweep(res, p, name):
             plots[name] = p
     md = render_markdown(results, {k: v.name for k, v in plots.items()},
                          "Umbra benchmark report", notes_dir)
