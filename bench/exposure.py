@@ -204,10 +204,10 @@ def run(quick: bool = False, progress=None, probe: bool = True, **kw) -> dict:
     for v in raw["variants"]:
         e = np.array(raw["errors"][v])
         t_us = 1e6 * float(np.mean(raw["times"][v]))
-        med, p95 = float(np.median(e)), float(np.percentile(e, 95))
-        rows.append([v, round(t_us, 1), f"{100 * med:.3f} %", f"{100 * p95:.2f} %",
-                     f"{100 * float(e.max()):.2f} %"])
-        points.append((v, t_us, med))
+        mean, med, p95 = float(e.mean()), float(np.median(e)), float(np.percentile(e, 95))
+        rows.append([v, round(t_us, 1), f"{100 * mean:.3f} %", f"{100 * med:.3f} %",
+                     f"{100 * p95:.2f} %", f"{100 * float(e.max()):.2f} %"])
+        points.append((v, t_us, mean))   # the mean: the median of the finer meters is 0
     meters = [(t, e) for v, t, e in points if v.startswith("meter")]
     default = next((t, e) for v, t, e in points if v == f"meter, {DEFAULT_POINTS} points")
     curves = [{"method": "cone-math meter (1, 3, 5, 9 points)", "points": meters,
@@ -227,10 +227,10 @@ def run(quick: bool = False, progress=None, probe: bool = True, **kw) -> dict:
         notes.append(f"No GPU probe rows: no OpenGL context ({raw['probe_error']}).")
     return {"title": "Light meter: sample points per player",
             "tables": [{"name": "error against the 65-point reference, time per query",
-                        "columns": ["variant", "us per query", "median error", "95th pct",
-                                    "max"], "rows": rows}],
+                        "columns": ["variant", "us per query", "mean error", "median",
+                                    "95th pct", "max"], "rows": rows}],
             "curves": curves, "x_label": "time per query (us)",
-            "y_label": "median relative error vs 65-point meter",
+            "y_label": "mean relative error vs 65-point meter",
             "notes": "\n\n".join(notes), "raw": raw}
 
 

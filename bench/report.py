@@ -99,6 +99,7 @@ def run_sweep(name: str, quick: bool, progress=None) -> dict:
                "error": f"{type(exc).__name__}: {exc}",
                "traceback": traceback.format_exc(limit=6)}
     res["seconds"] = round(time.perf_counter() - t0, 2)
+    res["date"] = time.strftime("%Y-%m-%d %H:%M:%S %Z")
     res.setdefault("title", name)
     return res
 
@@ -201,9 +202,15 @@ def plot_sweep(res: dict, path: Path, name: str = "") -> bool:
                     ls="none")
             ax.annotate("default", c["default"], fontsize=7, xytext=(6, -10),
                         textcoords="offset points")
-    if positive:
+    xs_all = [x for c in curves for x, _ in c["points"]]
+    ys_all = [y for c in curves for _, y in c["points"]]
+    if all(x > 0 for x in xs_all):
         ax.set_xscale("log")
+    if positive:
         ax.set_yscale("log")
+    elif all(y >= 0 for y in ys_all) and any(y > 0 for y in ys_all):
+        # An exact 0 (a variant that matches its reference): log above the smallest error.
+        ax.set_yscale("symlog", linthresh=min(y for y in ys_all if y > 0))
     xl, yl = AXES.get(name, ("time (ms)", "error"))
     ax.set_xlabel(res.get("x_label", xl))
     ax.set_ylabel(res.get("y_label", yl))
@@ -239,7 +246,8 @@ def section(name: str, res: dict, image: str | None, quick: bool, notes_dir: Pat
         if not res.get("tables"):
             out += [f"Command: `{cmd}`", ""]
         out += [res["notes"], ""]
-    out.append(f"({res.get('seconds', 0):g} s.)")
+    when = f", measured {res['date']}" if res.get("date") else ""
+    out.append(f"({res.get('seconds', 0):g} s{when}.)")
     out.append("")
     if notes_dir is not None:
         note = notes_dir / f"{name}.md"

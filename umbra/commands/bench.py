@@ -42,6 +42,9 @@ def register(subparsers) -> None:
     p.add_argument("--docs", type=Path, default=None, metavar="FILE",
                    help="also write the generated docs page (docs/benchmarks.md) linking "
                         "the plots in --out")
+    p.add_argument("--merge", action="store_true",
+                   help="keep the other sweeps of --out's results.json and replace only the "
+                        "ones run now")
     p.add_argument("--reuse", action="store_true",
                    help="run nothing: rewrite report.md, the plots and --docs from "
                         "--out's results.json (after editing docs/bench_notes/)")
@@ -129,6 +132,19 @@ def cmd_bench(args) -> int:
             results = report.run_sweeps(names, args.quick, bar)
         finally:
             bar.close()
+        if args.merge and (args.out / "results.json").is_file():
+            import json
+
+            old = json.loads((args.out / "results.json").read_text("utf-8"))
+            if old.get("quick") != results["quick"]:
+                raise UserError("--merge: results.json holds "
+                                f"{'quick' if old.get('quick') else 'full'} sweeps; run "
+                                f"with{'' if old.get('quick') else 'out'} --quick to merge")
+            merged = dict(old.get("sweeps", {}))
+            merged.update(results["sweeps"])
+            results["sweeps"] = {k: merged[k] for k in
+                                 [s for s in SWEEP_NAMES if s in merged] +
+                                 [s for s in merged if s not in SWEEP_NAMES]}
     paths = report.write_report(results, args.out)
     if args.docs is not None:
         report.write_docs(results, args.docs, args.out)
