@@ -119,3 +119,21 @@ def test_cli_bench_reuse_rewrites_from_results_json(tmp_path, tiny_exposure, cap
     assert "## Light meter" in docs.read_text()
     assert main(["bench", "--reuse", "--out", str(tmp_path / "none")]) == 2
     assert "--reuse: cannot read" in capsys.readouterr().err
+
+
+def test_cli_bench_merge_keeps_the_other_sweeps(tmp_path, tiny_exposure, monkeypatch):
+    out = tmp_path / "b"
+    old = {"machine": report.machine_info(), "quick": True,
+           "sweeps": {"exposure": dict(tiny_exposure, seconds=1.0),
+                      "cone": {"title": "Cone", "tables": [], "curves": [], "seconds": 2.0}}}
+    report.write_report(old, out, notes_dir=None)
+    new_cone = {"title": "Cone again", "tables": [], "curves": [], "seconds": 3.0}
+    monkeypatch.setattr(report, "run_sweeps", lambda names, quick, progress=None: {
+        "machine": old["machine"], "quick": quick, "sweeps": {"cone": new_cone}})
+    assert main(["bench", "cone", "--quick", "--merge", "--out", str(out)]) == 0
+    data = json.loads((out / "results.json").read_text())
+    assert list(data["sweeps"]) == ["exposure", "cone"]
+    assert data["sweeps"]["cone"]["title"] == "Cone again"
+    assert data["sweeps"]["exposure"]["tables"][0]["rows"][0][0] == "meter, 1 point"
+    # A full run does not merge into quick results.
+    assert main(["bench", "cone", "--merge", "--out", str(out)]) == 2
