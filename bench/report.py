@@ -71,18 +71,48 @@ def load_module(name: str):
     return mod
 
 
+def parse_printed(text: str):
+    """Markdown tables printed by a script -> (tables, other lines). A table is named by
+    the last heading or text line printed before it."""
+    tables, other, name = [], [], ""
+    lines = text.splitlines()
+    i = 0
+    while i < len(lines):
+        ln = lines[i].strip()
+        nxt = lines[i + 1].strip() if i + 1 < len(lines) else ""
+        if ln.startswith("|") and nxt.startswith("|") and set(nxt) <= set("|-: "):
+            cols = [c.strip() for c in ln.strip("|").split("|")]
+            rows = []
+            i += 2
+            while i < len(lines) and lines[i].strip().startswith("|"):
+                rows.append([c.strip() for c in lines[i].strip().strip("|").split("|")])
+                i += 1
+            label = name or f"table {len(tables) + 1}"
+            same = sum(t["name"].split(" (")[0] == label for t in tables)
+            tables.append({"name": label + (f" ({same + 1})" if same else ""), "columns": cols,
+                           "rows": rows})
+            continue
+        if ln:
+            name = ln.lstrip("#").strip()
+            other.append(lines[i])
+        i += 1
+    return tables, other
+
+
 def _wrapped(mod, name: str, quick: bool) -> dict:
-    """A script without ``run()``: its ``main()`` output, verbatim."""
+    """A script without ``run()``: its ``main()`` output, tables parsed, the rest verbatim."""
     argv = SWEEPS[name][1] if quick else SWEEPS[name][2]
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         mod.main(argv)
+    tables, other = parse_printed(buf.getvalue())
+    notes = (f"(`bench/{SWEEPS[name][0]}` has no `run()` yet: these tables are parsed from "
+             f"the output of `python bench/{SWEEPS[name][0]} {' '.join(argv)}`.)")
+    if other:
+        notes += "\n\n```\n" + "\n".join(other) + "\n```"
     return {"title": (mod.__doc__ or name).strip().splitlines()[0].rstrip("."),
-            "tables": [], "curves": [],
-            "notes": f"(`bench/{SWEEPS[name][0]}` has no `run()` yet: this is its printed "
-                     f"output of `python bench/{SWEEPS[name][0]} {' '.join(argv)}`.)\n\n"
-                     f"```\n{buf.getvalue().rstrip()}\n```",
-            "wrapped": True}
+            "tables": tables, "curves": [], "notes": notes, "wrapped": True,
+            "printed": buf.getvalue()}
 
 
 def run_sweep(name: str, quick: bool, progress=None) -> dict:

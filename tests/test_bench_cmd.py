@@ -137,3 +137,13 @@ def test_cli_bench_merge_keeps_the_other_sweeps(tmp_path, tiny_exposure, monkeyp
     assert data["sweeps"]["exposure"]["tables"][0]["rows"][0][0] == "meter, 1 point"
     # A full run does not merge into quick results.
     assert main(["bench", "cone", "--merge", "--out", str(out)]) == 2
+
+
+def test_printed_tables_of_a_wrapped_script_become_tables():
+    text = ("# GL, 960x540\n\n### warehouse\n\n| a | b |\n|---|---:|\n| 1 | 2 |\n| 3 | 4 |\n\n"
+            "| c |\n|---|\n| 5 |\nplot: x.png\n")
+    tables, other = report.parse_printed(text)
+    assert [t["name"] for t in tables] == ["warehouse", "warehouse (2)"]
+    assert tables[0]["columns"] == ["a", "b"] and tables[0]["rows"] == [["1", "2"], ["3", "4"]]
+    assert tables[1]["rows"] == [["5"]]
+    assert other == ["# GL, 960x540", "### warehouse", "plot: x.png"]
