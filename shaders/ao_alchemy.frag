@@ -67,11 +67,6 @@ layout(location = 0) out uvec4 f_pack;
 layout(location = 1) out float f_depth;   // effects_depth: the upsample gathers it
 #if AO_WRITE_VALUES
 layout(location = 2) out vec4 f_value;    // effects values (ao, 0, 0, 0): no blur runs
-#ifndef AMBIENT_HEMI
-#define AMBIENT_HEMI 0.0
-#define AMBIENT_AXIS vec3(0.0, 1.0, 0.0)
-#endif
-uniform mat4 u_inv_view_hemi;             // the values' AO carries the hemisphere ambient
 #endif
 uniform vec2 u_seed_shift;         // per-frame shift of the seed's input (0 without temporal)
 #if AO_TEMPORAL
@@ -124,7 +119,7 @@ void main() {
 #endif
     f_pack = pack_effects(depth, ao, vec3(k, 0.0, 0.0), n);
 #if AO_WRITE_VALUES
-    f_value = vec4(ao * (1.0 + AMBIENT_HEMI * dot(mat3(u_inv_view_hemi) * n, AMBIENT_AXIS)), 0.0, 0.0, 0.0);
+    f_value = vec4(ao, 0.0, 0.0, 0.0);
 #endif
 }
 

@@ -16,9 +16,8 @@
 // BLUR_EFFECTS 1 (the reduced-resolution pipeline): there is no pack stage; the taps are
 // the effects texels (common/pack.glsl) that the half-resolution AO pass wrote, one per
 // 2x2 block (u_size is then the full-resolution size and texel c stands for pixel
-// BLUR_SCALE * c); stage 2 writes (ao x hemisphere ambient factor, 0, 0, 0) into the
-// half-resolution effects values (RGBA16F; the volumetric pass fills in its light, the
-// resolve upsamples them).
+// BLUR_SCALE * c); stage 2 writes (ao, 0, 0, 0) into the half-resolution effects values
+// (RGBA16F; the volumetric pass fills in its light, the resolve upsamples them).
 #ifndef BLUR_EFFECTS
 #define BLUR_EFFECTS 0
 #endif
@@ -57,11 +56,6 @@ uniform usampler2D u_pack;
 out uvec4 f_pack;
 #elif BLUR_EFFECTS
 out vec4 f_value;
-#ifndef AMBIENT_HEMI
-#define AMBIENT_HEMI 0.0
-#define AMBIENT_AXIS vec3(0.0, 1.0, 0.0)
-#endif
-uniform mat4 u_inv_view_hemi;   // the values' AO carries the hemisphere ambient
 #else
 out float f_ao;
 #endif
@@ -109,8 +103,7 @@ void main() {
 #elif BLUR_STAGE == 1
     f_pack = uvec4(t0.x, packHalf2x16(vec2(result, unpackHalf2x16(t0.y).y)), t0.z, 0u);
 #elif BLUR_EFFECTS
-    f_value = vec4(result * (1.0 + AMBIENT_HEMI * dot(mat3(u_inv_view_hemi) * TAP_NORMAL(t0), AMBIENT_AXIS)),
-                   0.0, 0.0, 0.0);
+    f_value = vec4(result, 0.0, 0.0, 0.0);
 #else
     f_ao = result;
 #endif

@@ -29,9 +29,10 @@ uniform vec3 u_ray0;         // view ray (z = -1) of pixel (0, 0) and its steps 
 uniform vec3 u_ray_dx;
 uniform vec3 u_ray_dy;
 #endif
-// In the reduced pipeline the hemisphere factor is already in the effects values' AO
-// (applied at half resolution where the AO is written), so it is not applied here.
-#define RESOLVE_HEMI (AMBIENT_HEMI_ON && !RESOLVE_EFFECTS)
+// The hemisphere factor is applied per full-resolution pixel: applied at half
+// resolution before the upsample it blends across the creases between faces, where the
+// normal jumps at one depth (measured: 0.26 against 0.17 of 255 on the warehouse).
+#define RESOLVE_HEMI AMBIENT_HEMI_ON
 #define RESOLVE_NORMAL (RESOLVE_HEMI || (RESOLVE_EFFECTS && UP_NORMALS))
 #if RESOLVE_NORMAL
 uniform sampler2D u_normal;

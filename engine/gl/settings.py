@@ -152,7 +152,7 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # and the normal-dependent ambient. bench/frame.py measures them against "baseline"
 # (docs/benchmarks.md, "Frame budget").
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
-             ambient_hemi=0.5, shadow_reuse_texels=0.5, upsample_normals=False)
+             ambient_hemi=0.5, shadow_reuse_texels=0.5)
 
 PRESETS = {
     "baseline": BASELINE,

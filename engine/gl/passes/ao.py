@@ -112,10 +112,6 @@ class AOPass(Pass):
         self.temporal = bool(settings.temporal) and self.scale > 1
         defines = ao_defines(settings)
         if self.scale > 1:
-            from engine.gl.passes.resolve import resolve_defines
-
-            hemi = resolve_defines(settings)
-            defines.update(AMBIENT_HEMI=hemi["AMBIENT_HEMI"], AMBIENT_AXIS=hemi["AMBIENT_AXIS"])
             defines.update(AO_SCALE=self.scale, AO_TEMPORAL=int(self.temporal),
                            AO_WRITE_VALUES=int(not settings.ao_blur),
                            AO_TEMPORAL_N=max(1, int(settings.temporal_frames)))
@@ -166,7 +162,7 @@ class AOPass(Pass):
         set_uniforms(self.prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),
                      u_proj_scale=float(view.proj[1, 1]) * h / 2.0, u_far=float(view.far),
                      u_seed_shift=tuple(float(x) for x in view.seed_shift),
-                     u_has_history=int(view.history), **view.ray_uniforms(), u_inv_view_hemi=view.inv_view,
+                     u_has_history=int(view.history), **view.ray_uniforms(),
                      **(view.temporal_uniforms() if self.temporal else {}))
         self.vao.render()
 

@@ -63,11 +63,7 @@ class BlurPass(Pass):
         d = blur_defines(settings)
         self.scale = int(settings.effects_scale)
         if self.scale > 1:
-            from engine.gl.passes.resolve import resolve_defines
-
-            hemi = resolve_defines(settings)
-            d.update(BLUR_EFFECTS=1, BLUR_SCALE=self.scale, AMBIENT_HEMI=hemi["AMBIENT_HEMI"],
-                     AMBIENT_AXIS=hemi["AMBIENT_AXIS"])
+            d.update(BLUR_EFFECTS=1, BLUR_SCALE=self.scale)
             stages = [{**d, "BLUR_STAGE": 1}, {**d, "BLUR_STAGE": 2}]
             stages.insert(0, stages[0])   # no pack stage: keep the indices of the full pipeline
         else:
@@ -126,7 +122,7 @@ class BlurPass(Pass):
         for k, src, dst, axis in steps:
             prog = self.progs[k]
             set_uniforms(prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),
-                         u_far=float(view.far), u_axis=axis, u_inv_view_hemi=view.inv_view)
+                         u_far=float(view.far), u_axis=axis)
             self.targets.framebuffer(dst).use()
             bind_textures(prog, self.targets, u_pack=src)
             self.vaos[k].render()

@@ -9,9 +9,8 @@ come from the half-resolution effects texels (target alias ``effects``), upsampl
 pixel by ``shaders/common/upsample.glsl`` (bilinear weights times how well the pixel lies
 on each texel's tangent plane and shares its normal, so nothing bleeds across a depth
 edge). ``RenderSettings.ambient_hemi`` > 0 makes the ambient term depend on the normal.
-In that pipeline the factor is applied at half resolution where the AO values are
-written (AO or blur pass), and ``RenderSettings.upsample_normals`` off makes the
-upsample compare depths alone (no full-resolution normal fetch).
+``RenderSettings.upsample_normals`` off makes the upsample compare depths alone (then,
+without the hemisphere ambient, the full-resolution normal is not fetched).
 With ``RenderSettings.fxaa`` the resolve writes ``ldr`` and the FXAA pass ``final``.
 """
 
@@ -84,7 +83,7 @@ class ResolvePass(Pass):
             has_vl = self.use_volumetric and self.targets.resolve("effects") == "effects_vl_tmp"
             samplers = dict(u_albedo="albedo", u_direct="direct", u_effects="effects",
                             u_effects_depth="effects_depth", u_depth="depth")
-            if self.defines["UP_NORMALS"]:
+            if self.defines["UP_NORMALS"] or self.defines["AMBIENT_HEMI_ON"]:
                 samplers["u_normal"] = "normal"
         else:
             has_vl = self.use_volumetric and self.targets.has("volumetric")
