@@ -108,6 +108,15 @@ def test_play_help_lists_the_keys(capsys):
     out = capsys.readouterr().out
     for key in ("W A S D", "Shift", "Ctrl", "Q / E", "F5", "F1", "F12", "Esc", "--watch"):
         assert key in out
+    # Every action key the session handles is in the help.
+    from game.view.keys import ACTION_KEYS
+
+    shown = {"escape": "Esc", "space": None, "return": None}
+    flat = " ".join(out.split())
+    for k in ACTION_KEYS:
+        name = shown.get(k, k.upper())
+        if name is not None:
+            assert re.search(rf"\b{re.escape(name)}\b", flat), k
 
 
 def test_render_help_view_list_has_volumetric(capsys):

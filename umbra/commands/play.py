@@ -9,8 +9,8 @@
     umbra play warehouse --replay win.npy --quality low --exit-on-end --screenshot-at-end
 
 Keys (also in ``umbra play --help``): WASD / arrows move (relative to the camera), Shift
-sprint, Ctrl or C sneak, Q / E turn the camera, R restart, F5 reload the level file, F1
-cycle debug views, F12 screenshot, Esc pause (Esc again quits). ``--watch`` reloads the
+sprint, Ctrl or C sneak, Q / E turn the camera, R restart, F5 reload the level file, V
+guards' sight outlines, F1 cycle debug views, F12 screenshot, Esc pause (Esc again quits). ``--watch`` reloads the
 level as F5 does whenever its file (or a mesh file it names) is saved. ``--script`` feeds key events from a JSON list
 of ``[frame, key, "down"|"up"]`` (integer frames; the keys above as pygame spells them:
 ``w``, ``left shift``, ``f12``; ``shift``, ``ctrl`` and ``esc`` also work; any other name
@@ -41,7 +41,8 @@ REPLAY_STEPS_PER_FRAME = 4
 MAX_SEED = 2**63 - 1   # game.world.MAX_SEED, spelled here so the parser imports no game code
 KEYS_HELP = ("keys: W A S D or the arrows move (relative to the camera), Shift sprints, "
              "Ctrl or C sneaks, Q / E turn the camera, R restarts, F5 reloads the level file, "
-             "F1 cycles the debug views, F12 saves a screenshot, Esc pauses (Esc again quits).")
+             "V shows the guards' sight outlines, F1 cycles the debug views, F12 saves a "
+             "screenshot, Esc pauses (Esc again quits).")
 
 
 def register(subparsers) -> None:
