@@ -148,7 +148,7 @@ def test_a_door_narrower_than_the_player_is_closed(door):
     assert len(errs) == 1
     assert "cannot be reached on foot from the player start (1.0, 4.0)" in errs[0]
     assert "closed off by box 'w0', box 'w1'" in errs[0]
-    assert "narrower than the player's 0.6 m width" in errs[0]
+    assert "no opening is 0.7 m wide: the player's 0.6 m plus two 0.05 m walk-grid cells" in errs[0]
 
 
 def test_diagonal_gap_between_two_boxes():

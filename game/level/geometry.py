@@ -192,5 +192,6 @@ def check_reachable(ck, wmin, wmax, start, emin, emax, fps, radius) -> None:
         by = f" by {_labels(walls)}" if walls else ""
         ck.err("exit", f"exit zone {_pt(emin)}-{_pt(emax)} cannot be reached on foot from the "
                        f"player start {_pt(start)}: the start's area is closed off{by} "
-                       f"(every opening is narrower than the player's {2 * radius:g} m "
-                       f"width; player radius {radius:g} m, walk grid {cell:g} m)", rect)
+                       f"(no opening is {2 * radius + 2 * cell:g} m wide: the player's "
+                       f"{2 * radius:g} m plus two {cell:g} m walk-grid cells; player radius "
+                       f"{radius:g} m)", rect)
