@@ -99,6 +99,31 @@ def parse_printed(text: str):
     return tables, other
 
 
+def frame_curves(tables) -> list:
+    """Error against time of the presets, from bench/frame.py's two printed tables (time per
+    pass with "total ms", errors with "moving MAE"): one point per preset, per level."""
+    curves = []
+    times = [t for t in tables if "total ms" in t["columns"]]
+    errs = [t for t in tables if "moving MAE" in t["columns"]]
+    for tt, te in zip(times, errs):
+        ti, ei = tt["columns"].index("total ms"), te["columns"].index("moving MAE")
+        tot = {r[0]: r[ti] for r in tt["rows"]}
+        pts, labels = [], []
+        for r in te["rows"]:
+            try:
+                pts.append((float(tot[r[0]]), float(r[ei])))
+                labels.append(r[0])
+            except (KeyError, ValueError):
+                continue
+        if pts:
+            default = next((p for p, lab in zip(pts, labels) if lab == "medium"), None)
+            order = sorted(range(len(pts)), key=lambda k: pts[k][0])   # a curve along time
+            pts, labels = [pts[k] for k in order], [labels[k] for k in order]
+            curves.append({"method": f"presets, {tt['name']}", "points": pts,
+                           "labels": labels, "default": default})
+    return curves
+
+
 def _wrapped(mod, name: str, quick: bool) -> dict:
     """A script without ``run()``: its ``main()`` output, tables parsed, the rest verbatim."""
     argv = SWEEPS[name][1] if quick else SWEEPS[name][2]
@@ -110,9 +135,11 @@ def _wrapped(mod, name: str, quick: bool) -> dict:
              f"the output of `python bench/{SWEEPS[name][0]} {' '.join(argv)}`.)")
     if other:
         notes += "\n\n```\n" + "\n".join(other) + "\n```"
-    return {"title": (mod.__doc__ or name).strip().splitlines()[0].rstrip("."),
-            "tables": tables, "curves": [], "notes": notes, "wrapped": True,
-            "printed": buf.getvalue()}
+    curves = frame_curves(tables) if name == "frame" else []
+    title = (mod.__doc__ or name).strip().splitlines()[0].rstrip(".").replace("``", "")
+    return {"title": title, "tables": tables, "curves": curves, "notes": notes, "wrapped": True,
+            "printed": buf.getvalue(), "x_label": "frame time (ms, total of the passes)",
+            "y_label": "MAE of final (0-255) against the converged reference, moving"}
 
 
 def run_sweep(name: str, quick: bool, progress=None) -> dict:

@@ -147,3 +147,13 @@ def test_printed_tables_of_a_wrapped_script_become_tables():
     assert tables[0]["columns"] == ["a", "b"] and tables[0]["rows"] == [["1", "2"], ["3", "4"]]
     assert tables[1]["rows"] == [["5"]]
     assert other == ["# GL, 960x540", "### warehouse", "plot: x.png"]
+
+
+def test_frame_curves_from_printed_tables():
+    times = {"name": "w", "columns": ["preset", "total ms"], "rows": [["low", "130"], ["high", "190"],
+                                                                     ["medium", "133"]]}
+    errs = {"name": "w (2)", "columns": ["preset", "moving MAE"],
+            "rows": [["low", "0.33"], ["high", "0.26"], ["medium", "0.32"]]}
+    (c,) = report.frame_curves([times, errs])
+    assert c["points"] == [(130.0, 0.33), (133.0, 0.32), (190.0, 0.26)]
+    assert c["labels"] == ["low", "medium", "high"] and c["default"] == (133.0, 0.32)
