@@ -249,9 +249,11 @@ def plot_sweep(res: dict, path: Path, name: str = "") -> bool:
 
     fig, ax = plt.subplots(figsize=(7.5, 4.8), dpi=110)
     positive = all(x > 0 and y > 0 for c in curves for x, y in c["points"])
-    for c in curves:
+    colours = plt.cm.tab20.colors if len(curves) > 10 else plt.cm.tab10.colors
+    for k, c in enumerate(curves):
         xs, ys = zip(*c["points"])
-        line, = ax.plot(xs, ys, marker="o", ms=3.5, lw=1.1, label=c["method"])
+        line, = ax.plot(xs, ys, marker="o", ms=3.5, lw=1.1, label=c["method"],
+                        color=colours[k % len(colours)])
         for x, y, lab in zip(xs, ys, c.get("labels") or []):
             ax.annotate(lab, (x, y), fontsize=6, xytext=(2, 2), textcoords="offset points")
         if c.get("default"):
