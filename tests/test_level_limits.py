@@ -9,9 +9,10 @@ import pytest
 
 import game.level.checker as checker
 import game.level.loader as loader
+import game.level.meshes as meshes
 import game.level.sections as sections
 from game.level import LevelError, load_level
-from game.level.sections import _count_triangles
+from game.level.meshes import count_triangles as _count_triangles
 
 LEVELS = Path(__file__).parent.parent / "levels"
 STATUE = LEVELS / "meshes" / "statue.obj"
@@ -69,7 +70,7 @@ def test_absolute_mesh_path_is_refused(tmp_path):
 
 
 def test_mesh_file_over_the_size_limit_is_refused_before_reading(tmp_path, monkeypatch):
-    monkeypatch.setattr(sections, "MAX_MESH_BYTES", 1000)
+    monkeypatch.setattr(meshes, "MAX_MESH_BYTES", 1000)
     read, orig = [], Path.read_bytes
     monkeypatch.setattr(Path, "read_bytes", lambda self: read.append(self) or orig(self))
     text = error_text(mesh_level(tmp_path, "meshes/statue.obj"))
@@ -79,7 +80,7 @@ def test_mesh_file_over_the_size_limit_is_refused_before_reading(tmp_path, monke
 
 
 def test_mesh_over_the_triangle_limit_is_refused_before_parsing(tmp_path, monkeypatch):
-    monkeypatch.setattr(sections, "MAX_MESH_TRIANGLES", 100)
+    monkeypatch.setattr(meshes, "MAX_MESH_TRIANGLES", 100)
     import trimesh
 
     monkeypatch.setattr(trimesh, "load", lambda *a, **k: pytest.fail("parsed"))

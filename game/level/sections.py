@@ -1,5 +1,7 @@
 """Readers of a level document's sections, in file order: one function per TOML table.
 
+The ``[[mesh]]`` reader, with its untrusted-file checks, is :mod:`game.level.meshes`.
+
 :func:`build` calls them in order and assembles the :class:`~game.level.model.Level`.
 Each reader records its problems on the :class:`~game.level.checker._Checker` and
 returns only the elements that passed, so one typo does not cascade into geometric
@@ -24,19 +26,15 @@ from game.level.limits import (
     DEFAULT_BOX_COLOR,
     DEFAULT_FLOOR_COLOR,
     DEFAULT_LAMP_COLOR,
-    DEFAULT_MESH_COLOR,
     GUARD_DEFAULT_SPEED,
     GUARD_LIGHT_DEFAULTS,
     GUARD_MAX_SPEED,
     MAX_DESCRIPTION_LENGTH,
-    MAX_MESH_BYTES,
-    MAX_MESH_TRIANGLES,
-    MAX_PATH_LENGTH,
     MAX_PATROL_POINTS,
     MAX_WORLD_SIZE,
-    MESH_SUFFIXES,
 )
-from game.level.model import Box, Guard, GuardLight, Lamp, Level, MeshInstance, _ro
+from game.level.meshes import read_meshes
+from game.level.model import Box, Guard, GuardLight, Lamp, Level, _ro
 from game.level.tuning import Tuning
 from game.level.walkgrid import PLAYER_RADIUS
 
@@ -44,7 +42,6 @@ _TOP = ("level", "world", "player", "exit", "box", "mesh", "lamp", "guard", "tun
 _LEVEL_KEYS = ("name", "description", "ambient")
 _WORLD_KEYS = ("min", "max", "floor_color")
 _BOX_KEYS = ("name", "min", "max", "color")
-_MESH_KEYS = ("name", "file", "position", "yaw", "scale", "color")
 _LAMP_KEYS = ("name", "position", "direction", "target", "outer_angle", "inner_angle",
               "range", "intensity", "color")
 _GUARD_KEYS = ("name", "patrol", "mode", "speed", "light")
@@ -76,7 +73,7 @@ def build(ck: _Checker, doc: dict, path: Path):
     emin, emax = _read_exit(ck, doc)
     names = _Names(ck)
     boxes = _read_boxes(ck, doc, names, wmin, wmax, world_ok)
-    meshes = _read_meshes(ck, doc, names, path)
+    meshes = read_meshes(ck, doc, names, path)
     lamps = _read_lamps(ck, doc, names)
     guards = _read_guards(ck, doc, names)
     tuning = _read_tuning(ck, doc)
@@ -211,38 +208,6 @@ def _read_boxes(ck: _Checker, doc: dict, names: _Names, wmin, wmax, world_ok: bo
         if len(ck.errors) == n0:
             boxes.append(Box(name=nm, min=_ro(bmin), max=_ro(bmax), color=_ro(col)))
     return boxes
-
-
-def _read_meshes(ck: _Checker, doc: dict, names: _Names, path: Path) -> list:
-    meshes = []
-    for i, t in enumerate(ck.table_array(doc, "mesh")):
-        p = f"mesh[{i}]"
-        n0 = len(ck.errors)
-        ck.keys(t, p, _MESH_KEYS, required=("name", "file", "position"))
-        nm = ck.string(t, "name", p)
-        file = ck.string(t, "file", p, max_len=MAX_PATH_LENGTH)
-        pos = ck.vec(t, "position", p, 3)
-        yaw = ck.number(t, "yaw", p, 0.0, ge=-360.0, le=360.0)
-        scale = ck.number(t, "scale", p, 1.0, gt=0.0, le=1000.0)
-        col = ck.color(t, "color", p, DEFAULT_MESH_COLOR)
-        names.claim(nm, p)
-        verts = faces = None
-        mesh_path = None
-        if file is not None:
-            mesh_path = _mesh_path(ck, path, file, f"{p}.file")
-            if mesh_path is not None:
-                verts, faces = _load_mesh(ck, mesh_path, f"{p}.file", file)
-        if pos is not None:
-            ck.place_since(n0, ("point", (pos[0], pos[2])))
-        if len(ck.errors) == n0 and verts is not None:
-            c, s = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
-            # Rotation about +y by `yaw` (right-hand rule), then scale, then translate.
-            rot = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-            world_v = (verts * scale) @ rot.T + pos
-            meshes.append(MeshInstance(name=nm, path=mesh_path, position=_ro(pos),
-                                       yaw=math.radians(yaw), scale=scale, color=_ro(col),
-                                       vertices=_ro(world_v), faces=_ro(faces, np.int64)))
-    return meshes
 
 
 def _lamp_direction(ck: _Checker, t: dict, p: str, pos):
@@ -394,127 +359,3 @@ def _guard_light(ck: _Checker, t, p: str):
         out[k] = math.radians(out[k])
     out["color"] = _ro(out["color"])
     return out
-
-
-def _mesh_path(ck: _Checker, level_path: Path, file: str, p: str):
-    """The mesh file a level names, which must lie inside the level's folder.
-
-    Level files are shared, so a level may not make the loader open files elsewhere:
-    an absolute path, or one whose ``..`` or symbolic links lead out of the folder, is an
-    error. Returns the path (as written, under the level's folder) or None."""
-    pure = Path(file)
-    if pure.is_absolute() or file.startswith(("/", "\\")) or (len(file) > 1 and file[1] == ":"):
-        ck.err(p, f"mesh file {file!r} is an absolute path; give a path relative to the "
-                  f"level's folder")
-        return None
-    folder = level_path.parent
-    mesh_path = folder / pure
-    try:
-        inside = mesh_path.resolve().is_relative_to(folder.resolve())
-    except (OSError, RuntimeError):   # a symlink loop
-        inside = False
-    if not inside:
-        ck.err(p, f"mesh file {file!r} lies outside the level's folder ({folder}); mesh "
-                  f"files must be inside it")
-        return None
-    return mesh_path
-
-
-def _count_triangles(data: bytes, suffix: str) -> int | None:
-    """Triangles a mesh file declares, read from its header or face records without
-    parsing it (None when the format does not say). Cheap: no vertex is decoded."""
-    import json
-    import re
-    import struct
-
-    try:
-        if suffix == ".obj":
-            # Each face line "f a b c d ..." is (corners - 2) triangles.
-            n = 0
-            for m in re.finditer(rb"(?m)^[ \t]*f[ \t]+([^\r\n#]*)", data):
-                n += max(len(m.group(1).split()) - 2, 1)
-            return n
-        if suffix == ".stl":
-            if data[:5].lower() == b"solid" and b"facet" in data[:4096]:
-                return data.count(b"facet normal")
-            return struct.unpack_from("<I", data, 80)[0] if len(data) >= 84 else 0
-        if suffix == ".ply":
-            m = re.search(rb"element[ \t]+face[ \t]+(\d+)", data[:65536])
-            return int(m.group(1)) if m else None
-        if suffix == ".off":
-            lines = [ln for ln in data[:65536].splitlines()
-                     if ln.strip() and not ln.lstrip().startswith(b"#")]
-            head = lines[0].split()
-            counts = head[1:] if head[0].upper().endswith(b"OFF") and len(head) > 1 else \
-                lines[1].split()
-            return int(counts[1])
-        if suffix in (".glb", ".gltf"):
-            if suffix == ".glb":
-                length, kind = struct.unpack_from("<I4s", data, 12)
-                doc = json.loads(data[20:20 + length]) if kind == b"JSON" else {}
-            else:
-                doc = json.loads(data)
-            acc = doc.get("accessors", [])
-            n = 0
-            for mesh in doc.get("meshes", []):
-                for prim in mesh.get("primitives", []):
-                    k = prim.get("indices", prim.get("attributes", {}).get("POSITION"))
-                    if isinstance(k, int) and 0 <= k < len(acc):
-                        n += int(acc[k].get("count", 0)) // 3
-            return n
-    except (ValueError, IndexError, KeyError, struct.error, TypeError, AttributeError):
-        return None   # malformed header: trimesh reports it
-    return None
-
-
-def _load_mesh(ck: _Checker, mesh_path: Path, p: str, file: str):
-    if mesh_path.is_dir():
-        ck.err(p, f"mesh file {file!r} is a directory ({mesh_path}), not a mesh file")
-        return None, None
-    if not mesh_path.is_file():
-        ck.err(p, f"mesh file {file!r} not found (looked for {mesh_path})")
-        return None, None
-    if mesh_path.suffix.lower() not in MESH_SUFFIXES:
-        ck.err(p, f"mesh file {file!r} is not a supported mesh type "
-                  f"({', '.join(MESH_SUFFIXES)})")
-        return None, None
-    try:
-        size = mesh_path.stat().st_size
-        if size > MAX_MESH_BYTES:
-            ck.err(p, f"mesh file {file!r} is {size} bytes; at most {MAX_MESH_BYTES} bytes "
-                      f"({MAX_MESH_BYTES / 2**20:g} MiB) are allowed")
-            return None, None
-        data = mesh_path.read_bytes()
-    except OSError as exc:
-        ck.err(p, f"cannot read mesh file {file!r}: {exc.strerror or exc}")
-        return None, None
-    suffix = mesh_path.suffix.lower()
-    declared = _count_triangles(data, suffix)
-    if declared is not None and declared > MAX_MESH_TRIANGLES:
-        ck.err(p, f"mesh file {file!r} has {declared} triangles; at most "
-                  f"{MAX_MESH_TRIANGLES} are allowed")
-        return None, None
-    try:
-        import io
-
-        import trimesh
-
-        # From memory, not from the path: trimesh then cannot follow references in the
-        # file (OBJ material libraries, glTF external buffers) to other files.
-        mesh = trimesh.load(io.BytesIO(data), file_type=suffix[1:], force="mesh")
-        verts = np.asarray(mesh.vertices, float).reshape(-1, 3)
-        faces = np.asarray(mesh.faces, np.int64).reshape(-1, 3)
-    except Exception as exc:  # trimesh raises many types for broken files
-        ck.err(p, f"cannot load mesh {file!r}: {type(exc).__name__}: {exc}")
-        return None, None
-    if len(faces) > MAX_MESH_TRIANGLES:
-        ck.err(p, f"mesh file {file!r} has {len(faces)} triangles; at most "
-                  f"{MAX_MESH_TRIANGLES} are allowed")
-        return None, None
-    if len(verts) == 0 or len(faces) == 0:
-        ck.err(p, f"mesh {file!r} has no triangles")
-        return None, None
-    if not np.isfinite(verts).all():
-        ck.err(p, f"mesh {file!r} has non-finite vertex coordinates")
-        return None, None
-    return verts, faces
