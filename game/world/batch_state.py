@@ -1,0 +1,269 @@
+"""The state of B worlds of one level: :class:`WorldBatch`, built by :func:`new_batch`.
+
+Every array of :class:`~game.world.state.World` with a leading batch axis (B, …), one
+PCG64 generator state per world, status as an integer code; guards' paths padded to
+(B, G, K, 2) with lengths (B, G). :func:`reset_where` restarts some worlds (a vector
+environment's autoreset); :func:`check_actions` validates inputs at the boundary.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+
+from game.world.arena import Arena
+from game.world.batch_events import _pad
+from game.world.batch_move import _sample_points
+from game.world.batch_sight import sight_of
+from game.world.player import STANCE_SNEAK
+from game.world.state import STATUSES, World, check_seed, new_world_fields
+
+PLAYING, CAUGHT, ESCAPED = 0, 1, 2
+"""Status codes of :attr:`WorldBatch.status`: indices into :data:`game.world.STATUSES`."""
+
+
+
+@dataclass(frozen=True, eq=False)
+class WorldBatch:
+    """B worlds of one arena at one step each. Arrays have a leading axis B.
+
+    The fields are those of :class:`~game.world.state.World` with a batch axis
+    (``guard_pos`` is (B, G, 2), ``exposure`` (B,), ``status`` (B,) int codes
+    :data:`PLAYING`, :data:`CAUGHT`, :data:`ESCAPED`), except that guards' paths are
+    ``path_pts`` (B, G, K, 2) padded with ``path_len`` (B, G), point exposures are
+    always (B, 3) (a sneaking player's two points, the second repeated), and
+    ``rng_state`` is a tuple of B generator states. Treat every array as read-only.
+    """
+
+    arena: Arena
+    seed: np.ndarray
+    frame: np.ndarray
+    time: np.ndarray
+    status: np.ndarray
+    player_pos: np.ndarray
+    player_vel: np.ndarray
+    player_stance: np.ndarray
+    player_noise: np.ndarray
+    exposure: np.ndarray
+    point_exposure: np.ndarray
+    guard_pos: np.ndarray
+    guard_heading: np.ndarray
+    guard_progress: np.ndarray
+    guard_state: np.ndarray
+    guard_meter: np.ndarray
+    guard_target: np.ndarray
+    guard_timer: np.ndarray
+    guard_pause: np.ndarray
+    guard_sweep: np.ndarray
+    guard_searching: np.ndarray
+    guard_yaw: np.ndarray
+    guard_sees: np.ndarray
+    guard_heard: np.ndarray
+    guard_wp: np.ndarray
+    path_pts: np.ndarray
+    path_len: np.ndarray
+    rng_state: tuple
+
+    def __len__(self) -> int:
+        return len(self.frame)
+
+    @property
+    def playing(self) -> np.ndarray:
+        """(B,) bool: still playing."""
+        return self.status == PLAYING
+
+    def world(self, i: int = 0) -> World:
+        """World ``i`` as a single :class:`~game.world.state.World` (arrays are views)."""
+        G = self.guard_pos.shape[1]
+        n = 2 if self.player_stance[i] == STANCE_SNEAK else 3
+        plen = self.path_len[i]
+        w = World(
+            arena=self.arena, seed=int(self.seed[i]), frame=int(self.frame[i]),
+            time=float(self.time[i]), status=STATUSES[self.status[i]],
+            player_pos=self.player_pos[i], player_vel=self.player_vel[i],
+            player_stance=int(self.player_stance[i]), player_noise=bool(self.player_noise[i]),
+            exposure=float(self.exposure[i]), point_exposure=self.point_exposure[i, :n],
+            guard_pos=self.guard_pos[i], guard_heading=self.guard_heading[i],
+            guard_progress=self.guard_progress[i], guard_state=self.guard_state[i],
+            guard_meter=self.guard_meter[i], guard_target=self.guard_target[i],
+            guard_timer=self.guard_timer[i], guard_pause=self.guard_pause[i],
+            guard_sweep=self.guard_sweep[i], guard_searching=self.guard_searching[i],
+            guard_yaw=self.guard_yaw[i], guard_sees=self.guard_sees[i],
+            guard_heard=self.guard_heard[i],
+            guard_paths=tuple(self.path_pts[i, g, :plen[g]] for g in range(G)),
+            guard_wp=self.guard_wp[i], rng_state=self.rng_state[i])
+        if len(self) == 1:
+            object.__setattr__(w, "_batch", self)   # step(w) continues from here, no copy
+        return w
+
+    def worlds(self) -> list[World]:
+        return [self.world(i) for i in range(len(self))]
+
+    @classmethod
+    def stack(cls, worlds) -> "WorldBatch":
+        """A batch of single worlds (one arena). A world made by :meth:`world` of a
+        one-world batch is turned back into that batch without copying."""
+        worlds = list(worlds)
+        if not worlds:
+            raise ValueError("need at least one world")
+        if len(worlds) == 1:
+            cached = worlds[0].__dict__.get("_batch")
+            if cached is not None:
+                return cached
+        arena = worlds[0].arena
+        if any(w.arena is not arena for w in worlds):
+            raise ValueError("every world of a batch must share one arena")
+        G = arena.n_guards
+        K = max([1] + [len(p) for w in worlds for p in w.guard_paths])
+        pts = np.zeros((len(worlds), G, K, 2))
+        plen = np.zeros((len(worlds), G), np.int64)
+        for i, w in enumerate(worlds):
+            for g, p in enumerate(w.guard_paths):
+                pts[i, g, :len(p)] = p
+                plen[i, g] = len(p)
+        pe = np.zeros((len(worlds), 3))
+        for i, w in enumerate(worlds):
+            e = np.asarray(w.point_exposure, float).reshape(-1)
+            pe[i, :len(e)] = e
+            pe[i, len(e):] = e[-1] if len(e) else 0.0
+
+        n = len(worlds)
+
+        def col(name, dtype=None, shape=None):
+            a = np.array([getattr(w, name) for w in worlds], dtype)
+            return a if shape is None else a.reshape((n,) + shape)
+
+        return cls(arena=arena, seed=col("seed", np.int64), frame=col("frame", np.int64),
+                   time=col("time", float),
+                   status=np.array([STATUSES.index(w.status) for w in worlds], np.int8),
+                   player_pos=col("player_pos", float), player_vel=col("player_vel", float),
+                   player_stance=col("player_stance", np.int8),
+                   player_noise=col("player_noise", bool), exposure=col("exposure", float),
+                   point_exposure=pe, guard_pos=col("guard_pos", float, (G, 2)),
+                   guard_heading=col("guard_heading", float, (G,)),
+                   guard_progress=col("guard_progress", float, (G,)),
+                   guard_state=col("guard_state", np.int8, (G,)),
+                   guard_meter=col("guard_meter", float, (G,)),
+                   guard_target=col("guard_target", float, (G, 2)),
+                   guard_timer=col("guard_timer", float, (G,)),
+                   guard_pause=col("guard_pause", float, (G,)),
+                   guard_sweep=col("guard_sweep", float, (G,)),
+                   guard_searching=col("guard_searching", bool, (G,)),
+                   guard_yaw=col("guard_yaw", float, (G,)),
+                   guard_sees=col("guard_sees", bool, (G,)),
+                   guard_heard=col("guard_heard", bool, (G,)),
+                   guard_wp=col("guard_wp", np.int64, (G,)),
+                   path_pts=pts, path_len=plen,
+                   rng_state=tuple(w.rng_state for w in worlds))
+
+    def select(self, mask, other: "WorldBatch") -> "WorldBatch":
+        """Worlds of ``self`` where ``mask`` (B,) is true, else of ``other`` (same shapes)."""
+        mask = np.asarray(mask, bool)
+        if mask.all():
+            return self
+        if not mask.any():
+            return other
+        out = {}
+        for f in fields(self):
+            a, b = getattr(self, f.name), getattr(other, f.name)
+            if f.name == "arena":
+                continue
+            if f.name == "rng_state":
+                out[f.name] = tuple(x if m else y for x, y, m in zip(a, b, mask))
+            elif f.name == "path_pts" and a.shape != b.shape:
+                K = max(a.shape[2], b.shape[2])
+                out[f.name] = np.where(mask[:, None, None, None], _pad(a, K), _pad(b, K))
+            else:
+                out[f.name] = np.where(mask.reshape((-1,) + (1,) * (a.ndim - 1)), a, b)
+        return replace(self, **out)
+
+    def take(self, index) -> "WorldBatch":
+        """The worlds at ``index`` (an int array or slice) as a new batch."""
+        out = {}
+        idx = np.arange(len(self))[index]
+        for f in fields(self):
+            if f.name == "arena":
+                continue
+            v = getattr(self, f.name)
+            out[f.name] = tuple(v[i] for i in idx) if f.name == "rng_state" else v[idx]
+        return replace(self, **out)
+
+    @classmethod
+    def concat(cls, batches) -> "WorldBatch":
+        """Worlds of several batches of one arena, in order."""
+        batches = list(batches)
+        K = max(b.path_pts.shape[2] for b in batches)
+        out = {}
+        for f in fields(cls):
+            if f.name == "arena":
+                continue
+            vals = [getattr(b, f.name) for b in batches]
+            if f.name == "rng_state":
+                out[f.name] = tuple(s for v in vals for s in v)
+            elif f.name == "path_pts":
+                out[f.name] = np.concatenate([_pad(v, K) for v in vals])
+            else:
+                out[f.name] = np.concatenate(vals)
+        return cls(arena=batches[0].arena, **out)
+
+
+def new_batch(level, seeds) -> WorldBatch:
+    """B fresh worlds of one level, one per seed (:func:`game.world.new_world` each).
+
+    Parameters
+    ----------
+    level : Level or Arena
+    seeds : sequence of int
+        Each ``0 .. MAX_SEED`` (ValueError otherwise).
+
+    Returns
+    -------
+    WorldBatch
+        Frame 0 everywhere, exposures evaluated under the lights at time 0.
+    """
+    arena = level if isinstance(level, Arena) else Arena.from_level(level)
+    seeds = [check_seed(s) for s in seeds]
+    if not seeds:
+        raise ValueError("need at least one seed")
+    worlds = [World(**new_world_fields(arena, s)) for s in seeds]
+    b = WorldBatch.stack(worlds)
+    S = sight_of(arena)
+    yaw = S.sweep_yaws(b.time, b.guard_sweep)
+    apex, _, basis = S.guard_lights(b.guard_pos, b.guard_heading, yaw)
+    pts = _sample_points(b.player_pos, b.player_stance, arena.tuning)
+    e = S.exposure(pts, apex, basis, b.guard_pos)
+    return replace(b, guard_yaw=yaw, point_exposure=e, exposure=e.max(axis=1))
+
+
+def reset_where(batch: WorldBatch, mask, seeds) -> WorldBatch:
+    """``batch`` with the worlds where ``mask`` (B,) holds replaced by fresh worlds of
+    ``seeds`` (one per true entry, in order)."""
+    mask = np.asarray(mask, bool)
+    idx = np.nonzero(mask)[0]
+    if not len(idx):
+        return batch
+    fresh = new_batch(batch.arena, seeds)
+    full = np.zeros(len(batch), np.int64)
+    full[idx] = np.arange(len(idx))
+    spread = fresh.take(full)
+    return spread.select(mask, batch)
+
+
+# -- inputs ---------------------------------------------------------------------------
+def check_actions(inputs, B: int) -> np.ndarray:
+    """Inputs for B worlds as a (B, 4) float array ``[move_x, move_z, sprint, sneak]``.
+
+    None is no input. Raises ValueError (naming the shape) unless the rows are finite
+    and there is one per world.
+    """
+    if inputs is None:
+        return np.zeros((B, 4))
+    a = np.asarray(inputs, float)
+    if a.ndim == 1 and B == 1:
+        a = a[None]
+    if a.shape != (B, 4):
+        raise ValueError(f"inputs must have shape ({B}, 4), got {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError("inputs must be finite")
+    return a
