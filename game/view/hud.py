@@ -126,14 +126,23 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
     ``show_sight`` adds each guard's floor outline of what it can see
     (:func:`sight_outline`); an off-screen exit gets a pointer at the window's edge.
     """
-    import pygame
-
-    w, h = size
     surface.fill((0, 0, 0, 0))
     small, big = fonts
-    T = world.tuning
+    _draw_meter(surface, small, world, size)
+    if show_sight:
+        _draw_sight(surface, world, camera, size)
+    _draw_facing(surface, world, camera, size)
+    _draw_exit_pointer(surface, small, world, camera, size)
+    _draw_awareness(surface, big, world, camera, size)
+    _draw_corner_text(surface, small, world, size, view, fps, extra)
+    _draw_messages(surface, fonts, world, size, message, error, paused)
 
-    # Light meter (bottom left): the player's exposure, with the see-threshold tick.
+
+def _draw_meter(surface, small, world, size) -> None:
+    """Light meter (bottom left): the player's exposure, with the see-threshold tick."""
+    import pygame
+
+    T = world.tuning
     frac = light_meter_fraction(world.exposure, T)
     bx, by, bw, bh = meter_bar_rect(size)
     pygame.draw.rect(surface, (0, 0, 0, 150), (bx - 4, by - 24, bw + 8, bh + 30), border_radius=4)
@@ -147,18 +156,27 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
     seen = small.render("| seen", True, (255, 120, 100))   # what the tick at 0.5 means
     surface.blit(seen, (bx + bw - seen.get_width(), by - 21))
 
+
+def _draw_sight(surface, world, camera, size) -> None:
+    """What each guard can see, as a faint outline on the floor (toggle: V)."""
+    import pygame
+
     G = len(world.guard_pos)
-    # What each guard can see, as a faint outline on the floor (toggle: V).
-    if show_sight:
-        for g in range(G):
-            poly = sight_outline(world, g)
-            px, front = project(np.column_stack([poly[:, 0], np.full(len(poly), 0.03), poly[:, 1]]),
-                                camera, size)
-            if front.all():
-                a = float(world.awareness[g])
-                pygame.draw.lines(surface, (*_meter_colour(a), 120), False,
-                                  [(int(x), int(y)) for x, y in px], 2)
-    # Facing: a wedge on the floor in front of each guard.
+    for g in range(G):
+        poly = sight_outline(world, g)
+        px, front = project(np.column_stack([poly[:, 0], np.full(len(poly), 0.03), poly[:, 1]]),
+                            camera, size)
+        if front.all():
+            a = float(world.awareness[g])
+            pygame.draw.lines(surface, (*_meter_colour(a), 120), False,
+                              [(int(x), int(y)) for x, y in px], 2)
+
+
+def _draw_facing(surface, world, camera, size) -> None:
+    """Facing: a wedge on the floor in front of each guard."""
+    import pygame
+
+    G = len(world.guard_pos)
     if G:
         hd = np.asarray(world.guard_heading, float)
         fwd = np.column_stack([np.cos(hd), np.sin(hd)])
@@ -174,7 +192,12 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
                 pygame.draw.polygon(surface, (255, 235, 180, 200), pts)
                 pygame.draw.polygon(surface, (60, 20, 10, 230), pts, 1)
 
-    # The exit: a pointer at the window's edge while it is off screen.
+
+def _draw_exit_pointer(surface, small, world, camera, size) -> None:
+    """The exit: a pointer at the window's edge while it is off screen."""
+    import pygame
+
+    w, h = size
     ex = (np.asarray(world.level.exit_min, float) + np.asarray(world.level.exit_max, float)) / 2
     ptr = offscreen_pointer([ex[0], 0.5, ex[1]], camera, size)
     if ptr is not None:
@@ -189,7 +212,13 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
         ty = int(np.clip(y - 26 * s_ - t.get_height() / 2, 4, h - t.get_height() - 4))
         _blit_backed(surface, t, (tx, ty))
 
-    # Guards' awareness above their heads.
+
+def _draw_awareness(surface, big, world, camera, size) -> None:
+    """Guards' awareness bars and state marks above their heads."""
+    import pygame
+
+    G = len(world.guard_pos)
+    w, h = size
     if G:
         heads = np.column_stack([world.guard_pos[:, 0], np.full(G, 2.15), world.guard_pos[:, 1]])
         px, front = project(heads, camera, size)
@@ -207,7 +236,10 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
                 t = big.render(mark, True, _meter_colour(a if state != "alert" else 1.0))
                 surface.blit(t, (x - t.get_width() // 2, y - 12 - t.get_height()))
 
-    # Timer and view (top right / top left).
+
+def _draw_corner_text(surface, small, world, size, view, fps, extra) -> None:
+    """Timer (top right), level, view, fps and the replay line (top left)."""
+    w, h = size
     mins, secs = divmod(world.time, 60.0)
     t = small.render(f"{int(mins):02d}:{secs:04.1f}", True, (240, 240, 240))
     _blit_backed(surface, t, (w - t.get_width() - 16, 12))
@@ -220,7 +252,13 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
     if extra:
         _blit_backed(surface, small.render(extra, True, (190, 190, 190)), (16, 34))
 
-    # Messages (centre).
+
+def _draw_messages(surface, fonts, world, size, message, error, paused) -> None:
+    """Caught / escaped / paused or a message (centre), a reload error (top left)."""
+    import pygame
+
+    w, h = size
+    small, big = fonts
     lines = []
     if world.status == "caught":
         lines = [("CAUGHT", (240, 80, 60)), ("R to restart, Esc to quit", (230, 230, 230))]
