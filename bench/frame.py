@@ -3,6 +3,7 @@
     python bench/frame.py [presets] [--presets baseline low medium high] [--levels warehouse]
                           [--runs 7] [--size 960x540] [--moving 60] [--clock wall|gpu]
     python bench/frame.py cache [--runs 7] [--levels warehouse courtyard stress]
+    python bench/frame.py split [--runs 5]
 
 ``presets`` (default): for each level, one renderer per preset (``PRESETS``, at
 ``--size``), all alive at once, and
@@ -28,6 +29,10 @@ model (``ambient_hemi``) is the preset's own, so presets that change the model a
 measured against their own model.
 
 ``cache``: the shadow-map cache table (no cache / first / static / moving frames).
+
+``split``: where ``baseline``'s volumetric and AO time goes: the march and the cross
+filter timed apart, at ``vl_steps`` 12 and 2 and with ``vl_filter`` 0, and the AO and
+blur passes (median of ``--runs``, after a warm-up frame).
 """
 
 from __future__ import annotations
@@ -248,9 +253,44 @@ def run_cache(args, ctx, size) -> None:
                   + f" | {m['total'] * 1e3:.1f} |", flush=True)
 
 
+def run_split(args, ctx, size) -> None:
+    base = PRESETS["baseline"].with_(width=size[0], height=size[1])
+    print("| level | settings | sub-step | ms |")
+    print("|---|---|---|---:|")
+    for name in args.levels:
+        level = load_level(resolve_level(name))
+        fr = build_frame(level, default_camera(level), 0.0)
+        for label, st in (("vl_steps 12", base), ("vl_steps 2", base.with_(vl_steps=2)),
+                          ("vl_filter 0", base.with_(vl_filter=0.0))):
+            r = standard_renderer(ctx, st)
+            view = r.render(fr)
+            vl = r.get("volumetric")
+
+            def timed(fn):
+                fn()
+                ctx.finish()
+                ts = []
+                for _ in range(args.runs):
+                    t0 = time.perf_counter()
+                    fn()
+                    ctx.finish()
+                    ts.append(time.perf_counter() - t0)
+                return statistics.median(ts) * 1e3
+
+            rows = [("march", timed(lambda: vl.march(fr, view))),
+                    ("cross filter + upsample", timed(lambda: vl.filter.apply(view, "volumetric_raw",
+                                                                               "volumetric", vl.scale)))]
+            if label == "vl_steps 12":
+                rows += [("AO pass", timed(lambda: r.get("ao").execute(fr, view))),
+                         ("blur pass", timed(lambda: r.get("blur").execute(fr, view)))]
+            for sub, ms in rows:
+                print(f"| {name} | {label} | {sub} | {ms:.1f} |", flush=True)
+            r.release()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", nargs="?", choices=("presets", "cache"), default="presets")
+    ap.add_argument("what", nargs="?", choices=("presets", "cache", "split"), default="presets")
     ap.add_argument("--presets", nargs="+", default=["baseline", "low", "medium", "high"],
                     choices=sorted(PRESETS))
     ap.add_argument("--runs", type=int, default=7)
@@ -263,12 +303,12 @@ def main(argv=None) -> int:
                          "(GL timer queries; only meaningful on a real GPU)")
     args = ap.parse_args(argv)
     if args.levels is None:
-        args.levels = ["warehouse"] if args.what == "presets" else ["warehouse", "courtyard", "stress"]
+        args.levels = ["warehouse", "courtyard", "stress"] if args.what == "cache" else ["warehouse"]
     size = tuple(int(x) for x in args.size.lower().split("x"))
     ctx = create_headless()
     print(f"{ctx.info['GL_RENDERER']}, {args.size}, median of {args.runs}, {args.clock} clock, "
           f"load average {os.getloadavg()[0]:.2f} at start", file=sys.stderr)
-    (run_presets if args.what == "presets" else run_cache)(args, ctx, size)
+    {"presets": run_presets, "cache": run_cache, "split": run_split}[args.what](args, ctx, size)
     print(f"load average {os.getloadavg()[0]:.2f} at end", file=sys.stderr)
     return 0
 
