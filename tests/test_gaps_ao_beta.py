@@ -56,7 +56,7 @@ def test_beta_hides_a_step_lower_than_beta_times_depth(gl_ctx, kit, h, beta):
 
 def test_without_beta_the_step_darkens_the_floor_at_every_depth(gl_ctx, kit):
     h = 0.01
-    ao, depth, open_ao = edge_profile(gl_ctx, kit, h, 0.0)
+    ao, depth, _ = edge_profile(gl_ctx, kit, h, 0.0)
     beyond = (depth > 1.2 * h / DEFAULT_BETA) & (depth < 12.0)
     assert beyond.sum() > 20
     assert ao[beyond].min() < 0.99 and ao[beyond].mean() < 0.997
