@@ -133,6 +133,7 @@ def _wrapped(mod, name: str, quick: bool) -> dict:
     tables, other = parse_printed(buf.getvalue())
     notes = (f"(`bench/{SWEEPS[name][0]}` has no `run()` yet: these tables are parsed from "
              f"the output of `python bench/{SWEEPS[name][0]} {' '.join(argv)}`.)")
+    other = [ln for ln in other if not ln.lstrip().startswith("#")]   # headings name tables
     if other:
         notes += "\n\n```\n" + "\n".join(other) + "\n```"
     curves = frame_curves(tables) if name == "frame" else []
