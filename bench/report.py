@@ -287,10 +287,10 @@ def plot_sweep(res: dict, path: Path, name: str = "") -> bool:
 def machine_line(m: dict) -> str:
     load = m.get("load_average")
     load = f", load average {load[0]:.2f} at the end" if load else ""
-    return (f"Measured {m['date']} on {m['cpu']} ({m['cores']} cores{load}), "
-            f"{m['platform']}; GL: {m['gl_renderer']}; Python {m['python']}, numpy "
-            f"{m['numpy']}, moderngl {m['moderngl']}; umbra {m['umbra']} at commit "
-            f"{m['commit']}.")
+    return (f"Measured on {m['cpu']} ({m['cores']} cores{load}), {m['platform']}; GL: "
+            f"{m['gl_renderer']}; Python {m['python']}, numpy {m['numpy']}, moderngl "
+            f"{m['moderngl']}; umbra {m['umbra']} at commit {m['commit']} (last run "
+            f"{m['date']}; each section says when it was measured).")
 
 
 def section(name: str, res: dict, image: str | None, quick: bool, notes_dir: Path | None) -> str:
