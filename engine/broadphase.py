@@ -39,14 +39,15 @@ def overlaps(lo, hi, bmin, bmax) -> np.ndarray:
 
 
 def slab_enter(o: np.ndarray, b: np.ndarray, bmin: np.ndarray, bmax: np.ndarray):
-    """The exact open-slab test of segments o -> b against one box each (pairs, (M, 3)).
+    """The exact open-slab test of segments o -> b against boxes (..., 3), broadcast.
 
-    The same arithmetic as :func:`engine.occlusion.boxes_block` and
-    :func:`engine.occlusion.first_entry`, row by row.
+    The one slab test of the project: :func:`engine.occlusion.boxes_block` calls it on
+    (segment, box) pairs, :func:`engine.occlusion.first_entry` on every segment against
+    every box, the grid here on its candidate pairs.
 
     Returns
     -------
-    u_near, u_far : ndarray, shape (M,)
+    u_near, u_far : ndarray, the broadcast shape without its last axis
         The segment enters the box's open interior iff ``u_near < u_far``; then
         ``u_near`` is where (segment parameter in [0, 1)).
     """
@@ -61,8 +62,8 @@ def slab_enter(o: np.ndarray, b: np.ndarray, bmin: np.ndarray, bmax: np.ndarray)
     inside = (bmin < o) & (o < bmax)
     lo_k = np.where(nz, np.minimum(u1, u2), np.where(inside, -np.inf, np.inf))
     hi_k = np.where(nz, np.maximum(u1, u2), np.where(inside, np.inf, -np.inf))
-    u_near = np.maximum(lo_k.max(axis=1), 0.0)
-    u_far = np.minimum(hi_k.min(axis=1), 1.0)
+    u_near = np.maximum(lo_k.max(axis=-1), 0.0)
+    u_far = np.minimum(hi_k.min(axis=-1), 1.0)
     return u_near, u_far
 
 

@@ -39,6 +39,7 @@ from typing import Sequence
 
 import numpy as np
 
+from engine.broadphase import slab_enter
 from engine.cone import MAX_MAGNITUDE_F64, Spotlight, check_magnitudes, exposure
 
 __all__ = ["Occluders", "visibility", "lit_exposure", "boxes_block", "first_entry"]
@@ -111,22 +112,7 @@ def boxes_block(a: np.ndarray, b: np.ndarray, box_min: np.ndarray, box_max: np.n
     out = np.zeros(len(a), dtype=bool)
     if len(si) == 0:
         return out
-    o = a[si]
-    d = b[si] - o
-    bmin = box_min[bi]
-    bmax = box_max[bi]
-    nz = d != 0
-    safe = np.where(nz, d, 1.0)
-    with np.errstate(over="ignore"):   # a tiny d: the slab is at +-inf in u, as it should be
-        u1 = (bmin - o) / safe
-        u2 = (bmax - o) / safe
-    # A segment parallel to a slab is inside it for all u or for none; strict so
-    # that a segment lying in a face plane does not count as entering.
-    inside = (bmin < o) & (o < bmax)
-    lo_k = np.where(nz, np.minimum(u1, u2), np.where(inside, -np.inf, np.inf))
-    hi_k = np.where(nz, np.maximum(u1, u2), np.where(inside, np.inf, -np.inf))
-    u_near = np.maximum(lo_k.max(axis=1), 0.0)
-    u_far = np.minimum(hi_k.min(axis=1), 1.0)
+    u_near, u_far = slab_enter(a[si], b[si], box_min[bi], box_max[bi])
     hit = u_near < u_far
     np.logical_or.at(out, si[hit], True)
     return out
@@ -154,18 +140,7 @@ def first_entry(a, b, box_min, box_max) -> np.ndarray:
     out = np.full(len(a), np.inf)
     if len(bmin) == 0 or len(a) == 0:
         return out
-    d = (b - a)[:, None, :]
-    o = a[:, None, :]
-    nz = d != 0
-    safe = np.where(nz, d, 1.0)
-    with np.errstate(over="ignore"):   # a tiny d: the slab is at +-inf in u, as it should be
-        u1 = (bmin[None] - o) / safe
-        u2 = (bmax[None] - o) / safe
-    inside = (bmin[None] < o) & (o < bmax[None])
-    lo_k = np.where(nz, np.minimum(u1, u2), np.where(inside, -np.inf, np.inf))
-    hi_k = np.where(nz, np.maximum(u1, u2), np.where(inside, np.inf, -np.inf))
-    u_near = np.maximum(lo_k.max(axis=2), 0.0)
-    u_far = np.minimum(hi_k.min(axis=2), 1.0)
+    u_near, u_far = slab_enter(a[:, None, :], b[:, None, :], bmin[None], bmax[None])
     u = np.where(u_near < u_far, u_near, np.inf)
     return u.min(axis=1)
 
