@@ -119,8 +119,10 @@ def test_unknown_pattern_is_refused():
         ao_defines(SETTINGS.with_(ao_pattern="blue_noise"))
 
 
-def _synthetic_blur(ctx, ao_left, ao_right, depth_left, depth_right, noise=0.0):
-    """Run BlurPass on a hand-made G-buffer: two flat screen-facing planes split at x = w/2."""
+def _synthetic_blur(ctx, ao_left, ao_right, depth_left, depth_right, noise=0.0,
+                    normal_right=(0.0, 0.0, 1.0)):
+    """Run BlurPass on a hand-made G-buffer: two flat planes split at x = w/2, the left
+    one screen-facing, the right one with view-space normal ``normal_right``."""
     w, h = 64, 16
     settings = SETTINGS.with_(width=w, height=h, ao_blur_radius=4)
     pool = TargetPool(ctx)
@@ -132,6 +134,7 @@ def _synthetic_blur(ctx, ao_left, ao_right, depth_left, depth_right, noise=0.0):
     ao = np.where(left, ao_left, ao_right)[None].repeat(h, 0) + noise * rng.standard_normal((h, w))
     normal = np.zeros((h, w, 4), np.float16)
     normal[..., 2], normal[..., 3] = 1.0, 1.0
+    normal[:, ~left, :3] = normal_right
     pool.ensure("depth", (w, h), 1, "f4").write(depth.tobytes())
     pool.ensure("normal", (w, h), 4, "f2").write(normal.tobytes())
     pool.ensure("ao_raw", (w, h), 1, "f2").write(ao.astype(np.float16).tobytes())
@@ -163,3 +166,18 @@ def test_blur_smooths_noise_on_one_surface(gl_ctx):
     out, left = _synthetic_blur(gl_ctx, 0.5, 0.5, 4.0, 4.0, noise=0.1)
     assert out[4:-4, 8:-8].std() < 0.35 * 0.1
     assert abs(out.mean() - 0.5) < 0.01
+
+
+def test_blur_normal_weight_matches_the_closed_form(gl_ctx):
+    s = np.sqrt(0.5)
+    out, left = _synthetic_blur(gl_ctx, 0.0, 1.0, 4.0, 4.0, normal_right=(s, 0.0, s))
+    r = 4
+    sigma = max(0.5, r / 2.0)
+    g = np.exp(-np.arange(1, r + 1) ** 2 / (2 * sigma ** 2))
+    c8 = 0.5 ** 4                      # cos(45 deg)^8
+    w = left.size // 2                 # first column of the tilted plane
+    for k in (1, 2, 3):                # the k-th column left of the edge: taps k..r reach it
+        right = g[k - 1:].sum() * c8
+        same = 1.0 + g.sum() + g[:k - 1].sum()   # centre, the taps to its left, and right of it before the edge
+        expected = right / (same + right)
+        np.testing.assert_allclose(out[4, w - k], expected, atol=2e-3)
