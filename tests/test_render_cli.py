@@ -105,3 +105,18 @@ def test_huge_vl_density_is_rejected_without_gl(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.startswith("umbra render:") and "\n" not in err and "--vl-density" in err, err
     assert "1000" in err and not out.exists()
+
+
+def test_a_shadow_map_view_out_of_range_is_refused_before_rendering(gl_ctx, tmp_path, capsys,
+                                                                    monkeypatch):
+    from engine.gl.renderer import Renderer
+
+    def no_frame(self, frame, timed=False):
+        raise AssertionError("rendered a frame for a --view that cannot exist")
+
+    monkeypatch.setattr(Renderer, "render", no_frame)
+    out = tmp_path / "x.png"
+    assert run("tutorial", "--size", "64x40", "--view", "shadow-map99", "--out", str(out)) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "shadow-map99" in err[0] and "shadow maps (shadow-map0 .. " in err[0]
+    assert not out.exists()

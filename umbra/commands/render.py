@@ -241,8 +241,16 @@ def cmd_render(args) -> int:
             shown = sorted({n.replace("_", "-") for n in names} | {"shadow-map"})
             raise UserError(f"unknown --view {args.view!r}; choose from: {', '.join(shown)}")
 
-        # Shadow maps exist only for lights on screen: those names are checked after the frame.
-        if not view_name.startswith("shadow_map"):
+        # Shadow maps exist only for lights that reach the view: count them before
+        # rendering (the renderer's own culling, in numpy), so a bad name costs no frame.
+        if view_name.startswith("shadow_map"):
+            n_maps = len(renderer.view_info(frame).lights)
+            index = view_name[len("shadow_map"):]
+            if not (index.isdigit() and int(index) < n_maps):
+                have = f"shadow-map0 .. shadow-map{n_maps - 1}" if n_maps else "none"
+                raise UserError(f"unknown --view {args.view!r}: this frame has {n_maps} shadow "
+                                f"maps ({have}), one per spotlight that reaches the view")
+        else:
             check(renderer.view_names())
         # A preset with temporal accumulation converges over frames: render the still
         # frame as many times as its history is long, as a player standing still sees it.
