@@ -62,7 +62,7 @@ REF_PATTERN = "stratified"
 
 def bench_camera(level) -> Camera:
     """The default camera moved halfway to its target, so AO creases span many pixels."""
-    c = default_camera(level)
+    c = default_camera(level, side="north")
     eye, tgt = np.asarray(c.eye), np.asarray(c.target)
     return Camera(eye=tuple(tgt + 0.5 * (eye - tgt)), target=c.target, fov_y=c.fov_y,
                   near=c.near, far=c.far)
@@ -232,7 +232,7 @@ def compare_patterns(rows):
 
 def frame_times(ctx, name: str, size, runs: int) -> dict:
     level = load_level(resolve_level(name))
-    frame = build_frame(level, default_camera(level), 0.0)
+    frame = build_frame(level, default_camera(level, side="north"), 0.0)
     r = standard_renderer(ctx, RenderSettings(width=size[0], height=size[1]))
     r.render(frame)   # warm-up: shader compilation, uploads
     per: dict[str, list] = {}

@@ -98,7 +98,7 @@ def bad_targets(r) -> list[str]:
 
 def measure_presets(ctx, level_name: str, names, size, runs: int, n_moving: int, clock: str) -> dict:
     level = load_level(resolve_level(level_name))
-    cam = default_camera(level)
+    cam = default_camera(level, side="north")
     static = build_frame(level, cam, 0.0)
     settings = {n: PRESETS[n].with_(width=size[0], height=size[1]) for n in names}
     rs = {n: standard_renderer(ctx, s) for n, s in settings.items()}
@@ -214,7 +214,7 @@ def run_presets(args, ctx, size) -> None:
 # -- the shadow-cache table -------------------------------------------------------------
 def measure_cache(ctx, name: str, size, runs: int, mode: str, t0: float = 0.0, clock: str = "wall") -> dict:
     level = load_level(resolve_level(name))
-    cam = default_camera(level)
+    cam = default_camera(level, side="north")
     settings = RenderSettings(width=size[0], height=size[1], shadow_cache=mode != "no cache")
     r = standard_renderer(ctx, settings)
     shadow = r.get("shadow")
@@ -259,7 +259,7 @@ def run_split(args, ctx, size) -> None:
     print("|---|---|---|---:|")
     for name in args.levels:
         level = load_level(resolve_level(name))
-        fr = build_frame(level, default_camera(level), 0.0)
+        fr = build_frame(level, default_camera(level, side="north"), 0.0)
         for label, st in (("vl_steps 12", base), ("vl_steps 2", base.with_(vl_steps=2)),
                           ("vl_filter 0", base.with_(vl_filter=0.0))):
             r = standard_renderer(ctx, st)

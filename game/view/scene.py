@@ -94,13 +94,23 @@ def guard_poses_at(level: Level, time: float) -> tuple[np.ndarray, np.ndarray]:
     return pos, head
 
 
-def default_camera(level: Level) -> Camera:
-    """A camera above the south edge looking at the centre, framing the whole floor."""
+def default_camera(level: Level, side: str = "south") -> Camera:
+    """A camera above one edge of the level looking at the centre, framing the whole floor.
+
+    ``side="south"`` (the default, ``umbra render``) stands at the max-z edge looking
+    towards -z, so the frame shows the level the way round the top-down map does (x to
+    the right, small z at the top). ``"north"`` is the opposite edge (the view the
+    benchmarks were measured from, kept so their figures stay reproducible).
+    """
+    if side not in ("south", "north"):
+        raise ValueError(f"side must be 'south' or 'north', got {side!r}")
     lo, hi = np.asarray(level.world_min, float), np.asarray(level.world_max, float)
     centre = (lo + hi) / 2
     extent = float(np.max(hi - lo))
-    eye = (centre[0], 0.75 * extent, lo[1] - 0.35 * extent)
-    return Camera(eye=tuple(eye), target=(centre[0], 0.0, centre[1] + 0.05 * extent),
+    s = 1.0 if side == "south" else -1.0
+    edge = hi[1] if side == "south" else lo[1]
+    eye = (centre[0], 0.75 * extent, edge + s * 0.35 * extent)
+    return Camera(eye=tuple(eye), target=(centre[0], 0.0, centre[1] - s * 0.05 * extent),
                   fov_y=55.0, far=max(200.0, 4 * extent))
 
 

@@ -43,7 +43,8 @@ def register(subparsers) -> None:
                    help=f"image size (default {DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]})")
     p.add_argument("--camera", default=None, metavar="X,Y,Z",
                    help=f"eye position (world metres, each within +-{MAX_COORD:g}; default: "
-                        f"above the world's minimum-z edge, 0.75 x its larger side up)")
+                        f"above the world's maximum-z edge, the bottom of the level map, 0.75 x its "
+                        f"larger side up, so the frame is turned like the map)")
     p.add_argument("--target", default=None, metavar="X,Y,Z",
                    help="point looked at (default: the centre of the floor)")
     p.add_argument("--view", default="final", metavar="NAME",
