@@ -230,3 +230,34 @@ def test_reload_rebuilds_what_the_renderer_cached(gl_ctx, tmp_path, change):
     finally:
         kept.release()
         fresh.release()
+
+
+def test_a_reload_error_wraps_inside_a_small_window(tmp_path):
+    """The F5 error (a long path, a field, a message) stays inside a 640x360 window."""
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    import pygame
+
+    pygame.font.init()
+    from engine.frame import Camera
+    from game.view.hud import draw_hud
+    from game.view.levelmap import wrap_text
+
+    size = (640, 360)
+    lv = toml_level(tmp_path, guard_toml([(5.0, 5.0), (5.5, 5.0)], speed=0.001), start=(4.0, 3.0))
+    w = new_world(lv)
+    cam = Camera(eye=(4.0, 9.0, -3.0), target=(4.0, 0.9, 3.0), fov_y=60.0)
+    small = pygame.font.Font(None, 24)
+    error = ("reload failed (still playing the old level):\n" + str(tmp_path / ("x" * 60) / "level.toml")
+             + ": guard[0].patrol[1]: point (12.0, 5.0) is inside box 'crate-3' and needs 0.30 m")
+    lines = [p for line in error.splitlines() for p in wrap_text(small, line, size[0] - 32)]
+    assert len(lines) > 2 and all(small.size(p)[0] <= size[0] - 32 for p in lines)
+    assert "".join(lines).replace(" ", "") == error.replace("\n", "").replace(" ", "")   # nothing lost
+    surf = pygame.Surface(size, pygame.SRCALPHA, 32)
+    draw_hud(surf, (small, pygame.font.Font(None, 44)), w, cam, size, view="final", message=None,
+             error=error, paused=False, fps=None)
+    rgba = np.transpose(pygame.surfarray.pixels3d(surf), (1, 0, 2)).astype(int)
+    red = (rgba[..., 0] > 200) & (rgba[..., 1] < 150) & (rgba[..., 2] < 130)
+    red[size[1] - 80:] = False                # the light meter's red tick and "seen" label
+    rows = np.nonzero(red.any(axis=1))[0]
+    assert rows.min() >= 40 and rows.max() < 40 + 20 * len(lines) + 4   # one text row per line
+    assert not red[:, -12:].any()                                       # nothing cut at the right edge

@@ -69,7 +69,7 @@ def render_error_map(error, scale: float | None = None, path=None):
     path : path-like, optional
         The level file, for the title when nothing parsed.
     """
-    from game.view.levelmap import _pygame, _text, _wrap, default_scale, render_map, world_to_px
+    from game.view.levelmap import _pygame, _text, wrap_text, default_scale, render_map, world_to_px
 
     pg = _pygame()
     places = list(error.places)
@@ -83,7 +83,7 @@ def render_error_map(error, scale: float | None = None, path=None):
     prefix = f"{error.path}: " if error.path is not None else ""
     messages = [m[len(prefix):] if prefix and m.startswith(prefix) else m for m in error.errors]
     # Panel height: every message wrapped.
-    wrapped = [_wrap(small, f"{k + 1}. {m}", ERROR_PANEL_W - 24) or [""]
+    wrapped = [wrap_text(small, f"{k + 1}. {m}", ERROR_PANEL_W - 24) or [""]
                for k, m in enumerate(messages)]
     need = 50 + sum(15 * len(w) + 6 for w in wrapped)
     surf = pg.Surface((W + ERROR_PANEL_W, max(H, need)))

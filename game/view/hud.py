@@ -253,6 +253,9 @@ def _draw_corner_text(surface, small, world, size, view, fps, extra) -> None:
         _blit_backed(surface, small.render(extra, True, (190, 190, 190)), (16, 34))
 
 
+ERROR_LINES = 8   # lines of a reload error shown (after wrapping)
+
+
 def _draw_messages(surface, fonts, world, size, message, error, paused) -> None:
     """Caught / escaped / paused or a message (centre), a reload error (top left)."""
     import pygame
@@ -278,7 +281,11 @@ def _draw_messages(surface, fonts, world, size, message, error, paused) -> None:
         surface.blit(r, (w // 2 - r.get_width() // 2, y))
         y += r.get_height() + 14
     if error:
-        for i, line in enumerate(error.splitlines()[:6]):
+        from game.view.levelmap import wrap_text
+
+        # Wrapped to the window (a reload error names a file path and a field).
+        wrapped = [part for line in error.splitlines() for part in wrap_text(small, line, w - 32)]
+        for i, line in enumerate(wrapped[:ERROR_LINES]):
             r = small.render(line, True, (255, 120, 100))
             pygame.draw.rect(surface, (0, 0, 0, 190), (10, 40 + i * 20, r.get_width() + 12, 20))
             surface.blit(r, (16, 42 + i * 20))

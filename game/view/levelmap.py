@@ -287,19 +287,29 @@ def _scale_bar(pg, surf, font, scale, x0, y0):
     surf.blit(img, img.get_rect(midbottom=(x0 + L / 2, y0 - 2)))
 
 
-def _wrap(font, text, width):
-    words, lines, cur = text.split(), [], ""
-    for w in words:
-        t = (cur + " " + w).strip()
+def wrap_text(font, text: str, width: int) -> list[str]:
+    """``text`` broken into lines no wider than ``width`` pixels in ``font``: at spaces,
+    and inside a word (a long file path) where one word alone is too wide."""
+    lines, cur = [], ""
+    for word in text.split():
+        t = (cur + " " + word).strip()
         if font.size(t)[0] <= width:
             cur = t
-        else:
-            if cur:
-                lines.append(cur)
-            cur = w
+            continue
+        if cur:
+            lines.append(cur)
+        cur = word
+        while len(cur) > 1 and font.size(cur)[0] > width:
+            k = len(cur) - 1
+            while k > 1 and font.size(cur[:k])[0] > width:
+                k -= 1
+            lines.append(cur[:k])
+            cur = cur[k:]
     if cur:
         lines.append(cur)
     return lines
+
+
 
 
 def _legend(pg, surf, big, small, level, scale, W, H):
@@ -309,7 +319,7 @@ def _legend(pg, surf, big, small, level, scale, W, H):
     x, y = x0 + 12, 12
     _text(surf, big, level.name, (x, y))
     y += 30
-    for line in _wrap(small, level.description, PANEL_W - 24)[:4]:
+    for line in wrap_text(small, level.description, PANEL_W - 24)[:4]:
         _text(surf, small, line, (x, y), color=(190, 190, 190), shadow=False)
         y += 15
     size = np.asarray(level.world_max) - np.asarray(level.world_min)
