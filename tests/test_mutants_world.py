@@ -1,0 +1,349 @@
+"""Behaviour that surviving mutants of tools/mutation.py showed to be untested (world side).
+
+Each test pins one rule of docs/gameplay.md (or of the step's own docstrings) by value:
+the close-range rule's floor distance and its line of sight to the body centre, the
+meter's distance falloff in the batched perception, single-body shadows, the noise and
+close-radius boundaries, the patrol's turn-stop boundary, a suspicious guard's turn,
+sweep and paths, and the give-up path. Small levels, a few steps each.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from test_game_support import guard_toml, toml_level
+
+from engine.cone import Spotlight, exposure
+from engine.occlusion import Occluders
+from game.level.tuning import Tuning
+from game.world import detection
+from game.world.arena import Arena
+from game.world.batch import new_batch, step_batch
+from game.world.batch_sight import sight_of
+from game.world.guards import PATROL, RETURNING, SUSPICIOUS, turn_towards
+
+# A guard far away in a corner facing the wall (its light cannot reach the middle).
+FAR_GUARD = guard_toml([(19.0, 0.6), (19.2, 0.6)], speed=0.01)
+NO_OCC = Occluders(np.zeros((0, 3)), np.zeros((0, 3)))
+
+
+def _arena(tmp_path, body, **kw):
+    return Arena.from_level(toml_level(tmp_path, body, **kw))
+
+
+def _suspicious(b, **extra):
+    """Guard 0 suspicious, standing (pause > 0), not searching: it turns, never walks."""
+    G = b.guard_pos.shape[1]
+    out = {"guard_state": np.full(G, SUSPICIOUS, np.int8), "guard_pause": np.full(G, 5.0),
+           "guard_timer": np.zeros(G), "guard_searching": np.zeros(G, bool)}
+    out.update(extra)
+    return replace(b, **{k: np.asarray(v)[None] for k, v in out.items()})
+
+
+def _dark_points(x, z):
+    return np.array([[x, 0.0, z], [x, 0.85, z], [x, 1.6, z]])
+
+
+def _guard_light_facing(eye, direction):
+    return Spotlight(position=eye, direction=direction, outer_angle=math.radians(25),
+                     inner_angle=math.radians(15), range=20.0, intensity=10.0)
+
+
+def _perceive_dark(guard_xz, player_xz, pts, occ=NO_OCC, tuning=None):
+    """detection.perceive for one guard facing -x, the player (at +x) in the dark."""
+    T = tuning or Tuning()
+    eye = np.array([guard_xz[0], T.guard_eye_height, guard_xz[1]])
+    light = _guard_light_facing(eye, [-1.0, 0.0, 0.0])
+    return detection.perceive(occ, [light], eye[None], np.asarray(guard_xz, float)[None],
+                              np.asarray(player_xz, float), pts, np.zeros(len(pts)), T)
+
+
+# -- detection.py -------------------------------------------------------------------------
+def test_one_guard_body_shadows_a_lamp():
+    # A lamp straight above the point, one guard body in between: only ambient remains.
+    # (detection.py:81, `len(bodies[0]) == 0` -> `== 1` would drop a lone body.)
+    lamp = Spotlight(position=[0.0, 4.0, 0.0], direction=[0.0, -1.0, 0.0],
+                     outer_angle=math.radians(40), inner_angle=math.radians(30), range=8.0,
+                     intensity=10.0)
+    guard_lamp = Spotlight(position=[30.0, 1.0, 0.0], direction=[1.0, 0.0, 0.0],
+                           outer_angle=math.radians(20), inner_angle=math.radians(10), range=5.0,
+                           intensity=10.0)
+    pts = np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0]])
+    body = (np.array([[-0.3, 1.0, -0.3]]), np.array([[0.3, 2.0, 0.3]]))
+    e = detection.point_exposure(NO_OCC, [lamp, guard_lamp], pts, 0.05, bodies=body)
+    assert e[0] == 0.05                                    # under the body: shadowed
+    assert e[1] == pytest.approx(0.05 + exposure(lamp, pts[1:])[0], rel=1e-12)
+    assert e[1] > 0.06
+    # With no bodies the same point is lit.
+    assert detection.point_exposure(NO_OCC, [lamp, guard_lamp], pts[:1], 0.05)[0] > 0.5
+
+
+def test_mismatched_body_arrays_are_rejected():
+    # bodies = (box_min, box_max) must have matching shapes (detection.py:81 `bodies[0]`).
+    lamp = Spotlight(position=[0.0, 4.0, 0.0], direction=[0.0, -1.0, 0.0],
+                     outer_angle=math.radians(40), inner_angle=math.radians(30), range=8.0,
+                     intensity=10.0)
+    with pytest.raises(ValueError, match="differ"):
+        detection.point_exposure(NO_OCC, [lamp, lamp], np.zeros((1, 3)), 0.05,
+                                 bodies=(np.zeros((1, 3)), np.zeros((0, 3))))
+
+
+def test_no_guards_give_empty_results_of_the_right_shapes():
+    # detection.py:197: (0, P), (0,), (0,).
+    seen, perceived, rate = detection.perceive(NO_OCC, [], np.zeros((0, 3)), np.zeros((0, 2)),
+                                               np.zeros(2), _dark_points(1.0, 1.0), np.zeros(3),
+                                               Tuning())
+    assert seen.shape == (0, 3) and perceived.shape == (0,) and rate.shape == (0,)
+
+
+def test_close_rule_with_a_single_sample_point():
+    # One sample point is the centre (detection.py:203 index min(1, P - 1) = 0).
+    seen, perceived, rate = _perceive_dark((10.0, 10.0), (10.5, 10.0), [[10.5, 0.85, 10.0]])
+    assert perceived[0] and not seen.any() and rate[0] > 0
+
+
+def test_close_rule_uses_floor_distance_away_from_the_origin():
+    # Guard at (10, 10), player 0.6 m away in the dark: within close_radius (1 m).
+    # (detection.py:204: guard_xz - player_xz, not +.)
+    seen, perceived, rate = _perceive_dark((10.0, 10.0), (10.6, 10.0), _dark_points(10.6, 10.0))
+    assert not seen.any() and perceived[0]
+    seen, perceived, rate = _perceive_dark((10.0, 10.0), (11.2, 10.0), _dark_points(11.2, 10.0))
+    assert not perceived[0] and rate[0] == 0.0
+
+
+# Thin boxes between the eye (10, 1.7, 10) and the player at x = 10.6: one crosses only the
+# eye-to-centre segment, one only the eye-to-head segment.
+_CENTRE_WALL = Occluders([[10.3, 1.0, 9.5]], [[10.4, 1.4, 10.5]])
+_HEAD_WALL = Occluders([[10.3, 1.5, 9.5]], [[10.4, 1.9, 10.5]])
+
+
+@pytest.mark.parametrize("n_points", [2, 3])
+def test_close_rule_needs_sight_of_the_centre(n_points):
+    # "the player's centre is within close_radius ... and in line of sight" (detection.py:205:
+    # the centre is points[1]; not points[2], not points[0]).
+    pts = _dark_points(10.6, 10.0)[:n_points]
+    _, perceived, _ = _perceive_dark((10.0, 10.0), (10.6, 10.0), pts, occ=_CENTRE_WALL)
+    assert not perceived[0]
+    los = detection.line_of_sight(_CENTRE_WALL, [[10.0, 1.7, 10.0]], pts)[0]
+    assert not los[1] and los[0] and los[-1 if n_points == 3 else 0]
+    # Centre visible, head (or nothing else) hidden: the rule fires.
+    _, perceived, rate = _perceive_dark((10.0, 10.0), (10.6, 10.0), pts, occ=_HEAD_WALL)
+    assert perceived[0] and rate[0] > 0
+
+
+# -- batch_sight.py -----------------------------------------------------------------------
+def _sight_setup(tmp_path, guard_xz=(5.0, 5.0), heading=0.0, pitch=0.0):
+    A = _arena(tmp_path, guard_toml([guard_xz, (guard_xz[0] + 0.001, guard_xz[1])], speed=0.0001,
+                                    pitch=pitch, rng=30.0),
+               world=(40.0, 10.0), exit_=((38.5, 8.5), (39.8, 9.8)))
+    S = sight_of(A)
+    pos = np.array([[guard_xz]], float)
+    apex, axis, _ = S.guard_lights(pos, np.array([[heading]]), np.zeros((1, 1)))
+    return A, S, pos, apex, axis
+
+
+def _body_points(x, z):
+    return _dark_points(x, z)[None]       # (1, 3, 3)
+
+
+def test_batched_rate_falls_off_as_documented(tmp_path):
+    # d meter/dt = fill_rate * stance * L / (1 + (d / falloff_distance)^2) (docs/gameplay.md),
+    # here in the batched perception (batch_sight.py:262, 265), at several distances.
+    from test_gaps_detection import documented_rate
+
+    f = documented_rate()
+    A, S, pos, apex, axis = _sight_setup(tmp_path)
+    T = A.tuning
+    checked = 0
+    for dist in (2.0, 5.0, T.falloff_distance, 11.0):
+        for above in (0.25, 0.5, 2.0):
+            x = 5.0 + dist
+            pts = _body_points(x, 5.0)
+            e = np.full((1, 3), T.see_threshold + above)
+            perceived, rate = S.perceive(apex, axis, pos, np.array([[x, 5.0]]), pts, e,
+                                         np.array([T.walk_visibility]))
+            assert perceived[0, 0]
+            d = float(np.linalg.norm(np.array([5.0, T.guard_eye_height, 5.0]) - pts[0, 1]))
+            want = f(T, T.see_threshold + above, d, T.walk_visibility)
+            assert rate[0, 0] == pytest.approx(want, rel=1e-12), (dist, above)
+            checked += 1
+    assert checked == 12
+    # At the falloff distance the rate is half the near rate (the page: "halves at").
+    assert f(T, T.see_threshold + 2.0, T.falloff_distance, 1.0) == pytest.approx(T.fill_rate / 2)
+
+
+def test_batched_close_radius_boundary_is_inclusive(tmp_path):
+    # Exactly close_radius on the floor counts (batch_sight.py:249 `<=`); just beyond does not.
+    A, S, pos, apex, axis = _sight_setup(tmp_path, heading=math.pi)  # facing away (-x)
+    T = A.tuning
+    assert T.close_radius == 1.0
+    for x, want in ((6.0, True), (np.nextafter(6.0, 7.0), False)):
+        perceived, rate = S.perceive(apex, axis, pos, np.array([[x, 5.0]]), _body_points(x, 5.0),
+                                     np.zeros((1, 3)), np.array([1.0]))
+        assert bool(perceived[0, 0]) is want, x
+        assert bool(rate[0, 0] > 0) is want
+    # And the reference perception agrees at the boundary.
+    _, per, _ = _perceive_dark((5.0, 5.0), (6.0, 5.0), _dark_points(6.0, 5.0), tuning=T)
+    assert per[0]
+
+
+def test_lamp_reaching_only_the_head_lights_it(tmp_path):
+    # A short lamp (range 2.1 m) 1.5 m from the player's column, 3 m up, aimed at the head:
+    # the head is within range (2.05 m), the feet and centre are not. The batched exposure
+    # must give the head the lamp's exposure (batch_sight.py:180: the range prefilter uses
+    # the floor distance x^2 + z^2 of the column).
+    lamp = """
+[[lamp]]
+name = "short"
+position = [6.5, 3.0, 5.0]
+direction = [-1.5, -1.4, 0.0]
+outer_angle = 30.0
+inner_angle = 20.0
+range = 2.1
+intensity = 20.0
+"""
+    lv = toml_level(tmp_path, FAR_GUARD + lamp, start=(5.0, 5.0))
+    A = Arena.from_level(lv)
+    b = step_batch(new_batch(A, [0]))
+    assert b.player_pos[0].tolist() == [5.0, 5.0]
+    w = b.world(0)
+    pts = w.sample_points()
+    want = lv.ambient + exposure(lv.lamps[0].light, pts)
+    assert want[2] > lv.ambient + 0.01 and want[0] == want[1] == lv.ambient
+    np.testing.assert_allclose(b.point_exposure[0], want, rtol=1e-12, atol=0)
+
+
+# -- batch.py -----------------------------------------------------------------------------
+def test_patrol_walks_when_heading_error_equals_turn_stop(tmp_path):
+    # A patrolling guard walks once its remaining heading error is at most guard_turn_stop
+    # (batch.py:119 `err <= turn_stop`): start it turned away so that after this step's
+    # turn the error is exactly turn_stop. (40 degrees: a stop angle that the float error
+    # after a turn can hit exactly, found below with the step's own turn_towards.)
+    A = _arena(tmp_path, guard_toml([(4.0, 2.0), (12.0, 2.0)], speed=1.5), start=(1.0, 9.0),
+               tuning="see_threshold = 100.0\nclose_radius = 0.0\nguard_turn_stop = 40.0\n")
+    T, dt = A.tuning, 1.0 / 60
+    b = new_batch(A, [0])
+    assert b.guard_heading[0, 0] == 0.0 and b.guard_progress[0, 0] == 0.0
+    stop, max_step = np.radians(T.guard_turn_stop), np.radians(T.guard_turn_rate) * dt
+    heads = -(stop + max_step) + np.arange(-400, 400) * 2.0 ** -53
+    errs = turn_towards(heads, np.zeros(len(heads)), max_step)[1]
+    assert (errs == stop).any()
+    h0 = heads[np.nonzero(errs == stop)[0][0]]
+    for h, walks in ((h0, True), (h0 - 1e-9, False)):
+        b1 = step_batch(replace(b, guard_heading=np.array([[h]])), dt=dt)
+        assert b1.guard_state[0, 0] == PATROL
+        assert b1.guard_progress[0, 0] == (1.5 * dt if walks else 0.0), h
+
+
+def test_standing_suspicious_guard_turns_to_its_target(tmp_path):
+    # A suspicious guard standing still turns towards its target (batch.py:129:
+    # atan2(dz, dx)). Target due +z, then due -x.
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    for target, want in (((19.0, 4.0), math.pi / 2), ((15.0, 0.6), -math.pi)):
+        b = _suspicious(new_batch(A, [0]), guard_target=[target], guard_heading=[0.0])
+        p0 = b.guard_pos.copy()
+        for _ in range(90):          # 1.5 s: any turn of at most 180 deg is complete
+            b = step_batch(b)
+        assert b.guard_state[0, 0] == SUSPICIOUS
+        np.testing.assert_array_equal(b.guard_pos, p0)
+        assert abs(math.remainder(b.guard_heading[0, 0] - want, 2 * math.pi)) < 1e-9
+
+
+def test_suspicious_guard_sweeps_at_half_amplitude(tmp_path):
+    # Sweep amplitude targets: patrol 1, suspicious 0.5, alert 0 (batch.py:171), ramped.
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    b = _suspicious(new_batch(A, [0]), guard_sweep=[0.0], guard_target=[(19.0, 4.0)])
+    b1 = step_batch(b)
+    assert b1.guard_sweep[0, 0] == pytest.approx(2.0 / 60, rel=1e-12)
+    for _ in range(30):
+        b1 = step_batch(b1)
+    assert b1.guard_state[0, 0] == SUSPICIOUS and b1.guard_sweep[0, 0] == 0.5
+
+
+def test_search_leg_starts_at_the_first_waypoint(tmp_path):
+    # A suspicious guard whose path is done gets a new path to its target and starts it
+    # at waypoint 0 (batch.py:151), so it walks there.
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    b = new_batch(A, [0])
+    start = b.guard_pos[0, 0].copy()
+    target = start + [-4.0, 3.0]
+    b = replace(b, guard_state=np.array([[SUSPICIOUS]], np.int8), guard_pause=np.zeros((1, 1)),
+                guard_timer=np.zeros((1, 1)), guard_target=target[None, None],
+                guard_wp=np.zeros((1, 1), np.int64), path_len=np.zeros((1, 1), np.int64))
+    b1 = step_batch(b)
+    assert b1.path_len[0, 0] >= 1 and b1.guard_wp[0, 0] == 0
+    for _ in range(120):
+        b1 = step_batch(b1)
+    # In 2 s it has walked over 1 m towards the target (investigate speed 1 m/s, less
+    # the time spent turning round).
+    assert A.tuning.investigate_speed == 1.0
+    moved = np.linalg.norm(start - target) - np.linalg.norm(b1.guard_pos[0, 0] - target)
+    assert moved > 1.0
+
+
+def _sprint_probe(A, start):
+    """Where a sprinting player (+x) is after one step, and the inputs."""
+    inp = np.array([[1.0, 0.0, 1.0, 0.0]])
+    b = replace(new_batch(A, [0]), player_pos=np.array([start], float))
+    return step_batch(b, inp).player_pos[0], inp
+
+
+def test_noise_radius_boundary_is_inclusive(tmp_path):
+    # A guard exactly noise_radius (6 m) from the sprinting player hears it; a hair farther
+    # does not (batch.py:186 `<=`).
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    p1, inp = _sprint_probe(A, (10.0, 2.0))
+    assert p1[1] == 2.0
+    for gz, want in ((8.0, True), (np.nextafter(8.0, 9.0), False)):
+        b = replace(new_batch(A, [0]), player_pos=np.array([[10.0, 2.0]]))
+        b = _suspicious(b, guard_pos=[(p1[0], gz)], guard_target=[(p1[0], gz + 0.5)])
+        b1 = step_batch(b, inp)
+        np.testing.assert_array_equal(b1.player_pos[0], p1)
+        assert b1.player_noise[0]
+        assert np.hypot(*(b1.guard_pos[0, 0] - p1)) == (6.0 if want else np.hypot(0, gz - 2.0))
+        assert bool(b1.guard_heard[0, 0]) is want, gz
+
+
+def test_repath_compares_the_path_end_with_the_new_target(tmp_path):
+    # A suspicious guard walking a path whose END is within 1 m of the new target keeps
+    # its path (batch.py:209: the end is path_pts[n - 1]); the second-to-last point is
+    # farther than 1 m, so it must not be the one compared.
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    p1, inp = _sprint_probe(A, (10.0, 5.0))
+    g = np.array([10.0, 8.5])
+    path = np.array([[10.0, 8.0], [10.0, 7.0], [10.0, 5.3]])
+    assert np.linalg.norm(path[-1] - p1) < 1.0 < np.linalg.norm(path[-2] - p1)
+    b = replace(new_batch(A, [0]), player_pos=np.array([[10.0, 5.0]]))
+    b = replace(b, guard_state=np.array([[SUSPICIOUS]], np.int8), guard_pause=np.zeros((1, 1)),
+                guard_timer=np.zeros((1, 1)), guard_pos=g[None, None],
+                guard_heading=np.array([[-math.pi / 2]]), guard_target=path[-1][None, None],
+                guard_wp=np.zeros((1, 1), np.int64), path_pts=path[None, None],
+                path_len=np.array([[3]], np.int64))
+    b1 = step_batch(b, inp)
+    assert b1.guard_heard[0, 0] and b1.guard_state[0, 0] == SUSPICIOUS
+    np.testing.assert_array_equal(b1.guard_target[0, 0], p1)
+    assert b1.path_len[0, 0] == 3
+    np.testing.assert_array_equal(b1.path_pts[0, 0, :3], path)
+    # The same guard with its path ending 2 m from the player does get a new one.
+    far = path.copy()
+    far[-1] = [10.0, 7.5]
+    b2 = step_batch(replace(b, path_pts=far[None, None]), inp)
+    assert not (b2.path_len[0, 0] == 3 and np.array_equal(b2.path_pts[0, 0, :3], far))
+
+
+def test_give_up_on_the_route_walks_back_to_the_route_point(tmp_path):
+    # A guard giving up its search while already standing on the nearest route point
+    # (an empty path) still gets the one-point path back to it (batch.py:222).
+    A = _arena(tmp_path, guard_toml([(4.0, 2.0), (12.0, 2.0)], speed=1.0), start=(1.0, 9.0),
+               tuning="see_threshold = 100.0\nclose_radius = 0.0\n")
+    b = new_batch(A, [0])
+    b = _suspicious(b, guard_pos=[(8.0, 2.0)], guard_timer=[A.tuning.search_time + 1.0],
+                    guard_target=[(8.0, 5.0)])
+    b1 = step_batch(b)
+    assert b1.guard_state[0, 0] == RETURNING
+    assert b1.path_len[0, 0] == 1
+    np.testing.assert_array_equal(b1.path_pts[0, 0, 0], [8.0, 2.0])
+    assert b1.guard_progress[0, 0] == 4.0
