@@ -43,14 +43,17 @@ ROOT = Path(__file__).resolve().parent.parent
 MODULES: dict[str, list[str]] = {
     "engine/cone.py": ["tests/test_cone_segment.py", "tests/test_cone_reference.py",
                        "tests/test_cone_exposure.py"],
-    "engine/occlusion.py": ["tests/test_occlusion.py", "tests/test_occlusion_ends.py",
+    "engine/occlusion.py": ["tests/test_mutants_occlusion.py", "tests/test_occlusion.py",
+                            "tests/test_occlusion_ends.py",
                             "tests/test_gaps_occlusion.py", "tests/test_cone_occlusion.py",
                             "tests/test_bodies.py"],
-    "game/world/detection.py": ["tests/test_game_detection.py", "tests/test_gaps_detection.py",
+    "engine/broadphase.py": ["tests/test_mutants_occlusion.py", "tests/test_occlusion.py",
+                             "tests/test_occlusion_ends.py", "tests/test_batched_world.py"],
+    "game/world/detection.py": ["tests/test_mutants_world.py", "tests/test_game_detection.py", "tests/test_gaps_detection.py",
                                 "tests/test_bodies.py", "tests/test_game_logic.py"],
-    "game/world/batch_sight.py": ["tests/test_batched_world.py", "tests/test_game_detection.py",
+    "game/world/batch_sight.py": ["tests/test_mutants_world.py", "tests/test_batched_world.py", "tests/test_game_detection.py",
                                   "tests/test_bodies.py", "tests/test_game_logic.py"],
-    "game/world/batch.py": ["tests/test_batched_world.py", "tests/test_game_logic.py",
+    "game/world/batch.py": ["tests/test_mutants_world.py", "tests/test_batched_world.py", "tests/test_game_logic.py",
                             "tests/test_game_determinism.py"],
     "game/level/sections.py": ["tests/test_level_corpus.py", "tests/test_level_loader.py",
                                "tests/test_level_limits.py", "tests/test_gaps_level.py"],
@@ -185,7 +188,7 @@ def run_mutant(m: Mutant, tests: list[str], scratch: Path, timeout: float) -> Mu
                PYTHONDONTWRITEBYTECODE="1")
     t0 = time.perf_counter()
     try:
-        r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+        r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
                             *tests], cwd=scratch, env=env, capture_output=True, text=True,
                            timeout=timeout)
         if r.returncode == 0:
