@@ -15,7 +15,7 @@ No GL here: numpy, scipy and the pure engine modules only.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 

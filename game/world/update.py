@@ -12,6 +12,7 @@ from game.world.batch import WorldBatch, step_batch
 from game.world.player import Inputs
 from game.world.state import DT, World
 
+
 # -- the step -------------------------------------------------------------------------
 def step(world: World, inputs: Inputs | np.ndarray | None = None, dt: float = DT) -> World:
     """Advance ``world`` by ``dt`` seconds under ``inputs``; returns a new world.
