@@ -347,3 +347,22 @@ def test_give_up_on_the_route_walks_back_to_the_route_point(tmp_path):
     assert b1.path_len[0, 0] == 1
     np.testing.assert_array_equal(b1.path_pts[0, 0, 0], [8.0, 2.0])
     assert b1.guard_progress[0, 0] == 4.0
+
+
+def test_update_meters_by_value_for_each_kind_of_guard():
+    """The documented update: perceiving guards gain rate * gain * dt (gain =
+    suspicious_gain for suspicious ones), unperceiving calm ones drain decay_rate * dt,
+    unperceiving suspicious ones hold; clipped to [0, alert_at]."""
+    from game.level import Tuning
+    from game.world.detection import update_meters
+
+    T = Tuning(suspicious_gain=3.0, decay_rate=0.5, alert_at=1.0)
+    meter = np.array([0.2, 0.2, 0.6, 0.6, 0.95, 0.01])
+    perceived = np.array([True, True, False, False, True, False])
+    suspicious = np.array([False, True, False, True, True, False])
+    rate = np.array([0.4, 0.4, 0.4, 0.4, 0.4, 0.4])
+    out = update_meters(meter, perceived, rate, 0.1, T, suspicious)
+    expected = [0.2 + 0.04, 0.2 + 0.04 * 3.0, 0.6 - 0.05, 0.6, 1.0, 0.0]
+    np.testing.assert_allclose(out, expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(update_meters(meter, perceived, rate, 0.1, T),   # none suspicious
+                               [0.24, 0.24, 0.55, 0.55, 0.99, 0.0], rtol=0, atol=1e-12)
