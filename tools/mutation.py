@@ -59,6 +59,8 @@ MODULES: dict[str, list[str]] = {
                                "tests/test_level_limits.py", "tests/test_gaps_level.py"],
     "game/level/geometry.py": ["tests/test_level_corpus.py", "tests/test_level_geometry.py",
                                "tests/test_level_loader.py", "tests/test_gaps_level.py"],
+    "game/level/footprints.py": ["tests/test_walkgrid.py", "tests/test_level_geometry.py",
+                                 "tests/test_gaps_level.py", "tests/test_fairness_footprints.py"],
     "game/level/walkgrid.py": ["tests/test_walkgrid.py", "tests/test_level_geometry.py",
                                "tests/test_gaps_level.py", "tests/test_fairness_footprints.py"],
 }
