@@ -29,31 +29,6 @@ from engine.cone import Spotlight, exposure, ray_segment  # noqa: E402
 DEG = math.pi / 180
 
 
-def run_glsl(ctx, prog, lights, origins, directions, t_max):
-    """The parity shader on one record per ray (as tests/test_cone_glsl.py drives it)."""
-    n = len(origins)
-    rec = np.zeros((n, 6, 4), dtype=np.float32)
-    rec[:, 0, :3] = origins
-    rec[:, 1, :3] = directions
-    for i, L in enumerate(lights):
-        rec[i, 2, :3] = L.position
-        rec[i, 3, :3] = L.direction
-        rec[i, 4] = (L.cos_outer, L.cos_inner, L.range, t_max[i])
-        rec[i, 5, 0] = L.intensity
-    inp = ctx.buffer(rec.tobytes())
-    out = ctx.buffer(reserve=n * 16)
-    loc = ctx.buffer(reserve=n * 16)
-    for k, b in enumerate((inp, out, loc)):
-        b.bind_to_storage_buffer(k)
-    prog["n_records"].value = n
-    prog.run((n + 63) // 64)
-    ctx.finish()
-    res = np.frombuffer(out.read(), dtype=np.float32).reshape(n, 4).copy()
-    for b in (inp, out, loc):
-        b.release()
-    return res
-
-
 def hard_rays(n_random: int = 2048, seed: int = 3):
     """(lights, origins, directions, t_max, kind) of the hard cases plus random rays."""
     rng = np.random.default_rng(seed)
@@ -98,12 +73,12 @@ def hard_rays(n_random: int = 2048, seed: int = 3):
 
 
 def glsl_vs_float64(ctx, n_random: int = 2048) -> list[dict]:
-    from engine.gl.shaders import compute
+    from engine.gl.parity import parity_program, run_parity
 
-    prog = compute(ctx, "tests/cone_parity.comp")
+    prog = parity_program(ctx)
     lights, o, d, tm, kind = hard_rays(n_random)
     d32 = d.astype(np.float32)
-    res = run_glsl(ctx, prog, lights, o.astype(np.float32), d32, tm.astype(np.float32))
+    res, _ = run_parity(ctx, prog, lights, o.astype(np.float32), d32, tm.astype(np.float32))
     nonfinite = int((~np.isfinite(res)).sum())
     g_te, g_tx, g_hit, g_e = res[:, 0], res[:, 1], res[:, 2] > 0.5, res[:, 3]
     d_in = d32.astype(float)

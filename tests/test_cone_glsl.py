@@ -35,43 +35,24 @@ DM32 = 2e-6
 def gl():
     try:
         from engine.gl.context import create_headless
-        from engine.gl.shaders import compute
+        from engine.gl.parity import parity_program
         ctx = create_headless()
     except Exception as exc:  # no EGL / no GL 4.3: nothing to compare against
         from conftest import no_gl
 
         no_gl(f"no OpenGL 4.3 context: {exc}")
-    prog = compute(ctx, "tests/cone_parity.comp")
+    prog = parity_program(ctx)
     yield ctx, prog
     ctx.release()
 
 
 def run_glsl(gl, lights, origins, directions, t_max):
-    """One record per ray; ``lights[i]`` is the light of ray i."""
+    """One record per ray; ``lights[i]`` is the light of ray i (engine.gl.parity)."""
+    from engine.gl.parity import run_parity
+
     ctx, prog = gl
-    n = len(origins)
-    rec = np.zeros((n, 6, 4), dtype=np.float32)
-    rec[:, 0, :3] = origins
-    rec[:, 1, :3] = directions
-    for i, L in enumerate(lights):
-        rec[i, 2, :3] = L.position
-        rec[i, 3, :3] = L.direction
-        rec[i, 4] = (L.cos_outer, L.cos_inner, L.range, t_max[i])
-        rec[i, 5, 0] = L.intensity
-    inp = ctx.buffer(rec.tobytes())
-    out = ctx.buffer(reserve=n * 16)
-    loc = ctx.buffer(reserve=n * 16)
-    inp.bind_to_storage_buffer(0)
-    out.bind_to_storage_buffer(1)
-    loc.bind_to_storage_buffer(2)
-    prog["n_records"].value = n
     assert ctx.error == "GL_NO_ERROR"
-    prog.run((n + 63) // 64)
-    ctx.finish()
-    res = np.frombuffer(out.read(), dtype=np.float32).reshape(n, 4).copy()
-    local = np.frombuffer(loc.read(), dtype=np.float32).reshape(n, 4)[:, :3].copy()
-    for b in (inp, out, loc):
-        b.release()
+    res, local = run_parity(ctx, prog, lights, origins, directions, t_max)
     assert ctx.error == "GL_NO_ERROR"
     return res, local
 
