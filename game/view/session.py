@@ -163,9 +163,9 @@ class Session:
         self.restart()
 
     # -- state changes ------------------------------------------------------------------
-    def restart(self) -> None:
-        """A fresh world of the current arena (R, start, reload)."""
-        self.world = new_world(self.arena, seed=self.opts.seed)
+    def restart(self, world=None) -> None:
+        """A fresh world of the current arena (R, start, reload), or ``world`` if given."""
+        self.world = new_world(self.arena, seed=self.opts.seed) if world is None else world
         self.renderer.reset_history()   # a new start (or a reloaded level): nothing to reproject
         self.yaw = start_yaw(self.arena.level)
         self.prev_eye = None
@@ -187,12 +187,12 @@ class Session:
                 self.reload()
 
     def reload(self) -> None:
-        new_arena, _, err = reload_level(self.arena.level.path, self.opts.seed)
+        new_arena, new_w, err = reload_level(self.arena.level.path, self.opts.seed)
         if err is not None:
             self.error = err
             return
         self.arena, self.error = new_arena, None
-        self.restart()
+        self.restart(new_w)   # reload_level already built the fresh world
         self.say("level reloaded", 2.0)
 
     def key_down(self, name: str) -> bool:

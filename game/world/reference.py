@@ -15,6 +15,8 @@ import numpy as np
 
 from game.world import detection
 from game.world.arena import Arena
+# The batched step's constants: one definition, since the two steps must agree bit for bit.
+from game.world.batch import _REPATH_DIST, _SWEEP_RAMP
 from game.world.bodies import guard_bodies
 from game.world.guards import (
     ALERT,
@@ -34,8 +36,6 @@ from game.world.player import (
 )
 from game.world.state import _NO_PATH, DT, World, check_seed
 
-_SWEEP_RAMP = 2.0    # per second: how fast a guard's light sweep fades in and out
-_REPATH_DIST = 1.0   # m: a moving target this far from a path's end gets a new path
 
 
 def _in_rect(p, lo, hi) -> bool:
@@ -216,34 +216,6 @@ def step_reference(world: World, inputs: Inputs | np.ndarray | None = None, dt: 
 def _path_or_empty(arena: Arena, a, b) -> np.ndarray:
     p = arena.paths.path(a, b)
     return _NO_PATH if p is None else p
-
-
-def rollout_reference(world: World, inputs, dt: float = DT) -> list[World]:
-    """Step through a sequence of inputs, stopping early when the episode ends.
-
-    Parameters
-    ----------
-    world : World
-        The starting world (not included in the result).
-    inputs : iterable
-        Each an :class:`Inputs` or a (4,) array row ``[move_x, move_z, sprint,
-        sneak]``, e.g. an (N, 4) array.
-    dt : float
-        Step length in seconds, default :data:`DT`.
-
-    Returns
-    -------
-    list of World
-        One world per step taken: ``len(inputs)`` worlds, or fewer when a step ends
-        the episode (that world is the last one).
-    """
-    out = []
-    for inp in inputs:
-        world = step_reference(world, inp, dt)
-        out.append(world)
-        if world.status != "playing":
-            break
-    return out
 
 
 def new_world_reference(level, seed: int = 0) -> World:
