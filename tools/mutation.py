@@ -123,14 +123,15 @@ def python_mutants(path: str) -> list[Mutant]:
     src = (ROOT / path).read_text()
     tree = ast.parse(src)
     skip = _docstring_lines(tree)
+    lines = src.splitlines(keepends=True)
     line_start = [0]
-    for ln in src.splitlines(keepends=True):
+    for ln in lines:
         line_start.append(line_start[-1] + len(ln))
 
     def seg(node) -> tuple[int, str]:
-        a = line_start[node.lineno - 1] + len(src.splitlines(keepends=True)[node.lineno - 1]
-                                              .encode()[:node.col_offset].decode())
-        return a, ast.get_source_segment(src, node) or ""
+        # col_offset counts UTF-8 bytes; the offset into src counts characters.
+        col = len(lines[node.lineno - 1].encode()[:node.col_offset].decode())
+        return line_start[node.lineno - 1] + col, ast.get_source_segment(src, node) or ""
 
     out: list[Mutant] = []
 
