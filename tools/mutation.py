@@ -18,8 +18,17 @@ compile shaders from files and compare float32 GLSL with numpy, which only work 
 unmodified copy of the tree plus one edited line. The mutation operators are the
 classic ones (Offutt's sufficient set: arithmetic, relational, logical, constant).
 
-Not in CI (minutes per module). The report lists the score per module and every
-surviving mutant; docs/testing.md says which survivors are equivalent.
+Equivalent mutants (ones that cannot change behaviour, e.g. ``reshape(-1, 3)`` ->
+``reshape(-2, 3)``) are listed with the reason in ``tools/mutants_equivalent/*.toml``
+(one ``[[mutant]]`` table each: ``file``, ``line`` (the source line, stripped, so the
+entry survives edits elsewhere in the file), ``text``, ``new``, ``why``); they are not
+run, and the score is killed / (run - equivalent).
+
+Results are kept per module in ``docs/mutation_results.json`` (with the commit and the
+command of the run that produced them), so modules can be run one at a time; ``--report``
+renders every module's latest result into the Markdown file.
+
+Not in CI (minutes per module).
 """
 
 from __future__ import annotations
@@ -34,10 +43,13 @@ import subprocess
 import sys
 import tempfile
 import time
+import tomllib
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+EQUIVALENT_DIR = ROOT / "tools" / "mutants_equivalent"
+RESULTS = ROOT / "docs" / "mutation_results.json"
 
 # Core module -> the tests that cover it (run in this order; the first failure kills).
 MODULES: dict[str, list[str]] = {
@@ -101,6 +113,12 @@ class Mutant:
     status: str = "pending"
     detail: str = ""
     seconds: float = 0.0
+    source: str = ""     # the mutated source line, stripped
+
+    @property
+    def key(self) -> tuple[str, str, str, str]:
+        """What identifies the mutant across edits elsewhere in its file."""
+        return (self.file, self.source, self.text, self.new)
 
     @property
     def label(self) -> str:
@@ -143,7 +161,8 @@ def python_mutants(path: str) -> list[Mutant]:
             return
         new = ast.unparse(new_node)
         if new != text:
-            out.append(Mutant(path, node.lineno, off, text, new, kind))
+            out.append(Mutant(path, node.lineno, off, text, new, kind,
+                              source=lines[node.lineno - 1].strip()))
 
     for node in ast.walk(tree):
         if isinstance(node, ast.BinOp) and type(node.op) in _SWAP_BIN:
@@ -171,7 +190,9 @@ def shader_mutants() -> list[Mutant]:
         if off < 0:
             print(f"shader mutant not applicable (text not found): {file}: {text!r}", file=sys.stderr)
             continue
-        out.append(Mutant(file, src[:off].count("\n") + 1, off, text, new, f"shader ({why})"))
+        line = src[:off].count("\n") + 1
+        out.append(Mutant(file, line, off, text, new, f"shader ({why})",
+                          source=src.splitlines()[line - 1].strip()))
     return out
 
 
@@ -211,30 +232,82 @@ def run_mutant(m: Mutant, tests: list[str], scratch: Path, timeout: float) -> Mu
     return m
 
 
+def equivalents(folder: Path = EQUIVALENT_DIR) -> dict[tuple[str, str, str, str], str]:
+    """Known equivalent mutants: key (file, source line, text, new) -> why."""
+    out = {}
+    for f in sorted(folder.glob("*.toml")) if folder.is_dir() else ():
+        for i, e in enumerate(tomllib.loads(f.read_text()).get("mutant", [])):
+            missing = {"file", "line", "text", "new", "why"} - set(e)
+            if missing:
+                raise SystemExit(f"{f}: mutant[{i}]: missing {', '.join(sorted(missing))}")
+            out[(e["file"], e["line"].strip(), e["text"], e["new"])] = e["why"]
+    return out
+
+
 def score(ms: list[Mutant]) -> tuple[int, int]:
-    """(killed, total) counting a crash of the tests as a kill."""
-    done = [m for m in ms if m.status != "pending"]
+    """(killed, total) over the non-equivalent mutants run, a crash of the tests
+    counting as a kill."""
+    done = [m for m in ms if m.status not in ("pending", "equivalent")]
     return sum(m.status in ("killed", "error") for m in done), len(done)
 
 
-def write_report(results: dict[str, list[Mutant]], path: Path, command: str) -> None:
-    lines = ["## Mutation score", "", f"Command: `{command}`", "",
-             "| module | mutants run | killed | score | survivors |", "|---|---:|---:|---:|---:|"]
+def _commit() -> str:
+    try:
+        r = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                           text=True, check=True)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+                               capture_output=True, text=True).stdout.strip()
+        return r.stdout.strip() + ("+changes" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def store_results(results: dict[str, list[Mutant]], path: Path, command: str) -> dict:
+    """Merge this run's modules into the results file; returns the whole store."""
+    store = json.loads(path.read_text()) if path.exists() else {}
     for mod, ms in results.items():
+        store[mod] = {"command": command, "commit": _commit(), "mutants": [asdict(m) for m in ms]}
+    path.write_text(json.dumps(store, indent=1, sort_keys=True) + "\n")
+    return store
+
+
+def write_report(store: dict, path: Path) -> None:
+    """Render every module of the results store into ``path``'s score section."""
+    lines = ["## Mutation score", "",
+             "Each module's latest run (`python tools/mutation.py MODULE ...`; the results are "
+             "in `docs/mutation_results.json`). Score = killed / (run - equivalent).", "",
+             "| module | sampled | equivalent | killed | score | survivors | command | commit |",
+             "|---|---:|---:|---:|---:|---:|---|---|"]
+    order = [*MODULES, "shaders"]
+    mods = sorted(store, key=lambda m: order.index(m) if m in order else len(order))
+    for mod in mods:
+        ms = [Mutant(**m) for m in store[mod]["mutants"]]
         k, n = score(ms)
-        lines.append(f"| `{mod}` | {n} | {k} | {100.0 * k / max(n, 1):.0f} % | {n - k} |")
-    lines += ["", "Surviving mutants:", ""]
-    for mod, ms in results.items():
-        for m in ms:
-            if m.status == "survived":
-                lines.append(f"- `{m.file}:{m.line}` {m.kind}: `{m.text}` -> `{m.new}`")
+        eq = sum(m.status == "equivalent" for m in ms)
+        lines.append(f"| `{mod}` | {len(ms)} | {eq} | {k} | {100.0 * k / max(n, 1):.0f} % | {n - k} "
+                     f"| `{store[mod]['command']}` | {store[mod]['commit']} |")
+    surv = [m for mod in mods for m in map(lambda d: Mutant(**d), store[mod]["mutants"])
+            if m.status == "survived"]
+    lines += ["", "Surviving mutants:" if surv else "No surviving mutants.", ""]
+    for m in surv:
+        lines.append(f"- `{m.file}:{m.line}` {m.kind}: `{m.text}` -> `{m.new}`")
+    eqs = [(m, why) for mod in mods for m in map(lambda d: Mutant(**d), store[mod]["mutants"])
+           if m.status == "equivalent" for why in [m.detail]]
+    if eqs:
+        lines += ["", "Equivalent mutants met in these runs (reasons from "
+                  "`tools/mutants_equivalent/*.toml`):", ""]
+        for m, why in eqs:
+            lines.append(f"- `{m.file}:{m.line}` `{m.text}` -> `{m.new}`: {why}")
     body = "\n".join(lines) + "\n"
     old = path.read_text() if path.exists() else "# Testing\n"
     start = old.find("## Mutation score")
     if start >= 0:
         end = old.find("\n## ", start + 3)
-        old = old[:start] + (old[end + 1:] if end >= 0 else "")
-    path.write_text(old.rstrip() + "\n\n" + body)
+        tail = old[end + 1:] if end >= 0 else ""
+        old = old[:start].rstrip() + "\n\n" + body + ("\n" + tail if tail else "")
+        path.write_text(old)
+    else:
+        path.write_text(old.rstrip() + "\n\n" + body)
 
 
 def main(argv=None) -> int:
@@ -245,8 +318,11 @@ def main(argv=None) -> int:
                     help="sample at most this many mutants per module (default 40; 0 = all)")
     ap.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)")
     ap.add_argument("--timeout", type=float, default=300.0, help="seconds per mutant run (default 300)")
-    ap.add_argument("--report", type=Path, default=None, help="update this Markdown file's score section")
-    ap.add_argument("--json", type=Path, default=None, help="write every mutant's result here")
+    ap.add_argument("--report", type=Path, default=None,
+                    help="render every module's latest result into this Markdown file's score section")
+    ap.add_argument("--results", type=Path, default=RESULTS,
+                    help="results store updated with this run's modules (default docs/mutation_results.json)")
+    ap.add_argument("--json", type=Path, default=None, help="also write this run's mutants here")
     ap.add_argument("--list", action="store_true", help="list the mutants and stop")
     args = ap.parse_args(argv)
     chosen = args.modules or [*MODULES, "shaders"]
@@ -260,20 +336,27 @@ def main(argv=None) -> int:
         if args.max_per_module and len(ms) > args.max_per_module:
             ms = sorted(rng.sample(ms, args.max_per_module), key=lambda m: m.offset)
         plan[mod] = (ms, SHADER_TESTS if mod == "shaders" else MODULES[mod])
+    known = equivalents()
+    for ms, _ in plan.values():
+        for m in ms:
+            if m.key in known:
+                m.status, m.detail = "equivalent", known[m.key]
     if args.list:
         for mod, (ms, _) in plan.items():
             for m in ms:
-                print(m.label)
+                print(("[equivalent] " if m.status == "equivalent" else "") + m.label)
         return 0
     results: dict[str, list[Mutant]] = {}
     with tempfile.TemporaryDirectory(prefix="umbra-mut-") as tmp:
         scratch = Path(tmp) / "tree"
         _copy_tree(scratch)
-        total = sum(len(ms) for ms, _ in plan.values())
+        total = sum(m.status == "pending" for ms, _ in plan.values() for m in ms)
         done = 0
         for mod, (ms, tests) in plan.items():
             results[mod] = ms
             for m in ms:
+                if m.status == "equivalent":
+                    continue
                 run_mutant(m, tests, scratch, args.timeout)
                 done += 1
                 print(f"[{done}/{total}] {m.status:8s} {m.seconds:5.1f} s  {m.label}", flush=True)
@@ -281,8 +364,9 @@ def main(argv=None) -> int:
         k, n = score(ms)
         print(f"{mod}: {k}/{n} killed ({100.0 * k / max(n, 1):.0f} %)")
     command = "python tools/mutation.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    store = store_results(results, args.results, command.strip())
     if args.report:
-        write_report(results, args.report, command.strip())
+        write_report(store, args.report)
     if args.json:
         args.json.write_text(json.dumps({k: [asdict(m) for m in v] for k, v in results.items()}, indent=1))
     return 0
