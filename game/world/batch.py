@@ -20,10 +20,13 @@ state per tick.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from game.world import detection
-from game.world.batch_events import DRAWS, _Events, _pad  # noqa: F401 (DRAWS re-exported)
+from game.world.batch_events import (  # noqa: F401 (DRAWS re-exported)
+    DRAWS, _Events, _pad, new_paths, path_ends, paths_back)
 from game.world.batch_move import _move, _sample_points, _walls
 from game.world.batch_sight import sight_of
 from game.world.batch_state import (  # noqa: F401
@@ -47,11 +50,19 @@ from game.world.player import STANCE_SNEAK, STANCE_SPRINT, STANCE_WALK
 from game.world.state import DT
 
 _SWEEP_RAMP = 2.0    # per second: how fast a guard's light sweep fades in and out
-_REPATH_DIST = 1.0   # m: a moving target this far from a path's end gets a new path
 
 
 # -- the step -------------------------------------------------------------------------
-def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None) -> WorldBatch:
+BACKENDS = ("compiled", "numpy")
+"""Implementations of :func:`step_batch`: numba kernels (:mod:`game.world.batch_compiled`)
+or the numpy program below; the same bits either way (tests step every level both ways)."""
+
+BACKEND = os.environ.get("UMBRA_STEP", "compiled")
+"""The default backend (environment variable ``UMBRA_STEP``, default ``compiled``)."""
+
+
+def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None,
+               backend: str | None = None) -> WorldBatch:
     """Advance every playing world of ``batch`` by ``dt`` under its row of ``inputs``.
 
     The same update as :func:`game.world.step` (whose docstring gives the order), for
@@ -69,6 +80,8 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None) -> W
     active : array_like of bool, shape (B,), optional
         Step only these worlds (the others are returned unchanged, as finished ones
         are); default all.
+    backend : {"compiled", "numpy"}, optional
+        Default :data:`BACKEND`.
 
     Returns
     -------
@@ -83,6 +96,12 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None) -> W
         playing = playing & np.asarray(active, bool)
     if not playing.any():
         return batch
+    backend = BACKEND if backend is None else backend
+    if backend == "compiled":
+        from game.world.batch_compiled import step_compiled
+        return step_compiled(batch, inp, float(dt), playing)
+    if backend != "numpy":
+        raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     A, T = batch.arena, batch.arena.tuning
     S = sight_of(A)
     level = A.level
@@ -144,27 +163,8 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None) -> W
     ev = _Events(batch, path_pts, path_len)
     ended = (wp >= path_len) & ((state == SUSPICIOUS) | (state == RETURNING)) & playing[:, None]
     if ended.any():
-        state, pause, searching, wp = state.copy(), pause.copy(), searching.copy(), wp.copy()
-        back = ended & (state == RETURNING)
-        state[back] = PATROL
-        ev.clear(back)
-        wp[ended] = 0
-        for b, g in zip(*np.nonzero(ended & (state == SUSPICIOUS) & (pause <= 0))):
-            if ev.path_len[b, g]:
-                # Got to the spot: stand and look (turning to the target) for a moment.
-                pause[b, g] = ev.rng(b).uniform(0.5, 1.5)
-                ev.set_path(b, g, None)
-            else:
-                # Walk to the target, or once there wander to a random spot around it.
-                at_target = np.linalg.norm(target[b, g] - pos[b, g]) <= 0.75
-                searching[b, g] |= at_target
-                spot = (target[b, g] + ev.rng(b).uniform(-1, 1, 2) * T.search_radius
-                        if at_target else target[b, g])
-                p = A.paths.path(pos[b, g], spot)
-                ev.set_path(b, g, p)
-                if p is None or not len(p):
-                    pause[b, g] = 0.5  # nowhere to go: look again before the next try
-                    searching[b, g] = True
+        state, pause, searching, wp = path_ends(A, ev, ended, state, pause, searching, wp,
+                                                target, pos)
 
     # -- lights and perception ------------------------------------------------------
     sweep_target = np.where((state == PATROL) | (state == RETURNING), 1.0,
@@ -203,24 +203,11 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None) -> W
     # A suspicious guard walking to an old target gets a path to the new one.
     repath = refresh & ~becomes & (state == SUSPICIOUS) & (pause <= 0) & playing[:, None]
     if repath.any():
-        wp = wp.copy()
-        for b, g in zip(*np.nonzero(repath)):
-            n = ev.path_len[b, g]
-            end = ev.path_pts[b, g, n - 1] if n else pos[b, g]
-            if np.linalg.norm(end - target[b, g]) > _REPATH_DIST or wp[b, g] >= n:
-                ev.set_path(b, g, A.paths.path(pos[b, g], target[b, g]))
-                wp[b, g] = 0
+        wp = new_paths(A, ev, repath, pos, target, wp)
     # The search times out: walk back to the nearest point of the route.
     give_up = (state == SUSPICIOUS) & (timer >= T.search_time) & playing[:, None]
     if give_up.any():
-        near = A.routes.nearest_progress(pos)
-        back, _ = A.routes.pose(near)
-        prog, wp = prog.copy(), wp.copy()
-        for b, g in zip(*np.nonzero(give_up)):
-            prog[b, g] = near[b, g]
-            p = A.paths.path(pos[b, g], back[b, g])
-            ev.set_path(b, g, np.asarray([back[b, g]]) if p is None or not len(p) else p)
-            wp[b, g] = 0
+        prog, wp = paths_back(A, ev, give_up, pos, prog, wp)
         state = np.where(give_up, RETURNING, state).astype(np.int8)
     state = np.where(meter >= T.alert_at, ALERT, state).astype(np.int8)
 

@@ -4,6 +4,9 @@ A guard reaching the end of its path, starting or giving up a search, draws from
 world's own generator and may search a path; :class:`_Events` holds the batch's padded
 path arrays copy-on-write and opens each world's generator only when it is needed, so
 worlds that draw nothing stay untouched (and bit-identical to being stepped alone).
+:func:`path_ends`, :func:`new_paths` and :func:`paths_back` are those events, shared by
+both backends of :func:`game.world.batch.step_batch` (a loop over the few (world,
+guard) pairs concerned, in index order).
 """
 
 from __future__ import annotations
@@ -11,6 +14,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from game.world.guards import PATROL, RETURNING, SUSPICIOUS
 
 if TYPE_CHECKING:
     from game.world.batch import WorldBatch
@@ -22,9 +27,6 @@ def _pad(p, K):
     out = np.zeros(p.shape[:2] + (K, 2))
     out[:, :, :p.shape[2]] = p
     return out
-
-
-# -- construction ---------------------------------------------------------------------
 
 
 DRAWS = [0]
@@ -78,3 +80,62 @@ class _Events:
         for b, g in self._gens.items():
             st[b] = g.bit_generator.state
         return tuple(st)
+
+
+_REPATH_DIST = 1.0   # m: a moving target this far from a path's end gets a new path
+
+
+def path_ends(A, ev: _Events, ended, state, pause, searching, wp, target, pos):
+    """Guards (``ended`` (B, G)) at the end of their path: a returning one patrols again;
+    a searching one stands and looks, walks to its target or wanders around it.
+    Returns new (state, pause, searching, wp)."""
+    T = A.tuning
+    state, pause, searching, wp = state.copy(), pause.copy(), searching.copy(), wp.copy()
+    back = ended & (state == RETURNING)
+    state[back] = PATROL
+    ev.clear(back)
+    wp[ended] = 0
+    for b, g in zip(*np.nonzero(ended & (state == SUSPICIOUS) & (pause <= 0))):
+        if ev.path_len[b, g]:
+            # Got to the spot: stand and look (turning to the target) for a moment.
+            pause[b, g] = ev.rng(b).uniform(0.5, 1.5)
+            ev.set_path(b, g, None)
+        else:
+            # Walk to the target, or once there wander to a random spot around it.
+            at_target = np.linalg.norm(target[b, g] - pos[b, g]) <= 0.75
+            searching[b, g] |= at_target
+            spot = (target[b, g] + ev.rng(b).uniform(-1, 1, 2) * T.search_radius
+                    if at_target else target[b, g])
+            p = A.paths.path(pos[b, g], spot)
+            ev.set_path(b, g, p)
+            if p is None or not len(p):
+                pause[b, g] = 0.5  # nowhere to go: look again before the next try
+                searching[b, g] = True
+    return state, pause, searching, wp
+
+
+def new_paths(A, ev: _Events, repath, pos, target, wp):
+    """A suspicious guard (``repath`` (B, G)) walking to an old target gets a path to the
+    new one when the target moved off its path's end. Returns a new ``wp``."""
+    wp = wp.copy()
+    for b, g in zip(*np.nonzero(repath)):
+        n = ev.path_len[b, g]
+        end = ev.path_pts[b, g, n - 1] if n else pos[b, g]
+        if np.linalg.norm(end - target[b, g]) > _REPATH_DIST or wp[b, g] >= n:
+            ev.set_path(b, g, A.paths.path(pos[b, g], target[b, g]))
+            wp[b, g] = 0
+    return wp
+
+
+def paths_back(A, ev: _Events, give_up, pos, prog, wp):
+    """Guards (``give_up`` (B, G)) whose search timed out walk back to the nearest point
+    of their route. Returns new (prog, wp)."""
+    near = A.routes.nearest_progress(pos)
+    back, _ = A.routes.pose(near)
+    prog, wp = prog.copy(), wp.copy()
+    for b, g in zip(*np.nonzero(give_up)):
+        prog[b, g] = near[b, g]
+        p = A.paths.path(pos[b, g], back[b, g])
+        ev.set_path(b, g, np.asarray([back[b, g]]) if p is None or not len(p) else p)
+        wp[b, g] = 0
+    return prog, wp

@@ -16,7 +16,8 @@ import numpy as np
 from game.world import detection
 from game.world.arena import Arena
 # The batched step's constants: one definition, since the two steps must agree bit for bit.
-from game.world.batch import _REPATH_DIST, _SWEEP_RAMP
+from game.world.batch import _SWEEP_RAMP
+from game.world.batch_events import _REPATH_DIST
 from game.world.bodies import guard_bodies
 from game.world.guards import (
     ALERT,

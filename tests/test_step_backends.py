@@ -1,0 +1,136 @@
+"""The compiled step (numba kernels) and the numpy step give the same bits.
+
+Every field of every world, every tick, on every shipped level (boxes through the grid
+and densely, the courtyard's mesh, lamps and carried lights), with worlds finishing at
+different moments, a subset of worlds stepped, another step length, a player pushed out
+of a box it stands in, a move longer than the substep cap, and the policies' episodes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+
+import numpy as np
+import pytest
+
+from game.agents import planner
+from game.level import load_level
+from game.sim.batched import run_batch
+from game.world import batch as batch_mod
+from game.world.arena import Arena
+from game.world.batch import BACKENDS, PLAYING, WorldBatch, new_batch, step_batch
+from umbra.paths import resolve_level
+
+LEVELS = ("tutorial", "warehouse", "courtyard", "stress")
+
+
+@functools.lru_cache(maxsize=None)
+def arena(name: str) -> Arena:
+    return Arena.from_level(load_level(resolve_level(name)))
+
+
+def held_inputs(B: int, ticks: int, seed: int) -> np.ndarray:
+    """(T, B, 4) random held moves: new direction, sprint and sneak every 30 ticks."""
+    rng = np.random.default_rng(seed)
+    out = np.empty((ticks, B, 4))
+    for t in range(ticks):
+        if t % 30 == 0:
+            a = rng.uniform(-np.pi, np.pi, B)
+            row = np.column_stack([np.cos(a), np.sin(a), rng.random(B) < 0.3, rng.random(B) < 0.4])
+        out[t] = row
+    return out
+
+
+def assert_same(a: WorldBatch, b: WorldBatch, where: str) -> None:
+    for f in dataclasses.fields(WorldBatch):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if f.name == "arena":
+            assert x is y
+        elif f.name == "rng_state":
+            assert x == y, (where, f.name)
+        else:
+            assert x.dtype == y.dtype and x.shape == y.shape, (where, f.name, x.dtype, y.dtype)
+            # Bytes, not values: -0.0 against 0.0 or two NaN payloads would differ here.
+            assert x.tobytes() == y.tobytes(), (where, f.name, x, y)
+
+
+@pytest.mark.parametrize("name", LEVELS)
+def test_backends_agree_bit_for_bit_every_tick(name):
+    A = arena(name)
+    B, ticks = 8, 360
+    inputs = held_inputs(B, ticks, seed=len(name))
+    a = b = new_batch(A, range(B))
+    for t in range(ticks):
+        a = step_batch(a, inputs[t], backend="numpy")
+        b = step_batch(b, inputs[t], backend="compiled")
+        assert_same(a, b, f"{name} tick {t}")
+    # Not a vacuous comparison: the guards moved, and the worlds did not all stay alike.
+    assert not np.array_equal(a.guard_pos, new_batch(A, range(B)).guard_pos)
+    assert len({bytes(p) for p in a.player_pos}) == B
+
+
+def test_backends_agree_when_worlds_end_and_on_a_subset():
+    # Warehouse with held sprints: some worlds are caught while others play on; a
+    # mask steps only some worlds (the others must come back untouched).
+    A = arena("warehouse")
+    B, ticks = 12, 420
+    inputs = held_inputs(B, ticks, seed=11)
+    active = np.arange(B) % 3 != 0
+    a = b = new_batch(A, range(100, 100 + B))
+    for t in range(ticks):
+        a = step_batch(a, inputs[t], backend="numpy", active=active)
+        b = step_batch(b, inputs[t], backend="compiled", active=active)
+        assert_same(a, b, f"tick {t}")
+    assert (a.frame[~active] == 0).all()
+    assert (a.status != PLAYING).any() and (a.status == PLAYING).any()
+
+
+@pytest.mark.parametrize("dt", [1 / 30, 2.5])
+def test_backends_agree_for_other_step_lengths(dt):
+    # dt = 2.5 s makes a sprint (4.5 m/s) longer than the substep cap (64 half radii =
+    # 9.6 m): the shortened move.
+    A = arena("stress")
+    inputs = held_inputs(4, 40, seed=3)
+    a = b = new_batch(A, range(4))
+    for t in range(len(inputs)):
+        a = step_batch(a, inputs[t], dt=dt, backend="numpy")
+        b = step_batch(b, inputs[t], dt=dt, backend="compiled")
+        assert_same(a, b, f"dt {dt} tick {t}")
+
+
+def test_backends_agree_pushing_a_player_out_of_a_box():
+    # A centre inside a floor rectangle leaves by the nearest side: the branch the
+    # usual moves never reach.
+    A = arena("warehouse")
+    lo, hi = A.rect_min[0], A.rect_max[0]
+    inside = np.array([lo + 0.3 * (hi - lo), lo + 0.6 * (hi - lo), (lo + hi) / 2])
+    start = dataclasses.replace(new_batch(A, range(3)), player_pos=inside)
+    a = step_batch(start, np.zeros((3, 4)), backend="numpy")
+    b = step_batch(start, np.zeros((3, 4)), backend="compiled")
+    assert_same(a, b, "push out")
+    # ... and it really left the rectangle (by at least the player's radius).
+    r = A.tuning.player_radius
+    out = (a.player_pos < lo - r + 1e-9) | (a.player_pos > hi + r - 1e-9)
+    assert out.any(axis=1).all()
+
+
+def test_policies_play_the_same_episodes_on_both_backends(monkeypatch):
+    monkeypatch.setattr(planner, "plan_escape",
+                        functools.partial(planner.plan_escape, max_expansions=30))
+    A = arena("tutorial")
+    policies = ["planner", "rush", "idle", "random", "random"]
+    runs = {}
+    for backend in BACKENDS:
+        monkeypatch.setattr(batch_mod, "BACKEND", backend)
+        runs[backend] = run_batch(A, policies, range(len(policies)), max_seconds=8.0,
+                                  record_inputs=True)
+    assert runs["compiled"] == runs["numpy"]
+    for x, y in zip(runs["compiled"], runs["numpy"]):
+        np.testing.assert_array_equal(x.inputs, y.inputs)
+
+
+def test_an_unknown_backend_is_refused_by_name():
+    b = new_batch(arena("tutorial"), [0])
+    with pytest.raises(ValueError, match="compiled, numpy.*'gpu'"):
+        step_batch(b, None, backend="gpu")
