@@ -5,11 +5,14 @@ rounds, median reported), so that a machine shared with other work slows every v
 alike and the ratios stay meaningful:
 
 * MiniGrid Empty-8x8 and FourRooms (gymnasium + minigrid, random actions): steps/s,
-  the baseline;
+  the baseline; and Umbra's own Gymnasium environment (``Umbra-v0`` on warehouse, random
+  actions held 0.5 s), the like-for-like comparison with it;
 * per shipped level: one world stepped alone (``game.world.step``: the B = 1 case of the
-  batched step), the old per-world step (``game.world.reference``, brute-force
-  occlusion) and the batched step at B = 1 ... 1024 (world-ticks/s, finished worlds
-  reset in place as a vector environment does);
+  batched step) on the compiled backend (numba kernels, the default) and on the numpy
+  backend, the old per-world step (``game.world.reference``, brute-force occlusion),
+  and the batched step at B = 1 ... 1024 on the compiled backend (world-ticks/s,
+  finished worlds reset in place as a vector environment does) plus B = 256 on the
+  numpy backend;
 * box scaling: the stress layout with 16 guards and its crates merged or split into
   ~60 ... ~2000 boxes, single world and B = 256.
 
@@ -57,6 +60,30 @@ class MiniGrid:
             self.env.reset()
 
 
+class UmbraEnv:
+    """``gymnasium.make("Umbra-v0")`` stepped with random actions: the same wrappers and the
+    same kind of loop as the MiniGrid baseline (observation, reward, reset included)."""
+
+    def __init__(self, level: str):
+        import gymnasium as gym
+
+        import game.rl  # noqa: F401  (registers Umbra-v0)
+
+        self.env = gym.make("Umbra-v0", level=level)
+        self.env.reset(seed=0)
+        self.env.action_space.seed(0)
+        self.action = self.env.action_space.sample()
+        self.t, self.width = 0, 1
+
+    def tick(self) -> None:
+        self.t += 1
+        if self.t % 30 == 0:
+            self.action = self.env.action_space.sample()
+        _, _, term, trunc, _ = self.env.step(self.action)
+        if term or trunc:
+            self.env.reset()
+
+
 class _Inputs:
     """Random held inputs for B worlds: a new move and stance every 30 ticks."""
 
@@ -78,13 +105,16 @@ class _Inputs:
 
 
 class Single:
-    """One World stepped alone by ``step`` (or the reference step)."""
+    """One World stepped alone by ``step`` on a backend (or by the reference step)."""
 
-    def __init__(self, arena, reference: bool = False):
+    def __init__(self, arena, reference: bool = False, backend: str = "compiled"):
+        import functools
+
         from game.world import new_world, step
         from game.world.reference import new_world_reference, step_reference
 
-        self.new, self.step = (new_world_reference, step_reference) if reference else (new_world, step)
+        self.new, self.step = (new_world_reference, step_reference) if reference else \
+            (new_world, functools.partial(step, backend=backend))
         self.arena, self.seed = arena, 0
         self.world = self.new(arena, 0)
         self.inputs = _Inputs(1)
@@ -100,10 +130,10 @@ class Single:
 class Batched:
     """B worlds stepped by ``step_batch``; finished ones reset in place."""
 
-    def __init__(self, arena, B: int):
+    def __init__(self, arena, B: int, backend: str = "compiled"):
         from game.world.batch import new_batch
 
-        self.arena, self.width = arena, B
+        self.arena, self.width, self.backend = arena, B, backend
         self.batch = new_batch(arena, range(B))
         self.next_seed = B
         self.inputs = _Inputs(B)
@@ -111,7 +141,7 @@ class Batched:
     def tick(self) -> None:
         from game.world.batch import PLAYING, reset_where, step_batch
 
-        b = step_batch(self.batch, self.inputs.next())
+        b = step_batch(self.batch, self.inputs.next(), backend=self.backend)
         done = b.status != PLAYING
         if done.any():
             k = int(done.sum())
@@ -204,14 +234,17 @@ def build_variants(quick: bool):
     from umbra.paths import resolve_level
 
     v = {"minigrid Empty-8x8": MiniGrid("MiniGrid-Empty-8x8-v0"),
-         "minigrid FourRooms": MiniGrid("MiniGrid-FourRooms-v0")}
+         "minigrid FourRooms": MiniGrid("MiniGrid-FourRooms-v0"),
+         "Umbra-v0 warehouse (env step)": UmbraEnv("warehouse")}
     batches = (1, 16, 256) if quick else BATCHES
     for name in LEVELS:
         A = Arena.from_level(load_level(resolve_level(name)))
         v[f"{name} single"] = Single(A)
+        v[f"{name} single numpy"] = Single(A, backend="numpy")
         v[f"{name} reference"] = Single(_reference_arena(A), reference=True)
         for B in batches:
             v[f"{name} B={B}"] = Batched(A, B)
+        v[f"{name} B=256 numpy"] = Batched(A, 256, backend="numpy")
     if not quick:
         for label, level in box_levels().items():
             A = Arena.from_level(level)

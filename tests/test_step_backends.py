@@ -92,6 +92,7 @@ def test_backends_agree_for_other_step_lengths(dt):
     # 9.6 m): the shortened move.
     A = arena("stress")
     inputs = held_inputs(4, 40, seed=3)
+    inputs[:, 0, 2:] = (1.0, 0.0)   # world 0 sprints throughout
     a = b = new_batch(A, range(4))
     for t in range(len(inputs)):
         a = step_batch(a, inputs[t], dt=dt, backend="numpy")
@@ -134,3 +135,32 @@ def test_an_unknown_backend_is_refused_by_name():
     b = new_batch(arena("tutorial"), [0])
     with pytest.raises(ValueError, match="compiled, numpy.*'gpu'"):
         step_batch(b, None, backend="gpu")
+
+
+@pytest.mark.parametrize("name", ["warehouse", "stress"])
+def test_observation_beams_agree_bit_for_bit(name, monkeypatch):
+    # The Gymnasium observation's light patch (guards' beams at 81 points per world)
+    # on both backends: stress has 16 guards, more than numpy's 8-way unrolled sums.
+    from game.rl.observe import observer_of
+
+    A = arena(name)
+    b = new_batch(A, range(6))
+    for t, row in enumerate(held_inputs(6, 90, seed=2)):
+        b = step_batch(b, row)
+    obs = {}
+    for backend in BACKENDS:
+        monkeypatch.setattr(batch_mod, "BACKEND", backend)
+        obs[backend] = observer_of(A).observe(b)["patch"]
+    assert obs["compiled"].tobytes() == obs["numpy"].tobytes()
+    assert (obs["numpy"][:, 1] > 0).any()   # some beam does reach a patch
+
+
+def test_kernel_constants_are_the_games():
+    # The kernels compare against their own copies (numba freezes globals into its disk
+    # cache, which only notices edits to the kernels' own files).
+    from game.world import guards, jit_common, player
+
+    assert (jit_common.PATROL, jit_common.SUSPICIOUS, jit_common.ALERT, jit_common.RETURNING) == \
+        (guards.PATROL, guards.SUSPICIOUS, guards.ALERT, guards.RETURNING)
+    assert (jit_common.STANCE_WALK, jit_common.STANCE_SNEAK, jit_common.STANCE_SPRINT) == \
+        (player.STANCE_WALK, player.STANCE_SNEAK, player.STANCE_SPRINT)

@@ -38,8 +38,21 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from game.world import batch as batch_mod
 from game.world.batch import CAUGHT, ESCAPED, PLAYING, WorldBatch
 from game.world.batch_sight import sight_of
+
+
+def beam_field(b: WorldBatch, pts: np.ndarray) -> np.ndarray:
+    """The guards' beams at points ``pts`` (B, P, 3), unoccluded, on the step's backend
+    (:data:`game.world.batch.BACKEND`; both give the same bits)."""
+    if batch_mod.BACKEND == "compiled":
+        from game.world.batch_compiled import beam_field as compiled
+        return compiled(b, pts)
+    S = sight_of(b.arena)
+    apex, _, basis = S.guard_lights(b.guard_pos, b.guard_heading, b.guard_yaw)
+    return S.exposure(pts, apex, basis, b.guard_pos, beams_only=True)
+
 
 LIGHT_HEIGHT = 0.85   # m: where the patch's light channel is measured (a body's middle)
 
@@ -128,16 +141,12 @@ class Observer:
         patch[:, 0] = self.occ[rows, cols]
         light = self.light[rows, cols].astype(float)
         if G:
-            S = sight_of(self.arena)
-            yaw = b.guard_yaw
-            apex, _, basis = S.guard_lights(b.guard_pos, b.guard_heading, yaw)
             centres = self.lo + (np.stack([cols, rows], -1) - h + 0.5) * self.cell  # (B, N, N, 2)
             pts = np.empty((B, self.patch * self.patch, 3))
             pts[..., 0] = centres[..., 0].reshape(B, -1)
             pts[..., 1] = LIGHT_HEIGHT
             pts[..., 2] = centres[..., 1].reshape(B, -1)
-            beams = S.exposure(pts, apex, basis, b.guard_pos, beams_only=True)
-            light = light + beams.reshape(B, self.patch, self.patch)
+            light = light + beam_field(b, pts).reshape(B, self.patch, self.patch)
         patch[:, 1] = light
         return {"player": player, "stance": b.player_stance.astype(np.int64),
                 "exposure": b.exposure.astype(np.float32)[:, None], "guards": guards,
@@ -180,7 +189,8 @@ def action_rows(move, stance) -> np.ndarray:
         raise ValueError(f"{len(move)} moves but {len(stance)} stances")
     if not np.isfinite(move).all():
         raise ValueError("action 'move' must be finite")
-    if not np.isin(stance, (0, 1, 2)).all():
+    # Three comparisons, not np.isin (which sorts: a tenth of a step's time).
+    if not ((stance == 0) | (stance == 1) | (stance == 2)).all():
         raise ValueError(f"action 'stance' must be 0 (walk), 1 (sneak) or 2 (sprint), got {stance}")
     return np.column_stack([np.clip(move, -1.0, 1.0), (stance == 2).astype(float),
                             (stance == 1).astype(float)])

@@ -1,6 +1,6 @@
 """The compiled backend of :func:`game.world.batch.step_batch`: numba kernels plus glue.
 
-The kernels (:mod:`game.world.batch_jit`) do the per-tick work over (world, guard,
+The kernels (:mod:`game.world.jit_move`, :mod:`game.world.jit_sight`) do the per-tick work over (world, guard,
 point); this module prepares an arena's static data once (:class:`Kernels`, tuples of
 contiguous arrays and one record of scalars, so a kernel call passes a few dozen
 pointers), allocates the next step's arrays, and runs in Python the parts that are
@@ -15,12 +15,14 @@ import weakref
 
 import numpy as np
 
-from game.world import batch_jit as jit
+from game.world import jit_move, jit_sight
+from game.world.jit_common import CONSTANTS
 from game.world.batch_events import _Events, new_paths, path_ends, paths_back
 from game.world.batch_move import _walls
 from game.world.batch_sight import sight_of
 from game.world.batch_state import WorldBatch
 from game.world.lights import HAND_REACH, LAMP_CLEARANCE
+from game.world.player import MAX_SUBSTEPS
 
 
 def _grid(g):
@@ -85,7 +87,7 @@ class Kernels:
             fill_rate=T.fill_rate, suspicious_gain=T.suspicious_gain, decay_rate=T.decay_rate,
             alert_at=T.alert_at, suspicious_at=T.suspicious_at, noise_radius=T.noise_radius,
             suspicious_pause=T.suspicious_pause, search_time=T.search_time,
-            any_hard=S._any_hard, has_mesh=S.has_mesh)
+            max_substeps=MAX_SUBSTEPS, any_hard=S._any_hard, has_mesh=S.has_mesh)
         self._turn_rate = np.radians(T.guard_turn_rate)
         self._by_dt: dict[float, np.ndarray] = {}
 
@@ -94,7 +96,7 @@ class Kernels:
         cs = self._by_dt.get(dt)
         if cs is None:
             from game.world.batch import _SWEEP_RAMP
-            cs = np.zeros(1, jit.CONSTANTS)
+            cs = np.zeros(1, CONSTANTS)
             for k, v in self._base.items():
                 cs[k] = v
             cs["dt"], cs["turn_dt"] = dt, self._turn_rate * dt
@@ -146,7 +148,7 @@ def step_compiled(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.nda
     ppos, pvel, stance, noise = E((B, 2)), E((B, 2)), E(B, np.int8), E(B, bool)
     gpos, heading, prog, timer = E((B, G, 2)), E((B, G)), E((B, G)), E((B, G))
     d_look, d_goal = E((B, G, 2)), E((B, G, 2))
-    jit.advance(playing, inp, batch.player_pos, batch.guard_pos, batch.guard_heading,
+    jit_move.advance(playing, inp, batch.player_pos, batch.guard_pos, batch.guard_heading,
                 batch.guard_progress, batch.guard_state, batch.guard_timer,
                 batch.guard_searching, batch.guard_pause, batch.guard_target, batch.path_pts,
                 batch.path_len, batch.guard_wp, K.guard_speed, cs, K.lo, K.hi, K.walls, K.route,
@@ -155,7 +157,7 @@ def step_compiled(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.nda
     a_look = np.arctan2(d_look[..., 1], d_look[..., 0])
     a_goal = np.arctan2(d_goal[..., 1], d_goal[..., 0])
     pause, wp, ended = E((B, G)), E((B, G), np.int64), E((B, G), bool)
-    any_ended = jit.walk(playing, batch.guard_state, batch.guard_pause, batch.guard_wp,
+    any_ended = jit_move.walk(playing, batch.guard_state, batch.guard_pause, batch.guard_wp,
                          batch.path_pts, batch.path_len, K.guard_speed, cs, d_look, a_look,
                          d_goal, a_goal, gpos, heading, pause, wp, ended)
     ev = _Events(batch, batch.path_pts, batch.path_len)
@@ -166,14 +168,14 @@ def step_compiled(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.nda
 
     sweep, yaw, apex, axis = E((B, G)), E((B, G)), E((B, G, 3)), E((B, G, 3))
     points, e, pend = E((B, 3, 3)), E((B, L, 3)), E((B, L, 3), bool)
-    if jit.light(playing, time, state, batch.guard_sweep, gpos, heading, ppos, stance, cs,
+    if jit_sight.light(playing, time, state, batch.guard_sweep, gpos, heading, ppos, stance, cs,
                  K.guards, K.lamps, K.cones, K.boxes, K.solids, K.body_lo, K.body_hi,
                  sweep, yaw, apex, axis, points, e, pend):
         _mesh_lights(K, pend, points, apex, e)
     ept, exposure = E((B, 3)), E(B)
     want, los, close_d, pend = E((B, G, 3), bool), E((B, G, 3), bool), E((B, G), bool), \
         E((B, G, 3), bool)
-    if jit.look(playing, gpos, ppos, points, e, apex, axis, K.cos_view, cs, K.boxes,
+    if jit_sight.look(playing, gpos, ppos, points, e, apex, axis, K.cos_view, cs, K.boxes,
                 K.body_lo, K.body_hi, ept, exposure, want, los, close_d, pend):
         _mesh_sight(K, pend, gpos, points, los, cs["eye_h"][0])
 
@@ -183,7 +185,7 @@ def step_compiled(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.nda
     Z = np.zeros
     status, becomes, repath, give_up = E(B, np.int8), Z((B, G), bool), Z((B, G), bool), \
         Z((B, G), bool)
-    any_b, any_r, any_g = jit.decide(playing, batch.guard_state, state, batch.guard_meter, gpos,
+    any_b, any_r, any_g = jit_sight.decide(playing, batch.guard_state, state, batch.guard_meter, gpos,
                                      ppos, points, ept, want, los, close_d, stance, noise,
                                      K.visibility, target, timer, searching, pause, wp,
                                      K.exit_lo, K.exit_hi, cs, sees, heard, meter, new_state,
@@ -195,7 +197,7 @@ def step_compiled(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.nda
     if any_g:
         prog, wp = paths_back(A, ev, give_up, gpos, prog, wp)
 
-    new = WorldBatch(
+    new = WorldBatch.of(
         arena=A, seed=batch.seed, frame=batch.frame + 1, time=time, status=status,
         player_pos=ppos, player_vel=pvel, player_stance=stance, player_noise=noise,
         exposure=exposure, point_exposure=ept, guard_pos=gpos, guard_heading=heading,
@@ -204,3 +206,14 @@ def step_compiled(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.nda
         guard_yaw=yaw, guard_sees=sees, guard_heard=heard, guard_wp=wp,
         path_pts=ev.path_pts, path_len=ev.path_len, rng_state=ev.states())
     return new.select(playing, batch)
+
+
+def beam_field(batch: WorldBatch, pts: np.ndarray) -> np.ndarray:
+    """The guards' beams alone, unoccluded, at points ``pts`` (B, P, 3): the compiled twin
+    of ``Sight.exposure(pts, *guard_lights, beams_only=True)`` (same bits)."""
+    K = kernels_of(batch.arena)
+    out = np.empty(pts.shape[:2])
+    jit_sight.beams(batch.guard_pos, batch.guard_heading, batch.guard_yaw,
+                    np.ascontiguousarray(pts, float), K.constants(1.0), K.guards, K.cones,
+                    K.solids, K.n_lamps, out)
+    return out

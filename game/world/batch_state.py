@@ -68,6 +68,15 @@ class WorldBatch:
     def __len__(self) -> int:
         return len(self.frame)
 
+    @classmethod
+    def of(cls, **values) -> "WorldBatch":
+        """A batch from every field by name, without the dataclass ``__init__`` (28
+        frozen-attribute writes, a tenth of a one-world step): for the step's hot path.
+        Nothing is checked; give every field."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(values)
+        return obj
+
     @property
     def playing(self) -> np.ndarray:
         """(B,) bool: still playing."""
@@ -78,7 +87,9 @@ class WorldBatch:
         G = self.guard_pos.shape[1]
         n = 2 if self.player_stance[i] == STANCE_SNEAK else 3
         plen = self.path_len[i]
-        w = World(
+        # World's fields set directly (no dataclass __init__): a world is built per step.
+        w = object.__new__(World)
+        w.__dict__.update(
             arena=self.arena, seed=int(self.seed[i]), frame=int(self.frame[i]),
             time=float(self.time[i]), status=STATUSES[self.status[i]],
             player_pos=self.player_pos[i], player_vel=self.player_vel[i],

@@ -14,7 +14,8 @@ from game.world.state import DT, World
 
 
 # -- the step -------------------------------------------------------------------------
-def step(world: World, inputs: Inputs | np.ndarray | None = None, dt: float = DT) -> World:
+def step(world: World, inputs: Inputs | np.ndarray | None = None, dt: float = DT,
+         backend: str | None = None) -> World:
     """Advance ``world`` by ``dt`` seconds under ``inputs``; returns a new world.
 
     Order: the player moves (with collision) -> guards move by their state -> lights
@@ -34,6 +35,9 @@ def step(world: World, inputs: Inputs | np.ndarray | None = None, dt: float = DT
         means no input (stand still, walking stance).
     dt : float
         Step length in seconds, default :data:`DT` (1/60 s).
+    backend : {"compiled", "numpy"}, optional
+        Which implementation of the batched step runs (same bits either way); default
+        :data:`game.world.batch.BACKEND`.
 
     Returns
     -------
@@ -46,7 +50,7 @@ def step(world: World, inputs: Inputs | np.ndarray | None = None, dt: float = DT
     if isinstance(inputs, Inputs):
         inputs = inputs.to_array()
     row = None if inputs is None else np.asarray(inputs, float).reshape(1, -1)
-    return step_batch(WorldBatch.stack([world]), row, dt).world(0)
+    return step_batch(WorldBatch.stack([world]), row, dt, backend=backend).world(0)
 
 
 def rollout(world: World, inputs, dt: float = DT) -> list[World]:
