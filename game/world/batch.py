@@ -215,7 +215,7 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None,
     escaped = np.all(ppos >= ex_lo, axis=1) & np.all(ppos <= ex_hi, axis=1)
     status = np.where(escaped, ESCAPED, np.where((state == ALERT).any(axis=1), CAUGHT, PLAYING))
 
-    new = WorldBatch(
+    new = WorldBatch.of(
         arena=A, seed=batch.seed, frame=batch.frame + 1, time=time, status=status.astype(np.int8),
         player_pos=ppos, player_vel=pvel, player_stance=stance, player_noise=noise,
         exposure=e.max(axis=1), point_exposure=e, guard_pos=pos, guard_heading=heading,
