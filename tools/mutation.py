@@ -63,10 +63,18 @@ MODULES: dict[str, list[str]] = {
                              "tests/test_occlusion_ends.py", "tests/test_batched_world.py"],
     "game/world/detection.py": ["tests/test_mutants_world.py", "tests/test_game_detection.py", "tests/test_gaps_detection.py",
                                 "tests/test_bodies.py", "tests/test_game_logic.py"],
-    "game/world/batch_sight.py": ["tests/test_mutants_world.py", "tests/test_batched_world.py", "tests/test_game_detection.py",
+    "game/world/batch_sight.py": ["tests/test_step_backends.py", "tests/test_mutants_world.py", "tests/test_batched_world.py", "tests/test_game_detection.py",
                                   "tests/test_bodies.py", "tests/test_game_logic.py"],
-    "game/world/batch.py": ["tests/test_mutants_world.py", "tests/test_batched_world.py", "tests/test_game_logic.py",
-                            "tests/test_game_determinism.py"],
+    "game/world/batch.py": ["tests/test_step_backends.py", "tests/test_mutants_world.py", "tests/test_batched_world.py",
+                            "tests/test_game_logic.py", "tests/test_game_determinism.py"],
+    "game/world/batch_compiled.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
+                                     "tests/test_mutants_world.py", "tests/test_game_logic.py"],
+    "game/world/jit_common.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
+                                 "tests/test_mutants_world.py", "tests/test_game_logic.py"],
+    "game/world/jit_move.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
+                               "tests/test_mutants_world.py", "tests/test_game_logic.py"],
+    "game/world/jit_sight.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
+                                "tests/test_mutants_world.py", "tests/test_game_logic.py"],
     "game/level/sections.py": ["tests/test_error_places.py", "tests/test_level_corpus.py", "tests/test_level_loader.py",
                                "tests/test_level_limits.py", "tests/test_gaps_level.py"],
     "game/level/geometry.py": ["tests/test_level_corpus.py", "tests/test_level_geometry.py",
@@ -75,6 +83,13 @@ MODULES: dict[str, list[str]] = {
                                  "tests/test_gaps_level.py", "tests/test_fairness_footprints.py"],
     "game/level/walkgrid.py": ["tests/test_walkgrid.py", "tests/test_level_geometry.py",
                                "tests/test_gaps_level.py", "tests/test_fairness_footprints.py"],
+}
+
+# Environment of a module's test run. The numpy step is no longer the default backend, so
+# its modules' tests run with it selected (tests/test_step_backends.py runs both anyway).
+MODULE_ENV: dict[str, dict[str, str]] = {
+    "game/world/batch.py": {"UMBRA_STEP": "numpy"},
+    "game/world/batch_sight.py": {"UMBRA_STEP": "numpy"},
 }
 
 # Hand-written shader mutants: (file, exact text, replacement, what it breaks).
@@ -209,7 +224,7 @@ def run_mutant(m: Mutant, tests: list[str], scratch: Path, timeout: float) -> Mu
     assert original[m.offset:m.offset + len(m.text)] == m.text, m.label
     target.write_text(original[:m.offset] + m.new + original[m.offset + len(m.text):])
     env = dict(os.environ, PYTHONPATH=str(scratch), HYPOTHESIS_PROFILE="ci",
-               PYTHONDONTWRITEBYTECODE="1")
+               PYTHONDONTWRITEBYTECODE="1", **MODULE_ENV.get(m.file, {}))
     t0 = time.perf_counter()
     try:
         r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
