@@ -297,7 +297,8 @@ def plot(rates: dict, path: Path) -> None:
 
 
 def profile(ticks: int = 600) -> None:
-    """cProfile top lines (tottime) of the old and the new step, warehouse and stress."""
+    """cProfile top lines (tottime) of the old step and of both backends of the new one,
+    warehouse and stress."""
     import cProfile
     import io
     import pstats
@@ -309,7 +310,8 @@ def profile(ticks: int = 600) -> None:
     for name in ("warehouse", "stress"):
         A = Arena.from_level(load_level(resolve_level(name)))
         for label, v in (("before (reference step)", Single(_reference_arena(A), reference=True)),
-                         ("after (step = B=1 batch)", Single(A))):
+                         ("numpy backend (step = B=1 batch)", Single(A, backend="numpy")),
+                         ("compiled backend (step = B=1 batch)", Single(A))):
             pr = cProfile.Profile()
             pr.enable()
             for _ in range(ticks):
