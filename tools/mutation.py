@@ -129,6 +129,7 @@ class Mutant:
     detail: str = ""
     seconds: float = 0.0
     source: str = ""     # the mutated source line, stripped
+    col: int = -1        # where ``text`` starts in ``source``
 
     @property
     def key(self) -> tuple[str, str, str, str]:
@@ -176,8 +177,9 @@ def python_mutants(path: str) -> list[Mutant]:
             return
         new = ast.unparse(new_node)
         if new != text:
-            out.append(Mutant(path, node.lineno, off, text, new, kind,
-                              source=lines[node.lineno - 1].strip()))
+            raw = lines[node.lineno - 1]
+            out.append(Mutant(path, node.lineno, off, text, new, kind, source=raw.strip(),
+                              col=off - line_start[node.lineno - 1] - (len(raw) - len(raw.lstrip()))))
 
     for node in ast.walk(tree):
         if isinstance(node, ast.BinOp) and type(node.op) in _SWAP_BIN:
@@ -247,15 +249,17 @@ def run_mutant(m: Mutant, tests: list[str], scratch: Path, timeout: float) -> Mu
     return m
 
 
-def equivalents(folder: Path = EQUIVALENT_DIR) -> dict[tuple[str, str, str, str], str]:
-    """Known equivalent mutants: key (file, source line, text, new) -> why."""
+def equivalents(folder: Path = EQUIVALENT_DIR) -> dict[tuple, str]:
+    """Known equivalent mutants: key (file, source line, text, new, col) -> why. ``col``
+    (where the text starts in the stripped line) is optional in an entry, for a line
+    holding the same text twice; without it the entry matches any column."""
     out = {}
     for f in sorted(folder.glob("*.toml")) if folder.is_dir() else ():
         for i, e in enumerate(tomllib.loads(f.read_text()).get("mutant", [])):
             missing = {"file", "line", "text", "new", "why"} - set(e)
             if missing:
                 raise SystemExit(f"{f}: mutant[{i}]: missing {', '.join(sorted(missing))}")
-            out[(e["file"], e["line"].strip(), e["text"], e["new"])] = e["why"]
+            out[(e["file"], e["line"].strip(), e["text"], e["new"], e.get("col"))] = e["why"]
     return out
 
 
@@ -354,8 +358,9 @@ def main(argv=None) -> int:
     known = equivalents()
     for ms, _ in plan.values():
         for m in ms:
-            if m.key in known:
-                m.status, m.detail = "equivalent", known[m.key]
+            why = known.get(m.key + (m.col,), known.get(m.key + (None,)))
+            if why is not None:
+                m.status, m.detail = "equivalent", why
     if args.list:
         for mod, (ms, _) in plan.items():
             for m in ms:
