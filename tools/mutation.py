@@ -348,11 +348,13 @@ def main(argv=None) -> int:
     for m in chosen:
         if m != "shaders" and m not in MODULES:
             ap.error(f"unknown module {m!r}; choose from {', '.join(MODULES)} or 'shaders'")
-    rng = random.Random(args.seed)
     plan: dict[str, tuple[list[Mutant], list[str]]] = {}
     for mod in chosen:
         ms = shader_mutants() if mod == "shaders" else python_mutants(mod)
         if args.max_per_module and len(ms) > args.max_per_module:
+            # A generator per module: a module's sample does not depend on which other
+            # modules the same command runs.
+            rng = random.Random(args.seed)
             ms = sorted(rng.sample(ms, args.max_per_module), key=lambda m: m.offset)
         plan[mod] = (ms, SHADER_TESTS if mod == "shaders" else MODULES[mod])
     known = equivalents()
