@@ -164,3 +164,64 @@ def test_kernel_constants_are_the_games():
         (guards.PATROL, guards.SUSPICIOUS, guards.ALERT, guards.RETURNING)
     assert (jit_common.STANCE_WALK, jit_common.STANCE_SNEAK, jit_common.STANCE_SPRINT) == \
         (player.STANCE_WALK, player.STANCE_SNEAK, player.STANCE_SPRINT)
+
+
+def random_states(A: Arena, B: int, seed: int) -> WorldBatch:
+    """B worlds in random states: any guard state, meter, pause, timer, sweep and pose,
+    players anywhere (inside boxes too) or placed in front of a guard at a distance up
+    to past its view distance (the cone, range and close-range thresholds); time random
+    (the sweeps' phase). Paths empty (a search starts from a path search)."""
+    rng = np.random.default_rng(seed)
+    T, G = A.tuning, A.n_guards
+    lo, hi = np.asarray(A.level.world_min, float), np.asarray(A.level.world_max, float)
+    b = new_batch(A, range(B))
+    gpos = rng.uniform(lo, hi, (B, G, 2))
+    heading = rng.uniform(-np.pi, np.pi, (B, G))
+    ppos = rng.uniform(lo + 0.3, hi - 0.3, (B, 2))
+    half = np.arange(B) % 2 == 1
+    g = rng.integers(0, G, B)
+    d = rng.uniform(0.0, 1.1 * max(T.view_distance, T.close_radius), B)
+    a = heading[np.arange(B), g] + rng.normal(0.0, 0.3, B)
+    front = gpos[np.arange(B), g] + d[:, None] * np.column_stack([np.cos(a), np.sin(a)])
+    ppos[half] = np.clip(front[half], lo + 0.3, hi - 0.3)
+    return dataclasses.replace(
+        b, time=rng.uniform(0, 100, B), player_pos=ppos, guard_pos=gpos, guard_heading=heading,
+        guard_progress=rng.uniform(0, 50, (B, G)),
+        guard_state=rng.integers(0, 4, (B, G)).astype(np.int8),
+        guard_meter=rng.uniform(0, T.alert_at, (B, G)),
+        # Mostly standing: a guard that walks with no path searches one (A*, slow).
+        guard_pause=np.where(rng.random((B, G)) < 0.1, 0.0, rng.uniform(0.1, 2, (B, G))),
+        guard_timer=rng.uniform(0, 1.1 * T.search_time, (B, G)),
+        guard_sweep=rng.uniform(0, 1, (B, G)),
+        guard_searching=rng.random((B, G)) < 0.5,
+        guard_target=rng.uniform(lo, hi, (B, G, 2)))
+
+
+# Short sight and a wide touch range, so that the view-distance and close-range
+# thresholds fall inside the guards' beams.
+SHORT = dict(view_distance=4.0, close_radius=2.0, noise_radius=3.0, search_time=1.0)
+
+
+@pytest.mark.parametrize("name,tuning", [("warehouse", None), ("warehouse", SHORT),
+                                         ("courtyard", None), ("stress", SHORT)])
+def test_backends_agree_from_random_states(name, tuning):
+    # Trajectories visit a small part of the state space; random states reach the
+    # thresholds (view distance, close range, meters at their marks, timers running out,
+    # players inside boxes) in every combination. Three steps each, every field's bytes.
+    A = arena(name)
+    if tuning:
+        A = Arena(**{**A.__dict__, "tuning": dataclasses.replace(A.tuning, **tuning)})
+    B = (2400 if A.n_guards < 8 else 1200) // A.n_guards
+    a = b = random_states(A, B, seed=len(name) + len(tuning or ()))
+    rng = np.random.default_rng(5)
+    moves = rng.uniform(-1.2, 1.2, (3, B, 2))
+    for t in range(3):
+        row = np.concatenate([moves[t], rng.random((B, 2)) < 0.4], axis=1)
+        a = step_batch(a, row, backend="numpy")
+        b = step_batch(b, row, backend="compiled")
+        assert_same(a, b, f"{name} {tuning} step {t}")
+    # The states did reach what they are for: perception, close range, noise, all four
+    # outcomes of the state machine, caught and still playing.
+    assert a.guard_sees.any() and a.guard_heard.any()
+    assert set(np.unique(a.guard_state)) == {0, 1, 2, 3}
+    assert (a.status == PLAYING).any() and (a.status != PLAYING).any()
