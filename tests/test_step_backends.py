@@ -225,3 +225,21 @@ def test_backends_agree_from_random_states(name, tuning):
     assert a.guard_sees.any() and a.guard_heard.any()
     assert set(np.unique(a.guard_state)) == {0, 1, 2, 3}
     assert (a.status == PLAYING).any() and (a.status != PLAYING).any()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_the_exit_zone_is_closed_on_every_edge(backend):
+    # A player standing exactly on an edge of the exit rectangle has escaped; one float
+    # step outside it has not. Warehouse's exit is clear of walls and of the world's edge.
+    A = arena("warehouse")
+    lo, hi = np.asarray(A.level.exit_min, float), np.asarray(A.level.exit_max, float)
+    mid = (lo + hi) / 2
+    on = np.array([[lo[0], mid[1]], [hi[0], mid[1]], [mid[0], lo[1]], [mid[0], hi[1]]])
+    off = on.copy()
+    off[0, 0], off[1, 0] = np.nextafter(lo[0], -np.inf), np.nextafter(hi[0], np.inf)
+    off[2, 1], off[3, 1] = np.nextafter(lo[1], -np.inf), np.nextafter(hi[1], np.inf)
+    start = new_batch(A, range(8))
+    b = step_batch(dataclasses.replace(start, player_pos=np.concatenate([on, off])),
+                   np.zeros((8, 4)), backend=backend)
+    np.testing.assert_array_equal(b.player_pos, np.concatenate([on, off]))   # nobody moved
+    assert list(b.status) == [2] * 4 + [0] * 4
