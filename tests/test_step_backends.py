@@ -243,3 +243,46 @@ def test_the_exit_zone_is_closed_on_every_edge(backend):
                    np.zeros((8, 4)), backend=backend)
     np.testing.assert_array_equal(b.player_pos, np.concatenate([on, off]))   # nobody moved
     assert list(b.status) == [2] * 4 + [0] * 4
+
+
+@pytest.mark.parametrize("see_threshold", [None, 0.0])
+def test_backends_agree_where_the_statue_casts_the_shadow(monkeypatch, see_threshold):
+    # Courtyard: a guard north of the statue looks south at players standing behind it.
+    # The statue (a mesh) must block both the guard's beam on the player and its line
+    # of sight, on both backends alike (the glue's mesh hooks). With a seeing threshold
+    # of 0 the ambient light alone is enough to be seen, so the line of sight decides.
+    from game.world.guards import SUSPICIOUS
+
+    A = arena("courtyard")
+    if see_threshold is not None:
+        A = Arena(**{**A.__dict__, "tuning": dataclasses.replace(A.tuning, see_threshold=see_threshold)})
+    xs = np.linspace(13.5, 16.5, 8)
+    ppos = np.array([[x, z] for z in (8.4, 9.2) for x in xs])
+    B = len(ppos)
+    start = new_batch(A, range(B))
+    gpos = start.guard_pos.copy()
+    gpos[:, 0] = (15.0, 14.0)
+    state, pause = start.guard_state.copy(), start.guard_pause.copy()
+    state[:, 0], pause[:, 0] = SUSPICIOUS, 1.0       # stands, facing its target
+    target = start.guard_target.copy()
+    target[:, 0] = ppos
+    heading = start.guard_heading.copy()
+    heading[:, 0] = np.arctan2(ppos[:, 1] - 14.0, ppos[:, 0] - 15.0)
+    start = dataclasses.replace(start, player_pos=ppos, guard_pos=gpos, guard_state=state,
+                                guard_pause=pause, guard_target=target, guard_heading=heading)
+    blocked = []
+    real = A.occluders._mesh_blocks
+
+    def spy(a, b):
+        out = real(a, b)
+        blocked.append(int(out.sum()))
+        return out
+
+    monkeypatch.setattr(A.occluders, "_mesh_blocks", spy)
+    a = step_batch(start, np.zeros((B, 4)), backend="numpy")
+    n_numpy = sum(blocked)
+    b = step_batch(start, np.zeros((B, 4)), backend="compiled")
+    assert_same(a, b, "statue")
+    assert n_numpy > 0 and sum(blocked) == 2 * n_numpy
+    # Players the statue hides are not seen by that guard; ones beside it are.
+    assert not a.guard_sees[:, 0].all() and a.guard_sees[:, 0].any()

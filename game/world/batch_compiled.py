@@ -65,7 +65,7 @@ class Kernels:
                        S.down, S._abs_down,
                        np.array([0.0, 0.5 * T.player_height, T.player_height - 0.1]),
                        np.array([0.0, 0.5 * T.sneak_height, 0.5 * T.sneak_height]))
-        self.guards = tuple(C(v, float) if v.dtype != bool else C(v) for v in self.guards)
+        self.guards = tuple(C(v) for v in self.guards)
         self.lamps = (C(S.lamp_pos), C(S.lamp_basis), C(S._reach2))
         self.cones = (C(S._co[:, 0]), C(S._edge[:, 0]), C(S._hard[:, 0]), C(S._range[:, 0]),
                       C(S._intensity[:, 0]))
