@@ -138,9 +138,10 @@ def test_an_unknown_backend_is_refused_by_name():
 
 
 @pytest.mark.parametrize("name", ["warehouse", "stress"])
-def test_observation_beams_agree_bit_for_bit(name, monkeypatch):
-    # The Gymnasium observation's light patch (guards' beams at 81 points per world)
-    # on both backends: stress has 16 guards, more than numpy's 8-way unrolled sums.
+def test_observations_agree_bit_for_bit(name, monkeypatch):
+    # The Gymnasium observation (player, guards, the occupancy and light patch with the
+    # guards' beams at 81 points per world) on both backends: stress has 16 guards, more
+    # than numpy's 8-way unrolled sums.
     from game.rl.observe import observer_of
 
     A = arena(name)
@@ -150,9 +151,13 @@ def test_observation_beams_agree_bit_for_bit(name, monkeypatch):
     obs = {}
     for backend in BACKENDS:
         monkeypatch.setattr(batch_mod, "BACKEND", backend)
-        obs[backend] = observer_of(A).observe(b)["patch"]
-    assert obs["compiled"].tobytes() == obs["numpy"].tobytes()
-    assert (obs["numpy"][:, 1] > 0).any()   # some beam does reach a patch
+        obs[backend] = observer_of(A).observe(b)
+    for k, v in obs["numpy"].items():
+        assert v.dtype == obs["compiled"][k].dtype and v.shape == obs["compiled"][k].shape, k
+        assert v.tobytes() == obs["compiled"][k].tobytes(), k
+    # Some beam does reach a patch: its light is above the brightest static lamp light.
+    if name == "warehouse":
+        assert (obs["numpy"]["patch"][:, 1] > observer_of(A).light.max() + 1e-6).any()
 
 
 def test_kernel_constants_are_the_games():

@@ -117,12 +117,16 @@ class Observer:
         self.occ = occ.astype(np.float32)
         self.light = np.where(inside, light, 0.0).astype(np.float32)
         self.shape = (nx, nz)
+        self._shape = np.array(self.shape, np.int64)
         off = np.arange(patch) - h
         self.dz, self.dx = np.meshgrid(off, off, indexing="ij")    # (N, N)
         self.offsets = np.stack([self.dx * cell, self.dz * cell], -1).reshape(-1, 2)
 
     def observe(self, b: WorldBatch) -> dict:
-        """Observations of every world of ``b`` (leading axis B)."""
+        """Observations of every world of ``b`` (leading axis B), on the step's backend
+        (:data:`game.world.batch.BACKEND`; both give the same bits)."""
+        if batch_mod.BACKEND == "compiled":
+            return self._observe_compiled(b)
         B, G = len(b), self.arena.n_guards
         T = self.arena.tuning
         player = np.concatenate([b.player_pos, b.player_vel], axis=1).astype(np.float32)
@@ -148,6 +152,22 @@ class Observer:
             pts[..., 2] = centres[..., 1].reshape(B, -1)
             light = light + beam_field(b, pts).reshape(B, self.patch, self.patch)
         patch[:, 1] = light
+        return {"player": player, "stance": b.player_stance.astype(np.int64),
+                "exposure": b.exposure.astype(np.float32)[:, None], "guards": guards,
+                "patch": patch}
+
+    def _observe_compiled(self, b: WorldBatch) -> dict:
+        from game.rl.jit_observe import observe
+        from game.world.batch_compiled import kernels_of
+
+        K = kernels_of(self.arena)
+        B, G, N = len(b), self.arena.n_guards, self.patch
+        player, guards = np.empty((B, 4), np.float32), np.empty((B, G, 6), np.float32)
+        patch = np.empty((B, 2, N, N), np.float32)
+        observe(b.player_pos, b.player_vel, b.guard_pos, b.guard_heading, b.guard_state,
+                b.guard_meter, b.guard_yaw, float(self.arena.tuning.alert_at), self.lo,
+                self.cell, self._shape, N // 2, LIGHT_HEIGHT, self.occ, self.light,
+                K.constants(1.0), K.guards, K.cones, K.solids, K.n_lamps, player, guards, patch)
         return {"player": player, "stance": b.player_stance.astype(np.int64),
                 "exposure": b.exposure.astype(np.float32)[:, None], "guards": guards,
                 "patch": patch}
@@ -192,8 +212,10 @@ def action_rows(move, stance) -> np.ndarray:
     # Three comparisons, not np.isin (which sorts: a tenth of a step's time).
     if not ((stance == 0) | (stance == 1) | (stance == 2)).all():
         raise ValueError(f"action 'stance' must be 0 (walk), 1 (sneak) or 2 (sprint), got {stance}")
-    return np.column_stack([np.clip(move, -1.0, 1.0), (stance == 2).astype(float),
-                            (stance == 1).astype(float)])
+    out = np.empty((len(move), 4))
+    out[:, :2] = np.minimum(np.maximum(move, -1.0), 1.0)   # np.clip's values, cheaper
+    out[:, 2], out[:, 3] = stance == 2, stance == 1
+    return out
 
 
 def rewards(before: WorldBatch, after: WorldBatch, cfg: Reward, dt: float, stepped) -> np.ndarray:
