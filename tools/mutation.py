@@ -67,13 +67,13 @@ MODULES: dict[str, list[str]] = {
                                   "tests/test_bodies.py", "tests/test_game_logic.py"],
     "game/world/batch.py": ["tests/test_mutants_world.py", "tests/test_batched_world.py", "tests/test_game_logic.py",
                             "tests/test_game_determinism.py"],
-    "game/level/sections.py": ["tests/test_error_places.py", "tests/test_level_corpus.py", "tests/test_level_loader.py",
+    "game/level/sections.py": ["tests/test_mutants_level.py", "tests/test_error_places.py", "tests/test_level_corpus.py", "tests/test_level_loader.py",
                                "tests/test_level_limits.py", "tests/test_gaps_level.py"],
-    "game/level/geometry.py": ["tests/test_level_corpus.py", "tests/test_level_geometry.py",
+    "game/level/geometry.py": ["tests/test_mutants_level.py", "tests/test_level_corpus.py", "tests/test_level_geometry.py",
                                "tests/test_level_loader.py", "tests/test_gaps_level.py"],
-    "game/level/footprints.py": ["tests/test_walkgrid.py", "tests/test_level_geometry.py",
+    "game/level/footprints.py": ["tests/test_mutants_walkgrid.py", "tests/test_walkgrid.py", "tests/test_level_geometry.py",
                                  "tests/test_gaps_level.py", "tests/test_fairness_footprints.py"],
-    "game/level/walkgrid.py": ["tests/test_walkgrid.py", "tests/test_level_geometry.py",
+    "game/level/walkgrid.py": ["tests/test_mutants_walkgrid.py", "tests/test_walkgrid.py", "tests/test_level_geometry.py",
                                "tests/test_gaps_level.py", "tests/test_fairness_footprints.py"],
 }
 

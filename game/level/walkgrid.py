@@ -273,11 +273,11 @@ class WalkGrid:
         i1, j1 = np.ceil((rmax - self.origin) / self.cell + 0.5).astype(int)
         i0, j0 = max(i0, 0), max(j0, 0)
         i1, j1 = min(i1, self.shape[0] - 1), min(j1, self.shape[1] - 1)
-        if i0 > i1 or j0 > j1:
-            return np.zeros(0, int)
+        if i0 > i1 or j0 > j1:   # empty results have the labels' dtype, as the others do
+            return np.zeros(0, self.labels.dtype)
         ii, jj = np.nonzero(self.free[i0:i1 + 1, j0:j1 + 1])
         if len(ii) == 0:
-            return np.zeros(0, int)
+            return np.zeros(0, self.labels.dtype)
         cells = np.column_stack([ii + i0, jj + j0])
         centres = self.to_world(cells)
         q = np.clip(centres, rmin, rmax)
@@ -322,7 +322,7 @@ class WalkGrid:
         i0, j0 = max(i0, 0), max(j0, 0)
         i1, j1 = min(i1, self.shape[0] - 1), min(j1, self.shape[1] - 1)
         if i0 > i1 or j0 > j1:
-            return np.zeros(0, int)
+            return np.zeros(0, self.labels.dtype)
         return self.labels[i0:i1 + 1, j0:j1 + 1].ravel()
 
     def neighbours(self, ij, diagonal: bool = True):
