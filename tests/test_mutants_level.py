@@ -117,6 +117,49 @@ def test_a_box_below_the_floor_names_its_top_height(tmp_path):
                            f"(max y = -1.5)")]
 
 
+def test_a_box_of_no_size_names_the_axes(tmp_path):
+    err = failure(head() + box("flat", (5.0, 1.0, 5.0), (4.0, 1.0, 6.0)), tmp_path / "b.toml")
+    assert err.errors == [(f"{tmp_path / 'b.toml'}: box[0]: max (4.0, 1.0, 6.0) must be greater "
+                           f"than min (5.0, 1.0, 5.0) (zero or negative size along x, y)")]
+    assert err.places == [("rect", ((5.0, 5.0), (4.0, 6.0)))]
+
+
+def test_a_file_without_a_level_table_has_the_default_name_and_ambient(tmp_path):
+    text = head().replace('[level]\nname = "m"\n', "")
+    err = failure(text, tmp_path / "nameless.toml")
+    assert err.errors == [f"{tmp_path / 'nameless.toml'}: level: missing required table [level]"]
+    lv = err.partial
+    assert (lv.name, lv.description, lv.ambient) == ("nameless", "", 0.05)
+
+
+LAMP = """[[lamp]]
+name = "l"
+position = [5.0, 3.0, 5.0]
+direction = [0.0, -1.0, 0.0]
+outer_angle = 30.0
+range = 6.0
+intensity = 10.0
+"""
+
+
+def test_a_lamp_with_an_error_is_left_out_of_the_partial_level(tmp_path):
+    err = failure(head() + LAMP + "colour = [1.0, 1.0, 1.0]\n", tmp_path / "l.toml")
+    assert err.errors == [(f"{tmp_path / 'l.toml'}: lamp[0].colour: unknown key; did you mean "
+                           f"'color'?")]
+    assert err.places == [("point", (5.0, 5.0))]
+    assert err.partial.lamps == ()
+    assert load_level_text(head() + LAMP, tmp_path / "l.toml").lamps[0].name == "l"
+
+
+def test_suspicious_at_may_equal_alert_at_but_not_exceed_it(tmp_path):
+    lv = load_level_text(head() + "[tuning]\nsuspicious_at = 50.0\nalert_at = 50.0\n",
+                         tmp_path / "t.toml")
+    assert (lv.tuning.suspicious_at, lv.tuning.alert_at) == (50.0, 50.0)
+    err = failure(head() + "[tuning]\nsuspicious_at = 50.5\nalert_at = 50.0\n", tmp_path / "t.toml")
+    assert err.errors == [(f"{tmp_path / 't.toml'}: tuning.suspicious_at: must be <= alert_at "
+                           f"(50), got 50.5")]
+
+
 def test_a_low_box_above_the_floor_loads(tmp_path):
     lv = load_level_text(head() + box("step", (3.0, 0.0, 4.0), (5.0, 0.5, 7.0)),
                          tmp_path / "b.toml")
@@ -227,6 +270,51 @@ def test_a_start_inside_a_box_is_reported_once(tmp_path):
     err = failure(text, tmp_path / "s.toml")
     assert err.errors == [(f"{tmp_path / 's.toml'}: player.start: point (5.0, 5.0) is inside "
                            f"box 'crate'")]
+
+
+def test_a_loop_of_two_points_checks_its_one_segment_once(tmp_path):
+    text = head() + box("crate", (4.0, 0.0, 4.0), (6.0, 2.0, 6.0)) + \
+        '[[guard]]\nname = "g"\npatrol = [[2.0, 5.0], [8.0, 5.0]]\n'
+    err = failure(text, tmp_path / "s.toml")
+    assert err.errors == [(f"{tmp_path / 's.toml'}: guard[0].patrol[0->1]: segment (2.0, 5.0) -> "
+                           f"(8.0, 5.0) crosses box 'crate'")]
+    assert err.places == [("segment", ((2.0, 5.0), (8.0, 5.0)))]
+
+
+# Clearance shortfalls up to 1e-9 m are float noise and forgiven; more is reported.
+SHORT = 0.3 - 1.5e-9      # 1.5e-9 m short of the guard's 0.3 m
+FORGIVEN = 0.3 - 1e-9     # exactly at the tolerance
+
+
+def test_a_patrol_point_just_inside_a_boxs_clearance_is_reported(tmp_path):
+    crate = box("crate", (4.0, 0.0, 4.0), (6.0, 2.0, 6.0))
+    err = failure(head() + crate + patrol_text([(6.0 + SHORT, 5.0), (9.0, 5.0)]),
+                  tmp_path / "c.toml")
+    assert err.errors == [(f"{tmp_path / 'c.toml'}: guard[0].patrol[0]: point (6.3, 5.0) is "
+                           f"0.30 m from box 'crate'; a guard needs 0.30 m of clearance")]
+    lv = load_level_text(head() + crate + patrol_text([(6.0 + 0.3 - 0.5e-9, 5.0), (9.0, 5.0)]),
+                         tmp_path / "c.toml")
+    assert lv.guards[0].patrol[0, 0] == 6.0 + 0.3 - 0.5e-9
+
+
+def test_a_patrol_point_at_exactly_the_edge_tolerance_loads(tmp_path):
+    lv = load_level_text(head() + patrol_text([(FORGIVEN, 5.0), (3.0, 5.0)]), tmp_path / "c.toml")
+    assert lv.guards[0].patrol[0, 0] == FORGIVEN
+    err = failure(head() + patrol_text([(SHORT, 5.0), (3.0, 5.0)]), tmp_path / "c.toml")
+    assert err.errors == [(f"{tmp_path / 'c.toml'}: guard[0].patrol[0]: point (0.3, 5.0) is "
+                           f"0.30 m from the edge of the world; a guard needs 0.30 m of clearance")]
+
+
+def test_a_patrol_segment_just_inside_a_boxs_clearance_is_reported(tmp_path):
+    crate = box("crate", (4.0, 0.0, 4.0), (6.0, 2.0, 6.0))
+    err = failure(head() + crate + patrol_text([(2.0, 6.0 + SHORT), (8.0, 6.0 + SHORT)]),
+                  tmp_path / "c.toml")
+    assert err.errors == [(f"{tmp_path / 'c.toml'}: guard[0].patrol[0->1]: segment (2.0, 6.3) -> "
+                           f"(8.0, 6.3) passes 0.30 m from box 'crate'; a guard needs 0.30 m of "
+                           f"clearance")]
+    z = 6.0 + 0.3 - 0.5e-9
+    lv = load_level_text(head() + crate + patrol_text([(2.0, z), (8.0, z)]), tmp_path / "c.toml")
+    assert len(lv.guards[0].patrol) == 2
 
 
 # -- geometry: why an exit cannot be used -------------------------------------------------

@@ -203,10 +203,20 @@ def test_rect_reach_labels_outside_the_grid_is_empty_with_the_labels_dtype():
             assert labs.shape == (0,) and labs.dtype == g.labels.dtype
 
 
-def hand_grid(free, cell=1.0, radius=0.5, footprints=()):
+def hand_grid(free, cell=1.0, radius=0.5, footprints=(), bounded=True):
     free = np.asarray(free, bool)
+    world_max = np.array(free.shape, float) * cell if bounded else None
     return WalkGrid(origin=np.zeros(2), cell=cell, radius=radius, free=free,
-                    world_max=np.array(free.shape, float) * cell, footprints=tuple(footprints))
+                    world_max=world_max, footprints=tuple(footprints))
+
+
+def test_an_unbounded_grid_reaches_a_rectangle_just_past_its_last_cells():
+    # world_max None: nothing stops a walk off the grid's far side, so the last column
+    # (row) walks into a rectangle half a cell past it; a bounded grid does not.
+    for bounded, expected in [(False, [1]), (True, [])]:
+        g = hand_grid(np.ones((4, 3), bool), radius=0.25, bounded=bounded)
+        assert g.rect_reach_labels((4.6, 1.2), (5.0, 1.8)).tolist() == expected
+        assert g.rect_reach_labels((1.2, 3.6), (1.8, 4.0)).tolist() == expected
 
 
 def test_rect_labels_are_the_cells_whose_centres_lie_in_the_rectangle():
@@ -218,6 +228,10 @@ def test_rect_labels_are_the_cells_whose_centres_lie_in_the_rectangle():
     np.testing.assert_array_equal(labs, [0, 0, 2, 2, 2, 2])
     np.testing.assert_array_equal(g.rect_labels((0.5, 0.5), (1.5, 0.5)), [1, 1])
     assert g.rect_labels((1.6, 0.6), (2.4, 1.4)).tolist() == []
+    # One column of centres (x = 1.5), and a rectangle larger than the grid.
+    np.testing.assert_array_equal(g.rect_labels((1.5, 0.5), (1.5, 2.5)), [1, 1, 1])
+    np.testing.assert_array_equal(g.rect_labels((-10.0, -10.0), (100.0, 100.0)),
+                                  g.labels.ravel())
 
 
 def test_blockers_counts_a_footprint_at_exactly_its_reach():
