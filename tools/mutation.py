@@ -79,12 +79,12 @@ MODULES: dict[str, list[str]] = {
     "game/world/jit_sight.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
                                 "tests/test_mutants_world.py", "tests/test_game_logic.py"],
     "game/level/sections.py": ["tests/test_error_places.py", "tests/test_level_corpus.py", "tests/test_level_loader.py",
-                               "tests/test_level_limits.py", "tests/test_gaps_level.py"],
-    "game/level/geometry.py": ["tests/test_level_corpus.py", "tests/test_level_geometry.py",
+                               "tests/test_level_limits.py", "tests/test_gaps_level.py", "tests/test_mutants_level.py"],
+    "game/level/geometry.py": ["tests/test_mutants_level.py", "tests/test_level_corpus.py", "tests/test_level_geometry.py",
                                "tests/test_level_loader.py", "tests/test_gaps_level.py"],
-    "game/level/footprints.py": ["tests/test_walkgrid.py", "tests/test_level_geometry.py",
+    "game/level/footprints.py": ["tests/test_mutants_walkgrid.py", "tests/test_walkgrid.py", "tests/test_level_geometry.py",
                                  "tests/test_gaps_level.py", "tests/test_fairness_footprints.py"],
-    "game/level/walkgrid.py": ["tests/test_walkgrid.py", "tests/test_level_geometry.py",
+    "game/level/walkgrid.py": ["tests/test_mutants_walkgrid.py", "tests/test_walkgrid.py", "tests/test_level_geometry.py",
                                "tests/test_gaps_level.py", "tests/test_fairness_footprints.py"],
 }
 
