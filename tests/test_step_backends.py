@@ -192,7 +192,8 @@ def random_states(A: Arena, B: int, seed: int) -> WorldBatch:
     return dataclasses.replace(
         b, time=rng.uniform(0, 100, B), player_pos=ppos, guard_pos=gpos, guard_heading=heading,
         guard_progress=rng.uniform(0, 50, (B, G)),
-        guard_state=rng.integers(0, 4, (B, G)).astype(np.int8),
+        # Alert rarely: with many guards, one alert guard would end nearly every world.
+        guard_state=rng.choice(4, (B, G), p=[0.4, 0.3, 0.1, 0.2]).astype(np.int8),
         guard_meter=rng.uniform(0, T.alert_at, (B, G)),
         # Mostly standing: a guard that walks with no path searches one (A*, slow).
         guard_pause=np.where(rng.random((B, G)) < 0.1, 0.0, rng.uniform(0.1, 2, (B, G))),
