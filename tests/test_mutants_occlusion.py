@@ -9,12 +9,14 @@ any positive length (engine/occlusion.py:413).
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
+import trimesh
 
 from engine.cone import Spotlight, exposure
-from engine.occlusion import Occluders, first_entry, lit_exposure
+from engine.occlusion import MESH_END_EPS, Occluders, first_entry, lit_exposure
 
 
 def _short_light(pos, rng):
@@ -72,3 +74,64 @@ def test_segment_stopping_short_of_a_box_does_not_enter_it():
     # Reaching 0.5 m into it, both enter at u = 0.8 (2 m of 2.5 m).
     a2, b2 = a[:2], np.array([[0.5, 0.5, 0.5], [0.5, 0.5, 0.5]])
     np.testing.assert_allclose(first_entry(a2, b2, BOX_MIN, BOX_MAX), [0.8, 0.8], rtol=1e-12)
+
+
+# -- first_entry's own comparison: touching is not entering (engine/occlusion.py, first_entry) --
+def test_first_entry_of_a_segment_touching_an_edge_or_ending_on_a_face_is_inf():
+    # Through the box's (x=1, y=1) edge at u = 0.5 exactly, and ending exactly on the x = 0
+    # face: the slab intervals meet in one parameter (u_near == u_far), no open interior.
+    a = np.array([[0.0, 2.0, 0.5], [-1.0, 0.5, 0.5]])
+    b = np.array([[2.0, 0.0, 0.5], [0.0, 0.5, 0.5]])
+    np.testing.assert_array_equal(first_entry(a, b, BOX_MIN, BOX_MAX), np.inf)
+    # Moved 0.25 m into the box, both enter: the first 0.25 m lower (y = 1 at u = 0.375),
+    # the second reaching 0.25 m past the face (x = 0 at u = 1 / 1.25).
+    a2 = np.array([[0.0, 1.75, 0.5], [-1.0, 0.5, 0.5]])
+    b2 = np.array([[2.0, -0.25, 0.5], [0.25, 0.5, 0.5]])
+    np.testing.assert_allclose(first_entry(a2, b2, BOX_MIN, BOX_MAX), [0.375, 0.8], rtol=1e-12)
+
+
+# -- Occluders' shape check: one box must be (1, 3), never a flat row reshaped -------------------
+@pytest.mark.parametrize("shape", [(1, 6), (2, 6), (3,), (2, 2)])
+def test_occluders_reject_corners_not_shaped_b_by_3(shape):
+    # (1, 6) would reshape silently into two boxes; (3,) is one corner without its row.
+    lo, hi = np.zeros(shape), np.ones(shape)
+    with pytest.raises(ValueError, match=r"box_min must have shape \(B, 3\), got " + re.escape(str(shape))):
+        Occluders(lo, hi)
+
+
+# -- meshes: every mesh blocks, and the end tolerance is exactly MESH_END_EPS -------------------
+def _wall(x):
+    """A 3 m x 3 m quad in the plane at ``x`` (two triangles, vertices exactly there)."""
+    v = np.array([[x, -1.0, -1.0], [x, 2.0, -1.0], [x, 2.0, 2.0], [x, -1.0, 2.0]])
+    return trimesh.Trimesh(v, np.array([[0, 1, 2], [0, 2, 3]]), process=False)
+
+
+def test_the_second_of_two_meshes_blocks_too():
+    # Two walls, at x = 5 and x = 0.5: the first segment crosses only the second wall,
+    # the second segment only the first wall, the third neither.
+    occ = Occluders(np.zeros((0, 3)), np.zeros((0, 3)), meshes=[_wall(5.0), _wall(0.5)])
+    a = np.array([[0.0, 0.5, 0.5], [4.0, 0.5, 0.5], [1.0, 0.5, 0.5]])
+    b = np.array([[1.0, 0.5, 0.5], [6.0, 0.5, 0.5], [4.0, 0.5, 0.5]])
+    np.testing.assert_array_equal(occ.segment_visible(a, b), [0.0, 0.0, 1.0])
+
+
+def test_mesh_hits_within_mesh_end_eps_of_either_end_are_ignored_inclusive():
+    # A 1 m segment along x; a wall exactly at t = MESH_END_EPS or t = (1 - MESH_END_EPS)
+    # is ignored (the tolerance band includes its edge), one ulp further inside blocks.
+    a, b = np.array([[0.0, 0.5, 0.5]]), np.array([[1.0, 0.5, 0.5]])
+    near, far = MESH_END_EPS, 1.0 - MESH_END_EPS
+    for x, want in [(near, 1.0), (np.nextafter(near, 1.0), 0.0),
+                    (far, 1.0), (np.nextafter(far, 0.0), 0.0), (0.5, 0.0)]:
+        occ = Occluders(np.zeros((0, 3)), np.zeros((0, 3)), meshes=[_wall(x)])
+        assert occ.segment_visible(a, b)[0] == want, x
+
+
+def test_a_point_on_a_mesh_surface_is_lit_from_the_side_it_faces():
+    # Segments ending exactly on the wall (x = 1) from the open side, and starting on it:
+    # the hit at the segment's own end (t = 0 or t = L) does not shadow it.
+    occ = Occluders(np.zeros((0, 3)), np.zeros((0, 3)), meshes=[_wall(1.0)])
+    a = np.array([[0.0, 0.5, 0.5], [1.0, 0.5, 0.5], [0.0, 0.0, 0.0]])
+    b = np.array([[1.0, 0.5, 0.5], [0.0, 0.2, 0.9], [1.0, 1.5, 1.5]])
+    np.testing.assert_array_equal(occ.segment_visible(a, b), 1.0)
+    # Passing through the wall it is blocked.
+    assert occ.segment_visible(a[:1], [[2.0, 0.5, 0.5]])[0] == 0.0
