@@ -59,7 +59,7 @@ MODULES: dict[str, list[str]] = {
                             "tests/test_occlusion_ends.py",
                             "tests/test_gaps_occlusion.py", "tests/test_cone_occlusion.py",
                             "tests/test_bodies.py"],
-    "engine/broadphase.py": ["tests/test_mutants_occlusion.py", "tests/test_occlusion.py",
+    "engine/broadphase.py": ["tests/test_mutants_engine.py", "tests/test_mutants_occlusion.py", "tests/test_occlusion.py",
                              "tests/test_occlusion_ends.py", "tests/test_batched_world.py"],
     "game/world/detection.py": ["tests/test_mutants_world.py", "tests/test_game_detection.py", "tests/test_gaps_detection.py",
                                 "tests/test_bodies.py", "tests/test_game_logic.py"],
