@@ -366,3 +366,109 @@ def test_update_meters_by_value_for_each_kind_of_guard():
     np.testing.assert_allclose(out, expected, rtol=0, atol=1e-12)
     np.testing.assert_allclose(update_meters(meter, perceived, rate, 0.1, T),   # none suspicious
                                [0.24, 0.24, 0.55, 0.55, 0.99, 0.0], rtol=0, atol=1e-12)
+
+
+# -- batch_sight.py, more ------------------------------------------------------------------
+def test_batched_sweep_of_a_guard_with_a_short_period(tmp_path):
+    # A sweep period under 1 s still sweeps (batch_sight.py:55 `sweep_period > 0`): the
+    # batched offsets equal lights.sweep_offset's sine (phase 0.37 per guard index).
+    from game.world.lights import sweep_offset
+
+    g = guard_toml([(19.0, 0.6), (19.2, 0.6)], speed=0.01, sweep=30.0).replace(
+        "sweep_period = 4.0", "sweep_period = 0.5")
+    A = _arena(tmp_path, g, start=(1.0, 9.0))
+    S = sight_of(A)
+    light = A.level.guards[0].light
+    assert light.sweep_period == 0.5 and light.sweep_angle == pytest.approx(math.radians(30.0))
+    times = np.array([0.0, 0.1, 0.2, 0.3])
+    got = S.sweep_yaws(times, np.full((4, 1), 0.5))
+    want = [0.5 * sweep_offset(light, t, 0.0) for t in times]
+    np.testing.assert_allclose(got[:, 0], want, rtol=1e-12, atol=1e-15)
+    assert abs(got[1, 0]) > 0.2          # 0.1 s in: 0.5 * 30 deg * sin(0.4 pi)
+
+
+def test_batched_sweep_of_exactly_one_radian(tmp_path):
+    # Any non-zero amplitude sweeps, 1 rad included (batch_sight.py:55 `sweep_angle != 0`).
+    g = guard_toml([(19.0, 0.6), (19.2, 0.6)], speed=0.01, sweep=math.degrees(1.0))
+    A = _arena(tmp_path, g, start=(1.0, 9.0))
+    assert A.level.guards[0].light.sweep_angle == 1.0
+    got = sight_of(A).sweep_yaws(np.array([1.0]), np.ones((1, 1)))
+    assert got[0, 0] == pytest.approx(math.sin(2 * math.pi * 0.25), rel=1e-12)   # 1 s of 4 s
+
+
+def _horizontal_lamp_level(tmp_path):
+    lamp = """
+[[lamp]]
+name = "level"
+position = [5.0, 3.0, 5.0]
+direction = [1.0, 0.0, 0.0]
+outer_angle = 30.0
+inner_angle = 20.0
+range = 4.0
+intensity = 20.0
+"""
+    return toml_level(tmp_path, FAR_GUARD + lamp, start=(1.0, 9.0), ambient=0.0)
+
+
+def test_batched_exposure_keeps_a_lamp_reaching_just_inside_its_range(tmp_path):
+    # A point on the lamp's axis 2e-9 m inside its 4 m range still gets its (tiny but
+    # positive) exposure: the range prefilter's margin widens the range, never narrows it
+    # (batch_sight.py:74 `range * (1 + 1e-9) + 1e-9`).
+    lv = _horizontal_lamp_level(tmp_path)
+    A = Arena.from_level(lv)
+    S = sight_of(A)
+    pos = np.array([[[19.0, 0.6]]])
+    apex, axis, basis = S.guard_lights(pos, np.array([[math.pi]]), np.zeros((1, 1)))
+    for x in (9.0 - 2e-9, 8.0, 7.0):
+        pts = np.array([[[x, 3.0, 5.0]]])
+        want = exposure(lv.lamps[0].light, pts[0])[0]
+        assert want > 0, x
+        got = S.exposure(pts, apex, basis, pos)[0, 0]
+        assert got == pytest.approx(want, rel=1e-9, abs=0.0), x
+    # Beyond the range nothing.
+    assert S.exposure(np.array([[[9.0 + 2e-9, 3.0, 5.0]]]), apex, basis, pos)[0, 0] == 0.0
+
+
+def test_batched_lamp_is_shadowed_by_the_second_guards_body(tmp_path):
+    # A level lamp lights the floor point past guard 1's body only when the body is out of
+    # the way: lamps ignore no body (batch_sight.py:187 skip -1 for lamps, not guard 1's).
+    lamp = """
+[[lamp]]
+name = "level"
+position = [4.0, 3.0, 5.0]
+direction = [1.0, -1.5, 0.0]
+outer_angle = 40.0
+inner_angle = 30.0
+range = 8.0
+intensity = 20.0
+"""
+    guards = FAR_GUARD + guard_toml([(19.0, 9.4), (19.2, 9.4)], speed=0.01, name="g1")
+    lv = toml_level(tmp_path, guards + lamp, start=(1.0, 9.0), ambient=0.05)
+    A = Arena.from_level(lv)
+    S = sight_of(A)
+    assert S.G == 2 and S.n_lamps == 1
+    pts = np.array([[[6.0, 0.0, 5.0]]])
+    lit = lv.ambient + exposure(lv.lamps[0].light, pts[0])[0]
+    assert lit > lv.ambient + 0.1
+    heading = np.array([[math.pi, math.pi]])        # both face -x, away from the point
+    for body_xz, want in (((5.0, 5.0), lv.ambient), ((5.0, 8.0), lit)):
+        pos = np.array([[[19.0, 0.6], body_xz]])
+        apex, axis, basis = S.guard_lights(pos, heading, np.zeros((1, 2)))
+        got = S.exposure(pts, apex, basis, pos)[0, 0]
+        assert got == pytest.approx(want, rel=1e-12), body_xz
+
+
+def test_batched_rate_is_zero_for_a_guard_in_range_that_does_not_perceive(tmp_path):
+    # Two worlds, one guard each, the player lit 4 m away: in front of the guard in world
+    # 0 (perceived, rate > 0), behind it in world 1 (within sight distance, so looked at,
+    # but not perceived: rate exactly 0, batch_sight.py:269).
+    A, S, _, _, _ = _sight_setup(tmp_path)
+    T = A.tuning
+    pos = np.array([[[5.0, 5.0]], [[5.0, 5.0]]])
+    apex, axis, _ = S.guard_lights(pos, np.zeros((2, 1)), np.zeros((2, 1)))
+    player = np.array([[9.0, 5.0], [1.0, 5.0]])
+    pts = np.concatenate([_body_points(9.0, 5.0), _body_points(1.0, 5.0)])
+    e = np.full((2, 3), T.see_threshold + 1.0)
+    perceived, rate = S.perceive(apex, axis, pos, player, pts, e, np.ones(2))
+    assert perceived.tolist() == [[True], [False]]
+    assert rate[0, 0] > 0 and rate[1, 0] == 0.0
