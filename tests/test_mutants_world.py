@@ -472,3 +472,87 @@ def test_batched_rate_is_zero_for_a_guard_in_range_that_does_not_perceive(tmp_pa
     perceived, rate = S.perceive(apex, axis, pos, player, pts, e, np.ones(2))
     assert perceived.tolist() == [[True], [False]]
     assert rate[0, 0] > 0 and rate[1, 0] == 0.0
+
+
+# -- batch.py, more ------------------------------------------------------------------------
+def test_sprinting_is_noisy_above_half_the_walking_speed(tmp_path):
+    # Noise: sprint stance and a speed over 0.5 * walk_speed (batch.py:104). Half stick
+    # deflections give 0.4 * 4.5 = 1.8 m/s (noisy) and 0.25 * 4.5 = 1.125 m/s (quiet).
+    A = _arena(tmp_path, FAR_GUARD, start=(10.0, 5.0))
+    T = A.tuning
+    assert (T.walk_speed, T.sprint_speed) == (2.5, 4.5)
+    for stick, noisy in ((0.4, True), (0.25, False), (1.0, True)):
+        b1 = step_batch(new_batch(A, [0]), np.array([[stick, 0.0, 1.0, 0.0]]))
+        assert b1.player_vel[0, 0] == pytest.approx(stick * T.sprint_speed, rel=1e-12)
+        assert bool(b1.player_noise[0]) is noisy, stick
+    # Walking at full speed (2.5 m/s) is quiet.
+    assert not step_batch(new_batch(A, [0]), np.array([[1.0, 0.0, 0.0, 0.0]])).player_noise[0]
+
+
+def test_standing_guard_turns_only_to_a_target_over_a_micrometre_away(tmp_path):
+    # A standing suspicious guard turns to its target only when it is more than 1e-6 m
+    # away on the floor (batch.py:128 `> 1e-6`): at exactly 1e-6 m it keeps its heading.
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    for tx, turns in ((2e-6, False), (3e-6, True)):
+        b = _suspicious(new_batch(A, [0]), guard_pos=[(1e-6, 5.0)], guard_target=[(tx, 5.0)],
+                        guard_heading=[-math.pi / 2])
+        gap = b.guard_target[0, 0, 0] - b.guard_pos[0, 0, 0]
+        assert gap == 1e-6 if not turns else gap > 1e-6
+        b1 = step_batch(b)
+        assert b1.guard_state[0, 0] == SUSPICIOUS
+        step = math.radians(A.tuning.guard_turn_rate) / 60
+        want = -math.pi / 2 + (step if turns else 0.0)
+        assert b1.guard_heading[0, 0] == pytest.approx(want, rel=0, abs=1e-12), tx
+
+
+def test_pause_at_the_search_spot_is_drawn_from_half_to_one_and_a_half_seconds(tmp_path):
+    # A suspicious guard reaching the end of its path stands for uniform(0.5, 1.5) s drawn
+    # from its world's generator (batch.py:155); the path is cleared.
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    pauses = []
+    for seed in range(8):
+        b = new_batch(A, [seed])
+        here = b.guard_pos[0, 0].copy()
+        b = replace(b, guard_state=np.array([[SUSPICIOUS]], np.int8), guard_pause=np.zeros((1, 1)),
+                    guard_timer=np.zeros((1, 1)), guard_target=here[None, None],
+                    guard_wp=np.ones((1, 1), np.int64), path_pts=np.tile(here, (1, 1, 2, 1)),
+                    path_len=np.ones((1, 1), np.int64))
+        g = np.random.Generator(np.random.PCG64())
+        g.bit_generator.state = b.rng_state[0]
+        want = g.uniform(0.5, 1.5)
+        b1 = step_batch(b)
+        assert b1.guard_state[0, 0] == SUSPICIOUS and b1.path_len[0, 0] == 0
+        assert b1.guard_pause[0, 0] == want, seed
+        pauses.append(want)
+    assert min(pauses) < 1.0 < max(pauses)
+
+
+def test_hearing_the_player_restarts_a_suspicious_guards_search_timer(tmp_path):
+    # A refreshed stimulus resets the search timer to 0 (batch.py:196).
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    p1, inp = _sprint_probe(A, (10.0, 2.0))
+    b = replace(new_batch(A, [0]), player_pos=np.array([[10.0, 2.0]]))
+    b = _suspicious(b, guard_pos=[(p1[0], 5.0)], guard_target=[(p1[0], 5.5)],
+                    guard_timer=[3.0], guard_searching=[True])
+    b1 = step_batch(b, inp)
+    assert b1.guard_heard[0, 0] and b1.guard_state[0, 0] == SUSPICIOUS
+    assert b1.guard_timer[0, 0] == 0.0
+    np.testing.assert_array_equal(b1.guard_target[0, 0], p1)
+    # Unheard (walking, quiet), the searching guard's timer runs on by dt.
+    b2 = step_batch(b, np.array([[1.0, 0.0, 0.0, 0.0]]))
+    assert not b2.guard_heard[0, 0]
+    assert b2.guard_timer[0, 0] == pytest.approx(3.0 + 1.0 / 60, rel=1e-12)
+
+
+def test_standing_on_the_exit_zones_edge_escapes(tmp_path):
+    # The exit zone is closed on both sides (batch.py:228 `ppos <= ex_hi`): a player
+    # standing exactly on its max corner or its min corner escapes; a hair outside does not.
+    from game.world.batch_state import ESCAPED, PLAYING
+
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0), exit_=((15.0, 5.0), (17.0, 7.0)))
+    for xz, want in (((17.0, 7.0), ESCAPED), ((15.0, 5.0), ESCAPED), ((17.0, 6.0), ESCAPED),
+                     ((np.nextafter(17.0, 18.0), 6.0), PLAYING), ((16.0, np.nextafter(7.0, 8.0)), PLAYING)):
+        b = replace(new_batch(A, [0]), player_pos=np.array([xz], float))
+        b1 = step_batch(b)
+        np.testing.assert_array_equal(b1.player_pos[0], xz)
+        assert b1.status[0] == want, xz
