@@ -1,0 +1,147 @@
+"""tools/mutation.py's bookkeeping: the equivalents registry, the score, the report.
+
+No mutant is run here (the runner is replaced by a stub that records what it was given),
+so these take milliseconds; the mutation runs themselves are not part of the suite.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+_spec = importlib.util.spec_from_file_location("umbra_mutation_tool", ROOT / "tools" / "mutation.py")
+M = importlib.util.module_from_spec(_spec)
+sys.modules[_spec.name] = M      # dataclasses look their module up there
+_spec.loader.exec_module(M)
+
+
+def _toml(folder: Path, name: str, entries: list[dict]) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    body = []
+    for e in entries:
+        body.append("[[mutant]]")
+        body += [f"{k} = {json.dumps(v)}" for k, v in e.items()]
+        body.append("")
+    p = folder / name
+    p.write_text("\n".join(body))
+    return p
+
+
+ENTRY = {"file": "engine/x.py", "line": "  y = a + b  ", "text": "a + b", "new": "a - b",
+         "why": "b is always 0"}
+
+
+def test_equivalents_are_keyed_by_file_stripped_line_text_and_new(tmp_path):
+    _toml(tmp_path, "a.toml", [ENTRY])
+    _toml(tmp_path, "b.toml", [dict(ENTRY, text="1", new="2", why="unused constant")])
+    got = M.equivalents(tmp_path)
+    assert got == {("engine/x.py", "y = a + b", "a + b", "a - b"): "b is always 0",
+                   ("engine/x.py", "y = a + b", "1", "2"): "unused constant"}
+    assert M.equivalents(tmp_path / "missing") == {}
+
+
+@pytest.mark.parametrize("drop", ["why", "line"])
+def test_an_entry_missing_a_key_is_a_one_line_error_naming_file_and_index(tmp_path, drop):
+    bad = {k: v for k, v in ENTRY.items() if k != drop}
+    p = _toml(tmp_path, "w.toml", [ENTRY, bad])
+    with pytest.raises(SystemExit) as exc:
+        M.equivalents(tmp_path)
+    assert str(exc.value) == f"{p}: mutant[1]: missing {drop}"
+
+
+def test_the_project_registries_load():
+    # Every shipped entry has its five keys (the loader raises otherwise) and a reason.
+    known = M.equivalents()
+    assert known and all(why.strip() for why in known.values())
+
+
+def _m(status, line=1, text="a", new="b", detail=""):
+    return M.Mutant("engine/x.py", line, 0, text, new, "arith", status=status, detail=detail,
+                    source=f"line {line}")
+
+
+def test_score_counts_errors_as_kills_and_leaves_out_equivalent_and_pending():
+    ms = [_m("killed"), _m("error"), _m("survived"), _m("equivalent"), _m("pending"), _m("killed")]
+    assert M.score(ms) == (3, 4)
+    assert M.score([_m("equivalent")]) == (0, 0)
+
+
+def test_a_registered_mutant_is_marked_equivalent_and_not_run(tmp_path, monkeypatch, capsys):
+    load = M.equivalents
+    mod = "engine/broadphase.py"
+    args = [mod, "--max-per-module", "3", "--seed", "5"]
+    monkeypatch.setattr(M, "equivalents", lambda: {})
+    assert M.main(args + ["--list"]) == 0
+    labels = capsys.readouterr().out.splitlines()
+    assert len(labels) == 3
+    sample = {m.label: m for m in M.python_mutants(mod)}
+    first = sample[labels[0]]
+    reg = tmp_path / "eq"
+    _toml(reg, "t.toml", [{"file": first.file, "line": "   " + first.source, "text": first.text,
+                           "new": first.new, "why": "because"}])
+    monkeypatch.setattr(M, "equivalents", lambda: load(reg))
+    assert M.main(args + ["--list"]) == 0
+    listed = capsys.readouterr().out.splitlines()
+    assert listed == ["[equivalent] " + labels[0], *labels[1:]]
+
+    ran = []
+
+    def fake_run(m, tests, scratch, timeout):
+        ran.append(m.label)
+        m.status = "killed" if len(ran) == 1 else "survived"
+        return m
+
+    monkeypatch.setattr(M, "run_mutant", fake_run)
+    monkeypatch.setattr(M, "_copy_tree", lambda dst: None)
+    results, report = tmp_path / "results.json", tmp_path / "t.md"
+    report.write_text("# Testing\n\nintro\n\n## Mutation score\n\nold table\n\n## Later\n\nkept\n")
+    assert M.main(args + ["--results", str(results), "--report", str(report)]) == 0
+    assert ran == labels[1:]
+    store = json.loads(results.read_text())
+    assert [m["status"] for m in store[mod]["mutants"]] == ["equivalent", "killed", "survived"]
+    assert store[mod]["mutants"][0]["detail"] == "because"
+    assert store[mod]["command"] == "python tools/mutation.py " + " ".join(
+        args + ["--results", str(results), "--report", str(report)])
+    text = report.read_text()
+    assert text.startswith("# Testing\n\nintro\n\n## Mutation score\n")
+    assert "old table" not in text and text.endswith("\n## Later\n\nkept\n")
+    row = [ln for ln in text.splitlines() if ln.startswith(f"| `{mod}` |")]
+    assert row and row[0].startswith(f"| `{mod}` | 3 | 1 | 1 | 50 % | 1 | ")
+
+
+def test_write_report_renders_every_module_by_value(tmp_path):
+    store = {
+        "shaders": {"command": "python tools/mutation.py shaders", "commit": "abc1234",
+                    "mutants": [asdict(_m("killed"))]},
+        "engine/cone.py": {"command": "cmd c", "commit": "def5678+changes", "mutants": [
+            asdict(_m("killed", 3)), asdict(_m("survived", 7, "x < y", "x <= y")),
+            asdict(_m("equivalent", 9, "-1", "-2", detail="numpy infers it")),
+            asdict(_m("error", 11))]},
+    }
+    out = tmp_path / "testing.md"
+    M.write_report(store, out)
+    assert out.read_text() == "\n".join([
+        "# Testing", "",
+        "## Mutation score", "",
+        "Each module's latest run (`python tools/mutation.py MODULE ...`; the results are in "
+        "`docs/mutation_results.json`). Score = killed / (run - equivalent).", "",
+        "| module | sampled | equivalent | killed | score | survivors | command | commit |",
+        "|---|---:|---:|---:|---:|---:|---|---|",
+        "| `engine/cone.py` | 4 | 1 | 2 | 67 % | 1 | `cmd c` | def5678+changes |",
+        "| `shaders` | 1 | 0 | 1 | 100 % | 0 | `python tools/mutation.py shaders` | abc1234 |",
+        "",
+        "Surviving mutants:", "",
+        "- `engine/x.py:7` arith: `x < y` -> `x <= y`", "",
+        "Equivalent mutants met in these runs (reasons from `tools/mutants_equivalent/*.toml`):", "",
+        "- `engine/x.py:9` `-1` -> `-2`: numpy infers it", ""])
+    # Rendering again over its own output replaces the section rather than adding one.
+    M.write_report({"shaders": store["shaders"]}, out)
+    text = out.read_text()
+    assert text.count("## Mutation score") == 1 and "engine/cone.py" not in text
+    assert "No surviving mutants." in text
