@@ -556,3 +556,11 @@ def test_standing_on_the_exit_zones_edge_escapes(tmp_path):
         b1 = step_batch(b)
         np.testing.assert_array_equal(b1.player_pos[0], xz)
         assert b1.status[0] == want, xz
+
+
+def test_line_of_sight_rejects_body_arrays_of_different_lengths():
+    # bodies = (box_min, box_max): one body's min without its max is an error, not "no
+    # bodies" (detection.py:155 tests len(bodies[0]), the mins).
+    with pytest.raises(ValueError, match="differ"):
+        detection.line_of_sight(NO_OCC, [[0.0, 1.7, 0.0]], [[3.0, 1.0, 0.0]],
+                                bodies=(np.zeros((1, 3)), np.zeros((0, 3))))

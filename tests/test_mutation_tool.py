@@ -41,8 +41,8 @@ def test_equivalents_are_keyed_by_file_stripped_line_text_and_new(tmp_path):
     _toml(tmp_path, "a.toml", [ENTRY])
     _toml(tmp_path, "b.toml", [dict(ENTRY, text="1", new="2", why="unused constant")])
     got = M.equivalents(tmp_path)
-    assert got == {("engine/x.py", "y = a + b", "a + b", "a - b"): "b is always 0",
-                   ("engine/x.py", "y = a + b", "1", "2"): "unused constant"}
+    assert got == {("engine/x.py", "y = a + b", "a + b", "a - b", "", 0): "b is always 0",
+                   ("engine/x.py", "y = a + b", "1", "2", "", 0): "unused constant"}
     assert M.equivalents(tmp_path / "missing") == {}
 
 
@@ -145,3 +145,37 @@ def test_write_report_renders_every_module_by_value(tmp_path):
     text = out.read_text()
     assert text.count("## Mutation score") == 1 and "engine/cone.py" not in text
     assert "No surviving mutants." in text
+
+
+def test_an_entry_naming_twin_mutants_needs_function_or_occurrence(tmp_path, capsys):
+    # engine/cone.py has the line `zero, one = dt(0.0), dt(1.0)` in three defs, and
+    # game/world/detection.py's light-term line has two `0.0` tokens: an entry without
+    # function/occurrence marks none of them; with them, exactly the one it names.
+    cone = M.python_mutants("engine/cone.py")
+    twins = [m for m in cone if m.source == "zero, one = dt(0.0), dt(1.0)" and m.text == "1.0"]
+    assert len({m.function for m in twins}) == len(twins) >= 3
+    entry = {"file": "engine/cone.py", "line": "zero, one = dt(0.0), dt(1.0)", "text": "1.0",
+             "new": "2.0", "why": "w"}
+    _toml(tmp_path / "a", "t.toml", [entry])
+    M.mark_equivalents(twins, M.equivalents(tmp_path / "a"))
+    assert [m.status for m in twins] == ["pending"] * len(twins)
+    assert "names %d mutants; add function" % len(twins) in capsys.readouterr().err
+    _toml(tmp_path / "b", "t.toml", [dict(entry, function="_exposure_local")])
+    M.mark_equivalents(twins, M.equivalents(tmp_path / "b"))
+    assert [m.function for m in twins if m.status == "equivalent"] == ["_exposure_local"]
+
+    det = M.python_mutants("game/world/detection.py")
+    pair = sorted((m for m in det if m.source.startswith("light_term = np.where(seen.any(axis=1)")
+                   and m.text == "0.0"), key=lambda m: m.offset)
+    assert len(pair) == 2            # the clip's lower bound, then the final 0.0
+    _toml(tmp_path / "c", "t.toml", [{"file": pair[0].file, "line": pair[0].source, "text": "0.0",
+                                      "new": "1.0", "why": "w", "occurrence": 2}])
+    M.mark_equivalents(pair, M.equivalents(tmp_path / "c"))
+    assert [m.status for m in pair] == ["pending", "equivalent"]
+
+
+def test_occurrence_must_be_a_positive_integer(tmp_path):
+    p = _toml(tmp_path, "w.toml", [dict(ENTRY, occurrence="2")])
+    with pytest.raises(SystemExit) as exc:
+        M.equivalents(tmp_path)
+    assert str(exc.value) == f"{p}: mutant[0]: occurrence must be an integer >= 1"

@@ -21,8 +21,10 @@ classic ones (Offutt's sufficient set: arithmetic, relational, logical, constant
 Equivalent mutants (ones that cannot change behaviour, e.g. ``reshape(-1, 3)`` ->
 ``reshape(-2, 3)``) are listed with the reason in ``tools/mutants_equivalent/*.toml``
 (one ``[[mutant]]`` table each: ``file``, ``line`` (the source line, stripped, so the
-entry survives edits elsewhere in the file), ``text``, ``new``, ``why``); they are not
-run, and the score is killed / (run - equivalent).
+entry survives edits elsewhere in the file), ``text``, ``new``, ``why``; and where those name
+several mutants of the file, ``function`` (the enclosing ``def``) and/or ``occurrence``
+(1-based, in source order), see :func:`mark_equivalents`); they are not run, and the score
+is killed / (run - equivalent).
 
 Results are kept per module in ``docs/mutation_results.json`` (with the commit and the
 command of the run that produced them), so modules can be run one at a time; ``--report``
@@ -53,8 +55,8 @@ RESULTS = ROOT / "docs" / "mutation_results.json"
 
 # Core module -> the tests that cover it (run in this order; the first failure kills).
 MODULES: dict[str, list[str]] = {
-    "engine/cone.py": ["tests/test_cone_segment.py", "tests/test_cone_reference.py",
-                       "tests/test_cone_exposure.py"],
+    "engine/cone.py": ["tests/test_mutants_engine.py", "tests/test_cone_segment.py",
+                       "tests/test_cone_reference.py", "tests/test_cone_exposure.py"],
     "engine/occlusion.py": ["tests/test_mutants_occlusion.py", "tests/test_occlusion.py",
                             "tests/test_occlusion_ends.py",
                             "tests/test_gaps_occlusion.py", "tests/test_cone_occlusion.py",
@@ -114,6 +116,7 @@ class Mutant:
     detail: str = ""
     seconds: float = 0.0
     source: str = ""     # the mutated source line, stripped
+    function: str = ""   # the innermost enclosing def ("" at module level, in shaders)
 
     @property
     def key(self) -> tuple[str, str, str, str]:
@@ -146,10 +149,22 @@ def python_mutants(path: str) -> list[Mutant]:
     for ln in lines:
         line_start.append(line_start[-1] + len(ln))
 
+    # Innermost enclosing def of each line (defs nest, so the shortest span wins).
+    owner: dict[int, tuple[int, str]] = {}
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            span = node.end_lineno - node.lineno
+            for ln in range(node.lineno, node.end_lineno + 1):
+                if ln not in owner or span < owner[ln][0]:
+                    owner[ln] = (span, node.name)
+
     def seg(node) -> tuple[int, str]:
-        # col_offset counts UTF-8 bytes; the offset into src counts characters.
-        col = len(lines[node.lineno - 1].encode()[:node.col_offset].decode())
-        return line_start[node.lineno - 1] + col, ast.get_source_segment(src, node) or ""
+        # Single-line nodes only (add() checks). col_offset counts UTF-8 bytes; the offset
+        # into src counts characters. Sliced here: ast.get_source_segment re-splits the
+        # whole source on every call (seconds for engine/cone.py).
+        raw = lines[node.lineno - 1].encode()
+        col = len(raw[:node.col_offset].decode())
+        return line_start[node.lineno - 1] + col, raw[node.col_offset:node.end_col_offset].decode()
 
     out: list[Mutant] = []
 
@@ -162,7 +177,8 @@ def python_mutants(path: str) -> list[Mutant]:
         new = ast.unparse(new_node)
         if new != text:
             out.append(Mutant(path, node.lineno, off, text, new, kind,
-                              source=lines[node.lineno - 1].strip()))
+                              source=lines[node.lineno - 1].strip(),
+                              function=owner.get(node.lineno, (0, ""))[1]))
 
     for node in ast.walk(tree):
         if isinstance(node, ast.BinOp) and type(node.op) in _SWAP_BIN:
@@ -232,16 +248,52 @@ def run_mutant(m: Mutant, tests: list[str], scratch: Path, timeout: float) -> Mu
     return m
 
 
-def equivalents(folder: Path = EQUIVALENT_DIR) -> dict[tuple[str, str, str, str], str]:
-    """Known equivalent mutants: key (file, source line, text, new) -> why."""
+def equivalents(folder: Path = EQUIVALENT_DIR) -> dict[tuple[str, str, str, str, str, int], str]:
+    """Known equivalent mutants: (file, source line, text, new, function, occurrence) -> why
+    (function "" and occurrence 0 for an entry that gives neither)."""
     out = {}
     for f in sorted(folder.glob("*.toml")) if folder.is_dir() else ():
         for i, e in enumerate(tomllib.loads(f.read_text()).get("mutant", [])):
             missing = {"file", "line", "text", "new", "why"} - set(e)
             if missing:
                 raise SystemExit(f"{f}: mutant[{i}]: missing {', '.join(sorted(missing))}")
-            out[(e["file"], e["line"].strip(), e["text"], e["new"])] = e["why"]
+            occ = e.get("occurrence", 0)
+            if not isinstance(occ, int) or occ < 0:
+                raise SystemExit(f"{f}: mutant[{i}]: occurrence must be an integer >= 1")
+            out[(e["file"], e["line"].strip(), e["text"], e["new"], e.get("function", ""), occ)] = e["why"]
     return out
+
+
+def mark_equivalents(ms: list[Mutant], known: dict) -> None:
+    """Mark the mutants the registry lists as equivalent (status and reason).
+
+    An entry names a mutant by its line, text and replacement; where that names several
+    mutants of the file (the same line twice, or the same token twice on one line) it must
+    also give ``function`` (the enclosing def) and/or ``occurrence`` (1-based, in source
+    order among the mutants it still names). An ambiguous entry matches nothing (the
+    mutants run) and a warning says what to add: it can never mark a twin equivalent.
+    """
+    index: dict[tuple, list[tuple[str, int, str]]] = {}
+    for (file, line, text, new, fn, occ), why in known.items():
+        index.setdefault((file, line, text, new), []).append((fn, occ, why))
+    full: dict[str, list[Mutant]] = {}
+    for m in ms:
+        for fn, occ, why in index.get(m.key, ()):
+            if fn and fn != m.function:
+                continue
+            if m.file not in full:
+                full[m.file] = python_mutants(m.file) if m.file.endswith(".py") else list(ms)
+            group = sorted(x.offset for x in full[m.file]
+                           if x.key == m.key and (not fn or x.function == fn))
+            if occ:
+                if occ <= len(group) and group[occ - 1] == m.offset:
+                    m.status, m.detail = "equivalent", why
+            elif len(group) == 1:
+                m.status, m.detail = "equivalent", why
+            else:
+                print(f"equivalent entry for {m.file}: {m.source!r} ({m.text!r} -> {m.new!r}) names "
+                      f"{len(group)} mutants; add function = {m.function!r} and/or occurrence = "
+                      f"{group.index(m.offset) + 1 if m.offset in group else '?'}", file=sys.stderr)
 
 
 def score(ms: list[Mutant]) -> tuple[int, int]:
@@ -338,9 +390,7 @@ def main(argv=None) -> int:
         plan[mod] = (ms, SHADER_TESTS if mod == "shaders" else MODULES[mod])
     known = equivalents()
     for ms, _ in plan.values():
-        for m in ms:
-            if m.key in known:
-                m.status, m.detail = "equivalent", known[m.key]
+        mark_equivalents(ms, known)
     if args.list:
         for mod, (ms, _) in plan.items():
             for m in ms:
