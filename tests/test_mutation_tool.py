@@ -179,3 +179,14 @@ def test_occurrence_must_be_a_positive_integer(tmp_path):
     with pytest.raises(SystemExit) as exc:
         M.equivalents(tmp_path)
     assert str(exc.value) == f"{p}: mutant[0]: occurrence must be an integer >= 1"
+
+
+def test_write_report_keeps_the_prose_subsection_and_the_next_section(tmp_path):
+    out = tmp_path / "testing.md"
+    out.write_text("# Testing\n\n## Mutation score\n\nold table\n\n### Reading the survivors\n\n"
+                   "prose\n\n## After\n\nmore\n")
+    M.write_report({"shaders": {"command": "c", "commit": "k", "mutants": [asdict(_m("killed"))]}},
+                   out)
+    text = out.read_text()
+    assert "old table" not in text and "| `shaders` | 1 | 0 | 1 | 100 % | 0 | `c` | k |" in text
+    assert text.endswith("No surviving mutants.\n\n### Reading the survivors\n\nprose\n\n## After\n\nmore\n")

@@ -354,7 +354,10 @@ def write_report(store: dict, path: Path) -> None:
     old = path.read_text() if path.exists() else "# Testing\n"
     start = old.find("## Mutation score")
     if start >= 0:
-        end = old.find("\n## ", start + 3)
+        # The generated part ends at the next heading: a "###" subsection (the prose
+        # reading the survivors) is kept, as is the next "##" section.
+        ends = [e for e in (old.find("\n## ", start + 3), old.find("\n### ", start + 3)) if e >= 0]
+        end = min(ends) if ends else -1
         tail = old[end + 1:] if end >= 0 else ""
         old = old[:start].rstrip() + "\n\n" + body + ("\n" + tail if tail else "")
         path.write_text(old)
