@@ -350,7 +350,7 @@ def write_report(store: dict, path: Path) -> None:
                   "`tools/mutants_equivalent/*.toml`):", ""]
         for m, why in eqs:
             lines.append(f"- `{m.file}:{m.line}` `{m.text}` -> `{m.new}`: {why}")
-    body = "\n".join(lines) + "\n"
+    body = "\n".join(lines).rstrip("\n") + "\n"
     old = path.read_text() if path.exists() else "# Testing\n"
     start = old.find("## Mutation score")
     if start >= 0:
