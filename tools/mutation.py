@@ -340,7 +340,8 @@ def write_report(store: dict, path: Path) -> None:
                      f"| `{store[mod]['command']}` | {store[mod]['commit']} |")
     surv = [m for mod in mods for m in map(lambda d: Mutant(**d), store[mod]["mutants"])
             if m.status == "survived"]
-    lines += ["", "Surviving mutants:" if surv else "No surviving mutants.", ""]
+    lines += ["", "Surviving mutants:" if surv else "No surviving mutants."]
+    lines += [""] if surv else []
     for m in surv:
         lines.append(f"- `{m.file}:{m.line}` {m.kind}: `{m.text}` -> `{m.new}`")
     eqs = [(m, why) for mod in mods for m in map(lambda d: Mutant(**d), store[mod]["mutants"])
