@@ -1,6 +1,6 @@
 """Mutation testing of Umbra's core modules and shaders: does the suite notice a bug?
 
-    python tools/mutation.py [MODULE ...] [--max-per-module 40] [--seed 0] [--jobs 1]
+    python tools/mutation.py [MODULE ...] [--max-per-module 40] [--seed 0]
                              [--report docs/testing.md] [--list]
 
 Each mutant is one small, realistic change to one line of a core module (an operator
