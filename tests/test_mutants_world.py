@@ -366,3 +366,201 @@ def test_update_meters_by_value_for_each_kind_of_guard():
     np.testing.assert_allclose(out, expected, rtol=0, atol=1e-12)
     np.testing.assert_allclose(update_meters(meter, perceived, rate, 0.1, T),   # none suspicious
                                [0.24, 0.24, 0.55, 0.55, 0.99, 0.0], rtol=0, atol=1e-12)
+
+
+# -- batch_sight.py, more ------------------------------------------------------------------
+def test_batched_sweep_of_a_guard_with_a_short_period(tmp_path):
+    # A sweep period under 1 s still sweeps (batch_sight.py:55 `sweep_period > 0`): the
+    # batched offsets equal lights.sweep_offset's sine (phase 0.37 per guard index).
+    from game.world.lights import sweep_offset
+
+    g = guard_toml([(19.0, 0.6), (19.2, 0.6)], speed=0.01, sweep=30.0).replace(
+        "sweep_period = 4.0", "sweep_period = 0.5")
+    A = _arena(tmp_path, g, start=(1.0, 9.0))
+    S = sight_of(A)
+    light = A.level.guards[0].light
+    assert light.sweep_period == 0.5 and light.sweep_angle == pytest.approx(math.radians(30.0))
+    times = np.array([0.0, 0.1, 0.2, 0.3])
+    got = S.sweep_yaws(times, np.full((4, 1), 0.5))
+    want = [0.5 * sweep_offset(light, t, 0.0) for t in times]
+    np.testing.assert_allclose(got[:, 0], want, rtol=1e-12, atol=1e-15)
+    assert abs(got[1, 0]) > 0.2          # 0.1 s in: 0.5 * 30 deg * sin(0.4 pi)
+
+
+def test_batched_sweep_of_exactly_one_radian(tmp_path):
+    # Any non-zero amplitude sweeps, 1 rad included (batch_sight.py:55 `sweep_angle != 0`).
+    g = guard_toml([(19.0, 0.6), (19.2, 0.6)], speed=0.01, sweep=math.degrees(1.0))
+    A = _arena(tmp_path, g, start=(1.0, 9.0))
+    assert A.level.guards[0].light.sweep_angle == 1.0
+    got = sight_of(A).sweep_yaws(np.array([1.0]), np.ones((1, 1)))
+    assert got[0, 0] == pytest.approx(math.sin(2 * math.pi * 0.25), rel=1e-12)   # 1 s of 4 s
+
+
+def _horizontal_lamp_level(tmp_path):
+    lamp = """
+[[lamp]]
+name = "level"
+position = [5.0, 3.0, 5.0]
+direction = [1.0, 0.0, 0.0]
+outer_angle = 30.0
+inner_angle = 20.0
+range = 4.0
+intensity = 20.0
+"""
+    return toml_level(tmp_path, FAR_GUARD + lamp, start=(1.0, 9.0), ambient=0.0)
+
+
+def test_batched_exposure_keeps_a_lamp_reaching_just_inside_its_range(tmp_path):
+    # A point on the lamp's axis 2e-9 m inside its 4 m range still gets its (tiny but
+    # positive) exposure: the range prefilter's margin widens the range, never narrows it
+    # (batch_sight.py:74 `range * (1 + 1e-9) + 1e-9`).
+    lv = _horizontal_lamp_level(tmp_path)
+    A = Arena.from_level(lv)
+    S = sight_of(A)
+    pos = np.array([[[19.0, 0.6]]])
+    apex, axis, basis = S.guard_lights(pos, np.array([[math.pi]]), np.zeros((1, 1)))
+    for x in (9.0 - 2e-9, 8.0, 7.0):
+        pts = np.array([[[x, 3.0, 5.0]]])
+        want = exposure(lv.lamps[0].light, pts[0])[0]
+        assert want > 0, x
+        got = S.exposure(pts, apex, basis, pos)[0, 0]
+        assert got == pytest.approx(want, rel=1e-9, abs=0.0), x
+    # Beyond the range nothing.
+    assert S.exposure(np.array([[[9.0 + 2e-9, 3.0, 5.0]]]), apex, basis, pos)[0, 0] == 0.0
+
+
+def test_batched_lamp_is_shadowed_by_the_second_guards_body(tmp_path):
+    # A level lamp lights the floor point past guard 1's body only when the body is out of
+    # the way: lamps ignore no body (batch_sight.py:187 skip -1 for lamps, not guard 1's).
+    lamp = """
+[[lamp]]
+name = "level"
+position = [4.0, 3.0, 5.0]
+direction = [1.0, -1.5, 0.0]
+outer_angle = 40.0
+inner_angle = 30.0
+range = 8.0
+intensity = 20.0
+"""
+    guards = FAR_GUARD + guard_toml([(19.0, 9.4), (19.2, 9.4)], speed=0.01, name="g1")
+    lv = toml_level(tmp_path, guards + lamp, start=(1.0, 9.0), ambient=0.05)
+    A = Arena.from_level(lv)
+    S = sight_of(A)
+    assert S.G == 2 and S.n_lamps == 1
+    pts = np.array([[[6.0, 0.0, 5.0]]])
+    lit = lv.ambient + exposure(lv.lamps[0].light, pts[0])[0]
+    assert lit > lv.ambient + 0.1
+    heading = np.array([[math.pi, math.pi]])        # both face -x, away from the point
+    for body_xz, want in (((5.0, 5.0), lv.ambient), ((5.0, 8.0), lit)):
+        pos = np.array([[[19.0, 0.6], body_xz]])
+        apex, axis, basis = S.guard_lights(pos, heading, np.zeros((1, 2)))
+        got = S.exposure(pts, apex, basis, pos)[0, 0]
+        assert got == pytest.approx(want, rel=1e-12), body_xz
+
+
+def test_batched_rate_is_zero_for_a_guard_in_range_that_does_not_perceive(tmp_path):
+    # Two worlds, one guard each, the player lit 4 m away: in front of the guard in world
+    # 0 (perceived, rate > 0), behind it in world 1 (within sight distance, so looked at,
+    # but not perceived: rate exactly 0, batch_sight.py:269).
+    A, S, _, _, _ = _sight_setup(tmp_path)
+    T = A.tuning
+    pos = np.array([[[5.0, 5.0]], [[5.0, 5.0]]])
+    apex, axis, _ = S.guard_lights(pos, np.zeros((2, 1)), np.zeros((2, 1)))
+    player = np.array([[9.0, 5.0], [1.0, 5.0]])
+    pts = np.concatenate([_body_points(9.0, 5.0), _body_points(1.0, 5.0)])
+    e = np.full((2, 3), T.see_threshold + 1.0)
+    perceived, rate = S.perceive(apex, axis, pos, player, pts, e, np.ones(2))
+    assert perceived.tolist() == [[True], [False]]
+    assert rate[0, 0] > 0 and rate[1, 0] == 0.0
+
+
+# -- batch.py, more ------------------------------------------------------------------------
+def test_sprinting_is_noisy_above_half_the_walking_speed(tmp_path):
+    # Noise: sprint stance and a speed over 0.5 * walk_speed (batch.py:104). Half stick
+    # deflections give 0.4 * 4.5 = 1.8 m/s (noisy) and 0.25 * 4.5 = 1.125 m/s (quiet).
+    A = _arena(tmp_path, FAR_GUARD, start=(10.0, 5.0))
+    T = A.tuning
+    assert (T.walk_speed, T.sprint_speed) == (2.5, 4.5)
+    for stick, noisy in ((0.4, True), (0.25, False), (1.0, True)):
+        b1 = step_batch(new_batch(A, [0]), np.array([[stick, 0.0, 1.0, 0.0]]))
+        assert b1.player_vel[0, 0] == pytest.approx(stick * T.sprint_speed, rel=1e-12)
+        assert bool(b1.player_noise[0]) is noisy, stick
+    # Walking at full speed (2.5 m/s) is quiet.
+    assert not step_batch(new_batch(A, [0]), np.array([[1.0, 0.0, 0.0, 0.0]])).player_noise[0]
+
+
+def test_standing_guard_turns_only_to_a_target_over_a_micrometre_away(tmp_path):
+    # A standing suspicious guard turns to its target only when it is more than 1e-6 m
+    # away on the floor (batch.py:128 `> 1e-6`): at exactly 1e-6 m it keeps its heading.
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    for tx, turns in ((2e-6, False), (3e-6, True)):
+        b = _suspicious(new_batch(A, [0]), guard_pos=[(1e-6, 5.0)], guard_target=[(tx, 5.0)],
+                        guard_heading=[-math.pi / 2])
+        gap = b.guard_target[0, 0, 0] - b.guard_pos[0, 0, 0]
+        assert gap == 1e-6 if not turns else gap > 1e-6
+        b1 = step_batch(b)
+        assert b1.guard_state[0, 0] == SUSPICIOUS
+        step = math.radians(A.tuning.guard_turn_rate) / 60
+        want = -math.pi / 2 + (step if turns else 0.0)
+        assert b1.guard_heading[0, 0] == pytest.approx(want, rel=0, abs=1e-12), tx
+
+
+def test_pause_at_the_search_spot_is_drawn_from_half_to_one_and_a_half_seconds(tmp_path):
+    # A suspicious guard reaching the end of its path stands for uniform(0.5, 1.5) s drawn
+    # from its world's generator (batch.py:155); the path is cleared.
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    pauses = []
+    for seed in range(8):
+        b = new_batch(A, [seed])
+        here = b.guard_pos[0, 0].copy()
+        b = replace(b, guard_state=np.array([[SUSPICIOUS]], np.int8), guard_pause=np.zeros((1, 1)),
+                    guard_timer=np.zeros((1, 1)), guard_target=here[None, None],
+                    guard_wp=np.ones((1, 1), np.int64), path_pts=np.tile(here, (1, 1, 2, 1)),
+                    path_len=np.ones((1, 1), np.int64))
+        g = np.random.Generator(np.random.PCG64())
+        g.bit_generator.state = b.rng_state[0]
+        want = g.uniform(0.5, 1.5)
+        b1 = step_batch(b)
+        assert b1.guard_state[0, 0] == SUSPICIOUS and b1.path_len[0, 0] == 0
+        assert b1.guard_pause[0, 0] == want, seed
+        pauses.append(want)
+    assert min(pauses) < 1.0 < max(pauses)
+
+
+def test_hearing_the_player_restarts_a_suspicious_guards_search_timer(tmp_path):
+    # A refreshed stimulus resets the search timer to 0 (batch.py:196).
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    p1, inp = _sprint_probe(A, (10.0, 2.0))
+    b = replace(new_batch(A, [0]), player_pos=np.array([[10.0, 2.0]]))
+    b = _suspicious(b, guard_pos=[(p1[0], 5.0)], guard_target=[(p1[0], 5.5)],
+                    guard_timer=[3.0], guard_searching=[True])
+    b1 = step_batch(b, inp)
+    assert b1.guard_heard[0, 0] and b1.guard_state[0, 0] == SUSPICIOUS
+    assert b1.guard_timer[0, 0] == 0.0
+    np.testing.assert_array_equal(b1.guard_target[0, 0], p1)
+    # Unheard (walking, quiet), the searching guard's timer runs on by dt.
+    b2 = step_batch(b, np.array([[1.0, 0.0, 0.0, 0.0]]))
+    assert not b2.guard_heard[0, 0]
+    assert b2.guard_timer[0, 0] == pytest.approx(3.0 + 1.0 / 60, rel=1e-12)
+
+
+def test_standing_on_the_exit_zones_edge_escapes(tmp_path):
+    # The exit zone is closed on both sides (batch.py:228 `ppos <= ex_hi`): a player
+    # standing exactly on its max corner or its min corner escapes; a hair outside does not.
+    from game.world.batch_state import ESCAPED, PLAYING
+
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0), exit_=((15.0, 5.0), (17.0, 7.0)))
+    for xz, want in (((17.0, 7.0), ESCAPED), ((15.0, 5.0), ESCAPED), ((17.0, 6.0), ESCAPED),
+                     ((np.nextafter(17.0, 18.0), 6.0), PLAYING), ((16.0, np.nextafter(7.0, 8.0)), PLAYING)):
+        b = replace(new_batch(A, [0]), player_pos=np.array([xz], float))
+        b1 = step_batch(b)
+        np.testing.assert_array_equal(b1.player_pos[0], xz)
+        assert b1.status[0] == want, xz
+
+
+def test_line_of_sight_rejects_body_arrays_of_different_lengths():
+    # bodies = (box_min, box_max): one body's min without its max is an error, not "no
+    # bodies" (detection.py:155 tests len(bodies[0]), the mins).
+    with pytest.raises(ValueError, match="differ"):
+        detection.line_of_sight(NO_OCC, [[0.0, 1.7, 0.0]], [[3.0, 1.0, 0.0]],
+                                bodies=(np.zeros((1, 3)), np.zeros((0, 3))))

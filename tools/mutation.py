@@ -1,6 +1,6 @@
 """Mutation testing of Umbra's core modules and shaders: does the suite notice a bug?
 
-    python tools/mutation.py [MODULE ...] [--max-per-module 40] [--seed 0] [--jobs 1]
+    python tools/mutation.py [MODULE ...] [--max-per-module 40] [--seed 0]
                              [--report docs/testing.md] [--list]
 
 Each mutant is one small, realistic change to one line of a core module (an operator
@@ -21,8 +21,10 @@ classic ones (Offutt's sufficient set: arithmetic, relational, logical, constant
 Equivalent mutants (ones that cannot change behaviour, e.g. ``reshape(-1, 3)`` ->
 ``reshape(-2, 3)``) are listed with the reason in ``tools/mutants_equivalent/*.toml``
 (one ``[[mutant]]`` table each: ``file``, ``line`` (the source line, stripped, so the
-entry survives edits elsewhere in the file), ``text``, ``new``, ``why``); they are not
-run, and the score is killed / (run - equivalent).
+entry survives edits elsewhere in the file), ``text``, ``new``, ``why``; and where those name
+several mutants of the file, ``function`` (the enclosing ``def``) and/or ``occurrence``
+(1-based, in source order), see :func:`mark_equivalents`); they are not run, and the score
+is killed / (run - equivalent).
 
 Results are kept per module in ``docs/mutation_results.json`` (with the commit and the
 command of the run that produced them), so modules can be run one at a time; ``--report``
@@ -53,13 +55,13 @@ RESULTS = ROOT / "docs" / "mutation_results.json"
 
 # Core module -> the tests that cover it (run in this order; the first failure kills).
 MODULES: dict[str, list[str]] = {
-    "engine/cone.py": ["tests/test_cone_segment.py", "tests/test_cone_reference.py",
-                       "tests/test_cone_exposure.py"],
+    "engine/cone.py": ["tests/test_mutants_engine.py", "tests/test_cone_segment.py",
+                       "tests/test_cone_reference.py", "tests/test_cone_exposure.py"],
     "engine/occlusion.py": ["tests/test_mutants_occlusion.py", "tests/test_occlusion.py",
                             "tests/test_occlusion_ends.py",
                             "tests/test_gaps_occlusion.py", "tests/test_cone_occlusion.py",
                             "tests/test_bodies.py"],
-    "engine/broadphase.py": ["tests/test_mutants_occlusion.py", "tests/test_occlusion.py",
+    "engine/broadphase.py": ["tests/test_mutants_engine.py", "tests/test_mutants_occlusion.py", "tests/test_occlusion.py",
                              "tests/test_occlusion_ends.py", "tests/test_batched_world.py"],
     "game/world/detection.py": ["tests/test_mutants_world.py", "tests/test_game_detection.py", "tests/test_gaps_detection.py",
                                 "tests/test_bodies.py", "tests/test_game_logic.py"],
@@ -132,7 +134,7 @@ class Mutant:
     detail: str = ""
     seconds: float = 0.0
     source: str = ""     # the mutated source line, stripped
-    col: int = -1        # where ``text`` starts in ``source``
+    function: str = ""   # the innermost enclosing def ("" at module level, in shaders)
 
     @property
     def key(self) -> tuple[str, str, str, str]:
@@ -165,10 +167,22 @@ def python_mutants(path: str) -> list[Mutant]:
     for ln in lines:
         line_start.append(line_start[-1] + len(ln))
 
+    # Innermost enclosing def of each line (defs nest, so the shortest span wins).
+    owner: dict[int, tuple[int, str]] = {}
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            span = node.end_lineno - node.lineno
+            for ln in range(node.lineno, node.end_lineno + 1):
+                if ln not in owner or span < owner[ln][0]:
+                    owner[ln] = (span, node.name)
+
     def seg(node) -> tuple[int, str]:
-        # col_offset counts UTF-8 bytes; the offset into src counts characters.
-        col = len(lines[node.lineno - 1].encode()[:node.col_offset].decode())
-        return line_start[node.lineno - 1] + col, ast.get_source_segment(src, node) or ""
+        # Single-line nodes only (add() checks). col_offset counts UTF-8 bytes; the offset
+        # into src counts characters. Sliced here: ast.get_source_segment re-splits the
+        # whole source on every call (seconds for engine/cone.py).
+        raw = lines[node.lineno - 1].encode()
+        col = len(raw[:node.col_offset].decode())
+        return line_start[node.lineno - 1] + col, raw[node.col_offset:node.end_col_offset].decode()
 
     out: list[Mutant] = []
 
@@ -180,9 +194,9 @@ def python_mutants(path: str) -> list[Mutant]:
             return
         new = ast.unparse(new_node)
         if new != text:
-            raw = lines[node.lineno - 1]
-            out.append(Mutant(path, node.lineno, off, text, new, kind, source=raw.strip(),
-                              col=off - line_start[node.lineno - 1] - (len(raw) - len(raw.lstrip()))))
+            out.append(Mutant(path, node.lineno, off, text, new, kind,
+                              source=lines[node.lineno - 1].strip(),
+                              function=owner.get(node.lineno, (0, ""))[1]))
 
     for node in ast.walk(tree):
         if isinstance(node, ast.BinOp) and type(node.op) in _SWAP_BIN:
@@ -252,18 +266,52 @@ def run_mutant(m: Mutant, tests: list[str], scratch: Path, timeout: float) -> Mu
     return m
 
 
-def equivalents(folder: Path = EQUIVALENT_DIR) -> dict[tuple, str]:
-    """Known equivalent mutants: key (file, source line, text, new, col) -> why. ``col``
-    (where the text starts in the stripped line) is optional in an entry, for a line
-    holding the same text twice; without it the entry matches any column."""
+def equivalents(folder: Path = EQUIVALENT_DIR) -> dict[tuple[str, str, str, str, str, int], str]:
+    """Known equivalent mutants: (file, source line, text, new, function, occurrence) -> why
+    (function "" and occurrence 0 for an entry that gives neither)."""
     out = {}
     for f in sorted(folder.glob("*.toml")) if folder.is_dir() else ():
         for i, e in enumerate(tomllib.loads(f.read_text()).get("mutant", [])):
             missing = {"file", "line", "text", "new", "why"} - set(e)
             if missing:
                 raise SystemExit(f"{f}: mutant[{i}]: missing {', '.join(sorted(missing))}")
-            out[(e["file"], e["line"].strip(), e["text"], e["new"], e.get("col"))] = e["why"]
+            occ = e.get("occurrence", 0)
+            if not isinstance(occ, int) or occ < 0:
+                raise SystemExit(f"{f}: mutant[{i}]: occurrence must be an integer >= 1")
+            out[(e["file"], e["line"].strip(), e["text"], e["new"], e.get("function", ""), occ)] = e["why"]
     return out
+
+
+def mark_equivalents(ms: list[Mutant], known: dict) -> None:
+    """Mark the mutants the registry lists as equivalent (status and reason).
+
+    An entry names a mutant by its line, text and replacement; where that names several
+    mutants of the file (the same line twice, or the same token twice on one line) it must
+    also give ``function`` (the enclosing def) and/or ``occurrence`` (1-based, in source
+    order among the mutants it still names). An ambiguous entry matches nothing (the
+    mutants run) and a warning says what to add: it can never mark a twin equivalent.
+    """
+    index: dict[tuple, list[tuple[str, int, str]]] = {}
+    for (file, line, text, new, fn, occ), why in known.items():
+        index.setdefault((file, line, text, new), []).append((fn, occ, why))
+    full: dict[str, list[Mutant]] = {}
+    for m in ms:
+        for fn, occ, why in index.get(m.key, ()):
+            if fn and fn != m.function:
+                continue
+            if m.file not in full:
+                full[m.file] = python_mutants(m.file) if m.file.endswith(".py") else list(ms)
+            group = sorted(x.offset for x in full[m.file]
+                           if x.key == m.key and (not fn or x.function == fn))
+            if occ:
+                if occ <= len(group) and group[occ - 1] == m.offset:
+                    m.status, m.detail = "equivalent", why
+            elif len(group) == 1:
+                m.status, m.detail = "equivalent", why
+            else:
+                print(f"equivalent entry for {m.file}: {m.source!r} ({m.text!r} -> {m.new!r}) names "
+                      f"{len(group)} mutants; add function = {m.function!r} and/or occurrence = "
+                      f"{group.index(m.offset) + 1 if m.offset in group else '?'}", file=sys.stderr)
 
 
 def score(ms: list[Mutant]) -> tuple[int, int]:
@@ -310,7 +358,8 @@ def write_report(store: dict, path: Path) -> None:
                      f"| `{store[mod]['command']}` | {store[mod]['commit']} |")
     surv = [m for mod in mods for m in map(lambda d: Mutant(**d), store[mod]["mutants"])
             if m.status == "survived"]
-    lines += ["", "Surviving mutants:" if surv else "No surviving mutants.", ""]
+    lines += ["", "Surviving mutants:" if surv else "No surviving mutants."]
+    lines += [""] if surv else []
     for m in surv:
         lines.append(f"- `{m.file}:{m.line}` {m.kind}: `{m.text}` -> `{m.new}`")
     eqs = [(m, why) for mod in mods for m in map(lambda d: Mutant(**d), store[mod]["mutants"])
@@ -320,11 +369,14 @@ def write_report(store: dict, path: Path) -> None:
                   "`tools/mutants_equivalent/*.toml`):", ""]
         for m, why in eqs:
             lines.append(f"- `{m.file}:{m.line}` `{m.text}` -> `{m.new}`: {why}")
-    body = "\n".join(lines) + "\n"
+    body = "\n".join(lines).rstrip("\n") + "\n"
     old = path.read_text() if path.exists() else "# Testing\n"
     start = old.find("## Mutation score")
     if start >= 0:
-        end = old.find("\n## ", start + 3)
+        # The generated part ends at the next heading: a "###" subsection (the prose
+        # reading the survivors) is kept, as is the next "##" section.
+        ends = [e for e in (old.find("\n## ", start + 3), old.find("\n### ", start + 3)) if e >= 0]
+        end = min(ends) if ends else -1
         tail = old[end + 1:] if end >= 0 else ""
         old = old[:start].rstrip() + "\n\n" + body + ("\n" + tail if tail else "")
         path.write_text(old)
@@ -362,10 +414,7 @@ def main(argv=None) -> int:
         plan[mod] = (ms, SHADER_TESTS if mod == "shaders" else MODULES[mod])
     known = equivalents()
     for ms, _ in plan.values():
-        for m in ms:
-            why = known.get(m.key + (m.col,), known.get(m.key + (None,)))
-            if why is not None:
-                m.status, m.detail = "equivalent", why
+        mark_equivalents(ms, known)
     if args.list:
         for mod, (ms, _) in plan.items():
             for m in ms:
