@@ -332,11 +332,13 @@ def _commit() -> str:
         return "unknown"
 
 
-def store_results(results: dict[str, list[Mutant]], path: Path, command: str) -> dict:
-    """Merge this run's modules into the results file; returns the whole store."""
+def store_results(results: dict[str, list[Mutant]], path: Path, command: str,
+                  commit: str) -> dict:
+    """Merge this run's modules into the results file; returns the whole store.
+    ``commit`` is the tree's when the run copied it (it may have moved on since)."""
     store = json.loads(path.read_text()) if path.exists() else {}
     for mod, ms in results.items():
-        store[mod] = {"command": command, "commit": _commit(), "mutants": [asdict(m) for m in ms]}
+        store[mod] = {"command": command, "commit": commit, "mutants": [asdict(m) for m in ms]}
     path.write_text(json.dumps(store, indent=1, sort_keys=True) + "\n")
     return store
 
@@ -421,6 +423,7 @@ def main(argv=None) -> int:
                 print(("[equivalent] " if m.status == "equivalent" else "") + m.label)
         return 0
     results: dict[str, list[Mutant]] = {}
+    commit = _commit()   # of the tree copied below
     with tempfile.TemporaryDirectory(prefix="umbra-mut-") as tmp:
         scratch = Path(tmp) / "tree"
         _copy_tree(scratch)
@@ -438,7 +441,7 @@ def main(argv=None) -> int:
         k, n = score(ms)
         print(f"{mod}: {k}/{n} killed ({100.0 * k / max(n, 1):.0f} %)")
     command = "python tools/mutation.py " + " ".join(argv if argv is not None else sys.argv[1:])
-    store = store_results(results, args.results, command.strip())
+    store = store_results(results, args.results, command.strip(), commit)
     if args.report:
         write_report(store, args.report)
     if args.json:
