@@ -292,3 +292,18 @@ def test_backends_agree_where_the_statue_casts_the_shadow(monkeypatch, see_thres
     assert n_numpy > 0 and sum(blocked) == 2 * n_numpy
     # Players the statue hides are not seen by that guard; ones beside it are.
     assert not a.guard_sees[:, 0].all() and a.guard_sees[:, 0].any()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_sprint_and_sneak_are_held_above_one_half(backend):
+    # The input columns are buttons read as held when > 0.5: exactly 0.5 walks.
+    from game.world.player import STANCE_SNEAK, STANCE_SPRINT, STANCE_WALK
+
+    A = arena("tutorial")
+    up = np.nextafter(0.5, 1.0)
+    rows = np.array([[1, 0, 0.5, 0], [1, 0, up, 0], [1, 0, 0, 0.5], [1, 0, 0, up]], float)
+    b = step_batch(new_batch(A, range(4)), rows, backend=backend)
+    assert list(b.player_stance) == [STANCE_WALK, STANCE_SPRINT, STANCE_WALK, STANCE_SNEAK]
+    T = A.tuning
+    speeds = np.hypot(b.player_vel[:, 0], b.player_vel[:, 1])
+    np.testing.assert_allclose(speeds, [T.walk_speed, T.sprint_speed, T.walk_speed, T.sneak_speed])
