@@ -493,7 +493,8 @@ def test_standing_guard_turns_only_to_a_target_over_a_micrometre_away(tmp_path):
     # A standing suspicious guard turns to its target only when it is more than 1e-6 m
     # away on the floor (batch.py:128 `> 1e-6`): at exactly 1e-6 m it keeps its heading.
     A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
-    for tx, turns in ((2e-6, False), (3e-6, True)):
+    # 1.5e-6 m turns: the threshold is 1e-6, not some other micrometre-sized number.
+    for tx, turns in ((2e-6, False), (2.5e-6, True)):
         b = _suspicious(new_batch(A, [0]), guard_pos=[(1e-6, 5.0)], guard_target=[(tx, 5.0)],
                         guard_heading=[-math.pi / 2])
         gap = b.guard_target[0, 0, 0] - b.guard_pos[0, 0, 0]
