@@ -307,3 +307,48 @@ def test_sprint_and_sneak_are_held_above_one_half(backend):
     T = A.tuning
     speeds = np.hypot(b.player_vel[:, 0], b.player_vel[:, 1])
     np.testing.assert_allclose(speeds, [T.walk_speed, T.sprint_speed, T.walk_speed, T.sneak_speed])
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_meter_reaching_exactly_suspicious_at_makes_the_guard_suspicious(backend, monkeypatch):
+    # Warehouse, the player 3 m in front of a patrolling guard: it perceives her. Its
+    # meter is set so that this step's fill lands exactly on suspicious_at, which is
+    # enough (>=) to become suspicious; one ulp below is not.
+    from game.world.guards import PATROL, SUSPICIOUS
+
+    monkeypatch.setattr(batch_mod, "BACKEND", backend)
+    A = arena("warehouse")
+    T = A.tuning
+    b0 = new_batch(A, [0])
+    g = 0
+    h = b0.guard_heading[0, g]
+    ppos = b0.guard_pos[0, g] + 3.0 * np.array([np.cos(h), np.sin(h)])
+    start = dataclasses.replace(b0, player_pos=ppos[None])
+    first = step_batch(start, np.zeros((1, 4)))
+    assert first.guard_sees[0, g] and first.guard_state[0, g] == PATROL
+    fill = first.guard_meter[0, g]                     # 0 + rate * dt: this step's fill
+    assert 0 < fill < T.suspicious_at
+    m0 = T.suspicious_at - fill
+    while m0 + fill < T.suspicious_at:
+        m0 = np.nextafter(m0, 1.0)
+    while m0 + fill > T.suspicious_at:
+        m0 = np.nextafter(m0, 0.0)
+    assert m0 + fill == T.suspicious_at
+    for meter, state in ((m0, SUSPICIOUS), (np.nextafter(m0, 0.0), PATROL)):
+        gm = start.guard_meter.copy()
+        gm[0, g] = meter
+        b = step_batch(dataclasses.replace(start, guard_meter=gm), np.zeros((1, 4)))
+        assert b.guard_state[0, g] == state, (meter, b.guard_meter[0, g])
+
+
+def test_rollout_batch_stops_once_no_world_plays():
+    from game.world.batch import rollout_batch
+
+    A = arena("warehouse")
+    lo, hi = np.asarray(A.level.exit_min, float), np.asarray(A.level.exit_max, float)
+    b = new_batch(A, range(2))
+    inputs = np.zeros((10, 2, 4))
+    assert len(rollout_batch(b, inputs)) == 10                # both play on
+    at_exit = dataclasses.replace(b, player_pos=np.array([(lo + hi) / 2, (lo + hi) / 2]))
+    out = rollout_batch(at_exit, inputs)
+    assert len(out) == 1 and (out[0].status == 2).all()      # both escaped at once
