@@ -21,7 +21,7 @@ Prints a table with ratios to MiniGrid Empty-8x8 and writes a plot of world-tick
 against B (``--plot``). ``--profile`` prints cProfile's top lines of the old and the
 new step instead. ``run(quick, progress)`` is the entry point of ``umbra bench``.
 
-    python bench/sim.py --plot docs/img/sim_scaling.png
+    python bench/sim.py --plot sim_scaling.png
     python bench/sim.py --quick
     python bench/sim.py --profile
 """
@@ -265,6 +265,10 @@ def run(quick: bool = False, progress=None) -> dict:
     for name in LEVELS:
         pts = [(B, rates[f"{name} B={B}"]) for B in BATCHES if f"{name} B={B}" in rates]
         curves.append({"method": name, "points": pts, "default": None})
+    # The baselines as flat lines over the same B range (one env each, not batched).
+    for k in ("minigrid Empty-8x8", "minigrid FourRooms"):
+        curves.append({"method": f"{k} (single env)", "points": [(1, rates[k]), (BATCHES[-1], rates[k])],
+                       "default": None})
     return {"title": "Headless simulation",
             "tables": [{"name": "ticks/s (world-ticks/s for B > 1), ratio to MiniGrid Empty-8x8",
                         "columns": ["variant", "ticks/s", "x MiniGrid Empty-8x8"], "rows": rows}],
@@ -312,6 +316,8 @@ def profile(ticks: int = 600) -> None:
         for label, v in (("before (reference step)", Single(_reference_arena(A), reference=True)),
                          ("numpy backend (step = B=1 batch)", Single(A, backend="numpy")),
                          ("compiled backend (step = B=1 batch)", Single(A))):
+            for _ in range(10):   # warm: imports, numba's cache load, first allocations
+                v.tick()
             pr = cProfile.Profile()
             pr.enable()
             for _ in range(ticks):
