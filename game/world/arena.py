@@ -6,6 +6,7 @@ grid and its path graph, route tables, colliders). No GL here.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,3 +65,29 @@ class Arena:
     @property
     def n_guards(self) -> int:
         return len(self.level.guards)
+
+
+def per_arena(build):
+    """``build(arena)`` computed once per arena and kept while the arena lives (weakly
+    keyed), for the static tables each part of the step derives from it.
+
+    Parameters
+    ----------
+    build : callable
+        ``build(arena) -> value``.
+
+    Returns
+    -------
+    callable
+        ``get(arena) -> value``, building on the first call for each arena.
+    """
+    cache: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+    def get(arena):
+        value = cache.get(arena)
+        if value is None:
+            value = cache[arena] = build(arena)
+        return value
+
+    get.__doc__ = f"The arena's ``{build.__name__}``, built once (:func:`per_arena`)."
+    return get

@@ -11,11 +11,10 @@ rare or not numeric: numpy's ``arctan2`` (see the kernels' docstring), mesh occl
 
 from __future__ import annotations
 
-import weakref
-
 import numpy as np
 
 from game.world import jit_move, jit_sight
+from game.world.arena import per_arena
 from game.world.jit_common import CONSTANTS
 from game.world.batch_events import _Events, new_paths, path_ends, paths_back
 from game.world.batch_move import _walls
@@ -105,15 +104,7 @@ class Kernels:
         return cs
 
 
-_KERNELS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
-def kernels_of(arena) -> Kernels:
-    """The arena's :class:`Kernels`, built once."""
-    k = _KERNELS.get(arena)
-    if k is None:
-        k = _KERNELS[arena] = Kernels(arena)
-    return k
+kernels_of = per_arena(Kernels)
 
 
 def _mesh_lights(K: Kernels, pend, points, apex, e):

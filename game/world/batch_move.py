@@ -8,10 +8,9 @@ full scan. Used by :func:`game.world.batch.step_batch`.
 
 from __future__ import annotations
 
-import weakref
-
 import numpy as np
 
+from game.world.arena import per_arena
 from game.world.player import MAX_SUBSTEPS, STANCE_SNEAK
 
 
@@ -136,11 +135,4 @@ def _move(p0, v, dt, radius, walls, lo, hi):
     return p, ((p - p0) / dt if dt > 0 else np.zeros_like(p))
 
 
-_WALLS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
-def _walls(arena) -> _Walls:
-    w = _WALLS.get(arena)
-    if w is None:
-        w = _WALLS[arena] = _Walls(arena)
-    return w
+_walls = per_arena(_Walls)

@@ -21,11 +21,10 @@ the view cone, in range and lit, or where the close-range rule could fire.
 
 from __future__ import annotations
 
-import weakref
-
 import numpy as np
 
 from engine.broadphase import BoxGrid, overlaps, slab_enter
+from game.world.arena import per_arena
 from game.world.bodies import GUARD_SIZE
 from game.world.lights import HAND_REACH, LAMP_CLEARANCE, level_solids
 
@@ -288,12 +287,4 @@ def _onb(n):
     return out
 
 
-_SIGHTS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
-def sight_of(arena) -> Sight:
-    """The arena's :class:`Sight`, built once."""
-    s = _SIGHTS.get(arena)
-    if s is None:
-        s = _SIGHTS[arena] = Sight(arena)
-    return s
+sight_of = per_arena(Sight)

@@ -117,9 +117,22 @@ def _grid_range(v0, v1, origin, cell, n):
 
 
 @njit(**JIT)
+def _box_entry(a0, a1, a2, b0, b1, b2, lo0, lo1, lo2, hi0, hi1, hi2, bmin, bmax, j):
+    """Where segment a -> b (bounding box [lo, hi]) enters box j's open interior (inf:
+    it does not): the broad-phase prefilter, then the slab test."""
+    if _overlaps(lo0, lo1, lo2, hi0, hi1, hi2, bmin[j, 0], bmin[j, 1], bmin[j, 2],
+                 bmax[j, 0], bmax[j, 1], bmax[j, 2]):
+        un, uf = _enter(a0, a1, a2, b0, b1, b2, bmin[j, 0], bmin[j, 1], bmin[j, 2],
+                        bmax[j, 0], bmax[j, 1], bmax[j, 2])
+        if un < uf:
+            return un
+    return INF
+
+
+@njit(**JIT)
 def _first_entry(a0, a1, a2, b0, b1, b2, grid, want_first):
     """Smallest u at which segment a -> b enters one of ``grid``'s boxes (inf: none);
-    with ``want_first`` False, 0.0 at the first box entered (a yes/no test).
+    with ``want_first`` False, the u of the first box found entered (a yes/no test).
 
     ``grid`` is (box_min, box_max, dense, origin, cell, shape, start, count, boxes) of an
     :class:`engine.broadphase.BoxGrid`: its candidate boxes, or all of them when dense.
@@ -132,14 +145,10 @@ def _first_entry(a0, a1, a2, b0, b1, b2, grid, want_first):
     hi0, hi1, hi2 = _max(a0, b0), _max(a1, b1), _max(a2, b2)
     if dense:
         for j in range(len(bmin)):
-            if _overlaps(lo0, lo1, lo2, hi0, hi1, hi2, bmin[j, 0], bmin[j, 1], bmin[j, 2],
-                         bmax[j, 0], bmax[j, 1], bmax[j, 2]):
-                un, uf = _enter(a0, a1, a2, b0, b1, b2, bmin[j, 0], bmin[j, 1], bmin[j, 2],
-                                bmax[j, 0], bmax[j, 1], bmax[j, 2])
-                if un < uf and un < best:
-                    best = un
-                    if not want_first:
-                        return best
+            best = min(best, _box_entry(a0, a1, a2, b0, b1, b2, lo0, lo1, lo2, hi0, hi1, hi2,
+                                        bmin, bmax, j))
+            if best < INF and not want_first:
+                return best
         return best
     x0, x1 = _grid_range(lo0, hi0, origin[0], cell, shape[0])
     z0, z1 = _grid_range(lo2, hi2, origin[1], cell, shape[1])
@@ -147,15 +156,10 @@ def _first_entry(a0, a1, a2, b0, b1, b2, grid, want_first):
         for cx in range(x0, x1 + 1):
             c = cz * shape[0] + cx
             for k in range(start[c], start[c] + count[c]):
-                j = boxes[k]
-                if _overlaps(lo0, lo1, lo2, hi0, hi1, hi2, bmin[j, 0], bmin[j, 1], bmin[j, 2],
-                             bmax[j, 0], bmax[j, 1], bmax[j, 2]):
-                    un, uf = _enter(a0, a1, a2, b0, b1, b2, bmin[j, 0], bmin[j, 1], bmin[j, 2],
-                                    bmax[j, 0], bmax[j, 1], bmax[j, 2])
-                    if un < uf and un < best:
-                        best = un
-                        if not want_first:
-                            return best
+                best = min(best, _box_entry(a0, a1, a2, b0, b1, b2, lo0, lo1, lo2, hi0, hi1,
+                                            hi2, bmin, bmax, boxes[k]))
+                if best < INF and not want_first:
+                    return best
     return best
 
 
