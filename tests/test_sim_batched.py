@@ -86,3 +86,17 @@ def test_cli_progress_bar_on_stderr(capsys, monkeypatch):
     assert main(["sim", "tutorial", "--policy", "random", "--episodes", "4", "--seconds", "1"]) == 0
     captured = capsys.readouterr()
     assert "4/4" in captured.err and "4/4" not in captured.out
+
+
+def test_cli_heatmap_without_matplotlib_says_what_to_install(capsys, tmp_path, monkeypatch):
+    # matplotlib is an extra (umbra[plot]); without it --heatmap is one line naming the
+    # extra, before anything runs.
+    import sys
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setitem(sys.modules, "matplotlib", None)    # makes `import matplotlib` fail
+    assert main(["sim", "tutorial", "--episodes", "2", "--heatmap", "h.png"]) == 2
+    err = capsys.readouterr().err
+    assert "--heatmap needs matplotlib: pip install 'umbra[plot]'" in err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "h.png").exists()

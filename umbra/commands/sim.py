@@ -77,7 +77,8 @@ def register(subparsers) -> None:
     p.add_argument("--heatmap", type=Path, default=None, metavar="PNG",
                    help="draw where episodes were caught, how densely paths covered the floor "
                         "and the time-averaged light field on the level's plan (runs in this "
-                        "process: --workers 1, --backend process)")
+                        "process: --workers 1, --backend process; needs matplotlib, "
+                        "pip install 'umbra[plot]')")
     p.add_argument("--save-inputs", default=None, metavar="FILE",
                    help="write each episode's per-step input rows (T, 4) as .npy, for "
                         "`umbra play --replay`; with several episodes FILE must contain {seed}")
@@ -149,6 +150,10 @@ def check_png_out(path: Path) -> None:
         raise UserError(f"--heatmap {path}: is a folder, not a file")
     if not path.parent.is_dir():
         raise UserError(f"--heatmap {path}: directory {path.parent} does not exist")
+    try:
+        import matplotlib  # noqa: F401  (the heatmap's only extra dependency)
+    except ImportError:
+        raise UserError("--heatmap needs matplotlib: pip install 'umbra[plot]'") from None
 
 
 def cmd_sim(args) -> int:
