@@ -14,7 +14,8 @@ alike and the ratios stay meaningful:
   finished worlds reset in place as a vector environment does) plus B = 256 on the
   numpy backend;
 * box scaling: the stress layout with 16 guards and its crates merged or split into
-  ~60 ... ~2000 boxes, single world and B = 256.
+  ~60 ... ~2000 boxes, single world and B = 256;
+* guard scaling: the stress layout with 2, 4, 8 and 16 guards, single world and B = 256.
 
 Inputs are random held moves (a new direction and stance per world every 0.5 s).
 Prints a table with ratios to MiniGrid Empty-8x8 and writes a plot of world-ticks/s
@@ -206,6 +207,16 @@ def box_levels(guards: int = 16):
     return out
 
 
+def guard_levels(counts=(2, 4, 8, 16)):
+    """The stress layout with 2 ... 16 guards (the same boxes, lamps and floor)."""
+    sys.path.insert(0, str(ROOT / "bench"))
+    from make_stress_level import generate
+    from game.level.loader import load_level_text
+
+    return {g: load_level_text(generate(guards=g - 1), ROOT / "levels" / f"stress-g{g}.toml")
+            for g in counts}
+
+
 # -- measurement ----------------------------------------------------------------------
 def measure(variants: dict, rounds: int, slice_s: float, progress=None) -> dict:
     """Median ticks/s (world-ticks/s) per variant over interleaved rounds."""
@@ -251,6 +262,10 @@ def build_variants(quick: bool):
             nb = len(level.boxes)
             v[f"{label} ({nb} boxes) single"] = Single(A)
             v[f"{label} ({nb} boxes) B=256"] = Batched(A, 256)
+        for g, level in guard_levels().items():
+            A = Arena.from_level(level)
+            v[f"stress-g{g} ({g} guards) single"] = Single(A)
+            v[f"stress-g{g} ({g} guards) B=256"] = Batched(A, 256)
     return v
 
 
