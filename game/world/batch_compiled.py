@@ -1,7 +1,7 @@
 """The compiled backend of :func:`game.world.batch.step_batch`: numba kernels plus glue.
 
-The kernels (:mod:`game.world.jit_move`, :mod:`game.world.jit_sight`) do the per-tick work over (world, guard,
-point); this module prepares an arena's static data once (:class:`Kernels`, tuples of
+The kernels (:mod:`game.world.jit_move`, :mod:`game.world.jit_sight`) do the per-tick
+work over (world, guard, point); this module prepares an arena's static data once (:class:`Kernels`, tuples of
 contiguous arrays and one record of scalars, so a kernel call passes a few dozen
 pointers), allocates the next step's arrays, and runs in Python the parts that are
 rare or not numeric: numpy's ``arctan2`` (see the kernels' docstring), mesh occlusion
