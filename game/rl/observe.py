@@ -42,18 +42,6 @@ from game.world import batch as batch_mod
 from game.world.batch import CAUGHT, ESCAPED, PLAYING, WorldBatch
 from game.world.batch_sight import sight_of
 
-
-def beam_field(b: WorldBatch, pts: np.ndarray) -> np.ndarray:
-    """The guards' beams at points ``pts`` (B, P, 3), unoccluded, on the step's backend
-    (:data:`game.world.batch.BACKEND`; both give the same bits)."""
-    if batch_mod.BACKEND == "compiled":
-        from game.world.batch_compiled import beam_field as compiled
-        return compiled(b, pts)
-    S = sight_of(b.arena)
-    apex, _, basis = S.guard_lights(b.guard_pos, b.guard_heading, b.guard_yaw)
-    return S.exposure(pts, apex, basis, b.guard_pos, beams_only=True)
-
-
 LIGHT_HEIGHT = 0.85   # m: where the patch's light channel is measured (a body's middle)
 
 
@@ -150,7 +138,10 @@ class Observer:
             pts[..., 0] = centres[..., 0].reshape(B, -1)
             pts[..., 1] = LIGHT_HEIGHT
             pts[..., 2] = centres[..., 1].reshape(B, -1)
-            light = light + beam_field(b, pts).reshape(B, self.patch, self.patch)
+            S = sight_of(self.arena)
+            apex, _, basis = S.guard_lights(b.guard_pos, b.guard_heading, b.guard_yaw)
+            beams = S.exposure(pts, apex, basis, b.guard_pos, beams_only=True)
+            light = light + beams.reshape(B, self.patch, self.patch)
         patch[:, 1] = light
         return {"player": player, "stance": b.player_stance.astype(np.int64),
                 "exposure": b.exposure.astype(np.float32)[:, None], "guards": guards,

@@ -197,14 +197,3 @@ def step_compiled(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.nda
         guard_yaw=yaw, guard_sees=sees, guard_heard=heard, guard_wp=wp,
         path_pts=ev.path_pts, path_len=ev.path_len, rng_state=ev.states())
     return new.select(playing, batch)
-
-
-def beam_field(batch: WorldBatch, pts: np.ndarray) -> np.ndarray:
-    """The guards' beams alone, unoccluded, at points ``pts`` (B, P, 3): the compiled twin
-    of ``Sight.exposure(pts, *guard_lights, beams_only=True)`` (same bits)."""
-    K = kernels_of(batch.arena)
-    out = np.empty(pts.shape[:2])
-    jit_sight.beams(batch.guard_pos, batch.guard_heading, batch.guard_yaw,
-                    np.ascontiguousarray(pts, float), K.constants(1.0), K.guards, K.cones,
-                    K.solids, K.n_lamps, out)
-    return out

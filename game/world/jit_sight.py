@@ -4,8 +4,7 @@
 sample points with boxes and bodies as occluders; :func:`look` sums the exposures and
 finds which guards could see or touch the player and whether their lines of sight are
 clear; :func:`decide` turns that into meters, hearing, state changes and each world's
-status; :func:`beams` is the observations' patch of the guards' beams. Same
-operations, same order, as :mod:`game.world.batch_sight` and
+status. Same operations, same order, as :mod:`game.world.batch_sight` and
 :func:`game.world.batch.step_batch` (see :mod:`game.world.jit_common` for the rules).
 
 Mesh occluders stay in Python: :func:`light` and :func:`look` mark the segments that
@@ -134,26 +133,6 @@ def light(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, guards,
                     pend[b, l, p] = True
                     any_pend = True
     return any_pend
-
-
-@njit(**JIT)
-def beams(gpos, heading, yaw, pts, cs, guards, cones, solids, n_lamps, out):
-    """The guards' beams alone, unoccluded, at points ``pts`` (B, P, 3) into ``out`` (B, P):
-    :meth:`game.world.batch_sight.Sight.exposure` with ``beams_only`` (the observations'
-    light patch), lights summed in guard order."""
-    c = cs[0]
-    B, G = heading.shape
-    P = pts.shape[1]
-    apex, axis, R = np.empty((B, G, 3)), np.empty((B, G, 3)), np.empty((3, 3))
-    for b in range(B):
-        for p in range(P):
-            out[b, p] = 0.0
-        for g in range(G):
-            _guard_light(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R)
-            for p in range(P):
-                v = _cone(pts[b, p, 0], pts[b, p, 1], pts[b, p, 2], apex[b, g, 0], apex[b, g, 1],
-                          apex[b, g, 2], R, n_lamps + g, cones, c.any_hard)
-                out[b, p] = v if g == 0 else out[b, p] + v
 
 
 @njit(**JIT)
