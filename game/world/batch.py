@@ -26,7 +26,7 @@ import numpy as np
 
 from game.world import detection
 from game.world.batch_events import (  # noqa: F401 (DRAWS re-exported)
-    DRAWS, _Events, _pad, new_paths, path_ends, paths_back)
+    DRAWS, _Events, _pad, ends_of_paths, new_paths, path_ends, paths_back)
 from game.world.batch_move import _move, _sample_points, _walls
 from game.world.batch_sight import sight_of
 from game.world.batch_state import (  # noqa: F401
@@ -161,10 +161,11 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None,
         wp = wp + arrived
 
     ev = _Events(batch, path_pts, path_len)
-    ended = (wp >= path_len) & ((state == SUSPICIOUS) | (state == RETURNING)) & playing[:, None]
-    if ended.any():
-        state, pause, searching, wp = path_ends(A, ev, ended, state, pause, searching, wp,
-                                                target, pos)
+    at_end, ended = ends_of_paths(state, pause, wp, path_len, playing)
+    if at_end.any():
+        wp = np.where(at_end, 0, wp)
+        if ended.any():
+            state, pause, searching = path_ends(A, ev, ended, state, pause, searching, target, pos)
 
     # -- lights and perception ------------------------------------------------------
     sweep_target = np.where((state == PATROL) | (state == RETURNING), 1.0,

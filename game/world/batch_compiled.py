@@ -154,8 +154,7 @@ def step_compiled(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.nda
     ev = _Events(batch, batch.path_pts, batch.path_len)
     state, searching, target = batch.guard_state, batch.guard_searching, batch.guard_target
     if any_ended:
-        state, pause, searching, wp = path_ends(A, ev, ended, state, pause, searching, wp,
-                                                target, gpos)
+        state, pause, searching = path_ends(A, ev, ended, state, pause, searching, target, gpos)
 
     sweep, yaw, apex, axis = E((B, G)), E((B, G)), E((B, G, 3)), E((B, G, 3))
     points, e, pend = E((B, 3, 3)), E((B, L, 3)), E((B, L, 3), bool)

@@ -4,7 +4,8 @@ A guard reaching the end of its path, starting or giving up a search, draws from
 world's own generator and may search a path; :class:`_Events` holds the batch's padded
 path arrays copy-on-write and opens each world's generator only when it is needed, so
 worlds that draw nothing stay untouched (and bit-identical to being stepped alone).
-:func:`path_ends`, :func:`new_paths` and :func:`paths_back` are those events, shared by
+:func:`ends_of_paths`, :func:`path_ends`, :func:`new_paths` and :func:`paths_back` are
+those events, shared by
 both backends of :func:`game.world.batch.step_batch` (a loop over the few (world,
 guard) pairs concerned, in index order).
 """
@@ -85,17 +86,17 @@ class _Events:
 _REPATH_DIST = 1.0   # m: a moving target this far from a path's end gets a new path
 
 
-def path_ends(A, ev: _Events, ended, state, pause, searching, wp, target, pos):
-    """Guards (``ended`` (B, G)) at the end of their path: a returning one patrols again;
-    a searching one stands and looks, walks to its target or wanders around it.
-    Returns new (state, pause, searching, wp)."""
+def path_ends(A, ev: _Events, ended, state, pause, searching, target, pos):
+    """Guards at the end of their path with something to decide (``ended`` (B, G): a
+    returning guard, or a searching one done pausing; :func:`ends_of_paths`): a returning
+    one patrols again; a searching one stands and looks, walks to its target or wanders
+    around it. Returns new (state, pause, searching)."""
     T = A.tuning
-    state, pause, searching, wp = state.copy(), pause.copy(), searching.copy(), wp.copy()
+    state, pause, searching = state.copy(), pause.copy(), searching.copy()
     back = ended & (state == RETURNING)
     state[back] = PATROL
     ev.clear(back)
-    wp[ended] = 0
-    for b, g in zip(*np.nonzero(ended & (state == SUSPICIOUS) & (pause <= 0))):
+    for b, g in zip(*np.nonzero(ended & (state == SUSPICIOUS))):
         if ev.path_len[b, g]:
             # Got to the spot: stand and look (turning to the target) for a moment.
             pause[b, g] = ev.rng(b).uniform(0.5, 1.5)
@@ -111,7 +112,20 @@ def path_ends(A, ev: _Events, ended, state, pause, searching, wp, target, pos):
             if p is None or not len(p):
                 pause[b, g] = 0.5  # nowhere to go: look again before the next try
                 searching[b, g] = True
-    return state, pause, searching, wp
+    return state, pause, searching
+
+
+def ends_of_paths(state, pause, wp, path_len, playing):
+    """Which guards are at the end of their path (B, G), and which of those have something
+    to decide (:func:`path_ends`).
+
+    A returning or searching guard whose waypoint index passed its path's length is at
+    the end; its index goes back to 0 (the caller does that, vectorised). A searching
+    guard still pausing (standing and looking, often for many ticks) has nothing else to
+    decide, so only returning guards and searching ones done pausing go to the per-guard
+    events."""
+    at_end = (wp >= path_len) & ((state == SUSPICIOUS) | (state == RETURNING)) & playing[:, None]
+    return at_end, at_end & ((state == RETURNING) | (pause <= 0))
 
 
 def new_paths(A, ev: _Events, repath, pos, target, wp):

@@ -164,7 +164,7 @@ def walk(playing, state, pause0, wp0, path_pts, path_len, guard_speed, cs, d_loo
          gpos, heading, pause, wp, ended):
     """Standing guards turn to their target, searching ones walk their grid paths;
     returns whether any guard reached the end of its path with something to decide
-    (``ended``: :func:`game.world.batch_events.path_ends`; step_batch's second part)."""
+    (``ended``: :func:`game.world.batch_events.ends_of_paths`; step_batch's second part)."""
     c = cs[0]
     B, G = heading.shape
     K = path_pts.shape[2]
@@ -199,12 +199,11 @@ def walk(playing, state, pause0, wp0, path_pts, path_len, guard_speed, cs, d_loo
                     gpos[b, g, 0] = gpos[b, g, 0] + adv * (d0 / unit)
                     gpos[b, g, 1] = gpos[b, g, 1] + adv * (d1 / unit)
                 heading[b, g] = new_h
+            # batch_events.ends_of_paths: at the end, the index goes back to 0; only a
+            # returning guard or a searching one done pausing has something to decide.
             if wp[b, g] >= path_len[b, g] and (sg == SUSPICIOUS or sg == RETURNING):
-                if sg == SUSPICIOUS and pause[b, g] > 0:
-                    # batch_events.path_ends would only set wp = 0 (a guard standing and
-                    # looking, often every tick): done here, no Python event.
-                    wp[b, g] = 0
-                else:
+                wp[b, g] = 0
+                if sg == RETURNING or pause[b, g] <= 0:
                     ended[b, g] = True
                     any_ended = True
     return any_ended
