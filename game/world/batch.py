@@ -26,7 +26,7 @@ import numpy as np
 
 from game.world import detection
 from game.world.batch_events import (  # noqa: F401 (DRAWS re-exported)
-    DRAWS, _Events, _pad, ends_of_paths, new_paths, path_ends, paths_back)
+    DRAWS, _Events, ends_of_paths, new_paths, path_ends, paths_back)
 from game.world.batch_move import _move, _sample_points, _walls
 from game.world.batch_sight import sight_of
 from game.world.batch_state import (  # noqa: F401
