@@ -98,6 +98,7 @@ def test_a_registered_mutant_is_marked_equivalent_and_not_run(tmp_path, monkeypa
         return m
 
     monkeypatch.setattr(M, "run_mutant", fake_run)
+    monkeypatch.setattr(M, "baseline_passes", lambda *a: True)
     monkeypatch.setattr(M, "_copy_tree", lambda dst: None)
     results, report = tmp_path / "results.json", tmp_path / "t.md"
     report.write_text("# Testing\n\nintro\n\n## Mutation score\n\nold table\n\n## Later\n\nkept\n")
@@ -190,3 +191,15 @@ def test_write_report_keeps_the_prose_subsection_and_the_next_section(tmp_path):
     text = out.read_text()
     assert "old table" not in text and "| `shaders` | 1 | 0 | 1 | 100 % | 0 | `c` | k |" in text
     assert text.endswith("No surviving mutants.\n\n### Reading the survivors\n\nprose\n\n## After\n\nmore\n")
+
+
+def test_a_failing_baseline_stops_the_run_before_any_mutant(tmp_path, monkeypatch, capsys):
+    # Tests that fail on the unmodified tree would count every mutant as killed.
+    ran = []
+    monkeypatch.setattr(M, "run_mutant", lambda m, *a: ran.append(m) or m)
+    monkeypatch.setattr(M, "baseline_passes", lambda *a: False)
+    monkeypatch.setattr(M, "_copy_tree", lambda dst: None)
+    results = tmp_path / "results.json"
+    assert M.main(["engine/broadphase.py", "--max-per-module", "2", "--results", str(results)]) == 2
+    assert ran == [] and not results.exists()
+    assert "engine/broadphase.py: its tests fail without any mutant" in capsys.readouterr().err

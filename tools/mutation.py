@@ -314,6 +314,13 @@ def mark_equivalents(ms: list[Mutant], known: dict) -> None:
                       f"{group.index(m.offset) + 1 if m.offset in group else '?'}", file=sys.stderr)
 
 
+def baseline_passes(file: str, tests: list[str], scratch: Path, timeout: float) -> bool:
+    """Whether ``tests`` pass on the unmodified scratch tree (run as for a mutant of
+    ``file``, in its environment). A test that already fails would "kill" every mutant
+    that reaches it."""
+    return run_mutant(Mutant(file, 0, 0, "", "", "baseline"), tests, scratch, timeout).status == "survived"
+
+
 def score(ms: list[Mutant]) -> tuple[int, int]:
     """(killed, total) over the non-equivalent mutants run, a crash of the tests
     counting as a kill."""
@@ -431,6 +438,11 @@ def main(argv=None) -> int:
         total = sum(m.status == "pending" for ms, _ in plan.values() for m in ms)
         done = 0
         for mod, (ms, tests) in plan.items():
+            # The tests must pass on the unmodified tree first: a test that already fails
+            # would "kill" every mutant that reaches it.
+            if ms and not baseline_passes(ms[0].file, tests, scratch, args.timeout):
+                print(f"{mod}: its tests fail without any mutant; fix them first", file=sys.stderr)
+                return 2
             results[mod] = ms
             for m in ms:
                 if m.status == "equivalent":
