@@ -236,10 +236,21 @@ def _copy_tree(dst: Path) -> None:
     shutil.copytree(ROOT, dst, ignore=ignore, dirs_exist_ok=True)
 
 
+def _clear_numba_cache(scratch: Path) -> None:
+    """Delete numba's disk cache in the scratch tree. Its index only notices edits to a
+    kernel's own file: a kernel calling a mutated function of another file would run the
+    cached, unmutated code (and a cached mutant would outlive its run)."""
+    for f in scratch.rglob("*.nb[ic]"):
+        f.unlink()
+
+
 def run_mutant(m: Mutant, tests: list[str], scratch: Path, timeout: float) -> Mutant:
     """Apply ``m`` in ``scratch`` (a copy of the tree), run ``tests``, restore the file."""
     target = scratch / m.file
     original = target.read_text()
+    jit = "@njit" in original
+    if jit:
+        _clear_numba_cache(scratch)
     assert original[m.offset:m.offset + len(m.text)] == m.text, m.label
     target.write_text(original[:m.offset] + m.new + original[m.offset + len(m.text):])
     env = dict(os.environ, PYTHONPATH=str(scratch), HYPOTHESIS_PROFILE="ci",
@@ -262,6 +273,8 @@ def run_mutant(m: Mutant, tests: list[str], scratch: Path, timeout: float) -> Mu
         m.status, m.detail = "killed", f"timeout after {timeout:g} s"
     finally:
         target.write_text(original)
+        if jit:
+            _clear_numba_cache(scratch)
     m.seconds = time.perf_counter() - t0
     return m
 

@@ -18,7 +18,10 @@ Constants the kernels compare against are defined here, not imported: numba free
 global into the compiled (and disk-cached) code, and its cache only notices edits to the
 kernel's own file. ``tests/test_step_backends.py`` checks they equal the game's; values
 that may change (tuning, :data:`game.world.player.MAX_SUBSTEPS`) travel in the
-:data:`CONSTANTS` record instead.
+:data:`CONSTANTS` record instead. For the same reason, after editing this file (or
+:mod:`game.world.jit_sight`, whose helpers :mod:`game.rl.jit_observe` calls) delete the
+cached kernels (``game/world/__pycache__/*.nb[ic]``, ``game/rl/__pycache__/*.nb[ic]``):
+kernels in the other files would keep running the old code.
 """
 
 from __future__ import annotations
