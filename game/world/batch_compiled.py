@@ -157,14 +157,16 @@ def step_compiled(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.nda
         state, pause, searching = path_ends(A, ev, ended, state, pause, searching, target, gpos)
 
     sweep, yaw, apex, axis = E((B, G)), E((B, G)), E((B, G, 3)), E((B, G, 3))
-    points, e, pend = E((B, 3, 3)), E((B, L, 3)), E((B, L, 3), bool)
+    # The pending-mesh masks are read for every world (np.nonzero): zeros where a world
+    # does not play, or garbage would send uninitialised segments to the mesh test.
+    points, e, pend = E((B, 3, 3)), E((B, L, 3)), np.zeros((B, L, 3), bool)
     if jit_sight.light(playing, time, state, batch.guard_sweep, gpos, heading, ppos, stance, cs,
                  K.guards, K.lamps, K.cones, K.boxes, K.solids, K.body_lo, K.body_hi,
                  sweep, yaw, apex, axis, points, e, pend):
         _mesh_lights(K, pend, points, apex, e)
     ept, exposure = E((B, 3)), E(B)
     want, los, close_d, pend = E((B, G, 3), bool), E((B, G, 3), bool), E((B, G), bool), \
-        E((B, G, 3), bool)
+        np.zeros((B, G, 3), bool)
     if jit_sight.look(playing, gpos, ppos, points, e, apex, axis, K.cos_view, cs, K.boxes,
                 K.body_lo, K.body_hi, ept, exposure, want, los, close_d, pend):
         _mesh_sight(K, pend, gpos, points, los, cs["eye_h"][0])
