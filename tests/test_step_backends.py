@@ -171,14 +171,17 @@ def test_kernel_constants_are_the_games():
         (player.STANCE_WALK, player.STANCE_SNEAK, player.STANCE_SPRINT)
 
 
-def random_states(A: Arena, B: int, seed: int) -> WorldBatch:
+def random_states(A: Arena, B: int, seed: int, region=None) -> WorldBatch:
     """B worlds in random states: any guard state, meter, pause, timer, sweep and pose,
     players anywhere (inside boxes too) or placed in front of a guard at a distance up
     to past its view distance (the cone, range and close-range thresholds); time random
-    (the sweeps' phase). Paths empty (a search starts from a path search)."""
+    (the sweeps' phase). Paths empty (a search starts from a path search). ``region``
+    ((2,), (2,)) limits the poses to part of the world (default: all of it)."""
     rng = np.random.default_rng(seed)
     T, G = A.tuning, A.n_guards
     lo, hi = np.asarray(A.level.world_min, float), np.asarray(A.level.world_max, float)
+    if region is not None:
+        lo, hi = np.maximum(lo, region[0]), np.minimum(hi, region[1])
     b = new_batch(A, range(B))
     gpos = rng.uniform(lo, hi, (B, G, 2))
     heading = rng.uniform(-np.pi, np.pi, (B, G))
@@ -352,3 +355,225 @@ def test_rollout_batch_stops_once_no_world_plays():
     at_exit = dataclasses.replace(b, player_pos=np.array([(lo + hi) / 2, (lo + hi) / 2]))
     out = rollout_batch(at_exit, inputs)
     assert len(out) == 1 and (out[0].status == 2).all()      # both escaped at once
+
+
+# -- levels built for the kernels' grids ------------------------------------------------
+# No enclosing walls: sight lines and beams start outside the boxes' extent (the box
+# grid's clamped cell ranges). 270 m wide: the player's collision grid has cells of
+# 270 / 256 m, not 1 m (a cell lookup that multiplied by the cell size would pass on
+# every shipped level). The crates of the first column and row are thin and close to
+# the world's low edges, so only the grid's first column (row) lists them.
+_CRATES = "".join(
+    f"""
+[[box]]
+name = "crate-{i}-{j}"
+min = [{x0}, 0.0, {z0}]
+max = [{x0 + 0.4 if i == 0 else x0 + 0.6:.1f}, 1.2, {z0 + 0.4 if j == 0 else z0 + 0.6:.1f}]
+"""
+    for i, x0 in enumerate([0.2, 5.0, 10.0, 15.0, 20.0, 25.0])
+    for j, z0 in enumerate([0.2, 3.2, 6.2, 9.2]))
+
+OPEN_FIELD = """
+[level]
+name = "Open field"
+ambient = 0.08
+[world]
+min = [0.0, 0.0]
+max = [270.0, 12.0]
+[player]
+start = [36.0, 6.0]
+[exit]
+min = [260.0, 4.0]
+max = [268.0, 8.0]
+[[lamp]]
+name = "middle"
+position = [12.5, 2.9, 5.0]
+direction = [0.0, -1.0, 0.0]
+range = 5.0
+outer_angle = 35.0
+intensity = 6.0
+[[lamp]]
+name = "outside"
+position = [30.0, 2.9, 11.5]
+direction = [-1.0, -1.0, 0.0]
+range = 8.0
+outer_angle = 35.0
+intensity = 6.0
+[[guard]]
+name = "north"
+patrol = [[2.5, 11.2], [28.0, 11.2]]
+[[guard]]
+name = "east"
+patrol = [[28.0, 2.0], [28.0, 10.0]]
+[[guard]]
+name = "lane"
+patrol = [[3.0, 1.8], [24.0, 1.8]]
+""" + _CRATES
+
+ONE_BOX = """
+[level]
+name = "One box"
+ambient = 0.08
+[world]
+min = [0.0, 0.0]
+max = [20.0, 12.0]
+[player]
+start = [2.0, 6.0]
+[exit]
+min = [18.0, 5.0]
+max = [19.5, 7.0]
+[[box]]
+name = "pillar"
+min = [8.0, 0.0, 5.0]
+max = [10.0, 2.0, 7.0]
+[[lamp]]
+name = "over"
+position = [11.5, 2.9, 6.0]
+direction = [-0.5, -1.0, 0.0]
+range = 6.0
+outer_angle = 35.0
+intensity = 6.0
+[[guard]]
+name = "round"
+patrol = [[6.0, 3.0], [12.0, 3.0], [12.0, 9.0], [6.0, 9.0]]
+mode = "loop"
+[[guard]]
+name = "far"
+patrol = [[15.0, 2.0], [15.0, 10.0]]
+"""
+
+
+@functools.lru_cache(maxsize=None)
+def built(text: str) -> Arena:
+    from game.level import load_level_text
+
+    return Arena.from_level(load_level_text(text, "built.toml"))
+
+
+def test_the_built_levels_use_the_grids_they_are_for():
+    from game.world.batch_move import _walls
+
+    W = _walls(built(OPEN_FIELD))
+    assert W.grid and W.cell > 1.0
+    # A first-column crate is listed in the first cell column only (and a first-row
+    # one in the first row only): a lookup clamped to the wrong cell misses it.
+    nx = W.shape[0]
+    cx, cz = W._cell((W.rmin[1] + W.rmax[1]) / 2)    # crate-0-1: first column, second row
+    assert cx == 0 and 1 in W.table[cz * nx] and 1 not in W.table[cz * nx + 1]
+    cx, cz = W._cell((W.rmin[4] + W.rmax[4]) / 2)    # crate-1-0: second column, first row
+    assert cz == 0 and 4 in W.table[cx] and 4 not in W.table[nx + cx]
+    from game.world.batch_sight import sight_of
+
+    for grid in (sight_of(built(OPEN_FIELD)).boxes, sight_of(built(OPEN_FIELD)).solids):
+        assert not grid.dense and (grid.origin > 0.0).all()
+    assert len(built(ONE_BOX).level.boxes) == 1
+
+
+@pytest.mark.parametrize("text,tuning", [(OPEN_FIELD, None), (OPEN_FIELD, SHORT),
+                                         (ONE_BOX, None), (ONE_BOX, SHORT)],
+                         ids=["open", "open-short", "one-box", "one-box-short"])
+def test_backends_agree_on_levels_built_for_the_grids(text, tuning):
+    A = built(text)
+    if tuning:
+        A = Arena(**{**A.__dict__, "tuning": dataclasses.replace(A.tuning, **tuning)})
+    B = 400
+    region = (np.zeros(2), np.array([32.0, 12.0]))
+    a = b = random_states(A, B, seed=7 + len(tuning or ()), region=region)
+    rng = np.random.default_rng(9)
+    moves = rng.uniform(-1.2, 1.2, (3, B, 2))
+    for t in range(3):
+        row = np.concatenate([moves[t], rng.random((B, 2)) < 0.4], axis=1)
+        a = step_batch(a, row, backend="numpy")
+        b = step_batch(b, row, backend="compiled")
+        assert_same(a, b, f"{A.level.name} {tuning} step {t}")
+    assert a.guard_sees.any() and (~a.guard_sees).any()
+    assert (a.status == PLAYING).any() and (a.status != PLAYING).any()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_player_walking_into_a_crate_by_the_world_edge_stops_at_it(backend):
+    # Players a little off the first column's and first row's crates walk into them:
+    # on both backends they stop one radius from the crate (and the backends agree).
+    A = built(OPEN_FIELD)
+    r = A.tuning.player_radius
+    lo, hi = A.rect_min, A.rect_max
+    k = [i for i in range(len(lo)) if lo[i, 0] < 1.0 or lo[i, 1] < 1.0]
+    assert len(k) >= 6
+    # From the +x side moving -x for first-column crates, from +z moving -z for the
+    # first row's (the corner crate both ways).
+    start, move = [], []
+    for i in k:
+        mid = (lo[i] + hi[i]) / 2
+        if lo[i, 0] < 1.0:
+            start.append([hi[i, 0] + r + 0.2, mid[1]])
+            move.append([-1.0, 0.0])
+        if lo[i, 1] < 1.0:
+            start.append([mid[0], hi[i, 1] + r + 0.2])
+            move.append([0.0, -1.0])
+    start, move = np.array(start), np.array(move)
+    B = len(start)
+    b = dataclasses.replace(new_batch(A, range(B)), player_pos=start)
+    inputs = np.concatenate([move, np.zeros((B, 2))], axis=1)
+    other = b
+    for t in range(30):    # 1 s at walking speed: far more than the 0.2 m gap
+        b = step_batch(b, inputs, backend=backend)
+        other = step_batch(other, inputs, backend=[x for x in BACKENDS if x != backend][0])
+        assert_same(b, other, f"tick {t}")
+    axis = np.where(move[:, 0] != 0, 0, 1)
+    face = np.array([hi[next(i for i in k if np.isclose(hi[i, 1 - ax], hi[i, 1 - ax]) and
+                             lo[i, 1 - ax] <= p[1 - ax] <= hi[i, 1 - ax] and
+                             lo[i, ax] < 1.0), ax] for p, ax in zip(start, axis)])
+    got = b.player_pos[np.arange(B), axis]
+    np.testing.assert_allclose(got, face + r, atol=1e-9)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_searching_guard_is_at_its_target_within_three_quarters_of_a_metre(backend):
+    # A suspicious guard done pausing with no path: within 0.75 m of its target it is
+    # there (searching: it wanders to a spot around the target); farther, it walks to
+    # the target itself (the path ends there).
+    from game.world.guards import SUSPICIOUS
+
+    A = arena("warehouse")
+    d = np.array([0.5, 0.74, 0.76, 1.0, 1.4])
+    B = len(d)
+    start = new_batch(A, range(B))
+    pos = start.guard_pos[:, 0]
+    toward = A.routes.points[0, 1] - pos[0]
+    toward /= np.hypot(*toward)
+    target = start.guard_target.copy()
+    target[:, 0] = pos + d[:, None] * toward
+    state, pause = start.guard_state.copy(), start.guard_pause.copy()
+    state[:, 0], pause[:, 0] = SUSPICIOUS, 0.0
+    start = dataclasses.replace(start, guard_state=state, guard_pause=pause,
+                                guard_target=target, guard_timer=np.zeros_like(pause))
+    b = step_batch(start, np.zeros((B, 4)), backend=backend)
+    assert not b.guard_sees[:, 0].any() and not b.guard_heard[:, 0].any()
+    got = np.hypot(*(target[:, 0] - pos).T)
+    np.testing.assert_array_equal(b.guard_searching[:, 0], got <= 0.75)
+    far = got > 0.75
+    assert (b.path_len[:, 0] > 0).all()
+    ends = b.path_pts[np.arange(B), 0, b.path_len[:, 0] - 1]
+    np.testing.assert_allclose(ends[far], target[far, 0], atol=1e-9)
+
+
+def test_the_view_cone_does_not_depend_on_the_length_of_the_lights_axis(monkeypatch):
+    # The sight kernel normalises the axis it is given (as the numpy step does): the same
+    # states with every axis four times as long (exact in floating point) give the same
+    # bits, where an unnormalised axis would widen the view cone.
+    from game.world import jit_sight
+
+    A = arena("warehouse")
+    A = Arena(**{**A.__dict__, "tuning": dataclasses.replace(A.tuning, **SHORT)})
+    start = random_states(A, 600, seed=21)
+    row = np.zeros((600, 4))
+    a = step_batch(start, row, backend="compiled")
+    real = jit_sight.look
+
+    def longer(playing, gpos, ppos, points, e, apex, axis, *rest):
+        return real(playing, gpos, ppos, points, e, apex, 4.0 * axis, *rest)
+
+    monkeypatch.setattr(jit_sight, "look", longer)
+    b = step_batch(start, row, backend="compiled")
+    assert_same(a, b, "axis x4")
+    assert a.guard_sees.any() and (~a.guard_sees).any()

@@ -92,9 +92,18 @@ MODULES: dict[str, list[str]] = {
 
 # Environment of a module's test run. The numpy step is no longer the default backend, so
 # its modules' tests run with it selected (tests/test_step_backends.py runs both anyway).
+# The kernels' tests run with numba's bounds checks on: numba does not check indices by
+# default, so a mutant that reads past an array (a cell range one too long, a wrong
+# coordinate index) would read whatever memory lies there, and the run would pass or
+# fail by chance; checked, it raises IndexError and fails every time.
+_CHECKED = {"NUMBA_BOUNDSCHECK": "1"}
 MODULE_ENV: dict[str, dict[str, str]] = {
     "game/world/batch.py": {"UMBRA_STEP": "numpy"},
     "game/world/batch_sight.py": {"UMBRA_STEP": "numpy"},
+    "game/world/batch_compiled.py": _CHECKED,
+    "game/world/jit_common.py": _CHECKED,
+    "game/world/jit_move.py": _CHECKED,
+    "game/world/jit_sight.py": _CHECKED,
 }
 
 # Hand-written shader mutants: (file, exact text, replacement, what it breaks).
@@ -248,7 +257,9 @@ def run_mutant(m: Mutant, tests: list[str], scratch: Path, timeout: float) -> Mu
     """Apply ``m`` in ``scratch`` (a copy of the tree), run ``tests``, restore the file."""
     target = scratch / m.file
     original = target.read_text()
-    jit = "@njit" in original
+    # A kernel file's mutant, or bounds-checked kernels (compiled differently), starts
+    # from an empty cache.
+    jit = "@njit" in original or "NUMBA_BOUNDSCHECK" in MODULE_ENV.get(m.file, {})
     if jit:
         _clear_numba_cache(scratch)
     assert original[m.offset:m.offset + len(m.text)] == m.text, m.label
