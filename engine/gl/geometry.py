@@ -98,6 +98,16 @@ class SceneGeometry:
         for mesh in frame.meshes:
             self._upload_mesh(mesh)
             self._mesh_list.append(mesh.key)
+        # A frame lists all the level's meshes, so a key it lacks belongs to a level before
+        # a reload (a mesh edited or removed): free its buffers and vertex arrays.
+        for key in set(self._meshes) - set(self._mesh_list):
+            self._release_mesh(key)
+
+    def _release_mesh(self, key: str) -> None:
+        for vkey in [k for k in self._vaos if k[1] == key]:
+            self._vaos.pop(vkey).release()
+        vbo, inst = self._meshes.pop(key)
+        vbo.release(), inst.release()
 
     def _upload_mesh(self, mesh: Mesh) -> None:
         if mesh.key in self._meshes:
