@@ -90,6 +90,10 @@ class FrameDescription:
         True when this frame does not continue the previous one (a level (re)load, a
         restart, a teleport): the renderer drops its temporal history. Large camera
         jumps are detected without it.
+    camera_hidden : (B,) bool array or None
+        Boxes left out of the camera's view (the G-buffer) but kept everywhere else:
+        they still cast shadows and block beams (a roof the player walks under, cut
+        away so the camera sees the player). None: every box is drawn.
     """
 
     camera: Camera
@@ -104,3 +108,4 @@ class FrameDescription:
     floor_color: np.ndarray = field(default_factory=lambda: np.array([0.5, 0.5, 0.5]))
     time: float = 0.0
     cut: bool = False
+    camera_hidden: np.ndarray | None = None

@@ -15,7 +15,8 @@ from engine.cone import exposure
 from game.level import load_level
 from game.level.tuning import Tuning
 from game.view.camera import camera_focus, follow_camera, look_point, project, start_yaw
-from game.view.hud import light_meter_fraction, offscreen_pointer, sight_outline
+from game.view.hud import (PLATE, awareness_rect, light_meter_fraction, offscreen_pointer,
+                           place_label, sight_outline)
 from game.view.scene import FLOOR_MARGIN, build_frame, default_camera, exit_beacon, exit_marker
 from game.world import Arena, new_world
 
@@ -116,6 +117,34 @@ def test_offscreen_pointer():
     assert (x <= 40.5 or x >= SIZE[0] - 40.5 or y <= 40.5 or y >= SIZE[1] - 40.5)
     back = offscreen_pointer([0.0, 0.5, -30.0], cam, SIZE)                  # behind the camera
     assert back is not None and back[1] > SIZE[1] / 2                       # points down/back
+
+
+def _hits(a, b) -> bool:
+    return a[0] < b[0] + b[2] and b[0] < a[0] + a[2] and a[1] < b[1] + b[3] and b[1] < a[1] + a[3]
+
+
+@pytest.mark.parametrize("pointer", [(920.0, 270.0, 0.0), (480.0, 500.0, np.pi / 2),
+                                     (40.0, 40.0, -2.5), (920.0, 500.0, 0.6)],
+                         ids=["right", "bottom", "top-left", "bottom-right"])
+def test_the_exit_label_keeps_clear_of_a_guards_bar(pointer):
+    tw, th = 67, 13
+    free = place_label(pointer, (tw, th), SIZE)
+    plate = (free[0] - PLATE, free[1] - 2, tw + 2 * PLATE, th + 4)
+    # Inside the window, near the arrow (behind it, towards the centre).
+    assert 0 <= plate[0] and plate[0] + plate[2] <= SIZE[0]
+    assert 0 <= plate[1] and plate[1] + plate[3] <= SIZE[1]
+    assert np.hypot(free[0] + tw / 2 - pointer[0], free[1] + th / 2 - pointer[1]) < 60
+    # A guard's bar (with its "?" mark) right where the label would go: the label moves
+    # off it, stays in the window and stays close to its arrow.
+    for marked in (False, True):
+        bar = awareness_rect(int(free[0] + tw / 2), int(free[1] + th / 2 + 9), marked)
+        assert _hits(plate, bar)
+        moved = place_label(pointer, (tw, th), SIZE, avoid=[bar])
+        mplate = (moved[0] - PLATE, moved[1] - 2, tw + 2 * PLATE, th + 4)
+        assert not _hits(mplate, bar), (marked, moved)
+        assert 0 <= mplate[0] and mplate[0] + mplate[2] <= SIZE[0]
+        assert 0 <= mplate[1] and mplate[1] + mplate[3] <= SIZE[1]
+        assert np.hypot(moved[0] - free[0], moved[1] - free[1]) < 200
 
 
 def test_sight_outline_stops_at_walls(tmp_path):

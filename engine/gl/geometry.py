@@ -75,6 +75,10 @@ class SceneGeometry:
         self.box_vbo = ctx.buffer(unit_box().tobytes())
         self.instances = ctx.buffer(reserve=64 * 36)
         self.n_instances = 0
+        # The instances the camera's view draws: all of them, or (a frame with boxes
+        # hidden from the camera) a second buffer without those.
+        self.seen = ctx.buffer(reserve=64 * 36)
+        self.n_seen = None      # None: the view draws ``instances``
         self._meshes: dict[str, tuple[moderngl.Buffer, moderngl.Buffer]] = {}
         self._vaos: dict[tuple, moderngl.VertexArray] = {}
         self._mesh_list: list[str] = []
@@ -94,6 +98,15 @@ class SceneGeometry:
             # buffer identity is unchanged by orphan(); VAOs stay valid
         self.instances.write(raw)
         self.n_instances = len(data)
+        hidden = frame.camera_hidden
+        self.n_seen = None
+        if hidden is not None and np.any(hidden):
+            keep = np.concatenate([[True], ~np.asarray(hidden, bool).reshape(-1)])
+            raw = data[keep].tobytes()
+            if len(raw) > self.seen.size:
+                self.seen.orphan(2 * len(raw))
+            self.seen.write(raw)
+            self.n_seen = int(keep.sum())
         self._mesh_list = []
         for mesh in frame.meshes:
             self._upload_mesh(mesh)
@@ -117,11 +130,14 @@ class SceneGeometry:
                                                np.asarray(mesh.color, np.float32)]).tobytes())
         self._meshes[mesh.key] = (vbo, inst)
 
-    def _vao(self, prog: moderngl.Program, key: str | None) -> moderngl.VertexArray:
-        vkey = (prog.glo, key)
+    def _vao(self, prog: moderngl.Program, key: str | None, seen: bool = False) -> moderngl.VertexArray:
+        vkey = (prog.glo, key, seen)
         vao = self._vaos.get(vkey)
         if vao is None:
-            vbo, inst = (self.box_vbo, self.instances) if key is None else self._meshes[key]
+            if key is None:
+                vbo, inst = self.box_vbo, (self.seen if seen else self.instances)
+            else:
+                vbo, inst = self._meshes[key]
             names = set(prog)  # attributes the program actually uses
             attrs = [a if a in names else None for a in SCENE_ATTRS]
             iattrs = [a if a in names else None for a in INSTANCE_ATTRS]
@@ -132,9 +148,13 @@ class SceneGeometry:
             self._vaos[vkey] = vao
         return vao
 
-    def draw(self, prog: moderngl.Program) -> None:
-        """Draw every box instance and mesh with ``prog`` (uniforms already set)."""
-        if self.n_instances:
+    def draw(self, prog: moderngl.Program, camera: bool = False) -> None:
+        """Draw every box instance and mesh with ``prog`` (uniforms already set); with
+        ``camera``, leave out the boxes the frame hides from the camera's view
+        (``FrameDescription.camera_hidden``: the G-buffer pass)."""
+        if camera and self.n_seen is not None:
+            self._vao(prog, None, True).render(moderngl.TRIANGLES, instances=self.n_seen)
+        elif self.n_instances:
             self._vao(prog, None).render(moderngl.TRIANGLES, instances=self.n_instances)
         for key in self._mesh_list:
             self._vao(prog, key).render(moderngl.TRIANGLES, instances=1)
@@ -144,7 +164,7 @@ class SceneGeometry:
             vao.release()
         for vbo, inst in self._meshes.values():
             vbo.release(), inst.release()
-        self.box_vbo.release(), self.instances.release()
+        self.box_vbo.release(), self.instances.release(), self.seen.release()
 
 
 def _skip_format(fmt: str, attrs: list) -> str:

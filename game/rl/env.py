@@ -119,7 +119,7 @@ class UmbraEnv(gym.Env):
             return None
         if self.batch is None:
             raise RuntimeError("call reset() before render()")
-        from game.view.camera import follow_camera, start_yaw
+        from game.view.camera import camera_occluders, follow_camera, start_yaw
         from game.view.scene import frame_of
 
         if self._gl is None:
@@ -132,7 +132,7 @@ class UmbraEnv(gym.Env):
             self._gl = (ctx, standard_renderer(ctx, settings))
         world = self.batch.world(0)
         lv = self.arena.level
-        cam, self._camera = follow_camera(self.arena.occluders, world.player_pos, start_yaw(lv),
+        cam, self._camera = follow_camera(camera_occluders(self.arena), world.player_pos, start_yaw(lv),
                                           self._camera, bounds=(lv.world_min, lv.world_max))
         renderer = self._gl[1]
         renderer.render(frame_of(world, cam))

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from game.world.arena import per_arena
+
 CAMERA_DISTANCE = 7.0      # m behind the player
 CAMERA_HEIGHT = 9.0        # m above the floor: ~15-20 m of floor in view
 CAMERA_LOOK_HEIGHT = 0.9   # m: the point looked at, above the player's feet
@@ -24,6 +26,8 @@ CAMERA_MAX_AHEAD = 3.0     # m: ... but by no more than this
 CAMERA_FOCUS_RANGE = 14.0  # m: an aware guard this close (a guard sees no further by default) pulls the look point
 CAMERA_FOCUS_SHARE = 0.5   # of the way from the player to that guard (the midpoint: both in frame)
 CAMERA_MAX_FOCUS = 7.0     # m: at most this far
+CAMERA_CUTAWAY_ABOVE = 2.0  # m: a box whose bottom is this high (a roof beam, a gantry) is
+                            # walked under: the camera looks through it (:func:`cutaway`)
 
 
 def camera_focus(world) -> tuple[np.ndarray, np.ndarray | None]:
@@ -75,6 +79,65 @@ def desired_eye(player_xz, yaw: float, distance: float = CAMERA_DISTANCE,
 def look_target(player_xz) -> np.ndarray:
     p = np.asarray(player_xz, float)
     return np.array([p[0], CAMERA_LOOK_HEIGHT, p[1]])
+
+
+def overhead(box_min) -> np.ndarray:
+    """(B,) bool: the boxes (min corners (B, 3)) the player walks under."""
+    return np.asarray(box_min, float).reshape(-1, 3)[:, 1] >= CAMERA_CUTAWAY_ABOVE
+
+
+def cutaway(box_min, box_max, eye, targets) -> np.ndarray:
+    """Overhead boxes (:func:`overhead`) between the camera and the player: the ones the
+    camera's view does not draw.
+
+    A camera high behind the player would otherwise see only the top of a roof beam or a
+    gantry while the player walks under it. The boxes still cast their shadows and
+    still block every beam and sight line (the renderer's shadow pass and the game keep
+    them): only the view's G-buffer leaves them out.
+
+    Parameters
+    ----------
+    box_min, box_max : (B, 3) arrays
+    eye : (3,) array
+        The camera's position.
+    targets : (K, 3) array
+        Points that must stay in view (the player's feet, middle and head).
+
+    Returns
+    -------
+    (B,) bool
+        Overhead boxes that a segment from ``eye`` to a target enters.
+    """
+    from engine.broadphase import slab_enter
+
+    bmin = np.asarray(box_min, float).reshape(-1, 3)
+    bmax = np.asarray(box_max, float).reshape(-1, 3)
+    up = overhead(bmin)
+    out = np.zeros(len(bmin), bool)
+    if up.any():
+        t = np.asarray(targets, float).reshape(-1, 3)
+        o = np.broadcast_to(np.asarray(eye, float), t.shape)
+        un, uf = slab_enter(o[:, None, :], t[:, None, :], bmin[up][None], bmax[up][None])
+        out[up] = (un < uf).any(axis=0)
+    return out
+
+
+def _camera_occluders(arena):
+    """The arena's occluders without its overhead boxes (the camera looks through them)."""
+    from engine.occlusion import Occluders
+
+    lv = arena.level
+    low = ~overhead(lv.box_min)
+    if low.all():
+        return arena.occluders
+    occ = arena.occluders
+    return Occluders(lv.box_min[low], lv.box_max[low],
+                     meshes=() if occ._mesh is None else (occ._mesh,))
+
+
+camera_occluders = per_arena(_camera_occluders)
+"""What the camera collides with in an arena: its occluders less the overhead boxes
+(:func:`cutaway` leaves those out of the view), built once per arena."""
 
 
 CAMERA_RAISE = (0.0, 1.5, 3.0, 5.0)   # m: extra eye heights tried when a box is in the way

@@ -132,8 +132,13 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
     if show_sight:
         _draw_sight(surface, world, camera, size)
     _draw_facing(surface, world, camera, size)
-    _draw_exit_pointer(surface, small, world, camera, size)
-    _draw_awareness(surface, big, world, camera, size)
+    bars = awareness_anchors(world, camera, size)
+    # The exit's label keeps clear of the guards' bars (both matter when a guard is
+    # near the window's edge on the exit's side).
+    _draw_exit_pointer(surface, small, world, camera, size,
+                       avoid=[awareness_rect(x, y, world.guard_state_names[g] != "patrol")
+                              for g, x, y in bars])
+    _draw_awareness(surface, big, world, bars)
     _draw_corner_text(surface, small, world, size, view, fps, extra)
     _draw_messages(surface, fonts, world, size, message, error, paused)
 
@@ -193,11 +198,11 @@ def _draw_facing(surface, world, camera, size) -> None:
                 pygame.draw.polygon(surface, (60, 20, 10, 230), pts, 1)
 
 
-def _draw_exit_pointer(surface, small, world, camera, size) -> None:
-    """The exit: a pointer at the window's edge while it is off screen."""
+def _draw_exit_pointer(surface, small, world, camera, size, avoid=()) -> None:
+    """The exit: a pointer at the window's edge while it is off screen, its label placed
+    clear of the rectangles ``avoid`` (:func:`place_label`)."""
     import pygame
 
-    w, h = size
     ex = (np.asarray(world.level.exit_min, float) + np.asarray(world.level.exit_max, float)) / 2
     ptr = offscreen_pointer([ex[0], 0.5, ex[1]], camera, size)
     if ptr is not None:
@@ -208,33 +213,90 @@ def _draw_exit_pointer(surface, small, world, camera, size) -> None:
         pygame.draw.polygon(surface, (60, 220, 100, 235), [(int(a), int(b)) for a, b in tri])
         dist = float(np.hypot(*(ex - world.player_pos)))
         t = small.render(f"EXIT {dist:.0f} m", True, (150, 255, 170))
-        tx = int(np.clip(x - 34 * c - t.get_width() / 2, 4, w - t.get_width() - 4))
-        ty = int(np.clip(y - 26 * s_ - t.get_height() / 2, 4, h - t.get_height() - 4))
-        _blit_backed(surface, t, (tx, ty))
+        _blit_backed(surface, t, place_label((x, y, ang), t.get_size(), size, avoid))
 
 
-def _draw_awareness(surface, big, world, camera, size) -> None:
-    """Guards' awareness bars and state marks above their heads."""
-    import pygame
+PLATE = 6   # px of dark plate around a label (_blit_backed)
 
+
+def _overlaps(a, b) -> bool:
+    return a[0] < b[0] + b[2] and b[0] < a[0] + a[2] and a[1] < b[1] + b[3] and b[1] < a[1] + a[3]
+
+
+def place_label(pointer, text_size, size, avoid=()) -> tuple[int, int]:
+    """Top-left corner of an off-screen pointer's label.
+
+    Parameters
+    ----------
+    pointer : (x, y, angle)
+        From :func:`offscreen_pointer`: the arrow's spot on the border and its direction.
+    text_size : (w, h)
+        The label's size in pixels.
+    size : (w, h)
+        The window.
+    avoid : sequence of (x, y, w, h)
+        Rectangles the label (with its plate) must not cover, such as guards' awareness
+        bars.
+
+    Returns
+    -------
+    (int, int)
+        Inside the window: behind the arrow (towards the centre) where that is clear,
+        else the nearest clear spot slid along the window's edge; behind the arrow if no
+        spot within reach is clear.
+    """
+    x, y, ang = pointer
+    tw, th = text_size
+    w, h = size
+    c, s_ = np.cos(ang), np.sin(ang)
+    base = np.array([x - 34 * c - tw / 2, y - 26 * s_ - th / 2])
+    step = np.array([-s_, c]) * (th + 2 * PLATE)     # along the edge the arrow sits on
+    spots = [base] + [base + k * sign * step for k in range(1, 7) for sign in (1, -1)]
+    placed = []
+    for p in spots:
+        tx = int(np.clip(p[0], 4 + PLATE, w - tw - 4 - PLATE))
+        ty = int(np.clip(p[1], 4, h - th - 4))
+        placed.append((tx, ty))
+        plate = (tx - PLATE, ty - 2, tw + 2 * PLATE, th + 4)
+        if not any(_overlaps(plate, r) for r in avoid):
+            return tx, ty
+    return placed[0]
+
+
+def awareness_anchors(world, camera, size) -> list[tuple[int, int, int]]:
+    """(guard, x, y) of every awareness bar on screen: the guard's head projected."""
     G = len(world.guard_pos)
     w, h = size
-    if G:
-        heads = np.column_stack([world.guard_pos[:, 0], np.full(G, 2.15), world.guard_pos[:, 1]])
-        px, front = project(heads, camera, size)
-        for g in range(G):
-            if not front[g] or not (-50 <= px[g, 0] <= w + 50 and -50 <= px[g, 1] <= h + 50):
-                continue
-            a = float(world.awareness[g])
-            x, y = int(px[g, 0]), int(px[g, 1])
-            pygame.draw.rect(surface, (0, 0, 0, 170), (x - 26, y - 8, 52, 10))
-            pygame.draw.rect(surface, (200, 200, 200, 140), (x - 27, y - 9, 54, 12), 1)
-            pygame.draw.rect(surface, (*_meter_colour(a), 255), (x - 25, y - 7, int(50 * a), 8))
-            state = world.guard_state_names[g]
-            if state != "patrol":
-                mark = {"suspicious": "?", "alert": "!", "returning": "..."}[state]
-                t = big.render(mark, True, _meter_colour(a if state != "alert" else 1.0))
-                surface.blit(t, (x - t.get_width() // 2, y - 12 - t.get_height()))
+    if not G:
+        return []
+    heads = np.column_stack([world.guard_pos[:, 0], np.full(G, 2.15), world.guard_pos[:, 1]])
+    px, front = project(heads, camera, size)
+    return [(g, int(px[g, 0]), int(px[g, 1])) for g in range(G)
+            if front[g] and -50 <= px[g, 0] <= w + 50 and -50 <= px[g, 1] <= h + 50]
+
+
+def awareness_rect(x: int, y: int, marked: bool) -> tuple[int, int, int, int]:
+    """The screen rectangle a bar at (x, y) covers, with the state mark above it when
+    ``marked`` (a guard not patrolling)."""
+    top = y - 9 - (34 if marked else 0)
+    return (x - 27, top, 54, y + 3 - top)
+
+
+def _draw_awareness(surface, big, world, anchors) -> None:
+    """Guards' awareness bars and state marks above their heads (``anchors``:
+    :func:`awareness_anchors`)."""
+    import pygame
+
+    for g, x, y in anchors:
+        a = float(world.awareness[g])
+        pygame.draw.rect(surface, (0, 0, 0, 170), (x - 26, y - 8, 52, 10))
+        pygame.draw.rect(surface, (200, 200, 200, 140), (x - 27, y - 9, 54, 12), 1)
+        pygame.draw.rect(surface, (*_meter_colour(a), 255), (x - 25, y - 7, int(50 * a), 8))
+        state = world.guard_state_names[g]
+        if state != "patrol":
+            mark = {"suspicious": "?", "alert": "!", "returning": "..."}[state]
+            t = big.render(mark, True, _meter_colour(a if state != "alert" else 1.0))
+            surface.blit(t, (x - t.get_width() // 2, y - 12 - t.get_height()))
 
 
 def _draw_corner_text(surface, small, world, size, view, fps, extra) -> None:

@@ -13,6 +13,7 @@ import numpy as np
 from engine.cone import Spotlight
 from engine.frame import Camera, FrameDescription, Mesh
 from game.level.model import Level
+from game.view.camera import cutaway
 from game.world.bodies import GUARD_SIZE, body_boxes
 from game.world.lights import level_lights
 from game.world.patrol import Route
@@ -153,7 +154,9 @@ def build_frame(level: Level, camera: Camera, time: float,
     FrameDescription
         The level's boxes, the exit marker, then one :data:`GUARD_SIZE` body box per guard, then the
         player's box (``2 * tuning.player_radius`` square); the level's meshes; every light
-        from :func:`game.world.lights.level_lights`; ambient, floor rectangle and colour.
+        from :func:`game.world.lights.level_lights`; ambient, floor rectangle and colour;
+        with a player, the overhead boxes that would hide it from ``camera``
+        (:func:`game.view.camera.cutaway`) as ``camera_hidden``.
     """
     if guard_pos is None or guard_heading is None:
         guard_pos, guard_heading = guard_poses_at(level, time)
@@ -172,6 +175,18 @@ def build_frame(level: Level, camera: Camera, time: float,
         mins.append(pmin), maxs.append(pmax), cols.append(np.array([PLAYER_COLOR]))
     meshes = tuple(Mesh(key=mesh_key(level, m), vertices=m.vertices, faces=m.faces,
                         color=tuple(m.color)) for m in level.meshes)
+    hidden = None
+    if player_xz is not None:
+        # Roof beams and gantries between the camera and the player are cut out of the
+        # view (their shadows stay): the player is seen walking under them.
+        body = np.vstack(mins)[-1], np.vstack(maxs)[-1]
+        mid = (body[0] + body[1]) / 2
+        points = np.array([[mid[0], body[0][1] + 0.1, mid[2]], mid,
+                           [mid[0], body[1][1] - 0.05, mid[2]]])
+        cut = cutaway(level.box_min, level.box_max, camera.eye, points)
+        if cut.any():
+            hidden = np.zeros(sum(len(m) for m in mins), bool)
+            hidden[:len(cut)] = cut
     return FrameDescription(
         camera=camera,
         box_min=np.vstack(mins), box_max=np.vstack(maxs), box_color=np.vstack(cols),
@@ -182,7 +197,7 @@ def build_frame(level: Level, camera: Camera, time: float,
         # unlit ground, never the void.
         floor_min=np.asarray(level.world_min, float) - FLOOR_MARGIN,
         floor_max=np.asarray(level.world_max, float) + FLOOR_MARGIN,
-        floor_color=np.asarray(level.floor_color, float), time=time,
+        floor_color=np.asarray(level.floor_color, float), time=time, camera_hidden=hidden,
     )
 
 

@@ -33,7 +33,8 @@ from pathlib import Path
 import numpy as np
 
 from game.level import load_level
-from game.view.camera import CAMERA_TURN_RATE, camera_focus, follow_camera, start_yaw
+from game.view.camera import (CAMERA_TURN_RATE, camera_focus, camera_occluders, follow_camera,
+                               start_yaw)
 from game.view.hud import DEBUG_VIEWS, HudLayer, draw_hud, light_meter_fraction
 from game.view.keys import ROTATE_LEFT_KEYS, ROTATE_RIGHT_KEYS, inputs_from_keys
 from game.view.reload import reload_level
@@ -294,8 +295,8 @@ class Session:
         cam_dt = self.clock.dt * per_frame if self.lockstep else elapsed
         level = self.arena.level
         ahead, focus = camera_focus(self.world)   # lead the motion, keep an aware guard in frame
-        camera, self.prev_eye = follow_camera(self.arena.occluders, self.world.player_pos, self.yaw,
-                                              self.prev_eye, cam_dt,
+        camera, self.prev_eye = follow_camera(camera_occluders(self.arena), self.world.player_pos,
+                                              self.yaw, self.prev_eye, cam_dt,
                                               bounds=(level.world_min, level.world_max),
                                               ahead=ahead, focus=focus)
         return camera

@@ -56,5 +56,5 @@ class GBufferPass(Pass):
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = "<"
         set_uniforms(self.prog, u_view=view.view, u_proj=view.proj)
-        view.scene.draw(self.prog)
+        view.scene.draw(self.prog, camera=True)   # less the boxes cut away for the camera
         ctx.disable(moderngl.DEPTH_TEST)
