@@ -171,6 +171,17 @@ def test_kernel_constants_are_the_games():
         (player.STANCE_WALK, player.STANCE_SNEAK, player.STANCE_SPRINT)
 
 
+def _meters(rng, T, shape) -> np.ndarray:
+    """Meters anywhere below the alert mark, with some exactly +0.0, -0.0 (a clip keeps
+    the sign, as numpy's does) or at the suspicious mark."""
+    m = rng.uniform(0, T.alert_at, shape)
+    pick = rng.random(shape)
+    m[pick < 0.05] = 0.0
+    m[(pick >= 0.05) & (pick < 0.10)] = -0.0
+    m[(pick >= 0.10) & (pick < 0.15)] = T.suspicious_at
+    return m
+
+
 def random_states(A: Arena, B: int, seed: int, region=None) -> WorldBatch:
     """B worlds in random states: any guard state, meter, pause, timer, sweep and pose,
     players anywhere (inside boxes too) or placed in front of a guard at a distance up
@@ -197,7 +208,7 @@ def random_states(A: Arena, B: int, seed: int, region=None) -> WorldBatch:
         guard_progress=rng.uniform(0, 50, (B, G)),
         # Alert rarely: with many guards, one alert guard would end nearly every world.
         guard_state=rng.choice(4, (B, G), p=[0.4, 0.3, 0.1, 0.2]).astype(np.int8),
-        guard_meter=rng.uniform(0, T.alert_at, (B, G)),
+        guard_meter=_meters(rng, T, (B, G)),
         # Mostly standing: a guard that walks with no path searches one (A*, slow).
         guard_pause=np.where(rng.random((B, G)) < 0.1, 0.0, rng.uniform(0.1, 2, (B, G))),
         guard_timer=rng.uniform(0, 1.1 * T.search_time, (B, G)),
@@ -440,6 +451,9 @@ mode = "loop"
 [[guard]]
 name = "far"
 patrol = [[15.0, 2.0], [15.0, 10.0]]
+[[guard]]
+name = "short"                     # a patrol segment under 1 m: where along it is a guard?
+patrol = [[3.0, 10.0], [3.8, 10.0], [3.8, 8.0]]
 """
 
 
@@ -577,3 +591,83 @@ def test_the_view_cone_does_not_depend_on_the_length_of_the_lights_axis(monkeypa
     b = step_batch(start, row, backend="compiled")
     assert_same(a, b, "axis x4")
     assert a.guard_sees.any() and (~a.guard_sees).any()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_sprint_at_exactly_half_the_walking_speed_makes_no_noise(backend):
+    # Noise needs a sprint faster than half the walking speed. With dyadic numbers the
+    # step is exact: walk 2 m/s, sprint 4 m/s, dt 0.25 s, a quarter stick: 1 m/s, moved
+    # 0.25 m in two exact substeps, a velocity of exactly 1.0 = half the walking speed.
+    # A little more stick (0.251) makes noise.
+    A = arena("warehouse")
+    A = Arena(**{**A.__dict__, "tuning": dataclasses.replace(A.tuning, walk_speed=2.0,
+                                                            sprint_speed=4.0)})
+    start = new_batch(A, range(2))
+    start = dataclasses.replace(start, player_pos=np.array([[3.0, 5.0], [3.0, 5.0]]))
+    stick = np.array([0.25, 0.251])
+    inputs = np.column_stack([stick, np.zeros(2), np.ones(2), np.zeros(2)])
+    b = step_batch(start, inputs, dt=0.25, backend=backend)
+    np.testing.assert_array_equal(b.player_pos[0], [3.25, 5.0])   # free floor: moved exactly
+    assert b.player_vel[0, 0] == 1.0 == 0.5 * A.tuning.walk_speed
+    assert list(b.player_noise) == [False, True]
+
+
+def test_the_kernels_slab_test_agrees_with_numpys_where_a_segment_ends_at_a_face():
+    # Segments from far away (up to the world's 500 m) that end within a few float steps
+    # of a box's face, inside or outside it: where the entry parameter rounds to exactly
+    # 1 the segment does not enter, in both slab tests (a far clamp above 1 would say it
+    # does). The kernel's strict box prefilter must not change any answer either.
+    from engine.broadphase import BoxGrid
+    from engine.occlusion import first_entry
+    from game.world import jit_common
+    from game.world.batch_compiled import _grid
+
+    rng = np.random.default_rng(4)
+    bmin = np.array([[0.5, 0.0, 0.5], [3.0, 0.0, -2.0], [-4.0, 1.0, 1.0]])
+    bmax = np.array([[1.5, 2.0, 1.5], [3.5, 3.0, 6.0], [-3.0, 2.5, 4.0]])
+    grid = _grid(BoxGrid(bmin, bmax))
+    N = 3000
+    box = rng.integers(0, len(bmin), N)
+    axis = rng.integers(0, 3, N)
+    lo_face = rng.random(N) < 0.5
+    # The end: on a face (a random point of it, nudged by -4..4 float steps along its normal).
+    end = rng.uniform(bmin[box], bmax[box])
+    face = np.where(lo_face, bmin[box, axis], bmax[box, axis])
+    steps = rng.integers(-4, 5, N)
+    nudged = face.copy()
+    for k in range(N):       # test setup: a few float steps each
+        for _ in range(abs(steps[k])):
+            nudged[k] = np.nextafter(nudged[k], np.inf if steps[k] > 0 else -np.inf)
+    end[np.arange(N), axis] = nudged
+    # The start: far off on the outer side of that face (the segment comes in through it).
+    out = np.where(lo_face, -1.0, 1.0)
+    start = end + rng.uniform(-20.0, 20.0, (N, 3))
+    start[np.arange(N), axis] = face + out * rng.uniform(5.0, 500.0, N)
+    want = first_entry(start, end, bmin, bmax)
+    got = np.array([jit_common._first_entry(*start[k], *end[k], grid, True) for k in range(N)])
+    np.testing.assert_array_equal(got, want)
+    # Not vacuous: some segments enter, some stop short, and some entries round to u = 1.
+    assert np.isfinite(want).any() and np.isinf(want).any()
+    u = np.array([jit_common._enter(*start[k], *end[k], *bmin[box[k]], *bmax[box[k]])[0]
+                  for k in range(N)])
+    assert (u == 1.0).any()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_searching_guard_with_nowhere_to_go_looks_again_half_a_second_later(backend):
+    # Its target far off the floor (more than the path search's snap from any walkable
+    # cell): no path to it. The guard searches (stands and looks) and tries again after
+    # 0.5 s, with no path meanwhile.
+    from game.world.guards import SUSPICIOUS
+
+    A = arena("warehouse")
+    start = new_batch(A, range(1))
+    inside = np.asarray(A.level.world_min, float) - 20.0
+    assert A.paths.path(start.guard_pos[0, 0], inside) is None
+    state, pause, target = start.guard_state.copy(), start.guard_pause.copy(), start.guard_target.copy()
+    state[0, 0], pause[0, 0], target[0, 0] = SUSPICIOUS, 0.0, inside
+    start = dataclasses.replace(start, guard_state=state, guard_pause=pause, guard_target=target,
+                                guard_timer=np.zeros_like(pause))
+    b = step_batch(start, np.zeros((1, 4)), backend=backend)
+    assert not b.guard_sees[0, 0]
+    assert b.guard_pause[0, 0] == 0.5 and b.guard_searching[0, 0] and b.path_len[0, 0] == 0
