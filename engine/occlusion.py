@@ -215,6 +215,16 @@ class Occluders:
     def n_boxes(self) -> int:
         return len(self.box_min)
 
+    def only_boxes(self, keep) -> "Occluders":
+        """The same occluders with only the boxes where ``keep`` (B,) is True (the
+        meshes all kept, not merged again)."""
+        keep = np.asarray(keep, bool)
+        out = Occluders(self.box_min[keep], self.box_max[keep], broadphase=self.broadphase)
+        if self._mesh is not None:
+            out._mesh, out._ray = self._mesh, self._ray
+            out._mesh_lo, out._mesh_hi = self._mesh_lo, self._mesh_hi
+        return out
+
     def segment_visible(self, a, b, extra_min=None, extra_max=None, extra_skip=None) -> np.ndarray:
         """Whether each open segment a -> b is free of boxes and triangles.
 

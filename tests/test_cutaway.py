@@ -125,3 +125,17 @@ def test_the_cut_beam_shows_the_player_and_keeps_its_shadow(gl_ctx):
     for n in out["cut"]:
         if n != "albedo":
             np.testing.assert_array_equal(out["cut"][n], out["whole"][n], err_msg=n)
+
+
+def test_the_cameras_occluders_keep_the_meshes_and_the_low_boxes():
+    # Courtyard: the camera's occluders lose the colonnade beam only; the statue (a mesh)
+    # and the pillars still block the camera.
+    A = arena("courtyard")
+    cam = camera_occluders(A)
+    assert cam.n_boxes == A.occluders.n_boxes - 1
+    a = np.array([[5.0, 3.15, 1.0],     # along inside the beam
+                  [15.0, 1.0, 6.0],     # through the statue
+                  [5.0, 1.0, 6.0]])     # through a pillar (col-w2, z 7.6-8.4)
+    b = np.array([[5.0, 3.15, 19.0], [15.0, 1.0, 16.0], [5.0, 1.0, 10.0]])
+    assert list(A.occluders.segment_visible(a, b) > 0) == [False, False, False]
+    assert list(cam.segment_visible(a, b) > 0) == [True, False, False]

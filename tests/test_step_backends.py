@@ -222,24 +222,39 @@ def random_states(A: Arena, B: int, seed: int, region=None) -> WorldBatch:
 SHORT = dict(view_distance=4.0, close_radius=2.0, noise_radius=3.0, search_time=1.0)
 
 
+def tuned(A: Arena, **tuning) -> Arena:
+    """``A`` with some tuning values replaced (``A`` itself, and its cached tables, when none
+    are)."""
+    if not tuning:
+        return A
+    return Arena(**{**A.__dict__, "tuning": dataclasses.replace(A.tuning, **tuning)})
+
+
+def agree_for_three_steps(start: WorldBatch, seed: int, where: str) -> WorldBatch:
+    """Step ``start`` three times on both backends under random moves and buttons,
+    comparing every field's bytes after each step; returns the numpy backend's end."""
+    B = len(start)
+    rng = np.random.default_rng(seed)
+    moves = rng.uniform(-1.2, 1.2, (3, B, 2))
+    a = b = start
+    for t in range(3):
+        row = np.concatenate([moves[t], rng.random((B, 2)) < 0.4], axis=1)
+        a = step_batch(a, row, backend="numpy")
+        b = step_batch(b, row, backend="compiled")
+        assert_same(a, b, f"{where} step {t}")
+    return a
+
+
 @pytest.mark.parametrize("name,tuning", [("warehouse", None), ("warehouse", SHORT),
                                          ("courtyard", None), ("stress", SHORT)])
 def test_backends_agree_from_random_states(name, tuning):
     # Trajectories visit a small part of the state space; random states reach the
     # thresholds (view distance, close range, meters at their marks, timers running out,
     # players inside boxes) in every combination. Three steps each, every field's bytes.
-    A = arena(name)
-    if tuning:
-        A = Arena(**{**A.__dict__, "tuning": dataclasses.replace(A.tuning, **tuning)})
+    A = tuned(arena(name), **(tuning or {}))
     B = (2400 if A.n_guards < 8 else 1200) // A.n_guards
-    a = b = random_states(A, B, seed=len(name) + len(tuning or ()))
-    rng = np.random.default_rng(5)
-    moves = rng.uniform(-1.2, 1.2, (3, B, 2))
-    for t in range(3):
-        row = np.concatenate([moves[t], rng.random((B, 2)) < 0.4], axis=1)
-        a = step_batch(a, row, backend="numpy")
-        b = step_batch(b, row, backend="compiled")
-        assert_same(a, b, f"{name} {tuning} step {t}")
+    a = agree_for_three_steps(random_states(A, B, seed=len(name) + len(tuning or ())), 5,
+                              f"{name} {tuning}")
     # The states did reach what they are for: perception, close range, noise, all four
     # outcomes of the state machine, caught and still playing.
     assert a.guard_sees.any() and a.guard_heard.any()
@@ -275,7 +290,7 @@ def test_backends_agree_where_the_statue_casts_the_shadow(monkeypatch, see_thres
 
     A = arena("courtyard")
     if see_threshold is not None:
-        A = Arena(**{**A.__dict__, "tuning": dataclasses.replace(A.tuning, see_threshold=see_threshold)})
+        A = tuned(A, see_threshold=see_threshold)
     xs = np.linspace(13.5, 16.5, 8)
     ppos = np.array([[x, z] for z in (8.4, 9.2) for x in xs])
     B = len(ppos)
@@ -487,58 +502,41 @@ def test_the_built_levels_use_the_grids_they_are_for():
                                          (ONE_BOX, None), (ONE_BOX, SHORT)],
                          ids=["open", "open-short", "one-box", "one-box-short"])
 def test_backends_agree_on_levels_built_for_the_grids(text, tuning):
-    A = built(text)
-    if tuning:
-        A = Arena(**{**A.__dict__, "tuning": dataclasses.replace(A.tuning, **tuning)})
-    B = 400
+    A = tuned(built(text), **(tuning or {}))
     region = (np.zeros(2), np.array([32.0, 12.0]))
-    a = b = random_states(A, B, seed=7 + len(tuning or ()), region=region)
-    rng = np.random.default_rng(9)
-    moves = rng.uniform(-1.2, 1.2, (3, B, 2))
-    for t in range(3):
-        row = np.concatenate([moves[t], rng.random((B, 2)) < 0.4], axis=1)
-        a = step_batch(a, row, backend="numpy")
-        b = step_batch(b, row, backend="compiled")
-        assert_same(a, b, f"{A.level.name} {tuning} step {t}")
+    a = agree_for_three_steps(random_states(A, 400, seed=7 + len(tuning or ()), region=region),
+                              9, f"{A.level.name} {tuning}")
     assert a.guard_sees.any() and (~a.guard_sees).any()
     assert (a.status == PLAYING).any() and (a.status != PLAYING).any()
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-def test_a_player_walking_into_a_crate_by_the_world_edge_stops_at_it(backend):
+def test_a_player_walking_into_a_crate_by_the_world_edge_stops_at_it():
     # Players a little off the first column's and first row's crates walk into them:
-    # on both backends they stop one radius from the crate (and the backends agree).
+    # they stop one radius from the crate, and the backends agree every tick.
     A = built(OPEN_FIELD)
     r = A.tuning.player_radius
     lo, hi = A.rect_min, A.rect_max
     k = [i for i in range(len(lo)) if lo[i, 0] < 1.0 or lo[i, 1] < 1.0]
     assert len(k) >= 6
     # From the +x side moving -x for first-column crates, from +z moving -z for the
-    # first row's (the corner crate both ways).
-    start, move = [], []
+    # first row's (the corner crate both ways); the face each one stops at.
+    start, move, axis, face = [], [], [], []
     for i in k:
         mid = (lo[i] + hi[i]) / 2
-        if lo[i, 0] < 1.0:
-            start.append([hi[i, 0] + r + 0.2, mid[1]])
-            move.append([-1.0, 0.0])
-        if lo[i, 1] < 1.0:
-            start.append([mid[0], hi[i, 1] + r + 0.2])
-            move.append([0.0, -1.0])
-    start, move = np.array(start), np.array(move)
+        for ax in (0, 1):
+            if lo[i, ax] < 1.0:
+                p = mid.copy()
+                p[ax] = hi[i, ax] + r + 0.2
+                start.append(p), move.append(-np.eye(2)[ax]), axis.append(ax), face.append(hi[i, ax])
+    start, move, axis = np.array(start), np.array(move), np.array(axis)
     B = len(start)
-    b = dataclasses.replace(new_batch(A, range(B)), player_pos=start)
+    a = b = dataclasses.replace(new_batch(A, range(B)), player_pos=start)
     inputs = np.concatenate([move, np.zeros((B, 2))], axis=1)
-    other = b
     for t in range(30):    # 1 s at walking speed: far more than the 0.2 m gap
-        b = step_batch(b, inputs, backend=backend)
-        other = step_batch(other, inputs, backend=[x for x in BACKENDS if x != backend][0])
-        assert_same(b, other, f"tick {t}")
-    axis = np.where(move[:, 0] != 0, 0, 1)
-    face = np.array([hi[next(i for i in k if np.isclose(hi[i, 1 - ax], hi[i, 1 - ax]) and
-                             lo[i, 1 - ax] <= p[1 - ax] <= hi[i, 1 - ax] and
-                             lo[i, ax] < 1.0), ax] for p, ax in zip(start, axis)])
-    got = b.player_pos[np.arange(B), axis]
-    np.testing.assert_allclose(got, face + r, atol=1e-9)
+        a = step_batch(a, inputs, backend="numpy")
+        b = step_batch(b, inputs, backend="compiled")
+        assert_same(a, b, f"tick {t}")
+    np.testing.assert_allclose(a.player_pos[np.arange(B), axis], np.array(face) + r, atol=1e-9)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -578,7 +576,7 @@ def test_the_view_cone_does_not_depend_on_the_length_of_the_lights_axis(monkeypa
     from game.world import jit_sight
 
     A = arena("warehouse")
-    A = Arena(**{**A.__dict__, "tuning": dataclasses.replace(A.tuning, **SHORT)})
+    A = tuned(A, **SHORT)
     start = random_states(A, 600, seed=21)
     row = np.zeros((600, 4))
     a = step_batch(start, row, backend="compiled")
@@ -600,8 +598,7 @@ def test_a_sprint_at_exactly_half_the_walking_speed_makes_no_noise(backend):
     # 0.25 m in two exact substeps, a velocity of exactly 1.0 = half the walking speed.
     # A little more stick (0.251) makes noise.
     A = arena("warehouse")
-    A = Arena(**{**A.__dict__, "tuning": dataclasses.replace(A.tuning, walk_speed=2.0,
-                                                            sprint_speed=4.0)})
+    A = tuned(A, walk_speed=2.0, sprint_speed=4.0)
     start = new_batch(A, range(2))
     start = dataclasses.replace(start, player_pos=np.array([[3.0, 5.0], [3.0, 5.0]]))
     stick = np.array([0.25, 0.251])

@@ -42,6 +42,13 @@ from game.world import batch as batch_mod
 from game.world.batch import CAUGHT, ESCAPED, PLAYING, WorldBatch
 from game.world.batch_sight import sight_of
 
+def _observation(b: WorldBatch, player, guards, patch) -> dict:
+    """The observation dict of both backends: their arrays plus the stance and exposure."""
+    return {"player": player, "stance": b.player_stance.astype(np.int64),
+            "exposure": b.exposure.astype(np.float32)[:, None], "guards": guards,
+            "patch": patch}
+
+
 LIGHT_HEIGHT = 0.85   # m: where the patch's light channel is measured (a body's middle)
 
 
@@ -143,9 +150,7 @@ class Observer:
             beams = S.exposure(pts, apex, basis, b.guard_pos, beams_only=True)
             light = light + beams.reshape(B, self.patch, self.patch)
         patch[:, 1] = light
-        return {"player": player, "stance": b.player_stance.astype(np.int64),
-                "exposure": b.exposure.astype(np.float32)[:, None], "guards": guards,
-                "patch": patch}
+        return _observation(b, player, guards, patch)
 
     def _observe_compiled(self, b: WorldBatch) -> dict:
         from game.rl.jit_observe import observe
@@ -159,9 +164,7 @@ class Observer:
                 b.guard_meter, b.guard_yaw, float(self.arena.tuning.alert_at), self.lo,
                 self.cell, self._shape, N // 2, LIGHT_HEIGHT, self.occ, self.light,
                 K.constants(1.0), K.guards, K.cones, K.solids, K.n_lamps, player, guards, patch)
-        return {"player": player, "stance": b.player_stance.astype(np.int64),
-                "exposure": b.exposure.astype(np.float32)[:, None], "guards": guards,
-                "patch": patch}
+        return _observation(b, player, guards, patch)
 
     def spaces(self):
         """(observation space, action space) of one world."""

@@ -124,15 +124,9 @@ def cutaway(box_min, box_max, eye, targets) -> np.ndarray:
 
 def _camera_occluders(arena):
     """The arena's occluders without its overhead boxes (the camera looks through them)."""
-    from engine.occlusion import Occluders
-
-    lv = arena.level
-    low = ~overhead(lv.box_min)
-    if low.all():
-        return arena.occluders
     occ = arena.occluders
-    return Occluders(lv.box_min[low], lv.box_max[low],
-                     meshes=() if occ._mesh is None else (occ._mesh,))
+    low = ~overhead(occ.box_min)
+    return occ if low.all() else occ.only_boxes(low)
 
 
 camera_occluders = per_arena(_camera_occluders)

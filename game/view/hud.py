@@ -252,15 +252,13 @@ def place_label(pointer, text_size, size, avoid=()) -> tuple[int, int]:
     base = np.array([x - 34 * c - tw / 2, y - 26 * s_ - th / 2])
     step = np.array([-s_, c]) * (th + 2 * PLATE)     # along the edge the arrow sits on
     spots = [base] + [base + k * sign * step for k in range(1, 7) for sign in (1, -1)]
-    placed = []
-    for p in spots:
-        tx = int(np.clip(p[0], 4 + PLATE, w - tw - 4 - PLATE))
-        ty = int(np.clip(p[1], 4, h - th - 4))
-        placed.append((tx, ty))
+    inside = [(int(np.clip(p[0], 4 + PLATE, w - tw - 4 - PLATE)), int(np.clip(p[1], 4, h - th - 4)))
+              for p in spots]
+    for tx, ty in inside:
         plate = (tx - PLATE, ty - 2, tw + 2 * PLATE, th + 4)
         if not any(_overlaps(plate, r) for r in avoid):
             return tx, ty
-    return placed[0]
+    return inside[0]
 
 
 def awareness_anchors(world, camera, size) -> list[tuple[int, int, int]]:

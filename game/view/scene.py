@@ -175,21 +175,21 @@ def build_frame(level: Level, camera: Camera, time: float,
         mins.append(pmin), maxs.append(pmax), cols.append(np.array([PLAYER_COLOR]))
     meshes = tuple(Mesh(key=mesh_key(level, m), vertices=m.vertices, faces=m.faces,
                         color=tuple(m.color)) for m in level.meshes)
+    box_min, box_max = np.vstack(mins), np.vstack(maxs)
     hidden = None
     if player_xz is not None:
         # Roof beams and gantries between the camera and the player are cut out of the
         # view (their shadows stay): the player is seen walking under them.
-        body = np.vstack(mins)[-1], np.vstack(maxs)[-1]
-        mid = (body[0] + body[1]) / 2
-        points = np.array([[mid[0], body[0][1] + 0.1, mid[2]], mid,
-                           [mid[0], body[1][1] - 0.05, mid[2]]])
+        mid = (pmin[0] + pmax[0]) / 2
+        points = np.array([[mid[0], pmin[0, 1] + 0.1, mid[2]], mid,
+                           [mid[0], pmax[0, 1] - 0.05, mid[2]]])
         cut = cutaway(level.box_min, level.box_max, camera.eye, points)
         if cut.any():
-            hidden = np.zeros(sum(len(m) for m in mins), bool)
+            hidden = np.zeros(len(box_min), bool)
             hidden[:len(cut)] = cut
     return FrameDescription(
         camera=camera,
-        box_min=np.vstack(mins), box_max=np.vstack(maxs), box_color=np.vstack(cols),
+        box_min=box_min, box_max=box_max, box_color=np.vstack(cols),
         spotlights=level_lights(level, guard_pos, guard_heading, time, guard_yaw)
         + ((exit_beacon(level),) if show_exit else ()),
         meshes=meshes, ambient=level.ambient,

@@ -64,10 +64,10 @@ def refresh(root: Path = ROOT) -> bool:
         pass
     tmp = stamp.with_name(f"{stamp.name}.{os.getpid()}.tmp")   # one per process (xdist)
     try:
-        for folder in sorted({(root / rel).parent / "__pycache__" for rel in SOURCES}):
-            for rel in SOURCES:
-                for f in folder.glob(Path(rel).stem + ".*.nb[ic]"):
-                    f.unlink(missing_ok=True)
+        for rel in SOURCES:   # numba names a file's cached kernels after it, beside it
+            src = root / rel
+            for f in (src.parent / "__pycache__").glob(src.stem + ".*.nb[ic]"):
+                f.unlink(missing_ok=True)
         stamp.parent.mkdir(parents=True, exist_ok=True)
         # Written last, whole (rename): an interrupted clear is redone on the next import.
         tmp.write_text(digest)
