@@ -11,7 +11,7 @@ error against
     pixel, and
 (b) ray-traced ambient obscurance of the same radius, computed on the CPU from the
     G-buffer's world positions and normals: 1 - fraction of cosine-weighted rays of
-    length r that hit a box or mesh (``engine.occlusion.Occluders.segment_visible``:
+    length r that hit a box or mesh (``umbra.engine.occlusion.Occluders.segment_visible``:
     vectorised slab tests, trimesh rays for meshes), on every ``--stride``-th pixel,
 
 and the wall-clock time of the AO and blur passes (``ctx.finish()`` around each,
@@ -42,15 +42,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from engine.frame import Camera  # noqa: E402
-from engine.gl.context import create_headless  # noqa: E402
-from engine.gl.passes.ao import AOPass  # noqa: E402
-from engine.gl.passes.blur import BlurPass  # noqa: E402
-from engine.gl.renderer import Renderer, standard_renderer  # noqa: E402
-from engine.gl.settings import RenderSettings  # noqa: E402
-from engine.occlusion import Occluders  # noqa: E402
-from game.level import load_level  # noqa: E402
-from game.view.scene import build_frame, default_camera  # noqa: E402
+from umbra.engine.frame import Camera  # noqa: E402
+from umbra.engine.gl.context import create_headless  # noqa: E402
+from umbra.engine.gl.passes.ao import AOPass  # noqa: E402
+from umbra.engine.gl.passes.blur import BlurPass  # noqa: E402
+from umbra.engine.gl.renderer import Renderer, standard_renderer  # noqa: E402
+from umbra.engine.gl.settings import RenderSettings  # noqa: E402
+from umbra.engine.occlusion import Occluders  # noqa: E402
+from umbra.game.level import load_level  # noqa: E402
+from umbra.game.view.scene import build_frame, default_camera  # noqa: E402
 from umbra.paths import resolve_level  # noqa: E402
 
 SAMPLES = (4, 6, 8, 12, 16, 24, 32, 64)

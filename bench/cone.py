@@ -2,9 +2,9 @@
 
     python bench/cone.py [--rays N] [--points N] [--baseline N] [--repeats R]
 
-Uses ``levels/stress.toml`` through ``game.level.load_level`` when both exist (its
+Uses ``levels/stress.toml`` through ``umbra.game.level.load_level`` when both exist (its
 boxes, its lamps and the guards' carried lights at ``SCENE_TIME`` on their patrols,
-from ``game.view.scene.guard_poses_at`` and ``game.world.lights.level_lights``), else a synthetic scene of 12 lights and 160 boxes. The baseline is
+from ``umbra.game.view.scene.guard_poses_at`` and ``umbra.game.world.lights.level_lights``), else a synthetic scene of 12 lights and 160 boxes. The baseline is
 the same maths per ray / per point / per box with the ``math`` module, timed in the
 same run; both sides' results are compared so the speedup is for equal answers.
 Timings belong here, never in tests.
@@ -22,17 +22,17 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from engine.cone import Spotlight, exposure, ray_segment  # noqa: E402
-from engine.occlusion import END_EPS, Occluders, lit_exposure  # noqa: E402
+from umbra.engine.cone import Spotlight, exposure, ray_segment  # noqa: E402
+from umbra.engine.occlusion import END_EPS, Occluders, lit_exposure  # noqa: E402
 
 SCENE_TIME = 7.0  # s into the guards' patrols
 
 
 def load_scene(rng):
     try:
-        from game.level import load_level
-        from game.view.scene import guard_poses_at
-        from game.world.lights import level_lights
+        from umbra.game.level import load_level
+        from umbra.game.view.scene import guard_poses_at
+        from umbra.game.world.lights import level_lights
         from umbra.paths import level_dir
 
         level = load_level(level_dir() / "stress.toml")
@@ -58,7 +58,7 @@ def load_scene(rng):
 # -- plain Python baseline ---------------------------------------------------------
 
 def py_ray_segment(light, o, d, t_max=math.inf):
-    """Per-ray scalar version of engine.cone's algorithm (math module only)."""
+    """Per-ray scalar version of umbra.engine.cone's algorithm (math module only)."""
     B = light.basis().tolist()
     p = light.position.tolist()
     n = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)

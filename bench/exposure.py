@@ -1,6 +1,6 @@
 """The player's light meter: sample points per player against error and time per query.
 
-The game's meter is the largest exposure E (``game.world.detection.point_exposure``:
+The game's meter is the largest exposure E (``umbra.game.world.detection.point_exposure``:
 ambient + every spotlight's cone exposure times its ray-cast visibility) over sample
 points on the player's body. This sweep measures how many points that needs:
 
@@ -38,9 +38,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from game.level import load_level  # noqa: E402
-from game.world import Arena, new_world  # noqa: E402
-from game.world.detection import point_exposure  # noqa: E402
+from umbra.game.level import load_level  # noqa: E402
+from umbra.game.world import Arena, new_world  # noqa: E402
+from umbra.game.world.detection import point_exposure  # noqa: E402
 from umbra.paths import resolve_level  # noqa: E402
 
 POINTS = (1, 3, 5, 9)
@@ -68,7 +68,7 @@ def scene(name: str, n_positions: int, seed: int = 0):
     lights = tuple(world.lights())
     grid = arena.paths.grid if hasattr(arena.paths, "grid") else None
     if grid is None:
-        from game.level.walkgrid import WalkGrid
+        from umbra.game.level.walkgrid import WalkGrid
         grid = WalkGrid.from_level(level)
     cells = grid.to_world(np.argwhere(grid.free))
     rng = np.random.default_rng(seed)
@@ -94,8 +94,8 @@ class Probe:
     the feet; E = sum over lights of direct / (colour * Lambert) at the centre pixels."""
 
     def __init__(self, ctx, level):
-        from engine.gl.renderer import standard_renderer
-        from engine.gl.settings import RenderSettings
+        from umbra.engine.gl.renderer import standard_renderer
+        from umbra.engine.gl.settings import RenderSettings
 
         self.level = level
         self.r = standard_renderer(ctx, RenderSettings(
@@ -105,8 +105,8 @@ class Probe:
     def __call__(self, lights, xz) -> float:
         from dataclasses import replace
 
-        from engine.frame import Camera
-        from game.view.scene import build_frame
+        from umbra.engine.frame import Camera
+        from umbra.game.view.scene import build_frame
 
         feet = np.array([xz[0], 0.0, xz[1]])
         cam = Camera(eye=(xz[0], PROBE_HEIGHT, xz[1] + 1e-3), target=tuple(feet),
@@ -144,7 +144,7 @@ def sweep(quick: bool = False, probe: bool = True, progress=None, levels=LEVELS,
     ctx = None
     if probe:
         try:
-            from engine.gl.context import create_headless
+            from umbra.engine.gl.context import create_headless
             ctx = create_headless()
         except Exception as exc:   # no GL here: the cone-math rows still run
             probe = False

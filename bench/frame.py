@@ -48,12 +48,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from engine.frame import Camera  # noqa: E402
-from engine.gl.context import create_headless  # noqa: E402
-from engine.gl.renderer import standard_renderer  # noqa: E402
-from engine.gl.settings import PRESETS, RenderSettings  # noqa: E402
-from game.level import load_level  # noqa: E402
-from game.view.scene import build_frame, default_camera  # noqa: E402
+from umbra.engine.frame import Camera  # noqa: E402
+from umbra.engine.gl.context import create_headless  # noqa: E402
+from umbra.engine.gl.renderer import standard_renderer  # noqa: E402
+from umbra.engine.gl.settings import PRESETS, RenderSettings  # noqa: E402
+from umbra.game.level import load_level  # noqa: E402
+from umbra.game.view.scene import build_frame, default_camera  # noqa: E402
 from umbra.paths import resolve_level  # noqa: E402
 
 PASSES = ("shadow", "gbuffer", "ao", "blur", "spotlights", "volumetric", "resolve", "fxaa")

@@ -22,9 +22,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import game.level.sections as sections  # noqa: E402
-from game.level import load_level_text  # noqa: E402
-from game.level.geometry import check_geometry  # noqa: E402
+import umbra.game.level.sections as sections  # noqa: E402
+from umbra.game.level import load_level_text  # noqa: E402
+from umbra.game.level.geometry import check_geometry  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -58,8 +58,8 @@ def boxes_level(n_points: int = 1500) -> str:
 def stress_level(n_points: int = 300) -> str:
     """The bundled stress level plus one guard walking a circle of ``n_points`` points
     in free floor (found by loading the level and sampling its walk grid)."""
-    from game.level import load_level
-    from game.level.walkgrid import WalkGrid
+    from umbra.game.level import load_level
+    from umbra.game.level.walkgrid import WalkGrid
 
     text = (ROOT / "levels" / "stress.toml").read_text()
     lv = load_level(ROOT / "levels" / "stress.toml")

@@ -2,10 +2,10 @@
 
     python bench/planner.py [--levels tutorial,warehouse,courtyard,stress] [--repeats 3]
 
-For each level ``game.agents.planner.plan_escape(arena, seed=0)`` runs ``--repeats``
+For each level ``umbra.game.agents.planner.plan_escape(arena, seed=0)`` runs ``--repeats``
 times (the arena built once beforehand, as the headless runner does); the table has the
 median wall time, the planned steps and the outcome, and the cost of the same number of
-plain game steps (``game.world.step`` over the plan's inputs, median of the same
+plain game steps (``umbra.game.world.step`` over the plan's inputs, median of the same
 repeats), so "about one game step per planned step" is a ratio measured in one run.
 """
 
@@ -23,9 +23,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 
 def measure(level: str, repeats: int):
-    from game.agents.planner import plan_escape
-    from game.sim.episodes import load_arena
-    from game.world import new_world, step
+    from umbra.game.agents.planner import plan_escape
+    from umbra.game.sim.episodes import load_arena
+    from umbra.game.world import new_world, step
     from umbra.paths import resolve_level
 
     arena = load_arena(resolve_level(level))

@@ -3,13 +3,13 @@
     python bench/play_fps.py [--levels warehouse] [--presets low,medium,high] [--frames 150]
 
 Everything it needs comes from the repository: for each level the planner's escape is
-played headless once (``game.sim.run_episode(..., record_inputs=True)``, seed 0) and its
+played headless once (``umbra.game.sim.run_episode(..., record_inputs=True)``, seed 0) and its
 input rows saved to a temporary ``.npy``; then ``umbra play LEVEL --replay ROWS
 --steps-per-frame 1 --frames N --fps 0 --quality Q --size WxH --log LOG`` runs under
 ``xvfb-run`` (one 60 Hz game step per drawn frame, at the full window size: ``--fps 0``
 turns the adaptive resolution off) and the log's ``fps`` is read: the mean frame rate
 over frames 10..N, the number ``umbra play`` prints. The game step is timed headless on
-the whole escape's rows (``game.world.step``, median over 3 passes of the mean per-step
+the whole escape's rows (``umbra.game.world.step``, median over 3 passes of the mean per-step
 time).
 
 Prints one table; frame rates depend on the machine and its load, so the load average
@@ -38,7 +38,7 @@ UMBRA = [sys.executable, "-c", "import sys; from umbra.cli import main; sys.exit
 
 
 def planner_rows(level: str, out: Path) -> tuple[np.ndarray, str]:
-    from game.sim import run_episode
+    from umbra.game.sim import run_episode
     from umbra.paths import resolve_level
 
     r = run_episode(resolve_level(level), "planner", seed=0, record_inputs=True)
@@ -47,8 +47,8 @@ def planner_rows(level: str, out: Path) -> tuple[np.ndarray, str]:
 
 
 def step_ms(level: str, rows: np.ndarray, passes: int = 3) -> float:
-    from game.sim.episodes import load_arena
-    from game.world import new_world, step
+    from umbra.game.sim.episodes import load_arena
+    from umbra.game.world import new_world, step
     from umbra.paths import resolve_level
 
     arena = load_arena(resolve_level(level))

@@ -164,7 +164,7 @@ def run_sweep(name: str, quick: bool, progress=None) -> dict:
 
 def gl_renderer() -> str:
     try:
-        from engine.gl.context import create_headless
+        from umbra.engine.gl.context import create_headless
 
         ctx = create_headless()
         info = f"{ctx.info.get('GL_RENDERER', '?')} (OpenGL {ctx.info.get('GL_VERSION', '?')})"

@@ -7,9 +7,9 @@ alike and the ratios stay meaningful:
 * MiniGrid Empty-8x8 and FourRooms (gymnasium + minigrid, random actions): steps/s,
   the baseline; and Umbra's own Gymnasium environment (``Umbra-v0`` on warehouse, random
   actions held 0.5 s), the like-for-like comparison with it;
-* per shipped level: one world stepped alone (``game.world.step``: the B = 1 case of the
+* per shipped level: one world stepped alone (``umbra.game.world.step``: the B = 1 case of the
   batched step) on the compiled backend (numba kernels, the default) and on the numpy
-  backend, the old per-world step (``game.world.reference``, brute-force occlusion),
+  backend, the old per-world step (``umbra.game.world.reference``, brute-force occlusion),
   and the batched step at B = 1 ... 1024 on the compiled backend (world-ticks/s,
   finished worlds reset in place as a vector environment does) plus B = 256 on the
   numpy backend;
@@ -68,7 +68,7 @@ class UmbraEnv:
     def __init__(self, level: str):
         import gymnasium as gym
 
-        import game.rl  # noqa: F401  (registers Umbra-v0)
+        import umbra.game.rl  # noqa: F401  (registers Umbra-v0)
 
         self.env = gym.make("Umbra-v0", level=level)
         self.env.reset(seed=0)
@@ -111,8 +111,8 @@ class Single:
     def __init__(self, arena, reference: bool = False, backend: str = "compiled"):
         import functools
 
-        from game.world import new_world, step
-        from game.world.reference import new_world_reference, step_reference
+        from umbra.game.world import new_world, step
+        from umbra.game.world.reference import new_world_reference, step_reference
 
         self.new, self.step = (new_world_reference, step_reference) if reference else \
             (new_world, functools.partial(step, backend=backend))
@@ -132,7 +132,7 @@ class Batched:
     """B worlds stepped by ``step_batch``; finished ones reset in place."""
 
     def __init__(self, arena, B: int, backend: str = "compiled"):
-        from game.world.batch import new_batch
+        from umbra.game.world.batch import new_batch
 
         self.arena, self.width, self.backend = arena, B, backend
         self.batch = new_batch(arena, range(B))
@@ -140,7 +140,7 @@ class Batched:
         self.inputs = _Inputs(B)
 
     def tick(self) -> None:
-        from game.world.batch import PLAYING, reset_where, step_batch
+        from umbra.game.world.batch import PLAYING, reset_where, step_batch
 
         b = step_batch(self.batch, self.inputs.next(), backend=self.backend)
         done = b.status != PLAYING
@@ -153,8 +153,8 @@ class Batched:
 
 def _reference_arena(arena):
     """The arena with brute-force occlusion (the old algorithm) for the reference step."""
-    from engine.occlusion import Occluders
-    from game.world.arena import Arena
+    from umbra.engine.occlusion import Occluders
+    from umbra.game.world.arena import Arena
 
     occ = arena.occluders
     meshes = () if occ._mesh is None else (occ._mesh,)
@@ -167,7 +167,7 @@ def box_levels(guards: int = 16):
     block as one box, as its 4 crates, or each crate split into 2 x 2 / 3 x 3."""
     sys.path.insert(0, str(ROOT / "bench"))
     from make_stress_level import generate
-    from game.level.loader import load_level_text
+    from umbra.game.level.loader import load_level_text
 
     text = generate(guards=guards - 1)
     out = {}
@@ -211,7 +211,7 @@ def guard_levels(counts=(2, 4, 8, 16)):
     """The stress layout with 2 ... 16 guards (the same boxes, lamps and floor)."""
     sys.path.insert(0, str(ROOT / "bench"))
     from make_stress_level import generate
-    from game.level.loader import load_level_text
+    from umbra.game.level.loader import load_level_text
 
     return {g: load_level_text(generate(guards=g - 1), ROOT / "levels" / f"stress-g{g}.toml")
             for g in counts}
@@ -240,8 +240,8 @@ def measure(variants: dict, rounds: int, slice_s: float, progress=None) -> dict:
 
 
 def build_variants(quick: bool):
-    from game.level import load_level
-    from game.world.arena import Arena
+    from umbra.game.level import load_level
+    from umbra.game.world.arena import Arena
     from umbra.paths import resolve_level
 
     v = {"minigrid Empty-8x8": MiniGrid("MiniGrid-Empty-8x8-v0"),
@@ -322,8 +322,8 @@ def profile(ticks: int = 600) -> None:
     import io
     import pstats
 
-    from game.level import load_level
-    from game.world.arena import Arena
+    from umbra.game.level import load_level
+    from umbra.game.world.arena import Arena
     from umbra.paths import resolve_level
 
     for name in ("warehouse", "stress"):

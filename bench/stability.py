@@ -3,7 +3,7 @@
 1. **Cone math on the GPU**: ``shaders/tests/cone_parity.comp`` (the render passes'
    ``cone.glsl`` functions in a compute shader) on hard rays -- through the apex, along
    the axis, grazing the cone's surface, ending on the range sphere, from 10 km away --
-   and random ones, against :mod:`engine.cone` in float64 on the same float32-rounded
+   and random ones, against :mod:`umbra.engine.cone` in float64 on the same float32-rounded
    inputs: the worst segment error ``max(|dt_enter|, |dt_exit|) / scale`` (scale =
    max(1, range, |origin - apex|)) and the worst exposure error ``|dE| / max(1, I)``.
 2. **Hard cameras**: the warehouse rendered (every pass, default settings) from straight
@@ -24,7 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from engine.cone import Spotlight, exposure, ray_segment  # noqa: E402
+from umbra.engine.cone import Spotlight, exposure, ray_segment  # noqa: E402
 
 DEG = math.pi / 180
 
@@ -73,7 +73,7 @@ def hard_rays(n_random: int = 2048, seed: int = 3):
 
 
 def glsl_vs_float64(ctx, n_random: int = 2048) -> list[dict]:
-    from engine.gl.parity import parity_program, run_parity
+    from umbra.engine.gl.parity import parity_program, run_parity
 
     prog = parity_program(ctx)
     lights, o, d, tm, kind = hard_rays(n_random)
@@ -114,7 +114,7 @@ def glsl_vs_float64(ctx, n_random: int = 2048) -> list[dict]:
 
 def hard_cameras(level):
     """Name -> Camera of the hard-camera set for ``level``."""
-    from engine.frame import Camera
+    from umbra.engine.frame import Camera
 
     lo, hi = np.asarray(level.world_min, float), np.asarray(level.world_max, float)
     c = (lo + hi) / 2
@@ -135,10 +135,10 @@ def hard_cameras(level):
 
 
 def nan_inf_counts(ctx, level_name: str = "warehouse", size=(160, 90)) -> list[dict]:
-    from engine.gl.renderer import standard_renderer
-    from engine.gl.settings import RenderSettings
-    from game.level import load_level
-    from game.view.scene import build_frame
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import RenderSettings
+    from umbra.game.level import load_level
+    from umbra.game.view.scene import build_frame
     from umbra.paths import resolve_level
 
     level = load_level(resolve_level(level_name))
@@ -163,7 +163,7 @@ def nan_inf_counts(ctx, level_name: str = "warehouse", size=(160, 90)) -> list[d
 
 def run(quick: bool = False, progress=None) -> dict:
     """``umbra bench`` entry: the two stability tables."""
-    from engine.gl.context import create_headless
+    from umbra.engine.gl.context import create_headless
 
     ctx = create_headless()
     try:
@@ -178,7 +178,7 @@ def run(quick: bool = False, progress=None) -> dict:
     total = sum(r["nonfinite"] for r in cams)
     return {"title": "Numerical stability",
             "tables": [
-                {"name": "cone.glsl (float32, GPU) against engine.cone in float64",
+                {"name": "cone.glsl (float32, GPU) against umbra.engine.cone in float64",
                  "columns": ["case", "rays", "hits", "worst |dt| / scale", "worst |dE| / max(1, I)",
                              "hit mismatches", "longest mismatched interval / scale", "NaN/Inf"],
                  "rows": [[r["case"], r["rays"], r["hits"], f"{r['worst_segment']:.2e}",

@@ -15,7 +15,7 @@ Run from the repository root::
     python bench/volumetric.py --size 320x180 --repeats 3 --quick
 
 The reference is the equi-angular estimator at 4096 steps averaged over 4 noise
-seeds (frame times), checked against adaptive quadrature (engine.volumetric_ref) on a
+seeds (frame times), checked against adaptive quadrature (umbra.engine.volumetric_ref) on a
 few pixels; every estimator converges to the same integral.
 """
 
@@ -32,13 +32,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from engine import volumetric_ref as ref  # noqa: E402
-from engine.cone import Spotlight  # noqa: E402
-from engine.frame import Camera, FrameDescription  # noqa: E402
-from engine.gl.context import create_headless  # noqa: E402
-from engine.gl.passes.volumetric import VolumetricPass  # noqa: E402
-from engine.gl.renderer import Renderer  # noqa: E402
-from engine.gl.settings import RenderSettings  # noqa: E402
+from umbra.engine import volumetric_ref as ref  # noqa: E402
+from umbra.engine.cone import Spotlight  # noqa: E402
+from umbra.engine.frame import Camera, FrameDescription  # noqa: E402
+from umbra.engine.gl.context import create_headless  # noqa: E402
+from umbra.engine.gl.passes.volumetric import VolumetricPass  # noqa: E402
+from umbra.engine.gl.renderer import Renderer  # noqa: E402
+from umbra.engine.gl.settings import RenderSettings  # noqa: E402
 
 BUDGETS = {
     "naive": (16, 32, 64, 128, 256, 512, 1024, 2048, 4096),
@@ -231,7 +231,7 @@ def main(argv=None) -> int:
           f"reference: equiangular {REF_STEPS} steps x {REF_SEEDS} seeds")
 
     # the reference against adaptive quadrature on a few pixels (all lights summed)
-    from engine.occlusion import Occluders
+    from umbra.engine.occlusion import Occluders
     occ = Occluders(BOXES[:, 0], BOXES[:, 1])
     depth = r.read("depth")[..., 0].astype(float)
     rng = np.random.default_rng(1)

@@ -1,6 +1,6 @@
 """Broad phase for segment-against-box tests: a uniform grid over the boxes' floor footprints.
 
-A segment's exact slab test (:func:`engine.occlusion.boxes_block`) only has to run
+A segment's exact slab test (:func:`umbra.engine.occlusion.boxes_block`) only has to run
 against the boxes whose bounding boxes overlap the segment's; finding those by testing
 every box is O(N B). :class:`BoxGrid` buckets the boxes by the floor cells (x, z) their
 footprints cover, once per level, and :meth:`BoxGrid.pairs` returns, for N segments at
@@ -41,8 +41,8 @@ def overlaps(lo, hi, bmin, bmax) -> np.ndarray:
 def slab_enter(o: np.ndarray, b: np.ndarray, bmin: np.ndarray, bmax: np.ndarray):
     """The exact open-slab test of segments o -> b against boxes (..., 3), broadcast.
 
-    The one slab test of the project: :func:`engine.occlusion.boxes_block` calls it on
-    (segment, box) pairs, :func:`engine.occlusion.first_entry` on every segment against
+    The one slab test of the project: :func:`umbra.engine.occlusion.boxes_block` calls it on
+    (segment, box) pairs, :func:`umbra.engine.occlusion.first_entry` on every segment against
     every box, the grid here on its candidate pairs.
 
     Returns

@@ -1,6 +1,6 @@
 """The frame description: everything the renderer needs to draw one frame.
 
-Built by the game layer from its state (``game.view.scene``); read by ``engine.gl``, which
+Built by the game layer from its state (``umbra.game.view.scene``); read by ``umbra.engine.gl``, which
 never changes game state. Pure data, no GL.
 """
 
@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engine.cone import Spotlight
+from umbra.engine.cone import Spotlight
 
 
 @dataclass(frozen=True)

@@ -24,8 +24,8 @@ here, and the ray caster's own rounding would otherwise make it shadow itself.
 
 Accepted domain: every coordinate (segment ends, box corners, mesh vertices, light
 positions) and every light range must be at most
-:data:`engine.cone.MAX_MAGNITUDE_F64` (1e150 m) in absolute value, the float64 limit
-of :mod:`engine.cone`. Within it no difference, square or norm formed here can
+:data:`umbra.engine.cone.MAX_MAGNITUDE_F64` (1e150 m) in absolute value, the float64 limit
+of :mod:`umbra.engine.cone`. Within it no difference, square or norm formed here can
 overflow; beyond it the functions raise ``ValueError`` instead of answering from an
 overflowed ``inf`` (which made the slab test report a blocked segment as visible).
 Resolution is relative, as for any float64 segment test: an occluder thinner than
@@ -39,8 +39,8 @@ from typing import Sequence
 
 import numpy as np
 
-from engine.broadphase import slab_enter
-from engine.cone import MAX_MAGNITUDE_F64, Spotlight, check_magnitudes, exposure
+from umbra.engine.broadphase import slab_enter
+from umbra.engine.cone import MAX_MAGNITUDE_F64, Spotlight, check_magnitudes, exposure
 
 __all__ = ["Occluders", "visibility", "lit_exposure", "boxes_block", "first_entry"]
 
@@ -186,14 +186,14 @@ class Occluders:
         bmax.setflags(write=False)
         self.box_min = bmin
         self.box_max = bmax
-        # Broad phase for the static boxes (engine.broadphase): "grid" buckets them in a
+        # Broad phase for the static boxes (umbra.engine.broadphase): "grid" buckets them in a
         # uniform floor grid, "none" tests every box (the old brute force); same answers.
         if broadphase not in ("grid", "none"):
             raise ValueError(f"broadphase must be 'grid' or 'none', got {broadphase!r}")
         self.broadphase = broadphase
         self._grid = None
         if broadphase == "grid" and len(bmin):
-            from engine.broadphase import BoxGrid
+            from umbra.engine.broadphase import BoxGrid
 
             self._grid = BoxGrid(bmin, bmax)
 

@@ -6,10 +6,10 @@ scattering integral along the view ray o + t w (w unit, t in [0, t_max])
     L = int_{t0}^{t1}  sigma_s * p(cos_s) * I * A(cos_theta(t)) * D(d(t)) * V(t)
                        * exp(-sigma_t * (t + d(t)))  dt
 
-where [t0, t1] is the ray's segment inside the lit volume (``engine.cone.ray_segment``,
+where [t0, t1] is the ray's segment inside the lit volume (``umbra.engine.cone.ray_segment``,
 clipped to ``t_max``), d(t) the distance to the apex, A and D the angular and distance
-falloff of ``engine.cone``, V the visibility of the point from the apex
-(``engine.occlusion`` on the CPU, the shadow map on the GPU), p the phase function at the
+falloff of ``umbra.engine.cone``, V the visibility of the point from the apex
+(``umbra.engine.occlusion`` on the CPU, the shadow map on the GPU), p the phase function at the
 scattering angle s between the light's travel direction and the direction back to the
 camera (``cos_s = -w . (x - apex)/d``), sigma_s the scattering density and sigma_t the
 extinction coefficient. The result is radiance per unit light colour.
@@ -46,8 +46,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import integrate
 
-from engine import cone
-from engine.cone import Spotlight
+from umbra.engine import cone
+from umbra.engine.cone import Spotlight
 
 __all__ = [
     "FALLOFFS",
@@ -188,8 +188,8 @@ def integrand(light: Spotlight, origin, direction, t, *, density: float = 1.0,
         sigma_s, sigma_t and Henyey-Greenstein g.
     falloff : str
         One of :data:`FALLOFFS`.
-    occluders : engine.occlusion.Occluders, optional
-        Boxes that shadow the light (visibility from ``engine.occlusion.visibility``).
+    occluders : umbra.engine.occlusion.Occluders, optional
+        Boxes that shadow the light (visibility from ``umbra.engine.occlusion.visibility``).
     hard_edge : bool
         Take A as the step at the outer angle (the closed form's case).
 
@@ -218,7 +218,7 @@ def integrand(light: Spotlight, origin, direction, t, *, density: float = 1.0,
     if extinction > 0.0:
         f = f * np.exp(-extinction * (t + d))
     if occluders is not None:
-        from engine.occlusion import visibility  # only the shadowed case needs it
+        from umbra.engine.occlusion import visibility  # only the shadowed case needs it
         f = f * np.asarray(visibility(occluders, light, x), np.float64)
     return np.where(inside, f, 0.0)
 
@@ -238,7 +238,7 @@ def shadow_breakpoints(light: Spotlight, origin, direction, t0: float, t1: float
     ndarray
         Sorted breakpoints (possibly empty).
     """
-    from engine.occlusion import visibility
+    from umbra.engine.occlusion import visibility
 
     o = np.asarray(origin, np.float64)
     w = np.asarray(direction, np.float64)

@@ -49,7 +49,7 @@ def no_gl(reason: str):
 @pytest.fixture(scope="session")
 def _gl_session():
     try:
-        from engine.gl.context import create_headless
+        from umbra.engine.gl.context import create_headless
 
         ctx = create_headless()
     except Exception as exc:  # no GL at all on this machine: skip, don't fail
@@ -72,7 +72,7 @@ SIZE = (128, 96)
 
 
 def frame(camera, boxes=(), spotlights=(), floor=50.0, ambient=0.1, color=(0.5, 0.5, 0.5)):
-    from engine.frame import FrameDescription
+    from umbra.engine.frame import FrameDescription
 
     boxes = np.asarray(boxes, float).reshape(-1, 2, 3)
     return FrameDescription(

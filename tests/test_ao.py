@@ -7,13 +7,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from engine.frame import Camera
-from engine.gl.passes.ao import AO_PATTERNS, ao_defines
-from engine.gl.passes.base import ViewInfo
-from engine.gl.passes.blur import BlurPass
-from engine.gl.renderer import Renderer
-from engine.gl.settings import RenderSettings
-from engine.gl.targets import TargetPool
+from umbra.engine.frame import Camera
+from umbra.engine.gl.passes.ao import AO_PATTERNS, ao_defines
+from umbra.engine.gl.passes.base import ViewInfo
+from umbra.engine.gl.passes.blur import BlurPass
+from umbra.engine.gl.renderer import Renderer
+from umbra.engine.gl.settings import RenderSettings
+from umbra.engine.gl.targets import TargetPool
 
 pytestmark = pytest.mark.gl
 

@@ -9,17 +9,17 @@ import numpy as np
 import pytest
 from test_game_determinism import fingerprint, random_inputs
 
-from engine.broadphase import BoxGrid
-from engine.occlusion import Occluders, boxes_block
-from game.agents import planner
-from game.agents.scripted import POLICIES
-from game.level import load_level
-from game.sim.batched import run_batch
-from game.sim.episodes import run_episode
-from game.world import new_world, step
-from game.world.arena import Arena
-from game.world.batch import WorldBatch, new_batch, reset_where, step_batch
-from game.world.reference import new_world_reference, step_reference
+from umbra.engine.broadphase import BoxGrid
+from umbra.engine.occlusion import Occluders, boxes_block
+from umbra.game.agents import planner
+from umbra.game.agents.scripted import POLICIES
+from umbra.game.level import load_level
+from umbra.game.sim.batched import run_batch
+from umbra.game.sim.episodes import run_episode
+from umbra.game.world import new_world, step
+from umbra.game.world.arena import Arena
+from umbra.game.world.batch import WorldBatch, new_batch, reset_where, step_batch
+from umbra.game.world.reference import new_world_reference, step_reference
 from umbra.paths import resolve_level
 
 LEVELS = ("tutorial", "warehouse", "courtyard", "stress")

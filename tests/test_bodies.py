@@ -1,8 +1,8 @@
 """Bodies occlude in detection exactly as they shadow on screen.
 
-The guards' body boxes (:func:`game.world.bodies.guard_bodies`, the boxes
-:func:`game.view.scene.build_frame` draws) block lamp light and other guards' sight in
-:mod:`engine.occlusion`; a guard's own body blocks neither its own lamp nor its own
+The guards' body boxes (:func:`umbra.game.world.bodies.guard_bodies`, the boxes
+:func:`umbra.game.view.scene.build_frame` draws) block lamp light and other guards' sight in
+:mod:`umbra.engine.occlusion`; a guard's own body blocks neither its own lamp nor its own
 eyes, and the player's body never shadows its own sample points.
 """
 
@@ -15,12 +15,12 @@ import pytest
 from test_game_gpu_light import LAMP, SIZE, pixel_floor_point
 from test_game_support import guard_toml, toml_level
 
-from engine.cone import Spotlight, exposure
-from engine.frame import Camera
-from engine.occlusion import Occluders, lit_exposure
-from game.view.scene import build_frame
-from game.world import Inputs, detection, new_world, step
-from game.world.bodies import GUARD_SIZE, guard_bodies
+from umbra.engine.cone import Spotlight, exposure
+from umbra.engine.frame import Camera
+from umbra.engine.occlusion import Occluders, lit_exposure
+from umbra.game.view.scene import build_frame
+from umbra.game.world import Inputs, detection, new_world, step
+from umbra.game.world.bodies import GUARD_SIZE, guard_bodies
 
 OVERHEAD = Spotlight(position=(6.0, 3.2, 5.0), direction=(0.0, -1.0, 0.0), outer_angle=np.radians(40),
                      inner_angle=np.radians(28), range=7.0, intensity=12.0)
@@ -107,8 +107,8 @@ def body_scene(tmp_path_factory):
 @pytest.mark.gl
 @pytest.mark.parametrize("spot", ["body_shadow", "lit_beside_body"])
 def test_gpu_shadow_of_a_body_matches_game_exposure(gl_ctx, body_scene, spot):
-    from engine.gl.renderer import standard_renderer
-    from engine.gl.settings import RenderSettings
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import RenderSettings
 
     scene = body_scene
     camera = Camera(eye=(6.0, 9.0, -1.0), target=(6.5, 0.0, 5.0), fov_y=50.0)

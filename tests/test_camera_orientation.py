@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from game.level import load_level
-from game.view.levelmap import default_scale, world_to_px
-from game.view.scene import default_camera
+from umbra.game.level import load_level
+from umbra.game.view.levelmap import default_scale, world_to_px
+from umbra.game.view.scene import default_camera
 from umbra.paths import resolve_level
 
 

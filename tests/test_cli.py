@@ -109,7 +109,7 @@ def test_play_help_lists_the_keys(capsys):
     for key in ("W A S D", "Shift", "Ctrl", "Q / E", "F5", "F1", "F12", "Esc", "--watch"):
         assert key in out
     # Every action key the session handles is in the help.
-    from game.view.keys import ACTION_KEYS
+    from umbra.game.view.keys import ACTION_KEYS
 
     shown = {"escape": "Esc", "space": None, "return": None}
     flat = " ".join(out.split())

@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from engine.cone import (
+from umbra.engine.cone import (
     MAX_MAGNITUDE_F32,
     MAX_MAGNITUDE_F64,
     Spotlight,

@@ -1,4 +1,4 @@
-"""cone.glsl on the GPU (llvmpipe here) against engine.cone's float32 and float64 paths.
+"""cone.glsl on the GPU (llvmpipe here) against umbra.engine.cone's float32 and float64 paths.
 
 The compute shader ``shaders/tests/cone_parity.comp`` takes world-space records, builds
 the light frame with ``cone_basis`` and calls ``cone_ray_segment_local`` and
@@ -23,7 +23,7 @@ import math
 import numpy as np
 import pytest
 
-from engine.cone import Spotlight, exposure, ray_segment
+from umbra.engine.cone import Spotlight, exposure, ray_segment
 
 pytestmark = pytest.mark.gl
 
@@ -34,8 +34,8 @@ DM32 = 2e-6
 @pytest.fixture(scope="module")
 def gl():
     try:
-        from engine.gl.context import create_headless
-        from engine.gl.parity import parity_program
+        from umbra.engine.gl.context import create_headless
+        from umbra.engine.gl.parity import parity_program
         ctx = create_headless()
     except Exception as exc:  # no EGL / no GL 4.3: nothing to compare against
         from conftest import no_gl
@@ -47,8 +47,8 @@ def gl():
 
 
 def run_glsl(gl, lights, origins, directions, t_max):
-    """One record per ray; ``lights[i]`` is the light of ray i (engine.gl.parity)."""
-    from engine.gl.parity import run_parity
+    """One record per ray; ``lights[i]`` is the light of ray i (umbra.engine.gl.parity)."""
+    from umbra.engine.gl.parity import run_parity
 
     ctx, prog = gl
     assert ctx.error == "GL_NO_ERROR"
@@ -180,7 +180,7 @@ def test_cone_glsl_guard_allows_double_inclusion(gl):
     """Pasted twice by hand (not through the loader, which includes once) the guard
     must keep the second copy out, or the functions would be redefined."""
     ctx, _ = gl
-    from engine.gl.shaders import GLSL_VERSION
+    from umbra.engine.gl.shaders import GLSL_VERSION
     from umbra.paths import shader_dir
     body = (shader_dir() / "common" / "cone.glsl").read_text()
     src = (f"#version {GLSL_VERSION}\nlayout(local_size_x = 1) in;\n{body}\n{body}\n"

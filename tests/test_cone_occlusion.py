@@ -1,13 +1,13 @@
-"""engine.occlusion at the edge of its accepted domain (|coordinate| <= 1e150 m, the
-float64 limit of engine.cone): answers there are exact, beyond it calls raise."""
+"""umbra.engine.occlusion at the edge of its accepted domain (|coordinate| <= 1e150 m, the
+float64 limit of umbra.engine.cone): answers there are exact, beyond it calls raise."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from engine.cone import MAX_MAGNITUDE_F64, Spotlight
-from engine.occlusion import Occluders, lit_exposure, visibility
+from umbra.engine.cone import MAX_MAGNITUDE_F64, Spotlight
+from umbra.engine.occlusion import Occluders, lit_exposure, visibility
 
 LIM = MAX_MAGNITUDE_F64
 

@@ -1,4 +1,4 @@
-"""An independent high-precision reference for ``engine.cone.ray_segment``.
+"""An independent high-precision reference for ``umbra.engine.cone.ray_segment``.
 
 The implementation solves the cone quadratic. The reference never forms it: it works
 on the membership margin along the ray, in world coordinates and in mpmath (40
@@ -20,7 +20,7 @@ import math
 import mpmath
 import pytest
 
-from engine.cone import Spotlight
+from umbra.engine.cone import Spotlight
 
 DPS = 40
 _GOLD = (math.sqrt(5) - 1) / 2

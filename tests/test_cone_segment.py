@@ -1,4 +1,4 @@
-"""Hard cases of ``engine.cone.ray_segment``, each against a reference computed
+"""Hard cases of ``umbra.engine.cone.ray_segment``, each against a reference computed
 another way: closed-form geometry where one exists, and always the mpmath
 margin-function reference of ``test_cone_reference.py``.
 
@@ -31,7 +31,7 @@ from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 from test_cone_reference import assert_segment_close, ref_segment
 
-from engine.cone import MAX_MAGNITUDE_F32, MAX_MAGNITUDE_F64, Spotlight, ray_segment
+from umbra.engine.cone import MAX_MAGNITUDE_F32, MAX_MAGNITUDE_F64, Spotlight, ray_segment
 
 EPS64 = 1e-13
 EPS32 = 2e-6

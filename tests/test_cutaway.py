@@ -9,12 +9,12 @@ import functools
 import numpy as np
 import pytest
 
-from engine.frame import Camera
-from game.level import load_level
-from game.view.camera import (CAMERA_HEIGHT, camera_occluders, cutaway, follow_camera,
+from umbra.engine.frame import Camera
+from umbra.game.level import load_level
+from umbra.game.view.camera import (CAMERA_HEIGHT, camera_occluders, cutaway, follow_camera,
                               overhead, project)
-from game.view.scene import PLAYER_COLOR, frame_of
-from game.world import Arena, new_world
+from umbra.game.view.scene import PLAYER_COLOR, frame_of
+from umbra.game.world import Arena, new_world
 from umbra.paths import resolve_level
 
 UNDER = {"courtyard": ("beam-w", (5.0, 10.0), np.pi / 2),   # along the colonnade
@@ -79,8 +79,8 @@ def _without(frame, i):
 
 
 def test_the_cut_beam_shows_the_player_and_keeps_its_shadow(gl_ctx):
-    from engine.gl.renderer import standard_renderer
-    from engine.gl.settings import PRESETS
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
 
     A = arena("courtyard")
     box, pos, yaw = UNDER["courtyard"]
@@ -89,7 +89,7 @@ def test_the_cut_beam_shows_the_player_and_keeps_its_shadow(gl_ctx):
                            bounds=(lv.world_min, lv.world_max))
     w = dataclasses.replace(new_world(A, seed=0), player_pos=np.array(pos))
     size = (160, 90)
-    from engine.cone import Spotlight
+    from umbra.engine.cone import Spotlight
 
     # A lamp above the beam, shining down past it: the beam's shadow falls on the floor.
     above = Spotlight(position=(5.0, 6.0, 10.0), direction=(0.0, -1.0, 0.0), outer_angle=np.radians(40.0),

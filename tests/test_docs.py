@@ -4,7 +4,7 @@ import dataclasses
 import re
 from pathlib import Path
 
-from game.level import Tuning
+from umbra.game.level import Tuning
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -25,7 +25,7 @@ def test_levels_doc_lists_every_tuning_field_with_its_default():
 
 
 def test_levels_doc_ranges_match_the_loader_bounds():
-    from game.level.limits import _TUNING_BOUNDS
+    from umbra.game.level.limits import _TUNING_BOUNDS
 
     text = (ROOT / "docs" / "levels.md").read_text()
     section = text.split("## `[tuning]` keys and defaults", 1)[1].split("\n## ", 1)[0]

@@ -106,8 +106,8 @@ def _catch_time(rate: float, tuning) -> float:
     after the meter reaches ``suspicious_at`` (the guards' state machine's order)."""
     import numpy as np
 
-    from game.world import DT
-    from game.world.detection import update_meters
+    from umbra.game.world import DT
+    from umbra.game.world.detection import update_meters
 
     m, t = 0.0, 0.0
     while m < tuning.alert_at:
@@ -118,7 +118,7 @@ def _catch_time(rate: float, tuning) -> float:
 
 
 def test_gameplay_catch_times_follow_from_the_meter():
-    from game.level.tuning import Tuning
+    from umbra.game.level.tuning import Tuning
 
     text = (ROOT / "docs" / "gameplay.md").read_text()
     m = CATCH.search(text)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from game.level import LevelError, load_level_text
+from umbra.game.level import LevelError, load_level_text
 
 HEAD = """
 [level]

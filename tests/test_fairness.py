@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 from test_game_support import guard_toml, toml_level
 
-from game.level.tuning import Tuning
-from game.sim.fairness import Fairness
-from game.world import Inputs, new_world, step
-from game.world.guards import SUSPICIOUS
+from umbra.game.level.tuning import Tuning
+from umbra.game.sim.fairness import Fairness
+from umbra.game.world import Inputs, new_world, step
+from umbra.game.world.guards import SUSPICIOUS
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -1,7 +1,7 @@
 """One footprint per mesh: what the walk grid calls walkable, collision never moves.
 
 The loader's checks, the walk grid, the guards' paths, the player's collision and the
-map all use :func:`game.level.walkgrid.mesh_footprint` (the rectangle of a mesh's
+map all use :func:`umbra.game.level.walkgrid.mesh_footprint` (the rectangle of a mesh's
 bounds); before, the walk grid used the convex hull and collision the rectangle, so a
 level that passed ``level check`` could leave the planner stuck against empty floor.
 """
@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 from test_game_support import toml_level
 
-from game.level import load_level
-from game.level.walkgrid import WalkGrid, level_footprints
-from game.world import Arena, Inputs, new_world, step
-from game.world.player import colliders, push_out
+from umbra.game.level import load_level
+from umbra.game.level.walkgrid import WalkGrid, level_footprints
+from umbra.game.world import Arena, Inputs, new_world, step
+from umbra.game.world.player import colliders, push_out
 
 ROOT = Path(__file__).resolve().parent.parent
 STATUE = (ROOT / "levels" / "meshes" / "statue.obj").resolve()

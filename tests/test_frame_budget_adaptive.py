@@ -1,4 +1,4 @@
-"""Adaptive render scale (engine.gl.adaptive): holds the target frame rate on a frame-time
+"""Adaptive render scale (umbra.engine.gl.adaptive): holds the target frame rate on a frame-time
 model linear in pixels, settles instead of oscillating, and stays put when disabled."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from engine.gl.adaptive import SIZE_QUANTUM, AdaptiveScale
+from umbra.engine.gl.adaptive import SIZE_QUANTUM, AdaptiveScale
 
 WINDOW = (960, 540)
 

@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from engine.cone import Spotlight
-from engine.frame import Camera
-from engine.gl.renderer import standard_renderer
-from engine.gl.settings import PRESETS
+from umbra.engine.cone import Spotlight
+from umbra.engine.frame import Camera
+from umbra.engine.gl.renderer import standard_renderer
+from umbra.engine.gl.settings import PRESETS
 
 pytestmark = pytest.mark.gl
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from engine.frame import Camera
-from engine.gl.passes.resolve import AMBIENT_AXIS
-from engine.gl.renderer import standard_renderer
-from engine.gl.settings import RenderSettings
+from umbra.engine.frame import Camera
+from umbra.engine.gl.passes.resolve import AMBIENT_AXIS
+from umbra.engine.gl.renderer import standard_renderer
+from umbra.engine.gl.settings import RenderSettings
 
 pytestmark = pytest.mark.gl
 

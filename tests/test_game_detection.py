@@ -1,4 +1,4 @@
-"""Detection agrees with a direct computation from engine.cone and engine.occlusion."""
+"""Detection agrees with a direct computation from umbra.engine.cone and umbra.engine.occlusion."""
 
 from __future__ import annotations
 
@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from test_game_support import box_toml, guard_toml, toml_level
 
-from engine.cone import exposure
-from engine.occlusion import Occluders, visibility
-from game.level import load_level
-from game.world import Inputs, new_world, step
-from game.world.bodies import guard_bodies
-from game.world.lights import guard_spotlight, level_solids
+from umbra.engine.cone import exposure
+from umbra.engine.occlusion import Occluders, visibility
+from umbra.game.level import load_level
+from umbra.game.world import Inputs, new_world, step
+from umbra.game.world.bodies import guard_bodies
+from umbra.game.world.lights import guard_spotlight, level_solids
 from umbra.paths import resolve_level
 
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from game.level import load_level
-from game.world import new_world, rollout, step
+from umbra.game.level import load_level
+from umbra.game.world import new_world, rollout, step
 from umbra.paths import resolve_level
 
 

@@ -3,7 +3,7 @@
 The renderer's ``direct`` buffer holds ``colour * E * max(0, n.l) * shadow`` per pixel.
 For a white lamp and the floor's normal (0, 1, 0), dividing out the Lambert cosine
 leaves ``E * shadow``: the GPU's shadow-mapped version of what
-:func:`game.world.detection.point_exposure` computes with ray-cast occlusion, minus the
+:func:`umbra.game.world.detection.point_exposure` computes with ray-cast occlusion, minus the
 ambient term. The player is put exactly where a chosen pixel's centre ray meets the
 floor, and drawn without its body (which would cover that pixel and shadow it).
 """
@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 from test_game_support import box_toml, guard_toml, toml_level
 
-from engine.frame import Camera
-from game.view.scene import build_frame
-from game.world import Inputs, new_world, step
+from umbra.engine.frame import Camera
+from umbra.game.view.scene import build_frame
+from umbra.game.world import Inputs, new_world, step
 
 pytestmark = pytest.mark.gl
 
@@ -60,8 +60,8 @@ def scene(tmp_path_factory):
 
 @pytest.mark.parametrize("spot", ["lit", "lit_edge", "shadow"])
 def test_direct_buffer_matches_game_exposure(gl_ctx, scene, spot):
-    from engine.gl.renderer import standard_renderer
-    from engine.gl.settings import RenderSettings
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import RenderSettings
 
     camera = Camera(eye=(6.0, 9.0, -1.0), target=(5.5, 0.0, 5.0), fov_y=50.0)
     # Pick floor points by aiming pixels at them: the pixel whose ray lands nearest.
@@ -95,7 +95,7 @@ def test_direct_buffer_matches_game_exposure(gl_ctx, scene, spot):
     gpu_e = float(direct[row, col, 0]) / ndl
     lit_ref = 12.0 * 1.0 / (3.2 ** 2 + 1)     # the spot under the lamp, for scale
     if spot == "shadow":
-        from engine.cone import exposure
+        from umbra.engine.cone import exposure
 
         assert exposure(lamp, p) > 0.5   # inside the cone: dark only because of the crate
         assert game_e == 0.0

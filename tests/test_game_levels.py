@@ -1,6 +1,6 @@
 """Every shipped level can be won and lost, shown with the headless simulation.
 
-Winning uses the stop-and-go planner of :mod:`game.agents.planner` (follow a dark grid path to
+Winning uses the stop-and-go planner of :mod:`umbra.game.agents.planner` (follow a dark grid path to
 the exit; before each short move fork the pure world and look 1.5 s ahead; advance if
 no guard would perceive the player, otherwise wait, otherwise back off). Losing walks
 straight at the nearest guard. Each level's arena and plan are made once per module.
@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from game.agents import plan_capture, plan_escape
-from game.level import load_level
-from game.world import Arena, new_world, rollout
+from umbra.game.agents import plan_capture, plan_escape
+from umbra.game.level import load_level
+from umbra.game.world import Arena, new_world, rollout
 from umbra.paths import level_dir
 
 LEVELS = sorted(p.stem for p in level_dir().glob("*.toml"))

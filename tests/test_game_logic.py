@@ -12,8 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_game_support import box_toml, guard_toml, toml_level, walk_path_inputs
 
-from game.world import DT, FixedClock, Inputs, new_world, step
-from game.world.guards import (
+from umbra.game.world import DT, FixedClock, Inputs, new_world, step
+from umbra.game.world.guards import (
     ALERT,
     PATROL,
     RETURNING,
@@ -21,8 +21,8 @@ from game.world.guards import (
     RouteTable,
     wrap_angle,
 )
-from game.world.pathing import PathFinder
-from game.world.player import move, push_out
+from umbra.game.world.pathing import PathFinder
+from umbra.game.world.player import move, push_out
 
 # A guard far away in a corner facing the wall, so it never interferes.
 FAR_GUARD = guard_toml([(19.0, 0.6), (19.2, 0.6)], speed=0.01)
@@ -103,7 +103,7 @@ def test_no_tunnelling_at_any_speed(tmp_path, speed):
 def test_substeps_are_capped_and_still_never_tunnel(monkeypatch, radius, speed):
     """A tiny radius or an absurd speed used to take dist / (radius / 2) substeps (a hang
     for player_radius = 0.0001); now at most MAX_SUBSTEPS, each still <= radius / 2."""
-    import game.world.player as player
+    import umbra.game.world.player as player
 
     calls = []
     real = player.push_out
@@ -126,8 +126,8 @@ def test_substeps_are_capped_and_still_never_tunnel(monkeypatch, radius, speed):
 
 
 def test_substep_cap_is_not_reached_by_loadable_levels():
-    from game.level.limits import _TUNING_BOUNDS
-    from game.world.player import MAX_SUBSTEPS
+    from umbra.game.level.limits import _TUNING_BOUNDS
+    from umbra.game.world.player import MAX_SUBSTEPS
 
     fastest = max(_TUNING_BOUNDS[k][1] for k in ("walk_speed", "sneak_speed", "sprint_speed"))
     smallest = _TUNING_BOUNDS["player_radius"][0]
@@ -224,7 +224,7 @@ def test_meter_fills_in_beam_and_decays_in_dark(tmp_path):
 
 
 def test_fill_rate_grows_with_light_and_falls_with_distance(tmp_path):
-    from game.world import detection
+    from umbra.game.world import detection
 
     lv = beam_level(tmp_path)
     w = new_world(lv)
@@ -344,8 +344,8 @@ def test_fixed_clock_accumulates_and_caps():
 
 
 def test_game_world_imports_no_gl():
-    code = ("import sys, game.level, game.world, game.agents, game.sim, game.view.session; "
-            "bad = [m for m in ('moderngl', 'pygame', 'engine.gl', 'glcontext') if m in sys.modules]; "
+    code = ("import sys, umbra.game.level, umbra.game.world, umbra.game.agents, umbra.game.sim, umbra.game.view.session; "
+            "bad = [m for m in ('moderngl', 'pygame', 'umbra.engine.gl', 'glcontext') if m in sys.modules]; "
             "print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from game.level import Level, load_level
+from umbra.game.level import Level, load_level
 
 
 def toml_level(tmp_path: Path, body: str, *, world=(20.0, 10.0), start=(1.0, 1.0),
@@ -71,7 +71,7 @@ def walk_path_inputs(world, waypoints, *, sneak=False, sprint=False, max_steps=6
     Returns the list of worlds visited (a closed-loop controller: each step's input
     points at the next waypoint from where the player actually is).
     """
-    from game.world import Inputs, step
+    from umbra.game.world import Inputs, step
 
     out = [world]
     k = 0

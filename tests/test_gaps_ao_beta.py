@@ -14,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from engine.frame import Camera
-from engine.gl.renderer import Renderer
-from engine.gl.settings import RenderSettings
+from umbra.engine.frame import Camera
+from umbra.engine.gl.renderer import Renderer
+from umbra.engine.gl.settings import RenderSettings
 
 pytestmark = pytest.mark.gl
 

@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from engine.cone import Spotlight
-from engine.occlusion import Occluders
-from game.level import load_level
-from game.world import detection
+from umbra.engine.cone import Spotlight
+from umbra.engine.occlusion import Occluders
+from umbra.game.level import load_level
+from umbra.game.world import detection
 
 ROOT = Path(__file__).parent.parent
 GAMEPLAY = ROOT / "docs" / "gameplay.md"

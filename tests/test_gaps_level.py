@@ -8,9 +8,9 @@ import textwrap
 import numpy as np
 import pytest
 
-from game.level import LevelError, load_level_text
-from game.level.walkgrid import WalkGrid, box_footprint
-from game.world.pathing import PathFinder
+from umbra.game.level import LevelError, load_level_text
+from umbra.game.level.walkgrid import WalkGrid, box_footprint
+from umbra.game.world.pathing import PathFinder
 
 # crate-2 spans x 12..14, y 0..2, z 6..8; the lamp is placed around it.
 LEVEL = textwrap.dedent("""

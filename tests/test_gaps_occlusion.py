@@ -15,8 +15,8 @@ import math
 import numpy as np
 import pytest
 
-from engine.cone import Spotlight, exposure
-from engine.occlusion import Occluders, lit_exposure
+from umbra.engine.cone import Spotlight, exposure
+from umbra.engine.occlusion import Occluders, lit_exposure
 
 GAPS = (1e-9, 1e-7, 1e-5, 1e-3)      # metres from the segment end to the box
 LENGTHS = (0.5, 10.0, 300.0)         # segment lengths (m)

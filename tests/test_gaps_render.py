@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from game.level import load_level
-from game.view.scene import default_camera
+from umbra.game.level import load_level
+from umbra.game.view.scene import default_camera
 from umbra.cli import main
 from umbra.commands.render import to_display
 from umbra.paths import resolve_level

@@ -10,12 +10,12 @@ import pytest
 
 gym = pytest.importorskip("gymnasium")
 
-import game.rl  # noqa: E402,F401  (registers Umbra-v0)
+import umbra.game.rl  # noqa: E402,F401  (registers Umbra-v0)
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 from gymnasium.vector import AutoresetMode  # noqa: E402
 
-from game.agents.planner import plan_capture, plan_escape  # noqa: E402
-from game.rl import Reward, UmbraEnv  # noqa: E402
+from umbra.game.agents.planner import plan_capture, plan_escape  # noqa: E402
+from umbra.game.rl import Reward, UmbraEnv  # noqa: E402
 
 
 def _act(row):
@@ -84,9 +84,9 @@ def test_bad_arguments_are_value_errors():
 
 
 def test_no_render_mode_imports_no_gl():
-    code = ("import sys, numpy as np, gymnasium as gym, game.rl; e = gym.make('Umbra-v0', level='tutorial'); "
+    code = ("import sys, numpy as np, gymnasium as gym, umbra.game.rl; e = gym.make('Umbra-v0', level='tutorial'); "
             "e.reset(seed=0); e.step(e.action_space.sample()); "
-            "bad = [m for m in ('moderngl', 'pygame', 'engine.gl') if m in sys.modules]; "
+            "bad = [m for m in ('moderngl', 'pygame', 'umbra.engine.gl') if m in sys.modules]; "
             "print(bad); sys.exit(1 if bad else 0)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stdout + out.stderr

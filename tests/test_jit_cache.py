@@ -1,11 +1,11 @@
-"""numba's disk cache is cleared when any kernel source changes (game.world.jit_cache)."""
+"""numba's disk cache is cleared when any kernel source changes (umbra.game.world.jit_cache)."""
 
 from __future__ import annotations
 
 import shutil
 from pathlib import Path
 
-from game.world import jit_cache
+from umbra.game.world import jit_cache
 
 
 def tree(tmp_path: Path) -> Path:
@@ -60,6 +60,6 @@ def test_a_stamp_that_cannot_be_written_is_reported_and_the_clear_redone(tmp_pat
 
 
 def test_the_real_tree_is_stamped_with_its_sources():
-    # game.world's import ran refresh() on this tree.
+    # umbra.game.world's import ran refresh() on this tree.
     stamp = jit_cache.ROOT / jit_cache.STAMP
     assert stamp.read_text() == jit_cache.sources_digest()

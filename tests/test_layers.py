@@ -1,6 +1,6 @@
 """The import rule of docs/architecture.md, checked on the source: inside game/, imports
 flow one way (rl -> view -> sim -> agents -> world -> level), engine never imports game,
-and only game.view (and game.rl's optional renderer) may name GL or pygame modules, and
+and only umbra.game.view (and umbra.game.rl's optional renderer) may name GL or pygame modules, and
 only inside functions."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 ORDER = ["level", "world", "agents", "sim", "view", "rl"]   # each may import those before it
-GL = ("moderngl", "pygame", "engine.gl", "glcontext")
+GL = ("moderngl", "pygame", "umbra.engine.gl", "glcontext")
 
 
 def _imports(path: Path):
@@ -48,8 +48,8 @@ def test_game_imports_flow_one_way(path):
         return   # game/__init__.py
     allowed = set(ORDER[:ORDER.index(pkg) + 1])
     for name, _ in _imports(path):
-        if name.startswith("game."):
-            target = name.split(".")[1]
+        if name.startswith("umbra.game."):
+            target = name.split(".")[2]
             assert target in allowed, f"{path.relative_to(ROOT)} imports {name} (above {pkg})"
 
 
@@ -69,7 +69,10 @@ def test_engine_never_imports_game(path):
         # umbra.paths (where the shaders are) imports nothing of Umbra: a leaf, below all.
         if name == "umbra.paths":
             continue
-        assert not name.startswith(("game", "umbra")), f"{path.relative_to(ROOT)} imports {name}"
+        if name == "umbra.engine" or name.startswith("umbra.engine."):
+            continue
+        assert not name.startswith(("game", "engine", "umbra")), \
+            f"{path.relative_to(ROOT)} imports {name}"
 
 
 def test_umbra_paths_is_a_leaf():
@@ -77,7 +80,19 @@ def test_umbra_paths_is_a_leaf():
                 if n.startswith(("game", "engine", "umbra"))]
 
 
+SOURCE_FILES = sorted(p for top in ("game", "engine", "umbra", "tests", "bench", "tools")
+                      for p in (ROOT / top).rglob("*.py"))
+
+
+@pytest.mark.parametrize("path", SOURCE_FILES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_everything_is_imported_under_the_one_name_umbra(path):
+    # Installed, only umbra/ reaches site-packages: a bare `game` or `engine` import
+    # would find a user's own game.py (or the unrelated PyPI package) instead.
+    bare = [n for n, _ in _imports(path) if n.split(".")[0] in ("game", "engine")]
+    assert not bare, f"{path.relative_to(ROOT)} imports {bare} (use umbra.{bare[0]})"
+
+
 def test_the_rule_catches_an_upward_import(tmp_path):
     bad = tmp_path / "bad.py"
-    bad.write_text("from game.view.scene import build_frame\n")
-    assert ("game.view.scene", False) in _imports(bad)
+    bad.write_text("from umbra.game.view.scene import build_frame\n")
+    assert ("umbra.game.view.scene", False) in _imports(bad)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from game.level import LevelError, load_level
+from umbra.game.level import LevelError, load_level
 
 BAD = Path(__file__).parent / "levels" / "bad"
 FILES = sorted(BAD.glob("*.toml"))
@@ -132,8 +132,8 @@ def test_cli_map_bad_out_is_one_line_error(tmp_path, out, words):
 def test_tuning_bounds_cover_every_field_and_hold_the_defaults():
     from dataclasses import fields
 
-    from game.level import Tuning
-    from game.level.limits import _TUNING_BOUNDS
+    from umbra.game.level import Tuning
+    from umbra.game.level.limits import _TUNING_BOUNDS
 
     assert set(_TUNING_BOUNDS) == {f.name for f in fields(Tuning)}
     for f in fields(Tuning):
@@ -146,7 +146,7 @@ def _base_text() -> str:
 
 
 def test_tuning_at_the_bounds_is_accepted(tmp_path):
-    from game.level import load_level_text
+    from umbra.game.level import load_level_text
 
     text = _base_text() + ("[tuning]\nwalk_speed = 20.0\nsprint_speed = 20.0\nplayer_radius = 0.05\n"
                            "investigate_speed = 10.0\nguard_turn_stop = 180.0\n")
@@ -157,7 +157,7 @@ def test_tuning_at_the_bounds_is_accepted(tmp_path):
 @pytest.mark.parametrize("depth", [10, 200, 400, 900, 1000, 3000, 20000])
 @pytest.mark.parametrize("kind", ["array", "table"])
 def test_any_nesting_depth_is_a_level_error(tmp_path, depth, kind):
-    from game.level import load_level_text
+    from umbra.game.level import load_level_text
 
     value = "[" * depth + "]" * depth if kind == "array" else "{a = " * depth + "1" + "}" * depth
     with pytest.raises(LevelError) as info:   # never a RecursionError
@@ -167,7 +167,7 @@ def test_any_nesting_depth_is_a_level_error(tmp_path, depth, kind):
 
 @pytest.mark.parametrize("char", ["\x00", "\t", "\n", "\x1b", "\x7f", "\x85"])
 def test_control_characters_in_strings_are_rejected(tmp_path, char):
-    from game.level import load_level_text
+    from umbra.game.level import load_level_text
 
     esc = f"\\u{ord(char):04x}"
     text = _base_text().replace('name = "guard-1"', f'name = "guard{esc}1"')
@@ -176,7 +176,7 @@ def test_control_characters_in_strings_are_rejected(tmp_path, char):
 
 
 def test_unicode_names_are_still_fine(tmp_path):
-    from game.level import load_level_text
+    from umbra.game.level import load_level_text
 
     text = _base_text().replace('name = "Bad base"', 'name = "Entrepôt – 倉庫 ✓"')
     assert load_level_text(text, tmp_path / "u.toml").name == "Entrepôt – 倉庫 ✓"

@@ -16,7 +16,7 @@ from pathlib import Path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from game.level import LevelError, load_level_text
+from umbra.game.level import LevelError, load_level_text
 
 LEVELS = Path(__file__).parent.parent / "levels"
 SOURCES = {name: (LEVELS / f"{name}.toml") for name in ("tutorial", "warehouse", "courtyard")}

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from game.level import LevelError, load_level_text
-from game.level.checker import _Checker
-from game.level.geometry import check_geometry
-from game.level.walkgrid import (
+from umbra.game.level import LevelError, load_level_text
+from umbra.game.level.checker import _Checker
+from umbra.game.level.geometry import check_geometry
+from umbra.game.level.walkgrid import (
     PolygonSet,
     WalkGrid,
     box_footprint,
@@ -101,8 +101,8 @@ def test_long_patrol_among_100_boxes_loads():
 
 
 def test_vectorised_and_loop_report_the_same_errors(monkeypatch):
-    import game.level.sections as sections
-    from game.level import geometry
+    import umbra.game.level.sections as sections
+    from umbra.game.level import geometry
 
     crossing = big_level(200, offset=-5.5)     # lanes at x = 10k + 4.5 run through boxes
     grazing = big_level(200, offset=-3.9)      # lanes 0.1 m beside the boxes
@@ -196,7 +196,7 @@ def test_check_cell():
 def test_rotated_wall_gap_open_with_margin_closed_below_the_width(angle):
     """A wall across a 12 x 12 m world at any angle, with one gap: open when the gap is
     at least 2 r + 2 cells wide, closed when it is narrower than 2 r."""
-    from game.level.walkgrid import Footprint
+    from umbra.game.level.walkgrid import Footprint
 
     th = np.radians(angle)
     along = np.array([np.cos(th), np.sin(th)])

@@ -7,12 +7,12 @@ from pathlib import Path
 
 import pytest
 
-import game.level.checker as checker
-import game.level.loader as loader
-import game.level.meshes as meshes
-import game.level.sections as sections
-from game.level import LevelError, load_level
-from game.level.meshes import count_triangles as _count_triangles
+import umbra.game.level.checker as checker
+import umbra.game.level.loader as loader
+import umbra.game.level.meshes as meshes
+import umbra.game.level.sections as sections
+from umbra.game.level import LevelError, load_level
+from umbra.game.level.meshes import count_triangles as _count_triangles
 
 LEVELS = Path(__file__).parent.parent / "levels"
 STATUE = LEVELS / "meshes" / "statue.obj"

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from game.level import (
+from umbra.game.level import (
     GUARD_LIGHT_DEFAULTS,
     Level,
     LevelError,

@@ -9,9 +9,9 @@ import pytest
 
 import pygame  # noqa: F401  (a hard dependency)
 
-from game.level import LevelError, load_level
-from game.view.errormap import ERROR_COLOR, ERROR_PANEL_W, drawn_level, render_error_map
-from game.view.levelmap import PANEL_W, default_scale, world_to_px
+from umbra.game.level import LevelError, load_level
+from umbra.game.view.errormap import ERROR_COLOR, ERROR_PANEL_W, drawn_level, render_error_map
+from umbra.game.view.levelmap import PANEL_W, default_scale, world_to_px
 from umbra.cli import main
 
 BAD = Path(__file__).parent / "levels" / "bad"

@@ -9,7 +9,7 @@ import time
 import types
 from pathlib import Path
 
-from game.level.watch import FileWatch, level_files
+from umbra.game.level.watch import FileWatch, level_files
 from umbra.cli import main
 
 LEVELS = Path(__file__).parent.parent / "levels"
@@ -77,7 +77,7 @@ def test_level_watch_rechecks_and_redraws_on_save(tmp_path, capsys):
 
 
 def test_play_watch_reloads_like_f5(tmp_path):
-    from game.view.session import Session
+    from umbra.game.view.session import Session
 
     lv = tmp_path / "t.toml"
     shutil.copy(LEVELS / "tutorial.toml", lv)

@@ -11,15 +11,15 @@ import pytest
 
 import pygame  # noqa: E402  (a hard dependency: imported, never skipped)
 
-from game.level import load_level, load_level_text  # noqa: E402
-from game.view.levelmap import (
+from umbra.game.level import load_level, load_level_text  # noqa: E402
+from umbra.game.view.levelmap import (
     EXIT_COLOR,
     default_scale,
     map_size,
     save_map,
     world_to_px,
 )
-from game.view.mapfield import floor_irradiance
+from umbra.game.view.mapfield import floor_irradiance
 
 LEVELS = Path(__file__).parent.parent / "levels"
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from engine.broadphase import DENSE_BELOW, MAX_CELLS, BoxGrid
-from engine.occlusion import first_entry
+from umbra.engine.broadphase import DENSE_BELOW, MAX_CELLS, BoxGrid
+from umbra.engine.occlusion import first_entry
 
 
 def _row_of_boxes(n=30):
@@ -119,7 +119,7 @@ _GENERATOR_PARALLEL = np.array([[-0.06200178584788676, 0.4961408857891806, 0.866
 def test_ray_parallel_to_a_generator_from_the_axis_stays_lit_to_the_range(height):
     import math
 
-    from engine.cone import Spotlight, ray_segment, _normalise_rows
+    from umbra.engine.cone import Spotlight, ray_segment, _normalise_rows
 
     light = Spotlight(position=[0.0, 0.0, 0.0], direction=[0.0, 0.0, 1.0],
                       outer_angle=math.radians(30), inner_angle=math.radians(20), range=10.0,

@@ -12,10 +12,10 @@ import math
 import numpy as np
 import pytest
 
-from game.level import LevelError, load_level_text
-from game.level.geometry import _labels
-from game.level.limits import MAX_PATROL_POINTS, MAX_WORLD_SIZE
-from game.level.walkgrid import box_footprint
+from umbra.game.level import LevelError, load_level_text
+from umbra.game.level.geometry import _labels
+from umbra.game.level.limits import MAX_PATROL_POINTS, MAX_WORLD_SIZE
+from umbra.game.level.walkgrid import box_footprint
 
 # A unit cube with its origin at its minimum corner.
 CUBE_OBJ = "".join(f"v {x} {y} {z}\n" for x in (0, 1) for y in (0, 1) for z in (0, 1)) + \

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from engine.cone import Spotlight, exposure
-from engine.occlusion import MESH_END_EPS, Occluders, first_entry, lit_exposure
+from umbra.engine.cone import Spotlight, exposure
+from umbra.engine.occlusion import MESH_END_EPS, Occluders, first_entry, lit_exposure
 
 
 def _short_light(pos, rng):
@@ -45,7 +45,7 @@ def test_light_just_out_of_range_is_skipped_and_gives_zero():
     assert lit_exposure(None, [light], pts)[0] == 0.0
 
 
-# -- the exact slab test's ends (engine.broadphase.slab_enter, called by first_entry on every
+# -- the exact slab test's ends (umbra.engine.broadphase.slab_enter, called by first_entry on every
 # segment-box pair without the boxes_block bounding-box prefilter) -----------------------
 BOX_MIN, BOX_MAX = np.array([[0.0, 0.0, 0.0]]), np.array([[1.0, 1.0, 1.0]])
 

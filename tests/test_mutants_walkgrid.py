@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from game.level.footprints import _seg_seg_distance
-from game.level.walkgrid import (
+from umbra.game.level.footprints import _seg_seg_distance
+from umbra.game.level.walkgrid import (
     MAX_CHECK_CELLS,
     Footprint,
     PolygonSet,

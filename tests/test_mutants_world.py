@@ -16,14 +16,14 @@ import numpy as np
 import pytest
 from test_game_support import guard_toml, toml_level
 
-from engine.cone import Spotlight, exposure
-from engine.occlusion import Occluders
-from game.level.tuning import Tuning
-from game.world import detection
-from game.world.arena import Arena
-from game.world.batch import new_batch, step_batch
-from game.world.batch_sight import sight_of
-from game.world.guards import PATROL, RETURNING, SUSPICIOUS, turn_towards
+from umbra.engine.cone import Spotlight, exposure
+from umbra.engine.occlusion import Occluders
+from umbra.game.level.tuning import Tuning
+from umbra.game.world import detection
+from umbra.game.world.arena import Arena
+from umbra.game.world.batch import new_batch, step_batch
+from umbra.game.world.batch_sight import sight_of
+from umbra.game.world.guards import PATROL, RETURNING, SUSPICIOUS, turn_towards
 
 # A guard far away in a corner facing the wall (its light cannot reach the middle).
 FAR_GUARD = guard_toml([(19.0, 0.6), (19.2, 0.6)], speed=0.01)
@@ -353,8 +353,8 @@ def test_update_meters_by_value_for_each_kind_of_guard():
     """The documented update: perceiving guards gain rate * gain * dt (gain =
     suspicious_gain for suspicious ones), unperceiving calm ones drain decay_rate * dt,
     unperceiving suspicious ones hold; clipped to [0, alert_at]."""
-    from game.level import Tuning
-    from game.world.detection import update_meters
+    from umbra.game.level import Tuning
+    from umbra.game.world.detection import update_meters
 
     T = Tuning(suspicious_gain=3.0, decay_rate=0.5, alert_at=1.0)
     meter = np.array([0.2, 0.2, 0.6, 0.6, 0.95, 0.01])
@@ -372,7 +372,7 @@ def test_update_meters_by_value_for_each_kind_of_guard():
 def test_batched_sweep_of_a_guard_with_a_short_period(tmp_path):
     # A sweep period under 1 s still sweeps (batch_sight.py:55 `sweep_period > 0`): the
     # batched offsets equal lights.sweep_offset's sine (phase 0.37 per guard index).
-    from game.world.lights import sweep_offset
+    from umbra.game.world.lights import sweep_offset
 
     g = guard_toml([(19.0, 0.6), (19.2, 0.6)], speed=0.01, sweep=30.0).replace(
         "sweep_period = 4.0", "sweep_period = 0.5")
@@ -548,7 +548,7 @@ def test_hearing_the_player_restarts_a_suspicious_guards_search_timer(tmp_path):
 def test_standing_on_the_exit_zones_edge_escapes(tmp_path):
     # The exit zone is closed on both sides (batch.py:228 `ppos <= ex_hi`): a player
     # standing exactly on its max corner or its min corner escapes; a hair outside does not.
-    from game.world.batch_state import ESCAPED, PLAYING
+    from umbra.game.world.batch_state import ESCAPED, PLAYING
 
     A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0), exit_=((15.0, 5.0), (17.0, 7.0)))
     for xz, want in (((17.0, 7.0), ESCAPED), ((15.0, 5.0), ESCAPED), ((17.0, 6.0), ESCAPED),

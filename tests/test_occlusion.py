@@ -1,4 +1,4 @@
-"""engine.occlusion: exact box slab tests, mesh rays, and the lit-exposure sum.
+"""umbra.engine.occlusion: exact box slab tests, mesh rays, and the lit-exposure sum.
 
 The vectorised slab test is checked against trimesh's triangle ray caster on the same
 boxes as meshes (an independent implementation), on random segments that keep clear
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from engine.cone import Spotlight, exposure
-from engine.occlusion import Occluders, lit_exposure, visibility
+from umbra.engine.cone import Spotlight, exposure
+from umbra.engine.occlusion import Occluders, lit_exposure, visibility
 
 DEG = math.pi / 180
 EMPTY = np.zeros((0, 3))

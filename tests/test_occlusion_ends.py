@@ -1,6 +1,6 @@
 """Occlusion is exact at both ends of a segment, against a rational slab reference.
 
-:func:`engine.occlusion.boxes_block` has no tolerance near either end: boxes placed
+:func:`umbra.engine.occlusion.boxes_block` has no tolerance near either end: boxes placed
 1e-9 m to 1e-3 m from an end (just short of it, just past it, containing it) get the
 answer of an exact rational slab test on the very same float inputs. A point on a box
 face is lit only from the side the face looks to; a lamp (apex) inside a box lights
@@ -17,10 +17,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from engine.cone import Spotlight
-from engine.occlusion import Occluders, first_entry, lit_exposure
-from game.level.model import GuardLight
-from game.world.lights import guard_spotlight, held_lamp_positions
+from umbra.engine.cone import Spotlight
+from umbra.engine.occlusion import Occluders, first_entry, lit_exposure
+from umbra.game.level.model import GuardLight
+from umbra.game.world.lights import guard_spotlight, held_lamp_positions
 
 
 def exact_blocked(a, b, lo, hi) -> bool:

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from game.view.camera import project, unblocked_eye
-from game.view.hud import light_meter_fraction, meter_bar_rect, meter_lit_width
-from game.view.keys import inputs_from_keys, parse_script
+from umbra.game.view.camera import project, unblocked_eye
+from umbra.game.view.hud import light_meter_fraction, meter_bar_rect, meter_lit_width
+from umbra.game.view.keys import inputs_from_keys, parse_script
 
 ROOT = Path(__file__).resolve().parent.parent
 UMBRA = [sys.executable, "-c", "import sys; from umbra.cli import main; sys.exit(main(sys.argv[1:]))"]
@@ -97,7 +97,7 @@ def test_script_unknown_key_names_it_and_suggests():
 
 
 def test_camera_pulls_in_behind_walls():
-    from engine.occlusion import Occluders
+    from umbra.engine.occlusion import Occluders
 
     # A tall wall between the player and the wanted eye: raising is not enough, pull in.
     occ = Occluders(np.array([[-5.0, 0.0, -1.0]]), np.array([[5.0, 30.0, -0.8]]))
@@ -113,7 +113,7 @@ def test_camera_pulls_in_behind_walls():
 
 
 def test_project_centre():
-    from engine.frame import Camera
+    from umbra.engine.frame import Camera
 
     cam = Camera(eye=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0))
     px, front = project(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 10.0]]), cam, (200, 100))
@@ -121,7 +121,7 @@ def test_project_centre():
 
 
 def test_reload_keeps_old_level_on_error(tmp_path):
-    from game.view.reload import reload_level
+    from umbra.game.view.reload import reload_level
 
     p = tmp_path / "beam.toml"
     p.write_text(BEAM_LEVEL)
@@ -209,18 +209,18 @@ def test_log_check_leaves_no_file_and_keeps_an_old_one(tmp_path):
 
 
 def _open_window_with(monkeypatch, tmp_path, set_mode=None, from_window=None):
-    """Run game.view.session.run with a pretend display and a patched window / context call."""
+    """Run umbra.game.view.session.run with a pretend display and a patched window / context call."""
     import pygame
 
-    import engine.gl.context
-    from game.view import session as play
+    import umbra.engine.gl.context
+    from umbra.game.view import session as play
 
     monkeypatch.setattr(play, "has_display", lambda: True)
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")   # no OpenGL windows there
     if set_mode is not None:
         monkeypatch.setattr(pygame.display, "set_mode", set_mode)
     if from_window is not None:
-        monkeypatch.setattr(engine.gl.context, "from_window", from_window)
+        monkeypatch.setattr(umbra.engine.gl.context, "from_window", from_window)
     level = tmp_path / "beam.toml"
     level.write_text(BEAM_LEVEL)
     try:
@@ -232,7 +232,7 @@ def _open_window_with(monkeypatch, tmp_path, set_mode=None, from_window=None):
 def test_window_failure_is_no_display_naming_gl_4_3(tmp_path, monkeypatch):
     import moderngl
 
-    from game.view.session import NoDisplay
+    from umbra.game.view.session import NoDisplay
 
     with pytest.raises(NoDisplay, match="OpenGL 4.3 core"):
         _open_window_with(monkeypatch, tmp_path)     # the dummy driver has no OpenGL
@@ -288,7 +288,7 @@ def test_play_under_xvfb(tmp_path):
     assert meters.max() > 0.6               # the HUD meter rose in the pool of light
     assert exposures.max() > 0.5
     # The HUD meter is the game's own exposure, mapped.
-    from game.level import Tuning
+    from umbra.game.level import Tuning
 
     assert meters[-1] == pytest.approx(light_meter_fraction(exposures[-1], Tuning()), abs=1e-5)
     assert len(data["screenshots"]) == 2
@@ -330,7 +330,7 @@ def _need_xvfb():
 
 
 def _play_replay(tmp_path, rows, name, extra=()):
-    from game.sim import save_inputs
+    from umbra.game.sim import save_inputs
 
     npy = save_inputs(tmp_path / f"{name}.npy", rows)
     log = tmp_path / f"{name}.json"
@@ -350,8 +350,8 @@ def _play_replay(tmp_path, rows, name, extra=()):
 def test_replay_in_the_window_is_the_headless_episode(tmp_path, kind, status):
     """The planner's inputs, replayed in a real window, end exactly like headless."""
     _need_xvfb()
-    from game.agents import plan_capture, plan_escape
-    from game.sim import load_arena, replay_inputs
+    from umbra.game.agents import plan_capture, plan_escape
+    from umbra.game.sim import load_arena, replay_inputs
 
     arena = load_arena(TUTORIAL)
     plan = (plan_escape if kind == "escape" else plan_capture)(arena, seed=0)
@@ -367,7 +367,7 @@ def test_replay_in_the_window_is_the_headless_episode(tmp_path, kind, status):
     assert final["guards"] == [[float(v) for v in p] for p in ref.guard_pos]
     assert data["replay"] == {"rows": plan.steps, "played": plan.steps, "steps_per_frame": 4}
     # 4 steps per frame, then END_HOLD_FRAMES more frames showing the message.
-    from game.view.session import END_HOLD_FRAMES
+    from umbra.game.view.session import END_HOLD_FRAMES
 
     frames = data["frames"]
     assert len(frames) == -(-plan.steps // 4) + END_HOLD_FRAMES
@@ -413,9 +413,9 @@ def test_start_camera_looks_into_the_level(level):
     """The first frame's view points from inside the walls toward the exit, tilted down
     enough that its top edge meets the far wall or the floor (no view out over the edge
     that the old clamp gave at a corner start)."""
-    from game.level import load_level
-    from game.view.camera import follow_camera, start_yaw
-    from game.world import Arena
+    from umbra.game.level import load_level
+    from umbra.game.view.camera import follow_camera, start_yaw
+    from umbra.game.world import Arena
 
     arena = Arena.from_level(load_level(ROOT / "levels" / f"{level}.toml"))
     lv = arena.level

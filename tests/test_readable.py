@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 from test_game_support import guard_toml, toml_level
 
-from engine.cone import exposure
-from game.level import load_level
-from game.level.tuning import Tuning
-from game.view.camera import camera_focus, follow_camera, look_point, project, start_yaw
-from game.view.hud import (PLATE, awareness_rect, light_meter_fraction, offscreen_pointer,
+from umbra.engine.cone import exposure
+from umbra.game.level import load_level
+from umbra.game.level.tuning import Tuning
+from umbra.game.view.camera import camera_focus, follow_camera, look_point, project, start_yaw
+from umbra.game.view.hud import (PLATE, awareness_rect, light_meter_fraction, offscreen_pointer,
                            place_label, sight_outline)
-from game.view.scene import FLOOR_MARGIN, build_frame, default_camera, exit_beacon, exit_marker
-from game.world import Arena, new_world
+from umbra.game.view.scene import FLOOR_MARGIN, build_frame, default_camera, exit_beacon, exit_marker
+from umbra.game.world import Arena, new_world
 
 ROOT = Path(__file__).resolve().parent.parent
 LEVELS = ["tutorial", "warehouse", "courtyard", "stress"]
@@ -109,7 +109,7 @@ def test_camera_leads_the_motion_and_keeps_an_aware_guard_in_frame(tmp_path):
 
 
 def test_offscreen_pointer():
-    from engine.frame import Camera
+    from umbra.engine.frame import Camera
 
     cam = Camera(eye=(0.0, 9.0, -7.0), target=(0.0, 0.9, 0.0), fov_y=60.0)
     assert offscreen_pointer([0.0, 0.5, 0.0], cam, SIZE) is None           # on screen
@@ -170,8 +170,8 @@ def test_hud_draws_facing_and_exit_pointer(tmp_path):
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     pygame = pytest.importorskip("pygame")
     pygame.font.init()
-    from engine.frame import Camera
-    from game.view.hud import draw_hud
+    from umbra.engine.frame import Camera
+    from umbra.game.view.hud import draw_hud
 
     lv = toml_level(tmp_path, guard_toml([(5.0, 5.0), (5.5, 5.0)], speed=0.001), start=(4.0, 3.0))
     w = new_world(lv)
@@ -228,10 +228,10 @@ BEFORE = dict(x=6.0, yaw=0.0, scale=1.0, color=[0.7, 0.7, 0.7])
 @pytest.mark.parametrize("change", [dict(x=7.0), dict(yaw=40.0), dict(scale=1.5),
                                     dict(color=[0.9, 0.2, 0.2])], ids=["move", "rotate", "scale", "recolour"])
 def test_reload_rebuilds_what_the_renderer_cached(gl_ctx, tmp_path, change):
-    from engine.gl.renderer import standard_renderer
-    from engine.gl.settings import RenderSettings
-    from engine.frame import Camera
-    from game.view.reload import reload_level
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import RenderSettings
+    from umbra.engine.frame import Camera
+    from umbra.game.view.reload import reload_level
 
     (tmp_path / "statue.obj").write_bytes((ROOT / "levels" / "meshes" / "statue.obj").read_bytes())
     path = tmp_path / "reload.toml"
@@ -254,7 +254,7 @@ def test_reload_rebuilds_what_the_renderer_cached(gl_ctx, tmp_path, change):
         for name in ("albedo", "depth", "shadow_map0", "direct", "final"):
             np.testing.assert_array_equal(kept.read(name), fresh.read(name), err_msg=name)
         # ... and the game logic uses the new mesh too (walk grid rebuilt).
-        from game.world.player import colliders
+        from umbra.game.world.player import colliders
         np.testing.assert_array_equal(arena.rect_min, colliders(load_level(path))[0])
     finally:
         kept.release()
@@ -267,9 +267,9 @@ def test_a_reload_error_wraps_inside_a_small_window(tmp_path):
     import pygame
 
     pygame.font.init()
-    from engine.frame import Camera
-    from game.view.hud import draw_hud
-    from game.view.levelmap import wrap_text
+    from umbra.engine.frame import Camera
+    from umbra.game.view.hud import draw_hud
+    from umbra.game.view.levelmap import wrap_text
 
     size = (640, 360)
     lv = toml_level(tmp_path, guard_toml([(5.0, 5.0), (5.5, 5.0)], speed=0.001), start=(4.0, 3.0))

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from engine.cone import Spotlight
-from engine.frame import Camera
-from engine.gl.renderer import frustum_planes, light_reaches_view, standard_renderer
-from engine.gl.settings import RenderSettings
+from umbra.engine.cone import Spotlight
+from umbra.engine.frame import Camera
+from umbra.engine.gl.renderer import frustum_planes, light_reaches_view, standard_renderer
+from umbra.engine.gl.settings import RenderSettings
 
 pytestmark = pytest.mark.gl
 
@@ -145,7 +145,7 @@ def _reference_blur(ao_raw, depth, normal, inv_proj, far, radius, tol):
 
 
 def test_packed_blur_matches_three_fetch_blur(gl_ctx, kit):
-    from engine.gl.passes.blur import BLUR_PLANE_TOL
+    from umbra.engine.gl.passes.blur import BLUR_PLANE_TOL
 
     r = standard_renderer(gl_ctx, SETTINGS)
     try:

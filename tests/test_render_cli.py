@@ -109,7 +109,7 @@ def test_huge_vl_density_is_rejected_without_gl(tmp_path, capsys):
 
 def test_a_shadow_map_view_out_of_range_is_refused_before_rendering(gl_ctx, tmp_path, capsys,
                                                                     monkeypatch):
-    from engine.gl.renderer import Renderer
+    from umbra.engine.gl.renderer import Renderer
 
     def no_frame(self, frame, timed=False):
         raise AssertionError("rendered a frame for a --view that cannot exist")

@@ -1,4 +1,4 @@
-"""Deferred pipeline: direct light vs engine.cone, shadows vs engine.occlusion, culling,
+"""Deferred pipeline: direct light vs umbra.engine.cone, shadows vs umbra.engine.occlusion, culling,
 finite buffers for hard cameras, pass insertion. Numbers from 128x96 read-backs."""
 
 from __future__ import annotations
@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from engine.cone import Spotlight, exposure
-from engine.frame import Camera
-from engine.gl.passes.base import Pass
-from engine.gl.renderer import Renderer, light_reaches_view, frustum_planes
-from engine.gl.settings import RenderSettings
+from umbra.engine.cone import Spotlight, exposure
+from umbra.engine.frame import Camera
+from umbra.engine.gl.passes.base import Pass
+from umbra.engine.gl.renderer import Renderer, light_reaches_view, frustum_planes
+from umbra.engine.gl.settings import RenderSettings
 
 pytestmark = pytest.mark.gl
 
@@ -48,7 +48,7 @@ def test_direct_light_matches_cone_model(renderer, kit):
 
 
 def test_shadow_behind_box_matches_occlusion(renderer, kit):
-    from engine import occlusion
+    from umbra.engine import occlusion
     box = [[-0.1, 1.5, -1.2], [1.1, 1.9, -0.1]]   # a floating slab under the lamp
     # seen from the far side of its shadow, so the slab does not hide it
     cam = Camera(eye=(5.0, 8.0, -5.0), target=(1.2, 0.0, -0.6))

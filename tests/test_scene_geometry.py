@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import shutil
 
-from engine.gl.geometry import SceneGeometry
-from game.level import load_level
-from game.view.scene import build_frame, default_camera
+from umbra.engine.gl.geometry import SceneGeometry
+from umbra.game.level import load_level
+from umbra.game.view.scene import build_frame, default_camera
 from umbra.paths import resolve_level
 
 

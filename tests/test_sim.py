@@ -1,4 +1,4 @@
-"""Headless episodes (game.sim) and the ``umbra sim`` command."""
+"""Headless episodes (umbra.game.sim) and the ``umbra sim`` command."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from game.agents import POLICIES
-from game.sim import OUTCOMES, EpisodeResult, load_arena, run_episode, run_many
+from umbra.game.agents import POLICIES
+from umbra.game.sim import OUTCOMES, EpisodeResult, load_arena, run_episode, run_many
 from umbra.cli import main
 from umbra.paths import level_dir
 
@@ -43,7 +43,7 @@ def test_random_walk_depends_on_the_seed():
 
 
 def test_planner_episode_escapes_and_matches_its_plan():
-    from game.agents import plan_escape
+    from umbra.game.agents import plan_escape
 
     r = run_episode(TUTORIAL, "planner", seed=0, max_seconds=60)
     plan = plan_escape(load_arena(TUTORIAL), seed=0)
@@ -65,7 +65,7 @@ def test_run_many_is_identical_for_any_worker_count():
 
 
 def test_run_many_rejects_bad_arguments():
-    from game.level import LevelError
+    from umbra.game.level import LevelError
 
     with pytest.raises(ValueError, match="policy"):
         run_many(TUTORIAL, "dance", [0])
@@ -151,7 +151,7 @@ def test_cli_bad_input_is_one_line(argv, message, capsys, monkeypatch):
                                            (2**63, "seed must be <= 9223372036854775807"),
                                            (1.5, "seed must be an integer")])
 def test_negative_or_huge_seed_is_a_value_error(seed, message):
-    from game.world import new_world
+    from umbra.game.world import new_world
 
     with pytest.raises(ValueError, match=message):
         run_episode(TUTORIAL, "random", seed=seed, max_seconds=1)
@@ -184,12 +184,12 @@ def test_cli_negative_seed_subprocess_has_no_traceback():
 def test_headless_episode_imports_no_gl():
     code = (
         "import sys\n"
-        "from game.sim import run_episode\n"
+        "from umbra.game.sim import run_episode\n"
         "from umbra.cli import main\n"
         "r = run_episode('levels/tutorial.toml', 'rush', 0, 3)\n"
         "p = run_episode('levels/tutorial.toml', 'planner', 0, 3)\n"
         "assert main(['sim', 'tutorial', '--policy', 'random', '--seconds', '1']) == 0\n"
-        "bad = [m for m in ('moderngl', 'pygame', 'engine.gl', 'glcontext') if m in sys.modules]\n"
+        "bad = [m for m in ('moderngl', 'pygame', 'umbra.engine.gl', 'glcontext') if m in sys.modules]\n"
         "print('GL:', bad, r.steps, p.steps)\n"
         "sys.exit(1 if bad else 0)\n"
     )
@@ -202,7 +202,7 @@ def test_headless_episode_imports_no_gl():
 # -- recorded inputs (--save-inputs) --------------------------------------------------
 @pytest.mark.parametrize("policy", ["rush", "random", "capture"])
 def test_recorded_inputs_replay_to_the_same_end(policy):
-    from game.sim import replay_inputs
+    from umbra.game.sim import replay_inputs
 
     r = run_episode(TUTORIAL, policy, seed=1, max_seconds=8, record_inputs=True)
     assert r.inputs.shape == (r.steps, 4) and r == run_episode(TUTORIAL, policy, seed=1, max_seconds=8)
@@ -213,8 +213,8 @@ def test_recorded_inputs_replay_to_the_same_end(policy):
 
 
 def test_cli_save_inputs_writes_what_the_episode_played(tmp_path, capsys):
-    from game.agents import plan_escape
-    from game.sim import load_inputs
+    from umbra.game.agents import plan_escape
+    from umbra.game.sim import load_inputs
 
     out = tmp_path / "win.npy"
     assert main(["sim", "tutorial", "--save-inputs", str(out)]) == 0
@@ -240,7 +240,7 @@ def test_cli_save_inputs_bad_paths(argv, message, capsys, tmp_path, monkeypatch)
 
 
 def test_check_inputs_rejects_bad_rows():
-    from game.sim import check_inputs
+    from umbra.game.sim import check_inputs
 
     assert check_inputs([[0, 1, 0, 1]]).dtype == np.float64
     for bad, words in [(np.zeros((3, 5)), "shape"), (np.zeros(4), "shape"),
@@ -250,12 +250,12 @@ def test_check_inputs_rejects_bad_rows():
 
 
 def test_game_sim_works_without_ray():
-    # Ray is an optional extra: game.sim must not import it, the process backend must
+    # Ray is an optional extra: umbra.game.sim must not import it, the process backend must
     # work when it is missing, and backend='ray' must say how to install it.
     code = (
         "import sys\n"
         "sys.modules['ray'] = None   # as if not installed: import ray raises ImportError\n"
-        "from game.sim import run_many\n"
+        "from umbra.game.sim import run_many\n"
         "from umbra.cli import main\n"
         "rs = run_many('levels/tutorial.toml', 'rush', [0, 1], workers=1, max_seconds=2, backend='process')\n"
         "try:\n"

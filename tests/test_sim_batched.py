@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from game.sim import run_episode, run_many, summarize
-from game.sim.batched import Coverage, LightField, run_batch
-from game.sim.episodes import load_arena, wilson_interval
+from umbra.game.sim import run_episode, run_many, summarize
+from umbra.game.sim.batched import Coverage, LightField, run_batch
+from umbra.game.sim.episodes import load_arena, wilson_interval
 from umbra.cli import main
 from umbra.paths import level_dir
 

@@ -10,7 +10,7 @@ import pytest
 
 import ray  # noqa: E402  (in the test extra: imported, never skipped)
 
-from game.sim import run_episode, run_many  # noqa: E402
+from umbra.game.sim import run_episode, run_many  # noqa: E402
 from umbra.cli import main  # noqa: E402
 from umbra.paths import level_dir  # noqa: E402
 
@@ -61,7 +61,7 @@ def test_cli_ray_table_matches_the_process_table(local_ray, capsys, monkeypatch)
 
 def test_one_ray_task_runs_a_batch_of_episodes(local_ray):
     # Five seeds on two workers: two tasks (chunks of 2 and 3), same results as local.
-    from game.sim.runner import _chunks
+    from umbra.game.sim.runner import _chunks
 
     seeds = [0, 1, 2, 3, 4]
     assert _chunks(seeds, 256, 2) == [[0, 1], [2, 3, 4]]
@@ -73,8 +73,8 @@ def test_tasks_carry_the_level_content_not_its_path(tmp_path):
     # A level with a mesh, copied, packed, then deleted: the task still plays it.
     import shutil
 
-    from game.sim.batched import run_batch
-    from game.sim.runner import _remote_job, level_package
+    from umbra.game.sim.batched import run_batch
+    from umbra.game.sim.runner import _remote_job, level_package
 
     src = level_dir()
     dst = tmp_path / "copy"

@@ -14,12 +14,12 @@ import functools
 import numpy as np
 import pytest
 
-from game.agents import planner
-from game.level import load_level
-from game.sim.batched import run_batch
-from game.world import batch as batch_mod
-from game.world.arena import Arena
-from game.world.batch import BACKENDS, PLAYING, WorldBatch, new_batch, step_batch
+from umbra.game.agents import planner
+from umbra.game.level import load_level
+from umbra.game.sim.batched import run_batch
+from umbra.game.world import batch as batch_mod
+from umbra.game.world.arena import Arena
+from umbra.game.world.batch import BACKENDS, PLAYING, WorldBatch, new_batch, step_batch
 from umbra.paths import resolve_level
 
 LEVELS = ("tutorial", "warehouse", "courtyard", "stress")
@@ -142,7 +142,7 @@ def test_observations_agree_bit_for_bit(name, monkeypatch):
     # The Gymnasium observation (player, guards, the occupancy and light patch with the
     # guards' beams at 81 points per world) on both backends: stress has 16 guards, more
     # than numpy's 8-way unrolled sums.
-    from game.rl.observe import observer_of
+    from umbra.game.rl.observe import observer_of
 
     A = arena(name)
     b = new_batch(A, range(6))
@@ -163,7 +163,7 @@ def test_observations_agree_bit_for_bit(name, monkeypatch):
 def test_kernel_constants_are_the_games():
     # The kernels compare against their own copies (numba freezes globals into its disk
     # cache, which only notices edits to the kernels' own files).
-    from game.world import guards, jit_common, player
+    from umbra.game.world import guards, jit_common, player
 
     assert (jit_common.PATROL, jit_common.SUSPICIOUS, jit_common.ALERT, jit_common.RETURNING) == \
         (guards.PATROL, guards.SUSPICIOUS, guards.ALERT, guards.RETURNING)
@@ -286,7 +286,7 @@ def test_backends_agree_where_the_statue_casts_the_shadow(monkeypatch, see_thres
     # The statue (a mesh) must block both the guard's beam on the player and its line
     # of sight, on both backends alike (the glue's mesh hooks). With a seeing threshold
     # of 0 the ambient light alone is enough to be seen, so the line of sight decides.
-    from game.world.guards import SUSPICIOUS
+    from umbra.game.world.guards import SUSPICIOUS
 
     A = arena("courtyard")
     if see_threshold is not None:
@@ -326,7 +326,7 @@ def test_backends_agree_where_the_statue_casts_the_shadow(monkeypatch, see_thres
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_sprint_and_sneak_are_held_above_one_half(backend):
     # The input columns are buttons read as held when > 0.5: exactly 0.5 walks.
-    from game.world.player import STANCE_SNEAK, STANCE_SPRINT, STANCE_WALK
+    from umbra.game.world.player import STANCE_SNEAK, STANCE_SPRINT, STANCE_WALK
 
     A = arena("tutorial")
     up = np.nextafter(0.5, 1.0)
@@ -343,7 +343,7 @@ def test_a_meter_reaching_exactly_suspicious_at_makes_the_guard_suspicious(backe
     # Warehouse, the player 3 m in front of a patrolling guard: it perceives her. Its
     # meter is set so that this step's fill lands exactly on suspicious_at, which is
     # enough (>=) to become suspicious; one ulp below is not.
-    from game.world.guards import PATROL, SUSPICIOUS
+    from umbra.game.world.guards import PATROL, SUSPICIOUS
 
     monkeypatch.setattr(batch_mod, "BACKEND", backend)
     A = arena("warehouse")
@@ -371,7 +371,7 @@ def test_a_meter_reaching_exactly_suspicious_at_makes_the_guard_suspicious(backe
 
 
 def test_rollout_batch_stops_once_no_world_plays():
-    from game.world.batch import rollout_batch
+    from umbra.game.world.batch import rollout_batch
 
     A = arena("warehouse")
     lo, hi = np.asarray(A.level.exit_min, float), np.asarray(A.level.exit_max, float)
@@ -474,13 +474,13 @@ patrol = [[3.0, 10.0], [3.8, 10.0], [3.8, 8.0]]
 
 @functools.lru_cache(maxsize=None)
 def built(text: str) -> Arena:
-    from game.level import load_level_text
+    from umbra.game.level import load_level_text
 
     return Arena.from_level(load_level_text(text, "built.toml"))
 
 
 def test_the_built_levels_use_the_grids_they_are_for():
-    from game.world.batch_move import _walls
+    from umbra.game.world.batch_move import _walls
 
     W = _walls(built(OPEN_FIELD))
     assert W.grid and W.cell > 1.0
@@ -491,7 +491,7 @@ def test_the_built_levels_use_the_grids_they_are_for():
     assert cx == 0 and 1 in W.table[cz * nx] and 1 not in W.table[cz * nx + 1]
     cx, cz = W._cell((W.rmin[4] + W.rmax[4]) / 2)    # crate-1-0: second column, first row
     assert cz == 0 and 4 in W.table[cx] and 4 not in W.table[nx + cx]
-    from game.world.batch_sight import sight_of
+    from umbra.game.world.batch_sight import sight_of
 
     for grid in (sight_of(built(OPEN_FIELD)).boxes, sight_of(built(OPEN_FIELD)).solids):
         assert not grid.dense and (grid.origin > 0.0).all()
@@ -544,7 +544,7 @@ def test_a_searching_guard_is_at_its_target_within_three_quarters_of_a_metre(bac
     # A suspicious guard done pausing with no path: within 0.75 m of its target it is
     # there (searching: it wanders to a spot around the target); farther, it walks to
     # the target itself (the path ends there).
-    from game.world.guards import SUSPICIOUS
+    from umbra.game.world.guards import SUSPICIOUS
 
     A = arena("warehouse")
     d = np.array([0.5, 0.74, 0.76, 1.0, 1.4])
@@ -573,7 +573,7 @@ def test_the_view_cone_does_not_depend_on_the_length_of_the_lights_axis(monkeypa
     # The sight kernel normalises the axis it is given (as the numpy step does): the same
     # states with every axis four times as long (exact in floating point) give the same
     # bits, where an unnormalised axis would widen the view cone.
-    from game.world import jit_sight
+    from umbra.game.world import jit_sight
 
     A = arena("warehouse")
     A = tuned(A, **SHORT)
@@ -614,10 +614,10 @@ def test_the_kernels_slab_test_agrees_with_numpys_where_a_segment_ends_at_a_face
     # of a box's face, inside or outside it: where the entry parameter rounds to exactly
     # 1 the segment does not enter, in both slab tests (a far clamp above 1 would say it
     # does). The kernel's strict box prefilter must not change any answer either.
-    from engine.broadphase import BoxGrid
-    from engine.occlusion import first_entry
-    from game.world import jit_common
-    from game.world.batch_compiled import _grid
+    from umbra.engine.broadphase import BoxGrid
+    from umbra.engine.occlusion import first_entry
+    from umbra.game.world import jit_common
+    from umbra.game.world.batch_compiled import _grid
 
     rng = np.random.default_rng(4)
     bmin = np.array([[0.5, 0.0, 0.5], [3.0, 0.0, -2.0], [-4.0, 1.0, 1.0]])
@@ -655,7 +655,7 @@ def test_a_searching_guard_with_nowhere_to_go_looks_again_half_a_second_later(ba
     # Its target far off the floor (more than the path search's snap from any walkable
     # cell): no path to it. The guard searches (stands and looks) and tries again after
     # 0.5 s, with no path meanwhile.
-    from game.world.guards import SUSPICIOUS
+    from umbra.game.world.guards import SUSPICIOUS
 
     A = arena("warehouse")
     start = new_batch(A, range(1))

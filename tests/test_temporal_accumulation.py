@@ -11,10 +11,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from engine.cone import Spotlight
-from engine.frame import Camera
-from engine.gl.renderer import standard_renderer
-from engine.gl.settings import RenderSettings
+from umbra.engine.cone import Spotlight
+from umbra.engine.frame import Camera
+from umbra.engine.gl.renderer import standard_renderer
+from umbra.engine.gl.settings import RenderSettings
 
 pytestmark = pytest.mark.gl
 

@@ -1,4 +1,4 @@
-"""Volumetric pass on llvmpipe against the numpy references of engine.volumetric_ref.
+"""Volumetric pass on llvmpipe against the numpy references of umbra.engine.volumetric_ref.
 
 Closed form (hard-edged cone, no shadows, plain inverse-square falloff), adaptive
 quadrature (real falloffs, a box shadowing the beam) and hard camera placements, all
@@ -10,12 +10,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from engine import volumetric_ref as ref
-from engine.cone import Spotlight
-from engine.frame import Camera
-from engine.gl.passes.volumetric import VolumetricPass
-from engine.gl.renderer import Renderer
-from engine.gl.settings import RenderSettings
+from umbra.engine import volumetric_ref as ref
+from umbra.engine.cone import Spotlight
+from umbra.engine.frame import Camera
+from umbra.engine.gl.passes.volumetric import VolumetricPass
+from umbra.engine.gl.renderer import Renderer
+from umbra.engine.gl.settings import RenderSettings
 
 pytestmark = pytest.mark.gl
 
@@ -141,7 +141,7 @@ def _pick(mask, n, seed=0):
 
 @pytest.mark.parametrize("method,steps", [("equiangular", 1024), ("jittered", 2048)])
 def test_shadowed_beam_matches_quadrature(gl_ctx, kit, method, steps):
-    from engine import occlusion
+    from umbra.engine import occlusion
     common = dict(vl_method=method, vl_steps=steps, shadow_size=2048)
     r, vp, view, fr = render(gl_ctx, kit, SIDE, [SOFT], boxes=[BOX], **common)
     r2, _, _, _ = render(gl_ctx, kit, SIDE, [SOFT], boxes=[BOX], vl_shadows=False, **common)

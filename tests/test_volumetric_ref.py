@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from engine.cone import Spotlight
-from engine import volumetric_ref as ref
+from umbra.engine.cone import Spotlight
+from umbra.engine import volumetric_ref as ref
 
 
 def _light(outer_deg=30.0, inner_deg=None, rng=8.0, intensity=10.0):
@@ -94,7 +94,7 @@ def test_phase_and_extinction_in_integrand():
 
 
 def test_shadow_breakpoints_and_quadrature():
-    from engine import occlusion
+    from umbra.engine import occlusion
     light = Spotlight(position=(0.0, 4.0, 0.0), direction=(0.0, -1.0, 0.0),
                       outer_angle=np.radians(40), inner_angle=np.radians(30), range=6.0,
                       intensity=10.0)

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from game.level import load_level
-from game.level.walkgrid import (
+from umbra.game.level import load_level
+from umbra.game.level.walkgrid import (
     PLAYER_RADIUS,
     WalkGrid,
     box_footprint,
@@ -93,7 +93,7 @@ def test_from_level_start_and_patrols_on_free_cells(name):
     # found by the guards' path finder ends inside the exit zone, each straight leg
     # clear by the exact segment test; and the same grid with the exit walled in
     # (0.1 m walls 0.05 m around it) cannot reach it.
-    from game.world.pathing import PathFinder
+    from umbra.game.world.pathing import PathFinder
 
     centre = (np.asarray(lv.exit_min) + lv.exit_max) / 2
     path = PathFinder(g).path(lv.player_start, centre)

@@ -36,8 +36,8 @@ class HelpFormatter(argparse.HelpFormatter):
         field = getattr(action, "settings_field", None)
         if field is not None:
             # A renderer setting: its default is RenderSettings' (imported only for --help:
-            # parsing must not import engine.gl for headless commands).
-            from engine.gl.settings import RenderSettings
+            # parsing must not import umbra.engine.gl for headless commands).
+            from umbra.engine.gl.settings import RenderSettings
 
             return text + f" (default {getattr(RenderSettings(), field)})"
         if action.default is argparse.SUPPRESS or action.required or not action.option_strings:
@@ -129,7 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``umbra`` console script."""
-    from game.level import LevelError
+    from umbra.game.level import LevelError
 
     parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)

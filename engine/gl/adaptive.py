@@ -1,7 +1,7 @@
 """Adaptive render resolution: an internal scale that follows the measured frame time.
 
 The 3D view renders at ``scale x`` the window size (the HUD stays at window size and the
-final image is scaled up by :meth:`engine.gl.renderer.Renderer.blit`); after every
+final image is scaled up by :meth:`umbra.engine.gl.renderer.Renderer.blit`); after every
 frame :meth:`AdaptiveScale.update` gets the frame's wall time and moves the scale to
 hold the target rate. Pure Python (no GL), so it is tested headless.
 

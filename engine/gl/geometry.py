@@ -13,7 +13,7 @@ import moderngl
 import numpy as np
 import trimesh
 
-from engine.frame import FrameDescription, Mesh
+from umbra.engine.frame import FrameDescription, Mesh
 
 FLOOR_THICKNESS = 0.1  # the floor is a slab below y = 0 so it is closed for shadow maps
 _IDENTITY_INSTANCE = np.array([-0.5, -0.5, -0.5, 0.5, 0.5, 0.5], np.float32)

@@ -2,7 +2,7 @@
 
 The shader evaluates ``shaders/common/cone.glsl`` (the functions the render passes use)
 for each ray's own light, so tests and benchmarks can compare float32 GLSL with the numpy
-model of :mod:`engine.cone` on the same inputs (``tests/test_cone_glsl.py``,
+model of :mod:`umbra.engine.cone` on the same inputs (``tests/test_cone_glsl.py``,
 ``bench/stability.py``).
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.gl.shaders import compute
+from umbra.engine.gl.shaders import compute
 
 
 def parity_program(ctx):
@@ -26,7 +26,7 @@ def run_parity(ctx, prog, lights, origins, directions, t_max):
     ctx : moderngl.Context
     prog : moderngl.ComputeShader
         From :func:`parity_program`.
-    lights : sequence of engine.cone.Spotlight
+    lights : sequence of umbra.engine.cone.Spotlight
         One per ray.
     origins, directions : array_like, shape (N, 3)
     t_max : array_like, shape (N,)

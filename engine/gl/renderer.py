@@ -10,7 +10,7 @@
 The pass order is ``shadow, gbuffer, ao, blur, spotlights, resolve, fxaa``
 (:data:`DEFAULT_PASSES`; ``fxaa`` runs only with ``RenderSettings.fxaa``); another pass goes in with :meth:`Renderer.insert_after`, e.g.
 ``renderer.insert_after("spotlights", VolumetricPass)``. Per frame the renderer builds
-one :class:`~engine.gl.passes.base.ViewInfo`: camera matrices, and the spotlights that
+one :class:`~umbra.engine.gl.passes.base.ViewInfo`: camera matrices, and the spotlights that
 can reach the view (bounding sphere of each lit volume against the view frustum, in
 numpy); a culled light gets neither a shadow map nor a draw. With
 ``settings.shadow_cache`` (default) the shadow pass keeps each light's map across frames
@@ -26,19 +26,19 @@ import time as _time
 import moderngl
 import numpy as np
 
-from engine.frame import Camera, FrameDescription
-from engine.gl import shaders
-from engine.gl.geometry import SceneGeometry, fullscreen_vao
-from engine.gl.passes.ao import AOPass
-from engine.gl.passes.base import LightView, Pass, ViewInfo
-from engine.gl.passes.blur import BlurPass
-from engine.gl.passes.fxaa import FXAAPass
-from engine.gl.passes.gbuffer import GBufferPass
-from engine.gl.passes.resolve import ResolvePass
-from engine.gl.passes.shadow import ShadowPass, shadow_map_name
-from engine.gl.passes.spotlights import SpotlightPass
-from engine.gl.settings import RenderSettings
-from engine.gl.targets import TargetPool
+from umbra.engine.frame import Camera, FrameDescription
+from umbra.engine.gl import shaders
+from umbra.engine.gl.geometry import SceneGeometry, fullscreen_vao
+from umbra.engine.gl.passes.ao import AOPass
+from umbra.engine.gl.passes.base import LightView, Pass, ViewInfo
+from umbra.engine.gl.passes.blur import BlurPass
+from umbra.engine.gl.passes.fxaa import FXAAPass
+from umbra.engine.gl.passes.gbuffer import GBufferPass
+from umbra.engine.gl.passes.resolve import ResolvePass
+from umbra.engine.gl.passes.shadow import ShadowPass, shadow_map_name
+from umbra.engine.gl.passes.spotlights import SpotlightPass
+from umbra.engine.gl.settings import RenderSettings
+from umbra.engine.gl.targets import TargetPool
 
 DEFAULT_PASSES = (ShadowPass, GBufferPass, AOPass, BlurPass, SpotlightPass, ResolvePass, FXAAPass)
 SHADOW_FOV_MARGIN = np.radians(2.0)   # shadow frustum a little wider than the cone
@@ -192,7 +192,7 @@ def light_view(light, index: int, view: np.ndarray, shadow_pose=None) -> LightVi
 
 
 class Renderer:
-    """Deferred pipeline of :class:`~engine.gl.passes.base.Pass` objects.
+    """Deferred pipeline of :class:`~umbra.engine.gl.passes.base.Pass` objects.
 
     Parameters
     ----------
@@ -438,7 +438,7 @@ class Renderer:
 
 # Passes that other modules provide, inserted when their module exists:
 # (module, class name, insert after).
-OPTIONAL_PASSES = (("engine.gl.passes.volumetric", "VolumetricPass", "spotlights"),)
+OPTIONAL_PASSES = (("umbra.engine.gl.passes.volumetric", "VolumetricPass", "spotlights"),)
 
 
 def standard_renderer(ctx: moderngl.Context, settings: RenderSettings | None = None) -> Renderer:

@@ -76,7 +76,7 @@ class RenderSettings:
         (the pipeline of the ``baseline`` preset). 2: the reduced-resolution pipeline:
         AO and its blur at half resolution, the volumetric march at ``vl_scale``, both
         merged into one half-resolution texel per pixel that the resolve pass upsamples
-        (depth- and normal-aware, :mod:`engine.gl.passes.upsample`).
+        (depth- and normal-aware, :mod:`umbra.engine.gl.passes.upsample`).
     vl_scale : int
         Downscale of the volumetric march in the reduced-resolution pipeline (2 or 4;
         with ``effects_scale`` 1 ``vl_half_res`` decides). The cross filter runs at the
@@ -85,7 +85,7 @@ class RenderSettings:
         Temporal accumulation of AO and volumetric light (reduced-resolution pipeline
         only): last frame's result is reprojected, rejected where depth or normal
         disagree or a light moved, and blended with this frame's, whose sample pattern
-        is shifted every frame (:mod:`engine.gl.passes.temporal`).
+        is shifted every frame (:mod:`umbra.engine.gl.passes.temporal`).
     temporal_frames : int
         History length N: frame k (since the history started) is blended with weight
         ``1 / min(k, N)``, so a static view averages N frames' samples.
@@ -98,7 +98,7 @@ class RenderSettings:
         its distance to the pixel's tangent plane (True) or by depth alone (False: no
         full-resolution normal fetch; ``shaders/common/upsample.glsl``).
     fxaa : bool
-        FXAA-style anti-aliasing of ``final`` (:mod:`engine.gl.passes.fxaa`).
+        FXAA-style anti-aliasing of ``final`` (:mod:`umbra.engine.gl.passes.fxaa`).
     """
 
     width: int = 960

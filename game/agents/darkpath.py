@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from game.world.arena import Arena
+from umbra.game.world.arena import Arena
 
 
 def dark_path(level, goal, paths=None) -> np.ndarray:
@@ -31,8 +31,8 @@ def dark_path(level, goal, paths=None) -> np.ndarray:
     """
     from scipy.sparse.csgraph import dijkstra
 
-    from engine.occlusion import lit_exposure
-    from game.world.guards import RouteTable
+    from umbra.engine.occlusion import lit_exposure
+    from umbra.game.world.guards import RouteTable
 
     arena = level if isinstance(level, Arena) else None
     level = arena.level if arena is not None else level
@@ -43,7 +43,7 @@ def dark_path(level, goal, paths=None) -> np.ndarray:
         if arena is not None:
             occ = arena.occluders
         else:
-            from engine.occlusion import Occluders
+            from umbra.engine.occlusion import Occluders
 
             occ = Occluders(level.box_min, level.box_max)
         pts = np.column_stack([xz[:, 0], np.full(len(xz), 0.85), xz[:, 1]])

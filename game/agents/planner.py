@@ -1,7 +1,7 @@
 """A stop-and-go planner that wins (or loses) a level by searching the pure world.
 
 :func:`plan_escape` follows a dark grid path to the exit and, before each short move,
-forks the world (:func:`game.world.step` never mutates its argument, so forking is free)
+forks the world (:func:`umbra.game.world.step` never mutates its argument, so forking is free)
 and looks ahead: it advances if no guard would perceive the player in the next
 ``lookahead`` steps of that move, otherwise it waits, otherwise it backs off along the
 way it came; a decision point with no safe move left is abandoned and the search backs
@@ -18,7 +18,7 @@ Two things make the search cheap without changing a single decision it takes:
   simulated. A run of advances costs ``decide`` steps per decision instead of
   ``decide + lookahead``.
 * **Out-of-range skip.** A guard can only perceive the player within
-  ``max(view_distance, close_radius)`` of it (:func:`game.world.detection.perceive`); when
+  ``max(view_distance, close_radius)`` of it (:func:`umbra.game.world.detection.perceive`); when
   every guard is farther than that plus the distance both could close during the
   look-ahead (fastest guard and fastest player stance) plus a margin, the look-ahead
   is known to be unseen and is not simulated at all.
@@ -32,11 +32,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from game.agents.darkpath import dark_path
-from game.world.arena import Arena
-from game.world.player import Inputs
-from game.world.state import DT, World, new_world
-from game.world.update import rollout, step
+from umbra.game.agents.darkpath import dark_path
+from umbra.game.world.arena import Arena
+from umbra.game.world.player import Inputs
+from umbra.game.world.state import DT, World, new_world
+from umbra.game.world.update import rollout, step
 
 DECIDE = 10
 """Steps per decision of :func:`plan_escape` (1/6 s at 60 Hz)."""
@@ -58,7 +58,7 @@ class Plan:
     ----------
     inputs : (T, 4) float array
         One row ``[move_x, move_z, sprint, sneak]`` per 60 Hz step
-        (:meth:`game.world.player.Inputs.from_array`); replaying them from
+        (:meth:`umbra.game.world.player.Inputs.from_array`); replaying them from
         ``new_world(arena, seed)`` reproduces :attr:`world` exactly.
     world : World
         The world after the last input.
@@ -289,7 +289,7 @@ def plan_escape(level, seed: int = 0, max_expansions: int = 1500, *, lookahead: 
 
     Examples
     --------
-    >>> from game.level import load_level                      # doctest: +SKIP
+    >>> from umbra.game.level import load_level                      # doctest: +SKIP
     >>> plan = plan_escape(load_level("levels/tutorial.toml"))  # doctest: +SKIP
     >>> plan.won, plan.replay().status                          # doctest: +SKIP
     (True, 'escaped')

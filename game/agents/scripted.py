@@ -2,12 +2,12 @@
 
 :data:`POLICIES` names them; :func:`make_policy` builds a fresh one per episode:
 
-* ``planner``: the stop-and-go search of :func:`game.agents.planner.plan_escape`,
+* ``planner``: the stop-and-go search of :func:`umbra.game.agents.planner.plan_escape`,
   planned once at the start (in the episode's own seeded world) and played back;
 * ``idle``: stand still at the start;
 * ``random``: a seeded random walk (a new heading every 0.5-2 s, walking or sneaking);
 * ``rush``: walk the shortest grid path straight to the exit, ignoring the guards;
-* ``capture``: :func:`game.agents.planner.plan_capture`, walking at the nearest guard.
+* ``capture``: :func:`umbra.game.agents.planner.plan_capture`, walking at the nearest guard.
 """
 
 from __future__ import annotations
@@ -18,10 +18,10 @@ from typing import Callable
 
 import numpy as np
 
-from game.agents.planner import towards
-from game.world.arena import Arena
-from game.world.player import IDLE, Inputs
-from game.world.state import World
+from umbra.game.agents.planner import towards
+from umbra.game.world.arena import Arena
+from umbra.game.world.player import IDLE, Inputs
+from umbra.game.world.state import World
 
 POLICIES = ("planner", "idle", "random", "rush", "capture")
 """Names accepted by :func:`make_policy`."""
@@ -93,7 +93,7 @@ def _seed_free_plan(planner, arena: Arena, seed: int) -> np.ndarray:
     through the very same states. Such a plan is kept per arena and planner and
     returned for any seed; otherwise each seed plans for itself.
     """
-    from game.world.batch import DRAWS
+    from umbra.game.world.batch import DRAWS
 
     key = planner   # the planning function itself (a test may substitute its own)
     cached = _SEED_FREE.get(arena, {}).get(key)
@@ -128,16 +128,16 @@ def make_policy(name: str, arena: Arena, seed: int = 0) -> Policy:
     if name == "random":
         return _RandomWalk(seed)
     if name == "rush":
-        from game.agents.planner import exit_centre
+        from umbra.game.agents.planner import exit_centre
 
         path = arena.paths.path(arena.level.player_start, exit_centre(arena))
         return _Waypoints(np.zeros((0, 2)) if path is None else path)
     if name == "planner":
-        from game.agents.planner import plan_escape
+        from umbra.game.agents.planner import plan_escape
 
         return _Playback(_seed_free_plan(plan_escape, arena, seed))
     if name == "capture":
-        from game.agents.planner import plan_capture
+        from umbra.game.agents.planner import plan_capture
 
         return _Playback(_seed_free_plan(plan_capture, arena, seed))
     raise ValueError(f"unknown policy {name!r}; expected one of {', '.join(POLICIES)}")

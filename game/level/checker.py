@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from game.level.limits import MAX_ARRAY, MAX_COORD, MAX_NAME_LENGTH
+from umbra.game.level.limits import MAX_ARRAY, MAX_COORD, MAX_NAME_LENGTH
 
 _MISSING = object()
 
@@ -36,7 +36,7 @@ class LevelError(Exception):
         One entry per message: where on the floor the problem is, or None. A place is
         ``("point", (x, z))``, ``("segment", ((x0, z0), (x1, z1)))`` or
         ``("rect", ((x0, z0), (x1, z1)))`` (a box's or zone's floor rectangle).
-    partial : game.level.model.Level or None
+    partial : umbra.game.level.model.Level or None
         What did parse: a :class:`Level` of the elements that passed their structural
         checks (``player_start`` / ``exit_min`` / ``exit_max`` may be None), for drawing
         the errors on a map (``umbra level map``); None when nothing parsed.

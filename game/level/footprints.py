@@ -79,7 +79,7 @@ def mesh_footprint(name: str, vertices) -> Footprint:
     """Footprint of a mesh: the floor rectangle of its bounds (x, z).
 
     The one footprint a mesh has everywhere: the loader's checks, the walk grid, the
-    guards' paths, the player's collision (:func:`game.world.player.colliders`, the same
+    guards' paths, the player's collision (:func:`umbra.game.world.player.colliders`, the same
     rectangle) and the level map. The convex hull would hug a rotated mesh more
     closely, but the player collides with rectangles; two shapes let the walk grid call
     floor free that collision then pushes the player off.
@@ -264,7 +264,7 @@ def _pair_segment_distance(a, b, v, solid) -> np.ndarray:
 
 
 def level_footprints(level) -> list[Footprint]:
-    """Blocking footprints of a :class:`game.level.Level`: boxes below BLOCK_HEIGHT, meshes."""
+    """Blocking footprints of a :class:`umbra.game.level.Level`: boxes below BLOCK_HEIGHT, meshes."""
     out = [box_footprint(b.name, b.min, b.max) for b in level.boxes
            if blocks_walking(b.min, b.max)]
     out += [mesh_footprint(m.name, m.vertices) for m in level.meshes

@@ -5,12 +5,12 @@ message carries its place on the floor (a point, a segment or a rectangle) so th
 ``umbra level map`` can mark it.
 
 Patrol points and segments are checked against all footprints at once
-(:class:`game.level.walkgrid.PolygonSet`: one numpy pass per guard), not one Python
+(:class:`umbra.game.level.walkgrid.PolygonSet`: one numpy pass per guard), not one Python
 call per segment and footprint; ``method="loop"`` keeps the per-pair version
 (``tests/test_level_geometry.py`` checks both give the same messages;
 ``python bench/level_load.py`` times them).
 
-Reachability is proved on a walk grid of :func:`game.level.walkgrid.check_cell`
+Reachability is proved on a walk grid of :func:`umbra.game.level.walkgrid.check_cell`
 (0.05 m), with the start and the exit zone joined to it by exact segment clearances, so
 any opening at least ``2 * radius + 2 * cell`` wide counts as open.
 """
@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from game.level.checker import _pt
-from game.level.walkgrid import (
+from umbra.game.level.checker import _pt
+from umbra.game.level.walkgrid import (
     Footprint,
     PolygonSet,
     WalkGrid,

@@ -50,7 +50,7 @@ PLAYER_MAX_SPEED = 20.0
 
 # Accepted range (lo, hi) of every [tuning] field, both ends inclusive, except that a
 # lower bound of 0 is exclusive for the fields not in _TUNING_MAY_BE_ZERO. Units as in
-# game.level.tuning: m, m/s, s, degrees, meter levels; docs/levels.md lists the same table.
+# umbra.game.level.tuning: m, m/s, s, degrees, meter levels; docs/levels.md lists the same table.
 _TUNING_BOUNDS: dict[str, tuple[float, float]] = {
     "see_threshold": (0.0, 1000.0),       # irradiance
     "fill_rate": (0.0, 100.0),            # meter per s

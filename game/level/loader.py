@@ -1,4 +1,4 @@
-"""Level files (TOML) -> validated, immutable :class:`game.level.model.Level`.
+"""Level files (TOML) -> validated, immutable :class:`umbra.game.level.model.Level`.
 
 The format is documented in ``docs/levels.md``. Validation collects *every* problem it
 finds, not only the first, and reports each as one line::
@@ -21,17 +21,17 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from game.level.checker import LevelError, _Checker
-from game.level.limits import (  # noqa: F401 (re-exported)
+from umbra.game.level.checker import LevelError, _Checker
+from umbra.game.level.limits import (  # noqa: F401 (re-exported)
     _TUNING_BOUNDS,
     GUARD_LIGHT_DEFAULTS,
     MAX_COORD,
     MAX_LEVEL_BYTES,
     MAX_WORLD_SIZE,
 )
-from game.level.model import Level
-from game.level.sections import build
-from game.level.walkgrid import BLOCK_HEIGHT
+from umbra.game.level.model import Level
+from umbra.game.level.sections import build
+from umbra.game.level.walkgrid import BLOCK_HEIGHT
 
 
 # ---------------------------------------------------------------------------------------

@@ -1,8 +1,8 @@
 """The ``[[mesh]]`` tables of a level: mesh files read as untrusted input.
 
 Level files are shared between people, so a mesh file must lie inside the level's folder
-(:func:`mesh_path`), is refused over :data:`~game.level.limits.MAX_MESH_BYTES` before it
-is read and over :data:`~game.level.limits.MAX_MESH_TRIANGLES` before it is parsed
+(:func:`mesh_path`), is refused over :data:`~umbra.game.level.limits.MAX_MESH_BYTES` before it
+is read and over :data:`~umbra.game.level.limits.MAX_MESH_TRIANGLES` before it is parsed
 (:func:`count_triangles` reads the count from the file's header or face lines), and is
 parsed by trimesh from its bytes in memory, so it cannot make the loader open other
 files (an OBJ's material library, a glTF's external buffers).
@@ -15,15 +15,15 @@ from pathlib import Path
 
 import numpy as np
 
-from game.level.checker import _Checker
-from game.level.limits import (
+from umbra.game.level.checker import _Checker
+from umbra.game.level.limits import (
     DEFAULT_MESH_COLOR,
     MAX_MESH_BYTES,
     MAX_MESH_TRIANGLES,
     MAX_PATH_LENGTH,
     MESH_SUFFIXES,
 )
-from game.level.model import MeshInstance, _ro
+from umbra.game.level.model import MeshInstance, _ro
 
 _MESH_KEYS = ("name", "file", "position", "yaw", "scale", "color")
 

@@ -1,7 +1,7 @@
 """The typed, immutable level model that every layer reads.
 
 A level file (TOML, see ``docs/levels.md``) is parsed and validated by
-:mod:`game.level.loader` into a :class:`Level`. Everything downstream (the
+:mod:`umbra.game.level.loader` into a :class:`Level`. Everything downstream (the
 renderer's frame description, the simulation, the map) reads these objects and never
 the TOML. Geometry conventions: metres, right-handed, y up; the floor is the plane
 y = 0 and 2D points in the level file are (x, z) floor coordinates. Angles are degrees
@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from engine.cone import Spotlight
-from game.level.tuning import Tuning
+from umbra.engine.cone import Spotlight
+from umbra.game.level.tuning import Tuning
 
 
 def _ro(a, dtype=np.float64) -> np.ndarray:

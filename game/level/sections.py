@@ -1,9 +1,9 @@
 """Readers of a level document's sections, in file order: one function per TOML table.
 
-The ``[[mesh]]`` reader, with its untrusted-file checks, is :mod:`game.level.meshes`.
+The ``[[mesh]]`` reader, with its untrusted-file checks, is :mod:`umbra.game.level.meshes`.
 
-:func:`build` calls them in order and assembles the :class:`~game.level.model.Level`.
-Each reader records its problems on the :class:`~game.level.checker._Checker` and
+:func:`build` calls them in order and assembles the :class:`~umbra.game.level.model.Level`.
+Each reader records its problems on the :class:`~umbra.game.level.checker._Checker` and
 returns only the elements that passed, so one typo does not cascade into geometric
 follow-up errors.
 """
@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from engine.cone import Spotlight
-from game.level.checker import _MISSING, _Checker, _fmt, _pt, _show, _typename
-from game.level.geometry import check_geometry
-from game.level.limits import (
+from umbra.engine.cone import Spotlight
+from umbra.game.level.checker import _MISSING, _Checker, _fmt, _pt, _show, _typename
+from umbra.game.level.geometry import check_geometry
+from umbra.game.level.limits import (
     _TUNING_BOUNDS,
     _TUNING_MAY_BE_ZERO,
     DEFAULT_BOX_COLOR,
@@ -33,10 +33,10 @@ from game.level.limits import (
     MAX_PATROL_POINTS,
     MAX_WORLD_SIZE,
 )
-from game.level.meshes import read_meshes
-from game.level.model import Box, Guard, GuardLight, Lamp, Level, _ro
-from game.level.tuning import Tuning
-from game.level.walkgrid import PLAYER_RADIUS
+from umbra.game.level.meshes import read_meshes
+from umbra.game.level.model import Box, Guard, GuardLight, Lamp, Level, _ro
+from umbra.game.level.tuning import Tuning
+from umbra.game.level.walkgrid import PLAYER_RADIUS
 
 _TOP = ("level", "world", "player", "exit", "box", "mesh", "lamp", "guard", "tuning")
 _LEVEL_KEYS = ("name", "description", "ambient")

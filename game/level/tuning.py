@@ -1,8 +1,8 @@
 """Per-level gameplay tuning with documented defaults (the ``[tuning]`` table of a level).
 
 Every field may be overridden in a level file; ``docs/levels.md`` lists them and
-``docs/gameplay.md`` explains how the detection model (:mod:`game.world.detection`) and the
-guards (:mod:`game.world.guards`) use them. Angles are degrees (as everywhere in level files),
+``docs/gameplay.md`` explains how the detection model (:mod:`umbra.game.world.detection`) and the
+guards (:mod:`umbra.game.world.guards`) use them. Angles are degrees (as everywhere in level files),
 distances metres, times seconds.
 """
 

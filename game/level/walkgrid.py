@@ -30,7 +30,7 @@ from functools import cached_property
 
 import numpy as np
 
-from game.level.footprints import (  # noqa: F401 (re-exported: the walk grid's geometry)
+from umbra.game.level.footprints import (  # noqa: F401 (re-exported: the walk grid's geometry)
     BLOCK_HEIGHT,
     Footprint,
     PolygonSet,
@@ -42,7 +42,7 @@ from game.level.footprints import (  # noqa: F401 (re-exported: the walk grid's 
     polygon_distance,
     segment_polygon_distance,
 )
-from game.level.tuning import Tuning
+from umbra.game.level.tuning import Tuning
 
 PLAYER_RADIUS = Tuning.player_radius
 """Default radius (m) of the player's (and a guard's) body disc: the tuning default."""
@@ -100,7 +100,7 @@ class WalkGrid:
     # -- construction -----------------------------------------------------------------
     @classmethod
     def from_level(cls, level, cell: float = DEFAULT_CELL, radius: float = PLAYER_RADIUS) -> "WalkGrid":
-        """Grid of a loaded :class:`game.level.Level`."""
+        """Grid of a loaded :class:`umbra.game.level.Level`."""
         return cls.from_footprints(level.world_min, level.world_max, level_footprints(level),
                                    cell=cell, radius=radius)
 

@@ -12,7 +12,7 @@ import time
 import tomllib
 from pathlib import Path
 
-from game.level.limits import MAX_LEVEL_BYTES
+from umbra.game.level.limits import MAX_LEVEL_BYTES
 
 
 def level_files(path) -> list[Path]:

@@ -3,12 +3,12 @@
 ::
 
     import gymnasium as gym
-    import game.rl                                   # registers Umbra-v0
+    import umbra.game.rl                                   # registers Umbra-v0
     env = gym.make("Umbra-v0", level="warehouse")    # render_mode=None: no GL at all
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
-Spaces and reward: :mod:`game.rl.observe`. One ``step`` is one 60 Hz tick of the world
+Spaces and reward: :mod:`umbra.game.rl.observe`. One ``step`` is one 60 Hz tick of the world
 (the batched step with B = 1). ``terminated`` when the player escapes or is caught,
 ``truncated`` when ``max_seconds`` of game time have passed. ``reset(seed=s)`` starts
 the world of seed ``s``; a later ``reset()`` without a seed draws the next world seed
@@ -23,12 +23,12 @@ import numpy as np
 try:
     import gymnasium as gym
 except ImportError as exc:   # pragma: no cover - the optional extra is missing
-    raise ImportError("game.rl needs gymnasium: pip install 'umbra[rl]'") from exc
+    raise ImportError("umbra.game.rl needs gymnasium: pip install 'umbra[rl]'") from exc
 
-from game.rl.observe import Reward, action_rows, observer_of, rewards
-from game.sim.episodes import load_arena
-from game.world.batch import PLAYING, new_batch, step_batch
-from game.world.state import DT, MAX_SEED, STATUSES, check_seed
+from umbra.game.rl.observe import Reward, action_rows, observer_of, rewards
+from umbra.game.sim.episodes import load_arena
+from umbra.game.world.batch import PLAYING, new_batch, step_batch
+from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
 
 
 def resolve(level):
@@ -51,7 +51,7 @@ class UmbraEnv(gym.Env):
     max_seconds : float
         Game seconds until ``truncated``.
     reward : dict or Reward, optional
-        Reward terms (:class:`game.rl.observe.Reward`).
+        Reward terms (:class:`umbra.game.rl.observe.Reward`).
     patch, cell : int, float
         Size (odd number of cells) and cell edge (m) of the observation's patch.
     width, height : int
@@ -110,7 +110,7 @@ class UmbraEnv(gym.Env):
 
     @property
     def world(self):
-        """The current :class:`game.world.World`."""
+        """The current :class:`umbra.game.world.World`."""
         return None if self.batch is None else self.batch.world(0)
 
     # -- rendering --------------------------------------------------------------------
@@ -119,13 +119,13 @@ class UmbraEnv(gym.Env):
             return None
         if self.batch is None:
             raise RuntimeError("call reset() before render()")
-        from game.view.camera import camera_occluders, follow_camera, start_yaw
-        from game.view.scene import frame_of
+        from umbra.game.view.camera import camera_occluders, follow_camera, start_yaw
+        from umbra.game.view.scene import frame_of
 
         if self._gl is None:
-            from engine.gl.context import create_headless
-            from engine.gl.renderer import standard_renderer
-            from engine.gl.settings import PRESETS
+            from umbra.engine.gl.context import create_headless
+            from umbra.engine.gl.renderer import standard_renderer
+            from umbra.engine.gl.settings import PRESETS
 
             ctx = create_headless()
             settings = PRESETS["low"].with_(width=self.size[0], height=self.size[1])

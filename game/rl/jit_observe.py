@@ -1,12 +1,12 @@
 """The observation of B worlds in one compiled kernel (numba): :meth:`Observer.observe`'s
 numbers, same bits.
 
-:class:`game.rl.observe.Observer` builds its observations with about forty numpy calls
+:class:`umbra.game.rl.observe.Observer` builds its observations with about forty numpy calls
 per step, which at one environment cost more than the step itself; :func:`observe` does
 the same arithmetic in one loop: the player's and guards' rows (computed in float64 and
 rounded to float32 as numpy's assignments round), the patch's occupancy and static light
 looked up in the padded rasters, and the guards' beams at the patch's cell centres
-(:func:`game.world.jit_sight._guard_light` and ``_cone``, summed in guard order).
+(:func:`umbra.game.world.jit_sight._guard_light` and ``_cone``, summed in guard order).
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from game.world.jit_common import JIT
-from game.world.jit_sight import _cone, _guard_light
+from umbra.game.world.jit_common import JIT
+from umbra.game.world.jit_sight import _cone, _guard_light
 
 
 @njit(**JIT)

@@ -1,6 +1,6 @@
 """Observations, actions and rewards of the Umbra environments, for B worlds at once.
 
-Shared by :class:`game.rl.env.UmbraEnv` (B = 1) and :class:`game.rl.vector.UmbraVectorEnv`
+Shared by :class:`umbra.game.rl.env.UmbraEnv` (B = 1) and :class:`umbra.game.rl.vector.UmbraVectorEnv`
 (B = num_envs), so both compute every number the same way. Needs gymnasium only for the
 spaces (:func:`spaces`); the rest is numpy.
 
@@ -9,7 +9,7 @@ Observation (a dict, all float32 but ``stance``):
 ``player`` (4,)
     Floor position x, z (m) and velocity vx, vz (m/s).
 ``stance`` int
-    0 walk, 1 sneak, 2 sprint (``game.world.player.STANCE_*``).
+    0 walk, 1 sneak, 2 sprint (``umbra.game.world.player.STANCE_*``).
 ``exposure`` (1,)
     The light meter: the brightest sample point's exposure, ambient included.
 ``guards`` (G, 6)
@@ -38,9 +38,9 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from game.world import batch as batch_mod
-from game.world.batch import CAUGHT, ESCAPED, PLAYING, WorldBatch
-from game.world.batch_sight import sight_of
+from umbra.game.world import batch as batch_mod
+from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING, WorldBatch
+from umbra.game.world.batch_sight import sight_of
 
 def _observation(b: WorldBatch, player, guards, patch) -> dict:
     """The observation dict of both backends: their arrays plus the stance and exposure."""
@@ -88,7 +88,7 @@ class Observer:
             raise ValueError(f"patch must be an odd number of cells >= 1, got {patch}")
         if not cell > 0:
             raise ValueError(f"cell must be > 0 metres, got {cell}")
-        from engine.occlusion import lit_exposure
+        from umbra.engine.occlusion import lit_exposure
 
         level = arena.level
         self.arena, self.patch, self.cell = arena, int(patch), float(cell)
@@ -119,7 +119,7 @@ class Observer:
 
     def observe(self, b: WorldBatch) -> dict:
         """Observations of every world of ``b`` (leading axis B), on the step's backend
-        (:data:`game.world.batch.BACKEND`; both give the same bits)."""
+        (:data:`umbra.game.world.batch.BACKEND`; both give the same bits)."""
         if batch_mod.BACKEND == "compiled":
             return self._observe_compiled(b)
         B, G = len(b), self.arena.n_guards
@@ -153,8 +153,8 @@ class Observer:
         return _observation(b, player, guards, patch)
 
     def _observe_compiled(self, b: WorldBatch) -> dict:
-        from game.rl.jit_observe import observe
-        from game.world.batch_compiled import kernels_of
+        from umbra.game.rl.jit_observe import observe
+        from umbra.game.world.batch_compiled import kernels_of
 
         K = kernels_of(self.arena)
         B, G, N = len(b), self.arena.n_guards, self.patch

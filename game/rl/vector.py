@@ -1,9 +1,9 @@
 """``UmbraVectorEnv``: N Umbra worlds as one Gymnasium vector environment.
 
 ``gymnasium.make_vec("Umbra-v0", num_envs=N, vectorization_mode="vector_entry_point")``
-builds it. All N worlds live in one :class:`game.world.batch.WorldBatch` and are stepped
-by one :func:`~game.world.batch.step_batch` call per ``step``; observations and rewards
-come from the same batched functions as :class:`game.rl.env.UmbraEnv`'s, so the
+builds it. All N worlds live in one :class:`umbra.game.world.batch.WorldBatch` and are stepped
+by one :func:`~umbra.game.world.batch.step_batch` call per ``step``; observations and rewards
+come from the same batched functions as :class:`umbra.game.rl.env.UmbraEnv`'s, so the
 trajectories equal those of N single environments (``vectorization_mode="sync"``) with
 the same seeds, step for step.
 
@@ -22,14 +22,14 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from game.rl.env import resolve
-from game.rl.observe import Reward, action_rows, observer_of, rewards
-from game.world.batch import PLAYING, new_batch, reset_where, step_batch
-from game.world.state import DT, MAX_SEED, STATUSES, check_seed
+from umbra.game.rl.env import resolve
+from umbra.game.rl.observe import Reward, action_rows, observer_of, rewards
+from umbra.game.world.batch import PLAYING, new_batch, reset_where, step_batch
+from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
 
 
 class UmbraVectorEnv(VectorEnv):
-    """N worlds of one level; parameters as :class:`game.rl.env.UmbraEnv` plus ``num_envs``."""
+    """N worlds of one level; parameters as :class:`umbra.game.rl.env.UmbraEnv` plus ``num_envs``."""
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 

@@ -1,12 +1,12 @@
 """Many episodes of one level in one batched world: :func:`run_batch`.
 
-The worlds of all episodes are stepped together by :func:`game.world.batch.step_batch`
+The worlds of all episodes are stepped together by :func:`umbra.game.world.batch.step_batch`
 (one numpy program per tick for every episode still running), and the results equal
-:func:`game.sim.episodes.run_episode` per seed, field for field. Policies that only play
+:func:`umbra.game.sim.episodes.run_episode` per seed, field for field. Policies that only play
 back stored inputs (``planner``, ``capture``, ``idle``) are evaluated for every world at
 once by indexing a (B, T, 4) table; the others (``random``, ``rush``) are small
 per-world Python objects and are asked one world at a time through a light view of the
-batch (no :class:`~game.world.World` is built for them).
+batch (no :class:`~umbra.game.world.World` is built for them).
 
 Also gathers what ``umbra sim --heatmap`` draws: where each episode ended caught, and
 optionally the floor cells players walked over (:class:`Coverage`). No GL here.
@@ -18,10 +18,10 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from game.agents.scripted import POLICIES, _Playback, make_policy
-from game.sim.episodes import EpisodeResult, caught_by, load_arena
-from game.world.batch import PLAYING, WorldBatch, new_batch, step_batch
-from game.world.state import DT, STATUSES, check_seed
+from umbra.game.agents.scripted import POLICIES, _Playback, make_policy
+from umbra.game.sim.episodes import EpisodeResult, caught_by, load_arena
+from umbra.game.world.batch import PLAYING, WorldBatch, new_batch, step_batch
+from umbra.game.world.state import DT, STATUSES, check_seed
 
 #: Policies whose inputs :func:`run_batch` gathers for all worlds at once.
 TABLE_POLICIES = ("planner", "capture", "idle")
@@ -98,7 +98,7 @@ class LightField:
     HEIGHT = 0.85
 
     def __init__(self, arena, cell: float = 0.5, every: int = 30):
-        from game.world.batch_sight import sight_of
+        from umbra.game.world.batch_sight import sight_of
 
         level = arena.level
         self.sight = sight_of(arena)
@@ -154,7 +154,7 @@ def run_batch(level_path, policy: str | Sequence[str] = "planner", seeds: Sequen
     ----------
     level_path : str, Path, Level or Arena
     policy : str or sequence of str
-        One of :data:`game.sim.POLICIES`, or one per seed.
+        One of :data:`umbra.game.sim.POLICIES`, or one per seed.
     seeds : sequence of int
     max_seconds : float
         Game time after which a still running episode ends as 'timeout'.

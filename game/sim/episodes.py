@@ -1,6 +1,6 @@
 """One headless episode: a level, a policy, a seed -> :class:`EpisodeResult`.
 
-Everything is deterministic: the world is seeded (:func:`game.world.new_world`) and the
+Everything is deterministic: the world is seeded (:func:`umbra.game.world.new_world`) and the
 random walk draws from its own generator seeded from the episode seed. No GL here.
 """
 
@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from game.agents.scripted import POLICIES, make_policy
-from game.world.arena import Arena
-from game.world.state import DT, check_seed, new_world
-from game.world.update import step
+from umbra.game.agents.scripted import POLICIES, make_policy
+from umbra.game.world.arena import Arena
+from umbra.game.world.state import DT, check_seed, new_world
+from umbra.game.world.update import step
 
 OUTCOMES = ("escaped", "caught", "timeout")
 
@@ -36,7 +36,7 @@ class EpisodeResult:
     steps : int
         60 Hz steps played.
     max_exposure : float
-        Highest light meter reading (:attr:`game.world.World.exposure`) of the episode.
+        Highest light meter reading (:attr:`umbra.game.world.World.exposure`) of the episode.
     times_seen : int
         Sightings: how many times a guard started perceiving the player (a guard that
         keeps perceiving it for several steps counts once).
@@ -90,13 +90,13 @@ def load_arena(level) -> Arena:
     """An :class:`Arena` from a level path, a :class:`Level` or an arena (returned as is).
 
     A file's arena is built once per process and reused (a worker runs many episodes
-    of one level). Raises :class:`game.level.LevelError` for a missing or broken
+    of one level). Raises :class:`umbra.game.level.LevelError` for a missing or broken
     level file, naming the path as given.
     """
     if isinstance(level, Arena):
         return level
     if isinstance(level, (str, Path)):
-        from game.level.loader import load_level
+        from umbra.game.level.loader import load_level
 
         key = str(Path(level).resolve())
         if key not in _ARENAS:
@@ -165,7 +165,7 @@ def run_episode(level_path, policy: str = "planner", seed: int = 0,
 
 def caught_by(arena: Arena, status: str, guard_state) -> tuple:
     """Names of the guards in ALERT when an episode ended caught (else empty)."""
-    from game.world.guards import ALERT
+    from umbra.game.world.guards import ALERT
 
     if status != "caught":
         return ()

@@ -2,14 +2,14 @@
 
 A fair level (``docs/gameplay.md``, "Fair levels") is one where
 
-* the planner (:func:`game.agents.planner.plan_escape`, a player who sneaks and times
+* the planner (:func:`umbra.game.agents.planner.plan_escape`, a player who sneaks and times
   its moves) escapes in at least :data:`PLANNER_MIN` of the episodes,
 * rushing straight to the exit is caught every time,
 * standing still at the spawn is never caught within :data:`IDLE_SECONDS` (the spawn
   is dark and unwatched),
 * the seeded random walk escapes in fewer than :data:`RANDOM_MAX` of the episodes.
 
-:func:`fairness` plays them with :func:`game.sim.run_many` and :class:`Fairness` says
+:func:`fairness` plays them with :func:`umbra.game.sim.run_many` and :class:`Fairness` says
 which rule a level breaks. No GL here.
 """
 
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from game.sim.runner import run_many
+from umbra.game.sim.runner import run_many
 
 PLANNER_MIN = 0.95
 """Fewest planner escapes (fraction of episodes) a fair level allows."""
@@ -107,7 +107,7 @@ def fairness(level_path, seeds=range(20), workers: int = 1,
     level_path : str or Path
     seeds : iterable of int
     workers : int
-        Worker processes for :func:`game.sim.run_many`.
+        Worker processes for :func:`umbra.game.sim.run_many`.
     episode_seconds : float
         Game time of the planner, rush and random episodes (idle always gets
         :data:`IDLE_SECONDS`).

@@ -4,10 +4,10 @@ Two panels over the same top-down plan (boxes, meshes' footprints, exit, start, 
 routes; x to the right, z downward as in ``umbra level map``):
 
 * left, the time-averaged light field at 0.85 m (lamps and the guards' carried lights,
-  occluded; :class:`game.sim.batched.LightField`), with the level's ``see_threshold``
+  occluded; :class:`umbra.game.sim.batched.LightField`), with the level's ``see_threshold``
   contour;
 * right, how densely the players' paths covered the floor (world-ticks per cell, log
-  scale; :class:`game.sim.batched.Coverage`) and a cross where each caught episode
+  scale; :class:`umbra.game.sim.batched.Coverage`) and a cross where each caught episode
   ended.
 
 Boxes that block walking are filled grey; overhead ones (lintels over doors) are dashed
@@ -30,8 +30,8 @@ def save_heatmap(out, level, coverage, light, results, title: str = "") -> None:
     ----------
     out : str or Path
     level : Level
-    coverage : game.sim.batched.Coverage
-    light : game.sim.batched.LightField
+    coverage : umbra.game.sim.batched.Coverage
+    light : umbra.game.sim.batched.LightField
     results : list of EpisodeResult
         Caught episodes are marked where the player ended.
     title : str
@@ -49,7 +49,7 @@ def save_heatmap(out, level, coverage, light, results, title: str = "") -> None:
     fig, axes = plt.subplots(1, 2, figsize=(2 * min(7.0, 0.35 * w + 2), min(6.5, 0.35 * h + 1.6)),
                              dpi=110, constrained_layout=True)
 
-    from game.level.walkgrid import blocks_walking
+    from umbra.game.level.walkgrid import blocks_walking
 
     def plan(ax):
         for b in level.boxes:

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from game.sim.episodes import load_arena
-from game.world.state import World, new_world
-from game.world.update import step
+from umbra.game.sim.episodes import load_arena
+from umbra.game.world.state import World, new_world
+from umbra.game.world.update import step
 
 
 # -- input files ----------------------------------------------------------------------

@@ -1,7 +1,7 @@
 """Many headless episodes: :func:`run_many` over batched worlds, worker processes or Ray tasks.
 
 Episodes are played in chunks of up to ``batch_size`` worlds, each chunk one batched
-world (:func:`game.sim.batched.run_batch`: one numpy step per tick for all its
+world (:func:`umbra.game.sim.batched.run_batch`: one numpy step per tick for all its
 episodes). A chunk runs in this process, in a worker process, or as one Ray task, so a
 task carries a batch of episodes rather than one. :func:`run_many` returns the same
 results, in seed order, for any chunking, worker count and backend (the batched world is
@@ -21,10 +21,10 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from game.agents.scripted import POLICIES
-from game.sim.batched import run_batch
-from game.sim.episodes import EpisodeResult, load_arena
-from game.world import check_seed
+from umbra.game.agents.scripted import POLICIES
+from umbra.game.sim.batched import run_batch
+from umbra.game.sim.episodes import EpisodeResult, load_arena
+from umbra.game.world import check_seed
 
 BACKENDS = ("process", "ray")
 """Backends of :func:`run_many`: worker processes, or Ray tasks (optional extra ``ray``)."""
@@ -41,7 +41,7 @@ def _job(path: str, policy: str, seeds: list[int], max_seconds: float,
 # -- level content for tasks that do not share this disk -----------------------------
 def level_package(path) -> dict:
     """A level file and the mesh files it uses, as bytes (what a remote task needs)."""
-    from game.level.loader import load_level
+    from umbra.game.level.loader import load_level
 
     path = Path(path).resolve()
     level = load_level(path)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from game.world.arena import per_arena
+from umbra.game.world.arena import per_arena
 
 CAMERA_DISTANCE = 7.0      # m behind the player
 CAMERA_HEIGHT = 9.0        # m above the floor: ~15-20 m of floor in view
@@ -108,7 +108,7 @@ def cutaway(box_min, box_max, eye, targets) -> np.ndarray:
     (B,) bool
         Overhead boxes that a segment from ``eye`` to a target enters.
     """
-    from engine.broadphase import slab_enter
+    from umbra.engine.broadphase import slab_enter
 
     bmin = np.asarray(box_min, float).reshape(-1, 3)
     bmax = np.asarray(box_max, float).reshape(-1, 3)
@@ -194,11 +194,11 @@ def follow_camera(occluders, player_xz, yaw: float, prev=None, dt: float = 1 / 6
 
     Returns
     -------
-    camera : engine.frame.Camera
+    camera : umbra.engine.frame.Camera
     state : tuple
         Pass back as ``prev`` next frame.
     """
-    from engine.frame import Camera
+    from umbra.engine.frame import Camera
 
     player_xz = np.asarray(player_xz, float)
     if ahead is not None or focus is not None:

@@ -1,7 +1,7 @@
 """The level map of a level with errors: what parsed, each error's place marked in red.
 
 ``umbra level map`` and ``umbra level watch`` draw a broken level with this instead of
-refusing it: :func:`game.view.levelmap.render_map` draws the elements that passed their
+refusing it: :func:`umbra.game.view.levelmap.render_map` draws the elements that passed their
 checks (``LevelError.partial``), then every error with a place (``LevelError.places``:
 a point, a patrol segment, a box's or zone's rectangle) gets a red mark and its number,
 and a side panel lists every message with the same numbers (errors without a place,
@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from game.level.limits import MAX_WORLD_SIZE
-from game.level.model import Level, _ro
+from umbra.game.level.limits import MAX_WORLD_SIZE
+from umbra.game.level.model import Level, _ro
 
 ERROR_PANEL_W = 420     # px: the error list
 ERROR_COLOR = (255, 40, 40)
@@ -58,18 +58,18 @@ def drawn_level(partial: Level | None, places, path=None) -> Level:
 
 
 def render_error_map(error, scale: float | None = None, path=None):
-    """Draw a :class:`~game.level.LevelError` on the map; returns a ``pygame.Surface``.
+    """Draw a :class:`~umbra.game.level.LevelError` on the map; returns a ``pygame.Surface``.
 
     Parameters
     ----------
-    error : game.level.LevelError
+    error : umbra.game.level.LevelError
         Its ``partial`` (may be None), ``places`` and ``errors``.
     scale : float, optional
         Pixels per metre (default: fit about 1000 px, as the plain map).
     path : path-like, optional
         The level file, for the title when nothing parsed.
     """
-    from game.view.levelmap import _pygame, _text, wrap_text, default_scale, render_map, world_to_px
+    from umbra.game.view.levelmap import _pygame, _text, wrap_text, default_scale, render_map, world_to_px
 
     pg = _pygame()
     places = list(error.places)
@@ -98,7 +98,7 @@ def render_error_map(error, scale: float | None = None, path=None):
                                                      max(1, round(b[0] - a[0])),
                                                      max(1, round(b[1] - a[1]))), 1)
 
-    from game.view.levelmap import PANEL_W
+    from umbra.game.view.levelmap import PANEL_W
     surf.set_clip(pg.Rect(0, 0, W - PANEL_W, H))
     for k, place in enumerate(places):
         if place is None:
@@ -154,7 +154,7 @@ def render_error_map(error, scale: float | None = None, path=None):
 
 def save_error_map(error, out, scale: float | None = None, path=None) -> tuple[int, int]:
     """Render the error map of ``error`` and save it as PNG; returns its size (w, h)."""
-    from game.view.levelmap import _pygame
+    from umbra.game.view.levelmap import _pygame
 
     pg = _pygame()
     surf = render_error_map(error, scale, path)
@@ -164,7 +164,7 @@ def save_error_map(error, out, scale: float | None = None, path=None) -> tuple[i
 
 def error_map_size(level: Level, scale: float) -> tuple[int, int]:
     """Width and minimum height (px) of an error map of the drawn ``level``."""
-    from game.view.levelmap import map_size
+    from umbra.game.view.levelmap import map_size
 
     w, h = map_size(level, scale)
     return w + ERROR_PANEL_W, h

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from game.view.camera import project
+from umbra.game.view.camera import project
 
 SIGHT_SAMPLES = 25          # rays across a guard's view cone for its floor outline
 SIGHT_HEIGHT = 1.0          # m: the outline stops where a box blocks sight at this height
@@ -59,8 +59,8 @@ def sight_outline(world, g: int, samples: int = SIGHT_SAMPLES) -> np.ndarray:
     cone widened by ``peripheral_margin``, sweep included) out to ``view_distance``, each
     ray cut where a box blocks sight at :data:`SIGHT_HEIGHT`. The first point is the
     guard; the polygon closes back to it."""
-    from engine.occlusion import first_entry
-    from game.world.lights import level_solids
+    from umbra.engine.occlusion import first_entry
+    from umbra.game.world.lights import level_solids
 
     T = world.tuning
     light = world.lights()[len(world.level.lamps) + g]
@@ -341,7 +341,7 @@ def _draw_messages(surface, fonts, world, size, message, error, paused) -> None:
         surface.blit(r, (w // 2 - r.get_width() // 2, y))
         y += r.get_height() + 14
     if error:
-        from game.view.levelmap import wrap_text
+        from umbra.game.view.levelmap import wrap_text
 
         # Wrapped to the window (a reload error names a file path and a field).
         wrapped = [part for line in error.splitlines() for part in wrap_text(small, line, w - 32)]
@@ -357,7 +357,7 @@ class HudLayer:
     def __init__(self, ctx, size):
         import pygame
 
-        from engine.gl.shaders import program
+        from umbra.engine.gl.shaders import program
 
         self.ctx = ctx
         self.prog = program(ctx, "hud.vert", "hud.frag")

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from game.world.player import Inputs
+from umbra.game.world.player import Inputs
 
 # -- keys -------------------------------------------------------------------------------
 FORWARD_KEYS = ("w", "up")

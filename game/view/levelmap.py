@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from game.level.walkgrid import BLOCK_HEIGHT, mesh_footprint
-from game.view.mapfield import (
+from umbra.game.level.walkgrid import BLOCK_HEIGHT, mesh_footprint
+from umbra.game.view.mapfield import (
     LIGHT_COLOR,
     THRESHOLD_COLOR,
     _light_overlay,
@@ -156,7 +156,7 @@ def render_map(level, scale: float | None = None):
     surf.blit(_threshold_outline(pg, above, shape, w_px, h_px), (m, m))
 
     # Exit (opaque: it must stay readable under a lamp). None in a level with errors
-    # (game.view.errormap draws what parsed).
+    # (umbra.game.view.errormap draws what parsed).
     if level.exit_min is not None:
         ex0, ex1 = px(level.exit_min), px(level.exit_max)
         exit_rect = pg.Rect(round(ex0[0]), round(ex0[1]), max(1, round(ex1[0] - ex0[0])),

@@ -1,8 +1,8 @@
 """The light field a level map shows: every spotlight's irradiance on a floor grid, and
 the overlay surfaces (warm light, threshold outline) that draw it.
 
-Uses the same cone model and occlusion as detection (:mod:`engine.cone`,
-:mod:`engine.occlusion`), so the map's lit floor is the floor that gets you seen.
+Uses the same cone model and occlusion as detection (:mod:`umbra.engine.cone`,
+:mod:`umbra.engine.occlusion`), so the map's lit floor is the floor that gets you seen.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ PANEL_W = 250           # legend panel width (px)
 def map_lights(level) -> list[tuple[str, object]]:
     """(label, Spotlight) of every lamp and of each guard's light at its first patrol
     point, facing the second."""
-    from game.world.lights import guard_spotlight
+    from umbra.game.world.lights import guard_spotlight
 
     out = [(lamp.name, lamp.light) for lamp in level.lamps]
     for g in level.guards:
@@ -32,7 +32,7 @@ def map_lights(level) -> list[tuple[str, object]]:
 
 
 def _fallback_visibility(bmin, bmax, light, points):
-    """Boxes-only slab test, used only while engine.occlusion is not available."""
+    """Boxes-only slab test, used only while umbra.engine.occlusion is not available."""
     a = np.asarray(light.position, float)
     d = np.asarray(points, float) - a
     vis = np.ones(len(d))
@@ -48,10 +48,10 @@ def _fallback_visibility(bmin, bmax, light, points):
 
 
 def _occluders(level):
-    """engine.occlusion.Occluders of the level's boxes (and meshes where supported)."""
+    """umbra.engine.occlusion.Occluders of the level's boxes (and meshes where supported)."""
     try:
-        from engine.occlusion import Occluders
-    except ImportError:  # engine.occlusion not there yet: boxes and mesh bounds only
+        from umbra.engine.occlusion import Occluders
+    except ImportError:  # umbra.engine.occlusion not there yet: boxes and mesh bounds only
         mins = np.vstack([level.box_min] + [m.bounds[0] for m in level.meshes])
         maxs = np.vstack([level.box_max] + [m.bounds[1] for m in level.meshes])
         return ("fallback", mins, maxs)
@@ -71,9 +71,9 @@ def floor_irradiance(level, points_xz: np.ndarray, lights=None) -> np.ndarray:
 
     Only points inside a light's lit volume are ray-cast for visibility, so the cost
     follows the lit area, not the floor area times the number of lights."""
-    from engine.cone import exposure
+    from umbra.engine.cone import exposure
     try:
-        from engine.occlusion import visibility
+        from umbra.engine.occlusion import visibility
     except ImportError:
         def visibility(occ, light, points):
             return _fallback_visibility(occ[1], occ[2], light, points)

@@ -3,9 +3,9 @@
 
 from __future__ import annotations
 
-from game.level.checker import LevelError
-from game.level.loader import load_level
-from game.world import Arena, new_world
+from umbra.game.level.checker import LevelError
+from umbra.game.level.loader import load_level
+from umbra.game.world import Arena, new_world
 
 
 def reload_level(path, seed: int = 0):

@@ -1,7 +1,7 @@
 """``umbra play --replay``: step saved input rows in the window, a fixed number per frame.
 
 Exactly :attr:`Replay.per_frame` rows are stepped per drawn frame, never wall time, with
-the same :func:`game.world.step` and ``dt`` as :func:`game.sim.replay_inputs`, so the
+the same :func:`umbra.game.world.step` and ``dt`` as :func:`umbra.game.sim.replay_inputs`, so the
 window's world is bit-identical to the headless one.
 """
 
@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from game.world import step
+from umbra.game.world import step
 
 
 @dataclass
@@ -24,7 +24,7 @@ class Replay:
 
     @classmethod
     def of(cls, opts) -> "Replay | None":
-        """The replay of :class:`~game.view.session.PlayOptions`, or None without one."""
+        """The replay of :class:`~umbra.game.view.session.PlayOptions`, or None without one."""
         if opts.replay is None:
             return None
         return cls(np.asarray(opts.replay, float).reshape(-1, 4),

@@ -1,4 +1,4 @@
-"""Game state -> :class:`engine.frame.FrameDescription` (what the renderer draws).
+"""Game state -> :class:`umbra.engine.frame.FrameDescription` (what the renderer draws).
 
 The renderer never sees game objects; this module is the only bridge.
 """
@@ -10,13 +10,13 @@ import weakref
 
 import numpy as np
 
-from engine.cone import Spotlight
-from engine.frame import Camera, FrameDescription, Mesh
-from game.level.model import Level
-from game.view.camera import cutaway
-from game.world.bodies import GUARD_SIZE, body_boxes
-from game.world.lights import level_lights
-from game.world.patrol import Route
+from umbra.engine.cone import Spotlight
+from umbra.engine.frame import Camera, FrameDescription, Mesh
+from umbra.game.level.model import Level
+from umbra.game.view.camera import cutaway
+from umbra.game.world.bodies import GUARD_SIZE, body_boxes
+from umbra.game.world.lights import level_lights
+from umbra.game.world.patrol import Route
 
 GUARD_COLOR = (0.55, 0.12, 0.1)
 PLAYER_COLOR = (0.15, 0.35, 0.6)
@@ -70,7 +70,7 @@ def exit_marker(level: Level) -> tuple[np.ndarray, np.ndarray]:
 def exit_beacon(level: Level) -> Spotlight:
     """The exit's light column: apex on the marker at the exit's centre, pointing up.
 
-    It is drawn only (not part of :func:`game.world.lights.level_lights`): its lit
+    It is drawn only (not part of :func:`umbra.game.world.lights.level_lights`): its lit
     volume is a narrow upward cone over the exit, so no sample point of a player outside
     the exit can be in it (a test checks this on every shipped level) and detection,
     which ignores it, still agrees with the picture everywhere the game is played.
@@ -138,7 +138,7 @@ def build_frame(level: Level, camera: Camera, time: float,
         Headings in radians (0 = +x, towards +z as it grows).
     guard_yaw : ndarray, shape (G,), optional
         Sweep offsets of the guards' lights (radians); None follows
-        :func:`game.world.lights.sweep_offset`.
+        :func:`umbra.game.world.lights.sweep_offset`.
     player_xz : array_like, shape (2,), optional
         The player's floor position; None draws no player.
     player_height : float, optional
@@ -154,9 +154,9 @@ def build_frame(level: Level, camera: Camera, time: float,
     FrameDescription
         The level's boxes, the exit marker, then one :data:`GUARD_SIZE` body box per guard, then the
         player's box (``2 * tuning.player_radius`` square); the level's meshes; every light
-        from :func:`game.world.lights.level_lights`; ambient, floor rectangle and colour;
+        from :func:`umbra.game.world.lights.level_lights`; ambient, floor rectangle and colour;
         with a player, the overhead boxes that would hide it from ``camera``
-        (:func:`game.view.camera.cutaway`) as ``camera_hidden``.
+        (:func:`umbra.game.view.camera.cutaway`) as ``camera_hidden``.
     """
     if guard_pos is None or guard_heading is None:
         guard_pos, guard_heading = guard_poses_at(level, time)
@@ -202,6 +202,6 @@ def build_frame(level: Level, camera: Camera, time: float,
 
 
 def frame_of(world, camera) -> FrameDescription:
-    """What the renderer draws for ``world`` (a :class:`game.world.World`) seen by ``camera``."""
+    """What the renderer draws for ``world`` (a :class:`umbra.game.world.World`) seen by ``camera``."""
     return build_frame(world.level, camera, world.time, world.guard_pos, world.guard_heading,
                        world.guard_yaw, world.player_pos, world.player_height)

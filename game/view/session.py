@@ -1,14 +1,14 @@
 """The game window: pygame + an OpenGL 4.3+ core context, the renderer, camera and HUD.
 
-Only this module of :mod:`game` touches pygame, moderngl or :mod:`engine.gl`, and only
-inside functions, so ``import game.view.session`` (and everything else in ``game``) works where
+Only this module of :mod:`game` touches pygame, moderngl or :mod:`umbra.engine.gl`, and only
+inside functions, so ``import umbra.game.view.session`` (and everything else in ``game``) works where
 no OpenGL or display exists. The pure parts (camera, key mapping, scripts, projection)
 are plain numpy functions at module level and are tested without a window.
 
 The loop::
 
     events (window + scripted) -> Inputs -> step() k times (FixedClock) -> camera
-      -> game.view.scene.frame_of -> Renderer.render -> blit view -> HUD overlay -> flip
+      -> umbra.game.view.scene.frame_of -> Renderer.render -> blit view -> HUD overlay -> flip
 
 With ``--script`` or ``--frames`` the loop runs in lock step (exactly one fixed step
 per drawn frame), so a scripted run does the same thing on any machine at any frame
@@ -17,8 +17,8 @@ rate; interactive play uses the real-time accumulator.
 With ``--replay`` (:attr:`PlayOptions.replay`, rows from ``umbra sim --save-inputs``)
 the movement comes from the file instead of the keys: exactly
 :attr:`PlayOptions.steps_per_frame` rows are stepped per drawn frame (4 from the
-command line), never wall time, with the same ``game.world.step`` and ``dt`` as
-:func:`game.sim.replay_inputs`, so the window's world is bit-identical to the headless
+command line), never wall time, with the same ``umbra.game.world.step`` and ``dt`` as
+:func:`umbra.game.sim.replay_inputs`, so the window's world is bit-identical to the headless
 one. The keys still turn the camera, pause, restart the replay and take screenshots.
 """
 
@@ -32,16 +32,16 @@ from pathlib import Path
 
 import numpy as np
 
-from game.level import load_level
-from game.view.camera import (CAMERA_TURN_RATE, camera_focus, camera_occluders, follow_camera,
+from umbra.game.level import load_level
+from umbra.game.view.camera import (CAMERA_TURN_RATE, camera_focus, camera_occluders, follow_camera,
                                start_yaw)
-from game.view.hud import DEBUG_VIEWS, HudLayer, draw_hud, light_meter_fraction
-from game.view.keys import ROTATE_LEFT_KEYS, ROTATE_RIGHT_KEYS, inputs_from_keys
-from game.view.reload import reload_level
-from game.view.replay import Replay
-from game.view.scene import frame_of
-from game.view.window import NoDisplay, Window, has_display, open_window  # noqa: F401 (NoDisplay re-exported)
-from game.world import Arena, FixedClock, new_world, step
+from umbra.game.view.hud import DEBUG_VIEWS, HudLayer, draw_hud, light_meter_fraction
+from umbra.game.view.keys import ROTATE_LEFT_KEYS, ROTATE_RIGHT_KEYS, inputs_from_keys
+from umbra.game.view.reload import reload_level
+from umbra.game.view.replay import Replay
+from umbra.game.view.scene import frame_of
+from umbra.game.view.window import NoDisplay, Window, has_display, open_window  # noqa: F401 (NoDisplay re-exported)
+from umbra.game.world import Arena, FixedClock, new_world, step
 
 
 class PlayOutputError(RuntimeError):
@@ -63,7 +63,7 @@ class PlayOptions:
     lockstep: bool = False
     view: str = "final"
     screenshot_at_end: bool = False
-    replay: np.ndarray | None = None   # (T, 4) input rows (game.sim.load_inputs)
+    replay: np.ndarray | None = None   # (T, 4) input rows (umbra.game.sim.load_inputs)
     steps_per_frame: int = 1           # rows stepped per drawn frame in replay mode
     exit_on_end: bool = False          # quit END_HOLD_FRAMES frames after the episode ends
     watch: bool = False                # reload (as F5) when the level or a mesh file is saved
@@ -84,7 +84,7 @@ def run(opts: PlayOptions) -> dict:
     PlayOutputError
         When the screenshot folder cannot be made (before the window opens) or
         ``opts.log_path`` cannot be written after the session.
-    game.level.LevelError
+    umbra.game.level.LevelError
         When the level does not load at start (later reloads report on screen).
     """
     if not has_display():
@@ -95,7 +95,7 @@ def run(opts: PlayOptions) -> dict:
     except OSError as exc:
         raise PlayOutputError(f"cannot create screenshot folder {opts.screenshot_dir}: "
                               f"{exc.strerror or exc}") from None
-    from engine.gl.settings import PRESETS
+    from umbra.engine.gl.settings import PRESETS
 
     settings = PRESETS[opts.quality]
     size = opts.size or (settings.width, settings.height)
@@ -129,11 +129,11 @@ class Session:
     """
 
     def __init__(self, opts: PlayOptions, window: Window, settings, arena: Arena):
-        from engine.gl.renderer import standard_renderer
+        from umbra.engine.gl.renderer import standard_renderer
 
         self.opts, self.window, self.ctx = opts, window, window.ctx
         self.size = window.size
-        from engine.gl.adaptive import AdaptiveScale
+        from umbra.engine.gl.adaptive import AdaptiveScale
 
         # Play adapts the 3D view's resolution to hold opts.fps (also a timed --frames
         # run); scripted and replayed runs keep the window's size, reproducibly.
@@ -180,7 +180,7 @@ class Session:
     def watch_files(self) -> None:
         """``--watch``: reload as F5 does when the level file or a mesh file changed."""
         if self.opts.watch:
-            from game.level.watch import FileWatch
+            from umbra.game.level.watch import FileWatch
 
             if getattr(self, "file_watch", None) is None:
                 self.file_watch = FileWatch(self.opts.level_path)

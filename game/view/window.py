@@ -1,6 +1,6 @@
 """The pygame window with an OpenGL 4.3 core context: open, events, flip, screenshot.
 
-pygame, moderngl and :mod:`engine.gl` are imported inside :func:`open_window`, so
+pygame, moderngl and :mod:`umbra.engine.gl` are imported inside :func:`open_window`, so
 importing this module needs neither a display nor OpenGL.
 """
 
@@ -10,7 +10,7 @@ import os
 import sys
 from dataclasses import dataclass
 
-from game.view.keys import canonical_key
+from umbra.game.view.keys import canonical_key
 
 SOFTWARE_GL = ("llvmpipe", "softpipe", "swrast")
 """GL_RENDERER substrings of software rasterisers."""
@@ -100,14 +100,14 @@ def open_window(size: tuple[int, int], caption: str) -> Window:
     try:
         pygame.display.init()   # fails when $DISPLAY names no running server
         pygame.font.init()
-        # The pipeline's shaders are GLSL 4.30 (engine.gl.context.REQUIRED_GL).
+        # The pipeline's shaders are GLSL 4.30 (umbra.engine.gl.context.REQUIRED_GL).
         pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MAJOR_VERSION, 4)
         pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MINOR_VERSION, 3)
         pygame.display.gl_set_attribute(pygame.GL_CONTEXT_PROFILE_MASK, pygame.GL_CONTEXT_PROFILE_CORE)
         pygame.display.gl_set_attribute(pygame.GL_DOUBLEBUFFER, 1)
         pygame.display.set_mode(size, pygame.OPENGL | pygame.DOUBLEBUF | pygame.RESIZABLE)
         pygame.display.set_caption(caption)
-        from engine.gl.context import from_window
+        from umbra.engine.gl.context import from_window
 
         ctx = from_window()
     except (pygame.error, moderngl.Error, RuntimeError) as exc:  # no GLX, too old a GL, ...

@@ -11,10 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from game.level.model import Level
-from game.world.guards import RouteTable
-from game.world.pathing import PathFinder
-from game.world.player import colliders
+from umbra.game.level.model import Level
+from umbra.game.world.guards import RouteTable
+from umbra.game.world.pathing import PathFinder
+from umbra.game.world.player import colliders
 
 
 @dataclass(frozen=True, eq=False)
@@ -25,7 +25,7 @@ class Arena:
     ----------
     level : Level
     tuning : Tuning
-    occluders : engine.occlusion.Occluders
+    occluders : umbra.engine.occlusion.Occluders
         Static boxes and meshes (guards' and player's bodies do not occlude).
     paths : PathFinder
         Walk grid and its graph, for guards' paths.
@@ -46,7 +46,7 @@ class Arena:
 
     @classmethod
     def from_level(cls, level: Level, cell: float = 0.25) -> "Arena":
-        from engine.occlusion import Occluders
+        from umbra.engine.occlusion import Occluders
 
         tuning = level.tuning
         meshes = ()

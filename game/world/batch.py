@@ -1,10 +1,10 @@
 """B worlds of one level stepped by one numpy program: :class:`WorldBatch` and :func:`step_batch`.
 
-Every array of :class:`~game.world.state.World` gets a leading batch axis (B, …); each
+Every array of :class:`~umbra.game.world.state.World` gets a leading batch axis (B, …); each
 world keeps its own PCG64 generator (``rng_state``, one state per world) and its own
 frame, time and status, so worlds of a batch may be at different moments (a vector
 environment resets them one by one). :func:`step_batch` is *the* update: a single
-world is the B = 1 case (:func:`game.world.update.step` wraps it), and B worlds stepped
+world is the B = 1 case (:func:`umbra.game.world.update.step` wraps it), and B worlds stepped
 together are bit-identical to each stepped alone, because every operation is
 elementwise over the batch, reductions run over fixed small axes in a fixed order, and
 the rare events that draw random numbers or search a path (a guard reaching the end of
@@ -24,12 +24,12 @@ import os
 
 import numpy as np
 
-from game.world import detection
-from game.world.batch_events import (  # noqa: F401 (DRAWS re-exported)
+from umbra.game.world import detection
+from umbra.game.world.batch_events import (  # noqa: F401 (DRAWS re-exported)
     DRAWS, _Events, ends_of_paths, new_paths, path_ends, paths_back)
-from game.world.batch_move import _move, _sample_points, _walls
-from game.world.batch_sight import sight_of
-from game.world.batch_state import (  # noqa: F401
+from umbra.game.world.batch_move import _move, _sample_points, _walls
+from umbra.game.world.batch_sight import sight_of
+from umbra.game.world.batch_state import (  # noqa: F401
     CAUGHT,
     ESCAPED,
     PLAYING,
@@ -38,7 +38,7 @@ from game.world.batch_state import (  # noqa: F401
     new_batch,
     reset_where,
 )
-from game.world.guards import (
+from umbra.game.world.guards import (
     ALERT,
     PATROL,
     RETURNING,
@@ -46,15 +46,15 @@ from game.world.guards import (
     turn_towards,
     walk_towards,
 )
-from game.world.player import STANCE_SNEAK, STANCE_SPRINT, STANCE_WALK
-from game.world.state import DT
+from umbra.game.world.player import STANCE_SNEAK, STANCE_SPRINT, STANCE_WALK
+from umbra.game.world.state import DT
 
 _SWEEP_RAMP = 2.0    # per second: how fast a guard's light sweep fades in and out
 
 
 # -- the step -------------------------------------------------------------------------
 BACKENDS = ("compiled", "numpy")
-"""Implementations of :func:`step_batch`: numba kernels (:mod:`game.world.batch_compiled`)
+"""Implementations of :func:`step_batch`: numba kernels (:mod:`umbra.game.world.batch_compiled`)
 or the numpy program below; the same bits either way (tests step every level both ways)."""
 
 BACKEND = os.environ.get("UMBRA_STEP", "compiled")
@@ -65,7 +65,7 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None,
                backend: str | None = None) -> WorldBatch:
     """Advance every playing world of ``batch`` by ``dt`` under its row of ``inputs``.
 
-    The same update as :func:`game.world.step` (whose docstring gives the order), for
+    The same update as :func:`umbra.game.world.step` (whose docstring gives the order), for
     B worlds at once; worlds no longer playing are returned unchanged. Never mutates
     ``batch``.
 
@@ -98,7 +98,7 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None,
         return batch
     backend = BACKEND if backend is None else backend
     if backend == "compiled":
-        from game.world.batch_compiled import step_compiled
+        from umbra.game.world.batch_compiled import step_compiled
         return step_compiled(batch, inp, float(dt), playing)
     if backend != "numpy":
         raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")

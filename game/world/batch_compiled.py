@@ -1,27 +1,27 @@
-"""The compiled backend of :func:`game.world.batch.step_batch`: numba kernels plus glue.
+"""The compiled backend of :func:`umbra.game.world.batch.step_batch`: numba kernels plus glue.
 
-The kernels (:mod:`game.world.jit_move`, :mod:`game.world.jit_sight`) do the per-tick
+The kernels (:mod:`umbra.game.world.jit_move`, :mod:`umbra.game.world.jit_sight`) do the per-tick
 work over (world, guard, point); this module prepares an arena's static data once (:class:`Kernels`, tuples of
 contiguous arrays and one record of scalars, so a kernel call passes a few dozen
 pointers), allocates the next step's arrays, and runs in Python the parts that are
 rare or not numeric: numpy's ``arctan2`` (see the kernels' docstring), mesh occlusion
 (trimesh), and the per-guard events that draw random numbers or search paths
-(:mod:`game.world.batch_events`, the same functions as the numpy backend's).
+(:mod:`umbra.game.world.batch_events`, the same functions as the numpy backend's).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from game.world import jit_move, jit_sight
-from game.world.arena import per_arena
-from game.world.jit_common import CONSTANTS
-from game.world.batch_events import _Events, new_paths, path_ends, paths_back
-from game.world.batch_move import _walls
-from game.world.batch_sight import sight_of
-from game.world.batch_state import WorldBatch
-from game.world.lights import HAND_REACH, LAMP_CLEARANCE
-from game.world.player import MAX_SUBSTEPS
+from umbra.game.world import jit_move, jit_sight
+from umbra.game.world.arena import per_arena
+from umbra.game.world.jit_common import CONSTANTS
+from umbra.game.world.batch_events import _Events, new_paths, path_ends, paths_back
+from umbra.game.world.batch_move import _walls
+from umbra.game.world.batch_sight import sight_of
+from umbra.game.world.batch_state import WorldBatch
+from umbra.game.world.lights import HAND_REACH, LAMP_CLEARANCE
+from umbra.game.world.player import MAX_SUBSTEPS
 
 
 def _grid(g):
@@ -94,7 +94,7 @@ class Kernels:
         """The (1,) record of scalars for step length ``dt`` (built once per dt)."""
         cs = self._by_dt.get(dt)
         if cs is None:
-            from game.world.batch import _SWEEP_RAMP
+            from umbra.game.world.batch import _SWEEP_RAMP
             cs = np.zeros(1, CONSTANTS)
             for k, v in self._base.items():
                 cs[k] = v
@@ -127,7 +127,7 @@ def _mesh_sight(K: Kernels, pend, gpos, points, los, eye_h):
 
 
 def step_compiled(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.ndarray) -> WorldBatch:
-    """:func:`game.world.batch.step_batch` on the compiled kernels (inputs already
+    """:func:`umbra.game.world.batch.step_batch` on the compiled kernels (inputs already
     checked; ``playing`` (B,) the worlds to step)."""
     A = batch.arena
     K = kernels_of(A)

@@ -6,7 +6,7 @@ path arrays copy-on-write and opens each world's generator only when it is neede
 worlds that draw nothing stay untouched (and bit-identical to being stepped alone).
 :func:`ends_of_paths`, :func:`path_ends`, :func:`new_paths` and :func:`paths_back` are
 those events, shared by
-both backends of :func:`game.world.batch.step_batch` (a loop over the few (world,
+both backends of :func:`umbra.game.world.batch.step_batch` (a loop over the few (world,
 guard) pairs concerned, in index order).
 """
 
@@ -16,10 +16,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from game.world.guards import PATROL, RETURNING, SUSPICIOUS
+from umbra.game.world.guards import PATROL, RETURNING, SUSPICIOUS
 
 if TYPE_CHECKING:
-    from game.world.batch import WorldBatch
+    from umbra.game.world.batch import WorldBatch
 
 
 def _pad(p, K):

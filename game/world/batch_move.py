@@ -1,22 +1,22 @@
 """The player's batched movement: sample points and disc-against-rectangles collision.
 
-:func:`_move` is :func:`game.world.player.move` for B discs at once (substeps, push out
+:func:`_move` is :func:`umbra.game.world.player.move` for B discs at once (substeps, push out
 of the nearest rectangle); :class:`_Walls` buckets the level's floor rectangles in a
 uniform grid so each disc tests only the rectangles near it, with the same answer as the
-full scan. Used by :func:`game.world.batch.step_batch`.
+full scan. Used by :func:`umbra.game.world.batch.step_batch`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from game.world.arena import per_arena
-from game.world.player import MAX_SUBSTEPS, STANCE_SNEAK
+from umbra.game.world.arena import per_arena
+from umbra.game.world.player import MAX_SUBSTEPS, STANCE_SNEAK
 
 
 def _sample_points(pos, stance, T) -> np.ndarray:
     """(B, 3, 3) sample points: feet, centre, head standing; feet, crouched centre and
-    the centre again sneaking (:func:`game.world.player.sample_points`)."""
+    the centre again sneaking (:func:`umbra.game.world.player.sample_points`)."""
     B = len(pos)
     sneak = stance == STANCE_SNEAK
     hs = np.where(sneak[:, None], np.array([0.0, 0.5 * T.sneak_height, 0.5 * T.sneak_height]),
@@ -83,7 +83,7 @@ class _Walls:
 
 
 def _push_out(p, radius, walls: _Walls, iterations: int = 4):
-    """:func:`game.world.player.push_out` for B disc centres (B, 2)."""
+    """:func:`umbra.game.world.player.push_out` for B disc centres (B, 2)."""
     if len(walls.rmin) == 0:
         return p
     B = len(p)
@@ -119,7 +119,7 @@ def _push_out(p, radius, walls: _Walls, iterations: int = 4):
 
 
 def _move(p0, v, dt, radius, walls, lo, hi):
-    """:func:`game.world.player.move` for B discs."""
+    """:func:`umbra.game.world.player.move` for B discs."""
     dist = np.hypot(v[:, 0], v[:, 1]) * dt
     sub = 0.5 * radius
     n = np.where(dist <= MAX_SUBSTEPS * sub, np.maximum(1, np.ceil(dist / sub)), MAX_SUBSTEPS)

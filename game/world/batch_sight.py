@@ -1,12 +1,12 @@
 """Lights, exposure and perception of B worlds at once: arrays over (world, guard, point).
 
-The batched twin of :func:`game.world.lights.level_lights`,
-:func:`game.world.detection.point_exposure` and :func:`~game.world.detection.perceive`
-(with the guards' bodies of :mod:`game.world.bodies` as occluders): the same rules and
+The batched twin of :func:`umbra.game.world.lights.level_lights`,
+:func:`umbra.game.world.detection.point_exposure` and :func:`~umbra.game.world.detection.perceive`
+(with the guards' bodies of :mod:`umbra.game.world.bodies` as occluders): the same rules and
 the same floating-point operations in the same order, so one world stepped here equals
-the per-world reference (:mod:`game.world.reference`) bit for bit, and B worlds equal B
+the per-world reference (:mod:`umbra.game.world.reference`) bit for bit, and B worlds equal B
 single ones. Guard lights are arrays (apex, axis, light frame per guard), not
-:class:`engine.cone.Spotlight` objects rebuilt and re-validated every step; the level's
+:class:`umbra.engine.cone.Spotlight` objects rebuilt and re-validated every step; the level's
 static data (lamps, cone constants, the occlusion grids) is prepared once per arena in
 :class:`Sight`.
 
@@ -23,10 +23,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.broadphase import BoxGrid, overlaps, slab_enter
-from game.world.arena import per_arena
-from game.world.bodies import GUARD_SIZE
-from game.world.lights import HAND_REACH, LAMP_CLEARANCE, level_solids
+from umbra.engine.broadphase import BoxGrid, overlaps, slab_enter
+from umbra.game.world.arena import per_arena
+from umbra.game.world.bodies import GUARD_SIZE
+from umbra.game.world.lights import HAND_REACH, LAMP_CLEARANCE, level_solids
 
 
 def _sum3(x0, x1, x2):
@@ -96,7 +96,7 @@ class Sight:
 
     def guard_lights(self, pos, heading, yaw):
         """Apex (B, G, 3), unit axis (B, G, 3) and light frame (B, G, 3, 3) of each
-        guard's carried lamp (:func:`game.world.lights.guard_spotlight`)."""
+        guard's carried lamp (:func:`umbra.game.world.lights.guard_spotlight`)."""
         B, G = heading.shape
         x, z = pos[..., 0], pos[..., 1]
         ang = heading + yaw
@@ -117,7 +117,7 @@ class Sight:
         return apex, ax, _onb(ax)
 
     def _held(self, eyes, lamps):
-        """:func:`game.world.lights.held_lamp_positions` against the level's solids."""
+        """:func:`umbra.game.world.lights.held_lamp_positions` against the level's solids."""
         if len(self.solids.box_min) == 0 or len(eyes) == 0:
             return lamps
         u = self.solids.first_entry(eyes, lamps)
@@ -214,7 +214,7 @@ class Sight:
 
     # -- perception -----------------------------------------------------------------
     def perceive(self, apex, axis, guard_pos, player_xz, points, e, visibility):
-        """:func:`game.world.detection.perceive` for B worlds.
+        """:func:`umbra.game.world.detection.perceive` for B worlds.
 
         Returns ``perceived`` (B, G) and ``rate`` (B, G)."""
         T, G = self.T, self.G
@@ -270,7 +270,7 @@ class Sight:
 
 
 def _onb(n):
-    """Light frames (…, 3, 3), rows (u, v, n), around unit axes n (…, 3): engine.cone's
+    """Light frames (…, 3, 3), rows (u, v, n), around unit axes n (…, 3): umbra.engine.cone's
     ``_onb`` (Duff et al. 2017) elementwise."""
     x, y, z = n[..., 0], n[..., 1], n[..., 2]
     s = np.where(z >= 0, 1.0, -1.0)

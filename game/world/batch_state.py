@@ -1,6 +1,6 @@
 """The state of B worlds of one level: :class:`WorldBatch`, built by :func:`new_batch`.
 
-Every array of :class:`~game.world.state.World` with a leading batch axis (B, …), one
+Every array of :class:`~umbra.game.world.state.World` with a leading batch axis (B, …), one
 PCG64 generator state per world, status as an integer code; guards' paths padded to
 (B, G, K, 2) with lengths (B, G). :func:`reset_where` restarts some worlds (a vector
 environment's autoreset); :func:`check_actions` validates inputs at the boundary.
@@ -12,15 +12,15 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from game.world.arena import Arena
-from game.world.batch_events import _pad
-from game.world.batch_move import _sample_points
-from game.world.batch_sight import sight_of
-from game.world.player import STANCE_SNEAK
-from game.world.state import STATUSES, World, check_seed, new_world_fields
+from umbra.game.world.arena import Arena
+from umbra.game.world.batch_events import _pad
+from umbra.game.world.batch_move import _sample_points
+from umbra.game.world.batch_sight import sight_of
+from umbra.game.world.player import STANCE_SNEAK
+from umbra.game.world.state import STATUSES, World, check_seed, new_world_fields
 
 PLAYING, CAUGHT, ESCAPED = 0, 1, 2
-"""Status codes of :attr:`WorldBatch.status`: indices into :data:`game.world.STATUSES`."""
+"""Status codes of :attr:`WorldBatch.status`: indices into :data:`umbra.game.world.STATUSES`."""
 
 
 
@@ -28,7 +28,7 @@ PLAYING, CAUGHT, ESCAPED = 0, 1, 2
 class WorldBatch:
     """B worlds of one arena at one step each. Arrays have a leading axis B.
 
-    The fields are those of :class:`~game.world.state.World` with a batch axis
+    The fields are those of :class:`~umbra.game.world.state.World` with a batch axis
     (``guard_pos`` is (B, G, 2), ``exposure`` (B,), ``status`` (B,) int codes
     :data:`PLAYING`, :data:`CAUGHT`, :data:`ESCAPED`), except that guards' paths are
     ``path_pts`` (B, G, K, 2) padded with ``path_len`` (B, G), point exposures are
@@ -83,7 +83,7 @@ class WorldBatch:
         return self.status == PLAYING
 
     def world(self, i: int = 0) -> World:
-        """World ``i`` as a single :class:`~game.world.state.World` (arrays are views)."""
+        """World ``i`` as a single :class:`~umbra.game.world.state.World` (arrays are views)."""
         G = self.guard_pos.shape[1]
         n = 2 if self.player_stance[i] == STANCE_SNEAK else 3
         plen = self.path_len[i]
@@ -220,7 +220,7 @@ class WorldBatch:
 
 
 def new_batch(level, seeds) -> WorldBatch:
-    """B fresh worlds of one level, one per seed (:func:`game.world.new_world` each).
+    """B fresh worlds of one level, one per seed (:func:`umbra.game.world.new_world` each).
 
     Parameters
     ----------

@@ -1,8 +1,8 @@
 """Bodies as boxes: the guards' (and the player's) axis-aligned body boxes.
 
-One definition for the renderer and the game: :mod:`game.view.scene` draws exactly
-these boxes (so they cast the shadows seen on screen) and :mod:`game.world.detection`
-passes the guards' boxes to :mod:`engine.occlusion` as dynamic occluders (so the same
+One definition for the renderer and the game: :mod:`umbra.game.view.scene` draws exactly
+these boxes (so they cast the shadows seen on screen) and :mod:`umbra.game.world.detection`
+passes the guards' boxes to :mod:`umbra.engine.occlusion` as dynamic occluders (so the same
 bodies block lamp light and guard sight there). No GL here.
 """
 

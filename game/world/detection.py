@@ -4,9 +4,9 @@ Everything here is the renderer's own light model: a sample point's exposure is
 
     E(x) = ambient + sum over spotlights l of  exposure_l(x) * visibility_l(x)
 
-with :func:`engine.cone.exposure` (``I * A * D``) and the ray-cast visibility of
-:mod:`engine.occlusion` (what the shadow maps approximate on the GPU), through
-:func:`engine.occlusion.lit_exposure`. The player's light meter is the largest E over its
+with :func:`umbra.engine.cone.exposure` (``I * A * D``) and the ray-cast visibility of
+:mod:`umbra.engine.occlusion` (what the shadow maps approximate on the GPU), through
+:func:`umbra.engine.occlusion.lit_exposure`. The player's light meter is the largest E over its
 sample points, the very number the guards test against ``see_threshold``.
 
 A guard g perceives the player when, for some sample point x,
@@ -35,8 +35,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.cone import exposure as cone_exposure  # noqa: F401  (re-exported for tests)
-from engine.occlusion import lit_exposure
+from umbra.engine.cone import exposure as cone_exposure  # noqa: F401  (re-exported for tests)
+from umbra.engine.occlusion import lit_exposure
 
 
 def _owners(n_lights: int, n_bodies: int) -> list[int]:
@@ -57,7 +57,7 @@ def point_exposure(occluders, lights, points, ambient: float, bodies=None) -> np
 
     Parameters
     ----------
-    occluders : engine.occlusion.Occluders or None
+    occluders : umbra.engine.occlusion.Occluders or None
         None: nothing casts shadows.
     lights : sequence of Spotlight
     points : array_like, shape (P, 3)
@@ -65,8 +65,8 @@ def point_exposure(occluders, lights, points, ambient: float, bodies=None) -> np
     ambient : float
         Added to every point.
     bodies : (box_min, box_max), each (G, 3), optional
-        The guards' body boxes (:func:`game.world.bodies.guard_bodies`). The lights
-        must then be in :func:`game.world.lights.level_lights` order: the level's lamps,
+        The guards' body boxes (:func:`umbra.game.world.bodies.guard_bodies`). The lights
+        must then be in :func:`umbra.game.world.lights.level_lights` order: the level's lamps,
         then guard g's lamp as light ``len(lights) - G + g``.
 
     Returns
@@ -98,7 +98,7 @@ def in_view_cone(guard_lights, eyes, points, tuning) -> np.ndarray:
     """(G, P) whether points are inside each guard's view cone and view distance.
 
     ``guard_lights`` are the G guards' spotlights (as built by
-    :func:`game.world.lights.guard_spotlight`), ``eyes`` (G, 3) their eye positions.
+    :func:`umbra.game.world.lights.guard_spotlight`), ``eyes`` (G, 3) their eye positions.
 
     Parameters
     ----------
@@ -132,7 +132,7 @@ def line_of_sight(occluders, eyes, points, bodies=None) -> np.ndarray:
 
     Parameters
     ----------
-    occluders : engine.occlusion.Occluders
+    occluders : umbra.engine.occlusion.Occluders
         Not None: its :meth:`segment_visible` is called.
     eyes : array_like, shape (G, 3)
     points : array_like, shape (P, 3)
@@ -166,7 +166,7 @@ def perceive(occluders, guard_lights, eyes, guard_xz, player_xz, points, exposur
 
     Parameters
     ----------
-    occluders : engine.occlusion.Occluders
+    occluders : umbra.engine.occlusion.Occluders
     guard_lights : sequence of Spotlight
         The G guards' carried lights, in guard order.
     eyes : (G, 3) array

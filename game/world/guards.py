@@ -9,7 +9,7 @@ Alert states (``World.guard_state``)::
 * PATROL: walk the route at the guard's speed (loop or pingpong), turning at most
   ``guard_turn_rate``; a guard more than ``guard_turn_stop`` off its walking direction
   turns on the spot first (corners, the ends of a pingpong route). The carried light
-  sweeps side to side (:func:`game.world.lights.sweep_offset`).
+  sweeps side to side (:func:`umbra.game.world.lights.sweep_offset`).
 * SUSPICIOUS: stop and turn to the last seen or heard position for
   ``suspicious_pause`` seconds, then walk there (grid path, ``investigate_speed``); once
   there, wander to seeded random spots within ``search_radius``. Each new sight or
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from game.world.patrol import Route
+from umbra.game.world.patrol import Route
 
 PATROL, SUSPICIOUS, ALERT, RETURNING = 0, 1, 2, 3
 STATE_NAMES = ("patrol", "suspicious", "alert", "returning")

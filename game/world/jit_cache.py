@@ -1,12 +1,12 @@
 """Keeps numba's disk cache of the step's kernels true to their sources.
 
 numba keys a cached kernel on its own file only: a kernel that calls a helper from
-another file (the box tests of :mod:`game.world.jit_common`, the cone of
-:mod:`game.world.jit_sight` that :mod:`game.rl.jit_observe` uses) would go on running the
+another file (the box tests of :mod:`umbra.game.world.jit_common`, the cone of
+:mod:`umbra.game.world.jit_sight` that :mod:`umbra.game.rl.jit_observe` uses) would go on running the
 helper's old code after the helper's file was edited, with nothing to show for it but
 wrong numbers. :func:`refresh` hashes every kernel source file together and, when the
 hash differs from the one stored beside the cache, deletes the cached kernels of all of
-them (the next call recompiles, ~15 s, once). :mod:`game.world` calls it on import, before
+them (the next call recompiles, ~15 s, once). :mod:`umbra.game.world` calls it on import, before
 any kernel can be loaded.
 """
 

@@ -1,8 +1,8 @@
 """Scalar building blocks of the compiled step's kernels (numba): numpy's rules, slab tests.
 
-The kernels of :mod:`game.world.jit_move` and :mod:`game.world.jit_sight` repeat, per
+The kernels of :mod:`umbra.game.world.jit_move` and :mod:`umbra.game.world.jit_sight` repeat, per
 (world, guard, point), the numpy step's floating-point operations in the same order, so
-the two backends of :func:`game.world.batch.step_batch` give the same bits (the tests
+the two backends of :func:`umbra.game.world.batch.step_batch` give the same bits (the tests
 step every shipped level both ways). Three rules keep that true:
 
 * no ``fastmath`` (no reassociation, no fused multiply-add);
@@ -10,16 +10,16 @@ step every shipped level both ways). Three rules keep that true:
   (it matters for signed zeros) and ``np.clip`` with scalar bounds returns ``x`` at a
   bound: :func:`_max`, :func:`_min`, :func:`_clip`;
 * ``arctan2`` is not called in a kernel: numpy's differs from the C library's in the
-  last bit for ~7 % of arguments, so the glue (:mod:`game.world.batch_compiled`) calls
+  last bit for ~7 % of arguments, so the glue (:mod:`umbra.game.world.batch_compiled`) calls
   numpy's between two kernels on the same (B, G, 2) difference arrays the numpy step
   uses.
 
 Constants the kernels compare against are defined here, not imported: numba freezes a
 global into the compiled (and disk-cached) code, and its cache only notices edits to the
 kernel's own file. ``tests/test_step_backends.py`` checks they equal the game's; values
-that may change (tuning, :data:`game.world.player.MAX_SUBSTEPS`) travel in the
+that may change (tuning, :data:`umbra.game.world.player.MAX_SUBSTEPS`) travel in the
 :data:`CONSTANTS` record instead. For the same reason, after editing this file (or
-:mod:`game.world.jit_sight`, whose helpers :mod:`game.rl.jit_observe` calls) delete the
+:mod:`umbra.game.world.jit_sight`, whose helpers :mod:`umbra.game.rl.jit_observe` calls) delete the
 cached kernels (``game/world/__pycache__/*.nb[ic]``, ``game/rl/__pycache__/*.nb[ic]``):
 kernels in the other files would keep running the old code.
 """
@@ -32,7 +32,7 @@ from numba import njit
 JIT = dict(cache=True, nogil=True)
 INF = np.inf
 
-# game.world.guards' states and game.world.player's stances (checked by a test).
+# umbra.game.world.guards' states and umbra.game.world.player's stances (checked by a test).
 PATROL, SUSPICIOUS, ALERT, RETURNING = 0, 1, 2, 3
 STANCE_WALK, STANCE_SNEAK, STANCE_SPRINT = 0, 1, 2
 
@@ -72,13 +72,13 @@ def _clip(x, lo, hi):
 
 @njit(**JIT)
 def _wrap(a):
-    """:func:`game.world.guards.wrap_angle`."""
+    """:func:`umbra.game.world.guards.wrap_angle`."""
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
 @njit(**JIT)
 def _turn(h, desired, max_step):
-    """:func:`game.world.guards.turn_towards`: new heading and remaining error."""
+    """:func:`umbra.game.world.guards.turn_towards`: new heading and remaining error."""
     err = _wrap(desired - h)
     turn = _clip(err, -max_step, max_step)
     return _wrap(h + turn), abs(err - turn)
@@ -98,7 +98,7 @@ def _slab_axis(o, d, lo, hi):
 
 @njit(**JIT)
 def _enter(a0, a1, a2, b0, b1, b2, n0, n1, n2, x0, x1, x2):
-    """:func:`engine.broadphase.slab_enter` of one segment a -> b and one box [n, x]:
+    """:func:`umbra.engine.broadphase.slab_enter` of one segment a -> b and one box [n, x]:
     ``(u_near, u_far)``."""
     l0, h0 = _slab_axis(a0, b0 - a0, n0, x0)
     l1, h1 = _slab_axis(a1, b1 - a1, n1, x1)
@@ -108,7 +108,7 @@ def _enter(a0, a1, a2, b0, b1, b2, n0, n1, n2, x0, x1, x2):
 
 @njit(**JIT)
 def _overlaps(lo0, lo1, lo2, hi0, hi1, hi2, n0, n1, n2, x0, x1, x2):
-    """:func:`engine.broadphase.overlaps` (strict) of one segment's box and one box."""
+    """:func:`umbra.engine.broadphase.overlaps` (strict) of one segment's box and one box."""
     return (lo0 < x0 and hi0 > n0 and lo2 < x2 and hi2 > n2 and lo1 < x1 and hi1 > n1)
 
 
@@ -138,7 +138,7 @@ def _first_entry(a0, a1, a2, b0, b1, b2, grid, want_first):
     with ``want_first`` False, the u of the first box found entered (a yes/no test).
 
     ``grid`` is (box_min, box_max, dense, origin, cell, shape, start, count, boxes) of an
-    :class:`engine.broadphase.BoxGrid`: its candidate boxes, or all of them when dense.
+    :class:`umbra.engine.broadphase.BoxGrid`: its candidate boxes, or all of them when dense.
     A box listed in several cells is tested more than once: min and any do not mind."""
     bmin, bmax, dense, origin, cell, shape, start, count, boxes = grid
     best = INF
@@ -168,7 +168,7 @@ def _first_entry(a0, a1, a2, b0, b1, b2, grid, want_first):
 
 @njit(**JIT)
 def _blocked(a0, a1, a2, b0, b1, b2, gpos, skip, boxes, body_lo, body_hi):
-    """:meth:`game.world.batch_sight.Sight.blocked` without meshes: static boxes, then
+    """:meth:`umbra.game.world.batch_sight.Sight.blocked` without meshes: static boxes, then
     the bodies of one world (``gpos`` (G, 2)) other than guard ``skip``."""
     if _first_entry(a0, a1, a2, b0, b1, b2, boxes, False) < INF:
         return True

@@ -4,8 +4,8 @@
 collision grid) and the patrolling guards along their routes, and leaves the look and
 goal vectors whose ``arctan2`` the glue takes; :func:`walk` turns standing guards and
 walks searching and returning ones along their grid paths. Same operations, same order,
-as :mod:`game.world.batch_move` and :func:`game.world.batch.step_batch` (see
-:mod:`game.world.jit_common` for the rules).
+as :mod:`umbra.game.world.batch_move` and :func:`umbra.game.world.batch.step_batch` (see
+:mod:`umbra.game.world.jit_common` for the rules).
 """
 
 from __future__ import annotations
@@ -13,12 +13,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from game.world.jit_common import (ALERT, INF, JIT, PATROL, RETURNING, STANCE_SNEAK,
+from umbra.game.world.jit_common import (ALERT, INF, JIT, PATROL, RETURNING, STANCE_SNEAK,
                                    STANCE_SPRINT, STANCE_WALK, SUSPICIOUS, _max, _min, _turn)
 
 @njit(**JIT)
 def _push_out(p0, p1, radius, walls):
-    """:func:`game.world.batch_move._push_out` for one disc centre."""
+    """:func:`umbra.game.world.batch_move._push_out` for one disc centre."""
     rmin, rmax, grid, lo, cell, shape, table, pmin, pmax = walls
     if len(rmin) == 0:
         return p0, p1
@@ -66,7 +66,7 @@ def _push_out(p0, p1, radius, walls):
 
 @njit(**JIT)
 def _move_player(b, x, z, v0, v1, c, lo, hi, walls):
-    """:func:`game.world.batch_move._move` for world ``b``'s disc: the new position."""
+    """:func:`umbra.game.world.batch_move._move` for world ``b``'s disc: the new position."""
     dt, r = c.dt, c.radius
     dist = np.hypot(v0, v1) * dt
     sub = 0.5 * r
@@ -86,7 +86,7 @@ def _move_player(b, x, z, v0, v1, c, lo, hi, walls):
 
 @njit(**JIT)
 def _route_segment(s, g, route):
-    """:meth:`game.world.guards.RouteTable._segment` for guard ``g``."""
+    """:meth:`umbra.game.world.guards.RouteTable._segment` for guard ``g``."""
     points, cum0, seglen, safe_seg, seg_d, seg_heading, has_len, safe_len, has_seg = route
     K = points.shape[1]
     s = s % safe_len[g] if has_len[g] else 0.0
@@ -164,7 +164,7 @@ def walk(playing, state, pause0, wp0, path_pts, path_len, guard_speed, cs, d_loo
          gpos, heading, pause, wp, ended):
     """Standing guards turn to their target, searching ones walk their grid paths;
     returns whether any guard reached the end of its path with something to decide
-    (``ended``: :func:`game.world.batch_events.ends_of_paths`; step_batch's second part)."""
+    (``ended``: :func:`umbra.game.world.batch_events.ends_of_paths`; step_batch's second part)."""
     c = cs[0]
     B, G = heading.shape
     K = path_pts.shape[2]

@@ -4,8 +4,8 @@
 sample points with boxes and bodies as occluders; :func:`look` sums the exposures and
 finds which guards could see or touch the player and whether their lines of sight are
 clear; :func:`decide` turns that into meters, hearing, state changes and each world's
-status. Same operations, same order, as :mod:`game.world.batch_sight` and
-:func:`game.world.batch.step_batch` (see :mod:`game.world.jit_common` for the rules).
+status. Same operations, same order, as :mod:`umbra.game.world.batch_sight` and
+:func:`umbra.game.world.batch.step_batch` (see :mod:`umbra.game.world.jit_common` for the rules).
 
 Mesh occluders stay in Python: :func:`light` and :func:`look` mark the segments that
 boxes and bodies leave clear, the glue tests those against the meshes (trimesh), and
@@ -17,13 +17,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from game.world.jit_common import (ALERT, INF, JIT, PATROL, RETURNING, STANCE_SNEAK,
+from umbra.game.world.jit_common import (ALERT, INF, JIT, PATROL, RETURNING, STANCE_SNEAK,
                                    SUSPICIOUS, _blocked, _clip, _first_entry, _max, _min)
 
 @njit(**JIT)
 def _cone(p0, p1, p2, l0, l1, l2, R, k, cones, any_hard):
     """``I * A * D`` of light ``k`` at (l0, l1, l2) with frame ``R`` (3, 3) at one point
-    (:meth:`game.world.batch_sight.Sight._cone`)."""
+    (:meth:`umbra.game.world.batch_sight.Sight._cone`)."""
     co, edge, hard, rng, intensity = cones
     r0, r1, r2 = p0 - l0, p1 - l1, p2 - l2
     x0 = (R[0, 0] * r0 + R[0, 1] * r1) + R[0, 2] * r2
@@ -43,7 +43,7 @@ def _cone(p0, p1, p2, l0, l1, l2, R, k, cones, any_hard):
 
 @njit(**JIT)
 def _onb(n0, n1, n2, R):
-    """engine.cone's ``_onb`` (Duff et al. 2017) into R (3, 3), rows (u, v, n)."""
+    """umbra.engine.cone's ``_onb`` (Duff et al. 2017) into R (3, 3), rows (u, v, n)."""
     s = 1.0 if n2 >= 0 else -1.0
     a = -1.0 / (s + n2)
     b = n0 * n1 * a
@@ -54,7 +54,7 @@ def _onb(n0, n1, n2, R):
 
 @njit(**JIT)
 def _guard_light(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R):
-    """Guard g's carried lamp in world b (:meth:`game.world.batch_sight.Sight.guard_lights`):
+    """Guard g's carried lamp in world b (:meth:`umbra.game.world.batch_sight.Sight.guard_lights`):
     apex and unit axis into ``apex[b, g]`` / ``axis[b, g]``, the light frame into R (3, 3)."""
     sweep_angle, sweep_period, sweeps, phase, height, cp, down, abs_down, hs_stand, hs_sneak = guards
     ang = heading[b, g] + yaw[b, g]

@@ -1,7 +1,7 @@
 """Where the lights of a level are at a given moment: lamps and guards' carried lights.
 
 This is the one place that turns a guard's pose into its spotlight, so the renderer
-(through :mod:`game.view.scene`) and the detection model light the world identically.
+(through :mod:`umbra.game.view.scene`) and the detection model light the world identically.
 
 A carried lamp stays on the guard's side of every surface: the hand is held
 :data:`HAND_REACH` in front of the body, but where the arm (the segment from the
@@ -17,13 +17,13 @@ import weakref
 
 import numpy as np
 
-from engine.cone import Spotlight
-from engine.occlusion import first_entry
-from game.level.model import GuardLight, Level
+from umbra.engine.cone import Spotlight
+from umbra.engine.occlusion import first_entry
+from umbra.game.level.model import GuardLight, Level
 
 # The lamp is held this far in front of the guard's centre (m), clear of its own body
 # box (0.55 m wide, half-diagonal 0.39 m). The guard's own body never shadows its own
-# lamp in detection (engine.occlusion skips it); on screen it is behind the lamp.
+# lamp in detection (umbra.engine.occlusion skips it); on screen it is behind the lamp.
 HAND_REACH = 0.45
 
 LAMP_CLEARANCE = 0.02

@@ -1,6 +1,6 @@
 """Guard path finding on the walk grid: shortest grid paths plus string pulling.
 
-The walk grid (:class:`game.level.walkgrid.WalkGrid`) already inflates every obstacle by the
+The walk grid (:class:`umbra.game.level.walkgrid.WalkGrid`) already inflates every obstacle by the
 walker's radius, so a guard is a point on it. The free cells form a graph (8-connected,
 diagonals only where both orthogonal neighbours are free, so paths never cut a box
 corner); it is built once per level as a sparse matrix and searched with
@@ -28,7 +28,7 @@ class PathFinder:
     ----------
     grid : WalkGrid
         Anything with ``free`` ((nx, nz) bool, x first), ``cell``, ``to_cell``,
-        ``to_world``, ``is_free`` and ``nearest_free`` as :class:`game.level.walkgrid.WalkGrid`.
+        ``to_world``, ``is_free`` and ``nearest_free`` as :class:`umbra.game.level.walkgrid.WalkGrid`.
     """
 
     def __init__(self, grid):
@@ -56,8 +56,8 @@ class PathFinder:
 
     @classmethod
     def from_level(cls, level, cell: float = 0.25, radius: float = 0.3) -> "PathFinder":
-        """Path finder on the walk grid of a :class:`game.level.Level`."""
-        from game.level.walkgrid import WalkGrid
+        """Path finder on the walk grid of a :class:`umbra.game.level.Level`."""
+        from umbra.game.level.walkgrid import WalkGrid
 
         return cls(WalkGrid.from_level(level, cell=cell, radius=radius))
 

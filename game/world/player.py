@@ -2,7 +2,7 @@
 
 Collision treats the player as a disc of radius ``tuning.player_radius`` on the floor
 and every blocking box and mesh as its axis-aligned floor rectangle (mesh bounds), the
-same set of obstacles the walk grid uses (:func:`game.level.walkgrid.blocks_walking`). A move
+same set of obstacles the walk grid uses (:func:`umbra.game.level.walkgrid.blocks_walking`). A move
 is cut into substeps of at most half the radius; since the disc starts each substep
 clear of every rectangle, its centre can never enter one, so the push-out always goes
 back the way it came and nothing is tunnelled through at any speed. The number of
@@ -77,11 +77,11 @@ def desired_velocity(inputs: Inputs, tuning) -> np.ndarray:
 def colliders(level) -> tuple[np.ndarray, np.ndarray]:
     """Floor rectangles (B, 2) min/max of every object that blocks walking.
 
-    They are the walk grid's own footprints (:func:`game.level.walkgrid.level_footprints`:
+    They are the walk grid's own footprints (:func:`umbra.game.level.walkgrid.level_footprints`:
     boxes, and meshes by the rectangle of their bounds), so nothing the walk grid calls
     free is ever pushed by collision.
     """
-    from game.level.walkgrid import level_footprints
+    from umbra.game.level.walkgrid import level_footprints
 
     fps = level_footprints(level)
     mins = [f.bounds[0] for f in fps]

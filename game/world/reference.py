@@ -1,10 +1,10 @@
 """The per-world reference step: the update as it was before the batched step.
 
-:func:`step_reference` advances one :class:`~game.world.state.World` with per-guard
-:class:`engine.cone.Spotlight` objects, :func:`game.world.detection.point_exposure` /
-:func:`~game.world.detection.perceive` and the brute-force occlusion test. It is kept,
+:func:`step_reference` advances one :class:`~umbra.game.world.state.World` with per-guard
+:class:`umbra.engine.cone.Spotlight` objects, :func:`umbra.game.world.detection.point_exposure` /
+:func:`~umbra.game.world.detection.perceive` and the brute-force occlusion test. It is kept,
 unchanged in behaviour, as the selectable old algorithm: ``tests/test_batched_world.py``
-checks that :func:`game.world.batch.step_batch` reproduces it bit for bit, and
+checks that :func:`umbra.game.world.batch.step_batch` reproduces it bit for bit, and
 ``bench/sim.py`` times both. Not used by the game.
 """
 from __future__ import annotations
@@ -13,13 +13,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from game.world import detection
-from game.world.arena import Arena
+from umbra.game.world import detection
+from umbra.game.world.arena import Arena
 # The batched step's constants: one definition, since the two steps must agree bit for bit.
-from game.world.batch import _SWEEP_RAMP
-from game.world.batch_events import _REPATH_DIST
-from game.world.bodies import guard_bodies
-from game.world.guards import (
+from umbra.game.world.batch import _SWEEP_RAMP
+from umbra.game.world.batch_events import _REPATH_DIST
+from umbra.game.world.bodies import guard_bodies
+from umbra.game.world.guards import (
     ALERT,
     PATROL,
     RETURNING,
@@ -27,15 +27,15 @@ from game.world.guards import (
     turn_towards,
     walk_towards,
 )
-from game.world.lights import level_lights, sweep_yaws
-from game.world.player import (
+from umbra.game.world.lights import level_lights, sweep_yaws
+from umbra.game.world.player import (
     STANCE_SPRINT,
     Inputs,
     desired_velocity,
     move,
     sample_points,
 )
-from game.world.state import _NO_PATH, DT, World, check_seed
+from umbra.game.world.state import _NO_PATH, DT, World, check_seed
 
 
 
@@ -220,8 +220,8 @@ def _path_or_empty(arena: Arena, a, b) -> np.ndarray:
 
 
 def new_world_reference(level, seed: int = 0) -> World:
-    """:func:`game.world.state.new_world` as it was: exposures from the per-world path."""
-    from game.world.state import new_world_fields
+    """:func:`umbra.game.world.state.new_world` as it was: exposures from the per-world path."""
+    from umbra.game.world.state import new_world_fields
 
     seed = check_seed(seed)
     arena = level if isinstance(level, Arena) else Arena.from_level(level)

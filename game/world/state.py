@@ -19,11 +19,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from game.level.model import Level
-from game.world.arena import Arena
-from game.world.guards import PATROL, STATE_NAMES
-from game.world.lights import level_lights
-from game.world.player import STANCE_NAMES, STANCE_WALK, body_height, sample_points
+from umbra.game.level.model import Level
+from umbra.game.world.arena import Arena
+from umbra.game.world.guards import PATROL, STATE_NAMES
+from umbra.game.world.lights import level_lights
+from umbra.game.world.player import STANCE_NAMES, STANCE_WALK, body_height, sample_points
 
 DT = 1.0 / 60.0
 """Default fixed timestep (s): 60 Hz."""
@@ -51,7 +51,7 @@ class World:
     player_pos, player_vel : (2,) arrays
         Floor position (x, z) and achieved velocity (m/s).
     player_stance : int
-        :data:`game.world.player.STANCE_WALK`, ``STANCE_SNEAK`` or ``STANCE_SPRINT``.
+        :data:`umbra.game.world.player.STANCE_WALK`, ``STANCE_SNEAK`` or ``STANCE_SPRINT``.
     player_noise : bool
         The player made noise (sprinted while moving) this step.
     exposure : float
@@ -63,7 +63,7 @@ class World:
     guard_progress : (G,)
         Arc length along the route (where PATROL continues from).
     guard_state : (G,) int
-        PATROL, SUSPICIOUS, ALERT or RETURNING (:mod:`game.world.guards`).
+        PATROL, SUSPICIOUS, ALERT or RETURNING (:mod:`umbra.game.world.guards`).
     guard_meter : (G,)
         Detection meter in [0, alert_at].
     guard_target : (G, 2)
@@ -146,7 +146,7 @@ class World:
         return body_height(self.player_stance, self.tuning)
 
     def lights(self):
-        """Every spotlight now: lamps, then guards' lights (via :func:`game.world.lights.level_lights`)."""
+        """Every spotlight now: lamps, then guards' lights (via :func:`umbra.game.world.lights.level_lights`)."""
         return level_lights(self.level, self.guard_pos, self.guard_heading, self.time, self.guard_yaw)
 
     def sample_points(self) -> np.ndarray:
@@ -198,7 +198,7 @@ def new_world_fields(arena: Arena, seed: int) -> dict:
 def new_world(level: Level | Arena, seed: int = 0) -> World:
     """The world at the start of an episode: player at the start, guards at route start.
 
-    The one-world case of :func:`game.world.batch.new_batch`.
+    The one-world case of :func:`umbra.game.world.batch.new_batch`.
 
     Parameters
     ----------
@@ -216,7 +216,7 @@ def new_world(level: Level | Arena, seed: int = 0) -> World:
         arc length 0 with zero meters, and the player's point exposures already
         evaluated under the lights at time 0.
     """
-    from game.world.batch import new_batch
+    from umbra.game.world.batch import new_batch
 
     seed = check_seed(seed)
     arena = level if isinstance(level, Arena) else Arena.from_level(level)

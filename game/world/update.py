@@ -1,6 +1,6 @@
 """The pure fixed-timestep update ``world = step(world, inputs, dt)`` and :func:`rollout`.
 
-:func:`step` never mutates its argument and returns a new :class:`~game.world.state.World`,
+:func:`step` never mutates its argument and returns a new :class:`~umbra.game.world.state.World`,
 so a rollout can be replayed, forked or compared. No GL here.
 """
 
@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from game.world.batch import WorldBatch, step_batch
-from game.world.player import Inputs
-from game.world.state import DT, World
+from umbra.game.world.batch import WorldBatch, step_batch
+from umbra.game.world.player import Inputs
+from umbra.game.world.state import DT, World
 
 
 # -- the step -------------------------------------------------------------------------
@@ -23,7 +23,7 @@ def step(world: World, inputs: Inputs | np.ndarray | None = None, dt: float = DT
     transitions -> episode status. A world that is no longer 'playing' is returned
     unchanged.
 
-    This is the one-world case of :func:`game.world.batch.step_batch` (B = 1): there is
+    This is the one-world case of :func:`umbra.game.world.batch.step_batch` (B = 1): there is
     one implementation of the update, for any number of worlds.
 
     Parameters
@@ -37,7 +37,7 @@ def step(world: World, inputs: Inputs | np.ndarray | None = None, dt: float = DT
         Step length in seconds, default :data:`DT` (1/60 s).
     backend : {"compiled", "numpy"}, optional
         Which implementation of the batched step runs (same bits either way); default
-        :data:`game.world.batch.BACKEND`.
+        :data:`umbra.game.world.batch.BACKEND`.
 
     Returns
     -------

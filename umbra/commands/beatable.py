@@ -1,5 +1,5 @@
 """``umbra level check --beatable [--seeds N]``: play each valid level with four scripted
-players and fail the ones that are not beatable (:mod:`game.sim.fairness`).
+players and fail the ones that are not beatable (:mod:`umbra.game.sim.fairness`).
 
 Prints one line per level with the planner's escape rate, how often rushing to the exit
 is caught, how often standing still at the start is caught within 60 s and the random
@@ -46,7 +46,7 @@ def check_options(args) -> None:
 
 def check(path, args) -> bool:
     """Play ``path`` and print its rates; False when it is not beatable."""
-    from game.sim.fairness import fairness
+    from umbra.game.sim.fairness import fairness
 
     f = fairness(path, seeds=range(args.seeds), workers=args.workers,
                  episode_seconds=args.seconds)

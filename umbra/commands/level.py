@@ -3,11 +3,11 @@
 ``umbra level check LEVEL...`` validates each file (all of them, even after a bad one)
 and prints one summary line per valid file or every error of a bad one; exit code 0
 when all are valid, 1 otherwise. ``umbra level map LEVEL --out map.png`` draws the
-level from above (see :mod:`game.view.levelmap`); a level with errors is drawn too,
+level from above (see :mod:`umbra.game.view.levelmap`); a level with errors is drawn too,
 with each error's place marked in red and listed beside the map
-(:mod:`game.view.errormap`), and the command exits 1. ``umbra level watch LEVEL
+(:mod:`umbra.game.view.errormap`), and the command exits 1. ``umbra level watch LEVEL
 [--out map.png]`` re-checks (and redraws) whenever the file or a mesh it names changes
-(:class:`game.level.watch.FileWatch`), printing the errors, until Ctrl-C.
+(:class:`umbra.game.level.watch.FileWatch`), printing the errors, until Ctrl-C.
 """
 
 from __future__ import annotations
@@ -85,7 +85,7 @@ def _resolve(name) -> Path:
 
 
 def cmd_check(args) -> int:
-    from game.level import LevelError, load_level
+    from umbra.game.level import LevelError, load_level
 
     beatable.check_options(args)
     bad = 0
@@ -130,7 +130,7 @@ def draw_map(path: Path, out: Path | None, scale=None):
     """Load ``path`` and, with ``out``, draw its map (errors marked when it has any).
 
     Returns ``(level or None, error or None, size or None)``."""
-    from game.level import LevelError, load_level
+    from umbra.game.level import LevelError, load_level
 
     level = error = size = None
     try:
@@ -144,11 +144,11 @@ def draw_map(path: Path, out: Path | None, scale=None):
 
     try:
         if error is None:
-            from game.view.levelmap import save_map
+            from umbra.game.view.levelmap import save_map
 
             size = save_map(level, out, scale=scale)
         else:
-            from game.view.errormap import save_error_map
+            from umbra.game.view.errormap import save_error_map
 
             size = save_error_map(error, out, scale=scale, path=path)
     except OSError as exc:
@@ -176,7 +176,7 @@ def cmd_map(args) -> int:
 
 
 def cmd_watch(args) -> int:
-    from game.level.watch import FileWatch
+    from umbra.game.level.watch import FileWatch
 
     _check_scale(args.scale)
     if args.out is not None:
@@ -211,7 +211,7 @@ def cmd_watch(args) -> int:
 
 
 def cmd_list(args) -> int:
-    from game.level import LevelError, load_level
+    from umbra.game.level import LevelError, load_level
 
     for path in sorted(level_dir().glob("*.toml")):
         try:

@@ -38,7 +38,7 @@ from umbra.paths import resolve_level
 # Replay speed: 4 steps (1/15 s of game time) per drawn frame is about real time at the
 # ~15-18 fps llvmpipe draws `--quality low`, and keeps a 60 s level near a minute.
 REPLAY_STEPS_PER_FRAME = 4
-MAX_SEED = 2**63 - 1   # game.world.MAX_SEED, spelled here so the parser imports no game code
+MAX_SEED = 2**63 - 1   # umbra.game.world.MAX_SEED, spelled here so the parser imports no game code
 KEYS_HELP = ("keys: W A S D or the arrows move (relative to the camera), Shift sprints, "
              "Ctrl or C sneaks, Q / E turn the camera, R restarts, F5 reloads the level file, "
              "V shows the guards' sight outlines, F1 cycles the debug views, F12 saves a "
@@ -128,10 +128,10 @@ def check_outputs(screenshot_dir: Path, log: Path | None) -> None:
 def cmd_play(args) -> int:
     if not 0 <= args.seed <= MAX_SEED:
         raise UserError(f"--seed must be in 0 .. {MAX_SEED} (2**63 - 1), got {args.seed}")
-    from game.view import session as play
-    from game.view.hud import DEBUG_VIEWS
-    from game.view.keys import load_script
-    from game.world import batch
+    from umbra.game.view import session as play
+    from umbra.game.view.hud import DEBUG_VIEWS
+    from umbra.game.view.keys import load_script
+    from umbra.game.world import batch
 
     # The window steps one world a few times a frame: the numpy backend's ~0.5 ms is noise
     # next to a 33 ms frame, and it starts at once, while the compiled kernels would first
@@ -157,7 +157,7 @@ def cmd_play(args) -> int:
     replay = None
     steps = args.steps_per_frame
     if args.replay is not None:
-        from game.sim import load_inputs
+        from umbra.game.sim import load_inputs
 
         try:
             replay = load_inputs(args.replay)

@@ -96,7 +96,7 @@ def parse_vec3(text: str, option: str) -> tuple[float, float, float]:
 
 
 def make_settings(args, size):
-    from engine.gl.settings import PRESETS, RenderSettings
+    from umbra.engine.gl.settings import PRESETS, RenderSettings
 
     s = PRESETS[args.quality] if args.quality else RenderSettings()
     changes = {"width": size[0], "height": size[1]}
@@ -126,8 +126,8 @@ def make_settings(args, size):
 
 
 def make_camera(args, level):
-    from engine.frame import Camera
-    from game.view.scene import default_camera
+    from umbra.engine.frame import Camera
+    from umbra.game.view.scene import default_camera
 
     cam = default_camera(level)
     if args.camera is None and args.target is None:
@@ -205,8 +205,8 @@ def save_npy(path: Path, data: np.ndarray) -> None:
 
 
 def cmd_render(args) -> int:
-    from game.level import load_level
-    from game.view.scene import build_frame
+    from umbra.game.level import load_level
+    from umbra.game.view.scene import build_frame
 
     size = parse_size(args.size)
     settings = make_settings(args, size)
@@ -223,8 +223,8 @@ def cmd_render(args) -> int:
     camera = make_camera(args, level)
     frame = build_frame(level, camera, args.time)
 
-    from engine.gl.context import create_headless
-    from engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.context import create_headless
+    from umbra.engine.gl.renderer import standard_renderer
 
     try:
         ctx = create_headless()

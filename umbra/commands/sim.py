@@ -41,12 +41,12 @@ from umbra.commands import level_name
 from umbra.paths import resolve_level
 
 DEFAULT_SECONDS = 120.0
-MAX_SEED = 2**63 - 1   # game.world.MAX_SEED, spelled here so the parser imports no game code
+MAX_SEED = 2**63 - 1   # umbra.game.world.MAX_SEED, spelled here so the parser imports no game code
 
 
-# game.sim.POLICIES, spelled here so that building the parser imports no game code.
+# umbra.game.sim.POLICIES, spelled here so that building the parser imports no game code.
 POLICY_NAMES = ("planner", "idle", "random", "rush", "capture")
-BACKEND_NAMES = ("process", "ray")   # game.sim.BACKENDS
+BACKEND_NAMES = ("process", "ray")   # umbra.game.sim.BACKENDS
 
 
 def register(subparsers) -> None:
@@ -157,9 +157,9 @@ def check_png_out(path: Path) -> None:
 
 
 def cmd_sim(args) -> int:
-    from game.agents import POLICIES
-    from game.level import LevelError
-    from game.sim import load_arena, run_many, summarize
+    from umbra.game.agents import POLICIES
+    from umbra.game.level import LevelError
+    from umbra.game.sim import load_arena, run_many, summarize
 
     if args.policy not in POLICIES:
         raise UserError(f"--policy must be one of {', '.join(POLICIES)}, got {args.policy!r}")
@@ -225,7 +225,7 @@ def cmd_sim(args) -> int:
 
     try:
         if args.heatmap is not None:
-            from game.sim.batched import Coverage, LightField, run_batch
+            from umbra.game.sim.batched import Coverage, LightField, run_batch
 
             coverage, light = Coverage(arena.level), LightField(arena)
             results = []
@@ -252,7 +252,7 @@ def cmd_sim(args) -> int:
     print(format_table(results))
     print(format_summary(summary, [g.name for g in arena.level.guards]))
     if args.heatmap is not None:
-        from game.sim.heatmap import save_heatmap
+        from umbra.game.sim.heatmap import save_heatmap
 
         try:
             save_heatmap(args.heatmap, arena.level, coverage, light, results,
@@ -261,7 +261,7 @@ def cmd_sim(args) -> int:
             raise UserError(f"--heatmap {args.heatmap}: cannot write: {exc.strerror or exc}") from None
         print(f"heatmap: {args.heatmap}")
     if save is not None:
-        from game.sim import save_inputs
+        from umbra.game.sim import save_inputs
 
         for n, r in zip(names, results):
             try:

@@ -1,7 +1,7 @@
 """Alchemy ambient obscurance (raw, noisy): target ``ao_raw`` (R16F, 1 = unoccluded).
 
 The estimator and its constants are in ``shaders/ao_alchemy.frag``; here they are
-injected as ``#define`` from :class:`~engine.gl.settings.RenderSettings`:
+injected as ``#define`` from :class:`~umbra.engine.gl.settings.RenderSettings`:
 
 - ``ao_samples`` s (seed: 12), ``ao_sigma`` (1.0), ``ao_beta`` (0.005),
   ``ao_epsilon`` (0.01): as in the seed report.
@@ -35,9 +35,9 @@ this frame's effects texels.
 
 from __future__ import annotations
 
-from engine.gl import shaders
-from engine.gl.geometry import fullscreen_vao
-from engine.gl.passes.base import Pass, bind_textures, set_uniforms
+from umbra.engine.gl import shaders
+from umbra.engine.gl.geometry import fullscreen_vao
+from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
 
 EFFECTS_DTYPE = (4, "u4")   # the effects texel: RGBA32UI (common/pack.glsl)
 

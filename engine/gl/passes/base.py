@@ -1,8 +1,8 @@
 """The pass interface of the deferred pipeline, and the per-frame :class:`ViewInfo`.
 
-A pass is one stage of :class:`engine.gl.renderer.Renderer`, one module per pass. It
+A pass is one stage of :class:`umbra.engine.gl.renderer.Renderer`, one module per pass. It
 owns its programs and its output targets, reads other targets only by name from the
-shared :class:`engine.gl.targets.TargetPool`, and never changes game state.
+shared :class:`umbra.engine.gl.targets.TargetPool`, and never changes game state.
 
 Writing a pass
 --------------
@@ -53,9 +53,9 @@ from dataclasses import dataclass, field
 import moderngl
 import numpy as np
 
-from engine.frame import FrameDescription
-from engine.gl.settings import RenderSettings
-from engine.gl.targets import TargetPool
+from umbra.engine.frame import FrameDescription
+from umbra.engine.gl.settings import RenderSettings
+from umbra.engine.gl.targets import TargetPool
 
 
 def mat_bytes(m: np.ndarray) -> bytes:
@@ -69,7 +69,7 @@ class LightView:
 
     Attributes
     ----------
-    light : engine.cone.Spotlight
+    light : umbra.engine.cone.Spotlight
     index : int
         Index among the visible lights; its shadow map is target ``shadow_map{index}``.
     shadow_map : str
@@ -114,7 +114,7 @@ class ViewInfo:
         How many spotlights of the frame were culled (cost nothing).
     time : float
         Game time in seconds.
-    scene : engine.gl.geometry.SceneGeometry
+    scene : umbra.engine.gl.geometry.SceneGeometry
         The frame's geometry already uploaded (boxes, floor, meshes) with draw helpers.
     frame_index : int
         Frames rendered by this renderer before this one (drives the per-frame shift of

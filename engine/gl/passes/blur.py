@@ -13,10 +13,10 @@ with AO off, 1.
 
 from __future__ import annotations
 
-from engine.gl import shaders
-from engine.gl.geometry import fullscreen_vao
-from engine.gl.passes.ao import EFFECTS_DTYPE, effects_size
-from engine.gl.passes.base import Pass, bind_textures, set_uniforms
+from umbra.engine.gl import shaders
+from umbra.engine.gl.geometry import fullscreen_vao
+from umbra.engine.gl.passes.ao import EFFECTS_DTYPE, effects_size
+from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
 
 BLUR_PLANE_TOL = 0.02      # plane distance / depth; about 10x the depth error of ao_raw taps
 

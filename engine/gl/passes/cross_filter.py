@@ -7,7 +7,7 @@ half-resolution march in the same pass. ``RenderSettings.vl_filter`` is its stre
 the Gaussian width in source texels is ``SIGMA_PER_STRENGTH * vl_filter``; 0 keeps only
 the depth-aware upsampling.
 
-Used by :class:`engine.gl.passes.volumetric.VolumetricPass` (it is not a pass of its own:
+Used by :class:`umbra.engine.gl.passes.volumetric.VolumetricPass` (it is not a pass of its own:
 the renderer composites ``volumetric`` only when the pass that writes it is enabled).
 """
 
@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import math
 
-from engine.gl import shaders
-from engine.gl.geometry import fullscreen_vao
-from engine.gl.passes.base import bind_textures
+from umbra.engine.gl import shaders
+from umbra.engine.gl.geometry import fullscreen_vao
+from umbra.engine.gl.passes.base import bind_textures
 
 SIGMA_PER_STRENGTH = 2.0   # source texels of Gaussian width per unit of vl_filter
 RADIUS_SIGMAS = 2.5        # arm length in Gaussian widths
@@ -50,7 +50,7 @@ class CrossFilter:
     Parameters
     ----------
     ctx : moderngl.Context
-    targets : engine.gl.targets.TargetPool
+    targets : umbra.engine.gl.targets.TargetPool
     settings : RenderSettings
     """
 

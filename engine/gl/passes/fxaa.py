@@ -8,9 +8,9 @@ constants are :data:`FXAA_DEFINES`. Cost: see ``docs/benchmarks.md`` (``bench/fr
 
 from __future__ import annotations
 
-from engine.gl import shaders
-from engine.gl.geometry import fullscreen_vao
-from engine.gl.passes.base import Pass, bind_textures
+from umbra.engine.gl import shaders
+from umbra.engine.gl.geometry import fullscreen_vao
+from umbra.engine.gl.passes.base import Pass, bind_textures
 
 #: Local contrast below max(EDGE_MIN, EDGE_REL x local max luma) is not an edge; the
 #: direction is normalised by its smaller component plus max(REDUCE_MUL x mean luma,

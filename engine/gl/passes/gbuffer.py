@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import moderngl
 
-from engine.gl import shaders
-from engine.gl.passes.base import Pass, set_uniforms
-from engine.gl.targets import DEPTH
+from umbra.engine.gl import shaders
+from umbra.engine.gl.passes.base import Pass, set_uniforms
+from umbra.engine.gl.targets import DEPTH
 
 
 class GBufferPass(Pass):

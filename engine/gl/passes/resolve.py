@@ -17,9 +17,9 @@ With ``RenderSettings.fxaa`` the resolve writes ``ldr`` and the FXAA pass ``fina
 from __future__ import annotations
 
 
-from engine.gl import shaders
-from engine.gl.geometry import fullscreen_vao
-from engine.gl.passes.base import Pass, bind_textures, set_uniforms
+from umbra.engine.gl import shaders
+from umbra.engine.gl.geometry import fullscreen_vao
+from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
 
 import numpy as np
 

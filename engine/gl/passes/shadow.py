@@ -3,7 +3,7 @@
 Lights the renderer culled get no map at all. Each visible light ``i`` has its map
 under target name ``shadow_map{i}`` (depth24, square, ``settings.shadow_size``),
 rendered through the light's perspective camera from
-:class:`~engine.gl.passes.base.LightView`. A slope-scaled polygon offset biases the
+:class:`~umbra.engine.gl.passes.base.LightView`. A slope-scaled polygon offset biases the
 stored depth where surfaces are steep to the light; the maps then carry comparison
 sampling (``sampler2DShadow``) with linear filtering so each lookup is already a 2x2
 PCF (``shaders/common/shadow.glsl``).
@@ -44,10 +44,10 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
-from engine.gl import shaders
-from engine.gl.geometry import FLOOR_THICKNESS
-from engine.gl.passes.base import Pass, set_uniforms
-from engine.gl.targets import DEPTH
+from umbra.engine.gl import shaders
+from umbra.engine.gl.geometry import FLOOR_THICKNESS
+from umbra.engine.gl.passes.base import Pass, set_uniforms
+from umbra.engine.gl.targets import DEPTH
 
 # glPolygonOffset(factor, units): factor scales with the depth slope, units are
 # minimum resolvable depth steps. Chosen on the warehouse floor at grazing light.

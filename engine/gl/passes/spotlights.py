@@ -1,6 +1,6 @@
 """Deferred spotlights: each visible light's lit volume adds its direct light.
 
-Per light, the bounding cone (``engine.gl.geometry.cone_volume``, height R, radius
+Per light, the bounding cone (``umbra.engine.gl.geometry.cone_volume``, height R, radius
 R tan(outer)) is drawn with back faces only and depth test ``>=`` against the G-buffer's
 ``zbuffer``: a fragment survives only where the visible surface lies in front of the
 volume's back side, which works with the camera inside the volume too (no front faces
@@ -17,9 +17,9 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from engine.gl import shaders
-from engine.gl.geometry import cone_volume
-from engine.gl.passes.base import Pass, bind_textures, set_uniforms
+from umbra.engine.gl import shaders
+from umbra.engine.gl.geometry import cone_volume
+from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
 
 SHADOW_NORMAL_OFFSET = 1.5  # shadow texels
 VOLUME_MARGIN = 1.02        # the drawn cone is this much larger than the bound
@@ -63,7 +63,7 @@ def light_basis(axis: np.ndarray) -> np.ndarray:
     -------
     ndarray, shape (3, 3)
         float64 rows ``u, v, axis``. Not the same u, v as
-        :meth:`engine.cone.Spotlight.basis`; only the axis matters for drawing the cone.
+        :meth:`umbra.engine.cone.Spotlight.basis`; only the axis matters for drawing the cone.
     """
     a = np.asarray(axis, float)
     a = a / np.linalg.norm(a)

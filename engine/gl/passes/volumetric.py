@@ -1,6 +1,6 @@
 """Volumetric spotlights: single scattering in each visible light's lit volume.
 
-Per visible light, the light's bounding cone (``engine.gl.geometry.cone_volume``) is drawn
+Per visible light, the light's bounding cone (``umbra.engine.gl.geometry.cone_volume``) is drawn
 with front faces culled and no depth test, so every pixel whose view ray can meet the
 lit volume gets one fragment, also with the camera inside the cone (or, when the
 camera is within a near-plane margin of the volume, one fullscreen triangle: the near
@@ -15,9 +15,9 @@ depth and marches only that segment, with the estimator chosen by
 - ``volumetric_count`` R32F, same size: samples taken per pixel, summed over lights
   (the benchmark and tests read it back; see :meth:`VolumetricPass.sample_stats`).
 - ``volumetric`` RGBA16F, full resolution: ``volumetric_raw`` after the depth-aware
-  cross filter (:mod:`engine.gl.passes.cross_filter`), added by the resolve pass.
+  cross filter (:mod:`umbra.engine.gl.passes.cross_filter`), added by the resolve pass.
 
-The numpy reference of what a pixel should hold is :mod:`engine.volumetric_ref`.
+The numpy reference of what a pixel should hold is :mod:`umbra.engine.volumetric_ref`.
 
 Reduced-resolution pipeline (``RenderSettings.effects_scale`` 2): the march runs at
 ``1 / vl_scale`` resolution (``volumetric_count`` is then RG32F, y > 0 where a light
@@ -36,17 +36,17 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from engine.gl import shaders
-from engine.gl.geometry import FULLSCREEN, cone_volume, fullscreen_vao
-from engine.gl.passes.ao import EFFECTS_DTYPE, effects_size
-from engine.gl.passes.base import Pass, bind_textures, set_uniforms
-from engine.gl.passes.cross_filter import CrossFilter
+from umbra.engine.gl import shaders
+from umbra.engine.gl.geometry import FULLSCREEN, cone_volume, fullscreen_vao
+from umbra.engine.gl.passes.ao import EFFECTS_DTYPE, effects_size
+from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
+from umbra.engine.gl.passes.cross_filter import CrossFilter
 
 METHODS = {"naive": 0, "clipped": 1, "jittered": 2, "equiangular": 3}
 """``RenderSettings.vl_method`` -> the shader's ``VL_METHOD`` code."""
 
 FALLOFFS = {"design": 0, "soft": 1, "inverse_square": 2}
-"""``RenderSettings.vl_falloff`` -> ``VL_FALLOFF`` (names as in engine.volumetric_ref)."""
+"""``RenderSettings.vl_falloff`` -> ``VL_FALLOFF`` (names as in umbra.engine.volumetric_ref)."""
 
 MIN_STEPS = 2          # adaptive budgets never go below this (one sample cannot stratify)
 VOLUME_MARGIN = 1.02   # the drawn cone is this much larger than the lit volume's bound
