@@ -280,10 +280,22 @@ class Occluders:
         if self._ray is not None:
             todo = np.nonzero(~blocked)[0]
             if len(todo):
-                blocked[todo] = self._mesh_blocks(a[todo], b[todo])
+                blocked[todo] = self.mesh_blocks(a[todo], b[todo])
         return np.where(blocked, 0.0, 1.0)
 
-    def _mesh_blocks(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    @property
+    def mesh(self):
+        """The merged occluding mesh (a trimesh), or None when there is none."""
+        return self._mesh
+
+    @property
+    def has_mesh(self) -> bool:
+        """Whether any triangles occlude (then :meth:`mesh_blocks` has work to do)."""
+        return self._ray is not None
+
+    def mesh_blocks(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(N,) whether the mesh meets each open segment a -> b (N, 3); boxes are not
+        tested. Needs :attr:`has_mesh`."""
         out = np.zeros(len(a), dtype=bool)
         lo = np.minimum(a, b)
         hi = np.maximum(a, b)

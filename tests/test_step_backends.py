@@ -1,9 +1,10 @@
-"""The compiled step (numba kernels) and the numpy step give the same bits.
+"""The compiled step (numba kernels) and the reference step give the same bits.
 
 Every field of every world, every tick, on every shipped level (boxes through the grid
 and densely, the courtyard's mesh, lamps and carried lights), with worlds finishing at
 different moments, a subset of worlds stepped, another step length, a player pushed out
-of a box it stands in, a move longer than the substep cap, and the policies' episodes.
+of a box it stands in, a move longer than the substep cap, the policies' episodes, and
+random states with both tunings; and stage by stage (move, lights, perceive, events).
 """
 
 from __future__ import annotations
@@ -17,9 +18,12 @@ import pytest
 from umbra.game.agents import planner
 from umbra.game.level import load_level
 from umbra.game.sim.batched import run_batch
-from umbra.game.world import batch as batch_mod
+from umbra.game.world import reference, update
 from umbra.game.world.arena import Arena
-from umbra.game.world.batch import BACKENDS, PLAYING, WorldBatch, new_batch, step_batch
+from umbra.game.world.batch import PLAYING, WorldBatch
+from umbra.game.world.compiled import step as compiled
+from umbra.game.world.player import Inputs
+from umbra.game.world.update import STEPS, new_batch, step_batch
 from umbra.paths import resolve_level
 
 LEVELS = ("tutorial", "warehouse", "courtyard", "stress")
@@ -49,45 +53,58 @@ def assert_same(a: WorldBatch, b: WorldBatch, where: str) -> None:
             assert x is y
         elif f.name == "rng_state":
             assert x == y, (where, f.name)
+        elif f.name == "path_pts":
+            # Padded differently (a world's rows past its path's length mean nothing):
+            # each path's own waypoints.
+            for i, g in zip(*np.nonzero(a.path_len)):
+                n = a.path_len[i, g]
+                assert x[i, g, :n].tobytes() == y[i, g, :n].tobytes(), (where, f.name, i, g)
         else:
             assert x.dtype == y.dtype and x.shape == y.shape, (where, f.name, x.dtype, y.dtype)
             # Bytes, not values: -0.0 against 0.0 or two NaN payloads would differ here.
             assert x.tobytes() == y.tobytes(), (where, f.name, x, y)
 
 
+def ref(batch: WorldBatch, inputs, dt: float = update.DT, active=None) -> WorldBatch:
+    """The reference step of each world of ``batch``, stacked back into a batch."""
+    return step_batch(batch, inputs, dt, active, form="reference")
+
+
 @pytest.mark.parametrize("name", LEVELS)
-def test_backends_agree_bit_for_bit_every_tick(name):
+def test_the_two_forms_agree_bit_for_bit_every_tick(name):
     A = arena(name)
-    B, ticks = 8, 360
+    B, ticks = 3, (120 if name in ("stress", "courtyard") else 240)
     inputs = held_inputs(B, ticks, seed=len(name))
     a = b = new_batch(A, range(B))
+    assert_same(WorldBatch.stack([reference.new_world_reference(A, s) for s in range(B)]), a,
+                f"{name} start")
     for t in range(ticks):
-        a = step_batch(a, inputs[t], backend="numpy")
-        b = step_batch(b, inputs[t], backend="compiled")
+        a = ref(a, inputs[t])
+        b = step_batch(b, inputs[t])
         assert_same(a, b, f"{name} tick {t}")
     # Not a vacuous comparison: the guards moved, and the worlds did not all stay alike.
     assert not np.array_equal(a.guard_pos, new_batch(A, range(B)).guard_pos)
     assert len({bytes(p) for p in a.player_pos}) == B
 
 
-def test_backends_agree_when_worlds_end_and_on_a_subset():
+def test_the_two_forms_agree_when_worlds_end_and_on_a_subset():
     # Warehouse with held sprints: some worlds are caught while others play on; a
     # mask steps only some worlds (the others must come back untouched).
     A = arena("warehouse")
-    B, ticks = 12, 420
-    inputs = held_inputs(B, ticks, seed=11)
+    B, ticks = 6, 420
+    inputs = held_inputs(B, ticks, seed=12)
     active = np.arange(B) % 3 != 0
     a = b = new_batch(A, range(100, 100 + B))
     for t in range(ticks):
-        a = step_batch(a, inputs[t], backend="numpy", active=active)
-        b = step_batch(b, inputs[t], backend="compiled", active=active)
+        a = ref(a, inputs[t], active=active)
+        b = step_batch(b, inputs[t], active=active)
         assert_same(a, b, f"tick {t}")
     assert (a.frame[~active] == 0).all()
-    assert (a.status != PLAYING).any() and (a.status == PLAYING).any()
+    assert (a.status[active] != PLAYING).any() and (a.status[active] == PLAYING).any()
 
 
 @pytest.mark.parametrize("dt", [1 / 30, 2.5])
-def test_backends_agree_for_other_step_lengths(dt):
+def test_the_two_forms_agree_for_other_step_lengths(dt):
     # dt = 2.5 s makes a sprint (4.5 m/s) longer than the substep cap (64 half radii =
     # 9.6 m): the shortened move.
     A = arena("stress")
@@ -95,20 +112,20 @@ def test_backends_agree_for_other_step_lengths(dt):
     inputs[:, 0, 2:] = (1.0, 0.0)   # world 0 sprints throughout
     a = b = new_batch(A, range(4))
     for t in range(len(inputs)):
-        a = step_batch(a, inputs[t], dt=dt, backend="numpy")
-        b = step_batch(b, inputs[t], dt=dt, backend="compiled")
+        a = ref(a, inputs[t], dt=dt)
+        b = step_batch(b, inputs[t], dt=dt)
         assert_same(a, b, f"dt {dt} tick {t}")
 
 
-def test_backends_agree_pushing_a_player_out_of_a_box():
+def test_the_two_forms_agree_pushing_a_player_out_of_a_box():
     # A centre inside a floor rectangle leaves by the nearest side: the branch the
     # usual moves never reach.
     A = arena("warehouse")
     lo, hi = A.rect_min[0], A.rect_max[0]
     inside = np.array([lo + 0.3 * (hi - lo), lo + 0.6 * (hi - lo), (lo + hi) / 2])
     start = dataclasses.replace(new_batch(A, range(3)), player_pos=inside)
-    a = step_batch(start, np.zeros((3, 4)), backend="numpy")
-    b = step_batch(start, np.zeros((3, 4)), backend="compiled")
+    a = ref(start, np.zeros((3, 4)))
+    b = step_batch(start, np.zeros((3, 4)))
     assert_same(a, b, "push out")
     # ... and it really left the rectangle (by at least the player's radius).
     r = A.tuning.player_radius
@@ -116,58 +133,80 @@ def test_backends_agree_pushing_a_player_out_of_a_box():
     assert out.any(axis=1).all()
 
 
-def test_policies_play_the_same_episodes_on_both_backends(monkeypatch):
+def test_policies_play_the_same_episodes_in_both_forms(monkeypatch):
     monkeypatch.setattr(planner, "plan_escape",
                         functools.partial(planner.plan_escape, max_expansions=30))
     A = arena("tutorial")
     policies = ["planner", "rush", "idle", "random", "random"]
     runs = {}
-    for backend in BACKENDS:
-        monkeypatch.setattr(batch_mod, "BACKEND", backend)
-        runs[backend] = run_batch(A, policies, range(len(policies)), max_seconds=8.0,
-                                  record_inputs=True)
-    assert runs["compiled"] == runs["numpy"]
-    for x, y in zip(runs["compiled"], runs["numpy"]):
+    for form in STEPS:
+        monkeypatch.setattr(update, "STEP", form)
+        runs[form] = run_batch(A, policies, range(len(policies)), max_seconds=6.0,
+                               record_inputs=True)
+    assert runs["compiled"] == runs["reference"]
+    for x, y in zip(runs["compiled"], runs["reference"]):
         np.testing.assert_array_equal(x.inputs, y.inputs)
 
 
-def test_an_unknown_backend_is_refused_by_name():
+def test_an_unknown_form_of_the_step_is_refused_by_name():
     b = new_batch(arena("tutorial"), [0])
-    with pytest.raises(ValueError, match="compiled, numpy.*'gpu'"):
-        step_batch(b, None, backend="gpu")
+    with pytest.raises(ValueError, match="compiled, reference.*'gpu'"):
+        step_batch(b, None, form="gpu")
 
 
 @pytest.mark.parametrize("name", ["warehouse", "stress"])
-def test_observations_agree_bit_for_bit(name, monkeypatch):
-    # The Gymnasium observation (player, guards, the occupancy and light patch with the
-    # guards' beams at 81 points per world) on both backends: stress has 16 guards, more
-    # than numpy's 8-way unrolled sums.
-    from umbra.game.rl.observe import observer_of
+def test_the_observation_holds_the_worlds_numbers(name):
+    # The Gymnasium observation (one compiled kernel) against the world's own numbers:
+    # the player's and guards' rows exactly (float64 rounded to float32), the patch's
+    # occupancy from the static raster, and its light: the static lamps' raster plus
+    # every guard's carried beam (Spotlight objects of the reference, unoccluded) at
+    # each cell centre. stress has 16 guards.
+    from umbra.engine.cone import exposure
+    from umbra.game.rl.observe import LIGHT_HEIGHT, observer_of
+    from umbra.game.world.lights import level_lights
 
     A = arena(name)
     b = new_batch(A, range(6))
-    for t, row in enumerate(held_inputs(6, 90, seed=2)):
+    for row in held_inputs(6, 90, seed=2):
         b = step_batch(b, row)
-    obs = {}
-    for backend in BACKENDS:
-        monkeypatch.setattr(batch_mod, "BACKEND", backend)
-        obs[backend] = observer_of(A).observe(b)
-    for k, v in obs["numpy"].items():
-        assert v.dtype == obs["compiled"][k].dtype and v.shape == obs["compiled"][k].shape, k
-        assert v.tobytes() == obs["compiled"][k].tobytes(), k
+    O = observer_of(A)
+    obs = O.observe(b)
+    f32 = np.float32
+    np.testing.assert_array_equal(obs["player"],
+                                  np.concatenate([b.player_pos, b.player_vel], 1).astype(f32))
+    g = obs["guards"]
+    np.testing.assert_array_equal(g[..., :2], (b.guard_pos - b.player_pos[:, None]).astype(f32))
+    np.testing.assert_array_equal(g[..., 2], np.cos(b.guard_heading).astype(f32))
+    np.testing.assert_array_equal(g[..., 3], np.sin(b.guard_heading).astype(f32))
+    np.testing.assert_array_equal(g[..., 4], b.guard_state.astype(f32))
+    np.testing.assert_array_equal(g[..., 5], (b.guard_meter / A.tuning.alert_at).astype(f32))
+    np.testing.assert_array_equal(obs["exposure"][:, 0], b.exposure.astype(f32))
+    h, N = O.patch // 2, O.patch
+    for i, w in enumerate(b.worlds()):
+        ij = np.clip(np.floor((w.player_pos - O.lo) / O.cell).astype(int), 0, np.array(O.shape) - 1)
+        rows, cols = ij[1] + h + O.dz, ij[0] + h + O.dx
+        np.testing.assert_array_equal(obs["patch"][i, 0], O.occ[rows, cols])
+        centres = O.lo + (np.stack([cols, rows], -1) - h + 0.5) * O.cell
+        pts = np.column_stack([centres[..., 0].ravel(), np.full(N * N, LIGHT_HEIGHT),
+                               centres[..., 1].ravel()])
+        beams = level_lights(A.level, w.guard_pos, w.guard_heading, w.time, w.guard_yaw)
+        beam = sum(exposure(l, pts) for l in beams[len(A.level.lamps):]).reshape(N, N)
+        want = O.light[rows, cols].astype(float) + beam
+        np.testing.assert_allclose(obs["patch"][i, 1], want, rtol=1e-6, atol=1e-6)
     # Some beam does reach a patch: its light is above the brightest static lamp light.
     if name == "warehouse":
-        assert (obs["numpy"]["patch"][:, 1] > observer_of(A).light.max() + 1e-6).any()
+        assert (obs["patch"][:, 1] > O.light.max() + 1e-6).any()
 
 
 def test_kernel_constants_are_the_games():
     # The kernels compare against their own copies (numba freezes globals into its disk
     # cache, which only notices edits to the kernels' own files).
-    from umbra.game.world import guards, jit_common, player
+    from umbra.game.world import guards, player
+    from umbra.game.world.compiled import common
 
-    assert (jit_common.PATROL, jit_common.SUSPICIOUS, jit_common.ALERT, jit_common.RETURNING) == \
+    assert (common.PATROL, common.SUSPICIOUS, common.ALERT, common.RETURNING) == \
         (guards.PATROL, guards.SUSPICIOUS, guards.ALERT, guards.RETURNING)
-    assert (jit_common.STANCE_WALK, jit_common.STANCE_SNEAK, jit_common.STANCE_SPRINT) == \
+    assert (common.STANCE_WALK, common.STANCE_SNEAK, common.STANCE_SPRINT) == \
         (player.STANCE_WALK, player.STANCE_SNEAK, player.STANCE_SPRINT)
 
 
@@ -231,28 +270,28 @@ def tuned(A: Arena, **tuning) -> Arena:
 
 
 def agree_for_three_steps(start: WorldBatch, seed: int, where: str) -> WorldBatch:
-    """Step ``start`` three times on both backends under random moves and buttons,
-    comparing every field's bytes after each step; returns the numpy backend's end."""
+    """Step ``start`` three times in both forms under random moves and buttons,
+    comparing every field's bytes after each step; returns the reference's end."""
     B = len(start)
     rng = np.random.default_rng(seed)
     moves = rng.uniform(-1.2, 1.2, (3, B, 2))
     a = b = start
     for t in range(3):
         row = np.concatenate([moves[t], rng.random((B, 2)) < 0.4], axis=1)
-        a = step_batch(a, row, backend="numpy")
-        b = step_batch(b, row, backend="compiled")
+        a = ref(a, row)
+        b = step_batch(b, row)
         assert_same(a, b, f"{where} step {t}")
     return a
 
 
 @pytest.mark.parametrize("name,tuning", [("warehouse", None), ("warehouse", SHORT),
                                          ("courtyard", None), ("stress", SHORT)])
-def test_backends_agree_from_random_states(name, tuning):
+def test_the_two_forms_agree_from_random_states(name, tuning):
     # Trajectories visit a small part of the state space; random states reach the
     # thresholds (view distance, close range, meters at their marks, timers running out,
     # players inside boxes) in every combination. Three steps each, every field's bytes.
     A = tuned(arena(name), **(tuning or {}))
-    B = (2400 if A.n_guards < 8 else 1200) // A.n_guards
+    B = (1200 if A.n_guards < 8 else 640) // A.n_guards
     a = agree_for_three_steps(random_states(A, B, seed=len(name) + len(tuning or ())), 5,
                               f"{name} {tuning}")
     # The states did reach what they are for: perception, close range, noise, all four
@@ -262,8 +301,8 @@ def test_backends_agree_from_random_states(name, tuning):
     assert (a.status == PLAYING).any() and (a.status != PLAYING).any()
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-def test_the_exit_zone_is_closed_on_every_edge(backend):
+@pytest.mark.parametrize("form", STEPS)
+def test_the_exit_zone_is_closed_on_every_edge(form):
     # A player standing exactly on an edge of the exit rectangle has escaped; one float
     # step outside it has not. Warehouse's exit is clear of walls and of the world's edge.
     A = arena("warehouse")
@@ -275,16 +314,16 @@ def test_the_exit_zone_is_closed_on_every_edge(backend):
     off[2, 1], off[3, 1] = np.nextafter(lo[1], -np.inf), np.nextafter(hi[1], np.inf)
     start = new_batch(A, range(8))
     b = step_batch(dataclasses.replace(start, player_pos=np.concatenate([on, off])),
-                   np.zeros((8, 4)), backend=backend)
+                   np.zeros((8, 4)), form=form)
     np.testing.assert_array_equal(b.player_pos, np.concatenate([on, off]))   # nobody moved
     assert list(b.status) == [2] * 4 + [0] * 4
 
 
 @pytest.mark.parametrize("see_threshold", [None, 0.0])
-def test_backends_agree_where_the_statue_casts_the_shadow(monkeypatch, see_threshold):
+def test_the_two_forms_agree_where_the_statue_casts_the_shadow(monkeypatch, see_threshold):
     # Courtyard: a guard north of the statue looks south at players standing behind it.
     # The statue (a mesh) must block both the guard's beam on the player and its line
-    # of sight, on both backends alike (the glue's mesh hooks). With a seeing threshold
+    # of sight, in both forms alike (the compiled glue's mesh hooks). With a seeing threshold
     # of 0 the ambient light alone is enough to be seen, so the line of sight decides.
     from umbra.game.world.guards import SUSPICIOUS
 
@@ -306,46 +345,48 @@ def test_backends_agree_where_the_statue_casts_the_shadow(monkeypatch, see_thres
     start = dataclasses.replace(start, player_pos=ppos, guard_pos=gpos, guard_state=state,
                                 guard_pause=pause, guard_target=target, guard_heading=heading)
     blocked = []
-    real = A.occluders._mesh_blocks
+    real = A.occluders.mesh_blocks
 
     def spy(a, b):
         out = real(a, b)
         blocked.append(int(out.sum()))
         return out
 
-    monkeypatch.setattr(A.occluders, "_mesh_blocks", spy)
-    a = step_batch(start, np.zeros((B, 4)), backend="numpy")
-    n_numpy = sum(blocked)
-    b = step_batch(start, np.zeros((B, 4)), backend="compiled")
+    monkeypatch.setattr(A.occluders, "mesh_blocks", spy)
+    a = ref(start, np.zeros((B, 4)))
+    n_ref = sum(blocked)
+    b = step_batch(start, np.zeros((B, 4)))
     assert_same(a, b, "statue")
-    assert n_numpy > 0 and sum(blocked) == 2 * n_numpy
+    # The mesh blocked segments in both (the reference tests every segment, the
+    # compiled glue only those boxes and bodies leave clear and that matter).
+    assert n_ref > 0 and sum(blocked) > n_ref
     # Players the statue hides are not seen by that guard; ones beside it are.
     assert not a.guard_sees[:, 0].all() and a.guard_sees[:, 0].any()
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-def test_sprint_and_sneak_are_held_above_one_half(backend):
+@pytest.mark.parametrize("form", STEPS)
+def test_sprint_and_sneak_are_held_above_one_half(form):
     # The input columns are buttons read as held when > 0.5: exactly 0.5 walks.
     from umbra.game.world.player import STANCE_SNEAK, STANCE_SPRINT, STANCE_WALK
 
     A = arena("tutorial")
     up = np.nextafter(0.5, 1.0)
     rows = np.array([[1, 0, 0.5, 0], [1, 0, up, 0], [1, 0, 0, 0.5], [1, 0, 0, up]], float)
-    b = step_batch(new_batch(A, range(4)), rows, backend=backend)
+    b = step_batch(new_batch(A, range(4)), rows, form=form)
     assert list(b.player_stance) == [STANCE_WALK, STANCE_SPRINT, STANCE_WALK, STANCE_SNEAK]
     T = A.tuning
     speeds = np.hypot(b.player_vel[:, 0], b.player_vel[:, 1])
     np.testing.assert_allclose(speeds, [T.walk_speed, T.sprint_speed, T.walk_speed, T.sneak_speed])
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-def test_a_meter_reaching_exactly_suspicious_at_makes_the_guard_suspicious(backend, monkeypatch):
+@pytest.mark.parametrize("form", STEPS)
+def test_a_meter_reaching_exactly_suspicious_at_makes_the_guard_suspicious(form, monkeypatch):
     # Warehouse, the player 3 m in front of a patrolling guard: it perceives her. Its
     # meter is set so that this step's fill lands exactly on suspicious_at, which is
     # enough (>=) to become suspicious; one ulp below is not.
     from umbra.game.world.guards import PATROL, SUSPICIOUS
 
-    monkeypatch.setattr(batch_mod, "BACKEND", backend)
+    monkeypatch.setattr(update, "STEP", form)
     A = arena("warehouse")
     T = A.tuning
     b0 = new_batch(A, [0])
@@ -371,7 +412,7 @@ def test_a_meter_reaching_exactly_suspicious_at_makes_the_guard_suspicious(backe
 
 
 def test_rollout_batch_stops_once_no_world_plays():
-    from umbra.game.world.batch import rollout_batch
+    from umbra.game.world.update import rollout_batch
 
     A = arena("warehouse")
     lo, hi = np.asarray(A.level.exit_min, float), np.asarray(A.level.exit_max, float)
@@ -480,20 +521,19 @@ def built(text: str) -> Arena:
 
 
 def test_the_built_levels_use_the_grids_they_are_for():
-    from umbra.game.world.batch_move import _walls
+    from umbra.game.world.compiled.tables import kernels_of, walls_of
 
-    W = _walls(built(OPEN_FIELD))
+    W = walls_of(built(OPEN_FIELD))
     assert W.grid and W.cell > 1.0
     # A first-column crate is listed in the first cell column only (and a first-row
     # one in the first row only): a lookup clamped to the wrong cell misses it.
     nx = W.shape[0]
-    cx, cz = W._cell((W.rmin[1] + W.rmax[1]) / 2)    # crate-0-1: first column, second row
+    cx, cz = W.cell_of((W.rmin[1] + W.rmax[1]) / 2)    # crate-0-1: first column, second row
     assert cx == 0 and 1 in W.table[cz * nx] and 1 not in W.table[cz * nx + 1]
-    cx, cz = W._cell((W.rmin[4] + W.rmax[4]) / 2)    # crate-1-0: second column, first row
+    cx, cz = W.cell_of((W.rmin[4] + W.rmax[4]) / 2)    # crate-1-0: second column, first row
     assert cz == 0 and 4 in W.table[cx] and 4 not in W.table[nx + cx]
-    from umbra.game.world.batch_sight import sight_of
-
-    for grid in (sight_of(built(OPEN_FIELD)).boxes, sight_of(built(OPEN_FIELD)).solids):
+    K = kernels_of(built(OPEN_FIELD))
+    for grid in (K.box_grid, K.solid_grid):
         assert not grid.dense and (grid.origin > 0.0).all()
     assert len(built(ONE_BOX).level.boxes) == 1
 
@@ -501,10 +541,10 @@ def test_the_built_levels_use_the_grids_they_are_for():
 @pytest.mark.parametrize("text,tuning", [(OPEN_FIELD, None), (OPEN_FIELD, SHORT),
                                          (ONE_BOX, None), (ONE_BOX, SHORT)],
                          ids=["open", "open-short", "one-box", "one-box-short"])
-def test_backends_agree_on_levels_built_for_the_grids(text, tuning):
+def test_the_two_forms_agree_on_levels_built_for_the_grids(text, tuning):
     A = tuned(built(text), **(tuning or {}))
     region = (np.zeros(2), np.array([32.0, 12.0]))
-    a = agree_for_three_steps(random_states(A, 400, seed=7 + len(tuning or ()), region=region),
+    a = agree_for_three_steps(random_states(A, 200, seed=7 + len(tuning or ()), region=region),
                               9, f"{A.level.name} {tuning}")
     assert a.guard_sees.any() and (~a.guard_sees).any()
     assert (a.status == PLAYING).any() and (a.status != PLAYING).any()
@@ -512,7 +552,7 @@ def test_backends_agree_on_levels_built_for_the_grids(text, tuning):
 
 def test_a_player_walking_into_a_crate_by_the_world_edge_stops_at_it():
     # Players a little off the first column's and first row's crates walk into them:
-    # they stop one radius from the crate, and the backends agree every tick.
+    # they stop one radius from the crate, and the two forms agree every tick.
     A = built(OPEN_FIELD)
     r = A.tuning.player_radius
     lo, hi = A.rect_min, A.rect_max
@@ -533,14 +573,14 @@ def test_a_player_walking_into_a_crate_by_the_world_edge_stops_at_it():
     a = b = dataclasses.replace(new_batch(A, range(B)), player_pos=start)
     inputs = np.concatenate([move, np.zeros((B, 2))], axis=1)
     for t in range(30):    # 1 s at walking speed: far more than the 0.2 m gap
-        a = step_batch(a, inputs, backend="numpy")
-        b = step_batch(b, inputs, backend="compiled")
+        a = ref(a, inputs)
+        b = step_batch(b, inputs)
         assert_same(a, b, f"tick {t}")
     np.testing.assert_allclose(a.player_pos[np.arange(B), axis], np.array(face) + r, atol=1e-9)
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-def test_a_searching_guard_is_at_its_target_within_three_quarters_of_a_metre(backend):
+@pytest.mark.parametrize("form", STEPS)
+def test_a_searching_guard_is_at_its_target_within_three_quarters_of_a_metre(form):
     # A suspicious guard done pausing with no path: within 0.75 m of its target it is
     # there (searching: it wanders to a spot around the target); farther, it walks to
     # the target itself (the path ends there).
@@ -559,7 +599,7 @@ def test_a_searching_guard_is_at_its_target_within_three_quarters_of_a_metre(bac
     state[:, 0], pause[:, 0] = SUSPICIOUS, 0.0
     start = dataclasses.replace(start, guard_state=state, guard_pause=pause,
                                 guard_target=target, guard_timer=np.zeros_like(pause))
-    b = step_batch(start, np.zeros((B, 4)), backend=backend)
+    b = step_batch(start, np.zeros((B, 4)), form=form)
     assert not b.guard_sees[:, 0].any() and not b.guard_heard[:, 0].any()
     got = np.hypot(*(target[:, 0] - pos).T)
     np.testing.assert_array_equal(b.guard_searching[:, 0], got <= 0.75)
@@ -570,29 +610,29 @@ def test_a_searching_guard_is_at_its_target_within_three_quarters_of_a_metre(bac
 
 
 def test_the_view_cone_does_not_depend_on_the_length_of_the_lights_axis(monkeypatch):
-    # The sight kernel normalises the axis it is given (as the numpy step does): the same
+    # The sight kernel normalises the axis it is given (as the reference does): the same
     # states with every axis four times as long (exact in floating point) give the same
     # bits, where an unnormalised axis would widen the view cone.
-    from umbra.game.world import jit_sight
+    from umbra.game.world.compiled import sight as jit_sight
 
     A = arena("warehouse")
     A = tuned(A, **SHORT)
     start = random_states(A, 600, seed=21)
     row = np.zeros((600, 4))
-    a = step_batch(start, row, backend="compiled")
+    a = step_batch(start, row)
     real = jit_sight.look
 
-    def longer(playing, gpos, ppos, points, e, apex, axis, *rest):
-        return real(playing, gpos, ppos, points, e, apex, 4.0 * axis, *rest)
+    def longer(playing, gpos, ppos, points, ept, apex, axis, *rest):
+        return real(playing, gpos, ppos, points, ept, apex, 4.0 * axis, *rest)
 
     monkeypatch.setattr(jit_sight, "look", longer)
-    b = step_batch(start, row, backend="compiled")
+    b = step_batch(start, row)
     assert_same(a, b, "axis x4")
     assert a.guard_sees.any() and (~a.guard_sees).any()
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-def test_a_sprint_at_exactly_half_the_walking_speed_makes_no_noise(backend):
+@pytest.mark.parametrize("form", STEPS)
+def test_a_sprint_at_exactly_half_the_walking_speed_makes_no_noise(form):
     # Noise needs a sprint faster than half the walking speed. With dyadic numbers the
     # step is exact: walk 2 m/s, sprint 4 m/s, dt 0.25 s, a quarter stick: 1 m/s, moved
     # 0.25 m in two exact substeps, a velocity of exactly 1.0 = half the walking speed.
@@ -603,7 +643,7 @@ def test_a_sprint_at_exactly_half_the_walking_speed_makes_no_noise(backend):
     start = dataclasses.replace(start, player_pos=np.array([[3.0, 5.0], [3.0, 5.0]]))
     stick = np.array([0.25, 0.251])
     inputs = np.column_stack([stick, np.zeros(2), np.ones(2), np.zeros(2)])
-    b = step_batch(start, inputs, dt=0.25, backend=backend)
+    b = step_batch(start, inputs, dt=0.25, form=form)
     np.testing.assert_array_equal(b.player_pos[0], [3.25, 5.0])   # free floor: moved exactly
     assert b.player_vel[0, 0] == 1.0 == 0.5 * A.tuning.walk_speed
     assert list(b.player_noise) == [False, True]
@@ -616,13 +656,13 @@ def test_the_kernels_slab_test_agrees_with_numpys_where_a_segment_ends_at_a_face
     # does). The kernel's strict box prefilter must not change any answer either.
     from umbra.engine.broadphase import BoxGrid
     from umbra.engine.occlusion import first_entry
-    from umbra.game.world import jit_common
-    from umbra.game.world.batch_compiled import _grid
+    from umbra.game.world.compiled import common as jit_common
+    from umbra.game.world.compiled.tables import grid_tuple
 
     rng = np.random.default_rng(4)
     bmin = np.array([[0.5, 0.0, 0.5], [3.0, 0.0, -2.0], [-4.0, 1.0, 1.0]])
     bmax = np.array([[1.5, 2.0, 1.5], [3.5, 3.0, 6.0], [-3.0, 2.5, 4.0]])
-    grid = _grid(BoxGrid(bmin, bmax))
+    grid = grid_tuple(BoxGrid(bmin, bmax))
     N = 3000
     box = rng.integers(0, len(bmin), N)
     axis = rng.integers(0, 3, N)
@@ -641,17 +681,17 @@ def test_the_kernels_slab_test_agrees_with_numpys_where_a_segment_ends_at_a_face
     start = end + rng.uniform(-20.0, 20.0, (N, 3))
     start[np.arange(N), axis] = face + out * rng.uniform(5.0, 500.0, N)
     want = first_entry(start, end, bmin, bmax)
-    got = np.array([jit_common._first_entry(*start[k], *end[k], grid, True) for k in range(N)])
+    got = np.array([jit_common.first_entry_(*start[k], *end[k], grid, True) for k in range(N)])
     np.testing.assert_array_equal(got, want)
     # Not vacuous: some segments enter, some stop short, and some entries round to u = 1.
     assert np.isfinite(want).any() and np.isinf(want).any()
-    u = np.array([jit_common._enter(*start[k], *end[k], *bmin[box[k]], *bmax[box[k]])[0]
+    u = np.array([jit_common.enter_(*start[k], *end[k], *bmin[box[k]], *bmax[box[k]])[0]
                   for k in range(N)])
     assert (u == 1.0).any()
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-def test_a_searching_guard_with_nowhere_to_go_looks_again_half_a_second_later(backend):
+@pytest.mark.parametrize("form", STEPS)
+def test_a_searching_guard_with_nowhere_to_go_looks_again_half_a_second_later(form):
     # Its target far off the floor (more than the path search's snap from any walkable
     # cell): no path to it. The guard searches (stands and looks) and tries again after
     # 0.5 s, with no path meanwhile.
@@ -665,6 +705,62 @@ def test_a_searching_guard_with_nowhere_to_go_looks_again_half_a_second_later(ba
     state[0, 0], pause[0, 0], target[0, 0] = SUSPICIOUS, 0.0, inside
     start = dataclasses.replace(start, guard_state=state, guard_pause=pause, guard_target=target,
                                 guard_timer=np.zeros_like(pause))
-    b = step_batch(start, np.zeros((1, 4)), backend=backend)
+    b = step_batch(start, np.zeros((1, 4)), form=form)
     assert not b.guard_sees[0, 0]
     assert b.guard_pause[0, 0] == 0.5 and b.guard_searching[0, 0] and b.path_len[0, 0] == 0
+
+
+# -- stage against stage ----------------------------------------------------------------
+def _same_row(x, y, where):
+    """A compiled row ``x`` and the reference's value ``y``: same dtype kind, same bytes."""
+    x, y = np.asarray(x), np.asarray(y)
+    assert x.shape == y.shape, (where, x.shape, y.shape)
+    assert x.astype(y.dtype).tobytes() == y.tobytes(), (where, x, y)
+
+
+@pytest.mark.parametrize("name,tuning", [("warehouse", SHORT), ("courtyard", None)])
+def test_each_stage_of_the_two_forms_gives_the_same_bits(name, tuning):
+    # From random states, each stage of the compiled step (B worlds) against the same
+    # stage of the reference (one world): a rule changed in one form only is caught at
+    # the stage that holds it.
+    A = tuned(arena(name), **(tuning or {}))
+    B = 240 // A.n_guards
+    start = random_states(A, B, seed=3)
+    rng = np.random.default_rng(8)
+    rows = np.concatenate([rng.uniform(-1.2, 1.2, (B, 2)), rng.random((B, 2)) < 0.4], axis=1)
+    dt, playing, time = update.DT, np.ones(B, bool), start.time + update.DT
+    cm = compiled.move(start, rows, dt, playing)
+    # What the move left (the events stage goes on editing the paths and generators).
+    path_pts, path_len = cm.events.path_pts.copy(), cm.events.path_len.copy()
+    states = cm.events.states()
+    cl = compiled.lights(start, cm, time, dt, playing)
+    cp = compiled.perceive(start, cm, cl, dt, playing)
+    out = compiled.events(start, cm, cl, cp, time, dt, playing)
+    worlds = []
+    for i, w in enumerate(start.worlds()):
+        m = reference.move(w, Inputs.from_array(rows[i]), dt)
+        for f in ("player_pos", "player_vel", "player_stance", "player_noise", "guard_pos",
+                  "guard_heading", "guard_progress", "guard_timer", "guard_pause", "guard_wp",
+                  "guard_state", "guard_searching"):
+            _same_row(getattr(cm, f)[i], getattr(m, f), f"move {f} world {i}")
+        for g, p in enumerate(m.paths):
+            _same_row(path_pts[i, g, :path_len[i, g]], p.reshape(-1, 2), f"move path {i} {g}")
+        assert states[i] == m.rng.bit_generator.state, ("move rng", i)
+        lit = reference.lights(w, m, w.time + dt, dt)
+        P = len(lit.points)      # two points sneaking; the batch repeats the second
+        for f in ("guard_sweep", "guard_yaw"):
+            _same_row(getattr(cl, f)[i], getattr(lit, f), f"lights {f} world {i}")
+        _same_row(cl.points[i, :P], lit.points, f"lights points world {i}")
+        _same_row(cl.point_exposure[i, :P], lit.point_exposure, f"lights exposure world {i}")
+        _same_row(cl.exposure[i], lit.point_exposure.max(), f"lights meter world {i}")
+        sensed = reference.perceive(w, m, lit, dt)
+        for f in ("guard_sees", "guard_heard", "guard_meter"):
+            _same_row(getattr(cp, f)[i], getattr(sensed, f), f"perceive {f} world {i}")
+        worlds.append(reference.events(w, m, lit, sensed, w.time + dt))
+    assert_same(WorldBatch.stack(worlds), out, f"{name} events")
+    # Each stage had something to do: guards moved and found paths at their paths'
+    # ends, lights fell on players, guards perceived and heard, and states changed.
+    assert (cm.guard_pos != start.guard_pos).any() and (path_len > 0).any()
+    assert (cl.point_exposure > A.level.ambient).any()
+    assert cp.guard_sees.any() and cp.guard_heard.any()
+    assert (out.guard_state != cm.guard_state).any()

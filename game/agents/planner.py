@@ -35,7 +35,8 @@ import numpy as np
 from umbra.game.agents.darkpath import dark_path
 from umbra.game.world.arena import Arena
 from umbra.game.world.player import Inputs
-from umbra.game.world.state import DT, World, new_world
+from umbra.game.world.state import DT, World
+from umbra.game.world.update import new_world
 from umbra.game.world.update import rollout, step
 
 DECIDE = 10

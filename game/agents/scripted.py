@@ -31,7 +31,7 @@ Policy = Callable[[World], Inputs]
 
 
 # -- policies -------------------------------------------------------------------------
-class _Playback:
+class Playback:
     """Plays a fixed (T, 4) input sequence by frame, then stands still."""
 
     def __init__(self, rows: np.ndarray):
@@ -93,7 +93,7 @@ def _seed_free_plan(planner, arena: Arena, seed: int) -> np.ndarray:
     through the very same states. Such a plan is kept per arena and planner and
     returned for any seed; otherwise each seed plans for itself.
     """
-    from umbra.game.world.batch import DRAWS
+    from umbra.game.world.state import DRAWS
 
     key = planner   # the planning function itself (a test may substitute its own)
     cached = _SEED_FREE.get(arena, {}).get(key)
@@ -135,9 +135,9 @@ def make_policy(name: str, arena: Arena, seed: int = 0) -> Policy:
     if name == "planner":
         from umbra.game.agents.planner import plan_escape
 
-        return _Playback(_seed_free_plan(plan_escape, arena, seed))
+        return Playback(_seed_free_plan(plan_escape, arena, seed))
     if name == "capture":
         from umbra.game.agents.planner import plan_capture
 
-        return _Playback(_seed_free_plan(plan_capture, arena, seed))
+        return Playback(_seed_free_plan(plan_capture, arena, seed))
     raise ValueError(f"unknown policy {name!r}; expected one of {', '.join(POLICIES)}")

@@ -27,7 +27,8 @@ except ImportError as exc:   # pragma: no cover - the optional extra is missing
 
 from umbra.game.rl.observe import Reward, action_rows, observer_of, rewards
 from umbra.game.sim.episodes import load_arena
-from umbra.game.world.batch import PLAYING, new_batch, step_batch
+from umbra.game.world.batch import PLAYING
+from umbra.game.world.update import new_batch, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
 
 

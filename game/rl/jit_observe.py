@@ -1,12 +1,11 @@
-"""The observation of B worlds in one compiled kernel (numba): :meth:`Observer.observe`'s
-numbers, same bits.
+"""The observation of B worlds in one compiled kernel (numba), for
+:meth:`umbra.game.rl.observe.Observer.observe`.
 
-:class:`umbra.game.rl.observe.Observer` builds its observations with about forty numpy calls
-per step, which at one environment cost more than the step itself; :func:`observe` does
-the same arithmetic in one loop: the player's and guards' rows (computed in float64 and
+One loop (forty numpy calls per step cost more than the step itself at one
+environment): the player's and guards' rows (computed in float64 and
 rounded to float32 as numpy's assignments round), the patch's occupancy and static light
 looked up in the padded rasters, and the guards' beams at the patch's cell centres
-(:func:`umbra.game.world.jit_sight._guard_light` and ``_cone``, summed in guard order).
+(:func:`umbra.game.world.compiled.sight.guard_light_` and ``cone_``, summed in guard order).
 """
 
 from __future__ import annotations
@@ -14,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from umbra.game.world.jit_common import JIT
-from umbra.game.world.jit_sight import _cone, _guard_light
+from umbra.game.world.compiled.common import JIT
+from umbra.game.world.compiled.sight import cone_, guard_light_
 
 
 @njit(**JIT)
@@ -39,7 +38,7 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
             grows[b, g, 3] = np.sin(heading[b, g])
             grows[b, g, 4] = state[b, g]
             grows[b, g, 5] = meter[b, g] / alert_at
-            _guard_light(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R[g])
+            guard_light_(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R[g])
         i0 = int(min(max(np.floor((ppos[b, 0] - lo[0]) / cell), 0.0), shape[0] - 1.0))
         j0 = int(min(max(np.floor((ppos[b, 1] - lo[1]) / cell), 0.0), shape[1] - 1.0))
         for i in range(N):
@@ -51,7 +50,7 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
                 z = lo[1] + ((row - half) + 0.5) * cell
                 s = 0.0
                 for g in range(G):
-                    v = _cone(x, light_h, z, apex[b, g, 0], apex[b, g, 1], apex[b, g, 2], R[g],
+                    v = cone_(x, light_h, z, apex[b, g, 0], apex[b, g, 1], apex[b, g, 2], R[g],
                               n_lamps + g, cones, c.any_hard)
                     s = v if g == 0 else s + v
                 beam[i, j] = s

@@ -38,12 +38,11 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from umbra.game.world import batch as batch_mod
 from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING, WorldBatch
-from umbra.game.world.batch_sight import sight_of
+
 
 def _observation(b: WorldBatch, player, guards, patch) -> dict:
-    """The observation dict of both backends: their arrays plus the stance and exposure."""
+    """The observation dict: the kernel's arrays plus the stance and exposure."""
     return {"player": player, "stance": b.player_stance.astype(np.int64),
             "exposure": b.exposure.astype(np.float32)[:, None], "guards": guards,
             "patch": patch}
@@ -118,43 +117,10 @@ class Observer:
         self.offsets = np.stack([self.dx * cell, self.dz * cell], -1).reshape(-1, 2)
 
     def observe(self, b: WorldBatch) -> dict:
-        """Observations of every world of ``b`` (leading axis B), on the step's backend
-        (:data:`umbra.game.world.batch.BACKEND`; both give the same bits)."""
-        if batch_mod.BACKEND == "compiled":
-            return self._observe_compiled(b)
-        B, G = len(b), self.arena.n_guards
-        T = self.arena.tuning
-        player = np.concatenate([b.player_pos, b.player_vel], axis=1).astype(np.float32)
-        guards = np.empty((B, G, 6), np.float32)
-        guards[..., 0:2] = b.guard_pos - b.player_pos[:, None, :]
-        guards[..., 2] = np.cos(b.guard_heading)
-        guards[..., 3] = np.sin(b.guard_heading)
-        guards[..., 4] = b.guard_state
-        guards[..., 5] = b.guard_meter / T.alert_at
-        h = self.patch // 2
-        ij = np.floor((b.player_pos - self.lo) / self.cell).astype(np.int64)
-        ij = np.minimum(np.maximum(ij, 0), np.array(self.shape) - 1)
-        rows = ij[:, 1, None, None] + h + self.dz                  # (B, N, N) in padded raster
-        cols = ij[:, 0, None, None] + h + self.dx
-        patch = np.empty((B, 2, self.patch, self.patch), np.float32)
-        patch[:, 0] = self.occ[rows, cols]
-        light = self.light[rows, cols].astype(float)
-        if G:
-            centres = self.lo + (np.stack([cols, rows], -1) - h + 0.5) * self.cell  # (B, N, N, 2)
-            pts = np.empty((B, self.patch * self.patch, 3))
-            pts[..., 0] = centres[..., 0].reshape(B, -1)
-            pts[..., 1] = LIGHT_HEIGHT
-            pts[..., 2] = centres[..., 1].reshape(B, -1)
-            S = sight_of(self.arena)
-            apex, _, basis = S.guard_lights(b.guard_pos, b.guard_heading, b.guard_yaw)
-            beams = S.exposure(pts, apex, basis, b.guard_pos, beams_only=True)
-            light = light + beams.reshape(B, self.patch, self.patch)
-        patch[:, 1] = light
-        return _observation(b, player, guards, patch)
-
-    def _observe_compiled(self, b: WorldBatch) -> dict:
+        """Observations of every world of ``b`` (leading axis B), in one compiled kernel
+        (:func:`umbra.game.rl.jit_observe.observe`)."""
         from umbra.game.rl.jit_observe import observe
-        from umbra.game.world.batch_compiled import kernels_of
+        from umbra.game.world.compiled.tables import kernels_of
 
         K = kernels_of(self.arena)
         B, G, N = len(b), self.arena.n_guards, self.patch

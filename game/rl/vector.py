@@ -24,7 +24,8 @@ from gymnasium.vector.utils import batch_space
 
 from umbra.game.rl.env import resolve
 from umbra.game.rl.observe import Reward, action_rows, observer_of, rewards
-from umbra.game.world.batch import PLAYING, new_batch, reset_where, step_batch
+from umbra.game.world.batch import PLAYING
+from umbra.game.world.update import new_batch, reset_where, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
 
 

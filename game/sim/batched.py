@@ -18,10 +18,13 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from umbra.game.agents.scripted import POLICIES, _Playback, make_policy
+from umbra.game.agents.scripted import POLICIES, Playback, make_policy
 from umbra.game.sim.episodes import EpisodeResult, caught_by, load_arena
-from umbra.game.world.batch import PLAYING, WorldBatch, new_batch, step_batch
+from umbra.game.world.batch import PLAYING, WorldBatch
+from umbra.game.world.bodies import guard_bodies
+from umbra.game.world.detection import point_exposure
 from umbra.game.world.state import DT, STATUSES, check_seed
+from umbra.game.world.update import new_batch, step_batch
 
 #: Policies whose inputs :func:`run_batch` gathers for all worlds at once.
 TABLE_POLICIES = ("planner", "capture", "idle")
@@ -98,17 +101,14 @@ class LightField:
     HEIGHT = 0.85
 
     def __init__(self, arena, cell: float = 0.5, every: int = 30):
-        from umbra.game.world.batch_sight import sight_of
-
         level = arena.level
-        self.sight = sight_of(arena)
         self.lo = np.asarray(level.world_min, float)
         hi = np.asarray(level.world_max, float)
         nx, nz = (int(v) for v in np.ceil((hi - self.lo) / cell).clip(1))
         xs = self.lo[0] + (np.arange(nx) + 0.5) * cell
         zs = self.lo[1] + (np.arange(nz) + 0.5) * cell
         X, Z = np.meshgrid(xs, zs)
-        self.points = np.stack([X.ravel(), np.full(X.size, self.HEIGHT), Z.ravel()], -1)[None]
+        self.points = np.stack([X.ravel(), np.full(X.size, self.HEIGHT), Z.ravel()], -1)
         self.shape, self.cell, self.every = X.shape, float(cell), int(every)
         self.total = np.zeros(X.size)
         self.samples, self._tick, self._next = 0, 0, 0
@@ -122,10 +122,9 @@ class LightField:
             return
         i = int(idx[self._next % len(idx)])
         self._next += 1
-        S = self.sight
-        one = batch.take([i])
-        apex, _, basis = S.guard_lights(one.guard_pos, one.guard_heading, one.guard_yaw)
-        self.total += S.exposure(self.points, apex, basis, one.guard_pos)[0]
+        w = batch.world(i)
+        self.total += point_exposure(w.arena.occluders, w.lights(), self.points,
+                                     w.level.ambient, guard_bodies(w.guard_pos))
         self.samples += 1
 
     @property
@@ -135,7 +134,7 @@ class LightField:
 
 
 def _inputs_table(policies) -> np.ndarray:
-    rows = [p.rows_array if isinstance(p, _Playback) else np.zeros((0, 4)) for p in policies]
+    rows = [p.rows_array if isinstance(p, Playback) else np.zeros((0, 4)) for p in policies]
     T = max([1] + [len(r) for r in rows])
     table = np.zeros((len(rows), T + 1, 4))   # the last row stays idle: past the end
     for i, r in enumerate(rows):
@@ -186,7 +185,7 @@ def run_batch(level_path, policy: str | Sequence[str] = "planner", seeds: Sequen
     arena = load_arena(level_path)
     B = len(seeds)
     pols = [make_policy(p, arena, s) for p, s in zip(names, seeds)]
-    tab = np.array([isinstance(p, _Playback) or n == "idle" for p, n in zip(pols, names)])
+    tab = np.array([isinstance(p, Playback) or n == "idle" for p, n in zip(pols, names)])
     table, _ = _inputs_table(pols)
     T = table.shape[1] - 1
     live_idx = np.nonzero(~tab)[0]

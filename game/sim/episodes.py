@@ -13,7 +13,8 @@ import numpy as np
 
 from umbra.game.agents.scripted import POLICIES, make_policy
 from umbra.game.world.arena import Arena
-from umbra.game.world.state import DT, check_seed, new_world
+from umbra.game.world.state import DT, check_seed
+from umbra.game.world.update import new_world
 from umbra.game.world.update import step
 
 OUTCOMES = ("escaped", "caught", "timeout")

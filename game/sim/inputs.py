@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from umbra.game.sim.episodes import load_arena
-from umbra.game.world.state import World, new_world
+from umbra.game.world.state import World
+from umbra.game.world.update import new_world
 from umbra.game.world.update import step
 
 

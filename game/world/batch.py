@@ -1,238 +1,244 @@
-"""B worlds of one level stepped by one numpy program: :class:`WorldBatch` and :func:`step_batch`.
+"""The state of B worlds of one level: :class:`WorldBatch`.
 
-Every array of :class:`~umbra.game.world.state.World` gets a leading batch axis (B, …); each
-world keeps its own PCG64 generator (``rng_state``, one state per world) and its own
-frame, time and status, so worlds of a batch may be at different moments (a vector
-environment resets them one by one). :func:`step_batch` is *the* update: a single
-world is the B = 1 case (:func:`umbra.game.world.update.step` wraps it), and B worlds stepped
-together are bit-identical to each stepped alone, because every operation is
-elementwise over the batch, reductions run over fixed small axes in a fixed order, and
-the rare events that draw random numbers or search a path (a guard reaching the end of
-its path, starting or giving up a search) are handled per (world, guard) in a fixed
-order with that world's own generator.
-
-Guards' paths are padded arrays (B, G, K, 2) with lengths (B, G); a world's path rows
-beyond its length are meaningless.
-
-Inputs are validated here, once per call, at the boundary; nothing checks the internal
-state per tick.
+Every array of :class:`~umbra.game.world.state.World` with a leading batch axis (B, …), one
+PCG64 generator state per world, status as an integer code; guards' paths padded to
+(B, G, K, 2) with lengths (B, G). :func:`check_actions` validates inputs at the boundary. Data only: the step that
+advances a batch is :func:`umbra.game.world.compiled.step.step_batch`, fresh batches come
+from :func:`umbra.game.world.update.new_batch`.
 """
 
 from __future__ import annotations
 
-import os
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from umbra.game.world import detection
-from umbra.game.world.batch_events import (  # noqa: F401 (DRAWS re-exported)
-    DRAWS, _Events, ends_of_paths, new_paths, path_ends, paths_back)
-from umbra.game.world.batch_move import _move, _sample_points, _walls
-from umbra.game.world.batch_sight import sight_of
-from umbra.game.world.batch_state import (  # noqa: F401
-    CAUGHT,
-    ESCAPED,
-    PLAYING,
-    WorldBatch,
-    check_actions,
-    new_batch,
-    reset_where,
-)
-from umbra.game.world.guards import (
-    ALERT,
-    PATROL,
-    RETURNING,
-    SUSPICIOUS,
-    turn_towards,
-    walk_towards,
-)
-from umbra.game.world.player import STANCE_SNEAK, STANCE_SPRINT, STANCE_WALK
-from umbra.game.world.state import DT
+from umbra.game.world.arena import Arena
+from umbra.game.world.player import STANCE_SNEAK
+from umbra.game.world.state import STATUSES, World
 
-_SWEEP_RAMP = 2.0    # per second: how fast a guard's light sweep fades in and out
+PLAYING, CAUGHT, ESCAPED = 0, 1, 2
+"""Status codes of :attr:`WorldBatch.status`: indices into :data:`umbra.game.world.STATUSES`."""
 
 
-# -- the step -------------------------------------------------------------------------
-BACKENDS = ("compiled", "numpy")
-"""Implementations of :func:`step_batch`: numba kernels (:mod:`umbra.game.world.batch_compiled`)
-or the numpy program below; the same bits either way (tests step every level both ways)."""
-
-BACKEND = os.environ.get("UMBRA_STEP", "compiled")
-"""The default backend (environment variable ``UMBRA_STEP``, default ``compiled``)."""
-
-
-def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None,
-               backend: str | None = None) -> WorldBatch:
-    """Advance every playing world of ``batch`` by ``dt`` under its row of ``inputs``.
-
-    The same update as :func:`umbra.game.world.step` (whose docstring gives the order), for
-    B worlds at once; worlds no longer playing are returned unchanged. Never mutates
-    ``batch``.
-
-    Parameters
-    ----------
-    batch : WorldBatch
-    inputs : array_like, shape (B, 4), optional
-        ``[move_x, move_z, sprint, sneak]`` per world (sprint/sneak held when > 0.5);
-        None: no input anywhere.
-    dt : float
-        Seconds, > 0.
-    active : array_like of bool, shape (B,), optional
-        Step only these worlds (the others are returned unchanged, as finished ones
-        are); default all.
-    backend : {"compiled", "numpy"}, optional
-        Default :data:`BACKEND`.
-
-    Returns
-    -------
-    WorldBatch
-    """
-    B = len(batch)
-    inp = check_actions(inputs, B)
-    if not dt > 0 or not np.isfinite(dt):
-        raise ValueError(f"dt must be finite and > 0, got {dt}")
-    playing = batch.status == PLAYING
-    if active is not None:
-        playing = playing & np.asarray(active, bool)
-    if not playing.any():
-        return batch
-    backend = BACKEND if backend is None else backend
-    if backend == "compiled":
-        from umbra.game.world.batch_compiled import step_compiled
-        return step_compiled(batch, inp, float(dt), playing)
-    if backend != "numpy":
-        raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
-    A, T = batch.arena, batch.arena.tuning
-    S = sight_of(A)
-    level = A.level
-    G = A.n_guards
-    time = batch.time + dt
-
-    # -- player ---------------------------------------------------------------------
-    sneak, sprint = inp[:, 3] > 0.5, inp[:, 2] > 0.5
-    stance = np.where(sneak, STANCE_SNEAK, np.where(sprint, STANCE_SPRINT, STANCE_WALK)).astype(np.int8)
-    m = np.minimum(np.maximum(inp[:, :2], -1.0), 1.0)
-    mn = np.hypot(m[:, 0], m[:, 1])
-    m = np.where((mn > 1.0)[:, None], m / np.where(mn > 1.0, mn, 1.0)[:, None], m)
-    speed = np.array([T.walk_speed, T.sneak_speed, T.sprint_speed])[stance]
-    want = m * speed[:, None]
-    r = T.player_radius
-    lo = np.asarray(level.world_min, float) + r
-    hi = np.asarray(level.world_max, float) + (-r)
-    ppos, pvel = _move(batch.player_pos, want, dt, r, _walls(A), lo, hi)
-    noise = (stance == STANCE_SPRINT) & (np.hypot(pvel[:, 0], pvel[:, 1]) > 0.5 * T.walk_speed)
-
-    # -- guards move ----------------------------------------------------------------
-    pos, heading = batch.guard_pos, batch.guard_heading
-    prog, state = batch.guard_progress, batch.guard_state
-    pause, searching = batch.guard_pause, batch.guard_searching
-    timer = batch.guard_timer + np.where((state == SUSPICIOUS) & ~searching, 0.0, dt)
-    target = batch.guard_target
-    path_pts, path_len, wp = batch.path_pts, batch.path_len, batch.guard_wp
-    turn_rate, turn_stop = np.radians(T.guard_turn_rate), np.radians(T.guard_turn_stop)
-
-    patrol = state == PATROL
-    if patrol.any():
-        route_heading = A.routes.heading(prog)
-        new_h, err = turn_towards(heading, route_heading, turn_rate * dt)
-        prog = np.where(patrol & (err <= turn_stop), prog + A.guard_speed * dt, prog)
-        rpos, _ = A.routes.pose(prog)
-        pos = np.where(patrol[..., None], rpos, pos)
-        heading = np.where(patrol, new_h, heading)
-
-    standing = ((state == SUSPICIOUS) & (pause > 0)) | (state == ALERT)
-    if standing.any():
-        look = np.where((state == ALERT)[..., None], ppos[:, None, :], target)
-        d = look - pos
-        far = np.hypot(d[..., 0], d[..., 1]) > 1e-6
-        new_h, _ = turn_towards(heading, np.arctan2(d[..., 1], d[..., 0]), turn_rate * dt)
-        heading = np.where(standing & far, new_h, heading)
-    pause = np.where(state == SUSPICIOUS, np.maximum(pause - dt, 0.0), pause)
-
-    has_wp = wp < path_len
-    walking = ((state == RETURNING) | ((state == SUSPICIOUS) & (pause <= 0))) & has_wp
-    if walking.any():
-        K = path_pts.shape[2]
-        bi, gi = np.indices(wp.shape)
-        goal = np.where(has_wp[..., None], path_pts[bi, gi, np.minimum(wp, K - 1)], pos)
-        gspeed = np.where(state == SUSPICIOUS, T.investigate_speed, A.guard_speed)
-        pos, heading, arrived = walk_towards(pos, heading, goal, gspeed, dt, turn_rate,
-                                             turn_stop, walking)
-        wp = wp + arrived
-
-    ev = _Events(batch, path_pts, path_len)
-    at_end, ended = ends_of_paths(state, pause, wp, path_len, playing)
-    if at_end.any():
-        wp = np.where(at_end, 0, wp)
-        if ended.any():
-            state, pause, searching = path_ends(A, ev, ended, state, pause, searching, target, pos)
-
-    # -- lights and perception ------------------------------------------------------
-    sweep_target = np.where((state == PATROL) | (state == RETURNING), 1.0,
-                            np.where(state == SUSPICIOUS, 0.5, 0.0))
-    sweep = batch.guard_sweep + np.minimum(np.maximum(sweep_target - batch.guard_sweep,
-                                                      -_SWEEP_RAMP * dt), _SWEEP_RAMP * dt)
-    yaw = S.sweep_yaws(time, sweep)
-    apex, axis, basis = S.guard_lights(pos, heading, yaw)
-    points = _sample_points(ppos, stance, T)
-    e = S.exposure(points, apex, basis, pos)
-    vis = np.array([T.walk_visibility, T.sneak_visibility, T.sprint_visibility])[stance]
-    perceived, rate = S.perceive(apex, axis, pos, ppos, points, e, vis)
-    # Staged alert (detection.update_meters): suspicious guards fill faster and hold.
-    meter = detection.update_meters(batch.guard_meter, perceived, rate, dt, T,
-                                    suspicious=batch.guard_state == SUSPICIOUS)
-    heard = np.zeros((B, G), bool)
-    if noise.any() and G:
-        dd = pos - ppos[:, None, :]
-        heard = noise[:, None] & (np.hypot(dd[..., 0], dd[..., 1]) <= T.noise_radius)
-
-    # -- transitions ----------------------------------------------------------------
-    meter = np.where(heard, np.maximum(meter, T.suspicious_at), meter)
-    stimulus = (perceived | heard) & (state != ALERT)
-    calm = (state == PATROL) | (state == RETURNING)
-    becomes = stimulus & calm & ((meter >= T.suspicious_at) | heard)
-    refresh = stimulus & ((state == SUSPICIOUS) | becomes)
-    if refresh.any():
-        target = np.where(refresh[..., None], ppos[:, None, :], target)
-        timer = np.where(refresh, 0.0, timer)
-        searching = np.where(refresh, False, searching)
-    if becomes.any():
-        pause = np.where(becomes, T.suspicious_pause, pause)
-        ev.clear(becomes & playing[:, None])
-        wp = np.where(becomes, 0, wp)
-        state = np.where(becomes, SUSPICIOUS, state).astype(np.int8)
-    # A suspicious guard walking to an old target gets a path to the new one.
-    repath = refresh & ~becomes & (state == SUSPICIOUS) & (pause <= 0) & playing[:, None]
-    if repath.any():
-        wp = new_paths(A, ev, repath, pos, target, wp)
-    # The search times out: walk back to the nearest point of the route.
-    give_up = (state == SUSPICIOUS) & (timer >= T.search_time) & playing[:, None]
-    if give_up.any():
-        prog, wp = paths_back(A, ev, give_up, pos, prog, wp)
-        state = np.where(give_up, RETURNING, state).astype(np.int8)
-    state = np.where(meter >= T.alert_at, ALERT, state).astype(np.int8)
-
-    ex_lo, ex_hi = np.asarray(level.exit_min, float), np.asarray(level.exit_max, float)
-    escaped = np.all(ppos >= ex_lo, axis=1) & np.all(ppos <= ex_hi, axis=1)
-    status = np.where(escaped, ESCAPED, np.where((state == ALERT).any(axis=1), CAUGHT, PLAYING))
-
-    new = WorldBatch.of(
-        arena=A, seed=batch.seed, frame=batch.frame + 1, time=time, status=status.astype(np.int8),
-        player_pos=ppos, player_vel=pvel, player_stance=stance, player_noise=noise,
-        exposure=e.max(axis=1), point_exposure=e, guard_pos=pos, guard_heading=heading,
-        guard_progress=prog, guard_state=state, guard_meter=meter, guard_target=target,
-        guard_timer=timer, guard_pause=pause, guard_sweep=sweep, guard_searching=searching,
-        guard_yaw=yaw, guard_sees=perceived, guard_heard=heard, guard_wp=wp,
-        path_pts=ev.path_pts, path_len=ev.path_len, rng_state=ev.states())
-    return new.select(playing, batch)
-
-
-def rollout_batch(batch: WorldBatch, inputs, dt: float = DT) -> list[WorldBatch]:
-    """Step through (T, B, 4) inputs; one batch per step, stopping once no world plays."""
-    out = []
-    for inp in inputs:
-        batch = step_batch(batch, inp, dt)
-        out.append(batch)
-        if not batch.playing.any():
-            break
+def pad_paths(p: np.ndarray, K: int) -> np.ndarray:
+    """Padded paths ``p`` (B, G, k, 2) widened to at least K waypoints (zeros appended)."""
+    if p.shape[2] >= K:
+        return p
+    out = np.zeros(p.shape[:2] + (K, 2))
+    out[:, :, :p.shape[2]] = p
     return out
+
+
+@dataclass(frozen=True, eq=False)
+class WorldBatch:
+    """B worlds of one arena at one step each. Arrays have a leading axis B.
+
+    The fields are those of :class:`~umbra.game.world.state.World` with a batch axis
+    (``guard_pos`` is (B, G, 2), ``exposure`` (B,), ``status`` (B,) int codes
+    :data:`PLAYING`, :data:`CAUGHT`, :data:`ESCAPED`), except that guards' paths are
+    ``path_pts`` (B, G, K, 2) padded with ``path_len`` (B, G), point exposures are
+    always (B, 3) (a sneaking player's two points, the second repeated), and
+    ``rng_state`` is a tuple of B generator states. Treat every array as read-only.
+    """
+
+    arena: Arena
+    seed: np.ndarray
+    frame: np.ndarray
+    time: np.ndarray
+    status: np.ndarray
+    player_pos: np.ndarray
+    player_vel: np.ndarray
+    player_stance: np.ndarray
+    player_noise: np.ndarray
+    exposure: np.ndarray
+    point_exposure: np.ndarray
+    guard_pos: np.ndarray
+    guard_heading: np.ndarray
+    guard_progress: np.ndarray
+    guard_state: np.ndarray
+    guard_meter: np.ndarray
+    guard_target: np.ndarray
+    guard_timer: np.ndarray
+    guard_pause: np.ndarray
+    guard_sweep: np.ndarray
+    guard_searching: np.ndarray
+    guard_yaw: np.ndarray
+    guard_sees: np.ndarray
+    guard_heard: np.ndarray
+    guard_wp: np.ndarray
+    path_pts: np.ndarray
+    path_len: np.ndarray
+    rng_state: tuple
+
+    def __len__(self) -> int:
+        return len(self.frame)
+
+    @classmethod
+    def of(cls, **values) -> "WorldBatch":
+        """A batch from every field by name, without the dataclass ``__init__`` (28
+        frozen-attribute writes, a tenth of a one-world step): for the step's hot path.
+        Nothing is checked; give every field."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(values)
+        return obj
+
+    @property
+    def playing(self) -> np.ndarray:
+        """(B,) bool: still playing."""
+        return self.status == PLAYING
+
+    def world(self, i: int = 0) -> World:
+        """World ``i`` as a single :class:`~umbra.game.world.state.World` (arrays are views)."""
+        G = self.guard_pos.shape[1]
+        n = 2 if self.player_stance[i] == STANCE_SNEAK else 3
+        plen = self.path_len[i]
+        # World's fields set directly (no dataclass __init__): a world is built per step.
+        w = object.__new__(World)
+        w.__dict__.update(
+            arena=self.arena, seed=int(self.seed[i]), frame=int(self.frame[i]),
+            time=float(self.time[i]), status=STATUSES[self.status[i]],
+            player_pos=self.player_pos[i], player_vel=self.player_vel[i],
+            player_stance=int(self.player_stance[i]), player_noise=bool(self.player_noise[i]),
+            exposure=float(self.exposure[i]), point_exposure=self.point_exposure[i, :n],
+            guard_pos=self.guard_pos[i], guard_heading=self.guard_heading[i],
+            guard_progress=self.guard_progress[i], guard_state=self.guard_state[i],
+            guard_meter=self.guard_meter[i], guard_target=self.guard_target[i],
+            guard_timer=self.guard_timer[i], guard_pause=self.guard_pause[i],
+            guard_sweep=self.guard_sweep[i], guard_searching=self.guard_searching[i],
+            guard_yaw=self.guard_yaw[i], guard_sees=self.guard_sees[i],
+            guard_heard=self.guard_heard[i],
+            guard_paths=tuple(self.path_pts[i, g, :plen[g]] for g in range(G)),
+            guard_wp=self.guard_wp[i], rng_state=self.rng_state[i])
+        if len(self) == 1:
+            object.__setattr__(w, "_batch", self)   # step(w) continues from here, no copy
+        return w
+
+    def worlds(self) -> list[World]:
+        return [self.world(i) for i in range(len(self))]
+
+    @classmethod
+    def stack(cls, worlds) -> "WorldBatch":
+        """A batch of single worlds (one arena). A world made by :meth:`world` of a
+        one-world batch is turned back into that batch without copying."""
+        worlds = list(worlds)
+        if not worlds:
+            raise ValueError("need at least one world")
+        if len(worlds) == 1:
+            cached = worlds[0].__dict__.get("_batch")
+            if cached is not None:
+                return cached
+        arena = worlds[0].arena
+        if any(w.arena is not arena for w in worlds):
+            raise ValueError("every world of a batch must share one arena")
+        G = arena.n_guards
+        K = max([1] + [len(p) for w in worlds for p in w.guard_paths])
+        pts = np.zeros((len(worlds), G, K, 2))
+        plen = np.zeros((len(worlds), G), np.int64)
+        for i, w in enumerate(worlds):
+            for g, p in enumerate(w.guard_paths):
+                pts[i, g, :len(p)] = p
+                plen[i, g] = len(p)
+        pe = np.zeros((len(worlds), 3))
+        for i, w in enumerate(worlds):
+            e = np.asarray(w.point_exposure, float).reshape(-1)
+            pe[i, :len(e)] = e
+            pe[i, len(e):] = e[-1] if len(e) else 0.0
+
+        n = len(worlds)
+
+        def col(name, dtype=None, shape=None):
+            a = np.array([getattr(w, name) for w in worlds], dtype)
+            return a if shape is None else a.reshape((n,) + shape)
+
+        return cls(arena=arena, seed=col("seed", np.int64), frame=col("frame", np.int64),
+                   time=col("time", float),
+                   status=np.array([STATUSES.index(w.status) for w in worlds], np.int8),
+                   player_pos=col("player_pos", float), player_vel=col("player_vel", float),
+                   player_stance=col("player_stance", np.int8),
+                   player_noise=col("player_noise", bool), exposure=col("exposure", float),
+                   point_exposure=pe, guard_pos=col("guard_pos", float, (G, 2)),
+                   guard_heading=col("guard_heading", float, (G,)),
+                   guard_progress=col("guard_progress", float, (G,)),
+                   guard_state=col("guard_state", np.int8, (G,)),
+                   guard_meter=col("guard_meter", float, (G,)),
+                   guard_target=col("guard_target", float, (G, 2)),
+                   guard_timer=col("guard_timer", float, (G,)),
+                   guard_pause=col("guard_pause", float, (G,)),
+                   guard_sweep=col("guard_sweep", float, (G,)),
+                   guard_searching=col("guard_searching", bool, (G,)),
+                   guard_yaw=col("guard_yaw", float, (G,)),
+                   guard_sees=col("guard_sees", bool, (G,)),
+                   guard_heard=col("guard_heard", bool, (G,)),
+                   guard_wp=col("guard_wp", np.int64, (G,)),
+                   path_pts=pts, path_len=plen,
+                   rng_state=tuple(w.rng_state for w in worlds))
+
+    def select(self, mask, other: "WorldBatch") -> "WorldBatch":
+        """Worlds of ``self`` where ``mask`` (B,) is true, else of ``other`` (same shapes)."""
+        mask = np.asarray(mask, bool)
+        if mask.all():
+            return self
+        if not mask.any():
+            return other
+        out = {}
+        for f in fields(self):
+            a, b = getattr(self, f.name), getattr(other, f.name)
+            if f.name == "arena":
+                continue
+            if f.name == "rng_state":
+                out[f.name] = tuple(x if m else y for x, y, m in zip(a, b, mask))
+            elif f.name == "path_pts" and a.shape != b.shape:
+                K = max(a.shape[2], b.shape[2])
+                out[f.name] = np.where(mask[:, None, None, None], pad_paths(a, K), pad_paths(b, K))
+            else:
+                out[f.name] = np.where(mask.reshape((-1,) + (1,) * (a.ndim - 1)), a, b)
+        return replace(self, **out)
+
+    def take(self, index) -> "WorldBatch":
+        """The worlds at ``index`` (an int array or slice) as a new batch."""
+        out = {}
+        idx = np.arange(len(self))[index]
+        for f in fields(self):
+            if f.name == "arena":
+                continue
+            v = getattr(self, f.name)
+            out[f.name] = tuple(v[i] for i in idx) if f.name == "rng_state" else v[idx]
+        return replace(self, **out)
+
+    @classmethod
+    def concat(cls, batches) -> "WorldBatch":
+        """Worlds of several batches of one arena, in order."""
+        batches = list(batches)
+        K = max(b.path_pts.shape[2] for b in batches)
+        out = {}
+        for f in fields(cls):
+            if f.name == "arena":
+                continue
+            vals = [getattr(b, f.name) for b in batches]
+            if f.name == "rng_state":
+                out[f.name] = tuple(s for v in vals for s in v)
+            elif f.name == "path_pts":
+                out[f.name] = np.concatenate([pad_paths(v, K) for v in vals])
+            else:
+                out[f.name] = np.concatenate(vals)
+        return cls(arena=batches[0].arena, **out)
+
+
+# -- inputs ---------------------------------------------------------------------------
+def check_actions(inputs, B: int) -> np.ndarray:
+    """Inputs for B worlds as a (B, 4) float array ``[move_x, move_z, sprint, sneak]``.
+
+    None is no input. Raises ValueError (naming the shape) unless the rows are finite
+    and there is one per world.
+    """
+    if inputs is None:
+        return np.zeros((B, 4))
+    a = np.asarray(inputs, float)
+    if a.ndim == 1 and B == 1:
+        a = a[None]
+    if a.shape != (B, 4):
+        raise ValueError(f"inputs must have shape ({B}, 4), got {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError("inputs must be finite")
+    return a

@@ -33,6 +33,9 @@ from umbra.game.world.patrol import Route
 PATROL, SUSPICIOUS, ALERT, RETURNING = 0, 1, 2, 3
 STATE_NAMES = ("patrol", "suspicious", "alert", "returning")
 
+REPATH_DIST = 1.0
+"""Metres: a suspicious guard's moving target this far from its path's end gets a new path."""
+
 
 def wrap_angle(a):
     """Angles wrapped into [-pi, pi).
@@ -125,6 +128,15 @@ class RouteTable:
                    _rowp=np.arange(G) * K)
         for k, v in pre.items():
             object.__setattr__(self, k, v)
+
+    def kernel_tables(self) -> tuple:
+        """The route as the compiled kernels take it (contiguous arrays: points, segment
+        starts, lengths, safe lengths, directions, headings and the has-length flags)."""
+        G, K = self.cumlen.shape
+        C = np.ascontiguousarray
+        return (C(self.points), C(self.cumlen[:, :-1]), C(self._seglen), C(self._safe_seg),
+                C(self._seg_d.reshape(G, K - 1, 2)), C(self._seg_heading.reshape(G, K - 1)),
+                C(self._has_len), C(self._safe_len), C(self._has_seg))
 
     def _segment(self, s):
         """Wrapped arc length and the flat index (row * (K-1) + i) of the segment walked."""

@@ -29,6 +29,10 @@ HAND_REACH = 0.45
 LAMP_CLEARANCE = 0.02
 """Metres (along the arm) a pulled-back lamp keeps from the face it would cross."""
 
+SWEEP_RAMP = 2.0
+"""Per second: how fast a guard's light sweep fades in and out (its amplitude factor
+moves towards 1 patrolling or returning, 0.5 suspicious, 0 alert)."""
+
 _SOLIDS: "weakref.WeakKeyDictionary[Level, tuple[np.ndarray, np.ndarray]]" = weakref.WeakKeyDictionary()
 
 

@@ -1,56 +1,289 @@
-"""The per-world reference step: the update as it was before the batched step.
+"""The reference step: the world's rules, readable, for one world (the tests' oracle).
 
-:func:`step_reference` advances one :class:`~umbra.game.world.state.World` with per-guard
-:class:`umbra.engine.cone.Spotlight` objects, :func:`umbra.game.world.detection.point_exposure` /
-:func:`~umbra.game.world.detection.perceive` and the brute-force occlusion test. It is kept,
-unchanged in behaviour, as the selectable old algorithm: ``tests/test_batched_world.py``
-checks that :func:`umbra.game.world.batch.step_batch` reproduces it bit for bit, and
-``bench/sim.py`` times both. Not used by the game.
+:func:`step_reference` advances one :class:`~umbra.game.world.state.World` in four
+stages, each a public function: :func:`move` (the player and the guards),
+:func:`lights` (sweeps, carried lamps as :class:`umbra.engine.cone.Spotlight` objects,
+the player's exposure through :func:`umbra.game.world.detection.point_exposure`),
+:func:`perceive` (:func:`umbra.game.world.detection.perceive`, meters, hearing) and
+:func:`events` (state changes, search paths, status). The rules themselves live beside
+it, one module per rule: :mod:`~umbra.game.world.player`, :mod:`~umbra.game.world.guards`,
+:mod:`~umbra.game.world.lights`, :mod:`~umbra.game.world.detection`.
+
+The compiled step (:mod:`umbra.game.world.compiled.step`) has the same four stages for B
+worlds and gives the same bits; ``tests/test_step_backends.py`` compares the two stage
+by stage and step by step on every bundled level. Everything that plays uses the
+compiled step; ``UMBRA_STEP=reference`` selects this one (:mod:`umbra.game.world.update`).
 """
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from umbra.game.world import detection
 from umbra.game.world.arena import Arena
-# The batched step's constants: one definition, since the two steps must agree bit for bit.
-from umbra.game.world.batch import _SWEEP_RAMP
-from umbra.game.world.batch_events import _REPATH_DIST
 from umbra.game.world.bodies import guard_bodies
 from umbra.game.world.guards import (
     ALERT,
     PATROL,
+    REPATH_DIST,
     RETURNING,
     SUSPICIOUS,
     turn_towards,
     walk_towards,
 )
-from umbra.game.world.lights import level_lights, sweep_yaws
+from umbra.game.world.lights import SWEEP_RAMP, level_lights, sweep_yaws
 from umbra.game.world.player import (
     STANCE_SPRINT,
     Inputs,
     desired_velocity,
-    move,
+    move as move_player,
     sample_points,
 )
-from umbra.game.world.state import _NO_PATH, DT, World, check_seed
-
+from umbra.game.world.state import DRAWS, DT, NO_PATH, World, check_seed, new_world_fields
 
 
 def _in_rect(p, lo, hi) -> bool:
     return bool(np.all(p >= np.asarray(lo, float)) and np.all(p <= np.asarray(hi, float)))
 
 
+@dataclass
+class Moved:
+    """What :func:`move` leaves: the player's and guards' new poses and walking state
+    (arrays over guards), the paths, and the world's generator."""
+
+    player_pos: np.ndarray
+    player_vel: np.ndarray
+    player_stance: int
+    player_noise: bool
+    guard_pos: np.ndarray
+    guard_heading: np.ndarray
+    guard_progress: np.ndarray
+    guard_timer: np.ndarray
+    guard_pause: np.ndarray
+    guard_wp: np.ndarray
+    guard_state: np.ndarray
+    guard_searching: np.ndarray
+    paths: list
+    rng: np.random.Generator
+
+
+@dataclass
+class Lit:
+    """What :func:`lights` leaves: sweeps and yaws (G,), every light now (lamps, then
+    guards'), the player's sample points (P, 3) and their exposures (P,)."""
+
+    guard_sweep: np.ndarray
+    guard_yaw: np.ndarray
+    lights: list
+    points: np.ndarray
+    point_exposure: np.ndarray
+
+
+@dataclass
+class Sensed:
+    """What :func:`perceive` leaves: who perceives (G,), who hears, the new meters."""
+
+    guard_sees: np.ndarray
+    guard_heard: np.ndarray
+    guard_meter: np.ndarray
+
+
+# -- stage 1: movement ------------------------------------------------------------------
+def move(world: World, inputs: Inputs, dt: float) -> Moved:
+    """The player moves (with collision), then each guard by its state: patrolling
+    ones along their route, standing ones turn to what they look at, searching and
+    returning ones walk their path; a guard at its path's end decides what next."""
+    A, T, level = world.arena, world.tuning, world.level
+    rng = np.random.Generator(np.random.PCG64())
+    rng.bit_generator.state = world.rng_state
+    stance = inputs.stance
+    ppos, pvel = move_player(world.player_pos, desired_velocity(inputs, T), dt, T.player_radius,
+                             A.rect_min, A.rect_max, level.world_min, level.world_max)
+    noise = stance == STANCE_SPRINT and float(np.hypot(*pvel)) > 0.5 * T.walk_speed
+    m = Moved(ppos, pvel, stance, bool(noise), world.guard_pos.copy(), world.guard_heading.copy(),
+              world.guard_progress.copy(), None, world.guard_pause.copy(), world.guard_wp.copy(),
+              world.guard_state.copy(), world.guard_searching.copy(), list(world.guard_paths), rng)
+    # The search clock runs once the guard has got to the spot (or found no way there),
+    # so a far-away noise is investigated rather than forgotten on the way.
+    m.guard_timer = world.guard_timer + np.where(
+        (world.guard_state == SUSPICIOUS) & ~m.guard_searching, 0.0, dt)
+    _walk_guards(world, m, dt)
+    _path_ends(world, m)
+    return m
+
+
+def _walk_guards(world: World, m: Moved, dt: float) -> None:
+    A, T = world.arena, world.tuning
+    G = A.n_guards
+    pos, heading, prog, state, pause = m.guard_pos, m.guard_heading, m.guard_progress, \
+        m.guard_state, m.guard_pause
+    turn_rate, turn_stop = np.radians(T.guard_turn_rate), np.radians(T.guard_turn_stop)
+    patrol = state == PATROL
+    if patrol.any():
+        _, route_heading = A.routes.pose(prog)
+        new_h, err = turn_towards(heading, route_heading, turn_rate * dt)
+        prog = np.where(patrol & (err <= turn_stop), prog + A.guard_speed * dt, prog)
+        rpos, _ = A.routes.pose(prog)
+        pos = np.where(patrol[:, None], rpos, pos)
+        heading = np.where(patrol, new_h, heading)
+    # Standing guards (pausing suspicious ones, alert ones) turn to what they look at.
+    standing = ((state == SUSPICIOUS) & (pause > 0)) | (state == ALERT)
+    if standing.any():
+        look = np.where((state == ALERT)[:, None], m.player_pos, world.guard_target)
+        d = look - pos
+        far = np.hypot(d[:, 0], d[:, 1]) > 1e-6
+        new_h, _ = turn_towards(heading, np.arctan2(d[:, 1], d[:, 0]), turn_rate * dt)
+        heading = np.where(standing & far, new_h, heading)
+    pause = np.where(state == SUSPICIOUS, np.maximum(pause - dt, 0.0), pause)
+    paths, wp = m.paths, m.guard_wp
+    has_wp = np.array([wp[g] < len(paths[g]) for g in range(G)], bool)
+    walking = ((state == RETURNING) | ((state == SUSPICIOUS) & (pause <= 0))) & has_wp
+    if walking.any():
+        goal = np.array([paths[g][wp[g]] if has_wp[g] else pos[g] for g in range(G)]).reshape(G, 2)
+        speed = np.where(state == SUSPICIOUS, T.investigate_speed, A.guard_speed)
+        pos, heading, arrived = walk_towards(pos, heading, goal, speed, dt, turn_rate,
+                                             turn_stop, walking)
+        wp = wp + arrived
+    m.guard_pos, m.guard_heading, m.guard_progress, m.guard_pause, m.guard_wp = \
+        pos, heading, prog, pause, wp
+
+
+def _path_ends(world: World, m: Moved) -> None:
+    """Guards whose path just ran out (a few events per episode): a returning one
+    patrols again; a searching one stands and looks, walks to its target, or wanders
+    to a random spot around it."""
+    A, T = world.arena, world.tuning
+    state, pause, searching, paths, wp = m.guard_state, m.guard_pause, m.guard_searching, \
+        m.paths, m.guard_wp
+    for g in range(A.n_guards):
+        if wp[g] < len(paths[g]) or state[g] not in (SUSPICIOUS, RETURNING):
+            continue
+        if state[g] == RETURNING:
+            state[g] = PATROL
+            paths[g], wp[g] = NO_PATH, 0
+        elif pause[g] <= 0:
+            DRAWS[0] += 1
+            if len(paths[g]):
+                # Got to the spot: stand and look (turning to the target) for a moment.
+                pause[g] = m.rng.uniform(0.5, 1.5)
+                paths[g] = NO_PATH
+            else:
+                # Walk to the target, or once there wander to a random spot around it.
+                target = world.guard_target[g]
+                at_target = np.linalg.norm(target - m.guard_pos[g]) <= 0.75
+                searching[g] |= at_target
+                spot = (target + m.rng.uniform(-1, 1, 2) * T.search_radius if at_target
+                        else target)
+                paths[g] = _path_or_empty(A, m.guard_pos[g], spot)
+                if not len(paths[g]):
+                    pause[g] = 0.5  # nowhere to go: look again before the next try
+                    searching[g] = True
+            wp[g] = 0
+
+
+# -- stage 2: lights ------------------------------------------------------------------
+def lights(world: World, m: Moved, time: float, dt: float) -> Lit:
+    """Sweeps ramp towards their state's amplitude (1 calm, 0.5 suspicious, 0 alert),
+    every light is placed at the new poses, and the player's sample points are lit by
+    all of them (boxes, meshes and the other guards' bodies occlude)."""
+    A, level = world.arena, world.level
+    state = m.guard_state
+    sweep_target = np.where((state == PATROL) | (state == RETURNING), 1.0,
+                            np.where(state == SUSPICIOUS, 0.5, 0.0))
+    sweep = world.guard_sweep + np.clip(sweep_target - world.guard_sweep, -SWEEP_RAMP * dt,
+                                        SWEEP_RAMP * dt)
+    yaw = sweep_yaws(level, time, sweep)
+    every = level_lights(level, m.guard_pos, m.guard_heading, time, yaw)
+    points = sample_points(m.player_pos, m.player_stance, world.tuning)
+    e = detection.point_exposure(A.occluders, every, points, level.ambient,
+                                 guard_bodies(m.guard_pos))
+    return Lit(sweep, yaw, every, points, e)
+
+
+# -- stage 3: perception ----------------------------------------------------------------
+def perceive(world: World, m: Moved, lit: Lit, dt: float) -> Sensed:
+    """Which guards perceive the player (:func:`umbra.game.world.detection.perceive`),
+    their meters (:func:`~umbra.game.world.detection.update_meters`, with the suspicion
+    of the step's start), and who hears a sprint (its meter jumps to ``suspicious_at``)."""
+    A, T, level = world.arena, world.tuning, world.level
+    G = A.n_guards
+    pos, ppos = m.guard_pos, m.player_pos
+    eyes = np.column_stack([pos[:, 0], np.full(G, T.guard_eye_height), pos[:, 1]])
+    vis = (T.walk_visibility, T.sneak_visibility, T.sprint_visibility)[m.player_stance]
+    # The renderer's guard bodies block light and sight.
+    _, perceived, rate = detection.perceive(
+        A.occluders, lit.lights[len(level.lamps):], eyes, pos, ppos, lit.points,
+        lit.point_exposure, T, stance_visibility=vis, bodies=guard_bodies(pos))
+    meter = detection.update_meters(world.guard_meter, perceived, rate, dt, T,
+                                    suspicious=world.guard_state == SUSPICIOUS)
+    heard = np.zeros(G, bool)
+    if m.player_noise and G:
+        heard = np.hypot(*(pos - ppos).T) <= T.noise_radius
+    meter = np.where(heard, np.maximum(meter, T.suspicious_at), meter)
+    return Sensed(perceived, heard, meter)
+
+
+# -- stage 4: events --------------------------------------------------------------------
+def events(world: World, m: Moved, lit: Lit, sensed: Sensed, time: float) -> World:
+    """State changes: a calm guard that perceives or hears enough becomes suspicious
+    (it stands, then searches where the player was), a suspicious one follows a moved
+    target, a search that timed out walks back to the route, a full meter raises the
+    alarm; then the episode's status. Returns the next world."""
+    A, T, level = world.arena, world.tuning, world.level
+    state, meter, pos, ppos = m.guard_state, sensed.guard_meter, m.guard_pos, m.player_pos
+    pause, searching, paths, wp, prog = m.guard_pause, m.guard_searching, list(m.paths), \
+        m.guard_wp.copy(), m.guard_progress.copy()
+    stimulus = (sensed.guard_sees | sensed.guard_heard) & (state != ALERT)
+    calm = (state == PATROL) | (state == RETURNING)
+    becomes = stimulus & calm & ((meter >= T.suspicious_at) | sensed.guard_heard)
+    refresh = stimulus & ((state == SUSPICIOUS) | becomes)
+    target = np.where(refresh[:, None], ppos, world.guard_target)
+    timer = np.where(refresh, 0.0, m.guard_timer)
+    searching = np.where(refresh, False, searching)
+    pause = np.where(becomes, T.suspicious_pause, pause)
+    for g in np.nonzero(becomes)[0]:
+        paths[g], wp[g] = NO_PATH, 0
+    state = np.where(becomes, SUSPICIOUS, state).astype(np.int8)
+    # A suspicious guard walking to an old target gets a path to the new one.
+    for g in np.nonzero(refresh & ~becomes & (state == SUSPICIOUS) & (pause <= 0))[0]:
+        end = paths[g][-1] if len(paths[g]) else pos[g]
+        if np.linalg.norm(end - target[g]) > REPATH_DIST or wp[g] >= len(paths[g]):
+            paths[g], wp[g] = _path_or_empty(A, pos[g], target[g]), 0
+    # The search times out: walk back to the nearest point of the route.
+    give_up = (state == SUSPICIOUS) & (timer >= T.search_time)
+    if give_up.any():
+        near = A.routes.nearest_progress(pos)
+        back, _ = A.routes.pose(near)
+        for g in np.nonzero(give_up)[0]:
+            prog[g] = near[g]
+            p = A.paths.path(pos[g], back[g])
+            paths[g], wp[g] = (np.asarray([back[g]]) if p is None or not len(p) else p), 0
+        state = np.where(give_up, RETURNING, state).astype(np.int8)
+    state = np.where(meter >= T.alert_at, ALERT, state).astype(np.int8)
+    status = "playing"
+    if _in_rect(ppos, level.exit_min, level.exit_max):
+        status = "escaped"
+    elif (state == ALERT).any():
+        status = "caught"
+    e = lit.point_exposure
+    return replace(
+        world, frame=world.frame + 1, time=time, status=status, player_pos=ppos,
+        player_vel=m.player_vel, player_stance=m.player_stance, player_noise=m.player_noise,
+        exposure=float(e.max()), point_exposure=e, guard_pos=pos, guard_heading=m.guard_heading,
+        guard_progress=prog, guard_state=state, guard_meter=meter, guard_target=target,
+        guard_timer=timer, guard_pause=pause, guard_sweep=lit.guard_sweep,
+        guard_searching=searching, guard_yaw=lit.guard_yaw, guard_sees=sensed.guard_sees,
+        guard_heard=sensed.guard_heard, guard_paths=tuple(paths), guard_wp=wp,
+        rng_state=m.rng.bit_generator.state)
+
+
 # -- the step -------------------------------------------------------------------------
 def step_reference(world: World, inputs: Inputs | np.ndarray | None = None, dt: float = DT) -> World:
     """Advance ``world`` by ``dt`` seconds under ``inputs``; returns a new world.
 
-    Order: the player moves (with collision) -> guards move by their state -> lights
-    are placed at the new poses -> exposure and perception -> meters -> state
-    transitions -> episode status. A world that is no longer 'playing' is returned
-    unchanged.
+    The four stages in order: :func:`move`, :func:`lights`, :func:`perceive`,
+    :func:`events`. A world that is no longer 'playing' is returned unchanged.
 
     Parameters
     ----------
@@ -74,155 +307,20 @@ def step_reference(world: World, inputs: Inputs | np.ndarray | None = None, dt: 
         inputs = Inputs()
     elif not isinstance(inputs, Inputs):
         inputs = Inputs.from_array(inputs)
-    A, T, level = world.arena, world.tuning, world.level
-    G = A.n_guards
     time = world.time + dt
-    rng = np.random.Generator(np.random.PCG64())
-    rng.bit_generator.state = world.rng_state
-
-    # -- player ---------------------------------------------------------------------
-    stance = inputs.stance
-    want = desired_velocity(inputs, T)
-    ppos, pvel = move(world.player_pos, want, dt, T.player_radius, A.rect_min, A.rect_max,
-                      level.world_min, level.world_max)
-    noise = stance == STANCE_SPRINT and float(np.hypot(*pvel)) > 0.5 * T.walk_speed
-
-    # -- guards move ----------------------------------------------------------------
-    pos, heading = world.guard_pos.copy(), world.guard_heading.copy()
-    prog, state = world.guard_progress.copy(), world.guard_state.copy()
-    pause, searching = world.guard_pause.copy(), world.guard_searching.copy()
-    # The search clock runs once the guard has got to the spot (or found no way there),
-    # so a far-away noise is investigated rather than forgotten on the way.
-    timer = world.guard_timer + np.where((world.guard_state == SUSPICIOUS) & ~searching, 0.0, dt)
-    target = world.guard_target.copy()
-    paths, wp = list(world.guard_paths), world.guard_wp.copy()
-    turn_rate, turn_stop = np.radians(T.guard_turn_rate), np.radians(T.guard_turn_stop)
-
-    patrol = state == PATROL
-    if patrol.any():
-        _, route_heading = A.routes.pose(prog)
-        new_h, err = turn_towards(heading, route_heading, turn_rate * dt)
-        prog = np.where(patrol & (err <= turn_stop), prog + A.guard_speed * dt, prog)
-        rpos, _ = A.routes.pose(prog)
-        pos = np.where(patrol[:, None], rpos, pos)
-        heading = np.where(patrol, new_h, heading)
-
-    # Standing guards (pausing suspicious ones, alert ones) turn to what they look at.
-    standing = ((state == SUSPICIOUS) & (pause > 0)) | (state == ALERT)
-    if standing.any():
-        look = np.where((state == ALERT)[:, None], ppos, target)
-        d = look - pos
-        far = np.hypot(d[:, 0], d[:, 1]) > 1e-6
-        new_h, _ = turn_towards(heading, np.arctan2(d[:, 1], d[:, 0]), turn_rate * dt)
-        heading = np.where(standing & far, new_h, heading)
-    pause = np.where(state == SUSPICIOUS, np.maximum(pause - dt, 0.0), pause)
-
-    has_wp = np.array([wp[g] < len(paths[g]) for g in range(G)], bool)
-    walking = ((state == RETURNING) | ((state == SUSPICIOUS) & (pause <= 0))) & has_wp
-    if walking.any():
-        goal = np.array([paths[g][wp[g]] if has_wp[g] else pos[g] for g in range(G)]).reshape(G, 2)
-        speed = np.where(state == SUSPICIOUS, T.investigate_speed, A.guard_speed)
-        pos, heading, arrived = walk_towards(pos, heading, goal, speed, dt, turn_rate,
-                                             turn_stop, walking)
-        wp = wp + arrived
-    for g in range(G):  # guards whose path just ran out (a few events per episode)
-        if wp[g] < len(paths[g]) or state[g] not in (SUSPICIOUS, RETURNING):
-            continue
-        if state[g] == RETURNING:
-            state[g] = PATROL
-            paths[g], wp[g] = _NO_PATH, 0
-        elif pause[g] <= 0:
-            if len(paths[g]):
-                # Got to the spot: stand and look (turning to the target) for a moment.
-                pause[g] = rng.uniform(0.5, 1.5)
-                paths[g] = _NO_PATH
-            else:
-                # Walk to the target, or once there wander to a random spot around it.
-                at_target = np.linalg.norm(target[g] - pos[g]) <= 0.75
-                searching[g] |= at_target
-                spot = (target[g] + rng.uniform(-1, 1, 2) * T.search_radius if at_target
-                        else target[g])
-                paths[g] = _path_or_empty(A, pos[g], spot)
-                if not len(paths[g]):
-                    pause[g] = 0.5  # nowhere to go: look again before the next try
-                    searching[g] = True
-            wp[g] = 0
-
-    # -- lights and perception ------------------------------------------------------
-    sweep_target = np.where((state == PATROL) | (state == RETURNING), 1.0,
-                            np.where(state == SUSPICIOUS, 0.5, 0.0))
-    sweep = world.guard_sweep + np.clip(sweep_target - world.guard_sweep, -_SWEEP_RAMP * dt, _SWEEP_RAMP * dt)
-    yaw = sweep_yaws(A.level, time, sweep)
-    lights = level_lights(level, pos, heading, time, yaw)
-    guard_lights = lights[len(level.lamps):]
-    points = sample_points(ppos, stance, T)
-    bodies = guard_bodies(pos)   # the boxes the renderer draws: they block light and sight
-    e = detection.point_exposure(A.occluders, lights, points, level.ambient, bodies)
-    eyes = np.column_stack([pos[:, 0], np.full(G, T.guard_eye_height), pos[:, 1]])
-    vis = (T.walk_visibility, T.sneak_visibility, T.sprint_visibility)[stance]
-    _, perceived, rate = detection.perceive(A.occluders, guard_lights, eyes, pos, ppos, points, e,
-                                            T, stance_visibility=vis, bodies=bodies)
-    meter = detection.update_meters(world.guard_meter, perceived, rate, dt, T,
-                                    suspicious=world.guard_state == SUSPICIOUS)
-    heard = np.zeros(G, bool)
-    if noise and G:
-        heard = np.hypot(*(pos - ppos).T) <= T.noise_radius
-
-    # -- transitions ----------------------------------------------------------------
-    meter = np.where(heard, np.maximum(meter, T.suspicious_at), meter)
-    stimulus = (perceived | heard) & (state != ALERT)
-    calm = (state == PATROL) | (state == RETURNING)
-    becomes_suspicious = stimulus & calm & ((meter >= T.suspicious_at) | heard)
-    refresh = stimulus & ((state == SUSPICIOUS) | becomes_suspicious)
-    target = np.where(refresh[:, None], ppos, target)
-    timer = np.where(refresh, 0.0, timer)
-    searching = np.where(refresh, False, searching)
-    pause = np.where(becomes_suspicious, T.suspicious_pause, pause)
-    for g in np.nonzero(becomes_suspicious)[0]:
-        paths[g], wp[g] = _NO_PATH, 0
-    state = np.where(becomes_suspicious, SUSPICIOUS, state).astype(np.int8)
-    # A suspicious guard walking to an old target gets a path to the new one.
-    for g in np.nonzero(refresh & ~becomes_suspicious & (state == SUSPICIOUS) & (pause <= 0))[0]:
-        end = paths[g][-1] if len(paths[g]) else pos[g]
-        if np.linalg.norm(end - target[g]) > _REPATH_DIST or wp[g] >= len(paths[g]):
-            paths[g], wp[g] = _path_or_empty(A, pos[g], target[g]), 0
-    # The search times out: walk back to the nearest point of the route.
-    give_up = (state == SUSPICIOUS) & (timer >= T.search_time)
-    if give_up.any():
-        near = A.routes.nearest_progress(pos)
-        back, _ = A.routes.pose(near)
-        for g in np.nonzero(give_up)[0]:
-            prog[g] = near[g]
-            p = A.paths.path(pos[g], back[g])
-            paths[g], wp[g] = (np.asarray([back[g]]) if p is None or not len(p) else p), 0
-        state = np.where(give_up, RETURNING, state).astype(np.int8)
-    alert = meter >= T.alert_at
-    state = np.where(alert, ALERT, state).astype(np.int8)
-
-    status = "playing"
-    if _in_rect(ppos, level.exit_min, level.exit_max):
-        status = "escaped"
-    elif (state == ALERT).any():
-        status = "caught"
-
-    return replace(
-        world, frame=world.frame + 1, time=time, status=status, player_pos=ppos, player_vel=pvel,
-        player_stance=stance, player_noise=bool(noise), exposure=float(e.max()), point_exposure=e,
-        guard_pos=pos, guard_heading=heading, guard_progress=prog, guard_state=state,
-        guard_meter=meter, guard_target=target, guard_timer=timer, guard_pause=pause,
-        guard_sweep=sweep, guard_searching=searching, guard_yaw=yaw, guard_sees=perceived, guard_heard=heard,
-        guard_paths=tuple(paths), guard_wp=wp, rng_state=rng.bit_generator.state)
+    m = move(world, inputs, dt)
+    lit = lights(world, m, time, dt)
+    sensed = perceive(world, m, lit, dt)
+    return events(world, m, lit, sensed, time)
 
 
 def _path_or_empty(arena: Arena, a, b) -> np.ndarray:
     p = arena.paths.path(a, b)
-    return _NO_PATH if p is None else p
+    return NO_PATH if p is None else p
 
 
 def new_world_reference(level, seed: int = 0) -> World:
-    """:func:`umbra.game.world.state.new_world` as it was: exposures from the per-world path."""
-    from umbra.game.world.state import new_world_fields
-
+    """:func:`umbra.game.world.update.new_world` through the reference's lights."""
     seed = check_seed(seed)
     arena = level if isinstance(level, Arena) else Arena.from_level(level)
     w = World(**new_world_fields(arena, seed))

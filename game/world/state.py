@@ -1,4 +1,4 @@
-"""The game state and its fixed-timestep update: ``world = step(world, inputs, dt)``.
+"""The state of one world: the frozen :class:`World`, its seed and its fresh fields.
 
 State is plain numpy arrays and scalars in a frozen :class:`World`; :func:`step` never
 mutates its argument and returns a new world, so a rollout can be replayed, forked or
@@ -30,7 +30,14 @@ DT = 1.0 / 60.0
 
 STATUSES = ("playing", "caught", "escaped")
 
-_NO_PATH = np.zeros((0, 2))
+DRAWS = [0]
+"""How many times any step has opened a world's generator to draw (process-wide count,
+both forms of the step). The seed enters a world only through these draws, so a
+computation during which the count did not change would have been the same for every
+seed (the planner uses this)."""
+
+NO_PATH = np.zeros((0, 2))
+"""A guard with no path (an empty (0, 2) array of waypoints)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,33 +198,5 @@ def new_world_fields(arena: Arena, seed: int) -> dict:
                 guard_meter=np.zeros(G), guard_target=pos.copy(), guard_timer=np.zeros(G),
                 guard_pause=np.zeros(G), guard_sweep=np.ones(G), guard_searching=np.zeros(G, bool),
                 guard_yaw=np.zeros(G), guard_sees=np.zeros(G, bool), guard_heard=np.zeros(G, bool),
-                guard_paths=tuple(_NO_PATH for _ in range(G)), guard_wp=np.zeros(G, int),
+                guard_paths=tuple(NO_PATH for _ in range(G)), guard_wp=np.zeros(G, int),
                 rng_state=rng.bit_generator.state)
-
-
-def new_world(level: Level | Arena, seed: int = 0) -> World:
-    """The world at the start of an episode: player at the start, guards at route start.
-
-    The one-world case of :func:`umbra.game.world.batch.new_batch`.
-
-    Parameters
-    ----------
-    level : Level or Arena
-        A Level is turned into an :class:`Arena` first (occluders, path finder,
-        route table); pass an Arena to reuse those across episodes.
-    seed : int
-        Seeds the world's PCG64 generator (its state is stored in ``rng_state``);
-        ``0 <= seed <= MAX_SEED``, else ValueError.
-
-    Returns
-    -------
-    World
-        Frame 0, time 0, status ``"playing"``, walking stance, guards patrolling at
-        arc length 0 with zero meters, and the player's point exposures already
-        evaluated under the lights at time 0.
-    """
-    from umbra.game.world.batch import new_batch
-
-    seed = check_seed(seed)
-    arena = level if isinstance(level, Arena) else Arena.from_level(level)
-    return new_batch(arena, [seed]).world(0)

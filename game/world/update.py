@@ -1,30 +1,70 @@
-"""The pure fixed-timestep update ``world = step(world, inputs, dt)`` and :func:`rollout`.
+"""Where worlds start and step: :func:`new_world` / :func:`new_batch`, :func:`step` /
+:func:`step_batch`, :func:`rollout`, :func:`reset_where`.
 
-:func:`step` never mutates its argument and returns a new :class:`~umbra.game.world.state.World`,
-so a rollout can be replayed, forked or compared. No GL here.
+Everything that steps worlds (the window, ``umbra sim``, the Gymnasium environments,
+``umbra level check --beatable``) comes through here, and here runs the compiled step
+(:mod:`umbra.game.world.compiled.step`). ``UMBRA_STEP=reference`` runs the readable
+reference (:mod:`umbra.game.world.reference`, one world at a time, about a hundred times
+slower) instead: the same bits, with no compiler involved.
+
+:func:`step` never mutates its argument and returns a new
+:class:`~umbra.game.world.state.World`, so a rollout can be replayed, forked or compared.
 """
 
 from __future__ import annotations
 
+import os
 import numpy as np
 
-from umbra.game.world.batch import WorldBatch, step_batch
+from umbra.game.world import reference
+from umbra.game.world.arena import Arena
+from umbra.game.world.batch import WorldBatch, check_actions
+from umbra.game.world.compiled import step as compiled
 from umbra.game.world.player import Inputs
-from umbra.game.world.state import DT, World
+from umbra.game.world.state import DT, World, check_seed, new_world_fields
+
+STEPS = ("compiled", "reference")
+"""The two forms of the step: the fast compiled one and the readable reference."""
+
+STEP = os.environ.get("UMBRA_STEP", "compiled")
+"""The form that runs (environment variable ``UMBRA_STEP``, default ``compiled``)."""
 
 
-# -- the step -------------------------------------------------------------------------
+def _form(which: str | None) -> str:
+    which = STEP if which is None else which
+    if which not in STEPS:
+        raise ValueError(f"step must be one of {', '.join(STEPS)}, got {which!r}")
+    return which
+
+
+def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None,
+               form: str | None = None) -> WorldBatch:
+    """Advance every playing world of ``batch`` by ``dt`` under its row of ``inputs``.
+
+    :func:`umbra.game.world.compiled.step.step_batch` (whose docstring gives the
+    parameters), or with ``form="reference"`` (default :data:`STEP`) the reference step
+    of each world in turn: the same bits.
+    """
+    if _form(form) == "compiled":
+        return compiled.step_batch(batch, inputs, dt, active)
+    inp = check_actions(inputs, len(batch))
+    if not dt > 0 or not np.isfinite(dt):
+        raise ValueError(f"dt must be finite and > 0, got {dt}")
+    on = np.ones(len(batch), bool) if active is None else np.asarray(active, bool)
+    worlds = [reference.step_reference(w, inp[i], dt) if on[i] else w
+              for i, w in enumerate(batch.worlds())]
+    return WorldBatch.stack(worlds)
+
+
 def step(world: World, inputs: Inputs | np.ndarray | None = None, dt: float = DT,
-         backend: str | None = None) -> World:
+         form: str | None = None) -> World:
     """Advance ``world`` by ``dt`` seconds under ``inputs``; returns a new world.
 
     Order: the player moves (with collision) -> guards move by their state -> lights
     are placed at the new poses -> exposure and perception -> meters -> state
-    transitions -> episode status. A world that is no longer 'playing' is returned
+    transitions -> episode status (the four stages of
+    :mod:`umbra.game.world.reference`). A world that is no longer 'playing' is returned
     unchanged.
-
-    This is the one-world case of :func:`umbra.game.world.batch.step_batch` (B = 1): there is
-    one implementation of the update, for any number of worlds.
 
     Parameters
     ----------
@@ -35,9 +75,8 @@ def step(world: World, inputs: Inputs | np.ndarray | None = None, dt: float = DT
         means no input (stand still, walking stance).
     dt : float
         Step length in seconds, default :data:`DT` (1/60 s).
-    backend : {"compiled", "numpy"}, optional
-        Which implementation of the batched step runs (same bits either way); default
-        :data:`umbra.game.world.batch.BACKEND`.
+    form : {"compiled", "reference"}, optional
+        Default :data:`STEP`; the same bits either way.
 
     Returns
     -------
@@ -49,8 +88,10 @@ def step(world: World, inputs: Inputs | np.ndarray | None = None, dt: float = DT
         return world
     if isinstance(inputs, Inputs):
         inputs = inputs.to_array()
+    if _form(form) == "reference":
+        return reference.step_reference(world, inputs, dt)
     row = None if inputs is None else np.asarray(inputs, float).reshape(1, -1)
-    return step_batch(WorldBatch.stack([world]), row, dt, backend=backend).world(0)
+    return compiled.step_batch(WorldBatch.stack([world]), row, dt).world(0)
 
 
 def rollout(world: World, inputs, dt: float = DT) -> list[World]:
@@ -79,3 +120,73 @@ def rollout(world: World, inputs, dt: float = DT) -> list[World]:
         if world.status != "playing":
             break
     return out
+
+
+def rollout_batch(batch: WorldBatch, inputs, dt: float = DT) -> list[WorldBatch]:
+    """Step through (T, B, 4) inputs; one batch per step, stopping once no world plays."""
+    out = []
+    for inp in inputs:
+        batch = step_batch(batch, inp, dt)
+        out.append(batch)
+        if not batch.playing.any():
+            break
+    return out
+
+
+def new_batch(level, seeds) -> WorldBatch:
+    """B fresh worlds of one level, one per seed (:func:`new_world` each).
+
+    Parameters
+    ----------
+    level : Level or Arena
+    seeds : sequence of int
+        Each ``0 .. MAX_SEED`` (ValueError otherwise).
+
+    Returns
+    -------
+    WorldBatch
+        Frame 0 everywhere, exposures evaluated under the lights at time 0.
+    """
+    arena = level if isinstance(level, Arena) else Arena.from_level(level)
+    seeds = [check_seed(s) for s in seeds]
+    if not seeds:
+        raise ValueError("need at least one seed")
+    if STEP == "reference":
+        return WorldBatch.stack([reference.new_world_reference(arena, s) for s in seeds])
+    return compiled.fresh_lights(WorldBatch.stack([World(**new_world_fields(arena, s))
+                                                   for s in seeds]))
+
+
+def new_world(level, seed: int = 0) -> World:
+    """The world at the start of an episode: player at the start, guards at route start.
+
+    Parameters
+    ----------
+    level : Level or Arena
+        A Level is turned into an :class:`Arena` first (occluders, path finder,
+        route table); pass an Arena to reuse those across episodes.
+    seed : int
+        Seeds the world's PCG64 generator (its state is stored in ``rng_state``);
+        ``0 <= seed <= MAX_SEED``, else ValueError.
+
+    Returns
+    -------
+    World
+        Frame 0, time 0, status ``"playing"``, walking stance, guards patrolling at
+        arc length 0 with zero meters, and the player's point exposures already
+        evaluated under the lights at time 0.
+    """
+    return new_batch(level, [seed]).world(0)
+
+
+def reset_where(batch: WorldBatch, mask, seeds) -> WorldBatch:
+    """``batch`` with the worlds where ``mask`` (B,) holds replaced by fresh worlds of
+    ``seeds`` (one per true entry, in order)."""
+    mask = np.asarray(mask, bool)
+    idx = np.nonzero(mask)[0]
+    if not len(idx):
+        return batch
+    fresh = new_batch(batch.arena, seeds)
+    full = np.zeros(len(batch), np.int64)
+    full[idx] = np.arange(len(idx))
+    return fresh.take(full).select(mask, batch)

@@ -131,13 +131,6 @@ def cmd_play(args) -> int:
     from umbra.game.view import session as play
     from umbra.game.view.hud import DEBUG_VIEWS
     from umbra.game.view.keys import load_script
-    from umbra.game.world import batch
-
-    # The window steps one world a few times a frame: the numpy backend's ~0.5 ms is noise
-    # next to a 33 ms frame, and it starts at once, while the compiled kernels would first
-    # compile for ~15 s on a fresh install. Both give the same bits (a replay recorded by
-    # `umbra sim` plays back the same), and UMBRA_STEP still chooses.
-    batch.BACKEND = os.environ.get("UMBRA_STEP", "numpy")
 
     size = None
     if args.size:

@@ -1,13 +1,13 @@
 """The rare per-(world, guard) events of a batched step: new paths and random draws.
 
 A guard reaching the end of its path, starting or giving up a search, draws from its
-world's own generator and may search a path; :class:`_Events` holds the batch's padded
+world's own generator and may search a path; :class:`Events` holds the batch's padded
 path arrays copy-on-write and opens each world's generator only when it is needed, so
 worlds that draw nothing stay untouched (and bit-identical to being stepped alone).
 :func:`ends_of_paths`, :func:`path_ends`, :func:`new_paths` and :func:`paths_back` are
-those events, shared by
-both backends of :func:`umbra.game.world.batch.step_batch` (a loop over the few (world,
-guard) pairs concerned, in index order).
+those events in the compiled step (:mod:`umbra.game.world.compiled.step`), a loop over
+the few (world, guard) pairs concerned, in index order; :mod:`umbra.game.world.reference`
+writes the same rules for one world.
 """
 
 from __future__ import annotations
@@ -16,27 +16,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from umbra.game.world.guards import PATROL, RETURNING, SUSPICIOUS
+from umbra.game.world.batch import pad_paths
+from umbra.game.world.guards import PATROL, REPATH_DIST, RETURNING, SUSPICIOUS
+from umbra.game.world.state import DRAWS
 
 if TYPE_CHECKING:
     from umbra.game.world.batch import WorldBatch
 
 
-def _pad(p, K):
-    if p.shape[2] >= K:
-        return p
-    out = np.zeros(p.shape[:2] + (K, 2))
-    out[:, :, :p.shape[2]] = p
-    return out
-
-
-DRAWS = [0]
-"""How many times any step has opened a world's generator to draw (process-wide count).
-The seed enters a world only through these draws, so a computation during which the
-count did not change would have been the same for every seed (the planner uses this)."""
-
-
-class _Events:
+class Events:
     """Copy-on-write paths and lazily opened generators for the rare per-guard events."""
 
     def __init__(self, batch: WorldBatch, path_pts, path_len):
@@ -60,7 +48,7 @@ class _Events:
         n = 0 if p is None else len(p)
         K = self.path_pts.shape[2]
         if n > K:
-            self.path_pts = _pad(self.path_pts, max(n, 2 * K))
+            self.path_pts = pad_paths(self.path_pts, max(n, 2 * K))
         if n:
             self.path_pts[b, g, :n] = p
         self.path_len[b, g] = n
@@ -83,10 +71,7 @@ class _Events:
         return tuple(st)
 
 
-_REPATH_DIST = 1.0   # m: a moving target this far from a path's end gets a new path
-
-
-def path_ends(A, ev: _Events, ended, state, pause, searching, target, pos):
+def path_ends(A, ev: Events, ended, state, pause, searching, target, pos):
     """Guards at the end of their path with something to decide (``ended`` (B, G): a
     returning guard, or a searching one done pausing; :func:`ends_of_paths`): a returning
     one patrols again; a searching one stands and looks, walks to its target or wanders
@@ -128,20 +113,20 @@ def ends_of_paths(state, pause, wp, path_len, playing):
     return at_end, at_end & ((state == RETURNING) | (pause <= 0))
 
 
-def new_paths(A, ev: _Events, repath, pos, target, wp):
+def new_paths(A, ev: Events, repath, pos, target, wp):
     """A suspicious guard (``repath`` (B, G)) walking to an old target gets a path to the
     new one when the target moved off its path's end. Returns a new ``wp``."""
     wp = wp.copy()
     for b, g in zip(*np.nonzero(repath)):
         n = ev.path_len[b, g]
         end = ev.path_pts[b, g, n - 1] if n else pos[b, g]
-        if np.linalg.norm(end - target[b, g]) > _REPATH_DIST or wp[b, g] >= n:
+        if np.linalg.norm(end - target[b, g]) > REPATH_DIST or wp[b, g] >= n:
             ev.set_path(b, g, A.paths.path(pos[b, g], target[b, g]))
             wp[b, g] = 0
     return wp
 
 
-def paths_back(A, ev: _Events, give_up, pos, prog, wp):
+def paths_back(A, ev: Events, give_up, pos, prog, wp):
     """Guards (``give_up`` (B, G)) whose search timed out walk back to the nearest point
     of their route. Returns new (prog, wp)."""
     near = A.routes.nearest_progress(pos)

@@ -1,11 +1,13 @@
-"""Compiled kernels of the step's lights and perception (numba).
+"""Compiled kernels of the step's lights, perception and state changes (numba).
 
-:func:`light` places the guards' carried lamps and evaluates every light at the player's
-sample points with boxes and bodies as occluders; :func:`look` sums the exposures and
-finds which guards could see or touch the player and whether their lines of sight are
-clear; :func:`decide` turns that into meters, hearing, state changes and each world's
-status. Same operations, same order, as :mod:`umbra.game.world.batch_sight` and
-:func:`umbra.game.world.batch.step_batch` (see :mod:`umbra.game.world.jit_common` for the rules).
+Lights: :func:`light` places the guards' carried lamps and evaluates every light at the
+player's sample points with boxes and bodies as occluders; :func:`expose` sums them.
+Perception: :func:`look` finds which guards could see or touch the player and whether
+their lines of sight are clear; :func:`sense` turns that into perception, meters and
+hearing. Events: :func:`decide` makes the state changes and each world's status. Same
+rules, same floating-point operations in the same order, as the reference step
+(:mod:`umbra.game.world.reference`, :mod:`umbra.game.world.lights`,
+:mod:`umbra.game.world.detection`); see :mod:`umbra.game.world.compiled.common` for how.
 
 Mesh occluders stay in Python: :func:`light` and :func:`look` mark the segments that
 boxes and bodies leave clear, the glue tests those against the meshes (trimesh), and
@@ -17,13 +19,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from umbra.game.world.jit_common import (ALERT, INF, JIT, PATROL, RETURNING, STANCE_SNEAK,
-                                   SUSPICIOUS, _blocked, _clip, _first_entry, _max, _min)
+from umbra.game.world.compiled.common import (ALERT, INF, JIT, PATROL, RETURNING, STANCE_SNEAK,
+                                   SUSPICIOUS, blocked_, clip_, first_entry_, max_, min_)
 
 @njit(**JIT)
-def _cone(p0, p1, p2, l0, l1, l2, R, k, cones, any_hard):
+def cone_(p0, p1, p2, l0, l1, l2, R, k, cones, any_hard):
     """``I * A * D`` of light ``k`` at (l0, l1, l2) with frame ``R`` (3, 3) at one point
-    (:meth:`umbra.game.world.batch_sight.Sight._cone`)."""
+    (:func:`umbra.engine.cone.exposure`)."""
     co, edge, hard, rng, intensity = cones
     r0, r1, r2 = p0 - l0, p1 - l1, p2 - l2
     x0 = (R[0, 0] * r0 + R[0, 1] * r1) + R[0, 2] * r2
@@ -31,19 +33,19 @@ def _cone(p0, p1, p2, l0, l1, l2, R, k, cones, any_hard):
     x2 = (R[2, 0] * r0 + R[2, 1] * r1) + R[2, 2] * r2
     d = np.sqrt((x0 * x0 + x1 * x1) + x2 * x2)
     cos_t = x2 / d if d > 0 else 1.0
-    t = _min(_max((cos_t - co[k]) / edge[k], 0.0), 1.0)
+    t = min_(max_((cos_t - co[k]) / edge[k], 0.0), 1.0)
     a = t * t * (3.0 - 2.0 * t)
     if any_hard and hard[k]:
         a = 1.0 if cos_t >= co[k] else 0.0
     r = d / rng[k]
     r2 = r * r
-    w = _min(_max(1.0 - r2 * r2, 0.0), 1.0)
+    w = min_(max_(1.0 - r2 * r2, 0.0), 1.0)
     return (intensity[k] * a) * (w * w / (d * d + 1.0))
 
 
 @njit(**JIT)
-def _onb(n0, n1, n2, R):
-    """umbra.engine.cone's ``_onb`` (Duff et al. 2017) into R (3, 3), rows (u, v, n)."""
+def onb_(n0, n1, n2, R):
+    """umbra.engine.cone's ``onb_`` (Duff et al. 2017) into R (3, 3), rows (u, v, n)."""
     s = 1.0 if n2 >= 0 else -1.0
     a = -1.0 / (s + n2)
     b = n0 * n1 * a
@@ -53,14 +55,14 @@ def _onb(n0, n1, n2, R):
 
 
 @njit(**JIT)
-def _guard_light(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R):
-    """Guard g's carried lamp in world b (:meth:`umbra.game.world.batch_sight.Sight.guard_lights`):
+def guard_light_(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R):
+    """Guard g's carried lamp in world b (:func:`umbra.game.world.lights.guard_spotlight`):
     apex and unit axis into ``apex[b, g]`` / ``axis[b, g]``, the light frame into R (3, 3)."""
     sweep_angle, sweep_period, sweeps, phase, height, cp, down, abs_down, hs_stand, hs_sneak = guards
     ang = heading[b, g] + yaw[b, g]
     dx, dz = cp[g] * np.cos(ang), cp[g] * np.sin(ang)
     # Spotlight's normalisation: scale by the largest component, then unit length.
-    m = _max(_max(abs(dx), abs_down[g]), abs(dz))
+    m = max_(max_(abs(dx), abs_down[g]), abs(dz))
     wx, wy, wz = dx / m, down[g] / m, dz / m
     n = np.sqrt((wx * wx + wy * wy) + wz * wz)
     axis[b, g, 0], axis[b, g, 1], axis[b, g, 2] = wx / n, wy / n, wz / n
@@ -72,13 +74,13 @@ def _guard_light(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R):
         apex[b, g, 0], apex[b, g, 1], apex[b, g, 2] = h0, h1, h2
     else:
         # held_lamp_positions: pull the lamp back along the arm from a box face.
-        u = _first_entry(x, c.eye_h, z, h0, h1, h2, solids, True)
+        u = first_entry_(x, c.eye_h, z, h0, h1, h2, solids, True)
         v0, v1, v2 = h0 - x, h1 - c.eye_h, h2 - z
         length = np.sqrt((v0 * v0 + v1 * v1) + v2 * v2)
-        back = c.clearance / _max(length, 1e-300) if length > 0 else 0.0
-        t = _min(_max(u - back, 0.0), 1.0) if np.isfinite(u) else 1.0
+        back = c.clearance / max_(length, 1e-300) if length > 0 else 0.0
+        t = min_(max_(u - back, 0.0), 1.0) if np.isfinite(u) else 1.0
         apex[b, g, 0], apex[b, g, 1], apex[b, g, 2] = x + t * v0, c.eye_h + t * v1, z + t * v2
-    _onb(axis[b, g, 0], axis[b, g, 1], axis[b, g, 2], R)
+    onb_(axis[b, g, 0], axis[b, g, 1], axis[b, g, 2], R)
 
 
 @njit(**JIT)
@@ -104,10 +106,10 @@ def light(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, guards,
         for g in range(G):
             sg = state[b, g]
             tgt = 1.0 if (sg == PATROL or sg == RETURNING) else (0.5 if sg == SUSPICIOUS else 0.0)
-            sweep[b, g] = sweep0[b, g] + _min(_max(tgt - sweep0[b, g], c.ramp_lo), c.ramp_hi)
+            sweep[b, g] = sweep0[b, g] + min_(max_(tgt - sweep0[b, g], c.ramp_lo), c.ramp_hi)
             wave = sweep_angle[g] * np.sin(2 * np.pi * (time[b] / sweep_period[g] + phase[g]))
             yaw[b, g] = sweep[b, g] * (wave if sweeps[g] else 0.0)
-            _guard_light(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R[g])
+            guard_light_(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R[g])
         hs = hs_sneak if stance[b] == STANCE_SNEAK else hs_stand
         for p in range(3):
             points[b, p, 0], points[b, p, 1], points[b, p, 2] = ppos[b, 0], hs[p], ppos[b, 1]
@@ -123,9 +125,9 @@ def light(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, guards,
                 pend[b, l, p] = False
                 if not reach:
                     continue
-                v = _cone(points[b, p, 0], points[b, p, 1], points[b, p, 2], q0, q1, q2, Rl, l,
+                v = cone_(points[b, p, 0], points[b, p, 1], points[b, p, 2], q0, q1, q2, Rl, l,
                           cones, c.any_hard)
-                if v > 0 and _blocked(points[b, p, 0], points[b, p, 1], points[b, p, 2], q0, q1, q2,
+                if v > 0 and blocked_(points[b, p, 0], points[b, p, 1], points[b, p, 2], q0, q1, q2,
                                       gpos[b], l - Lm if l >= Lm else -1, boxes, body_lo, body_hi):
                     v = 0.0
                 e[b, l, p] = v
@@ -136,17 +138,13 @@ def light(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, guards,
 
 
 @njit(**JIT)
-def look(playing, gpos, ppos, points, e, apex, axis, cos_view, cs, boxes, body_lo, body_hi,
-         # outputs
-         ept, exposure, want, los, close_d, pend):
-    """Each point's exposure (lights summed in order, ambient first); which guards have
-    the player in view cone, in range and lit, or within touch; their lines of sight
-    (boxes and bodies; ``pend`` marks clear ones for the mesh test). Returns whether any
-    line is pending."""
+def expose(playing, e, cs,
+           # outputs
+           ept, exposure):
+    """Each point's exposure (the lights of ``e`` (B, L, 3) summed in order, then the
+    ambient added) and the light meter (the brightest point)."""
     c = cs[0]
-    B, G = gpos.shape[:2]
-    L = e.shape[1]
-    any_pend = False
+    B, L = e.shape[:2]
     for b in range(B):
         if not playing[b]:
             continue
@@ -159,6 +157,21 @@ def look(playing, gpos, ppos, points, e, apex, axis, cos_view, cs, boxes, body_l
                     s = s + e[b, l, p]
                 ept[b, p] = c.ambient + s
         exposure[b] = max(ept[b, 0], max(ept[b, 1], ept[b, 2]))
+
+
+@njit(**JIT)
+def look(playing, gpos, ppos, points, ept, apex, axis, cos_view, cs, boxes, body_lo, body_hi,
+         # outputs
+         want, los, close_d, pend):
+    """Which guards have the player in view cone, in range and lit, or within touch;
+    their lines of sight (boxes and bodies; ``pend`` marks clear ones for the mesh
+    test). Returns whether any line is pending."""
+    c = cs[0]
+    B, G = gpos.shape[:2]
+    any_pend = False
+    for b in range(B):
+        if not playing[b]:
+            continue
         for g in range(G):
             f0, f1 = gpos[b, g, 0] - ppos[b, 0], gpos[b, g, 1] - ppos[b, 1]
             floor_d = np.sqrt(f0 ** 2 + f1 ** 2)
@@ -170,7 +183,7 @@ def look(playing, gpos, ppos, points, e, apex, axis, cos_view, cs, boxes, body_l
             close_d[b, g] = floor_d <= c.close_radius
             e0, e1, e2 = gpos[b, g, 0], c.eye_h, gpos[b, g, 1]
             a0, a1, a2 = axis[b, g, 0], axis[b, g, 1], axis[b, g, 2]
-            n = _max(np.sqrt((a0 ** 2 + a1 ** 2) + a2 ** 2), 1e-300)
+            n = max_(np.sqrt((a0 ** 2 + a1 ** 2) + a2 ** 2), 1e-300)
             a0, a1, a2 = a0 / n, a1 / n, a2 / n
             for p in range(3):
                 v0, v1, v2 = points[b, p, 0] - apex[b, g, 0], points[b, p, 1] - apex[b, g, 1], \
@@ -181,7 +194,7 @@ def look(playing, gpos, ppos, points, e, apex, axis, cos_view, cs, boxes, body_l
                 near = np.sqrt((w0 ** 2 + w1 ** 2) + w2 ** 2) <= c.view_distance
                 want[b, g, p] = dot >= dist * cos_view[g] and near and ept[b, p] > c.see_threshold
                 if want[b, g, p] or (p == 1 and close_d[b, g]):
-                    clear = not _blocked(e0, e1, e2, points[b, p, 0], points[b, p, 1], points[b, p, 2],
+                    clear = not blocked_(e0, e1, e2, points[b, p, 0], points[b, p, 1], points[b, p, 2],
                                          gpos[b], g, boxes, body_lo, body_hi)
                     los[b, g, p] = clear
                     if clear and c.has_mesh:
@@ -191,33 +204,29 @@ def look(playing, gpos, ppos, points, e, apex, axis, cos_view, cs, boxes, body_l
 
 
 @njit(**JIT)
-def decide(playing, state0, state, meter0, gpos, ppos, points, ept, want, los, close_d,
-           stance, noise, visibility, target, timer, searching, pause, wp, exit_lo, exit_hi, cs,
-           # outputs
-           sees, heard, meter, new_state, status, becomes, repath, give_up):
-    """Perception, meters, hearing and the guards' state changes, then each world's
-    status. ``target``, ``timer``, ``searching``, ``pause`` and ``wp`` are updated in
-    place. Returns (any becomes, any repath, any give_up): the events the glue finishes
-    (paths and random draws)."""
+def sense(playing, state0, meter0, gpos, ppos, points, ept, want, los, close_d, stance, noise,
+          visibility, cs,
+          # outputs
+          sees, heard, meter):
+    """Perception (sight of a lit point, or touch), meters (with the suspicion of the
+    step's start) and hearing (a heard guard's meter jumps to ``suspicious_at``)."""
     c = cs[0]
-    B, G = state.shape
-    any_b = any_r = any_g = False
+    B, G = state0.shape
     for b in range(B):
         if not playing[b]:
             continue
-        caught = False
         for g in range(G):
             e0, e1, e2 = gpos[b, g, 0], c.eye_h, gpos[b, g, 1]
             any_seen, e_seen = False, -INF
             for p in range(3):
                 if want[b, g, p] and los[b, g, p]:
                     any_seen = True
-                    e_seen = _max(e_seen, ept[b, p])
+                    e_seen = max_(e_seen, ept[b, p])
             close = close_d[b, g] and los[b, g, 1]
             q0, q1, q2 = e0 - points[b, 1, 0], e1 - points[b, 1, 1], e2 - points[b, 1, 2]
             d = np.sqrt((q0 ** 2 + q1 ** 2) + q2 ** 2)
             falloff = 1.0 / (1.0 + (d / c.falloff_distance) ** 2)
-            term = _min(_max(e_seen - c.see_threshold, 0.0), 1.0) if any_seen else 0.0
+            term = min_(max_(e_seen - c.see_threshold, 0.0), 1.0) if any_seen else 0.0
             if close:
                 term = 1.0
             per = any_seen or close
@@ -228,15 +237,34 @@ def decide(playing, state0, state, meter0, gpos, ppos, points, ept, want, los, c
             gain = c.suspicious_gain if susp0 else 1.0
             drain = 0.0 if susp0 else c.decay_rate
             mt = meter0[b, g] + rate * gain * c.dt if per else meter0[b, g] - drain * c.dt
-            mt = _clip(mt, 0.0, c.alert_at)
+            mt = clip_(mt, 0.0, c.alert_at)
             hd = False
             if noise[b]:
                 hd = np.hypot(gpos[b, g, 0] - ppos[b, 0], gpos[b, g, 1] - ppos[b, 1]) <= c.noise_radius
             heard[b, g] = hd
             if hd:
-                mt = _max(mt, c.suspicious_at)
-            sg = state[b, g]
-            stim = (per or hd) and sg != ALERT
+                mt = max_(mt, c.suspicious_at)
+            meter[b, g] = mt
+
+
+@njit(**JIT)
+def decide(playing, state, ppos, sees, heard, meter, target, timer, searching, pause, wp,
+           exit_lo, exit_hi, cs,
+           # outputs
+           new_state, status, becomes, repath, give_up):
+    """The guards' state changes, then each world's status. ``target``, ``timer``,
+    ``searching``, ``pause`` and ``wp`` are updated in place. Returns (any becomes, any
+    repath, any give_up): the events the glue finishes (paths and random draws)."""
+    c = cs[0]
+    B, G = state.shape
+    any_b = any_r = any_g = False
+    for b in range(B):
+        if not playing[b]:
+            continue
+        caught = False
+        for g in range(G):
+            mt, hd, sg = meter[b, g], heard[b, g], state[b, g]
+            stim = (sees[b, g] or hd) and sg != ALERT
             bec = stim and (sg == PATROL or sg == RETURNING) and (mt >= c.suspicious_at or hd)
             ref = stim and (sg == SUSPICIOUS or bec)
             if ref:
@@ -257,7 +285,7 @@ def decide(playing, state0, state, meter0, gpos, ppos, points, ept, want, los, c
             any_b |= bec
             any_r |= repath[b, g]
             any_g |= give_up[b, g]
-            meter[b, g], new_state[b, g] = mt, sg
+            new_state[b, g] = sg
             caught |= sg == ALERT
         escaped = (ppos[b, 0] >= exit_lo[0] and ppos[b, 1] >= exit_lo[1]
                    and ppos[b, 0] <= exit_hi[0] and ppos[b, 1] <= exit_hi[1])

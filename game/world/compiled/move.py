@@ -4,8 +4,8 @@
 collision grid) and the patrolling guards along their routes, and leaves the look and
 goal vectors whose ``arctan2`` the glue takes; :func:`walk` turns standing guards and
 walks searching and returning ones along their grid paths. Same operations, same order,
-as :mod:`umbra.game.world.batch_move` and :func:`umbra.game.world.batch.step_batch` (see
-:mod:`umbra.game.world.jit_common` for the rules).
+as the reference step (:mod:`umbra.game.world.player`, :mod:`umbra.game.world.reference`; see
+:mod:`umbra.game.world.compiled.common` for the rules).
 """
 
 from __future__ import annotations
@@ -13,19 +13,19 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from umbra.game.world.jit_common import (ALERT, INF, JIT, PATROL, RETURNING, STANCE_SNEAK,
-                                   STANCE_SPRINT, STANCE_WALK, SUSPICIOUS, _max, _min, _turn)
+from umbra.game.world.compiled.common import (ALERT, INF, JIT, PATROL, RETURNING, STANCE_SNEAK,
+                                   STANCE_SPRINT, STANCE_WALK, SUSPICIOUS, max_, min_, turn_)
 
 @njit(**JIT)
-def _push_out(p0, p1, radius, walls):
-    """:func:`umbra.game.world.batch_move._push_out` for one disc centre."""
+def push_out_(p0, p1, radius, walls):
+    """:func:`umbra.game.world.player.push_out` for one disc centre."""
     rmin, rmax, grid, lo, cell, shape, table, pmin, pmax = walls
     if len(rmin) == 0:
         return p0, p1
     for _ in range(4):
         if grid:
-            cx = int(_min(_max(np.floor((p0 - lo[0]) / cell), 0.0), shape[0] - 1.0))
-            cz = int(_min(_max(np.floor((p1 - lo[1]) / cell), 0.0), shape[1] - 1.0))
+            cx = int(min_(max_(np.floor((p0 - lo[0]) / cell), 0.0), shape[0] - 1.0))
+            cz = int(min_(max_(np.floor((p1 - lo[1]) / cell), 0.0), shape[1] - 1.0))
             row = table[cz * shape[0] + cx]
             cmin, cmax, n = pmin, pmax, len(row)
         else:
@@ -34,8 +34,8 @@ def _push_out(p0, p1, radius, walls):
         best, kb, d0b, d1b, distb = -INF, -1, 0.0, 0.0, 0.0
         for kk in range(n):
             k = row[kk] if grid else kk
-            c0 = _min(_max(p0, cmin[k, 0]), cmax[k, 0])
-            c1 = _min(_max(p1, cmin[k, 1]), cmax[k, 1])
+            c0 = min_(max_(p0, cmin[k, 0]), cmax[k, 0])
+            c1 = min_(max_(p1, cmin[k, 1]), cmax[k, 1])
             d0, d1 = p0 - c0, p1 - c1
             dist = np.hypot(d0, d1)
             depth = radius - dist if dist > 0 else INF
@@ -65,13 +65,13 @@ def _push_out(p0, p1, radius, walls):
 
 
 @njit(**JIT)
-def _move_player(b, x, z, v0, v1, c, lo, hi, walls):
-    """:func:`umbra.game.world.batch_move._move` for world ``b``'s disc: the new position."""
+def move_player_(b, x, z, v0, v1, c, lo, hi, walls):
+    """:func:`umbra.game.world.player.move` for world ``b``'s disc: the new position."""
     dt, r = c.dt, c.radius
     dist = np.hypot(v0, v1) * dt
     sub = 0.5 * r
     if dist <= c.max_substeps * sub:
-        n = int(_max(1.0, np.ceil(dist / sub)))
+        n = int(max_(1.0, np.ceil(dist / sub)))
     else:
         n = c.max_substeps
     s0, s1 = v0 * (dt / n), v1 * (dt / n)
@@ -79,13 +79,13 @@ def _move_player(b, x, z, v0, v1, c, lo, hi, walls):
         f = n * sub / dist
         s0, s1 = s0 * f, s1 * f
     for _ in range(n):
-        x, z = _push_out(_min(_max(x + s0, lo[0]), hi[0]), _min(_max(z + s1, lo[1]), hi[1]),
+        x, z = push_out_(min_(max_(x + s0, lo[0]), hi[0]), min_(max_(z + s1, lo[1]), hi[1]),
                          r, walls)
     return x, z
 
 
 @njit(**JIT)
-def _route_segment(s, g, route):
+def route_segment_(s, g, route):
     """:meth:`umbra.game.world.guards.RouteTable._segment` for guard ``g``."""
     points, cum0, seglen, safe_seg, seg_d, seg_heading, has_len, safe_len, has_seg = route
     K = points.shape[1]
@@ -122,13 +122,13 @@ def advance(playing, inp, ppos0, gpos0, heading0, prog0, state, timer0, searchin
             continue   # its other rows are left as they are: the glue selects the old ones
         sneak, sprint = inp[b, 3] > 0.5, inp[b, 2] > 0.5
         st = STANCE_SNEAK if sneak else (STANCE_SPRINT if sprint else STANCE_WALK)
-        m0, m1 = _min(_max(inp[b, 0], -1.0), 1.0), _min(_max(inp[b, 1], -1.0), 1.0)
+        m0, m1 = min_(max_(inp[b, 0], -1.0), 1.0), min_(max_(inp[b, 1], -1.0), 1.0)
         mn = np.hypot(m0, m1)
         if mn > 1.0:
             m0, m1 = m0 / mn, m1 / mn
         sp = speeds[st]
         w0, w1 = m0 * sp, m1 * sp
-        x, z = _move_player(b, ppos0[b, 0], ppos0[b, 1], w0, w1, c, lo, hi, walls)
+        x, z = move_player_(b, ppos0[b, 0], ppos0[b, 1], w0, w1, c, lo, hi, walls)
         ppos[b, 0], ppos[b, 1] = x, z
         pvel[b, 0], pvel[b, 1] = (x - ppos0[b, 0]) / c.dt, (z - ppos0[b, 1]) / c.dt
         stance[b] = st
@@ -137,12 +137,12 @@ def advance(playing, inp, ppos0, gpos0, heading0, prog0, state, timer0, searchin
             sg = state[b, g]
             timer[b, g] = timer0[b, g] + (0.0 if (sg == SUSPICIOUS and not searching[b, g]) else c.dt)
             if sg == PATROL:
-                _, i = _route_segment(prog0[b, g], g, route)
-                new_h, err = _turn(heading0[b, g], seg_heading[g, i], c.turn_dt)
+                _, i = route_segment_(prog0[b, g], g, route)
+                new_h, err = turn_(heading0[b, g], seg_heading[g, i], c.turn_dt)
                 p = prog0[b, g] + guard_speed[g] * c.dt if err <= c.turn_stop else prog0[b, g]
-                s, i = _route_segment(p, g, route)
+                s, i = route_segment_(p, g, route)
                 frac = (s - cum0[g, i]) / safe_seg[g, i] if seglen[g, i] > 0 else 0.0
-                f = _min(_max(frac, 0.0), 1.0)
+                f = min_(max_(frac, 0.0), 1.0)
                 gpos[b, g, 0] = points[g, i, 0] + f * seg_d[g, i, 0]
                 gpos[b, g, 1] = points[g, i, 1] + f * seg_d[g, i, 1]
                 heading[b, g], prog[b, g] = new_h, p
@@ -164,7 +164,7 @@ def walk(playing, state, pause0, wp0, path_pts, path_len, guard_speed, cs, d_loo
          gpos, heading, pause, wp, ended):
     """Standing guards turn to their target, searching ones walk their grid paths;
     returns whether any guard reached the end of its path with something to decide
-    (``ended``: :func:`umbra.game.world.batch_events.ends_of_paths`; step_batch's second part)."""
+    (``ended``: :func:`umbra.game.world.compiled.events.ends_of_paths`; step_batch's second part)."""
     c = cs[0]
     B, G = heading.shape
     K = path_pts.shape[2]
@@ -178,9 +178,9 @@ def walk(playing, state, pause0, wp0, path_pts, path_len, guard_speed, cs, d_loo
             sg = state[b, g]
             if (sg == SUSPICIOUS and pause0[b, g] > 0) or sg == ALERT:
                 if np.hypot(d_look[b, g, 0], d_look[b, g, 1]) > 1e-6:
-                    heading[b, g] = _turn(heading[b, g], a_look[b, g], c.turn_dt)[0]
+                    heading[b, g] = turn_(heading[b, g], a_look[b, g], c.turn_dt)[0]
             if sg == SUSPICIOUS:
-                pause[b, g] = _max(pause0[b, g] - c.dt, 0.0)
+                pause[b, g] = max_(pause0[b, g] - c.dt, 0.0)
             has_wp = wp0[b, g] < path_len[b, g]
             if (sg == RETURNING or (sg == SUSPICIOUS and pause[b, g] <= 0)) and has_wp:
                 k = min(wp0[b, g], K - 1)
@@ -188,9 +188,9 @@ def walk(playing, state, pause0, wp0, path_pts, path_len, guard_speed, cs, d_loo
                 d0, d1 = d_goal[b, g, 0], d_goal[b, g, 1]
                 dist = np.hypot(d0, d1)
                 want = a_goal[b, g] if dist > 1e-9 else heading[b, g]
-                new_h, err = _turn(heading[b, g], want, c.turn_dt)
+                new_h, err = turn_(heading[b, g], want, c.turn_dt)
                 speed = c.investigate_speed if sg == SUSPICIOUS else guard_speed[g]
-                adv = _min(speed * c.dt, dist) if err <= c.turn_stop else 0.0
+                adv = min_(speed * c.dt, dist) if err <= c.turn_stop else 0.0
                 unit = dist if dist > 1e-9 else 1.0
                 if dist - adv <= 1e-6:
                     gpos[b, g, 0], gpos[b, g, 1] = goal0, goal1

@@ -1,27 +1,26 @@
 """Scalar building blocks of the compiled step's kernels (numba): numpy's rules, slab tests.
 
-The kernels of :mod:`umbra.game.world.jit_move` and :mod:`umbra.game.world.jit_sight` repeat, per
-(world, guard, point), the numpy step's floating-point operations in the same order, so
-the two backends of :func:`umbra.game.world.batch.step_batch` give the same bits (the tests
-step every shipped level both ways). Three rules keep that true:
+The kernels of :mod:`umbra.game.world.compiled.move` and
+:mod:`umbra.game.world.compiled.sight` repeat, per (world, guard, point), the reference
+step's floating-point operations (:mod:`umbra.game.world.reference`) in the same order,
+so the two forms give the same bits (the tests step every shipped level both ways, and
+from random states). Three rules keep that true:
 
 * no ``fastmath`` (no reassociation, no fused multiply-add);
 * numpy's tie rules, not Python's: ``np.maximum(a, b)`` returns ``b`` when ``a == b``
   (it matters for signed zeros) and ``np.clip`` with scalar bounds returns ``x`` at a
-  bound: :func:`_max`, :func:`_min`, :func:`_clip`;
+  bound: :func:`max_`, :func:`min_`, :func:`clip_`;
 * ``arctan2`` is not called in a kernel: numpy's differs from the C library's in the
-  last bit for ~7 % of arguments, so the glue (:mod:`umbra.game.world.batch_compiled`) calls
-  numpy's between two kernels on the same (B, G, 2) difference arrays the numpy step
-  uses.
+  last bit for ~7 % of arguments, so the glue (:mod:`umbra.game.world.compiled.step`) calls
+  numpy's between two kernels on the same differences the reference takes it of.
 
 Constants the kernels compare against are defined here, not imported: numba freezes a
 global into the compiled (and disk-cached) code, and its cache only notices edits to the
 kernel's own file. ``tests/test_step_backends.py`` checks they equal the game's; values
 that may change (tuning, :data:`umbra.game.world.player.MAX_SUBSTEPS`) travel in the
-:data:`CONSTANTS` record instead. For the same reason, after editing this file (or
-:mod:`umbra.game.world.jit_sight`, whose helpers :mod:`umbra.game.rl.jit_observe` calls) delete the
-cached kernels (``game/world/__pycache__/*.nb[ic]``, ``game/rl/__pycache__/*.nb[ic]``):
-kernels in the other files would keep running the old code.
+:data:`CONSTANTS` record instead. For the same reason
+:mod:`umbra.game.world.compiled.cache` clears every cached kernel when any kernel file
+changed (kernels in the other files would keep running the old code).
 """
 
 from __future__ import annotations
@@ -53,79 +52,79 @@ CONSTANTS = np.dtype([
 
 # -- numpy's scalar rules ----------------------------------------------------------------
 @njit(**JIT)
-def _max(a, b):
+def max_(a, b):
     """``np.maximum(a, b)`` for non-NaN scalars (``b`` on a tie)."""
     return a if a > b else b
 
 
 @njit(**JIT)
-def _min(a, b):
+def min_(a, b):
     """``np.minimum(a, b)`` for non-NaN scalars (``b`` on a tie)."""
     return a if a < b else b
 
 
 @njit(**JIT)
-def _clip(x, lo, hi):
+def clip_(x, lo, hi):
     """``np.clip(x, lo, hi)`` with scalar bounds (``x`` itself at a bound)."""
     return lo if x < lo else (hi if x > hi else x)
 
 
 @njit(**JIT)
-def _wrap(a):
+def wrap_(a):
     """:func:`umbra.game.world.guards.wrap_angle`."""
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
 @njit(**JIT)
-def _turn(h, desired, max_step):
+def turn_(h, desired, max_step):
     """:func:`umbra.game.world.guards.turn_towards`: new heading and remaining error."""
-    err = _wrap(desired - h)
-    turn = _clip(err, -max_step, max_step)
-    return _wrap(h + turn), abs(err - turn)
+    err = wrap_(desired - h)
+    turn = clip_(err, -max_step, max_step)
+    return wrap_(h + turn), abs(err - turn)
 
 
 # -- segments against boxes --------------------------------------------------------------
 @njit(**JIT)
-def _slab_axis(o, d, lo, hi):
+def slab_axis_(o, d, lo, hi):
     if d != 0:
         u1 = (lo - o) / d
         u2 = (hi - o) / d
-        return _min(u1, u2), _max(u1, u2)
+        return min_(u1, u2), max_(u1, u2)
     if lo < o and o < hi:
         return -INF, INF
     return INF, -INF
 
 
 @njit(**JIT)
-def _enter(a0, a1, a2, b0, b1, b2, n0, n1, n2, x0, x1, x2):
+def enter_(a0, a1, a2, b0, b1, b2, n0, n1, n2, x0, x1, x2):
     """:func:`umbra.engine.broadphase.slab_enter` of one segment a -> b and one box [n, x]:
     ``(u_near, u_far)``."""
-    l0, h0 = _slab_axis(a0, b0 - a0, n0, x0)
-    l1, h1 = _slab_axis(a1, b1 - a1, n1, x1)
-    l2, h2 = _slab_axis(a2, b2 - a2, n2, x2)
-    return _max(_max(_max(l0, l1), l2), 0.0), _min(_min(_min(h0, h1), h2), 1.0)
+    l0, h0 = slab_axis_(a0, b0 - a0, n0, x0)
+    l1, h1 = slab_axis_(a1, b1 - a1, n1, x1)
+    l2, h2 = slab_axis_(a2, b2 - a2, n2, x2)
+    return max_(max_(max_(l0, l1), l2), 0.0), min_(min_(min_(h0, h1), h2), 1.0)
 
 
 @njit(**JIT)
-def _overlaps(lo0, lo1, lo2, hi0, hi1, hi2, n0, n1, n2, x0, x1, x2):
+def overlaps_(lo0, lo1, lo2, hi0, hi1, hi2, n0, n1, n2, x0, x1, x2):
     """:func:`umbra.engine.broadphase.overlaps` (strict) of one segment's box and one box."""
     return (lo0 < x0 and hi0 > n0 and lo2 < x2 and hi2 > n2 and lo1 < x1 and hi1 > n1)
 
 
 @njit(**JIT)
-def _grid_range(v0, v1, origin, cell, n):
-    i0 = _min(_max(np.floor((v0 - origin) / cell), 0.0), n - 1.0)
-    i1 = _min(_max(np.floor((v1 - origin) / cell), 0.0), n - 1.0)
+def grid_range_(v0, v1, origin, cell, n):
+    i0 = min_(max_(np.floor((v0 - origin) / cell), 0.0), n - 1.0)
+    i1 = min_(max_(np.floor((v1 - origin) / cell), 0.0), n - 1.0)
     return int(i0), int(i1)
 
 
 @njit(**JIT)
-def _box_entry(a0, a1, a2, b0, b1, b2, lo0, lo1, lo2, hi0, hi1, hi2, bmin, bmax, j):
+def box_entry_(a0, a1, a2, b0, b1, b2, lo0, lo1, lo2, hi0, hi1, hi2, bmin, bmax, j):
     """Where segment a -> b (bounding box [lo, hi]) enters box j's open interior (inf:
     it does not): the broad-phase prefilter, then the slab test."""
-    if _overlaps(lo0, lo1, lo2, hi0, hi1, hi2, bmin[j, 0], bmin[j, 1], bmin[j, 2],
+    if overlaps_(lo0, lo1, lo2, hi0, hi1, hi2, bmin[j, 0], bmin[j, 1], bmin[j, 2],
                  bmax[j, 0], bmax[j, 1], bmax[j, 2]):
-        un, uf = _enter(a0, a1, a2, b0, b1, b2, bmin[j, 0], bmin[j, 1], bmin[j, 2],
+        un, uf = enter_(a0, a1, a2, b0, b1, b2, bmin[j, 0], bmin[j, 1], bmin[j, 2],
                         bmax[j, 0], bmax[j, 1], bmax[j, 2])
         if un < uf:
             return un
@@ -133,7 +132,7 @@ def _box_entry(a0, a1, a2, b0, b1, b2, lo0, lo1, lo2, hi0, hi1, hi2, bmin, bmax,
 
 
 @njit(**JIT)
-def _first_entry(a0, a1, a2, b0, b1, b2, grid, want_first):
+def first_entry_(a0, a1, a2, b0, b1, b2, grid, want_first):
     """Smallest u at which segment a -> b enters one of ``grid``'s boxes (inf: none);
     with ``want_first`` False, the u of the first box found entered (a yes/no test).
 
@@ -144,22 +143,22 @@ def _first_entry(a0, a1, a2, b0, b1, b2, grid, want_first):
     best = INF
     if len(bmin) == 0:
         return best
-    lo0, lo1, lo2 = _min(a0, b0), _min(a1, b1), _min(a2, b2)
-    hi0, hi1, hi2 = _max(a0, b0), _max(a1, b1), _max(a2, b2)
+    lo0, lo1, lo2 = min_(a0, b0), min_(a1, b1), min_(a2, b2)
+    hi0, hi1, hi2 = max_(a0, b0), max_(a1, b1), max_(a2, b2)
     if dense:
         for j in range(len(bmin)):
-            best = min(best, _box_entry(a0, a1, a2, b0, b1, b2, lo0, lo1, lo2, hi0, hi1, hi2,
+            best = min(best, box_entry_(a0, a1, a2, b0, b1, b2, lo0, lo1, lo2, hi0, hi1, hi2,
                                         bmin, bmax, j))
             if best < INF and not want_first:
                 return best
         return best
-    x0, x1 = _grid_range(lo0, hi0, origin[0], cell, shape[0])
-    z0, z1 = _grid_range(lo2, hi2, origin[1], cell, shape[1])
+    x0, x1 = grid_range_(lo0, hi0, origin[0], cell, shape[0])
+    z0, z1 = grid_range_(lo2, hi2, origin[1], cell, shape[1])
     for cz in range(z0, z1 + 1):
         for cx in range(x0, x1 + 1):
             c = cz * shape[0] + cx
             for k in range(start[c], start[c] + count[c]):
-                best = min(best, _box_entry(a0, a1, a2, b0, b1, b2, lo0, lo1, lo2, hi0, hi1,
+                best = min(best, box_entry_(a0, a1, a2, b0, b1, b2, lo0, lo1, lo2, hi0, hi1,
                                             hi2, bmin, bmax, boxes[k]))
                 if best < INF and not want_first:
                     return best
@@ -167,20 +166,20 @@ def _first_entry(a0, a1, a2, b0, b1, b2, grid, want_first):
 
 
 @njit(**JIT)
-def _blocked(a0, a1, a2, b0, b1, b2, gpos, skip, boxes, body_lo, body_hi):
-    """:meth:`umbra.game.world.batch_sight.Sight.blocked` without meshes: static boxes, then
+def blocked_(a0, a1, a2, b0, b1, b2, gpos, skip, boxes, body_lo, body_hi):
+    """:func:`umbra.engine.occlusion.Occluders.segment_visible`, negated, without meshes: static boxes, then
     the bodies of one world (``gpos`` (G, 2)) other than guard ``skip``."""
-    if _first_entry(a0, a1, a2, b0, b1, b2, boxes, False) < INF:
+    if first_entry_(a0, a1, a2, b0, b1, b2, boxes, False) < INF:
         return True
-    lo0, lo1, lo2 = _min(a0, b0), _min(a1, b1), _min(a2, b2)
-    hi0, hi1, hi2 = _max(a0, b0), _max(a1, b1), _max(a2, b2)
+    lo0, lo1, lo2 = min_(a0, b0), min_(a1, b1), min_(a2, b2)
+    hi0, hi1, hi2 = max_(a0, b0), max_(a1, b1), max_(a2, b2)
     for g in range(len(gpos)):
         if g == skip:
             continue
         n0, n1, n2 = gpos[g, 0] + body_lo[0], 0.0 + body_lo[1], gpos[g, 1] + body_lo[2]
         x0, x1, x2 = gpos[g, 0] + body_hi[0], 0.0 + body_hi[1], gpos[g, 1] + body_hi[2]
-        if _overlaps(lo0, lo1, lo2, hi0, hi1, hi2, n0, n1, n2, x0, x1, x2):
-            un, uf = _enter(a0, a1, a2, b0, b1, b2, n0, n1, n2, x0, x1, x2)
+        if overlaps_(lo0, lo1, lo2, hi0, hi1, hi2, n0, n1, n2, x0, x1, x2):
+            un, uf = enter_(a0, a1, a2, b0, b1, b2, n0, n1, n2, x0, x1, x2)
             if un < uf:
                 return True
     return False

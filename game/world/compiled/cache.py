@@ -1,8 +1,8 @@
 """Keeps numba's disk cache of the step's kernels true to their sources.
 
 numba keys a cached kernel on its own file only: a kernel that calls a helper from
-another file (the box tests of :mod:`umbra.game.world.jit_common`, the cone of
-:mod:`umbra.game.world.jit_sight` that :mod:`umbra.game.rl.jit_observe` uses) would go on running the
+another file (the box tests of :mod:`umbra.game.world.compiled.common`, the cone of
+:mod:`umbra.game.world.compiled.sight` that :mod:`umbra.game.rl.jit_observe` uses) would go on running the
 helper's old code after the helper's file was edited, with nothing to show for it but
 wrong numbers. :func:`refresh` hashes every kernel source file together and, when the
 hash differs from the one stored beside the cache, deletes the cached kernels of all of
@@ -16,14 +16,14 @@ import hashlib
 import os
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
-SOURCES = ("game/world/jit_common.py", "game/world/jit_move.py", "game/world/jit_sight.py",
-           "game/rl/jit_observe.py")
+SOURCES = ("game/world/compiled/common.py", "game/world/compiled/move.py",
+           "game/world/compiled/sight.py", "game/rl/jit_observe.py")
 """Every file with kernels, relative to the package root: an edit to any of them clears
 the cached kernels of all of them (the simple rule; a finer one would track calls)."""
 
-STAMP = "game/world/__pycache__/jit_sources.sha256"
+STAMP = "game/world/compiled/__pycache__/jit_sources.sha256"
 
 
 def sources_digest(root: Path = ROOT) -> str:

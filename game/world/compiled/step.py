@@ -1,0 +1,265 @@
+"""The compiled step of B worlds: :func:`step_batch`, in four public stages.
+
+:func:`move`, :func:`lights`, :func:`perceive` and :func:`events` are the stages of
+:func:`umbra.game.world.reference.step_reference` for B worlds at once (same names, same
+order, same bits; ``tests/test_step_backends.py`` compares each stage with the
+reference's). The kernels (:mod:`~umbra.game.world.compiled.move`,
+:mod:`~umbra.game.world.compiled.sight`) do the per-tick work over (world, guard, point);
+this module allocates their outputs and runs in Python what is rare or not numeric:
+numpy's ``arctan2`` (see :mod:`~umbra.game.world.compiled.common`), mesh occlusion
+(trimesh), and the per-guard events that draw random numbers or search paths
+(:mod:`~umbra.game.world.compiled.events`).
+
+Every playing world of a batch is bit-identical to that world stepped alone: each
+world's numbers depend only on its own rows, and its random draws come from its own
+generator.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from umbra.game.world.batch import WorldBatch, check_actions, PLAYING
+from umbra.game.world.compiled import move as move_kernels
+from umbra.game.world.compiled import sight as sight_kernels
+from umbra.game.world.compiled.events import Events, new_paths, path_ends, paths_back
+from umbra.game.world.compiled.tables import Kernels, kernels_of
+from umbra.game.world.state import DT
+
+E = np.empty
+
+
+@dataclass
+class Moved:
+    """What :func:`move` leaves: the player's and guards' new poses and walking state,
+    and the events object holding the paths and generators (B leading)."""
+
+    player_pos: np.ndarray
+    player_vel: np.ndarray
+    player_stance: np.ndarray
+    player_noise: np.ndarray
+    guard_pos: np.ndarray
+    guard_heading: np.ndarray
+    guard_progress: np.ndarray
+    guard_timer: np.ndarray
+    guard_pause: np.ndarray
+    guard_wp: np.ndarray
+    guard_state: np.ndarray
+    guard_searching: np.ndarray
+    events: Events
+
+
+@dataclass
+class Lit:
+    """What :func:`lights` leaves: sweeps, yaws, the guards' lamps (apex, unit axis),
+    the player's sample points (B, 3, 3) and their exposures (B, 3), the meter (B,)."""
+
+    guard_sweep: np.ndarray
+    guard_yaw: np.ndarray
+    apex: np.ndarray
+    axis: np.ndarray
+    points: np.ndarray
+    point_exposure: np.ndarray
+    exposure: np.ndarray
+
+
+@dataclass
+class Sensed:
+    """What :func:`perceive` leaves: who perceives (B, G), who hears, the new meters."""
+
+    guard_sees: np.ndarray
+    guard_heard: np.ndarray
+    guard_meter: np.ndarray
+
+
+def move(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.ndarray) -> Moved:
+    """Stage 1: the player moves (collision), guards walk by their state, and guards at
+    the end of their path decide what next (:func:`~umbra.game.world.compiled.events.path_ends`)."""
+    A = batch.arena
+    K = kernels_of(A)
+    cs = K.constants(dt)
+    B, G = batch.guard_heading.shape
+    ppos, pvel, stance, noise = E((B, 2)), E((B, 2)), E(B, np.int8), E(B, bool)
+    gpos, heading, prog, timer = E((B, G, 2)), E((B, G)), E((B, G)), E((B, G))
+    d_look, d_goal = E((B, G, 2)), E((B, G, 2))
+    move_kernels.advance(
+        playing, inp, batch.player_pos, batch.guard_pos, batch.guard_heading,
+        batch.guard_progress, batch.guard_state, batch.guard_timer, batch.guard_searching,
+        batch.guard_pause, batch.guard_target, batch.path_pts, batch.path_len, batch.guard_wp,
+        K.guard_speed, cs, K.lo, K.hi, K.walls, K.route,
+        ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal)
+    # numpy's arctan2, on the same differences the reference takes it of.
+    a_look = np.arctan2(d_look[..., 1], d_look[..., 0])
+    a_goal = np.arctan2(d_goal[..., 1], d_goal[..., 0])
+    pause, wp, ended = E((B, G)), E((B, G), np.int64), E((B, G), bool)
+    any_ended = move_kernels.walk(
+        playing, batch.guard_state, batch.guard_pause, batch.guard_wp, batch.path_pts,
+        batch.path_len, K.guard_speed, cs, d_look, a_look, d_goal, a_goal,
+        gpos, heading, pause, wp, ended)
+    ev = Events(batch, batch.path_pts, batch.path_len)
+    state, searching = batch.guard_state, batch.guard_searching
+    if any_ended:
+        state, pause, searching = path_ends(A, ev, ended, state, pause, searching,
+                                            batch.guard_target, gpos)
+    return Moved(ppos, pvel, stance, noise, gpos, heading, prog, timer, pause, wp, state,
+                 searching, ev)
+
+
+def _mesh_lights(K: Kernels, pend, points, apex, e):
+    """Zero the point-light pairs ``pend`` marks whose segment a mesh blocks."""
+    wb, lk, pk = np.nonzero(pend)
+    Lm = K.n_lamps
+    pos = np.empty((len(apex), Lm + apex.shape[1], 3))
+    pos[:, :Lm], pos[:, Lm:] = K.lamps[0], apex
+    blk = K.occluders.mesh_blocks(points[wb, pk], pos[wb, lk])
+    e[wb[blk], lk[blk], pk[blk]] = 0.0
+
+
+def lights(batch: WorldBatch, moved: Moved, time: np.ndarray, dt: float,
+           playing: np.ndarray) -> Lit:
+    """Stage 2: sweeps ramp towards their state's amplitude, the guards' lamps are
+    placed at the new poses, and every light is evaluated (occluded by boxes, other
+    guards' bodies and meshes) at the player's sample points at ``time`` (B,)."""
+    K = kernels_of(batch.arena)
+    cs = K.constants(dt)
+    B, G = batch.guard_heading.shape
+    L = K.n_lamps + G
+    sweep, yaw, apex, axis = E((B, G)), E((B, G)), E((B, G, 3)), E((B, G, 3))
+    # The pending-mesh mask is read for every world (np.nonzero): zeros where a world
+    # does not play, or garbage would send uninitialised segments to the mesh test.
+    points, e, pend = E((B, 3, 3)), E((B, L, 3)), np.zeros((B, L, 3), bool)
+    if sight_kernels.light(playing, time, moved.guard_state, batch.guard_sweep, moved.guard_pos,
+                           moved.guard_heading, moved.player_pos, moved.player_stance, cs,
+                           K.guards, K.lamps, K.cones, K.boxes, K.solids, K.body_lo, K.body_hi,
+                           sweep, yaw, apex, axis, points, e, pend):
+        _mesh_lights(K, pend, points, apex, e)
+    ept, exposure = E((B, 3)), E(B)
+    sight_kernels.expose(playing, e, cs, ept, exposure)
+    return Lit(sweep, yaw, apex, axis, points, ept, exposure)
+
+
+def _mesh_sight(K: Kernels, pend, gpos, points, los):
+    """Clear lines of sight ``pend`` marks that a mesh blocks."""
+    wb, gk, pk = np.nonzero(pend)
+    eyes = np.empty((len(wb), 3))
+    eyes[:, 0], eyes[:, 1], eyes[:, 2] = gpos[wb, gk, 0], K.eye_h, gpos[wb, gk, 1]
+    blk = K.occluders.mesh_blocks(eyes, points[wb, pk])
+    los[wb[blk], gk[blk], pk[blk]] = False
+
+
+def perceive(batch: WorldBatch, moved: Moved, lit: Lit, dt: float, playing: np.ndarray) -> Sensed:
+    """Stage 3: which guards see (view cone, range, light, line of sight) or touch the
+    player, their meters (filled, or drained unless suspicious at the step's start),
+    and who hears a sprint (the meter jumps to ``suspicious_at``)."""
+    K = kernels_of(batch.arena)
+    cs = K.constants(dt)
+    B, G = batch.guard_heading.shape
+    gpos = moved.guard_pos
+    want, los, close_d = E((B, G, 3), bool), E((B, G, 3), bool), E((B, G), bool)
+    pend = np.zeros((B, G, 3), bool)
+    if sight_kernels.look(playing, gpos, moved.player_pos, lit.points, lit.point_exposure,
+                          lit.apex, lit.axis, K.cos_view, cs, K.boxes, K.body_lo, K.body_hi,
+                          want, los, close_d, pend):
+        _mesh_sight(K, pend, gpos, lit.points, los)
+    sees, heard, meter = E((B, G), bool), E((B, G), bool), E((B, G))
+    sight_kernels.sense(playing, batch.guard_state, batch.guard_meter, gpos, moved.player_pos,
+                        lit.points, lit.point_exposure, want, los, close_d, moved.player_stance,
+                        moved.player_noise, K.visibility, cs, sees, heard, meter)
+    return Sensed(sees, heard, meter)
+
+
+def events(batch: WorldBatch, moved: Moved, lit: Lit, sensed: Sensed, time: np.ndarray,
+           dt: float, playing: np.ndarray) -> WorldBatch:
+    """Stage 4: state changes (suspicion, new search paths, giving up, the alarm) and
+    each world's status; returns the next batch (worlds not playing are unchanged)."""
+    A = batch.arena
+    K = kernels_of(A)
+    cs = K.constants(dt)
+    B, G = batch.guard_heading.shape
+    # The kernel updates these in place: copies, so that the stages' outputs stay as
+    # they were left (the stage tests read them after this one).
+    ev, pause, wp, prog = moved.events, moved.guard_pause.copy(), moved.guard_wp.copy(), \
+        moved.guard_progress
+    gpos, timer = moved.guard_pos, moved.guard_timer.copy()
+    target, searching = batch.guard_target.copy(), moved.guard_searching.copy()
+    new_state = E((B, G), np.int8)
+    # The event masks are read for every world: zeros where a world does not play.
+    Z = np.zeros
+    status, becomes, repath, give_up = E(B, np.int8), Z((B, G), bool), Z((B, G), bool), \
+        Z((B, G), bool)
+    any_b, any_r, any_g = sight_kernels.decide(
+        playing, moved.guard_state, moved.player_pos, sensed.guard_sees, sensed.guard_heard,
+        sensed.guard_meter, target, timer, searching, pause, wp, K.exit_lo, K.exit_hi, cs,
+        new_state, status, becomes, repath, give_up)
+    if any_b:
+        ev.clear(becomes)
+    if any_r:
+        wp = new_paths(A, ev, repath, gpos, target, wp)
+    if any_g:
+        prog, wp = paths_back(A, ev, give_up, gpos, prog, wp)
+    new = WorldBatch.of(
+        arena=A, seed=batch.seed, frame=batch.frame + 1, time=time, status=status,
+        player_pos=moved.player_pos, player_vel=moved.player_vel,
+        player_stance=moved.player_stance, player_noise=moved.player_noise,
+        exposure=lit.exposure, point_exposure=lit.point_exposure, guard_pos=gpos,
+        guard_heading=moved.guard_heading, guard_progress=prog, guard_state=new_state,
+        guard_meter=sensed.guard_meter, guard_target=target, guard_timer=timer,
+        guard_pause=pause, guard_sweep=lit.guard_sweep, guard_searching=searching,
+        guard_yaw=lit.guard_yaw, guard_sees=sensed.guard_sees, guard_heard=sensed.guard_heard,
+        guard_wp=wp, path_pts=ev.path_pts, path_len=ev.path_len, rng_state=ev.states())
+    return new.select(playing, batch)
+
+
+def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None) -> WorldBatch:
+    """Advance every playing world of ``batch`` by ``dt`` under its row of ``inputs``.
+
+    The four stages in order (:func:`move`, :func:`lights`, :func:`perceive`,
+    :func:`events`); the same update as :func:`umbra.game.world.reference.step_reference`
+    for each world, bit for bit. Never mutates ``batch``.
+
+    Parameters
+    ----------
+    batch : WorldBatch
+    inputs : array_like, shape (B, 4), optional
+        ``[move_x, move_z, sprint, sneak]`` per world (sprint/sneak held when > 0.5);
+        None: no input anywhere.
+    dt : float
+        Seconds, > 0.
+    active : array_like of bool, shape (B,), optional
+        Step only these worlds (the others are returned unchanged, as finished ones
+        are); default all.
+
+    Returns
+    -------
+    WorldBatch
+    """
+    inp = check_actions(inputs, len(batch))
+    if not dt > 0 or not np.isfinite(dt):
+        raise ValueError(f"dt must be finite and > 0, got {dt}")
+    playing = batch.status == PLAYING
+    if active is not None:
+        playing = playing & np.asarray(active, bool)
+    if not playing.any():
+        return batch
+    dt = float(dt)
+    time = batch.time + dt
+    moved = move(batch, inp, dt, playing)
+    lit = lights(batch, moved, time, dt, playing)
+    sensed = perceive(batch, moved, lit, dt, playing)
+    return events(batch, moved, lit, sensed, time, dt, playing)
+
+
+def fresh_lights(batch: WorldBatch) -> WorldBatch:
+    """``batch`` (fresh worlds: guards patrolling at full sweep) with its lights
+    evaluated at its own time: sweep offsets, point exposures and the meter."""
+    B, G = batch.guard_heading.shape
+    playing = np.ones(B, bool)
+    ev = Events(batch, batch.path_pts, batch.path_len)
+    moved = Moved(batch.player_pos, batch.player_vel, batch.player_stance, batch.player_noise,
+                  batch.guard_pos, batch.guard_heading, batch.guard_progress, batch.guard_timer,
+                  batch.guard_pause, batch.guard_wp, batch.guard_state, batch.guard_searching, ev)
+    lit = lights(batch, moved, batch.time, DT, playing)
+    return WorldBatch.of(**{**batch.__dict__, "guard_yaw": lit.guard_yaw,
+                            "point_exposure": lit.point_exposure, "exposure": lit.exposure})

@@ -1,0 +1,195 @@
+"""An arena's static data in the form the compiled kernels take: :class:`Kernels`.
+
+Built once per arena (:func:`kernels_of`, weakly cached): tuples of contiguous arrays
+and one record of scalars (:data:`umbra.game.world.compiled.common.CONSTANTS`), so a
+kernel call passes a few dozen pointers. :class:`Walls` buckets the floor rectangles
+the player collides with in a uniform grid; the lights' cone constants, the guards'
+lamp constants and the occlusion grids (:class:`umbra.engine.broadphase.BoxGrid`) are
+the reference rules' numbers (:mod:`umbra.game.world.lights`,
+:mod:`umbra.game.world.detection`) precomputed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from umbra.engine.broadphase import BoxGrid
+from umbra.game.world.arena import per_arena
+from umbra.game.world.bodies import GUARD_SIZE
+from umbra.game.world.compiled.common import CONSTANTS
+from umbra.game.world.lights import HAND_REACH, LAMP_CLEARANCE, SWEEP_RAMP, level_solids
+from umbra.game.world.player import MAX_SUBSTEPS
+
+C = np.ascontiguousarray
+
+
+def grid_tuple(g: BoxGrid) -> tuple:
+    """A BoxGrid as the kernels' tuple (dense grids get empty tables of the same types)."""
+    if g.dense or len(g.box_min) == 0:
+        z = np.zeros(1, np.int64)
+        return (g.box_min, g.box_max, True, np.zeros(2), 1.0, np.ones(2, np.int64), z, z, z)
+    return (g.box_min, g.box_max, False, C(g.origin, float), float(g.cell),
+            C(g.shape, np.int64), g.start.astype(np.int64),
+            g.count.astype(np.int64), g.boxes.astype(np.int64))
+
+
+class Walls:
+    """The floor rectangles the player collides with, bucketed in a uniform grid.
+
+    Each cell lists (in index order, padded with a far-away dummy) the rectangles within
+    ``reach`` of it, so a disc centre tests only those: every rectangle it could
+    overlap is among them, in the same order, so the deepest overlap found (ties to the
+    lowest index) is the one the full scan of :func:`umbra.game.world.player.push_out`
+    finds. Few rectangles: no grid.
+    """
+
+    DENSE_BELOW = 16
+
+    def __init__(self, arena):
+        self.rmin, self.rmax = arena.rect_min, arena.rect_max
+        R = len(self.rmin)
+        self.grid = R >= self.DENSE_BELOW
+        if not self.grid:
+            return
+        reach = arena.tuning.player_radius + 0.05
+        lo = np.asarray(arena.level.world_min, float)
+        hi = np.asarray(arena.level.world_max, float)
+        cell = max(1.0, float(np.max(hi - lo)) / 256.0)
+        shape = np.floor((hi - lo) / cell).astype(np.int64) + 1
+        self.lo, self.cell, self.shape = lo, cell, shape
+        x0, z0 = self.cell_of(self.rmin - reach)
+        x1, z1 = self.cell_of(self.rmax + reach)
+        lists = [[] for _ in range(int(shape[0] * shape[1]))]
+        for r in range(R):   # once per level
+            for cz in range(z0[r], z1[r] + 1):
+                for cx in range(x0[r], x1[r] + 1):
+                    lists[cz * shape[0] + cx].append(r)
+        width = max(1, max(len(c) for c in lists))
+        table = np.full((len(lists), width), R, np.int64)           # R: the dummy
+        for c, rs in enumerate(lists):
+            table[c, :len(rs)] = rs
+        self.table = table
+        far = np.full((1, 2), 1e9)
+        self.pmin = np.vstack([self.rmin, far])
+        self.pmax = np.vstack([self.rmax, far + 1.0])
+
+    def cell_of(self, p):
+        """Grid cell (column, row) of floor points ``p`` (..., 2), clamped to the grid."""
+        i = np.floor((np.asarray(p, float) - self.lo) / self.cell).astype(np.int64)
+        i = np.minimum(np.maximum(i, 0), self.shape - 1)
+        return i[..., 0], i[..., 1]
+
+    def as_tuple(self) -> tuple:
+        """The kernels' ``walls`` tuple (a dense one carries dummy tables)."""
+        if self.grid:
+            t = (self.rmin, self.rmax, True, np.asarray(self.lo, float), float(self.cell),
+                 np.asarray(self.shape, np.int64), self.table, self.pmin, self.pmax)
+        else:
+            t = (self.rmin, self.rmax, False, np.zeros(2), 1.0, np.ones(2, np.int64),
+                 np.zeros((1, 1), np.int64), self.rmin, self.rmax)
+        return tuple(C(v) if isinstance(v, np.ndarray) else v for v in t)
+
+
+walls_of = per_arena(Walls)
+
+
+def _arr(vals) -> np.ndarray:
+    return np.array(vals, float).reshape(-1)
+
+
+def guard_tables(level, T) -> tuple:
+    """Per-guard lamp constants: sweep angle, period (1 where it does not sweep), whether
+    it sweeps, phase, hand height, cos / -sin of the pitch, |-sin|, and the sample-point
+    heights standing and sneaking."""
+    gl = [g.light for g in level.guards]
+    G = len(gl)
+    pitch = _arr([l.pitch for l in gl])
+    down = -np.sin(pitch)
+    return tuple(C(v) for v in (
+        _arr([l.sweep_angle for l in gl]),
+        _arr([l.sweep_period if l.sweep_period > 0 else 1.0 for l in gl]),
+        np.array([l.sweep_period > 0 and l.sweep_angle != 0 for l in gl], bool),
+        0.37 * np.arange(G), _arr([l.height for l in gl]), np.cos(pitch), down, np.abs(down),
+        np.array([0.0, 0.5 * T.player_height, T.player_height - 0.1]),
+        np.array([0.0, 0.5 * T.sneak_height, 0.5 * T.sneak_height])))
+
+
+def cone_tables(level) -> tuple:
+    """Cone constants of every light, lamps first (the order of ``level_lights``):
+    cos outer, smoothstep width (1 for a hard edge), hard, range, intensity; plus
+    whether any edge is hard and the squared floor reach of each light."""
+    lights = [lamp.light for lamp in level.lamps] + [g.light for g in level.guards]
+    c = np.array([(l.outer_angle, l.inner_angle, l.range, l.intensity) for l in lights],
+                 float).reshape(-1, 4)
+    cos_outer = np.array([float(np.cos(v)) for v in c[:, 0]])
+    cos_inner = np.array([float(np.cos(v)) for v in c[:, 1]])
+    hard = cos_inner == cos_outer
+    edge = np.where(hard, 1.0, cos_inner - cos_outer)
+    reach2 = (c[:, 2] * (1.0 + 1e-9) + 1e-9) ** 2
+    return (C(cos_outer), C(edge), C(hard), C(c[:, 2]), C(c[:, 3])), bool(hard.any()), reach2
+
+
+class Kernels:
+    """An arena's static data in the form the kernels take."""
+
+    def __init__(self, arena):
+        level, T = arena.level, arena.tuning
+        G = arena.n_guards
+        self.walls = walls_of(arena).as_tuple()
+        r = T.player_radius
+        self.lo = np.asarray(level.world_min, float) + r
+        self.hi = np.asarray(level.world_max, float) + (-r)
+        self.route = arena.routes.kernel_tables()
+        self.guard_speed = C(arena.guard_speed, float)
+        self.guards = guard_tables(level, T)
+        lamps = [lamp.light for lamp in level.lamps]
+        self.n_lamps = len(lamps)
+        self.cones, any_hard, reach2 = cone_tables(level)
+        self.lamps = (C(np.array([l.position for l in lamps], float).reshape(-1, 3)),
+                      C(np.array([l.basis() for l in lamps], float).reshape(-1, 3, 3)), C(reach2))
+        # Occlusion: the static boxes through a grid, the meshes through the occluders'
+        # own ray caster (in Python), the arm pull-back against the level's solids.
+        occ = arena.occluders
+        self.occluders, self.has_mesh = occ, occ.has_mesh
+        self.box_grid, self.solid_grid = BoxGrid(occ.box_min, occ.box_max), BoxGrid(*level_solids(level))
+        self.boxes, self.solids = grid_tuple(self.box_grid), grid_tuple(self.solid_grid)
+        half = np.array([GUARD_SIZE[0] / 2, 0.0, GUARD_SIZE[2] / 2])
+        self.body_lo, self.body_hi = C(-half), C(half + np.array([0.0, GUARD_SIZE[1], 0.0]))
+        outer = _arr([g.light.outer_angle for g in level.guards])
+        self.cos_view = C(np.cos(np.minimum(outer + np.radians(T.peripheral_margin), np.pi)))
+        self.visibility = np.array([T.walk_visibility, T.sneak_visibility, T.sprint_visibility])
+        self.exit_lo = np.asarray(level.exit_min, float)
+        self.exit_hi = np.asarray(level.exit_max, float)
+        self.eye_h = float(T.guard_eye_height)
+        self._base = dict(
+            radius=r, walk_speed=T.walk_speed, sneak_speed=T.sneak_speed,
+            sprint_speed=T.sprint_speed, turn_stop=np.radians(T.guard_turn_stop),
+            investigate_speed=T.investigate_speed, hand_reach=HAND_REACH, eye_h=self.eye_h,
+            clearance=LAMP_CLEARANCE, ambient=float(level.ambient),
+            # The farthest floor distance at which a guard can perceive the player at all.
+            sense=max(T.view_distance, T.close_radius) * (1.0 + 1e-9) + 1e-9,
+            view_distance=T.view_distance, close_radius=T.close_radius,
+            see_threshold=T.see_threshold, falloff_distance=T.falloff_distance,
+            fill_rate=T.fill_rate, suspicious_gain=T.suspicious_gain, decay_rate=T.decay_rate,
+            alert_at=T.alert_at, suspicious_at=T.suspicious_at, noise_radius=T.noise_radius,
+            suspicious_pause=T.suspicious_pause, search_time=T.search_time,
+            max_substeps=MAX_SUBSTEPS, any_hard=any_hard, has_mesh=self.has_mesh)
+        self._turn_rate = np.radians(T.guard_turn_rate)
+        self._by_dt: dict[float, np.ndarray] = {}
+        assert len(self.guards[0]) == G
+
+    def constants(self, dt: float) -> np.ndarray:
+        """The (1,) record of scalars for step length ``dt`` (built once per dt)."""
+        cs = self._by_dt.get(dt)
+        if cs is None:
+            cs = np.zeros(1, CONSTANTS)
+            for k, v in self._base.items():
+                cs[k] = v
+            cs["dt"], cs["turn_dt"] = dt, self._turn_rate * dt
+            cs["ramp_lo"], cs["ramp_hi"] = -SWEEP_RAMP * dt, SWEEP_RAMP * dt
+            self._by_dt[dt] = cs
+        return cs
+
+
+kernels_of = per_arena(Kernels)
+"""The arena's :class:`Kernels` (built once per arena)."""

@@ -1,0 +1,91 @@
+""":func:`warm_up`: compile (first start) or load from numba's disk cache (later starts)
+every kernel of the compiled step, reporting progress, before anything steps a world.
+
+A fresh install compiles for about 15 s on the first step; the window calls this in a
+background thread while it draws a loading line (:mod:`umbra.game.view.session`), so
+the first frame of play never waits. Where the package folder cannot be written (a
+read-only install) numba caches in its user-wide folder instead (or ``NUMBA_CACHE_DIR``);
+where no cache can be written at all, the kernels still compile, for this process only.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import numpy as np
+
+# One guard with a path to walk, a lamp, a box and the player in sneak: every kernel
+# runs on its first call (the kernels' argument types do not depend on the level).
+WARM_LEVEL = """
+[level]
+name = "warm-up"
+ambient = 0.1
+[world]
+min = [0.0, 0.0]
+max = [10.0, 10.0]
+[player]
+start = [2.0, 2.0]
+[exit]
+min = [8.5, 8.5]
+max = [9.5, 9.5]
+[[box]]
+name = "crate"
+min = [4.0, 0.0, 4.0]
+max = [5.0, 1.0, 5.0]
+[[lamp]]
+name = "lamp"
+position = [3.0, 2.8, 3.0]
+direction = [0.0, -1.0, 0.0]
+range = 5.0
+outer_angle = 35.0
+intensity = 6.0
+[[guard]]
+name = "guard"
+patrol = [[2.0, 7.0], [7.0, 7.0]]
+"""
+
+STAGES = ("move", "lights", "perceive", "events")
+"""The stages :func:`warm_up` runs, in order (one progress report after each)."""
+
+
+def warm_up(progress: Callable[[int, int, str], None] | None = None, arena=None) -> float:
+    """Compile or load every kernel of the compiled step by running each stage once.
+
+    Parameters
+    ----------
+    progress : callable, optional
+        Called as ``progress(done, total, stage)`` before each stage (``done`` of
+        ``total`` finished) and once at the end (``done == total``, stage ``"ready"``).
+    arena : Arena, optional
+        A level to run on; default a small built-in one.
+
+    Returns
+    -------
+    float
+        Seconds it took (about 15 the first time, well under one from the cache).
+    """
+    from umbra.game.level import load_level_text
+    from umbra.game.world.arena import Arena
+    from umbra.game.world.batch import WorldBatch
+    from umbra.game.world.compiled import step as compiled
+    from umbra.game.world.state import DT, World, new_world_fields
+
+    t0 = time.perf_counter()
+    report = progress or (lambda done, total, stage: None)
+    if arena is None:
+        arena = Arena.from_level(load_level_text(WARM_LEVEL, "warm-up.toml"))
+    batch = WorldBatch.stack([World(**new_world_fields(arena, 0))])
+    inp = np.array([[1.0, 0.0, 0.0, 1.0]])
+    playing, t = np.ones(1, bool), batch.time + DT
+    n = len(STAGES)
+    report(0, n, "move")
+    moved = compiled.move(batch, inp, DT, playing)
+    report(1, n, "lights")
+    lit = compiled.lights(batch, moved, t, DT, playing)
+    report(2, n, "perceive")
+    sensed = compiled.perceive(batch, moved, lit, DT, playing)
+    report(3, n, "events")
+    compiled.events(batch, moved, lit, sensed, t, DT, playing)
+    report(n, n, "ready")
+    return time.perf_counter() - t0
