@@ -8,19 +8,17 @@ alike and the ratios stay meaningful:
   the baseline; and Umbra's own Gymnasium environment (``Umbra-v0`` on warehouse, random
   actions held 0.5 s), the like-for-like comparison with it;
 * per shipped level: one world stepped alone (``umbra.game.world.step``: the B = 1 case of the
-  batched step) on the compiled backend (numba kernels, the default) and on the numpy
-  backend, the old per-world step (``umbra.game.world.reference``, brute-force occlusion),
-  and the batched step at B = 1 ... 1024 on the compiled backend (world-ticks/s,
-  finished worlds reset in place as a vector environment does) plus B = 256 on the
-  numpy backend;
+  compiled batched step), the reference step (``umbra.game.world.reference``, brute-force
+  occlusion), and the compiled batched step at B = 1 ... 1024 (world-ticks/s, finished
+  worlds reset in place as a vector environment does);
 * box scaling: the stress layout with 16 guards and its crates merged or split into
   ~60 ... ~2000 boxes, single world and B = 256;
 * guard scaling: the stress layout with 2, 4, 8 and 16 guards, single world and B = 256.
 
 Inputs are random held moves (a new direction and stance per world every 0.5 s).
 Prints a table with ratios to MiniGrid Empty-8x8 and writes a plot of world-ticks/s
-against B (``--plot``). ``--profile`` prints cProfile's top lines of the old and the
-new step instead. ``run(quick, progress)`` is the entry point of ``umbra bench``.
+against B (``--plot``). ``--profile`` prints cProfile's top lines of the reference and the
+compiled step instead. ``run(quick, progress)`` is the entry point of ``umbra bench``.
 
     python bench/sim.py --plot sim_scaling.png
     python bench/sim.py --quick
@@ -106,16 +104,14 @@ class _Inputs:
 
 
 class Single:
-    """One World stepped alone by ``step`` on a backend (or by the reference step)."""
+    """One World stepped alone by ``step`` (compiled) or by the reference step."""
 
-    def __init__(self, arena, reference: bool = False, backend: str = "compiled"):
-        import functools
-
+    def __init__(self, arena, reference: bool = False):
         from umbra.game.world import new_world, step
         from umbra.game.world.reference import new_world_reference, step_reference
 
         self.new, self.step = (new_world_reference, step_reference) if reference else \
-            (new_world, functools.partial(step, backend=backend))
+            (new_world, step)
         self.arena, self.seed = arena, 0
         self.world = self.new(arena, 0)
         self.inputs = _Inputs(1)
@@ -131,18 +127,19 @@ class Single:
 class Batched:
     """B worlds stepped by ``step_batch``; finished ones reset in place."""
 
-    def __init__(self, arena, B: int, backend: str = "compiled"):
-        from umbra.game.world.batch import new_batch
+    def __init__(self, arena, B: int):
+        from umbra.game.world.update import new_batch
 
-        self.arena, self.width, self.backend = arena, B, backend
+        self.arena, self.width = arena, B
         self.batch = new_batch(arena, range(B))
         self.next_seed = B
         self.inputs = _Inputs(B)
 
     def tick(self) -> None:
-        from umbra.game.world.batch import PLAYING, reset_where, step_batch
+        from umbra.game.world.batch import PLAYING
+        from umbra.game.world.update import reset_where, step_batch
 
-        b = step_batch(self.batch, self.inputs.next(), backend=self.backend)
+        b = step_batch(self.batch, self.inputs.next())
         done = b.status != PLAYING
         if done.any():
             k = int(done.sum())
@@ -157,7 +154,7 @@ def _reference_arena(arena):
     from umbra.game.world.arena import Arena
 
     occ = arena.occluders
-    meshes = () if occ._mesh is None else (occ._mesh,)
+    meshes = () if occ.mesh is None else (occ.mesh,)
     return Arena(**{**arena.__dict__, "occluders": Occluders(occ.box_min, occ.box_max, meshes=meshes,
                                                              broadphase="none")})
 
@@ -251,11 +248,9 @@ def build_variants(quick: bool):
     for name in LEVELS:
         A = Arena.from_level(load_level(resolve_level(name)))
         v[f"{name} single"] = Single(A)
-        v[f"{name} single numpy"] = Single(A, backend="numpy")
         v[f"{name} reference"] = Single(_reference_arena(A), reference=True)
         for B in batches:
             v[f"{name} B={B}"] = Batched(A, B)
-        v[f"{name} B=256 numpy"] = Batched(A, 256, backend="numpy")
     if not quick:
         for label, level in box_levels().items():
             A = Arena.from_level(level)
@@ -329,7 +324,6 @@ def profile(ticks: int = 600) -> None:
     for name in ("warehouse", "stress"):
         A = Arena.from_level(load_level(resolve_level(name)))
         for label, v in (("before (reference step)", Single(_reference_arena(A), reference=True)),
-                         ("numpy backend (step = B=1 batch)", Single(A, backend="numpy")),
                          ("compiled backend (step = B=1 batch)", Single(A))):
             for _ in range(10):   # warm: imports, numba's cache load, first allocations
                 v.tick()

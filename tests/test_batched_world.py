@@ -18,7 +18,8 @@ from umbra.game.sim.batched import run_batch
 from umbra.game.sim.episodes import run_episode
 from umbra.game.world import new_world, step
 from umbra.game.world.arena import Arena
-from umbra.game.world.batch import WorldBatch, new_batch, reset_where, step_batch
+from umbra.game.world.batch import WorldBatch
+from umbra.game.world.update import new_batch, reset_where, step_batch
 from umbra.game.world.reference import new_world_reference, step_reference
 from umbra.paths import resolve_level
 
@@ -53,12 +54,12 @@ def test_batched_episodes_equal_single_episodes(name, monkeypatch):
 
 @pytest.mark.parametrize("name", LEVELS)
 def test_batched_step_is_the_reference_step_bit_for_bit(name):
-    # Random held inputs, three worlds together, against the old per-world step
-    # (Spotlight objects, detection.point_exposure/perceive, brute-force occlusion).
+    # Random held inputs, three worlds together, against the reference step (Spotlight
+    # objects, detection.point_exposure/perceive) with brute-force occlusion.
     A = arena(name)
     ref_arena = Arena(**{**A.__dict__, "occluders": Occluders(
         A.occluders.box_min, A.occluders.box_max,
-        meshes=() if A.occluders._mesh is None else (A.occluders._mesh,), broadphase="none")})
+        meshes=() if A.occluders.mesh is None else (A.occluders.mesh,), broadphase="none")})
     seeds = (0, 5, 9)
     ticks = 150 if name == "stress" else 240
     inputs = np.stack([random_inputs(s, ticks) for s in seeds], axis=1)   # (T, B, 4)

@@ -1,11 +1,11 @@
-"""numba's disk cache is cleared when any kernel source changes (umbra.game.world.jit_cache)."""
+"""numba's disk cache is cleared when any kernel source changes (umbra.game.world.compiled.cache)."""
 
 from __future__ import annotations
 
 import shutil
 from pathlib import Path
 
-from umbra.game.world import jit_cache
+from umbra.game.world.compiled import cache as jit_cache
 
 
 def tree(tmp_path: Path) -> Path:
@@ -17,7 +17,7 @@ def tree(tmp_path: Path) -> Path:
         (dst.parent / "__pycache__").mkdir(exist_ok=True)
         for suffix in (".kernel-10.py311.nbi", ".kernel-10.py311.1.nbc"):
             (dst.parent / "__pycache__" / (dst.stem + suffix)).write_text("cached")
-    (tmp_path / "game/world/__pycache__/other.f-3.py311.nbi").write_text("not ours")
+    (tmp_path / "game/world/compiled/__pycache__/other.f-3.py311.nbi").write_text("not ours")
     return tmp_path
 
 
@@ -31,9 +31,9 @@ def test_the_first_call_clears_and_stamps_then_nothing_changes(tmp_path):
     assert cached(root) == ["other.f-3.py311.nbi"]          # other modules' caches stay
     assert (root / jit_cache.STAMP).read_text() == jit_cache.sources_digest(root)
     # Kernels compiled again; the sources did not change: the cache is kept.
-    (root / "game/world/__pycache__/jit_move.kernel-10.py311.nbi").write_text("cached")
+    (root / "game/world/compiled/__pycache__/move.kernel-10.py311.nbi").write_text("cached")
     assert jit_cache.refresh(root) is False
-    assert "jit_move.kernel-10.py311.nbi" in cached(root)
+    assert "move.kernel-10.py311.nbi" in cached(root)
 
 
 def test_an_edit_to_a_helper_file_clears_the_kernels_of_every_file(tmp_path):
@@ -43,10 +43,10 @@ def test_an_edit_to_a_helper_file_clears_the_kernels_of_every_file(tmp_path):
         f = root / rel
         (f.parent / "__pycache__" / (f.stem + ".kernel-10.py311.nbi")).write_text("cached")
     before = (root / jit_cache.STAMP).read_text()
-    helper = root / "game/world/jit_common.py"
+    helper = root / "game/world/compiled/common.py"
     helper.write_text(helper.read_text() + "\n# an edit\n")
     assert jit_cache.refresh(root) is True
-    assert cached(root) == ["other.f-3.py311.nbi"]    # jit_move's, jit_sight's, jit_observe's too
+    assert cached(root) == ["other.f-3.py311.nbi"]    # move's, sight's, jit_observe's too
     assert (root / jit_cache.STAMP).read_text() != before
 
 

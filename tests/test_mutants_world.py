@@ -21,9 +21,53 @@ from umbra.engine.occlusion import Occluders
 from umbra.game.level.tuning import Tuning
 from umbra.game.world import detection
 from umbra.game.world.arena import Arena
-from umbra.game.world.batch import new_batch, step_batch
-from umbra.game.world.batch_sight import sight_of
+from umbra.game.world.bodies import guard_bodies
 from umbra.game.world.guards import PATROL, RETURNING, SUSPICIOUS, turn_towards
+from umbra.game.world.lights import level_lights, sweep_yaws
+from umbra.game.world.update import new_batch, step_batch
+
+class _Sight:
+    """The batched lights and perception these tests were written against (the numpy
+    batched step, since removed), through the reference's per-world functions."""
+
+    def __init__(self, A):
+        self.A, self.G, self.n_lamps = A, A.n_guards, len(A.level.lamps)
+
+    def sweep_yaws(self, time, amp):
+        return np.array([sweep_yaws(self.A.level, t, a) for t, a in zip(time, amp)])
+
+    def guard_lights(self, pos, heading, yaw):
+        spots = [level_lights(self.A.level, p, h, 0.0, y)[self.n_lamps:]
+                 for p, h, y in zip(pos, heading, yaw)]
+        return (np.array([[s.position for s in w] for w in spots]),
+                np.array([[s.direction for s in w] for w in spots]),
+                np.array([[s.basis() for s in w] for w in spots]))
+
+    def _spots(self, apex, axis):
+        return [Spotlight(position=p, direction=d, outer_angle=g.light.outer_angle,
+                          inner_angle=g.light.inner_angle, range=g.light.range,
+                          intensity=g.light.intensity)
+                for p, d, g in zip(apex, axis, self.A.level.guards)]
+
+    def exposure(self, points, apex, basis, guard_pos):
+        lamps = [lamp.light for lamp in self.A.level.lamps]
+        return np.array([detection.point_exposure(
+            self.A.occluders, lamps + self._spots(a, r[:, 2]), p, self.A.level.ambient,
+            guard_bodies(gp)) for p, a, r, gp in zip(points, apex, basis, guard_pos)])
+
+    def perceive(self, apex, axis, guard_pos, player_xz, points, e, visibility):
+        T = self.A.tuning
+        out = [detection.perceive(
+            self.A.occluders, self._spots(a, x), np.column_stack(
+                [gp[:, 0], np.full(len(gp), T.guard_eye_height), gp[:, 1]]), gp, pxz, p, ee, T,
+            stance_visibility=v, bodies=guard_bodies(gp))[1:]
+            for a, x, gp, pxz, p, ee, v in zip(apex, axis, guard_pos, player_xz, points, e,
+                                               visibility)]
+        return np.array([o[0] for o in out]), np.array([o[1] for o in out])
+
+
+sight_of = _Sight
+
 
 # A guard far away in a corner facing the wall (its light cannot reach the middle).
 FAR_GUARD = guard_toml([(19.0, 0.6), (19.2, 0.6)], speed=0.01)
@@ -548,7 +592,7 @@ def test_hearing_the_player_restarts_a_suspicious_guards_search_timer(tmp_path):
 def test_standing_on_the_exit_zones_edge_escapes(tmp_path):
     # The exit zone is closed on both sides (batch.py:228 `ppos <= ex_hi`): a player
     # standing exactly on its max corner or its min corner escapes; a hair outside does not.
-    from umbra.game.world.batch_state import ESCAPED, PLAYING
+    from umbra.game.world.batch import ESCAPED, PLAYING
 
     A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0), exit_=((15.0, 5.0), (17.0, 7.0)))
     for xz, want in (((17.0, 7.0), ESCAPED), ((15.0, 5.0), ESCAPED), ((17.0, 6.0), ESCAPED),

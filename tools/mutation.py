@@ -65,21 +65,23 @@ MODULES: dict[str, list[str]] = {
                              "tests/test_occlusion_ends.py", "tests/test_batched_world.py"],
     "game/world/detection.py": ["tests/test_mutants_world.py", "tests/test_game_detection.py", "tests/test_gaps_detection.py",
                                 "tests/test_bodies.py", "tests/test_game_logic.py"],
-    "game/world/batch_sight.py": ["tests/test_step_backends.py", "tests/test_mutants_world.py", "tests/test_batched_world.py", "tests/test_game_detection.py",
-                                  "tests/test_bodies.py", "tests/test_game_logic.py"],
+    "game/world/reference.py": ["tests/test_step_backends.py", "tests/test_mutants_world.py", "tests/test_batched_world.py",
+                                "tests/test_game_logic.py", "tests/test_game_determinism.py"],
     "game/world/batch.py": ["tests/test_step_backends.py", "tests/test_mutants_world.py", "tests/test_batched_world.py",
                             "tests/test_game_logic.py", "tests/test_game_determinism.py"],
-    "game/world/batch_events.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
-                                   "tests/test_mutants_world.py", "tests/test_game_logic.py",
-                                   "tests/test_game_determinism.py"],
-    "game/world/batch_compiled.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
+    "game/world/compiled/events.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
+                                      "tests/test_mutants_world.py", "tests/test_game_logic.py",
+                                      "tests/test_game_determinism.py"],
+    "game/world/compiled/step.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
+                                    "tests/test_mutants_world.py", "tests/test_game_logic.py"],
+    "game/world/compiled/tables.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
+                                      "tests/test_mutants_world.py", "tests/test_game_logic.py"],
+    "game/world/compiled/common.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
+                                      "tests/test_mutants_world.py", "tests/test_game_logic.py"],
+    "game/world/compiled/move.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
+                                    "tests/test_mutants_world.py", "tests/test_game_logic.py"],
+    "game/world/compiled/sight.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
                                      "tests/test_mutants_world.py", "tests/test_game_logic.py"],
-    "game/world/jit_common.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
-                                 "tests/test_mutants_world.py", "tests/test_game_logic.py"],
-    "game/world/jit_move.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
-                               "tests/test_mutants_world.py", "tests/test_game_logic.py"],
-    "game/world/jit_sight.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
-                                "tests/test_mutants_world.py", "tests/test_game_logic.py"],
     "game/level/sections.py": ["tests/test_error_places.py", "tests/test_level_corpus.py", "tests/test_level_loader.py",
                                "tests/test_level_limits.py", "tests/test_gaps_level.py", "tests/test_mutants_level.py"],
     "game/level/geometry.py": ["tests/test_mutants_level.py", "tests/test_level_corpus.py", "tests/test_level_geometry.py",
@@ -90,20 +92,17 @@ MODULES: dict[str, list[str]] = {
                                "tests/test_gaps_level.py", "tests/test_fairness_footprints.py"],
 }
 
-# Environment of a module's test run. The numpy step is no longer the default backend, so
-# its modules' tests run with it selected (tests/test_step_backends.py runs both anyway).
-# The kernels' tests run with numba's bounds checks on: numba does not check indices by
-# default, so a mutant that reads past an array (a cell range one too long, a wrong
-# coordinate index) would read whatever memory lies there, and the run would pass or
-# fail by chance; checked, it raises IndexError and fails every time.
+# Environment of a module's test run. The kernels' tests run with numba's bounds checks on:
+# numba does not check indices by default, so a mutant that reads past an array (a cell
+# range one too long, a wrong coordinate index) would read whatever memory lies there, and
+# the run would pass or fail by chance; checked, it raises IndexError and fails every time.
 _CHECKED = {"NUMBA_BOUNDSCHECK": "1"}
 MODULE_ENV: dict[str, dict[str, str]] = {
-    "game/world/batch.py": {"UMBRA_STEP": "numpy"},
-    "game/world/batch_sight.py": {"UMBRA_STEP": "numpy"},
-    "game/world/batch_compiled.py": _CHECKED,
-    "game/world/jit_common.py": _CHECKED,
-    "game/world/jit_move.py": _CHECKED,
-    "game/world/jit_sight.py": _CHECKED,
+    "game/world/compiled/step.py": _CHECKED,
+    "game/world/compiled/tables.py": _CHECKED,
+    "game/world/compiled/common.py": _CHECKED,
+    "game/world/compiled/move.py": _CHECKED,
+    "game/world/compiled/sight.py": _CHECKED,
 }
 
 # Hand-written shader mutants: (file, exact text, replacement, what it breaks).
