@@ -25,13 +25,13 @@ def test_levels_doc_lists_every_tuning_field_with_its_default():
 
 
 def test_levels_doc_ranges_match_the_loader_bounds():
-    from umbra.game.level.limits import _TUNING_BOUNDS
+    from umbra.game.level.limits import TUNING_BOUNDS
 
     text = (ROOT / "docs" / "levels.md").read_text()
     section = text.split("## `[tuning]` keys and defaults", 1)[1].split("\n## ", 1)[0]
     for line in section.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cells) == 4 and cells[0] in _TUNING_BOUNDS:
-            lo, hi = _TUNING_BOUNDS[cells[0]]
+        if len(cells) == 4 and cells[0] in TUNING_BOUNDS:
+            lo, hi = TUNING_BOUNDS[cells[0]]
             numbers = [float(x) for x in re.findall(r"\d+(?:\.\d+)?", cells[2])]
             assert numbers[:2] == [lo, hi], f"{cells[0]}: docs say {cells[2]!r}, loader {lo}..{hi}"

@@ -126,11 +126,11 @@ def test_substeps_are_capped_and_still_never_tunnel(monkeypatch, radius, speed):
 
 
 def test_substep_cap_is_not_reached_by_loadable_levels():
-    from umbra.game.level.limits import _TUNING_BOUNDS
+    from umbra.game.level.limits import TUNING_BOUNDS
     from umbra.game.world.player import MAX_SUBSTEPS
 
-    fastest = max(_TUNING_BOUNDS[k][1] for k in ("walk_speed", "sneak_speed", "sprint_speed"))
-    smallest = _TUNING_BOUNDS["player_radius"][0]
+    fastest = max(TUNING_BOUNDS[k][1] for k in ("walk_speed", "sneak_speed", "sprint_speed"))
+    smallest = TUNING_BOUNDS["player_radius"][0]
     assert np.ceil(fastest * DT / (0.5 * smallest)) <= MAX_SUBSTEPS
 
 

@@ -96,3 +96,145 @@ def test_the_rule_catches_an_upward_import(tmp_path):
     bad = tmp_path / "bad.py"
     bad.write_text("from umbra.game.view.scene import build_frame\n")
     assert ("umbra.game.view.scene", False) in _imports(bad)
+
+
+# -- one import graph without cycles, no private names across modules, short functions --
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return "umbra." + ".".join(parts) if parts[0] in ("game", "engine") else ".".join(parts)
+
+
+def _modules(*tops: str) -> dict[str, Path]:
+    return {_module_name(p): p for top in tops for p in sorted((ROOT / top).rglob("*.py"))}
+
+
+def _edges(path: Path, known) -> set[str]:
+    """Modules of ``known`` that ``path`` imports (at module level or inside functions):
+    ``from pkg import mod`` names the module ``pkg.mod`` when there is one."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names if a.name in known)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            for a in node.names:
+                sub = f"{node.module}.{a.name}"
+                if sub in known:
+                    out.add(sub)
+                elif node.module in known:
+                    out.add(node.module)
+    return out
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan, iterative)."""
+    index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
+    for root in graph:
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = counter[0]
+        counter[0] += 1
+        stack.append(root)
+        on.add(root)
+        while work:
+            v, it = work[-1]
+            w = next(it, None)
+            if w is not None:
+                if w not in index:
+                    index[w] = low[w] = counter[0]
+                    counter[0] += 1
+                    stack.append(w)
+                    on.add(w)
+                    work.append((w, iter(sorted(graph[w]))))
+                elif w in on:
+                    low[v] = min(low[v], index[w])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[v])
+            if low[v] == index[v]:
+                comp = []
+                while True:
+                    w = stack.pop()
+                    on.discard(w)
+                    comp.append(w)
+                    if w == v:
+                        break
+                if len(comp) > 1 or v in graph[v]:
+                    out.append(sorted(comp))
+    return out
+
+
+def test_no_module_of_game_and_engine_imports_itself_round_a_cycle():
+    # Lazy imports (inside functions) count: a cycle broken only by importing late is
+    # still two modules that need each other.
+    mods = _modules("game", "engine")
+    graph = {m: _edges(p, mods) - {m} for m, p in mods.items()}
+    assert _cycles(graph) == []
+
+
+def test_the_cycle_check_finds_a_cycle():
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert _cycles({"a": {"b"}, "b": set()}) == []
+
+
+def _private_uses(path: Path) -> list[str]:
+    """``from umbra.x import _name`` and ``mod._name`` for a module ``mod`` of Umbra
+    imported in ``path``."""
+    tree = ast.parse(path.read_text())
+    modules, found = set(), []
+    umbra_mods = _modules("game", "engine", "umbra")
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.startswith("umbra") and a.asname:
+                    modules.add(a.asname)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("umbra"):
+            for a in node.names:
+                if a.name.startswith("_") and not a.name.startswith("__"):
+                    found.append(f"from {node.module} import {a.name}")
+                elif f"{node.module}.{a.name}" in umbra_mods:
+                    modules.add(a.asname or a.name)
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                and node.value.id in modules and node.attr.startswith("_")
+                and not node.attr.startswith("__")):
+            found.append(f"{node.value.id}.{node.attr} (line {node.lineno})")
+    return found
+
+
+@pytest.mark.parametrize("path", sorted(p for top in ("game", "engine", "umbra")
+                                        for p in (ROOT / top).rglob("*.py")),
+                         ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_private_name_is_used_from_another_module(path):
+    assert _private_uses(path) == [], path.relative_to(ROOT)
+
+
+def test_the_private_name_check_finds_both_spellings(tmp_path):
+    bad = tmp_path / "bad.py"
+    bad.write_text("from umbra.game.world.state import _hidden\n"
+                   "from umbra.game.world import state\n"
+                   "import umbra.engine.cone as cone\n"
+                   "x = state._other + cone._onb(1)\n"
+                   "y = self._fine\n")
+    assert _private_uses(bad) == ["from umbra.game.world.state import _hidden",
+                                  "state._other (line 4)", "cone._onb (line 4)"]
+
+
+MAX_FUNCTION_LINES = 80
+
+
+def _long_functions(path: Path) -> list[str]:
+    return [f"{n.name} ({n.end_lineno - n.lineno + 1} lines, line {n.lineno})"
+            for n in ast.walk(ast.parse(path.read_text()))
+            if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))
+            and n.end_lineno - n.lineno + 1 > MAX_FUNCTION_LINES]
+
+
+@pytest.mark.parametrize("path", sorted(p for top in ("game", "engine")
+                                        for p in (ROOT / top).rglob("*.py")),
+                         ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_function_is_over_eighty_lines(path):
+    assert _long_functions(path) == [], path.relative_to(ROOT)

@@ -133,11 +133,11 @@ def test_tuning_bounds_cover_every_field_and_hold_the_defaults():
     from dataclasses import fields
 
     from umbra.game.level import Tuning
-    from umbra.game.level.limits import _TUNING_BOUNDS
+    from umbra.game.level.limits import TUNING_BOUNDS
 
-    assert set(_TUNING_BOUNDS) == {f.name for f in fields(Tuning)}
+    assert set(TUNING_BOUNDS) == {f.name for f in fields(Tuning)}
     for f in fields(Tuning):
-        lo, hi = _TUNING_BOUNDS[f.name]
+        lo, hi = TUNING_BOUNDS[f.name]
         assert lo <= f.default <= hi and lo < hi, f.name
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from umbra.game.level import LevelError, load_level_text
-from umbra.game.level.checker import _Checker
+from umbra.game.level.checker import Checker
 from umbra.game.level.geometry import check_geometry
 from umbra.game.level.walkgrid import (
     PolygonSet,
@@ -127,7 +127,7 @@ def test_vectorised_and_loop_report_the_same_errors(monkeypatch):
 
 def test_check_geometry_rejects_unknown_method():
     with pytest.raises(ValueError):
-        check_geometry(_Checker("x"), np.zeros(2), np.ones(2), None, None, None, [], [], [],
+        check_geometry(Checker("x"), np.zeros(2), np.ones(2), None, None, None, [], [], [],
                        [], 0.3, method="fast")
 
 

@@ -1,6 +1,6 @@
 """Structural checks of a parsed level table, collecting every error: :class:`LevelError`.
 
-Each message is one line ``<file>: <field path>: <what is wrong>``; :class:`_Checker`
+Each message is one line ``<file>: <field path>: <what is wrong>``; :class:`Checker`
 reads typed values out of TOML tables and records a message instead of raising, so one
 load reports every problem.
 """
@@ -16,7 +16,7 @@ import numpy as np
 
 from umbra.game.level.limits import MAX_ARRAY, MAX_COORD, MAX_NAME_LENGTH
 
-_MISSING = object()
+MISSING = object()
 
 
 class LevelError(Exception):
@@ -53,15 +53,15 @@ class LevelError(Exception):
         super().__init__("\n".join(self.errors))
 
 
-def _fmt(v: float) -> str:
+def format_number(v: float) -> str:
     return repr(round(float(v), 3) + 0.0)
 
 
-def _pt(p) -> str:
-    return "(" + ", ".join(_fmt(v) for v in p) + ")"
+def point_str(p) -> str:
+    return "(" + ", ".join(format_number(v) for v in p) + ")"
 
 
-def _typename(v) -> str:
+def type_name(v) -> str:
     if isinstance(v, bool):
         return "boolean"
     if isinstance(v, (int, float)):
@@ -75,7 +75,7 @@ def _typename(v) -> str:
     return type(v).__name__
 
 
-def _show(v) -> str:
+def show_value(v) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     s = repr(v) if not isinstance(v, dict) else "{...}"
@@ -89,7 +89,7 @@ def _plain(v):
     return float(v)
 
 
-class _Checker:
+class Checker:
     """Collects errors for one file; helpers return the value or ``None`` when bad."""
 
     def __init__(self, display: str):
@@ -128,22 +128,22 @@ class _Checker:
                 self.err(path, f"missing required key '{k}'")
 
     def table(self, doc: dict, key: str, path: str, required=True):
-        v = doc.get(key, _MISSING)
-        if v is _MISSING:
+        v = doc.get(key, MISSING)
+        if v is MISSING:
             if required:
                 self.err(path, f"missing required table [{key}]")
             return None
         if not isinstance(v, dict):
-            self.err(path, f"expected a table [{key}], got {_typename(v)}")
+            self.err(path, f"expected a table [{key}], got {type_name(v)}")
             return None
         return v
 
     def table_array(self, doc: dict, key: str) -> list:
-        v = doc.get(key, _MISSING)
-        if v is _MISSING:
+        v = doc.get(key, MISSING)
+        if v is MISSING:
             return []
         if not isinstance(v, list) or not all(isinstance(t, dict) for t in v):
-            self.err(key, f"expected an array of tables [[{key}]], got {_typename(v)}")
+            self.err(key, f"expected an array of tables [[{key}]], got {type_name(v)}")
             return []
         cap = MAX_ARRAY.get(key)
         if cap is not None and len(v) > cap:
@@ -152,19 +152,19 @@ class _Checker:
         return v
 
     # -- values -----------------------------------------------------------------------
-    def number(self, table: dict, key: str, path: str, default=_MISSING, *, gt=None, ge=None,
+    def number(self, table: dict, key: str, path: str, default=MISSING, *, gt=None, ge=None,
                lt=None, le=None, integer=False):
         p = f"{path}.{key}"
-        v = table.get(key, _MISSING)
-        if v is _MISSING:
-            if default is _MISSING:
+        v = table.get(key, MISSING)
+        if v is MISSING:
+            if default is MISSING:
                 return None  # reported by keys()
             return default
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            self.err(p, f"expected a number, got {_typename(v)} {_show(v)}")
+            self.err(p, f"expected a number, got {type_name(v)} {show_value(v)}")
             return None
         if integer and not isinstance(v, int):
-            self.err(p, f"expected an integer, got {_show(v)}")
+            self.err(p, f"expected an integer, got {show_value(v)}")
             return None
         v = float(v) if not integer else v
         if not math.isfinite(v):
@@ -189,51 +189,51 @@ class _Checker:
 
     def vector(self, value, p: str, n: int, what: str):
         if not isinstance(value, list):
-            self.err(p, f"expected {what}, got {_typename(value)} {_show(value)}")
+            self.err(p, f"expected {what}, got {type_name(value)} {show_value(value)}")
             return None
         if len(value) != n:
             self.err(p, f"expected {what}, got {len(value)} value{'s' * (len(value) != 1)}")
             return None
         for x in value:
             if isinstance(x, bool) or not isinstance(x, (int, float)):
-                self.err(p, f"expected {what}, got an element of type {_typename(x)} {_show(x)}")
+                self.err(p, f"expected {what}, got an element of type {type_name(x)} {show_value(x)}")
                 return None
         arr = np.array(value, float)
         if not np.isfinite(arr).all():
-            self.err(p, f"{_show(value)} has a non-finite value")
+            self.err(p, f"{show_value(value)} has a non-finite value")
             return None
         if np.abs(arr).max() > MAX_COORD:
-            self.err(p, f"{_show(value)} is out of range (|value| <= {MAX_COORD:g})")
+            self.err(p, f"{show_value(value)} is out of range (|value| <= {MAX_COORD:g})")
             return None
         return arr
 
-    def vec(self, table, key, path, n, default=_MISSING):
-        v = table.get(key, _MISSING)
-        if v is _MISSING:
-            return None if default is _MISSING else np.array(default, float)
+    def vec(self, table, key, path, n, default=MISSING):
+        v = table.get(key, MISSING)
+        if v is MISSING:
+            return None if default is MISSING else np.array(default, float)
         what = {2: "2 numbers [x, z]", 3: "3 numbers [x, y, z]"}[n]
         return self.vector(v, f"{path}.{key}", n, what)
 
     def color(self, table, key, path, default):
-        v = table.get(key, _MISSING)
-        if v is _MISSING:
+        v = table.get(key, MISSING)
+        if v is MISSING:
             return np.array(default, float)
         p = f"{path}.{key}"
         arr = self.vector(v, p, 3, "a colour of 3 numbers [r, g, b] in 0..1")
         if arr is not None and ((arr < 0).any() or (arr > 1).any()):
-            self.err(p, f"colour components must be in 0..1, got {_show(v)}")
+            self.err(p, f"colour components must be in 0..1, got {show_value(v)}")
             return None
         return arr
 
-    def string(self, table, key, path, default=_MISSING, nonempty=True,
+    def string(self, table, key, path, default=MISSING, nonempty=True,
                max_len=MAX_NAME_LENGTH):
         """A string of at most ``max_len`` characters with no control characters."""
-        v = table.get(key, _MISSING)
-        if v is _MISSING:
-            return None if default is _MISSING else default
+        v = table.get(key, MISSING)
+        if v is MISSING:
+            return None if default is MISSING else default
         p = f"{path}.{key}"
         if not isinstance(v, str):
-            self.err(p, f"expected a string, got {_typename(v)} {_show(v)}")
+            self.err(p, f"expected a string, got {type_name(v)} {show_value(v)}")
             return None
         if nonempty and not v.strip():
             self.err(p, "must not be empty")
@@ -258,10 +258,10 @@ class _Checker:
             return None
         return v
 
-    def angles(self, table, path, outer_default=_MISSING, inner_default=_MISSING):
+    def angles(self, table, path, outer_default=MISSING, inner_default=MISSING):
         """Outer/inner half-angles in degrees: 0 < inner <= outer < 90."""
         outer = self.number(table, "outer_angle", path, outer_default, gt=0.0, lt=90.0)
-        if "inner_angle" not in table and inner_default is _MISSING and outer is not None:
+        if "inner_angle" not in table and inner_default is MISSING and outer is not None:
             inner = 0.75 * outer
         else:
             inner = self.number(table, "inner_angle", path, inner_default, gt=0.0, lt=90.0)

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from umbra.game.level.checker import _pt
+from umbra.game.level.checker import point_str
 from umbra.game.level.walkgrid import (
     Footprint,
     PolygonSet,
@@ -62,19 +62,19 @@ def _check_points(ck, paths, pts, wmin, wmax, fps, polys, radius, who, method) -
     for k, (p, q) in enumerate(zip(paths, pts)):
         where = ("point", tuple(q))
         if not inside[k]:
-            ck.err(p, f"point {_pt(q)} is outside the world {_pt(wmin)}-{_pt(wmax)}", where)
+            ck.err(p, f"point {point_str(q)} is outside the world {point_str(wmin)}-{point_str(wmax)}", where)
             ok[k] = False
             continue
         for f in np.flatnonzero(d[k] < radius - 1e-9):
             if d[k, f] == 0.0:
-                ck.err(p, f"point {_pt(q)} is inside {fps[f].label}", where)
+                ck.err(p, f"point {point_str(q)} is inside {fps[f].label}", where)
             else:
-                ck.err(p, f"point {_pt(q)} is {d[k, f]:.2f} m from {fps[f].label}; "
+                ck.err(p, f"point {point_str(q)} is {d[k, f]:.2f} m from {fps[f].label}; "
                           f"{who} needs {radius:.2f} m of clearance", where)
             ok[k] = False
         edge = min(q[0] - wmin[0], q[1] - wmin[1], wmax[0] - q[0], wmax[1] - q[1])
         if ok[k] and edge < radius - 1e-9:
-            ck.err(p, f"point {_pt(q)} is {edge:.2f} m from the edge of the world; "
+            ck.err(p, f"point {point_str(q)} is {edge:.2f} m from the edge of the world; "
                       f"{who} needs {radius:.2f} m of clearance", where)
             ok[k] = False
     return ok
@@ -114,19 +114,19 @@ def check_geometry(ck, wmin, wmax, start, emin, emax, boxes, meshes, lamps, guar
     if emin is not None:
         rect = ("rect", (tuple(emin), tuple(emax)))
         if not (_inside_world(emin, wmin, wmax) and _inside_world(emax, wmin, wmax)):
-            ck.err("exit", f"exit zone {_pt(emin)}-{_pt(emax)} extends outside the world "
-                           f"{_pt(wmin)}-{_pt(wmax)}", rect)
+            ck.err("exit", f"exit zone {point_str(emin)}-{point_str(emax)} extends outside the world "
+                           f"{point_str(wmin)}-{point_str(wmax)}", rect)
         else:
             exit_ok = True
             if start is not None and (start >= emin).all() and (start <= emax).all():
-                ck.err("player.start", f"point {_pt(start)} is inside the exit zone",
+                ck.err("player.start", f"point {point_str(start)} is inside the exit zone",
                        ("point", tuple(start)))
 
     for i, lamp in enumerate(lamps):
         q = np.asarray(lamp.light.position, float)
         for b in boxes:
             if (q > b.min).all() and (q < b.max).all():
-                ck.err(f"lamp[{i}].position", f"lamp {_pt(q)} is inside box '{b.name}'",
+                ck.err(f"lamp[{i}].position", f"lamp {point_str(q)} is inside box '{b.name}'",
                        ("point", (float(q[0]), float(q[2]))))
 
     for g, guard in enumerate(guards):
@@ -147,10 +147,10 @@ def check_geometry(ck, wmin, wmax, start, emin, emax, boxes, meshes, lamps, guar
             a, b = int(ia[s]), int(ib[s])
             where = ("segment", (tuple(pts[a]), tuple(pts[b])))
             if d[s, f] == 0.0:
-                ck.err(f"{p}[{a}->{b}]", f"segment {_pt(pts[a])} -> {_pt(pts[b])} "
+                ck.err(f"{p}[{a}->{b}]", f"segment {point_str(pts[a])} -> {point_str(pts[b])} "
                                          f"crosses {fps[f].label}", where)
             else:
-                ck.err(f"{p}[{a}->{b}]", f"segment {_pt(pts[a])} -> {_pt(pts[b])} passes "
+                ck.err(f"{p}[{a}->{b}]", f"segment {point_str(pts[a])} -> {point_str(pts[b])} passes "
                                          f"{d[s, f]:.2f} m from {fps[f].label}; a guard needs "
                                          f"{radius:.2f} m of clearance", where)
 
@@ -178,20 +178,20 @@ def check_reachable(ck, wmin, wmax, start, emin, emax, fps, radius) -> None:
         what = [_labels(near)] if near else []
         if edge:
             what.append("the edge of the world")
-        ck.err("exit", f"exit zone {_pt(emin)}-{_pt(emax)} has no point where the player "
+        ck.err("exit", f"exit zone {point_str(emin)}-{point_str(emax)} has no point where the player "
                        f"(radius {radius:g} m) can stand: all of it is closer than "
                        f"{radius:g} m to " + (" or ".join(what) or "geometry"), rect)
         return
     la = grid.component(start)
     if la == 0:
-        ck.err("player.start", f"point {_pt(start)} is in a pocket of free floor smaller than "
+        ck.err("player.start", f"point {point_str(start)} is in a pocket of free floor smaller than "
                                f"the walk grid's {cell:g} m cells: the player cannot move from "
                                f"it", ("point", tuple(start)))
     elif la not in reach:
         walls = grid.blockers(la)
         by = f" by {_labels(walls)}" if walls else ""
-        ck.err("exit", f"exit zone {_pt(emin)}-{_pt(emax)} cannot be reached on foot from the "
-                       f"player start {_pt(start)}: the start's area is closed off{by} "
+        ck.err("exit", f"exit zone {point_str(emin)}-{point_str(emax)} cannot be reached on foot from the "
+                       f"player start {point_str(start)}: the start's area is closed off{by} "
                        f"(no opening is {2 * radius + 2 * cell:g} m wide: the player's "
                        f"{2 * radius:g} m plus two {cell:g} m walk-grid cells; player radius "
                        f"{radius:g} m)", rect)

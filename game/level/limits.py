@@ -42,16 +42,16 @@ GUARD_DEFAULT_SPEED = 1.2
 GUARD_MAX_SPEED = 10.0
 
 # Tuning fields that may be 0 (the others must be > 0, or >= their lower bound below).
-_TUNING_MAY_BE_ZERO = {"see_threshold", "decay_rate", "peripheral_margin", "close_radius",
+TUNING_MAY_BE_ZERO = {"see_threshold", "decay_rate", "peripheral_margin", "close_radius",
                        "noise_radius", "search_time", "suspicious_at"}
 
 PLAYER_MAX_SPEED = 20.0
 """Fastest player speed (m/s) a level may set: walk, sneak and sprint."""
 
 # Accepted range (lo, hi) of every [tuning] field, both ends inclusive, except that a
-# lower bound of 0 is exclusive for the fields not in _TUNING_MAY_BE_ZERO. Units as in
+# lower bound of 0 is exclusive for the fields not in TUNING_MAY_BE_ZERO. Units as in
 # umbra.game.level.tuning: m, m/s, s, degrees, meter levels; docs/levels.md lists the same table.
-_TUNING_BOUNDS: dict[str, tuple[float, float]] = {
+TUNING_BOUNDS: dict[str, tuple[float, float]] = {
     "see_threshold": (0.0, 1000.0),       # irradiance
     "fill_rate": (0.0, 100.0),            # meter per s
     "decay_rate": (0.0, 100.0),           # meter per s

@@ -21,9 +21,9 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from umbra.game.level.checker import LevelError, _Checker
+from umbra.game.level.checker import LevelError, Checker
 from umbra.game.level.limits import (  # noqa: F401 (re-exported)
-    _TUNING_BOUNDS,
+    TUNING_BOUNDS,
     GUARD_LIGHT_DEFAULTS,
     MAX_COORD,
     MAX_LEVEL_BYTES,
@@ -101,7 +101,7 @@ def load_level_text(text: str, path) -> Level:
         found.
     """
     path = Path(path)
-    ck = _Checker(str(path))
+    ck = Checker(str(path))
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

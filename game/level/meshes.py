@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from umbra.game.level.checker import _Checker
+from umbra.game.level.checker import Checker
 from umbra.game.level.limits import (
     DEFAULT_MESH_COLOR,
     MAX_MESH_BYTES,
@@ -23,12 +23,12 @@ from umbra.game.level.limits import (
     MAX_PATH_LENGTH,
     MESH_SUFFIXES,
 )
-from umbra.game.level.model import MeshInstance, _ro
+from umbra.game.level.model import MeshInstance, read_only
 
 _MESH_KEYS = ("name", "file", "position", "yaw", "scale", "color")
 
 
-def read_meshes(ck: _Checker, doc: dict, names, path: Path) -> list:
+def read_meshes(ck: Checker, doc: dict, names, path: Path) -> list:
     """The ``[[mesh]]`` tables that passed, as :class:`MeshInstance` (world vertices)."""
     meshes = []
     for i, t in enumerate(ck.table_array(doc, "mesh")):
@@ -55,13 +55,13 @@ def read_meshes(ck: _Checker, doc: dict, names, path: Path) -> list:
             # Rotation about +y by `yaw` (right-hand rule), then scale, then translate.
             rot = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
             world_v = (verts * scale) @ rot.T + pos
-            meshes.append(MeshInstance(name=nm, path=mpath, position=_ro(pos),
-                                       yaw=math.radians(yaw), scale=scale, color=_ro(col),
-                                       vertices=_ro(world_v), faces=_ro(faces, np.int64)))
+            meshes.append(MeshInstance(name=nm, path=mpath, position=read_only(pos),
+                                       yaw=math.radians(yaw), scale=scale, color=read_only(col),
+                                       vertices=read_only(world_v), faces=read_only(faces, np.int64)))
     return meshes
 
 
-def mesh_path(ck: _Checker, level_path: Path, file: str, p: str):
+def mesh_path(ck: Checker, level_path: Path, file: str, p: str):
     """The mesh file a level names, which must lie inside the level's folder.
 
     Level files are shared, so a level may not make the loader open files elsewhere:
@@ -132,7 +132,7 @@ def count_triangles(data: bytes, suffix: str) -> int | None:
     return None
 
 
-def load_mesh(ck: _Checker, mesh_path: Path, p: str, file: str):
+def load_mesh(ck: Checker, mesh_path: Path, p: str, file: str):
     if mesh_path.is_dir():
         ck.err(p, f"mesh file {file!r} is a directory ({mesh_path}), not a mesh file")
         return None, None

@@ -20,7 +20,7 @@ from umbra.engine.cone import Spotlight
 from umbra.game.level.tuning import Tuning
 
 
-def _ro(a, dtype=np.float64) -> np.ndarray:
+def read_only(a, dtype=np.float64) -> np.ndarray:
     arr = np.array(a, dtype=dtype)
     arr.setflags(write=False)
     return arr
@@ -116,12 +116,12 @@ class Level:
     @cached_property
     def box_min(self) -> np.ndarray:
         """(B, 3) minimum corners of all boxes, in file order."""
-        return _ro(np.array([b.min for b in self.boxes]).reshape(-1, 3))
+        return read_only(np.array([b.min for b in self.boxes]).reshape(-1, 3))
 
     @cached_property
     def box_max(self) -> np.ndarray:
         """(B, 3) maximum corners of all boxes, in file order."""
-        return _ro(np.array([b.max for b in self.boxes]).reshape(-1, 3))
+        return read_only(np.array([b.max for b in self.boxes]).reshape(-1, 3))
 
     @cached_property
     def box_names(self) -> tuple[str, ...]:

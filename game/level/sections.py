@@ -3,7 +3,7 @@
 The ``[[mesh]]`` reader, with its untrusted-file checks, is :mod:`umbra.game.level.meshes`.
 
 :func:`build` calls them in order and assembles the :class:`~umbra.game.level.model.Level`.
-Each reader records its problems on the :class:`~umbra.game.level.checker._Checker` and
+Each reader records its problems on the :class:`~umbra.game.level.checker.Checker` and
 returns only the elements that passed, so one typo does not cascade into geometric
 follow-up errors.
 """
@@ -18,11 +18,11 @@ from pathlib import Path
 import numpy as np
 
 from umbra.engine.cone import Spotlight
-from umbra.game.level.checker import _MISSING, _Checker, _fmt, _pt, _show, _typename
+from umbra.game.level.checker import MISSING, Checker, format_number, point_str, show_value, type_name
 from umbra.game.level.geometry import check_geometry
 from umbra.game.level.limits import (
-    _TUNING_BOUNDS,
-    _TUNING_MAY_BE_ZERO,
+    TUNING_BOUNDS,
+    TUNING_MAY_BE_ZERO,
     DEFAULT_BOX_COLOR,
     DEFAULT_FLOOR_COLOR,
     DEFAULT_LAMP_COLOR,
@@ -34,7 +34,7 @@ from umbra.game.level.limits import (
     MAX_WORLD_SIZE,
 )
 from umbra.game.level.meshes import read_meshes
-from umbra.game.level.model import Box, Guard, GuardLight, Lamp, Level, _ro
+from umbra.game.level.model import Box, Guard, GuardLight, Lamp, Level, read_only
 from umbra.game.level.tuning import Tuning
 from umbra.game.level.walkgrid import PLAYER_RADIUS
 
@@ -52,7 +52,7 @@ _GUARD_LIGHT_KEYS = tuple(GUARD_LIGHT_DEFAULTS)
 class _Names:
     """Object names claimed so far, across boxes, meshes, lamps and guards."""
 
-    ck: _Checker
+    ck: Checker
     owner: dict = field(default_factory=dict)
 
     def claim(self, name, p: str) -> None:
@@ -64,7 +64,7 @@ class _Names:
             self.owner[name] = p
 
 
-def build(ck: _Checker, doc: dict, path: Path):
+def build(ck: Checker, doc: dict, path: Path):
     """The :class:`Level` of a parsed document, or None when ``ck`` collected errors."""
     ck.keys(doc, "", _TOP)
     name, description, ambient = _read_level(ck, doc, path)
@@ -84,10 +84,10 @@ def build(ck: _Checker, doc: dict, path: Path):
         ck.partial = _partial(path, name, description, wmin, wmax, world_ok, floor_color,
                               ambient, boxes, meshes, lamps, start, emin, emax, guards, tuning)
         return None
-    return Level(path=path, name=name, description=description, world_min=_ro(wmin),
-                 world_max=_ro(wmax), floor_color=_ro(floor_color), ambient=float(ambient),
+    return Level(path=path, name=name, description=description, world_min=read_only(wmin),
+                 world_max=read_only(wmax), floor_color=read_only(floor_color), ambient=float(ambient),
                  boxes=tuple(boxes), meshes=tuple(meshes), lamps=tuple(lamps),
-                 player_start=_ro(start), exit_min=_ro(emin), exit_max=_ro(emax),
+                 player_start=read_only(start), exit_min=read_only(emin), exit_max=read_only(emax),
                  guards=tuple(guards), tuning=tuning)
 
 
@@ -112,17 +112,17 @@ def _partial(path, name, description, wmin, wmax, world_ok, floor_color, ambient
         else:
             wmin, wmax = np.zeros(2), np.full(2, 10.0)
     return Level(path=path, name=name or path.stem, description=description or "",
-                 world_min=_ro(wmin), world_max=_ro(wmax),
-                 floor_color=_ro(floor_color if floor_color is not None else DEFAULT_FLOOR_COLOR),
+                 world_min=read_only(wmin), world_max=read_only(wmax),
+                 floor_color=read_only(floor_color if floor_color is not None else DEFAULT_FLOOR_COLOR),
                  ambient=float(ambient if ambient is not None else 0.05),
                  boxes=tuple(boxes), meshes=tuple(meshes), lamps=tuple(lamps),
-                 player_start=None if start is None else _ro(start),
-                 exit_min=None if emin is None else _ro(emin),
-                 exit_max=None if emax is None else _ro(emax),
+                 player_start=None if start is None else read_only(start),
+                 exit_min=None if emin is None else read_only(emin),
+                 exit_max=None if emax is None else read_only(emax),
                  guards=tuple(guards), tuning=tuning if isinstance(tuning, Tuning) else Tuning())
 
 
-def _read_level(ck: _Checker, doc: dict, path: Path):
+def _read_level(ck: Checker, doc: dict, path: Path):
     name, description, ambient = path.stem, "", 0.05
     t = ck.table(doc, "level", "level")
     if t is not None:
@@ -134,7 +134,7 @@ def _read_level(ck: _Checker, doc: dict, path: Path):
     return name, description, ambient
 
 
-def _read_world(ck: _Checker, doc: dict):
+def _read_world(ck: Checker, doc: dict):
     world_ok = False
     wmin = wmax = None
     floor_color = np.array(DEFAULT_FLOOR_COLOR)
@@ -147,17 +147,17 @@ def _read_world(ck: _Checker, doc: dict):
         if wmin is not None and wmax is not None:
             size = wmax - wmin
             if (size <= 0).any():
-                ck.err("world", f"max {_pt(wmax)} must be greater than min {_pt(wmin)} "
+                ck.err("world", f"max {point_str(wmax)} must be greater than min {point_str(wmin)} "
                                 f"on both axes")
             elif (size > MAX_WORLD_SIZE).any():
-                ck.err("world", f"world is {_fmt(size[0])} x {_fmt(size[1])} m; "
+                ck.err("world", f"world is {format_number(size[0])} x {format_number(size[1])} m; "
                                 f"at most {MAX_WORLD_SIZE:g} m per side is supported")
             else:
                 world_ok = True
     return wmin, wmax, floor_color, world_ok
 
 
-def _read_player(ck: _Checker, doc: dict):
+def _read_player(ck: Checker, doc: dict):
     t = ck.table(doc, "player", "player")
     if t is None:
         return None
@@ -165,7 +165,7 @@ def _read_player(ck: _Checker, doc: dict):
     return ck.vec(t, "start", "player", 2)
 
 
-def _read_exit(ck: _Checker, doc: dict):
+def _read_exit(ck: Checker, doc: dict):
     t = ck.table(doc, "exit", "exit")
     if t is None:
         return None, None
@@ -175,12 +175,12 @@ def _read_exit(ck: _Checker, doc: dict):
     if emin is None or emax is None:
         return None, None
     if ((emax - emin) <= 0).any():
-        ck.err("exit", f"max {_pt(emax)} must be greater than min {_pt(emin)} on both axes")
+        ck.err("exit", f"max {point_str(emax)} must be greater than min {point_str(emin)} on both axes")
         return None, None
     return emin, emax
 
 
-def _read_boxes(ck: _Checker, doc: dict, names: _Names, wmin, wmax, world_ok: bool) -> list:
+def _read_boxes(ck: Checker, doc: dict, names: _Names, wmin, wmax, world_ok: bool) -> list:
     boxes = []
     for i, t in enumerate(ck.table_array(doc, "box")):
         p = f"box[{i}]"
@@ -194,23 +194,23 @@ def _read_boxes(ck: _Checker, doc: dict, names: _Names, wmin, wmax, world_ok: bo
         if bmin is not None and bmax is not None:
             if ((bmax - bmin) <= 0).any():
                 axes = ", ".join("xyz"[k] for k in range(3) if bmax[k] - bmin[k] <= 0)
-                ck.err(p, f"max {_pt(bmax)} must be greater than min {_pt(bmin)} "
+                ck.err(p, f"max {point_str(bmax)} must be greater than min {point_str(bmin)} "
                           f"(zero or negative size along {axes})",
                        ("rect", (tuple(bmin[[0, 2]]), tuple(bmax[[0, 2]]))))
             elif bmax[1] <= 0:
-                ck.err(p, f"box is entirely below the floor (max y = {_fmt(bmax[1])})",
+                ck.err(p, f"box is entirely below the floor (max y = {format_number(bmax[1])})",
                        ("rect", (tuple(bmin[[0, 2]]), tuple(bmax[[0, 2]]))))
             elif world_ok and ((bmax[[0, 2]] < wmin).any() or (bmin[[0, 2]] > wmax).any()):
-                ck.err(p, f"box {_pt(bmin)}-{_pt(bmax)} lies entirely outside the world",
+                ck.err(p, f"box {point_str(bmin)}-{point_str(bmax)} lies entirely outside the world",
                        ("rect", (tuple(bmin[[0, 2]]), tuple(bmax[[0, 2]]))))
         if bmin is not None and bmax is not None:
             ck.place_since(n0, ("rect", (tuple(bmin[[0, 2]]), tuple(bmax[[0, 2]]))))
         if len(ck.errors) == n0:
-            boxes.append(Box(name=nm, min=_ro(bmin), max=_ro(bmax), color=_ro(col)))
+            boxes.append(Box(name=nm, min=read_only(bmin), max=read_only(bmax), color=read_only(col)))
     return boxes
 
 
-def _lamp_direction(ck: _Checker, t: dict, p: str, pos):
+def _lamp_direction(ck: Checker, t: dict, p: str, pos):
     has_dir, has_tgt = "direction" in t, "target" in t
     if has_dir and has_tgt:
         ck.err(p, "give either 'direction' or 'target', not both")
@@ -234,7 +234,7 @@ def _lamp_direction(ck: _Checker, t: dict, p: str, pos):
     return direction
 
 
-def _read_lamps(ck: _Checker, doc: dict, names: _Names) -> list:
+def _read_lamps(ck: Checker, doc: dict, names: _Names) -> list:
     lamps = []
     for i, t in enumerate(ck.table_array(doc, "lamp")):
         p = f"lamp[{i}]"
@@ -263,14 +263,14 @@ def _read_lamps(ck: _Checker, doc: dict, names: _Names) -> list:
     return lamps
 
 
-def _read_guards(ck: _Checker, doc: dict, names: _Names) -> list:
+def _read_guards(ck: Checker, doc: dict, names: _Names) -> list:
     guards = []
     for i, t in enumerate(ck.table_array(doc, "guard")):
         p = f"guard[{i}]"
         n0 = len(ck.errors)
         ck.keys(t, p, _GUARD_KEYS, required=("name", "patrol"))
         nm = ck.string(t, "name", p)
-        patrol = _patrol(ck, t.get("patrol", _MISSING), f"{p}.patrol")
+        patrol = _patrol(ck, t.get("patrol", MISSING), f"{p}.patrol")
         mode = ck.choice(t, "mode", p, ("loop", "pingpong"), "loop")
         speed = ck.number(t, "speed", p, GUARD_DEFAULT_SPEED, gt=0.0, le=GUARD_MAX_SPEED)
         names.claim(nm, p)
@@ -278,12 +278,12 @@ def _read_guards(ck: _Checker, doc: dict, names: _Names) -> list:
         if patrol is not None:   # the guard's errors are marked at its first patrol point
             ck.place_since(n0, ("point", tuple(patrol[0])))
         if len(ck.errors) == n0 and patrol is not None and light is not None:
-            guards.append(Guard(name=nm, patrol=_ro(patrol), mode=mode, speed=speed,
+            guards.append(Guard(name=nm, patrol=read_only(patrol), mode=mode, speed=speed,
                                 light=GuardLight(**light)))
     return guards
 
 
-def _read_tuning(ck: _Checker, doc: dict) -> Tuning:
+def _read_tuning(ck: Checker, doc: dict) -> Tuning:
     t = ck.table(doc, "tuning", "tuning", required=False)
     if t is None:
         return Tuning()
@@ -292,8 +292,8 @@ def _read_tuning(ck: _Checker, doc: dict) -> Tuning:
     values = {}
     for k in tfields:
         if k in t:
-            lo, hi = _TUNING_BOUNDS[k]
-            if lo == 0.0 and k not in _TUNING_MAY_BE_ZERO:
+            lo, hi = TUNING_BOUNDS[k]
+            if lo == 0.0 and k not in TUNING_MAY_BE_ZERO:
                 v = ck.number(t, k, "tuning", gt=lo, le=hi)
             else:
                 v = ck.number(t, k, "tuning", ge=lo, le=hi)
@@ -306,11 +306,11 @@ def _read_tuning(ck: _Checker, doc: dict) -> Tuning:
     return tuning
 
 
-def _patrol(ck: _Checker, v, p: str):
-    if v is _MISSING:
+def _patrol(ck: Checker, v, p: str):
+    if v is MISSING:
         return None
     if not isinstance(v, list):
-        ck.err(p, f"expected an array of [x, z] points, got {_typename(v)} {_show(v)}")
+        ck.err(p, f"expected an array of [x, z] points, got {type_name(v)} {show_value(v)}")
         return None
     if len(v) < 2:
         ck.err(p, f"a patrol needs at least 2 points, got {len(v)}")
@@ -328,20 +328,20 @@ def _patrol(ck: _Checker, v, p: str):
         return None
     pts = np.array(pts)
     for k in np.flatnonzero((np.abs(np.diff(pts, axis=0)) <= 1e-6).all(axis=1)) + 1:
-        ck.err(f"{p}[{k}]", f"point {_pt(pts[k])} repeats the previous point",
+        ck.err(f"{p}[{k}]", f"point {point_str(pts[k])} repeats the previous point",
                ("point", tuple(pts[k])))
         ok = False
     return pts if ok else None
 
 
-def _guard_light(ck: _Checker, t, p: str):
+def _guard_light(ck: Checker, t, p: str):
     if not isinstance(t, dict):
-        ck.err(p, f"expected a table [guard.light], got {_typename(t)}")
+        ck.err(p, f"expected a table [guard.light], got {type_name(t)}")
         return None
     n0 = len(ck.errors)
     ck.keys(t, p, _GUARD_LIGHT_KEYS)
     d = GUARD_LIGHT_DEFAULTS
-    inner_default = d["inner_angle"] if "outer_angle" not in t else _MISSING
+    inner_default = d["inner_angle"] if "outer_angle" not in t else MISSING
     outer, inner = ck.angles(t, p, d["outer_angle"], inner_default)
     out = dict(
         outer_angle=outer, inner_angle=inner,
@@ -357,5 +357,5 @@ def _guard_light(ck: _Checker, t, p: str):
         return None
     for k in ("outer_angle", "inner_angle", "pitch", "sweep_angle"):
         out[k] = math.radians(out[k])
-    out["color"] = _ro(out["color"])
+    out["color"] = read_only(out["color"])
     return out

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from umbra.game.level.limits import MAX_WORLD_SIZE
-from umbra.game.level.model import Level, _ro
+from umbra.game.level.model import Level, read_only
 
 ERROR_PANEL_W = 420     # px: the error list
 ERROR_COLOR = (255, 40, 40)
@@ -38,8 +38,8 @@ def drawn_level(partial: Level | None, places, path=None) -> Level:
     With nothing parsed (a TOML syntax error), an empty 10 m x 10 m floor."""
     if partial is None:
         partial = Level(path=Path(path or "level.toml"), name=Path(path or "level").stem,
-                        description="", world_min=_ro([0.0, 0.0]), world_max=_ro([10.0, 10.0]),
-                        floor_color=_ro([0.45, 0.44, 0.42]), ambient=0.05, boxes=(),
+                        description="", world_min=read_only([0.0, 0.0]), world_max=read_only([10.0, 10.0]),
+                        floor_color=read_only([0.45, 0.44, 0.42]), ambient=0.05, boxes=(),
                         meshes=(), lamps=(), player_start=None, exit_min=None, exit_max=None,
                         guards=())
     pts = [_place_points(p) for p in places if p is not None]
@@ -53,7 +53,7 @@ def drawn_level(partial: Level | None, places, path=None) -> Level:
         lo2 = np.maximum(lo2, hi - MAX_WORLD_SIZE)
         hi2 = np.minimum(hi2, lo2 + MAX_WORLD_SIZE)
         if (lo2 != lo).any() or (hi2 != hi).any():
-            return dataclasses.replace(partial, world_min=_ro(lo2), world_max=_ro(hi2))
+            return dataclasses.replace(partial, world_min=read_only(lo2), world_max=read_only(hi2))
     return partial
 
 
@@ -69,9 +69,9 @@ def render_error_map(error, scale: float | None = None, path=None):
     path : path-like, optional
         The level file, for the title when nothing parsed.
     """
-    from umbra.game.view.levelmap import _pygame, _text, wrap_text, default_scale, render_map, world_to_px
+    from umbra.game.view.levelmap import import_pygame, draw_text, wrap_text, default_scale, render_map, world_to_px
 
-    pg = _pygame()
+    pg = import_pygame()
     places = list(error.places)
     level = drawn_level(error.partial, places, path or error.path)
     if scale is None:
@@ -131,7 +131,7 @@ def render_error_map(error, scale: float | None = None, path=None):
             pg.draw.rect(surf, ERROR_COLOR, rect, 3)
             label_at = (rect.right + 3, rect.top - 16)
         if label_at is not None:
-            _text(surf, big, str(k + 1), label_at, color=ERROR_COLOR)
+            draw_text(surf, big, str(k + 1), label_at, color=ERROR_COLOR)
     surf.set_clip(None)
 
     # The error list.
@@ -139,14 +139,14 @@ def render_error_map(error, scale: float | None = None, path=None):
     pg.draw.rect(surf, ERROR_BG, pg.Rect(x0, 0, ERROR_PANEL_W, surf.get_height()))
     pg.draw.line(surf, ERROR_COLOR, (x0, 0), (x0, surf.get_height()), 2)
     n = len(messages)
-    _text(surf, big, f"{n} error{'s' * (n != 1)}", (x0 + 12, 12), color=ERROR_COLOR)
-    _text(surf, small, "red: marked on the map with its number", (x0 + 140, 20),
+    draw_text(surf, big, f"{n} error{'s' * (n != 1)}", (x0 + 12, 12), color=ERROR_COLOR)
+    draw_text(surf, small, "red: marked on the map with its number", (x0 + 140, 20),
           color=(200, 170, 170), shadow=False)
     y = 44
     for k, lines in enumerate(wrapped):
         col = ERROR_COLOR if places[k] is not None else PANEL_TEXT
         for line in lines:
-            _text(surf, small, line, (x0 + 12, y), color=col, shadow=False)
+            draw_text(surf, small, line, (x0 + 12, y), color=col, shadow=False)
             y += 15
         y += 6
     return surf
@@ -154,9 +154,9 @@ def render_error_map(error, scale: float | None = None, path=None):
 
 def save_error_map(error, out, scale: float | None = None, path=None) -> tuple[int, int]:
     """Render the error map of ``error`` and save it as PNG; returns its size (w, h)."""
-    from umbra.game.view.levelmap import _pygame
+    from umbra.game.view.levelmap import import_pygame
 
-    pg = _pygame()
+    pg = import_pygame()
     surf = render_error_map(error, scale, path)
     pg.image.save(surf, str(out))
     return surf.get_size()

@@ -24,8 +24,8 @@ from umbra.game.level.walkgrid import BLOCK_HEIGHT, mesh_footprint
 from umbra.game.view.mapfield import (
     LIGHT_COLOR,
     THRESHOLD_COLOR,
-    _light_overlay,
-    _threshold_outline,
+    light_overlay,
+    threshold_outline,
 )
 
 PANEL_W = 250           # legend panel width (px)
@@ -66,7 +66,7 @@ def world_to_px(level, scale: float, xz) -> np.ndarray:
     return (xz - np.asarray(level.world_min, float)) * scale + _margin(scale)
 
 
-def _pygame():
+def import_pygame():
     # Surfaces, fonts and image.save need no video driver, so the map never touches
     # SDL_VIDEODRIVER: setting it here would leak into a later window in the same process.
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
@@ -100,7 +100,7 @@ def _arrow(pg, surf, color, a, b, size):
                                   tuple(base - perp * size * 0.55)])
 
 
-def _text(surf, font, s, pos, color=TEXT, center=False, shadow=True):
+def draw_text(surf, font, s, pos, color=TEXT, center=False, shadow=True):
     img = font.render(s, True, color)
     r = img.get_rect()
     if center:
@@ -116,7 +116,7 @@ def _text(surf, font, s, pos, color=TEXT, center=False, shadow=True):
 
 def render_map(level, scale: float | None = None):
     """Draw ``level`` from above; returns a ``pygame.Surface`` of :func:`map_size`."""
-    pg = _pygame()
+    pg = import_pygame()
     if scale is None:
         scale = default_scale(level)
     scale = float(scale)
@@ -151,9 +151,9 @@ def render_map(level, scale: float | None = None):
         pg.draw.line(surf, grid5 if z % 5 == 0 else grid1, (m, Z), (m + w_px - 1, Z))
 
     # Light footprints.
-    overlay, above, shape = _light_overlay(pg, level, scale, w_px, h_px)
+    overlay, above, shape = light_overlay(pg, level, scale, w_px, h_px)
     surf.blit(overlay, (m, m))
-    surf.blit(_threshold_outline(pg, above, shape, w_px, h_px), (m, m))
+    surf.blit(threshold_outline(pg, above, shape, w_px, h_px), (m, m))
 
     # Exit (opaque: it must stay readable under a lamp). None in a level with errors
     # (umbra.game.view.errormap draws what parsed).
@@ -191,7 +191,7 @@ def render_map(level, scale: float | None = None):
             pg.draw.polygon(surf, col, pts)
             pg.draw.polygon(surf, _shade(col, 0.45), pts, 2)
         c = px(hull.mean(axis=0))
-        _text(surf, small, mi.name, (c[0], c[1]), center=True)
+        draw_text(surf, small, mi.name, (c[0], c[1]), center=True)
 
     # Lamps.
     for lamp in level.lamps:
@@ -203,7 +203,7 @@ def render_map(level, scale: float | None = None):
             pg.draw.line(surf, LAMP_COLOR, c, tuple(tip), 2)
         pg.draw.circle(surf, (0, 0, 0), c, 7)
         pg.draw.circle(surf, LAMP_COLOR, c, 5)
-        _text(surf, small, lamp.name, (c[0] + 8, c[1] + 4), color=LAMP_COLOR)
+        draw_text(surf, small, lamp.name, (c[0] + 8, c[1] + 4), color=LAMP_COLOR)
 
     # Guards' routes.
     for gi, g in enumerate(level.guards):
@@ -231,7 +231,7 @@ def render_map(level, scale: float | None = None):
         for k, q in enumerate(pts):
             pg.draw.circle(surf, col, q, 3)
             if k > 0:
-                _text(surf, small, str(k), (q[0] + 5, q[1] - 14), color=col)
+                draw_text(surf, small, str(k), (q[0] + 5, q[1] - 14), color=col)
         # Guard at its start, with its heading.
         p0 = np.asarray(pts[0])
         rad = max(5.0, 0.3 * scale)
@@ -241,7 +241,7 @@ def render_map(level, scale: float | None = None):
         if np.linalg.norm(d) > 0:
             tip = p0 + d / np.linalg.norm(d) * (rad + max(8.0, 0.5 * scale))
             pg.draw.line(surf, (255, 255, 255), p0, tuple(tip), 2)
-        _text(surf, small, f"{g.name} {g.speed:g} m/s", (p0[0] + rad + 3, p0[1] + 3), color=col)
+        draw_text(surf, small, f"{g.name} {g.speed:g} m/s", (p0[0] + rad + 3, p0[1] + 3), color=col)
 
     # Player start (None in a level with errors).
     if level.player_start is not None:
@@ -249,7 +249,7 @@ def render_map(level, scale: float | None = None):
         rad = max(5.0, 0.3 * scale)
         pg.draw.circle(surf, (0, 0, 0), ps, rad + 2)
         pg.draw.circle(surf, START_COLOR, ps, rad)
-        _text(surf, small, "START", (ps[0] + rad + 3, ps[1] - 6), color=START_COLOR)
+        draw_text(surf, small, "START", (ps[0] + rad + 3, ps[1] - 6), color=START_COLOR)
 
     # World border.
     pg.draw.rect(surf, (120, 120, 130), pg.Rect(m - 1, m - 1, w_px + 2, h_px + 2), 1)
@@ -317,20 +317,20 @@ def _legend(pg, surf, big, small, level, scale, W, H):
     pg.draw.rect(surf, (36, 38, 44), pg.Rect(x0, 0, PANEL_W, H))
     pg.draw.line(surf, (80, 80, 90), (x0, 0), (x0, H))
     x, y = x0 + 12, 12
-    _text(surf, big, level.name, (x, y))
+    draw_text(surf, big, level.name, (x, y))
     y += 30
     for line in wrap_text(small, level.description, PANEL_W - 24)[:4]:
-        _text(surf, small, line, (x, y), color=(190, 190, 190), shadow=False)
+        draw_text(surf, small, line, (x, y), color=(190, 190, 190), shadow=False)
         y += 15
     size = np.asarray(level.world_max) - np.asarray(level.world_min)
-    _text(surf, small, f"{size[0]:g} x {size[1]:g} m, {scale:.3g} px/m", (x, y),
+    draw_text(surf, small, f"{size[0]:g} x {size[1]:g} m, {scale:.3g} px/m", (x, y),
           color=(160, 160, 160), shadow=False)
     y += 22
 
     def row(draw, label):
         nonlocal y
         draw(pg.Rect(x, y, 26, 14))
-        _text(surf, small, label, (x + 36, y + 1), shadow=False)
+        draw_text(surf, small, label, (x + 36, y + 1), shadow=False)
         y += 21
 
     floor = _shade(_rgb(level.floor_color), 0.42)
@@ -360,19 +360,19 @@ def _legend(pg, surf, big, small, level, scale, W, H):
                    pg.draw.line(surf, (255, 255, 255), r.center, (r.right + 2, r.centery), 2)),
         "guard start, light at 1st point")
     y += 6
-    _text(surf, small, "view from above: x ->, z down", (x, y), color=(160, 160, 160), shadow=False)
+    draw_text(surf, small, "view from above: x ->, z down", (x, y), color=(160, 160, 160), shadow=False)
     y += 18
     for gi, g in enumerate(level.guards[:8]):
         col = GUARD_COLORS[gi % len(GUARD_COLORS)]
-        _text(surf, small, f"{g.name}: {g.mode}, {g.speed:g} m/s", (x, y), color=col, shadow=False)
+        draw_text(surf, small, f"{g.name}: {g.mode}, {g.speed:g} m/s", (x, y), color=col, shadow=False)
         y += 15
     if len(level.guards) > 8:
-        _text(surf, small, f"... and {len(level.guards) - 8} more guards", (x, y), shadow=False)
+        draw_text(surf, small, f"... and {len(level.guards) - 8} more guards", (x, y), shadow=False)
 
 
 def save_map(level, out, scale: float | None = None) -> tuple[int, int]:
     """Render and save the map as PNG at ``out``; returns its size (w, h)."""
-    pg = _pygame()
+    pg = import_pygame()
     surf = render_map(level, scale)
     out = Path(out)
     if out.parent and not out.parent.exists():

@@ -100,7 +100,7 @@ def floor_irradiance(level, points_xz: np.ndarray, lights=None) -> np.ndarray:
     return total
 
 
-def _light_overlay(pg, level, scale, w_px, h_px):
+def light_overlay(pg, level, scale, w_px, h_px):
     """RGBA surface of the world area: warm light with alpha following irradiance."""
     lo = np.asarray(level.world_min, float)
     step = max(1, int(math.ceil(math.sqrt(w_px * h_px / MAX_SAMPLES))))
@@ -129,7 +129,7 @@ def _light_overlay(pg, level, scale, w_px, h_px):
     return surf, above, (nx, nz)
 
 
-def _threshold_outline(pg, above, shape, w_px, h_px):
+def threshold_outline(pg, above, shape, w_px, h_px):
     """Pixels on the boundary of the "seen" region (irradiance >= see_threshold)."""
     edge = np.zeros_like(above)
     edge[1:, :] |= above[1:, :] != above[:-1, :]
