@@ -171,15 +171,7 @@ def run_batch(level_path, policy: str | Sequence[str] = "planner", seeds: Sequen
     list of EpisodeResult
         In seed order, equal to ``[run_episode(level_path, p, s, max_seconds) ...]``.
     """
-    seeds = [check_seed(s) for s in seeds]
-    names = [policy] * len(seeds) if isinstance(policy, str) else list(policy)
-    if len(names) != len(seeds):
-        raise ValueError(f"{len(names)} policies for {len(seeds)} seeds")
-    for p in names:
-        if p not in POLICIES:
-            raise ValueError(f"unknown policy {p!r}; expected one of {', '.join(POLICIES)}")
-    if not max_seconds > 0:
-        raise ValueError(f"max_seconds must be > 0, got {max_seconds}")
+    seeds, names = _checked(policy, seeds, max_seconds)
     if not seeds:
         return []
     arena = load_arena(level_path)
@@ -224,17 +216,34 @@ def run_batch(level_path, policy: str | Sequence[str] = "planner", seeds: Sequen
             if now != done:
                 done = now
                 progress(done, B)
-    out = []
-    for i in range(B):
-        st = STATUSES[batch.status[i]]
-        out.append(EpisodeResult(
-            level=arena.level.name, policy=names[i], seed=int(seeds[i]),
-            status="timeout" if st == "playing" else st,
-            time=round(float(batch.time[i]), 9), steps=int(batch.frame[i]),
-            max_exposure=float(max_e[i]), times_seen=int(sightings[i]),
-            seen_steps=int(seen_steps[i]),
-            player_pos=tuple(float(v) for v in batch.player_pos[i]),
-            guard_pos=tuple(tuple(float(v) for v in p) for p in batch.guard_pos[i]),
-            caught_by=caught_by(arena, st, batch.guard_state[i]),
-            inputs=None if rows is None else np.array(rows[i], float).reshape(-1, 4)))
-    return out
+    return [_result(arena, batch, i, names[i], seeds[i], max_e[i], sightings[i], seen_steps[i],
+                    None if rows is None else rows[i]) for i in range(B)]
+
+
+def _checked(policy, seeds, max_seconds) -> tuple[list[int], list[str]]:
+    """:func:`run_batch`'s seeds and one policy name per seed, checked."""
+    seeds = [check_seed(s) for s in seeds]
+    names = [policy] * len(seeds) if isinstance(policy, str) else list(policy)
+    if len(names) != len(seeds):
+        raise ValueError(f"{len(names)} policies for {len(seeds)} seeds")
+    for p in names:
+        if p not in POLICIES:
+            raise ValueError(f"unknown policy {p!r}; expected one of {', '.join(POLICIES)}")
+    if not max_seconds > 0:
+        raise ValueError(f"max_seconds must be > 0, got {max_seconds}")
+    return seeds, names
+
+
+def _result(arena, batch: WorldBatch, i: int, policy: str, seed: int, max_e, sightings,
+            seen_steps, rows) -> EpisodeResult:
+    """World ``i``'s episode as an :class:`EpisodeResult`."""
+    st = STATUSES[batch.status[i]]
+    return EpisodeResult(
+        level=arena.level.name, policy=policy, seed=int(seed),
+        status="timeout" if st == "playing" else st,
+        time=round(float(batch.time[i]), 9), steps=int(batch.frame[i]),
+        max_exposure=float(max_e), times_seen=int(sightings), seen_steps=int(seen_steps),
+        player_pos=tuple(float(v) for v in batch.player_pos[i]),
+        guard_pos=tuple(tuple(float(v) for v in p) for p in batch.guard_pos[i]),
+        caught_by=caught_by(arena, st, batch.guard_state[i]),
+        inputs=None if rows is None else np.array(rows, float).reshape(-1, 4))

@@ -23,6 +23,38 @@ from pathlib import Path
 import numpy as np
 
 
+def _plan(ax, level, lo, hi) -> None:
+    """The level's plan on ``ax``: boxes (overhead ones outlined), meshes, the exit, the
+    start and the patrols."""
+    from matplotlib.patches import Rectangle
+
+    from umbra.game.level.walkgrid import blocks_walking
+
+    for b in level.boxes:
+        solid = blocks_walking(b.min, b.max)   # else overhead (a lintel): outline only
+        ax.add_patch(Rectangle((b.min[0], b.min[2]), b.max[0] - b.min[0], b.max[2] - b.min[2],
+                               fc=(0.55, 0.55, 0.6, 0.9) if solid else "none",
+                               ec="k" if solid else (0.6, 0.6, 0.65), lw=0.4,
+                               ls="-" if solid else "--"))
+    for m in level.meshes:
+        a, c = m.bounds
+        ax.add_patch(Rectangle((a[0], a[2]), c[0] - a[0], c[2] - a[2],
+                               fc=(0.5, 0.6, 0.5, 0.8), ec="k", lw=0.4))
+    e0, e1 = np.asarray(level.exit_min, float), np.asarray(level.exit_max, float)
+    ax.add_patch(Rectangle(e0, *(e1 - e0), fc=(0.2, 0.8, 0.4, 0.35), ec=(0.1, 0.6, 0.3), lw=1.2))
+    ax.plot(*level.player_start, marker="o", ms=6, mfc=(0.3, 0.6, 1.0), mec="w", ls="")
+    for g in level.guards:
+        p = np.asarray(g.patrol, float)
+        if g.mode == "loop":
+            p = np.vstack([p, p[:1]])
+        ax.plot(p[:, 0], p[:, 1], color=(0.9, 0.25, 0.25), lw=0.9, alpha=0.8)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(hi[1], lo[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("z (m)")
+
+
 def save_heatmap(out, level, coverage, light, results, title: str = "") -> None:
     """Write the two-panel PNG to ``out``.
 
@@ -41,40 +73,12 @@ def save_heatmap(out, level, coverage, light, results, title: str = "") -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.colors import LogNorm
-    from matplotlib.patches import Rectangle
 
     lo, hi = np.asarray(level.world_min, float), np.asarray(level.world_max, float)
     extent = (lo[0], hi[0], hi[1], lo[1])          # z grows downward
     w, h = hi - lo
     fig, axes = plt.subplots(1, 2, figsize=(2 * min(7.0, 0.35 * w + 2), min(6.5, 0.35 * h + 1.6)),
                              dpi=110, constrained_layout=True)
-
-    from umbra.game.level.walkgrid import blocks_walking
-
-    def plan(ax):
-        for b in level.boxes:
-            solid = blocks_walking(b.min, b.max)   # else overhead (a lintel): outline only
-            ax.add_patch(Rectangle((b.min[0], b.min[2]), b.max[0] - b.min[0], b.max[2] - b.min[2],
-                                   fc=(0.55, 0.55, 0.6, 0.9) if solid else "none",
-                                   ec="k" if solid else (0.6, 0.6, 0.65), lw=0.4,
-                                   ls="-" if solid else "--"))
-        for m in level.meshes:
-            a, c = m.bounds
-            ax.add_patch(Rectangle((a[0], a[2]), c[0] - a[0], c[2] - a[2],
-                                   fc=(0.5, 0.6, 0.5, 0.8), ec="k", lw=0.4))
-        e0, e1 = np.asarray(level.exit_min, float), np.asarray(level.exit_max, float)
-        ax.add_patch(Rectangle(e0, *(e1 - e0), fc=(0.2, 0.8, 0.4, 0.35), ec=(0.1, 0.6, 0.3), lw=1.2))
-        ax.plot(*level.player_start, marker="o", ms=6, mfc=(0.3, 0.6, 1.0), mec="w", ls="")
-        for g in level.guards:
-            p = np.asarray(g.patrol, float)
-            if g.mode == "loop":
-                p = np.vstack([p, p[:1]])
-            ax.plot(p[:, 0], p[:, 1], color=(0.9, 0.25, 0.25), lw=0.9, alpha=0.8)
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(hi[1], lo[1])
-        ax.set_aspect("equal")
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("z (m)")
 
     ax = axes[0]
     field = light.mean
@@ -84,7 +88,7 @@ def save_heatmap(out, level, coverage, light, results, title: str = "") -> None:
         xs = lo[0] + (np.arange(field.shape[1]) + 0.5) * light.cell
         zs = lo[1] + (np.arange(field.shape[0]) + 0.5) * light.cell
         ax.contour(xs, zs, field, levels=[level.tuning.see_threshold], colors="c", linewidths=0.8)
-    plan(ax)
+    _plan(ax, level, lo, hi)
     ax.set_title(f"time-averaged light ({light.samples} samples; cyan: see_threshold)", fontsize=9)
     fig.colorbar(im, ax=ax, shrink=0.8, label="exposure")
 
@@ -97,7 +101,7 @@ def save_heatmap(out, level, coverage, light, results, title: str = "") -> None:
                         norm=LogNorm(vmin=1, vmax=counts.max()), interpolation="nearest")
         fig.colorbar(im2, ax=ax, shrink=0.8, label="world-ticks per cell")
     caught = np.array([r.player_pos for r in results if r.status == "caught"], float).reshape(-1, 2)
-    plan(ax)
+    _plan(ax, level, lo, hi)
     if len(caught):
         ax.plot(caught[:, 0], caught[:, 1], ls="", marker="x", ms=6, mew=1.6, color=(1.0, 0.1, 0.1),
                 label=f"caught ({len(caught)})")

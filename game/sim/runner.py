@@ -160,20 +160,35 @@ def run_many(level_path, policy: str = "planner", seeds: Iterable[int] = (0,), w
         chunks = _chunks(seeds, batch_size, workers)
         return _run_ray(path, policy, chunks, workers, max_seconds, progress, record_inputs,
                         ray_address, total)
-    results: list[EpisodeResult | None] = [None] * total
     if workers == 1 or total <= 1:
-        done, start = 0, 0
-        for chunk in _chunks(seeds, batch_size, 1):
-            def tick(d, _n, base=done):
-                if progress:
-                    progress(base + d, total, None)
-            got = run_batch(path, policy, chunk, max_seconds, record_inputs, progress=tick)
-            results[start:start + len(chunk)] = got
-            start += len(chunk)
-            done += len(chunk)
-        return results
+        return _run_here(path, policy, seeds, batch_size, max_seconds, progress, record_inputs)
+    return _run_processes(path, policy, seeds, batch_size, workers, max_seconds, progress,
+                          record_inputs)
+
+
+def _run_here(path, policy, seeds, batch_size, max_seconds, progress, record_inputs):
+    """:func:`run_many`'s chunks one after another in this process."""
+    total = len(seeds)
+    results: list[EpisodeResult | None] = [None] * total
+    done, start = 0, 0
+    for chunk in _chunks(seeds, batch_size, 1):
+        def tick(d, _n, base=done):
+            if progress:
+                progress(base + d, total, None)
+        got = run_batch(path, policy, chunk, max_seconds, record_inputs, progress=tick)
+        results[start:start + len(chunk)] = got
+        start += len(chunk)
+        done += len(chunk)
+    return results
+
+
+def _run_processes(path, policy, seeds, batch_size, workers, max_seconds, progress,
+                   record_inputs):
+    """:func:`run_many`'s chunks over worker processes (results in seed order)."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
+    total = len(seeds)
+    results: list[EpisodeResult | None] = [None] * total
     chunks = _chunks(seeds, batch_size, workers)
     starts = np.concatenate([[0], np.cumsum([len(c) for c in chunks])[:-1]])
     with ProcessPoolExecutor(max_workers=min(workers, len(chunks))) as pool:

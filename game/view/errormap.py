@@ -57,6 +57,41 @@ def drawn_level(partial: Level | None, places, path=None) -> Level:
     return partial
 
 
+def _mark_place(pg, surf, level, scale: float, place):
+    """Draw one error's place (a point, a segment or a rectangle) in red on ``surf``;
+    returns where its number goes (None for an unknown kind)."""
+    from umbra.game.view.levelmap import world_to_px
+
+    kind, data = place
+    label_at = None
+    if kind == "point":
+        c = world_to_px(level, scale, data)
+        c = (float(c[0]), float(c[1]))
+        r = max(8.0, 0.35 * scale)
+        pg.draw.circle(surf, (255, 255, 255), c, r + 2, 5)
+        pg.draw.circle(surf, ERROR_COLOR, c, r, 3)
+        d = r * 0.7
+        pg.draw.line(surf, ERROR_COLOR, (c[0] - d, c[1] - d), (c[0] + d, c[1] + d), 2)
+        pg.draw.line(surf, ERROR_COLOR, (c[0] - d, c[1] + d), (c[0] + d, c[1] - d), 2)
+        label_at = (c[0] + r + 2, c[1] - r - 14)
+    elif kind == "segment":
+        a, b = (world_to_px(level, scale, q) for q in data)
+        # White under red: stands apart from a red guard's route.
+        pg.draw.line(surf, (255, 255, 255), tuple(a), tuple(b), 9)
+        pg.draw.line(surf, ERROR_COLOR, tuple(a), tuple(b), 5)
+        m = (a + b) / 2
+        label_at = (float(m[0]) + 6, float(m[1]) - 18)
+    elif kind == "rect":
+        a, b = (world_to_px(level, scale, q) for q in data)
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        rect = pg.Rect(round(lo[0]) - 2, round(lo[1]) - 2, max(1, round(hi[0] - lo[0])) + 4,
+                       max(1, round(hi[1] - lo[1])) + 4)
+        pg.draw.rect(surf, (255, 255, 255), rect.inflate(4, 4), 2)
+        pg.draw.rect(surf, ERROR_COLOR, rect, 3)
+        label_at = (rect.right + 3, rect.top - 16)
+    return label_at
+
+
 def render_error_map(error, scale: float | None = None, path=None):
     """Draw a :class:`~umbra.game.level.LevelError` on the map; returns a ``pygame.Surface``.
 
@@ -103,45 +138,25 @@ def render_error_map(error, scale: float | None = None, path=None):
     for k, place in enumerate(places):
         if place is None:
             continue
-        kind, data = place
-        label_at = None
-        if kind == "point":
-            c = world_to_px(level, scale, data)
-            c = (float(c[0]), float(c[1]))
-            r = max(8.0, 0.35 * scale)
-            pg.draw.circle(surf, (255, 255, 255), c, r + 2, 5)
-            pg.draw.circle(surf, ERROR_COLOR, c, r, 3)
-            d = r * 0.7
-            pg.draw.line(surf, ERROR_COLOR, (c[0] - d, c[1] - d), (c[0] + d, c[1] + d), 2)
-            pg.draw.line(surf, ERROR_COLOR, (c[0] - d, c[1] + d), (c[0] + d, c[1] - d), 2)
-            label_at = (c[0] + r + 2, c[1] - r - 14)
-        elif kind == "segment":
-            a, b = (world_to_px(level, scale, q) for q in data)
-            # White under red: stands apart from a red guard's route.
-            pg.draw.line(surf, (255, 255, 255), tuple(a), tuple(b), 9)
-            pg.draw.line(surf, ERROR_COLOR, tuple(a), tuple(b), 5)
-            m = (a + b) / 2
-            label_at = (float(m[0]) + 6, float(m[1]) - 18)
-        elif kind == "rect":
-            a, b = (world_to_px(level, scale, q) for q in data)
-            lo, hi = np.minimum(a, b), np.maximum(a, b)
-            rect = pg.Rect(round(lo[0]) - 2, round(lo[1]) - 2, max(1, round(hi[0] - lo[0])) + 4,
-                           max(1, round(hi[1] - lo[1])) + 4)
-            pg.draw.rect(surf, (255, 255, 255), rect.inflate(4, 4), 2)
-            pg.draw.rect(surf, ERROR_COLOR, rect, 3)
-            label_at = (rect.right + 3, rect.top - 16)
+        label_at = _mark_place(pg, surf, level, scale, place)
         if label_at is not None:
             draw_text(surf, big, str(k + 1), label_at, color=ERROR_COLOR)
     surf.set_clip(None)
 
-    # The error list.
-    x0 = W
+    _error_list(pg, surf, W, big, small, wrapped, places)
+    return surf
+
+
+def _error_list(pg, surf, x0: int, big, small, wrapped, places) -> None:
+    """The numbered error list in the panel right of ``x0`` (red where marked)."""
+    from umbra.game.view.levelmap import draw_text
+
     pg.draw.rect(surf, ERROR_BG, pg.Rect(x0, 0, ERROR_PANEL_W, surf.get_height()))
     pg.draw.line(surf, ERROR_COLOR, (x0, 0), (x0, surf.get_height()), 2)
-    n = len(messages)
+    n = len(wrapped)
     draw_text(surf, big, f"{n} error{'s' * (n != 1)}", (x0 + 12, 12), color=ERROR_COLOR)
     draw_text(surf, small, "red: marked on the map with its number", (x0 + 140, 20),
-          color=(200, 170, 170), shadow=False)
+              color=(200, 170, 170), shadow=False)
     y = 44
     for k, lines in enumerate(wrapped):
         col = ERROR_COLOR if places[k] is not None else PANEL_TEXT
@@ -149,7 +164,6 @@ def render_error_map(error, scale: float | None = None, path=None):
             draw_text(surf, small, line, (x0 + 12, y), color=col, shadow=False)
             y += 15
         y += 6
-    return surf
 
 
 def save_error_map(error, out, scale: float | None = None, path=None) -> tuple[int, int]:

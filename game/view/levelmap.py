@@ -139,6 +139,33 @@ def render_map(level, scale: float | None = None):
     map_clip = pg.Rect(0, 0, W - PANEL_W, H)
     surf.set_clip(map_clip)
 
+    _draw_floor(pg, surf, level, px, m, w_px, h_px)
+
+    # Light footprints.
+    overlay, above, shape = light_overlay(pg, level, scale, w_px, h_px)
+    surf.blit(overlay, (m, m))
+    surf.blit(threshold_outline(pg, above, shape, w_px, h_px), (m, m))
+
+    _draw_exit(pg, surf, level, px, font)
+    _draw_boxes(pg, surf, level, px, small)
+    _draw_meshes(pg, surf, level, px, small)
+    _draw_lamps(pg, surf, level, px, small, scale)
+    _draw_guards(pg, surf, level, px, small, scale)
+    _draw_start(pg, surf, level, px, small, scale)
+
+    # World border.
+    pg.draw.rect(surf, (120, 120, 130), pg.Rect(m - 1, m - 1, w_px + 2, h_px + 2), 1)
+
+    surf.set_clip(None)
+    _legend(pg, surf, big, small, level, scale, W, H)
+    _scale_bar(pg, surf, small, scale, W - PANEL_W + 14, H - 16)
+    return surf
+
+
+def _draw_floor(pg, surf, level, px, m, w_px, h_px) -> None:
+    """Floor and its metre grid."""
+    lo = np.asarray(level.world_min, float)
+    hi = np.asarray(level.world_max, float)
     # Floor, dimmed: unlit floor must read as dark so the light footprints stand out.
     floor = _shade(_rgb(level.floor_color), 0.42)
     pg.draw.rect(surf, floor, pg.Rect(m, m, w_px, h_px))
@@ -150,11 +177,9 @@ def render_map(level, scale: float | None = None):
         Z = px((lo[0], z))[1]
         pg.draw.line(surf, grid5 if z % 5 == 0 else grid1, (m, Z), (m + w_px - 1, Z))
 
-    # Light footprints.
-    overlay, above, shape = light_overlay(pg, level, scale, w_px, h_px)
-    surf.blit(overlay, (m, m))
-    surf.blit(threshold_outline(pg, above, shape, w_px, h_px), (m, m))
 
+def _draw_exit(pg, surf, level, px, font) -> None:
+    """The exit zone, labelled."""
     # Exit (opaque: it must stay readable under a lamp). None in a level with errors
     # (umbra.game.view.errormap draws what parsed).
     if level.exit_min is not None:
@@ -167,6 +192,9 @@ def render_map(level, scale: float | None = None):
         if lbl.get_width() < exit_rect.width - 2 and lbl.get_height() < exit_rect.height - 2:
             surf.blit(lbl, lbl.get_rect(center=exit_rect.center))
 
+
+def _draw_boxes(pg, surf, level, px, small) -> None:
+    """The boxes, by height."""
     # Boxes: blocking ones filled; overhead ones (walked under) only outlined.
     for b in sorted(level.boxes, key=lambda b: float(b.max[1])):
         p0, p1 = px((b.min[0], b.min[2])), px((b.max[0], b.max[2]))
@@ -182,6 +210,9 @@ def render_map(level, scale: float | None = None):
         pg.draw.rect(surf, _shade(col, 0.45), r, 1)
         _box_label(pg, surf, small, b.name, float(b.max[1]), r)
 
+
+def _draw_meshes(pg, surf, level, px, small) -> None:
+    """The meshes' footprints."""
     # Meshes: their floor footprint (the rectangle of their bounds, as everywhere).
     for mi in level.meshes:
         hull = mesh_footprint(mi.name, mi.vertices).polygon   # the one footprint it has
@@ -193,6 +224,9 @@ def render_map(level, scale: float | None = None):
         c = px(hull.mean(axis=0))
         draw_text(surf, small, mi.name, (c[0], c[1]), center=True)
 
+
+def _draw_lamps(pg, surf, level, px, small, scale) -> None:
+    """The lamps and their aim."""
     # Lamps.
     for lamp in level.lamps:
         lt = lamp.light
@@ -205,6 +239,9 @@ def render_map(level, scale: float | None = None):
         pg.draw.circle(surf, LAMP_COLOR, c, 5)
         draw_text(surf, small, lamp.name, (c[0] + 8, c[1] + 4), color=LAMP_COLOR)
 
+
+def _draw_guards(pg, surf, level, px, small, scale) -> None:
+    """The guards' routes, directions and starts."""
     # Guards' routes.
     for gi, g in enumerate(level.guards):
         col = GUARD_COLORS[gi % len(GUARD_COLORS)]
@@ -243,6 +280,9 @@ def render_map(level, scale: float | None = None):
             pg.draw.line(surf, (255, 255, 255), p0, tuple(tip), 2)
         draw_text(surf, small, f"{g.name} {g.speed:g} m/s", (p0[0] + rad + 3, p0[1] + 3), color=col)
 
+
+def _draw_start(pg, surf, level, px, small, scale) -> None:
+    """The player's start."""
     # Player start (None in a level with errors).
     if level.player_start is not None:
         ps = px(level.player_start)
@@ -250,14 +290,6 @@ def render_map(level, scale: float | None = None):
         pg.draw.circle(surf, (0, 0, 0), ps, rad + 2)
         pg.draw.circle(surf, START_COLOR, ps, rad)
         draw_text(surf, small, "START", (ps[0] + rad + 3, ps[1] - 6), color=START_COLOR)
-
-    # World border.
-    pg.draw.rect(surf, (120, 120, 130), pg.Rect(m - 1, m - 1, w_px + 2, h_px + 2), 1)
-
-    surf.set_clip(None)
-    _legend(pg, surf, big, small, level, scale, W, H)
-    _scale_bar(pg, surf, small, scale, W - PANEL_W + 14, H - 16)
-    return surf
 
 
 def _box_label(pg, surf, font, name, height, r):

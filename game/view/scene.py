@@ -115,6 +115,21 @@ def default_camera(level: Level, side: str = "south") -> Camera:
                   fov_y=55.0, far=max(200.0, 4 * extent))
 
 
+def _hidden_over(level: Level, camera: Camera, pmin, pmax, n_boxes: int):
+    """Roof beams and gantries between the camera and the player's body [pmin, pmax]
+    (1, 3) are cut out of the view (their shadows stay): the player is seen walking
+    under them. The (n_boxes,) mask, or None when nothing is cut."""
+    mid = (pmin[0] + pmax[0]) / 2
+    points = np.array([[mid[0], pmin[0, 1] + 0.1, mid[2]], mid,
+                       [mid[0], pmax[0, 1] - 0.05, mid[2]]])
+    cut = cutaway(level.box_min, level.box_max, camera.eye, points)
+    if not cut.any():
+        return None
+    hidden = np.zeros(n_boxes, bool)
+    hidden[:len(cut)] = cut
+    return hidden
+
+
 def build_frame(level: Level, camera: Camera, time: float,
                 guard_pos: np.ndarray | None = None, guard_heading: np.ndarray | None = None,
                 guard_yaw: np.ndarray | None = None, player_xz=None,
@@ -176,17 +191,7 @@ def build_frame(level: Level, camera: Camera, time: float,
     meshes = tuple(Mesh(key=mesh_key(level, m), vertices=m.vertices, faces=m.faces,
                         color=tuple(m.color)) for m in level.meshes)
     box_min, box_max = np.vstack(mins), np.vstack(maxs)
-    hidden = None
-    if player_xz is not None:
-        # Roof beams and gantries between the camera and the player are cut out of the
-        # view (their shadows stay): the player is seen walking under them.
-        mid = (pmin[0] + pmax[0]) / 2
-        points = np.array([[mid[0], pmin[0, 1] + 0.1, mid[2]], mid,
-                           [mid[0], pmax[0, 1] - 0.05, mid[2]]])
-        cut = cutaway(level.box_min, level.box_max, camera.eye, points)
-        if cut.any():
-            hidden = np.zeros(len(box_min), bool)
-            hidden[:len(cut)] = cut
+    hidden = None if player_xz is None else _hidden_over(level, camera, pmin, pmax, len(box_min))
     return FrameDescription(
         camera=camera,
         box_min=box_min, box_max=box_max, box_color=np.vstack(cols),
