@@ -63,3 +63,39 @@ def test_the_real_tree_is_stamped_with_its_sources():
     # umbra.game.world's import ran refresh() on this tree.
     stamp = jit_cache.ROOT / jit_cache.STAMP
     assert stamp.read_text() == jit_cache.sources_digest()
+
+
+def test_the_step_runs_where_no_kernel_cache_can_be_written(tmp_path):
+    # A read-only install with nowhere to cache: numba looks only at NUMBA_CACHE_DIR (as
+    # where the package folder and the user-wide folder cannot be written), and that
+    # cannot be made (a file stands where its parent should be). numba would raise on
+    # import; instead the kernels compile for this process only, and the step gives the
+    # same world as here (where they come from the cache).
+    import os
+    import subprocess
+    import sys
+
+    from umbra.game.level import load_level
+    from umbra.game.world import new_world, step
+    from umbra.paths import resolve_level
+
+    (tmp_path / "not-a-folder").write_text("")
+    code = ("from umbra.game.level import load_level\n"
+            "from umbra.game.world import new_world, step\n"
+            "from umbra.paths import resolve_level\n"
+            "w = new_world(load_level(resolve_level('tutorial')), seed=3)\n"
+            "for _ in range(5):\n"
+            "    w = step(w, [1.0, 0.3, 1.0, 0.0])\n"
+            "from umbra.game.world.compiled import common\n"
+            "print(common.JIT['cache'], w.frame, w.player_pos.tobytes().hex(), w.exposure.hex())\n")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "not-a-folder" / "cache"),
+           "NUMBA_CACHE_LOCATOR_CLASSES": "UserProvidedCacheLocator"}
+    env.pop("UMBRA_STEP", None)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       env=env, cwd=jit_cache.ROOT, timeout=300)
+    assert r.returncode == 0, r.stderr
+    w = new_world(load_level(resolve_level("tutorial")), seed=3)
+    for _ in range(5):
+        w = step(w, [1.0, 0.3, 1.0, 0.0])
+    assert r.stdout.split() == ["False", "5", w.player_pos.tobytes().hex(), w.exposure.hex()]
+    assert not (tmp_path / "not-a-folder").stat().st_size     # nothing was written there

@@ -443,3 +443,76 @@ def test_start_camera_looks_into_the_level(level):
     meets_floor = t_floor <= t_edge
     meets_wall = not arena.occluders.segment_visible([eye], [eye + t_edge * top])[0]
     assert meets_floor or meets_wall, (level, eye, top, t_floor, t_edge)
+
+
+LOADING_SCRIPT = r"""
+import json, sys, threading, time
+import numpy as np
+from umbra.game.view import loading
+from umbra.game.view.hud import HudLayer
+from umbra.game.view.window import open_window
+
+w = open_window((320, 180), "loading test")
+hud = HudLayer(w.ctx, w.size)
+frames, drawn = [], threading.Event()
+flip = w.flip
+
+def read_then_flip():
+    data = w.ctx.screen.read(viewport=(0, 0, 320, 180), components=3, alignment=1)
+    frames.append((job.done, np.frombuffer(data, np.uint8).reshape(180, 320, 3)[::-1]))
+    drawn.set()
+    flip()
+
+w.flip = read_then_flip
+
+def warm(progress):                       # stands in for the kernels' compile
+    progress(2, 4, "perceive")
+    drawn.wait(20)
+    time.sleep(0.3)                       # a few more frames at 2 of 4
+    progress(4, 4, "ready")
+    return 1.5
+
+t0 = time.perf_counter()
+job = loading.WarmUp(warm)
+ok = loading.warm_up_on_screen(w, hud, "Umbra - test", job)
+np.save(sys.argv[1], [f for done, f in frames if done == 2][-1])
+
+def closing(progress):                    # the window is closed while it compiles
+    import pygame
+    progress(0, 4, "move")
+    pygame.event.post(pygame.event.Event(pygame.QUIT))
+    time.sleep(30)
+    return 0.0
+
+t1 = time.perf_counter()
+closed = loading.warm_up_on_screen(w, hud, "Umbra - test", loading.WarmUp(closing))
+print(json.dumps({"ok": ok, "seconds": job.seconds, "frames": len(frames),
+                  "closed": closed, "close_s": time.perf_counter() - t1,
+                  "line": job.line()}))
+"""
+
+
+def test_the_loading_screen_shows_the_stage_and_its_progress_and_answers_close(tmp_path):
+    # The kernels warm up in a thread while the window draws the loading line and a
+    # bar of the stages done; closing the window then returns at once.
+    _need_xvfb()
+    from umbra.game.view.loading import BAR_COLOR, TEXT_COLOR
+
+    out = tmp_path / "frame.npy"
+    r = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 640x480x24", sys.executable, "-c",
+                        LOADING_SCRIPT, str(out)], capture_output=True, text=True, cwd=ROOT,
+                       timeout=120, env={k: v for k, v in os.environ.items()
+                                         if k != "SDL_VIDEODRIVER"})
+    assert r.returncode == 0, r.stdout + r.stderr
+    got = json.loads(r.stdout.strip().splitlines()[-1])
+    assert got["ok"] is True and got["seconds"] == 1.5 and got["frames"] >= 2
+    assert got["closed"] is False and got["close_s"] < 5.0
+    assert got["line"] == "preparing rules: ready (4 of 4)"
+    img = np.load(out).astype(int)
+    # A frame drawn at 2 of 4 done: the bar (280 px wide at 320 px) half full.
+    bar = (np.abs(img - BAR_COLOR).sum(axis=2) < 30)
+    rows = np.nonzero(bar.any(axis=1))[0]
+    assert len(rows) == 8
+    assert abs(bar[rows[0]].sum() - 140) <= 2
+    text = (np.abs(img - TEXT_COLOR).sum(axis=2) < 60)
+    assert text[: rows[0] - 3].sum() > 100       # the stage line above the bar

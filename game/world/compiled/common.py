@@ -28,7 +28,23 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-JIT = dict(cache=True, nogil=True)
+def _probe():   # pragma: no cover (never called: it only asks numba where it would cache)
+    pass
+
+
+def can_cache() -> bool:
+    """Whether numba finds a folder it may cache kernels in: beside these sources, else its
+    user-wide cache folder (a read-only install), or ``NUMBA_CACHE_DIR``. Where it finds
+    none, ``cache=True`` would make numba raise on import; the kernels then compile for
+    this process only."""
+    try:
+        njit(cache=True)(_probe)
+    except RuntimeError:
+        return False
+    return True
+
+
+JIT = dict(cache=can_cache(), nogil=True)
 INF = np.inf
 
 # umbra.game.world.guards' states and umbra.game.world.player's stances (checked by a test).
