@@ -2,7 +2,7 @@
 
 ``gymnasium.make_vec("Umbra-v0", num_envs=N, vectorization_mode="vector_entry_point")``
 builds it. All N worlds live in one :class:`umbra.game.world.batch.WorldBatch` and are stepped
-by one :func:`~umbra.game.world.batch.step_batch` call per ``step``; observations and rewards
+by one :func:`~umbra.game.world.update.step_batch` call per ``step``; observations and rewards
 come from the same batched functions as :class:`umbra.game.rl.env.UmbraEnv`'s, so the
 trajectories equal those of N single environments (``vectorization_mode="sync"``) with
 the same seeds, step for step.

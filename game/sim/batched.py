@@ -1,7 +1,7 @@
 """Many episodes of one level in one batched world: :func:`run_batch`.
 
-The worlds of all episodes are stepped together by :func:`umbra.game.world.batch.step_batch`
-(one numpy program per tick for every episode still running), and the results equal
+The worlds of all episodes are stepped together by :func:`umbra.game.world.update.step_batch`
+(one compiled step per tick for every episode still running), and the results equal
 :func:`umbra.game.sim.episodes.run_episode` per seed, field for field. Policies that only play
 back stored inputs (``planner``, ``capture``, ``idle``) are evaluated for every world at
 once by indexing a (B, T, 4) table; the others (``random``, ``rush``) are small

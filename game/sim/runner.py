@@ -1,7 +1,7 @@
 """Many headless episodes: :func:`run_many` over batched worlds, worker processes or Ray tasks.
 
 Episodes are played in chunks of up to ``batch_size`` worlds, each chunk one batched
-world (:func:`umbra.game.sim.batched.run_batch`: one numpy step per tick for all its
+world (:func:`umbra.game.sim.batched.run_batch`: one compiled step per tick for all its
 episodes). A chunk runs in this process, in a worker process, or as one Ray task, so a
 task carries a batch of episodes rather than one. :func:`run_many` returns the same
 results, in seed order, for any chunking, worker count and backend (the batched world is

@@ -199,7 +199,7 @@ def walk(playing, state, pause0, wp0, path_pts, path_len, guard_speed, cs, d_loo
                     gpos[b, g, 0] = gpos[b, g, 0] + adv * (d0 / unit)
                     gpos[b, g, 1] = gpos[b, g, 1] + adv * (d1 / unit)
                 heading[b, g] = new_h
-            # batch_events.ends_of_paths: at the end, the index goes back to 0; only a
+            # events.ends_of_paths: at the end, the index goes back to 0; only a
             # returning guard or a searching one done pausing has something to decide.
             if wp[b, g] >= path_len[b, g] and (sg == SUSPICIOUS or sg == RETURNING):
                 wp[b, g] = 0
