@@ -26,8 +26,10 @@ from umbra.game.world.state import DT, World, check_seed, new_world_fields
 STEPS = ("compiled", "reference")
 """The two forms of the step: the fast compiled one and the readable reference."""
 
-STEP = os.environ.get("UMBRA_STEP", "compiled")
-"""The form that runs (environment variable ``UMBRA_STEP``, default ``compiled``)."""
+_ASKED = os.environ.get("UMBRA_STEP", "compiled")
+STEP = "reference" if _ASKED == "numpy" else _ASKED
+"""The form that runs (environment variable ``UMBRA_STEP``, default ``compiled``; the old
+``numpy``, whose numpy program is gone, selects the reference)."""
 
 
 def _form(which: str | None) -> str:
