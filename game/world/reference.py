@@ -114,6 +114,8 @@ def move(world: World, inputs: Inputs, dt: float) -> Moved:
 
 
 def _walk_guards(world: World, m: Moved, dt: float) -> None:
+    """Patrolling guards walk their route (after turning to it), standing ones turn to
+    what they look at, searching and returning ones walk their path's next waypoint."""
     A, T = world.arena, world.tuning
     G = A.n_guards
     pos, heading, prog, state, pause = m.guard_pos, m.guard_heading, m.guard_progress, \

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from umbra.game.world.batch import WorldBatch, check_actions, PLAYING
+from umbra.game.world.batch import PLAYING, WorldBatch, check_actions
 from umbra.game.world.compiled import move as move_kernels
 from umbra.game.world.compiled import sight as sight_kernels
 from umbra.game.world.compiled.events import Events, new_paths, path_ends, paths_back
