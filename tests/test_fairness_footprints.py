@@ -1,9 +1,10 @@
 """One footprint per mesh: what the walk grid calls walkable, collision never moves.
 
 The loader's checks, the walk grid, the guards' paths, the player's collision and the
-map all use :func:`umbra.game.level.walkgrid.mesh_footprint` (the rectangle of a mesh's
-bounds); before, the walk grid used the convex hull and collision the rectangle, so a
-level that passed ``level check`` could leave the planner stuck against empty floor.
+map all use :func:`umbra.game.level.walkgrid.mesh_footprint` (the convex hull of the mesh
+over the blocking band of heights); once the walk grid used the convex hull and
+collision the rectangle of the bounds, so a level that passed ``level check`` could leave
+the planner stuck against empty floor.
 """
 
 from __future__ import annotations
@@ -49,8 +50,8 @@ def _free_centres(level, cell):
 def test_walkable_positions_are_not_moved_by_collision(tmp_path, yaw, scale):
     lv = _mesh_level(tmp_path, yaw, scale)
     pts, r = _free_centres(lv, 0.1)
-    rmin, rmax = colliders(lv)
-    moved = [p for p in pts if not np.array_equal(push_out(p, r, rmin, rmax), p)]
+    rmin, rmax, meshes = colliders(lv)
+    moved = [p for p in pts if not np.array_equal(push_out(p, r, rmin, rmax, meshes=meshes), p)]
     assert not moved, moved[:3]
     # The same through the world's step (the batched collision): standing still there
     # stays there.
@@ -64,9 +65,9 @@ def test_walkable_positions_are_not_moved_by_collision(tmp_path, yaw, scale):
 def test_courtyard_statue_has_one_footprint():
     lv = load_level(ROOT / "levels" / "courtyard.toml")
     fps = [f for f in level_footprints(lv) if f.kind == "mesh"]
-    rmin, rmax = colliders(lv)
-    for f in fps:
-        lo, hi = f.bounds
-        assert any(np.array_equal(lo, a) and np.array_equal(hi, b) for a, b in zip(rmin, rmax))
+    rmin, rmax, meshes = colliders(lv)
+    assert len(fps) == len(meshes) == 1
+    for j, f in enumerate(fps):
+        np.testing.assert_array_equal(meshes.polygon(j), f.polygon)
     pts, r = _free_centres(lv, 0.25)
-    assert all(np.array_equal(push_out(p, r, rmin, rmax), p) for p in pts)
+    assert all(np.array_equal(push_out(p, r, rmin, rmax, meshes=meshes), p) for p in pts)

@@ -40,10 +40,17 @@ def test_convex_hull_drops_points_on_an_edge():
     np.testing.assert_array_equal(convex_hull_2d(pts), np.array([[0, 0], [2, 0], [2, 2], [0, 2]]) + OFF)
 
 
-def test_mesh_footprint_is_the_floor_rectangle_of_its_bounds():
-    v = [[1.0, -7.0, 2.0], [3.0, 5.0, 9.0], [2.0, 0.0, 4.0]]
-    fp = mesh_footprint("m", v)
-    np.testing.assert_array_equal(fp.polygon, [[1.0, 2.0], [3.0, 2.0], [3.0, 9.0], [1.0, 9.0]])
+def test_mesh_footprint_is_the_hull_of_its_part_in_the_blocking_band():
+    # An upside-down pyramid (apex on the floor, 4 m base at 3.6 m): what blocks a walker
+    # is its cut at the top of the band (1.8 m), a 2 m square, not its 4 m bounds.
+    v = [[0.0, 0.0, 0.0], [-2.0, 3.6, -2.0], [2.0, 3.6, -2.0], [2.0, 3.6, 2.0], [-2.0, 3.6, 2.0]]
+    f = [[0, 2, 1], [0, 3, 2], [0, 4, 3], [0, 1, 4], [1, 2, 3], [1, 3, 4]]
+    fp = mesh_footprint("m", v, f)
+    got = fp.polygon[np.lexsort(fp.polygon.T[::-1])]
+    np.testing.assert_allclose(got, [[-1.0, -1.0], [-1.0, 1.0], [1.0, -1.0], [1.0, 1.0]],
+                               atol=1e-12)
+    x, z = fp.polygon.T
+    assert 0.5 * float(x @ np.roll(z, -1) - z @ np.roll(x, -1)) == pytest.approx(4.0)   # CCW
     assert fp.label == "mesh 'm'"
 
 

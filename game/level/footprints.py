@@ -1,7 +1,8 @@
 """Floor footprints of blocking objects and their distances, one at a time and vectorised.
 
 A footprint is the convex outline on the floor (x, z) of a box or a mesh that stands in
-a walker's way (:func:`blocks_walking`). :func:`polygon_distance` and
+a walker's way (:func:`blocks_walking`): a box's floor rectangle, a mesh's convex hull
+over the blocking band of heights (:func:`mesh_footprint`). :func:`polygon_distance` and
 :func:`segment_polygon_distance` measure one point or segment against one polygon;
 :class:`PolygonSet` measures many points or segments against many polygons in one numpy
 pass (the loader's patrol checks, the walk grid's exact segment clearances).
@@ -13,6 +14,8 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+
+from umbra.game.level.outline import band_outline
 
 BLOCK_HEIGHT = 1.8
 """A box whose bottom is at or above this height (m) is walked under, not around."""
@@ -75,19 +78,18 @@ def convex_hull_2d(points) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1], float)
 
 
-def mesh_footprint(name: str, vertices) -> Footprint:
-    """Footprint of a mesh: the floor rectangle of its bounds (x, z).
+def mesh_footprint(name: str, vertices, faces) -> Footprint | None:
+    """Footprint of a mesh: the convex hull on the floor of its part between the floor
+    and :data:`BLOCK_HEIGHT` (:func:`umbra.game.level.outline.band_outline`), or None when
+    no part of it lies there.
 
     The one footprint a mesh has everywhere: the loader's checks, the walk grid, the
-    guards' paths, the player's collision (:func:`umbra.game.world.player.colliders`, the same
-    rectangle) and the level map. The convex hull would hug a rotated mesh more
-    closely, but the player collides with rectangles; two shapes let the walk grid call
-    floor free that collision then pushes the player off.
+    guards' paths, the player's collision (:func:`umbra.game.world.player.colliders`
+    takes these very polygons) and the level map. The band is the one boxes block in
+    (:func:`blocks_walking`), so a mesh and a box of the same shape block alike.
     """
-    v = np.asarray(vertices, float).reshape(-1, 3)
-    lo, hi = v.min(axis=0), v.max(axis=0)
-    return Footprint("mesh", name, np.array([[lo[0], lo[2]], [hi[0], lo[2]], [hi[0], hi[2]],
-                                             [lo[0], hi[2]]]))
+    poly = band_outline(vertices, faces, 0.0, BLOCK_HEIGHT)
+    return None if poly is None else Footprint("mesh", name, poly)
 
 
 def polygon_distance(poly: np.ndarray, points) -> np.ndarray:
@@ -267,9 +269,15 @@ def level_footprints(level) -> list[Footprint]:
     """Blocking footprints of a :class:`umbra.game.level.Level`: boxes below BLOCK_HEIGHT, meshes."""
     out = [box_footprint(b.name, b.min, b.max) for b in level.boxes
            if blocks_walking(b.min, b.max)]
-    out += [mesh_footprint(m.name, m.vertices) for m in level.meshes
-            if blocks_walking(*m.bounds)]
-    return out
+    return out + mesh_footprints(level.meshes)
+
+
+def mesh_footprints(meshes) -> list[Footprint]:
+    """Footprints of the meshes (each with ``name``, ``vertices``, ``faces``) that block
+    walking, in order (:func:`mesh_footprint`; a mesh with nothing in the band has none)."""
+    fps = [mesh_footprint(m.name, m.vertices, m.faces) for m in meshes
+           if blocks_walking(*m.bounds)]
+    return [f for f in fps if f is not None]
 
 
 def blocks_walking(bmin, bmax) -> bool:

@@ -27,7 +27,7 @@ from umbra.game.level.walkgrid import (
     blocks_walking,
     box_footprint,
     check_cell,
-    mesh_footprint,
+    mesh_footprints,
 )
 
 METHODS = ("vectorised", "loop")
@@ -97,7 +97,7 @@ def check_geometry(ck, wmin, wmax, start, emin, emax, boxes, meshes, lamps, guar
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     fps: list[Footprint] = [box_footprint(b.name, b.min, b.max) for b in boxes
                             if blocks_walking(b.min, b.max)]
-    fps += [mesh_footprint(m.name, m.vertices) for m in meshes if blocks_walking(*m.bounds)]
+    fps += mesh_footprints(meshes)   # each mesh's hull over the blocking band
     polys = PolygonSet.of([fp.polygon for fp in fps])
 
     for i, m in enumerate(meshes):

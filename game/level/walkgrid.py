@@ -39,6 +39,7 @@ from umbra.game.level.footprints import (  # noqa: F401 (re-exported: the walk g
     convex_hull_2d,
     level_footprints,
     mesh_footprint,
+    mesh_footprints,
     polygon_distance,
     segment_polygon_distance,
 )

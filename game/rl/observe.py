@@ -18,8 +18,8 @@ Observation (a dict, all float32 but ``stance``):
     fraction of ``alert_at``.
 ``patch`` (2, N, N)
     An ego-centric, world-aligned patch of N x N cells of ``cell`` metres centred on the
-    player (row = z, column = x): channel 0 occupancy (1 where a blocking box's
-    footprint or the outside of the level is), channel 1 light at 0.85 m height: the
+    player (row = z, column = x): channel 0 occupancy (1 where a blocking box's or
+    mesh's footprint or the outside of the level is), channel 1 light at 0.85 m height: the
     static lamps' occluded exposure (precomputed per level) plus the guards' carried
     beams this step (unoccluded).
 
@@ -105,6 +105,7 @@ class Observer:
         occ = ~inside
         for a, b in zip(arena.rect_min, arena.rect_max):
             occ |= (X >= a[0]) & (X <= b[0]) & (Z >= a[1]) & (Z <= b[1])
+        occ |= arena.mesh_walls.covers(np.stack([X, Z], axis=-1))   # the meshes' polygons
         pts = np.column_stack([X.ravel(), np.full(X.size, LIGHT_HEIGHT), Z.ravel()])
         lamps = tuple(lamp.light for lamp in level.lamps)
         light = np.asarray(lit_exposure(arena.occluders, lamps, pts), float).reshape(X.shape) \

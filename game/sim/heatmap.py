@@ -41,7 +41,7 @@ def save_heatmap(out, level, coverage, light, results, title: str = "") -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.colors import LogNorm
-    from matplotlib.patches import Rectangle
+    from matplotlib.patches import Polygon, Rectangle
 
     lo, hi = np.asarray(level.world_min, float), np.asarray(level.world_max, float)
     extent = (lo[0], hi[0], hi[1], lo[1])          # z grows downward
@@ -49,7 +49,7 @@ def save_heatmap(out, level, coverage, light, results, title: str = "") -> None:
     fig, axes = plt.subplots(1, 2, figsize=(2 * min(7.0, 0.35 * w + 2), min(6.5, 0.35 * h + 1.6)),
                              dpi=110, constrained_layout=True)
 
-    from umbra.game.level.walkgrid import blocks_walking
+    from umbra.game.level.walkgrid import blocks_walking, mesh_footprints
 
     def plan(ax):
         for b in level.boxes:
@@ -58,10 +58,9 @@ def save_heatmap(out, level, coverage, light, results, title: str = "") -> None:
                                    fc=(0.55, 0.55, 0.6, 0.9) if solid else "none",
                                    ec="k" if solid else (0.6, 0.6, 0.65), lw=0.4,
                                    ls="-" if solid else "--"))
-        for m in level.meshes:
-            a, c = m.bounds
-            ax.add_patch(Rectangle((a[0], a[2]), c[0] - a[0], c[2] - a[2],
-                                   fc=(0.5, 0.6, 0.5, 0.8), ec="k", lw=0.4))
+        for fp in mesh_footprints(level.meshes):   # the polygons collision uses
+            ax.add_patch(Polygon(fp.polygon, closed=True, fc=(0.5, 0.6, 0.5, 0.8), ec="k",
+                                 lw=0.4))
         e0, e1 = np.asarray(level.exit_min, float), np.asarray(level.exit_max, float)
         ax.add_patch(Rectangle(e0, *(e1 - e0), fc=(0.2, 0.8, 0.4, 0.35), ec=(0.1, 0.6, 0.3), lw=1.2))
         ax.plot(*level.player_start, marker="o", ms=6, mfc=(0.3, 0.6, 1.0), mec="w", ls="")

@@ -1,7 +1,7 @@
 """Top-down map of a level, drawn with pygame into an off-screen surface (no window).
 
 What a designer sees: the floor with a 1 m grid, walls and boxes with their names,
-mesh footprints, the exit, the player start, every guard's patrol route with walking
+mesh footprints (the polygons collision uses: :func:`mesh_outlines`), the exit, the player start, every guard's patrol route with walking
 direction arrows, and the floor footprint of every spotlight's lit volume: the summed
 irradiance ``exposure * visibility`` (shadows of boxes included) sampled on a floor grid,
 drawn as a warm overlay whose opacity follows the irradiance, outlined where it crosses
@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from umbra.game.level.walkgrid import BLOCK_HEIGHT, mesh_footprint
+from umbra.game.level.outline import convex_outline
+from umbra.game.level.walkgrid import BLOCK_HEIGHT, blocks_walking, mesh_footprint
 from umbra.game.view.mapfield import (
     LIGHT_COLOR,
     THRESHOLD_COLOR,
@@ -114,6 +115,24 @@ def _text(surf, font, s, pos, color=TEXT, center=False, shadow=True):
     return r
 
 
+def mesh_outlines(level) -> list:
+    """``(mesh, polygon (K, 2), blocks)`` for every mesh, as the map draws it.
+
+    A mesh in the walker's way is drawn as its footprint
+    (:func:`umbra.game.level.walkgrid.mesh_footprint`: the polygon the walk grid, the
+    loader's checks and the player's collision use); one wholly above (or below) the
+    blocking band as the outline of all of it, unfilled, as overhead boxes are."""
+    out = []
+    for mi in level.meshes:
+        fp = mesh_footprint(mi.name, mi.vertices, mi.faces) \
+            if blocks_walking(*mi.bounds) else None
+        if fp is not None:
+            out.append((mi, fp.polygon, True))
+        else:
+            out.append((mi, convex_outline(np.asarray(mi.vertices)[:, [0, 2]]), False))
+    return out
+
+
 def render_map(level, scale: float | None = None):
     """Draw ``level`` from above; returns a ``pygame.Surface`` of :func:`map_size`."""
     pg = _pygame()
@@ -182,14 +201,15 @@ def render_map(level, scale: float | None = None):
         pg.draw.rect(surf, _shade(col, 0.45), r, 1)
         _box_label(pg, surf, small, b.name, float(b.max[1]), r)
 
-    # Meshes: their floor footprint (the rectangle of their bounds, as everywhere).
-    for mi in level.meshes:
-        hull = mesh_footprint(mi.name, mi.vertices).polygon   # the one footprint it has
+    # Meshes: their floor footprint, the polygon collision uses (overhead ones outlined).
+    for mi, hull, blocks in mesh_outlines(level):
         pts = [px(q) for q in hull]
         col = _rgb(mi.color)
-        if len(pts) >= 3:
+        if blocks:
             pg.draw.polygon(surf, col, pts)
             pg.draw.polygon(surf, _shade(col, 0.45), pts, 2)
+        else:
+            pg.draw.polygon(surf, _shade(col, 1.3), pts, 1)
         c = px(hull.mean(axis=0))
         _text(surf, small, mi.name, (c[0], c[1]), center=True)
 

@@ -14,6 +14,7 @@ import numpy as np
 from umbra.game.level.model import Level
 from umbra.game.world.guards import RouteTable
 from umbra.game.world.pathing import PathFinder
+from umbra.game.world.mesh_walls import MeshWalls
 from umbra.game.world.player import colliders
 
 
@@ -31,7 +32,9 @@ class Arena:
         Walk grid and its graph, for guards' paths.
     routes : RouteTable
     rect_min, rect_max : (B, 2) arrays
-        Floor rectangles the player collides with.
+        Floor rectangles of the boxes the player collides with.
+    mesh_walls : MeshWalls
+        Floor polygons of the meshes the player collides with.
     guard_speed : (G,) array
     """
 
@@ -43,6 +46,7 @@ class Arena:
     rect_min: np.ndarray
     rect_max: np.ndarray
     guard_speed: np.ndarray
+    mesh_walls: MeshWalls
 
     @classmethod
     def from_level(cls, level: Level, cell: float = 0.25) -> "Arena":
@@ -56,11 +60,12 @@ class Arena:
             meshes = tuple(trimesh.Trimesh(vertices=m.vertices, faces=m.faces, process=False)
                            for m in level.meshes)
         occ = Occluders(level.box_min, level.box_max, meshes=meshes)
-        rmin, rmax = colliders(level)
+        rmin, rmax, mesh_walls = colliders(level)
         return cls(level=level, tuning=tuning, occluders=occ,
                    paths=PathFinder.from_level(level, cell=cell, radius=tuning.player_radius),
                    routes=RouteTable.from_guards(level.guards), rect_min=rmin, rect_max=rmax,
-                   guard_speed=np.array([g.speed for g in level.guards], float))
+                   guard_speed=np.array([g.speed for g in level.guards], float),
+                   mesh_walls=mesh_walls)
 
     @property
     def n_guards(self) -> int:

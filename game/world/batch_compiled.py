@@ -49,7 +49,7 @@ class Kernels:
             self.walls = (W.rmin, W.rmax, False, np.zeros(2), 1.0, np.ones(2, np.int64),
                           np.zeros((1, 1), np.int64), W.rmin, W.rmax)
         self.walls = tuple(np.ascontiguousarray(v) if isinstance(v, np.ndarray) else v
-                           for v in self.walls)
+                           for v in self.walls) + (arena.mesh_walls.as_tuple(),)
         r = T.player_radius
         self.lo = np.asarray(level.world_min, float) + r
         self.hi = np.asarray(level.world_max, float) + (-r)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from umbra.game.world.arena import per_arena
-from umbra.game.world.player import MAX_SUBSTEPS, STANCE_SNEAK
+from umbra.game.world.player import MAX_SUBSTEPS, STANCE_SNEAK, move
 
 
 def _sample_points(pos, stance, T) -> np.ndarray:
@@ -42,6 +42,8 @@ class _Walls:
 
     def __init__(self, arena):
         self.rmin, self.rmax = arena.rect_min, arena.rect_max
+        self.meshes = arena.mesh_walls
+        self.world = (arena.level.world_min, arena.level.world_max)
         R = len(self.rmin)
         self.grid = R >= self.DENSE_BELOW
         if not self.grid:
@@ -119,7 +121,13 @@ def _push_out(p, radius, walls: _Walls, iterations: int = 4):
 
 
 def _move(p0, v, dt, radius, walls, lo, hi):
-    """:func:`umbra.game.world.player.move` for B discs."""
+    """:func:`umbra.game.world.player.move` for B discs (one at a time where the level has
+    meshes: this numpy program keeps no vectorised polygon push)."""
+    if len(walls.meshes):
+        moved = [move(p0[b], v[b], dt, radius, walls.rmin, walls.rmax, *walls.world,
+                      walls.meshes) for b in range(len(p0))]
+        return (np.array([m[0] for m in moved]).reshape(-1, 2),
+                np.array([m[1] for m in moved]).reshape(-1, 2))
     dist = np.hypot(v[:, 0], v[:, 1]) * dt
     sub = 0.5 * radius
     n = np.where(dist <= MAX_SUBSTEPS * sub, np.maximum(1, np.ceil(dist / sub)), MAX_SUBSTEPS)

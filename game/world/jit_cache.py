@@ -19,6 +19,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 
 SOURCES = ("game/world/jit_common.py", "game/world/jit_move.py", "game/world/jit_sight.py",
+           "game/world/jit_mesh_walls.py",
            "game/rl/jit_observe.py")
 """Every file with kernels, relative to the package root: an edit to any of them clears
 the cached kernels of all of them (the simple rule; a finer one would track calls)."""

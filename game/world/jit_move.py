@@ -1,7 +1,7 @@
 """Compiled kernels of the step's movement (numba): the player's disc and the guards' walks.
 
-:func:`advance` moves the player (substeps, push-out of the floor rectangles through the
-collision grid) and the patrolling guards along their routes, and leaves the look and
+:func:`advance` moves the player (substeps, push-out of the boxes' floor rectangles through
+the collision grid and of the meshes' floor polygons, :mod:`umbra.game.world.jit_mesh_walls`) and the patrolling guards along their routes, and leaves the look and
 goal vectors whose ``arctan2`` the glue takes; :func:`walk` turns standing guards and
 walks searching and returning ones along their grid paths. Same operations, same order,
 as :mod:`umbra.game.world.batch_move` and :func:`umbra.game.world.batch.step_batch` (see
@@ -15,12 +15,13 @@ from numba import njit
 
 from umbra.game.world.jit_common import (ALERT, INF, JIT, PATROL, RETURNING, STANCE_SNEAK,
                                    STANCE_SPRINT, STANCE_WALK, SUSPICIOUS, _max, _min, _turn)
+from umbra.game.world.jit_mesh_walls import deepest_mesh
 
 @njit(**JIT)
 def _push_out(p0, p1, radius, walls):
     """:func:`umbra.game.world.batch_move._push_out` for one disc centre."""
-    rmin, rmax, grid, lo, cell, shape, table, pmin, pmax = walls
-    if len(rmin) == 0:
+    rmin, rmax, grid, lo, cell, shape, table, pmin, pmax, meshes = walls
+    if len(rmin) == 0 and len(meshes[0]) == 0:
         return p0, p1
     for _ in range(4):
         if grid:
@@ -41,6 +42,12 @@ def _push_out(p0, p1, radius, walls):
             depth = radius - dist if dist > 0 else INF
             if kb < 0 or depth > best:
                 best, kb, d0b, d1b, distb = depth, k, d0, d1, dist
+        mesh_depth, q0, q1 = deepest_mesh(p0, p1, radius, meshes)
+        if mesh_depth > best:   # the meshes' floor polygons (rectangles win ties)
+            if not mesh_depth > 1e-12:
+                break
+            p0, p1 = p0 + q0, p1 + q1
+            continue
         if not best > 1e-12:
             break
         if distb > 0:

@@ -1,10 +1,11 @@
 """The player: inputs, stances, movement with collision, and the body's sample points.
 
-Collision treats the player as a disc of radius ``tuning.player_radius`` on the floor
-and every blocking box and mesh as its axis-aligned floor rectangle (mesh bounds), the
-same set of obstacles the walk grid uses (:func:`umbra.game.level.walkgrid.blocks_walking`). A move
+Collision treats the player as a disc of radius ``tuning.player_radius`` on the floor,
+every blocking box as its axis-aligned floor rectangle and every blocking mesh as its
+convex floor polygon (:mod:`umbra.game.world.mesh_walls`): the same footprints the walk
+grid uses (:func:`umbra.game.level.walkgrid.level_footprints`). A move
 is cut into substeps of at most half the radius; since the disc starts each substep
-clear of every rectangle, its centre can never enter one, so the push-out always goes
+clear of every footprint, its centre can never enter one, so the push-out always goes
 back the way it came and nothing is tunnelled through at any speed. The number of
 substeps is capped (:data:`MAX_SUBSTEPS`): a move longer than that many half radii is
 shortened to it (the disc travels less far that step) rather than taken in longer
@@ -17,6 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from umbra.game.world.mesh_walls import NO_MESH_WALLS, MeshWalls, deepest_mesh
 
 STANCE_WALK, STANCE_SNEAK, STANCE_SPRINT = 0, 1, 2
 STANCE_NAMES = ("walk", "sneak", "sprint")
@@ -74,38 +77,52 @@ def desired_velocity(inputs: Inputs, tuning) -> np.ndarray:
     return m * speed
 
 
-def colliders(level) -> tuple[np.ndarray, np.ndarray]:
-    """Floor rectangles (B, 2) min/max of every object that blocks walking.
+def colliders(level) -> tuple[np.ndarray, np.ndarray, MeshWalls]:
+    """What the player's disc collides with: the blocking boxes' floor rectangles (R, 2)
+    min / max, and the blocking meshes' floor polygons.
 
     They are the walk grid's own footprints (:func:`umbra.game.level.walkgrid.level_footprints`:
-    boxes, and meshes by the rectangle of their bounds), so nothing the walk grid calls
-    free is ever pushed by collision.
+    boxes by their rectangles, meshes by their convex hull over the blocking band, the
+    very polygon arrays), so nothing the walk grid calls free is ever pushed by collision.
     """
     from umbra.game.level.walkgrid import level_footprints
 
     fps = level_footprints(level)
-    mins = [f.bounds[0] for f in fps]
-    maxs = [f.bounds[1] for f in fps]
-    return np.array(mins, float).reshape(-1, 2), np.array(maxs, float).reshape(-1, 2)
+    boxes = [f for f in fps if f.kind == "box"]
+    mins = [f.bounds[0] for f in boxes]
+    maxs = [f.bounds[1] for f in boxes]
+    return (np.array(mins, float).reshape(-1, 2), np.array(maxs, float).reshape(-1, 2),
+            MeshWalls.of([f.polygon for f in fps if f.kind == "mesh"]))
 
 
 def push_out(pos: np.ndarray, radius: float, rmin: np.ndarray, rmax: np.ndarray,
-             iterations: int = 4) -> np.ndarray:
-    """Move a disc centre (2,) out of every rectangle it overlaps (deepest first).
+             iterations: int = 4, meshes: MeshWalls = NO_MESH_WALLS) -> np.ndarray:
+    """Move a disc centre (2,) out of every rectangle and mesh polygon it overlaps
+    (deepest first; rectangles before polygons on a tie).
 
     Only the deepest overlap is resolved per iteration: where two boxes meet in one flat
     wall both report the same push, and adding them would shove the disc off the wall.
+    Polygons follow :func:`umbra.game.world.mesh_walls.deepest_mesh`.
     """
     p = np.array(pos, float)
-    if len(rmin) == 0:
+    if len(rmin) == 0 and len(meshes) == 0:
         return p
     for _ in range(iterations):
-        closest = np.clip(p, rmin, rmax)                 # (B, 2)
-        delta = p - closest
-        dist = np.hypot(delta[:, 0], delta[:, 1])
-        depth = np.where(dist > 0, radius - dist, np.inf)  # centre inside: deepest
-        k = int(np.argmax(depth))
-        if depth[k] <= 1e-12:
+        k, best = -1, -np.inf
+        if len(rmin):
+            closest = np.clip(p, rmin, rmax)                 # (B, 2)
+            delta = p - closest
+            dist = np.hypot(delta[:, 0], delta[:, 1])
+            depth = np.where(dist > 0, radius - dist, np.inf)  # centre inside: deepest
+            k = int(np.argmax(depth))
+            best = depth[k]
+        mesh_depth, push = deepest_mesh(p, radius, meshes)
+        if mesh_depth > best:
+            if not mesh_depth > 1e-12:
+                break
+            p += push
+            continue
+        if best <= 1e-12:
             break
         if dist[k] > 0:
             p += delta[k] / dist[k] * depth[k]
@@ -117,7 +134,8 @@ def push_out(pos: np.ndarray, radius: float, rmin: np.ndarray, rmax: np.ndarray,
     return p
 
 
-def move(pos, velocity, dt: float, radius: float, rmin, rmax, world_min, world_max):
+def move(pos, velocity, dt: float, radius: float, rmin, rmax, world_min, world_max,
+         meshes: MeshWalls = NO_MESH_WALLS):
     """Move a disc by ``velocity * dt`` with sliding collision.
 
     The displacement is split into sub-steps of at most half the radius; each is clipped
@@ -139,6 +157,8 @@ def move(pos, velocity, dt: float, radius: float, rmin, rmax, world_min, world_m
         Corners of the floor rectangles the disc collides with (:func:`colliders`).
     world_min, world_max : array_like, shape (2,)
         The world's floor rectangle.
+    meshes : MeshWalls
+        The floor polygons of the meshes the disc collides with (:func:`colliders`).
 
     Returns
     -------
@@ -164,7 +184,7 @@ def move(pos, velocity, dt: float, radius: float, rmin, rmax, world_min, world_m
         step = step * (n * sub / dist)
     p = p0.copy()
     for _ in range(n):  # n is 1 at walking speeds; more only for absurd speeds
-        p = push_out(np.clip(p + step, lo, hi), radius, rmin, rmax)
+        p = push_out(np.clip(p + step, lo, hi), radius, rmin, rmax, meshes=meshes)
     return p, (p - p0) / dt if dt > 0 else np.zeros(2)
 
 

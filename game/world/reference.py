@@ -84,7 +84,7 @@ def step_reference(world: World, inputs: Inputs | np.ndarray | None = None, dt: 
     stance = inputs.stance
     want = desired_velocity(inputs, T)
     ppos, pvel = move(world.player_pos, want, dt, T.player_radius, A.rect_min, A.rect_max,
-                      level.world_min, level.world_max)
+                      level.world_min, level.world_max, A.mesh_walls)
     noise = stance == STANCE_SPRINT and float(np.hypot(*pvel)) > 0.5 * T.walk_speed
 
     # -- guards move ----------------------------------------------------------------
