@@ -81,6 +81,23 @@ def test_footprint_is_cut_to_the_blocking_band():
     assert MIN_THICKNESS == 1e-3
 
 
+def test_grid_clearance_of_a_many_sided_hull_is_its_exact_distance():
+    # The walk grid's fast raster (edge lines bound the distance) gives exactly
+    # polygon_distance >= radius, for hulls of 3 to 60 vertices and any radius.
+    from umbra.game.level.footprints import grid_clear_of_polygon, polygon_distance
+    from umbra.game.level.outline import convex_outline
+
+    rng = np.random.default_rng(2)
+    xs, zs = np.linspace(-1.0, 4.0, 61), np.linspace(-1.0, 4.0, 47)
+    gx, gz = np.meshgrid(xs, zs, indexing="ij")
+    for k in (3, 5, 12, 60):
+        poly = convex_outline(rng.uniform(0.0, 3.0, (k, 2)))
+        for r in (0.05, 0.3, 0.7):
+            want = polygon_distance(poly, np.stack([gx, gz], axis=-1)) >= r
+            got = grid_clear_of_polygon(poly, xs, zs, r)
+            assert (got == want).all() and want.any() and (~want).any()
+
+
 def test_the_door_beside_the_slab_is_open_and_was_closed_by_the_rectangle(level):
     fps = level_footprints(level)
     r = level.tuning.player_radius

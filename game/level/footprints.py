@@ -10,6 +10,7 @@ pass (the loader's patrol checks, the walk grid's exact segment clearances).
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -89,7 +90,10 @@ def mesh_footprint(name: str, vertices, faces) -> Footprint | None:
     (:func:`blocks_walking`), so a mesh and a box of the same shape block alike.
     """
     poly = band_outline(vertices, faces, 0.0, BLOCK_HEIGHT)
-    return None if poly is None else Footprint("mesh", name, poly)
+    if poly is None:
+        return None
+    poly.setflags(write=False)   # shared by every user of the footprint (cached per mesh)
+    return Footprint("mesh", name, poly)
 
 
 def polygon_distance(poly: np.ndarray, points) -> np.ndarray:
@@ -115,6 +119,44 @@ def polygon_distance(poly: np.ndarray, points) -> np.ndarray:
         inside = (crossz >= 0).all(axis=1)
         d = np.where(inside, 0.0, d)
     return d.reshape(shape)
+
+
+_STRIP = 1_000_000   # grid points x polygon vertices per strip of grid_clear_of_polygon
+
+
+def grid_clear_of_polygon(poly, xs, zs, radius: float) -> np.ndarray:
+    """Whether each grid point (xs[i], zs[j]) lies at least ``radius`` from a convex CCW
+    polygon: (len(xs), len(zs)) bool, the same as ``polygon_distance(...) >= radius``.
+
+    Fast for hulls with many vertices: a point's largest signed distance to the edges'
+    lines is a lower bound of its distance, so points farther than ``radius`` from
+    some edge line are clear and points inside every line are not; only the band
+    between (about the perimeter times the radius) is measured exactly. Done in strips,
+    so no (points, vertices) array exceeds a million entries.
+    """
+    poly = np.asarray(poly, float).reshape(-1, 2)
+    xs, zs = np.asarray(xs, float), np.asarray(zs, float)
+    out = np.empty((len(xs), len(zs)), bool)
+    e = np.roll(poly, -1, axis=0) - poly
+    length = np.hypot(e[:, 0], e[:, 1])
+    x, z = poly.T
+    ccw = len(poly) >= 3 and float(x @ np.roll(z, -1) - z @ np.roll(x, -1)) > 0.0
+    keep = length > 0
+    n = np.column_stack([e[keep, 1], -e[keep, 0]]) / length[keep, None]   # outward
+    offset = (n * poly[keep]).sum(axis=1)
+    rows = max(1, _STRIP // max(1, len(zs) * len(poly)))
+    for a in range(0, len(xs), rows):
+        gx, gz = np.meshgrid(xs[a:a + rows], zs, indexing="ij")
+        pts = np.stack([gx, gz], axis=-1)
+        if not ccw:   # a point or a segment: no lines to bound by
+            out[a:a + rows] = polygon_distance(poly, pts) >= radius
+            continue
+        f = (gx[..., None] * n[:, 0] + gz[..., None] * n[:, 1] - offset).max(axis=-1)
+        clear = f > radius + 1e-9
+        band = ~clear & (f > -1e-9)
+        clear[band] = polygon_distance(poly, pts[band]) >= radius
+        out[a:a + rows] = clear
+    return out
 
 
 def _seg_seg_distance(p0, p1, q0, q1) -> float:
@@ -275,9 +317,26 @@ def level_footprints(level) -> list[Footprint]:
 def mesh_footprints(meshes) -> list[Footprint]:
     """Footprints of the meshes (each with ``name``, ``vertices``, ``faces``) that block
     walking, in order (:func:`mesh_footprint`; a mesh with nothing in the band has none)."""
-    fps = [mesh_footprint(m.name, m.vertices, m.faces) for m in meshes
-           if blocks_walking(*m.bounds)]
+    fps = [_footprint_of(m) for m in meshes if blocks_walking(*m.bounds)]
     return [f for f in fps if f is not None]
+
+
+_MESH_FOOTPRINTS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _footprint_of(mesh) -> Footprint | None:
+    """:func:`mesh_footprint` of a mesh instance, computed once per instance (the loader,
+    the walk grid, collision and the map all ask for it; a hull of a large mesh costs)."""
+    try:
+        return _MESH_FOOTPRINTS[mesh]
+    except (KeyError, TypeError):
+        pass
+    fp = mesh_footprint(mesh.name, mesh.vertices, mesh.faces)
+    try:
+        _MESH_FOOTPRINTS[mesh] = fp
+    except TypeError:   # not weakly referable: not cached
+        pass
+    return fp
 
 
 def blocks_walking(bmin, bmax) -> bool:

@@ -37,6 +37,7 @@ from umbra.game.level.footprints import (  # noqa: F401 (re-exported: the walk g
     blocks_walking,
     box_footprint,
     convex_hull_2d,
+    grid_clear_of_polygon,
     level_footprints,
     mesh_footprint,
     mesh_footprints,
@@ -134,9 +135,7 @@ class WalkGrid:
                 dz = np.maximum(np.maximum(fmin[1] - cz[j0:j1], cz[j0:j1] - fmax[1]), 0.0)
                 free[i0:i1, j0:j1] &= dx[:, None] ** 2 + dz[None, :] ** 2 >= radius * radius
                 continue
-            gx, gz = np.meshgrid(cx[i0:i1], cz[j0:j1], indexing="ij")
-            d = fp.distance(np.stack([gx, gz], axis=-1))
-            free[i0:i1, j0:j1] &= d >= radius
+            free[i0:i1, j0:j1] &= grid_clear_of_polygon(fp.polygon, cx[i0:i1], cz[j0:j1], radius)
         free.setflags(write=False)
         origin = lo.copy()
         origin.setflags(write=False)
@@ -164,7 +163,9 @@ class WalkGrid:
             if self.world_max is not None:
                 ok &= (q <= self.world_max - self.radius + 1e-9).all(axis=1)
         if self.footprints and ok.any():
-            d = self.polygons.segment_distances(a[ok], b[ok])
+            # Only pairs whose boxes lie within the radius can be too close: the others
+            # (inf) are skipped, which matters once a mesh's hull has hundreds of vertices.
+            d = self.polygons.segment_distances(a[ok], b[ok], within=self.radius)
             ok[np.flatnonzero(ok)] = (d >= self.radius - 1e-9).all(axis=1)
         return ok
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from umbra.game.level.outline import convex_outline
-from umbra.game.level.walkgrid import BLOCK_HEIGHT, blocks_walking, mesh_footprint
+from umbra.game.level.walkgrid import BLOCK_HEIGHT, mesh_footprints
 from umbra.game.view.mapfield import (
     LIGHT_COLOR,
     THRESHOLD_COLOR,
@@ -119,15 +119,14 @@ def mesh_outlines(level) -> list:
     """``(mesh, polygon (K, 2), blocks)`` for every mesh, as the map draws it.
 
     A mesh in the walker's way is drawn as its footprint
-    (:func:`umbra.game.level.walkgrid.mesh_footprint`: the polygon the walk grid, the
+    (:func:`umbra.game.level.walkgrid.mesh_footprints`: the polygon the walk grid, the
     loader's checks and the player's collision use); one wholly above (or below) the
     blocking band as the outline of all of it, unfilled, as overhead boxes are."""
     out = []
     for mi in level.meshes:
-        fp = mesh_footprint(mi.name, mi.vertices, mi.faces) \
-            if blocks_walking(*mi.bounds) else None
-        if fp is not None:
-            out.append((mi, fp.polygon, True))
+        fps = mesh_footprints([mi])   # [] for a mesh with nothing in the blocking band
+        if fps:
+            out.append((mi, fps[0].polygon, True))
         else:
             out.append((mi, convex_outline(np.asarray(mi.vertices)[:, [0, 2]]), False))
     return out
