@@ -1,9 +1,10 @@
 """Compiled kernels of the step's movement (numba): the player's disc and the guards' walks.
 
 :func:`advance` moves the player (substeps, push-out of the boxes' floor rectangles through
-the collision grid and of the meshes' floor polygons, :mod:`umbra.game.world.jit_mesh_walls`) and the patrolling guards along their routes, and leaves the look and
-goal vectors whose ``arctan2`` the glue takes; :func:`walk` turns standing guards and
-walks searching and returning ones along their grid paths. Same operations, same order,
+the collision grid and of the meshes' floor polygons, :mod:`umbra.game.world.jit_mesh_walls`)
+and the patrolling guards along their routes, and leaves the look and goal vectors whose
+``arctan2`` the glue takes; :func:`walk` turns standing guards and walks searching and
+returning ones along their grid paths. Same operations, same order,
 as :mod:`umbra.game.world.batch_move` and :func:`umbra.game.world.batch.step_batch` (see
 :mod:`umbra.game.world.jit_common` for the rules).
 """
