@@ -249,3 +249,20 @@ def test_map_draws_the_polygons_collision_uses(level, arena, tmp_path):
     lo, hi = mesh.bounds
     empty = np.array([lo[0] + 0.6, lo[2] + 0.6])                # inside the bounds, off the slab
     assert at(empty) != slab
+
+
+def test_rl_occupancy_marks_the_slab_not_its_bounds(arena):
+    from umbra.game.rl.observe import Observer
+
+    obs = Observer(arena, patch=9, cell=0.25)
+    h = obs.patch // 2
+    X = obs.lo[0] + (np.arange(obs.occ.shape[1]) - h + 0.5) * obs.cell
+    Z = obs.lo[1] + (np.arange(obs.occ.shape[0]) - h + 0.5) * obs.cell
+    cx, cz = np.meshgrid(X, Z)
+    want = Footprint("mesh", "slab", arena.mesh_walls.polygon(0)).distance(
+        np.stack([cx, cz], axis=-1)) == 0.0
+    lo, hi = arena.level.meshes[0].bounds
+    in_bounds = (cx > lo[0]) & (cx < hi[0]) & (cz > lo[2]) & (cz < hi[2]) & \
+        (cz < DOOR[0][1])                                   # south of the wall
+    assert want[in_bounds].sum() > 20
+    np.testing.assert_array_equal(obs.occ[in_bounds] == 1.0, want[in_bounds])
