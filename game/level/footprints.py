@@ -1,7 +1,8 @@
 """Floor footprints of blocking objects and their distances, one at a time and vectorised.
 
 A footprint is the convex outline on the floor (x, z) of a box or a mesh that stands in
-a walker's way (:func:`blocks_walking`). :func:`polygon_distance` and
+a walker's way (:func:`blocks_walking`): a box's floor rectangle, a mesh's convex hull
+over the blocking band of heights (:func:`mesh_footprint`). :func:`polygon_distance` and
 :func:`segment_polygon_distance` measure one point or segment against one polygon;
 :class:`PolygonSet` measures many points or segments against many polygons in one numpy
 pass (the loader's patrol checks, the walk grid's exact segment clearances).
@@ -9,10 +10,13 @@ pass (the loader's patrol checks, the walk grid's exact segment clearances).
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+
+from umbra.game.level.outline import band_outline
 
 BLOCK_HEIGHT = 1.8
 """A box whose bottom is at or above this height (m) is walked under, not around."""
@@ -75,19 +79,21 @@ def convex_hull_2d(points) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1], float)
 
 
-def mesh_footprint(name: str, vertices) -> Footprint:
-    """Footprint of a mesh: the floor rectangle of its bounds (x, z).
+def mesh_footprint(name: str, vertices, faces) -> Footprint | None:
+    """Footprint of a mesh: the convex hull on the floor of its part between the floor
+    and :data:`BLOCK_HEIGHT` (:func:`umbra.game.level.outline.band_outline`), or None when
+    no part of it lies there.
 
     The one footprint a mesh has everywhere: the loader's checks, the walk grid, the
-    guards' paths, the player's collision (:func:`umbra.game.world.player.colliders`, the same
-    rectangle) and the level map. The convex hull would hug a rotated mesh more
-    closely, but the player collides with rectangles; two shapes let the walk grid call
-    floor free that collision then pushes the player off.
+    guards' paths, the player's collision (:func:`umbra.game.world.player.colliders`
+    takes these very polygons) and the level map. The band is the one boxes block in
+    (:func:`blocks_walking`), so a mesh and a box of the same shape block alike.
     """
-    v = np.asarray(vertices, float).reshape(-1, 3)
-    lo, hi = v.min(axis=0), v.max(axis=0)
-    return Footprint("mesh", name, np.array([[lo[0], lo[2]], [hi[0], lo[2]], [hi[0], hi[2]],
-                                             [lo[0], hi[2]]]))
+    poly = band_outline(vertices, faces, 0.0, BLOCK_HEIGHT)
+    if poly is None:
+        return None
+    poly.setflags(write=False)   # shared by every user of the footprint (cached per mesh)
+    return Footprint("mesh", name, poly)
 
 
 def polygon_distance(poly: np.ndarray, points) -> np.ndarray:
@@ -113,6 +119,44 @@ def polygon_distance(poly: np.ndarray, points) -> np.ndarray:
         inside = (crossz >= 0).all(axis=1)
         d = np.where(inside, 0.0, d)
     return d.reshape(shape)
+
+
+_STRIP = 1_000_000   # grid points x polygon vertices per strip of grid_clear_of_polygon
+
+
+def grid_clear_of_polygon(poly, xs, zs, radius: float) -> np.ndarray:
+    """Whether each grid point (xs[i], zs[j]) lies at least ``radius`` from a convex CCW
+    polygon: (len(xs), len(zs)) bool, the same as ``polygon_distance(...) >= radius``.
+
+    Fast for hulls with many vertices: a point's largest signed distance to the edges'
+    lines is a lower bound of its distance, so points farther than ``radius`` from
+    some edge line are clear and points inside every line are not; only the band
+    between (about the perimeter times the radius) is measured exactly. Done in strips,
+    so no (points, vertices) array exceeds a million entries.
+    """
+    poly = np.asarray(poly, float).reshape(-1, 2)
+    xs, zs = np.asarray(xs, float), np.asarray(zs, float)
+    out = np.empty((len(xs), len(zs)), bool)
+    e = np.roll(poly, -1, axis=0) - poly
+    length = np.hypot(e[:, 0], e[:, 1])
+    x, z = poly.T
+    ccw = len(poly) >= 3 and float(x @ np.roll(z, -1) - z @ np.roll(x, -1)) > 0.0
+    keep = length > 0
+    n = np.column_stack([e[keep, 1], -e[keep, 0]]) / length[keep, None]   # outward
+    offset = (n * poly[keep]).sum(axis=1)
+    rows = max(1, _STRIP // max(1, len(zs) * len(poly)))
+    for a in range(0, len(xs), rows):
+        gx, gz = np.meshgrid(xs[a:a + rows], zs, indexing="ij")
+        pts = np.stack([gx, gz], axis=-1)
+        if not ccw:   # a point or a segment: no lines to bound by
+            out[a:a + rows] = polygon_distance(poly, pts) >= radius
+            continue
+        f = (gx[..., None] * n[:, 0] + gz[..., None] * n[:, 1] - offset).max(axis=-1)
+        clear = f > radius + 1e-9
+        band = ~clear & (f > -1e-9)
+        clear[band] = polygon_distance(poly, pts[band]) >= radius
+        out[a:a + rows] = clear
+    return out
 
 
 def _seg_seg_distance(p0, p1, q0, q1) -> float:
@@ -267,9 +311,32 @@ def level_footprints(level) -> list[Footprint]:
     """Blocking footprints of a :class:`umbra.game.level.Level`: boxes below BLOCK_HEIGHT, meshes."""
     out = [box_footprint(b.name, b.min, b.max) for b in level.boxes
            if blocks_walking(b.min, b.max)]
-    out += [mesh_footprint(m.name, m.vertices) for m in level.meshes
-            if blocks_walking(*m.bounds)]
-    return out
+    return out + mesh_footprints(level.meshes)
+
+
+def mesh_footprints(meshes) -> list[Footprint]:
+    """Footprints of the meshes (each with ``name``, ``vertices``, ``faces``) that block
+    walking, in order (:func:`mesh_footprint`; a mesh with nothing in the band has none)."""
+    fps = [_footprint_of(m) for m in meshes if blocks_walking(*m.bounds)]
+    return [f for f in fps if f is not None]
+
+
+_MESH_FOOTPRINTS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _footprint_of(mesh) -> Footprint | None:
+    """:func:`mesh_footprint` of a mesh instance, computed once per instance (the loader,
+    the walk grid, collision and the map all ask for it; a hull of a large mesh costs)."""
+    try:
+        return _MESH_FOOTPRINTS[mesh]
+    except (KeyError, TypeError):
+        pass
+    fp = mesh_footprint(mesh.name, mesh.vertices, mesh.faces)
+    try:
+        _MESH_FOOTPRINTS[mesh] = fp
+    except TypeError:   # not weakly referable: not cached
+        pass
+    return fp
 
 
 def blocks_walking(bmin, bmax) -> bool:

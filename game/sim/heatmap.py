@@ -26,9 +26,9 @@ import numpy as np
 def _plan(ax, level, lo, hi) -> None:
     """The level's plan on ``ax``: boxes (overhead ones outlined), meshes, the exit, the
     start and the patrols."""
-    from matplotlib.patches import Rectangle
+    from matplotlib.patches import Polygon, Rectangle
 
-    from umbra.game.level.walkgrid import blocks_walking
+    from umbra.game.level.walkgrid import blocks_walking, mesh_footprints
 
     for b in level.boxes:
         solid = blocks_walking(b.min, b.max)   # else overhead (a lintel): outline only
@@ -36,10 +36,8 @@ def _plan(ax, level, lo, hi) -> None:
                                fc=(0.55, 0.55, 0.6, 0.9) if solid else "none",
                                ec="k" if solid else (0.6, 0.6, 0.65), lw=0.4,
                                ls="-" if solid else "--"))
-    for m in level.meshes:
-        a, c = m.bounds
-        ax.add_patch(Rectangle((a[0], a[2]), c[0] - a[0], c[2] - a[2],
-                               fc=(0.5, 0.6, 0.5, 0.8), ec="k", lw=0.4))
+    for fp in mesh_footprints(level.meshes):   # the polygons collision uses
+        ax.add_patch(Polygon(fp.polygon, closed=True, fc=(0.5, 0.6, 0.5, 0.8), ec="k", lw=0.4))
     e0, e1 = np.asarray(level.exit_min, float), np.asarray(level.exit_max, float)
     ax.add_patch(Rectangle(e0, *(e1 - e0), fc=(0.2, 0.8, 0.4, 0.35), ec=(0.1, 0.6, 0.3), lw=1.2))
     ax.plot(*level.player_start, marker="o", ms=6, mfc=(0.3, 0.6, 1.0), mec="w", ls="")

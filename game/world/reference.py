@@ -99,7 +99,8 @@ def move(world: World, inputs: Inputs, dt: float) -> Moved:
     rng.bit_generator.state = world.rng_state
     stance = inputs.stance
     ppos, pvel = move_player(world.player_pos, desired_velocity(inputs, T), dt, T.player_radius,
-                             A.rect_min, A.rect_max, level.world_min, level.world_max)
+                             A.rect_min, A.rect_max, level.world_min, level.world_max,
+                             A.mesh_walls)
     noise = stance == STANCE_SPRINT and float(np.hypot(*pvel)) > 0.5 * T.walk_speed
     m = Moved(ppos, pvel, stance, bool(noise), world.guard_pos.copy(), world.guard_heading.copy(),
               world.guard_progress.copy(), None, world.guard_pause.copy(), world.guard_wp.copy(),

@@ -1,7 +1,9 @@
 """Compiled kernels of the step's movement (numba): the player's disc and the guards' walks.
 
-:func:`advance` moves the player (substeps, push-out of the floor rectangles through the
-collision grid) and the patrolling guards along their routes, and leaves the look and
+:func:`advance` moves the player (substeps, push-out of the boxes' floor rectangles through
+the collision grid and of the meshes' floor polygons,
+:mod:`umbra.game.world.compiled.mesh_walls`) and the patrolling guards along their routes,
+and leaves the look and
 goal vectors whose ``arctan2`` the glue takes; :func:`walk` turns standing guards and
 walks searching and returning ones along their grid paths. Same operations, same order,
 as the reference step (:mod:`umbra.game.world.player`, :mod:`umbra.game.world.reference`; see
@@ -15,12 +17,13 @@ from numba import njit
 
 from umbra.game.world.compiled.common import (ALERT, INF, JIT, PATROL, RETURNING, STANCE_SNEAK,
                                    STANCE_SPRINT, STANCE_WALK, SUSPICIOUS, max_, min_, turn_)
+from umbra.game.world.compiled.mesh_walls import deepest_mesh
 
 @njit(**JIT)
 def push_out_(p0, p1, radius, walls):
     """:func:`umbra.game.world.player.push_out` for one disc centre."""
-    rmin, rmax, grid, lo, cell, shape, table, pmin, pmax = walls
-    if len(rmin) == 0:
+    rmin, rmax, grid, lo, cell, shape, table, pmin, pmax, meshes = walls
+    if len(rmin) == 0 and len(meshes[0]) == 0:
         return p0, p1
     for _ in range(4):
         if grid:
@@ -41,6 +44,12 @@ def push_out_(p0, p1, radius, walls):
             depth = radius - dist if dist > 0 else INF
             if kb < 0 or depth > best:
                 best, kb, d0b, d1b, distb = depth, k, d0, d1, dist
+        mesh_depth, q0, q1 = deepest_mesh(p0, p1, radius, meshes)
+        if mesh_depth > best:   # the meshes' floor polygons (rectangles win ties)
+            if not mesh_depth > 1e-12:
+                break
+            p0, p1 = p0 + q0, p1 + q1
+            continue
         if not best > 1e-12:
             break
         if distb > 0:

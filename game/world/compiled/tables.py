@@ -135,7 +135,8 @@ class Kernels:
     def __init__(self, arena):
         level, T = arena.level, arena.tuning
         G = arena.n_guards
-        self.walls = walls_of(arena).as_tuple()
+        # The boxes' rectangles, then the meshes' floor polygons (compiled.mesh_walls).
+        self.walls = walls_of(arena).as_tuple() + (arena.mesh_walls.as_tuple(),)
         r = T.player_radius
         self.lo = np.asarray(level.world_min, float) + r
         self.hi = np.asarray(level.world_max, float) + (-r)
