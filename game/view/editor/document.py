@@ -252,16 +252,34 @@ class LevelDocument:
         if self._group is not None:   # nested: part of the outer change
             yield
             return
-        before = self.text
-        self._group = label
+        self.begin(label)
         try:
             yield
         except Exception:
-            self.doc = self._parse(before)   # a failed edit leaves nothing half done
+            self.cancel()   # a failed edit leaves nothing half done
             raise
-        finally:
-            self._group = None
-        self._record(label, before)
+        self.commit()
+
+    def begin(self, label: str) -> None:
+        """Open a change that lasts across frames (a mouse drag): edits until
+        :meth:`commit` are one undo step, validated once at the end."""
+        if self._group is None:
+            self._group = (label, self.text)
+
+    def commit(self) -> None:
+        if self._group is not None:
+            (label, before), self._group = self._group, None
+            self._record(label, before)
+
+    def cancel(self) -> None:
+        """Drop the open change's edits."""
+        if self._group is not None:
+            (_, before), self._group = self._group, None
+            self.doc = self._parse(before)
+
+    @property
+    def in_change(self) -> bool:
+        return self._group is not None
 
     def _record(self, label: str, before: str) -> None:
         if self.text == before:
