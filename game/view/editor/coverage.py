@@ -1,0 +1,237 @@
+"""Where the guards would see you: the share of one patrol cycle during which a player
+standing on each floor cell would be raising a guard's meter, per stance.
+
+The guards' poses come from the game itself: one world of the level is stepped
+(:func:`umbra.game.world.step_batch`, numpy backend) through one patrol cycle -- until
+every guard has walked its whole route once -- with the guards unable to perceive
+anyone (a copy of the level's tuning with an unreachable ``see_threshold`` and no close
+range or hearing), which is exactly how they walk while nobody is seen. At every
+sampled step, all floor cells are one batch of players standing still there, and the
+game's own batched lights and perception (:class:`umbra.game.world.batch_sight.Sight`
+of the real level: its ``guard_lights``, ``exposure`` and ``perceive``, the calls the
+step makes) say which guards perceive each of them: perceived means a positive fill
+rate, i.e. the meter rising. A cell's share is the fraction of sampled steps with at
+least one guard perceiving it.
+
+:class:`CoverageWorker` recomputes it in a background thread after each change.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+
+from umbra.game.world.arena import Arena
+from umbra.game.world.batch import new_batch, step_batch
+from umbra.game.world.batch_sight import sight_of
+from umbra.game.world.player import STANCE_NAMES, STANCE_SNEAK, STANCE_WALK, sample_points
+from umbra.game.world.state import DT
+
+MAX_CYCLE = 120.0       # s: a patrol longer than this is sampled over its first 120 s
+STANCES = (STANCE_WALK, STANCE_SNEAK)   # standing (walk and sprint share the points)
+
+
+class Cancelled(Exception):
+    """A newer change replaced the level being computed."""
+
+
+@dataclass
+class CoverageMap:
+    """Per floor cell (rows z, columns x), the share of the cycle in sight, per stance.
+
+    Attributes
+    ----------
+    origin : (2,) array
+        World minimum corner (x, z) of cell (0, 0).
+    cell : float
+        Cell edge, metres.
+    share : dict
+        Stance name ('walk', 'sneak') -> (nz, nx) float in 0..1; NaN where the player
+        cannot stand (inside a box, or closer than its radius to one).
+    walk : (nz, nx) bool
+        The guards' walk grid (:attr:`Arena.paths`) resampled at the cell centres.
+    cycle : float
+        Seconds of the cycle sampled; ``samples`` the number of sampled steps.
+    """
+
+    origin: np.ndarray
+    cell: float
+    share: dict
+    walk: np.ndarray
+    cycle: float
+    samples: int
+
+    def centres(self) -> np.ndarray:
+        """(nz, nx, 2) floor coordinates of the cell centres."""
+        nz, nx = self.walk.shape
+        i, j = np.meshgrid(np.arange(nx), np.arange(nz))
+        return self.origin + (np.stack([i, j], -1) + 0.5) * self.cell
+
+    def at(self, xz, stance: str = "walk") -> float:
+        """The share at floor point ``xz`` (NaN off the floor)."""
+        ij = np.floor((np.asarray(xz, float) - self.origin) / self.cell).astype(int)
+        s = self.share[stance]
+        if not (0 <= ij[1] < s.shape[0] and 0 <= ij[0] < s.shape[1]):
+            return float("nan")
+        return float(s[ij[1], ij[0]])
+
+
+def blind_level(level):
+    """``level`` with guards that perceive nothing (they walk as while nobody is seen)."""
+    t = dataclasses.replace(level.tuning, see_threshold=1000.0, close_radius=0.0,
+                            noise_radius=0.0)
+    return dataclasses.replace(level, tuning=t)
+
+
+def guard_track(level, every: int = 6, cancel=None):
+    """Guards' poses through one patrol cycle, every ``every`` 60 Hz steps.
+
+    Returns ``(time (T,), pos (T, G, 2), heading (T, G), sweep (T, G))`` -- the values
+    the step's lights use at each sampled step."""
+    batch = new_batch(Arena.from_level(blind_level(level)), [0])
+    routes = batch.arena.routes
+    out = ([], [], [], [])
+    n = 0
+    while True:
+        batch = step_batch(batch, None, DT, backend="numpy")
+        n += 1
+        if n % every == 0:
+            for acc, v in zip(out, (batch.time, batch.guard_pos, batch.guard_heading,
+                                    batch.guard_sweep)):
+                acc.append(np.array(v[0], float))
+            if cancel is not None and cancel():
+                raise Cancelled
+        done = np.all(batch.guard_progress[0] >= routes.length) if len(routes.length) else True
+        if (done and n >= every) or n * DT >= MAX_CYCLE:
+            break
+    return tuple(np.array(a) for a in out)
+
+
+def _cells(level, cell: float):
+    lo = np.asarray(level.world_min, float)
+    hi = np.asarray(level.world_max, float)
+    nx, nz = (int(v) for v in np.ceil((hi - lo) / cell).clip(1))
+    i, j = np.meshgrid(np.arange(nx), np.arange(nz))
+    return lo, np.stack([i, j], -1).reshape(-1, 2) * cell + lo + cell / 2, (nz, nx)
+
+
+def compute(level, cell: float = 0.5, every: int = 6, cancel=None, progress=None) -> CoverageMap:
+    """The :class:`CoverageMap` of a valid ``level``.
+
+    Parameters
+    ----------
+    level : Level
+    cell : float
+        Cell edge in metres (the player stands at each cell's centre).
+    every : int
+        Sample every ``every``-th step of the cycle (1: every step).
+    cancel : callable, optional
+        Returns True to stop (raises :class:`Cancelled`).
+    progress : callable, optional
+        Called with the fraction done.
+    """
+    arena = Arena.from_level(level)
+    S, T = sight_of(arena), arena.tuning
+    lo, xz, shape = _cells(level, cell)
+    grid = arena.paths.grid
+    free = grid.is_free(xz)
+    times, gpos, ghead, gsweep = guard_track(level, every, cancel)
+    share = {}
+    idx = np.nonzero(free)[0]
+    B, G = len(idx), arena.n_guards
+    for s_i, stance in enumerate(STANCES):
+        seen = np.zeros(len(xz))
+        offsets = sample_points((0.0, 0.0), stance, T)                   # (P, 3)
+        pts = np.repeat(offsets[None], B, 0)
+        pts[..., 0] += xz[idx, 0:1]
+        pts[..., 2] += xz[idx, 1:2]
+        vis = np.full(B, T.sneak_visibility if stance == STANCE_SNEAK else T.walk_visibility)
+        for k in range(len(times)):
+            if cancel is not None and cancel():
+                raise Cancelled
+            if G == 0:
+                break
+            pos = np.broadcast_to(gpos[k], (B, G, 2)).copy()
+            head = np.broadcast_to(ghead[k], (B, G)).copy()
+            yaw = S.sweep_yaws(np.full(B, times[k]), np.broadcast_to(gsweep[k], (B, G)).copy())
+            apex, axis, basis = S.guard_lights(pos, head, yaw)
+            e = S.exposure(pts, apex, basis, pos)
+            perceived, rate = S.perceive(apex, axis, pos, xz[idx], pts, e, vis)
+            seen[idx] += (perceived & (rate > 0)).any(axis=1)
+            if progress is not None:
+                progress((s_i * len(times) + k + 1) / (len(STANCES) * len(times)))
+        out = np.where(free, seen / max(len(times), 1), np.nan)
+        share[STANCE_NAMES[stance]] = out.reshape(shape)
+    walk = grid.is_free(xz).reshape(shape)
+    return CoverageMap(lo, float(cell), share, walk, float(times[-1]) if len(times) else 0.0,
+                       len(times))
+
+
+class CoverageWorker:
+    """Recomputes the coverage of the latest submitted level in a background thread.
+
+    :meth:`submit` replaces whatever is being computed; :attr:`result` is the newest
+    finished ``(revision, CoverageMap)``; :meth:`wait` blocks until the last submission
+    is done (scripted runs draw what a user would see after waiting)."""
+
+    def __init__(self, cell: float = 0.5, every: int = 6):
+        self.cell, self.every = cell, every
+        self.result = None
+        self.error = None
+        self.progress = 0.0
+        self._want = None
+        self._lock = threading.Condition()
+        self._busy = False
+        self._thread = threading.Thread(target=self._run, name="coverage", daemon=True)
+        self._stop = False
+        self._thread.start()
+
+    def submit(self, revision: int, level) -> None:
+        with self._lock:
+            self._want = (revision, level)
+            self._lock.notify_all()
+
+    @property
+    def pending(self) -> bool:
+        with self._lock:
+            return self._want is not None or self._busy
+
+    def wait(self, timeout: float = 120.0) -> bool:
+        with self._lock:
+            return self._lock.wait_for(lambda: self._want is None and not self._busy, timeout)
+
+    def close(self) -> None:
+        with self._lock:
+            self._stop = True
+            self._want = None
+            self._lock.notify_all()
+
+    def _newer(self) -> bool:
+        return self._want is not None or self._stop
+
+    def _run(self) -> None:
+        while True:
+            with self._lock:
+                self._lock.wait_for(lambda: self._want is not None or self._stop)
+                if self._stop:
+                    return
+                (rev, level), self._want = self._want, None
+                self._busy = True
+            try:
+                cov = None if level is None else compute(
+                    level, self.cell, self.every, cancel=self._newer,
+                    progress=lambda f: setattr(self, "progress", f))
+                with self._lock:
+                    self.result, self.error = (rev, cov), None
+            except Cancelled:
+                pass
+            except Exception as exc:   # shown in the editor, never a crash of its loop
+                with self._lock:
+                    self.error = f"coverage failed: {type(exc).__name__}: {exc}"
+            finally:
+                with self._lock:
+                    self._busy = False
+                    self._lock.notify_all()

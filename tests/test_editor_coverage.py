@@ -1,0 +1,97 @@
+"""The editor's coverage overlay agrees with the game: a player placed with the idle
+policy on a cell the overlay calls safe is never perceived (so never caught) during
+the cycle; on the cells it calls most watched the same player is seen and caught."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from umbra.game.level import load_level
+from umbra.game.sim import run_episode
+from umbra.game.view.editor.coverage import CoverageWorker, compute, guard_track
+from umbra.game.world import batch
+from umbra.paths import level_dir
+
+
+@pytest.fixture(scope="module")
+def tutorial():
+    return load_level(level_dir() / "tutorial.toml")
+
+
+@pytest.fixture(scope="module")
+def coverage(tutorial):
+    return compute(tutorial, cell=1.0, every=1)
+
+
+def _idle_at(level, xz, seconds):
+    moved = dataclasses.replace(level, player_start=np.array(xz, float))
+    return run_episode(moved, "idle", seed=0, max_seconds=seconds)
+
+
+def test_the_cycle_is_one_walk_of_the_guards_route(tutorial, coverage):
+    g = tutorial.guards[0]
+    walk = 2 * np.linalg.norm(g.patrol[1] - g.patrol[0]) / g.speed      # pingpong
+    assert walk <= coverage.cycle <= walk + 1.5                          # plus turning on the spot
+    assert coverage.samples == round(coverage.cycle * 60)
+
+
+def test_cells_called_safe_are_where_an_idle_player_is_never_seen(tutorial, coverage, monkeypatch):
+    monkeypatch.setattr(batch, "BACKEND", "numpy")
+    walk = coverage.share["walk"]
+    centres = coverage.centres()
+    safe = np.argwhere(walk == 0)
+    assert len(safe) > 20
+    for j, i in safe[:: max(1, len(safe) // 5)]:
+        res = _idle_at(tutorial, centres[j, i], coverage.cycle)
+        assert res.status != "caught" and res.seen_steps == 0, (centres[j, i], res)
+
+
+def test_the_most_watched_cells_are_where_an_idle_player_is_seen_and_caught(tutorial, coverage,
+                                                                           monkeypatch):
+    monkeypatch.setattr(batch, "BACKEND", "numpy")
+    walk = np.nan_to_num(coverage.share["walk"], nan=-1.0)
+    order = np.argsort(walk, axis=None)[::-1][:3]
+    centres = coverage.centres().reshape(-1, 2)
+    for k in order:
+        assert walk.reshape(-1)[k] > 0.4
+        res = _idle_at(tutorial, centres[k], 3 * coverage.cycle)
+        assert res.seen_steps > 0 and res.status == "caught", (centres[k], res)
+
+
+def test_each_stance_has_its_own_share_and_none_where_the_player_cannot_stand(coverage):
+    w, s = coverage.share["walk"], coverage.share["sneak"]
+    assert np.array_equal(np.isnan(w), np.isnan(s)) and np.isnan(w).any()
+    assert np.nanmin(w) == 0.0 and np.nanmax(w) <= 1.0 and np.nanmax(s) <= 1.0
+
+
+def test_cells_inside_boxes_have_no_share_and_the_walk_grid_matches(tutorial, coverage):
+    assert np.isnan(coverage.at((3.75, 4.75)))          # inside crate-a
+    assert not coverage.walk[4, 3] and coverage.walk[2, 1]
+
+
+def test_a_level_without_guards_is_safe_everywhere(tutorial):
+    empty = dataclasses.replace(tutorial, guards=())
+    cov = compute(empty, cell=2.0, every=30)
+    assert np.nanmax(cov.share["walk"]) == 0.0
+
+
+def test_the_worker_returns_the_latest_submission(tutorial):
+    w = CoverageWorker(cell=2.0, every=30)
+    try:
+        w.submit(1, tutorial)
+        w.submit(2, dataclasses.replace(tutorial, guards=()))
+        assert w.wait(60)
+        rev, cov = w.result
+        assert rev == 2 and np.nanmax(cov.share["walk"]) == 0.0 and w.error is None
+    finally:
+        w.close()
+
+
+def test_the_guard_track_is_the_games_patrol(tutorial):
+    times, pos, head, sweep = guard_track(tutorial, every=60)
+    assert np.allclose(np.diff(times), 1.0)
+    assert np.allclose(pos[:, 0, 1], 6.1) and np.all((pos[:, 0, 0] >= 9.2 - 1e-9) & (pos[:, 0, 0] <= 13.0 + 1e-9))
+    assert np.all(sweep == 1.0)
