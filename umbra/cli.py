@@ -19,7 +19,7 @@ import importlib
 import sys
 
 # Order of appearance in --help.
-COMMAND_MODULES = ("play", "level", "render", "sim", "bench")
+COMMAND_MODULES = ("play", "edit", "level", "render", "sim", "bench")
 
 
 # Defined in its own module so that `python -m umbra.cli` (which loads this file as

@@ -52,7 +52,9 @@ class CoverageMap:
         Stance name ('walk', 'sneak') -> (nz, nx) float in 0..1; NaN where the player
         cannot stand (inside a box, or closer than its radius to one).
     walk : (nz, nx) bool
-        The guards' walk grid (:attr:`Arena.paths`) resampled at the cell centres.
+        Whether the cell centres are on the guards' walk grid (:attr:`Arena.paths`).
+    grid_free, grid_origin, grid_cell
+        That walk grid itself ((gz, gx) bool, rows z), for drawing.
     cycle : float
         Seconds of the cycle sampled; ``samples`` the number of sampled steps.
     """
@@ -63,6 +65,9 @@ class CoverageMap:
     walk: np.ndarray
     cycle: float
     samples: int
+    grid_free: np.ndarray = None
+    grid_origin: np.ndarray = None
+    grid_cell: float = 0.0
 
     def centres(self) -> np.ndarray:
         """(nz, nx, 2) floor coordinates of the cell centres."""
@@ -167,7 +172,8 @@ def compute(level, cell: float = 0.5, every: int = 6, cancel=None, progress=None
         share[STANCE_NAMES[stance]] = out.reshape(shape)
     walk = grid.is_free(xz).reshape(shape)
     return CoverageMap(lo, float(cell), share, walk, float(times[-1]) if len(times) else 0.0,
-                       len(times))
+                       len(times), np.asarray(grid.free, bool).T.copy(),
+                       np.asarray(grid.origin, float), float(grid.cell))
 
 
 class CoverageWorker:
