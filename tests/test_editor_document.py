@@ -178,7 +178,6 @@ def test_an_invalid_level_is_not_saved_unless_forced(tmp_path):
     assert path.read_text() == doc.text and not doc.dirty
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes read-only files")
 def test_a_read_only_file_is_refused_and_save_as_works(tmp_path):
     path = _copy(tmp_path)
     path.chmod(stat.S_IRUSR)
@@ -191,7 +190,7 @@ def test_a_read_only_file_is_refused_and_save_as_works(tmp_path):
     assert other.read_text() == doc.text and doc.dirty   # the file itself is unsaved
 
 
-def test_a_read_only_file_is_refused_even_for_root(tmp_path, monkeypatch):
+def test_a_file_the_process_cannot_write_is_refused(tmp_path, monkeypatch):
     path = _copy(tmp_path)
     doc = LevelDocument.open(path)
     doc.set(("player", "start"), [2.0, 2.0])

@@ -64,6 +64,8 @@ def register(subparsers) -> None:
     p.add_argument("--coverage", action="store_true", help="start with the coverage overlay on")
     p.add_argument("--seeds", type=int, default=20, metavar="N",
                    help="episodes per policy of the fairness check")
+    p.add_argument("--seconds", type=float, default=120.0, metavar="S",
+                   help="game seconds of the fairness check's planner, rush and random episodes")
     p.set_defaults(func=cmd_edit)
 
 
@@ -83,6 +85,8 @@ def cmd_edit(args) -> int:
         raise UserError(f"--autosave must be in 1..3600 seconds, got {args.autosave:g}")
     if not 1 <= args.seeds <= 1000:
         raise UserError(f"--seeds must be in 1..1000, got {args.seeds}")
+    if not 0 < args.seconds <= 3600:
+        raise UserError(f"--seconds must be in (0, 3600], got {args.seconds:g}")
     script = []
     if args.script is not None:
         try:
@@ -90,13 +94,19 @@ def cmd_edit(args) -> int:
         except ValueError as exc:
             raise UserError(str(exc)) from None
     check_outputs(args.screenshot_dir, args.log)
+    from umbra.game.world import batch
+
+    # As in `umbra play`: play from the editor steps one world on the numpy backend (no
+    # ~15 s compile on a fresh install; the same bits), unless UMBRA_STEP says otherwise.
+    batch.BACKEND = os.environ.get("UMBRA_STEP", "numpy")
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     opts = app.EditOptions(path=Path(path), new=args.new is not None, script=script,
                            frames=args.frames, save_as=args.save_as, size=parse_size(args.size),
                            screenshot_dir=args.screenshot_dir,
                            screenshot_at_end=args.screenshot_at_end, log_path=args.log,
                            recover=args.recover, autosave_seconds=args.autosave,
-                           coverage=args.coverage, seeds=args.seeds)
+                           coverage=args.coverage, seeds=args.seeds,
+                           seconds=args.seconds)
     try:
         log = app.run(opts)
     except app.EditError as exc:

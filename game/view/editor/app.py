@@ -585,6 +585,8 @@ class EditorApp:
         self.window.close()
         v = self.doc.validation
         return {"level": str(self.doc.path), "frames": self.n_frame, "saved_as": saved,
+                "view": {"origin": self.view.origin.tolist(), "scale": self.view.scale,
+                         "margin": self.view.margin.tolist()}, "size": list(self.size),
                 "errors": list(v.errors), "messages": self.messages, "screenshots": self.shots,
                 "dirty": self.doc.dirty, "undo": [u[0] for u in self.doc.undo_stack],
                 "selection": None if self.tools.selection is None else list(

@@ -456,7 +456,7 @@ class LevelDocument:
             n = len(self.validation.errors)
             raise SaveRefused("invalid", f"{target}: not saved: the level has {n} "
                                          f"error{'s' * (n != 1)} (save anyway: Ctrl+Shift+S)")
-        if target.exists() and not os.access(target, os.W_OK):
+        if target.exists() and not _writable(target):
             raise SaveRefused("read-only", f"{target}: the file is read-only; "
                                            f"save as another file (F2)")
         folder = target.parent if str(target.parent) else Path(".")
@@ -519,6 +519,12 @@ def write_atomic(target: Path, text: str) -> None:
             os.close(fd)
         if tmp is not None:
             Path(tmp).unlink(missing_ok=True)
+
+
+def _writable(path: Path) -> bool:
+    """Whether ``path`` may be written: its write bits (a file the user marked read-only
+    stays so even for root) and the process's access."""
+    return bool(path.stat().st_mode & 0o222) and os.access(path, os.W_OK)
 
 
 def _umask() -> int:
