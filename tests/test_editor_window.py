@@ -87,7 +87,7 @@ def test_a_missing_file_is_one_line(tmp_path):
                        text=True, cwd=ROOT)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and "nope.toml: no such file" in lines[0] and "--new" in lines[0]
+    assert len(lines) == 1 and "nope.toml: no such level file" in lines[0] and "--new" in lines[0]
 
 
 def test_new_refuses_an_existing_file(tmp_path):
@@ -199,3 +199,21 @@ def test_play_from_the_editor_returns_with_the_unsaved_state(tmp_path):
     assert 40 <= data["played"][0]["frames"] <= 60
     assert data["undo"] == ["move box[5]"] and level.read_text() == TUTORIAL
     assert "min = [4.0, 0.0, 4.5]" in out.read_text()
+
+
+@pytest.mark.slow
+def test_check_fairness_runs_level_check_beatable_and_draws_the_planners_route(tmp_path):
+    level = tmp_path / "tutorial.toml"
+    level.write_text(TUTORIAL)
+    r, data = _edit(tmp_path, level, [[1, "f"], [3, "f12"]], 5, "--seeds", "1", "--seconds", "60")
+    assert r.returncode == 0, r.stdout + r.stderr
+    f = data["fairness"]
+    assert data["fairness_stages"] == ["planner", "rush", "idle", "random", "route"]
+    assert f["line"] == "planner escapes 1/1, rush caught 1/1, idle caught 0/1 in 60 s, random escapes 0/1"
+    assert f["fair"] and f["route_won"] and any(m == f"fairness: {f['line']}" for m in data["messages"])
+    route = np.array(f["route"])
+    assert np.allclose(route[0], (1.5, 2.0)) and 14.0 <= route[-1][0] <= 15.6
+    shot = _rgb(data["screenshots"][0])
+    x, y = _px(data, route[len(route) // 3])
+    near = shot[x - 3:x + 4, y - 3:y + 4].reshape(-1, 3)
+    assert ((near[:, 1] > 200) & (near[:, 0] < 140)).any()     # the green route line

@@ -23,7 +23,7 @@ import os
 from pathlib import Path
 
 from umbra.cli import UserError
-from umbra.paths import resolve_level
+from umbra.paths import level_not_found, resolve_level
 
 KEYS_HELP = ("mouse: drag to move / resize (corners) / add a box on empty floor, Alt: no grid "
              "snap; with a guard selected a click adds a patrol point (the red x removes one). "
@@ -79,6 +79,9 @@ def cmd_edit(args) -> int:
     if (args.level is None) == (args.new is None):
         raise UserError("give a LEVEL to edit or --new FILE.toml (one of them)")
     path = args.new if args.new is not None else resolve_level(args.level)
+    if args.new is None and not path.exists():
+        hint = f" (umbra edit --new {args.level} starts one)" if args.level.endswith(".toml") else ""
+        raise UserError(level_not_found(args.level) + hint)
     if args.frames is not None and args.frames < 1:
         raise UserError(f"--frames must be >= 1, got {args.frames}")
     if not 1.0 <= args.autosave <= 3600.0:

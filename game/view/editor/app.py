@@ -592,7 +592,8 @@ class EditorApp:
                 "selection": None if self.tools.selection is None else list(
                     self.tools.selection.__dict__.values()),
                 "played": self.played,
-                "fairness": None if self.fair is None else self.fair.result}
+                "fairness": None if self.fair is None else self.fair.result,
+                "fairness_stages": None if self.fair is None else self.fair.stages}
 
 
 def _mods(mod: int) -> frozenset:

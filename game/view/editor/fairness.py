@@ -84,6 +84,7 @@ class FairnessCheck:
                                 daemon=True)
         self.proc.start()
         self.stage = None
+        self.stages: list[str] = []
         self.result = None
         self.error = None
 
@@ -106,6 +107,7 @@ class FairnessCheck:
                 break
             if kind == "progress":
                 self.stage = value
+                self.stages.append(value)
             elif kind == "done":
                 self.result = value
             else:

@@ -129,7 +129,7 @@ class Panel:
             if on:
                 pygame.draw.rect(surf, (50, 70, 90), r)
             _line(surf, small, f"{label} =", x, y, FOCUS if on else DIM)
-            y = _line(surf, small, _clip(small, value, rect.width - 150), x + 130, y, TEXT)
+            y = _line(surf, small, _clip(small, value, rect.width - 170), x + 150, y, TEXT)
         y += 8
         y = self._errors(surf, rect, x, y, app, big, small)
         y = app.status_lines(surf, x, y, small)
