@@ -217,3 +217,19 @@ def test_check_fairness_runs_level_check_beatable_and_draws_the_planners_route(t
     x, y = _px(data, route[len(route) // 3])
     near = shot[x - 3:x + 4, y - 3:y + 4].reshape(-1, 3)
     assert ((near[:, 1] > 200) & (near[:, 0] < 140)).any()     # the green route line
+
+
+@pytest.mark.slow
+def test_an_autosave_is_offered_back_and_a_typed_field_value_is_saved(tmp_path):
+    level = tmp_path / "tutorial.toml"
+    level.write_text(TUTORIAL)
+    auto = tmp_path / "tutorial.toml.autosave"
+    auto.write_text(TUTORIAL.replace("start = [1.5, 2.0]", "start = [2.5, 2.0]"))
+    script = [[1, "y"], {"frame": 2, "mouse": "click", "at": [3.7, 4.7]}, [3, "tab"], [4, "tab"],
+              {"frame": 5, "text": "[3.0, 0.0, 4.25]"}, [6, "return"], [7, "ctrl+s"]]
+    r, data = _edit(tmp_path, level, script, 9)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert data["messages"][0].startswith("an autosave with unsaved changes exists")
+    assert level.read_text() == (TUTORIAL.replace("start = [1.5, 2.0]", "start = [2.5, 2.0]")
+                                 .replace("min = [3.0, 0.0, 4.0]", "min = [3.0, 0.0, 4.25]"))
+    assert data["undo"] == ["recover autosave", "set box[5].min"] and not auto.exists()

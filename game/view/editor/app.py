@@ -230,7 +230,7 @@ class EditorApp:
                 self.mouse(ev.action, px, ev.button, ev.mods)
             elif ev.kind == "text":
                 if self.panel.focus is not None or self.prompt == "save-as":
-                    self.panel.buffer += ev.text
+                    self.panel.type(ev.text)
 
     def resize(self, size) -> None:
         self.size = tuple(size)
@@ -291,11 +291,11 @@ class EditorApp:
         elif name == "escape":
             p.focus, p.buffer, self.prompt = None, "", None if self.prompt == "save-as" else self.prompt
         elif name == "backspace":
-            p.buffer = p.buffer[:-1]
+            p.backspace()
         elif name == "tab":
             p.next_field(self.doc)
         elif char and char.isprintable() and not ({"ctrl", "alt"} & set(mods)):
-            p.buffer += char
+            p.type(char)
         else:
             return False
         return True
@@ -311,7 +311,7 @@ class EditorApp:
         elif ctrl and name == "s":
             self.save(None, force=shift)
         elif name == "f2":
-            self.prompt, self.panel.buffer = "save-as", str(d.path)
+            self.prompt, self.panel.buffer, self.panel.fresh = "save-as", str(d.path), True
         elif name in ("delete", "backspace"):
             t.delete_guard() if shift else t.delete_selection()
         elif name == "g":
@@ -377,7 +377,7 @@ class EditorApp:
             self.say(str(exc), 8.0)
             if exc.reason == "read-only":
                 self.prompt = "save-as"
-                self.panel.buffer = str(_sibling(self.doc.path))
+                self.panel.buffer, self.panel.fresh = str(_sibling(self.doc.path)), True
             return False
         self.say(f"saved {out}")
         return True

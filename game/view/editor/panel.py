@@ -72,6 +72,7 @@ class Panel:
         self.buffer = ""
         self.rows: list = []
         self.row_rects: list = []
+        self.fresh = False         # the value shown whole: the first typed text replaces it
 
     def set_rows(self, rows) -> None:
         if rows != self.rows:
@@ -82,14 +83,25 @@ class Panel:
             return
         self.focus = 0 if self.focus is None else (self.focus + 1) % len(self.rows)
         self.buffer = doc.item_text(*self.rows[self.focus][1]) or ""
+        self.fresh = True
 
     def click(self, pos, doc) -> bool:
         for k, r in enumerate(self.row_rects):
             if r.collidepoint(pos):
                 self.focus = k
                 self.buffer = doc.item_text(*self.rows[k][1]) or ""
+                self.fresh = True
                 return True
         return False
+
+    def type(self, text: str) -> None:
+        """Typed text: replaces a freshly focused value, else appends."""
+        self.buffer = text if self.fresh else self.buffer + text
+        self.fresh = False
+
+    def backspace(self) -> None:
+        self.buffer = "" if self.fresh else self.buffer[:-1]
+        self.fresh = False
 
     def commit(self, doc) -> str | None:
         """Set the focused field from the buffer; returns an error message or None."""
