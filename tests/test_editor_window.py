@@ -233,3 +233,18 @@ def test_an_autosave_is_offered_back_and_a_typed_field_value_is_saved(tmp_path):
     assert level.read_text() == (TUTORIAL.replace("start = [1.5, 2.0]", "start = [2.5, 2.0]")
                                  .replace("min = [3.0, 0.0, 4.0]", "min = [3.0, 0.0, 4.25]"))
     assert data["undo"] == ["recover autosave", "set box[5].min"] and not auto.exists()
+
+
+@pytest.mark.slow
+def test_f4_shows_the_games_3d_view_of_the_edited_level(tmp_path):
+    level = tmp_path / "tutorial.toml"
+    level.write_text(TUTORIAL)
+    script = EDITS[:3] + [[4, "f12"], [5, "f4"], [7, "f12"], [8, "f4"], [9, "f12"]]
+    r, data = _edit(tmp_path, level, script, 11)
+    assert r.returncode == 0, r.stdout + r.stderr
+    flat, view3d, back = (_rgb(p) for p in data["screenshots"])
+    map_w = data["size"][0] - 380
+    m0, m1, m2 = flat[:map_w], view3d[:map_w], back[:map_w]
+    assert np.array_equal(m0, m2)                           # F4 again: the same map
+    assert np.abs(m1 - m0).mean() > 20                      # a different picture ...
+    assert m1.std() > 10 and m1[:, :-30].mean() > 15        # ... of a lit level, not black

@@ -37,6 +37,14 @@ def fields(doc, selection) -> list[tuple[str, tuple]]:
         return [("player.start", ("player", "start"))]
     if s.kind == "exit":
         return [(f"exit.{k}", ("exit", k)) for k in _keys(doc, ("exit",))]
+    return _table_rows(doc, s) + [(NEW_FIELD, (s.kind, s.index, None))]
+
+
+NEW_FIELD = "+ key = value"
+"""The last row of a table: type ``key = value`` (``light.pitch = 30``) to add a field."""
+
+
+def _table_rows(doc, s) -> list:
     rows = []
     if s.kind == "guard" and s.part == "point" and s.sub >= 0:
         rows.append((f"patrol[{s.sub}]", ("guard", s.index, "patrol", s.sub)))
@@ -110,8 +118,15 @@ class Panel:
         if self.focus is None:
             return None
         keys = self.rows[self.focus][1]
+        text = self.buffer
+        if keys[-1] is None:   # the new-field row: "key = value"
+            name, eq, text = self.buffer.partition("=")
+            parts = [p.strip() for p in name.split(".")]
+            if not eq or not all(p.replace("_", "").isalnum() for p in parts):
+                return f"type a new field as key = value (e.g. light.pitch = 30), got {self.buffer!r}"
+            keys = (*keys[:-1], *parts)
         try:
-            doc.set_literal(keys, self.buffer)
+            doc.set_literal(keys, text.strip())
         except DocumentError as exc:
             return str(exc)
         return None
