@@ -13,6 +13,8 @@ from umbra.game.level import load_level
 from umbra.game.sim import run_episode
 from umbra.game.view.editor.coverage import CoverageWorker, compute, guard_track
 from umbra.game.world import batch
+from umbra.game.world.batch import new_batch, step_batch
+from umbra.game.world.state import STATUSES
 from umbra.paths import level_dir
 
 
@@ -23,7 +25,7 @@ def tutorial():
 
 @pytest.fixture(scope="module")
 def coverage(tutorial):
-    return compute(tutorial, cell=1.0, every=1)
+    return compute(tutorial)          # the editor's own settings: 0.5 m cells, every 6th step
 
 
 def _idle_at(level, xz, seconds):
@@ -35,21 +37,39 @@ def test_the_cycle_is_one_walk_of_the_guards_route(tutorial, coverage):
     g = tutorial.guards[0]
     walk = 2 * np.linalg.norm(g.patrol[1] - g.patrol[0]) / g.speed      # pingpong
     assert walk <= coverage.cycle <= walk + 1.5                          # plus turning on the spot
-    assert coverage.samples == round(coverage.cycle * 60)
+    assert coverage.samples == round(coverage.cycle * 60) // 6
 
 
-def test_cells_called_safe_are_where_an_idle_player_is_never_seen(tutorial, coverage, monkeypatch):
+def test_no_guard_ever_perceives_a_still_player_on_any_cell_called_safe(tutorial, coverage):
+    # Every safe cell at once: one batched world per cell, the player moved there, stepped
+    # by the game through the cycle with no input (the idle policy's).
+    safe = coverage.centres()[coverage.share["walk"] == 0]
+    assert len(safe) > 100
+    b = new_batch(tutorial, range(len(safe)))
+    b = dataclasses.replace(b, player_pos=np.array(safe, float))
+    top = np.zeros(len(safe))
+    for _ in range(round(coverage.cycle * 60)):
+        b = step_batch(b, None, backend="numpy")
+        top = np.maximum(top, b.guard_meter.max(axis=1))
+    assert np.all(top == 0.0), safe[top > 0]
+    assert not np.any(b.status == STATUSES.index("caught"))   # (those in the exit escaped)
+
+
+def test_cells_called_safe_are_where_the_idle_policy_is_never_caught(tutorial, coverage, monkeypatch):
+    from scipy.ndimage import binary_dilation
+
     monkeypatch.setattr(batch, "BACKEND", "numpy")
     walk = coverage.share["walk"]
     centres = coverage.centres()
-    safe = np.argwhere(walk == 0)
-    assert len(safe) > 20
-    for j, i in safe[:: max(1, len(safe) // 5)]:
-        res = _idle_at(tutorial, centres[j, i], coverage.cycle)
-        assert res.status != "caught" and res.seen_steps == 0, (centres[j, i], res)
+    edge = (walk == 0) & binary_dilation(np.nan_to_num(walk) > 0, np.ones((3, 3)))
+    inner = (walk == 0) & ~edge
+    picks = list(centres[edge][::max(1, edge.sum() // 3)][:3]) + list(centres[inner][::50][:2])
+    for xz in picks:
+        res = _idle_at(tutorial, xz, coverage.cycle)
+        assert res.status != "caught" and res.seen_steps == 0, (xz, res)
 
 
-def test_the_most_watched_cells_are_where_an_idle_player_is_seen_and_caught(tutorial, coverage,
+def test_the_most_watched_cells_are_where_the_idle_policy_is_seen_and_caught(tutorial, coverage,
                                                                            monkeypatch):
     monkeypatch.setattr(batch, "BACKEND", "numpy")
     walk = np.nan_to_num(coverage.share["walk"], nan=-1.0)
@@ -61,6 +81,13 @@ def test_the_most_watched_cells_are_where_an_idle_player_is_seen_and_caught(tuto
         assert res.seen_steps > 0 and res.status == "caught", (centres[k], res)
 
 
+def test_glimpses_between_samples_next_to_seen_cells_are_counted(tutorial, coverage):
+    exact = compute(tutorial, every=1)
+    w, e = coverage.share["walk"], exact.share["walk"]
+    assert np.array_equal(w == 0, e == 0)              # the same safe cells as every step
+    assert np.nanmax(np.abs(w - e)) < 0.1
+
+
 def test_each_stance_has_its_own_share_and_none_where_the_player_cannot_stand(coverage):
     w, s = coverage.share["walk"], coverage.share["sneak"]
     assert np.array_equal(np.isnan(w), np.isnan(s)) and np.isnan(w).any()
@@ -69,7 +96,8 @@ def test_each_stance_has_its_own_share_and_none_where_the_player_cannot_stand(co
 
 def test_cells_inside_boxes_have_no_share_and_the_walk_grid_matches(tutorial, coverage):
     assert np.isnan(coverage.at((3.75, 4.75)))          # inside crate-a
-    assert not coverage.walk[4, 3] and coverage.walk[2, 1]
+    assert not coverage.walk[9, 7] and coverage.walk[4, 2]
+    assert coverage.grid_free.shape == (40, 64) and not coverage.grid_free[19, 15]
 
 
 def test_a_level_without_guards_is_safe_everywhere(tutorial):

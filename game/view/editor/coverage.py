@@ -11,7 +11,8 @@ game's own batched lights and perception (:class:`umbra.game.world.batch_sight.S
 of the real level: its ``guard_lights``, ``exposure`` and ``perceive``, the calls the
 step makes) say which guards perceive each of them: perceived means a positive fill
 rate, i.e. the meter rising. A cell's share is the fraction of sampled steps with at
-least one guard perceiving it.
+least one guard perceiving it; a cell no sample saw but next to one that was is
+evaluated at every step of the cycle, so a glimpse between samples is not missed there.
 
 :class:`CoverageWorker` recomputes it in a background thread after each change.
 """
@@ -56,7 +57,8 @@ class CoverageMap:
     grid_free, grid_origin, grid_cell
         That walk grid itself ((gz, gx) bool, rows z), for drawing.
     cycle : float
-        Seconds of the cycle sampled; ``samples`` the number of sampled steps.
+        Seconds of the cycle sampled; ``samples`` the number of sampled steps (the
+        cells next to seen ones are evaluated at every step of the cycle).
     """
 
     origin: np.ndarray
@@ -123,8 +125,40 @@ def _cells(level, cell: float):
     return lo, np.stack([i, j], -1).reshape(-1, 2) * cell + lo + cell / 2, (nz, nx)
 
 
+def perceived_counts(S, T, stance: int, xz, track, steps, cancel=None, progress=None) -> np.ndarray:
+    """(N,) how many of the track's ``steps`` (indices) some guard perceives a still
+    player at each floor point ``xz`` (N, 2) in ``stance``: the step's own
+    ``Sight.guard_lights``, ``exposure`` and ``perceive`` with the cells as one batch."""
+    times, gpos, ghead, gsweep = track
+    B, G = len(xz), gpos.shape[1]
+    counts = np.zeros(B)
+    if B == 0 or G == 0:
+        return counts
+    pts = np.repeat(sample_points((0.0, 0.0), stance, T)[None], B, 0)     # (B, P, 3)
+    pts[..., 0] += xz[:, 0:1]
+    pts[..., 2] += xz[:, 1:2]
+    vis = np.full(B, T.sneak_visibility if stance == STANCE_SNEAK else T.walk_visibility)
+    for n, k in enumerate(steps):
+        if cancel is not None and cancel():
+            raise Cancelled
+        pos = np.broadcast_to(gpos[k], (B, G, 2)).copy()
+        head = np.broadcast_to(ghead[k], (B, G)).copy()
+        yaw = S.sweep_yaws(np.full(B, times[k]), np.broadcast_to(gsweep[k], (B, G)).copy())
+        apex, axis, basis = S.guard_lights(pos, head, yaw)
+        e = S.exposure(pts, apex, basis, pos)
+        perceived, rate = S.perceive(apex, axis, pos, xz, pts, e, vis)
+        counts += (perceived & (rate > 0)).any(axis=1)
+        if progress is not None:
+            progress((n + 1) / len(steps))
+    return counts
+
+
 def compute(level, cell: float = 0.5, every: int = 6, cancel=None, progress=None) -> CoverageMap:
     """The :class:`CoverageMap` of a valid ``level``.
+
+    Every ``every``-th step of the cycle is sampled for all cells; then the cells that
+    no sample saw but that touch a seen one (where a glimpse between samples could
+    hide) are evaluated at every step, and their share is that exact count.
 
     Parameters
     ----------
@@ -132,47 +166,39 @@ def compute(level, cell: float = 0.5, every: int = 6, cancel=None, progress=None
     cell : float
         Cell edge in metres (the player stands at each cell's centre).
     every : int
-        Sample every ``every``-th step of the cycle (1: every step).
+        Sample every ``every``-th step of the cycle (1: every step, everywhere).
     cancel : callable, optional
         Returns True to stop (raises :class:`Cancelled`).
     progress : callable, optional
         Called with the fraction done.
     """
+    from scipy.ndimage import binary_dilation
+
     arena = Arena.from_level(level)
     S, T = sight_of(arena), arena.tuning
     lo, xz, shape = _cells(level, cell)
     grid = arena.paths.grid
     free = grid.is_free(xz)
-    times, gpos, ghead, gsweep = guard_track(level, every, cancel)
-    share = {}
-    idx = np.nonzero(free)[0]
-    B, G = len(idx), arena.n_guards
+    track = guard_track(level, 1, cancel)
+    n = len(track[0])
+    coarse = np.arange(every - 1, n, every) if n >= every else np.arange(n)
+    share, idx = {}, np.nonzero(free)[0]
     for s_i, stance in enumerate(STANCES):
-        seen = np.zeros(len(xz))
-        offsets = sample_points((0.0, 0.0), stance, T)                   # (P, 3)
-        pts = np.repeat(offsets[None], B, 0)
-        pts[..., 0] += xz[idx, 0:1]
-        pts[..., 2] += xz[idx, 1:2]
-        vis = np.full(B, T.sneak_visibility if stance == STANCE_SNEAK else T.walk_visibility)
-        for k in range(len(times)):
-            if cancel is not None and cancel():
-                raise Cancelled
-            if G == 0:
-                break
-            pos = np.broadcast_to(gpos[k], (B, G, 2)).copy()
-            head = np.broadcast_to(ghead[k], (B, G)).copy()
-            yaw = S.sweep_yaws(np.full(B, times[k]), np.broadcast_to(gsweep[k], (B, G)).copy())
-            apex, axis, basis = S.guard_lights(pos, head, yaw)
-            e = S.exposure(pts, apex, basis, pos)
-            perceived, rate = S.perceive(apex, axis, pos, xz[idx], pts, e, vis)
-            seen[idx] += (perceived & (rate > 0)).any(axis=1)
+        def part(f, lo_=0.0, hi_=1.0):
             if progress is not None:
-                progress((s_i * len(times) + k + 1) / (len(STANCES) * len(times)))
-        out = np.where(free, seen / max(len(times), 1), np.nan)
+                progress((s_i + lo_ + (hi_ - lo_) * f) / len(STANCES))
+        out = np.full(len(xz), np.nan)
+        out[idx] = perceived_counts(S, T, stance, xz[idx], track, coarse, cancel,
+                                    lambda f: part(f, 0.0, 0.8)) / max(len(coarse), 1)
+        if len(coarse) < n:
+            seen = np.nan_to_num(out, nan=0.0).reshape(shape) > 0
+            edge = np.nonzero(((out == 0).reshape(shape) & binary_dilation(seen, np.ones((3, 3))))
+                              .reshape(-1))[0]
+            out[edge] = perceived_counts(S, T, stance, xz[edge], track, np.arange(n), cancel,
+                                         lambda f: part(f, 0.8, 1.0)) / n
         share[STANCE_NAMES[stance]] = out.reshape(shape)
-    walk = grid.is_free(xz).reshape(shape)
-    return CoverageMap(lo, float(cell), share, walk, float(times[-1]) if len(times) else 0.0,
-                       len(times), np.asarray(grid.free, bool).T.copy(),
+    return CoverageMap(lo, float(cell), share, free.reshape(shape), float(track[0][-1]) if n else 0.0,
+                       len(coarse), np.asarray(grid.free, bool).T.copy(),
                        np.asarray(grid.origin, float), float(grid.cell))
 
 
