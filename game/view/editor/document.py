@@ -176,6 +176,7 @@ class LevelDocument:
 
     def __init__(self, text: str, path, saved: bool = True):
         self.path = Path(path)
+        self._stamp, self._cached = 0, (-1, "")
         self.doc = self._parse(text)
         self.saved_text = text if saved else None
         self.undo_stack: list[tuple[str, str]] = []
@@ -211,8 +212,21 @@ class LevelDocument:
 
     # -- reading ----------------------------------------------------------------------
     @property
+    def doc(self):
+        """The ``tomlkit`` document (edit it only inside :meth:`change`)."""
+        return self._doc
+
+    @doc.setter
+    def doc(self, value) -> None:
+        self._doc = value
+        self._stamp += 1
+
+    @property
     def text(self) -> str:
-        return tomlkit.dumps(self.doc)
+        """The document's TOML text (kept until the next edit: the panel asks every frame)."""
+        if self._cached[0] != self._stamp:
+            self._cached = (self._stamp, tomlkit.dumps(self._doc))
+        return self._cached[1]
 
     @property
     def dirty(self) -> bool:
@@ -250,14 +264,19 @@ class LevelDocument:
     def change(self, label: str):
         """Group the edits inside into one undo step named ``label``."""
         if self._group is not None:   # nested: part of the outer change
-            yield
+            try:
+                yield
+            finally:
+                self._stamp += 1      # the edits inside changed the text
             return
         self.begin(label)
         try:
             yield
         except Exception:
+            self._stamp += 1
             self.cancel()   # a failed edit leaves nothing half done
             raise
+        self._stamp += 1
         self.commit()
 
     def begin(self, label: str) -> None:
