@@ -156,3 +156,12 @@ def test_delete_removes_the_selected_box_and_cancel_drops_a_drag(tools):
 def test_grid_step_cycles():
     t = Tools(LevelDocument.open(level_dir() / "tutorial.toml"))
     assert [t.cycle_grid() for _ in range(4)] == [0.5, 1.0, 0.1, 0.25]
+
+
+def test_shift_dragging_a_patrol_point_moves_the_whole_patrol(tools):
+    d = tools.doc
+    tools.press((9.2, 6.1), TOL, whole=True)
+    tools.motion((9.7, 6.6), TOL)
+    tools.release((10.2, 6.6), TOL)
+    assert d.patrol(0) == [[14.0, 6.5], [10.2, 6.5]]       # the first point snapped, the rest by as much
+    assert d.undo_stack[-1][0] == "move guard[0]" and len(d.undo_stack) == 1

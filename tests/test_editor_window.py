@@ -248,3 +248,21 @@ def test_f4_shows_the_games_3d_view_of_the_edited_level(tmp_path):
     assert np.array_equal(m0, m2)                           # F4 again: the same map
     assert np.abs(m1 - m0).mean() > 20                      # a different picture ...
     assert m1.std() > 10 and m1[:, :-30].mean() > 15        # ... of a lit level, not black
+
+
+@pytest.mark.slow
+def test_new_starts_a_valid_level_that_saves_to_the_new_file(tmp_path):
+    path = tmp_path / "my_level.toml"
+    script = [{"frame": 1, "mouse": "down", "at": [5.0, 3.0]}, {"frame": 2, "mouse": "up", "at": [6.0, 5.0]},
+              [3, "ctrl+s"]]
+    (tmp_path / "script.json").write_text(json.dumps(script))
+    _need_xvfb()
+    r = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1400x900x24"] + UMBRA
+                       + ["edit", "--new", str(path), "--script", str(tmp_path / "script.json"),
+                          "--frames", "5", "--size", "900x600"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=300,
+                       env={k: v for k, v in os.environ.items() if k != "SDL_VIDEODRIVER"})
+    assert r.returncode == 0, r.stdout + r.stderr
+    level = load_level(path)
+    assert level.name == "My level" and [b.name for b in level.boxes] == ["box-1"]
+    assert level.boxes[0].min.tolist() == [5.0, 0.0, 3.0] and level.boxes[0].max.tolist() == [6.0, 1.2, 5.0]

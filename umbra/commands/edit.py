@@ -26,7 +26,8 @@ from umbra.cli import UserError
 from umbra.paths import level_not_found, resolve_level
 
 KEYS_HELP = ("mouse: drag to move / resize (corners) / add a box on empty floor, Alt: no grid "
-             "snap; with a guard selected a click adds a patrol point (the red x removes one). "
+             "snap; with a guard selected a click adds a patrol point (the red x removes one), Shift+drag "
+             "moves the whole patrol. "
              "keys: Ctrl+Z / Ctrl+Y undo / redo, Ctrl+S save (Ctrl+Shift+S: even with errors), "
              "F2 save as, Del delete, G / L new guard / lamp, [ ] reorder a patrol point, F3 grid "
              "step, Tab / Enter edit the panel's fields, O coverage, K stance, W walk grid, "

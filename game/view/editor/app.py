@@ -253,7 +253,7 @@ class EditorApp:
         tol, free = self.view.tol(), "alt" in mods
         if action == "down" and button == 1:
             self.panel.focus = None
-            self.tools.press(xz, tol, free)
+            self.tools.press(xz, tol, free, whole="shift" in mods)
         elif action == "move":
             self.tools.motion(xz, tol, free)
         elif action == "up" and button == 1:

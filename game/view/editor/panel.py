@@ -20,6 +20,7 @@ OK = (110, 230, 130)
 
 KEYS_HELP = ("drag: move, resize, new box   Alt: no snap   F3: grid",
              "guard selected: click adds a point   [ ]: reorder",
+             "Shift+drag a point: the whole patrol",
              "G / L: new guard / lamp   Del: delete   Shift+Del: guard",
              "Tab: next field   Enter: set   O: coverage   K: stance",
              "W: walk grid   F4: 3D view   F: fairness   P: play",

@@ -118,10 +118,16 @@ class Tools:
         return Pick("box", min(inside)[1]) if inside else None
 
     # -- gestures ---------------------------------------------------------------------
-    def press(self, xz, tol: float, free: bool = False) -> None:
+    def press(self, xz, tol: float, free: bool = False, whole: bool = False) -> None:
+        """Button down at ``xz``; ``whole`` (Shift) on a patrol point drags the whole patrol."""
         xz = np.asarray(xz, float)
         self.message = None
         pk = self.pick(xz, tol)
+        if whole and pk is not None and pk.kind == "guard" and pk.part == "point":
+            self.selection = pk
+            self.doc.begin(f"move guard[{pk.index}]")
+            self.drag = (replace(pk, part="route"), xz, False, self.doc.patrol(pk.index))
+            return
         if pk is not None and pk.part == "remove":
             self.doc.delete_patrol_point(pk.index, pk.sub)
             n = len(self.doc.patrol(pk.index))
@@ -226,6 +232,10 @@ class Tools:
             d.set((*keys, "max"), list(hi))
         elif pk.kind == "start":
             d.set(("player", "start"), list(self.snap(np.array(snap0, float) + delta, free)))
+        elif pk.kind == "guard" and pk.part == "route":
+            first = np.array(snap0[0], float)
+            shift = self.snap(first + delta, free) - first
+            d.set(("guard", pk.index, "patrol"), [list(np.array(p, float) + shift) for p in snap0])
         elif pk.kind == "guard":
             d.set(("guard", pk.index, "patrol", pk.sub),
                   list(self.snap(np.array(snap0, float) + delta, free)))
