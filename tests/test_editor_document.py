@@ -266,3 +266,15 @@ def test_opening_bad_files_gives_one_line_errors(tmp_path):
 def test_the_new_level_template_is_valid():
     v = validate_text(new_level_text("Mine"), "mine.toml")
     assert v.ok and v.level.name == "Mine"
+
+
+def test_autosave_in_a_folder_that_cannot_be_written_fails_quietly(tmp_path, monkeypatch):
+    doc = LevelDocument.open(_copy(tmp_path))
+    doc.set(("player", "start"), [2.0, 2.0])
+
+    def refuse(*a, **k):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr("tempfile.mkstemp", refuse)
+    assert doc.autosave(now=doc.last_autosave + 100) is False
+    assert not autosave_path(doc.path).exists()

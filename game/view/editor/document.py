@@ -499,7 +499,7 @@ class LevelDocument:
             return False
         try:
             write_atomic(autosave_path(self.path), self.text)
-        except OSError:
+        except SaveRefused:
             return False   # a read-only folder: the editor says so when saving
         return True
 
