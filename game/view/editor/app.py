@@ -179,7 +179,7 @@ class EditorApp:
             elif self.fair.error and not getattr(self.fair, "reported", False):
                 self.fair.reported = True
                 self.say(self.fair.error, 8.0)
-        if self.scripted and self.show_coverage and self.coverage.pending:
+        if self.scripted and (self.show_coverage or self.show_walk) and self.coverage.pending:
             self.coverage.wait()
         if not self.scripted:
             if doc.autosave(every=self.opts.autosave_seconds):

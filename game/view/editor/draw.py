@@ -174,6 +174,9 @@ def _draw_lamp(surf, view, tools) -> None:
         pygame.draw.circle(surf, SELECT, c, max(2, int(lamp.range * view.scale)), 1)
         colors = {"aim": HANDLE, "outer": (255, 200, 60), "inner": (255, 240, 160),
                   "range": (160, 200, 255)}
+        for k in ("outer", "inner"):   # the cone's edges across the aim, as circles
+            r = float(np.hypot(*(view.to_px(h[k]) - aim)))
+            pygame.draw.circle(surf, colors[k], aim, max(2, int(r)), 1)
         for k, p in h.items():
             _handle(surf, view.to_px(p), colors[k])
 
