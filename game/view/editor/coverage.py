@@ -125,19 +125,33 @@ def _cells(level, cell: float):
     return lo, np.stack([i, j], -1).reshape(-1, 2) * cell + lo + cell / 2, (nz, nx)
 
 
-def perceived_counts(S, T, stance: int, xz, track, steps, cancel=None, progress=None) -> np.ndarray:
+def _points(xz, stances, T) -> np.ndarray:
+    """(N, 3, 3) sample points of still players at ``xz`` (N, 2) in ``stances`` (N,):
+    :func:`umbra.game.world.player.sample_points`, a sneaking player's two padded with
+    its centre again (as the batched step pads them), so both stances share one batch."""
+    heights = {}
+    for st in set(int(v) for v in stances):
+        h = sample_points((0.0, 0.0), st, T)[:, 1]
+        heights[st] = np.concatenate([h, np.repeat(h[1:2], 3 - len(h))])
+    pts = np.zeros((len(xz), 3, 3))
+    pts[..., 0] = xz[:, 0:1]
+    pts[..., 1] = np.array([heights[int(v)] for v in stances]).reshape(-1, 3)
+    pts[..., 2] = xz[:, 1:2]
+    return pts
+
+
+def perceived_counts(S, T, stances, xz, track, steps, cancel=None, progress=None) -> np.ndarray:
     """(N,) how many of the track's ``steps`` (indices) some guard perceives a still
-    player at each floor point ``xz`` (N, 2) in ``stance``: the step's own
-    ``Sight.guard_lights``, ``exposure`` and ``perceive`` with the cells as one batch."""
+    player at each floor point ``xz`` (N, 2) in ``stances`` (N,): the step's own
+    ``Sight.guard_lights``, ``exposure`` and ``perceive`` with the players as one batch."""
     times, gpos, ghead, gsweep = track
     B, G = len(xz), gpos.shape[1]
     counts = np.zeros(B)
     if B == 0 or G == 0:
         return counts
-    pts = np.repeat(sample_points((0.0, 0.0), stance, T)[None], B, 0)     # (B, P, 3)
-    pts[..., 0] += xz[:, 0:1]
-    pts[..., 2] += xz[:, 1:2]
-    vis = np.full(B, T.sneak_visibility if stance == STANCE_SNEAK else T.walk_visibility)
+    stances = np.asarray(stances)
+    pts = _points(xz, stances, T)
+    vis = np.where(stances == STANCE_SNEAK, T.sneak_visibility, T.walk_visibility)
     for n, k in enumerate(steps):
         if cancel is not None and cancel():
             raise Cancelled
@@ -156,9 +170,10 @@ def perceived_counts(S, T, stance: int, xz, track, steps, cancel=None, progress=
 def compute(level, cell: float = 0.5, every: int = 6, cancel=None, progress=None) -> CoverageMap:
     """The :class:`CoverageMap` of a valid ``level``.
 
-    Every ``every``-th step of the cycle is sampled for all cells; then the cells that
-    no sample saw but that touch a seen one (where a glimpse between samples could
-    hide) are evaluated at every step, and their share is that exact count.
+    Every ``every``-th step of the cycle is sampled for all cells (both stances in one
+    batch); then the cells that no sample saw but that touch a seen one (where a glimpse
+    between samples could hide) are evaluated at every step, and their share is that
+    exact count.
 
     Parameters
     ----------
@@ -182,22 +197,25 @@ def compute(level, cell: float = 0.5, every: int = 6, cancel=None, progress=None
     track = guard_track(level, 1, cancel)
     n = len(track[0])
     coarse = np.arange(every - 1, n, every) if n >= every else np.arange(n)
-    share, idx = {}, np.nonzero(free)[0]
-    for s_i, stance in enumerate(STANCES):
-        def part(f, lo_=0.0, hi_=1.0):
-            if progress is not None:
-                progress((s_i + lo_ + (hi_ - lo_) * f) / len(STANCES))
-        out = np.full(len(xz), np.nan)
-        out[idx] = perceived_counts(S, T, stance, xz[idx], track, coarse, cancel,
-                                    lambda f: part(f, 0.0, 0.8)) / max(len(coarse), 1)
-        if len(coarse) < n:
-            seen = np.nan_to_num(out, nan=0.0).reshape(shape) > 0
-            edge = np.nonzero(((out == 0).reshape(shape) & binary_dilation(seen, np.ones((3, 3))))
-                              .reshape(-1))[0]
-            out[edge] = perceived_counts(S, T, stance, xz[edge], track, np.arange(n), cancel,
-                                         lambda f: part(f, 0.8, 1.0)) / n
-        share[STANCE_NAMES[stance]] = out.reshape(shape)
-    return CoverageMap(lo, float(cell), share, free.reshape(shape), float(track[0][-1]) if n else 0.0,
+    idx = np.nonzero(free)[0]
+    both = np.concatenate([idx] * len(STANCES))           # every free cell, once per stance
+    row = np.repeat(np.arange(len(STANCES)), len(idx))
+    stance = np.array(STANCES)
+    share = np.full((len(STANCES), len(xz)), np.nan)
+
+    def part(lo_, hi_):
+        return None if progress is None else (lambda f: progress(lo_ + (hi_ - lo_) * f))
+
+    share[row, both] = perceived_counts(S, T, stance[row], xz[both], track, coarse, cancel,
+                                        part(0.0, 0.8)) / max(len(coarse), 1)
+    if len(coarse) < n:
+        seen = np.nan_to_num(share, nan=0.0).reshape(len(STANCES), *shape) > 0
+        near = binary_dilation(seen, np.ones((1, 3, 3)))
+        edge = np.nonzero(((share == 0).reshape(seen.shape) & near).reshape(len(STANCES), -1))
+        share[edge] = perceived_counts(S, T, stance[edge[0]], xz[edge[1]], track,
+                                       np.arange(n), cancel, part(0.8, 1.0)) / n
+    out = {STANCE_NAMES[s]: share[k].reshape(shape) for k, s in enumerate(STANCES)}
+    return CoverageMap(lo, float(cell), out, free.reshape(shape), float(track[0][-1]) if n else 0.0,
                        len(coarse), np.asarray(grid.free, bool).T.copy(),
                        np.asarray(grid.origin, float), float(grid.cell))
 
