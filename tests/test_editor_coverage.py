@@ -11,7 +11,7 @@ import pytest
 
 from umbra.game.level import load_level
 from umbra.game.sim import run_episode
-from umbra.game.view.editor.coverage import CoverageWorker, compute, guard_track
+from umbra.game.view.editor.coverage import CoverageWorker, compute, guard_track, overlay_cell
 from umbra.game.world import batch
 from umbra.game.world.batch import new_batch, step_batch
 from umbra.game.world.state import STATUSES
@@ -123,3 +123,9 @@ def test_the_guard_track_is_the_games_patrol(tutorial):
     assert np.allclose(np.diff(times), 1.0)
     assert np.allclose(pos[:, 0, 1], 6.1) and np.all((pos[:, 0, 0] >= 9.2 - 1e-9) & (pos[:, 0, 0] <= 13.0 + 1e-9))
     assert np.all(sweep == 1.0)
+
+
+def test_big_floors_get_coarser_overlay_cells(tutorial):
+    assert overlay_cell(tutorial) == 0.5                              # 16 m x 10 m
+    big = dataclasses.replace(tutorial, world_max=np.array([60.0, 40.0]))
+    assert overlay_cell(big) == 1.25 and (60 / 1.25) * (40 / 1.25) <= 2000

@@ -220,6 +220,18 @@ def compute(level, cell: float = 0.5, every: int = 6, cancel=None, progress=None
                        np.asarray(grid.origin, float), float(grid.cell))
 
 
+MAX_CELLS = 2000
+"""Cells the editor's overlay aims at most: a bigger floor gets coarser cells."""
+
+
+def overlay_cell(level, base: float = 0.5) -> float:
+    """The overlay's cell edge for ``level``: ``base``, or the next 0.25 m multiple that
+    keeps the floor under :data:`MAX_CELLS` cells (each change recomputes them all)."""
+    size = np.asarray(level.world_max, float) - np.asarray(level.world_min, float)
+    need = float(np.sqrt(size[0] * size[1] / MAX_CELLS))
+    return max(base, float(np.ceil(need / 0.25) * 0.25))
+
+
 class CoverageWorker:
     """Recomputes the coverage of the latest submitted level in a background thread.
 
@@ -272,7 +284,7 @@ class CoverageWorker:
                 self._busy = True
             try:
                 cov = None if level is None else compute(
-                    level, self.cell, self.every, cancel=self._newer,
+                    level, overlay_cell(level, self.cell), self.every, cancel=self._newer,
                     progress=lambda f: setattr(self, "progress", f))
                 with self._lock:
                     self.result, self.error = (rev, cov), None
