@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-INF = np.inf
+from umbra.game.world.compiled.common import INF, JIT
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def deepest_mesh(p0, p1, radius, walls):
     """(depth, push x, push z) of the disc at (p0, p1) against its deepest polygon."""
     vertices, edges, edge2, length, normal, lo, hi = walls
