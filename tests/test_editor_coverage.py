@@ -12,8 +12,7 @@ import pytest
 from umbra.game.level import load_level
 from umbra.game.sim import run_episode
 from umbra.game.view.editor.coverage import CoverageWorker, compute, guard_track, overlay_cell
-from umbra.game.world import batch
-from umbra.game.world.batch import new_batch, step_batch
+from umbra.game.world import new_batch, step_batch
 from umbra.game.world.state import STATUSES
 from umbra.paths import level_dir
 
@@ -49,16 +48,15 @@ def test_no_guard_ever_perceives_a_still_player_on_any_cell_called_safe(tutorial
     b = dataclasses.replace(b, player_pos=np.array(safe, float))
     top = np.zeros(len(safe))
     for _ in range(round(coverage.cycle * 60)):
-        b = step_batch(b, None, backend="numpy")
+        b = step_batch(b, None)
         top = np.maximum(top, b.guard_meter.max(axis=1))
     assert np.all(top == 0.0), safe[top > 0]
     assert not np.any(b.status == STATUSES.index("caught"))   # (those in the exit escaped)
 
 
-def test_cells_called_safe_are_where_the_idle_policy_is_never_caught(tutorial, coverage, monkeypatch):
+def test_cells_called_safe_are_where_the_idle_policy_is_never_caught(tutorial, coverage):
     from scipy.ndimage import binary_dilation
 
-    monkeypatch.setattr(batch, "BACKEND", "numpy")
     walk = coverage.share["walk"]
     centres = coverage.centres()
     edge = (walk == 0) & binary_dilation(np.nan_to_num(walk) > 0, np.ones((3, 3)))
@@ -69,9 +67,7 @@ def test_cells_called_safe_are_where_the_idle_policy_is_never_caught(tutorial, c
         assert res.status != "caught" and res.seen_steps == 0, (xz, res)
 
 
-def test_the_most_watched_cells_are_where_the_idle_policy_is_seen_and_caught(tutorial, coverage,
-                                                                           monkeypatch):
-    monkeypatch.setattr(batch, "BACKEND", "numpy")
+def test_the_most_watched_cells_are_where_the_idle_policy_is_seen_and_caught(tutorial, coverage):
     walk = np.nan_to_num(coverage.share["walk"], nan=-1.0)
     order = np.argsort(walk, axis=None)[::-1][:3]
     centres = coverage.centres().reshape(-1, 2)

@@ -2,19 +2,23 @@
 standing on each floor cell would be raising a guard's meter, per stance.
 
 The guards' poses come from the game itself: one world of the level is stepped
-(:func:`umbra.game.world.step_batch`, numpy backend) through one patrol cycle -- until
-every guard has walked its whole route once -- with the guards unable to perceive
-anyone (a copy of the level's tuning with an unreachable ``see_threshold`` and no close
-range or hearing), which is exactly how they walk while nobody is seen. At every
-sampled step, all floor cells are one batch of players standing still there, and the
-game's own batched lights and perception (:class:`umbra.game.world.batch_sight.Sight`
-of the real level: its ``guard_lights``, ``exposure`` and ``perceive``, the calls the
-step makes) say which guards perceive each of them: perceived means a positive fill
-rate, i.e. the meter rising. A cell's share is the fraction of sampled steps with at
-least one guard perceiving it; a cell no sample saw but next to one that was is
+(:func:`umbra.game.world.update.step_batch`) through one patrol cycle -- until every
+guard has walked its whole route once -- with the guards unable to perceive anyone (a
+copy of the level's tuning with an unreachable ``see_threshold`` and no close range or
+hearing), which is exactly how they walk while nobody is seen. At every sampled step,
+all floor cells are one batch of worlds of the real level, each with its player
+standing still on one cell (both stances in the same batch) and the guards at that
+step's poses, and the compiled step's own stages
+(:func:`umbra.game.world.compiled.step.lights`, then
+:func:`~umbra.game.world.compiled.step.perceive`: the rules the game plays by, no copy
+of them here) say which guards perceive each player: perceived means the meter rising
+from zero, i.e. a positive fill rate. A cell's share is the fraction of sampled steps
+with at least one guard perceiving it; a cell no sample saw but next to one that was is
 evaluated at every step of the cycle, so a glimpse between samples is not missed there.
 
-:class:`CoverageWorker` recomputes it in a background thread after each change.
+:class:`CoverageWorker` recomputes it in a background thread after each change (the
+first computation in a process compiles or loads the kernels, as the game's warm-up
+does).
 """
 
 from __future__ import annotations
@@ -26,10 +30,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from umbra.game.world.arena import Arena
-from umbra.game.world.batch import new_batch, step_batch
-from umbra.game.world.batch_sight import sight_of
-from umbra.game.world.player import STANCE_NAMES, STANCE_SNEAK, STANCE_WALK, sample_points
+from umbra.game.world.compiled import step as compiled
+from umbra.game.world.player import STANCE_NAMES, STANCE_SNEAK, STANCE_WALK
 from umbra.game.world.state import DT
+from umbra.game.world.update import new_batch, step_batch
 
 MAX_CYCLE = 120.0       # s: a patrol longer than this is sampled over its first 120 s
 STANCES = (STANCE_WALK, STANCE_SNEAK)   # standing (walk and sprint share the points)
@@ -96,14 +100,16 @@ def blind_level(level):
 def guard_track(level, every: int = 6, cancel=None):
     """Guards' poses through one patrol cycle, every ``every`` 60 Hz steps.
 
-    Returns ``(time (T,), pos (T, G, 2), heading (T, G), sweep (T, G))`` -- the values
-    the step's lights use at each sampled step."""
+    One world of :func:`blind_level` stepped by the game
+    (:func:`umbra.game.world.update.step_batch`). Returns ``(time (T,), pos (T, G, 2),
+    heading (T, G), sweep (T, G))`` -- the values the step's lights use at each
+    sampled step (blind guards always patrol, at full sweep)."""
     batch = new_batch(Arena.from_level(blind_level(level)), [0])
     routes = batch.arena.routes
     out = ([], [], [], [])
     n = 0
     while True:
-        batch = step_batch(batch, None, DT, backend="numpy")
+        batch = step_batch(batch, None, DT)
         n += 1
         if n % every == 0:
             for acc, v in zip(out, (batch.time, batch.guard_pos, batch.guard_heading,
@@ -125,43 +131,49 @@ def _cells(level, cell: float):
     return lo, np.stack([i, j], -1).reshape(-1, 2) * cell + lo + cell / 2, (nz, nx)
 
 
-def _points(xz, stances, T) -> np.ndarray:
-    """(N, 3, 3) sample points of still players at ``xz`` (N, 2) in ``stances`` (N,):
-    :func:`umbra.game.world.player.sample_points`, a sneaking player's two padded with
-    its centre again (as the batched step pads them), so both stances share one batch."""
-    heights = {}
-    for st in set(int(v) for v in stances):
-        h = sample_points((0.0, 0.0), st, T)[:, 1]
-        heights[st] = np.concatenate([h, np.repeat(h[1:2], 3 - len(h))])
-    pts = np.zeros((len(xz), 3, 3))
-    pts[..., 0] = xz[:, 0:1]
-    pts[..., 1] = np.array([heights[int(v)] for v in stances]).reshape(-1, 3)
-    pts[..., 2] = xz[:, 1:2]
-    return pts
+def _still_players(arena, xz, stances) -> tuple:
+    """B fresh worlds of ``arena`` (calm guards, empty meters) and the
+    :class:`~umbra.game.world.compiled.step.Moved` of still players at ``xz`` (B, 2) in
+    ``stances`` (B,), the guards' poses to be filled in per sampled step."""
+    B, G = len(xz), arena.n_guards
+    batch = new_batch(arena, [0]).take(np.zeros(B, np.int64))
+    moved = compiled.Moved(
+        player_pos=np.ascontiguousarray(xz, float), player_vel=np.zeros((B, 2)),
+        player_stance=np.asarray(stances, np.int8), player_noise=np.zeros(B, bool),
+        guard_pos=np.empty((B, G, 2)), guard_heading=np.empty((B, G)),
+        guard_progress=batch.guard_progress, guard_timer=batch.guard_timer,
+        guard_pause=batch.guard_pause, guard_wp=batch.guard_wp, guard_state=batch.guard_state,
+        guard_searching=batch.guard_searching, events=None)
+    return batch, moved
 
 
-def perceived_counts(S, T, stances, xz, track, steps, cancel=None, progress=None) -> np.ndarray:
-    """(N,) how many of the track's ``steps`` (indices) some guard perceives a still
-    player at each floor point ``xz`` (N, 2) in ``stances`` (N,): the step's own
-    ``Sight.guard_lights``, ``exposure`` and ``perceive`` with the players as one batch."""
+def perceived_counts(arena, stances, xz, track, steps, cancel=None, progress=None) -> np.ndarray:
+    """(N,) how many of the track's ``steps`` (indices) some guard of ``arena`` perceives
+    a still player at each floor point ``xz`` (N, 2) in ``stances`` (N,).
+
+    The players are N worlds of one batch with the guards at the track's poses, put
+    through the compiled step's own :func:`~umbra.game.world.compiled.step.lights` and
+    :func:`~umbra.game.world.compiled.step.perceive`; perceived means the guard's meter
+    rose from zero (a positive fill rate)."""
     times, gpos, ghead, gsweep = track
     B, G = len(xz), gpos.shape[1]
     counts = np.zeros(B)
     if B == 0 or G == 0:
         return counts
-    stances = np.asarray(stances)
-    pts = _points(xz, stances, T)
-    vis = np.where(stances == STANCE_SNEAK, T.sneak_visibility, T.walk_visibility)
+    batch, moved = _still_players(arena, xz, stances)
+    playing = np.ones(B, bool)
     for n, k in enumerate(steps):
         if cancel is not None and cancel():
             raise Cancelled
-        pos = np.broadcast_to(gpos[k], (B, G, 2)).copy()
-        head = np.broadcast_to(ghead[k], (B, G)).copy()
-        yaw = S.sweep_yaws(np.full(B, times[k]), np.broadcast_to(gsweep[k], (B, G)).copy())
-        apex, axis, basis = S.guard_lights(pos, head, yaw)
-        e = S.exposure(pts, apex, basis, pos)
-        perceived, rate = S.perceive(apex, axis, pos, xz, pts, e, vis)
-        counts += (perceived & (rate > 0)).any(axis=1)
+        moved.guard_pos[:] = gpos[k]
+        moved.guard_heading[:] = ghead[k]
+        # The sweep the step starts from: blind guards patrol at full sweep, so the
+        # lights' ramp keeps it where the track left it.
+        now = dataclasses.replace(batch, guard_sweep=np.ascontiguousarray(
+            np.broadcast_to(gsweep[k], (B, G))))
+        lit = compiled.lights(now, moved, np.full(B, times[k]), DT, playing)
+        sensed = compiled.perceive(now, moved, lit, DT, playing)
+        counts += (sensed.guard_meter > 0).any(axis=1)
         if progress is not None:
             progress((n + 1) / len(steps))
     return counts
@@ -190,7 +202,6 @@ def compute(level, cell: float = 0.5, every: int = 6, cancel=None, progress=None
     from scipy.ndimage import binary_dilation
 
     arena = Arena.from_level(level)
-    S, T = sight_of(arena), arena.tuning
     lo, xz, shape = _cells(level, cell)
     grid = arena.paths.grid
     free = grid.is_free(xz)
@@ -206,13 +217,13 @@ def compute(level, cell: float = 0.5, every: int = 6, cancel=None, progress=None
     def part(lo_, hi_):
         return None if progress is None else (lambda f: progress(lo_ + (hi_ - lo_) * f))
 
-    share[row, both] = perceived_counts(S, T, stance[row], xz[both], track, coarse, cancel,
+    share[row, both] = perceived_counts(arena, stance[row], xz[both], track, coarse, cancel,
                                         part(0.0, 0.8)) / max(len(coarse), 1)
     if len(coarse) < n:
         seen = np.nan_to_num(share, nan=0.0).reshape(len(STANCES), *shape) > 0
         near = binary_dilation(seen, np.ones((1, 3, 3)))
         edge = np.nonzero(((share == 0).reshape(seen.shape) & near).reshape(len(STANCES), -1))
-        share[edge] = perceived_counts(S, T, stance[edge[0]], xz[edge[1]], track,
+        share[edge] = perceived_counts(arena, stance[edge[0]], xz[edge[1]], track,
                                        np.arange(n), cancel, part(0.8, 1.0)) / n
     out = {STANCE_NAMES[s]: share[k].reshape(shape) for k, s in enumerate(STANCES)}
     return CoverageMap(lo, float(cell), out, free.reshape(shape), float(track[0][-1]) if n else 0.0,
