@@ -5,7 +5,9 @@ On a fresh install the first step compiles the kernels for about 15 s (numba, th
 on disk; later starts load them in about a second). :func:`warm_up_on_screen` runs
 :func:`umbra.game.world.warm_up` in a thread and, until it is done, draws a title, the
 stage being prepared and a progress bar a few times a second, and answers the window's
-close button. pygame and moderngl are imported inside functions only.
+close button; :func:`warm_up_window` is what a window calls before it plays (``umbra
+play``, and play from ``umbra edit``). pygame and moderngl are imported inside functions
+only.
 """
 
 from __future__ import annotations
@@ -93,3 +95,22 @@ def warm_up_on_screen(window, hud, title: str, warm: WarmUp | None = None) -> bo
     if warm.error is not None:
         raise warm.error
     return True
+
+
+def warm_up_window(window, hud, title: str) -> float | None:
+    """Make the step ready before a window plays: the compiled step's kernels compiled
+    (first start, ~15 s) or loaded from numba's disk cache behind the loading screen
+    (:func:`warm_up_on_screen`), so that no frame of play waits for them.
+
+    Returns the seconds it took, or None when the window was closed meanwhile. The
+    reference step (``UMBRA_STEP=reference``) needs none: 0.0 at once. ``umbra play``
+    and the editor's play both come through here.
+    """
+    from umbra.game.world import update
+
+    if update.STEP == "reference":
+        return 0.0
+    warm = WarmUp()
+    if not warm_up_on_screen(window, hud, title, warm):
+        return None
+    return round(warm.seconds, 3)

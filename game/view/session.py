@@ -104,7 +104,9 @@ def run(opts: PlayOptions) -> dict:
         # Software rasterisation runs the default preset at ~7 fps; say how to get ~17.
         print(f"umbra play: software OpenGL ({window.gl_renderer}); --quality low plays smoother",
               file=sys.stderr)
-    warm_s = _warm_up(window, level)
+    from umbra.game.view.loading import warm_up_window
+
+    warm_s = warm_up_window(window, HudLayer(window.ctx, window.size), f"Umbra - {level.name}")
     if warm_s is None:   # closed while loading
         window.close()
         return {"status": "quit", "level": level.name, "frames": [], "warm_up_s": None}
@@ -124,24 +126,6 @@ def run(opts: PlayOptions) -> dict:
         except OSError as exc:
             raise PlayOutputError(f"cannot write log {opts.log_path}: {exc.strerror or exc}") from None
     return log
-
-
-def _warm_up(window, level) -> float | None:
-    """The compiled step's kernels compiled (first start, ~15 s) or loaded from numba's
-    disk cache while the window shows a loading line (:mod:`umbra.game.view.loading`),
-    so that no frame of play waits for them. Seconds it took; None when the window was
-    closed meanwhile. The reference step (``UMBRA_STEP=reference``) needs none."""
-    from umbra.game.world import update
-
-    if update.STEP == "reference":
-        return 0.0
-    from umbra.game.view.loading import WarmUp, warm_up_on_screen
-
-    warm = WarmUp()
-    if not warm_up_on_screen(window, HudLayer(window.ctx, window.size), f"Umbra - {level.name}",
-                             warm):
-        return None
-    return round(warm.seconds, 3)
 
 
 class Session:

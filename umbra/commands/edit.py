@@ -15,6 +15,13 @@ cell (K: walking / sneaking), W the walk grid, F checks fairness (``level check
 --beatable``) in the background, P plays the unsaved state (Esc twice returns), F4
 toggles the 3D view. Ctrl+S saves (comments and layout kept), F2 saves as. See
 ``docs/levels.md``, "The editor".
+
+Play from the editor runs the compiled step, as ``umbra play`` does: its kernels are
+warmed up behind the game's loading screen before the first frame (compiled once on a
+fresh install, about 15 s, then loaded from numba's disk cache), so play never freezes
+mid-frame; ``UMBRA_STEP=reference`` plays the reference step instead (the same bits, no
+compiler). The coverage overlay always uses the compiled stages, in its background
+thread.
 """
 
 from __future__ import annotations
@@ -98,11 +105,6 @@ def cmd_edit(args) -> int:
         except ValueError as exc:
             raise UserError(str(exc)) from None
     check_outputs(args.screenshot_dir, args.log)
-    from umbra.game.world import batch
-
-    # As in `umbra play`: play from the editor steps one world on the numpy backend (no
-    # ~15 s compile on a fresh install; the same bits), unless UMBRA_STEP says otherwise.
-    batch.BACKEND = os.environ.get("UMBRA_STEP", "numpy")
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     opts = app.EditOptions(path=Path(path), new=args.new is not None, script=script,
                            frames=args.frames, save_as=args.save_as, size=parse_size(args.size),

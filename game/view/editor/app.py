@@ -394,14 +394,24 @@ class EditorApp:
         self.say("fairness check running (level check --beatable)")
 
     def play(self, script=()) -> None:
-        """The current, unsaved state in the game window; back here when play quits."""
+        """The current, unsaved state in the game window; back here when play quits.
+
+        It plays on the compiled step, as ``umbra play`` does: the kernels are warmed up
+        behind the loading screen first (a fresh install compiles them once, ~15 s;
+        later they load from the disk cache, or are already in memory from the coverage
+        overlay), so no frame of play waits. ``UMBRA_STEP=reference`` plays the
+        reference step instead, with no warm-up."""
         from umbra.engine.gl.settings import PRESETS
+        from umbra.game.view.loading import warm_up_window
         from umbra.game.view.session import PlayOptions, Session
         from umbra.game.world import Arena
 
         level = self.doc.validation.level
         if level is None:
             self.say("cannot play: the level has errors")
+            return
+        if warm_up_window(self.window, self.hud, f"Umbra - {level.name}") is None:
+            self.say("play cancelled while loading")   # the window's close button
             return
         opts = PlayOptions(level_path=self.doc.path, quality="low", script=list(script),
                            frames=1200 if self.scripted else None,
