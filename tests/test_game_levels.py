@@ -14,9 +14,9 @@ import pytest
 from umbra.game.agents import plan_capture, plan_escape
 from umbra.game.level import load_level
 from umbra.game.world import Arena, new_world, rollout
-from umbra.paths import level_dir
+from umbra.paths import bundled_levels, level_dir
 
-LEVELS = sorted(p.stem for p in level_dir().glob("*.toml"))
+LEVELS = bundled_levels()
 
 
 @pytest.fixture(scope="module")

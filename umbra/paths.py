@@ -29,6 +29,13 @@ def level_dir() -> Path:
 
 
 DEFAULT_LEVEL = "warehouse"
+CAMPAIGN_FILE = "campaign.toml"
+"""The campaign's level list in the levels folder: TOML, but not a level."""
+
+
+def campaign_path() -> Path:
+    """The bundled campaign file (``levels/campaign.toml``)."""
+    return level_dir() / CAMPAIGN_FILE
 
 
 def resolve_level(name_or_path: str | Path) -> Path:
@@ -41,12 +48,12 @@ def resolve_level(name_or_path: str | Path) -> Path:
     if p.exists():
         return p
     bundled = level_dir() / (p.name if p.suffix == ".toml" else p.name + ".toml")
-    return bundled if bundled.exists() else p
+    return bundled if bundled.exists() and bundled.name != CAMPAIGN_FILE else p
 
 
 def bundled_levels() -> list[str]:
     """Names of the bundled levels, sorted."""
-    return sorted(p.stem for p in level_dir().glob("*.toml"))
+    return sorted(p.stem for p in level_dir().glob("*.toml") if p.name != CAMPAIGN_FILE)
 
 
 def level_not_found(name: str) -> str:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from umbra.cli import UserError
 from umbra.commands import add_level_argument, beatable
-from umbra.paths import level_dir, level_not_found, resolve_level
+from umbra.paths import bundled_levels, campaign_path, level_dir, level_not_found, resolve_level
 
 
 def register(subparsers) -> None:
@@ -64,7 +64,14 @@ def register(subparsers) -> None:
                    help="stop after N checks (default: run until Ctrl-C)")
     w.set_defaults(func=cmd_watch)
 
-    ls = sub.add_parser("list", help="list the bundled levels")
+    ls = sub.add_parser("list", help="list the bundled levels, the campaign's first in its order",
+                        description="List the campaign's levels in play order with their "
+                                    "difficulty (the planner's escape time, s, stored in "
+                                    "levels/campaign.toml) and briefing, then the other bundled "
+                                    "levels.")
+    ls.add_argument("--measure", action="store_true",
+                    help="measure each campaign level's difficulty again (headless planner "
+                         "runs) and print it beside the stored number")
     ls.set_defaults(func=cmd_list)
 
 
@@ -212,10 +219,23 @@ def cmd_watch(args) -> int:
 
 def cmd_list(args) -> int:
     from umbra.game.level import LevelError, load_level
+    from umbra.game.level.campaign import load_campaign
 
-    for path in sorted(level_dir().glob("*.toml")):
+    campaign = load_campaign(campaign_path())
+    print(f"campaign ({len(campaign.levels)} levels; difficulty = the planner's escape time, s):")
+    for i, c in enumerate(campaign.levels, 1):
+        measured = ""
+        if getattr(args, "measure", False):
+            from umbra.game.sim.difficulty import difficulty
+
+            measured = f" (measured {difficulty(c.path):6.2f})"
+        print(f"{i:2d}. {c.key:12s} difficulty {c.difficulty:6.2f}{measured}  {c.briefing}")
+    others = [level_dir() / f"{n}.toml" for n in bundled_levels() if n not in campaign.keys()]
+    if others:
+        print("other levels:")
+    for path in others:
         try:
-            print(f"{path.stem:12s} {summary(load_level(path))}")
+            print(f"    {path.stem:12s} {summary(load_level(path))}")
         except LevelError as exc:
-            print(f"{path.stem:12s} INVALID ({len(exc.errors)} errors)")
+            print(f"    {path.stem:12s} INVALID ({len(exc.errors)} errors)")
     return 0
