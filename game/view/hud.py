@@ -380,6 +380,14 @@ class HudLayer:
         self.texture = self.ctx.texture(self.size, 4)
         self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)  # 1:1 pixels, no blur
 
+    def release(self) -> None:
+        """Free the texture and program (the window may live on: the game's menu)."""
+        if self.texture is not None:
+            self.texture.release()
+            self.texture = None
+        self.vao.release()
+        self.prog.release()
+
     def _quad(self, texture, mode: int, scale: float = 1.0) -> None:
         import moderngl
 

@@ -25,7 +25,8 @@ KEY_ALIASES = {"shift": "left shift", "lshift": "left shift", "rshift": "right s
                "ctrl": "left ctrl", "lctrl": "left ctrl", "rctrl": "right ctrl",
                "esc": "escape", "space": "space", "enter": "return"}
 # Keys with an action (key_down); space / return only resume from pause, like any key.
-ACTION_KEYS = ("escape", "r", "f5", "f1", "f12", "v", "space", "return")
+# M mutes, N takes the next level on the results screen (umbra.game.view.app).
+ACTION_KEYS = ("escape", "r", "f5", "f1", "f12", "v", "space", "return", "m", "n")
 # The key names a script may use (after canonical_key).
 SCRIPT_KEYS = frozenset(FORWARD_KEYS + BACK_KEYS + LEFT_KEYS + RIGHT_KEYS + SPRINT_KEYS
                         + SNEAK_KEYS + ROTATE_LEFT_KEYS + ROTATE_RIGHT_KEYS + ACTION_KEYS)
@@ -116,6 +117,42 @@ def _valid_key_names() -> list[str]:
 def _did_you_mean(name: str) -> str:
     close = difflib.get_close_matches(name, _valid_key_names(), n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def parse_flow(data) -> list[list[KeyEvent]]:
+    """Scripts for the screens of a whole game, one list per screen in the order they
+    open (menu, level, results, ...): ``{"screens": [[events], [events], ...]}``, each
+    a :func:`parse_script` list whose frames count from that screen's first frame. A
+    plain script is the first screen's.
+
+    Raises
+    ------
+    ValueError
+        On a malformed screen or event (one line, naming the screen).
+    """
+    if isinstance(data, dict) and "screens" in data:
+        screens = data["screens"]
+        if not isinstance(screens, list):
+            raise ValueError("a flow script's 'screens' is a list of event lists")
+        out = []
+        for i, s in enumerate(screens):
+            try:
+                out.append(parse_script(s))
+            except ValueError as exc:
+                raise ValueError(f"screen {i}: {exc}") from None
+        return out
+    return [parse_script(data)]
+
+
+def read_json(path):
+    """A script file's JSON data (ValueError with one line when unreadable or not JSON)."""
+    p = Path(path)
+    try:
+        return json.loads(p.read_text())
+    except OSError as exc:
+        raise ValueError(f"cannot read script {p}: {exc.strerror or exc}") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"script {p} is not valid JSON: {exc}") from None
 
 
 def load_script(path) -> list[KeyEvent]:

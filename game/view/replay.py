@@ -34,12 +34,15 @@ class Replay:
     def done(self) -> bool:
         return self.index >= len(self.rows)
 
-    def play(self, world, clock):
-        """Step up to ``per_frame`` rows (fewer when the episode ends or the rows run out)."""
+    def play(self, world, clock, stepped=None):
+        """Step up to ``per_frame`` rows (fewer when the episode ends or the rows run out);
+        ``stepped(before, after)`` is called after each step."""
         for _ in range(self.per_frame):
             if world.status != "playing" or self.done:
                 break
-            world = step(world, self.rows[self.index], clock.dt)
+            prev, world = world, step(world, self.rows[self.index], clock.dt)
+            if stepped is not None:
+                stepped(prev, world)
             clock.tick()
             self.index += 1
         return world

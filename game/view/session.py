@@ -128,9 +128,13 @@ class Session:
     whether to go on; :meth:`log` is what :func:`run` returns.
     """
 
-    def __init__(self, opts: PlayOptions, window: Window, settings, arena: Arena):
+    def __init__(self, opts: PlayOptions, window: Window, settings, arena: Arena, hooks=None):
         from umbra.engine.gl.renderer import standard_renderer
 
+        # The game around the level (umbra.game.view.app) listens in through hooks:
+        # every step, keys the session does not handle, and extra HUD drawing.
+        self.hooks = hooks
+        self.quit_requested = False   # the window was closed (not just the level left)
         self.opts, self.window, self.ctx = opts, window, window.ctx
         self.size = window.size
         from umbra.engine.gl.adaptive import AdaptiveScale
@@ -215,6 +219,8 @@ class Session:
             self.show_sight = not self.show_sight
         elif name == "f12":
             self.pending_shot = True
+        elif self.hooks is not None:
+            self.hooks.on_key(self, name)
         return True
 
     # -- one frame ------------------------------------------------------------------------
@@ -249,7 +255,12 @@ class Session:
         running = True
         for kind, value in self.window.events():
             if kind == "quit":
-                running = False
+                running, self.quit_requested = False, True
+            elif kind == "drag":   # mouse moved with a button held: turn the camera
+                if self.hooks is not None:
+                    self.yaw += self.hooks.turn_of_drag(value)
+            elif kind in ("move", "click"):
+                pass
             elif kind == "resize":
                 self.size = value
                 self.renderer.resize(*self.adaptive.internal_size(value))
@@ -280,15 +291,21 @@ class Session:
         if self.paused:
             pass
         elif self.replay is not None:
-            self.world = self.replay.play(self.world, self.clock)
+            self.world = self.replay.play(self.world, self.clock, self.stepped)
         else:
             inputs = inputs_from_keys(self.held, self.yaw)
             n = self.clock.tick() if self.lockstep else self.clock.advance(elapsed)
             for _ in range(n):
-                self.world = step(self.world, inputs, self.clock.dt)
+                prev, self.world = self.world, step(self.world, inputs, self.clock.dt)
+                self.stepped(prev, self.world)
         if self.end_at is None and (self.world.status != "playing"
                                     or (self.replay is not None and self.replay.done)):
             self.end_at = (self.n_frame, now)
+
+    def stepped(self, prev, world) -> None:
+        """After every game step (keys or replay): tell the hooks."""
+        if self.hooks is not None:
+            self.hooks.on_step(self, prev, world)
 
     def update_camera(self, elapsed: float):
         per_frame = self.replay.per_frame if self.replay is not None else 1
@@ -325,6 +342,8 @@ class Session:
         draw_hud(self.hud.surface, self.hud.fonts, self.world, camera, self.size,
                  view=shown if shown == view else f"{view} (n/a)", message=msg, error=self.error,
                  paused=self.paused, fps=fps, extra=extra, show_sight=self.show_sight)
+        if self.hooks is not None:
+            self.hooks.overlay(self, self.hud.surface, camera)
         self.hud.draw(self.ctx.screen)
         return shown
 
@@ -373,6 +392,8 @@ class Session:
                 "replay": None if self.replay is None else self.replay.summary(),
                 "fps": (len(steady) / sum(steady)) if steady and sum(steady) > 0 else None}
 
-    def close(self) -> None:
+    def close(self, keep_window: bool = False) -> None:
         self.renderer.release()
-        self.window.close()
+        self.hud.release()
+        if not keep_window:
+            self.window.close()

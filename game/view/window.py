@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import os
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from umbra.game.view.keys import canonical_key
 
@@ -34,6 +34,8 @@ class Window:
     ctx: object
     size: tuple[int, int]
     counter: int = 0
+    pads: object = None        # umbra.game.view.gamepad.Gamepad: joystick -> key events
+    joysticks: list = field(default_factory=list)   # kept open, or pygame stops their events
 
     @property
     def gl_renderer(self) -> str:
@@ -46,12 +48,24 @@ class Window:
 
     def events(self):
         """This frame's window events as ``(kind, value)``: ``("quit", None)``,
-        ``("resize", (w, h))``, ``("down", key)`` or ``("up", key)`` with canonical key names."""
+        ``("resize", (w, h))``, ``("down", key)`` or ``("up", key)`` with canonical key names
+        (a gamepad's stick and buttons arrive as keys too, :mod:`umbra.game.view.gamepad`),
+        ``("move", (x, y))`` and ``("click", (x, y))`` for the mouse, ``("drag", dx)`` for
+        horizontal motion with a button held."""
         import pygame
 
         out = []
         for ev in pygame.event.get():
-            if ev.type == pygame.QUIT:
+            if ev.type in (pygame.JOYAXISMOTION, pygame.JOYBUTTONDOWN, pygame.JOYBUTTONUP,
+                           pygame.JOYHATMOTION, pygame.JOYDEVICEADDED):
+                out += self.pad_events(ev)
+            elif ev.type == pygame.MOUSEMOTION:
+                out.append(("move", tuple(ev.pos)))
+                if any(ev.buttons) and ev.rel[0]:
+                    out.append(("drag", int(ev.rel[0])))
+            elif ev.type == pygame.MOUSEBUTTONDOWN and ev.button == 1:
+                out.append(("click", tuple(ev.pos)))
+            elif ev.type == pygame.QUIT:
                 out.append(("quit", None))
             elif ev.type == pygame.VIDEORESIZE:
                 self.size = (max(ev.w, 1), max(ev.h, 1))
@@ -60,6 +74,23 @@ class Window:
                 name = canonical_key(pygame.key.name(ev.key))
                 out.append(("down" if ev.type == pygame.KEYDOWN else "up", name))
         return out
+
+    def pad_events(self, ev) -> list:
+        """A joystick event as key events (a newly plugged pad is opened)."""
+        import pygame
+
+        from umbra.game.view.gamepad import Gamepad
+
+        if self.pads is None:
+            self.pads = Gamepad()
+        if ev.type == pygame.JOYDEVICEADDED:
+            self.joysticks.append(pygame.joystick.Joystick(ev.device_index))
+            return []
+        if ev.type == pygame.JOYAXISMOTION:
+            return self.pads.axis(ev.axis, ev.value)
+        if ev.type == pygame.JOYHATMOTION:
+            return self.pads.hat_motion(ev.value) if ev.hat == 0 else []
+        return self.pads.button(ev.button, ev.type == pygame.JOYBUTTONDOWN)
 
     def save_screen(self, path) -> str | None:
         """Write the back buffer to ``path`` (PNG); returns an error message or None."""
@@ -73,6 +104,11 @@ class Window:
         except pygame.error as exc:
             return str(exc).strip()
         return None
+
+    def set_caption(self, caption: str) -> None:
+        import pygame
+
+        pygame.display.set_caption(caption)
 
     def flip(self) -> None:
         import pygame
@@ -100,6 +136,7 @@ def open_window(size: tuple[int, int], caption: str) -> Window:
     try:
         pygame.display.init()   # fails when $DISPLAY names no running server
         pygame.font.init()
+        pygame.joystick.init()  # pads plugged in now or later arrive as JOYDEVICEADDED
         # The pipeline's shaders are GLSL 4.30 (umbra.engine.gl.context.REQUIRED_GL).
         pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MAJOR_VERSION, 4)
         pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MINOR_VERSION, 3)

@@ -2,7 +2,8 @@
 
 ::
 
-    umbra play                         # the default level, medium quality
+    umbra play                         # the title menu: campaign, levels, settings
+    umbra play warehouse               # one level directly, medium quality
     umbra play courtyard --quality low
     umbra play warehouse --script keys.json --frames 600 --log play.json --screenshot-dir shots
     umbra sim warehouse --save-inputs win.npy && \
@@ -32,7 +33,7 @@ import os
 from pathlib import Path
 
 from umbra.cli import UserError
-from umbra.commands import add_level_argument
+from umbra.commands import level_name
 from umbra.paths import resolve_level
 
 # Replay speed: 4 steps (1/15 s of game time) per drawn frame is about real time at the
@@ -47,18 +48,25 @@ KEYS_HELP = ("keys: W A S D or the arrows move (relative to the camera), Shift s
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "play", help="play a level in a window",
-        description="Play a level: sneak past the guards' spotlights to the exit.",
+        "play", help="play the game (title menu and campaign), or one level in a window",
+        description="Without LEVEL: the title menu, the campaign, saved progress "
+                    "(docs/gameplay.md, 'The game'). With LEVEL: play that level directly. "
+                    "Sneak past the guards' spotlights to the exit.",
         epilog=KEYS_HELP)
-    add_level_argument(p)
-    p.add_argument("--quality", choices=("baseline", "low", "medium", "high"), default="medium",
-                   help="renderer preset (default medium)")
-    p.add_argument("--fps", type=float, default=30.0, metavar="FPS",
+    p.add_argument("level", nargs="?", default=None, metavar="LEVEL", type=level_name,
+                   help="level file or bundled level name to play directly (default: open "
+                        "the title menu)")
+    p.add_argument("--quality", choices=("baseline", "low", "medium", "high"), default=None,
+                   help="renderer preset (default: medium, or the menu's setting)")
+    p.add_argument("--fps", type=float, default=None, metavar="FPS",
                    help="frame rate the 3D view's internal resolution adapts to hold while the "
-                        "HUD stays at window size; 0 renders at window size (default 30)")
+                        "HUD stays at window size; 0 renders at window size (default: 30, or "
+                        "the menu's setting)")
     p.add_argument("--size", default=None, metavar="WxH", help="window size (default: the preset's)")
     p.add_argument("--script", type=Path, default=None, metavar="FILE",
-                   help="JSON key events [[frame, key, 'down'|'up'], ...] to play back")
+                   help="JSON key events [[frame, key, 'down'|'up'], ...] to play back; "
+                        "without LEVEL, {\"screens\": [[...], [...]]}: one list per screen "
+                        "(menu, level, results, ...) in the order they open")
     p.add_argument("--frames", type=int, default=None, metavar="N", help="quit after N frames")
     p.add_argument("--screenshot-dir", type=Path, default=Path("."), metavar="DIR",
                    help="where F12 writes PNG screenshots, created if missing "
@@ -69,9 +77,10 @@ def register(subparsers) -> None:
                    help="write a JSON log of per-frame player position, light meter and guards "
                         "(its folder is created if missing)")
     p.add_argument("--seed", type=int, default=0, help="random seed of the world (default 0)")
-    p.add_argument("--replay", type=Path, default=None, metavar="FILE",
+    p.add_argument("--replay", type=Path, action="append", default=None, metavar="FILE",
                    help="play the (T, 4) input rows of a .npy file (umbra sim --save-inputs), "
-                        "one per 60 Hz step, instead of the movement keys")
+                        "one per 60 Hz step, instead of the movement keys; without LEVEL it "
+                        "may be repeated: each file is used by the next level started")
     p.add_argument("--steps-per-frame", type=int, default=None, metavar="K",
                    help=f"with --replay: game steps per drawn frame (default {REPLAY_STEPS_PER_FRAME})")
     p.add_argument("--exit-on-end", action="store_true",
@@ -125,6 +134,52 @@ def check_outputs(screenshot_dir: Path, log: Path | None) -> None:
         log.unlink(missing_ok=True)   # written for real after the session
 
 
+def read_replay(path: Path):
+    """Input rows of a ``--replay`` file (a one-line UserError when unusable)."""
+    from umbra.game.sim import load_inputs
+
+    try:
+        return load_inputs(path)
+    except ValueError as exc:
+        msg = str(exc)
+        if "pickle" in msg:   # numpy's advice to unpickle an untrusted file: not for users
+            msg = (f"{path}: not a .npy array of input rows (write one with "
+                   f"umbra sim LEVEL --save-inputs FILE)")
+        raise UserError(f"--replay {msg}") from None
+
+
+def cmd_game(args, size) -> int:
+    """``umbra play`` without LEVEL: the title menu and the campaign."""
+    from umbra.game.view import app
+    from umbra.game.view.keys import parse_flow, read_json
+    from umbra.game.view.session import NoDisplay
+
+    flow = []
+    if args.script is not None:
+        try:
+            flow = parse_flow(read_json(args.script))
+        except ValueError as exc:
+            raise UserError(str(exc)) from None
+    replays = [read_replay(p) for p in args.replay or ()]
+    steps = REPLAY_STEPS_PER_FRAME if args.steps_per_frame is None else args.steps_per_frame
+    if steps < 1:
+        raise UserError(f"--steps-per-frame must be >= 1, got {steps}")
+    opts = app.GameOptions(quality=args.quality, fps=args.fps, size=size, flow=flow,
+                           replays=replays, steps_per_frame=steps,
+                           screenshot_dir=args.screenshot_dir, seed=args.seed, log_path=args.log)
+    try:
+        log = app.run_game(opts)
+    except NoDisplay as exc:
+        hint = headless_hint()
+        raise UserError(f"{exc}: cannot open a game window here" + (f"; {hint}" if hint else "")) from None
+    for run in log["runs"]:
+        if run.get("fps"):
+            print(f"{Path(run['level']).stem}: {run['status']} after {run['frames']} frames, "
+                  f"{run['fps']:.1f} fps ({run['quality']}, 3D view {run['render_size'][0]}x"
+                  f"{run['render_size'][1]})")
+    return 0
+
+
 def cmd_play(args) -> int:
     if not 0 <= args.seed <= MAX_SEED:
         raise UserError(f"--seed must be in 0 .. {MAX_SEED} (2**63 - 1), got {args.seed}")
@@ -146,6 +201,16 @@ def cmd_play(args) -> int:
         size = parse_size(args.size)
     if args.frames is not None and args.frames < 1:
         raise UserError(f"--frames must be >= 1, got {args.frames}")
+    if args.fps is not None and not (0.0 <= args.fps <= 1000.0):
+        raise UserError(f"--fps must be between 0 and 1000, got {args.fps:g}")
+    if args.level is None:
+        check_outputs(args.screenshot_dir, args.log)
+        return cmd_game(args, size)
+    if args.replay is not None and len(args.replay) > 1:
+        raise UserError("--replay can be given once with a LEVEL (several only for the menu's game)")
+    args.replay = args.replay[0] if args.replay else None
+    args.quality = args.quality or "medium"
+    args.fps = 30.0 if args.fps is None else args.fps
     if args.view not in DEBUG_VIEWS:
         raise UserError(f"--view must be one of {', '.join(DEBUG_VIEWS)}, got {args.view!r}")
     script = []
@@ -157,23 +222,12 @@ def cmd_play(args) -> int:
     replay = None
     steps = args.steps_per_frame
     if args.replay is not None:
-        from umbra.game.sim import load_inputs
-
-        try:
-            replay = load_inputs(args.replay)
-        except ValueError as exc:
-            msg = str(exc)
-            if "pickle" in msg:   # numpy's advice to unpickle an untrusted file: not for users
-                msg = (f"{args.replay}: not a .npy array of input rows (write one with "
-                       f"umbra sim LEVEL --save-inputs FILE)")
-            raise UserError(f"--replay {msg}") from None
+        replay = read_replay(args.replay)
         steps = REPLAY_STEPS_PER_FRAME if steps is None else steps
         if steps < 1:
             raise UserError(f"--steps-per-frame must be >= 1, got {steps}")
     elif steps is not None:
         raise UserError("--steps-per-frame only applies with --replay")
-    if not (0.0 <= args.fps <= 1000.0):
-        raise UserError(f"--fps must be between 0 and 1000, got {args.fps:g}")
     check_outputs(args.screenshot_dir, args.log)
     opts = play.PlayOptions(level_path=resolve_level(args.level), quality=args.quality, size=size,
                             script=script, frames=args.frames, screenshot_dir=args.screenshot_dir,

@@ -1,0 +1,52 @@
+"""Who saw you, from where: the catching guard's line of sight drawn when you are caught.
+
+While the end of a caught run holds on screen, a red line runs from the guard's eye
+to the player with the guard's name and the distance, so the player learns why; the
+results screen repeats it in words (:func:`caught_line`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from umbra.game.view.camera import project
+
+
+def catcher(world) -> int:
+    """Index of the guard that raised the alarm (ALERT), or -1."""
+    states = world.guard_state_names
+    for g, s in enumerate(states):
+        if s == "alert":
+            return g
+    return -1
+
+
+def caught_line(world, g: int) -> str:
+    """'<guard> saw you from <d> m' for guard ``g``."""
+    d = float(np.hypot(*(np.asarray(world.guard_pos[g]) - world.player_pos)))
+    return f"{world.level.guards[g].name} saw you from {d:.1f} m"
+
+
+def draw_caught(surface, font, world, camera, size) -> bool:
+    """Draw the catching guard's sight line (eye to the player's centre); False if none."""
+    import pygame
+
+    g = catcher(world)
+    if world.status != "caught" or g < 0:
+        return False
+    eye_h = world.tuning.guard_eye_height
+    a = [world.guard_pos[g, 0], eye_h, world.guard_pos[g, 1]]
+    b = [world.player_pos[0], 0.9, world.player_pos[1]]
+    px, front = project(np.array([a, b], float), camera, size)
+    if not front.all():
+        return False
+    (x0, y0), (x1, y1) = px
+    pygame.draw.line(surface, (255, 60, 40, 235), (int(x0), int(y0)), (int(x1), int(y1)), 4)
+    pygame.draw.circle(surface, (255, 60, 40, 235), (int(x0), int(y0)), 9, 3)
+    text = font.render(caught_line(world, g), True, (255, 140, 120))
+    tx = int(np.clip(x0 - text.get_width() / 2, 8, size[0] - text.get_width() - 8))
+    ty = int(np.clip(y0 - 60, 8, size[1] - 30))
+    pygame.draw.rect(surface, (0, 0, 0, 170), (tx - 6, ty - 2, text.get_width() + 12, text.get_height() + 4),
+                     border_radius=4)
+    surface.blit(text, (tx, ty))
+    return True

@@ -1,0 +1,97 @@
+"""The results screen after every end: escaped or caught, time, times seen, peak light,
+noise made, the best time and whether this run beat it; who caught you and from where.
+
+:class:`Result` holds the numbers (from :class:`umbra.game.view.events.RunStats` and the
+saved progress), :func:`result_key` maps keys to what to do next, :func:`draw_results`
+paints it over the run's last frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Result:
+    """One ended run, as the results screen shows it."""
+
+    key: str                  # progress key of the level
+    name: str
+    status: str               # 'escaped' or 'caught'
+    time: float
+    times_seen: int
+    peak_light: float         # light meter fill 0..1 (the HUD's scale)
+    noises: int
+    best_before: float | None
+    beaten: bool
+    caught_by: str = ""       # "<guard> saw you from <d> m"
+    has_next: bool = False
+
+    @property
+    def best(self) -> float | None:
+        return self.time if self.beaten else self.best_before
+
+    def lines(self) -> list[str]:
+        out = [f"time {self.time:.2f} s", f"times seen {self.times_seen}",
+               f"peak light {self.peak_light:.2f}", f"noise made {self.noises}"]
+        if self.status == "escaped":
+            out.append("new best time!" if self.beaten else f"best {self.best:.2f} s")
+        elif self.best_before is not None:
+            out.append(f"best {self.best_before:.2f} s")
+        if self.caught_by:
+            out.append(self.caught_by)
+        return out
+
+    def keys_line(self) -> str:
+        nxt = "Enter / A: next level   " if self.status == "escaped" and self.has_next else ""
+        return f"{nxt}R: retry   Esc / B: menu"
+
+    def to_json(self) -> dict:
+        return {"level": self.key, "status": self.status, "time": self.time,
+                "times_seen": self.times_seen, "peak_light": self.peak_light,
+                "noises": self.noises, "best_before": self.best_before, "beaten": self.beaten,
+                "caught_by": self.caught_by}
+
+
+def result_key(result: Result, name: str) -> str | None:
+    """'next', 'retry' or 'menu' for key ``name``, or None."""
+    if name in ("return", "space", "n") and result.status == "escaped" and result.has_next:
+        return "next"
+    if name == "r" or (name in ("return", "space") and result.status != "escaped"):
+        return "retry"
+    if name in ("escape", "return", "space"):
+        return "menu"
+    return None
+
+
+def draw_results(surface, fonts, result: Result, size, background=None) -> None:
+    """Paint the screen: the last frame darkened, a panel with the numbers and the keys."""
+    import pygame
+
+    w, h = size
+    small, big = fonts
+    if background is not None:
+        surface.blit(background, (0, 0))
+        shade = pygame.Surface(size, pygame.SRCALPHA)
+        shade.fill((0, 0, 0, 140))
+        surface.blit(shade, (0, 0))
+    else:
+        surface.fill((12, 12, 16, 255))
+    escaped = result.status == "escaped"
+    head = big.render("ESCAPED" if escaped else "CAUGHT", True, (120, 230, 120) if escaped else (240, 80, 60))
+    lines = [small.render(result.name, True, (220, 215, 200))] + [
+        small.render(l, True, (255, 215, 120) if "best time!" in l else (235, 230, 220))
+        for l in result.lines()]
+    keys = small.render(result.keys_line(), True, (190, 185, 170))
+    pw = max([head.get_width(), keys.get_width()] + [t.get_width() for t in lines]) + 60
+    ph = head.get_height() + 26 * len(lines) + keys.get_height() + 60
+    px, py = w // 2 - pw // 2, h // 2 - ph // 2
+    pygame.draw.rect(surface, (10, 10, 14, 215), (px, py, pw, ph), border_radius=8)
+    pygame.draw.rect(surface, (120, 110, 90, 230), (px, py, pw, ph), 2, border_radius=8)
+    y = py + 18
+    surface.blit(head, (w // 2 - head.get_width() // 2, y))
+    y += head.get_height() + 10
+    for t in lines:
+        surface.blit(t, (w // 2 - t.get_width() // 2, y))
+        y += 26
+    surface.blit(keys, (w // 2 - keys.get_width() // 2, y + 12))
