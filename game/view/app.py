@@ -49,8 +49,10 @@ class GameOptions:
 class LevelHooks:
     """A level's listener: events -> sound, rings, statistics; extra HUD drawing."""
 
-    def __init__(self, game: "Game", hints=()):
-        self.game, self.hints = game, tuple(hints)
+    def __init__(self, sound, hints=(), sensitivity=lambda: 0.5, toggle_mute=None):
+        self.sound, self.hints = sound, tuple(hints)
+        self.sensitivity = sensitivity
+        self.toggle_mute = toggle_mute or sound.toggle_mute
         self.reset()
 
     def reset(self) -> None:
@@ -66,14 +68,14 @@ class LevelHooks:
         for e in events:
             if e.kind == "noise":
                 self.rings.add(e.pos, e.radius, world.time)
-            self.game.sound.event(e, world.player_pos, session.yaw)
+            self.sound.event(e, world.player_pos, session.yaw)
 
     def on_key(self, session, name: str) -> None:
         if name == "m":
-            session.say("sound off" if self.game.toggle_mute() else "sound on", 1.5)
+            session.say("sound off" if self.toggle_mute() else "sound on", 1.5)
 
     def turn_of_drag(self, dx: int) -> float:
-        return dx / 100.0 * self.game.progress.settings.mouse_sensitivity
+        return dx / 100.0 * self.sensitivity()
 
     def overlay(self, session, surface, camera) -> None:
         world, size = session.world, session.size
@@ -232,7 +234,8 @@ class Game:
                             steps_per_frame=self.opts.steps_per_frame if replay is not None else 1,
                             exit_on_end=True, fps=fps)
         settings = PRESETS[quality].with_(width=self.window.size[0], height=self.window.size[1])
-        hooks = LevelHooks(self, entry.hints if entry is not None else ())
+        hooks = LevelHooks(self.sound, entry.hints if entry is not None else (),
+                           lambda: self.progress.settings.mouse_sensitivity, self.toggle_mute)
         self.screens.append(f"level:{key}")
         self.window.set_caption(f"Umbra - {level.name}")
         session = Session(popts, self.window, settings, Arena.from_level(level), hooks)
@@ -318,6 +321,26 @@ class Game:
         self.window.close()
 
 
+def solo_hooks(level_path) -> LevelHooks:
+    """The hooks of ``umbra play LEVEL``: sound at the saved volume, the campaign's hints
+    when it is a campaign level; nothing saved."""
+    from umbra.game.level import LevelError
+    from umbra.game.level.campaign import load_campaign
+    from umbra.game.view.sound import Sound
+    from umbra.paths import campaign_path
+
+    settings = ProgressStore(warn=lambda line: None).load().settings
+    hints = ()
+    try:
+        entry = load_campaign(campaign_path()).entry(Path(level_path).stem)
+        if entry is not None and entry.path.resolve() == Path(level_path).resolve():
+            hints = entry.hints
+    except LevelError:
+        pass
+    return LevelHooks(Sound(settings.volume, settings.muted), hints,
+                      lambda: settings.mouse_sensitivity)
+
+
 def run_game(opts: GameOptions) -> dict:
     """Open the window on the title menu and play until Quit; returns the game's log.
 
@@ -351,4 +374,4 @@ def run_game(opts: GameOptions) -> dict:
     return log
 
 
-__all__ = ["GameOptions", "Game", "LevelHooks", "run_game"]
+__all__ = ["GameOptions", "Game", "LevelHooks", "run_game", "solo_hooks"]

@@ -63,9 +63,25 @@ def draw_rings(surface, rings: NoiseRings, t: float, camera, size) -> int:
         if r <= 0.05:
             continue
         px, front = project(ring_points(x, z, r), camera, size)
-        if not front.all():
-            continue
-        pts = [(int(a), int(b)) for a, b in px]
-        pygame.draw.lines(surface, (*RING_COLOUR, int(230 * alpha)), True, pts, 3)
-        n += 1
+        # The part behind the camera (a camera pulled in near a wall) is left out: draw
+        # each run of points in front of it.
+        drawn = False
+        for run in _runs(front):
+            if len(run) >= 2:
+                pts = [(int(px[i, 0]), int(px[i, 1])) for i in run]
+                pygame.draw.lines(surface, (*RING_COLOUR, int(230 * alpha)), False, pts, 3)
+                drawn = True
+        n += drawn
     return n
+
+
+def _runs(mask) -> list[list[int]]:
+    """Index runs where ``mask`` is True, in order."""
+    out, cur = [], []
+    for i, m in enumerate(mask):
+        if m:
+            cur.append(i)
+        elif cur:
+            out.append(cur)
+            cur = []
+    return out + ([cur] if cur else [])

@@ -104,8 +104,10 @@ def run(opts: PlayOptions) -> dict:
         # Software rasterisation runs the default preset at ~7 fps; say how to get ~17.
         print(f"umbra play: software OpenGL ({window.gl_renderer}); --quality low plays smoother",
               file=sys.stderr)
+    from umbra.game.view.app import solo_hooks   # sound, noise rings, hints
+
     session = Session(opts, window, settings.with_(width=size[0], height=size[1]),
-                      Arena.from_level(level))
+                      Arena.from_level(level), solo_hooks(opts.level_path))
     try:
         while session.frame():
             pass
