@@ -1,0 +1,194 @@
+"""The game's pure parts: step events and run statistics, noise rings at the rule's
+radius, the menu's keys and locks, the results screen's keys, gamepad translation and
+sound (synthesis, panning, silent without a device)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from umbra.game.level import load_level
+from umbra.game.level.campaign import load_campaign
+from umbra.game.view.events import NOISE_EVERY, StepWatch
+from umbra.game.view.gamepad import Gamepad
+from umbra.game.view.menu import Menu
+from umbra.game.view.noise_ring import SPREAD_SECONDS, NoiseRings
+from umbra.game.view.progress import Progress
+from umbra.game.view.results import Result, result_key
+from umbra.game.view.sound import HEAR_DISTANCE, pan_gains, synthesise
+from umbra.game.world import Arena, Inputs, new_world, step
+from umbra.paths import campaign_path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _run(level, inputs, steps):
+    arena = Arena.from_level(load_level(ROOT / "levels" / f"{level}.toml"))
+    w, watch, out = new_world(arena, seed=0), StepWatch(), []
+    for _ in range(steps):
+        prev, w = w, step(w, inputs)
+        out += [(w.time, e) for e in watch.events(prev, w)]
+    return w, out
+
+
+def test_sprinting_makes_noise_events_at_the_rules_radius():
+    w, events = _run("tutorial", Inputs(0.0, 1.0, sprint=True), 60)
+    noise = [(t, e) for t, e in events if e.kind == "noise"]
+    assert noise and all(e.radius == w.tuning.noise_radius == 6.0 for _, e in noise)
+    gaps = np.diff([t for t, _ in noise])
+    assert np.all(gaps >= NOISE_EVERY - 1e-9)
+    steps = [e for _, e in events if e.kind == "footstep"]
+    assert steps and all(e.stance == "sprint" for e in steps)
+
+
+def test_sneaking_is_silent_and_steps_are_shorter():
+    _, sneak = _run("tutorial", Inputs(0.0, 1.0, sneak=True), 120)
+    _, walk = _run("tutorial", Inputs(0.0, 1.0), 120)
+    assert not [e for _, e in sneak if e.kind == "noise"]
+    n_sneak = sum(e.kind == "footstep" for _, e in sneak)
+    n_walk = sum(e.kind == "footstep" for _, e in walk)
+    # 1.2 m/s over 0.55 m strides against 2.5 m/s over 0.8 m: fewer steps sneaking.
+    assert 0 < n_sneak < n_walk
+
+
+def test_a_tuned_noise_radius_is_the_rings_radius(tmp_path):
+    text = (ROOT / "levels" / "tutorial.toml").read_text().replace("fill_rate = 1.2", "fill_rate = 1.2\nnoise_radius = 3.5")
+    (tmp_path / "t.toml").write_text(text)
+    arena = Arena.from_level(load_level(tmp_path / "t.toml"))
+    w, watch, rings = new_world(arena, seed=0), StepWatch(), NoiseRings()
+    for _ in range(3):
+        prev, w = w, step(w, Inputs(0.0, 1.0, sprint=True))
+        for e in watch.events(prev, w):
+            if e.kind == "noise":
+                rings.add(e.pos, e.radius, w.time)
+    (x, z, r, t0), = rings.rings
+    assert r == 3.5
+    assert rings.alive(t0 + SPREAD_SECONDS)[0][2] == pytest.approx(3.5)
+    assert 0 < rings.alive(t0 + SPREAD_SECONDS / 2)[0][2] < 3.5
+    assert rings.alive(t0 + 5.0) == []
+
+
+def test_guard_turning_suspicious_and_alarm_are_events():
+    # Walk into the tutorial's guard: it turns suspicious, then raises the alarm.
+    from umbra.game.agents import plan_capture
+
+    arena = Arena.from_level(load_level(ROOT / "levels" / "tutorial.toml"))
+    plan = plan_capture(arena)
+    w, watch, kinds = new_world(arena, seed=0), StepWatch(), []
+    for row in plan.inputs:
+        prev, w = w, step(w, row)
+        kinds += [e.kind for e in watch.events(prev, w)]
+    assert w.status == "caught"
+    assert kinds.index("suspicious") < kinds.index("alert") < kinds.index("caught")
+    assert kinds.count("caught") == 1 and "seen" in kinds
+
+
+@pytest.fixture
+def menu(tmp_path):
+    return Menu(load_campaign(campaign_path()), Progress(), tmp_path / "levels")
+
+
+def test_menu_continue_starts_the_first_unfinished_level(menu):
+    assert menu.key("return") == ("play", "tutorial")
+    menu.progress.record_run("tutorial", "escaped", 14.0)
+    assert menu.key("return") == ("play", menu.campaign.keys()[1])
+
+
+def test_menu_levels_are_locked_until_the_one_before_is_finished(menu, tmp_path):
+    menu.key("down")
+    assert menu.key("return") is None and menu.page == "levels"
+    items = menu.items()
+    assert [i.enabled for i in items[:3]] == [True, False, False]
+    assert items[1].value == "locked" and items[0].value == "best --"
+    # Down skips the locked lines (to Back).
+    menu.key("down")
+    assert items[menu.index].label == "Back"
+    assert menu.choose(1) is None and "locked" in menu.message
+    menu.progress.record_run("tutorial", "escaped", 14.25)
+    (tmp_path / "levels").mkdir()
+    (tmp_path / "levels" / "mine.toml").write_text("")
+    items = menu.items()
+    assert items[0].value == "done  best 14.25 s" and items[1].enabled
+    assert items[-2].action == ("play_file", str(tmp_path / "levels" / "mine.toml"))
+    assert menu.key("escape") is None and menu.page == "main"
+    assert menu.key("escape") == ("quit",)
+
+
+def test_menu_settings_cycle_and_mouse_picks(menu):
+    menu.open("settings")
+    menu.key("right")
+    assert menu.progress.settings.quality == "high" and menu.changed
+    menu.key("down")
+    menu.key("left")
+    assert menu.progress.settings.fps == 20.0
+    menu.key("down")
+    menu.key("left")
+    assert menu.progress.settings.volume == pytest.approx(0.6)
+    menu.rects = [(10, 10 + 30 * i, 200, 26) for i in range(len(menu.items()))]
+    menu.hover((50, 105))
+    assert menu.index == 3
+    assert menu.click((50, 135)) is None and menu.page == "main"
+
+
+def test_results_keys():
+    won = Result("tutorial", "Tutorial", "escaped", 14.25, 0, 0.5, 0, None, True, has_next=True)
+    lost = replace(won, status="caught", beaten=False, caught_by="watchman saw you from 5.0 m")
+    last = replace(won, has_next=False)
+    assert [result_key(won, k) for k in ("return", "r", "escape", "x")] == ["next", "retry", "menu", None]
+    assert [result_key(lost, k) for k in ("return", "r", "escape")] == ["retry", "retry", "menu"]
+    assert result_key(last, "return") == "menu"
+    assert "new best time!" in won.lines() and "watchman saw you from 5.0 m" in lost.lines()
+    assert "next level" not in lost.keys_line()
+
+
+def test_gamepad_stick_and_buttons_are_keys():
+    pad = Gamepad()
+    assert pad.axis(1, -0.9) == [("down", "up")]
+    assert pad.axis(1, -0.95) == []
+    assert pad.axis(1, 0.8) == [("up", "up"), ("down", "down")]
+    assert pad.axis(1, 0.1) == [("up", "down")]
+    assert pad.axis(0, 0.7) == [("down", "right")]
+    assert pad.button(0, True) == [("down", "return")] and pad.button(3, False) == [("up", "left shift")]
+    assert pad.button(2, True) == [("down", "c")] and pad.button(42, True) == []
+    assert pad.hat_motion((0, 1)) == [("down", "up")]
+    assert pad.hat_motion((1, 0)) == [("down", "right"), ("up", "up")]
+
+
+def test_sound_pan_and_attenuation():
+    left, right = pan_gains((0.0, 5.0), (0.0, 0.0), 0.0)    # facing +x: +z is to the right
+    assert left == pytest.approx(0.0, abs=1e-12) and right > 0.5
+    l2, r2 = pan_gains((0.0, -5.0), (0.0, 0.0), 0.0)
+    assert r2 == pytest.approx(0.0, abs=1e-12) and l2 == pytest.approx(right)
+    near = pan_gains((3.0, 0.0), (0.0, 0.0), 0.0)
+    far = pan_gains((12.0, 0.0), (0.0, 0.0), 0.0)
+    assert near[0] == pytest.approx(near[1]) and far[0] < near[0]
+    assert pan_gains((HEAR_DISTANCE + 1, 0.0), (0.0, 0.0), 0.0) == (0.0, 0.0)
+
+
+def test_synthesised_clips():
+    c = synthesise()
+    assert set(c) >= {"step_sneak", "step_walk", "step_sprint", "bark_suspicious", "bark_alert",
+                      "alarm", "exit", "ambience"}
+    assert all(v.dtype == np.float32 and np.abs(v).max() <= 1.0 and len(v) > 100 for v in c.values())
+    peak = {k: float(np.abs(c[f"step_{k}"]).max()) for k in ("sneak", "walk", "sprint")}
+    assert peak["sneak"] < peak["walk"] < peak["sprint"]
+    assert np.abs(c["ambience"]).max() < 0.2      # quiet
+
+
+@pytest.mark.parametrize("driver, enabled", [("dummy", True), ("no-such-audio-driver", False)])
+def test_sound_without_a_device_is_silent_and_raises_nothing(driver, enabled):
+    code = ("from umbra.game.view.sound import Sound; from umbra.game.view.events import Event\n"
+            "s = Sound()\n"
+            "played = s.play('alarm') and s.event(Event('suspicious', (3.0, 0.0), 0), (0.0, 0.0), 0.0)\n"
+            "s.start_ambience(); s.set_volume(0.2); s.toggle_mute(); s.stop_ambience()\n"
+            "print(s.enabled, bool(played))")
+    env = dict(os.environ, SDL_AUDIODRIVER=driver, PYTHONPATH=str(ROOT))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
+    assert r.returncode == 0 and "Traceback" not in r.stderr
+    assert r.stdout.split()[-2:] == [str(enabled), str(enabled)]
