@@ -41,9 +41,12 @@ from umbra.paths import resolve_level
 REPLAY_STEPS_PER_FRAME = 4
 MAX_SEED = 2**63 - 1   # umbra.game.world.MAX_SEED, spelled here so the parser imports no game code
 KEYS_HELP = ("keys: W A S D or the arrows move (relative to the camera), Shift sprints, "
-             "Ctrl or C sneaks, Q / E turn the camera, R restarts, F5 reloads the level file, "
-             "V shows the guards' sight outlines, F1 cycles the debug views, F12 saves a "
-             "screenshot, Esc pauses (Esc again quits).")
+             "Ctrl or C sneaks, Q / E (or a mouse drag) turn the camera, R restarts, F5 reloads "
+             "the level file, V shows the guards' sight outlines, F1 cycles the debug views, "
+             "F12 saves a screenshot, M mutes, Esc pauses (Esc again quits, or goes back to the "
+             "menu). On the results screen Enter or N takes the next level, R retries, Esc "
+             "goes to the menu. A gamepad's left stick or d-pad moves, X sneaks, Y sprints, "
+             "LB / RB turn the camera, A confirms, B / Start pause and go back.")
 
 
 def register(subparsers) -> None:
