@@ -1,5 +1,5 @@
 """The whole game under Xvfb: menu -> first level (escaped by a replay) -> results ->
-next level (caught by a replay) -> results -> retry -> back to the menu -> Levels -> quit,
+next level (caught by the rush's replay) -> results -> retry -> back to the menu -> Levels -> quit,
 with a screenshot of each screen, the saved progress read back, and the sound silent
 but running (SDL_AUDIODRIVER=dummy)."""
 
@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 import pygame
 import pytest
-from test_play_window import _need_xvfb
 
 ROOT = Path(__file__).resolve().parent.parent
 UMBRA = [sys.executable, "-c", "import sys; from umbra.cli import main; sys.exit(main(sys.argv[1:]))"]
@@ -36,17 +35,26 @@ FLOW = {"screens": [
 ]}
 
 
+def need_xvfb():
+    import shutil
+
+    if shutil.which("xvfb-run") is None:
+        if os.environ.get("UMBRA_REQUIRE_GL") == "1":
+            pytest.fail("UMBRA_REQUIRE_GL=1 but xvfb-run is not installed")
+        pytest.skip("xvfb-run not installed")
+
+
 def _image(path):
     surf = pygame.image.load(str(path))
     return np.transpose(pygame.surfarray.array3d(surf), (1, 0, 2)).astype(int)
 
 
 def test_whole_game_flow_under_xvfb(tmp_path):
-    _need_xvfb()
+    need_xvfb()
     from umbra.game.sim import run_episode, save_inputs
 
     win = run_episode(ROOT / "levels/tutorial.toml", "planner", seed=0, record_inputs=True)
-    lose = run_episode(ROOT / "levels/granary.toml", "capture", seed=0, record_inputs=True)
+    lose = run_episode(ROOT / "levels/granary.toml", "rush", seed=0, record_inputs=True)
     assert win.status == "escaped" and lose.status == "caught"
     save_inputs(tmp_path / "win.npy", win.inputs)
     save_inputs(tmp_path / "lose.npy", lose.inputs)
