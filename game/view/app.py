@@ -51,6 +51,7 @@ class LevelHooks:
 
     def __init__(self, sound, hints=(), sensitivity=lambda: 0.5, toggle_mute=None):
         self.sound, self.hints = sound, tuple(hints)
+        self.hint_cache: dict = {}
         self.sensitivity = sensitivity
         self.toggle_mute = toggle_mute or sound.toggle_mute
         self.reset()
@@ -86,20 +87,27 @@ class LevelHooks:
         elif world.status == "playing":
             active = [h.text for h in self.hints if h.active(world.player_pos)]
             if active:
-                draw_hint(surface, small, active[0], size)
+                draw_hint(surface, small, active[0], size, self.hint_cache)
 
 
-def draw_hint(surface, font, text: str, size) -> None:
-    """A tutorial hint: a plate above the bottom edge, clear of the light meter."""
+def draw_hint(surface, font, text: str, size, cache=None) -> None:
+    """A tutorial hint: a plate above the bottom edge, clear of the light meter
+    (``cache`` keeps the rendered lines: the same hint shows for many frames)."""
     import pygame
 
     from umbra.game.view.levelmap import wrap_text
 
     w, h = size
-    lines = wrap_text(font, text, min(w - 340, 620))
+    key = (text, w)
+    if cache is None or key not in cache:
+        rendered = [font.render(line, True, (255, 240, 200))
+                    for line in wrap_text(font, text, min(w - 340, 620))]
+        if cache is None:
+            cache = {}
+        cache[key] = rendered
+    lines = cache[key]
     y = h - 40 - 24 * len(lines)
-    for i, line in enumerate(lines):
-        t = font.render(line, True, (255, 240, 200))
+    for i, t in enumerate(lines):
         x = max(290, w // 2 - t.get_width() // 2)
         pygame.draw.rect(surface, (20, 30, 60, 200), (x - 10, y + 24 * i - 3, t.get_width() + 20, 24),
                          border_radius=5)
