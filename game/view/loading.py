@@ -42,7 +42,9 @@ class WarmUp:
         self.done, self.total, self.stage = done, total, stage
 
     def start(self) -> "WarmUp":
-        self.thread.start()
+        """Start the thread (once: the title menu starts it, a level may wait on it)."""
+        if self.thread.ident is None:
+            self.thread.start()
         return self
 
     @property
