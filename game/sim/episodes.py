@@ -86,6 +86,12 @@ class EpisodeResult:
 _ARENAS: dict[str, Arena] = {}
 
 
+def forget_arena(path) -> None:
+    """Drop the arena of the level file ``path`` from :func:`load_arena`'s cache (a
+    temporary file whose path may be reused for other content)."""
+    _ARENAS.pop(str(Path(path).resolve()), None)
+
+
 def load_arena(level) -> Arena:
     """An :class:`Arena` from a level path, a :class:`Level` or an arena (returned as is).
 

@@ -8,6 +8,7 @@ with each error's place marked in red and listed beside the map
 (:mod:`umbra.game.view.errormap`), and the command exits 1. ``umbra level watch LEVEL
 [--out map.png]`` re-checks (and redraws) whenever the file or a mesh it names changes
 (:class:`umbra.game.level.watch.FileWatch`), printing the errors, until Ctrl-C.
+``umbra level generate`` draws fair levels (:mod:`umbra.commands.generate`).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import time
 from pathlib import Path
 
 from umbra.cli import UserError
-from umbra.commands import add_level_argument, beatable
+from umbra.commands import add_level_argument, beatable, generate
 from umbra.paths import level_dir, level_not_found, resolve_level
 
 
@@ -63,6 +64,8 @@ def register(subparsers) -> None:
     w.add_argument("--checks", type=int, default=None, metavar="N",
                    help="stop after N checks (default: run until Ctrl-C)")
     w.set_defaults(func=cmd_watch)
+
+    generate.add_parser(sub)
 
     ls = sub.add_parser("list", help="list the bundled levels")
     ls.set_defaults(func=cmd_list)
