@@ -36,7 +36,7 @@ CORRIDOR = 3.0        # m: corridor depth
 CORRIDOR_MIN_DEPTH = 14.0
 WALL = 0.3            # m: wall thickness
 HEIGHT = 3.0          # m: wall height
-DOOR = (1.4, 2.2)     # m: door width range
+DOOR = (2.0, 3.0)     # m: door width range
 MAX_GUARDS_PER_LEVEL = 256
 MAX_LAMPS_PER_LEVEL = 256
 
@@ -207,6 +207,7 @@ class _Plan:
         self.index = {(r, c): i for i, (_, r, c) in enumerate(self.regions)}
         self.boxes, self.lamps, self.guards, self.segments = [], [], [], []
         self.door_at = {}          # frozenset of two regions -> door centre (x, z)
+        self.door_w = {}           # ... -> door width (m)
 
     # -- geometry of regions ------------------------------------------------------
     def region_of(self, r: int, c: int) -> int:
@@ -261,6 +262,7 @@ class _Plan:
                 self.adj[b].add(a)
                 centre = (at, mid) if axis == "x" else (mid, at)
                 self.door_at[frozenset((a, b))] = np.array(centre, float)
+                self.door_w[frozenset((a, b))] = w
                 gaps.setdefault((axis, at), []).append((_q(mid - w / 2), _q(mid + w / 2)))
         self._walls(gaps)
 
@@ -373,28 +375,26 @@ class _Plan:
                               range(len(pts) if mode == "loop" else len(pts) - 1)]
 
     def _exit_watch(self) -> list:
-        """The exit room's guard paces from just inside its entry door towards the exit,
-        so whoever walks straight in walks into its light (behind or in front of it)."""
+        """The exit room's guard paces across its way in, a few metres inside the door:
+        whoever walks straight in crosses its beat."""
         lo, hi = self.rect(self.exit_room)
         door = self.door_at[frozenset((self.route[-2], self.exit_room))]
         inward = np.where(np.isclose(door, lo), 1.0, np.where(np.isclose(door, hi), -1.0, 0.0))
-        a = np.clip(door + 1.2 * inward, lo + 1.0, hi - 1.0)
-        if self.rng.random() < 0.5:   # or across the way in, a few metres inside
-            side = np.abs(inward[::-1]) * self.rng.uniform(1.5, 3.0)
-            a = np.clip(door + self.rng.uniform(1.5, 2.5) * inward, lo + 1.0, hi - 1.0)
-            p, q = np.clip(a - side, lo + 1.0, hi - 1.0), np.clip(a + side, lo + 1.0, hi - 1.0)
-            return [(_q(p[0]), _q(p[1])), (_q(q[0]), _q(q[1]))]
-        goal = (self.exit[0] + self.exit[1]) / 2
-        b = goal + (a - goal) * min(1.0, 1.6 / max(np.linalg.norm(a - goal), 1e-9))
-        b = np.clip(b, lo + 1.0, hi - 1.0)
-        return [(_q(a[0]), _q(a[1])), (_q(b[0]), _q(b[1]))]
+        side = np.abs(inward[::-1]) * self.rng.uniform(2.0, 3.5)
+        a = np.clip(door + self.rng.uniform(1.5, 2.5) * inward, lo + 1.0, hi - 1.0)
+        p, q = np.clip(a - side, lo + 1.0, hi - 1.0), np.clip(a + side, lo + 1.0, hi - 1.0)
+        return [(_q(p[0]), _q(p[1])), (_q(q[0]), _q(q[1]))]
 
     def place_lamps(self) -> None:
         spots = []
         way = self.route[::-1]
         for a, b in zip(way, way[1:]):
             if self.start_room not in (a, b):
-                spots.append(self.door_at[frozenset((a, b))])
+                # Over one side of the door, so its other side stays dark (a way through).
+                key = frozenset((a, b))
+                door = self.door_at[key]
+                along = np.array([0.0, 1.0]) if door[0] in self.L.xs else np.array([1.0, 0.0])
+                spots.append(door + along * self.rng.choice([-1.0, 1.0]) * 0.4 * self.door_w[key])
         others = [i for i in range(len(self.regions)) if i != self.start_room]
         self.rng.shuffle(others)
         for i in others:

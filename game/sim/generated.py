@@ -18,6 +18,7 @@ from umbra.game.level import LevelError
 from umbra.game.level.generate import Spec, draw_level
 from umbra.game.sim.episodes import forget_arena
 from umbra.game.sim.fairness import EPISODE_SECONDS, Fairness, fairness
+from umbra.game.sim.runner import run_many
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,11 @@ def check_draw(text: str, seeds: int, workers: int = 1,
     with tempfile.TemporaryDirectory(prefix="umbra-gen-") as tmp:
         path = Path(tmp) / "draw.toml"
         path.write_text(text, encoding="utf-8")
+        rush = run_many(path, "rush", seeds=[0], max_seconds=episode_seconds)[0]
+        if rush.status != "caught":   # the cheapest rule first: most draws fail it
+            forget_arena(path)
+            return Fairness(level=rush.level, episodes=1, planner_escaped=0, rush_caught=0,
+                            idle_caught=0, random_escaped=0)
         f = fairness(path, seeds=range(1), workers=1, episode_seconds=episode_seconds)
         if f.fair and seeds > 1:
             f = fairness(path, seeds=range(seeds), workers=workers,
