@@ -25,7 +25,7 @@ try:
 except ImportError as exc:   # pragma: no cover - the optional extra is missing
     raise ImportError("umbra.game.rl needs gymnasium: pip install 'umbra[rl]'") from exc
 
-from umbra.game.rl.observe import Reward, action_rows, observer_of, rewards
+from umbra.game.rl.observe import Reward, checked_rows, observer_of, rewards
 from umbra.game.sim.episodes import load_arena
 from umbra.game.world.batch import PLAYING, new_batch, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
@@ -67,15 +67,20 @@ class UmbraEnv(gym.Env):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if not (np.isfinite(max_seconds) and max_seconds > 0):
             raise ValueError(f"max_seconds must be > 0, got {max_seconds}")
-        self.arena = resolve(level)
         self.render_mode = render_mode
         self.reward_terms = Reward.of(reward)
         self.max_steps = int(round(max_seconds / DT))
-        self.observer = observer_of(self.arena, patch, cell)
+        self.patch, self.cell = patch, cell
+        self.use_arena(resolve(level))
         self.observation_space, self.action_space = self.observer.spaces()
         self.size = (int(width), int(height))
         self.batch = None
         self._gl = None
+
+    def use_arena(self, arena) -> None:
+        """Play ``arena`` from the next reset on (``Umbra-Procgen-v0`` swaps levels)."""
+        self.arena = arena
+        self.observer = observer_of(arena, self.patch, self.cell)
 
     # -- gymnasium API ----------------------------------------------------------------
     def reset(self, *, seed=None, options=None):
@@ -91,7 +96,7 @@ class UmbraEnv(gym.Env):
     def step(self, action):
         if self.batch is None:
             raise RuntimeError("call reset() before step()")
-        rows = action_rows(np.asarray(action["move"]), np.asarray(action["stance"]))
+        rows = checked_rows(action)
         before = self.batch
         self.batch = step_batch(before, rows)
         stepped = np.ones(1, bool)

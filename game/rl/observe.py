@@ -16,6 +16,9 @@ Observation (a dict, all float32 but ``stance``):
     Per guard in level order: position relative to the player (dx, dz, m), heading as
     (cos, sin), alert state (0 patrol, 1 suspicious, 2 alert, 3 returning) and meter as a
     fraction of ``alert_at``.
+``exit`` (2,)
+    The exit zone's centre relative to the player (dx, dz, m): generated levels
+    (``Umbra-Procgen-v0``) put it anywhere.
 ``patch`` (2, N, N)
     An ego-centric, world-aligned patch of N x N cells of ``cell`` metres centred on the
     player (row = z, column = x): channel 0 occupancy (1 where a blocking box's
@@ -42,11 +45,12 @@ from umbra.game.world import batch as batch_mod
 from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING, WorldBatch
 from umbra.game.world.batch_sight import sight_of
 
-def _observation(b: WorldBatch, player, guards, patch) -> dict:
-    """The observation dict of both backends: their arrays plus the stance and exposure."""
+def _observation(b: WorldBatch, player, guards, patch, exit_centre) -> dict:
+    """The observation dict of both backends: their arrays plus the stance, exposure and
+    the way to the exit."""
     return {"player": player, "stance": b.player_stance.astype(np.int64),
             "exposure": b.exposure.astype(np.float32)[:, None], "guards": guards,
-            "patch": patch}
+            "patch": patch, "exit": (exit_centre - b.player_pos).astype(np.float32)}
 
 
 LIGHT_HEIGHT = 0.85   # m: where the patch's light channel is measured (a body's middle)
@@ -111,6 +115,7 @@ class Observer:
             if lamps else np.zeros(X.shape)
         self.occ = occ.astype(np.float32)
         self.light = np.where(inside, light, 0.0).astype(np.float32)
+        self.exit_centre = (np.asarray(level.exit_min, float) + np.asarray(level.exit_max, float)) / 2
         self.shape = (nx, nz)
         self._shape = np.array(self.shape, np.int64)
         off = np.arange(patch) - h
@@ -150,7 +155,7 @@ class Observer:
             beams = S.exposure(pts, apex, basis, b.guard_pos, beams_only=True)
             light = light + beams.reshape(B, self.patch, self.patch)
         patch[:, 1] = light
-        return _observation(b, player, guards, patch)
+        return _observation(b, player, guards, patch, self.exit_centre)
 
     def _observe_compiled(self, b: WorldBatch) -> dict:
         from umbra.game.rl.jit_observe import observe
@@ -164,7 +169,7 @@ class Observer:
                 b.guard_meter, b.guard_yaw, float(self.arena.tuning.alert_at), self.lo,
                 self.cell, self._shape, N // 2, LIGHT_HEIGHT, self.occ, self.light,
                 K.constants(1.0), K.guards, K.cones, K.solids, K.n_lamps, player, guards, patch)
-        return _observation(b, player, guards, patch)
+        return _observation(b, player, guards, patch, self.exit_centre)
 
     def spaces(self):
         """(observation space, action space) of one world."""
@@ -187,12 +192,40 @@ class Observer:
             "stance": spaces.Discrete(3),
             "exposure": spaces.Box(0.0, emax, (1,), f32),
             "guards": spaces.Box(glo.reshape(G, 6), ghi.reshape(G, 6), dtype=f32),
+            "exit": spaces.Box(-ext, ext, (2,), f32),
             "patch": spaces.Box(np.zeros((2, N, N), f32),
                                 np.stack([np.ones((N, N), f32), np.full((N, N), emax, f32)]),
                                 dtype=f32),
         })
         act = spaces.Dict({"move": spaces.Box(-1.0, 1.0, (2,), f32), "stance": spaces.Discrete(3)})
         return obs, act
+
+
+def checked_rows(action, n: int | None = None) -> np.ndarray:
+    """:func:`action_rows` of an action dict after checking its keys and shapes.
+
+    Parameters
+    ----------
+    action : dict
+        ``{"move": (2,), "stance": int}`` for one world, or (n, 2) and (n,) for ``n``.
+    n : int, optional
+        Number of worlds of a vector env (None: one env's action).
+
+    Raises
+    ------
+    ValueError
+        Naming the key: a missing or unknown key, a wrong shape, a bad value.
+    """
+    if not isinstance(action, dict) or set(action) != {"move", "stance"}:
+        got = sorted(action) if isinstance(action, dict) else type(action).__name__
+        raise ValueError(f"action must be a dict with keys 'move' and 'stance', got {got}")
+    move, stance = np.asarray(action["move"]), np.asarray(action["stance"])
+    want_m, want_s = ((2,), ()) if n is None else ((n, 2), (n,))
+    if move.shape != want_m:
+        raise ValueError(f"action 'move' must have shape {want_m}, got {move.shape}")
+    if stance.shape != want_s and not (n is None and stance.shape == (1,)):
+        raise ValueError(f"action 'stance' must have shape {want_s}, got {stance.shape}")
+    return action_rows(move, stance)
 
 
 def action_rows(move, stance) -> np.ndarray:

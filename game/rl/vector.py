@@ -23,7 +23,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from umbra.game.rl.env import resolve
-from umbra.game.rl.observe import Reward, action_rows, observer_of, rewards
+from umbra.game.rl.observe import Reward, checked_rows, observer_of, rewards
 from umbra.game.world.batch import PLAYING, new_batch, reset_where, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
 
@@ -78,9 +78,7 @@ class UmbraVectorEnv(VectorEnv):
     def step(self, actions):
         if self.batch is None:
             raise RuntimeError("call reset() before step()")
-        rows = action_rows(np.asarray(actions["move"]), np.asarray(actions["stance"]))
-        if len(rows) != self.num_envs:
-            raise ValueError(f"need {self.num_envs} actions, got {len(rows)}")
+        rows = checked_rows(actions, self.num_envs)
         before = self.batch
         stepping = ~self._autoreset
         after = step_batch(before, rows, active=stepping)
