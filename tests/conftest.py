@@ -20,6 +20,13 @@ settings.register_profile("dev", max_examples=500, deadline=None)
 if os.environ.get("HYPOTHESIS_PROFILE"):
     settings.load_profile(os.environ["HYPOTHESIS_PROFILE"])
 
+# Umbra's disk cache (guards' path trees, fair generated levels) goes to a folder of this
+# run, not the user's ~/.cache/umbra: tests start cold and leave nothing behind.
+if "UMBRA_CACHE_DIR" not in os.environ:
+    import tempfile
+
+    os.environ["UMBRA_CACHE_DIR"] = tempfile.mkdtemp(prefix="umbra-test-cache-")
+
 # Under CI=true a skipped test fails the run: "0 skipped" is enforced, not observed.
 FAIL_ON_SKIP = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 

@@ -59,3 +59,12 @@ def level_not_found(name: str) -> str:
     hint = f"; did you mean '{close[0]}'?" if close else \
         (f" (bundled levels: {', '.join(names)})" if names else "")
     return f"{name}: no such level file or bundled level{hint}"
+
+
+def cache_dir() -> Path:
+    """Umbra's disk cache: ``$UMBRA_CACHE_DIR``, else ``~/.cache/umbra`` (generated levels,
+    guards' shortest-path trees)."""
+    import os
+
+    root = os.environ.get("UMBRA_CACHE_DIR")
+    return Path(root) if root else Path.home() / ".cache" / "umbra"

@@ -163,7 +163,9 @@ class WalkGrid:
             if self.world_max is not None:
                 ok &= (q <= self.world_max - self.radius + 1e-9).all(axis=1)
         if self.footprints and ok.any():
-            d = self.polygons.segment_distances(a[ok], b[ok])
+            # Footprints whose boxes are farther than the radius cannot make a segment
+            # unclear: leave those pairs out (their distance is inf, the answer the same).
+            d = self.polygons.segment_distances(a[ok], b[ok], within=self.radius)
             ok[np.flatnonzero(ok)] = (d >= self.radius - 1e-9).all(axis=1)
         return ok
 

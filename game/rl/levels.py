@@ -17,6 +17,7 @@ from pathlib import Path
 from umbra.game.level.generate import GENERATOR_VERSION, draw_level, spec
 from umbra.game.level.loader import load_level_text
 from umbra.game.world.arena import Arena
+from umbra.paths import cache_dir as umbra_cache
 
 MEMORY_LEVELS = 512
 """Arenas kept in memory (least recently used dropped first)."""
@@ -26,8 +27,7 @@ _CACHE: "OrderedDict[tuple, Arena]" = OrderedDict()
 
 def cache_dir() -> Path:
     """Where fair generated levels are kept between processes."""
-    root = os.environ.get("UMBRA_CACHE_DIR") or Path.home() / ".cache" / "umbra"
-    return Path(root) / "generated" / f"v{GENERATOR_VERSION}"
+    return umbra_cache() / "generated" / f"v{GENERATOR_VERSION}"
 
 
 def level_text(difficulty: str, seed: int, fair: bool = False) -> str:

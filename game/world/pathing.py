@@ -9,13 +9,34 @@ thousand cells one Dijkstra sweep costs about a millisecond, so the heuristic wo
 nothing worth its code). The staircase of cell centres it returns is then smoothed by
 string pulling: from each kept waypoint jump to the farthest later one that is in
 straight line of sight on the grid.
+
+A request costs a search only the first time its start cell is seen: each start
+cell's shortest-path tree (scipy's predecessor array, int32) is kept, least recently
+used first out, within :data:`TREE_BUDGET` bytes per level; the trees of the cells along
+the guards' patrols (where a guard leaves its route) are computed once per level and
+kept on disk under the walk grid's content hash (:func:`umbra.paths.cache_dir`,
+``paths/``). A request already answered (same start, goal and snap, to the bit) is
+returned from a memo of :data:`MEMO_SIZE` paths. The paths are those of a fresh
+search, bit for bit: the trees are scipy's own, and only the search is skipped.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+from collections import OrderedDict
+
 import numpy as np
 from scipy.sparse import coo_matrix
+from numba import njit
 from scipy.sparse.csgraph import dijkstra
+
+TREE_BUDGET = 64 * 2**20
+"""Bytes of shortest-path trees kept per level (4 bytes per free cell per tree): the
+warehouse's ~6,000 cells fit ~2,800 trees, a 200 m x 200 m level's ~640,000 cells 26."""
+
+MEMO_SIZE = 4096
+"""Answered path requests kept per level."""
 
 # Half the offsets of the 8-neighbourhood; the graph is undirected.
 _OFFSETS = ((1, 0), (0, 1), (1, 1), (1, -1))
@@ -53,36 +74,115 @@ class PathFinder:
         n = len(self.cells)
         r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
         self.graph = coo_matrix((w, (r, c)), shape=(n, n)).tocsr()
+        self.max_trees = max(1, TREE_BUDGET // (4 * max(n, 1)))
+        self._trees: OrderedDict[int, np.ndarray] = OrderedDict()
+        self._memo: OrderedDict[tuple, np.ndarray | None] = OrderedDict()
+        self._routes = np.zeros((0, 2))     # patrol points whose start cells are precomputed
+        self._warm = False
 
     @classmethod
     def from_level(cls, level, cell: float = 0.25, radius: float = 0.3) -> "PathFinder":
         """Path finder on the walk grid of a :class:`umbra.game.level.Level`."""
         from umbra.game.level.walkgrid import WalkGrid
 
-        return cls(WalkGrid.from_level(level, cell=cell, radius=radius))
+        pf = cls(WalkGrid.from_level(level, cell=cell, radius=radius))
+        pf.precompute_along([g.patrol for g in level.guards])
+        return pf
+
+    # -- shortest-path trees ------------------------------------------------------------
+    def precompute_along(self, patrols) -> None:
+        """Have the trees of the cells along ``patrols`` (each (K, 2), closed) computed or
+        read from disk before the first request (done lazily, at that request)."""
+        pts = []
+        for p in patrols:
+            p = np.asarray(p, float).reshape(-1, 2)
+            for a, b in zip(p, np.roll(p, -1, axis=0)):
+                n = int(np.ceil(np.linalg.norm(b - a) / (self.grid.cell / 2))) + 1
+                pts.append(a + np.linspace(0.0, 1.0, n)[:, None] * (b - a))
+        self._routes = np.vstack(pts) if pts else np.zeros((0, 2))
+
+    def content_hash(self) -> str:
+        """A hash of everything a tree depends on: the walk grid's free cells, size, cell."""
+        h = hashlib.sha256(np.ascontiguousarray(self.grid.free, bool).tobytes())
+        h.update(np.asarray([*self.shape, self.grid.cell, *np.asarray(self.grid.origin, float)],
+                            float).tobytes())
+        return h.hexdigest()[:32]
+
+    def _warm_up(self) -> None:
+        """Load (or compute and save) the trees of the patrols' cells."""
+        self._warm = True
+        nodes = sorted({n for n in (self._node_near(p, 1.5) for p in self._routes) if n >= 0})
+        nodes = nodes[:self.max_trees // 2]
+        if not nodes:
+            return
+        from umbra.paths import cache_dir
+
+        path = cache_dir() / "paths" / f"{self.content_hash()}.npz"
+        try:
+            with np.load(path) as f:
+                if np.array_equal(f["nodes"], nodes):
+                    for n, pred in zip(nodes, f["preds"]):
+                        self._keep(int(n), pred)
+                    return
+        except (OSError, KeyError, ValueError):
+            pass
+        _, preds = dijkstra(self.graph, directed=False, indices=nodes, return_predecessors=True)
+        preds = preds.astype(np.int32)
+        for n, pred in zip(nodes, preds):
+            self._keep(int(n), pred)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
+            np.savez(tmp, nodes=np.asarray(nodes), preds=preds)
+            tmp.replace(path)   # atomic: another process never reads half a file
+        except OSError:
+            pass                # no disk cache: the next process computes them again
+
+    def _keep(self, src: int, pred: np.ndarray) -> None:
+        self._trees[src] = pred
+        self._trees.move_to_end(src)
+        while len(self._trees) > self.max_trees:
+            self._trees.popitem(last=False)
+
+    def tree(self, src: int) -> np.ndarray:
+        """Predecessors (N,) int32 of the shortest-path tree from node ``src`` (-9999 where
+        unreachable), as :func:`scipy.sparse.csgraph.dijkstra` returns them."""
+        if not self._warm:
+            self._warm_up()
+        pred = self._trees.get(src)
+        if pred is None:
+            _, pred = dijkstra(self.graph, directed=False, indices=src, return_predecessors=True)
+            pred = pred.astype(np.int32)
+        self._keep(src, pred)
+        return pred
 
     # -- queries ----------------------------------------------------------------------
     def _node_near(self, xz, max_dist: float) -> int:
         ij = self.grid.nearest_free(np.asarray(xz, float), max_dist=max_dist)
         return -1 if ij is None else int(self.node[ij])
 
-    def line_of_sight(self, a, b) -> np.ndarray:
+    def line_of_sight(self, a, b, samples: int | None = None) -> np.ndarray:
         """Whether straight segments a-b ((…, 2) each) stay on free cells.
 
         Sampled every quarter cell, so a segment may graze a blocked cell's corner by at
-        most that much; the grid's inflation by the walker radius absorbs it.
+        most that much; the grid's inflation by the walker radius absorbs it. Every
+        segment gets the same number of samples, enough for the longest (or
+        ``samples``, at least that).
         """
         a = np.asarray(a, float)
         b = np.asarray(b, float)
         a, b = np.broadcast_arrays(a, b)
         shape = a.shape[:-1]
         a, b = a.reshape(-1, 2), b.reshape(-1, 2)
-        step = self.grid.cell / 4
-        length = np.linalg.norm(b - a, axis=1)
-        m = int(np.ceil(length.max(initial=0.0) / step)) + 1
-        t = np.linspace(0.0, 1.0, max(m, 2))
-        pts = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]
-        return self.grid.is_free(pts).all(axis=1).reshape(shape)
+        m = samples if samples is not None else self._samples(np.linalg.norm(b - a, axis=1))
+        t = np.linspace(0.0, 1.0, m)
+        free = np.ascontiguousarray(self.grid.free, bool)
+        origin = np.asarray(self.grid.origin, float)
+        return _sampled_free(a, b, t, origin, float(self.grid.cell), free).reshape(shape)
+
+    def _samples(self, length) -> int:
+        """Samples per segment of :meth:`line_of_sight` for segments of ``length`` (m)."""
+        return max(int(np.ceil(np.max(length, initial=0.0) / (self.grid.cell / 4))) + 1, 2)
 
     def smooth(self, points: np.ndarray) -> np.ndarray:
         """String-pull a polyline (K, 2): keep only the waypoints needed for line of sight."""
@@ -92,17 +192,28 @@ class PathFinder:
         keep = [0]
         i = 0
         while i < len(pts) - 1:
-            later = pts[i + 1:]
-            start = np.broadcast_to(pts[i], later.shape)
-            # Sampled line of sight, then the exact clearance: a pulled string must keep
-            # the walker's radius from every footprint (collision uses the same ones).
-            vis = self.line_of_sight(start, later)
-            if vis.any():
-                vis[vis] = self.grid.clear_segments(start[vis], later[vis])
-            vis[0] = True  # the next grid neighbour is always reachable
-            i = i + 1 + int(np.nonzero(vis)[0].max())
+            i = i + 1 + self._farthest_visible(pts[i], pts[i + 1:])
             keep.append(i)
         return pts[keep]
+
+    def _farthest_visible(self, start, later, chunk: int = 16) -> int:
+        """Index of the farthest point of ``later`` in sampled line of sight of ``start``
+        and clear of every footprint by the walker's radius (0, the next grid neighbour,
+        when none is). Tested from the far end, ``chunk`` points at a time, each with the
+        sample count the whole set would get, so the answer is that of testing them all."""
+        m = self._samples(np.linalg.norm(later - start, axis=1))
+        for hi in range(len(later), 1, -chunk):
+            lo = max(hi - chunk, 1)
+            seg = later[lo:hi]
+            begin = np.broadcast_to(start, seg.shape)
+            # Sampled line of sight, then the exact clearance: a pulled string must keep
+            # the walker's radius from every footprint (collision uses the same ones).
+            vis = self.line_of_sight(begin, seg, samples=m)
+            if vis.any():
+                vis[vis] = self.grid.clear_segments(begin[vis], seg[vis])
+                if vis.any():
+                    return lo + int(np.nonzero(vis)[0].max())
+        return 0
 
     def path(self, a, b, snap: float = 1.5) -> np.ndarray | None:
         """Smoothed walking path from floor point ``a`` to ``b``.
@@ -117,15 +228,26 @@ class PathFinder:
         """
         a = np.asarray(a, float)
         b = np.asarray(b, float)
+        key = (a.tobytes(), b.tobytes(), float(snap))
+        if key in self._memo:
+            self._memo.move_to_end(key)
+            p = self._memo[key]
+            return None if p is None else p.copy()
+        p = self._search(a, b, snap)
+        self._memo[key] = None if p is None else p.copy()
+        if len(self._memo) > MEMO_SIZE:
+            self._memo.popitem(last=False)
+        return p
+
+    def _search(self, a: np.ndarray, b: np.ndarray, snap: float) -> np.ndarray | None:
         src, dst = self._node_near(a, snap), self._node_near(b, snap)
         if src < 0 or dst < 0:
             return None
         if src == dst:
             end = b if bool(self.grid.is_free(b)) else self.grid.to_world(self.cells[dst])
             return np.asarray([end]) if np.linalg.norm(end - a) > 1e-9 else np.zeros((0, 2))
-        dist, pred = dijkstra(self.graph, directed=False, indices=src,
-                              return_predecessors=True)
-        if not np.isfinite(dist[dst]):
+        pred = self.tree(src)
+        if pred[dst] < 0:
             return None
         chain = [dst]
         while chain[-1] != src:  # walk the predecessor tree back; tens of cells at most
@@ -138,3 +260,22 @@ class PathFinder:
             pts[-1] = b
         pts = self.smooth(np.vstack([a, pts]) if not np.allclose(pts[0], a) else pts)
         return pts[1:]
+
+
+@njit(cache=True)
+def _sampled_free(a, b, t, origin, cell, free):
+    """Whether every point a + t (b - a) of each segment lies in a free cell: the
+    arithmetic of ``grid.is_free(a[:, None] + t[None, :, None] * (b - a)[:, None])``
+    (same float operations, so the same cells), stopping at a segment's first blocked one."""
+    S, m = a.shape[0], t.shape[0]
+    nx, nz = free.shape
+    out = np.ones(S, np.bool_)
+    for s in range(S):
+        dx, dz = b[s, 0] - a[s, 0], b[s, 1] - a[s, 1]
+        for k in range(m):
+            i = np.floor(((a[s, 0] + t[k] * dx) - origin[0]) / cell)
+            j = np.floor(((a[s, 1] + t[k] * dz) - origin[1]) / cell)
+            if i < 0 or j < 0 or i >= nx or j >= nz or not free[int(i), int(j)]:
+                out[s] = False
+                break
+    return out
