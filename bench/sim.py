@@ -85,6 +85,49 @@ class UmbraEnv:
             self.env.reset()
 
 
+class GymEnv:
+    """A Gymnasium env (``gym.make``) or vector env (``gym.make_vec``, ``num_envs`` > 1)
+    stepped as an agent's author would: ``action_space.sample()`` every step
+    (``held=False``) or a sample held 0.5 s (``held=True``); vector envs autoreset."""
+
+    def __init__(self, env_id: str, num_envs: int = 1, held: bool = False, **kwargs):
+        import gymnasium as gym
+
+        import umbra.game.rl  # noqa: F401  (registers the environments)
+
+        self.env = gym.make(env_id, **kwargs) if num_envs == 1 else \
+            gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
+        self.vector = num_envs > 1
+        self.env.reset(seed=0)
+        self.env.action_space.seed(0)
+        self.action = self.env.action_space.sample()
+        self.held, self.t, self.width = held, 0, num_envs
+
+    def tick(self) -> None:
+        self.t += 1
+        if not self.held or self.t % 30 == 0:
+            self.action = self.env.action_space.sample()
+        _, _, term, trunc, _ = self.env.step(self.action)
+        if not self.vector and (term or trunc):
+            self.env.reset()
+
+
+def gym_variants() -> dict:
+    """The Gymnasium API's rows (issue 23's targets): single and vector envs, random
+    actions every step and held, generated levels."""
+    return {
+        "Umbra-v0 warehouse single, sampled": GymEnv("Umbra-v0", level="warehouse"),
+        "Umbra-v0 warehouse single, held": GymEnv("Umbra-v0", held=True, level="warehouse"),
+        "Umbra-v0 warehouse vec 256, sampled": GymEnv("Umbra-v0", 256, level="warehouse"),
+        "Umbra-v0 warehouse vec 256, held": GymEnv("Umbra-v0", 256, held=True, level="warehouse"),
+        # 5 s episodes, so that worlds reset (onto new levels) within the measurement.
+        "Procgen easy vec 256 pool 16, sampled": GymEnv("Umbra-Procgen-v0", 256, num_levels=16,
+                                                        max_seconds=5.0),
+        "Procgen easy vec 256 new level/reset, sampled": GymEnv("Umbra-Procgen-v0", 256,
+                                                                max_seconds=5.0),
+    }
+
+
 class _Inputs:
     """Random held inputs for B worlds: a new move and stance every 30 ticks."""
 
@@ -246,7 +289,7 @@ def build_variants(quick: bool):
 
     v = {"minigrid Empty-8x8": MiniGrid("MiniGrid-Empty-8x8-v0"),
          "minigrid FourRooms": MiniGrid("MiniGrid-FourRooms-v0"),
-         "Umbra-v0 warehouse (env step)": UmbraEnv("warehouse")}
+         "Umbra-v0 warehouse (env step)": UmbraEnv("warehouse"), **gym_variants()}
     batches = (1, 16, 256) if quick else BATCHES
     for name in LEVELS:
         A = Arena.from_level(load_level(resolve_level(name)))
@@ -346,14 +389,33 @@ def profile(ticks: int = 600) -> None:
             print()
 
 
+def gym_table(rounds: int, slice_s: float) -> dict:
+    """Print the Gymnasium rows' rates and ratios to MiniGrid Empty-8x8 (one interleaved run)."""
+    variants = {"minigrid Empty-8x8": MiniGrid("MiniGrid-Empty-8x8-v0"), **gym_variants()}
+    rates = measure(variants, rounds=rounds, slice_s=slice_s)
+    base = rates["minigrid Empty-8x8"]
+    print(f"{'variant':<48} {'steps/s':>12} {'x Empty-8x8':>12}")
+    for k, r in rates.items():
+        print(f"{k:<48} {r:>12.0f} {r / base:>12.2f}")
+    return rates
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer variants, shorter slices")
     ap.add_argument("--plot", type=Path, default=None, help="write the scaling plot (PNG)")
     ap.add_argument("--profile", action="store_true", help="print cProfile top lines instead")
+    ap.add_argument("--gym", action="store_true",
+                    help="only the Gymnasium API's rows (single and vector envs, sampled and "
+                         "held actions, generated levels) beside MiniGrid")
+    ap.add_argument("--rounds", type=int, default=None, help="rounds of time slices")
+    ap.add_argument("--slice", type=float, default=None, help="seconds per variant per round")
     args = ap.parse_args(argv)
     if args.profile:
         profile()
+        return
+    if args.gym:
+        gym_table(args.rounds or 3, args.slice or 1.0)
         return
 
     def prog(done, total, name):

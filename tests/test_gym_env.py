@@ -124,3 +124,27 @@ def test_vector_env_equals_single_envs(level):
             np.testing.assert_array_equal(x, y)
         ends += int(a[2].sum() + a[3].sum())
     assert ends >= N                 # autoresets happened and matched
+
+
+def test_compiled_step_outcome_equals_the_readable_rewards():
+    from umbra.game.rl.observe import rewards, step_outcome
+    from dataclasses import replace
+
+    from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING, new_batch, step_batch
+
+    env = UmbraEnv("warehouse")
+    before = new_batch(env.arena, range(64))
+    rng = np.random.default_rng(2)
+    cfg = Reward(escape=3.0, caught=-7.5, time=-0.3, exposure=-1.7)
+    for _ in range(3):
+        rows = np.column_stack([rng.uniform(-1, 1, (64, 2)), rng.random((64, 2)) < 0.3])
+        after = step_batch(before, rows)
+        # Every status and frame the rules read, in both states.
+        after = replace(after, status=rng.choice([PLAYING, CAUGHT, ESCAPED], 64).astype(after.status.dtype),
+                        frame=rng.integers(0, 10, 64).astype(after.frame.dtype))
+        stepped = rng.random(64) < 0.7
+        r, term, trunc = step_outcome(before, after, cfg, 1 / 60, stepped, 5)
+        assert r.tobytes() == rewards(before, after, cfg, 1 / 60, stepped).tobytes()
+        np.testing.assert_array_equal(term, stepped & (after.status != PLAYING))
+        np.testing.assert_array_equal(trunc, stepped & ~term & (after.frame >= 5))
+        before = after

@@ -25,10 +25,13 @@ try:
 except ImportError as exc:   # pragma: no cover - the optional extra is missing
     raise ImportError("umbra.game.rl needs gymnasium: pip install 'umbra[rl]'") from exc
 
-from umbra.game.rl.observe import Reward, checked_rows, observer_of, rewards
+from umbra.game.rl.observe import Reward, checked_rows, observer_of, step_outcome
 from umbra.game.sim.episodes import load_arena
-from umbra.game.world.batch import PLAYING, new_batch, step_batch
+from umbra.game.world.batch import new_batch, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
+
+
+_ONE = np.ones(1, bool)
 
 
 def resolve(level):
@@ -99,11 +102,8 @@ class UmbraEnv(gym.Env):
         rows = checked_rows(action)
         before = self.batch
         self.batch = step_batch(before, rows)
-        stepped = np.ones(1, bool)
-        r = float(rewards(before, self.batch, self.reward_terms, DT, stepped)[0])
-        terminated = bool(self.batch.status[0] != PLAYING)
-        truncated = bool(not terminated and self.batch.frame[0] >= self.max_steps)
-        return self._obs(), r, terminated, truncated, self._info()
+        r, term, trunc = step_outcome(before, self.batch, self.reward_terms, DT, _ONE, self.max_steps)
+        return self._obs(), float(r[0]), bool(term[0]), bool(trunc[0]), self._info()
 
     def _obs(self):
         return {k: v[0] for k, v in self.observer.observe(self.batch).items()}

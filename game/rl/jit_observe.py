@@ -7,6 +7,7 @@ the same arithmetic in one loop: the player's and guards' rows (computed in floa
 rounded to float32 as numpy's assignments round), the patch's occupancy and static light
 looked up in the padded rasters, and the guards' beams at the patch's cell centres
 (:func:`umbra.game.world.jit_sight._guard_light` and ``_cone``, summed in guard order).
+:func:`finish` is the rest of an environment's step: rewards and the end flags.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from umbra.game.world.batch_state import CAUGHT, ESCAPED, PLAYING
 from umbra.game.world.jit_common import JIT
 from umbra.game.world.jit_sight import _cone, _guard_light
 
@@ -29,6 +31,10 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
     N = patch.shape[2]
     apex, axis, R = np.empty((B, G, 3)), np.empty((B, G, 3)), np.empty((G, 3, 3))
     beam = np.empty((N, N))
+    near = np.empty(G, np.bool_)
+    reach = cones[3]
+    # More than half the patch's diagonal: no cell centre is farther from the centre cell's.
+    spread = np.sqrt(2.0) * (half + 1.0) * cell
     for b in range(B):
         player[b, 0], player[b, 1] = ppos[b, 0], ppos[b, 1]
         player[b, 2], player[b, 3] = pvel[b, 0], pvel[b, 1]
@@ -39,9 +45,21 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
             grows[b, g, 3] = np.sin(heading[b, g])
             grows[b, g, 4] = state[b, g]
             grows[b, g, 5] = meter[b, g] / alert_at
-            _guard_light(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R[g])
         i0 = int(min(max(np.floor((ppos[b, 0] - lo[0]) / cell), 0.0), shape[0] - 1.0))
         j0 = int(min(max(np.floor((ppos[b, 1] - lo[1]) / cell), 0.0), shape[1] - 1.0))
+        cx = lo[0] + (i0 + 0.5) * cell
+        cz = lo[1] + (j0 + 0.5) * cell
+        for g in range(G):
+            # A light reaches exactly 0 at its range (_cone's window is 0 there, and a
+            # sum of non-negative terms is unchanged by +0.0). A guard's lamp is on its
+            # arm, within hand_reach of it on the floor plan, so a guard farther than
+            # range + hand_reach + the patch's spread (1 % slack for rounding) from the
+            # patch's centre adds nothing to any cell: skip its light and cones.
+            ex, ez = gpos[b, g, 0] - cx, gpos[b, g, 1] - cz
+            far = 1.01 * reach[n_lamps + g] + spread + c.hand_reach
+            near[g] = ex * ex + ez * ez <= far * far
+            if near[g]:
+                _guard_light(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R[g])
         for i in range(N):
             row = j0 + half + (i - half)
             for j in range(N):
@@ -51,11 +69,32 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
                 z = lo[1] + ((row - half) + 0.5) * cell
                 s = 0.0
                 for g in range(G):
-                    v = _cone(x, light_h, z, apex[b, g, 0], apex[b, g, 1], apex[b, g, 2], R[g],
-                              n_lamps + g, cones, c.any_hard)
+                    v = 0.0
+                    if near[g]:
+                        v = _cone(x, light_h, z, apex[b, g, 0], apex[b, g, 1], apex[b, g, 2],
+                                  R[g], n_lamps + g, cones, c.any_hard)
                     s = v if g == 0 else s + v
                 beam[i, j] = s
         for i in range(N):
             for j in range(N):
                 base = np.float64(light[j0 + half + (i - half), i0 + half + (j - half)])
                 patch[b, 1, i, j] = base + beam[i, j] if G else base
+
+
+@njit(**JIT)
+def finish(before_status, after_status, exposure, frame, stepped, max_steps, terms, dt,
+           # outputs
+           r, terminated, truncated):
+    """Rewards, ``terminated`` and ``truncated`` of a step of B worlds in one loop:
+    :func:`umbra.game.rl.observe.rewards`' numbers (same operations, same order, same
+    bits) and the environments' end rules (a stepped world that stopped playing ends;
+    one still playing at ``max_steps`` frames is truncated)."""
+    escape, caught, per_s, per_exposure = terms[0], terms[1], terms[2], terms[3]
+    for b in range(before_status.shape[0]):
+        live = stepped[b] and before_status[b] == PLAYING
+        v = per_s * dt + per_exposure * exposure[b] * dt
+        v = v + (escape if after_status[b] == ESCAPED else 0.0) + \
+            (caught if after_status[b] == CAUGHT else 0.0)
+        r[b] = v if live else 0.0
+        terminated[b] = stepped[b] and after_status[b] != PLAYING
+        truncated[b] = stepped[b] and not terminated[b] and frame[b] >= max_steps

@@ -36,6 +36,7 @@ and ``caught`` on the step a guard raises the alarm.
 
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass, fields
 
@@ -64,6 +65,11 @@ class Reward:
     caught: float = -10.0
     time: float = -0.1
     exposure: float = -1.0
+
+    @property
+    def terms(self) -> np.ndarray:
+        """(escape, caught, time, exposure) as a float64 array, for compiled code."""
+        return np.array([self.escape, self.caught, self.time, self.exposure], float)
 
     @classmethod
     def of(cls, value) -> "Reward":
@@ -216,6 +222,10 @@ def checked_rows(action, n: int | None = None) -> np.ndarray:
     ValueError
         Naming the key: a missing or unknown key, a wrong shape, a bad value.
     """
+    if n is None and type(action) is dict and len(action) == 2:
+        rows = _one_row(action)
+        if rows is not None:
+            return rows
     if not isinstance(action, dict) or set(action) != {"move", "stance"}:
         got = sorted(action) if isinstance(action, dict) else type(action).__name__
         raise ValueError(f"action must be a dict with keys 'move' and 'stance', got {got}")
@@ -226,6 +236,29 @@ def checked_rows(action, n: int | None = None) -> np.ndarray:
     if stance.shape != want_s and not (n is None and stance.shape == (1,)):
         raise ValueError(f"action 'stance' must have shape {want_s}, got {stance.shape}")
     return action_rows(move, stance)
+
+
+def _one_row(action) -> np.ndarray | None:
+    """:func:`action_rows` of one well-formed action in plain Python (a step of one
+    world is a few microseconds of numpy calls otherwise); None for anything unusual,
+    which the general path then checks and reports."""
+    try:
+        move, stance = action["move"], action["stance"]
+    except KeyError:
+        return None
+    if not (isinstance(move, np.ndarray) and move.shape == (2,) and move.dtype.kind == "f"):
+        return None
+    if isinstance(stance, np.ndarray):
+        if stance.shape not in ((), (1,)):
+            return None
+        stance = stance.reshape(-1)[0]
+    if isinstance(stance, (bool, np.bool_)) or stance not in (0, 1, 2):
+        return None
+    mx, mz = float(move[0]), float(move[1])
+    if not (math.isfinite(mx) and math.isfinite(mz)):
+        return None
+    return np.array([[min(max(mx, -1.0), 1.0), min(max(mz, -1.0), 1.0),
+                      float(stance == 2), float(stance == 1)]])
 
 
 def action_rows(move, stance) -> np.ndarray:
@@ -243,6 +276,20 @@ def action_rows(move, stance) -> np.ndarray:
     out[:, :2] = np.minimum(np.maximum(move, -1.0), 1.0)   # np.clip's values, cheaper
     out[:, 2], out[:, 3] = stance == 2, stance == 1
     return out
+
+
+def step_outcome(before: WorldBatch, after: WorldBatch, cfg: Reward, dt: float, stepped,
+                 max_steps: int):
+    """(reward (B,) float64, terminated (B,), truncated (B,)) of the step ``before -> after``
+    in one compiled loop (:func:`umbra.game.rl.jit_observe.finish`; the rewards are
+    :func:`rewards`' bits)."""
+    from umbra.game.rl.jit_observe import finish
+
+    B = len(after)
+    r, term, trunc = np.empty(B), np.empty(B, bool), np.empty(B, bool)
+    finish(before.status, after.status, after.exposure, after.frame,
+           np.asarray(stepped, bool), int(max_steps), cfg.terms, float(dt), r, term, trunc)
+    return r, term, trunc
 
 
 def rewards(before: WorldBatch, after: WorldBatch, cfg: Reward, dt: float, stepped) -> np.ndarray:

@@ -31,8 +31,8 @@ from gymnasium.vector.utils import batch_space
 from umbra.game.level.generate import DIFFICULTIES
 from umbra.game.rl.env import UmbraEnv
 from umbra.game.rl.levels import generated_arena
-from umbra.game.rl.observe import Reward, checked_rows, observer_of, rewards
-from umbra.game.world.batch import PLAYING, WorldBatch, new_batch, step_batch
+from umbra.game.rl.observe import Reward, checked_rows, observer_of, step_outcome
+from umbra.game.world.batch import WorldBatch, new_batch, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES
 
 MAX_LEVEL_SEED = 2**31 - 1
@@ -189,9 +189,8 @@ class UmbraProcgenVectorEnv(VectorEnv):
             if not act.any():
                 continue
             after = step_batch(before, rows[idx], active=act)
-            r[idx] = rewards(before, after, self.reward_terms, DT, act)
-            terminated[idx] = act & (after.status != PLAYING)
-            truncated[idx] = act & ~terminated[idx] & (after.frame >= self.max_steps)
+            r[idx], terminated[idx], truncated[idx] = step_outcome(
+                before, after, self.reward_terms, DT, act, self.max_steps)
             self.groups[lv] = (idx, after)
         resetting = np.nonzero(self._autoreset)[0]
         if len(resetting):
