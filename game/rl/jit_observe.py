@@ -70,7 +70,10 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
                 s = 0.0
                 for g in range(G):
                     v = 0.0
-                    if near[g]:
+                    # Behind the lamp (x2 < 0, _cone's own arithmetic) cos_t < 0 < the
+                    # cosine of an outer angle under 90 degrees: the light is exactly 0.
+                    if near[g] and (R[g, 2, 0] * (x - apex[b, g, 0]) + R[g, 2, 1] * (light_h - apex[b, g, 1])
+                                    ) + R[g, 2, 2] * (z - apex[b, g, 2]) >= 0.0:
                         v = _cone(x, light_h, z, apex[b, g, 0], apex[b, g, 1], apex[b, g, 2],
                                   R[g], n_lamps + g, cones, c.any_hard)
                     s = v if g == 0 else s + v
