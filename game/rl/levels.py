@@ -19,8 +19,9 @@ from umbra.game.level.loader import load_level_text
 from umbra.game.world.arena import Arena
 from umbra.paths import cache_dir as umbra_cache
 
-MEMORY_LEVELS = 512
-"""Arenas kept in memory (least recently used dropped first)."""
+MEMORY_LEVELS = 128
+"""Arenas kept in memory (least recently used dropped first); each holds its level's
+path trees too (easy levels: ~12 KB per tree)."""
 
 _CACHE: "OrderedDict[tuple, Arena]" = OrderedDict()
 
@@ -71,6 +72,9 @@ def generated_arena(difficulty: str, seed: int, fair: bool = False) -> Arena:
     text = level_text(difficulty, seed, fair)
     level = load_level_text(text, Path(f"generated/{difficulty}-{int(seed)}.toml"))
     arena = _CACHE[key] = Arena.from_level(level)
+    # No patrol trees on disk for generated levels: an unbounded pool would fill the
+    # disk with one file per level (paths are still cached in memory per level).
+    arena.paths.precompute_along([])
     if len(_CACHE) > MEMORY_LEVELS:
         _CACHE.popitem(last=False)
     return arena

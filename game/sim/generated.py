@@ -49,14 +49,18 @@ class Generated:
 
 def check_draw(text: str, seeds: int, workers: int = 1,
                episode_seconds: float = EPISODE_SECONDS) -> Fairness:
-    """Play a drawn level's text (seed 0 first; all ``seeds`` only if that is fair)."""
+    """Play a drawn level's text: the rush on seed 0 first (a draw it beats is rejected
+    at once, the other rules unplayed and counted as kept), then all four rules on seed
+    0, then on all ``seeds`` if that is fair."""
     with tempfile.TemporaryDirectory(prefix="umbra-gen-") as tmp:
         path = Path(tmp) / "draw.toml"
         path.write_text(text, encoding="utf-8")
         rush = run_many(path, "rush", seeds=[0], max_seconds=episode_seconds)[0]
         if rush.status != "caught":   # the cheapest rule first: most draws fail it
             forget_arena(path)
-            return Fairness(level=rush.level, episodes=1, planner_escaped=0, rush_caught=0,
+            # Only the rush was played: the other rules count as kept, so the one
+            # failure reported is the rule that was broken.
+            return Fairness(level=rush.level, episodes=1, planner_escaped=1, rush_caught=0,
                             idle_caught=0, random_escaped=0)
         f = fairness(path, seeds=range(1), workers=1, episode_seconds=episode_seconds)
         if f.fair and seeds > 1:

@@ -32,8 +32,12 @@ from numba import njit
 from scipy.sparse.csgraph import dijkstra
 
 TREE_BUDGET = 64 * 2**20
-"""Bytes of shortest-path trees kept per level (4 bytes per free cell per tree): the
-warehouse's ~6,000 cells fit ~2,800 trees, a 200 m x 200 m level's ~640,000 cells 26."""
+"""Bytes of shortest-path trees kept in memory per level (4 bytes per free cell per
+tree); the patrols' trees on disk take at most half of it. Warehouse: 4,872 free cells,
+19 KB a tree, 3,443 trees fit (its patrols' 398 trees: a 4 MB file). Stress: 26,762
+cells, 107 KB a tree, 626 fit (313 on disk: 33 MB). A 200 m x 200 m level: up to
+640,000 cells at 0.25 m, 2.6 MB a tree, 26 fit, and the path graph itself is about
+25 MB (CSR, 4 edges a cell)."""
 
 MEMO_SIZE = 4096
 """Answered path requests kept per level."""

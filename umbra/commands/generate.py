@@ -118,7 +118,7 @@ def cmd_generate(args) -> int:
                     f"{'s' * (got.tried != 1)} tried): {got.fairness.line()}")
         else:
             failed += 1
-            last = f"; last draw: {got.fairness.line()}" if got.fairness else ""
+            last = f"; last draw: {'; '.join(got.fairness.failures)}" if got.fairness else ""
             line = f"seed {s.seed}: no fair level in {got.tried} draws{last}"
         if bar is None:
             print(line, file=sys.stdout if got.ok else sys.stderr)
