@@ -181,6 +181,8 @@ def test_the_observation_holds_the_worlds_numbers(name):
     np.testing.assert_array_equal(g[..., 4], b.guard_state.astype(f32))
     np.testing.assert_array_equal(g[..., 5], (b.guard_meter / A.tuning.alert_at).astype(f32))
     np.testing.assert_array_equal(obs["exposure"][:, 0], b.exposure.astype(f32))
+    centre = (np.asarray(A.level.exit_min, float) + np.asarray(A.level.exit_max, float)) / 2
+    np.testing.assert_array_equal(obs["exit"], (centre - b.player_pos).astype(f32))
     h, N = O.patch // 2, O.patch
     for i, w in enumerate(b.worlds()):
         ij = np.clip(np.floor((w.player_pos - O.lo) / O.cell).astype(int), 0, np.array(O.shape) - 1)

@@ -16,6 +16,9 @@ Observation (a dict, all float32 but ``stance``):
     Per guard in level order: position relative to the player (dx, dz, m), heading as
     (cos, sin), alert state (0 patrol, 1 suspicious, 2 alert, 3 returning) and meter as a
     fraction of ``alert_at``.
+``exit`` (2,)
+    The exit zone's centre relative to the player (dx, dz, m): generated levels
+    (``Umbra-Procgen-v0``) put it anywhere.
 ``patch`` (2, N, N)
     An ego-centric, world-aligned patch of N x N cells of ``cell`` metres centred on the
     player (row = z, column = x): channel 0 occupancy (1 where a blocking box's or
@@ -33,6 +36,7 @@ and ``caught`` on the step a guard raises the alarm.
 
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass, fields
 
@@ -41,11 +45,12 @@ import numpy as np
 from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING, WorldBatch
 
 
-def _observation(b: WorldBatch, player, guards, patch) -> dict:
-    """The observation dict: the kernel's arrays plus the stance and exposure."""
+def _observation(b: WorldBatch, player, guards, patch, exit_centre) -> dict:
+    """The observation dict: the kernel's arrays plus the stance, exposure and the way
+    to the exit."""
     return {"player": player, "stance": b.player_stance.astype(np.int64),
             "exposure": b.exposure.astype(np.float32)[:, None], "guards": guards,
-            "patch": patch}
+            "patch": patch, "exit": (exit_centre - b.player_pos).astype(np.float32)}
 
 
 LIGHT_HEIGHT = 0.85   # m: where the patch's light channel is measured (a body's middle)
@@ -59,6 +64,11 @@ class Reward:
     caught: float = -10.0
     time: float = -0.1
     exposure: float = -1.0
+
+    @property
+    def terms(self) -> np.ndarray:
+        """(escape, caught, time, exposure) as a float64 array, for compiled code."""
+        return np.array([self.escape, self.caught, self.time, self.exposure], float)
 
     @classmethod
     def of(cls, value) -> "Reward":
@@ -111,6 +121,7 @@ class Observer:
             if lamps else np.zeros(X.shape)
         self.occ = occ.astype(np.float32)
         self.light = np.where(inside, light, 0.0).astype(np.float32)
+        self.exit_centre = (np.asarray(level.exit_min, float) + np.asarray(level.exit_max, float)) / 2
         self.shape = (nx, nz)
         self._shape = np.array(self.shape, np.int64)
         off = np.arange(patch) - h
@@ -131,7 +142,7 @@ class Observer:
                 b.guard_meter, b.guard_yaw, float(self.arena.tuning.alert_at), self.lo,
                 self.cell, self._shape, N // 2, LIGHT_HEIGHT, self.occ, self.light,
                 K.constants(1.0), K.guards, K.cones, K.solids, K.n_lamps, player, guards, patch)
-        return _observation(b, player, guards, patch)
+        return _observation(b, player, guards, patch, self.exit_centre)
 
     def spaces(self):
         """(observation space, action space) of one world."""
@@ -154,12 +165,67 @@ class Observer:
             "stance": spaces.Discrete(3),
             "exposure": spaces.Box(0.0, emax, (1,), f32),
             "guards": spaces.Box(glo.reshape(G, 6), ghi.reshape(G, 6), dtype=f32),
+            "exit": spaces.Box(-ext, ext, (2,), f32),
             "patch": spaces.Box(np.zeros((2, N, N), f32),
                                 np.stack([np.ones((N, N), f32), np.full((N, N), emax, f32)]),
                                 dtype=f32),
         })
         act = spaces.Dict({"move": spaces.Box(-1.0, 1.0, (2,), f32), "stance": spaces.Discrete(3)})
         return obs, act
+
+
+def checked_rows(action, n: int | None = None) -> np.ndarray:
+    """:func:`action_rows` of an action dict after checking its keys and shapes.
+
+    Parameters
+    ----------
+    action : dict
+        ``{"move": (2,), "stance": int}`` for one world, or (n, 2) and (n,) for ``n``.
+    n : int, optional
+        Number of worlds of a vector env (None: one env's action).
+
+    Raises
+    ------
+    ValueError
+        Naming the key: a missing or unknown key, a wrong shape, a bad value.
+    """
+    if n is None and type(action) is dict and len(action) == 2:
+        rows = _one_row(action)
+        if rows is not None:
+            return rows
+    if not isinstance(action, dict) or set(action) != {"move", "stance"}:
+        got = sorted(action) if isinstance(action, dict) else type(action).__name__
+        raise ValueError(f"action must be a dict with keys 'move' and 'stance', got {got}")
+    move, stance = np.asarray(action["move"]), np.asarray(action["stance"])
+    want_m, want_s = ((2,), ()) if n is None else ((n, 2), (n,))
+    if move.shape != want_m:
+        raise ValueError(f"action 'move' must have shape {want_m}, got {move.shape}")
+    if stance.shape != want_s and not (n is None and stance.shape == (1,)):
+        raise ValueError(f"action 'stance' must have shape {want_s}, got {stance.shape}")
+    return action_rows(move, stance)
+
+
+def _one_row(action) -> np.ndarray | None:
+    """:func:`action_rows` of one well-formed action in plain Python (a step of one
+    world is a few microseconds of numpy calls otherwise); None for anything unusual,
+    which the general path then checks and reports."""
+    try:
+        move, stance = action["move"], action["stance"]
+    except KeyError:
+        return None
+    if not (isinstance(move, np.ndarray) and move.shape == (2,) and move.dtype.kind == "f"):
+        return None
+    if isinstance(stance, np.ndarray):
+        if stance.shape not in ((), (1,)):
+            return None
+        stance = stance.reshape(-1)[0]
+    if isinstance(stance, (bool, np.bool_)) or stance not in (0, 1, 2):
+        return None
+    mx, mz = float(move[0]), float(move[1])
+    if not (math.isfinite(mx) and math.isfinite(mz)):
+        return None
+    return np.array([[min(max(mx, -1.0), 1.0), min(max(mz, -1.0), 1.0),
+                      float(stance == 2), float(stance == 1)]])
 
 
 def action_rows(move, stance) -> np.ndarray:
@@ -177,6 +243,20 @@ def action_rows(move, stance) -> np.ndarray:
     out[:, :2] = np.minimum(np.maximum(move, -1.0), 1.0)   # np.clip's values, cheaper
     out[:, 2], out[:, 3] = stance == 2, stance == 1
     return out
+
+
+def step_outcome(before: WorldBatch, after: WorldBatch, cfg: Reward, dt: float, stepped,
+                 max_steps: int):
+    """(reward (B,) float64, terminated (B,), truncated (B,)) of the step ``before -> after``
+    in one compiled loop (:func:`umbra.game.rl.jit_observe.finish`; the rewards are
+    :func:`rewards`' bits)."""
+    from umbra.game.rl.jit_observe import finish
+
+    B = len(after)
+    r, term, trunc = np.empty(B), np.empty(B, bool), np.empty(B, bool)
+    finish(before.status, after.status, after.exposure, after.frame,
+           np.asarray(stepped, bool), int(max_steps), cfg.terms, float(dt), r, term, trunc)
+    return r, term, trunc
 
 
 def rewards(before: WorldBatch, after: WorldBatch, cfg: Reward, dt: float, stepped) -> np.ndarray:

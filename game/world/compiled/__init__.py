@@ -7,6 +7,7 @@ four stages ``move``, ``lights``, ``perceive``, ``events`` and ``step_batch``):
 - :mod:`~umbra.game.world.compiled.sight`: kernels of the lights, perception and state changes;
 - :mod:`~umbra.game.world.compiled.events`: the rare per-guard events in Python (paths, draws);
 - :mod:`~umbra.game.world.compiled.common`: numpy's scalar rules and the slab tests;
+- :mod:`~umbra.game.world.compiled.gridline`: the path finder's sampled line of sight;
 - :mod:`~umbra.game.world.compiled.tables`: an arena's static data as the kernels take it;
 - :mod:`~umbra.game.world.compiled.cache`: keeps numba's disk cache true to the sources;
 - :mod:`~umbra.game.world.compiled.warm`: :func:`warm_up`, compile or load every kernel.

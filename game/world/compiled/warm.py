@@ -87,5 +87,7 @@ def warm_up(progress: Callable[[int, int, str], None] | None = None, arena=None)
     sensed = compiled.perceive(batch, moved, lit, DT, playing)
     report(3, n, "events")
     compiled.events(batch, moved, lit, sensed, t, DT, playing)
+    # Guards' paths string-pull with a compiled line of sight (umbra.game.world.pathing).
+    arena.paths.line_of_sight(np.zeros(2), np.ones(2))
     report(n, n, "ready")
     return time.perf_counter() - t0
