@@ -14,9 +14,9 @@ from umbra.game.level import LevelError, load_level
 from umbra.game.view.editor.document import (DocumentError, LevelDocument, SaveRefused,
                                              autosave_path, find_autosave, new_level_text,
                                              validate_text)
-from umbra.paths import level_dir
+from umbra.paths import bundled_levels, level_dir
 
-BUNDLED = sorted(level_dir().glob("*.toml"))
+BUNDLED = [level_dir() / f"{name}.toml" for name in bundled_levels()]   # not campaign.toml
 
 
 def _changed_lines(a: str, b: str) -> tuple[list[str], list[str]]:

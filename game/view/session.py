@@ -110,7 +110,7 @@ def run(opts: PlayOptions) -> dict:
     if warm_s is None:   # closed while loading
         window.close()
         return {"status": "quit", "level": level.name, "frames": [], "warm_up_s": None}
-    from umbra.game.view.app import solo_hooks   # sound, noise rings, hints
+    from umbra.game.view.level_hooks import solo_hooks   # sound, noise rings, hints
 
     session = Session(opts, window, settings.with_(width=size[0], height=size[1]),
                       Arena.from_level(level), solo_hooks(opts.level_path))
