@@ -124,21 +124,35 @@ def test_write_report_renders_every_module_by_value(tmp_path):
             asdict(_m("killed", 3)), asdict(_m("survived", 7, "x < y", "x <= y")),
             asdict(_m("equivalent", 9, "-1", "-2", detail="numpy infers it")),
             asdict(_m("error", 11))]},
+        "engine/cone.py [semantic]": {"command": "cmd s", "commit": "def5678", "mutants": [
+            asdict(_m("killed", 4)), asdict(_m("killed", 5)), asdict(_m("survived", 6, "lo", "hi"))]},
+        "game/level/geometry.py [semantic]": {"command": "cmd g", "commit": "f00", "mutants": [
+            asdict(_m("killed", 2))]},
     }
     out = tmp_path / "testing.md"
     M.write_report(store, out)
     assert out.read_text() == "\n".join([
         "# Testing", "",
         "## Mutation score", "",
-        "Each module's latest run (`python tools/mutation.py MODULE ...`; the results are in "
-        "`docs/mutation_results.json`). Score = killed / (run - equivalent).", "",
-        "| module | sampled | equivalent | killed | score | survivors | command | commit |",
-        "|---|---:|---:|---:|---:|---:|---|---|",
-        "| `engine/cone.py` | 4 | 1 | 2 | 67 % | 1 | `cmd c` | def5678+changes |",
-        "| `shaders` | 1 | 0 | 1 | 100 % | 0 | `python tools/mutation.py shaders` | abc1234 |",
+        "Each module's latest run (`python tools/mutation.py MODULE ...`, operator mutants; with "
+        "`--semantic`, semantic ones; the results are in `docs/mutation_results.json`). "
+        "Score = killed / (run - equivalent).", "",
+        "| module | sampled | equivalent | killed | score | survivors "
+        "| semantic sampled | equivalent | killed | semantic score | survivors |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| `engine/cone.py` | 4 | 1 | 2 | 67 % | 1 | 3 | 0 | 2 | 67 % | 1 |",
+        "| `game/level/geometry.py` | - | - | - | - | - | 1 | 0 | 1 | 100 % | 0 |",
+        "| `shaders` | 1 | 0 | 1 | 100 % | 0 | - | - | - | - | - |",
+        "",
+        "Runs:", "",
+        "- `engine/cone.py`: `cmd c` at def5678+changes",
+        "- `engine/cone.py [semantic]`: `cmd s` at def5678",
+        "- `game/level/geometry.py [semantic]`: `cmd g` at f00",
+        "- `shaders`: `python tools/mutation.py shaders` at abc1234",
         "",
         "Surviving mutants:", "",
-        "- `engine/x.py:7` arith: `x < y` -> `x <= y`", "",
+        "- `engine/x.py:7` arith: `x < y` -> `x <= y`",
+        "- `engine/x.py:6` arith: `lo` -> `hi`", "",
         "Equivalent mutants met in these runs (reasons from `tools/mutants_equivalent/*.toml`):", "",
         "- `engine/x.py:9` `-1` -> `-2`: numpy infers it", ""])
     # Rendering again over its own output replaces the section rather than adding one.
@@ -189,7 +203,8 @@ def test_write_report_keeps_the_prose_subsection_and_the_next_section(tmp_path):
     M.write_report({"shaders": {"command": "c", "commit": "k", "mutants": [asdict(_m("killed"))]}},
                    out)
     text = out.read_text()
-    assert "old table" not in text and "| `shaders` | 1 | 0 | 1 | 100 % | 0 | `c` | k |" in text
+    assert "old table" not in text and "| `shaders` | 1 | 0 | 1 | 100 % | 0 | - | - | - | - | - |" in text
+    assert "- `shaders`: `c` at k" in text
     assert text.endswith("No surviving mutants.\n\n### Reading the survivors\n\nprose\n\n## After\n\nmore\n")
 
 
@@ -203,3 +218,89 @@ def test_a_failing_baseline_stops_the_run_before_any_mutant(tmp_path, monkeypatc
     assert M.main(["engine/broadphase.py", "--max-per-module", "2", "--results", str(results)]) == 2
     assert ran == [] and not results.exists()
     assert "engine/broadphase.py: its tests fail without any mutant" in capsys.readouterr().err
+
+
+# --- semantic mutants ---------------------------------------------------------------
+
+SRC = '''"""Doc."""
+from .limits import MAX_A, MAX_B, clamp
+import numpy as np
+LIMIT = 3
+OTHER = 4
+
+
+def width(box_min, box_max, lo: float, hi: float, scale: float):
+    """Docstring lines are never mutated: box_min - box_max."""
+    a, b = lo, hi
+    ok = a < b and box_min < LIMIT
+    m = (box_min > 0) & np.isfinite(box_max)
+    return clamp(box_max - box_min, scale, hi), np.minimum(a, b), max(a, b), ok, m
+
+
+def height(x0, x1, y):
+    return width(x0, x1, y, y, y) + MAX_A
+'''
+
+
+def _sem(src=SRC):
+    import ast as _ast
+    skip = M._docstring_lines(_ast.parse(src))
+    return [(c.kind, c.text, c.new) for c in M.semantic_candidates(src, skip)]
+
+
+def test_semantic_mutants_of_each_kind_by_value():
+    got = _sem()
+    for want in [
+        ("swap-names", "a < b", "b < a"), ("swap-names", "box_min < LIMIT", "LIMIT < box_min"),
+        ("swap-names", "box_max - box_min", "box_min - box_max"),
+        ("wrong-name", "box_min", "box_max"), ("wrong-name", "x0", "x1"), ("wrong-name", "a", "b"),
+        ("wrong-name", "lo", "hi"), ("wrong-name", "hi", "lo"),
+        ("drop-operand", "a < b and box_min < LIMIT", "(a < b)"),
+        ("drop-operand", "a < b and box_min < LIMIT", "(box_min < LIMIT)"),
+        ("drop-operand", "(box_min > 0) & np.isfinite(box_max)", "np.isfinite(box_max)"),
+        ("swap-args", "box_max - box_min, scale", "scale, box_max - box_min"),
+        ("swap-args", "scale, hi", "hi, scale"),
+        ("module-name", "LIMIT", "OTHER"), ("module-name", "MAX_A", "MAX_B"),
+        ("module-name", "np.minimum", "np.maximum"), ("module-name", "max", "min"),
+    ]:
+        assert want in got, want
+    # Commutative operators and symmetric calls are not swapped; the docstring and
+    # names of another type (an annotated float for an unannotated name) are left alone.
+    assert ("swap-args", "a, b", "b, a") not in got
+    assert not [g for g in got if g[1] == "box_min - box_max"]
+    assert ("wrong-name", "scale", "box_min") not in got
+    assert not [g for g in got if g[0] == "module-name" and g[1] == "clamp"]   # its only import of a kind
+    assert ("module-name", "width", "height") not in got      # 5 positional parameters, not 3
+
+
+def test_semantic_mutants_keep_the_file_parsing_and_point_at_their_text():
+    import ast as _ast
+    for c in M.semantic_candidates(SRC):
+        assert SRC[c.offset:c.offset + len(c.text)] == c.text
+        _ast.parse(SRC[:c.offset] + c.new + SRC[c.offset + len(c.text):])
+    assert M.twins("box_min") == ["box_max"] and set(M.twins("x0")) == {"z0", "y0", "x1"}
+    assert set(M.twins("lo1")) == {"hi1", "lo2", "lo0"}
+
+
+def test_semantic_run_is_stored_beside_the_operator_run_and_registry_marks_it(tmp_path, monkeypatch, capsys):
+    mod = "game/level/geometry.py"
+    args = [mod, "--semantic", "--max-per-module", "2", "--seed", "0"]
+    monkeypatch.setattr(M, "equivalents", lambda: {})
+    assert M.main(args + ["--list"]) == 0
+    labels = capsys.readouterr().out.splitlines()
+    assert len(labels) == 2 and all(any(f": {k}: " in lb for k in M.SEMANTIC_KINDS) for lb in labels)
+    first = {m.label: m for m in M.python_mutants(mod, semantic=True)}[labels[0]]
+    reg = tmp_path / "eq"
+    _toml(reg, "t.toml", [{"file": mod, "line": first.source, "text": first.text, "new": first.new,
+                           "why": "same", "function": first.function}])
+    monkeypatch.setattr(M, "equivalents", lambda: M._load_equivalents(reg))
+    monkeypatch.setattr(M, "run_mutant", lambda m, *a: setattr(m, "status", "killed") or m)
+    monkeypatch.setattr(M, "baseline_passes", lambda *a: True)
+    monkeypatch.setattr(M, "_copy_tree", lambda dst: None)
+    results = tmp_path / "r.json"
+    results.write_text(json.dumps({mod: {"command": "op", "commit": "c", "mutants": []}}))
+    assert M.main(args + ["--results", str(results)]) == 0
+    store = json.loads(results.read_text())
+    assert store[mod]["command"] == "op"      # the operator run is kept
+    sem = store[mod + " [semantic]"]["mutants"]
+    assert [m["status"] for m in sem] == ["equivalent", "killed"] and sem[0]["detail"] == "same"

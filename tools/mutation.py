@@ -1,12 +1,17 @@
 """Mutation testing of Umbra's core modules and shaders: does the suite notice a bug?
 
-    python tools/mutation.py [MODULE ...] [--max-per-module 40] [--seed 0]
+    python tools/mutation.py [MODULE ...] [--max-per-module 40] [--seed 0] [--semantic]
                              [--report docs/testing.md] [--list]
 
 Each mutant is one small, realistic change to one line of a core module (an operator
 swapped, a comparison loosened, a constant nudged, a branch negated) or one of a
 hand-written set of shader mutants (the AO estimator, blur weights, the equi-angular
-pdf, the cone). For each mutant the script copies the repository to a scratch folder,
+pdf, the cone). With ``--semantic`` the mutants are the edits that go wrong in meaning
+rather than in an operator (``tools/semantic_mutants.py``): two names an operator
+combines swapped, a local confused with another of its type, one operand of a condition
+dropped, two arguments of a call swapped, a module-level name replaced by another of the
+same module; their results are stored as ``MODULE [semantic]`` and reported beside the
+operator score. For each mutant the script copies the repository to a scratch folder,
 applies the change there (never to the working tree), and runs the tests that cover
 that module, stopping at the first failure. A mutant is *killed* when a test fails or
 the run times out, *survives* when every test passes.
@@ -50,6 +55,9 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tools"))
+from semantic_mutants import SEMANTIC_KINDS, semantic_candidates, twins  # noqa: E402,F401  (beside this file)
+
 EQUIVALENT_DIR = ROOT / "tools" / "mutants_equivalent"
 RESULTS = ROOT / "docs" / "mutation_results.json"
 
@@ -166,9 +174,13 @@ def _docstring_lines(tree: ast.AST) -> set[int]:
     return lines
 
 
-def python_mutants(path: str) -> list[Mutant]:
-    """Every single-token mutant of ``path`` (operators, comparisons, constants, not)."""
+def python_mutants(path: str, semantic: bool = False) -> list[Mutant]:
+    """Every single-token mutant of ``path`` (operators, comparisons, constants, not), or
+    with ``semantic`` every semantic one (``tools/semantic_mutants.py``: names swapped or
+    confused, a condition's operand dropped, a call's arguments swapped)."""
     src = (ROOT / path).read_text()
+    if semantic:
+        return _semantic(path, src)
     tree = ast.parse(src)
     skip = _docstring_lines(tree)
     lines = src.splitlines(keepends=True)
@@ -223,6 +235,26 @@ def python_mutants(path: str) -> list[Mutant]:
             v = node.value
             add(node, ast.Constant(v * 2 if v not in (0, 1) else v + 1), "constant")
     return out
+
+
+def _owners(tree: ast.AST) -> dict[int, str]:
+    """Line -> the innermost def enclosing it (defs nest, so the shortest span wins)."""
+    owner: dict[int, tuple[int, str]] = {}
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            span = node.end_lineno - node.lineno
+            for ln in range(node.lineno, node.end_lineno + 1):
+                if ln not in owner or span < owner[ln][0]:
+                    owner[ln] = (span, node.name)
+    return {ln: name for ln, (_, name) in owner.items()}
+
+
+def _semantic(path: str, src: str) -> list[Mutant]:
+    tree = ast.parse(src)
+    owner, lines = _owners(tree), src.splitlines()
+    return [Mutant(path, c.line, c.offset, c.text, c.new, c.kind, source=lines[c.line - 1].strip(),
+                   function=owner.get(c.line, ""))
+            for c in semantic_candidates(src, _docstring_lines(tree))]
 
 
 def shader_mutants() -> list[Mutant]:
@@ -306,6 +338,9 @@ def equivalents(folder: Path = EQUIVALENT_DIR) -> dict[tuple[str, str, str, str,
     return out
 
 
+_load_equivalents = equivalents
+
+
 def mark_equivalents(ms: list[Mutant], known: dict) -> None:
     """Mark the mutants the registry lists as equivalent (status and reason).
 
@@ -318,14 +353,16 @@ def mark_equivalents(ms: list[Mutant], known: dict) -> None:
     index: dict[tuple, list[tuple[str, int, str]]] = {}
     for (file, line, text, new, fn, occ), why in known.items():
         index.setdefault((file, line, text, new), []).append((fn, occ, why))
-    full: dict[str, list[Mutant]] = {}
+    full: dict[tuple[str, bool], list[Mutant]] = {}
     for m in ms:
         for fn, occ, why in index.get(m.key, ()):
             if fn and fn != m.function:
                 continue
-            if m.file not in full:
-                full[m.file] = python_mutants(m.file) if m.file.endswith(".py") else list(ms)
-            group = sorted(x.offset for x in full[m.file]
+            # Twins are counted within the mutant's own family (operator or semantic).
+            fam = (m.file, m.kind in SEMANTIC_KINDS)
+            if fam not in full:
+                full[fam] = python_mutants(*fam) if m.file.endswith(".py") else list(ms)
+            group = sorted(x.offset for x in full[fam]
                            if x.key == m.key and (not fn or x.function == fn))
             if occ:
                 if occ <= len(group) and group[occ - 1] == m.offset:
@@ -375,28 +412,47 @@ def store_results(results: dict[str, list[Mutant]], path: Path, command: str,
     return store
 
 
+SEMANTIC_SUFFIX = " [semantic]"   # results-store key of a module's semantic run
+
+
+def _cells(entry: dict | None) -> list[str]:
+    """sampled, equivalent, killed, score, survivors of one stored run ("-" for none)."""
+    if entry is None:
+        return ["-"] * 5
+    ms = [Mutant(**m) for m in entry["mutants"]]
+    k, n = score(ms)
+    eq = sum(m.status == "equivalent" for m in ms)
+    return [str(len(ms)), str(eq), str(k), f"{100.0 * k / max(n, 1):.0f} %", str(n - k)]
+
+
 def write_report(store: dict, path: Path) -> None:
-    """Render every module of the results store into ``path``'s score section."""
+    """Render every module of the results store into ``path``'s score section: one row
+    per module with its operator and its semantic run side by side, then each run's
+    command and commit, the survivors and the equivalents met."""
     lines = ["## Mutation score", "",
-             "Each module's latest run (`python tools/mutation.py MODULE ...`; the results are "
-             "in `docs/mutation_results.json`). Score = killed / (run - equivalent).", "",
-             "| module | sampled | equivalent | killed | score | survivors | command | commit |",
-             "|---|---:|---:|---:|---:|---:|---|---|"]
+             "Each module's latest run (`python tools/mutation.py MODULE ...`, operator mutants; "
+             "with `--semantic`, semantic ones; the results are in `docs/mutation_results.json`). "
+             "Score = killed / (run - equivalent).", "",
+             "| module | sampled | equivalent | killed | score | survivors "
+             "| semantic sampled | equivalent | killed | semantic score | survivors |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     order = [*MODULES, "shaders"]
-    mods = sorted(store, key=lambda m: order.index(m) if m in order else len(order))
+    keys = sorted(store, key=lambda k: (order.index(k.removesuffix(SEMANTIC_SUFFIX))
+                                        if k.removesuffix(SEMANTIC_SUFFIX) in order else len(order),
+                                        k.endswith(SEMANTIC_SUFFIX)))
+    mods = list(dict.fromkeys(k.removesuffix(SEMANTIC_SUFFIX) for k in keys))
     for mod in mods:
-        ms = [Mutant(**m) for m in store[mod]["mutants"]]
-        k, n = score(ms)
-        eq = sum(m.status == "equivalent" for m in ms)
-        lines.append(f"| `{mod}` | {len(ms)} | {eq} | {k} | {100.0 * k / max(n, 1):.0f} % | {n - k} "
-                     f"| `{store[mod]['command']}` | {store[mod]['commit']} |")
-    surv = [m for mod in mods for m in map(lambda d: Mutant(**d), store[mod]["mutants"])
+        cells = _cells(store.get(mod)) + _cells(store.get(mod + SEMANTIC_SUFFIX))
+        lines.append(f"| `{mod}` | " + " | ".join(cells) + " |")
+    lines += ["", "Runs:", ""]
+    lines += [f"- `{k}`: `{store[k]['command']}` at {store[k]['commit']}" for k in keys]
+    surv = [m for k in keys for m in map(lambda d: Mutant(**d), store[k]["mutants"])
             if m.status == "survived"]
     lines += ["", "Surviving mutants:" if surv else "No surviving mutants."]
     lines += [""] if surv else []
     for m in surv:
         lines.append(f"- `{m.file}:{m.line}` {m.kind}: `{m.text}` -> `{m.new}`")
-    eqs = [(m, why) for mod in mods for m in map(lambda d: Mutant(**d), store[mod]["mutants"])
+    eqs = [(m, why) for k in keys for m in map(lambda d: Mutant(**d), store[k]["mutants"])
            if m.status == "equivalent" for why in [m.detail]]
     if eqs:
         lines += ["", "Equivalent mutants met in these runs (reasons from "
@@ -432,14 +488,20 @@ def main(argv=None) -> int:
                     help="results store updated with this run's modules (default docs/mutation_results.json)")
     ap.add_argument("--json", type=Path, default=None, help="also write this run's mutants here")
     ap.add_argument("--list", action="store_true", help="list the mutants and stop")
+    ap.add_argument("--semantic", action="store_true",
+                    help="semantic mutants (tools/semantic_mutants.py) instead of operator ones")
     args = ap.parse_args(argv)
     chosen = args.modules or [*MODULES, "shaders"]
+    if args.semantic and "shaders" in chosen:
+        chosen = [m for m in chosen if m != "shaders"]
+        if not chosen:
+            ap.error("the shaders have no semantic mutants")
     for m in chosen:
         if m != "shaders" and m not in MODULES:
             ap.error(f"unknown module {m!r}; choose from {', '.join(MODULES)} or 'shaders'")
     plan: dict[str, tuple[list[Mutant], list[str]]] = {}
     for mod in chosen:
-        ms = shader_mutants() if mod == "shaders" else python_mutants(mod)
+        ms = shader_mutants() if mod == "shaders" else python_mutants(mod, args.semantic)
         if args.max_per_module and len(ms) > args.max_per_module:
             # A generator per module: a module's sample does not depend on which other
             # modules the same command runs.
@@ -467,7 +529,7 @@ def main(argv=None) -> int:
             if ms and not baseline_passes(ms[0].file, tests, scratch, args.timeout):
                 print(f"{mod}: its tests fail without any mutant; fix them first", file=sys.stderr)
                 return 2
-            results[mod] = ms
+            results[mod + (SEMANTIC_SUFFIX if args.semantic else "")] = ms
             for m in ms:
                 if m.status == "equivalent":
                     continue
