@@ -47,7 +47,10 @@ def wrap_angle(a):
     ndarray of float64
         Same shape; ``a`` plus a multiple of 2 pi.
     """
-    return (np.asarray(a, float) + np.pi) % (2 * np.pi) - np.pi
+    w = (np.asarray(a, float) + np.pi) % (2 * np.pi) - np.pi
+    # Just below -pi, a + pi rounds up to 2 pi under the modulo and w to +pi: move it
+    # to -pi (w - 0.0 keeps every other value's bits, -0.0 included).
+    return w - (2 * np.pi) * (w >= np.pi)
 
 
 def turn_towards(heading, desired, max_step):

@@ -72,8 +72,9 @@ def _clip(x, lo, hi):
 
 @njit(**JIT)
 def _wrap(a):
-    """:func:`umbra.game.world.guards.wrap_angle`."""
-    return (a + np.pi) % (2 * np.pi) - np.pi
+    """:func:`umbra.game.world.guards.wrap_angle` (the same bits, +pi moved to -pi)."""
+    w = (a + np.pi) % (2 * np.pi) - np.pi
+    return w - 2 * np.pi if w >= np.pi else w
 
 
 @njit(**JIT)
