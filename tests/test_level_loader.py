@@ -186,3 +186,18 @@ intensity = nan
                  "lamp[0].intensity: value nan is not finite"]:
         assert part in msgs
     assert all(e.startswith(str(tmp_path / "x.toml") + ": ") for e in err.errors)
+
+
+def test_a_lamp_with_a_target_and_a_bad_position_reports_the_position_only(tmp_path):
+    # The direction from a target needs the position: a bad position must not be
+    # subtracted from the target (a TypeError), only reported. Mutation run (issue 19).
+    from umbra.game.level import LevelError, load_level_text
+
+    text = ('[level]\nname = "l"\n[world]\nmin = [0.0, 0.0]\nmax = [10.0, 10.0]\n'
+            '[player]\nstart = [1.0, 1.0]\n[exit]\nmin = [8.0, 8.0]\nmax = [9.0, 9.0]\n'
+            '[[lamp]]\nname = "lamp"\nposition = "up"\ntarget = [5.0, 0.0, 5.0]\n'
+            'outer_angle = 30.0\ninner_angle = 20.0\nrange = 6.0\nintensity = 5.0\n')
+    with pytest.raises(LevelError) as info:
+        load_level_text(text, tmp_path / "l.toml")
+    errs = [e.removeprefix(f"{tmp_path / 'l.toml'}: ") for e in info.value.errors]
+    assert len(errs) == 1 and errs[0].startswith("lamp[0].position: ")

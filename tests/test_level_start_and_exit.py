@@ -136,3 +136,20 @@ def test_a_start_with_too_little_clearance_skips_the_reachability_check(tmp_path
     errs = errors(level(extra=wall), tmp_path)
     assert len(errs) == 1 and errs[0].startswith("exit: exit zone (10.0, 8.0)-(12.0, 10.0) cannot "
                                                  "be reached on foot from the player start (-4.0, 5.0)")
+
+
+def test_an_exit_with_no_point_to_stand_names_a_box_inside_it_that_touches_no_edge(tmp_path):
+    # Four thin walls line the zone's edges and a box 'a' sits in its middle, 0.5 m from
+    # each wall: nowhere is the player's centre 0.3 m clear. 'a' is 0.6 m from every edge
+    # of the zone, so only the "entirely inside the zone" rule names it (first: it is
+    # the first box, the walls are the "4 more" beyond the message's four names).
+    def box(name, lo, hi):
+        return f'[[box]]\nname = "{name}"\nmin = [{lo[0]}, 0.0, {lo[1]}]\nmax = [{hi[0]}, 1.0, {hi[1]}]\n'
+
+    boxes = (box("a", (10.6, 7.6), (11.4, 8.4)) + box("w1", (10.0, 7.0), (10.1, 9.0))
+             + box("w2", (11.9, 7.0), (12.0, 9.0)) + box("w3", (10.1, 7.0), (11.9, 7.1))
+             + box("w4", (10.1, 8.9), (11.9, 9.0)))
+    errs = errors(level(emin=(10.0, 7.0), emax=(12.0, 9.0), extra=boxes), tmp_path)
+    assert errs == ["exit: exit zone (10.0, 7.0)-(12.0, 9.0) has no point where the player "
+                    "(radius 0.3 m) can stand: all of it is closer than 0.3 m to box 'a', box 'w1', "
+                    "box 'w2', box 'w3' and 1 more"]

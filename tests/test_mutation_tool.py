@@ -304,3 +304,27 @@ def test_semantic_run_is_stored_beside_the_operator_run_and_registry_marks_it(tm
     assert store[mod]["command"] == "op"      # the operator run is kept
     sem = store[mod + " [semantic]"]["mutants"]
     assert [m["status"] for m in sem] == ["equivalent", "killed"] and sem[0]["detail"] == "same"
+
+
+def test_survivors_rerun_only_the_stored_survivors_and_keep_the_rest(tmp_path, monkeypatch):
+    mod = "engine/broadphase.py"
+    ms = [_m("killed", 1), _m("survived", 2, "a", "b"), _m("survived", 3, "c", "d"), _m("equivalent", 4)]
+    for m in ms:
+        m.file = mod
+    results = tmp_path / "r.json"
+    results.write_text(json.dumps({mod + " [semantic]": {"command": "python tools/mutation.py X",
+                                                         "commit": "c0", "mutants": [asdict(m) for m in ms]}}))
+    reg = tmp_path / "eq"
+    _toml(reg, "t.toml", [{"file": mod, "line": "line 3", "text": "c", "new": "d", "why": "now known"}])
+    monkeypatch.setattr(M, "equivalents", lambda: M._load_equivalents(reg))
+    # mark_equivalents looks twins up in the module's own mutants: none of these.
+    monkeypatch.setattr(M, "python_mutants", lambda f, semantic=False: [m for m in ms if m.line == 3])
+    ran = []
+    monkeypatch.setattr(M, "run_mutant", lambda m, *a: ran.append(m.line) or setattr(m, "status", "killed") or m)
+    monkeypatch.setattr(M, "baseline_passes", lambda *a: True)
+    monkeypatch.setattr(M, "_copy_tree", lambda dst: None)
+    assert M.main([mod, "--semantic", "--survivors", "--results", str(results)]) == 0
+    entry = json.loads(results.read_text())[mod + " [semantic]"]
+    assert ran == [2]
+    assert [m["status"] for m in entry["mutants"]] == ["killed", "killed", "equivalent", "equivalent"]
+    assert entry["command"].startswith("python tools/mutation.py X then python tools/mutation.py ")

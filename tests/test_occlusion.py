@@ -143,3 +143,12 @@ def test_occluders_validation():
     with pytest.raises(ValueError):
         crate().segment_visible([[0, 0, np.inf]], [0, 0, 0])
     assert Occluders([], []).segment_visible([[0, 0, 0]], [1, 1, 1]).tolist() == [1]
+
+
+@pytest.mark.parametrize("given", ["extra_min", "extra_max"])
+def test_lit_exposure_needs_both_extra_corners_or_neither(given):
+    # Either corner alone is an error, not a silently ignored box. Mutation run (issue 19).
+    L = Spotlight(position=(0.0, 3.0, 0.0), direction=(0.0, -1.0, 0.0), outer_angle=0.6,
+                  inner_angle=0.4, range=6.0, intensity=5.0)
+    with pytest.raises(ValueError, match="extra_min and extra_max must be given together"):
+        lit_exposure(None, [L], [[0.0, 0.0, 0.0]], **{given: [[1.0, 0.0, 1.0]]})

@@ -112,3 +112,17 @@ def test_from_level_start_and_patrols_on_free_cells(name):
     for guard in lv.guards:
         for p in guard.patrol:
             assert g.component(p) > 0
+
+
+def test_component_and_nearest_free_beside_the_grids_low_edges():
+    # A grid free to its edges (no footprints, no clearance): a point in the first cell
+    # of either axis still joins the one component and finds its own cell. Mutation run
+    # (issue 19): a window clamped with min() for max() starts at a negative index,
+    # which numpy slices from the far end (nothing found).
+    from umbra.game.level.walkgrid import WalkGrid
+
+    g = WalkGrid.from_footprints((-2.0, 1.0), (3.0, 4.0), [], cell=0.5, radius=0.0)
+    for p in [(-1.9, 2.1), (0.1, 1.1), (-1.9, 1.1), (2.9, 3.9)]:
+        assert g.component(p) == 1, p
+        c = g.to_cell(np.asarray(p))
+        assert g.nearest_free(p) == (int(c[0]), int(c[1])), p

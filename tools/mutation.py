@@ -63,7 +63,7 @@ RESULTS = ROOT / "docs" / "mutation_results.json"
 
 # Core module -> the tests that cover it (run in this order; the first failure kills).
 MODULES: dict[str, list[str]] = {
-    "engine/cone.py": ["tests/test_mutants_engine.py", "tests/test_cone_segment.py",
+    "engine/cone.py": ["tests/test_mutants_engine.py", "tests/test_numeric_extremes.py", "tests/test_cone_segment.py",
                        "tests/test_cone_reference.py", "tests/test_cone_exposure.py"],
     "engine/occlusion.py": ["tests/test_mutants_occlusion.py", "tests/test_occlusion.py",
                             "tests/test_occlusion_ends.py",
@@ -89,8 +89,9 @@ MODULES: dict[str, list[str]] = {
     "game/world/jit_sight.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
                                 "tests/test_mutants_world.py", "tests/test_game_logic.py"],
     "game/level/sections.py": ["tests/test_error_places.py", "tests/test_level_corpus.py", "tests/test_level_loader.py",
-                               "tests/test_level_limits.py", "tests/test_gaps_level.py", "tests/test_mutants_level.py"],
-    "game/level/geometry.py": ["tests/test_mutants_level.py", "tests/test_level_corpus.py", "tests/test_level_geometry.py",
+                               "tests/test_level_limits.py", "tests/test_gaps_level.py", "tests/test_mutants_level.py",
+                               "tests/test_level_start_and_exit.py"],
+    "game/level/geometry.py": ["tests/test_mutants_level.py", "tests/test_level_start_and_exit.py", "tests/test_level_corpus.py", "tests/test_level_geometry.py",
                                "tests/test_level_loader.py", "tests/test_gaps_level.py"],
     "game/level/footprints.py": ["tests/test_mutants_walkgrid.py", "tests/test_walkgrid.py", "tests/test_level_geometry.py",
                                  "tests/test_gaps_level.py", "tests/test_fairness_footprints.py"],
@@ -490,6 +491,9 @@ def main(argv=None) -> int:
     ap.add_argument("--list", action="store_true", help="list the mutants and stop")
     ap.add_argument("--semantic", action="store_true",
                     help="semantic mutants (tools/semantic_mutants.py) instead of operator ones")
+    ap.add_argument("--survivors", action="store_true",
+                    help="rerun only the survivors of each module's stored run (after new tests "
+                         "or equivalents); the other mutants keep their stored results")
     args = ap.parse_args(argv)
     chosen = args.modules or [*MODULES, "shaders"]
     if args.semantic and "shaders" in chosen:
@@ -500,7 +504,17 @@ def main(argv=None) -> int:
         if m != "shaders" and m not in MODULES:
             ap.error(f"unknown module {m!r}; choose from {', '.join(MODULES)} or 'shaders'")
     plan: dict[str, tuple[list[Mutant], list[str]]] = {}
+    stored = json.loads(args.results.read_text()) if args.survivors and args.results.exists() else {}
     for mod in chosen:
+        if args.survivors:
+            entry = stored.get(mod + (SEMANTIC_SUFFIX if args.semantic else ""))
+            if entry is None:
+                ap.error(f"--survivors: no stored run of {mod} in {args.results}")
+            ms = [Mutant(**d) for d in entry["mutants"]]
+            for m in ms:
+                m.status = "pending" if m.status == "survived" else m.status
+            plan[mod] = (ms, SHADER_TESTS if mod == "shaders" else MODULES[mod])
+            continue
         ms = shader_mutants() if mod == "shaders" else python_mutants(mod, args.semantic)
         if args.max_per_module and len(ms) > args.max_per_module:
             # A generator per module: a module's sample does not depend on which other
@@ -510,7 +524,7 @@ def main(argv=None) -> int:
         plan[mod] = (ms, SHADER_TESTS if mod == "shaders" else MODULES[mod])
     known = equivalents()
     for ms, _ in plan.values():
-        mark_equivalents(ms, known)
+        mark_equivalents([m for m in ms if m.status == "pending"], known)
     if args.list:
         for mod, (ms, _) in plan.items():
             for m in ms:
@@ -531,7 +545,7 @@ def main(argv=None) -> int:
                 return 2
             results[mod + (SEMANTIC_SUFFIX if args.semantic else "")] = ms
             for m in ms:
-                if m.status == "equivalent":
+                if m.status != "pending":   # equivalent, or kept from the stored run
                     continue
                 run_mutant(m, tests, scratch, args.timeout)
                 done += 1
@@ -540,6 +554,8 @@ def main(argv=None) -> int:
         k, n = score(ms)
         print(f"{mod}: {k}/{n} killed ({100.0 * k / max(n, 1):.0f} %)")
     command = "python tools/mutation.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    if args.survivors:    # the sample is the stored run's: say which command drew it
+        command = " then ".join([stored[k]["command"] for k in results][:1] + [command.strip()])
     store = store_results(results, args.results, command.strip(), commit)
     if args.report:
         write_report(store, args.report)
