@@ -97,6 +97,10 @@ MODULES: dict[str, list[str]] = {
                                  "tests/test_gaps_level.py", "tests/test_fairness_footprints.py"],
     "game/level/walkgrid.py": ["tests/test_mutants_walkgrid.py", "tests/test_walkgrid.py", "tests/test_level_geometry.py",
                                "tests/test_gaps_level.py", "tests/test_fairness_footprints.py"],
+    "game/world/reference.py": ["tests/test_batched_world.py", "tests/test_game_detection.py",
+                                "tests/test_mutants_world.py", "tests/test_world_off_origin.py"],
+    "game/agents/planner.py": ["tests/test_game_support.py", "tests/test_sim.py", "tests/test_fairness.py"],
+    "game/sim/episodes.py": ["tests/test_sim_summary.py", "tests/test_sim_batched.py", "tests/test_sim.py"],
 }
 
 # Environment of a module's test run. The numpy step is no longer the default backend, so
