@@ -461,3 +461,39 @@ def test_coordinates_beyond_the_limit_raise(dt):
     dist = 2 * math.sqrt(3) * lim
     assert float(te) == pytest.approx(dist - lim, rel=1e-5)
     assert float(tx) == pytest.approx(dist, rel=1e-5)
+
+
+# --------------------------------------------------------------------------------------
+# Moved from test_mutants_engine.py: a surviving mutant of engine/cone.py in a mutation run
+# showed this case untested.
+# --------------------------------------------------------------------------------------
+
+# -- engine/cone.py: a ray exactly parallel to a generator -------------------------------------
+# Unit directions 30 deg off the axis of a 30 deg cone for which the quadratic's leading
+# coefficient A = sin^2 dz^2 - cos^2 (dx^2 + dy^2) rounds to exactly 0 (found by a search
+# over azimuths and ulps of dz): the linear case of engine/cone.py's _segment_local.
+_GENERATOR_PARALLEL = np.array([[-0.06200178584788676, 0.4961408857891806, 0.8660254037844387],
+                                [-0.3919070015760715, -0.31049782948621885, 0.8660254037844387],
+                                [-0.48133407146621154, -0.13534220201311895, 0.8660254037844387]])
+
+
+@pytest.mark.parametrize("height", [1.0, 3.0])
+def test_ray_parallel_to_a_generator_from_the_axis_stays_lit_to_the_range(height):
+    import math
+
+    from umbra.engine.cone import Spotlight, ray_segment, _normalise_rows
+
+    light = Spotlight(position=[0.0, 0.0, 0.0], direction=[0.0, 0.0, 1.0],
+                      outer_angle=math.radians(30), inner_angle=math.radians(20), range=10.0,
+                      intensity=1.0)
+    d = _GENERATOR_PARALLEL
+    np.testing.assert_array_equal(_normalise_rows(d), d)          # already unit rows
+    # From a point on the axis the ray runs parallel to the cone's surface, inside it,
+    # until it leaves the range ball: t in [0, t_ball], |o + t d| = 10.
+    o = np.array([[0.0, 0.0, height]])
+    t_enter, t_exit, hit = ray_segment(light, np.repeat(o, 3, axis=0), d)
+    od = height * d[:, 2]
+    t_ball = -od + np.sqrt(od * od - height * height + 100.0)
+    assert hit.tolist() == [True, True, True]
+    np.testing.assert_array_equal(t_enter, 0.0)
+    np.testing.assert_allclose(t_exit, t_ball, rtol=1e-12)

@@ -152,7 +152,7 @@ def _body_points(x, z):
 def test_batched_rate_falls_off_as_documented(tmp_path):
     # d meter/dt = fill_rate * stance * L / (1 + (d / falloff_distance)^2) (docs/gameplay.md),
     # here in the batched perception (batch_sight.py:262, 265), at several distances.
-    from test_gaps_detection import documented_rate
+    from test_game_detection import documented_rate
 
     f = documented_rate()
     A, S, pos, apex, axis = _sight_setup(tmp_path)
