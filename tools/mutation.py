@@ -524,7 +524,8 @@ def main(argv=None) -> int:
         for mod, (ms, tests) in plan.items():
             # The tests must pass on the unmodified tree first: a test that already fails
             # would "kill" every mutant that reaches it.
-            if ms and not baseline_passes(ms[0].file, tests, scratch, args.timeout):
+            pending = any(m.status == "pending" for m in ms)
+            if pending and not baseline_passes(ms[0].file, tests, scratch, args.timeout):
                 print(f"{mod}: its tests fail without any mutant; fix them first", file=sys.stderr)
                 return 2
             results[mod + (SEMANTIC_SUFFIX if args.semantic else "")] = ms
