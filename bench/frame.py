@@ -4,6 +4,7 @@
                           [--runs 7] [--size 960x540] [--moving 60] [--clock wall|gpu]
     python bench/frame.py cache [--runs 7] [--levels warehouse courtyard stress]
     python bench/frame.py split [--runs 5]
+    python bench/frame.py fixed [--runs 9] [--size 960x540] [--presets medium]
 
 ``presets`` (default): for each level, one renderer per preset (``PRESETS``, at
 ``--size``), all alive at once, and
@@ -29,6 +30,16 @@ model (``ambient_hemi``) is the preset's own, so presets that change the model a
 measured against their own model.
 
 ``cache``: the shadow-map cache table (no cache / first / static / moving frames).
+
+``fixed``: the frame of ``umbra play`` at the adaptive resolution's smallest scale, part
+by part: each render pass, the upscale into a window-sized framebuffer, painting the HUD
+Surface and bringing it to the window (wall clock around ``ctx.finish()`` for each). The
+game world steps with no input (guards walk, so their lamps move and re-render), seen
+from the level's default camera, one step per frame. Each preset runs twice, as
+``before`` (``shadow_fit`` 0, the HUD uploaded and blended whole) and as itself, in
+rotating order within each round; each is timed at the smallest scale and at twice its
+side, and the *fixed* cost of a part is the intercept of its time against pixel count
+(``(4 t_small - t_large) / 3``): what does not shrink with the view.
 
 ``split``: where ``baseline``'s volumetric and AO time goes: the march and the cross
 filter timed apart, at ``vl_steps`` 12 and 2 and with ``vl_filter`` 0, and the AO and
@@ -288,10 +299,113 @@ def run_split(args, ctx, size) -> None:
             r.release()
 
 
+# -- the fixed cost of a frame at the smallest scale --------------------------------------
+FIXED_PARTS = ("upscale", "hud paint", "hud to screen")
+
+
+class PlayFrame:
+    """One configuration of the play loop's drawing, headless: renderer, HUD, window fbo."""
+
+    def __init__(self, ctx, settings, window, render_size, tiled_hud: bool):
+        from umbra.game.view.hud import HudLayer
+
+        self.ctx, self.window = ctx, window
+        self.r = standard_renderer(ctx, settings.with_(width=render_size[0], height=render_size[1]))
+        self.hud = HudLayer(ctx, window, tiled=tiled_hud)
+        self.screen = ctx.simple_framebuffer(window)
+
+    def draw(self, world, camera) -> dict:
+        """Draw one frame as ``Session.draw`` does; seconds per part."""
+        from umbra.game.view.hud import draw_hud
+        from umbra.game.view.scene import frame_of
+
+        ctx = self.ctx
+        self.r.render(frame_of(world, camera), timed="wall")
+        out = dict(self.r.pass_times)
+        t0 = time.perf_counter()
+        self.screen.use()
+        self.screen.clear(0.0, 0.0, 0.0, 1.0)
+        self.r.blit(self.screen)
+        ctx.finish()
+        t1 = time.perf_counter()
+        draw_hud(self.hud.surface, self.hud.fonts, world, camera, self.window, view="final",
+                 message=None, error=None, paused=False, fps=30.0,
+                 extra=f"3D view {self.r.size[0]}x{self.r.size[1]}")
+        t2 = time.perf_counter()
+        self.hud.draw(self.screen)
+        ctx.finish()
+        out.update({"upscale": t1 - t0, "hud paint": t2 - t1, "hud to screen": time.perf_counter() - t2})
+        return out
+
+    def release(self) -> None:
+        self.r.release()
+        self.screen.release()
+
+
+def measure_fixed(ctx, level_name: str, names, window, runs: int) -> dict:
+    import os as _os
+
+    _os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    import pygame
+
+    from umbra.engine.gl.adaptive import AdaptiveScale
+    from umbra.game.world import Arena, new_world, step
+
+    pygame.font.init()
+    level = load_level(resolve_level(level_name))
+    cam = default_camera(level, side="north")
+    small = AdaptiveScale(30.0, start=0.0).internal_size(window)     # the smallest scale
+    large = (2 * small[0], 2 * small[1])
+    configs = {}
+    for n in names:
+        for label, s, tiled in ((f"{n} before", PRESETS[n].with_(shadow_fit=0.0), False),
+                                (n, PRESETS[n], True)):
+            for size in (small, large):
+                configs[(label, size)] = PlayFrame(ctx, s, window, size, tiled)
+    world = new_world(Arena.from_level(level), seed=0)
+    keys = list(configs)
+    times = {k: [] for k in keys}
+    for k in range(runs + 3):
+        world = step(world, None)
+        order = keys[k % len(keys):] + keys[:k % len(keys)]
+        for key in order:
+            t = configs[key].draw(world, cam)
+            if k >= 3:                      # warm-up: compile, caches, history
+                times[key].append(t)
+    out = {}
+    for (label, size), ts in times.items():
+        parts = sorted({p for t in ts for p in t}, key=lambda p: (p in FIXED_PARTS, PASSES.index(p)
+                                                                   if p in PASSES else 0))
+        med = {p: statistics.median(t.get(p, 0.0) for t in ts) * 1e3 for p in parts}
+        med["total"] = statistics.median(sum(t.values()) for t in ts) * 1e3
+        out.setdefault(label, {})["small" if size == small else "large"] = med
+        configs[(label, size)].release()
+    for label, o in out.items():
+        o["fixed"] = {p: (4 * o["small"][p] - o["large"].get(p, 0.0)) / 3 for p in o["small"]}
+    return {"sizes": (small, large), "rows": out}
+
+
+def run_fixed(args, ctx, size) -> None:
+    for level in args.levels:
+        res = measure_fixed(ctx, level, args.presets, size, args.runs)
+        small, large = res["sizes"]
+        print(f"\n### {level}: window {size[0]}x{size[1]}, 3D view {small[0]}x{small[1]} "
+              f"(smallest scale) and {large[0]}x{large[1]}\n")
+        rows = res["rows"]
+        parts = [p for p in (*PASSES, *FIXED_PARTS) if any(p in o["small"] for o in rows.values())]
+        print("| configuration | ms | " + " | ".join(parts) + " | total |")
+        print("|---|---|" + "---:|" * (len(parts) + 1))
+        for label, o in rows.items():
+            for what in ("small", "fixed"):
+                cells = [f"{o[what][p]:.1f}" if p in o[what] else "-" for p in parts]
+                print(f"| {label} | {'at ' + str(small[0]) + 'x' + str(small[1]) if what == 'small' else 'fixed'} | "
+                      + " | ".join(cells) + f" | {o[what]['total']:.1f} |", flush=True)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", nargs="?", choices=("presets", "cache", "split"), default="presets")
-    ap.add_argument("--presets", nargs="+", default=["baseline", "low", "medium", "high"],
+    ap.add_argument("what", nargs="?", choices=("presets", "cache", "split", "fixed"), default="presets")
+    ap.add_argument("--presets", nargs="+", default=None,
                     choices=sorted(PRESETS))
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--size", default="960x540")
@@ -302,13 +416,16 @@ def main(argv=None) -> int:
                     help="per-pass clock: wall (around ctx.finish(); llvmpipe) or gpu "
                          "(GL timer queries; only meaningful on a real GPU)")
     args = ap.parse_args(argv)
+    if args.presets is None:
+        args.presets = ["medium"] if args.what == "fixed" else ["baseline", "low", "medium", "high"]
     if args.levels is None:
         args.levels = ["warehouse", "courtyard", "stress"] if args.what == "cache" else ["warehouse"]
     size = tuple(int(x) for x in args.size.lower().split("x"))
     ctx = create_headless()
     print(f"{ctx.info['GL_RENDERER']}, {args.size}, median of {args.runs}, {args.clock} clock, "
           f"load average {os.getloadavg()[0]:.2f} at start", file=sys.stderr)
-    {"presets": run_presets, "cache": run_cache, "split": run_split}[args.what](args, ctx, size)
+    {"presets": run_presets, "cache": run_cache, "split": run_split,
+     "fixed": run_fixed}[args.what](args, ctx, size)
     print(f"load average {os.getloadavg()[0]:.2f} at end", file=sys.stderr)
     return 0
 

@@ -38,6 +38,7 @@ from umbra.engine.gl.passes.resolve import ResolvePass
 from umbra.engine.gl.passes.shadow import ShadowPass, shadow_map_name
 from umbra.engine.gl.passes.spotlights import SpotlightPass
 from umbra.engine.gl.settings import RenderSettings
+from umbra.engine.gl.shadow_size import MOVING_FRAMES, fitted_shadow_size, screen_diameter
 from umbra.engine.gl.targets import TargetPool
 
 DEFAULT_PASSES = (ShadowPass, GBufferPass, AOPass, BlurPass, SpotlightPass, ResolvePass, FXAAPass)
@@ -143,7 +144,7 @@ def light_reaches_view(light, planes: np.ndarray) -> bool:
     return bool(np.all(dist >= -radius))
 
 
-def light_view(light, index: int, view: np.ndarray, shadow_pose=None) -> LightView:
+def light_view(light, index: int, view: np.ndarray, shadow_pose=None, shadow_size: int = 0) -> LightView:
     """Shadow camera and view-space placement of a visible light.
 
     The shadow camera sits at the apex looking along the axis, with vertical field of
@@ -187,7 +188,7 @@ def light_view(light, index: int, view: np.ndarray, shadow_pose=None) -> LightVi
         view=lv.astype(f32), proj=lp.astype(f32), view_proj=(lp @ lv).astype(f32),
         near=near, far=r,
         position_view=(view[:3, :3] @ p_light + view[:3, 3]).astype(f32),
-        axis_view=(view[:3, :3] @ axis_light).astype(f32),
+        axis_view=(view[:3, :3] @ axis_light).astype(f32), shadow_size=int(shadow_size),
     )
 
 
@@ -227,6 +228,7 @@ class Renderer:
         self.frame_index = 0
         self.history_frames = 0   # frames since the history (re)started
         self._shadow_poses: dict = {}   # light index -> pose of its shadow camera
+        self._light_poses: dict = {}    # light index -> (position, direction, frame it last moved)
         self._prev: ViewInfo | None = None
         self._scene_key = None
         for p in self.passes:
@@ -296,17 +298,40 @@ class Renderer:
         planes = frustum_planes(vp)
         owners = [j for j, l in enumerate(frame.spotlights) if light_reaches_view(l, planes)]
         visible = [frame.spotlights[j] for j in owners]
-        poses = [self._shadow_pose(j, l) for j, l in zip(owners, visible)]
+        sizes = [self._shadow_size(j, l, cam, h) for j, l in zip(owners, visible)]
+        poses = [self._shadow_pose(j, l, n) for j, l, n in zip(owners, visible, sizes)]
         f32 = np.float32
         return ViewInfo(
             view=view.astype(f32), proj=proj.astype(f32), view_proj=vp.astype(f32),
             inv_view=np.linalg.inv(view).astype(f32), inv_proj=np.linalg.inv(proj).astype(f32),
             eye=np.asarray(cam.eye, f32), near=float(cam.near), far=float(cam.far), size=(w, h),
-            lights=tuple(light_view(l, i, view, pose) for i, (l, pose) in enumerate(zip(visible, poses))),
+            lights=tuple(light_view(l, i, view, pose, n)
+                         for i, (l, pose, n) in enumerate(zip(visible, poses, sizes))),
             culled=len(frame.spotlights) - len(visible), time=float(frame.time), scene=self.scene,
         )
 
-    def _shadow_pose(self, owner: int, light):
+    def _shadow_size(self, owner: int, light, cam: Camera, height: int) -> int:
+        """Side of light ``owner``'s shadow map this frame.
+
+        ``settings.shadow_size``, except for a light that moved within the last
+        :data:`~umbra.engine.gl.shadow_size.MOVING_FRAMES` frames when
+        ``settings.shadow_fit`` > 0: then about what its lit volume covers on screen
+        (:func:`~umbra.engine.gl.shadow_size.fitted_shadow_size`), since its map is
+        re-drawn every frame anyway.
+        """
+        full = int(self.settings.shadow_size)
+        fit = float(getattr(self.settings, "shadow_fit", 0.0))
+        pose = (tuple(np.asarray(light.position, float)), tuple(np.asarray(light.direction, float)))
+        old = self._light_poses.get(owner)
+        moved = -10 ** 9 if old is None else (old[2] if old[:2] == pose else self.frame_index)
+        self._light_poses[owner] = (*pose, moved)
+        if fit <= 0.0 or self.frame_index - moved > MOVING_FRAMES:
+            return full
+        centre, radius = spot_bounding_sphere(light)
+        d = screen_diameter(centre, radius, cam.eye, np.radians(cam.fov_y), height)
+        return fitted_shadow_size(d, fit, full)
+
+    def _shadow_pose(self, owner: int, light, size: int = 0):
         """The pose to build light ``owner``'s shadow camera from (None: its own).
 
         With ``settings.shadow_reuse_texels`` t > 0, a light keeps the pose its shadow map
@@ -325,8 +350,9 @@ class Renderer:
         shape = (float(light.outer_angle), float(light.range))
         old = self._shadow_poses.get(owner)
         fov = 2.0 * float(light.outer_angle) + SHADOW_FOV_MARGIN
-        texel_angle = fov / float(self.settings.shadow_size)
-        footprint = 2.0 * (0.5 * float(light.range)) * np.tan(fov / 2.0) / float(self.settings.shadow_size)
+        texels = float(size or self.settings.shadow_size)
+        texel_angle = fov / texels
+        footprint = 2.0 * (0.5 * float(light.range)) * np.tan(fov / 2.0) / texels
         if old is not None and old[2] == shape:
             moved = float(np.linalg.norm(p - old[0]))
             turned = float(np.arccos(np.clip(np.dot(a, old[1]), -1.0, 1.0)))

@@ -26,6 +26,11 @@ class RenderSettings:
         its map was drawn keeps that map and the pose it was drawn from (its shadow
         stays where the light was, at most ~t texels off); 0 (default): every move
         re-renders (``Renderer._shadow_pose``).
+    shadow_fit : float
+        Texels per screen pixel of a moving light's shadow map: a light that moved in
+        the last few frames gets a map about as wide as its lit volume on screen, times
+        this, rounded up to a power of two and at most ``shadow_size``
+        (:mod:`umbra.engine.gl.shadow_size`); 0 (default): every map is ``shadow_size``.
     ao : bool
         Enable Alchemy AO (otherwise AO = 1).
     ao_samples : int
@@ -107,6 +112,7 @@ class RenderSettings:
     shadow_pcf: int = 1
     shadow_cache: bool = True
     shadow_reuse_texels: float = 0.0
+    shadow_fit: float = 0.0
     ao: bool = True
     ao_samples: int = 12
     ao_radius: float = 0.6
@@ -152,7 +158,7 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # and the normal-dependent ambient. bench/frame.py measures them against "baseline"
 # (docs/benchmarks.md, "Frame budget").
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
-             ambient_hemi=0.5, shadow_reuse_texels=0.5)
+             ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0)
 
 PRESETS = {
     "baseline": BASELINE,

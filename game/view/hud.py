@@ -1,7 +1,8 @@
 """The HUD: light meter, guard awareness, messages, and the overlay layer that draws it.
 
-:func:`draw_hud` paints onto a pygame surface; :class:`HudLayer` uploads it as a
-texture and blends it over the frame. pygame and moderngl are imported lazily.
+:func:`draw_hud` paints onto a pygame surface; :class:`HudLayer` brings it onto the
+frame in GL (re-uploading and blending only the tiles that changed or hold anything:
+:mod:`umbra.game.view.overlay`). pygame and moderngl are imported lazily.
 """
 
 from __future__ import annotations
@@ -352,9 +353,21 @@ def _draw_messages(surface, fonts, world, size, message, error, paused) -> None:
 
 
 class HudLayer:
-    """The HUD as an alpha-blended textured quad (shaders/hud.vert, hud.frag)."""
+    """The HUD Surface on screen, and the debug views (shaders/hud.vert, hud.frag).
 
-    def __init__(self, ctx, size):
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    size : (int, int)
+        Window size.
+    tiled : bool
+        True (the game): through :class:`umbra.game.view.overlay.TiledOverlay`, which
+        re-uploads only the tiles whose pixels changed and blends only the tiles that
+        hold anything. False: the whole Surface converted, uploaded and blended at
+        window size every frame (the path before; ``bench/frame.py fixed`` compares).
+    """
+
+    def __init__(self, ctx, size, tiled: bool = True):
         import pygame
 
         from umbra.engine.gl.shaders import program
@@ -364,6 +377,11 @@ class HudLayer:
         self.vao = ctx.vertex_array(self.prog, [])
         self.texture = None
         self.surface = None
+        self.overlay = None
+        if tiled:
+            from umbra.game.view.overlay import TiledOverlay
+
+            self.overlay = TiledOverlay(ctx, size)
         self.fonts = (pygame.font.Font(None, 24), pygame.font.Font(None, 44))
         self.resize(size)
 
@@ -371,14 +389,18 @@ class HudLayer:
         import moderngl
         import pygame
 
-        if self.texture is not None and self.texture.size == tuple(size):
+        if self.surface is not None and self.surface.get_size() == tuple(size):
             return
         if self.texture is not None:
             self.texture.release()
+            self.texture = None
         self.size = tuple(int(v) for v in size)
         self.surface = pygame.Surface(self.size, pygame.SRCALPHA, 32)
-        self.texture = self.ctx.texture(self.size, 4)
-        self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)  # 1:1 pixels, no blur
+        if self.overlay is not None:
+            self.overlay.resize(self.size)
+        else:
+            self.texture = self.ctx.texture(self.size, 4)
+            self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)  # 1:1 pixels, no blur
 
     def _quad(self, texture, mode: int, scale: float = 1.0) -> None:
         import moderngl
@@ -399,9 +421,13 @@ class HudLayer:
         self._quad(texture, mode, scale)
 
     def draw(self, fbo):
+        """Blend the HUD Surface over ``fbo``."""
         import moderngl
         import pygame
 
+        if self.overlay is not None:
+            self.overlay.draw(self.surface, fbo)
+            return
         # Bottom row first: GL textures start at the bottom, Surfaces at the top.
         self.texture.write(pygame.image.tobytes(self.surface, "RGBA", True))
         fbo.use()

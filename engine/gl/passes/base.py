@@ -80,6 +80,9 @@ class LightView:
         Depth range of the shadow camera.
     position_view, axis_view : (3,) float32
         Apex and unit axis in the camera's view space (where the deferred passes work).
+    shadow_size : int
+        Side of this light's shadow map in texels (0: ``settings.shadow_size``); a moving
+        light's is fitted to what it covers on screen (:mod:`umbra.engine.gl.shadow_size`).
     """
 
     light: object
@@ -92,6 +95,7 @@ class LightView:
     far: float
     position_view: np.ndarray
     axis_view: np.ndarray
+    shadow_size: int = 0
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,7 +1,8 @@
 """Shadow maps: scene depth from each spotlight that can reach the view, cached.
 
 Lights the renderer culled get no map at all. Each visible light ``i`` has its map
-under target name ``shadow_map{i}`` (depth24, square, ``settings.shadow_size``),
+under target name ``shadow_map{i}`` (depth24, square, ``settings.shadow_size``, or for a
+moving light ``LightView.shadow_size``: fitted to what it covers on screen),
 rendered through the light's perspective camera from
 :class:`~umbra.engine.gl.passes.base.LightView`. A slope-scaled polygon offset biases the
 stored depth where surfaces are steep to the light; the maps then carry comparison
@@ -164,7 +165,7 @@ class ShadowPass(Pass):
         inside = boxes_in_frustum(planes, bmin, bmax)
         h = hashlib.blake2b(digest_size=16)
         h.update(np.asarray(lv.view_proj, np.float32).tobytes())
-        h.update(np.int64(self.settings.shadow_size).tobytes())
+        h.update(np.int64(self.map_size(lv)).tobytes())
         h.update(np.flatnonzero(inside).astype(np.int64).tobytes())   # order/position
         h.update(bmin[inside].tobytes())
         h.update(bmax[inside].tobytes())
@@ -189,8 +190,13 @@ class ShadowPass(Pass):
         return min(free)[1]
 
     # -- drawing ----------------------------------------------------------------------
+    def map_size(self, lv) -> int:
+        """Side of light ``lv``'s map: its own fitted size, else ``settings.shadow_size``."""
+        return int(lv.shadow_size or self.settings.shadow_size)
+
     def _draw(self, view, lv, target: str) -> None:
-        size = (self.settings.shadow_size, self.settings.shadow_size)
+        side = self.map_size(lv)
+        size = (side, side)
         tex = self.targets.ensure(target, size, 1, DEPTH)
         fbo = self.targets.framebuffer((), target)
         fbo.use()

@@ -140,7 +140,7 @@ class SpotlightPass(Pass):
                     u_cos_inner=float(np.cos(light.inner_angle)),
                     u_range=float(light.range), u_intensity=float(light.intensity),
                     u_color=np.asarray(light.color, float),
-                    u_texel_angle=float(2.0 * np.tan(fov / 2.0) / self.settings.shadow_size),
+                    u_texel_angle=float(2.0 * np.tan(fov / 2.0) / (lv.shadow_size or self.settings.shadow_size)),
                 )
                 self.vao.render(moderngl.TRIANGLES)
         finally:

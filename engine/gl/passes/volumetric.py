@@ -83,13 +83,24 @@ def shader_defines(settings) -> dict:
     }
 
 
+def _light_numbers(light) -> tuple:
+    """A spotlight's position, direction and colour as plain floats (cheap to compare)."""
+    return tuple(float(v) for part in (light.position, light.direction, light.color) for v in part)
+
+
 def same_light(a, b) -> bool:
-    """True when spotlights ``a`` and ``b`` light the same volume the same way."""
-    return (np.allclose(a.position, b.position, rtol=0, atol=1e-6)
-            and np.allclose(a.direction, b.direction, rtol=0, atol=1e-6)
-            and abs(a.outer_angle - b.outer_angle) < 1e-9 and abs(a.inner_angle - b.inner_angle) < 1e-9
-            and abs(a.range - b.range) < 1e-9 and abs(a.intensity - b.intensity) < 1e-9
-            and np.allclose(a.color, b.color, rtol=0, atol=1e-9))
+    """True when spotlights ``a`` and ``b`` light the same volume the same way.
+
+    Position and direction within 1e-6, colour within 1e-9, angles, range and intensity
+    within 1e-9; in plain floats, since it runs for every pair of this and last frame's
+    lights (numpy's ``allclose`` made it ~5 ms a frame at 6 lights).
+    """
+    if (abs(a.outer_angle - b.outer_angle) >= 1e-9 or abs(a.inner_angle - b.inner_angle) >= 1e-9
+            or abs(a.range - b.range) >= 1e-9 or abs(a.intensity - b.intensity) >= 1e-9):
+        return False
+    na, nb = _light_numbers(a), _light_numbers(b)
+    return (all(abs(x - y) <= 1e-6 for x, y in zip(na[:6], nb[:6]))
+            and all(abs(x - y) <= 1e-9 for x, y in zip(na[6:], nb[6:])))
 
 
 def camera_near_volume(light, eye, margin: float) -> bool:

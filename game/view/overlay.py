@@ -1,0 +1,167 @@
+"""A pygame Surface on screen through GL, uploading and drawing only what it needs.
+
+The HUD is painted on a window-sized Surface with per-pixel alpha, most of it
+transparent and most of it the same from one frame to the next. :class:`TiledOverlay`
+keeps a GL texture of it in square tiles of :data:`TILE` pixels: each frame it compares
+the Surface with what the texture holds, re-uploads only the tiles whose pixels changed,
+and composites only the tiles that hold any pixel with alpha > 0 (one instanced draw).
+On llvmpipe the old path (the whole Surface converted, uploaded and blended at window
+size every frame) cost about 4 ms at 960x540; a HUD of a few labels and bars is a few
+dozen tiles (``bench/frame.py fixed``).
+
+The Surface's own bytes are read (no RGBA conversion): the texture swizzle puts its
+channels in place, and the shader reads rows top first, as the Surface stores them.
+pygame and moderngl are imported lazily (``umbra.game.view`` imports without a display).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+TILE = 32   # pixels; about 500 tiles at 960x540, small enough that a label is a few
+
+
+def tile_grid(size) -> tuple[int, int]:
+    """(columns, rows) of :data:`TILE`-pixel tiles covering a surface of ``size`` (w, h)."""
+    w, h = (int(v) for v in size)
+    return -(-w // TILE), -(-h // TILE)
+
+
+def tile_flags(pixels: np.ndarray, previous: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Which tiles changed and which hold anything, for padded uint32 pixels.
+
+    Parameters
+    ----------
+    pixels : ndarray, shape (rows * TILE, cols * TILE), uint32
+        The Surface's pixels (alpha in the top byte), padded with zeros to whole tiles.
+    previous : ndarray like ``pixels``, or None
+        What the texture holds (None: nothing yet, every tile counts as changed).
+
+    Returns
+    -------
+    changed, visible : ndarray, shape (rows, cols), bool
+        Tiles whose pixels differ from ``previous``; tiles with any alpha > 0.
+    """
+    r, c = pixels.shape[0] // TILE, pixels.shape[1] // TILE
+    tiles = pixels.reshape(r, TILE, c, TILE)
+    visible = (tiles >= np.uint32(1 << 24)).any(axis=(1, 3))
+    if previous is None:
+        return np.ones((r, c), bool), visible
+    changed = (tiles != previous.reshape(r, TILE, c, TILE)).any(axis=(1, 3))
+    return changed, visible
+
+
+def runs(row: np.ndarray) -> list[tuple[int, int]]:
+    """(start, stop) of each run of True in a boolean row (one upload per run)."""
+    d = np.diff(np.concatenate([[0], row.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
+
+
+def swizzle_of(masks) -> str:
+    """The texture swizzle that reads a 32-bit Surface's bytes as RGBA.
+
+    ``masks`` are the Surface's (R, G, B, A) masks; byte k of a little-endian pixel is
+    the component whose mask is ``0xFF << 8k``.
+    """
+    order = {0xFF: 0, 0xFF00: 1, 0xFF0000: 2, 0xFF000000: 3}
+    letters = "RGBA"
+    place = [order[int(m)] for m in masks]     # byte index of R, G, B, A
+    return "".join(letters[p] for p in place)
+
+
+class TiledOverlay:
+    """A Surface-sized texture updated and composited tile by tile.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    size : (int, int)
+        Window size in pixels.
+
+    Attributes
+    ----------
+    last_uploaded, last_drawn : int
+        Tiles re-uploaded / composited by the last :meth:`draw`.
+    """
+
+    def __init__(self, ctx, size):
+        from umbra.engine.gl.shaders import program
+
+        self.ctx = ctx
+        self.prog = program(ctx, "hud_tiles.vert", "hud_tiles.frag", defines={"TILE": TILE})
+        self.tiles = ctx.buffer(reserve=8)
+        self.vao = None
+        self.texture = None
+        self.last_uploaded = self.last_drawn = 0
+        self.resize(size)
+
+    def resize(self, size) -> None:
+        """(Re)make the texture for a window of ``size``; the next draw uploads everything."""
+        import moderngl
+
+        cols, rows = tile_grid(size)
+        self.size = tuple(int(v) for v in size)
+        if self.texture is not None:
+            self.texture.release()
+        self.texture = self.ctx.texture((cols * TILE, rows * TILE), 4)
+        self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self.pixels = np.zeros((rows * TILE, cols * TILE), np.uint32)
+        self.held = None          # what the texture holds (None: nothing valid)
+
+    def _ensure_vao(self, n: int) -> None:
+        if self.tiles.size < 8 * n or self.vao is None:
+            self.tiles.orphan(max(8 * n, 64))
+            if self.vao is not None:
+                self.vao.release()
+            self.vao = self.ctx.vertex_array(self.prog, [(self.tiles, "2i/i", "in_tile")])
+
+    def _upload(self, changed: np.ndarray) -> int:
+        n = 0
+        for ty in np.flatnonzero(changed.any(axis=1)):
+            for a, b in runs(changed[ty]):
+                y0, x0 = ty * TILE, a * TILE
+                block = np.ascontiguousarray(self.pixels[y0:y0 + TILE, x0:b * TILE])
+                self.texture.write(block, viewport=(x0, y0, (b - a) * TILE, TILE))
+                n += b - a
+        return n
+
+    def draw(self, surface, fbo) -> None:
+        """Bring ``surface`` (the window's size, 32-bit with alpha) onto ``fbo``.
+
+        Blends straight alpha (SRC_ALPHA, ONE_MINUS_SRC_ALPHA) over what ``fbo`` holds.
+        """
+        import moderngl
+
+        if tuple(surface.get_size()) != self.size:
+            self.resize(surface.get_size())
+        w, h = self.size
+        self.texture.swizzle = swizzle_of(surface.get_masks())
+        pitch = surface.get_pitch() // 4
+        src = np.frombuffer(surface.get_buffer().raw, np.uint32).reshape(h, pitch)
+        self.pixels[:h, :w] = src[:, :w]
+        changed, visible = tile_flags(self.pixels, self.held)
+        self.last_uploaded = self._upload(changed) if changed.any() else 0
+        if self.held is None:
+            self.held = self.pixels.copy()
+        elif self.last_uploaded:
+            np.copyto(self.held, self.pixels)
+        ys, xs = np.nonzero(visible)
+        self.last_drawn = len(xs)
+        if not len(xs):
+            return
+        self._ensure_vao(len(xs))
+        self.tiles.write(np.column_stack([xs, ys]).astype(np.int32).tobytes())
+        fbo.use()
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        self.ctx.enable(moderngl.BLEND)
+        self.ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        self.texture.use(location=0)
+        self.prog["u_hud"].value = 0
+        self.prog["u_window"].value = (w, h)
+        self.vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=len(xs))
+        self.ctx.disable(moderngl.BLEND)
+
+    def release(self) -> None:
+        for obj in (self.vao, self.tiles, self.texture, self.prog):
+            if obj is not None:
+                obj.release()

@@ -1,0 +1,88 @@
+"""The HUD through GL tile by tile (umbra.game.view.overlay): the same pixels as the
+whole-Surface upload, and only the tiles that changed are uploaded, only those holding
+anything are drawn."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from umbra.game.view.overlay import TILE, runs, swizzle_of, tile_flags, tile_grid
+
+SIZE = (200, 120)   # not whole tiles: the last column and row are partial
+
+
+def test_tile_grid_covers_partial_tiles():
+    assert tile_grid(SIZE) == (7, 4)
+    assert tile_grid((64, 32)) == (2, 1)
+
+
+def test_runs_of_changed_tiles():
+    assert runs(np.array([0, 1, 1, 0, 1], bool)) == [(1, 3), (4, 5)]
+    assert runs(np.zeros(3, bool)) == []
+
+
+def test_swizzle_reads_the_surfaces_byte_order():
+    assert swizzle_of((0xFF0000, 0xFF00, 0xFF, 0xFF000000)) == "BGRA"
+    assert swizzle_of((0xFF, 0xFF00, 0xFF0000, 0xFF000000)) == "RGBA"
+
+
+def test_tile_flags_find_changed_and_visible_tiles():
+    px = np.zeros((2 * TILE, 3 * TILE), np.uint32)
+    px[TILE + 3, 2 * TILE + 5] = 0x80FFFFFF            # tile (1, 2), alpha 0x80
+    prev = px.copy()
+    px[2, 2] = 0x00FF0000                              # colour without alpha: changed, not visible
+    changed, visible = tile_flags(px, prev)
+    assert changed.tolist() == [[True, False, False], [False, False, False]]
+    assert visible.tolist() == [[False, False, False], [False, False, True]]
+    assert tile_flags(px, None)[0].all()
+
+
+def _hud(pygame, text):
+    s = pygame.Surface(SIZE, pygame.SRCALPHA, 32)
+    s.fill((0, 0, 0, 0))
+    pygame.draw.rect(s, (0, 0, 0, 150), (10, 70, 120, 30), border_radius=4)
+    pygame.draw.rect(s, (230, 200, 60, 240), (14, 80, 70, 10))
+    font = pygame.font.Font(None, 24)
+    s.blit(font.render(text, True, (230, 230, 230)), (150, 8))
+    return s
+
+
+@pytest.mark.gl
+def test_tiled_overlay_matches_the_whole_surface_upload(gl_ctx):
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    pygame = pytest.importorskip("pygame")
+    pygame.font.init()
+    from umbra.game.view.hud import HudLayer
+
+    fbo = gl_ctx.simple_framebuffer(SIZE)
+    out = {}
+    layers = {t: HudLayer(gl_ctx, SIZE, tiled=t) for t in (False, True)}
+    try:
+        for tiled, layer in layers.items():
+            fbo.use()
+            fbo.clear(0.2, 0.3, 0.4, 1.0)
+            layer.surface.fill((0, 0, 0, 0))
+            layer.surface.blit(_hud(pygame, "00:12.3"), (0, 0))
+            layer.draw(fbo)
+            out[tiled] = np.frombuffer(fbo.read(components=4), np.uint8).reshape(SIZE[1], SIZE[0], 4)
+        diff = np.abs(out[True].astype(int) - out[False].astype(int))
+        assert diff.max() <= 1
+        assert (out[True][..., :3] != [51, 76, 102]).any()   # something was drawn
+        ov = layers[True].overlay
+        assert ov.last_uploaded == 7 * 4
+        drawn = ov.last_drawn
+        assert 0 < drawn < 7 * 4                              # empty tiles are not blended
+        layers[True].draw(fbo)                                # same content: no upload
+        assert ov.last_uploaded == 0 and ov.last_drawn == drawn
+        layers[True].surface.fill((0, 0, 0, 0))                      # the timer ticks
+        layers[True].surface.blit(_hud(pygame, "00:12.4"), (0, 0))
+        layers[True].draw(fbo)
+        assert 1 <= ov.last_uploaded <= 3
+        layers[True].surface.fill((0, 0, 0, 0))
+        layers[True].draw(fbo)
+        assert ov.last_drawn == 0
+    finally:
+        fbo.release()
