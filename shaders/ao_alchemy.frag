@@ -106,8 +106,8 @@ void main() {
     uvec4 g1, g2;
     vec4 w = temporal_weights(u_history, p_prev, n_prev, u_prev_proj, u_prev_ray0, u_prev_ray_dx,
                               u_prev_ray_dy, u_size, AO_SCALE, u_prev_far, g1, g2);
-    vec2 t0 = unpackHalf2x16(g1.x), t1 = unpackHalf2x16(g1.y);
-    vec2 t2 = unpackHalf2x16(g1.z), t3 = unpackHalf2x16(g1.w);
+    vec2 t0 = pk_unhalf2x16(g1.x), t1 = pk_unhalf2x16(g1.y);
+    vec2 t2 = pk_unhalf2x16(g1.z), t3 = pk_unhalf2x16(g1.w);
     float wsum = w.x + w.y + w.z + w.w;
     // (ao, history length) of the accepted texels; a partly rejected neighbourhood keeps
     // proportionally less of its history (k = 1: this frame alone)

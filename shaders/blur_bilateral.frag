@@ -22,14 +22,15 @@
 #define BLUR_EFFECTS 0
 #endif
 #include "common/camera.glsl"
+#include "common/packing.glsl"
 #if BLUR_EFFECTS
 #include "common/pack.glsl"
-#define TAP_AO(t) unpackHalf2x16(t.y).x
+#define TAP_AO(t) pk_unhalf2x16(t.y).x
 #define TAP_NORMAL(t) unpack_normal(t.w)
 #define TAP_PX(q) ((q) * BLUR_SCALE)
 #else
-#define TAP_AO(t) unpackHalf2x16(t.y).x
-#define TAP_NORMAL(t) vec3(unpackHalf2x16(t.z), unpackHalf2x16(t.y).y)
+#define TAP_AO(t) pk_unhalf2x16(t.y).x
+#define TAP_NORMAL(t) vec3(pk_unhalf2x16(t.z), pk_unhalf2x16(t.y).y)
 #define TAP_PX(q) (q)
 #endif
 
@@ -48,7 +49,7 @@ void main() {
     float a = texelFetch(u_src, px, 0).r;
     float d = texelFetch(u_depth, px, 0).r;
     vec3 n = texelFetch(u_normal, px, 0).xyz;
-    f_pack = uvec4(floatBitsToUint(d), packHalf2x16(vec2(a, n.z)), packHalf2x16(n.xy), 0u);
+    f_pack = uvec4(floatBitsToUint(d), pk_half2x16(vec2(a, n.z)), pk_half2x16(n.xy), 0u);
 }
 #else
 uniform usampler2D u_pack;
@@ -99,9 +100,9 @@ void main() {
         result = asum / wsum;
     }
 #if BLUR_STAGE == 1 && BLUR_EFFECTS
-    f_pack = uvec4(t0.x, packHalf2x16(vec2(result, 0.0)), t0.z, t0.w);
+    f_pack = uvec4(t0.x, pk_half2x16(vec2(result, 0.0)), t0.z, t0.w);
 #elif BLUR_STAGE == 1
-    f_pack = uvec4(t0.x, packHalf2x16(vec2(result, unpackHalf2x16(t0.y).y)), t0.z, 0u);
+    f_pack = uvec4(t0.x, pk_half2x16(vec2(result, pk_unhalf2x16(t0.y).y)), t0.z, 0u);
 #elif BLUR_EFFECTS
     f_value = vec4(result, 0.0, 0.0, 0.0);
 #else

@@ -57,10 +57,10 @@ void main() {
         uvec4 g1, g2;
         vec4 w = temporal_weights(u_history, p_prev, n_prev, u_prev_proj, u_prev_ray0, u_prev_ray_dx,
                                   u_prev_ray_dy, u_size, VL_SCALE, u_prev_far, g1, g2);
-        vec2 a0 = unpackHalf2x16(g1.x), a1 = unpackHalf2x16(g1.y);
-        vec2 a2 = unpackHalf2x16(g1.z), a3 = unpackHalf2x16(g1.w);
-        vec2 b0 = unpackHalf2x16(g2.x), b1 = unpackHalf2x16(g2.y);
-        vec2 b2 = unpackHalf2x16(g2.z), b3 = unpackHalf2x16(g2.w);
+        vec2 a0 = pk_unhalf2x16(g1.x), a1 = pk_unhalf2x16(g1.y);
+        vec2 a2 = pk_unhalf2x16(g1.z), a3 = pk_unhalf2x16(g1.w);
+        vec2 b0 = pk_unhalf2x16(g2.x), b1 = pk_unhalf2x16(g2.y);
+        vec2 b2 = pk_unhalf2x16(g2.z), b3 = pk_unhalf2x16(g2.w);
         float wsum = w.x + w.y + w.z + w.w;
         float inv = 1.0 / max(wsum, 1e-6);
         float hk = dot(w, vec4(a0.x, a1.x, a2.x, a3.x)) * inv;

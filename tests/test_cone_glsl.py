@@ -180,10 +180,10 @@ def test_cone_glsl_guard_allows_double_inclusion(gl):
     """Pasted twice by hand (not through the loader, which includes once) the guard
     must keep the second copy out, or the functions would be redefined."""
     ctx, _ = gl
-    from umbra.engine.gl.shaders import GLSL_VERSION
+    from umbra.engine.gl.shaders import COMPUTE_VERSION
     from umbra.paths import shader_dir
     body = (shader_dir() / "common" / "cone.glsl").read_text()
-    src = (f"#version {GLSL_VERSION}\nlayout(local_size_x = 1) in;\n{body}\n{body}\n"
+    src = (f"#version {COMPUTE_VERSION}\nlayout(local_size_x = 1) in;\n{body}\n{body}\n"
            "layout(std430, binding = 0) buffer O { float v[]; };\n"
            "void main() { v[0] = cone_distance_falloff(v[1], 10.0); }\n")
     cs = ctx.compute_shader(src)

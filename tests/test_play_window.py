@@ -229,20 +229,24 @@ def _open_window_with(monkeypatch, tmp_path, set_mode=None, from_window=None):
         pygame.quit()
 
 
-def test_window_failure_is_no_display_naming_gl_4_3(tmp_path, monkeypatch):
+def test_window_failure_is_no_display_naming_gl_4_1(tmp_path, monkeypatch):
     import moderngl
 
-    from umbra.game.view.session import NoDisplay
+    import umbra.game.view.window as window
+    from umbra.game.view.session import NoDisplay, OldOpenGL
 
-    with pytest.raises(NoDisplay, match="OpenGL 4.3 core"):
+    with pytest.raises(NoDisplay, match="OpenGL 4.1 core"):
         _open_window_with(monkeypatch, tmp_path)     # the dummy driver has no OpenGL
 
     def too_old():
-        raise moderngl.Error("OpenGL 4.3 required, got 3.1")
+        raise moderngl.Error("OpenGL 4.1 required, got 3.3")
 
-    with pytest.raises(NoDisplay, match="4.3 required"):
+    # What the machine has is asked for and named, with what the game needs.
+    monkeypatch.setattr(window, "_found_version", lambda: (330, "Mesa Intel(R) HD Graphics 3000"))
+    with pytest.raises(OldOpenGL) as err:
         _open_window_with(monkeypatch, tmp_path, set_mode=lambda *a, **k: None,
                           from_window=too_old)
+    assert str(err.value) == "OpenGL 3.3 found (Mesa Intel(R) HD Graphics 3000), OpenGL 4.1 core needed"
 
 
 def test_programming_error_in_window_setup_is_not_no_display(tmp_path, monkeypatch):

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import moderngl
 
-REQUIRED_GL = 430  # the shaders are GLSL 4.30 (compute shaders in the parity tests); llvmpipe gives 4.5
+REQUIRED_GL = 430  # headless: the parity tests' compute shaders are GLSL 4.30; llvmpipe gives 4.5
+WINDOW_GL = 410    # the game's window: its render path is OpenGL 4.1 core (macOS's last)
 
 
 def create_headless() -> moderngl.Context:
@@ -22,5 +23,5 @@ def create_headless() -> moderngl.Context:
 
 
 def from_window() -> moderngl.Context:
-    """Wrap the OpenGL 4.3+ context of the current window (pygame with OPENGL flag)."""
-    return moderngl.create_context(require=REQUIRED_GL)
+    """Wrap the OpenGL 4.1+ context of the current window (pygame with OPENGL flag)."""
+    return moderngl.create_context(require=WINDOW_GL)

@@ -16,7 +16,9 @@ import moderngl
 
 from umbra.paths import shader_dir
 
-GLSL_VERSION = "430 core"
+GLSL_VERSION = "410 core"      # the game's render path: OpenGL 4.1 core (macOS stops there)
+COMPUTE_VERSION = "430 core"   # compute shaders: the parity tests only
+PACKING_EXTENSION = "GL_ARB_shading_language_packing"
 
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.MULTILINE)
 
@@ -55,7 +57,8 @@ def _format_define(key: str, value) -> str:
     return f"#define {key} {value}"
 
 
-def load_source(name: str, defines: dict | None = None, version: str = GLSL_VERSION) -> str:
+def load_source(name: str, defines: dict | None = None, version: str = GLSL_VERSION,
+                builtin_packing: bool = True) -> str:
     """Return the full source of a shader file, includes expanded.
 
     Parameters
@@ -67,21 +70,33 @@ def load_source(name: str, defines: dict | None = None, version: str = GLSL_VERS
         Booleans become 0/1, floats always carry a decimal point.
     version : str
         The ``#version`` line's argument.
+    builtin_packing : bool
+        At :data:`GLSL_VERSION`, enable :data:`PACKING_EXTENSION` (used where the driver
+        has it); False: leave it out and define ``UMBRA_NO_PACKING_EXT``, so
+        ``shaders/common/packing.glsl`` uses its own arithmetic, as on a driver without
+        the extension (the tests compile every shader both ways).
     """
     body = _expand(name, set())
     lines = [f"#version {version}"]
+    if version == GLSL_VERSION and builtin_packing:
+        # GLSL 4.20's packing built-ins where the driver has them as an extension
+        # (shaders/common/packing.glsl falls back to integer arithmetic without).
+        lines.append(f"#extension {PACKING_EXTENSION} : enable")
+    elif version == GLSL_VERSION:
+        lines.append("#define UMBRA_NO_PACKING_EXT 1")
     for key, value in (defines or {}).items():
         lines.append(_format_define(key, value))
     return "\n".join(lines) + "\n" + body
 
 
 def program(ctx: moderngl.Context, vert: str, frag: str | None = None,
-            defines: dict | None = None) -> moderngl.Program:
-    """Compile and link a vertex (+ fragment) program from shader files."""
+            defines: dict | None = None, builtin_packing: bool = True) -> moderngl.Program:
+    """Compile and link a vertex (+ fragment) program from shader files (GLSL 4.10 core;
+    ``builtin_packing``: see :func:`load_source`)."""
     try:
         return ctx.program(
-            vertex_shader=load_source(vert, defines),
-            fragment_shader=load_source(frag, defines) if frag else None,
+            vertex_shader=load_source(vert, defines, builtin_packing=builtin_packing),
+            fragment_shader=load_source(frag, defines, builtin_packing=builtin_packing) if frag else None,
         )
     except moderngl.Error as exc:  # carry the file names into the message
         raise ShaderError(f"{vert} / {frag}: {exc}") from exc
@@ -90,6 +105,6 @@ def program(ctx: moderngl.Context, vert: str, frag: str | None = None,
 def compute(ctx: moderngl.Context, comp: str, defines: dict | None = None) -> moderngl.ComputeShader:
     """Compile a compute shader from a shader file."""
     try:
-        return ctx.compute_shader(load_source(comp, defines))
+        return ctx.compute_shader(load_source(comp, defines, COMPUTE_VERSION))
     except moderngl.Error as exc:
         raise ShaderError(f"{comp}: {exc}") from exc

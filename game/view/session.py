@@ -1,4 +1,4 @@
-"""The game window: pygame + an OpenGL 4.3+ core context, the renderer, camera and HUD.
+"""The game window: pygame + an OpenGL 4.1+ core context, the renderer, camera and HUD.
 
 Only this module of :mod:`game` touches pygame, moderngl or :mod:`umbra.engine.gl`, and only
 inside functions, so ``import umbra.game.view.session`` (and everything else in ``game``) works where
@@ -40,7 +40,7 @@ from umbra.game.view.keys import ROTATE_LEFT_KEYS, ROTATE_RIGHT_KEYS, inputs_fro
 from umbra.game.view.reload import reload_level
 from umbra.game.view.replay import Replay
 from umbra.game.view.scene import frame_of
-from umbra.game.view.window import NoDisplay, Window, has_display, open_window  # noqa: F401 (NoDisplay re-exported)
+from umbra.game.view.window import NoDisplay, OldOpenGL, Window, has_display, open_window  # noqa: F401 (re-exported)
 from umbra.game.world import Arena, FixedClock, new_world, step
 
 
@@ -80,7 +80,8 @@ def run(opts: PlayOptions) -> dict:
     Raises
     ------
     NoDisplay
-        When no window with an OpenGL 4.3+ core context can be opened.
+        When no window with an OpenGL 4.1+ core context can be opened (:class:`OldOpenGL`
+        when the machine's OpenGL is older: the message names both versions).
     PlayOutputError
         When the screenshot folder cannot be made (before the window opens) or
         ``opts.log_path`` cannot be written after the session.

@@ -1,4 +1,4 @@
-"""The pygame window with an OpenGL 4.3 core context: open, events, flip, screenshot.
+"""The pygame window with an OpenGL 4.1 core context: open, events, flip, screenshot.
 
 pygame, moderngl and :mod:`umbra.engine.gl` are imported inside :func:`open_window`, so
 importing this module needs neither a display nor OpenGL.
@@ -17,7 +17,11 @@ SOFTWARE_GL = ("llvmpipe", "softpipe", "swrast")
 
 
 class NoDisplay(RuntimeError):
-    """No window can be opened here (no display server, or no OpenGL 4.3 for it)."""
+    """No window can be opened here (no display server, or no OpenGL 4.1 for it)."""
+
+
+class OldOpenGL(NoDisplay):
+    """The machine's OpenGL is older than the game needs (the message names both)."""
 
 
 def has_display() -> bool:
@@ -85,33 +89,73 @@ class Window:
         pygame.quit()
 
 
+def gl_version_text(code: int) -> str:
+    """``410`` -> ``"4.1"`` (moderngl's ``version_code``)."""
+    return f"{code // 100}.{code % 100 // 10}"
+
+
+def too_old_message(found: int, renderer: str = "") -> str:
+    """The one line ``umbra play`` says on a machine whose OpenGL is below 4.1 core."""
+    from umbra.engine.gl.context import WINDOW_GL
+
+    what = f" ({renderer})" if renderer else ""
+    return (f"OpenGL {gl_version_text(found)} found{what}, "
+            f"OpenGL {gl_version_text(WINDOW_GL)} core needed")
+
+
+def _found_version() -> tuple[int, str]:
+    """Version and renderer of the context pygame makes when asked for nothing."""
+    import moderngl
+    import pygame
+
+    for attr in (pygame.GL_CONTEXT_MAJOR_VERSION, pygame.GL_CONTEXT_MINOR_VERSION,
+                 pygame.GL_CONTEXT_PROFILE_MASK):
+        pygame.display.gl_set_attribute(attr, 0)
+    pygame.display.set_mode((64, 64), pygame.OPENGL | pygame.HIDDEN)
+    ctx = moderngl.create_context()
+    return int(ctx.version_code), ctx.info.get("GL_RENDERER", "")
+
+
 def open_window(size: tuple[int, int], caption: str) -> Window:
-    """A resizable double-buffered window with an OpenGL 4.3 core context.
+    """A resizable double-buffered window with an OpenGL 4.1 core context.
+
+    The game's render path uses nothing beyond OpenGL 4.1 core
+    (:data:`umbra.engine.gl.context.WINDOW_GL`, the last version macOS has).
 
     Raises
     ------
     NoDisplay
-        When pygame cannot open it or the context is too old (the message says why).
+        When pygame cannot open it (the message says why); :class:`OldOpenGL` when the
+        machine's OpenGL is older than 4.1 (the message names both versions).
     """
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     import moderngl
     import pygame
 
+    from umbra.engine.gl.context import WINDOW_GL, from_window
+
     try:
         pygame.display.init()   # fails when $DISPLAY names no running server
         pygame.font.init()
-        # The pipeline's shaders are GLSL 4.30 (umbra.engine.gl.context.REQUIRED_GL).
-        pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MAJOR_VERSION, 4)
-        pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MINOR_VERSION, 3)
+    except pygame.error as exc:
+        pygame.quit()
+        raise NoDisplay(f"cannot open a window ({str(exc).strip()})") from None
+    try:
+        pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MAJOR_VERSION, WINDOW_GL // 100)
+        pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MINOR_VERSION, WINDOW_GL % 100 // 10)
         pygame.display.gl_set_attribute(pygame.GL_CONTEXT_PROFILE_MASK, pygame.GL_CONTEXT_PROFILE_CORE)
         pygame.display.gl_set_attribute(pygame.GL_DOUBLEBUFFER, 1)
         pygame.display.set_mode(size, pygame.OPENGL | pygame.DOUBLEBUF | pygame.RESIZABLE)
         pygame.display.set_caption(caption)
-        from umbra.engine.gl.context import from_window
-
         ctx = from_window()
     except (pygame.error, moderngl.Error, RuntimeError) as exc:  # no GLX, too old a GL, ...
+        try:   # what is there, to say so
+            found, renderer = _found_version()
+        except (pygame.error, moderngl.Error, RuntimeError):
+            found, renderer = 0, ""
         pygame.quit()
-        raise NoDisplay(f"cannot open an OpenGL 4.3 core window "
+        if 0 < found < WINDOW_GL:
+            raise OldOpenGL(too_old_message(found, renderer)) from None
+        raise NoDisplay(f"cannot open an OpenGL {gl_version_text(WINDOW_GL)} core window "
                         f"({str(exc).strip() or type(exc).__name__})") from None
     return Window(ctx=ctx, size=tuple(size))

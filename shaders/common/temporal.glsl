@@ -16,6 +16,8 @@
 // moving error against 0.74x, bench/frame.py).
 // Needs: common/pack.glsl.
 
+#include "common/packing.glsl"
+
 #ifndef TEMPORAL_PLANE_TOL
 #define TEMPORAL_PLANE_TOL 0.03
 #endif
@@ -59,9 +61,9 @@ vec4 temporal_weights(usampler2D hist, vec3 p_prev, vec3 n_prev, mat4 prev_proj,
                    dot(r00, n_prev));
     float z = -p_prev.z;
     vec4 plane = abs(d * rn - dot(p_prev, n_prev));
-    vec2 e = unpackSnorm2x16(pack_normal(n_prev));
-    vec4 ne = vec4(distance(unpackSnorm2x16(g3.x), e), distance(unpackSnorm2x16(g3.y), e),
-                   distance(unpackSnorm2x16(g3.z), e), distance(unpackSnorm2x16(g3.w), e));
+    vec2 e = pk_unsnorm2x16(pack_normal(n_prev));
+    vec4 ne = vec4(distance(pk_unsnorm2x16(g3.x), e), distance(pk_unsnorm2x16(g3.y), e),
+                   distance(pk_unsnorm2x16(g3.z), e), distance(pk_unsnorm2x16(g3.w), e));
     vec4 tap_bg = step(0.999 * far, d);
     vec4 same = step(plane, vec4(TEMPORAL_PLANE_TOL * z)) * step(ne, vec4(TEMPORAL_NORMAL_TOL))
                 * step(1e-30, d) * (1.0 - tap_bg);

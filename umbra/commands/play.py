@@ -183,6 +183,8 @@ def cmd_play(args) -> int:
                             watch=args.watch, fps=args.fps)
     try:
         log = play.run(opts)
+    except play.OldOpenGL as exc:
+        raise UserError(str(exc)) from None
     except play.NoDisplay as exc:
         hint = headless_hint()
         raise UserError(f"{exc}: cannot open a game window here" + (f"; {hint}" if hint else "")) from None
