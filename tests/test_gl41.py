@@ -30,7 +30,7 @@ def test_too_old_message_names_both_versions():
 @pytest.mark.gl
 def test_every_game_shader_compiles_as_glsl_410_core(gl_ctx, monkeypatch, kit):
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
-    pygame = pytest.importorskip("pygame")
+    import pygame
     pygame.font.init()
     from umbra.engine.cone import Spotlight
     from umbra.engine.frame import Camera

@@ -53,7 +53,7 @@ def _hud(pygame, text):
 @pytest.mark.gl
 def test_tiled_overlay_matches_the_whole_surface_upload(gl_ctx):
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
-    pygame = pytest.importorskip("pygame")
+    import pygame
     pygame.font.init()
     from umbra.game.view.hud import HudLayer
 
