@@ -54,8 +54,8 @@ def test_every_game_shader_compiles_as_glsl_410_core(gl_ctx, monkeypatch, kit):
         r.render(frame)
         r.blit(r.targets.framebuffer(("final",)))
         r.release()
-    HudLayer(gl_ctx, (64, 48), tiled=True)
-    HudLayer(gl_ctx, (64, 48), tiled=False)
+    HudLayer(gl_ctx, (64, 48), tiled=True).overlay.release()
+    HudLayer(gl_ctx, (64, 48), tiled=False).texture.release()
     names = {v for v, _, _ in seen.values()} | {f for _, f, _ in seen.values()}
     assert {"gbuffer.frag", "ao_alchemy.frag", "blur_bilateral.frag", "spot_deferred.frag",
             "volumetric.frag", "vl_accumulate.frag", "cross_filter.frag", "resolve.frag",
@@ -81,8 +81,8 @@ def test_packing_fallback_gives_the_builtins_bits(gl_ctx):
         vao = fullscreen_vao(gl_ctx, prog)
         vao.render()
         out[builtin] = np.frombuffer(tex.read(), np.uint32).reshape(64, 64, 4).copy()
-        vao.release(), prog.release()
-        tex.release()
+        gl_ctx.detect_framebuffer(0).use()   # never release the bound framebuffer
+        vao.release(), prog.release(), fbo.release(), tex.release()
     a, b = out[True], out[False]
     half = a[..., 0] & 0x7FFF
     finite = half < 0x7C00

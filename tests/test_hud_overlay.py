@@ -85,4 +85,7 @@ def test_tiled_overlay_matches_the_whole_surface_upload(gl_ctx):
         layers[True].draw(fbo)
         assert ov.last_drawn == 0
     finally:
+        gl_ctx.detect_framebuffer(0).use()   # never release the bound framebuffer
         fbo.release()
+        for layer in layers.values():
+            layer.overlay.release() if layer.overlay is not None else layer.texture.release()
