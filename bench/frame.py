@@ -5,6 +5,7 @@
     python bench/frame.py cache [--runs 7] [--levels warehouse courtyard stress]
     python bench/frame.py split [--runs 5]
     python bench/frame.py fixed [--runs 9] [--size 960x540] [--presets medium]
+    python bench/frame.py picture --views 352x192 640x368 --out docs/img/settled.png
 
 ``presets`` (default): for each level, one renderer per preset (``PRESETS``, at
 ``--size``), all alive at once, and
@@ -40,6 +41,10 @@ from the level's default camera, one step per frame. Each preset runs twice, as
 rotating order within each round; each is timed at the smallest scale and at twice its
 side, and the *fixed* cost of a part is the intercept of its time against pixel count
 (``(4 t_small - t_large) / 3``): what does not shrink with the view.
+
+``picture``: the warehouse's default view at ``--presets``' first preset rendered at each
+of ``--views`` (8 frames of a still view), each stretched to the window ``--size`` as
+the game shows it (``Renderer.blit``), side by side in one PNG (``--out``).
 
 ``split``: where ``baseline``'s volumetric and AO time goes: the march and the cross
 filter timed apart, at ``vl_steps`` 12 and 2 and with ``vl_filter`` 0, and the AO and
@@ -402,9 +407,34 @@ def run_fixed(args, ctx, size) -> None:
                       + " | ".join(cells) + f" | {o[what]['total']:.1f} |", flush=True)
 
 
+def run_picture(args, ctx, size) -> None:
+    from PIL import Image
+
+    level = load_level(resolve_level(args.levels[0]))
+    frame = build_frame(level, default_camera(level, side="north"), 0.0)
+    screen = ctx.simple_framebuffer(size)
+    panels = []
+    for text in args.views:
+        w, h = (int(x) for x in text.lower().split("x"))
+        r = standard_renderer(ctx, PRESETS[args.presets[0]].with_(width=w, height=h))
+        for _ in range(8):
+            r.render(frame)
+        screen.use()
+        screen.clear(0.0, 0.0, 0.0, 1.0)
+        r.blit(screen)
+        img = np.frombuffer(screen.read(components=3), np.uint8).reshape(size[1], size[0], 3)[::-1]
+        panels.append(img)
+        r.release()
+    Image.fromarray(np.concatenate(panels, axis=1)).save(args.out)
+    print(f"wrote {args.out}: {' | '.join(args.views)} stretched to {size[0]}x{size[1]}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", nargs="?", choices=("presets", "cache", "split", "fixed"), default="presets")
+    ap.add_argument("what", nargs="?", choices=("presets", "cache", "split", "fixed", "picture"),
+                    default="presets")
+    ap.add_argument("--views", nargs="+", default=["352x192", "640x368"], help="picture: 3D view sizes")
+    ap.add_argument("--out", default="settled.png", help="picture: the PNG to write")
     ap.add_argument("--presets", nargs="+", default=None,
                     choices=sorted(PRESETS))
     ap.add_argument("--runs", type=int, default=7)
@@ -417,7 +447,7 @@ def main(argv=None) -> int:
                          "(GL timer queries; only meaningful on a real GPU)")
     args = ap.parse_args(argv)
     if args.presets is None:
-        args.presets = ["medium"] if args.what == "fixed" else ["baseline", "low", "medium", "high"]
+        args.presets = ["medium"] if args.what in ("fixed", "picture") else ["baseline", "low", "medium", "high"]
     if args.levels is None:
         args.levels = ["warehouse", "courtyard", "stress"] if args.what == "cache" else ["warehouse"]
     size = tuple(int(x) for x in args.size.lower().split("x"))
@@ -425,7 +455,7 @@ def main(argv=None) -> int:
     print(f"{ctx.info['GL_RENDERER']}, {args.size}, median of {args.runs}, {args.clock} clock, "
           f"load average {os.getloadavg()[0]:.2f} at start", file=sys.stderr)
     {"presets": run_presets, "cache": run_cache, "split": run_split,
-     "fixed": run_fixed}[args.what](args, ctx, size)
+     "fixed": run_fixed, "picture": run_picture}[args.what](args, ctx, size)
     print(f"load average {os.getloadavg()[0]:.2f} at end", file=sys.stderr)
     return 0
 

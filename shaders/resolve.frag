@@ -17,6 +17,12 @@
 #ifndef UP_NORMALS
 #define UP_NORMALS 1
 #endif
+#ifndef LIGHTS_INLINE
+#define LIGHTS_INLINE 0
+#endif
+#ifndef READ_DIRECT
+#define READ_DIRECT 1
+#endif
 #include "common/tonemap.glsl"
 #include "common/random.glsl"
 #if RESOLVE_EFFECTS
@@ -33,7 +39,7 @@ uniform vec3 u_ray_dy;
 // resolution before the upsample it blends across the creases between faces, where the
 // normal jumps at one depth (measured: 0.26 against 0.17 of 255 on the warehouse).
 #define RESOLVE_HEMI AMBIENT_HEMI_ON
-#define RESOLVE_NORMAL (RESOLVE_HEMI || (RESOLVE_EFFECTS && UP_NORMALS))
+#define RESOLVE_NORMAL (RESOLVE_HEMI || LIGHTS_INLINE || (RESOLVE_EFFECTS && UP_NORMALS))
 #if RESOLVE_NORMAL
 uniform sampler2D u_normal;
 #endif
@@ -45,7 +51,9 @@ uniform sampler2D u_albedo;
 #if !RESOLVE_EFFECTS
 uniform sampler2D u_ao;
 #endif
+#if READ_DIRECT
 uniform sampler2D u_direct;
+#endif
 uniform sampler2D u_volumetric;
 uniform int u_has_volumetric;
 uniform float u_ambient;
@@ -53,10 +61,61 @@ uniform float u_exposure;
 
 out vec4 f_color;
 
+#if LIGHTS_INLINE
+// One-pass lighting (engine/gl/light_batch.py): this draw covers the screen tiles that
+// exactly LIGHT_COUNT of the batch's spotlights can reach, with those lights in one
+// uniform block; each is shaded as the deferred cone volumes shade it
+// (common/spot_light.glsl) and shadowed through its own map. A constant count keeps the
+// loop unrolled with constant sampler indices (llvmpipe runs both sides of a branch).
+#include "common/cone.glsl"
+#include "common/shadow.glsl"
+#include "common/spot_light.glsl"
+#if !RESOLVE_EFFECTS
+uniform sampler2D u_depth;
+uniform float u_far;
+uniform vec3 u_ray0;
+uniform vec3 u_ray_dx;
+uniform vec3 u_ray_dy;
+#endif
+layout(std140) uniform Lights {
+    vec4 u_l_pos[LIGHT_SLOTS];     // view-space apex, w: range
+    vec4 u_l_axis[LIGHT_SLOTS];    // view-space unit axis, w: cos(outer)
+    vec4 u_l_color[LIGHT_SLOTS];   // rgb, w: cos(inner)
+    vec4 u_l_rect[LIGHT_SLOTS];    // screen rectangle x0, y0, x1, y1 (pixels; for the CPU)
+    vec4 u_l_misc[LIGHT_SLOTS];    // intensity, shadow texel angle
+    mat4 u_l_shadow[LIGHT_SLOTS];  // view space -> the light's shadow clip space
+};
+#if LIGHT_COUNT > 0
+uniform sampler2DShadow u_shadow[LIGHT_COUNT];
+#endif
+
+vec3 inline_direct(vec3 P, vec3 n) {
+    vec3 sum = vec3(0.0);
+#if LIGHT_COUNT > 0
+    for (int i = 0; i < LIGHT_COUNT; ++i) {
+        vec3 Pn;
+        float exposure;
+        float e = spot_unshadowed(P, n, u_l_pos[i].xyz, u_l_axis[i].xyz, u_l_axis[i].w,
+                                  u_l_color[i].w, u_l_pos[i].w, u_l_misc[i].x, u_l_misc[i].y,
+                                  Pn, exposure);
+        if (e > 0.0) {   // llvmpipe skips this where a whole block of pixels is unlit
+            float vis = shadow_visibility_pcf(u_shadow[i], u_l_shadow[i], Pn, SHADOW_PCF);
+            sum += u_l_color[i].rgb * (e * vis);
+        }
+    }
+#endif
+    return sum;
+}
+#endif
+
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
     vec3 albedo = texelFetch(u_albedo, px, 0).rgb;
+#if READ_DIRECT
     vec3 direct = texelFetch(u_direct, px, 0).rgb;
+#else
+    vec3 direct = vec3(0.0);
+#endif
 #if RESOLVE_NORMAL
     vec3 n = texelFetch(u_normal, px, 0).xyz;
 #else
@@ -66,9 +125,14 @@ void main() {
 #if RESOLVE_HEMI
     ambient *= 1.0 + AMBIENT_HEMI * dot(mat3(u_inv_view) * n, AMBIENT_AXIS);
 #endif
-#if RESOLVE_EFFECTS
+#if RESOLVE_EFFECTS || LIGHTS_INLINE
     float z = texelFetch(u_depth, px, 0).r;
     vec3 P = (u_ray0 + float(px.x) * u_ray_dx + float(px.y) * u_ray_dy) * z;
+#endif
+#if LIGHTS_INLINE
+    if (z < 0.999 * u_far) direct += inline_direct(P, n);
+#endif
+#if RESOLVE_EFFECTS
     vec4 fx = upsample_effects(u_effects, u_effects_depth, px, P, n, z, u_ray0, u_ray_dx, u_ray_dy, u_far);
     vec3 hdr = albedo * (ambient * fx.x + direct);
     if (u_has_volumetric != 0) hdr += fx.yzw;

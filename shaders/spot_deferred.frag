@@ -6,6 +6,7 @@
 #include "common/camera.glsl"
 #include "common/cone.glsl"
 #include "common/shadow.glsl"
+#include "common/spot_light.glsl"
 
 uniform sampler2D u_depth;
 uniform sampler2D u_normal;
@@ -32,18 +33,14 @@ void main() {
     float depth = texelFetch(u_depth, px, 0).r;
     if (depth >= 0.999 * u_far) discard;
     vec3 P = camera_view_position(px, depth, u_size, u_inv_proj);
-    vec3 local = cone_basis(u_light_axis) * (P - u_light_pos);
-    float e = cone_exposure_local(local, u_cos_outer, u_cos_inner, u_range, u_intensity);
-    if (e <= 0.0) discard;    // inside the bounding cone but outside the lit volume
     vec3 n = texelFetch(u_normal, px, 0).xyz;
-    vec3 L = u_light_pos - P;
-    float dist = length(L);
-    float ndl = max(0.0, dot(n, L / max(dist, 1e-6)));
-    // Normal offset of ~1.5 shadow texels (their footprint grows with distance) keeps
-    // surfaces from shadowing themselves where the light grazes them.
-    vec3 Pn = P + n * (SHADOW_NORMAL_OFFSET * u_texel_angle * dist);
+    vec3 Pn;
+    float exposure;
+    float e = spot_unshadowed(P, n, u_light_pos, u_light_axis, u_cos_outer, u_cos_inner,
+                              u_range, u_intensity, u_texel_angle, Pn, exposure);
+    if (exposure <= 0.0) discard;    // inside the bounding cone but outside the lit volume
     vec3 Pw = (u_inv_view * vec4(Pn, 1.0)).xyz;
     float vis = shadow_visibility_pcf(u_shadow_map, u_light_view_proj, Pw, SHADOW_PCF);
-    f_direct = vec4(u_color * (e * ndl * vis), 0.0);
+    f_direct = vec4(u_color * (e * vis), 0.0);
     f_shadow = vec4(vis, 1.0, 0.0, 0.0);
 }

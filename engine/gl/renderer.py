@@ -29,6 +29,7 @@ import numpy as np
 from umbra.engine.frame import Camera, FrameDescription
 from umbra.engine.gl import shaders
 from umbra.engine.gl.geometry import SceneGeometry, fullscreen_vao
+from umbra.engine.gl.light_batch import spot_bounding_sphere  # noqa: F401 (re-exported)
 from umbra.engine.gl.passes.ao import AOPass
 from umbra.engine.gl.passes.base import LightView, Pass, ViewInfo
 from umbra.engine.gl.passes.blur import BlurPass
@@ -93,34 +94,6 @@ def frustum_planes(view_proj: np.ndarray) -> np.ndarray:
     m = np.asarray(view_proj, float)
     planes = np.array([m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[3] + m[2], m[3] - m[2]])
     return planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
-
-
-def spot_bounding_sphere(light) -> tuple[np.ndarray, float]:
-    """Smallest sphere around a spotlight's lit volume (cone of half-angle a cut by ball R).
-
-    For a <= 45 degrees the sphere through the apex and the rim circle, centre R / (2 cos a)
-    along the axis; wider cones are bounded by the rim circle's own sphere.
-
-    Parameters
-    ----------
-    light : Spotlight
-        Supplies position, direction (normalised here), outer angle and range.
-
-    Returns
-    -------
-    centre : ndarray, shape (3,)
-        World position, metres.
-    radius : float
-        Metres.
-    """
-    p = np.asarray(light.position, float)
-    axis = np.asarray(light.direction, float)
-    axis = axis / np.linalg.norm(axis)
-    a, r = float(light.outer_angle), float(light.range)
-    if a <= np.pi / 4:
-        c = r / (2.0 * np.cos(a))
-        return p + axis * c, c
-    return p + axis * (r * np.cos(a)), r * np.sin(a)
 
 
 def light_reaches_view(light, planes: np.ndarray) -> bool:

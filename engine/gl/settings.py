@@ -104,6 +104,12 @@ class RenderSettings:
         full-resolution normal fetch; ``shaders/common/upsample.glsl``).
     fxaa : bool
         FXAA-style anti-aliasing of ``final`` (:mod:`umbra.engine.gl.passes.fxaa`).
+    lighting : str
+        ``"deferred"``: each spotlight's cone volume is drawn into ``direct``, which the
+        resolve reads. ``"one_pass"``: the resolve shades every pixel with the visible
+        spotlights itself, batched in one uniform buffer and skipped outside their screen
+        rectangles, reading the G-buffer once (:mod:`umbra.engine.gl.light_batch`; lights
+        beyond its slots still go through ``direct``).
     """
 
     width: int = 960
@@ -140,6 +146,11 @@ class RenderSettings:
     ambient_hemi: float = 0.0
     upsample_normals: bool = True
     fxaa: bool = False
+    lighting: str = "deferred"
+
+    def __post_init__(self):
+        if self.lighting not in ("deferred", "one_pass"):
+            raise ValueError(f"lighting must be 'deferred' or 'one_pass', got {self.lighting!r}")
 
     def with_(self, **changes) -> "RenderSettings":
         """A copy with some fields changed."""
@@ -170,3 +181,7 @@ PRESETS = {
     "high": RenderSettings(width=1280, height=720, shadow_size=2048, shadow_pcf=2, ao_samples=8,
                            vl_steps=12, **{**_FAST, "ao_blur": True}, ao_blur_radius=2, fxaa=True),
 }
+# ``medium`` with the one-pass lighting in the resolve (engine/gl/light_batch.py), so
+# bench/frame.py compares both in one run. Not the default: on llvmpipe the cone volumes'
+# rasterisation culls more tightly than screen tiles can (docs/benchmarks.md).
+PRESETS["medium_one_pass"] = PRESETS["medium"].with_(lighting="one_pass")

@@ -17,9 +17,13 @@ With ``RenderSettings.fxaa`` the resolve writes ``ldr`` and the FXAA pass ``fina
 from __future__ import annotations
 
 
+import moderngl
+
 from umbra.engine.gl import shaders
 from umbra.engine.gl.geometry import fullscreen_vao
+from umbra.engine.gl.light_batch import BLOCK_BYTES, LIGHT_SLOTS, light_rows, pack_block, tile_groups
 from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
+from umbra.engine.gl.passes.spotlights import SHADOW_NORMAL_OFFSET
 
 import numpy as np
 
@@ -30,12 +34,18 @@ AMBIENT_AXIS = tuple(np.array([0.35, 0.8, 0.5]) / np.linalg.norm([0.35, 0.8, 0.5
 
 
 def resolve_defines(settings) -> dict:
-    """The #defines of resolve.frag: ``UP_NORMALS``, ``RESOLVE_EFFECTS``, ``AMBIENT_HEMI_ON``,
+    """The #defines of resolve.frag: ``LIGHTS_INLINE`` (with ``LIGHT_SLOTS``, ``SHADOW_PCF``,
+    ``SHADOW_NORMAL_OFFSET``), ``UP_NORMALS``, ``RESOLVE_EFFECTS``, ``AMBIENT_HEMI_ON``,
     ``AMBIENT_HEMI``, ``AMBIENT_AXIS`` (a GLSL vec3 literal) for ``settings``."""
     hemi = float(getattr(settings, "ambient_hemi", 0.0))
     if not 0.0 <= hemi <= 1.0:
         raise ValueError(f"ambient_hemi must be in [0, 1], got {hemi!r}")
+    inline = getattr(settings, "lighting", "deferred") == "one_pass"
     return {
+        "LIGHTS_INLINE": int(inline),
+        "LIGHT_SLOTS": LIGHT_SLOTS,
+        "SHADOW_PCF": int(settings.shadow_pcf),
+        "SHADOW_NORMAL_OFFSET": float(SHADOW_NORMAL_OFFSET),
         "UP_NORMALS": int(bool(getattr(settings, "upsample_normals", True))),
         "RESOLVE_EFFECTS": int(getattr(settings, "effects_scale", 1) > 1),
         "AMBIENT_HEMI_ON": int(hemi > 0.0),
@@ -66,10 +76,38 @@ class ResolvePass(Pass):
         super().__init__(ctx, targets, settings)
         self.defines = resolve_defines(settings)
         self.effects = bool(self.defines["RESOLVE_EFFECTS"])
-        self.prog = shaders.program(ctx, "fullscreen.vert", "resolve.frag", defines=self.defines)
-        self.vao = fullscreen_vao(ctx, self.prog)
+        self.inline = bool(self.defines["LIGHTS_INLINE"])
+        # One-pass lighting reads ``direct`` only when the spotlight pass drew the lights
+        # beyond the batch (a second program, made when first needed).
+        self._progs = {}
+        self.ubo = self.tiles = None
+        if self.inline:
+            align = max(16, int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT", 256)))
+            self.stride = -(-BLOCK_BYTES // align) * align    # each group's block, aligned
+            self.ubo = ctx.buffer(reserve=8 * self.stride)
+            self.tiles = ctx.buffer(reserve=6 * 8 * 4 * 64)
+            self.last_groups = 0
+        else:
+            self.prog, self.vao = self._program(read_direct=True)
         self.use_volumetric = True   # the renderer turns this off when that pass is off
         self.output = "ldr" if getattr(settings, "fxaa", False) else "final"
+
+    def _program(self, read_direct: bool, count: int | None = None):
+        """The full-screen program, or (one-pass lighting) the tiles' program for ``count``
+        lights; made when first needed."""
+        key = (read_direct, count)
+        got = self._progs.get(key)
+        if got is None:
+            defines = {**self.defines, "READ_DIRECT": int(read_direct)}
+            if count is None:
+                prog = shaders.program(self.ctx, "fullscreen.vert", "resolve.frag", defines=defines)
+                vao = fullscreen_vao(self.ctx, prog)
+            else:
+                prog = shaders.program(self.ctx, "tiles.vert", "resolve.frag",
+                                       defines={**defines, "LIGHT_COUNT": count})
+                vao = self.ctx.vertex_array(prog, [(self.tiles, "2f", "in_px")])
+            got = self._progs[key] = (prog, vao)
+        return got
 
     def resize(self, w, h):
         """(Re)create ``final`` (RGBA8, linear filtering) at (w, h) (``ldr`` with FXAA)."""
@@ -79,27 +117,71 @@ class ResolvePass(Pass):
         """Draw ``final`` for one frame; ``frame.ambient`` scales the AO term."""
         fbo = self.targets.framebuffer((self.output,))
         fbo.use()
+        read_direct = not self.inline or len(view.lights) > LIGHT_SLOTS
+        samplers = dict(u_albedo="albedo", u_direct="direct") if read_direct else dict(u_albedo="albedo")
         if self.effects:
             has_vl = self.use_volumetric and self.targets.resolve("effects") == "effects_vl_tmp"
-            samplers = dict(u_albedo="albedo", u_direct="direct", u_effects="effects",
-                            u_effects_depth="effects_depth", u_depth="depth")
-            if self.defines["UP_NORMALS"] or self.defines["AMBIENT_HEMI_ON"]:
+            samplers.update(u_effects="effects", u_effects_depth="effects_depth", u_depth="depth")
+            if self.defines["UP_NORMALS"] or self.defines["AMBIENT_HEMI_ON"] or self.inline:
                 samplers["u_normal"] = "normal"
         else:
             has_vl = self.use_volumetric and self.targets.has("volumetric")
-            samplers = dict(u_albedo="albedo", u_ao="ao", u_direct="direct")
-            if self.defines["AMBIENT_HEMI_ON"]:
+            samplers["u_ao"] = "ao"
+            if self.defines["AMBIENT_HEMI_ON"] or self.inline:
                 samplers["u_normal"] = "normal"
+            if self.inline:
+                samplers["u_depth"] = "depth"
             if has_vl:
                 samplers["u_volumetric"] = "volumetric"
+        values = dict(u_has_volumetric=int(has_vl), u_ambient=float(frame.ambient),
+                      u_exposure=EXPOSURE, u_inv_view=view.inv_view, u_far=float(view.far),
+                      **(view.ray_uniforms() if self.effects or self.inline else {}))
+        if self.inline:
+            self._draw_tiles(view, samplers, values, read_direct)
+            return
         bind_textures(self.prog, self.targets, **samplers)
         if not has_vl and "u_volumetric" in self.prog:
             self.prog["u_volumetric"].value = 0  # never sampled; keep the unit valid
-        set_uniforms(self.prog, u_has_volumetric=int(has_vl), u_ambient=float(frame.ambient),
-                     u_exposure=EXPOSURE, u_inv_view=view.inv_view, u_far=float(view.far),
-                     **(view.ray_uniforms() if self.effects else {}))
+        set_uniforms(self.prog, **values)
         self.vao.render()
 
+    def _draw_tiles(self, view, samplers: dict, values: dict, read_direct: bool) -> None:
+        """One-pass lighting: one draw per group of tiles reached by the same lights."""
+        lights = view.lights[:LIGHT_SLOTS]
+        vec, mats = light_rows(view, lights, int(self.settings.shadow_size))
+        groups = tile_groups(vec[3], view.size)
+        self.last_groups = len(groups)
+        blocks = b"".join(pack_block(vec, mats, which, self.stride) for which, _ in groups)
+        if len(blocks) > self.ubo.size:
+            self.ubo.orphan(2 * len(blocks))
+        self.ubo.write(blocks)
+        verts = np.concatenate([v for _, v in groups])
+        if verts.nbytes > self.tiles.size:
+            self.tiles.orphan(2 * verts.nbytes)    # the vertex arrays keep the buffer
+        self.tiles.write(verts.tobytes())
+        first = 0
+        for k, (which, v) in enumerate(groups):
+            prog, vao = self._program(read_direct, len(which))
+            bind_textures(prog, self.targets, **samplers)
+            if "u_volumetric" in prog and "u_volumetric" not in samplers:
+                prog["u_volumetric"].value = 0   # never sampled; keep the unit valid
+            unit = len(samplers)
+            for j, i in enumerate(which):
+                self.targets.get(lights[i].shadow_map).use(location=unit + j)
+            if which:   # (moderngl takes a one-element array as a scalar)
+                units = tuple(range(unit, unit + len(which)))
+                prog["u_shadow"].value = units if len(units) > 1 else units[0]
+            self.ubo.bind_to_uniform_block(0, offset=k * self.stride, size=BLOCK_BYTES)
+            if "Lights" in prog:
+                prog["Lights"].binding = 0
+            set_uniforms(prog, u_size=tuple(float(x) for x in view.size), **values)
+            vao.render(moderngl.TRIANGLES, vertices=len(v), first=first)
+            first += len(v)
+
     def release(self):
-        """Free the shader program and its vertex array."""
-        self.vao.release(), self.prog.release()
+        """Free the shader programs, their vertex arrays and the light and tile buffers."""
+        for prog, vao in self._progs.values():
+            vao.release(), prog.release()
+        for buf in (self.ubo, self.tiles):
+            if buf is not None:
+                buf.release()

@@ -19,6 +19,7 @@ import numpy as np
 
 from umbra.engine.gl import shaders
 from umbra.engine.gl.geometry import cone_volume
+from umbra.engine.gl.light_batch import LIGHT_SLOTS
 from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
 
 SHADOW_NORMAL_OFFSET = 1.5  # shadow texels
@@ -99,6 +100,9 @@ class SpotlightPass(Pass):
             "SHADOW_PCF": int(settings.shadow_pcf),
             "SHADOW_NORMAL_OFFSET": float(SHADOW_NORMAL_OFFSET),
         })
+        # One-pass lighting: the resolve shades the first LIGHT_SLOTS lights itself; this
+        # pass draws only the ones beyond (engine/gl/light_batch.py).
+        self.first = LIGHT_SLOTS if getattr(settings, "lighting", "deferred") == "one_pass" else 0
         self.vbo = ctx.buffer(cone_volume().tobytes())
         self.vao = ctx.vertex_array(self.prog, [(self.vbo, "3f", "in_position")])
 
@@ -108,12 +112,16 @@ class SpotlightPass(Pass):
         self.targets.ensure("shadow", (w, h), 2, "f2")
 
     def execute(self, frame, view):
-        """Clear ``direct`` and ``shadow``, then add the light of every ``view.lights``."""
+        """Clear ``direct`` and ``shadow``, then add the light of every ``view.lights``
+        (with one-pass lighting: of those beyond the resolve's batch, if any)."""
+        lights = view.lights[self.first:]
+        if self.first and not lights:
+            return      # the resolve lights every one of them and reads no ``direct``
         # Clear through a colour-only framebuffer: the zbuffer belongs to the G-buffer.
         self.targets.framebuffer(("direct", "shadow")).clear(0.0, 0.0, 0.0, 0.0)
         fbo = self.targets.framebuffer(("direct", "shadow"), "zbuffer")
         fbo.use()
-        if not view.lights:
+        if not lights:
             return
         ctx = self.ctx
         w, h = view.size
@@ -125,7 +133,7 @@ class SpotlightPass(Pass):
         try:
             set_uniforms(self.prog, u_inv_proj=view.inv_proj, u_inv_view=view.inv_view,
                          u_size=(float(w), float(h)), u_far=float(view.far))
-            for lv in view.lights:
+            for lv in lights:
                 light = lv.light
                 model = light_model_matrix(light, light_basis(light.direction))
                 bind_textures(self.prog, self.targets, u_depth="depth", u_normal="normal",
