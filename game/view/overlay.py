@@ -43,11 +43,12 @@ def tile_flags(pixels: np.ndarray, previous: np.ndarray | None) -> tuple[np.ndar
         Tiles whose pixels differ from ``previous``; tiles with any alpha > 0.
     """
     r, c = pixels.shape[0] // TILE, pixels.shape[1] // TILE
-    tiles = pixels.reshape(r, TILE, c, TILE)
-    visible = (tiles >= np.uint32(1 << 24)).any(axis=(1, 3))
+    # Two pixels per uint64: half the element count for numpy's compares.
+    tiles = pixels.view(np.uint64).reshape(r, TILE, c, TILE // 2)
+    visible = (tiles & np.uint64(0xFF000000FF000000)).any(axis=(1, 3))
     if previous is None:
         return np.ones((r, c), bool), visible
-    changed = (tiles != previous.reshape(r, TILE, c, TILE)).any(axis=(1, 3))
+    changed = (tiles != previous.view(np.uint64).reshape(r, TILE, c, TILE // 2)).any(axis=(1, 3))
     return changed, visible
 
 
@@ -106,6 +107,8 @@ class TiledOverlay:
         self.texture = self.ctx.texture((cols * TILE, rows * TILE), 4)
         self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self.pixels = np.zeros((rows * TILE, cols * TILE), np.uint32)
+        self._swizzle = None
+        self._tiles_raw = None
         self.held = None          # what the texture holds (None: nothing valid)
 
     def _ensure_vao(self, n: int) -> None:
@@ -135,7 +138,9 @@ class TiledOverlay:
         if tuple(surface.get_size()) != self.size:
             self.resize(surface.get_size())
         w, h = self.size
-        self.texture.swizzle = swizzle_of(surface.get_masks())
+        swizzle = swizzle_of(surface.get_masks())
+        if swizzle != getattr(self, "_swizzle", None):   # setting it costs a texture re-validation
+            self.texture.swizzle = self._swizzle = swizzle
         pitch = surface.get_pitch() // 4
         src = np.frombuffer(surface.get_buffer().raw, np.uint32).reshape(h, pitch)
         self.pixels[:h, :w] = src[:, :w]
@@ -149,8 +154,11 @@ class TiledOverlay:
         self.last_drawn = len(xs)
         if not len(xs):
             return
-        self._ensure_vao(len(xs))
-        self.tiles.write(np.column_stack([xs, ys]).astype(np.int32).tobytes())
+        raw = np.column_stack([xs, ys]).astype(np.int32).tobytes()
+        if raw != getattr(self, "_tiles_raw", None):   # a write waits for draws using it
+            self._ensure_vao(len(xs))
+            self.tiles.write(raw)
+            self._tiles_raw = raw
         fbo.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         self.ctx.enable(moderngl.BLEND)
