@@ -5,7 +5,7 @@
     python bench/frame.py cache [--runs 7] [--levels warehouse courtyard stress]
     python bench/frame.py split [--runs 5]
     python bench/frame.py fixed [--runs 9] [--size 960x540] [--presets medium]
-    python bench/frame.py picture --views 352x192 640x368 --out docs/img/settled.png
+    python bench/frame.py picture --views 336x192 --out docs/img/settled.png
 
 ``presets`` (default): for each level, one renderer per preset (``PRESETS``, at
 ``--size``), all alive at once, and
@@ -42,9 +42,10 @@ rotating order within each round; each is timed at the smallest scale and at twi
 side, and the *fixed* cost of a part is the intercept of its time against pixel count
 (``(4 t_small - t_large) / 3``): what does not shrink with the view.
 
-``picture``: the warehouse's default view at ``--presets``' first preset rendered at each
-of ``--views`` (8 frames of a still view), each stretched to the window ``--size`` as
-the game shows it (``Renderer.blit``), side by side in one PNG (``--out``).
+``picture``: the warehouse's default view at ``--presets``' first preset, the guards
+walking for 12 frames, rendered at each of ``--views`` before (``shadow_fit`` 0) and
+after, each stretched to the window ``--size`` as the game shows it (``Renderer.blit``),
+side by side in one PNG (``--out``).
 
 ``split``: where ``baseline``'s volumetric and AO time goes: the march and the cross
 filter timed apart, at ``vl_steps`` 12 and 2 and with ``vl_filter`` 0, and the AO and
@@ -411,29 +412,33 @@ def run_picture(args, ctx, size) -> None:
     from PIL import Image
 
     level = load_level(resolve_level(args.levels[0]))
-    frame = build_frame(level, default_camera(level, side="north"), 0.0)
+    cam = default_camera(level, side="north")
+    frames = [build_frame(level, cam, k / 30.0) for k in range(12)]   # the guards walk
     screen = ctx.simple_framebuffer(size)
     panels = []
     for text in args.views:
         w, h = (int(x) for x in text.lower().split("x"))
-        r = standard_renderer(ctx, PRESETS[args.presets[0]].with_(width=w, height=h))
-        for _ in range(8):
-            r.render(frame)
-        screen.use()
-        screen.clear(0.0, 0.0, 0.0, 1.0)
-        r.blit(screen)
-        img = np.frombuffer(screen.read(components=3), np.uint8).reshape(size[1], size[0], 3)[::-1]
-        panels.append(img)
-        r.release()
+        preset = PRESETS[args.presets[0]].with_(width=w, height=h)
+        for s in (preset.with_(shadow_fit=0.0), preset):             # before, after
+            r = standard_renderer(ctx, s)
+            for fr in frames:
+                r.render(fr)
+            screen.use()
+            screen.clear(0.0, 0.0, 0.0, 1.0)
+            r.blit(screen)
+            img = np.frombuffer(screen.read(components=3), np.uint8).reshape(size[1], size[0], 3)
+            panels.append(img[::-1])
+            r.release()
     Image.fromarray(np.concatenate(panels, axis=1)).save(args.out)
-    print(f"wrote {args.out}: {' | '.join(args.views)} stretched to {size[0]}x{size[1]}")
+    print(f"wrote {args.out}: at {', '.join(args.views)}, before (shadow_fit 0) | after, "
+          f"stretched to {size[0]}x{size[1]}, frame {len(frames)} of a walk")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("what", nargs="?", choices=("presets", "cache", "split", "fixed", "picture"),
                     default="presets")
-    ap.add_argument("--views", nargs="+", default=["352x192", "640x368"], help="picture: 3D view sizes")
+    ap.add_argument("--views", nargs="+", default=["336x192"], help="picture: 3D view sizes")
     ap.add_argument("--out", default="settled.png", help="picture: the PNG to write")
     ap.add_argument("--presets", nargs="+", default=None,
                     choices=sorted(PRESETS))
