@@ -320,13 +320,14 @@ class PlayFrame:
         self.hud = HudLayer(ctx, window, tiled=tiled_hud)
         self.screen = ctx.simple_framebuffer(window)
 
-    def draw(self, world, camera) -> dict:
-        """Draw one frame as ``Session.draw`` does; seconds per part."""
+    def draw(self, world, camera, clock: str = "wall") -> dict:
+        """Draw one frame as ``Session.draw`` does; seconds per part (the passes by
+        ``clock``: wall, or GL timer queries on a GPU)."""
         from umbra.game.view.hud import draw_hud
         from umbra.game.view.scene import frame_of
 
         ctx = self.ctx
-        self.r.render(frame_of(world, camera), timed="wall")
+        self.r.render(frame_of(world, camera), timed=clock)
         out = dict(self.r.pass_times)
         t0 = time.perf_counter()
         self.screen.use()
@@ -348,7 +349,7 @@ class PlayFrame:
         self.screen.release()
 
 
-def measure_fixed(ctx, level_name: str, names, window, runs: int) -> dict:
+def measure_fixed(ctx, level_name: str, names, window, runs: int, clock: str = "wall") -> dict:
     import os as _os
 
     _os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
@@ -375,7 +376,7 @@ def measure_fixed(ctx, level_name: str, names, window, runs: int) -> dict:
         world = step(world, None)
         order = keys[k % len(keys):] + keys[:k % len(keys)]
         for key in order:
-            t = configs[key].draw(world, cam)
+            t = configs[key].draw(world, cam, clock)
             if k >= 3:                      # warm-up: compile, caches, history
                 times[key].append(t)
     out = {}
@@ -393,7 +394,7 @@ def measure_fixed(ctx, level_name: str, names, window, runs: int) -> dict:
 
 def run_fixed(args, ctx, size) -> None:
     for level in args.levels:
-        res = measure_fixed(ctx, level, args.presets, size, args.runs)
+        res = measure_fixed(ctx, level, args.presets, size, args.runs, args.clock)
         small, large = res["sizes"]
         print(f"\n### {level}: window {size[0]}x{size[1]}, 3D view {small[0]}x{small[1]} "
               f"(smallest scale) and {large[0]}x{large[1]}\n")
