@@ -26,6 +26,11 @@ class RenderSettings:
         its map was drawn keeps that map and the pose it was drawn from (its shadow
         stays where the light was, at most ~t texels off); 0 (default): every move
         re-renders (``Renderer._shadow_pose``).
+    shadow_fit : float
+        Texels per screen pixel of a moving light's shadow map: a light that moved in
+        the last few frames gets a map about as wide as its lit volume on screen, times
+        this, rounded up to a power of two and at most ``shadow_size``
+        (:mod:`umbra.engine.gl.shadow_size`); 0 (default): every map is ``shadow_size``.
     ao : bool
         Enable Alchemy AO (otherwise AO = 1).
     ao_samples : int
@@ -99,6 +104,12 @@ class RenderSettings:
         full-resolution normal fetch; ``shaders/common/upsample.glsl``).
     fxaa : bool
         FXAA-style anti-aliasing of ``final`` (:mod:`umbra.engine.gl.passes.fxaa`).
+    lighting : str
+        ``"deferred"``: each spotlight's cone volume is drawn into ``direct``, which the
+        resolve reads. ``"one_pass"``: the resolve shades every pixel with the visible
+        spotlights itself, batched in one uniform buffer and skipped outside their screen
+        rectangles, reading the G-buffer once (:mod:`umbra.engine.gl.light_batch`; lights
+        beyond its slots still go through ``direct``).
     """
 
     width: int = 960
@@ -107,6 +118,7 @@ class RenderSettings:
     shadow_pcf: int = 1
     shadow_cache: bool = True
     shadow_reuse_texels: float = 0.0
+    shadow_fit: float = 0.0
     ao: bool = True
     ao_samples: int = 12
     ao_radius: float = 0.6
@@ -134,6 +146,11 @@ class RenderSettings:
     ambient_hemi: float = 0.0
     upsample_normals: bool = True
     fxaa: bool = False
+    lighting: str = "deferred"
+
+    def __post_init__(self):
+        if self.lighting not in ("deferred", "one_pass"):
+            raise ValueError(f"lighting must be 'deferred' or 'one_pass', got {self.lighting!r}")
 
     def with_(self, **changes) -> "RenderSettings":
         """A copy with some fields changed."""
@@ -152,7 +169,7 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # and the normal-dependent ambient. bench/frame.py measures them against "baseline"
 # (docs/benchmarks.md, "Frame budget").
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
-             ambient_hemi=0.5, shadow_reuse_texels=0.5)
+             ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0)
 
 PRESETS = {
     "baseline": BASELINE,
@@ -164,3 +181,7 @@ PRESETS = {
     "high": RenderSettings(width=1280, height=720, shadow_size=2048, shadow_pcf=2, ao_samples=8,
                            vl_steps=12, **{**_FAST, "ao_blur": True}, ao_blur_radius=2, fxaa=True),
 }
+# ``medium`` with the one-pass lighting in the resolve (engine/gl/light_batch.py), so
+# bench/frame.py compares both in one run. Not the default: on llvmpipe the cone volumes'
+# rasterisation culls more tightly than screen tiles can (docs/benchmarks.md).
+PRESETS["medium_one_pass"] = PRESETS["medium"].with_(lighting="one_pass")
