@@ -248,6 +248,16 @@ class _Checker:
             return None
         return v
 
+    def boolean(self, table, key, path, default):
+        """A TOML boolean (``true`` / ``false``); strings and numbers are errors."""
+        v = table.get(key, _MISSING)
+        if v is _MISSING:
+            return default
+        if not isinstance(v, bool):
+            self.err(f"{path}.{key}", f"expected true or false, got {_typename(v)} {_show(v)}")
+            return None
+        return v
+
     def choice(self, table, key, path, options, default):
         v = self.string(table, key, path, default)
         if v is not None and v not in options:

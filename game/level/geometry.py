@@ -87,11 +87,12 @@ def _labels(fps, limit=4) -> str:
 
 
 def check_geometry(ck, wmin, wmax, start, emin, emax, boxes, meshes, lamps, guards,
-                   radius, method: str = "vectorised"):
+                   radius, method: str = "vectorised", use_radius: float = 1.0):
     """Record every geometric problem of the parsed elements on ``ck``.
 
     ``method`` is ``"vectorised"`` (default) or ``"loop"`` (one distance call per
     point/segment and footprint: the former algorithm, same messages in the same order).
+    ``use_radius`` is how far (m) from a lamp's switch the player may stand to work it.
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
@@ -154,14 +155,87 @@ def check_geometry(ck, wmin, wmax, start, emin, emax, boxes, meshes, lamps, guar
                                          f"{d[s, f]:.2f} m from {fps[f].label}; a guard needs "
                                          f"{radius:.2f} m of clearance", where)
 
+    switches_ok = _check_switch_points(ck, lamps, wmin, wmax, fps, polys)
+    grid = None
+    if start_ok and (exit_ok or switches_ok):
+        grid = WalkGrid.from_footprints(wmin, wmax, fps, cell=check_cell(wmin, wmax),
+                                        radius=radius)
     if start_ok and exit_ok:
-        check_reachable(ck, wmin, wmax, start, emin, emax, fps, radius)
+        check_reachable(ck, wmin, wmax, start, emin, emax, fps, radius, grid)
+    if start_ok and switches_ok:
+        check_switches_reachable(ck, grid, start, lamps, switches_ok, use_radius)
 
 
-def check_reachable(ck, wmin, wmax, start, emin, emax, fps, radius) -> None:
-    """The exit zone must hold a point the player can stand on, reachable from the start."""
+SWITCH_SHARE_DISTANCE = 0.05
+"""Two switches closer than this (m, one walk-grid cell) are one switch point: an error."""
+
+
+def _check_switch_points(ck, lamps, wmin, wmax, fps, polys) -> dict:
+    """Each switch inside the world, not inside a footprint, not another lamp's switch.
+
+    Returns {lamp index: switch point} of the switches that passed."""
+    ok = {}
+    for i, lamp in enumerate(lamps):
+        if lamp.switch is None:
+            continue
+        q = np.asarray(lamp.switch, float)
+        p, where = f"lamp[{i}].switch", ("point", tuple(q))
+        if not _inside_world(q, wmin, wmax):
+            ck.err(p, f"point {_pt(q)} is outside the world {_pt(wmin)}-{_pt(wmax)}", where)
+            continue
+        d = polys.point_distances(q[None], 0.01)[0] if fps else np.zeros(0)
+        inside = np.flatnonzero(d <= 0.0)
+        if len(inside):
+            ck.err(p, f"point {_pt(q)} is inside {fps[inside[0]].label}", where)
+            continue
+        other = next((j for j, r in ok.items()
+                      if np.linalg.norm(r - q) < SWITCH_SHARE_DISTANCE), None)
+        if other is not None:
+            ck.err(p, f"point {_pt(q)} is already the switch of lamp[{other}] "
+                      f"'{lamps[other].name}'; each lamp needs its own switch", where)
+            continue
+        ok[i] = q
+    return ok
+
+
+def check_switches_reachable(ck, grid, start, lamps, switches: dict, use_radius) -> None:
+    """The player must be able to walk to within ``use_radius`` of every switch.
+
+    A switch counts as reachable when a free walk-grid cell of the start's component
+    has its centre within ``use_radius`` of the switch point (the player can stand
+    there: the grid is inflated by the player's radius)."""
+    la = grid.component(start)
+    if la == 0:
+        return   # reported with the exit
+    for i, q in switches.items():
+        c = grid.to_cell(q)
+        r = int(np.ceil(use_radius / grid.cell)) + 1
+        i0, i1 = max(c[0] - r, 0), min(c[0] + r + 1, grid.shape[0])
+        j0, j1 = max(c[1] - r, 0), min(c[1] + r + 1, grid.shape[1])
+        labels = np.zeros(0, int)
+        if i0 < i1 and j0 < j1:
+            ii, jj = np.nonzero(grid.free[i0:i1, j0:j1])
+            cells = np.column_stack([ii + i0, jj + j0])
+            near = np.linalg.norm(grid.to_world(cells) - q, axis=1) <= use_radius
+            labels = grid.labels[cells[near, 0], cells[near, 1]]
+        p, where = f"lamp[{i}].switch", ("point", tuple(q))
+        if len(labels) == 0:
+            ck.err(p, f"switch {_pt(q)} has no floor within the use radius {use_radius:g} m "
+                      f"where the player (radius {grid.radius:g} m) can stand", where)
+        elif not (labels == la).any():
+            walls = grid.blockers(int(labels[0]))
+            by = f": it is closed off by {_labels(walls)}" if walls else ""
+            ck.err(p, f"switch {_pt(q)} cannot be reached on foot from the player start "
+                      f"{_pt(start)}{by}", where)
+
+
+def check_reachable(ck, wmin, wmax, start, emin, emax, fps, radius, grid=None) -> None:
+    """The exit zone must hold a point the player can stand on, reachable from the start.
+
+    ``grid`` is the level's walk grid at :func:`check_cell` when the caller has built it."""
     cell = check_cell(wmin, wmax)
-    grid = WalkGrid.from_footprints(wmin, wmax, fps, cell=cell, radius=radius)
+    if grid is None:
+        grid = WalkGrid.from_footprints(wmin, wmax, fps, cell=cell, radius=radius)
     rect = ("rect", (tuple(emin), tuple(emax)))
     reach = grid.rect_reach_labels(emin, emax)
     if len(reach) == 0:

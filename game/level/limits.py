@@ -43,7 +43,8 @@ GUARD_MAX_SPEED = 10.0
 
 # Tuning fields that may be 0 (the others must be > 0, or >= their lower bound below).
 _TUNING_MAY_BE_ZERO = {"see_threshold", "decay_rate", "peripheral_margin", "close_radius",
-                       "noise_radius", "search_time", "suspicious_at"}
+                       "noise_radius", "search_time", "suspicious_at",
+                       "use_seconds", "switch_noise", "relight_seconds"}
 
 PLAYER_MAX_SPEED = 20.0
 """Fastest player speed (m/s) a level may set: walk, sneak and sprint."""
@@ -79,6 +80,10 @@ _TUNING_BOUNDS: dict[str, tuple[float, float]] = {
     "investigate_speed": (0.0, GUARD_MAX_SPEED),  # m/s, as a guard's patrol speed
     "suspicious_pause": (0.0, 60.0),      # s
     "search_radius": (0.0, 100.0),        # m
+    "use_radius": (0.05, 10.0),           # m, player centre to a lamp's switch
+    "use_seconds": (0.0, 10.0),           # s the player stands still at a switch
+    "switch_noise": (0.0, 1000.0),        # m, a switch is heard within it
+    "relight_seconds": (0.0, 60.0),       # s a guard takes to relight a lamp
 }
 
 # -- untrusted input: caps on what a level file may make the loader do ----------------

@@ -56,10 +56,17 @@ class MeshInstance:
 
 @dataclass(frozen=True, eq=False)
 class Lamp:
-    """A static spotlight of the level."""
+    """A static spotlight of the level.
+
+    ``switch`` is the (2,) floor point (x, z) of the lamp's switch, or None for a lamp
+    that cannot be switched; ``on`` is its state when the level starts (a lamp without
+    a switch is always on).
+    """
 
     name: str
     light: Spotlight
+    switch: np.ndarray | None = None
+    on: bool = True
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,6 +129,22 @@ class Level:
     def box_max(self) -> np.ndarray:
         """(B, 3) maximum corners of all boxes, in file order."""
         return _ro(np.array([b.max for b in self.boxes]).reshape(-1, 3))
+
+    @cached_property
+    def lamps_on_at_start(self) -> np.ndarray:
+        """(L,) bool: each lamp's state when the level starts, in file order."""
+        return _ro([bool(lp.on) for lp in self.lamps], bool).reshape(-1)
+
+    @cached_property
+    def switch_lamps(self) -> np.ndarray:
+        """(S,) int: the indices (file order) of the lamps that have a switch."""
+        return _ro([i for i, lp in enumerate(self.lamps) if lp.switch is not None],
+                   np.int64).reshape(-1)
+
+    @cached_property
+    def switch_points(self) -> np.ndarray:
+        """(S, 2) floor points of the switches, in :attr:`switch_lamps` order."""
+        return _ro([self.lamps[i].switch for i in self.switch_lamps]).reshape(-1, 2)
 
     @cached_property
     def box_names(self) -> tuple[str, ...]:

@@ -43,7 +43,7 @@ _LEVEL_KEYS = ("name", "description", "ambient")
 _WORLD_KEYS = ("min", "max", "floor_color")
 _BOX_KEYS = ("name", "min", "max", "color")
 _LAMP_KEYS = ("name", "position", "direction", "target", "outer_angle", "inner_angle",
-              "range", "intensity", "color")
+              "range", "intensity", "color", "switch", "on")
 _GUARD_KEYS = ("name", "patrol", "mode", "speed", "light")
 _GUARD_LIGHT_KEYS = tuple(GUARD_LIGHT_DEFAULTS)
 
@@ -79,7 +79,8 @@ def build(ck: _Checker, doc: dict, path: Path):
     tuning = _read_tuning(ck, doc)
     if world_ok:
         check_geometry(ck, wmin, wmax, start, emin, emax, boxes, meshes, lamps, guards,
-                       getattr(tuning, "player_radius", PLAYER_RADIUS))
+                       getattr(tuning, "player_radius", PLAYER_RADIUS),
+                       use_radius=getattr(tuning, "use_radius", 1.0))
     if ck.errors:
         ck.partial = _partial(path, name, description, wmin, wmax, world_ok, floor_color,
                               ambient, boxes, meshes, lamps, start, emin, emax, guards, tuning)
@@ -248,6 +249,7 @@ def _read_lamps(ck: _Checker, doc: dict, names: _Names) -> list:
         rng = ck.number(t, "range", p, gt=0.0, le=1000.0)
         inten = ck.number(t, "intensity", p, gt=0.0)
         col = ck.color(t, "color", p, DEFAULT_LAMP_COLOR)
+        switch, on = _lamp_switch(ck, t, p)
         names.claim(nm, p)
         if pos is not None:
             ck.place_since(n0, ("point", (pos[0], pos[2])))
@@ -259,8 +261,22 @@ def _read_lamps(ck: _Checker, doc: dict, names: _Names) -> list:
             except ValueError as exc:
                 ck.err(p, f"invalid spotlight: {exc}")
                 continue
-            lamps.append(Lamp(name=nm, light=light))
+            lamps.append(Lamp(name=nm, light=light,
+                              switch=None if switch is None else _ro(switch), on=on))
     return lamps
+
+
+def _lamp_switch(ck: _Checker, t: dict, p: str):
+    """A lamp's ``switch`` floor point (or None) and start state ``on`` (True unless set)."""
+    switch = ck.vec(t, "switch", p, 2, default=None) if "switch" in t else None
+    on = ck.boolean(t, "on", p, True)
+    if "switch" in t and "position" not in t:
+        ck.err(f"{p}.switch", "a switch needs its lamp's 'position'",
+               None if switch is None else ("point", tuple(switch)))
+    if on is False and "switch" not in t:
+        ck.err(f"{p}.on", "a lamp without a 'switch' is always on (add switch = [x, z] "
+                          "or remove 'on = false')")
+    return switch, on
 
 
 def _read_guards(ck: _Checker, doc: dict, names: _Names) -> list:

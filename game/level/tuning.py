@@ -69,6 +69,15 @@ class Tuning:
     search_radius : float = 2.5
         Radius (m) around the investigated point within which a guard that got there
         wanders to random (seeded) spots until the search times out.
+    use_radius : float = 1.0
+        A lamp's switch is in reach when the player's centre is within this (m, on the
+        floor) of the switch point.
+    use_seconds : float = 0.4
+        Seconds the player stands still while working a switch.
+    switch_noise : float = 3.0
+        Radius (m) within which guards hear a switch being worked.
+    relight_seconds : float = 2.0
+        Seconds a guard stands at a dark lamp's switch before it is lit again.
     """
 
     see_threshold: float = 0.15
@@ -98,3 +107,7 @@ class Tuning:
     investigate_speed: float = 1.0
     suspicious_pause: float = 1.0
     search_radius: float = 2.5
+    use_radius: float = 1.0
+    use_seconds: float = 0.4
+    switch_noise: float = 3.0
+    relight_seconds: float = 2.0
