@@ -17,6 +17,7 @@ from umbra.game.view.camera import cutaway
 from umbra.game.world.bodies import GUARD_SIZE, body_boxes
 from umbra.game.world.lights import level_lights
 from umbra.game.world.patrol import Route
+from umbra.game.world.switches import lamps_on_of
 
 GUARD_COLOR = (0.55, 0.12, 0.1)
 PLAYER_COLOR = (0.15, 0.35, 0.6)
@@ -33,6 +34,14 @@ EXIT_BEACON_ANGLE = 8.0
 pointing straight up, so its volumetric beam shows the way from afar."""
 
 EXIT_BEACON_INTENSITY = 40.0
+
+SWITCH_PLATE_SIZE = (0.36, 0.03, 0.36)
+"""Width, height and depth (m) of a switch's floor plate. As flat as the exit marker, so
+the shadow it casts on screen is one no sample point of the player is in (detection
+does not know the plates)."""
+
+SWITCH_ON_COLOR = (0.95, 0.78, 0.3)
+SWITCH_OFF_COLOR = (0.16, 0.18, 0.24)
 
 
 _MESH_KEYS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
@@ -85,6 +94,18 @@ def exit_beacon(level: Level) -> Spotlight:
                      range=12.0, intensity=EXIT_BEACON_INTENSITY, color=EXIT_COLOR)
 
 
+def switch_plates(level: Level, lamps_on) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(S, 3) min / max / colour of the switches' floor plates, in ``switch_lamps`` order.
+
+    A plate is :data:`SWITCH_PLATE_SIZE` centred on the switch point, coloured
+    :data:`SWITCH_ON_COLOR` while its lamp is lit and :data:`SWITCH_OFF_COLOR` while not."""
+    pts = np.asarray(level.switch_points, float).reshape(-1, 2)
+    lo, hi = body_boxes(pts, SWITCH_PLATE_SIZE)
+    lit = np.asarray(lamps_on, bool)[level.switch_lamps]
+    cols = np.where(lit[:, None], np.array(SWITCH_ON_COLOR), np.array(SWITCH_OFF_COLOR))
+    return lo, hi, cols
+
+
 def guard_poses_at(level: Level, time: float) -> tuple[np.ndarray, np.ndarray]:
     """Guards' (G, 2) positions and (G,) headings at ``time`` walking their patrols undisturbed."""
     pos = np.zeros((len(level.guards), 2))
@@ -118,7 +139,8 @@ def default_camera(level: Level, side: str = "south") -> Camera:
 def build_frame(level: Level, camera: Camera, time: float,
                 guard_pos: np.ndarray | None = None, guard_heading: np.ndarray | None = None,
                 guard_yaw: np.ndarray | None = None, player_xz=None,
-                player_height: float | None = None, show_exit: bool = True) -> FrameDescription:
+                player_height: float | None = None, show_exit: bool = True,
+                lamps_on: np.ndarray | None = None) -> FrameDescription:
     """Describe one frame of ``level``.
 
     Guards default to their undisturbed patrol poses at ``time``; ``player_xz`` (2,)
@@ -148,12 +170,18 @@ def build_frame(level: Level, camera: Camera, time: float,
     show_exit : bool
         Draw the exit: its floor marker (a box after the level's boxes) and its light
         column (:func:`exit_beacon`, after the level's lights).
+    lamps_on : ndarray, shape (L,), bool, optional
+        Which lamps are lit (default: ``level.lamps_on_at_start``). A lamp that is off
+        is not in the frame's lights at all, so it has no lit floor, no beam and no
+        shadow map in this very frame, and the renderer's temporal passes reject their
+        history where it shone last frame (as for a light that moved).
 
     Returns
     -------
     FrameDescription
         The level's boxes, the exit marker, then one :data:`GUARD_SIZE` body box per guard, then the
-        player's box (``2 * tuning.player_radius`` square); the level's meshes; every light
+        player's box (``2 * tuning.player_radius`` square), then one plate per lamp switch
+        (:func:`switch_plates`); the level's meshes; every lit light
         from :func:`umbra.game.world.lights.level_lights`; ambient, floor rectangle and colour;
         with a player, the overhead boxes that would hide it from ``camera``
         (:func:`umbra.game.view.camera.cutaway`) as ``camera_hidden``.
@@ -173,6 +201,10 @@ def build_frame(level: Level, camera: Camera, time: float,
         h = level.tuning.player_height if player_height is None else player_height
         pmin, pmax = body_boxes(np.asarray(player_xz, float).reshape(1, 2), (2 * r, h, 2 * r))
         mins.append(pmin), maxs.append(pmax), cols.append(np.array([PLAYER_COLOR]))
+    on = level.lamps_on_at_start if lamps_on is None else np.asarray(lamps_on, bool)
+    if len(level.switch_lamps):
+        smin, smax, scol = switch_plates(level, on)
+        mins.append(smin), maxs.append(smax), cols.append(scol)
     meshes = tuple(Mesh(key=mesh_key(level, m), vertices=m.vertices, faces=m.faces,
                         color=tuple(m.color)) for m in level.meshes)
     box_min, box_max = np.vstack(mins), np.vstack(maxs)
@@ -190,7 +222,7 @@ def build_frame(level: Level, camera: Camera, time: float,
     return FrameDescription(
         camera=camera,
         box_min=box_min, box_max=box_max, box_color=np.vstack(cols),
-        spotlights=level_lights(level, guard_pos, guard_heading, time, guard_yaw)
+        spotlights=level_lights(level, guard_pos, guard_heading, time, guard_yaw, on)
         + ((exit_beacon(level),) if show_exit else ()),
         meshes=meshes, ambient=level.ambient,
         # The floor runs on past the outer walls, so a camera looking over them sees
@@ -204,4 +236,5 @@ def build_frame(level: Level, camera: Camera, time: float,
 def frame_of(world, camera) -> FrameDescription:
     """What the renderer draws for ``world`` (a :class:`umbra.game.world.World`) seen by ``camera``."""
     return build_frame(world.level, camera, world.time, world.guard_pos, world.guard_heading,
-                       world.guard_yaw, world.player_pos, world.player_height)
+                       world.guard_yaw, world.player_pos, world.player_height,
+                       lamps_on=lamps_on_of(world))

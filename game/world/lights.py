@@ -136,8 +136,19 @@ def guard_spotlight(light: GuardLight, pos_xz, heading: float, yaw_offset: float
                      intensity=light.intensity, color=tuple(light.color))
 
 
+def lamp_lights(level: Level, lamps_on: np.ndarray | None = None) -> list[Spotlight]:
+    """The level's lamps that are lit (``lamps_on``, (L,) bool; None: all), file order."""
+    if lamps_on is None:
+        return [lamp.light for lamp in level.lamps]
+    on = np.asarray(lamps_on, bool).reshape(-1)
+    if len(on) != len(level.lamps):
+        raise ValueError(f"lamps_on has {len(on)} entries for {len(level.lamps)} lamps")
+    return [lamp.light for lamp, lit in zip(level.lamps, on) if lit]
+
+
 def level_lights(level: Level, guard_pos: np.ndarray, guard_heading: np.ndarray,
-                 time: float, guard_yaw: np.ndarray | None = None) -> tuple[Spotlight, ...]:
+                 time: float, guard_yaw: np.ndarray | None = None,
+                 lamps_on: np.ndarray | None = None) -> tuple[Spotlight, ...]:
     """All spotlights of the level: lamps first, then one per guard.
 
     ``guard_yaw`` overrides the sweep offsets (the simulation tracks them itself);
@@ -155,15 +166,18 @@ def level_lights(level: Level, guard_pos: np.ndarray, guard_heading: np.ndarray,
         guard g).
     guard_yaw : ndarray, shape (G,), optional
         Sweep offsets in radians, overriding the default.
+    lamps_on : ndarray, shape (L,), bool, optional
+        Which lamps are lit; a lamp that is off gives no light and is left out. None:
+        every lamp.
 
     Returns
     -------
     tuple of Spotlight
-        The level's lamps in file order, then one light per guard
+        The level's lit lamps in file order, then one light per guard
         (:func:`guard_spotlight`), each lamp pulled back so that its arm crosses none
         of the level's solids (:func:`level_solids`).
     """
-    lights = [lamp.light for lamp in level.lamps]
+    lights = lamp_lights(level, lamps_on)
     solids = level_solids(level) if level.guards else None
     eye_h = level.tuning.guard_eye_height
     for g, guard in enumerate(level.guards):
