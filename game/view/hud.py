@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from umbra.game.view.camera import project
+from umbra.game.world.switches import lamps_on_of, switch_in_reach
 
 SIGHT_SAMPLES = 25          # rays across a guard's view cone for its floor outline
 SIGHT_HEIGHT = 1.0          # m: the outline stops where a box blocks sight at this height
@@ -105,6 +106,29 @@ def offscreen_pointer(point, camera, size, margin: int = 40):
     return cx + r * np.cos(ang), cy + r * np.sin(ang), ang
 
 
+def use_prompt(world) -> str | None:
+    """The use key's prompt while a lamp's switch is in reach: ``"E: switch off lamp"``
+    (or ``on``) for the switch the use key would work
+    (:func:`umbra.game.world.switches.switch_in_reach`); None when none is in reach or
+    the episode is over."""
+    if world.status != "playing":
+        return None
+    k = switch_in_reach(world.level, world.player_pos)
+    if k < 0:
+        return None
+    return f"E: switch {'off' if lamps_on_of(world)[k] else 'on'} lamp"
+
+
+def _draw_use_prompt(surface, small, world, size) -> None:
+    """The use prompt (bottom centre), over a dark plate."""
+    text = use_prompt(world)
+    if text is None:
+        return
+    w, h = size
+    t = small.render(text, True, (250, 235, 170))
+    _blit_backed(surface, t, (w // 2 - t.get_width() // 2, h - 64))
+
+
 def _blit_backed(surface, text, pos) -> None:
     """Blit rendered text on a translucent dark plate, readable over any debug view."""
     import pygame
@@ -124,7 +148,8 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
     (:func:`light_meter_fraction`), with the detection threshold marked at 0.5; each
     guard on screen gets its awareness bar and a facing wedge at its feet;
     ``show_sight`` adds each guard's floor outline of what it can see
-    (:func:`sight_outline`); an off-screen exit gets a pointer at the window's edge.
+    (:func:`sight_outline`); an off-screen exit gets a pointer at the window's edge; a
+    lamp's switch in reach gets the use key's prompt (:func:`use_prompt`).
     """
     surface.fill((0, 0, 0, 0))
     small, big = fonts
@@ -140,6 +165,7 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
                               for g, x, y in bars])
     _draw_awareness(surface, big, world, bars)
     _draw_corner_text(surface, small, world, size, view, fps, extra)
+    _draw_use_prompt(surface, small, world, size)
     _draw_messages(surface, fonts, world, size, message, error, paused)
 
 

@@ -2,7 +2,8 @@
 
 What a designer sees: the floor with a 1 m grid, walls and boxes with their names,
 mesh footprints, the exit, the player start, every guard's patrol route with walking
-direction arrows, and the floor footprint of every spotlight's lit volume: the summed
+direction arrows, every lamp's switch with a line to its lamp, and the floor footprint
+of every spotlight's lit volume (lamps as the level starts them): the summed
 irradiance ``exposure * visibility`` (shadows of boxes included) sampled on a floor grid,
 drawn as a warm overlay whose opacity follows the irradiance, outlined where it crosses
 the level's ``see_threshold``. Guards' lights are shown at their first patrol point
@@ -29,12 +30,14 @@ from umbra.game.view.mapfield import (
 )
 
 PANEL_W = 250           # legend panel width (px)
-MIN_H = 470             # minimum image height (px), so the legend always fits
+MIN_H = 492             # minimum image height (px), so the legend always fits
 
 BACKGROUND = (24, 26, 30)
 EXIT_COLOR = (46, 196, 96)
 START_COLOR = (70, 150, 255)
 LAMP_COLOR = (255, 214, 64)
+LAMP_OFF_COLOR = (96, 100, 116)    # a lamp that is off when the level starts
+SWITCH_LINK_COLOR = (200, 190, 140)
 TEXT = (235, 235, 235)
 TEXT_DARK = (20, 20, 20)
 GUARD_COLORS = [(235, 64, 64), (230, 80, 200), (255, 140, 30), (160, 100, 255),
@@ -193,17 +196,7 @@ def render_map(level, scale: float | None = None):
         c = px(hull.mean(axis=0))
         _text(surf, small, mi.name, (c[0], c[1]), center=True)
 
-    # Lamps.
-    for lamp in level.lamps:
-        lt = lamp.light
-        c = px((lt.position[0], lt.position[2]))
-        d = np.array([lt.direction[0], lt.direction[2]])
-        if np.linalg.norm(d) > 1e-6:
-            tip = np.asarray(c) + d / np.linalg.norm(d) * max(10.0, 0.8 * scale)
-            pg.draw.line(surf, LAMP_COLOR, c, tuple(tip), 2)
-        pg.draw.circle(surf, (0, 0, 0), c, 7)
-        pg.draw.circle(surf, LAMP_COLOR, c, 5)
-        _text(surf, small, lamp.name, (c[0] + 8, c[1] + 4), color=LAMP_COLOR)
+    _draw_lamps(pg, surf, small, level, scale, px)
 
     # Guards' routes.
     for gi, g in enumerate(level.guards):
@@ -258,6 +251,31 @@ def render_map(level, scale: float | None = None):
     _legend(pg, surf, big, small, level, scale, W, H)
     _scale_bar(pg, surf, small, scale, W - PANEL_W + 14, H - 16)
     return surf
+
+
+def _draw_lamps(pg, surf, small, level, scale, px) -> None:
+    """Lamps (a disc, its aim as a line; dimmed while off at the start) and their switches
+    (a square plate joined to its lamp by a thin line)."""
+    for lamp in level.lamps:
+        lt = lamp.light
+        col = LAMP_COLOR if lamp.on else LAMP_OFF_COLOR
+        c = px((lt.position[0], lt.position[2]))
+        if lamp.switch is not None:
+            s = px(lamp.switch)
+            pg.draw.line(surf, (0, 0, 0), s, c, 3)
+            pg.draw.line(surf, SWITCH_LINK_COLOR, s, c, 1)
+            half = max(4, round(0.18 * scale))
+            plate = pg.Rect(round(s[0]) - half, round(s[1]) - half, 2 * half, 2 * half)
+            pg.draw.rect(surf, (0, 0, 0), plate.inflate(4, 4))
+            pg.draw.rect(surf, col, plate)
+        d = np.array([lt.direction[0], lt.direction[2]])
+        if np.linalg.norm(d) > 1e-6:
+            tip = np.asarray(c) + d / np.linalg.norm(d) * max(10.0, 0.8 * scale)
+            pg.draw.line(surf, col, c, tuple(tip), 2)
+        pg.draw.circle(surf, (0, 0, 0), c, 7)
+        pg.draw.circle(surf, col, c, 5)
+        label = lamp.name + ("" if lamp.on else " (off)")
+        _text(surf, small, label, (c[0] + 8, c[1] + 4), color=col)
 
 
 def _box_label(pg, surf, font, name, height, r):
@@ -352,6 +370,11 @@ def _legend(pg, surf, big, small, level, scale, W, H):
     row(lambda r: pg.draw.circle(surf, START_COLOR, r.center, 6), "player start")
     row(lambda r: (pg.draw.circle(surf, (0, 0, 0), r.center, 7), pg.draw.circle(surf, LAMP_COLOR, r.center, 5)),
         "lamp (line: aim)")
+    row(lambda r: (pg.draw.line(surf, SWITCH_LINK_COLOR, r.midleft, r.midright, 1),
+                   pg.draw.rect(surf, (0, 0, 0), pg.Rect(r.x - 1, r.y + 1, 12, 12)),
+                   pg.draw.rect(surf, LAMP_COLOR, pg.Rect(r.x + 1, r.y + 3, 8, 8)),
+                   pg.draw.circle(surf, LAMP_OFF_COLOR, (r.right - 4, r.centery), 5)),
+        "switch -> its lamp (grey: off)")
     def guard_swatch(r):
         pg.draw.line(surf, GUARD_COLORS[0], r.midleft, r.midright, 2)
         _arrow(pg, surf, GUARD_COLORS[0], r.midleft, (r.right, r.centery), 8)

@@ -19,11 +19,11 @@ PANEL_W = 250           # legend panel width (px)
 
 
 def map_lights(level) -> list[tuple[str, object]]:
-    """(label, Spotlight) of every lamp and of each guard's light at its first patrol
-    point, facing the second."""
+    """(label, Spotlight) of every lamp lit when the level starts (``on``) and of each
+    guard's light at its first patrol point, facing the second."""
     from umbra.game.world.lights import guard_spotlight
 
-    out = [(lamp.name, lamp.light) for lamp in level.lamps]
+    out = [(lamp.name, lamp.light) for lamp in level.lamps if lamp.on]
     for g in level.guards:
         p0, p1 = np.asarray(g.patrol[0], float), np.asarray(g.patrol[1], float)
         heading = math.atan2(p1[1] - p0[1], p1[0] - p0[0])

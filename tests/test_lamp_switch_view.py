@@ -1,0 +1,54 @@
+"""Switches in the view: the HUD's use prompt and the level map's plates and links."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pygame
+import pytest
+from test_levelmap import SHADOW, pixel
+
+from umbra.game.level import load_level_text
+from umbra.game.view.hud import use_prompt
+from umbra.game.view.levelmap import LAMP_COLOR, LAMP_OFF_COLOR, SWITCH_LINK_COLOR, save_map
+from umbra.game.world import new_world
+
+SWITCHED = SHADOW.replace("intensity = 60.0\n", "intensity = 60.0\nswitch = [2.0, 8.0]\n")
+
+
+def _level(tmp_path, text, name="sw"):
+    return load_level_text(text, tmp_path / f"{name}.toml")
+
+
+def test_use_prompt_shows_only_with_a_switch_in_reach(tmp_path):
+    w = new_world(_level(tmp_path, SWITCHED))
+    assert np.linalg.norm(w.player_pos - [2.0, 8.0]) > 1.0
+    assert use_prompt(w) is None
+    near = replace(w, player_pos=np.array([2.0, 8.8]))
+    assert use_prompt(near) == "E: switch off lamp"
+    assert use_prompt(replace(near, status="caught")) is None
+
+
+def test_use_prompt_offers_to_switch_on_a_lamp_that_is_off(tmp_path):
+    w = new_world(_level(tmp_path, SWITCHED.replace("switch = [2.0, 8.0]\n",
+                                                    "switch = [2.0, 8.0]\non = false\n")))
+    assert use_prompt(replace(w, player_pos=np.array([2.0, 8.8]))) == "E: switch on lamp"
+
+
+@pytest.mark.parametrize("on", [True, False])
+def test_map_draws_the_switch_its_link_to_the_lamp_and_the_lamp_state(tmp_path, on):
+    text = SWITCHED if on else SWITCHED.replace("switch = [2.0, 8.0]\n",
+                                                "switch = [2.0, 8.0]\non = false\n")
+    level = _level(tmp_path, text)
+    out = tmp_path / "map.png"
+    save_map(level, out, scale=20)
+    img = pygame.image.load(str(out))
+    colour = LAMP_COLOR if on else LAMP_OFF_COLOR
+    np.testing.assert_array_equal(pixel(img, level, 20.0, (2.0, 8.0)), colour)   # the plate
+    # the link: a thin line from the switch (2, 8) to the lamp (4, 5), drawn at its middle
+    mid = [pixel(img, level, 20.0, (3.0 + dx, 6.5)) for dx in (-0.05, 0.0, 0.05)]
+    assert any((m == SWITCH_LINK_COLOR).all() for m in mid)
+    lit = pixel(img, level, 20.0, (6.5, 5.0)).sum()   # the lamp's lit floor, or dark
+    dark = pixel(img, level, 20.0, (3.0, 1.0)).sum()
+    assert (lit > dark + 60) == on
