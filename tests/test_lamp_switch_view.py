@@ -52,3 +52,34 @@ def test_map_draws_the_switch_its_link_to_the_lamp_and_the_lamp_state(tmp_path, 
     lit = pixel(img, level, 20.0, (6.5, 5.0)).sum()   # the lamp's lit floor, or dark
     dark = pixel(img, level, 20.0, (3.0, 1.0)).sum()
     assert (lit > dark + 60) == on
+
+
+def test_heatmap_plan_marks_each_switch_linked_to_its_lamp(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from umbra.game.sim.heatmap import SWITCH_OFF, SWITCH_ON, _switches
+
+    for on in (True, False):
+        text = SWITCHED if on else SWITCHED.replace("switch = [2.0, 8.0]\n",
+                                                    "switch = [2.0, 8.0]\non = false\n")
+        fig, ax = plt.subplots()
+        _switches(ax, _level(tmp_path, text))
+        link, plate = ax.get_lines()
+        assert link.get_xydata().tolist() == [[2.0, 8.0], [4.0, 5.0]]   # switch -> lamp
+        assert plate.get_marker() == "s" and plate.get_xydata().tolist() == [[2.0, 8.0]]
+        assert plate.get_markerfacecolor() == (SWITCH_ON if on else SWITCH_OFF)
+        plt.close(fig)
+
+
+def test_witness_points_are_the_switch_and_the_lit_spot(tmp_path):
+    from umbra.game.world.switches import WITNESS_HEIGHT, lamp_spot, witness_points
+
+    level = _level(tmp_path, SWITCHED)
+    # the lamp at (4, 3, 5) aims at (11, 0, 5): its axis meets the floor there
+    np.testing.assert_allclose(lamp_spot(level.lamps[0].light), [11.0, 0.0, 5.0], atol=1e-12)
+    np.testing.assert_allclose(witness_points(level)[0],
+                               [[2.0, WITNESS_HEIGHT, 8.0], [11.0, WITNESS_HEIGHT, 5.0]],
+                               atol=1e-12)

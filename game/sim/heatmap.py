@@ -11,7 +11,9 @@ routes; x to the right, z downward as in ``umbra level map``):
   ended.
 
 Boxes that block walking are filled grey; overhead ones (lintels over doors) are dashed
-outlines. Guards' routes are red lines, the start a blue dot, the exit green.
+outlines. Guards' routes are red lines, the start a blue dot, the exit green; each
+lamp's switch is a yellow square (dark grey: its lamp is off at the start) with a thin
+line to its lamp.
 
 matplotlib only (imported here, in the function), no GL.
 """
@@ -21,6 +23,22 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+
+
+SWITCH_ON = (1.0, 0.84, 0.25)
+SWITCH_OFF = (0.38, 0.4, 0.46)
+
+
+def _switches(ax, level) -> None:
+    """Each switch: a square (yellow, or grey for a lamp off at the start) and a thin line
+    to its lamp."""
+    for lamp in level.lamps:
+        if lamp.switch is None:
+            continue
+        sw, lp = np.asarray(lamp.switch, float), np.asarray(lamp.light.position, float)
+        ax.plot([sw[0], lp[0]], [sw[1], lp[2]], color=(0.85, 0.8, 0.55), lw=0.7, alpha=0.9)
+        ax.plot(*sw, marker="s", ms=6, mfc=SWITCH_ON if lamp.on else SWITCH_OFF, mec="k",
+                mew=0.8, ls="")
 
 
 def save_heatmap(out, level, coverage, light, results, title: str = "") -> None:
@@ -65,6 +83,7 @@ def save_heatmap(out, level, coverage, light, results, title: str = "") -> None:
         e0, e1 = np.asarray(level.exit_min, float), np.asarray(level.exit_max, float)
         ax.add_patch(Rectangle(e0, *(e1 - e0), fc=(0.2, 0.8, 0.4, 0.35), ec=(0.1, 0.6, 0.3), lw=1.2))
         ax.plot(*level.player_start, marker="o", ms=6, mfc=(0.3, 0.6, 1.0), mec="w", ls="")
+        _switches(ax, level)
         for g in level.guards:
             p = np.asarray(g.patrol, float)
             if g.mode == "loop":

@@ -45,3 +45,34 @@ def lamps_on_of(world) -> np.ndarray:
     starts it."""
     on = getattr(world, "lamps_on", None)
     return world.level.lamps_on_at_start if on is None else np.asarray(on, bool)
+
+
+WITNESS_HEIGHT = 0.05
+"""Height (m) of the points a guard looks at to tell whether a lamp is lit: its switch
+plate and its lit floor spot (just above the floor, so no floor-level face hides them)."""
+
+
+def lamp_spot(light) -> np.ndarray:
+    """(3,) the floor spot a lamp lights: where its axis meets the floor within its
+    range, else the point of its axis half its range out (a lamp aimed up or level)."""
+    p = np.asarray(light.position, float)
+    d = np.asarray(light.direction, float)
+    d = d / np.linalg.norm(d)
+    if d[1] < 0:
+        t = -p[1] / d[1]
+        if t <= light.range:
+            return np.array([p[0] + t * d[0], 0.0, p[2] + t * d[2]])
+    return p + 0.5 * float(light.range) * d
+
+
+def witness_points(level: Level) -> np.ndarray:
+    """(L, 2, 3): per lamp (file order) its switch and its lit spot, at
+    :data:`WITNESS_HEIGHT`; a guard that sees either of a dark lamp that should be lit
+    notices it. Rows of lamps without a switch repeat the spot (they are never dark)."""
+    out = np.zeros((len(level.lamps), 2, 3))
+    for i, lamp in enumerate(level.lamps):
+        spot = lamp_spot(lamp.light)
+        sw = spot[[0, 2]] if lamp.switch is None else np.asarray(lamp.switch, float)
+        out[i, 0] = (sw[0], WITNESS_HEIGHT, sw[1])
+        out[i, 1] = (spot[0], WITNESS_HEIGHT, spot[2])
+    return out
