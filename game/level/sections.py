@@ -319,6 +319,10 @@ def _read_tuning(ck: _Checker, doc: dict) -> Tuning:
     if tuning.suspicious_at > tuning.alert_at:
         ck.err("tuning.suspicious_at", f"must be <= alert_at ({tuning.alert_at:g}), "
                                        f"got {tuning.suspicious_at:g}")
+    if tuning.relight_seconds > tuning.search_time:
+        # A guard standing at a switch is on the search clock (it gives up at search_time).
+        ck.err("tuning.relight_seconds", f"must be <= search_time ({tuning.search_time:g}), "
+                                         f"got {tuning.relight_seconds:g}")
     return tuning
 
 
