@@ -83,3 +83,23 @@ def test_witness_points_are_the_switch_and_the_lit_spot(tmp_path):
     np.testing.assert_allclose(witness_points(level)[0],
                                [[2.0, WITNESS_HEIGHT, 8.0], [11.0, WITNESS_HEIGHT, 5.0]],
                                atol=1e-12)
+
+
+def test_dark_path_goes_under_a_lamp_only_when_it_is_off(tmp_path):
+    from umbra.game.agents.darkpath import dark_path
+
+    # A lamp over the straight way from the start (1, 9) to the exit (18, 8.75); the
+    # dark way round goes north of the block.
+    text = SHADOW.replace('target = [11.0, 0.0, 5.0]', 'direction = [0.0, -1.0, 0.0]') \
+        .replace('position = [4.0, 3.0, 5.0]', 'position = [9.0, 3.0, 8.6]') \
+        .replace("intensity = 60.0\n", "intensity = 60.0\nswitch = [2.0, 5.0]\n")
+    level = _level(tmp_path, text, "dark")
+    goal = (level.exit_min + level.exit_max) / 2
+    lit_way = dark_path(level, goal)
+    dark_way = dark_path(level, goal, lamps_on=np.array([False]))
+    under = lambda p: (np.hypot(p[:, 0] - 9.0, p[:, 1] - 8.6) < 1.0).any()   # noqa: E731
+    assert not under(lit_way) and under(dark_way)
+    length = lambda p: np.hypot(*np.diff(p, axis=0).T).sum()   # noqa: E731
+    assert length(dark_way) < length(lit_way)
+    started = dark_path(level, goal, start=np.array([2.0, 5.5]))
+    assert np.hypot(*(started[0] - [2.0, 5.5])) < 0.3

@@ -8,13 +8,13 @@ import numpy as np
 from umbra.game.world.arena import Arena
 
 
-def dark_path(level, goal, paths=None) -> np.ndarray:
+def dark_path(level, goal, paths=None, lamps_on=None, start=None) -> np.ndarray:
     """Grid path from the player start to ``goal`` that prefers darkness and keeps off
     patrol routes.
 
     The path finder's own graph, re-weighted: each edge costs its length times
     ``1 + 30 * lamp light + 4 * (within 3 m of a patrol route)`` averaged over its two
-    cells (lamp light is the static lamps' occluded exposure at 0.85 m). Unsmoothed:
+    cells (lamp light is the lit lamps' occluded exposure at 0.85 m). Unsmoothed:
     smoothing would cut back across the light it avoids.
 
     Parameters
@@ -23,6 +23,11 @@ def dark_path(level, goal, paths=None) -> np.ndarray:
     goal : (2,) array
     paths : PathFinder, optional
         Defaults to the arena's (the walk grid the guards use).
+    lamps_on : (L,) bool array, optional
+        Which lamps light the floor (default: the level's start states); a lamp that is
+        off costs nothing.
+    start : (2,) array, optional
+        Where the path starts (default: the player start).
 
     Returns
     -------
@@ -39,7 +44,9 @@ def dark_path(level, goal, paths=None) -> np.ndarray:
     if paths is None:
         paths = (arena or Arena.from_level(level)).paths
     xz = paths.grid.to_world(paths.cells)
-    if level.lamps:
+    on = level.lamps_on_at_start if lamps_on is None else np.asarray(lamps_on, bool)
+    lamps = [lp.light for lp, lit in zip(level.lamps, on) if lit]
+    if lamps:
         if arena is not None:
             occ = arena.occluders
         else:
@@ -47,7 +54,7 @@ def dark_path(level, goal, paths=None) -> np.ndarray:
 
             occ = Occluders(level.box_min, level.box_max)
         pts = np.column_stack([xz[:, 0], np.full(len(xz), 0.85), xz[:, 1]])
-        lit = lit_exposure(occ, [l.light for l in level.lamps], pts)
+        lit = lit_exposure(occ, lamps, pts)
     else:
         lit = np.zeros(len(xz))
     routes = arena.routes if arena is not None else RouteTable.from_guards(level.guards)
@@ -63,7 +70,8 @@ def dark_path(level, goal, paths=None) -> np.ndarray:
     g = paths.graph.copy().tocsr()
     rows = np.repeat(np.arange(g.shape[0]), np.diff(g.indptr))
     g.data = g.data * 0.5 * (pen[rows] + pen[g.indices])
-    src = int(paths.node[paths.grid.nearest_free(level.player_start)])
+    begin = level.player_start if start is None else start
+    src = int(paths.node[paths.grid.nearest_free(begin)])
     dst = int(paths.node[paths.grid.nearest_free(goal, max_dist=1.0)])
     _, pred = dijkstra(g, directed=False, indices=src, return_predecessors=True)
     chain = [dst]
