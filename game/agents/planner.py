@@ -34,7 +34,9 @@ import numpy as np
 
 from umbra.game.agents.darkpath import dark_path
 from umbra.game.world.arena import Arena
-from umbra.game.world.player import Inputs
+from umbra.game.world.lamps import BUSY_EPS
+from umbra.game.world.player import INPUT_COLUMNS, Inputs
+from umbra.game.world.switches import switch_in_reach
 from umbra.game.world.state import DT, World, new_world
 from umbra.game.world.update import rollout, step
 
@@ -56,8 +58,8 @@ class Plan:
 
     Attributes
     ----------
-    inputs : (T, 4) float array
-        One row ``[move_x, move_z, sprint, sneak]`` per 60 Hz step
+    inputs : (T, 5) float array
+        One row ``[move_x, move_z, sprint, sneak, use]`` per 60 Hz step
         (:meth:`umbra.game.world.player.Inputs.from_array`); replaying them from
         ``new_world(arena, seed)`` reproduces :attr:`world` exactly.
     world : World
@@ -68,6 +70,8 @@ class Plan:
         Search decisions tried (0 for :func:`plan_capture`).
     steps_simulated : int
         Game steps the planner computed in total (search cost).
+    switched : tuple of str
+        Names of the lamps the plan puts out at their switches (empty: none).
     """
 
     inputs: np.ndarray
@@ -75,6 +79,7 @@ class Plan:
     seed: int
     expansions: int = 0
     steps_simulated: int = 0
+    switched: tuple = ()
 
     @property
     def status(self) -> str:
@@ -202,6 +207,7 @@ class _Lookahead:
         self.closing = (v_guard + v_player) * DT  # m per step, at most
         self.steps = 0      # game steps simulated
         self.skipped = 0    # look-aheads skipped as out of range
+        self.expansions = 0  # search decisions tried, over every search
 
     def out_of_range(self, world: World, n: int) -> bool:
         """No guard can get within perception range during ``n`` steps."""
@@ -257,7 +263,8 @@ class _Lookahead:
 
 
 def plan_escape(level, seed: int = 0, max_expansions: int = 1500, *, lookahead: int = LOOKAHEAD,
-                decide: int = DECIDE, sneak: bool = True, path=None) -> Plan:
+                decide: int = DECIDE, sneak: bool = True, path=None,
+                switches: bool = True) -> Plan:
     """Depth-first stop-and-go search from the player start to the exit.
 
     Each search node is a world at a decision point; its moves are tried in the order
@@ -266,6 +273,12 @@ def plan_escape(level, seed: int = 0, max_expansions: int = 1500, *, lookahead: 
     ``decide`` steps. A node with no safe move left is abandoned and the search backs
     up to the previous decision.
 
+    When that finds no way out and the level has lamp switches, the search is tried
+    again over lamp states (:func:`_via_switch`): to each lit lamp's switch first (in
+    file order), put the lamp out there, and on to the exit along the dark path of the
+    lamp states after it, knowing from its own look-ahead that a guard may come to
+    light it again.
+
     Parameters
     ----------
     level : Level or Arena
@@ -273,19 +286,23 @@ def plan_escape(level, seed: int = 0, max_expansions: int = 1500, *, lookahead: 
     seed : int
         World seed (the searching guards' wandering).
     max_expansions : int
-        Decisions tried before giving up.
+        Decisions tried before giving up (per search: the one to the exit, then each
+        leg through a switch).
     lookahead, decide : int
         Steps of look-ahead per move and steps per decision (``lookahead >= decide``).
     sneak : bool
         Sneak the whole way (slower, much harder to see).
     path : (K, 2) array, optional
         Waypoints to follow; defaults to :func:`dark_path` to the exit's centre.
+    switches : bool
+        Whether to try the lamp switches when the plain search fails.
 
     Returns
     -------
     Plan
         ``plan.won`` tells whether the exit was reached; otherwise the plan ends at the
-        deepest decision still on the search stack (the start if none).
+        deepest decision still on the search stack of the plain search (the start if
+        none). ``plan.switched`` names the lamps it put out.
 
     Examples
     --------
@@ -297,29 +314,54 @@ def plan_escape(level, seed: int = 0, max_expansions: int = 1500, *, lookahead: 
     if lookahead < decide or decide < 1:
         raise ValueError(f"need lookahead >= decide >= 1, got {lookahead}, {decide}")
     arena = _arena(level)
-    lvl = arena.level
     if path is None:
         path = dark_path(arena, exit_centre(arena))
     start = new_world(arena, seed=seed)
     look = _Lookahead(arena, lookahead, decide, sneak)
+    plain = _search(look, start, path, _escaped, max_expansions)
+    out = plain
+    if not plain.reached and switches:
+        for lamp in arena.level.switch_lamps:
+            if start.lamps_on[lamp]:
+                got = _via_switch(arena, look, start, int(lamp), max_expansions)
+                if got is not None:
+                    out = got
+                    break
+    rows = np.array([inp.to_array() for chunk in out.chunks for inp in chunk], float)
+    return Plan(inputs=rows.reshape(-1, INPUT_COLUMNS), world=out.world, seed=int(seed),
+                expansions=look.expansions, steps_simulated=look.steps,
+                switched=tuple(arena.level.lamps[k].name for k in out.switched))
+
+
+@dataclass
+class _Found:
+    """A search's end: the world, the input chunks that led there, whether it reached
+    its goal, and the lamps switched on the way."""
+
+    world: World
+    chunks: list
+    reached: bool
+    switched: tuple = ()
+
+
+def _escaped(world: World) -> bool:
+    return world.status == "escaped"
+
+
+def _search(look: "_Lookahead", start: World, path, goal, max_expansions: int) -> _Found:
+    """The stop-and-go search from ``start`` along ``path`` until ``goal(world)``."""
+    first = PathFollower(np.vstack([np.asarray(start.player_pos, float), path]))
     # Stack entries: [world, follower, moves left to try, inputs that led here (a list of
     # chunks), tail of the look-ahead that created it].
-    first = PathFollower(np.vstack([np.asarray(lvl.player_start, float), path]))
     stack = [[start, first, list(MOVES), [], None]]
     expansions = 0
-
-    def done(world, chunks):
-        rows = [inp.to_array() for chunk in chunks for inp in chunk]
-        inputs = np.array(rows, float).reshape(-1, 4)
-        return Plan(inputs=inputs, world=world, seed=int(seed), expansions=expansions,
-                    steps_simulated=look.steps)
-
     while stack and expansions < max_expansions:
         expansions += 1
+        look.expansions += 1
         node = stack[-1]
         world, follower, moves, used, tail = node
-        if world.status == "escaped":
-            return done(world, used)
+        if goal(world):
+            return _Found(world, used, True)
         if not moves:
             stack.pop()
             continue
@@ -334,8 +376,34 @@ def plan_escape(level, seed: int = 0, max_expansions: int = 1500, *, lookahead: 
             continue
         stack.append([w, f, list(MOVES), used + [inputs], new_tail])
     if stack:
-        return done(stack[-1][0], stack[-1][3])
-    return done(start, [])
+        return _Found(stack[-1][0], stack[-1][3], False)
+    return _Found(start, [], False)
+
+
+def _via_switch(arena: Arena, look: "_Lookahead", start: World, lamp: int,
+                max_expansions: int) -> "_Found | None":
+    """Sneak to ``lamp``'s switch, put it out, then escape; None if any leg fails.
+
+    The press is one step of use; the player then stands while the switch is worked
+    (``use_seconds``), and that wait must go unseen too."""
+    sw = np.asarray(arena.level.lamps[lamp].switch, float)
+    to = _search(look, start, dark_path(arena, sw, start=start.player_pos),
+                 lambda w: switch_in_reach(w.level, w.player_pos) == lamp, max_expansions)
+    if not to.reached:
+        return None
+    w, used = to.world, [Inputs(sneak=look.sneak, use=True)]
+    w = step(w, used[0])
+    while w.status == "playing" and w.player_busy > BUSY_EPS and not w.guard_sees.any():
+        used.append(Inputs(sneak=look.sneak))
+        w = step(w, used[-1])
+    look.steps += len(used)
+    if w.status != "playing" or w.guard_sees.any() or w.lamps_on[lamp]:
+        return None
+    path = dark_path(arena, exit_centre(arena), lamps_on=w.lamps_on, start=w.player_pos)
+    on = _search(look, w, path, _escaped, max_expansions)
+    if not on.reached:
+        return None
+    return _Found(on.world, to.chunks + [used] + on.chunks, True, (lamp,))
 
 
 def plan_capture(level, seed: int = 0, max_steps: int = 60 * 90, *, repath_every: int = 20) -> Plan:
@@ -375,5 +443,5 @@ def plan_capture(level, seed: int = 0, max_steps: int = 60 * 90, *, repath_every
             inp = towards(world.player_pos, path[k])
         rows.append(inp.to_array())
         world = step(world, inp)
-    return Plan(inputs=np.array(rows, float).reshape(-1, 4), world=world, seed=int(seed),
-                steps_simulated=len(rows))
+    return Plan(inputs=np.array(rows, float).reshape(-1, INPUT_COLUMNS), world=world,
+                seed=int(seed), steps_simulated=len(rows))
