@@ -60,13 +60,13 @@ def test_heatmap_plan_marks_each_switch_linked_to_its_lamp(tmp_path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from umbra.game.sim.heatmap import SWITCH_OFF, SWITCH_ON, _switches
+    from umbra.game.sim.heatmap import SWITCH_OFF, SWITCH_ON, draw_switches
 
     for on in (True, False):
         text = SWITCHED if on else SWITCHED.replace("switch = [2.0, 8.0]\n",
                                                     "switch = [2.0, 8.0]\non = false\n")
         fig, ax = plt.subplots()
-        _switches(ax, _level(tmp_path, text))
+        draw_switches(ax, _level(tmp_path, text))
         link, plate = ax.get_lines()
         assert link.get_xydata().tolist() == [[2.0, 8.0], [4.0, 5.0]]   # switch -> lamp
         assert plate.get_marker() == "s" and plate.get_xydata().tolist() == [[2.0, 8.0]]

@@ -36,8 +36,9 @@ from umbra.game.agents.darkpath import dark_path
 from umbra.game.world.arena import Arena
 from umbra.game.world.lamps import BUSY_EPS
 from umbra.game.world.player import INPUT_COLUMNS, Inputs
+from umbra.game.world.state import DT, World
 from umbra.game.world.switches import switch_in_reach
-from umbra.game.world.state import DT, World, new_world
+from umbra.game.world.update import new_world
 from umbra.game.world.update import rollout, step
 
 DECIDE = 10

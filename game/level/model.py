@@ -20,7 +20,7 @@ from umbra.engine.cone import Spotlight
 from umbra.game.level.tuning import Tuning
 
 
-def _ro(a, dtype=np.float64) -> np.ndarray:
+def read_only(a, dtype=np.float64) -> np.ndarray:
     arr = np.array(a, dtype=dtype)
     arr.setflags(write=False)
     return arr
@@ -123,28 +123,28 @@ class Level:
     @cached_property
     def box_min(self) -> np.ndarray:
         """(B, 3) minimum corners of all boxes, in file order."""
-        return _ro(np.array([b.min for b in self.boxes]).reshape(-1, 3))
+        return read_only(np.array([b.min for b in self.boxes]).reshape(-1, 3))
 
     @cached_property
     def box_max(self) -> np.ndarray:
         """(B, 3) maximum corners of all boxes, in file order."""
-        return _ro(np.array([b.max for b in self.boxes]).reshape(-1, 3))
+        return read_only(np.array([b.max for b in self.boxes]).reshape(-1, 3))
 
     @cached_property
     def lamps_on_at_start(self) -> np.ndarray:
         """(L,) bool: each lamp's state when the level starts, in file order."""
-        return _ro([bool(lp.on) for lp in self.lamps], bool).reshape(-1)
+        return read_only([bool(lp.on) for lp in self.lamps], bool).reshape(-1)
 
     @cached_property
     def switch_lamps(self) -> np.ndarray:
         """(S,) int: the indices (file order) of the lamps that have a switch."""
-        return _ro([i for i, lp in enumerate(self.lamps) if lp.switch is not None],
+        return read_only([i for i, lp in enumerate(self.lamps) if lp.switch is not None],
                    np.int64).reshape(-1)
 
     @cached_property
     def switch_points(self) -> np.ndarray:
         """(S, 2) floor points of the switches, in :attr:`switch_lamps` order."""
-        return _ro([self.lamps[i].switch for i in self.switch_lamps]).reshape(-1, 2)
+        return read_only([self.lamps[i].switch for i in self.switch_lamps]).reshape(-1, 2)
 
     @cached_property
     def box_names(self) -> tuple[str, ...]:

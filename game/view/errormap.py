@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from umbra.game.level.limits import MAX_WORLD_SIZE
-from umbra.game.level.model import Level, _ro
+from umbra.game.level.model import Level, read_only
 
 ERROR_PANEL_W = 420     # px: the error list
 ERROR_COLOR = (255, 40, 40)
@@ -38,8 +38,8 @@ def drawn_level(partial: Level | None, places, path=None) -> Level:
     With nothing parsed (a TOML syntax error), an empty 10 m x 10 m floor."""
     if partial is None:
         partial = Level(path=Path(path or "level.toml"), name=Path(path or "level").stem,
-                        description="", world_min=_ro([0.0, 0.0]), world_max=_ro([10.0, 10.0]),
-                        floor_color=_ro([0.45, 0.44, 0.42]), ambient=0.05, boxes=(),
+                        description="", world_min=read_only([0.0, 0.0]), world_max=read_only([10.0, 10.0]),
+                        floor_color=read_only([0.45, 0.44, 0.42]), ambient=0.05, boxes=(),
                         meshes=(), lamps=(), player_start=None, exit_min=None, exit_max=None,
                         guards=())
     pts = [_place_points(p) for p in places if p is not None]
@@ -53,8 +53,43 @@ def drawn_level(partial: Level | None, places, path=None) -> Level:
         lo2 = np.maximum(lo2, hi - MAX_WORLD_SIZE)
         hi2 = np.minimum(hi2, lo2 + MAX_WORLD_SIZE)
         if (lo2 != lo).any() or (hi2 != hi).any():
-            return dataclasses.replace(partial, world_min=_ro(lo2), world_max=_ro(hi2))
+            return dataclasses.replace(partial, world_min=read_only(lo2), world_max=read_only(hi2))
     return partial
+
+
+def _mark_place(pg, surf, level, scale: float, place):
+    """Draw one error's place (a point, a segment or a rectangle) in red on ``surf``;
+    returns where its number goes (None for an unknown kind)."""
+    from umbra.game.view.levelmap import world_to_px
+
+    kind, data = place
+    label_at = None
+    if kind == "point":
+        c = world_to_px(level, scale, data)
+        c = (float(c[0]), float(c[1]))
+        r = max(8.0, 0.35 * scale)
+        pg.draw.circle(surf, (255, 255, 255), c, r + 2, 5)
+        pg.draw.circle(surf, ERROR_COLOR, c, r, 3)
+        d = r * 0.7
+        pg.draw.line(surf, ERROR_COLOR, (c[0] - d, c[1] - d), (c[0] + d, c[1] + d), 2)
+        pg.draw.line(surf, ERROR_COLOR, (c[0] - d, c[1] + d), (c[0] + d, c[1] - d), 2)
+        label_at = (c[0] + r + 2, c[1] - r - 14)
+    elif kind == "segment":
+        a, b = (world_to_px(level, scale, q) for q in data)
+        # White under red: stands apart from a red guard's route.
+        pg.draw.line(surf, (255, 255, 255), tuple(a), tuple(b), 9)
+        pg.draw.line(surf, ERROR_COLOR, tuple(a), tuple(b), 5)
+        m = (a + b) / 2
+        label_at = (float(m[0]) + 6, float(m[1]) - 18)
+    elif kind == "rect":
+        a, b = (world_to_px(level, scale, q) for q in data)
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        rect = pg.Rect(round(lo[0]) - 2, round(lo[1]) - 2, max(1, round(hi[0] - lo[0])) + 4,
+                       max(1, round(hi[1] - lo[1])) + 4)
+        pg.draw.rect(surf, (255, 255, 255), rect.inflate(4, 4), 2)
+        pg.draw.rect(surf, ERROR_COLOR, rect, 3)
+        label_at = (rect.right + 3, rect.top - 16)
+    return label_at
 
 
 def render_error_map(error, scale: float | None = None, path=None):
@@ -69,9 +104,9 @@ def render_error_map(error, scale: float | None = None, path=None):
     path : path-like, optional
         The level file, for the title when nothing parsed.
     """
-    from umbra.game.view.levelmap import _pygame, _text, wrap_text, default_scale, render_map, world_to_px
+    from umbra.game.view.levelmap import import_pygame, draw_text, wrap_text, default_scale, render_map, world_to_px
 
-    pg = _pygame()
+    pg = import_pygame()
     places = list(error.places)
     level = drawn_level(error.partial, places, path or error.path)
     if scale is None:
@@ -103,60 +138,39 @@ def render_error_map(error, scale: float | None = None, path=None):
     for k, place in enumerate(places):
         if place is None:
             continue
-        kind, data = place
-        label_at = None
-        if kind == "point":
-            c = world_to_px(level, scale, data)
-            c = (float(c[0]), float(c[1]))
-            r = max(8.0, 0.35 * scale)
-            pg.draw.circle(surf, (255, 255, 255), c, r + 2, 5)
-            pg.draw.circle(surf, ERROR_COLOR, c, r, 3)
-            d = r * 0.7
-            pg.draw.line(surf, ERROR_COLOR, (c[0] - d, c[1] - d), (c[0] + d, c[1] + d), 2)
-            pg.draw.line(surf, ERROR_COLOR, (c[0] - d, c[1] + d), (c[0] + d, c[1] - d), 2)
-            label_at = (c[0] + r + 2, c[1] - r - 14)
-        elif kind == "segment":
-            a, b = (world_to_px(level, scale, q) for q in data)
-            # White under red: stands apart from a red guard's route.
-            pg.draw.line(surf, (255, 255, 255), tuple(a), tuple(b), 9)
-            pg.draw.line(surf, ERROR_COLOR, tuple(a), tuple(b), 5)
-            m = (a + b) / 2
-            label_at = (float(m[0]) + 6, float(m[1]) - 18)
-        elif kind == "rect":
-            a, b = (world_to_px(level, scale, q) for q in data)
-            lo, hi = np.minimum(a, b), np.maximum(a, b)
-            rect = pg.Rect(round(lo[0]) - 2, round(lo[1]) - 2, max(1, round(hi[0] - lo[0])) + 4,
-                           max(1, round(hi[1] - lo[1])) + 4)
-            pg.draw.rect(surf, (255, 255, 255), rect.inflate(4, 4), 2)
-            pg.draw.rect(surf, ERROR_COLOR, rect, 3)
-            label_at = (rect.right + 3, rect.top - 16)
+        label_at = _mark_place(pg, surf, level, scale, place)
         if label_at is not None:
-            _text(surf, big, str(k + 1), label_at, color=ERROR_COLOR)
+            draw_text(surf, big, str(k + 1), label_at, color=ERROR_COLOR)
     surf.set_clip(None)
 
-    # The error list.
-    x0 = W
+    _error_list(pg, surf, W, big, small, wrapped, places)
+    return surf
+
+
+def _error_list(pg, surf, x0: int, big, small, wrapped, places) -> None:
+    """The numbered error list in the panel right of ``x0`` (red where marked)."""
+    from umbra.game.view.levelmap import draw_text
+
     pg.draw.rect(surf, ERROR_BG, pg.Rect(x0, 0, ERROR_PANEL_W, surf.get_height()))
     pg.draw.line(surf, ERROR_COLOR, (x0, 0), (x0, surf.get_height()), 2)
-    n = len(messages)
-    _text(surf, big, f"{n} error{'s' * (n != 1)}", (x0 + 12, 12), color=ERROR_COLOR)
-    _text(surf, small, "red: marked on the map with its number", (x0 + 140, 20),
-          color=(200, 170, 170), shadow=False)
+    n = len(wrapped)
+    draw_text(surf, big, f"{n} error{'s' * (n != 1)}", (x0 + 12, 12), color=ERROR_COLOR)
+    draw_text(surf, small, "red: marked on the map with its number", (x0 + 140, 20),
+              color=(200, 170, 170), shadow=False)
     y = 44
     for k, lines in enumerate(wrapped):
         col = ERROR_COLOR if places[k] is not None else PANEL_TEXT
         for line in lines:
-            _text(surf, small, line, (x0 + 12, y), color=col, shadow=False)
+            draw_text(surf, small, line, (x0 + 12, y), color=col, shadow=False)
             y += 15
         y += 6
-    return surf
 
 
 def save_error_map(error, out, scale: float | None = None, path=None) -> tuple[int, int]:
     """Render the error map of ``error`` and save it as PNG; returns its size (w, h)."""
-    from umbra.game.view.levelmap import _pygame
+    from umbra.game.view.levelmap import import_pygame
 
-    pg = _pygame()
+    pg = import_pygame()
     surf = render_error_map(error, scale, path)
     pg.image.save(surf, str(out))
     return surf.get_size()

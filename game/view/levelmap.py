@@ -25,8 +25,8 @@ from umbra.game.level.walkgrid import BLOCK_HEIGHT, mesh_footprint
 from umbra.game.view.mapfield import (
     LIGHT_COLOR,
     THRESHOLD_COLOR,
-    _light_overlay,
-    _threshold_outline,
+    light_overlay,
+    threshold_outline,
 )
 
 PANEL_W = 250           # legend panel width (px)
@@ -69,7 +69,7 @@ def world_to_px(level, scale: float, xz) -> np.ndarray:
     return (xz - np.asarray(level.world_min, float)) * scale + _margin(scale)
 
 
-def _pygame():
+def import_pygame():
     # Surfaces, fonts and image.save need no video driver, so the map never touches
     # SDL_VIDEODRIVER: setting it here would leak into a later window in the same process.
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
@@ -103,7 +103,7 @@ def _arrow(pg, surf, color, a, b, size):
                                   tuple(base - perp * size * 0.55)])
 
 
-def _text(surf, font, s, pos, color=TEXT, center=False, shadow=True):
+def draw_text(surf, font, s, pos, color=TEXT, center=False, shadow=True):
     img = font.render(s, True, color)
     r = img.get_rect()
     if center:
@@ -119,7 +119,7 @@ def _text(surf, font, s, pos, color=TEXT, center=False, shadow=True):
 
 def render_map(level, scale: float | None = None):
     """Draw ``level`` from above; returns a ``pygame.Surface`` of :func:`map_size`."""
-    pg = _pygame()
+    pg = import_pygame()
     if scale is None:
         scale = default_scale(level)
     scale = float(scale)
@@ -142,6 +142,33 @@ def render_map(level, scale: float | None = None):
     map_clip = pg.Rect(0, 0, W - PANEL_W, H)
     surf.set_clip(map_clip)
 
+    _draw_floor(pg, surf, level, px, m, w_px, h_px)
+
+    # Light footprints.
+    overlay, above, shape = light_overlay(pg, level, scale, w_px, h_px)
+    surf.blit(overlay, (m, m))
+    surf.blit(threshold_outline(pg, above, shape, w_px, h_px), (m, m))
+
+    _draw_exit(pg, surf, level, px, font)
+    _draw_boxes(pg, surf, level, px, small)
+    _draw_meshes(pg, surf, level, px, small)
+    _draw_lamps(pg, surf, level, px, small, scale)
+    _draw_guards(pg, surf, level, px, small, scale)
+    _draw_start(pg, surf, level, px, small, scale)
+
+    # World border.
+    pg.draw.rect(surf, (120, 120, 130), pg.Rect(m - 1, m - 1, w_px + 2, h_px + 2), 1)
+
+    surf.set_clip(None)
+    _legend(pg, surf, big, small, level, scale, W, H)
+    _scale_bar(pg, surf, small, scale, W - PANEL_W + 14, H - 16)
+    return surf
+
+
+def _draw_floor(pg, surf, level, px, m, w_px, h_px) -> None:
+    """Floor and its metre grid."""
+    lo = np.asarray(level.world_min, float)
+    hi = np.asarray(level.world_max, float)
     # Floor, dimmed: unlit floor must read as dark so the light footprints stand out.
     floor = _shade(_rgb(level.floor_color), 0.42)
     pg.draw.rect(surf, floor, pg.Rect(m, m, w_px, h_px))
@@ -153,11 +180,9 @@ def render_map(level, scale: float | None = None):
         Z = px((lo[0], z))[1]
         pg.draw.line(surf, grid5 if z % 5 == 0 else grid1, (m, Z), (m + w_px - 1, Z))
 
-    # Light footprints.
-    overlay, above, shape = _light_overlay(pg, level, scale, w_px, h_px)
-    surf.blit(overlay, (m, m))
-    surf.blit(_threshold_outline(pg, above, shape, w_px, h_px), (m, m))
 
+def _draw_exit(pg, surf, level, px, font) -> None:
+    """The exit zone, labelled."""
     # Exit (opaque: it must stay readable under a lamp). None in a level with errors
     # (umbra.game.view.errormap draws what parsed).
     if level.exit_min is not None:
@@ -170,6 +195,9 @@ def render_map(level, scale: float | None = None):
         if lbl.get_width() < exit_rect.width - 2 and lbl.get_height() < exit_rect.height - 2:
             surf.blit(lbl, lbl.get_rect(center=exit_rect.center))
 
+
+def _draw_boxes(pg, surf, level, px, small) -> None:
+    """The boxes, by height."""
     # Boxes: blocking ones filled; overhead ones (walked under) only outlined.
     for b in sorted(level.boxes, key=lambda b: float(b.max[1])):
         p0, p1 = px((b.min[0], b.min[2])), px((b.max[0], b.max[2]))
@@ -185,6 +213,9 @@ def render_map(level, scale: float | None = None):
         pg.draw.rect(surf, _shade(col, 0.45), r, 1)
         _box_label(pg, surf, small, b.name, float(b.max[1]), r)
 
+
+def _draw_meshes(pg, surf, level, px, small) -> None:
+    """The meshes' footprints."""
     # Meshes: their floor footprint (the rectangle of their bounds, as everywhere).
     for mi in level.meshes:
         hull = mesh_footprint(mi.name, mi.vertices).polygon   # the one footprint it has
@@ -194,10 +225,12 @@ def render_map(level, scale: float | None = None):
             pg.draw.polygon(surf, col, pts)
             pg.draw.polygon(surf, _shade(col, 0.45), pts, 2)
         c = px(hull.mean(axis=0))
-        _text(surf, small, mi.name, (c[0], c[1]), center=True)
+        draw_text(surf, small, mi.name, (c[0], c[1]), center=True)
 
-    _draw_lamps(pg, surf, small, level, scale, px)
 
+
+def _draw_guards(pg, surf, level, px, small, scale) -> None:
+    """The guards' routes, directions and starts."""
     # Guards' routes.
     for gi, g in enumerate(level.guards):
         col = GUARD_COLORS[gi % len(GUARD_COLORS)]
@@ -224,7 +257,7 @@ def render_map(level, scale: float | None = None):
         for k, q in enumerate(pts):
             pg.draw.circle(surf, col, q, 3)
             if k > 0:
-                _text(surf, small, str(k), (q[0] + 5, q[1] - 14), color=col)
+                draw_text(surf, small, str(k), (q[0] + 5, q[1] - 14), color=col)
         # Guard at its start, with its heading.
         p0 = np.asarray(pts[0])
         rad = max(5.0, 0.3 * scale)
@@ -234,26 +267,21 @@ def render_map(level, scale: float | None = None):
         if np.linalg.norm(d) > 0:
             tip = p0 + d / np.linalg.norm(d) * (rad + max(8.0, 0.5 * scale))
             pg.draw.line(surf, (255, 255, 255), p0, tuple(tip), 2)
-        _text(surf, small, f"{g.name} {g.speed:g} m/s", (p0[0] + rad + 3, p0[1] + 3), color=col)
+        draw_text(surf, small, f"{g.name} {g.speed:g} m/s", (p0[0] + rad + 3, p0[1] + 3), color=col)
 
+
+def _draw_start(pg, surf, level, px, small, scale) -> None:
+    """The player's start."""
     # Player start (None in a level with errors).
     if level.player_start is not None:
         ps = px(level.player_start)
         rad = max(5.0, 0.3 * scale)
         pg.draw.circle(surf, (0, 0, 0), ps, rad + 2)
         pg.draw.circle(surf, START_COLOR, ps, rad)
-        _text(surf, small, "START", (ps[0] + rad + 3, ps[1] - 6), color=START_COLOR)
-
-    # World border.
-    pg.draw.rect(surf, (120, 120, 130), pg.Rect(m - 1, m - 1, w_px + 2, h_px + 2), 1)
-
-    surf.set_clip(None)
-    _legend(pg, surf, big, small, level, scale, W, H)
-    _scale_bar(pg, surf, small, scale, W - PANEL_W + 14, H - 16)
-    return surf
+        draw_text(surf, small, "START", (ps[0] + rad + 3, ps[1] - 6), color=START_COLOR)
 
 
-def _draw_lamps(pg, surf, small, level, scale, px) -> None:
+def _draw_lamps(pg, surf, level, px, small, scale) -> None:
     """Lamps (a disc, its aim as a line; dimmed while off at the start) and their switches
     (a square plate joined to its lamp by a thin line)."""
     for lamp in level.lamps:
@@ -275,7 +303,7 @@ def _draw_lamps(pg, surf, small, level, scale, px) -> None:
         pg.draw.circle(surf, (0, 0, 0), c, 7)
         pg.draw.circle(surf, col, c, 5)
         label = lamp.name + ("" if lamp.on else " (off)")
-        _text(surf, small, label, (c[0] + 8, c[1] + 4), color=col)
+        draw_text(surf, small, label, (c[0] + 8, c[1] + 4), color=col)
 
 
 def _box_label(pg, surf, font, name, height, r):
@@ -335,20 +363,20 @@ def _legend(pg, surf, big, small, level, scale, W, H):
     pg.draw.rect(surf, (36, 38, 44), pg.Rect(x0, 0, PANEL_W, H))
     pg.draw.line(surf, (80, 80, 90), (x0, 0), (x0, H))
     x, y = x0 + 12, 12
-    _text(surf, big, level.name, (x, y))
+    draw_text(surf, big, level.name, (x, y))
     y += 30
     for line in wrap_text(small, level.description, PANEL_W - 24)[:4]:
-        _text(surf, small, line, (x, y), color=(190, 190, 190), shadow=False)
+        draw_text(surf, small, line, (x, y), color=(190, 190, 190), shadow=False)
         y += 15
     size = np.asarray(level.world_max) - np.asarray(level.world_min)
-    _text(surf, small, f"{size[0]:g} x {size[1]:g} m, {scale:.3g} px/m", (x, y),
+    draw_text(surf, small, f"{size[0]:g} x {size[1]:g} m, {scale:.3g} px/m", (x, y),
           color=(160, 160, 160), shadow=False)
     y += 22
 
     def row(draw, label):
         nonlocal y
         draw(pg.Rect(x, y, 26, 14))
-        _text(surf, small, label, (x + 36, y + 1), shadow=False)
+        draw_text(surf, small, label, (x + 36, y + 1), shadow=False)
         y += 21
 
     floor = _shade(_rgb(level.floor_color), 0.42)
@@ -383,19 +411,19 @@ def _legend(pg, surf, big, small, level, scale, W, H):
                    pg.draw.line(surf, (255, 255, 255), r.center, (r.right + 2, r.centery), 2)),
         "guard start, light at 1st point")
     y += 6
-    _text(surf, small, "view from above: x ->, z down", (x, y), color=(160, 160, 160), shadow=False)
+    draw_text(surf, small, "view from above: x ->, z down", (x, y), color=(160, 160, 160), shadow=False)
     y += 18
     for gi, g in enumerate(level.guards[:8]):
         col = GUARD_COLORS[gi % len(GUARD_COLORS)]
-        _text(surf, small, f"{g.name}: {g.mode}, {g.speed:g} m/s", (x, y), color=col, shadow=False)
+        draw_text(surf, small, f"{g.name}: {g.mode}, {g.speed:g} m/s", (x, y), color=col, shadow=False)
         y += 15
     if len(level.guards) > 8:
-        _text(surf, small, f"... and {len(level.guards) - 8} more guards", (x, y), shadow=False)
+        draw_text(surf, small, f"... and {len(level.guards) - 8} more guards", (x, y), shadow=False)
 
 
 def save_map(level, out, scale: float | None = None) -> tuple[int, int]:
     """Render and save the map as PNG at ``out``; returns its size (w, h)."""
-    pg = _pygame()
+    pg = import_pygame()
     surf = render_map(level, scale)
     out = Path(out)
     if out.parent and not out.parent.exists():
