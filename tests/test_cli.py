@@ -106,7 +106,7 @@ def test_play_help_lists_the_keys(capsys):
     with pytest.raises(SystemExit):
         build_parser().parse_args(["play", "--help"])
     out = capsys.readouterr().out
-    for key in ("W A S D", "Shift", "Ctrl", "Q / E", "F5", "F1", "F12", "Esc", "--watch"):
+    for key in ("W A S D", "Shift", "Ctrl", "Z / X", "E works a lamp switch", "F5", "F1", "F12", "Esc", "--watch"):
         assert key in out
     # Every action key the session handles is in the help.
     from umbra.game.view.keys import ACTION_KEYS

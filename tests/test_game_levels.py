@@ -37,7 +37,7 @@ def test_level_can_be_won(name, arenas):
     arena = arenas(name)
     plan = plan_escape(arena)
     assert plan.status == "escaped", (name, plan.world.summary())
-    assert plan.inputs.shape == (plan.world.frame, 4)
+    assert plan.inputs.shape == (plan.world.frame, 5)
     # Replaying the planner's inputs in a fresh world (own arena too: nothing cached
     # in the arena may matter) reproduces the win: the sim is deterministic.
     w = new_world(Arena.from_level(arena.level), seed=0)

@@ -19,9 +19,10 @@ from umbra.game.rl import Reward, UmbraEnv  # noqa: E402
 
 
 def _act(row):
-    """Planner input row [mx, mz, sprint, sneak] -> the env's action."""
+    """Planner input row [mx, mz, sprint, sneak, use] -> the env's action."""
     stance = 1 if row[3] > 0.5 else (2 if row[2] > 0.5 else 0)
-    return {"move": np.asarray(row[:2], np.float32), "stance": stance}
+    return {"move": np.asarray(row[:2], np.float32), "stance": stance,
+            "use": int(len(row) > 4 and row[4] > 0.5)}
 
 
 def test_check_env_passes():
@@ -116,7 +117,8 @@ def test_vector_env_equals_single_envs(level):
     rng = np.random.default_rng(0)
     ends = 0
     for t in range(200):
-        act = {"move": rng.uniform(-1, 1, (N, 2)).astype(np.float32), "stance": rng.integers(0, 3, N)}
+        act = {"move": rng.uniform(-1, 1, (N, 2)).astype(np.float32), "stance": rng.integers(0, 3, N),
+               "use": rng.integers(0, 2, N)}
         a, b = vec.step(act), ref.step(act)
         for k in a[0]:
             np.testing.assert_array_equal(a[0][k], b[0][k], err_msg=f"{k} at step {t}")

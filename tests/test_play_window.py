@@ -377,7 +377,7 @@ def test_replay_in_the_window_is_the_headless_episode(tmp_path, kind, status):
 
 
 @pytest.mark.parametrize("content, words", [
-    ("shape", "expected shape (T, 4)"), ("nan", "must be finite"),
+    ("shape", "expected shape (T, 5)"), ("nan", "must be finite"),
     ("text", "not a .npy array"), ("missing", "no such file"), ("object", "not a .npy array"),
 ])
 def test_replay_file_is_checked_in_one_line(tmp_path, monkeypatch, capsys, content, words):

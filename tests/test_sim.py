@@ -205,7 +205,7 @@ def test_recorded_inputs_replay_to_the_same_end(policy):
     from umbra.game.sim import replay_inputs
 
     r = run_episode(TUTORIAL, policy, seed=1, max_seconds=8, record_inputs=True)
-    assert r.inputs.shape == (r.steps, 4) and r == run_episode(TUTORIAL, policy, seed=1, max_seconds=8)
+    assert r.inputs.shape == (r.steps, 5) and r == run_episode(TUTORIAL, policy, seed=1, max_seconds=8)
     assert "inputs" not in r.to_dict()
     w = replay_inputs(TUTORIAL, r.inputs, seed=1)
     assert w.frame == r.steps and (w.status if w.status != "playing" else "timeout") == r.status
@@ -243,7 +243,9 @@ def test_check_inputs_rejects_bad_rows():
     from umbra.game.sim import check_inputs
 
     assert check_inputs([[0, 1, 0, 1]]).dtype == np.float64
-    for bad, words in [(np.zeros((3, 5)), "shape"), (np.zeros(4), "shape"),
+    assert check_inputs([[0, 1, 0, 1]]).tolist() == [[0, 1, 0, 1, 0]]   # no use column: 0
+    for bad, words in [(np.zeros((3, 6)), "shape"), (np.zeros((3, 3)), "shape"),
+                       (np.zeros(4), "shape"),
                        (np.array([[0, np.inf, 0, 0]]), "finite"), (np.array([["a"] * 4]), "numbers")]:
         with pytest.raises(ValueError, match=words):
             check_inputs(bad)

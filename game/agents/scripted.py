@@ -7,7 +7,9 @@
 * ``idle``: stand still at the start;
 * ``random``: a seeded random walk (a new heading every 0.5-2 s, walking or sneaking);
 * ``rush``: walk the shortest grid path straight to the exit, ignoring the guards;
-* ``capture``: :func:`umbra.game.agents.planner.plan_capture`, walking at the nearest guard.
+* ``capture``: :func:`umbra.game.agents.planner.plan_capture`, walking at the nearest guard;
+* ``switcher``: :class:`umbra.game.agents.switcher.Switcher`, working every lamp switch in
+  turn, then walking to the exit (to watch guards relight lamps).
 """
 
 from __future__ import annotations
@@ -20,10 +22,10 @@ import numpy as np
 
 from umbra.game.agents.planner import towards
 from umbra.game.world.arena import Arena
-from umbra.game.world.player import IDLE, Inputs
+from umbra.game.world.player import IDLE, INPUT_COLUMNS, Inputs, input_rows
 from umbra.game.world.state import World
 
-POLICIES = ("planner", "idle", "random", "rush", "capture")
+POLICIES = ("planner", "idle", "random", "rush", "capture", "switcher")
 """Names accepted by :func:`make_policy`."""
 
 
@@ -32,12 +34,15 @@ Policy = Callable[[World], Inputs]
 
 # -- policies -------------------------------------------------------------------------
 class Playback:
-    """Plays a fixed (T, 4) input sequence by frame, then stands still."""
+    """Plays a fixed (T, 5) input sequence by frame (rows of 4: use = 0), then stands still."""
 
     def __init__(self, rows: np.ndarray):
-        self.rows = [Inputs.from_array(r) for r in np.asarray(rows, float).reshape(-1, 4)]
-        # The same rows as one (T, 4) array, for runners that index all worlds at once.
-        self.rows_array = np.array([r.to_array() for r in self.rows], float).reshape(-1, 4)
+        rows = input_rows(np.asarray(rows, float).reshape(len(rows), -1) if len(rows) else
+                          np.zeros((0, INPUT_COLUMNS)))
+        self.rows = [Inputs.from_array(r) for r in rows]
+        # The same rows as one (T, 5) array, for runners that index all worlds at once.
+        self.rows_array = np.array([r.to_array() for r in self.rows],
+                                   float).reshape(-1, INPUT_COLUMNS)
 
     def __call__(self, world: World) -> Inputs:
         return self.rows[world.frame] if world.frame < len(self.rows) else IDLE
@@ -140,4 +145,8 @@ def make_policy(name: str, arena: Arena, seed: int = 0) -> Policy:
         from umbra.game.agents.planner import plan_capture
 
         return Playback(_seed_free_plan(plan_capture, arena, seed))
+    if name == "switcher":
+        from umbra.game.agents.switcher import Switcher
+
+        return Switcher(arena)
     raise ValueError(f"unknown policy {name!r}; expected one of {', '.join(POLICIES)}")

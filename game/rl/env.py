@@ -92,7 +92,8 @@ class UmbraEnv(gym.Env):
     def step(self, action):
         if self.batch is None:
             raise RuntimeError("call reset() before step()")
-        rows = action_rows(np.asarray(action["move"]), np.asarray(action["stance"]))
+        rows = action_rows(np.asarray(action["move"]), np.asarray(action["stance"]),
+                           np.asarray(action["use"]) if "use" in action else None)
         before = self.batch
         self.batch = step_batch(before, rows)
         stepped = np.ones(1, bool)

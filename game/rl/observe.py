@@ -20,11 +20,15 @@ Observation (a dict, all float32 but ``stance``):
     An ego-centric, world-aligned patch of N x N cells of ``cell`` metres centred on the
     player (row = z, column = x): channel 0 occupancy (1 where a blocking box's
     footprint or the outside of the level is), channel 1 light at 0.85 m height: the
-    static lamps' occluded exposure (precomputed per level) plus the guards' carried
-    beams this step (unoccluded).
+    lit lamps' occluded exposure (precomputed per level and lamp, summed over the lamps
+    that are on in this world) plus the guards' carried beams this step (unoccluded).
+``lamps`` (L, 3)
+    Per lamp in file order: 1 lit / 0 dark, and its switch's position relative to the
+    player (dx, dz, m; 0, 0 for a lamp without a switch).
 
 Action (a dict): ``move`` (2,) float32 in [-1, 1] (world x, z; clipped to the unit
-disc) and ``stance`` in {0 walk, 1 sneak, 2 sprint}.
+disc), ``stance`` in {0 walk, 1 sneak, 2 sprint} and ``use`` in {0, 1} (1: the use
+key held; a press works the lamp switch in reach, :mod:`umbra.game.world.lamps`).
 
 Reward per step (:class:`Reward`, every term configurable): ``time * dt +
 exposure * E * dt`` while playing, plus ``escape`` on the step that reaches the exit
@@ -41,11 +45,11 @@ import numpy as np
 from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING, WorldBatch
 
 
-def _observation(b: WorldBatch, player, guards, patch) -> dict:
-    """The observation dict: the kernel's arrays plus the stance and exposure."""
+def _observation(b: WorldBatch, player, guards, patch, lamps) -> dict:
+    """The observation dict: the kernel's arrays plus the stance, exposure and lamps."""
     return {"player": player, "stance": b.player_stance.astype(np.int64),
             "exposure": b.exposure.astype(np.float32)[:, None], "guards": guards,
-            "patch": patch}
+            "patch": patch, "lamps": lamps}
 
 
 LIGHT_HEIGHT = 0.85   # m: where the patch's light channel is measured (a body's middle)
@@ -105,11 +109,23 @@ class Observer:
         for a, b in zip(arena.rect_min, arena.rect_max):
             occ |= (X >= a[0]) & (X <= b[0]) & (Z >= a[1]) & (Z <= b[1])
         pts = np.column_stack([X.ravel(), np.full(X.size, LIGHT_HEIGHT), Z.ravel()])
-        lamps = tuple(lamp.light for lamp in level.lamps)
-        light = np.asarray(lit_exposure(arena.occluders, lamps, pts), float).reshape(X.shape) \
-            if lamps else np.zeros(X.shape)
+        # Lamps without a switch are always lit: one raster. Each switchable lamp gets
+        # its own, added per world while it is on.
+        fixed = tuple(lamp.light for lamp in level.lamps if lamp.switch is None)
+        light = np.asarray(lit_exposure(arena.occluders, fixed, pts), float).reshape(X.shape) \
+            if fixed else np.zeros(X.shape)
         self.occ = occ.astype(np.float32)
         self.light = np.where(inside, light, 0.0).astype(np.float32)
+        self.switch_lamps = np.asarray(level.switch_lamps, np.int64)
+        self.lamp_light = np.stack(
+            [np.where(inside, np.asarray(lit_exposure(arena.occluders, (level.lamps[k].light,),
+                                                      pts), float).reshape(X.shape), 0.0)
+             for k in self.switch_lamps] or [np.zeros(X.shape)]).astype(np.float32)
+        sw = np.zeros((len(level.lamps), 2))
+        for k in self.switch_lamps:
+            sw[k] = level.lamps[k].switch
+        self.switch_xz, self.has_switch = sw, np.array([lp.switch is not None
+                                                        for lp in level.lamps], bool)
         self.shape = (nx, nz)
         self._shape = np.array(self.shape, np.int64)
         off = np.arange(patch) - h
@@ -130,7 +146,26 @@ class Observer:
                 b.guard_meter, b.guard_yaw, float(self.arena.tuning.alert_at), self.lo,
                 self.cell, self._shape, N // 2, LIGHT_HEIGHT, self.occ, self.light,
                 K.constants(1.0), K.guards, K.cones, K.solids, K.n_lamps, player, guards, patch)
-        return _observation(b, player, guards, patch)
+        if len(self.switch_lamps):
+            self._lamp_patch(b, patch)
+        lamps = np.zeros((B, len(self.has_switch), 3), np.float32)
+        lamps[..., 0] = b.lamps_on
+        rel = self.switch_xz[None] - b.player_pos[:, None, :]
+        lamps[..., 1:] = np.where(self.has_switch[None, :, None], rel, 0.0)
+        return _observation(b, player, guards, patch, lamps)
+
+    def _lamp_patch(self, b: WorldBatch, patch) -> None:
+        """Add the switchable lamps that are on to the patch's light channel (in place)."""
+        h = self.patch // 2
+        ij = np.floor((b.player_pos - self.lo) / self.cell)
+        ij = np.minimum(np.maximum(ij, 0.0), np.array(self.shape) - 1.0).astype(np.int64)
+        rows = ij[:, 1, None, None] + h + self.dz                  # (B, N, N), padded raster
+        cols = ij[:, 0, None, None] + h + self.dx
+        on = b.lamps_on[:, self.switch_lamps]                      # (B, S)
+        for s in range(len(self.switch_lamps)):
+            if on[:, s].any():
+                add = self.lamp_light[s][rows, cols]
+                patch[:, 1] += np.where(on[:, s, None, None], add, np.float32(0.0))
 
     def spaces(self):
         """(observation space, action space) of one world."""
@@ -147,6 +182,9 @@ class Observer:
                    + sum(g.light.intensity for g in level.guards) + 1.0)
         glo = np.tile(np.array([-ext, -ext, -1, -1, 0, 0], f32), (G, 1))
         ghi = np.tile(np.array([ext, ext, 1, 1, 3, 1], f32), (G, 1))
+        L = len(level.lamps)
+        llo = np.tile(np.array([0, -ext, -ext], f32), (L, 1)).reshape(L, 3)
+        lhi = np.tile(np.array([1, ext, ext], f32), (L, 1)).reshape(L, 3)
         obs = spaces.Dict({
             "player": spaces.Box(np.array([lo[0], lo[1], -v, -v], f32),
                                  np.array([hi[0], hi[1], v, v], f32), dtype=f32),
@@ -156,13 +194,16 @@ class Observer:
             "patch": spaces.Box(np.zeros((2, N, N), f32),
                                 np.stack([np.ones((N, N), f32), np.full((N, N), emax, f32)]),
                                 dtype=f32),
+            "lamps": spaces.Box(llo, lhi, dtype=f32),
         })
-        act = spaces.Dict({"move": spaces.Box(-1.0, 1.0, (2,), f32), "stance": spaces.Discrete(3)})
+        act = spaces.Dict({"move": spaces.Box(-1.0, 1.0, (2,), f32), "stance": spaces.Discrete(3),
+                           "use": spaces.Discrete(2)})
         return obs, act
 
 
-def action_rows(move, stance) -> np.ndarray:
-    """(B, 4) input rows ``[move_x, move_z, sprint, sneak]`` from actions (B, 2), (B,)."""
+def action_rows(move, stance, use=None) -> np.ndarray:
+    """(B, 5) input rows ``[move_x, move_z, sprint, sneak, use]`` from actions (B, 2),
+    (B,) and (B,) (``use`` None: not held)."""
     move = np.asarray(move, float).reshape(-1, 2)
     stance = np.asarray(stance).reshape(-1)
     if len(stance) != len(move):
@@ -172,9 +213,16 @@ def action_rows(move, stance) -> np.ndarray:
     # Three comparisons, not np.isin (which sorts: a tenth of a step's time).
     if not ((stance == 0) | (stance == 1) | (stance == 2)).all():
         raise ValueError(f"action 'stance' must be 0 (walk), 1 (sneak) or 2 (sprint), got {stance}")
-    out = np.empty((len(move), 4))
+    out = np.empty((len(move), 5))
     out[:, :2] = np.minimum(np.maximum(move, -1.0), 1.0)   # np.clip's values, cheaper
     out[:, 2], out[:, 3] = stance == 2, stance == 1
+    if use is None:
+        out[:, 4] = 0.0
+    else:
+        use = np.asarray(use).reshape(-1)
+        if len(use) != len(move) or not ((use == 0) | (use == 1)).all():
+            raise ValueError(f"action 'use' must be 0 or 1 per world, got {use}")
+        out[:, 4] = use
     return out
 
 

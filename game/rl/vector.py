@@ -79,7 +79,8 @@ class UmbraVectorEnv(VectorEnv):
     def step(self, actions):
         if self.batch is None:
             raise RuntimeError("call reset() before step()")
-        rows = action_rows(np.asarray(actions["move"]), np.asarray(actions["stance"]))
+        rows = action_rows(np.asarray(actions["move"]), np.asarray(actions["stance"]),
+                           np.asarray(actions["use"]) if "use" in actions else None)
         if len(rows) != self.num_envs:
             raise ValueError(f"need {self.num_envs} actions, got {len(rows)}")
         before = self.batch

@@ -4,7 +4,7 @@ The worlds of all episodes are stepped together by :func:`umbra.game.world.updat
 (one compiled step per tick for every episode still running), and the results equal
 :func:`umbra.game.sim.episodes.run_episode` per seed, field for field. Policies that only play
 back stored inputs (``planner``, ``capture``, ``idle``) are evaluated for every world at
-once by indexing a (B, T, 4) table; the others (``random``, ``rush``) are small
+once by indexing a (B, T, 5) table; the others (``random``, ``rush``) are small
 per-world Python objects and are asked one world at a time through a light view of the
 batch (no :class:`~umbra.game.world.World` is built for them).
 
@@ -23,6 +23,7 @@ from umbra.game.sim.episodes import EpisodeResult, caught_by, load_arena
 from umbra.game.world.batch import PLAYING, WorldBatch
 from umbra.game.world.bodies import guard_bodies
 from umbra.game.world.detection import point_exposure
+from umbra.game.world.player import INPUT_COLUMNS
 from umbra.game.world.state import DT, STATUSES, check_seed
 from umbra.game.world.update import new_batch, step_batch
 
@@ -134,9 +135,10 @@ class LightField:
 
 
 def _inputs_table(policies) -> np.ndarray:
-    rows = [p.rows_array if isinstance(p, Playback) else np.zeros((0, 4)) for p in policies]
+    rows = [p.rows_array if isinstance(p, Playback) else np.zeros((0, INPUT_COLUMNS))
+            for p in policies]
     T = max([1] + [len(r) for r in rows])
-    table = np.zeros((len(rows), T + 1, 4))   # the last row stays idle: past the end
+    table = np.zeros((len(rows), T + 1, INPUT_COLUMNS))   # the last row stays idle: past the end
     for i, r in enumerate(rows):
         table[i, :len(r)] = r
     return table, np.array([len(r) for r in rows])
@@ -246,4 +248,4 @@ def _result(arena, batch: WorldBatch, i: int, policy: str, seed: int, max_e, sig
         player_pos=tuple(float(v) for v in batch.player_pos[i]),
         guard_pos=tuple(tuple(float(v) for v in p) for p in batch.guard_pos[i]),
         caught_by=caught_by(arena, st, batch.guard_state[i]),
-        inputs=None if rows is None else np.array(rows, float).reshape(-1, 4))
+        inputs=None if rows is None else np.array(rows, float).reshape(-1, INPUT_COLUMNS))

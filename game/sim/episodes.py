@@ -13,6 +13,7 @@ import numpy as np
 
 from umbra.game.agents.scripted import POLICIES, make_policy
 from umbra.game.world.arena import Arena
+from umbra.game.world.player import INPUT_COLUMNS
 from umbra.game.world.state import DT, check_seed
 from umbra.game.world.update import new_world
 from umbra.game.world.update import step
@@ -50,7 +51,7 @@ class EpisodeResult:
     caught_by : tuple of str
         Names of the guards that raised the alarm (ALERT at the end); empty unless
         caught.
-    inputs : (steps, 4) float array or None
+    inputs : (steps, 5) float array or None
         The input rows ``[move_x, move_z, sprint, sneak]`` played, one per step, when
         the episode was run with ``record_inputs=True`` (else None). Not part of
         equality, ``repr`` or :meth:`to_dict`.
@@ -161,7 +162,7 @@ def run_episode(level_path, policy: str = "planner", seed: int = 0,
         player_pos=tuple(float(v) for v in world.player_pos),
         guard_pos=tuple(tuple(float(v) for v in p) for p in world.guard_pos),
         caught_by=caught_by(arena, world.status, world.guard_state),
-        inputs=None if rows is None else np.array(rows, float).reshape(-1, 4))
+        inputs=None if rows is None else np.array(rows, float).reshape(-1, INPUT_COLUMNS))
 
 
 def caught_by(arena: Arena, status: str, guard_state) -> tuple:

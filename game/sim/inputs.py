@@ -1,4 +1,4 @@
-"""Saved input rows: what an episode played, as a (T, 4) ``.npy`` file.
+"""Saved input rows: what an episode played, as a (T, 5) ``.npy`` file.
 
 :func:`save_inputs` / :func:`load_inputs` write and check them; :func:`replay_inputs`
 steps them again from a fresh world, bit-identically (``umbra sim --save-inputs``,
@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from umbra.game.sim.episodes import load_arena
+from umbra.game.world.player import INPUT_COLUMNS, input_rows
 from umbra.game.world.state import World
 from umbra.game.world.update import new_world
 from umbra.game.world.update import step
@@ -19,12 +20,14 @@ from umbra.game.world.update import step
 
 # -- input files ----------------------------------------------------------------------
 def check_inputs(rows, what: str = "inputs") -> np.ndarray:
-    """``rows`` as a (T, 4) float64 array of finite ``[move_x, move_z, sprint, sneak]``.
+    """``rows`` as a (T, 5) float64 array of finite ``[move_x, move_z, sprint, sneak, use]``.
+
+    Rows of 4 (files saved before the use column) get use = 0.
 
     Raises
     ------
     ValueError
-        With a one-line message naming ``what`` when the shape is not (T, 4), the
+        With a one-line message naming ``what`` when the shape is not (T, 5) or (T, 4), the
         values are not numbers, or any is NaN or infinite.
     """
     try:
@@ -33,8 +36,9 @@ def check_inputs(rows, what: str = "inputs") -> np.ndarray:
         raise ValueError(f"{what}: not an array ({type(exc).__name__})") from None
     if a.dtype == object or not (np.issubdtype(a.dtype, np.number) or a.dtype == bool):
         raise ValueError(f"{what}: expected numbers, got dtype {a.dtype}")
-    if a.ndim != 2 or a.shape[1] != 4:
-        raise ValueError(f"{what}: expected shape (T, 4) rows [move_x, move_z, sprint, sneak], "
+    if a.ndim != 2 or a.shape[1] not in (INPUT_COLUMNS - 1, INPUT_COLUMNS):
+        raise ValueError(f"{what}: expected shape (T, 5) rows [move_x, move_z, sprint, sneak, "
+                         f"use] (or (T, 4), without use), "
                          f"got {a.shape}")
     if np.iscomplexobj(a):
         raise ValueError(f"{what}: expected real numbers, got dtype {a.dtype}")
@@ -43,7 +47,7 @@ def check_inputs(rows, what: str = "inputs") -> np.ndarray:
     if bad.any():
         r, c = np.argwhere(bad)[0]
         raise ValueError(f"{what}: row {r} column {c} is {a[r, c]} (values must be finite)")
-    return a
+    return input_rows(a)
 
 
 def save_inputs(path, rows) -> Path:

@@ -15,7 +15,7 @@ from umbra.game.world.arena import per_arena
 CAMERA_DISTANCE = 7.0      # m behind the player
 CAMERA_HEIGHT = 9.0        # m above the floor: ~15-20 m of floor in view
 CAMERA_LOOK_HEIGHT = 0.9   # m: the point looked at, above the player's feet
-CAMERA_TURN_RATE = np.radians(90.0)   # Q / E
+CAMERA_TURN_RATE = np.radians(90.0)   # Z / X
 CAMERA_SMOOTHING = 8.0     # 1/s: exponential follow rate of the eye
 CAMERA_FOV_Y = 60.0        # degrees
 CAMERA_WALL_TOP = 2.5      # m: keep the top of the view below this height at the world's edge

@@ -19,8 +19,10 @@ LEFT_KEYS = ("a", "left")
 RIGHT_KEYS = ("d", "right")
 SPRINT_KEYS = ("left shift", "right shift")
 SNEAK_KEYS = ("left ctrl", "right ctrl", "c")
-ROTATE_LEFT_KEYS = ("q",)
-ROTATE_RIGHT_KEYS = ("e",)
+# E is the use key (lamp switches), so the camera turns with Z / X.
+ROTATE_LEFT_KEYS = ("z",)
+ROTATE_RIGHT_KEYS = ("x",)
+USE_KEYS = ("e",)
 KEY_ALIASES = {"shift": "left shift", "lshift": "left shift", "rshift": "right shift",
                "ctrl": "left ctrl", "lctrl": "left ctrl", "rctrl": "right ctrl",
                "esc": "escape", "space": "space", "enter": "return"}
@@ -28,7 +30,8 @@ KEY_ALIASES = {"shift": "left shift", "lshift": "left shift", "rshift": "right s
 ACTION_KEYS = ("escape", "r", "f5", "f1", "f12", "v", "space", "return")
 # The key names a script may use (after canonical_key).
 SCRIPT_KEYS = frozenset(FORWARD_KEYS + BACK_KEYS + LEFT_KEYS + RIGHT_KEYS + SPRINT_KEYS
-                        + SNEAK_KEYS + ROTATE_LEFT_KEYS + ROTATE_RIGHT_KEYS + ACTION_KEYS)
+                        + SNEAK_KEYS + ROTATE_LEFT_KEYS + ROTATE_RIGHT_KEYS + USE_KEYS
+                        + ACTION_KEYS)
 
 
 def canonical_key(name: str) -> str:
@@ -53,7 +56,8 @@ def inputs_from_keys(held, camera_yaw: float) -> Inputs:
     if n > 1.0:
         m /= n
     return Inputs(float(m[0]), float(m[1]), sprint=any(k in held for k in SPRINT_KEYS),
-                  sneak=any(k in held for k in SNEAK_KEYS))
+                  sneak=any(k in held for k in SNEAK_KEYS),
+                  use=any(k in held for k in USE_KEYS))
 
 
 # -- scripts ----------------------------------------------------------------------------

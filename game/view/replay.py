@@ -12,11 +12,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from umbra.game.world import step
+from umbra.game.world.player import input_rows
 
 
 @dataclass
 class Replay:
-    """Input rows (T, 4) being played back, ``per_frame`` rows per drawn frame."""
+    """Input rows (T, 5) being played back, ``per_frame`` rows per drawn frame."""
 
     rows: np.ndarray
     per_frame: int = 1
@@ -27,7 +28,7 @@ class Replay:
         """The replay of :class:`~umbra.game.view.session.PlayOptions`, or None without one."""
         if opts.replay is None:
             return None
-        return cls(np.asarray(opts.replay, float).reshape(-1, 4),
+        return cls(input_rows(np.asarray(opts.replay, float)),
                    max(1, int(opts.steps_per_frame)))
 
     @property

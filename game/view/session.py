@@ -293,7 +293,7 @@ class Session:
         return running
 
     def advance(self, elapsed: float, now: float) -> None:
-        """Turn the camera by Q / E and step the world (keys, or the replay's rows)."""
+        """Turn the camera by Z / X and step the world (keys, or the replay's rows)."""
         dt = self.clock.dt if self.lockstep else elapsed
         # Increasing yaw turns the view to the right (d forward / d yaw = right).
         if any(k in self.held for k in ROTATE_LEFT_KEYS):

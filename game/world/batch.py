@@ -14,7 +14,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from umbra.game.world.arena import Arena
-from umbra.game.world.player import STANCE_SNEAK
+from umbra.game.world.player import INPUT_COLUMNS, STANCE_SNEAK, input_rows
 from umbra.game.world.state import STATUSES, World
 
 PLAYING, CAUGHT, ESCAPED = 0, 1, 2
@@ -51,6 +51,9 @@ class WorldBatch:
     player_vel: np.ndarray
     player_stance: np.ndarray
     player_noise: np.ndarray
+    player_busy: np.ndarray
+    player_use_held: np.ndarray
+    player_switched: np.ndarray
     exposure: np.ndarray
     point_exposure: np.ndarray
     guard_pos: np.ndarray
@@ -67,6 +70,9 @@ class WorldBatch:
     guard_sees: np.ndarray
     guard_heard: np.ndarray
     guard_wp: np.ndarray
+    guard_lamp: np.ndarray
+    lamps_on: np.ndarray
+    lamps_abandoned: np.ndarray
     path_pts: np.ndarray
     path_len: np.ndarray
     rng_state: tuple
@@ -76,7 +82,7 @@ class WorldBatch:
 
     @classmethod
     def of(cls, **values) -> "WorldBatch":
-        """A batch from every field by name, without the dataclass ``__init__`` (28
+        """A batch from every field by name, without the dataclass ``__init__`` (34
         frozen-attribute writes, a tenth of a one-world step): for the step's hot path.
         Nothing is checked; give every field."""
         obj = object.__new__(cls)
@@ -100,6 +106,8 @@ class WorldBatch:
             time=float(self.time[i]), status=STATUSES[self.status[i]],
             player_pos=self.player_pos[i], player_vel=self.player_vel[i],
             player_stance=int(self.player_stance[i]), player_noise=bool(self.player_noise[i]),
+            player_busy=float(self.player_busy[i]), player_use_held=bool(self.player_use_held[i]),
+            player_switched=bool(self.player_switched[i]),
             exposure=float(self.exposure[i]), point_exposure=self.point_exposure[i, :n],
             guard_pos=self.guard_pos[i], guard_heading=self.guard_heading[i],
             guard_progress=self.guard_progress[i], guard_state=self.guard_state[i],
@@ -109,7 +117,9 @@ class WorldBatch:
             guard_yaw=self.guard_yaw[i], guard_sees=self.guard_sees[i],
             guard_heard=self.guard_heard[i],
             guard_paths=tuple(self.path_pts[i, g, :plen[g]] for g in range(G)),
-            guard_wp=self.guard_wp[i], rng_state=self.rng_state[i])
+            guard_wp=self.guard_wp[i], guard_lamp=self.guard_lamp[i],
+            lamps_on=self.lamps_on[i], lamps_abandoned=self.lamps_abandoned[i],
+            rng_state=self.rng_state[i])
         if len(self) == 1:
             object.__setattr__(w, "_batch", self)   # step(w) continues from here, no copy
         return w
@@ -146,6 +156,7 @@ class WorldBatch:
             pe[i, len(e):] = e[-1] if len(e) else 0.0
 
         n = len(worlds)
+        L = len(arena.level.lamps)
 
         def col(name, dtype=None, shape=None):
             a = np.array([getattr(w, name) for w in worlds], dtype)
@@ -156,7 +167,11 @@ class WorldBatch:
                    status=np.array([STATUSES.index(w.status) for w in worlds], np.int8),
                    player_pos=col("player_pos", float), player_vel=col("player_vel", float),
                    player_stance=col("player_stance", np.int8),
-                   player_noise=col("player_noise", bool), exposure=col("exposure", float),
+                   player_noise=col("player_noise", bool),
+                   player_busy=col("player_busy", float),
+                   player_use_held=col("player_use_held", bool),
+                   player_switched=col("player_switched", bool),
+                   exposure=col("exposure", float),
                    point_exposure=pe, guard_pos=col("guard_pos", float, (G, 2)),
                    guard_heading=col("guard_heading", float, (G,)),
                    guard_progress=col("guard_progress", float, (G,)),
@@ -171,6 +186,9 @@ class WorldBatch:
                    guard_sees=col("guard_sees", bool, (G,)),
                    guard_heard=col("guard_heard", bool, (G,)),
                    guard_wp=col("guard_wp", np.int64, (G,)),
+                   guard_lamp=col("guard_lamp", np.int64, (G,)),
+                   lamps_on=col("lamps_on", bool, (L,)),
+                   lamps_abandoned=col("lamps_abandoned", bool, (L,)),
                    path_pts=pts, path_len=plen,
                    rng_state=tuple(w.rng_state for w in worlds))
 
@@ -227,18 +245,21 @@ class WorldBatch:
 
 # -- inputs ---------------------------------------------------------------------------
 def check_actions(inputs, B: int) -> np.ndarray:
-    """Inputs for B worlds as a (B, 4) float array ``[move_x, move_z, sprint, sneak]``.
+    """Inputs for B worlds as a (B, 5) float array ``[move_x, move_z, sprint, sneak, use]``.
 
-    None is no input. Raises ValueError (naming the shape) unless the rows are finite
-    and there is one per world.
+    None is no input; rows of 4 (no use column) have use = 0. Raises ValueError (naming
+    the shape) unless the rows are finite and there is one per world.
     """
     if inputs is None:
-        return np.zeros((B, 4))
+        return np.zeros((B, INPUT_COLUMNS))
     a = np.asarray(inputs, float)
     if a.ndim == 1 and B == 1:
         a = a[None]
-    if a.shape != (B, 4):
-        raise ValueError(f"inputs must have shape ({B}, 4), got {a.shape}")
+    if a.shape == (B, INPUT_COLUMNS - 1):
+        a = input_rows(a)
+    if a.shape != (B, INPUT_COLUMNS):
+        raise ValueError(f"inputs must have shape ({B}, {INPUT_COLUMNS}) or ({B}, "
+                         f"{INPUT_COLUMNS - 1}), got {a.shape}")
     if not np.isfinite(a).all():
         raise ValueError("inputs must be finite")
     return a

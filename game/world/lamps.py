@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from umbra.game.level.model import Level
+from umbra.game.world.arena import per_arena
 from umbra.game.world.switches import switch_in_reach
 
 NO_LAMP = -1
@@ -220,3 +221,25 @@ def relight_path_end(arena, lamp: int, pos, had_path: bool, waiting: bool):
     if p is None or not len(p):
         return BLOCKED, None
     return WALK, p
+
+
+class LampTables:
+    """What the lamp rules need of an arena, computed once (:func:`lamp_tables_of`):
+    each lamp's witness points (L, 2, 3), the guards' view-cone cosines (G,) (as
+    detection's), and whether the level has a switch at all."""
+
+    def __init__(self, arena):
+        from umbra.game.world.switches import witness_points
+
+        level, T = arena.level, arena.tuning
+        self.witness = witness_points(level)
+        outer = np.array([g.light.outer_angle for g in level.guards], float)
+        self.cos_view = np.cos(np.minimum(outer + np.radians(T.peripheral_margin), np.pi))
+        self.has_switch = bool(len(level.switch_lamps))
+
+
+def _tables(arena) -> LampTables:
+    return LampTables(arena)
+
+
+lamp_tables_of = per_arena(_tables)

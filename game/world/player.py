@@ -26,6 +26,11 @@ MAX_SUBSTEPS = 64
 (speed <= 20 m/s, radius >= 0.05 m) need at most 14 at 60 Hz."""
 
 
+INPUT_COLUMNS = 5
+"""Columns of an input row: ``[move_x, move_z, sprint, sneak, use]``. Rows of 4 (saved
+before the use column) are read with use = 0 (:func:`input_rows`)."""
+
+
 @dataclass(frozen=True)
 class Inputs:
     """One step's player input.
@@ -38,27 +43,42 @@ class Inputs:
         world axes relative to its camera.
     sprint, sneak : bool
         Stance requests; sneak wins when both are held.
+    use : bool
+        The use key (works the lamp switch in reach once per press:
+        :mod:`umbra.game.world.lamps`).
     """
 
     move_x: float = 0.0
     move_z: float = 0.0
     sprint: bool = False
     sneak: bool = False
+    use: bool = False
 
     @classmethod
     def from_array(cls, a) -> "Inputs":
-        """From ``[move_x, move_z, sprint, sneak]`` (the array form used by rollouts)."""
+        """From ``[move_x, move_z, sprint, sneak, use]`` (the array form used by
+        rollouts; a row of 4 has use = 0)."""
         a = np.asarray(a, float).ravel()
-        return cls(float(a[0]), float(a[1]), bool(a[2] > 0.5), bool(a[3] > 0.5))
+        return cls(float(a[0]), float(a[1]), bool(a[2] > 0.5), bool(a[3] > 0.5),
+                   bool(len(a) > 4 and a[4] > 0.5))
 
     def to_array(self) -> np.ndarray:
-        return np.array([self.move_x, self.move_z, float(self.sprint), float(self.sneak)])
+        return np.array([self.move_x, self.move_z, float(self.sprint), float(self.sneak),
+                         float(self.use)])
 
     @property
     def stance(self) -> int:
         if self.sneak:
             return STANCE_SNEAK
         return STANCE_SPRINT if self.sprint else STANCE_WALK
+
+
+def input_rows(rows) -> np.ndarray:
+    """(T, 5) float rows from (T, 4) or (T, 5) ones (a missing use column is 0)."""
+    a = np.asarray(rows, float)
+    if a.ndim == 2 and a.shape[1] == INPUT_COLUMNS - 1:
+        a = np.concatenate([a, np.zeros((len(a), 1))], axis=1)
+    return a
 
 
 IDLE = Inputs()

@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from umbra.game.world import detection
+from umbra.game.world import detection, lamps
 from umbra.game.world.arena import Arena
 from umbra.game.world.bodies import guard_bodies
 from umbra.game.world.guards import (
@@ -66,6 +66,12 @@ class Moved:
     guard_searching: np.ndarray
     paths: list
     rng: np.random.Generator
+    lamps_on: np.ndarray = None
+    lamps_abandoned: np.ndarray = None
+    player_busy: float = 0.0
+    player_use_held: bool = False
+    player_switched: bool = False
+    guard_lamp: np.ndarray = None
 
 
 @dataclass
@@ -97,13 +103,22 @@ def move(world: World, inputs: Inputs, dt: float) -> Moved:
     A, T, level = world.arena, world.tuning, world.level
     rng = np.random.Generator(np.random.PCG64())
     rng.bit_generator.state = world.rng_state
+    # A press of use works the switch in reach; the player stands while it is worked.
+    on, abandoned, busy, switched, frozen = lamps.use_switches(
+        level, world.lamps_on[None], world.lamps_abandoned[None], world.player_pos[None],
+        np.array([inputs.use]), np.array([world.player_use_held]), np.array([world.player_busy]),
+        dt, np.array([True]))
+    if frozen[0]:
+        inputs = replace(inputs, move_x=0.0, move_z=0.0)
     stance = inputs.stance
     ppos, pvel = move_player(world.player_pos, desired_velocity(inputs, T), dt, T.player_radius,
                              A.rect_min, A.rect_max, level.world_min, level.world_max)
     noise = stance == STANCE_SPRINT and float(np.hypot(*pvel)) > 0.5 * T.walk_speed
     m = Moved(ppos, pvel, stance, bool(noise), world.guard_pos.copy(), world.guard_heading.copy(),
               world.guard_progress.copy(), None, world.guard_pause.copy(), world.guard_wp.copy(),
-              world.guard_state.copy(), world.guard_searching.copy(), list(world.guard_paths), rng)
+              world.guard_state.copy(), world.guard_searching.copy(), list(world.guard_paths), rng,
+              on[0], abandoned[0], float(busy[0]), bool(inputs.use), bool(switched[0]),
+              world.guard_lamp.copy())
     # The search clock runs once the guard has got to the spot (or found no way there),
     # so a far-away noise is investigated rather than forgotten on the way.
     m.guard_timer = world.guard_timer + np.where(
@@ -164,6 +179,9 @@ def _path_ends(world: World, m: Moved) -> None:
         if state[g] == RETURNING:
             state[g] = PATROL
             paths[g], wp[g] = NO_PATH, 0
+        elif pause[g] <= 0 and m.guard_lamp[g] >= 0:
+            _relight_end(world, m, g)
+            wp[g] = 0
         elif pause[g] <= 0:
             DRAWS[0] += 1
             if len(paths[g]):
@@ -184,6 +202,37 @@ def _path_ends(world: World, m: Moved) -> None:
             wp[g] = 0
 
 
+def _relight_end(world: World, m: Moved, g: int) -> None:
+    """Guard ``g`` on its way to relight a lamp is at its path's end
+    (:func:`umbra.game.world.lamps.relight_path_end`): it stands at the switch, lights the
+    lamp and returns, walks there, or finds no way and looks again."""
+    A, T = world.arena, world.tuning
+    lamp = int(m.guard_lamp[g])
+    kind, p = lamps.relight_path_end(A, lamp, m.guard_pos[g], bool(len(m.paths[g])),
+                                     bool(m.guard_searching[g]))
+    if kind == lamps.WAIT:
+        m.guard_pause[g], m.guard_searching[g], m.guard_timer[g] = T.relight_seconds, True, 0.0
+        m.paths[g] = NO_PATH
+    elif kind == lamps.RELIGHT:
+        m.lamps_on[lamp], m.guard_lamp[g] = True, lamps.NO_LAMP
+        m.guard_state[g] = RETURNING
+        _path_back(A, m.guard_pos, m.guard_progress, m.paths, g)
+    elif kind == lamps.WALK:
+        m.paths[g] = p
+    else:
+        m.paths[g], m.guard_pause[g], m.guard_searching[g] = NO_PATH, 0.5, True
+
+
+def _path_back(A: Arena, pos, prog, paths, g: int) -> None:
+    """Guard ``g`` walks back to the nearest point of its route (``prog`` and ``paths``
+    updated in place)."""
+    near = A.routes.nearest_progress(pos)
+    back, _ = A.routes.pose(near)
+    prog[g] = near[g]
+    p = A.paths.path(pos[g], back[g])
+    paths[g] = np.asarray([back[g]]) if p is None or not len(p) else p
+
+
 # -- stage 2: lights ------------------------------------------------------------------
 def lights(world: World, m: Moved, time: float, dt: float) -> Lit:
     """Sweeps ramp towards their state's amplitude (1 calm, 0.5 suspicious, 0 alert),
@@ -196,7 +245,7 @@ def lights(world: World, m: Moved, time: float, dt: float) -> Lit:
     sweep = world.guard_sweep + np.clip(sweep_target - world.guard_sweep, -SWEEP_RAMP * dt,
                                         SWEEP_RAMP * dt)
     yaw = sweep_yaws(level, time, sweep)
-    every = level_lights(level, m.guard_pos, m.guard_heading, time, yaw)
+    every = level_lights(level, m.guard_pos, m.guard_heading, time, yaw, m.lamps_on)
     points = sample_points(m.player_pos, m.player_stance, world.tuning)
     e = detection.point_exposure(A.occluders, every, points, level.ambient,
                                  guard_bodies(m.guard_pos))
@@ -215,13 +264,15 @@ def perceive(world: World, m: Moved, lit: Lit, dt: float) -> Sensed:
     vis = (T.walk_visibility, T.sneak_visibility, T.sprint_visibility)[m.player_stance]
     # The renderer's guard bodies block light and sight.
     _, perceived, rate = detection.perceive(
-        A.occluders, lit.lights[len(level.lamps):], eyes, pos, ppos, lit.points,
+        A.occluders, lit.lights[len(lit.lights) - G:], eyes, pos, ppos, lit.points,
         lit.point_exposure, T, stance_visibility=vis, bodies=guard_bodies(pos))
     meter = detection.update_meters(world.guard_meter, perceived, rate, dt, T,
                                     suspicious=world.guard_state == SUSPICIOUS)
     heard = np.zeros(G, bool)
     if m.player_noise and G:
         heard = np.hypot(*(pos - ppos).T) <= T.noise_radius
+    if m.player_switched and G:
+        heard = heard | lamps.heard_switch(pos, ppos, True, T.switch_noise)
     meter = np.where(heard, np.maximum(meter, T.suspicious_at), meter)
     return Sensed(perceived, heard, meter)
 
@@ -263,6 +314,11 @@ def events(world: World, m: Moved, lit: Lit, sensed: Sensed, time: float) -> Wor
             paths[g], wp[g] = (np.asarray([back[g]]) if p is None or not len(p) else p), 0
         state = np.where(give_up, RETURNING, state).astype(np.int8)
     state = np.where(meter >= T.alert_at, ALERT, state).astype(np.int8)
+    gl, abandoned = m.guard_lamp.copy(), m.lamps_abandoned.copy()
+    if lamps.lamp_tables_of(A).has_switch:
+        state, target, timer, searching, pause = _lamp_events(
+            world, m, lit, sensed, give_up, state, gl, abandoned, target, timer, searching,
+            pause, paths, wp, prog)
     status = "playing"
     if _in_rect(ppos, level.exit_min, level.exit_max):
         status = "escaped"
@@ -277,7 +333,52 @@ def events(world: World, m: Moved, lit: Lit, sensed: Sensed, time: float) -> Wor
         guard_timer=timer, guard_pause=pause, guard_sweep=lit.guard_sweep,
         guard_searching=searching, guard_yaw=lit.guard_yaw, guard_sees=sensed.guard_sees,
         guard_heard=sensed.guard_heard, guard_paths=tuple(paths), guard_wp=wp,
-        rng_state=m.rng.bit_generator.state)
+        rng_state=m.rng.bit_generator.state, player_busy=m.player_busy,
+        player_use_held=m.player_use_held, player_switched=m.player_switched, guard_lamp=gl,
+        lamps_on=m.lamps_on, lamps_abandoned=abandoned)
+
+
+def _lamp_events(world, m, lit, sensed, give_up, state, gl, abandoned, target, timer,
+                 searching, pause, paths, wp, prog):
+    """The lamp rules' state changes (:mod:`umbra.game.world.lamps`): a guard going to
+    relight a lamp drops it when it perceives or hears the player, gives up on it, or
+    returns when the lamp is lit already; then calm guards notice dark lamps. ``gl``
+    (guard_lamp), ``abandoned``, ``paths``, ``wp`` and ``prog`` are updated in place;
+    returns the new (state, target, timer, searching, pause)."""
+    A, T, level = world.arena, world.tuning, world.level
+    G = A.n_guards
+    pos = m.guard_pos
+    has = gl >= 0
+    released = has & (sensed.guard_sees | sensed.guard_heard)
+    gave_up = has & ~released & give_up
+    abandoned[gl[gave_up]] = True
+    done = has & ~released & ~gave_up & (state == SUSPICIOUS) & m.lamps_on[np.maximum(gl, 0)]
+    for g in np.nonzero(done)[0]:
+        _path_back(A, pos, prog, paths, g)
+        wp[g] = 0
+    state = np.where(done, RETURNING, state).astype(np.int8)
+    gl[released | gave_up | done] = lamps.NO_LAMP
+    want = lamps.claimable(level, m.lamps_on, gl, abandoned)
+    calm = (state == PATROL) | (state == RETURNING)
+    if not (want.any() and calm.any()):
+        return state, target, timer, searching, pause
+    tables = lamps.lamp_tables_of(A)
+    guard_lights = lit.lights[len(lit.lights) - G:]
+    apex = np.array([l.position for l in guard_lights], float).reshape(G, 3)
+    axis = np.array([l.direction for l in guard_lights], float).reshape(G, 3)
+    eyes = np.column_stack([pos[:, 0], np.full(G, T.guard_eye_height), pos[:, 1]])
+    new = lamps.notice(A.occluders, tables.witness, want, calm, apex, axis, tables.cos_view,
+                       eyes, guard_bodies(pos), T.view_distance)
+    claims = new >= 0
+    if not claims.any():
+        return state, target, timer, searching, pause
+    sw = np.array([level.lamps[k].switch if k >= 0 else (0.0, 0.0) for k in new], float)
+    gl[claims] = new[claims]
+    for g in np.nonzero(claims)[0]:
+        paths[g], wp[g] = NO_PATH, 0
+    return (np.where(claims, SUSPICIOUS, state).astype(np.int8),
+            np.where(claims[:, None], sw, target), np.where(claims, 0.0, timer),
+            np.where(claims, False, searching), np.where(claims, T.suspicious_pause, pause))
 
 
 # -- the step -------------------------------------------------------------------------
@@ -328,6 +429,7 @@ def new_world_reference(level, seed: int = 0) -> World:
     w = World(**new_world_fields(arena, seed))
     pos, heading = w.guard_pos, w.guard_heading
     yaw = sweep_yaws(arena.level, 0.0, w.guard_sweep)
-    e = detection.point_exposure(arena.occluders, level_lights(arena.level, pos, heading, 0.0, yaw),
+    e = detection.point_exposure(arena.occluders,
+                                 level_lights(arena.level, pos, heading, 0.0, yaw, w.lamps_on),
                                  w.sample_points(), arena.level.ambient, guard_bodies(pos))
     return replace(w, guard_yaw=yaw, point_exposure=e, exposure=float(e.max()))

@@ -96,6 +96,19 @@ class World:
     guard_wp : (G,) int
     rng_state : dict
         State of the PCG64 generator.
+    player_busy : float
+        Seconds the player still stands working a lamp switch (:mod:`umbra.game.world.lamps`).
+    player_use_held : bool
+        The use input was held this step (a press is use held after a step without).
+    player_switched : bool
+        The player worked a switch this step (guards within ``switch_noise`` heard it).
+    guard_lamp : (G,) int
+        The lamp (index in file order) each guard is going to relight, or -1.
+    lamps_on : (L,) bool
+        Each lamp's state, in file order (from the level's ``on`` at the start).
+    lamps_abandoned : (L,) bool
+        Lamps a guard gave up relighting (no way to the switch): no guard comes for
+        them until the player works their switch.
     """
 
     arena: Arena
@@ -125,6 +138,12 @@ class World:
     guard_paths: tuple = field(default=())
     guard_wp: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
     rng_state: dict = field(default_factory=dict)
+    player_busy: float = 0.0
+    player_use_held: bool = False
+    player_switched: bool = False
+    guard_lamp: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    lamps_on: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    lamps_abandoned: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
 
     # -- conveniences -----------------------------------------------------------------
     @property
@@ -154,7 +173,8 @@ class World:
 
     def lights(self):
         """Every spotlight now: lamps, then guards' lights (via :func:`umbra.game.world.lights.level_lights`)."""
-        return level_lights(self.level, self.guard_pos, self.guard_heading, self.time, self.guard_yaw)
+        return level_lights(self.level, self.guard_pos, self.guard_heading, self.time, self.guard_yaw,
+                            self.lamps_on)
 
     def sample_points(self) -> np.ndarray:
         """The player's sample points (P, 3) in the current stance."""
@@ -199,4 +219,7 @@ def new_world_fields(arena: Arena, seed: int) -> dict:
                 guard_pause=np.zeros(G), guard_sweep=np.ones(G), guard_searching=np.zeros(G, bool),
                 guard_yaw=np.zeros(G), guard_sees=np.zeros(G, bool), guard_heard=np.zeros(G, bool),
                 guard_paths=tuple(NO_PATH for _ in range(G)), guard_wp=np.zeros(G, int),
-                rng_state=rng.bit_generator.state)
+                rng_state=rng.bit_generator.state, player_busy=0.0, player_use_held=False,
+                player_switched=False, guard_lamp=np.full(G, -1, np.int64),
+                lamps_on=np.array(arena.level.lamps_on_at_start, bool),
+                lamps_abandoned=np.zeros(len(arena.level.lamps), bool))

@@ -9,7 +9,7 @@
     umbra play warehouse --replay win.npy --quality low --exit-on-end --screenshot-at-end
 
 Keys (also in ``umbra play --help``): WASD / arrows move (relative to the camera), Shift
-sprint, Ctrl or C sneak, Q / E turn the camera, R restart, F5 reload the level file, V
+sprint, Ctrl or C sneak, E use (a lamp switch in reach), Z / X turn the camera, R restart, F5 reload the level file, V
 guards' sight outlines, F1 cycle debug views, F12 screenshot, Esc pause (Esc again quits). ``--watch`` reloads the
 level as F5 does whenever its file (or a mesh file it names) is saved. ``--script`` feeds key events from a JSON list
 of ``[frame, key, "down"|"up"]`` (integer frames; the keys above as pygame spells them:
@@ -17,8 +17,8 @@ of ``[frame, key, "down"|"up"]`` (integer frames; the keys above as pygame spell
 is an error), and runs in lock step: one fixed 60 Hz game step per drawn frame. The
 screenshot folder and the log's folder are created, and checked, before the window opens.
 
-``--replay FILE`` plays a ``.npy`` of (T, 4) input rows ``[move_x, move_z, sprint,
-sneak]`` (``umbra sim --save-inputs``) instead of the movement keys: ``--steps-per-frame``
+``--replay FILE`` plays a ``.npy`` of (T, 5) input rows ``[move_x, move_z, sprint,
+sneak, use]`` (``umbra sim --save-inputs``; (T, 4) rows of older files have no use) instead of the movement keys: ``--steps-per-frame``
 rows (default 4) per drawn frame, decoupled from wall time, so the window's world is
 bit-identical to the headless run of the same rows and ``--seed``. ``--exit-on-end``
 quits a few frames after the episode ends (or the rows run out); the log's ``final``
@@ -40,7 +40,7 @@ from umbra.paths import resolve_level
 REPLAY_STEPS_PER_FRAME = 4
 MAX_SEED = 2**63 - 1   # umbra.game.world.MAX_SEED, spelled here so the parser imports no game code
 KEYS_HELP = ("keys: W A S D or the arrows move (relative to the camera), Shift sprints, "
-             "Ctrl or C sneaks, Q / E turn the camera, R restarts, F5 reloads the level file, "
+             "Ctrl or C sneaks, E works a lamp switch in reach, Z / X turn the camera, R restarts, F5 reloads the level file, "
              "V shows the guards' sight outlines, F1 cycles the debug views, F12 saves a "
              "screenshot, Esc pauses (Esc again quits).")
 
@@ -70,7 +70,8 @@ def register(subparsers) -> None:
                         "(its folder is created if missing)")
     p.add_argument("--seed", type=int, default=0, help="random seed of the world (default 0)")
     p.add_argument("--replay", type=Path, default=None, metavar="FILE",
-                   help="play the (T, 4) input rows of a .npy file (umbra sim --save-inputs), "
+                   help="play the (T, 5) input rows (T, 4 in older files) of a .npy file "
+                        "(umbra sim --save-inputs), "
                         "one per 60 Hz step, instead of the movement keys")
     p.add_argument("--steps-per-frame", type=int, default=None, metavar="K",
                    help=f"with --replay: game steps per drawn frame (default {REPLAY_STEPS_PER_FRAME})")

@@ -24,7 +24,7 @@ cluster; tasks carry the level's content and the job carries the game's packages
 ``--heatmap PNG`` draws, on the level's plan, the time-averaged light field, how
 densely the players' paths covered the floor, and where each caught episode ended.
 
-``--save-inputs FILE`` writes the (T, 4) input rows ``[move_x, move_z, sprint, sneak]``
+``--save-inputs FILE`` writes the (T, 5) input rows ``[move_x, move_z, sprint, sneak, use]``
 each episode played, one per 60 Hz step, as a ``.npy`` file: ``umbra play LEVEL
 --replay FILE --seed S`` steps them again in the window, bit-identically. With several
 episodes FILE must contain ``{seed}``, replaced by each episode's seed.
@@ -45,7 +45,7 @@ MAX_SEED = 2**63 - 1   # umbra.game.world.MAX_SEED, spelled here so the parser i
 
 
 # umbra.game.sim.POLICIES, spelled here so that building the parser imports no game code.
-POLICY_NAMES = ("planner", "idle", "random", "rush", "capture")
+POLICY_NAMES = ("planner", "idle", "random", "rush", "capture", "switcher")
 BACKEND_NAMES = ("process", "ray")   # umbra.game.sim.BACKENDS
 
 
@@ -80,7 +80,7 @@ def register(subparsers) -> None:
                         "process: --workers 1, --backend process; needs matplotlib, "
                         "pip install 'umbra[plot]')")
     p.add_argument("--save-inputs", default=None, metavar="FILE",
-                   help="write each episode's per-step input rows (T, 4) as .npy, for "
+                   help="write each episode's per-step input rows (T, 5) as .npy, for "
                         "`umbra play --replay`; with several episodes FILE must contain {seed}")
     p.set_defaults(func=cmd_sim)
 

@@ -71,17 +71,21 @@ class Events:
         return tuple(st)
 
 
-def path_ends(A, ev: Events, ended, state, pause, searching, target, pos):
+def path_ends(A, ev: Events, ended, state, pause, searching, target, pos, guard_lamp=None):
     """Guards at the end of their path with something to decide (``ended`` (B, G): a
     returning guard, or a searching one done pausing; :func:`ends_of_paths`): a returning
     one patrols again; a searching one stands and looks, walks to its target or wanders
-    around it. Returns new (state, pause, searching)."""
+    around it. Guards with a lamp to relight (``guard_lamp`` >= 0) are left to
+    :func:`lamp_path_ends`. Returns new (state, pause, searching)."""
     T = A.tuning
     state, pause, searching = state.copy(), pause.copy(), searching.copy()
     back = ended & (state == RETURNING)
     state[back] = PATROL
     ev.clear(back)
-    for b, g in zip(*np.nonzero(ended & (state == SUSPICIOUS))):
+    searcher = ended & (state == SUSPICIOUS)
+    if guard_lamp is not None:
+        searcher &= guard_lamp < 0   # guards going to relight a lamp: lamp_path_ends
+    for b, g in zip(*np.nonzero(searcher)):
         if ev.path_len[b, g]:
             # Got to the spot: stand and look (turning to the target) for a moment.
             pause[b, g] = ev.rng(b).uniform(0.5, 1.5)
@@ -98,6 +102,37 @@ def path_ends(A, ev: Events, ended, state, pause, searching, target, pos):
                 pause[b, g] = 0.5  # nowhere to go: look again before the next try
                 searching[b, g] = True
     return state, pause, searching
+
+
+def lamp_path_ends(A, ev: Events, ended, state, pause, searching, timer, guard_lamp,
+                   lamps_on, pos):
+    """Guards going to relight a lamp at the end of their path (``ended`` (B, G)), by
+    :func:`umbra.game.world.lamps.relight_path_end` in index order: stand at the switch,
+    light the lamp (the guard then returns: the ``relit`` mask, whose paths back the
+    caller finds), walk there, or look again in 0.5 s. Returns new (state, pause,
+    searching, timer, guard_lamp, lamps_on) and ``relit`` (B, G)."""
+    from umbra.game.world import lamps
+
+    T = A.tuning
+    state, pause, searching, timer = state.copy(), pause.copy(), searching.copy(), timer.copy()
+    guard_lamp, lamps_on = guard_lamp.copy(), lamps_on.copy()
+    relit = np.zeros(state.shape, bool)
+    for b, g in zip(*np.nonzero(ended & (state == SUSPICIOUS) & (guard_lamp >= 0))):
+        lamp = int(guard_lamp[b, g])
+        kind, p = lamps.relight_path_end(A, lamp, pos[b, g], bool(ev.path_len[b, g]),
+                                         bool(searching[b, g]))
+        if kind == lamps.WAIT:
+            pause[b, g], searching[b, g], timer[b, g] = T.relight_seconds, True, 0.0
+            ev.set_path(b, g, None)
+        elif kind == lamps.RELIGHT:
+            lamps_on[b, lamp], guard_lamp[b, g] = True, lamps.NO_LAMP
+            state[b, g], relit[b, g] = RETURNING, True
+        elif kind == lamps.WALK:
+            ev.set_path(b, g, p)
+        else:
+            ev.set_path(b, g, None)
+            pause[b, g], searching[b, g] = 0.5, True
+    return state, pause, searching, timer, guard_lamp, lamps_on, relit
 
 
 def ends_of_paths(state, pause, wp, path_len, playing):

@@ -24,7 +24,12 @@ import numpy as np
 from umbra.game.world.batch import PLAYING, WorldBatch, check_actions
 from umbra.game.world.compiled import move as move_kernels
 from umbra.game.world.compiled import sight as sight_kernels
-from umbra.game.world.compiled.events import Events, new_paths, path_ends, paths_back
+from umbra.game.world import lamps
+from umbra.game.world.bodies import guard_bodies
+from umbra.game.world.guards import PATROL, RETURNING, SUSPICIOUS
+from umbra.game.world.player import input_rows
+from umbra.game.world.compiled.events import (
+    Events, lamp_path_ends, new_paths, path_ends, paths_back)
 from umbra.game.world.compiled.tables import Kernels, kernels_of
 from umbra.game.world.state import DT
 
@@ -49,6 +54,12 @@ class Moved:
     guard_state: np.ndarray
     guard_searching: np.ndarray
     events: Events
+    lamps_on: np.ndarray = None
+    lamps_abandoned: np.ndarray = None
+    player_busy: np.ndarray = None
+    player_use_held: np.ndarray = None
+    player_switched: np.ndarray = None
+    guard_lamp: np.ndarray = None
 
 
 @dataclass
@@ -81,6 +92,14 @@ def move(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.ndarray) -> 
     K = kernels_of(A)
     cs = K.constants(dt)
     B, G = batch.guard_heading.shape
+    inp = input_rows(inp)   # a stage called with rows of 4 (no use column)
+    use = inp[:, lamps.USE_COLUMN] > 0.5
+    on, abandoned, busy, switched, frozen = lamps.use_switches(
+        A.level, batch.lamps_on, batch.lamps_abandoned, batch.player_pos, use,
+        batch.player_use_held, batch.player_busy, dt, playing)
+    if frozen.any():   # working a switch: the player stands (the stance is kept)
+        inp = inp.copy()
+        inp[frozen, :2] = 0.0
     ppos, pvel, stance, noise = E((B, 2)), E((B, 2)), E(B, np.int8), E(B, bool)
     gpos, heading, prog, timer = E((B, G, 2)), E((B, G)), E((B, G)), E((B, G))
     d_look, d_goal = E((B, G, 2)), E((B, G, 2))
@@ -99,12 +118,17 @@ def move(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.ndarray) -> 
         batch.path_len, K.guard_speed, cs, d_look, a_look, d_goal, a_goal,
         gpos, heading, pause, wp, ended)
     ev = Events(batch, batch.path_pts, batch.path_len)
-    state, searching = batch.guard_state, batch.guard_searching
+    state, searching, guard_lamp = batch.guard_state, batch.guard_searching, batch.guard_lamp
     if any_ended:
         state, pause, searching = path_ends(A, ev, ended, state, pause, searching,
-                                            batch.guard_target, gpos)
+                                            batch.guard_target, gpos, guard_lamp)
+        if (guard_lamp >= 0).any():
+            state, pause, searching, timer, guard_lamp, on, relit = lamp_path_ends(
+                A, ev, ended, state, pause, searching, timer, guard_lamp, on, gpos)
+            if relit.any():
+                prog, wp = paths_back(A, ev, relit, gpos, prog, wp)
     return Moved(ppos, pvel, stance, noise, gpos, heading, prog, timer, pause, wp, state,
-                 searching, ev)
+                 searching, ev, on, abandoned, busy, use, switched, guard_lamp)
 
 
 def _mesh_lights(K: Kernels, pend, points, apex, e):
@@ -135,6 +159,9 @@ def lights(batch: WorldBatch, moved: Moved, time: np.ndarray, dt: float,
                            K.guards, K.lamps, K.cones, K.boxes, K.solids, K.body_lo, K.body_hi,
                            sweep, yaw, apex, axis, points, e, pend):
         _mesh_lights(K, pend, points, apex, e)
+    off = ~moved.lamps_on
+    if off.any():   # a lamp that is off adds nothing (the reference leaves it out)
+        e[:, :K.n_lamps][off] = 0.0
     ept, exposure = E((B, 3)), E(B)
     sight_kernels.expose(playing, e, cs, ept, exposure)
     return Lit(sweep, yaw, apex, axis, points, ept, exposure)
@@ -167,6 +194,11 @@ def perceive(batch: WorldBatch, moved: Moved, lit: Lit, dt: float, playing: np.n
     sight_kernels.sense(playing, batch.guard_state, batch.guard_meter, gpos, moved.player_pos,
                         lit.points, lit.point_exposure, want, los, close_d, moved.player_stance,
                         moved.player_noise, K.visibility, cs, sees, heard, meter)
+    if moved.player_switched.any() and G:   # a switch is heard like a sprint
+        heard_sw = lamps.heard_switch(gpos, moved.player_pos, moved.player_switched & playing,
+                                      batch.arena.tuning.switch_noise)
+        heard = heard | heard_sw
+        meter = np.where(heard_sw, np.maximum(meter, batch.arena.tuning.suspicious_at), meter)
     return Sensed(sees, heard, meter)
 
 
@@ -199,6 +231,11 @@ def events(batch: WorldBatch, moved: Moved, lit: Lit, sensed: Sensed, time: np.n
         wp = new_paths(A, ev, repath, gpos, target, wp)
     if any_g:
         prog, wp = paths_back(A, ev, give_up, gpos, prog, wp)
+    gl, abandoned = moved.guard_lamp, moved.lamps_abandoned
+    if lamps.lamp_tables_of(A).has_switch:
+        new_state, target, timer, searching, pause, prog, wp, gl, abandoned = _lamp_events(
+            batch, moved, lit, sensed, give_up, new_state, target, timer, searching, pause,
+            prog, wp, playing)
     new = WorldBatch.of(
         arena=A, seed=batch.seed, frame=batch.frame + 1, time=time, status=status,
         player_pos=moved.player_pos, player_vel=moved.player_vel,
@@ -208,8 +245,55 @@ def events(batch: WorldBatch, moved: Moved, lit: Lit, sensed: Sensed, time: np.n
         guard_meter=sensed.guard_meter, guard_target=target, guard_timer=timer,
         guard_pause=pause, guard_sweep=lit.guard_sweep, guard_searching=searching,
         guard_yaw=lit.guard_yaw, guard_sees=sensed.guard_sees, guard_heard=sensed.guard_heard,
-        guard_wp=wp, path_pts=ev.path_pts, path_len=ev.path_len, rng_state=ev.states())
+        guard_wp=wp, path_pts=ev.path_pts, path_len=ev.path_len, rng_state=ev.states(),
+        player_busy=moved.player_busy, player_use_held=moved.player_use_held,
+        player_switched=moved.player_switched, guard_lamp=gl, lamps_on=moved.lamps_on,
+        lamps_abandoned=abandoned)
     return new.select(playing, batch)
+
+
+def _lamp_events(batch, moved, lit, sensed, give_up, state, target, timer, searching, pause,
+                 prog, wp, playing):
+    """The lamp rules' state changes for B worlds, as the reference's ``_lamp_events``:
+    guards going to relight a lamp drop it (they perceive or hear the player), give up
+    on it, or return (it is lit already); then calm guards notice dark lamps
+    (:func:`umbra.game.world.lamps.notice`, per world that has a lamp to notice)."""
+    A = batch.arena
+    T, level = A.tuning, A.level
+    ev, gpos = moved.events, moved.guard_pos
+    B, G = state.shape
+    gl, abandoned = moved.guard_lamp.copy(), moved.lamps_abandoned.copy()
+    has = (gl >= 0) & playing[:, None]
+    released = has & (sensed.guard_sees | sensed.guard_heard)
+    gave_up = has & ~released & give_up
+    wb, gg = np.nonzero(gave_up)
+    abandoned[wb, gl[wb, gg]] = True
+    lit_now = np.take_along_axis(moved.lamps_on, np.maximum(gl, 0), axis=1)
+    done = has & ~released & ~gave_up & (state == SUSPICIOUS) & lit_now
+    if done.any():
+        prog, wp = paths_back(A, ev, done, gpos, prog, wp)
+        state = np.where(done, RETURNING, state).astype(np.int8)
+    gl[released | gave_up | done] = lamps.NO_LAMP
+    want = lamps.claimable(level, moved.lamps_on, gl, abandoned) & playing[:, None]
+    calm = (state == PATROL) | (state == RETURNING)
+    look = want.any(axis=1) & calm.any(axis=1)
+    if not look.any():
+        return state, target, timer, searching, pause, prog, wp, gl, abandoned
+    tables = lamps.lamp_tables_of(A)
+    state, target, timer, searching, pause, wp = (a.copy() for a in
+                                                  (state, target, timer, searching, pause, wp))
+    for b in np.flatnonzero(look):
+        eyes = np.column_stack([gpos[b, :, 0], np.full(G, T.guard_eye_height), gpos[b, :, 1]])
+        new = lamps.notice(A.occluders, tables.witness, want[b], calm[b], lit.apex[b],
+                           lit.axis[b], tables.cos_view, eyes, guard_bodies(gpos[b]),
+                           T.view_distance)
+        for g in np.flatnonzero(new >= 0):
+            gl[b, g] = new[g]
+            state[b, g], target[b, g] = SUSPICIOUS, level.lamps[new[g]].switch
+            timer[b, g], searching[b, g], pause[b, g] = 0.0, False, T.suspicious_pause
+            ev.set_path(b, g, None)
+            wp[b, g] = 0
+    return state, target, timer, searching, pause, prog, wp, gl, abandoned
 
 
 def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None) -> WorldBatch:
@@ -222,9 +306,9 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None) -> W
     Parameters
     ----------
     batch : WorldBatch
-    inputs : array_like, shape (B, 4), optional
-        ``[move_x, move_z, sprint, sneak]`` per world (sprint/sneak held when > 0.5);
-        None: no input anywhere.
+    inputs : array_like, shape (B, 5) or (B, 4), optional
+        ``[move_x, move_z, sprint, sneak, use]`` per world (held when > 0.5; rows of 4
+        have no use); None: no input anywhere.
     dt : float
         Seconds, > 0.
     active : array_like of bool, shape (B,), optional
@@ -259,7 +343,9 @@ def fresh_lights(batch: WorldBatch) -> WorldBatch:
     ev = Events(batch, batch.path_pts, batch.path_len)
     moved = Moved(batch.player_pos, batch.player_vel, batch.player_stance, batch.player_noise,
                   batch.guard_pos, batch.guard_heading, batch.guard_progress, batch.guard_timer,
-                  batch.guard_pause, batch.guard_wp, batch.guard_state, batch.guard_searching, ev)
+                  batch.guard_pause, batch.guard_wp, batch.guard_state, batch.guard_searching, ev,
+                  batch.lamps_on, batch.lamps_abandoned, batch.player_busy,
+                  batch.player_use_held, batch.player_switched, batch.guard_lamp)
     lit = lights(batch, moved, batch.time, DT, playing)
     return WorldBatch.of(**{**batch.__dict__, "guard_yaw": lit.guard_yaw,
                             "point_exposure": lit.point_exposure, "exposure": lit.exposure})
