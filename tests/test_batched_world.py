@@ -118,7 +118,7 @@ def test_stack_concat_take_round_trip():
 
 def test_bad_inputs_are_value_errors():
     b = new_batch(arena("tutorial"), [0, 1])
-    with pytest.raises(ValueError, match=r"shape \(2, 4\)"):
+    with pytest.raises(ValueError, match=r"shape \(2, 5\) or \(2, 4\)"):
         step_batch(b, np.zeros((3, 4)))
     with pytest.raises(ValueError, match="finite"):
         step_batch(b, np.full((2, 4), np.nan))

@@ -188,6 +188,7 @@ def run_batch(level_path, policy: str | Sequence[str] = "planner", seeds: Sequen
     max_e = batch.exposure.copy()
     sightings = np.zeros(B, np.int64)
     seen_steps = np.zeros(B, np.int64)
+    switches = np.zeros(B, np.int64)
     before = np.zeros((B, arena.n_guards), bool)
     rows = [[] for _ in range(B)] if record_inputs else None
     rb = np.arange(B)
@@ -208,6 +209,7 @@ def run_batch(level_path, policy: str | Sequence[str] = "planner", seeds: Sequen
         sees = batch.guard_sees
         sightings += np.where(active, (sees & ~before).sum(axis=1), 0)
         seen_steps += active & sees.any(axis=1)
+        switches += active & batch.player_switched
         before = np.where(active[:, None], sees, before)
         if coverage is not None:
             coverage.add(batch.player_pos[active])
@@ -219,7 +221,7 @@ def run_batch(level_path, policy: str | Sequence[str] = "planner", seeds: Sequen
                 done = now
                 progress(done, B)
     return [_result(arena, batch, i, names[i], seeds[i], max_e[i], sightings[i], seen_steps[i],
-                    None if rows is None else rows[i]) for i in range(B)]
+                    None if rows is None else rows[i], switches[i]) for i in range(B)]
 
 
 def _checked(policy, seeds, max_seconds) -> tuple[list[int], list[str]]:
@@ -237,7 +239,7 @@ def _checked(policy, seeds, max_seconds) -> tuple[list[int], list[str]]:
 
 
 def _result(arena, batch: WorldBatch, i: int, policy: str, seed: int, max_e, sightings,
-            seen_steps, rows) -> EpisodeResult:
+            seen_steps, rows, switches=0) -> EpisodeResult:
     """World ``i``'s episode as an :class:`EpisodeResult`."""
     st = STATUSES[batch.status[i]]
     return EpisodeResult(
@@ -247,5 +249,5 @@ def _result(arena, batch: WorldBatch, i: int, policy: str, seed: int, max_e, sig
         max_exposure=float(max_e), times_seen=int(sightings), seen_steps=int(seen_steps),
         player_pos=tuple(float(v) for v in batch.player_pos[i]),
         guard_pos=tuple(tuple(float(v) for v in p) for p in batch.guard_pos[i]),
-        caught_by=caught_by(arena, st, batch.guard_state[i]),
+        caught_by=caught_by(arena, st, batch.guard_state[i]), switches=int(switches),
         inputs=None if rows is None else np.array(rows, float).reshape(-1, INPUT_COLUMNS))

@@ -51,6 +51,8 @@ class EpisodeResult:
     caught_by : tuple of str
         Names of the guards that raised the alarm (ALERT at the end); empty unless
         caught.
+    switches : int
+        Times the player worked a lamp switch.
     inputs : (steps, 5) float array or None
         The input rows ``[move_x, move_z, sprint, sneak]`` played, one per step, when
         the episode was run with ``record_inputs=True`` (else None). Not part of
@@ -69,6 +71,7 @@ class EpisodeResult:
     player_pos: tuple
     guard_pos: tuple
     caught_by: tuple = ()
+    switches: int = 0
     inputs: np.ndarray | None = field(default=None, compare=False, repr=False)
 
     @property
@@ -141,7 +144,7 @@ def run_episode(level_path, policy: str = "planner", seed: int = 0,
     world = new_world(arena, seed=seed)
     max_steps = int(round(max_seconds / DT))
     max_e = float(world.exposure)
-    sightings = seen_steps = 0
+    sightings = seen_steps = switches = 0
     before = np.zeros(arena.n_guards, bool)
     rows = [] if record_inputs else None
     while world.status == "playing" and world.frame < max_steps:
@@ -153,6 +156,7 @@ def run_episode(level_path, policy: str = "planner", seed: int = 0,
         sees = world.guard_sees
         sightings += int((sees & ~before).sum())
         seen_steps += bool(sees.any())
+        switches += bool(world.player_switched)
         before = sees
     return EpisodeResult(
         level=arena.level.name, policy=policy, seed=int(seed),
@@ -161,7 +165,7 @@ def run_episode(level_path, policy: str = "planner", seed: int = 0,
         times_seen=sightings, seen_steps=seen_steps,
         player_pos=tuple(float(v) for v in world.player_pos),
         guard_pos=tuple(tuple(float(v) for v in p) for p in world.guard_pos),
-        caught_by=caught_by(arena, world.status, world.guard_state),
+        caught_by=caught_by(arena, world.status, world.guard_state), switches=switches,
         inputs=None if rows is None else np.array(rows, float).reshape(-1, INPUT_COLUMNS))
 
 

@@ -48,6 +48,8 @@ class Fairness:
         Counts out of ``episodes``.
     seconds : dict
         Game seconds each player's episodes were allowed.
+    planner_switched : int
+        Planner episodes that escaped working a lamp switch (its route puts a lamp out).
     """
 
     level: str
@@ -57,6 +59,7 @@ class Fairness:
     idle_caught: int
     random_escaped: int
     seconds: dict = field(default_factory=dict)
+    planner_switched: int = 0
 
     def rate(self, count: int) -> float:
         return count / self.episodes if self.episodes else 0.0
@@ -95,7 +98,10 @@ class Fairness:
         n = self.episodes
         return (f"planner escapes {self.planner_escaped}/{n}, rush caught {self.rush_caught}/{n}, "
                 f"idle caught {self.idle_caught}/{n} in {IDLE_SECONDS:g} s, "
-                f"random escapes {self.random_escaped}/{n}")
+                f"random escapes {self.random_escaped}/{n}"
+                + (f"; the planner's escapes switch a lamp off {self.planner_switched}/"
+                   f"{self.planner_escaped}" if self.planner_switched else
+                   "; the planner's escapes use no switch"))
 
 
 def fairness(level_path, seeds=range(20), workers: int = 1,
@@ -129,6 +135,9 @@ def fairness(level_path, seeds=range(20), workers: int = 1,
         name = rs[0].level if rs else name
         want = "caught" if policy in ("rush", "idle") else "escaped"
         counts[policy] = sum(r.status == want for r in rs)
+        if policy == "planner":
+            counts["switched"] = sum(r.status == "escaped" and r.switches > 0 for r in rs)
     return Fairness(level=name or str(level_path), episodes=len(seeds),
                     planner_escaped=counts["planner"], rush_caught=counts["rush"],
-                    idle_caught=counts["idle"], random_escaped=counts["random"], seconds=secs)
+                    idle_caught=counts["idle"], random_escaped=counts["random"], seconds=secs,
+                    planner_switched=counts.get("switched", 0))

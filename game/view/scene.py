@@ -151,6 +151,31 @@ def _hidden_over(level: Level, camera: Camera, pmin, pmax, n_boxes: int):
     return hidden
 
 
+def _frame_boxes(level: Level, guard_pos, player_xz, player_height, show_exit: bool, on):
+    """The frame's boxes in order (level, exit marker, guards, player, switch plates) as
+    lists of (n, 3) min / max / colour arrays, and the player's box (or None)."""
+    mins, maxs = [level.box_min], [level.box_max]
+    cols = [np.array([b.color for b in level.boxes]).reshape(-1, 3)]
+    if show_exit:
+        emin, emax = exit_marker(level)
+        mins.append(emin), maxs.append(emax), cols.append(np.array([EXIT_COLOR]))
+    if len(level.guards):
+        gmin, gmax = body_boxes(np.asarray(guard_pos, float).reshape(-1, 2), GUARD_SIZE)
+        mins.append(gmin), maxs.append(gmax), cols.append(np.tile(GUARD_COLOR, (len(gmin), 1)))
+    player_box = None
+    if player_xz is not None:
+        # The body drawn is the body that collides: both come from the level's tuning.
+        r = level.tuning.player_radius
+        h = level.tuning.player_height if player_height is None else player_height
+        player_box = body_boxes(np.asarray(player_xz, float).reshape(1, 2), (2 * r, h, 2 * r))
+        mins.append(player_box[0]), maxs.append(player_box[1])
+        cols.append(np.array([PLAYER_COLOR]))
+    if len(level.switch_lamps):
+        smin, smax, scol = switch_plates(level, on)
+        mins.append(smin), maxs.append(smax), cols.append(scol)
+    return mins, maxs, cols, player_box
+
+
 def build_frame(level: Level, camera: Camera, time: float,
                 guard_pos: np.ndarray | None = None, guard_heading: np.ndarray | None = None,
                 guard_yaw: np.ndarray | None = None, player_xz=None,
@@ -203,27 +228,13 @@ def build_frame(level: Level, camera: Camera, time: float,
     """
     if guard_pos is None or guard_heading is None:
         guard_pos, guard_heading = guard_poses_at(level, time)
-    mins, maxs, cols = [level.box_min], [level.box_max], [np.array([b.color for b in level.boxes]).reshape(-1, 3)]
-    if show_exit:
-        emin, emax = exit_marker(level)
-        mins.append(emin), maxs.append(emax), cols.append(np.array([EXIT_COLOR]))
-    if len(level.guards):
-        gmin, gmax = body_boxes(np.asarray(guard_pos, float).reshape(-1, 2), GUARD_SIZE)
-        mins.append(gmin), maxs.append(gmax), cols.append(np.tile(GUARD_COLOR, (len(gmin), 1)))
-    if player_xz is not None:
-        # The body drawn is the body that collides: both come from the level's tuning.
-        r = level.tuning.player_radius
-        h = level.tuning.player_height if player_height is None else player_height
-        pmin, pmax = body_boxes(np.asarray(player_xz, float).reshape(1, 2), (2 * r, h, 2 * r))
-        mins.append(pmin), maxs.append(pmax), cols.append(np.array([PLAYER_COLOR]))
     on = level.lamps_on_at_start if lamps_on is None else np.asarray(lamps_on, bool)
-    if len(level.switch_lamps):
-        smin, smax, scol = switch_plates(level, on)
-        mins.append(smin), maxs.append(smax), cols.append(scol)
+    mins, maxs, cols, player_box = _frame_boxes(level, guard_pos, player_xz, player_height,
+                                                show_exit, on)
     meshes = tuple(Mesh(key=mesh_key(level, m), vertices=m.vertices, faces=m.faces,
                         color=tuple(m.color)) for m in level.meshes)
     box_min, box_max = np.vstack(mins), np.vstack(maxs)
-    hidden = None if player_xz is None else _hidden_over(level, camera, pmin, pmax, len(box_min))
+    hidden = None if player_xz is None else _hidden_over(level, camera, *player_box, len(box_min))
     return FrameDescription(
         camera=camera,
         box_min=box_min, box_max=box_max, box_color=np.vstack(cols),
