@@ -94,9 +94,13 @@ def move(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.ndarray) -> 
     B, G = batch.guard_heading.shape
     inp = input_rows(inp)   # a stage called with rows of 4 (no use column)
     use = inp[:, lamps.USE_COLUMN] > 0.5
-    on, abandoned, busy, switched, frozen = lamps.use_switches(
-        A.level, batch.lamps_on, batch.lamps_abandoned, batch.player_pos, use,
-        batch.player_use_held, batch.player_busy, dt, playing)
+    if lamps.lamp_tables_of(A).has_switch:
+        on, abandoned, busy, switched, frozen = lamps.use_switches(
+            A.level, batch.lamps_on, batch.lamps_abandoned, batch.player_pos, use,
+            batch.player_use_held, batch.player_busy, dt, playing)
+    else:   # no switch anywhere: nothing to work (what use_switches gives, for less)
+        on, abandoned, busy = batch.lamps_on, batch.lamps_abandoned, batch.player_busy
+        switched = frozen = np.zeros(B, bool)
     if frozen.any():   # working a switch: the player stands (the stance is kept)
         inp = inp.copy()
         inp[frozen, :2] = 0.0
