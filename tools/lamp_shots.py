@@ -15,7 +15,7 @@ from umbra.game.world import Arena, new_world, step
 from umbra.game.agents.planner import towards
 from umbra.game.world.player import Inputs
 
-A = Arena.from_level(load_level("levels/drafts/decoy.toml"))
+A = Arena.from_level(load_level("levels/decoy.toml"))
 w = new_world(A, 0)
 ctx = create_headless()
 r = standard_renderer(ctx, PRESETS["medium"].with_(width=800, height=450))

@@ -47,6 +47,10 @@ DECIDE = 10
 LOOKAHEAD = 90
 """Steps :func:`plan_escape` simulates ahead of each move (1.5 s at 60 Hz)."""
 
+SWITCH_AFTER = 300
+"""Decisions the plain search of a level with lamp switches gets before the switches are
+tried (the full budget again after them, if none helps)."""
+
 MOVES = (1, 0, -1)
 """The planner's moves, in the order tried: advance, wait, back off."""
 
@@ -288,7 +292,8 @@ def plan_escape(level, seed: int = 0, max_expansions: int = 1500, *, lookahead: 
         World seed (the searching guards' wandering).
     max_expansions : int
         Decisions tried before giving up (per search: the one to the exit, then each
-        leg through a switch).
+        leg through a switch; with switches the plain search first gets
+        :data:`SWITCH_AFTER`, and the rest only if no switch helps).
     lookahead, decide : int
         Steps of look-ahead per move and steps per decision (``lookahead >= decide``).
     sneak : bool
@@ -319,15 +324,21 @@ def plan_escape(level, seed: int = 0, max_expansions: int = 1500, *, lookahead: 
         path = dark_path(arena, exit_centre(arena))
     start = new_world(arena, seed=seed)
     look = _Lookahead(arena, lookahead, decide, sneak)
-    plain = _search(look, start, path, _escaped, max_expansions)
+    # With switches to try, the plain search first gets a short budget: a win within it
+    # is the very plan the full budget finds (the search is deterministic), and a level
+    # that needs a lamp put out does not pay the whole plain search first.
+    lamps = [int(k) for k in arena.level.switch_lamps if start.lamps_on[k]] if switches else []
+    quick = min(max_expansions, SWITCH_AFTER) if lamps else max_expansions
+    plain = _search(look, start, path, _escaped, quick)
     out = plain
-    if not plain.reached and switches:
-        for lamp in arena.level.switch_lamps:
-            if start.lamps_on[lamp]:
-                got = _via_switch(arena, look, start, int(lamp), max_expansions)
-                if got is not None:
-                    out = got
-                    break
+    if not plain.reached and lamps:
+        for lamp in lamps:
+            got = _via_switch(arena, look, start, lamp, max_expansions)
+            if got is not None:
+                out = got
+                break
+        if not out.reached and quick < max_expansions:
+            out = _search(look, start, path, _escaped, max_expansions)
     rows = np.array([inp.to_array() for chunk in out.chunks for inp in chunk], float)
     return Plan(inputs=rows.reshape(-1, INPUT_COLUMNS), world=out.world, seed=int(seed),
                 expansions=look.expansions, steps_simulated=look.steps,

@@ -94,7 +94,7 @@ def move(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.ndarray) -> 
     B, G = batch.guard_heading.shape
     inp = input_rows(inp)   # a stage called with rows of 4 (no use column)
     use = inp[:, lamps.USE_COLUMN] > 0.5
-    if lamps.lamp_tables_of(A).has_switch:
+    if len(A.level.switch_lamps):
         on, abandoned, busy, switched, frozen = lamps.use_switches(
             A.level, batch.lamps_on, batch.lamps_abandoned, batch.player_pos, use,
             batch.player_use_held, batch.player_busy, dt, playing)
@@ -163,9 +163,10 @@ def lights(batch: WorldBatch, moved: Moved, time: np.ndarray, dt: float,
                            K.guards, K.lamps, K.cones, K.boxes, K.solids, K.body_lo, K.body_hi,
                            sweep, yaw, apex, axis, points, e, pend):
         _mesh_lights(K, pend, points, apex, e)
-    off = ~moved.lamps_on
-    if off.any():   # a lamp that is off adds nothing (the reference leaves it out)
-        e[:, :K.n_lamps][off] = 0.0
+    if len(batch.arena.level.switch_lamps):   # only switchable lamps are ever off
+        off = ~moved.lamps_on
+        if off.any():   # a lamp that is off adds nothing (the reference leaves it out)
+            e[:, :K.n_lamps][off] = 0.0
     ept, exposure = E((B, 3)), E(B)
     sight_kernels.expose(playing, e, cs, ept, exposure)
     return Lit(sweep, yaw, apex, axis, points, ept, exposure)
@@ -198,7 +199,8 @@ def perceive(batch: WorldBatch, moved: Moved, lit: Lit, dt: float, playing: np.n
     sight_kernels.sense(playing, batch.guard_state, batch.guard_meter, gpos, moved.player_pos,
                         lit.points, lit.point_exposure, want, los, close_d, moved.player_stance,
                         moved.player_noise, K.visibility, cs, sees, heard, meter)
-    if moved.player_switched.any() and G:   # a switch is heard like a sprint
+    if len(batch.arena.level.switch_lamps) and G and moved.player_switched.any():
+        # a switch is heard like a sprint
         heard_sw = lamps.heard_switch(gpos, moved.player_pos, moved.player_switched & playing,
                                       batch.arena.tuning.switch_noise)
         heard = heard | heard_sw
@@ -236,7 +238,7 @@ def events(batch: WorldBatch, moved: Moved, lit: Lit, sensed: Sensed, time: np.n
     if any_g:
         prog, wp = paths_back(A, ev, give_up, gpos, prog, wp)
     gl, abandoned = moved.guard_lamp, moved.lamps_abandoned
-    if lamps.lamp_tables_of(A).has_switch:
+    if len(A.level.switch_lamps):
         new_state, target, timer, searching, pause, prog, wp, gl, abandoned = _lamp_events(
             batch, moved, lit, sensed, give_up, new_state, target, timer, searching, pause,
             prog, wp, playing)
