@@ -85,8 +85,8 @@ def test_script_unknown_key_names_it_and_suggests():
     msg = str(info.value)
     assert "script event 1" in msg and "'shfit'" in msg and "did you mean 'shift'?" in msg
     assert "valid keys:" in msg and "f12" in msg and "left shift" in msg and "\n" not in msg
-    with pytest.raises(ValueError, match="unknown key 'x'"):
-        parse_script([[0, "x", "down"]])
+    with pytest.raises(ValueError, match="unknown key 'y'"):
+        parse_script([[0, "y", "down"]])
     # W walks along the camera's yaw, D to its right (right-handed, y up).
     inp = inputs_from_keys({"w"}, np.pi / 2)
     assert (inp.move_x, inp.move_z) == pytest.approx((0.0, 1.0))
