@@ -85,8 +85,8 @@ def test_script_unknown_key_names_it_and_suggests():
     msg = str(info.value)
     assert "script event 1" in msg and "'shfit'" in msg and "did you mean 'shift'?" in msg
     assert "valid keys:" in msg and "f12" in msg and "left shift" in msg and "\n" not in msg
-    with pytest.raises(ValueError, match="unknown key 'x'"):
-        parse_script([[0, "x", "down"]])
+    with pytest.raises(ValueError, match="unknown key 'y'"):
+        parse_script([[0, "y", "down"]])
     # W walks along the camera's yaw, D to its right (right-handed, y up).
     inp = inputs_from_keys({"w"}, np.pi / 2)
     assert (inp.move_x, inp.move_z) == pytest.approx((0.0, 1.0))
@@ -381,7 +381,7 @@ def test_replay_in_the_window_is_the_headless_episode(tmp_path, kind, status):
 
 
 @pytest.mark.parametrize("content, words", [
-    ("shape", "expected shape (T, 4)"), ("nan", "must be finite"),
+    ("shape", "expected shape (T, 5)"), ("nan", "must be finite"),
     ("text", "not a .npy array"), ("missing", "no such file"), ("object", "not a .npy array"),
 ])
 def test_replay_file_is_checked_in_one_line(tmp_path, monkeypatch, capsys, content, words):

@@ -23,11 +23,15 @@ Observation (a dict, all float32 but ``stance``):
     An ego-centric, world-aligned patch of N x N cells of ``cell`` metres centred on the
     player (row = z, column = x): channel 0 occupancy (1 where a blocking box's or
     mesh's footprint or the outside of the level is), channel 1 light at 0.85 m height: the
-    static lamps' occluded exposure (precomputed per level) plus the guards' carried
-    beams this step (unoccluded).
+    lit lamps' occluded exposure (precomputed per level and lamp, summed over the lamps
+    that are on in this world) plus the guards' carried beams this step (unoccluded).
+``lamps`` (L, 3)
+    Per lamp in file order: 1 lit / 0 dark, and its switch's position relative to the
+    player (dx, dz, m; 0, 0 for a lamp without a switch).
 
 Action (a dict): ``move`` (2,) float32 in [-1, 1] (world x, z; clipped to the unit
-disc) and ``stance`` in {0 walk, 1 sneak, 2 sprint}.
+disc), ``stance`` in {0 walk, 1 sneak, 2 sprint} and ``use`` in {0, 1} (1: the use
+key held; a press works the lamp switch in reach, :mod:`umbra.game.world.lamps`).
 
 Reward per step (:class:`Reward`, every term configurable): ``time * dt +
 exposure * E * dt`` while playing, plus ``escape`` on the step that reaches the exit
@@ -45,12 +49,13 @@ import numpy as np
 from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING, WorldBatch
 
 
-def _observation(b: WorldBatch, player, guards, patch, exit_centre) -> dict:
-    """The observation dict: the kernel's arrays plus the stance, exposure and the way
-    to the exit."""
+def _observation(b: WorldBatch, player, guards, patch, exit_centre, lamps) -> dict:
+    """The observation dict: the kernel's arrays plus the stance, exposure, the way to
+    the exit and the lamps."""
     return {"player": player, "stance": b.player_stance.astype(np.int64),
             "exposure": b.exposure.astype(np.float32)[:, None], "guards": guards,
-            "patch": patch, "exit": (exit_centre - b.player_pos).astype(np.float32)}
+            "patch": patch, "exit": (exit_centre - b.player_pos).astype(np.float32),
+            "lamps": lamps}
 
 
 LIGHT_HEIGHT = 0.85   # m: where the patch's light channel is measured (a body's middle)
@@ -116,12 +121,24 @@ class Observer:
             occ |= (X >= a[0]) & (X <= b[0]) & (Z >= a[1]) & (Z <= b[1])
         occ |= arena.mesh_walls.covers(np.stack([X, Z], axis=-1))   # the meshes' polygons
         pts = np.column_stack([X.ravel(), np.full(X.size, LIGHT_HEIGHT), Z.ravel()])
-        lamps = tuple(lamp.light for lamp in level.lamps)
-        light = np.asarray(lit_exposure(arena.occluders, lamps, pts), float).reshape(X.shape) \
-            if lamps else np.zeros(X.shape)
+        # Lamps without a switch are always lit: one raster. Each switchable lamp gets
+        # its own, added per world while it is on.
+        fixed = tuple(lamp.light for lamp in level.lamps if lamp.switch is None)
+        light = np.asarray(lit_exposure(arena.occluders, fixed, pts), float).reshape(X.shape) \
+            if fixed else np.zeros(X.shape)
         self.occ = occ.astype(np.float32)
         self.light = np.where(inside, light, 0.0).astype(np.float32)
         self.exit_centre = (np.asarray(level.exit_min, float) + np.asarray(level.exit_max, float)) / 2
+        self.switch_lamps = np.asarray(level.switch_lamps, np.int64)
+        self.lamp_light = np.stack(
+            [np.where(inside, np.asarray(lit_exposure(arena.occluders, (level.lamps[k].light,),
+                                                      pts), float).reshape(X.shape), 0.0)
+             for k in self.switch_lamps] or [np.zeros(X.shape)]).astype(np.float32)
+        sw = np.zeros((len(level.lamps), 2))
+        for k in self.switch_lamps:
+            sw[k] = level.lamps[k].switch
+        self.switch_xz, self.has_switch = sw, np.array([lp.switch is not None
+                                                        for lp in level.lamps], bool)
         self.shape = (nx, nz)
         self._shape = np.array(self.shape, np.int64)
         off = np.arange(patch) - h
@@ -142,7 +159,26 @@ class Observer:
                 b.guard_meter, b.guard_yaw, float(self.arena.tuning.alert_at), self.lo,
                 self.cell, self._shape, N // 2, LIGHT_HEIGHT, self.occ, self.light,
                 K.constants(1.0), K.guards, K.cones, K.solids, K.n_lamps, player, guards, patch)
-        return _observation(b, player, guards, patch, self.exit_centre)
+        if len(self.switch_lamps):
+            self._lamp_patch(b, patch)
+        lamps = np.zeros((B, len(self.has_switch), 3), np.float32)
+        lamps[..., 0] = b.lamps_on
+        rel = self.switch_xz[None] - b.player_pos[:, None, :]
+        lamps[..., 1:] = np.where(self.has_switch[None, :, None], rel, 0.0)
+        return _observation(b, player, guards, patch, self.exit_centre, lamps)
+
+    def _lamp_patch(self, b: WorldBatch, patch) -> None:
+        """Add the switchable lamps that are on to the patch's light channel (in place)."""
+        h = self.patch // 2
+        ij = np.floor((b.player_pos - self.lo) / self.cell)
+        ij = np.minimum(np.maximum(ij, 0.0), np.array(self.shape) - 1.0).astype(np.int64)
+        rows = ij[:, 1, None, None] + h + self.dz                  # (B, N, N), padded raster
+        cols = ij[:, 0, None, None] + h + self.dx
+        on = b.lamps_on[:, self.switch_lamps]                      # (B, S)
+        for s in range(len(self.switch_lamps)):
+            if on[:, s].any():
+                add = self.lamp_light[s][rows, cols]
+                patch[:, 1] += np.where(on[:, s, None, None], add, np.float32(0.0))
 
     def spaces(self):
         """(observation space, action space) of one world."""
@@ -159,6 +195,9 @@ class Observer:
                    + sum(g.light.intensity for g in level.guards) + 1.0)
         glo = np.tile(np.array([-ext, -ext, -1, -1, 0, 0], f32), (G, 1))
         ghi = np.tile(np.array([ext, ext, 1, 1, 3, 1], f32), (G, 1))
+        L = len(level.lamps)
+        llo = np.tile(np.array([0, -ext, -ext], f32), (L, 1)).reshape(L, 3)
+        lhi = np.tile(np.array([1, ext, ext], f32), (L, 1)).reshape(L, 3)
         obs = spaces.Dict({
             "player": spaces.Box(np.array([lo[0], lo[1], -v, -v], f32),
                                  np.array([hi[0], hi[1], v, v], f32), dtype=f32),
@@ -169,8 +208,10 @@ class Observer:
             "patch": spaces.Box(np.zeros((2, N, N), f32),
                                 np.stack([np.ones((N, N), f32), np.full((N, N), emax, f32)]),
                                 dtype=f32),
+            "lamps": spaces.Box(llo, lhi, dtype=f32),
         })
-        act = spaces.Dict({"move": spaces.Box(-1.0, 1.0, (2,), f32), "stance": spaces.Discrete(3)})
+        act = spaces.Dict({"move": spaces.Box(-1.0, 1.0, (2,), f32), "stance": spaces.Discrete(3),
+                           "use": spaces.Discrete(2)})
         return obs, act
 
 
@@ -180,7 +221,8 @@ def checked_rows(action, n: int | None = None) -> np.ndarray:
     Parameters
     ----------
     action : dict
-        ``{"move": (2,), "stance": int}`` for one world, or (n, 2) and (n,) for ``n``.
+        ``{"move": (2,), "stance": int, "use": int}`` for one world, or (n, 2), (n,)
+        and (n,) for ``n`` (``use`` may be left out: not held).
     n : int, optional
         Number of worlds of a vector env (None: one env's action).
 
@@ -189,20 +231,23 @@ def checked_rows(action, n: int | None = None) -> np.ndarray:
     ValueError
         Naming the key: a missing or unknown key, a wrong shape, a bad value.
     """
-    if n is None and type(action) is dict and len(action) == 2:
+    if n is None and type(action) is dict and len(action) in (2, 3):
         rows = _one_row(action)
         if rows is not None:
             return rows
-    if not isinstance(action, dict) or set(action) != {"move", "stance"}:
+    if not isinstance(action, dict) or set(action) - {"use"} != {"move", "stance"}:
         got = sorted(action) if isinstance(action, dict) else type(action).__name__
-        raise ValueError(f"action must be a dict with keys 'move' and 'stance', got {got}")
+        raise ValueError(f"action must be a dict with keys 'move', 'stance' and 'use', got {got}")
     move, stance = np.asarray(action["move"]), np.asarray(action["stance"])
     want_m, want_s = ((2,), ()) if n is None else ((n, 2), (n,))
     if move.shape != want_m:
         raise ValueError(f"action 'move' must have shape {want_m}, got {move.shape}")
     if stance.shape != want_s and not (n is None and stance.shape == (1,)):
         raise ValueError(f"action 'stance' must have shape {want_s}, got {stance.shape}")
-    return action_rows(move, stance)
+    use = np.asarray(action["use"]) if "use" in action else None
+    if use is not None and use.shape != want_s and not (n is None and use.shape == (1,)):
+        raise ValueError(f"action 'use' must have shape {want_s}, got {use.shape}")
+    return action_rows(move, stance, use)
 
 
 def _one_row(action) -> np.ndarray | None:
@@ -210,8 +255,14 @@ def _one_row(action) -> np.ndarray | None:
     world is a few microseconds of numpy calls otherwise); None for anything unusual,
     which the general path then checks and reports."""
     try:
-        move, stance = action["move"], action["stance"]
+        move, stance, use = action["move"], action["stance"], action.get("use", 0)
     except KeyError:
+        return None
+    if isinstance(use, np.ndarray):
+        if use.shape not in ((), (1,)):
+            return None
+        use = use.reshape(-1)[0]
+    if isinstance(use, (bool, np.bool_)) or use not in (0, 1):
         return None
     if not (isinstance(move, np.ndarray) and move.shape == (2,) and move.dtype.kind == "f"):
         return None
@@ -225,11 +276,12 @@ def _one_row(action) -> np.ndarray | None:
     if not (math.isfinite(mx) and math.isfinite(mz)):
         return None
     return np.array([[min(max(mx, -1.0), 1.0), min(max(mz, -1.0), 1.0),
-                      float(stance == 2), float(stance == 1)]])
+                      float(stance == 2), float(stance == 1), float(use == 1)]])
 
 
-def action_rows(move, stance) -> np.ndarray:
-    """(B, 4) input rows ``[move_x, move_z, sprint, sneak]`` from actions (B, 2), (B,)."""
+def action_rows(move, stance, use=None) -> np.ndarray:
+    """(B, 5) input rows ``[move_x, move_z, sprint, sneak, use]`` from actions (B, 2),
+    (B,) and (B,) (``use`` None: not held)."""
     move = np.asarray(move, float).reshape(-1, 2)
     stance = np.asarray(stance).reshape(-1)
     if len(stance) != len(move):
@@ -239,9 +291,16 @@ def action_rows(move, stance) -> np.ndarray:
     # Three comparisons, not np.isin (which sorts: a tenth of a step's time).
     if not ((stance == 0) | (stance == 1) | (stance == 2)).all():
         raise ValueError(f"action 'stance' must be 0 (walk), 1 (sneak) or 2 (sprint), got {stance}")
-    out = np.empty((len(move), 4))
+    out = np.empty((len(move), 5))
     out[:, :2] = np.minimum(np.maximum(move, -1.0), 1.0)   # np.clip's values, cheaper
     out[:, 2], out[:, 3] = stance == 2, stance == 1
+    if use is None:
+        out[:, 4] = 0.0
+    else:
+        use = np.asarray(use).reshape(-1)
+        if len(use) != len(move) or not ((use == 0) | (use == 1)).all():
+            raise ValueError(f"action 'use' must be 0 or 1 per world, got {use}")
+        out[:, 4] = use
     return out
 
 

@@ -13,6 +13,7 @@ import numpy as np
 
 from umbra.game.agents.scripted import POLICIES, make_policy
 from umbra.game.world.arena import Arena
+from umbra.game.world.player import INPUT_COLUMNS
 from umbra.game.world.state import DT, check_seed
 from umbra.game.world.update import new_world
 from umbra.game.world.update import step
@@ -50,7 +51,9 @@ class EpisodeResult:
     caught_by : tuple of str
         Names of the guards that raised the alarm (ALERT at the end); empty unless
         caught.
-    inputs : (steps, 4) float array or None
+    switches : int
+        Times the player worked a lamp switch.
+    inputs : (steps, 5) float array or None
         The input rows ``[move_x, move_z, sprint, sneak]`` played, one per step, when
         the episode was run with ``record_inputs=True`` (else None). Not part of
         equality, ``repr`` or :meth:`to_dict`.
@@ -68,6 +71,7 @@ class EpisodeResult:
     player_pos: tuple
     guard_pos: tuple
     caught_by: tuple = ()
+    switches: int = 0
     inputs: np.ndarray | None = field(default=None, compare=False, repr=False)
 
     @property
@@ -146,7 +150,7 @@ def run_episode(level_path, policy: str = "planner", seed: int = 0,
     world = new_world(arena, seed=seed)
     max_steps = int(round(max_seconds / DT))
     max_e = float(world.exposure)
-    sightings = seen_steps = 0
+    sightings = seen_steps = switches = 0
     before = np.zeros(arena.n_guards, bool)
     rows = [] if record_inputs else None
     while world.status == "playing" and world.frame < max_steps:
@@ -158,6 +162,7 @@ def run_episode(level_path, policy: str = "planner", seed: int = 0,
         sees = world.guard_sees
         sightings += int((sees & ~before).sum())
         seen_steps += bool(sees.any())
+        switches += bool(world.player_switched)
         before = sees
     return EpisodeResult(
         level=arena.level.name, policy=policy, seed=int(seed),
@@ -166,8 +171,8 @@ def run_episode(level_path, policy: str = "planner", seed: int = 0,
         times_seen=sightings, seen_steps=seen_steps,
         player_pos=tuple(float(v) for v in world.player_pos),
         guard_pos=tuple(tuple(float(v) for v in p) for p in world.guard_pos),
-        caught_by=caught_by(arena, world.status, world.guard_state),
-        inputs=None if rows is None else np.array(rows, float).reshape(-1, 4))
+        caught_by=caught_by(arena, world.status, world.guard_state), switches=switches,
+        inputs=None if rows is None else np.array(rows, float).reshape(-1, INPUT_COLUMNS))
 
 
 def caught_by(arena: Arena, status: str, guard_state) -> tuple:
