@@ -66,7 +66,8 @@ def test_vector_procgen_equals_single_procgen_envs():
     rng = np.random.default_rng(1)
     ends = 0
     for t in range(130):
-        act = {"move": rng.uniform(-1, 1, (N, 2)).astype(np.float32), "stance": rng.integers(0, 3, N)}
+        act = {"move": rng.uniform(-1, 1, (N, 2)).astype(np.float32), "stance": rng.integers(0, 3, N),
+               "use": rng.integers(0, 2, N)}
         a, b = vec.step(act), ref.step(act)
         for k in a[0]:
             np.testing.assert_array_equal(a[0][k], b[0][k], err_msg=f"{k} at step {t}")
@@ -85,7 +86,7 @@ def test_actions_of_the_wrong_shape_name_the_key(make):
         env.step({"move": np.zeros(4, np.float32), "stance": 0})
     with pytest.raises(ValueError, match="action 'stance' must have shape"):
         env.step({"move": np.zeros(2, np.float32), "stance": [0, 1]})
-    with pytest.raises(ValueError, match="keys 'move' and 'stance'"):
+    with pytest.raises(ValueError, match="keys 'move', 'stance' and 'use'"):
         env.step({"move": np.zeros(2, np.float32)})
     vec = gym.make_vec(make, num_envs=3, vectorization_mode="vector_entry_point", max_seconds=1.0)
     vec.reset(seed=0)

@@ -42,10 +42,10 @@ def test_the_reference_level_loads(tmp_path):
     ((10.0, 8.0), (12.0, 7.5)),      # inverted on z only
 ])
 def test_an_exit_of_no_size_on_either_axis_alone_is_rejected(tmp_path, emin, emax):
-    from umbra.game.level.checker import _pt
+    from umbra.game.level.checker import point_str
 
     assert errors(level(emin=emin, emax=emax), tmp_path) == [
-        f"exit: max {_pt(emax)} must be greater than min {_pt(emin)} on both axes"]
+        f"exit: max {point_str(emax)} must be greater than min {point_str(emin)} on both axes"]
 
 
 def test_an_exit_one_millimetre_wide_on_each_axis_loads(tmp_path):
@@ -62,10 +62,10 @@ def test_an_exit_one_millimetre_wide_on_each_axis_loads(tmp_path):
     ((10.0, 9.0), (12.0, 11.5)),     # max corner past the world's max z
 ])
 def test_an_exit_with_one_corner_outside_the_world_on_one_axis_is_rejected(tmp_path, emin, emax):
-    from umbra.game.level.checker import _pt
+    from umbra.game.level.checker import point_str
 
     assert errors(level(emin=emin, emax=emax), tmp_path) == [
-        f"exit: exit zone {_pt(emin)}-{_pt(emax)} extends outside the world "
+        f"exit: exit zone {point_str(emin)}-{point_str(emax)} extends outside the world "
         f"(-6.0, 3.0)-(14.0, 11.0)"]
 
 
@@ -97,10 +97,10 @@ def test_a_start_beside_the_exit_zone_on_one_axis_loads(tmp_path, start):
 @pytest.mark.parametrize("start, edge", [((-5.8, 5.0), 0.2), ((-4.0, 3.1), 0.1),
                                          ((13.75, 5.0), 0.25), ((-4.0, 10.85), 0.15)])
 def test_a_start_too_close_to_each_edge_of_the_world_is_rejected(tmp_path, start, edge):
-    from umbra.game.level.checker import _pt
+    from umbra.game.level.checker import point_str
 
     assert errors(level(start=start), tmp_path) == [
-        f"player.start: point {_pt(start)} is {edge:.2f} m from the edge of "
+        f"player.start: point {point_str(start)} is {edge:.2f} m from the edge of "
         f"the world; the player needs 0.30 m of clearance"]
 
 

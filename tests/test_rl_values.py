@@ -23,8 +23,9 @@ from umbra.game.level import load_level_text
 from umbra.game.rl import Reward, UmbraEnv
 from umbra.game.rl.observe import LIGHT_HEIGHT, action_rows, observer_of, rewards
 from umbra.game.sim.episodes import load_arena
-from umbra.game.world import batch as batch_mod
-from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING, new_batch
+from umbra.game.world import update
+from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING
+from umbra.game.world.update import new_batch
 from umbra.game.world.lights import guard_spotlight
 
 LEVEL = """
@@ -64,9 +65,9 @@ def arena(tmp_path_factory):
     return load_arena(load_level_text(LEVEL, tmp_path_factory.mktemp("obs") / "obs.toml"))
 
 
-@pytest.fixture(params=["numpy", "compiled"])
+@pytest.fixture(params=["reference", "compiled"])
 def backend(request, monkeypatch):
-    monkeypatch.setattr(batch_mod, "BACKEND", request.param)
+    monkeypatch.setattr(update, "STEP", request.param)
     return request.param
 
 
@@ -142,7 +143,7 @@ def test_patch_light_adds_a_guards_beam_unoccluded(arena, backend):
 @pytest.mark.parametrize("stance, sprint, sneak", [(0, 0.0, 0.0), (1, 0.0, 1.0), (2, 1.0, 0.0)])
 def test_an_action_stance_is_the_input_the_world_reads_and_the_stance_observed(arena, stance, sprint, sneak):
     rows = action_rows([[2.0, -0.5]], [stance])
-    np.testing.assert_array_equal(rows, [[1.0, -0.5, sprint, sneak]])
+    np.testing.assert_array_equal(rows, [[1.0, -0.5, sprint, sneak, 0.0]])   # use: not held
     env = UmbraEnv(arena, patch=PATCH, cell=CELL)
     env.reset(seed=0)
     obs, *_ = env.step({"move": np.float32([1.0, 0.0]), "stance": stance})

@@ -18,7 +18,8 @@ from umbra.game.rl.observe import observer_of
 from umbra.game.sim.batched import Coverage, LightField
 from umbra.game.sim.episodes import load_arena
 from umbra.game.world import batch as batch_mod
-from umbra.game.world.batch import new_batch, step_batch
+from umbra.game.world import update
+from umbra.game.world.update import new_batch, step_batch
 
 SHIFT = np.array([-37.5, 21.25])
 
@@ -86,9 +87,9 @@ def _run(arena):
     return b, track
 
 
-@pytest.mark.parametrize("backend", ["numpy", "compiled"])
+@pytest.mark.parametrize("backend", ["reference", "compiled"])
 def test_a_moved_level_steps_as_the_same_level(arenas, backend, monkeypatch):
-    monkeypatch.setattr(batch_mod, "BACKEND", backend)
+    monkeypatch.setattr(update, "STEP", backend)
     (_, at_origin), (_, moved) = _run(arenas[0]), _run(arenas[1])
     for (p0, g0, m0, s0), (p1, g1, m1, s1) in zip(at_origin, moved):
         np.testing.assert_allclose(p1 - SHIFT, p0, atol=1e-9)
@@ -98,12 +99,12 @@ def test_a_moved_level_steps_as_the_same_level(arenas, backend, monkeypatch):
     assert at_origin[-1][2].max() > 0.0          # the guard's meter moved: the test saw light
 
 
-@pytest.mark.parametrize("backend", ["numpy", "compiled"])
+@pytest.mark.parametrize("backend", ["reference", "compiled"])
 @pytest.mark.parametrize("move, axis, side", [((-1.0, 0.0), 0, 0), ((1.0, 0.0), 0, 1),
                                                ((0.0, -1.0), 1, 0), ((0.0, 1.0), 1, 1)])
 def test_the_player_stops_one_radius_from_each_edge_of_a_moved_world(tmp_path, backend, monkeypatch,
                                                                       move, axis, side):
-    monkeypatch.setattr(batch_mod, "BACKEND", backend)
+    monkeypatch.setattr(update, "STEP", backend)
     # A guard that never raises the alarm, so the walk always reaches the edge.
     arena = load_arena(load_level_text(level_text(*SHIFT, "[tuning]\nfill_rate = 0.001\n"),
                                        tmp_path / "c.toml"))
@@ -123,9 +124,9 @@ def test_the_player_stops_one_radius_from_each_edge_of_a_moved_world(tmp_path, b
     assert b.player_pos[0, other] == pytest.approx((np.array([2.0, 5.0]) + SHIFT)[other], abs=1e-9)
 
 
-@pytest.mark.parametrize("backend", ["numpy", "compiled"])
+@pytest.mark.parametrize("backend", ["reference", "compiled"])
 def test_a_moved_level_observes_the_same_patch_and_guard_rows(arenas, backend, monkeypatch):
-    monkeypatch.setattr(batch_mod, "BACKEND", backend)
+    monkeypatch.setattr(update, "STEP", backend)
     obs = []
     for arena in arenas:
         b = new_batch(arena, [3])
@@ -153,9 +154,9 @@ def test_coverage_and_light_grids_of_a_moved_level_are_the_same(arenas):
     # Outside points clamp into the edge cells: (-3, 4) -> column 0, (20, 40) -> the corner.
     assert c[0, 0] == 1 and c[19, 31] == 2 and c[10, 16] == 2 and c[8, 0] == 1
     f0, f1 = (LightField(a, cell=0.5) for a in arenas)
-    np.testing.assert_allclose(f1.points[0, :, [0, 2]] - SHIFT[:, None], f0.points[0, :, [0, 2]],
+    np.testing.assert_allclose(f1.points[:, [0, 2]] - SHIFT[None, :], f0.points[:, [0, 2]],
                                atol=1e-12)
-    np.testing.assert_array_equal(f0.points[0, 0], [0.25, LightField.HEIGHT, 0.25])
+    np.testing.assert_array_equal(f0.points[0], [0.25, LightField.HEIGHT, 0.25])
     assert f0.shape == (20, 32)
 
 
