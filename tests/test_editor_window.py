@@ -209,7 +209,7 @@ def test_check_fairness_runs_level_check_beatable_and_draws_the_planners_route(t
     assert r.returncode == 0, r.stdout + r.stderr
     f = data["fairness"]
     assert data["fairness_stages"] == ["planner", "rush", "idle", "random", "route"]
-    assert f["line"] == "planner escapes 1/1, rush caught 1/1, idle caught 0/1 in 60 s, random escapes 0/1"
+    assert f["line"] == "planner escapes 1/1, rush caught 1/1, idle caught 0/1 in 60 s, random escapes 0/1; the planner's escapes use no switch"
     assert f["fair"] and f["route_won"] and any(m == f"fairness: {f['line']}" for m in data["messages"])
     route = np.array(f["route"])
     assert np.allclose(route[0], (1.5, 2.0)) and 14.0 <= route[-1][0] <= 15.6

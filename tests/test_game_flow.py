@@ -59,8 +59,9 @@ def test_whole_game_flow_under_xvfb(tmp_path):
     save_inputs(tmp_path / "win.npy", win.inputs)
     save_inputs(tmp_path / "lose.npy", lose.inputs)
     (tmp_path / "flow.json").write_text(json.dumps(FLOW))
-    env = dict(os.environ, UMBRA_DATA_DIR=str(tmp_path / "data"), SDL_AUDIODRIVER="dummy",
-               UMBRA_STEP="numpy", PYTHONPATH=str(ROOT))
+    env = {k: v for k, v in os.environ.items() if k != "SDL_VIDEODRIVER"}   # a real window
+    env.update(UMBRA_DATA_DIR=str(tmp_path / "data"), SDL_AUDIODRIVER="dummy",
+               UMBRA_STEP="reference", PYTHONPATH=str(ROOT))
     r = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1280x720x24"] + UMBRA + [
         "play", "--script", "flow.json", "--replay", "win.npy", "--replay", "lose.npy",
         "--quality", "low", "--size", "480x270", "--screenshot-dir", "shots", "--log", "game.json"],

@@ -29,7 +29,8 @@ def test_too_old_message_names_both_versions():
 
 @pytest.mark.gl
 def test_every_game_shader_compiles_as_glsl_410_core(gl_ctx, monkeypatch, kit):
-    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    if "SDL_VIDEODRIVER" not in os.environ:   # fonts only; never leak into a later window
+        monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
     import pygame
     pygame.font.init()
     from umbra.engine.cone import Spotlight

@@ -51,8 +51,9 @@ def _hud(pygame, text):
 
 
 @pytest.mark.gl
-def test_tiled_overlay_matches_the_whole_surface_upload(gl_ctx):
-    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+def test_tiled_overlay_matches_the_whole_surface_upload(gl_ctx, monkeypatch):
+    if "SDL_VIDEODRIVER" not in os.environ:   # fonts only; never leak into a later window
+        monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
     import pygame
     pygame.font.init()
     from umbra.game.view.hud import HudLayer

@@ -53,9 +53,9 @@ class Case:
 def cases() -> list[Case]:
     """Every golden case (see the module docstring)."""
     from umbra.engine.gl.settings import PRESETS
-    from umbra.paths import level_dir
+    from umbra.paths import bundled_levels
 
-    out = [Case(f"level-{p.stem}", "medium", level=p.stem) for p in sorted(level_dir().glob("*.toml"))]
+    out = [Case(f"level-{name}", "medium", level=name) for name in bundled_levels()]
     out += [Case(f"preset-{n}", n, level="warehouse") for n in PRESETS if n != "medium"]
     out += [Case(f"view-{v}", "medium", level="warehouse", view=v) for v in ("ao", "volumetric")]
     out += [Case(f"lamp-{w}", "medium", lamp=w) for w in ("inside", "behind")]
