@@ -5,10 +5,11 @@ results screen and play need no code of their own for it:
 
 * the left stick (axes 0, 1) and the d-pad (hat 0) hold the arrow keys past
   :data:`STICK_DEAD` (8-way movement in play, up / down / left / right in the menus);
-* the right stick's x (axis 3, else 2) holds Q / E (turn the camera);
-* buttons (SDL's usual layout): A confirm (``return``), B back / pause (``escape``),
-  X sneak (``c``, held), Y sprint (``left shift``, held), LB / RB turn the camera
-  (``q`` / ``e``), Back mute (``m``), Start pause / menu (``escape``).
+* the right stick's x (axis 3, else 2) holds Z / X (turn the camera);
+* buttons (SDL's usual layout): A confirm in the menus and, in play, the use action
+  (``return``, one of the use keys: it works the lamp switch in reach), B back / pause
+  (``escape``), X sneak (``c``, held), Y sprint (``left shift``, held), LB / RB turn the
+  camera (``z`` / ``x``), Back mute (``m``), Start pause / menu (``escape``).
 """
 
 from __future__ import annotations
@@ -16,10 +17,10 @@ from __future__ import annotations
 STICK_DEAD = 0.45
 """Stick deflection (of 1) past which a direction counts as held."""
 
-BUTTON_KEYS = {0: "return", 1: "escape", 2: "c", 3: "left shift", 4: "q", 5: "e", 6: "m", 7: "escape"}
+BUTTON_KEYS = {0: "return", 1: "escape", 2: "c", 3: "left shift", 4: "z", 5: "x", 6: "m", 7: "escape"}
 """Button number -> key name."""
 
-AXIS_KEYS = {0: ("left", "right"), 1: ("up", "down"), 3: ("q", "e")}
+AXIS_KEYS = {0: ("left", "right"), 1: ("up", "down"), 3: ("z", "x")}
 """Axis -> (key held below -STICK_DEAD, key held above +STICK_DEAD)."""
 
 
@@ -71,7 +72,8 @@ def key_list() -> list[tuple[str, str]]:
     return [("move", "W A S D / arrows / left stick, d-pad"),
             ("sneak", "Ctrl or C / X (hold)"),
             ("sprint", "Shift / Y (hold): loud, see the ring"),
-            ("turn camera", "Q / E / LB RB, right stick, mouse drag"),
+            ("turn camera", "Z / X / LB RB, right stick, mouse drag"),
+            ("use a lamp switch", "E / A"),
             ("restart", "R"),
             ("pause, back", "Esc / B, Start"),
             ("confirm", "Enter / A, mouse click"),

@@ -22,7 +22,7 @@ SNEAK_KEYS = ("left ctrl", "right ctrl", "c")
 # E is the use key (lamp switches), so the camera turns with Z / X.
 ROTATE_LEFT_KEYS = ("z",)
 ROTATE_RIGHT_KEYS = ("x",)
-USE_KEYS = ("e",)
+USE_KEYS = ("e", "return")   # E, and a gamepad's A (south) button in play
 KEY_ALIASES = {"shift": "left shift", "lshift": "left shift", "rshift": "right shift",
                "ctrl": "left ctrl", "lctrl": "left ctrl", "rctrl": "right ctrl",
                "esc": "escape", "space": "space", "enter": "return"}
