@@ -215,6 +215,20 @@ class Observer:
         return obs, act
 
 
+def vector_seeds(seed, n: int) -> list:
+    """Per-world seeds of a vector env's ``reset(seed=...)``: None for all, an int for
+    the first world (the next ones count up from it, as Gymnasium's vector envs do), or
+    a sequence of ``n``."""
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, (int, np.integer)):
+        return [int(seed) + i for i in range(n)]
+    seeds = list(seed)
+    if len(seeds) != n:
+        raise ValueError(f"need {n} seeds, got {len(seeds)}")
+    return seeds
+
+
 def checked_rows(action, n: int | None = None) -> np.ndarray:
     """:func:`action_rows` of an action dict after checking its keys and shapes.
 

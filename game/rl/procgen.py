@@ -31,7 +31,7 @@ from gymnasium.vector.utils import batch_space
 from umbra.game.level.generate import DIFFICULTIES
 from umbra.game.rl.env import UmbraEnv
 from umbra.game.rl.levels import generated_arena
-from umbra.game.rl.observe import Reward, checked_rows, observer_of, step_outcome
+from umbra.game.rl.observe import Reward, checked_rows, observer_of, step_outcome, vector_seeds
 from umbra.game.world.batch import WorldBatch
 from umbra.game.world.update import new_batch, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES
@@ -163,14 +163,7 @@ class UmbraProcgenVectorEnv(VectorEnv):
         if options:
             raise ValueError(f"UmbraProcgenVectorEnv.reset takes no options, got {sorted(options)}")
         N = self.num_envs
-        if seed is None:
-            seeds = [None] * N
-        elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(N)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != N:
-                raise ValueError(f"need {N} seeds, got {len(seeds)}")
+        seeds = vector_seeds(seed, N)
         self._rngs = [seeding.np_random(s)[0] for s in seeds]
         self.groups = {}
         self._add(range(N))

@@ -23,7 +23,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from umbra.game.rl.env import resolve
-from umbra.game.rl.observe import Reward, checked_rows, observer_of, step_outcome
+from umbra.game.rl.observe import Reward, checked_rows, observer_of, step_outcome, vector_seeds
 from umbra.game.world.update import new_batch, reset_where, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
 
@@ -58,14 +58,7 @@ class UmbraVectorEnv(VectorEnv):
         if options:
             raise ValueError(f"UmbraVectorEnv.reset takes no options, got {sorted(options)}")
         N = self.num_envs
-        if seed is None:
-            seeds = [None] * N
-        elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(N)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != N:
-                raise ValueError(f"need {N} seeds, got {len(seeds)}")
+        seeds = vector_seeds(seed, N)
         self._rngs = [seeding.np_random(s)[0] for s in seeds]
         world = [check_seed(s) if s is not None else self._draw(i) for i, s in enumerate(seeds)]
         self.batch = new_batch(self.arena, world)
