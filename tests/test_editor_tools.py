@@ -130,6 +130,21 @@ def test_lamp_handles_aim_widen_and_reach(tools):
     assert len(d.undo_stack) == 3 and d.validation.ok
 
 
+def test_a_lamp_switch_has_a_handle_that_moves_it_on_the_grid():
+    t = Tools(LevelDocument.open(level_dir() / "gallery.toml"))
+    d = t.doc
+    t.selection = Pick("lamp", 0)
+    lamp = scene.lamps(d)[0]
+    np.testing.assert_array_equal(lamp.handles()["switch"], [6.4, 4.4])
+    _drag(t, lamp.handles()["switch"], (6.2, 5.05))          # snapped to the 0.25 m grid
+    assert d.get("lamp", 0, "switch") == [6.25, 5.0]
+    assert d.get("lamp", 0, "position") == [11.0, 2.9, 6.0]   # the lamp itself stays
+    assert len(d.undo_stack) == 1 and d.validation.ok
+    d.undo()
+    assert d.get("lamp", 0, "switch") == [6.4, 4.4]
+    assert "switch" not in scene.lamps(Tools(LevelDocument.open(level_dir() / "tutorial.toml")).doc)[0].handles()
+
+
 def test_narrowing_the_outer_angle_below_the_inner_pulls_the_inner_down(tools):
     d = tools.doc
     tools.selection = Pick("lamp", 0)

@@ -34,6 +34,7 @@ class LampShape:
     inner: float
     range: float
     aim_key: str                # 'direction' or 'target'
+    switch: np.ndarray | None = None   # (2,) the lamp switch's floor point, if it has one
 
     def floor_aim(self) -> np.ndarray:
         """Where the axis meets the floor (or its end at ``range`` if it never does)."""
@@ -53,17 +54,21 @@ class LampShape:
         return np.array([1.0, 0.0]) if n < 1e-6 else h / n
 
     def handles(self) -> dict:
-        """Floor points of the lamp's handles: 'aim', 'outer', 'inner', 'range'."""
+        """Floor points of the lamp's handles: 'aim', 'outer', 'inner', 'range', and
+        'switch' where the lamp has a switch."""
         aim = self.floor_aim()
         reach = float(np.linalg.norm(self.position - np.array([aim[0], 0.0, aim[1]])))
         xz = self.position[[0, 2]]
         # Straight down the aim is under the lamp itself: its handle sits beside it
         # (dragging moves the aim by the mouse's motion, so the offset never jumps).
         shown = aim if np.hypot(*(aim - xz)) > AIM_OFFSET else aim + self.side() * AIM_OFFSET
-        return {"aim": shown,
-                "outer": aim + self.side() * reach * math.tan(math.radians(min(self.outer, 80))),
-                "inner": aim - self.side() * reach * math.tan(math.radians(min(self.inner, 80))),
-                "range": xz - self.ahead() * self.range}
+        out = {"aim": shown,
+               "outer": aim + self.side() * reach * math.tan(math.radians(min(self.outer, 80))),
+               "inner": aim - self.side() * reach * math.tan(math.radians(min(self.inner, 80))),
+               "range": xz - self.ahead() * self.range}
+        if self.switch is not None:
+            out["switch"] = self.switch
+        return out
 
 
 def boxes(doc) -> list:
@@ -123,7 +128,8 @@ def lamps(doc) -> list:
         if not all(isinstance(x, (int, float)) for x in (outer, rng)):
             continue
         inner = 0.75 * outer if not isinstance(inner, (int, float)) else inner
-        out.append(LampShape(i, p, d / n, float(outer), float(inner), float(rng), key))
+        out.append(LampShape(i, p, d / n, float(outer), float(inner), float(rng), key,
+                             _vec(doc.get("lamp", i, "switch"), 2)))
     return out
 
 

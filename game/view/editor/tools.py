@@ -259,6 +259,9 @@ class Tools:
             if target is not None:   # the lamp moves with its aim point
                 target[[0, 2]] += new[[0, 2]] - pos[[0, 2]]
                 d.set(("lamp", i, "target"), list(target))
+        elif pk.part == "switch" and lamp.switch is not None:
+            # The switch's floor point follows the mouse (on the grid unless free).
+            d.set(("lamp", i, "switch"), [float(v) for v in self.snap(xz, free)])
         elif pk.part == "aim":
             a = snap0[2] + self.snap(delta, free)   # the aim moves by grid steps
             if lamp.aim_key == "target":
