@@ -89,6 +89,22 @@ def test_guard_turning_suspicious_and_alarm_are_events():
     assert kinds.count("caught") == 1 and "seen" in kinds
 
 
+def test_a_lamp_switched_is_an_event_at_its_switch():
+    from umbra.game.agents.switcher import Switcher
+
+    arena = Arena.from_level(load_level(ROOT / "levels" / "gallery.toml"))
+    w, watch, got = new_world(arena, seed=0), StepWatch(), []
+    lamp = arena.level.lamps[0]
+    policy = Switcher(arena)   # walks to the switch and presses use
+    for _ in range(1800):
+        prev, w = w, step(w, policy(w))
+        got += [(e, bool(w.lamps_on[0])) for e in watch.events(prev, w) if e.kind == "switch"]
+        if got:
+            break
+    (e, on), = got
+    assert e.pos == (float(lamp.switch[0]), float(lamp.switch[1])) and on is False
+
+
 @pytest.fixture
 def menu(tmp_path):
     return Menu(load_campaign(campaign_path()), Progress(), tmp_path / "levels")
@@ -174,7 +190,7 @@ def test_sound_pan_and_attenuation():
 def test_synthesised_clips():
     c = synthesise()
     assert set(c) >= {"step_sneak", "step_walk", "step_sprint", "bark_suspicious", "bark_alert",
-                      "alarm", "exit", "ambience"}
+                      "alarm", "exit", "ambience", "switch"}
     assert all(v.dtype == np.float32 and np.abs(v).max() <= 1.0 and len(v) > 100 for v in c.values())
     peak = {k: float(np.abs(c[f"step_{k}"]).max()) for k in ("sneak", "walk", "sprint")}
     assert peak["sneak"] < peak["walk"] < peak["sprint"]

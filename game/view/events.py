@@ -65,6 +65,11 @@ class StepWatch:
                 out.append(Event("suspicious" if now == SUSPICIOUS else "alert", gpos, guard=g))
             if world.guard_sees[g] and not prev.guard_sees[g]:
                 out.append(Event("seen", gpos, guard=g))
+        for k in np.flatnonzero(np.asarray(world.lamps_on) != np.asarray(prev.lamps_on)):
+            # A lamp switched (by the player or a guard relighting it): heard at its switch.
+            lamp = world.level.lamps[int(k)]
+            at = lamp.switch if lamp.switch is not None else np.asarray(lamp.light.position)[[0, 2]]
+            out.append(Event("switch", (float(at[0]), float(at[1]))))
         if world.status != prev.status and world.status in ("escaped", "caught"):
             out.append(Event(world.status, pos))
         return out

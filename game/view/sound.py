@@ -60,6 +60,10 @@ def synthesise(rate: int = RATE, seed: int = 7) -> dict[str, np.ndarray]:
                             for f in (523.25, 659.25, 783.99)]
                            + [_tone([1046.5], 0.5, rate) * _env(int(0.5 * rate), 0.005, 0.25, rate)])
     clips["exit"] = 0.6 * chime
+    n = int(0.05 * rate)   # a lamp switch: a short two-part click
+    click = _lowpass(rng.standard_normal(n), 0.6) * _env(n, 0.001, 0.008, rate)
+    clips["switch"] = 0.7 * np.concatenate([click, np.zeros(int(0.03 * rate)), 0.6 * click]) \
+        / (np.abs(click).max() + 1e-9)
     n = 4 * rate
     wind = np.cumsum(rng.standard_normal(n)) * 0.02      # brown noise: a low rumble
     wind = _lowpass(wind - np.linspace(wind[0], wind[-1], n), 0.05)   # ends meet: it loops
@@ -84,7 +88,7 @@ def pan_gains(source, listener, yaw: float, gain: float = 1.0) -> tuple[float, f
 
 
 EVENT_CLIPS = {"suspicious": "bark_suspicious", "alert": "bark_alert", "caught": "alarm",
-               "escaped": "exit"}
+               "escaped": "exit", "switch": "switch"}
 
 
 class Sound:
