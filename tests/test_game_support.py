@@ -11,6 +11,20 @@ import numpy as np
 from umbra.game.level import Level, load_level
 
 
+# A lamp over the middle of a toml_level room (20 x 10 m) with its switch on the west
+# side, lit floor under it at (10, 5): the lamp tests' shared fixture.
+SWITCH_LAMP = """
+[[lamp]]
+name = "lamp"
+position = [10.0, 2.9, 5.0]
+direction = [0.0, -1.0, 0.0]
+outer_angle = 40.0
+range = 6.0
+intensity = 10.0
+switch = [4.0, 5.0]
+"""
+
+
 def toml_level(tmp_path: Path, body: str, *, world=(20.0, 10.0), start=(1.0, 1.0),
                exit_=((18.5, 8.5), (19.8, 9.8)), ambient=0.05, tuning: str = "",
                name: str = "t") -> Level:

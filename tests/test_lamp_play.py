@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from test_game_support import SWITCH_LAMP as LAMP
 from test_game_support import guard_toml, toml_level
 
 from umbra.game.agents.scripted import make_policy
@@ -11,16 +12,6 @@ from umbra.game.view.keys import inputs_from_keys
 from umbra.game.view.reload import reload_level
 from umbra.game.world import Arena, new_world, step
 
-LAMP = """
-[[lamp]]
-name = "lamp"
-position = [10.0, 2.9, 5.0]
-direction = [0.0, -1.0, 0.0]
-outer_angle = 40.0
-range = 6.0
-intensity = 10.0
-switch = [4.0, 5.0]
-"""
 
 
 def _level(tmp_path):

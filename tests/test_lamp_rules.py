@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_game_support import SWITCH_LAMP as LAMP
 from test_game_support import box_toml, guard_toml, toml_level
 
 from umbra.game.world import Arena
@@ -21,22 +22,10 @@ from umbra.game.world.lamps import (
 )
 from umbra.game.world.switches import witness_points
 
-# A lamp over the middle of the room with its switch on the west side; a guard at the
-# east end looks west along the room.
-LAMP = """
-[[lamp]]
-name = "lamp"
-position = [10.0, 2.9, 5.0]
-direction = [0.0, -1.0, 0.0]
-outer_angle = 40.0
-range = 6.0
-intensity = 10.0
-switch = [4.0, 5.0]
-"""
-
-
 @pytest.fixture(scope="module")
 def arena(tmp_path_factory):
+    # SWITCH_LAMP over the middle of the room, its switch on the west side; a guard at
+    # the east end looks west along the room.
     tmp = tmp_path_factory.mktemp("lamp_rules")
     body = LAMP + guard_toml([(16.0, 5.0), (15.0, 5.0)], speed=0.01)
     return Arena.from_level(toml_level(tmp, body, start=(1.0, 1.0)))

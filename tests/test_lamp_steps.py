@@ -14,6 +14,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from test_game_support import SWITCH_LAMP as LAMP
 from test_game_support import box_toml, guard_toml, toml_level
 from test_step_backends import _same_row, assert_same, random_states
 
@@ -26,16 +27,6 @@ from umbra.game.world.lamps import NO_LAMP
 from umbra.game.world.player import Inputs
 from umbra.game.world.update import new_batch, step_batch
 
-LAMP = """
-[[lamp]]
-name = "lamp"
-position = [10.0, 2.9, 5.0]
-direction = [0.0, -1.0, 0.0]
-outer_angle = 40.0
-range = 6.0
-intensity = 10.0
-switch = [4.0, 5.0]
-"""
 UNDER = np.array([10.0, 5.0])     # the lamp's lit spot: lit only by it
 AT_SWITCH = np.array([4.4, 5.0])
 HIDE = np.array([1.0, 9.0])       # a dark corner the guard's beam does not reach

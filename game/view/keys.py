@@ -161,11 +161,4 @@ def read_json(path):
 
 def load_script(path) -> list[KeyEvent]:
     """Read a script file (JSON, see :func:`parse_script`)."""
-    p = Path(path)
-    try:
-        data = json.loads(p.read_text())
-    except OSError as exc:
-        raise ValueError(f"cannot read script {p}: {exc.strerror or exc}") from None
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"script {p} is not valid JSON: {exc}") from None
-    return parse_script(data)
+    return parse_script(read_json(path))

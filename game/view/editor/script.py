@@ -15,9 +15,9 @@ A script is a JSON list (or ``{"events": [...]}``) of events, each at a drawn fr
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
-from pathlib import Path
+
+from umbra.game.view.keys import read_json
 
 MODIFIERS = ("ctrl", "shift", "alt")
 MOUSE_ACTIONS = ("down", "up", "move", "click")
@@ -137,11 +137,5 @@ def parse_editor_script(data) -> list[EditorEvent]:
 
 
 def load_editor_script(path) -> list[EditorEvent]:
-    p = Path(path)
-    try:
-        data = json.loads(p.read_text())
-    except OSError as exc:
-        raise ValueError(f"cannot read script {p}: {exc.strerror or exc}") from None
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"script {p} is not valid JSON: {exc}") from None
-    return parse_editor_script(data)
+    """Read an editor script file (JSON, see :func:`parse_editor_script`)."""
+    return parse_editor_script(read_json(path))
