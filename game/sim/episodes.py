@@ -54,7 +54,7 @@ class EpisodeResult:
     switches : int
         Times the player worked a lamp switch.
     inputs : (steps, 5) float array or None
-        The input rows ``[move_x, move_z, sprint, sneak]`` played, one per step, when
+        The input rows ``[move_x, move_z, sprint, sneak, use]`` played, one per step, when
         the episode was run with ``record_inputs=True`` (else None). Not part of
         equality, ``repr`` or :meth:`to_dict`.
     """

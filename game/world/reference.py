@@ -393,8 +393,9 @@ def step_reference(world: World, inputs: Inputs | np.ndarray | None = None, dt: 
     ----------
     world : World
         Not modified.
-    inputs : Inputs or array_like, shape (4,), optional
-        ``[move_x, move_z, sprint, sneak]`` rows are converted by
+    inputs : Inputs or array_like, shape (5,) or (4,), optional
+        ``[move_x, move_z, sprint, sneak, use]`` rows (no ``use`` column: not held) are
+        converted by
         :meth:`Inputs.from_array`; None means no input (stand still, walking stance).
     dt : float
         Step length in seconds, default :data:`DT` (1/60 s).

@@ -72,8 +72,9 @@ def step(world: World, inputs: Inputs | np.ndarray | None = None, dt: float = DT
     ----------
     world : World
         Not modified.
-    inputs : Inputs or array_like, shape (4,), optional
-        ``[move_x, move_z, sprint, sneak]`` rows (sprint/sneak held when > 0.5); None
+    inputs : Inputs or array_like, shape (5,) or (4,), optional
+        ``[move_x, move_z, sprint, sneak, use]`` rows (sprint/sneak/use held when > 0.5;
+        no ``use`` column: not held); None
         means no input (stand still, walking stance).
     dt : float
         Step length in seconds, default :data:`DT` (1/60 s).
