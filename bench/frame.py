@@ -43,9 +43,11 @@ side, and the *fixed* cost of a part is the intercept of its time against pixel 
 (``(4 t_small - t_large) / 3``): what does not shrink with the view.
 
 ``picture``: the warehouse's default view at ``--presets``' first preset, the guards
-walking for 12 frames, rendered at each of ``--views`` before (``shadow_fit`` 0) and
-after, each stretched to the window ``--size`` as the game shows it (``Renderer.blit``),
-side by side in one PNG (``--out``).
+walking for 12 frames, rendered at each of ``--views`` before (``upscale`` "stretch",
+``ao_upscale_blur`` 0: the bilinear stretch of issue 22's start) and after (the preset:
+the sharp upscale, the AO blurred while upscaled), each brought to the window ``--size``
+as the game shows it (``Renderer.blit``), then rendered at the window's size, side by
+side in one PNG (``--out``).
 
 ``split``: where ``baseline``'s volumetric and AO time goes: the march and the cross
 filter timed apart, at ``vl_steps`` 12 and 2 and with ``vl_filter`` 0, and the AO and
@@ -417,22 +419,24 @@ def run_picture(args, ctx, size) -> None:
     frames = [build_frame(level, cam, k / 30.0) for k in range(12)]   # the guards walk
     screen = ctx.simple_framebuffer(size)
     panels = []
-    for text in args.views:
+    preset = PRESETS[args.presets[0]]
+    shots = [(text, s) for text in args.views
+             for s in (preset.with_(upscale="stretch", ao_upscale_blur=0), preset)]   # before, after
+    shots.append((f"{size[0]}x{size[1]}", preset))                                  # at window size
+    for text, s in shots:
         w, h = (int(x) for x in text.lower().split("x"))
-        preset = PRESETS[args.presets[0]].with_(width=w, height=h)
-        for s in (preset.with_(shadow_fit=0.0), preset):             # before, after
-            r = standard_renderer(ctx, s)
-            for fr in frames:
-                r.render(fr)
-            screen.use()
-            screen.clear(0.0, 0.0, 0.0, 1.0)
-            r.blit(screen)
-            img = np.frombuffer(screen.read(components=3), np.uint8).reshape(size[1], size[0], 3)
-            panels.append(img[::-1])
-            r.release()
+        r = standard_renderer(ctx, s.with_(width=w, height=h))
+        r.output_size = size
+        for fr in frames:
+            r.render(fr)
+        r.blit(screen)
+        img = np.frombuffer(screen.read(components=3), np.uint8).reshape(size[1], size[0], 3)
+        panels.append(img[::-1])
+        r.release()
     Image.fromarray(np.concatenate(panels, axis=1)).save(args.out)
-    print(f"wrote {args.out}: at {', '.join(args.views)}, before (shadow_fit 0) | after, "
-          f"stretched to {size[0]}x{size[1]}, frame {len(frames)} of a walk")
+    print(f"wrote {args.out}: at {', '.join(args.views)}, before (stretch, no AO blur) | after "
+          f"(sharp upscale, AO blurred while upscaled), in a {size[0]}x{size[1]} window, then "
+          f"the view rendered at window size; frame {len(frames)} of a walk")
 
 
 def main(argv=None) -> int:

@@ -4,13 +4,16 @@
 //        1: a single-channel buffer (AO, linear depth) as grey, times u_scale;
 //        2: a signed vector buffer (normals) mapped 0.5 + 0.5 * v;
 //        3: an HDR light buffer (direct, volumetric) times u_scale, Reinhard-mapped.
+// u_shift 1: the light is in .gba (the reduced pipeline's effects values: AO, light rgb).
 uniform sampler2D u_hud;
+uniform int u_shift;
 uniform int u_mode;
 uniform float u_scale;
 in vec2 v_uv;
 out vec4 f_color;
 void main() {
     vec4 c = texture(u_hud, v_uv);
+    if (u_shift != 0) c = vec4(c.gba, 1.0);
     if (u_mode == 1) {
         f_color = vec4(vec3(clamp(c.r * u_scale, 0.0, 1.0)), 1.0);
     } else if (u_mode == 2) {

@@ -5,7 +5,8 @@
     renderer = Renderer(ctx, settings)
     renderer.render(frame)                 # FrameDescription -> every target filled
     img = renderer.read("final")           # (H, W, 4) float32, row 0 at the top
-    renderer.blit(ctx.screen)              # draw "final" into a window's framebuffer
+    renderer.output_size = (1280, 720)     # shown larger (the adaptive resolution)
+    renderer.blit(ctx.screen, hud=tex)     # "final" scaled to the window, HUD over it
 
 The pass order is ``shadow, gbuffer, ao, blur, spotlights, resolve, fxaa``
 (:data:`DEFAULT_PASSES`; ``fxaa`` runs only with ``RenderSettings.fxaa``); another pass goes in with :meth:`Renderer.insert_after`, e.g.
@@ -27,8 +28,7 @@ import moderngl
 import numpy as np
 
 from umbra.engine.frame import Camera, FrameDescription
-from umbra.engine.gl import shaders
-from umbra.engine.gl.geometry import SceneGeometry, fullscreen_vao
+from umbra.engine.gl.geometry import SceneGeometry
 from umbra.engine.gl.light_batch import spot_bounding_sphere  # noqa: F401 (re-exported)
 from umbra.engine.gl.passes.ao import AOPass
 from umbra.engine.gl.passes.base import LightView, Pass, ViewInfo
@@ -41,6 +41,7 @@ from umbra.engine.gl.passes.spotlights import SpotlightPass
 from umbra.engine.gl.settings import RenderSettings
 from umbra.engine.gl.shadow_size import MOVING_FRAMES, fitted_shadow_size, screen_diameter
 from umbra.engine.gl.targets import TargetPool
+from umbra.engine.gl.upscale import Upscaler
 
 DEFAULT_PASSES = (ShadowPass, GBufferPass, AOPass, BlurPass, SpotlightPass, ResolvePass, FXAAPass)
 SHADOW_FOV_MARGIN = np.radians(2.0)   # shadow frustum a little wider than the cone
@@ -185,6 +186,9 @@ class Renderer:
     pass_times : dict
         Wall-clock seconds per pass of the last :meth:`render` with ``timed=True``.
     last_view : ViewInfo or None
+    output_size : (int, int) or None
+        The size the image is shown at (the window), when larger than :attr:`size`; it
+        sets ``ViewInfo.upscale`` (None: shown 1:1). :meth:`blit` scales to its target.
     """
 
     def __init__(self, ctx: moderngl.Context, settings: RenderSettings | None = None,
@@ -197,7 +201,8 @@ class Renderer:
         self.passes: list[Pass] = [cls(ctx, self.targets, self.settings) for cls in passes]
         self.pass_times: dict[str, float] = {}
         self.last_view: ViewInfo | None = None
-        self._blit_prog = None
+        self.upscaler = Upscaler(ctx, self.settings.upscale)
+        self.output_size: tuple[int, int] | None = None
         self.frame_index = 0
         self.history_frames = 0   # frames since the history (re)started
         self._shadow_poses: dict = {}   # light index -> pose of its shadow camera
@@ -281,7 +286,15 @@ class Renderer:
             lights=tuple(light_view(l, i, view, pose, n)
                          for i, (l, pose, n) in enumerate(zip(visible, poses, sizes))),
             culled=len(frame.spotlights) - len(visible), time=float(frame.time), scene=self.scene,
+            upscale=self.upscale_factor(),
         )
+
+    def upscale_factor(self) -> float:
+        """How many times larger than :attr:`size` the image is shown (1: 1:1)."""
+        if self.output_size is None:
+            return 1.0
+        (w, h), (ow, oh) = self.size, self.output_size
+        return max(1.0, ow / w, oh / h)
 
     def _shadow_size(self, owner: int, light, cam: Camera, height: int) -> int:
         """Side of light ``owner``'s shadow map this frame.
@@ -414,23 +427,25 @@ class Renderer:
         """The RGBA8 sRGB output of the last frame."""
         return self.targets.get("final")
 
-    def blit(self, fbo: moderngl.Framebuffer | None = None, name: str = "final") -> None:
-        """Draw target ``name`` (default the final image) into ``fbo`` (default the screen),
-        scaled to its viewport."""
-        if self._blit_prog is None:
-            self._blit_prog = shaders.program(self.ctx, "fullscreen.vert", "blit.frag")
-            self._blit_vao = fullscreen_vao(self.ctx, self._blit_prog)
+    def blit(self, fbo: moderngl.Framebuffer | None = None, name: str = "final",
+             hud: moderngl.Texture | None = None) -> str:
+        """Draw target ``name`` (default the final image) over all of ``fbo`` (default the
+        screen), scaled to its viewport by ``settings.upscale`` (:mod:`umbra.engine.gl.upscale`),
+        with ``hud`` (straight alpha, rows top first) blended over it in the same draw.
+
+        Returns
+        -------
+        str
+            The upscale mode drawn: ``"copy"``, ``"stretch"`` or ``"sharp"``.
+        """
         fbo = fbo if fbo is not None else self.ctx.screen
-        fbo.use()
-        tex = self.targets.get(name)
-        tex.use(location=0)
-        self._blit_prog["u_src"].value = 0
-        self._blit_vao.render()
+        return self.upscaler.draw(fbo, self.targets.get(name), hud)
 
     def release(self) -> None:
         """Free every pass's GL objects, the scene's buffers and all targets."""
         for p in self.passes:
             p.release()
+        self.upscaler.release()
         self.scene.release()
         self.targets.release()
 

@@ -104,6 +104,16 @@ class RenderSettings:
         full-resolution normal fetch; ``shaders/common/upsample.glsl``).
     fxaa : bool
         FXAA-style anti-aliasing of ``final`` (:mod:`umbra.engine.gl.passes.fxaa`).
+    upscale : str
+        How the 3D view reaches a window larger than it (the adaptive resolution,
+        :mod:`umbra.engine.gl.upscale`): ``"sharp"`` (edge-aware, EASU-like, with a light
+        RCAS-like sharpen) or ``"stretch"`` (bilinear, the upscale before). Equal sizes copy.
+    ao_upscale_blur : int
+        Reduced-resolution pipeline without ``ao_blur``: radius (half-resolution texels)
+        of the depth-aware AO blur run while the view is drawn at least
+        :data:`~umbra.engine.gl.passes.blur.UPSCALE_BLUR_FROM` times smaller than its
+        output (``Renderer.output_size``), since each AO texel's noise then covers
+        more window pixels (the dotted line along wall bases); 0: never.
     lighting : str
         ``"deferred"``: each spotlight's cone volume is drawn into ``direct``, which the
         resolve reads. ``"one_pass"``: the resolve shades every pixel with the visible
@@ -147,8 +157,14 @@ class RenderSettings:
     upsample_normals: bool = True
     fxaa: bool = False
     lighting: str = "deferred"
+    upscale: str = "sharp"
+    ao_upscale_blur: int = 2
 
     def __post_init__(self):
+        if self.upscale not in ("sharp", "stretch"):
+            raise ValueError(f"upscale must be 'sharp' or 'stretch', got {self.upscale!r}")
+        if int(self.ao_upscale_blur) < 0:
+            raise ValueError(f"ao_upscale_blur must be >= 0, got {self.ao_upscale_blur!r}")
         if self.lighting not in ("deferred", "one_pass"):
             raise ValueError(f"lighting must be 'deferred' or 'one_pass', got {self.lighting!r}")
 

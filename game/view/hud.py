@@ -439,20 +439,35 @@ class HudLayer:
     def _quad(self, texture, mode: int, scale: float = 1.0) -> None:
         import moderngl
 
+        if mode == 0:
+            self.prog["u_shift"].value = 0
         texture.use(location=0)
         self.prog["u_hud"].value = 0
         self.prog["u_mode"].value = mode
         self.prog["u_scale"].value = scale
         self.vao.render(moderngl.TRIANGLE_STRIP, vertices=4)
 
-    def show_view(self, fbo, texture, name: str) -> None:
-        """Draw a debug buffer full-screen, mapped for the eye (grey, normals, HDR)."""
+    def show_view(self, fbo, texture, name: str, effects: bool = False) -> None:
+        """Draw a debug buffer full-screen, mapped for the eye (grey, normals, HDR).
+
+        ``effects``: the buffer is the reduced pipeline's effects values (AO, volumetric
+        rgb), so the volumetric view shows their last three channels, not AO in red."""
         import moderngl
 
         fbo.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
         mode, scale = VIEW_DISPLAY.get(name, (0, 1.0))
+        self.prog["u_shift"].value = int(effects and name == "volumetric")
         self._quad(texture, mode, scale)
+
+    def uploaded(self):
+        """The HUD Surface's texture brought up to date (only changed tiles uploaded), for
+        the window pass to blend (``Renderer.blit(fbo, hud=...)``); None when not tiled
+        (then :meth:`draw` blends it)."""
+        if self.overlay is None:
+            return None
+        self.overlay.update(self.surface)
+        return self.overlay.texture
 
     def draw(self, fbo):
         """Blend the HUD Surface over ``fbo``."""

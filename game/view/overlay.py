@@ -9,6 +9,10 @@ On llvmpipe the old path (the whole Surface converted, uploaded and blended at w
 size every frame) cost about 4 ms at 960x540; a HUD of a few labels and bars is a few
 dozen tiles (``bench/frame.py fixed``).
 
+The game composites that texture in its one window pass instead
+(:meth:`TiledOverlay.update`, then ``Renderer.blit(..., hud=overlay.texture)``): the
+blend costs one fetch per window pixel there, and no draw of its own.
+
 The Surface's own bytes are read (no RGBA conversion): the texture swizzle puts its
 channels in place, and the shader reads rows top first, as the Surface stores them.
 pygame and moderngl are imported lazily (``umbra.game.view`` imports without a display).
@@ -128,13 +132,15 @@ class TiledOverlay:
                 n += b - a
         return n
 
-    def draw(self, surface, fbo) -> None:
-        """Bring ``surface`` (the window's size, 32-bit with alpha) onto ``fbo``.
+    def update(self, surface) -> np.ndarray:
+        """Bring the texture up to date with ``surface`` (the window's size, 32-bit with
+        alpha): only the tiles whose pixels changed are uploaded.
 
-        Blends straight alpha (SRC_ALPHA, ONE_MINUS_SRC_ALPHA) over what ``fbo`` holds.
+        Returns
+        -------
+        ndarray, shape (rows, cols), bool
+            The tiles holding any pixel with alpha > 0.
         """
-        import moderngl
-
         if tuple(surface.get_size()) != self.size:
             self.resize(surface.get_size())
         w, h = self.size
@@ -150,6 +156,18 @@ class TiledOverlay:
             self.held = self.pixels.copy()
         elif self.last_uploaded:
             np.copyto(self.held, self.pixels)
+        return visible
+
+    def draw(self, surface, fbo) -> None:
+        """Bring ``surface`` (the window's size, 32-bit with alpha) onto ``fbo``.
+
+        Blends straight alpha (SRC_ALPHA, ONE_MINUS_SRC_ALPHA) over what ``fbo`` holds,
+        only on the tiles that hold anything.
+        """
+        import moderngl
+
+        visible = self.update(surface)
+        w, h = self.size
         ys, xs = np.nonzero(visible)
         self.last_drawn = len(xs)
         if not len(xs):

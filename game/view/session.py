@@ -8,7 +8,8 @@ are plain numpy functions at module level and are tested without a window.
 The loop::
 
     events (window + scripted) -> Inputs -> step() k times (FixedClock) -> camera
-      -> umbra.game.view.scene.frame_of -> Renderer.render -> blit view -> HUD overlay -> flip
+      -> umbra.game.view.scene.frame_of -> Renderer.render -> HUD painted -> one window pass
+      (the view scaled up, the HUD blended: Renderer.blit) -> flip
 
 With ``--script`` or ``--frames`` the loop runs in lock step (exactly one fixed step
 per drawn frame), so a scripted run does the same thing on any machine at any frame
@@ -329,16 +330,30 @@ class Session:
         return camera
 
     def draw(self, camera) -> str:
-        """Render the frame and the HUD; returns the name of the view shown."""
+        """Render the frame and the HUD; returns the name of the view shown.
+
+        The final view reaches the window in one pass that scales it up and blends the
+        HUD over it (``Renderer.blit``); a debug view is drawn and the HUD blended after."""
+        self.renderer.output_size = tuple(self.size)   # sets the reduced AO's blur when upscaled
         self.renderer.render(frame_of(self.world, camera))
         view = DEBUG_VIEWS[self.view_idx]
         shown = view if view in self.renderer.view_names() else "final"
+        self.paint_hud(camera, view, shown)
         self.ctx.screen.use()
-        self.ctx.clear(0.0, 0.0, 0.0, 1.0)
         if shown == "final":
-            self.renderer.blit(self.ctx.screen)
-        else:
-            self.hud.show_view(self.ctx.screen, self.renderer.targets.get(shown), shown)
+            self.renderer.blit(self.ctx.screen, hud=self.hud.uploaded())
+            if self.hud.overlay is None:
+                self.hud.draw(self.ctx.screen)
+            return shown
+        self.ctx.clear(0.0, 0.0, 0.0, 1.0)
+        targets = self.renderer.targets
+        self.hud.show_view(self.ctx.screen, targets.get(shown), shown,
+                           effects=targets.resolve(shown).startswith("effects"))
+        self.hud.draw(self.ctx.screen)
+        return shown
+
+    def paint_hud(self, camera, view: str, shown: str) -> None:
+        """Paint this frame's HUD on its Surface (the hooks' drawing over it)."""
         fps = None if self.fps_smooth is None else 1.0 / self.fps_smooth
         msg = self.message if _time.perf_counter() < self.message_until else None
         extra = None
@@ -354,8 +369,6 @@ class Session:
                  paused=self.paused, fps=fps, extra=extra, show_sight=self.show_sight)
         if self.hooks is not None:
             self.hooks.overlay(self, self.hud.surface, camera)
-        self.hud.draw(self.ctx.screen)
-        return shown
 
     def is_last_frame(self, now: float) -> bool:
         """--frames reached, or --exit-on-end a little after the end."""

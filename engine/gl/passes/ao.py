@@ -31,6 +31,11 @@ two targets ``ao_history{0,1}_tmp`` alternate, last frame's is reprojected and b
 (``common/temporal.glsl``), and the seed's input is shifted by ``ViewInfo.seed_shift``
 each frame so the blend averages different sample patterns. ``ao_pack`` is an alias of
 this frame's effects texels.
+
+While the view is drawn at least :data:`UPSCALE_BLUR_FROM` times smaller than its
+output (``ViewInfo.upscale``, the adaptive resolution's settled scales), the reduced
+pipeline blurs its AO (``RenderSettings.ao_upscale_blur``, :func:`blur_radius`) even
+without ``ao_blur``: the AO pass then leaves ``effects_ao_tmp`` to the blur.
 """
 
 from __future__ import annotations
@@ -45,6 +50,34 @@ EFFECTS_DTYPE = (4, "u4")   # the effects texel: RGBA32UI (common/pack.glsl)
 def effects_size(w: int, h: int, scale: int) -> tuple[int, int]:
     """Size of a target with one texel per ``scale`` x ``scale`` block of a (w, h) frame."""
     return max(1, (w + scale - 1) // scale), max(1, (h + scale - 1) // scale)
+
+
+#: Upscale factor (output / view side) from which the reduced pipeline blurs its AO
+#: without ``ao_blur``: below it a half-resolution AO texel covers about two window
+#: pixels, as at window size, where the temporal accumulation alone is the denoiser.
+UPSCALE_BLUR_FROM = 1.1
+
+
+def blur_radius(settings, upscale: float = 1.0) -> int:
+    """Radius (texels) of this frame's AO blur, 0 for none.
+
+    Parameters
+    ----------
+    settings : RenderSettings
+    upscale : float
+        Output side over the view's side (``ViewInfo.upscale``).
+
+    Returns
+    -------
+    int
+        ``ao_blur_radius`` with ``ao_blur``; else, in the reduced pipeline,
+        ``ao_upscale_blur`` once ``upscale`` >= :data:`UPSCALE_BLUR_FROM`; else 0.
+    """
+    if settings.ao_blur:
+        return max(1, int(settings.ao_blur_radius))
+    if int(settings.effects_scale) > 1 and upscale >= UPSCALE_BLUR_FROM:
+        return max(0, int(getattr(settings, "ao_upscale_blur", 0)))
+    return 0
 
 
 #: ``RenderSettings.ao_pattern`` -> ``AO_PATTERN`` of ao_alchemy.frag.
@@ -110,15 +143,26 @@ class AOPass(Pass):
         if self.scale not in (1, 2):
             raise ValueError(f"effects_scale must be 1 or 2, not {settings.effects_scale!r}")
         self.temporal = bool(settings.temporal) and self.scale > 1
-        defines = ao_defines(settings)
+        self.defines = ao_defines(settings)
         if self.scale > 1:
-            defines.update(AO_SCALE=self.scale, AO_TEMPORAL=int(self.temporal),
-                           AO_WRITE_VALUES=int(not settings.ao_blur),
-                           AO_TEMPORAL_N=max(1, int(settings.temporal_frames)))
+            self.defines.update(AO_SCALE=self.scale, AO_TEMPORAL=int(self.temporal),
+                                AO_TEMPORAL_N=max(1, int(settings.temporal_frames)))
             if not settings.ao:
-                defines["AO_SAMPLES"] = 0    # still write depth and normal for the upsample
-        self.prog = shaders.program(ctx, "fullscreen.vert", "ao_alchemy.frag", defines=defines)
-        self.vao = fullscreen_vao(ctx, self.prog)
+                self.defines["AO_SAMPLES"] = 0    # still write depth and normal for the upsample
+        # reduced pipeline: one program writing the effects values (no blur this frame),
+        # one leaving them to the blur; each made when first needed
+        self._progs: dict = {}
+        self.prog, self.vao = self._program(not settings.ao_blur)
+
+    def _program(self, write_values: bool):
+        key = bool(write_values) if self.scale > 1 else None
+        if key not in self._progs:
+            defines = dict(self.defines)
+            if self.scale > 1:
+                defines["AO_WRITE_VALUES"] = int(key)
+            prog = shaders.program(self.ctx, "fullscreen.vert", "ao_alchemy.frag", defines=defines)
+            self._progs[key] = (prog, fullscreen_vao(self.ctx, prog))
+        return self._progs[key]
 
     def resize(self, w, h):
         """(Re)create ``ao_raw`` (R16F) at (w, h), or at half size with the effects texels."""
@@ -151,7 +195,9 @@ class AOPass(Pass):
         k = view.frame_index % 2 if self.temporal else 0
         cur, prev = f"ao_history{k}_tmp", f"ao_history{1 - k}_tmp"
         self.targets.alias("ao_pack", cur)
-        outs = (cur, "effects_depth") + (() if self.settings.ao_blur else ("effects_ao_tmp",))
+        write_values = blur_radius(self.settings, view.upscale) == 0
+        self.prog, self.vao = self._program(write_values)
+        outs = (cur, "effects_depth") + (("effects_ao_tmp",) if write_values else ())
         fbo = self.targets.framebuffer(outs)
         fbo.use()
         w, h = view.size
@@ -167,5 +213,7 @@ class AOPass(Pass):
         self.vao.render()
 
     def release(self):
-        """Free the shader program and its vertex array."""
-        self.vao.release(), self.prog.release()
+        """Free the shader programs and their vertex arrays."""
+        for prog, vao in self._progs.values():
+            vao.release(), prog.release()
+        self._progs = {}

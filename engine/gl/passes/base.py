@@ -136,6 +136,10 @@ class ViewInfo:
         Shift of the random generators' input this frame (0 without temporal
         accumulation): an R2 low-discrepancy sequence of the number of frames since the
         history began, times 97 (so the first frame after a reset is a new renderer's).
+    upscale : float
+        How many times larger than ``size`` the image is shown (the larger of the two
+        sides' ratios of ``Renderer.output_size`` to ``size``; 1 when drawn 1:1). The
+        reduced pipeline blurs its AO from :data:`~umbra.engine.gl.passes.ao.UPSCALE_BLUR_FROM`.
     """
 
     view: np.ndarray
@@ -159,6 +163,7 @@ class ViewInfo:
     prev_far: float = 0.0
     prev_lights: tuple = ()
     seed_shift: np.ndarray = field(default_factory=lambda: np.zeros(2, np.float32))
+    upscale: float = 1.0
 
     def ray_uniforms(self, prefix: str = "u_", inv_proj: np.ndarray | None = None) -> dict:
         """``{prefix}ray0``, ``{prefix}ray_dx``, ``{prefix}ray_dy``: the view ray (scaled to

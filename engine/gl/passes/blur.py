@@ -15,19 +15,22 @@ from __future__ import annotations
 
 from umbra.engine.gl import shaders
 from umbra.engine.gl.geometry import fullscreen_vao
-from umbra.engine.gl.passes.ao import EFFECTS_DTYPE, effects_size
+from umbra.engine.gl.passes.ao import EFFECTS_DTYPE, blur_radius, effects_size
 from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
 
 BLUR_PLANE_TOL = 0.02      # plane distance / depth; about 10x the depth error of ao_raw taps
 
 
-def blur_defines(settings) -> dict:
+def blur_defines(settings, radius: int | None = None) -> dict:
     """The #defines of blur_bilateral.frag for ``settings``.
 
     Parameters
     ----------
     settings : RenderSettings
         Supplies ``ao_blur_radius`` (pixels).
+    radius : int, optional
+        This radius instead (the reduced pipeline's blur while upscaled,
+        ``ao_upscale_blur``).
 
     Returns
     -------
@@ -35,7 +38,7 @@ def blur_defines(settings) -> dict:
         ``BLUR_RADIUS`` (int, at least 1), ``BLUR_SIGMA`` (``max(0.5, radius / 2)``
         pixels) and ``BLUR_PLANE_TOL`` (:data:`BLUR_PLANE_TOL`, plane distance / depth).
     """
-    r = max(1, int(settings.ao_blur_radius))
+    r = max(1, int(settings.ao_blur_radius if radius is None else radius))
     return {"BLUR_RADIUS": r, "BLUR_SIGMA": max(0.5, r / 2.0),
             "BLUR_PLANE_TOL": BLUR_PLANE_TOL}
 
@@ -60,17 +63,27 @@ class BlurPass(Pass):
 
     def __init__(self, ctx, targets, settings):
         super().__init__(ctx, targets, settings)
-        d = blur_defines(settings)
         self.scale = int(settings.effects_scale)
+        self._by_radius: dict = {}    # reduced pipeline: radius -> (programs, vaos)
         if self.scale > 1:
-            d.update(BLUR_EFFECTS=1, BLUR_SCALE=self.scale)
-            stages = [{**d, "BLUR_STAGE": 1}, {**d, "BLUR_STAGE": 2}]
-            stages.insert(0, stages[0])   # no pack stage: keep the indices of the full pipeline
+            if settings.ao_blur:
+                self._stages(blur_radius(settings))
         else:
-            stages = [{**d, "BLUR_STAGE": k} for k in range(3)]
-        self.progs = [shaders.program(ctx, "fullscreen.vert", "blur_bilateral.frag", defines=st)
-                      for st in stages]
-        self.vaos = [fullscreen_vao(ctx, p) for p in self.progs]
+            d = blur_defines(settings)
+            self.progs = [shaders.program(ctx, "fullscreen.vert", "blur_bilateral.frag",
+                                          defines={**d, "BLUR_STAGE": k}) for k in range(3)]
+            self.vaos = [fullscreen_vao(ctx, p) for p in self.progs]
+
+    def _stages(self, radius: int):
+        """The reduced pipeline's two axis programs at ``radius`` (index 1 and 2, as in
+        the full pipeline: there is no pack stage), made when first needed."""
+        if radius not in self._by_radius:
+            d = {**blur_defines(self.settings, radius), "BLUR_EFFECTS": 1, "BLUR_SCALE": self.scale}
+            progs = [shaders.program(self.ctx, "fullscreen.vert", "blur_bilateral.frag",
+                                     defines={**d, "BLUR_STAGE": k}) for k in (1, 2)]
+            progs.insert(0, progs[0])
+            self._by_radius[radius] = (progs, [fullscreen_vao(self.ctx, p) for p in progs])
+        return self._by_radius[radius]
 
     def resize(self, w, h):
         """(Re)create ``ao_blur_pack``, ``ao_blur_tmp`` (RGBA32UI) and ``ao`` (R16F) at (w, h)."""
@@ -116,18 +129,25 @@ class BlurPass(Pass):
     def _execute_effects(self, view):
         w, h = view.size
         self.targets.alias("effects", "effects_ao_tmp")
-        if not self.settings.ao_blur:
-            return
+        radius = blur_radius(self.settings, view.upscale)
+        if radius == 0:
+            return      # the AO pass wrote the effects values itself
+        progs, vaos = self._stages(radius)
         steps = [(1, "ao_pack", ("ao_blur_tmp",), (1, 0)), (2, "ao_blur_tmp", ("effects_ao_tmp",), (0, 1))]
         for k, src, dst, axis in steps:
-            prog = self.progs[k]
+            prog = progs[k]
             set_uniforms(prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),
                          u_far=float(view.far), u_axis=axis)
             self.targets.framebuffer(dst).use()
             bind_textures(prog, self.targets, u_pack=src)
-            self.vaos[k].render()
+            vaos[k].render()
 
     def release(self):
-        """Free the shader program and its vertex array."""
-        for vao, prog in zip(self.vaos, self.progs):
-            vao.release(), prog.release()
+        """Free the shader programs and their vertex arrays."""
+        made = list(self._by_radius.values()) if self.scale > 1 else [(self.progs, self.vaos)]
+        for progs, vaos in made:
+            for vao in vaos:
+                vao.release()
+            for prog in {id(p): p for p in progs}.values():   # the reduced list holds one twice
+                prog.release()
+        self._by_radius = {}

@@ -1,0 +1,104 @@
+"""The window pass: the renderer's final image brought to the window, the HUD over it.
+
+The 3D view renders at an internal size (``engine/gl/adaptive.py``); one full-window
+draw of ``shaders/upscale.frag`` scales it to the window and, when given the HUD's
+texture, composites the HUD in the same draw. On llvmpipe every window-sized pass costs
+about a millisecond before it fetches anything, so the frame has exactly one.
+
+``RenderSettings.upscale`` picks how: ``"sharp"`` (default; edge-aware, EASU-like, and a
+light RCAS-like sharpen, three gathers) or ``"stretch"`` (one bilinear fetch, the upscale
+before). Equal sizes always copy.
+"""
+
+from __future__ import annotations
+
+import moderngl
+
+from umbra.engine.gl import shaders
+from umbra.engine.gl.geometry import fullscreen_vao
+
+MODES = {"copy": 0, "stretch": 1, "sharp": 2}
+#: Steepening across an edge (0.8: a straight step's ramp is 1 / 1.8 of a source texel
+#: wide instead of one) and the sharpen's strength, both at edge strength 1. Looked at
+#: on the warehouse at 672x384 in 960x540: 1.5 / 0.5 showed the source's own aliased
+#: steps along diagonal box edges; these keep them about as soft as at window size.
+UPSCALE_DEFINES = {"UPSCALE_EDGE": 0.8, "UPSCALE_SHARPEN": 0.25}
+
+
+def upscale_mode(setting: str, src_size, out_size) -> str:
+    """The mode that draws a ``src_size`` image into ``out_size``: ``"copy"`` when equal.
+
+    Raises
+    ------
+    ValueError
+        For a setting other than ``"sharp"`` or ``"stretch"``.
+    """
+    if setting not in ("sharp", "stretch"):
+        raise ValueError(f"upscale must be 'sharp' or 'stretch', got {setting!r}")
+    return "copy" if tuple(src_size) == tuple(out_size) else setting
+
+
+class Upscaler:
+    """One full-window draw: a texture scaled to a framebuffer's viewport, HUD optional.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    setting : str
+        ``"sharp"`` or ``"stretch"`` (``RenderSettings.upscale``).
+    """
+
+    def __init__(self, ctx: moderngl.Context, setting: str = "sharp"):
+        upscale_mode(setting, (1, 1), (2, 2))    # checks the setting
+        self.ctx, self.setting = ctx, setting
+        self._progs: dict = {}
+
+    def _program(self, mode: str, hud: bool):
+        key = (mode, hud)
+        if key not in self._progs:
+            prog = shaders.program(self.ctx, "fullscreen.vert", "upscale.frag",
+                                   defines={**UPSCALE_DEFINES, "UPSCALE_MODE": MODES[mode],
+                                            "UPSCALE_HUD": int(hud)})
+            self._progs[key] = (prog, fullscreen_vao(self.ctx, prog))
+        return self._progs[key]
+
+    def draw(self, fbo, src: moderngl.Texture, hud: moderngl.Texture | None = None) -> str:
+        """Draw ``src`` over all of ``fbo``'s viewport (every pixel written: no clear needed).
+
+        Parameters
+        ----------
+        fbo : moderngl.Framebuffer
+            The window's framebuffer (its viewport is the window size).
+        src : moderngl.Texture
+            The 3D view (sRGB-encoded RGBA8, the renderer's ``final``).
+        hud : moderngl.Texture, optional
+            The HUD (straight alpha, rows top first, at least the window's size; e.g.
+            :class:`umbra.game.view.overlay.TiledOverlay`'s texture), blended over.
+
+        Returns
+        -------
+        str
+            The mode drawn (``"copy"``, ``"stretch"`` or ``"sharp"``).
+        """
+        x, y, w, h = fbo.viewport
+        mode = upscale_mode(self.setting, src.size, (w, h))
+        prog, vao = self._program(mode, hud is not None)
+        fbo.use()
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+        src.use(location=0)
+        values = {"u_src": 0, "u_src_size": tuple(float(v) for v in src.size),
+                  "u_step": (src.size[0] / w, src.size[1] / h)}
+        if hud is not None:
+            hud.use(location=1)
+            values.update(u_hud=1, u_window_h=int(h))
+        for name, value in values.items():
+            if name in prog:
+                prog[name].value = value
+        vao.render()
+        return mode
+
+    def release(self) -> None:
+        """Free the programs and their vertex arrays."""
+        for prog, vao in self._progs.values():
+            vao.release(), prog.release()
+        self._progs = {}

@@ -1,0 +1,93 @@
+// The window pass: the 3D view (u_src, the renderer's final image at its internal size)
+// brought to the window's size, with the HUD composited over it in the same pass, so
+// nothing else is drawn at window size (llvmpipe pays per window pixel for every pass).
+//
+// UPSCALE_MODE 0: copy (the sizes are equal; one texelFetch).
+//              1: stretch (one bilinear fetch: the old upscale, kept for the benchmark).
+//              2: sharp, edge-aware (EASU-like, few taps): the 2x2 source texels around
+//                 the pixel come from three textureGathers (R, G, B; on llvmpipe three
+//                 gathers cost less than one bilinear fetch). Their luma's gradient
+//                 against its range says how edge-like the cell is (edge: 1 for a
+//                 straight step, about 0.7 at a corner, 0 for noise or a checker, which
+//                 stays bilinear so noise is not sharpened into dots). The bilinear
+//                 value is steepened about the cell's mid level by UPSCALE_EDGE x edge:
+//                 the mid-level contour of the bilinear interpolant follows the edge
+//                 between the texels at any angle, so across the edge the ramp gets
+//                 narrower (1 / (1 + UPSCALE_EDGE) of a texel) while along it nothing
+//                 changes and a diagonal stays a line (steepening the coordinate about
+//                 the cell centre instead made staircases). Then a light sharpen
+//                 (RCAS-like): pushed away from the cell's mean by UPSCALE_SHARPEN x
+//                 edge. Every channel stays within its four texels' range, so nothing
+//                 rings. (Equal sizes copy: mode 0.)
+// UPSCALE_HUD 1: blend the HUD texture (straight alpha, rows top first, as
+//                 hud_tiles.frag reads it) over the view.
+#ifndef UPSCALE_MODE
+#define UPSCALE_MODE 2
+#endif
+#ifndef UPSCALE_HUD
+#define UPSCALE_HUD 0
+#endif
+#ifndef UPSCALE_EDGE
+#define UPSCALE_EDGE 0.8
+#endif
+#ifndef UPSCALE_SHARPEN
+#define UPSCALE_SHARPEN 0.25
+#endif
+// luma range below which a cell counts as flat (sRGB-encoded, 0..1): about 5 of 255
+#define UPSCALE_FLAT 0.02
+
+uniform sampler2D u_src;
+uniform vec2 u_src_size;   // source texels
+uniform vec2 u_step;       // source texels per window pixel (x, y)
+#if UPSCALE_HUD
+uniform sampler2D u_hud;
+uniform int u_window_h;
+#endif
+out vec4 f_color;
+
+#if UPSCALE_MODE == 2
+float min4(vec4 v) { return min(min(v.x, v.y), min(v.z, v.w)); }
+float max4(vec4 v) { return max(max(v.x, v.y), max(v.z, v.w)); }
+
+vec3 sharp_upscale(vec2 q) {
+    // q: the pixel centre in source texel-centre coordinates (texel c's centre at q = c)
+    vec2 c0 = floor(q);
+    vec2 f = q - c0;
+    vec2 uv = (c0 + 1.0) / u_src_size;        // the gather footprint: texels c0 .. c0 + 1
+    // gather order: (0,1), (1,1), (1,0), (0,0)
+    vec4 r = textureGather(u_src, uv, 0);
+    vec4 g = textureGather(u_src, uv, 1);
+    vec4 b = textureGather(u_src, uv, 2);
+    vec4 L = 0.25 * r + 0.625 * g + 0.125 * b;
+    vec2 grad = vec2((L.y + L.z) - (L.x + L.w), (L.x + L.y) - (L.z + L.w));
+    float edge = length(grad) / (2.0 * (max4(L) - min4(L)) + UPSCALE_FLAT);
+    vec4 w = vec4((1.0 - f.x) * f.y, f.x * f.y, f.x * (1.0 - f.y), (1.0 - f.x) * (1.0 - f.y));
+    vec3 c = vec3(dot(w, r), dot(w, g), dot(w, b));
+    vec3 lo = vec3(min4(r), min4(g), min4(b));
+    vec3 hi = vec3(max4(r), max4(g), max4(b));
+    vec3 mid = 0.5 * (lo + hi);
+    // across the edge: the bilinear ramp steepened about the cell's mid level, whose
+    // contour follows the edge between the texels (so a diagonal stays a line); along
+    // it the values do not change. Then the light sharpen. Both within [lo, hi].
+    c = mid + (c - mid) * (1.0 + UPSCALE_EDGE * edge);
+    vec3 mean = 0.25 * vec3(r.x + r.y + r.z + r.w, g.x + g.y + g.z + g.w, b.x + b.y + b.z + b.w);
+    c += (UPSCALE_SHARPEN * edge) * (c - mean);
+    return clamp(c, lo, hi);
+}
+#endif
+
+void main() {
+#if UPSCALE_MODE == 0
+    vec3 c = texelFetch(u_src, ivec2(gl_FragCoord.xy), 0).rgb;
+#elif UPSCALE_MODE == 1
+    vec3 c = texture(u_src, gl_FragCoord.xy * u_step / u_src_size).rgb;
+#else
+    vec3 c = sharp_upscale(gl_FragCoord.xy * u_step - 0.5);
+#endif
+#if UPSCALE_HUD
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    vec4 h = texelFetch(u_hud, ivec2(p.x, u_window_h - 1 - p.y), 0);
+    c = mix(c, h.rgb, h.a);
+#endif
+    f_color = vec4(c, 1.0);
+}
