@@ -1,0 +1,201 @@
+"""The window pass (engine/gl/upscale.py): the sharp upscale steepens edges without
+leaving the texels' range and leaves noise alone, equal sizes copy, the HUD blended in
+the same draw matches the tiled blend, and at the adaptive resolution's settled scale
+the AO along a wall base is no more stippled than at window size."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from umbra.engine.gl.upscale import Upscaler, upscale_mode
+
+pytestmark = pytest.mark.gl
+
+_FBOS: dict = {}
+
+
+def _fbo(ctx, size):
+    """A framebuffer of ``size``, kept: releasing a bound one leaves moderngl binding a
+    deleted name later (GL_INVALID_OPERATION)."""
+    if size not in _FBOS:
+        _FBOS[size] = ctx.simple_framebuffer(size)
+    return _FBOS[size]
+
+
+def test_upscale_mode_copies_equal_sizes_and_rejects_unknown_settings():
+    assert upscale_mode("sharp", (64, 32), (64, 32)) == "copy"
+    assert upscale_mode("stretch", (64, 32), (96, 54)) == "stretch"
+    with pytest.raises(ValueError, match="upscale must be 'sharp' or 'stretch', got 'nearest'"):
+        upscale_mode("nearest", (1, 1), (2, 2))
+
+
+def _upscaled(ctx, img: np.ndarray, out_size, setting: str, hud=None) -> np.ndarray:
+    """``img`` (H, W, 3) floats in 0..1, row 0 at the bottom, drawn into ``out_size``."""
+    h, w = img.shape[:2]
+    rgba = np.concatenate([img, np.ones((h, w, 1))], axis=-1)
+    src = ctx.texture((w, h), 4, (np.clip(rgba, 0, 1) * 255 + 0.5).astype(np.uint8).tobytes())
+    src.repeat_x = src.repeat_y = False       # as the renderer's targets
+    fbo = _fbo(ctx, tuple(out_size))
+    up = Upscaler(ctx, setting)
+    try:
+        up.draw(fbo, src, hud)
+        ow, oh = out_size
+        return np.frombuffer(fbo.read(components=3), np.uint8).reshape(oh, ow, 3) / 255.0
+    finally:
+        up.release(), src.release()
+
+
+def test_sharp_upscale_steepens_a_step_within_its_range(gl_ctx):
+    img = np.full((24, 32, 3), 0.2)
+    img[:, 16:] = 0.8                                    # a vertical step
+    sharp = _upscaled(gl_ctx, img, (80, 60), "sharp")[..., 0]
+    soft = _upscaled(gl_ctx, img, (80, 60), "stretch")[..., 0]
+    assert sharp.min() >= 0.2 - 1 / 255 and sharp.max() <= 0.8 + 1 / 255   # no ringing
+    ramp = lambda a: ((a > 0.25) & (a < 0.75)).sum(axis=1).mean()      # noqa: E731
+    assert ramp(soft) >= 2 and ramp(sharp) < 0.75 * ramp(soft)
+    assert np.allclose(sharp[:, :30], 0.2, atol=1 / 255) and np.allclose(sharp[:, 50:], 0.8, atol=1 / 255)
+
+
+def test_sharp_upscale_leaves_a_checker_as_the_stretch_draws_it(gl_ctx):
+    # noise-like cells (no gradient across the cell) are not sharpened into dots
+    y, x = np.mgrid[0:24, 0:32]
+    img = np.repeat((0.3 + 0.4 * ((x + y) % 2))[..., None], 3, axis=-1)
+    sharp = _upscaled(gl_ctx, img, (80, 60), "sharp")
+    soft = _upscaled(gl_ctx, img, (80, 60), "stretch")
+    inner = (slice(4, -4), slice(4, -4))   # (at the border the clamped texels make edges)
+    assert np.abs(sharp - soft)[inner].max() <= 2 / 255
+
+
+def test_equal_sizes_copy_exactly(gl_ctx):
+    rng = np.random.default_rng(3)
+    img = rng.integers(0, 256, (24, 32, 3)) / 255.0
+    out = _upscaled(gl_ctx, img, (32, 24), "sharp")
+    assert np.array_equal(np.round(out * 255), np.round(img * 255))
+
+
+def test_hud_blended_in_the_window_pass_matches_the_tiled_blend(gl_ctx):
+    import pygame
+
+    from umbra.game.view.overlay import TiledOverlay
+
+    size = (100, 60)
+    surf = pygame.Surface(size, pygame.SRCALPHA, 32)
+    surf.fill((0, 0, 0, 0))
+    pygame.draw.rect(surf, (230, 200, 60, 240), (4, 40, 70, 10))
+    pygame.draw.rect(surf, (0, 0, 0, 150), (60, 5, 35, 20))
+    img = np.full((30, 50, 3), 0.4)
+    img[:, 25:] = 0.7
+    ov = TiledOverlay(gl_ctx, size)
+    try:
+        ov.update(surf)
+        fused = _upscaled(gl_ctx, img, size, "stretch", hud=ov.texture)
+        # the path before: the view drawn, then the HUD's tiles blended over it
+        src = gl_ctx.texture((50, 30), 4, (np.concatenate([img, np.ones((30, 50, 1))], -1) * 255 + 0.5)
+                             .astype(np.uint8).tobytes())
+        src.repeat_x = src.repeat_y = False
+        fbo = _fbo(gl_ctx, size)
+        up = Upscaler(gl_ctx, "stretch")
+        up.draw(fbo, src)
+        ov.draw(surf, fbo)
+        tiled = np.frombuffer(fbo.read(components=3), np.uint8).reshape(size[1], size[0], 3) / 255.0
+        up.release(), src.release()
+    finally:
+        ov.release()
+    assert np.abs(fused - tiled).max() <= 1.01 / 255     # one level of rounding
+    assert np.abs(fused[::-1][45, 10] - np.array([230, 200, 60]) / 255).max() < 0.05   # the bar is there
+
+
+def test_the_volumetric_view_of_the_effects_values_shows_light_not_ao(gl_ctx, monkeypatch):
+    if "SDL_VIDEODRIVER" not in os.environ:   # fonts only; never leak into a later window
+        monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    import pygame
+    pygame.font.init()
+    from umbra.game.view.hud import HudLayer
+
+    layer = HudLayer(gl_ctx, (16, 16))
+    values = np.zeros((8, 8, 4), np.float32)
+    values[..., 0] = 0.9                      # AO
+    values[..., 3] = 0.5                      # blue light
+    tex = gl_ctx.texture((8, 8), 4, values.tobytes(), dtype="f4")
+    fbo = _fbo(gl_ctx, (16, 16))
+    try:
+        out = {}
+        for effects in (False, True):
+            layer.show_view(fbo, tex, "volumetric", effects=effects)
+            out[effects] = np.frombuffer(fbo.read(components=3), np.uint8).reshape(16, 16, 3)
+    finally:
+        tex.release(), layer.release()
+    assert out[False][..., 0].min() > 200            # read as rgb: AO in red
+    assert out[True][..., 0].max() == 0 and out[True][..., 2].min() > 200   # light only
+
+
+# -- the AO stipple -------------------------------------------------------------------
+WINDOW = (960, 540)
+SETTLED = (672, 384)    # the adaptive resolution's scale 0.7 in that window
+FRAMES = 12             # a still view: the temporal history fills
+
+
+def _window_image(ctx, frame, settings, size):
+    """``frame`` rendered at ``size`` and brought to a WINDOW-sized framebuffer as the
+    game does; (H, W, 3) floats 0..255 with row 0 at the top, and the renderer's world
+    normals when ``size`` is the window's."""
+    from umbra.engine.gl.renderer import standard_renderer
+
+    r = standard_renderer(ctx, settings.with_(width=size[0], height=size[1]))
+    screen = _fbo(ctx, WINDOW)
+    try:
+        r.output_size = WINDOW
+        for _ in range(FRAMES):
+            r.render(frame)
+        r.blit(screen)
+        img = np.frombuffer(screen.read(components=3), np.uint8).reshape(WINDOW[1], WINDOW[0], 3)
+        normals = None
+        if tuple(size) == WINDOW:
+            inv = np.linalg.inv(r.last_view.view.astype(float))
+            normals = r.read("normal")[..., :3] @ inv[:3, :3].T
+        return img[::-1].astype(float), normals
+    finally:
+        r.release()
+
+
+def _stipple(img, rows, cols, k: int = 9) -> float:
+    """Local variance along the base: each of the three floor rows below the wall edge
+    as a sequence over the columns, less its running mean over ``k`` columns."""
+    lum = img.mean(axis=-1)
+    out = []
+    for off in (1, 2, 3):
+        seq = lum[rows + off, cols]
+        trend = np.convolve(seq, np.ones(k) / k, mode="same")
+        out.append(np.var((seq - trend)[k:-k]))
+    return float(np.mean(out))
+
+
+def test_ao_along_a_wall_base_is_no_more_stippled_at_the_settled_scale(gl_ctx):
+    from umbra.engine.gl.settings import PRESETS
+    from umbra.game.level import load_level
+    from umbra.game.view.scene import build_frame, default_camera
+    from umbra.paths import resolve_level
+
+    level = load_level(resolve_level("warehouse"))
+    frame = build_frame(level, default_camera(level, side="north"), 0.0)
+    medium = PRESETS["medium"]
+    window, normals = _window_image(gl_ctx, frame, medium, WINDOW)
+    # The warehouse's near outer wall stands across the bottom of the view; below it the
+    # floor outside, lit by the ambient alone, whose only variation is the AO term.
+    floor = normals[..., 1] > 0.9
+    cols = np.arange(int(0.15 * WINDOW[0]), int(0.85 * WINDOW[0]))
+    rows = np.array([np.flatnonzero(~floor[:, c])[-1] for c in cols])   # the wall's lowest pixel
+    assert np.ptp(rows) <= 2 and rows.min() > WINDOW[1] // 2
+    stipple = {"window": _stipple(window, rows, cols)}
+    for name, s, size in (("settled", medium, SETTLED),
+                          ("stretched", medium.with_(upscale="stretch", ao_upscale_blur=0), SETTLED),
+                          ("no ao", medium.with_(ao=False), SETTLED)):
+        stipple[name] = _stipple(_window_image(gl_ctx, frame, s, size)[0], rows, cols)
+    # the measure reads the AO: without it the band is flat but for the dither
+    assert stipple["no ao"] < 0.1 * stipple["window"], stipple
+    # the settled scale: no more than at window size, and far less than the old stretch
+    assert stipple["settled"] <= stipple["window"], stipple
+    assert stipple["settled"] < 0.25 * stipple["stretched"], stipple
