@@ -36,11 +36,15 @@ measured against their own model.
 by part: each render pass, the upscale into a window-sized framebuffer, painting the HUD
 Surface and bringing it to the window (wall clock around ``ctx.finish()`` for each). The
 game world steps with no input (guards walk, so their lamps move and re-render), seen
-from the level's default camera, one step per frame. Each preset runs twice, as
-``before`` (``shadow_fit`` 0, the HUD uploaded and blended whole) and as itself, in
-rotating order within each round; each is timed at the smallest scale and at twice its
-side, and the *fixed* cost of a part is the intercept of its time against pixel count
-(``(4 t_small - t_large) / 3``): what does not shrink with the view.
+from the level's default camera, one step per frame. Each preset runs three times
+(:func:`fixed_configs`), in rotating order within each round: ``before`` (``shadow_fit``
+0, the HUD uploaded and blended whole, the bilinear stretch), ``stretch`` (the tiled HUD
+blended after the bilinear stretch, no AO blur: the state before the window pass) and
+as itself (the HUD painted first, its changed tiles uploaded, "hud to screen", then one
+window pass scaling the view and blending the HUD, "upscale"); each is timed at the
+smallest scale and at twice its side, and the *fixed* cost of a part is the intercept of
+its time against pixel count (``(4 t_small - t_large) / 3``): what does not shrink with
+the view.
 
 ``picture``: the warehouse's default view at ``--presets``' first preset, the guards
 walking for 12 frames, rendered at each of ``--views`` before (``upscale`` "stretch",
@@ -312,34 +316,53 @@ FIXED_PARTS = ("upscale", "hud paint", "hud to screen")
 
 
 class PlayFrame:
-    """One configuration of the play loop's drawing, headless: renderer, HUD, window fbo."""
+    """One configuration of the play loop's drawing, headless: renderer, HUD, window fbo.
 
-    def __init__(self, ctx, settings, window, render_size, tiled_hud: bool):
+    ``fused``: as ``Session.draw`` now does, the HUD painted first and blended in the one
+    window pass (``Renderer.blit(..., hud=...)``); otherwise the window cleared, the view
+    drawn into it and the HUD blended after (the path before)."""
+
+    def __init__(self, ctx, settings, window, render_size, tiled_hud: bool, fused: bool = False):
         from umbra.game.view.hud import HudLayer
 
-        self.ctx, self.window = ctx, window
+        self.ctx, self.window, self.fused = ctx, window, fused
         self.r = standard_renderer(ctx, settings.with_(width=render_size[0], height=render_size[1]))
+        self.r.output_size = tuple(window)
         self.hud = HudLayer(ctx, window, tiled=tiled_hud)
         self.screen = ctx.simple_framebuffer(window)
+
+    def paint(self, world, camera) -> None:
+        from umbra.game.view.hud import draw_hud
+
+        draw_hud(self.hud.surface, self.hud.fonts, world, camera, self.window, view="final",
+                 message=None, error=None, paused=False, fps=30.0,
+                 extra=f"3D view {self.r.size[0]}x{self.r.size[1]}")
 
     def draw(self, world, camera, clock: str = "wall") -> dict:
         """Draw one frame as ``Session.draw`` does; seconds per part (the passes by
         ``clock``: wall, or GL timer queries on a GPU)."""
-        from umbra.game.view.hud import draw_hud
         from umbra.game.view.scene import frame_of
 
         ctx = self.ctx
         self.r.render(frame_of(world, camera), timed=clock)
         out = dict(self.r.pass_times)
         t0 = time.perf_counter()
+        if self.fused:
+            self.paint(world, camera)
+            t1 = time.perf_counter()
+            hud = self.hud.uploaded()
+            ctx.finish()
+            t2 = time.perf_counter()
+            self.r.blit(self.screen, hud=hud)
+            ctx.finish()
+            out.update({"hud paint": t1 - t0, "hud to screen": t2 - t1, "upscale": time.perf_counter() - t2})
+            return out
         self.screen.use()
         self.screen.clear(0.0, 0.0, 0.0, 1.0)
         self.r.blit(self.screen)
         ctx.finish()
         t1 = time.perf_counter()
-        draw_hud(self.hud.surface, self.hud.fonts, world, camera, self.window, view="final",
-                 message=None, error=None, paused=False, fps=30.0,
-                 extra=f"3D view {self.r.size[0]}x{self.r.size[1]}")
+        self.paint(world, camera)
         t2 = time.perf_counter()
         self.hud.draw(self.screen)
         ctx.finish()
@@ -349,6 +372,14 @@ class PlayFrame:
     def release(self) -> None:
         self.r.release()
         self.screen.release()
+
+
+def fixed_configs(name: str) -> list:
+    """``fixed``'s configurations of preset ``name``: (label, settings, tiled HUD, fused)."""
+    s = PRESETS[name]
+    return [(f"{name} before", s.with_(shadow_fit=0.0, upscale="stretch", ao_upscale_blur=0), False, False),
+            (f"{name} stretch", s.with_(upscale="stretch", ao_upscale_blur=0), True, False),
+            (name, s, True, True)]
 
 
 def measure_fixed(ctx, level_name: str, names, window, runs: int, clock: str = "wall") -> dict:
@@ -367,10 +398,9 @@ def measure_fixed(ctx, level_name: str, names, window, runs: int, clock: str = "
     large = (2 * small[0], 2 * small[1])
     configs = {}
     for n in names:
-        for label, s, tiled in ((f"{n} before", PRESETS[n].with_(shadow_fit=0.0), False),
-                                (n, PRESETS[n], True)):
+        for label, s, tiled, fused in fixed_configs(n):
             for size in (small, large):
-                configs[(label, size)] = PlayFrame(ctx, s, window, size, tiled)
+                configs[(label, size)] = PlayFrame(ctx, s, window, size, tiled, fused)
     world = new_world(Arena.from_level(level), seed=0)
     keys = list(configs)
     times = {k: [] for k in keys}
