@@ -358,7 +358,8 @@ class PlayFrame:
             out.update({"hud paint": t1 - t0, "hud to screen": t2 - t1, "upscale": time.perf_counter() - t2})
             return out
         self.screen.use()
-        self.screen.clear(0.0, 0.0, 0.0, 1.0)
+        if self.r.settings.upscale == "stretch":     # the path before cleared the window
+            self.screen.clear(0.0, 0.0, 0.0, 1.0)
         self.r.blit(self.screen)
         ctx.finish()
         t1 = time.perf_counter()
@@ -379,6 +380,7 @@ def fixed_configs(name: str) -> list:
     s = PRESETS[name]
     return [(f"{name} before", s.with_(shadow_fit=0.0, upscale="stretch", ao_upscale_blur=0), False, False),
             (f"{name} stretch", s.with_(upscale="stretch", ao_upscale_blur=0), True, False),
+            (f"{name} HUD after", s, True, False),
             (name, s, True, True)]
 
 

@@ -10,15 +10,16 @@
 //                 against its range says how edge-like the cell is (edge: 1 for a
 //                 straight step, about 0.7 at a corner, 0 for noise or a checker, which
 //                 stays bilinear so noise is not sharpened into dots). The bilinear
-//                 value is steepened about the cell's mid level by UPSCALE_EDGE x edge:
+//                 luma is steepened about the cell's mid level by UPSCALE_EDGE x edge:
 //                 the mid-level contour of the bilinear interpolant follows the edge
 //                 between the texels at any angle, so across the edge the ramp gets
 //                 narrower (1 / (1 + UPSCALE_EDGE) of a texel) while along it nothing
 //                 changes and a diagonal stays a line (steepening the coordinate about
-//                 the cell centre instead made staircases). Then a light sharpen
-//                 (RCAS-like): pushed away from the cell's mean by UPSCALE_SHARPEN x
-//                 edge. Every channel stays within its four texels' range, so nothing
-//                 rings. (Equal sizes copy: mode 0.)
+//                 the cell centre instead made staircases). A light sharpen (RCAS-like)
+//                 adds UPSCALE_SHARPEN x edge of the luma's distance to the cell's
+//                 mean. The new luma is clamped to the four texels' range (nothing
+//                 rings) and its change added to each channel (luma only: per-channel
+//                 ranges cost a third more on llvmpipe). (Equal sizes copy: mode 0.)
 // UPSCALE_HUD 1: blend the HUD texture (straight alpha, rows top first, as
 //                 hud_tiles.frag reads it) over the view.
 #ifndef UPSCALE_MODE
@@ -58,21 +59,18 @@ vec3 sharp_upscale(vec2 q) {
     vec4 r = textureGather(u_src, uv, 0);
     vec4 g = textureGather(u_src, uv, 1);
     vec4 b = textureGather(u_src, uv, 2);
-    vec4 L = 0.25 * r + 0.625 * g + 0.125 * b;
+    vec4 L = r + 2.0 * g + b;                 // luma x 4
+    float lo = min4(L), hi = max4(L);
     vec2 grad = vec2((L.y + L.z) - (L.x + L.w), (L.x + L.y) - (L.z + L.w));
-    float edge = length(grad) / (2.0 * (max4(L) - min4(L)) + UPSCALE_FLAT);
-    vec4 w = vec4((1.0 - f.x) * f.y, f.x * f.y, f.x * (1.0 - f.y), (1.0 - f.x) * (1.0 - f.y));
+    float edge = length(grad) / (2.0 * (hi - lo) + 4.0 * UPSCALE_FLAT);
+    vec2 e = vec2(1.0 - f.x, f.x);
+    vec4 w = vec4(e.x * f.y, e.y * f.y, e.y * (1.0 - f.y), e.x * (1.0 - f.y));
     vec3 c = vec3(dot(w, r), dot(w, g), dot(w, b));
-    vec3 lo = vec3(min4(r), min4(g), min4(b));
-    vec3 hi = vec3(max4(r), max4(g), max4(b));
-    vec3 mid = 0.5 * (lo + hi);
-    // across the edge: the bilinear ramp steepened about the cell's mid level, whose
-    // contour follows the edge between the texels (so a diagonal stays a line); along
-    // it the values do not change. Then the light sharpen. Both within [lo, hi].
-    c = mid + (c - mid) * (1.0 + UPSCALE_EDGE * edge);
-    vec3 mean = 0.25 * vec3(r.x + r.y + r.z + r.w, g.x + g.y + g.z + g.w, b.x + b.y + b.z + b.w);
-    c += (UPSCALE_SHARPEN * edge) * (c - mean);
-    return clamp(c, lo, hi);
+    float lc = dot(w, L);
+    float mid = 0.5 * (lo + hi);
+    float mean = 0.25 * (L.x + L.y + L.z + L.w);
+    float ls = mid + (lc - mid) * (1.0 + UPSCALE_EDGE * edge) + UPSCALE_SHARPEN * edge * (lc - mean);
+    return clamp(c + 0.25 * (clamp(ls, lo, hi) - lc), 0.0, 1.0);
 }
 #endif
 

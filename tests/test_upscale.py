@@ -51,12 +51,12 @@ def _upscaled(ctx, img: np.ndarray, out_size, setting: str, hud=None) -> np.ndar
 def test_sharp_upscale_steepens_a_step_within_its_range(gl_ctx):
     img = np.full((24, 32, 3), 0.2)
     img[:, 16:] = 0.8                                    # a vertical step
-    sharp = _upscaled(gl_ctx, img, (80, 60), "sharp")[..., 0]
-    soft = _upscaled(gl_ctx, img, (80, 60), "stretch")[..., 0]
+    sharp = _upscaled(gl_ctx, img, (128, 96), "sharp")[..., 0]       # 4x
+    soft = _upscaled(gl_ctx, img, (128, 96), "stretch")[..., 0]
     assert sharp.min() >= 0.2 - 1 / 255 and sharp.max() <= 0.8 + 1 / 255   # no ringing
     ramp = lambda a: ((a > 0.25) & (a < 0.75)).sum(axis=1).mean()      # noqa: E731
-    assert ramp(soft) >= 2 and ramp(sharp) < 0.75 * ramp(soft)
-    assert np.allclose(sharp[:, :30], 0.2, atol=1 / 255) and np.allclose(sharp[:, 50:], 0.8, atol=1 / 255)
+    assert ramp(soft) >= 3 and ramp(sharp) < 0.75 * ramp(soft)
+    assert np.allclose(sharp[:, :56], 0.2, atol=1 / 255) and np.allclose(sharp[:, 72:], 0.8, atol=1 / 255)
 
 
 def test_sharp_upscale_leaves_a_checker_as_the_stretch_draws_it(gl_ctx):
