@@ -1,10 +1,10 @@
 """Frame time and error of the render presets against ``baseline``, interleaved in one run.
 
     python bench/frame.py [presets] [--presets baseline low medium high] [--levels warehouse]
-                          [--runs 7] [--size 960x540] [--moving 60] [--clock wall|gpu]
+                          [--runs 7] [--size 960x540] [--moving 60] [--clock wall|cpu|gpu]
     python bench/frame.py cache [--runs 7] [--levels warehouse courtyard stress]
     python bench/frame.py split [--runs 5]
-    python bench/frame.py fixed [--runs 9] [--size 960x540] [--presets medium]
+    python bench/frame.py fixed [--runs 9] [--size 960x540] [--presets medium] [--clock cpu]
     python bench/frame.py picture --views 336x192 --out docs/img/settled.png
 
 ``presets`` (default): for each level, one renderer per preset (``PRESETS``, at
@@ -39,9 +39,9 @@ game world steps with no input (guards walk, so their lamps move and re-render),
 from the level's default camera, one step per frame. Each preset runs three times
 (:func:`fixed_configs`), in rotating order within each round: ``before`` (``shadow_fit``
 0, the HUD uploaded and blended whole, the bilinear stretch), ``stretch`` (the tiled HUD
-blended after the bilinear stretch, no AO blur: the state before the window pass) and
-as itself (the HUD painted first, its changed tiles uploaded, "hud to screen", then one
-window pass scaling the view and blending the HUD, "upscale"); each is timed at the
+blended after the bilinear stretch, no AO blur: the state before the sharp upscale) and
+as itself (the sharp upscale writing every pixel, so no clear; the AO blurred while
+upscaled); each is timed at the
 smallest scale and at twice its side, and the *fixed* cost of a part is the intercept of
 its time against pixel count (``(4 t_small - t_large) / 3``): what does not shrink with
 the view.
@@ -316,58 +316,42 @@ FIXED_PARTS = ("upscale", "hud paint", "hud to screen")
 
 
 class PlayFrame:
-    """One configuration of the play loop's drawing, headless: renderer, HUD, window fbo.
+    """One configuration of the play loop's drawing, headless: renderer, HUD, window fbo."""
 
-    ``fused``: as ``Session.draw`` now does, the HUD painted first and blended in the one
-    window pass (``Renderer.blit(..., hud=...)``); otherwise the window cleared, the view
-    drawn into it and the HUD blended after (the path before)."""
-
-    def __init__(self, ctx, settings, window, render_size, tiled_hud: bool, fused: bool = False):
+    def __init__(self, ctx, settings, window, render_size, tiled_hud: bool):
         from umbra.game.view.hud import HudLayer
 
-        self.ctx, self.window, self.fused = ctx, window, fused
+        self.ctx, self.window = ctx, window
         self.r = standard_renderer(ctx, settings.with_(width=render_size[0], height=render_size[1]))
         self.r.output_size = tuple(window)
         self.hud = HudLayer(ctx, window, tiled=tiled_hud)
         self.screen = ctx.simple_framebuffer(window)
 
-    def paint(self, world, camera) -> None:
-        from umbra.game.view.hud import draw_hud
-
-        draw_hud(self.hud.surface, self.hud.fonts, world, camera, self.window, view="final",
-                 message=None, error=None, paused=False, fps=30.0,
-                 extra=f"3D view {self.r.size[0]}x{self.r.size[1]}")
-
     def draw(self, world, camera, clock: str = "wall") -> dict:
         """Draw one frame as ``Session.draw`` does; seconds per part (the passes by
-        ``clock``: wall, or GL timer queries on a GPU)."""
+        ``clock``: wall, CPU time, or GL timer queries on a GPU; the other parts by the
+        wall clock or, with ``"cpu"``, CPU time)."""
+        from umbra.game.view.hud import draw_hud
         from umbra.game.view.scene import frame_of
 
         ctx = self.ctx
+        now = time.process_time if clock == "cpu" else time.perf_counter
         self.r.render(frame_of(world, camera), timed=clock)
         out = dict(self.r.pass_times)
-        t0 = time.perf_counter()
-        if self.fused:
-            self.paint(world, camera)
-            t1 = time.perf_counter()
-            hud = self.hud.uploaded()
-            ctx.finish()
-            t2 = time.perf_counter()
-            self.r.blit(self.screen, hud=hud)
-            ctx.finish()
-            out.update({"hud paint": t1 - t0, "hud to screen": t2 - t1, "upscale": time.perf_counter() - t2})
-            return out
+        t0 = now()
         self.screen.use()
         if self.r.settings.upscale == "stretch":     # the path before cleared the window
             self.screen.clear(0.0, 0.0, 0.0, 1.0)
         self.r.blit(self.screen)
         ctx.finish()
-        t1 = time.perf_counter()
-        self.paint(world, camera)
-        t2 = time.perf_counter()
+        t1 = now()
+        draw_hud(self.hud.surface, self.hud.fonts, world, camera, self.window, view="final",
+                 message=None, error=None, paused=False, fps=30.0,
+                 extra=f"3D view {self.r.size[0]}x{self.r.size[1]}")
+        t2 = now()
         self.hud.draw(self.screen)
         ctx.finish()
-        out.update({"upscale": t1 - t0, "hud paint": t2 - t1, "hud to screen": time.perf_counter() - t2})
+        out.update({"upscale": t1 - t0, "hud paint": t2 - t1, "hud to screen": now() - t2})
         return out
 
     def release(self) -> None:
@@ -376,12 +360,11 @@ class PlayFrame:
 
 
 def fixed_configs(name: str) -> list:
-    """``fixed``'s configurations of preset ``name``: (label, settings, tiled HUD, fused)."""
+    """``fixed``'s configurations of preset ``name``: (label, settings, tiled HUD)."""
     s = PRESETS[name]
-    return [(f"{name} before", s.with_(shadow_fit=0.0, upscale="stretch", ao_upscale_blur=0), False, False),
-            (f"{name} stretch", s.with_(upscale="stretch", ao_upscale_blur=0), True, False),
-            (f"{name} HUD after", s, True, False),
-            (name, s, True, True)]
+    return [(f"{name} before", s.with_(shadow_fit=0.0, upscale="stretch", ao_upscale_blur=0), False),
+            (f"{name} stretch", s.with_(upscale="stretch", ao_upscale_blur=0), True),
+            (name, s, True)]
 
 
 def measure_fixed(ctx, level_name: str, names, window, runs: int, clock: str = "wall") -> dict:
@@ -400,9 +383,9 @@ def measure_fixed(ctx, level_name: str, names, window, runs: int, clock: str = "
     large = (2 * small[0], 2 * small[1])
     configs = {}
     for n in names:
-        for label, s, tiled, fused in fixed_configs(n):
+        for label, s, tiled in fixed_configs(n):
             for size in (small, large):
-                configs[(label, size)] = PlayFrame(ctx, s, window, size, tiled, fused)
+                configs[(label, size)] = PlayFrame(ctx, s, window, size, tiled)
     world = new_world(Arena.from_level(level), seed=0)
     keys = list(configs)
     times = {k: [] for k in keys}
@@ -484,9 +467,11 @@ def main(argv=None) -> int:
     ap.add_argument("--moving", type=int, default=60, help="frames of the moving sequence")
     ap.add_argument("--levels", nargs="+", default=None,
                     help="default: warehouse (presets), warehouse courtyard stress (cache)")
-    ap.add_argument("--clock", choices=("wall", "gpu"), default="wall",
-                    help="per-pass clock: wall (around ctx.finish(); llvmpipe) or gpu "
-                         "(GL timer queries; only meaningful on a real GPU)")
+    ap.add_argument("--clock", choices=("wall", "cpu", "gpu"), default="wall",
+                    help="per-pass clock: wall (around ctx.finish(); llvmpipe), cpu (the "
+                         "process's CPU time around ctx.finish(): llvmpipe's work, less "
+                         "inflated by a loaded machine) or gpu (GL timer queries; only "
+                         "meaningful on a real GPU)")
     args = ap.parse_args(argv)
     if args.presets is None:
         args.presets = ["medium"] if args.what in ("fixed", "picture") else ["baseline", "low", "medium", "high"]

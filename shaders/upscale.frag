@@ -1,6 +1,7 @@
 // The window pass: the 3D view (u_src, the renderer's final image at its internal size)
-// brought to the window's size, with the HUD composited over it in the same pass, so
-// nothing else is drawn at window size (llvmpipe pays per window pixel for every pass).
+// brought to the window's size. It writes every pixel, so the window is not cleared
+// (llvmpipe pays per window pixel for every pass; the HUD is blended after it, only on
+// its tiles: game/view/overlay.py).
 //
 // UPSCALE_MODE 0: copy (the sizes are equal; one texelFetch).
 //              1: stretch (one bilinear fetch: the old upscale, kept for the benchmark).
@@ -20,13 +21,8 @@
 //                 mean. The new luma is clamped to the four texels' range (nothing
 //                 rings) and its change added to each channel (luma only: per-channel
 //                 ranges cost a third more on llvmpipe). (Equal sizes copy: mode 0.)
-// UPSCALE_HUD 1: blend the HUD texture (straight alpha, rows top first, as
-//                 hud_tiles.frag reads it) over the view.
 #ifndef UPSCALE_MODE
 #define UPSCALE_MODE 2
-#endif
-#ifndef UPSCALE_HUD
-#define UPSCALE_HUD 0
 #endif
 #ifndef UPSCALE_EDGE
 #define UPSCALE_EDGE 0.8
@@ -40,10 +36,6 @@
 uniform sampler2D u_src;
 uniform vec2 u_src_size;   // source texels
 uniform vec2 u_step;       // source texels per window pixel (x, y)
-#if UPSCALE_HUD
-uniform sampler2D u_hud;
-uniform int u_window_h;
-#endif
 out vec4 f_color;
 
 #if UPSCALE_MODE == 2
@@ -81,11 +73,6 @@ void main() {
     vec3 c = texture(u_src, gl_FragCoord.xy * u_step / u_src_size).rgb;
 #else
     vec3 c = sharp_upscale(gl_FragCoord.xy * u_step - 0.5);
-#endif
-#if UPSCALE_HUD
-    ivec2 p = ivec2(gl_FragCoord.xy);
-    vec4 h = texelFetch(u_hud, ivec2(p.x, u_window_h - 1 - p.y), 0);
-    c = mix(c, h.rgb, h.a);
 #endif
     f_color = vec4(c, 1.0);
 }

@@ -51,18 +51,17 @@ def test_every_game_shader_compiles_as_glsl_410_core(gl_ctx, monkeypatch, kit):
     frame = kit.frame(Camera(eye=(3.0, 3.0, 5.0), target=(0.0, 0.0, 0.0)),
                       boxes=[[[-0.5, 0, -0.5], [0.5, 1, 0.5]]], spotlights=[lamp])
     big = gl_ctx.simple_framebuffer((2 * VARIANTS[0].width + 1, 2 * VARIANTS[0].height))
-    hud = gl_ctx.texture(big.size, 4)
     for s in VARIANTS:
         r = standard_renderer(gl_ctx, s)
         r.render(frame)
         r.blit(r.targets.framebuffer(("final",)))          # copy
-        for mode in ("sharp", "stretch"):                  # the window pass, HUD or not
+        for mode in ("sharp", "stretch"):                  # the window pass
             r.upscaler.setting = mode
-            r.blit(big), r.blit(big, hud=hud)
+            r.blit(big)
         r.output_size = big.size                           # shown larger: the AO blur
         r.render(frame)
         r.release()
-    big.release(), hud.release()
+    big.release()                                          # (not bound: render() moved on)
     HudLayer(gl_ctx, (64, 48), tiled=True).overlay.release()
     HudLayer(gl_ctx, (64, 48), tiled=False).texture.release()
     names = {v for v, _, _ in seen.values()} | {f for _, f, _ in seen.values()}

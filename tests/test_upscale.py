@@ -1,7 +1,7 @@
 """The window pass (engine/gl/upscale.py): the sharp upscale steepens edges without
-leaving the texels' range and leaves noise alone, equal sizes copy, the HUD blended in
-the same draw matches the tiled blend, and at the adaptive resolution's settled scale
-the AO along a wall base is no more stippled than at window size."""
+leaving the texels' range and leaves noise alone, equal sizes copy, the volumetric
+debug view of the effects values shows light, and at the adaptive resolution's settled
+scale the AO along a wall base is no more stippled than at window size."""
 
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ def test_upscale_mode_copies_equal_sizes_and_rejects_unknown_settings():
         upscale_mode("nearest", (1, 1), (2, 2))
 
 
-def _upscaled(ctx, img: np.ndarray, out_size, setting: str, hud=None) -> np.ndarray:
+def _upscaled(ctx, img: np.ndarray, out_size, setting: str) -> np.ndarray:
     """``img`` (H, W, 3) floats in 0..1, row 0 at the bottom, drawn into ``out_size``."""
     h, w = img.shape[:2]
     rgba = np.concatenate([img, np.ones((h, w, 1))], axis=-1)
@@ -41,7 +41,7 @@ def _upscaled(ctx, img: np.ndarray, out_size, setting: str, hud=None) -> np.ndar
     fbo = _fbo(ctx, tuple(out_size))
     up = Upscaler(ctx, setting)
     try:
-        up.draw(fbo, src, hud)
+        up.draw(fbo, src)
         ow, oh = out_size
         return np.frombuffer(fbo.read(components=3), np.uint8).reshape(oh, ow, 3) / 255.0
     finally:
@@ -74,38 +74,6 @@ def test_equal_sizes_copy_exactly(gl_ctx):
     img = rng.integers(0, 256, (24, 32, 3)) / 255.0
     out = _upscaled(gl_ctx, img, (32, 24), "sharp")
     assert np.array_equal(np.round(out * 255), np.round(img * 255))
-
-
-def test_hud_blended_in_the_window_pass_matches_the_tiled_blend(gl_ctx):
-    import pygame
-
-    from umbra.game.view.overlay import TiledOverlay
-
-    size = (100, 60)
-    surf = pygame.Surface(size, pygame.SRCALPHA, 32)
-    surf.fill((0, 0, 0, 0))
-    pygame.draw.rect(surf, (230, 200, 60, 240), (4, 40, 70, 10))
-    pygame.draw.rect(surf, (0, 0, 0, 150), (60, 5, 35, 20))
-    img = np.full((30, 50, 3), 0.4)
-    img[:, 25:] = 0.7
-    ov = TiledOverlay(gl_ctx, size)
-    try:
-        ov.update(surf)
-        fused = _upscaled(gl_ctx, img, size, "stretch", hud=ov.texture)
-        # the path before: the view drawn, then the HUD's tiles blended over it
-        src = gl_ctx.texture((50, 30), 4, (np.concatenate([img, np.ones((30, 50, 1))], -1) * 255 + 0.5)
-                             .astype(np.uint8).tobytes())
-        src.repeat_x = src.repeat_y = False
-        fbo = _fbo(gl_ctx, size)
-        up = Upscaler(gl_ctx, "stretch")
-        up.draw(fbo, src)
-        ov.draw(surf, fbo)
-        tiled = np.frombuffer(fbo.read(components=3), np.uint8).reshape(size[1], size[0], 3) / 255.0
-        up.release(), src.release()
-    finally:
-        ov.release()
-    assert np.abs(fused - tiled).max() <= 1.01 / 255     # one level of rounding
-    assert np.abs(fused[::-1][45, 10] - np.array([230, 200, 60]) / 255).max() < 0.05   # the bar is there
 
 
 def test_the_volumetric_view_of_the_effects_values_shows_light_not_ao(gl_ctx, monkeypatch):

@@ -6,7 +6,7 @@
     renderer.render(frame)                 # FrameDescription -> every target filled
     img = renderer.read("final")           # (H, W, 4) float32, row 0 at the top
     renderer.output_size = (1280, 720)     # shown larger (the adaptive resolution)
-    renderer.blit(ctx.screen, hud=tex)     # "final" scaled to the window, HUD over it
+    renderer.blit(ctx.screen)              # "final" scaled to the window (every pixel)
 
 The pass order is ``shadow, gbuffer, ao, blur, spotlights, resolve, fxaa``
 (:data:`DEFAULT_PASSES`; ``fxaa`` runs only with ``RenderSettings.fxaa``); another pass goes in with :meth:`Renderer.insert_after`, e.g.
@@ -354,15 +354,17 @@ class Renderer:
         ----------
         frame : FrameDescription
             What to draw.
-        timed : bool or {"wall", "gpu"}
+        timed : bool or {"wall", "cpu", "gpu"}
             ``True`` / ``"wall"``: bracket each pass by ``ctx.finish()`` and store its
             wall-clock seconds in :attr:`pass_times` (the only honest clock on llvmpipe,
-            whose timer queries report submission, not rasterisation). ``"gpu"``: time
-            each pass with a GL timer query instead (for real GPUs; no stall between
-            passes), read back after the frame.
+            whose timer queries report submission, not rasterisation). ``"cpu"``: the
+            same brackets, but the process's CPU seconds (all of llvmpipe's threads: the
+            work done, which other programs on a loaded machine do not inflate as they
+            do the wall clock). ``"gpu"``: time each pass with a GL timer query instead
+            (for real GPUs; no stall between passes), read back after the frame.
         """
-        if timed not in (False, True, "wall", "gpu"):
-            raise ValueError(f"timed must be False, True, 'wall' or 'gpu', got {timed!r}")
+        if timed not in (False, True, "wall", "cpu", "gpu"):
+            raise ValueError(f"timed must be False, True, 'wall', 'cpu' or 'gpu', got {timed!r}")
         self.scene.update(frame)
         view = self._with_history(frame, self.view_info(frame))
         self.last_view = view
@@ -370,7 +372,8 @@ class Renderer:
         resolve = next((p for p in self.passes if isinstance(p, ResolvePass)), None)
         if resolve is not None:
             resolve.use_volumetric = vl is not None and vl.enabled
-        wall = timed in (True, "wall")
+        wall = timed in (True, "wall", "cpu")
+        clock = _time.process_time if timed == "cpu" else _time.perf_counter
         queries = {}
         if timed:
             self.ctx.finish()
@@ -378,7 +381,7 @@ class Renderer:
         for p in self.passes:
             if not p.enabled:
                 continue
-            t0 = _time.perf_counter()
+            t0 = clock()
             if timed == "gpu":
                 queries[p.name] = q = self.ctx.query(time=True)
                 with q:
@@ -387,7 +390,7 @@ class Renderer:
                 p.execute(frame, view)
             if wall:
                 self.ctx.finish()
-                self.pass_times[p.name] = _time.perf_counter() - t0
+                self.pass_times[p.name] = clock() - t0
         if queries:
             self.ctx.finish()
             self.pass_times = {name: q.elapsed * 1e-9 for name, q in queries.items()}
@@ -427,11 +430,9 @@ class Renderer:
         """The RGBA8 sRGB output of the last frame."""
         return self.targets.get("final")
 
-    def blit(self, fbo: moderngl.Framebuffer | None = None, name: str = "final",
-             hud: moderngl.Texture | None = None) -> str:
+    def blit(self, fbo: moderngl.Framebuffer | None = None, name: str = "final") -> str:
         """Draw target ``name`` (default the final image) over all of ``fbo`` (default the
-        screen), scaled to its viewport by ``settings.upscale`` (:mod:`umbra.engine.gl.upscale`),
-        with ``hud`` (straight alpha, rows top first) blended over it in the same draw.
+        screen), scaled to its viewport by ``settings.upscale`` (:mod:`umbra.engine.gl.upscale`).
 
         Returns
         -------
@@ -439,7 +440,7 @@ class Renderer:
             The upscale mode drawn: ``"copy"``, ``"stretch"`` or ``"sharp"``.
         """
         fbo = fbo if fbo is not None else self.ctx.screen
-        return self.upscaler.draw(fbo, self.targets.get(name), hud)
+        return self.upscaler.draw(fbo, self.targets.get(name))
 
     def release(self) -> None:
         """Free every pass's GL objects, the scene's buffers and all targets."""

@@ -1,13 +1,15 @@
-"""The window pass: the renderer's final image brought to the window, the HUD over it.
+"""The window pass: the renderer's final image brought to the window's size.
 
 The 3D view renders at an internal size (``engine/gl/adaptive.py``); one full-window
-draw of ``shaders/upscale.frag`` scales it to the window and, when given the HUD's
-texture, composites the HUD in the same draw. On llvmpipe every window-sized pass costs
-about a millisecond before it fetches anything, so the frame has exactly one.
+draw of ``shaders/upscale.frag`` scales it to the window. It writes every pixel, so the
+window is not cleared first (on llvmpipe every window-sized draw costs about a
+millisecond before it fetches anything). The HUD is blended after it, only on the tiles
+that hold any (``game/view/overlay.py``): blending it inside this pass instead, one
+fetch per window pixel, measured slower on llvmpipe (``docs/benchmarks.md``, issue 22).
 
-``RenderSettings.upscale`` picks how: ``"sharp"`` (default; edge-aware, EASU-like, and a
-light RCAS-like sharpen, three gathers) or ``"stretch"`` (one bilinear fetch, the upscale
-before). Equal sizes always copy.
+``RenderSettings.upscale`` picks how: ``"sharp"`` (default; edge-aware, EASU-like, with a
+light RCAS-like sharpen, from three gathers) or ``"stretch"`` (one bilinear fetch, the
+upscale before). Equal sizes always copy.
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ def upscale_mode(setting: str, src_size, out_size) -> str:
 
 
 class Upscaler:
-    """One full-window draw: a texture scaled to a framebuffer's viewport, HUD optional.
+    """One full-window draw: a texture scaled to a framebuffer's viewport.
 
     Parameters
     ----------
@@ -53,16 +55,14 @@ class Upscaler:
         self.ctx, self.setting = ctx, setting
         self._progs: dict = {}
 
-    def _program(self, mode: str, hud: bool):
-        key = (mode, hud)
-        if key not in self._progs:
+    def _program(self, mode: str):
+        if mode not in self._progs:
             prog = shaders.program(self.ctx, "fullscreen.vert", "upscale.frag",
-                                   defines={**UPSCALE_DEFINES, "UPSCALE_MODE": MODES[mode],
-                                            "UPSCALE_HUD": int(hud)})
-            self._progs[key] = (prog, fullscreen_vao(self.ctx, prog))
-        return self._progs[key]
+                                   defines={**UPSCALE_DEFINES, "UPSCALE_MODE": MODES[mode]})
+            self._progs[mode] = (prog, fullscreen_vao(self.ctx, prog))
+        return self._progs[mode]
 
-    def draw(self, fbo, src: moderngl.Texture, hud: moderngl.Texture | None = None) -> str:
+    def draw(self, fbo, src: moderngl.Texture) -> str:
         """Draw ``src`` over all of ``fbo``'s viewport (every pixel written: no clear needed).
 
         Parameters
@@ -70,10 +70,7 @@ class Upscaler:
         fbo : moderngl.Framebuffer
             The window's framebuffer (its viewport is the window size).
         src : moderngl.Texture
-            The 3D view (sRGB-encoded RGBA8, the renderer's ``final``).
-        hud : moderngl.Texture, optional
-            The HUD (straight alpha, rows top first, at least the window's size; e.g.
-            :class:`umbra.game.view.overlay.TiledOverlay`'s texture), blended over.
+            The 3D view (sRGB-encoded RGBA8, the renderer's ``final``, clamped to the edge).
 
         Returns
         -------
@@ -82,15 +79,12 @@ class Upscaler:
         """
         x, y, w, h = fbo.viewport
         mode = upscale_mode(self.setting, src.size, (w, h))
-        prog, vao = self._program(mode, hud is not None)
+        prog, vao = self._program(mode)
         fbo.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
         src.use(location=0)
         values = {"u_src": 0, "u_src_size": tuple(float(v) for v in src.size),
                   "u_step": (src.size[0] / w, src.size[1] / h)}
-        if hud is not None:
-            hud.use(location=1)
-            values.update(u_hud=1, u_window_h=int(h))
         for name, value in values.items():
             if name in prog:
                 prog[name].value = value

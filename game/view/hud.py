@@ -460,15 +460,6 @@ class HudLayer:
         self.prog["u_shift"].value = int(effects and name == "volumetric")
         self._quad(texture, mode, scale)
 
-    def uploaded(self):
-        """The HUD Surface's texture brought up to date (only changed tiles uploaded), for
-        the window pass to blend (``Renderer.blit(fbo, hud=...)``); None when not tiled
-        (then :meth:`draw` blends it)."""
-        if self.overlay is None:
-            return None
-        self.overlay.update(self.surface)
-        return self.overlay.texture
-
     def draw(self, fbo):
         """Blend the HUD Surface over ``fbo``."""
         import moderngl

@@ -9,10 +9,6 @@ On llvmpipe the old path (the whole Surface converted, uploaded and blended at w
 size every frame) cost about 4 ms at 960x540; a HUD of a few labels and bars is a few
 dozen tiles (``bench/frame.py fixed``).
 
-The game composites that texture in its one window pass instead
-(:meth:`TiledOverlay.update`, then ``Renderer.blit(..., hud=overlay.texture)``): the
-blend costs one fetch per window pixel there, and no draw of its own.
-
 The Surface's own bytes are read (no RGBA conversion): the texture swizzle puts its
 channels in place, and the shader reads rows top first, as the Surface stores them.
 pygame and moderngl are imported lazily (``umbra.game.view`` imports without a display).

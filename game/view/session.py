@@ -8,8 +8,8 @@ are plain numpy functions at module level and are tested without a window.
 The loop::
 
     events (window + scripted) -> Inputs -> step() k times (FixedClock) -> camera
-      -> umbra.game.view.scene.frame_of -> Renderer.render -> HUD painted -> one window pass
-      (the view scaled up, the HUD blended: Renderer.blit) -> flip
+      -> umbra.game.view.scene.frame_of -> Renderer.render -> the window pass (the view
+      scaled up: Renderer.blit) -> HUD painted and blended on its tiles -> flip
 
 With ``--script`` or ``--frames`` the loop runs in lock step (exactly one fixed step
 per drawn frame), so a scripted run does the same thing on any machine at any frame
@@ -332,23 +332,22 @@ class Session:
     def draw(self, camera) -> str:
         """Render the frame and the HUD; returns the name of the view shown.
 
-        The final view reaches the window in one pass that scales it up and blends the
-        HUD over it (``Renderer.blit``); a debug view is drawn and the HUD blended after."""
+        The final view reaches the window in one pass that scales it up and writes every
+        pixel (``Renderer.blit``: no clear), a debug view by the HUD's program; the HUD
+        is blended over either, only on its tiles that hold anything."""
         self.renderer.output_size = tuple(self.size)   # sets the reduced AO's blur when upscaled
         self.renderer.render(frame_of(self.world, camera))
         view = DEBUG_VIEWS[self.view_idx]
         shown = view if view in self.renderer.view_names() else "final"
-        self.paint_hud(camera, view, shown)
         self.ctx.screen.use()
         if shown == "final":
-            self.renderer.blit(self.ctx.screen, hud=self.hud.uploaded())
-            if self.hud.overlay is None:
-                self.hud.draw(self.ctx.screen)
-            return shown
-        self.ctx.clear(0.0, 0.0, 0.0, 1.0)
-        targets = self.renderer.targets
-        self.hud.show_view(self.ctx.screen, targets.get(shown), shown,
-                           effects=targets.resolve(shown).startswith("effects"))
+            self.renderer.blit(self.ctx.screen)
+        else:
+            self.ctx.clear(0.0, 0.0, 0.0, 1.0)
+            targets = self.renderer.targets
+            self.hud.show_view(self.ctx.screen, targets.get(shown), shown,
+                               effects=targets.resolve(shown).startswith("effects"))
+        self.paint_hud(camera, view, shown)
         self.hud.draw(self.ctx.screen)
         return shown
 
