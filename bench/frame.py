@@ -5,7 +5,7 @@
     python bench/frame.py cache [--runs 7] [--levels warehouse courtyard stress]
     python bench/frame.py split [--runs 5]
     python bench/frame.py fixed [--runs 9] [--size 960x540] [--presets medium] [--clock cpu]
-    python bench/frame.py picture --views 336x192 --out docs/img/settled.png
+    python bench/frame.py picture --views 672x384 --out docs/img/settled-before-after.png
 
 ``presets`` (default): for each level, one renderer per preset (``PRESETS``, at
 ``--size``), all alive at once, and
@@ -50,8 +50,8 @@ the view.
 walking for 12 frames, rendered at each of ``--views`` before (``upscale`` "stretch",
 ``ao_upscale_blur`` 0: the bilinear stretch of issue 22's start) and after (the preset:
 the sharp upscale, the AO blurred while upscaled), each brought to the window ``--size``
-as the game shows it (``Renderer.blit``), then rendered at the window's size, side by
-side in one PNG (``--out``).
+as the game shows it (``Renderer.blit``), side by side in one PNG (``--out``);
+``--reference`` adds the view rendered at the window's size.
 
 ``split``: where ``baseline``'s volumetric and AO time goes: the march and the cross
 filter timed apart, at ``vl_steps`` 12 and 2 and with ``vl_filter`` 0, and the AO and
@@ -437,7 +437,8 @@ def run_picture(args, ctx, size) -> None:
     preset = PRESETS[args.presets[0]]
     shots = [(text, s) for text in args.views
              for s in (preset.with_(upscale="stretch", ao_upscale_blur=0), preset)]   # before, after
-    shots.append((f"{size[0]}x{size[1]}", preset))                                  # at window size
+    if args.reference:
+        shots.append((f"{size[0]}x{size[1]}", preset))                              # at window size
     for text, s in shots:
         w, h = (int(x) for x in text.lower().split("x"))
         r = standard_renderer(ctx, s.with_(width=w, height=h))
@@ -448,10 +449,11 @@ def run_picture(args, ctx, size) -> None:
         img = np.frombuffer(screen.read(components=3), np.uint8).reshape(size[1], size[0], 3)
         panels.append(img[::-1])
         r.release()
-    Image.fromarray(np.concatenate(panels, axis=1)).save(args.out)
+    Image.fromarray(np.concatenate(panels, axis=1)).save(args.out, optimize=True)
     print(f"wrote {args.out}: at {', '.join(args.views)}, before (stretch, no AO blur) | after "
-          f"(sharp upscale, AO blurred while upscaled), in a {size[0]}x{size[1]} window, then "
-          f"the view rendered at window size; frame {len(frames)} of a walk")
+          f"(sharp upscale, AO blurred while upscaled), in a {size[0]}x{size[1]} window"
+          + (", then the view rendered at window size" if args.reference else "")
+          + f"; frame {len(frames)} of a walk")
 
 
 def main(argv=None) -> int:
@@ -460,6 +462,8 @@ def main(argv=None) -> int:
                     default="presets")
     ap.add_argument("--views", nargs="+", default=["336x192"], help="picture: 3D view sizes")
     ap.add_argument("--out", default="settled.png", help="picture: the PNG to write")
+    ap.add_argument("--reference", action="store_true",
+                    help="picture: add the view rendered at the window's size")
     ap.add_argument("--presets", nargs="+", default=None,
                     choices=sorted(PRESETS))
     ap.add_argument("--runs", type=int, default=7)
