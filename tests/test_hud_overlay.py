@@ -40,6 +40,21 @@ def test_tile_flags_find_changed_and_visible_tiles():
     assert tile_flags(px, None)[0].all()
 
 
+def test_tile_flags_with_last_visibility_look_again_only_at_changed_tiles():
+    rng = np.random.default_rng(1)
+    prev = np.zeros((3 * TILE, 4 * TILE), np.uint32)
+    prev[5, 5] = 0xFF000000                            # tile (0, 0) visible
+    prev[TILE + 1, 3 * TILE + 2] = 0x10000000          # tile (1, 3) visible
+    _, vis0 = tile_flags(prev, None)
+    px = prev.copy()
+    px[5, 5] = 0                                       # (0, 0) emptied
+    px[2 * TILE + 7, TILE + 9] = rng.integers(1, 255) << 24   # (2, 1) filled
+    changed, vis = tile_flags(px, prev, vis0)
+    assert np.array_equal(vis, tile_flags(px, None)[1])
+    assert vis.tolist() == [[False] * 4, [False, False, False, True], [False, True, False, False]]
+    assert changed.sum() == 2
+
+
 def _hud(pygame, text):
     s = pygame.Surface(SIZE, pygame.SRCALPHA, 32)
     s.fill((0, 0, 0, 0))

@@ -27,7 +27,8 @@ def tile_grid(size) -> tuple[int, int]:
     return -(-w // TILE), -(-h // TILE)
 
 
-def tile_flags(pixels: np.ndarray, previous: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+def tile_flags(pixels: np.ndarray, previous: np.ndarray | None,
+               visible: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Which tiles changed and which hold anything, for padded uint32 pixels.
 
     Parameters
@@ -36,6 +37,9 @@ def tile_flags(pixels: np.ndarray, previous: np.ndarray | None) -> tuple[np.ndar
         The Surface's pixels (alpha in the top byte), padded with zeros to whole tiles.
     previous : ndarray like ``pixels``, or None
         What the texture holds (None: nothing yet, every tile counts as changed).
+    visible : ndarray, shape (rows, cols), bool, optional
+        The tiles that held anything in ``previous``: then only the changed tiles are
+        looked at again (a frame changes a few of the ~500).
 
     Returns
     -------
@@ -43,12 +47,22 @@ def tile_flags(pixels: np.ndarray, previous: np.ndarray | None) -> tuple[np.ndar
         Tiles whose pixels differ from ``previous``; tiles with any alpha > 0.
     """
     r, c = pixels.shape[0] // TILE, pixels.shape[1] // TILE
-    # Two pixels per uint64: half the element count for numpy's compares.
-    tiles = pixels.view(np.uint64).reshape(r, TILE, c, TILE // 2)
-    visible = (tiles & np.uint64(0xFF000000FF000000)).any(axis=(1, 3))
+    # Two pixels per uint64: half the element count for numpy's compares; the contiguous
+    # axis is reduced first (one tile row of 16 bools is two uint64), then the rows.
+    wide = pixels.view(np.uint64)
     if previous is None:
-        return np.ones((r, c), bool), visible
-    changed = (tiles != previous.view(np.uint64).reshape(r, TILE, c, TILE // 2)).any(axis=(1, 3))
+        changed = np.ones((r, c), bool)
+    else:
+        diff = np.not_equal(wide, previous.view(np.uint64)).view(np.uint64)
+        changed = diff.reshape(r, TILE, c, TILE // 16).any(axis=3).any(axis=1)
+    alpha = np.uint64(0xFF000000FF000000)
+    if visible is None or previous is None:
+        visible = (wide & alpha).reshape(r, TILE, c, TILE // 2).any(axis=3).any(axis=1)
+    else:
+        visible = visible.copy()
+        for ty, tx in zip(*np.nonzero(changed)):
+            block = wide[ty * TILE:(ty + 1) * TILE, tx * TILE // 2:(tx + 1) * TILE // 2]
+            visible[ty, tx] = bool((block & alpha).any())
     return changed, visible
 
 
@@ -110,6 +124,7 @@ class TiledOverlay:
         self._swizzle = None
         self._tiles_raw = None
         self.held = None          # what the texture holds (None: nothing valid)
+        self.visible = None       # its tiles holding anything
 
     def _ensure_vao(self, n: int) -> None:
         if self.tiles.size < 8 * n or self.vao is None:
@@ -144,9 +159,12 @@ class TiledOverlay:
         if swizzle != getattr(self, "_swizzle", None):   # setting it costs a texture re-validation
             self.texture.swizzle = self._swizzle = swizzle
         pitch = surface.get_pitch() // 4
-        src = np.frombuffer(surface.get_buffer().raw, np.uint32).reshape(h, pitch)
+        # the Surface's own buffer, not a copy of it (the lock ends with this call)
+        src = np.frombuffer(surface.get_buffer(), np.uint32).reshape(h, pitch)
         self.pixels[:h, :w] = src[:, :w]
-        changed, visible = tile_flags(self.pixels, self.held)
+        del src
+        changed, visible = tile_flags(self.pixels, self.held, self.visible)
+        self.visible = visible
         self.last_uploaded = self._upload(changed) if changed.any() else 0
         if self.held is None:
             self.held = self.pixels.copy()
