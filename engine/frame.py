@@ -13,6 +13,15 @@ import numpy as np
 from umbra.engine.cone import Spotlight
 
 
+def cross3(a, b) -> np.ndarray:
+    """The cross product of two 3-vectors, in numpy's own float operations and order
+    (the same bits as ``np.cross``, which costs ~20 us a call on 3-vectors: the renderer
+    builds a few cameras per light per frame)."""
+    a0, a1, a2 = (float(v) for v in a)
+    b0, b1, b2 = (float(v) for v in b)
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 @dataclass(frozen=True)
 class Camera:
     """A perspective camera looking from ``eye`` at ``target`` (world metres, y up)."""
@@ -31,11 +40,11 @@ class Camera:
         n = np.linalg.norm(f)
         f = f / n if n > 0 else np.array([0.0, 0.0, -1.0])
         up = np.asarray(self.up, float)
-        s = np.cross(f, up)
+        s = cross3(f, up)
         if np.linalg.norm(s) < 1e-9:  # looking straight along up: pick another up
-            s = np.cross(f, np.array([0.0, 0.0, -1.0]))
+            s = cross3(f, np.array([0.0, 0.0, -1.0]))
         s /= np.linalg.norm(s)
-        u = np.cross(s, f)
+        u = cross3(s, f)
         m = np.eye(4)
         m[0, :3], m[1, :3], m[2, :3] = s, u, -f
         m[:3, 3] = -m[:3, :3] @ eye

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from umbra.engine.frame import cross3
+
 LIGHT_SLOTS = 8      # lights per batch: 8 shadow samplers + 5 G-buffer/effects inputs <= 16 units
 TILE = 32            # pixels: the one-pass lighting groups screen tiles by the lights reaching them
 FIELDS = ("pos", "axis", "color", "rect", "misc")   # the vec4 arrays of the block, in order
@@ -70,9 +72,9 @@ def cone_hull_view(light, view_matrix: np.ndarray, sides: int = 12) -> np.ndarra
         axis = np.asarray(light.direction, float)
         axis = axis / np.linalg.norm(axis)
         h = np.array([0.0, 1.0, 0.0]) if abs(axis[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
-        u = np.cross(h, axis)
+        u = cross3(h, axis)
         u /= np.linalg.norm(u)
-        w = np.cross(axis, u)
+        w = cross3(axis, u)
         t = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
         rad = r * np.tan(a) / np.cos(np.pi / sides)
         rim = p + axis * r + rad * (np.cos(t)[:, None] * u + np.sin(t)[:, None] * w)

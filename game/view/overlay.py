@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 TILE = 32   # pixels; about 500 tiles at 960x540, small enough that a label is a few
+FEW_TILES = 8   # changed tiles looked at one by one; more: every tile's alpha at once
 
 
 def tile_grid(size) -> tuple[int, int]:
@@ -38,8 +39,9 @@ def tile_flags(pixels: np.ndarray, previous: np.ndarray | None,
     previous : ndarray like ``pixels``, or None
         What the texture holds (None: nothing yet, every tile counts as changed).
     visible : ndarray, shape (rows, cols), bool, optional
-        The tiles that held anything in ``previous``: then only the changed tiles are
-        looked at again (a frame changes a few of the ~500).
+        The tiles that held anything in ``previous``: then, when at most
+        :data:`FEW_TILES` changed, only those are looked at again (a still HUD changes
+        its timer's one or two; walking guards' bars move dozens, then all are).
 
     Returns
     -------
@@ -56,7 +58,7 @@ def tile_flags(pixels: np.ndarray, previous: np.ndarray | None,
         diff = np.not_equal(wide, previous.view(np.uint64)).view(np.uint64)
         changed = diff.reshape(r, TILE, c, TILE // 16).any(axis=3).any(axis=1)
     alpha = np.uint64(0xFF000000FF000000)
-    if visible is None or previous is None:
+    if visible is None or previous is None or changed.sum() > FEW_TILES:
         visible = (wide & alpha).reshape(r, TILE, c, TILE // 2).any(axis=3).any(axis=1)
     else:
         visible = visible.copy()

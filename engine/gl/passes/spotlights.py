@@ -17,6 +17,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
+from umbra.engine.frame import cross3
 from umbra.engine.gl import shaders
 from umbra.engine.gl.geometry import cone_volume
 from umbra.engine.gl.light_batch import LIGHT_SLOTS
@@ -69,9 +70,9 @@ def light_basis(axis: np.ndarray) -> np.ndarray:
     a = np.asarray(axis, float)
     a = a / np.linalg.norm(a)
     h = np.array([0.0, 1.0, 0.0]) if abs(a[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    u = np.cross(h, a)
+    u = cross3(h, a)
     u /= np.linalg.norm(u)
-    return np.array([u, np.cross(a, u), a])
+    return np.array([u, cross3(a, u), a])
 
 
 class SpotlightPass(Pass):
