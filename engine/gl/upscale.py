@@ -86,8 +86,9 @@ class Upscaler:
         values = {"u_src": 0, "u_src_size": tuple(float(v) for v in src.size),
                   "u_step": (src.size[0] / w, src.size[1] / h)}
         for name, value in values.items():
-            if name in prog:
-                prog[name].value = value
+            u = prog.get(name, None)      # (a dict lookup; ``in`` walks the members)
+            if u is not None:
+                u.value = value
         vao.render()
         return mode
 

@@ -258,9 +258,11 @@ def set_uniforms(prog: moderngl.Program, **values) -> None:
     numpy 4x4 / 3x3 arrays are written column-major (see :func:`mat_bytes`).
     """
     for name, value in values.items():
-        if name not in prog:
+        # Program.get: a dict lookup (``name in prog`` walks every member: moderngl's
+        # Program has no __contains__, and a frame sets a few hundred uniforms)
+        u = prog.get(name, None)
+        if u is None:
             continue
-        u = prog[name]
         if isinstance(value, np.ndarray) and value.ndim == 2:
             u.write(mat_bytes(value))
         elif isinstance(value, np.ndarray):
@@ -273,5 +275,6 @@ def bind_textures(prog: moderngl.Program, targets: TargetPool, **samplers: str) 
     """Bind target textures to sampler uniforms (``u_depth="depth"``), units in order."""
     for unit, (uniform, target) in enumerate(samplers.items()):
         targets.get(target).use(location=unit)
-        if uniform in prog:
-            prog[uniform].value = unit
+        u = prog.get(uniform, None)
+        if u is not None:
+            u.value = unit
