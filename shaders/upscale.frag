@@ -36,6 +36,7 @@
 uniform sampler2D u_src;
 uniform vec2 u_src_size;   // source texels
 uniform vec2 u_step;       // source texels per window pixel (x, y)
+uniform vec2 u_origin;     // the viewport's lower left corner (window pixels)
 out vec4 f_color;
 
 #if UPSCALE_MODE == 2
@@ -67,12 +68,13 @@ vec3 sharp_upscale(vec2 q) {
 #endif
 
 void main() {
+    vec2 px = gl_FragCoord.xy - u_origin;
 #if UPSCALE_MODE == 0
-    vec3 c = texelFetch(u_src, ivec2(gl_FragCoord.xy), 0).rgb;
+    vec3 c = texelFetch(u_src, ivec2(px), 0).rgb;
 #elif UPSCALE_MODE == 1
-    vec3 c = texture(u_src, gl_FragCoord.xy * u_step / u_src_size).rgb;
+    vec3 c = texture(u_src, px * u_step / u_src_size).rgb;
 #else
-    vec3 c = sharp_upscale(gl_FragCoord.xy * u_step - 0.5);
+    vec3 c = sharp_upscale(px * u_step - 0.5);
 #endif
     f_color = vec4(c, 1.0);
 }

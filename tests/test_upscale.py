@@ -76,6 +76,27 @@ def test_equal_sizes_copy_exactly(gl_ctx):
     assert np.array_equal(np.round(out * 255), np.round(img * 255))
 
 
+def test_a_viewport_off_the_origin_gets_the_same_picture(gl_ctx):
+    rng = np.random.default_rng(5)
+    img = rng.integers(0, 256, (12, 16, 3)) / 255.0
+    whole = _upscaled(gl_ctx, img, (40, 30), "sharp")
+    rgba = np.concatenate([img, np.ones((12, 16, 1))], axis=-1)
+    src = gl_ctx.texture((16, 12), 4, (rgba * 255 + 0.5).astype(np.uint8).tobytes())
+    src.repeat_x = src.repeat_y = False
+    fbo = _fbo(gl_ctx, (60, 50))
+    up = Upscaler(gl_ctx, "sharp")
+    try:
+        fbo.use()
+        fbo.clear(0.0, 0.0, 0.0, 1.0)
+        fbo.viewport = (12, 7, 40, 30)
+        up.draw(fbo, src)
+        out = np.frombuffer(fbo.read(viewport=(12, 7, 40, 30), components=3), np.uint8)
+    finally:
+        fbo.viewport = (0, 0, 60, 50)
+        up.release(), src.release()
+    assert np.array_equal(out.reshape(30, 40, 3) / 255.0, whole)
+
+
 def test_the_volumetric_view_of_the_effects_values_shows_light_not_ao(gl_ctx, monkeypatch):
     if "SDL_VIDEODRIVER" not in os.environ:   # fonts only; never leak into a later window
         monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")

@@ -84,7 +84,7 @@ class Upscaler:
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
         src.use(location=0)
         values = {"u_src": 0, "u_src_size": tuple(float(v) for v in src.size),
-                  "u_step": (src.size[0] / w, src.size[1] / h)}
+                  "u_step": (src.size[0] / w, src.size[1] / h), "u_origin": (float(x), float(y))}
         for name, value in values.items():
             u = prog.get(name, None)      # (a dict lookup; ``in`` walks the members)
             if u is not None:
