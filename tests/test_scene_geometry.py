@@ -51,4 +51,6 @@ def test_a_reload_that_moves_a_mesh_frees_the_old_mesh_buffers(gl_ctx, tmp_path)
     assert geo._meshes[new_key] is kept
     geo.release()
     prog.release()
-    fbo.release()
+    # fbo is left alive: it is still bound, and releasing a bound framebuffer leaves
+    # moderngl binding the deleted name on the next framebuffer creation
+    # (GL_INVALID_OPERATION in whichever GL test runs next)
