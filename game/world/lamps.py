@@ -226,16 +226,26 @@ def relight_path_end(arena, lamp: int, pos, had_path: bool, waiting: bool):
 class LampTables:
     """What the lamp rules need of an arena, computed once (:func:`lamp_tables_of`):
     each lamp's witness points (L, 2, 3), the guards' view-cone cosines (G,) (as
-    detection's), and whether the level has a switch at all."""
+    detection's) and view distance, whether the level has a switch at all, and for the
+    compiled form (:mod:`umbra.game.world.compiled.lamps`) the same facts as contiguous
+    arrays: the lamps lit at the start (L,), the switch points (S, 2) and their lamps
+    (S,), and each lamp's switch (L, 2; zeros for a lamp without one)."""
 
     def __init__(self, arena):
         from umbra.game.world.switches import witness_points
 
         level, T = arena.level, arena.tuning
-        self.witness = witness_points(level)
+        self.witness = np.ascontiguousarray(witness_points(level))
         outer = np.array([g.light.outer_angle for g in level.guards], float)
         self.cos_view = np.cos(np.minimum(outer + np.radians(T.peripheral_margin), np.pi))
+        self.view_distance = float(T.view_distance)
         self.has_switch = bool(len(level.switch_lamps))
+        self.start_on = np.ascontiguousarray(level.lamps_on_at_start, bool)
+        self.switch_points = np.ascontiguousarray(
+            np.asarray(level.switch_points, float).reshape(-1, 2))
+        self.switch_lamps = np.ascontiguousarray(level.switch_lamps, np.int64).reshape(-1)
+        self.switch_xz = np.array([(0.0, 0.0) if lamp.switch is None else lamp.switch
+                                   for lamp in level.lamps], float).reshape(-1, 2)
 
 
 def _tables(arena) -> LampTables:

@@ -22,11 +22,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from umbra.game.world.batch import PLAYING, WorldBatch, check_actions
+from umbra.game.world.compiled import lamps as lamp_kernels
 from umbra.game.world.compiled import move as move_kernels
 from umbra.game.world.compiled import sight as sight_kernels
 from umbra.game.world import lamps
-from umbra.game.world.bodies import guard_bodies
-from umbra.game.world.guards import PATROL, RETURNING, SUSPICIOUS
+from umbra.game.world.guards import SUSPICIOUS
 from umbra.game.world.player import input_rows
 from umbra.game.world.compiled.events import (
     Events, lamp_path_ends, new_paths, path_ends, paths_back)
@@ -34,6 +34,10 @@ from umbra.game.world.compiled.tables import Kernels, kernels_of
 from umbra.game.world.state import DT
 
 E = np.empty
+
+NO_FLAGS = (False, False, False, False, False)
+"""The lamp flags of a level without switches (:func:`umbra.game.world.compiled.lamps.use_switches`:
+nobody stands at a switch or worked one, no lamp is off or wanted, nobody relights one)."""
 
 
 @dataclass
@@ -60,6 +64,7 @@ class Moved:
     player_use_held: np.ndarray = None
     player_switched: np.ndarray = None
     guard_lamp: np.ndarray = None
+    lamp_flags: tuple = NO_FLAGS
 
 
 @dataclass
@@ -94,14 +99,16 @@ def move(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.ndarray) -> 
     B, G = batch.guard_heading.shape
     inp = input_rows(inp)   # a stage called with rows of 4 (no use column)
     use = inp[:, lamps.USE_COLUMN] > 0.5
-    if len(A.level.switch_lamps):
-        on, abandoned, busy, switched, frozen = lamps.use_switches(
-            A.level, batch.lamps_on, batch.lamps_abandoned, batch.player_pos, use,
-            batch.player_use_held, batch.player_busy, dt, playing)
+    tables = lamps.lamp_tables_of(A)
+    if tables.has_switch:
+        on, abandoned, busy, switched, frozen, flags = lamp_kernels.use_switches(
+            tables, A.tuning, batch.lamps_on, batch.lamps_abandoned, batch.guard_lamp,
+            batch.player_pos, use, batch.player_use_held, batch.player_busy, dt, playing)
     else:   # no switch anywhere: nothing to work (what use_switches gives, for less)
         on, abandoned, busy = batch.lamps_on, batch.lamps_abandoned, batch.player_busy
-        switched = frozen = np.zeros(B, bool)
-    if frozen.any():   # working a switch: the player stands (the stance is kept)
+        switched = np.zeros(B, bool)
+        flags = NO_FLAGS
+    if flags[0]:   # working a switch: the player stands (the stance is kept)
         inp = inp.copy()
         inp[frozen, :2] = 0.0
     ppos, pvel, stance, noise = E((B, 2)), E((B, 2)), E(B, np.int8), E(B, bool)
@@ -126,13 +133,13 @@ def move(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.ndarray) -> 
     if any_ended:
         state, pause, searching = path_ends(A, ev, ended, state, pause, searching,
                                             batch.guard_target, gpos, guard_lamp)
-        if (guard_lamp >= 0).any():
+        if flags[4]:   # a guard on its way to relight a lamp
             state, pause, searching, timer, guard_lamp, on, relit = lamp_path_ends(
                 A, ev, ended, state, pause, searching, timer, guard_lamp, on, gpos)
             if relit.any():
                 prog, wp = paths_back(A, ev, relit, gpos, prog, wp)
     return Moved(ppos, pvel, stance, noise, gpos, heading, prog, timer, pause, wp, state,
-                 searching, ev, on, abandoned, busy, use, switched, guard_lamp)
+                 searching, ev, on, abandoned, busy, use, switched, guard_lamp, flags)
 
 
 def _mesh_lights(K: Kernels, pend, points, apex, e):
@@ -163,10 +170,8 @@ def lights(batch: WorldBatch, moved: Moved, time: np.ndarray, dt: float,
                            K.guards, K.lamps, K.cones, K.boxes, K.solids, K.body_lo, K.body_hi,
                            sweep, yaw, apex, axis, points, e, pend):
         _mesh_lights(K, pend, points, apex, e)
-    if len(batch.arena.level.switch_lamps):   # only switchable lamps are ever off
-        off = ~moved.lamps_on
-        if off.any():   # a lamp that is off adds nothing (the reference leaves it out)
-            e[:, :K.n_lamps][off] = 0.0
+    if moved.lamp_flags[2]:   # a lamp that is off adds nothing (the reference leaves it out)
+        lamp_kernels.darken(moved.lamps_on, e)
     ept, exposure = E((B, 3)), E(B)
     sight_kernels.expose(playing, e, cs, ept, exposure)
     return Lit(sweep, yaw, apex, axis, points, ept, exposure)
@@ -199,10 +204,10 @@ def perceive(batch: WorldBatch, moved: Moved, lit: Lit, dt: float, playing: np.n
     sight_kernels.sense(playing, batch.guard_state, batch.guard_meter, gpos, moved.player_pos,
                         lit.points, lit.point_exposure, want, los, close_d, moved.player_stance,
                         moved.player_noise, K.visibility, cs, sees, heard, meter)
-    if len(batch.arena.level.switch_lamps) and G and moved.player_switched.any():
-        # a switch is heard like a sprint
-        heard_sw = lamps.heard_switch(gpos, moved.player_pos, moved.player_switched & playing,
-                                      batch.arena.tuning.switch_noise)
+    if moved.lamp_flags[1] and G:   # a switch is heard like a sprint
+        heard_sw = lamp_kernels.heard_switch(gpos, moved.player_pos,
+                                             moved.player_switched & playing,
+                                             batch.arena.tuning.switch_noise)
         heard = heard | heard_sw
         meter = np.where(heard_sw, np.maximum(meter, batch.arena.tuning.suspicious_at), meter)
     return Sensed(sees, heard, meter)
@@ -238,7 +243,7 @@ def events(batch: WorldBatch, moved: Moved, lit: Lit, sensed: Sensed, time: np.n
     if any_g:
         prog, wp = paths_back(A, ev, give_up, gpos, prog, wp)
     gl, abandoned = moved.guard_lamp, moved.lamps_abandoned
-    if len(A.level.switch_lamps):
+    if moved.lamp_flags[3] or moved.lamp_flags[4]:   # a lamp to come for, or a guard coming
         new_state, target, timer, searching, pause, prog, wp, gl, abandoned = _lamp_events(
             batch, moved, lit, sensed, give_up, new_state, target, timer, searching, pause,
             prog, wp, playing)
@@ -262,43 +267,33 @@ def _lamp_events(batch, moved, lit, sensed, give_up, state, target, timer, searc
                  prog, wp, playing):
     """The lamp rules' state changes for B worlds, as the reference's ``_lamp_events``:
     guards going to relight a lamp drop it (they perceive or hear the player), give up
-    on it, or return (it is lit already); then calm guards notice dark lamps
-    (:func:`umbra.game.world.lamps.notice`, per world that has a lamp to notice)."""
+    on it, or return (it is lit already)
+    (:func:`umbra.game.world.compiled.lamps.release`); then calm guards notice dark lamps
+    (:func:`umbra.game.world.compiled.lamps.notice`, one call for every world that has a
+    lamp to notice)."""
     A = batch.arena
-    T, level = A.tuning, A.level
     ev, gpos = moved.events, moved.guard_pos
-    B, G = state.shape
-    gl, abandoned = moved.guard_lamp.copy(), moved.lamps_abandoned.copy()
-    has = (gl >= 0) & playing[:, None]
-    released = has & (sensed.guard_sees | sensed.guard_heard)
-    gave_up = has & ~released & give_up
-    wb, gg = np.nonzero(gave_up)
-    abandoned[wb, gl[wb, gg]] = True
-    lit_now = np.take_along_axis(moved.lamps_on, np.maximum(gl, 0), axis=1)
-    done = has & ~released & ~gave_up & (state == SUSPICIOUS) & lit_now
-    if done.any():
-        prog, wp = paths_back(A, ev, done, gpos, prog, wp)
-        state = np.where(done, RETURNING, state).astype(np.int8)
-    gl[released | gave_up | done] = lamps.NO_LAMP
-    want = lamps.claimable(level, moved.lamps_on, gl, abandoned) & playing[:, None]
-    calm = (state == PATROL) | (state == RETURNING)
-    look = want.any(axis=1) & calm.any(axis=1)
-    if not look.any():
-        return state, target, timer, searching, pause, prog, wp, gl, abandoned
     tables = lamps.lamp_tables_of(A)
-    state, target, timer, searching, pause, wp = (a.copy() for a in
-                                                  (state, target, timer, searching, pause, wp))
-    for b in np.flatnonzero(look):
-        eyes = np.column_stack([gpos[b, :, 0], np.full(G, T.guard_eye_height), gpos[b, :, 1]])
-        new = lamps.notice(A.occluders, tables.witness, want[b], calm[b], lit.apex[b],
-                           lit.axis[b], tables.cos_view, eyes, guard_bodies(gpos[b]),
-                           T.view_distance)
-        for g in np.flatnonzero(new >= 0):
-            gl[b, g] = new[g]
-            state[b, g], target[b, g] = SUSPICIOUS, level.lamps[new[g]].switch
-            timer[b, g], searching[b, g], pause[b, g] = 0.0, False, T.suspicious_pause
-            ev.set_path(b, g, None)
-            wp[b, g] = 0
+    gl, abandoned, state, done, want, any_done, any_look = lamp_kernels.release(
+        tables, playing, moved.guard_lamp, moved.lamps_on, moved.lamps_abandoned,
+        sensed.guard_sees, sensed.guard_heard, give_up, state)
+    if any_done:
+        prog, wp = paths_back(A, ev, done, gpos, prog, wp)
+    if not any_look:
+        return state, target, timer, searching, pause, prog, wp, gl, abandoned
+    look = want.any(axis=1)   # release: only worlds with a calm guard matter, see_ skips the rest
+    new, any_new = lamp_kernels.notice(kernels_of(A), tables, look, want, state, lit.apex,
+                                       lit.axis, gpos)
+    if not any_new:
+        return state, target, timer, searching, pause, prog, wp, gl, abandoned
+    claims = new >= 0
+    T = A.tuning
+    gl = np.where(claims, new, gl)
+    state = np.where(claims, SUSPICIOUS, state).astype(np.int8)
+    target = np.where(claims[..., None], tables.switch_xz[np.maximum(new, 0)], target)
+    timer, searching = np.where(claims, 0.0, timer), np.where(claims, False, searching)
+    pause, wp = np.where(claims, T.suspicious_pause, pause), np.where(claims, 0, wp)
+    ev.clear(claims)
     return state, target, timer, searching, pause, prog, wp, gl, abandoned
 
 
@@ -351,7 +346,9 @@ def fresh_lights(batch: WorldBatch) -> WorldBatch:
                   batch.guard_pos, batch.guard_heading, batch.guard_progress, batch.guard_timer,
                   batch.guard_pause, batch.guard_wp, batch.guard_state, batch.guard_searching, ev,
                   batch.lamps_on, batch.lamps_abandoned, batch.player_busy,
-                  batch.player_use_held, batch.player_switched, batch.guard_lamp)
+                  batch.player_use_held, batch.player_switched, batch.guard_lamp,
+                  # any lamp may be off at the start (``on = false``)
+                  (False, False, True, False, False) if batch.lamps_on.size else NO_FLAGS)
     lit = lights(batch, moved, batch.time, DT, playing)
     return WorldBatch.of(**{**batch.__dict__, "guard_yaw": lit.guard_yaw,
                             "point_exposure": lit.point_exposure, "exposure": lit.exposure})
