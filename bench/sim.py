@@ -23,6 +23,7 @@ compiled step instead. ``run(quick, progress)`` is the entry point of ``umbra be
     python bench/sim.py --plot sim_scaling.png
     python bench/sim.py --quick
     python bench/sim.py --profile
+    python bench/sim.py --switches       # issue 20's rows only
 """
 
 from __future__ import annotations
@@ -127,17 +128,21 @@ def gym_variants() -> dict:
 
 
 class _Inputs:
-    """Random held inputs for B worlds: a new move and stance every 30 ticks."""
+    """Random held inputs for B worlds: a new move and stance every 30 ticks; with
+    ``use`` > 0, a fifth column holding use with that probability per draw."""
 
-    def __init__(self, B: int, seed: int = 0):
+    def __init__(self, B: int, seed: int = 0, use: float = 0.0):
         self.rng = np.random.default_rng(seed)
-        self.B, self.t = B, 0
+        self.B, self.t, self.use = B, 0, use
         self.rows = self._draw()
 
     def _draw(self):
         a = self.rng.uniform(-np.pi, np.pi, self.B)
-        return np.column_stack([np.cos(a), np.sin(a), np.zeros(self.B),
-                                (self.rng.random(self.B) < 0.5).astype(float)])
+        cols = [np.cos(a), np.sin(a), np.zeros(self.B),
+                (self.rng.random(self.B) < 0.5).astype(float)]
+        if self.use:
+            cols.append((self.rng.random(self.B) < self.use).astype(float))
+        return np.column_stack(cols)
 
     def next(self):
         self.t += 1
@@ -149,7 +154,7 @@ class _Inputs:
 class Single:
     """One World stepped alone by ``step`` (compiled) or by the reference step."""
 
-    def __init__(self, arena, reference: bool = False):
+    def __init__(self, arena, reference: bool = False, use: float = 0.0):
         from umbra.game.world import new_world, step
         from umbra.game.world.reference import new_world_reference, step_reference
 
@@ -157,7 +162,7 @@ class Single:
             (new_world, step)
         self.arena, self.seed = arena, 0
         self.world = self.new(arena, 0)
-        self.inputs = _Inputs(1)
+        self.inputs = _Inputs(1, use=use)
         self.width = 1
 
     def tick(self) -> None:
@@ -170,13 +175,17 @@ class Single:
 class Batched:
     """B worlds stepped by ``step_batch``; finished ones reset in place."""
 
-    def __init__(self, arena, B: int):
+    def __init__(self, arena, B: int, use: float = 0.0, dark: bool = False):
+        from dataclasses import replace
+
         from umbra.game.world.update import new_batch
 
         self.arena, self.width = arena, B
         self.batch = new_batch(arena, range(B))
+        if dark:   # every lamp put out: guards notice them and walk to relight them
+            self.batch = replace(self.batch, lamps_on=np.zeros_like(self.batch.lamps_on))
         self.next_seed = B
-        self.inputs = _Inputs(B)
+        self.inputs = _Inputs(B, use=use)
 
     def tick(self) -> None:
         from umbra.game.world.batch import PLAYING
@@ -200,6 +209,49 @@ def _reference_arena(arena):
     meshes = () if occ.mesh is None else (occ.mesh,)
     return Arena(**{**arena.__dict__, "occluders": Occluders(occ.box_min, occ.box_max, meshes=meshes,
                                                              broadphase="none")})
+
+
+def switch_levels() -> dict:
+    """Issue 20's levels: the warehouse as shipped, the warehouse with a switch on each
+    of its two lamps (same boxes, guards and lights), and the stress layout with 30
+    switchable lamps (``make_stress_level.py --switches 30``)."""
+    sys.path.insert(0, str(ROOT / "bench"))
+    from make_stress_level import generate
+    from umbra.game.level.loader import load_level_text
+
+    text = (ROOT / "levels" / "warehouse.toml").read_text("utf-8")
+    switched = text.replace('name = "aisle-lamp"\n', 'name = "aisle-lamp"\nswitch = [9.0, 7.0]\n')
+    switched = switched.replace('name = "bay-lamp"\n', 'name = "bay-lamp"\nswitch = [20.0, 9.5]\n')
+    assert switched.count("switch = ") == 2
+    return {"warehouse": load_level_text(text, ROOT / "levels" / "warehouse.toml"),
+            "warehouse+switches": load_level_text(switched, ROOT / "levels" / "warehouse-sw.toml"),
+            "switches30": load_level_text(generate(switches=30),
+                                          ROOT / "levels" / "switches30.toml")}
+
+
+def switch_table(rounds: int, slice_s: float) -> dict:
+    """Print issue 20's speed rows (one interleaved run, median of ``rounds``): the
+    warehouse with and without switches and the 30-switch level, one world stepped
+    alone, B = 1 and B = 256; inputs hold use one draw in five (the same inputs with
+    and without switches). Ratios to MiniGrid Empty-8x8, and the cost of the switches."""
+    from umbra.game.world.arena import Arena
+
+    variants = {"minigrid Empty-8x8": MiniGrid("MiniGrid-Empty-8x8-v0")}
+    for name, level in switch_levels().items():
+        A = Arena.from_level(level)
+        variants[f"{name} single"] = Single(A, use=0.2)
+        variants[f"{name} B=1"] = Batched(A, 1, use=0.2)
+        variants[f"{name} B=256"] = Batched(A, 256, use=0.2)
+    variants["switches30 B=256, lamps out"] = Batched(A, 256, use=0.2, dark=True)
+    rates = measure(variants, rounds=rounds, slice_s=slice_s)
+    base = rates["minigrid Empty-8x8"]
+    print(f"{'variant':<36} {'ticks/s':>12} {'x Empty-8x8':>12}")
+    for k, r in rates.items():
+        print(f"{k:<36} {r:>12.0f} {r / base:>12.2f}")
+    for col in ("single", "B=1", "B=256"):
+        a, b = rates[f"warehouse {col}"], rates[f"warehouse+switches {col}"]
+        print(f"cost of the switches, warehouse {col}: {100 * (a / b - 1):+.1f} %")
+    return rates
 
 
 def box_levels(guards: int = 16):
@@ -402,6 +454,9 @@ def main(argv=None) -> None:
     ap.add_argument("--gym", action="store_true",
                     help="only the Gymnasium API's rows (single and vector envs, sampled and "
                          "held actions, generated levels) beside MiniGrid")
+    ap.add_argument("--switches", action="store_true",
+                    help="only issue 20's rows: warehouse with and without switches, the "
+                         "30-switch level, single, B=1 and B=256, beside MiniGrid")
     ap.add_argument("--rounds", type=int, default=None, help="rounds of time slices")
     ap.add_argument("--slice", type=float, default=None, help="seconds per variant per round")
     args = ap.parse_args(argv)
@@ -410,6 +465,9 @@ def main(argv=None) -> None:
         return
     if args.gym:
         gym_table(args.rounds or 3, args.slice or 1.0)
+        return
+    if args.switches:
+        switch_table(args.rounds or 5, args.slice or 0.5)
         return
 
     def prog(done, total, name):

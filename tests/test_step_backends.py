@@ -24,9 +24,11 @@ from umbra.game.world.batch import PLAYING, WorldBatch
 from umbra.game.world.compiled import step as compiled
 from umbra.game.world.player import Inputs
 from umbra.game.world.update import STEPS, new_batch, step_batch
-from umbra.paths import resolve_level
+from umbra.paths import bundled_levels, resolve_level
 
-LEVELS = ("tutorial", "warehouse", "courtyard", "stress")
+LEVELS = ("tutorial", "warehouse", "courtyard", "stress", "archive", "cellar", "gatehouse",
+          "granary", "gallery", "decoy")
+"""Every bundled level (``test_every_bundled_level_is_compared_every_tick`` keeps it so)."""
 
 
 @functools.lru_cache(maxsize=None)
@@ -70,6 +72,24 @@ def ref(batch: WorldBatch, inputs, dt: float = update.DT, active=None) -> WorldB
     return step_batch(batch, inputs, dt, active, form="reference")
 
 
+def at_switches(batch: WorldBatch, inputs: np.ndarray, seed: int):
+    """On a level with switches: world i starts at switch i (mod their count) and presses
+    use on its first tick and now and then after (the rows gain a use column)."""
+    pts = batch.arena.level.switch_points
+    B = len(batch)
+    use = np.random.default_rng(seed).random(inputs.shape[:2]) < 0.02
+    use[0] = True
+    rows = np.concatenate([inputs, use[..., None].astype(float)], axis=-1)
+    if not len(pts):
+        return batch, rows
+    pos = pts[np.arange(B) % len(pts)]
+    return dataclasses.replace(batch, player_pos=pos.copy()), rows
+
+
+def test_every_bundled_level_is_compared_every_tick():
+    assert sorted(LEVELS) == sorted(bundled_levels())
+
+
 @pytest.mark.parametrize("name", LEVELS)
 def test_the_two_forms_agree_bit_for_bit_every_tick(name):
     A = arena(name)
@@ -78,13 +98,18 @@ def test_the_two_forms_agree_bit_for_bit_every_tick(name):
     a = b = new_batch(A, range(B))
     assert_same(WorldBatch.stack([reference.new_world_reference(A, s) for s in range(B)]), a,
                 f"{name} start")
+    a, inputs = at_switches(a, inputs, seed=len(name))
+    b, claimed = a, False
     for t in range(ticks):
         a = ref(a, inputs[t])
         b = step_batch(b, inputs[t])
         assert_same(a, b, f"{name} tick {t}")
+        claimed |= bool((b.guard_lamp >= 0).any())
     # Not a vacuous comparison: the guards moved, and the worlds did not all stay alike.
     assert not np.array_equal(a.guard_pos, new_batch(A, range(B)).guard_pos)
     assert len({bytes(p) for p in a.player_pos}) == B
+    if len(A.level.switch_lamps):   # and lamps were put out, and guards came for them
+        assert claimed
 
 
 def test_the_two_forms_agree_when_worlds_end_and_on_a_subset():

@@ -1,9 +1,10 @@
 """The lamp rules: the player working switches, guards noticing dark lamps and relighting.
 
-Both forms of the step (the readable reference, :mod:`umbra.game.world.reference`, and
-the compiled one) call these functions, on one world or on B worlds with the same
-elementwise operations, so a lamp rule is written once and gives the same bits in both
-(``tests/test_lamp_rules.py`` steps them side by side).
+The readable form, which the reference step (:mod:`umbra.game.world.reference`) calls on
+one world. The compiled step calls the twins of these functions of the same names in
+:mod:`umbra.game.world.compiled.lamps` (numba kernels over B worlds, the same bits:
+``tests/test_lamp_kernels.py`` compares each pair from random states); it calls
+:func:`relight_path_end` (rare, it searches a path) and :class:`LampTables` itself.
 
 * **Use.** The use input (the fifth input column, held when > 0.5) works the switch in
   reach (:func:`umbra.game.world.switches.switch_in_reach`) once per press: holding it
@@ -137,6 +138,45 @@ def claimable(level: Level, lamps_on, guard_lamp, abandoned) -> np.ndarray:
         np.zeros(np.shape(lamps_on), bool)
     return (~np.asarray(lamps_on, bool) & np.asarray(level.lamps_on_at_start, bool)
             & ~claimed & ~np.asarray(abandoned, bool))
+
+
+def release(lamps_on, guard_lamp, abandoned, sees, heard, give_up, state):
+    """Guards going to relight a lamp (``guard_lamp`` >= 0) that drop it, of one world
+    ((G,) rows) or many ((..., G)).
+
+    A guard that perceives or hears the player (``sees``, ``heard``) drops its lamp and
+    reacts as to any stimulus; one whose search timed out (``give_up``) drops it and the
+    lamp is given up on (nobody comes for it until the player works its switch); a
+    suspicious one whose lamp is lit already (the player lit it first) returns.
+
+    Parameters
+    ----------
+    lamps_on, abandoned : ndarray, shape (..., L), bool
+    guard_lamp : ndarray, shape (..., G), int
+    sees, heard, give_up : ndarray, shape (..., G), bool
+    state : ndarray, shape (..., G), int8
+        The guards' states after this step's other state changes.
+
+    Returns
+    -------
+    guard_lamp, abandoned, state : ndarray
+        New arrays (a returning guard's state is RETURNING).
+    done : ndarray, shape (..., G), bool
+        The guards that return (their paths back are the caller's to find).
+    """
+    from umbra.game.world.guards import RETURNING, SUSPICIOUS
+
+    gl, abandoned = np.array(guard_lamp), np.array(abandoned, bool)
+    has = gl >= 0
+    released = has & (np.asarray(sees, bool) | np.asarray(heard, bool))
+    gave_up = has & ~released & np.asarray(give_up, bool)
+    where = np.nonzero(gave_up)
+    abandoned[where[:-1] + (gl[gave_up],)] = True
+    lit_now = np.take_along_axis(np.asarray(lamps_on, bool), np.maximum(gl, 0), axis=-1)
+    done = has & ~released & ~gave_up & (np.asarray(state) == SUSPICIOUS) & lit_now
+    state = np.where(done, RETURNING, state).astype(np.int8)
+    gl[released | gave_up | done] = NO_LAMP
+    return gl, abandoned, state, done
 
 
 def notice(occluders, witness, want, calm, apex, axis, cos_view, eyes, bodies,

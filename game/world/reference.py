@@ -349,16 +349,11 @@ def _lamp_events(world, m, lit, sensed, give_up, state, gl, abandoned, target, t
     A, T, level = world.arena, world.tuning, world.level
     G = A.n_guards
     pos = m.guard_pos
-    has = gl >= 0
-    released = has & (sensed.guard_sees | sensed.guard_heard)
-    gave_up = has & ~released & give_up
-    abandoned[gl[gave_up]] = True
-    done = has & ~released & ~gave_up & (state == SUSPICIOUS) & m.lamps_on[np.maximum(gl, 0)]
+    gl[:], abandoned[:], state, done = lamps.release(
+        m.lamps_on, gl, abandoned, sensed.guard_sees, sensed.guard_heard, give_up, state)
     for g in np.nonzero(done)[0]:
         _path_back(A, pos, prog, paths, g)
         wp[g] = 0
-    state = np.where(done, RETURNING, state).astype(np.int8)
-    gl[released | gave_up | done] = lamps.NO_LAMP
     want = lamps.claimable(level, m.lamps_on, gl, abandoned)
     calm = (state == PATROL) | (state == RETURNING)
     if not (want.any() and calm.any()):

@@ -5,6 +5,7 @@ four stages ``move``, ``lights``, ``perceive``, ``events`` and ``step_batch``):
 
 - :mod:`~umbra.game.world.compiled.move`: kernels of the player's and guards' movement;
 - :mod:`~umbra.game.world.compiled.sight`: kernels of the lights, perception and state changes;
+- :mod:`~umbra.game.world.compiled.lamps`: kernels of the lamp rules (use, noticing, relighting);
 - :mod:`~umbra.game.world.compiled.events`: the rare per-guard events in Python (paths, draws);
 - :mod:`~umbra.game.world.compiled.common`: numpy's scalar rules and the slab tests;
 - :mod:`~umbra.game.world.compiled.gridline`: the path finder's sampled line of sight;

@@ -4,7 +4,8 @@
 :func:`umbra.game.world.reference.step_reference` for B worlds at once (same names, same
 order, same bits; ``tests/test_step_backends.py`` compares each stage with the
 reference's). The kernels (:mod:`~umbra.game.world.compiled.move`,
-:mod:`~umbra.game.world.compiled.sight`) do the per-tick work over (world, guard, point);
+:mod:`~umbra.game.world.compiled.sight`, :mod:`~umbra.game.world.compiled.lamps`) do the
+per-tick work over (world, guard, point);
 this module allocates their outputs and runs in Python what is rare or not numeric:
 numpy's ``arctan2`` (see :mod:`~umbra.game.world.compiled.common`), mesh occlusion
 (trimesh), and the per-guard events that draw random numbers or search paths
