@@ -182,8 +182,10 @@ class Batched:
 
         self.arena, self.width = arena, B
         self.batch = new_batch(arena, range(B))
-        if dark:   # every lamp put out: guards notice them and walk to relight them
-            self.batch = replace(self.batch, lamps_on=np.zeros_like(self.batch.lamps_on))
+        if dark:   # every switchable lamp put out: guards notice and walk to relight them
+            on = self.batch.lamps_on.copy()
+            on[:, arena.level.switch_lamps] = False
+            self.batch = replace(self.batch, lamps_on=on)
         self.next_seed = B
         self.inputs = _Inputs(B, use=use)
 
@@ -213,8 +215,9 @@ def _reference_arena(arena):
 
 def switch_levels() -> dict:
     """Issue 20's levels: the warehouse as shipped, the warehouse with a switch on each
-    of its two lamps (same boxes, guards and lights), and the stress layout with 30
-    switchable lamps (``make_stress_level.py --switches 30``)."""
+    of its two lamps (same boxes, guards and lights), the stress layout with 30
+    switchable lamps of its 40 (``make_stress_level.py --switches 30``), and that layout
+    with the switch lines left out (the same 40 lamps, none switchable)."""
     sys.path.insert(0, str(ROOT / "bench"))
     from make_stress_level import generate
     from umbra.game.level.loader import load_level_text
@@ -226,14 +229,21 @@ def switch_levels() -> dict:
     return {"warehouse": load_level_text(text, ROOT / "levels" / "warehouse.toml"),
             "warehouse+switches": load_level_text(switched, ROOT / "levels" / "warehouse-sw.toml"),
             "switches30": load_level_text(generate(switches=30),
-                                          ROOT / "levels" / "switches30.toml")}
+                                          ROOT / "levels" / "switches30.toml"),
+            # the same 40 lamps, boxes and guards without the switches
+            "switches30 unswitched": load_level_text(
+                "\n".join(ln for ln in generate(switches=30).splitlines()
+                          if not ln.startswith("switch = ")),
+                ROOT / "levels" / "switches30-unswitched.toml")}
 
 
 def switch_table(rounds: int, slice_s: float) -> dict:
     """Print issue 20's speed rows (one interleaved run, median of ``rounds``): the
-    warehouse with and without switches and the 30-switch level, one world stepped
-    alone, B = 1 and B = 256; inputs hold use one draw in five (the same inputs with
-    and without switches). Ratios to MiniGrid Empty-8x8, and the cost of the switches."""
+    warehouse with and without switches and the 30-switch level with and without its
+    switches, one world stepped alone, B = 1 and B = 256, and the 30-switch level at
+    B = 256 starting with every switchable lamp out (guards noticing and relighting);
+    inputs hold use one draw in five (the same inputs with and without switches).
+    Ratios to MiniGrid Empty-8x8, and the cost of the switches."""
     from umbra.game.world.arena import Arena
 
     variants = {"minigrid Empty-8x8": MiniGrid("MiniGrid-Empty-8x8-v0")}
@@ -242,15 +252,18 @@ def switch_table(rounds: int, slice_s: float) -> dict:
         variants[f"{name} single"] = Single(A, use=0.2)
         variants[f"{name} B=1"] = Batched(A, 1, use=0.2)
         variants[f"{name} B=256"] = Batched(A, 256, use=0.2)
-    variants["switches30 B=256, lamps out"] = Batched(A, 256, use=0.2, dark=True)
+        if name == "switches30":
+            variants[f"{name} B=256, lamps out"] = Batched(A, 256, use=0.2, dark=True)
     rates = measure(variants, rounds=rounds, slice_s=slice_s)
     base = rates["minigrid Empty-8x8"]
     print(f"{'variant':<36} {'ticks/s':>12} {'x Empty-8x8':>12}")
     for k, r in rates.items():
         print(f"{k:<36} {r:>12.0f} {r / base:>12.2f}")
-    for col in ("single", "B=1", "B=256"):
-        a, b = rates[f"warehouse {col}"], rates[f"warehouse+switches {col}"]
-        print(f"cost of the switches, warehouse {col}: {100 * (a / b - 1):+.1f} %")
+    for without, with_ in (("warehouse", "warehouse+switches"),
+                           ("switches30 unswitched", "switches30")):
+        for col in ("single", "B=1", "B=256"):
+            a, b = rates[f"{without} {col}"], rates[f"{with_} {col}"]
+            print(f"cost of the switches, {with_} {col}: {100 * (a / b - 1):+.1f} %")
     return rates
 
 
@@ -467,7 +480,7 @@ def main(argv=None) -> None:
         gym_table(args.rounds or 3, args.slice or 1.0)
         return
     if args.switches:
-        switch_table(args.rounds or 5, args.slice or 0.5)
+        switch_table(args.rounds or 21, args.slice or 0.15)
         return
 
     def prog(done, total, name):
