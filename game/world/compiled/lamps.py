@@ -14,8 +14,10 @@ random states on the switch levels):
 * :func:`release` and :func:`claimable`: guards going to relight a lamp drop it, give
   up on it or return (its lamp is lit), then the lamps a guard would come for;
 * :func:`notice`: the lamp each calm guard claims (view cone, view distance, line of
-  sight through boxes and the other guards' bodies; meshes in Python between two
-  kernels, as :mod:`umbra.game.world.compiled.sight` does for the player).
+  sight through boxes and the other guards' bodies): one kernel that tests only the
+  lines of sight that can change a claim; on a level with meshes it marks every
+  candidate line, the glue tests those against the meshes in Python and a second kernel
+  claims (as :mod:`umbra.game.world.compiled.sight` does for the player).
 
 The rare events that search paths (a guard at the end of its path to a switch,
 :func:`umbra.game.world.lamps.relight_path_end`) stay in Python
@@ -256,20 +258,26 @@ def claimable(tables, lamps_on, guard_lamp, abandoned) -> np.ndarray:
 def see_(look, want, state, apex, axis, cos_view, gpos, witness, eye_h, view_distance,
          boxes, body_lo, body_hi, has_mesh,
          # outputs
-         seen, pend):
-    """seen[b, g, k, p]: calm guard g of world b (``look``) sees witness point p of wanted
-    lamp k (cone, distance, boxes and bodies); ``pend`` marks those for the mesh test.
-    Returns whether any is pending."""
+         seen, new):
+    """Which wanted lamps the calm guards of the worlds ``look`` marks see (cone, view
+    distance, boxes and bodies), and (no meshes: ``has_mesh`` False) their claims into
+    ``new``: guards in level order take the first wanted lamp (file order) they see that
+    no guard took this step, so a lamp taken, or a lamp's second point once its first
+    is seen, is not tested. With meshes every candidate is marked in ``seen`` (B, G, L, 2)
+    for the glue's mesh test, and :func:`claim_` claims. Returns whether any claim."""
     B, G = state.shape
     L = want.shape[1]
-    any_pend = False
+    taken = np.zeros(L, np.bool_)
+    any_new = False
     for b in range(B):
         for g in range(G):
-            for k in range(L):
-                for p in range(2):
-                    seen[b, g, k, p] = pend[b, g, k, p] = False
+            new[b, g] = NO_LAMP
+            if has_mesh:
+                for k in range(L):
+                    seen[b, g, k, 0] = seen[b, g, k, 1] = False
         if not look[b]:
             continue
+        taken[:] = False
         for g in range(G):
             if not (state[b, g] == PATROL or state[b, g] == RETURNING):
                 continue
@@ -278,7 +286,7 @@ def see_(look, want, state, apex, axis, cos_view, gpos, witness, eye_h, view_dis
             a0, a1, a2 = a0 / n, a1 / n, a2 / n
             e0, e1, e2 = gpos[b, g, 0], eye_h, gpos[b, g, 1]
             for k in range(L):
-                if not want[b, k]:
+                if not want[b, k] or taken[k]:
                     continue
                 for p in range(2):
                     x0, x1, x2 = witness[k, p, 0], witness[k, p, 1], witness[k, p, 2]
@@ -291,23 +299,27 @@ def see_(look, want, state, apex, axis, cos_view, gpos, witness, eye_h, view_dis
                         continue
                     if blocked_(e0, e1, e2, x0, x1, x2, gpos[b], g, boxes, body_lo, body_hi):
                         continue
-                    seen[b, g, k, p] = True
                     if has_mesh:
-                        pend[b, g, k, p] = any_pend = True
-    return any_pend
+                        seen[b, g, k, p] = True
+                    else:
+                        taken[k] = True
+                        break
+                if taken[k]:
+                    new[b, g] = k
+                    any_new = True
+                    break
+    return any_new
 
 
 @njit(**JIT)
 def claim_(look, want, seen, new):
-    """Guards in level order take the first wanted lamp (file order) they see that no
-    guard took this step; returns whether any did."""
+    """The claims of :func:`see_` from ``seen`` (after the mesh test); returns whether
+    any."""
     B, G = new.shape
     L = want.shape[1]
     taken = np.zeros(L, np.bool_)
     any_new = False
     for b in range(B):
-        for g in range(G):
-            new[b, g] = NO_LAMP
         if not look[b]:
             continue
         taken[:] = False
@@ -346,14 +358,17 @@ def notice(kernels, tables, look, want, state, apex, axis, gpos):
     K = kernels
     B, G = state.shape
     L = want.shape[1]
-    seen, pend = np.empty((B, G, L, 2), bool), np.empty((B, G, L, 2), bool)
-    if see_(look, want, state, apex, axis, tables.cos_view, gpos, tables.witness, K.eye_h,
-            float(tables.view_distance), K.boxes, K.body_lo, K.body_hi, K.has_mesh, seen, pend):
-        wb, gk, lk, pk = np.nonzero(pend)
-        eyes = np.empty((len(wb), 3))
-        eyes[:, 0], eyes[:, 1], eyes[:, 2] = gpos[wb, gk, 0], K.eye_h, gpos[wb, gk, 1]
-        blk = K.occluders.mesh_blocks(eyes, tables.witness[lk, pk])
-        seen[wb[blk], gk[blk], lk[blk], pk[blk]] = False
     new = np.empty((B, G), np.int64)
-    any_new = claim_(look, want, seen, new)
-    return new, any_new
+    seen = np.empty((B, G, L, 2) if K.has_mesh else (1, 1, 1, 2), bool)
+    any_new = see_(look, want, state, apex, axis, tables.cos_view, gpos, tables.witness,
+                   K.eye_h, float(tables.view_distance), K.boxes, K.body_lo, K.body_hi,
+                   K.has_mesh, seen, new)
+    if not K.has_mesh:
+        return new, any_new
+    # The pairs boxes and bodies leave clear, against the meshes (trimesh, in Python).
+    wb, gk, lk, pk = np.nonzero(seen)
+    eyes = np.empty((len(wb), 3))
+    eyes[:, 0], eyes[:, 1], eyes[:, 2] = gpos[wb, gk, 0], K.eye_h, gpos[wb, gk, 1]
+    blk = K.occluders.mesh_blocks(eyes, tables.witness[lk, pk])
+    seen[wb[blk], gk[blk], lk[blk], pk[blk]] = False
+    return new, claim_(look, want, seen, new)
