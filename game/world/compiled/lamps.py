@@ -372,3 +372,24 @@ def notice(kernels, tables, look, want, state, apex, axis, gpos):
     blk = K.occluders.mesh_blocks(eyes, tables.witness[lk, pk])
     seen[wb[blk], gk[blk], lk[blk], pk[blk]] = False
     return new, claim_(look, want, seen, new)
+
+
+def warm_up(arena) -> None:
+    """Compile (or load from numba's cache) every lamp kernel, on one world of ``arena``
+    (any level: the kernels' argument types do not depend on it, switches or not)."""
+    from umbra.game.world.compiled.tables import kernels_of
+    from umbra.game.world.lamps import lamp_tables_of
+
+    K, T = kernels_of(arena), lamp_tables_of(arena)
+    G, L = arena.n_guards, len(arena.level.lamps)
+    on, one = np.ones((1, L), bool), np.ones(1, bool)
+    no, state = np.zeros((1, G), bool), np.zeros((1, G), np.int8)
+    gl, gpos = np.full((1, G), NO_LAMP, np.int64), np.zeros((1, G, 2))
+    use_switches(T, arena.tuning, on, ~on, gl, np.zeros((1, 2)), one, ~one, np.zeros(1),
+                 1 / 60, one)
+    heard_switch(gpos, np.zeros((1, 2)), one, 1.0)
+    darken(on, np.zeros((1, L + G, 3)))
+    release(T, one, gl, on, ~on, no, no, no, state)
+    claimable(T, on, gl, ~on)
+    notice(K, T, one, ~on, state, np.zeros((1, G, 3)), np.ones((1, G, 3)), gpos)
+    claim_(one, ~on, np.zeros((1, G, L, 2), bool), gl.copy())   # the mesh levels' claims

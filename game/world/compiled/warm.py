@@ -68,6 +68,7 @@ def warm_up(progress: Callable[[int, int, str], None] | None = None, arena=None)
     from umbra.game.level import load_level_text
     from umbra.game.world.arena import Arena
     from umbra.game.world.batch import WorldBatch
+    from umbra.game.world.compiled import lamps as lamp_kernels
     from umbra.game.world.compiled import step as compiled
     from umbra.game.world.state import DT, World, new_world_fields
 
@@ -87,6 +88,7 @@ def warm_up(progress: Callable[[int, int, str], None] | None = None, arena=None)
     sensed = compiled.perceive(batch, moved, lit, DT, playing)
     report(3, n, "events")
     compiled.events(batch, moved, lit, sensed, t, DT, playing)
+    lamp_kernels.warm_up(arena)   # the lamp rules' kernels run only on levels with switches
     # Guards' paths string-pull with a compiled line of sight (umbra.game.world.pathing).
     arena.paths.line_of_sight(np.zeros(2), np.ones(2))
     report(n, n, "ready")
