@@ -480,7 +480,7 @@ def main(argv=None) -> None:
         gym_table(args.rounds or 3, args.slice or 1.0)
         return
     if args.switches:
-        switch_table(args.rounds or 21, args.slice or 0.15)
+        switch_table(args.rounds or 40, args.slice or 0.08)
         return
 
     def prog(done, total, name):
