@@ -236,3 +236,16 @@ def test_random_lamp_states_give_the_same_bits_stage_by_stage(tmp_path):
     # not vacuous: switches were worked, lamps were dark, claims changed
     assert cm.player_switched.any() and (~cm.lamps_on).any()
     assert (out.guard_lamp != start.guard_lamp).any()
+
+
+def test_a_lamp_off_at_the_start_lights_nothing_in_the_first_worlds_of_both_forms(tmp_path):
+    # new_batch evaluates the fresh worlds' lights through the compiled lights stage,
+    # which darkens off lamps only when told a lamp may be off: a lamp with on = false
+    guards = guard_toml([(19.0, 1.0), (19.0, 2.0)], speed=0.01)   # its light points away
+    A = Arena.from_level(toml_level(tmp_path, LAMP + "on = false\n" + guards, start=tuple(UNDER)))
+    lit = Arena.from_level(toml_level(tmp_path, LAMP + guards, start=tuple(UNDER), name="lit"))
+    b = new_batch(A, range(2))
+    assert_same(WorldBatch.stack([reference.new_world_reference(A, s) for s in range(2)]), b,
+                "start")
+    assert (b.exposure == A.level.ambient).all()
+    assert (new_batch(lit, range(2)).exposure > A.level.ambient).all()
