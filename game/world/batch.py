@@ -96,9 +96,8 @@ class WorldBatch:
 
     def world(self, i: int = 0) -> World:
         """World ``i`` as a single :class:`~umbra.game.world.state.World` (arrays are views)."""
-        G = self.guard_pos.shape[1]
         n = 2 if self.player_stance[i] == STANCE_SNEAK else 3
-        plen = self.path_len[i]
+        pts = self.path_pts[i]
         # World's fields set directly (no dataclass __init__): a world is built per step.
         w = object.__new__(World)
         w.__dict__.update(
@@ -116,7 +115,8 @@ class WorldBatch:
             guard_sweep=self.guard_sweep[i], guard_searching=self.guard_searching[i],
             guard_yaw=self.guard_yaw[i], guard_sees=self.guard_sees[i],
             guard_heard=self.guard_heard[i],
-            guard_paths=tuple(self.path_pts[i, g, :plen[g]] for g in range(G)),
+            # lengths as Python ints: slicing by them is faster than by numpy scalars
+            guard_paths=tuple(pts[g, :k] for g, k in enumerate(self.path_len[i].tolist())),
             guard_wp=self.guard_wp[i], guard_lamp=self.guard_lamp[i],
             lamps_on=self.lamps_on[i], lamps_abandoned=self.lamps_abandoned[i],
             rng_state=self.rng_state[i])
