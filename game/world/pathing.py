@@ -18,6 +18,12 @@ kept on disk under the walk grid's content hash (:func:`umbra.paths.cache_dir`,
 ``paths/``). A request already answered (same start, goal and snap, to the bit) is
 returned from a memo of :data:`MEMO_SIZE` paths. The paths are those of a fresh
 search, bit for bit: the trees are scipy's own, and only the search is skipped.
+
+What follows the tree (snapping the ends to the grid, walking the tree back, string
+pulling with the exact clearance test) runs compiled
+(:mod:`umbra.game.world.compiled.paths`, a few microseconds a request); the plain-Python
+form below stays as the readable one and is selected with ``compiled=False`` or the
+environment variable ``UMBRA_PATHS=python``: the same paths, bit for bit.
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from umbra.game.world.compiled import paths as compiled_paths
 from umbra.game.world.compiled.gridline import sampled_free
 
 TREE_BUDGET = 64 * 2**20
@@ -43,6 +50,10 @@ cells, 107 KB a tree, 626 fit (313 on disk: 33 MB). A 200 m x 200 m level: up to
 MEMO_SIZE = 4096
 """Answered path requests kept per level."""
 
+PATHS = os.environ.get("UMBRA_PATHS", "compiled")
+"""The form of a path request after its tree (environment variable ``UMBRA_PATHS``):
+``compiled`` (default) or ``python``, the plain form; the same paths either way."""
+
 # Half the offsets of the 8-neighbourhood; the graph is undirected.
 _OFFSETS = ((1, 0), (0, 1), (1, 1), (1, -1))
 
@@ -54,10 +65,15 @@ class PathFinder:
     ----------
     grid : WalkGrid
         Anything with ``free`` ((nx, nz) bool, x first), ``cell``, ``to_cell``,
-        ``to_world``, ``is_free`` and ``nearest_free`` as :class:`umbra.game.level.walkgrid.WalkGrid`.
+        ``to_world``, ``is_free``, ``nearest_free`` and ``clear_segments`` as
+        :class:`umbra.game.level.walkgrid.WalkGrid`.
+    compiled : bool, optional
+        Answer requests with :mod:`umbra.game.world.compiled.paths` (default: unless
+        :data:`PATHS` is ``"python"``; only for a :class:`WalkGrid`, whose geometry the
+        kernels read), else in plain Python: the same paths.
     """
 
-    def __init__(self, grid):
+    def __init__(self, grid, compiled: bool | None = None):
         self.grid = grid
         free = np.asarray(grid.free, bool)
         self.shape = free.shape
@@ -84,6 +100,25 @@ class PathFinder:
         self._memo: OrderedDict[tuple, np.ndarray | None] = OrderedDict()
         self._routes = np.zeros((0, 2))     # patrol points whose start cells are precomputed
         self._warm = False
+        self._kernel_args = self._tables() if (PATHS != "python" if compiled is None
+                                                else compiled) else None
+
+    def _tables(self) -> tuple | None:
+        """The grid's geometry as :func:`umbra.game.world.compiled.paths.pulled` takes it
+        (None for a grid that is not a WalkGrid: the plain form answers)."""
+        g = self.grid
+        if not all(hasattr(g, k) for k in ("origin", "radius", "world_max", "polygons")):
+            return None
+        origin = np.asarray(g.origin, float)
+        lo = (origin + g.radius) - 1e-9     # clear_segments' bounds, the same float operations
+        hi = np.full(2, np.inf) if g.world_max is None else (g.world_max - g.radius) + 1e-9
+        poly = g.polygons if g.footprints else None
+        verts = np.zeros((0, 1, 2)) if poly is None else np.ascontiguousarray(poly.vertices)
+        solid = np.zeros(0, bool) if poly is None else np.ascontiguousarray(poly.solid)
+        pmin, pmax = (np.zeros((0, 2)), np.zeros((0, 2))) if poly is None else poly.bounds
+        free = np.ascontiguousarray(g.free, bool)
+        return (self.cells, origin, float(g.cell), free, lo, hi, float(g.radius), verts, solid,
+                np.ascontiguousarray(pmin), np.ascontiguousarray(pmax))
 
     @classmethod
     def from_level(cls, level, cell: float = 0.25, radius: float = 0.3) -> "PathFinder":
@@ -163,7 +198,13 @@ class PathFinder:
 
     # -- queries ----------------------------------------------------------------------
     def _node_near(self, xz, max_dist: float) -> int:
-        ij = self.grid.nearest_free(np.asarray(xz, float), max_dist=max_dist)
+        xz = np.asarray(xz, float)
+        if self._kernel_args is not None:
+            _, origin, cell, free = self._kernel_args[:4]
+            flat = compiled_paths.near_cell(float(xz[0]), float(xz[1]), float(max_dist), origin,
+                                            cell, free)
+            return -1 if flat < 0 else int(self.node.flat[flat])
+        ij = self.grid.nearest_free(xz, max_dist=max_dist)
         return -1 if ij is None else int(self.node[ij])
 
     def line_of_sight(self, a, b, samples: int | None = None) -> np.ndarray:
@@ -254,6 +295,8 @@ class PathFinder:
         pred = self.tree(src)
         if pred[dst] < 0:
             return None
+        if self._kernel_args is not None:
+            return compiled_paths.pulled(a, b, src, dst, pred, *self._kernel_args)
         chain = [dst]
         while chain[-1] != src:  # walk the predecessor tree back; tens of cells at most
             chain.append(int(pred[chain[-1]]))

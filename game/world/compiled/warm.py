@@ -89,5 +89,10 @@ def warm_up(progress: Callable[[int, int, str], None] | None = None, arena=None)
     compiled.events(batch, moved, lit, sensed, t, DT, playing)
     # Guards' paths string-pull with a compiled line of sight (umbra.game.world.pathing).
     arena.paths.line_of_sight(np.zeros(2), np.ones(2))
+    # ... and answer requests compiled (umbra.game.world.compiled.paths): one of each kind.
+    start = np.asarray(arena.level.player_start, float)
+    arena.paths.path(start, start + 0.01)
+    arena.paths.path(start, np.asarray(arena.level.guards[0].patrol[0], float)
+                     if arena.level.guards else start + 1.0)
     report(n, n, "ready")
     return time.perf_counter() - t0
