@@ -4,6 +4,7 @@ and to the per-world reference step; the occlusion broad phase changes no answer
 from __future__ import annotations
 
 import functools
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -106,6 +107,42 @@ def test_reset_where_gives_fresh_worlds_of_the_new_seeds():
     assert r.frame.tolist() == [30, 0, 30]
     assert fingerprint(r.world(1)) == fingerprint(new_world(A, seed=7))
     assert fingerprint(r.world(0)) == fingerprint(b.world(0))
+
+
+def _fields_equal(x: WorldBatch, y: WorldBatch) -> None:
+    for name, v in x.__dict__.items():
+        w = getattr(y, name)
+        if name == "rng_state":
+            assert v == w
+        elif name != "arena":
+            assert v.dtype == w.dtype and v.shape == w.shape and v.tobytes() == w.tobytes(), name
+
+
+@pytest.mark.parametrize("name", ["warehouse", "gallery"])
+def test_reset_rows_equal_worlds_built_per_seed(name, monkeypatch):
+    # Rows written from one fresh world per arena (start_rows) give the bits of fresh
+    # worlds built per seed (the fallback), guards' paths (K > 1) and lamps included.
+    from umbra.game.world import update
+
+    A = arena(name)
+    b = new_batch(A, list(range(6)))
+    rng = np.random.default_rng(5)
+    for _ in range(240):
+        a = rng.uniform(-1, 1, (6, 2)) / np.sqrt(2)
+        b = step_batch(b, np.column_stack([a, rng.random(6) < 0.3, np.zeros(6),
+                                           rng.random(6) < 0.2]))
+    G = b.path_len.shape[1]   # guards on their way somewhere: paths of up to 4 points
+    b = replace(b, path_pts=rng.uniform(0, 5, (6, G, 4, 2)), path_len=rng.integers(1, 5, (6, G)))
+    mask, seeds = np.array([True, False, True, False, False, True]), [11, 2**63 - 1, 0]
+    fast = reset_where(b, mask, seeds)
+    assert update.start_rows(A)
+    monkeypatch.setattr(update, "start_rows", lambda arena: {})
+    built = reset_where(b, mask, seeds)
+    _fields_equal(fast, built)
+    assert fast.seed.tolist() == [11, 1, 2**63 - 1, 3, 4, 0]
+    assert fingerprint(fast.world(2)) == fingerprint(new_world(A, seed=2**63 - 1))
+    with pytest.raises(ValueError, match="3 worlds to reset but 2 seeds"):
+        reset_where(b, mask, [1, 2])
 
 
 def test_stack_concat_take_round_trip():

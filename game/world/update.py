@@ -17,11 +17,11 @@ import os
 import numpy as np
 
 from umbra.game.world import reference
-from umbra.game.world.arena import Arena
-from umbra.game.world.batch import WorldBatch, check_actions
+from umbra.game.world.arena import Arena, per_arena
+from umbra.game.world.batch import WorldBatch, check_actions, pad_paths
 from umbra.game.world.compiled import step as compiled
 from umbra.game.world.player import Inputs
-from umbra.game.world.state import DT, World, check_seed, new_world_fields
+from umbra.game.world.state import DT, MAX_SEED, World, check_seed, new_world_fields
 
 STEPS = ("compiled", "reference")
 """The two forms of the step: the fast compiled one and the readable reference."""
@@ -184,12 +184,59 @@ def new_world(level, seed: int = 0) -> World:
 
 def reset_where(batch: WorldBatch, mask, seeds) -> WorldBatch:
     """``batch`` with the worlds where ``mask`` (B,) holds replaced by fresh worlds of
-    ``seeds`` (one per true entry, in order)."""
+    ``seeds`` (one per true entry, in order).
+
+    A fresh world of an arena depends on its seed only through ``seed`` and
+    ``rng_state`` (:func:`~umbra.game.world.state.new_world_fields`), so the rows are
+    written from one fresh world per arena (:func:`start_rows`, built once) and each
+    seed's generator state: no :class:`World` is built. Should an arena's fresh worlds
+    ever differ by seed in another field, :func:`start_rows` is empty and the worlds are
+    built as :func:`new_batch` builds them. Either way the same bits as ``new_batch``.
+    """
     mask = np.asarray(mask, bool)
     idx = np.nonzero(mask)[0]
     if not len(idx):
         return batch
-    fresh = new_batch(batch.arena, seeds)
-    full = np.zeros(len(batch), np.int64)
-    full[idx] = np.arange(len(idx))
-    return fresh.take(full).select(mask, batch)
+    seeds = [check_seed(s) for s in seeds]
+    if len(seeds) != len(idx):
+        raise ValueError(f"{len(idx)} worlds to reset but {len(seeds)} seeds")
+    start = start_rows(batch.arena)
+    if not start:
+        fresh = new_batch(batch.arena, seeds)
+        full = np.zeros(len(batch), np.int64)
+        full[idx] = np.arange(len(idx))
+        return fresh.take(full).select(mask, batch)
+    out = {}
+    for name, v in batch.__dict__.items():
+        if name in ("arena", "rng_state", "seed"):
+            continue
+        row = start[name]
+        if name == "path_pts" and row.shape[1] > v.shape[1]:
+            v = pad_paths(v, row.shape[1])
+        a = v.copy()   # a batch's arrays are shared with others: never written in place
+        a[idx] = row if name != "path_pts" else 0.0   # a fresh world has no path
+        out[name] = a
+    out["seed"] = batch.seed.copy()
+    out["seed"][idx] = seeds
+    states = list(batch.rng_state)
+    for i, s in zip(idx, seeds):
+        states[i] = np.random.PCG64(s).state   # new_world_fields' generator, as it starts
+    return WorldBatch.of(arena=batch.arena, rng_state=tuple(states), **out)
+
+
+def _start_rows(arena: Arena) -> dict:
+    """One fresh world's fields as batch rows (``path_pts`` (G, K, 2) all unused), or
+    an empty dict when two seeds' fresh worlds differ in a field besides ``seed`` and
+    ``rng_state``, or start with a path (then :func:`reset_where` builds worlds)."""
+    two = new_batch(arena, [0, MAX_SEED])
+    rows = {}
+    for name, v in two.__dict__.items():
+        if name in ("arena", "rng_state", "seed"):
+            continue
+        if not np.array_equal(v[0], v[1]) or (name == "path_len" and v.any()):
+            return {}
+        rows[name] = v[0]
+    return rows
+
+
+start_rows = per_arena(_start_rows)
