@@ -20,6 +20,28 @@ from umbra.game.world.compiled.sight import cone_, guard_light_
 
 
 @njit(**JIT)
+def lit_(p0, p1, p2, l0, l1, l2, R, co, reach):
+    """False only where :func:`umbra.game.world.compiled.sight.cone_` of this light is
+    exactly 0 at the point: behind the lamp, outside its outer cone, beyond its range.
+
+    ``x2`` is ``cone_``'s own arithmetic. Behind the lamp (x2 < 0) cos_t < 0 < the
+    cosine of an outer angle under 90 degrees. Otherwise the squared tests need no
+    square root or division, with a margin (1e-6, against rounding of about 1e-15) that
+    keeps every point they drop outside: cos_t = x2 / d below ``co`` (the smoothstep's
+    and a hard edge's 0), d above ``reach`` (the window's 0); a 0 factor makes the
+    product 0.0.
+    """
+    r0, r1, r2 = p0 - l0, p1 - l1, p2 - l2
+    x2 = (R[2, 0] * r0 + R[2, 1] * r1) + R[2, 2] * r2
+    if co > 0.0 and x2 < 0.0:
+        return False
+    rr = (r0 * r0 + r1 * r1) + r2 * r2
+    if rr > reach * reach * (1.0 + 1e-6):
+        return False
+    return not (co > 0.0 and x2 * x2 < co * co * rr * (1.0 - 1e-6))
+
+
+@njit(**JIT)
 def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, shape, half,
             light_h, occ, light, cs, guards, cones, solids, n_lamps,
             # outputs
@@ -31,7 +53,7 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
     apex, axis, R = np.empty((B, G, 3)), np.empty((B, G, 3)), np.empty((G, 3, 3))
     beam = np.empty((N, N))
     near = np.empty(G, np.bool_)
-    reach = cones[3]
+    co, reach = cones[0], cones[3]
     # More than half the patch's diagonal: no cell centre is farther from the centre cell's.
     spread = np.sqrt(2.0) * (half + 1.0) * cell
     for b in range(B):
@@ -69,10 +91,9 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
                 s = 0.0
                 for g in range(G):
                     v = 0.0
-                    # Behind the lamp (x2 < 0, cone_'s own arithmetic) cos_t < 0 < the
-                    # cosine of an outer angle under 90 degrees: the light is exactly 0.
-                    if near[g] and (R[g, 2, 0] * (x - apex[b, g, 0]) + R[g, 2, 1] * (light_h - apex[b, g, 1])
-                                    ) + R[g, 2, 2] * (z - apex[b, g, 2]) >= 0.0:
+                    if near[g] and lit_(x, light_h, z, apex[b, g, 0], apex[b, g, 1],
+                                        apex[b, g, 2], R[g], co[n_lamps + g],
+                                        reach[n_lamps + g]):
                         v = cone_(x, light_h, z, apex[b, g, 0], apex[b, g, 1], apex[b, g, 2],
                                   R[g], n_lamps + g, cones, c.any_hard)
                     s = v if g == 0 else s + v
