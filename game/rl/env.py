@@ -25,13 +25,18 @@ try:
 except ImportError as exc:   # pragma: no cover - the optional extra is missing
     raise ImportError("umbra.game.rl needs gymnasium: pip install 'umbra[rl]'") from exc
 
-from umbra.game.rl.observe import Reward, checked_rows, observer_of, step_outcome
+from umbra.game.rl.observe import Reward, checked_rows, observer_of
 from umbra.game.sim.episodes import load_arena
 from umbra.game.world.update import new_batch, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
 
 
 _ONE = np.ones(1, bool)
+
+
+def _first(obs: dict) -> dict:
+    """The one world's observation of a batch's (views of row 0)."""
+    return {k: v[0] for k, v in obs.items()}
 
 
 def resolve(level):
@@ -102,11 +107,12 @@ class UmbraEnv(gym.Env):
         rows = checked_rows(action)
         before = self.batch
         self.batch = step_batch(before, rows)
-        r, term, trunc = step_outcome(before, self.batch, self.reward_terms, DT, _ONE, self.max_steps)
-        return self._obs(), float(r[0]), bool(term[0]), bool(trunc[0]), self._info()
+        obs, r, term, trunc = self.observer.step(before, self.batch, self.reward_terms, DT, _ONE,
+                                                 self.max_steps)
+        return _first(obs), float(r[0]), bool(term[0]), bool(trunc[0]), self._info()
 
     def _obs(self):
-        return {k: v[0] for k, v in self.observer.observe(self.batch).items()}
+        return _first(self.observer.observe(self.batch))
 
     def _info(self):
         b = self.batch

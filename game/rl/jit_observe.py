@@ -5,8 +5,10 @@ One loop (forty numpy calls per step cost more than the step itself at one
 environment): the player's and guards' rows (computed in float64 and
 rounded to float32 as numpy's assignments round), the patch's occupancy and static light
 looked up in the padded rasters, and the guards' beams at the patch's cell centres
-(:func:`umbra.game.world.compiled.sight.guard_light_` and ``cone_``, summed in guard order).
-:func:`finish` is the rest of an environment's step: rewards and the end flags.
+(:func:`umbra.game.world.compiled.sight.guard_light_` and ``cone_``, summed in guard order);
+:func:`rest` the switchable lamps' light and the small rows; :func:`finish` the rest of an
+environment's step: rewards and the end flags; :func:`observe_all` all three in one call
+(an environment's step is one kernel call after the world's step).
 """
 
 from __future__ import annotations
@@ -102,6 +104,53 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
             for j in range(N):
                 base = np.float64(light[j0 + half + (i - half), i0 + half + (j - half)])
                 patch[b, 1, i, j] = base + beam[i, j] if G else base
+
+
+@njit(**JIT)
+def rest(ppos, stance, exposure, lamps_on, lo, cell, shape, half, exit_c, switch_xz,
+         has_switch, switch_lamps, lamp_light,
+         # outputs
+         patch, stance_o, expo_o, exit_o, lamps_o):
+    """The rest of the observation of B worlds: each switchable lamp's light raster
+    added to the patch's light channel while it is on (in lamp order, float32 sums as
+    numpy's ``+=``), the stance, the meter, the way to the exit and the lamps' rows."""
+    B, N = patch.shape[0], patch.shape[2]
+    for b in range(B):
+        stance_o[b] = stance[b]
+        expo_o[b, 0] = exposure[b]
+        exit_o[b, 0] = exit_c[0] - ppos[b, 0]
+        exit_o[b, 1] = exit_c[1] - ppos[b, 1]
+        for k in range(lamps_o.shape[1]):
+            lamps_o[b, k, 0] = 1.0 if lamps_on[b, k] else 0.0
+            lamps_o[b, k, 1] = switch_xz[k, 0] - ppos[b, 0] if has_switch[k] else 0.0
+            lamps_o[b, k, 2] = switch_xz[k, 1] - ppos[b, 1] if has_switch[k] else 0.0
+        i0 = int(min(max(np.floor((ppos[b, 0] - lo[0]) / cell), 0.0), shape[0] - 1.0))
+        j0 = int(min(max(np.floor((ppos[b, 1] - lo[1]) / cell), 0.0), shape[1] - 1.0))
+        for s in range(len(switch_lamps)):
+            if lamps_on[b, switch_lamps[s]]:
+                for i in range(N):
+                    for j in range(N):
+                        patch[b, 1, i, j] += lamp_light[s, j0 + i, i0 + j]
+
+
+@njit(**JIT)
+def observe_all(ppos, pvel, gpos, heading, state, meter, yaw, stance, exposure, lamps_on,
+                alert_at, lo, cell, shape, half, light_h, occ, light, cs, guards, cones,
+                solids, n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light,
+                # the step's outcome (score False: none, as after a reset)
+                score, before_status, after_status, frame, stepped, max_steps, terms, dt,
+                # outputs
+                player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated,
+                truncated):
+    """Everything an environment's step returns but its info, in one call:
+    :func:`observe`, :func:`rest` and (``score``) :func:`finish`."""
+    if score:
+        finish(before_status, after_status, exposure, frame, stepped, max_steps, terms, dt,
+               r, terminated, truncated)
+    observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, shape, half,
+            light_h, occ, light, cs, guards, cones, solids, n_lamps, player, grows, patch)
+    rest(ppos, stance, exposure, lamps_on, lo, cell, shape, half, exit_c, switch_xz,
+         has_switch, switch_lamps, lamp_light, patch, stance_o, expo_o, exit_o, lamps_o)
 
 
 @njit(**JIT)

@@ -49,16 +49,8 @@ import numpy as np
 from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING, WorldBatch
 
 
-def _observation(b: WorldBatch, player, guards, patch, exit_centre, lamps) -> dict:
-    """The observation dict: the kernel's arrays plus the stance, exposure, the way to
-    the exit and the lamps."""
-    return {"player": player, "stance": b.player_stance.astype(np.int64),
-            "exposure": b.exposure.astype(np.float32)[:, None], "guards": guards,
-            "patch": patch, "exit": (exit_centre - b.player_pos).astype(np.float32),
-            "lamps": lamps}
-
-
 LIGHT_HEIGHT = 0.85   # m: where the patch's light channel is measured (a body's middle)
+_NO_STEP, _NO_TERMS = np.zeros(0, bool), np.zeros(4)   # observe_all's unused step arguments
 
 
 @dataclass(frozen=True)
@@ -144,41 +136,52 @@ class Observer:
         off = np.arange(patch) - h
         self.dz, self.dx = np.meshgrid(off, off, indexing="ij")    # (N, N)
         self.offsets = np.stack([self.dx * cell, self.dz * cell], -1).reshape(-1, 2)
+        self._static = None
 
     def observe(self, b: WorldBatch) -> dict:
         """Observations of every world of ``b`` (leading axis B), in one compiled kernel
-        (:func:`umbra.game.rl.jit_observe.observe`)."""
-        from umbra.game.rl.jit_observe import observe
+        (:func:`umbra.game.rl.jit_observe.observe_all`)."""
+        return self._run(b, None, None, None, 0)[0]
+
+    def step(self, before: WorldBatch, after: WorldBatch, cfg: Reward, dt: float, stepped,
+             max_steps: int):
+        """(observations of ``after``, reward (B,), terminated (B,), truncated (B,)) of
+        the step ``before -> after`` in one kernel call: :meth:`observe` and
+        :func:`step_outcome`'s numbers."""
+        return self._run(after, before, cfg, np.asarray(stepped, bool), max_steps, dt)
+
+    def _run(self, b: WorldBatch, before, cfg, stepped, max_steps: int, dt: float = 0.0):
+        from umbra.game.rl.jit_observe import observe_all
+
+        if self._static is None:
+            self._static = self._tables()
+        B, G, N, L = len(b), self.arena.n_guards, self.patch, len(self.has_switch)
+        obs = {"player": np.empty((B, 4), np.float32), "stance": np.empty(B, np.int64),
+               "exposure": np.empty((B, 1), np.float32),
+               "guards": np.empty((B, G, 6), np.float32),
+               "patch": np.empty((B, 2, N, N), np.float32),
+               "exit": np.empty((B, 2), np.float32), "lamps": np.empty((B, L, 3), np.float32)}
+        r, term, trunc = np.empty(B), np.empty(B, bool), np.empty(B, bool)
+        score = before is not None
+        observe_all(b.player_pos, b.player_vel, b.guard_pos, b.guard_heading, b.guard_state,
+                    b.guard_meter, b.guard_yaw, b.player_stance, b.exposure, b.lamps_on,
+                    *self._static, score, (before if score else b).status, b.status, b.frame,
+                    stepped if score else _NO_STEP, int(max_steps),
+                    cfg.terms if score else _NO_TERMS, float(dt), obs["player"],
+                    obs["guards"], obs["patch"], obs["stance"], obs["exposure"], obs["exit"],
+                    obs["lamps"], r, term, trunc)
+        return obs, r, term, trunc
+
+    def _tables(self) -> tuple:
+        """The kernel's static arguments (built at the first observation: the kernels'
+        tables of the arena and this observer's rasters)."""
         from umbra.game.world.compiled.tables import kernels_of
 
         K = kernels_of(self.arena)
-        B, G, N = len(b), self.arena.n_guards, self.patch
-        player, guards = np.empty((B, 4), np.float32), np.empty((B, G, 6), np.float32)
-        patch = np.empty((B, 2, N, N), np.float32)
-        observe(b.player_pos, b.player_vel, b.guard_pos, b.guard_heading, b.guard_state,
-                b.guard_meter, b.guard_yaw, float(self.arena.tuning.alert_at), self.lo,
-                self.cell, self._shape, N // 2, LIGHT_HEIGHT, self.occ, self.light,
-                K.constants(1.0), K.guards, K.cones, K.solids, K.n_lamps, player, guards, patch)
-        if len(self.switch_lamps):
-            self._lamp_patch(b, patch)
-        lamps = np.zeros((B, len(self.has_switch), 3), np.float32)
-        lamps[..., 0] = b.lamps_on
-        rel = self.switch_xz[None] - b.player_pos[:, None, :]
-        lamps[..., 1:] = np.where(self.has_switch[None, :, None], rel, 0.0)
-        return _observation(b, player, guards, patch, self.exit_centre, lamps)
-
-    def _lamp_patch(self, b: WorldBatch, patch) -> None:
-        """Add the switchable lamps that are on to the patch's light channel (in place)."""
-        h = self.patch // 2
-        ij = np.floor((b.player_pos - self.lo) / self.cell)
-        ij = np.minimum(np.maximum(ij, 0.0), np.array(self.shape) - 1.0).astype(np.int64)
-        rows = ij[:, 1, None, None] + h + self.dz                  # (B, N, N), padded raster
-        cols = ij[:, 0, None, None] + h + self.dx
-        on = b.lamps_on[:, self.switch_lamps]                      # (B, S)
-        for s in range(len(self.switch_lamps)):
-            if on[:, s].any():
-                add = self.lamp_light[s][rows, cols]
-                patch[:, 1] += np.where(on[:, s, None, None], add, np.float32(0.0))
+        return (float(self.arena.tuning.alert_at), self.lo, self.cell, self._shape,
+                self.patch // 2, LIGHT_HEIGHT, self.occ, self.light, K.constants(1.0), K.guards,
+                K.cones, K.solids, K.n_lamps, self.exit_centre, self.switch_xz, self.has_switch,
+                self.switch_lamps, self.lamp_light)
 
     def spaces(self):
         """(observation space, action space) of one world."""

@@ -23,7 +23,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from umbra.game.rl.env import resolve
-from umbra.game.rl.observe import Reward, checked_rows, observer_of, step_outcome, vector_seeds
+from umbra.game.rl.observe import Reward, checked_rows, observer_of, vector_seeds
 from umbra.game.world.update import new_batch, reset_where, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
 
@@ -78,11 +78,11 @@ class UmbraVectorEnv(VectorEnv):
         if self._autoreset.any():
             fresh = [self._draw(i) for i in np.nonzero(self._autoreset)[0]]
             after = reset_where(after, self._autoreset, fresh)
-        r, terminated, truncated = step_outcome(before, after, self.reward_terms, DT, stepping,
-                                                self.max_steps)
+        obs, r, terminated, truncated = self.observer.step(before, after, self.reward_terms, DT,
+                                                           stepping, self.max_steps)
         self.batch = after
         self._autoreset = terminated | truncated
-        return self.observer.observe(after), r, terminated, truncated, self._infos()
+        return obs, r, terminated, truncated, self._infos()
 
     def _infos(self):
         b = self.batch
