@@ -28,6 +28,9 @@ from umbra.game.world.update import new_batch, reset_where, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
 
 
+_STATUS_NAMES = np.array(STATUSES, dtype=object)   # status code -> name, for the infos
+
+
 class UmbraVectorEnv(VectorEnv):
     """N worlds of one level; parameters as :class:`umbra.game.rl.env.UmbraEnv` plus ``num_envs``."""
 
@@ -87,6 +90,6 @@ class UmbraVectorEnv(VectorEnv):
     def _infos(self):
         b = self.batch
         ones = np.ones(self.num_envs, bool)
-        status = np.array([STATUSES[s] for s in b.status], dtype=object)
+        status = _STATUS_NAMES[b.status]
         return {"world_seed": b.seed.copy(), "_world_seed": ones, "frame": b.frame.copy(),
                 "_frame": ones, "status": status, "_status": ones.copy()}

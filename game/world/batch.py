@@ -205,7 +205,7 @@ class WorldBatch:
             if f.name == "arena":
                 continue
             if f.name == "rng_state":
-                out[f.name] = tuple(x if m else y for x, y, m in zip(a, b, mask))
+                out[f.name] = _pick(a, b, mask)
             elif f.name == "path_pts" and a.shape != b.shape:
                 K = max(a.shape[2], b.shape[2])
                 out[f.name] = np.where(mask[:, None, None, None], pad_paths(a, K), pad_paths(b, K))
@@ -241,6 +241,18 @@ class WorldBatch:
             else:
                 out[f.name] = np.concatenate(vals)
         return cls(arena=batches[0].arena, **out)
+
+
+def _pick(a: tuple, b: tuple, mask: np.ndarray) -> tuple:
+    """``a[i]`` where ``mask[i]`` else ``b[i]``, starting from the side most rows take
+    (a step leaves most worlds playing: a few rows are replaced, not every one read)."""
+    if 2 * int(np.count_nonzero(mask)) >= len(mask):
+        out, src, rows = list(a), b, np.flatnonzero(~mask)
+    else:
+        out, src, rows = list(b), a, np.flatnonzero(mask)
+    for i in rows.tolist():
+        out[i] = src[i]
+    return tuple(out)
 
 
 # -- inputs ---------------------------------------------------------------------------
