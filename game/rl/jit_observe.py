@@ -18,15 +18,17 @@ from numba import njit
 
 from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING
 from umbra.game.world.compiled.common import JIT
+from umbra.game.world.compiled.common import max_, min_
 from umbra.game.world.compiled.sight import cone_, guard_light_
 
 
 @njit(**JIT)
-def lit_(p0, p1, p2, l0, l1, l2, R, co, reach):
+def lit_(p0, p1, p2, l0, l1, l2, n0, n1, n2, co, reach):
     """False only where :func:`umbra.game.world.compiled.sight.cone_` of this light is
     exactly 0 at the point: behind the lamp, outside its outer cone, beyond its range.
 
-    ``x2`` is ``cone_``'s own arithmetic. Behind the lamp (x2 < 0) cos_t < 0 < the
+    ``x2`` is ``cone_``'s own arithmetic (``n`` is the frame's last row, the axis;
+    scalars, not a view of the frame: a view costs a reference count per cell). Behind the lamp (x2 < 0) cos_t < 0 < the
     cosine of an outer angle under 90 degrees. Otherwise the squared tests need no
     square root or division, with a margin (1e-6, against rounding of about 1e-15) that
     keeps every point they drop outside: cos_t = x2 / d below ``co`` (the smoothstep's
@@ -34,13 +36,29 @@ def lit_(p0, p1, p2, l0, l1, l2, R, co, reach):
     product 0.0.
     """
     r0, r1, r2 = p0 - l0, p1 - l1, p2 - l2
-    x2 = (R[2, 0] * r0 + R[2, 1] * r1) + R[2, 2] * r2
+    x2 = (n0 * r0 + n1 * r1) + n2 * r2
     if co > 0.0 and x2 < 0.0:
         return False
     rr = (r0 * r0 + r1 * r1) + r2 * r2
     if rr > reach * reach * (1.0 + 1e-6):
         return False
     return not (co > 0.0 and x2 * x2 < co * co * rr * (1.0 - 1e-6))
+
+
+@njit(**JIT)
+def reaches_(cx, cy, cz, rho, l0, l1, l2, n0, n1, n2, co):
+    """False only where a light's cone (apex l, unit axis n, outer cosine ``co``) misses
+    the ball of radius ``rho`` about c: the angle from the axis to c is more than the
+    cone's half angle plus the ball's angular radius (a margin of 1e-6 rad, against
+    rounding of about 1e-15: no point the light reaches is left out)."""
+    if co <= 0.0:
+        return True
+    d0, d1, d2 = cx - l0, cy - l1, cz - l2
+    dist = np.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
+    if dist <= rho:
+        return True
+    cos_phi = min_(max_(((n0 * d0 + n1 * d1) + n2 * d2) / dist, -1.0), 1.0)
+    return np.arccos(cos_phi) <= np.arccos(min_(co, 1.0)) + np.arcsin(rho / dist) + 1e-6
 
 
 @njit(**JIT)
@@ -83,6 +101,11 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
             near[g] = ex * ex + ez * ez <= far * far
             if near[g]:
                 guard_light_(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R[g])
+                # The patch's cell centres lie in a ball about its centre cell's (at
+                # light_h) of radius `spread`: a cone that misses it lights none.
+                near[g] = reaches_(cx, light_h, cz, spread, apex[b, g, 0], apex[b, g, 1],
+                                   apex[b, g, 2], R[g, 2, 0], R[g, 2, 1], R[g, 2, 2],
+                                   co[n_lamps + g])
         for i in range(N):
             row = j0 + half + (i - half)
             for j in range(N):
@@ -94,8 +117,8 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
                 for g in range(G):
                     v = 0.0
                     if near[g] and lit_(x, light_h, z, apex[b, g, 0], apex[b, g, 1],
-                                        apex[b, g, 2], R[g], co[n_lamps + g],
-                                        reach[n_lamps + g]):
+                                        apex[b, g, 2], R[g, 2, 0], R[g, 2, 1], R[g, 2, 2],
+                                        co[n_lamps + g], reach[n_lamps + g]):
                         v = cone_(x, light_h, z, apex[b, g, 0], apex[b, g, 1], apex[b, g, 2],
                                   R[g], n_lamps + g, cones, c.any_hard)
                     s = v if g == 0 else s + v
