@@ -62,6 +62,30 @@ def reaches_(cx, cy, cz, rho, l0, l1, l2, n0, n1, n2, co):
 
 
 @njit(**JIT)
+def beams_(b, i0, j0, lo, cell, half, light_h, apex, R, near, n_lamps, cones, any_hard, beam):
+    """The beams of world b's guards marked ``near`` at the patch's cell centres into
+    ``beam`` (N, N): each guard's :func:`umbra.game.world.compiled.sight.cone_` where
+    :func:`lit_` allows, summed in guard order (0.0 + v is v for the v >= 0 here, so
+    starting from 0 is the sum's first term)."""
+    N = beam.shape[0]
+    co, reach = cones[0], cones[3]
+    beam[:, :] = 0.0
+    for g in range(near.shape[0]):
+        if not near[g]:
+            continue
+        l0, l1, l2 = apex[b, g, 0], apex[b, g, 1], apex[b, g, 2]
+        n0, n1, n2 = R[g, 2, 0], R[g, 2, 1], R[g, 2, 2]
+        k = n_lamps + g
+        ck, rk, Rg = co[k], reach[k], R[g]
+        for i in range(N):
+            z = lo[1] + (((j0 + half + (i - half)) - half) + 0.5) * cell
+            for j in range(N):
+                x = lo[0] + (((i0 + half + (j - half)) - half) + 0.5) * cell
+                if lit_(x, light_h, z, l0, l1, l2, n0, n1, n2, ck, rk):
+                    beam[i, j] += cone_(x, light_h, z, l0, l1, l2, Rg, k, cones, any_hard)
+
+
+@njit(**JIT)
 def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, shape, half,
             light_h, occ, light, cs, guards, cones, solids, n_lamps,
             # outputs
@@ -73,7 +97,7 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
     apex, axis, R = np.empty((B, G, 3)), np.empty((B, G, 3)), np.empty((G, 3, 3))
     beam = np.empty((N, N))
     near = np.empty(G, np.bool_)
-    co, reach = cones[0], cones[3]
+    co, reach = cones[0], cones[3]   # outer cosines, ranges
     # More than half the patch's diagonal: no cell centre is farther from the centre cell's.
     spread = np.sqrt(2.0) * (half + 1.0) * cell
     for b in range(B):
@@ -109,20 +133,9 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
         for i in range(N):
             row = j0 + half + (i - half)
             for j in range(N):
-                col = i0 + half + (j - half)
-                patch[b, 0, i, j] = occ[row, col]
-                x = lo[0] + ((col - half) + 0.5) * cell
-                z = lo[1] + ((row - half) + 0.5) * cell
-                s = 0.0
-                for g in range(G):
-                    v = 0.0
-                    if near[g] and lit_(x, light_h, z, apex[b, g, 0], apex[b, g, 1],
-                                        apex[b, g, 2], R[g, 2, 0], R[g, 2, 1], R[g, 2, 2],
-                                        co[n_lamps + g], reach[n_lamps + g]):
-                        v = cone_(x, light_h, z, apex[b, g, 0], apex[b, g, 1], apex[b, g, 2],
-                                  R[g], n_lamps + g, cones, c.any_hard)
-                    s = v if g == 0 else s + v
-                beam[i, j] = s
+                patch[b, 0, i, j] = occ[row, i0 + half + (j - half)]
+        beams_(b, i0, j0, lo, cell, half, light_h, apex, R, near, n_lamps, cones, c.any_hard,
+               beam)
         for i in range(N):
             for j in range(N):
                 base = np.float64(light[j0 + half + (i - half), i0 + half + (j - half)])
