@@ -199,19 +199,26 @@ class WorldBatch:
             return self
         if not mask.any():
             return other
+        rows = np.flatnonzero(~mask)   # usually a few: a step leaves most worlds playing
         out = {}
         for f in fields(self):
             a, b = getattr(self, f.name), getattr(other, f.name)
             if f.name == "arena":
                 continue
-            if f.name == "rng_state":
+            if a is b:                 # a field the step passed through: nothing to pick
+                out[f.name] = a
+            elif f.name == "rng_state":
                 out[f.name] = _pick(a, b, mask)
             elif f.name == "path_pts" and a.shape != b.shape:
                 K = max(a.shape[2], b.shape[2])
                 out[f.name] = np.where(mask[:, None, None, None], pad_paths(a, K), pad_paths(b, K))
+            elif a.dtype == b.dtype and a.shape == b.shape:
+                v = a.copy()           # np.where's values, writing only the rows of other
+                v[rows] = b[rows]
+                out[f.name] = v
             else:
                 out[f.name] = np.where(mask.reshape((-1,) + (1,) * (a.ndim - 1)), a, b)
-        return replace(self, **out)
+        return WorldBatch.of(arena=self.arena, **out)
 
     def take(self, index) -> "WorldBatch":
         """The worlds at ``index`` (an int array or slice) as a new batch."""
