@@ -206,7 +206,7 @@ def reset_where(batch: WorldBatch, mask, seeds) -> WorldBatch:
         full = np.zeros(len(batch), np.int64)
         full[idx] = np.arange(len(idx))
         return fresh.take(full).select(mask, batch)
-    out = {}
+    out, rows = {}, idx.tolist()
     for name, v in batch.__dict__.items():
         if name in ("arena", "rng_state", "seed"):
             continue
@@ -214,7 +214,9 @@ def reset_where(batch: WorldBatch, mask, seeds) -> WorldBatch:
         if name == "path_pts" and row.shape[1] > v.shape[1]:
             v = pad_paths(v, row.shape[1])
         a = v.copy()   # a batch's arrays are shared with others: never written in place
-        a[idx] = row if name != "path_pts" else 0.0   # a fresh world has no path
+        fresh = row if name != "path_pts" else 0.0    # a fresh world has no path
+        for i in rows:     # a few rows: plain indexing costs less than a fancy index
+            a[i] = fresh
         out[name] = a
     out["seed"] = batch.seed.copy()
     out["seed"][idx] = seeds
