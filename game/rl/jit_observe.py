@@ -27,13 +27,13 @@ def lit_(p0, p1, p2, l0, l1, l2, n0, n1, n2, co, reach):
     """False only where :func:`umbra.game.world.compiled.sight.cone_` of this light is
     exactly 0 at the point: behind the lamp, outside its outer cone, beyond its range.
 
-    ``x2`` is ``cone_``'s own arithmetic (``n`` is the frame's last row, the axis;
-    scalars, not a view of the frame: a view costs a reference count per cell). Behind the lamp (x2 < 0) cos_t < 0 < the
-    cosine of an outer angle under 90 degrees. Otherwise the squared tests need no
-    square root or division, with a margin (1e-6, against rounding of about 1e-15) that
-    keeps every point they drop outside: cos_t = x2 / d below ``co`` (the smoothstep's
-    and a hard edge's 0), d above ``reach`` (the window's 0); a 0 factor makes the
-    product 0.0.
+    ``x2`` is ``cone_``'s own arithmetic (``n`` is the frame's last row, the axis, as
+    scalars, not a view of the frame: a view costs a reference count per cell). Behind
+    the lamp (x2 < 0) cos_t < 0 < the cosine of an outer angle under 90 degrees.
+    Otherwise the squared tests need no square root or division, with a margin (1e-6,
+    against rounding of about 1e-15) that keeps every point they drop outside: cos_t =
+    x2 / d below ``co`` (the smoothstep's and a hard edge's 0), d above ``reach`` (the
+    window's 0); a 0 factor makes the product 0.0.
     """
     r0, r1, r2 = p0 - l0, p1 - l1, p2 - l2
     x2 = (n0 * r0 + n1 * r1) + n2 * r2
