@@ -261,8 +261,11 @@ class PathFinder:
                     return lo + int(np.nonzero(vis)[0].max())
         return 0
 
-    def path(self, a, b, snap: float = 1.5) -> np.ndarray | None:
+    def path(self, a, b, snap: float = 1.5, memo: bool = True) -> np.ndarray | None:
         """Smoothed walking path from floor point ``a`` to ``b``.
+
+        ``memo=False`` answers without the memo of requests (reading or filling it):
+        the same path, at a request's own cost (``bench/paths.py``).
 
         Returns
         -------
@@ -274,6 +277,8 @@ class PathFinder:
         """
         a = np.asarray(a, float)
         b = np.asarray(b, float)
+        if not memo:
+            return self._search(a, b, snap)
         key = (a.tobytes(), b.tobytes(), float(snap))
         if key in self._memo:
             self._memo.move_to_end(key)
