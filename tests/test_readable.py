@@ -3,7 +3,6 @@ guards show their facing and (toggle) what they can see, the camera frames ahead
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -166,8 +165,8 @@ max = [8.3, 3.0, 8.0]
     assert np.max(inner[low, 0]) == pytest.approx(8.0)        # and they reach it
 
 
-def test_hud_draws_facing_and_exit_pointer(tmp_path):
-    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+def test_hud_draws_facing_and_exit_pointer(tmp_path, monkeypatch):
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")   # fonts only; never leaks into a later window
     pygame = pytest.importorskip("pygame")
     pygame.font.init()
     from umbra.engine.frame import Camera
@@ -261,9 +260,9 @@ def test_reload_rebuilds_what_the_renderer_cached(gl_ctx, tmp_path, change):
         fresh.release()
 
 
-def test_a_reload_error_wraps_inside_a_small_window(tmp_path):
+def test_a_reload_error_wraps_inside_a_small_window(tmp_path, monkeypatch):
     """The F5 error (a long path, a field, a message) stays inside a 640x360 window."""
-    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")   # fonts only; never leaks into a later window
     import pygame
 
     pygame.font.init()
