@@ -163,6 +163,36 @@ def test_results_keys():
     assert "next level" not in lost.keys_line()
 
 
+def test_the_caught_panel_moves_aside_from_the_sight_line(monkeypatch):
+    """The results panel leaves the catching guard's sight line in view: drawn over a
+    white frame, every pixel of a sight line through the middle stays lit (the panel
+    is dark), and without a line the panel covers the middle."""
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")   # fonts only
+    pygame = pytest.importorskip("pygame")
+    pygame.font.init()
+    from umbra.game.view.results import draw_results, panel_x
+
+    size = (960, 540)
+    fonts = (pygame.font.Font(None, 24), pygame.font.Font(None, 44))
+    r = Result("k", "Granary", "caught", 5.5, 1, 0.62, 0, None, False, caught_by="hall-keeper saw you from 0.6 m")
+    line = np.array([[470.0, 250.0], [500.0, 300.0]])
+    frames = {}
+    for name, avoid in (("aside", line), ("middle", None)):
+        white = pygame.Surface(size)
+        white.fill((255, 255, 255))
+        surf = pygame.Surface(size)
+        draw_results(surf, fonts, r, size, white, avoid)
+        frames[name] = pygame.surfarray.array3d(surf)          # (w, h, 3)
+    on_line = np.linspace(line[0], line[1], 9).astype(int)
+    lit = frames["aside"][on_line[:, 0], on_line[:, 1], 0]
+    assert lit.min() > 100                                      # darkened white, no panel
+    assert frames["middle"][485, 275, 0] < 40                   # the panel covers the middle
+    assert panel_x(size, 300, 200, None) == 330
+    assert panel_x(size, 300, 200, line) != 330
+    # a line across the whole screen cannot be avoided: the panel stays in the middle
+    assert panel_x(size, 300, 200, np.array([[0.0, 270.0], [960.0, 270.0]])) == 330
+
+
 def test_gamepad_stick_and_buttons_are_keys():
     pad = Gamepad()
     assert pad.axis(1, -0.9) == [("down", "up")]

@@ -19,7 +19,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from umbra.game.view.caught import catcher, caught_line
+from umbra.game.view.caught import catcher, caught_line, sight_ends
 from umbra.game.view.hud import light_meter_fraction
 from umbra.game.view.level_hooks import LevelHooks, solo_hooks
 from umbra.game.view.menu import Menu, draw_menu
@@ -159,9 +159,11 @@ class Game:
             self.store.save(self.progress)
         return action
 
-    def results_screen(self, result: Result, background):
+    def results_screen(self, result: Result, last):
+        """The results over ``last``: the run's last frame and its sight line (see :meth:`grab`)."""
+        background, avoid = last
         return self.static_screen(
-            "results", lambda s: draw_results(s, self.hud.fonts, result, self.window.size, background),
+            "results", lambda s: draw_results(s, self.hud.fonts, result, self.window.size, background, avoid),
             lambda k: result_key(result, k))
 
     def play_level(self, path: Path, key: str, entry=None):
@@ -200,7 +202,7 @@ class Game:
         try:
             while session.frame():
                 pass
-            background = self.grab(session)
+            last = self.grab(session)
         finally:
             log = session.log()
             session.close(keep_window=True)
@@ -212,19 +214,22 @@ class Game:
             self.quit = True
         if world.status not in ("escaped", "caught"):
             return None
-        return self.result_of(key, world, hooks.stats, background)
+        return self.result_of(key, world, hooks.stats, last)
 
     def grab(self, session):
-        """The run's last frame (HUD included) as a pygame surface, for the results."""
+        """The run's last frame (HUD included) as a pygame surface, for the results, and
+        the caught run's sight line on it (:func:`sight_ends`; None otherwise), which the
+        results panel keeps in view."""
         import pygame
 
         camera = session.update_camera(0.0)
         session.draw(camera)
         w, h = session.size
         data = self.window.ctx.screen.read(viewport=(0, 0, w, h), components=3, alignment=1)
-        return pygame.image.frombytes(data, (w, h), "RGB", True)
+        return (pygame.image.frombytes(data, (w, h), "RGB", True),
+                sight_ends(session.world, camera, (w, h)))
 
-    def result_of(self, key: str, world, stats, background):
+    def result_of(self, key: str, world, stats, last):
         best_before, beaten = self.progress.record_run(key, world.status, float(world.time))
         self.store.save(self.progress)
         g = catcher(world)
@@ -236,7 +241,7 @@ class Game:
                    caught_by=caught_line(world, g) if world.status == "caught" and g >= 0 else "",
                    has_next=nxt is not None)
         self.runs[-1]["result"] = r.to_json()
-        return r, background
+        return r, last
 
     # -- the loop ------------------------------------------------------------------------
     def run(self) -> None:
@@ -257,8 +262,8 @@ class Game:
             if out is None or self.quit:
                 action = None
                 continue
-            result, background = out
-            choice = self.results_screen(result, background)
+            result, last = out
+            choice = self.results_screen(result, last)
             if choice == "next":
                 action = ("play", self.campaign.next_after(result.key).key)
             elif choice != "retry":   # retry: the same action again

@@ -27,20 +27,28 @@ def caught_line(world, g: int) -> str:
     return f"{world.level.guards[g].name} saw you from {d:.1f} m"
 
 
-def draw_caught(surface, font, world, camera, size) -> bool:
-    """Draw the catching guard's sight line (eye to the player's centre); False if none."""
-    import pygame
-
+def sight_ends(world, camera, size) -> np.ndarray | None:
+    """Screen pixels (2, 2) of the catching guard's eye and the player's centre, or None
+    (not caught, no catcher, or an end behind the camera)."""
     g = catcher(world)
     if world.status != "caught" or g < 0:
-        return False
+        return None
     eye_h = world.tuning.guard_eye_height
     a = [world.guard_pos[g, 0], eye_h, world.guard_pos[g, 1]]
     b = [world.player_pos[0], 0.9, world.player_pos[1]]
     px, front = project(np.array([a, b], float), camera, size)
-    if not front.all():
+    return px if front.all() else None
+
+
+def draw_caught(surface, font, world, camera, size) -> bool:
+    """Draw the catching guard's sight line (eye to the player's centre); False if none."""
+    import pygame
+
+    ends = sight_ends(world, camera, size)
+    if ends is None:
         return False
-    (x0, y0), (x1, y1) = px
+    g = catcher(world)
+    (x0, y0), (x1, y1) = ends
     pygame.draw.line(surface, (255, 60, 40, 235), (int(x0), int(y0)), (int(x1), int(y1)), 4)
     pygame.draw.circle(surface, (255, 60, 40, 235), (int(x0), int(y0)), 9, 3)
     text = font.render(caught_line(world, g), True, (255, 140, 120))

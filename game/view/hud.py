@@ -359,7 +359,9 @@ def _draw_messages(surface, fonts, world, size, message, error, paused) -> None:
         lines = [("PAUSED", (230, 230, 230)), ("Esc to quit, any other key to resume", (230, 230, 230))]
     if message and not lines:
         lines = [(message, (230, 230, 230))]
-    y = h // 2 - 40
+    # The camera keeps the player at the centre: an end's banner sits below it, so the
+    # caught run's sight line (guard to player) stays in view.
+    y = int(h * 0.68) if world.status in ("caught", "escaped") else h // 2 - 40
     for i, (text, colour) in enumerate(lines):
         font = big if i == 0 else small
         r = font.render(text, True, colour)

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class Result:
@@ -64,8 +66,30 @@ def result_key(result: Result, name: str) -> str | None:
     return None
 
 
-def draw_results(surface, fonts, result: Result, size, background=None) -> None:
-    """Paint the screen: the last frame darkened, a panel with the numbers and the keys."""
+def panel_x(size, pw: int, ph: int, avoid=None) -> int:
+    """Left edge of a ``pw`` x ``ph`` panel centred vertically: the middle of the screen,
+    or, when that would cover the segment ``avoid`` ((2, 2) screen pixels: the catching
+    guard's sight line), the middle, right or left place that covers least of it (the
+    earlier on a tie)."""
+    w, h = size
+    middle = w // 2 - pw // 2
+    if avoid is None:
+        return middle
+    pts = np.linspace(avoid[0], avoid[1], 17)
+    py = h // 2 - ph // 2
+    covered = []
+    for px in (middle, w - pw - 24, 24):
+        inside = ((pts[:, 0] > px - 12) & (pts[:, 0] < px + pw + 12)
+                  & (pts[:, 1] > py - 12) & (pts[:, 1] < py + ph + 12))
+        covered.append((int(inside.sum()), len(covered), px))
+    return min(covered)[2]
+
+
+def draw_results(surface, fonts, result: Result, size, background=None, avoid=None) -> None:
+    """Paint the screen: the last frame darkened, a panel with the numbers and the keys.
+
+    ``avoid``: the caught run's sight line on screen ((2, 2) pixels, see
+    :func:`umbra.game.view.caught.sight_ends`); the panel moves aside to leave it in view."""
     import pygame
 
     w, h = size
@@ -85,13 +109,14 @@ def draw_results(surface, fonts, result: Result, size, background=None) -> None:
     keys = small.render(result.keys_line(), True, (190, 185, 170))
     pw = max([head.get_width(), keys.get_width()] + [t.get_width() for t in lines]) + 60
     ph = head.get_height() + 26 * len(lines) + keys.get_height() + 60
-    px, py = w // 2 - pw // 2, h // 2 - ph // 2
+    px, py = panel_x(size, pw, ph, avoid), h // 2 - ph // 2
+    mid = px + pw // 2
     pygame.draw.rect(surface, (10, 10, 14, 215), (px, py, pw, ph), border_radius=8)
     pygame.draw.rect(surface, (120, 110, 90, 230), (px, py, pw, ph), 2, border_radius=8)
     y = py + 18
-    surface.blit(head, (w // 2 - head.get_width() // 2, y))
+    surface.blit(head, (mid - head.get_width() // 2, y))
     y += head.get_height() + 10
     for t in lines:
-        surface.blit(t, (w // 2 - t.get_width() // 2, y))
+        surface.blit(t, (mid - t.get_width() // 2, y))
         y += 26
-    surface.blit(keys, (w // 2 - keys.get_width() // 2, y + 12))
+    surface.blit(keys, (mid - keys.get_width() // 2, y + 12))
