@@ -17,6 +17,9 @@
 #ifndef UP_NORMALS
 #define UP_NORMALS 1
 #endif
+#ifndef SRGB_FAST
+#define SRGB_FAST 0
+#endif
 #ifndef LIGHTS_INLINE
 #define LIGHTS_INLINE 0
 #endif
@@ -144,7 +147,11 @@ void main() {
         hdr += texture(u_volumetric, (vec2(px) + 0.5) / vec2(textureSize(u_albedo, 0))).rgb;
     }
 #endif
+#if SRGB_FAST
+    vec3 srgb = linear_to_srgb_fast(tonemap_aces(hdr * u_exposure));
+#else
     vec3 srgb = linear_to_srgb(tonemap_aces(hdr * u_exposure));
+#endif
     // +-1/2 LSB triangular dither: the dark, smooth AO gradients would band in 8 bits.
     float d = seed_random(gl_FragCoord.xy, RANDOM_K1) + seed_random(gl_FragCoord.xy, RANDOM_K2) - 1.0;
     f_color = vec4(srgb + d / 255.0, 1.0);

@@ -2,7 +2,12 @@
 // HDR target. E(x) = I * A * D comes from common/cone.glsl (the mirror of engine/cone.py),
 // evaluated in the light's frame (apex at the origin) so large coordinates do not cancel.
 // Second output (target "shadow"): x += visibility, y += 1 for points inside the cone,
-// so x / y is the shadow-map visibility where one light covers a pixel.
+// so x / y is the shadow-map visibility where one light covers a pixel. SPOT_STATS 0
+// (RenderSettings.shadow_stats off): no second output, one blended target less per
+// fragment (the game never reads it; `umbra render --view shadow` and tests do).
+#ifndef SPOT_STATS
+#define SPOT_STATS 1
+#endif
 #include "common/camera.glsl"
 #include "common/cone.glsl"
 #include "common/shadow.glsl"
@@ -26,7 +31,9 @@ uniform vec3 u_color;
 uniform float u_texel_angle;  // shadow-map texel size at distance 1 from the apex
 
 layout(location = 0) out vec4 f_direct;
+#if SPOT_STATS
 layout(location = 1) out vec4 f_shadow;
+#endif
 
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
@@ -42,5 +49,7 @@ void main() {
     vec3 Pw = (u_inv_view * vec4(Pn, 1.0)).xyz;
     float vis = shadow_visibility_pcf(u_shadow_map, u_light_view_proj, Pw, SHADOW_PCF);
     f_direct = vec4(u_color * (e * vis), 0.0);
+#if SPOT_STATS
     f_shadow = vec4(vis, 1.0, 0.0, 0.0);
+#endif
 }

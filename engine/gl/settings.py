@@ -114,6 +114,14 @@ class RenderSettings:
         :data:`~umbra.engine.gl.passes.blur.UPSCALE_BLUR_FROM` times smaller than its
         output (``Renderer.output_size``), since each AO texel's noise then covers
         more window pixels (the dotted line along wall bases); 0: never.
+    shadow_stats : bool
+        The spotlight pass also adds each cone's shadow-map visibility and coverage into
+        ``shadow`` (``umbra render --view shadow``, tests); off in the presets: a second
+        blended target per lit fragment that a frame of the game never reads.
+    fast_srgb : bool
+        The resolve's sRGB encoding from three square roots instead of ``pow``
+        (``SRGB_FAST`` of resolve.frag, within 0.012 of an 8-bit level of the exact curve;
+        :data:`~umbra.engine.gl.passes.resolve.SRGB_FIT`).
     lighting : str
         ``"deferred"``: each spotlight's cone volume is drawn into ``direct``, which the
         resolve reads. ``"one_pass"``: the resolve shades every pixel with the visible
@@ -159,6 +167,8 @@ class RenderSettings:
     lighting: str = "deferred"
     upscale: str = "sharp"
     ao_upscale_blur: int = 2
+    shadow_stats: bool = True
+    fast_srgb: bool = False
 
     def __post_init__(self):
         if self.upscale not in ("sharp", "stretch"):
@@ -185,7 +195,8 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # and the normal-dependent ambient. bench/frame.py measures them against "baseline"
 # (docs/benchmarks.md, "Frame budget").
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
-             ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0)
+             ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
+             shadow_stats=False, fast_srgb=True)
 
 PRESETS = {
     "baseline": BASELINE,

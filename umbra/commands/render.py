@@ -122,6 +122,8 @@ def make_settings(args, size):
         changes["vl_density"] = args.vl_density
     if args.no_vl:
         changes["vl"] = False
+    if getattr(args, "view", None) == "shadow":
+        changes["shadow_stats"] = True   # the presets leave that target out
     return s.with_(**changes)
 
 

@@ -78,8 +78,8 @@ def light_basis(axis: np.ndarray) -> np.ndarray:
 class SpotlightPass(Pass):
     """Deferred spotlights: each visible light's cone volume is drawn and shaded.
 
-    Writes ``direct`` (RGBA16F, additive sum of every light's shadowed direct light) and
-    ``shadow`` (RG16F). The volume's back faces are drawn (front faces culled) with depth
+    Writes ``direct`` (RGBA16F, additive sum of every light's shadowed direct light) and,
+    with ``settings.shadow_stats``, ``shadow`` (RG16F: visibility and coverage summed). The volume's back faces are drawn (front faces culled) with depth
     test ``>=`` against the G-buffer's ``zbuffer``, so only pixels whose surface lies in
     front of the volume's far side are shaded; the shader discards the rest (background,
     and points inside the bounding cone but outside the lit volume).
@@ -97,9 +97,13 @@ class SpotlightPass(Pass):
 
     def __init__(self, ctx, targets, settings):
         super().__init__(ctx, targets, settings)
+        # ``shadow`` (visibility, coverage) only with RenderSettings.shadow_stats
+        self.stats = bool(getattr(settings, "shadow_stats", True))
+        self.outputs = ("direct", "shadow") if self.stats else ("direct",)
         self.prog = shaders.program(ctx, "spot_deferred.vert", "spot_deferred.frag", defines={
             "SHADOW_PCF": int(settings.shadow_pcf),
             "SHADOW_NORMAL_OFFSET": float(SHADOW_NORMAL_OFFSET),
+            "SPOT_STATS": int(self.stats),
         })
         # One-pass lighting: the resolve shades the first LIGHT_SLOTS lights itself; this
         # pass draws only the ones beyond (engine/gl/light_batch.py).
@@ -108,19 +112,20 @@ class SpotlightPass(Pass):
         self.vao = ctx.vertex_array(self.prog, [(self.vbo, "3f", "in_position")])
 
     def resize(self, w, h):
-        """(Re)create ``direct`` (RGBA16F) and ``shadow`` (RG16F) at (w, h)."""
+        """(Re)create ``direct`` (RGBA16F) and, with stats, ``shadow`` (RG16F) at (w, h)."""
         self.targets.ensure("direct", (w, h), 4, "f2")
-        self.targets.ensure("shadow", (w, h), 2, "f2")
+        if self.stats:
+            self.targets.ensure("shadow", (w, h), 2, "f2")
 
     def execute(self, frame, view):
-        """Clear ``direct`` and ``shadow``, then add the light of every ``view.lights``
+        """Clear ``direct`` (and ``shadow``), then add the light of every ``view.lights``
         (with one-pass lighting: of those beyond the resolve's batch, if any)."""
         lights = view.lights[self.first:]
         if self.first and not lights:
             return      # the resolve lights every one of them and reads no ``direct``
         # Clear through a colour-only framebuffer: the zbuffer belongs to the G-buffer.
-        self.targets.framebuffer(("direct", "shadow")).clear(0.0, 0.0, 0.0, 0.0)
-        fbo = self.targets.framebuffer(("direct", "shadow"), "zbuffer")
+        self.targets.framebuffer(self.outputs).clear(0.0, 0.0, 0.0, 0.0)
+        fbo = self.targets.framebuffer(self.outputs, "zbuffer")
         fbo.use()
         if not lights:
             return
