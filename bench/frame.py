@@ -7,7 +7,8 @@
     python bench/frame.py fixed [--runs 9] [--size 960x540] [--presets medium] [--clock cpu]
     python bench/frame.py picture --views 672x384 --out docs/img/settled-before-after.png
 
-``presets`` (default): for each level, one renderer per preset (``PRESETS``, at
+``presets`` (default): for each level, one renderer per preset (``PRESETS``, and the
+settings of :data:`VARIANTS`, at
 ``--size``), all alive at once, and
 
 1. **time**: ``--runs`` rounds; in each round every preset renders the level's default
@@ -26,7 +27,8 @@
 
 The reference of a preset is the same preset with every approximation converged:
 full resolution (``effects_scale=1``), AO s = 512 unblurred, volumetric 512 steps at
-full resolution with no cross filter, no temporal accumulation, no FXAA; its shading
+full resolution with no cross filter, no temporal accumulation, no FXAA, the exact sRGB
+curve; its shading
 model (``ambient_hemi``) is the preset's own, so presets that change the model are
 measured against their own model.
 
@@ -79,6 +81,12 @@ from umbra.game.level import load_level  # noqa: E402
 from umbra.game.view.scene import build_frame, default_camera  # noqa: E402
 from umbra.paths import resolve_level  # noqa: E402
 
+#: Settings that are not presets, measured beside them: ``medium_before`` is ``medium``
+#: with the spotlights' statistics target and the exact sRGB curve (issue 22, before
+#: ``shadow_stats`` and ``fast_srgb`` went into the presets).
+VARIANTS = {"medium_before": PRESETS["medium"].with_(shadow_stats=True, fast_srgb=False)}
+SETTINGS = {**PRESETS, **VARIANTS}
+
 PASSES = ("shadow", "gbuffer", "ao", "blur", "spotlights", "volumetric", "resolve", "fxaa")
 MODES = ("no cache", "cache, first", "cache, static", "cache, moving")
 STATIC_FRAMES = (1, 4, 8, 16)
@@ -88,7 +96,7 @@ PAN = 0.05   # metres per frame of the moving sequence
 def reference_settings(s: RenderSettings) -> RenderSettings:
     """``s`` with every approximation converged (see the module docstring)."""
     return s.with_(effects_scale=1, temporal=False, fxaa=False, ao_samples=512, ao_blur=False,
-                   vl_steps=512, vl_half_res=False, vl_filter=0.0)
+                   vl_steps=512, vl_half_res=False, vl_filter=0.0, fast_srgb=False)
 
 
 def moving_cameras(cam: Camera, n: int) -> list[Camera]:
@@ -123,7 +131,7 @@ def measure_presets(ctx, level_name: str, names, size, runs: int, n_moving: int,
     level = load_level(resolve_level(level_name))
     cam = default_camera(level, side="north")
     static = build_frame(level, cam, 0.0)
-    settings = {n: PRESETS[n].with_(width=size[0], height=size[1]) for n in names}
+    settings = {n: SETTINGS[n].with_(width=size[0], height=size[1]) for n in names}
     rs = {n: standard_renderer(ctx, s) for n, s in settings.items()}
     out = {n: {"per": {}, "totals": [], "bad": set()} for n in names}
     # -- 1. time, interleaved -----------------------------------------------------------
@@ -361,7 +369,7 @@ class PlayFrame:
 
 def fixed_configs(name: str) -> list:
     """``fixed``'s configurations of preset ``name``: (label, settings, tiled HUD)."""
-    s = PRESETS[name]
+    s = SETTINGS[name]
     return [(f"{name} before", s.with_(shadow_fit=0.0, upscale="stretch", ao_upscale_blur=0), False),
             (f"{name} stretch", s.with_(upscale="stretch", ao_upscale_blur=0), True),
             (name, s, True)]
@@ -434,7 +442,7 @@ def run_picture(args, ctx, size) -> None:
     frames = [build_frame(level, cam, k / 30.0) for k in range(12)]   # the guards walk
     screen = ctx.simple_framebuffer(size)
     panels = []
-    preset = PRESETS[args.presets[0]]
+    preset = SETTINGS[args.presets[0]]
     shots = [(text, s) for text in args.views
              for s in (preset.with_(upscale="stretch", ao_upscale_blur=0), preset)]   # before, after
     if args.reference:
@@ -465,7 +473,7 @@ def main(argv=None) -> int:
     ap.add_argument("--reference", action="store_true",
                     help="picture: add the view rendered at the window's size")
     ap.add_argument("--presets", nargs="+", default=None,
-                    choices=sorted(PRESETS))
+                    choices=sorted(SETTINGS))
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--size", default="960x540")
     ap.add_argument("--moving", type=int, default=60, help="frames of the moving sequence")

@@ -47,10 +47,11 @@ class GBufferPass(Pass):
 
     def execute(self, frame, view):
         """Clear the G-buffer and draw the scene into it with depth test ``<``."""
-        gbuf = self.targets.framebuffer(("albedo", "normal", "depth"), "zbuffer")
-        gbuf.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        # Background must read as "far" in the linear depth, not 0.
+        # Each target cleared once: the linear depth to "far" (the background must read as
+        # far, not 0), the others to 0 through a framebuffer without it.
+        self.targets.framebuffer(("albedo", "normal"), "zbuffer").clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self.targets.framebuffer(("depth",)).clear(float(view.far), 0.0, 0.0, 0.0)
+        gbuf = self.targets.framebuffer(("albedo", "normal", "depth"), "zbuffer")
         gbuf.use()
         ctx = self.ctx
         ctx.enable(moderngl.DEPTH_TEST)
