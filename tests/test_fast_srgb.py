@@ -1,5 +1,5 @@
 """RenderSettings.fast_srgb: the resolve's sRGB curve from three square roots
-(SRGB_FIT) stays within a hundredth of an 8-bit level of the exact curve, in numpy and
+(SRGB_FIT) stays within a thousandth of an 8-bit level of the exact curve, in numpy and
 in the rendered frame."""
 
 from __future__ import annotations
@@ -17,12 +17,12 @@ def exact_srgb(c):
     return np.where(c < 0.0031308, 12.92 * c, 1.055 * c ** (1.0 / 2.4) - 0.055)
 
 
-def test_fast_srgb_curve_is_within_0_012_levels_of_the_exact_curve():
+def test_fast_srgb_curve_is_within_0_001_levels_of_the_exact_curve():
     c = np.linspace(0.0, 1.0, 200001)
     err = np.abs(srgb_fast(c) - exact_srgb(c)) * 255.0
-    assert err.max() < 0.012
+    assert err.max() < 0.001
     assert srgb_fast(np.array([0.0]))[0] == 0.0
-    assert srgb_fast(np.array([1.0]))[0] == pytest.approx(1.0, abs=5e-5)
+    assert srgb_fast(np.array([1.0]))[0] == pytest.approx(1.0, abs=4e-6)
 
 
 @pytest.mark.gl
@@ -43,4 +43,4 @@ def test_fast_srgb_frame_differs_by_at_most_one_level(gl_ctx, kit):
     diff = np.abs(imgs[True] - imgs[False])
     assert imgs[False].std() > 5.0                 # a frame with light and shade in it
     assert diff.max() <= 1.0
-    assert diff.mean() < 0.01
+    assert diff.mean() < 0.002

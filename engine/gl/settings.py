@@ -119,8 +119,8 @@ class RenderSettings:
         ``shadow`` (``umbra render --view shadow``, tests); off in the presets: a second
         blended target per lit fragment that a frame of the game never reads.
     fast_srgb : bool
-        The resolve's sRGB encoding from three square roots instead of ``pow``
-        (``SRGB_FAST`` of resolve.frag, within 0.012 of an 8-bit level of the exact curve;
+        The resolve's sRGB encoding from four square roots instead of ``pow``
+        (``SRGB_FAST`` of resolve.frag, within 0.001 of an 8-bit level of the exact curve;
         :data:`~umbra.engine.gl.passes.resolve.SRGB_FIT`).
     lighting : str
         ``"deferred"``: each spotlight's cone volume is drawn into ``direct``, which the
@@ -193,10 +193,11 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # resolution without a blur and the volumetric march at half resolution without the
 # cross filter (the accumulation over frames is the denoiser), fewer samples per frame,
 # and the normal-dependent ambient. bench/frame.py measures them against "baseline"
-# (docs/benchmarks.md, "Frame budget").
+# (docs/benchmarks.md, "Frame budget"). The upsample weighs by depth alone: its plane
+# fit cost the resolve about 12 % (docs/benchmarks.md, issue 22) for 0.001 of 255.
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
-             shadow_stats=False, fast_srgb=True)
+             shadow_stats=False, fast_srgb=True, upsample_normals=False)
 
 PRESETS = {
     "baseline": BASELINE,

@@ -32,10 +32,11 @@ EXPOSURE = 1.0
 # a box also differ from each other (the diagonal in x and z gives each its own shade).
 AMBIENT_AXIS = tuple(np.array([0.35, 0.8, 0.5]) / np.linalg.norm([0.35, 0.8, 0.5]))
 #: ``RenderSettings.fast_srgb``: the sRGB curve above 0.0031308 as A c^(1/2) + B c^(1/4) +
-#: C c^(1/8) + D c (``linear_to_srgb_fast`` in shaders/common/tonemap.glsl). Fitted by
-#: least squares on [0.0031308, 1], reweighted towards the largest errors: at most 0.012
-#: of an 8-bit level from the exact curve (``tests/test_fast_srgb.py``).
-SRGB_FIT = (0.6424052793123409, 0.7120666209110532, -0.33685207678918827, -0.0175771341028442)
+#: C c^(1/8) + D c^(1/16) + E c + F (``linear_to_srgb_fast`` in shaders/common/tonemap.glsl).
+#: Fitted by least squares on [0.0031308, 1], reweighted towards the largest errors: at
+#: most 0.0007 of an 8-bit level from the exact curve (``tests/test_fast_srgb.py``).
+SRGB_FIT = (0.5323271216128967, 1.2921210324433754, -1.7905707871988734, 1.3163084349079233,
+            -0.00810468273674414, -0.34208385655289697)
 
 
 def srgb_fast(c: np.ndarray) -> np.ndarray:
@@ -52,17 +53,19 @@ def srgb_fast(c: np.ndarray) -> np.ndarray:
         sRGB-encoded values, float64.
     """
     c = np.clip(np.asarray(c, float), 0.0, 1.0)
-    s2 = np.sqrt(c)
-    s4 = np.sqrt(s2)
-    a, b, k, d = SRGB_FIT
-    return np.where(c < 0.0031308, 12.92 * c, a * s2 + b * s4 + k * np.sqrt(s4) + d * c)
+    roots = [np.sqrt(c)]
+    for _ in range(3):
+        roots.append(np.sqrt(roots[-1]))
+    a, b, k, d, e, f = SRGB_FIT
+    hi = a * roots[0] + b * roots[1] + k * roots[2] + d * roots[3] + e * c + f
+    return np.where(c < 0.0031308, 12.92 * c, hi)
 
 
 def resolve_defines(settings) -> dict:
     """The #defines of resolve.frag: ``LIGHTS_INLINE`` (with ``LIGHT_SLOTS``, ``SHADOW_PCF``,
     ``SHADOW_NORMAL_OFFSET``), ``UP_NORMALS``, ``RESOLVE_EFFECTS``, ``AMBIENT_HEMI_ON``,
     ``AMBIENT_HEMI``, ``AMBIENT_AXIS`` (a GLSL vec3 literal), ``SRGB_FAST`` (with
-    ``SRGB_FIT_A`` .. ``D``, :data:`SRGB_FIT`) for ``settings``."""
+    ``SRGB_FIT_A`` .. ``F``, :data:`SRGB_FIT`) for ``settings``."""
     hemi = float(getattr(settings, "ambient_hemi", 0.0))
     if not 0.0 <= hemi <= 1.0:
         raise ValueError(f"ambient_hemi must be in [0, 1], got {hemi!r}")
@@ -78,7 +81,7 @@ def resolve_defines(settings) -> dict:
         "AMBIENT_HEMI": hemi,
         "AMBIENT_AXIS": "vec3(%r, %r, %r)" % tuple(float(x) for x in AMBIENT_AXIS),
         "SRGB_FAST": int(bool(getattr(settings, "fast_srgb", False))),
-        **{f"SRGB_FIT_{k}": float(v) for k, v in zip("ABCD", SRGB_FIT)},
+        **{f"SRGB_FIT_{k}": float(v) for k, v in zip("ABCDEF", SRGB_FIT)},
     }
 
 
