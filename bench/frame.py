@@ -82,12 +82,12 @@ from umbra.game.view.scene import build_frame, default_camera  # noqa: E402
 from umbra.paths import resolve_level  # noqa: E402
 
 #: Settings that are not presets, measured beside them: ``medium_before`` is ``medium``
-#: with the spotlights' statistics target, the exact sRGB curve and the upsample's plane
-#: fit (issue 22, before ``shadow_stats``, ``fast_srgb`` and ``upsample_normals`` changed
-#: in the presets); ``medium_plane`` is ``medium`` with the plane fit alone.
+#: with the statistics targets, the exact sRGB curve and the upsample's plane fit
+#: (issue 22, before ``stats``, ``fast_srgb`` and ``upsample_normals`` changed in the
+#: presets); ``medium_stats`` is ``medium`` with the statistics targets alone.
 VARIANTS = {
-    "medium_before": PRESETS["medium"].with_(shadow_stats=True, fast_srgb=False, upsample_normals=True),
-    "medium_plane": PRESETS["medium"].with_(upsample_normals=True),
+    "medium_before": PRESETS["medium"].with_(stats=True, fast_srgb=False, upsample_normals=True),
+    "medium_stats": PRESETS["medium"].with_(stats=True),
 }
 SETTINGS = {**PRESETS, **VARIANTS}
 

@@ -3,7 +3,7 @@
 // evaluated in the light's frame (apex at the origin) so large coordinates do not cancel.
 // Second output (target "shadow"): x += visibility, y += 1 for points inside the cone,
 // so x / y is the shadow-map visibility where one light covers a pixel. SPOT_STATS 0
-// (RenderSettings.shadow_stats off): no second output, one blended target less per
+// (RenderSettings.stats off): no second output, one blended target less per
 // fragment (the game never reads it; `umbra render --view shadow` and tests do).
 #ifndef SPOT_STATS
 #define SPOT_STATS 1

@@ -4,7 +4,7 @@
 // the effects texel (common/pack.glsl; the "ao" half holds the history length k) and,
 // with VL_TEMPORAL, blends it with last frame's reprojected history at weight
 // 1 / min(k, VL_TEMPORAL_N). History is rejected where the surface behind the pixel
-// changed (common/temporal.glsl) and where a light moved or was (volumetric_count.y > 0).
+// changed (common/temporal.glsl) and where a light moved or was (volumetric_raw.a > 0).
 // VL_DIRECT 1 (march at the effects' half resolution, no cross filter): also writes the
 // effects values (AO from u_ao_values, this light) that the resolve upsamples, so no
 // filter pass runs.
@@ -12,8 +12,7 @@
 #include "common/pack.glsl"
 #include "common/temporal.glsl"
 
-uniform sampler2D u_raw;          // volumetric_raw (march resolution)
-uniform sampler2D u_count;        // volumetric_count: y > 0 where a light moved
+uniform sampler2D u_raw;          // volumetric_raw (march resolution); a > 0 where a light moved
 uniform sampler2D u_depth;        // full resolution
 uniform sampler2D u_normal;
 uniform vec3 u_ray0;              // view ray (z = -1) of pixel (0, 0) and its steps per pixel
@@ -46,10 +45,11 @@ void main() {
     ivec2 px = c * VL_SCALE;
     float depth = texelFetch(u_depth, px, 0).r;
     vec3 n = texelFetch(u_normal, px, 0).xyz;
-    vec3 vol = texelFetch(u_raw, c, 0).rgb;
+    vec4 raw = texelFetch(u_raw, c, 0);   // a > 0: a light moved or was here last frame
+    vec3 vol = raw.rgb;
     float k = 1.0;
 #if VL_TEMPORAL
-    if (u_has_history != 0 && texelFetch(u_count, c, 0).y == 0.0) {
+    if (u_has_history != 0 && raw.a == 0.0) {
         vec3 C = (u_ray0 + float(px.x) * u_ray_dx + float(px.y) * u_ray_dy) * depth;
         vec3 pw = (u_inv_view * vec4(C, 1.0)).xyz;
         vec3 p_prev = (u_prev_view * vec4(pw, 1.0)).xyz;

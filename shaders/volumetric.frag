@@ -22,9 +22,10 @@
 //   VL_SHADOWS, VL_PHASE_HG, VL_EXTINCTION  features (0/1)
 //   VL_TEMPORAL             1: shift the hash input by u_seed_shift every frame, so that
 //                           temporal accumulation averages different sample patterns
-// Second output: x = samples taken; y = 1 per light drawn with u_moved (a light that
-// moved since last frame, or, with u_flag_only, where one was last frame), which
-// makes the temporal accumulation drop its history there.
+// Alpha of the first output: 1 per light drawn with u_moved (a light that moved since
+// last frame, or, with u_flag_only, where one was last frame), which makes the temporal
+// accumulation drop its history there. VL_COUNT 1 (RenderSettings.stats): a second
+// output, x = samples taken, y = the same flag.
 #ifndef VL_TEMPORAL
 #define VL_TEMPORAL 0
 #endif
@@ -81,8 +82,13 @@ uniform int u_flag_only;              // 1: only flag the pixels (a light's old 
 uniform vec2 u_seed_shift;
 #endif
 
+#ifndef VL_COUNT
+#define VL_COUNT 1
+#endif
 layout(location = 0) out vec4 f_scatter;
+#if VL_COUNT
 layout(location = 1) out vec4 f_count;
+#endif
 
 // Integrand per unit density at ray parameter t (x_l = o_l + t d_l, light frame).
 float vl_integrand(float t, vec3 o_l, vec3 d_l, vec3 dir_w) {
@@ -136,8 +142,10 @@ void main() {
     bool hit = cone_ray_segment_local(o_l, d_l, u_cos_outer, u_range, t_max, t0, t1);
     if (u_flag_only != 0) {
         if (!hit) discard;
-        f_scatter = vec4(0.0);
+        f_scatter = vec4(0.0, 0.0, 0.0, 1.0);
+#if VL_COUNT
         f_count = vec4(0.0, 1.0, 0.0, 0.0);
+#endif
         return;
     }
 
@@ -189,6 +197,8 @@ void main() {
 #error unknown VL_METHOD
 #endif
 #endif
-    f_scatter = vec4(u_color * (u_density * sum), 0.0);
+    f_scatter = vec4(u_color * (u_density * sum), u_moved);
+#if VL_COUNT
     f_count = vec4(float(n), u_moved, 0.0, 0.0);
+#endif
 }

@@ -114,10 +114,13 @@ class RenderSettings:
         :data:`~umbra.engine.gl.passes.blur.UPSCALE_BLUR_FROM` times smaller than its
         output (``Renderer.output_size``), since each AO texel's noise then covers
         more window pixels (the dotted line along wall bases); 0: never.
-    shadow_stats : bool
-        The spotlight pass also adds each cone's shadow-map visibility and coverage into
-        ``shadow`` (``umbra render --view shadow``, tests); off in the presets: a second
-        blended target per lit fragment that a frame of the game never reads.
+    stats : bool
+        Write the passes' statistics targets: the spotlights' shadow-map visibility and
+        coverage (``shadow``: ``umbra render --view shadow``, tests) and the volumetric
+        march's samples per pixel (``volumetric_count``: ``VolumetricPass.sample_stats``).
+        Off in the presets: a second blended target per lit or marched fragment that a
+        frame of the game never reads (the march's moved-light flag, which the temporal
+        accumulation needs, travels in ``volumetric_raw``'s alpha either way).
     fast_srgb : bool
         The resolve's sRGB encoding from four square roots instead of ``pow``
         (``SRGB_FAST`` of resolve.frag, within 0.001 of an 8-bit level of the exact curve;
@@ -167,7 +170,7 @@ class RenderSettings:
     lighting: str = "deferred"
     upscale: str = "sharp"
     ao_upscale_blur: int = 2
-    shadow_stats: bool = True
+    stats: bool = True
     fast_srgb: bool = False
 
     def __post_init__(self):
@@ -197,7 +200,7 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # fit cost the resolve about 12 % (docs/benchmarks.md, issue 22) for 0.001 of 255.
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
-             shadow_stats=False, fast_srgb=True, upsample_normals=False)
+             stats=False, fast_srgb=True, upsample_normals=False)
 
 PRESETS = {
     "baseline": BASELINE,

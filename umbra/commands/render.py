@@ -123,7 +123,7 @@ def make_settings(args, size):
     if args.no_vl:
         changes["vl"] = False
     if getattr(args, "view", None) == "shadow":
-        changes["shadow_stats"] = True   # the presets leave that target out
+        changes["stats"] = True   # the presets leave that target out
     return s.with_(**changes)
 
 

@@ -79,8 +79,8 @@ class SpotlightPass(Pass):
     """Deferred spotlights: each visible light's cone volume is drawn and shaded.
 
     Writes ``direct`` (RGBA16F, additive sum of every light's shadowed direct light) and,
-    with ``settings.shadow_stats``, ``shadow`` (RG16F: visibility and coverage summed). The volume's back faces are drawn (front faces culled) with depth
-    test ``>=`` against the G-buffer's ``zbuffer``, so only pixels whose surface lies in
+    with ``settings.stats``, ``shadow`` (RG16F: visibility and coverage summed). The
+    volume's back faces are drawn (front faces culled) with depth test ``>=`` against the G-buffer's ``zbuffer``, so only pixels whose surface lies in
     front of the volume's far side are shaded; the shader discards the rest (background,
     and points inside the bounding cone but outside the lit volume).
 
@@ -97,8 +97,8 @@ class SpotlightPass(Pass):
 
     def __init__(self, ctx, targets, settings):
         super().__init__(ctx, targets, settings)
-        # ``shadow`` (visibility, coverage) only with RenderSettings.shadow_stats
-        self.stats = bool(getattr(settings, "shadow_stats", True))
+        # ``shadow`` (visibility, coverage) only with RenderSettings.stats
+        self.stats = bool(getattr(settings, "stats", True))
         self.outputs = ("direct", "shadow") if self.stats else ("direct",)
         self.prog = shaders.program(ctx, "spot_deferred.vert", "spot_deferred.frag", defines={
             "SHADOW_PCF": int(settings.shadow_pcf),

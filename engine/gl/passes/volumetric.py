@@ -11,17 +11,19 @@ depth and marches only that segment, with the estimator chosen by
 ``RenderSettings.vl_method``. Results blend additively:
 
 - ``volumetric_raw`` RGBA16F, half or full resolution (``vl_half_res``): linear HDR
-  in-scattered radiance, rgb.
-- ``volumetric_count`` R32F, same size: samples taken per pixel, summed over lights
-  (the benchmark and tests read it back; see :meth:`VolumetricPass.sample_stats`).
+  in-scattered radiance, rgb; alpha > 0 where a light moved or was last frame (the
+  temporal accumulation's flag; 0 without it).
+- ``volumetric_count`` R32F, same size, only with ``RenderSettings.stats``: samples
+  taken per pixel, summed over lights (the benchmark and tests read it back; see
+  :meth:`VolumetricPass.sample_stats`).
 - ``volumetric`` RGBA16F, full resolution: ``volumetric_raw`` after the depth-aware
   cross filter (:mod:`umbra.engine.gl.passes.cross_filter`), added by the resolve pass.
 
 The numpy reference of what a pixel should hold is :mod:`umbra.engine.volumetric_ref`.
 
 Reduced-resolution pipeline (``RenderSettings.effects_scale`` 2): the march runs at
-``1 / vl_scale`` resolution (``volumetric_count`` is then RG32F, y > 0 where a light
-moved or was last frame); ``vl_accumulate.frag`` packs it with depth and normal into
+``1 / vl_scale`` resolution (``volumetric_count`` is then RG32F, y: the same flag as
+``volumetric_raw``'s alpha); ``vl_accumulate.frag`` packs it with depth and normal into
 effects texels (``vl_history{0,1}_tmp``), blending last frame's reprojected history with
 ``RenderSettings.temporal``; the cross filter then filters those texels and writes them
 into the half-resolution effects values the AO blur left (``effects_vl_tmp``, alias
@@ -131,6 +133,9 @@ class VolumetricPass(Pass):
         super().__init__(ctx, targets, settings)
         self.enabled = bool(settings.vl)
         self.defines = shader_defines(settings)
+        # the samples-per-pixel target only with RenderSettings.stats
+        self.count = bool(getattr(settings, "stats", True))
+        self.defines["VL_COUNT"] = int(self.count)
         self.prog = shaders.program(ctx, "volumetric.vert", "volumetric.frag",
                                     defines=self.defines)
         self.cone_vbo = ctx.buffer(cone_volume().tobytes())
@@ -170,7 +175,8 @@ class VolumetricPass(Pass):
         self.targets.ensure("volumetric_raw", raw, 4, "f2")
         if self.effects:
             half = effects_size(w, h, int(self.settings.effects_scale))
-            self.targets.ensure("volumetric_count", raw, 2, "f4")
+            if self.count:
+                self.targets.ensure("volumetric_count", raw, 2, "f4")
             for k in range(2 if self.temporal else 1):
                 self.targets.ensure(f"vl_history{k}_tmp", raw, *EFFECTS_DTYPE)
             self.targets.ensure("effects_vl_tmp", half, 4, "f2", filter_linear=True)
@@ -179,7 +185,8 @@ class VolumetricPass(Pass):
             else:
                 self.targets.ensure("volumetric", half, 4, "f2")
             return
-        self.targets.ensure("volumetric_count", raw, 1, "f4")
+        if self.count:
+            self.targets.ensure("volumetric_count", raw, 1, "f4")
         self.targets.ensure("volumetric", (w, h), 4, "f2")
 
     def execute(self, frame, view):
@@ -196,8 +203,7 @@ class VolumetricPass(Pass):
         w, h = view.size
         outs = (cur, "effects_vl_tmp") if self.direct else (cur,)
         self.targets.framebuffer(outs).use()
-        samplers = dict(u_raw="volumetric_raw", u_count="volumetric_count", u_depth="depth",
-                        u_normal="normal")
+        samplers = dict(u_raw="volumetric_raw", u_depth="depth", u_normal="normal")
         if self.direct:
             samplers["u_ao_values"] = "effects_ao_tmp"
         if self.temporal:
@@ -213,8 +219,9 @@ class VolumetricPass(Pass):
         self.targets.alias("effects", "effects_vl_tmp")
 
     def march(self, frame, view) -> None:
-        """Fill ``volumetric_raw`` and ``volumetric_count`` (no filter)."""
-        fbo = self.targets.framebuffer(("volumetric_raw", "volumetric_count"))
+        """Fill ``volumetric_raw`` (and ``volumetric_count``; no filter)."""
+        fbo = self.targets.framebuffer(("volumetric_raw", "volumetric_count") if self.count
+                                       else ("volumetric_raw",))
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0)
         self.fullscreen_draws = 0
@@ -286,7 +293,14 @@ class VolumetricPass(Pass):
         -------
         dict
             ``mean``, ``max`` (samples per pixel, summed over lights) and ``pixels``.
+
+        Raises
+        ------
+        RuntimeError
+            The pass was made without ``RenderSettings.stats`` (no ``volumetric_count``).
         """
+        if not self.count:
+            raise RuntimeError("sample_stats needs RenderSettings.stats (no volumetric_count)")
         count = self.targets.read("volumetric_count")[..., 0]
         sel = count > 0 if mask is None else (mask & (count > 0))
         if not np.any(sel):
