@@ -197,7 +197,7 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # cross filter (the accumulation over frames is the denoiser), fewer samples per frame,
 # and the normal-dependent ambient. bench/frame.py measures them against "baseline"
 # (docs/benchmarks.md, "Frame budget"). The upsample weighs by depth alone: its plane
-# fit cost the resolve about 12 % (docs/benchmarks.md, issue 22) for 0.001 of 255.
+# fit cost the resolve about 12 % (docs/benchmarks.md, issue 22) for 0.002 of 255.
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
              stats=False, fast_srgb=True, upsample_normals=False)
