@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 from dataclasses import replace
@@ -19,10 +20,13 @@ from umbra.game.world.guards import (
     RETURNING,
     SUSPICIOUS,
     RouteTable,
+    turn_towards,
     wrap_angle,
 )
+from umbra.game.world.arena import Arena
 from umbra.game.world.pathing import PathFinder
 from umbra.game.world.player import move, push_out
+from umbra.game.world.update import new_batch, step_batch
 
 # A guard far away in a corner facing the wall, so it never interferes.
 FAR_GUARD = guard_toml([(19.0, 0.6), (19.2, 0.6)], speed=0.01)
@@ -349,3 +353,260 @@ def test_game_world_imports_no_gl():
             "print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def _arena(tmp_path, body, **kw):
+    return Arena.from_level(toml_level(tmp_path, body, **kw))
+
+
+def _suspicious(b, **extra):
+    """Guard 0 suspicious, standing (pause > 0), not searching: it turns, never walks."""
+    G = b.guard_pos.shape[1]
+    out = {"guard_state": np.full(G, SUSPICIOUS, np.int8), "guard_pause": np.full(G, 5.0),
+           "guard_timer": np.zeros(G), "guard_searching": np.zeros(G, bool)}
+    out.update(extra)
+    return replace(b, **{k: np.asarray(v)[None] for k, v in out.items()})
+
+# -- Found by mutation runs of the removed numpy batched step (batch.py): guards --
+def test_patrol_walks_when_heading_error_equals_turn_stop(tmp_path):
+    """Found by a mutation run: A patrolling guard walks once its remaining heading error is at
+    most guard_turn_stop (batch.py:119 `err <= turn_stop`): start it turned away so that
+    after this step's turn the error is exactly turn_stop. (40 degrees: a stop angle that
+    the float error after a turn can hit exactly, found below with the step's own
+    turn_towards.)"""
+    A = _arena(tmp_path, guard_toml([(4.0, 2.0), (12.0, 2.0)], speed=1.5), start=(1.0, 9.0),
+               tuning="see_threshold = 100.0\nclose_radius = 0.0\nguard_turn_stop = 40.0\n")
+    T, dt = A.tuning, 1.0 / 60
+    b = new_batch(A, [0])
+    assert b.guard_heading[0, 0] == 0.0 and b.guard_progress[0, 0] == 0.0
+    stop, max_step = np.radians(T.guard_turn_stop), np.radians(T.guard_turn_rate) * dt
+    heads = -(stop + max_step) + np.arange(-400, 400) * 2.0 ** -53
+    errs = turn_towards(heads, np.zeros(len(heads)), max_step)[1]
+    assert (errs == stop).any()
+    h0 = heads[np.nonzero(errs == stop)[0][0]]
+    for h, walks in ((h0, True), (h0 - 1e-9, False)):
+        b1 = step_batch(replace(b, guard_heading=np.array([[h]])), dt=dt)
+        assert b1.guard_state[0, 0] == PATROL
+        assert b1.guard_progress[0, 0] == (1.5 * dt if walks else 0.0), h
+
+
+def test_standing_suspicious_guard_turns_to_its_target(tmp_path):
+    """Found by a mutation run: A suspicious guard standing still turns towards its target
+    (batch.py:129: atan2(dz, dx)). Target due +z, then due -x."""
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    for target, want in (((19.0, 4.0), math.pi / 2), ((15.0, 0.6), -math.pi)):
+        b = _suspicious(new_batch(A, [0]), guard_target=[target], guard_heading=[0.0])
+        p0 = b.guard_pos.copy()
+        for _ in range(90):          # 1.5 s: any turn of at most 180 deg is complete
+            b = step_batch(b)
+        assert b.guard_state[0, 0] == SUSPICIOUS
+        np.testing.assert_array_equal(b.guard_pos, p0)
+        assert abs(math.remainder(b.guard_heading[0, 0] - want, 2 * math.pi)) < 1e-9
+
+
+def test_suspicious_guard_sweeps_at_half_amplitude(tmp_path):
+    """Found by a mutation run: Sweep amplitude targets: patrol 1, suspicious 0.5, alert 0
+    (batch.py:171), ramped."""
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    b = _suspicious(new_batch(A, [0]), guard_sweep=[0.0], guard_target=[(19.0, 4.0)])
+    b1 = step_batch(b)
+    assert b1.guard_sweep[0, 0] == pytest.approx(2.0 / 60, rel=1e-12)
+    for _ in range(30):
+        b1 = step_batch(b1)
+    assert b1.guard_state[0, 0] == SUSPICIOUS and b1.guard_sweep[0, 0] == 0.5
+
+
+def test_search_leg_starts_at_the_first_waypoint(tmp_path):
+    """Found by a mutation run: A suspicious guard whose path is done gets a new path to its
+    target and starts it at waypoint 0 (batch.py:151), so it walks there."""
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    b = new_batch(A, [0])
+    start = b.guard_pos[0, 0].copy()
+    target = start + [-4.0, 3.0]
+    b = replace(b, guard_state=np.array([[SUSPICIOUS]], np.int8), guard_pause=np.zeros((1, 1)),
+                guard_timer=np.zeros((1, 1)), guard_target=target[None, None],
+                guard_wp=np.zeros((1, 1), np.int64), path_len=np.zeros((1, 1), np.int64))
+    b1 = step_batch(b)
+    assert b1.path_len[0, 0] >= 1 and b1.guard_wp[0, 0] == 0
+    for _ in range(120):
+        b1 = step_batch(b1)
+    # In 2 s it has walked over 1 m towards the target (investigate speed 1 m/s, less
+    # the time spent turning round).
+    assert A.tuning.investigate_speed == 1.0
+    moved = np.linalg.norm(start - target) - np.linalg.norm(b1.guard_pos[0, 0] - target)
+    assert moved > 1.0
+
+
+def _sprint_probe(A, start):
+    """Where a sprinting player (+x) is after one step, and the inputs."""
+    inp = np.array([[1.0, 0.0, 1.0, 0.0]])
+    b = replace(new_batch(A, [0]), player_pos=np.array([start], float))
+    return step_batch(b, inp).player_pos[0], inp
+
+
+def test_noise_radius_boundary_is_inclusive(tmp_path):
+    """Found by a mutation run: A guard exactly noise_radius (6 m) from the sprinting player
+    hears it; a hair farther does not (batch.py:186 `<=`)."""
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    p1, inp = _sprint_probe(A, (10.0, 2.0))
+    assert p1[1] == 2.0
+    for gz, want in ((8.0, True), (np.nextafter(8.0, 9.0), False)):
+        b = replace(new_batch(A, [0]), player_pos=np.array([[10.0, 2.0]]))
+        b = _suspicious(b, guard_pos=[(p1[0], gz)], guard_target=[(p1[0], gz + 0.5)])
+        b1 = step_batch(b, inp)
+        np.testing.assert_array_equal(b1.player_pos[0], p1)
+        assert b1.player_noise[0]
+        assert np.hypot(*(b1.guard_pos[0, 0] - p1)) == (6.0 if want else np.hypot(0, gz - 2.0))
+        assert bool(b1.guard_heard[0, 0]) is want, gz
+
+
+def test_repath_compares_the_path_end_with_the_new_target(tmp_path):
+    """Found by a mutation run: A suspicious guard walking a path whose END is within 1 m of
+    the new target keeps its path (batch.py:209: the end is path_pts[n - 1]); the second-to-
+    last point is farther than 1 m, so it must not be the one compared."""
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    p1, inp = _sprint_probe(A, (10.0, 5.0))
+    g = np.array([10.0, 8.5])
+    path = np.array([[10.0, 8.0], [10.0, 7.0], [10.0, 5.3]])
+    assert np.linalg.norm(path[-1] - p1) < 1.0 < np.linalg.norm(path[-2] - p1)
+    b = replace(new_batch(A, [0]), player_pos=np.array([[10.0, 5.0]]))
+    b = replace(b, guard_state=np.array([[SUSPICIOUS]], np.int8), guard_pause=np.zeros((1, 1)),
+                guard_timer=np.zeros((1, 1)), guard_pos=g[None, None],
+                guard_heading=np.array([[-math.pi / 2]]), guard_target=path[-1][None, None],
+                guard_wp=np.zeros((1, 1), np.int64), path_pts=path[None, None],
+                path_len=np.array([[3]], np.int64))
+    b1 = step_batch(b, inp)
+    assert b1.guard_heard[0, 0] and b1.guard_state[0, 0] == SUSPICIOUS
+    np.testing.assert_array_equal(b1.guard_target[0, 0], p1)
+    assert b1.path_len[0, 0] == 3
+    np.testing.assert_array_equal(b1.path_pts[0, 0, :3], path)
+    # The same guard with its path ending 2 m from the player does get a new one.
+    far = path.copy()
+    far[-1] = [10.0, 7.5]
+    b2 = step_batch(replace(b, path_pts=far[None, None]), inp)
+    assert not (b2.path_len[0, 0] == 3 and np.array_equal(b2.path_pts[0, 0, :3], far))
+
+
+def test_give_up_on_the_route_walks_back_to_the_route_point(tmp_path):
+    """Found by a mutation run: A guard giving up its search while already standing on the
+    nearest route point (an empty path) still gets the one-point path back to it
+    (batch.py:222)."""
+    A = _arena(tmp_path, guard_toml([(4.0, 2.0), (12.0, 2.0)], speed=1.0), start=(1.0, 9.0),
+               tuning="see_threshold = 100.0\nclose_radius = 0.0\n")
+    b = new_batch(A, [0])
+    b = _suspicious(b, guard_pos=[(8.0, 2.0)], guard_timer=[A.tuning.search_time + 1.0],
+                    guard_target=[(8.0, 5.0)])
+    b1 = step_batch(b)
+    assert b1.guard_state[0, 0] == RETURNING
+    assert b1.path_len[0, 0] == 1
+    np.testing.assert_array_equal(b1.path_pts[0, 0, 0], [8.0, 2.0])
+    assert b1.guard_progress[0, 0] == 4.0
+
+
+def test_update_meters_by_value_for_each_kind_of_guard():
+    """Found by a mutation run: The documented update: perceiving guards gain rate * gain * dt (gain =
+    suspicious_gain for suspicious ones), unperceiving calm ones drain decay_rate * dt,
+    unperceiving suspicious ones hold; clipped to [0, alert_at]."""
+    from umbra.game.level import Tuning
+    from umbra.game.world.detection import update_meters
+
+    T = Tuning(suspicious_gain=3.0, decay_rate=0.5, alert_at=1.0)
+    meter = np.array([0.2, 0.2, 0.6, 0.6, 0.95, 0.01])
+    perceived = np.array([True, True, False, False, True, False])
+    suspicious = np.array([False, True, False, True, True, False])
+    rate = np.array([0.4, 0.4, 0.4, 0.4, 0.4, 0.4])
+    out = update_meters(meter, perceived, rate, 0.1, T, suspicious)
+    expected = [0.2 + 0.04, 0.2 + 0.04 * 3.0, 0.6 - 0.05, 0.6, 1.0, 0.0]
+    np.testing.assert_allclose(out, expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(update_meters(meter, perceived, rate, 0.1, T),   # none suspicious
+                               [0.24, 0.24, 0.55, 0.55, 0.99, 0.0], rtol=0, atol=1e-12)
+
+
+# -- Found by mutation runs of the removed numpy batched step (batch.py), more --
+def test_sprinting_is_noisy_above_half_the_walking_speed(tmp_path):
+    """Found by a mutation run: Noise: sprint stance and a speed over 0.5 * walk_speed
+    (batch.py:104). Half stick deflections give 0.4 * 4.5 = 1.8 m/s (noisy) and 0.25 * 4.5 =
+    1.125 m/s (quiet)."""
+    A = _arena(tmp_path, FAR_GUARD, start=(10.0, 5.0))
+    T = A.tuning
+    assert (T.walk_speed, T.sprint_speed) == (2.5, 4.5)
+    for stick, noisy in ((0.4, True), (0.25, False), (1.0, True)):
+        b1 = step_batch(new_batch(A, [0]), np.array([[stick, 0.0, 1.0, 0.0]]))
+        assert b1.player_vel[0, 0] == pytest.approx(stick * T.sprint_speed, rel=1e-12)
+        assert bool(b1.player_noise[0]) is noisy, stick
+    # Walking at full speed (2.5 m/s) is quiet.
+    assert not step_batch(new_batch(A, [0]), np.array([[1.0, 0.0, 0.0, 0.0]])).player_noise[0]
+
+
+def test_standing_guard_turns_only_to_a_target_over_a_micrometre_away(tmp_path):
+    """Found by a mutation run: A standing suspicious guard turns to its target only when it is
+    more than 1e-6 m away on the floor (batch.py:128 `> 1e-6`): at exactly 1e-6 m it keeps
+    its heading."""
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    # 1.5e-6 m turns: the threshold is 1e-6, not some other micrometre-sized number.
+    for tx, turns in ((2e-6, False), (2.5e-6, True)):
+        b = _suspicious(new_batch(A, [0]), guard_pos=[(1e-6, 5.0)], guard_target=[(tx, 5.0)],
+                        guard_heading=[-math.pi / 2])
+        gap = b.guard_target[0, 0, 0] - b.guard_pos[0, 0, 0]
+        assert gap == 1e-6 if not turns else gap > 1e-6
+        b1 = step_batch(b)
+        assert b1.guard_state[0, 0] == SUSPICIOUS
+        step = math.radians(A.tuning.guard_turn_rate) / 60
+        want = -math.pi / 2 + (step if turns else 0.0)
+        assert b1.guard_heading[0, 0] == pytest.approx(want, rel=0, abs=1e-12), tx
+
+
+def test_pause_at_the_search_spot_is_drawn_from_half_to_one_and_a_half_seconds(tmp_path):
+    """Found by a mutation run: A suspicious guard reaching the end of its path stands for
+    uniform(0.5, 1.5) s drawn from its world's generator (batch.py:155); the path is
+    cleared."""
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    pauses = []
+    for seed in range(8):
+        b = new_batch(A, [seed])
+        here = b.guard_pos[0, 0].copy()
+        b = replace(b, guard_state=np.array([[SUSPICIOUS]], np.int8), guard_pause=np.zeros((1, 1)),
+                    guard_timer=np.zeros((1, 1)), guard_target=here[None, None],
+                    guard_wp=np.ones((1, 1), np.int64), path_pts=np.tile(here, (1, 1, 2, 1)),
+                    path_len=np.ones((1, 1), np.int64))
+        g = np.random.Generator(np.random.PCG64())
+        g.bit_generator.state = b.rng_state[0]
+        want = g.uniform(0.5, 1.5)
+        b1 = step_batch(b)
+        assert b1.guard_state[0, 0] == SUSPICIOUS and b1.path_len[0, 0] == 0
+        assert b1.guard_pause[0, 0] == want, seed
+        pauses.append(want)
+    assert min(pauses) < 1.0 < max(pauses)
+
+
+def test_hearing_the_player_restarts_a_suspicious_guards_search_timer(tmp_path):
+    """Found by a mutation run: A refreshed stimulus resets the search timer to 0
+    (batch.py:196)."""
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0))
+    p1, inp = _sprint_probe(A, (10.0, 2.0))
+    b = replace(new_batch(A, [0]), player_pos=np.array([[10.0, 2.0]]))
+    b = _suspicious(b, guard_pos=[(p1[0], 5.0)], guard_target=[(p1[0], 5.5)],
+                    guard_timer=[3.0], guard_searching=[True])
+    b1 = step_batch(b, inp)
+    assert b1.guard_heard[0, 0] and b1.guard_state[0, 0] == SUSPICIOUS
+    assert b1.guard_timer[0, 0] == 0.0
+    np.testing.assert_array_equal(b1.guard_target[0, 0], p1)
+    # Unheard (walking, quiet), the searching guard's timer runs on by dt.
+    b2 = step_batch(b, np.array([[1.0, 0.0, 0.0, 0.0]]))
+    assert not b2.guard_heard[0, 0]
+    assert b2.guard_timer[0, 0] == pytest.approx(3.0 + 1.0 / 60, rel=1e-12)
+
+
+def test_standing_on_the_exit_zones_edge_escapes(tmp_path):
+    """Found by a mutation run: The exit zone is closed on both sides (batch.py:228 `ppos <=
+    ex_hi`): a player standing exactly on its max corner or its min corner escapes; a hair
+    outside does not."""
+    from umbra.game.world.batch import ESCAPED, PLAYING
+
+    A = _arena(tmp_path, FAR_GUARD, start=(1.0, 9.0), exit_=((15.0, 5.0), (17.0, 7.0)))
+    for xz, want in (((17.0, 7.0), ESCAPED), ((15.0, 5.0), ESCAPED), ((17.0, 6.0), ESCAPED),
+                     ((np.nextafter(17.0, 18.0), 6.0), PLAYING), ((16.0, np.nextafter(7.0, 8.0)), PLAYING)):
+        b = replace(new_batch(A, [0]), player_pos=np.array([xz], float))
+        b1 = step_batch(b)
+        np.testing.assert_array_equal(b1.player_pos[0], xz)
+        assert b1.status[0] == want, xz
