@@ -14,7 +14,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from umbra.engine.cone import Spotlight
@@ -132,6 +132,11 @@ LAMP = GuardLight(outer_angle=np.radians(22), inner_angle=np.radians(14), range=
        yaw=st.floats(-0.6, 0.6), z=st.floats(-3.0, 3.0), height=st.floats(0.5, 1.65),
        pitch=st.floats(-20.0, 60.0), behind=st.floats(0.0, 3.0), bz=st.floats(-4.0, 4.0),
        by=st.floats(0.0, 2.5))
+# Found by a random-profile run: a guard HAND_REACH (0.45 m) from the wall facing it holds
+# its lamp exactly on the wall's face (x = 0.0). The arm touches the face without entering
+# the box, so the lamp is not pulled back; on the face it is still on the guard's side.
+@example(thick=0.01, clear=0.45, heading=0.0, yaw=0.0, z=0.0, height=1.4, pitch=0.0,
+         behind=0.0, bz=0.0, by=1.0)
 def test_carried_lamp_never_lights_behind_a_wall(thick, clear, heading, yaw, z, height, pitch,
                                                    behind, bz, by):
     # A wall x in [0, thick] (1 cm and up), the guard `clear` m in front of it (patrols
@@ -139,9 +144,28 @@ def test_carried_lamp_never_lights_behind_a_wall(thick, clear, heading, yaw, z, 
     lo, hi = np.array([[0.0, 0.0, -50.0]]), np.array([[thick, 3.0, 50.0]])
     light = GuardLight(**{**LAMP.__dict__, "height": height, "pitch": np.radians(pitch)})
     spot = guard_spotlight(light, (-clear, z), heading, yaw, solids=(lo, hi), eye_height=1.7)
-    assert spot.position[0] < 0.0                    # the lamp stays on the guard's side
+    assert spot.position[0] <= 0.0      # the lamp stays on the guard's side (or on the face)
     p = np.array([[thick + behind, by, bz], [thick, by, bz]])   # behind it / on its far face
     assert lit_exposure(Occluders(lo, hi), [spot], p).tolist() == [0.0, 0.0]
+
+
+def test_a_lamp_on_a_wall_face_lights_its_own_side_only():
+    """A lamp exactly on a wall's face (the carried lamp's case above, x = 0.0) lights the
+    side the face looks to and nothing behind the wall, as a point on a face is seen."""
+    lo, hi = np.array([[0.0, 0.0, -50.0]]), np.array([[0.01, 3.0, 50.0]])
+    occ = Occluders(lo, hi)
+    for direction, lit_x, dark_x in (((-1.0, 0.0, 0.0), -1.0, 0.51), ((1.0, 0.0, 0.0), None, 0.51)):
+        spot = Spotlight(position=(0.0, 1.0, 0.0), direction=direction,
+                         outer_angle=math.radians(60), inner_angle=math.radians(40),
+                         range=9.0, intensity=10.0)
+        e = lit_exposure(occ, [spot], [[lit_x if lit_x is not None else -1.0, 1.0, 0.0],
+                                       [dark_x, 1.0, 0.0], [0.01, 1.0, 0.0]])
+        if lit_x is not None:               # facing away from the wall: its side is lit
+            assert e[0] == pytest.approx(exposure(spot, [[-1.0, 1.0, 0.0]])[0], rel=1e-12)
+            assert e[0] > 1.0
+        else:                               # facing into the wall: its cone is behind it
+            assert e[0] == 0.0
+        assert e[1] == 0.0 and e[2] == 0.0  # behind the wall and on its far face: dark
 
 
 def test_a_lamp_is_only_moved_when_its_arm_crosses_a_box():
