@@ -37,6 +37,19 @@ def test_idle_times_out_at_the_start():
     assert np.allclose(r.player_pos, load_arena(WAREHOUSE).level.player_start)
 
 
+def test_a_guard_seeing_the_player_from_the_first_step_is_one_sighting(tmp_path):
+    """A sighting is a guard starting to see the player; one that sees the player from
+    the episode's first step on counts once, and every step it sees counts as seen.
+    (Found by a semantic mutation run: no guard counted as seeing before the start.)"""
+    from test_game_support import guard_toml, toml_level
+
+    level = toml_level(tmp_path, guard_toml([(5.0, 5.0), (5.001, 5.0)], speed=0.0001),
+                       start=(8.0, 5.0))      # 3 m in front of the guard, in its beam
+    r = run_episode(level.path, "idle", seed=0, max_seconds=5)
+    assert r.status == "caught" and r.caught_by == ("g",)
+    assert r.times_seen == 1 and r.seen_steps == r.steps == 32
+
+
 def test_random_walk_depends_on_the_seed():
     runs = {run_episode(WAREHOUSE, "random", seed=s, max_seconds=3).player_pos for s in range(3)}
     assert len(runs) == 3

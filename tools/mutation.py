@@ -89,7 +89,7 @@ MODULES: dict[str, list[str]] = {
     "game/level/geometry.py": ["tests/test_level_loader.py", "tests/test_level_start_and_exit.py", "tests/test_level_corpus.py", "tests/test_level_geometry.py"],
     "game/level/footprints.py": ["tests/test_walkgrid.py", "tests/test_level_geometry.py", "tests/test_fairness_footprints.py"],
     "game/level/walkgrid.py": ["tests/test_walkgrid.py", "tests/test_level_geometry.py", "tests/test_fairness_footprints.py"],
-    "game/agents/planner.py": ["tests/test_game_support.py", "tests/test_sim.py", "tests/test_fairness.py"],
+    "game/agents/planner.py": ["tests/test_planner.py", "tests/test_game_support.py", "tests/test_sim.py", "tests/test_fairness.py"],
     "game/sim/episodes.py": ["tests/test_sim_summary.py", "tests/test_sim_batched.py", "tests/test_sim.py"],
 }
 

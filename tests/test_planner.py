@@ -1,0 +1,61 @@
+"""The scripted planners (umbra.game.agents.planner) pinned by value: how long a decision
+lasts, the shape of a plan's inputs, and the search over lamp states.
+
+A semantic mutation run of planner.py found these untested: a plan whose moves lasted
+the look-ahead's 90 steps instead of ``decide``'s 10, a capture plan whose inputs were
+reshaped to five rows of T, and the lamp-state search, which no test in planner.py's
+list reached.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from test_game_support import guard_toml, toml_level
+
+from umbra.game.agents.planner import DECIDE, LOOKAHEAD, plan_capture, plan_escape
+from umbra.game.sim import load_arena
+from umbra.game.world import new_world, step
+from umbra.game.world.player import INPUT_COLUMNS
+from umbra.paths import level_dir
+
+# One guard far in the south-east corner, nearly still: nothing is in the player's way.
+QUIET = guard_toml([(18.0, 1.0), (19.0, 1.0)], speed=0.01)
+
+
+def test_an_unhindered_plan_decides_every_ten_steps(tmp_path):
+    """docs/gameplay.md: plan_escape(..., lookahead=90, decide=10) takes each move for
+    ``decide`` steps; with nothing in the way every decision is one advance, so a plan
+    of T steps made about T / 10 decisions."""
+    assert (LOOKAHEAD, DECIDE) == (90, 10)
+    plan = plan_escape(toml_level(tmp_path, QUIET, start=(1.0, 1.0)))
+    T = len(plan.inputs)
+    assert plan.won and plan.replay().status == "escaped" and T > 500
+    assert T // DECIDE <= plan.expansions <= T // DECIDE + 2
+
+
+def test_a_capture_plan_has_one_input_row_per_step(tmp_path):
+    """plan_capture's inputs are (T, 5) rows, one per step, that replay to the capture."""
+    plan = plan_capture(toml_level(tmp_path, QUIET, start=(1.0, 1.0)))
+    assert plan.status == "caught"
+    assert plan.inputs.shape == (plan.steps_simulated, INPUT_COLUMNS) == (plan.world.frame, 5)
+    w = plan.replay()
+    assert w.status == "caught" and w.frame == plan.world.frame
+    np.testing.assert_array_equal(w.player_pos, plan.world.player_pos)
+
+
+def test_the_planner_puts_out_the_lamp_the_plain_search_cannot_pass():
+    """On decoy the plain search finds no way past the hall lamp: the plan goes to its
+    switch, presses use once, puts the lamp out and escapes (a guard may relight it
+    behind the player)."""
+    arena = load_arena(level_dir() / "decoy.toml")
+    plan = plan_escape(arena)
+    assert plan.won and plan.switched == ("hall-lamp",)
+    assert (plan.inputs[:, 4] > 0.5).sum() == 1
+    k = [lamp.name for lamp in arena.level.lamps].index("hall-lamp")
+    w, dark = new_world(arena, seed=plan.seed), 0
+    for row in plan.inputs:
+        w = step(w, row)
+        dark += not w.lamps_on[k]
+    assert w.status == "escaped" and w.frame == plan.world.frame and dark > 0
+    # Without the lamp-state search the same budget finds no way out.
+    assert not plan_escape(arena, switches=False, max_expansions=300).won
