@@ -528,13 +528,18 @@ def main(argv=None) -> int:
         _copy_tree(scratch)
         total = sum(m.status == "pending" for ms, _ in plan.values() for m in ms)
         done = 0
+        passed: set[tuple] = set()   # (tests, environment) whose baseline passed
         for mod, (ms, tests) in plan.items():
             # The tests must pass on the unmodified tree first: a test that already fails
-            # would "kill" every mutant that reaches it.
+            # would "kill" every mutant that reaches it. Modules sharing a test list and
+            # an environment (the kernels' files) share one baseline run (minutes each).
             pending = any(m.status == "pending" for m in ms)
-            if pending and not baseline_passes(ms[0].file, tests, scratch, args.timeout):
-                print(f"{mod}: its tests fail without any mutant; fix them first", file=sys.stderr)
-                return 2
+            base = (tuple(tests), tuple(sorted(MODULE_ENV.get(ms[0].file, {}).items())))
+            if pending and base not in passed:
+                if not baseline_passes(ms[0].file, tests, scratch, args.timeout):
+                    print(f"{mod}: its tests fail without any mutant; fix them first", file=sys.stderr)
+                    return 2
+                passed.add(base)
             results[mod + (SEMANTIC_SUFFIX if args.semantic else "")] = ms
             for m in ms:
                 if m.status != "pending":   # equivalent, or kept from the stored run
