@@ -4,7 +4,7 @@ lasts, the shape of a plan's inputs, and the search over lamp states.
 A semantic mutation run of planner.py found these untested: a plan whose moves lasted
 the look-ahead's 90 steps instead of ``decide``'s 10, a capture plan whose inputs were
 reshaped to five rows of T, and the lamp-state search, which no test in planner.py's
-list reached.
+list reached, nor the plain search that gets the whole budget when no switch helps.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 from test_game_support import guard_toml, toml_level
 
+from umbra.game.agents import planner
 from umbra.game.agents.planner import DECIDE, LOOKAHEAD, plan_capture, plan_escape
 from umbra.game.sim import load_arena
 from umbra.game.world import new_world, step
@@ -59,3 +60,31 @@ def test_the_planner_puts_out_the_lamp_the_plain_search_cannot_pass():
     assert w.status == "escaped" and w.frame == plan.world.frame and dark > 0
     # Without the lamp-state search the same budget finds no way out.
     assert not plan_escape(arena, switches=False, max_expansions=300).won
+
+
+# A lamp in the north-west corner, off the way out, its switch watched by a guard standing
+# 1.5 m from it and facing it.
+WATCHED_SWITCH = """
+[[lamp]]
+name = "corner"
+position = [3.0, 2.9, 8.5]
+direction = [0.0, -1.0, 0.0]
+outer_angle = 40.0
+range = 4.0
+intensity = 10.0
+switch = [2.0, 8.0]
+""" + guard_toml([(2.0, 9.5), (2.0, 9.499)], speed=0.0001, name="watch")
+
+
+def test_when_no_switch_helps_the_plain_search_gets_the_whole_budget(tmp_path, monkeypatch):
+    """On a level with switches the plain search first gets SWITCH_AFTER decisions (here
+    1, so that it fails); when no switch leads out (this one is watched) the plain search
+    runs again with the whole ``max_expansions``, and escapes without a switch."""
+    level = toml_level(tmp_path, WATCHED_SWITCH + QUIET, start=(1.0, 1.0))
+    plain = plan_escape(level, max_expansions=200, switches=False)
+    assert plain.won and plain.expansions == 105
+    monkeypatch.setattr(planner, "SWITCH_AFTER", 1)
+    plan = plan_escape(level, max_expansions=200)
+    assert plan.won and plan.switched == ()
+    np.testing.assert_array_equal(plan.inputs, plain.inputs)
+    assert plan.expansions > 1 + plain.expansions       # the quick try and the switch leg too
