@@ -692,6 +692,47 @@ def test_the_kernels_slab_test_agrees_with_numpys_where_a_segment_ends_at_a_face
     assert (u == 1.0).any()
 
 
+def test_the_kernels_box_grid_finds_the_boxes_of_its_first_and_last_cells():
+    """The kernels' grid lookup scans every cell a segment's box covers, the grid's first
+    and last rows and columns included: short segments inside the edge cells and long
+    ones across the grid enter the same boxes as numpy's exact test says. (A semantic
+    mutation run found the last cell's cap untested: capped one cell short, a segment
+    inside the last column saw none of its boxes.)"""
+    from umbra.engine.broadphase import DENSE_BELOW, BoxGrid
+    from umbra.engine.occlusion import first_entry
+    from umbra.game.world.compiled import common as jit_common
+    from umbra.game.world.compiled.tables import grid_tuple
+
+    rng = np.random.default_rng(7)
+    n = DENSE_BELOW + 6
+    bmin = np.column_stack([rng.uniform(0.0, 19.0, n), np.zeros(n), rng.uniform(0.0, 9.0, n)])
+    bmax = bmin + np.column_stack([rng.uniform(0.3, 1.0, n), rng.uniform(1.0, 3.0, n),
+                                   rng.uniform(0.3, 1.0, n)])
+    # A box in each corner cell: the first one's and the last one's.
+    bmin = np.vstack([bmin, [[0.0, 0.0, 0.0], [19.2, 0.0, 9.2]]])
+    bmax = np.vstack([bmax, [[0.5, 3.0, 0.5], [20.0, 3.0, 10.0]]])
+    g = BoxGrid(bmin, bmax)
+    assert not g.dense
+    grid = grid_tuple(g)
+    lo, hi = bmin.min(axis=0), bmax.max(axis=0)
+    last = g.origin + (np.asarray(g.shape) - 1) * g.cell     # the last cell's low corner
+    assert (hi[[0, 2]] > last).all() and (lo[[0, 2]] == g.origin).all()
+    # Segments inside the last cell (x and z) and inside the first, in the corner boxes,
+    # and long ones anywhere.
+    N = 500
+    ins_last = rng.uniform([last[0], 0.2, last[1]], [hi[0], 2.8, hi[2]], (2, N, 3))
+    ins_first = rng.uniform([0.0, 0.2, 0.0], [min(g.cell, 0.5), 2.8, min(g.cell, 0.5)], (2, N, 3))
+    anywhere = rng.uniform(lo - 1.0, hi + 1.0, (2, N, 3))
+    a, b = np.concatenate([ins_last, ins_first, anywhere], axis=1)
+    want = first_entry(a, b, bmin, bmax)
+    got = np.array([jit_common.first_entry_(*a[k], *b[k], grid, True) for k in range(len(a))])
+    np.testing.assert_array_equal(got, want)
+    # Not vacuous: the edge cells' segments start inside their corner box (u = 0), and
+    # some long ones enter a box partway.
+    assert (want[:2 * N] == 0.0).all()
+    assert ((want[2 * N:] > 0) & np.isfinite(want[2 * N:])).any()
+
+
 @pytest.mark.parametrize("form", STEPS)
 def test_a_searching_guard_with_nowhere_to_go_looks_again_half_a_second_later(form):
     # Its target far off the floor (more than the path search's snap from any walkable
