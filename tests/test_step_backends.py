@@ -87,6 +87,33 @@ def test_the_two_forms_agree_bit_for_bit_every_tick(name):
     assert len({bytes(p) for p in a.player_pos}) == B
 
 
+def test_a_corridor_one_and_a_half_metres_wide_with_many_boxes_steps_alike(tmp_path):
+    """A world 20 m x 1.5 m with sixteen boxes along its north wall: enough rectangles
+    for the compiled step's player-collision grid, two cells across (a semantic mutation
+    run found a grid two cells short per axis untested; here it would have none). Both
+    forms agree every tick while the players bump along the boxes."""
+    from test_game_support import box_toml, guard_toml, toml_level
+
+    from umbra.game.world.compiled.tables import Walls
+
+    boxes = "".join(box_toml(f"b{i}", (2.0 + i, 0.0, 1.2), (2.4 + i, 1.0, 1.5)) for i in range(16))
+    level = toml_level(tmp_path, boxes + guard_toml([(18.0, 0.6), (19.0, 0.6)], speed=0.5),
+                       world=(20.0, 1.5), start=(1.0, 0.6), exit_=((19.0, 0.1), (19.9, 1.4)))
+    A = Arena.from_level(level)
+    walls = Walls(A)
+    assert walls.grid and walls.shape.tolist() == [21, 2]
+    B, ticks = 2, 150
+    inputs = held_inputs(B, ticks, seed=5)
+    inputs[:, :, 0] = np.abs(inputs[:, :, 0])              # east, and north or south
+    a = b = new_batch(A, range(B))
+    for t in range(ticks):
+        a = ref(a, inputs[t])
+        b = step_batch(b, inputs[t])
+        assert_same(a, b, f"corridor tick {t}")
+    assert (a.player_pos[:, 0] > 3.0).all()                 # walked past boxes
+    assert (a.player_pos[:, 1] > 0.6).any()                 # and up against them
+
+
 def test_the_two_forms_agree_when_worlds_end_and_on_a_subset():
     # Warehouse with held sprints: some worlds are caught while others play on; a
     # mask steps only some worlds (the others must come back untouched).
