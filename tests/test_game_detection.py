@@ -581,3 +581,32 @@ def test_line_of_sight_rejects_body_arrays_of_different_lengths():
     with pytest.raises(ValueError, match="differ"):
         detection.line_of_sight(NO_OCC, [[0.0, 1.7, 0.0]], [[3.0, 1.0, 0.0]],
                                 bodies=(np.zeros((1, 3)), np.zeros((0, 3))))
+
+
+def test_a_lamp_on_the_floor_lights_the_feet_past_a_guards_body_in_both_forms(tmp_path):
+    """A guard's body is a box standing on the floor (y = 0 .. 1.8): a ray along the floor
+    touches its bottom face without entering it, so a lamp on the floor lights the
+    player's feet point (on the floor) past the guard, while the body shadows the centre
+    and head. Both forms of the step agree. (A mutation run found the kernels' body
+    bottom untested: one that reached below the floor shadowed the feet too.)"""
+    lamp = """
+[[lamp]]
+name = "floor"
+position = [3.0, 0.0, 5.0]
+direction = [1.0, 0.0, 0.0]
+outer_angle = 30.0
+inner_angle = 20.0
+range = 9.0
+intensity = 20.0
+"""
+    # The guard between the lamp and the player, facing away from both (-x).
+    lv = toml_level(tmp_path, lamp + guard_toml([(6.001, 5.0), (6.0, 5.0)], speed=0.0001),
+                    start=(9.0, 5.0))
+    A = Arena.from_level(lv)
+    b = new_batch(A, [0])
+    ref = step_batch(b, np.zeros((1, 4)), form="reference")
+    fast = step_batch(b, np.zeros((1, 4)))
+    feet = lv.ambient + exposure(lv.lamps[0].light, ref.world(0).sample_points()[:1])[0]
+    assert feet > lv.ambient + 0.3
+    assert ref.point_exposure[0].tolist() == [feet, lv.ambient, lv.ambient]
+    assert fast.point_exposure.tobytes() == ref.point_exposure.tobytes()
