@@ -610,3 +610,12 @@ intensity = 20.0
     assert feet > lv.ambient + 0.3
     assert ref.point_exposure[0].tolist() == [feet, lv.ambient, lv.ambient]
     assert fast.point_exposure.tobytes() == ref.point_exposure.tobytes()
+
+
+def test_line_of_sight_of_no_eyes_or_no_points_is_an_empty_bool_array():
+    """line_of_sight with no guards or no points: all False, shape (0, P) or (G, 0), of
+    bool (a semantic mutation run found the empty case untested)."""
+    for eyes, pts, shape in (([], [[3.0, 1.0, 0.0], [4.0, 1.0, 0.0]], (0, 2)),
+                             ([[0.0, 1.7, 0.0]], [], (1, 0))):
+        got = detection.line_of_sight(NO_OCC, eyes, pts)
+        assert got.shape == shape and got.dtype == bool

@@ -114,6 +114,32 @@ def test_a_corridor_one_and_a_half_metres_wide_with_many_boxes_steps_alike(tmp_p
     assert (a.player_pos[:, 1] > 0.6).any()                 # and up against them
 
 
+def test_the_close_range_rule_reaches_a_close_radius_beyond_the_view_distance(tmp_path):
+    """With close_radius (0.75 m) above view_distance (0.5 m) a guard still perceives a
+    player in the dark exactly close_radius away on the floor, in both forms; a hair
+    farther it does not. (A mutation run found the compiled step's reach margin
+    untested: one narrower than the larger of the two distances missed this player.)"""
+    from test_game_support import guard_toml, toml_level
+
+    from umbra.game.world.guards import SUSPICIOUS
+
+    level = toml_level(tmp_path, guard_toml([(5.0, 5.0), (4.0, 5.0)], speed=0.5),
+                       start=(1.0, 9.0), tuning="view_distance = 0.5\nclose_radius = 0.75\n")
+    A = Arena.from_level(level)
+    for px, perceived in ((5.75, True), (np.nextafter(5.75, 6.0), False)):
+        b = new_batch(A, [0])
+        # Guard 0 standing suspicious at (5, 5), facing away (-x), looking at its own feet.
+        b = dataclasses.replace(
+            b, player_pos=np.array([[px, 5.0]]), guard_pos=np.array([[[5.0, 5.0]]]),
+            guard_heading=np.array([[np.pi]]), guard_state=np.array([[SUSPICIOUS]], np.int8),
+            guard_pause=np.array([[5.0]]), guard_target=np.array([[[5.0, 5.0]]]),
+            guard_timer=np.zeros((1, 1)), guard_searching=np.zeros((1, 1), bool))
+        a, c = ref(b, np.zeros((1, 4))), step_batch(b, np.zeros((1, 4)))
+        assert_same(a, c, f"player at x = {px!r}")
+        assert a.guard_pos[0, 0].tolist() == [5.0, 5.0] and a.player_pos[0].tolist() == [px, 5.0]
+        assert bool(a.guard_meter[0, 0] > b.guard_meter[0, 0]) is perceived, px
+
+
 def test_the_two_forms_agree_when_worlds_end_and_on_a_subset():
     # Warehouse with held sprints: some worlds are caught while others play on; a
     # mask steps only some worlds (the others must come back untouched).
