@@ -123,3 +123,34 @@ def test_relight_path_end_is_blocked_where_no_path_leads(tmp_path):
     a = Arena.from_level(toml_level(tmp_path, body, start=(1.0, 1.0),
                                     exit_=((2.0, 8.5), (3.0, 9.5))))
     assert relight_path_end(a, 0, (12.0, 5.0), False, False) == (BLOCKED, None)
+
+
+def test_in_view_is_the_view_cone_and_the_view_distance_by_value():
+    """A point is in a guard's view when the angle between its light's axis (any length)
+    and apex -> point is within the view cone's half-angle, and the point is within
+    view_distance of the guard's eye: random points against that computed directly
+    (points within 1e-9 of either edge left out). A mutation run found in_view's
+    distances and the axis's normalisation untested by value."""
+    from umbra.game.world.lamps import in_view
+
+    rng = np.random.default_rng(3)
+    apex = np.array([[0.0, 1.4, 0.0], [5.0, 1.0, 2.0]])
+    axis = np.array([[2.0, -0.5, 1.0], [-0.3, -0.2, 0.9]])     # not of unit length
+    eyes = apex + [[0.1, 0.3, 0.0], [0.0, 0.4, -0.1]]
+    cos_view = np.cos(np.radians([30.0, 45.0]))
+    view = 6.0
+    pts = rng.uniform([-4.0, 0.0, -4.0], [9.0, 3.0, 9.0], (600, 3))
+    got = in_view(apex, axis, cos_view, eyes, pts, view)
+    v = pts[None] - apex[:, None]
+    u = axis / np.linalg.norm(axis, axis=1)[:, None]
+    cos_a = np.einsum("gpk,gk->gp", v, u) / np.linalg.norm(v, axis=-1)
+    d_eye = np.linalg.norm(pts[None] - eyes[:, None], axis=-1)
+    want = (cos_a >= cos_view[:, None]) & (d_eye <= view)
+    clear = (np.abs(cos_a - cos_view[:, None]) > 1e-9) & (np.abs(d_eye - view) > 1e-9)
+    assert got.shape == (2, 600) and got.dtype == bool
+    np.testing.assert_array_equal(got[clear], want[clear])
+    # Not vacuous: each guard sees some points, and misses some inside the cone only by
+    # distance and some near enough only by angle.
+    assert want.sum(axis=1).min() > 10
+    assert ((cos_a >= cos_view[:, None]) & ~(d_eye <= view)).any(axis=1).all()
+    assert (~(cos_a >= cos_view[:, None]) & (d_eye <= view)).any(axis=1).all()
