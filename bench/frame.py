@@ -1,11 +1,11 @@
 """Frame time and error of the render presets against ``baseline``, interleaved in one run.
 
     python bench/frame.py [presets] [--presets baseline low medium high] [--levels warehouse]
-                          [--runs 7] [--size 960x540] [--moving 60] [--clock wall|gpu]
+                          [--runs 7] [--size 960x540] [--moving 60] [--clock wall|cpu|gpu]
     python bench/frame.py cache [--runs 7] [--levels warehouse courtyard stress]
     python bench/frame.py split [--runs 5]
-    python bench/frame.py fixed [--runs 9] [--size 960x540] [--presets medium]
-    python bench/frame.py picture --views 336x192 --out docs/img/settled.png
+    python bench/frame.py fixed [--runs 9] [--size 960x540] [--presets medium] [--clock cpu]
+    python bench/frame.py picture --views 672x384 --out docs/img/settled-before-after.png
 
 ``presets`` (default): for each level, one renderer per preset (``PRESETS``, at
 ``--size``), all alive at once, and
@@ -36,16 +36,22 @@ measured against their own model.
 by part: each render pass, the upscale into a window-sized framebuffer, painting the HUD
 Surface and bringing it to the window (wall clock around ``ctx.finish()`` for each). The
 game world steps with no input (guards walk, so their lamps move and re-render), seen
-from the level's default camera, one step per frame. Each preset runs twice, as
-``before`` (``shadow_fit`` 0, the HUD uploaded and blended whole) and as itself, in
-rotating order within each round; each is timed at the smallest scale and at twice its
-side, and the *fixed* cost of a part is the intercept of its time against pixel count
-(``(4 t_small - t_large) / 3``): what does not shrink with the view.
+from the level's default camera, one step per frame. Each preset runs three times
+(:func:`fixed_configs`), in rotating order within each round: ``before`` (``shadow_fit``
+0, the HUD uploaded and blended whole, the bilinear stretch), ``stretch`` (the tiled HUD
+blended after the bilinear stretch, no AO blur: the state before the sharp upscale) and
+as itself (the sharp upscale writing every pixel, so no clear; the AO blurred while
+upscaled); each is timed at the
+smallest scale and at twice its side, and the *fixed* cost of a part is the intercept of
+its time against pixel count (``(4 t_small - t_large) / 3``): what does not shrink with
+the view.
 
 ``picture``: the warehouse's default view at ``--presets``' first preset, the guards
-walking for 12 frames, rendered at each of ``--views`` before (``shadow_fit`` 0) and
-after, each stretched to the window ``--size`` as the game shows it (``Renderer.blit``),
-side by side in one PNG (``--out``).
+walking for 12 frames, rendered at each of ``--views`` before (``upscale`` "stretch",
+``ao_upscale_blur`` 0: the bilinear stretch of issue 22's start) and after (the preset:
+the sharp upscale, the AO blurred while upscaled), each brought to the window ``--size``
+as the game shows it (``Renderer.blit``), side by side in one PNG (``--out``);
+``--reference`` adds the view rendered at the window's size.
 
 ``split``: where ``baseline``'s volumetric and AO time goes: the march and the cross
 filter timed apart, at ``vl_steps`` 12 and 2 and with ``vl_filter`` 0, and the AO and
@@ -317,36 +323,48 @@ class PlayFrame:
 
         self.ctx, self.window = ctx, window
         self.r = standard_renderer(ctx, settings.with_(width=render_size[0], height=render_size[1]))
+        self.r.output_size = tuple(window)
         self.hud = HudLayer(ctx, window, tiled=tiled_hud)
         self.screen = ctx.simple_framebuffer(window)
 
     def draw(self, world, camera, clock: str = "wall") -> dict:
         """Draw one frame as ``Session.draw`` does; seconds per part (the passes by
-        ``clock``: wall, or GL timer queries on a GPU)."""
+        ``clock``: wall, CPU time, or GL timer queries on a GPU; the other parts by the
+        wall clock or, with ``"cpu"``, CPU time)."""
         from umbra.game.view.hud import draw_hud
         from umbra.game.view.scene import frame_of
 
         ctx = self.ctx
+        now = time.process_time if clock == "cpu" else time.perf_counter
         self.r.render(frame_of(world, camera), timed=clock)
         out = dict(self.r.pass_times)
-        t0 = time.perf_counter()
+        t0 = now()
         self.screen.use()
-        self.screen.clear(0.0, 0.0, 0.0, 1.0)
+        if self.r.settings.upscale == "stretch":     # the path before cleared the window
+            self.screen.clear(0.0, 0.0, 0.0, 1.0)
         self.r.blit(self.screen)
         ctx.finish()
-        t1 = time.perf_counter()
+        t1 = now()
         draw_hud(self.hud.surface, self.hud.fonts, world, camera, self.window, view="final",
                  message=None, error=None, paused=False, fps=30.0,
                  extra=f"3D view {self.r.size[0]}x{self.r.size[1]}")
-        t2 = time.perf_counter()
+        t2 = now()
         self.hud.draw(self.screen)
         ctx.finish()
-        out.update({"upscale": t1 - t0, "hud paint": t2 - t1, "hud to screen": time.perf_counter() - t2})
+        out.update({"upscale": t1 - t0, "hud paint": t2 - t1, "hud to screen": now() - t2})
         return out
 
     def release(self) -> None:
         self.r.release()
         self.screen.release()
+
+
+def fixed_configs(name: str) -> list:
+    """``fixed``'s configurations of preset ``name``: (label, settings, tiled HUD)."""
+    s = PRESETS[name]
+    return [(f"{name} before", s.with_(shadow_fit=0.0, upscale="stretch", ao_upscale_blur=0), False),
+            (f"{name} stretch", s.with_(upscale="stretch", ao_upscale_blur=0), True),
+            (name, s, True)]
 
 
 def measure_fixed(ctx, level_name: str, names, window, runs: int, clock: str = "wall") -> dict:
@@ -365,8 +383,7 @@ def measure_fixed(ctx, level_name: str, names, window, runs: int, clock: str = "
     large = (2 * small[0], 2 * small[1])
     configs = {}
     for n in names:
-        for label, s, tiled in ((f"{n} before", PRESETS[n].with_(shadow_fit=0.0), False),
-                                (n, PRESETS[n], True)):
+        for label, s, tiled in fixed_configs(n):
             for size in (small, large):
                 configs[(label, size)] = PlayFrame(ctx, s, window, size, tiled)
     world = new_world(Arena.from_level(level), seed=0)
@@ -417,22 +434,26 @@ def run_picture(args, ctx, size) -> None:
     frames = [build_frame(level, cam, k / 30.0) for k in range(12)]   # the guards walk
     screen = ctx.simple_framebuffer(size)
     panels = []
-    for text in args.views:
+    preset = PRESETS[args.presets[0]]
+    shots = [(text, s) for text in args.views
+             for s in (preset.with_(upscale="stretch", ao_upscale_blur=0), preset)]   # before, after
+    if args.reference:
+        shots.append((f"{size[0]}x{size[1]}", preset))                              # at window size
+    for text, s in shots:
         w, h = (int(x) for x in text.lower().split("x"))
-        preset = PRESETS[args.presets[0]].with_(width=w, height=h)
-        for s in (preset.with_(shadow_fit=0.0), preset):             # before, after
-            r = standard_renderer(ctx, s)
-            for fr in frames:
-                r.render(fr)
-            screen.use()
-            screen.clear(0.0, 0.0, 0.0, 1.0)
-            r.blit(screen)
-            img = np.frombuffer(screen.read(components=3), np.uint8).reshape(size[1], size[0], 3)
-            panels.append(img[::-1])
-            r.release()
-    Image.fromarray(np.concatenate(panels, axis=1)).save(args.out)
-    print(f"wrote {args.out}: at {', '.join(args.views)}, before (shadow_fit 0) | after, "
-          f"stretched to {size[0]}x{size[1]}, frame {len(frames)} of a walk")
+        r = standard_renderer(ctx, s.with_(width=w, height=h))
+        r.output_size = size
+        for fr in frames:
+            r.render(fr)
+        r.blit(screen)
+        img = np.frombuffer(screen.read(components=3), np.uint8).reshape(size[1], size[0], 3)
+        panels.append(img[::-1])
+        r.release()
+    Image.fromarray(np.concatenate(panels, axis=1)).save(args.out, optimize=True)
+    print(f"wrote {args.out}: at {', '.join(args.views)}, before (stretch, no AO blur) | after "
+          f"(sharp upscale, AO blurred while upscaled), in a {size[0]}x{size[1]} window"
+          + (", then the view rendered at window size" if args.reference else "")
+          + f"; frame {len(frames)} of a walk")
 
 
 def main(argv=None) -> int:
@@ -441,6 +462,8 @@ def main(argv=None) -> int:
                     default="presets")
     ap.add_argument("--views", nargs="+", default=["336x192"], help="picture: 3D view sizes")
     ap.add_argument("--out", default="settled.png", help="picture: the PNG to write")
+    ap.add_argument("--reference", action="store_true",
+                    help="picture: add the view rendered at the window's size")
     ap.add_argument("--presets", nargs="+", default=None,
                     choices=sorted(PRESETS))
     ap.add_argument("--runs", type=int, default=7)
@@ -448,9 +471,11 @@ def main(argv=None) -> int:
     ap.add_argument("--moving", type=int, default=60, help="frames of the moving sequence")
     ap.add_argument("--levels", nargs="+", default=None,
                     help="default: warehouse (presets), warehouse courtyard stress (cache)")
-    ap.add_argument("--clock", choices=("wall", "gpu"), default="wall",
-                    help="per-pass clock: wall (around ctx.finish(); llvmpipe) or gpu "
-                         "(GL timer queries; only meaningful on a real GPU)")
+    ap.add_argument("--clock", choices=("wall", "cpu", "gpu"), default="wall",
+                    help="per-pass clock: wall (around ctx.finish(); llvmpipe), cpu (the "
+                         "process's CPU time around ctx.finish(): llvmpipe's work, less "
+                         "inflated by a loaded machine) or gpu (GL timer queries; only "
+                         "meaningful on a real GPU)")
     args = ap.parse_args(argv)
     if args.presets is None:
         args.presets = ["medium"] if args.what in ("fixed", "picture") else ["baseline", "low", "medium", "high"]

@@ -5,8 +5,10 @@ One loop (forty numpy calls per step cost more than the step itself at one
 environment): the player's and guards' rows (computed in float64 and
 rounded to float32 as numpy's assignments round), the patch's occupancy and static light
 looked up in the padded rasters, and the guards' beams at the patch's cell centres
-(:func:`umbra.game.world.compiled.sight.guard_light_` and ``cone_``, summed in guard order).
-:func:`finish` is the rest of an environment's step: rewards and the end flags.
+(:func:`umbra.game.world.compiled.sight.guard_light_` and ``cone_``, summed in guard order);
+:func:`rest` the switchable lamps' light and the small rows; :func:`finish` the rest of an
+environment's step: rewards and the end flags; :func:`observe_all` all three in one call
+(an environment's step is one kernel call after the world's step).
 """
 
 from __future__ import annotations
@@ -16,7 +18,71 @@ from numba import njit
 
 from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING
 from umbra.game.world.compiled.common import JIT
+from umbra.game.world.compiled.common import max_, min_
 from umbra.game.world.compiled.sight import cone_, guard_light_
+
+
+@njit(**JIT)
+def lit_(p0, p1, p2, l0, l1, l2, n0, n1, n2, co, reach):
+    """False only where :func:`umbra.game.world.compiled.sight.cone_` of this light is
+    exactly 0 at the point: behind the lamp, outside its outer cone, beyond its range.
+
+    ``x2`` is ``cone_``'s own arithmetic (``n`` is the frame's last row, the axis, as
+    scalars, not a view of the frame: a view costs a reference count per cell). Behind
+    the lamp (x2 < 0) cos_t < 0 < the cosine of an outer angle under 90 degrees.
+    Otherwise the squared tests need no square root or division, with a margin (1e-6,
+    against rounding of about 1e-15) that keeps every point they drop outside: cos_t =
+    x2 / d below ``co`` (the smoothstep's and a hard edge's 0), d above ``reach`` (the
+    window's 0); a 0 factor makes the product 0.0.
+    """
+    r0, r1, r2 = p0 - l0, p1 - l1, p2 - l2
+    x2 = (n0 * r0 + n1 * r1) + n2 * r2
+    if co > 0.0 and x2 < 0.0:
+        return False
+    rr = (r0 * r0 + r1 * r1) + r2 * r2
+    if rr > reach * reach * (1.0 + 1e-6):
+        return False
+    return not (co > 0.0 and x2 * x2 < co * co * rr * (1.0 - 1e-6))
+
+
+@njit(**JIT)
+def reaches_(cx, cy, cz, rho, l0, l1, l2, n0, n1, n2, co):
+    """False only where a light's cone (apex l, unit axis n, outer cosine ``co``) misses
+    the ball of radius ``rho`` about c: the angle from the axis to c is more than the
+    cone's half angle plus the ball's angular radius (a margin of 1e-6 rad, against
+    rounding of about 1e-15: no point the light reaches is left out)."""
+    if co <= 0.0:
+        return True
+    d0, d1, d2 = cx - l0, cy - l1, cz - l2
+    dist = np.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
+    if dist <= rho:
+        return True
+    cos_phi = min_(max_(((n0 * d0 + n1 * d1) + n2 * d2) / dist, -1.0), 1.0)
+    return np.arccos(cos_phi) <= np.arccos(min_(co, 1.0)) + np.arcsin(rho / dist) + 1e-6
+
+
+@njit(**JIT)
+def beams_(b, i0, j0, lo, cell, half, light_h, apex, R, near, n_lamps, cones, any_hard, beam):
+    """The beams of world b's guards marked ``near`` at the patch's cell centres into
+    ``beam`` (N, N): each guard's :func:`umbra.game.world.compiled.sight.cone_` where
+    :func:`lit_` allows, summed in guard order (0.0 + v is v for the v >= 0 here, so
+    starting from 0 is the sum's first term)."""
+    N = beam.shape[0]
+    co, reach = cones[0], cones[3]
+    beam[:, :] = 0.0
+    for g in range(near.shape[0]):
+        if not near[g]:
+            continue
+        l0, l1, l2 = apex[b, g, 0], apex[b, g, 1], apex[b, g, 2]
+        n0, n1, n2 = R[g, 2, 0], R[g, 2, 1], R[g, 2, 2]
+        k = n_lamps + g
+        ck, rk, Rg = co[k], reach[k], R[g]
+        for i in range(N):
+            z = lo[1] + (((j0 + half + (i - half)) - half) + 0.5) * cell
+            for j in range(N):
+                x = lo[0] + (((i0 + half + (j - half)) - half) + 0.5) * cell
+                if lit_(x, light_h, z, l0, l1, l2, n0, n1, n2, ck, rk):
+                    beam[i, j] += cone_(x, light_h, z, l0, l1, l2, Rg, k, cones, any_hard)
 
 
 @njit(**JIT)
@@ -31,7 +97,7 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
     apex, axis, R = np.empty((B, G, 3)), np.empty((B, G, 3)), np.empty((G, 3, 3))
     beam = np.empty((N, N))
     near = np.empty(G, np.bool_)
-    reach = cones[3]
+    co, reach = cones[0], cones[3]   # outer cosines, ranges
     # More than half the patch's diagonal: no cell centre is farther from the centre cell's.
     spread = np.sqrt(2.0) * (half + 1.0) * cell
     for b in range(B):
@@ -59,28 +125,68 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
             near[g] = ex * ex + ez * ez <= far * far
             if near[g]:
                 guard_light_(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R[g])
+                # The patch's cell centres lie in a ball about its centre cell's (at
+                # light_h) of radius `spread`: a cone that misses it lights none.
+                near[g] = reaches_(cx, light_h, cz, spread, apex[b, g, 0], apex[b, g, 1],
+                                   apex[b, g, 2], R[g, 2, 0], R[g, 2, 1], R[g, 2, 2],
+                                   co[n_lamps + g])
         for i in range(N):
             row = j0 + half + (i - half)
             for j in range(N):
-                col = i0 + half + (j - half)
-                patch[b, 0, i, j] = occ[row, col]
-                x = lo[0] + ((col - half) + 0.5) * cell
-                z = lo[1] + ((row - half) + 0.5) * cell
-                s = 0.0
-                for g in range(G):
-                    v = 0.0
-                    # Behind the lamp (x2 < 0, cone_'s own arithmetic) cos_t < 0 < the
-                    # cosine of an outer angle under 90 degrees: the light is exactly 0.
-                    if near[g] and (R[g, 2, 0] * (x - apex[b, g, 0]) + R[g, 2, 1] * (light_h - apex[b, g, 1])
-                                    ) + R[g, 2, 2] * (z - apex[b, g, 2]) >= 0.0:
-                        v = cone_(x, light_h, z, apex[b, g, 0], apex[b, g, 1], apex[b, g, 2],
-                                  R[g], n_lamps + g, cones, c.any_hard)
-                    s = v if g == 0 else s + v
-                beam[i, j] = s
+                patch[b, 0, i, j] = occ[row, i0 + half + (j - half)]
+        beams_(b, i0, j0, lo, cell, half, light_h, apex, R, near, n_lamps, cones, c.any_hard,
+               beam)
         for i in range(N):
             for j in range(N):
                 base = np.float64(light[j0 + half + (i - half), i0 + half + (j - half)])
                 patch[b, 1, i, j] = base + beam[i, j] if G else base
+
+
+@njit(**JIT)
+def rest(ppos, stance, exposure, lamps_on, lo, cell, shape, half, exit_c, switch_xz,
+         has_switch, switch_lamps, lamp_light,
+         # outputs
+         patch, stance_o, expo_o, exit_o, lamps_o):
+    """The rest of the observation of B worlds: each switchable lamp's light raster
+    added to the patch's light channel while it is on (in lamp order, float32 sums as
+    numpy's ``+=``), the stance, the meter, the way to the exit and the lamps' rows."""
+    B, N = patch.shape[0], patch.shape[2]
+    for b in range(B):
+        stance_o[b] = stance[b]
+        expo_o[b, 0] = exposure[b]
+        exit_o[b, 0] = exit_c[0] - ppos[b, 0]
+        exit_o[b, 1] = exit_c[1] - ppos[b, 1]
+        for k in range(lamps_o.shape[1]):
+            lamps_o[b, k, 0] = 1.0 if lamps_on[b, k] else 0.0
+            lamps_o[b, k, 1] = switch_xz[k, 0] - ppos[b, 0] if has_switch[k] else 0.0
+            lamps_o[b, k, 2] = switch_xz[k, 1] - ppos[b, 1] if has_switch[k] else 0.0
+        i0 = int(min(max(np.floor((ppos[b, 0] - lo[0]) / cell), 0.0), shape[0] - 1.0))
+        j0 = int(min(max(np.floor((ppos[b, 1] - lo[1]) / cell), 0.0), shape[1] - 1.0))
+        for s in range(len(switch_lamps)):
+            if lamps_on[b, switch_lamps[s]]:
+                for i in range(N):
+                    for j in range(N):
+                        patch[b, 1, i, j] += lamp_light[s, j0 + i, i0 + j]
+
+
+@njit(**JIT)
+def observe_all(ppos, pvel, gpos, heading, state, meter, yaw, stance, exposure, lamps_on,
+                alert_at, lo, cell, shape, half, light_h, occ, light, cs, guards, cones,
+                solids, n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light,
+                # the step's outcome (score False: none, as after a reset)
+                score, before_status, after_status, frame, stepped, max_steps, terms, dt,
+                # outputs
+                player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated,
+                truncated):
+    """Everything an environment's step returns but its info, in one call:
+    :func:`observe`, :func:`rest` and (``score``) :func:`finish`."""
+    if score:
+        finish(before_status, after_status, exposure, frame, stepped, max_steps, terms, dt,
+               r, terminated, truncated)
+    observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, shape, half,
+            light_h, occ, light, cs, guards, cones, solids, n_lamps, player, grows, patch)
+    rest(ppos, stance, exposure, lamps_on, lo, cell, shape, half, exit_c, switch_xz,
+         has_switch, switch_lamps, lamp_light, patch, stance_o, expo_o, exit_o, lamps_o)
 
 
 @njit(**JIT)

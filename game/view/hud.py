@@ -359,7 +359,9 @@ def _draw_messages(surface, fonts, world, size, message, error, paused) -> None:
         lines = [("PAUSED", (230, 230, 230)), ("Esc to quit, any other key to resume", (230, 230, 230))]
     if message and not lines:
         lines = [(message, (230, 230, 230))]
-    y = h // 2 - 40
+    # The camera keeps the player at the centre: an end's banner sits below it, so the
+    # caught run's sight line (guard to player) stays in view.
+    y = int(h * 0.68) if world.status in ("caught", "escaped") else h // 2 - 40
     for i, (text, colour) in enumerate(lines):
         font = big if i == 0 else small
         r = font.render(text, True, colour)
@@ -439,19 +441,25 @@ class HudLayer:
     def _quad(self, texture, mode: int, scale: float = 1.0) -> None:
         import moderngl
 
+        if mode == 0:
+            self.prog["u_shift"].value = 0
         texture.use(location=0)
         self.prog["u_hud"].value = 0
         self.prog["u_mode"].value = mode
         self.prog["u_scale"].value = scale
         self.vao.render(moderngl.TRIANGLE_STRIP, vertices=4)
 
-    def show_view(self, fbo, texture, name: str) -> None:
-        """Draw a debug buffer full-screen, mapped for the eye (grey, normals, HDR)."""
+    def show_view(self, fbo, texture, name: str, effects: bool = False) -> None:
+        """Draw a debug buffer full-screen, mapped for the eye (grey, normals, HDR).
+
+        ``effects``: the buffer is the reduced pipeline's effects values (AO, volumetric
+        rgb), so the volumetric view shows their last three channels, not AO in red."""
         import moderngl
 
         fbo.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
         mode, scale = VIEW_DISPLAY.get(name, (0, 1.0))
+        self.prog["u_shift"].value = int(effects and name == "volumetric")
         self._quad(texture, mode, scale)
 
     def draw(self, fbo):

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 TILE = 32   # pixels; about 500 tiles at 960x540, small enough that a label is a few
+FEW_TILES = 8   # changed tiles looked at one by one; more: every tile's alpha at once
 
 
 def tile_grid(size) -> tuple[int, int]:
@@ -27,7 +28,8 @@ def tile_grid(size) -> tuple[int, int]:
     return -(-w // TILE), -(-h // TILE)
 
 
-def tile_flags(pixels: np.ndarray, previous: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+def tile_flags(pixels: np.ndarray, previous: np.ndarray | None,
+               visible: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Which tiles changed and which hold anything, for padded uint32 pixels.
 
     Parameters
@@ -36,6 +38,10 @@ def tile_flags(pixels: np.ndarray, previous: np.ndarray | None) -> tuple[np.ndar
         The Surface's pixels (alpha in the top byte), padded with zeros to whole tiles.
     previous : ndarray like ``pixels``, or None
         What the texture holds (None: nothing yet, every tile counts as changed).
+    visible : ndarray, shape (rows, cols), bool, optional
+        The tiles that held anything in ``previous``: then, when at most
+        :data:`FEW_TILES` changed, only those are looked at again (a still HUD changes
+        its timer's one or two; walking guards' bars move dozens, then all are).
 
     Returns
     -------
@@ -43,12 +49,22 @@ def tile_flags(pixels: np.ndarray, previous: np.ndarray | None) -> tuple[np.ndar
         Tiles whose pixels differ from ``previous``; tiles with any alpha > 0.
     """
     r, c = pixels.shape[0] // TILE, pixels.shape[1] // TILE
-    # Two pixels per uint64: half the element count for numpy's compares.
-    tiles = pixels.view(np.uint64).reshape(r, TILE, c, TILE // 2)
-    visible = (tiles & np.uint64(0xFF000000FF000000)).any(axis=(1, 3))
+    # Two pixels per uint64: half the element count for numpy's compares; the contiguous
+    # axis is reduced first (one tile row of 16 bools is two uint64), then the rows.
+    wide = pixels.view(np.uint64)
     if previous is None:
-        return np.ones((r, c), bool), visible
-    changed = (tiles != previous.view(np.uint64).reshape(r, TILE, c, TILE // 2)).any(axis=(1, 3))
+        changed = np.ones((r, c), bool)
+    else:
+        diff = np.not_equal(wide, previous.view(np.uint64)).view(np.uint64)
+        changed = diff.reshape(r, TILE, c, TILE // 16).any(axis=3).any(axis=1)
+    alpha = np.uint64(0xFF000000FF000000)
+    if visible is None or previous is None or changed.sum() > FEW_TILES:
+        visible = (wide & alpha).reshape(r, TILE, c, TILE // 2).any(axis=3).any(axis=1)
+    else:
+        visible = visible.copy()
+        for ty, tx in zip(*np.nonzero(changed)):
+            block = wide[ty * TILE:(ty + 1) * TILE, tx * TILE // 2:(tx + 1) * TILE // 2]
+            visible[ty, tx] = bool((block & alpha).any())
     return changed, visible
 
 
@@ -110,6 +126,7 @@ class TiledOverlay:
         self._swizzle = None
         self._tiles_raw = None
         self.held = None          # what the texture holds (None: nothing valid)
+        self.visible = None       # its tiles holding anything
 
     def _ensure_vao(self, n: int) -> None:
         if self.tiles.size < 8 * n or self.vao is None:
@@ -128,13 +145,15 @@ class TiledOverlay:
                 n += b - a
         return n
 
-    def draw(self, surface, fbo) -> None:
-        """Bring ``surface`` (the window's size, 32-bit with alpha) onto ``fbo``.
+    def update(self, surface) -> np.ndarray:
+        """Bring the texture up to date with ``surface`` (the window's size, 32-bit with
+        alpha): only the tiles whose pixels changed are uploaded.
 
-        Blends straight alpha (SRC_ALPHA, ONE_MINUS_SRC_ALPHA) over what ``fbo`` holds.
+        Returns
+        -------
+        ndarray, shape (rows, cols), bool
+            The tiles holding any pixel with alpha > 0.
         """
-        import moderngl
-
         if tuple(surface.get_size()) != self.size:
             self.resize(surface.get_size())
         w, h = self.size
@@ -142,14 +161,29 @@ class TiledOverlay:
         if swizzle != getattr(self, "_swizzle", None):   # setting it costs a texture re-validation
             self.texture.swizzle = self._swizzle = swizzle
         pitch = surface.get_pitch() // 4
-        src = np.frombuffer(surface.get_buffer().raw, np.uint32).reshape(h, pitch)
+        # the Surface's own buffer, not a copy of it (the lock ends with this call)
+        src = np.frombuffer(surface.get_buffer(), np.uint32).reshape(h, pitch)
         self.pixels[:h, :w] = src[:, :w]
-        changed, visible = tile_flags(self.pixels, self.held)
+        del src
+        changed, visible = tile_flags(self.pixels, self.held, self.visible)
+        self.visible = visible
         self.last_uploaded = self._upload(changed) if changed.any() else 0
         if self.held is None:
             self.held = self.pixels.copy()
         elif self.last_uploaded:
             np.copyto(self.held, self.pixels)
+        return visible
+
+    def draw(self, surface, fbo) -> None:
+        """Bring ``surface`` (the window's size, 32-bit with alpha) onto ``fbo``.
+
+        Blends straight alpha (SRC_ALPHA, ONE_MINUS_SRC_ALPHA) over what ``fbo`` holds,
+        only on the tiles that hold anything.
+        """
+        import moderngl
+
+        visible = self.update(surface)
+        w, h = self.size
         ys, xs = np.nonzero(visible)
         self.last_drawn = len(xs)
         if not len(xs):

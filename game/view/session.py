@@ -8,7 +8,8 @@ are plain numpy functions at module level and are tested without a window.
 The loop::
 
     events (window + scripted) -> Inputs -> step() k times (FixedClock) -> camera
-      -> umbra.game.view.scene.frame_of -> Renderer.render -> blit view -> HUD overlay -> flip
+      -> umbra.game.view.scene.frame_of -> Renderer.render -> the window pass (the view
+      scaled up: Renderer.blit) -> HUD painted and blended on its tiles -> flip
 
 With ``--script`` or ``--frames`` the loop runs in lock step (exactly one fixed step
 per drawn frame), so a scripted run does the same thing on any machine at any frame
@@ -329,16 +330,29 @@ class Session:
         return camera
 
     def draw(self, camera) -> str:
-        """Render the frame and the HUD; returns the name of the view shown."""
+        """Render the frame and the HUD; returns the name of the view shown.
+
+        The final view reaches the window in one pass that scales it up and writes every
+        pixel (``Renderer.blit``: no clear), a debug view by the HUD's program; the HUD
+        is blended over either, only on its tiles that hold anything."""
+        self.renderer.output_size = tuple(self.size)   # sets the reduced AO's blur when upscaled
         self.renderer.render(frame_of(self.world, camera))
         view = DEBUG_VIEWS[self.view_idx]
         shown = view if view in self.renderer.view_names() else "final"
         self.ctx.screen.use()
-        self.ctx.clear(0.0, 0.0, 0.0, 1.0)
         if shown == "final":
             self.renderer.blit(self.ctx.screen)
         else:
-            self.hud.show_view(self.ctx.screen, self.renderer.targets.get(shown), shown)
+            self.ctx.clear(0.0, 0.0, 0.0, 1.0)
+            targets = self.renderer.targets
+            self.hud.show_view(self.ctx.screen, targets.get(shown), shown,
+                               effects=targets.resolve(shown).startswith("effects"))
+        self.paint_hud(camera, view, shown)
+        self.hud.draw(self.ctx.screen)
+        return shown
+
+    def paint_hud(self, camera, view: str, shown: str) -> None:
+        """Paint this frame's HUD on its Surface (the hooks' drawing over it)."""
         fps = None if self.fps_smooth is None else 1.0 / self.fps_smooth
         msg = self.message if _time.perf_counter() < self.message_until else None
         extra = None
@@ -354,8 +368,6 @@ class Session:
                  paused=self.paused, fps=fps, extra=extra, show_sight=self.show_sight)
         if self.hooks is not None:
             self.hooks.overlay(self, self.hud.surface, camera)
-        self.hud.draw(self.ctx.screen)
-        return shown
 
     def is_last_frame(self, now: float) -> bool:
         """--frames reached, or --exit-on-end a little after the end."""

@@ -1,9 +1,10 @@
 """The lamp rules: the player working switches, guards noticing dark lamps and relighting.
 
-Both forms of the step (the readable reference, :mod:`umbra.game.world.reference`, and
-the compiled one) call these functions, on one world or on B worlds with the same
-elementwise operations, so a lamp rule is written once and gives the same bits in both
-(``tests/test_lamp_rules.py`` steps them side by side).
+The readable form, which the reference step (:mod:`umbra.game.world.reference`) calls on
+one world. The compiled step calls the twins of these functions of the same names in
+:mod:`umbra.game.world.compiled.lamps` (numba kernels over B worlds, the same bits:
+``tests/test_lamp_kernels.py`` compares each pair from random states); it calls
+:func:`relight_path_end` (rare, it searches a path) and :class:`LampTables` itself.
 
 * **Use.** The use input (the fifth input column, held when > 0.5) works the switch in
   reach (:func:`umbra.game.world.switches.switch_in_reach`) once per press: holding it
@@ -139,6 +140,45 @@ def claimable(level: Level, lamps_on, guard_lamp, abandoned) -> np.ndarray:
             & ~claimed & ~np.asarray(abandoned, bool))
 
 
+def release(lamps_on, guard_lamp, abandoned, sees, heard, give_up, state):
+    """Guards going to relight a lamp (``guard_lamp`` >= 0) that drop it, of one world
+    ((G,) rows) or many ((..., G)).
+
+    A guard that perceives or hears the player (``sees``, ``heard``) drops its lamp and
+    reacts as to any stimulus; one whose search timed out (``give_up``) drops it and the
+    lamp is given up on (nobody comes for it until the player works its switch); a
+    suspicious one whose lamp is lit already (the player lit it first) returns.
+
+    Parameters
+    ----------
+    lamps_on, abandoned : ndarray, shape (..., L), bool
+    guard_lamp : ndarray, shape (..., G), int
+    sees, heard, give_up : ndarray, shape (..., G), bool
+    state : ndarray, shape (..., G), int8
+        The guards' states after this step's other state changes.
+
+    Returns
+    -------
+    guard_lamp, abandoned, state : ndarray
+        New arrays (a returning guard's state is RETURNING).
+    done : ndarray, shape (..., G), bool
+        The guards that return (their paths back are the caller's to find).
+    """
+    from umbra.game.world.guards import RETURNING, SUSPICIOUS
+
+    gl, abandoned = np.array(guard_lamp), np.array(abandoned, bool)
+    has = gl >= 0
+    released = has & (np.asarray(sees, bool) | np.asarray(heard, bool))
+    gave_up = has & ~released & np.asarray(give_up, bool)
+    where = np.nonzero(gave_up)
+    abandoned[where[:-1] + (gl[gave_up],)] = True
+    lit_now = np.take_along_axis(np.asarray(lamps_on, bool), np.maximum(gl, 0), axis=-1)
+    done = has & ~released & ~gave_up & (np.asarray(state) == SUSPICIOUS) & lit_now
+    state = np.where(done, RETURNING, state).astype(np.int8)
+    gl[released | gave_up | done] = NO_LAMP
+    return gl, abandoned, state, done
+
+
 def notice(occluders, witness, want, calm, apex, axis, cos_view, eyes, bodies,
            view_distance: float) -> np.ndarray:
     """(G,) the lamp each calm guard of one world claims this step, or :data:`NO_LAMP`.
@@ -226,16 +266,26 @@ def relight_path_end(arena, lamp: int, pos, had_path: bool, waiting: bool):
 class LampTables:
     """What the lamp rules need of an arena, computed once (:func:`lamp_tables_of`):
     each lamp's witness points (L, 2, 3), the guards' view-cone cosines (G,) (as
-    detection's), and whether the level has a switch at all."""
+    detection's) and view distance, whether the level has a switch at all, and for the
+    compiled form (:mod:`umbra.game.world.compiled.lamps`) the same facts as contiguous
+    arrays: the lamps lit at the start (L,), the switch points (S, 2) and their lamps
+    (S,), and each lamp's switch (L, 2; zeros for a lamp without one)."""
 
     def __init__(self, arena):
         from umbra.game.world.switches import witness_points
 
         level, T = arena.level, arena.tuning
-        self.witness = witness_points(level)
+        self.witness = np.ascontiguousarray(witness_points(level))
         outer = np.array([g.light.outer_angle for g in level.guards], float)
         self.cos_view = np.cos(np.minimum(outer + np.radians(T.peripheral_margin), np.pi))
+        self.view_distance = float(T.view_distance)
         self.has_switch = bool(len(level.switch_lamps))
+        self.start_on = np.ascontiguousarray(level.lamps_on_at_start, bool)
+        self.switch_points = np.ascontiguousarray(
+            np.asarray(level.switch_points, float).reshape(-1, 2))
+        self.switch_lamps = np.ascontiguousarray(level.switch_lamps, np.int64).reshape(-1)
+        self.switch_xz = np.array([(0.0, 0.0) if lamp.switch is None else lamp.switch
+                                   for lamp in level.lamps], float).reshape(-1, 2)
 
 
 def _tables(arena) -> LampTables:
