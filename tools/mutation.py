@@ -86,8 +86,10 @@ MODULES: dict[str, list[str]] = {
                                     "tests/test_game_detection.py", "tests/test_game_logic.py"],
     "game/world/compiled/sight.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
                                      "tests/test_game_detection.py", "tests/test_game_logic.py"],
-    "game/world/lamps.py": ["tests/test_lamp_rules.py", "tests/test_lamp_steps.py", "tests/test_step_backends.py",
-                            "tests/test_game_logic.py"],
+    "game/world/lamps.py": ["tests/test_lamp_rules.py", "tests/test_lamp_kernels.py", "tests/test_lamp_steps.py",
+                            "tests/test_step_backends.py", "tests/test_game_logic.py"],
+    "game/world/compiled/lamps.py": ["tests/test_lamp_kernels.py", "tests/test_lamp_steps.py",
+                                     "tests/test_step_backends.py", "tests/test_lamp_rules.py"],
     "game/level/sections.py": ["tests/test_error_places.py", "tests/test_level_corpus.py", "tests/test_level_loader.py", "tests/test_level_limits.py", "tests/test_level_geometry.py", "tests/test_level_start_and_exit.py"],
     "game/level/geometry.py": ["tests/test_level_loader.py", "tests/test_level_start_and_exit.py", "tests/test_level_corpus.py", "tests/test_level_geometry.py"],
     "game/level/footprints.py": ["tests/test_walkgrid.py", "tests/test_level_geometry.py", "tests/test_fairness_footprints.py"],
@@ -107,6 +109,7 @@ MODULE_ENV: dict[str, dict[str, str]] = {
     "game/world/compiled/common.py": _CHECKED,
     "game/world/compiled/move.py": _CHECKED,
     "game/world/compiled/sight.py": _CHECKED,
+    "game/world/compiled/lamps.py": _CHECKED,
 }
 
 # Hand-written shader mutants: (file, exact text, replacement, what it breaks).
