@@ -77,8 +77,13 @@ def test_a_worked_lamp_is_no_longer_given_up_on(arena):
     assert abandoned.tolist() == [[False]]
 
 
-def test_only_dark_unclaimed_lamps_lit_at_the_start_are_claimable(arena):
+def test_only_dark_unclaimed_lamps_lit_at_the_start_are_claimable(arena, tmp_path):
     lv = arena.level
+    # A lamp dark from the start (on = false) is never claimable: guards relight only
+    # what the level lit (a semantic mutation run found this case untested).
+    dark = toml_level(tmp_path, LAMP + "on = false\n", start=(1.0, 1.0))
+    assert dark.lamps_on_at_start.tolist() == [False]
+    assert claimable(dark, np.array([False]), np.array([NO_LAMP]), np.array([False])).tolist() == [False]
     assert claimable(lv, np.array([False]), np.array([NO_LAMP]), np.array([False])).tolist() == [True]
     assert claimable(lv, np.array([True]), np.array([NO_LAMP]), np.array([False])).tolist() == [False]
     assert claimable(lv, np.array([False]), np.array([0]), np.array([False])).tolist() == [False]
