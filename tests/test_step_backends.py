@@ -112,6 +112,59 @@ def test_the_two_forms_agree_bit_for_bit_every_tick(name):
         assert claimed
 
 
+def test_a_corridor_one_and_a_half_metres_wide_with_many_boxes_steps_alike(tmp_path):
+    """A world 20 m x 1.5 m with sixteen boxes along its north wall: enough rectangles
+    for the compiled step's player-collision grid, two cells across (a semantic mutation
+    run found a grid two cells short per axis untested; here it would have none). Both
+    forms agree every tick while the players bump along the boxes."""
+    from test_game_support import box_toml, guard_toml, toml_level
+
+    from umbra.game.world.compiled.tables import Walls
+
+    boxes = "".join(box_toml(f"b{i}", (2.0 + i, 0.0, 1.2), (2.4 + i, 1.0, 1.5)) for i in range(16))
+    level = toml_level(tmp_path, boxes + guard_toml([(18.0, 0.6), (19.0, 0.6)], speed=0.5),
+                       world=(20.0, 1.5), start=(1.0, 0.6), exit_=((19.0, 0.1), (19.9, 1.4)))
+    A = Arena.from_level(level)
+    walls = Walls(A)
+    assert walls.grid and walls.shape.tolist() == [21, 2]
+    B, ticks = 2, 150
+    inputs = held_inputs(B, ticks, seed=5)
+    inputs[:, :, 0] = np.abs(inputs[:, :, 0])              # east, and north or south
+    a = b = new_batch(A, range(B))
+    for t in range(ticks):
+        a = ref(a, inputs[t])
+        b = step_batch(b, inputs[t])
+        assert_same(a, b, f"corridor tick {t}")
+    assert (a.player_pos[:, 0] > 3.0).all()                 # walked past boxes
+    assert (a.player_pos[:, 1] > 0.6).any()                 # and up against them
+
+
+def test_the_close_range_rule_reaches_a_close_radius_beyond_the_view_distance(tmp_path):
+    """With close_radius (0.75 m) above view_distance (0.5 m) a guard still perceives a
+    player in the dark exactly close_radius away on the floor, in both forms; a hair
+    farther it does not. (A mutation run found the compiled step's reach margin
+    untested: one narrower than the larger of the two distances missed this player.)"""
+    from test_game_support import guard_toml, toml_level
+
+    from umbra.game.world.guards import SUSPICIOUS
+
+    level = toml_level(tmp_path, guard_toml([(5.0, 5.0), (4.0, 5.0)], speed=0.5),
+                       start=(1.0, 9.0), tuning="view_distance = 0.5\nclose_radius = 0.75\n")
+    A = Arena.from_level(level)
+    for px, perceived in ((5.75, True), (np.nextafter(5.75, 6.0), False)):
+        b = new_batch(A, [0])
+        # Guard 0 standing suspicious at (5, 5), facing away (-x), looking at its own feet.
+        b = dataclasses.replace(
+            b, player_pos=np.array([[px, 5.0]]), guard_pos=np.array([[[5.0, 5.0]]]),
+            guard_heading=np.array([[np.pi]]), guard_state=np.array([[SUSPICIOUS]], np.int8),
+            guard_pause=np.array([[5.0]]), guard_target=np.array([[[5.0, 5.0]]]),
+            guard_timer=np.zeros((1, 1)), guard_searching=np.zeros((1, 1), bool))
+        a, c = ref(b, np.zeros((1, 4))), step_batch(b, np.zeros((1, 4)))
+        assert_same(a, c, f"player at x = {px!r}")
+        assert a.guard_pos[0, 0].tolist() == [5.0, 5.0] and a.player_pos[0].tolist() == [px, 5.0]
+        assert bool(a.guard_meter[0, 0] > b.guard_meter[0, 0]) is perceived, px
+
+
 def test_the_two_forms_agree_when_worlds_end_and_on_a_subset():
     # Warehouse with held sprints: some worlds are caught while others play on; a
     # mask steps only some worlds (the others must come back untouched).
@@ -715,6 +768,47 @@ def test_the_kernels_slab_test_agrees_with_numpys_where_a_segment_ends_at_a_face
     u = np.array([jit_common.enter_(*start[k], *end[k], *bmin[box[k]], *bmax[box[k]])[0]
                   for k in range(N)])
     assert (u == 1.0).any()
+
+
+def test_the_kernels_box_grid_finds_the_boxes_of_its_first_and_last_cells():
+    """The kernels' grid lookup scans every cell a segment's box covers, the grid's first
+    and last rows and columns included: short segments inside the edge cells and long
+    ones across the grid enter the same boxes as numpy's exact test says. (A semantic
+    mutation run found the last cell's cap untested: capped one cell short, a segment
+    inside the last column saw none of its boxes.)"""
+    from umbra.engine.broadphase import DENSE_BELOW, BoxGrid
+    from umbra.engine.occlusion import first_entry
+    from umbra.game.world.compiled import common as jit_common
+    from umbra.game.world.compiled.tables import grid_tuple
+
+    rng = np.random.default_rng(7)
+    n = DENSE_BELOW + 6
+    bmin = np.column_stack([rng.uniform(0.0, 19.0, n), np.zeros(n), rng.uniform(0.0, 9.0, n)])
+    bmax = bmin + np.column_stack([rng.uniform(0.3, 1.0, n), rng.uniform(1.0, 3.0, n),
+                                   rng.uniform(0.3, 1.0, n)])
+    # A box in each corner cell: the first one's and the last one's.
+    bmin = np.vstack([bmin, [[0.0, 0.0, 0.0], [19.2, 0.0, 9.2]]])
+    bmax = np.vstack([bmax, [[0.5, 3.0, 0.5], [20.0, 3.0, 10.0]]])
+    g = BoxGrid(bmin, bmax)
+    assert not g.dense
+    grid = grid_tuple(g)
+    lo, hi = bmin.min(axis=0), bmax.max(axis=0)
+    last = g.origin + (np.asarray(g.shape) - 1) * g.cell     # the last cell's low corner
+    assert (hi[[0, 2]] > last).all() and (lo[[0, 2]] == g.origin).all()
+    # Segments inside the last cell (x and z) and inside the first, in the corner boxes,
+    # and long ones anywhere.
+    N = 500
+    ins_last = rng.uniform([last[0], 0.2, last[1]], [hi[0], 2.8, hi[2]], (2, N, 3))
+    ins_first = rng.uniform([0.0, 0.2, 0.0], [min(g.cell, 0.5), 2.8, min(g.cell, 0.5)], (2, N, 3))
+    anywhere = rng.uniform(lo - 1.0, hi + 1.0, (2, N, 3))
+    a, b = np.concatenate([ins_last, ins_first, anywhere], axis=1)
+    want = first_entry(a, b, bmin, bmax)
+    got = np.array([jit_common.first_entry_(*a[k], *b[k], grid, True) for k in range(len(a))])
+    np.testing.assert_array_equal(got, want)
+    # Not vacuous: the edge cells' segments start inside their corner box (u = 0), and
+    # some long ones enter a box partway.
+    assert (want[:2 * N] == 0.0).all()
+    assert ((want[2 * N:] > 0) & np.isfinite(want[2 * N:])).any()
 
 
 @pytest.mark.parametrize("form", STEPS)

@@ -66,30 +66,35 @@ MODULES: dict[str, list[str]] = {
     "engine/cone.py": ["tests/test_cone_segment.py", "tests/test_numeric_extremes.py", "tests/test_cone_reference.py", "tests/test_cone_exposure.py"],
     "engine/occlusion.py": ["tests/test_occlusion.py", "tests/test_occlusion_ends.py", "tests/test_cone_occlusion.py", "tests/test_bodies.py"],
     "engine/broadphase.py": ["tests/test_occlusion.py", "tests/test_occlusion_ends.py", "tests/test_batched_world.py"],
-    "game/world/detection.py": ["tests/test_mutants_world.py", "tests/test_game_detection.py",
+    "game/world/detection.py": ["tests/test_game_detection.py",
                                 "tests/test_bodies.py", "tests/test_game_logic.py"],
-    "game/world/reference.py": ["tests/test_step_backends.py", "tests/test_world_off_origin.py", "tests/test_mutants_world.py", "tests/test_batched_world.py",
-                                "tests/test_game_logic.py", "tests/test_game_determinism.py"],
-    "game/world/batch.py": ["tests/test_step_backends.py", "tests/test_mutants_world.py", "tests/test_batched_world.py",
+    "game/world/reference.py": ["tests/test_step_backends.py", "tests/test_world_off_origin.py", "tests/test_game_detection.py", "tests/test_batched_world.py",
+                                "tests/test_game_logic.py", "tests/test_game_determinism.py",
+                                "tests/test_lamp_steps.py", "tests/test_lamp_rules.py"],
+    "game/world/batch.py": ["tests/test_step_backends.py", "tests/test_game_detection.py", "tests/test_batched_world.py",
                             "tests/test_game_logic.py", "tests/test_game_determinism.py"],
     "game/world/compiled/events.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
-                                      "tests/test_mutants_world.py", "tests/test_game_logic.py",
+                                      "tests/test_game_detection.py", "tests/test_game_logic.py",
                                       "tests/test_game_determinism.py"],
     "game/world/compiled/step.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
-                                    "tests/test_mutants_world.py", "tests/test_game_logic.py"],
+                                    "tests/test_game_detection.py", "tests/test_game_logic.py"],
     "game/world/compiled/tables.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
-                                      "tests/test_mutants_world.py", "tests/test_game_logic.py"],
+                                      "tests/test_game_detection.py", "tests/test_game_logic.py"],
     "game/world/compiled/common.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
-                                      "tests/test_mutants_world.py", "tests/test_game_logic.py"],
+                                      "tests/test_game_detection.py", "tests/test_game_logic.py"],
     "game/world/compiled/move.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
-                                    "tests/test_mutants_world.py", "tests/test_game_logic.py"],
+                                    "tests/test_game_detection.py", "tests/test_game_logic.py"],
     "game/world/compiled/sight.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
-                                     "tests/test_mutants_world.py", "tests/test_game_logic.py"],
+                                     "tests/test_game_detection.py", "tests/test_game_logic.py"],
+    "game/world/lamps.py": ["tests/test_lamp_rules.py", "tests/test_lamp_kernels.py", "tests/test_lamp_steps.py",
+                            "tests/test_step_backends.py", "tests/test_game_logic.py"],
+    "game/world/compiled/lamps.py": ["tests/test_lamp_kernels.py", "tests/test_lamp_steps.py",
+                                     "tests/test_step_backends.py", "tests/test_lamp_rules.py"],
     "game/level/sections.py": ["tests/test_error_places.py", "tests/test_level_corpus.py", "tests/test_level_loader.py", "tests/test_level_limits.py", "tests/test_level_geometry.py", "tests/test_level_start_and_exit.py"],
     "game/level/geometry.py": ["tests/test_level_loader.py", "tests/test_level_start_and_exit.py", "tests/test_level_corpus.py", "tests/test_level_geometry.py"],
     "game/level/footprints.py": ["tests/test_walkgrid.py", "tests/test_level_geometry.py", "tests/test_fairness_footprints.py"],
     "game/level/walkgrid.py": ["tests/test_walkgrid.py", "tests/test_level_geometry.py", "tests/test_fairness_footprints.py"],
-    "game/agents/planner.py": ["tests/test_game_support.py", "tests/test_sim.py", "tests/test_fairness.py"],
+    "game/agents/planner.py": ["tests/test_planner.py", "tests/test_game_support.py", "tests/test_sim.py", "tests/test_fairness.py"],
     "game/sim/episodes.py": ["tests/test_sim_summary.py", "tests/test_sim_batched.py", "tests/test_sim.py"],
 }
 
@@ -104,6 +109,7 @@ MODULE_ENV: dict[str, dict[str, str]] = {
     "game/world/compiled/common.py": _CHECKED,
     "game/world/compiled/move.py": _CHECKED,
     "game/world/compiled/sight.py": _CHECKED,
+    "game/world/compiled/lamps.py": _CHECKED,
 }
 
 # Hand-written shader mutants: (file, exact text, replacement, what it breaks).
@@ -528,13 +534,18 @@ def main(argv=None) -> int:
         _copy_tree(scratch)
         total = sum(m.status == "pending" for ms, _ in plan.values() for m in ms)
         done = 0
+        passed: set[tuple] = set()   # (tests, environment) whose baseline passed
         for mod, (ms, tests) in plan.items():
             # The tests must pass on the unmodified tree first: a test that already fails
-            # would "kill" every mutant that reaches it.
+            # would "kill" every mutant that reaches it. Modules sharing a test list and
+            # an environment (the kernels' files) share one baseline run (minutes each).
             pending = any(m.status == "pending" for m in ms)
-            if pending and not baseline_passes(ms[0].file, tests, scratch, args.timeout):
-                print(f"{mod}: its tests fail without any mutant; fix them first", file=sys.stderr)
-                return 2
+            base = (tuple(tests), tuple(sorted(MODULE_ENV.get(ms[0].file, {}).items())))
+            if pending and base not in passed:
+                if not baseline_passes(ms[0].file, tests, scratch, args.timeout):
+                    print(f"{mod}: its tests fail without any mutant; fix them first", file=sys.stderr)
+                    return 2
+                passed.add(base)
             results[mod + (SEMANTIC_SUFFIX if args.semantic else "")] = ms
             for m in ms:
                 if m.status != "pending":   # equivalent, or kept from the stored run
