@@ -38,11 +38,12 @@ measured against their own model.
 by part: each render pass, the upscale into a window-sized framebuffer, painting the HUD
 Surface and bringing it to the window (wall clock around ``ctx.finish()`` for each). The
 game world steps with no input (guards walk, so their lamps move and re-render), seen
-from the level's default camera, one step per frame. Each preset runs three times
+from the level's default camera, one step per frame. Each preset runs four times
 (:func:`fixed_configs`), in rotating order within each round: ``before`` (``shadow_fit``
 0, the HUD uploaded and blended whole, the bilinear stretch), ``stretch`` (the tiled HUD
-blended after the bilinear stretch, no AO blur: the state before the sharp upscale) and
-as itself (the sharp upscale writing every pixel, so no clear; the AO blurred while
+blended after the bilinear stretch, no AO blur: the state before the sharp upscale),
+``sep. blur`` (the AO blur while upscaled as the separable pair at radius 2, before
+``ao_upscale_blur_2d``) and as itself (the sharp upscale writing every pixel, so no clear; the AO blurred while
 upscaled); each is timed at the
 smallest scale and at twice its side, and the *fixed* cost of a part is the intercept of
 its time against pixel count (``(4 t_small - t_large) / 3``): what does not shrink with
@@ -376,6 +377,7 @@ def fixed_configs(name: str) -> list:
     s = SETTINGS[name]
     return [(f"{name} before", s.with_(shadow_fit=0.0, upscale="stretch", ao_upscale_blur=0), False),
             (f"{name} stretch", s.with_(upscale="stretch", ao_upscale_blur=0), True),
+            (f"{name} sep. blur", s.with_(ao_upscale_blur=2, ao_upscale_blur_2d=False), True),
             (name, s, True)]
 
 

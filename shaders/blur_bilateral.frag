@@ -18,8 +18,19 @@
 // 2x2 block (u_size is then the full-resolution size and texel c stands for pixel
 // BLUR_SCALE * c); stage 2 writes (ao, 0, 0, 0) into the half-resolution effects values
 // (RGBA16F; the volumetric pass fills in its light, the resolve upsamples them).
+//
+// BLUR_STAGE 3 (BLUR_EFFECTS only; RenderSettings.ao_upscale_blur_2d): both axes in one
+// run over the (2 BLUR_RADIUS + 1)^2 texels around the centre, with the same weights as
+// a tap of the separable pair, and writes the effects values. At radius 1 that is 8
+// neighbour fetches and one draw, where the separable pair at radius 2 costs 8 fetches,
+// two draws and an RGBA32UI round trip (llvmpipe pays per draw and per written pixel).
 #ifndef BLUR_EFFECTS
 #define BLUR_EFFECTS 0
+#endif
+#if BLUR_STAGE == 3
+#define BLUR_Y_RADIUS BLUR_RADIUS
+#else
+#define BLUR_Y_RADIUS 0
 #endif
 #include "common/camera.glsl"
 #include "common/packing.glsl"
@@ -74,28 +85,41 @@ void main() {
         // a constant increment: no matrix product per tap.
         vec2 ndc0 = camera_pixel_ndc(TAP_PX(px), u_size);
         vec3 ray0 = camera_view_ray(ndc0, u_inv_proj);
-        vec3 ray_step = camera_view_ray(ndc0 + 2.0 * vec2(TAP_PX(u_axis)) / u_size, u_inv_proj) - ray0;
+#if BLUR_STAGE == 3
+        vec3 ray_sx = camera_view_ray(ndc0 + 2.0 * vec2(TAP_PX(ivec2(1, 0))) / u_size, u_inv_proj) - ray0;
+        vec3 ray_sy = camera_view_ray(ndc0 + 2.0 * vec2(TAP_PX(ivec2(0, 1))) / u_size, u_inv_proj) - ray0;
+#else
+        vec3 ray_sx = camera_view_ray(ndc0 + 2.0 * vec2(TAP_PX(u_axis)) / u_size, u_inv_proj) - ray0;
+        vec3 ray_sy = vec3(0.0);
+#endif
         vec3 p0 = ray0 * d0;
         vec3 n0 = TAP_NORMAL(t0);
         ivec2 hi = textureSize(u_pack, 0) - 1;
         float tol = BLUR_PLANE_TOL * d0;
 
         float wsum = 1.0, asum = a0;
-        for (int i = -BLUR_RADIUS; i <= BLUR_RADIUS; ++i) {
-            if (i == 0) continue;
-            ivec2 q = px + i * u_axis;
-            if (any(lessThan(q, ivec2(0))) || any(greaterThan(q, hi))) continue;
-            uvec4 t = texelFetch(u_pack, q, 0);
-            float d = uintBitsToFloat(t.x);
-            vec3 p = (ray0 + float(i) * ray_step) * d;
-            vec3 n = TAP_NORMAL(t);
-            float g = exp(-float(i * i) / (2.0 * BLUR_SIGMA * BLUR_SIGMA));   // folded: i is unrolled
-            float w_plane = max(0.0, 1.0 - abs(dot(p - p0, n0)) / tol);
-            float c = max(0.0, dot(n, n0));
-            c *= c; c *= c; c *= c;     // cos^8: 30 degrees apart keeps 0.32, 60 degrees 0.004
-            float w = g * w_plane * c;
-            wsum += w;
-            asum += w * TAP_AO(t);
+        for (int j = -BLUR_Y_RADIUS; j <= BLUR_Y_RADIUS; ++j) {
+            for (int i = -BLUR_RADIUS; i <= BLUR_RADIUS; ++i) {
+                if (i == 0 && j == 0) continue;
+#if BLUR_STAGE == 3
+                ivec2 q = px + ivec2(i, j);
+#else
+                ivec2 q = px + i * u_axis;
+#endif
+                if (any(lessThan(q, ivec2(0))) || any(greaterThan(q, hi))) continue;
+                uvec4 t = texelFetch(u_pack, q, 0);
+                float d = uintBitsToFloat(t.x);
+                vec3 p = (ray0 + float(i) * ray_sx + float(j) * ray_sy) * d;
+                vec3 n = TAP_NORMAL(t);
+                // folded: i and j are unrolled; in 2D the product of the two axes' weights
+                float g = exp(-float(i * i + j * j) / (2.0 * BLUR_SIGMA * BLUR_SIGMA));
+                float w_plane = max(0.0, 1.0 - abs(dot(p - p0, n0)) / tol);
+                float c = max(0.0, dot(n, n0));
+                c *= c; c *= c; c *= c;     // cos^8: 30 degrees apart keeps 0.32, 60 degrees 0.004
+                float w = g * w_plane * c;
+                wsum += w;
+                asum += w * TAP_AO(t);
+            }
         }
         result = asum / wsum;
     }

@@ -114,6 +114,9 @@ class RenderSettings:
         :data:`~umbra.engine.gl.passes.blur.UPSCALE_BLUR_FROM` times smaller than its
         output (``Renderer.output_size``), since each AO texel's noise then covers
         more window pixels (the dotted line along wall bases); 0: never.
+    ao_upscale_blur_2d : bool
+        That blur as one draw over the (2r+1)^2 texels around each (True; sigma r) or as
+        the separable pair of axis draws (False, the way before; sigma max(0.5, r/2)).
     stats : bool
         Write the passes' statistics targets: the spotlights' shadow-map visibility and
         coverage (``shadow``: ``umbra render --view shadow``, tests) and the volumetric
@@ -169,7 +172,8 @@ class RenderSettings:
     fxaa: bool = False
     lighting: str = "deferred"
     upscale: str = "sharp"
-    ao_upscale_blur: int = 2
+    ao_upscale_blur: int = 1
+    ao_upscale_blur_2d: bool = True
     stats: bool = True
     fast_srgb: bool = False
 

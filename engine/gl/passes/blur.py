@@ -21,7 +21,13 @@ from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
 BLUR_PLANE_TOL = 0.02      # plane distance / depth; about 10x the depth error of ao_raw taps
 
 
-def blur_defines(settings, radius: int | None = None) -> dict:
+#: Gaussian sigma over radius of the one-pass 2D blur while upscaled (BLUR_STAGE 3): at
+#: radius 1 a side texel keeps 0.61 and a corner 0.37 of the centre's weight, about what
+#: the separable pair at radius 2 (sigma 1) gives its nearest taps.
+BLUR_2D_SIGMA = 1.0
+
+
+def blur_defines(settings, radius: int | None = None, two_d: bool = False) -> dict:
     """The #defines of blur_bilateral.frag for ``settings``.
 
     Parameters
@@ -31,16 +37,19 @@ def blur_defines(settings, radius: int | None = None) -> dict:
     radius : int, optional
         This radius instead (the reduced pipeline's blur while upscaled,
         ``ao_upscale_blur``).
+    two_d : bool
+        The one-pass 2D stage (``ao_upscale_blur_2d``): sigma :data:`BLUR_2D_SIGMA` x radius.
 
     Returns
     -------
     dict
         ``BLUR_RADIUS`` (int, at least 1), ``BLUR_SIGMA`` (``max(0.5, radius / 2)``
-        pixels) and ``BLUR_PLANE_TOL`` (:data:`BLUR_PLANE_TOL`, plane distance / depth).
+        pixels, or :data:`BLUR_2D_SIGMA` x radius in 2D) and ``BLUR_PLANE_TOL``
+        (:data:`BLUR_PLANE_TOL`, plane distance / depth).
     """
     r = max(1, int(settings.ao_blur_radius if radius is None else radius))
-    return {"BLUR_RADIUS": r, "BLUR_SIGMA": max(0.5, r / 2.0),
-            "BLUR_PLANE_TOL": BLUR_PLANE_TOL}
+    sigma = BLUR_2D_SIGMA * r if two_d else max(0.5, r / 2.0)
+    return {"BLUR_RADIUS": r, "BLUR_SIGMA": sigma, "BLUR_PLANE_TOL": BLUR_PLANE_TOL}
 
 
 class BlurPass(Pass):
@@ -65,6 +74,7 @@ class BlurPass(Pass):
         super().__init__(ctx, targets, settings)
         self.scale = int(settings.effects_scale)
         self._by_radius: dict = {}    # reduced pipeline: radius -> (programs, vaos)
+        self._two_d: dict = {}        # reduced pipeline: radius -> (program, vao) of stage 3
         if self.scale > 1:
             if settings.ao_blur:
                 self._stages(blur_radius(settings))
@@ -84,6 +94,16 @@ class BlurPass(Pass):
             progs.insert(0, progs[0])
             self._by_radius[radius] = (progs, [fullscreen_vao(self.ctx, p) for p in progs])
         return self._by_radius[radius]
+
+    def _stage_2d(self, radius: int):
+        """The reduced pipeline's one-pass 2D program at ``radius`` (BLUR_STAGE 3), made
+        when first needed."""
+        if radius not in self._two_d:
+            d = {**blur_defines(self.settings, radius, two_d=True), "BLUR_EFFECTS": 1,
+                 "BLUR_SCALE": self.scale, "BLUR_STAGE": 3}
+            prog = shaders.program(self.ctx, "fullscreen.vert", "blur_bilateral.frag", defines=d)
+            self._two_d[radius] = (prog, fullscreen_vao(self.ctx, prog))
+        return self._two_d[radius]
 
     def resize(self, w, h):
         """(Re)create ``ao_blur_pack``, ``ao_blur_tmp`` (RGBA32UI) and ``ao`` (R16F) at (w, h)."""
@@ -132,6 +152,14 @@ class BlurPass(Pass):
         radius = blur_radius(self.settings, view.upscale)
         if radius == 0:
             return      # the AO pass wrote the effects values itself
+        if not self.settings.ao_blur and getattr(self.settings, "ao_upscale_blur_2d", False):
+            prog, vao = self._stage_2d(radius)      # the blur while upscaled, in one draw
+            set_uniforms(prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),
+                         u_far=float(view.far), u_axis=(1, 0))
+            self.targets.framebuffer(("effects_ao_tmp",)).use()
+            bind_textures(prog, self.targets, u_pack="ao_pack")
+            vao.render()
+            return
         progs, vaos = self._stages(radius)
         steps = [(1, "ao_pack", ("ao_blur_tmp",), (1, 0)), (2, "ao_blur_tmp", ("effects_ao_tmp",), (0, 1))]
         for k, src, dst, axis in steps:
@@ -150,4 +178,6 @@ class BlurPass(Pass):
                 vao.release()
             for prog in {id(p): p for p in progs}.values():   # the reduced list holds one twice
                 prog.release()
-        self._by_radius = {}
+        for prog, vao in self._two_d.values():
+            vao.release(), prog.release()
+        self._by_radius, self._two_d = {}, {}
