@@ -13,7 +13,7 @@ import pytest
 from umbra.engine.gl.passes.ao import ao_defines
 from umbra.engine.gl.passes.resolve import resolve_defines
 from umbra.engine.gl.passes.volumetric import shader_defines
-from umbra.engine.gl.settings import BASELINE, PRESETS
+from umbra.engine.gl.settings import BASELINE, PRESETS, RenderSettings
 
 VL_BASE = {"VL_METHOD": 3, "VL_STEPS": 12, "VL_MIN_STEPS": 2, "VL_SCALE": 2, "VL_FALLOFF": 0,
            "VL_SHADOWS": True, "VL_PHASE_HG": False, "VL_EXTINCTION": False}
@@ -86,3 +86,13 @@ def test_the_presets_differ_from_the_baseline_where_they_say():
     assert [n for n, p in PRESETS.items() if p.fxaa] == ["high"]
     assert [n for n, p in PRESETS.items() if p.ao_blur] == ["baseline", "high"]
     assert PRESETS["high"].ao_blur_radius == 2 and PRESETS["low"].shadow_pcf == 0
+
+
+def test_the_one_pass_upscale_blur_widens_its_gaussian_to_the_radius():
+    from umbra.engine.gl.passes.blur import blur_defines
+
+    s = RenderSettings()
+    assert s.ao_upscale_blur == 1 and s.ao_upscale_blur_2d
+    assert blur_defines(s, 1, two_d=True)["BLUR_SIGMA"] == 1.0
+    assert blur_defines(s, 1)["BLUR_SIGMA"] == 0.5          # the separable pair's
+    assert blur_defines(s, 2)["BLUR_SIGMA"] == 1.0

@@ -180,11 +180,14 @@ def test_ao_along_a_wall_base_is_no_more_stippled_at_the_settled_scale(gl_ctx):
     assert np.ptp(rows) <= 2 and rows.min() > WINDOW[1] // 2
     stipple = {"window": _stipple(window, rows, cols)}
     for name, s, size in (("settled", medium, SETTLED),
+                          ("separable", medium.with_(ao_upscale_blur=2, ao_upscale_blur_2d=False), SETTLED),
                           ("stretched", medium.with_(upscale="stretch", ao_upscale_blur=0), SETTLED),
                           ("no ao", medium.with_(ao=False), SETTLED)):
         stipple[name] = _stipple(_window_image(gl_ctx, frame, s, size)[0], rows, cols)
     # the measure reads the AO: without it the band is flat but for the dither
     assert stipple["no ao"] < 0.1 * stipple["window"], stipple
-    # the settled scale: no more than at window size, and far less than the old stretch
-    assert stipple["settled"] <= stipple["window"], stipple
-    assert stipple["settled"] < 0.25 * stipple["stretched"], stipple
+    # the settled scale: no more than at window size, and far less than the old stretch,
+    # with the one-pass 2D blur (the default) and the separable pair it replaced alike
+    for blurred in ("settled", "separable"):
+        assert stipple[blurred] <= stipple["window"], stipple
+        assert stipple[blurred] < 0.25 * stipple["stretched"], stipple
