@@ -76,6 +76,27 @@ def test_equal_sizes_copy_exactly(gl_ctx):
     assert np.array_equal(np.round(out * 255), np.round(img * 255))
 
 
+def test_equal_sizes_blit_the_same_pixels_as_the_copy_draw(gl_ctx):
+    rng = np.random.default_rng(4)
+    img = rng.integers(0, 256, (24, 32, 4), dtype=np.uint8)
+    img[..., 3] = 255        # as the renderer's final (the copy draw writes alpha 1)
+    src = gl_ctx.texture((32, 24), 4, img.tobytes())
+    src_fbo = gl_ctx.framebuffer(color_attachments=[src])
+    fbo = _fbo(gl_ctx, (32, 24))
+    out = {}
+    try:
+        for blit in (True, False):
+            up = Upscaler(gl_ctx, "sharp", blit=blit)
+            fbo.use()
+            fbo.clear(0.0, 0.0, 0.0, 0.0)
+            assert up.draw(fbo, src, src_fbo) == "copy"
+            out[blit] = np.frombuffer(fbo.read(components=4), np.uint8).reshape(24, 32, 4)
+            up.release()
+    finally:
+        src_fbo.release(), src.release()
+    assert np.array_equal(out[True], img) and np.array_equal(out[False], img)
+
+
 def test_a_viewport_off_the_origin_gets_the_same_picture(gl_ctx):
     rng = np.random.default_rng(5)
     img = rng.integers(0, 256, (12, 16, 3)) / 255.0

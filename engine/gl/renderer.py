@@ -440,7 +440,7 @@ class Renderer:
             The upscale mode drawn: ``"copy"``, ``"stretch"`` or ``"sharp"``.
         """
         fbo = fbo if fbo is not None else self.ctx.screen
-        return self.upscaler.draw(fbo, self.targets.get(name))
+        return self.upscaler.draw(fbo, self.targets.get(name), self.targets.framebuffer((name,)))
 
     def release(self) -> None:
         """Free every pass's GL objects, the scene's buffers and all targets."""

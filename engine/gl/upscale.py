@@ -48,11 +48,16 @@ class Upscaler:
     ctx : moderngl.Context
     setting : str
         ``"sharp"`` or ``"stretch"`` (``RenderSettings.upscale``).
+    blit : bool
+        Equal sizes: copy by a framebuffer blit when the caller passes the source's
+        framebuffer and the target's viewport is all of it (the same pixels; ~1 ms less
+        at 960x540 on llvmpipe than the copy draw), else by the copy draw (``False``: the
+        draw always, the way before; kept for the benchmark).
     """
 
-    def __init__(self, ctx: moderngl.Context, setting: str = "sharp"):
+    def __init__(self, ctx: moderngl.Context, setting: str = "sharp", blit: bool = True):
         upscale_mode(setting, (1, 1), (2, 2))    # checks the setting
-        self.ctx, self.setting = ctx, setting
+        self.ctx, self.setting, self.blit = ctx, setting, bool(blit)
         self._progs: dict = {}
 
     def _program(self, mode: str):
@@ -62,7 +67,7 @@ class Upscaler:
             self._progs[mode] = (prog, fullscreen_vao(self.ctx, prog))
         return self._progs[mode]
 
-    def draw(self, fbo, src: moderngl.Texture) -> str:
+    def draw(self, fbo, src: moderngl.Texture, src_fbo=None) -> str:
         """Draw ``src`` over all of ``fbo``'s viewport (every pixel written: no clear needed).
 
         Parameters
@@ -71,6 +76,8 @@ class Upscaler:
             The window's framebuffer (its viewport is the window size).
         src : moderngl.Texture
             The 3D view (sRGB-encoded RGBA8, the renderer's ``final``, clamped to the edge).
+        src_fbo : moderngl.Framebuffer, optional
+            A framebuffer of ``src`` alone: lets equal sizes copy by a blit.
 
         Returns
         -------
@@ -79,6 +86,10 @@ class Upscaler:
         """
         x, y, w, h = fbo.viewport
         mode = upscale_mode(self.setting, src.size, (w, h))
+        if mode == "copy" and self.blit and src_fbo is not None and (x, y) == (0, 0) \
+                and tuple(fbo.size) == tuple(src.size):
+            self.ctx.copy_framebuffer(fbo, src_fbo)      # a blit: no shader per pixel
+            return mode
         prog, vao = self._program(mode)
         fbo.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
