@@ -14,7 +14,7 @@ The reduced pipeline's blur while upscaled (``ao_upscale_blur`` without ``ao_blu
 runs, with ``ao_upscale_blur_2d``, as one draw over the (2r+1)^2 effects texels around
 each (``BLUR_STAGE 3``, sigma :data:`BLUR_2D_SIGMA` x r) instead of the separable pair:
 at r 1 the same 8 neighbour fetches as the pair at r 2, one draw and no intermediate
-target (8.2 -> 5.1 CPU ms at 672x384, ``docs/benchmarks.md``, issue 22).
+target (9.5 -> 5.7 CPU ms at 672x384, ``docs/benchmarks.md``, issue 22).
 """
 
 from __future__ import annotations
