@@ -76,6 +76,27 @@ def test_equal_sizes_copy_exactly(gl_ctx):
     assert np.array_equal(np.round(out * 255), np.round(img * 255))
 
 
+def test_equal_sizes_blit_the_same_pixels_as_the_copy_draw(gl_ctx):
+    rng = np.random.default_rng(4)
+    img = rng.integers(0, 256, (24, 32, 4), dtype=np.uint8)
+    img[..., 3] = 255        # as the renderer's final (the copy draw writes alpha 1)
+    src = gl_ctx.texture((32, 24), 4, img.tobytes())
+    src_fbo = gl_ctx.framebuffer(color_attachments=[src])
+    fbo = _fbo(gl_ctx, (32, 24))
+    out = {}
+    try:
+        for blit in (True, False):
+            up = Upscaler(gl_ctx, "sharp", blit=blit)
+            fbo.use()
+            fbo.clear(0.0, 0.0, 0.0, 0.0)
+            assert up.draw(fbo, src, src_fbo) == "copy"
+            out[blit] = np.frombuffer(fbo.read(components=4), np.uint8).reshape(24, 32, 4)
+            up.release()
+    finally:
+        src_fbo.release(), src.release()
+    assert np.array_equal(out[True], img) and np.array_equal(out[False], img)
+
+
 def test_a_viewport_off_the_origin_gets_the_same_picture(gl_ctx):
     rng = np.random.default_rng(5)
     img = rng.integers(0, 256, (12, 16, 3)) / 255.0
@@ -180,11 +201,14 @@ def test_ao_along_a_wall_base_is_no_more_stippled_at_the_settled_scale(gl_ctx):
     assert np.ptp(rows) <= 2 and rows.min() > WINDOW[1] // 2
     stipple = {"window": _stipple(window, rows, cols)}
     for name, s, size in (("settled", medium, SETTLED),
+                          ("separable", medium.with_(ao_upscale_blur=2, ao_upscale_blur_2d=False), SETTLED),
                           ("stretched", medium.with_(upscale="stretch", ao_upscale_blur=0), SETTLED),
                           ("no ao", medium.with_(ao=False), SETTLED)):
         stipple[name] = _stipple(_window_image(gl_ctx, frame, s, size)[0], rows, cols)
     # the measure reads the AO: without it the band is flat but for the dither
     assert stipple["no ao"] < 0.1 * stipple["window"], stipple
-    # the settled scale: no more than at window size, and far less than the old stretch
-    assert stipple["settled"] <= stipple["window"], stipple
-    assert stipple["settled"] < 0.25 * stipple["stretched"], stipple
+    # the settled scale: no more than at window size, and far less than the old stretch,
+    # with the one-pass 2D blur (the default) and the separable pair it replaced alike
+    for blurred in ("settled", "separable"):
+        assert stipple[blurred] <= stipple["window"], stipple
+        assert stipple[blurred] < 0.25 * stipple["stretched"], stipple
