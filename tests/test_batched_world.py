@@ -163,6 +163,16 @@ def test_bad_inputs_are_value_errors():
         new_batch(arena("tutorial"), [-1])
 
 
+@pytest.mark.parametrize("form", ["compiled", "reference"])
+@pytest.mark.parametrize("dt", [0.0, -0.0, -1 / 60, np.inf, np.nan])
+def test_a_step_of_no_time_or_a_bad_one_is_refused(form, dt):
+    """A step of dt 0 (either zero), negative or not finite is a one-line ValueError in
+    both forms (a mutation run found `dt > 0` could become `dt >= 0` unnoticed)."""
+    b = new_batch(arena("tutorial"), [0])
+    with pytest.raises(ValueError, match=r"dt must be finite and > 0, got "):
+        step_batch(b, None, dt, form=form)
+
+
 # -- broad phase ----------------------------------------------------------------------
 def _random_boxes(rng, n, extent=40.0):
     lo = rng.uniform(0, extent, (n, 3)) * [1, 0.1, 1]
