@@ -181,10 +181,11 @@ def test_the_two_forms_agree_when_worlds_end_and_on_a_subset():
     assert (a.status[active] != PLAYING).any() and (a.status[active] == PLAYING).any()
 
 
-@pytest.mark.parametrize("dt", [1 / 30, 2.5])
+@pytest.mark.parametrize("dt", [1 / 30, 2.11, 2.5])
 def test_the_two_forms_agree_for_other_step_lengths(dt):
     # dt = 2.5 s makes a sprint (4.5 m/s) longer than the substep cap (64 half radii =
-    # 9.6 m): the shortened move.
+    # 9.6 m): the shortened move. dt = 2.11 s makes it 9.495 m, 64 substeps that must not
+    # be lengthened to the cap (a mutation run found the test of the length dropped).
     A = arena("stress")
     inputs = held_inputs(4, 40, seed=3)
     inputs[:, 0, 2:] = (1.0, 0.0)   # world 0 sprints throughout
