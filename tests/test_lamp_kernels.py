@@ -203,3 +203,57 @@ def test_notice_gives_the_references_bits(name):
     # guards), and calm guards were left without one (occluded, out of the cone or range)
     assert (new >= 0).any() and (G == 1 or ((new >= 0).sum(axis=1) > 1).any())
     assert ((new < 0) & calm & look[:, None]).any()
+
+
+_WARM_THEN_STEP = """
+import dataclasses, json, sys
+import numpy as np
+from numba.core.registry import CPUDispatcher
+from umbra.game.level import load_level
+from umbra.game.world.arena import Arena
+from umbra.game.world.compiled import common, lamps, move, sight, warm
+from umbra.game.world.compiled.step import step_batch
+from umbra.game.world.update import new_batch
+from umbra.paths import resolve_level
+
+def signatures():
+    return {f"{m.__name__}.{n}": sorted(map(str, d.signatures))
+            for m in (common, lamps, move, sight) for n, d in vars(m).items()
+            if isinstance(d, CPUDispatcher)}
+
+A = Arena.from_level(load_level(resolve_level(sys.argv[1])))
+warm.warm_up(arena=A)
+before = signatures()
+pts = A.level.switch_points
+b = dataclasses.replace(new_batch(A, range(len(pts))), player_pos=pts.copy())
+rng = np.random.default_rng(0)
+for t in range(240):
+    row = np.column_stack([rng.uniform(-1, 1, (len(pts), 2)), np.zeros((len(pts), 2)),
+                           (rng.random(len(pts)) < 0.05) | (t == 0)])
+    b = step_batch(b, row.astype(float))
+print(json.dumps([before, signatures(), int((~b.lamps_on).sum())]))
+"""
+
+
+@pytest.mark.parametrize("name", ["decoy", "gallery"])
+def test_warm_up_compiles_every_kernel_a_switch_level_steps_with(name):
+    """After :func:`umbra.game.world.compiled.warm.warm_up` on a level with switches,
+    stepping it (players working the switches, guards relighting) compiles no new kernel
+    signature, and every kernel of the step and the lamp rules has one. In a fresh
+    process: kernels other tests compiled would hide one the warm-up missed (a mutation
+    run found the lamp kernels' warm-up untested)."""
+    import json
+    import os
+    import subprocess
+
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-c", _WARM_THEN_STEP, name], cwd=ROOT, env=env,
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    before, after, n_off = json.loads(out.stdout.splitlines()[-1])
+    assert n_off > 0                       # the players did put lamps out
+    # Kernels called from Python hold their signatures (the helpers they inline do not).
+    ran = {k for k, v in after.items() if v}
+    assert {f"umbra.game.world.compiled.lamps.{k}_" for k in
+            ("use", "heard", "darken", "release", "claimable", "see", "claim")} <= ran
+    assert after == before
