@@ -23,7 +23,7 @@ from umbra.game.world.arena import Arena
 from umbra.game.world.bodies import guard_bodies
 from umbra.game.world.compiled import lamps as kernels
 from umbra.game.world.compiled.tables import kernels_of
-from umbra.game.world.guards import PATROL, RETURNING, SUSPICIOUS
+from umbra.game.world.guards import ALERT, PATROL, RETURNING, SUSPICIOUS
 from umbra.paths import resolve_level
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -257,3 +257,63 @@ def test_warm_up_compiles_every_kernel_a_switch_level_steps_with(name):
     assert {f"umbra.game.world.compiled.lamps.{k}_" for k in
             ("use", "heard", "darken", "release", "claimable", "see", "claim")} <= ran
     assert after == before
+
+
+def one_point_views(A: Arena, k: int, p: int, rng, n: int = 400):
+    """Poses of guard 0 aimed at witness point ``p`` of lamp ``k`` from 1-4 m away, each
+    with which of the lamp's two points that guard sees (the reference's in_view and
+    segment_visible, with the guards' bodies)."""
+    T, W, G = A.tuning, lamps.lamp_tables_of(A).witness, A.n_guards
+    lo, hi = np.asarray(A.level.world_min, float), np.asarray(A.level.world_max, float)
+    a, d = rng.uniform(-np.pi, np.pi, n), rng.uniform(1.0, 4.0, n)
+    tgt = W[k, p]
+    g0 = np.clip(tgt[[0, 2]] + d[:, None] * np.column_stack([np.cos(a), np.sin(a)]), lo, hi)
+    out = []
+    for i in range(n):
+        gpos = np.tile(g0[i], (G, 1))
+        gpos[1:] = lo + 0.3   # the other guards stand in a corner, not calm below
+        apex = np.array([gpos[0, 0], 1.4, gpos[0, 1]])
+        axis = tgt - apex
+        eye = np.array([[gpos[0, 0], T.guard_eye_height, gpos[0, 1]]])
+        cos_view = lamps.lamp_tables_of(A).cos_view[:1]
+        vis = lamps.in_view(apex[None], axis[None], cos_view, eye, W[k], T.view_distance)[0]
+        body = guard_bodies(gpos)
+        for q in range(2):
+            if vis[q]:
+                vis[q] = A.occluders.segment_visible(eye, W[k, q][None], body[0][:1], body[1][:1],
+                                                     np.zeros(1, np.int64))[0] > 0.5
+        out.append((gpos, apex, axis, vis))
+    return out
+
+
+def test_a_guard_seeing_one_of_a_lamps_two_witness_points_claims_it_on_a_mesh_level():
+    """On the courtyard with a switch for its south-west lamp (a mesh level: the
+    noticing kernel's claims come from its per-point table after the mesh test; the
+    bundled mesh level has no switch, so its lamps' two points coincide), a calm guard
+    that sees the switch but not the lit spot, or the spot but not the switch, claims
+    the lamp (a mutation run found either point's test could become both points'
+    unnoticed)."""
+    text = (ROOT / "levels" / "courtyard.toml").read_text()
+    text = text.replace('name = "lamp-sw"\n', 'name = "lamp-sw"\nswitch = [6.0, 12.0]\n', 1)
+    A = Arena.from_level(load_level_text(text, ROOT / "levels" / "courtyard-switch.toml"))
+    assert kernels_of(A).has_mesh
+    tables = lamps.lamp_tables_of(A)
+    G, L = A.n_guards, len(A.level.lamps)
+    rng = np.random.default_rng(11)
+    found = 0
+    k = [m.name for m in A.level.lamps].index("lamp-sw")
+    for p in range(2):
+        for gpos, apex, axis, vis in one_point_views(A, k, p, rng, 60):
+            if not (vis[p] and not vis[1 - p]):
+                continue
+            found += 1
+            want = np.zeros((1, L), bool)
+            want[0, k] = True
+            state = np.full((1, G), ALERT, np.int8)
+            state[0, 0] = PATROL
+            ap = np.repeat(apex[None, None], G, axis=1)
+            ax = np.repeat(axis[None, None], G, axis=1)
+            new, any_new = kernels.notice(kernels_of(A), tables, np.ones(1, bool), want,
+                                          state, ap, ax, gpos[None])
+            assert any_new and new[0, 0] == k, (k, p, gpos[0])
+    assert found >= 10
