@@ -249,3 +249,20 @@ def test_a_lamp_off_at_the_start_lights_nothing_in_the_first_worlds_of_both_form
                 "start")
     assert (b.exposure == A.level.ambient).all()
     assert (new_batch(lit, range(2)).exposure > A.level.ambient).all()
+
+
+def test_a_relighting_guard_in_a_later_world_reads_its_own_world(tmp_path):
+    """Two worlds stepped as one batch: the player of world 1 puts the lamp out and its
+    guard relights it, while world 0's player stands still; the compiled step's relight
+    (whose per-(world, guard) loop must read world 1's guard, not world 0's) agrees with
+    the reference every tick. (A semantic mutation run found the batch index untested.)"""
+    A = _arena(tmp_path)
+
+    def rows(t, b):
+        one = _press_then_hide(t, dataclasses.replace(b, player_pos=b.player_pos[1:]))
+        return np.vstack([np.zeros((1, 5)), one])
+
+    run = _both(A, rows, 60 * 22, B=2)
+    on = np.array([b.lamps_on[1, 0] for b in run])
+    assert not on[0] and on[-1]                      # world 1: out, then relit
+    assert all(b.lamps_on[0, 0] for b in run)        # world 0 never touched its lamp
