@@ -193,6 +193,83 @@ def test_the_caught_panel_moves_aside_from_the_sight_line(monkeypatch):
     assert panel_x(size, 300, 200, np.array([[0.0, 270.0], [960.0, 270.0]])) == 330
 
 
+def test_the_caught_panel_leaves_the_sight_lines_label_in_view():
+    """The label over the guard's eye counts as much as the line: a label reaching across
+    the middle and the right places sends the panel left, where the line alone would
+    have let it cover the label on the right."""
+    from umbra.game.view.results import panel_x
+
+    size = (960, 540)
+    line = np.array([[470.0, 250.0], [500.0, 300.0]])
+    gx, gy = np.meshgrid(np.linspace(480, 700, 5), np.linspace(200, 222, 3))
+    points = np.vstack([np.linspace(line[0], line[1], 17), np.column_stack([gx.ravel(), gy.ravel()])])
+    assert panel_x(size, 300, 200, line) == 960 - 300 - 24     # the line alone: right
+    px = panel_x(size, 300, 200, points)
+    assert px == 24
+    assert not np.any((points[:, 0] > px - 12) & (points[:, 0] < px + 312))
+
+
+def _caught_world(level_path):
+    from umbra.game.world.guards import ALERT
+
+    w = new_world(Arena.from_level(load_level(level_path)), seed=0)
+    return replace(w, status="caught", guard_state=np.full_like(w.guard_state, ALERT))
+
+
+def _above(w):
+    """A camera high above and behind the player, looking down at it."""
+    from umbra.engine.frame import Camera
+
+    x, z = (float(v) for v in w.player_pos)
+    return Camera(eye=(x, 14.0, z - 8.0), target=(x, 0.0, z), fov_y=70.0)
+
+
+def test_keep_in_view_holds_the_sight_line_and_its_label(monkeypatch):
+    """What the results panel must leave uncovered is the drawn sight line (its two ends
+    first and last of the line's samples) and the label box the HUD draws over it."""
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    pygame = pytest.importorskip("pygame")
+    pygame.font.init()
+    from umbra.game.view.caught import caught_line, keep_in_view, label_box, sight_ends
+
+    size = (960, 540)
+    font = pygame.font.Font(None, 24)
+    w = _caught_world(ROOT / "levels" / "tutorial.toml")
+    cam = _above(w)
+    ends = sight_ends(w, cam, size)
+    assert ends is not None
+    pts = keep_in_view(w, cam, size, font)
+    np.testing.assert_allclose(pts[0], ends[0])
+    np.testing.assert_allclose(pts[16], ends[1])
+    bx, by, bw, bh = label_box(ends, font.size(caught_line(w, 0)), size)
+    assert pts[17:, 0].min() == bx and pts[17:, 0].max() == bx + bw
+    assert pts[17:, 1].min() == by and pts[17:, 1].max() == by + bh
+    assert keep_in_view(replace(w, status="playing"), cam, size, font) is None
+
+
+def test_the_results_background_has_no_end_banner(monkeypatch):
+    """The results panel says CAUGHT; the frame behind it is drawn without the HUD's own
+    CAUGHT banner and its key line (``banner=False``), which the panel's keys contradicted."""
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    pygame = pytest.importorskip("pygame")
+    pygame.font.init()
+    from umbra.game.view.hud import draw_hud
+
+    size = (960, 540)
+    fonts = (pygame.font.Font(None, 24), pygame.font.Font(None, 44))
+    w = _caught_world(ROOT / "levels" / "tutorial.toml")
+    cam = _above(w)
+    red = {}
+    for banner in (True, False):
+        surf = pygame.Surface(size, pygame.SRCALPHA, 32)
+        draw_hud(surf, fonts, w, cam, size, view="final", message=None, error=None, paused=False,
+                 fps=None, banner=banner)
+        rgba = np.transpose(pygame.surfarray.pixels3d(surf), (1, 0, 2)).astype(int)
+        band = rgba[int(540 * 0.66):int(540 * 0.8), 380:580]      # where the banner sits
+        red[banner] = int(((band[..., 0] > 200) & (band[..., 1] < 120)).sum())
+    assert red[True] > 100 and red[False] == 0
+
+
 def test_gamepad_stick_and_buttons_are_keys():
     pad = Gamepad()
     assert pad.axis(1, -0.9) == [("down", "up")]

@@ -19,7 +19,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from umbra.game.view.caught import catcher, caught_line, sight_ends
+from umbra.game.view.caught import catcher, caught_line, keep_in_view
 from umbra.game.view.hud import light_meter_fraction
 from umbra.game.view.level_hooks import LevelHooks, solo_hooks
 from umbra.game.view.menu import Menu, draw_menu
@@ -217,17 +217,18 @@ class Game:
         return self.result_of(key, world, hooks.stats, last)
 
     def grab(self, session):
-        """The run's last frame (HUD included) as a pygame surface, for the results, and
-        the caught run's sight line on it (:func:`sight_ends`; None otherwise), which the
-        results panel keeps in view."""
+        """The run's last frame (HUD included, its CAUGHT / ESCAPED banner left out: the
+        results panel says it) as a pygame surface, for the results, and what of the caught
+        run's sight line the panel must leave in view (:func:`keep_in_view`; None otherwise)."""
         import pygame
 
         camera = session.update_camera(0.0)
+        session.end_banner = False
         session.draw(camera)
         w, h = session.size
         data = self.window.ctx.screen.read(viewport=(0, 0, w, h), components=3, alignment=1)
         return (pygame.image.frombytes(data, (w, h), "RGB", True),
-                sight_ends(session.world, camera, (w, h)))
+                keep_in_view(session.world, camera, (w, h), self.hud.fonts[0]))
 
     def result_of(self, key: str, world, stats, last):
         best_before, beaten = self.progress.record_run(key, world.status, float(world.time))

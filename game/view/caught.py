@@ -52,9 +52,29 @@ def draw_caught(surface, font, world, camera, size) -> bool:
     pygame.draw.line(surface, (255, 60, 40, 235), (int(x0), int(y0)), (int(x1), int(y1)), 4)
     pygame.draw.circle(surface, (255, 60, 40, 235), (int(x0), int(y0)), 9, 3)
     text = font.render(caught_line(world, g), True, (255, 140, 120))
-    tx = int(np.clip(x0 - text.get_width() / 2, 8, size[0] - text.get_width() - 8))
-    ty = int(np.clip(y0 - 60, 8, size[1] - 30))
-    pygame.draw.rect(surface, (0, 0, 0, 170), (tx - 6, ty - 2, text.get_width() + 12, text.get_height() + 4),
-                     border_radius=4)
-    surface.blit(text, (tx, ty))
+    bx, by, bw, bh = label_box(ends, text.get_size(), size)
+    pygame.draw.rect(surface, (0, 0, 0, 170), (bx, by, bw, bh), border_radius=4)
+    surface.blit(text, (bx + 6, by + 2))
     return True
+
+
+def label_box(ends, text_size, size) -> tuple[int, int, int, int]:
+    """The sight line's label backing (x, y, w, h) in pixels: the text centred above the
+    guard's eye, kept inside the window."""
+    tw, th = text_size
+    tx = int(np.clip(ends[0][0] - tw / 2, 8, size[0] - tw - 8))
+    ty = int(np.clip(ends[0][1] - 60, 8, size[1] - 30))
+    return tx - 6, ty - 2, tw + 12, th + 4
+
+
+def keep_in_view(world, camera, size, font) -> np.ndarray | None:
+    """Screen points (N, 2) the results panel must leave uncovered after a caught run:
+    the sight line sampled along its length and the corners and middle of its label
+    (:func:`label_box`); None when no sight line is drawn."""
+    ends = sight_ends(world, camera, size)
+    if ends is None:
+        return None
+    line = np.linspace(ends[0], ends[1], 17)
+    bx, by, bw, bh = label_box(ends, font.size(caught_line(world, catcher(world))), size)
+    gx, gy = np.meshgrid(np.linspace(bx, bx + bw, 5), np.linspace(by, by + bh, 3))
+    return np.vstack([line, np.column_stack([gx.ravel(), gy.ravel()])])

@@ -142,7 +142,7 @@ def _blit_backed(surface, text, pos) -> None:
 
 def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | None,
              error: str | None, paused: bool, fps: float | None, extra: str | None = None,
-             show_sight: bool = False) -> None:
+             show_sight: bool = False, banner: bool = True) -> None:
     """Draw the HUD into a pygame Surface with per-pixel alpha (cleared first).
 
     The light meter's number and bar are the same 0-1 value
@@ -150,7 +150,8 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
     guard on screen gets its awareness bar and a facing wedge at its feet;
     ``show_sight`` adds each guard's floor outline of what it can see
     (:func:`sight_outline`); an off-screen exit gets a pointer at the window's edge; a
-    lamp's switch in reach gets the use key's prompt (:func:`use_prompt`).
+    lamp's switch in reach gets the use key's prompt (:func:`use_prompt`); ``banner``
+    False leaves out the CAUGHT / ESCAPED banner (the results screen's background).
     """
     surface.fill((0, 0, 0, 0))
     small, big = fonts
@@ -167,7 +168,7 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
     _draw_awareness(surface, big, world, bars)
     _draw_corner_text(surface, small, world, size, view, fps, extra)
     _draw_use_prompt(surface, small, world, size)
-    _draw_messages(surface, fonts, world, size, message, error, paused)
+    _draw_messages(surface, fonts, world, size, message, error, paused, banner)
 
 
 def _draw_meter(surface, small, world, size) -> None:
@@ -343,16 +344,17 @@ def _draw_corner_text(surface, small, world, size, view, fps, extra) -> None:
 ERROR_LINES = 8   # lines of a reload error shown (after wrapping)
 
 
-def _draw_messages(surface, fonts, world, size, message, error, paused) -> None:
-    """Caught / escaped / paused or a message (centre), a reload error (top left)."""
+def _draw_messages(surface, fonts, world, size, message, error, paused, banner=True) -> None:
+    """Caught / escaped (``banner``) / paused or a message (centre), a reload error (top left)."""
     import pygame
 
     w, h = size
     small, big = fonts
     lines = []
-    if world.status == "caught":
+    status = world.status if banner else None
+    if status == "caught":
         lines = [("CAUGHT", (240, 80, 60)), ("R to restart, Esc to quit", (230, 230, 230))]
-    elif world.status == "escaped":
+    elif status == "escaped":
         lines = [("ESCAPED", (120, 230, 120)),
                  (f"in {world.time:.1f} s - R to play again", (230, 230, 230))]
     elif paused:

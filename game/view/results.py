@@ -68,14 +68,18 @@ def result_key(result: Result, name: str) -> str | None:
 
 def panel_x(size, pw: int, ph: int, avoid=None) -> int:
     """Left edge of a ``pw`` x ``ph`` panel centred vertically: the middle of the screen,
-    or, when that would cover the segment ``avoid`` ((2, 2) screen pixels: the catching
-    guard's sight line), the middle, right or left place that covers least of it (the
-    earlier on a tie)."""
+    or, when that would cover ``avoid``, the middle, right or left place that covers least
+    of it (the earlier on a tie).
+
+    ``avoid``: screen pixels, either a segment's two ends ((2, 2), sampled along it) or
+    points (N, 2) as :func:`umbra.game.view.caught.keep_in_view` gives (the catching
+    guard's sight line and its label)."""
     w, h = size
     middle = w // 2 - pw // 2
     if avoid is None:
         return middle
-    pts = np.linspace(avoid[0], avoid[1], 17)
+    avoid = np.asarray(avoid, float)
+    pts = np.linspace(avoid[0], avoid[1], 17) if len(avoid) == 2 else avoid
     py = h // 2 - ph // 2
     covered = []
     for px in (middle, w - pw - 24, 24):
@@ -88,8 +92,8 @@ def panel_x(size, pw: int, ph: int, avoid=None) -> int:
 def draw_results(surface, fonts, result: Result, size, background=None, avoid=None) -> None:
     """Paint the screen: the last frame darkened, a panel with the numbers and the keys.
 
-    ``avoid``: the caught run's sight line on screen ((2, 2) pixels, see
-    :func:`umbra.game.view.caught.sight_ends`); the panel moves aside to leave it in view."""
+    ``avoid``: what of the caught run must stay in view (see :func:`panel_x`); the panel
+    moves aside to leave it uncovered."""
     import pygame
 
     w, h = size

@@ -166,6 +166,7 @@ class Session:
         self.held: set[str] = set()
         self.view_idx = DEBUG_VIEWS.index(opts.view) if opts.view in DEBUG_VIEWS else 0
         self.show_sight = False
+        self.end_banner = True       # False for the results screen's background (App.grab)
         self.paused = False
         self.error = None
         self.message, self.message_until = None, 0.0
@@ -365,7 +366,8 @@ class Session:
                 msg = msg or "replay ended (still playing)"
         draw_hud(self.hud.surface, self.hud.fonts, self.world, camera, self.size,
                  view=shown if shown == view else f"{view} (n/a)", message=msg, error=self.error,
-                 paused=self.paused, fps=fps, extra=extra, show_sight=self.show_sight)
+                 paused=self.paused, fps=fps, extra=extra, show_sight=self.show_sight,
+                 banner=self.end_banner)
         if self.hooks is not None:
             self.hooks.overlay(self, self.hud.surface, camera)
 
