@@ -30,6 +30,13 @@
 #ifndef UPSCALE_SHARPEN
 #define UPSCALE_SHARPEN 0.25
 #endif
+// UPSCALE_VARYING 1: the pixel's place in the source is the vertex stage's v_uv (0..1 over
+// the viewport) interpolated; 0: computed from gl_FragCoord and u_origin (the way before).
+// The same position to float rounding; on llvmpipe the interpolated one costs about a
+// millisecond less per 960x540 draw (docs/benchmarks.md, issue 22). Copy uses gl_FragCoord.
+#ifndef UPSCALE_VARYING
+#define UPSCALE_VARYING 1
+#endif
 // luma range below which a cell counts as flat (sRGB-encoded, 0..1): about 5 of 255
 #define UPSCALE_FLAT 0.02
 
@@ -37,6 +44,7 @@ uniform sampler2D u_src;
 uniform vec2 u_src_size;   // source texels
 uniform vec2 u_step;       // source texels per window pixel (x, y)
 uniform vec2 u_origin;     // the viewport's lower left corner (window pixels)
+in vec2 v_uv;              // 0..1 over the viewport (shaders/fullscreen.vert)
 out vec4 f_color;
 
 #if UPSCALE_MODE == 2
@@ -68,13 +76,21 @@ vec3 sharp_upscale(vec2 q) {
 #endif
 
 void main() {
-    vec2 px = gl_FragCoord.xy - u_origin;
 #if UPSCALE_MODE == 0
-    vec3 c = texelFetch(u_src, ivec2(px), 0).rgb;
-#elif UPSCALE_MODE == 1
-    vec3 c = texture(u_src, px * u_step / u_src_size).rgb;
+    vec3 c = texelFetch(u_src, ivec2(gl_FragCoord.xy - u_origin), 0).rgb;
+#elif UPSCALE_VARYING
+  #if UPSCALE_MODE == 1
+    vec3 c = texture(u_src, v_uv).rgb;
+  #else
+    vec3 c = sharp_upscale(v_uv * u_src_size - 0.5);
+  #endif
 #else
+    vec2 px = gl_FragCoord.xy - u_origin;
+  #if UPSCALE_MODE == 1
+    vec3 c = texture(u_src, px * u_step / u_src_size).rgb;
+  #else
     vec3 c = sharp_upscale(px * u_step - 0.5);
+  #endif
 #endif
     f_color = vec4(c, 1.0);
 }

@@ -32,14 +32,14 @@ def test_upscale_mode_copies_equal_sizes_and_rejects_unknown_settings():
         upscale_mode("nearest", (1, 1), (2, 2))
 
 
-def _upscaled(ctx, img: np.ndarray, out_size, setting: str) -> np.ndarray:
+def _upscaled(ctx, img: np.ndarray, out_size, setting: str, varying: bool = True) -> np.ndarray:
     """``img`` (H, W, 3) floats in 0..1, row 0 at the bottom, drawn into ``out_size``."""
     h, w = img.shape[:2]
     rgba = np.concatenate([img, np.ones((h, w, 1))], axis=-1)
     src = ctx.texture((w, h), 4, (np.clip(rgba, 0, 1) * 255 + 0.5).astype(np.uint8).tobytes())
     src.repeat_x = src.repeat_y = False       # as the renderer's targets
     fbo = _fbo(ctx, tuple(out_size))
-    up = Upscaler(ctx, setting)
+    up = Upscaler(ctx, setting, varying=varying)
     try:
         up.draw(fbo, src)
         ow, oh = out_size
@@ -67,6 +67,18 @@ def test_sharp_upscale_leaves_a_checker_as_the_stretch_draws_it(gl_ctx):
     soft = _upscaled(gl_ctx, img, (80, 60), "stretch")
     inner = (slice(4, -4), slice(4, -4))   # (at the border the clamped texels make edges)
     assert np.abs(sharp - soft)[inner].max() <= 2 / 255
+
+
+@pytest.mark.parametrize("setting", ["sharp", "stretch"])
+def test_the_interpolated_source_position_draws_the_fragcoord_picture(gl_ctx, setting):
+    # UPSCALE_VARYING: the same places in the source, to float rounding (one level)
+    rng = np.random.default_rng(6)
+    img = rng.integers(0, 256, (20, 28, 3)) / 255.0
+    img[:, 14:] = np.clip(img[:, 14:] + 0.5, 0, 1)            # an edge among the noise
+    new = _upscaled(gl_ctx, img, (83, 61), setting, varying=True)
+    old = _upscaled(gl_ctx, img, (83, 61), setting, varying=False)
+    diff = np.abs(new - old) * 255
+    assert diff.max() <= 1.01 and (diff > 0.5).mean() < 0.01
 
 
 def test_equal_sizes_copy_exactly(gl_ctx):
@@ -115,7 +127,8 @@ def test_a_viewport_off_the_origin_gets_the_same_picture(gl_ctx):
     finally:
         fbo.viewport = (0, 0, 60, 50)
         up.release(), src.release()
-    assert np.array_equal(out.reshape(30, 40, 3) / 255.0, whole)
+    # (the interpolated source position rounds differently off the origin: one level)
+    assert np.abs(out.reshape(30, 40, 3) / 255.0 - whole).max() <= 1.01 / 255
 
 
 def test_the_volumetric_view_of_the_effects_values_shows_light_not_ao(gl_ctx, monkeypatch):

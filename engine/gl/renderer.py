@@ -201,7 +201,8 @@ class Renderer:
         self.passes: list[Pass] = [cls(ctx, self.targets, self.settings) for cls in passes]
         self.pass_times: dict[str, float] = {}
         self.last_view: ViewInfo | None = None
-        self.upscaler = Upscaler(ctx, self.settings.upscale)
+        self.upscaler = Upscaler(ctx, self.settings.upscale,
+                                 varying=self.settings.upscale_varying)
         self.output_size: tuple[int, int] | None = None
         self.frame_index = 0
         self.history_frames = 0   # frames since the history (re)started

@@ -108,6 +108,10 @@ class RenderSettings:
         How the 3D view reaches a window larger than it (the adaptive resolution,
         :mod:`umbra.engine.gl.upscale`): ``"sharp"`` (edge-aware, EASU-like, with a light
         RCAS-like sharpen) or ``"stretch"`` (bilinear, the upscale before). Equal sizes copy.
+    upscale_varying : bool
+        The upscale finds each window pixel's place in the view from an interpolated
+        varying (True) or from ``gl_FragCoord`` (False, the way before); the same
+        picture to float rounding, about 1 CPU ms less per 960x540 draw on llvmpipe.
     ao_upscale_blur : int
         Reduced-resolution pipeline without ``ao_blur``: radius (half-resolution texels)
         of the depth-aware AO blur run while the view is drawn at least
@@ -172,6 +176,7 @@ class RenderSettings:
     fxaa: bool = False
     lighting: str = "deferred"
     upscale: str = "sharp"
+    upscale_varying: bool = True
     ao_upscale_blur: int = 1
     ao_upscale_blur_2d: bool = True
     stats: bool = True

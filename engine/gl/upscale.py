@@ -53,17 +53,24 @@ class Upscaler:
         framebuffer and the target's viewport is all of it (the same pixels; ~1 ms less
         at 960x540 on llvmpipe than the copy draw), else by the copy draw (``False``: the
         draw always, the way before; kept for the benchmark).
+    varying : bool
+        The pixel's place in the source interpolated from the vertex stage (True:
+        ``UPSCALE_VARYING``, about 1 CPU ms less per 960x540 draw on llvmpipe) or
+        computed from ``gl_FragCoord`` (False: the way before, kept for the benchmark).
     """
 
-    def __init__(self, ctx: moderngl.Context, setting: str = "sharp", blit: bool = True):
+    def __init__(self, ctx: moderngl.Context, setting: str = "sharp", blit: bool = True,
+                 varying: bool = True):
         upscale_mode(setting, (1, 1), (2, 2))    # checks the setting
         self.ctx, self.setting, self.blit = ctx, setting, bool(blit)
+        self.varying = bool(varying)
         self._progs: dict = {}
 
     def _program(self, mode: str):
         if mode not in self._progs:
             prog = shaders.program(self.ctx, "fullscreen.vert", "upscale.frag",
-                                   defines={**UPSCALE_DEFINES, "UPSCALE_MODE": MODES[mode]})
+                                   defines={**UPSCALE_DEFINES, "UPSCALE_MODE": MODES[mode],
+                                            "UPSCALE_VARYING": int(self.varying)})
             self._progs[mode] = (prog, fullscreen_vao(self.ctx, prog))
         return self._progs[mode]
 
