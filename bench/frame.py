@@ -42,9 +42,11 @@ from the level's default camera, one step per frame. Each preset runs four times
 (:func:`fixed_configs`), in rotating order within each round: ``before`` (``shadow_fit``
 0, the HUD uploaded and blended whole, the bilinear stretch), ``stretch`` (the tiled HUD
 blended after the bilinear stretch, no AO blur: the state before the sharp upscale),
-``sep. blur`` (the AO blur while upscaled as the separable pair at radius 2, before
-``ao_upscale_blur_2d``) and as itself (the sharp upscale writing every pixel, so no clear; the AO blurred while
-upscaled); each is timed at the
+``start 5`` (the state at the fifth session's start, :data:`SESSION5_START`: the sharp
+upscale's position from gl_FragCoord, the HUD Surface copied each frame) and as itself
+(the sharp upscale writing every pixel, so no clear; the AO blurred while upscaled; the
+HUD Surface read in place); ``before`` and ``stretch`` have :data:`SESSION5_START` too;
+each is timed at the
 smallest scale and at twice its side, and the *fixed* cost of a part is the intercept of
 its time against pixel count (``(4 t_small - t_large) / 3``): what does not shrink with
 the view.
@@ -331,13 +333,15 @@ FIXED_PARTS = ("upscale", "hud paint", "hud to screen")
 class PlayFrame:
     """One configuration of the play loop's drawing, headless: renderer, HUD, window fbo."""
 
-    def __init__(self, ctx, settings, window, render_size, tiled_hud: bool):
+    def __init__(self, ctx, settings, window, render_size, hud: str):
         from umbra.game.view.hud import HudLayer
 
         self.ctx, self.window = ctx, window
         self.r = standard_renderer(ctx, settings.with_(width=render_size[0], height=render_size[1]))
         self.r.output_size = tuple(window)
-        self.hud = HudLayer(ctx, window, tiled=tiled_hud)
+        # "whole" (uploaded and blended whole), "tiled" (tiles, the Surface copied) or
+        # "direct" (tiles, the Surface read in place: the game)
+        self.hud = HudLayer(ctx, window, tiled=hud != "whole", direct=hud == "direct")
         self.screen = ctx.simple_framebuffer(window)
 
     def draw(self, world, camera, clock: str = "wall") -> dict:
@@ -372,13 +376,19 @@ class PlayFrame:
         self.screen.release()
 
 
+#: The settings of the fifth session's start on issue 22 (``fixed``'s ``... start 5``):
+#: the upscale's source position from gl_FragCoord.
+SESSION5_START = dict(upscale_varying=False)
+
+
 def fixed_configs(name: str) -> list:
-    """``fixed``'s configurations of preset ``name``: (label, settings, tiled HUD)."""
+    """``fixed``'s configurations of preset ``name``: (label, settings, HUD path)."""
     s = SETTINGS[name]
-    return [(f"{name} before", s.with_(shadow_fit=0.0, upscale="stretch", ao_upscale_blur=0), False),
-            (f"{name} stretch", s.with_(upscale="stretch", ao_upscale_blur=0), True),
-            (f"{name} sep. blur", s.with_(ao_upscale_blur=2, ao_upscale_blur_2d=False), True),
-            (name, s, True)]
+    old = s.with_(**SESSION5_START)
+    return [(f"{name} before", old.with_(shadow_fit=0.0, upscale="stretch", ao_upscale_blur=0), "whole"),
+            (f"{name} stretch", old.with_(upscale="stretch", ao_upscale_blur=0), "tiled"),
+            (f"{name} start 5", old, "tiled"),
+            (name, s, "direct")]
 
 
 def measure_fixed(ctx, level_name: str, names, window, runs: int, clock: str = "wall") -> dict:
@@ -397,9 +407,9 @@ def measure_fixed(ctx, level_name: str, names, window, runs: int, clock: str = "
     large = (2 * small[0], 2 * small[1])
     configs = {}
     for n in names:
-        for label, s, tiled in fixed_configs(n):
+        for label, s, hud in fixed_configs(n):
             for size in (small, large):
-                configs[(label, size)] = PlayFrame(ctx, s, window, size, tiled)
+                configs[(label, size)] = PlayFrame(ctx, s, window, size, hud)
     world = new_world(Arena.from_level(level), seed=0)
     keys = list(configs)
     times = {k: [] for k in keys}

@@ -75,7 +75,8 @@ def test_tiled_overlay_matches_the_whole_surface_upload(gl_ctx, monkeypatch):
 
     fbo = gl_ctx.simple_framebuffer(SIZE)
     out = {}
-    layers = {t: HudLayer(gl_ctx, SIZE, tiled=t) for t in (False, True)}
+    layers = {t: HudLayer(gl_ctx, SIZE, tiled=t, direct=t == "direct")
+              for t in (False, True, "direct")}
     try:
         for tiled, layer in layers.items():
             fbo.use()
@@ -86,22 +87,37 @@ def test_tiled_overlay_matches_the_whole_surface_upload(gl_ctx, monkeypatch):
             out[tiled] = np.frombuffer(fbo.read(components=4), np.uint8).reshape(SIZE[1], SIZE[0], 4)
         diff = np.abs(out[True].astype(int) - out[False].astype(int))
         assert diff.max() <= 1
+        assert np.array_equal(out["direct"], out[True])       # read in place: the same
+        assert layers["direct"].surface.get_size() == (7 * TILE, 4 * TILE)   # whole tiles
         assert (out[True][..., :3] != [51, 76, 102]).any()   # something was drawn
-        ov = layers[True].overlay
-        assert ov.last_uploaded == 7 * 4
-        drawn = ov.last_drawn
-        assert 0 < drawn < 7 * 4                              # empty tiles are not blended
-        layers[True].draw(fbo)                                # same content: no upload
-        assert ov.last_uploaded == 0 and ov.last_drawn == drawn
-        layers[True].surface.fill((0, 0, 0, 0))                      # the timer ticks
-        layers[True].surface.blit(_hud(pygame, "00:12.4"), (0, 0))
-        layers[True].draw(fbo)
-        assert 1 <= ov.last_uploaded <= 3
-        layers[True].surface.fill((0, 0, 0, 0))
-        layers[True].draw(fbo)
-        assert ov.last_drawn == 0
+        _check_uploads(pygame, layers[True], fbo)
+        _check_uploads(pygame, layers["direct"], fbo)
     finally:
         gl_ctx.detect_framebuffer(0).use()   # never release the bound framebuffer
         fbo.release()
         for layer in layers.values():
             layer.overlay.release() if layer.overlay is not None else layer.texture.release()
+
+
+def _check_uploads(pygame, layer, fbo):
+    """Only what changed is uploaded, only tiles holding anything are drawn, and what
+    the texture holds follows the Surface."""
+    ov = layer.overlay
+    assert ov.last_uploaded == 7 * 4
+    drawn = ov.last_drawn
+    assert 0 < drawn < 7 * 4                              # empty tiles are not blended
+    layer.draw(fbo)                                # same content: no upload
+    assert ov.last_uploaded == 0 and ov.last_drawn == drawn
+    layer.surface.fill((0, 0, 0, 0))                      # the timer ticks
+    layer.surface.blit(_hud(pygame, "00:12.4"), (0, 0))
+    layer.draw(fbo)
+    assert 1 <= ov.last_uploaded <= 3
+    texture = np.frombuffer(ov.texture.read(), np.uint32).reshape(ov.held.shape)
+    assert np.array_equal(texture, ov.held)            # held is what the texture holds
+    w, h = SIZE
+    now = np.frombuffer(layer.surface.get_buffer().raw, np.uint32).reshape(
+        layer.surface.get_height(), -1)[:h, :w]
+    assert np.array_equal(ov.held[:h, :w], now)
+    layer.surface.fill((0, 0, 0, 0))
+    layer.draw(fbo)
+    assert ov.last_drawn == 0

@@ -393,9 +393,12 @@ class HudLayer:
         re-uploads only the tiles whose pixels changed and blends only the tiles that
         hold anything. False: the whole Surface converted, uploaded and blended at
         window size every frame (the path before; ``bench/frame.py fixed`` compares).
+    direct : bool
+        With ``tiled``: the Surface is whole tiles large and read in place
+        (``TiledOverlay(direct=True)``); False copies it each frame (the way before).
     """
 
-    def __init__(self, ctx, size, tiled: bool = True):
+    def __init__(self, ctx, size, tiled: bool = True, direct: bool = True):
         import pygame
 
         from umbra.engine.gl.shaders import program
@@ -409,7 +412,7 @@ class HudLayer:
         if tiled:
             from umbra.game.view.overlay import TiledOverlay
 
-            self.overlay = TiledOverlay(ctx, size)
+            self.overlay = TiledOverlay(ctx, size, direct=direct)
         self.fonts = (pygame.font.Font(None, 24), pygame.font.Font(None, 44))
         self.resize(size)
 
@@ -417,16 +420,18 @@ class HudLayer:
         import moderngl
         import pygame
 
-        if self.surface is not None and self.surface.get_size() == tuple(size):
+        if self.surface is not None and self.size == tuple(int(v) for v in size):
             return
         if self.texture is not None:
             self.texture.release()
             self.texture = None
         self.size = tuple(int(v) for v in size)
-        self.surface = pygame.Surface(self.size, pygame.SRCALPHA, 32)
         if self.overlay is not None:
+            # whole tiles (the overlay reads it in place); the HUD draws in self.size
             self.overlay.resize(self.size)
+            self.surface = pygame.Surface(self.overlay.surface_size(self.size), pygame.SRCALPHA, 32)
         else:
+            self.surface = pygame.Surface(self.size, pygame.SRCALPHA, 32)
             self.texture = self.ctx.texture(self.size, 4)
             self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)  # 1:1 pixels, no blur
 

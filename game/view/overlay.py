@@ -11,6 +11,10 @@ dozen tiles (``bench/frame.py fixed``).
 
 The Surface's own bytes are read (no RGBA conversion): the texture swizzle puts its
 channels in place, and the shader reads rows top first, as the Surface stores them.
+A Surface of :meth:`TiledOverlay.surface_size` (the window padded to whole tiles; the
+HUD draws in the window's part) is read in place, and only the changed tiles are copied
+into what the texture holds (``direct``; else the Surface is copied into a padded array
+and that whole array kept each frame, the way before: about 1 ms more at 960x540).
 pygame and moderngl are imported lazily (``umbra.game.view`` imports without a display).
 """
 
@@ -94,6 +98,10 @@ class TiledOverlay:
     ctx : moderngl.Context
     size : (int, int)
         Window size in pixels.
+    direct : bool
+        Read a Surface of :meth:`surface_size` in place and keep only the changed tiles
+        (True); False: copy every Surface into a padded array and keep all of it (the
+        way before, for ``bench/frame.py fixed``).
 
     Attributes
     ----------
@@ -101,10 +109,10 @@ class TiledOverlay:
         Tiles re-uploaded / composited by the last :meth:`draw`.
     """
 
-    def __init__(self, ctx, size):
+    def __init__(self, ctx, size, direct: bool = True):
         from umbra.engine.gl.shaders import program
 
-        self.ctx = ctx
+        self.ctx, self.direct = ctx, bool(direct)
         self.prog = program(ctx, "hud_tiles.vert", "hud_tiles.frag", defines={"TILE": TILE})
         self.tiles = ctx.buffer(reserve=8)
         self.vao = None
@@ -118,6 +126,7 @@ class TiledOverlay:
 
         cols, rows = tile_grid(size)
         self.size = tuple(int(v) for v in size)
+        self.padded = (cols * TILE, rows * TILE)
         if self.texture is not None:
             self.texture.release()
         self.texture = self.ctx.texture((cols * TILE, rows * TILE), 4)
@@ -128,6 +137,14 @@ class TiledOverlay:
         self.held = None          # what the texture holds (None: nothing valid)
         self.visible = None       # its tiles holding anything
 
+    def surface_size(self, size) -> tuple[int, int]:
+        """The Surface size to paint a window of ``size`` on: whole tiles when ``direct``
+        (read in place, no copy), else the window's own."""
+        if not self.direct:
+            return tuple(int(v) for v in size)
+        cols, rows = tile_grid(size)
+        return cols * TILE, rows * TILE
+
     def _ensure_vao(self, n: int) -> None:
         if self.tiles.size < 8 * n or self.vao is None:
             self.tiles.orphan(max(8 * n, 64))
@@ -135,15 +152,30 @@ class TiledOverlay:
                 self.vao.release()
             self.vao = self.ctx.vertex_array(self.prog, [(self.tiles, "2i/i", "in_tile")])
 
-    def _upload(self, changed: np.ndarray) -> int:
+    def _upload(self, pixels: np.ndarray, changed: np.ndarray, keep: bool) -> int:
+        """Upload the changed tiles' runs of ``pixels``; ``keep``: also into ``held``."""
         n = 0
         for ty in np.flatnonzero(changed.any(axis=1)):
             for a, b in runs(changed[ty]):
                 y0, x0 = ty * TILE, a * TILE
-                block = np.ascontiguousarray(self.pixels[y0:y0 + TILE, x0:b * TILE])
+                block = np.ascontiguousarray(pixels[y0:y0 + TILE, x0:b * TILE])
                 self.texture.write(block, viewport=(x0, y0, (b - a) * TILE, TILE))
+                if keep:
+                    self.held[y0:y0 + TILE, x0:b * TILE] = block
                 n += b - a
         return n
+
+    def _pixels(self, surface, buffer) -> np.ndarray:
+        """The padded uint32 pixels of ``surface``: its ``buffer`` itself when it is
+        whole tiles wide and high with no row padding, else copied into ``pixels``."""
+        w, h = surface.get_size()
+        pitch = surface.get_pitch() // 4
+        src = np.frombuffer(buffer, np.uint32).reshape(h, pitch)
+        if self.direct and (w, h) == self.padded and pitch == w:
+            return src
+        w, h = min(w, self.size[0]), min(h, self.size[1])
+        self.pixels[:h, :w] = src[:h, :w]
+        return self.pixels
 
     def update(self, surface) -> np.ndarray:
         """Bring the texture up to date with ``surface`` (the window's size, 32-bit with
@@ -154,24 +186,28 @@ class TiledOverlay:
         ndarray, shape (rows, cols), bool
             The tiles holding any pixel with alpha > 0.
         """
-        if tuple(surface.get_size()) != self.size:
-            self.resize(surface.get_size())
-        w, h = self.size
+        size = tuple(surface.get_size())
+        if size not in (self.size, self.padded):
+            self.resize(size)
         swizzle = swizzle_of(surface.get_masks())
         if swizzle != getattr(self, "_swizzle", None):   # setting it costs a texture re-validation
             self.texture.swizzle = self._swizzle = swizzle
-        pitch = surface.get_pitch() // 4
-        # the Surface's own buffer, not a copy of it (the lock ends with this call)
-        src = np.frombuffer(surface.get_buffer(), np.uint32).reshape(h, pitch)
-        self.pixels[:h, :w] = src[:, :w]
-        del src
-        changed, visible = tile_flags(self.pixels, self.held, self.visible)
-        self.visible = visible
-        self.last_uploaded = self._upload(changed) if changed.any() else 0
-        if self.held is None:
-            self.held = self.pixels.copy()
-        elif self.last_uploaded:
-            np.copyto(self.held, self.pixels)
+        # the Surface's own buffer, not a copy of it (its lock ends with this call)
+        buffer = surface.get_buffer()
+        try:
+            pixels = self._pixels(surface, buffer)
+            changed, visible = tile_flags(pixels, self.held, self.visible)
+            self.visible = visible
+            # direct: only the changed tiles go into ``held``; else all of it, as before
+            keep = self.direct and self.held is not None
+            self.last_uploaded = self._upload(pixels, changed, keep) if changed.any() else 0
+            if self.held is None:
+                self.held = pixels.copy()
+            elif self.last_uploaded and not keep:
+                np.copyto(self.held, pixels)
+        finally:
+            pixels = None
+            del buffer
         return visible
 
     def draw(self, surface, fbo) -> None:
