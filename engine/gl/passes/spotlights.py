@@ -139,6 +139,7 @@ class SpotlightPass(Pass):
         try:
             set_uniforms(self.prog, u_inv_proj=view.inv_proj, u_inv_view=view.inv_view,
                          u_size=(float(w), float(h)), u_far=float(view.far))
+            view_proj = view.proj.astype(float) @ view.view.astype(float)   # (P V) M, as before
             for lv in lights:
                 light = lv.light
                 model = light_model_matrix(light, light_basis(light.direction))
@@ -147,7 +148,7 @@ class SpotlightPass(Pass):
                 fov = 2.0 * np.arctan(1.0 / lv.proj[1, 1])
                 set_uniforms(
                     self.prog,
-                    u_model_view_proj=(view.proj.astype(float) @ view.view.astype(float) @ model),
+                    u_model_view_proj=view_proj @ model,
                     u_light_view_proj=lv.view_proj,
                     u_light_pos=lv.position_view, u_light_axis=lv.axis_view,
                     u_cos_outer=float(np.cos(light.outer_angle)),

@@ -105,6 +105,28 @@ def same_light(a, b) -> bool:
             and all(abs(x - y) <= 1e-9 for x, y in zip(na[6:], nb[6:])))
 
 
+def _light_rows(lights) -> np.ndarray:
+    """(n, 13) float64: outer, inner angle, range, intensity, position, direction, colour."""
+    rows = [[l.outer_angle, l.inner_angle, l.range, l.intensity, *l.position, *l.direction, *l.color]
+            for l in lights]
+    return np.asarray(rows, float).reshape(len(rows), 13)
+
+
+def light_matches(a, b) -> np.ndarray:
+    """:func:`same_light` of every pair: (len(a), len(b)) bool, in one numpy comparison.
+
+    The march asks it of last and this frame's lights (which ones moved, which ones went
+    away): two Python loops over the pairs cost ~0.5 ms a frame at 6 lights.
+    """
+    if not len(a) or not len(b):
+        return np.zeros((len(a), len(b)), bool)
+    d = np.abs(_light_rows(a)[:, None, :] - _light_rows(b)[None, :, :])
+    tol = np.array([1e-9] * 4 + [1e-6] * 6 + [1e-9] * 3)
+    # the angles, range and intensity must differ by less than 1e-9 (same_light rejects
+    # at >= 1e-9), the rest by at most their tolerance
+    return ~(d[..., :4] >= tol[:4]).any(axis=2) & (d[..., 4:] <= tol[4:]).all(axis=2)
+
+
 def camera_near_volume(light, eye, margin: float) -> bool:
     """True if ``eye`` lies inside the light's bounding cone grown by ``margin`` metres.
 
@@ -226,9 +248,11 @@ class VolumetricPass(Pass):
         fbo.clear(0.0, 0.0, 0.0, 0.0)
         self.fullscreen_draws = 0
         flag_only = ()
-        if self.temporal and view.history:
-            flag_only = tuple(p for p in view.prev_lights
-                              if not any(same_light(p, lv.light) for lv in view.lights))
+        # last frame's lights against this frame's (light_matches: same_light of each pair)
+        matches = (light_matches(view.prev_lights, [lv.light for lv in view.lights])
+                   if self.temporal and view.history else None)
+        if matches is not None:
+            flag_only = tuple(p for p, m in zip(view.prev_lights, matches.any(axis=1)) if not m)
         if not view.lights and not flag_only:
             return
         st = self.settings
@@ -243,17 +267,20 @@ class VolumetricPass(Pass):
                      u_eye=np.asarray(view.eye, float), u_density=float(st.vl_density),
                      u_extinction=float(st.vl_extinction), u_phase_g=float(st.vl_phase_g),
                      u_time=float(view.time))
-        draws = [(lv.light, lv.shadow_map, lv.view_proj, False) for lv in view.lights]
-        draws += [(light, None, np.eye(4, dtype=np.float32), True) for light in flag_only]
+        stayed = matches.any(axis=0) if matches is not None else np.zeros(len(view.lights), bool)
+        draws = [(lv.light, lv.shadow_map, lv.view_proj, False, bool(k))
+                 for lv, k in zip(view.lights, stayed)]
+        draws += [(light, None, np.eye(4, dtype=np.float32), True, False) for light in flag_only]
         try:
-            for light, shadow_map, light_vp, only in draws:
+            for light, shadow_map, light_vp, only, same in draws:
                 if shadow_map is not None:
                     bind_textures(self.prog, self.targets, u_depth="depth", u_shadow_map=shadow_map)
                 else:   # never sampled (flags only), but the unit must hold a depth texture
                     dummy = self.targets.ensure("vl_dummy_shadow_tmp", (1, 1), 1, "depth24")
                     dummy.compare_func = "<="
                     bind_textures(self.prog, self.targets, u_depth="depth", u_shadow_map="vl_dummy_shadow_tmp")
-                moved = self.temporal and not (view.history and any(same_light(light, p) for p in view.prev_lights))
+                # a light that matches one of last frame's stayed (flag-only lights: moved)
+                moved = self.temporal and not (view.history and same)
                 set_uniforms(self.prog, u_flag_only=int(only), u_moved=float(moved or only),
                              u_seed_shift=tuple(float(x) for x in view.seed_shift))
                 rng = float(light.range) * VOLUME_MARGIN
