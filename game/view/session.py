@@ -255,9 +255,12 @@ class Session:
         t_frame = _time.perf_counter() - now
         self.frame_times.append(t_frame)
         self.fps_smooth = t_frame if self.fps_smooth is None else 0.9 * self.fps_smooth + 0.1 * t_frame
+        drawn = list(self.renderer.size)    # what this frame drew, before the controller moves
         self.adaptive.update(t_frame)
         self.renderer.resize(*self.adaptive.internal_size(self.size))   # no-op unless it changed
-        self.frames_log.append(self.frame_entry(shown))
+        # the adaptive resolution's record: the view's size and the frame's wall time
+        self.frames_log.append({**self.frame_entry(shown), "render_size": drawn,
+                                "frame_ms": round(t_frame * 1e3, 3)})
         self.n_frame += 1
         return not last_frame
 
