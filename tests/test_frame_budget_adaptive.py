@@ -52,3 +52,35 @@ def test_disabled_and_bounds():
     assert AdaptiveScale().internal_size((10, 7)) == (10, 7)
     with pytest.raises(ValueError):
         AdaptiveScale(min_scale=0.0)
+
+
+def _largest_holding(fixed_ms, ms_per_mpx, fps=30.0):
+    """Pixels of the largest 16:9 quantised view whose model frame time holds ``fps``."""
+    sizes = [(w, h) for w in range(SIZE_QUANTUM, 961, SIZE_QUANTUM) for h in range(SIZE_QUANTUM, 541, SIZE_QUANTUM)
+             if abs(w / 960 - h / 540) < 0.03 and fixed_ms + ms_per_mpx * w * h / 1e6 <= 1e3 / fps]
+    return max(w * h for w, h in sizes)
+
+
+def _resizes(sizes):
+    return sum(a != b for a, b in zip(sizes, sizes[1:]))
+
+
+@pytest.mark.parametrize("fixed_ms, ms_per_mpx", [(15.0, 80.0), (10.0, 100.0), (20.0, 40.0)])
+def test_noisy_frame_times_do_not_swing_the_view_size(fixed_ms, ms_per_mpx):
+    # llvmpipe under load: frame times vary by ~20 % from one frame to the next
+    counts = {}
+    for median in (True, False):
+        counts[median] = [_resizes(simulate(AdaptiveScale(30.0, median=median), fixed_ms, ms_per_mpx,
+                                            frames=900, noise=0.2, seed=seed)[0][300:])
+                          for seed in range(4)]
+    assert max(counts[True]) <= 5, counts
+    assert sum(counts[False]) > 3 * sum(counts[True]), counts    # the average swung
+
+
+@pytest.mark.parametrize("fixed_ms, ms_per_mpx", [(15.0, 80.0), (10.0, 100.0), (20.0, 40.0), (8.0, 150.0)])
+def test_settles_at_the_largest_view_that_holds_the_rate(fixed_ms, ms_per_mpx):
+    sizes, times = simulate(AdaptiveScale(30.0), fixed_ms, ms_per_mpx, frames=600, noise=0.03)
+    pixels = np.array([w * h for w, h in sizes[300:]])
+    best = _largest_holding(fixed_ms, ms_per_mpx)
+    assert 0.85 * best <= pixels.min() and pixels.max() <= 1.15 * best
+    assert 1.0 / np.median(times[300:]) >= 30.0 / 1.08 and _resizes(sizes[300:]) == 0
