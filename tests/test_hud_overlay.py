@@ -55,6 +55,30 @@ def test_tile_flags_with_last_visibility_look_again_only_at_changed_tiles():
     assert changed.sum() == 2
 
 
+def _reference_flags(px, prev):
+    """Tile by tile, the plain way: what tile_flags must return."""
+    r, c = px.shape[0] // TILE, px.shape[1] // TILE
+    tiles = lambda a: a.reshape(r, TILE, c, TILE).swapaxes(1, 2).reshape(r, c, -1)   # noqa: E731
+    return (tiles(px) != tiles(prev)).any(axis=2), (tiles(px) >> 24 != 0).any(axis=2)
+
+
+@pytest.mark.parametrize("n_changes", [1, 5, 40, 400])
+def test_tile_flags_match_the_tile_by_tile_reference(n_changes):
+    rng = np.random.default_rng(n_changes)
+    prev = np.zeros((5 * TILE, 6 * TILE), np.uint32)
+    ys, xs = rng.integers(0, prev.shape[0], 60), rng.integers(0, prev.shape[1], 60)
+    prev[ys, xs] = rng.integers(0, 2 ** 32, 60, dtype=np.uint64).astype(np.uint32)
+    _, vis_prev = tile_flags(prev, None)
+    px = prev.copy()
+    ys, xs = rng.integers(0, px.shape[0], n_changes), rng.integers(0, px.shape[1], n_changes)
+    px[ys, xs] = rng.integers(0, 2 ** 32, n_changes, dtype=np.uint64).astype(np.uint32)
+    px[ys[: n_changes // 2], xs[: n_changes // 2]] &= 0x00FFFFFF   # some emptied (alpha 0)
+    changed, visible = tile_flags(px, prev, vis_prev)
+    want_changed, want_visible = _reference_flags(px, prev)
+    assert np.array_equal(changed, want_changed) and np.array_equal(visible, want_visible)
+    assert np.array_equal(tile_flags(px, prev)[0], want_changed)     # without the last flags
+
+
 def _hud(pygame, text):
     s = pygame.Surface(SIZE, pygame.SRCALPHA, 32)
     s.fill((0, 0, 0, 0))

@@ -43,9 +43,10 @@ def tile_flags(pixels: np.ndarray, previous: np.ndarray | None,
     previous : ndarray like ``pixels``, or None
         What the texture holds (None: nothing yet, every tile counts as changed).
     visible : ndarray, shape (rows, cols), bool, optional
-        The tiles that held anything in ``previous``: then, when at most
-        :data:`FEW_TILES` changed, only those are looked at again (a still HUD changes
-        its timer's one or two; walking guards' bars move dozens, then all are).
+        The tiles that held anything in ``previous``: then only what changed is looked
+        at again (when at most :data:`FEW_TILES` tiles changed, those; else the bands
+        of tile rows holding them: a still HUD changes its timer's one or two tiles,
+        walking guards' bars move dozens in a few bands).
 
     Returns
     -------
@@ -56,19 +57,33 @@ def tile_flags(pixels: np.ndarray, previous: np.ndarray | None,
     # Two pixels per uint64: half the element count for numpy's compares; the contiguous
     # axis is reduced first (one tile row of 16 bools is two uint64), then the rows.
     wide = pixels.view(np.uint64)
-    if previous is None:
-        changed = np.ones((r, c), bool)
-    else:
-        diff = np.not_equal(wide, previous.view(np.uint64)).view(np.uint64)
-        changed = diff.reshape(r, TILE, c, TILE // 16).any(axis=3).any(axis=1)
     alpha = np.uint64(0xFF000000FF000000)
-    if visible is None or previous is None or changed.sum() > FEW_TILES:
-        visible = (wide & alpha).reshape(r, TILE, c, TILE // 2).any(axis=3).any(axis=1)
+    if previous is None:
+        changed, bands = np.ones((r, c), bool), range(r)
     else:
+        # A band of tiles (TILE whole rows) compared as bytes first (a memcmp of two
+        # ~120 KB copies, ~10 us): a HUD changes a few of its ~17 bands a frame, and
+        # only those are compared tile by tile (the whole Surface: ~0.8 ms a frame).
+        held = previous.view(np.uint64)
+        changed, bands = np.zeros((r, c), bool), []
+        for ty in range(r):
+            now, was = wide[ty * TILE:(ty + 1) * TILE], held[ty * TILE:(ty + 1) * TILE]
+            if now.tobytes() != was.tobytes():
+                diff = np.not_equal(now, was).view(np.uint64)
+                changed[ty] = diff.reshape(TILE, c, TILE // 16).any(axis=2).any(axis=0)
+                bands.append(ty)
+    if visible is None or previous is None:
+        visible = (wide & alpha).reshape(r, TILE, c, TILE // 2).any(axis=3).any(axis=1)
+    elif changed.sum() <= FEW_TILES:
         visible = visible.copy()
         for ty, tx in zip(*np.nonzero(changed)):
             block = wide[ty * TILE:(ty + 1) * TILE, tx * TILE // 2:(tx + 1) * TILE // 2]
             visible[ty, tx] = bool((block & alpha).any())
+    else:   # the changed bands again (the others hold what they held)
+        visible = visible.copy()
+        for ty in bands:
+            band = wide[ty * TILE:(ty + 1) * TILE] & alpha
+            visible[ty] = band.reshape(TILE, c, TILE // 2).any(axis=2).any(axis=0)
     return changed, visible
 
 
