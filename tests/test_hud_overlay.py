@@ -73,9 +73,10 @@ def test_tile_flags_match_the_tile_by_tile_reference(n_changes):
     ys, xs = rng.integers(0, px.shape[0], n_changes), rng.integers(0, px.shape[1], n_changes)
     px[ys, xs] = rng.integers(0, 2 ** 32, n_changes, dtype=np.uint64).astype(np.uint32)
     px[ys[: n_changes // 2], xs[: n_changes // 2]] &= 0x00FFFFFF   # some emptied (alpha 0)
-    changed, visible = tile_flags(px, prev, vis_prev)
     want_changed, want_visible = _reference_flags(px, prev)
-    assert np.array_equal(changed, want_changed) and np.array_equal(visible, want_visible)
+    for bands in (True, False):
+        changed, visible = tile_flags(px, prev, vis_prev, bands=bands)
+        assert np.array_equal(changed, want_changed) and np.array_equal(visible, want_visible)
     assert np.array_equal(tile_flags(px, prev)[0], want_changed)     # without the last flags
 
 

@@ -33,7 +33,7 @@ def tile_grid(size) -> tuple[int, int]:
 
 
 def tile_flags(pixels: np.ndarray, previous: np.ndarray | None,
-               visible: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+               visible: np.ndarray | None = None, bands: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Which tiles changed and which hold anything, for padded uint32 pixels.
 
     Parameters
@@ -47,6 +47,10 @@ def tile_flags(pixels: np.ndarray, previous: np.ndarray | None,
         at again (when at most :data:`FEW_TILES` tiles changed, those; else the bands
         of tile rows holding them: a still HUD changes its timer's one or two tiles,
         walking guards' bars move dozens in a few bands).
+    bands : bool
+        Compare bands of tile rows as bytes first (True); False: every tile with numpy
+        and, past :data:`FEW_TILES` changes, every tile's alpha again (the way before,
+        for ``bench/frame.py fixed``; the same flags).
 
     Returns
     -------
@@ -59,20 +63,24 @@ def tile_flags(pixels: np.ndarray, previous: np.ndarray | None,
     wide = pixels.view(np.uint64)
     alpha = np.uint64(0xFF000000FF000000)
     if previous is None:
-        changed, bands = np.ones((r, c), bool), range(r)
+        changed, rows = np.ones((r, c), bool), range(r)
+    elif not bands:
+        diff = np.not_equal(wide, previous.view(np.uint64)).view(np.uint64)
+        changed = diff.reshape(r, TILE, c, TILE // 16).any(axis=3).any(axis=1)
+        rows = range(r)
     else:
         # A band of tiles (TILE whole rows) compared as bytes first (a memcmp of two
         # ~120 KB copies, ~10 us): a HUD changes a few of its ~17 bands a frame, and
         # only those are compared tile by tile (the whole Surface: ~0.8 ms a frame).
         held = previous.view(np.uint64)
-        changed, bands = np.zeros((r, c), bool), []
+        changed, rows = np.zeros((r, c), bool), []
         for ty in range(r):
             now, was = wide[ty * TILE:(ty + 1) * TILE], held[ty * TILE:(ty + 1) * TILE]
             if now.tobytes() != was.tobytes():
                 diff = np.not_equal(now, was).view(np.uint64)
                 changed[ty] = diff.reshape(TILE, c, TILE // 16).any(axis=2).any(axis=0)
-                bands.append(ty)
-    if visible is None or previous is None:
+                rows.append(ty)
+    if visible is None or previous is None or (not bands and changed.sum() > FEW_TILES):
         visible = (wide & alpha).reshape(r, TILE, c, TILE // 2).any(axis=3).any(axis=1)
     elif changed.sum() <= FEW_TILES:
         visible = visible.copy()
@@ -81,7 +89,7 @@ def tile_flags(pixels: np.ndarray, previous: np.ndarray | None,
             visible[ty, tx] = bool((block & alpha).any())
     else:   # the changed bands again (the others hold what they held)
         visible = visible.copy()
-        for ty in bands:
+        for ty in rows:
             band = wide[ty * TILE:(ty + 1) * TILE] & alpha
             visible[ty] = band.reshape(TILE, c, TILE // 2).any(axis=2).any(axis=0)
     return changed, visible
@@ -211,7 +219,7 @@ class TiledOverlay:
         buffer = surface.get_buffer()
         try:
             pixels = self._pixels(surface, buffer)
-            changed, visible = tile_flags(pixels, self.held, self.visible)
+            changed, visible = tile_flags(pixels, self.held, self.visible, bands=self.direct)
             self.visible = visible
             # direct: only the changed tiles go into ``held``; else all of it, as before
             keep = self.direct and self.held is not None
