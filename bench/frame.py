@@ -6,6 +6,7 @@
     python bench/frame.py split [--runs 5]
     python bench/frame.py fixed [--runs 9] [--size 960x540] [--presets medium] [--clock cpu]
     python bench/frame.py picture --views 672x384 --out docs/img/settled-before-after.png
+    python bench/frame.py threads [--runs 60] [--presets medium]
 
 ``presets`` (default): for each level, one renderer per preset (``PRESETS``, and the
 settings of :data:`VARIANTS`, at
@@ -57,6 +58,13 @@ walking for 12 frames, rendered at each of ``--views`` before (``upscale`` "stre
 the sharp upscale, the AO blurred while upscaled), each brought to the window ``--size``
 as the game shows it (``Renderer.blit``), side by side in one PNG (``--out``);
 ``--reference`` adds the view rendered at the window's size.
+
+``threads``: the play frame at the smallest scale as the game draws it (no finish
+between passes; the HUD read in place), ``--runs`` frames after a warm-up: per frame the
+wall time, the process's CPU time (llvmpipe's threads included) and the main thread's
+(``time.thread_time``: Python and the driver's work on the calling thread), and the
+main thread's CPU per part (each pass's ``execute``, the rest of ``Renderer.render``, the
+window pass, painting the HUD, bringing it to the window, the world step).
 
 ``split``: where ``baseline``'s volumetric and AO time goes: the march and the cross
 filter timed apart, at ``vl_steps`` 12 and 2 and with ``vl_filter`` 0, and the AO and
@@ -450,6 +458,71 @@ def run_fixed(args, ctx, size) -> None:
                       + " | ".join(cells) + f" | {o[what]['total']:.1f} |", flush=True)
 
 
+def run_threads(args, ctx, size) -> None:
+    import os as _os
+
+    _os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    import pygame
+
+    from umbra.engine.gl.adaptive import AdaptiveScale
+    from umbra.game.view.hud import draw_hud
+    from umbra.game.view.scene import frame_of
+    from umbra.game.world import Arena, new_world, step
+
+    pygame.font.init()
+    level = load_level(resolve_level(args.levels[0]))
+    cam = default_camera(level, side="north")
+    small = AdaptiveScale(30.0, start=0.0).internal_size(size)
+    pf = PlayFrame(ctx, SETTINGS[args.presets[0]], size, small, "direct")
+    acc: dict = {}
+
+    def timed(name, fn):
+        def run(*a, **k):
+            t0 = time.thread_time()
+            try:
+                return fn(*a, **k)
+            finally:
+                acc[name] = acc.get(name, 0.0) + time.thread_time() - t0
+        return run
+
+    for p in pf.r.passes:
+        p.execute = timed(p.name, p.execute)
+    render, blit = timed("render, all", pf.r.render), timed("window pass", pf.r.blit)
+    paint, to_screen = timed("hud paint", draw_hud), timed("hud to screen", pf.hud.draw)
+    world_step = timed("world step", step)
+    world = new_world(Arena.from_level(level), seed=0)
+
+    def frame(world):
+        world = world_step(world, None)
+        render(frame_of(world, cam))
+        pf.screen.use()
+        blit(pf.screen)
+        paint(pf.hud.surface, pf.hud.fonts, world, cam, size, view="final", message=None, error=None,
+              paused=False, fps=30.0, extra=f"3D view {small[0]}x{small[1]}")
+        to_screen(pf.screen)
+        ctx.finish()
+        return world
+
+    for _ in range(8):
+        world = frame(world)
+    acc.clear()
+    n = args.runs
+    t0, c0, w0 = time.thread_time(), time.process_time(), time.perf_counter()
+    for _ in range(n):
+        world = frame(world)
+    main_ms = (time.thread_time() - t0) / n * 1e3
+    print(f"\n### {args.levels[0]}: 3D view {small[0]}x{small[1]} in {size[0]}x{size[1]}, {n} frames\n")
+    print(f"per frame: wall {(time.perf_counter() - w0) / n * 1e3:.1f} ms, process CPU "
+          f"{(time.process_time() - c0) / n * 1e3:.1f} ms, main thread CPU {main_ms:.1f} ms\n")
+    print("| part | main-thread CPU ms per frame |")
+    print("|---|---:|")
+    passes = sum(acc.get(p.name, 0.0) for p in pf.r.passes)
+    acc["render, rest"] = acc.pop("render, all") - passes
+    for name, v in acc.items():
+        print(f"| {name} | {v / n * 1e3:.2f} |")
+    pf.release()
+
+
 def run_picture(args, ctx, size) -> None:
     from PIL import Image
 
@@ -482,7 +555,7 @@ def run_picture(args, ctx, size) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", nargs="?", choices=("presets", "cache", "split", "fixed", "picture"),
+    ap.add_argument("what", nargs="?", choices=("presets", "cache", "split", "fixed", "picture", "threads"),
                     default="presets")
     ap.add_argument("--views", nargs="+", default=["336x192"], help="picture: 3D view sizes")
     ap.add_argument("--out", default="settled.png", help="picture: the PNG to write")
@@ -502,7 +575,7 @@ def main(argv=None) -> int:
                          "meaningful on a real GPU)")
     args = ap.parse_args(argv)
     if args.presets is None:
-        args.presets = ["medium"] if args.what in ("fixed", "picture") else ["baseline", "low", "medium", "high"]
+        args.presets = ["medium"] if args.what in ("fixed", "picture", "threads") else ["baseline", "low", "medium", "high"]
     if args.levels is None:
         args.levels = ["warehouse", "courtyard", "stress"] if args.what == "cache" else ["warehouse"]
     size = tuple(int(x) for x in args.size.lower().split("x"))
@@ -510,7 +583,7 @@ def main(argv=None) -> int:
     print(f"{ctx.info['GL_RENDERER']}, {args.size}, median of {args.runs}, {args.clock} clock, "
           f"load average {os.getloadavg()[0]:.2f} at start", file=sys.stderr)
     {"presets": run_presets, "cache": run_cache, "split": run_split,
-     "fixed": run_fixed, "picture": run_picture}[args.what](args, ctx, size)
+     "fixed": run_fixed, "picture": run_picture, "threads": run_threads}[args.what](args, ctx, size)
     print(f"load average {os.getloadavg()[0]:.2f} at end", file=sys.stderr)
     return 0
 
