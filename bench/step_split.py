@@ -32,7 +32,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 KERNELS = {"move_kernels": ("advance", "walk"),
-           "sight_kernels": ("light", "expose", "look", "sense", "decide"),
+           "sight_kernels": ("light", "light_culled", "place_rest", "expose", "look", "sense", "decide"),
            "lamp_kernels": ("use_switches", "darken", "heard_switch", "release", "notice")}
 GLUE = ("path_ends", "lamp_path_ends", "new_paths", "paths_back")
 """Python parts of the step timed too (path searches and random draws, when they run)."""

@@ -84,6 +84,19 @@ def guard_light_(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R):
 
 
 @njit(**JIT)
+def lamp_candidates_(x, z, cells, Lm):
+    """The range of ``cells``' lamp list to test for a player at floor (x, z): its
+    cell's lamps, or (-1, Lm) -- every lamp, by index -- where (x, z) is outside the
+    grid."""
+    origin, cell, shape, start, count, lst = cells
+    i, j = np.floor((x - origin[0]) / cell), np.floor((z - origin[1]) / cell)
+    if not (i >= 0 and j >= 0 and i < shape[0] and j < shape[1]):
+        return -1, Lm
+    k = int(j) * shape[0] + int(i)
+    return start[k], start[k] + count[k]
+
+
+@njit(**JIT)
 def light(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, guards, lamps,
           cones, boxes, solids, body_lo, body_hi,
           # outputs
@@ -135,6 +148,105 @@ def light(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, guards,
                     pend[b, l, p] = True
                     any_pend = True
     return any_pend
+
+
+@njit(**JIT)
+def light_culled(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, guards, lamps,
+                 cones, boxes, solids, body_lo, body_hi, culling,
+                 # outputs
+                 sweep, yaw, apex, axis, points, e, pend):
+    """:func:`light` with the lights that cannot reach the player culled: they add
+    their exact 0 untested (``culling``: the static lamps each floor cell lists,
+    :class:`umbra.game.world.compiled.tables.LampCells`, and each guard's squared
+    placing distance). Static lamps not listed for the player's cell are skipped; so
+    are the lamps of guards farther than their placing distance, which are not placed
+    either (``apex`` and ``axis`` NaN: no stage before the lamp rules reads them, and
+    :func:`place_rest` places them for those). The same bits as :func:`light` in
+    every output it writes (``tests/test_light_culling.py``)."""
+    sweep_angle, sweep_period, sweeps, phase, height, cp, down, abs_down, hs_stand, hs_sneak = guards
+    lamp_pos, lamp_basis, reach2 = lamps
+    cells, place2 = culling
+    lst = cells[5]   # the cells' lamp lists, one after the other
+    c = cs[0]
+    B, G = heading.shape
+    Lm = len(lamp_pos)
+    R = np.empty((G, 3, 3))
+    placed = np.empty(G, np.bool_)
+    todo = np.empty(Lm + G, np.int64)   # the lights to test, in order
+    any_pend = False
+    for b in range(B):
+        if not playing[b]:
+            continue
+        for g in range(G):
+            sg = state[b, g]
+            tgt = 1.0 if (sg == PATROL or sg == RETURNING) else (0.5 if sg == SUSPICIOUS else 0.0)
+            sweep[b, g] = sweep0[b, g] + min_(max_(tgt - sweep0[b, g], c.ramp_lo), c.ramp_hi)
+            wave = sweep_angle[g] * np.sin(2 * np.pi * (time[b] / sweep_period[g] + phase[g]))
+            yaw[b, g] = sweep[b, g] * (wave if sweeps[g] else 0.0)
+            d0, d1 = gpos[b, g, 0] - ppos[b, 0], gpos[b, g, 1] - ppos[b, 1]
+            placed[g] = d0 * d0 + d1 * d1 <= place2[g]
+            if placed[g]:
+                guard_light_(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R[g])
+            else:
+                for k in range(3):
+                    apex[b, g, k] = axis[b, g, k] = np.nan
+        hs = hs_sneak if stance[b] == STANCE_SNEAK else hs_stand
+        for p in range(3):
+            points[b, p, 0], points[b, p, 1], points[b, p, 2] = ppos[b, 0], hs[p], ppos[b, 1]
+        n = 0
+        k0, k1 = lamp_candidates_(ppos[b, 0], ppos[b, 1], cells, Lm)
+        for k in range(max(k0, 0), k1):
+            todo[n] = lst[k] if k0 >= 0 else k
+            n += 1
+        for g in range(G):
+            if placed[g]:
+                todo[n] = Lm + g
+                n += 1
+        for l in range(Lm + G):   # what the skipped lights add
+            for p in range(3):
+                e[b, l, p] = 0.0
+                pend[b, l, p] = False
+        for k in range(n):
+            l = todo[k]
+            if l < Lm:
+                q0, q1, q2, Rl = lamp_pos[l, 0], lamp_pos[l, 1], lamp_pos[l, 2], lamp_basis[l]
+            else:
+                q0, q1, q2, Rl = apex[b, l - Lm, 0], apex[b, l - Lm, 1], apex[b, l - Lm, 2], R[l - Lm]
+            f0, f2 = points[b, 0, 0] - q0, points[b, 0, 2] - q2
+            reach = f0 * f0 + f2 * f2 < reach2[l]
+            for p in range(3):
+                e[b, l, p] = 0.0
+                pend[b, l, p] = False
+                if not reach:
+                    continue
+                v = cone_(points[b, p, 0], points[b, p, 1], points[b, p, 2], q0, q1, q2, Rl, l,
+                          cones, c.any_hard)
+                if v > 0 and blocked_(points[b, p, 0], points[b, p, 1], points[b, p, 2], q0, q1, q2,
+                                      gpos[b], l - Lm if l >= Lm else -1, boxes, body_lo, body_hi):
+                    v = 0.0
+                e[b, l, p] = v
+                if v > 0 and c.has_mesh:
+                    pend[b, l, p] = True
+                    any_pend = True
+    return any_pend
+
+
+@njit(**JIT)
+def place_rest(look, gpos, heading, yaw, cs, guards, solids,
+               # in-out
+               apex, axis):
+    """Place the guards' lamps that :func:`light` left unplaced (NaN) in the worlds
+    ``look`` marks, at the same poses and yaws: the lamp rules' view cones
+    (:func:`umbra.game.world.compiled.lamps.notice`) read every calm guard's."""
+    c = cs[0]
+    B, G = heading.shape
+    R = np.empty((3, 3))
+    for b in range(B):
+        if not look[b]:
+            continue
+        for g in range(G):
+            if np.isnan(apex[b, g, 0]):
+                guard_light_(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R)
 
 
 @njit(**JIT)

@@ -166,10 +166,14 @@ def lights(batch: WorldBatch, moved: Moved, time: np.ndarray, dt: float,
     # The pending-mesh mask is read for every world (np.nonzero): zeros where a world
     # does not play, or garbage would send uninitialised segments to the mesh test.
     points, e, pend = E((B, 3, 3)), E((B, L, 3)), np.zeros((B, L, 3), bool)
-    if sight_kernels.light(playing, time, moved.guard_state, batch.guard_sweep, moved.guard_pos,
-                           moved.guard_heading, moved.player_pos, moved.player_stance, cs,
-                           K.guards, K.lamps, K.cones, K.boxes, K.solids, K.body_lo, K.body_hi,
-                           sweep, yaw, apex, axis, points, e, pend):
+    args = (playing, time, moved.guard_state, batch.guard_sweep, moved.guard_pos,
+            moved.guard_heading, moved.player_pos, moved.player_stance, cs, K.guards, K.lamps,
+            K.cones, K.boxes, K.solids, K.body_lo, K.body_hi)
+    # Culled (tables.CULL): far lights skipped, far guards' lamps left unplaced (NaN).
+    any_pend = sight_kernels.light_culled(*args, K.culling, sweep, yaw, apex, axis, points,
+                                          e, pend) if K.cull else \
+        sight_kernels.light(*args, sweep, yaw, apex, axis, points, e, pend)
+    if any_pend:
         _mesh_lights(K, pend, points, apex, e)
     if moved.lamp_flags[2]:   # a lamp that is off adds nothing (the reference leaves it out)
         lamp_kernels.darken(moved.lamps_on, e)
@@ -283,7 +287,10 @@ def _lamp_events(batch, moved, lit, sensed, give_up, state, target, timer, searc
     if not any_look:
         return state, target, timer, searching, pause, prog, wp, gl, abandoned
     look = want.any(axis=1)   # release: only worlds with a calm guard matter, see_ skips the rest
-    new, any_new = lamp_kernels.notice(kernels_of(A), tables, look, want, state, lit.apex,
+    K = kernels_of(A)         # the lamps the light stage culled, for the view cones
+    sight_kernels.place_rest(look, gpos, moved.guard_heading, lit.guard_yaw, K.constants(DT),
+                             K.guards, K.solids, lit.apex, lit.axis)
+    new, any_new = lamp_kernels.notice(K, tables, look, want, state, lit.apex,
                                        lit.axis, gpos)
     if not any_new:
         return state, target, timer, searching, pause, prog, wp, gl, abandoned

@@ -11,6 +11,8 @@ the reference rules' numbers (:mod:`umbra.game.world.lights`,
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from umbra.engine.broadphase import BoxGrid
@@ -21,6 +23,18 @@ from umbra.game.world.lights import HAND_REACH, LAMP_CLEARANCE, SWEEP_RAMP, leve
 from umbra.game.world.player import MAX_SUBSTEPS
 
 C = np.ascontiguousarray
+
+CULL = os.environ.get("UMBRA_LIGHT_CULL", "1") != "0"
+"""Whether arenas built from now on cull the lights at the player
+(:func:`umbra.game.world.compiled.sight.light`): a static lamp is evaluated only where
+:class:`LampCells` lists it, a guard's lamp is placed only near the player. The same
+bits either way; ``UMBRA_LIGHT_CULL=0`` (or setting this before an arena's first step)
+keeps the old loop over every light, which benchmarks compare against."""
+
+MARGIN = 1e-3
+"""Metres every culling bound is widened by, far above the rounding of the positions
+and distances it is compared with (~1e-14 m), so a culled light is one whose cone and
+range miss the player by at least that much."""
 
 
 def grid_tuple(g: BoxGrid) -> tuple:
@@ -93,6 +107,65 @@ class Walls:
 walls_of = per_arena(Walls)
 
 
+def sector_bounds(pos, axis, outer, rng) -> tuple[np.ndarray, np.ndarray]:
+    """Axis-aligned bounds of each light's lit region: the points within ``rng`` of the
+    apex ``pos`` (L, 3) and within ``outer`` (rad) of its unit ``axis`` (L, 3), where
+    :func:`umbra.game.world.compiled.sight.cone_` can be above zero. Along each axis
+    e the farthest point is at the range, in the direction of the cone nearest e (at
+    ``max(0, angle(axis, e) - outer)``), or the apex if every direction points away.
+    Widened by :data:`MARGIN` (and the angle and range by a little) for rounding."""
+    pos, axis = np.asarray(pos, float).reshape(-1, 3), np.asarray(axis, float).reshape(-1, 3)
+    outer = np.asarray(outer, float).reshape(-1, 1) + 1e-6
+    reach = (np.asarray(rng, float) * (1.0 + 1e-6) + 1e-6).reshape(-1, 1)
+    up = np.arccos(np.clip(axis, -1.0, 1.0))               # angle to +e per axis
+    down = np.pi - up                                     # ... and to -e
+    hi = pos + reach * np.maximum(0.0, np.cos(np.maximum(0.0, up - outer)))
+    lo = pos - reach * np.maximum(0.0, np.cos(np.maximum(0.0, down - outer)))
+    return lo - MARGIN, hi + MARGIN
+
+
+class LampCells:
+    """Which static lamps can light the player where it stands: a grid over the floor
+    whose cells list (in lamp order) the lamps whose lit region (:func:`sector_bounds`)
+    overlaps the cell's column between the lowest and highest sample point.
+
+    A lamp not listed for the player's cell adds exactly 0 at each sample point there
+    (its cone or its range misses them), so the kernel skips it. Built once per arena;
+    a player outside the grid (it covers the world and a metre around) tests every lamp.
+    """
+
+    MAX_CELLS = 1 << 16
+
+    def __init__(self, level, T, lamps, heights):
+        lo_w = np.asarray(level.world_min, float) - 1.0
+        hi_w = np.asarray(level.world_max, float) + 1.0
+        cell = max(1.0, float(np.sqrt(np.prod(hi_w - lo_w) / self.MAX_CELLS)))
+        shape = np.floor((hi_w - lo_w) / cell).astype(np.int64) + 1
+        self.origin, self.cell, self.shape = lo_w, cell, shape
+        lists = [[] for _ in range(int(shape[0] * shape[1]))]
+        if lamps:
+            lo, hi = sector_bounds([l.position for l in lamps], [l.basis()[2] for l in lamps],
+                                   [l.outer_angle for l in lamps], [l.range for l in lamps])
+            y0, y1 = float(np.min(heights)), float(np.max(heights))
+            c0 = np.clip(np.floor((lo[:, [0, 2]] - lo_w) / cell), 0, shape - 1).astype(int)
+            c1 = np.clip(np.floor((hi[:, [0, 2]] - lo_w) / cell), 0, shape - 1).astype(int)
+            for k in range(len(lamps)):   # once per level
+                if hi[k, 1] < y0 or lo[k, 1] > y1:
+                    continue              # lights nothing at the sample points' heights
+                for cz in range(c0[k, 1], c1[k, 1] + 1):
+                    for cx in range(c0[k, 0], c1[k, 0] + 1):
+                        lists[cz * shape[0] + cx].append(k)
+        count = np.array([len(c) for c in lists], np.int64)
+        self.start = C(np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64))
+        self.count = count
+        self.lamps = C(np.array([k for c in lists for k in c] or [0], np.int64))
+
+    def as_tuple(self) -> tuple:
+        """``(origin, cell, shape, start, count, lamps)`` for the kernel."""
+        return (C(self.origin), self.cell, C(self.shape, np.int64), self.start, self.count,
+                self.lamps)
+
+
 def _arr(vals) -> np.ndarray:
     return np.array(vals, float).reshape(-1)
 
@@ -146,6 +219,15 @@ class Kernels:
         lamps = [lamp.light for lamp in level.lamps]
         self.n_lamps = len(lamps)
         self.cones, any_hard, reach2 = cone_tables(level)
+        # Culling (CULL): the cells' lamp lists, and each guard's floor distance from
+        # the player beyond which its lamp is not placed in the light stage: its light
+        # cannot reach the player (the lamp is within HAND_REACH of the guard on the
+        # floor) and the guard cannot sense the player (compiled.sight.look).
+        self.cull = CULL
+        self.lamp_cells = LampCells(level, T, lamps, np.concatenate(self.guards[8:10]))
+        sense = max(T.view_distance, T.close_radius) * (1.0 + 1e-9) + 1e-9
+        place = np.maximum(np.sqrt(reach2[len(lamps):]) + HAND_REACH, sense) + MARGIN
+        self.culling = (self.lamp_cells.as_tuple(), C(place * place))
         self.lamps = (C(np.array([l.position for l in lamps], float).reshape(-1, 3)),
                       C(np.array([l.basis() for l in lamps], float).reshape(-1, 3, 3)), C(reach2))
         # Occlusion: the static boxes through a grid, the meshes through the occluders'

@@ -69,7 +69,9 @@ def warm_up(progress: Callable[[int, int, str], None] | None = None, arena=None)
     from umbra.game.world.arena import Arena
     from umbra.game.world.batch import WorldBatch
     from umbra.game.world.compiled import lamps as lamp_kernels
+    from umbra.game.world.compiled import sight as sight_kernels
     from umbra.game.world.compiled import step as compiled
+    from umbra.game.world.compiled.tables import kernels_of
     from umbra.game.world.state import DT, World, new_world_fields
 
     t0 = time.perf_counter()
@@ -89,6 +91,11 @@ def warm_up(progress: Callable[[int, int, str], None] | None = None, arena=None)
     report(3, n, "events")
     compiled.events(batch, moved, lit, sensed, t, DT, playing)
     lamp_kernels.warm_up(arena)   # the lamp rules' kernels run only on levels with switches
+    # ... and so does placing the lamps the light stage culled (for their view cones).
+    K = kernels_of(arena)
+    sight_kernels.place_rest(playing, batch.guard_pos, batch.guard_heading, lit.guard_yaw,
+                             K.constants(DT), K.guards, K.solids, lit.apex.copy(),
+                             lit.axis.copy())
     # Guards' paths string-pull with a compiled line of sight (umbra.game.world.pathing).
     arena.paths.line_of_sight(np.zeros(2), np.ones(2))
     # ... and answer requests compiled (umbra.game.world.compiled.paths): one of each kind.
