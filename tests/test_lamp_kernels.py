@@ -259,6 +259,32 @@ def test_warm_up_compiles_every_kernel_a_switch_level_steps_with(name):
     assert after == before
 
 
+def test_a_dark_lamp_without_a_switch_is_claimable_in_neither_form():
+    # The 30-switch level's last ten lamps have no switch: all forty dark (a state made
+    # by hand), only the thirty with a switch are wanted, and when only switchless ones
+    # are dark nothing is (use_switches' wanted flag is False: the lamp rules are skipped).
+    A = arena("switches30")
+    tables = lamps.lamp_tables_of(A)
+    L, G = len(A.level.lamps), A.n_guards
+    has = np.array([l.switch is not None for l in A.level.lamps])
+    assert has.sum() == 30 and (~has).sum() == 10
+    off, no = np.zeros((2, L), bool), np.zeros((2, L), bool)
+    off[1, has] = True                     # world 1: only the switchless lamps dark
+    free = np.full((2, G), lamps.NO_LAMP, np.int64)
+    want = kernels.claimable(tables, off, free, no)
+    same(want, lamps.claimable(A.level, off, free, no), "claimable")
+    assert want[0].tolist() == has.tolist() and not want[1].any()
+    one = np.ones(2, bool)
+    *_, flags = kernels.use_switches(tables, A.tuning, off[1:], no[1:], free[1:],
+                                     np.zeros((1, 2)), ~one[1:], ~one[1:], np.zeros(1),
+                                     1 / 60, one[1:])
+    assert flags[2] and not flags[3]       # a lamp is off, none a guard would come for
+    gl, ab, st, done, want, any_done, any_look = kernels.release(
+        tables, one, free, off, no, np.zeros((2, G), bool), np.zeros((2, G), bool),
+        np.zeros((2, G), bool), np.zeros((2, G), np.int8))
+    assert want[0].tolist() == has.tolist() and not want[1].any()
+
+
 def one_point_views(A: Arena, k: int, p: int, rng, n: int = 400):
     """Poses of guard 0 aimed at witness point ``p`` of lamp ``k`` from 1-4 m away, each
     with which of the lamp's two points that guard sees (the reference's in_view and

@@ -90,6 +90,20 @@ def test_only_dark_unclaimed_lamps_lit_at_the_start_are_claimable(arena, tmp_pat
     assert claimable(lv, np.array([False]), np.array([NO_LAMP]), np.array([True])).tolist() == [False]
 
 
+def test_a_dark_lamp_without_a_switch_is_not_claimable(tmp_path):
+    # Only a state made by hand has it dark (no switch works it); a guard coming for it
+    # would have no switch to walk to (its target was NaN).
+    plain = toml_level(tmp_path, LAMP.replace("switch = [4.0, 5.0]\n", ""), start=(1.0, 1.0))
+    assert plain.lamps[0].switch is None and plain.lamps_on_at_start.tolist() == [True]
+    assert claimable(plain, np.array([False]), np.array([NO_LAMP]), np.array([False])).tolist() == [False]
+    # ... and one with a switch beside it is, in the same arrays of a batch.
+    both = toml_level(tmp_path, LAMP + LAMP.replace("switch = [4.0, 5.0]\n", "").replace(
+        'name = "lamp"', 'name = "plain"').replace("10.0, 2.9", "15.0, 2.9"), start=(1.0, 1.0))
+    got = claimable(both, np.array([[False, False]]), np.array([[NO_LAMP]]),
+                    np.array([[False, False]]))
+    assert got.tolist() == [[True, False]]
+
+
 def _notice(arena, heading, calm=True, box=None):
     pos = np.array([[16.0, 5.0]])
     eyes = np.array([[16.0, arena.tuning.guard_eye_height, 5.0]])

@@ -130,14 +130,22 @@ def in_view(apex, axis, cos_view, eyes, points, view_distance: float) -> np.ndar
 def claimable(level: Level, lamps_on, guard_lamp, abandoned) -> np.ndarray:
     """(..., L) bool: lamps a guard would come to relight if it saw them.
 
-    Dark, lit when the level starts, not claimed by a guard (``guard_lamp`` (..., G)) and
-    not given up on."""
+    Dark, lit when the level starts, with a switch (a guard walks to it: a lamp without
+    one, dark only in a state made by hand, has nowhere to be relit), not claimed by a
+    guard (``guard_lamp`` (..., G)) and not given up on."""
     L = len(level.lamps)
     gl = np.asarray(guard_lamp)
     claimed = (gl[..., None] == np.arange(L)).any(axis=-2) if gl.shape[-1] else \
         np.zeros(np.shape(lamps_on), bool)
-    return (~np.asarray(lamps_on, bool) & np.asarray(level.lamps_on_at_start, bool)
+    return (~np.asarray(lamps_on, bool) & relightable(level)
             & ~claimed & ~np.asarray(abandoned, bool))
+
+
+def relightable(level: Level) -> np.ndarray:
+    """(L,) bool: the lamps a guard may relight, those lit when the level starts that
+    have a switch."""
+    has_switch = np.array([lamp.switch is not None for lamp in level.lamps], bool)
+    return np.asarray(level.lamps_on_at_start, bool).reshape(-1) & has_switch
 
 
 def release(lamps_on, guard_lamp, abandoned, sees, heard, give_up, state):
@@ -268,8 +276,9 @@ class LampTables:
     each lamp's witness points (L, 2, 3), the guards' view-cone cosines (G,) (as
     detection's) and view distance, whether the level has a switch at all, and for the
     compiled form (:mod:`umbra.game.world.compiled.lamps`) the same facts as contiguous
-    arrays: the lamps lit at the start (L,), the switch points (S, 2) and their lamps
-    (S,), and each lamp's switch (L, 2; zeros for a lamp without one)."""
+    arrays: the lamps lit at the start (L,), those of them a guard may relight (with a
+    switch, :func:`relightable`), the switch points (S, 2) and their lamps (S,), and
+    each lamp's switch (L, 2; zeros for a lamp without one)."""
 
     def __init__(self, arena):
         from umbra.game.world.switches import witness_points
@@ -281,6 +290,7 @@ class LampTables:
         self.view_distance = float(T.view_distance)
         self.has_switch = bool(len(level.switch_lamps))
         self.start_on = np.ascontiguousarray(level.lamps_on_at_start, bool)
+        self.relightable = np.ascontiguousarray(relightable(level))
         self.switch_points = np.ascontiguousarray(
             np.asarray(level.switch_points, float).reshape(-1, 2))
         self.switch_lamps = np.ascontiguousarray(level.switch_lamps, np.int64).reshape(-1)

@@ -54,7 +54,7 @@ def reach_(sw_pts, sw_lamps, p0, p1, r):
 
 
 @njit(**JIT)
-def use_(playing, use, held, busy, ppos, on, abandoned, guard_lamp, start_on, sw_pts,
+def use_(playing, use, held, busy, ppos, on, abandoned, guard_lamp, relightable, sw_pts,
          sw_lamps, r, use_seconds, dt,
          # outputs
          on_out, abandoned_out, busy_out, switched, frozen):
@@ -82,7 +82,7 @@ def use_(playing, use, held, busy, ppos, on, abandoned, guard_lamp, start_on, sw
         for k in range(L):
             if not on_out[b, k]:
                 any_off = True
-                any_want |= start_on[k] and not abandoned_out[b, k]
+                any_want |= relightable[k] and not abandoned_out[b, k]
         for g in range(guard_lamp.shape[1]):
             any_claimed |= guard_lamp[b, g] >= 0
     return any_frozen, any_switched, any_off, any_want, any_claimed
@@ -109,15 +109,15 @@ def use_switches(tables, tuning, lamps_on, abandoned, guard_lamp, ppos, use, hel
         The reference's five results (new arrays).
     flags : tuple of bool
         Whether, anywhere in the batch, a player stands working a switch, a switch was
-        worked, a lamp is off, a dark lamp is lit at the start and not given up on, a
-        guard is on its way to relight a lamp. Lamps are only lit and claims only
+        worked, a lamp is off, a dark lamp a guard may relight (lit at the start, with a
+        switch) is not given up on, a guard is on its way to relight a lamp. Lamps are only lit and claims only
         dropped later in the step, so each flag False means that rule has nothing to do.
     """
     B, L = lamps_on.shape
     on, ab = np.empty((B, L), bool), np.empty((B, L), bool)
     nb, sw, fr = np.empty(B), np.empty(B, bool), np.empty(B, bool)
     flags = use_(playing, use, held, busy, ppos, lamps_on, abandoned, guard_lamp,
-                 tables.start_on, tables.switch_points, tables.switch_lamps,
+                 tables.relightable, tables.switch_points, tables.switch_lamps,
                  float(tuning.use_radius), float(tuning.use_seconds), float(dt),
                  on, ab, nb, sw, fr)
     return on, ab, nb, sw, fr, flags
@@ -161,11 +161,11 @@ def darken(lamps_on, e) -> None:
 
 # -- claims -----------------------------------------------------------------------------
 @njit(**JIT)
-def want_(b, on, start_on, abandoned, guard_lamp, want):
+def want_(b, on, relightable, abandoned, guard_lamp, want):
     """Row b of :func:`claimable` into ``want``; returns whether any lamp is wanted."""
     wanted = False
     for k in range(on.shape[1]):
-        w = not on[b, k] and start_on[k] and not abandoned[b, k]
+        w = not on[b, k] and relightable[k] and not abandoned[b, k]
         if w:
             for g in range(guard_lamp.shape[1]):
                 if guard_lamp[b, g] == k:
@@ -176,7 +176,7 @@ def want_(b, on, start_on, abandoned, guard_lamp, want):
 
 
 @njit(**JIT)
-def release_(playing, guard_lamp, on, abandoned, sees, heard, give_up, state, start_on,
+def release_(playing, guard_lamp, on, abandoned, sees, heard, give_up, state, relightable,
              # outputs
              gl_out, abandoned_out, state_out, done, want):
     """:func:`release` into the outputs; returns (any done, any world to look in)."""
@@ -204,7 +204,7 @@ def release_(playing, guard_lamp, on, abandoned, sees, heard, give_up, state, st
         calm = False
         for g in range(G):
             calm |= state_out[b, g] == PATROL or state_out[b, g] == RETURNING
-        wanted = playing[b] and want_(b, on, start_on, abandoned_out, gl_out, want)
+        wanted = playing[b] and want_(b, on, relightable, abandoned_out, gl_out, want)
         if not playing[b]:
             for k in range(L):
                 want[b, k] = False
@@ -234,14 +234,14 @@ def release(tables, playing, guard_lamp, lamps_on, abandoned, sees, heard, give_
     gl, ab, st = np.empty_like(guard_lamp), np.empty((B, L), bool), np.empty((B, G), np.int8)
     done, want = np.empty((B, G), bool), np.empty((B, L), bool)
     any_done, any_look = release_(playing, guard_lamp, lamps_on, abandoned, sees, heard,
-                                  give_up, state, tables.start_on, gl, ab, st, done, want)
+                                  give_up, state, tables.relightable, gl, ab, st, done, want)
     return gl, ab, st, done, want, any_done, any_look
 
 
 @njit(**JIT)
-def claimable_(on, start_on, abandoned, guard_lamp, want):
+def claimable_(on, relightable, abandoned, guard_lamp, want):
     for b in range(on.shape[0]):
-        want_(b, on, start_on, abandoned, guard_lamp, want)
+        want_(b, on, relightable, abandoned, guard_lamp, want)
 
 
 def claimable(tables, lamps_on, guard_lamp, abandoned) -> np.ndarray:
@@ -249,7 +249,7 @@ def claimable(tables, lamps_on, guard_lamp, abandoned) -> np.ndarray:
     come to relight if it saw them (``lamps_on``, ``abandoned`` (B, L), ``guard_lamp``
     (B, G))."""
     want = np.empty(lamps_on.shape, bool)
-    claimable_(lamps_on, tables.start_on, abandoned, guard_lamp, want)
+    claimable_(lamps_on, tables.relightable, abandoned, guard_lamp, want)
     return want
 
 
