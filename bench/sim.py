@@ -237,13 +237,29 @@ def switch_levels() -> dict:
                 ROOT / "levels" / "switches30-unswitched.toml")}
 
 
-def switch_table(rounds: int, slice_s: float) -> dict:
+def unculled_arena(level):
+    """An arena of ``level`` whose compiled step tests every light at the player
+    (:data:`umbra.game.world.compiled.tables.CULL` off for its tables): the old way."""
+    from umbra.game.world.arena import Arena
+    from umbra.game.world.compiled import tables
+
+    A = Arena.from_level(level)
+    old, tables.CULL = tables.CULL, False
+    try:
+        tables.kernels_of(A)   # built now, without culling
+    finally:
+        tables.CULL = old
+    return A
+
+
+def switch_table(rounds: int, slice_s: float, compare_cull: bool = False) -> dict:
     """Print issue 20's speed rows (one interleaved run, median of ``rounds``): the
     warehouse with and without switches and the 30-switch level with and without its
     switches, one world stepped alone, B = 1 and B = 256, and the 30-switch level at
     B = 256 starting with every switchable lamp out (guards noticing and relighting);
     inputs hold use one draw in five (the same inputs with and without switches).
-    Ratios to MiniGrid Empty-8x8, and the cost of the switches."""
+    Ratios to MiniGrid Empty-8x8, and the cost of the switches. ``compare_cull`` adds the
+    same rows stepped without the light culling (:func:`unculled_arena`)."""
     from umbra.game.world.arena import Arena
 
     variants = {"minigrid Empty-8x8": MiniGrid("MiniGrid-Empty-8x8-v0")}
@@ -254,6 +270,15 @@ def switch_table(rounds: int, slice_s: float) -> dict:
         variants[f"{name} B=256"] = Batched(A, 256, use=0.2)
         if name == "switches30":
             variants[f"{name} B=256, lamps out"] = Batched(A, 256, use=0.2, dark=True)
+    if compare_cull:   # the same rows lit the old way (every light tested), in the same run
+        for name, level in switch_levels().items():
+            A = unculled_arena(level)
+            variants[f"{name} single, no cull"] = Single(A, use=0.2)
+            variants[f"{name} B=1, no cull"] = Batched(A, 1, use=0.2)
+            variants[f"{name} B=256, no cull"] = Batched(A, 256, use=0.2)
+            if name == "switches30":
+                variants[f"{name} B=256, lamps out, no cull"] = Batched(A, 256, use=0.2,
+                                                                        dark=True)
     rates = measure(variants, rounds=rounds, slice_s=slice_s)
     base = rates["minigrid Empty-8x8"]
     print(f"{'variant':<36} {'ticks/s':>12} {'x Empty-8x8':>12}")
@@ -264,6 +289,9 @@ def switch_table(rounds: int, slice_s: float) -> dict:
         for col in ("single", "B=1", "B=256"):
             a, b = rates[f"{without} {col}"], rates[f"{with_} {col}"]
             print(f"cost of the switches, {with_} {col}: {100 * (a / b - 1):+.1f} %")
+    for k in rates:
+        if k.endswith(", no cull"):
+            print(f"light culling, {k[:-9]}: {rates[k[:-9]] / rates[k]:.2f}x the old way")
     return rates
 
 
@@ -470,6 +498,9 @@ def main(argv=None) -> None:
     ap.add_argument("--switches", action="store_true",
                     help="only issue 20's rows: warehouse with and without switches, the "
                          "30-switch level, single, B=1 and B=256, beside MiniGrid")
+    ap.add_argument("--no-cull-too", action="store_true",
+                    help="with --switches: also the rows stepped without the light culling "
+                         "(every light tested at the player, the old way), same run")
     ap.add_argument("--rounds", type=int, default=None, help="rounds of time slices")
     ap.add_argument("--slice", type=float, default=None, help="seconds per variant per round")
     args = ap.parse_args(argv)
@@ -480,7 +511,7 @@ def main(argv=None) -> None:
         gym_table(args.rounds or 3, args.slice or 1.0)
         return
     if args.switches:
-        switch_table(args.rounds or 40, args.slice or 0.08)
+        switch_table(args.rounds or 40, args.slice or 0.08, args.no_cull_too)
         return
 
     def prog(done, total, name):

@@ -81,24 +81,19 @@ def install(timers: Timers):
 
 
 def arena_of(level_name: str, cull: bool):
+    """The arena of a bundled level or of one of ``sim.py --switches``' levels, its
+    kernel tables built with or without the light culling."""
+    from sim import switch_levels, unculled_arena
     from umbra.game.world.arena import Arena
-    from umbra.game.world.compiled import tables
-    from umbra.game.world.compiled.tables import kernels_of
 
-    if level_name in ("switches30", "switches30 unswitched", "warehouse+switches", "warehouse"):
-        from sim import switch_levels
-        level = switch_levels()[level_name]
+    levels = switch_levels()
+    if level_name in levels:
+        level = levels[level_name]
     else:
         from umbra.game.level import load_level
         from umbra.paths import resolve_level
         level = load_level(resolve_level(level_name))
-    A = Arena.from_level(level)
-    old, tables.CULL = getattr(tables, "CULL", True), cull
-    try:
-        kernels_of(A)   # built now, with this setting
-    finally:
-        tables.CULL = old
-    return A
+    return Arena.from_level(level) if cull else unculled_arena(level)
 
 
 def report(t: dict, title: str, ticks: int, B: int) -> None:
