@@ -291,6 +291,26 @@ def test_kernel_constants_are_the_games():
         (player.STANCE_WALK, player.STANCE_SNEAK, player.STANCE_SPRINT)
 
 
+def test_the_kernels_angle_wrap_and_modulo_are_the_games_at_the_edges():
+    # common.mod_ skips the modulo where its argument is already in range: the same bits
+    # as Python's % and the game's wrap_angle everywhere, signed zeros and ends included.
+    from umbra.game.world import guards
+    from umbra.game.world.compiled import common
+
+    pi = np.pi
+    edges = [0.0, -0.0, pi, -pi, 2 * pi, -2 * pi, np.nextafter(pi, 0), np.nextafter(-pi, 0),
+             np.nextafter(pi, 4), np.nextafter(-pi, -4), 1e-300, -1e-300, 3 * pi, -7.5, 40.0,
+             np.inf, -np.inf, np.nan]
+    rng = np.random.default_rng(0)
+    for a in edges + list(rng.uniform(-20, 20, 200)):
+        with np.errstate(invalid="ignore"):     # +-inf: NaN in both
+            got, want = common.wrap_(a), guards.wrap_angle(np.float64(a))
+        assert np.array([got]).tobytes() == np.array([want], float).tobytes(), a
+    for y in (2 * pi, 1.0, 37.25):
+        for x in edges + [y, np.nextafter(y, 0), -y] + list(rng.uniform(-3 * y, 3 * y, 100)):
+            assert np.array([common.mod_(x, y)]).tobytes() == np.array([x % y]).tobytes(), (x, y)
+
+
 def _meters(rng, T, shape) -> np.ndarray:
     """Meters anywhere below the alert mark, with some exactly +0.0, -0.0 (a clip keeps
     the sign, as numpy's does) or at the suspicious mark."""

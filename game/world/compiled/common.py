@@ -86,9 +86,18 @@ def clip_(x, lo, hi):
 
 
 @njit(**JIT)
+def mod_(x, y):
+    """Python's ``x % y`` for ``y > 0``, skipping the call where ``0 < x < y`` (then
+    ``x % y`` is ``x`` itself, exactly; +-0.0, NaN and the rest take the call): most
+    angles and route positions are already in range, and the modulo was a quarter of
+    the guards' walk (:func:`umbra.game.world.compiled.move.advance`)."""
+    return x if (x > 0.0 and x < y) else x % y
+
+
+@njit(**JIT)
 def wrap_(a):
     """:func:`umbra.game.world.guards.wrap_angle` (the same bits, +pi moved to -pi)."""
-    w = (a + np.pi) % (2 * np.pi) - np.pi
+    w = mod_(a + np.pi, 2 * np.pi) - np.pi
     return w - 2 * np.pi if w >= np.pi else w
 
 

@@ -16,7 +16,8 @@ import numpy as np
 from numba import njit
 
 from umbra.game.world.compiled.common import (ALERT, INF, JIT, PATROL, RETURNING, STANCE_SNEAK,
-                                   STANCE_SPRINT, STANCE_WALK, SUSPICIOUS, max_, min_, turn_)
+                                   STANCE_SPRINT, STANCE_WALK, SUSPICIOUS, max_, min_, mod_,
+                                   turn_)
 from umbra.game.world.compiled.mesh_walls import deepest_mesh
 
 @njit(**JIT)
@@ -98,7 +99,7 @@ def route_segment_(s, g, route):
     """:meth:`umbra.game.world.guards.RouteTable._segment` for guard ``g``."""
     points, cum0, seglen, safe_seg, seg_d, seg_heading, has_len, safe_len, has_seg = route
     K = points.shape[1]
-    s = s % safe_len[g] if has_len[g] else 0.0
+    s = mod_(s, safe_len[g]) if has_len[g] else 0.0
     i = 0
     if has_seg[g]:
         i = K - 2
