@@ -26,6 +26,7 @@ except ImportError as exc:   # pragma: no cover - the optional extra is missing
     raise ImportError("umbra.game.rl needs gymnasium: pip install 'umbra[rl]'") from exc
 
 from umbra.game.rl.observe import Reward, checked_rows, observer_of
+from umbra.game.rl.spaces import lean
 from umbra.game.sim.episodes import load_arena
 from umbra.game.world.update import new_batch, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
@@ -79,8 +80,9 @@ class UmbraEnv(gym.Env):
         self.reward_terms = Reward.of(reward)
         self.max_steps = int(round(max_seconds / DT))
         self.patch, self.cell = patch, cell
+        self.lean = lean()
         self.use_arena(resolve(level))
-        self.observation_space, self.action_space = self.observer.spaces()
+        self.observation_space, self.action_space = self.observer.spaces(flat=self.lean)
         self.size = (int(width), int(height))
         self.batch = None
         self._gl = None

@@ -183,9 +183,13 @@ class Observer:
                 K.cones, K.solids, K.n_lamps, self.exit_centre, self.switch_xz, self.has_switch,
                 self.switch_lamps, self.lamp_light)
 
-    def spaces(self):
-        """(observation space, action space) of one world."""
+    def spaces(self, flat: bool = True):
+        """(observation space, action space) of one world; ``flat``: the action space is
+        a :class:`umbra.game.rl.spaces.FlatDict` (one-call ``sample()``), else
+        gymnasium's ``Dict``."""
         from gymnasium import spaces
+
+        from umbra.game.rl.spaces import FlatDict
 
         level, T = self.arena.level, self.arena.tuning
         G, N = self.arena.n_guards, self.patch
@@ -213,7 +217,7 @@ class Observer:
                                 dtype=f32),
             "lamps": spaces.Box(llo, lhi, dtype=f32),
         })
-        act = spaces.Dict({"move": spaces.Box(-1.0, 1.0, (2,), f32), "stance": spaces.Discrete(3),
+        act = (FlatDict if flat else spaces.Dict)({"move": spaces.Box(-1.0, 1.0, (2,), f32), "stance": spaces.Discrete(3),
                            "use": spaces.Discrete(2)})
         return obs, act
 

@@ -31,6 +31,7 @@ from gymnasium.vector.utils import batch_space
 from umbra.game.level.generate import DIFFICULTIES
 from umbra.game.rl.env import UmbraEnv
 from umbra.game.rl.levels import generated_arena
+from umbra.game.rl.spaces import batched, lean
 from umbra.game.rl.observe import Reward, checked_rows, observer_of, step_outcome, vector_seeds
 from umbra.game.world.batch import WorldBatch
 from umbra.game.world.update import new_batch, step_batch
@@ -119,9 +120,11 @@ class UmbraProcgenVectorEnv(VectorEnv):
         self.max_steps = int(round(max_seconds / DT))
         self.patch, self.cell = int(patch), float(cell)
         first = observer_of(generated_arena(difficulty, self.start_level, self.fair), patch, cell)
-        self.single_observation_space, self.single_action_space = first.spaces()
+        self.lean = lean()
+        self.single_observation_space, self.single_action_space = first.spaces(flat=self.lean)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.action_space = batched(self.single_action_space, self.num_envs) if self.lean else \
+            batch_space(self.single_action_space, self.num_envs)
         self.groups: dict[int, tuple[np.ndarray, WorldBatch]] = {}
         self.level_seeds = np.zeros(self.num_envs, np.int64)
         self._rngs = None

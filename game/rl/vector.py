@@ -23,6 +23,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from umbra.game.rl.env import resolve
+from umbra.game.rl.spaces import batched, lean
 from umbra.game.rl.observe import Reward, checked_rows, observer_of, vector_seeds
 from umbra.game.world.update import new_batch, reset_where, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
@@ -50,9 +51,11 @@ class UmbraVectorEnv(VectorEnv):
         self.reward_terms = Reward.of(reward)
         self.max_steps = int(round(max_seconds / DT))
         self.observer = observer_of(self.arena, patch, cell)
-        self.single_observation_space, self.single_action_space = self.observer.spaces()
+        self.lean = lean()
+        self.single_observation_space, self.single_action_space = self.observer.spaces(flat=self.lean)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.action_space = batched(self.single_action_space, self.num_envs) if self.lean else \
+            batch_space(self.single_action_space, self.num_envs)
         self.batch = None
         self._rngs = None
         self._autoreset = np.zeros(self.num_envs, bool)

@@ -1,0 +1,135 @@
+"""A Gymnasium ``Dict`` action space whose ``sample()`` costs one generator call.
+
+Gymnasium's :meth:`gymnasium.spaces.Dict.sample` samples each subspace in turn, and
+:meth:`gymnasium.spaces.Box.sample` alone costs ~40 us (masks for unbounded sides, a
+dtype round trip): more than a step of one Umbra world. :class:`FlatDict` draws the same
+distribution (a bounded ``Box`` uniform in its bounds, a ``Discrete`` or
+``MultiDiscrete`` uniform over its values) from one ``random(k)`` of the space's own
+``np_random``, so ``space.seed(s)`` then ``sample()`` repeats its sequence (a different
+sequence from gymnasium's own, the same distribution). Everything else, ``contains``,
+``seed``, equality, is :class:`~gymnasium.spaces.Dict`'s. :func:`batched` is its
+vector form (``gymnasium.vector.utils.batch_space`` of the subspaces, the same class).
+
+:func:`lean` says whether the environments built now use it and the fused one-world
+step (:mod:`umbra.game.rl.fused`): ``UMBRA_GYM=plain`` selects gymnasium's own ``Dict``
+and the batched step of one world, the paths before issue 23's last changes, for the
+benchmark's before/after rows (the same numbers either way; only the samples differ).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from copy import deepcopy
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector.utils import batch_space
+
+
+def lean() -> bool:
+    """False when the environment variable ``UMBRA_GYM`` is ``plain`` (read at each call:
+    an environment reads it once, when it is built)."""
+    return os.environ.get("UMBRA_GYM", "lean") != "plain"
+
+
+class FlatDict(spaces.Dict):
+    """A :class:`gymnasium.spaces.Dict` of bounded ``Box``, ``Discrete`` and
+    ``MultiDiscrete`` subspaces with a one-call :meth:`sample`.
+
+    Parameters
+    ----------
+    subspaces : dict
+        Name -> subspace, as :class:`~gymnasium.spaces.Dict` takes them.
+    seed : int, optional
+
+    Raises
+    ------
+    ValueError
+        Naming the key of a subspace of another kind, or of a ``Box`` unbounded on a side.
+    """
+
+    def __init__(self, subspaces: dict, seed=None):
+        super().__init__(subspaces, seed=seed)
+        # Boxes' numbers first, then the integers', so that each kind is one array op.
+        box, ints = [], []
+        for key, sp in self.spaces.items():
+            if isinstance(sp, spaces.Box):
+                if not sp.is_bounded("both"):
+                    raise ValueError(f"action space '{key}': a Box must be bounded on both sides")
+                low, high = sp.low.astype(float).ravel(), sp.high.astype(float).ravel()
+                box.append((key, sp.shape, sp.dtype, low, high - low))
+            elif isinstance(sp, (spaces.Discrete, spaces.MultiDiscrete)):
+                n = np.asarray(sp.n if isinstance(sp, spaces.Discrete) else sp.nvec, np.int64)
+                start = np.asarray(sp.start, float).ravel() * np.ones(n.size)
+                ints.append((key, n.shape, sp.dtype, start, n.astype(float).ravel()))
+            else:
+                raise ValueError(f"action space '{key}': FlatDict takes Box, Discrete or "
+                                 f"MultiDiscrete, got {type(sp).__name__}")
+        parts, at = {}, 0
+        for kind, group in (("box", box), ("int", ints)):
+            at = 0
+            for key, shape, dtype, _, span in group:
+                parts[key] = (kind, at, at + len(span), shape, dtype)
+                at += len(span)
+        self._parts = tuple((key,) + parts[key] for key in self.spaces)
+        self._lo = np.concatenate([g[3] for g in box + ints] or [np.zeros(0)])
+        self._span = np.concatenate([g[4] for g in box + ints] or [np.zeros(0)])
+        self._nbox = sum(len(g[4]) for g in box)
+        self._top = self._span[self._nbox:] - 1.0   # the integers' highest offsets (n - 1)
+        # One dtype per kind (the usual case): one cast for all of that kind's numbers.
+        self._box_dtype = box[0][2] if len({g[2] for g in box}) == 1 else None
+        self._int_dtype = ints[0][2] if len({g[2] for g in ints}) == 1 else None
+        # A few numbers (one environment's action): Python floats cost less than ufuncs.
+        self._few = (self._lo.tolist(), self._span.tolist()) if len(self._lo) <= 16 else None
+
+    def sample(self, mask=None, probability=None) -> dict:
+        """One sample: every subspace's values from one ``np_random.random(k)``; with a
+        ``mask`` or ``probability``, :meth:`gymnasium.spaces.Dict.sample`."""
+        if mask is not None or probability is not None:
+            return super().sample(mask=mask, probability=probability)
+        u = self.np_random.random(len(self._lo))
+        if self._few is not None:
+            return self._sample_few(u.tolist())
+        w = u * self._span
+        nb = self._nbox
+        box = self._lo[:nb] + w[:nb]
+        # floor(u * n) is below n for u < 1; the minimum guards the last ulp.
+        ints = self._lo[nb:] + np.minimum(np.floor(w[nb:]), self._top)
+        if self._box_dtype is not None:
+            box = box.astype(self._box_dtype)
+        if self._int_dtype is not None:
+            ints = ints.astype(self._int_dtype)
+        out = {}
+        for key, kind, a, b, shape, dtype in self._parts:
+            if kind == "box":
+                v = box[a:b] if self._box_dtype is not None else box[a:b].astype(dtype)
+                out[key] = v.reshape(shape)
+            else:
+                v = ints[a:b] if self._int_dtype is not None else ints[a:b].astype(dtype)
+                out[key] = v.reshape(shape) if shape else v[0]
+        return out
+
+    def _sample_few(self, u: list) -> dict:
+        """:meth:`sample`'s numbers from ``u`` in Python floats (the same operations,
+        float64, then the same casts)."""
+        lo, span = self._few
+        nb, out = self._nbox, {}
+        for key, kind, a, b, shape, dtype in self._parts:
+            if kind == "box":
+                v = [lo[i] + u[i] * span[i] for i in range(a, b)]
+            else:
+                v = [lo[i] + min(math.floor(u[i] * span[i]), span[i] - 1.0)
+                     for i in range(a + nb, b + nb)]
+                if not shape:
+                    out[key] = dtype.type(v[0])
+                    continue
+            out[key] = np.array(v, dtype).reshape(shape)
+        return out
+
+
+def batched(space: FlatDict, n: int) -> FlatDict:
+    """``space`` for ``n`` environments: each subspace batched as
+    :func:`gymnasium.vector.utils.batch_space` batches it, seeded with a copy of ``space``'s generator (as ``batch_space`` seeds)."""
+    sub = {k: batch_space(sp, n) for k, sp in space.spaces.items()}
+    return FlatDict(sub, seed=deepcopy(space.np_random))
