@@ -25,6 +25,7 @@ try:
 except ImportError as exc:   # pragma: no cover - the optional extra is missing
     raise ImportError("umbra.game.rl needs gymnasium: pip install 'umbra[rl]'") from exc
 
+from umbra.game.rl.fused import FusedStep
 from umbra.game.rl.observe import Reward, checked_rows, observer_of
 from umbra.game.rl.spaces import lean
 from umbra.game.sim.episodes import load_arena
@@ -91,6 +92,8 @@ class UmbraEnv(gym.Env):
         """Play ``arena`` from the next reset on (``Umbra-Procgen-v0`` swaps levels)."""
         self.arena = arena
         self.observer = observer_of(arena, self.patch, self.cell)
+        self._fused = FusedStep(self.observer, self.reward_terms.terms, self.max_steps, DT) \
+            if self.lean else None
 
     # -- gymnasium API ----------------------------------------------------------------
     def reset(self, *, seed=None, options=None):
@@ -108,9 +111,13 @@ class UmbraEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         rows = checked_rows(action)
         before = self.batch
-        self.batch = step_batch(before, rows)
-        obs, r, term, trunc = self.observer.step(before, self.batch, self.reward_terms, DT, _ONE,
-                                                 self.max_steps)
+        done = self._fused.step(before, rows) if self._fused is not None else None
+        if done is None:   # the batched step (every step where UMBRA_GYM=plain)
+            self.batch = step_batch(before, rows)
+            obs, r, term, trunc = self.observer.step(before, self.batch, self.reward_terms, DT,
+                                                     _ONE, self.max_steps)
+        else:
+            self.batch, obs, r, term, trunc = done
         return _first(obs), float(r[0]), bool(term[0]), bool(trunc[0]), self._info()
 
     def _obs(self):

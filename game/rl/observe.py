@@ -153,8 +153,6 @@ class Observer:
     def _run(self, b: WorldBatch, before, cfg, stepped, max_steps: int, dt: float = 0.0):
         from umbra.game.rl.jit_observe import observe_all
 
-        if self._static is None:
-            self._static = self._tables()
         B, G, N, L = len(b), self.arena.n_guards, self.patch, len(self.has_switch)
         obs = {"player": np.empty((B, 4), np.float32), "stance": np.empty(B, np.int64),
                "exposure": np.empty((B, 1), np.float32),
@@ -165,16 +163,21 @@ class Observer:
         score = before is not None
         observe_all(b.player_pos, b.player_vel, b.guard_pos, b.guard_heading, b.guard_state,
                     b.guard_meter, b.guard_yaw, b.player_stance, b.exposure, b.lamps_on,
-                    *self._static, score, (before if score else b).status, b.status, b.frame,
+                    *self.static(), score, (before if score else b).status, b.status, b.frame,
                     stepped if score else _NO_STEP, int(max_steps),
                     cfg.terms if score else _NO_TERMS, float(dt), obs["player"],
                     obs["guards"], obs["patch"], obs["stance"], obs["exposure"], obs["exit"],
                     obs["lamps"], r, term, trunc)
         return obs, r, term, trunc
 
-    def _tables(self) -> tuple:
-        """The kernel's static arguments (built at the first observation: the kernels'
+    def static(self) -> tuple:
+        """``observe_all``'s 18 static arguments (built at the first call: the kernels'
         tables of the arena and this observer's rasters)."""
+        if self._static is None:
+            self._static = self._tables()
+        return self._static
+
+    def _tables(self) -> tuple:
         from umbra.game.world.compiled.tables import kernels_of
 
         K = kernels_of(self.arena)

@@ -1,0 +1,154 @@
+"""An environment's whole step in two compiled calls: :class:`FusedStep`.
+
+:func:`umbra.game.world.compiled.step.step_batch` runs its kernels from Python, one call
+per rule with its own allocations and checks, and the observation is one more call: at
+one world that glue costs more than the kernels. :class:`FusedStep` runs the same
+kernels in the same order on the same arrays in two calls, ``advance`` (the player and
+the patrols move) and :func:`umbra.game.rl.jit_step.after_advance` (everything else, the
+observation, reward and end flags included), with numpy's ``arctan2`` between them as
+the batched step takes it (:mod:`umbra.game.world.compiled.common` says why), and the
+arena's tables packed once. Where a step needs Python (a guard's path ends or it gives
+up a search, it may need a new path, a mesh may block a ray, a switch is worked or a
+guard goes to relight a lamp) :meth:`FusedStep.step` returns None having changed nothing,
+and the caller runs the batched step: so every state, observation and reward is the
+batched step's, bit for bit (``tests/test_gym_fused.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from umbra.game.rl.jit_step import DONE, after_advance
+from umbra.game.world import lamps
+from umbra.game.world.batch import PLAYING, WorldBatch
+from umbra.game.world.compiled import lamps as lamp_kernels
+from umbra.game.world.compiled.move import advance
+from umbra.game.world.compiled.tables import kernels_of
+from umbra.game.world.guards import REPATH_DIST
+
+E = np.empty
+
+
+class FusedStep:
+    """The fused step of B worlds of one arena, observed by ``observer``.
+
+    Parameters
+    ----------
+    observer : umbra.game.rl.observe.Observer
+    terms : ndarray
+        The reward terms (:attr:`umbra.game.rl.observe.Reward.terms`).
+    max_steps : int
+        Frames until ``truncated``.
+    dt : float
+    """
+
+    def __init__(self, observer, terms: np.ndarray, max_steps: int, dt: float):
+        A = observer.arena
+        K = kernels_of(A)
+        self.arena, self.K, self.dt = A, K, float(dt)
+        self.cs = K.constants(self.dt)
+        self.lamp_tables = lamps.lamp_tables_of(A)
+        self.tables = (K.guard_speed, self.cs, K.guards, K.lamps, K.cones, K.boxes, K.solids,
+                       K.body_lo, K.body_hi, K.cos_view, K.visibility, K.exit_lo, K.exit_hi,
+                       float(REPATH_DIST))
+        self.G, self.L, self.N = A.n_guards, K.n_lamps + A.n_guards, observer.patch
+        self.n_lamps = len(A.level.lamps)
+        self.static = observer.static()
+        self.terms, self.max_steps = np.asarray(terms, float), int(max_steps)
+        self._scratch: dict[int, tuple] = {}
+        self._no_switch = np.zeros(1, bool)   # the lamp rules' unused (B,) argument
+
+    def _work(self, B: int) -> tuple:
+        """The work arrays of B worlds (never part of a result: reused every step)."""
+        w = self._scratch.get(B)
+        if w is None:
+            G, L = self.G, self.L
+            w = ((E((B, G, 2)), E((B, G, 2)), E((B, G)), E((B, G))),
+                 (E((B, G), bool), E((B, L, 3)), E((B, L, 3), bool), E((B, G, 3), bool),
+                  E((B, G, 3), bool), E((B, G), bool), E((B, G, 3), bool), E((B, G), bool),
+                  E((B, G), bool), E((B, G), bool)),
+                 self.static + (np.ones(B, bool), self.max_steps, self.terms, self.dt),
+                 E((B, G), bool))
+            self._scratch[B] = w
+        return w
+
+    def _lamps(self, b: WorldBatch, rows, use, playing):
+        """(rows, lamps_on, abandoned, busy, switched, lamp rules) after the switches
+        (:func:`umbra.game.world.compiled.lamps.use_switches`; a player working a switch
+        stands), or None where a lamp rule needs the batched step (a dark lamp a guard
+        may come for, a guard on its way to one)."""
+        B, G = len(b), self.G
+        if not self.lamp_tables.has_switch:
+            return rows, b.lamps_on, b.lamps_abandoned, b.player_busy, np.zeros(B, bool), \
+                (False, False, self._no_switch, 0.0, self._heard(B))
+        on, ab, busy, sw, frozen, flags = lamp_kernels.use_switches(
+            self.lamp_tables, self.arena.tuning, b.lamps_on, b.lamps_abandoned, b.guard_lamp,
+            b.player_pos, use, b.player_use_held, b.player_busy, self.dt, playing)
+        if flags[3] or flags[4]:
+            return None
+        if flags[0]:   # working a switch: the player stands (the stance is kept)
+            rows = rows.copy()
+            rows[frozen, :2] = 0.0
+        return rows, on, ab, busy, sw, (bool(flags[2]), bool(flags[1]), sw & playing,
+                                        float(self.arena.tuning.switch_noise), self._heard(B))
+
+    def _heard(self, B: int) -> np.ndarray:
+        """A (B, G) work array for the switch's noise."""
+        return self._work(B)[3]
+
+    def step(self, b: WorldBatch, rows: np.ndarray):
+        """``(next batch, observations, reward, terminated, truncated)`` of the step of
+        every world of ``b`` under ``rows`` (B, 5), or None (nothing changed) where the
+        batched step must run: a world not playing, or an event above."""
+        B, G, N = len(b), self.G, self.N
+        playing = b.status == PLAYING
+        if not playing.all():
+            return None
+        use = rows[:, lamps.USE_COLUMN] > 0.5
+        lit = self._lamps(b, rows, use, playing)
+        if lit is None:
+            return None
+        rows, on, abandoned, busy, switched, lamp_rules = lit
+        K = self.K
+        (d_look, d_goal, a_look, a_goal), scratch, view, _ = self._work(B)
+        ppos, pvel, stance, noise = E((B, 2)), E((B, 2)), E(B, np.int8), E(B, bool)
+        gpos, heading, prog, timer = E((B, G, 2)), E((B, G)), E((B, G)), E((B, G))
+        advance(playing, rows, b.player_pos, b.guard_pos, b.guard_heading, b.guard_progress,
+                b.guard_state, b.guard_timer, b.guard_searching, b.guard_pause, b.guard_target,
+                b.path_pts, b.path_len, b.guard_wp, K.guard_speed, self.cs, K.lo, K.hi,
+                K.walls, K.route, ppos, pvel, stance, noise, gpos, heading, prog, timer,
+                d_look, d_goal)
+        # numpy's arctan2 on the same strided differences as the batched step.
+        np.arctan2(d_look[..., 1], d_look[..., 0], out=a_look)
+        np.arctan2(d_goal[..., 1], d_goal[..., 0], out=a_goal)
+        out = (E((B, G)), E((B, G), np.int64), E((B, G)), E((B, G)), E((B, G, 3)),
+               E((B, G, 3)), E((B, 3, 3)), E((B, 3)), E(B), E((B, G), bool), E((B, G), bool),
+               E((B, G)), E((B, G, 2)), E((B, G), bool), E((B, G), np.int8), E(B, np.int8),
+               E((B, G), np.int64), E(B, np.int64))
+        obs = (E((B, 4), np.float32), E((B, G, 6), np.float32), E((B, 2, N, N), np.float32),
+               E(B, np.int64), E((B, 1), np.float32), E((B, 2), np.float32),
+               E((B, self.n_lamps, 3), np.float32), E(B), E(B, bool), E(B, bool))
+        time = b.time + self.dt
+        before = (b.guard_state, b.guard_pause, b.guard_wp, b.path_pts, b.path_len,
+                  b.guard_sweep, b.guard_meter, b.guard_target, b.guard_searching, on, b.status,
+                  b.frame)
+        moved = (ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal)
+        if after_advance(playing, time, lamp_rules, before, moved, a_look, a_goal, self.tables,
+                         scratch, out, view, obs) != DONE:
+            return None
+        pause, wp, sweep, yaw, _, _, _, ept, exposure, sees, heard, meter, target, searching, \
+            state, status, path_len, frame = out
+        new = WorldBatch.of(
+            arena=self.arena, seed=b.seed, frame=frame, time=time, status=status,
+            player_pos=ppos, player_vel=pvel, player_stance=stance, player_noise=noise,
+            exposure=exposure, point_exposure=ept, guard_pos=gpos, guard_heading=heading,
+            guard_progress=prog, guard_state=state, guard_meter=meter, guard_target=target,
+            guard_timer=timer, guard_pause=pause, guard_sweep=sweep, guard_searching=searching,
+            guard_yaw=yaw, guard_sees=sees, guard_heard=heard, guard_wp=wp,
+            path_pts=b.path_pts, path_len=path_len, rng_state=b.rng_state, player_busy=busy,
+            player_use_held=use, player_switched=switched, guard_lamp=b.guard_lamp,
+            lamps_on=on, lamps_abandoned=abandoned)
+        player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, term, trunc = obs
+        view_obs = {"player": player, "stance": stance_o, "exposure": expo_o, "guards": grows,
+                    "patch": patch, "exit": exit_o, "lamps": lamps_o}
+        return new, view_obs, r, term, trunc

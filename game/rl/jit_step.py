@@ -1,0 +1,170 @@
+"""The rest of an environment's step after the move, in one compiled call (numba).
+
+:func:`after_advance` runs, for B worlds, what :func:`umbra.game.world.compiled.step.step_batch`
+runs after :func:`umbra.game.world.compiled.move.advance` and numpy's ``arctan2`` (the
+guards' walk, the lights, the exposure, the guards' looks and senses, their decisions,
+each world's status) and then the observation, reward and end flags of
+:func:`umbra.game.rl.jit_observe.observe_all`: the same kernels called in the same order
+on the same arrays, so the same bits. It gives up (returns a code above 0, having
+written only into its own outputs) where the step needs Python: a guard at the end of its
+path with something to decide (random draws, a path search), a segment a mesh may
+block (trimesh), a guard giving up its search, or a suspicious guard that may need a new
+path; the caller then runs the batched step (:mod:`umbra.game.rl.fused`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from umbra.game.rl.jit_observe import observe_all
+from umbra.game.world.compiled.common import JIT
+from umbra.game.world.compiled.common import max_
+from umbra.game.world.compiled.lamps import darken_, heard_
+from umbra.game.world.compiled.move import walk
+from umbra.game.world.compiled.sight import decide, expose, light, look, sense
+
+DONE, PATH_END, MESH_LIGHT, MESH_SIGHT, PATHS = 0, 1, 2, 3, 4
+""":func:`after_advance`'s codes: the step and observation are done, or where it stopped."""
+
+
+@njit(**JIT)
+def repath_needed_(playing, repath, path_pts, path_len, wp, gpos, target, dist):
+    """Whether any guard ``repath`` marks may get a new path
+    (:func:`umbra.game.world.compiled.events.new_paths`: its path's end, or its own
+    position without a path, is more than ``dist`` from its target, or it has no waypoint
+    left). The distance is compared squared with a relative margin of 1e-9 either way, so
+    a guard near the threshold counts as needing one (the glue then decides with numpy's
+    own ``norm``); every guard this clears is one ``new_paths`` leaves alone."""
+    B, G = repath.shape
+    for b in range(B):
+        if not playing[b]:
+            continue
+        for g in range(G):
+            if not repath[b, g]:
+                continue
+            n = path_len[b, g]
+            if wp[b, g] >= n:
+                return True
+            e0 = path_pts[b, g, n - 1, 0] if n else gpos[b, g, 0]
+            e1 = path_pts[b, g, n - 1, 1] if n else gpos[b, g, 1]
+            d0, d1 = e0 - target[b, g, 0], e1 - target[b, g, 1]
+            if d0 * d0 + d1 * d1 >= dist * dist * (1.0 - 1e-9):
+                return True
+    return False
+
+
+@njit(**JIT)
+def copy_rows_(src, out):
+    """``out[...] = src`` for arrays of one shape (flat loop: no temporary)."""
+    a, o = src.ravel(), out.ravel()
+    for i in range(a.size):
+        o[i] = a[i]
+
+
+@njit(**JIT)
+def after_advance(playing, time, lamp_rules, before, moved, a_look, a_goal, tables, scratch, out,
+                  view, obs):
+    """Walk, lights, perception and decisions of B worlds after ``advance``, then their
+    observations and rewards; returns :data:`DONE` or the code of where it stopped.
+
+    Parameters
+    ----------
+    playing : (B,) bool
+    time : (B,) float
+        The step's end time (``batch.time + dt``).
+    lamp_rules : tuple
+        ``darken, hear, switched, switch_noise, heard_sw``: whether a lamp may be off
+        (its light is left out), whether a switch was worked (guards within
+        ``switch_noise`` of a player whose ``switched`` (B,) is set hear it, as a
+        sprint), and a (B, G) work array.
+    before : tuple
+        The batch's ``guard_state, guard_pause, guard_wp, path_pts, path_len,
+        guard_sweep, guard_meter, guard_target, guard_searching, lamps_on, status,
+        frame``.
+    moved : tuple
+        ``advance``'s outputs ``ppos, pvel, stance, noise, gpos, heading, prog, timer,
+        d_look, d_goal`` (``gpos``, ``heading`` and ``timer`` are updated in place).
+    a_look, a_goal : (B, G) float
+        numpy's ``arctan2`` of ``d_look`` and ``d_goal``.
+    tables : tuple
+        ``guard_speed, cs, guards, lamps, cones, boxes, solids, body_lo, body_hi,
+        cos_view, visibility, exit_lo, exit_hi, repath_dist`` (the arena's kernel tables).
+    scratch : tuple
+        Work arrays ``ended, e, pend, want, los, close_d, pend2, becomes, repath,
+        give_up`` (overwritten).
+    out : tuple
+        The next batch's new arrays ``pause, wp, sweep, yaw, apex, axis, points, ept,
+        exposure, sees, heard, meter, target, searching, new_state, status, path_len,
+        frame``.
+    view : tuple
+        The observer's 18 static arguments of ``observe_all`` and ``stepped,
+        max_steps, terms, dt``.
+    obs : tuple
+        ``observe_all``'s outputs (observation rows, reward, terminated, truncated).
+    """
+    state0, pause0, wp0, path_pts, path_len0, sweep0, meter0, target0, searching0, \
+        lamps_on, status0, frame0 = before
+    ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal = moved
+    guard_speed, cs, guards, lamps, cones, boxes, solids, body_lo, body_hi, cos_view, \
+        visibility, exit_lo, exit_hi, repath_dist = tables
+    ended, e, pend, want, los, close_d, pend2, becomes, repath, give_up = scratch
+    darken, hear, switched, switch_noise, heard_sw = lamp_rules
+    pause, wp, sweep, yaw, apex, axis, points, ept, exposure, sees, heard, meter, target, \
+        searching, new_state, status, path_len, frame = out
+    if walk(playing, state0, pause0, wp0, path_pts, path_len0, guard_speed, cs, d_look,
+            a_look, d_goal, a_goal, gpos, heading, pause, wp, ended):
+        return PATH_END
+    pend[:] = False
+    if light(playing, time, state0, sweep0, gpos, heading, ppos, stance, cs, guards, lamps,
+             cones, boxes, solids, body_lo, body_hi, sweep, yaw, apex, axis, points, e, pend):
+        return MESH_LIGHT
+    if darken:
+        darken_(lamps_on, e)
+    expose(playing, e, cs, ept, exposure)
+    if look(playing, gpos, ppos, points, ept, apex, axis, cos_view, cs, boxes, body_lo, body_hi,
+            want, los, close_d, pend2):
+        return MESH_SIGHT
+    sense(playing, state0, meter0, gpos, ppos, points, ept, want, los, close_d, stance, noise,
+          visibility, cs, sees, heard, meter)
+    if hear and gpos.shape[1]:   # a switch is heard like a sprint (compiled.step.perceive)
+        heard_(gpos, ppos, switched, switch_noise, heard_sw)
+        B, G = heard_sw.shape
+        for b in range(B):
+            for g in range(G):
+                if heard_sw[b, g]:
+                    heard[b, g] = True
+                    meter[b, g] = max_(meter[b, g], cs[0].suspicious_at)
+    copy_rows_(target0, target)
+    copy_rows_(searching0, searching)
+    becomes[:] = False
+    repath[:] = False
+    give_up[:] = False
+    any_b, any_r, any_g = decide(playing, state0, ppos, sees, heard, meter, target, timer,
+                                 searching, pause, wp, exit_lo, exit_hi, cs, new_state, status,
+                                 becomes, repath, give_up)
+    if any_g:
+        return PATHS
+    copy_rows_(path_len0, path_len)
+    if any_b:   # a guard turning suspicious drops its path (Events.clear)
+        B, G = becomes.shape
+        for b in range(B):
+            for g in range(G):
+                if becomes[b, g]:
+                    path_len[b, g] = 0
+    if any_r and repath_needed_(playing, repath, path_pts, path_len, wp, gpos, target,
+                                repath_dist):
+        return PATHS
+    for b in range(len(frame)):
+        frame[b] = frame0[b] + 1
+    alert_at, lo, cell, shape, half, light_h, occ, light_r, cs1, guards1, cones1, solids1, \
+        n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light, stepped, max_steps, \
+        terms, dt = view
+    player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated, truncated = obs
+    observe_all(ppos, pvel, gpos, heading, new_state, meter, yaw, stance, exposure, lamps_on,
+                alert_at, lo, cell, shape, half, light_h, occ, light_r, cs1, guards1, cones1,
+                solids1, n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light,
+                True, status0, status, frame, stepped, max_steps, terms, dt,
+                player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated,
+                truncated)
+    return DONE

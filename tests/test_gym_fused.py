@@ -1,0 +1,112 @@
+"""The single env's fused step (umbra.game.rl.fused) against the batched step it stands for:
+the same states, observations, rewards and end flags, bit for bit, over random actions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("gymnasium")
+from test_game_support import SWITCH_LAMP, guard_toml, toml_level  # noqa: E402
+
+from umbra.game.rl import fused  # noqa: E402
+from umbra.game.rl.env import UmbraEnv  # noqa: E402
+
+
+@pytest.fixture
+def counted(monkeypatch):
+    """How many steps the fused path finished and how many it left to the batched step."""
+    count = {"fused": 0, "batched": 0}
+    step = fused.FusedStep.step
+
+    def wrapped(self, b, rows):
+        out = step(self, b, rows)
+        count["batched" if out is None else "fused"] += 1
+        return out
+
+    monkeypatch.setattr(fused.FusedStep, "step", wrapped)
+    return count
+
+
+def _envs(monkeypatch, level):
+    monkeypatch.setenv("UMBRA_GYM", "plain")
+    plain = UmbraEnv(level=level)
+    monkeypatch.setenv("UMBRA_GYM", "lean")
+    lean = UmbraEnv(level=level)
+    assert plain._fused is None and lean._fused is not None
+    return plain, lean
+
+
+def _same_batches(a, b, t):
+    for name, v in a.__dict__.items():
+        w = b.__dict__[name]
+        if name == "arena":
+            assert v is w
+        elif name == "rng_state":
+            assert v == w, (name, t)
+        else:
+            assert v.dtype == w.dtype and v.shape == w.shape and np.array_equal(v, w), (name, t)
+
+
+def _play(monkeypatch, level, steps, seed, near_switch=False):
+    plain, lean = _envs(monkeypatch, level)
+    rng = np.random.default_rng(seed)
+    ep = 0
+    plain.reset(seed=seed)
+    lean.reset(seed=seed)
+    for t in range(steps):
+        move = rng.uniform(-1, 1, 2) * (0.2 if near_switch else 1.0)
+        a = {"move": move.astype(np.float32), "stance": int(rng.integers(3)),
+             "use": int(rng.random() < (0.3 if near_switch else 0.5))}
+        p, q = plain.step(a), lean.step(a)
+        assert p[1:4] == q[1:4], t
+        assert p[0].keys() == q[0].keys()
+        for k in p[0]:
+            assert p[0][k].dtype == q[0][k].dtype and np.array_equal(p[0][k], q[0][k]), (k, t)
+        _same_batches(plain.batch, lean.batch, t)
+        if p[2] or p[3]:
+            ep += 1
+            po, _ = plain.reset(seed=seed + ep)
+            qo, _ = lean.reset(seed=seed + ep)
+            assert all(np.array_equal(po[k], qo[k]) for k in po)
+
+
+def test_fused_step_equals_the_batched_step_on_warehouse(monkeypatch, counted):
+    _play(monkeypatch, "warehouse", 300, 0)
+    # Most steps fused; guards' path ends and new paths (random sprints) fell back.
+    assert counted["fused"] > 200 and counted["batched"] > 0
+
+
+def test_fused_step_equals_the_batched_step_on_courtyard_with_meshes(monkeypatch, counted):
+    _play(monkeypatch, "courtyard", 200, 1)
+    assert counted["fused"] > 0
+
+
+def test_fused_step_equals_the_batched_step_working_a_switch(monkeypatch, counted, tmp_path):
+    """The player starts at the switch of a lamp that starts out and works it at random:
+    steps with the lamp out are fused (its light left out), steps working the switch fall
+    back, and so do steps with a lamp out that a guard may come to relight."""
+    lamp = SWITCH_LAMP.replace("switch =", "on = false\nswitch =") + """
+[[lamp]]
+name = "lit"
+position = [6.0, 2.9, 7.0]
+direction = [0.0, -1.0, 0.0]
+outer_angle = 40.0
+range = 6.0
+intensity = 8.0
+switch = [4.6, 5.6]
+"""
+    level = toml_level(tmp_path, lamp + guard_toml([(8.0, 3.0), (12.0, 3.0)], speed=1.0),
+                       start=(4.3, 5.3))
+    dark = []
+    step = fused.FusedStep.step
+
+    def watch(self, b, rows):
+        out = step(self, b, rows)
+        if out is not None and not b.lamps_on.all():
+            dark.append(b.frame[0])
+        return out
+
+    monkeypatch.setattr(fused.FusedStep, "step", watch)
+    _play(monkeypatch, str(level.path), 300, 2, near_switch=True)
+    assert counted["fused"] > 100 and counted["batched"] > 0 and dark
