@@ -69,6 +69,7 @@ def _play(monkeypatch, level, steps, seed, near_switch=False):
             po, _ = plain.reset(seed=seed + ep)
             qo, _ = lean.reset(seed=seed + ep)
             assert all(np.array_equal(po[k], qo[k]) for k in po)
+            _same_batches(plain.batch, lean.batch, t)   # lean resets write a template's rows
 
 
 def test_fused_step_equals_the_batched_step_on_warehouse(monkeypatch, counted):

@@ -29,7 +29,7 @@ from umbra.game.rl.fused import FusedStep
 from umbra.game.rl.observe import Reward, checked_rows, observer_of
 from umbra.game.rl.spaces import lean
 from umbra.game.sim.episodes import load_arena
-from umbra.game.world.update import new_batch, step_batch
+from umbra.game.world.update import new_batch, reset_where, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
 
 
@@ -85,7 +85,7 @@ class UmbraEnv(gym.Env):
         self.use_arena(resolve(level))
         self.observation_space, self.action_space = self.observer.spaces(flat=self.lean)
         self.size = (int(width), int(height))
-        self.batch = None
+        self.batch = self._template = None
         self._gl = None
 
     def use_arena(self, arena) -> None:
@@ -102,9 +102,22 @@ class UmbraEnv(gym.Env):
             raise ValueError(f"UmbraEnv.reset takes no options, got {sorted(options)}")
         world_seed = check_seed(seed) if seed is not None else \
             int(self.np_random.integers(0, MAX_SEED, endpoint=True))
-        self.batch = new_batch(self.arena, [world_seed])
+        self.batch = self._fresh(world_seed)
         self._camera = None
         return self._obs(), self._info()
+
+    def _fresh(self, world_seed: int):
+        """The fresh world of ``world_seed``: :func:`~umbra.game.world.update.new_batch`,
+        or (lean) the first reset's world with its seed's rows written in by
+        :func:`~umbra.game.world.update.reset_where` (the same bits, without building
+        a world and evaluating its lights: ~10x cheaper)."""
+        if not self.lean:
+            return new_batch(self.arena, [world_seed])
+        t = self._template
+        if t is None or t.arena is not self.arena:
+            self._template = new_batch(self.arena, [world_seed])
+            return self._template
+        return reset_where(t, _ONE, [world_seed])
 
     def step(self, action):
         if self.batch is None:

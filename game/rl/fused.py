@@ -17,6 +17,7 @@ batched step's, bit for bit (``tests/test_gym_fused.py``).
 from __future__ import annotations
 
 import numpy as np
+from numba import typeof
 
 from umbra.game.rl.jit_step import DONE, after_advance
 from umbra.game.world import lamps
@@ -27,6 +28,29 @@ from umbra.game.world.compiled.tables import kernels_of
 from umbra.game.world.guards import REPATH_DIST
 
 E = np.empty
+
+
+class Direct:
+    """A kernel called through its compiled entry point when the caller knows the
+    arguments have the types of an earlier call (numba's dispatch types every argument
+    on every call: ~0.1 us each, about 90 of them here).
+
+    ``direct(known, *args)``: through numba's dispatcher unless ``known`` and an entry
+    point is held; the first dispatched call with ``known`` looks up the compiled
+    overload of exactly those argument types (``numba.typeof``) and keeps its entry point.
+    """
+
+    def __init__(self, kernel):
+        self.kernel, self.entry = kernel, None
+
+    def __call__(self, known: bool, *args):
+        if known and self.entry is not None:
+            return self.entry(*args)
+        out = self.kernel(*args)
+        if known:
+            cres = self.kernel.overloads.get(tuple(typeof(a) for a in args))
+            self.entry = None if cres is None else cres.entry_point
+        return out
 
 
 class FusedStep:
@@ -57,6 +81,8 @@ class FusedStep:
         self.terms, self.max_steps = np.asarray(terms, float), int(max_steps)
         self._scratch: dict[int, tuple] = {}
         self._no_switch = np.zeros(1, bool)   # the lamp rules' unused (B,) argument
+        self._advance, self._after = Direct(advance), Direct(after_advance)
+        self._last = None
 
     def _work(self, B: int) -> tuple:
         """The work arrays of B worlds (never part of a result: reused every step)."""
@@ -66,9 +92,9 @@ class FusedStep:
             w = ((E((B, G, 2)), E((B, G, 2)), E((B, G)), E((B, G))),
                  (E((B, G), bool), E((B, L, 3)), E((B, L, 3), bool), E((B, G, 3), bool),
                   E((B, G, 3), bool), E((B, G), bool), E((B, G, 3), bool), E((B, G), bool),
-                  E((B, G), bool), E((B, G), bool)),
+                  E((B, G), bool), E((B, G), bool), E((B, G, 3)), E((B, G, 3)), E((B, 3, 3))),
                  self.static + (np.ones(B, bool), self.max_steps, self.terms, self.dt),
-                 E((B, G), bool))
+                 E((B, G), bool), np.ones(B, bool))
             self._scratch[B] = w
         return w
 
@@ -96,33 +122,46 @@ class FusedStep:
         """A (B, G) work array for the switch's noise."""
         return self._work(B)[3]
 
+    def _known(self, b: WorldBatch) -> bool:
+        """Whether ``b`` is the batch this step returned last, with paths and lamps of
+        the kinds the kernels were first called with (every other array of it this step
+        allocated): then the kernels' compiled entry points take the arguments as they
+        are, without numba's dispatch (a tenth of the step at one world)."""
+        if b is not self._last:
+            return False
+        p, on = b.path_pts, b.lamps_on
+        return (p.dtype == np.float64 and p.ndim == 4 and p.flags.c_contiguous
+                and p.flags.writeable and on.dtype == np.bool_ and on.ndim == 2
+                and on.flags.c_contiguous and on.flags.writeable)
+
     def step(self, b: WorldBatch, rows: np.ndarray):
         """``(next batch, observations, reward, terminated, truncated)`` of the step of
         every world of ``b`` under ``rows`` (B, 5), or None (nothing changed) where the
         batched step must run: a world not playing, or an event above."""
         B, G, N = len(b), self.G, self.N
-        playing = b.status == PLAYING
-        if not playing.all():
+        if (b.status[0] != PLAYING) if B == 1 else b.status.any():   # PLAYING is 0
             return None
+        work, scratch, view, _, playing = self._work(B)
         use = rows[:, lamps.USE_COLUMN] > 0.5
         lit = self._lamps(b, rows, use, playing)
         if lit is None:
             return None
         rows, on, abandoned, busy, switched, lamp_rules = lit
         K = self.K
-        (d_look, d_goal, a_look, a_goal), scratch, view, _ = self._work(B)
+        d_look, d_goal, a_look, a_goal = work
+        known = self._known(b)
         ppos, pvel, stance, noise = E((B, 2)), E((B, 2)), E(B, np.int8), E(B, bool)
         gpos, heading, prog, timer = E((B, G, 2)), E((B, G)), E((B, G)), E((B, G))
-        advance(playing, rows, b.player_pos, b.guard_pos, b.guard_heading, b.guard_progress,
-                b.guard_state, b.guard_timer, b.guard_searching, b.guard_pause, b.guard_target,
-                b.path_pts, b.path_len, b.guard_wp, K.guard_speed, self.cs, K.lo, K.hi,
-                K.walls, K.route, ppos, pvel, stance, noise, gpos, heading, prog, timer,
-                d_look, d_goal)
+        self._advance(known, playing, rows, b.player_pos, b.guard_pos, b.guard_heading,
+                      b.guard_progress, b.guard_state, b.guard_timer, b.guard_searching,
+                      b.guard_pause, b.guard_target, b.path_pts, b.path_len, b.guard_wp,
+                      K.guard_speed, self.cs, K.lo, K.hi, K.walls, K.route, ppos, pvel, stance,
+                      noise, gpos, heading, prog, timer, d_look, d_goal)
         # numpy's arctan2 on the same strided differences as the batched step.
         np.arctan2(d_look[..., 1], d_look[..., 0], out=a_look)
         np.arctan2(d_goal[..., 1], d_goal[..., 0], out=a_goal)
-        out = (E((B, G)), E((B, G), np.int64), E((B, G)), E((B, G)), E((B, G, 3)),
-               E((B, G, 3)), E((B, 3, 3)), E((B, 3)), E(B), E((B, G), bool), E((B, G), bool),
+        out = (E((B, G)), E((B, G), np.int64), E((B, G)), E((B, G)), E((B, 3)), E(B),
+               E((B, G), bool), E((B, G), bool),
                E((B, G)), E((B, G, 2)), E((B, G), bool), E((B, G), np.int8), E(B, np.int8),
                E((B, G), np.int64), E(B, np.int64))
         obs = (E((B, 4), np.float32), E((B, G, 6), np.float32), E((B, 2, N, N), np.float32),
@@ -133,10 +172,10 @@ class FusedStep:
                   b.guard_sweep, b.guard_meter, b.guard_target, b.guard_searching, on, b.status,
                   b.frame)
         moved = (ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal)
-        if after_advance(playing, time, lamp_rules, before, moved, a_look, a_goal, self.tables,
-                         scratch, out, view, obs) != DONE:
+        if self._after(known, playing, time, lamp_rules, before, moved, a_look, a_goal,
+                       self.tables, scratch, out, view, obs) != DONE:
             return None
-        pause, wp, sweep, yaw, _, _, _, ept, exposure, sees, heard, meter, target, searching, \
+        pause, wp, sweep, yaw, ept, exposure, sees, heard, meter, target, searching, \
             state, status, path_len, frame = out
         new = WorldBatch.of(
             arena=self.arena, seed=b.seed, frame=frame, time=time, status=status,
@@ -151,4 +190,5 @@ class FusedStep:
         player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, term, trunc = obs
         view_obs = {"player": player, "stance": stance_o, "exposure": expo_o, "guards": grows,
                     "patch": patch, "exit": exit_o, "lamps": lamps_o}
+        self._last = new
         return new, view_obs, r, term, trunc

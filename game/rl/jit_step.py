@@ -92,10 +92,9 @@ def after_advance(playing, time, lamp_rules, before, moved, a_look, a_goal, tabl
         cos_view, visibility, exit_lo, exit_hi, repath_dist`` (the arena's kernel tables).
     scratch : tuple
         Work arrays ``ended, e, pend, want, los, close_d, pend2, becomes, repath,
-        give_up`` (overwritten).
+        give_up, apex, axis, points`` (overwritten).
     out : tuple
-        The next batch's new arrays ``pause, wp, sweep, yaw, apex, axis, points, ept,
-        exposure, sees, heard, meter, target, searching, new_state, status, path_len,
+        The next batch's new arrays ``pause, wp, sweep, yaw, ept, exposure, sees, heard, meter, target, searching, new_state, status, path_len,
         frame``.
     view : tuple
         The observer's 18 static arguments of ``observe_all`` and ``stepped,
@@ -108,10 +107,11 @@ def after_advance(playing, time, lamp_rules, before, moved, a_look, a_goal, tabl
     ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal = moved
     guard_speed, cs, guards, lamps, cones, boxes, solids, body_lo, body_hi, cos_view, \
         visibility, exit_lo, exit_hi, repath_dist = tables
-    ended, e, pend, want, los, close_d, pend2, becomes, repath, give_up = scratch
+    ended, e, pend, want, los, close_d, pend2, becomes, repath, give_up, apex, axis, \
+        points = scratch
     darken, hear, switched, switch_noise, heard_sw = lamp_rules
-    pause, wp, sweep, yaw, apex, axis, points, ept, exposure, sees, heard, meter, target, \
-        searching, new_state, status, path_len, frame = out
+    pause, wp, sweep, yaw, ept, exposure, sees, heard, meter, target, searching, new_state, \
+        status, path_len, frame = out
     if walk(playing, state0, pause0, wp0, path_pts, path_len0, guard_speed, cs, d_look,
             a_look, d_goal, a_goal, gpos, heading, pause, wp, ended):
         return PATH_END
