@@ -82,14 +82,15 @@ class FusedStep:
         self._scratch: dict[int, tuple] = {}
         self._no_switch = np.zeros(1, bool)   # the lamp rules' unused (B,) argument
         self._advance, self._after = Direct(advance), Direct(after_advance)
-        self._last = None
+        self._last, self._checked = None, (None, None)
 
     def _work(self, B: int) -> tuple:
         """The work arrays of B worlds (never part of a result: reused every step)."""
         w = self._scratch.get(B)
         if w is None:
             G, L = self.G, self.L
-            w = ((E((B, G, 2)), E((B, G, 2)), E((B, G)), E((B, G))),
+            d, a = E((2, B, G, 2)), E((2, B, G))   # look and goal vectors, their angles
+            w = ((d[0], d[1], a[0], a[1], d[..., 1], d[..., 0], a),
                  (E((B, G), bool), E((B, L, 3)), E((B, L, 3), bool), E((B, G, 3), bool),
                   E((B, G, 3), bool), E((B, G), bool), E((B, G, 3), bool), E((B, G), bool),
                   E((B, G), bool), E((B, G), bool), E((B, G, 3)), E((B, G, 3)), E((B, 3, 3))),
@@ -98,7 +99,7 @@ class FusedStep:
             self._scratch[B] = w
         return w
 
-    def _lamps(self, b: WorldBatch, rows, use, playing):
+    def _lamps(self, b: WorldBatch, rows, playing):
         """(rows, lamps_on, abandoned, busy, switched, lamp rules) after the switches
         (:func:`umbra.game.world.compiled.lamps.use_switches`; a player working a switch
         stands), or None where a lamp rule needs the batched step (a dark lamp a guard
@@ -107,6 +108,7 @@ class FusedStep:
         if not self.lamp_tables.has_switch:
             return rows, b.lamps_on, b.lamps_abandoned, b.player_busy, np.zeros(B, bool), \
                 (False, False, self._no_switch, 0.0, self._heard(B))
+        use = rows[:, lamps.USE_COLUMN] > 0.5
         on, ab, busy, sw, frozen, flags = lamp_kernels.use_switches(
             self.lamp_tables, self.arena.tuning, b.lamps_on, b.lamps_abandoned, b.guard_lamp,
             b.player_pos, use, b.player_use_held, b.player_busy, self.dt, playing)
@@ -130,9 +132,14 @@ class FusedStep:
         if b is not self._last:
             return False
         p, on = b.path_pts, b.lamps_on
-        return (p.dtype == np.float64 and p.ndim == 4 and p.flags.c_contiguous
-                and p.flags.writeable and on.dtype == np.bool_ and on.ndim == 2
-                and on.flags.c_contiguous and on.flags.writeable)
+        if p is self._checked[0] and on is self._checked[1]:
+            return True
+        ok = (p.dtype == np.float64 and p.ndim == 4 and p.flags.c_contiguous
+              and p.flags.writeable and on.dtype == np.bool_ and on.ndim == 2
+              and on.flags.c_contiguous and on.flags.writeable)
+        if ok:
+            self._checked = (p, on)
+        return ok
 
     def step(self, b: WorldBatch, rows: np.ndarray):
         """``(next batch, observations, reward, terminated, truncated)`` of the step of
@@ -142,13 +149,12 @@ class FusedStep:
         if (b.status[0] != PLAYING) if B == 1 else b.status.any():   # PLAYING is 0
             return None
         work, scratch, view, _, playing = self._work(B)
-        use = rows[:, lamps.USE_COLUMN] > 0.5
-        lit = self._lamps(b, rows, use, playing)
+        lit = self._lamps(b, rows, playing)
         if lit is None:
             return None
         rows, on, abandoned, busy, switched, lamp_rules = lit
         K = self.K
-        d_look, d_goal, a_look, a_goal = work
+        d_look, d_goal, a_look, a_goal, dy, dx, angles = work
         known = self._known(b)
         ppos, pvel, stance, noise = E((B, 2)), E((B, 2)), E(B, np.int8), E(B, bool)
         gpos, heading, prog, timer = E((B, G, 2)), E((B, G)), E((B, G)), E((B, G))
@@ -157,26 +163,25 @@ class FusedStep:
                       b.guard_pause, b.guard_target, b.path_pts, b.path_len, b.guard_wp,
                       K.guard_speed, self.cs, K.lo, K.hi, K.walls, K.route, ppos, pvel, stance,
                       noise, gpos, heading, prog, timer, d_look, d_goal)
-        # numpy's arctan2 on the same strided differences as the batched step.
-        np.arctan2(d_look[..., 1], d_look[..., 0], out=a_look)
-        np.arctan2(d_goal[..., 1], d_goal[..., 0], out=a_goal)
+        # numpy's arctan2 on the same strided differences as the batched step (both
+        # vectors in one call: the same loop over the same strides).
+        np.arctan2(dy, dx, out=angles)
         out = (E((B, G)), E((B, G), np.int64), E((B, G)), E((B, G)), E((B, 3)), E(B),
                E((B, G), bool), E((B, G), bool),
                E((B, G)), E((B, G, 2)), E((B, G), bool), E((B, G), np.int8), E(B, np.int8),
-               E((B, G), np.int64), E(B, np.int64))
+               E((B, G), np.int64), E(B, np.int64), E(B), E(B, bool))
         obs = (E((B, 4), np.float32), E((B, G, 6), np.float32), E((B, 2, N, N), np.float32),
                E(B, np.int64), E((B, 1), np.float32), E((B, 2), np.float32),
                E((B, self.n_lamps, 3), np.float32), E(B), E(B, bool), E(B, bool))
-        time = b.time + self.dt
         before = (b.guard_state, b.guard_pause, b.guard_wp, b.path_pts, b.path_len,
                   b.guard_sweep, b.guard_meter, b.guard_target, b.guard_searching, on, b.status,
                   b.frame)
         moved = (ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal)
-        if self._after(known, playing, time, lamp_rules, before, moved, a_look, a_goal,
+        if self._after(known, playing, rows, b.time, lamp_rules, before, moved, a_look, a_goal,
                        self.tables, scratch, out, view, obs) != DONE:
             return None
         pause, wp, sweep, yaw, ept, exposure, sees, heard, meter, target, searching, \
-            state, status, path_len, frame = out
+            state, status, path_len, frame, time, use = out
         new = WorldBatch.of(
             arena=self.arena, seed=b.seed, frame=frame, time=time, status=status,
             player_pos=ppos, player_vel=pvel, player_stance=stance, player_noise=noise,

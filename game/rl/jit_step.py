@@ -63,7 +63,7 @@ def copy_rows_(src, out):
 
 
 @njit(**JIT)
-def after_advance(playing, time, lamp_rules, before, moved, a_look, a_goal, tables, scratch, out,
+def after_advance(playing, rows, time0, lamp_rules, before, moved, a_look, a_goal, tables, scratch, out,
                   view, obs):
     """Walk, lights, perception and decisions of B worlds after ``advance``, then their
     observations and rewards; returns :data:`DONE` or the code of where it stopped.
@@ -71,8 +71,10 @@ def after_advance(playing, time, lamp_rules, before, moved, a_look, a_goal, tabl
     Parameters
     ----------
     playing : (B,) bool
-    time : (B,) float
-        The step's end time (``batch.time + dt``).
+    rows : (B, 5) float
+        The input rows (the use key's column is read).
+    time0 : (B,) float
+        The batch's time (the step ends at ``time0 + dt``).
     lamp_rules : tuple
         ``darken, hear, switched, switch_noise, heard_sw``: whether a lamp may be off
         (its light is left out), whether a switch was worked (guards within
@@ -94,8 +96,9 @@ def after_advance(playing, time, lamp_rules, before, moved, a_look, a_goal, tabl
         Work arrays ``ended, e, pend, want, los, close_d, pend2, becomes, repath,
         give_up, apex, axis, points`` (overwritten).
     out : tuple
-        The next batch's new arrays ``pause, wp, sweep, yaw, ept, exposure, sees, heard, meter, target, searching, new_state, status, path_len,
-        frame``.
+        The next batch's new arrays ``pause, wp, sweep, yaw, ept, exposure, sees, heard,
+        meter, target, searching, new_state, status, path_len, frame, time, use`` (the
+        last: the use key held, ``rows[:, 4] > 0.5``).
     view : tuple
         The observer's 18 static arguments of ``observe_all`` and ``stepped,
         max_steps, terms, dt``.
@@ -111,7 +114,11 @@ def after_advance(playing, time, lamp_rules, before, moved, a_look, a_goal, tabl
         points = scratch
     darken, hear, switched, switch_noise, heard_sw = lamp_rules
     pause, wp, sweep, yaw, ept, exposure, sees, heard, meter, target, searching, new_state, \
-        status, path_len, frame = out
+        status, path_len, frame, time, use = out
+    dt = cs[0].dt
+    for b in range(len(time)):
+        time[b] = time0[b] + dt   # the batched step's ``batch.time + dt``
+        use[b] = rows[b, 4] > 0.5
     if walk(playing, state0, pause0, wp0, path_pts, path_len0, guard_speed, cs, d_look,
             a_look, d_goal, a_goal, gpos, heading, pause, wp, ended):
         return PATH_END
@@ -159,12 +166,12 @@ def after_advance(playing, time, lamp_rules, before, moved, a_look, a_goal, tabl
         frame[b] = frame0[b] + 1
     alert_at, lo, cell, shape, half, light_h, occ, light_r, cs1, guards1, cones1, solids1, \
         n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light, stepped, max_steps, \
-        terms, dt = view
+        terms, dt_obs = view
     player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated, truncated = obs
     observe_all(ppos, pvel, gpos, heading, new_state, meter, yaw, stance, exposure, lamps_on,
                 alert_at, lo, cell, shape, half, light_h, occ, light_r, cs1, guards1, cones1,
                 solids1, n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light,
-                True, status0, status, frame, stepped, max_steps, terms, dt,
+                True, status0, status, frame, stepped, max_steps, terms, dt_obs,
                 player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated,
                 truncated)
     return DONE
