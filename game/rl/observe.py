@@ -274,6 +274,9 @@ def checked_rows(action, n: int | None = None) -> np.ndarray:
     return action_rows(move, stance, use)
 
 
+_INTS = (int, np.int64, np.int32)   # integer types _one_row takes without more checks
+
+
 def _one_row(action) -> np.ndarray | None:
     """:func:`action_rows` of one well-formed action in plain Python (a step of one
     world is a few microseconds of numpy calls otherwise); None for anything unusual,
@@ -281,6 +284,15 @@ def _one_row(action) -> np.ndarray | None:
     try:
         move, stance, use = action["move"], action["stance"], action.get("use", 0)
     except KeyError:
+        return None
+    # A sample's own types (a float array and two integers): the fewest checks.
+    if type(stance) in _INTS and type(use) in _INTS and type(move) is np.ndarray \
+            and move.shape == (2,) and move.dtype.kind == "f":
+        s, u = int(stance), int(use)
+        mx, mz = move.tolist()
+        if 0 <= s <= 2 and 0 <= u <= 1 and math.isfinite(mx) and math.isfinite(mz):
+            return np.array([[min(max(mx, -1.0), 1.0), min(max(mz, -1.0), 1.0),
+                              float(s == 2), float(s == 1), float(u)]])
         return None
     if isinstance(use, np.ndarray):
         if use.shape not in ((), (1,)):

@@ -117,14 +117,15 @@ class FlatDict(spaces.Dict):
         nb, out = self._nbox, {}
         for key, kind, a, b, shape, dtype in self._parts:
             if kind == "box":
-                v = [lo[i] + u[i] * span[i] for i in range(a, b)]
+                v = np.array([lo[i] + u[i] * span[i] for i in range(a, b)], dtype)
+                out[key] = v if len(shape) == 1 else v.reshape(shape)
+            elif not shape:   # a Discrete: one number
+                i = a + nb
+                out[key] = dtype.type(lo[i] + min(math.floor(u[i] * span[i]), span[i] - 1.0))
             else:
                 v = [lo[i] + min(math.floor(u[i] * span[i]), span[i] - 1.0)
                      for i in range(a + nb, b + nb)]
-                if not shape:
-                    out[key] = dtype.type(v[0])
-                    continue
-            out[key] = np.array(v, dtype).reshape(shape)
+                out[key] = np.array(v, dtype).reshape(shape)
         return out
 
 
