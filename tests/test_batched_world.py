@@ -145,6 +145,27 @@ def test_reset_rows_equal_worlds_built_per_seed(name, monkeypatch):
         reset_where(b, mask, [1, 2])
 
 
+def test_reset_rows_written_in_place_equal_copies_and_leave_the_step_source_alone():
+    """``made_from``: the arrays a step just made are written in place; the result is
+    the same as with copies, and the batch stepped from is untouched."""
+    A = arena("warehouse")
+    before = new_batch(A, list(range(4)))
+    rng = np.random.default_rng(1)
+    for _ in range(60):
+        before = step_batch(before, np.column_stack([rng.uniform(-1, 1, (4, 2)),
+                                                     rng.random(4) < 0.5, np.zeros(4)]))
+    kept = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in before.__dict__.items()}
+    mask, seeds = np.array([False, True, False, True]), [9, 10]
+    after = step_batch(before, np.zeros((4, 4)), active=~mask)
+    copied = reset_where(after, mask, seeds)
+    in_place = reset_where(after, mask, seeds, made_from=before)
+    _fields_equal(copied, in_place)
+    for name, v in kept.items():   # the source batch is as it was
+        w = getattr(before, name)
+        assert (np.array_equal(v, w) if isinstance(v, np.ndarray) else v == w or v is w), name
+    assert in_place.frame.tolist()[1::2] == [0, 0]
+
+
 def test_stack_concat_take_round_trip():
     A = arena("warehouse")
     ws = [new_world(A, seed=s) for s in (4, 5, 6)]

@@ -83,7 +83,7 @@ class UmbraVectorEnv(VectorEnv):
         after = step_batch(before, rows, active=stepping)
         if self._autoreset.any():
             fresh = [self._draw(i) for i in np.nonzero(self._autoreset)[0]]
-            after = reset_where(after, self._autoreset, fresh)
+            after = reset_where(after, self._autoreset, fresh, made_from=before)
         obs, r, terminated, truncated = self.observer.step(before, after, self.reward_terms, DT,
                                                            stepping, self.max_steps)
         self.batch = after

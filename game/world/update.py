@@ -182,9 +182,14 @@ def new_world(level, seed: int = 0) -> World:
     return new_batch(level, [seed]).world(0)
 
 
-def reset_where(batch: WorldBatch, mask, seeds) -> WorldBatch:
+def reset_where(batch: WorldBatch, mask, seeds, made_from: WorldBatch | None = None) -> WorldBatch:
     """``batch`` with the worlds where ``mask`` (B,) holds replaced by fresh worlds of
     ``seeds`` (one per true entry, in order).
+
+    ``made_from``: the batch ``batch`` was just stepped from, by a caller that has
+    shown ``batch`` to no one yet (a vector env's autoreset): every array of ``batch``
+    that is not one of ``made_from``'s was made by that step, and is written in place
+    instead of copied (the copies were most of an autoreset's cost).
 
     A fresh world of an arena depends on its seed only through ``seed`` and
     ``rng_state`` (:func:`~umbra.game.world.state.new_world_fields`), so the rows are
@@ -207,13 +212,16 @@ def reset_where(batch: WorldBatch, mask, seeds) -> WorldBatch:
         full[idx] = np.arange(len(idx))
         return fresh.take(full).select(mask, batch)
     out, rows = {}, idx.tolist()
+    shared = None if made_from is None else {id(v) for v in made_from.__dict__.values()}
     for name, v in batch.__dict__.items():
         if name in ("arena", "rng_state", "seed"):
             continue
         row = start[name]
         if name == "path_pts" and row.shape[1] > v.shape[1]:
             v = pad_paths(v, row.shape[1])
-        a = v.copy()   # a batch's arrays are shared with others: never written in place
+        # A batch's arrays are shared with others: never written in place, unless the
+        # caller says which were just made.
+        a = v if shared is not None and id(v) not in shared else v.copy()
         fresh = row if name != "path_pts" else 0.0    # a fresh world has no path
         for i in rows:     # a few rows: plain indexing costs less than a fancy index
             a[i] = fresh

@@ -152,13 +152,27 @@ def new_paths(A, ev: Events, repath, pos, target, wp):
     """A suspicious guard (``repath`` (B, G)) walking to an old target gets a path to the
     new one when the target moved off its path's end. Returns a new ``wp``."""
     wp = wp.copy()
-    for b, g in zip(*np.nonzero(repath)):
+    for b, g in zip(*np.nonzero(repath & _may_repath(ev, repath, pos, target, wp))):
         n = ev.path_len[b, g]
         end = ev.path_pts[b, g, n - 1] if n else pos[b, g]
         if np.linalg.norm(end - target[b, g]) > REPATH_DIST or wp[b, g] >= n:
             ev.set_path(b, g, A.paths.path(pos[b, g], target[b, g]))
             wp[b, g] = 0
     return wp
+
+
+def _may_repath(ev: Events, repath, pos, target, wp) -> np.ndarray:
+    """(B, G): the guards of ``repath`` that :func:`new_paths`' own test may send on a
+    new path, from one vectorised pass (most suspicious guards keep theirs): no waypoint
+    left, or the path's end (or the guard, without a path) not clearly within
+    ``REPATH_DIST`` of the target (squared distance, relative margin 1e-9 against the
+    rounding of ``norm``: the exact test decides those near the threshold)."""
+    n = ev.path_len
+    last = np.take_along_axis(ev.path_pts, np.maximum(n - 1, 0)[..., None, None], axis=2)[:, :, 0]
+    end = np.where((n > 0)[..., None], last, pos)
+    d = end - target
+    near = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] < REPATH_DIST ** 2 * (1.0 - 1e-9)
+    return (wp >= n) | ~near
 
 
 def paths_back(A, ev: Events, give_up, pos, prog, wp):
