@@ -111,3 +111,31 @@ switch = [4.6, 5.6]
     monkeypatch.setattr(fused.FusedStep, "step", watch)
     _play(monkeypatch, str(level.path), 300, 2, near_switch=True)
     assert counted["fused"] > 100 and counted["batched"] > 0 and dark
+
+
+@pytest.mark.parametrize("level", ["warehouse", "courtyard"])
+def test_lean_vector_env_equals_the_plain_one(monkeypatch, level):
+    """The vector env's lean path (the guards' lamps the step placed reused by the
+    observation, autoreset rows written in place) against UMBRA_GYM=plain: the same
+    observations, rewards, end flags and worlds through episode ends and autoresets."""
+    from umbra.game.rl.vector import UmbraVectorEnv
+
+    monkeypatch.setenv("UMBRA_GYM", "plain")
+    plain = UmbraVectorEnv(12, level=level, max_seconds=1.0)
+    monkeypatch.setenv("UMBRA_GYM", "lean")
+    lean = UmbraVectorEnv(12, level=level, max_seconds=1.0)
+    rng = np.random.default_rng(3)
+    for env in (plain, lean):
+        env.reset(seed=5)
+    ends = 0
+    for t in range(150):
+        a = {"move": rng.uniform(-1, 1, (12, 2)).astype(np.float32),
+             "stance": rng.integers(0, 3, 12), "use": rng.integers(0, 2, 12)}
+        p, q = plain.step(a), lean.step(a)
+        for k in p[0]:
+            assert np.array_equal(p[0][k], q[0][k]), (k, t)
+        for i in (1, 2, 3):
+            assert np.array_equal(p[i], q[i]), (i, t)
+        _same_batches(plain.batch, lean.batch, t)
+        ends += int(p[2].sum() + p[3].sum())
+    assert ends >= 12   # every world ended at least once (1 s episodes)

@@ -19,7 +19,7 @@ from numba import njit
 from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING
 from umbra.game.world.compiled.common import JIT
 from umbra.game.world.compiled.common import max_, min_
-from umbra.game.world.compiled.sight import cone_, guard_light_
+from umbra.game.world.compiled.sight import cone_, guard_light_, onb_
 
 
 @njit(**JIT)
@@ -87,14 +87,20 @@ def beams_(b, i0, j0, lo, cell, half, light_h, apex, R, near, n_lamps, cones, an
 
 @njit(**JIT)
 def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, shape, half,
-            light_h, occ, light, cs, guards, cones, solids, n_lamps,
+            light_h, occ, light, cs, guards, cones, solids, n_lamps, lit, apex, axis,
             # outputs
             player, grows, patch):
-    """Fill ``player`` (B, 4), ``grows`` (B, G, 6) and ``patch`` (B, 2, N, N) (float32)."""
+    """Fill ``player`` (B, 4), ``grows`` (B, G, 6) and ``patch`` (B, 2, N, N) (float32).
+
+    ``apex`` and ``axis`` (B, G, 3) hold the guards' lamps of the worlds ``lit`` (B,)
+    marks (the step just placed them at these poses:
+    :func:`umbra.game.world.compiled.sight.light`, the same numbers); the other worlds'
+    are placed here (:func:`~umbra.game.world.compiled.sight.guard_light_`, whose arm
+    pull-back against the solids is most of an observation's cost) into the same arrays."""
     c = cs[0]
     B, G = heading.shape
     N = patch.shape[2]
-    apex, axis, R = np.empty((B, G, 3)), np.empty((B, G, 3)), np.empty((G, 3, 3))
+    R = np.empty((G, 3, 3))
     beam = np.empty((N, N))
     near = np.empty(G, np.bool_)
     co, reach = cones[0], cones[3]   # outer cosines, ranges
@@ -124,7 +130,10 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
             far = 1.01 * reach[n_lamps + g] + spread + c.hand_reach
             near[g] = ex * ex + ez * ez <= far * far
             if near[g]:
-                guard_light_(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R[g])
+                if lit[b]:   # guard_light_'s frame of the axis the step placed
+                    onb_(axis[b, g, 0], axis[b, g, 1], axis[b, g, 2], R[g])
+                else:
+                    guard_light_(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R[g])
                 # The patch's cell centres lie in a ball about its centre cell's (at
                 # light_h) of radius `spread`: a cone that misses it lights none.
                 near[g] = reaches_(cx, light_h, cz, spread, apex[b, g, 0], apex[b, g, 1],
@@ -173,18 +182,22 @@ def rest(ppos, stance, exposure, lamps_on, lo, cell, shape, half, exit_c, switch
 def observe_all(ppos, pvel, gpos, heading, state, meter, yaw, stance, exposure, lamps_on,
                 alert_at, lo, cell, shape, half, light_h, occ, light, cs, guards, cones,
                 solids, n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light,
+                # the guards' lamps where the step placed them (lit (B,): which worlds)
+                lit, apex, axis,
                 # the step's outcome (score False: none, as after a reset)
                 score, before_status, after_status, frame, stepped, max_steps, terms, dt,
                 # outputs
                 player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated,
                 truncated):
     """Everything an environment's step returns but its info, in one call:
-    :func:`observe`, :func:`rest` and (``score``) :func:`finish`."""
+    :func:`observe`, :func:`rest` and (``score``) :func:`finish`. ``apex`` and ``axis``
+    (B, G, 3) are written for the worlds ``lit`` does not mark."""
     if score:
         finish(before_status, after_status, exposure, frame, stepped, max_steps, terms, dt,
                r, terminated, truncated)
     observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, shape, half,
-            light_h, occ, light, cs, guards, cones, solids, n_lamps, player, grows, patch)
+            light_h, occ, light, cs, guards, cones, solids, n_lamps, lit, apex, axis, player,
+            grows, patch)
     rest(ppos, stance, exposure, lamps_on, lo, cell, shape, half, exit_c, switch_xz,
          has_switch, switch_lamps, lamp_light, patch, stance_o, expo_o, exit_o, lamps_o)
 

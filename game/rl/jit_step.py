@@ -171,7 +171,8 @@ def after_advance(playing, rows, time0, lamp_rules, before, moved, a_look, a_goa
     observe_all(ppos, pvel, gpos, heading, new_state, meter, yaw, stance, exposure, lamps_on,
                 alert_at, lo, cell, shape, half, light_h, occ, light_r, cs1, guards1, cones1,
                 solids1, n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light,
-                True, status0, status, frame, stepped, max_steps, terms, dt_obs,
+                playing, apex, axis, True, status0, status, frame, stepped, max_steps, terms,
+                dt_obs,
                 player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated,
                 truncated)
     return DONE

@@ -144,16 +144,22 @@ class Observer:
         return self._run(b, None, None, None, 0)[0]
 
     def step(self, before: WorldBatch, after: WorldBatch, cfg: Reward, dt: float, stepped,
-             max_steps: int):
+             max_steps: int, lamps=None):
         """(observations of ``after``, reward (B,), terminated (B,), truncated (B,)) of
         the step ``before -> after`` in one kernel call: :meth:`observe` and
-        :func:`step_outcome`'s numbers."""
-        return self._run(after, before, cfg, np.asarray(stepped, bool), max_steps, dt)
+        :func:`step_outcome`'s numbers. ``lamps``: ``(lit (B,), apex, axis (B, G, 3))``,
+        the guards' lamps the step placed in the worlds ``lit`` marks
+        (:func:`umbra.game.world.compiled.step.step_batch_lights`), used as they are
+        (the same numbers; the others are placed again)."""
+        return self._run(after, before, cfg, np.asarray(stepped, bool), max_steps, dt, lamps)
 
-    def _run(self, b: WorldBatch, before, cfg, stepped, max_steps: int, dt: float = 0.0):
+    def _run(self, b: WorldBatch, before, cfg, stepped, max_steps: int, dt: float = 0.0,
+             lamps=None):
         from umbra.game.rl.jit_observe import observe_all
 
         B, G, N, L = len(b), self.arena.n_guards, self.patch, len(self.has_switch)
+        if lamps is None:
+            lamps = (np.zeros(B, bool), np.empty((B, G, 3)), np.empty((B, G, 3)))
         obs = {"player": np.empty((B, 4), np.float32), "stance": np.empty(B, np.int64),
                "exposure": np.empty((B, 1), np.float32),
                "guards": np.empty((B, G, 6), np.float32),
@@ -163,7 +169,8 @@ class Observer:
         score = before is not None
         observe_all(b.player_pos, b.player_vel, b.guard_pos, b.guard_heading, b.guard_state,
                     b.guard_meter, b.guard_yaw, b.player_stance, b.exposure, b.lamps_on,
-                    *self.static(), score, (before if score else b).status, b.status, b.frame,
+                    *self.static(), *lamps, score, (before if score else b).status, b.status,
+                    b.frame,
                     stepped if score else _NO_STEP, int(max_steps),
                     cfg.terms if score else _NO_TERMS, float(dt), obs["player"],
                     obs["guards"], obs["patch"], obs["stance"], obs["exposure"], obs["exit"],

@@ -25,7 +25,8 @@ from gymnasium.vector.utils import batch_space
 from umbra.game.rl.env import resolve
 from umbra.game.rl.spaces import batched, lean
 from umbra.game.rl.observe import Reward, checked_rows, observer_of, vector_seeds
-from umbra.game.world.update import new_batch, reset_where, step_batch
+from umbra.game.world.compiled.step import step_batch_lights
+from umbra.game.world.update import STEP, new_batch, reset_where, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
 
 
@@ -80,12 +81,15 @@ class UmbraVectorEnv(VectorEnv):
         rows = checked_rows(actions, self.num_envs)
         before = self.batch
         stepping = ~self._autoreset
-        after = step_batch(before, rows, active=stepping)
+        if self.lean and STEP == "compiled":   # the lamps it placed, for the observation
+            after, lamps = step_batch_lights(before, rows, active=stepping)
+        else:
+            after, lamps = step_batch(before, rows, active=stepping), None
         if self._autoreset.any():
             fresh = [self._draw(i) for i in np.nonzero(self._autoreset)[0]]
             after = reset_where(after, self._autoreset, fresh, made_from=before)
         obs, r, terminated, truncated = self.observer.step(before, after, self.reward_terms, DT,
-                                                           stepping, self.max_steps)
+                                                           stepping, self.max_steps, lamps)
         self.batch = after
         self._autoreset = terminated | truncated
         return obs, r, terminated, truncated, self._infos()

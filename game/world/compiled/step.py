@@ -321,6 +321,21 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None) -> W
     -------
     WorldBatch
     """
+    return step_batch_lights(batch, inputs, dt, active)[0]
+
+
+def step_batch_lights(batch: WorldBatch, inputs=None, dt: float = DT, active=None):
+    """:func:`step_batch`, and the guards' lamps it placed, for an observation of the
+    next batch that would place them again (:mod:`umbra.game.rl.observe`).
+
+    Returns
+    -------
+    WorldBatch
+        :func:`step_batch`'s result.
+    tuple or None
+        ``(stepped (B,), apex (B, G, 3), unit axis (B, G, 3))``: the lamps of the worlds
+        that stepped, at their new poses (other rows undefined); None where none stepped.
+    """
     inp = check_actions(inputs, len(batch))
     if not dt > 0 or not np.isfinite(dt):
         raise ValueError(f"dt must be finite and > 0, got {dt}")
@@ -328,13 +343,13 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None) -> W
     if active is not None:
         playing = playing & np.asarray(active, bool)
     if not playing.any():
-        return batch
+        return batch, None
     dt = float(dt)
     time = batch.time + dt
     moved = move(batch, inp, dt, playing)
     lit = lights(batch, moved, time, dt, playing)
     sensed = perceive(batch, moved, lit, dt, playing)
-    return events(batch, moved, lit, sensed, time, dt, playing)
+    return events(batch, moved, lit, sensed, time, dt, playing), (playing, lit.apex, lit.axis)
 
 
 def fresh_lights(batch: WorldBatch) -> WorldBatch:
