@@ -29,6 +29,7 @@ compiled step instead. ``run(quick, progress)`` is the entry point of ``umbra be
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 import time
@@ -89,13 +90,24 @@ class GymEnv:
     stepped as an agent's author would: ``action_space.sample()`` every step
     (``held=False``) or a sample held 0.5 s (``held=True``); vector envs autoreset."""
 
-    def __init__(self, env_id: str, num_envs: int = 1, held: bool = False, **kwargs):
+    def __init__(self, env_id: str, num_envs: int = 1, held: bool = False, plain: bool = False,
+                 **kwargs):
         import gymnasium as gym
 
         import umbra.game.rl  # noqa: F401  (registers the environments)
 
-        self.env = gym.make(env_id, **kwargs) if num_envs == 1 else \
-            gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
+        # plain: the paths before issue 23's lean step (UMBRA_GYM=plain, read when built).
+        old = os.environ.get("UMBRA_GYM")
+        os.environ["UMBRA_GYM"] = "plain" if plain else "lean"
+        try:
+            self.env = gym.make(env_id, **kwargs) if num_envs == 1 else \
+                gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
+                             **kwargs)
+        finally:
+            if old is None:
+                del os.environ["UMBRA_GYM"]
+            else:
+                os.environ["UMBRA_GYM"] = old
         self.vector = num_envs > 1
         self.env.reset(seed=0)
         self.env.action_space.seed(0)
@@ -115,8 +127,12 @@ def gym_variants() -> dict:
     """The Gymnasium API's rows (issue 23's targets): single and vector envs, random
     actions every step and held, generated levels."""
     return {
+        "Umbra-v0 warehouse single, sampled, plain": GymEnv("Umbra-v0", plain=True,
+                                                             level="warehouse"),
         "Umbra-v0 warehouse single, sampled": GymEnv("Umbra-v0", level="warehouse"),
         "Umbra-v0 warehouse single, held": GymEnv("Umbra-v0", held=True, level="warehouse"),
+        "Umbra-v0 warehouse vec 256, sampled, plain": GymEnv("Umbra-v0", 256, plain=True,
+                                                              level="warehouse"),
         "Umbra-v0 warehouse vec 256, sampled": GymEnv("Umbra-v0", 256, level="warehouse"),
         "Umbra-v0 warehouse vec 256, held": GymEnv("Umbra-v0", 256, held=True, level="warehouse"),
         # 5 s episodes, so that worlds reset (onto new levels) within the measurement.
