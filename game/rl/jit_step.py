@@ -63,47 +63,22 @@ def copy_rows_(src, out):
 
 
 @njit(**JIT)
-def after_advance(playing, rows, time0, lamp_rules, before, moved, a_look, a_goal, tables, scratch, out,
-                  view, obs):
+def after_advance(playing, rows, time0, lamp_rules, before, moved, a_look, a_goal, tables,
+                  scratch, out, view, obs):
     """Walk, lights, perception and decisions of B worlds after ``advance``, then their
     observations and rewards; returns :data:`DONE` or the code of where it stopped.
 
-    Parameters
-    ----------
-    playing : (B,) bool
-    rows : (B, 5) float
-        The input rows (the use key's column is read).
-    time0 : (B,) float
-        The batch's time (the step ends at ``time0 + dt``).
-    lamp_rules : tuple
-        ``darken, hear, switched, switch_noise, heard_sw``: whether a lamp may be off
-        (its light is left out), whether a switch was worked (guards within
-        ``switch_noise`` of a player whose ``switched`` (B,) is set hear it, as a
-        sprint), and a (B, G) work array.
-    before : tuple
-        The batch's ``guard_state, guard_pause, guard_wp, path_pts, path_len,
-        guard_sweep, guard_meter, guard_target, guard_searching, lamps_on, status,
-        frame``.
-    moved : tuple
-        ``advance``'s outputs ``ppos, pvel, stance, noise, gpos, heading, prog, timer,
-        d_look, d_goal`` (``gpos``, ``heading`` and ``timer`` are updated in place).
-    a_look, a_goal : (B, G) float
-        numpy's ``arctan2`` of ``d_look`` and ``d_goal``.
-    tables : tuple
-        ``guard_speed, cs, guards, lamps, cones, boxes, solids, body_lo, body_hi,
-        cos_view, visibility, exit_lo, exit_hi, repath_dist`` (the arena's kernel tables).
-    scratch : tuple
-        Work arrays ``ended, e, pend, want, los, close_d, pend2, becomes, repath,
-        give_up, apex, axis, points`` (overwritten).
-    out : tuple
-        The next batch's new arrays ``pause, wp, sweep, yaw, ept, exposure, sees, heard,
-        meter, target, searching, new_state, status, path_len, frame, time, use`` (the
-        last: the use key held, ``rows[:, 4] > 0.5``).
-    view : tuple
-        The observer's 18 static arguments of ``observe_all`` and ``stepped,
-        max_steps, terms, dt``.
-    obs : tuple
-        ``observe_all``'s outputs (observation rows, reward, terminated, truncated).
+    ``playing`` (B,) bool; ``rows`` (B, 5) the inputs (the use column is read);
+    ``time0`` (B,) the batch's time; ``a_look``, ``a_goal`` (B, G) numpy's ``arctan2``
+    of ``advance``'s look and goal vectors. The tuples, in the order unpacked below:
+    ``lamp_rules`` (whether a lamp may be off, whether a switch was worked, who worked
+    it, its noise's radius, a work array); ``before`` (the batch's arrays read);
+    ``moved`` (``advance``'s outputs; ``gpos``, ``heading`` and ``timer`` are updated in
+    place); ``tables`` (the arena's kernel tables and ``REPATH_DIST``); ``scratch``
+    (work arrays, overwritten); ``out`` (the next batch's new arrays; ``use`` is
+    ``rows[:, 4] > 0.5``); ``view`` (the observer's 18 static arguments of
+    ``observe_all``, then ``stepped``, ``max_steps``, the reward terms and ``dt``);
+    ``obs`` (``observe_all``'s outputs).
     """
     state0, pause0, wp0, path_pts, path_len0, sweep0, meter0, target0, searching0, \
         lamps_on, status0, frame0 = before
@@ -135,13 +110,8 @@ def after_advance(playing, rows, time0, lamp_rules, before, moved, a_look, a_goa
     sense(playing, state0, meter0, gpos, ppos, points, ept, want, los, close_d, stance, noise,
           visibility, cs, sees, heard, meter)
     if hear and gpos.shape[1]:   # a switch is heard like a sprint (compiled.step.perceive)
-        heard_(gpos, ppos, switched, switch_noise, heard_sw)
-        B, G = heard_sw.shape
-        for b in range(B):
-            for g in range(G):
-                if heard_sw[b, g]:
-                    heard[b, g] = True
-                    meter[b, g] = max_(meter[b, g], cs[0].suspicious_at)
+        hear_switch_(gpos, ppos, switched, switch_noise, cs[0].suspicious_at, heard_sw, heard,
+                     meter)
     copy_rows_(target0, target)
     copy_rows_(searching0, searching)
     becomes[:] = False
@@ -154,25 +124,53 @@ def after_advance(playing, rows, time0, lamp_rules, before, moved, a_look, a_goa
         return PATHS
     copy_rows_(path_len0, path_len)
     if any_b:   # a guard turning suspicious drops its path (Events.clear)
-        B, G = becomes.shape
-        for b in range(B):
-            for g in range(G):
-                if becomes[b, g]:
-                    path_len[b, g] = 0
+        clear_paths_(becomes, path_len)
     if any_r and repath_needed_(playing, repath, path_pts, path_len, wp, gpos, target,
                                 repath_dist):
         return PATHS
     for b in range(len(frame)):
         frame[b] = frame0[b] + 1
+    observe_next_(ppos, pvel, gpos, heading, new_state, meter, yaw, stance, exposure, lamps_on,
+                  playing, apex, axis, status0, status, frame, view, obs)
+    return DONE
+
+
+@njit(**JIT)
+def hear_switch_(gpos, ppos, switched, radius, suspicious_at, heard_sw, heard, meter):
+    """Guards within ``radius`` of a player who worked a switch hear it: heard, and the
+    meter at least ``suspicious_at`` (:func:`umbra.game.world.compiled.step.perceive`)."""
+    heard_(gpos, ppos, switched, radius, heard_sw)
+    B, G = heard_sw.shape
+    for b in range(B):
+        for g in range(G):
+            if heard_sw[b, g]:
+                heard[b, g] = True
+                meter[b, g] = max_(meter[b, g], suspicious_at)
+
+
+@njit(**JIT)
+def clear_paths_(becomes, path_len):
+    """A guard turning suspicious drops its path
+    (:meth:`umbra.game.world.compiled.events.Events.clear`)."""
+    B, G = becomes.shape
+    for b in range(B):
+        for g in range(G):
+            if becomes[b, g]:
+                path_len[b, g] = 0
+
+
+@njit(**JIT)
+def observe_next_(ppos, pvel, gpos, heading, state, meter, yaw, stance, exposure, lamps_on,
+                  lit, apex, axis, status0, status, frame, view, obs):
+    """:func:`umbra.game.rl.jit_observe.observe_all` of the next batch (its guards'
+    lamps as the step placed them), with the observer's ``view`` and outputs ``obs``."""
     alert_at, lo, cell, shape, half, light_h, occ, light_r, cs1, guards1, cones1, solids1, \
         n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light, stepped, max_steps, \
         terms, dt_obs = view
     player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated, truncated = obs
-    observe_all(ppos, pvel, gpos, heading, new_state, meter, yaw, stance, exposure, lamps_on,
+    observe_all(ppos, pvel, gpos, heading, state, meter, yaw, stance, exposure, lamps_on,
                 alert_at, lo, cell, shape, half, light_h, occ, light_r, cs1, guards1, cones1,
                 solids1, n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light,
-                playing, apex, axis, True, status0, status, frame, stepped, max_steps, terms,
-                dt_obs,
-                player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated,
+                lit, apex, axis, True, status0, status, frame, stepped, max_steps, terms,
+                dt_obs, player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated,
                 truncated)
-    return DONE

@@ -131,6 +131,7 @@ class FlatDict(spaces.Dict):
 
 def batched(space: FlatDict, n: int) -> FlatDict:
     """``space`` for ``n`` environments: each subspace batched as
-    :func:`gymnasium.vector.utils.batch_space` batches it, seeded with a copy of ``space``'s generator (as ``batch_space`` seeds)."""
+    :func:`gymnasium.vector.utils.batch_space` batches it, seeded with a copy of
+    ``space``'s generator (as ``batch_space`` seeds)."""
     sub = {k: batch_space(sp, n) for k, sp in space.spaces.items()}
     return FlatDict(sub, seed=deepcopy(space.np_random))

@@ -87,7 +87,8 @@ class UmbraVectorEnv(VectorEnv):
             after, lamps = step_batch(before, rows, active=stepping), None
         if self._autoreset.any():
             fresh = [self._draw(i) for i in np.nonzero(self._autoreset)[0]]
-            after = reset_where(after, self._autoreset, fresh, made_from=before)
+            after = reset_where(after, self._autoreset, fresh,
+                                made_from=before if self.lean else None)
         obs, r, terminated, truncated = self.observer.step(before, after, self.reward_terms, DT,
                                                            stepping, self.max_steps, lamps)
         self.batch = after
