@@ -139,3 +139,21 @@ def test_lean_vector_env_equals_the_plain_one(monkeypatch, level):
         _same_batches(plain.batch, lean.batch, t)
         ends += int(p[2].sum() + p[3].sum())
     assert ends >= 12   # every world ended at least once (1 s episodes)
+
+
+def test_arrays_still_held_are_never_written_again(monkeypatch):
+    """The fused step writes a set of output arrays again only once nothing holds them:
+    observations and batches kept by the caller stay as they were returned."""
+    _, lean = _envs(monkeypatch, "warehouse")
+    lean.reset(seed=0)
+    rng = np.random.default_rng(4)
+    kept = []
+    for t in range(40):
+        a = {"move": rng.uniform(-1, 1, 2).astype(np.float32), "stance": 0, "use": 0}
+        obs, *_ = lean.step(a)
+        kept.append(({k: v.copy() for k, v in obs.items()}, obs, lean.batch,
+                     lean.batch.player_pos.copy()))
+    for copy, obs, batch, pos in kept:
+        assert all(np.array_equal(copy[k], obs[k]) for k in obs)
+        assert np.array_equal(batch.player_pos, pos)
+    assert len({id(o["patch"].base) for _, o, _, _ in kept}) == len(kept)

@@ -16,6 +16,8 @@ batched step's, bit for bit (``tests/test_gym_fused.py``).
 
 from __future__ import annotations
 
+from sys import getrefcount
+
 import numpy as np
 from numba import typeof
 
@@ -28,6 +30,16 @@ from umbra.game.world.compiled.tables import kernels_of
 from umbra.game.world.guards import REPATH_DIST
 
 E = np.empty
+
+
+def _counts(parts: tuple) -> list:
+    """``sys.getrefcount`` of every array of ``parts`` (a tuple of tuples of arrays)."""
+    return [getrefcount(a) for part in parts for a in part]
+
+
+# The count of an array only its tuple holds, as _counts sees it (measured, not assumed:
+# the interpreter's own references during the call differ between versions).
+_FREE = _counts(((np.empty(1),),))[0]
 
 
 class Direct:
@@ -83,6 +95,8 @@ class FusedStep:
         self._no_switch = np.zeros(1, bool)   # the lamp rules' unused (B,) argument
         self._advance, self._after = Direct(advance), Direct(after_advance)
         self._last, self._checked = None, (None, None)
+        self._ring: dict[int, list] = {}
+        self._turn = 0
 
     def _work(self, B: int) -> tuple:
         """The work arrays of B worlds (never part of a result: reused every step)."""
@@ -141,6 +155,36 @@ class FusedStep:
             self._checked = (p, on)
         return ok
 
+    def _new_outputs(self, B: int) -> tuple:
+        G, N = self.G, self.N
+        return ((E((B, 2)), E((B, 2)), E(B, np.int8), E(B, bool), E((B, G, 2)), E((B, G)),
+                 E((B, G)), E((B, G))),
+                (E((B, G)), E((B, G), np.int64), E((B, G)), E((B, G)), E((B, 3)), E(B),
+                 E((B, G), bool), E((B, G), bool), E((B, G)), E((B, G, 2)), E((B, G), bool),
+                 E((B, G), np.int8), E(B, np.int8), E((B, G), np.int64), E(B, np.int64), E(B),
+                 E(B, bool)),
+                (E((B, 4), np.float32), E((B, G, 6), np.float32), E((B, 2, N, N), np.float32),
+                 E(B, np.int64), E((B, 1), np.float32), E((B, 2), np.float32),
+                 E((B, self.n_lamps, 3), np.float32), E(B), E(B, bool), E(B, bool)))
+
+    def _outputs(self, B: int) -> tuple:
+        """The arrays one step writes (the next batch's, the observation's): a set of two
+        steps ago when nothing else holds any of its arrays any more, else new ones.
+
+        A step's arrays are the next batch's and observation's, so they must not change
+        while anyone holds them; a set whose every array is referenced only by this
+        ring (``sys.getrefcount``: the ring's tuple and the call's argument) is held by no
+        batch, no observation and no view of one, and is written again instead of
+        allocating ~35 small arrays (a tenth of a step at one world)."""
+        ring = self._ring.get(B)
+        if ring is None:
+            ring = self._ring[B] = [None, None]
+        self._turn ^= 1
+        got = ring[self._turn]
+        if got is None or max(_counts(got)) > _FREE:
+            got = ring[self._turn] = self._new_outputs(B)
+        return got
+
     def step(self, b: WorldBatch, rows: np.ndarray):
         """``(next batch, observations, reward, terminated, truncated)`` of the step of
         every world of ``b`` under ``rows`` (B, 5), or None (nothing changed) where the
@@ -156,8 +200,8 @@ class FusedStep:
         K = self.K
         d_look, d_goal, a_look, a_goal, dy, dx, angles = work
         known = self._known(b)
-        ppos, pvel, stance, noise = E((B, 2)), E((B, 2)), E(B, np.int8), E(B, bool)
-        gpos, heading, prog, timer = E((B, G, 2)), E((B, G)), E((B, G)), E((B, G))
+        moved, out, obs = self._outputs(B)
+        ppos, pvel, stance, noise, gpos, heading, prog, timer = moved
         self._advance(known, playing, rows, b.player_pos, b.guard_pos, b.guard_heading,
                       b.guard_progress, b.guard_state, b.guard_timer, b.guard_searching,
                       b.guard_pause, b.guard_target, b.path_pts, b.path_len, b.guard_wp,
@@ -166,17 +210,10 @@ class FusedStep:
         # numpy's arctan2 on the same strided differences as the batched step (both
         # vectors in one call: the same loop over the same strides).
         np.arctan2(dy, dx, out=angles)
-        out = (E((B, G)), E((B, G), np.int64), E((B, G)), E((B, G)), E((B, 3)), E(B),
-               E((B, G), bool), E((B, G), bool),
-               E((B, G)), E((B, G, 2)), E((B, G), bool), E((B, G), np.int8), E(B, np.int8),
-               E((B, G), np.int64), E(B, np.int64), E(B), E(B, bool))
-        obs = (E((B, 4), np.float32), E((B, G, 6), np.float32), E((B, 2, N, N), np.float32),
-               E(B, np.int64), E((B, 1), np.float32), E((B, 2), np.float32),
-               E((B, self.n_lamps, 3), np.float32), E(B), E(B, bool), E(B, bool))
         before = (b.guard_state, b.guard_pause, b.guard_wp, b.path_pts, b.path_len,
                   b.guard_sweep, b.guard_meter, b.guard_target, b.guard_searching, on, b.status,
                   b.frame)
-        moved = (ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal)
+        moved = moved + (d_look, d_goal)
         if self._after(known, playing, rows, b.time, lamp_rules, before, moved, a_look, a_goal,
                        self.tables, scratch, out, view, obs) != DONE:
             return None
