@@ -14,7 +14,6 @@ path; the caller then runs the batched step (:mod:`umbra.game.rl.fused`).
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 from umbra.game.rl.jit_observe import observe_all
