@@ -25,9 +25,11 @@ try:
 except ImportError as exc:   # pragma: no cover - the optional extra is missing
     raise ImportError("umbra.game.rl needs gymnasium: pip install 'umbra[rl]'") from exc
 
+from umbra.game.rl.fused import FusedStep
 from umbra.game.rl.observe import Reward, checked_rows, observer_of
+from umbra.game.rl.spaces import lean
 from umbra.game.sim.episodes import load_arena
-from umbra.game.world.update import new_batch, step_batch
+from umbra.game.world.update import new_batch, reset_where, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
 
 
@@ -79,16 +81,19 @@ class UmbraEnv(gym.Env):
         self.reward_terms = Reward.of(reward)
         self.max_steps = int(round(max_seconds / DT))
         self.patch, self.cell = patch, cell
+        self.lean = lean()
         self.use_arena(resolve(level))
-        self.observation_space, self.action_space = self.observer.spaces()
+        self.observation_space, self.action_space = self.observer.spaces(flat=self.lean)
         self.size = (int(width), int(height))
-        self.batch = None
+        self.batch = self._template = None
         self._gl = None
 
     def use_arena(self, arena) -> None:
         """Play ``arena`` from the next reset on (``Umbra-Procgen-v0`` swaps levels)."""
         self.arena = arena
         self.observer = observer_of(arena, self.patch, self.cell)
+        self._fused = FusedStep(self.observer, self.reward_terms.terms, self.max_steps, DT) \
+            if self.lean else None
 
     # -- gymnasium API ----------------------------------------------------------------
     def reset(self, *, seed=None, options=None):
@@ -97,18 +102,35 @@ class UmbraEnv(gym.Env):
             raise ValueError(f"UmbraEnv.reset takes no options, got {sorted(options)}")
         world_seed = check_seed(seed) if seed is not None else \
             int(self.np_random.integers(0, MAX_SEED, endpoint=True))
-        self.batch = new_batch(self.arena, [world_seed])
+        self.batch = self._fresh(world_seed)
         self._camera = None
         return self._obs(), self._info()
+
+    def _fresh(self, world_seed: int):
+        """The fresh world of ``world_seed``: :func:`~umbra.game.world.update.new_batch`,
+        or (lean) the first reset's world with its seed's rows written in by
+        :func:`~umbra.game.world.update.reset_where` (the same bits, without building
+        a world and evaluating its lights: ~10x cheaper)."""
+        if not self.lean:
+            return new_batch(self.arena, [world_seed])
+        t = self._template
+        if t is None or t.arena is not self.arena:
+            self._template = new_batch(self.arena, [world_seed])
+            return self._template
+        return reset_where(t, _ONE, [world_seed])
 
     def step(self, action):
         if self.batch is None:
             raise RuntimeError("call reset() before step()")
         rows = checked_rows(action)
         before = self.batch
-        self.batch = step_batch(before, rows)
-        obs, r, term, trunc = self.observer.step(before, self.batch, self.reward_terms, DT, _ONE,
-                                                 self.max_steps)
+        done = self._fused.step(before, rows) if self._fused is not None else None
+        if done is None:   # the batched step (every step where UMBRA_GYM=plain)
+            self.batch = step_batch(before, rows)
+            obs, r, term, trunc = self.observer.step(before, self.batch, self.reward_terms, DT,
+                                                     _ONE, self.max_steps)
+        else:
+            self.batch, obs, r, term, trunc = done
         return _first(obs), float(r[0]), bool(term[0]), bool(trunc[0]), self._info()
 
     def _obs(self):

@@ -144,18 +144,22 @@ class Observer:
         return self._run(b, None, None, None, 0)[0]
 
     def step(self, before: WorldBatch, after: WorldBatch, cfg: Reward, dt: float, stepped,
-             max_steps: int):
+             max_steps: int, lamps=None):
         """(observations of ``after``, reward (B,), terminated (B,), truncated (B,)) of
         the step ``before -> after`` in one kernel call: :meth:`observe` and
-        :func:`step_outcome`'s numbers."""
-        return self._run(after, before, cfg, np.asarray(stepped, bool), max_steps, dt)
+        :func:`step_outcome`'s numbers. ``lamps``: ``(lit (B,), apex, axis (B, G, 3))``,
+        the guards' lamps the step placed in the worlds ``lit`` marks
+        (:func:`umbra.game.world.compiled.step.step_batch_lights`), used as they are
+        (the same numbers; the others are placed again)."""
+        return self._run(after, before, cfg, np.asarray(stepped, bool), max_steps, dt, lamps)
 
-    def _run(self, b: WorldBatch, before, cfg, stepped, max_steps: int, dt: float = 0.0):
+    def _run(self, b: WorldBatch, before, cfg, stepped, max_steps: int, dt: float = 0.0,
+             lamps=None):
         from umbra.game.rl.jit_observe import observe_all
 
-        if self._static is None:
-            self._static = self._tables()
         B, G, N, L = len(b), self.arena.n_guards, self.patch, len(self.has_switch)
+        if lamps is None:
+            lamps = (np.zeros(B, bool), np.empty((B, G, 3)), np.empty((B, G, 3)))
         obs = {"player": np.empty((B, 4), np.float32), "stance": np.empty(B, np.int64),
                "exposure": np.empty((B, 1), np.float32),
                "guards": np.empty((B, G, 6), np.float32),
@@ -165,16 +169,22 @@ class Observer:
         score = before is not None
         observe_all(b.player_pos, b.player_vel, b.guard_pos, b.guard_heading, b.guard_state,
                     b.guard_meter, b.guard_yaw, b.player_stance, b.exposure, b.lamps_on,
-                    *self._static, score, (before if score else b).status, b.status, b.frame,
+                    *self.static(), *lamps, score, (before if score else b).status, b.status,
+                    b.frame,
                     stepped if score else _NO_STEP, int(max_steps),
                     cfg.terms if score else _NO_TERMS, float(dt), obs["player"],
                     obs["guards"], obs["patch"], obs["stance"], obs["exposure"], obs["exit"],
                     obs["lamps"], r, term, trunc)
         return obs, r, term, trunc
 
-    def _tables(self) -> tuple:
-        """The kernel's static arguments (built at the first observation: the kernels'
+    def static(self) -> tuple:
+        """``observe_all``'s 18 static arguments (built at the first call: the kernels'
         tables of the arena and this observer's rasters)."""
+        if self._static is None:
+            self._static = self._tables()
+        return self._static
+
+    def _tables(self) -> tuple:
         from umbra.game.world.compiled.tables import kernels_of
 
         K = kernels_of(self.arena)
@@ -183,9 +193,13 @@ class Observer:
                 K.cones, K.solids, K.n_lamps, self.exit_centre, self.switch_xz, self.has_switch,
                 self.switch_lamps, self.lamp_light)
 
-    def spaces(self):
-        """(observation space, action space) of one world."""
+    def spaces(self, flat: bool = True):
+        """(observation space, action space) of one world; ``flat``: the action space is
+        a :class:`umbra.game.rl.spaces.FlatDict` (one-call ``sample()``), else
+        gymnasium's ``Dict``."""
         from gymnasium import spaces
+
+        from umbra.game.rl.spaces import FlatDict
 
         level, T = self.arena.level, self.arena.tuning
         G, N = self.arena.n_guards, self.patch
@@ -213,7 +227,7 @@ class Observer:
                                 dtype=f32),
             "lamps": spaces.Box(llo, lhi, dtype=f32),
         })
-        act = spaces.Dict({"move": spaces.Box(-1.0, 1.0, (2,), f32), "stance": spaces.Discrete(3),
+        act = (FlatDict if flat else spaces.Dict)({"move": spaces.Box(-1.0, 1.0, (2,), f32), "stance": spaces.Discrete(3),
                            "use": spaces.Discrete(2)})
         return obs, act
 
@@ -267,6 +281,9 @@ def checked_rows(action, n: int | None = None) -> np.ndarray:
     return action_rows(move, stance, use)
 
 
+_INTS = (int, np.int64, np.int32)   # integer types _one_row takes without more checks
+
+
 def _one_row(action) -> np.ndarray | None:
     """:func:`action_rows` of one well-formed action in plain Python (a step of one
     world is a few microseconds of numpy calls otherwise); None for anything unusual,
@@ -274,6 +291,15 @@ def _one_row(action) -> np.ndarray | None:
     try:
         move, stance, use = action["move"], action["stance"], action.get("use", 0)
     except KeyError:
+        return None
+    # A sample's own types (a float array and two integers): the fewest checks.
+    if type(stance) in _INTS and type(use) in _INTS and type(move) is np.ndarray \
+            and move.shape == (2,) and move.dtype.kind == "f":
+        s, u = int(stance), int(use)
+        mx, mz = move.tolist()
+        if 0 <= s <= 2 and 0 <= u <= 1 and math.isfinite(mx) and math.isfinite(mz):
+            return np.array([[min(max(mx, -1.0), 1.0), min(max(mz, -1.0), 1.0),
+                              float(s == 2), float(s == 1), float(u)]])
         return None
     if isinstance(use, np.ndarray):
         if use.shape not in ((), (1,)):

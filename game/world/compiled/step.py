@@ -328,6 +328,26 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None) -> W
     -------
     WorldBatch
     """
+    return step_batch_lights(batch, inputs, dt, active, every_lamp=False)[0]
+
+
+def step_batch_lights(batch: WorldBatch, inputs=None, dt: float = DT, active=None,
+                      every_lamp: bool = True):
+    """:func:`step_batch`, and the guards' lamps it placed, for an observation of the
+    next batch that would place them again (:mod:`umbra.game.rl.observe`).
+
+    ``every_lamp``: also place the lamps the culled light stage skipped (guards far from
+    the player), so that every returned lamp is placed; False leaves them NaN (what
+    :func:`step_batch` needs, which discards them).
+
+    Returns
+    -------
+    WorldBatch
+        :func:`step_batch`'s result.
+    tuple or None
+        ``(stepped (B,), apex (B, G, 3), unit axis (B, G, 3))``: the lamps of the worlds
+        that stepped, at their new poses (other rows undefined); None where none stepped.
+    """
     inp = check_actions(inputs, len(batch))
     if not dt > 0 or not np.isfinite(dt):
         raise ValueError(f"dt must be finite and > 0, got {dt}")
@@ -335,13 +355,18 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None) -> W
     if active is not None:
         playing = playing & np.asarray(active, bool)
     if not playing.any():
-        return batch
+        return batch, None
     dt = float(dt)
     time = batch.time + dt
     moved = move(batch, inp, dt, playing)
     lit = lights(batch, moved, time, dt, playing)
     sensed = perceive(batch, moved, lit, dt, playing)
-    return events(batch, moved, lit, sensed, time, dt, playing)
+    after = events(batch, moved, lit, sensed, time, dt, playing)
+    K = kernels_of(batch.arena)
+    if every_lamp and K.cull:   # far guards' lamps were culled (NaN); an observation reads all
+        sight_kernels.place_rest(playing, moved.guard_pos, moved.guard_heading, lit.guard_yaw,
+                                 K.constants(DT), K.guards, K.solids, lit.apex, lit.axis)
+    return after, (playing, lit.apex, lit.axis)
 
 
 def fresh_lights(batch: WorldBatch) -> WorldBatch:
