@@ -315,3 +315,30 @@ def test_sound_without_a_device_is_silent_and_raises_nothing(driver, enabled):
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
     assert r.returncode == 0 and "Traceback" not in r.stderr
     assert r.stdout.split()[-2:] == [str(enabled), str(enabled)]
+
+
+def _menu_pixels(menu, size=(960, 540)):
+    pygame = pytest.importorskip("pygame")
+    from umbra.game.view.menu import draw_menu
+
+    pygame.font.init()
+    surf = pygame.Surface(size, pygame.SRCALPHA)
+    draw_menu(surf, (pygame.font.Font(None, 24), pygame.font.Font(None, 44)), menu, size)
+    return np.transpose(pygame.surfarray.array3d(surf), (1, 0, 2)).astype(int)
+
+
+def test_settings_key_table_fits_above_the_footer_with_every_row(menu):
+    main = _menu_pixels(menu)
+    menu.open("settings")
+    settings = _menu_pixels(menu)
+    h = settings.shape[0]
+    # The footer's key hint is drawn alone: its band is the main page's, pixel for pixel.
+    assert np.array_equal(settings[h - 30:], main[h - 30:])
+    # Between the last setting (Back) and the footer: the table's header and a line per
+    # key_list row, each a separate run of text rows.
+    _, y, _, rh = menu.rects[-1]
+    text = (settings[y + rh:h - 30].max(axis=2) > 120).any(axis=1)
+    runs = int(text[0]) + int(np.count_nonzero(text[1:] & ~text[:-1]))
+    from umbra.game.view.gamepad import key_list
+
+    assert runs == len(key_list()) + 1

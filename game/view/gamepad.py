@@ -67,16 +67,17 @@ class Gamepad:
         return out
 
 
-def key_list() -> list[tuple[str, str]]:
-    """(action, keys) rows for the Settings screen's key list: keyboard, mouse, pad."""
-    return [("move", "W A S D / arrows / left stick, d-pad"),
-            ("sneak", "Ctrl or C / X (hold)"),
-            ("sprint", "Shift / Y (hold): loud, see the ring"),
-            ("turn camera", "Z / X / LB RB, right stick, mouse drag"),
-            ("use a lamp switch", "E / A"),
-            ("restart", "R"),
-            ("pause, back", "Esc / B, Start"),
-            ("confirm", "Enter / A, mouse click"),
-            ("mute", "M / Back"),
-            ("sight outlines", "V"),
-            ("screenshot", "F12")]
+def key_list() -> list[tuple[str, str, str]]:
+    """(action, keyboard and mouse, gamepad) rows for the Settings screen's key table.
+
+    Keyboard and pad keys sit in columns of their own because the same letters mean
+    different things on each (X sneaks on a pad, turns the camera on the keyboard)."""
+    return [("move", "W A S D / arrows", "left stick, d-pad"),
+            ("sneak (hold)", "Ctrl or C", "X"),
+            ("sprint (hold, loud)", "Shift", "Y"),
+            ("turn camera", "Z / X, mouse drag", "LB / RB, right stick"),
+            ("use a lamp switch", "E", "A"),
+            ("confirm", "Enter, mouse click", "A"),
+            ("pause, back", "Esc", "B, Start"),
+            ("mute", "M", "Back"),
+            ("restart / sight outlines / screenshot", "R / V / F12", "")]

@@ -197,27 +197,55 @@ def draw_menu(surface, fonts, menu: Menu, size, warnings=()) -> None:
         if it.value:
             v = small.render(it.value, True, (200, 190, 160) if it.enabled else (120, 115, 105))
             surface.blit(v, (x0 + col_w - v.get_width() - 12, y + (row - 22) // 2))
+    y = y0 + len(items) * row + 14
+    footer_top = h - 26
+    if menu.page == "settings":
+        y = _draw_key_table(surface, small, w, y, footer_top)
     lines = []
     sel = items[menu.index] if items else None
     if sel is not None and sel.note:
         lines.append(sel.note)
     if menu.page == "levels":
         lines.append(f"your own levels: put .toml files in {menu.user_dir}")
-    if menu.page == "settings":
-        lines += [f"{a}: {k}" for a, k in key_list()]
     if menu.message:
         lines.append(menu.message)
     lines += list(warnings)[-2:]
-    y = y0 + len(items) * row + 14
     for line in lines:
-        if y > h - 24:
+        if y + LINE_H > footer_top:      # never over the footer's key hint
             break
         t = small.render(line, True, (190, 180, 160))
         surface.blit(t, (max(8, w // 2 - t.get_width() // 2), y))
         y += 22
     hint = small.render("arrows / stick: choose   Enter / A: select   left / right: change   Esc / B: back",
                         True, (140, 132, 118))
-    surface.blit(hint, (max(8, w // 2 - hint.get_width() // 2), h - 26))
+    surface.blit(hint, (max(8, w // 2 - hint.get_width() // 2), footer_top))
+
+
+LINE_H = 18
+"""Height of one line of the small font (pygame's default font at 24 px)."""
+
+
+def _draw_key_table(surface, font, w, y, bottom) -> int:
+    """The Settings page's key table (action, keyboard, gamepad columns) from ``y``,
+    rows that would reach ``bottom`` left out; returns the y below it."""
+    rows = [("", "keyboard", "gamepad")] + key_list()
+    col_a = max(font.size(r[0])[0] for r in rows)
+    col_k = max(font.size(r[1])[0] for r in rows)
+    col_p = max(font.size(r[2])[0] for r in rows)
+    gap = 24
+    x0 = max(8, w // 2 - (col_a + col_k + col_p + 2 * gap) // 2)
+    xs = (x0 + col_a, x0 + col_a + gap, x0 + col_a + col_k + 2 * gap)
+    for i, (action, keys, pad) in enumerate(rows):
+        if y + LINE_H > bottom - 6:
+            break
+        head = i == 0
+        colour = (150, 142, 125) if head else (190, 180, 160)
+        a = font.render(action, True, colour)
+        surface.blit(a, (xs[0] - a.get_width(), y))     # actions right-aligned to the keys
+        surface.blit(font.render(keys, True, (150, 142, 125) if head else (225, 215, 190)), (xs[1], y))
+        surface.blit(font.render(pad, True, colour), (xs[2], y))
+        y += LINE_H
+    return y + 4
 
 
 def _background(surface, size) -> None:
