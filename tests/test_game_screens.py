@@ -342,3 +342,27 @@ def test_settings_key_table_fits_above_the_footer_with_every_row(menu):
     from umbra.game.view.gamepad import key_list
 
     assert runs == len(key_list()) + 1
+
+
+def test_a_long_briefing_is_wrapped_inside_the_window(monkeypatch):
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    pygame = pytest.importorskip("pygame")
+    pygame.font.init()
+    from umbra.game.view.hud import draw_hud
+
+    size = (960, 540)
+    fonts = (pygame.font.Font(None, 24), pygame.font.Font(None, 44))
+    w = new_world(Arena.from_level(load_level(ROOT / "levels" / "tutorial.toml")), seed=0)
+    briefing = load_campaign(campaign_path()).levels[0].briefing
+    assert fonts[1].size(briefing)[0] > size[0]          # too wide for one line
+    surf = pygame.Surface(size, pygame.SRCALPHA, 32)
+    draw_hud(surf, fonts, w, _above(w), size, view="final", message=briefing, error=None,
+             paused=False, fps=None)
+    alpha = np.transpose(pygame.surfarray.pixels_alpha(surf)).astype(int)
+    band = alpha[size[1] // 2 - 60:size[1] // 2 + 90]     # where a message sits
+    # The message's plates stop short of both edges ...
+    assert band[:, :20].max() == 0 and band[:, -20:].max() == 0
+    # ... and it takes two lines of the big font: two plates, each over 35 px tall.
+    rows = band[:, size[0] // 2] > 0
+    starts = np.flatnonzero(rows[1:] & ~rows[:-1])
+    assert len(starts) == 2 and rows.sum() > 70

@@ -359,13 +359,21 @@ def _draw_messages(surface, fonts, world, size, message, error, paused, banner=T
                  (f"in {world.time:.1f} s - R to play again", (230, 230, 230))]
     elif paused:
         lines = [("PAUSED", (230, 230, 230)), ("Esc to quit, any other key to resume", (230, 230, 230))]
+    wrap = None
     if message and not lines:
-        lines = [(message, (230, 230, 230))]
+        # A briefing is a sentence: broken to the window's width (two lines of the big
+        # font at most, else the small font) rather than cut at both edges.
+        from umbra.game.view.levelmap import wrap_text
+
+        wrap = wrap_text(big, message, w - 60)
+        if len(wrap) > 2:
+            wrap = wrap_text(small, message, w - 60)
+        lines = [(part, (230, 230, 230)) for part in wrap]
     # The camera keeps the player at the centre: an end's banner sits below it, so the
     # caught run's sight line (guard to player) stays in view.
     y = int(h * 0.68) if world.status in ("caught", "escaped") else h // 2 - 40
     for i, (text, colour) in enumerate(lines):
-        font = big if i == 0 else small
+        font = (big if len(wrap) <= 2 else small) if wrap else big if i == 0 else small
         r = font.render(text, True, colour)
         box = pygame.Rect(w // 2 - r.get_width() // 2 - 10, y - 4, r.get_width() + 20, r.get_height() + 8)
         pygame.draw.rect(surface, (0, 0, 0, 160), box, border_radius=6)
