@@ -359,7 +359,9 @@ def test_a_long_briefing_is_wrapped_inside_the_window(monkeypatch):
     draw_hud(surf, fonts, w, _above(w), size, view="final", message=briefing, error=None,
              paused=False, fps=None)
     alpha = np.transpose(pygame.surfarray.pixels_alpha(surf)).astype(int)
-    band = alpha[size[1] // 2 - 60:size[1] // 2 + 90]     # where a message sits
+    # The player is drawn at the centre: the message sits above it.
+    assert alpha[size[1] // 2 - 20:size[1] // 2 + 20, size[0] // 2 - 20:size[0] // 2 + 20].max() == 0
+    band = alpha[60:size[1] // 2 - 20]
     # The message's plates stop short of both edges ...
     assert band[:, :20].max() == 0 and band[:, -20:].max() == 0
     # ... and it takes two lines of the big font: two plates, each over 35 px tall.

@@ -342,6 +342,7 @@ def _draw_corner_text(surface, small, world, size, view, fps, extra) -> None:
 
 
 ERROR_LINES = 8   # lines of a reload error shown (after wrapping)
+MESSAGE_TOP = 84  # px: a message's top, below the exit marker at the top edge
 
 
 def _draw_messages(surface, fonts, world, size, message, error, paused, banner=True) -> None:
@@ -371,7 +372,10 @@ def _draw_messages(surface, fonts, world, size, message, error, paused, banner=T
         lines = [(part, (230, 230, 230)) for part in wrap]
     # The camera keeps the player at the centre: an end's banner sits below it, so the
     # caught run's sight line (guard to player) stays in view.
-    y = int(h * 0.68) if world.status in ("caught", "escaped") else h // 2 - 40
+    # A message (a briefing as the level starts) sits above the player, under the
+    # exit marker, so the player and the guards near it stay in view while it shows.
+    y = int(h * 0.68) if world.status in ("caught", "escaped") else \
+        max(MESSAGE_TOP, int(h * 0.16)) if wrap else h // 2 - 40
     for i, (text, colour) in enumerate(lines):
         font = (big if len(wrap) <= 2 else small) if wrap else big if i == 0 else small
         r = font.render(text, True, colour)
