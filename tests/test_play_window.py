@@ -520,3 +520,24 @@ def test_the_loading_screen_shows_the_stage_and_its_progress_and_answers_close(t
     assert abs(bar[rows[0]].sum() - 140) <= 2
     text = (np.abs(img - TEXT_COLOR).sum(axis=2) < 60)
     assert text[: rows[0] - 3].sum() > 100       # the stage line above the bar
+
+
+def test_an_aware_guard_behind_a_wall_does_not_pull_the_camera_into_it():
+    """Decoy, 13 s into the planner's run: the door guard walks to relight a lamp in the
+    next room (aware, so the camera leans toward it); the look point halfway there lay
+    inside the wall, the eye was pulled in after it and the frame was all wall. The look
+    point now stops where the player sees it: the player stays in the picture."""
+    from umbra.game.level import load_level
+    from umbra.game.view.camera import camera_occluders, follow_camera, look_target, start_yaw
+    from umbra.game.world import Arena
+
+    arena = Arena.from_level(load_level(ROOT / "levels" / "decoy.toml"))
+    lv, occ = arena.level, camera_occluders(arena)
+    player, guard = np.array([4.86, 10.36]), np.array([15.4, 3.3])
+    cam, _ = follow_camera(occ, player, start_yaw(lv), bounds=(lv.world_min, lv.world_max),
+                           ahead=np.zeros(2), focus=guard)
+    eye, head = np.array(cam.eye), look_target(player)
+    assert occ.segment_visible(head[None], eye[None])[0] > 0
+    assert eye[1] > 3.0                                  # above the walls, not inside one
+    px, front = project(head[None], cam, (960, 540))
+    assert front[0] and 0 < px[0, 0] < 960 and 0 < px[0, 1] < 540

@@ -68,6 +68,32 @@ def look_point(player_xz, ahead=None, focus=None) -> np.ndarray:
     return p
 
 
+def clear_look_point(occluders, player_xz, lp, samples: int = 12) -> np.ndarray:
+    """``lp`` pulled back toward the player to the last point the player's look height
+    sees: a look point inside a wall or behind one (the midpoint to an aware guard in
+    the next room) would leave the eye pulled into that wall and the player out of view.
+
+    Parameters
+    ----------
+    occluders : umbra.engine.occlusion occluders or None
+    player_xz, lp : (2,) arrays
+        The player's floor point and the wanted look point.
+    """
+    lp = np.asarray(lp, float)
+    if occluders is None:
+        return lp
+    p = np.asarray(player_xz, float)
+    t = np.linspace(0.0, 1.0, samples + 1)[1:]
+    pts = p + t[:, None] * (lp - p)
+    a = np.broadcast_to(look_target(p), (samples, 3))
+    b = np.column_stack([pts[:, 0], np.full(samples, CAMERA_LOOK_HEIGHT), pts[:, 1]])
+    vis = np.asarray(occluders.segment_visible(a, b)) > 0
+    if vis.all():
+        return lp
+    first = int(np.argmin(vis))
+    return p.copy() if first == 0 else p + 0.9 * t[first - 1] * (lp - p)
+
+
 # -- camera -----------------------------------------------------------------------------
 def desired_eye(player_xz, yaw: float, distance: float = CAMERA_DISTANCE,
                 height: float = CAMERA_HEIGHT) -> np.ndarray:
@@ -208,7 +234,7 @@ def follow_camera(occluders, player_xz, yaw: float, prev=None, dt: float = 1 / 6
         if prev is not None and len(prev) > 2:   # the look point glides, it does not jump
             a0 = 1.0 - np.exp(-CAMERA_SMOOTHING * 0.5 * dt)
             lp = prev[2] + a0 * (lp - prev[2])
-        player_xz = lp
+        player_xz = clear_look_point(occluders, player_xz, lp)
     want = desired_eye(player_xz, yaw)
     if bounds is not None:
         # Stay over the floor: behind the outer wall the view would be all wall. Pull
