@@ -368,3 +368,17 @@ def test_a_long_briefing_is_wrapped_inside_the_window(monkeypatch):
     rows = band[:, size[0] // 2] > 0
     starts = np.flatnonzero(rows[1:] & ~rows[:-1])
     assert len(starts) == 2 and rows.sum() > 70
+
+
+def test_escaping_the_campaigns_last_level_says_the_campaign_is_complete():
+    from umbra.game.view.results import campaign_place
+
+    campaign = load_campaign(campaign_path())
+    keys = campaign.keys()
+    assert campaign_place(campaign, keys[0]) == (True, False)
+    assert campaign_place(campaign, keys[-1]) == (False, True)
+    assert campaign_place(campaign, "/home/me/levels/mine.toml") == (False, False)
+    won = Result(keys[-1], "Stress", "escaped", 86.2, 0, 0.5, 0, None, True, campaign_done=True)
+    assert won.lines()[-1] == "campaign complete: every level escaped"
+    assert won.keys_line() == "R: retry   Esc / B: menu"
+    assert not any("campaign" in line for line in replace(won, campaign_done=False).lines())

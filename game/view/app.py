@@ -24,7 +24,7 @@ from umbra.game.view.hud import light_meter_fraction
 from umbra.game.view.level_hooks import LevelHooks, solo_hooks
 from umbra.game.view.menu import Menu, draw_menu
 from umbra.game.view.progress import ProgressStore, with_settings
-from umbra.game.view.results import Result, draw_results, result_key
+from umbra.game.view.results import Result, campaign_place, draw_results, result_key
 
 SCRIPT_IDLE_FRAMES = 300   # a scripted menu or results screen with no events left quits after this
 
@@ -234,13 +234,13 @@ class Game:
         best_before, beaten = self.progress.record_run(key, world.status, float(world.time))
         self.store.save(self.progress)
         g = catcher(world)
-        nxt = self.campaign.next_after(key)
+        has_next, last = campaign_place(self.campaign, key)
         r = Result(key=key, name=world.level.name, status=world.status, time=round(float(world.time), 4),
                    times_seen=stats.times_seen,
                    peak_light=round(light_meter_fraction(stats.peak_light, world.tuning), 4),
                    noises=stats.noises, best_before=best_before, beaten=beaten,
                    caught_by=caught_line(world, g) if world.status == "caught" and g >= 0 else "",
-                   has_next=nxt is not None)
+                   has_next=has_next, campaign_done=last and world.status == "escaped")
         self.runs[-1]["result"] = r.to_json()
         return r, last
 

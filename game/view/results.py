@@ -28,6 +28,7 @@ class Result:
     beaten: bool
     caught_by: str = ""       # "<guard> saw you from <d> m"
     has_next: bool = False
+    campaign_done: bool = False   # the campaign's last level escaped: nothing is left
 
     @property
     def best(self) -> float | None:
@@ -38,6 +39,8 @@ class Result:
                f"peak light {self.peak_light:.2f}", f"noise made {self.noises}"]
         if self.status == "escaped":
             out.append("new best time!" if self.beaten else f"best {self.best:.2f} s")
+            if self.campaign_done:
+                out.append("campaign complete: every level escaped")
         elif self.best_before is not None:
             out.append(f"best {self.best_before:.2f} s")
         if self.caught_by:
@@ -53,6 +56,15 @@ class Result:
                 "times_seen": self.times_seen, "peak_light": self.peak_light,
                 "noises": self.noises, "best_before": self.best_before, "beaten": self.beaten,
                 "caught_by": self.caught_by}
+
+
+def campaign_place(campaign, key: str) -> tuple[bool, bool]:
+    """(has_next, campaign_done) of an escape from level ``key``: a campaign level
+    with one after it, or the campaign's last (every level before it is finished,
+    which is what unlocked it). A level of the player's own has neither."""
+    in_campaign = campaign.index_of(key) is not None
+    has_next = campaign.next_after(key) is not None
+    return has_next, in_campaign and not has_next
 
 
 def result_key(result: Result, name: str) -> str | None:
