@@ -382,3 +382,44 @@ def test_escaping_the_campaigns_last_level_says_the_campaign_is_complete():
     assert won.lines()[-1] == "campaign complete: every level escaped"
     assert won.keys_line() == "R: retry   Esc / B: menu"
     assert not any("campaign" in line for line in replace(won, campaign_done=False).lines())
+
+
+def test_f12_and_m_in_the_pause_keep_the_game_paused():
+    """A screenshot of the pause, or muting while paused, used to resume the game."""
+    from umbra.game.view.session import Session
+
+    class Hooks:
+        keys = []
+
+        def on_key(self, session, name):
+            self.keys.append(name)
+
+    s = Session.__new__(Session)          # the key handling alone: no window
+    s.paused, s.pending_shot, s.hooks = True, False, Hooks()
+    assert s.key_down("f12") and s.paused and s.pending_shot
+    assert s.key_down("m") and s.paused and s.hooks.keys == ["m"]
+    assert s.key_down("w") and not s.paused          # any other key resumes
+    s.paused = True
+    assert s.key_down("escape") is False             # Esc again leaves
+
+
+def test_the_pause_says_esc_goes_back_to_the_menu_in_the_game(monkeypatch):
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    pygame = pytest.importorskip("pygame")
+    pygame.font.init()
+    from umbra.game.view.hud import draw_hud
+
+    size = (960, 540)
+    fonts = (pygame.font.Font(None, 24), pygame.font.Font(None, 44))
+    w = new_world(Arena.from_level(load_level(ROOT / "levels" / "tutorial.toml")), seed=0)
+    widths = {}
+    for leave in ("quit", "go back to the menu"):
+        surf = pygame.Surface(size, pygame.SRCALPHA, 32)
+        draw_hud(surf, fonts, w, _above(w), size, view="final", message=None, error=None,
+                 paused=True, fps=None, leave=leave)
+        alpha = np.transpose(pygame.surfarray.pixels_alpha(surf)).astype(int)
+        row = alpha[size[1] // 2 + 20]                     # through the line under PAUSED
+        widths[leave] = int(np.count_nonzero(row))
+    line = "Esc to {}, any other key to resume"
+    grow = fonts[0].size(line.format("go back to the menu"))[0] - fonts[0].size(line.format("quit"))[0]
+    assert widths["go back to the menu"] - widths["quit"] == pytest.approx(grow, abs=4)

@@ -186,7 +186,7 @@ class Game:
                             script=self.next_script(), screenshot_dir=self.opts.screenshot_dir,
                             seed=self.opts.seed, replay=replay,
                             steps_per_frame=self.opts.steps_per_frame if replay is not None else 1,
-                            exit_on_end=True, fps=fps)
+                            exit_on_end=True, fps=fps, leave="go back to the menu")
         settings = PRESETS[quality].with_(width=self.window.size[0], height=self.window.size[1])
         hooks = LevelHooks(self.sound, entry.hints if entry is not None else (),
                            lambda: self.progress.settings.mouse_sensitivity, self.toggle_mute)

@@ -142,7 +142,7 @@ def _blit_backed(surface, text, pos) -> None:
 
 def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | None,
              error: str | None, paused: bool, fps: float | None, extra: str | None = None,
-             show_sight: bool = False, banner: bool = True) -> None:
+             show_sight: bool = False, banner: bool = True, leave: str = "quit") -> None:
     """Draw the HUD into a pygame Surface with per-pixel alpha (cleared first).
 
     The light meter's number and bar are the same 0-1 value
@@ -151,7 +151,8 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
     ``show_sight`` adds each guard's floor outline of what it can see
     (:func:`sight_outline`); an off-screen exit gets a pointer at the window's edge; a
     lamp's switch in reach gets the use key's prompt (:func:`use_prompt`); ``banner``
-    False leaves out the CAUGHT / ESCAPED banner (the results screen's background).
+    False leaves out the CAUGHT / ESCAPED banner (the results screen's background);
+    ``leave`` is what Esc does from the pause ("quit", or "go back to the menu" in the game).
     """
     surface.fill((0, 0, 0, 0))
     small, big = fonts
@@ -168,7 +169,7 @@ def draw_hud(surface, fonts, world, camera, size, *, view: str, message: str | N
     _draw_awareness(surface, big, world, bars)
     _draw_corner_text(surface, small, world, size, view, fps, extra)
     _draw_use_prompt(surface, small, world, size)
-    _draw_messages(surface, fonts, world, size, message, error, paused, banner)
+    _draw_messages(surface, fonts, world, size, message, error, paused, banner, leave)
 
 
 def _draw_meter(surface, small, world, size) -> None:
@@ -345,7 +346,8 @@ ERROR_LINES = 8   # lines of a reload error shown (after wrapping)
 MESSAGE_TOP = 84  # px: a message's top, below the exit marker at the top edge
 
 
-def _draw_messages(surface, fonts, world, size, message, error, paused, banner=True) -> None:
+def _draw_messages(surface, fonts, world, size, message, error, paused, banner=True,
+                   leave="quit") -> None:
     """Caught / escaped (``banner``) / paused or a message (centre), a reload error (top left)."""
     import pygame
 
@@ -354,12 +356,13 @@ def _draw_messages(surface, fonts, world, size, message, error, paused, banner=T
     lines = []
     status = world.status if banner else None
     if status == "caught":
-        lines = [("CAUGHT", (240, 80, 60)), ("R to restart, Esc to quit", (230, 230, 230))]
+        lines = [("CAUGHT", (240, 80, 60)), (f"R to restart, Esc to {leave}", (230, 230, 230))]
     elif status == "escaped":
         lines = [("ESCAPED", (120, 230, 120)),
                  (f"in {world.time:.1f} s - R to play again", (230, 230, 230))]
     elif paused:
-        lines = [("PAUSED", (230, 230, 230)), ("Esc to quit, any other key to resume", (230, 230, 230))]
+        lines = [("PAUSED", (230, 230, 230)),
+                 (f"Esc to {leave}, any other key to resume", (230, 230, 230))]
     wrap = None
     if message and not lines:
         # A briefing is a sentence: broken to the window's width (two lines of the big

@@ -69,6 +69,7 @@ class PlayOptions:
     exit_on_end: bool = False          # quit END_HOLD_FRAMES frames after the episode ends
     watch: bool = False                # reload (as F5) when the level or a mesh file is saved
     fps: float = 30.0                  # adaptive internal resolution holds this (0: off)
+    leave: str = "quit"                # what Esc in the pause does, as the HUD says it
 
 
 END_HOLD_FRAMES = 12      # lock step: frames still drawn after the end (message, camera settles)
@@ -217,7 +218,12 @@ class Session:
         if self.paused:
             if name == "escape":
                 return False
-            self.paused = False
+            if name == "f12":              # a screenshot of the pause, still paused
+                self.pending_shot = True
+            elif name == "m" and self.hooks is not None:
+                self.hooks.on_key(self, name)   # mute without resuming
+            else:
+                self.paused = False
             return True
         if name == "escape":
             self.paused = True
@@ -370,7 +376,7 @@ class Session:
         draw_hud(self.hud.surface, self.hud.fonts, self.world, camera, self.size,
                  view=shown if shown == view else f"{view} (n/a)", message=msg, error=self.error,
                  paused=self.paused, fps=fps, extra=extra, show_sight=self.show_sight,
-                 banner=self.end_banner)
+                 banner=self.end_banner, leave=self.opts.leave)
         if self.hooks is not None:
             self.hooks.overlay(self, self.hud.surface, camera)
 
