@@ -71,6 +71,9 @@ def test_whole_game_flow_under_xvfb(tmp_path):
     assert log["screens"] == ["menu", "level:tutorial", "results", "level:granary", "results",
                               "level:granary", "menu"]
     assert log["sound"] is True and log["saved"] is True and log["warnings"] == []
+    # Not muted: the mixer played the tutorial's exit chime and the granary's alarm.
+    assert log["muted"] is False and log["sounds_played"]["exit"] == 1
+    assert log["sounds_played"]["alarm"] >= 1
     runs = log["runs"]
     # The window's worlds are the headless episodes' (same rows, same seed).
     assert runs[0]["final"]["status"] == "escaped" and runs[0]["final"]["frame"] == win.steps

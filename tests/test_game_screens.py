@@ -423,3 +423,15 @@ def test_the_pause_says_esc_goes_back_to_the_menu_in_the_game(monkeypatch):
     line = "Esc to {}, any other key to resume"
     grow = fonts[0].size(line.format("go back to the menu"))[0] - fonts[0].size(line.format("quit"))[0]
     assert widths["go back to the menu"] - widths["quit"] == pytest.approx(grow, abs=4)
+
+
+def test_the_sound_counts_what_it_plays_and_nothing_muted():
+    code = ("from umbra.game.view.sound import Sound\n"
+            "s = Sound()\n"
+            "s.play('alarm'); s.play('step_walk'); s.play('step_walk')\n"
+            "s.toggle_mute(); s.play('alarm')\n"
+            "print(sorted(s.played.items()))")
+    env = dict(os.environ, SDL_AUDIODRIVER="dummy", PYTHONPATH=str(ROOT))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
+    assert r.returncode == 0, r.stderr[-500:]
+    assert r.stdout.strip().splitlines()[-1] == "[('alarm', 1), ('step_walk', 2)]"

@@ -274,7 +274,8 @@ class Game:
         return {"screens": self.screens, "runs": self.runs, "screenshots": self.shots,
                 "progress": str(self.store.path), "saved": self.store.can_save,
                 "warnings": self.store.warnings, "sound": self.sound.enabled,
-                "sound_off_reason": self.sound.reason}
+                "sound_off_reason": self.sound.reason, "muted": self.sound.muted,
+                "volume": self.sound.volume, "sounds_played": dict(self.sound.played)}
 
     def close(self) -> None:
         self.sound.stop_ambience()

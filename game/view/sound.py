@@ -107,6 +107,7 @@ class Sound:
         self.reason = ""
         self.clips: dict = {}
         self.ambience = None
+        self.played: dict[str, int] = {}   # clips actually started, by name (the game's log)
         try:
             import pygame
 
@@ -138,6 +139,7 @@ class Sound:
         if ch is None:        # every channel busy: drop it
             return False
         ch.set_volume(min(1.0, left * self.master), min(1.0, right * self.master))
+        self.played[name] = self.played.get(name, 0) + 1
         return True
 
     def event(self, e, listener, yaw: float) -> bool:
