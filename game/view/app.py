@@ -234,13 +234,13 @@ class Game:
         best_before, beaten = self.progress.record_run(key, world.status, float(world.time))
         self.store.save(self.progress)
         g = catcher(world)
-        has_next, last = campaign_place(self.campaign, key)
+        has_next, final_level = campaign_place(self.campaign, key)
         r = Result(key=key, name=world.level.name, status=world.status, time=round(float(world.time), 4),
                    times_seen=stats.times_seen,
                    peak_light=round(light_meter_fraction(stats.peak_light, world.tuning), 4),
                    noises=stats.noises, best_before=best_before, beaten=beaten,
                    caught_by=caught_line(world, g) if world.status == "caught" and g >= 0 else "",
-                   has_next=has_next, campaign_done=last and world.status == "escaped")
+                   has_next=has_next, campaign_done=final_level and world.status == "escaped")
         self.runs[-1]["result"] = r.to_json()
         return r, last
 
