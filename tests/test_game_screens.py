@@ -435,3 +435,22 @@ def test_the_sound_counts_what_it_plays_and_nothing_muted():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
     assert r.returncode == 0, r.stderr[-500:]
     assert r.stdout.strip().splitlines()[-1] == "[('alarm', 1), ('step_walk', 2)]"
+
+
+def test_a_long_levels_list_scrolls_to_keep_the_selected_line_on_screen(menu, tmp_path):
+    (tmp_path / "levels").mkdir()
+    for i in range(14):                                 # a folder of the player's own levels
+        (tmp_path / "levels" / f"mine-{i:02d}.toml").write_text("")
+    menu.progress.record_run("tutorial", "escaped", 14.0)
+    menu.open("levels")
+    h, footer_top = 540, 540 - 26
+    for moves in (0, 3, 12, 20):
+        menu.open("levels")
+        for _ in range(moves):
+            menu.key("down")
+        _menu_pixels(menu)
+        drawn = [r for r in menu.rects if r[2] > 0]
+        assert len(drawn) < len(menu.items())          # it does not all fit: a window of it
+        assert all(y + rh <= footer_top for _, y, _, rh in drawn)
+        x, y, rw, rh = menu.rects[menu.index]
+        assert rw > 0 and menu.hit((x + 5, y + 5)) == menu.index

@@ -169,8 +169,6 @@ SUBTITLE = "stay in the dark"
 
 def draw_menu(surface, fonts, menu: Menu, size, warnings=()) -> None:
     """Paint the menu (background included) and set ``menu.rects`` for the mouse."""
-    import pygame
-
     w, h = size
     small, big = fonts
     _background(surface, size)
@@ -180,25 +178,17 @@ def draw_menu(surface, fonts, menu: Menu, size, warnings=()) -> None:
                        True, (170, 160, 140))
     surface.blit(sub, (w // 2 - sub.get_width() // 2, int(h * 0.12) + title.get_height() + 4))
     items = menu.items()
-    row = max(24, min(34, (h - 220) // max(1, len(items))))
     y0 = int(h * 0.12) + title.get_height() + 40
-    col_w = min(560, w - 40)
-    x0 = w // 2 - col_w // 2
-    menu.rects = []
-    for i, it in enumerate(items):
-        y = y0 + i * row
-        rect = (x0, y, col_w, row - 4)
-        menu.rects.append(rect)
-        sel = i == menu.index
-        if sel:
-            pygame.draw.rect(surface, (80, 70, 50, 210), rect, border_radius=5)
-        colour = (245, 235, 210) if it.enabled else (120, 115, 105)
-        surface.blit(small.render(it.label, True, colour), (x0 + 12, y + (row - 22) // 2))
-        if it.value:
-            v = small.render(it.value, True, (200, 190, 160) if it.enabled else (120, 115, 105))
-            surface.blit(v, (x0 + col_w - v.get_width() - 12, y + (row - 22) // 2))
-    y = y0 + len(items) * row + 14
     footer_top = h - 26
+    # Room for the list, keeping two note lines under it: a longer list (a folder of
+    # the player's own levels) scrolls to keep the selected line in view.
+    avail = footer_top - 14 - 2 * 22 - y0
+    row = max(24, min(34, avail // max(1, len(items))))
+    shown = max(1, min(len(items), avail // row))
+    first = min(max(0, menu.index - shown // 2), len(items) - shown)
+    _draw_items(surface, small, menu, items, (w // 2 - min(560, w - 40) // 2, y0, min(560, w - 40), row),
+                first, shown)
+    y = y0 + shown * row + 14
     if menu.page == "settings":
         y = _draw_key_table(surface, small, w, y, footer_top)
     lines = []
@@ -219,6 +209,36 @@ def draw_menu(surface, fonts, menu: Menu, size, warnings=()) -> None:
     hint = small.render("arrows / stick: choose   Enter / A: select   left / right: change   Esc / B: back",
                         True, (140, 132, 118))
     surface.blit(hint, (max(8, w // 2 - hint.get_width() // 2), footer_top))
+
+
+def _draw_items(surface, small, menu, items, box, first: int, shown: int) -> None:
+    """The menu's lines ``first`` .. ``first + shown`` in the column ``box`` = (x, y,
+    width, row height), a marker where more lie above or below; sets ``menu.rects``
+    (an empty rectangle for each line scrolled out, so the mouse cannot pick it)."""
+    import pygame
+
+    x0, y0, col_w, row = box
+    menu.rects = []
+    for i, it in enumerate(items):
+        if not first <= i < first + shown:
+            menu.rects.append((0, 0, 0, 0))
+            continue
+        y = y0 + (i - first) * row
+        rect = (x0, y, col_w, row - 4)
+        menu.rects.append(rect)
+        if i == menu.index:
+            pygame.draw.rect(surface, (80, 70, 50, 210), rect, border_radius=5)
+        colour = (245, 235, 210) if it.enabled else (120, 115, 105)
+        surface.blit(small.render(it.label, True, colour), (x0 + 12, y + (row - 22) // 2))
+        if it.value:
+            v = small.render(it.value, True, (200, 190, 160) if it.enabled else (120, 115, 105))
+            surface.blit(v, (x0 + col_w - v.get_width() - 12, y + (row - 22) // 2))
+    cx = x0 + col_w + 14
+    if first > 0:                       # more above
+        pygame.draw.polygon(surface, (200, 190, 160), [(cx - 6, y0 + 14), (cx + 6, y0 + 14), (cx, y0 + 4)])
+    if first + shown < len(items):      # more below
+        yb = y0 + shown * row - 4
+        pygame.draw.polygon(surface, (200, 190, 160), [(cx - 6, yb - 14), (cx + 6, yb - 14), (cx, yb - 4)])
 
 
 LINE_H = 18
