@@ -418,8 +418,10 @@ def test_the_pause_says_esc_goes_back_to_the_menu_in_the_game(monkeypatch):
         draw_hud(surf, fonts, w, _above(w), size, view="final", message=None, error=None,
                  paused=True, fps=None, leave=leave)
         alpha = np.transpose(pygame.surfarray.pixels_alpha(surf)).astype(int)
-        row = alpha[size[1] // 2 + 20]                     # through the line under PAUSED
-        widths[leave] = int(np.count_nonzero(row))
+        # Above the player at the centre, which stays in view ...
+        assert alpha[size[1] // 2 - 20:size[1] // 2 + 20, size[0] // 2 - 20:size[0] // 2 + 20].max() == 0
+        # ... the line under PAUSED: the widest plate there.
+        widths[leave] = int(np.count_nonzero(alpha[80:size[1] // 2 - 20], axis=1).max())
     line = "Esc to {}, any other key to resume"
     grow = fonts[0].size(line.format("go back to the menu"))[0] - fonts[0].size(line.format("quit"))[0]
     assert widths["go back to the menu"] - widths["quit"] == pytest.approx(grow, abs=4)

@@ -375,10 +375,10 @@ def _draw_messages(surface, fonts, world, size, message, error, paused, banner=T
         lines = [(part, (230, 230, 230)) for part in wrap]
     # The camera keeps the player at the centre: an end's banner sits below it, so the
     # caught run's sight line (guard to player) stays in view.
-    # A message (a briefing as the level starts) sits above the player, under the
-    # exit marker, so the player and the guards near it stay in view while it shows.
+    # A message (a briefing as the level starts) and the pause sit above the player,
+    # under the exit marker, so the player and the guards near it stay in view.
     y = int(h * 0.68) if world.status in ("caught", "escaped") else \
-        max(MESSAGE_TOP, int(h * 0.16)) if wrap else h // 2 - 40
+        max(MESSAGE_TOP, int(h * 0.16)) if wrap or paused else h // 2 - 40
     for i, (text, colour) in enumerate(lines):
         font = (big if len(wrap) <= 2 else small) if wrap else big if i == 0 else small
         r = font.render(text, True, colour)
