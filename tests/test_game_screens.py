@@ -456,3 +456,25 @@ def test_a_long_levels_list_scrolls_to_keep_the_selected_line_on_screen(menu, tm
         assert all(y + rh <= footer_top for _, y, _, rh in drawn)
         x, y, rw, rh = menu.rects[menu.index]
         assert rw > 0 and menu.hit((x + 5, y + 5)) == menu.index
+
+
+def test_a_wrapped_hints_lines_share_one_centre_clear_of_the_light_meter(monkeypatch):
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    pygame = pytest.importorskip("pygame")
+    pygame.font.init()
+    from umbra.game.view.level_hooks import draw_hint
+
+    size = (960, 540)
+    hint = load_campaign(campaign_path()).levels[0].hints[0].text
+    surf = pygame.Surface(size, pygame.SRCALPHA, 32)
+    draw_hint(surf, pygame.font.Font(None, 24), hint, size)
+    alpha = np.transpose(pygame.surfarray.pixels_alpha(surf)).astype(int)
+    rows = np.flatnonzero(alpha.any(axis=1))
+    assert len(rows) == 48                               # two plates of 24 rows, touching
+    plates = [rows[:24], rows[24:]]
+    centres = []
+    for band in plates:
+        cols = np.flatnonzero(alpha[band].any(axis=0))
+        assert cols[0] >= 280                            # clear of the light meter
+        centres.append((cols[0] + cols[-1]) / 2)
+    assert abs(centres[0] - centres[1]) <= 1

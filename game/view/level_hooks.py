@@ -77,8 +77,11 @@ def draw_hint(surface, font, text: str, size, cache=None) -> None:
         cache[key] = rendered
     lines = cache[key]
     y = h - 40 - 24 * len(lines)
+    # One centre for all the lines (the window's, or further right where the widest
+    # would reach the light meter), so a wrapped hint reads as one block.
+    cx = max(w // 2, 290 + max(t.get_width() for t in lines) // 2)
     for i, t in enumerate(lines):
-        x = max(290, w // 2 - t.get_width() // 2)
+        x = cx - t.get_width() // 2
         pygame.draw.rect(surface, (20, 30, 60, 200), (x - 10, y + 24 * i - 3, t.get_width() + 20, 24),
                          border_radius=5)
         surface.blit(t, (x, y + 24 * i))
