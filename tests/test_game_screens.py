@@ -315,3 +315,166 @@ def test_sound_without_a_device_is_silent_and_raises_nothing(driver, enabled):
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
     assert r.returncode == 0 and "Traceback" not in r.stderr
     assert r.stdout.split()[-2:] == [str(enabled), str(enabled)]
+
+
+def _menu_pixels(menu, size=(960, 540)):
+    pygame = pytest.importorskip("pygame")
+    from umbra.game.view.menu import draw_menu
+
+    pygame.font.init()
+    surf = pygame.Surface(size, pygame.SRCALPHA)
+    draw_menu(surf, (pygame.font.Font(None, 24), pygame.font.Font(None, 44)), menu, size)
+    return np.transpose(pygame.surfarray.array3d(surf), (1, 0, 2)).astype(int)
+
+
+def test_settings_key_table_fits_above_the_footer_with_every_row(menu):
+    main = _menu_pixels(menu)
+    menu.open("settings")
+    settings = _menu_pixels(menu)
+    h = settings.shape[0]
+    # The footer's key hint is drawn alone: its band is the main page's, pixel for pixel.
+    assert np.array_equal(settings[h - 30:], main[h - 30:])
+    # Between the last setting (Back) and the footer: the table's header and a line per
+    # key_list row, each a separate run of text rows.
+    _, y, _, rh = menu.rects[-1]
+    text = (settings[y + rh:h - 30].max(axis=2) > 120).any(axis=1)
+    runs = int(text[0]) + int(np.count_nonzero(text[1:] & ~text[:-1]))
+    from umbra.game.view.gamepad import key_list
+
+    assert runs == len(key_list()) + 1
+
+
+def test_a_long_briefing_is_wrapped_inside_the_window(monkeypatch):
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    pygame = pytest.importorskip("pygame")
+    pygame.font.init()
+    from umbra.game.view.hud import draw_hud
+
+    size = (960, 540)
+    fonts = (pygame.font.Font(None, 24), pygame.font.Font(None, 44))
+    w = new_world(Arena.from_level(load_level(ROOT / "levels" / "tutorial.toml")), seed=0)
+    briefing = load_campaign(campaign_path()).levels[0].briefing
+    assert fonts[1].size(briefing)[0] > size[0]          # too wide for one line
+    surf = pygame.Surface(size, pygame.SRCALPHA, 32)
+    draw_hud(surf, fonts, w, _above(w), size, view="final", message=briefing, error=None,
+             paused=False, fps=None)
+    alpha = np.transpose(pygame.surfarray.pixels_alpha(surf)).astype(int)
+    # The player is drawn at the centre: the message sits above it.
+    assert alpha[size[1] // 2 - 20:size[1] // 2 + 20, size[0] // 2 - 20:size[0] // 2 + 20].max() == 0
+    band = alpha[60:size[1] // 2 - 20]
+    # The message's plates stop short of both edges ...
+    assert band[:, :20].max() == 0 and band[:, -20:].max() == 0
+    # ... and it takes two lines of the big font: two plates, each over 35 px tall.
+    rows = band[:, size[0] // 2] > 0
+    starts = np.flatnonzero(rows[1:] & ~rows[:-1])
+    assert len(starts) == 2 and rows.sum() > 70
+
+
+def test_escaping_the_campaigns_last_level_says_the_campaign_is_complete():
+    from umbra.game.view.results import campaign_place
+
+    campaign = load_campaign(campaign_path())
+    keys = campaign.keys()
+    assert campaign_place(campaign, keys[0]) == (True, False)
+    assert campaign_place(campaign, keys[-1]) == (False, True)
+    assert campaign_place(campaign, "/home/me/levels/mine.toml") == (False, False)
+    won = Result(keys[-1], "Stress", "escaped", 86.2, 0, 0.5, 0, None, True, campaign_done=True)
+    assert won.lines()[-1] == "campaign complete: every level escaped"
+    assert won.keys_line() == "R: retry   Esc / B: menu"
+    assert not any("campaign" in line for line in replace(won, campaign_done=False).lines())
+
+
+def test_f12_and_m_in_the_pause_keep_the_game_paused():
+    """A screenshot of the pause, or muting while paused, used to resume the game."""
+    from umbra.game.view.session import Session
+
+    class Hooks:
+        keys = []
+
+        def on_key(self, session, name):
+            self.keys.append(name)
+
+    s = Session.__new__(Session)          # the key handling alone: no window
+    s.paused, s.pending_shot, s.hooks = True, False, Hooks()
+    assert s.key_down("f12") and s.paused and s.pending_shot
+    assert s.key_down("m") and s.paused and s.hooks.keys == ["m"]
+    assert s.key_down("w") and not s.paused          # any other key resumes
+    s.paused = True
+    assert s.key_down("escape") is False             # Esc again leaves
+
+
+def test_the_pause_says_esc_goes_back_to_the_menu_in_the_game(monkeypatch):
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    pygame = pytest.importorskip("pygame")
+    pygame.font.init()
+    from umbra.game.view.hud import draw_hud
+
+    size = (960, 540)
+    fonts = (pygame.font.Font(None, 24), pygame.font.Font(None, 44))
+    w = new_world(Arena.from_level(load_level(ROOT / "levels" / "tutorial.toml")), seed=0)
+    widths = {}
+    for leave in ("quit", "go back to the menu"):
+        surf = pygame.Surface(size, pygame.SRCALPHA, 32)
+        draw_hud(surf, fonts, w, _above(w), size, view="final", message=None, error=None,
+                 paused=True, fps=None, leave=leave)
+        alpha = np.transpose(pygame.surfarray.pixels_alpha(surf)).astype(int)
+        # Above the player at the centre, which stays in view ...
+        assert alpha[size[1] // 2 - 20:size[1] // 2 + 20, size[0] // 2 - 20:size[0] // 2 + 20].max() == 0
+        # ... the line under PAUSED: the widest plate there.
+        widths[leave] = int(np.count_nonzero(alpha[80:size[1] // 2 - 20], axis=1).max())
+    line = "Esc to {}, any other key to resume"
+    grow = fonts[0].size(line.format("go back to the menu"))[0] - fonts[0].size(line.format("quit"))[0]
+    assert widths["go back to the menu"] - widths["quit"] == pytest.approx(grow, abs=4)
+
+
+def test_the_sound_counts_what_it_plays_and_nothing_muted():
+    code = ("from umbra.game.view.sound import Sound\n"
+            "s = Sound()\n"
+            "s.play('alarm'); s.play('step_walk'); s.play('step_walk')\n"
+            "s.toggle_mute(); s.play('alarm')\n"
+            "print(sorted(s.played.items()))")
+    env = dict(os.environ, SDL_AUDIODRIVER="dummy", PYTHONPATH=str(ROOT))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
+    assert r.returncode == 0, r.stderr[-500:]
+    assert r.stdout.strip().splitlines()[-1] == "[('alarm', 1), ('step_walk', 2)]"
+
+
+def test_a_long_levels_list_scrolls_to_keep_the_selected_line_on_screen(menu, tmp_path):
+    (tmp_path / "levels").mkdir()
+    for i in range(14):                                 # a folder of the player's own levels
+        (tmp_path / "levels" / f"mine-{i:02d}.toml").write_text("")
+    menu.progress.record_run("tutorial", "escaped", 14.0)
+    menu.open("levels")
+    h, footer_top = 540, 540 - 26
+    for moves in (0, 3, 12, 20):
+        menu.open("levels")
+        for _ in range(moves):
+            menu.key("down")
+        _menu_pixels(menu)
+        drawn = [r for r in menu.rects if r[2] > 0]
+        assert len(drawn) < len(menu.items())          # it does not all fit: a window of it
+        assert all(y + rh <= footer_top for _, y, _, rh in drawn)
+        x, y, rw, rh = menu.rects[menu.index]
+        assert rw > 0 and menu.hit((x + 5, y + 5)) == menu.index
+
+
+def test_a_wrapped_hints_lines_share_one_centre_clear_of_the_light_meter(monkeypatch):
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    pygame = pytest.importorskip("pygame")
+    pygame.font.init()
+    from umbra.game.view.level_hooks import draw_hint
+
+    size = (960, 540)
+    hint = load_campaign(campaign_path()).levels[0].hints[0].text
+    surf = pygame.Surface(size, pygame.SRCALPHA, 32)
+    draw_hint(surf, pygame.font.Font(None, 24), hint, size)
+    alpha = np.transpose(pygame.surfarray.pixels_alpha(surf)).astype(int)
+    rows = np.flatnonzero(alpha.any(axis=1))
+    assert len(rows) == 48                               # two plates of 24 rows, touching
+    plates = [rows[:24], rows[24:]]
+    centres = []
+    for band in plates:
+        cols = np.flatnonzero(alpha[band].any(axis=0))
+        assert cols[0] >= 280                            # clear of the light meter
+        centres.append((cols[0] + cols[-1]) / 2)
+    assert abs(centres[0] - centres[1]) <= 1

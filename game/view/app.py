@@ -24,7 +24,7 @@ from umbra.game.view.hud import light_meter_fraction
 from umbra.game.view.level_hooks import LevelHooks, solo_hooks
 from umbra.game.view.menu import Menu, draw_menu
 from umbra.game.view.progress import ProgressStore, with_settings
-from umbra.game.view.results import Result, draw_results, result_key
+from umbra.game.view.results import Result, campaign_place, draw_results, result_key
 
 SCRIPT_IDLE_FRAMES = 300   # a scripted menu or results screen with no events left quits after this
 
@@ -186,7 +186,7 @@ class Game:
                             script=self.next_script(), screenshot_dir=self.opts.screenshot_dir,
                             seed=self.opts.seed, replay=replay,
                             steps_per_frame=self.opts.steps_per_frame if replay is not None else 1,
-                            exit_on_end=True, fps=fps)
+                            exit_on_end=True, fps=fps, leave="go back to the menu")
         settings = PRESETS[quality].with_(width=self.window.size[0], height=self.window.size[1])
         hooks = LevelHooks(self.sound, entry.hints if entry is not None else (),
                            lambda: self.progress.settings.mouse_sensitivity, self.toggle_mute)
@@ -234,13 +234,13 @@ class Game:
         best_before, beaten = self.progress.record_run(key, world.status, float(world.time))
         self.store.save(self.progress)
         g = catcher(world)
-        nxt = self.campaign.next_after(key)
+        has_next, final_level = campaign_place(self.campaign, key)
         r = Result(key=key, name=world.level.name, status=world.status, time=round(float(world.time), 4),
                    times_seen=stats.times_seen,
                    peak_light=round(light_meter_fraction(stats.peak_light, world.tuning), 4),
                    noises=stats.noises, best_before=best_before, beaten=beaten,
                    caught_by=caught_line(world, g) if world.status == "caught" and g >= 0 else "",
-                   has_next=nxt is not None)
+                   has_next=has_next, campaign_done=final_level and world.status == "escaped")
         self.runs[-1]["result"] = r.to_json()
         return r, last
 
@@ -274,7 +274,8 @@ class Game:
         return {"screens": self.screens, "runs": self.runs, "screenshots": self.shots,
                 "progress": str(self.store.path), "saved": self.store.can_save,
                 "warnings": self.store.warnings, "sound": self.sound.enabled,
-                "sound_off_reason": self.sound.reason}
+                "sound_off_reason": self.sound.reason, "muted": self.sound.muted,
+                "volume": self.sound.volume, "sounds_played": dict(self.sound.played)}
 
     def close(self) -> None:
         self.sound.stop_ambience()

@@ -169,8 +169,6 @@ SUBTITLE = "stay in the dark"
 
 def draw_menu(surface, fonts, menu: Menu, size, warnings=()) -> None:
     """Paint the menu (background included) and set ``menu.rects`` for the mouse."""
-    import pygame
-
     w, h = size
     small, big = fonts
     _background(surface, size)
@@ -180,44 +178,94 @@ def draw_menu(surface, fonts, menu: Menu, size, warnings=()) -> None:
                        True, (170, 160, 140))
     surface.blit(sub, (w // 2 - sub.get_width() // 2, int(h * 0.12) + title.get_height() + 4))
     items = menu.items()
-    row = max(24, min(34, (h - 220) // max(1, len(items))))
     y0 = int(h * 0.12) + title.get_height() + 40
-    col_w = min(560, w - 40)
-    x0 = w // 2 - col_w // 2
-    menu.rects = []
-    for i, it in enumerate(items):
-        y = y0 + i * row
-        rect = (x0, y, col_w, row - 4)
-        menu.rects.append(rect)
-        sel = i == menu.index
-        if sel:
-            pygame.draw.rect(surface, (80, 70, 50, 210), rect, border_radius=5)
-        colour = (245, 235, 210) if it.enabled else (120, 115, 105)
-        surface.blit(small.render(it.label, True, colour), (x0 + 12, y + (row - 22) // 2))
-        if it.value:
-            v = small.render(it.value, True, (200, 190, 160) if it.enabled else (120, 115, 105))
-            surface.blit(v, (x0 + col_w - v.get_width() - 12, y + (row - 22) // 2))
+    footer_top = h - 26
+    # Room for the list, keeping two note lines under it: a longer list (a folder of
+    # the player's own levels) scrolls to keep the selected line in view.
+    avail = footer_top - 14 - 2 * 22 - y0
+    row = max(24, min(34, avail // max(1, len(items))))
+    shown = max(1, min(len(items), avail // row))
+    first = min(max(0, menu.index - shown // 2), len(items) - shown)
+    _draw_items(surface, small, menu, items, (w // 2 - min(560, w - 40) // 2, y0, min(560, w - 40), row),
+                first, shown)
+    y = y0 + shown * row + 14
+    if menu.page == "settings":
+        y = _draw_key_table(surface, small, w, y, footer_top)
     lines = []
     sel = items[menu.index] if items else None
     if sel is not None and sel.note:
         lines.append(sel.note)
     if menu.page == "levels":
         lines.append(f"your own levels: put .toml files in {menu.user_dir}")
-    if menu.page == "settings":
-        lines += [f"{a}: {k}" for a, k in key_list()]
     if menu.message:
         lines.append(menu.message)
     lines += list(warnings)[-2:]
-    y = y0 + len(items) * row + 14
     for line in lines:
-        if y > h - 24:
+        if y + LINE_H > footer_top:      # never over the footer's key hint
             break
         t = small.render(line, True, (190, 180, 160))
         surface.blit(t, (max(8, w // 2 - t.get_width() // 2), y))
         y += 22
     hint = small.render("arrows / stick: choose   Enter / A: select   left / right: change   Esc / B: back",
                         True, (140, 132, 118))
-    surface.blit(hint, (max(8, w // 2 - hint.get_width() // 2), h - 26))
+    surface.blit(hint, (max(8, w // 2 - hint.get_width() // 2), footer_top))
+
+
+def _draw_items(surface, small, menu, items, box, first: int, shown: int) -> None:
+    """The menu's lines ``first`` .. ``first + shown`` in the column ``box`` = (x, y,
+    width, row height), a marker where more lie above or below; sets ``menu.rects``
+    (an empty rectangle for each line scrolled out, so the mouse cannot pick it)."""
+    import pygame
+
+    x0, y0, col_w, row = box
+    menu.rects = []
+    for i, it in enumerate(items):
+        if not first <= i < first + shown:
+            menu.rects.append((0, 0, 0, 0))
+            continue
+        y = y0 + (i - first) * row
+        rect = (x0, y, col_w, row - 4)
+        menu.rects.append(rect)
+        if i == menu.index:
+            pygame.draw.rect(surface, (80, 70, 50, 210), rect, border_radius=5)
+        colour = (245, 235, 210) if it.enabled else (120, 115, 105)
+        surface.blit(small.render(it.label, True, colour), (x0 + 12, y + (row - 22) // 2))
+        if it.value:
+            v = small.render(it.value, True, (200, 190, 160) if it.enabled else (120, 115, 105))
+            surface.blit(v, (x0 + col_w - v.get_width() - 12, y + (row - 22) // 2))
+    cx = x0 + col_w + 14
+    if first > 0:                       # more above
+        pygame.draw.polygon(surface, (200, 190, 160), [(cx - 6, y0 + 14), (cx + 6, y0 + 14), (cx, y0 + 4)])
+    if first + shown < len(items):      # more below
+        yb = y0 + shown * row - 4
+        pygame.draw.polygon(surface, (200, 190, 160), [(cx - 6, yb - 14), (cx + 6, yb - 14), (cx, yb - 4)])
+
+
+LINE_H = 18
+"""Height of one line of the small font (pygame's default font at 24 px)."""
+
+
+def _draw_key_table(surface, font, w, y, bottom) -> int:
+    """The Settings page's key table (action, keyboard, gamepad columns) from ``y``,
+    rows that would reach ``bottom`` left out; returns the y below it."""
+    rows = [("", "keyboard", "gamepad")] + key_list()
+    col_a = max(font.size(r[0])[0] for r in rows)
+    col_k = max(font.size(r[1])[0] for r in rows)
+    col_p = max(font.size(r[2])[0] for r in rows)
+    gap = 24
+    x0 = max(8, w // 2 - (col_a + col_k + col_p + 2 * gap) // 2)
+    xs = (x0 + col_a, x0 + col_a + gap, x0 + col_a + col_k + 2 * gap)
+    for i, (action, keys, pad) in enumerate(rows):
+        if y + LINE_H > bottom - 6:
+            break
+        head = i == 0
+        colour = (150, 142, 125) if head else (190, 180, 160)
+        a = font.render(action, True, colour)
+        surface.blit(a, (xs[0] - a.get_width(), y))     # actions right-aligned to the keys
+        surface.blit(font.render(keys, True, (150, 142, 125) if head else (225, 215, 190)), (xs[1], y))
+        surface.blit(font.render(pad, True, colour), (xs[2], y))
+        y += LINE_H
+    return y + 4
 
 
 def _background(surface, size) -> None:
