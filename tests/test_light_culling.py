@@ -193,3 +193,19 @@ def test_guards_far_from_the_player_notice_dark_lamps_alike_in_both_forms():
         d2 = ((b.guard_pos - b.player_pos[:, None]) ** 2).sum(-1)
         claimed_far += int(((b.guard_lamp >= 0) & (d2 > K.culling[1][None])).sum())
     assert claimed_far > 0
+
+
+def test_the_lamps_step_batch_lights_returns_are_all_placed_and_the_unculled_ones(monkeypatch):
+    """The observation reuses the guards' lamps the step placed: with the culled light,
+    ``step_batch_lights`` still returns every stepped world's lamps placed, the bits the
+    unculled light stage places (``step_batch`` itself may leave far ones NaN)."""
+    A = arena("stress")
+    batch = random_states(A, 32, seed=5)
+    rows = random_rows(32, 6)
+    _, (stepped, apex, axis) = compiled.step_batch_lights(batch, rows)
+    assert stepped.any() and np.isfinite(apex[stepped]).all() and np.isfinite(axis[stepped]).all()
+    monkeypatch.setattr(kernels_of(A), "cull", False)
+    _, (stepped0, apex0, axis0) = compiled.step_batch_lights(batch, rows)
+    assert (stepped0 == stepped).all()
+    assert apex0[stepped].tobytes() == apex[stepped].tobytes()
+    assert axis0[stepped].tobytes() == axis[stepped].tobytes()
