@@ -30,6 +30,11 @@
 #ifndef AO_TEMPORAL
 #define AO_TEMPORAL 0
 #endif
+// AO_FIRST_K (RenderSettings.ao_fresh_frames, on a frame without history): the history
+// length this frame's estimate counts for (its AO_SAMPLES are that many frames' worth).
+#ifndef AO_FIRST_K
+#define AO_FIRST_K 1
+#endif
 #include "common/camera.glsl"
 #include "common/random.glsl"
 #if AO_SCALE > 1
@@ -97,7 +102,7 @@ void main() {
     }
     vec3 C = AO_VIEW_POS(px, depth);
     float ao = ao_estimate(px, depth, C, n, gl_FragCoord.xy + u_seed_shift);
-    float k = 1.0;
+    float k = float(AO_FIRST_K);
 #if AO_TEMPORAL
     if (u_has_history != 0) {
     vec3 pw = (u_inv_view * vec4(C, 1.0)).xyz;

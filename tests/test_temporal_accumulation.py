@@ -181,3 +181,32 @@ def test_no_nan_over_first_frames_cuts_resizes_and_reloads(gl_ctx, kit):
                 assert np.isfinite(r.read("final")).all()
         finally:
             r.release()
+
+
+def test_reset_frame_takes_fresh_frames_worth_of_ao_samples(gl_ctx, kit):
+    # RenderSettings.ao_fresh_frames F: a frame without history estimates AO with F x
+    # ao_samples (the same bits as that many samples a frame) and counts as F frames.
+    fr = kit.frame(CAM, boxes=[WALL, BOX], spotlights=[LAMP], ambient=0.3)
+    fresh = standard_renderer(gl_ctx, FAST.with_(ao_fresh_frames=4))
+    plain = standard_renderer(gl_ctx, FAST)
+    many = standard_renderer(gl_ctx, FAST.with_(ao_samples=16))
+    ref = standard_renderer(gl_ctx, FAST.with_(temporal=False, ao_samples=256))
+    try:
+        ref.render(fr)
+        want = effects(ref)[..., 0]
+        for r in (fresh, plain, many):
+            r.render(fr)
+        geometry = r.read("effects_depth")[..., 0] < 0.999 * CAM.far
+        np.testing.assert_array_equal(effects(fresh)[..., 0], effects(many)[..., 0])
+        assert np.all(history_length(fresh)[geometry] == 4)
+        assert np.all(history_length(plain)[geometry] == 1)
+        err_fresh = np.abs(effects(fresh)[..., 0] - want).mean()
+        err_plain = np.abs(effects(plain)[..., 0] - want).mean()
+        assert err_fresh < 0.7 * err_plain, (err_fresh, err_plain)
+        # the next frame is an ordinary one (4 samples) blended at 1/5 onto that history
+        fresh.render(fr)
+        assert np.all(history_length(fresh)[geometry] == 5)
+        assert np.abs(effects(fresh)[..., 0] - want).mean() < err_plain * 0.7
+    finally:
+        for r in (fresh, plain, many, ref):
+            r.release()

@@ -128,6 +128,13 @@ class RenderSettings:
         The resolve's sRGB encoding from four square roots instead of ``pow``
         (``SRGB_FAST`` of resolve.frag, within 0.001 of an 8-bit level of the exact curve;
         :data:`~umbra.engine.gl.passes.resolve.SRGB_FIT`).
+    ao_fresh_frames : int
+        Reduced-resolution pipeline with ``temporal``: on a frame whose history was reset
+        (the first frame, a cut, a resize, a reload) the AO pass takes this many frames'
+        worth of samples (``ao_samples`` x this) and counts the result as that many
+        frames of history, so the frames after a reset start from the noise of a
+        history this long (``docs/benchmarks.md``, issue 22: the moving sequence's error
+        was mostly its first frames' AO). 1 (default): a reset frame is an ordinary one.
     lighting : str
         ``"deferred"``: each spotlight's cone volume is drawn into ``direct``, which the
         resolve reads. ``"one_pass"``: the resolve shades every pixel with the visible
@@ -176,12 +183,15 @@ class RenderSettings:
     ao_upscale_blur_2d: bool = True
     stats: bool = True
     fast_srgb: bool = False
+    ao_fresh_frames: int = 1
 
     def __post_init__(self):
         if self.upscale not in ("sharp", "stretch"):
             raise ValueError(f"upscale must be 'sharp' or 'stretch', got {self.upscale!r}")
         if int(self.ao_upscale_blur) < 0:
             raise ValueError(f"ao_upscale_blur must be >= 0, got {self.ao_upscale_blur!r}")
+        if int(self.ao_fresh_frames) < 1:
+            raise ValueError(f"ao_fresh_frames must be >= 1, got {self.ao_fresh_frames!r}")
         if self.lighting not in ("deferred", "one_pass"):
             raise ValueError(f"lighting must be 'deferred' or 'one_pass', got {self.lighting!r}")
 
@@ -201,10 +211,12 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # cross filter (the accumulation over frames is the denoiser), fewer samples per frame,
 # and the normal-dependent ambient. bench/frame.py measures them against "baseline"
 # (docs/benchmarks.md, "Frame budget"). The upsample weighs by depth alone: its plane
-# fit cost the resolve about 12 % (docs/benchmarks.md, issue 22) for 0.002 of 255.
+# fit cost the resolve about 12 % (docs/benchmarks.md, issue 22) for 0.002 of 255. A
+# reset history starts from four frames' worth of AO samples: the first frames after a
+# cut were most of the moving sequence's error (issue 22).
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
-             stats=False, fast_srgb=True, upsample_normals=False)
+             stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4)
 
 PRESETS = {
     "baseline": BASELINE,

@@ -151,15 +151,22 @@ class AOPass(Pass):
                 self.defines["AO_SAMPLES"] = 0    # still write depth and normal for the upsample
         # reduced pipeline: one program writing the effects values (no blur this frame),
         # one leaving them to the blur; each made when first needed
+        # (and, with ``ao_fresh_frames`` > 1, the same two for a frame without history)
+        self.fresh = max(1, int(getattr(settings, "ao_fresh_frames", 1))) if self.temporal else 1
         self._progs: dict = {}
         self.prog, self.vao = self._program(not settings.ao_blur)
 
-    def _program(self, write_values: bool):
-        key = bool(write_values) if self.scale > 1 else None
+    def _program(self, write_values: bool, fresh: bool = False):
+        fresh = bool(fresh) and self.fresh > 1
+        key = (bool(write_values), fresh) if self.scale > 1 else None
         if key not in self._progs:
             defines = dict(self.defines)
             if self.scale > 1:
-                defines["AO_WRITE_VALUES"] = int(key)
+                defines["AO_WRITE_VALUES"] = int(write_values)
+            if fresh:
+                # a reset history: ao_fresh_frames frames' worth of samples, counted as
+                # that many frames (the history length the texel starts from)
+                defines.update(AO_SAMPLES=defines["AO_SAMPLES"] * self.fresh, AO_FIRST_K=self.fresh)
             prog = shaders.program(self.ctx, "fullscreen.vert", "ao_alchemy.frag", defines=defines)
             self._progs[key] = (prog, fullscreen_vao(self.ctx, prog))
         return self._progs[key]
@@ -196,7 +203,7 @@ class AOPass(Pass):
         cur, prev = f"ao_history{k}_tmp", f"ao_history{1 - k}_tmp"
         self.targets.alias("ao_pack", cur)
         write_values = blur_radius(self.settings, view.upscale) == 0
-        self.prog, self.vao = self._program(write_values)
+        self.prog, self.vao = self._program(write_values, fresh=not view.history)
         outs = (cur, "effects_depth") + (("effects_ao_tmp",) if write_values else ())
         fbo = self.targets.framebuffer(outs)
         fbo.use()
