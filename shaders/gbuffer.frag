@@ -1,6 +1,15 @@
 in vec3 v_pos_view;
 in vec3 v_normal_view;
 in vec3 v_color;
+// HEMI_IN_ALBEDO (RenderSettings.hemi_in_albedo): albedo's alpha holds
+// 0.5 + 0.5 dot(n_world, AMBIENT_AXIS), the hemisphere ambient's input, so the resolve
+// reads it with the albedo instead of fetching the normal.
+#ifndef HEMI_IN_ALBEDO
+#define HEMI_IN_ALBEDO 0
+#endif
+#if HEMI_IN_ALBEDO
+in float v_hemi;
+#endif
 
 layout(location = 0) out vec4 f_albedo;
 layout(location = 1) out vec4 f_normal;   // view-space unit normal, w = 1 on geometry
@@ -10,7 +19,11 @@ void main() {
     vec3 n = normalize(v_normal_view);
     // Seen from behind (camera inside a box, open meshes): the visible side faces us.
     if (!gl_FrontFacing) n = -n;
+#if HEMI_IN_ALBEDO
+    f_albedo = vec4(v_color, gl_FrontFacing ? v_hemi : 1.0 - v_hemi);
+#else
     f_albedo = vec4(v_color, 1.0);
+#endif
     f_normal = vec4(n, 1.0);
     f_depth = -v_pos_view.z;
 }

@@ -12,6 +12,14 @@ uniform mat4 u_proj;
 out vec3 v_pos_view;
 out vec3 v_normal_view;
 out vec3 v_color;
+#ifndef HEMI_IN_ALBEDO
+#define HEMI_IN_ALBEDO 0
+#endif
+#if HEMI_IN_ALBEDO
+// the hemisphere ambient's input per vertex: exact on the boxes' flat faces, and within
+// the interpolation of a unit normal on a smooth mesh (cheaper than per fragment)
+out float v_hemi;
+#endif
 
 void main() {
     vec3 world = i_min + (in_position + 0.5) * (i_max - i_min);
@@ -21,5 +29,8 @@ void main() {
     // normals, so the normal needs no inverse-transpose.
     v_normal_view = mat3(u_view) * in_normal;
     v_color = i_color;
+#if HEMI_IN_ALBEDO
+    v_hemi = 0.5 + 0.5 * dot(in_normal, AMBIENT_AXIS);
+#endif
     gl_Position = u_proj * pv;
 }

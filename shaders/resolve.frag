@@ -23,6 +23,9 @@
 #ifndef LIGHTS_INLINE
 #define LIGHTS_INLINE 0
 #endif
+#ifndef HEMI_IN_ALBEDO
+#define HEMI_IN_ALBEDO 0
+#endif
 #ifndef READ_DIRECT
 #define READ_DIRECT 1
 #endif
@@ -42,11 +45,14 @@ uniform vec3 u_ray_dy;
 // resolution before the upsample it blends across the creases between faces, where the
 // normal jumps at one depth (measured: 0.26 against 0.17 of 255 on the warehouse).
 #define RESOLVE_HEMI AMBIENT_HEMI_ON
-#define RESOLVE_NORMAL (RESOLVE_HEMI || LIGHTS_INLINE || (RESOLVE_EFFECTS && UP_NORMALS))
+// HEMI_IN_ALBEDO 1 (RenderSettings.hemi_in_albedo): the G-buffer wrote
+// 0.5 + 0.5 dot(n_world, AMBIENT_AXIS) into albedo's alpha, so no normal is needed here.
+#define RESOLVE_HEMI_NORMAL (RESOLVE_HEMI && !HEMI_IN_ALBEDO)
+#define RESOLVE_NORMAL (RESOLVE_HEMI_NORMAL || LIGHTS_INLINE || (RESOLVE_EFFECTS && UP_NORMALS))
 #if RESOLVE_NORMAL
 uniform sampler2D u_normal;
 #endif
-#if RESOLVE_HEMI
+#if RESOLVE_HEMI_NORMAL
 uniform mat4 u_inv_view;
 #endif
 
@@ -113,7 +119,8 @@ vec3 inline_direct(vec3 P, vec3 n) {
 
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
-    vec3 albedo = texelFetch(u_albedo, px, 0).rgb;
+    vec4 albedo4 = texelFetch(u_albedo, px, 0);
+    vec3 albedo = albedo4.rgb;
 #if READ_DIRECT
     vec3 direct = texelFetch(u_direct, px, 0).rgb;
 #else
@@ -125,8 +132,10 @@ void main() {
     vec3 n = vec3(0.0, 0.0, 1.0);   // unused by a depth-only upsample
 #endif
     float ambient = u_ambient;
-#if RESOLVE_HEMI
+#if RESOLVE_HEMI_NORMAL
     ambient *= 1.0 + AMBIENT_HEMI * dot(mat3(u_inv_view) * n, AMBIENT_AXIS);
+#elif RESOLVE_HEMI
+    ambient *= 1.0 + AMBIENT_HEMI * (2.0 * albedo4.a - 1.0);
 #endif
 #if RESOLVE_EFFECTS || LIGHTS_INLINE
     float z = texelFetch(u_depth, px, 0).r;

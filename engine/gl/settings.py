@@ -128,6 +128,12 @@ class RenderSettings:
         The resolve's sRGB encoding from four square roots instead of ``pow``
         (``SRGB_FAST`` of resolve.frag, within 0.001 of an 8-bit level of the exact curve;
         :data:`~umbra.engine.gl.passes.resolve.SRGB_FIT`).
+    hemi_in_albedo : bool
+        With ``ambient_hemi``: the G-buffer writes the hemisphere ambient's
+        ``dot(n_world, AMBIENT_AXIS)`` into ``albedo``'s alpha (8 bits), so the resolve
+        takes the ambient's factor from the albedo texel it fetches anyway instead of
+        fetching the normal and turning it into world space (the one-pass lighting and
+        the upsample's plane fit still fetch it). False: the resolve computes it.
     ao_fresh_frames : int
         Reduced-resolution pipeline with ``temporal``: on a frame whose history was reset
         (the first frame, a cut, a resize, a reload) the AO pass takes this many frames'
@@ -184,6 +190,7 @@ class RenderSettings:
     stats: bool = True
     fast_srgb: bool = False
     ao_fresh_frames: int = 1
+    hemi_in_albedo: bool = False
 
     def __post_init__(self):
         if self.upscale not in ("sharp", "stretch"):

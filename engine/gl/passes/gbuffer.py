@@ -1,6 +1,7 @@
 """G-buffer: albedo, view-space normal and linear view depth of the nearest surface.
 
-Targets: ``albedo`` RGBA8, ``normal`` RGBA16F (xyz view-space unit normal, w = 1 on
+Targets: ``albedo`` RGBA8 (alpha: 1, or with ``RenderSettings.hemi_in_albedo`` the
+hemisphere ambient's ``0.5 + 0.5 dot(n_world, AMBIENT_AXIS)``), ``normal`` RGBA16F (xyz view-space unit normal, w = 1 on
 geometry), ``depth`` R32F linear depth in metres (background = camera far), and the
 hardware depth buffer ``zbuffer`` that the deferred spotlights test their volumes
 against. Depth is stored linear and in 32 bits because AO and the lights rebuild
@@ -10,10 +11,17 @@ positions from it: the hyperbolic z-buffer loses metres of precision far away.
 from __future__ import annotations
 
 import moderngl
+import numpy as np
 
 from umbra.engine.gl import shaders
 from umbra.engine.gl.passes.base import Pass, set_uniforms
 from umbra.engine.gl.targets import DEPTH
+
+# Sky axis of the hemisphere ambient (RenderSettings.ambient_hemi): tilted off vertical so
+# that the four side faces of a box also differ from each other (the diagonal in x and z
+# gives each its own shade). The resolve applies it; with RenderSettings.hemi_in_albedo
+# the G-buffer writes dot(n_world, AMBIENT_AXIS) into albedo's alpha.
+AMBIENT_AXIS = tuple(float(x) for x in np.array([0.35, 0.8, 0.5]) / np.linalg.norm([0.35, 0.8, 0.5]))
 
 
 class GBufferPass(Pass):
@@ -35,7 +43,10 @@ class GBufferPass(Pass):
 
     def __init__(self, ctx, targets, settings):
         super().__init__(ctx, targets, settings)
-        self.prog = shaders.program(ctx, "gbuffer.vert", "gbuffer.frag")
+        defines = {}
+        if getattr(settings, "hemi_in_albedo", False) and float(settings.ambient_hemi) > 0.0:
+            defines = {"HEMI_IN_ALBEDO": 1, "AMBIENT_AXIS": "vec3(%r, %r, %r)" % AMBIENT_AXIS}
+        self.prog = shaders.program(ctx, "gbuffer.vert", "gbuffer.frag", defines=defines)
 
     def resize(self, w, h):
         """(Re)create the four G-buffer targets at (w, h)."""

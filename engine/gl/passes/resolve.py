@@ -23,14 +23,12 @@ from umbra.engine.gl import shaders
 from umbra.engine.gl.geometry import fullscreen_vao
 from umbra.engine.gl.light_batch import BLOCK_BYTES, LIGHT_SLOTS, light_rows, pack_block, tile_groups
 from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
+from umbra.engine.gl.passes.gbuffer import AMBIENT_AXIS
 from umbra.engine.gl.passes.spotlights import SHADOW_NORMAL_OFFSET
 
 import numpy as np
 
 EXPOSURE = 1.0
-# Sky axis of the hemisphere ambient: tilted off vertical so that the four side faces of
-# a box also differ from each other (the diagonal in x and z gives each its own shade).
-AMBIENT_AXIS = tuple(np.array([0.35, 0.8, 0.5]) / np.linalg.norm([0.35, 0.8, 0.5]))
 #: ``RenderSettings.fast_srgb``: the sRGB curve above 0.0031308 as A c^(1/2) + B c^(1/4) +
 #: C c^(1/8) + D c^(1/16) + E c + F (``linear_to_srgb_fast`` in shaders/common/tonemap.glsl).
 #: Fitted by least squares on [0.0031308, 1], reweighted towards the largest errors: at
@@ -71,6 +69,7 @@ def resolve_defines(settings) -> dict:
         raise ValueError(f"ambient_hemi must be in [0, 1], got {hemi!r}")
     inline = getattr(settings, "lighting", "deferred") == "one_pass"
     return {
+        "HEMI_IN_ALBEDO": int(hemi > 0.0 and bool(getattr(settings, "hemi_in_albedo", False))),
         "LIGHTS_INLINE": int(inline),
         "LIGHT_SLOTS": LIGHT_SLOTS,
         "SHADOW_PCF": int(settings.shadow_pcf),
@@ -153,12 +152,13 @@ class ResolvePass(Pass):
         if self.effects:
             has_vl = self.use_volumetric and self.targets.resolve("effects") == "effects_vl_tmp"
             samplers.update(u_effects="effects", u_effects_depth="effects_depth", u_depth="depth")
-            if self.defines["UP_NORMALS"] or self.defines["AMBIENT_HEMI_ON"] or self.inline:
+            hemi_normal = self.defines["AMBIENT_HEMI_ON"] and not self.defines["HEMI_IN_ALBEDO"]
+            if self.defines["UP_NORMALS"] or hemi_normal or self.inline:
                 samplers["u_normal"] = "normal"
         else:
             has_vl = self.use_volumetric and self.targets.has("volumetric")
             samplers["u_ao"] = "ao"
-            if self.defines["AMBIENT_HEMI_ON"] or self.inline:
+            if (self.defines["AMBIENT_HEMI_ON"] and not self.defines["HEMI_IN_ALBEDO"]) or self.inline:
                 samplers["u_normal"] = "normal"
             if self.inline:
                 samplers["u_depth"] = "depth"
