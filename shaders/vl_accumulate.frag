@@ -8,6 +8,12 @@
 // VL_DIRECT 1 (march at the effects' half resolution, no cross filter): also writes the
 // effects values (AO from u_ao_values, this light) that the resolve upsamples, so no
 // filter pass runs.
+// VL_UNLIT 1 (RenderSettings.vl_skip_unlit, with VL_DIRECT): the draw over the texels
+// no light's volume reached this frame (the march's depth mask): no light, so only the
+// AO is copied into the effects values, and the history texel says "none" (depth 0).
+#ifndef VL_UNLIT
+#define VL_UNLIT 0
+#endif
 #include "common/camera.glsl"
 #include "common/pack.glsl"
 #include "common/temporal.glsl"
@@ -42,6 +48,11 @@ out uvec4 f_pack;
 
 void main() {
     ivec2 c = ivec2(gl_FragCoord.xy);
+#if VL_UNLIT
+    f_pack = uvec4(0u);
+    f_value = vec4(texelFetch(u_ao_values, c, 0).r, 0.0, 0.0, 0.0);
+    return;
+#endif
     ivec2 px = c * VL_SCALE;
     float depth = texelFetch(u_depth, px, 0).r;
     vec3 n = texelFetch(u_normal, px, 0).xyz;

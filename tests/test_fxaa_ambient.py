@@ -73,3 +73,24 @@ def test_hemisphere_ambient_tells_faces_apart(gl_ctx, kit, effects_scale):
     n = np.random.default_rng(0).normal(size=(200000, 3))
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     assert abs(np.mean(1 + 0.5 * n @ np.asarray(AMBIENT_AXIS)) - 1) < 0.005
+
+
+@pytest.mark.parametrize("effects_scale", [1, 2])
+def test_hemisphere_input_from_albedo_alpha_gives_the_same_frame(gl_ctx, kit, effects_scale):
+    # RenderSettings.hemi_in_albedo: the G-buffer writes 0.5 + 0.5 n_world . axis into
+    # albedo's alpha and the resolve uses it instead of the normal: within the 8 bits'
+    # rounding and the dither, the same frame
+    s = S.with_(effects_scale=effects_scale, upsample_normals=False, ambient_hemi=0.5)
+    want = render(gl_ctx, kit, s, ambient=0.3)["final"][..., :3]
+    got = render(gl_ctx, kit, s.with_(hemi_in_albedo=True), ambient=0.3)["final"][..., :3]
+    assert np.abs(got - want).max() <= 1.01 / 255
+    r = standard_renderer(gl_ctx, s.with_(hemi_in_albedo=True))
+    try:
+        r.render(kit.frame(CAM, boxes=[BOX], ambient=0.3))
+        alpha = r.read("albedo")[..., 3]
+        pw, nw, mask = kit.world_positions(r, r.last_view)
+    finally:
+        r.release()
+    top = mask & (pw[..., 1] > 0.02) & (nw[..., 1] > 0.9)
+    assert top.sum() > 50
+    np.testing.assert_allclose(alpha[top], 0.5 + 0.5 * AMBIENT_AXIS[1], atol=0.6 / 255)

@@ -210,3 +210,26 @@ def test_reset_frame_takes_fresh_frames_worth_of_ao_samples(gl_ctx, kit):
     finally:
         for r in (fresh, plain, many, ref):
             r.release()
+
+
+def test_accumulation_skipped_outside_the_light_volumes_gives_the_same_effects(gl_ctx, kit):
+    # RenderSettings.vl_skip_unlit: the accumulation runs only on the texels the march
+    # marked; outside them the light is 0 either way, so the effects values match.
+    moved = dataclasses.replace(LAMP, position=(-1.0, 3.5, 1.0))
+    frames = [kit.frame(CAM, boxes=[WALL, BOX], spotlights=[LAMP], ambient=0.3)] * 4
+    frames += [kit.frame(CAM, boxes=[WALL, BOX], spotlights=[moved], ambient=0.3)] * 2
+    plain = standard_renderer(gl_ctx, FAST)
+    skip = standard_renderer(gl_ctx, FAST.with_(vl_skip_unlit=True))
+    try:
+        for fr in frames:
+            plain.render(fr), skip.render(fr)
+            a, b = effects(plain), effects(skip)
+            assert np.abs(a - b).max() < 1e-3
+            assert float_targets_finite(skip)
+            marked = skip.read("vl_mask_tmp")[..., 0] < 1.0
+            lit = skip.read("volumetric_raw")[..., :3].sum(axis=-1) > 0
+            # the mask covers every texel the march lit, and it is not everything
+            assert np.all(marked[lit]) and 0.02 < marked.mean() < 0.9, marked.mean()
+            assert b[..., 1:4].max() > 0.05
+    finally:
+        plain.release(), skip.release()

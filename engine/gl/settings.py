@@ -134,6 +134,13 @@ class RenderSettings:
         takes the ambient's factor from the albedo texel it fetches anyway instead of
         fetching the normal and turning it into world space (the one-pass lighting and
         the upsample's plane fit still fetch it). False: the resolve computes it.
+    vl_skip_unlit : bool
+        Reduced-resolution pipeline with the march at the effects' resolution and no
+        cross filter: the march marks the texels its light volumes cover (a depth mask at
+        its resolution) and the temporal accumulation runs only there, depth-tested
+        early (llvmpipe shades no block of pixels that fails); elsewhere one fetch copies
+        the AO and the light is 0, as it would be. False: the accumulation runs on every
+        texel.
     ao_fresh_frames : int
         Reduced-resolution pipeline with ``temporal``: on a frame whose history was reset
         (the first frame, a cut, a resize, a reload) the AO pass takes this many frames'
@@ -191,6 +198,7 @@ class RenderSettings:
     fast_srgb: bool = False
     ao_fresh_frames: int = 1
     hemi_in_albedo: bool = False
+    vl_skip_unlit: bool = False
 
     def __post_init__(self):
         if self.upscale not in ("sharp", "stretch"):
@@ -220,10 +228,13 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # (docs/benchmarks.md, "Frame budget"). The upsample weighs by depth alone: its plane
 # fit cost the resolve about 12 % (docs/benchmarks.md, issue 22) for 0.002 of 255. A
 # reset history starts from four frames' worth of AO samples: the first frames after a
-# cut were most of the moving sequence's error (issue 22).
+# cut were most of the moving sequence's error (issue 22). The G-buffer carries the
+# hemisphere ambient's input (no normal fetch in the resolve) and the volumetric
+# accumulation runs only where a light's volume was marched (issue 22).
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
-             stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4)
+             stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
+             hemi_in_albedo=True, vl_skip_unlit=True)
 
 PRESETS = {
     "baseline": BASELINE,

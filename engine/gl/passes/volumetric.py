@@ -43,6 +43,7 @@ from umbra.engine.gl.geometry import FULLSCREEN, cone_volume, fullscreen_vao
 from umbra.engine.gl.passes.ao import EFFECTS_DTYPE, effects_size
 from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
 from umbra.engine.gl.passes.cross_filter import CrossFilter
+from umbra.engine.gl.targets import DEPTH
 
 METHODS = {"naive": 0, "clipped": 1, "jittered": 2, "equiangular": 3}
 """``RenderSettings.vl_method`` -> the shader's ``VL_METHOD`` code."""
@@ -147,12 +148,23 @@ class VolumetricPass(Pass):
         self.fullscreen_draws = 0   # of the last frame (tests look at it)
         self.effects = int(settings.effects_scale) > 1
         self.temporal = self.effects and bool(settings.temporal)
+        self.skip_unlit = False
         if self.effects:
             # march at the effects' resolution and no filter: the accumulation writes the
             # effects values itself (no filter pass)
             self.direct = self.scale == int(settings.effects_scale) and float(settings.vl_filter) == 0.0
             acc = {"VL_SCALE": self.scale, "VL_TEMPORAL": int(self.temporal), "VL_DIRECT": int(self.direct),
                    "VL_TEMPORAL_N": max(1, int(settings.temporal_frames))}
+            # vl_skip_unlit: the march marks the texels it draws in a depth mask; the
+            # accumulation is drawn at the far end, depth-tested early against it, and a
+            # one-fetch draw covers the texels no volume reached (llvmpipe shades no
+            # block that fails the test: the reprojection was most of this pass's time)
+            self.skip_unlit = self.direct and bool(getattr(settings, "vl_skip_unlit", False))
+            if self.skip_unlit:
+                acc["FULLSCREEN_Z"] = 1.0
+                self.unlit_prog = shaders.program(ctx, "fullscreen.vert", "vl_accumulate.frag",
+                                                  defines={**acc, "VL_UNLIT": 1})
+                self.unlit_vao = fullscreen_vao(ctx, self.unlit_prog)
             self.acc_prog = shaders.program(ctx, "fullscreen.vert", "vl_accumulate.frag", defines=acc)
             self.acc_vao = fullscreen_vao(ctx, self.acc_prog)
 
@@ -180,6 +192,8 @@ class VolumetricPass(Pass):
             for k in range(2 if self.temporal else 1):
                 self.targets.ensure(f"vl_history{k}_tmp", raw, *EFFECTS_DTYPE)
             self.targets.ensure("effects_vl_tmp", half, 4, "f2", filter_linear=True)
+            if self.skip_unlit:
+                self.targets.ensure("vl_mask_tmp", raw, 1, DEPTH)
             if self.direct:   # debug view: the effects values, light in green-blue-alpha
                 self.targets.alias("volumetric", "effects_vl_tmp")
             else:
@@ -202,7 +216,9 @@ class VolumetricPass(Pass):
         cur, prev = f"vl_history{k}_tmp", f"vl_history{1 - k}_tmp"
         w, h = view.size
         outs = (cur, "effects_vl_tmp") if self.direct else (cur,)
-        self.targets.framebuffer(outs).use()
+        fbo = self.targets.framebuffer(outs, "vl_mask_tmp" if self.skip_unlit else None)
+        fbo.depth_mask = not self.skip_unlit   # the draws test the mask, never write it
+        fbo.use()
         samplers = dict(u_raw="volumetric_raw", u_depth="depth", u_normal="normal")
         if self.direct:
             samplers["u_ao_values"] = "effects_ao_tmp"
@@ -212,18 +228,38 @@ class VolumetricPass(Pass):
         set_uniforms(self.acc_prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),
                      u_far=float(view.far), u_has_history=int(view.history), **view.ray_uniforms(),
                      **(view.temporal_uniforms() if self.temporal else {}))
-        self.acc_vao.render()
+        if self.skip_unlit:
+            self._masked_draws()
+        else:
+            self.acc_vao.render()
         if not self.direct:
             src_scale = self.scale // int(self.settings.effects_scale)
             self.filter.apply_effects(cur, "effects_ao_tmp", ("effects_vl_tmp", "volumetric"), src_scale)
         self.targets.alias("effects", "effects_vl_tmp")
 
+    def _masked_draws(self) -> None:
+        """vl_skip_unlit: the accumulation where the march's mask is set (its depth < 1,
+        the draw's 1), the AO copy where it is not; neither writes the mask."""
+        ctx = self.ctx
+        ctx.enable(moderngl.DEPTH_TEST)
+        try:
+            ctx.depth_func = ">"
+            self.acc_vao.render()
+            bind_textures(self.unlit_prog, self.targets, u_ao_values="effects_ao_tmp")
+            ctx.depth_func = "<="
+            self.unlit_vao.render()
+        finally:
+            ctx.depth_func = "<"
+            ctx.disable(moderngl.DEPTH_TEST)
+
     def march(self, frame, view) -> None:
-        """Fill ``volumetric_raw`` (and ``volumetric_count``; no filter)."""
+        """Fill ``volumetric_raw`` (and ``volumetric_count``; no filter); with
+        ``vl_skip_unlit`` also mark the texels drawn in ``vl_mask_tmp``."""
         fbo = self.targets.framebuffer(("volumetric_raw", "volumetric_count") if self.count
-                                       else ("volumetric_raw",))
+                                       else ("volumetric_raw",),
+                                       "vl_mask_tmp" if self.effects and self.skip_unlit else None)
         fbo.use()
-        fbo.clear(0.0, 0.0, 0.0, 0.0)
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self.fullscreen_draws = 0
         flag_only = ()
         if self.temporal and view.history:
@@ -233,7 +269,12 @@ class VolumetricPass(Pass):
             return
         st = self.settings
         ctx = self.ctx
-        ctx.disable(moderngl.DEPTH_TEST)
+        mask = self.effects and self.skip_unlit
+        if mask:   # every fragment drawn writes its depth (< 1): the mask
+            ctx.enable(moderngl.DEPTH_TEST)
+            ctx.depth_func = "1"
+        else:
+            ctx.disable(moderngl.DEPTH_TEST)
         ctx.enable(moderngl.BLEND | moderngl.CULL_FACE)
         ctx.cull_face = "front"   # back faces: one fragment per pixel, camera inside too
         ctx.blend_func = moderngl.ONE, moderngl.ONE
@@ -280,6 +321,9 @@ class VolumetricPass(Pass):
         finally:
             ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
             ctx.cull_face = "back"
+            if mask:
+                ctx.disable(moderngl.DEPTH_TEST)
+                ctx.depth_func = "<"
 
     def sample_stats(self, mask: np.ndarray | None = None) -> dict:
         """Samples per pixel of the last frame over the pixels that took any.
@@ -315,3 +359,5 @@ class VolumetricPass(Pass):
             obj.release()
         if self.effects:
             self.acc_vao.release(), self.acc_prog.release()
+        if self.skip_unlit:
+            self.unlit_vao.release(), self.unlit_prog.release()
