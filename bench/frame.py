@@ -85,8 +85,12 @@ from umbra.paths import resolve_level  # noqa: E402
 #: Settings that are not presets, measured beside them: ``medium_before`` is ``medium``
 #: with the statistics targets, the exact sRGB curve and the upsample's plane fit
 #: (issue 22, before ``stats``, ``fast_srgb`` and ``upsample_normals`` changed in the
-#: presets); ``medium_stats`` is ``medium`` with the statistics targets alone.
+#: presets); ``medium_stats`` is ``medium`` with the statistics targets alone;
+#: ``medium_s4`` is ``medium`` as it was at the end of issue 22's session 4 (no
+#: ``ao_fresh_frames``, ``hemi_in_albedo``, ``vl_skip_unlit`` or ``temporal_same_view``).
 VARIANTS = {
+    "medium_s4": PRESETS["medium"].with_(ao_fresh_frames=1, hemi_in_albedo=False, vl_skip_unlit=False,
+                                         temporal_same_view=False),
     "medium_before": PRESETS["medium"].with_(stats=True, fast_srgb=False, upsample_normals=True),
     "medium_stats": PRESETS["medium"].with_(stats=True),
 }

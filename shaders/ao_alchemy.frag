@@ -32,6 +32,11 @@
 #endif
 // AO_FIRST_K (RenderSettings.ao_fresh_frames, on a frame without history): the history
 // length this frame's estimate counts for (its AO_SAMPLES are that many frames' worth).
+// AO_SAME_VIEW (RenderSettings.temporal_same_view, on a frame whose camera did not move):
+// the history is this texel's own (common/temporal.glsl, temporal_weight_same).
+#ifndef AO_SAME_VIEW
+#define AO_SAME_VIEW 0
+#endif
 #ifndef AO_FIRST_K
 #define AO_FIRST_K 1
 #endif
@@ -105,6 +110,13 @@ void main() {
     float k = float(AO_FIRST_K);
 #if AO_TEMPORAL
     if (u_has_history != 0) {
+#if AO_SAME_VIEW
+    // the camera did not move: this texel's own history (common/temporal.glsl)
+    uvec4 th;
+    float wsum = temporal_weight_same(u_history, ivec2(gl_FragCoord.xy), C, n, u_prev_far, th);
+    vec2 t0 = pk_unhalf2x16(th.y);
+    float hist = t0.x, hk = t0.y * wsum;
+#else
     vec3 pw = (u_inv_view * vec4(C, 1.0)).xyz;
     vec3 p_prev = (u_prev_view * vec4(pw, 1.0)).xyz;
     vec3 n_prev = mat3(u_prev_view) * (mat3(u_inv_view) * n);
@@ -118,6 +130,7 @@ void main() {
     // proportionally less of its history (k = 1: this frame alone)
     float hist = dot(w, vec4(t0.x, t1.x, t2.x, t3.x)) / max(wsum, 1e-6);
     float hk = dot(w, vec4(t0.y, t1.y, t2.y, t3.y)) / max(wsum, 1e-6);
+#endif
     k = min(hk * min(1.0, wsum / 0.75), float(AO_TEMPORAL_N - 1)) + 1.0;
     ao = mix(hist, ao, 1.0 / k);
     }

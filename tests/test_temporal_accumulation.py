@@ -233,3 +233,24 @@ def test_accumulation_skipped_outside_the_light_volumes_gives_the_same_effects(g
             assert b[..., 1:4].max() > 0.05
     finally:
         plain.release(), skip.release()
+
+
+def test_unmoved_camera_history_from_its_own_texel_equals_the_reprojection(gl_ctx, kit):
+    # RenderSettings.temporal_same_view: with the camera unmoved the AO history is each
+    # texel's own, with the same tests: the same AO as the four-texel reprojection, also
+    # where a box moved away (no ghost); a moved camera takes the general path.
+    still = [kit.frame(CAM, boxes=[WALL, BIG_BOX], spotlights=[LAMP], ambient=0.3)] * 4
+    still += [kit.frame(CAM, boxes=[WALL, BOX_AWAY], spotlights=[LAMP], ambient=0.3)] * 2
+    nudged = dataclasses.replace(CAM, eye=(2.55, 4.0, 5.0))
+    frames = still + [kit.frame(nudged, boxes=[WALL, BOX_AWAY], spotlights=[LAMP], ambient=0.3)]
+    plain = standard_renderer(gl_ctx, FAST)
+    same = standard_renderer(gl_ctx, FAST.with_(temporal_same_view=True))
+    try:
+        for i, fr in enumerate(frames):
+            plain.render(fr), same.render(fr)
+            assert same.last_view.same_camera() == (0 < i < len(still))
+            np.testing.assert_allclose(effects(same)[..., 0], effects(plain)[..., 0], atol=1e-3)
+            np.testing.assert_array_equal(history_length(same), history_length(plain))
+        assert history_length(same).max() > 4     # the history was kept, not restarted
+    finally:
+        plain.release(), same.release()

@@ -141,6 +141,13 @@ class RenderSettings:
         early (llvmpipe shades no block of pixels that fails); elsewhere one fetch copies
         the AO and the light is 0, as it would be. False: the accumulation runs on every
         texel.
+    temporal_same_view : bool
+        Reduced-resolution pipeline with ``temporal``: on a frame drawn from the same
+        camera as the last (``ViewInfo.same_camera``) the AO pass takes each texel's
+        history from that texel alone (one fetch, no reprojection; the same disocclusion
+        tests, so a guard walking through still leaves no ghost), where the general path
+        reprojects and weighs four texels. The same result (the four-texel weights of an
+        unmoved camera fall on that texel). False: always the general path.
     ao_fresh_frames : int
         Reduced-resolution pipeline with ``temporal``: on a frame whose history was reset
         (the first frame, a cut, a resize, a reload) the AO pass takes this many frames'
@@ -199,6 +206,7 @@ class RenderSettings:
     ao_fresh_frames: int = 1
     hemi_in_albedo: bool = False
     vl_skip_unlit: bool = False
+    temporal_same_view: bool = False
 
     def __post_init__(self):
         if self.upscale not in ("sharp", "stretch"):
@@ -230,11 +238,12 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # reset history starts from four frames' worth of AO samples: the first frames after a
 # cut were most of the moving sequence's error (issue 22). The G-buffer carries the
 # hemisphere ambient's input (no normal fetch in the resolve) and the volumetric
-# accumulation runs only where a light's volume was marched (issue 22).
+# accumulation runs only where a light's volume was marched; an unmoved camera's AO
+# history is each texel's own (issue 22).
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
              stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
-             hemi_in_albedo=True, vl_skip_unlit=True)
+             hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True)
 
 PRESETS = {
     "baseline": BASELINE,

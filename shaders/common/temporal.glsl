@@ -74,3 +74,20 @@ vec4 temporal_weights(usampler2D hist, vec3 p_prev, vec3 n_prev, mat4 prev_proj,
     vec4 bil = vec4((1.0 - f.x) * f.y, f.x * f.y, f.x * (1.0 - f.y), (1.0 - f.x) * (1.0 - f.y));
     return clip.w > 0.0 ? bil * same * inside : vec4(0.0);
 }
+
+// The camera did not move since the history was drawn (RenderSettings.temporal_same_view
+// and ViewInfo.same_camera): the point of history texel c is the point this texel
+// stands for, so only texel c is looked at (one fetch instead of four, no projection),
+// with the same tests. Returns its weight (0 or 1) and the texel. p, n: the view-space
+// point and normal of texel c's full-resolution pixel (z = -p.z its linear depth).
+float temporal_weight_same(usampler2D hist, ivec2 c, vec3 p, vec3 n, float far, out uvec4 t) {
+    t = texelFetch(hist, c, 0);
+    float d = uintBitsToFloat(t.x);
+    float z = -p.z;
+    // texel c's point is p's ray times its depth d: its distance to p's tangent plane
+    float plane = abs((d - z) * dot(p, n) / z);
+    float ne = distance(pk_unsnorm2x16(t.w), pk_unsnorm2x16(pack_normal(n)));
+    float same = step(plane, TEMPORAL_PLANE_TOL * z) * step(ne, TEMPORAL_NORMAL_TOL)
+                 * step(1e-30, d) * (1.0 - step(0.999 * far, d));
+    return z >= 0.999 * far ? step(0.999 * far, d) : same;
+}

@@ -153,16 +153,20 @@ class AOPass(Pass):
         # one leaving them to the blur; each made when first needed
         # (and, with ``ao_fresh_frames`` > 1, the same two for a frame without history)
         self.fresh = max(1, int(getattr(settings, "ao_fresh_frames", 1))) if self.temporal else 1
+        # (and, with ``temporal_same_view``, for a frame whose camera did not move)
+        self.same_view = self.temporal and bool(getattr(settings, "temporal_same_view", False))
         self._progs: dict = {}
         self.prog, self.vao = self._program(not settings.ao_blur)
 
-    def _program(self, write_values: bool, fresh: bool = False):
+    def _program(self, write_values: bool, fresh: bool = False, same_view: bool = False):
         fresh = bool(fresh) and self.fresh > 1
-        key = (bool(write_values), fresh) if self.scale > 1 else None
+        same_view = bool(same_view) and self.same_view
+        key = (bool(write_values), fresh, same_view) if self.scale > 1 else None
         if key not in self._progs:
             defines = dict(self.defines)
             if self.scale > 1:
                 defines["AO_WRITE_VALUES"] = int(write_values)
+                defines["AO_SAME_VIEW"] = int(same_view)
             if fresh:
                 # a reset history: ao_fresh_frames frames' worth of samples, counted as
                 # that many frames (the history length the texel starts from)
@@ -203,7 +207,8 @@ class AOPass(Pass):
         cur, prev = f"ao_history{k}_tmp", f"ao_history{1 - k}_tmp"
         self.targets.alias("ao_pack", cur)
         write_values = blur_radius(self.settings, view.upscale) == 0
-        self.prog, self.vao = self._program(write_values, fresh=not view.history)
+        self.prog, self.vao = self._program(write_values, fresh=not view.history,
+                                            same_view=view.same_camera())
         outs = (cur, "effects_depth") + (("effects_ao_tmp",) if write_values else ())
         fbo = self.targets.framebuffer(outs)
         fbo.use()

@@ -184,6 +184,14 @@ class ViewInfo:
         return {f"{prefix}ray0": r0.astype(np.float32), f"{prefix}ray_dx": (ray(1, 0) - r0).astype(np.float32),
                 f"{prefix}ray_dy": (ray(0, 1) - r0).astype(np.float32)}
 
+    def same_camera(self) -> bool:
+        """True when there is a history and it was drawn from this very camera (view and
+        projection matrices, far distance): each texel's history is then its own."""
+        return bool(self.history and self.prev_view is not None and self.prev_proj is not None
+                    and np.array_equal(self.prev_view, self.view)
+                    and np.array_equal(self.prev_proj, self.proj)
+                    and float(self.prev_far) == float(self.far))
+
     def temporal_uniforms(self) -> dict:
         """The reprojection uniforms of ``common/temporal.glsl`` users, by name."""
         return dict(u_inv_view=self.inv_view, u_prev_view=self.prev_view,
