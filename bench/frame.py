@@ -87,10 +87,11 @@ from umbra.paths import resolve_level  # noqa: E402
 #: (issue 22, before ``stats``, ``fast_srgb`` and ``upsample_normals`` changed in the
 #: presets); ``medium_stats`` is ``medium`` with the statistics targets alone;
 #: ``medium_s4`` is ``medium`` as it was at the end of issue 22's session 4 (no
-#: ``ao_fresh_frames``, ``hemi_in_albedo``, ``vl_skip_unlit`` or ``temporal_same_view``).
+#: ``ao_fresh_frames``, ``hemi_in_albedo``, ``vl_skip_unlit``, ``temporal_same_view`` or
+#: ``temporal_frames_moving``).
 VARIANTS = {
     "medium_s4": PRESETS["medium"].with_(ao_fresh_frames=1, hemi_in_albedo=False, vl_skip_unlit=False,
-                                         temporal_same_view=False),
+                                         temporal_same_view=False, temporal_frames_moving=0),
     "medium_before": PRESETS["medium"].with_(stats=True, fast_srgb=False, upsample_normals=True),
     "medium_stats": PRESETS["medium"].with_(stats=True),
 }

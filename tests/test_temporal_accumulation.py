@@ -254,3 +254,27 @@ def test_unmoved_camera_history_from_its_own_texel_equals_the_reprojection(gl_ct
         assert history_length(same).max() > 4     # the history was kept, not restarted
     finally:
         plain.release(), same.release()
+
+
+def test_moving_camera_caps_the_ao_history_at_temporal_frames_moving(gl_ctx, kit):
+    # RenderSettings.temporal_frames_moving: while the camera moves the AO history is at
+    # most that long (each reprojection resamples it); a still camera grows it again
+    def at(eye):
+        return kit.frame(dataclasses.replace(CAM, eye=eye), boxes=[WALL, BOX], spotlights=[LAMP], ambient=0.3)
+
+    r = standard_renderer(gl_ctx, FAST.with_(temporal_frames_moving=3, temporal_same_view=True))
+    try:
+        for _ in range(6):
+            r.render(at((2.5, 4.0, 5.0)))
+        geometry = r.read("effects_depth")[..., 0] < 0.999 * CAM.far
+        assert history_length(r)[geometry].max() == 6
+        for k in range(1, 4):
+            r.render(at((2.5 + 0.01 * k, 4.0, 5.0)))
+            assert r.last_view.history and not r.last_view.same_camera()
+            h = history_length(r)[geometry]
+            assert h.max() <= 3 and np.median(h) == 3
+        for _ in range(3):
+            r.render(at((2.53, 4.0, 5.0)))
+        assert history_length(r)[geometry].max() == 6
+    finally:
+        r.release()

@@ -148,6 +148,12 @@ class RenderSettings:
         tests, so a guard walking through still leaves no ghost), where the general path
         reprojects and weighs four texels. The same result (the four-texel weights of an
         unmoved camera fall on that texel). False: always the general path.
+    temporal_frames_moving : int
+        History length N of the AO on a frame whose camera moved (the general,
+        reprojecting path); 0 (default): ``temporal_frames``. Every reprojection resamples
+        the history bilinearly, so a long history blurs while the camera keeps moving
+        (issue 22: on a 30-frame pan the error climbed from 0.163 to 0.220 at N = 16
+        and stayed near 0.19 at N = 8); a still camera keeps ``temporal_frames``.
     ao_fresh_frames : int
         Reduced-resolution pipeline with ``temporal``: on a frame whose history was reset
         (the first frame, a cut, a resize, a reload) the AO pass takes this many frames'
@@ -207,12 +213,15 @@ class RenderSettings:
     hemi_in_albedo: bool = False
     vl_skip_unlit: bool = False
     temporal_same_view: bool = False
+    temporal_frames_moving: int = 0
 
     def __post_init__(self):
         if self.upscale not in ("sharp", "stretch"):
             raise ValueError(f"upscale must be 'sharp' or 'stretch', got {self.upscale!r}")
         if int(self.ao_upscale_blur) < 0:
             raise ValueError(f"ao_upscale_blur must be >= 0, got {self.ao_upscale_blur!r}")
+        if int(self.temporal_frames_moving) < 0:
+            raise ValueError(f"temporal_frames_moving must be >= 0, got {self.temporal_frames_moving!r}")
         if int(self.ao_fresh_frames) < 1:
             raise ValueError(f"ao_fresh_frames must be >= 1, got {self.ao_fresh_frames!r}")
         if self.lighting not in ("deferred", "one_pass"):
@@ -239,11 +248,12 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # cut were most of the moving sequence's error (issue 22). The G-buffer carries the
 # hemisphere ambient's input (no normal fetch in the resolve) and the volumetric
 # accumulation runs only where a light's volume was marched; an unmoved camera's AO
-# history is each texel's own (issue 22).
+# history is each texel's own, a moving one's at most 8 frames long (issue 22).
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
              stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
-             hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True)
+             hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True,
+             temporal_frames_moving=8)
 
 PRESETS = {
     "baseline": BASELINE,

@@ -155,18 +155,24 @@ class AOPass(Pass):
         self.fresh = max(1, int(getattr(settings, "ao_fresh_frames", 1))) if self.temporal else 1
         # (and, with ``temporal_same_view``, for a frame whose camera did not move)
         self.same_view = self.temporal and bool(getattr(settings, "temporal_same_view", False))
+        self.moving_n = max(0, int(getattr(settings, "temporal_frames_moving", 0)))
         self._progs: dict = {}
         self.prog, self.vao = self._program(not settings.ao_blur)
 
-    def _program(self, write_values: bool, fresh: bool = False, same_view: bool = False):
+    def _program(self, write_values: bool, fresh: bool = False, same_camera: bool = False):
         fresh = bool(fresh) and self.fresh > 1
-        same_view = bool(same_view) and self.same_view
-        key = (bool(write_values), fresh, same_view) if self.scale > 1 else None
+        same_view = bool(same_camera) and self.same_view
+        # the camera moved: a shorter history (temporal_frames_moving) blurs less under
+        # the reprojection's resampling
+        short = self.moving_n if self.temporal and not same_camera else 0
+        key = (bool(write_values), fresh, same_view, short) if self.scale > 1 else None
         if key not in self._progs:
             defines = dict(self.defines)
             if self.scale > 1:
                 defines["AO_WRITE_VALUES"] = int(write_values)
                 defines["AO_SAME_VIEW"] = int(same_view)
+            if short:
+                defines["AO_TEMPORAL_N"] = short
             if fresh:
                 # a reset history: ao_fresh_frames frames' worth of samples, counted as
                 # that many frames (the history length the texel starts from)
@@ -208,7 +214,7 @@ class AOPass(Pass):
         self.targets.alias("ao_pack", cur)
         write_values = blur_radius(self.settings, view.upscale) == 0
         self.prog, self.vao = self._program(write_values, fresh=not view.history,
-                                            same_view=view.same_camera())
+                                            same_camera=view.same_camera())
         outs = (cur, "effects_depth") + (("effects_ao_tmp",) if write_values else ())
         fbo = self.targets.framebuffer(outs)
         fbo.use()
