@@ -30,7 +30,11 @@ into the half-resolution effects values the AO blur left (``effects_vl_tmp``, al
 ``effects``; ``volumetric`` is its light alone, half resolution, for the debug view).
 With ``vl_scale`` 2 and ``vl_filter`` 0 the accumulation writes ``effects_vl_tmp``
 itself and no filter runs (temporal accumulation is the denoiser); ``volumetric`` is
-then an alias of it.
+then an alias of it. With ``RenderSettings.vl_skip_unlit`` there, the march also writes
+the depth of every fragment it keeps into ``vl_mask_tmp`` (march resolution, cleared to
+1), the accumulation is drawn at depth 1 with the test ``>`` (only where a volume was
+marched: llvmpipe tests depth before shading and skips blocks that fail) and a second
+draw with ``<=`` writes the AO with no light and an empty history texel elsewhere.
 """
 
 from __future__ import annotations
