@@ -181,3 +181,100 @@ def test_no_nan_over_first_frames_cuts_resizes_and_reloads(gl_ctx, kit):
                 assert np.isfinite(r.read("final")).all()
         finally:
             r.release()
+
+
+def test_reset_frame_takes_fresh_frames_worth_of_ao_samples(gl_ctx, kit):
+    # RenderSettings.ao_fresh_frames F: a frame without history estimates AO with F x
+    # ao_samples (the same bits as that many samples a frame) and counts as F frames.
+    fr = kit.frame(CAM, boxes=[WALL, BOX], spotlights=[LAMP], ambient=0.3)
+    fresh = standard_renderer(gl_ctx, FAST.with_(ao_fresh_frames=4))
+    plain = standard_renderer(gl_ctx, FAST)
+    many = standard_renderer(gl_ctx, FAST.with_(ao_samples=16))
+    ref = standard_renderer(gl_ctx, FAST.with_(temporal=False, ao_samples=256))
+    try:
+        ref.render(fr)
+        want = effects(ref)[..., 0]
+        for r in (fresh, plain, many):
+            r.render(fr)
+        geometry = r.read("effects_depth")[..., 0] < 0.999 * CAM.far
+        np.testing.assert_array_equal(effects(fresh)[..., 0], effects(many)[..., 0])
+        assert np.all(history_length(fresh)[geometry] == 4)
+        assert np.all(history_length(plain)[geometry] == 1)
+        err_fresh = np.abs(effects(fresh)[..., 0] - want).mean()
+        err_plain = np.abs(effects(plain)[..., 0] - want).mean()
+        assert err_fresh < 0.7 * err_plain, (err_fresh, err_plain)
+        # the next frame is an ordinary one (4 samples) blended at 1/5 onto that history
+        fresh.render(fr)
+        assert np.all(history_length(fresh)[geometry] == 5)
+        assert np.abs(effects(fresh)[..., 0] - want).mean() < err_plain * 0.7
+    finally:
+        for r in (fresh, plain, many, ref):
+            r.release()
+
+
+def test_accumulation_skipped_outside_the_light_volumes_gives_the_same_effects(gl_ctx, kit):
+    # RenderSettings.vl_skip_unlit: the accumulation runs only on the texels the march
+    # marked; outside them the light is 0 either way, so the effects values match.
+    moved = dataclasses.replace(LAMP, position=(-1.0, 3.5, 1.0))
+    frames = [kit.frame(CAM, boxes=[WALL, BOX], spotlights=[LAMP], ambient=0.3)] * 4
+    frames += [kit.frame(CAM, boxes=[WALL, BOX], spotlights=[moved], ambient=0.3)] * 2
+    plain = standard_renderer(gl_ctx, FAST)
+    skip = standard_renderer(gl_ctx, FAST.with_(vl_skip_unlit=True))
+    try:
+        for fr in frames:
+            plain.render(fr), skip.render(fr)
+            a, b = effects(plain), effects(skip)
+            assert np.abs(a - b).max() < 1e-3
+            assert float_targets_finite(skip)
+            marked = skip.read("vl_mask_tmp")[..., 0] < 1.0
+            lit = skip.read("volumetric_raw")[..., :3].sum(axis=-1) > 0
+            # the mask covers every texel the march lit, and it is not everything
+            assert np.all(marked[lit]) and 0.02 < marked.mean() < 0.9, marked.mean()
+            assert b[..., 1:4].max() > 0.05
+    finally:
+        plain.release(), skip.release()
+
+
+def test_unmoved_camera_history_from_its_own_texel_equals_the_reprojection(gl_ctx, kit):
+    # RenderSettings.temporal_same_view: with the camera unmoved the AO history is each
+    # texel's own, with the same tests: the same AO as the four-texel reprojection, also
+    # where a box moved away (no ghost); a moved camera takes the general path.
+    still = [kit.frame(CAM, boxes=[WALL, BIG_BOX], spotlights=[LAMP], ambient=0.3)] * 4
+    still += [kit.frame(CAM, boxes=[WALL, BOX_AWAY], spotlights=[LAMP], ambient=0.3)] * 2
+    nudged = dataclasses.replace(CAM, eye=(2.55, 4.0, 5.0))
+    frames = still + [kit.frame(nudged, boxes=[WALL, BOX_AWAY], spotlights=[LAMP], ambient=0.3)]
+    plain = standard_renderer(gl_ctx, FAST)
+    same = standard_renderer(gl_ctx, FAST.with_(temporal_same_view=True))
+    try:
+        for i, fr in enumerate(frames):
+            plain.render(fr), same.render(fr)
+            assert same.last_view.same_camera() == (0 < i < len(still))
+            np.testing.assert_allclose(effects(same)[..., 0], effects(plain)[..., 0], atol=1e-3)
+            np.testing.assert_array_equal(history_length(same), history_length(plain))
+        assert history_length(same).max() > 4     # the history was kept, not restarted
+    finally:
+        plain.release(), same.release()
+
+
+def test_moving_camera_caps_the_ao_history_at_temporal_frames_moving(gl_ctx, kit):
+    # RenderSettings.temporal_frames_moving: while the camera moves the AO history is at
+    # most that long (each reprojection resamples it); a still camera grows it again
+    def at(eye):
+        return kit.frame(dataclasses.replace(CAM, eye=eye), boxes=[WALL, BOX], spotlights=[LAMP], ambient=0.3)
+
+    r = standard_renderer(gl_ctx, FAST.with_(temporal_frames_moving=3, temporal_same_view=True))
+    try:
+        for _ in range(6):
+            r.render(at((2.5, 4.0, 5.0)))
+        geometry = r.read("effects_depth")[..., 0] < 0.999 * CAM.far
+        assert history_length(r)[geometry].max() == 6
+        for k in range(1, 4):
+            r.render(at((2.5 + 0.01 * k, 4.0, 5.0)))
+            assert r.last_view.history and not r.last_view.same_camera()
+            h = history_length(r)[geometry]
+            assert h.max() <= 3 and np.median(h) == 3
+        for _ in range(3):
+            r.render(at((2.53, 4.0, 5.0)))
+        assert history_length(r)[geometry].max() == 6
+    finally:
+        r.release()

@@ -132,6 +132,39 @@ class RenderSettings:
         The resolve's sRGB encoding from four square roots instead of ``pow``
         (``SRGB_FAST`` of resolve.frag, within 0.001 of an 8-bit level of the exact curve;
         :data:`~umbra.engine.gl.passes.resolve.SRGB_FIT`).
+    hemi_in_albedo : bool
+        With ``ambient_hemi``: the G-buffer writes the hemisphere ambient's
+        ``dot(n_world, AMBIENT_AXIS)`` into ``albedo``'s alpha (8 bits), so the resolve
+        takes the ambient's factor from the albedo texel it fetches anyway instead of
+        fetching the normal and turning it into world space (the one-pass lighting and
+        the upsample's plane fit still fetch it). False: the resolve computes it.
+    vl_skip_unlit : bool
+        Reduced-resolution pipeline with the march at the effects' resolution and no
+        cross filter: the march marks the texels its light volumes cover (a depth mask at
+        its resolution) and the temporal accumulation runs only there, depth-tested
+        early (llvmpipe shades no block of pixels that fails); elsewhere one fetch copies
+        the AO and the light is 0, as it would be. False: the accumulation runs on every
+        texel.
+    temporal_same_view : bool
+        Reduced-resolution pipeline with ``temporal``: on a frame drawn from the same
+        camera as the last (``ViewInfo.same_camera``) the AO pass takes each texel's
+        history from that texel alone (one fetch, no reprojection; the same disocclusion
+        tests, so a guard walking through still leaves no ghost), where the general path
+        reprojects and weighs four texels. The same result (the four-texel weights of an
+        unmoved camera fall on that texel). False: always the general path.
+    temporal_frames_moving : int
+        History length N of the AO on a frame whose camera moved (the general,
+        reprojecting path); 0 (default): ``temporal_frames``. Every reprojection resamples
+        the history bilinearly, so a long history blurs while the camera keeps moving
+        (issue 22: on a 30-frame pan the error climbed from 0.163 to 0.220 at N = 16
+        and stayed near 0.19 at N = 8); a still camera keeps ``temporal_frames``.
+    ao_fresh_frames : int
+        Reduced-resolution pipeline with ``temporal``: on a frame whose history was reset
+        (the first frame, a cut, a resize, a reload) the AO pass takes this many frames'
+        worth of samples (``ao_samples`` x this) and counts the result as that many
+        frames of history, so the frames after a reset start from the noise of a
+        history this long (``docs/benchmarks.md``, issue 22: the moving sequence's error
+        was mostly its first frames' AO). 1 (default): a reset frame is an ordinary one.
     lighting : str
         ``"deferred"``: each spotlight's cone volume is drawn into ``direct``, which the
         resolve reads. ``"one_pass"``: the resolve shades every pixel with the visible
@@ -181,12 +214,21 @@ class RenderSettings:
     ao_upscale_blur_2d: bool = True
     stats: bool = True
     fast_srgb: bool = False
+    ao_fresh_frames: int = 1
+    hemi_in_albedo: bool = False
+    vl_skip_unlit: bool = False
+    temporal_same_view: bool = False
+    temporal_frames_moving: int = 0
 
     def __post_init__(self):
         if self.upscale not in ("sharp", "stretch"):
             raise ValueError(f"upscale must be 'sharp' or 'stretch', got {self.upscale!r}")
         if int(self.ao_upscale_blur) < 0:
             raise ValueError(f"ao_upscale_blur must be >= 0, got {self.ao_upscale_blur!r}")
+        if int(self.temporal_frames_moving) < 0:
+            raise ValueError(f"temporal_frames_moving must be >= 0, got {self.temporal_frames_moving!r}")
+        if int(self.ao_fresh_frames) < 1:
+            raise ValueError(f"ao_fresh_frames must be >= 1, got {self.ao_fresh_frames!r}")
         if self.lighting not in ("deferred", "one_pass"):
             raise ValueError(f"lighting must be 'deferred' or 'one_pass', got {self.lighting!r}")
 
@@ -206,10 +248,17 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # cross filter (the accumulation over frames is the denoiser), fewer samples per frame,
 # and the normal-dependent ambient. bench/frame.py measures them against "baseline"
 # (docs/benchmarks.md, "Frame budget"). The upsample weighs by depth alone: its plane
-# fit cost the resolve about 12 % (docs/benchmarks.md, issue 22) for 0.002 of 255.
+# fit cost the resolve about 12 % (docs/benchmarks.md, issue 22) for 0.002 of 255. A
+# reset history starts from four frames' worth of AO samples: the first frames after a
+# cut were most of the moving sequence's error (issue 22). The G-buffer carries the
+# hemisphere ambient's input (no normal fetch in the resolve) and the volumetric
+# accumulation runs only where a light's volume was marched; an unmoved camera's AO
+# history is each texel's own, a moving one's at most 8 frames long (issue 22).
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
-             stats=False, fast_srgb=True, upsample_normals=False)
+             stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
+             hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True,
+             temporal_frames_moving=8)
 
 PRESETS = {
     "baseline": BASELINE,
