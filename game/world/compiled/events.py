@@ -4,7 +4,7 @@ A guard reaching the end of its path, starting or giving up a search, draws from
 world's own generator and may search a path; :class:`Events` holds the batch's padded
 path arrays copy-on-write and opens each world's generator only when it is needed, so
 worlds that draw nothing stay untouched (and bit-identical to being stepped alone).
-:func:`ends_of_paths`, :func:`path_ends`, :func:`new_paths` and :func:`paths_back` are
+:func:`path_ends`, :func:`lamp_path_ends`, :func:`new_paths` and :func:`paths_back` are
 those events in the compiled step (:mod:`umbra.game.world.compiled.step`), a loop over
 the few (world, guard) pairs concerned, in index order; :mod:`umbra.game.world.reference`
 writes the same rules for one world.
@@ -73,7 +73,8 @@ class Events:
 
 def path_ends(A, ev: Events, ended, state, pause, searching, target, pos, guard_lamp=None):
     """Guards at the end of their path with something to decide (``ended`` (B, G): a
-    returning guard, or a searching one done pausing; :func:`ends_of_paths`): a returning
+    returning guard, or a searching one done pausing, as
+    :func:`umbra.game.world.compiled.move.walk` finds them): a returning
     one patrols again; a searching one stands and looks, walks to its target or wanders
     around it. Guards with a lamp to relight (``guard_lamp`` >= 0) are left to
     :func:`lamp_path_ends`. Returns new (state, pause, searching)."""
@@ -133,19 +134,6 @@ def lamp_path_ends(A, ev: Events, ended, state, pause, searching, timer, guard_l
             ev.set_path(b, g, None)
             pause[b, g], searching[b, g] = 0.5, True
     return state, pause, searching, timer, guard_lamp, lamps_on, relit
-
-
-def ends_of_paths(state, pause, wp, path_len, playing):
-    """Which guards are at the end of their path (B, G), and which of those have something
-    to decide (:func:`path_ends`).
-
-    A returning or searching guard whose waypoint index passed its path's length is at
-    the end; its index goes back to 0 (the caller does that, vectorised). A searching
-    guard still pausing (standing and looking, often for many ticks) has nothing else to
-    decide, so only returning guards and searching ones done pausing go to the per-guard
-    events."""
-    at_end = (wp >= path_len) & ((state == SUSPICIOUS) | (state == RETURNING)) & playing[:, None]
-    return at_end, at_end & ((state == RETURNING) | (pause <= 0))
 
 
 def new_paths(A, ev: Events, repath, pos, target, wp):

@@ -173,7 +173,9 @@ def walk(playing, state, pause0, wp0, path_pts, path_len, guard_speed, cs, d_loo
          gpos, heading, pause, wp, ended):
     """Standing guards turn to their target, searching ones walk their grid paths;
     returns whether any guard reached the end of its path with something to decide
-    (``ended``: :func:`umbra.game.world.compiled.events.ends_of_paths`; step_batch's second part)."""
+    (``ended``, which :func:`umbra.game.world.compiled.events.path_ends` and
+    :func:`~umbra.game.world.compiled.events.lamp_path_ends` handle in step_batch's second
+    part)."""
     c = cs[0]
     B, G = heading.shape
     K = path_pts.shape[2]
@@ -208,7 +210,7 @@ def walk(playing, state, pause0, wp0, path_pts, path_len, guard_speed, cs, d_loo
                     gpos[b, g, 0] = gpos[b, g, 0] + adv * (d0 / unit)
                     gpos[b, g, 1] = gpos[b, g, 1] + adv * (d1 / unit)
                 heading[b, g] = new_h
-            # events.ends_of_paths: at the end, the index goes back to 0; only a
+            # At the end of its path the index goes back to 0; only a
             # returning guard or a searching one done pausing has something to decide.
             if wp[b, g] >= path_len[b, g] and (sg == SUSPICIOUS or sg == RETURNING):
                 wp[b, g] = 0
