@@ -73,11 +73,14 @@ MODULES: dict[str, list[str]] = {
                                 "tests/test_lamp_steps.py", "tests/test_lamp_rules.py"],
     "game/world/batch.py": ["tests/test_step_backends.py", "tests/test_game_detection.py", "tests/test_batched_world.py",
                             "tests/test_game_logic.py", "tests/test_game_determinism.py"],
+    # events.py holds the relight events and step.py wires the lamp kernels into the step:
+    # both lists end with the lamp steps' kernel-against-reference tests.
     "game/world/compiled/events.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
                                       "tests/test_game_detection.py", "tests/test_game_logic.py",
-                                      "tests/test_game_determinism.py"],
+                                      "tests/test_game_determinism.py", "tests/test_lamp_steps.py"],
     "game/world/compiled/step.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
-                                    "tests/test_game_detection.py", "tests/test_game_logic.py"],
+                                    "tests/test_game_detection.py", "tests/test_game_logic.py",
+                                    "tests/test_lamp_steps.py"],
     "game/world/compiled/tables.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
                                       "tests/test_game_detection.py", "tests/test_game_logic.py"],
     "game/world/compiled/common.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
