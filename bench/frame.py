@@ -132,6 +132,39 @@ def bad_targets(r) -> list[str]:
     return bad
 
 
+def measure_moving(ctx, level, cam, rs: dict, settings: dict, n_moving: int, out: dict):
+    """Step 3 of :func:`measure_presets`: ``n_moving`` frames of a panning camera, each
+    preset's renderer (``rs``, fresh histories) against its reference of every frame.
+    Returns each preset's per-frame errors and times; adds bad targets to ``out``."""
+    names = list(rs)
+    frames = [build_frame(level, c, 1.0 + k / 30.0) for k, c in enumerate(moving_cameras(cam, n_moving))]
+    ref_settings = {n: reference_settings(settings[n]) for n in names}
+    moving_err = {n: [] for n in names}
+    moving_time = {n: [] for n in names}
+    for n in names:
+        rs[n].reset_history()
+    ref_r = {}
+    for s in set(ref_settings.values()):
+        ref_r[s] = standard_renderer(ctx, s)
+    for fr in frames:
+        ref_img = {}
+        for s, rr in ref_r.items():
+            rr.render(fr)
+            ref_img[s] = rr.read("final")
+        for n in names:
+            r = rs[n]
+            ctx.finish()
+            t0 = time.perf_counter()
+            r.render(fr)
+            ctx.finish()
+            moving_time[n].append(time.perf_counter() - t0)
+            out[n]["bad"].update(bad_targets(r))
+            moving_err[n].append(mae(r.read("final"), ref_img[ref_settings[n]]))
+    for rr in ref_r.values():
+        rr.release()
+    return moving_err, moving_time
+
+
 def measure_presets(ctx, level_name: str, names, size, runs: int, n_moving: int, clock: str) -> dict:
     level = load_level(resolve_level(level_name))
     cam = default_camera(level, side="north")
@@ -177,31 +210,7 @@ def measure_presets(ctx, level_name: str, names, size, runs: int, n_moving: int,
                 errs[k] = mae(r.read("final"), ref)
         out[n]["static"] = errs
     # -- 3. moving sequence ------------------------------------------------------------
-    frames = [build_frame(level, c, 1.0 + k / 30.0) for k, c in enumerate(moving_cameras(cam, n_moving))]
-    ref_settings = {n: reference_settings(settings[n]) for n in names}
-    moving_err = {n: [] for n in names}
-    moving_time = {n: [] for n in names}
-    for n in names:
-        rs[n].reset_history()
-    ref_r = {}
-    for s in set(ref_settings.values()):
-        ref_r[s] = standard_renderer(ctx, s)
-    for fr in frames:
-        ref_img = {}
-        for s, rr in ref_r.items():
-            rr.render(fr)
-            ref_img[s] = rr.read("final")
-        for n in names:
-            r = rs[n]
-            ctx.finish()
-            t0 = time.perf_counter()
-            r.render(fr)
-            ctx.finish()
-            moving_time[n].append(time.perf_counter() - t0)
-            out[n]["bad"].update(bad_targets(r))
-            moving_err[n].append(mae(r.read("final"), ref_img[ref_settings[n]]))
-    for rr in ref_r.values():
-        rr.release()
+    moving_err, moving_time = measure_moving(ctx, level, cam, rs, settings, n_moving, out)
     for n in names:
         o = out[n]
         o["pass_ms"] = {p: statistics.median(v) * 1e3 for p, v in o["per"].items()}
