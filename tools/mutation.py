@@ -380,7 +380,10 @@ def baseline_passes(file: str, tests: list[str], scratch: Path, timeout: float) 
     """Whether ``tests`` pass on the unmodified scratch tree (run as for a mutant of
     ``file``, in its environment). A test that already fails would "kill" every mutant
     that reaches it."""
-    return run_mutant(Mutant(file, 0, 0, "", "", "baseline"), tests, scratch, timeout).status == "survived"
+    m = run_mutant(Mutant(file, 0, 0, "", "", "baseline"), tests, scratch, timeout)
+    if m.status != "survived":   # say which test failed, or that the run timed out
+        print(f"baseline of {file}: {m.detail or m.status} after {m.seconds:.0f} s", file=sys.stderr)
+    return m.status == "survived"
 
 
 def score(ms: list[Mutant]) -> tuple[int, int]:
