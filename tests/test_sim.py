@@ -37,6 +37,18 @@ def test_idle_times_out_at_the_start():
     assert np.allclose(r.player_pos, load_arena(WAREHOUSE).level.player_start)
 
 
+def test_an_episode_lasts_umbra_sims_default_120_seconds_unless_told():
+    """run_episode's default episode is 120 game seconds (7200 steps), the default of
+    ``umbra sim --seconds``: an idle player in the warehouse, never found, times out
+    there. (An operator mutation run found the default untested: 120.0 could become
+    240.0.)"""
+    from umbra.commands.sim import DEFAULT_SECONDS
+
+    r = run_episode(WAREHOUSE, "idle", seed=0)
+    assert DEFAULT_SECONDS == 120.0
+    assert r.status == "timeout" and r.steps == 7200 and r.time == pytest.approx(120.0)
+
+
 def test_a_guard_seeing_the_player_from_the_first_step_is_one_sighting(tmp_path):
     """A sighting is a guard starting to see the player; one that sees the player from
     the episode's first step on counts once, and every step it sees counts as seen.
