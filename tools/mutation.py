@@ -73,11 +73,14 @@ MODULES: dict[str, list[str]] = {
                                 "tests/test_lamp_steps.py", "tests/test_lamp_rules.py"],
     "game/world/batch.py": ["tests/test_step_backends.py", "tests/test_game_detection.py", "tests/test_batched_world.py",
                             "tests/test_game_logic.py", "tests/test_game_determinism.py"],
+    # events.py holds the relight events and step.py wires the lamp kernels into the step:
+    # both lists end with the lamp steps' kernel-against-reference tests.
     "game/world/compiled/events.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
                                       "tests/test_game_detection.py", "tests/test_game_logic.py",
-                                      "tests/test_game_determinism.py"],
+                                      "tests/test_game_determinism.py", "tests/test_lamp_steps.py"],
     "game/world/compiled/step.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
-                                    "tests/test_game_detection.py", "tests/test_game_logic.py"],
+                                    "tests/test_game_detection.py", "tests/test_game_logic.py",
+                                    "tests/test_lamp_steps.py"],
     "game/world/compiled/tables.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
                                       "tests/test_game_detection.py", "tests/test_game_logic.py"],
     "game/world/compiled/common.py": ["tests/test_step_backends.py", "tests/test_batched_world.py",
@@ -377,7 +380,10 @@ def baseline_passes(file: str, tests: list[str], scratch: Path, timeout: float) 
     """Whether ``tests`` pass on the unmodified scratch tree (run as for a mutant of
     ``file``, in its environment). A test that already fails would "kill" every mutant
     that reaches it."""
-    return run_mutant(Mutant(file, 0, 0, "", "", "baseline"), tests, scratch, timeout).status == "survived"
+    m = run_mutant(Mutant(file, 0, 0, "", "", "baseline"), tests, scratch, timeout)
+    if m.status != "survived":   # say which test failed, or that the run timed out
+        print(f"baseline of {file}: {m.detail or m.status} after {m.seconds:.0f} s", file=sys.stderr)
+    return m.status == "survived"
 
 
 def score(ms: list[Mutant]) -> tuple[int, int]:
