@@ -29,6 +29,9 @@ def test_version(capsys):
     (["render", "warehouse", "--out", "x.png", "--ao-samples", "-3"], ["umbra render:", "--ao-samples"]),
     (["sim", "warehouse", "--episodes", "x"], ["umbra sim:", "invalid int value: 'x'"]),
     (["play", "--quality", "ultra"], ["umbra play:", "invalid choice: 'ultra'"]),
+    # the title menu runs until quit: options that only a level's run honours are refused
+    (["play", "--frames", "90"], ["umbra play:", "--frames needs a LEVEL", "--script"]),
+    (["play", "--exit-on-end", "--view", "ao"], ["umbra play:", "--exit-on-end, --view need a LEVEL"]),
     (["level", "map", "tutorial"], ["umbra level map:", "--out"]),
     (["level", "map", "tutorial", "--out", "m.png", "--scale", "-2"], ["umbra level map:", "--scale"]),
     (["level", "watch", "tutorial", "--interval", "-1"], ["umbra level watch:", "--interval"]),

@@ -201,6 +201,14 @@ def cmd_play(args) -> int:
     if args.fps is not None and not (0.0 <= args.fps <= 1000.0):
         raise UserError(f"--fps must be between 0 and 1000, got {args.fps:g}")
     if args.level is None:
+        level_only = [flag for flag, given in (
+            ("--frames", args.frames is not None), ("--exit-on-end", args.exit_on_end),
+            ("--screenshot-at-end", args.screenshot_at_end), ("--watch", args.watch),
+            ("--view", args.view != "final")) if given]
+        if level_only:   # the title menu runs until quit: these would be ignored
+            verb = "needs" if len(level_only) == 1 else "need"
+            raise UserError(f"{', '.join(level_only)} {verb} a LEVEL (without one the title "
+                            f"menu runs until you quit; drive it with --script)")
         check_outputs(args.screenshot_dir, args.log)
         return cmd_game(args, size)
     if args.replay is not None and len(args.replay) > 1:
