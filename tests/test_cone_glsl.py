@@ -32,18 +32,15 @@ DM32 = 2e-6
 
 
 @pytest.fixture(scope="module")
-def gl():
-    try:
-        from umbra.engine.gl.context import create_headless
-        from umbra.engine.gl.parity import parity_program
-        ctx = create_headless()
-    except Exception as exc:  # no EGL / no GL 4.3: nothing to compare against
-        from conftest import no_gl
+def gl(_gl_session):
+    """The suite's one headless context (a second one made current here would take the
+    GL calls of later tests in this process) and the parity program."""
+    from umbra.engine.gl.parity import parity_program
 
-        no_gl(f"no OpenGL 4.3 context: {exc}")
+    ctx = _gl_session
     prog = parity_program(ctx)
     yield ctx, prog
-    ctx.release()
+    prog.release()
 
 
 def run_glsl(gl, lights, origins, directions, t_max):
