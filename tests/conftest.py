@@ -69,9 +69,15 @@ def _gl_session():
 def gl_ctx(_gl_session):
     ctx = _gl_session
     assert ctx.error == "GL_NO_ERROR", "GL error left over from an earlier test"
+    # moderngl re-binds the framebuffer it last bound (after a read, a blit, a new
+    # framebuffer): if an earlier test released that one, the re-bind names a deleted
+    # framebuffer (Mesa: "GL_INVALID_OPERATION in glBindFramebuffer(non-gen name)") in
+    # whichever test comes next in this worker. Each test starts on the default one.
+    ctx.detect_framebuffer(0).use()
     yield ctx
     ctx.finish()
     assert ctx.error == "GL_NO_ERROR"
+    ctx.detect_framebuffer(0).use()
 
 
 # -- scene helpers (no GL; used through the ``kit`` fixture) ------------------------
