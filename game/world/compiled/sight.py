@@ -97,6 +97,50 @@ def lamp_candidates_(x, z, cells, Lm):
 
 
 @njit(**JIT)
+def sweep_yaw_(b, g, state, sweep0, time, guards, c, sweep, yaw):
+    """Guard ``g`` of world ``b``: its sweep ramped towards its state's amplitude and its
+    lamp's yaw at ``time`` (one step of :func:`light`)."""
+    sweep_angle, sweep_period, sweeps, phase = guards[0], guards[1], guards[2], guards[3]
+    sg = state[b, g]
+    tgt = 1.0 if (sg == PATROL or sg == RETURNING) else (0.5 if sg == SUSPICIOUS else 0.0)
+    sweep[b, g] = sweep0[b, g] + min_(max_(tgt - sweep0[b, g], c.ramp_lo), c.ramp_hi)
+    wave = sweep_angle[g] * np.sin(2 * np.pi * (time[b] / sweep_period[g] + phase[g]))
+    yaw[b, g] = sweep[b, g] * (wave if sweeps[g] else 0.0)
+
+
+@njit(**JIT)
+def light_at_(b, l, lamps, apex, R, points, gpos, cones, boxes, body_lo, body_hi, c, e, pend):
+    """Light ``l`` (static lamps first, then the guards' placed lamps: ``apex``, basis
+    ``R`` (G, 3, 3)) at world ``b``'s three sample points, occluded by boxes and bodies,
+    into ``e[b, l]``; a point it leaves lit in a level with meshes is marked in
+    ``pend[b, l]`` for the mesh test. Returns whether any was marked."""
+    lamp_pos, lamp_basis, reach2 = lamps
+    Lm = len(lamp_pos)
+    if l < Lm:
+        q0, q1, q2, Rl = lamp_pos[l, 0], lamp_pos[l, 1], lamp_pos[l, 2], lamp_basis[l]
+    else:
+        q0, q1, q2, Rl = apex[b, l - Lm, 0], apex[b, l - Lm, 1], apex[b, l - Lm, 2], R[l - Lm]
+    f0, f2 = points[b, 0, 0] - q0, points[b, 0, 2] - q2
+    reach = f0 * f0 + f2 * f2 < reach2[l]
+    any_pend = False
+    for p in range(3):
+        e[b, l, p] = 0.0
+        pend[b, l, p] = False
+        if not reach:
+            continue
+        v = cone_(points[b, p, 0], points[b, p, 1], points[b, p, 2], q0, q1, q2, Rl, l,
+                  cones, c.any_hard)
+        if v > 0 and blocked_(points[b, p, 0], points[b, p, 1], points[b, p, 2], q0, q1, q2,
+                              gpos[b], l - Lm if l >= Lm else -1, boxes, body_lo, body_hi):
+            v = 0.0
+        e[b, l, p] = v
+        if v > 0 and c.has_mesh:
+            pend[b, l, p] = True
+            any_pend = True
+    return any_pend
+
+
+@njit(**JIT)
 def light(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, guards, lamps,
           cones, boxes, solids, body_lo, body_hi,
           # outputs
@@ -105,11 +149,10 @@ def light(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, guards,
     contribution at them with boxes and bodies as occluders (``e`` (B, L, 3), lamps
     first); a pair that boxes and bodies leave lit is marked in ``pend`` for the mesh
     test when the level has meshes. Returns whether any pair is pending."""
-    sweep_angle, sweep_period, sweeps, phase, height, cp, down, abs_down, hs_stand, hs_sneak = guards
-    lamp_pos, lamp_basis, reach2 = lamps
+    hs_stand, hs_sneak = guards[8], guards[9]
+    Lm = len(lamps[0])
     c = cs[0]
     B, G = heading.shape
-    Lm = len(lamp_pos)
     L = Lm + G
     R = np.empty((G, 3, 3))
     any_pend = False
@@ -117,36 +160,14 @@ def light(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, guards,
         if not playing[b]:
             continue
         for g in range(G):
-            sg = state[b, g]
-            tgt = 1.0 if (sg == PATROL or sg == RETURNING) else (0.5 if sg == SUSPICIOUS else 0.0)
-            sweep[b, g] = sweep0[b, g] + min_(max_(tgt - sweep0[b, g], c.ramp_lo), c.ramp_hi)
-            wave = sweep_angle[g] * np.sin(2 * np.pi * (time[b] / sweep_period[g] + phase[g]))
-            yaw[b, g] = sweep[b, g] * (wave if sweeps[g] else 0.0)
+            sweep_yaw_(b, g, state, sweep0, time, guards, c, sweep, yaw)
             guard_light_(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R[g])
         hs = hs_sneak if stance[b] == STANCE_SNEAK else hs_stand
         for p in range(3):
             points[b, p, 0], points[b, p, 1], points[b, p, 2] = ppos[b, 0], hs[p], ppos[b, 1]
         for l in range(L):
-            if l < Lm:
-                q0, q1, q2, Rl = lamp_pos[l, 0], lamp_pos[l, 1], lamp_pos[l, 2], lamp_basis[l]
-            else:
-                q0, q1, q2, Rl = apex[b, l - Lm, 0], apex[b, l - Lm, 1], apex[b, l - Lm, 2], R[l - Lm]
-            f0, f2 = points[b, 0, 0] - q0, points[b, 0, 2] - q2
-            reach = f0 * f0 + f2 * f2 < reach2[l]
-            for p in range(3):
-                e[b, l, p] = 0.0
-                pend[b, l, p] = False
-                if not reach:
-                    continue
-                v = cone_(points[b, p, 0], points[b, p, 1], points[b, p, 2], q0, q1, q2, Rl, l,
-                          cones, c.any_hard)
-                if v > 0 and blocked_(points[b, p, 0], points[b, p, 1], points[b, p, 2], q0, q1, q2,
-                                      gpos[b], l - Lm if l >= Lm else -1, boxes, body_lo, body_hi):
-                    v = 0.0
-                e[b, l, p] = v
-                if v > 0 and c.has_mesh:
-                    pend[b, l, p] = True
-                    any_pend = True
+            if light_at_(b, l, lamps, apex, R, points, gpos, cones, boxes, body_lo, body_hi, c, e, pend):
+                any_pend = True
     return any_pend
 
 
@@ -163,13 +184,12 @@ def light_culled(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, 
     either (``apex`` and ``axis`` NaN: no stage before the lamp rules reads them, and
     :func:`place_rest` places them for those). The same bits as :func:`light` in
     every output it writes (``tests/test_light_culling.py``)."""
-    sweep_angle, sweep_period, sweeps, phase, height, cp, down, abs_down, hs_stand, hs_sneak = guards
-    lamp_pos, lamp_basis, reach2 = lamps
+    hs_stand, hs_sneak = guards[8], guards[9]
+    Lm = len(lamps[0])
     cells, place2 = culling
     lst = cells[5]   # the cells' lamp lists, one after the other
     c = cs[0]
     B, G = heading.shape
-    Lm = len(lamp_pos)
     R = np.empty((G, 3, 3))
     placed = np.empty(G, np.bool_)
     todo = np.empty(Lm + G, np.int64)   # the lights to test, in order
@@ -178,11 +198,7 @@ def light_culled(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, 
         if not playing[b]:
             continue
         for g in range(G):
-            sg = state[b, g]
-            tgt = 1.0 if (sg == PATROL or sg == RETURNING) else (0.5 if sg == SUSPICIOUS else 0.0)
-            sweep[b, g] = sweep0[b, g] + min_(max_(tgt - sweep0[b, g], c.ramp_lo), c.ramp_hi)
-            wave = sweep_angle[g] * np.sin(2 * np.pi * (time[b] / sweep_period[g] + phase[g]))
-            yaw[b, g] = sweep[b, g] * (wave if sweeps[g] else 0.0)
+            sweep_yaw_(b, g, state, sweep0, time, guards, c, sweep, yaw)
             d0, d1 = gpos[b, g, 0] - ppos[b, 0], gpos[b, g, 1] - ppos[b, 1]
             placed[g] = d0 * d0 + d1 * d1 <= place2[g]
             if placed[g]:
@@ -208,26 +224,8 @@ def light_culled(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, 
                 pend[b, l, p] = False
         for k in range(n):
             l = todo[k]
-            if l < Lm:
-                q0, q1, q2, Rl = lamp_pos[l, 0], lamp_pos[l, 1], lamp_pos[l, 2], lamp_basis[l]
-            else:
-                q0, q1, q2, Rl = apex[b, l - Lm, 0], apex[b, l - Lm, 1], apex[b, l - Lm, 2], R[l - Lm]
-            f0, f2 = points[b, 0, 0] - q0, points[b, 0, 2] - q2
-            reach = f0 * f0 + f2 * f2 < reach2[l]
-            for p in range(3):
-                e[b, l, p] = 0.0
-                pend[b, l, p] = False
-                if not reach:
-                    continue
-                v = cone_(points[b, p, 0], points[b, p, 1], points[b, p, 2], q0, q1, q2, Rl, l,
-                          cones, c.any_hard)
-                if v > 0 and blocked_(points[b, p, 0], points[b, p, 1], points[b, p, 2], q0, q1, q2,
-                                      gpos[b], l - Lm if l >= Lm else -1, boxes, body_lo, body_hi):
-                    v = 0.0
-                e[b, l, p] = v
-                if v > 0 and c.has_mesh:
-                    pend[b, l, p] = True
-                    any_pend = True
+            if light_at_(b, l, lamps, apex, R, points, gpos, cones, boxes, body_lo, body_hi, c, e, pend):
+                any_pend = True
     return any_pend
 
 
