@@ -389,9 +389,10 @@ are copied under their sweep's section ("Findings") on every regeneration. Raw n
 """
 
 
-def write_docs(results: dict, docs_path: Path, plot_dir: Path,
-               notes_dir: Path | None = NOTES_DIR) -> Path:
-    """Write the generated ``docs/benchmarks.md``; plots are linked from ``plot_dir``."""
+def docs_markdown(results: dict, docs_path: Path, plot_dir: Path,
+                  notes_dir: Path | None = NOTES_DIR) -> str:
+    """The text :func:`write_docs` writes to ``docs_path`` (plots linked from ``plot_dir``,
+    relative to ``docs_path``'s folder), without writing it."""
     docs_path = Path(docs_path)
     images = {}
     for name in results["sweeps"]:
@@ -401,6 +402,60 @@ def write_docs(results: dict, docs_path: Path, plot_dir: Path,
     intro = DOCS_INTRO
     if notes_dir is not None and (Path(notes_dir) / "_intro.md").is_file():
         intro += "\n" + (Path(notes_dir) / "_intro.md").read_text("utf-8").strip() + "\n"
-    md = render_markdown(results, images, "Benchmarks", notes_dir, intro)
-    docs_path.write_text(md, "utf-8")
+    return render_markdown(results, images, "Benchmarks", notes_dir, intro)
+
+
+def write_docs(results: dict, docs_path: Path, plot_dir: Path,
+               notes_dir: Path | None = NOTES_DIR) -> Path:
+    """Write the generated ``docs/benchmarks.md``; plots are linked from ``plot_dir``."""
+    docs_path = Path(docs_path)
+    docs_path.write_text(docs_markdown(results, docs_path, plot_dir, notes_dir), "utf-8")
     return docs_path
+
+
+def notes_from_docs(text: str, results: dict) -> dict:
+    """The findings of each sweep as they stand in a generated page's ``text``, in the
+    form of ``docs/bench_notes/<sweep>.md`` (headings one level up again): what to write
+    back into the notes after ``docs/benchmarks.md`` was edited by hand, so that the next
+    regeneration keeps the edit. A sweep's findings run from its ``### Findings`` heading
+    to the next sweep's section heading."""
+    lines = text.splitlines()
+    titles = [f"## {res.get('title', name)}" for name, res in results["sweeps"].items()]
+    starts = [lines.index(t) if t in lines else None for t in titles]
+    out = {}
+    for k, name in enumerate(results["sweeps"]):
+        if starts[k] is None:
+            continue
+        ends = [s for s in starts[k + 1:] if s is not None] + [len(lines)]
+        head = f"### Findings (`docs/bench_notes/{name}.md`)"
+        try:
+            i = lines.index(head, starts[k], ends[0])
+        except ValueError:
+            continue
+        body = [ln[1:] if ln.startswith("##") else ln for ln in lines[i + 1:ends[0]]]
+        out[name] = "\n".join(body).strip() + "\n"
+    return out
+
+
+def main(argv=None) -> int:
+    """``python bench/report.py --notes-from docs/benchmarks.md``: write each sweep's
+    findings as they stand on that page back into ``docs/bench_notes/`` (after a hand edit
+    of the page, for instance by merged branches), then say which notes changed."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("--notes-from", type=Path, required=True, metavar="PAGE")
+    ap.add_argument("--results", type=Path, default=ROOT / "docs" / "bench" / "results.json")
+    args = ap.parse_args(argv)
+    results = json.loads(args.results.read_text("utf-8"))
+    for name, body in notes_from_docs(args.notes_from.read_text("utf-8"), results).items():
+        path = NOTES_DIR / f"{name}.md"
+        old = path.read_text("utf-8") if path.is_file() else ""
+        if old.strip() != body.strip():
+            path.write_text(body, "utf-8")
+            print(f"{path.relative_to(ROOT)}: {len(old.splitlines())} -> {len(body.splitlines())} lines")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
