@@ -2,7 +2,8 @@
 
 :func:`generated_arena` returns the :class:`~umbra.game.world.arena.Arena` of a generated
 level. Plain draws (``fair=False``: the level loads, its fairness is not played) take
-milliseconds and are kept in memory; fair levels (``fair=True``: the first draw that
+a millisecond or two, built from the draw directly
+(:func:`umbra.game.level.generate.generated_level`: no text, no parse), and are kept in memory; fair levels (``fair=True``: the first draw that
 passes :func:`umbra.game.sim.generated.generate_fair`) take seconds to minutes, so their
 text is also written to a disk cache (``$UMBRA_CACHE_DIR`` or ``~/.cache/umbra``,
 ``generated/v<GENERATOR_VERSION>/``) and read back by later processes.
@@ -14,7 +15,7 @@ import os
 from collections import OrderedDict
 from pathlib import Path
 
-from umbra.game.level.generate import GENERATOR_VERSION, draw_level, spec
+from umbra.game.level.generate import GENERATOR_VERSION, draw_level, generated_level, spec
 from umbra.game.level.loader import load_level_text
 from umbra.game.world.arena import Arena
 from umbra.paths import cache_dir as umbra_cache
@@ -69,8 +70,11 @@ def generated_arena(difficulty: str, seed: int, fair: bool = False) -> Arena:
     if arena is not None:
         _CACHE.move_to_end(key)
         return arena
-    text = level_text(difficulty, seed, fair)
-    level = load_level_text(text, Path(f"generated/{difficulty}-{int(seed)}.toml"))
+    path = Path(f"generated/{difficulty}-{int(seed)}.toml")
+    if fair:
+        level = load_level_text(level_text(difficulty, seed, fair), path)
+    else:   # the text's level, without writing or parsing it
+        level = generated_level(spec(int(seed), difficulty=difficulty), 0, path)
     arena = _CACHE[key] = Arena.from_level(level)
     # No patrol trees on disk for generated levels: an unbounded pool would fill the
     # disk with one file per level (paths are still cached in memory per level).
