@@ -44,6 +44,7 @@ from umbra.game.level.footprints import (  # noqa: F401 (re-exported: the walk g
     polygon_distance,
     segment_polygon_distance,
 )
+from umbra.game.level.raster import box_rects, clear_of_boxes, label4
 from umbra.game.level.tuning import Tuning
 
 PLAYER_RADIUS = Tuning.player_radius
@@ -101,17 +102,23 @@ class WalkGrid:
 
     # -- construction -----------------------------------------------------------------
     @classmethod
-    def from_level(cls, level, cell: float = DEFAULT_CELL, radius: float = PLAYER_RADIUS) -> "WalkGrid":
+    def from_level(cls, level, cell: float = DEFAULT_CELL, radius: float = PLAYER_RADIUS,
+                   compiled: bool = True) -> "WalkGrid":
         """Grid of a loaded :class:`umbra.game.level.Level`."""
         return cls.from_footprints(level.world_min, level.world_max, level_footprints(level),
-                                   cell=cell, radius=radius)
+                                   cell=cell, radius=radius, compiled=compiled)
 
     @classmethod
     def from_footprints(cls, world_min, world_max, footprints, cell: float = DEFAULT_CELL,
-                        radius: float = PLAYER_RADIUS) -> "WalkGrid":
-        """Rasterise blocking ``footprints`` (iterable of :class:`Footprint`) in the world."""
+                        radius: float = PLAYER_RADIUS, compiled: bool = True) -> "WalkGrid":
+        """Rasterise blocking ``footprints`` (iterable of :class:`Footprint`) in the world.
+
+        ``compiled``: the boxes' footprints in one kernel call
+        (:func:`umbra.game.level.raster.clear_of_boxes`), else one numpy pass per box;
+        the same cells either way (``tests/test_walkgrid_compiled.py``)."""
         if not cell > 0:
             raise ValueError("cell must be > 0")
+        footprints = tuple(footprints)
         lo = np.asarray(world_min, float)
         hi = np.asarray(world_max, float)
         n = np.maximum(np.ceil((hi - lo) / cell - 1e-9).astype(int), 1)
@@ -120,27 +127,19 @@ class WalkGrid:
         # Inside the world rectangle shrunk by the radius.
         free = ((cx >= lo[0] + radius) & (cx <= hi[0] - radius))[:, None] & \
                ((cz >= lo[1] + radius) & (cz <= hi[1] - radius))[None, :]
-        for fp in footprints:
-            fmin, fmax = fp.bounds
-            # Only the cells whose centre can be within `radius` of the footprint.
-            i0 = max(int(np.floor((fmin[0] - radius - lo[0]) / cell)), 0)
-            i1 = min(int(np.ceil((fmax[0] + radius - lo[0]) / cell)) + 1, n[0])
-            j0 = max(int(np.floor((fmin[1] - radius - lo[1]) / cell)), 0)
-            j1 = min(int(np.ceil((fmax[1] + radius - lo[1]) / cell)) + 1, n[1])
-            if i0 >= i1 or j0 >= j1:
-                continue
-            if fp.kind == "box":
-                # Axis-aligned: the distance separates per axis (no (n, K) edge arrays).
-                dx = np.maximum(np.maximum(fmin[0] - cx[i0:i1], cx[i0:i1] - fmax[0]), 0.0)
-                dz = np.maximum(np.maximum(fmin[1] - cz[j0:j1], cz[j0:j1] - fmax[1]), 0.0)
-                free[i0:i1, j0:j1] &= dx[:, None] ** 2 + dz[None, :] ** 2 >= radius * radius
-                continue
-            free[i0:i1, j0:j1] &= grid_clear_of_polygon(fp.polygon, cx[i0:i1], cz[j0:j1], radius)
+        rest = footprints
+        if compiled:
+            boxes = [fp for fp in footprints if fp.kind == "box"]
+            rest = [fp for fp in footprints if fp.kind != "box"]
+            if boxes:
+                clear_of_boxes(free, cx, cz, lo, float(cell), float(radius), *box_rects(boxes))
+        for fp in rest:
+            _clear_of(free, fp, cx, cz, lo, float(cell), float(radius), n)
         free.setflags(write=False)
         origin = lo.copy()
         origin.setflags(write=False)
         return cls(origin=origin, cell=float(cell), radius=float(radius), free=free,
-                   world_max=hi.copy(), footprints=tuple(footprints))
+                   world_max=hi.copy(), footprints=footprints)
 
     @cached_property
     def polygons(self) -> PolygonSet:
@@ -220,10 +219,9 @@ class WalkGrid:
     # -- connectivity -----------------------------------------------------------------
     @cached_property
     def labels(self) -> np.ndarray:
-        """Connected-component label of each free cell (0 for blocked), 4-connected."""
-        from scipy import ndimage
-
-        lab, _ = ndimage.label(self.free)
+        """Connected-component label of each free cell (0 for blocked), 4-connected:
+        :func:`scipy.ndimage.label`'s numbers, from :func:`umbra.game.level.raster.label4`."""
+        lab, _ = label4(np.ascontiguousarray(self.free, bool))
         lab.setflags(write=False)
         return lab
 
@@ -284,10 +282,14 @@ class WalkGrid:
         centres = self.to_world(cells)
         q = np.clip(centres, rmin, rmax)
         inside = (q == centres).all(axis=1)
+        lab = self.labels[cells[:, 0], cells[:, 1]]
+        # Only cells outside whose component no cell inside already brings need the
+        # exact walk (they could add a label; the others add nothing to the set).
+        test = ~inside & ~np.isin(lab, lab[inside])
         ok = inside.copy()
-        if (~inside).any():
-            ok[~inside] = self.clear_segments(centres[~inside], q[~inside])
-        return np.unique(self.labels[cells[ok, 0], cells[ok, 1]])
+        if test.any():
+            ok[test] = self.clear_segments(centres[test], q[test])
+        return np.unique(lab[ok])
 
     def reachable_rect(self, a_xz, rect_min, rect_max) -> bool:
         """Whether the walker's centre can get from ``a_xz`` into the rectangle."""
@@ -346,3 +348,23 @@ class WalkGrid:
                         and self.free[i + di, j] and self.free[i, j + dj]):
                     out.append(((a, b), self.cell * np.sqrt(2.0)))
         return out
+
+
+def _clear_of(free, fp, cx, cz, lo, cell: float, radius: float, n) -> None:
+    """Clear, in place, the cells of ``free`` whose centres are closer than ``radius``
+    to footprint ``fp`` (one footprint's numpy pass of :meth:`WalkGrid.from_footprints`)."""
+    fmin, fmax = fp.bounds
+    # Only the cells whose centre can be within `radius` of the footprint.
+    i0 = max(int(np.floor((fmin[0] - radius - lo[0]) / cell)), 0)
+    i1 = min(int(np.ceil((fmax[0] + radius - lo[0]) / cell)) + 1, n[0])
+    j0 = max(int(np.floor((fmin[1] - radius - lo[1]) / cell)), 0)
+    j1 = min(int(np.ceil((fmax[1] + radius - lo[1]) / cell)) + 1, n[1])
+    if i0 >= i1 or j0 >= j1:
+        return
+    if fp.kind == "box":
+        # Axis-aligned: the distance separates per axis (no (n, K) edge arrays).
+        dx = np.maximum(np.maximum(fmin[0] - cx[i0:i1], cx[i0:i1] - fmax[0]), 0.0)
+        dz = np.maximum(np.maximum(fmin[1] - cz[j0:j1], cz[j0:j1] - fmax[1]), 0.0)
+        free[i0:i1, j0:j1] &= dx[:, None] ** 2 + dz[None, :] ** 2 >= radius * radius
+        return
+    free[i0:i1, j0:j1] &= grid_clear_of_polygon(fp.polygon, cx[i0:i1], cz[j0:j1], radius)

@@ -1,0 +1,126 @@
+"""Compiled (numba) walk-grid rasters: boxes' clearance and 4-connected components.
+
+:func:`clear_of_boxes` is the loop of :meth:`umbra.game.level.walkgrid.WalkGrid.from_footprints`
+over axis-aligned box footprints in one call (the same index ranges and float operations,
+so the same cells); :func:`label4` labels the free cells' 4-connected components as
+:func:`scipy.ndimage.label` does (the same numbers: components counted in the order of
+their first cell in C order). A level of a few dozen boxes paid ~20 us of numpy calls
+per box and per grid, and scipy's labelling ~1 ms on the loader's 0.05 m grid.
+``tests/test_walkgrid_compiled.py`` compares both with the numpy forms on every bundled
+level and on generated ones.
+
+The kernels are self-contained (no jitted helper from another file), so numba's own
+disk cache, keyed by this file, is never stale.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+def _can_cache() -> bool:
+    """Whether numba has a folder to cache kernels in (else they compile per process)."""
+    try:
+        njit(cache=True)(_can_cache_probe)
+    except RuntimeError:
+        return False
+    return True
+
+
+def _can_cache_probe():   # pragma: no cover (never called: only where numba would cache)
+    pass
+
+
+JIT = dict(cache=_can_cache(), nogil=True)
+
+
+@njit(**JIT)
+def clear_of_boxes(free, cx, cz, lo, cell, radius, bmin, bmax):
+    """Clear, in place, each cell of ``free`` (nx, nz) whose centre (cx[i], cz[j]) is
+    closer than ``radius`` to one of the floor rectangles bmin[k]-bmax[k] ((F, 2) each).
+
+    Per rectangle, only the cells whose centre can be within ``radius`` of it, with the
+    index bounds and the per-axis distances of the numpy form in its order of operations.
+    """
+    nx, nz = free.shape
+    r2 = radius * radius
+    for k in range(bmin.shape[0]):
+        i0 = max(int(math.floor((bmin[k, 0] - radius - lo[0]) / cell)), 0)
+        i1 = min(int(math.ceil((bmax[k, 0] + radius - lo[0]) / cell)) + 1, nx)
+        j0 = max(int(math.floor((bmin[k, 1] - radius - lo[1]) / cell)), 0)
+        j1 = min(int(math.ceil((bmax[k, 1] + radius - lo[1]) / cell)) + 1, nz)
+        for i in range(i0, i1):
+            dx = max(max(bmin[k, 0] - cx[i], cx[i] - bmax[k, 0]), 0.0)
+            for j in range(j0, j1):
+                dz = max(max(bmin[k, 1] - cz[j], cz[j] - bmax[k, 1]), 0.0)
+                if not dx * dx + dz * dz >= r2:
+                    free[i, j] = False
+
+
+@njit(**JIT)
+def _root(parent, r):
+    while parent[r] != r:
+        parent[r] = parent[parent[r]]
+        r = parent[r]
+    return r
+
+
+@njit(**JIT)
+def label4(free):
+    """4-connected component labels of the True cells of ``free`` (2-D): (labels int32,
+    count), 0 where False, components numbered 1, 2, ... in the C order of their first
+    cell (:func:`scipy.ndimage.label`'s numbers with its default structure).
+
+    Labels runs of free cells along each row, not cells: a run joins the runs of the row
+    before that overlap it (union-find, the earlier run the root), so a component's root
+    is its first run in C order; a walk grid of rooms has a few runs per row."""
+    nx, nz = free.shape
+    cap = nx * ((nz + 1) // 2) + 1
+    r_i, r_j0, r_j1 = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64)
+    parent = np.empty(cap, np.int64)
+    n_runs, prev0, prev1 = 0, 0, 0
+    for i in range(nx):
+        row0 = n_runs
+        j = 0
+        while j < nz:
+            if not free[i, j]:
+                j += 1
+                continue
+            j0 = j
+            while j < nz and free[i, j]:
+                j += 1
+            r = n_runs
+            r_i[r], r_j0[r], r_j1[r], parent[r] = i, j0, j, r
+            n_runs += 1
+            for q in range(prev0, prev1):   # the row before's runs overlapping [j0, j)
+                if r_j1[q] > j0 and r_j0[q] < j:
+                    a, b = _root(parent, q), _root(parent, r)
+                    if a < b:
+                        parent[b] = a
+                    elif b < a:
+                        parent[a] = b
+        prev0, prev1 = row0, n_runs
+    lab = np.zeros((nx, nz), np.int32)
+    num = np.zeros(n_runs, np.int32)
+    n = 0
+    for r in range(n_runs):
+        root = _root(parent, r)
+        if root == r:
+            n += 1
+            num[r] = n
+        else:
+            num[r] = num[root]
+        for j in range(r_j0[r], r_j1[r]):
+            lab[r_i[r], j] = num[r]
+    return lab, n
+
+
+def box_rects(footprints) -> tuple[np.ndarray, np.ndarray]:
+    """(F, 2) minimum and maximum corners of box footprints (their polygons' bounds)."""
+    if not footprints:
+        return np.zeros((0, 2)), np.zeros((0, 2))
+    polys = np.array([fp.polygon for fp in footprints], float)   # boxes: 4 vertices each
+    return np.ascontiguousarray(polys.min(axis=1)), np.ascontiguousarray(polys.max(axis=1))
