@@ -75,10 +75,10 @@ def generated_arena(difficulty: str, seed: int, fair: bool = False) -> Arena:
         level = load_level_text(level_text(difficulty, seed, fair), path)
     else:   # the text's level, without writing or parsing it
         level = generated_level(spec(int(seed), difficulty=difficulty), 0, path)
-    arena = _CACHE[key] = Arena.from_level(level)
     # No patrol trees on disk for generated levels: an unbounded pool would fill the
-    # disk with one file per level (paths are still cached in memory per level).
-    arena.paths.precompute_along([])
+    # disk with one file per level (paths are still cached in memory per level). The
+    # path finder itself is built at a world's first path request.
+    arena = _CACHE[key] = Arena.from_level(level, patrol_trees=False)
     if len(_CACHE) > MEMORY_LEVELS:
         _CACHE.popitem(last=False)
     return arena

@@ -86,21 +86,139 @@ class Reward:
         raise ValueError(f"reward must be a dict of {[f.name for f in fields(cls)]}, got {value!r}")
 
 
-class Observer:
-    """Per-arena static rasters and the batched observation function."""
+@dataclass(frozen=True, eq=False)
+class Rasters:
+    """The grid of an observer's rasters, which depends only on the world rectangle, the
+    patch and the cell: shared by every level of that size (:func:`rasters_of`), so a
+    new generated level of a difficulty (all of one size) builds none of it.
 
-    def __init__(self, arena, patch: int = 9, cell: float = 0.5):
+    Attributes
+    ----------
+    xs, zs : (nx + 2h,), (nz + 2h,) arrays
+        Cell centres, padded by half a patch ``h`` on every side.
+    X, Z : (nz + 2h, nx + 2h) arrays
+        Their meshgrid (row = z, column = x).
+    inside : (nz + 2h, nx + 2h) bool array
+        Centres strictly inside the world.
+    points : (M, 3) array
+        The inside centres at :data:`LIGHT_HEIGHT`, in C order of ``inside``.
+    shape : (int, int)
+        (nx, nz), the world's cells.
+    """
+
+    xs: np.ndarray
+    zs: np.ndarray
+    X: np.ndarray
+    Z: np.ndarray
+    inside: np.ndarray
+    points: np.ndarray
+    shape: tuple
+
+    @classmethod
+    def of(cls, lo, hi, patch: int, cell: float) -> "Rasters":
+        nx, nz = (int(v) for v in np.ceil((hi - lo) / cell))
+        h = patch // 2
+        xs = lo[0] + (np.arange(-h, nx + h) + 0.5) * cell
+        zs = lo[1] + (np.arange(-h, nz + h) + 0.5) * cell
+        X, Z = np.meshgrid(xs, zs)                                 # (nz + 2h, nx + 2h)
+        inside = (X > lo[0]) & (X < hi[0]) & (Z > lo[1]) & (Z < hi[1])
+        pts = np.column_stack([X[inside], np.full(int(inside.sum()), LIGHT_HEIGHT), Z[inside]])
+        for v in (xs, zs, X, Z, inside, pts):
+            v.setflags(write=False)
+        return cls(xs, zs, X, Z, inside, pts, (nx, nz))
+
+
+_RASTERS: "dict[tuple, Rasters]" = {}
+MAX_RASTERS = 32
+"""Raster grids kept (one per world size, patch and cell; oldest dropped first)."""
+
+
+def rasters_of(lo, hi, patch: int, cell: float) -> Rasters:
+    """The :class:`Rasters` of a world rectangle, patch and cell (built once)."""
+    key = (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]), int(patch), float(cell))
+    r = _RASTERS.get(key)
+    if r is None:
+        r = _RASTERS[key] = Rasters.of(lo, hi, patch, cell)
+        while len(_RASTERS) > MAX_RASTERS:
+            del _RASTERS[next(iter(_RASTERS))]
+    return r
+
+
+def boxes_cover(xs, zs, rect_min, rect_max) -> np.ndarray:
+    """(len(zs), len(xs)) bool: which grid points (xs[c], zs[r]) lie in or on one of the
+    floor rectangles rect_min[k]-rect_max[k]: the per-box comparisons, as one product
+    of each box's row and column masks."""
+    a, b = np.asarray(rect_min, float).reshape(-1, 2), np.asarray(rect_max, float).reshape(-1, 2)
+    cols = (xs[None, :] >= a[:, :1]) & (xs[None, :] <= b[:, :1])     # (B, nx)
+    rows = (zs[None, :] >= a[:, 1:]) & (zs[None, :] <= b[:, 1:])     # (B, nz)
+    return (rows.T.astype(np.float32) @ cols.astype(np.float32)) > 0.0
+
+
+class Observer:
+    """Per-arena static rasters and the batched observation function.
+
+    ``shared``: the raster grid from :func:`rasters_of` (kept per world size), the
+    boxes' occupancy in one product and the lamps' light at the inside cells only (the
+    outside is 0 either way); else everything built for this arena cell by cell, as
+    before (``bench/level_build.py``'s old way). The same rasters, bit for bit
+    (``tests/test_observer_build.py``).
+    """
+
+    def __init__(self, arena, patch: int = 9, cell: float = 0.5, shared: bool = True):
         if patch < 1 or patch % 2 == 0:
             raise ValueError(f"patch must be an odd number of cells >= 1, got {patch}")
         if not cell > 0:
             raise ValueError(f"cell must be > 0 metres, got {cell}")
-        from umbra.engine.occlusion import lit_exposure
-
         level = arena.level
         self.arena, self.patch, self.cell = arena, int(patch), float(cell)
         self.lo = np.asarray(level.world_min, float)
         hi = np.asarray(level.world_max, float)
         self.extent = float(np.max(hi - self.lo))
+        occ, light, lamp_light, self.shape = (self._rasters if shared else self._rasters_plain)(
+            arena, hi)
+        self.occ, self.light, self.lamp_light = occ, light, lamp_light
+        self.exit_centre = (np.asarray(level.exit_min, float) + np.asarray(level.exit_max, float)) / 2
+        self.switch_lamps = np.asarray(level.switch_lamps, np.int64)
+        sw = np.zeros((len(level.lamps), 2))
+        for k in self.switch_lamps:
+            sw[k] = level.lamps[k].switch
+        self.switch_xz, self.has_switch = sw, np.array([lp.switch is not None
+                                                        for lp in level.lamps], bool)
+        self._shape = np.array(self.shape, np.int64)
+        h = patch // 2
+        off = np.arange(patch) - h
+        self.dz, self.dx = np.meshgrid(off, off, indexing="ij")    # (N, N)
+        self.offsets = np.stack([self.dx * cell, self.dz * cell], -1).reshape(-1, 2)
+        self._static = None
+
+    def _rasters(self, arena, hi):
+        """(occupancy, fixed lamps' light, switchable lamps' light, shape) on the shared grid."""
+        from umbra.engine.occlusion import lit_exposure
+
+        level, R = arena.level, rasters_of(self.lo, hi, self.patch, self.cell)
+        occ = ~R.inside
+        if len(arena.rect_min):
+            occ |= boxes_cover(R.xs, R.zs, arena.rect_min, arena.rect_max)
+        if len(arena.mesh_walls):
+            occ |= arena.mesh_walls.covers(np.stack([R.X, R.Z], axis=-1))
+
+        def lit(lights):   # the inside cells' light (a point's light is its own: no mixing)
+            out = np.zeros(R.X.shape)
+            if lights:
+                out[R.inside] = lit_exposure(arena.occluders, lights, R.points)
+            return out
+
+        fixed = tuple(lamp.light for lamp in level.lamps if lamp.switch is None)
+        lamp_light = [lit((level.lamps[k].light,)) for k in level.switch_lamps]
+        return (occ.astype(np.float32), lit(fixed).astype(np.float32),
+                np.stack(lamp_light or [np.zeros(R.X.shape)]).astype(np.float32), R.shape)
+
+    def _rasters_plain(self, arena, hi):
+        """:meth:`_rasters`, every grid built for this arena and every box compared on
+        its own (the former construction)."""
+        from umbra.engine.occlusion import lit_exposure
+
+        level, cell, patch = arena.level, self.cell, self.patch
         nx, nz = (int(v) for v in np.ceil((hi - self.lo) / cell))
         h = patch // 2
         # Rasters padded by half a patch on every side, so a patch is a plain slice.
@@ -118,25 +236,12 @@ class Observer:
         fixed = tuple(lamp.light for lamp in level.lamps if lamp.switch is None)
         light = np.asarray(lit_exposure(arena.occluders, fixed, pts), float).reshape(X.shape) \
             if fixed else np.zeros(X.shape)
-        self.occ = occ.astype(np.float32)
-        self.light = np.where(inside, light, 0.0).astype(np.float32)
-        self.exit_centre = (np.asarray(level.exit_min, float) + np.asarray(level.exit_max, float)) / 2
-        self.switch_lamps = np.asarray(level.switch_lamps, np.int64)
-        self.lamp_light = np.stack(
+        lamp_light = np.stack(
             [np.where(inside, np.asarray(lit_exposure(arena.occluders, (level.lamps[k].light,),
                                                       pts), float).reshape(X.shape), 0.0)
-             for k in self.switch_lamps] or [np.zeros(X.shape)]).astype(np.float32)
-        sw = np.zeros((len(level.lamps), 2))
-        for k in self.switch_lamps:
-            sw[k] = level.lamps[k].switch
-        self.switch_xz, self.has_switch = sw, np.array([lp.switch is not None
-                                                        for lp in level.lamps], bool)
-        self.shape = (nx, nz)
-        self._shape = np.array(self.shape, np.int64)
-        off = np.arange(patch) - h
-        self.dz, self.dx = np.meshgrid(off, off, indexing="ij")    # (N, N)
-        self.offsets = np.stack([self.dx * cell, self.dz * cell], -1).reshape(-1, 2)
-        self._static = None
+             for k in level.switch_lamps] or [np.zeros(X.shape)]).astype(np.float32)
+        return (occ.astype(np.float32), np.where(inside, light, 0.0).astype(np.float32),
+                lamp_light, (nx, nz))
 
     def observe(self, b: WorldBatch) -> dict:
         """Observations of every world of ``b`` (leading axis B), in one compiled kernel

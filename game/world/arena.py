@@ -1,13 +1,16 @@
 """Everything static about a level that the step needs: the :class:`Arena`.
 
 Built once per level and shared by every world of that level (the occluders, the walk
-grid and its path graph, route tables, colliders). No GL here.
+grid and its path graph, route tables, colliders). The path finder is built on first use:
+a world asks for a path only when a guard leaves its route, and most short episodes of a
+new generated level (``Umbra-Procgen-v0``) never do. No GL here.
 """
 
 from __future__ import annotations
 
 import weakref
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -29,27 +32,48 @@ class Arena:
     occluders : umbra.engine.occlusion.Occluders
         Static boxes and meshes (guards' and player's bodies do not occlude).
     paths : PathFinder
-        Walk grid and its graph, for guards' paths.
+        Walk grid and its graph, for guards' paths: built at the first use (``cell``
+        and the tuning's player radius).
     routes : RouteTable
     rect_min, rect_max : (B, 2) arrays
         Floor rectangles of the boxes the player collides with.
     mesh_walls : MeshWalls
         Floor polygons of the meshes the player collides with.
     guard_speed : (G,) array
+    cell : float
+        The walk grid's cell (m).
+    patrol_trees : bool
+        Whether the path finder keeps the shortest-path trees of the patrols' cells on
+        disk (:meth:`PathFinder.precompute_along`); off for generated levels, whose
+        unbounded number would fill the disk with a file each.
     """
 
     level: Level
     tuning: object
     occluders: object
-    paths: PathFinder
     routes: RouteTable
     rect_min: np.ndarray
     rect_max: np.ndarray
     guard_speed: np.ndarray
     mesh_walls: MeshWalls
+    cell: float = 0.25
+    patrol_trees: bool = True
+
+    @cached_property
+    def paths(self) -> PathFinder:
+        """The walk grid's path finder, built at the first call."""
+        pf = PathFinder.from_level(self.level, cell=self.cell, radius=self.tuning.player_radius)
+        if not self.patrol_trees:
+            pf.precompute_along([])
+        return pf
+
+    @property
+    def has_paths(self) -> bool:
+        """Whether :attr:`paths` has been built."""
+        return "paths" in self.__dict__
 
     @classmethod
-    def from_level(cls, level: Level, cell: float = 0.25) -> "Arena":
+    def from_level(cls, level: Level, cell: float = 0.25, patrol_trees: bool = True) -> "Arena":
         from umbra.engine.occlusion import Occluders
 
         tuning = level.tuning
@@ -62,10 +86,9 @@ class Arena:
         occ = Occluders(level.box_min, level.box_max, meshes=meshes)
         rmin, rmax, mesh_walls = colliders(level)
         return cls(level=level, tuning=tuning, occluders=occ,
-                   paths=PathFinder.from_level(level, cell=cell, radius=tuning.player_radius),
                    routes=RouteTable.from_guards(level.guards), rect_min=rmin, rect_max=rmax,
                    guard_speed=np.array([g.speed for g in level.guards], float),
-                   mesh_walls=mesh_walls)
+                   mesh_walls=mesh_walls, cell=float(cell), patrol_trees=bool(patrol_trees))
 
     @property
     def n_guards(self) -> int:
