@@ -69,3 +69,16 @@ def test_a_box_across_the_only_door_splits_the_floor_in_both_forms():
             g = WalkGrid.from_footprints([0, 0], [10, 10], fps, cell=0.05, radius=0.3,
                                          compiled=compiled)
             assert label4(np.ascontiguousarray(g.free))[1] == parts
+
+
+def test_box_footprints_are_box_footprint_of_each_blocking_box():
+    from umbra.game.level.walkgrid import blocks_walking, box_footprint, box_footprints
+
+    for path in LEVELS:
+        boxes = load_level(path).boxes
+        got = box_footprints(boxes)
+        want = [box_footprint(b.name, b.min, b.max) for b in boxes if blocks_walking(b.min, b.max)]
+        assert [f.name for f in got] == [f.name for f in want] and len(got) > 0
+        for f, w in zip(got, want):
+            assert f.kind == w.kind == "box" and f.polygon.tobytes() == w.polygon.tobytes()
+    assert box_footprints([]) == []

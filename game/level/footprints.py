@@ -57,6 +57,19 @@ def box_footprint(name: str, bmin, bmax) -> Footprint:
     return Footprint("box", name, poly)
 
 
+def box_footprints(boxes) -> list[Footprint]:
+    """:func:`box_footprint` of each box (``name``, ``min``, ``max``) that
+    :func:`blocks_walking`, in order: the same polygons, built as one array."""
+    keep = [b for b in boxes if blocks_walking(b.min, b.max)]
+    if not keep:
+        return []
+    lo = np.array([b.min for b in keep], float)[:, [0, 2]]
+    hi = np.array([b.max for b in keep], float)[:, [0, 2]]
+    polys = np.stack([lo, np.column_stack([hi[:, 0], lo[:, 1]]), hi,
+                      np.column_stack([lo[:, 0], hi[:, 1]])], axis=1)    # (B, 4, 2), CCW
+    return [Footprint("box", b.name, polys[k]) for k, b in enumerate(keep)]
+
+
 def convex_hull_2d(points) -> np.ndarray:
     """Counter-clockwise convex hull of (N, 2) points (monotone chain; no scipy Qhull
     failures on flat or tiny inputs). Degenerate inputs give a 1- or 2-point hull."""
@@ -309,9 +322,7 @@ def _pair_segment_distance(a, b, v, solid) -> np.ndarray:
 
 def level_footprints(level) -> list[Footprint]:
     """Blocking footprints of a :class:`umbra.game.level.Level`: boxes below BLOCK_HEIGHT, meshes."""
-    out = [box_footprint(b.name, b.min, b.max) for b in level.boxes
-           if blocks_walking(b.min, b.max)]
-    return out + mesh_footprints(level.meshes)
+    return box_footprints(level.boxes) + mesh_footprints(level.meshes)
 
 
 def mesh_footprints(meshes) -> list[Footprint]:

@@ -244,6 +244,7 @@ class Plan:
         self.boxes, self.lamps, self.guards, self.segments = [], [], [], []
         self.door_at = {}          # frozenset of two regions -> door centre (x, z)
         self.door_w = {}           # ... -> door width (m)
+        self._samples = None       # points along the patrols (_patrol_samples)
 
     # -- geometry of regions ------------------------------------------------------
     def region_of(self, r: int, c: int) -> int:
@@ -454,12 +455,18 @@ class Plan:
         e0, e1 = self.exit
         if np.all(e1 > lo) and np.all(e0 < hi):
             return False
-        for a, b in self.segments:
-            t = np.linspace(0.0, 1.0, 64)[:, None]
-            pts = np.asarray(a) + t * (np.asarray(b) - np.asarray(a))
-            if np.any(np.all((pts > lo) & (pts < hi), axis=1)):
-                return False
-        return True
+        pts = self._patrol_samples()
+        return not np.any(np.all((pts > lo) & (pts < hi), axis=1))
+
+    def _patrol_samples(self) -> np.ndarray:
+        """(64 S, 2) points along the patrols' S segments (64 a segment, both ends), the
+        same floats for each segment as ``a + t (b - a)`` of it alone."""
+        if self._samples is None:
+            t = np.linspace(0.0, 1.0, 64)[None, :, None]
+            a = np.array([a for a, _ in self.segments], float).reshape(-1, 1, 2)
+            b = np.array([b for _, b in self.segments], float).reshape(-1, 1, 2)
+            self._samples = (a + t * (b - a)).reshape(-1, 2)
+        return self._samples
 
     def place_crates(self) -> None:
         n = 0
@@ -527,10 +534,12 @@ class Plan:
 
         s, P, n = self.s, PRESETS[self.s.difficulty], _num
         colours = {c: read_only(_floats(c)) for c in (WALL_COLOUR, CRATE_COLOUR)}
-        boxes = tuple(Box(name=name, min=read_only([n(v) for v in lo]),
-                          max=read_only([n(v) for v in hi]),
+        # One read-only array of every box's corners; each box holds its rows (views).
+        corners = read_only([[n(v) for v in lo] + [n(v) for v in hi]
+                             for _, lo, hi in self.boxes]).reshape(-1, 2, 3)
+        boxes = tuple(Box(name=name, min=corners[k, 0], max=corners[k, 1],
                           color=colours[CRATE_COLOUR if name.startswith("crate") else WALL_COLOUR])
-                      for name, lo, hi in self.boxes)
+                      for k, (name, _, _) in enumerate(self.boxes))
         down, lamp_colour = tuple(_floats(LAMP_DIRECTION)), tuple(_floats(LAMP_COLOUR))
         lamps = tuple(Lamp(name=name, light=Spotlight(
             position=tuple(n(v) for v in pos), direction=down,
@@ -575,8 +584,12 @@ def _check(path, wmin, wmax, start, emin, emax, boxes, lamps, guards, tuning) ->
 
 
 def _num(v) -> float:
-    """A number as the file holds it: the float its text (:func:`_fmt`) parses to."""
-    return float(_fmt(v))
+    """A number as the file holds it: the float its text (:func:`_fmt`) parses to.
+
+    ``round(v, 2)`` is that float: Python rounds the exact binary value to two decimals
+    as ``f"{v:.2f}"`` does and returns the nearest double, which is what parsing the
+    text gives (the trailing zeros :func:`_fmt` strips change nothing)."""
+    return round(float(v), 2)
 
 
 def _floats(text: str) -> list:

@@ -24,8 +24,7 @@ from umbra.game.level.walkgrid import (
     Footprint,
     PolygonSet,
     WalkGrid,
-    blocks_walking,
-    box_footprint,
+    box_footprints,
     check_cell,
     mesh_footprints,
 )
@@ -96,8 +95,7 @@ def check_geometry(ck, wmin, wmax, start, emin, emax, boxes, meshes, lamps, guar
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    fps: list[Footprint] = [box_footprint(b.name, b.min, b.max) for b in boxes
-                            if blocks_walking(b.min, b.max)]
+    fps: list[Footprint] = box_footprints(boxes)
     fps += mesh_footprints(meshes)   # each mesh's hull over the blocking band
     polys = PolygonSet.of([fp.polygon for fp in fps])
 

@@ -36,6 +36,7 @@ from umbra.game.level.footprints import (  # noqa: F401 (re-exported: the walk g
     PolygonSet,
     blocks_walking,
     box_footprint,
+    box_footprints,
     convex_hull_2d,
     grid_clear_of_polygon,
     level_footprints,
