@@ -229,6 +229,8 @@ class PolygonSet:
     def of(cls, polygons) -> "PolygonSet":
         polys = [np.asarray(p, float).reshape(-1, 2) for p in polygons]
         k = max((len(p) for p in polys), default=1)
+        if polys and all(len(p) == k for p in polys):   # boxes only: nothing to pad
+            return cls(np.array(polys), np.full(len(polys), k >= 3, bool))
         v = np.zeros((len(polys), k, 2))
         for i, p in enumerate(polys):
             v[i, :len(p)] = p

@@ -61,10 +61,11 @@ def clear_of_boxes(free, cx, cz, lo, cell, radius, bmin, bmax):
 
 
 @njit(**JIT)
-def _root(parent, r):
-    while parent[r] != r:
-        parent[r] = parent[parent[r]]
-        r = parent[r]
+def _root(runs, r):
+    """The root run of run ``r`` (column 3 holds each run's parent), halving the path."""
+    while runs[r, 3] != r:
+        runs[r, 3] = runs[runs[r, 3], 3]
+        r = runs[r, 3]
     return r
 
 
@@ -78,9 +79,7 @@ def label4(free):
     before that overlap it (union-find, the earlier run the root), so a component's root
     is its first run in C order; a walk grid of rooms has a few runs per row."""
     nx, nz = free.shape
-    cap = nx * ((nz + 1) // 2) + 1
-    r_i, r_j0, r_j1 = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64)
-    parent = np.empty(cap, np.int64)
+    runs = np.empty((4 * nx + 16, 4), np.int64)   # row, first, end, parent; grown as needed
     n_runs, prev0, prev1 = 0, 0, 0
     for i in range(nx):
         row0 = n_runs
@@ -92,29 +91,33 @@ def label4(free):
             j0 = j
             while j < nz and free[i, j]:
                 j += 1
+            if n_runs == runs.shape[0]:
+                more = np.empty((2 * n_runs, 4), np.int64)
+                more[:n_runs] = runs
+                runs = more
             r = n_runs
-            r_i[r], r_j0[r], r_j1[r], parent[r] = i, j0, j, r
+            runs[r, 0], runs[r, 1], runs[r, 2], runs[r, 3] = i, j0, j, r
             n_runs += 1
             for q in range(prev0, prev1):   # the row before's runs overlapping [j0, j)
-                if r_j1[q] > j0 and r_j0[q] < j:
-                    a, b = _root(parent, q), _root(parent, r)
+                if runs[q, 2] > j0 and runs[q, 1] < j:
+                    a, b = _root(runs, q), _root(runs, r)
                     if a < b:
-                        parent[b] = a
+                        runs[b, 3] = a
                     elif b < a:
-                        parent[a] = b
+                        runs[a, 3] = b
         prev0, prev1 = row0, n_runs
     lab = np.zeros((nx, nz), np.int32)
     num = np.zeros(n_runs, np.int32)
     n = 0
     for r in range(n_runs):
-        root = _root(parent, r)
+        root = _root(runs, r)
         if root == r:
             n += 1
             num[r] = n
         else:
             num[r] = num[root]
-        for j in range(r_j0[r], r_j1[r]):
-            lab[r_i[r], j] = num[r]
+        for j in range(runs[r, 1], runs[r, 2]):
+            lab[runs[r, 0], j] = num[r]
     return lab, n
 
 
