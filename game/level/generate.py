@@ -416,7 +416,10 @@ class Plan:
         whoever walks straight in crosses its beat."""
         lo, hi = self.rect(self.exit_room)
         door = self.door_at[frozenset((self.route[-2], self.exit_room))]
-        inward = np.where(np.isclose(door, lo), 1.0, np.where(np.isclose(door, hi), -1.0, 0.0))
+        # np.isclose's test (rtol 1e-5, atol 1e-8), written out: a tenth of its cost.
+        near_lo = np.abs(door - lo) <= 1e-8 + 1e-5 * np.abs(lo)
+        near_hi = np.abs(door - hi) <= 1e-8 + 1e-5 * np.abs(hi)
+        inward = np.where(near_lo, 1.0, np.where(near_hi, -1.0, 0.0))
         side = np.abs(inward[::-1]) * self.rng.uniform(2.0, 3.5)
         a = np.clip(door + self.rng.uniform(1.5, 2.5) * inward, lo + 1.0, hi - 1.0)
         p, q = np.clip(a - side, lo + 1.0, hi - 1.0), np.clip(a + side, lo + 1.0, hi - 1.0)
@@ -449,14 +452,17 @@ class Plan:
     # -- crates -------------------------------------------------------------------
     def _clear(self, lo, hi, margin: float) -> bool:
         """Whether the rectangle lo-hi keeps ``margin`` from the start, exit and patrols."""
-        lo, hi = np.asarray(lo) - margin, np.asarray(hi) + margin
-        if np.all(self.start > lo) and np.all(self.start < hi):
+        # Plain floats: the same comparisons as on (2,) arrays, without numpy's overhead.
+        lx, lz = float(lo[0]) - margin, float(lo[1]) - margin
+        hx, hz = float(hi[0]) + margin, float(hi[1]) + margin
+        sx, sz = (float(v) for v in self.start)
+        if lx < sx < hx and lz < sz < hz:
             return False
-        e0, e1 = self.exit
-        if np.all(e1 > lo) and np.all(e0 < hi):
+        (e0x, e0z), (e1x, e1z) = ((float(a), float(b)) for a, b in self.exit)
+        if e1x > lx and e1z > lz and e0x < hx and e0z < hz:
             return False
-        pts = self._patrol_samples()
-        return not np.any(np.all((pts > lo) & (pts < hi), axis=1))
+        x, z = self._patrol_samples().T
+        return not ((x > lx) & (x < hx) & (z > lz) & (z < hz)).any()
 
     def _patrol_samples(self) -> np.ndarray:
         """(64 S, 2) points along the patrols' S segments (64 a segment, both ends), the
