@@ -75,3 +75,18 @@ def test_differences_sees_a_changed_float_a_dtype_and_a_lamp():
 
 def test_the_direct_level_default_path_names_the_difficulty_and_seed():
     assert generated_level(spec(4, difficulty="hard")).path == Path("generated/hard-4.toml")
+
+
+def test_the_direct_level_runs_the_loaders_geometric_checks():
+    from umbra.game.level.checker import LevelError
+    from umbra.game.level.generate import draw
+
+    plan = draw(spec(2, difficulty="normal"))
+    name, lo, hi = plan.boxes[4]                        # the first inner wall
+    plan.start = np.array([(lo[0] + hi[0]) / 2, (lo[2] + hi[2]) / 2])   # inside a wall
+    with pytest.raises(LevelError) as err:
+        plan.level("generated/normal-2.toml")
+    lines = str(err.value).splitlines()
+    assert any(line.startswith("generated/normal-2.toml: player.start: point ")
+               and f"is inside box '{name}'" in line for line in lines)
+    assert plan.level("x.toml", check=False).player_start[0] == plan.start[0]
