@@ -320,3 +320,14 @@ def test_opening_the_corner_connects_both_sides():
     assert len(np.unique(g.labels[g.free])) == 1
     path = PathFinder(g).path([1.0, 3.0], [9.0, 3.0])
     assert path is not None and np.allclose(path[-1], [9.0, 3.0])
+
+
+def test_a_lamp_inside_boxes_is_reported_once_per_box_in_file_order():
+    lamps = ('[[lamp]]\nname = "l0"\nposition = [5.0, 1.0, 6.5]\ndirection = [0.0, -1.0, 0.0]\n'
+             'outer_angle = 30.0\nrange = 5.0\nintensity = 4.0\n'
+             '[[lamp]]\nname = "l1"\nposition = [5.0, 2.0, 1.0]\ndirection = [0.0, -1.0, 0.0]\n'
+             'outer_angle = 30.0\nrange = 5.0\nintensity = 4.0\n')
+    boxes = [(4.0, 6.0, 6.0, 7.0), (0.5, 0.5, 1.5, 1.5), (4.5, 6.2, 5.5, 6.8)]
+    got = [e for e in errors(level_text(boxes, extra=lamps)) if "lamp" in e]
+    assert got == ["t.toml: lamp[0].position: lamp (5.0, 1.0, 6.5) is inside box 'w0'",
+                   "t.toml: lamp[0].position: lamp (5.0, 1.0, 6.5) is inside box 'w2'"]

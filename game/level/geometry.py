@@ -121,11 +121,13 @@ def check_geometry(ck, wmin, wmax, start, emin, emax, boxes, meshes, lamps, guar
                 ck.err("player.start", f"point {point_str(start)} is inside the exit zone",
                        ("point", tuple(start)))
 
-    for i, lamp in enumerate(lamps):
-        q = np.asarray(lamp.light.position, float)
-        for b in boxes:
-            if (q > b.min).all() and (q < b.max).all():
-                ck.err(f"lamp[{i}].position", f"lamp {point_str(q)} is inside box '{b.name}'",
+    if lamps and boxes:   # every lamp against every box at once; messages in box order
+        bmin = np.array([b.min for b in boxes], float)
+        bmax = np.array([b.max for b in boxes], float)
+        for i, lamp in enumerate(lamps):
+            q = np.asarray(lamp.light.position, float)
+            for k in np.flatnonzero((q > bmin).all(axis=1) & (q < bmax).all(axis=1)):
+                ck.err(f"lamp[{i}].position", f"lamp {point_str(q)} is inside box '{boxes[k].name}'",
                        ("point", (float(q[0]), float(q[2]))))
 
     for g, guard in enumerate(guards):
