@@ -82,3 +82,18 @@ def test_box_footprints_are_box_footprint_of_each_blocking_box():
         for f, w in zip(got, want):
             assert f.kind == w.kind == "box" and f.polygon.tobytes() == w.polygon.tobytes()
     assert box_footprints([]) == []
+
+
+def test_labels_at_reads_the_label_of_every_cell_without_the_grid():
+    rng = np.random.default_rng(5)
+    lv = generated_level(spec(2, difficulty="normal"))
+    grids = [WalkGrid.from_level(lv, cell=0.05)]
+    grids += [WalkGrid(origin=np.zeros(2), cell=1.0, radius=0.0, free=rng.random((31, 17)) < p)
+              for p in (0.2, 0.55, 0.9)]
+    for g in grids:
+        cells = np.argwhere(np.ones(g.shape, bool))
+        got = g.labels_at(cells)                       # from the runs: no label grid yet
+        assert "labels" not in g.__dict__
+        want = ndimage.label(g.free)[0]
+        assert got.dtype == np.int32 and np.array_equal(got, want.ravel())
+        assert np.array_equal(g.labels, want) and np.array_equal(g.labels_at(cells), got)

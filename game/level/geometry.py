@@ -217,7 +217,7 @@ def check_switches_reachable(ck, grid, start, lamps, switches: dict, use_radius)
             ii, jj = np.nonzero(grid.free[i0:i1, j0:j1])
             cells = np.column_stack([ii + i0, jj + j0])
             near = np.linalg.norm(grid.to_world(cells) - q, axis=1) <= use_radius
-            labels = grid.labels[cells[near, 0], cells[near, 1]]
+            labels = grid.labels_at(cells[near])
         p, where = f"lamp[{i}].switch", ("point", tuple(q))
         if len(labels) == 0:
             ck.err(p, f"switch {point_str(q)} has no floor within the use radius {use_radius:g} m "

@@ -45,7 +45,7 @@ from umbra.game.level.footprints import (  # noqa: F401 (re-exported: the walk g
     polygon_distance,
     segment_polygon_distance,
 )
-from umbra.game.level.raster import box_rects, clear_of_boxes, label4
+from umbra.game.level.raster import box_rects, clear_of_boxes, fill_runs, labels_at, runs4
 from umbra.game.level.tuning import Tuning
 
 PLAYER_RADIUS = Tuning.player_radius
@@ -219,12 +219,28 @@ class WalkGrid:
 
     # -- connectivity -----------------------------------------------------------------
     @cached_property
+    def _runs(self) -> tuple:
+        """The free cells' components as labelled runs (:func:`umbra.game.level.raster.runs4`)."""
+        return runs4(np.ascontiguousarray(self.free, bool))
+
+    @cached_property
     def labels(self) -> np.ndarray:
         """Connected-component label of each free cell (0 for blocked), 4-connected:
-        :func:`scipy.ndimage.label`'s numbers, from :func:`umbra.game.level.raster.label4`."""
-        lab, _ = label4(np.ascontiguousarray(self.free, bool))
+        :func:`scipy.ndimage.label`'s numbers (:mod:`umbra.game.level.raster`)."""
+        runs, num, _, _ = self._runs
+        lab = fill_runs(runs, num, self.shape[0], self.shape[1])
         lab.setflags(write=False)
         return lab
+
+    def labels_at(self, cells) -> np.ndarray:
+        """:attr:`labels` of cells (K, 2) int inside the grid, read from the labelled runs
+        (the label grid itself is not built for a few cells)."""
+        cells = np.asarray(cells, np.int64).reshape(-1, 2)
+        if "labels" in self.__dict__:
+            return self.labels[cells[:, 0], cells[:, 1]]
+        runs, num, row_start, _ = self._runs
+        return labels_at(runs, num, row_start, np.ascontiguousarray(cells[:, 0]),
+                         np.ascontiguousarray(cells[:, 1]))
 
     def component(self, xz) -> int:
         """Component label at a floor point; 0 if none.
@@ -254,7 +270,7 @@ class WalkGrid:
         if not ok.any():
             return 0
         ij = cells[near[np.argmax(ok)]]
-        return int(self.labels[ij[0], ij[1]])
+        return int(self.labels_at(ij)[0])
 
     def reachable(self, a_xz, b_xz) -> bool:
         """Whether a walker can go from floor point ``a_xz`` to ``b_xz``."""
@@ -275,15 +291,15 @@ class WalkGrid:
         i0, j0 = max(i0, 0), max(j0, 0)
         i1, j1 = min(i1, self.shape[0] - 1), min(j1, self.shape[1] - 1)
         if i0 > i1 or j0 > j1:   # empty results have the labels' dtype, as the others do
-            return np.zeros(0, self.labels.dtype)
+            return np.zeros(0, np.int32)
         ii, jj = np.nonzero(self.free[i0:i1 + 1, j0:j1 + 1])
         if len(ii) == 0:
-            return np.zeros(0, self.labels.dtype)
+            return np.zeros(0, np.int32)
         cells = np.column_stack([ii + i0, jj + j0])
         centres = self.to_world(cells)
         q = np.clip(centres, rmin, rmax)
         inside = (q == centres).all(axis=1)
-        lab = self.labels[cells[:, 0], cells[:, 1]]
+        lab = self.labels_at(cells)
         # Only cells outside whose component no cell inside already brings need the
         # exact walk (they could add a label; the others add nothing to the set).
         test = ~inside & ~np.isin(lab, lab[inside])
