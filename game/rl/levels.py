@@ -2,8 +2,9 @@
 
 :func:`generated_arena` returns the :class:`~umbra.game.world.arena.Arena` of a generated
 level. Plain draws (``fair=False``: the level loads, its fairness is not played) take
-a millisecond or two, built from the draw directly
-(:func:`umbra.game.level.generate.generated_level`: no text, no parse), and are kept in memory; fair levels (``fair=True``: the first draw that
+a few milliseconds, built from the draw directly
+(:func:`umbra.game.level.generate.generated_level`: no text, no parse), and are kept in
+memory; fair levels (``fair=True``: the first draw that
 passes :func:`umbra.game.sim.generated.generate_fair`) take seconds to minutes, so their
 text is also written to a disk cache (``$UMBRA_CACHE_DIR`` or ``~/.cache/umbra``,
 ``generated/v<GENERATOR_VERSION>/``) and read back by later processes.
