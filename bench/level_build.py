@@ -16,7 +16,8 @@ new way
 The path finder (``paths``: walk grid and graph) is also shown on its own: inside
 ``arena`` in the old way, and what a world's first path request adds in the new way
 (not in its total: a reset that never asks for a path no longer pays it). Prints the median
-(and minimum) per part in ms and the old / new ratio of the total.
+(and minimum) per part in ms (``--clock cpu``, the default: the process's CPU time;
+``wall``: elapsed) and the old / new ratio of the medians.
 
 Usage: ``python bench/level_build.py [--seeds 50] [--difficulty easy]``
 """
@@ -45,8 +46,12 @@ PARTS = ("level", "arena", "new_batch", "observer", "observe", "paths")
 TOTAL = PARTS[:-1]
 
 
+CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
+_now = CLOCKS["cpu"]
+
+
 def _clock(out: dict, name: str, t0: float) -> float:
-    t = time.perf_counter()
+    t = _now()
     out[name] = (t - t0) * 1e3
     return t
 
@@ -54,11 +59,11 @@ def _clock(out: dict, name: str, t0: float) -> float:
 def old_way(difficulty: str, seed: int) -> dict:
     out, s = {}, spec(seed, difficulty=difficulty)
     path = Path(f"generated/{difficulty}-{seed}.toml")
-    t = time.perf_counter()
+    t = _now()
     level = load_level_text(draw_level(s, 0), path)
     t = _clock(out, "level", t)
     arena = Arena.from_level(level)
-    t0, t = t, time.perf_counter()
+    t0, t = t, _now()
     # The path finder, as Arena.from_level built it then (not kept: the same one).
     grid = WalkGrid.from_level(level, cell=0.25, radius=level.tuning.player_radius,
                                compiled=False)
@@ -77,7 +82,7 @@ def old_way(difficulty: str, seed: int) -> dict:
 def new_way(difficulty: str, seed: int) -> dict:
     out, s = {}, spec(seed, difficulty=difficulty)
     path = Path(f"generated/{difficulty}-{seed}.toml")
-    t = time.perf_counter()
+    t = _now()
     level = generated_level(s, 0, path)
     t = _clock(out, "level", t)
     arena = Arena.from_level(level, patrol_trees=False)
@@ -97,7 +102,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=50)
     ap.add_argument("--difficulty", default="easy", choices=("easy", "normal", "hard"))
+    ap.add_argument("--clock", default="cpu", choices=tuple(CLOCKS),
+                    help="cpu: this process's CPU time (default: on a shared machine a "
+                         "part's wall time also counts the slices the scheduler gave "
+                         "others); wall: elapsed time")
     args = ap.parse_args(argv)
+    global _now
+    _now = CLOCKS[args.clock]
     for k in range(5):   # compile and import everything first (seeds not measured)
         old_way(args.difficulty, 10**6 + k)
         new_way(args.difficulty, 10**6 + k)
@@ -109,7 +120,7 @@ def main(argv=None) -> int:
             gc.collect()         # no collection of the other way's garbage inside a part
             runs[name].append(way(args.difficulty, 2 * k + (name == "new")))
     print(f"{args.difficulty}, {args.seeds} new seeds a way, load average "
-          f"{os.getloadavg()[0]:.2f}; ms, median (min)")
+          f"{os.getloadavg()[0]:.2f}; ms of {args.clock} time, median (min)")
     print(f"| part | old | new | old / new |\n|---|---:|---:|---:|")
     for part in PARTS + ("total",):
         med = {}
