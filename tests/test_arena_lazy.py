@@ -38,3 +38,13 @@ def test_generated_arenas_keep_no_patrol_trees_and_step_without_a_path_finder():
         b = step_batch(b, np.zeros((1, 5)))
     assert not arena.has_paths
     assert len(arena.paths._routes) == 0 and len(arena.paths.cells) > 0
+
+
+def test_an_arena_copied_from_its_fields_builds_the_same_path_finder():
+    lv = load_level(WAREHOUSE)
+    arena = Arena.from_level(lv)
+    arena.paths
+    copy = Arena(**arena.__dict__)
+    assert not copy.has_paths and copy.level is arena.level
+    a, b = np.asarray(lv.player_start, float), np.asarray(lv.guards[1].patrol[0], float)
+    assert np.array_equal(copy.paths.path(a, b), arena.paths.path(a, b))

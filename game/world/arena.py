@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import weakref
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
@@ -19,6 +18,10 @@ from umbra.game.world.guards import RouteTable
 from umbra.game.world.pathing import PathFinder
 from umbra.game.world.mesh_walls import MeshWalls
 from umbra.game.world.player import colliders
+
+
+_PATHS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+"""Each arena's path finder, once built (:attr:`Arena.paths`)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,18 +62,23 @@ class Arena:
     cell: float = 0.25
     patrol_trees: bool = True
 
-    @cached_property
+    @property
     def paths(self) -> PathFinder:
-        """The walk grid's path finder, built at the first call."""
-        pf = PathFinder.from_level(self.level, cell=self.cell, radius=self.tuning.player_radius)
-        if not self.patrol_trees:
-            pf.precompute_along([])
+        """The walk grid's path finder, built at the first call (kept beside the arena,
+        not in its fields: ``Arena(**arena.__dict__)`` still copies an arena)."""
+        pf = _PATHS.get(self)
+        if pf is None:
+            pf = PathFinder.from_level(self.level, cell=self.cell,
+                                       radius=self.tuning.player_radius)
+            if not self.patrol_trees:
+                pf.precompute_along([])
+            _PATHS[self] = pf
         return pf
 
     @property
     def has_paths(self) -> bool:
         """Whether :attr:`paths` has been built."""
-        return "paths" in self.__dict__
+        return self in _PATHS
 
     @classmethod
     def from_level(cls, level: Level, cell: float = 0.25, patrol_trees: bool = True) -> "Arena":
