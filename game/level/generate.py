@@ -19,6 +19,7 @@ No GL, no simulation here.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,6 +38,12 @@ CORRIDOR_MIN_DEPTH = 14.0
 WALL = 0.3            # m: wall thickness
 HEIGHT = 3.0          # m: wall height
 DOOR = (2.0, 3.0)     # m: door width range
+# What every generated box and lamp shares, as the file writes it (the direct level
+# parses the same text, so both forms hold the same floats).
+WALL_COLOUR, CRATE_COLOUR = "0.42, 0.42, 0.46", "0.55, 0.38, 0.2"
+LAMP_DIRECTION, LAMP_INTENSITY, LAMP_COLOUR = "0.0, -1.0, 0.0", "8.0", "1.0, 0.88, 0.65"
+AMBIENT = "0.06"
+DESCRIPTION = "A generated level: reach the exit unseen."
 MAX_GUARDS_PER_LEVEL = 256
 MAX_LAMPS_PER_LEVEL = 256
 
@@ -187,27 +194,57 @@ def draw_level(s: Spec, sub: int = 0) -> str:
         A level file's text, the same bytes for the same arguments and
         :data:`GENERATOR_VERSION`.
     """
+    return draw(s, sub).toml()
+
+
+def draw(s: Spec, sub: int = 0) -> "Plan":
+    """One draw of ``s`` and ``sub``, before it is written anywhere: its :meth:`Plan.toml`
+    is :func:`draw_level`'s text, its :meth:`Plan.level` the same level built directly
+    (no text, no parse: :func:`generated_level`)."""
     rng = _rng(s, sub)
-    L = Layout.of(s.size)
-    plan = _Plan(L, s, rng)
+    plan = Plan(Layout.of(s.size), s, rng, sub)
     plan.doors()
     plan.ends()
     plan.place_guards()
     plan.place_lamps()
     plan.place_crates()
-    return plan.toml(sub)
+    return plan
 
 
-class _Plan:
+def generated_level(s: Spec, sub: int = 0, path=None, check: bool = True):
+    """The :class:`~umbra.game.level.model.Level` of :func:`draw_level`'s text, built
+    from the draw directly: equal, field by field, to ``load_level_text(draw_level(s,
+    sub), path)`` (``tests/test_level_generate_direct.py``) at a fraction of its cost.
+
+    Parameters
+    ----------
+    s : Spec
+    sub : int
+    path : str or os.PathLike, optional
+        The level's ``path`` (default ``generated/<difficulty>-<seed>.toml``).
+    check : bool
+        Run the loader's geometric checks on it (:func:`check_geometry`) and raise
+        their :class:`~umbra.game.level.checker.LevelError` (never seen: the generator
+        only draws levels that load). The loader's structural checks (types, ranges,
+        names) are not run: the draw writes only values they accept (the tests load the
+        text of many seeds and compare).
+    """
+    if path is None:
+        path = f"generated/{s.difficulty}-{s.seed}.toml"
+    return draw(s, sub).level(path, check)
+
+
+class Plan:
     """One draw's rooms, doors, boxes, lamps and guards (built in :func:`draw_level`'s order)."""
 
-    def __init__(self, L: Layout, s: Spec, rng):
-        self.L, self.s, self.rng = L, s, rng
+    def __init__(self, L: Layout, s: Spec, rng, sub: int = 0):
+        self.L, self.s, self.rng, self.sub = L, s, rng, int(sub)
         self.regions = L.rooms
         self.index = {(r, c): i for i, (_, r, c) in enumerate(self.regions)}
         self.boxes, self.lamps, self.guards, self.segments = [], [], [], []
         self.door_at = {}          # frozenset of two regions -> door centre (x, z)
         self.door_w = {}           # ... -> door width (m)
+        self._samples = None       # points along the patrols (_patrol_samples)
 
     # -- geometry of regions ------------------------------------------------------
     def region_of(self, r: int, c: int) -> int:
@@ -379,7 +416,10 @@ class _Plan:
         whoever walks straight in crosses its beat."""
         lo, hi = self.rect(self.exit_room)
         door = self.door_at[frozenset((self.route[-2], self.exit_room))]
-        inward = np.where(np.isclose(door, lo), 1.0, np.where(np.isclose(door, hi), -1.0, 0.0))
+        # np.isclose's test (rtol 1e-5, atol 1e-8), written out: a tenth of its cost.
+        near_lo = np.abs(door - lo) <= 1e-8 + 1e-5 * np.abs(lo)
+        near_hi = np.abs(door - hi) <= 1e-8 + 1e-5 * np.abs(hi)
+        inward = np.where(near_lo, 1.0, np.where(near_hi, -1.0, 0.0))
         side = np.abs(inward[::-1]) * self.rng.uniform(2.0, 3.5)
         a = np.clip(door + self.rng.uniform(1.5, 2.5) * inward, lo + 1.0, hi - 1.0)
         p, q = np.clip(a - side, lo + 1.0, hi - 1.0), np.clip(a + side, lo + 1.0, hi - 1.0)
@@ -412,18 +452,27 @@ class _Plan:
     # -- crates -------------------------------------------------------------------
     def _clear(self, lo, hi, margin: float) -> bool:
         """Whether the rectangle lo-hi keeps ``margin`` from the start, exit and patrols."""
-        lo, hi = np.asarray(lo) - margin, np.asarray(hi) + margin
-        if np.all(self.start > lo) and np.all(self.start < hi):
+        # Plain floats: the same comparisons as on (2,) arrays, without numpy's overhead.
+        lx, lz = float(lo[0]) - margin, float(lo[1]) - margin
+        hx, hz = float(hi[0]) + margin, float(hi[1]) + margin
+        sx, sz = (float(v) for v in self.start)
+        if lx < sx < hx and lz < sz < hz:
             return False
-        e0, e1 = self.exit
-        if np.all(e1 > lo) and np.all(e0 < hi):
+        (e0x, e0z), (e1x, e1z) = ((float(a), float(b)) for a, b in self.exit)
+        if e1x > lx and e1z > lz and e0x < hx and e0z < hz:
             return False
-        for a, b in self.segments:
-            t = np.linspace(0.0, 1.0, 64)[:, None]
-            pts = np.asarray(a) + t * (np.asarray(b) - np.asarray(a))
-            if np.any(np.all((pts > lo) & (pts < hi), axis=1)):
-                return False
-        return True
+        x, z = self._patrol_samples().T
+        return not ((x > lx) & (x < hx) & (z > lz) & (z < hz)).any()
+
+    def _patrol_samples(self) -> np.ndarray:
+        """(64 S, 2) points along the patrols' S segments (64 a segment, both ends), the
+        same floats for each segment as ``a + t (b - a)`` of it alone."""
+        if self._samples is None:
+            t = np.linspace(0.0, 1.0, 64)[None, :, None]
+            a = np.array([a for a, _ in self.segments], float).reshape(-1, 1, 2)
+            b = np.array([b for _, b in self.segments], float).reshape(-1, 1, 2)
+            self._samples = (a + t * (b - a)).reshape(-1, 2)
+        return self._samples
 
     def place_crates(self) -> None:
         n = 0
@@ -448,27 +497,28 @@ class _Plan:
                 self.boxes.append((f"crate-{n}", (c0[0], 0.0, c0[1]), (c1[0], h, c1[1])))
 
     # -- the file -----------------------------------------------------------------
-    def toml(self, sub: int) -> str:
-        s, P = self.s, PRESETS[self.s.difficulty]
+    def toml(self) -> str:
+        """The level file's text (:func:`draw_level`)."""
+        s, P, sub = self.s, PRESETS[self.s.difficulty], self.sub
         W, H = s.size
         f = _fmt
         out = [f"# Generated by `umbra level generate {s.args()}`",
                f"# (generator version {GENERATOR_VERSION}, draw {sub}).", "",
                "[level]", f'name = "Generated {s.difficulty} {s.seed}"',
-               'description = "A generated level: reach the exit unseen."',
-               "ambient = 0.06", "", "[world]", "min = [0.0, 0.0]", f"max = [{f(W)}, {f(H)}]",
+               f'description = "{DESCRIPTION}"',
+               f"ambient = {AMBIENT}", "", "[world]", "min = [0.0, 0.0]", f"max = [{f(W)}, {f(H)}]",
                "", "[player]", f"start = [{f(self.start[0])}, {f(self.start[1])}]", "",
                "[exit]", f"min = [{f(self.exit[0][0])}, {f(self.exit[0][1])}]",
                f"max = [{f(self.exit[1][0])}, {f(self.exit[1][1])}]"]
         for name, lo, hi in self.boxes:
-            colour = "0.55, 0.38, 0.2" if name.startswith("crate") else "0.42, 0.42, 0.46"
+            colour = CRATE_COLOUR if name.startswith("crate") else WALL_COLOUR
             out += ["", "[[box]]", f'name = "{name}"', f"min = [{', '.join(f(v) for v in lo)}]",
                     f"max = [{', '.join(f(v) for v in hi)}]", f"color = [{colour}]"]
         for name, pos, outer, rng in self.lamps:
             out += ["", "[[lamp]]", f'name = "{name}"', f"position = [{', '.join(f(v) for v in pos)}]",
-                    "direction = [0.0, -1.0, 0.0]", f"outer_angle = {f(outer)}",
-                    f"inner_angle = {f(_q(outer * 0.7))}", f"range = {f(rng)}", "intensity = 8.0",
-                    "color = [1.0, 0.88, 0.65]"]
+                    f"direction = [{LAMP_DIRECTION}]", f"outer_angle = {f(outer)}",
+                    f"inner_angle = {f(_q(outer * 0.7))}", f"range = {f(rng)}",
+                    f"intensity = {LAMP_INTENSITY}", f"color = [{LAMP_COLOUR}]"]
         for name, pts, mode, speed in self.guards:
             out += ["", "[[guard]]", f'name = "{name}"',
                     f"patrol = [{', '.join(f'[{f(x)}, {f(z)}]' for x, z in pts)}]",
@@ -476,6 +526,81 @@ class _Plan:
             out += [f"{k} = {f(v)}" for k, v in P["light"].items()]
         out += ["", "[tuning]"] + [f"{k} = {f(v)}" for k, v in P["tuning"].items()]
         return "\n".join(out) + "\n"
+
+    def level(self, path, check: bool = True):
+        """The :class:`~umbra.game.level.model.Level` the loader makes of :meth:`toml`'s
+        text (:func:`generated_level`): each value is the float its text parses to, each
+        element built as :mod:`umbra.game.level.sections` builds it."""
+        from pathlib import Path
+
+        from umbra.engine.cone import Spotlight
+        from umbra.game.level.limits import DEFAULT_FLOOR_COLOR, GUARD_LIGHT_DEFAULTS
+        from umbra.game.level.model import Box, Guard, GuardLight, Lamp, Level, read_only
+        from umbra.game.level.tuning import Tuning
+
+        s, P, n = self.s, PRESETS[self.s.difficulty], _num
+        colours = {c: read_only(_floats(c)) for c in (WALL_COLOUR, CRATE_COLOUR)}
+        # One read-only array of every box's corners; each box holds its rows (views).
+        corners = read_only([[n(v) for v in lo] + [n(v) for v in hi]
+                             for _, lo, hi in self.boxes]).reshape(-1, 2, 3)
+        boxes = tuple(Box(name=name, min=corners[k, 0], max=corners[k, 1],
+                          color=colours[CRATE_COLOUR if name.startswith("crate") else WALL_COLOUR])
+                      for k, (name, _, _) in enumerate(self.boxes))
+        down, lamp_colour = tuple(_floats(LAMP_DIRECTION)), tuple(_floats(LAMP_COLOUR))
+        lamps = tuple(Lamp(name=name, light=Spotlight(
+            position=tuple(n(v) for v in pos), direction=down,
+            outer_angle=math.radians(n(outer)), inner_angle=math.radians(n(_q(outer * 0.7))),
+            range=n(rng), intensity=float(LAMP_INTENSITY), color=lamp_colour))
+            for name, pos, outer, rng in self.lamps)
+        d = GUARD_LIGHT_DEFAULTS
+        light = {k: n(v) for k, v in P["light"].items()}
+        carried = GuardLight(
+            outer_angle=math.radians(light["outer_angle"]),
+            inner_angle=math.radians(light["inner_angle"]), range=light["range"],
+            intensity=light["intensity"], color=read_only(d["color"]), height=d["height"],
+            pitch=math.radians(d["pitch"]), sweep_angle=math.radians(d["sweep_angle"]),
+            sweep_period=d["sweep_period"])
+        guards = tuple(Guard(name=name, patrol=read_only([[n(x), n(z)] for x, z in pts]),
+                             mode=mode, speed=n(speed), light=carried)
+                       for name, pts, mode, speed in self.guards)
+        tuning = Tuning(**{k: n(v) for k, v in P["tuning"].items()})
+        path = Path(path)
+        wmin, wmax = read_only([0.0, 0.0]), read_only([n(s.size[0]), n(s.size[1])])
+        start = read_only([n(self.start[0]), n(self.start[1])])
+        emin, emax = (read_only([n(v) for v in e]) for e in self.exit)
+        if check:
+            _check(path, wmin, wmax, start, emin, emax, boxes, lamps, guards, tuning)
+        return Level(path=path, name=f"Generated {s.difficulty} {s.seed}",
+                     description=DESCRIPTION, world_min=wmin, world_max=wmax,
+                     floor_color=read_only(DEFAULT_FLOOR_COLOR), ambient=float(AMBIENT),
+                     boxes=boxes, meshes=(), lamps=lamps, player_start=start, exit_min=emin,
+                     exit_max=emax, guards=guards, tuning=tuning)
+
+
+def _check(path, wmin, wmax, start, emin, emax, boxes, lamps, guards, tuning) -> None:
+    """The loader's geometric checks of a directly built level; LevelError on a problem."""
+    from umbra.game.level.checker import Checker, LevelError
+    from umbra.game.level.geometry import check_geometry
+
+    ck = Checker(str(path))
+    check_geometry(ck, wmin, wmax, start, emin, emax, boxes, (), lamps, guards,
+                   tuning.player_radius, use_radius=tuning.use_radius)
+    if ck.errors:
+        raise LevelError(ck.errors, path, ck.places)
+
+
+def _num(v) -> float:
+    """A number as the file holds it: the float its text (:func:`_fmt`) parses to.
+
+    ``round(v, 2)`` is that float: Python rounds the exact binary value to two decimals
+    as ``f"{v:.2f}"`` does and returns the nearest double, which is what parsing the
+    text gives (the trailing zeros :func:`_fmt` strips change nothing)."""
+    return round(float(v), 2)
+
+
+def _floats(text: str) -> list:
+    """The floats of a comma-separated list of the file's literals."""
+    return [float(v) for v in text.split(", ")]
 
 
 def _fmt(v) -> str:

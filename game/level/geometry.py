@@ -24,8 +24,7 @@ from umbra.game.level.walkgrid import (
     Footprint,
     PolygonSet,
     WalkGrid,
-    blocks_walking,
-    box_footprint,
+    box_footprints,
     check_cell,
     mesh_footprints,
 )
@@ -96,8 +95,7 @@ def check_geometry(ck, wmin, wmax, start, emin, emax, boxes, meshes, lamps, guar
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    fps: list[Footprint] = [box_footprint(b.name, b.min, b.max) for b in boxes
-                            if blocks_walking(b.min, b.max)]
+    fps: list[Footprint] = box_footprints(boxes)
     fps += mesh_footprints(meshes)   # each mesh's hull over the blocking band
     polys = PolygonSet.of([fp.polygon for fp in fps])
 
@@ -123,11 +121,13 @@ def check_geometry(ck, wmin, wmax, start, emin, emax, boxes, meshes, lamps, guar
                 ck.err("player.start", f"point {point_str(start)} is inside the exit zone",
                        ("point", tuple(start)))
 
-    for i, lamp in enumerate(lamps):
-        q = np.asarray(lamp.light.position, float)
-        for b in boxes:
-            if (q > b.min).all() and (q < b.max).all():
-                ck.err(f"lamp[{i}].position", f"lamp {point_str(q)} is inside box '{b.name}'",
+    if lamps and boxes:   # every lamp against every box at once; messages in box order
+        bmin = np.array([b.min for b in boxes], float)
+        bmax = np.array([b.max for b in boxes], float)
+        for i, lamp in enumerate(lamps):
+            q = np.asarray(lamp.light.position, float)
+            for k in np.flatnonzero((q > bmin).all(axis=1) & (q < bmax).all(axis=1)):
+                ck.err(f"lamp[{i}].position", f"lamp {point_str(q)} is inside box '{boxes[k].name}'",
                        ("point", (float(q[0]), float(q[2]))))
 
     for g, guard in enumerate(guards):
@@ -217,7 +217,7 @@ def check_switches_reachable(ck, grid, start, lamps, switches: dict, use_radius)
             ii, jj = np.nonzero(grid.free[i0:i1, j0:j1])
             cells = np.column_stack([ii + i0, jj + j0])
             near = np.linalg.norm(grid.to_world(cells) - q, axis=1) <= use_radius
-            labels = grid.labels[cells[near, 0], cells[near, 1]]
+            labels = grid.labels_at(cells[near])
         p, where = f"lamp[{i}].switch", ("point", tuple(q))
         if len(labels) == 0:
             ck.err(p, f"switch {point_str(q)} has no floor within the use radius {use_radius:g} m "
