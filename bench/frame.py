@@ -98,8 +98,10 @@ from umbra.paths import resolve_level  # noqa: E402
 #: presets); ``medium_stats`` is ``medium`` with the statistics targets alone;
 #: ``medium_s4`` is ``medium`` as it was at the end of issue 22's session 4 (no
 #: ``ao_fresh_frames``, ``hemi_in_albedo``, ``vl_skip_unlit``, ``temporal_same_view`` or
-#: ``temporal_frames_moving``).
+#: ``temporal_frames_moving``); ``medium_s5`` is ``medium`` as it was at the end of
+#: session 5 (no ``shadow_gather``).
 VARIANTS = {
+    "medium_s5": PRESETS["medium"].with_(shadow_gather=False),
     "medium_s4": PRESETS["medium"].with_(ao_fresh_frames=1, hemi_in_albedo=False, vl_skip_unlit=False,
                                          temporal_same_view=False, temporal_frames_moving=0),
     "medium_before": PRESETS["medium"].with_(stats=True, fast_srgb=False, upsample_normals=True),

@@ -8,6 +8,11 @@
 #ifndef SPOT_STATS
 #define SPOT_STATS 1
 #endif
+// SHADOW_GATHER 1 (RenderSettings.shadow_gather, with SHADOW_PCF 1): the 3x3 PCF from
+// four comparison gathers (common/shadow.glsl), the same visibility.
+#ifndef SHADOW_GATHER
+#define SHADOW_GATHER 0
+#endif
 #include "common/camera.glsl"
 #include "common/cone.glsl"
 #include "common/shadow.glsl"
@@ -47,7 +52,11 @@ void main() {
                               u_range, u_intensity, u_texel_angle, Pn, exposure);
     if (exposure <= 0.0) discard;    // inside the bounding cone but outside the lit volume
     vec3 Pw = (u_inv_view * vec4(Pn, 1.0)).xyz;
+#if SHADOW_GATHER && SHADOW_PCF == 1
+    float vis = shadow_visibility_pcf_gather(u_shadow_map, u_light_view_proj, Pw);
+#else
     float vis = shadow_visibility_pcf(u_shadow_map, u_light_view_proj, Pw, SHADOW_PCF);
+#endif
     f_direct = vec4(u_color * (e * vis), 0.0);
 #if SPOT_STATS
     f_shadow = vec4(vis, 1.0, 0.0, 0.0);

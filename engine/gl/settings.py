@@ -17,6 +17,11 @@ class RenderSettings:
         Side of each spotlight's shadow map (texels).
     shadow_pcf : int
         PCF kernel radius in texels (0 = single hard lookup).
+    shadow_gather : bool
+        With ``shadow_pcf`` 1: the spotlights' 3x3 PCF from four comparison
+        ``textureGather``\ s of the 4x4 texels it covers, weighted as the nine bilinear
+        taps weigh them (the same visibility; ``common/shadow.glsl``). False: nine
+        filtered taps.
     shadow_cache : bool
         Keep each light's shadow map across frames and re-render it only when the
         light's shadow camera or the geometry inside its shadow frustum changes
@@ -177,6 +182,7 @@ class RenderSettings:
     height: int = 540
     shadow_size: int = 1024
     shadow_pcf: int = 1
+    shadow_gather: bool = False
     shadow_cache: bool = True
     shadow_reuse_texels: float = 0.0
     shadow_fit: float = 0.0
@@ -258,7 +264,7 @@ _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filte
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
              stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
              hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True,
-             temporal_frames_moving=8)
+             temporal_frames_moving=8, shadow_gather=True)
 
 PRESETS = {
     "baseline": BASELINE,

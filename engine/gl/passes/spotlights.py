@@ -104,6 +104,7 @@ class SpotlightPass(Pass):
             "SHADOW_PCF": int(settings.shadow_pcf),
             "SHADOW_NORMAL_OFFSET": float(SHADOW_NORMAL_OFFSET),
             "SPOT_STATS": int(self.stats),
+            "SHADOW_GATHER": int(bool(getattr(settings, "shadow_gather", False))),
         })
         # One-pass lighting: the resolve shades the first LIGHT_SLOTS lights itself; this
         # pass draws only the ones beyond (engine/gl/light_batch.py).
