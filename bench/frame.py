@@ -103,7 +103,8 @@ from umbra.paths import resolve_level  # noqa: E402
 VARIANTS = {
     "medium_s5": PRESETS["medium"].with_(shadow_gather=False),
     "medium_s4": PRESETS["medium"].with_(ao_fresh_frames=1, hemi_in_albedo=False, vl_skip_unlit=False,
-                                         temporal_same_view=False, temporal_frames_moving=0),
+                                         temporal_same_view=False, temporal_frames_moving=0,
+                                         shadow_gather=False),
     "medium_before": PRESETS["medium"].with_(stats=True, fast_srgb=False, upsample_normals=True),
     "medium_stats": PRESETS["medium"].with_(stats=True),
 }
