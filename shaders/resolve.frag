@@ -29,6 +29,12 @@
 #ifndef READ_DIRECT
 #define READ_DIRECT 1
 #endif
+// DIRECT_HALF 1 (RenderSettings.direct_scale 2, with RESOLVE_EFFECTS): the spotlights
+// drew the direct light on the effects' half-resolution grid; it is upsampled by a
+// filtered fetch at the effects' coordinate (common/upsample.glsl), the same weights.
+#ifndef DIRECT_HALF
+#define DIRECT_HALF 0
+#endif
 #include "common/tonemap.glsl"
 #include "common/random.glsl"
 #if RESOLVE_EFFECTS
@@ -121,7 +127,7 @@ void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
     vec4 albedo4 = texelFetch(u_albedo, px, 0);
     vec3 albedo = albedo4.rgb;
-#if READ_DIRECT
+#if READ_DIRECT && !DIRECT_HALF
     vec3 direct = texelFetch(u_direct, px, 0).rgb;
 #else
     vec3 direct = vec3(0.0);
@@ -145,7 +151,11 @@ void main() {
     if (z < 0.999 * u_far) direct += inline_direct(P, n);
 #endif
 #if RESOLVE_EFFECTS
-    vec4 fx = upsample_effects(u_effects, u_effects_depth, px, P, n, z, u_ray0, u_ray_dx, u_ray_dy, u_far);
+    vec2 fx_uv = upsample_coord(u_effects_depth, px, P, n, z, u_ray0, u_ray_dx, u_ray_dy, u_far);
+    vec4 fx = texture(u_effects, fx_uv);
+#if DIRECT_HALF
+    direct = texture(u_direct, fx_uv).rgb;
+#endif
     vec3 hdr = albedo * (ambient * fx.x + direct);
     if (u_has_volumetric != 0) hdr += fx.yzw;
 #else

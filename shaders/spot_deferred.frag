@@ -13,6 +13,12 @@
 #ifndef SHADOW_GATHER
 #define SHADOW_GATHER 0
 #endif
+// DIRECT_SCALE 2 (RenderSettings.direct_scale): one fragment per texel of the effects'
+// half-resolution grid, standing for full-resolution pixel 2 x texel (as the AO's), which
+// the resolve upsamples; u_size stays the full resolution.
+#ifndef DIRECT_SCALE
+#define DIRECT_SCALE 1
+#endif
 #include "common/camera.glsl"
 #include "common/cone.glsl"
 #include "common/shadow.glsl"
@@ -41,7 +47,7 @@ layout(location = 1) out vec4 f_shadow;
 #endif
 
 void main() {
-    ivec2 px = ivec2(gl_FragCoord.xy);
+    ivec2 px = ivec2(gl_FragCoord.xy) * DIRECT_SCALE;
     float depth = texelFetch(u_depth, px, 0).r;
     if (depth >= 0.999 * u_far) discard;
     vec3 P = camera_view_position(px, depth, u_size, u_inv_proj);

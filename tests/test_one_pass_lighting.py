@@ -61,7 +61,9 @@ def test_one_pass_matches_the_deferred_cone_volumes(gl_ctx, kit, n_lights):
     frame = kit.frame(CAM, boxes=boxes, spotlights=lights, ambient=0.2)
     out = {}
     for mode in ("deferred", "one_pass"):
-        r = standard_renderer(gl_ctx, PRESETS["medium"].with_(width=160, height=96, lighting=mode))
+        # (the deferred lights at full resolution, as the one-pass lighting shades them)
+        r = standard_renderer(gl_ctx, PRESETS["medium"].with_(width=160, height=96, lighting=mode,
+                                                              direct_scale=1))
         try:
             for _ in range(3):
                 r.render(frame)

@@ -33,3 +33,25 @@ def test_gathered_pcf_gives_the_nine_taps_visibility(gl_ctx, kit):
     assert np.count_nonzero((vis > 0.05) & (vis < 0.95)) > 20
     np.testing.assert_allclose(got[True][1][..., 0], vis, atol=2e-3)
     np.testing.assert_allclose(got[True][0], got[False][0], atol=2e-3)
+
+
+def test_half_resolution_direct_light_is_upsampled_to_nearly_the_full_one(gl_ctx, kit):
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
+
+    fr = kit.frame(TOP, boxes=[BOX], spotlights=[LAMP])
+    got = {}
+    for scale in (1, 2):
+        r = standard_renderer(gl_ctx, PRESETS["medium"].with_(width=128, height=96, direct_scale=scale))
+        for _ in range(3):
+            r.render(fr)
+        got[scale] = r.read("final")[..., :3], r.targets.spec("direct").size
+        r.release()
+    assert got[1][1] == (128, 96) and got[2][1] == (64, 48)
+    full, half = got[1][0], got[2][0]
+    lit = full.mean(axis=2) > 0.35                 # the lamp's pool on the floor and the box
+    assert lit.sum() > 200
+    # the same picture but at the pool's rim and the box's edges, within a pixel
+    assert np.abs(half - full).mean() < 1.0 / 255
+    assert abs(half[lit].mean() - full[lit].mean()) < 0.01
+    assert np.mean(np.abs(half - full).max(axis=2) > 8 / 255) < 0.03

@@ -22,6 +22,17 @@ class RenderSettings:
         ``textureGather``\ s of the 4x4 texels it covers, weighted as the nine bilinear
         taps weigh them (the same visibility; ``common/shadow.glsl``). False: nine
         filtered taps.
+    direct_scale : int
+        Reduced-resolution pipeline with the deferred lighting: 2 draws the spotlights'
+        direct light on the effects' half-resolution grid (each texel shaded for the
+        block's top-left pixel, as the AO) and the resolve upsamples it with the effects'
+        depth-aware weights, in one filtered fetch at their coordinate; 1 (default):
+        at full resolution.
+    gbuffer_flat : bool
+        The G-buffer's normal, colour and hemisphere input as flat varyings (every
+        scene vertex carries its face's normal, ``engine/gl/geometry.py``), the depth the
+        one interpolated value (``GBUFFER_FLAT`` of gbuffer.vert); the same targets to
+        float rounding. False: all interpolated, the normal renormalised per pixel.
     shadow_cache : bool
         Keep each light's shadow map across frames and re-render it only when the
         light's shadow camera or the geometry inside its shadow frustum changes
@@ -183,6 +194,8 @@ class RenderSettings:
     shadow_size: int = 1024
     shadow_pcf: int = 1
     shadow_gather: bool = False
+    direct_scale: int = 1
+    gbuffer_flat: bool = False
     shadow_cache: bool = True
     shadow_reuse_texels: float = 0.0
     shadow_fit: float = 0.0
@@ -264,7 +277,7 @@ _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filte
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
              stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
              hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True,
-             temporal_frames_moving=8, shadow_gather=True)
+             temporal_frames_moving=8, shadow_gather=True, direct_scale=2)
 
 PRESETS = {
     "baseline": BASELINE,

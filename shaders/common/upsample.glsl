@@ -35,8 +35,11 @@
 // depth z; background when z >= 0.999 far). The view ray (z = -1) of pixel q is
 // ray0 + q.x ray_dx + q.y ray_dy: affine in the pixel for a perspective projection, so a
 // texel's position costs no matrix product. values: linear filtering; depths: nearest.
-vec4 upsample_effects(sampler2D values, sampler2D depths, ivec2 px, vec3 P, vec3 n, float z,
-                      vec3 ray0, vec3 ray_dx, vec3 ray_dy, float far) {
+// The coordinate of that one bilinear fetch: any half-resolution target on the effects'
+// grid (the effects values, the half-resolution direct light) is upsampled by a filtered
+// fetch there with the same weights.
+vec2 upsample_coord(sampler2D depths, ivec2 px, vec3 P, vec3 n, float z,
+                    vec3 ray0, vec3 ray_dx, vec3 ray_dy, float far) {
     vec2 hsize = vec2(textureSize(depths, 0));
     vec2 u = vec2(px) / float(UP_SCALE);          // texel c's centre sits at u = c
     vec2 c0 = floor(u);
@@ -66,5 +69,10 @@ vec4 upsample_effects(sampler2D values, sampler2D depths, ivec2 px, vec3 P, vec3
     w = wsum > 1e-4 ? w : best;
     wsum = max(w.x + w.y + w.z + w.w, 1e-12);
     vec2 g = vec2(w.y + w.z, w.x + w.y) / wsum;   // mass on the right column, the top row
-    return texture(values, (c0 + 0.5 + g) / hsize);
+    return (c0 + 0.5 + g) / hsize;
+}
+
+vec4 upsample_effects(sampler2D values, sampler2D depths, ivec2 px, vec3 P, vec3 n, float z,
+                      vec3 ray0, vec3 ray_dx, vec3 ray_dy, float far) {
+    return texture(values, upsample_coord(depths, px, P, n, z, ray0, ray_dx, ray_dy, far));
 }

@@ -24,7 +24,7 @@ from umbra.engine.gl.geometry import fullscreen_vao
 from umbra.engine.gl.light_batch import BLOCK_BYTES, LIGHT_SLOTS, light_rows, pack_block, tile_groups
 from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
 from umbra.engine.gl.passes.gbuffer import AMBIENT_AXIS
-from umbra.engine.gl.passes.spotlights import SHADOW_NORMAL_OFFSET
+from umbra.engine.gl.passes.spotlights import SHADOW_NORMAL_OFFSET, direct_scale
 
 import numpy as np
 
@@ -80,6 +80,7 @@ def resolve_defines(settings) -> dict:
         "AMBIENT_HEMI": hemi,
         "AMBIENT_AXIS": "vec3(%r, %r, %r)" % tuple(float(x) for x in AMBIENT_AXIS),
         "SRGB_FAST": int(bool(getattr(settings, "fast_srgb", False))),
+        "DIRECT_HALF": int(direct_scale(settings) > 1),
         **{f"SRGB_FIT_{k}": float(v) for k, v in zip("ABCDEF", SRGB_FIT)},
     }
 

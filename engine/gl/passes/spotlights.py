@@ -21,10 +21,23 @@ from umbra.engine.frame import cross3
 from umbra.engine.gl import shaders
 from umbra.engine.gl.geometry import cone_volume
 from umbra.engine.gl.light_batch import LIGHT_SLOTS
+from umbra.engine.gl.passes.ao import effects_size
 from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
 
 SHADOW_NORMAL_OFFSET = 1.5  # shadow texels
 VOLUME_MARGIN = 1.02        # the drawn cone is this much larger than the bound
+
+
+def direct_scale(settings) -> int:
+    """Downscale of the ``direct`` target: ``RenderSettings.direct_scale`` in the
+    reduced-resolution pipeline with the deferred lighting (the effects' grid, which the
+    resolve upsamples), else 1."""
+    scale = int(getattr(settings, "direct_scale", 1))
+    if scale not in (1, 2):
+        raise ValueError(f"direct_scale must be 1 or 2, got {scale!r}")
+    if int(getattr(settings, "effects_scale", 1)) != 2 or getattr(settings, "lighting", "deferred") != "deferred":
+        return 1
+    return scale
 
 
 def light_model_matrix(light, basis: np.ndarray) -> np.ndarray:
@@ -105,7 +118,9 @@ class SpotlightPass(Pass):
             "SHADOW_NORMAL_OFFSET": float(SHADOW_NORMAL_OFFSET),
             "SPOT_STATS": int(self.stats),
             "SHADOW_GATHER": int(bool(getattr(settings, "shadow_gather", False))),
+            "DIRECT_SCALE": direct_scale(settings),
         })
+        self.scale = direct_scale(settings)
         # One-pass lighting: the resolve shades the first LIGHT_SLOTS lights itself; this
         # pass draws only the ones beyond (engine/gl/light_batch.py).
         self.first = LIGHT_SLOTS if getattr(settings, "lighting", "deferred") == "one_pass" else 0
@@ -113,10 +128,13 @@ class SpotlightPass(Pass):
         self.vao = ctx.vertex_array(self.prog, [(self.vbo, "3f", "in_position")])
 
     def resize(self, w, h):
-        """(Re)create ``direct`` (RGBA16F) and, with stats, ``shadow`` (RG16F) at (w, h)."""
-        self.targets.ensure("direct", (w, h), 4, "f2")
+        """(Re)create ``direct`` (RGBA16F) and, with stats, ``shadow`` (RG16F) at (w, h),
+        or on the effects' grid (linear filtering: the resolve upsamples it) with
+        ``direct_scale`` 2."""
+        size = (w, h) if self.scale == 1 else effects_size(w, h, self.scale)
+        self.targets.ensure("direct", size, 4, "f2", filter_linear=self.scale > 1)
         if self.stats:
-            self.targets.ensure("shadow", (w, h), 2, "f2")
+            self.targets.ensure("shadow", size, 2, "f2")
 
     def execute(self, frame, view):
         """Clear ``direct`` (and ``shadow``), then add the light of every ``view.lights``
@@ -126,13 +144,16 @@ class SpotlightPass(Pass):
             return      # the resolve lights every one of them and reads no ``direct``
         # Clear through a colour-only framebuffer: the zbuffer belongs to the G-buffer.
         self.targets.framebuffer(self.outputs).clear(0.0, 0.0, 0.0, 0.0)
-        fbo = self.targets.framebuffer(self.outputs, "zbuffer")
+        # On the effects' grid there is no z-buffer of its size: every fragment of the
+        # volume is shaded, the shader discards what the lit volume misses.
+        half = self.scale > 1
+        fbo = self.targets.framebuffer(self.outputs, None if half else "zbuffer")
         fbo.use()
         if not lights:
             return
         ctx = self.ctx
         w, h = view.size
-        ctx.enable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+        ctx.enable(moderngl.BLEND | moderngl.CULL_FACE | (0 if half else moderngl.DEPTH_TEST))
         ctx.depth_func = ">="
         ctx.cull_face = "front"
         ctx.blend_func = moderngl.ONE, moderngl.ONE
