@@ -1,6 +1,16 @@
+#ifndef GBUFFER_FLAT
+#define GBUFFER_FLAT 0
+#endif
+#if GBUFFER_FLAT
+// one face's values (gbuffer.vert): the normal is the face's unit normal as it is
+#define GB_VARYING flat in
+in float v_depth;
+#else
+#define GB_VARYING in
 in vec3 v_pos_view;
-in vec3 v_normal_view;
-in vec3 v_color;
+#endif
+GB_VARYING vec3 v_normal_view;
+GB_VARYING vec3 v_color;
 // HEMI_IN_ALBEDO (RenderSettings.hemi_in_albedo): albedo's alpha holds
 // 0.5 + 0.5 dot(n_world, AMBIENT_AXIS), the hemisphere ambient's input, so the resolve
 // reads it with the albedo instead of fetching the normal.
@@ -8,7 +18,7 @@ in vec3 v_color;
 #define HEMI_IN_ALBEDO 0
 #endif
 #if HEMI_IN_ALBEDO
-in float v_hemi;
+GB_VARYING float v_hemi;
 #endif
 
 layout(location = 0) out vec4 f_albedo;
@@ -16,7 +26,11 @@ layout(location = 1) out vec4 f_normal;   // view-space unit normal, w = 1 on ge
 layout(location = 2) out float f_depth;   // linear view depth, metres (> 0)
 
 void main() {
+#if GBUFFER_FLAT
+    vec3 n = v_normal_view;
+#else
     vec3 n = normalize(v_normal_view);
+#endif
     // Seen from behind (camera inside a box, open meshes): the visible side faces us.
     if (!gl_FrontFacing) n = -n;
 #if HEMI_IN_ALBEDO
@@ -25,5 +39,9 @@ void main() {
     f_albedo = vec4(v_color, 1.0);
 #endif
     f_normal = vec4(n, 1.0);
+#if GBUFFER_FLAT
+    f_depth = v_depth;
+#else
     f_depth = -v_pos_view.z;
+#endif
 }

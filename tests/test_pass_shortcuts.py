@@ -55,3 +55,19 @@ def test_half_resolution_direct_light_is_upsampled_to_nearly_the_full_one(gl_ctx
     assert np.abs(half - full).mean() < 1.0 / 255
     assert abs(half[lit].mean() - full[lit].mean()) < 0.01
     assert np.mean(np.abs(half - full).max(axis=2) > 8 / 255) < 0.03
+
+
+def test_flat_gbuffer_varyings_give_the_same_targets(gl_ctx, kit):
+    boxes = [BOX, ((1.0, 0.0, -2.0), (2.5, 2.0, -1.0))]
+    fr = kit.frame(TOP, boxes=boxes, spotlights=[LAMP])
+    got = {}
+    for flat in (False, True):
+        r = Renderer(gl_ctx, RenderSettings(width=96, height=64, ambient_hemi=0.5, hemi_in_albedo=True,
+                                            gbuffer_flat=flat))
+        r.render(fr)
+        got[flat] = {t: r.read(t) for t in ("albedo", "normal", "depth")}
+        r.release()
+    assert len(np.unique(got[False]["albedo"][..., 3])) >= 3       # faces of several shades
+    np.testing.assert_array_equal(got[True]["depth"], got[False]["depth"])
+    np.testing.assert_allclose(got[True]["normal"], got[False]["normal"], atol=2e-3)
+    np.testing.assert_allclose(got[True]["albedo"], got[False]["albedo"], atol=1.01 / 255)

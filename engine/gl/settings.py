@@ -277,7 +277,8 @@ _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filte
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
              stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
              hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True,
-             temporal_frames_moving=8, shadow_gather=True, direct_scale=2)
+             temporal_frames_moving=8, shadow_gather=True, direct_scale=2,
+             gbuffer_flat=True)
 
 PRESETS = {
     "baseline": BASELINE,

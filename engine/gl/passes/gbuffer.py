@@ -46,6 +46,8 @@ class GBufferPass(Pass):
         defines = {}
         if getattr(settings, "hemi_in_albedo", False) and float(settings.ambient_hemi) > 0.0:
             defines = {"HEMI_IN_ALBEDO": 1, "AMBIENT_AXIS": "vec3(%r, %r, %r)" % AMBIENT_AXIS}
+        # every scene vertex carries its face's normal: flat varyings, one interpolated
+        defines["GBUFFER_FLAT"] = int(bool(getattr(settings, "gbuffer_flat", False)))
         self.prog = shaders.program(ctx, "gbuffer.vert", "gbuffer.frag", defines=defines)
 
     def resize(self, w, h):
