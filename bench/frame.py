@@ -101,10 +101,12 @@ from umbra.paths import resolve_level  # noqa: E402
 #: ``temporal_frames_moving``); ``medium_s5`` is ``medium`` as it was at the end of
 #: session 5 (no ``shadow_gather``).
 VARIANTS = {
-    "medium_s5": PRESETS["medium"].with_(shadow_gather=False, direct_scale=1, gbuffer_flat=False),
+    "medium_s5": PRESETS["medium"].with_(shadow_gather=False, direct_scale=1, gbuffer_flat=False,
+                                         vl_unlit_from_ao=False),
     "medium_s4": PRESETS["medium"].with_(ao_fresh_frames=1, hemi_in_albedo=False, vl_skip_unlit=False,
                                          temporal_same_view=False, temporal_frames_moving=0,
-                                         shadow_gather=False, direct_scale=1, gbuffer_flat=False),
+                                         shadow_gather=False, direct_scale=1, gbuffer_flat=False,
+                                         vl_unlit_from_ao=False),
     "medium_before": PRESETS["medium"].with_(stats=True, fast_srgb=False, upsample_normals=True),
     "medium_stats": PRESETS["medium"].with_(stats=True),
 }

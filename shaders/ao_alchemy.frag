@@ -27,6 +27,13 @@
 #ifndef AO_WRITE_VALUES
 #define AO_WRITE_VALUES 0
 #endif
+// AO_CLEAR_VL (RenderSettings.vl_unlit_from_ao, with AO_WRITE_VALUES): the values go to
+// the volumetric accumulation's effects values, which then only adds the light where a
+// volume was marched, and this texel's volumetric history is written empty (depth 0),
+// as the accumulation's draw over the unlit texels wrote it.
+#ifndef AO_CLEAR_VL
+#define AO_CLEAR_VL 0
+#endif
 #ifndef AO_TEMPORAL
 #define AO_TEMPORAL 0
 #endif
@@ -77,6 +84,9 @@ layout(location = 0) out uvec4 f_pack;
 layout(location = 1) out float f_depth;   // effects_depth: the upsample gathers it
 #if AO_WRITE_VALUES
 layout(location = 2) out vec4 f_value;    // effects values (ao, 0, 0, 0): no blur runs
+#if AO_CLEAR_VL
+layout(location = 3) out uvec4 f_vl_history;
+#endif
 #endif
 uniform vec2 u_seed_shift;         // per-frame shift of the seed's input (0 without temporal)
 #if AO_TEMPORAL
@@ -100,6 +110,9 @@ void main() {
     f_depth = depth;
     if (depth >= 0.999 * u_far) {                     // background: nothing to occlude
         f_pack = pack_effects(depth, 1.0, vec3(0.0), n);
+#if AO_CLEAR_VL
+        f_vl_history = uvec4(0u);
+#endif
 #if AO_WRITE_VALUES
         f_value = vec4(1.0, 0.0, 0.0, 0.0);
 #endif
@@ -136,6 +149,9 @@ void main() {
     }
 #endif
     f_pack = pack_effects(depth, ao, vec3(k, 0.0, 0.0), n);
+#if AO_CLEAR_VL
+    f_vl_history = uvec4(0u);
+#endif
 #if AO_WRITE_VALUES
     f_value = vec4(ao, 0.0, 0.0, 0.0);
 #endif

@@ -14,6 +14,13 @@
 #ifndef VL_UNLIT
 #define VL_UNLIT 0
 #endif
+// VL_AO_BLEND 1 (RenderSettings.vl_unlit_from_ao, with VL_UNLIT's mask): the AO pass
+// wrote (ao, 0, 0, 0) into these effects values and an empty history everywhere; this
+// draw, where a volume was marched, adds (0, light) to them (blending ONE, ONE, exact:
+// x + 0 = x), so it fetches no AO and no draw covers the unlit texels.
+#ifndef VL_AO_BLEND
+#define VL_AO_BLEND 0
+#endif
 #include "common/camera.glsl"
 #include "common/pack.glsl"
 #include "common/temporal.glsl"
@@ -38,8 +45,10 @@ uniform float u_prev_far;
 uniform int u_has_history;
 #endif
 
-#if VL_DIRECT
+#if VL_DIRECT && !VL_AO_BLEND
 uniform sampler2D u_ao_values;    // effects values (ao, 0, 0, 0) from the AO blur
+#endif
+#if VL_DIRECT
 layout(location = 0) out uvec4 f_pack;
 layout(location = 1) out vec4 f_value;
 #else
@@ -81,7 +90,9 @@ void main() {
     }
 #endif
     f_pack = pack_effects(depth, k, vol, n);
-#if VL_DIRECT
+#if VL_DIRECT && VL_AO_BLEND
+    f_value = vec4(0.0, vol);
+#elif VL_DIRECT
     f_value = vec4(texelFetch(u_ao_values, c, 0).r, vol);
 #endif
 }

@@ -71,3 +71,30 @@ def test_flat_gbuffer_varyings_give_the_same_targets(gl_ctx, kit):
     np.testing.assert_array_equal(got[True]["depth"], got[False]["depth"])
     np.testing.assert_allclose(got[True]["normal"], got[False]["normal"], atol=2e-3)
     np.testing.assert_allclose(got[True]["albedo"], got[False]["albedo"], atol=1.01 / 255)
+
+
+def test_unlit_texels_from_the_ao_pass_give_the_same_effects(gl_ctx, kit):
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
+
+    # a lamp that stays, moves, stays (the history's light flag), seen by a panning camera
+    frames = []
+    for k, x in enumerate((0.0, 0.0, 0.4, 0.4, 0.4)):
+        lamp = Spotlight(position=(x, 4.0, 0.0), direction=LAMP.direction, outer_angle=LAMP.outer_angle,
+                         inner_angle=LAMP.inner_angle, range=LAMP.range, intensity=LAMP.intensity,
+                         color=LAMP.color)
+        cam = Camera(eye=(0.5 + 0.05 * k, 9.0, 6.0), target=TOP.target)
+        frames.append(kit.frame(cam, boxes=[BOX], spotlights=[lamp]))
+    got = {}
+    for on in (False, True):
+        r = standard_renderer(gl_ctx, PRESETS["medium"].with_(width=96, height=64, vl_unlit_from_ao=on))
+        seq = []
+        for fr in frames:
+            r.render(fr)
+            seq.append((r.read("effects_vl_tmp"), r.read("final")))
+        r.release()
+        got[on] = seq
+    for (fx0, im0), (fx1, im1) in zip(got[False], got[True]):
+        assert fx0[..., 1:].max() > 0.01                   # the beam is in the effects values
+        np.testing.assert_array_equal(fx1, fx0)
+        np.testing.assert_array_equal(im1, im0)

@@ -33,6 +33,12 @@ class RenderSettings:
         scene vertex carries its face's normal, ``engine/gl/geometry.py``), the depth the
         one interpolated value (``GBUFFER_FLAT`` of gbuffer.vert); the same targets to
         float rounding. False: all interpolated, the normal renormalised per pixel.
+    vl_unlit_from_ao : bool
+        With ``vl_skip_unlit`` (and no AO blur this frame): the AO pass writes its values
+        into the volumetric accumulation's effects values and an empty volumetric history
+        texel everywhere, and the accumulation, where a volume was marched, adds its light
+        by blending (exact: the AO's light channels are 0); so it fetches no AO and the
+        draw that copied the AO over the unlit texels goes. The same effects values.
     shadow_cache : bool
         Keep each light's shadow map across frames and re-render it only when the
         light's shadow camera or the geometry inside its shadow frustum changes
@@ -196,6 +202,7 @@ class RenderSettings:
     shadow_gather: bool = False
     direct_scale: int = 1
     gbuffer_flat: bool = False
+    vl_unlit_from_ao: bool = False
     shadow_cache: bool = True
     shadow_reuse_texels: float = 0.0
     shadow_fit: float = 0.0
@@ -278,7 +285,7 @@ _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filte
              stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
              hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True,
              temporal_frames_moving=8, shadow_gather=True, direct_scale=2,
-             gbuffer_flat=True)
+             gbuffer_flat=True, vl_unlit_from_ao=True)
 
 PRESETS = {
     "baseline": BASELINE,

@@ -80,6 +80,22 @@ def blur_radius(settings, upscale: float = 1.0) -> int:
     return 0
 
 
+def unlit_from_ao(settings, upscale: float = 1.0) -> bool:
+    """True when this frame's AO pass writes the volumetric accumulation's effects values
+    and empty volumetric history texels itself (``RenderSettings.vl_unlit_from_ao``).
+
+    Needs the volumetric pass's masked accumulation (``vl_skip_unlit``: the march at the
+    effects' resolution, no cross filter) and no AO blur this frame (:func:`blur_radius`:
+    the AO pass then writes the AO values). The accumulation adds its light where a
+    volume was marched and no draw covers the rest
+    (:mod:`umbra.engine.gl.passes.volumetric`).
+    """
+    return (bool(getattr(settings, "vl_unlit_from_ao", False)) and bool(settings.vl)
+            and bool(getattr(settings, "vl_skip_unlit", False)) and int(settings.effects_scale) == 2
+            and int(settings.vl_scale) == 2 and float(settings.vl_filter) == 0.0
+            and blur_radius(settings, upscale) == 0)
+
+
 #: ``RenderSettings.ao_pattern`` -> ``AO_PATTERN`` of ao_alchemy.frag.
 AO_PATTERNS = {"seed": 0, "stratified": 1}
 
@@ -159,18 +175,20 @@ class AOPass(Pass):
         self._progs: dict = {}
         self.prog, self.vao = self._program(not settings.ao_blur)
 
-    def _program(self, write_values: bool, fresh: bool = False, same_camera: bool = False):
+    def _program(self, write_values: bool, fresh: bool = False, same_camera: bool = False,
+                 clear_vl: bool = False):
         fresh = bool(fresh) and self.fresh > 1
         same_view = bool(same_camera) and self.same_view
         # the camera moved: a shorter history (temporal_frames_moving) blurs less under
         # the reprojection's resampling
         short = self.moving_n if self.temporal and not same_camera else 0
-        key = (bool(write_values), fresh, same_view, short) if self.scale > 1 else None
+        key = (bool(write_values), fresh, same_view, short, bool(clear_vl)) if self.scale > 1 else None
         if key not in self._progs:
             defines = dict(self.defines)
             if self.scale > 1:
                 defines["AO_WRITE_VALUES"] = int(write_values)
                 defines["AO_SAME_VIEW"] = int(same_view)
+                defines["AO_CLEAR_VL"] = int(bool(clear_vl))
             if short:
                 defines["AO_TEMPORAL_N"] = short
             if fresh:
@@ -213,9 +231,17 @@ class AOPass(Pass):
         cur, prev = f"ao_history{k}_tmp", f"ao_history{1 - k}_tmp"
         self.targets.alias("ao_pack", cur)
         write_values = blur_radius(self.settings, view.upscale) == 0
+        # vl_unlit_from_ao: the values straight into the volumetric effects values, and
+        # this frame's volumetric history texels cleared (the accumulation adds the light)
+        clear_vl = unlit_from_ao(self.settings, view.upscale)
         self.prog, self.vao = self._program(write_values, fresh=not view.history,
-                                            same_camera=view.same_camera())
-        outs = (cur, "effects_depth") + (("effects_ao_tmp",) if write_values else ())
+                                            same_camera=view.same_camera(), clear_vl=clear_vl)
+        if clear_vl:
+            outs = (cur, "effects_depth", "effects_vl_tmp", f"vl_history{k}_tmp")
+        else:
+            outs = (cur, "effects_depth") + (("effects_ao_tmp",) if write_values else ())
+        if self.targets.has("effects_ao_tmp"):   # the debug view: the AO in red
+            self.targets.alias("ao", "effects_vl_tmp" if clear_vl else "effects_ao_tmp")
         fbo = self.targets.framebuffer(outs)
         fbo.use()
         w, h = view.size

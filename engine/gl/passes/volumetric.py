@@ -44,7 +44,7 @@ import numpy as np
 
 from umbra.engine.gl import shaders
 from umbra.engine.gl.geometry import FULLSCREEN, cone_volume, fullscreen_vao
-from umbra.engine.gl.passes.ao import EFFECTS_DTYPE, effects_size
+from umbra.engine.gl.passes.ao import EFFECTS_DTYPE, effects_size, unlit_from_ao
 from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
 from umbra.engine.gl.passes.cross_filter import CrossFilter
 from umbra.engine.gl.targets import DEPTH
@@ -193,6 +193,10 @@ class VolumetricPass(Pass):
                 self.unlit_vao = fullscreen_vao(ctx, self.unlit_prog)
             self.acc_prog = shaders.program(ctx, "fullscreen.vert", "vl_accumulate.frag", defines=acc)
             self.acc_vao = fullscreen_vao(ctx, self.acc_prog)
+            # vl_unlit_from_ao: the accumulation that adds its light to the AO pass's
+            # values (made when first needed)
+            self._acc_defines = acc
+            self._blend_acc = None
 
     @property
     def scale(self) -> int:
@@ -245,16 +249,20 @@ class VolumetricPass(Pass):
         fbo = self.targets.framebuffer(outs, "vl_mask_tmp" if self.skip_unlit else None)
         fbo.depth_mask = not self.skip_unlit   # the draws test the mask, never write it
         fbo.use()
+        from_ao = self.skip_unlit and unlit_from_ao(self.settings, view.upscale)
+        prog, vao = self._blend_program() if from_ao else (self.acc_prog, self.acc_vao)
         samplers = dict(u_raw="volumetric_raw", u_depth="depth", u_normal="normal")
-        if self.direct:
+        if self.direct and not from_ao:
             samplers["u_ao_values"] = "effects_ao_tmp"
         if self.temporal:
             samplers["u_history"] = prev
-        bind_textures(self.acc_prog, self.targets, **samplers)
-        set_uniforms(self.acc_prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),
+        bind_textures(prog, self.targets, **samplers)
+        set_uniforms(prog, u_inv_proj=view.inv_proj, u_size=(float(w), float(h)),
                      u_far=float(view.far), u_has_history=int(view.history), **view.ray_uniforms(),
                      **(view.temporal_uniforms() if self.temporal else {}))
-        if self.skip_unlit:
+        if from_ao:
+            self._blended_draw(vao)
+        elif self.skip_unlit:
             self._masked_draws()
         else:
             self.acc_vao.render()
@@ -262,6 +270,28 @@ class VolumetricPass(Pass):
             src_scale = self.scale // int(self.settings.effects_scale)
             self.filter.apply_effects(cur, "effects_ao_tmp", ("effects_vl_tmp", "volumetric"), src_scale)
         self.targets.alias("effects", "effects_vl_tmp")
+
+    def _blend_program(self):
+        """The accumulation that adds (0, light) to the AO pass's effects values."""
+        if self._blend_acc is None:
+            prog = shaders.program(self.ctx, "fullscreen.vert", "vl_accumulate.frag",
+                                   defines={**self._acc_defines, "VL_AO_BLEND": 1})
+            self._blend_acc = (prog, fullscreen_vao(self.ctx, prog))
+        return self._blend_acc
+
+    def _blended_draw(self, vao) -> None:
+        """vl_unlit_from_ao: the accumulation where the march's mask is set, added to the
+        values the AO pass wrote (the history texel replaced: blending skips integer
+        targets); elsewhere the AO pass's values and empty history stay."""
+        ctx = self.ctx
+        ctx.enable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        ctx.blend_func = moderngl.ONE, moderngl.ONE
+        try:
+            ctx.depth_func = ">"
+            vao.render()
+        finally:
+            ctx.depth_func = "<"
+            ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
 
     def _masked_draws(self) -> None:
         """vl_skip_unlit: the accumulation where the march's mask is set (its depth < 1,
@@ -392,3 +422,5 @@ class VolumetricPass(Pass):
             self.acc_vao.release(), self.acc_prog.release()
         if self.skip_unlit:
             self.unlit_vao.release(), self.unlit_prog.release()
+        if self.effects and self._blend_acc is not None:
+            self._blend_acc[1].release(), self._blend_acc[0].release()
