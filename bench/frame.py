@@ -99,14 +99,15 @@ from umbra.paths import resolve_level  # noqa: E402
 #: ``medium_s4`` is ``medium`` as it was at the end of issue 22's session 4 (no
 #: ``ao_fresh_frames``, ``hemi_in_albedo``, ``vl_skip_unlit``, ``temporal_same_view`` or
 #: ``temporal_frames_moving``); ``medium_s5`` is ``medium`` as it was at the end of
-#: session 5 (no ``shadow_gather``).
+#: session 5 (no ``shadow_gather``, ``direct_scale`` 1, no ``gbuffer_flat``,
+#: ``vl_unlit_from_ao`` or ``ao_straight``).
 VARIANTS = {
     "medium_s5": PRESETS["medium"].with_(shadow_gather=False, direct_scale=1, gbuffer_flat=False,
-                                         vl_unlit_from_ao=False),
+                                         vl_unlit_from_ao=False, ao_straight=False),
     "medium_s4": PRESETS["medium"].with_(ao_fresh_frames=1, hemi_in_albedo=False, vl_skip_unlit=False,
                                          temporal_same_view=False, temporal_frames_moving=0,
                                          shadow_gather=False, direct_scale=1, gbuffer_flat=False,
-                                         vl_unlit_from_ao=False),
+                                         vl_unlit_from_ao=False, ao_straight=False),
     "medium_before": PRESETS["medium"].with_(stats=True, fast_srgb=False, upsample_normals=True),
     "medium_stats": PRESETS["medium"].with_(stats=True),
 }

@@ -44,6 +44,11 @@
 #ifndef AO_SAME_VIEW
 #define AO_SAME_VIEW 0
 #endif
+// AO_STRAIGHT (RenderSettings.ao_straight): the estimator's loop without `continue`
+// (llvmpipe keeps masks for a loop that can continue): each sample's term times 0 or 1.
+#ifndef AO_STRAIGHT
+#define AO_STRAIGHT 0
+#endif
 #ifndef AO_FIRST_K
 #define AO_FIRST_K 1
 #endif
@@ -183,12 +188,23 @@ float ao_estimate(ivec2 px, float depth, vec3 C, vec3 n, vec2 a) {
         float ang = 6.28318530718 * (float(i) * 0.61803398875 + rot);
 #endif
         ivec2 q = px + ivec2(round(rad * vec2(cos(ang), sin(ang))));
+#if AO_STRAIGHT
+        // the same sum without a branch: a sample off screen or outside the ball adds
+        // 0 times its term (finite: vv + epsilon > 0), its fetch clamped to the screen
+        float keep = float(all(greaterThanEqual(q, ivec2(0))) && all(lessThanEqual(q, hi)));
+        q = clamp(q, ivec2(0), hi);
+        vec3 v = AO_VIEW_POS(q, texelFetch(u_depth, q, 0).r) - C;
+        float vv = dot(v, v);
+        keep *= float(vv <= AO_RADIUS * AO_RADIUS);
+        sum += keep * (max(0.0, dot(v, n) + z_c * AO_BETA) / (vv + AO_EPSILON));
+#else
         // Off-screen samples carry no information; they count as unoccluded.
         if (any(lessThan(q, ivec2(0))) || any(greaterThan(q, hi))) continue;
         vec3 v = AO_VIEW_POS(q, texelFetch(u_depth, q, 0).r) - C;
         float vv = dot(v, v);
         if (vv > AO_RADIUS * AO_RADIUS) continue;     // outside the ball of radius r
         sum += max(0.0, dot(v, n) + z_c * AO_BETA) / (vv + AO_EPSILON);
+#endif
     }
 #if AO_SCALE == 1
     f_ao = pow(max(0.0, 1.0 - 2.0 * AO_SIGMA / float(AO_SAMPLES) * sum), AO_CONTRAST);

@@ -98,3 +98,25 @@ def test_unlit_texels_from_the_ao_pass_give_the_same_effects(gl_ctx, kit):
         assert fx0[..., 1:].max() > 0.01                   # the beam is in the effects values
         np.testing.assert_array_equal(fx1, fx0)
         np.testing.assert_array_equal(im1, im0)
+
+
+@pytest.mark.parametrize("effects_scale", [1, 2])
+def test_straight_ao_loop_gives_the_same_ao(gl_ctx, kit, effects_scale):
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
+
+    # boxes at the frame's edge too: samples off screen and outside the ball
+    boxes = [BOX, ((1.0, 0.0, -2.0), (2.5, 2.0, -1.0)), ((-6.0, 0.0, -3.0), (-3.0, 1.5, 4.0))]
+    fr = kit.frame(TOP, boxes=boxes, spotlights=[LAMP])
+    base = PRESETS["medium"] if effects_scale == 2 else RenderSettings(ao_blur=False)
+    got = {}
+    for straight in (False, True):
+        r = standard_renderer(gl_ctx, base.with_(width=96, height=64, ao_straight=straight))
+        for _ in range(3):
+            r.render(fr)
+        got[straight] = r.read("ao" if effects_scale == 2 else "ao_raw"), r.read("final")
+        r.release()
+    ao = got[False][0][..., 0]
+    assert ao.min() < 0.7 and ao.max() > 0.99             # occluded creases and open floor
+    np.testing.assert_array_equal(got[True][0], got[False][0])
+    np.testing.assert_array_equal(got[True][1], got[False][1])

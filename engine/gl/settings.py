@@ -39,6 +39,11 @@ class RenderSettings:
         texel everywhere, and the accumulation, where a volume was marched, adds its light
         by blending (exact: the AO's light channels are 0); so it fetches no AO and the
         draw that copied the AO over the unlit texels goes. The same effects values.
+    ao_straight : bool
+        The AO estimator's sample loop without ``continue``: a sample off screen or
+        outside the ball adds its term times 0 (its fetch clamped to the screen), the
+        same sum to the bit; llvmpipe keeps execution masks for a loop that can
+        continue (issue 22: the AO pass ~2.5 of 13 CPU ms less). False: the loop before.
     shadow_cache : bool
         Keep each light's shadow map across frames and re-render it only when the
         light's shadow camera or the geometry inside its shadow frustum changes
@@ -203,6 +208,7 @@ class RenderSettings:
     direct_scale: int = 1
     gbuffer_flat: bool = False
     vl_unlit_from_ao: bool = False
+    ao_straight: bool = False
     shadow_cache: bool = True
     shadow_reuse_texels: float = 0.0
     shadow_fit: float = 0.0
@@ -285,7 +291,7 @@ _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filte
              stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
              hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True,
              temporal_frames_moving=8, shadow_gather=True, direct_scale=2,
-             gbuffer_flat=True, vl_unlit_from_ao=True)
+             gbuffer_flat=True, vl_unlit_from_ao=True, ao_straight=True)
 
 PRESETS = {
     "baseline": BASELINE,
