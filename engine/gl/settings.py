@@ -19,7 +19,7 @@ class RenderSettings:
         PCF kernel radius in texels (0 = single hard lookup).
     shadow_gather : bool
         With ``shadow_pcf`` 1: the spotlights' 3x3 PCF from four comparison
-        ``textureGather``\ s of the 4x4 texels it covers, weighted as the nine bilinear
+        ``textureGather`` calls over the 4x4 texels it covers, weighted as the nine bilinear
         taps weigh them (the same visibility; ``common/shadow.glsl``). False: nine
         filtered taps.
     direct_scale : int
