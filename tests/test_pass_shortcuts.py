@@ -120,3 +120,15 @@ def test_straight_ao_loop_gives_the_same_ao(gl_ctx, kit, effects_scale):
     assert ao.min() < 0.7 and ao.max() > 0.99             # occluded creases and open floor
     np.testing.assert_array_equal(got[True][0], got[False][0])
     np.testing.assert_array_equal(got[True][1], got[False][1])
+
+
+@pytest.mark.parametrize("view, scale", [("direct", 1), ("shadow", 1), ("final", 2), ("ao", 2)])
+def test_render_views_of_the_direct_light_draw_it_at_full_size(view, scale):
+    import argparse
+
+    from umbra.commands.render import make_settings
+
+    keys = ("ao_samples", "ao_radius", "vl_steps", "vl_density")
+    args = argparse.Namespace(quality="medium", no_ao=False, no_vl=False, view=view,
+                              **{k: None for k in keys})
+    assert make_settings(args, (64, 48)).direct_scale == scale

@@ -10,7 +10,9 @@
 ``normal``, ``depth``, ``ao-raw``, ``ao``, ``direct``, ``shadow``, ``shadow-map``, and
 whatever later passes add, e.g. ``volumetric``); dashes and underscores are the same.
 PNG views are mapped for the eye (normals to 0.5 + n/2, depth and shadow maps
-normalised, HDR light tone-mapped); ``.npy`` holds the raw target.
+normalised, HDR light tone-mapped); ``.npy`` holds the raw target. ``--view direct``
+and ``--view shadow`` draw the spotlights at full resolution (``direct_scale`` 1; the
+presets draw them on the half-resolution effects grid), ``shadow`` with ``stats``.
 """
 
 from __future__ import annotations
@@ -124,6 +126,8 @@ def make_settings(args, size):
         changes["vl"] = False
     if getattr(args, "view", None) == "shadow":
         changes["stats"] = True   # the presets leave that target out
+    if getattr(args, "view", None) in ("direct", "shadow"):
+        changes["direct_scale"] = 1   # the presets draw them at half size (direct_scale)
     return s.with_(**changes)
 
 
