@@ -27,6 +27,13 @@
 #ifndef AO_WRITE_VALUES
 #define AO_WRITE_VALUES 0
 #endif
+// AO_CLEAR_VL (RenderSettings.vl_unlit_from_ao, with AO_WRITE_VALUES): the values go to
+// the volumetric accumulation's effects values, which then only adds the light where a
+// volume was marched, and this texel's volumetric history is written empty (depth 0),
+// as the accumulation's draw over the unlit texels wrote it.
+#ifndef AO_CLEAR_VL
+#define AO_CLEAR_VL 0
+#endif
 #ifndef AO_TEMPORAL
 #define AO_TEMPORAL 0
 #endif
@@ -36,6 +43,11 @@
 // the history is this texel's own (common/temporal.glsl, temporal_weight_same).
 #ifndef AO_SAME_VIEW
 #define AO_SAME_VIEW 0
+#endif
+// AO_STRAIGHT (RenderSettings.ao_straight): the estimator's loop without `continue`
+// (llvmpipe keeps masks for a loop that can continue): each sample's term times 0 or 1.
+#ifndef AO_STRAIGHT
+#define AO_STRAIGHT 0
 #endif
 #ifndef AO_FIRST_K
 #define AO_FIRST_K 1
@@ -77,6 +89,9 @@ layout(location = 0) out uvec4 f_pack;
 layout(location = 1) out float f_depth;   // effects_depth: the upsample gathers it
 #if AO_WRITE_VALUES
 layout(location = 2) out vec4 f_value;    // effects values (ao, 0, 0, 0): no blur runs
+#if AO_CLEAR_VL
+layout(location = 3) out uvec4 f_vl_history;
+#endif
 #endif
 uniform vec2 u_seed_shift;         // per-frame shift of the seed's input (0 without temporal)
 #if AO_TEMPORAL
@@ -100,6 +115,9 @@ void main() {
     f_depth = depth;
     if (depth >= 0.999 * u_far) {                     // background: nothing to occlude
         f_pack = pack_effects(depth, 1.0, vec3(0.0), n);
+#if AO_CLEAR_VL
+        f_vl_history = uvec4(0u);
+#endif
 #if AO_WRITE_VALUES
         f_value = vec4(1.0, 0.0, 0.0, 0.0);
 #endif
@@ -136,6 +154,9 @@ void main() {
     }
 #endif
     f_pack = pack_effects(depth, ao, vec3(k, 0.0, 0.0), n);
+#if AO_CLEAR_VL
+    f_vl_history = uvec4(0u);
+#endif
 #if AO_WRITE_VALUES
     f_value = vec4(ao, 0.0, 0.0, 0.0);
 #endif
@@ -167,12 +188,23 @@ float ao_estimate(ivec2 px, float depth, vec3 C, vec3 n, vec2 a) {
         float ang = 6.28318530718 * (float(i) * 0.61803398875 + rot);
 #endif
         ivec2 q = px + ivec2(round(rad * vec2(cos(ang), sin(ang))));
+#if AO_STRAIGHT
+        // the same sum without a branch: a sample off screen or outside the ball adds
+        // 0 times its term (finite: vv + epsilon > 0), its fetch clamped to the screen
+        float keep = float(all(greaterThanEqual(q, ivec2(0))) && all(lessThanEqual(q, hi)));
+        q = clamp(q, ivec2(0), hi);
+        vec3 v = AO_VIEW_POS(q, texelFetch(u_depth, q, 0).r) - C;
+        float vv = dot(v, v);
+        keep *= float(vv <= AO_RADIUS * AO_RADIUS);
+        sum += keep * (max(0.0, dot(v, n) + z_c * AO_BETA) / (vv + AO_EPSILON));
+#else
         // Off-screen samples carry no information; they count as unoccluded.
         if (any(lessThan(q, ivec2(0))) || any(greaterThan(q, hi))) continue;
         vec3 v = AO_VIEW_POS(q, texelFetch(u_depth, q, 0).r) - C;
         float vv = dot(v, v);
         if (vv > AO_RADIUS * AO_RADIUS) continue;     // outside the ball of radius r
         sum += max(0.0, dot(v, n) + z_c * AO_BETA) / (vv + AO_EPSILON);
+#endif
     }
 #if AO_SCALE == 1
     f_ao = pow(max(0.0, 1.0 - 2.0 * AO_SIGMA / float(AO_SAMPLES) * sum), AO_CONTRAST);

@@ -8,6 +8,17 @@
 #ifndef SPOT_STATS
 #define SPOT_STATS 1
 #endif
+// SHADOW_GATHER 1 (RenderSettings.shadow_gather, with SHADOW_PCF 1): the 3x3 PCF from
+// four comparison gathers (common/shadow.glsl), the same visibility.
+#ifndef SHADOW_GATHER
+#define SHADOW_GATHER 0
+#endif
+// DIRECT_SCALE 2 (RenderSettings.direct_scale): one fragment per texel of the effects'
+// half-resolution grid, standing for full-resolution pixel 2 x texel (as the AO's), which
+// the resolve upsamples; u_size stays the full resolution.
+#ifndef DIRECT_SCALE
+#define DIRECT_SCALE 1
+#endif
 #include "common/camera.glsl"
 #include "common/cone.glsl"
 #include "common/shadow.glsl"
@@ -36,7 +47,7 @@ layout(location = 1) out vec4 f_shadow;
 #endif
 
 void main() {
-    ivec2 px = ivec2(gl_FragCoord.xy);
+    ivec2 px = ivec2(gl_FragCoord.xy) * DIRECT_SCALE;
     float depth = texelFetch(u_depth, px, 0).r;
     if (depth >= 0.999 * u_far) discard;
     vec3 P = camera_view_position(px, depth, u_size, u_inv_proj);
@@ -47,7 +58,11 @@ void main() {
                               u_range, u_intensity, u_texel_angle, Pn, exposure);
     if (exposure <= 0.0) discard;    // inside the bounding cone but outside the lit volume
     vec3 Pw = (u_inv_view * vec4(Pn, 1.0)).xyz;
+#if SHADOW_GATHER && SHADOW_PCF == 1
+    float vis = shadow_visibility_pcf_gather(u_shadow_map, u_light_view_proj, Pw);
+#else
     float vis = shadow_visibility_pcf(u_shadow_map, u_light_view_proj, Pw, SHADOW_PCF);
+#endif
     f_direct = vec4(u_color * (e * vis), 0.0);
 #if SPOT_STATS
     f_shadow = vec4(vis, 1.0, 0.0, 0.0);

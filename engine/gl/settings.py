@@ -17,6 +17,33 @@ class RenderSettings:
         Side of each spotlight's shadow map (texels).
     shadow_pcf : int
         PCF kernel radius in texels (0 = single hard lookup).
+    shadow_gather : bool
+        With ``shadow_pcf`` 1: the spotlights' 3x3 PCF from four comparison
+        ``textureGather`` calls over the 4x4 texels it covers, weighted as the nine bilinear
+        taps weigh them (the same visibility; ``common/shadow.glsl``). False: nine
+        filtered taps.
+    direct_scale : int
+        Reduced-resolution pipeline with the deferred lighting: 2 draws the spotlights'
+        direct light on the effects' half-resolution grid (each texel shaded for the
+        block's top-left pixel, as the AO) and the resolve upsamples it with the effects'
+        depth-aware weights, in one filtered fetch at their coordinate; 1 (default):
+        at full resolution.
+    gbuffer_flat : bool
+        The G-buffer's normal, colour and hemisphere input as flat varyings (every
+        scene vertex carries its face's normal, ``engine/gl/geometry.py``), the depth the
+        one interpolated value (``GBUFFER_FLAT`` of gbuffer.vert); the same targets to
+        float rounding. False: all interpolated, the normal renormalised per pixel.
+    vl_unlit_from_ao : bool
+        With ``vl_skip_unlit`` (and no AO blur this frame): the AO pass writes its values
+        into the volumetric accumulation's effects values and an empty volumetric history
+        texel everywhere, and the accumulation, where a volume was marched, adds its light
+        by blending (exact: the AO's light channels are 0); so it fetches no AO and the
+        draw that copied the AO over the unlit texels goes. The same effects values.
+    ao_straight : bool
+        The AO estimator's sample loop without ``continue``: a sample off screen or
+        outside the ball adds its term times 0 (its fetch clamped to the screen), the
+        same sum to the bit; llvmpipe keeps execution masks for a loop that can
+        continue (issue 22: the AO pass ~2.5 of 13 CPU ms less). False: the loop before.
     shadow_cache : bool
         Keep each light's shadow map across frames and re-render it only when the
         light's shadow camera or the geometry inside its shadow frustum changes
@@ -177,6 +204,11 @@ class RenderSettings:
     height: int = 540
     shadow_size: int = 1024
     shadow_pcf: int = 1
+    shadow_gather: bool = False
+    direct_scale: int = 1
+    gbuffer_flat: bool = False
+    vl_unlit_from_ao: bool = False
+    ao_straight: bool = False
     shadow_cache: bool = True
     shadow_reuse_texels: float = 0.0
     shadow_fit: float = 0.0
@@ -258,7 +290,8 @@ _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filte
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
              stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
              hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True,
-             temporal_frames_moving=8)
+             temporal_frames_moving=8, shadow_gather=True, direct_scale=2,
+             gbuffer_flat=True, vl_unlit_from_ao=True, ao_straight=True)
 
 PRESETS = {
     "baseline": BASELINE,

@@ -1,0 +1,134 @@
+"""Shortcuts of the passes that give the same frame (issue 22, session 6), each a
+``RenderSettings`` field compared with the way before on one scene."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from umbra.engine.cone import Spotlight
+from umbra.engine.frame import Camera
+from umbra.engine.gl.renderer import Renderer
+from umbra.engine.gl.settings import RenderSettings
+
+pytestmark = pytest.mark.gl
+
+LAMP = Spotlight(position=(0.0, 4.0, 0.0), direction=(0.3, -1.0, 0.2), outer_angle=np.radians(35),
+                 inner_angle=np.radians(20), range=8.0, intensity=14.0, color=(1.0, 0.8, 0.6))
+TOP = Camera(eye=(0.5, 9.0, 6.0), target=(0.8, 0.0, 0.5))
+BOX = ((-0.5, 0.0, -0.5), (0.5, 1.0, 0.5))
+
+
+def test_gathered_pcf_gives_the_nine_taps_visibility(gl_ctx, kit):
+    fr = kit.frame(TOP, boxes=[BOX], spotlights=[LAMP])
+    got = {}
+    for gather in (False, True):
+        r = Renderer(gl_ctx, RenderSettings(width=96, height=64, shadow_size=128, shadow_pcf=1,
+                                            shadow_gather=gather))
+        r.render(fr)
+        got[gather] = r.read("direct"), r.read("shadow")
+        r.release()
+    vis = got[False][1][..., 0]
+    # the box's shadow has a penumbra: visibilities strictly between 0 and 1
+    assert np.count_nonzero((vis > 0.05) & (vis < 0.95)) > 20
+    np.testing.assert_allclose(got[True][1][..., 0], vis, atol=2e-3)
+    np.testing.assert_allclose(got[True][0], got[False][0], atol=2e-3)
+
+
+def test_half_resolution_direct_light_is_upsampled_to_nearly_the_full_one(gl_ctx, kit):
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
+
+    fr = kit.frame(TOP, boxes=[BOX], spotlights=[LAMP])
+    got = {}
+    for scale in (1, 2):
+        r = standard_renderer(gl_ctx, PRESETS["medium"].with_(width=128, height=96, direct_scale=scale))
+        for _ in range(3):
+            r.render(fr)
+        got[scale] = r.read("final")[..., :3], r.targets.spec("direct").size
+        r.release()
+    assert got[1][1] == (128, 96) and got[2][1] == (64, 48)
+    full, half = got[1][0], got[2][0]
+    lit = full.mean(axis=2) > 0.35                 # the lamp's pool on the floor and the box
+    assert lit.sum() > 200
+    # the same picture but at the pool's rim and the box's edges, within a pixel
+    assert np.abs(half - full).mean() < 1.0 / 255
+    assert abs(half[lit].mean() - full[lit].mean()) < 0.01
+    assert np.mean(np.abs(half - full).max(axis=2) > 8 / 255) < 0.03
+
+
+def test_flat_gbuffer_varyings_give_the_same_targets(gl_ctx, kit):
+    boxes = [BOX, ((1.0, 0.0, -2.0), (2.5, 2.0, -1.0))]
+    fr = kit.frame(TOP, boxes=boxes, spotlights=[LAMP])
+    got = {}
+    for flat in (False, True):
+        r = Renderer(gl_ctx, RenderSettings(width=96, height=64, ambient_hemi=0.5, hemi_in_albedo=True,
+                                            gbuffer_flat=flat))
+        r.render(fr)
+        got[flat] = {t: r.read(t) for t in ("albedo", "normal", "depth")}
+        r.release()
+    assert len(np.unique(got[False]["albedo"][..., 3])) >= 3       # faces of several shades
+    np.testing.assert_array_equal(got[True]["depth"], got[False]["depth"])
+    np.testing.assert_allclose(got[True]["normal"], got[False]["normal"], atol=2e-3)
+    np.testing.assert_allclose(got[True]["albedo"], got[False]["albedo"], atol=1.01 / 255)
+
+
+def test_unlit_texels_from_the_ao_pass_give_the_same_effects(gl_ctx, kit):
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
+
+    # a lamp that stays, moves, stays (the history's light flag), seen by a panning camera
+    frames = []
+    for k, x in enumerate((0.0, 0.0, 0.4, 0.4, 0.4)):
+        lamp = Spotlight(position=(x, 4.0, 0.0), direction=LAMP.direction, outer_angle=LAMP.outer_angle,
+                         inner_angle=LAMP.inner_angle, range=LAMP.range, intensity=LAMP.intensity,
+                         color=LAMP.color)
+        cam = Camera(eye=(0.5 + 0.05 * k, 9.0, 6.0), target=TOP.target)
+        frames.append(kit.frame(cam, boxes=[BOX], spotlights=[lamp]))
+    got = {}
+    for on in (False, True):
+        r = standard_renderer(gl_ctx, PRESETS["medium"].with_(width=96, height=64, vl_unlit_from_ao=on))
+        seq = []
+        for fr in frames:
+            r.render(fr)
+            seq.append((r.read("effects_vl_tmp"), r.read("final")))
+        r.release()
+        got[on] = seq
+    for (fx0, im0), (fx1, im1) in zip(got[False], got[True]):
+        assert fx0[..., 1:].max() > 0.01                   # the beam is in the effects values
+        np.testing.assert_array_equal(fx1, fx0)
+        np.testing.assert_array_equal(im1, im0)
+
+
+@pytest.mark.parametrize("effects_scale", [1, 2])
+def test_straight_ao_loop_gives_the_same_ao(gl_ctx, kit, effects_scale):
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
+
+    # boxes at the frame's edge too: samples off screen and outside the ball
+    boxes = [BOX, ((1.0, 0.0, -2.0), (2.5, 2.0, -1.0)), ((-6.0, 0.0, -3.0), (-3.0, 1.5, 4.0))]
+    fr = kit.frame(TOP, boxes=boxes, spotlights=[LAMP])
+    base = PRESETS["medium"] if effects_scale == 2 else RenderSettings(ao_blur=False)
+    got = {}
+    for straight in (False, True):
+        r = standard_renderer(gl_ctx, base.with_(width=96, height=64, ao_straight=straight))
+        for _ in range(3):
+            r.render(fr)
+        got[straight] = r.read("ao" if effects_scale == 2 else "ao_raw"), r.read("final")
+        r.release()
+    ao = got[False][0][..., 0]
+    assert ao.min() < 0.7 and ao.max() > 0.99             # occluded creases and open floor
+    np.testing.assert_array_equal(got[True][0], got[False][0])
+    np.testing.assert_array_equal(got[True][1], got[False][1])
+
+
+@pytest.mark.parametrize("view, scale", [("direct", 1), ("shadow", 1), ("final", 2), ("ao", 2)])
+def test_render_views_of_the_direct_light_draw_it_at_full_size(view, scale):
+    import argparse
+
+    from umbra.commands.render import make_settings
+
+    keys = ("ao_samples", "ao_radius", "vl_steps", "vl_density")
+    args = argparse.Namespace(quality="medium", no_ao=False, no_vl=False, view=view,
+                              **{k: None for k in keys})
+    assert make_settings(args, (64, 48)).direct_scale == scale
