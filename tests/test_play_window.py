@@ -283,6 +283,10 @@ def test_play_under_xvfb(tmp_path):
     data = json.loads(log.read_text())
     frames = data["frames"]
     assert len(frames) == 200
+    # each frame's parts (wall ms, umbra.game.view.frame_parts) lie inside its frame time
+    parts = frames[50]["parts_ms"]["wall"]
+    assert {"events", "step", "render", "window pass", "hud paint", "flip"} <= set(parts)
+    assert 0.0 < sum(v for k, v in parts.items() if k != "adaptive") <= frames[50]["frame_ms"] + 0.01
     start = np.array(frames[0]["player"])
     end = np.array(frames[-1]["player"])
     assert end[1] - start[1] > 4.0          # moved north

@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from umbra.game.level import load_level
+from umbra.game.view.frame_parts import FrameParts
 from umbra.game.view.camera import (CAMERA_TURN_RATE, camera_focus, camera_occluders, follow_camera,
                                start_yaw)
 from umbra.game.view.hud import DEBUG_VIEWS, HudLayer, draw_hud, light_meter_fraction
@@ -178,6 +179,7 @@ class Session:
         self.n_frame = 0
         self.last = _time.perf_counter()
         self.fps_smooth = None
+        self.parts = FrameParts(finish=self.ctx.finish)   # each part's time, into the log
         self.restart()
 
     # -- state changes ------------------------------------------------------------------
@@ -246,11 +248,16 @@ class Session:
         """One loop iteration; False when the session is over."""
         now = _time.perf_counter()
         elapsed, self.last = now - self.last, now
+        parts = self.parts
+        parts.start()
         if not self.handle_events():
             return False
         self.watch_files()
+        parts.mark("events")
         self.advance(elapsed, now)
+        parts.mark("step")
         camera = self.update_camera(elapsed)
+        parts.mark("camera")
         shown = self.draw(camera)
         last_frame = self.is_last_frame(now)
         if last_frame and self.opts.screenshot_at_end:
@@ -258,16 +265,20 @@ class Session:
         if self.pending_shot:
             self.screenshot()
             self.pending_shot = False
+        parts.mark("screenshot")
         self.window.flip()
+        parts.mark("flip", gl=True)
         t_frame = _time.perf_counter() - now
         self.frame_times.append(t_frame)
         self.fps_smooth = t_frame if self.fps_smooth is None else 0.9 * self.fps_smooth + 0.1 * t_frame
         drawn = list(self.renderer.size)    # what this frame drew, before the controller moves
         self.adaptive.update(t_frame)
         self.renderer.resize(*self.adaptive.internal_size(self.size))   # no-op unless it changed
-        # the adaptive resolution's record: the view's size and the frame's wall time
+        parts.mark("adaptive")
+        # the adaptive resolution's record: the view's size, the frame's wall time and its
+        # parts (the adaptive controller's and this record's own time count in the next frame)
         self.frames_log.append({**self.frame_entry(shown), "render_size": drawn,
-                                "frame_ms": round(t_frame * 1e3, 3)})
+                                "frame_ms": round(t_frame * 1e3, 3), "parts_ms": parts.entry()})
         self.n_frame += 1
         return not last_frame
 
@@ -345,8 +356,12 @@ class Session:
         The final view reaches the window in one pass that scales it up and writes every
         pixel (``Renderer.blit``: no clear), a debug view by the HUD's program; the HUD
         is blended over either, only on its tiles that hold anything."""
+        parts = self.parts
         self.renderer.output_size = tuple(self.size)   # sets the reduced AO's blur when upscaled
-        self.renderer.render(frame_of(self.world, camera))
+        frame = frame_of(self.world, camera)
+        parts.mark("scene")
+        self.renderer.render(frame)
+        parts.mark("render", gl=True)
         view = DEBUG_VIEWS[self.view_idx]
         shown = view if view in self.renderer.view_names() else "final"
         self.ctx.screen.use()
@@ -357,8 +372,11 @@ class Session:
             targets = self.renderer.targets
             self.hud.show_view(self.ctx.screen, targets.get(shown), shown,
                                effects=targets.resolve(shown).startswith("effects"))
+        parts.mark("window pass", gl=True)
         self.paint_hud(camera, view, shown)
+        parts.mark("hud paint")
         self.hud.draw(self.ctx.screen)
+        parts.mark("hud to screen", gl=True)
         return shown
 
     def paint_hud(self, camera, view: str, shown: str) -> None:
