@@ -48,9 +48,10 @@ upscale's position from gl_FragCoord, the HUD Surface copied each frame) and as 
 (the sharp upscale writing every pixel, so no clear; the AO blurred while upscaled; the
 HUD Surface read in place); ``before`` and ``stretch`` have :data:`SESSION5_START` too;
 each is timed at the
-smallest scale and at twice its side, and the *fixed* cost of a part is the intercept of
-its time against pixel count (``(4 t_small - t_large) / 3``): what does not shrink with
-the view.
+smallest scale and at twice its side (with the smallest scale's upscale mode: at twice
+the side ``upscale_sharp_from`` would stretch), and the *fixed* cost of a part is the
+intercept of its time against pixel count (``(4 t_small - t_large) / 3``): what does not
+shrink with the view.
 
 ``picture``: the warehouse's default view at ``--presets``' first preset, the guards
 walking for 12 frames, rendered at each of ``--views`` before (``upscale`` "stretch",
@@ -431,7 +432,10 @@ def measure_fixed(ctx, level_name: str, names, window, runs: int, clock: str = "
     for n in names:
         for label, s, hud in fixed_configs(n):
             for size in (small, large):
-                configs[(label, size)] = PlayFrame(ctx, s, window, size, hud)
+                # the window pass is window-sized: the larger view keeps the smaller's mode
+                # (upscale_sharp_from would stretch it), so the intercept is the same pass's
+                at = s if size == small else s.with_(upscale_sharp_from=1.0)
+                configs[(label, size)] = PlayFrame(ctx, at, window, size, hud)
     world = new_world(Arena.from_level(level), seed=0)
     keys = list(configs)
     times = {k: [] for k in keys}

@@ -32,6 +32,34 @@ def test_upscale_mode_copies_equal_sizes_and_rejects_unknown_settings():
         upscale_mode("nearest", (1, 1), (2, 2))
 
 
+def test_sharp_is_stretched_below_its_upscale_factor_and_drawn_sharp_from_it():
+    # 960x540 from 640x368: 1.5x across (the larger ratio), 1.47x up
+    assert upscale_mode("sharp", (640, 368), (960, 540), sharp_from=1.6) == "stretch"
+    assert upscale_mode("sharp", (640, 368), (960, 540), sharp_from=1.5) == "sharp"
+    assert upscale_mode("sharp", (336, 192), (960, 540), sharp_from=1.6) == "sharp"
+    assert upscale_mode("stretch", (336, 192), (960, 540), sharp_from=1.6) == "stretch"
+    assert upscale_mode("sharp", (960, 540), (960, 540), sharp_from=1.6) == "copy"
+    from umbra.engine.gl.settings import PRESETS, RenderSettings
+
+    assert PRESETS["medium"].upscale_sharp_from == 1.6
+    with pytest.raises(ValueError, match="upscale_sharp_from must be >= 1, got 0.5"):
+        RenderSettings(upscale_sharp_from=0.5)
+
+
+def test_a_renderer_draws_the_mode_its_sharp_from_picks(gl_ctx):
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
+
+    out = _fbo(gl_ctx, (96, 54))
+    for sharp_from, mode in ((1.6, "stretch"), (1.0, "sharp")):
+        r = standard_renderer(gl_ctx, PRESETS["medium"].with_(width=64, height=36,
+                                                            upscale_sharp_from=sharp_from))
+        try:
+            assert r.blit(out) == mode      # 1.5x
+        finally:
+            r.release()
+
+
 def _upscaled(ctx, img: np.ndarray, out_size, setting: str, varying: bool = True) -> np.ndarray:
     """``img`` (H, W, 3) floats in 0..1, row 0 at the bottom, drawn into ``out_size``."""
     h, w = img.shape[:2]
@@ -213,7 +241,8 @@ def test_ao_along_a_wall_base_is_no_more_stippled_at_the_settled_scale(gl_ctx):
     rows = np.array([np.flatnonzero(~floor[:, c])[-1] for c in cols])   # the wall's lowest pixel
     assert np.ptp(rows) <= 2 and rows.min() > WINDOW[1] // 2
     stipple = {"window": _stipple(window, rows, cols)}
-    for name, s, size in (("settled", medium, SETTLED),
+    for name, s, size in (("settled", medium, SETTLED),     # 1.43x: stretched (upscale_sharp_from)
+                          ("settled sharp", medium.with_(upscale_sharp_from=1.0), SETTLED),
                           ("separable", medium.with_(ao_upscale_blur=2, ao_upscale_blur_2d=False), SETTLED),
                           ("stretched", medium.with_(upscale="stretch", ao_upscale_blur=0), SETTLED),
                           ("no ao", medium.with_(ao=False), SETTLED)):
@@ -222,6 +251,6 @@ def test_ao_along_a_wall_base_is_no_more_stippled_at_the_settled_scale(gl_ctx):
     assert stipple["no ao"] < 0.1 * stipple["window"], stipple
     # the settled scale: no more than at window size, and far less than the old stretch,
     # with the one-pass 2D blur (the default) and the separable pair it replaced alike
-    for blurred in ("settled", "separable"):
+    for blurred in ("settled", "settled sharp", "separable"):
         assert stipple[blurred] <= stipple["window"], stipple
         assert stipple[blurred] < 0.25 * stipple["stretched"], stipple

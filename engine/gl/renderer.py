@@ -202,7 +202,8 @@ class Renderer:
         self.pass_times: dict[str, float] = {}
         self.last_view: ViewInfo | None = None
         self.upscaler = Upscaler(ctx, self.settings.upscale,
-                                 varying=self.settings.upscale_varying)
+                                 varying=self.settings.upscale_varying,
+                                 sharp_from=getattr(self.settings, "upscale_sharp_from", 1.0))
         self.output_size: tuple[int, int] | None = None
         self.frame_index = 0
         self.history_frames = 0   # frames since the history (re)started

@@ -108,6 +108,12 @@ class RenderSettings:
         How the 3D view reaches a window larger than it (the adaptive resolution,
         :mod:`umbra.engine.gl.upscale`): ``"sharp"`` (edge-aware, EASU-like, with a light
         RCAS-like sharpen) or ``"stretch"`` (bilinear, the upscale before). Equal sizes copy.
+    upscale_sharp_from : float
+        With ``upscale`` ``"sharp"``: the view is drawn sharp only from this upscale factor
+        on (the window's side over the view's, the larger of the two) and stretched below
+        it, where a texel covers under this many window pixels and the edge-aware pass
+        costs about 1.7 CPU ms more per 960x540 frame on llvmpipe for little change
+        (``docs/benchmarks.md``, issue 22). 1.0: sharp at every upscale (the way before).
     upscale_varying : bool
         The upscale finds each window pixel's place in the view from an interpolated
         varying (True) or from ``gl_FragCoord`` (False, the way before); the same
@@ -210,6 +216,7 @@ class RenderSettings:
     lighting: str = "deferred"
     upscale: str = "sharp"
     upscale_varying: bool = True
+    upscale_sharp_from: float = 1.0
     ao_upscale_blur: int = 1
     ao_upscale_blur_2d: bool = True
     stats: bool = True
@@ -223,6 +230,8 @@ class RenderSettings:
     def __post_init__(self):
         if self.upscale not in ("sharp", "stretch"):
             raise ValueError(f"upscale must be 'sharp' or 'stretch', got {self.upscale!r}")
+        if not float(self.upscale_sharp_from) >= 1.0:
+            raise ValueError(f"upscale_sharp_from must be >= 1, got {self.upscale_sharp_from!r}")
         if int(self.ao_upscale_blur) < 0:
             raise ValueError(f"ao_upscale_blur must be >= 0, got {self.ao_upscale_blur!r}")
         if int(self.temporal_frames_moving) < 0:
@@ -253,12 +262,13 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # cut were most of the moving sequence's error (issue 22). The G-buffer carries the
 # hemisphere ambient's input (no normal fetch in the resolve) and the volumetric
 # accumulation runs only where a light's volume was marched; an unmoved camera's AO
-# history is each texel's own, a moving one's at most 8 frames long (issue 22).
+# history is each texel's own, a moving one's at most 8 frames long; the window pass
+# stretches a view upscaled less than 1.6x (960x540 from 600x336 up), sharp beyond (issue 22).
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
              stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
              hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True,
-             temporal_frames_moving=8)
+             temporal_frames_moving=8, upscale_sharp_from=1.6)
 
 PRESETS = {
     "baseline": BASELINE,

@@ -9,7 +9,10 @@ fetch per window pixel, measured slower on llvmpipe (``docs/benchmarks.md``, iss
 
 ``RenderSettings.upscale`` picks how: ``"sharp"`` (default; edge-aware, EASU-like, with a
 light RCAS-like sharpen, from three gathers) or ``"stretch"`` (one bilinear fetch, the
-upscale before). Equal sizes always copy.
+upscale before). Equal sizes always copy. ``RenderSettings.upscale_sharp_from`` stretches
+a "sharp" view whose upscale factor is below it (a texel spread over fewer window pixels
+than that, where the edge steepening changes little: about 1.7 CPU ms less per 960x540
+draw on llvmpipe).
 """
 
 from __future__ import annotations
@@ -27,8 +30,10 @@ MODES = {"copy": 0, "stretch": 1, "sharp": 2}
 UPSCALE_DEFINES = {"UPSCALE_EDGE": 0.8, "UPSCALE_SHARPEN": 0.25}
 
 
-def upscale_mode(setting: str, src_size, out_size) -> str:
-    """The mode that draws a ``src_size`` image into ``out_size``: ``"copy"`` when equal.
+def upscale_mode(setting: str, src_size, out_size, sharp_from: float = 1.0) -> str:
+    """The mode that draws a ``src_size`` image into ``out_size``: ``"copy"`` when equal,
+    ``"stretch"`` for ``"sharp"`` when the upscale factor (the larger of the sides' ratios)
+    is below ``sharp_from``.
 
     Raises
     ------
@@ -37,7 +42,10 @@ def upscale_mode(setting: str, src_size, out_size) -> str:
     """
     if setting not in ("sharp", "stretch"):
         raise ValueError(f"upscale must be 'sharp' or 'stretch', got {setting!r}")
-    return "copy" if tuple(src_size) == tuple(out_size) else setting
+    if tuple(src_size) == tuple(out_size):
+        return "copy"
+    factor = max(out_size[0] / max(1, src_size[0]), out_size[1] / max(1, src_size[1]))
+    return "stretch" if setting == "sharp" and factor < sharp_from else setting
 
 
 class Upscaler:
@@ -57,12 +65,15 @@ class Upscaler:
         The pixel's place in the source interpolated from the vertex stage (True:
         ``UPSCALE_VARYING``, about 1 CPU ms less per 960x540 draw on llvmpipe) or
         computed from ``gl_FragCoord`` (False: the way before, kept for the benchmark).
+    sharp_from : float
+        ``"sharp"`` only from this upscale factor on, stretched below it (1: always sharp).
     """
 
     def __init__(self, ctx: moderngl.Context, setting: str = "sharp", blit: bool = True,
-                 varying: bool = True):
+                 varying: bool = True, sharp_from: float = 1.0):
         upscale_mode(setting, (1, 1), (2, 2))    # checks the setting
         self.ctx, self.setting, self.blit = ctx, setting, bool(blit)
+        self.sharp_from = float(sharp_from)
         self.varying = bool(varying)
         self._progs: dict = {}
 
@@ -92,7 +103,7 @@ class Upscaler:
             The mode drawn (``"copy"``, ``"stretch"`` or ``"sharp"``).
         """
         x, y, w, h = fbo.viewport
-        mode = upscale_mode(self.setting, src.size, (w, h))
+        mode = upscale_mode(self.setting, src.size, (w, h), self.sharp_from)
         if mode == "copy" and self.blit and src_fbo is not None and (x, y) == (0, 0) \
                 and tuple(fbo.size) == tuple(src.size):
             self.ctx.copy_framebuffer(fbo, src_fbo)      # a blit: no shader per pixel

@@ -26,6 +26,7 @@ one. The keys still turn the camera, pause, restart the replay and take screensh
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time as _time
 from dataclasses import dataclass, field
@@ -48,6 +49,10 @@ from umbra.game.world import Arena, FixedClock, new_world, step
 
 class PlayOutputError(RuntimeError):
     """The screenshot folder or the log cannot be written (the CLI reports it in one line)."""
+
+
+class BadRenderOverride(ValueError):
+    """``UMBRA_RENDER`` names an unknown field or a bad value (one line; the CLI reports it)."""
 
 
 @dataclass
@@ -85,6 +90,8 @@ def run(opts: PlayOptions) -> dict:
     NoDisplay
         When no window with an OpenGL 4.1+ core context can be opened (:class:`OldOpenGL`
         when the machine's OpenGL is older: the message names both versions).
+    BadRenderOverride
+        When ``UMBRA_RENDER`` (:mod:`umbra.game.view.overrides`) cannot be applied.
     PlayOutputError
         When the screenshot folder cannot be made (before the window opens) or
         ``opts.log_path`` cannot be written after the session.
@@ -101,7 +108,12 @@ def run(opts: PlayOptions) -> dict:
                               f"{exc.strerror or exc}") from None
     from umbra.engine.gl.settings import PRESETS
 
-    settings = PRESETS[opts.quality]
+    from umbra.game.view.overrides import RENDER_ENV, with_overrides
+
+    try:   # UMBRA_RENDER: fields changed from the preset's (bench/play_fps.py's variants)
+        settings = with_overrides(PRESETS[opts.quality], os.environ.get(RENDER_ENV))
+    except ValueError as exc:
+        raise BadRenderOverride(str(exc)) from None
     size = opts.size or (settings.width, settings.height)
     window = open_window(size, f"Umbra - {level.name}")
     if opts.quality != "low" and window.software and opts.fps <= 0:

@@ -247,7 +247,7 @@ def cmd_play(args) -> int:
     except play.NoDisplay as exc:
         hint = headless_hint()
         raise UserError(f"{exc}: cannot open a game window here" + (f"; {hint}" if hint else "")) from None
-    except play.PlayOutputError as exc:
+    except (play.PlayOutputError, play.BadRenderOverride) as exc:
         raise UserError(str(exc)) from None
     if log.get("fps"):
         print(f"{log['status']} after {len(log['frames'])} frames, {log['fps']:.1f} fps "
