@@ -10,7 +10,9 @@ For the controller as it is (``median=True``) and the one before (``median=False
 exponential average) it prints: resizes after frame 300 over all runs and the most in
 one run, the rate over frames 300 on (min / median over runs), the settled view's pixels
 against the largest quantised 16:9 view whose model time holds 30 fps (min / median),
-and the seconds of model time until the view is first within 15 % of that size. No GL,
+the seconds of model time until the view is first within 15 % of that size, and the
+settled view against that size again when the run starts at the smallest scale
+(``start=0.35``, as after a load spike: the view has to grow back). No GL,
 no timing of this machine: the numbers are the model's.
 """
 
@@ -51,22 +53,26 @@ def largest_holding(fixed_ms, ms_per_mpx, fps=30.0) -> int:
                if abs(w / WINDOW[0] - h / WINDOW[1]) < 0.03 and fixed_ms + ms_per_mpx * w * h / 1e6 <= 1e3 / fps)
 
 
-def row(median: bool, frames: int, seeds: int) -> dict:
-    resizes, rates, rel, settle = [], [], [], []
+def row(median: bool, frames: int, seeds: int, grow: str = "predict") -> dict:
+    resizes, rates, rel, settle, grown = [], [], [], [], []
     for fixed, k in MODELS:
         best = largest_holding(fixed, k)
         for noise in NOISES:
             for seed in range(seeds):
-                sizes, t = simulate(AdaptiveScale(30.0, median=median), fixed, k, frames, noise, seed)
+                sizes, t = simulate(AdaptiveScale(30.0, median=median, grow=grow), fixed, k, frames,
+                                    noise, seed)
                 tail = sizes[300:]
                 resizes.append(sum(a != b for a, b in zip(tail, tail[1:])))
                 rates.append(1.0 / np.mean(t[300:]))
                 rel.append(np.mean([w * h for w, h in tail]) / best)
                 first = next((i for i, (w, h) in enumerate(sizes) if w * h <= 1.15 * best), len(sizes) - 1)
                 settle.append(float(t[:first].sum()))
+                sizes, _ = simulate(AdaptiveScale(30.0, start=0.35, median=median, grow=grow),
+                                    fixed, k, frames, noise, seed)
+                grown.append(np.mean([w * h for w, h in sizes[300:]]) / best)
     return {"resizes": sum(resizes), "most": max(resizes), "runs": len(resizes),
             "fps": (min(rates), float(np.median(rates))), "rel": (min(rel), float(np.median(rel))),
-            "settle": float(np.median(settle))}
+            "settle": float(np.median(settle)), "grown": (min(grown), float(np.median(grown)))}
 
 
 def main(argv=None) -> int:
@@ -75,12 +81,16 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=4)
     args = ap.parse_args(argv)
     print("| controller | resizes after frame 300 (runs) | most in one run | fps min / median "
-          "| view / largest holding 30 fps, min / median | seconds to settle (median) |")
-    print("|---|---:|---:|---:|---:|---:|")
-    for median, name in ((False, "exponential average (before)"), (True, "medians")):
-        o = row(median, args.frames, args.seeds)
+          "| view / largest holding 30 fps, min / median | seconds to settle (median) "
+          "| from the smallest scale: view / largest, min / median |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for median, grow, name in ((False, "band", "exponential average"),
+                               (True, "band", "medians, grow below the band (before)"),
+                               (True, "predict", "medians, grow while the step fits")):
+        o = row(median, args.frames, args.seeds, grow)
         print(f"| {name} | {o['resizes']} ({o['runs']}) | {o['most']} | {o['fps'][0]:.1f} / {o['fps'][1]:.1f} "
-              f"| {o['rel'][0]:.2f} / {o['rel'][1]:.2f} | {o['settle']:.1f} |")
+              f"| {o['rel'][0]:.2f} / {o['rel'][1]:.2f} | {o['settle']:.1f} "
+              f"| {o['grown'][0]:.2f} / {o['grown'][1]:.2f} |")
     return 0
 
 

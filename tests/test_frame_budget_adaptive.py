@@ -77,6 +77,25 @@ def test_noisy_frame_times_do_not_swing_the_view_size(fixed_ms, ms_per_mpx):
     assert sum(counts[False]) > 3 * sum(counts[True]), counts    # the average swung
 
 
+@pytest.mark.parametrize("fixed_ms, ms_per_mpx", [(15.0, 80.0), (20.0, 40.0), (25.0, 30.0)])
+def test_from_a_small_view_it_grows_while_the_next_step_fits_the_budget(fixed_ms, ms_per_mpx):
+    # as after a load spike: the view starts small and must grow back
+    best = _largest_holding(fixed_ms, ms_per_mpx)
+    got = {}
+    for grow in ("band", "predict"):
+        sizes, times = simulate(AdaptiveScale(30.0, start=0.35, grow=grow), fixed_ms, ms_per_mpx,
+                                frames=900, noise=0.03)
+        got[grow] = np.mean([w * h for w, h in sizes[600:]]) / best
+        assert 1.0 / np.median(times[600:]) >= 30.0 / 1.08 and _resizes(sizes[600:]) <= 2
+    # the band stops 16 % under the budget; the fitted step gets closer to the largest view
+    assert got["predict"] >= 0.75 and got["predict"] > got["band"] + 0.05, got
+
+
+def test_an_unknown_grow_rule_is_refused():
+    with pytest.raises(ValueError, match="grow must be one of"):
+        AdaptiveScale(grow="fast")
+
+
 @pytest.mark.parametrize("fixed_ms, ms_per_mpx", [(15.0, 80.0), (10.0, 100.0), (20.0, 40.0), (8.0, 150.0)])
 def test_settles_at_the_largest_view_that_holds_the_rate(fixed_ms, ms_per_mpx):
     sizes, times = simulate(AdaptiveScale(30.0), fixed_ms, ms_per_mpx, frames=600, noise=0.03)

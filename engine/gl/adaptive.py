@@ -13,7 +13,13 @@ the first :data:`SKIP_FRAMES`, which pay for the resize) are compared with the b
 the start at window size) the scale drops in proportion (render cost is about linear
 in pixels, so the pixel count is scaled by budget / time, i.e. the side by its square
 root, at most :data:`MAX_STEP_DOWN` per change); below ``budget x (1 - 2 HEADROOM)``
-over at least :data:`UP_FRAMES` frames it grows by :data:`STEP_UP`. Frame times on
+over at least :data:`UP_FRAMES` frames it grows by :data:`STEP_UP` (``grow="band"``, the
+rule before), or (``grow="predict"``, the default) it grows by the largest step (from
+:data:`STEP_UP_FINE` to :data:`GROW_MAX`) whose pixel ratio times the upper quartile of
+the frames still fits the budget (the frame's cost taken as all per pixel, an upper
+bound: part of it is fixed; the quartile leaves noisier frames more room), so a view
+grows back closer to the budget than the band's lower edge, 16 % under it (after a load
+spike, or the start's overshoot). Frame times on
 llvmpipe under load vary by about 20 % from frame to frame; deciding on medians of
 16-24 frames keeps the controller at one size where an exponential average of a dozen
 frames swung between neighbouring sizes every second or so (``docs/benchmarks.md``,
@@ -32,6 +38,9 @@ SMOOTHING = 0.2
 HEADROOM = 0.08        # +-8 % around the budget is "on target"
 MAX_STEP_DOWN = 0.7    # never shrink the side by more than 30 % at once
 STEP_UP = 1.06
+STEP_UP_FINE = 1.03    # grow="predict": the smallest step up (about one SIZE_QUANTUM at 640)
+GROW_MAX = 1.06        # ... and the largest
+GROW_RULES = ("band", "predict")
 SETTLE_FRAMES = 12
 SIZE_QUANTUM = 16
 SKIP_FRAMES = 2        # frames after a change that pay for the resize: not judged
@@ -56,6 +65,11 @@ class AdaptiveScale:
     median : bool
         Decide on medians of the frames since the last change (True) or on an
         exponential average (False: the controller before, kept for comparison).
+    grow : str
+        With ``median``: when to grow. ``"predict"``: by the largest step up to
+        :data:`GROW_MAX` (at least :data:`STEP_UP_FINE`) whose pixel ratio times the upper
+        quartile of the frames fits the budget; ``"band"``: by :data:`STEP_UP` below
+        ``budget x (1 - 2 HEADROOM)`` (the rule before).
 
     Attributes
     ----------
@@ -67,9 +81,12 @@ class AdaptiveScale:
     """
 
     def __init__(self, target_fps: float = 30.0, start: float = 1.0, min_scale: float = 0.35,
-                 max_scale: float = 1.0, median: bool = True):
+                 max_scale: float = 1.0, median: bool = True, grow: str = "predict"):
         if not (0 < min_scale <= max_scale):
             raise ValueError(f"need 0 < min_scale <= max_scale, got {min_scale}, {max_scale}")
+        if grow not in GROW_RULES:
+            raise ValueError(f"grow must be one of {GROW_RULES}, got {grow!r}")
+        self.grow = grow
         self.target_fps = float(target_fps)
         self.min_scale, self.max_scale = float(min_scale), float(max_scale)
         self.scale = min(max(float(start), self.min_scale), self.max_scale)
@@ -131,7 +148,14 @@ class AdaptiveScale:
                 return self._smaller(recent)
         if len(times) >= UP_FRAMES:
             self.frame_time = statistics.median(times[-UP_WINDOW:])
-            if self.frame_time < budget * (1 - 2 * HEADROOM):
+            if self.grow == "predict":
+                # the upper quartile, not the median: the noisier the frames, the more
+                # room a step needs under the budget before it is taken
+                upper = statistics.quantiles(times[-UP_WINDOW:], n=4)[2]
+                step = min(GROW_MAX, math.sqrt(budget / upper))   # pixels x step^2: time x step^2
+                if step >= STEP_UP_FINE and self.scale < self.max_scale:
+                    return self.scale * step
+            elif self.frame_time < budget * (1 - 2 * HEADROOM):
                 return self.scale * STEP_UP
         return self.scale
 
