@@ -9,7 +9,11 @@ The loop::
 
     events (window + scripted) -> Inputs -> step() k times (FixedClock) -> camera
       -> umbra.game.view.scene.frame_of -> Renderer.render -> the window pass (the view
-      scaled up: Renderer.blit) -> HUD painted and blended on its tiles -> flip
+      scaled up: Renderer.blit) -> HUD painted and blended on its tiles -> glFlush
+      -> [the next frame's events ... frame_of] -> flip
+
+(the next frame's Python runs while llvmpipe rasterises this one, ``Session.frame``;
+``UMBRA_PLAY_OVERLAP=0`` prepares each frame at its start instead).
 
 With ``--script`` or ``--frames`` the loop runs in lock step (exactly one fixed step
 per drawn frame), so a scripted run does the same thing on any machine at any frame
@@ -78,6 +82,7 @@ class PlayOptions:
     leave: str = "quit"                # what Esc in the pause does, as the HUD says it
 
 
+OVERLAP_ENV = "UMBRA_PLAY_OVERLAP"   # "0": prepare each frame at its start (the way before)
 END_HOLD_FRAMES = 12      # lock step: frames still drawn after the end (message, camera settles)
 END_HOLD_SECONDS = 2.0    # real time: the same, interactively
 
@@ -192,6 +197,8 @@ class Session:
         self.last = _time.perf_counter()
         self.fps_smooth = None
         self.parts = FrameParts(finish=self.ctx.finish)   # each part's time, into the log
+        self.overlap = os.environ.get(OVERLAP_ENV, "1").strip() != "0"
+        self.prepared = None      # the next frame's (camera, description), made before the flip
         self.restart()
 
     # -- state changes ------------------------------------------------------------------
@@ -257,11 +264,55 @@ class Session:
 
     # -- one frame ------------------------------------------------------------------------
     def frame(self) -> bool:
-        """One loop iteration; False when the session is over."""
+        """One loop iteration; False when the session is over.
+
+        With :attr:`overlap` (``UMBRA_PLAY_OVERLAP``, on unless ``0``) the next frame's
+        events, world steps, camera and frame description are prepared after this
+        frame's drawing has been flushed to OpenGL and before the flip, so that Python
+        work runs while llvmpipe's threads rasterise this frame (the flip waits for them
+        anyway); the log records the world this frame drew, as without it."""
+        now = _time.perf_counter()
+        parts = self.parts
+        parts.start()
+        if self.prepared is None:                 # the first frame, or no overlap
+            self.prepared = self.prepare()
+        if self.prepared is False:
+            return False
+        (camera, description), self.prepared = self.prepared, None
+        shown = self.draw(camera, description)
+        last_frame = self.is_last_frame(now)
+        if last_frame and self.opts.screenshot_at_end:
+            self.pending_shot = True   # read before the flip, like F12
+        if self.pending_shot:
+            self.screenshot()
+            self.pending_shot = False
+        parts.mark("screenshot")
+        entry, drawn = self.frame_entry(shown), list(self.renderer.size)  # before anything moves
+        self.n_frame += 1
+        if self.overlap and not last_frame:
+            self.window.flush()                   # start rasterising what is queued
+            parts.mark("flush", gl=True)
+            self.prepared = self.prepare()        # the next frame's Python, meanwhile
+        self.window.flip()
+        parts.mark("flip", gl=True)
+        t_frame = _time.perf_counter() - now
+        self.frame_times.append(t_frame)
+        self.fps_smooth = t_frame if self.fps_smooth is None else 0.9 * self.fps_smooth + 0.1 * t_frame
+        self.adaptive.update(t_frame)
+        self.renderer.resize(*self.adaptive.internal_size(self.size))   # no-op unless it changed
+        parts.mark("adaptive")
+        # the adaptive resolution's record: the view's size, the frame's wall time and its
+        # parts (the adaptive controller's and this record's own time count in the next frame)
+        self.frames_log.append({**entry, "render_size": drawn,
+                                "frame_ms": round(t_frame * 1e3, 3), "parts_ms": parts.entry()})
+        return not last_frame and self.prepared is not False
+
+    def prepare(self):
+        """Frame :attr:`n_frame`'s input: events, steps, camera and frame description;
+        ``(camera, description)``, or False when the events say quit."""
         now = _time.perf_counter()
         elapsed, self.last = now - self.last, now
         parts = self.parts
-        parts.start()
         if not self.handle_events():
             return False
         self.watch_files()
@@ -270,29 +321,9 @@ class Session:
         parts.mark("step")
         camera = self.update_camera(elapsed)
         parts.mark("camera")
-        shown = self.draw(camera)
-        last_frame = self.is_last_frame(now)
-        if last_frame and self.opts.screenshot_at_end:
-            self.pending_shot = True   # read before the flip, like F12
-        if self.pending_shot:
-            self.screenshot()
-            self.pending_shot = False
-        parts.mark("screenshot")
-        self.window.flip()
-        parts.mark("flip", gl=True)
-        t_frame = _time.perf_counter() - now
-        self.frame_times.append(t_frame)
-        self.fps_smooth = t_frame if self.fps_smooth is None else 0.9 * self.fps_smooth + 0.1 * t_frame
-        drawn = list(self.renderer.size)    # what this frame drew, before the controller moves
-        self.adaptive.update(t_frame)
-        self.renderer.resize(*self.adaptive.internal_size(self.size))   # no-op unless it changed
-        parts.mark("adaptive")
-        # the adaptive resolution's record: the view's size, the frame's wall time and its
-        # parts (the adaptive controller's and this record's own time count in the next frame)
-        self.frames_log.append({**self.frame_entry(shown), "render_size": drawn,
-                                "frame_ms": round(t_frame * 1e3, 3), "parts_ms": parts.entry()})
-        self.n_frame += 1
-        return not last_frame
+        description = frame_of(self.world, camera)
+        parts.mark("scene")
+        return camera, description
 
     def handle_events(self) -> bool:
         """Window events and due script events; False to quit."""
@@ -362,17 +393,19 @@ class Session:
                                               ahead=ahead, focus=focus)
         return camera
 
-    def draw(self, camera) -> str:
+    def draw(self, camera, description=None) -> str:
         """Render the frame and the HUD; returns the name of the view shown.
 
         The final view reaches the window in one pass that scales it up and writes every
         pixel (``Renderer.blit``: no clear), a debug view by the HUD's program; the HUD
-        is blended over either, only on its tiles that hold anything."""
+        is blended over either, only on its tiles that hold anything. ``description``:
+        the frame description of the world seen by ``camera``, if already made."""
         parts = self.parts
         self.renderer.output_size = tuple(self.size)   # sets the reduced AO's blur when upscaled
-        frame = frame_of(self.world, camera)
-        parts.mark("scene")
-        self.renderer.render(frame)
+        if description is None:
+            description = frame_of(self.world, camera)
+            parts.mark("scene")
+        self.renderer.render(description)
         parts.mark("render", gl=True)
         view = DEBUG_VIEWS[self.view_idx]
         shown = view if view in self.renderer.view_names() else "final"

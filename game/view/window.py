@@ -119,10 +119,48 @@ class Window:
 
         pygame.display.flip()
 
+    def flush(self) -> None:
+        """Hand the GL commands queued so far to the driver without waiting (``glFlush``):
+        llvmpipe starts rasterising the window's scene now instead of inside the flip,
+        while the caller goes on with Python work. A no-op where no GL library is found."""
+        fn = gl_flush_function()
+        if fn is not None:
+            fn()
+
     def close(self) -> None:
         import pygame
 
         pygame.quit()
+
+
+_GL_FLUSH = []   # [glFlush or None], looked up once
+
+
+def gl_flush_function():
+    """``glFlush`` of the process's OpenGL library (ctypes), or None where none is found.
+
+    The window's context is current in this thread (pygame made it), so the entry point
+    of the system's GL library reaches it (libGL on Linux, dispatched by GLVND to the
+    current GLX context; OpenGL.framework on macOS; opengl32 on Windows)."""
+    if not _GL_FLUSH:
+        import ctypes
+        import ctypes.util
+
+        fn = None
+        names = {"darwin": ["OpenGL"], "win32": ["opengl32"]}.get(sys.platform, ["libGL.so.1", "GL"])
+        for name in names:
+            path = name if name.endswith(".1") else ctypes.util.find_library(name)
+            if not path:
+                continue
+            try:
+                lib = ctypes.WinDLL(path) if sys.platform == "win32" else ctypes.CDLL(path)
+                fn = lib.glFlush
+            except (OSError, AttributeError):
+                continue
+            fn.restype, fn.argtypes = None, []
+            break
+        _GL_FLUSH.append(fn)
+    return _GL_FLUSH[0]
 
 
 def gl_version_text(code: int) -> str:
