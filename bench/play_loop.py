@@ -18,7 +18,9 @@ Variants (each is "now" with one thing put back as it was):
 - ``now``: as the game plays;
 - ``no overlap``: each frame prepared at its start (``Session.overlap`` False), not
   between its flush and its flip;
-- ``sharp always``: the window pass sharp at every upscale (``upscale_sharp_from`` 1).
+- ``sharp always``: the window pass sharp at every upscale (``upscale_sharp_from`` 1);
+- ``copy``: a view at window size drawn into ``final`` and copied to the window
+  (``Session.present`` False; only differs with ``--view`` equal to ``--window``).
 
 Not a test: nothing here asserts a time.
 """
@@ -36,12 +38,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-VARIANTS = ("now", "no overlap", "sharp always")
+VARIANTS = ("now", "no overlap", "sharp always", "copy")
 
 
 def apply(session, variant: str, sharp_from: float) -> None:
     """Put ``session`` in ``variant``'s state."""
     session.overlap = variant != "no overlap"
+    session.present = variant != "copy"
     session.renderer.upscaler.sharp_from = 1.0 if variant == "sharp always" else sharp_from
 
 

@@ -259,7 +259,7 @@ def test_programming_error_in_window_setup_is_not_no_display(tmp_path, monkeypat
 
 @pytest.mark.slow
 def test_preparing_the_next_frame_before_the_flip_changes_nothing_the_log_records(tmp_path):
-    # UMBRA_PLAY_OVERLAP: the next frame's events, steps and camera before this frame's
+    # UMBRA_PLAY_OFF=overlap: the next frame's events, steps and camera before this frame's
     # flip (the default) or at its start; the same keys on the same frames either way
     _need_xvfb()
     level = tmp_path / "beam.toml"
@@ -267,7 +267,7 @@ def test_preparing_the_next_frame_before_the_flip_changes_nothing_the_log_record
     (tmp_path / "keys.json").write_text(json.dumps([[2, "w", "down"], [30, "d", "down"],
                                                     [45, "w", "up"], [50, "d", "up"]]))
     logs = {}
-    for overlap in ("1", "0"):
+    for overlap in ("1", "0"):     # (1: on, 0: off)
         log = tmp_path / f"log{overlap}.json"
         env = {k: v for k, v in os.environ.items() if k != "SDL_VIDEODRIVER"}
         r = subprocess.run(
@@ -275,7 +275,7 @@ def test_preparing_the_next_frame_before_the_flip_changes_nothing_the_log_record
             + ["play", str(level), "--quality", "low", "--size", "320x180", "--script",
                str(tmp_path / "keys.json"), "--frames", "60", "--log", str(log)],
             capture_output=True, text=True, cwd=ROOT, timeout=300,
-            env={**env, "UMBRA_PLAY_OVERLAP": overlap})
+            env={**env, "UMBRA_PLAY_OFF": "" if overlap == "1" else "overlap"})
         assert r.returncode == 0, r.stdout + r.stderr
         data = json.loads(log.read_text())
         logs[overlap] = ([{k: f[k] for k in ("frame", "step", "player", "meter", "yaw")}

@@ -254,3 +254,40 @@ def test_ao_along_a_wall_base_is_no_more_stippled_at_the_settled_scale(gl_ctx):
     for blurred in ("settled", "settled sharp", "separable"):
         assert stipple[blurred] <= stipple["window"], stipple
         assert stipple[blurred] < 0.25 * stipple["stretched"], stipple
+
+
+def test_a_view_at_window_size_presented_directly_equals_its_copy(gl_ctx):
+    # Renderer.render(present=fbo): the last pass draws into the window's framebuffer
+    # instead of ``final`` and the copy is left out; the same pixels as the copy's
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
+    from umbra.game.level import load_level
+    from umbra.game.view.scene import build_frame, default_camera
+    from umbra.paths import resolve_level
+
+    level = load_level(resolve_level("warehouse"))
+    frame = build_frame(level, default_camera(level, side="north"), 0.0)
+    size = (96, 54)
+    copied, other = _fbo(gl_ctx, size), _fbo(gl_ctx, (97, 54))
+    if ("direct", size) not in _FBOS:     # a second one of that size, kept as _fbo keeps them
+        _FBOS[("direct", size)] = gl_ctx.simple_framebuffer(size)
+    direct = _FBOS[("direct", size)]
+    images = []
+    for preset in ("medium", "high"):     # the resolve last, and FXAA last
+        settings = PRESETS[preset].with_(width=size[0], height=size[1])
+        a, b = standard_renderer(gl_ctx, settings), standard_renderer(gl_ctx, settings)
+        try:
+            for r in (a, b):
+                r.output_size = size
+            a.render(frame)
+            assert not a.presented and a.blit(copied) == "copy"
+            b.render(frame, present=direct)
+            assert b.presented
+            images.append((copied.read(components=3), direct.read(components=3)))
+            b.output_size = (97, 54)        # upscaled: drawn into final, then the window pass
+            b.render(frame, present=other)
+            assert not b.presented
+        finally:
+            a.release(), b.release()
+    for got_copy, got_direct in images:
+        assert got_copy == got_direct and len(set(got_copy)) > 8

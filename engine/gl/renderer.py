@@ -205,6 +205,7 @@ class Renderer:
                                  varying=self.settings.upscale_varying,
                                  sharp_from=getattr(self.settings, "upscale_sharp_from", 1.0))
         self.output_size: tuple[int, int] | None = None
+        self.presented = False    # the last render drew straight into its present framebuffer
         self.frame_index = 0
         self.history_frames = 0   # frames since the history (re)started
         self._shadow_poses: dict = {}   # light index -> pose of its shadow camera
@@ -349,7 +350,8 @@ class Renderer:
         self._shadow_poses[owner] = (p, a, shape)
         return None
 
-    def render(self, frame: FrameDescription, timed: bool | str = False) -> ViewInfo:
+    def render(self, frame: FrameDescription, timed: bool | str = False,
+               present: moderngl.Framebuffer | None = None) -> ViewInfo:
         """Run every enabled pass on ``frame``; returns the frame's ViewInfo.
 
         Parameters
@@ -364,6 +366,13 @@ class Renderer:
             work done, which other programs on a loaded machine do not inflate as they
             do the wall clock). ``"gpu"``: time each pass with a GL timer query instead
             (for real GPUs; no stall between passes), read back after the frame.
+        present : moderngl.Framebuffer, optional
+            The window's framebuffer: when the view is drawn at its size (no upscale,
+            its viewport all of it), the last pass draws the final image straight into
+            it instead of into ``final`` (:attr:`presented` True; then no :meth:`blit`:
+            the window-sized copy, about 3 CPU ms at 960x540 on llvmpipe, and its wait
+            for the last pass are saved). ``final`` then keeps the last frame drawn
+            into it.
         """
         if timed not in (False, True, "wall", "cpu", "gpu"):
             raise ValueError(f"timed must be False, True, 'wall', 'cpu' or 'gpu', got {timed!r}")
@@ -374,12 +383,29 @@ class Renderer:
         resolve = next((p for p in self.passes if isinstance(p, ResolvePass)), None)
         if resolve is not None:
             resolve.use_volumetric = vl is not None and vl.enabled
-        wall = timed in (True, "wall", "cpu")
         clock = _time.process_time if timed == "cpu" else _time.perf_counter
         queries = {}
         if timed:
             self.ctx.finish()
             self.pass_times = {}
+        self.presented = self._can_present(present)
+        self.targets.present = present if self.presented else None
+        try:
+            self._run_passes(frame, view, timed, clock, queries)
+        finally:
+            self.targets.present = None
+        return view
+
+    def _can_present(self, fbo) -> bool:
+        """Whether the final image can be drawn into ``fbo`` directly (see :meth:`render`)."""
+        if fbo is None:
+            return False
+        out = self.output_size if self.output_size is not None else self.size
+        return (tuple(out) == tuple(self.size) and tuple(fbo.viewport) == (0, 0, *self.size)
+                and tuple(fbo.size) == tuple(self.size))
+
+    def _run_passes(self, frame, view, timed, clock, queries) -> None:
+        wall = timed in (True, "wall", "cpu")
         for p in self.passes:
             if not p.enabled:
                 continue
@@ -396,7 +422,6 @@ class Renderer:
         if queries:
             self.ctx.finish()
             self.pass_times = {name: q.elapsed * 1e-9 for name, q in queries.items()}
-        return view
 
     def _with_history(self, frame: FrameDescription, view: ViewInfo) -> ViewInfo:
         """``view`` with the temporal fields: last frame's camera and lights, if valid."""

@@ -45,6 +45,9 @@ class TargetPool:
         # the next framebuffer creation (GL_INVALID_OPERATION): park on this one first.
         self._park_rb = ctx.renderbuffer((1, 1))
         self._park = ctx.framebuffer(color_attachments=[self._park_rb])
+        # While set (Renderer.render(present=...)): the framebuffer that stands in for
+        # ``final`` alone, so the last pass draws straight into the window.
+        self.present: moderngl.Framebuffer | None = None
 
     # -- textures ---------------------------------------------------------------------
     def ensure(self, name: str, size: tuple[int, int], components: int = 4,
@@ -129,7 +132,10 @@ class TargetPool:
 
     # -- framebuffers -----------------------------------------------------------------
     def framebuffer(self, colors: tuple[str, ...] | list[str], depth: str | None = None) -> moderngl.Framebuffer:
-        """A framebuffer over the named targets (cached until one of them is recreated)."""
+        """A framebuffer over the named targets (cached until one of them is recreated);
+        :attr:`present` instead of one over ``final`` alone while it is set."""
+        if self.present is not None and tuple(colors) == ("final",) and not depth:
+            return self.present
         colors = tuple(self.resolve(c) for c in colors)
         depth = self.resolve(depth) if depth else depth
         key = (colors, depth)

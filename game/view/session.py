@@ -13,7 +13,9 @@ The loop::
       -> [the next frame's events ... frame_of] -> flip
 
 (the next frame's Python runs while llvmpipe rasterises this one, ``Session.frame``;
-``UMBRA_PLAY_OVERLAP=0`` prepares each frame at its start instead).
+``UMBRA_PLAY_OFF=overlap`` prepares each frame at its start instead). A view drawn at
+the window's size is drawn into the window by its last pass (``Renderer.render(present=)``;
+``UMBRA_PLAY_OFF=present``: into ``final``, then copied).
 
 With ``--script`` or ``--frames`` the loop runs in lock step (exactly one fixed step
 per drawn frame), so a scripted run does the same thing on any machine at any frame
@@ -82,7 +84,10 @@ class PlayOptions:
     leave: str = "quit"                # what Esc in the pause does, as the HUD says it
 
 
-OVERLAP_ENV = "UMBRA_PLAY_OVERLAP"   # "0": prepare each frame at its start (the way before)
+OFF_ENV = "UMBRA_PLAY_OFF"
+"""Comma-separated play-loop behaviours to turn off (the way before; bench/play_fps.py
+compares): ``overlap`` (prepare each frame at its start, not between the flush and the
+flip), ``present`` (the final image always drawn into ``final`` and copied to the window)."""
 END_HOLD_FRAMES = 12      # lock step: frames still drawn after the end (message, camera settles)
 END_HOLD_SECONDS = 2.0    # real time: the same, interactively
 
@@ -197,7 +202,9 @@ class Session:
         self.last = _time.perf_counter()
         self.fps_smooth = None
         self.parts = FrameParts(finish=self.ctx.finish)   # each part's time, into the log
-        self.overlap = os.environ.get(OVERLAP_ENV, "1").strip() != "0"
+        off = {w.strip() for w in os.environ.get(OFF_ENV, "").split(",")}
+        self.overlap = "overlap" not in off
+        self.present = "present" not in off   # the view at window size drawn into it directly
         self.prepared = None      # the next frame's (camera, description), made before the flip
         self.restart()
 
@@ -266,7 +273,7 @@ class Session:
     def frame(self) -> bool:
         """One loop iteration; False when the session is over.
 
-        With :attr:`overlap` (``UMBRA_PLAY_OVERLAP``, on unless ``0``) the next frame's
+        With :attr:`overlap` (on unless ``UMBRA_PLAY_OFF`` names it) the next frame's
         events, world steps, camera and frame description are prepared after this
         frame's drawing has been flushed to OpenGL and before the flip, so that Python
         work runs while llvmpipe's threads rasterise this frame (the flip waits for them
@@ -405,13 +412,16 @@ class Session:
         if description is None:
             description = frame_of(self.world, camera)
             parts.mark("scene")
-        self.renderer.render(description)
-        parts.mark("render", gl=True)
         view = DEBUG_VIEWS[self.view_idx]
         shown = view if view in self.renderer.view_names() else "final"
+        # the final view at window size: its last pass draws into the window (no copy)
+        present = self.ctx.screen if self.present and shown == "final" else None
+        self.renderer.render(description, present=present)
+        parts.mark("render", gl=True)
         self.ctx.screen.use()
         if shown == "final":
-            self.renderer.blit(self.ctx.screen)
+            if not self.renderer.presented:
+                self.renderer.blit(self.ctx.screen)
         else:
             self.ctx.clear(0.0, 0.0, 0.0, 1.0)
             targets = self.renderer.targets
