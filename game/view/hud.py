@@ -7,6 +7,8 @@ frame in GL (re-uploading and blending only the tiles that changed or hold anyth
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from umbra.game.view.camera import project
@@ -277,12 +279,15 @@ def place_label(pointer, text_size, size, avoid=()) -> tuple[int, int]:
     x, y, ang = pointer
     tw, th = text_size
     w, h = size
-    c, s_ = np.cos(ang), np.sin(ang)
-    base = np.array([x - 34 * c - tw / 2, y - 26 * s_ - th / 2])
-    step = np.array([-s_, c]) * (th + 2 * PLATE)     # along the edge the arrow sits on
-    spots = [base] + [base + k * sign * step for k in range(1, 7) for sign in (1, -1)]
-    inside = [(int(np.clip(p[0], 4 + PLATE, w - tw - 4 - PLATE)), int(np.clip(p[1], 4, h - th - 4)))
-              for p in spots]
+    # plain floats (float64, the same operations as numpy's arrays of two: the same
+    # spots), since this runs every frame the exit is off screen
+    c, s_ = math.cos(ang), math.sin(ang)
+    bx, by = x - 34 * c - tw / 2, y - 26 * s_ - th / 2
+    sx, sy = -s_ * (th + 2 * PLATE), c * (th + 2 * PLATE)   # along the edge the arrow sits on
+    spots = [(bx, by)] + [(bx + k * sign * sx, by + k * sign * sy)
+                          for k in range(1, 7) for sign in (1, -1)]
+    lo_x, hi_x, lo_y, hi_y = 4 + PLATE, w - tw - 4 - PLATE, 4, h - th - 4
+    inside = [(int(min(max(px, lo_x), hi_x)), int(min(max(py, lo_y), hi_y))) for px, py in spots]
     for tx, ty in inside:
         plate = (tx - PLATE, ty - 2, tw + 2 * PLATE, th + 4)
         if not any(_overlaps(plate, r) for r in avoid):
