@@ -23,8 +23,8 @@ Comparisons and the loop's parts (issue 22):
 
 ``--variant LABEL:ROOT[:KEY=VALUE,...]`` runs ``umbra play`` from another checkout
 (``ROOT`` on ``PYTHONPATH``; ``git archive REV | tar -x -C DIR`` makes one) and/or with
-environment variables set; the variants alternate, round after round, so each round's
-load is shared. ``--defaults`` plays ``umbra play LEVEL --frames N`` as a player starts
+environment variables set; the variants alternate, round after round (each round
+starting one variant later), so each round's load is shared. ``--defaults`` plays ``umbra play LEVEL --frames N`` as a player starts
 it (no replay, ``--fps 30``: the adaptive resolution on, no ``--size``) and adds the
 settled view's size (the median of the last third of the frames' ``render_size``).
 ``--parts`` adds a table of the play loop's parts per frame (``parts_ms`` of the log,
@@ -176,7 +176,8 @@ def main(argv=None) -> int:
             ms = step_ms(level, rows)
             for preset in args.presets.split(","):
                 for rnd in range(1, args.rounds + 1):
-                    for label, root, env in variants:
+                    k = (rnd - 1) % len(variants)     # each round starts one variant later
+                    for label, root, env in variants[k:] + variants[:k]:
                         log = play(level, None if args.defaults else rows_path, preset,
                                    SIZES[preset], args.frames,
                                    Path(tmp) / f"{level}-{preset}-{label}.json", root, env)
