@@ -56,7 +56,8 @@ shrink with the view.
 ``picture``: the warehouse's default view at ``--presets``' first preset, the guards
 walking for 12 frames, rendered at each of ``--views`` before (``upscale`` "stretch",
 ``ao_upscale_blur`` 0: the bilinear stretch of issue 22's start) and after (the preset:
-the sharp upscale, the AO blurred while upscaled), each brought to the window ``--size``
+the sharp upscale from ``upscale_sharp_from`` on, the stretch below it, the AO blurred
+while upscaled), each brought to the window ``--size``
 as the game shows it (``Renderer.blit``), side by side in one PNG (``--out``);
 ``--reference`` adds the view rendered at the window's size.
 
@@ -566,7 +567,7 @@ def run_picture(args, ctx, size) -> None:
         r.release()
     Image.fromarray(np.concatenate(panels, axis=1)).save(args.out, optimize=True)
     print(f"wrote {args.out}: at {', '.join(args.views)}, before (stretch, no AO blur) | after "
-          f"(sharp upscale, AO blurred while upscaled), in a {size[0]}x{size[1]} window"
+          f"(the preset's upscale, AO blurred while upscaled), in a {size[0]}x{size[1]} window"
           + (", then the view rendered at window size" if args.reference else "")
           + f"; frame {len(frames)} of a walk")
 
