@@ -413,11 +413,11 @@ class Session:
             description = frame_of(self.world, camera)
             parts.mark("scene")
         view = DEBUG_VIEWS[self.view_idx]
-        shown = view if view in self.renderer.view_names() else "final"
         # the final view at window size: its last pass draws into the window (no copy)
-        present = self.ctx.screen if self.present and shown == "final" else None
+        present = self.ctx.screen if self.present and view == "final" else None
         self.renderer.render(description, present=present)
         parts.mark("render", gl=True)
+        shown = view if view in self.renderer.view_names() else "final"
         self.ctx.screen.use()
         if shown == "final":
             if not self.renderer.presented:
