@@ -370,9 +370,9 @@ class Renderer:
             The window's framebuffer: when the view is drawn at its size (no upscale,
             its viewport all of it), the last pass draws the final image straight into
             it instead of into ``final`` (:attr:`presented` True; then no :meth:`blit`:
-            the window-sized copy, about 3 CPU ms at 960x540 on llvmpipe, and its wait
-            for the last pass are saved). ``final`` then keeps the last frame drawn
-            into it.
+            the window-sized copy, about 1.5 CPU ms at 960x540 under Xvfb, and its wait
+            for the last pass are saved: ``bench/play_loop.py``). ``final`` then keeps
+            the last frame drawn into it.
         """
         if timed not in (False, True, "wall", "cpu", "gpu"):
             raise ValueError(f"timed must be False, True, 'wall', 'cpu' or 'gpu', got {timed!r}")
