@@ -9,7 +9,13 @@ The loop::
 
     events (window + scripted) -> Inputs -> step() k times (FixedClock) -> camera
       -> umbra.game.view.scene.frame_of -> Renderer.render -> the window pass (the view
-      scaled up: Renderer.blit) -> HUD painted and blended on its tiles -> flip
+      scaled up: Renderer.blit) -> HUD painted and blended on its tiles -> glFlush
+      -> [the next frame's events ... frame_of] -> flip
+
+(the next frame's Python runs while llvmpipe rasterises this one, ``Session.frame``;
+``UMBRA_PLAY_OFF=overlap`` prepares each frame at its start instead). A view drawn at
+the window's size is drawn into the window by its last pass (``Renderer.render(present=)``;
+``UMBRA_PLAY_OFF=present``: into ``final``, then copied).
 
 With ``--script`` or ``--frames`` the loop runs in lock step (exactly one fixed step
 per drawn frame), so a scripted run does the same thing on any machine at any frame
@@ -26,6 +32,7 @@ one. The keys still turn the camera, pause, restart the replay and take screensh
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time as _time
 from dataclasses import dataclass, field
@@ -34,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from umbra.game.level import load_level
+from umbra.game.view.frame_parts import FrameParts
 from umbra.game.view.camera import (CAMERA_TURN_RATE, camera_focus, camera_occluders, follow_camera,
                                start_yaw)
 from umbra.game.view.hud import DEBUG_VIEWS, HudLayer, draw_hud, light_meter_fraction
@@ -47,6 +55,10 @@ from umbra.game.world import Arena, FixedClock, new_world, step
 
 class PlayOutputError(RuntimeError):
     """The screenshot folder or the log cannot be written (the CLI reports it in one line)."""
+
+
+class BadRenderOverride(ValueError):
+    """``UMBRA_RENDER`` names an unknown field or a bad value (one line; the CLI reports it)."""
 
 
 @dataclass
@@ -72,6 +84,10 @@ class PlayOptions:
     leave: str = "quit"                # what Esc in the pause does, as the HUD says it
 
 
+OFF_ENV = "UMBRA_PLAY_OFF"
+"""Comma-separated play-loop behaviours to turn off (the way before; bench/play_fps.py
+compares): ``overlap`` (prepare each frame at its start, not between the flush and the
+flip), ``present`` (the final image always drawn into ``final`` and copied to the window)."""
 END_HOLD_FRAMES = 12      # lock step: frames still drawn after the end (message, camera settles)
 END_HOLD_SECONDS = 2.0    # real time: the same, interactively
 
@@ -84,6 +100,8 @@ def run(opts: PlayOptions) -> dict:
     NoDisplay
         When no window with an OpenGL 4.1+ core context can be opened (:class:`OldOpenGL`
         when the machine's OpenGL is older: the message names both versions).
+    BadRenderOverride
+        When ``UMBRA_RENDER`` (:mod:`umbra.game.view.overrides`) cannot be applied.
     PlayOutputError
         When the screenshot folder cannot be made (before the window opens) or
         ``opts.log_path`` cannot be written after the session.
@@ -100,7 +118,12 @@ def run(opts: PlayOptions) -> dict:
                               f"{exc.strerror or exc}") from None
     from umbra.engine.gl.settings import PRESETS
 
-    settings = PRESETS[opts.quality]
+    from umbra.game.view.overrides import RENDER_ENV, with_overrides
+
+    try:   # UMBRA_RENDER: fields changed from the preset's (bench/play_fps.py's variants)
+        settings = with_overrides(PRESETS[opts.quality], os.environ.get(RENDER_ENV))
+    except ValueError as exc:
+        raise BadRenderOverride(str(exc)) from None
     size = opts.size or (settings.width, settings.height)
     window = open_window(size, f"Umbra - {level.name}")
     if opts.quality != "low" and window.software and opts.fps <= 0:
@@ -178,6 +201,11 @@ class Session:
         self.n_frame = 0
         self.last = _time.perf_counter()
         self.fps_smooth = None
+        self.parts = FrameParts(finish=self.ctx.finish)   # each part's time, into the log
+        off = {w.strip() for w in os.environ.get(OFF_ENV, "").split(",")}
+        self.overlap = "overlap" not in off
+        self.present = "present" not in off   # the view at window size drawn into it directly
+        self.prepared = None      # the next frame's (camera, description), made before the flip
         self.restart()
 
     # -- state changes ------------------------------------------------------------------
@@ -243,33 +271,66 @@ class Session:
 
     # -- one frame ------------------------------------------------------------------------
     def frame(self) -> bool:
-        """One loop iteration; False when the session is over."""
+        """One loop iteration; False when the session is over.
+
+        With :attr:`overlap` (on unless ``UMBRA_PLAY_OFF`` names it) the next frame's
+        events, world steps, camera and frame description are prepared after this
+        frame's drawing has been flushed to OpenGL and before the flip, so that Python
+        work runs while llvmpipe's threads rasterise this frame (the flip waits for them
+        anyway); the log records the world this frame drew, as without it."""
         now = _time.perf_counter()
-        elapsed, self.last = now - self.last, now
-        if not self.handle_events():
+        parts = self.parts
+        parts.start()
+        if self.prepared is None:                 # the first frame, or no overlap
+            self.prepared = self.prepare()
+        if self.prepared is False:
             return False
-        self.watch_files()
-        self.advance(elapsed, now)
-        camera = self.update_camera(elapsed)
-        shown = self.draw(camera)
+        (camera, description), self.prepared = self.prepared, None
+        shown = self.draw(camera, description)
         last_frame = self.is_last_frame(now)
         if last_frame and self.opts.screenshot_at_end:
             self.pending_shot = True   # read before the flip, like F12
         if self.pending_shot:
             self.screenshot()
             self.pending_shot = False
+        parts.mark("screenshot")
+        entry, drawn = self.frame_entry(shown), list(self.renderer.size)  # before anything moves
+        self.n_frame += 1
+        if self.overlap and not last_frame:
+            self.window.flush()                   # start rasterising what is queued
+            parts.mark("flush", gl=True)
+            self.prepared = self.prepare()        # the next frame's Python, meanwhile
         self.window.flip()
+        parts.mark("flip", gl=True)
         t_frame = _time.perf_counter() - now
         self.frame_times.append(t_frame)
         self.fps_smooth = t_frame if self.fps_smooth is None else 0.9 * self.fps_smooth + 0.1 * t_frame
-        drawn = list(self.renderer.size)    # what this frame drew, before the controller moves
         self.adaptive.update(t_frame)
         self.renderer.resize(*self.adaptive.internal_size(self.size))   # no-op unless it changed
-        # the adaptive resolution's record: the view's size and the frame's wall time
-        self.frames_log.append({**self.frame_entry(shown), "render_size": drawn,
-                                "frame_ms": round(t_frame * 1e3, 3)})
-        self.n_frame += 1
-        return not last_frame
+        parts.mark("adaptive")
+        # the adaptive resolution's record: the view's size, the frame's wall time and its
+        # parts (the adaptive controller's and this record's own time count in the next frame)
+        self.frames_log.append({**entry, "render_size": drawn,
+                                "frame_ms": round(t_frame * 1e3, 3), "parts_ms": parts.entry()})
+        return not last_frame and self.prepared is not False
+
+    def prepare(self):
+        """Frame :attr:`n_frame`'s input: events, steps, camera and frame description;
+        ``(camera, description)``, or False when the events say quit."""
+        now = _time.perf_counter()
+        elapsed, self.last = now - self.last, now
+        parts = self.parts
+        if not self.handle_events():
+            return False
+        self.watch_files()
+        parts.mark("events")
+        self.advance(elapsed, now)
+        parts.mark("step")
+        camera = self.update_camera(elapsed)
+        parts.mark("camera")
+        description = frame_of(self.world, camera)
+        parts.mark("scene")
+        return camera, description
 
     def handle_events(self) -> bool:
         """Window events and due script events; False to quit."""
@@ -339,26 +400,38 @@ class Session:
                                               ahead=ahead, focus=focus)
         return camera
 
-    def draw(self, camera) -> str:
+    def draw(self, camera, description=None) -> str:
         """Render the frame and the HUD; returns the name of the view shown.
 
         The final view reaches the window in one pass that scales it up and writes every
         pixel (``Renderer.blit``: no clear), a debug view by the HUD's program; the HUD
-        is blended over either, only on its tiles that hold anything."""
+        is blended over either, only on its tiles that hold anything. ``description``:
+        the frame description of the world seen by ``camera``, if already made."""
+        parts = self.parts
         self.renderer.output_size = tuple(self.size)   # sets the reduced AO's blur when upscaled
-        self.renderer.render(frame_of(self.world, camera))
+        if description is None:
+            description = frame_of(self.world, camera)
+            parts.mark("scene")
         view = DEBUG_VIEWS[self.view_idx]
+        # the final view at window size: its last pass draws into the window (no copy)
+        present = self.ctx.screen if self.present and view == "final" else None
+        self.renderer.render(description, present=present)
+        parts.mark("render", gl=True)
         shown = view if view in self.renderer.view_names() else "final"
         self.ctx.screen.use()
         if shown == "final":
-            self.renderer.blit(self.ctx.screen)
+            if not self.renderer.presented:
+                self.renderer.blit(self.ctx.screen)
         else:
             self.ctx.clear(0.0, 0.0, 0.0, 1.0)
             targets = self.renderer.targets
             self.hud.show_view(self.ctx.screen, targets.get(shown), shown,
                                effects=targets.resolve(shown).startswith("effects"))
+        parts.mark("window pass", gl=True)
         self.paint_hud(camera, view, shown)
+        parts.mark("hud paint")
         self.hud.draw(self.ctx.screen)
+        parts.mark("hud to screen", gl=True)
         return shown
 
     def paint_hud(self, camera, view: str, shown: str) -> None:
