@@ -106,6 +106,15 @@ def test_a_lamp_switched_is_an_event_at_its_switch():
 
 
 @pytest.fixture
+def fonts(monkeypatch):
+    """The HUD's two fonts (small, big) on pygame's dummy video driver."""
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    pygame = pytest.importorskip("pygame")
+    pygame.font.init()
+    return pygame.font.Font(None, 24), pygame.font.Font(None, 44)
+
+
+@pytest.fixture
 def menu(tmp_path):
     return Menu(load_campaign(campaign_path()), Progress(), tmp_path / "levels")
 
@@ -163,17 +172,15 @@ def test_results_keys():
     assert "next level" not in lost.keys_line()
 
 
-def test_the_caught_panel_moves_aside_from_the_sight_line(monkeypatch):
+def test_the_caught_panel_moves_aside_from_the_sight_line(monkeypatch, fonts):
     """The results panel leaves the catching guard's sight line in view: drawn over a
     white frame, every pixel of a sight line through the middle stays lit (the panel
     is dark), and without a line the panel covers the middle."""
-    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")   # fonts only
-    pygame = pytest.importorskip("pygame")
-    pygame.font.init()
+    import pygame
+
     from umbra.game.view.results import draw_results, panel_x
 
     size = (960, 540)
-    fonts = (pygame.font.Font(None, 24), pygame.font.Font(None, 44))
     r = Result("k", "Granary", "caught", 5.5, 1, 0.62, 0, None, False, caught_by="hall-keeper saw you from 0.6 m")
     line = np.array([[470.0, 250.0], [500.0, 300.0]])
     frames = {}
@@ -247,16 +254,14 @@ def test_keep_in_view_holds_the_sight_line_and_its_label(monkeypatch):
     assert keep_in_view(replace(w, status="playing"), cam, size, font) is None
 
 
-def test_the_results_background_has_no_end_banner(monkeypatch):
+def test_the_results_background_has_no_end_banner(fonts):
     """The results panel says CAUGHT; the frame behind it is drawn without the HUD's own
     CAUGHT banner and its key line (``banner=False``), which the panel's keys contradicted."""
-    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
-    pygame = pytest.importorskip("pygame")
-    pygame.font.init()
+    import pygame
+
     from umbra.game.view.hud import draw_hud
 
     size = (960, 540)
-    fonts = (pygame.font.Font(None, 24), pygame.font.Font(None, 44))
     w = _caught_world(ROOT / "levels" / "tutorial.toml")
     cam = _above(w)
     red = {}
@@ -344,14 +349,12 @@ def test_settings_key_table_fits_above_the_footer_with_every_row(menu):
     assert runs == len(key_list()) + 1
 
 
-def test_a_long_briefing_is_wrapped_inside_the_window(monkeypatch):
-    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
-    pygame = pytest.importorskip("pygame")
-    pygame.font.init()
+def test_a_long_briefing_is_wrapped_inside_the_window(fonts):
+    import pygame
+
     from umbra.game.view.hud import draw_hud
 
     size = (960, 540)
-    fonts = (pygame.font.Font(None, 24), pygame.font.Font(None, 44))
     w = new_world(Arena.from_level(load_level(ROOT / "levels" / "tutorial.toml")), seed=0)
     briefing = load_campaign(campaign_path()).levels[0].briefing
     assert fonts[1].size(briefing)[0] > size[0]          # too wide for one line
@@ -403,14 +406,12 @@ def test_f12_and_m_in_the_pause_keep_the_game_paused():
     assert s.key_down("escape") is False             # Esc again leaves
 
 
-def test_the_pause_says_esc_goes_back_to_the_menu_in_the_game(monkeypatch):
-    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
-    pygame = pytest.importorskip("pygame")
-    pygame.font.init()
+def test_the_pause_says_esc_goes_back_to_the_menu_in_the_game(fonts):
+    import pygame
+
     from umbra.game.view.hud import draw_hud
 
     size = (960, 540)
-    fonts = (pygame.font.Font(None, 24), pygame.font.Font(None, 44))
     w = new_world(Arena.from_level(load_level(ROOT / "levels" / "tutorial.toml")), seed=0)
     widths = {}
     for leave in ("quit", "go back to the menu"):
@@ -425,6 +426,27 @@ def test_the_pause_says_esc_goes_back_to_the_menu_in_the_game(monkeypatch):
     line = "Esc to {}, any other key to resume"
     grow = fonts[0].size(line.format("go back to the menu"))[0] - fonts[0].size(line.format("quit"))[0]
     assert widths["go back to the menu"] - widths["quit"] == pytest.approx(grow, abs=4)
+
+
+def test_a_message_said_in_the_pause_shows_under_it(fonts):
+    """M in the pause mutes; its "sound off" was hidden behind PAUSED until the resume."""
+    import pygame
+
+    from umbra.game.view.hud import draw_hud
+
+    size = (960, 540)
+    w = new_world(Arena.from_level(load_level(ROOT / "levels" / "tutorial.toml")), seed=0)
+    rows = {}
+    for message in (None, "sound off"):
+        surf = pygame.Surface(size, pygame.SRCALPHA, 32)
+        draw_hud(surf, fonts, w, _above(w), size, view="final", message=message, error=None,
+                 paused=True, fps=None)
+        alpha = np.transpose(pygame.surfarray.pixels_alpha(surf)).astype(int)
+        band = alpha[60:size[1] // 2 - 20, 300:660] > 0
+        rows[message] = band.any(axis=1)
+    plates = {m: int(r[0]) + int(np.count_nonzero(r[1:] & ~r[:-1])) for m, r in rows.items()}
+    assert plates[None] == 2 and plates["sound off"] == 3     # PAUSED, its keys, the message
+    assert (rows[None] & ~rows["sound off"]).sum() == 0       # the pause's lines unmoved
 
 
 def test_the_sound_counts_what_it_plays_and_nothing_muted():

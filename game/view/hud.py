@@ -368,6 +368,8 @@ def _draw_messages(surface, fonts, world, size, message, error, paused, banner=T
     elif paused:
         lines = [("PAUSED", (230, 230, 230)),
                  (f"Esc to {leave}, any other key to resume", (230, 230, 230))]
+        if message:   # said while paused (M's "sound off"): under the pause, not after it
+            lines.append((message, (250, 235, 170)))
     wrap = None
     if message and not lines:
         # A briefing is a sentence: broken to the window's width (two lines of the big
