@@ -118,6 +118,22 @@ def test_offscreen_pointer():
     assert back is not None and back[1] > SIZE[1] / 2                       # points down/back
 
 
+def test_the_exit_pointer_aims_at_the_zones_nearest_point():
+    """A large zone whose centre is off screen but whose near part shows gets no pointer
+    (it pointed at the centre, away from the part the player saw); off screen, the
+    pointer aims at the zone's point nearest the player."""
+    from umbra.engine.frame import Camera
+
+    from umbra.game.view.hud import exit_pointer
+
+    cam = Camera(eye=(0.0, 9.0, -7.0), target=(0.0, 0.9, 0.0), fov_y=60.0)
+    player = (0.0, 0.0)
+    assert offscreen_pointer([40.5, 0.5, 20.5], cam, SIZE) is not None     # the centre: off
+    assert exit_pointer([1.0, 1.0], [80.0, 40.0], player, cam, SIZE) is None   # near part shows
+    far = exit_pointer([30.0, -4.0], [33.0, 60.0], player, cam, SIZE)       # all of it off
+    assert far == offscreen_pointer([30.0, 0.5, 0.0], cam, SIZE)
+
+
 def _hits(a, b) -> bool:
     return a[0] < b[0] + b[2] and b[0] < a[0] + a[2] and a[1] < b[1] + b[3] and b[1] < a[1] + a[3]
 

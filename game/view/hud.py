@@ -109,6 +109,15 @@ def offscreen_pointer(point, camera, size, margin: int = 40):
     return cx + r * np.cos(ang), cy + r * np.sin(ang), ang
 
 
+def exit_pointer(exit_min, exit_max, player_pos, camera, size):
+    """:func:`offscreen_pointer` to the exit zone's point nearest the player (floor
+    ``player_pos``), or ``None`` while that point is on screen. Pointing at the zone's
+    centre, the arrow could point away from the part of a large zone the player sees."""
+    lo, hi = np.asarray(exit_min, float), np.asarray(exit_max, float)
+    x, z = np.minimum(np.maximum(np.asarray(player_pos, float), lo), hi)
+    return offscreen_pointer([x, 0.5, z], camera, size)
+
+
 def use_prompt(world) -> str | None:
     """The use key's prompt while a lamp's switch is in reach: ``"E: switch off lamp"``
     (or ``on``) for the switch the use key would work
@@ -235,7 +244,7 @@ def _draw_exit_pointer(surface, small, world, camera, size, avoid=()) -> None:
     import pygame
 
     ex = (np.asarray(world.level.exit_min, float) + np.asarray(world.level.exit_max, float)) / 2
-    ptr = offscreen_pointer([ex[0], 0.5, ex[1]], camera, size)
+    ptr = exit_pointer(world.level.exit_min, world.level.exit_max, world.player_pos, camera, size)
     if ptr is not None:
         x, y, ang = ptr
         c, s_ = np.cos(ang), np.sin(ang)
