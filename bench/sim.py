@@ -91,14 +91,15 @@ class GymEnv:
     (``held=False``) or a sample held 0.5 s (``held=True``); vector envs autoreset."""
 
     def __init__(self, env_id: str, num_envs: int = 1, held: bool = False, plain: bool = False,
-                 **kwargs):
+                 mode: str = "lean", **kwargs):
         import gymnasium as gym
 
         import umbra.game.rl  # noqa: F401  (registers the environments)
 
-        # plain: the paths before issue 23's lean step (UMBRA_GYM=plain, read when built).
+        # UMBRA_GYM (read when built): plain, the paths before issue 23's lean step;
+        # batched, the vector env's step before it was fused (session 5).
         old = os.environ.get("UMBRA_GYM")
-        os.environ["UMBRA_GYM"] = "plain" if plain else "lean"
+        os.environ["UMBRA_GYM"] = "plain" if plain else mode
         try:
             self.env = gym.make(env_id, **kwargs) if num_envs == 1 else \
                 gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",

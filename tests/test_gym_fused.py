@@ -157,3 +157,41 @@ def test_arrays_still_held_are_never_written_again(monkeypatch):
         assert all(np.array_equal(copy[k], obs[k]) for k in obs)
         assert np.array_equal(batch.player_pos, pos)
     assert len({id(o["patch"].base) for _, o, _, _ in kept}) == len(kept)
+
+
+def test_fused_vector_env_equals_the_batched_one(monkeypatch):
+    """The vector env's fused step (lean: every world through the compiled stages, the
+    worlds that need Python stepped again by the batched step, autoresets written in)
+    against UMBRA_GYM=batched (the batched step of every world): the same observations,
+    rewards, end flags and worlds, with worlds left to the batched step and reset."""
+    from umbra.game.rl.vector import UmbraVectorEnv
+
+    left = []
+    step = fused.FusedStep.step_some
+
+    def watch(self, b, rows, playing):
+        out = step(self, b, rows, playing)
+        left.append(-1 if out is None else len(out[5]))
+        return out
+
+    monkeypatch.setattr(fused.FusedStep, "step_some", watch)
+    monkeypatch.setenv("UMBRA_GYM", "batched")
+    slow = UmbraVectorEnv(48, level="warehouse", max_seconds=1.5)
+    monkeypatch.setenv("UMBRA_GYM", "lean")
+    lean = UmbraVectorEnv(48, level="warehouse", max_seconds=1.5)
+    assert slow._fused is None and lean._fused is not None
+    rng = np.random.default_rng(6)
+    for env in (slow, lean):
+        env.reset(seed=11)
+    ends = 0
+    for t in range(200):
+        a = {"move": rng.uniform(-1, 1, (48, 2)).astype(np.float32),
+             "stance": rng.integers(0, 3, 48), "use": rng.integers(0, 2, 48)}
+        p, q = slow.step(a), lean.step(a)
+        for k in p[0]:
+            assert np.array_equal(p[0][k], q[0][k]), (k, t)
+        for i in (1, 2, 3):
+            assert np.array_equal(p[i], q[i]), (i, t)
+        _same_batches(slow.batch, lean.batch, t)
+        ends += int(p[2].sum() + p[3].sum())
+    assert ends >= 48 and len(left) == 200 and sum(n > 0 for n in left) >= 10

@@ -21,7 +21,7 @@ from sys import getrefcount
 import numpy as np
 from numba import typeof
 
-from umbra.game.rl.jit_step import DONE, after_advance
+from umbra.game.rl.jit_step import after_advance
 from umbra.game.world import lamps
 from umbra.game.world.batch import PLAYING, WorldBatch
 from umbra.game.world.compiled import lamps as lamp_kernels
@@ -30,6 +30,7 @@ from umbra.game.world.compiled.tables import kernels_of
 from umbra.game.world.guards import REPATH_DIST
 
 E = np.empty
+_NONE = np.zeros(0, np.int64)   # no world left
 
 
 def _counts(parts: tuple) -> list:
@@ -86,7 +87,7 @@ class FusedStep:
         self.lamp_tables = lamps.lamp_tables_of(A)
         self.tables = (K.guard_speed, self.cs, K.guards, K.lamps, K.cones, K.boxes, K.solids,
                        K.body_lo, K.body_hi, K.cos_view, K.visibility, K.exit_lo, K.exit_hi,
-                       float(REPATH_DIST))
+                       float(REPATH_DIST), bool(K.cull), K.culling)
         self.G, self.L, self.N = A.n_guards, K.n_lamps + A.n_guards, observer.patch
         self.n_lamps = len(A.level.lamps)
         self.static = observer.static()
@@ -107,7 +108,8 @@ class FusedStep:
             w = ((d[0], d[1], a[0], a[1], d[..., 1], d[..., 0], a),
                  (E((B, G), bool), E((B, L, 3)), E((B, L, 3), bool), E((B, G, 3), bool),
                   E((B, G, 3), bool), E((B, G), bool), E((B, G, 3), bool), E((B, G), bool),
-                  E((B, G), bool), E((B, G), bool), E((B, G, 3)), E((B, G, 3)), E((B, 3, 3))),
+                  E((B, G), bool), E((B, G), bool), E((B, G, 3)), E((B, G, 3)), E((B, 3, 3)),
+                  E(B, bool), E(B, np.int8)),
                  self.static + (np.ones(B, bool), self.max_steps, self.terms, self.dt),
                  E((B, G), bool), np.ones(B, bool))
             self._scratch[B] = w
@@ -188,11 +190,23 @@ class FusedStep:
     def step(self, b: WorldBatch, rows: np.ndarray):
         """``(next batch, observations, reward, terminated, truncated)`` of the step of
         every world of ``b`` under ``rows`` (B, 5), or None (nothing changed) where the
-        batched step must run: a world not playing, or an event above."""
-        B, G, N = len(b), self.G, self.N
-        if (b.status[0] != PLAYING) if B == 1 else b.status.any():   # PLAYING is 0
+        batched step must run: a world not playing, or an event above in any world."""
+        if (b.status[0] != PLAYING) if len(b) == 1 else b.status.any():   # PLAYING is 0
             return None
-        work, scratch, view, _, playing = self._work(B)
+        done = self.step_some(b, rows, self._work(len(b))[4])
+        return None if done is None or len(done[5]) else done[:5]
+
+    def step_some(self, b: WorldBatch, rows: np.ndarray, playing: np.ndarray):
+        """The step of the worlds ``playing`` (B,) marks (every one of them playing),
+        as far as the compiled stages take each:
+        ``(next batch, observations, reward, terminated, truncated, left)``, where
+        ``left`` (k,) lists the worlds that need the batched step (a path ends, ... as
+        above): their rows, and the rows of worlds not ``playing``, are undefined, as is
+        ``r`` (reward) there; the next batch's ``seed``, ``path_pts`` and ``rng_state``
+        are ``b``'s own. None (nothing written) where a lamp rule needs the batched step
+        of every world (a dark lamp a guard may come for, a guard on its way to one)."""
+        B = len(b)
+        work, scratch, view, _, _ = self._work(B)
         lit = self._lamps(b, rows, playing)
         if lit is None:
             return None
@@ -214,9 +228,9 @@ class FusedStep:
                   b.guard_sweep, b.guard_meter, b.guard_target, b.guard_searching, on, b.status,
                   b.frame)
         moved = moved + (d_look, d_goal)
-        if self._after(known, playing, rows, b.time, lamp_rules, before, moved, a_look, a_goal,
-                       self.tables, scratch, out, view, obs) != DONE:
-            return None
+        n_left = self._after(known, playing, rows, b.time, lamp_rules, before, moved, a_look,
+                             a_goal, self.tables, scratch, out, view, obs)
+        left = np.flatnonzero(scratch[-1]) if n_left else _NONE
         pause, wp, sweep, yaw, ept, exposure, sees, heard, meter, target, searching, \
             state, status, path_len, frame, time, use = out
         new = WorldBatch.of(
@@ -233,4 +247,9 @@ class FusedStep:
         view_obs = {"player": player, "stance": stance_o, "exposure": expo_o, "guards": grows,
                     "patch": patch, "exit": exit_o, "lamps": lamps_o}
         self._last = new
-        return new, view_obs, r, term, trunc
+        return new, view_obs, r, term, trunc, left
+
+    def adopt(self, b: WorldBatch) -> None:
+        """Take ``b`` as the batch the last step returned (a caller that wrote rows of
+        that step's arrays into a new batch: its arrays have the kernels' types)."""
+        self._last = b

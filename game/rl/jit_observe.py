@@ -94,8 +94,8 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
 
     ``apex`` and ``axis`` (B, G, 3) hold the guards' lamps of the worlds ``lit`` (B,)
     marks (the step just placed them at these poses:
-    :func:`umbra.game.world.compiled.sight.light`, the same numbers); the other worlds'
-    are placed here (:func:`~umbra.game.world.compiled.sight.guard_light_`, whose arm
+    :func:`umbra.game.world.compiled.sight.light`, the same numbers; a lamp it left
+    NaN, culled, counts as not placed); the other worlds' are placed here (:func:`~umbra.game.world.compiled.sight.guard_light_`, whose arm
     pull-back against the solids is most of an observation's cost) into the same arrays."""
     c = cs[0]
     B, G = heading.shape
@@ -130,7 +130,9 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
             far = 1.01 * reach[n_lamps + g] + spread + c.hand_reach
             near[g] = ex * ex + ez * ez <= far * far
             if near[g]:
-                if lit[b]:   # guard_light_'s frame of the axis the step placed
+                # guard_light_'s frame of the axis the step placed (NaN: a lamp the
+                # culled light stage left unplaced, placed here)
+                if lit[b] and not np.isnan(apex[b, g, 0]):
                     onb_(axis[b, g, 0], axis[b, g, 1], axis[b, g, 2], R[g])
                 else:
                     guard_light_(b, g, gpos, heading, yaw, c, guards, solids, apex, axis, R[g])

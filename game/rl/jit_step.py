@@ -5,11 +5,12 @@ runs after :func:`umbra.game.world.compiled.move.advance` and numpy's ``arctan2`
 guards' walk, the lights, the exposure, the guards' looks and senses, their decisions,
 each world's status) and then the observation, reward and end flags of
 :func:`umbra.game.rl.jit_observe.observe_all`: the same kernels called in the same order
-on the same arrays, so the same bits. It gives up (returns a code above 0, having
-written only into its own outputs) where the step needs Python: a guard at the end of its
-path with something to decide (random draws, a path search), a segment a mesh may
-block (trimesh), a guard giving up its search, or a suspicious guard that may need a new
-path; the caller then runs the batched step (:mod:`umbra.game.rl.fused`).
+on the same arrays, so the same bits. A world leaves it (the later stages skip it, its
+rows of the outputs are left undefined, its code is written) where its step needs
+Python: a guard at the end of its path with something to decide (random draws, a path
+search), a segment a mesh may block (trimesh), a guard giving up its search, or a
+suspicious guard that may need a new path; the caller then runs the batched step of
+those worlds (:mod:`umbra.game.rl.fused`).
 """
 
 from __future__ import annotations
@@ -21,36 +22,60 @@ from umbra.game.world.compiled.common import JIT
 from umbra.game.world.compiled.common import max_
 from umbra.game.world.compiled.lamps import darken_, heard_
 from umbra.game.world.compiled.move import walk
-from umbra.game.world.compiled.sight import decide, expose, light, look, sense
+from umbra.game.world.compiled.sight import decide, expose, light, light_culled, look, sense
 
 DONE, PATH_END, MESH_LIGHT, MESH_SIGHT, PATHS = 0, 1, 2, 3, 4
-""":func:`after_advance`'s codes: the step and observation are done, or where it stopped."""
+""":func:`after_advance`'s codes per world: the step and observation are done, or where it left."""
 
 
 @njit(**JIT)
-def repath_needed_(playing, repath, path_pts, path_len, wp, gpos, target, dist):
-    """Whether any guard ``repath`` marks may get a new path
+def repath_needed_(b, repath, path_pts, path_len, wp, gpos, target, dist):
+    """Whether a guard of world b that ``repath`` marks may get a new path
     (:func:`umbra.game.world.compiled.events.new_paths`: its path's end, or its own
     position without a path, is more than ``dist`` from its target, or it has no waypoint
     left). The distance is compared squared with a relative margin of 1e-9 either way, so
     a guard near the threshold counts as needing one (the glue then decides with numpy's
     own ``norm``); every guard this clears is one ``new_paths`` leaves alone."""
-    B, G = repath.shape
-    for b in range(B):
-        if not playing[b]:
+    for g in range(repath.shape[1]):
+        if not repath[b, g]:
             continue
-        for g in range(G):
-            if not repath[b, g]:
-                continue
-            n = path_len[b, g]
-            if wp[b, g] >= n:
-                return True
-            e0 = path_pts[b, g, n - 1, 0] if n else gpos[b, g, 0]
-            e1 = path_pts[b, g, n - 1, 1] if n else gpos[b, g, 1]
-            d0, d1 = e0 - target[b, g, 0], e1 - target[b, g, 1]
-            if d0 * d0 + d1 * d1 >= dist * dist * (1.0 - 1e-9):
-                return True
+        n = path_len[b, g]
+        if wp[b, g] >= n:
+            return True
+        e0 = path_pts[b, g, n - 1, 0] if n else gpos[b, g, 0]
+        e1 = path_pts[b, g, n - 1, 1] if n else gpos[b, g, 1]
+        d0, d1 = e0 - target[b, g, 0], e1 - target[b, g, 1]
+        if d0 * d0 + d1 * d1 >= dist * dist * (1.0 - 1e-9):
+            return True
     return False
+
+
+@njit(**JIT)
+def lights_(cull, culling, playing, time, state, sweep0, gpos, heading, ppos, stance, cs,
+            guards, lamps, cones, boxes, solids, body_lo, body_hi, sweep, yaw, apex, axis,
+            points, e, pend):
+    """The batched step's light stage: :func:`~umbra.game.world.compiled.sight.light_culled`
+    where the arena's tables cull (its far guards' lamps left NaN, which the observation
+    places where it needs them), else :func:`~umbra.game.world.compiled.sight.light`."""
+    if cull:
+        return light_culled(playing, time, state, sweep0, gpos, heading, ppos, stance, cs,
+                            guards, lamps, cones, boxes, solids, body_lo, body_hi, culling,
+                            sweep, yaw, apex, axis, points, e, pend)
+    return light(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, guards, lamps,
+                 cones, boxes, solids, body_lo, body_hi, sweep, yaw, apex, axis, points, e, pend)
+
+
+@njit(**JIT)
+def leave_(play, left, code, mask):
+    """Worlds still in ``play`` with any entry of ``mask`` (B, ...) set leave it, with
+    ``code`` in ``left``."""
+    for b in range(play.shape[0]):
+        if play[b]:
+            m = mask[b].ravel()
+            for i in range(m.size):
+                if m[i]:
+                    play[b], left[b] = False, code
+                    break
 
 
 @njit(**JIT)
@@ -65,7 +90,14 @@ def copy_rows_(src, out):
 def after_advance(playing, rows, time0, lamp_rules, before, moved, a_look, a_goal, tables,
                   scratch, out, view, obs):
     """Walk, lights, perception and decisions of B worlds after ``advance``, then their
-    observations and rewards; returns :data:`DONE` or the code of where it stopped.
+    observations and rewards; returns how many of the worlds ``playing`` marks it left
+    to the batched step (0: every one is done).
+
+    A world leaves at the first stage that needs Python for it (a path ends, a mesh may
+    block a ray, a guard gives up or may need a new path): the later stages skip it, its
+    code (:data:`PATH_END` ...) is written in ``left`` and its rows of ``out`` and ``obs``
+    are undefined (the caller steps it again, alone or with the others left). Where
+    every world left, the observation is not computed.
 
     ``playing`` (B,) bool; ``rows`` (B, 5) the inputs (the use column is read);
     ``time0`` (B,) the batch's time; ``a_look``, ``a_goal`` (B, G) numpy's ``arctan2``
@@ -74,39 +106,43 @@ def after_advance(playing, rows, time0, lamp_rules, before, moved, a_look, a_goa
     it, its noise's radius, a work array); ``before`` (the batch's arrays read);
     ``moved`` (``advance``'s outputs; ``gpos``, ``heading`` and ``timer`` are updated in
     place); ``tables`` (the arena's kernel tables and ``REPATH_DIST``); ``scratch``
-    (work arrays, overwritten); ``out`` (the next batch's new arrays; ``use`` is
-    ``rows[:, 4] > 0.5``); ``view`` (the observer's 18 static arguments of
-    ``observe_all``, then ``stepped``, ``max_steps``, the reward terms and ``dt``);
-    ``obs`` (``observe_all``'s outputs).
+    (work arrays, overwritten; its last two, ``play`` (B,) bool and ``left`` (B,) int8,
+    say which worlds stayed and why the others left); ``out`` (the next batch's new
+    arrays; ``use`` is ``rows[:, 4] > 0.5``); ``view`` (the observer's 18 static
+    arguments of ``observe_all``, then ``stepped``, ``max_steps``, the reward terms and
+    ``dt``); ``obs`` (``observe_all``'s outputs).
     """
     state0, pause0, wp0, path_pts, path_len0, sweep0, meter0, target0, searching0, \
         lamps_on, status0, frame0 = before
     ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal = moved
     guard_speed, cs, guards, lamps, cones, boxes, solids, body_lo, body_hi, cos_view, \
-        visibility, exit_lo, exit_hi, repath_dist = tables
+        visibility, exit_lo, exit_hi, repath_dist, cull, culling = tables
     ended, e, pend, want, los, close_d, pend2, becomes, repath, give_up, apex, axis, \
-        points = scratch
+        points, play, left = scratch
     darken, hear, switched, switch_noise, heard_sw = lamp_rules
     pause, wp, sweep, yaw, ept, exposure, sees, heard, meter, target, searching, new_state, \
         status, path_len, frame, time, use = out
     dt = cs[0].dt
-    for b in range(len(time)):
+    B = len(time)
+    for b in range(B):
         time[b] = time0[b] + dt   # the batched step's ``batch.time + dt``
         use[b] = rows[b, 4] > 0.5
-    if walk(playing, state0, pause0, wp0, path_pts, path_len0, guard_speed, cs, d_look,
+        play[b], left[b] = playing[b], DONE
+    if walk(play, state0, pause0, wp0, path_pts, path_len0, guard_speed, cs, d_look,
             a_look, d_goal, a_goal, gpos, heading, pause, wp, ended):
-        return PATH_END
+        leave_(play, left, PATH_END, ended)
     pend[:] = False
-    if light(playing, time, state0, sweep0, gpos, heading, ppos, stance, cs, guards, lamps,
-             cones, boxes, solids, body_lo, body_hi, sweep, yaw, apex, axis, points, e, pend):
-        return MESH_LIGHT
+    if lights_(cull, culling, play, time, state0, sweep0, gpos, heading, ppos, stance, cs,
+               guards, lamps, cones, boxes, solids, body_lo, body_hi, sweep, yaw, apex, axis,
+               points, e, pend):
+        leave_(play, left, MESH_LIGHT, pend)
     if darken:
         darken_(lamps_on, e)
-    expose(playing, e, cs, ept, exposure)
-    if look(playing, gpos, ppos, points, ept, apex, axis, cos_view, cs, boxes, body_lo, body_hi,
+    expose(play, e, cs, ept, exposure)
+    if look(play, gpos, ppos, points, ept, apex, axis, cos_view, cs, boxes, body_lo, body_hi,
             want, los, close_d, pend2):
-        return MESH_SIGHT
-    sense(playing, state0, meter0, gpos, ppos, points, ept, want, los, close_d, stance, noise,
+        leave_(play, left, MESH_SIGHT, pend2)
+    sense(play, state0, meter0, gpos, ppos, points, ept, want, los, close_d, stance, noise,
           visibility, cs, sees, heard, meter)
     if hear and gpos.shape[1]:   # a switch is heard like a sprint (compiled.step.perceive)
         hear_switch_(gpos, ppos, switched, switch_noise, cs[0].suspicious_at, heard_sw, heard,
@@ -116,22 +152,29 @@ def after_advance(playing, rows, time0, lamp_rules, before, moved, a_look, a_goa
     becomes[:] = False
     repath[:] = False
     give_up[:] = False
-    any_b, any_r, any_g = decide(playing, state0, ppos, sees, heard, meter, target, timer,
+    any_b, any_r, any_g = decide(play, state0, ppos, sees, heard, meter, target, timer,
                                  searching, pause, wp, exit_lo, exit_hi, cs, new_state, status,
                                  becomes, repath, give_up)
     if any_g:
-        return PATHS
+        leave_(play, left, PATHS, give_up)
     copy_rows_(path_len0, path_len)
     if any_b:   # a guard turning suspicious drops its path (Events.clear)
         clear_paths_(becomes, path_len)
-    if any_r and repath_needed_(playing, repath, path_pts, path_len, wp, gpos, target,
-                                repath_dist):
-        return PATHS
-    for b in range(len(frame)):
+    if any_r:
+        for b in range(B):
+            if play[b] and repath_needed_(b, repath, path_pts, path_len, wp, gpos, target,
+                                          repath_dist):
+                play[b], left[b] = False, PATHS
+    for b in range(B):
         frame[b] = frame0[b] + 1
-    observe_next_(ppos, pvel, gpos, heading, new_state, meter, yaw, stance, exposure, lamps_on,
-                  playing, apex, axis, status0, status, frame, view, obs)
-    return DONE
+    k = stay = 0
+    for b in range(B):
+        k += playing[b] and not play[b]
+        stay += play[b]
+    if stay:
+        observe_next_(ppos, pvel, gpos, heading, new_state, meter, yaw, stance, exposure,
+                      lamps_on, play, apex, axis, status0, status, frame, view, obs)
+    return k
 
 
 @njit(**JIT)

@@ -13,7 +13,8 @@ vector form (``gymnasium.vector.utils.batch_space`` of the subspaces, the same c
 :func:`lean` says whether the environments built now use it and the fused one-world
 step (:mod:`umbra.game.rl.fused`): ``UMBRA_GYM=plain`` selects gymnasium's own ``Dict``
 and the batched step of one world, the paths before issue 23's last changes, for the
-benchmark's before/after rows (the same numbers either way; only the samples differ).
+benchmark's before/after rows (the same numbers either way; only the samples differ);
+:func:`gym_mode` also names ``batched``, the vector env's step before it was fused.
 """
 
 from __future__ import annotations
@@ -27,10 +28,30 @@ from gymnasium import spaces
 from gymnasium.vector.utils import batch_space
 
 
+GYM_MODES = ("lean", "batched", "plain")
+"""``UMBRA_GYM``'s values: ``lean`` (default), ``batched`` (the vector env steps every
+world with the batched step, then observes them in one call: session 5's vector step)
+and ``plain`` (session 4's paths)."""
+
+
+def gym_mode() -> str:
+    """``UMBRA_GYM`` (one of :data:`GYM_MODES`; read at each call: an environment reads
+    it once, when it is built).
+
+    Raises
+    ------
+    ValueError
+        Naming the variable, for another value.
+    """
+    mode = os.environ.get("UMBRA_GYM", "lean")
+    if mode not in GYM_MODES:
+        raise ValueError(f"UMBRA_GYM must be one of {', '.join(GYM_MODES)}, got {mode!r}")
+    return mode
+
+
 def lean() -> bool:
-    """False when the environment variable ``UMBRA_GYM`` is ``plain`` (read at each call:
-    an environment reads it once, when it is built)."""
-    return os.environ.get("UMBRA_GYM", "lean") != "plain"
+    """False when the environment variable ``UMBRA_GYM`` is ``plain``."""
+    return gym_mode() != "plain"
 
 
 class FlatDict(spaces.Dict):

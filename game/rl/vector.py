@@ -23,8 +23,11 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from umbra.game.rl.env import resolve
-from umbra.game.rl.spaces import batched, lean
+from umbra.game.rl.fused import FusedStep
+from umbra.game.rl.rejoin import Rejoin
+from umbra.game.rl.spaces import batched, gym_mode
 from umbra.game.rl.observe import Reward, checked_rows, observer_of, vector_seeds
+from umbra.game.world.batch import PLAYING
 from umbra.game.world.compiled.step import step_batch_lights
 from umbra.game.world.update import STEP, new_batch, reset_where, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
@@ -52,7 +55,14 @@ class UmbraVectorEnv(VectorEnv):
         self.reward_terms = Reward.of(reward)
         self.max_steps = int(round(max_seconds / DT))
         self.observer = observer_of(self.arena, patch, cell)
-        self.lean = lean()
+        mode = gym_mode()
+        self.lean = mode != "plain"
+        # The fused step (lean): every world through the compiled stages, the few that
+        # need Python through the batched step (compiled only: the reference has no
+        # kernels to fuse).
+        self._fused = FusedStep(self.observer, self.reward_terms.terms, self.max_steps, DT) \
+            if mode == "lean" and STEP == "compiled" else None
+        self._rejoin = Rejoin(self.observer) if self._fused is not None else None
         self.single_observation_space, self.single_action_space = self.observer.spaces(flat=self.lean)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batched(self.single_action_space, self.num_envs) if self.lean else \
@@ -81,6 +91,10 @@ class UmbraVectorEnv(VectorEnv):
         rows = checked_rows(actions, self.num_envs)
         before = self.batch
         stepping = ~self._autoreset
+        if self._fused is not None:
+            done = self._step_fused(before, rows, stepping)
+            if done is not None:
+                return done
         if self.lean and STEP == "compiled":   # the lamps it placed, for the observation
             after, lamps = step_batch_lights(before, rows, active=stepping)
         else:
@@ -91,6 +105,25 @@ class UmbraVectorEnv(VectorEnv):
                                 made_from=before if self.lean else None)
         obs, r, terminated, truncated = self.observer.step(before, after, self.reward_terms, DT,
                                                            stepping, self.max_steps, lamps)
+        self.batch = after
+        self._autoreset = terminated | truncated
+        return obs, r, terminated, truncated, self._infos()
+
+    def _step_fused(self, before, rows, stepping):
+        """:meth:`step` through :meth:`umbra.game.rl.fused.FusedStep.step_some`, the
+        worlds it leaves through the batched step, the autoresets' rows written in; None
+        (nothing changed) where the whole batch needs the batched step (a lamp rule)."""
+        if (stepping & (before.status != PLAYING)).any():   # never: an end autoresets
+            return None
+        done = self._fused.step_some(before, rows, stepping)
+        if done is None:
+            return None
+        new, obs, r, terminated, truncated, left = done
+        reset = np.flatnonzero(self._autoreset)
+        fresh = [self._draw(i) for i in reset]
+        after = self._rejoin.finish(before, new, obs, (r, terminated, truncated), rows, left,
+                                  reset, fresh, self.reward_terms, self.max_steps)
+        self._fused.adopt(after)
         self.batch = after
         self._autoreset = terminated | truncated
         return obs, r, terminated, truncated, self._infos()

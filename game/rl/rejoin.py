@@ -1,0 +1,121 @@
+"""The worlds a fused vector step left, and its autoresets, written into its result.
+
+:meth:`umbra.game.rl.fused.FusedStep.step_some` steps the worlds of a vector env that its
+compiled stages can finish and leaves the others (a path ends, a guard may need a new
+path, ...) with undefined rows; the worlds that autoreset this step were not stepped at
+all. :class:`Rejoin` fills those rows: the worlds left are stepped by the batched step
+(:func:`umbra.game.world.compiled.step.step_batch_lights`) on their own and observed in
+one call, and the autoresets get a fresh world's rows (one per arena:
+:func:`umbra.game.world.update.start_rows`) with their seeds' generators and the fresh
+world's observation (the same for every seed, computed once). Every world of a batch
+steps as it would alone, so the result is the batched step's, bit for bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from umbra.game.world.batch import WorldBatch, pad_paths
+from umbra.game.world.compiled.step import step_batch_lights
+from umbra.game.world.state import DT
+from umbra.game.world.update import new_batch, start_rows
+
+_OWN = ("arena", "rng_state", "seed")   # fields not written row by row
+
+
+class Rejoin:
+    """Rows of the worlds left and reset, for the vector env of ``observer``'s arena.
+
+    Parameters
+    ----------
+    observer : umbra.game.rl.observe.Observer
+    """
+
+    def __init__(self, observer):
+        self.arena, self.observer = observer.arena, observer
+        self._start = start_rows(self.arena)
+        self._fresh_obs = None
+
+    def finish(self, before: WorldBatch, new: WorldBatch, obs: dict, outcome: tuple,
+               rows: np.ndarray, left: np.ndarray, reset: np.ndarray, seeds: list,
+               terms, max_steps: int) -> WorldBatch:
+        """``new`` (the fused step of ``before``) with the rows of the worlds ``left`` (the
+        batched step of each under ``rows``) and ``reset`` (fresh worlds of ``seeds``)
+        written in; ``obs`` and ``outcome`` (reward, terminated, truncated) are written
+        in place. Arrays ``new`` shares with ``before`` are copied before any write."""
+        if not len(left) and not len(reset):
+            return new
+        f = dict(new.__dict__)
+        shared = {id(v) for v in before.__dict__.values()}
+        states = list(before.rng_state)
+        if len(left):
+            sub = before.take(left)
+            after, lamps = step_batch_lights(sub, rows[left])
+            o, r, term, trunc = self.observer.step(sub, after, terms, DT,
+                                                   np.ones(len(left), bool), max_steps, lamps)
+            self._write(f, shared, left, after.__dict__)
+            self._write_obs(obs, outcome, left, o, (r, term, trunc))
+            for j, i in enumerate(left.tolist()):
+                states[i] = after.rng_state[j]
+        if len(reset):
+            self._reset(f, shared, obs, outcome, reset, seeds, states)
+        f["rng_state"] = tuple(states)
+        return WorldBatch.of(**f)
+
+    def _reset(self, f, shared, obs, outcome, reset, seeds, states) -> None:
+        """Fresh worlds of ``seeds`` in the rows ``reset``, with their observation."""
+        seed = f["seed"] = f["seed"].copy()
+        seed[reset] = seeds
+        if not self._start:   # fresh worlds differ by seed beyond seed and generator
+            fresh = new_batch(self.arena, seeds)
+            self._write(f, shared, reset, fresh.__dict__)
+            for j, i in enumerate(reset.tolist()):
+                states[i] = fresh.rng_state[j]
+            o = self.observer.observe(fresh)
+        else:
+            for name, row in self._start.items():
+                if name in _OWN:
+                    continue
+                v = self._mine(f, shared, name, row.shape[1] if name == "path_pts" else 0)
+                v[reset] = row if name != "path_pts" else 0.0   # a fresh world has no path
+            for i, s in zip(reset.tolist(), seeds):
+                states[i] = np.random.PCG64(s).state   # new_world_fields' generator
+            o = self.fresh_observation()
+        zero = np.zeros(len(reset), bool)
+        self._write_obs(obs, outcome, reset, o, (0.0, zero, zero))
+
+    def fresh_observation(self) -> dict:
+        """The observation of a fresh world (rows of 1), the same for every seed."""
+        if self._fresh_obs is None:
+            self._fresh_obs = self.observer.observe(new_batch(self.arena, [0]))
+        return self._fresh_obs
+
+    @staticmethod
+    def _mine(f: dict, shared: set, name: str, K: int = 0) -> np.ndarray:
+        """Field ``name`` of ``f`` safe to write (a copy if ``before`` holds it; paths
+        widened to ``K`` waypoints)."""
+        v = f[name]
+        if name == "path_pts" and v.shape[2] < K:
+            v = pad_paths(v, K)
+        elif id(v) in shared:
+            v = v.copy()
+        f[name] = v
+        return v
+
+    def _write(self, f: dict, shared: set, idx: np.ndarray, src: dict) -> None:
+        """Rows ``idx`` of every field of ``f`` from ``src``'s arrays (len(idx) rows)."""
+        for name, v in src.items():
+            if name in _OWN:
+                continue
+            if name == "path_pts":
+                dst = self._mine(f, shared, name, v.shape[2])
+                dst[idx] = pad_paths(v, dst.shape[2])
+            else:
+                self._mine(f, shared, name)[idx] = v
+
+    @staticmethod
+    def _write_obs(obs: dict, outcome: tuple, idx, o: dict, got: tuple) -> None:
+        for k, v in o.items():
+            obs[k][idx] = v
+        for dst, v in zip(outcome, got):
+            dst[idx] = v
