@@ -33,16 +33,6 @@ E = np.empty
 _NONE = np.zeros(0, np.int64)   # no world left
 
 
-def _counts(parts: tuple) -> list:
-    """``sys.getrefcount`` of every array of ``parts`` (a tuple of tuples of arrays)."""
-    return [getrefcount(a) for part in parts for a in part]
-
-
-# The count of an array only its tuple holds, as _counts sees it (measured, not assumed:
-# the interpreter's own references during the call differ between versions).
-_FREE = _counts(((np.empty(1),),))[0]
-
-
 class Direct:
     """A kernel called through its compiled entry point when the caller knows the
     arguments have the types of an earlier call (numba's dispatch types every argument
@@ -97,6 +87,7 @@ class FusedStep:
         self._advance, self._after = Direct(advance), Direct(after_advance)
         self._last, self._checked = None, (None, None)
         self._ring: dict[int, list] = {}
+        self._quiet: dict[int, tuple] = {}
         self._turn = 0
 
     def _work(self, B: int) -> tuple:
@@ -120,10 +111,14 @@ class FusedStep:
         (:func:`umbra.game.world.compiled.lamps.use_switches`; a player working a switch
         stands), or None where a lamp rule needs the batched step (a dark lamp a guard
         may come for, a guard on its way to one)."""
-        B, G = len(b), self.G
+        B = len(b)
         if not self.lamp_tables.has_switch:
-            return rows, b.lamps_on, b.lamps_abandoned, b.player_busy, np.zeros(B, bool), \
-                (False, False, self._no_switch, 0.0, self._heard(B))
+            quiet = self._quiet.get(B)
+            if quiet is None:   # nobody works a switch: the same arrays every step (never
+                # written: a batch's arrays are not written in place once shown)
+                quiet = self._quiet[B] = (np.zeros(B, bool),
+                                          (False, False, self._no_switch, 0.0, self._heard(B)))
+            return (rows, b.lamps_on, b.lamps_abandoned, b.player_busy) + quiet
         use = rows[:, lamps.USE_COLUMN] > 0.5
         on, ab, busy, sw, frozen, flags = lamp_kernels.use_switches(
             self.lamp_tables, self.arena.tuning, b.lamps_on, b.lamps_abandoned, b.guard_lamp,
@@ -175,7 +170,7 @@ class FusedStep:
 
         A step's arrays are the next batch's and observation's, so they must not change
         while anyone holds them; a set whose every array is referenced only by this
-        ring (``sys.getrefcount``: the ring's tuple and the call's argument) is held by no
+        ring (``sys.getrefcount`` as when the set was made) is held by no
         batch, no observation and no view of one, and is written again instead of
         allocating ~35 small arrays (a tenth of a step at one world)."""
         ring = self._ring.get(B)
@@ -183,9 +178,13 @@ class FusedStep:
             ring = self._ring[B] = [None, None]
         self._turn ^= 1
         got = ring[self._turn]
-        if got is None or max(_counts(got)) > _FREE:
-            got = ring[self._turn] = self._new_outputs(B)
-        return got
+        if got is None or max(map(getrefcount, got[1])) > got[2]:
+            sets = self._new_outputs(B)
+            flat = tuple(a for part in sets for a in part)
+            # The count of an array only the ring holds (its set's tuple and the flat
+            # one), measured now that nothing else does.
+            got = ring[self._turn] = (sets, flat, max(map(getrefcount, flat)))
+        return got[0]
 
     def step(self, b: WorldBatch, rows: np.ndarray):
         """``(next batch, observations, reward, terminated, truncated)`` of the step of
