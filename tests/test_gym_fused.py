@@ -195,3 +195,34 @@ def test_fused_vector_env_equals_the_batched_one(monkeypatch):
         _same_batches(slow.batch, lean.batch, t)
         ends += int(p[2].sum() + p[3].sum())
     assert ends >= 48 and len(left) == 200 and sum(n > 0 for n in left) >= 10
+
+
+def test_procgen_vector_env_fused_groups_equal_the_batched_step(monkeypatch):
+    """Umbra-Procgen-v0's vector env steps each level's group through the fused step
+    (lean) or the batched step (UMBRA_GYM=batched): the same observations, rewards, end
+    flags and groups of worlds, through resets onto other levels of the pool."""
+    from umbra.game.rl.procgen import UmbraProcgenVectorEnv
+
+    monkeypatch.setenv("UMBRA_GYM", "batched")
+    slow = UmbraProcgenVectorEnv(24, num_levels=4, max_seconds=1.5)
+    monkeypatch.setenv("UMBRA_GYM", "lean")
+    lean = UmbraProcgenVectorEnv(24, num_levels=4, max_seconds=1.5)
+    assert not slow.fused and lean.fused
+    rng = np.random.default_rng(8)
+    for env in (slow, lean):
+        env.reset(seed=2)
+    ends = 0
+    for t in range(150):
+        a = {"move": rng.uniform(-1, 1, (24, 2)).astype(np.float32),
+             "stance": rng.integers(0, 3, 24), "use": rng.integers(0, 2, 24)}
+        p, q = slow.step(a), lean.step(a)
+        for k in p[0]:
+            assert np.array_equal(p[0][k], q[0][k]), (k, t)
+        for i in (1, 2, 3):
+            assert np.array_equal(p[i], q[i]), (i, t)
+        assert slow.groups.keys() == lean.groups.keys()
+        for lv, (idx, b) in slow.groups.items():
+            assert np.array_equal(idx, lean.groups[lv][0])
+            _same_batches(b, lean.groups[lv][1], t)
+        ends += int(p[2].sum() + p[3].sum())
+    assert ends >= 24

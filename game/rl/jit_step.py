@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from umbra.game.rl.jit_observe import observe_all
+from umbra.game.rl.jit_observe import finish, observe_all
 from umbra.game.world.compiled.common import JIT
 from umbra.game.world.compiled.common import max_
 from umbra.game.world.compiled.lamps import darken_, heard_
@@ -205,11 +205,17 @@ def clear_paths_(becomes, path_len):
 def observe_next_(ppos, pvel, gpos, heading, state, meter, yaw, stance, exposure, lamps_on,
                   lit, apex, axis, status0, status, frame, view, obs):
     """:func:`umbra.game.rl.jit_observe.observe_all` of the next batch (its guards'
-    lamps as the step placed them), with the observer's ``view`` and outputs ``obs``."""
+    lamps as the step placed them), with the observer's ``view`` and outputs ``obs``;
+    only its rewards and end flags (:func:`~umbra.game.rl.jit_observe.finish`) where
+    ``view``'s last entry is False (a caller that observes the worlds itself)."""
     alert_at, lo, cell, shape, half, light_h, occ, light_r, cs1, guards1, cones1, solids1, \
         n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light, stepped, max_steps, \
-        terms, dt_obs = view
+        terms, dt_obs, see = view
     player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated, truncated = obs
+    if not see:
+        finish(status0, status, exposure, frame, stepped, max_steps, terms, dt_obs, r,
+               terminated, truncated)
+        return
     observe_all(ppos, pvel, gpos, heading, state, meter, yaw, stance, exposure, lamps_on,
                 alert_at, lo, cell, shape, half, light_h, occ, light_r, cs1, guards1, cones1,
                 solids1, n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light,

@@ -31,10 +31,11 @@ from gymnasium.vector.utils import batch_space
 from umbra.game.level.generate import DIFFICULTIES
 from umbra.game.rl.env import UmbraEnv
 from umbra.game.rl.levels import generated_arena
-from umbra.game.rl.spaces import batched, lean
-from umbra.game.rl.observe import Reward, checked_rows, observer_of, step_outcome, vector_seeds
+from umbra.game.rl.spaces import batched, gym_mode, lean
+from umbra.game.rl.vector import step_group
+from umbra.game.rl.observe import Reward, checked_rows, observer_of, vector_seeds
 from umbra.game.world.batch import WorldBatch
-from umbra.game.world.update import new_batch, step_batch
+from umbra.game.world.update import new_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES
 
 MAX_LEVEL_SEED = 2**31 - 1
@@ -120,7 +121,7 @@ class UmbraProcgenVectorEnv(VectorEnv):
         self.max_steps = int(round(max_seconds / DT))
         self.patch, self.cell = int(patch), float(cell)
         first = observer_of(generated_arena(difficulty, self.start_level, self.fair), patch, cell)
-        self.lean = lean()
+        self.lean, self.fused = lean(), gym_mode() == "lean"   # fused: each group's step
         self.single_observation_space, self.single_action_space = first.spaces(flat=self.lean)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batched(self.single_action_space, self.num_envs) if self.lean else \
@@ -185,9 +186,9 @@ class UmbraProcgenVectorEnv(VectorEnv):
             act = stepping[idx]
             if not act.any():
                 continue
-            after = step_batch(before, rows[idx], active=act)
-            r[idx], terminated[idx], truncated[idx] = step_outcome(
-                before, after, self.reward_terms, DT, act, self.max_steps)
+            after, r[idx], terminated[idx], truncated[idx] = step_group(
+                before, rows[idx], act, self.reward_terms, self.max_steps,
+                observer_of(before.arena, self.patch, self.cell), self.fused)
             self.groups[lv] = (idx, after)
         resetting = np.nonzero(self._autoreset)[0]
         if len(resetting):

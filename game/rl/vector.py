@@ -17,6 +17,8 @@ autoresets draw the next world seeds. No rendering (``render_mode`` must be None
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
@@ -26,7 +28,7 @@ from umbra.game.rl.env import resolve
 from umbra.game.rl.fused import FusedStep
 from umbra.game.rl.rejoin import Rejoin
 from umbra.game.rl.spaces import batched, gym_mode
-from umbra.game.rl.observe import Reward, checked_rows, observer_of, vector_seeds
+from umbra.game.rl.observe import Reward, checked_rows, observer_of, step_outcome, vector_seeds
 from umbra.game.world.batch import PLAYING
 from umbra.game.world.compiled.step import step_batch_lights
 from umbra.game.world.update import STEP, new_batch, reset_where, step_batch
@@ -134,3 +136,40 @@ class UmbraVectorEnv(VectorEnv):
         status = _STATUS_NAMES[b.status]
         return {"world_seed": b.seed.copy(), "_world_seed": ones, "frame": b.frame.copy(),
                 "_frame": ones, "status": status, "_status": ones.copy()}
+
+
+_GROUP_STEPS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def step_group(before, rows: np.ndarray, active: np.ndarray, reward: Reward, max_steps: int,
+               observer, fused: bool = True):
+    """``step_batch(before, rows, active=active)`` and its ``(reward, terminated,
+    truncated)`` (:func:`umbra.game.rl.observe.step_outcome`) for a group of worlds of one
+    arena (``Umbra-Procgen-v0``'s vector env steps a group per level, and observes them
+    after its resets): with ``fused``, through the fused step without its observation
+    and :class:`umbra.game.rl.rejoin.Rejoin` (the same bits, without the batched step's
+    glue for every group) unless an active world is not playing."""
+    playing = active & (before.status == PLAYING)
+    if not fused or STEP != "compiled" or not np.array_equal(playing, active):
+        after = step_batch(before, rows, active=active)
+        return (after,) + step_outcome(before, after, reward, DT, active, max_steps)
+    per = _GROUP_STEPS.get(observer)
+    if per is None:
+        per = _GROUP_STEPS[observer] = {}
+    key = (reward, int(max_steps))
+    if key not in per:
+        per[key] = (FusedStep(observer, reward.terms, max_steps, DT, observe=False),
+                    Rejoin(observer))
+    fs, rejoin = per[key]
+    done = fs.step_some(before, rows, playing)
+    if done is None:   # a lamp rule needs the batched step
+        after = step_batch(before, rows, active=active)
+        return (after,) + step_outcome(before, after, reward, DT, active, max_steps)
+    new, _, r, terminated, truncated, left = done
+    after = rejoin.finish(before, new, None, (r, terminated, truncated), rows, left, _NO_ROWS,
+                          [], reward, max_steps, keep=np.flatnonzero(~playing))
+    fs.adopt(after)
+    return after, r, terminated, truncated
+
+
+_NO_ROWS = np.zeros(0, np.int64)
