@@ -88,10 +88,12 @@ class UmbraEnv:
 class GymEnv:
     """A Gymnasium env (``gym.make``) or vector env (``gym.make_vec``, ``num_envs`` > 1)
     stepped as an agent's author would: ``action_space.sample()`` every step
-    (``held=False``) or a sample held 0.5 s (``held=True``); vector envs autoreset."""
+    (``held=False``) or a sample held 0.5 s (``held=True``); vector envs autoreset.
+    ``stagger``: :func:`stagger_clocks` after the reset; ``slice_scale``: this row's
+    time slices are that many times :func:`measure`'s (rare, costly resets)."""
 
     def __init__(self, env_id: str, num_envs: int = 1, held: bool = False, plain: bool = False,
-                 mode: str = "lean", **kwargs):
+                 mode: str = "lean", stagger: bool = False, slice_scale: float = 1.0, **kwargs):
         import gymnasium as gym
 
         import umbra.game.rl  # noqa: F401  (registers the environments)
@@ -111,22 +113,50 @@ class GymEnv:
                 os.environ["UMBRA_GYM"] = old
         self.vector = num_envs > 1
         self.env.reset(seed=0)
+        if stagger:
+            stagger_clocks(self.env.unwrapped, np.random.default_rng(0))
         self.env.action_space.seed(0)
         self.action = self.env.action_space.sample()
         self.held, self.t, self.width = held, 0, num_envs
+        self.ends = 0   # episodes ended (vector envs: they reset on the next step)
+        self.slice_scale = slice_scale
 
     def tick(self) -> None:
         self.t += 1
         if not self.held or self.t % 30 == 0:
             self.action = self.env.action_space.sample()
         _, _, term, trunc, _ = self.env.step(self.action)
-        if not self.vector and (term or trunc):
-            self.env.reset()
+        if not self.vector:
+            if term or trunc:
+                self.ends += 1
+                self.env.reset()
+        else:
+            self.ends += int(np.count_nonzero(term | trunc))
+
+
+def stagger_clocks(env, rng) -> None:
+    """Start every world of a vector env (``Umbra-v0``'s or ``Umbra-Procgen-v0``'s) at a
+    uniform random frame of its episode (``frame`` and ``time``), as in a long run,
+    where episodes no longer end together: truncations then come at their steady rate
+    from the first step instead of all at once after ``max_seconds``."""
+    from umbra.game.world.batch import WorldBatch
+    from umbra.game.world.state import DT
+
+    def staggered(b):
+        frame = rng.integers(0, env.max_steps, len(b)).astype(b.frame.dtype)
+        return WorldBatch.of(**{**b.__dict__, "frame": frame, "time": frame * DT})
+
+    if hasattr(env, "groups"):
+        env.groups = {lv: (idx, staggered(b)) for lv, (idx, b) in env.groups.items()}
+    else:
+        env.batch = staggered(env.batch)
 
 
 def gym_variants() -> dict:
     """The Gymnasium API's rows (issue 23's targets): single and vector envs, random
-    actions every step and held, generated levels."""
+    actions every step and held, generated levels; "plain" rows build the envs the
+    session-4 way (``UMBRA_GYM=plain``), "batched" rows step the vector envs' worlds with
+    the batched step (``UMBRA_GYM=batched``, session 5)."""
     return {
         "Umbra-v0 warehouse single, sampled, plain": GymEnv("Umbra-v0", plain=True,
                                                              level="warehouse"),
@@ -134,13 +164,21 @@ def gym_variants() -> dict:
         "Umbra-v0 warehouse single, held": GymEnv("Umbra-v0", held=True, level="warehouse"),
         "Umbra-v0 warehouse vec 256, sampled, plain": GymEnv("Umbra-v0", 256, plain=True,
                                                               level="warehouse"),
+        "Umbra-v0 warehouse vec 256, sampled, batched": GymEnv("Umbra-v0", 256, mode="batched",
+                                                                level="warehouse"),
         "Umbra-v0 warehouse vec 256, sampled": GymEnv("Umbra-v0", 256, level="warehouse"),
         "Umbra-v0 warehouse vec 256, held": GymEnv("Umbra-v0", 256, held=True, level="warehouse"),
         # 5 s episodes, so that worlds reset (onto new levels) within the measurement.
+        "Procgen easy vec 256 pool 16, sampled, batched": GymEnv(
+            "Umbra-Procgen-v0", 256, mode="batched", num_levels=16, max_seconds=5.0),
         "Procgen easy vec 256 pool 16, sampled": GymEnv("Umbra-Procgen-v0", 256, num_levels=16,
                                                         max_seconds=5.0),
         "Procgen easy vec 256 new level/reset, sampled": GymEnv("Umbra-Procgen-v0", 256,
                                                                 max_seconds=5.0),
+        # The env's default 60 s episodes, clocks staggered (a long run's steady state:
+        # random play rarely ends an episode before it is truncated), longer slices.
+        "Procgen easy vec 256 new level/reset, 60 s episodes": GymEnv(
+            "Umbra-Procgen-v0", 256, stagger=True, slice_scale=4.0),
     }
 
 
@@ -376,11 +414,12 @@ def measure(variants: dict, rounds: int, slice_s: float, progress=None) -> dict:
         for name, v in variants.items():
             v.tick()                                   # warm (first tick of a round)
             n, t0 = 0, time.perf_counter()
+            span = slice_s * getattr(v, "slice_scale", 1.0)
             while True:
                 v.tick()
                 n += 1
                 dt = time.perf_counter() - t0
-                if dt >= slice_s and n >= 3:
+                if dt >= span and n >= 3:
                     break
             rates[name].append(n * v.width / dt)
             done += 1
@@ -498,9 +537,13 @@ def gym_table(rounds: int, slice_s: float) -> dict:
     variants = {"minigrid Empty-8x8": MiniGrid("MiniGrid-Empty-8x8-v0"), **gym_variants()}
     rates = measure(variants, rounds=rounds, slice_s=slice_s)
     base = rates["minigrid Empty-8x8"]
-    print(f"{'variant':<48} {'steps/s':>12} {'x Empty-8x8':>12}")
+    print(f"{'variant':<56} {'steps/s':>10} {'x Empty-8x8':>12} {'resets/step':>12}")
     for k, r in rates.items():
-        print(f"{k:<48} {r:>12.0f} {r / base:>12.2f}")
+        v = variants[k]
+        ends = f"{v.ends / v.t:.3f}" if getattr(v, "vector", False) and v.t else ""
+        print(f"{k:<56} {r:>10.0f} {r / base:>12.2f} {ends:>12}")
+    print("resets/step: episodes ended per step of the vector env over every step it took "
+          "(each resets on the next step)")
     return rates
 
 
