@@ -15,11 +15,12 @@ those worlds (:mod:`umbra.game.rl.fused`).
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 from umbra.game.rl.jit_observe import finish, observe_all
 from umbra.game.world.compiled.common import JIT
-from umbra.game.world.compiled.common import max_
+from umbra.game.world.compiled.common import max_, min_
 from umbra.game.world.compiled.lamps import darken_, heard_
 from umbra.game.world.compiled.move import walk
 from umbra.game.world.compiled.sight import decide, expose, light, light_culled, look, sense
@@ -222,3 +223,27 @@ def observe_next_(ppos, pvel, gpos, heading, state, meter, yaw, stance, exposure
                 lit, apex, axis, True, status0, status, frame, stepped, max_steps, terms,
                 dt_obs, player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated,
                 truncated)
+
+
+@njit(**JIT)
+def action_rows_(move, stance, use, out):
+    """:func:`umbra.game.rl.observe.action_rows` of B worlds' actions in one loop (the same
+    numbers: the moves clipped to [-1, 1] in float64, the stance's sprint and sneak
+    columns, use); returns 0, or 1 where a move is not finite, 2 where a stance is not
+    0, 1 or 2, 3 where use is not 0 or 1 (``out`` then partly written: the caller's
+    checks report it)."""
+    for b in range(move.shape[0]):
+        m0, m1 = np.float64(move[b, 0]), np.float64(move[b, 1])
+        if not (np.isfinite(m0) and np.isfinite(m1)):
+            return 1
+        s, u = stance[b], use[b]
+        if s != 0 and s != 1 and s != 2:
+            return 2
+        if u != 0 and u != 1:
+            return 3
+        out[b, 0] = min_(max_(m0, -1.0), 1.0)
+        out[b, 1] = min_(max_(m1, -1.0), 1.0)
+        out[b, 2] = 1.0 if s == 2 else 0.0
+        out[b, 3] = 1.0 if s == 1 else 0.0
+        out[b, 4] = 1.0 if u == 1 else 0.0
+    return 0

@@ -24,6 +24,15 @@ from umbra.game.world.update import new_batch, start_rows
 _OWN = ("arena", "rng_state", "seed")   # fields not written row by row
 
 
+def take(b: WorldBatch, idx: np.ndarray) -> WorldBatch:
+    """:meth:`~umbra.game.world.batch.WorldBatch.take` of an index array, built without the
+    dataclass ``__init__`` (:meth:`~umbra.game.world.batch.WorldBatch.of`)."""
+    out = {name: v[idx] for name, v in b.__dict__.items() if name not in _OWN}
+    states = b.rng_state
+    return WorldBatch.of(arena=b.arena, seed=b.seed[idx],
+                         rng_state=tuple(states[i] for i in idx.tolist()), **out)
+
+
 class Rejoin:
     """Rows of the worlds left and reset, for the vector env of ``observer``'s arena.
 
@@ -53,12 +62,12 @@ class Rejoin:
         shared = {id(v) for v in before.__dict__.values()}
         states = list(before.rng_state)
         if keep is not None and len(keep):
-            self._write(f, shared, keep, before.take(keep).__dict__)
+            self._write(f, shared, keep, take(before, keep).__dict__)
             zero = np.zeros(len(keep), bool)
             for dst, v in zip(outcome, (0.0, zero, zero)):
                 dst[keep] = v
         if len(left):
-            sub = before.take(left)
+            sub = take(before, left)
             ones = np.ones(len(left), bool)
             if obs is None:   # the caller observes: the outcome only
                 after = step_batch(sub, rows[left])

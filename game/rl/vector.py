@@ -26,6 +26,7 @@ from gymnasium.vector.utils import batch_space
 
 from umbra.game.rl.env import resolve
 from umbra.game.rl.fused import FusedStep
+from umbra.game.rl.jit_step import action_rows_
 from umbra.game.rl.rejoin import Rejoin
 from umbra.game.rl.spaces import batched, gym_mode
 from umbra.game.rl.observe import Reward, checked_rows, observer_of, step_outcome, vector_seeds
@@ -90,7 +91,9 @@ class UmbraVectorEnv(VectorEnv):
     def step(self, actions):
         if self.batch is None:
             raise RuntimeError("call reset() before step()")
-        rows = checked_rows(actions, self.num_envs)
+        rows = sampled_rows(actions, self.num_envs)
+        if rows is None:
+            rows = checked_rows(actions, self.num_envs)
         before = self.batch
         stepping = ~self._autoreset
         if self._fused is not None:
@@ -138,6 +141,26 @@ class UmbraVectorEnv(VectorEnv):
                 "_frame": ones, "status": status, "_status": ones.copy()}
 
 
+def sampled_rows(actions, n: int):
+    """The (n, 5) input rows of a vector env's actions with a sample's own types (moves
+    (n, 2) float32 or float64, stances and uses (n,) integers) in one compiled loop
+    (:func:`umbra.game.rl.jit_step.action_rows_`; ~10 numpy calls otherwise), or None
+    for anything else or any bad value: :func:`umbra.game.rl.observe.checked_rows`
+    then checks and reports."""
+    if type(actions) is not dict or len(actions) != 3:
+        return None
+    move, stance, use = actions.get("move"), actions.get("stance"), actions.get("use")
+    if not (type(move) is np.ndarray and type(stance) is np.ndarray
+            and type(use) is np.ndarray and move.shape == (n, 2) and stance.shape == (n,)
+            and use.shape == (n,) and move.dtype in _FLOATS and stance.dtype in _INTS
+            and use.dtype in _INTS):
+        return None
+    out = np.empty((n, 5))
+    return out if action_rows_(move, stance, use, out) == 0 else None
+
+
+_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
+_INTS = (np.dtype(np.int64), np.dtype(np.int32))
 _GROUP_STEPS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
