@@ -226,3 +226,26 @@ def test_procgen_vector_env_fused_groups_equal_the_batched_step(monkeypatch):
             _same_batches(b, lean.groups[lv][1], t)
         ends += int(p[2].sum() + p[3].sum())
     assert ends >= 24
+
+
+def test_sampled_rows_equal_checked_rows_and_leave_bad_values_to_it():
+    """The vector env's compiled action rows: the same numbers as checked_rows for a
+    sample's types; a bad value or another type gives None (checked_rows reports it)."""
+    from umbra.game.rl.observe import checked_rows
+    from umbra.game.rl.vector import sampled_rows
+
+    rng = np.random.default_rng(9)
+    for ft, it in ((np.float32, np.int64), (np.float64, np.int32)):
+        a = {"move": rng.uniform(-1.5, 1.5, (16, 2)).astype(ft),
+             "stance": rng.integers(0, 3, 16).astype(it), "use": rng.integers(0, 2, 16).astype(it)}
+        got, want = sampled_rows(a, 16), checked_rows(a, 16)
+        assert got is not None and got.dtype == want.dtype and np.array_equal(got, want)
+    bad = [("move", (3, 1), np.nan), ("stance", 5, 3), ("use", 2, 2), ("stance", 0, -1)]
+    for key, where, value in bad:
+        b = {k: v.copy() for k, v in a.items()}
+        b[key][where] = value
+        assert sampled_rows(b, 16) is None
+        with pytest.raises(ValueError, match=f"'{key}'"):
+            checked_rows(b, 16)
+    assert sampled_rows({**a, "stance": a["stance"].astype(float)}, 16) is None
+    assert sampled_rows({"move": a["move"], "stance": a["stance"]}, 16) is None
