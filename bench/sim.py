@@ -168,15 +168,18 @@ def gym_variants() -> dict:
                                                                 level="warehouse"),
         "Umbra-v0 warehouse vec 256, sampled": GymEnv("Umbra-v0", 256, level="warehouse"),
         "Umbra-v0 warehouse vec 256, held": GymEnv("Umbra-v0", 256, held=True, level="warehouse"),
-        # 5 s episodes, so that worlds reset (onto new levels) within the measurement.
+        # 5 s episodes, so that worlds reset (onto new levels) within the measurement;
+        # clocks staggered (random play rarely ends an episode before it is truncated:
+        # unstaggered, every world would reset on one step, 300 steps in, which a
+        # measurement reaches or not depending on its speed).
         "Procgen easy vec 256 pool 16, sampled, batched": GymEnv(
-            "Umbra-Procgen-v0", 256, mode="batched", num_levels=16, max_seconds=5.0),
-        "Procgen easy vec 256 pool 16, sampled": GymEnv("Umbra-Procgen-v0", 256, num_levels=16,
-                                                        max_seconds=5.0),
-        "Procgen easy vec 256 new level/reset, sampled": GymEnv("Umbra-Procgen-v0", 256,
-                                                                max_seconds=5.0),
-        # The env's default 60 s episodes, clocks staggered (a long run's steady state:
-        # random play rarely ends an episode before it is truncated), longer slices.
+            "Umbra-Procgen-v0", 256, mode="batched", num_levels=16, max_seconds=5.0,
+            stagger=True),
+        "Procgen easy vec 256 pool 16, sampled": GymEnv(
+            "Umbra-Procgen-v0", 256, num_levels=16, max_seconds=5.0, stagger=True),
+        "Procgen easy vec 256 new level/reset, sampled": GymEnv(
+            "Umbra-Procgen-v0", 256, max_seconds=5.0, stagger=True),
+        # The env's default 60 s episodes (a long run's steady state), longer slices.
         "Procgen easy vec 256 new level/reset, 60 s episodes": GymEnv(
             "Umbra-Procgen-v0", 256, stagger=True, slice_scale=4.0),
     }
@@ -406,19 +409,22 @@ def guard_levels(counts=(2, 4, 8, 16)):
 
 
 # -- measurement ----------------------------------------------------------------------
-def measure(variants: dict, rounds: int, slice_s: float, progress=None) -> dict:
-    """Median ticks/s (world-ticks/s) per variant over interleaved rounds."""
+def measure(variants: dict, rounds: int, slice_s: float, progress=None,
+            clock=time.perf_counter) -> dict:
+    """Median ticks/s (world-ticks/s) per variant over interleaved rounds; ``clock``
+    times the slices (``time.thread_time``: the CPU time of this thread, which waiting
+    for a core on a loaded machine does not add to)."""
     rates = {k: [] for k in variants}
     total, done = rounds * len(variants), 0
     for r in range(rounds):
         for name, v in variants.items():
             v.tick()                                   # warm (first tick of a round)
-            n, t0 = 0, time.perf_counter()
+            n, t0 = 0, clock()
             span = slice_s * getattr(v, "slice_scale", 1.0)
             while True:
                 v.tick()
                 n += 1
-                dt = time.perf_counter() - t0
+                dt = clock() - t0
                 if dt >= span and n >= 3:
                     break
             rates[name].append(n * v.width / dt)
@@ -532,10 +538,14 @@ def profile(ticks: int = 600) -> None:
             print()
 
 
-def gym_table(rounds: int, slice_s: float) -> dict:
-    """Print the Gymnasium rows' rates and ratios to MiniGrid Empty-8x8 (one interleaved run)."""
+def gym_table(rounds: int, slice_s: float, cpu: bool = False) -> dict:
+    """Print the Gymnasium rows' rates and ratios to MiniGrid Empty-8x8 (one interleaved
+    run; ``cpu``: slices timed in this thread's CPU time)."""
     variants = {"minigrid Empty-8x8": MiniGrid("MiniGrid-Empty-8x8-v0"), **gym_variants()}
-    rates = measure(variants, rounds=rounds, slice_s=slice_s)
+    rates = measure(variants, rounds=rounds, slice_s=slice_s,
+                    clock=time.thread_time if cpu else time.perf_counter)
+    if cpu:
+        print("(slices timed in CPU time of the measuring thread)")
     base = rates["minigrid Empty-8x8"]
     print(f"{'variant':<56} {'steps/s':>10} {'x Empty-8x8':>12} {'resets/step':>12}")
     for k, r in rates.items():
@@ -561,6 +571,9 @@ def main(argv=None) -> None:
     ap.add_argument("--no-cull-too", action="store_true",
                     help="with --switches: also the rows stepped without the light culling "
                          "(every light tested at the player, the old way), same run")
+    ap.add_argument("--cpu-clock", action="store_true",
+                    help="with --gym: time the slices in the thread's CPU time (a loaded "
+                         "machine's waits left out)")
     ap.add_argument("--rounds", type=int, default=None, help="rounds of time slices")
     ap.add_argument("--slice", type=float, default=None, help="seconds per variant per round")
     args = ap.parse_args(argv)
@@ -568,7 +581,7 @@ def main(argv=None) -> None:
         profile()
         return
     if args.gym:
-        gym_table(args.rounds or 3, args.slice or 1.0)
+        gym_table(args.rounds or 3, args.slice or 1.0, args.cpu_clock)
         return
     if args.switches:
         switch_table(args.rounds or 40, args.slice or 0.08, args.no_cull_too)
