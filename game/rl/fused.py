@@ -21,7 +21,7 @@ from sys import getrefcount
 import numpy as np
 from numba import typeof
 
-from umbra.game.rl.jit_step import after_advance
+from umbra.game.rl.jit_step import Pack, after_advance
 from umbra.game.world import lamps
 from umbra.game.world.batch import PLAYING, WorldBatch
 from umbra.game.world.compiled import lamps as lamp_kernels
@@ -187,10 +187,15 @@ class FusedStep:
         if got is None or max(map(getrefcount, got[1])) > got[2]:
             sets = self._new_outputs(B)
             flat = tuple(a for part in sets for a in part)
-            # The count of an array only the ring holds (its set's tuple and the flat
-            # one), measured now that nothing else does.
-            got = ring[self._turn] = (sets, flat, max(map(getrefcount, flat)))
-        return got[0]
+            _, scratch, view, _, _ = self._work(B)
+            work = self._work(B)[0]
+            # after_advance's arrays but the step's own inputs, in one argument (numba
+            # unboxes a Pack's arrays when it is made, not at every call).
+            pack = Pack(self.tables, scratch, view, (sets[0] + work[:2], sets[1], sets[2]))
+            # The count of an array only the ring holds (its set's tuple, the flat one
+            # and the pack), measured now that nothing else does.
+            got = ring[self._turn] = (sets, flat, max(map(getrefcount, flat)), pack)
+        return got[0], got[3]
 
     def step(self, b: WorldBatch, rows: np.ndarray):
         """``(next batch, observations, reward, terminated, truncated)`` of the step of
@@ -211,7 +216,7 @@ class FusedStep:
         are ``b``'s own. None (nothing written) where a lamp rule needs the batched step
         of every world (a dark lamp a guard may come for, a guard on its way to one)."""
         B = len(b)
-        work, scratch, view, _, _ = self._work(B)
+        work = self._work(B)[0]
         lit = self._lamps(b, rows, playing)
         if lit is None:
             return None
@@ -219,7 +224,7 @@ class FusedStep:
         K = self.K
         d_look, d_goal, a_look, a_goal, dy, dx, angles = work
         known = self._known(b)
-        moved, out, obs = self._outputs(B)
+        (moved, out, obs), pack = self._outputs(B)
         ppos, pvel, stance, noise, gpos, heading, prog, timer = moved
         self._advance(known, playing, rows, b.player_pos, b.guard_pos, b.guard_heading,
                       b.guard_progress, b.guard_state, b.guard_timer, b.guard_searching,
@@ -232,10 +237,9 @@ class FusedStep:
         before = (b.guard_state, b.guard_pause, b.guard_wp, b.path_pts, b.path_len,
                   b.guard_sweep, b.guard_meter, b.guard_target, b.guard_searching, on, b.status,
                   b.frame)
-        moved = moved + (d_look, d_goal)
-        n_left = self._after(known, playing, rows, b.time, lamp_rules, before, moved, a_look,
-                             a_goal, self.tables, scratch, out, view, obs)
-        left = np.flatnonzero(scratch[-1]) if n_left else _NONE
+        n_left = self._after(known, playing, rows, b.time, lamp_rules, before, a_look, a_goal,
+                             pack)
+        left = np.flatnonzero(self._work(B)[1][-1]) if n_left else _NONE
         pause, wp, sweep, yaw, ept, exposure, sees, heard, meter, target, searching, \
             state, status, path_len, frame, time, use = out
         new = WorldBatch.of(

@@ -16,7 +16,8 @@ those worlds (:mod:`umbra.game.rl.fused`).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.experimental import structref
 
 from umbra.game.rl.jit_observe import finish, observe_all
 from umbra.game.world.compiled.common import JIT
@@ -87,9 +88,35 @@ def copy_rows_(src, out):
         o[i] = a[i]
 
 
+@structref.register
+class PackType(types.StructRef):
+    """The numba type of :class:`Pack`."""
+
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+
+class Pack(structref.StructRefProxy):
+    """Four values (tuples of arrays) as one compiled argument: numba unboxes a
+    Pack's arrays once, when it is made, and each call takes it as one pointer (a call
+    with the arrays themselves unboxes each, ~0.15 us an array: after_advance's 150 were
+    a quarter of a one-world step). The Pack holds a reference to each array.
+
+    Parameters
+    ----------
+    a, b, c, d
+        The values, read in compiled code as ``pack.a`` ... ``pack.d``.
+    """
+
+    def __new__(cls, a, b, c, d):
+        return structref.StructRefProxy.__new__(cls, a, b, c, d)
+
+
+structref.define_proxy(Pack, PackType, ["a", "b", "c", "d"])
+
+
 @njit(**JIT)
-def after_advance(playing, rows, time0, lamp_rules, before, moved, a_look, a_goal, tables,
-                  scratch, out, view, obs):
+def after_advance(playing, rows, time0, lamp_rules, before, a_look, a_goal, pack):
     """Walk, lights, perception and decisions of B worlds after ``advance``, then their
     observations and rewards; returns how many of the worlds ``playing`` marks it left
     to the batched step (0: every one is done).
@@ -102,17 +129,20 @@ def after_advance(playing, rows, time0, lamp_rules, before, moved, a_look, a_goa
 
     ``playing`` (B,) bool; ``rows`` (B, 5) the inputs (the use column is read);
     ``time0`` (B,) the batch's time; ``a_look``, ``a_goal`` (B, G) numpy's ``arctan2``
-    of ``advance``'s look and goal vectors. The tuples, in the order unpacked below:
-    ``lamp_rules`` (whether a lamp may be off, whether a switch was worked, who worked
-    it, its noise's radius, a work array); ``before`` (the batch's arrays read);
-    ``moved`` (``advance``'s outputs; ``gpos``, ``heading`` and ``timer`` are updated in
-    place); ``tables`` (the arena's kernel tables and ``REPATH_DIST``); ``scratch``
-    (work arrays, overwritten; its last two, ``play`` (B,) bool and ``left`` (B,) int8,
-    say which worlds stayed and why the others left); ``out`` (the next batch's new
-    arrays; ``use`` is ``rows[:, 4] > 0.5``); ``view`` (the observer's 18 static
-    arguments of ``observe_all``, then ``stepped``, ``max_steps``, the reward terms and
-    ``dt``); ``obs`` (``observe_all``'s outputs).
+    of ``advance``'s look and goal vectors; ``lamp_rules`` (whether a lamp may be off,
+    whether a switch was worked, who worked it, its noise's radius, a work array);
+    ``before`` (the batch's arrays read). ``pack`` (a :class:`Pack`) holds the rest, in
+    the order unpacked below: ``tables`` (the arena's kernel tables, ``REPATH_DIST`` and
+    the light culling's), ``scratch`` (work arrays, overwritten; its last two, ``play``
+    (B,) bool and ``left`` (B,) int8, say which worlds stayed and why the others left),
+    ``view`` (the observer's 18 static arguments of ``observe_all``, then ``stepped``,
+    ``max_steps``, the reward terms, ``dt`` and whether to observe), and ``(moved, out,
+    obs)``: ``advance``'s outputs and the look and goal vectors (``gpos``, ``heading``
+    and ``timer`` are updated in place), the next batch's new arrays (``use`` is
+    ``rows[:, 4] > 0.5``) and ``observe_all``'s outputs.
     """
+    tables, scratch, view, ring = pack.a, pack.b, pack.c, pack.d
+    moved, out, obs = ring
     state0, pause0, wp0, path_pts, path_len0, sweep0, meter0, target0, searching0, \
         lamps_on, status0, frame0 = before
     ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal = moved
