@@ -118,14 +118,10 @@ structref.define_proxy(Pack, PackType, ["a", "b", "c", "d"])
 @njit(**JIT)
 def after_advance(playing, rows, time0, lamp_rules, before, a_look, a_goal, pack):
     """Walk, lights, perception and decisions of B worlds after ``advance``, then their
-    observations and rewards; returns how many of the worlds ``playing`` marks it left
-    to the batched step (0: every one is done).
-
-    A world leaves at the first stage that needs Python for it (a path ends, a mesh may
-    block a ray, a guard gives up or may need a new path): the later stages skip it, its
-    code (:data:`PATH_END` ...) is written in ``left`` and its rows of ``out`` and ``obs``
-    are undefined (the caller steps it again, alone or with the others left). Where
-    every world left, the observation is not computed.
+    observations and rewards; returns how many of the worlds ``playing`` marks left at
+    a stage that needs Python for them (the later stages skip them, their codes are in
+    ``left``, their rows of ``out`` and ``obs`` are undefined; no observation where all
+    left).
 
     ``playing`` (B,) bool; ``rows`` (B, 5) the inputs (the use column is read);
     ``time0`` (B,) the batch's time; ``a_look``, ``a_goal`` (B, G) numpy's ``arctan2``
@@ -137,9 +133,8 @@ def after_advance(playing, rows, time0, lamp_rules, before, a_look, a_goal, pack
     (B,) bool and ``left`` (B,) int8, say which worlds stayed and why the others left),
     ``view`` (the observer's 18 static arguments of ``observe_all``, then ``stepped``,
     ``max_steps``, the reward terms, ``dt`` and whether to observe), and ``(moved, out,
-    obs)``: ``advance``'s outputs and the look and goal vectors (``gpos``, ``heading``
-    and ``timer`` are updated in place), the next batch's new arrays (``use`` is
-    ``rows[:, 4] > 0.5``) and ``observe_all``'s outputs.
+    obs)``: ``advance``'s outputs and the look and goal vectors (``gpos``, ``heading``,
+    ``timer`` updated in place), the next batch's new arrays, ``observe_all``'s outputs.
     """
     tables, scratch, view, ring = pack.a, pack.b, pack.c, pack.d
     moved, out, obs = ring
@@ -192,19 +187,32 @@ def after_advance(playing, rows, time0, lamp_rules, before, a_look, a_goal, pack
     if any_b:   # a guard turning suspicious drops its path (Events.clear)
         clear_paths_(becomes, path_len)
     if any_r:
-        for b in range(B):
-            if play[b] and repath_needed_(b, repath, path_pts, path_len, wp, gpos, target,
-                                          repath_dist):
-                play[b], left[b] = False, PATHS
+        leave_repath_(play, left, repath, path_pts, path_len, wp, gpos, target, repath_dist)
+    stay = 0
     for b in range(B):
         frame[b] = frame0[b] + 1
-    k = stay = 0
-    for b in range(B):
-        k += playing[b] and not play[b]
         stay += play[b]
     if stay:
         observe_next_(ppos, pvel, gpos, heading, new_state, meter, yaw, stance, exposure,
                       lamps_on, play, apex, axis, status0, status, frame, view, obs)
+    return left_(playing, play)
+
+
+@njit(**JIT)
+def leave_repath_(play, left, repath, path_pts, path_len, wp, gpos, target, dist):
+    """Worlds still in ``play`` with a guard that may need a new path
+    (:func:`repath_needed_`) leave it with :data:`PATHS`."""
+    for b in range(play.shape[0]):
+        if play[b] and repath_needed_(b, repath, path_pts, path_len, wp, gpos, target, dist):
+            play[b], left[b] = False, PATHS
+
+
+@njit(**JIT)
+def left_(playing, play):
+    """How many worlds ``playing`` marks are no longer in ``play``."""
+    k = 0
+    for b in range(play.shape[0]):
+        k += playing[b] and not play[b]
     return k
 
 
