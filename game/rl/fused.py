@@ -7,11 +7,14 @@ kernels in the same order on the same arrays in two calls, ``advance`` (the play
 the patrols move) and :func:`umbra.game.rl.jit_step.after_advance` (everything else, the
 observation, reward and end flags included), with numpy's ``arctan2`` between them as
 the batched step takes it (:mod:`umbra.game.world.compiled.common` says why), and the
-arena's tables packed once. Where a step needs Python (a guard's path ends or it gives
-up a search, it may need a new path, a mesh may block a ray, a switch is worked or a
-guard goes to relight a lamp) :meth:`FusedStep.step` returns None having changed nothing,
-and the caller runs the batched step: so every state, observation and reward is the
-batched step's, bit for bit (``tests/test_gym_fused.py``).
+arena's tables packed once. A world whose step needs Python (a guard's path ends or it
+gives up a search, it may need a new path, a mesh may block a ray) leaves the kernel
+with its code: :meth:`FusedStep.step` (one env) then returns None having changed nothing
+and the caller runs the batched step; :meth:`FusedStep.step_some` (a vector env) returns
+the others' results and the list of those left, which the caller steps with the batched
+step (:class:`umbra.game.rl.rejoin.Rejoin`). A lamp a guard may come for (or one on its
+way) sends every world to the batched step. So every state, observation and reward is
+the batched step's, bit for bit (``tests/test_gym_fused.py``).
 """
 
 from __future__ import annotations

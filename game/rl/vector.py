@@ -1,11 +1,14 @@
 """``UmbraVectorEnv``: N Umbra worlds as one Gymnasium vector environment.
 
 ``gymnasium.make_vec("Umbra-v0", num_envs=N, vectorization_mode="vector_entry_point")``
-builds it. All N worlds live in one :class:`umbra.game.world.batch.WorldBatch` and are stepped
-by one :func:`~umbra.game.world.update.step_batch` call per ``step``; observations and rewards
-come from the same batched functions as :class:`umbra.game.rl.env.UmbraEnv`'s, so the
-trajectories equal those of N single environments (``vectorization_mode="sync"``) with
-the same seeds, step for step.
+builds it. All N worlds live in one :class:`umbra.game.world.batch.WorldBatch`; a ``step``
+runs every world through the fused step (:meth:`umbra.game.rl.fused.FusedStep.step_some`:
+two kernel calls, the observation and rewards included) and the few worlds whose step
+needs Python through :func:`~umbra.game.world.update.step_batch`, alone
+(:class:`umbra.game.rl.rejoin.Rejoin`; ``UMBRA_GYM=batched``: every world through
+``step_batch``, then one observation call). Either way the numbers are the batched
+step's and :class:`umbra.game.rl.env.UmbraEnv`'s, so the trajectories equal those of N
+single environments (``vectorization_mode="sync"``) with the same seeds, step for step.
 
 Autoreset: ``metadata["autoreset_mode"]`` is ``NEXT_STEP`` (Gymnasium's default): the
 step after an episode ends resets that world (its action is ignored, its reward is 0,
