@@ -88,17 +88,20 @@ class UmbraEnv:
 class GymEnv:
     """A Gymnasium env (``gym.make``) or vector env (``gym.make_vec``, ``num_envs`` > 1)
     stepped as an agent's author would: ``action_space.sample()`` every step
-    (``held=False``) or a sample held 0.5 s (``held=True``); vector envs autoreset."""
+    (``held=False``) or a sample held 0.5 s (``held=True``); vector envs autoreset.
+    ``stagger``: :func:`stagger_clocks` after the reset; ``slice_scale``: this row's
+    time slices are that many times :func:`measure`'s (rare, costly resets)."""
 
     def __init__(self, env_id: str, num_envs: int = 1, held: bool = False, plain: bool = False,
-                 **kwargs):
+                 mode: str = "lean", stagger: bool = False, slice_scale: float = 1.0, **kwargs):
         import gymnasium as gym
 
         import umbra.game.rl  # noqa: F401  (registers the environments)
 
-        # plain: the paths before issue 23's lean step (UMBRA_GYM=plain, read when built).
+        # UMBRA_GYM (read when built): plain, the paths before issue 23's lean step;
+        # batched, the vector env's step before it was fused (session 5).
         old = os.environ.get("UMBRA_GYM")
-        os.environ["UMBRA_GYM"] = "plain" if plain else "lean"
+        os.environ["UMBRA_GYM"] = "plain" if plain else mode
         try:
             self.env = gym.make(env_id, **kwargs) if num_envs == 1 else \
                 gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
@@ -110,22 +113,50 @@ class GymEnv:
                 os.environ["UMBRA_GYM"] = old
         self.vector = num_envs > 1
         self.env.reset(seed=0)
+        if stagger:
+            stagger_clocks(self.env.unwrapped, np.random.default_rng(0))
         self.env.action_space.seed(0)
         self.action = self.env.action_space.sample()
         self.held, self.t, self.width = held, 0, num_envs
+        self.ends = 0   # episodes ended (vector envs: they reset on the next step)
+        self.slice_scale = slice_scale
 
     def tick(self) -> None:
         self.t += 1
         if not self.held or self.t % 30 == 0:
             self.action = self.env.action_space.sample()
         _, _, term, trunc, _ = self.env.step(self.action)
-        if not self.vector and (term or trunc):
-            self.env.reset()
+        if not self.vector:
+            if term or trunc:
+                self.ends += 1
+                self.env.reset()
+        else:
+            self.ends += int(np.count_nonzero(term | trunc))
+
+
+def stagger_clocks(env, rng) -> None:
+    """Start every world of a vector env (``Umbra-v0``'s or ``Umbra-Procgen-v0``'s) at a
+    uniform random frame of its episode (``frame`` and ``time``), as in a long run,
+    where episodes no longer end together: truncations then come at their steady rate
+    from the first step instead of all at once after ``max_seconds``."""
+    from umbra.game.world.batch import WorldBatch
+    from umbra.game.world.state import DT
+
+    def staggered(b):
+        frame = rng.integers(0, env.max_steps, len(b)).astype(b.frame.dtype)
+        return WorldBatch.of(**{**b.__dict__, "frame": frame, "time": frame * DT})
+
+    if hasattr(env, "groups"):
+        env.groups = {lv: (idx, staggered(b)) for lv, (idx, b) in env.groups.items()}
+    else:
+        env.batch = staggered(env.batch)
 
 
 def gym_variants() -> dict:
     """The Gymnasium API's rows (issue 23's targets): single and vector envs, random
-    actions every step and held, generated levels."""
+    actions every step and held, generated levels; "plain" rows build the envs the
+    session-4 way (``UMBRA_GYM=plain``), "batched" rows step the vector envs' worlds with
+    the batched step (``UMBRA_GYM=batched``, session 5)."""
     return {
         "Umbra-v0 warehouse single, sampled, plain": GymEnv("Umbra-v0", plain=True,
                                                              level="warehouse"),
@@ -133,13 +164,24 @@ def gym_variants() -> dict:
         "Umbra-v0 warehouse single, held": GymEnv("Umbra-v0", held=True, level="warehouse"),
         "Umbra-v0 warehouse vec 256, sampled, plain": GymEnv("Umbra-v0", 256, plain=True,
                                                               level="warehouse"),
+        "Umbra-v0 warehouse vec 256, sampled, batched": GymEnv("Umbra-v0", 256, mode="batched",
+                                                                level="warehouse"),
         "Umbra-v0 warehouse vec 256, sampled": GymEnv("Umbra-v0", 256, level="warehouse"),
         "Umbra-v0 warehouse vec 256, held": GymEnv("Umbra-v0", 256, held=True, level="warehouse"),
-        # 5 s episodes, so that worlds reset (onto new levels) within the measurement.
-        "Procgen easy vec 256 pool 16, sampled": GymEnv("Umbra-Procgen-v0", 256, num_levels=16,
-                                                        max_seconds=5.0),
-        "Procgen easy vec 256 new level/reset, sampled": GymEnv("Umbra-Procgen-v0", 256,
-                                                                max_seconds=5.0),
+        # 5 s episodes, so that worlds reset (onto new levels) within the measurement;
+        # clocks staggered (random play rarely ends an episode before it is truncated:
+        # unstaggered, every world would reset on one step, 300 steps in, which a
+        # measurement reaches or not depending on its speed).
+        "Procgen easy vec 256 pool 16, sampled, batched": GymEnv(
+            "Umbra-Procgen-v0", 256, mode="batched", num_levels=16, max_seconds=5.0,
+            stagger=True),
+        "Procgen easy vec 256 pool 16, sampled": GymEnv(
+            "Umbra-Procgen-v0", 256, num_levels=16, max_seconds=5.0, stagger=True),
+        "Procgen easy vec 256 new level/reset, sampled": GymEnv(
+            "Umbra-Procgen-v0", 256, max_seconds=5.0, stagger=True),
+        # The env's default 60 s episodes (a long run's steady state), longer slices.
+        "Procgen easy vec 256 new level/reset, 60 s episodes": GymEnv(
+            "Umbra-Procgen-v0", 256, stagger=True, slice_scale=4.0),
     }
 
 
@@ -367,19 +409,23 @@ def guard_levels(counts=(2, 4, 8, 16)):
 
 
 # -- measurement ----------------------------------------------------------------------
-def measure(variants: dict, rounds: int, slice_s: float, progress=None) -> dict:
-    """Median ticks/s (world-ticks/s) per variant over interleaved rounds."""
+def measure(variants: dict, rounds: int, slice_s: float, progress=None,
+            clock=time.perf_counter) -> dict:
+    """Median ticks/s (world-ticks/s) per variant over interleaved rounds; ``clock``
+    times the slices (``time.thread_time``: the CPU time of this thread, which waiting
+    for a core on a loaded machine does not add to)."""
     rates = {k: [] for k in variants}
     total, done = rounds * len(variants), 0
     for r in range(rounds):
         for name, v in variants.items():
             v.tick()                                   # warm (first tick of a round)
-            n, t0 = 0, time.perf_counter()
+            n, t0 = 0, clock()
+            span = slice_s * getattr(v, "slice_scale", 1.0)
             while True:
                 v.tick()
                 n += 1
-                dt = time.perf_counter() - t0
-                if dt >= slice_s and n >= 3:
+                dt = clock() - t0
+                if dt >= span and n >= 3:
                     break
             rates[name].append(n * v.width / dt)
             done += 1
@@ -492,14 +538,22 @@ def profile(ticks: int = 600) -> None:
             print()
 
 
-def gym_table(rounds: int, slice_s: float) -> dict:
-    """Print the Gymnasium rows' rates and ratios to MiniGrid Empty-8x8 (one interleaved run)."""
+def gym_table(rounds: int, slice_s: float, cpu: bool = False) -> dict:
+    """Print the Gymnasium rows' rates and ratios to MiniGrid Empty-8x8 (one interleaved
+    run; ``cpu``: slices timed in this thread's CPU time)."""
     variants = {"minigrid Empty-8x8": MiniGrid("MiniGrid-Empty-8x8-v0"), **gym_variants()}
-    rates = measure(variants, rounds=rounds, slice_s=slice_s)
+    rates = measure(variants, rounds=rounds, slice_s=slice_s,
+                    clock=time.thread_time if cpu else time.perf_counter)
+    if cpu:
+        print("(slices timed in CPU time of the measuring thread)")
     base = rates["minigrid Empty-8x8"]
-    print(f"{'variant':<48} {'steps/s':>12} {'x Empty-8x8':>12}")
+    print(f"{'variant':<56} {'steps/s':>10} {'x Empty-8x8':>12} {'resets/step':>12}")
     for k, r in rates.items():
-        print(f"{k:<48} {r:>12.0f} {r / base:>12.2f}")
+        v = variants[k]
+        ends = f"{v.ends / v.t:.3f}" if getattr(v, "vector", False) and v.t else ""
+        print(f"{k:<56} {r:>10.0f} {r / base:>12.2f} {ends:>12}")
+    print("resets/step: episodes ended per step of the vector env over every step it took "
+          "(each resets on the next step)")
     return rates
 
 
@@ -517,6 +571,9 @@ def main(argv=None) -> None:
     ap.add_argument("--no-cull-too", action="store_true",
                     help="with --switches: also the rows stepped without the light culling "
                          "(every light tested at the player, the old way), same run")
+    ap.add_argument("--cpu-clock", action="store_true",
+                    help="with --gym: time the slices in the thread's CPU time (a loaded "
+                         "machine's waits left out)")
     ap.add_argument("--rounds", type=int, default=None, help="rounds of time slices")
     ap.add_argument("--slice", type=float, default=None, help="seconds per variant per round")
     args = ap.parse_args(argv)
@@ -524,7 +581,7 @@ def main(argv=None) -> None:
         profile()
         return
     if args.gym:
-        gym_table(args.rounds or 3, args.slice or 1.0)
+        gym_table(args.rounds or 3, args.slice or 1.0, args.cpu_clock)
         return
     if args.switches:
         switch_table(args.rounds or 40, args.slice or 0.08, args.no_cull_too)

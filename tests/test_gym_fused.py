@@ -157,3 +157,95 @@ def test_arrays_still_held_are_never_written_again(monkeypatch):
         assert all(np.array_equal(copy[k], obs[k]) for k in obs)
         assert np.array_equal(batch.player_pos, pos)
     assert len({id(o["patch"].base) for _, o, _, _ in kept}) == len(kept)
+
+
+def test_fused_vector_env_equals_the_batched_one(monkeypatch):
+    """The vector env's fused step (lean: every world through the compiled stages, the
+    worlds that need Python stepped again by the batched step, autoresets written in)
+    against UMBRA_GYM=batched (the batched step of every world): the same observations,
+    rewards, end flags and worlds, with worlds left to the batched step and reset."""
+    from umbra.game.rl.vector import UmbraVectorEnv
+
+    left = []
+    step = fused.FusedStep.step_some
+
+    def watch(self, b, rows, playing):
+        out = step(self, b, rows, playing)
+        left.append(-1 if out is None else len(out[5]))
+        return out
+
+    monkeypatch.setattr(fused.FusedStep, "step_some", watch)
+    monkeypatch.setenv("UMBRA_GYM", "batched")
+    slow = UmbraVectorEnv(48, level="warehouse", max_seconds=1.5)
+    monkeypatch.setenv("UMBRA_GYM", "lean")
+    lean = UmbraVectorEnv(48, level="warehouse", max_seconds=1.5)
+    assert slow._fused is None and lean._fused is not None
+    rng = np.random.default_rng(6)
+    for env in (slow, lean):
+        env.reset(seed=11)
+    ends = 0
+    for t in range(200):
+        a = {"move": rng.uniform(-1, 1, (48, 2)).astype(np.float32),
+             "stance": rng.integers(0, 3, 48), "use": rng.integers(0, 2, 48)}
+        p, q = slow.step(a), lean.step(a)
+        for k in p[0]:
+            assert np.array_equal(p[0][k], q[0][k]), (k, t)
+        for i in (1, 2, 3):
+            assert np.array_equal(p[i], q[i]), (i, t)
+        _same_batches(slow.batch, lean.batch, t)
+        ends += int(p[2].sum() + p[3].sum())
+    assert ends >= 48 and len(left) == 200 and sum(n > 0 for n in left) >= 10
+
+
+def test_procgen_vector_env_fused_groups_equal_the_batched_step(monkeypatch):
+    """Umbra-Procgen-v0's vector env steps each level's group through the fused step
+    (lean) or the batched step (UMBRA_GYM=batched): the same observations, rewards, end
+    flags and groups of worlds, through resets onto other levels of the pool."""
+    from umbra.game.rl.procgen import UmbraProcgenVectorEnv
+
+    monkeypatch.setenv("UMBRA_GYM", "batched")
+    slow = UmbraProcgenVectorEnv(24, num_levels=4, max_seconds=1.5)
+    monkeypatch.setenv("UMBRA_GYM", "lean")
+    lean = UmbraProcgenVectorEnv(24, num_levels=4, max_seconds=1.5)
+    assert not slow.fused and lean.fused
+    rng = np.random.default_rng(8)
+    for env in (slow, lean):
+        env.reset(seed=2)
+    ends = 0
+    for t in range(150):
+        a = {"move": rng.uniform(-1, 1, (24, 2)).astype(np.float32),
+             "stance": rng.integers(0, 3, 24), "use": rng.integers(0, 2, 24)}
+        p, q = slow.step(a), lean.step(a)
+        for k in p[0]:
+            assert np.array_equal(p[0][k], q[0][k]), (k, t)
+        for i in (1, 2, 3):
+            assert np.array_equal(p[i], q[i]), (i, t)
+        assert slow.groups.keys() == lean.groups.keys()
+        for lv, (idx, b) in slow.groups.items():
+            assert np.array_equal(idx, lean.groups[lv][0])
+            _same_batches(b, lean.groups[lv][1], t)
+        ends += int(p[2].sum() + p[3].sum())
+    assert ends >= 24
+
+
+def test_sampled_rows_equal_checked_rows_and_leave_bad_values_to_it():
+    """The vector env's compiled action rows: the same numbers as checked_rows for a
+    sample's types; a bad value or another type gives None (checked_rows reports it)."""
+    from umbra.game.rl.observe import checked_rows
+    from umbra.game.rl.vector import sampled_rows
+
+    rng = np.random.default_rng(9)
+    for ft, it in ((np.float32, np.int64), (np.float64, np.int32)):
+        a = {"move": rng.uniform(-1.5, 1.5, (16, 2)).astype(ft),
+             "stance": rng.integers(0, 3, 16).astype(it), "use": rng.integers(0, 2, 16).astype(it)}
+        got, want = sampled_rows(a, 16), checked_rows(a, 16)
+        assert got is not None and got.dtype == want.dtype and np.array_equal(got, want)
+    bad = [("move", (3, 1), np.nan), ("stance", 5, 3), ("use", 2, 2), ("stance", 0, -1)]
+    for key, where, value in bad:
+        b = {k: v.copy() for k, v in a.items()}
+        b[key][where] = value
+        assert sampled_rows(b, 16) is None
+        with pytest.raises(ValueError, match=f"'{key}'"):
+            checked_rows(b, 16)
+    assert sampled_rows({**a, "stance": a["stance"].astype(float)}, 16) is None
+    assert sampled_rows({"move": a["move"], "stance": a["stance"]}, 16) is None

@@ -7,11 +7,14 @@ kernels in the same order on the same arrays in two calls, ``advance`` (the play
 the patrols move) and :func:`umbra.game.rl.jit_step.after_advance` (everything else, the
 observation, reward and end flags included), with numpy's ``arctan2`` between them as
 the batched step takes it (:mod:`umbra.game.world.compiled.common` says why), and the
-arena's tables packed once. Where a step needs Python (a guard's path ends or it gives
-up a search, it may need a new path, a mesh may block a ray, a switch is worked or a
-guard goes to relight a lamp) :meth:`FusedStep.step` returns None having changed nothing,
-and the caller runs the batched step: so every state, observation and reward is the
-batched step's, bit for bit (``tests/test_gym_fused.py``).
+arena's tables packed once. A world whose step needs Python (a guard's path ends or it
+gives up a search, it may need a new path, a mesh may block a ray) leaves the kernel
+with its code: :meth:`FusedStep.step` (one env) then returns None having changed nothing
+and the caller runs the batched step; :meth:`FusedStep.step_some` (a vector env) returns
+the others' results and the list of those left, which the caller steps with the batched
+step (:class:`umbra.game.rl.rejoin.Rejoin`). A lamp a guard may come for (or one on its
+way) sends every world to the batched step. So every state, observation and reward is
+the batched step's, bit for bit (``tests/test_gym_fused.py``).
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from sys import getrefcount
 import numpy as np
 from numba import typeof
 
-from umbra.game.rl.jit_step import DONE, after_advance
+from umbra.game.rl.jit_step import Pack, after_advance
 from umbra.game.world import lamps
 from umbra.game.world.batch import PLAYING, WorldBatch
 from umbra.game.world.compiled import lamps as lamp_kernels
@@ -30,16 +33,7 @@ from umbra.game.world.compiled.tables import kernels_of
 from umbra.game.world.guards import REPATH_DIST
 
 E = np.empty
-
-
-def _counts(parts: tuple) -> list:
-    """``sys.getrefcount`` of every array of ``parts`` (a tuple of tuples of arrays)."""
-    return [getrefcount(a) for part in parts for a in part]
-
-
-# The count of an array only its tuple holds, as _counts sees it (measured, not assumed:
-# the interpreter's own references during the call differ between versions).
-_FREE = _counts(((np.empty(1),),))[0]
+_NONE = np.zeros(0, np.int64)   # no world left
 
 
 class Direct:
@@ -76,9 +70,13 @@ class FusedStep:
     max_steps : int
         Frames until ``truncated``.
     dt : float
+    observe : bool
+        Compute the observations (False: rewards and end flags only, the observation
+        outputs left undefined, for a caller that observes the worlds itself).
     """
 
-    def __init__(self, observer, terms: np.ndarray, max_steps: int, dt: float):
+    def __init__(self, observer, terms: np.ndarray, max_steps: int, dt: float,
+                 observe: bool = True):
         A = observer.arena
         K = kernels_of(A)
         self.arena, self.K, self.dt = A, K, float(dt)
@@ -86,16 +84,18 @@ class FusedStep:
         self.lamp_tables = lamps.lamp_tables_of(A)
         self.tables = (K.guard_speed, self.cs, K.guards, K.lamps, K.cones, K.boxes, K.solids,
                        K.body_lo, K.body_hi, K.cos_view, K.visibility, K.exit_lo, K.exit_hi,
-                       float(REPATH_DIST))
+                       float(REPATH_DIST), bool(K.cull), K.culling)
         self.G, self.L, self.N = A.n_guards, K.n_lamps + A.n_guards, observer.patch
         self.n_lamps = len(A.level.lamps)
         self.static = observer.static()
         self.terms, self.max_steps = np.asarray(terms, float), int(max_steps)
+        self.observe = bool(observe)
         self._scratch: dict[int, tuple] = {}
         self._no_switch = np.zeros(1, bool)   # the lamp rules' unused (B,) argument
         self._advance, self._after = Direct(advance), Direct(after_advance)
         self._last, self._checked = None, (None, None)
         self._ring: dict[int, list] = {}
+        self._quiet: dict[int, tuple] = {}
         self._turn = 0
 
     def _work(self, B: int) -> tuple:
@@ -107,8 +107,10 @@ class FusedStep:
             w = ((d[0], d[1], a[0], a[1], d[..., 1], d[..., 0], a),
                  (E((B, G), bool), E((B, L, 3)), E((B, L, 3), bool), E((B, G, 3), bool),
                   E((B, G, 3), bool), E((B, G), bool), E((B, G, 3), bool), E((B, G), bool),
-                  E((B, G), bool), E((B, G), bool), E((B, G, 3)), E((B, G, 3)), E((B, 3, 3))),
-                 self.static + (np.ones(B, bool), self.max_steps, self.terms, self.dt),
+                  E((B, G), bool), E((B, G), bool), E((B, G, 3)), E((B, G, 3)), E((B, 3, 3)),
+                  E(B, bool), E(B, np.int8)),
+                 self.static + (np.ones(B, bool), self.max_steps, self.terms, self.dt,
+                                self.observe),
                  E((B, G), bool), np.ones(B, bool))
             self._scratch[B] = w
         return w
@@ -118,10 +120,14 @@ class FusedStep:
         (:func:`umbra.game.world.compiled.lamps.use_switches`; a player working a switch
         stands), or None where a lamp rule needs the batched step (a dark lamp a guard
         may come for, a guard on its way to one)."""
-        B, G = len(b), self.G
+        B = len(b)
         if not self.lamp_tables.has_switch:
-            return rows, b.lamps_on, b.lamps_abandoned, b.player_busy, np.zeros(B, bool), \
-                (False, False, self._no_switch, 0.0, self._heard(B))
+            quiet = self._quiet.get(B)
+            if quiet is None:   # nobody works a switch: the same arrays every step (never
+                # written: a batch's arrays are not written in place once shown)
+                quiet = self._quiet[B] = (np.zeros(B, bool),
+                                          (False, False, self._no_switch, 0.0, self._heard(B)))
+            return (rows, b.lamps_on, b.lamps_abandoned, b.player_busy) + quiet
         use = rows[:, lamps.USE_COLUMN] > 0.5
         on, ab, busy, sw, frozen, flags = lamp_kernels.use_switches(
             self.lamp_tables, self.arena.tuning, b.lamps_on, b.lamps_abandoned, b.guard_lamp,
@@ -173,7 +179,7 @@ class FusedStep:
 
         A step's arrays are the next batch's and observation's, so they must not change
         while anyone holds them; a set whose every array is referenced only by this
-        ring (``sys.getrefcount``: the ring's tuple and the call's argument) is held by no
+        ring (``sys.getrefcount`` as when the set was made) is held by no
         batch, no observation and no view of one, and is written again instead of
         allocating ~35 small arrays (a tenth of a step at one world)."""
         ring = self._ring.get(B)
@@ -181,18 +187,39 @@ class FusedStep:
             ring = self._ring[B] = [None, None]
         self._turn ^= 1
         got = ring[self._turn]
-        if got is None or max(_counts(got)) > _FREE:
-            got = ring[self._turn] = self._new_outputs(B)
-        return got
+        if got is None or max(map(getrefcount, got[1])) > got[2]:
+            sets = self._new_outputs(B)
+            flat = tuple(a for part in sets for a in part)
+            _, scratch, view, _, _ = self._work(B)
+            work = self._work(B)[0]
+            # after_advance's arrays but the step's own inputs, in one argument (numba
+            # unboxes a Pack's arrays when it is made, not at every call).
+            pack = Pack(self.tables, scratch, view, (sets[0] + work[:2], sets[1], sets[2]))
+            # The count of an array only the ring holds (its set's tuple, the flat one
+            # and the pack), measured now that nothing else does.
+            got = ring[self._turn] = (sets, flat, max(map(getrefcount, flat)), pack)
+        return got[0], got[3]
 
     def step(self, b: WorldBatch, rows: np.ndarray):
         """``(next batch, observations, reward, terminated, truncated)`` of the step of
         every world of ``b`` under ``rows`` (B, 5), or None (nothing changed) where the
-        batched step must run: a world not playing, or an event above."""
-        B, G, N = len(b), self.G, self.N
-        if (b.status[0] != PLAYING) if B == 1 else b.status.any():   # PLAYING is 0
+        batched step must run: a world not playing, or an event above in any world."""
+        if (b.status[0] != PLAYING) if len(b) == 1 else b.status.any():   # PLAYING is 0
             return None
-        work, scratch, view, _, playing = self._work(B)
+        done = self.step_some(b, rows, self._work(len(b))[4])
+        return None if done is None or len(done[5]) else done[:5]
+
+    def step_some(self, b: WorldBatch, rows: np.ndarray, playing: np.ndarray):
+        """The step of the worlds ``playing`` (B,) marks (every one of them playing),
+        as far as the compiled stages take each:
+        ``(next batch, observations, reward, terminated, truncated, left)``, where
+        ``left`` (k,) lists the worlds that need the batched step (a path ends, ... as
+        above): their rows, and the rows of worlds not ``playing``, are undefined, as is
+        ``r`` (reward) there; the next batch's ``seed``, ``path_pts`` and ``rng_state``
+        are ``b``'s own. None (nothing written) where a lamp rule needs the batched step
+        of every world (a dark lamp a guard may come for, a guard on its way to one)."""
+        B = len(b)
+        work = self._work(B)[0]
         lit = self._lamps(b, rows, playing)
         if lit is None:
             return None
@@ -200,7 +227,7 @@ class FusedStep:
         K = self.K
         d_look, d_goal, a_look, a_goal, dy, dx, angles = work
         known = self._known(b)
-        moved, out, obs = self._outputs(B)
+        (moved, out, obs), pack = self._outputs(B)
         ppos, pvel, stance, noise, gpos, heading, prog, timer = moved
         self._advance(known, playing, rows, b.player_pos, b.guard_pos, b.guard_heading,
                       b.guard_progress, b.guard_state, b.guard_timer, b.guard_searching,
@@ -213,10 +240,9 @@ class FusedStep:
         before = (b.guard_state, b.guard_pause, b.guard_wp, b.path_pts, b.path_len,
                   b.guard_sweep, b.guard_meter, b.guard_target, b.guard_searching, on, b.status,
                   b.frame)
-        moved = moved + (d_look, d_goal)
-        if self._after(known, playing, rows, b.time, lamp_rules, before, moved, a_look, a_goal,
-                       self.tables, scratch, out, view, obs) != DONE:
-            return None
+        n_left = self._after(known, playing, rows, b.time, lamp_rules, before, a_look, a_goal,
+                             pack)
+        left = np.flatnonzero(self._work(B)[1][-1]) if n_left else _NONE
         pause, wp, sweep, yaw, ept, exposure, sees, heard, meter, target, searching, \
             state, status, path_len, frame, time, use = out
         new = WorldBatch.of(
@@ -233,4 +259,9 @@ class FusedStep:
         view_obs = {"player": player, "stance": stance_o, "exposure": expo_o, "guards": grows,
                     "patch": patch, "exit": exit_o, "lamps": lamps_o}
         self._last = new
-        return new, view_obs, r, term, trunc
+        return new, view_obs, r, term, trunc, left
+
+    def adopt(self, b: WorldBatch) -> None:
+        """Take ``b`` as the batch the last step returned (a caller that wrote rows of
+        that step's arrays into a new batch: its arrays have the kernels' types)."""
+        self._last = b

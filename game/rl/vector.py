@@ -1,11 +1,14 @@
 """``UmbraVectorEnv``: N Umbra worlds as one Gymnasium vector environment.
 
 ``gymnasium.make_vec("Umbra-v0", num_envs=N, vectorization_mode="vector_entry_point")``
-builds it. All N worlds live in one :class:`umbra.game.world.batch.WorldBatch` and are stepped
-by one :func:`~umbra.game.world.update.step_batch` call per ``step``; observations and rewards
-come from the same batched functions as :class:`umbra.game.rl.env.UmbraEnv`'s, so the
-trajectories equal those of N single environments (``vectorization_mode="sync"``) with
-the same seeds, step for step.
+builds it. All N worlds live in one :class:`umbra.game.world.batch.WorldBatch`; a ``step``
+runs every world through the fused step (:meth:`umbra.game.rl.fused.FusedStep.step_some`:
+two kernel calls, the observation and rewards included) and the few worlds whose step
+needs Python through :func:`~umbra.game.world.update.step_batch`, alone
+(:class:`umbra.game.rl.rejoin.Rejoin`; ``UMBRA_GYM=batched``: every world through
+``step_batch``, then one observation call). Either way the numbers are the batched
+step's and :class:`umbra.game.rl.env.UmbraEnv`'s, so the trajectories equal those of N
+single environments (``vectorization_mode="sync"``) with the same seeds, step for step.
 
 Autoreset: ``metadata["autoreset_mode"]`` is ``NEXT_STEP`` (Gymnasium's default): the
 step after an episode ends resets that world (its action is ignored, its reward is 0,
@@ -17,14 +20,20 @@ autoresets draw the next world seeds. No rendering (``render_mode`` must be None
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from umbra.game.rl.env import resolve
-from umbra.game.rl.spaces import batched, lean
-from umbra.game.rl.observe import Reward, checked_rows, observer_of, vector_seeds
+from umbra.game.rl.fused import FusedStep
+from umbra.game.rl.jit_step import action_rows_
+from umbra.game.rl.rejoin import Rejoin
+from umbra.game.rl.spaces import batched, gym_mode
+from umbra.game.rl.observe import Reward, checked_rows, observer_of, step_outcome, vector_seeds
+from umbra.game.world.batch import PLAYING
 from umbra.game.world.compiled.step import step_batch_lights
 from umbra.game.world.update import STEP, new_batch, reset_where, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
@@ -52,7 +61,14 @@ class UmbraVectorEnv(VectorEnv):
         self.reward_terms = Reward.of(reward)
         self.max_steps = int(round(max_seconds / DT))
         self.observer = observer_of(self.arena, patch, cell)
-        self.lean = lean()
+        mode = gym_mode()
+        self.lean = mode != "plain"
+        # The fused step (lean): every world through the compiled stages, the few that
+        # need Python through the batched step (compiled only: the reference has no
+        # kernels to fuse).
+        self._fused = FusedStep(self.observer, self.reward_terms.terms, self.max_steps, DT) \
+            if mode == "lean" and STEP == "compiled" else None
+        self._rejoin = Rejoin(self.observer) if self._fused is not None else None
         self.single_observation_space, self.single_action_space = self.observer.spaces(flat=self.lean)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batched(self.single_action_space, self.num_envs) if self.lean else \
@@ -78,9 +94,15 @@ class UmbraVectorEnv(VectorEnv):
     def step(self, actions):
         if self.batch is None:
             raise RuntimeError("call reset() before step()")
-        rows = checked_rows(actions, self.num_envs)
+        rows = sampled_rows(actions, self.num_envs)
+        if rows is None:
+            rows = checked_rows(actions, self.num_envs)
         before = self.batch
         stepping = ~self._autoreset
+        if self._fused is not None:
+            done = self._step_fused(before, rows, stepping)
+            if done is not None:
+                return done
         if self.lean and STEP == "compiled":   # the lamps it placed, for the observation
             after, lamps = step_batch_lights(before, rows, active=stepping)
         else:
@@ -95,9 +117,85 @@ class UmbraVectorEnv(VectorEnv):
         self._autoreset = terminated | truncated
         return obs, r, terminated, truncated, self._infos()
 
+    def _step_fused(self, before, rows, stepping):
+        """:meth:`step` through :meth:`umbra.game.rl.fused.FusedStep.step_some`, the
+        worlds it leaves through the batched step, the autoresets' rows written in; None
+        (nothing changed) where the whole batch needs the batched step (a lamp rule)."""
+        if (stepping & (before.status != PLAYING)).any():   # never: an end autoresets
+            return None
+        done = self._fused.step_some(before, rows, stepping)
+        if done is None:
+            return None
+        new, obs, r, terminated, truncated, left = done
+        reset = np.flatnonzero(self._autoreset)
+        fresh = [self._draw(i) for i in reset]
+        after = self._rejoin.finish(before, new, obs, (r, terminated, truncated), rows, left,
+                                  reset, fresh, self.reward_terms, self.max_steps)
+        self._fused.adopt(after)
+        self.batch = after
+        self._autoreset = terminated | truncated
+        return obs, r, terminated, truncated, self._infos()
+
     def _infos(self):
         b = self.batch
         ones = np.ones(self.num_envs, bool)
         status = _STATUS_NAMES[b.status]
         return {"world_seed": b.seed.copy(), "_world_seed": ones, "frame": b.frame.copy(),
                 "_frame": ones, "status": status, "_status": ones.copy()}
+
+
+def sampled_rows(actions, n: int):
+    """The (n, 5) input rows of a vector env's actions with a sample's own types (moves
+    (n, 2) float32 or float64, stances and uses (n,) integers) in one compiled loop
+    (:func:`umbra.game.rl.jit_step.action_rows_`; ~10 numpy calls otherwise), or None
+    for anything else or any bad value: :func:`umbra.game.rl.observe.checked_rows`
+    then checks and reports."""
+    if type(actions) is not dict or len(actions) != 3:
+        return None
+    move, stance, use = actions.get("move"), actions.get("stance"), actions.get("use")
+    if not (type(move) is np.ndarray and type(stance) is np.ndarray
+            and type(use) is np.ndarray and move.shape == (n, 2) and stance.shape == (n,)
+            and use.shape == (n,) and move.dtype in _FLOATS and stance.dtype in _INTS
+            and use.dtype in _INTS):
+        return None
+    out = np.empty((n, 5))
+    return out if action_rows_(move, stance, use, out) == 0 else None
+
+
+_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
+_INTS = (np.dtype(np.int64), np.dtype(np.int32))
+_GROUP_STEPS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def step_group(before, rows: np.ndarray, active: np.ndarray, reward: Reward, max_steps: int,
+               observer, fused: bool = True):
+    """``step_batch(before, rows, active=active)`` and its ``(reward, terminated,
+    truncated)`` (:func:`umbra.game.rl.observe.step_outcome`) for a group of worlds of one
+    arena (``Umbra-Procgen-v0``'s vector env steps a group per level, and observes them
+    after its resets): with ``fused``, through the fused step without its observation
+    and :class:`umbra.game.rl.rejoin.Rejoin` (the same bits, without the batched step's
+    glue for every group) unless an active world is not playing."""
+    playing = active & (before.status == PLAYING)
+    if not fused or STEP != "compiled" or not np.array_equal(playing, active):
+        after = step_batch(before, rows, active=active)
+        return (after,) + step_outcome(before, after, reward, DT, active, max_steps)
+    per = _GROUP_STEPS.get(observer)
+    if per is None:
+        per = _GROUP_STEPS[observer] = {}
+    key = (reward, int(max_steps))
+    if key not in per:
+        per[key] = (FusedStep(observer, reward.terms, max_steps, DT, observe=False),
+                    Rejoin(observer))
+    fs, rejoin = per[key]
+    done = fs.step_some(before, rows, playing)
+    if done is None:   # a lamp rule needs the batched step
+        after = step_batch(before, rows, active=active)
+        return (after,) + step_outcome(before, after, reward, DT, active, max_steps)
+    new, _, r, terminated, truncated, left = done
+    after = rejoin.finish(before, new, None, (r, terminated, truncated), rows, left, _NO_ROWS,
+                          [], reward, max_steps, keep=np.flatnonzero(~playing))
+    fs.adopt(after)
+    return after, r, terminated, truncated
+
+
+_NO_ROWS = np.zeros(0, np.int64)
