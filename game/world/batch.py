@@ -34,6 +34,10 @@ def pad_paths(p: np.ndarray, K: int) -> np.ndarray:
 class WorldBatch:
     """B worlds of one arena at one step each. Arrays have a leading axis B.
 
+    ``arena`` is the worlds' :class:`~umbra.game.world.arena.Arena`, or in a mixed batch
+    (worlds on different levels, :func:`umbra.game.world.update.new_mixed_batch`) a
+    :class:`umbra.game.world.compiled.stack.Mix`: the levels' tables and each world's.
+
     The fields are those of :class:`~umbra.game.world.state.World` with a batch axis
     (``guard_pos`` is (B, G, 2), ``exposure`` (B,), ``status`` (B,) int codes
     :data:`PLAYING`, :data:`CAUGHT`, :data:`ESCAPED`), except that guards' paths are
@@ -100,8 +104,9 @@ class WorldBatch:
         pts = self.path_pts[i]
         # World's fields set directly (no dataclass __init__): a world is built per step.
         w = object.__new__(World)
+        at = getattr(self.arena, "at", None)   # a mixed batch: world i's own level
         w.__dict__.update(
-            arena=self.arena, seed=int(self.seed[i]), frame=int(self.frame[i]),
+            arena=self.arena if at is None else at(i), seed=int(self.seed[i]), frame=int(self.frame[i]),
             time=float(self.time[i]), status=STATUSES[self.status[i]],
             player_pos=self.player_pos[i], player_vel=self.player_vel[i],
             player_stance=int(self.player_stance[i]), player_noise=bool(self.player_noise[i]),
@@ -229,12 +234,17 @@ class WorldBatch:
                 continue
             v = getattr(self, f.name)
             out[f.name] = tuple(v[i] for i in idx) if f.name == "rng_state" else v[idx]
+        if hasattr(self.arena, "take"):   # a mixed batch's Mix: the worlds' levels too
+            out["arena"] = self.arena.take(idx)
         return replace(self, **out)
 
     @classmethod
     def concat(cls, batches) -> "WorldBatch":
         """Worlds of several batches of one arena, in order."""
         batches = list(batches)
+        if any(hasattr(b.arena, "take") for b in batches):
+            raise ValueError("WorldBatch.concat: mixed batches (a Mix of levels) are not "
+                             "concatenated; build one with new_mixed_batch")
         K = max(b.path_pts.shape[2] for b in batches)
         out = {}
         for f in fields(cls):

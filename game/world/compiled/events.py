@@ -24,6 +24,13 @@ if TYPE_CHECKING:
     from umbra.game.world.batch import WorldBatch
 
 
+def arena_at(A, b: int):
+    """World ``b``'s arena: ``A`` itself, or its level when ``A`` is a mixed batch's
+    :class:`~umbra.game.world.compiled.stack.Mix` (which has ``at``)."""
+    at = getattr(A, "at", None)
+    return A if at is None else at(b)
+
+
 class Events:
     """Copy-on-write paths and lazily opened generators for the rare per-guard events."""
 
@@ -78,7 +85,6 @@ def path_ends(A, ev: Events, ended, state, pause, searching, target, pos, guard_
     one patrols again; a searching one stands and looks, walks to its target or wanders
     around it. Guards with a lamp to relight (``guard_lamp`` >= 0) are left to
     :func:`lamp_path_ends`. Returns new (state, pause, searching)."""
-    T = A.tuning
     state, pause, searching = state.copy(), pause.copy(), searching.copy()
     back = ended & (state == RETURNING)
     state[back] = PATROL
@@ -95,9 +101,10 @@ def path_ends(A, ev: Events, ended, state, pause, searching, target, pos, guard_
             # Walk to the target, or once there wander to a random spot around it.
             at_target = np.linalg.norm(target[b, g] - pos[b, g]) <= 0.75
             searching[b, g] |= at_target
-            spot = (target[b, g] + ev.rng(b).uniform(-1, 1, 2) * T.search_radius
+            Ab = arena_at(A, b)
+            spot = (target[b, g] + ev.rng(b).uniform(-1, 1, 2) * Ab.tuning.search_radius
                     if at_target else target[b, g])
-            p = A.paths.path(pos[b, g], spot)
+            p = Ab.paths.path(pos[b, g], spot)
             ev.set_path(b, g, p)
             if p is None or not len(p):
                 pause[b, g] = 0.5  # nowhere to go: look again before the next try
@@ -144,7 +151,7 @@ def new_paths(A, ev: Events, repath, pos, target, wp):
         n = ev.path_len[b, g]
         end = ev.path_pts[b, g, n - 1] if n else pos[b, g]
         if np.linalg.norm(end - target[b, g]) > REPATH_DIST or wp[b, g] >= n:
-            ev.set_path(b, g, A.paths.path(pos[b, g], target[b, g]))
+            ev.set_path(b, g, arena_at(A, b).paths.path(pos[b, g], target[b, g]))
             wp[b, g] = 0
     return wp
 
@@ -165,13 +172,23 @@ def _may_repath(ev: Events, repath, pos, target, wp) -> np.ndarray:
 
 def paths_back(A, ev: Events, give_up, pos, prog, wp):
     """Guards (``give_up`` (B, G)) whose search timed out walk back to the nearest point
-    of their route. Returns new (prog, wp)."""
-    near = A.routes.nearest_progress(pos)
-    back, _ = A.routes.pose(near)
+    of their route. Returns new (prog, wp). In a mixed batch each world's own level's
+    route, from its own row (as the world alone computes it)."""
+    mixed = getattr(A, "at", None) is not None
+    if not mixed:
+        near = A.routes.nearest_progress(pos)
+        back, _ = A.routes.pose(near)
     prog, wp = prog.copy(), wp.copy()
     for b, g in zip(*np.nonzero(give_up)):
-        prog[b, g] = near[b, g]
-        p = A.paths.path(pos[b, g], back[b, g])
-        ev.set_path(b, g, np.asarray([back[b, g]]) if p is None or not len(p) else p)
+        Ab = arena_at(A, b)
+        if mixed:
+            near_b = Ab.routes.nearest_progress(pos[b:b + 1])
+            back_b = Ab.routes.pose(near_b)[0][0, g]
+            near_b = near_b[0, g]
+        else:
+            near_b, back_b = near[b, g], back[b, g]
+        prog[b, g] = near_b
+        p = Ab.paths.path(pos[b, g], back_b)
+        ev.set_path(b, g, np.asarray([back_b]) if p is None or not len(p) else p)
         wp[b, g] = 0
     return prog, wp

@@ -24,6 +24,7 @@ import numpy as np
 
 from umbra.game.world.batch import PLAYING, WorldBatch, check_actions
 from umbra.game.world.compiled import lamps as lamp_kernels
+from umbra.game.world.compiled import mixed as mixed_kernels
 from umbra.game.world.compiled import move as move_kernels
 from umbra.game.world.compiled import sight as sight_kernels
 from umbra.game.world import lamps
@@ -31,6 +32,7 @@ from umbra.game.world.guards import SUSPICIOUS
 from umbra.game.world.player import input_rows
 from umbra.game.world.compiled.events import (
     Events, lamp_path_ends, new_paths, path_ends, paths_back)
+from umbra.game.world.compiled.stack import Mix
 from umbra.game.world.compiled.tables import Kernels, kernels_of
 from umbra.game.world.state import DT
 
@@ -95,13 +97,12 @@ def move(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.ndarray) -> 
     """Stage 1: the player moves (collision), guards walk by their state, and guards at
     the end of their path decide what next (:func:`~umbra.game.world.compiled.events.path_ends`)."""
     A = batch.arena
-    K = kernels_of(A)
-    cs = K.constants(dt)
+    K, cs = tables_of(A, dt)
     B, G = batch.guard_heading.shape
     inp = input_rows(inp)   # a stage called with rows of 4 (no use column)
     use = inp[:, lamps.USE_COLUMN] > 0.5
-    tables = lamps.lamp_tables_of(A)
-    if tables.has_switch:
+    tables = None if isinstance(A, Mix) else lamps.lamp_tables_of(A)   # a Mix has no switch
+    if tables is not None and tables.has_switch:
         on, abandoned, busy, switched, frozen, flags = lamp_kernels.use_switches(
             tables, A.tuning, batch.lamps_on, batch.lamps_abandoned, batch.guard_lamp,
             batch.player_pos, use, batch.player_use_held, batch.player_busy, dt, playing)
@@ -115,20 +116,25 @@ def move(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.ndarray) -> 
     ppos, pvel, stance, noise = E((B, 2)), E((B, 2)), E(B, np.int8), E(B, bool)
     gpos, heading, prog, timer = E((B, G, 2)), E((B, G)), E((B, G)), E((B, G))
     d_look, d_goal = E((B, G, 2)), E((B, G, 2))
-    move_kernels.advance(
-        playing, inp, batch.player_pos, batch.guard_pos, batch.guard_heading,
-        batch.guard_progress, batch.guard_state, batch.guard_timer, batch.guard_searching,
-        batch.guard_pause, batch.guard_target, batch.path_pts, batch.path_len, batch.guard_wp,
-        K.guard_speed, cs, K.lo, K.hi, K.walls, K.route,
-        ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal)
+    world = (playing, inp, batch.player_pos, batch.guard_pos, batch.guard_heading,
+             batch.guard_progress, batch.guard_state, batch.guard_timer, batch.guard_searching,
+             batch.guard_pause, batch.guard_target, batch.path_pts, batch.path_len,
+             batch.guard_wp)
+    out = (ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal)
+    if isinstance(A, Mix):
+        mixed_kernels.advance_mixed(A.runs, A.slots, cs, K.guard_speed, K.lo, K.hi, K.walls,
+                                    K.route, *world, *out)
+    else:
+        move_kernels.advance(*world, K.guard_speed, cs, K.lo, K.hi, K.walls, K.route, *out)
     # numpy's arctan2, on the same differences the reference takes it of.
     a_look = np.arctan2(d_look[..., 1], d_look[..., 0])
     a_goal = np.arctan2(d_goal[..., 1], d_goal[..., 0])
     pause, wp, ended = E((B, G)), E((B, G), np.int64), E((B, G), bool)
-    any_ended = move_kernels.walk(
-        playing, batch.guard_state, batch.guard_pause, batch.guard_wp, batch.path_pts,
-        batch.path_len, K.guard_speed, cs, d_look, a_look, d_goal, a_goal,
-        gpos, heading, pause, wp, ended)
+    world = (playing, batch.guard_state, batch.guard_pause, batch.guard_wp, batch.path_pts,
+             batch.path_len)
+    out = (d_look, a_look, d_goal, a_goal, gpos, heading, pause, wp, ended)
+    any_ended = mixed_kernels.walk_mixed(A.runs, A.slots, cs, K.guard_speed, *world, *out) \
+        if isinstance(A, Mix) else move_kernels.walk(*world, K.guard_speed, cs, *out)
     ev = Events(batch, batch.path_pts, batch.path_len)
     state, searching, guard_lamp = batch.guard_state, batch.guard_searching, batch.guard_lamp
     if any_ended:
@@ -143,9 +149,31 @@ def move(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.ndarray) -> 
                  searching, ev, on, abandoned, busy, use, switched, guard_lamp, flags)
 
 
-def _mesh_lights(K: Kernels, pend, points, apex, e):
+def tables_of(A, dt: float):
+    """The kernels' tables of a batch's arena (:class:`Kernels`) or mix (its
+    :class:`~umbra.game.world.compiled.stack.LevelStack`), and the constants for ``dt``."""
+    K = A.stack if isinstance(A, Mix) else kernels_of(A)
+    return K, K.constants(dt)
+
+
+def _by_level(A, wb):
+    """(kernels, selection of ``wb``) per level of the worlds ``wb``: one arena's
+    :class:`Kernels` and everything, or a mix's levels one by one."""
+    if not isinstance(A, Mix):
+        return [(kernels_of(A), slice(None))]
+    lv = A.lv[wb]
+    return [(kernels_of(A.stack.arenas[k]), lv == k) for k in np.unique(lv)]
+
+
+def _mesh_lights(A, pend, points, apex, e):
     """Zero the point-light pairs ``pend`` marks whose segment a mesh blocks."""
-    wb, lk, pk = np.nonzero(pend)
+    for K, sel in _by_level(A, np.nonzero(pend)[0]):
+        _mesh_lights_of(K, [v[sel] for v in np.nonzero(pend)], points, apex, e)
+
+
+def _mesh_lights_of(K: Kernels, pairs, points, apex, e):
+    """:func:`_mesh_lights` for the ``pairs`` (world, light, point indices) of one level."""
+    wb, lk, pk = pairs
     Lm = K.n_lamps
     pos = np.empty((len(apex), Lm + apex.shape[1], 3))
     pos[:, :Lm], pos[:, Lm:] = K.lamps[0], apex
@@ -158,33 +186,48 @@ def lights(batch: WorldBatch, moved: Moved, time: np.ndarray, dt: float,
     """Stage 2: sweeps ramp towards their state's amplitude, the guards' lamps are
     placed at the new poses, and every light is evaluated (occluded by boxes, other
     guards' bodies and meshes) at the player's sample points at ``time`` (B,)."""
-    K = kernels_of(batch.arena)
-    cs = K.constants(dt)
+    A = batch.arena
+    K, cs = tables_of(A, dt)
     B, G = batch.guard_heading.shape
     L = K.n_lamps + G
     sweep, yaw, apex, axis = E((B, G)), E((B, G)), E((B, G, 3)), E((B, G, 3))
     # The pending-mesh mask is read for every world (np.nonzero): zeros where a world
     # does not play, or garbage would send uninitialised segments to the mesh test.
     points, e, pend = E((B, 3, 3)), E((B, L, 3)), np.zeros((B, L, 3), bool)
-    args = (playing, time, moved.guard_state, batch.guard_sweep, moved.guard_pos,
-            moved.guard_heading, moved.player_pos, moved.player_stance, cs, K.guards, K.lamps,
-            K.cones, K.boxes, K.solids, K.body_lo, K.body_hi)
+    world = (playing, time, moved.guard_state, batch.guard_sweep, moved.guard_pos,
+             moved.guard_heading, moved.player_pos, moved.player_stance)
+    out = (sweep, yaw, apex, axis, points, e, pend)
+    tabs = (K.guards, K.lamps, K.cones, K.boxes, K.solids)
     # Culled (tables.CULL): far lights skipped, far guards' lamps left unplaced (NaN).
-    any_pend = sight_kernels.light_culled(*args, K.culling, sweep, yaw, apex, axis, points,
-                                          e, pend) if K.cull else \
-        sight_kernels.light(*args, sweep, yaw, apex, axis, points, e, pend)
+    if isinstance(A, Mix):
+        any_pend = mixed_kernels.light_mixed(A.runs, A.slots, K.cull, cs, *tabs, K.culling,
+                                             K.body_lo, K.body_hi, *world, *out)
+    elif K.cull:
+        any_pend = sight_kernels.light_culled(*world, cs, *tabs, K.body_lo, K.body_hi,
+                                              K.culling, *out)
+    else:
+        any_pend = sight_kernels.light(*world, cs, *tabs, K.body_lo, K.body_hi, *out)
     if any_pend:
-        _mesh_lights(K, pend, points, apex, e)
+        _mesh_lights(A, pend, points, apex, e)
     if moved.lamp_flags[2]:   # a lamp that is off adds nothing (the reference leaves it out)
         lamp_kernels.darken(moved.lamps_on, e)
     ept, exposure = E((B, 3)), E(B)
-    sight_kernels.expose(playing, e, cs, ept, exposure)
+    if isinstance(A, Mix):
+        mixed_kernels.expose_mixed(A.runs, A.slots, cs, playing, e, ept, exposure)
+    else:
+        sight_kernels.expose(playing, e, cs, ept, exposure)
     return Lit(sweep, yaw, apex, axis, points, ept, exposure)
 
 
-def _mesh_sight(K: Kernels, pend, gpos, points, los):
+def _mesh_sight(A, pend, gpos, points, los):
     """Clear lines of sight ``pend`` marks that a mesh blocks."""
-    wb, gk, pk = np.nonzero(pend)
+    for K, sel in _by_level(A, np.nonzero(pend)[0]):
+        _mesh_sight_of(K, [v[sel] for v in np.nonzero(pend)], gpos, points, los)
+
+
+def _mesh_sight_of(K: Kernels, pairs, gpos, points, los):
+    """:func:`_mesh_sight` for the ``pairs`` (world, guard, point indices) of one level."""
+    wb, gk, pk = pairs
     eyes = np.empty((len(wb), 3))
     eyes[:, 0], eyes[:, 1], eyes[:, 2] = gpos[wb, gk, 0], K.eye_h, gpos[wb, gk, 1]
     blk = K.occluders.mesh_blocks(eyes, points[wb, pk])
@@ -195,20 +238,27 @@ def perceive(batch: WorldBatch, moved: Moved, lit: Lit, dt: float, playing: np.n
     """Stage 3: which guards see (view cone, range, light, line of sight) or touch the
     player, their meters (filled, or drained unless suspicious at the step's start),
     and who hears a sprint (the meter jumps to ``suspicious_at``)."""
-    K = kernels_of(batch.arena)
-    cs = K.constants(dt)
+    A = batch.arena
+    K, cs = tables_of(A, dt)
     B, G = batch.guard_heading.shape
     gpos = moved.guard_pos
     want, los, close_d = E((B, G, 3), bool), E((B, G, 3), bool), E((B, G), bool)
     pend = np.zeros((B, G, 3), bool)
-    if sight_kernels.look(playing, gpos, moved.player_pos, lit.points, lit.point_exposure,
-                          lit.apex, lit.axis, K.cos_view, cs, K.boxes, K.body_lo, K.body_hi,
-                          want, los, close_d, pend):
-        _mesh_sight(K, pend, gpos, lit.points, los)
+    world = (playing, gpos, moved.player_pos, lit.points, lit.point_exposure, lit.apex,
+             lit.axis)
+    out = (want, los, close_d, pend)
+    if mixed_kernels.look_mixed(A.runs, A.slots, cs, K.cos_view, K.boxes, K.body_lo,
+                                K.body_hi, *world, *out) if isinstance(A, Mix) else \
+            sight_kernels.look(*world, K.cos_view, cs, K.boxes, K.body_lo, K.body_hi, *out):
+        _mesh_sight(A, pend, gpos, lit.points, los)
     sees, heard, meter = E((B, G), bool), E((B, G), bool), E((B, G))
-    sight_kernels.sense(playing, batch.guard_state, batch.guard_meter, gpos, moved.player_pos,
-                        lit.points, lit.point_exposure, want, los, close_d, moved.player_stance,
-                        moved.player_noise, K.visibility, cs, sees, heard, meter)
+    world = (playing, batch.guard_state, batch.guard_meter, gpos, moved.player_pos,
+             lit.points, lit.point_exposure, want, los, close_d, moved.player_stance,
+             moved.player_noise)
+    if isinstance(A, Mix):
+        mixed_kernels.sense_mixed(A.runs, A.slots, cs, K.visibility, *world, sees, heard, meter)
+    else:
+        sight_kernels.sense(*world, K.visibility, cs, sees, heard, meter)
     if moved.lamp_flags[1] and G:   # a switch is heard like a sprint
         heard_sw = lamp_kernels.heard_switch(gpos, moved.player_pos,
                                              moved.player_switched & playing,
@@ -223,8 +273,7 @@ def events(batch: WorldBatch, moved: Moved, lit: Lit, sensed: Sensed, time: np.n
     """Stage 4: state changes (suspicion, new search paths, giving up, the alarm) and
     each world's status; returns the next batch (worlds not playing are unchanged)."""
     A = batch.arena
-    K = kernels_of(A)
-    cs = K.constants(dt)
+    K, cs = tables_of(A, dt)
     B, G = batch.guard_heading.shape
     # The kernel updates these in place: copies, so that the stages' outputs stay as
     # they were left (the stage tests read them after this one).
@@ -237,10 +286,12 @@ def events(batch: WorldBatch, moved: Moved, lit: Lit, sensed: Sensed, time: np.n
     Z = np.zeros
     status, becomes, repath, give_up = E(B, np.int8), Z((B, G), bool), Z((B, G), bool), \
         Z((B, G), bool)
-    any_b, any_r, any_g = sight_kernels.decide(
-        playing, moved.guard_state, moved.player_pos, sensed.guard_sees, sensed.guard_heard,
-        sensed.guard_meter, target, timer, searching, pause, wp, K.exit_lo, K.exit_hi, cs,
-        new_state, status, becomes, repath, give_up)
+    world = (playing, moved.guard_state, moved.player_pos, sensed.guard_sees,
+             sensed.guard_heard, sensed.guard_meter, target, timer, searching, pause, wp)
+    out = (new_state, status, becomes, repath, give_up)
+    any_b, any_r, any_g = mixed_kernels.decide_mixed(
+        A.runs, A.slots, cs, K.exit_lo, K.exit_hi, *world, *out) if isinstance(A, Mix) else \
+        sight_kernels.decide(*world, K.exit_lo, K.exit_hi, cs, *out)
     if any_b:
         ev.clear(becomes)
     if any_r:
@@ -362,10 +413,15 @@ def step_batch_lights(batch: WorldBatch, inputs=None, dt: float = DT, active=Non
     lit = lights(batch, moved, time, dt, playing)
     sensed = perceive(batch, moved, lit, dt, playing)
     after = events(batch, moved, lit, sensed, time, dt, playing)
-    K = kernels_of(batch.arena)
+    A = batch.arena
+    K, cs = tables_of(A, DT)
     if every_lamp and K.cull:   # far guards' lamps were culled (NaN); an observation reads all
-        sight_kernels.place_rest(playing, moved.guard_pos, moved.guard_heading, lit.guard_yaw,
-                                 K.constants(DT), K.guards, K.solids, lit.apex, lit.axis)
+        world = (playing, moved.guard_pos, moved.guard_heading, lit.guard_yaw)
+        if isinstance(A, Mix):
+            mixed_kernels.place_rest_mixed(A.runs, A.slots, cs, K.guards, K.solids, *world,
+                                           lit.apex, lit.axis)
+        else:
+            sight_kernels.place_rest(*world, cs, K.guards, K.solids, lit.apex, lit.axis)
     return after, (playing, lit.apex, lit.axis)
 
 

@@ -1,5 +1,6 @@
 """:func:`warm_up`: compile (first start) or load from numba's disk cache (later starts)
-every kernel of the compiled step, reporting progress, before anything steps a world.
+every kernel of the compiled step, reporting progress, before anything steps a world
+(:func:`warm_up_mixed`: the drivers of batches of many levels).
 
 A fresh install compiles for about 15 s on the first step; the window calls this in a
 background thread while it draws a loading line (:mod:`umbra.game.view.session`), so
@@ -104,4 +105,24 @@ def warm_up(progress: Callable[[int, int, str], None] | None = None, arena=None)
     arena.paths.path(start, np.asarray(arena.level.guards[0].patrol[0], float)
                      if arena.level.guards else start + 1.0)
     report(n, n, "ready")
+    return time.perf_counter() - t0
+
+
+def warm_up_mixed(arena=None) -> float:
+    """Compile or load the mixed batch's drivers (:mod:`umbra.game.world.compiled.mixed`)
+    and its typed lists by stepping two worlds in two slots of ``arena`` (default the
+    built-in level) once. Apart from :func:`warm_up`: only mixed batches
+    (``Umbra-Procgen-v0``'s vector env) need them, and loading the typed lists' code
+    costs most of a second that the window's start has no use for. Returns seconds."""
+    from umbra.game.level import load_level_text
+    from umbra.game.world.arena import Arena
+    from umbra.game.world.compiled.stack import LevelStack
+    from umbra.game.world.compiled.step import step_batch_lights
+    from umbra.game.world.update import new_mixed_batch
+
+    t0 = time.perf_counter()
+    if arena is None:
+        arena = Arena.from_level(load_level_text(WARM_LEVEL, "warm-up.toml"))
+    mixed = new_mixed_batch(LevelStack(arena, 2), [0, 1], [0, 1])
+    step_batch_lights(mixed, np.array([[1.0, 0.0, 0.0, 1.0, 0.0]] * 2))
     return time.perf_counter() - t0

@@ -1,0 +1,155 @@
+"""Compiled drivers of the step's kernels for a batch whose worlds play different levels.
+
+A mixed batch (:class:`umbra.game.world.levelstack.Mix`) keeps its levels' tables in a
+:class:`~umbra.game.world.levelstack.LevelStack`: one slot per level, the tables that
+have a level's own shapes (walls, routes, grids, lamps) in typed lists indexed by slot,
+the fixed-shape ones (constants, guard speeds, bounds, exits, view cones) in arrays with
+a leading slot axis. The batch's worlds fall in runs of consecutive worlds on one level
+(``runs`` (R + 1,) the first world of each run and the end, ``slots`` (R,) each run's
+slot); each driver here calls the one-level kernel of
+:mod:`umbra.game.world.compiled.move` / :mod:`~umbra.game.world.compiled.sight` on each
+run's rows (views) with that run's tables. So a world's numbers are the one-level
+kernel's, from its own rows and its own level's tables: the same bits as the world
+stepped alone (``tests/test_mixed_batch.py``), and no rule is written twice.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+from numba.typed import List
+
+from umbra.game.world.compiled.common import JIT
+from umbra.game.world.compiled.move import advance, walk
+from umbra.game.world.compiled.sight import (decide, expose, light, light_culled, look,
+                                             place_rest, sense)
+
+
+@njit(**JIT)
+def advance_mixed(runs, slots, cs, speed, lo, hi, walls, route,
+                  playing, inp, ppos0, gpos0, heading0, prog0, state, timer0, searching,
+                  pause0, target, path_pts, path_len, wp,
+                  ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal):
+    """:func:`umbra.game.world.compiled.move.advance` run by run."""
+    for r in range(len(slots)):
+        s, e, k = runs[r], runs[r + 1], slots[r]
+        advance(playing[s:e], inp[s:e], ppos0[s:e], gpos0[s:e], heading0[s:e], prog0[s:e],
+                state[s:e], timer0[s:e], searching[s:e], pause0[s:e], target[s:e],
+                path_pts[s:e], path_len[s:e], wp[s:e], speed[k], cs[k:k + 1], lo[k], hi[k],
+                walls[k], route[k], ppos[s:e], pvel[s:e], stance[s:e], noise[s:e], gpos[s:e],
+                heading[s:e], prog[s:e], timer[s:e], d_look[s:e], d_goal[s:e])
+
+
+@njit(**JIT)
+def walk_mixed(runs, slots, cs, speed, playing, state, pause0, wp0, path_pts, path_len,
+               d_look, a_look, d_goal, a_goal, gpos, heading, pause, wp, ended):
+    """:func:`umbra.game.world.compiled.move.walk` run by run."""
+    any_ended = False
+    for r in range(len(slots)):
+        s, e, k = runs[r], runs[r + 1], slots[r]
+        if walk(playing[s:e], state[s:e], pause0[s:e], wp0[s:e], path_pts[s:e],
+                path_len[s:e], speed[k], cs[k:k + 1], d_look[s:e], a_look[s:e], d_goal[s:e],
+                a_goal[s:e], gpos[s:e], heading[s:e], pause[s:e], wp[s:e], ended[s:e]):
+            any_ended = True
+    return any_ended
+
+
+@njit(**JIT)
+def light_mixed(runs, slots, cull, cs, guards, lamps, cones, boxes, solids, culling,
+                body_lo, body_hi, playing, time, state, sweep0, gpos, heading, ppos, stance,
+                sweep, yaw, apex, axis, points, e, pend):
+    """:func:`umbra.game.world.compiled.sight.light_culled` (``cull``) or
+    :func:`~umbra.game.world.compiled.sight.light` run by run."""
+    any_pend = False
+    for r in range(len(slots)):
+        s, t, k = runs[r], runs[r + 1], slots[r]
+        if cull:
+            p = light_culled(playing[s:t], time[s:t], state[s:t], sweep0[s:t], gpos[s:t],
+                             heading[s:t], ppos[s:t], stance[s:t], cs[k:k + 1], guards[k],
+                             lamps[k], cones[k], boxes[k], solids[k], body_lo, body_hi,
+                             culling[k], sweep[s:t], yaw[s:t], apex[s:t], axis[s:t],
+                             points[s:t], e[s:t], pend[s:t])
+        else:
+            p = light(playing[s:t], time[s:t], state[s:t], sweep0[s:t], gpos[s:t],
+                      heading[s:t], ppos[s:t], stance[s:t], cs[k:k + 1], guards[k], lamps[k],
+                      cones[k], boxes[k], solids[k], body_lo, body_hi, sweep[s:t], yaw[s:t],
+                      apex[s:t], axis[s:t], points[s:t], e[s:t], pend[s:t])
+        any_pend = any_pend or p
+    return any_pend
+
+
+@njit(**JIT)
+def place_rest_mixed(runs, slots, cs, guards, solids, look_, gpos, heading, yaw, apex, axis):
+    """:func:`umbra.game.world.compiled.sight.place_rest` run by run."""
+    for r in range(len(slots)):
+        s, e, k = runs[r], runs[r + 1], slots[r]
+        place_rest(look_[s:e], gpos[s:e], heading[s:e], yaw[s:e], cs[k:k + 1], guards[k],
+                   solids[k], apex[s:e], axis[s:e])
+
+
+@njit(**JIT)
+def expose_mixed(runs, slots, cs, playing, e, ept, exposure):
+    """:func:`umbra.game.world.compiled.sight.expose` run by run."""
+    for r in range(len(slots)):
+        s, t, k = runs[r], runs[r + 1], slots[r]
+        expose(playing[s:t], e[s:t], cs[k:k + 1], ept[s:t], exposure[s:t])
+
+
+@njit(**JIT)
+def look_mixed(runs, slots, cs, cos_view, boxes, body_lo, body_hi, playing, gpos, ppos,
+               points, ept, apex, axis, want, los, close_d, pend):
+    """:func:`umbra.game.world.compiled.sight.look` run by run."""
+    any_pend = False
+    for r in range(len(slots)):
+        s, e, k = runs[r], runs[r + 1], slots[r]
+        if look(playing[s:e], gpos[s:e], ppos[s:e], points[s:e], ept[s:e], apex[s:e],
+                axis[s:e], cos_view[k], cs[k:k + 1], boxes[k], body_lo, body_hi, want[s:e],
+                los[s:e], close_d[s:e], pend[s:e]):
+            any_pend = True
+    return any_pend
+
+
+@njit(**JIT)
+def sense_mixed(runs, slots, cs, visibility, playing, state0, meter0, gpos, ppos, points,
+                ept, want, los, close_d, stance, noise, sees, heard, meter):
+    """:func:`umbra.game.world.compiled.sight.sense` run by run."""
+    for r in range(len(slots)):
+        s, e, k = runs[r], runs[r + 1], slots[r]
+        sense(playing[s:e], state0[s:e], meter0[s:e], gpos[s:e], ppos[s:e], points[s:e],
+              ept[s:e], want[s:e], los[s:e], close_d[s:e], stance[s:e], noise[s:e],
+              visibility[k], cs[k:k + 1], sees[s:e], heard[s:e], meter[s:e])
+
+
+@njit(**JIT)
+def decide_mixed(runs, slots, cs, exit_lo, exit_hi, playing, state, ppos, sees, heard, meter,
+                 target, timer, searching, pause, wp, new_state, status, becomes, repath,
+                 give_up):
+    """:func:`umbra.game.world.compiled.sight.decide` run by run."""
+    any_b = any_r = any_g = False
+    for r in range(len(slots)):
+        s, e, k = runs[r], runs[r + 1], slots[r]
+        b, p, g = decide(playing[s:e], state[s:e], ppos[s:e], sees[s:e], heard[s:e],
+                         meter[s:e], target[s:e], timer[s:e], searching[s:e], pause[s:e],
+                         wp[s:e], exit_lo[k], exit_hi[k], cs[k:k + 1], new_state[s:e],
+                         status[s:e], becomes[s:e], repath[s:e], give_up[s:e])
+        any_b, any_r, any_g = any_b or b, any_r or p, any_g or g
+    return any_b, any_r, any_g
+
+
+@njit(**JIT)
+def new_list(item):
+    """A typed list holding ``item`` (compiled once per item type, then cached)."""
+    out = List()
+    out.append(item)
+    return out
+
+
+@njit(**JIT)
+def append(lst, item):
+    """Append ``item`` to the typed list ``lst``."""
+    lst.append(item)
+
+
+@njit(**JIT)
+def put(lst, i, item):
+    """``lst[i] = item`` in the typed list ``lst``."""
+    lst[i] = item

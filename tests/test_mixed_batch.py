@@ -1,0 +1,129 @@
+"""A batch of worlds on different generated levels steps as each world alone, bit for bit."""
+
+import numpy as np
+import pytest
+
+from umbra.game.rl.levels import generated_arena
+from umbra.game.world.batch import PLAYING, WorldBatch
+from umbra.game.world.compiled import step as compiled
+from umbra.game.world.compiled.stack import LevelStack, Mix
+from umbra.game.world.state import DT
+from umbra.game.world.update import new_batch, new_mixed_batch, reset_mixed, step_batch
+
+LEVEL_SEEDS = (1, 2, 3, 4)
+
+
+@pytest.fixture(scope="module")
+def arenas():
+    return [generated_arena("easy", s) for s in LEVEL_SEEDS]
+
+
+@pytest.fixture(scope="module")
+def stack(arenas):
+    st = LevelStack(arenas[0], len(arenas) + 1)
+    for k, a in enumerate(arenas):
+        st.put(k, a)
+    return st
+
+
+def differing(mixed: WorldBatch, alone: list) -> list:
+    """(world, field) pairs where world i of ``mixed`` differs from ``alone[i]`` (B = 1)."""
+    bad = []
+    for i, a in enumerate(alone):
+        for name, v in a.__dict__.items():
+            if name == "arena":
+                continue
+            w = getattr(mixed, name)
+            if name == "rng_state":
+                same = w[i] == v[0]
+            elif name == "path_pts":   # padded to each batch's own width: the used points
+                n = a.path_len[0]
+                same = all(np.array_equal(w[i, g, :n[g]], v[0, g, :n[g]]) for g in range(len(n)))
+            else:
+                same = w[i].dtype == v[0].dtype and w[i].tobytes() == v[0].tobytes()
+            if not same:
+                bad.append((i, name))
+    return bad
+
+
+def actions(rng, B):
+    a = rng.uniform(-1.0, 1.0, (B, 5))
+    a[:, 2:] = rng.random((B, 3)) < np.array([0.3, 0.2, 0.0])
+    return a
+
+
+def test_fresh_mixed_batch_equals_each_world_made_alone(arenas, stack):
+    slots, seeds = [0, 0, 1, 2, 3, 1], [5, 6, 7, 8, 9, 10]
+    mixed = new_mixed_batch(stack, slots, seeds)
+    assert isinstance(mixed.arena, Mix)
+    assert differing(mixed, [new_batch(arenas[s], [d]) for s, d in zip(slots, seeds)]) == []
+    assert mixed.world(2).arena is arenas[1]
+
+
+def test_mixed_batch_steps_and_resets_as_each_world_alone(arenas, stack):
+    """Random actions over 800 steps with finished worlds reset onto other levels: every
+    world equals the same world stepped alone on its level after every step, and the
+    run had guards searching (the path events); a world is reset when it ends and after
+    300 steps, as a time limit would."""
+    rng = np.random.default_rng(1)
+    slots, seeds = [0, 1, 1, 2, 3, 3, 0, 2], list(range(20, 28))
+    mixed = new_mixed_batch(stack, slots, seeds)
+    alone = [new_batch(arenas[s], [d]) for s, d in zip(slots, seeds)]
+    searched = resets = 0
+    for t in range(800):
+        act = actions(rng, len(alone))
+        mixed = step_batch(mixed, act)
+        alone = [step_batch(a, act[i:i + 1]) for i, a in enumerate(alone)]
+        assert differing(mixed, alone) == [], f"step {t}"
+        searched += int((mixed.guard_state != 0).sum())
+        over = (mixed.status != PLAYING) | ((t + 37 * np.arange(len(alone))) % 300 == 299)
+        done = np.flatnonzero(over)
+        if len(done):
+            resets += len(done)
+            new_slots = rng.integers(0, len(arenas), len(done))
+            new_seeds = [int(v) for v in rng.integers(0, 1000, len(done))]
+            mixed = reset_mixed(mixed, over, new_slots, new_seeds)
+            for i, s, d in zip(done, new_slots, new_seeds):
+                alone[i] = new_batch(arenas[s], [d])
+            assert differing(mixed, alone) == []
+    assert searched > 0 and resets > 0
+
+
+def test_each_stage_of_a_mixed_batch_equals_the_world_alone(arenas, stack):
+    rng = np.random.default_rng(5)
+    slots = [3, 0, 2, 1]
+    mixed = new_mixed_batch(stack, slots, [1, 2, 3, 4])
+    alone = [new_batch(arenas[s], [d]) for s, d in zip(slots, [1, 2, 3, 4])]
+    for _ in range(30):
+        act = actions(rng, 4)
+        mixed = step_batch(mixed, act)
+        alone = [step_batch(a, act[i:i + 1]) for i, a in enumerate(alone)]
+    act = actions(rng, 4)
+    playing, time = np.ones(4, bool), mixed.time + DT
+    mv = compiled.move(mixed, act, DT, playing)
+    lt = compiled.lights(mixed, mv, time, DT, playing)
+    sn = compiled.perceive(mixed, mv, lt, DT, playing)
+    for i, a in enumerate(alone):
+        one = np.ones(1, bool)
+        m1 = compiled.move(a, act[i:i + 1], DT, one)
+        l1 = compiled.lights(a, m1, a.time + DT, DT, one)
+        s1 = compiled.perceive(a, m1, l1, DT, one)
+        for got, want in ((mv, m1), (lt, l1), (sn, s1)):
+            for name, v in want.__dict__.items():
+                if isinstance(v, np.ndarray):
+                    assert getattr(got, name)[i].tobytes() == v[0].tobytes(), name
+
+
+def test_a_level_stack_rejects_a_level_with_other_counts(arenas):
+    other = generated_arena("normal", 1)
+    st = LevelStack(arenas[0], 2)
+    with pytest.raises(ValueError, match="guards"):
+        st.put(1, other)
+
+
+def test_a_mixed_batch_is_not_concatenated(stack):
+    mixed = new_mixed_batch(stack, [0, 1], [1, 2])
+    with pytest.raises(ValueError, match="mixed"):
+        WorldBatch.concat([mixed, mixed])
+    part = mixed.take(np.array([1]))
+    assert part.arena.lv.tolist() == [1]
