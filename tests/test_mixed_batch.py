@@ -127,3 +127,32 @@ def test_a_mixed_batch_is_not_concatenated(stack):
         WorldBatch.concat([mixed, mixed])
     part = mixed.take(np.array([1]))
     assert part.arena.lv.tolist() == [1]
+
+
+def test_mixed_observations_and_rewards_equal_each_worlds_own_observer(arenas, stack):
+    from umbra.game.rl.observe import MixedObserver, Reward, observer_of
+    from umbra.game.world.compiled.step import step_batch_lights
+
+    slots, seeds = [0, 2, 2, 1, 3], [1, 2, 3, 4, 5]
+    mixed = new_mixed_batch(stack, slots, seeds)
+    alone = [new_batch(arenas[s], [d]) for s, d in zip(slots, seeds)]
+    mo = MixedObserver(stack)
+    got = mo.observe(mixed)
+    for i, a in enumerate(alone):
+        want = observer_of(arenas[slots[i]]).observe(a)
+        assert all(got[k][i].tobytes() == want[k][0].tobytes() for k in want)
+    rng = np.random.default_rng(0)
+    for t in range(40):
+        act = actions(rng, len(alone))
+        after, lamps = step_batch_lights(mixed, act)
+        res = mo.step(mixed, after, Reward(), DT, np.ones(len(alone), bool), 30, lamps)
+        for i, a in enumerate(alone):
+            a2, lamps1 = step_batch_lights(a, act[i:i + 1])
+            want = observer_of(arenas[slots[i]]).step(a, a2, Reward(), DT, np.ones(1, bool),
+                                                      30, lamps1)
+            for k in want[0]:
+                assert res[0][k][i].tobytes() == want[0][k][0].tobytes(), (t, k)
+            assert [res[j][i] for j in (1, 2, 3)] == [want[j][0] for j in (1, 2, 3)]
+            alone[i] = a2
+        mixed = after
+    assert res[3].all()   # truncated at 30 frames: the end rules ran per world

@@ -219,3 +219,26 @@ def finish(before_status, after_status, exposure, frame, stepped, max_steps, ter
         r[b] = v if live else 0.0
         terminated[b] = stepped[b] and after_status[b] != PLAYING
         truncated[b] = stepped[b] and not terminated[b] and frame[b] >= max_steps
+
+
+@njit(**JIT)
+def observe_mixed(runs, slots, statics, ppos, pvel, gpos, heading, state, meter, yaw, stance,
+                  exposure, lamps_on, lit, apex, axis, score, before_status, after_status,
+                  frame, stepped, max_steps, terms, dt, player, grows, patch, stance_o,
+                  expo_o, exit_o, lamps_o, r, terminated, truncated):
+    """:func:`observe_all` for a batch of worlds on different levels, run by run
+    (``runs`` (R + 1,) and ``slots`` (R,) as :mod:`umbra.game.world.compiled.mixed`
+    takes them; ``statics``: a typed list of each slot's 18 static arguments)."""
+    for q in range(len(slots)):
+        s, e = runs[q], runs[q + 1]
+        st = stepped[s:e] if score else stepped
+        (alert_at, lo, cell, shape, half, light_h, occ, light, cs, guards, cones, solids,
+         n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light) = statics[slots[q]]
+        observe_all(ppos[s:e], pvel[s:e], gpos[s:e], heading[s:e], state[s:e], meter[s:e],
+                    yaw[s:e], stance[s:e], exposure[s:e], lamps_on[s:e], alert_at, lo, cell,
+                    shape, half, light_h, occ, light, cs, guards, cones, solids, n_lamps,
+                    exit_c, switch_xz, has_switch, switch_lamps, lamp_light,
+                    lit[s:e], apex[s:e], axis[s:e], score, before_status[s:e],
+                    after_status[s:e], frame[s:e], st, max_steps, terms, dt, player[s:e], grows[s:e], patch[s:e],
+                    stance_o[s:e], expo_o[s:e], exit_o[s:e], lamps_o[s:e], r[s:e],
+                    terminated[s:e], truncated[s:e])

@@ -157,15 +157,8 @@ class Observer:
              lamps=None):
         from umbra.game.rl.jit_observe import observe_all
 
-        B, G, N, L = len(b), self.arena.n_guards, self.patch, len(self.has_switch)
-        if lamps is None:
-            lamps = (np.zeros(B, bool), np.empty((B, G, 3)), np.empty((B, G, 3)))
-        obs = {"player": np.empty((B, 4), np.float32), "stance": np.empty(B, np.int64),
-               "exposure": np.empty((B, 1), np.float32),
-               "guards": np.empty((B, G, 6), np.float32),
-               "patch": np.empty((B, 2, N, N), np.float32),
-               "exit": np.empty((B, 2), np.float32), "lamps": np.empty((B, L, 3), np.float32)}
-        r, term, trunc = np.empty(B), np.empty(B, bool), np.empty(B, bool)
+        obs, r, term, trunc, lamps = buffers(len(b), self.arena.n_guards, self.patch,
+                                             len(self.has_switch), lamps)
         score = before is not None
         observe_all(b.player_pos, b.player_vel, b.guard_pos, b.guard_heading, b.guard_state,
                     b.guard_meter, b.guard_yaw, b.player_stance, b.exposure, b.lamps_on,
@@ -230,6 +223,84 @@ class Observer:
         act = (FlatDict if flat else spaces.Dict)({"move": spaces.Box(-1.0, 1.0, (2,), f32), "stance": spaces.Discrete(3),
                            "use": spaces.Discrete(2)})
         return obs, act
+
+
+def buffers(B: int, G: int, N: int, L: int, lamps=None):
+    """The observation kernel's outputs for B worlds (the observation dict, reward,
+    terminated, truncated) and ``lamps`` (None: no world's lamps placed yet)."""
+    if lamps is None:
+        lamps = (np.zeros(B, bool), np.empty((B, G, 3)), np.empty((B, G, 3)))
+    obs = {"player": np.empty((B, 4), np.float32), "stance": np.empty(B, np.int64),
+           "exposure": np.empty((B, 1), np.float32),
+           "guards": np.empty((B, G, 6), np.float32),
+           "patch": np.empty((B, 2, N, N), np.float32),
+           "exit": np.empty((B, 2), np.float32), "lamps": np.empty((B, L, 3), np.float32)}
+    return obs, np.empty(B), np.empty(B, bool), np.empty(B, bool), lamps
+
+
+class MixedObserver:
+    """:class:`Observer` for mixed batches (worlds on the levels of one
+    :class:`~umbra.game.world.compiled.stack.LevelStack`): each slot's observer's static
+    tables in a typed list, one kernel call for every world
+    (:func:`umbra.game.rl.jit_observe.observe_mixed`), each world's numbers its own
+    level's :class:`Observer`'s. A slot whose level changed is picked up at the next
+    call. :meth:`spaces` are the stack's first level's (every level has the same)."""
+
+    def __init__(self, stack, patch: int = 9, cell: float = 0.5):
+        from umbra.game.world.compiled import mixed
+        from umbra.game.world.compiled.stack import writable
+
+        self.stack, self.patch, self.cell = stack, int(patch), float(cell)
+        first = observer_of(stack.first, patch, cell)
+        self.first, self.n_lamps = first, len(first.has_switch)
+        item = writable(first.static())
+        self.statics = mixed.new_list(item)
+        for _ in range(1, stack.capacity):
+            mixed.append(self.statics, item)
+        self._arenas = [stack.first] * stack.capacity
+
+    def spaces(self, flat: bool = True):
+        """The first level's :meth:`Observer.spaces`."""
+        return self.first.spaces(flat)
+
+    def _sync(self, slots) -> None:
+        """Bring the slots ``slots`` up to the stack's levels."""
+        from umbra.game.world.compiled import mixed
+        from umbra.game.world.compiled.stack import writable
+
+        arenas = self.stack.arenas
+        for k in slots.tolist():
+            if self._arenas[k] is not arenas[k]:
+                ob = observer_of(arenas[k], self.patch, self.cell)
+                mixed.put(self.statics, k, writable(ob.static()))
+                self._arenas[k] = arenas[k]
+
+    def observe(self, b: WorldBatch) -> dict:
+        """Observations of every world of the mixed batch ``b``."""
+        return self._run(b, None, None, None, 0)[0]
+
+    def step(self, before: WorldBatch, after: WorldBatch, cfg: Reward, dt: float, stepped,
+             max_steps: int, lamps=None):
+        """:meth:`Observer.step` for mixed batches."""
+        return self._run(after, before, cfg, np.asarray(stepped, bool), max_steps, dt, lamps)
+
+    def _run(self, b, before, cfg, stepped, max_steps: int, dt: float = 0.0, lamps=None):
+        from umbra.game.rl.jit_observe import observe_mixed
+
+        mix = b.arena
+        self._sync(mix.slots)
+        obs, r, term, trunc, lamps = buffers(len(b), mix.n_guards, self.patch, self.n_lamps,
+                                             lamps)
+        score = before is not None
+        observe_mixed(mix.runs, mix.slots, self.statics, b.player_pos, b.player_vel,
+                      b.guard_pos, b.guard_heading, b.guard_state, b.guard_meter, b.guard_yaw,
+                      b.player_stance, b.exposure, b.lamps_on, *lamps, score,
+                      (before if score else b).status, b.status, b.frame,
+                      stepped if score else _NO_STEP, int(max_steps),
+                      cfg.terms if score else _NO_TERMS, float(dt), obs["player"],
+                      obs["guards"], obs["patch"], obs["stance"], obs["exposure"], obs["exit"],
+                      obs["lamps"], r, term, trunc)
+        return obs, r, term, trunc
 
 
 def vector_seeds(seed, n: int) -> list:
