@@ -16,12 +16,17 @@ every level of a difficulty has the same size and counts, so the spaces are the 
 time: cached on disk, :mod:`umbra.game.rl.levels`); the default plays every draw that
 loads. ``info["level_seed"]`` says which level a world plays.
 
-The vector form keeps the worlds that play the same level in one batched world and
-steps each such group with one batched step, so a small pool batches well; with
-``num_levels=0`` nearly every world plays its own level and the step is a loop over them.
+The vector form keeps every world in one mixed batch (:func:`umbra.game.world.update.new_mixed_batch`)
+whatever its level: one step call and one observation call per vector step. Each level's
+tables sit in a slot of a :class:`~umbra.game.world.compiled.stack.LevelStack` with room
+for every world's level and :data:`KEPT_LEVELS` more, kept least recently used first
+out, so a level drawn again (a pool) finds its tables built; a reset writes the world's
+new level into a free slot and its fresh rows into the batch in place.
 """
 
 from __future__ import annotations
+
+from collections import OrderedDict
 
 import numpy as np
 from gymnasium.utils import seeding
@@ -32,12 +37,17 @@ from umbra.game.level.generate import DIFFICULTIES
 from umbra.game.rl.env import UmbraEnv
 from umbra.game.rl.levels import generated_arena
 from umbra.game.rl.spaces import batched, lean
-from umbra.game.rl.observe import Reward, checked_rows, observer_of, step_outcome, vector_seeds
-from umbra.game.world.batch import WorldBatch
-from umbra.game.world.update import new_batch, step_batch
+from umbra.game.rl.observe import MixedObserver, Reward, checked_rows, vector_seeds
+from umbra.game.world.compiled.stack import LevelStack
+from umbra.game.world.compiled.step import step_batch_lights
+from umbra.game.world.update import new_batch, new_mixed_batch, reset_mixed
 from umbra.game.world.state import DT, MAX_SEED, STATUSES
 
 MAX_LEVEL_SEED = 2**31 - 1
+
+KEPT_LEVELS = 64
+"""Levels the vector env keeps built beyond those its worlds play (least recently used
+out first)."""
 
 
 def check_pool(difficulty, num_levels, start_level) -> None:
@@ -95,11 +105,58 @@ class UmbraProcgenEnv(UmbraEnv):
         return {**super()._info(), "level_seed": self.level_seed}
 
 
+class LevelSlots:
+    """Which slot of a :class:`LevelStack` holds which level seed: least recently used
+    first out among the slots no world plays.
+
+    Parameters
+    ----------
+    stack : LevelStack
+    arena_of : callable
+        ``arena_of(level_seed) -> Arena``.
+    """
+
+    def __init__(self, stack: LevelStack, arena_of):
+        self.stack, self.arena_of = stack, arena_of
+        self.seed_of = [None] * stack.capacity        # slot -> level seed
+        self.lru: OrderedDict[int, int] = OrderedDict()   # level seed -> slot, oldest first
+        self.users = np.zeros(stack.capacity, np.int64)   # worlds playing each slot
+
+    def acquire(self, level_seed: int) -> int:
+        """The slot of ``level_seed`` (built into a free slot if not kept), one more user."""
+        slot = self.lru.get(level_seed)
+        if slot is None:
+            slot = self._free()
+            old = self.seed_of[slot]
+            if old is not None:
+                del self.lru[old]
+            self.stack.put(slot, self.arena_of(level_seed))
+            self.seed_of[slot] = level_seed
+            self.lru[level_seed] = slot
+        else:
+            self.lru.move_to_end(level_seed)
+        self.users[slot] += 1
+        return slot
+
+    def release(self, slots) -> None:
+        """One user less for each of ``slots``."""
+        np.subtract.at(self.users, np.asarray(slots, np.int64), 1)
+
+    def _free(self) -> int:
+        for slot, seed in enumerate(self.seed_of):
+            if seed is None:
+                return slot
+        for seed, slot in self.lru.items():   # oldest first
+            if self.users[slot] == 0:
+                return slot
+        raise RuntimeError("every level slot is in use")   # capacity >= worlds: unreachable
+
+
 class UmbraProcgenVectorEnv(VectorEnv):
-    """N worlds, each on its own generated level, grouped by level into batched worlds;
-    parameters as :class:`UmbraProcgenEnv` plus ``num_envs``. Autoreset ``NEXT_STEP``
-    and seeding as :class:`umbra.game.rl.vector.UmbraVectorEnv` (world i's generator is
-    seeded ``seed + i`` and draws its level seeds and world seeds)."""
+    """N worlds, each on its own generated level, in one mixed batch (see the module
+    docstring); parameters as :class:`UmbraProcgenEnv` plus ``num_envs``. Autoreset
+    ``NEXT_STEP`` and seeding as :class:`umbra.game.rl.vector.UmbraVectorEnv` (world i's
+    generator is seeded ``seed + i`` and draws its level seeds and world seeds)."""
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
@@ -118,104 +175,73 @@ class UmbraProcgenVectorEnv(VectorEnv):
         self.num_levels, self.start_level = int(num_levels), int(start_level)
         self.reward_terms = Reward.of(reward)
         self.max_steps = int(round(max_seconds / DT))
-        self.patch, self.cell = int(patch), float(cell)
-        first = observer_of(generated_arena(difficulty, self.start_level, self.fair), patch, cell)
+        cap = self.num_envs + KEPT_LEVELS
+        stack = LevelStack(self._arena(self.start_level),
+                           min(cap, self.num_levels) if self.num_levels else cap)
+        self.levels = LevelSlots(stack, self._arena)
+        self.observer = MixedObserver(stack, patch, cell)
         self.lean = lean()
-        self.single_observation_space, self.single_action_space = first.spaces(flat=self.lean)
+        self.single_observation_space, self.single_action_space = \
+            self.observer.spaces(flat=self.lean)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batched(self.single_action_space, self.num_envs) if self.lean else \
             batch_space(self.single_action_space, self.num_envs)
-        self.groups: dict[int, tuple[np.ndarray, WorldBatch]] = {}
+        self.batch = self._made_from = None
         self.level_seeds = np.zeros(self.num_envs, np.int64)
         self._rngs = None
         self._autoreset = np.zeros(self.num_envs, bool)
 
-    # -- groups of worlds on one level --------------------------------------------
     def _arena(self, level_seed: int):
         return generated_arena(self.difficulty, level_seed, self.fair)
 
-    def _add(self, worlds) -> None:
-        """Fresh episodes for ``worlds``: each draws a level seed and a world seed."""
-        by_level: dict[int, list] = {}
+    def _draw(self, worlds) -> tuple[list, list]:
+        """(slots, world seeds) of fresh episodes for ``worlds``: each draws a level seed
+        and a world seed from its own generator."""
+        slots, seeds = [], []
         for i in worlds:
             rng = self._rngs[i]
             lv = draw_level_seed(rng, self.num_levels, self.start_level)
             self.level_seeds[i] = lv
-            by_level.setdefault(lv, []).append((int(i), int(rng.integers(0, MAX_SEED, endpoint=True))))
-        for lv, items in by_level.items():
-            idx = np.array([i for i, _ in items], np.int64)
-            fresh = new_batch(self._arena(lv), [s for _, s in items])
-            if lv in self.groups:
-                old_idx, old = self.groups[lv]
-                idx, fresh = np.concatenate([old_idx, idx]), WorldBatch.concat([old, fresh])
-            self.groups[lv] = (idx, fresh)
-
-    def _remove(self, worlds) -> None:
-        drop = np.zeros(self.num_envs, bool)
-        drop[worlds] = True
-        for lv in list(self.groups):
-            idx, b = self.groups[lv]
-            keep = ~drop[idx]
-            if not keep.any():
-                del self.groups[lv]
-            elif not keep.all():
-                self.groups[lv] = (idx[keep], b.take(np.nonzero(keep)[0]))
+            slots.append(self.levels.acquire(lv))
+            seeds.append(int(rng.integers(0, MAX_SEED, endpoint=True)))
+        return slots, seeds
 
     # -- gymnasium API ----------------------------------------------------------------
     def reset(self, *, seed=None, options=None):
         if options:
             raise ValueError(f"UmbraProcgenVectorEnv.reset takes no options, got {sorted(options)}")
         N = self.num_envs
-        seeds = vector_seeds(seed, N)
-        self._rngs = [seeding.np_random(s)[0] for s in seeds]
-        self.groups = {}
-        self._add(range(N))
+        self._rngs = [seeding.np_random(s)[0] for s in vector_seeds(seed, N)]
+        if self.batch is not None:
+            self.levels.release(self.batch.arena.lv)
+        self.batch = new_mixed_batch(self.levels.stack, *self._draw(range(N)))
+        self._made_from = None
         self._autoreset = np.zeros(N, bool)
-        return self._observe(), self._infos()
+        return self.observer.observe(self.batch), self._infos()
 
     def step(self, actions):
-        if not self.groups:
+        if self.batch is None:
             raise RuntimeError("call reset() before step()")
         rows = checked_rows(actions, self.num_envs)
-        N = self.num_envs
-        stepping = ~self._autoreset
-        r = np.zeros(N)
-        terminated, truncated = np.zeros(N, bool), np.zeros(N, bool)
-        for lv, (idx, before) in list(self.groups.items()):
-            act = stepping[idx]
-            if not act.any():
-                continue
-            after = step_batch(before, rows[idx], active=act)
-            r[idx], terminated[idx], truncated[idx] = step_outcome(
-                before, after, self.reward_terms, DT, act, self.max_steps)
-            self.groups[lv] = (idx, after)
+        before = self.batch
         resetting = np.nonzero(self._autoreset)[0]
-        if len(resetting):
-            self._remove(resetting)
-            self._add(resetting)
+        if len(resetting):   # NEXT_STEP: these worlds start again instead of stepping
+            self.levels.release(before.arena.lv[resetting])
+            slots, seeds = self._draw(resetting)
+            before = reset_mixed(before, self._autoreset, slots, seeds, self._made_from)
+        stepping = ~self._autoreset
+        after, lamps = step_batch_lights(before, rows, active=stepping)
+        obs, r, terminated, truncated = self.observer.step(
+            before, after, self.reward_terms, DT, stepping, self.max_steps, lamps)
+        self.batch, self._made_from = after, before
         self._autoreset = terminated | truncated
-        return self._observe(), r, terminated, truncated, self._infos()
-
-    def _observe(self) -> dict:
-        out = None
-        for lv, (idx, b) in self.groups.items():
-            o = observer_of(b.arena, self.patch, self.cell).observe(b)
-            if out is None:
-                out = {k: np.empty((self.num_envs,) + v.shape[1:], v.dtype) for k, v in o.items()}
-            for k, v in o.items():
-                out[k][idx] = v
-        return out
-
-    def _column(self, name, dtype):
-        out = np.empty(self.num_envs, dtype)
-        for idx, b in self.groups.values():
-            out[idx] = getattr(b, name)
-        return out
+        return obs, r, terminated, truncated, self._infos()
 
     def _infos(self):
+        b = self.batch
         ones = np.ones(self.num_envs, bool)
-        status = np.array([STATUSES[s] for s in self._column("status", np.int64)], dtype=object)
-        return {"world_seed": self._column("seed", np.int64), "_world_seed": ones,
-                "frame": self._column("frame", np.int64), "_frame": ones.copy(),
+        status = np.array([STATUSES[s] for s in b.status], dtype=object)
+        return {"world_seed": b.seed.copy(), "_world_seed": ones,
+                "frame": b.frame.copy(), "_frame": ones.copy(),
                 "status": status, "_status": ones.copy(),
                 "level_seed": self.level_seeds.copy(), "_level_seed": ones.copy()}
