@@ -97,6 +97,17 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
     :func:`umbra.game.world.compiled.sight.light`, the same numbers); the other worlds'
     are placed here (:func:`~umbra.game.world.compiled.sight.guard_light_`, whose arm
     pull-back against the solids is most of an observation's cost) into the same arrays."""
+    return observe_range(0, heading.shape[0], ppos, pvel, gpos, heading, state, meter, yaw,
+                         alert_at, lo, cell, shape, half, light_h, occ, light, cs, guards, cones,
+                         solids, n_lamps, lit, apex, axis, player, grows, patch)
+
+
+@njit(**JIT)
+def observe_range(b0, b1, ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, shape,
+                  half, light_h, occ, light, cs, guards, cones, solids, n_lamps, lit, apex, axis,
+                  # outputs
+                  player, grows, patch):
+    """:func:`observe` for worlds ``b0 .. b1 - 1`` (:func:`observe_mixed`)."""
     c = cs[0]
     B, G = heading.shape
     N = patch.shape[2]
@@ -106,7 +117,7 @@ def observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, sh
     co, reach = cones[0], cones[3]   # outer cosines, ranges
     # More than half the patch's diagonal: no cell centre is farther from the centre cell's.
     spread = np.sqrt(2.0) * (half + 1.0) * cell
-    for b in range(B):
+    for b in range(b0, b1):
         player[b, 0], player[b, 1] = ppos[b, 0], ppos[b, 1]
         player[b, 2], player[b, 3] = pvel[b, 0], pvel[b, 1]
         for g in range(G):
@@ -159,8 +170,19 @@ def rest(ppos, stance, exposure, lamps_on, lo, cell, shape, half, exit_c, switch
     """The rest of the observation of B worlds: each switchable lamp's light raster
     added to the patch's light channel while it is on (in lamp order, float32 sums as
     numpy's ``+=``), the stance, the meter, the way to the exit and the lamps' rows."""
+    return rest_range(0, patch.shape[0], ppos, stance, exposure, lamps_on, lo, cell, shape, half,
+                      exit_c, switch_xz, has_switch, switch_lamps, lamp_light, patch, stance_o,
+                      expo_o, exit_o, lamps_o)
+
+
+@njit(**JIT)
+def rest_range(b0, b1, ppos, stance, exposure, lamps_on, lo, cell, shape, half, exit_c, switch_xz,
+               has_switch, switch_lamps, lamp_light,
+               # outputs
+               patch, stance_o, expo_o, exit_o, lamps_o):
+    """:func:`rest` for worlds ``b0 .. b1 - 1`` (:func:`observe_mixed`)."""
     B, N = patch.shape[0], patch.shape[2]
-    for b in range(B):
+    for b in range(b0, b1):
         stance_o[b] = stance[b]
         expo_o[b, 0] = exposure[b]
         exit_o[b, 0] = exit_c[0] - ppos[b, 0]
@@ -192,14 +214,36 @@ def observe_all(ppos, pvel, gpos, heading, state, meter, yaw, stance, exposure, 
     """Everything an environment's step returns but its info, in one call:
     :func:`observe`, :func:`rest` and (``score``) :func:`finish`. ``apex`` and ``axis``
     (B, G, 3) are written for the worlds ``lit`` does not mark."""
+    observe_all_range(0, ppos.shape[0], ppos, pvel, gpos, heading, state, meter, yaw, stance,
+                      exposure, lamps_on, alert_at, lo, cell, shape, half, light_h, occ, light, cs,
+                      guards, cones, solids, n_lamps, exit_c, switch_xz, has_switch, switch_lamps,
+                      lamp_light, lit, apex, axis, score, before_status, after_status, frame,
+                      stepped, max_steps, terms, dt, player, grows, patch, stance_o, expo_o,
+                      exit_o, lamps_o, r, terminated, truncated)
+
+
+@njit(**JIT)
+def observe_all_range(b0, b1, ppos, pvel, gpos, heading, state, meter, yaw, stance, exposure,
+                      lamps_on, alert_at, lo, cell, shape, half, light_h, occ, light, cs, guards,
+                      cones, solids, n_lamps, exit_c, switch_xz, has_switch, switch_lamps,
+                      lamp_light,
+                      # the guards' lamps where the step placed them (lit (B,): which worlds)
+                      lit, apex, axis,
+                      # the step's outcome (score False: none, as after a reset)
+                      score, before_status, after_status, frame, stepped, max_steps, terms, dt,
+                      # outputs
+                      player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated,
+                      truncated):
+    """:func:`observe_all` for worlds ``b0 .. b1 - 1`` (:func:`observe_mixed`)."""
     if score:
-        finish(before_status, after_status, exposure, frame, stepped, max_steps, terms, dt,
-               r, terminated, truncated)
-    observe(ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, shape, half,
-            light_h, occ, light, cs, guards, cones, solids, n_lamps, lit, apex, axis, player,
-            grows, patch)
-    rest(ppos, stance, exposure, lamps_on, lo, cell, shape, half, exit_c, switch_xz,
-         has_switch, switch_lamps, lamp_light, patch, stance_o, expo_o, exit_o, lamps_o)
+        finish_range(b0, b1, before_status, after_status, exposure, frame, stepped, max_steps,
+                     terms, dt, r, terminated, truncated)
+    observe_range(b0, b1, ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, shape,
+                  half, light_h, occ, light, cs, guards, cones, solids, n_lamps, lit, apex, axis,
+                  player, grows, patch)
+    rest_range(b0, b1, ppos, stance, exposure, lamps_on, lo, cell, shape, half, exit_c,
+               switch_xz, has_switch, switch_lamps, lamp_light, patch, stance_o, expo_o, exit_o,
+               lamps_o)
 
 
 @njit(**JIT)
@@ -210,8 +254,18 @@ def finish(before_status, after_status, exposure, frame, stepped, max_steps, ter
     :func:`umbra.game.rl.observe.rewards`' numbers (same operations, same order, same
     bits) and the environments' end rules (a stepped world that stopped playing ends;
     one still playing at ``max_steps`` frames is truncated)."""
+    return finish_range(0, before_status.shape[0], before_status, after_status, exposure, frame,
+                        stepped, max_steps, terms, dt, r, terminated, truncated)
+
+
+@njit(**JIT)
+def finish_range(b0, b1, before_status, after_status, exposure, frame, stepped, max_steps, terms,
+                 dt,
+                 # outputs
+                 r, terminated, truncated):
+    """:func:`finish` for worlds ``b0 .. b1 - 1`` (:func:`observe_mixed`)."""
     escape, caught, per_s, per_exposure = terms[0], terms[1], terms[2], terms[3]
-    for b in range(before_status.shape[0]):
+    for b in range(b0, b1):
         live = stepped[b] and before_status[b] == PLAYING
         v = per_s * dt + per_exposure * exposure[b] * dt
         v = v + (escape if after_status[b] == ESCAPED else 0.0) + \
@@ -230,15 +284,12 @@ def observe_mixed(runs, slots, statics, ppos, pvel, gpos, heading, state, meter,
     (``runs`` (R + 1,) and ``slots`` (R,) as :mod:`umbra.game.world.compiled.mixed`
     takes them; ``statics``: a typed list of each slot's 18 static arguments)."""
     for q in range(len(slots)):
-        s, e = runs[q], runs[q + 1]
-        st = stepped[s:e] if score else stepped
         (alert_at, lo, cell, shape, half, light_h, occ, light, cs, guards, cones, solids,
          n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light) = statics[slots[q]]
-        observe_all(ppos[s:e], pvel[s:e], gpos[s:e], heading[s:e], state[s:e], meter[s:e],
-                    yaw[s:e], stance[s:e], exposure[s:e], lamps_on[s:e], alert_at, lo, cell,
-                    shape, half, light_h, occ, light, cs, guards, cones, solids, n_lamps,
-                    exit_c, switch_xz, has_switch, switch_lamps, lamp_light,
-                    lit[s:e], apex[s:e], axis[s:e], score, before_status[s:e],
-                    after_status[s:e], frame[s:e], st, max_steps, terms, dt, player[s:e], grows[s:e], patch[s:e],
-                    stance_o[s:e], expo_o[s:e], exit_o[s:e], lamps_o[s:e], r[s:e],
-                    terminated[s:e], truncated[s:e])
+        observe_all_range(runs[q], runs[q + 1], ppos, pvel, gpos, heading, state, meter, yaw,
+                          stance, exposure, lamps_on, alert_at, lo, cell, shape, half,
+                          light_h, occ, light, cs, guards, cones, solids, n_lamps, exit_c,
+                          switch_xz, has_switch, switch_lamps, lamp_light, lit, apex, axis,
+                          score, before_status, after_status, frame, stepped, max_steps,
+                          terms, dt, player, grows, patch, stance_o, expo_o, exit_o, lamps_o,
+                          r, terminated, truncated)

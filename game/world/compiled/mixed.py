@@ -7,8 +7,9 @@ the fixed-shape ones (constants, guard speeds, bounds, exits, view cones) in arr
 a leading slot axis. The batch's worlds fall in runs of consecutive worlds on one level
 (``runs`` (R + 1,) the first world of each run and the end, ``slots`` (R,) each run's
 slot); each driver here calls the one-level kernel of
-:mod:`umbra.game.world.compiled.move` / :mod:`~umbra.game.world.compiled.sight` on each
-run's rows (views) with that run's tables. So a world's numbers are the one-level
+:mod:`umbra.game.world.compiled.move` / :mod:`~umbra.game.world.compiled.sight` in its
+``_range`` form (worlds ``b0 .. b1 - 1`` of the whole arrays, constants ``cs[ci]``: no
+views to make, which cost about a microsecond a run) on each run with that run's tables. So a world's numbers are the one-level
 kernel's, from its own rows and its own level's tables: the same bits as the world
 stepped alone (``tests/test_mixed_batch.py``), and no rule is written twice.
 """
@@ -19,9 +20,10 @@ from numba import njit
 from numba.typed import List
 
 from umbra.game.world.compiled.common import JIT
-from umbra.game.world.compiled.move import advance, walk
-from umbra.game.world.compiled.sight import (decide, expose, light, light_culled, look,
-                                             place_rest, sense)
+from umbra.game.world.compiled.move import advance_range, walk_range
+from umbra.game.world.compiled.sight import (decide_range, expose_range, light_culled_range,
+                                             light_range, look_range, place_rest_range,
+                                             sense_range)
 
 
 @njit(**JIT)
@@ -31,12 +33,11 @@ def advance_mixed(runs, slots, cs, speed, lo, hi, walls, route,
                   ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal):
     """:func:`umbra.game.world.compiled.move.advance` run by run."""
     for r in range(len(slots)):
-        s, e, k = runs[r], runs[r + 1], slots[r]
-        advance(playing[s:e], inp[s:e], ppos0[s:e], gpos0[s:e], heading0[s:e], prog0[s:e],
-                state[s:e], timer0[s:e], searching[s:e], pause0[s:e], target[s:e],
-                path_pts[s:e], path_len[s:e], wp[s:e], speed[k], cs[k:k + 1], lo[k], hi[k],
-                walls[k], route[k], ppos[s:e], pvel[s:e], stance[s:e], noise[s:e], gpos[s:e],
-                heading[s:e], prog[s:e], timer[s:e], d_look[s:e], d_goal[s:e])
+        k = slots[r]
+        advance_range(runs[r], runs[r + 1], k, playing, inp, ppos0, gpos0, heading0, prog0,
+                      state, timer0, searching, pause0, target, path_pts, path_len, wp,
+                      speed[k], cs, lo[k], hi[k], walls[k], route[k], ppos, pvel, stance,
+                      noise, gpos, heading, prog, timer, d_look, d_goal)
 
 
 @njit(**JIT)
@@ -45,10 +46,10 @@ def walk_mixed(runs, slots, cs, speed, playing, state, pause0, wp0, path_pts, pa
     """:func:`umbra.game.world.compiled.move.walk` run by run."""
     any_ended = False
     for r in range(len(slots)):
-        s, e, k = runs[r], runs[r + 1], slots[r]
-        if walk(playing[s:e], state[s:e], pause0[s:e], wp0[s:e], path_pts[s:e],
-                path_len[s:e], speed[k], cs[k:k + 1], d_look[s:e], a_look[s:e], d_goal[s:e],
-                a_goal[s:e], gpos[s:e], heading[s:e], pause[s:e], wp[s:e], ended[s:e]):
+        k = slots[r]
+        if walk_range(runs[r], runs[r + 1], k, playing, state, pause0, wp0, path_pts,
+                      path_len, speed[k], cs, d_look, a_look, d_goal, a_goal, gpos, heading,
+                      pause, wp, ended):
             any_ended = True
     return any_ended
 
@@ -63,16 +64,14 @@ def light_mixed(runs, slots, cull, cs, guards, lamps, cones, boxes, solids, cull
     for r in range(len(slots)):
         s, t, k = runs[r], runs[r + 1], slots[r]
         if cull:
-            p = light_culled(playing[s:t], time[s:t], state[s:t], sweep0[s:t], gpos[s:t],
-                             heading[s:t], ppos[s:t], stance[s:t], cs[k:k + 1], guards[k],
-                             lamps[k], cones[k], boxes[k], solids[k], body_lo, body_hi,
-                             culling[k], sweep[s:t], yaw[s:t], apex[s:t], axis[s:t],
-                             points[s:t], e[s:t], pend[s:t])
+            p = light_culled_range(s, t, k, playing, time, state, sweep0, gpos, heading, ppos,
+                                   stance, cs, guards[k], lamps[k], cones[k], boxes[k],
+                                   solids[k], body_lo, body_hi, culling[k], sweep, yaw, apex,
+                                   axis, points, e, pend)
         else:
-            p = light(playing[s:t], time[s:t], state[s:t], sweep0[s:t], gpos[s:t],
-                      heading[s:t], ppos[s:t], stance[s:t], cs[k:k + 1], guards[k], lamps[k],
-                      cones[k], boxes[k], solids[k], body_lo, body_hi, sweep[s:t], yaw[s:t],
-                      apex[s:t], axis[s:t], points[s:t], e[s:t], pend[s:t])
+            p = light_range(s, t, k, playing, time, state, sweep0, gpos, heading, ppos, stance,
+                            cs, guards[k], lamps[k], cones[k], boxes[k], solids[k], body_lo,
+                            body_hi, sweep, yaw, apex, axis, points, e, pend)
         any_pend = any_pend or p
     return any_pend
 
@@ -81,17 +80,16 @@ def light_mixed(runs, slots, cull, cs, guards, lamps, cones, boxes, solids, cull
 def place_rest_mixed(runs, slots, cs, guards, solids, look_, gpos, heading, yaw, apex, axis):
     """:func:`umbra.game.world.compiled.sight.place_rest` run by run."""
     for r in range(len(slots)):
-        s, e, k = runs[r], runs[r + 1], slots[r]
-        place_rest(look_[s:e], gpos[s:e], heading[s:e], yaw[s:e], cs[k:k + 1], guards[k],
-                   solids[k], apex[s:e], axis[s:e])
+        k = slots[r]
+        place_rest_range(runs[r], runs[r + 1], k, look_, gpos, heading, yaw, cs, guards[k],
+                         solids[k], apex, axis)
 
 
 @njit(**JIT)
 def expose_mixed(runs, slots, cs, playing, e, ept, exposure):
     """:func:`umbra.game.world.compiled.sight.expose` run by run."""
     for r in range(len(slots)):
-        s, t, k = runs[r], runs[r + 1], slots[r]
-        expose(playing[s:t], e[s:t], cs[k:k + 1], ept[s:t], exposure[s:t])
+        expose_range(runs[r], runs[r + 1], slots[r], playing, e, cs, ept, exposure)
 
 
 @njit(**JIT)
@@ -100,10 +98,9 @@ def look_mixed(runs, slots, cs, cos_view, boxes, body_lo, body_hi, playing, gpos
     """:func:`umbra.game.world.compiled.sight.look` run by run."""
     any_pend = False
     for r in range(len(slots)):
-        s, e, k = runs[r], runs[r + 1], slots[r]
-        if look(playing[s:e], gpos[s:e], ppos[s:e], points[s:e], ept[s:e], apex[s:e],
-                axis[s:e], cos_view[k], cs[k:k + 1], boxes[k], body_lo, body_hi, want[s:e],
-                los[s:e], close_d[s:e], pend[s:e]):
+        k = slots[r]
+        if look_range(runs[r], runs[r + 1], k, playing, gpos, ppos, points, ept, apex, axis,
+                      cos_view[k], cs, boxes[k], body_lo, body_hi, want, los, close_d, pend):
             any_pend = True
     return any_pend
 
@@ -113,10 +110,9 @@ def sense_mixed(runs, slots, cs, visibility, playing, state0, meter0, gpos, ppos
                 ept, want, los, close_d, stance, noise, sees, heard, meter):
     """:func:`umbra.game.world.compiled.sight.sense` run by run."""
     for r in range(len(slots)):
-        s, e, k = runs[r], runs[r + 1], slots[r]
-        sense(playing[s:e], state0[s:e], meter0[s:e], gpos[s:e], ppos[s:e], points[s:e],
-              ept[s:e], want[s:e], los[s:e], close_d[s:e], stance[s:e], noise[s:e],
-              visibility[k], cs[k:k + 1], sees[s:e], heard[s:e], meter[s:e])
+        k = slots[r]
+        sense_range(runs[r], runs[r + 1], k, playing, state0, meter0, gpos, ppos, points, ept,
+                    want, los, close_d, stance, noise, visibility[k], cs, sees, heard, meter)
 
 
 @njit(**JIT)
@@ -126,11 +122,10 @@ def decide_mixed(runs, slots, cs, exit_lo, exit_hi, playing, state, ppos, sees, 
     """:func:`umbra.game.world.compiled.sight.decide` run by run."""
     any_b = any_r = any_g = False
     for r in range(len(slots)):
-        s, e, k = runs[r], runs[r + 1], slots[r]
-        b, p, g = decide(playing[s:e], state[s:e], ppos[s:e], sees[s:e], heard[s:e],
-                         meter[s:e], target[s:e], timer[s:e], searching[s:e], pause[s:e],
-                         wp[s:e], exit_lo[k], exit_hi[k], cs[k:k + 1], new_state[s:e],
-                         status[s:e], becomes[s:e], repath[s:e], give_up[s:e])
+        k = slots[r]
+        b, p, g = decide_range(runs[r], runs[r + 1], k, playing, state, ppos, sees, heard,
+                               meter, target, timer, searching, pause, wp, exit_lo[k],
+                               exit_hi[k], cs, new_state, status, becomes, repath, give_up)
         any_b, any_r, any_g = any_b or b, any_r or p, any_g or g
     return any_b, any_r, any_g
 

@@ -117,12 +117,26 @@ def advance(playing, inp, ppos0, gpos0, heading0, prog0, state, timer0, searchin
             ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal):
     """The player moves; patrolling guards walk their routes; the look and goal vectors
     whose ``arctan2`` the glue takes next (step_batch's first part)."""
-    c = cs[0]
+    return advance_range(0, heading0.shape[0], 0, playing, inp, ppos0, gpos0, heading0, prog0,
+                         state, timer0, searching, pause0, target, path_pts, path_len, wp,
+                         guard_speed, cs, lo, hi, walls, route, ppos, pvel, stance, noise, gpos,
+                         heading, prog, timer, d_look, d_goal)
+
+
+@njit(**JIT)
+def advance_range(b0, b1, ci, playing, inp, ppos0, gpos0, heading0, prog0, state, timer0,
+                  searching, pause0, target, path_pts, path_len, wp, guard_speed, cs, lo, hi,
+                  walls, route,
+                  # outputs
+                  ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal):
+    """:func:`advance` for worlds ``b0 .. b1 - 1`` with the constants ``cs[ci]``
+    (the mixed batch's drivers, :mod:`umbra.game.world.compiled.mixed`)."""
+    c = cs[ci]
     B, G = heading0.shape
     K = path_pts.shape[2]
     speeds = (c.walk_speed, c.sneak_speed, c.sprint_speed)
     points, cum0, seglen, safe_seg, seg_d, seg_heading, has_len, safe_len, has_seg = route
-    for b in range(B):
+    for b in range(b0, b1):
         ppos[b, 0], ppos[b, 1] = ppos0[b, 0], ppos0[b, 1]
         for g in range(G):
             gpos[b, g, 0], gpos[b, g, 1] = gpos0[b, g, 0], gpos0[b, g, 1]
@@ -177,11 +191,23 @@ def walk(playing, state, pause0, wp0, path_pts, path_len, guard_speed, cs, d_loo
     (``ended``, which :func:`umbra.game.world.compiled.events.path_ends` and
     :func:`~umbra.game.world.compiled.events.lamp_path_ends` handle in step_batch's second
     part)."""
-    c = cs[0]
+    return walk_range(0, heading.shape[0], 0, playing, state, pause0, wp0, path_pts, path_len,
+                      guard_speed, cs, d_look, a_look, d_goal, a_goal, gpos, heading, pause, wp,
+                      ended)
+
+
+@njit(**JIT)
+def walk_range(b0, b1, ci, playing, state, pause0, wp0, path_pts, path_len, guard_speed, cs,
+               d_look, a_look, d_goal, a_goal,
+               # in-out (from advance) and outputs
+               gpos, heading, pause, wp, ended):
+    """:func:`walk` for worlds ``b0 .. b1 - 1`` with the constants ``cs[ci]``
+    (the mixed batch's drivers, :mod:`umbra.game.world.compiled.mixed`)."""
+    c = cs[ci]
     B, G = heading.shape
     K = path_pts.shape[2]
     any_ended = False
-    for b in range(B):
+    for b in range(b0, b1):
         for g in range(G):
             pause[b, g], wp[b, g], ended[b, g] = pause0[b, g], wp0[b, g], False
         if not playing[b]:

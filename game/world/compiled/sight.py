@@ -149,14 +149,26 @@ def light(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, guards,
     contribution at them with boxes and bodies as occluders (``e`` (B, L, 3), lamps
     first); a pair that boxes and bodies leave lit is marked in ``pend`` for the mesh
     test when the level has meshes. Returns whether any pair is pending."""
+    return light_range(0, heading.shape[0], 0, playing, time, state, sweep0, gpos, heading, ppos,
+                       stance, cs, guards, lamps, cones, boxes, solids, body_lo, body_hi, sweep,
+                       yaw, apex, axis, points, e, pend)
+
+
+@njit(**JIT)
+def light_range(b0, b1, ci, playing, time, state, sweep0, gpos, heading, ppos, stance, cs, guards,
+                lamps, cones, boxes, solids, body_lo, body_hi,
+                # outputs
+                sweep, yaw, apex, axis, points, e, pend):
+    """:func:`light` for worlds ``b0 .. b1 - 1`` with the constants ``cs[ci]``
+    (the mixed batch's drivers, :mod:`umbra.game.world.compiled.mixed`)."""
     hs_stand, hs_sneak = guards[8], guards[9]
     Lm = len(lamps[0])
-    c = cs[0]
+    c = cs[ci]
     B, G = heading.shape
     L = Lm + G
     R = np.empty((G, 3, 3))
     any_pend = False
-    for b in range(B):
+    for b in range(b0, b1):
         if not playing[b]:
             continue
         for g in range(G):
@@ -184,17 +196,29 @@ def light_culled(playing, time, state, sweep0, gpos, heading, ppos, stance, cs, 
     either (``apex`` and ``axis`` NaN: no stage before the lamp rules reads them, and
     :func:`place_rest` places them for those). The same bits as :func:`light` in
     every output it writes (``tests/test_light_culling.py``)."""
+    return light_culled_range(0, heading.shape[0], 0, playing, time, state, sweep0, gpos, heading,
+                              ppos, stance, cs, guards, lamps, cones, boxes, solids, body_lo,
+                              body_hi, culling, sweep, yaw, apex, axis, points, e, pend)
+
+
+@njit(**JIT)
+def light_culled_range(b0, b1, ci, playing, time, state, sweep0, gpos, heading, ppos, stance, cs,
+                       guards, lamps, cones, boxes, solids, body_lo, body_hi, culling,
+                       # outputs
+                       sweep, yaw, apex, axis, points, e, pend):
+    """:func:`light_culled` for worlds ``b0 .. b1 - 1`` with the constants ``cs[ci]``
+    (the mixed batch's drivers, :mod:`umbra.game.world.compiled.mixed`)."""
     hs_stand, hs_sneak = guards[8], guards[9]
     Lm = len(lamps[0])
     cells, place2 = culling
     lst = cells[5]   # the cells' lamp lists, one after the other
-    c = cs[0]
+    c = cs[ci]
     B, G = heading.shape
     R = np.empty((G, 3, 3))
     placed = np.empty(G, np.bool_)
     todo = np.empty(Lm + G, np.int64)   # the lights to test, in order
     any_pend = False
-    for b in range(B):
+    for b in range(b0, b1):
         if not playing[b]:
             continue
         for g in range(G):
@@ -236,10 +260,20 @@ def place_rest(look, gpos, heading, yaw, cs, guards, solids,
     """Place the guards' lamps that :func:`light` left unplaced (NaN) in the worlds
     ``look`` marks, at the same poses and yaws: the lamp rules' view cones
     (:func:`umbra.game.world.compiled.lamps.notice`) read every calm guard's."""
-    c = cs[0]
+    return place_rest_range(0, heading.shape[0], 0, look, gpos, heading, yaw, cs, guards, solids,
+                            apex, axis)
+
+
+@njit(**JIT)
+def place_rest_range(b0, b1, ci, look, gpos, heading, yaw, cs, guards, solids,
+                     # in-out
+                     apex, axis):
+    """:func:`place_rest` for worlds ``b0 .. b1 - 1`` with the constants ``cs[ci]``
+    (the mixed batch's drivers, :mod:`umbra.game.world.compiled.mixed`)."""
+    c = cs[ci]
     B, G = heading.shape
     R = np.empty((3, 3))
-    for b in range(B):
+    for b in range(b0, b1):
         if not look[b]:
             continue
         for g in range(G):
@@ -253,9 +287,18 @@ def expose(playing, e, cs,
            ept, exposure):
     """Each point's exposure (the lights of ``e`` (B, L, 3) summed in order, then the
     ambient added) and the light meter (the brightest point)."""
-    c = cs[0]
+    return expose_range(0, e.shape[0], 0, playing, e, cs, ept, exposure)
+
+
+@njit(**JIT)
+def expose_range(b0, b1, ci, playing, e, cs,
+                 # outputs
+                 ept, exposure):
+    """:func:`expose` for worlds ``b0 .. b1 - 1`` with the constants ``cs[ci]``
+    (the mixed batch's drivers, :mod:`umbra.game.world.compiled.mixed`)."""
+    c = cs[ci]
     B, L = e.shape[:2]
-    for b in range(B):
+    for b in range(b0, b1):
         if not playing[b]:
             continue
         for p in range(3):
@@ -276,10 +319,21 @@ def look(playing, gpos, ppos, points, ept, apex, axis, cos_view, cs, boxes, body
     """Which guards have the player in view cone, in range and lit, or within touch;
     their lines of sight (boxes and bodies; ``pend`` marks clear ones for the mesh
     test). Returns whether any line is pending."""
-    c = cs[0]
+    return look_range(0, gpos.shape[0], 0, playing, gpos, ppos, points, ept, apex, axis, cos_view,
+                      cs, boxes, body_lo, body_hi, want, los, close_d, pend)
+
+
+@njit(**JIT)
+def look_range(b0, b1, ci, playing, gpos, ppos, points, ept, apex, axis, cos_view, cs, boxes,
+               body_lo, body_hi,
+               # outputs
+               want, los, close_d, pend):
+    """:func:`look` for worlds ``b0 .. b1 - 1`` with the constants ``cs[ci]``
+    (the mixed batch's drivers, :mod:`umbra.game.world.compiled.mixed`)."""
+    c = cs[ci]
     B, G = gpos.shape[:2]
     any_pend = False
-    for b in range(B):
+    for b in range(b0, b1):
         if not playing[b]:
             continue
         for g in range(G):
@@ -320,9 +374,20 @@ def sense(playing, state0, meter0, gpos, ppos, points, ept, want, los, close_d, 
           sees, heard, meter):
     """Perception (sight of a lit point, or touch), meters (with the suspicion of the
     step's start) and hearing (a heard guard's meter jumps to ``suspicious_at``)."""
-    c = cs[0]
+    return sense_range(0, state0.shape[0], 0, playing, state0, meter0, gpos, ppos, points, ept,
+                       want, los, close_d, stance, noise, visibility, cs, sees, heard, meter)
+
+
+@njit(**JIT)
+def sense_range(b0, b1, ci, playing, state0, meter0, gpos, ppos, points, ept, want, los, close_d,
+                stance, noise, visibility, cs,
+                # outputs
+                sees, heard, meter):
+    """:func:`sense` for worlds ``b0 .. b1 - 1`` with the constants ``cs[ci]``
+    (the mixed batch's drivers, :mod:`umbra.game.world.compiled.mixed`)."""
+    c = cs[ci]
     B, G = state0.shape
-    for b in range(B):
+    for b in range(b0, b1):
         if not playing[b]:
             continue
         for g in range(G):
@@ -365,10 +430,22 @@ def decide(playing, state, ppos, sees, heard, meter, target, timer, searching, p
     """The guards' state changes, then each world's status. ``target``, ``timer``,
     ``searching``, ``pause`` and ``wp`` are updated in place. Returns (any becomes, any
     repath, any give_up): the events the glue finishes (paths and random draws)."""
-    c = cs[0]
+    return decide_range(0, state.shape[0], 0, playing, state, ppos, sees, heard, meter, target,
+                        timer, searching, pause, wp, exit_lo, exit_hi, cs, new_state, status,
+                        becomes, repath, give_up)
+
+
+@njit(**JIT)
+def decide_range(b0, b1, ci, playing, state, ppos, sees, heard, meter, target, timer, searching,
+                 pause, wp, exit_lo, exit_hi, cs,
+                 # outputs
+                 new_state, status, becomes, repath, give_up):
+    """:func:`decide` for worlds ``b0 .. b1 - 1`` with the constants ``cs[ci]``
+    (the mixed batch's drivers, :mod:`umbra.game.world.compiled.mixed`)."""
+    c = cs[ci]
     B, G = state.shape
     any_b = any_r = any_g = False
-    for b in range(B):
+    for b in range(b0, b1):
         if not playing[b]:
             continue
         caught = False
