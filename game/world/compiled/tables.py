@@ -142,23 +142,27 @@ class LampCells:
         cell = max(1.0, float(np.sqrt(np.prod(hi_w - lo_w) / self.MAX_CELLS)))
         shape = np.floor((hi_w - lo_w) / cell).astype(np.int64) + 1
         self.origin, self.cell, self.shape = lo_w, cell, shape
-        lists = [[] for _ in range(int(shape[0] * shape[1]))]
+        n_cells = int(shape[0] * shape[1])
+        cells, ks = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
         if lamps:
             lo, hi = sector_bounds([l.position for l in lamps], [l.basis()[2] for l in lamps],
                                    [l.outer_angle for l in lamps], [l.range for l in lamps])
             y0, y1 = float(np.min(heights)), float(np.max(heights))
-            c0 = np.clip(np.floor((lo[:, [0, 2]] - lo_w) / cell), 0, shape - 1).astype(int)
-            c1 = np.clip(np.floor((hi[:, [0, 2]] - lo_w) / cell), 0, shape - 1).astype(int)
-            for k in range(len(lamps)):   # once per level
-                if hi[k, 1] < y0 or lo[k, 1] > y1:
-                    continue              # lights nothing at the sample points' heights
-                for cz in range(c0[k, 1], c1[k, 1] + 1):
-                    for cx in range(c0[k, 0], c1[k, 0] + 1):
-                        lists[cz * shape[0] + cx].append(k)
-        count = np.array([len(c) for c in lists], np.int64)
+            c0 = np.clip(np.floor((lo[:, [0, 2]] - lo_w) / cell), 0, shape - 1).astype(np.int64)
+            c1 = np.clip(np.floor((hi[:, [0, 2]] - lo_w) / cell), 0, shape - 1).astype(np.int64)
+            # Lamps outside the sample points' heights light nothing there.
+            for k in np.flatnonzero((hi[:, 1] >= y0) & (lo[:, 1] <= y1)).tolist():
+                rows = np.arange(c0[k, 1], c1[k, 1] + 1)[:, None] * shape[0]
+                cells.append((rows + np.arange(c0[k, 0], c1[k, 0] + 1)).ravel())
+                ks.append(np.full(cells[-1].size, k, np.int64))
+        cells, ks = np.concatenate(cells), np.concatenate(ks)
+        # Each cell's lamps in lamp order: a stable sort of the (cell, lamp) pairs, made
+        # lamp by lamp, by cell.
+        order = np.argsort(cells, kind="stable")
+        count = np.bincount(cells, minlength=n_cells).astype(np.int64)
         self.start = C(np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64))
         self.count = count
-        self.lamps = C(np.array([k for c in lists for k in c] or [0], np.int64))
+        self.lamps = C(ks[order] if len(ks) else np.zeros(1, np.int64))
 
     def as_tuple(self) -> tuple:
         """``(origin, cell, shape, start, count, lamps)`` for the kernel."""
