@@ -156,3 +156,24 @@ def test_mixed_observations_and_rewards_equal_each_worlds_own_observer(arenas, s
             alone[i] = a2
         mixed = after
     assert res[3].all()   # truncated at 30 frames: the end rules ran per world
+
+
+def test_level_slots_reuse_kept_levels_and_evict_the_least_recently_used_free_one(arenas):
+    from umbra.game.rl.procgen import LevelSlots
+
+    built = []
+
+    def arena_of(seed):
+        built.append(seed)
+        return arenas[seed % len(arenas)]
+
+    slots = LevelSlots(LevelStack(arenas[0], 2), arena_of)
+    a, b = slots.acquire(10), slots.acquire(11)
+    assert (a, b) == (0, 1) and slots.acquire(10) == a and built == [10, 11]
+    slots.release([a, a])                 # level 10 has no world left; 11 has one
+    assert slots.acquire(12) == a         # 10 evicted, not 11 (in use)
+    assert slots.stack.arenas[a] is arenas[12 % len(arenas)]
+    with pytest.raises(RuntimeError):
+        slots.acquire(13)                 # both slots played
+    slots.release([b])
+    assert slots.acquire(11) == b and built == [10, 11, 12]   # kept: not built again

@@ -256,65 +256,66 @@ def new_mixed_batch(stack, slots, seeds) -> WorldBatch:
     """B fresh worlds on different levels: world b on the level in ``slots[b]`` of
     ``stack`` (a :class:`~umbra.game.world.compiled.stack.LevelStack`), seeded
     ``seeds[b]``. Each world is the one :func:`new_batch` makes of its level and seed,
-    bit for bit; the batch steps in one call (:func:`step_batch`)."""
+    bit for bit; the batch steps in one call (:func:`step_batch`, compiled form only)."""
     from umbra.game.world.compiled.stack import Mix
 
     slots = np.asarray(slots, np.int64).reshape(-1)
     seeds = [check_seed(s) for s in seeds]
     if len(seeds) != len(slots) or not len(seeds):
         raise ValueError(f"need one seed per slot, got {len(seeds)} seeds and {len(slots)} slots")
-    first = new_batch(stack.arenas[slots[0]], [seeds[0]])
-    tiled = first.take(np.zeros(len(slots), np.int64))
-    base = WorldBatch.of(**{**tiled.__dict__, "arena": Mix(stack, slots)})
-    return reset_mixed(base, np.ones(len(slots), bool), slots, seeds, made_from=first)
-
-
-def _fresh_rows(arena, seed: int) -> tuple[dict, dict]:
-    """World rows of a fresh world of ``arena`` and ``seed`` (``path_pts`` (G, k, 2))
-    and its generator state: :func:`start_rows` where the arena's fresh worlds differ by
-    seed only in the generator, else the world :func:`new_batch` makes."""
-    rows = start_rows(arena)
-    if rows:
-        return rows, np.random.PCG64(seed).state   # new_world_fields' generator, as it starts
-    fresh = new_batch(arena, [seed])
-    return {name: v[0] for name, v in fresh.__dict__.items()
-            if name not in ("arena", "rng_state", "seed")}, fresh.rng_state[0]
+    mix = Mix(stack, slots)
+    worlds = [World(**new_world_fields(mix.at(i), s)) for i, s in enumerate(seeds)]
+    ones = [WorldBatch.stack([w]) for w in worlds]
+    K = max(o.path_pts.shape[2] for o in ones)
+    out = {}
+    for name in ones[0].__dict__:
+        if name == "arena":
+            continue
+        vals = [getattr(o, name) for o in ones]
+        if name == "rng_state":
+            out[name] = tuple(v[0] for v in vals)
+        elif name == "path_pts":
+            out[name] = np.concatenate([pad_paths(v, K) for v in vals])
+        else:
+            out[name] = np.concatenate(vals)
+    # Every world's lights at time 0 in one call (new_batch's fresh_lights, per world).
+    return compiled.fresh_lights(WorldBatch.of(arena=mix, **out))
 
 
 def reset_mixed(batch: WorldBatch, mask, slots, seeds, made_from: WorldBatch | None = None
                 ) -> WorldBatch:
     """A mixed ``batch`` with the worlds where ``mask`` (B,) holds replaced by fresh
     worlds on the levels of ``slots`` seeded ``seeds`` (one each per true entry, in
-    order): :func:`reset_where` for a batch of many levels (``made_from`` as there)."""
+    order): :func:`reset_where` for a batch of many levels (``made_from`` as there). The
+    fresh worlds are made together (:func:`new_mixed_batch`): a level seen once costs no
+    :func:`start_rows`."""
     mask = np.asarray(mask, bool)
     idx = np.nonzero(mask)[0]
     if not len(idx):
         return batch
-    seeds = [check_seed(s) for s in seeds]
     slots = np.asarray(slots, np.int64).reshape(-1)
     if not len(seeds) == len(slots) == len(idx):
         raise ValueError(f"{len(idx)} worlds to reset but {len(seeds)} seeds, {len(slots)} slots")
-    mix = batch.arena.with_slots(idx, slots)
-    fresh = [_fresh_rows(mix.at(i), s) for i, s in zip(idx.tolist(), seeds)]
-    K = max(r["path_pts"].shape[1] for r, _ in fresh)
+    fresh = new_mixed_batch(batch.arena.stack, slots, seeds)
+    K = fresh.path_pts.shape[2]
     shared = None if made_from is None else {id(v) for v in made_from.__dict__.values()}
     out = {}
     for name, v in batch.__dict__.items():
-        if name in ("arena", "rng_state", "seed"):
+        if name in ("arena", "rng_state"):
             continue
         if name == "path_pts" and K > v.shape[2]:
             v = pad_paths(v, K)
+        # Written in place only where the caller says the array was just made.
         a = v if shared is not None and id(v) not in shared else v.copy()
-        for i, (rows, _) in zip(idx.tolist(), fresh):
-            if name == "path_pts":
-                a[i] = 0.0
-                a[i, :, :rows[name].shape[1]] = rows[name]
-            else:
-                a[i] = rows[name]
+        f = getattr(fresh, name)
+        if name == "path_pts":
+            a[idx] = 0.0
+            a[idx, :, :K] = f
+        else:
+            a[idx] = f
         out[name] = a
-    out["seed"] = batch.seed.copy()
-    out["seed"][idx] = seeds
     states = list(batch.rng_state)
-    for i, (_, st) in zip(idx.tolist(), fresh):
-        states[i] = st
-    return WorldBatch.of(arena=mix, rng_state=tuple(states), **out)
+    for j, i in enumerate(idx.tolist()):
+        states[i] = fresh.rng_state[j]
+    return WorldBatch.of(arena=batch.arena.with_slots(idx, slots), rng_state=tuple(states),
+                         **out)

@@ -22,7 +22,6 @@ import numpy as np
 from umbra.game.world.compiled import mixed
 from umbra.game.world.compiled.common import CONSTANTS
 from umbra.game.world.compiled.tables import kernels_of
-from umbra.game.world.lamps import lamp_tables_of
 
 LISTED = ("walls", "route", "guards", "lamps", "cones", "boxes", "solids", "culling")
 """The :class:`~umbra.game.world.compiled.tables.Kernels` tables kept in typed lists."""
@@ -80,7 +79,7 @@ class LevelStack:
             raise ValueError(f"level {name!r}: {arena.n_guards} guards and {K.n_lamps} lamps; "
                              f"a level stack's levels have {first.n_guards} and "
                              f"{len(first.level.lamps)}")
-        if lamp_tables_of(arena).has_switch:
+        if any(lamp.switch is not None for lamp in arena.level.lamps):
             raise ValueError(f"level {name!r}: switchable lamps; a level stack takes levels "
                              f"without switches")
         if K.cull != kernels_of(first).cull:
