@@ -155,19 +155,20 @@ class Observer:
 
     def _run(self, b: WorldBatch, before, cfg, stepped, max_steps: int, dt: float = 0.0,
              lamps=None):
-        from umbra.game.rl.jit_observe import observe_all
+        from umbra.game.rl.jit_observe import observe_all_range
 
         obs, r, term, trunc, lamps = buffers(len(b), self.arena.n_guards, self.patch,
                                              len(self.has_switch), lamps)
         score = before is not None
-        observe_all(b.player_pos, b.player_vel, b.guard_pos, b.guard_heading, b.guard_state,
-                    b.guard_meter, b.guard_yaw, b.player_stance, b.exposure, b.lamps_on,
-                    *self.static(), *lamps, score, (before if score else b).status, b.status,
-                    b.frame,
-                    stepped if score else _NO_STEP, int(max_steps),
-                    cfg.terms if score else _NO_TERMS, float(dt), obs["player"],
-                    obs["guards"], obs["patch"], obs["stance"], obs["exposure"], obs["exit"],
-                    obs["lamps"], r, term, trunc)
+        # The range form over every world (observe_all's own wrapper measured slower).
+        observe_all_range(0, len(b), b.player_pos, b.player_vel, b.guard_pos, b.guard_heading,
+                          b.guard_state, b.guard_meter, b.guard_yaw, b.player_stance,
+                          b.exposure, b.lamps_on, *self.static(), *lamps, score,
+                          (before if score else b).status, b.status, b.frame,
+                          stepped if score else _NO_STEP, int(max_steps),
+                          cfg.terms if score else _NO_TERMS, float(dt), obs["player"],
+                          obs["guards"], obs["patch"], obs["stance"], obs["exposure"],
+                          obs["exit"], obs["lamps"], r, term, trunc)
         return obs, r, term, trunc
 
     def static(self) -> tuple:

@@ -125,7 +125,8 @@ def move(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.ndarray) -> 
         mixed_kernels.advance_mixed(A.runs, A.slots, cs, K.guard_speed, K.lo, K.hi, K.walls,
                                     K.route, *world, *out)
     else:
-        move_kernels.advance(*world, K.guard_speed, cs, K.lo, K.hi, K.walls, K.route, *out)
+        move_kernels.advance_range(0, B, 0, *world, K.guard_speed, cs, K.lo, K.hi, K.walls,
+                                   K.route, *out)
     # numpy's arctan2, on the same differences the reference takes it of.
     a_look = np.arctan2(d_look[..., 1], d_look[..., 0])
     a_goal = np.arctan2(d_goal[..., 1], d_goal[..., 0])
@@ -134,7 +135,8 @@ def move(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.ndarray) -> 
              batch.path_len)
     out = (d_look, a_look, d_goal, a_goal, gpos, heading, pause, wp, ended)
     any_ended = mixed_kernels.walk_mixed(A.runs, A.slots, cs, K.guard_speed, *world, *out) \
-        if isinstance(A, Mix) else move_kernels.walk(*world, K.guard_speed, cs, *out)
+        if isinstance(A, Mix) else move_kernels.walk_range(0, B, 0, *world, K.guard_speed, cs,
+                                                              *out)
     ev = Events(batch, batch.path_pts, batch.path_len)
     state, searching, guard_lamp = batch.guard_state, batch.guard_searching, batch.guard_lamp
     if any_ended:
@@ -203,10 +205,11 @@ def lights(batch: WorldBatch, moved: Moved, time: np.ndarray, dt: float,
         any_pend = mixed_kernels.light_mixed(A.runs, A.slots, K.cull, cs, *tabs, K.culling,
                                              K.body_lo, K.body_hi, *world, *out)
     elif K.cull:
-        any_pend = sight_kernels.light_culled(*world, cs, *tabs, K.body_lo, K.body_hi,
-                                              K.culling, *out)
+        any_pend = sight_kernels.light_culled_range(0, B, 0, *world, cs, *tabs, K.body_lo,
+                                                    K.body_hi, K.culling, *out)
     else:
-        any_pend = sight_kernels.light(*world, cs, *tabs, K.body_lo, K.body_hi, *out)
+        any_pend = sight_kernels.light_range(0, B, 0, *world, cs, *tabs, K.body_lo, K.body_hi,
+                                             *out)
     if any_pend:
         _mesh_lights(A, pend, points, apex, e)
     if moved.lamp_flags[2]:   # a lamp that is off adds nothing (the reference leaves it out)
@@ -215,7 +218,7 @@ def lights(batch: WorldBatch, moved: Moved, time: np.ndarray, dt: float,
     if isinstance(A, Mix):
         mixed_kernels.expose_mixed(A.runs, A.slots, cs, playing, e, ept, exposure)
     else:
-        sight_kernels.expose(playing, e, cs, ept, exposure)
+        sight_kernels.expose_range(0, B, 0, playing, e, cs, ept, exposure)
     return Lit(sweep, yaw, apex, axis, points, ept, exposure)
 
 
@@ -249,7 +252,8 @@ def perceive(batch: WorldBatch, moved: Moved, lit: Lit, dt: float, playing: np.n
     out = (want, los, close_d, pend)
     if mixed_kernels.look_mixed(A.runs, A.slots, cs, K.cos_view, K.boxes, K.body_lo,
                                 K.body_hi, *world, *out) if isinstance(A, Mix) else \
-            sight_kernels.look(*world, K.cos_view, cs, K.boxes, K.body_lo, K.body_hi, *out):
+            sight_kernels.look_range(0, B, 0, *world, K.cos_view, cs, K.boxes, K.body_lo,
+                                     K.body_hi, *out):
         _mesh_sight(A, pend, gpos, lit.points, los)
     sees, heard, meter = E((B, G), bool), E((B, G), bool), E((B, G))
     world = (playing, batch.guard_state, batch.guard_meter, gpos, moved.player_pos,
@@ -258,7 +262,7 @@ def perceive(batch: WorldBatch, moved: Moved, lit: Lit, dt: float, playing: np.n
     if isinstance(A, Mix):
         mixed_kernels.sense_mixed(A.runs, A.slots, cs, K.visibility, *world, sees, heard, meter)
     else:
-        sight_kernels.sense(*world, K.visibility, cs, sees, heard, meter)
+        sight_kernels.sense_range(0, B, 0, *world, K.visibility, cs, sees, heard, meter)
     if moved.lamp_flags[1] and G:   # a switch is heard like a sprint
         heard_sw = lamp_kernels.heard_switch(gpos, moved.player_pos,
                                              moved.player_switched & playing,
@@ -291,7 +295,7 @@ def events(batch: WorldBatch, moved: Moved, lit: Lit, sensed: Sensed, time: np.n
     out = (new_state, status, becomes, repath, give_up)
     any_b, any_r, any_g = mixed_kernels.decide_mixed(
         A.runs, A.slots, cs, K.exit_lo, K.exit_hi, *world, *out) if isinstance(A, Mix) else \
-        sight_kernels.decide(*world, K.exit_lo, K.exit_hi, cs, *out)
+        sight_kernels.decide_range(0, B, 0, *world, K.exit_lo, K.exit_hi, cs, *out)
     if any_b:
         ev.clear(becomes)
     if any_r:
@@ -421,7 +425,8 @@ def step_batch_lights(batch: WorldBatch, inputs=None, dt: float = DT, active=Non
             mixed_kernels.place_rest_mixed(A.runs, A.slots, cs, K.guards, K.solids, *world,
                                            lit.apex, lit.axis)
         else:
-            sight_kernels.place_rest(*world, cs, K.guards, K.solids, lit.apex, lit.axis)
+            sight_kernels.place_rest_range(0, len(batch), 0, *world, cs, K.guards, K.solids,
+                                           lit.apex, lit.axis)
     return after, (playing, lit.apex, lit.axis)
 
 
