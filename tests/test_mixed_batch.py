@@ -177,3 +177,9 @@ def test_level_slots_reuse_kept_levels_and_evict_the_least_recently_used_free_on
         slots.acquire(13)                 # both slots played
     slots.release([b])
     assert slots.acquire(11) == b and built == [10, 11, 12]   # kept: not built again
+
+
+def test_a_mixed_batch_refuses_the_reference_form(stack):
+    mixed = new_mixed_batch(stack, [0, 1], [1, 2])
+    with pytest.raises(ValueError, match="compiled form only"):
+        step_batch(mixed, None, form="reference")

@@ -49,6 +49,9 @@ def step_batch(batch: WorldBatch, inputs=None, dt: float = DT, active=None,
     """
     if _form(form) == "compiled":
         return compiled.step_batch(batch, inputs, dt, active)
+    if hasattr(batch.arena, "lv"):
+        raise ValueError("step_batch: a mixed batch (worlds on different levels) steps in the "
+                         "compiled form only; step its worlds one by one for the reference")
     inp = check_actions(inputs, len(batch))
     if not dt > 0 or not np.isfinite(dt):
         raise ValueError(f"dt must be finite and > 0, got {dt}")
