@@ -183,3 +183,28 @@ def test_a_mixed_batch_refuses_the_reference_form(stack):
     mixed = new_mixed_batch(stack, [0, 1], [1, 2])
     with pytest.raises(ValueError, match="compiled form only"):
         step_batch(mixed, None, form="reference")
+
+
+def test_procgen_vector_env_with_a_new_level_every_reset_equals_single_envs():
+    gym = pytest.importorskip("gymnasium")
+    import umbra.game.rl  # noqa: F401  (registers the environments)
+
+    N, kw = 3, dict(difficulty="easy", num_levels=0, max_seconds=0.4)
+    vec = gym.make_vec("Umbra-Procgen-v0", num_envs=N, vectorization_mode="vector_entry_point",
+                       **kw)
+    ref = gym.make_vec("Umbra-Procgen-v0", num_envs=N, vectorization_mode="sync", **kw)
+    va, ia = vec.reset(seed=11)
+    vb, ib = ref.reset(seed=11)
+    levels = set(ia["level_seed"].tolist())
+    rng = np.random.default_rng(2)
+    for t in range(60):
+        act = {"move": rng.uniform(-1, 1, (N, 2)).astype(np.float32),
+               "stance": rng.integers(0, 3, N), "use": np.zeros(N, np.int64)}
+        a, b = vec.step(act), ref.step(act)
+        for k in a[0]:
+            np.testing.assert_array_equal(a[0][k], b[0][k], err_msg=f"{k} at step {t}")
+        for x, y in zip(a[1:4], b[1:4]):
+            np.testing.assert_array_equal(x, y)
+        np.testing.assert_array_equal(a[4]["level_seed"], b[4]["level_seed"])
+        levels |= set(a[4]["level_seed"].tolist())
+    assert len(levels) >= 2 * N   # episodes of 24 steps: every world played new levels
