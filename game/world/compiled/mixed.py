@@ -1,0 +1,150 @@
+"""Compiled drivers of the step's kernels for a batch whose worlds play different levels.
+
+A mixed batch (:class:`umbra.game.world.levelstack.Mix`) keeps its levels' tables in a
+:class:`~umbra.game.world.levelstack.LevelStack`: one slot per level, the tables that
+have a level's own shapes (walls, routes, grids, lamps) in typed lists indexed by slot,
+the fixed-shape ones (constants, guard speeds, bounds, exits, view cones) in arrays with
+a leading slot axis. The batch's worlds fall in runs of consecutive worlds on one level
+(``runs`` (R + 1,) the first world of each run and the end, ``slots`` (R,) each run's
+slot); each driver here calls the one-level kernel of
+:mod:`umbra.game.world.compiled.move` / :mod:`~umbra.game.world.compiled.sight` in its
+``_range`` form (worlds ``b0 .. b1 - 1`` of the whole arrays, constants ``cs[ci]``: no
+views to make, which cost about a microsecond a run) on each run with that run's tables. So a world's numbers are the one-level
+kernel's, from its own rows and its own level's tables: the same bits as the world
+stepped alone (``tests/test_mixed_batch.py``), and no rule is written twice.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+from numba.typed import List
+
+from umbra.game.world.compiled.common import JIT
+from umbra.game.world.compiled.move import advance_range, walk_range
+from umbra.game.world.compiled.sight import (decide_range, expose_range, light_culled_range,
+                                             light_range, look_range, place_rest_range,
+                                             sense_range)
+
+
+@njit(**JIT)
+def advance_mixed(runs, slots, cs, speed, lo, hi, walls, route,
+                  playing, inp, ppos0, gpos0, heading0, prog0, state, timer0, searching,
+                  pause0, target, path_pts, path_len, wp,
+                  ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal):
+    """:func:`umbra.game.world.compiled.move.advance` run by run."""
+    for r in range(len(slots)):
+        k = slots[r]
+        advance_range(runs[r], runs[r + 1], k, playing, inp, ppos0, gpos0, heading0, prog0,
+                      state, timer0, searching, pause0, target, path_pts, path_len, wp,
+                      speed[k], cs, lo[k], hi[k], walls[k], route[k], ppos, pvel, stance,
+                      noise, gpos, heading, prog, timer, d_look, d_goal)
+
+
+@njit(**JIT)
+def walk_mixed(runs, slots, cs, speed, playing, state, pause0, wp0, path_pts, path_len,
+               d_look, a_look, d_goal, a_goal, gpos, heading, pause, wp, ended):
+    """:func:`umbra.game.world.compiled.move.walk` run by run."""
+    any_ended = False
+    for r in range(len(slots)):
+        k = slots[r]
+        if walk_range(runs[r], runs[r + 1], k, playing, state, pause0, wp0, path_pts,
+                      path_len, speed[k], cs, d_look, a_look, d_goal, a_goal, gpos, heading,
+                      pause, wp, ended):
+            any_ended = True
+    return any_ended
+
+
+@njit(**JIT)
+def light_mixed(runs, slots, cull, cs, guards, lamps, cones, boxes, solids, culling,
+                body_lo, body_hi, playing, time, state, sweep0, gpos, heading, ppos, stance,
+                sweep, yaw, apex, axis, points, e, pend):
+    """:func:`umbra.game.world.compiled.sight.light_culled` (``cull``) or
+    :func:`~umbra.game.world.compiled.sight.light` run by run."""
+    any_pend = False
+    for r in range(len(slots)):
+        s, t, k = runs[r], runs[r + 1], slots[r]
+        if cull:
+            p = light_culled_range(s, t, k, playing, time, state, sweep0, gpos, heading, ppos,
+                                   stance, cs, guards[k], lamps[k], cones[k], boxes[k],
+                                   solids[k], body_lo, body_hi, culling[k], sweep, yaw, apex,
+                                   axis, points, e, pend)
+        else:
+            p = light_range(s, t, k, playing, time, state, sweep0, gpos, heading, ppos, stance,
+                            cs, guards[k], lamps[k], cones[k], boxes[k], solids[k], body_lo,
+                            body_hi, sweep, yaw, apex, axis, points, e, pend)
+        any_pend = any_pend or p
+    return any_pend
+
+
+@njit(**JIT)
+def place_rest_mixed(runs, slots, cs, guards, solids, look_, gpos, heading, yaw, apex, axis):
+    """:func:`umbra.game.world.compiled.sight.place_rest` run by run."""
+    for r in range(len(slots)):
+        k = slots[r]
+        place_rest_range(runs[r], runs[r + 1], k, look_, gpos, heading, yaw, cs, guards[k],
+                         solids[k], apex, axis)
+
+
+@njit(**JIT)
+def expose_mixed(runs, slots, cs, playing, e, ept, exposure):
+    """:func:`umbra.game.world.compiled.sight.expose` run by run."""
+    for r in range(len(slots)):
+        expose_range(runs[r], runs[r + 1], slots[r], playing, e, cs, ept, exposure)
+
+
+@njit(**JIT)
+def look_mixed(runs, slots, cs, cos_view, boxes, body_lo, body_hi, playing, gpos, ppos,
+               points, ept, apex, axis, want, los, close_d, pend):
+    """:func:`umbra.game.world.compiled.sight.look` run by run."""
+    any_pend = False
+    for r in range(len(slots)):
+        k = slots[r]
+        if look_range(runs[r], runs[r + 1], k, playing, gpos, ppos, points, ept, apex, axis,
+                      cos_view[k], cs, boxes[k], body_lo, body_hi, want, los, close_d, pend):
+            any_pend = True
+    return any_pend
+
+
+@njit(**JIT)
+def sense_mixed(runs, slots, cs, visibility, playing, state0, meter0, gpos, ppos, points,
+                ept, want, los, close_d, stance, noise, sees, heard, meter):
+    """:func:`umbra.game.world.compiled.sight.sense` run by run."""
+    for r in range(len(slots)):
+        k = slots[r]
+        sense_range(runs[r], runs[r + 1], k, playing, state0, meter0, gpos, ppos, points, ept,
+                    want, los, close_d, stance, noise, visibility[k], cs, sees, heard, meter)
+
+
+@njit(**JIT)
+def decide_mixed(runs, slots, cs, exit_lo, exit_hi, playing, state, ppos, sees, heard, meter,
+                 target, timer, searching, pause, wp, new_state, status, becomes, repath,
+                 give_up):
+    """:func:`umbra.game.world.compiled.sight.decide` run by run."""
+    any_b = any_r = any_g = False
+    for r in range(len(slots)):
+        k = slots[r]
+        b, p, g = decide_range(runs[r], runs[r + 1], k, playing, state, ppos, sees, heard,
+                               meter, target, timer, searching, pause, wp, exit_lo[k],
+                               exit_hi[k], cs, new_state, status, becomes, repath, give_up)
+        any_b, any_r, any_g = any_b or b, any_r or p, any_g or g
+    return any_b, any_r, any_g
+
+
+@njit(**JIT)
+def new_list(item):
+    """A typed list holding ``item`` (compiled once per item type, then cached)."""
+    out = List()
+    out.append(item)
+    return out
+
+
+@njit(**JIT)
+def append(lst, item):
+    """Append ``item`` to the typed list ``lst``."""
+    lst.append(item)
+
+
+@njit(**JIT)
+def put(lst, i, item):
+    """``lst[i] = item`` in the typed list ``lst``."""
+    lst[i] = item
