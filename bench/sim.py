@@ -146,17 +146,15 @@ def stagger_clocks(env, rng) -> None:
         frame = rng.integers(0, env.max_steps, len(b)).astype(b.frame.dtype)
         return WorldBatch.of(**{**b.__dict__, "frame": frame, "time": frame * DT})
 
-    if hasattr(env, "groups"):
-        env.groups = {lv: (idx, staggered(b)) for lv, (idx, b) in env.groups.items()}
-    else:
-        env.batch = staggered(env.batch)
+    env.batch = staggered(env.batch)
 
 
 def gym_variants() -> dict:
     """The Gymnasium API's rows (issue 23's targets): single and vector envs, random
     actions every step and held, generated levels; "plain" rows build the envs the
-    session-4 way (``UMBRA_GYM=plain``), "batched" rows step the vector envs' worlds with
-    the batched step (``UMBRA_GYM=batched``, session 5)."""
+    session-4 way (``UMBRA_GYM=plain``), "batched" rows step Umbra-v0's vector env's worlds
+    with the batched step (``UMBRA_GYM=batched``, session 5; Umbra-Procgen-v0's vector env
+    has one way, its mixed batch)."""
     return {
         "Umbra-v0 warehouse single, sampled, plain": GymEnv("Umbra-v0", plain=True,
                                                              level="warehouse"),
@@ -172,9 +170,6 @@ def gym_variants() -> dict:
         # clocks staggered (random play rarely ends an episode before it is truncated:
         # unstaggered, every world would reset on one step, 300 steps in, which a
         # measurement reaches or not depending on its speed).
-        "Procgen easy vec 256 pool 16, sampled, batched": GymEnv(
-            "Umbra-Procgen-v0", 256, mode="batched", num_levels=16, max_seconds=5.0,
-            stagger=True),
         "Procgen easy vec 256 pool 16, sampled": GymEnv(
             "Umbra-Procgen-v0", 256, num_levels=16, max_seconds=5.0, stagger=True),
         "Procgen easy vec 256 new level/reset, sampled": GymEnv(
