@@ -93,15 +93,20 @@ class GymEnv:
     time slices are that many times :func:`measure`'s (rare, costly resets)."""
 
     def __init__(self, env_id: str, num_envs: int = 1, held: bool = False, plain: bool = False,
-                 mode: str = "lean", stagger: bool = False, slice_scale: float = 1.0, **kwargs):
+                 mode: str = "lean", stagger: bool = False, slice_scale: float = 1.0,
+                 threads: int | None = None, **kwargs):
         import gymnasium as gym
 
         import umbra.game.rl  # noqa: F401  (registers the environments)
 
         # UMBRA_GYM (read when built): plain, the paths before issue 23's lean step;
         # batched, the vector env's step before it was fused (session 5).
+        # UMBRA_THREADS (read when built): the vector env's threads (None: the default).
         old = os.environ.get("UMBRA_GYM")
+        old_threads = os.environ.pop("UMBRA_THREADS", None)
         os.environ["UMBRA_GYM"] = "plain" if plain else mode
+        if threads is not None:
+            os.environ["UMBRA_THREADS"] = str(threads)
         try:
             self.env = gym.make(env_id, **kwargs) if num_envs == 1 else \
                 gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
@@ -111,6 +116,9 @@ class GymEnv:
                 del os.environ["UMBRA_GYM"]
             else:
                 os.environ["UMBRA_GYM"] = old
+            os.environ.pop("UMBRA_THREADS", None)
+            if old_threads is not None:
+                os.environ["UMBRA_THREADS"] = old_threads
         self.vector = num_envs > 1
         self.env.reset(seed=0)
         if stagger:
@@ -164,6 +172,8 @@ def gym_variants() -> dict:
                                                               level="warehouse"),
         "Umbra-v0 warehouse vec 256, sampled, batched": GymEnv("Umbra-v0", 256, mode="batched",
                                                                 level="warehouse"),
+        "Umbra-v0 warehouse vec 256, sampled, 1 thread": GymEnv("Umbra-v0", 256, threads=1,
+                                                                 level="warehouse"),
         "Umbra-v0 warehouse vec 256, sampled": GymEnv("Umbra-v0", 256, level="warehouse"),
         "Umbra-v0 warehouse vec 256, held": GymEnv("Umbra-v0", 256, held=True, level="warehouse"),
         # 5 s episodes, so that worlds reset (onto new levels) within the measurement;
@@ -535,12 +545,13 @@ def profile(ticks: int = 600) -> None:
 
 def gym_table(rounds: int, slice_s: float, cpu: bool = False) -> dict:
     """Print the Gymnasium rows' rates and ratios to MiniGrid Empty-8x8 (one interleaved
-    run; ``cpu``: slices timed in this thread's CPU time)."""
+    run; ``cpu``: slices timed in the process's CPU time, every thread's: a threaded
+    row's rate is then its rate per CPU)."""
     variants = {"minigrid Empty-8x8": MiniGrid("MiniGrid-Empty-8x8-v0"), **gym_variants()}
     rates = measure(variants, rounds=rounds, slice_s=slice_s,
-                    clock=time.thread_time if cpu else time.perf_counter)
+                    clock=time.process_time if cpu else time.perf_counter)
     if cpu:
-        print("(slices timed in CPU time of the measuring thread)")
+        print("(slices timed in the process's CPU time, all its threads: threaded rows per CPU)")
     base = rates["minigrid Empty-8x8"]
     print(f"{'variant':<56} {'steps/s':>10} {'x Empty-8x8':>12} {'resets/step':>12}")
     for k, r in rates.items():
@@ -567,8 +578,8 @@ def main(argv=None) -> None:
                     help="with --switches: also the rows stepped without the light culling "
                          "(every light tested at the player, the old way), same run")
     ap.add_argument("--cpu-clock", action="store_true",
-                    help="with --gym: time the slices in the thread's CPU time (a loaded "
-                         "machine's waits left out)")
+                    help="with --gym: time the slices in the process's CPU time, all "
+                         "threads (a loaded machine's waits left out; threaded rows per CPU)")
     ap.add_argument("--rounds", type=int, default=None, help="rounds of time slices")
     ap.add_argument("--slice", type=float, default=None, help="seconds per variant per round")
     args = ap.parse_args(argv)

@@ -15,10 +15,17 @@ the others' results and the list of those left, which the caller steps with the 
 step (:class:`umbra.game.rl.rejoin.Rejoin`). A lamp a guard may come for (or one on its
 way) sends every world to the batched step. So every state, observation and reward is
 the batched step's, bit for bit (``tests/test_gym_fused.py``).
+
+A vector env's batch of at least ``2 * MIN_PART`` worlds is cut into runs
+(:func:`parts_of`, at most :func:`threads` of them) whose ``advance`` and
+``after_advance`` run in threads at the same time: the kernels release the GIL and a
+world's stages touch only its own rows, so the bits are those of one call.
 """
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from sys import getrefcount
 
 import numpy as np
@@ -28,12 +35,58 @@ from umbra.game.rl.jit_step import Pack, after_advance
 from umbra.game.world import lamps
 from umbra.game.world.batch import PLAYING, WorldBatch
 from umbra.game.world.compiled import lamps as lamp_kernels
-from umbra.game.world.compiled.move import advance
+from umbra.game.world.compiled.move import advance, advance_range
 from umbra.game.world.compiled.tables import kernels_of
 from umbra.game.world.guards import REPATH_DIST
 
 E = np.empty
 _NONE = np.zeros(0, np.int64)   # no world left
+
+MIN_PART = 64
+"""Fewest worlds a thread of :meth:`FusedStep.step_some` takes (a thread's hand-off
+costs about what 5-10 worlds' ``after_advance`` does)."""
+
+
+def threads() -> int:
+    """Threads that run ``after_advance`` on parts of a vector env's batch: the
+    environment variable ``UMBRA_THREADS``, else the CPUs this process may use.
+
+    Raises
+    ------
+    ValueError
+        ``UMBRA_THREADS`` is not a whole number >= 1.
+    """
+    got = os.environ.get("UMBRA_THREADS")
+    if got is None:
+        return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                   else (os.cpu_count() or 1))
+    try:
+        n = int(got)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise ValueError(f"UMBRA_THREADS must be a whole number >= 1, got {got!r}")
+    return n
+
+
+def parts_of(B: int, n: int) -> list:
+    """``B`` worlds cut into at most ``n`` runs of at least :data:`MIN_PART` (slices,
+    in order; one run where ``B`` is small)."""
+    k = max(1, min(n, B // MIN_PART))
+    cuts = [B * i // k for i in range(k + 1)]
+    return [slice(cuts[i], cuts[i + 1]) for i in range(k)]
+
+
+def _cut(x, s: slice, B: int):
+    """``x`` with every array of ``B`` rows (in nested tuples too) cut to rows ``s``."""
+    if type(x) is tuple:
+        return tuple(_cut(y, s, B) for y in x)
+    if isinstance(x, np.ndarray) and x.ndim and x.shape[0] == B:
+        return x[s]
+    return x
+
+
+_POOL: list = [None]   # the threads' executor, made at its first use
 
 
 class Direct:
@@ -93,10 +146,12 @@ class FusedStep:
         self._scratch: dict[int, tuple] = {}
         self._no_switch = np.zeros(1, bool)   # the lamp rules' unused (B,) argument
         self._advance, self._after = Direct(advance), Direct(after_advance)
+        self._advance_range = Direct(advance_range)
         self._last, self._checked = None, (None, None)
         self._ring: dict[int, list] = {}
         self._quiet: dict[int, tuple] = {}
         self._turn = 0
+        self.threads = threads()
 
     def _work(self, B: int) -> tuple:
         """The work arrays of B worlds (never part of a result: reused every step)."""
@@ -194,11 +249,22 @@ class FusedStep:
             work = self._work(B)[0]
             # after_advance's arrays but the step's own inputs, in one argument (numba
             # unboxes a Pack's arrays when it is made, not at every call).
-            pack = Pack(self.tables, scratch, view, (sets[0] + work[:2], sets[1], sets[2]))
-            # The count of an array only the ring holds (its set's tuple, the flat one
-            # and the pack), measured now that nothing else does.
-            got = ring[self._turn] = (sets, flat, max(map(getrefcount, flat)), pack)
-        return got[0], got[3]
+            ring_arrays = (sets[0] + work[:2], sets[1], sets[2])
+            pack = Pack(self.tables, scratch, view, ring_arrays)
+            # A pack per run of worlds for the threads (views of the same arrays: each
+            # thread writes its own rows; the tables and the observer's static
+            # arguments are shared, read only).
+            parts = parts_of(B, self.threads)
+            ns = len(self.static)
+            packs = [pack] if len(parts) == 1 else [
+                Pack(self.tables, _cut(scratch, s, B),
+                     view[:ns] + (view[ns][s],) + view[ns + 1:], _cut(ring_arrays, s, B))
+                for s in parts]
+            # The count of an array only the ring holds (its set's tuple, the flat one,
+            # the packs and their views), measured now that nothing else does.
+            got = ring[self._turn] = (sets, flat, max(map(getrefcount, flat)), pack,
+                                      (parts, packs))
+        return got[0], got[3], got[4]
 
     def step(self, b: WorldBatch, rows: np.ndarray):
         """``(next batch, observations, reward, terminated, truncated)`` of the step of
@@ -227,21 +293,29 @@ class FusedStep:
         K = self.K
         d_look, d_goal, a_look, a_goal, dy, dx, angles = work
         known = self._known(b)
-        (moved, out, obs), pack = self._outputs(B)
+        (moved, out, obs), pack, (parts, packs) = self._outputs(B)
         ppos, pvel, stance, noise, gpos, heading, prog, timer = moved
-        self._advance(known, playing, rows, b.player_pos, b.guard_pos, b.guard_heading,
-                      b.guard_progress, b.guard_state, b.guard_timer, b.guard_searching,
-                      b.guard_pause, b.guard_target, b.path_pts, b.path_len, b.guard_wp,
-                      K.guard_speed, self.cs, K.lo, K.hi, K.walls, K.route, ppos, pvel, stance,
-                      noise, gpos, heading, prog, timer, d_look, d_goal)
+        args = (playing, rows, b.player_pos, b.guard_pos, b.guard_heading, b.guard_progress,
+                b.guard_state, b.guard_timer, b.guard_searching, b.guard_pause, b.guard_target,
+                b.path_pts, b.path_len, b.guard_wp, K.guard_speed, self.cs, K.lo, K.hi, K.walls,
+                K.route, ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal)
+        if len(parts) == 1:
+            self._advance(known, *args)
+        else:   # each thread its own rows of the same arrays
+            self._in_parts(self._advance_range, [(known, s.start, s.stop, 0) + args
+                                                 for s in parts])
         # numpy's arctan2 on the same strided differences as the batched step (both
         # vectors in one call: the same loop over the same strides).
         np.arctan2(dy, dx, out=angles)
         before = (b.guard_state, b.guard_pause, b.guard_wp, b.path_pts, b.path_len,
                   b.guard_sweep, b.guard_meter, b.guard_target, b.guard_searching, on, b.status,
                   b.frame)
-        n_left = self._after(known, playing, rows, b.time, lamp_rules, before, a_look, a_goal,
-                             pack)
+        if len(parts) == 1:
+            n_left = self._after(known, playing, rows, b.time, lamp_rules, before, a_look,
+                                 a_goal, pack)
+        else:
+            n_left = self._after_parts(known, parts, packs, playing, rows, b.time, lamp_rules,
+                                       before, a_look, a_goal)
         left = np.flatnonzero(self._work(B)[1][-1]) if n_left else _NONE
         pause, wp, sweep, yaw, ept, exposure, sees, heard, meter, target, searching, \
             state, status, path_len, frame, time, use = out
@@ -260,6 +334,26 @@ class FusedStep:
                     "patch": patch, "exit": exit_o, "lamps": lamps_o}
         self._last = new
         return new, view_obs, r, term, trunc, left
+
+    def _after_parts(self, known, parts, packs, *args):
+        """``after_advance`` of each run of worlds ``parts`` lists, the last in this
+        thread and the others in worker threads at the same time (the kernels release
+        the GIL; a world's stages read and write its own rows only, so the bits are those
+        of one call); returns how many worlds left."""
+        B = len(args[0])
+        return sum(self._in_parts(self._after, [(known,) + _cut(args, s, B) + (p,)
+                                                for s, p in zip(parts, packs)]))
+
+    @staticmethod
+    def _in_parts(kernel, calls: list) -> list:
+        """``kernel(*call)`` of each call, the last in this thread and the others in
+        worker threads at the same time; their results in order."""
+        if _POOL[0] is None or _POOL[0]._max_workers < len(calls) - 1:
+            _POOL[0] = ThreadPoolExecutor(max_workers=len(calls) - 1,
+                                          thread_name_prefix="umbra-step")
+        futures = [_POOL[0].submit(kernel, *c) for c in calls[:-1]]
+        last = kernel(*calls[-1])
+        return [f.result() for f in futures] + [last]
 
     def adopt(self, b: WorldBatch) -> None:
         """Take ``b`` as the batch the last step returned (a caller that wrote rows of
