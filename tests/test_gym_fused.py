@@ -10,6 +10,7 @@ pytest.importorskip("gymnasium")
 from test_game_support import SWITCH_LAMP, guard_toml, toml_level  # noqa: E402
 
 from umbra.game.rl import fused  # noqa: E402
+from umbra.game.world.compiled import threads  # noqa: E402
 from umbra.game.rl.env import UmbraEnv  # noqa: E402
 
 
@@ -159,8 +160,8 @@ def test_arrays_still_held_are_never_written_again(monkeypatch):
     assert len({id(o["patch"].base) for _, o, _, _ in kept}) == len(kept)
 
 
-@pytest.mark.parametrize("threads", [1, 3])
-def test_fused_vector_env_equals_the_batched_one(monkeypatch, threads):
+@pytest.mark.parametrize("n_threads", [1, 3])
+def test_fused_vector_env_equals_the_batched_one(monkeypatch, n_threads):
     """The vector env's fused step (lean: every world through the compiled stages, the
     worlds that need Python stepped again by the batched step, autoresets written in)
     against UMBRA_GYM=batched (the batched step of every world): the same observations,
@@ -168,16 +169,16 @@ def test_fused_vector_env_equals_the_batched_one(monkeypatch, threads):
     one thread, or with the batch cut into three runs stepped by three threads."""
     from umbra.game.rl.vector import UmbraVectorEnv
 
-    monkeypatch.setenv("UMBRA_THREADS", str(threads))
-    monkeypatch.setattr(fused, "MIN_PART", 16)
+    monkeypatch.setenv("UMBRA_THREADS", str(n_threads))
+    monkeypatch.setattr(threads, "MIN_PART", 16)
     in_parts = []
-    run_parts = fused.FusedStep._in_parts
+    run_parts = fused.run_parts
 
     def count_parts(kernel, calls):
         in_parts.append(len(calls))
         return run_parts(kernel, calls)
 
-    monkeypatch.setattr(fused.FusedStep, "_in_parts", staticmethod(count_parts))
+    monkeypatch.setattr(fused, "run_parts", count_parts)
     left = []
     step = fused.FusedStep.step_some
 
@@ -208,26 +209,7 @@ def test_fused_vector_env_equals_the_batched_one(monkeypatch, threads):
         ends += int(p[2].sum() + p[3].sum())
     assert ends >= 48 and len(left) == 200 and sum(n > 0 for n in left) >= 10
     # threads: advance and after_advance of every fused step in three runs of 16
-    assert in_parts == ([] if threads == 1 else [3] * (2 * sum(n >= 0 for n in left)))
-
-
-def test_parts_and_threads_setting(monkeypatch):
-    """A batch is cut into at most UMBRA_THREADS runs of at least MIN_PART worlds, in
-    order and covering it; a bad UMBRA_THREADS is refused by name."""
-    B = 5 * fused.MIN_PART + 3
-    for n in (1, 2, 3, 8):
-        parts = fused.parts_of(B, n)
-        assert len(parts) == min(n, 5)
-        assert [p.start for p in parts[1:]] == [p.stop for p in parts[:-1]]
-        assert parts[0].start == 0 and parts[-1].stop == B
-        assert min(p.stop - p.start for p in parts) >= fused.MIN_PART
-    assert fused.parts_of(fused.MIN_PART - 1, 4) == [slice(0, fused.MIN_PART - 1)]
-    monkeypatch.setenv("UMBRA_THREADS", "4")
-    assert fused.threads() == 4
-    for bad in ("0", "two", "-1"):
-        monkeypatch.setenv("UMBRA_THREADS", bad)
-        with pytest.raises(ValueError, match="UMBRA_THREADS"):
-            fused.threads()
+    assert in_parts == ([] if n_threads == 1 else [3] * (2 * sum(n >= 0 for n in left)))
 
 
 def test_sampled_rows_equal_checked_rows_and_leave_bad_values_to_it():

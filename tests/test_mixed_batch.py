@@ -6,6 +6,7 @@ import pytest
 from umbra.game.rl.levels import generated_arena
 from umbra.game.world.batch import PLAYING, WorldBatch
 from umbra.game.world.compiled import step as compiled
+from umbra.game.world.compiled import threads
 from umbra.game.world.compiled.stack import LevelStack, Mix
 from umbra.game.world.state import DT
 from umbra.game.world.update import new_batch, new_mixed_batch, reset_mixed, step_batch
@@ -24,6 +25,25 @@ def stack(arenas):
     for k, a in enumerate(arenas):
         st.put(k, a)
     return st
+
+
+@pytest.fixture(params=[1, 3], ids=["one thread", "three threads"])
+def in_threads(request, monkeypatch, stack):
+    """The mixed drivers in one call, or cut at run boundaries into up to three parts
+    run in threads at the same time (``MIN_PART`` 1 so that these small batches are
+    cut); yields the list of the part counts of the threaded calls made."""
+    monkeypatch.setattr(stack, "threads", request.param)
+    monkeypatch.setattr(threads, "MIN_PART", 1)
+    made, run = [], threads.run_parts
+
+    def counted(kernel, calls):
+        if len(calls) > 1:
+            made.append(len(calls))
+        return run(kernel, calls)
+
+    monkeypatch.setattr(threads, "run_parts", counted)
+    yield made
+    assert (made == []) == (request.param == 1)
 
 
 def differing(mixed: WorldBatch, alone: list) -> list:
@@ -60,7 +80,7 @@ def test_fresh_mixed_batch_equals_each_world_made_alone(arenas, stack):
     assert mixed.world(2).arena is arenas[1]
 
 
-def test_mixed_batch_steps_and_resets_as_each_world_alone(arenas, stack):
+def test_mixed_batch_steps_and_resets_as_each_world_alone(arenas, stack, in_threads):
     """Random actions over 800 steps with finished worlds reset onto other levels: every
     world equals the same world stepped alone on its level after every step, and the
     run had guards searching (the path events); a world is reset when it ends and after
@@ -129,7 +149,8 @@ def test_a_mixed_batch_is_not_concatenated(stack):
     assert part.arena.lv.tolist() == [1]
 
 
-def test_mixed_observations_and_rewards_equal_each_worlds_own_observer(arenas, stack):
+def test_mixed_observations_and_rewards_equal_each_worlds_own_observer(arenas, stack,
+                                                                      in_threads):
     from umbra.game.rl.observe import MixedObserver, Reward, observer_of
     from umbra.game.world.compiled.step import step_batch_lights
 

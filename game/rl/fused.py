@@ -16,16 +16,16 @@ step (:class:`umbra.game.rl.rejoin.Rejoin`). A lamp a guard may come for (or one
 way) sends every world to the batched step. So every state, observation and reward is
 the batched step's, bit for bit (``tests/test_gym_fused.py``).
 
-A vector env's batch of at least ``2 * MIN_PART`` worlds is cut into runs
-(:func:`parts_of`, at most :func:`threads` of them) whose ``advance`` and
+A vector env's batch of at least twice
+:data:`umbra.game.world.compiled.threads.MIN_PART` worlds is cut into runs
+(:func:`~umbra.game.world.compiled.threads.parts_of`, at most
+:func:`~umbra.game.world.compiled.threads.threads` of them) whose ``advance`` and
 ``after_advance`` run in threads at the same time: the kernels release the GIL and a
 world's stages touch only its own rows, so the bits are those of one call.
 """
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
 from sys import getrefcount
 
 import numpy as np
@@ -37,45 +37,11 @@ from umbra.game.world.batch import PLAYING, WorldBatch
 from umbra.game.world.compiled import lamps as lamp_kernels
 from umbra.game.world.compiled.move import advance, advance_range
 from umbra.game.world.compiled.tables import kernels_of
+from umbra.game.world.compiled.threads import parts_of, run_parts, threads
 from umbra.game.world.guards import REPATH_DIST
 
 E = np.empty
 _NONE = np.zeros(0, np.int64)   # no world left
-
-MIN_PART = 64
-"""Fewest worlds a thread of :meth:`FusedStep.step_some` takes (a thread's hand-off
-costs about what 5-10 worlds' ``after_advance`` does)."""
-
-
-def threads() -> int:
-    """Threads that run ``after_advance`` on parts of a vector env's batch: the
-    environment variable ``UMBRA_THREADS``, else the CPUs this process may use.
-
-    Raises
-    ------
-    ValueError
-        ``UMBRA_THREADS`` is not a whole number >= 1.
-    """
-    got = os.environ.get("UMBRA_THREADS")
-    if got is None:
-        return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
-                   else (os.cpu_count() or 1))
-    try:
-        n = int(got)
-    except ValueError:
-        n = 0
-    if n < 1:
-        raise ValueError(f"UMBRA_THREADS must be a whole number >= 1, got {got!r}")
-    return n
-
-
-def parts_of(B: int, n: int) -> list:
-    """``B`` worlds cut into at most ``n`` runs of at least :data:`MIN_PART` (slices,
-    in order; one run where ``B`` is small)."""
-    k = max(1, min(n, B // MIN_PART))
-    cuts = [B * i // k for i in range(k + 1)]
-    return [slice(cuts[i], cuts[i + 1]) for i in range(k)]
-
 
 def _cut(x, s: slice, B: int):
     """``x`` with every array of ``B`` rows (in nested tuples too) cut to rows ``s``."""
@@ -86,7 +52,6 @@ def _cut(x, s: slice, B: int):
     return x
 
 
-_POOL: list = [None]   # the threads' executor, made at its first use
 
 
 class Direct:
@@ -260,6 +225,7 @@ class FusedStep:
                 Pack(self.tables, _cut(scratch, s, B),
                      view[:ns] + (view[ns][s],) + view[ns + 1:], _cut(ring_arrays, s, B))
                 for s in parts]
+            del ring_arrays   # not held past this call: out of the count below
             # The count of an array only the ring holds (its set's tuple, the flat one,
             # the packs and their views), measured now that nothing else does.
             got = ring[self._turn] = (sets, flat, max(map(getrefcount, flat)), pack,
@@ -302,8 +268,7 @@ class FusedStep:
         if len(parts) == 1:
             self._advance(known, *args)
         else:   # each thread its own rows of the same arrays
-            self._in_parts(self._advance_range, [(known, s.start, s.stop, 0) + args
-                                                 for s in parts])
+            run_parts(self._advance_range, [(known, s.start, s.stop, 0) + args for s in parts])
         # numpy's arctan2 on the same strided differences as the batched step (both
         # vectors in one call: the same loop over the same strides).
         np.arctan2(dy, dx, out=angles)
@@ -341,19 +306,8 @@ class FusedStep:
         the GIL; a world's stages read and write its own rows only, so the bits are those
         of one call); returns how many worlds left."""
         B = len(args[0])
-        return sum(self._in_parts(self._after, [(known,) + _cut(args, s, B) + (p,)
+        return sum(run_parts(self._after, [(known,) + _cut(args, s, B) + (p,)
                                                 for s, p in zip(parts, packs)]))
-
-    @staticmethod
-    def _in_parts(kernel, calls: list) -> list:
-        """``kernel(*call)`` of each call, the last in this thread and the others in
-        worker threads at the same time; their results in order."""
-        if _POOL[0] is None or _POOL[0]._max_workers < len(calls) - 1:
-            _POOL[0] = ThreadPoolExecutor(max_workers=len(calls) - 1,
-                                          thread_name_prefix="umbra-step")
-        futures = [_POOL[0].submit(kernel, *c) for c in calls[:-1]]
-        last = kernel(*calls[-1])
-        return [f.result() for f in futures] + [last]
 
     def adopt(self, b: WorldBatch) -> None:
         """Take ``b`` as the batch the last step returned (a caller that wrote rows of

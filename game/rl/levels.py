@@ -3,8 +3,8 @@
 :func:`generated_arena` returns the :class:`~umbra.game.world.arena.Arena` of a generated
 level. Plain draws (``fair=False``: the level loads, its fairness is not played) take
 a few milliseconds, built from the draw directly
-(:func:`umbra.game.level.generate.generated_level`: no text, no parse), and are kept in
-memory; fair levels (``fair=True``: the first draw that
+(:func:`umbra.game.level.generate.generated_level`: no text, no parse, no geometric
+checks, which every draw passes), and are kept in memory; fair levels (``fair=True``: the first draw that
 passes :func:`umbra.game.sim.generated.generate_fair`) take seconds to minutes, so their
 text is also written to a disk cache (``$UMBRA_CACHE_DIR`` or ``~/.cache/umbra``,
 ``generated/v<GENERATOR_VERSION>/``) and read back by later processes.
@@ -74,8 +74,10 @@ def generated_arena(difficulty: str, seed: int, fair: bool = False) -> Arena:
     path = Path(f"generated/{difficulty}-{int(seed)}.toml")
     if fair:
         level = load_level_text(level_text(difficulty, seed, fair), path)
-    else:   # the text's level, without writing or parsing it
-        level = generated_level(spec(int(seed), difficulty=difficulty), 0, path)
+    else:   # the text's level, without writing or parsing it, nor the loader's
+        # geometric checks, a third of a new level's cost: every draw passes them
+        # (tests/test_level_generate_direct.py loads the text of 60 draws with every check)
+        level = generated_level(spec(int(seed), difficulty=difficulty), 0, path, check=False)
     # No patrol trees on disk for generated levels: an unbounded pool would fill the
     # disk with one file per level (paths are still cached in memory per level). The
     # path finder itself is built at a world's first path request.

@@ -392,20 +392,21 @@ class MixedObserver:
 
     def _run(self, b, before, cfg, stepped, max_steps: int, dt: float = 0.0, lamps=None):
         from umbra.game.rl.jit_observe import observe_mixed
+        from umbra.game.world.compiled.threads import run_mixed
 
         mix = b.arena
         self._sync(mix.slots)
         obs, r, term, trunc, lamps = buffers(len(b), mix.n_guards, self.patch, self.n_lamps,
                                              lamps)
         score = before is not None
-        observe_mixed(mix.runs, mix.slots, self.statics, b.player_pos, b.player_vel,
-                      b.guard_pos, b.guard_heading, b.guard_state, b.guard_meter, b.guard_yaw,
-                      b.player_stance, b.exposure, b.lamps_on, *lamps, score,
-                      (before if score else b).status, b.status, b.frame,
-                      stepped if score else _NO_STEP, int(max_steps),
-                      cfg.terms if score else _NO_TERMS, float(dt), obs["player"],
-                      obs["guards"], obs["patch"], obs["stance"], obs["exposure"], obs["exit"],
-                      obs["lamps"], r, term, trunc)
+        run_mixed(observe_mixed, mix.runs, mix.slots, self.statics, b.player_pos, b.player_vel,
+                  b.guard_pos, b.guard_heading, b.guard_state, b.guard_meter, b.guard_yaw,
+                  b.player_stance, b.exposure, b.lamps_on, *lamps, score,
+                  (before if score else b).status, b.status, b.frame,
+                  stepped if score else _NO_STEP, int(max_steps),
+                  cfg.terms if score else _NO_TERMS, float(dt), obs["player"],
+                  obs["guards"], obs["patch"], obs["stance"], obs["exposure"], obs["exit"],
+                  obs["lamps"], r, term, trunc, n=mix.stack.threads)
         return obs, r, term, trunc
 
 

@@ -22,6 +22,7 @@ import numpy as np
 from umbra.game.world.compiled import mixed
 from umbra.game.world.compiled.common import CONSTANTS
 from umbra.game.world.compiled.tables import kernels_of
+from umbra.game.world.compiled.threads import threads
 
 LISTED = ("walls", "route", "guards", "lamps", "cones", "boxes", "solids", "culling")
 """The :class:`~umbra.game.world.compiled.tables.Kernels` tables kept in typed lists."""
@@ -61,6 +62,9 @@ class LevelStack:
         self.n_guards, self.n_lamps, self.cull = first.n_guards, K.n_lamps, K.cull
         self.body_lo, self.body_hi = K.body_lo, K.body_hi
         self.arenas = [first] * self.capacity
+        # Threads the mixed drivers of this stack's batches use (read once, when the
+        # stack is made: an environment's setting is the one it was built with).
+        self.threads = threads()
         for name in STACKED:
             v = np.asarray(getattr(K, name))
             setattr(self, name, np.ascontiguousarray(np.broadcast_to(v, (capacity,) + v.shape)))

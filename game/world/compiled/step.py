@@ -34,6 +34,7 @@ from umbra.game.world.compiled.events import (
     Events, lamp_path_ends, new_paths, path_ends, paths_back)
 from umbra.game.world.compiled.stack import Mix
 from umbra.game.world.compiled.tables import Kernels, kernels_of
+from umbra.game.world.compiled.threads import run_mixed
 from umbra.game.world.state import DT
 
 E = np.empty
@@ -122,8 +123,8 @@ def move(batch: WorldBatch, inp: np.ndarray, dt: float, playing: np.ndarray) -> 
              batch.guard_wp)
     out = (ppos, pvel, stance, noise, gpos, heading, prog, timer, d_look, d_goal)
     if isinstance(A, Mix):
-        mixed_kernels.advance_mixed(A.runs, A.slots, cs, K.guard_speed, K.lo, K.hi, K.walls,
-                                    K.route, *world, *out)
+        run_mixed(mixed_kernels.advance_mixed, A.runs, A.slots, cs, K.guard_speed, K.lo, K.hi,
+                  K.walls, K.route, *world, *out, n=K.threads)
     else:
         move_kernels.advance_range(0, B, 0, *world, K.guard_speed, cs, K.lo, K.hi, K.walls,
                                    K.route, *out)
@@ -202,8 +203,9 @@ def lights(batch: WorldBatch, moved: Moved, time: np.ndarray, dt: float,
     tabs = (K.guards, K.lamps, K.cones, K.boxes, K.solids)
     # Culled (tables.CULL): far lights skipped, far guards' lamps left unplaced (NaN).
     if isinstance(A, Mix):
-        any_pend = mixed_kernels.light_mixed(A.runs, A.slots, K.cull, cs, *tabs, K.culling,
-                                             K.body_lo, K.body_hi, *world, *out)
+        any_pend = any(run_mixed(mixed_kernels.light_mixed, A.runs, A.slots, K.cull, cs,
+                                 *tabs, K.culling, K.body_lo, K.body_hi, *world, *out,
+                                 n=K.threads))
     elif K.cull:
         any_pend = sight_kernels.light_culled_range(0, B, 0, *world, cs, *tabs, K.body_lo,
                                                     K.body_hi, K.culling, *out)
