@@ -103,3 +103,24 @@ def walk_path_inputs(world, waypoints, *, sneak=False, sprint=False, max_steps=6
         world = step(world, Inputs(d[0] / n * speed_scale, d[1] / n * speed_scale, sprint, sneak))
         out.append(world)
     return out
+
+
+def lockstep(a, b, n: int, steps: int, rng, *, use: bool = True, each=None) -> int:
+    """Step vector envs ``a`` and ``b`` (``n`` worlds each, already reset) with the same
+    random actions for ``steps`` steps, asserting equal observations, rewards and end
+    flags every step; ``each(t, out_a, out_b)`` adds checks; returns how many episodes
+    ended (in ``a``)."""
+    ends = 0
+    for t in range(steps):
+        act = {"move": rng.uniform(-1, 1, (n, 2)).astype(np.float32),
+               "stance": rng.integers(0, 3, n),
+               "use": rng.integers(0, 2, n) if use else np.zeros(n, np.int64)}
+        p, q = a.step(act), b.step(act)
+        for k in p[0]:
+            np.testing.assert_array_equal(p[0][k], q[0][k], err_msg=f"{k} at step {t}")
+        for i in (1, 2, 3):
+            np.testing.assert_array_equal(p[i], q[i], err_msg=f"return {i} at step {t}")
+        if each is not None:
+            each(t, p, q)
+        ends += int(p[2].sum() + p[3].sum())
+    return ends

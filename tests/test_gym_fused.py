@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 pytest.importorskip("gymnasium")
-from test_game_support import SWITCH_LAMP, guard_toml, toml_level  # noqa: E402
+from test_game_support import SWITCH_LAMP, guard_toml, lockstep, toml_level  # noqa: E402
 
 from umbra.game.rl import fused  # noqa: E402
 from umbra.game.world.compiled import threads  # noqa: E402
@@ -125,20 +125,10 @@ def test_lean_vector_env_equals_the_plain_one(monkeypatch, level):
     plain = UmbraVectorEnv(12, level=level, max_seconds=1.0)
     monkeypatch.setenv("UMBRA_GYM", "lean")
     lean = UmbraVectorEnv(12, level=level, max_seconds=1.0)
-    rng = np.random.default_rng(3)
     for env in (plain, lean):
         env.reset(seed=5)
-    ends = 0
-    for t in range(150):
-        a = {"move": rng.uniform(-1, 1, (12, 2)).astype(np.float32),
-             "stance": rng.integers(0, 3, 12), "use": rng.integers(0, 2, 12)}
-        p, q = plain.step(a), lean.step(a)
-        for k in p[0]:
-            assert np.array_equal(p[0][k], q[0][k]), (k, t)
-        for i in (1, 2, 3):
-            assert np.array_equal(p[i], q[i]), (i, t)
-        _same_batches(plain.batch, lean.batch, t)
-        ends += int(p[2].sum() + p[3].sum())
+    ends = lockstep(plain, lean, 12, 150, np.random.default_rng(3),
+                    each=lambda t, p, q: _same_batches(plain.batch, lean.batch, t))
     assert ends >= 12   # every world ended at least once (1 s episodes)
 
 
@@ -193,20 +183,10 @@ def test_fused_vector_env_equals_the_batched_one(monkeypatch, n_threads):
     monkeypatch.setenv("UMBRA_GYM", "lean")
     lean = UmbraVectorEnv(48, level="warehouse", max_seconds=1.5)
     assert slow._fused is None and lean._fused is not None
-    rng = np.random.default_rng(6)
     for env in (slow, lean):
         env.reset(seed=11)
-    ends = 0
-    for t in range(200):
-        a = {"move": rng.uniform(-1, 1, (48, 2)).astype(np.float32),
-             "stance": rng.integers(0, 3, 48), "use": rng.integers(0, 2, 48)}
-        p, q = slow.step(a), lean.step(a)
-        for k in p[0]:
-            assert np.array_equal(p[0][k], q[0][k]), (k, t)
-        for i in (1, 2, 3):
-            assert np.array_equal(p[i], q[i]), (i, t)
-        _same_batches(slow.batch, lean.batch, t)
-        ends += int(p[2].sum() + p[3].sum())
+    ends = lockstep(slow, lean, 48, 200, np.random.default_rng(6),
+                    each=lambda t, p, q: _same_batches(slow.batch, lean.batch, t))
     assert ends >= 48 and len(left) == 200 and sum(n > 0 for n in left) >= 10
     # threads: advance and after_advance of every fused step in three runs of 16
     assert in_parts == ([] if n_threads == 1 else [3] * (2 * sum(n >= 0 for n in left)))

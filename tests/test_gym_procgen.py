@@ -11,6 +11,7 @@ import umbra.game.rl  # noqa: E402,F401  (registers the environments)
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from umbra.game.rl import UmbraProcgenEnv  # noqa: E402
+from test_game_support import lockstep  # noqa: E402
 from umbra.game.rl.levels import generated_arena, level_text  # noqa: E402
 
 
@@ -63,18 +64,11 @@ def test_vector_procgen_equals_single_procgen_envs():
     oa, ia = vec.reset(seed=5)
     ob, ib = ref.reset(seed=5)
     np.testing.assert_array_equal(ia["level_seed"], ib["level_seed"])
-    rng = np.random.default_rng(1)
-    ends = 0
-    for t in range(130):
-        act = {"move": rng.uniform(-1, 1, (N, 2)).astype(np.float32), "stance": rng.integers(0, 3, N),
-               "use": rng.integers(0, 2, N)}
-        a, b = vec.step(act), ref.step(act)
-        for k in a[0]:
-            np.testing.assert_array_equal(a[0][k], b[0][k], err_msg=f"{k} at step {t}")
-        for x, y in zip(a[1:4], b[1:4]):
-            np.testing.assert_array_equal(x, y)
+
+    def same_levels(t, a, b):
         np.testing.assert_array_equal(a[4]["level_seed"], b[4]["level_seed"])
-        ends += int(a[2].sum() + a[3].sum())
+
+    ends = lockstep(vec, ref, N, 130, np.random.default_rng(1), each=same_levels)
     assert ends >= N
 
 

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from test_game_support import lockstep
 from umbra.game.rl.levels import generated_arena
 from umbra.game.world.batch import PLAYING, WorldBatch
 from umbra.game.world.compiled import step as compiled
@@ -206,26 +207,27 @@ def test_a_mixed_batch_refuses_the_reference_form(stack):
         step_batch(mixed, None, form="reference")
 
 
-def test_procgen_vector_env_with_a_new_level_every_reset_equals_single_envs():
+@pytest.mark.parametrize("n_threads", [1, 2])
+def test_procgen_vector_env_with_a_new_level_every_reset_equals_single_envs(monkeypatch,
+                                                                            n_threads):
+    """Also with the mixed drivers in two threads (``MIN_PART`` 1: three worlds cut)."""
     gym = pytest.importorskip("gymnasium")
     import umbra.game.rl  # noqa: F401  (registers the environments)
 
+    monkeypatch.setenv("UMBRA_THREADS", str(n_threads))
+    monkeypatch.setattr(threads, "MIN_PART", 1)
     N, kw = 3, dict(difficulty="easy", num_levels=0, max_seconds=0.4)
     vec = gym.make_vec("Umbra-Procgen-v0", num_envs=N, vectorization_mode="vector_entry_point",
                        **kw)
     ref = gym.make_vec("Umbra-Procgen-v0", num_envs=N, vectorization_mode="sync", **kw)
+    assert vec.unwrapped.levels.stack.threads == n_threads
     va, ia = vec.reset(seed=11)
     vb, ib = ref.reset(seed=11)
     levels = set(ia["level_seed"].tolist())
-    rng = np.random.default_rng(2)
-    for t in range(60):
-        act = {"move": rng.uniform(-1, 1, (N, 2)).astype(np.float32),
-               "stance": rng.integers(0, 3, N), "use": np.zeros(N, np.int64)}
-        a, b = vec.step(act), ref.step(act)
-        for k in a[0]:
-            np.testing.assert_array_equal(a[0][k], b[0][k], err_msg=f"{k} at step {t}")
-        for x, y in zip(a[1:4], b[1:4]):
-            np.testing.assert_array_equal(x, y)
+
+    def same_levels(t, a, b):
         np.testing.assert_array_equal(a[4]["level_seed"], b[4]["level_seed"])
-        levels |= set(a[4]["level_seed"].tolist())
+        levels.update(a[4]["level_seed"].tolist())
+
+    lockstep(vec, ref, N, 60, np.random.default_rng(2), use=False, each=same_levels)
     assert len(levels) >= 2 * N   # episodes of 24 steps: every world played new levels

@@ -10,6 +10,7 @@ from umbra.engine.cone import Spotlight
 from umbra.engine.frame import Camera
 from umbra.engine.gl.renderer import Renderer
 from umbra.engine.gl.settings import RenderSettings
+from render_support import render_sequence
 
 pytestmark = pytest.mark.gl
 
@@ -74,7 +75,6 @@ def test_flat_gbuffer_varyings_give_the_same_targets(gl_ctx, kit):
 
 
 def test_unlit_texels_from_the_ao_pass_give_the_same_effects(gl_ctx, kit):
-    from umbra.engine.gl.renderer import standard_renderer
     from umbra.engine.gl.settings import PRESETS
 
     # a lamp that stays, moves, stays (the history's light flag), seen by a panning camera
@@ -85,15 +85,10 @@ def test_unlit_texels_from_the_ao_pass_give_the_same_effects(gl_ctx, kit):
                          color=LAMP.color)
         cam = Camera(eye=(0.5 + 0.05 * k, 9.0, 6.0), target=TOP.target)
         frames.append(kit.frame(cam, boxes=[BOX], spotlights=[lamp]))
-    got = {}
-    for on in (False, True):
-        r = standard_renderer(gl_ctx, PRESETS["medium"].with_(width=96, height=64, vl_unlit_from_ao=on))
-        seq = []
-        for fr in frames:
-            r.render(fr)
-            seq.append((r.read("effects_vl_tmp"), r.read("final")))
-        r.release()
-        got[on] = seq
+    got = {on: render_sequence(gl_ctx, PRESETS["medium"].with_(width=96, height=64,
+                                                               vl_unlit_from_ao=on),
+                               frames, ("effects_vl_tmp", "final"))
+           for on in (False, True)}
     for (fx0, im0), (fx1, im1) in zip(got[False], got[True]):
         assert fx0[..., 1:].max() > 0.01                   # the beam is in the effects values
         np.testing.assert_array_equal(fx1, fx0)

@@ -13,8 +13,9 @@ import pytest
 from umbra.commands.render import make_settings
 from umbra.engine.cone import Spotlight
 from umbra.engine.frame import Camera
-from umbra.engine.gl.renderer import Renderer, standard_renderer
+from umbra.engine.gl.renderer import Renderer
 from umbra.engine.gl.settings import PRESETS, RenderSettings
+from render_support import render_sequence
 
 LAMP = Spotlight(position=(0.0, 4.0, 0.0), direction=(0.3, -1.0, 0.2), outer_angle=np.radians(35),
                  inner_angle=np.radians(20), range=8.0, intensity=14.0, color=(1.0, 0.8, 0.6))
@@ -54,19 +55,18 @@ def test_without_stats_temporal_frames_with_a_moving_lamp_are_the_same(gl_ctx, k
         position=(0.3 * k, 4.0, 0.0), direction=(0.3, -1.0, 0.2), outer_angle=np.radians(35),
         inner_angle=np.radians(20), range=8.0, intensity=14.0, color=(1.0, 0.8, 0.6))])
         for k in (0, 0, 1, 1, 2, 2)]                 # still, moved, still, ...
-    got = {}
-    for stats in (True, False):
-        r = standard_renderer(gl_ctx, PRESETS["medium"].with_(width=96, height=64, stats=stats))
-        seq = []
-        for fr in frames:
-            r.render(fr)
-            seq.append((r.read("final"), r.read("volumetric")))
-        got[stats] = seq
-        assert r.targets.has("volumetric_count") == stats
-        if not stats:
-            with pytest.raises(RuntimeError, match="RenderSettings.stats"):
-                r.get("volumetric").sample_stats()
-        r.release()
+    def counted(stats):
+        def check(r):
+            assert r.targets.has("volumetric_count") == stats
+            if not stats:
+                with pytest.raises(RuntimeError, match="RenderSettings.stats"):
+                    r.get("volumetric").sample_stats()
+        return check
+
+    got = {stats: render_sequence(gl_ctx, PRESETS["medium"].with_(width=96, height=64,
+                                                                  stats=stats),
+                                  frames, ("final", "volumetric"), counted(stats))
+           for stats in (True, False)}
     assert max(float(v.max()) for _, v in got[True]) > 0.01   # the beam is in view
     for (f1, v1), (f0, v0) in zip(got[True], got[False]):
         np.testing.assert_array_equal(f0, f1)
