@@ -52,3 +52,15 @@ def test_threads_setting_is_read_and_a_bad_one_refused_by_name(monkeypatch):
         monkeypatch.setenv("UMBRA_THREADS", bad)
         with pytest.raises(ValueError, match="UMBRA_THREADS"):
             threads.threads()
+
+
+def test_a_forked_child_runs_parts_in_threads_of_its_own():
+    """A process forked after the pool was made (a simulation worker) makes its own:
+    the parent's threads are not in the child."""
+    import multiprocessing as mp
+
+    threads.run_parts(abs, [(-1,), (-2,)])   # the parent's pool: one thread, started
+    ctx = mp.get_context("fork")
+    with ctx.Pool(1) as pool:
+        got = pool.apply_async(threads.run_parts, (abs, [(-3,), (-4,)])).get(timeout=20)
+    assert got == [3, 4]
