@@ -37,6 +37,7 @@ from umbra.game.level.generate import DIFFICULTIES
 from umbra.game.rl.env import UmbraEnv
 from umbra.game.rl.levels import generated_arena
 from umbra.game.rl.spaces import batched, lean
+from umbra.game.rl.vector import sampled_rows
 from umbra.game.rl.observe import MixedObserver, Reward, checked_rows, vector_seeds
 from umbra.game.world.compiled.stack import LevelStack
 from umbra.game.world.compiled.step import step_batch_lights
@@ -222,7 +223,9 @@ class UmbraProcgenVectorEnv(VectorEnv):
     def step(self, actions):
         if self.batch is None:
             raise RuntimeError("call reset() before step()")
-        rows = checked_rows(actions, self.num_envs)
+        rows = sampled_rows(actions, self.num_envs)   # a sample's own types: one kernel
+        if rows is None:
+            rows = checked_rows(actions, self.num_envs)
         before = self.batch
         resetting = np.nonzero(self._autoreset)[0]
         if len(resetting):   # NEXT_STEP: these worlds start again instead of stepping
