@@ -102,14 +102,18 @@ from umbra.paths import resolve_level  # noqa: E402
 #: ``ao_fresh_frames``, ``hemi_in_albedo``, ``vl_skip_unlit``, ``temporal_same_view`` or
 #: ``temporal_frames_moving``); ``medium_s5`` is ``medium`` as it was at the end of
 #: session 5 (no ``shadow_gather``, ``direct_scale`` 1, no ``gbuffer_flat``,
-#: ``vl_unlit_from_ao`` or ``ao_straight``).
+#: ``vl_unlit_from_ao`` or ``ao_straight``); ``medium_s6`` is ``medium`` as it was at the
+#: end of session 6 (no ``upsample_nearest_depth``), which the earlier ones lack too.
 VARIANTS = {
+    "medium_s6": PRESETS["medium"].with_(upsample_nearest_depth=False),
     "medium_s5": PRESETS["medium"].with_(shadow_gather=False, direct_scale=1, gbuffer_flat=False,
-                                         vl_unlit_from_ao=False, ao_straight=False),
+                                         vl_unlit_from_ao=False, ao_straight=False,
+                                         upsample_nearest_depth=False),
     "medium_s4": PRESETS["medium"].with_(ao_fresh_frames=1, hemi_in_albedo=False, vl_skip_unlit=False,
                                          temporal_same_view=False, temporal_frames_moving=0,
                                          shadow_gather=False, direct_scale=1, gbuffer_flat=False,
-                                         vl_unlit_from_ao=False, ao_straight=False),
+                                         vl_unlit_from_ao=False, ao_straight=False,
+                                         upsample_nearest_depth=False),
     "medium_before": PRESETS["medium"].with_(stats=True, fast_srgb=False, upsample_normals=True),
     "medium_stats": PRESETS["medium"].with_(stats=True),
 }

@@ -129,6 +129,14 @@ class RenderSettings:
         Reduced-resolution pipeline: the upsample weighs each half-resolution texel by
         its distance to the pixel's tangent plane (True) or by depth alone (False: no
         full-resolution normal fetch; ``shaders/common/upsample.glsl``).
+    upsample_nearest_depth : bool
+        Reduced-resolution pipeline with ``upsample_normals`` off: where the four
+        half-resolution texels around a pixel all lie within 3 % of its depth, plain
+        bilinear weights; elsewhere the texel nearest its depth alone (nearest-depth
+        upsampling, ``UP_NEAREST_DEPTH`` of ``shaders/common/upsample.glsl``). False:
+        each texel weighed by a Gaussian of its relative depth difference, with the
+        best-fitting one where none fits (the way before; about 1.8 CPU ms more of the
+        resolve at 960x540 on llvmpipe, issue 22).
     fxaa : bool
         FXAA-style anti-aliasing of ``final`` (:mod:`umbra.engine.gl.passes.fxaa`).
     upscale : str
@@ -244,6 +252,7 @@ class RenderSettings:
     temporal_frames: int = 16
     ambient_hemi: float = 0.0
     upsample_normals: bool = True
+    upsample_nearest_depth: bool = False
     fxaa: bool = False
     lighting: str = "deferred"
     upscale: str = "sharp"
@@ -302,7 +311,7 @@ _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filte
              hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True,
              temporal_frames_moving=8, shadow_gather=True, direct_scale=2,
              gbuffer_flat=True, vl_unlit_from_ao=True, ao_straight=True,
-             upscale_sharp_from=1.6)
+             upscale_sharp_from=1.6, upsample_nearest_depth=True)
 
 PRESETS = {
     "baseline": BASELINE,

@@ -18,6 +18,12 @@
 // relative to UP_DEPTH_TOL x depth, and the pixel's normal is not fetched (one
 // full-resolution fetch less; silhouettes still separate, only a crease between two
 // faces at one depth blends over a pixel).
+// UP_NEAREST_DEPTH 1 (RenderSettings.upsample_nearest_depth, with UP_NORMALS 0): where
+// the four texels' depths all lie within UP_DEPTH_TOL x depth of the pixel's, plain
+// bilinear weights; elsewhere (an edge) the texel whose depth is nearest the pixel's
+// alone (nearest-depth upsampling). The same separation at silhouettes without the four
+// exponentials, the weight sums and the best-fit fallback (issue 22: about 1.8 of the
+// resolve's 19 CPU ms at 960x540 on llvmpipe).
 // Texel c stands for full-resolution pixel 2c (UP_SCALE = 2).
 
 #ifndef UP_SCALE
@@ -28,6 +34,9 @@
 #endif
 #ifndef UP_NORMALS
 #define UP_NORMALS 1
+#endif
+#ifndef UP_NEAREST_DEPTH
+#define UP_NEAREST_DEPTH 0
 #endif
 #define UP_DEPTH_TOL 0.03
 
@@ -47,6 +56,14 @@ vec2 upsample_coord(sampler2D depths, ivec2 px, vec3 P, vec3 n, float z,
     // the footprint of a bilinear fetch at (c0 + 0.5) / hsize is texels c0 .. c0 + 1;
     // gather order: (0,1), (1,1), (1,0), (0,0)
     vec4 d4 = textureGather(depths, (c0 + 0.5) / hsize, 0);
+#if UP_NEAREST_DEPTH && !UP_NORMALS
+    vec4 e = abs(d4 - z);
+    float m = min(min(e.x, e.y), min(e.z, e.w));
+    // gather order (0,1), (1,1), (1,0), (0,0): the offset of the nearest texel
+    vec2 q = e.w == m ? vec2(0.0) : e.z == m ? vec2(1.0, 0.0) : e.y == m ? vec2(1.0) : vec2(0.0, 1.0);
+    bool smooth_cell = max(max(e.x, e.y), max(e.z, e.w)) < UP_DEPTH_TOL * z;
+    return (c0 + 0.5 + (smooth_cell ? f : q)) / hsize;
+#else
     vec3 r00 = ray0 + (float(UP_SCALE) * c0.x) * ray_dx + (float(UP_SCALE) * c0.y) * ray_dy;
     vec3 sx = float(UP_SCALE) * ray_dx, sy = float(UP_SCALE) * ray_dy;
 #if UP_NORMALS
@@ -70,6 +87,7 @@ vec2 upsample_coord(sampler2D depths, ivec2 px, vec3 P, vec3 n, float z,
     wsum = max(w.x + w.y + w.z + w.w, 1e-12);
     vec2 g = vec2(w.y + w.z, w.x + w.y) / wsum;   // mass on the right column, the top row
     return (c0 + 0.5 + g) / hsize;
+#endif
 }
 
 vec4 upsample_effects(sampler2D values, sampler2D depths, ivec2 px, vec3 P, vec3 n, float z,

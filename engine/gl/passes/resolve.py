@@ -10,7 +10,9 @@ pixel by ``shaders/common/upsample.glsl`` (bilinear weights times how well the p
 on each texel's tangent plane and shares its normal, so nothing bleeds across a depth
 edge). ``RenderSettings.ambient_hemi`` > 0 makes the ambient term depend on the normal.
 ``RenderSettings.upsample_normals`` off makes the upsample compare depths alone (then,
-without the hemisphere ambient, the full-resolution normal is not fetched).
+without the hemisphere ambient, the full-resolution normal is not fetched);
+``RenderSettings.upsample_nearest_depth`` then takes bilinear weights where the four
+texels share the pixel's depth and the nearest-depth texel elsewhere.
 With ``RenderSettings.fxaa`` the resolve writes ``ldr`` and the FXAA pass ``final``.
 """
 
@@ -61,7 +63,7 @@ def srgb_fast(c: np.ndarray) -> np.ndarray:
 
 def resolve_defines(settings) -> dict:
     """The #defines of resolve.frag: ``LIGHTS_INLINE`` (with ``LIGHT_SLOTS``, ``SHADOW_PCF``,
-    ``SHADOW_NORMAL_OFFSET``), ``UP_NORMALS``, ``RESOLVE_EFFECTS``, ``AMBIENT_HEMI_ON``,
+    ``SHADOW_NORMAL_OFFSET``), ``UP_NORMALS``, ``UP_NEAREST_DEPTH``, ``RESOLVE_EFFECTS``, ``AMBIENT_HEMI_ON``,
     ``AMBIENT_HEMI``, ``AMBIENT_AXIS`` (a GLSL vec3 literal), ``SRGB_FAST`` (with
     ``SRGB_FIT_A`` .. ``F``, :data:`SRGB_FIT`) for ``settings``."""
     hemi = float(getattr(settings, "ambient_hemi", 0.0))
@@ -75,6 +77,7 @@ def resolve_defines(settings) -> dict:
         "SHADOW_PCF": int(settings.shadow_pcf),
         "SHADOW_NORMAL_OFFSET": float(SHADOW_NORMAL_OFFSET),
         "UP_NORMALS": int(bool(getattr(settings, "upsample_normals", True))),
+        "UP_NEAREST_DEPTH": int(bool(getattr(settings, "upsample_nearest_depth", False))),
         "RESOLVE_EFFECTS": int(getattr(settings, "effects_scale", 1) > 1),
         "AMBIENT_HEMI_ON": int(hemi > 0.0),
         "AMBIENT_HEMI": hemi,
