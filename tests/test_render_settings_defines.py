@@ -74,6 +74,8 @@ def test_the_ao_defines_follow_every_setting():
 def test_the_resolve_defines_follow_each_setting(change, want):
     d = resolve_defines(BASELINE.with_(**change))
     assert (d["UP_NORMALS"], d["RESOLVE_EFFECTS"], d["AMBIENT_HEMI_ON"], d["AMBIENT_HEMI"]) == want
+    assert d["UP_NEAREST_DEPTH"] == 0
+    assert resolve_defines(BASELINE.with_(upsample_nearest_depth=True, **change))["UP_NEAREST_DEPTH"] == 1
     with pytest.raises(ValueError, match=r"ambient_hemi must be in \[0, 1\]"):
         resolve_defines(BASELINE.with_(ambient_hemi=1.5))
 

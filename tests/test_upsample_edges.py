@@ -1,6 +1,8 @@
 """The reduced-resolution pipeline's upsample keeps depth edges: a box edge over a far,
 brightly lit floor gets none of the floor's light (no halo), and the floor next to the
-box none of the box's shade, compared with the same effects at full resolution."""
+box none of the box's shade, compared with the same effects at full resolution; with the
+plane fit, by depth alone, and by depth alone with the cut-off weights
+(``upsample_nearest_depth``)."""
 
 from __future__ import annotations
 
@@ -36,10 +38,10 @@ def render(ctx, kit, settings):
         r.release()
 
 
-@pytest.mark.parametrize("normals", [True, False])
-def test_upsampled_effects_keep_the_box_edge(gl_ctx, kit, normals):
+@pytest.mark.parametrize("normals, nearest", [(True, False), (False, False), (False, True)])
+def test_upsampled_effects_keep_the_box_edge(gl_ctx, kit, normals, nearest):
     full, depth = render(gl_ctx, kit, FULL)
-    half, _ = render(gl_ctx, kit, HALF.with_(upsample_normals=normals))
+    half, _ = render(gl_ctx, kit, HALF.with_(upsample_normals=normals, upsample_nearest_depth=nearest))
     near = depth < 3.5
     # the silhouette: columns where the box (near) meets the far floor
     edge = np.zeros_like(near)

@@ -130,13 +130,13 @@ class RenderSettings:
         its distance to the pixel's tangent plane (True) or by depth alone (False: no
         full-resolution normal fetch; ``shaders/common/upsample.glsl``).
     upsample_nearest_depth : bool
-        Reduced-resolution pipeline with ``upsample_normals`` off: where the four
-        half-resolution texels around a pixel all lie within 3 % of its depth, plain
-        bilinear weights; elsewhere the texel nearest its depth alone (nearest-depth
-        upsampling, ``UP_NEAREST_DEPTH`` of ``shaders/common/upsample.glsl``). False:
-        each texel weighed by a Gaussian of its relative depth difference, with the
-        best-fitting one where none fits (the way before; about 1.8 CPU ms more of the
-        resolve at 960x540 on llvmpipe, issue 22).
+        Reduced-resolution pipeline with ``upsample_normals`` off: each of the four
+        half-resolution texels around a pixel weighs its bilinear weight if its depth is
+        within 5 % of the pixel's and 0 otherwise, and a pixel none of whose texels is
+        takes the one nearest in depth (``UP_NEAREST_DEPTH`` of
+        ``shaders/common/upsample.glsl``). False: each texel weighed by a Gaussian of its
+        relative depth difference, the best-fitting one where none fits (the way before;
+        about 2 CPU ms more of the resolve at 960x540 on llvmpipe, issue 22).
     fxaa : bool
         FXAA-style anti-aliasing of ``final`` (:mod:`umbra.engine.gl.passes.fxaa`).
     upscale : str

@@ -18,12 +18,15 @@
 // relative to UP_DEPTH_TOL x depth, and the pixel's normal is not fetched (one
 // full-resolution fetch less; silhouettes still separate, only a crease between two
 // faces at one depth blends over a pixel).
-// UP_NEAREST_DEPTH 1 (RenderSettings.upsample_nearest_depth, with UP_NORMALS 0): where
-// the four texels' depths all lie within UP_DEPTH_TOL x depth of the pixel's, plain
-// bilinear weights; elsewhere (an edge) the texel whose depth is nearest the pixel's
-// alone (nearest-depth upsampling). The same separation at silhouettes without the four
-// exponentials, the weight sums and the best-fit fallback (issue 22: about 1.8 of the
-// resolve's 19 CPU ms at 960x540 on llvmpipe).
+// UP_NEAREST_DEPTH 1 (RenderSettings.upsample_nearest_depth, with UP_NORMALS 0): the
+// bilinear weights of the texels whose depth lies within UP_EDGE_TOL x depth of the
+// pixel's, the others 0 (all four on the pixel's surface: plain bilinear); where none
+// does (a sliver thinner than the grid), the texel nearest in depth alone. The same
+// separation at silhouettes without the four exponentials and the best-fit search
+// (issue 22: about 2 of the resolve's 19 CPU ms at 960x540 on llvmpipe). All four
+// texels or the nearest alone, cut at 3 %, left rows of dots on a floor seen at a
+// grazing angle; per texel at 5 %, the errors against the converged frame are the
+// Gaussian's (bench/frame.py on the warehouse).
 // Texel c stands for full-resolution pixel 2c (UP_SCALE = 2).
 
 #ifndef UP_SCALE
@@ -39,6 +42,9 @@
 #define UP_NEAREST_DEPTH 0
 #endif
 #define UP_DEPTH_TOL 0.03
+#ifndef UP_EDGE_TOL
+#define UP_EDGE_TOL 0.05
+#endif
 
 // (ao, volumetric rgb) at full-resolution pixel px (view position P, normal n, linear
 // depth z; background when z >= 0.999 far). The view ray (z = -1) of pixel q is
@@ -57,12 +63,17 @@ vec2 upsample_coord(sampler2D depths, ivec2 px, vec3 P, vec3 n, float z,
     // gather order: (0,1), (1,1), (1,0), (0,0)
     vec4 d4 = textureGather(depths, (c0 + 0.5) / hsize, 0);
 #if UP_NEAREST_DEPTH && !UP_NORMALS
+    // bilinear weights over the texels within UP_EDGE_TOL x depth of the pixel's (all
+    // four on one surface: plain bilinear); none (a sliver): the nearest in depth alone
     vec4 e = abs(d4 - z);
     float m = min(min(e.x, e.y), min(e.z, e.w));
     // gather order (0,1), (1,1), (1,0), (0,0): the offset of the nearest texel
     vec2 q = e.w == m ? vec2(0.0) : e.z == m ? vec2(1.0, 0.0) : e.y == m ? vec2(1.0) : vec2(0.0, 1.0);
-    bool smooth_cell = max(max(e.x, e.y), max(e.z, e.w)) < UP_DEPTH_TOL * z;
-    return (c0 + 0.5 + (smooth_cell ? f : q)) / hsize;
+    vec4 w = vec4((1.0 - f.x) * f.y, f.x * f.y, f.x * (1.0 - f.y), (1.0 - f.x) * (1.0 - f.y))
+             * step(e, vec4(UP_EDGE_TOL * z));
+    float wsum = w.x + w.y + w.z + w.w;
+    vec2 g = vec2(w.y + w.z, w.x + w.y) / max(wsum, 1e-6);   // as below
+    return (c0 + 0.5 + (wsum > 1e-4 ? g : q)) / hsize;
 #else
     vec3 r00 = ray0 + (float(UP_SCALE) * c0.x) * ray_dx + (float(UP_SCALE) * c0.y) * ray_dy;
     vec3 sx = float(UP_SCALE) * ray_dx, sy = float(UP_SCALE) * ray_dy;

@@ -11,8 +11,9 @@ on each texel's tangent plane and shares its normal, so nothing bleeds across a 
 edge). ``RenderSettings.ambient_hemi`` > 0 makes the ambient term depend on the normal.
 ``RenderSettings.upsample_normals`` off makes the upsample compare depths alone (then,
 without the hemisphere ambient, the full-resolution normal is not fetched);
-``RenderSettings.upsample_nearest_depth`` then takes bilinear weights where the four
-texels share the pixel's depth and the nearest-depth texel elsewhere.
+``RenderSettings.upsample_nearest_depth`` then keeps the bilinear weights of the texels
+within 5 % of the pixel's depth (the nearest-depth texel where none is) instead of
+Gaussian ones.
 With ``RenderSettings.fxaa`` the resolve writes ``ldr`` and the FXAA pass ``final``.
 """
 
