@@ -103,17 +103,17 @@ from umbra.paths import resolve_level  # noqa: E402
 #: ``temporal_frames_moving``); ``medium_s5`` is ``medium`` as it was at the end of
 #: session 5 (no ``shadow_gather``, ``direct_scale`` 1, no ``gbuffer_flat``,
 #: ``vl_unlit_from_ao`` or ``ao_straight``); ``medium_s6`` is ``medium`` as it was at the
-#: end of session 6 (no ``upsample_nearest_depth``), which the earlier ones lack too.
+#: end of session 6 (no ``upsample_nearest_depth`` or ``gbuffer_one_clear``), which the
+#: earlier ones lack too.
+S6 = dict(upsample_nearest_depth=False, gbuffer_one_clear=False)
 VARIANTS = {
-    "medium_s6": PRESETS["medium"].with_(upsample_nearest_depth=False),
+    "medium_s6": PRESETS["medium"].with_(**S6),
     "medium_s5": PRESETS["medium"].with_(shadow_gather=False, direct_scale=1, gbuffer_flat=False,
-                                         vl_unlit_from_ao=False, ao_straight=False,
-                                         upsample_nearest_depth=False),
+                                         vl_unlit_from_ao=False, ao_straight=False, **S6),
     "medium_s4": PRESETS["medium"].with_(ao_fresh_frames=1, hemi_in_albedo=False, vl_skip_unlit=False,
                                          temporal_same_view=False, temporal_frames_moving=0,
                                          shadow_gather=False, direct_scale=1, gbuffer_flat=False,
-                                         vl_unlit_from_ao=False, ao_straight=False,
-                                         upsample_nearest_depth=False),
+                                         vl_unlit_from_ao=False, ao_straight=False, **S6),
     "medium_before": PRESETS["medium"].with_(stats=True, fast_srgb=False, upsample_normals=True),
     "medium_stats": PRESETS["medium"].with_(stats=True),
 }

@@ -1,4 +1,4 @@
-"""Shortcuts of the passes that give the same frame (issue 22, session 6), each a
+"""Shortcuts of the passes that give the same frame (issue 22, sessions 6 and 7), each a
 ``RenderSettings`` field compared with the way before on one scene."""
 
 from __future__ import annotations
@@ -71,6 +71,30 @@ def test_flat_gbuffer_varyings_give_the_same_targets(gl_ctx, kit):
     np.testing.assert_array_equal(got[True]["depth"], got[False]["depth"])
     np.testing.assert_allclose(got[True]["normal"], got[False]["normal"], atol=2e-3)
     np.testing.assert_allclose(got[True]["albedo"], got[False]["albedo"], atol=1.01 / 255)
+
+
+def test_gbuffer_cleared_in_one_framebuffer_gives_the_same_targets(gl_ctx, kit):
+    # a view with sky (depth cleared to far) and a box in the first frame only: any
+    # target left uncleared would keep the box where the second frame sees the floor
+    cam = Camera(eye=(0.0, 1.5, 6.0), target=(0.0, 1.0, 0.0))
+    big = ((-1.0, 0.0, -1.0), (1.0, 2.0, 1.0))
+    frames = [kit.frame(cam, boxes=[big], spotlights=[LAMP]), kit.frame(cam, boxes=[], spotlights=[LAMP])]
+    got = {}
+    for one in (False, True):
+        r = Renderer(gl_ctx, RenderSettings(width=96, height=64, gbuffer_one_clear=one))
+        seen = []
+        for fr in frames:
+            r.render(fr)
+            seen.append({t: r.read(t) for t in ("albedo", "normal", "depth")})
+        got[one] = seen
+        r.release()
+    before, after = got[False]
+    far = after["depth"][..., 0].max()
+    assert np.count_nonzero(after["depth"][..., 0] == far) > 100         # sky
+    assert np.count_nonzero(before["depth"] != after["depth"]) > 100       # the box went
+    for k in range(2):
+        for t in ("albedo", "normal", "depth"):
+            np.testing.assert_array_equal(got[True][k][t], got[False][k][t])
 
 
 def test_unlit_texels_from_the_ao_pass_give_the_same_effects(gl_ctx, kit):

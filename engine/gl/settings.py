@@ -33,6 +33,12 @@ class RenderSettings:
         scene vertex carries its face's normal, ``engine/gl/geometry.py``), the depth the
         one interpolated value (``GBUFFER_FLAT`` of gbuffer.vert); the same targets to
         float rounding. False: all interpolated, the normal renormalised per pixel.
+    gbuffer_one_clear : bool
+        The G-buffer's targets cleared through the framebuffer that draws them, its
+        colour mask picking which (the linear depth to far, the others to 0), so that
+        llvmpipe keeps the clears and the draw in one scene (issue 22: about 1.2 CPU ms
+        less at 960x540); the same targets. False: through two framebuffers of their own
+        (the way before).
     vl_unlit_from_ao : bool
         With ``vl_skip_unlit`` (and no AO blur this frame): the AO pass writes its values
         into the volumetric accumulation's effects values and an empty volumetric history
@@ -221,6 +227,7 @@ class RenderSettings:
     shadow_gather: bool = False
     direct_scale: int = 1
     gbuffer_flat: bool = False
+    gbuffer_one_clear: bool = False
     vl_unlit_from_ao: bool = False
     ao_straight: bool = False
     shadow_cache: bool = True
@@ -304,14 +311,16 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # hemisphere ambient's input (no normal fetch in the resolve) and the volumetric
 # accumulation runs only where a light's volume was marched; an unmoved camera's AO
 # history is each texel's own, a moving one's at most 8 frames long; the window pass
-# stretches a view upscaled less than 1.6x (960x540 from 600x336 up), sharp beyond (issue 22).
+# stretches a view upscaled less than 1.6x (960x540 from 600x336 up), sharp beyond; the
+# upsample cuts texels off at 5 % of the pixel's depth instead of weighing them by a
+# Gaussian and the G-buffer is cleared in its drawing scene (issue 22).
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
              stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
              hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True,
              temporal_frames_moving=8, shadow_gather=True, direct_scale=2,
              gbuffer_flat=True, vl_unlit_from_ao=True, ao_straight=True,
-             upscale_sharp_from=1.6, upsample_nearest_depth=True)
+             upscale_sharp_from=1.6, upsample_nearest_depth=True, gbuffer_one_clear=True)
 
 PRESETS = {
     "baseline": BASELINE,

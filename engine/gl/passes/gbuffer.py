@@ -22,6 +22,7 @@ from umbra.engine.gl.targets import DEPTH
 # gives each its own shade). The resolve applies it; with RenderSettings.hemi_in_albedo
 # the G-buffer writes dot(n_world, AMBIENT_AXIS) into albedo's alpha.
 AMBIENT_AXIS = tuple(float(x) for x in np.array([0.35, 0.8, 0.5]) / np.linalg.norm([0.35, 0.8, 0.5]))
+ALL, NONE = (True,) * 4, (False,) * 4     # an attachment's colour mask
 
 
 class GBufferPass(Pass):
@@ -49,6 +50,7 @@ class GBufferPass(Pass):
         # every scene vertex carries its face's normal: flat varyings, one interpolated
         defines["GBUFFER_FLAT"] = int(bool(getattr(settings, "gbuffer_flat", False)))
         self.prog = shaders.program(ctx, "gbuffer.vert", "gbuffer.frag", defines=defines)
+        self.one_clear = bool(getattr(settings, "gbuffer_one_clear", False))
 
     def resize(self, w, h):
         """(Re)create the four G-buffer targets at (w, h)."""
@@ -61,10 +63,21 @@ class GBufferPass(Pass):
     def execute(self, frame, view):
         """Clear the G-buffer and draw the scene into it with depth test ``<``."""
         # Each target cleared once: the linear depth to "far" (the background must read as
-        # far, not 0), the others to 0 through a framebuffer without it.
-        self.targets.framebuffer(("albedo", "normal"), "zbuffer").clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        self.targets.framebuffer(("depth",)).clear(float(view.far), 0.0, 0.0, 0.0)
+        # far, not 0), the others to 0.
         gbuf = self.targets.framebuffer(("albedo", "normal", "depth"), "zbuffer")
+        if self.one_clear:
+            # Both clears through the framebuffer that draws, its colour mask picking the
+            # targets: llvmpipe keeps them and the draw in one scene, where a clear
+            # through a framebuffer of its own is a scene of its own (issue 22: about
+            # 1.2 of the pass's 11 CPU ms at 960x540).
+            gbuf.color_mask = (ALL, ALL, NONE)
+            gbuf.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+            gbuf.color_mask = (NONE, NONE, ALL)
+            gbuf.clear(float(view.far), 0.0, 0.0, 0.0, depth=1.0)
+            gbuf.color_mask = (ALL, ALL, ALL)
+        else:   # through two other framebuffers (the way before)
+            self.targets.framebuffer(("albedo", "normal"), "zbuffer").clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+            self.targets.framebuffer(("depth",)).clear(float(view.far), 0.0, 0.0, 0.0)
         gbuf.use()
         ctx = self.ctx
         ctx.enable(moderngl.DEPTH_TEST)
