@@ -64,8 +64,8 @@ def srgb_fast(c: np.ndarray) -> np.ndarray:
 
 def resolve_defines(settings) -> dict:
     """The #defines of resolve.frag: ``LIGHTS_INLINE`` (with ``LIGHT_SLOTS``, ``SHADOW_PCF``,
-    ``SHADOW_NORMAL_OFFSET``), ``UP_NORMALS``, ``UP_NEAREST_DEPTH``, ``RESOLVE_EFFECTS``, ``AMBIENT_HEMI_ON``,
-    ``AMBIENT_HEMI``, ``AMBIENT_AXIS`` (a GLSL vec3 literal), ``SRGB_FAST`` (with
+    ``SHADOW_NORMAL_OFFSET``), ``UP_NORMALS``, ``UP_NEAREST_DEPTH``, ``RESOLVE_EFFECTS``,
+    ``AMBIENT_HEMI_ON``, ``AMBIENT_HEMI``, ``AMBIENT_AXIS`` (a GLSL vec3 literal), ``SRGB_FAST`` (with
     ``SRGB_FIT_A`` .. ``F``, :data:`SRGB_FIT`) for ``settings``."""
     hemi = float(getattr(settings, "ambient_hemi", 0.0))
     if not 0.0 <= hemi <= 1.0:
