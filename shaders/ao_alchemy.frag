@@ -52,6 +52,14 @@
 #ifndef AO_FIRST_K
 #define AO_FIRST_K 1
 #endif
+// AO_SPIRAL_STEP (RenderSettings.ao_spiral_step, stratified pattern): each sample's
+// direction is the last one's turned by the golden angle (a constant rotation: four
+// multiply-adds) instead of a cosine and a sine of its own angle; the same directions to
+// float rounding. llvmpipe evaluates every sine and cosine as a long polynomial.
+#ifndef AO_SPIRAL_STEP
+#define AO_SPIRAL_STEP 0
+#endif
+#define AO_GOLDEN_TURN 3.88322207745   // 2 pi x 0.61803398875, the spiral's step
 #include "common/camera.glsl"
 #include "common/random.glsl"
 #if AO_SCALE > 1
@@ -171,6 +179,7 @@ float ao_estimate(ivec2 px, float depth, vec3 C, vec3 n, vec2 a) {
     ivec2 hi = ivec2(u_size) - 1;
     float sum = 0.0;
     float rot = 0.0;                                  // stratified: the pixel's spiral rotation
+    vec2 dir = vec2(1.0, 0.0);                        // AO_SPIRAL_STEP: this sample's direction
     for (int i = 0; i < AO_SAMPLES; ++i) {
         vec2 x = seed_random2(a);
         a = x;                                        // next sample seeded by these two
@@ -185,9 +194,22 @@ float ao_estimate(ivec2 px, float depth, vec3 C, vec3 n, vec2 a) {
         // is unchanged; only the variance drops.
         if (i == 0) rot = x.y;
         float rad = r_px * sqrt((float(i) + x.x) / float(AO_SAMPLES));
+#if AO_SPIRAL_STEP
+        if (i == 0) {
+            dir = vec2(cos(6.28318530718 * rot), sin(6.28318530718 * rot));
+        } else {
+            dir = vec2(dir.x * cos(AO_GOLDEN_TURN) - dir.y * sin(AO_GOLDEN_TURN),
+                       dir.y * cos(AO_GOLDEN_TURN) + dir.x * sin(AO_GOLDEN_TURN));
+        }
+        vec2 d = dir;
+#else
         float ang = 6.28318530718 * (float(i) * 0.61803398875 + rot);
 #endif
-        ivec2 q = px + ivec2(round(rad * vec2(cos(ang), sin(ang))));
+#endif
+#if AO_PATTERN == 0 || !AO_SPIRAL_STEP
+        vec2 d = vec2(cos(ang), sin(ang));
+#endif
+        ivec2 q = px + ivec2(round(rad * d));
 #if AO_STRAIGHT
         // the same sum without a branch: a sample off screen or outside the ball adds
         // 0 times its term (finite: vv + epsilon > 0), its fetch clamped to the screen

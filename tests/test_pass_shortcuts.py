@@ -146,6 +146,28 @@ def test_straight_ao_loop_gives_the_same_ao(gl_ctx, kit, effects_scale):
     np.testing.assert_array_equal(got[True][1], got[False][1])
 
 
+@pytest.mark.parametrize("effects_scale", [1, 2])
+def test_spiral_directions_by_rotation_give_nearly_the_same_ao(gl_ctx, kit, effects_scale):
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
+
+    boxes = [BOX, ((1.0, 0.0, -2.0), (2.5, 2.0, -1.0)), ((-6.0, 0.0, -3.0), (-3.0, 1.5, 4.0))]
+    fr = kit.frame(TOP, boxes=boxes, spotlights=[LAMP])
+    base = PRESETS["medium"] if effects_scale == 2 else RenderSettings(ao_blur=False, ao_samples=16)
+    got = {}
+    for step in (False, True):
+        r = standard_renderer(gl_ctx, base.with_(width=96, height=64, ao_spiral_step=step))
+        for _ in range(3):
+            r.render(fr)
+        got[step] = r.read("ao" if effects_scale == 2 else "ao_raw")[..., 0]
+        r.release()
+    ao, stepped = got[False], got[True]
+    assert ao.min() < 0.7 and ao.max() > 0.99             # occluded creases and open floor
+    # a sample whose offset rounds the other way at float rounding moves by one pixel
+    diff = np.abs(stepped - ao)
+    assert diff.mean() < 1e-3 and np.mean(diff > 1e-3) < 0.02, (diff.mean(), np.mean(diff > 1e-3))
+
+
 @pytest.mark.parametrize("view, scale", [("direct", 1), ("shadow", 1), ("final", 2), ("ao", 2)])
 def test_render_views_of_the_direct_light_draw_it_at_full_size(view, scale):
     import argparse

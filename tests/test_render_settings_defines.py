@@ -57,9 +57,11 @@ def test_the_ao_defines_follow_every_setting():
     s = BASELINE.with_(ao_samples=7, ao_sigma=0.7, ao_beta=0.02, ao_epsilon=0.03, ao_contrast=1.5,
                        ao_radius=0.9, ao_pattern="seed")
     assert ao_defines(s) == {"AO_SAMPLES": 7, "AO_SIGMA": 0.7, "AO_BETA": 0.02, "AO_EPSILON": 0.03,
-                             "AO_CONTRAST": 1.5, "AO_RADIUS": 0.9, "AO_PATTERN": 0, "AO_STRAIGHT": 0}
+                             "AO_CONTRAST": 1.5, "AO_RADIUS": 0.9, "AO_PATTERN": 0, "AO_STRAIGHT": 0,
+                             "AO_SPIRAL_STEP": 0}
     assert ao_defines(BASELINE)["AO_PATTERN"] == 1
     assert ao_defines(BASELINE.with_(ao_straight=True))["AO_STRAIGHT"] == 1
+    assert ao_defines(BASELINE.with_(ao_spiral_step=True))["AO_SPIRAL_STEP"] == 1
     with pytest.raises(ValueError, match="ao_pattern must be one of"):
         ao_defines(BASELINE.with_(ao_pattern="blue"))
 

@@ -50,6 +50,11 @@ class RenderSettings:
         outside the ball adds its term times 0 (its fetch clamped to the screen), the
         same sum to the bit; llvmpipe keeps execution masks for a loop that can
         continue (issue 22: the AO pass ~2.5 of 13 CPU ms less). False: the loop before.
+    ao_spiral_step : bool
+        With ``ao_pattern`` ``"stratified"``: each sample's direction on the spiral is the
+        last one's turned by the golden angle (``AO_SPIRAL_STEP`` of ao_alchemy.frag), one
+        cosine and sine per texel instead of one per sample; the same directions to float
+        rounding. False: each sample's own (the way before).
     shadow_cache : bool
         Keep each light's shadow map across frames and re-render it only when the
         light's shadow camera or the geometry inside its shadow frustum changes
@@ -230,6 +235,7 @@ class RenderSettings:
     gbuffer_one_clear: bool = False
     vl_unlit_from_ao: bool = False
     ao_straight: bool = False
+    ao_spiral_step: bool = False
     shadow_cache: bool = True
     shadow_reuse_texels: float = 0.0
     shadow_fit: float = 0.0
@@ -320,7 +326,8 @@ _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filte
              hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True,
              temporal_frames_moving=8, shadow_gather=True, direct_scale=2,
              gbuffer_flat=True, vl_unlit_from_ao=True, ao_straight=True,
-             upscale_sharp_from=1.6, upsample_nearest_depth=True, gbuffer_one_clear=True)
+             upscale_sharp_from=1.6, upsample_nearest_depth=True, gbuffer_one_clear=True,
+             ao_spiral_step=True)
 
 PRESETS = {
     "baseline": BASELINE,

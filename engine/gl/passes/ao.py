@@ -114,7 +114,8 @@ def ao_defines(settings) -> dict:
     dict
         ``AO_SAMPLES`` (int) and ``AO_SIGMA``, ``AO_BETA``, ``AO_EPSILON``,
         ``AO_CONTRAST``, ``AO_RADIUS`` (float, the radius in metres) and ``AO_PATTERN``
-        (int, :data:`AO_PATTERNS`), ``AO_STRAIGHT`` (``ao_straight``).
+        (int, :data:`AO_PATTERNS`), ``AO_STRAIGHT`` (``ao_straight``), ``AO_SPIRAL_STEP``
+        (``ao_spiral_step``).
 
     Raises
     ------
@@ -133,6 +134,7 @@ def ao_defines(settings) -> dict:
         "AO_RADIUS": float(settings.ao_radius),
         "AO_PATTERN": AO_PATTERNS[settings.ao_pattern],
         "AO_STRAIGHT": int(bool(getattr(settings, "ao_straight", False))),
+        "AO_SPIRAL_STEP": int(bool(getattr(settings, "ao_spiral_step", False))),
     }
 
 
