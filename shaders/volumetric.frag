@@ -44,11 +44,6 @@
 // Seed generator parameters: k grows per step and with the distance to the cone, so
 // the strata of one pixel get different offsets and the pattern changes as the lamp
 // moves; the time shift of the hash input makes the grain move like dust in the air.
-// VL_TAN_STEP (RenderSettings.vl_tan_step, equi-angular march): the sample points'
-// tangents by the addition formula from one step to the next.
-#ifndef VL_TAN_STEP
-#define VL_TAN_STEP 0
-#endif
 #define VL_K_STEP 13.7137
 #define VL_K_DIST 3.1415
 #define VL_NOISE_SPEED vec2(0.6180339, 0.4142136)
@@ -190,21 +185,8 @@ void main() {
     // and window), where a shifted grid has the midpoint rule's O(1/n^2) error; shadow
     // edges still get unbiased noise rather than bands, moving with time as above.
     float xi = seed_random(hash_in, RANDOM_K1 + VL_K_DIST * t0);
-#if VL_TAN_STEP
-    // The angles step by dth / n: each tangent from the last by the addition formula,
-    // tan(a + b) = (tan a + tan b) / (1 - tan a tan b), one division a step where a
-    // tangent costs llvmpipe a sine's and a cosine's polynomials (the same points to
-    // float rounding; the clamp below keeps them on the segment).
-    float tan_step = tan(dth / float(n));
-    float tan_i = tan(th_a + xi / float(n) * dth);
-#endif
     for (int i = 0; i < n; ++i) {
-#if VL_TAN_STEP
-        float t = tc + hp * tan_i;
-        tan_i = (tan_i + tan_step) / (1.0 - tan_i * tan_step);
-#else
         float t = vl_equiangular_t(tc, hp, th_a + (float(i) + xi) / float(n) * dth);
-#endif
         t = clamp(t, t0, t1);                       // tan() rounding at the ends
         vec3 x = o_l + t * d_l;
         // f / pdf with pdf = hp / (dth (hp^2 + (t - tc)^2)) and hp^2 + (t-tc)^2 = d^2 + e

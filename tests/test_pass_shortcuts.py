@@ -168,27 +168,6 @@ def test_spiral_directions_by_rotation_give_nearly_the_same_ao(gl_ctx, kit, effe
     assert diff.mean() < 1e-3 and np.mean(diff > 1e-3) < 0.02, (diff.mean(), np.mean(diff > 1e-3))
 
 
-@pytest.mark.parametrize("preset", ["baseline", "medium"])
-def test_march_tangents_by_the_addition_formula_give_the_same_light(gl_ctx, kit, preset):
-    from umbra.engine.gl.renderer import standard_renderer
-    from umbra.engine.gl.settings import PRESETS
-
-    # seen from the side: the beam crosses the view, its rays' segments through the cone
-    # long enough for several steps, the box's shadow inside it
-    cam = Camera(eye=(6.0, 2.0, 6.0), target=(0.0, 1.5, 0.0))
-    fr = kit.frame(cam, boxes=[BOX], spotlights=[LAMP])
-    got = {}
-    for step in (False, True):
-        r = standard_renderer(gl_ctx, PRESETS[preset].with_(width=96, height=64, vl_tan_step=step))
-        for _ in range(3):
-            r.render(fr)
-        got[step] = r.read("volumetric")[..., :3]
-        r.release()
-    light = got[False]
-    assert np.count_nonzero(light.max(axis=-1) > 0.02) > 200       # the beam
-    np.testing.assert_allclose(got[True], light, atol=1e-4, rtol=1e-3)
-
-
 @pytest.mark.parametrize("view, scale", [("direct", 1), ("shadow", 1), ("final", 2), ("ao", 2)])
 def test_render_views_of_the_direct_light_draw_it_at_full_size(view, scale):
     import argparse

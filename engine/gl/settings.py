@@ -108,11 +108,6 @@ class RenderSettings:
         (uniform on the segment inside the lit volume), ``"jittered"`` (the seed's
         clipped, randomised, length-adaptive march) or ``"equiangular"`` (default:
         clipped, importance-sampled in 1/(d^2+1), angle-adaptive budget).
-    vl_tan_step : bool
-        With ``vl_method`` ``"equiangular"``: the march's sample points from one tangent
-        to the next by the addition formula (``VL_TAN_STEP`` of volumetric.frag: one
-        division a step instead of a tangent); the same points to float rounding.
-        False: a tangent per step (the way before).
     vl_falloff : str
         Distance falloff of the volumetric integrand: ``"design"`` (the game's
         windowed inverse square), or the test switches ``"soft"`` (plain 1/(d^2+1))
@@ -262,7 +257,6 @@ class RenderSettings:
     vl_half_res: bool = True
     vl_filter: float = 1.0
     vl_method: str = "equiangular"
-    vl_tan_step: bool = False
     vl_falloff: str = "design"
     vl_shadows: bool = True
     effects_scale: int = 1
@@ -333,7 +327,7 @@ _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filte
              temporal_frames_moving=8, shadow_gather=True, direct_scale=2,
              gbuffer_flat=True, vl_unlit_from_ao=True, ao_straight=True,
              upscale_sharp_from=1.6, upsample_nearest_depth=True, gbuffer_one_clear=True,
-             ao_spiral_step=True, vl_tan_step=True)
+             ao_spiral_step=True)
 
 PRESETS = {
     "baseline": BASELINE,

@@ -78,8 +78,6 @@ def shader_defines(settings) -> dict:
         raise ValueError(f"vl_scale must be 2 or 4, got {settings.vl_scale!r}")
     scale = int(settings.vl_scale) if effects else (2 if settings.vl_half_res else 1)
     extra = {"VL_TEMPORAL": 1} if effects and bool(_setting(settings, "temporal", False)) else {}
-    if bool(_setting(settings, "vl_tan_step", False)):
-        extra["VL_TAN_STEP"] = 1
     return {**extra,
         "VL_METHOD": METHODS[method],
         "VL_STEPS": steps,
