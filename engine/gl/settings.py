@@ -319,7 +319,8 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # history is each texel's own, a moving one's at most 8 frames long; the window pass
 # stretches a view upscaled less than 1.6x (960x540 from 600x336 up), sharp beyond; the
 # upsample cuts texels off at 5 % of the pixel's depth instead of weighing them by a
-# Gaussian and the G-buffer is cleared in its drawing scene (issue 22).
+# Gaussian, the G-buffer is cleared in its drawing scene and the AO's spiral directions
+# come by rotation (issue 22).
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
              stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
