@@ -103,9 +103,10 @@ from umbra.paths import resolve_level  # noqa: E402
 #: ``temporal_frames_moving``); ``medium_s5`` is ``medium`` as it was at the end of
 #: session 5 (no ``shadow_gather``, ``direct_scale`` 1, no ``gbuffer_flat``,
 #: ``vl_unlit_from_ao`` or ``ao_straight``); ``medium_s6`` is ``medium`` as it was at the
-#: end of session 6 (no ``upsample_nearest_depth``, ``gbuffer_one_clear`` or
-#: ``ao_spiral_step``), which the earlier ones lack too.
-S6 = dict(upsample_nearest_depth=False, gbuffer_one_clear=False, ao_spiral_step=False)
+#: end of session 6 (no ``upsample_nearest_depth``, ``gbuffer_one_clear``,
+#: ``ao_spiral_step`` or ``gbuffer_cull``), which the earlier ones lack too.
+S6 = dict(upsample_nearest_depth=False, gbuffer_one_clear=False, ao_spiral_step=False,
+          gbuffer_cull=False)
 VARIANTS = {
     "medium_s6": PRESETS["medium"].with_(**S6),
     "medium_s5": PRESETS["medium"].with_(shadow_gather=False, direct_scale=1, gbuffer_flat=False,

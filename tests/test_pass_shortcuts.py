@@ -97,6 +97,24 @@ def test_gbuffer_cleared_in_one_framebuffer_gives_the_same_targets(gl_ctx, kit):
             np.testing.assert_array_equal(got[True][k][t], got[False][k][t])
 
 
+def test_gbuffer_without_the_boxes_back_faces_gives_the_same_targets(gl_ctx, kit):
+    # boxes apart (no two faces in one plane: where faces touch, which one wins the depth
+    # test is the draw order's), seen from above and from the side
+    boxes = [BOX, ((1.0, 0.0, -2.0), (2.5, 2.0, -1.0)), ((-3.0, 0.0, 1.5), (-2.0, 0.7, 2.5))]
+    for cam in (TOP, Camera(eye=(6.0, 2.0, 6.0), target=(0.0, 0.5, 0.0))):
+        fr = kit.frame(cam, boxes=boxes, spotlights=[LAMP])
+        got = {}
+        for cull in (False, True):
+            r = Renderer(gl_ctx, RenderSettings(width=96, height=64, gbuffer_cull=cull))
+            r.render(fr)
+            got[cull] = {t: r.read(t) for t in ("albedo", "normal", "depth", "direct")}
+            r.release()
+        depth = got[False]["depth"][..., 0]
+        assert np.count_nonzero(depth < 0.9 * depth.max()) > 500          # boxes and floor
+        for t in ("albedo", "normal", "depth", "direct"):
+            np.testing.assert_array_equal(got[True][t], got[False][t])
+
+
 def test_unlit_texels_from_the_ao_pass_give_the_same_effects(gl_ctx, kit):
     from umbra.engine.gl.renderer import standard_renderer
     from umbra.engine.gl.settings import PRESETS

@@ -148,14 +148,23 @@ class SceneGeometry:
             self._vaos[vkey] = vao
         return vao
 
-    def draw(self, prog: moderngl.Program, camera: bool = False) -> None:
+    def draw(self, prog: moderngl.Program, camera: bool = False, cull_boxes: bool = False) -> None:
         """Draw every box instance and mesh with ``prog`` (uniforms already set); with
         ``camera``, leave out the boxes the frame hides from the camera's view
-        (``FrameDescription.camera_hidden``: the G-buffer pass)."""
-        if camera and self.n_seen is not None:
-            self._vao(prog, None, True).render(moderngl.TRIANGLES, instances=self.n_seen)
-        elif self.n_instances:
-            self._vao(prog, None).render(moderngl.TRIANGLES, instances=self.n_instances)
+        (``FrameDescription.camera_hidden``: the G-buffer pass); with ``cull_boxes``, the
+        boxes' back faces culled (closed and wound outward, their front faces hide
+        them), the meshes' faces all drawn (a mesh file may be open or wound either way)."""
+        if cull_boxes:
+            self.ctx.enable(moderngl.CULL_FACE)
+            self.ctx.cull_face = "back"
+        try:
+            if camera and self.n_seen is not None:
+                self._vao(prog, None, True).render(moderngl.TRIANGLES, instances=self.n_seen)
+            elif self.n_instances:
+                self._vao(prog, None).render(moderngl.TRIANGLES, instances=self.n_instances)
+        finally:
+            if cull_boxes:
+                self.ctx.disable(moderngl.CULL_FACE)
         for key in self._mesh_list:
             self._vao(prog, key).render(moderngl.TRIANGLES, instances=1)
 

@@ -39,6 +39,12 @@ class RenderSettings:
         llvmpipe keeps the clears and the draw in one scene (issue 22: about 1.2 CPU ms
         less at 960x540); the same targets. False: through two framebuffers of their own
         (the way before).
+    gbuffer_cull : bool
+        The G-buffer draws the boxes' front faces only (back faces culled; every box is
+        closed and wound outward, so its front faces cover its back ones, and a back face
+        at a box's bottom no longer ties in depth with the floor under it); meshes keep
+        both sides. On llvmpipe a culled face costs no shading (issue 22: the pass about
+        40 % less at 960x540). False: both sides of everything (the way before).
     vl_unlit_from_ao : bool
         With ``vl_skip_unlit`` (and no AO blur this frame): the AO pass writes its values
         into the volumetric accumulation's effects values and an empty volumetric history
@@ -233,6 +239,7 @@ class RenderSettings:
     direct_scale: int = 1
     gbuffer_flat: bool = False
     gbuffer_one_clear: bool = False
+    gbuffer_cull: bool = False
     vl_unlit_from_ao: bool = False
     ao_straight: bool = False
     ao_spiral_step: bool = False
@@ -319,8 +326,8 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # history is each texel's own, a moving one's at most 8 frames long; the window pass
 # stretches a view upscaled less than 1.6x (960x540 from 600x336 up), sharp beyond; the
 # upsample cuts texels off at 5 % of the pixel's depth instead of weighing them by a
-# Gaussian, the G-buffer is cleared in its drawing scene and the AO's spiral directions
-# come by rotation (issue 22).
+# Gaussian, the G-buffer is cleared in its drawing scene and culls the boxes' back faces,
+# and the AO's spiral directions come by rotation (issue 22).
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
              stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
@@ -328,7 +335,7 @@ _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filte
              temporal_frames_moving=8, shadow_gather=True, direct_scale=2,
              gbuffer_flat=True, vl_unlit_from_ao=True, ao_straight=True,
              upscale_sharp_from=1.6, upsample_nearest_depth=True, gbuffer_one_clear=True,
-             ao_spiral_step=True)
+             ao_spiral_step=True, gbuffer_cull=True)
 
 PRESETS = {
     "baseline": BASELINE,

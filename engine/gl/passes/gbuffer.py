@@ -51,6 +51,7 @@ class GBufferPass(Pass):
         defines["GBUFFER_FLAT"] = int(bool(getattr(settings, "gbuffer_flat", False)))
         self.prog = shaders.program(ctx, "gbuffer.vert", "gbuffer.frag", defines=defines)
         self.one_clear = bool(getattr(settings, "gbuffer_one_clear", False))
+        self.cull = bool(getattr(settings, "gbuffer_cull", False))
 
     def resize(self, w, h):
         """(Re)create the four G-buffer targets at (w, h)."""
@@ -83,5 +84,6 @@ class GBufferPass(Pass):
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = "<"
         set_uniforms(self.prog, u_view=view.view, u_proj=view.proj)
-        view.scene.draw(self.prog, camera=True)   # less the boxes cut away for the camera
+        # less the boxes cut away for the camera; with gbuffer_cull, their back faces too
+        view.scene.draw(self.prog, camera=True, cull_boxes=self.cull)
         ctx.disable(moderngl.DEPTH_TEST)
