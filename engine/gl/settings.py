@@ -43,8 +43,10 @@ class RenderSettings:
         The G-buffer draws the boxes' front faces only (back faces culled; every box is
         closed and wound outward, so its front faces cover its back ones, and a back face
         at a box's bottom no longer ties in depth with the floor under it); meshes keep
-        both sides. On llvmpipe a culled face costs no shading (issue 22: the pass about
-        40 % less at 960x540). False: both sides of everything (the way before).
+        both sides. A camera inside a box now sees through its walls instead of their
+        inner side (the cutaway already hides the boxes between camera and player). On
+        llvmpipe a culled face costs no shading (issue 22: the pass about 40 % less at
+        960x540). False: both sides of everything (the way before).
     vl_unlit_from_ao : bool
         With ``vl_skip_unlit`` (and no AO blur this frame): the AO pass writes its values
         into the volumetric accumulation's effects values and an empty volumetric history
