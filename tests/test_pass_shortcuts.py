@@ -1,4 +1,4 @@
-"""Shortcuts of the passes that give the same frame (issue 22, session 6), each a
+"""Shortcuts of the passes that give the same frame (issue 22, sessions 6 and 7), each a
 ``RenderSettings`` field compared with the way before on one scene."""
 
 from __future__ import annotations
@@ -74,6 +74,48 @@ def test_flat_gbuffer_varyings_give_the_same_targets(gl_ctx, kit):
     np.testing.assert_allclose(got[True]["albedo"], got[False]["albedo"], atol=1.01 / 255)
 
 
+def test_gbuffer_cleared_in_one_framebuffer_gives_the_same_targets(gl_ctx, kit):
+    # a view with sky (depth cleared to far) and a box in the first frame only: any
+    # target left uncleared would keep the box where the second frame sees the floor
+    cam = Camera(eye=(0.0, 1.5, 6.0), target=(0.0, 1.0, 0.0))
+    big = ((-1.0, 0.0, -1.0), (1.0, 2.0, 1.0))
+    frames = [kit.frame(cam, boxes=[big], spotlights=[LAMP]), kit.frame(cam, boxes=[], spotlights=[LAMP])]
+    got = {}
+    for one in (False, True):
+        r = Renderer(gl_ctx, RenderSettings(width=96, height=64, gbuffer_one_clear=one))
+        seen = []
+        for fr in frames:
+            r.render(fr)
+            seen.append({t: r.read(t) for t in ("albedo", "normal", "depth")})
+        got[one] = seen
+        r.release()
+    before, after = got[False]
+    far = after["depth"][..., 0].max()
+    assert np.count_nonzero(after["depth"][..., 0] == far) > 100         # sky
+    assert np.count_nonzero(before["depth"] != after["depth"]) > 100       # the box went
+    for k in range(2):
+        for t in ("albedo", "normal", "depth"):
+            np.testing.assert_array_equal(got[True][k][t], got[False][k][t])
+
+
+def test_gbuffer_without_the_boxes_back_faces_gives_the_same_targets(gl_ctx, kit):
+    # boxes apart (no two faces in one plane: where faces touch, which one wins the depth
+    # test is the draw order's), seen from above and from the side
+    boxes = [BOX, ((1.0, 0.0, -2.0), (2.5, 2.0, -1.0)), ((-3.0, 0.0, 1.5), (-2.0, 0.7, 2.5))]
+    for cam in (TOP, Camera(eye=(6.0, 2.0, 6.0), target=(0.0, 0.5, 0.0))):
+        fr = kit.frame(cam, boxes=boxes, spotlights=[LAMP])
+        got = {}
+        for cull in (False, True):
+            r = Renderer(gl_ctx, RenderSettings(width=96, height=64, gbuffer_cull=cull))
+            r.render(fr)
+            got[cull] = {t: r.read(t) for t in ("albedo", "normal", "depth", "direct")}
+            r.release()
+        depth = got[False]["depth"][..., 0]
+        assert np.count_nonzero(depth < 0.9 * depth.max()) > 500          # boxes and floor
+        for t in ("albedo", "normal", "depth", "direct"):
+            np.testing.assert_array_equal(got[True][t], got[False][t])
+
+
 def test_unlit_texels_from_the_ao_pass_give_the_same_effects(gl_ctx, kit):
     from umbra.engine.gl.settings import PRESETS
 
@@ -115,6 +157,28 @@ def test_straight_ao_loop_gives_the_same_ao(gl_ctx, kit, effects_scale):
     assert ao.min() < 0.7 and ao.max() > 0.99             # occluded creases and open floor
     np.testing.assert_array_equal(got[True][0], got[False][0])
     np.testing.assert_array_equal(got[True][1], got[False][1])
+
+
+@pytest.mark.parametrize("effects_scale", [1, 2])
+def test_spiral_directions_by_rotation_give_nearly_the_same_ao(gl_ctx, kit, effects_scale):
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
+
+    boxes = [BOX, ((1.0, 0.0, -2.0), (2.5, 2.0, -1.0)), ((-6.0, 0.0, -3.0), (-3.0, 1.5, 4.0))]
+    fr = kit.frame(TOP, boxes=boxes, spotlights=[LAMP])
+    base = PRESETS["medium"] if effects_scale == 2 else RenderSettings(ao_blur=False, ao_samples=16)
+    got = {}
+    for step in (False, True):
+        r = standard_renderer(gl_ctx, base.with_(width=96, height=64, ao_spiral_step=step))
+        for _ in range(3):
+            r.render(fr)
+        got[step] = r.read("ao" if effects_scale == 2 else "ao_raw")[..., 0]
+        r.release()
+    ao, stepped = got[False], got[True]
+    assert ao.min() < 0.7 and ao.max() > 0.99             # occluded creases and open floor
+    # a sample whose offset rounds the other way at float rounding moves by one pixel
+    diff = np.abs(stepped - ao)
+    assert diff.mean() < 1e-3 and np.mean(diff > 1e-3) < 0.02, (diff.mean(), np.mean(diff > 1e-3))
 
 
 @pytest.mark.parametrize("view, scale", [("direct", 1), ("shadow", 1), ("final", 2), ("ao", 2)])

@@ -33,6 +33,20 @@ class RenderSettings:
         scene vertex carries its face's normal, ``engine/gl/geometry.py``), the depth the
         one interpolated value (``GBUFFER_FLAT`` of gbuffer.vert); the same targets to
         float rounding. False: all interpolated, the normal renormalised per pixel.
+    gbuffer_one_clear : bool
+        The G-buffer's targets cleared through the framebuffer that draws them, its
+        colour mask picking which (the linear depth to far, the others to 0), so that
+        llvmpipe keeps the clears and the draw in one scene (issue 22: about 1.2 CPU ms
+        less at 960x540); the same targets. False: through two framebuffers of their own
+        (the way before).
+    gbuffer_cull : bool
+        The G-buffer draws the boxes' front faces only (back faces culled; every box is
+        closed and wound outward, so its front faces cover its back ones, and a back face
+        at a box's bottom no longer ties in depth with the floor under it); meshes keep
+        both sides. A camera inside a box now sees through its walls instead of their
+        inner side (the cutaway already hides the boxes between camera and player). On
+        llvmpipe a culled face costs no shading (issue 22: the pass about 40 % less at
+        960x540). False: both sides of everything (the way before).
     vl_unlit_from_ao : bool
         With ``vl_skip_unlit`` (and no AO blur this frame): the AO pass writes its values
         into the volumetric accumulation's effects values and an empty volumetric history
@@ -44,6 +58,11 @@ class RenderSettings:
         outside the ball adds its term times 0 (its fetch clamped to the screen), the
         same sum to the bit; llvmpipe keeps execution masks for a loop that can
         continue (issue 22: the AO pass ~2.5 of 13 CPU ms less). False: the loop before.
+    ao_spiral_step : bool
+        With ``ao_pattern`` ``"stratified"``: each sample's direction on the spiral is the
+        last one's turned by the golden angle (``AO_SPIRAL_STEP`` of ao_alchemy.frag), one
+        cosine and sine per texel instead of one per sample; the same directions to float
+        rounding. False: each sample's own (the way before).
     shadow_cache : bool
         Keep each light's shadow map across frames and re-render it only when the
         light's shadow camera or the geometry inside its shadow frustum changes
@@ -129,6 +148,14 @@ class RenderSettings:
         Reduced-resolution pipeline: the upsample weighs each half-resolution texel by
         its distance to the pixel's tangent plane (True) or by depth alone (False: no
         full-resolution normal fetch; ``shaders/common/upsample.glsl``).
+    upsample_nearest_depth : bool
+        Reduced-resolution pipeline with ``upsample_normals`` off: each of the four
+        half-resolution texels around a pixel weighs its bilinear weight if its depth is
+        within 5 % of the pixel's and 0 otherwise, and a pixel none of whose texels is
+        takes the one nearest in depth (``UP_NEAREST_DEPTH`` of
+        ``shaders/common/upsample.glsl``). False: each texel weighed by a Gaussian of its
+        relative depth difference, the best-fitting one where none fits (the way before;
+        about 2 CPU ms more of the resolve at 960x540 on llvmpipe, issue 22).
     fxaa : bool
         FXAA-style anti-aliasing of ``final`` (:mod:`umbra.engine.gl.passes.fxaa`).
     upscale : str
@@ -213,8 +240,11 @@ class RenderSettings:
     shadow_gather: bool = False
     direct_scale: int = 1
     gbuffer_flat: bool = False
+    gbuffer_one_clear: bool = False
+    gbuffer_cull: bool = False
     vl_unlit_from_ao: bool = False
     ao_straight: bool = False
+    ao_spiral_step: bool = False
     shadow_cache: bool = True
     shadow_reuse_texels: float = 0.0
     shadow_fit: float = 0.0
@@ -244,6 +274,7 @@ class RenderSettings:
     temporal_frames: int = 16
     ambient_hemi: float = 0.0
     upsample_normals: bool = True
+    upsample_nearest_depth: bool = False
     fxaa: bool = False
     lighting: str = "deferred"
     upscale: str = "sharp"
@@ -295,14 +326,18 @@ BASELINE = RenderSettings(width=960, height=540, shadow_size=1024, ao_samples=10
 # hemisphere ambient's input (no normal fetch in the resolve) and the volumetric
 # accumulation runs only where a light's volume was marched; an unmoved camera's AO
 # history is each texel's own, a moving one's at most 8 frames long; the window pass
-# stretches a view upscaled less than 1.6x (960x540 from 600x336 up), sharp beyond (issue 22).
+# stretches a view upscaled less than 1.6x (960x540 from 600x336 up), sharp beyond; the
+# upsample cuts texels off at 5 % of the pixel's depth instead of weighing them by a
+# Gaussian, the G-buffer is cleared in its drawing scene and culls the boxes' back faces,
+# and the AO's spiral directions come by rotation (issue 22).
 _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filter=0.0,
              ambient_hemi=0.5, shadow_reuse_texels=0.5, shadow_fit=1.0,
              stats=False, fast_srgb=True, upsample_normals=False, ao_fresh_frames=4,
              hemi_in_albedo=True, vl_skip_unlit=True, temporal_same_view=True,
              temporal_frames_moving=8, shadow_gather=True, direct_scale=2,
              gbuffer_flat=True, vl_unlit_from_ao=True, ao_straight=True,
-             upscale_sharp_from=1.6)
+             upscale_sharp_from=1.6, upsample_nearest_depth=True, gbuffer_one_clear=True,
+             ao_spiral_step=True, gbuffer_cull=True)
 
 PRESETS = {
     "baseline": BASELINE,
