@@ -43,6 +43,16 @@ from umbra.game.world.guards import REPATH_DIST
 E = np.empty
 _NONE = np.zeros(0, np.int64)   # no world left
 
+def _after_args(s: slice, playing, rows, time, lamp_rules, before, a_look, a_goal) -> tuple:
+    """``after_advance``'s per-step arguments cut to the worlds ``s`` (every array of
+    them has a row per world but the lamp rules' unused one-element ``switched``)."""
+    darken, hear, switched, noise, heard = lamp_rules
+    if len(switched) == len(playing):
+        switched = switched[s]
+    return (playing[s], rows[s], time[s], (darken, hear, switched, noise, heard[s]),
+            tuple([x[s] for x in before]), a_look[s], a_goal[s])
+
+
 def _cut(x, s: slice, B: int):
     """``x`` with every array of ``B`` rows (in nested tuples too) cut to rows ``s``."""
     if type(x) is tuple:
@@ -305,9 +315,8 @@ class FusedStep:
         thread and the others in worker threads at the same time (the kernels release
         the GIL; a world's stages read and write its own rows only, so the bits are those
         of one call); returns how many worlds left."""
-        B = len(args[0])
-        return sum(run_parts(self._after, [(known,) + _cut(args, s, B) + (p,)
-                                                for s, p in zip(parts, packs)]))
+        return sum(run_parts(self._after, [(known,) + _after_args(s, *args) + (p,)
+                                           for s, p in zip(parts, packs)]))
 
     def adopt(self, b: WorldBatch) -> None:
         """Take ``b`` as the batch the last step returned (a caller that wrote rows of
