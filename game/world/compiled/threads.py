@@ -55,9 +55,10 @@ def parts_of(B: int, n: int) -> list:
 
 def split_runs(runs: np.ndarray, slots: np.ndarray, n: int) -> list:
     """A mixed batch's runs (``runs`` (R + 1,) each run's first world and the end,
-    ``slots`` (R,)) cut at run boundaries into at most ``n`` parts of about equal worlds,
-    each at least :data:`MIN_PART`: a list of ``(runs, slots)`` views, one part where
-    the batch is small."""
+    ``slots`` (R,)) cut at run boundaries into at most ``n`` parts of about equal worlds
+    (no more parts than ``B // MIN_PART``; each cut at the run boundary nearest its
+    share, so long runs make parts uneven): a list of ``(runs, slots)`` views, one part
+    where the batch is small."""
     B = int(runs[-1])
     k = max(1, min(n, B // MIN_PART, len(slots)))
     if k == 1:
