@@ -121,7 +121,7 @@ def main(argv=None) -> int:
             runs[name].append(way(args.difficulty, 2 * k + (name == "new")))
     print(f"{args.difficulty}, {args.seeds} new seeds a way, load average "
           f"{os.getloadavg()[0]:.2f}; ms of {args.clock} time, median (min)")
-    print(f"| part | old | new | old / new |\n|---|---:|---:|---:|")
+    print("| part | old | new | old / new |\n|---|---:|---:|---:|")
     for part in PARTS + ("total",):
         med = {}
         for name, rows in runs.items():

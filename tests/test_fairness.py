@@ -11,7 +11,6 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-import pytest
 from test_game_support import guard_toml, toml_level
 
 from umbra.game.level.tuning import Tuning

@@ -20,7 +20,6 @@ import math
 import re
 from pathlib import Path
 from umbra.engine.cone import Spotlight
-from umbra.engine.occlusion import Occluders
 from umbra.game.world import detection
 from umbra.game.level.tuning import Tuning
 from umbra.game.world.arena import Arena

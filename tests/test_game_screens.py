@@ -467,7 +467,7 @@ def test_a_long_levels_list_scrolls_to_keep_the_selected_line_on_screen(menu, tm
         (tmp_path / "levels" / f"mine-{i:02d}.toml").write_text("")
     menu.progress.record_run("tutorial", "escaped", 14.0)
     menu.open("levels")
-    h, footer_top = 540, 540 - 26
+    footer_top = 540 - 26
     for moves in (0, 3, 12, 20):
         menu.open("levels")
         for _ in range(moves):

@@ -18,7 +18,6 @@ from umbra.game.level.walkgrid import (
     segment_polygon_distance,
 )
 import textwrap
-from umbra.game.level.walkgrid import WalkGrid, box_footprint
 from umbra.game.world.pathing import PathFinder
 
 HEAD = """

@@ -17,7 +17,6 @@ from umbra.game.level import (
     load_level,
     load_level_text,
 )
-from umbra.game.level import LevelError, load_level_text
 from umbra.game.level.geometry import _labels
 from umbra.game.level.limits import MAX_PATROL_POINTS, MAX_WORLD_SIZE
 from umbra.game.level.walkgrid import box_footprint

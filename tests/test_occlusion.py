@@ -18,7 +18,7 @@ from umbra.engine.occlusion import Occluders, lit_exposure, visibility
 from umbra.engine.broadphase import DENSE_BELOW, MAX_CELLS, BoxGrid
 from umbra.engine.occlusion import first_entry
 import re
-from umbra.engine.occlusion import MESH_END_EPS, Occluders, first_entry, lit_exposure
+from umbra.engine.occlusion import MESH_END_EPS
 
 DEG = math.pi / 180
 EMPTY = np.zeros((0, 3))

@@ -22,8 +22,7 @@ from umbra.engine.occlusion import Occluders, first_entry, lit_exposure
 from umbra.game.level.model import GuardLight
 from umbra.game.world.lights import guard_spotlight, held_lamp_positions
 import math
-from umbra.engine.cone import Spotlight, exposure
-from umbra.engine.occlusion import Occluders, lit_exposure
+from umbra.engine.cone import exposure
 
 
 def exact_blocked(a, b, lo, hi) -> bool:

@@ -17,7 +17,7 @@ from umbra.game.level.walkgrid import (
     segment_polygon_distance,
 )
 from umbra.game.level.footprints import _seg_seg_distance
-from umbra.game.level.walkgrid import MAX_CHECK_CELLS, Footprint, PolygonSet, WalkGrid, box_footprint, check_cell, convex_hull_2d, mesh_footprint, polygon_distance, segment_polygon_distance
+from umbra.game.level.walkgrid import MAX_CHECK_CELLS, Footprint, PolygonSet, check_cell, mesh_footprint
 
 LEVELS = Path(__file__).parent.parent / "levels"
 

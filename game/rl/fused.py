@@ -98,13 +98,9 @@ class FusedStep:
     max_steps : int
         Frames until ``truncated``.
     dt : float
-    observe : bool
-        Compute the observations (False: rewards and end flags only, the observation
-        outputs left undefined, for a caller that observes the worlds itself).
     """
 
-    def __init__(self, observer, terms: np.ndarray, max_steps: int, dt: float,
-                 observe: bool = True):
+    def __init__(self, observer, terms: np.ndarray, max_steps: int, dt: float):
         A = observer.arena
         K = kernels_of(A)
         self.arena, self.K, self.dt = A, K, float(dt)
@@ -117,7 +113,6 @@ class FusedStep:
         self.n_lamps = len(A.level.lamps)
         self.static = observer.static()
         self.terms, self.max_steps = np.asarray(terms, float), int(max_steps)
-        self.observe = bool(observe)
         self._scratch: dict[int, tuple] = {}
         self._no_switch = np.zeros(1, bool)   # the lamp rules' unused (B,) argument
         self._advance, self._after = Direct(advance), Direct(after_advance)
@@ -139,8 +134,7 @@ class FusedStep:
                   E((B, G, 3), bool), E((B, G), bool), E((B, G, 3), bool), E((B, G), bool),
                   E((B, G), bool), E((B, G), bool), E((B, G, 3)), E((B, G, 3)), E((B, 3, 3)),
                   E(B, bool), E(B, np.int8)),
-                 self.static + (np.ones(B, bool), self.max_steps, self.terms, self.dt,
-                                self.observe),
+                 self.static + (np.ones(B, bool), self.max_steps, self.terms, self.dt),
                  E((B, G), bool), np.ones(B, bool))
             self._scratch[B] = w
         return w

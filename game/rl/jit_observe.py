@@ -183,7 +183,7 @@ def rest_range(b0, b1, ppos, stance, exposure, lamps_on, lo, cell, shape, half, 
                # outputs
                patch, stance_o, expo_o, exit_o, lamps_o):
     """:func:`rest` for worlds ``b0 .. b1 - 1`` (:func:`observe_mixed`)."""
-    B, N = patch.shape[0], patch.shape[2]
+    N = patch.shape[2]
     for b in range(b0, b1):
         stance_o[b] = stance[b]
         expo_o[b, 0] = exposure[b]

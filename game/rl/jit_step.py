@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit, types
 from numba.experimental import structref
 
-from umbra.game.rl.jit_observe import finish, observe_all
+from umbra.game.rl.jit_observe import observe_all
 from umbra.game.world.compiled.common import JIT
 from umbra.game.world.compiled.common import max_, min_
 from umbra.game.world.compiled.lamps import darken_, heard_
@@ -132,7 +132,7 @@ def after_advance(playing, rows, time0, lamp_rules, before, a_look, a_goal, pack
     the light culling's), ``scratch`` (work arrays, overwritten; its last two, ``play``
     (B,) bool and ``left`` (B,) int8, say which worlds stayed and why the others left),
     ``view`` (the observer's 18 static arguments of ``observe_all``, then ``stepped``,
-    ``max_steps``, the reward terms, ``dt`` and whether to observe), and ``(moved, out,
+    ``max_steps``, the reward terms and ``dt``), and ``(moved, out,
     obs)``: ``advance``'s outputs and the look and goal vectors (``gpos``, ``heading``,
     ``timer`` updated in place), the next batch's new arrays, ``observe_all``'s outputs.
     """
@@ -244,17 +244,11 @@ def clear_paths_(becomes, path_len):
 def observe_next_(ppos, pvel, gpos, heading, state, meter, yaw, stance, exposure, lamps_on,
                   lit, apex, axis, status0, status, frame, view, obs):
     """:func:`umbra.game.rl.jit_observe.observe_all` of the next batch (its guards'
-    lamps as the step placed them), with the observer's ``view`` and outputs ``obs``;
-    only its rewards and end flags (:func:`~umbra.game.rl.jit_observe.finish`) where
-    ``view``'s last entry is False (a caller that observes the worlds itself)."""
+    lamps as the step placed them), with the observer's ``view`` and outputs ``obs``."""
     alert_at, lo, cell, shape, half, light_h, occ, light_r, cs1, guards1, cones1, solids1, \
         n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light, stepped, max_steps, \
-        terms, dt_obs, see = view
+        terms, dt_obs = view
     player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated, truncated = obs
-    if not see:
-        finish(status0, status, exposure, frame, stepped, max_steps, terms, dt_obs, r,
-               terminated, truncated)
-        return
     observe_all(ppos, pvel, gpos, heading, state, meter, yaw, stance, exposure, lamps_on,
                 alert_at, lo, cell, shape, half, light_h, occ, light_r, cs1, guards1, cones1,
                 solids1, n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light,

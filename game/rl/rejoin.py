@@ -16,8 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from umbra.game.world.batch import WorldBatch, pad_paths
-from umbra.game.rl.observe import step_outcome
-from umbra.game.world.compiled.step import step_batch, step_batch_lights
+from umbra.game.world.compiled.step import step_batch_lights
 from umbra.game.world.state import DT
 from umbra.game.world.update import new_batch, start_rows
 
@@ -48,33 +47,21 @@ class Rejoin:
 
     def finish(self, before: WorldBatch, new: WorldBatch, obs: dict, outcome: tuple,
                rows: np.ndarray, left: np.ndarray, reset: np.ndarray, seeds: list,
-               terms, max_steps: int, keep=None) -> WorldBatch:
+               terms, max_steps: int) -> WorldBatch:
         """``new`` (the fused step of ``before``) with the rows of the worlds ``left`` (the
         batched step of each under ``rows``) and ``reset`` (fresh worlds of ``seeds``)
-        written in, and ``keep``'s (worlds that did not step) as they were in ``before``
-        (their observation left undefined, reward 0, not ended); ``obs`` and
-        ``outcome`` (reward, terminated, truncated) are written in place (``obs`` None:
-        no observation, the outcome only; no ``reset`` then). Arrays ``new`` shares with
-        ``before`` are copied before any write."""
-        if not len(left) and not len(reset) and (keep is None or not len(keep)):
+        written in; ``obs`` and ``outcome`` (reward, terminated, truncated) are written in
+        place. Arrays ``new`` shares with ``before`` are copied before any write."""
+        if not len(left) and not len(reset):
             return new
         f = dict(new.__dict__)
         shared = {id(v) for v in before.__dict__.values()}
         states = list(before.rng_state)
-        if keep is not None and len(keep):
-            self._write(f, shared, keep, take(before, keep).__dict__)
-            zero = np.zeros(len(keep), bool)
-            for dst, v in zip(outcome, (0.0, zero, zero)):
-                dst[keep] = v
         if len(left):
             sub = take(before, left)
             ones = np.ones(len(left), bool)
-            if obs is None:   # the caller observes: the outcome only
-                after = step_batch(sub, rows[left])
-                o, got = {}, step_outcome(sub, after, terms, DT, ones, max_steps)
-            else:
-                after, lamps = step_batch_lights(sub, rows[left])
-                o, *got = self.observer.step(sub, after, terms, DT, ones, max_steps, lamps)
+            after, lamps = step_batch_lights(sub, rows[left])
+            o, *got = self.observer.step(sub, after, terms, DT, ones, max_steps, lamps)
             self._write(f, shared, left, after.__dict__)
             self._write_obs(obs, outcome, left, o, got)
             for j, i in enumerate(left.tolist()):

@@ -258,7 +258,7 @@ def perceive(world: World, m: Moved, lit: Lit, dt: float) -> Sensed:
     """Which guards perceive the player (:func:`umbra.game.world.detection.perceive`),
     their meters (:func:`~umbra.game.world.detection.update_meters`, with the suspicion
     of the step's start), and who hears a sprint (its meter jumps to ``suspicious_at``)."""
-    A, T, level = world.arena, world.tuning, world.level
+    A, T = world.arena, world.tuning
     G = A.n_guards
     pos, ppos = m.guard_pos, m.player_pos
     eyes = np.column_stack([pos[:, 0], np.full(G, T.guard_eye_height), pos[:, 1]])
