@@ -5,9 +5,9 @@ compiled stages can finish and leaves the others (a path ends, a guard may need 
 path, ...) with undefined rows; the worlds that autoreset this step were not stepped at
 all. :class:`Rejoin` fills those rows: the worlds left are stepped by the batched step
 (:func:`umbra.game.world.compiled.step.step_batch_lights`) on their own and observed in
-one call, and the autoresets get a fresh world's rows (one per arena:
-:func:`umbra.game.world.update.start_rows`) with their seeds' generators and the fresh
-world's observation (the same for every seed, computed once). Every world of a batch
+one call, and the autoresets get a fresh world's rows
+(:func:`umbra.game.world.update.reset_where`, as every autoreset) and the fresh world's
+observation (the same for every seed, computed once). Every world of a batch
 steps as it would alone, so the result is the batched step's, bit for bit.
 """
 
@@ -18,7 +18,7 @@ import numpy as np
 from umbra.game.world.batch import WorldBatch, pad_paths
 from umbra.game.world.compiled.step import step_batch_lights
 from umbra.game.world.state import DT
-from umbra.game.world.update import new_batch, start_rows
+from umbra.game.world.update import new_batch, reset_where, start_rows
 
 _OWN = ("arena", "rng_state", "seed")   # fields not written row by row
 
@@ -66,32 +66,17 @@ class Rejoin:
             self._write_obs(obs, outcome, left, o, got)
             for j, i in enumerate(left.tolist()):
                 states[i] = after.rng_state[j]
-        if len(reset):
-            self._reset(f, shared, obs, outcome, reset, seeds, states)
         f["rng_state"] = tuple(states)
-        return WorldBatch.of(**f)
-
-    def _reset(self, f, shared, obs, outcome, reset, seeds, states) -> None:
-        """Fresh worlds of ``seeds`` in the rows ``reset``, with their observation."""
-        seed = f["seed"] = f["seed"].copy()
-        seed[reset] = seeds
-        if not self._start:   # fresh worlds differ by seed beyond seed and generator
-            fresh = new_batch(self.arena, seeds)
-            self._write(f, shared, reset, fresh.__dict__)
-            for j, i in enumerate(reset.tolist()):
-                states[i] = fresh.rng_state[j]
-            o = self.observer.observe(fresh)
-        else:
-            for name, row in self._start.items():
-                if name in _OWN:
-                    continue
-                v = self._mine(f, shared, name, row.shape[1] if name == "path_pts" else 0)
-                v[reset] = row if name != "path_pts" else 0.0   # a fresh world has no path
-            for i, s in zip(reset.tolist(), seeds):
-                states[i] = np.random.PCG64(s).state   # new_world_fields' generator
-            o = self.fresh_observation()
-        zero = np.zeros(len(reset), bool)
-        self._write_obs(obs, outcome, reset, o, (0.0, zero, zero))
+        out = WorldBatch.of(**f)
+        if len(reset):   # the same rows as any autoreset: reset_where, in place where it may
+            mask = np.zeros(len(before), bool)
+            mask[reset] = True
+            out = reset_where(out, mask, seeds, made_from=before)
+            o = self.fresh_observation() if self._start else \
+                self.observer.observe(out.take(reset))
+            zero = np.zeros(len(reset), bool)
+            self._write_obs(obs, outcome, reset, o, (0.0, zero, zero))
+        return out
 
     def fresh_observation(self) -> dict:
         """The observation of a fresh world (rows of 1), the same for every seed."""
