@@ -43,6 +43,7 @@ from umbra.game.world.guards import REPATH_DIST
 E = np.empty
 _NONE = np.zeros(0, np.int64)   # no world left
 
+
 def _after_args(s: slice, playing, rows, time, lamp_rules, before, a_look, a_goal) -> tuple:
     """``after_advance``'s per-step arguments cut to the worlds ``s`` (every array of
     them has a row per world but the lamp rules' unused one-element ``switched``)."""
@@ -60,8 +61,6 @@ def _cut(x, s: slice, B: int):
     if isinstance(x, np.ndarray) and x.ndim and x.shape[0] == B:
         return x[s]
     return x
-
-
 
 
 class Direct:
@@ -214,8 +213,7 @@ class FusedStep:
         if got is None or max(map(getrefcount, got[1])) > got[2]:
             sets = self._new_outputs(B)
             flat = tuple(a for part in sets for a in part)
-            _, scratch, view, _, _ = self._work(B)
-            work = self._work(B)[0]
+            work, scratch, view, _, _ = self._work(B)
             # after_advance's arrays but the step's own inputs, in one argument (numba
             # unboxes a Pack's arrays when it is made, not at every call).
             ring_arrays = (sets[0] + work[:2], sets[1], sets[2])

@@ -170,8 +170,9 @@ def _by_level(A, wb):
 
 def _mesh_lights(A, pend, points, apex, e):
     """Zero the point-light pairs ``pend`` marks whose segment a mesh blocks."""
-    for K, sel in _by_level(A, np.nonzero(pend)[0]):
-        _mesh_lights_of(K, [v[sel] for v in np.nonzero(pend)], points, apex, e)
+    pairs = np.nonzero(pend)
+    for K, sel in _by_level(A, pairs[0]):
+        _mesh_lights_of(K, [v[sel] for v in pairs], points, apex, e)
 
 
 def _mesh_lights_of(K: Kernels, pairs, points, apex, e):
@@ -226,8 +227,9 @@ def lights(batch: WorldBatch, moved: Moved, time: np.ndarray, dt: float,
 
 def _mesh_sight(A, pend, gpos, points, los):
     """Clear lines of sight ``pend`` marks that a mesh blocks."""
-    for K, sel in _by_level(A, np.nonzero(pend)[0]):
-        _mesh_sight_of(K, [v[sel] for v in np.nonzero(pend)], gpos, points, los)
+    pairs = np.nonzero(pend)
+    for K, sel in _by_level(A, pairs[0]):
+        _mesh_sight_of(K, [v[sel] for v in pairs], gpos, points, los)
 
 
 def _mesh_sight_of(K: Kernels, pairs, gpos, points, los):

@@ -20,7 +20,7 @@ MIN_PART = 64
 """Fewest worlds a thread takes (handing a call to a thread costs about what 5-10
 worlds' step does)."""
 
-_POOL: list = [None, 0]   # the worker threads and the process that made them
+_POOL: list = [None, 0, 0]   # the worker threads, how many, the process that made them
 
 
 def threads() -> int:
@@ -75,13 +75,12 @@ def run_parts(kernel, calls: list) -> list:
     threads at the same time; their results in order."""
     if len(calls) == 1:
         return [kernel(*calls[0])]
-    pool = _POOL[0]
+    pool, size, pid = _POOL
     # A new pool where none is big enough, and in a forked child (its parent's
     # threads did not come with it: a full pool's queue would never be served).
-    if pool is None or pool._max_workers < len(calls) - 1 or _POOL[1] != os.getpid():
-        pool = _POOL[0] = ThreadPoolExecutor(max_workers=len(calls) - 1,
-                                             thread_name_prefix="umbra-step")
-        _POOL[1] = os.getpid()
+    if pool is None or size < len(calls) - 1 or pid != os.getpid():
+        pool = ThreadPoolExecutor(max_workers=len(calls) - 1, thread_name_prefix="umbra-step")
+        _POOL[:] = pool, len(calls) - 1, os.getpid()
     futures = [pool.submit(kernel, *c) for c in calls[:-1]]
     last = kernel(*calls[-1])
     return [f.result() for f in futures] + [last]
