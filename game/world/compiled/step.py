@@ -159,20 +159,21 @@ def tables_of(A, dt: float):
     return K, K.constants(dt)
 
 
-def _by_level(A, wb):
-    """(kernels, selection of ``wb``) per level of the worlds ``wb``: one arena's
-    :class:`Kernels` and everything, or a mix's levels one by one."""
+def _by_level(A, pend) -> list:
+    """(kernels, index arrays) per level of the entries ``pend`` marks
+    (``np.nonzero(pend)``, the world first): one arena's :class:`Kernels` and every
+    entry, or a mix's levels one by one with their worlds' entries."""
+    pairs = np.nonzero(pend)
     if not isinstance(A, Mix):
-        return [(kernels_of(A), slice(None))]
-    lv = A.lv[wb]
-    return [(kernels_of(A.stack.arenas[k]), lv == k) for k in np.unique(lv)]
+        return [(kernels_of(A), pairs)]
+    lv = A.lv[pairs[0]]
+    return [(kernels_of(A.stack.arenas[k]), [v[lv == k] for v in pairs]) for k in np.unique(lv)]
 
 
 def _mesh_lights(A, pend, points, apex, e):
     """Zero the point-light pairs ``pend`` marks whose segment a mesh blocks."""
-    pairs = np.nonzero(pend)
-    for K, sel in _by_level(A, pairs[0]):
-        _mesh_lights_of(K, [v[sel] for v in pairs], points, apex, e)
+    for K, pairs in _by_level(A, pend):
+        _mesh_lights_of(K, pairs, points, apex, e)
 
 
 def _mesh_lights_of(K: Kernels, pairs, points, apex, e):
@@ -227,9 +228,8 @@ def lights(batch: WorldBatch, moved: Moved, time: np.ndarray, dt: float,
 
 def _mesh_sight(A, pend, gpos, points, los):
     """Clear lines of sight ``pend`` marks that a mesh blocks."""
-    pairs = np.nonzero(pend)
-    for K, sel in _by_level(A, pairs[0]):
-        _mesh_sight_of(K, [v[sel] for v in pairs], gpos, points, los)
+    for K, pairs in _by_level(A, pend):
+        _mesh_sight_of(K, pairs, gpos, points, los)
 
 
 def _mesh_sight_of(K: Kernels, pairs, gpos, points, los):
