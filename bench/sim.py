@@ -162,9 +162,12 @@ def gym_variants() -> dict:
     actions every step and held, generated levels; "plain" rows build the envs the
     session-4 way (``UMBRA_GYM=plain``), "batched" rows step Umbra-v0's vector env's worlds
     with the batched step (``UMBRA_GYM=batched``, session 5; Umbra-Procgen-v0's vector env
-    has one way, its mixed batch)."""
+    has one way, its mixed batch), "leave" rows with session 7's fused step, which leaves
+    a world whose guard's path ends to the batched step (``UMBRA_GYM=leave``)."""
     return {
         "Umbra-v0 warehouse single, sampled, plain": GymEnv("Umbra-v0", plain=True,
+                                                             level="warehouse"),
+        "Umbra-v0 warehouse single, sampled, leave": GymEnv("Umbra-v0", mode="leave",
                                                              level="warehouse"),
         "Umbra-v0 warehouse single, sampled": GymEnv("Umbra-v0", level="warehouse"),
         "Umbra-v0 warehouse single, held": GymEnv("Umbra-v0", held=True, level="warehouse"),
@@ -172,6 +175,8 @@ def gym_variants() -> dict:
                                                               level="warehouse"),
         "Umbra-v0 warehouse vec 256, sampled, batched": GymEnv("Umbra-v0", 256, mode="batched",
                                                                 level="warehouse"),
+        "Umbra-v0 warehouse vec 256, sampled, leave": GymEnv("Umbra-v0", 256, mode="leave",
+                                                              level="warehouse"),
         "Umbra-v0 warehouse vec 256, sampled, 1 thread": GymEnv("Umbra-v0", 256, threads=1,
                                                                  level="warehouse"),
         "Umbra-v0 warehouse vec 256, sampled": GymEnv("Umbra-v0", 256, level="warehouse"),

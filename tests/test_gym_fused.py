@@ -29,10 +29,24 @@ def counted(monkeypatch):
     return count
 
 
-def _envs(monkeypatch, level):
+@pytest.fixture
+def path_ends(monkeypatch):
+    """How many times the fused step handled guards at the end of their path itself."""
+    count = {"calls": 0}
+    handle = fused.path_ends
+
+    def wrapped(*args):
+        count["calls"] += 1
+        return handle(*args)
+
+    monkeypatch.setattr(fused, "path_ends", wrapped)
+    return count
+
+
+def _envs(monkeypatch, level, mode="lean"):
     monkeypatch.setenv("UMBRA_GYM", "plain")
     plain = UmbraEnv(level=level)
-    monkeypatch.setenv("UMBRA_GYM", "lean")
+    monkeypatch.setenv("UMBRA_GYM", mode)
     lean = UmbraEnv(level=level)
     assert plain._fused is None and lean._fused is not None
     return plain, lean
@@ -49,8 +63,8 @@ def _same_batches(a, b, t):
             assert v.dtype == w.dtype and v.shape == w.shape and np.array_equal(v, w), (name, t)
 
 
-def _play(monkeypatch, level, steps, seed, near_switch=False):
-    plain, lean = _envs(monkeypatch, level)
+def _play(monkeypatch, level, steps, seed, near_switch=False, mode="lean"):
+    plain, lean = _envs(monkeypatch, level, mode)
     rng = np.random.default_rng(seed)
     ep = 0
     plain.reset(seed=seed)
@@ -73,10 +87,19 @@ def _play(monkeypatch, level, steps, seed, near_switch=False):
             _same_batches(plain.batch, lean.batch, t)   # lean resets write a template's rows
 
 
-def test_fused_step_equals_the_batched_step_on_warehouse(monkeypatch, counted):
+def test_fused_step_equals_the_batched_step_on_warehouse(monkeypatch, counted, path_ends):
     _play(monkeypatch, "warehouse", 300, 0)
-    # Most steps fused; guards' path ends and new paths (random sprints) fell back.
-    assert counted["fused"] > 200 and counted["batched"] > 0
+    # Most steps fused, guards' path ends among them (their draws and paths handled
+    # between the kernels); new paths after random sprints may fall back.
+    assert counted["fused"] > 200 and path_ends["calls"] > 0
+
+
+def test_fused_step_leaving_at_path_ends_equals_the_batched_step(monkeypatch, counted,
+                                                                 path_ends):
+    """UMBRA_GYM=leave, the fused step before path ends were handled in it: those worlds
+    fall back to the batched step, with the same bits."""
+    _play(monkeypatch, "warehouse", 300, 0, mode="leave")
+    assert counted["fused"] > 200 and counted["batched"] > 0 and path_ends["calls"] == 0
 
 
 def test_fused_step_equals_the_batched_step_on_courtyard_with_meshes(monkeypatch, counted):
@@ -150,13 +173,15 @@ def test_arrays_still_held_are_never_written_again(monkeypatch):
     assert len({id(o["patch"].base) for _, o, _, _ in kept}) == len(kept)
 
 
-@pytest.mark.parametrize("n_threads", [1, 3])
-def test_fused_vector_env_equals_the_batched_one(monkeypatch, n_threads):
+@pytest.mark.parametrize("n_threads,mode", [(1, "lean"), (3, "lean"), (1, "leave")])
+def test_fused_vector_env_equals_the_batched_one(monkeypatch, path_ends, n_threads, mode):
     """The vector env's fused step (lean: every world through the compiled stages, the
-    worlds that need Python stepped again by the batched step, autoresets written in)
-    against UMBRA_GYM=batched (the batched step of every world): the same observations,
-    rewards, end flags and worlds, with worlds left to the batched step and reset; in
-    one thread, or with the batch cut into three runs stepped by three threads."""
+    guards' path ends handled between its kernels, the worlds that need Python later
+    stepped again by the batched step, autoresets written in) against
+    UMBRA_GYM=batched (the batched step of every world): the same observations,
+    rewards, end flags and worlds, with path ends handled, worlds left to the batched
+    step and reset; in one thread, or with the batch cut into three runs stepped by
+    three threads; and the step that leaves worlds at their path ends (leave)."""
     from umbra.game.rl.vector import UmbraVectorEnv
 
     monkeypatch.setenv("UMBRA_THREADS", str(n_threads))
@@ -180,16 +205,20 @@ def test_fused_vector_env_equals_the_batched_one(monkeypatch, n_threads):
     monkeypatch.setattr(fused.FusedStep, "step_some", watch)
     monkeypatch.setenv("UMBRA_GYM", "batched")
     slow = UmbraVectorEnv(48, level="warehouse", max_seconds=1.5)
-    monkeypatch.setenv("UMBRA_GYM", "lean")
+    monkeypatch.setenv("UMBRA_GYM", mode)
     lean = UmbraVectorEnv(48, level="warehouse", max_seconds=1.5)
     assert slow._fused is None and lean._fused is not None
     for env in (slow, lean):
         env.reset(seed=11)
     ends = lockstep(slow, lean, 48, 200, np.random.default_rng(6),
                     each=lambda t, p, q: _same_batches(slow.batch, lean.batch, t))
-    assert ends >= 48 and len(left) == 200 and sum(n > 0 for n in left) >= 10
-    # threads: advance and after_advance of every fused step in three runs of 16
-    assert in_parts == ([] if n_threads == 1 else [3] * (2 * sum(n >= 0 for n in left)))
+    assert ends >= 48 and len(left) == 200
+    if mode == "lean":   # warehouse has no mesh: path ends were the worlds' reason to leave
+        assert path_ends["calls"] >= 10
+    else:
+        assert sum(n > 0 for n in left) >= 10 and path_ends["calls"] == 0
+    # threads: advance, walk_ and after_walk of every fused step in three runs of 16
+    assert in_parts == ([] if n_threads == 1 else [3] * (3 * sum(n >= 0 for n in left)))
 
 
 def test_sampled_rows_equal_checked_rows_and_leave_bad_values_to_it():
@@ -213,3 +242,61 @@ def test_sampled_rows_equal_checked_rows_and_leave_bad_values_to_it():
             checked_rows(b, 16)
     assert sampled_rows({**a, "stance": a["stance"].astype(float)}, 16) is None
     assert sampled_rows({"move": a["move"], "stance": a["stance"]}, 16) is None
+
+
+def _searching(env) -> None:
+    """Every world's first guard of ``env`` (reset) starts a search where it stands: at
+    its first path end it draws a spot to wander to (then a pause, another spot...)."""
+    from umbra.game.world.batch import WorldBatch
+    from umbra.game.world.guards import SUSPICIOUS
+
+    f = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in env.batch.__dict__.items()}
+    f["guard_state"][:, 0] = SUSPICIOUS
+    f["guard_target"][:, 0] = f["guard_pos"][:, 0]
+    f["guard_pause"][:, 0] = f["guard_timer"][:, 0] = 0.0
+    f["path_len"][:, 0] = 0
+    env.batch = WorldBatch.of(**f)
+
+
+def test_worlds_left_after_their_path_ends_are_stepped_again_from_the_start(monkeypatch):
+    """A world whose guards' path ends the fused step handled (drawing from its
+    generator, new paths) and that then leaves it (a mesh, a new path) is stepped again
+    by the batched step from the batch before, while the others keep what was handled:
+    every other world with a path end is sent back here, with guards searching (random
+    draws), against UMBRA_GYM=batched."""
+    from umbra.game.rl.vector import UmbraVectorEnv
+    from umbra.game.world.state import DRAWS
+
+    handled, draws = [], [0]
+    handle = fused.FusedStep._path_ends
+
+    def record(self, b, before, gpos, pause):
+        handled.append(np.flatnonzero(self._work(len(b))[1][0].any(axis=1)))
+        start = DRAWS[0]
+        out = handle(self, b, before, gpos, pause)
+        draws[0] += DRAWS[0] - start
+        return out
+
+    step = fused.FusedStep.step_some
+    sent = []
+
+    def send_back(self, b, rows, playing):
+        handled.clear()
+        out = step(self, b, rows, playing)
+        if out is None or not handled:
+            return out
+        sent.append(len(handled[0]))
+        return out[:5] + (np.union1d(out[5], handled[0][::2]),)
+
+    monkeypatch.setattr(fused.FusedStep, "_path_ends", record)
+    monkeypatch.setattr(fused.FusedStep, "step_some", send_back)
+    monkeypatch.setenv("UMBRA_GYM", "batched")
+    slow = UmbraVectorEnv(32, level="warehouse", max_seconds=20.0)
+    monkeypatch.setenv("UMBRA_GYM", "lean")
+    lean = UmbraVectorEnv(32, level="warehouse", max_seconds=20.0)
+    for env in (slow, lean):
+        env.reset(seed=3)
+        _searching(env)
+    lockstep(slow, lean, 32, 150, np.random.default_rng(8),
+             each=lambda t, p, q: _same_batches(slow.batch, lean.batch, t))
+    assert len(sent) >= 5 and max(sent) >= 2 and draws[0] >= 20

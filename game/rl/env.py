@@ -27,7 +27,7 @@ except ImportError as exc:   # pragma: no cover - the optional extra is missing
 
 from umbra.game.rl.fused import FusedStep
 from umbra.game.rl.observe import Reward, checked_rows, observer_of
-from umbra.game.rl.spaces import lean
+from umbra.game.rl.spaces import gym_mode, lean
 from umbra.game.sim.episodes import load_arena
 from umbra.game.world.update import new_batch, reset_where, step_batch
 from umbra.game.world.state import DT, MAX_SEED, STATUSES, check_seed
@@ -82,6 +82,7 @@ class UmbraEnv(gym.Env):
         self.max_steps = int(round(max_seconds / DT))
         self.patch, self.cell = patch, cell
         self.lean = lean()
+        self._path_ends = gym_mode() != "leave"   # leave: session 7's fused step
         self.use_arena(resolve(level))
         self.observation_space, self.action_space = self.observer.spaces(flat=self.lean)
         self.size = (int(width), int(height))
@@ -92,8 +93,8 @@ class UmbraEnv(gym.Env):
         """Play ``arena`` from the next reset on (``Umbra-Procgen-v0`` swaps levels)."""
         self.arena = arena
         self.observer = observer_of(arena, self.patch, self.cell)
-        self._fused = FusedStep(self.observer, self.reward_terms.terms, self.max_steps, DT) \
-            if self.lean else None
+        self._fused = FusedStep(self.observer, self.reward_terms.terms, self.max_steps, DT,
+                                path_ends=self._path_ends) if self.lean else None
 
     # -- gymnasium API ----------------------------------------------------------------
     def reset(self, *, seed=None, options=None):

@@ -3,24 +3,30 @@
 :func:`umbra.game.world.compiled.step.step_batch` runs its kernels from Python, one call
 per rule with its own allocations and checks, and the observation is one more call: at
 one world that glue costs more than the kernels. :class:`FusedStep` runs the same
-kernels in the same order on the same arrays in two calls, ``advance`` (the player and
-the patrols move) and :func:`umbra.game.rl.jit_step.after_advance` (everything else, the
-observation, reward and end flags included), with numpy's ``arctan2`` between them as
-the batched step takes it (:mod:`umbra.game.world.compiled.common` says why), and the
-arena's tables packed once. A world whose step needs Python (a guard's path ends or it
-gives up a search, it may need a new path, a mesh may block a ray) leaves the kernel
-with its code: :meth:`FusedStep.step` (one env) then returns None having changed nothing
-and the caller runs the batched step; :meth:`FusedStep.step_some` (a vector env) returns
-the others' results and the list of those left, which the caller steps with the batched
-step (:class:`umbra.game.rl.rejoin.Rejoin`). A lamp a guard may come for (or one on its
-way) sends every world to the batched step. So every state, observation and reward is
-the batched step's, bit for bit (``tests/test_gym_fused.py``).
+kernels in the same order on the same arrays in three calls, ``advance`` (the player and
+the patrols move), :func:`umbra.game.rl.jit_step.walk_` (the guards walk their paths)
+and :func:`umbra.game.rl.jit_step.after_walk` (everything else, the observation, reward
+and end flags included), with numpy's ``arctan2`` after the first as the batched step
+takes it (:mod:`umbra.game.world.compiled.common` says why), and the arena's tables
+packed once. Guards at the end of their path are handled between the last two as the
+batched step handles them (:func:`umbra.game.world.compiled.events.path_ends`: their
+world's random draws and a path request, in Python: a few guards a step over hundreds
+of worlds). A world whose step needs Python later on (a guard gives up a search, it may
+need a new path, a mesh may block a ray) leaves the kernel with its code:
+:meth:`FusedStep.step` (one env) then returns None having changed nothing and the caller
+runs the batched step; :meth:`FusedStep.step_some` (a vector env) returns the others'
+results and the list of those left, which the caller steps with the batched step
+(:class:`umbra.game.rl.rejoin.Rejoin`). A lamp a guard may come for (or one on its way)
+sends every world to the batched step. So every state, observation and reward is the
+batched step's, bit for bit (``tests/test_gym_fused.py``). ``path_ends=False`` keeps the
+form before, where a guard's path end also sent its world to the batched step (one
+kernel call, :func:`umbra.game.rl.jit_step.after_advance`, for the last two).
 
 A vector env's batch of at least twice
 :data:`umbra.game.world.compiled.threads.MIN_PART` worlds is cut into runs
 (:func:`~umbra.game.world.compiled.threads.parts_of`, at most
-:func:`~umbra.game.world.compiled.threads.threads` of them) whose ``advance`` and
-``after_advance`` run in threads at the same time: the kernels release the GIL and a
+:func:`~umbra.game.world.compiled.threads.threads` of them) whose kernel calls run in
+threads at the same time: the kernels release the GIL and a
 world's stages touch only its own rows, so the bits are those of one call.
 """
 
@@ -31,10 +37,11 @@ from sys import getrefcount
 import numpy as np
 from numba import typeof
 
-from umbra.game.rl.jit_step import Pack, after_advance
+from umbra.game.rl.jit_step import Pack, after_advance, after_walk, walk_
 from umbra.game.world import lamps
 from umbra.game.world.batch import PLAYING, WorldBatch
 from umbra.game.world.compiled import lamps as lamp_kernels
+from umbra.game.world.compiled.events import Events, path_ends
 from umbra.game.world.compiled.move import advance, advance_range
 from umbra.game.world.compiled.tables import kernels_of
 from umbra.game.world.compiled.threads import parts_of, run_parts, threads
@@ -44,14 +51,31 @@ E = np.empty
 _NONE = np.zeros(0, np.int64)   # no world left
 
 
-def _after_args(s: slice, playing, rows, time, lamp_rules, before, a_look, a_goal) -> tuple:
-    """``after_advance``'s per-step arguments cut to the worlds ``s`` (every array of
-    them has a row per world but the lamp rules' unused one-element ``switched``)."""
+def _rule_args(s: slice, playing, rows, time, lamp_rules, before) -> tuple:
+    """The arguments ``after_advance`` and ``after_walk`` share, cut to the worlds ``s``
+    (every array of them has a row per world but the lamp rules' unused one-element
+    ``switched``)."""
     darken, hear, switched, noise, heard = lamp_rules
     if len(switched) == len(playing):
         switched = switched[s]
     return (playing[s], rows[s], time[s], (darken, hear, switched, noise, heard[s]),
-            tuple([x[s] for x in before]), a_look[s], a_goal[s])
+            tuple([x[s] for x in before]))
+
+
+def _after_args(s: slice, playing, rows, time, lamp_rules, before, a_look, a_goal) -> tuple:
+    """``after_advance``'s per-step arguments cut to the worlds ``s``."""
+    return _rule_args(s, playing, rows, time, lamp_rules, before) + (a_look[s], a_goal[s])
+
+
+def _walk_args(s: slice, playing, before, a_look, a_goal) -> tuple:
+    """``walk_``'s per-step arguments cut to the worlds ``s``."""
+    return playing[s], tuple([x[s] for x in before]), a_look[s], a_goal[s]
+
+
+def _after_walk_args(s: slice, playing, rows, time, lamp_rules, before, state,
+                     leave_ended) -> tuple:
+    """``after_walk``'s per-step arguments cut to the worlds ``s``."""
+    return _rule_args(s, playing, rows, time, lamp_rules, before) + (state[s], leave_ended)
 
 
 def _cut(x, s: slice, B: int):
@@ -97,9 +121,16 @@ class FusedStep:
     max_steps : int
         Frames until ``truncated``.
     dt : float
+    path_ends : bool
+        Guards at the end of their path are handled between the two kernels (their
+        random draws and path requests in Python, :func:`~umbra.game.world.compiled.events.path_ends`,
+        as the batched step does), so their worlds stay in the fused step (default);
+        False: those worlds leave it for the batched step (the form before, kept for
+        ``bench/sim.py`` to compare).
     """
 
-    def __init__(self, observer, terms: np.ndarray, max_steps: int, dt: float):
+    def __init__(self, observer, terms: np.ndarray, max_steps: int, dt: float,
+                 path_ends: bool = True):
         A = observer.arena
         K = kernels_of(A)
         self.arena, self.K, self.dt = A, K, float(dt)
@@ -115,6 +146,8 @@ class FusedStep:
         self._scratch: dict[int, tuple] = {}
         self._no_switch = np.zeros(1, bool)   # the lamp rules' unused (B,) argument
         self._advance, self._after = Direct(advance), Direct(after_advance)
+        self._walk, self._after_walk = Direct(walk_), Direct(after_walk)
+        self.path_ends = bool(path_ends)
         self._advance_range = Direct(advance_range)
         self._last, self._checked = None, (None, None)
         self._ring: dict[int, list] = {}
@@ -249,9 +282,11 @@ class FusedStep:
         ``(next batch, observations, reward, terminated, truncated, left)``, where
         ``left`` (k,) lists the worlds that need the batched step (a path ends, ... as
         above): their rows, and the rows of worlds not ``playing``, are undefined, as is
-        ``r`` (reward) there; the next batch's ``seed``, ``path_pts`` and ``rng_state``
-        are ``b``'s own. None (nothing written) where a lamp rule needs the batched step
-        of every world (a dark lamp a guard may come for, a guard on its way to one)."""
+        ``r`` (reward) there; the next batch's ``seed`` is ``b``'s own, and so are its
+        ``path_pts`` and ``rng_state`` unless a guard's path ended (then new ones, with
+        the rows of the worlds left undefined too). None (nothing written) where a lamp
+        rule needs the batched step of every world (a dark lamp a guard may come for, a
+        guard on its way to one)."""
         B = len(b)
         work = self._work(B)[0]
         lit = self._lamps(b, rows, playing)
@@ -277,12 +312,32 @@ class FusedStep:
         before = (b.guard_state, b.guard_pause, b.guard_wp, b.path_pts, b.path_len,
                   b.guard_sweep, b.guard_meter, b.guard_target, b.guard_searching, on, b.status,
                   b.frame)
-        if len(parts) == 1:
-            n_left = self._after(known, playing, rows, b.time, lamp_rules, before, a_look,
-                                 a_goal, pack)
+        states = b.rng_state
+        if not self.path_ends:
+            if len(parts) == 1:
+                n_left = self._after(known, playing, rows, b.time, lamp_rules, before, a_look,
+                                     a_goal, pack)
+            else:
+                n_left = self._after_parts(known, parts, packs, playing, rows, b.time,
+                                           lamp_rules, before, a_look, a_goal)
         else:
-            n_left = self._after_parts(known, parts, packs, playing, rows, b.time, lamp_rules,
-                                       before, a_look, a_goal)
+            if len(parts) == 1:
+                ended = self._walk(known, playing, before, a_look, a_goal, pack)
+            else:
+                ended = any(run_parts(self._walk, [
+                    (known,) + _walk_args(s, playing, before, a_look, a_goal) + (p,)
+                    for s, p in zip(parts, packs)]))
+            state = b.guard_state
+            if ended:
+                before, state, states = self._path_ends(b, before, gpos, out[0])
+            if len(parts) == 1:
+                n_left = self._after_walk(known, playing, rows, b.time, lamp_rules, before,
+                                          state, False, pack)
+            else:
+                n_left = sum(run_parts(self._after_walk, [
+                    (known,) + _after_walk_args(s, playing, rows, b.time, lamp_rules, before,
+                                                state, False) + (p,)
+                    for s, p in zip(parts, packs)]))
         left = np.flatnonzero(self._work(B)[1][-1]) if n_left else _NONE
         pause, wp, sweep, yaw, ept, exposure, sees, heard, meter, target, searching, \
             state, status, path_len, frame, time, use = out
@@ -293,7 +348,7 @@ class FusedStep:
             guard_progress=prog, guard_state=state, guard_meter=meter, guard_target=target,
             guard_timer=timer, guard_pause=pause, guard_sweep=sweep, guard_searching=searching,
             guard_yaw=yaw, guard_sees=sees, guard_heard=heard, guard_wp=wp,
-            path_pts=b.path_pts, path_len=path_len, rng_state=b.rng_state, player_busy=busy,
+            path_pts=before[3], path_len=path_len, rng_state=states, player_busy=busy,
             player_use_held=use, player_switched=switched, guard_lamp=b.guard_lamp,
             lamps_on=on, lamps_abandoned=abandoned)
         player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, term, trunc = obs
@@ -301,6 +356,22 @@ class FusedStep:
                     "patch": patch, "exit": exit_o, "lamps": lamps_o}
         self._last = new
         return new, view_obs, r, term, trunc, left
+
+    def _path_ends(self, b: WorldBatch, before: tuple, gpos, pause) -> tuple:
+        """The guards at the end of their path (the walk's ``ended``), as the batched
+        step handles them (:func:`~umbra.game.world.compiled.events.path_ends`: random
+        draws from each world's generator, path requests): writes their ``pause`` (the
+        step's output) and returns ``before`` with the new paths, path lengths and
+        searching flags, the guards' new states and the generators' states."""
+        ev = Events(b, b.path_pts, b.path_len)
+        ended = self._work(len(b))[1][0]
+        state, new_pause, searching = path_ends(self.arena, ev, ended, b.guard_state, pause,
+                                                b.guard_searching, b.guard_target, gpos,
+                                                b.guard_lamp)
+        pause[...] = new_pause
+        before = before[:3] + (ev.path_pts, ev.path_len) + before[5:8] + (searching,) + \
+            before[9:]
+        return before, state, ev.states()
 
     def _after_parts(self, known, parts, packs, *args):
         """``after_advance`` of each run of worlds ``parts`` lists, the last in this

@@ -121,7 +121,9 @@ def after_advance(playing, rows, time0, lamp_rules, before, a_look, a_goal, pack
     observations and rewards; returns how many of the worlds ``playing`` marks left at
     a stage that needs Python for them (the later stages skip them, their codes are in
     ``left``, their rows of ``out`` and ``obs`` are undefined; no observation where all
-    left).
+    left). A world with a guard at the end of its path leaves with :data:`PATH_END`
+    (:func:`walk_` then :func:`after_walk`, which a caller handling those guards in
+    between calls itself).
 
     ``playing`` (B,) bool; ``rows`` (B, 5) the inputs (the use column is read);
     ``time0`` (B,) the batch's time; ``a_look``, ``a_goal`` (B, G) numpy's ``arctan2``
@@ -136,6 +138,36 @@ def after_advance(playing, rows, time0, lamp_rules, before, a_look, a_goal, pack
     obs)``: ``advance``'s outputs and the look and goal vectors (``gpos``, ``heading``,
     ``timer`` updated in place), the next batch's new arrays, ``observe_all``'s outputs.
     """
+    ended = walk_(playing, before, a_look, a_goal, pack)
+    return after_walk(playing, rows, time0, lamp_rules, before, before[0], ended, pack)
+
+
+@njit(**JIT)
+def walk_(playing, before, a_look, a_goal, pack):
+    """The guards' walk of :func:`after_advance` (:func:`umbra.game.world.compiled.move.walk`):
+    writes the next ``pause`` and ``wp`` of ``pack``'s outputs and the ``ended`` mask of
+    its scratch (the guards at the end of their path with something to decide, which
+    :func:`umbra.game.world.compiled.events.path_ends` handles); returns whether any."""
+    tables, scratch, ring = pack.a, pack.b, pack.d
+    moved, out = ring[0], ring[1]
+    state0, pause0, wp0, path_pts, path_len0 = before[0], before[1], before[2], before[3], \
+        before[4]
+    gpos, heading, d_look, d_goal = moved[4], moved[5], moved[8], moved[9]
+    guard_speed, cs = tables[0], tables[1]
+    return walk(playing, state0, pause0, wp0, path_pts, path_len0, guard_speed, cs, d_look,
+                a_look, d_goal, a_goal, gpos, heading, out[0], out[1], scratch[0])
+
+
+@njit(**JIT)
+def after_walk(playing, rows, time0, lamp_rules, before, state, leave_ended, pack):
+    """:func:`after_advance` after :func:`walk_`: the lights, perception, decisions and
+    observations. ``state`` (B, G) is the guards' states after their path ends were
+    handled (the lights and decisions read it, the senses read ``before``'s, as the
+    batched step's stages do), and ``before``'s paths, path lengths and searching flags
+    are the handled ones too (``pack``'s ``pause`` written by the caller);
+    ``leave_ended``: the worlds with a guard at its path's end (the scratch's ``ended``)
+    leave with :data:`PATH_END` instead (nobody handled them). Returns how many of the
+    worlds ``playing`` marks left."""
     tables, scratch, view, ring = pack.a, pack.b, pack.c, pack.d
     moved, out, obs = ring
     state0, pause0, wp0, path_pts, path_len0, sweep0, meter0, target0, searching0, \
@@ -154,11 +186,10 @@ def after_advance(playing, rows, time0, lamp_rules, before, a_look, a_goal, pack
         time[b] = time0[b] + dt   # the batched step's ``batch.time + dt``
         use[b] = rows[b, 4] > 0.5
         play[b], left[b] = playing[b], DONE
-    if walk(play, state0, pause0, wp0, path_pts, path_len0, guard_speed, cs, d_look,
-            a_look, d_goal, a_goal, gpos, heading, pause, wp, ended):
+    if leave_ended:
         leave_(play, left, PATH_END, ended)
     pend[:] = False
-    if lights_(cull, culling, play, time, state0, sweep0, gpos, heading, ppos, stance, cs,
+    if lights_(cull, culling, play, time, state, sweep0, gpos, heading, ppos, stance, cs,
                guards, lamps, cones, boxes, solids, body_lo, body_hi, sweep, yaw, apex, axis,
                points, e, pend):
         leave_(play, left, MESH_LIGHT, pend)
@@ -178,7 +209,7 @@ def after_advance(playing, rows, time0, lamp_rules, before, a_look, a_goal, pack
     becomes[:] = False
     repath[:] = False
     give_up[:] = False
-    any_b, any_r, any_g = decide(play, state0, ppos, sees, heard, meter, target, timer,
+    any_b, any_r, any_g = decide(play, state, ppos, sees, heard, meter, target, timer,
                                  searching, pause, wp, exit_lo, exit_hi, cs, new_state, status,
                                  becomes, repath, give_up)
     if any_g:

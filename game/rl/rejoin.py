@@ -56,7 +56,7 @@ class Rejoin:
             return new
         f = dict(new.__dict__)
         shared = {id(v) for v in before.__dict__.values()}
-        states = list(before.rng_state)
+        states = list(new.rng_state)   # with the draws of the path ends the fused step handled
         if len(left):
             sub = take(before, left)
             ones = np.ones(len(left), bool)

@@ -28,10 +28,12 @@ from gymnasium import spaces
 from gymnasium.vector.utils import batch_space
 
 
-GYM_MODES = ("lean", "batched", "plain")
-"""``UMBRA_GYM``'s values: ``lean`` (default), ``batched`` (the vector env steps every
-world with the batched step, then observes them in one call: session 5's vector step)
-and ``plain`` (session 4's paths)."""
+GYM_MODES = ("lean", "leave", "batched", "plain")
+"""``UMBRA_GYM``'s values: ``lean`` (default), ``leave`` (the fused step of session 7,
+where a world whose guard's path ends leaves it for the batched step:
+:class:`umbra.game.rl.fused.FusedStep`'s ``path_ends=False``), ``batched`` (the vector
+env steps every world with the batched step, then observes them in one call: session 5's
+vector step) and ``plain`` (session 4's paths)."""
 
 
 def gym_mode() -> str:

@@ -65,8 +65,9 @@ class UmbraVectorEnv(VectorEnv):
         # The fused step (lean): every world through the compiled stages, the few that
         # need Python through the batched step (compiled only: the reference has no
         # kernels to fuse).
-        self._fused = FusedStep(self.observer, self.reward_terms.terms, self.max_steps, DT) \
-            if mode == "lean" and STEP == "compiled" else None
+        self._fused = FusedStep(self.observer, self.reward_terms.terms, self.max_steps, DT,
+                                path_ends=mode != "leave") \
+            if mode in ("lean", "leave") and STEP == "compiled" else None
         self._rejoin = Rejoin(self.observer) if self._fused is not None else None
         self.single_observation_space, self.single_action_space = self.observer.spaces(flat=self.lean)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
