@@ -116,14 +116,16 @@ structref.define_proxy(Pack, PackType, ["a", "b", "c", "d"])
 
 
 @njit(**JIT)
-def after_advance(playing, rows, time0, lamp_rules, before, a_look, a_goal, pack):
+def after_advance(playing, rows, time0, lamp_rules, before, a_look, a_goal, pack,
+                  stop_at_ends):
     """Walk, lights, perception and decisions of B worlds after ``advance``, then their
     observations and rewards; returns how many of the worlds ``playing`` marks left at
     a stage that needs Python for them (the later stages skip them, their codes are in
     ``left``, their rows of ``out`` and ``obs`` are undefined; no observation where all
-    left). A world with a guard at the end of its path leaves with :data:`PATH_END`
-    (:func:`walk_` then :func:`after_walk`, which a caller handling those guards in
-    between calls itself).
+    left). Where a guard is at the end of its path (:func:`walk_`, the first stage): with
+    ``stop_at_ends``, returns -1 right after the walk, for the caller to handle those
+    guards and call :func:`after_walk` for the rest; else its world leaves with
+    :data:`PATH_END`.
 
     ``playing`` (B,) bool; ``rows`` (B, 5) the inputs (the use column is read);
     ``time0`` (B,) the batch's time; ``a_look``, ``a_goal`` (B, G) numpy's ``arctan2``
@@ -139,6 +141,8 @@ def after_advance(playing, rows, time0, lamp_rules, before, a_look, a_goal, pack
     ``timer`` updated in place), the next batch's new arrays, ``observe_all``'s outputs.
     """
     ended = walk_(playing, before, a_look, a_goal, pack)
+    if ended and stop_at_ends:
+        return -1
     return after_walk(playing, rows, time0, lamp_rules, before, before[0], ended, pack)
 
 
