@@ -94,7 +94,7 @@ class GymEnv:
 
     def __init__(self, env_id: str, num_envs: int = 1, held: bool = False, plain: bool = False,
                  mode: str = "lean", stagger: bool = False, slice_scale: float = 1.0,
-                 threads: int | None = None, **kwargs):
+                 threads: int | None = None, sample_block: int | None = None, **kwargs):
         import gymnasium as gym
 
         import umbra.game.rl  # noqa: F401  (registers the environments)
@@ -123,6 +123,8 @@ class GymEnv:
         self.env.reset(seed=0)
         if stagger:
             stagger_clocks(self.env.unwrapped, np.random.default_rng(0))
+        if sample_block is not None:   # FlatDict's samples drawn ahead (1: one at a time)
+            self.env.action_space.block = sample_block
         self.env.action_space.seed(0)
         self.action = self.env.action_space.sample()
         self.held, self.t, self.width = held, 0, num_envs
@@ -163,12 +165,16 @@ def gym_variants() -> dict:
     session-4 way (``UMBRA_GYM=plain``), "batched" rows step Umbra-v0's vector env's worlds
     with the batched step (``UMBRA_GYM=batched``, session 5; Umbra-Procgen-v0's vector env
     has one way, its mixed batch), "leave" rows with session 7's fused step, which leaves
-    a world whose guard's path ends to the batched step (``UMBRA_GYM=leave``)."""
+    a world whose guard's path ends to the batched step (``UMBRA_GYM=leave``); "1 sample a
+    call": the action space draws each sample's numbers in its own generator call, as
+    before session 8 (``FlatDict.block = 1``)."""
     return {
         "Umbra-v0 warehouse single, sampled, plain": GymEnv("Umbra-v0", plain=True,
                                                              level="warehouse"),
         "Umbra-v0 warehouse single, sampled, leave": GymEnv("Umbra-v0", mode="leave",
                                                              level="warehouse"),
+        "Umbra-v0 warehouse single, sampled, 1 sample a call": GymEnv(
+            "Umbra-v0", level="warehouse", sample_block=1),
         "Umbra-v0 warehouse single, sampled": GymEnv("Umbra-v0", level="warehouse"),
         "Umbra-v0 warehouse single, held": GymEnv("Umbra-v0", held=True, level="warehouse"),
         "Umbra-v0 warehouse vec 256, sampled, plain": GymEnv("Umbra-v0", 256, plain=True,

@@ -110,14 +110,25 @@ def test_plain_mode_keeps_gymnasiums_dict(monkeypatch):
     assert type(env.action_space) is spaces.Dict
 
 
-def test_few_numbers_path_equals_the_array_path():
-    """One environment's action is drawn in Python floats: the same values as the
-    array path that a vector env's batched space takes."""
-    a, b = _space(), _space()
-    b._few = None   # force the array path
-    a.seed(5)
-    b.seed(5)
-    for _ in range(50):
-        x, y = a.sample(), b.sample()
-        assert all(np.array_equal(x[k], y[k]) and np.asarray(x[k]).dtype == np.asarray(y[k]).dtype
-                   for k in x)
+def test_samples_drawn_in_blocks_equal_samples_drawn_one_at_a_time():
+    """One environment's actions are drawn 64 to a generator call: the same values, types
+    and order as one call each (block=1), and seed() drops the samples drawn ahead."""
+    f32 = np.float32
+    sub = {"move": spaces.Box(-1.0, 1.0, (2,), f32), "stance": spaces.Discrete(3),
+           "use": spaces.Discrete(2), "wide": spaces.Box(np.array([0, -5], f32),
+                                                          np.array([2, 5], f32))}
+    a, b, c = FlatDict(sub), FlatDict(sub, block=1), FlatDict(sub, block=1)
+    c._few = None   # one at a time through the arrays (a vector env's batched space's way)
+    assert a.block == 64 and b.block == 1
+    for s in (a, b, c):
+        s.seed(5)
+    for t in range(150):
+        if t == 100:   # mid-block: all start again
+            for s in (a, b, c):
+                s.seed(9)
+        x, y, z = a.sample(), b.sample(), c.sample()
+        for k in x:
+            for w in (y, z):
+                assert np.array_equal(x[k], w[k]) and type(x[k]) is type(w[k])
+                assert np.asarray(x[k]).dtype == np.asarray(w[k]).dtype
+    assert np.shape(x["move"]) == (2,) and np.shape(x["stance"]) == ()

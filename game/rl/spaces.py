@@ -4,9 +4,9 @@ Gymnasium's :meth:`gymnasium.spaces.Dict.sample` samples each subspace in turn, 
 :meth:`gymnasium.spaces.Box.sample` alone costs ~40 us (masks for unbounded sides, a
 dtype round trip): more than a step of one Umbra world. :class:`FlatDict` draws the same
 distribution (a bounded ``Box`` uniform in its bounds, a ``Discrete`` or
-``MultiDiscrete`` uniform over its values) from one ``random(k)`` of the space's own
-``np_random``, so ``space.seed(s)`` then ``sample()`` repeats its sequence (a different
-sequence from gymnasium's own, the same distribution). Everything else, ``contains``,
+``MultiDiscrete`` uniform over its values) from ``random(k)`` of the space's own
+``np_random`` (one call for a block of samples), so ``space.seed(s)`` then ``sample()``
+repeats its sequence (a different sequence from gymnasium's own, the same distribution). Everything else, ``contains``,
 ``seed``, equality, is :class:`~gymnasium.spaces.Dict`'s. :func:`batched` is its
 vector form (``gymnasium.vector.utils.batch_space`` of the subspaces, the same class).
 
@@ -65,6 +65,13 @@ class FlatDict(spaces.Dict):
     subspaces : dict
         Name -> subspace, as :class:`~gymnasium.spaces.Dict` takes them.
     seed : int, optional
+    block : int, optional
+        Samples whose numbers are drawn in one generator call (default 64 where a sample
+        has at most 16 numbers, one environment's action; else 1): the same samples in
+        the same order as drawn one at a time (``block=1``, in Python floats where there
+        are at most 16 numbers, as before blocks), ``block`` samples ahead of time. At one environment a sample's own generator call and arrays,
+        made between two steps that have taken the caches, cost three times what the
+        block's share does (13 against 4 us measured in the env's loop).
 
     Raises
     ------
@@ -72,7 +79,8 @@ class FlatDict(spaces.Dict):
         Naming the key of a subspace of another kind, or of a ``Box`` unbounded on a side.
     """
 
-    def __init__(self, subspaces: dict, seed=None):
+    def __init__(self, subspaces: dict, seed=None, block: int | None = None):
+        self._ready: list = []   # samples drawn ahead, the next one last (seed() drops them)
         super().__init__(subspaces, seed=seed)
         # Boxes' numbers first, then the integers', so that each kind is one array op.
         box, ints = [], []
@@ -103,39 +111,52 @@ class FlatDict(spaces.Dict):
         # One dtype per kind (the usual case): one cast for all of that kind's numbers.
         self._box_dtype = box[0][2] if len({g[2] for g in box}) == 1 else None
         self._int_dtype = ints[0][2] if len({g[2] for g in ints}) == 1 else None
-        # A few numbers (one environment's action): Python floats cost less than ufuncs.
+        self.block = max(int(block), 1) if block is not None else \
+            (64 if len(self._lo) <= 16 else 1)
+        # A few numbers one at a time (block 1): Python floats cost less than ufuncs.
         self._few = (self._lo.tolist(), self._span.tolist()) if len(self._lo) <= 16 else None
 
+    def seed(self, seed=None):
+        """:meth:`gymnasium.spaces.Dict.seed`, dropping the samples drawn ahead."""
+        self._ready = []
+        return super().seed(seed)
+
     def sample(self, mask=None, probability=None) -> dict:
-        """One sample: every subspace's values from one ``np_random.random(k)``; with a
-        ``mask`` or ``probability``, :meth:`gymnasium.spaces.Dict.sample`."""
+        """One sample: every subspace's values from the space's ``np_random``, ``block``
+        samples to a ``random((block, k))`` call; with a ``mask`` or ``probability``,
+        :meth:`gymnasium.spaces.Dict.sample`."""
         if mask is not None or probability is not None:
             return super().sample(mask=mask, probability=probability)
-        u = self.np_random.random(len(self._lo))
-        if self._few is not None:
-            return self._sample_few(u.tolist())
+        if self.block == 1 and self._few is not None:   # one at a time, as before blocks
+            return self._sample_few(self.np_random.random(len(self._lo)).tolist())
+        if not self._ready:
+            got = self._samples(self.np_random.random((self.block, len(self._lo))))
+            got.reverse()
+            self._ready = got
+        return self._ready.pop()
+
+    def _samples(self, u: np.ndarray) -> list:
+        """The samples of the rows of ``u`` (m, k) uniform numbers in [0, 1), in order."""
         w = u * self._span
         nb = self._nbox
-        box = self._lo[:nb] + w[:nb]
+        box = self._lo[:nb] + w[:, :nb]
         # floor(u * n) is below n for u < 1; the minimum guards the last ulp.
-        ints = self._lo[nb:] + np.minimum(np.floor(w[nb:]), self._top)
+        ints = self._lo[nb:] + np.minimum(np.floor(w[:, nb:]), self._top)
         if self._box_dtype is not None:
             box = box.astype(self._box_dtype)
         if self._int_dtype is not None:
             ints = ints.astype(self._int_dtype)
-        out = {}
+        cols = []
         for key, kind, a, b, shape, dtype in self._parts:
-            if kind == "box":
-                v = box[a:b] if self._box_dtype is not None else box[a:b].astype(dtype)
-                out[key] = v.reshape(shape)
-            else:
-                v = ints[a:b] if self._int_dtype is not None else ints[a:b].astype(dtype)
-                out[key] = v.reshape(shape) if shape else v[0]
-        return out
+            v = box[:, a:b] if kind == "box" else ints[:, a:b]
+            if (self._box_dtype if kind == "box" else self._int_dtype) is None:
+                v = v.astype(dtype)
+            cols.append((key, v.reshape((len(u),) + shape) if shape else v[:, 0]))
+        return [{key: v[i] for key, v in cols} for i in range(len(u))]
 
     def _sample_few(self, u: list) -> dict:
-        """:meth:`sample`'s numbers from ``u`` in Python floats (the same operations,
-        float64, then the same casts)."""
+        """One sample's numbers ``u`` in Python floats (the same operations as
+        :meth:`_samples`, float64, then the same casts)."""
         lo, span = self._few
         nb, out = self._nbox, {}
         for key, kind, a, b, shape, dtype in self._parts:
