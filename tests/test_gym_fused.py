@@ -217,14 +217,8 @@ def test_fused_vector_env_equals_the_batched_one(monkeypatch, path_ends, n_threa
         assert path_ends["calls"] >= 10
     else:
         assert sum(n > 0 for n in left) >= 10 and path_ends["calls"] == 0
-    # threads: advance and after_advance of every fused step in three runs of 16, and
-    # after_walk of the runs that stopped at a path end
-    fused_steps = sum(n >= 0 for n in left)
-    if n_threads == 1:
-        assert in_parts == []
-    else:
-        assert sum(n == 3 for n in in_parts) >= 2 * fused_steps
-        assert len(in_parts) > 2 * fused_steps and set(in_parts) <= {1, 2, 3}
+    # threads: advance, walk_ and after_walk of every fused step in three runs of 16
+    assert in_parts == ([] if n_threads == 1 else [3] * (3 * sum(n >= 0 for n in left)))
 
 
 def test_sampled_rows_equal_checked_rows_and_leave_bad_values_to_it():

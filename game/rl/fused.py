@@ -12,11 +12,11 @@ Where a guard's path ends, ``after_advance`` stops after the walk; those guards 
 handled as the batched step handles them
 (:func:`umbra.game.world.compiled.events.path_ends`: their world's random draws and a
 path request, in Python: a few guards a step over hundreds of worlds), and a third call,
-:func:`umbra.game.rl.jit_step.after_walk`, does the rest. A world whose step needs
-Python later on (a guard gives up a search, it may need a new path, a mesh may block a
-ray) leaves the kernel with its code:
-:meth:`FusedStep.step` (one env) then returns None having changed nothing and the caller
-runs the batched step; :meth:`FusedStep.step_some` (a vector env) returns the others'
+:func:`umbra.game.rl.jit_step.after_walk`, does the rest (in threads, every run's
+:func:`~umbra.game.rl.jit_step.walk_` first, then every run's ``after_walk``). A world
+whose step needs Python later on (a guard gives up a search, it may need a new path, a
+mesh may block a ray) leaves the kernel with its code: :meth:`FusedStep.step` (one env)
+then returns None having changed nothing and the caller runs the batched step; :meth:`FusedStep.step_some` (a vector env) returns the others'
 results and the list of those left, which the caller steps with the batched step
 (:class:`umbra.game.rl.rejoin.Rejoin`). A lamp a guard may come for (or one on its way)
 sends every world to the batched step. So every state, observation and reward is the
@@ -38,7 +38,7 @@ from sys import getrefcount
 import numpy as np
 from numba import typeof
 
-from umbra.game.rl.jit_step import Pack, after_advance, after_walk
+from umbra.game.rl.jit_step import Pack, after_advance, after_walk, walk_
 from umbra.game.world import lamps
 from umbra.game.world.batch import PLAYING, WorldBatch
 from umbra.game.world.compiled import lamps as lamp_kernels
@@ -66,6 +66,11 @@ def _rule_args(s: slice, playing, rows, time, lamp_rules, before) -> tuple:
 def _after_args(s: slice, playing, rows, time, lamp_rules, before, a_look, a_goal) -> tuple:
     """``after_advance``'s per-step arguments cut to the worlds ``s``."""
     return _rule_args(s, playing, rows, time, lamp_rules, before) + (a_look[s], a_goal[s])
+
+
+def _walk_args(s: slice, playing, before, a_look, a_goal) -> tuple:
+    """``walk_``'s per-step arguments cut to the worlds ``s``."""
+    return playing[s], tuple([x[s] for x in before]), a_look[s], a_goal[s]
 
 
 def _after_walk_args(s: slice, playing, rows, time, lamp_rules, before, state,
@@ -142,7 +147,7 @@ class FusedStep:
         self._scratch: dict[int, tuple] = {}
         self._no_switch = np.zeros(1, bool)   # the lamp rules' unused (B,) argument
         self._advance, self._after = Direct(advance), Direct(after_advance)
-        self._after_walk = Direct(after_walk)
+        self._walk, self._after_walk = Direct(walk_), Direct(after_walk)
         self.path_ends = bool(path_ends)
         self._advance_range = Direct(advance_range)
         self._last, self._checked = None, (None, None)
@@ -309,28 +314,31 @@ class FusedStep:
                   b.guard_sweep, b.guard_meter, b.guard_target, b.guard_searching, on, b.status,
                   b.frame)
         states = b.rng_state
-        # One call when no guard's path ends (the usual step); else the walk's result
-        # (-1: it stopped there), their path ends handled here, then the rest.
-        stop = self.path_ends
         if len(parts) == 1:
+            # One call when no guard's path ends (the usual step); else the walk stops
+            # it (-1), their path ends are handled here, then the rest.
             n_left = self._after(known, playing, rows, b.time, lamp_rules, before, a_look,
-                                 a_goal, pack, stop)
-            stopped = [0] if n_left < 0 else []
-        else:
-            got = self._after_parts(known, parts, packs, playing, rows, b.time, lamp_rules,
-                                    before, a_look, a_goal, stop)
-            stopped = [i for i, n in enumerate(got) if n < 0]
-            n_left = sum(n for n in got if n > 0)
-        if stopped:
-            before, state, states = self._path_ends(b, before, gpos, out[0])
-            if len(parts) == 1:
+                                 a_goal, pack, self.path_ends)
+            if n_left < 0:
+                before, state, states = self._path_ends(b, before, gpos, out[0])
                 n_left = self._after_walk(known, playing, rows, b.time, lamp_rules, before,
                                           state, False, pack)
-            else:   # the runs that stopped at the walk
-                n_left += sum(run_parts(self._after_walk, [
-                    (known,) + _after_walk_args(parts[i], playing, rows, b.time, lamp_rules,
-                                                before, state, False) + (packs[i],)
-                    for i in stopped]))
+        elif not self.path_ends:
+            n_left = self._after_parts(known, parts, packs, playing, rows, b.time, lamp_rules,
+                                       before, a_look, a_goal)
+        else:
+            # In threads, the walk of every run, then the rest of every run: a run that
+            # stopped at a path end would do the rest alone, the other thread idle.
+            ended = any(run_parts(self._walk, [
+                (known,) + _walk_args(s, playing, before, a_look, a_goal) + (p,)
+                for s, p in zip(parts, packs)]))
+            state = b.guard_state
+            if ended:
+                before, state, states = self._path_ends(b, before, gpos, out[0])
+            n_left = sum(run_parts(self._after_walk, [
+                (known,) + _after_walk_args(s, playing, rows, b.time, lamp_rules, before,
+                                            state, False) + (p,)
+                for s, p in zip(parts, packs)]))
         left = np.flatnonzero(self._work(B)[1][-1]) if n_left else _NONE
         pause, wp, sweep, yaw, ept, exposure, sees, heard, meter, target, searching, \
             state, status, path_len, frame, time, use = out
@@ -366,15 +374,13 @@ class FusedStep:
             before[9:]
         return before, state, ev.states()
 
-    def _after_parts(self, known, parts, packs, *args) -> list:
-        """``after_advance`` of each run of worlds ``parts`` lists, the last in this
-        thread and the others in worker threads at the same time (the kernels release
-        the GIL; a world's stages read and write its own rows only, so the bits are those
-        of one call); returns each run's count of worlds left (-1: stopped at a path
-        end)."""
-        *args, stop = args
-        return run_parts(self._after, [(known,) + _after_args(s, *args) + (p, stop)
-                                       for s, p in zip(parts, packs)])
+    def _after_parts(self, known, parts, packs, *args) -> int:
+        """``after_advance`` of each run of worlds ``parts`` lists (worlds at a path end
+        leave), the last in this thread and the others in worker threads at the same
+        time (the kernels release the GIL; a world's stages read and write its own rows
+        only, so the bits are those of one call); returns how many worlds left."""
+        return sum(run_parts(self._after, [(known,) + _after_args(s, *args) + (p, False)
+                                           for s, p in zip(parts, packs)]))
 
     def adopt(self, b: WorldBatch) -> None:
         """Take ``b`` as the batch the last step returned (a caller that wrote rows of
