@@ -104,17 +104,20 @@ from umbra.paths import resolve_level  # noqa: E402
 #: session 5 (no ``shadow_gather``, ``direct_scale`` 1, no ``gbuffer_flat``,
 #: ``vl_unlit_from_ao`` or ``ao_straight``); ``medium_s6`` is ``medium`` as it was at the
 #: end of session 6 (no ``upsample_nearest_depth``, ``gbuffer_one_clear``,
-#: ``ao_spiral_step`` or ``gbuffer_cull``), which the earlier ones lack too.
+#: ``ao_spiral_step`` or ``gbuffer_cull``), which the earlier ones lack too; ``medium_s7``
+#: is ``medium`` as it was at the end of session 7 (no ``albedo_in_depth``).
 S6 = dict(upsample_nearest_depth=False, gbuffer_one_clear=False, ao_spiral_step=False,
           gbuffer_cull=False)
+S7 = dict(albedo_in_depth=False)
 VARIANTS = {
-    "medium_s6": PRESETS["medium"].with_(**S6),
+    "medium_s7": PRESETS["medium"].with_(**S7),
+    "medium_s6": PRESETS["medium"].with_(**S6, **S7),
     "medium_s5": PRESETS["medium"].with_(shadow_gather=False, direct_scale=1, gbuffer_flat=False,
-                                         vl_unlit_from_ao=False, ao_straight=False, **S6),
+                                         vl_unlit_from_ao=False, ao_straight=False, **S6, **S7),
     "medium_s4": PRESETS["medium"].with_(ao_fresh_frames=1, hemi_in_albedo=False, vl_skip_unlit=False,
                                          temporal_same_view=False, temporal_frames_moving=0,
                                          shadow_gather=False, direct_scale=1, gbuffer_flat=False,
-                                         vl_unlit_from_ao=False, ao_straight=False, **S6),
+                                         vl_unlit_from_ao=False, ao_straight=False, **S6, **S7),
     "medium_before": PRESETS["medium"].with_(stats=True, fast_srgb=False, upsample_normals=True),
     "medium_stats": PRESETS["medium"].with_(stats=True),
 }

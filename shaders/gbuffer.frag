@@ -21,7 +21,18 @@ GB_VARYING vec3 v_color;
 GB_VARYING float v_hemi;
 #endif
 
+// ALBEDO_IN_DEPTH (RenderSettings.albedo_in_depth): the albedo target is RG32F, x the
+// linear depth (as f_depth) and y the albedo and hemisphere input packed into one float
+// (common/albedo_depth.glsl), so the resolve fetches one texel for both.
+#ifndef ALBEDO_IN_DEPTH
+#define ALBEDO_IN_DEPTH 0
+#endif
+#if ALBEDO_IN_DEPTH
+#include "common/albedo_depth.glsl"
+layout(location = 0) out vec2 f_albedo_depth;
+#else
 layout(location = 0) out vec4 f_albedo;
+#endif
 layout(location = 1) out vec4 f_normal;   // view-space unit normal, w = 1 on geometry
 layout(location = 2) out float f_depth;   // linear view depth, metres (> 0)
 
@@ -34,14 +45,19 @@ void main() {
     // Seen from behind (camera inside a box, open meshes): the visible side faces us.
     if (!gl_FrontFacing) n = -n;
 #if HEMI_IN_ALBEDO
-    f_albedo = vec4(v_color, gl_FrontFacing ? v_hemi : 1.0 - v_hemi);
+    vec4 albedo = vec4(v_color, gl_FrontFacing ? v_hemi : 1.0 - v_hemi);
 #else
-    f_albedo = vec4(v_color, 1.0);
+    vec4 albedo = vec4(v_color, 1.0);
 #endif
     f_normal = vec4(n, 1.0);
 #if GBUFFER_FLAT
     f_depth = v_depth;
 #else
     f_depth = -v_pos_view.z;
+#endif
+#if ALBEDO_IN_DEPTH
+    f_albedo_depth = vec2(f_depth, pack_albedo(albedo));
+#else
+    f_albedo = albedo;
 #endif
 }

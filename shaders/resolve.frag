@@ -35,8 +35,17 @@
 #ifndef DIRECT_HALF
 #define DIRECT_HALF 0
 #endif
+// ALBEDO_IN_DEPTH 1 (RenderSettings.albedo_in_depth, with RESOLVE_EFFECTS): u_albedo is
+// RG32F, x the linear depth and y the albedo and hemisphere input packed
+// (common/albedo_depth.glsl): one fetch for both, no fetch of u_depth.
+#ifndef ALBEDO_IN_DEPTH
+#define ALBEDO_IN_DEPTH 0
+#endif
 #include "common/tonemap.glsl"
 #include "common/random.glsl"
+#if ALBEDO_IN_DEPTH
+#include "common/albedo_depth.glsl"
+#endif
 #if RESOLVE_EFFECTS
 #include "common/upsample.glsl"
 uniform sampler2D u_effects;         // half resolution (ao, volumetric rgb), linear filtering
@@ -125,7 +134,12 @@ vec3 inline_direct(vec3 P, vec3 n) {
 
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
+#if ALBEDO_IN_DEPTH
+    vec2 z_albedo = texelFetch(u_albedo, px, 0).rg;
+    vec4 albedo4 = unpack_albedo(z_albedo.y);
+#else
     vec4 albedo4 = texelFetch(u_albedo, px, 0);
+#endif
     vec3 albedo = albedo4.rgb;
 #if READ_DIRECT && !DIRECT_HALF
     vec3 direct = texelFetch(u_direct, px, 0).rgb;
@@ -143,7 +157,10 @@ void main() {
 #elif RESOLVE_HEMI
     ambient *= 1.0 + AMBIENT_HEMI * (2.0 * albedo4.a - 1.0);
 #endif
-#if RESOLVE_EFFECTS || LIGHTS_INLINE
+#if ALBEDO_IN_DEPTH
+    float z = z_albedo.x;
+    vec3 P = (u_ray0 + float(px.x) * u_ray_dx + float(px.y) * u_ray_dy) * z;
+#elif RESOLVE_EFFECTS || LIGHTS_INLINE
     float z = texelFetch(u_depth, px, 0).r;
     vec3 P = (u_ray0 + float(px.x) * u_ray_dx + float(px.y) * u_ray_dy) * z;
 #endif

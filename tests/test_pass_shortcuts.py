@@ -191,3 +191,70 @@ def test_render_views_of_the_direct_light_draw_it_at_full_size(view, scale):
     args = argparse.Namespace(quality="medium", no_ao=False, no_vl=False, view=view,
                               **{k: None for k in keys})
     assert make_settings(args, (64, 48)).direct_scale == scale
+
+
+def test_albedo_packed_beside_the_depth_gives_the_same_albedo_and_frame(gl_ctx):
+    from umbra.engine.frame import FrameDescription
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
+
+    # colours at the packing's edges: blue's top bit set and not (it travels in the
+    # sign bit), full and zero channels; faces of several orientations (hemisphere input)
+    boxes = np.array([BOX, ((1.0, 0.0, -2.0), (2.5, 2.0, -1.0)), ((-3.0, 0.0, 1.5), (-2.0, 0.7, 2.5)),
+                      ((-2.5, 0.0, -2.5), (-1.5, 1.2, -1.5))], float)
+    colors = np.array([(1.0, 0.0, 128 / 255), (0.0, 1.0, 127 / 255), (1.0, 1.0, 1.0), (0.2, 0.6, 0.9)])
+    fr = FrameDescription(camera=Camera(eye=(5.0, 6.0, 7.0), target=(0.0, 0.5, 0.0)),
+                          box_min=boxes[:, 0], box_max=boxes[:, 1], box_color=colors,
+                          spotlights=(LAMP,), floor_min=np.array([-6.0, -6.0]),
+                          floor_max=np.array([6.0, 6.0]), ambient=0.1)
+    got = {}
+    for packed in (False, True):
+        r = standard_renderer(gl_ctx, PRESETS["medium"].with_(width=96, height=64, albedo_in_depth=packed))
+        for _ in range(3):
+            r.render(fr)
+        spec = r.targets.spec("albedo")
+        got[packed] = dict(final=r.read("final")[..., :3], albedo=r.read("albedo"), depth=r.read("depth"),
+                           raw=r.targets.read("albedo"), spec=(spec.components, spec.dtype))
+        r.release()
+    old, new = got[False], got[True]
+    assert old["spec"] == (4, "f1") and new["spec"] == (2, "f4")
+    depth = old["depth"][..., 0]
+    geo = depth < 0.999 * depth.max()
+    assert 500 < geo.sum() < geo.size - 200                               # boxes, floor and sky
+    # every colour of the scene is there, blue on both sides of 128
+    blues = set(np.round(old["albedo"][geo][:, 2] * 255).astype(int))
+    assert {127, 128, 255} <= blues
+    # x: the linear depth itself; y: a normal finite float on geometry, black on the sky
+    np.testing.assert_array_equal(new["raw"][..., 0], depth)
+    y = new["raw"][..., 1]
+    assert np.all(np.isfinite(y)) and np.all(np.abs(y[geo]) >= np.finfo(np.float32).tiny)
+    np.testing.assert_array_equal(new["albedo"][..., :3], old["albedo"][..., :3])
+    assert len(np.unique(old["albedo"][geo][:, 3])) >= 3                  # faces of several shades
+    np.testing.assert_allclose(new["albedo"][geo][:, 3], old["albedo"][geo][:, 3], atol=1.01 / 253)
+    assert np.all(new["albedo"][~geo][:, :3] == 0.0)
+    # the hemisphere input's 254 levels against 256 move a pixel by at most a level
+    diff = np.abs(new["final"] - old["final"])
+    assert diff.max() <= 1.01 / 255 and diff.mean() < 0.2 / 255, (diff.max() * 255, diff.mean() * 255)
+
+
+def test_the_debug_view_of_a_packed_albedo_shows_its_colours(gl_ctx, kit, monkeypatch):
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    import pygame
+
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
+    from umbra.game.view.hud import HudLayer
+
+    pygame.font.init()
+    size = (96, 64)
+    fr = kit.frame(TOP, boxes=[BOX], spotlights=[LAMP], color=(0.9, 0.3, 0.6))
+    r = standard_renderer(gl_ctx, PRESETS["medium"].with_(width=size[0], height=size[1], albedo_in_depth=True))
+    r.render(fr)
+    hud = HudLayer(gl_ctx, size)
+    fbo = gl_ctx.simple_framebuffer(size)
+    hud.show_view(fbo, r.targets.get("albedo"), "albedo")
+    shown = np.frombuffer(fbo.read(components=3), np.uint8).reshape(size[1], size[0], 3)[::-1]
+    want = np.round(r.read("albedo")[..., :3] * 255)
+    assert len(np.unique(want.reshape(-1, 3), axis=0)) >= 2               # the box and the floor
+    np.testing.assert_array_equal(shown, want)
+    fbo.release(), r.release()

@@ -34,7 +34,7 @@ from umbra.engine.gl.passes.ao import AOPass
 from umbra.engine.gl.passes.base import LightView, Pass, ViewInfo
 from umbra.engine.gl.passes.blur import BlurPass
 from umbra.engine.gl.passes.fxaa import FXAAPass
-from umbra.engine.gl.passes.gbuffer import GBufferPass
+from umbra.engine.gl.passes.gbuffer import GBufferPass, unpack_albedo
 from umbra.engine.gl.passes.resolve import ResolvePass
 from umbra.engine.gl.passes.shadow import ShadowPass, shadow_map_name
 from umbra.engine.gl.passes.spotlights import SpotlightPass
@@ -447,10 +447,17 @@ class Renderer:
 
     # -- output -----------------------------------------------------------------------
     def read(self, name: str) -> np.ndarray:
-        """Target ``name`` as float32 (H, W, C), top row first (``shadow_map`` = light 0's)."""
+        """Target ``name`` as float32 (H, W, C), top row first (``shadow_map`` = light 0's).
+
+        ``albedo`` reads as RGBA in [0, 1] also where the G-buffer packs it beside the
+        depth (``RenderSettings.albedo_in_depth``: unpacked by
+        :func:`umbra.engine.gl.passes.gbuffer.unpack_albedo`)."""
         if name == "shadow_map":
             name = shadow_map_name(0)
-        return self.targets.read(name)
+        data = self.targets.read(name)
+        if name == "albedo" and self.targets.spec(name).dtype == "f4":
+            return unpack_albedo(data[..., 1])
+        return data
 
     @property
     def final_texture(self) -> moderngl.Texture:

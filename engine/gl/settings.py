@@ -47,6 +47,14 @@ class RenderSettings:
         inner side (the cutaway already hides the boxes between camera and player). On
         llvmpipe a culled face costs no shading (issue 22: the pass about 40 % less at
         960x540). False: both sides of everything (the way before).
+    albedo_in_depth : bool
+        In the reduced-resolution pipeline: the G-buffer's ``albedo`` is RG32F, x the
+        linear depth and y the albedo and the hemisphere ambient's input bit-packed into
+        one float (``shaders/common/albedo_depth.glsl``), so the resolve fetches one
+        texel where it fetched ``albedo`` and ``depth`` (the other passes read ``depth``
+        as before; ``Renderer.read("albedo")`` and the debug view unpack it). The same
+        albedo to the bit; the hemisphere input in 254 levels instead of 256. False: an
+        RGBA8 ``albedo`` (the way before).
     vl_unlit_from_ao : bool
         With ``vl_skip_unlit`` (and no AO blur this frame): the AO pass writes its values
         into the volumetric accumulation's effects values and an empty volumetric history
@@ -242,6 +250,7 @@ class RenderSettings:
     gbuffer_flat: bool = False
     gbuffer_one_clear: bool = False
     gbuffer_cull: bool = False
+    albedo_in_depth: bool = False
     vl_unlit_from_ao: bool = False
     ao_straight: bool = False
     ao_spiral_step: bool = False
@@ -337,7 +346,7 @@ _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filte
              temporal_frames_moving=8, shadow_gather=True, direct_scale=2,
              gbuffer_flat=True, vl_unlit_from_ao=True, ao_straight=True,
              upscale_sharp_from=1.6, upsample_nearest_depth=True, gbuffer_one_clear=True,
-             ao_spiral_step=True, gbuffer_cull=True)
+             ao_spiral_step=True, gbuffer_cull=True, albedo_in_depth=True)
 
 PRESETS = {
     "baseline": BASELINE,

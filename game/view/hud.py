@@ -497,6 +497,8 @@ class HudLayer:
         fbo.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
         mode, scale = VIEW_DISPLAY.get(name, (0, 1.0))
+        if name == "albedo" and texture.dtype == "f4":   # RenderSettings.albedo_in_depth
+            mode = 4
         self.prog["u_shift"].value = int(effects and name == "volumetric")
         self._quad(texture, mode, scale)
 

@@ -6,6 +6,13 @@ geometry), ``depth`` R32F linear depth in metres (background = camera far), and 
 hardware depth buffer ``zbuffer`` that the deferred spotlights test their volumes
 against. Depth is stored linear and in 32 bits because AO and the lights rebuild
 positions from it: the hyperbolic z-buffer loses metres of precision far away.
+
+With ``RenderSettings.albedo_in_depth`` (:func:`albedo_in_depth`) ``albedo`` is RG32F
+instead: x the linear depth again, y the albedo and the hemisphere input bit-packed into
+one float (``shaders/common/albedo_depth.glsl``; :func:`unpack_albedo` is its numpy
+form, which ``Renderer.read("albedo")`` applies), so the resolve fetches one texel for
+both; the other passes keep reading ``depth``, whose single channel costs them less per
+fetch than two.
 """
 
 from __future__ import annotations
@@ -23,6 +30,53 @@ from umbra.engine.gl.targets import DEPTH
 # the G-buffer writes dot(n_world, AMBIENT_AXIS) into albedo's alpha.
 AMBIENT_AXIS = tuple(float(x) for x in np.array([0.35, 0.8, 0.5]) / np.linalg.norm([0.35, 0.8, 0.5]))
 ALL, NONE = (True,) * 4, (False,) * 4     # an attachment's colour mask
+
+
+def albedo_in_depth(settings) -> bool:
+    """True when ``settings`` put the albedo into the linear depth's texel.
+
+    ``RenderSettings.albedo_in_depth`` in the reduced-resolution pipeline
+    (``effects_scale`` > 1), where the resolve fetches the depth anyway: ``albedo`` is
+    then RG32F, x the linear depth, y the albedo and the hemisphere input packed into one
+    float's bits (``shaders/common/albedo_depth.glsl``), and the resolve fetches one
+    texel for both.
+
+    Parameters
+    ----------
+    settings : RenderSettings
+
+    Returns
+    -------
+    bool
+    """
+    return bool(getattr(settings, "albedo_in_depth", False)) and int(getattr(settings, "effects_scale", 1)) > 1
+
+
+#: Steps of the hemisphere input in a packed albedo (``ALB_HEMI_LEVELS`` of
+#: ``shaders/common/albedo_depth.glsl``: the float's exponent is 1 + the input in these
+#: steps, never 0 or 255).
+ALB_HEMI_LEVELS = 253.0
+
+
+def unpack_albedo(packed: np.ndarray) -> np.ndarray:
+    """The albedo of packed floats (``albedo``'s y with ``RenderSettings.albedo_in_depth``).
+
+    Parameters
+    ----------
+    packed : ndarray of float32
+        Packed values (``pack_albedo`` of ``shaders/common/albedo_depth.glsl``), any shape.
+
+    Returns
+    -------
+    ndarray of float32, shape ``packed.shape + (4,)``
+        Red, green and blue in [0, 1] (multiples of 1/255, as an RGBA8 target reads
+        back) and the hemisphere input in [0, 1] (multiples of 1/253; a cleared texel,
+        0.0, reads as black with the input at -1/253).
+    """
+    u = np.ascontiguousarray(packed, np.float32).view(np.uint32)
+    rgb = np.stack([u & 255, (u >> 8) & 255, ((u >> 16) & 127) | ((u >> 24) & 128)], axis=-1)
+    hemi = (((u >> 23) & 255).astype(np.float32) - 1.0) / ALB_HEMI_LEVELS
+    return np.concatenate([rgb.astype(np.float32) / 255.0, hemi[..., None]], axis=-1)
 
 
 class GBufferPass(Pass):
@@ -49,6 +103,9 @@ class GBufferPass(Pass):
             defines = {"HEMI_IN_ALBEDO": 1, "AMBIENT_AXIS": "vec3(%r, %r, %r)" % AMBIENT_AXIS}
         # every scene vertex carries its face's normal: flat varyings, one interpolated
         defines["GBUFFER_FLAT"] = int(bool(getattr(settings, "gbuffer_flat", False)))
+        # the albedo also packed into the depth texel's second channel (for the resolve)
+        self.albedo_in_depth = albedo_in_depth(settings)
+        defines["ALBEDO_IN_DEPTH"] = int(self.albedo_in_depth)
         self.prog = shaders.program(ctx, "gbuffer.vert", "gbuffer.frag", defines=defines)
         self.one_clear = bool(getattr(settings, "gbuffer_one_clear", False))
         self.cull = bool(getattr(settings, "gbuffer_cull", False))
@@ -56,7 +113,10 @@ class GBufferPass(Pass):
     def resize(self, w, h):
         """(Re)create the four G-buffer targets at (w, h)."""
         t = self.targets
-        t.ensure("albedo", (w, h), 4, "f1")
+        if self.albedo_in_depth:
+            t.ensure("albedo", (w, h), 2, "f4")   # (linear depth, packed albedo)
+        else:
+            t.ensure("albedo", (w, h), 4, "f1")
         t.ensure("normal", (w, h), 4, "f2")
         t.ensure("depth", (w, h), 1, "f4")
         t.ensure("zbuffer", (w, h), 1, DEPTH)
@@ -66,19 +126,23 @@ class GBufferPass(Pass):
         # Each target cleared once: the linear depth to "far" (the background must read as
         # far, not 0), the others to 0.
         gbuf = self.targets.framebuffer(("albedo", "normal", "depth"), "zbuffer")
+        # (albedo_in_depth: the albedo's x is a linear depth too, cleared with it to far,
+        # and its packed y to 0, which reads as black)
+        far_albedo = self.albedo_in_depth
         if self.one_clear:
             # Both clears through the framebuffer that draws, its colour mask picking the
             # targets: llvmpipe keeps them and the draw in one scene, where a clear
             # through a framebuffer of its own is a scene of its own (issue 22: about
             # 1.2 of the pass's 11 CPU ms at 960x540).
-            gbuf.color_mask = (ALL, ALL, NONE)
+            gbuf.color_mask = (NONE if far_albedo else ALL, ALL, NONE)
             gbuf.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-            gbuf.color_mask = (NONE, NONE, ALL)
+            gbuf.color_mask = (ALL if far_albedo else NONE, NONE, ALL)
             gbuf.clear(float(view.far), 0.0, 0.0, 0.0, depth=1.0)
             gbuf.color_mask = (ALL, ALL, ALL)
         else:   # through two other framebuffers (the way before)
-            self.targets.framebuffer(("albedo", "normal"), "zbuffer").clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-            self.targets.framebuffer(("depth",)).clear(float(view.far), 0.0, 0.0, 0.0)
+            zero, far = (("normal",), ("albedo", "depth")) if far_albedo else (("albedo", "normal"), ("depth",))
+            self.targets.framebuffer(zero, "zbuffer").clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+            self.targets.framebuffer(far).clear(float(view.far), 0.0, 0.0, 0.0)
         gbuf.use()
         ctx = self.ctx
         ctx.enable(moderngl.DEPTH_TEST)

@@ -26,7 +26,7 @@ from umbra.engine.gl import shaders
 from umbra.engine.gl.geometry import fullscreen_vao
 from umbra.engine.gl.light_batch import BLOCK_BYTES, LIGHT_SLOTS, light_rows, pack_block, tile_groups
 from umbra.engine.gl.passes.base import Pass, bind_textures, set_uniforms
-from umbra.engine.gl.passes.gbuffer import AMBIENT_AXIS
+from umbra.engine.gl.passes.gbuffer import AMBIENT_AXIS, albedo_in_depth
 from umbra.engine.gl.passes.spotlights import SHADOW_NORMAL_OFFSET, direct_scale
 
 import numpy as np
@@ -66,7 +66,7 @@ def resolve_defines(settings) -> dict:
     """The #defines of resolve.frag: ``LIGHTS_INLINE`` (with ``LIGHT_SLOTS``, ``SHADOW_PCF``,
     ``SHADOW_NORMAL_OFFSET``), ``UP_NORMALS``, ``UP_NEAREST_DEPTH``, ``RESOLVE_EFFECTS``,
     ``AMBIENT_HEMI_ON``, ``AMBIENT_HEMI``, ``AMBIENT_AXIS`` (a GLSL vec3 literal), ``SRGB_FAST`` (with
-    ``SRGB_FIT_A`` .. ``F``, :data:`SRGB_FIT`) for ``settings``."""
+    ``SRGB_FIT_A`` .. ``F``, :data:`SRGB_FIT`), ``DIRECT_HALF``, ``ALBEDO_IN_DEPTH`` for ``settings``."""
     hemi = float(getattr(settings, "ambient_hemi", 0.0))
     if not 0.0 <= hemi <= 1.0:
         raise ValueError(f"ambient_hemi must be in [0, 1], got {hemi!r}")
@@ -85,6 +85,7 @@ def resolve_defines(settings) -> dict:
         "AMBIENT_AXIS": "vec3(%r, %r, %r)" % tuple(float(x) for x in AMBIENT_AXIS),
         "SRGB_FAST": int(bool(getattr(settings, "fast_srgb", False))),
         "DIRECT_HALF": int(direct_scale(settings) > 1),
+        "ALBEDO_IN_DEPTH": int(albedo_in_depth(settings)),
         **{f"SRGB_FIT_{k}": float(v) for k, v in zip("ABCDEF", SRGB_FIT)},
     }
 
