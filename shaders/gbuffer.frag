@@ -21,8 +21,8 @@ GB_VARYING vec3 v_color;
 GB_VARYING float v_hemi;
 #endif
 
-// ALBEDO_IN_DEPTH (RenderSettings.albedo_in_depth): the albedo target is RG32F, x the
-// linear depth (as f_depth) and y the albedo and hemisphere input packed into one float
+// ALBEDO_IN_DEPTH (RenderSettings.albedo_in_depth): the albedo target is RG32F, the linear
+// depth (as f_depth, but for its lowest bit) and the albedo and hemisphere input packed
 // (common/albedo_depth.glsl), so the resolve fetches one texel for both.
 #ifndef ALBEDO_IN_DEPTH
 #define ALBEDO_IN_DEPTH 0
@@ -56,7 +56,7 @@ void main() {
     f_depth = -v_pos_view.z;
 #endif
 #if ALBEDO_IN_DEPTH
-    f_albedo_depth = vec2(f_depth, pack_albedo(albedo));
+    f_albedo_depth = pack_albedo_depth(f_depth, albedo);
 #else
     f_albedo = albedo;
 #endif

@@ -4,7 +4,7 @@
 //        1: a single-channel buffer (AO, linear depth) as grey, times u_scale;
 //        2: a signed vector buffer (normals) mapped 0.5 + 0.5 * v;
 //        3: an HDR light buffer (direct, volumetric) times u_scale, Reinhard-mapped;
-//        4: a packed albedo (RenderSettings.albedo_in_depth: y of an RG32F texel,
+//        4: a packed albedo (RenderSettings.albedo_in_depth: an RG32F texel,
 //           common/albedo_depth.glsl), its colour. The texture is sampled nearest, so
 //           the packed bits arrive as stored.
 // u_shift 1: the light is in .gba (the reduced pipeline's effects values: AO, light rgb).
@@ -26,7 +26,7 @@ void main() {
         vec3 x = max(c.rgb * u_scale, vec3(0.0));
         f_color = vec4(pow(x / (1.0 + x), vec3(1.0 / 2.2)), 1.0);
     } else if (u_mode == 4) {
-        f_color = vec4(unpack_albedo(c.g).rgb, 1.0);
+        f_color = vec4(unpack_albedo(c.rg).rgb, 1.0);
     } else {
         f_color = c;
     }

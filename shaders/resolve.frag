@@ -36,7 +36,7 @@
 #define DIRECT_HALF 0
 #endif
 // ALBEDO_IN_DEPTH 1 (RenderSettings.albedo_in_depth, with RESOLVE_EFFECTS): u_albedo is
-// RG32F, x the linear depth and y the albedo and hemisphere input packed
+// RG32F, the linear depth (to its last bit) and the albedo and hemisphere input packed
 // (common/albedo_depth.glsl): one fetch for both, no fetch of u_depth.
 #ifndef ALBEDO_IN_DEPTH
 #define ALBEDO_IN_DEPTH 0
@@ -136,7 +136,7 @@ void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
 #if ALBEDO_IN_DEPTH
     vec2 z_albedo = texelFetch(u_albedo, px, 0).rg;
-    vec4 albedo4 = unpack_albedo(z_albedo.y);
+    vec4 albedo4 = unpack_albedo(z_albedo);
 #else
     vec4 albedo4 = texelFetch(u_albedo, px, 0);
 #endif

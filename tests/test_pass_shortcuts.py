@@ -224,17 +224,17 @@ def test_albedo_packed_beside_the_depth_gives_the_same_albedo_and_frame(gl_ctx):
     # every colour of the scene is there, blue on both sides of 128
     blues = set(np.round(old["albedo"][geo][:, 2] * 255).astype(int))
     assert {127, 128, 255} <= blues
-    # x: the linear depth itself; y: a normal finite float on geometry, black on the sky
-    np.testing.assert_array_equal(new["raw"][..., 0], depth)
+    # x: the linear depth but for its lowest bit; y: a normal finite float on geometry
+    bits = new["raw"][..., 0].view(np.uint32) ^ depth.view(np.uint32)
+    assert bits.max() <= 1 and bits[geo].any()                          # the input's low bit
     y = new["raw"][..., 1]
     assert np.all(np.isfinite(y)) and np.all(np.abs(y[geo]) >= np.finfo(np.float32).tiny)
-    np.testing.assert_array_equal(new["albedo"][..., :3], old["albedo"][..., :3])
     assert len(np.unique(old["albedo"][geo][:, 3])) >= 3                  # faces of several shades
-    np.testing.assert_allclose(new["albedo"][geo][:, 3], old["albedo"][geo][:, 3], atol=1.01 / 253)
-    assert np.all(new["albedo"][~geo][:, :3] == 0.0)
-    # the hemisphere input's 254 levels against 256 move a pixel by at most a level
+    np.testing.assert_array_equal(new["albedo"][geo], old["albedo"][geo])
+    assert np.all(new["albedo"][~geo][:, :3] == 0.0)                      # the sky: black
+    # the resolve's depth a bit off at most: the same frame but for a rare rounding
     diff = np.abs(new["final"] - old["final"])
-    assert diff.max() <= 1.01 / 255 and diff.mean() < 0.2 / 255, (diff.max() * 255, diff.mean() * 255)
+    assert diff.max() <= 1.01 / 255 and np.mean(diff > 0) < 0.01, (diff.max() * 255, np.mean(diff > 0))
 
 
 def test_the_debug_view_of_a_packed_albedo_shows_its_colours(gl_ctx, kit, monkeypatch):
@@ -258,3 +258,4 @@ def test_the_debug_view_of_a_packed_albedo_shows_its_colours(gl_ctx, kit, monkey
     assert len(np.unique(want.reshape(-1, 3), axis=0)) >= 2               # the box and the floor
     np.testing.assert_array_equal(shown, want)
     fbo.release(), r.release()
+

@@ -456,7 +456,7 @@ class Renderer:
             name = shadow_map_name(0)
         data = self.targets.read(name)
         if name == "albedo" and self.targets.spec(name).dtype == "f4":
-            return unpack_albedo(data[..., 1])
+            return unpack_albedo(data)
         return data
 
     @property

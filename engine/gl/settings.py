@@ -48,13 +48,13 @@ class RenderSettings:
         llvmpipe a culled face costs no shading (issue 22: the pass about 40 % less at
         960x540). False: both sides of everything (the way before).
     albedo_in_depth : bool
-        In the reduced-resolution pipeline: the G-buffer's ``albedo`` is RG32F, x the
-        linear depth and y the albedo and the hemisphere ambient's input bit-packed into
-        one float (``shaders/common/albedo_depth.glsl``), so the resolve fetches one
+        In the reduced-resolution pipeline: the G-buffer's ``albedo`` is RG32F, the
+        linear depth and the albedo and the hemisphere ambient's input bit-packed into
+        its two floats (``shaders/common/albedo_depth.glsl``), so the resolve fetches one
         texel where it fetched ``albedo`` and ``depth`` (the other passes read ``depth``
         as before; ``Renderer.read("albedo")`` and the debug view unpack it). The same
-        albedo to the bit; the hemisphere input in 254 levels instead of 256. False: an
-        RGBA8 ``albedo`` (the way before).
+        albedo and input to the bit; the resolve's depth differs from ``depth`` in its
+        lowest bit at most. False: an RGBA8 ``albedo`` (the way before).
     vl_unlit_from_ao : bool
         With ``vl_skip_unlit`` (and no AO blur this frame): the AO pass writes its values
         into the volumetric accumulation's effects values and an empty volumetric history

@@ -8,11 +8,11 @@ against. Depth is stored linear and in 32 bits because AO and the lights rebuild
 positions from it: the hyperbolic z-buffer loses metres of precision far away.
 
 With ``RenderSettings.albedo_in_depth`` (:func:`albedo_in_depth`) ``albedo`` is RG32F
-instead: x the linear depth again, y the albedo and the hemisphere input bit-packed into
-one float (``shaders/common/albedo_depth.glsl``; :func:`unpack_albedo` is its numpy
-form, which ``Renderer.read("albedo")`` applies), so the resolve fetches one texel for
-both; the other passes keep reading ``depth``, whose single channel costs them less per
-fetch than two.
+instead: the linear depth again (but for its lowest bit) and the albedo and the
+hemisphere input bit-packed (``shaders/common/albedo_depth.glsl``; :func:`unpack_albedo`
+is its numpy form, which ``Renderer.read("albedo")`` applies), so the resolve fetches
+one texel for both; the other passes keep reading ``depth``, whose single channel costs
+them less per fetch than two.
 """
 
 from __future__ import annotations
@@ -37,8 +37,8 @@ def albedo_in_depth(settings) -> bool:
 
     ``RenderSettings.albedo_in_depth`` in the reduced-resolution pipeline
     (``effects_scale`` > 1), where the resolve fetches the depth anyway: ``albedo`` is
-    then RG32F, x the linear depth, y the albedo and the hemisphere input packed into one
-    float's bits (``shaders/common/albedo_depth.glsl``), and the resolve fetches one
+    then RG32F, the linear depth and the albedo and the hemisphere input packed into the
+    two floats' bits (``shaders/common/albedo_depth.glsl``), and the resolve fetches one
     texel for both.
 
     Parameters
@@ -52,31 +52,25 @@ def albedo_in_depth(settings) -> bool:
     return bool(getattr(settings, "albedo_in_depth", False)) and int(getattr(settings, "effects_scale", 1)) > 1
 
 
-#: Steps of the hemisphere input in a packed albedo (``ALB_HEMI_LEVELS`` of
-#: ``shaders/common/albedo_depth.glsl``: the float's exponent is 1 + the input in these
-#: steps, never 0 or 255).
-ALB_HEMI_LEVELS = 253.0
-
-
 def unpack_albedo(packed: np.ndarray) -> np.ndarray:
-    """The albedo of packed floats (``albedo``'s y with ``RenderSettings.albedo_in_depth``).
+    """The albedo of packed texels (``albedo`` with ``RenderSettings.albedo_in_depth``).
 
     Parameters
     ----------
-    packed : ndarray of float32
-        Packed values (``pack_albedo`` of ``shaders/common/albedo_depth.glsl``), any shape.
+    packed : ndarray of float32, shape (..., 2)
+        Packed texels (``pack_albedo_depth`` of ``shaders/common/albedo_depth.glsl``).
 
     Returns
     -------
-    ndarray of float32, shape ``packed.shape + (4,)``
-        Red, green and blue in [0, 1] (multiples of 1/255, as an RGBA8 target reads
-        back) and the hemisphere input in [0, 1] (multiples of 1/253; a cleared texel,
-        0.0, reads as black with the input at -1/253).
+    ndarray of float32, shape (..., 4)
+        Red, green, blue and the hemisphere input in [0, 1], multiples of 1/255: what an
+        RGBA8 ``albedo`` reads back as (a cleared texel reads as black).
     """
     u = np.ascontiguousarray(packed, np.float32).view(np.uint32)
-    rgb = np.stack([u & 255, (u >> 8) & 255, ((u >> 16) & 127) | ((u >> 24) & 128)], axis=-1)
-    hemi = (((u >> 23) & 255).astype(np.float32) - 1.0) / ALB_HEMI_LEVELS
-    return np.concatenate([rgb.astype(np.float32) / 255.0, hemi[..., None]], axis=-1)
+    x, y = u[..., 0], u[..., 1]
+    rgb = np.stack([y & 255, (y >> 8) & 255, ((y >> 16) & 127) | ((y >> 24) & 128)], axis=-1)
+    hemi = 2.0 * (((y >> 23) & 255).astype(np.float32) - 1.0) + (x & 1).astype(np.float32)
+    return np.concatenate([rgb.astype(np.float32), hemi[..., None]], axis=-1) / np.float32(255.0)
 
 
 class GBufferPass(Pass):
