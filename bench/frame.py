@@ -105,10 +105,10 @@ from umbra.paths import resolve_level  # noqa: E402
 #: ``vl_unlit_from_ao`` or ``ao_straight``); ``medium_s6`` is ``medium`` as it was at the
 #: end of session 6 (no ``upsample_nearest_depth``, ``gbuffer_one_clear``,
 #: ``ao_spiral_step`` or ``gbuffer_cull``), which the earlier ones lack too; ``medium_s7``
-#: is ``medium`` as it was at the end of session 7 (no ``albedo_in_depth``).
+#: is ``medium`` as it was at the end of session 7 (no ``albedo_in_depth`` or ``shadow_cull``).
 S6 = dict(upsample_nearest_depth=False, gbuffer_one_clear=False, ao_spiral_step=False,
           gbuffer_cull=False)
-S7 = dict(albedo_in_depth=False)
+S7 = dict(albedo_in_depth=False, shadow_cull=False)
 VARIANTS = {
     "medium_s7": PRESETS["medium"].with_(**S7),
     "medium_s6": PRESETS["medium"].with_(**S6, **S7),

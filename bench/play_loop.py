@@ -20,7 +20,11 @@ Variants (each is "now" with one thing put back as it was):
   between its flush and its flip;
 - ``sharp always``: the window pass sharp at every upscale (``upscale_sharp_from`` 1);
 - ``copy``: a view at window size drawn into ``final`` and copied to the window
-  (``Session.present`` False; only differs with ``--view`` equal to ``--window``).
+  (``Session.present`` False; only differs with ``--view`` equal to ``--window``);
+- ``no albedo_in_depth``, ``no shadow_cull``: the 3D view drawn by a second renderer
+  whose settings have that ``RenderSettings`` field off (issue 22, session 8); each of
+  these renderers keeps its own shadow cache and history, so the first frames of its
+  blocks (not counted) redraw what changed while it waited.
 
 Not a test: nothing here asserts a time.
 """
@@ -38,11 +42,24 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-VARIANTS = ("now", "no overlap", "sharp always", "copy")
+VARIANTS = ("now", "no overlap", "sharp always", "copy", "no albedo_in_depth", "no shadow_cull")
+#: The variants drawn by a renderer of their own: the ``RenderSettings`` field put back.
+SETTING_VARIANTS = {"no albedo_in_depth": "albedo_in_depth", "no shadow_cull": "shadow_cull"}
 
 
-def apply(session, variant: str, sharp_from: float) -> None:
-    """Put ``session`` in ``variant``'s state."""
+def apply(session, variant: str, sharp_from: float, renderers: dict) -> None:
+    """Put ``session`` in ``variant``'s state (``renderers``: each variant's renderer,
+    made when first needed at the size of ``now``'s)."""
+    if variant not in renderers:
+        from umbra.engine.gl.renderer import standard_renderer
+
+        now = renderers["now"]
+        field = SETTING_VARIANTS[variant]
+        r = standard_renderer(session.ctx, now.settings.with_(**{field: False}))
+        r.resize(*now.size)
+        renderers[variant] = r
+    session.renderer = renderers[variant]
+    session.renderer.output_size = renderers["now"].output_size
     session.overlap = variant != "no overlap"
     session.present = variant != "copy"
     session.renderer.upscaler.sharp_from = 1.0 if variant == "sharp always" else sharp_from
@@ -94,19 +111,26 @@ def main(argv=None) -> int:
                                   record_inputs=True).inputs)
     session = open_session(args.level, view, window, rows)
     sharp_from = session.renderer.upscaler.sharp_from
+    renderers = {"now": session.renderer}
     load0 = os.getloadavg()[0]
     frames = {v: [] for v in variants}
     try:
-        for _ in range(6):                      # warm-up: programs, shadow maps, history
-            session.frame()
+        for v in variants:                      # warm-up: programs, shadow maps, history
+            apply(session, v, sharp_from, renderers)
+            for _ in range(6):
+                session.frame()
         for b in range(args.blocks * len(variants)):
             v = variants[b % len(variants)]
-            apply(session, v, sharp_from)
+            apply(session, v, sharp_from, renderers)
             for k in range(args.block):
                 session.frame()
                 if k >= 3:
                     frames[v].append(session.frames_log[-1])
     finally:
+        session.renderer = renderers["now"]
+        for v, r in renderers.items():
+            if v != "now":
+                r.release()
         session.close()
     print(f"play loop, {args.level} replayed (planner), 3D view {view[0]}x{view[1]} in a "
           f"{window[0]}x{window[1]} window, medium; {args.blocks} blocks of {args.block} frames "

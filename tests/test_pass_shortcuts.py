@@ -259,3 +259,51 @@ def test_the_debug_view_of_a_packed_albedo_shows_its_colours(gl_ctx, kit, monkey
     np.testing.assert_array_equal(shown, want)
     fbo.release(), r.release()
 
+
+def test_shadow_maps_without_the_boxes_back_faces_are_the_same(gl_ctx, kit):
+    # boxes off the floor and apart (no two faces in one plane, where the draw order
+    # decides a tie), two lamps outside them
+    boxes = [((-0.5, 0.2, -0.5), (0.5, 1.0, 0.5)), ((1.0, 0.3, -2.0), (2.5, 2.0, -1.0)),
+             ((-3.0, 0.1, 1.5), (-2.0, 0.7, 2.5))]
+    lamp2 = Spotlight(position=(-2.0, 3.0, -2.0), direction=(0.5, -1.0, 0.6), outer_angle=np.radians(40),
+                      inner_angle=np.radians(25), range=9.0, intensity=10.0, color=(0.7, 0.8, 1.0))
+    fr = kit.frame(Camera(eye=(6.0, 5.0, 6.0), target=(0.0, 0.5, 0.0)), boxes=boxes, spotlights=[LAMP, lamp2])
+    got = {}
+    for cull in (False, True):
+        r = Renderer(gl_ctx, RenderSettings(width=96, height=64, shadow_size=256, shadow_cull=cull))
+        r.render(fr)
+        got[cull] = [r.read(f"shadow_map{i}") for i in range(2)], r.read("direct"), r.get("shadow").last_culled
+        r.release()
+    assert got[False][2] == 0 and got[True][2] == 2                      # both maps culled
+    for a, b in zip(got[False][0], got[True][0]):
+        near = a < np.quantile(a, 0.5)
+        assert np.count_nonzero(a < 1.0) > 1000 and near.sum() > 1000     # the maps see the scene
+        # where a front and a back face meet at a silhouette (the floor slab's rim) a
+        # texel may take the other's depth: a few texels, a few 1e-4 of the depth apart
+        diff = np.abs(a - b)
+        assert np.mean(diff > 0) < 0.01 and diff.max() < 5e-4, (np.mean(diff > 0), diff.max())
+    np.testing.assert_allclose(got[True][1], got[False][1], atol=2e-3)
+
+
+def test_a_lamp_inside_a_box_keeps_both_sides_of_the_boxes_in_its_shadow_map(gl_ctx, kit):
+    from umbra.engine.gl.passes.shadow import near_boxes
+
+    shell = ((-1.0, 0.0, -1.0), (1.0, 2.5, 1.0))                          # the lamp (y = 2) inside
+    inner = Spotlight(position=(0.0, 2.0, 0.0), direction=(0.2, -1.0, 0.1), outer_angle=np.radians(50),
+                      inner_angle=np.radians(30), range=8.0, intensity=14.0, color=(1.0, 1.0, 1.0))
+    fr = kit.frame(Camera(eye=(5.0, 6.0, 5.0), target=(0.0, 0.0, 0.0)), boxes=[shell], spotlights=[inner])
+    got = {}
+    for cull in (False, True):
+        r = Renderer(gl_ctx, RenderSettings(width=96, height=64, shadow_size=256, shadow_cull=cull))
+        r.render(fr)
+        got[cull] = r.read("shadow_map0"), r.read("direct"), r.get("shadow").last_culled
+        r.release()
+    assert got[True][2] == 0                                              # drawn with both sides
+    np.testing.assert_array_equal(got[True][0], got[False][0])
+    np.testing.assert_array_equal(got[True][1], got[False][1])
+    assert np.count_nonzero(got[True][0] < 1.0) == got[True][0].size      # the box all round
+    # the test itself: inside, and within the near plane's reach of a face, count as near
+    lo, hi = np.array([[-1.0, 0.0, -1.0]]), np.array([[1.0, 2.5, 1.0]])
+    assert near_boxes((0.0, 2.0, 0.0), 0.02, lo, hi)
+    assert near_boxes((0.0, 2.51, 0.0), 0.02, lo, hi)
+    assert not near_boxes((0.0, 2.6, 0.0), 0.02, lo, hi)

@@ -47,6 +47,13 @@ class RenderSettings:
         inner side (the cutaway already hides the boxes between camera and player). On
         llvmpipe a culled face costs no shading (issue 22: the pass about 40 % less at
         960x540). False: both sides of everything (the way before).
+    shadow_cull : bool
+        The shadow maps draw the boxes' front faces only (back faces culled), for each
+        light outside every box by more than its near plane's reach; a light inside a
+        box (or that close to one) draws both sides, so the box keeps it in. From
+        outside, a closed box's front faces cover its back ones, so the maps are the
+        same but for ties between faces in one plane (``engine/gl/passes/shadow.py``:
+        ``near_boxes``). Meshes keep both sides. False: both sides always (the way before).
     albedo_in_depth : bool
         In the reduced-resolution pipeline: the G-buffer's ``albedo`` is RG32F, the
         linear depth and the albedo and the hemisphere ambient's input bit-packed into
@@ -251,6 +258,7 @@ class RenderSettings:
     gbuffer_one_clear: bool = False
     gbuffer_cull: bool = False
     albedo_in_depth: bool = False
+    shadow_cull: bool = False
     vl_unlit_from_ao: bool = False
     ao_straight: bool = False
     ao_spiral_step: bool = False
@@ -346,7 +354,8 @@ _FAST = dict(effects_scale=2, vl_scale=2, temporal=True, ao_blur=False, vl_filte
              temporal_frames_moving=8, shadow_gather=True, direct_scale=2,
              gbuffer_flat=True, vl_unlit_from_ao=True, ao_straight=True,
              upscale_sharp_from=1.6, upsample_nearest_depth=True, gbuffer_one_clear=True,
-             ao_spiral_step=True, gbuffer_cull=True, albedo_in_depth=True)
+             ao_spiral_step=True, gbuffer_cull=True, albedo_in_depth=True,
+             shadow_cull=True)
 
 PRESETS = {
     "baseline": BASELINE,

@@ -9,6 +9,13 @@ stored depth where surfaces are steep to the light; the maps then carry comparis
 sampling (``sampler2DShadow``) with linear filtering so each lookup is already a 2x2
 PCF (``shaders/common/shadow.glsl``).
 
+With ``settings.shadow_cull`` a map draws the boxes' front faces only, for a light outside
+every box by more than its near plane's reach (:func:`near_boxes`): from outside, a
+closed box's front faces are what the light sees first, so the map is the same but for
+texels where two faces meet in one plane or at a silhouette (a few 1e-4 of the depth
+apart); a light inside a box, or that near one, draws both sides, so the box's inner
+faces keep its light in. Meshes keep both sides (a mesh may be open or wound either way).
+
 Caching (``settings.shadow_cache``, default on)
 ------------------------------------------------
 A shadow map depends only on the light's shadow camera (position, direction, outer
@@ -96,6 +103,46 @@ def boxes_in_frustum(planes: np.ndarray, bmin: np.ndarray, bmax: np.ndarray) -> 
     return np.all(dist >= -1e-6, axis=0)
 
 
+def near_boxes(eye, near_reach: float, bmin: np.ndarray, bmax: np.ndarray) -> bool:
+    """True when point ``eye`` lies within ``near_reach`` of any box (inside one included).
+
+    The shadow pass culls the boxes' back faces only for a light outside every box by
+    more than its near plane's reach (``RenderSettings.shadow_cull``): from outside, a
+    closed box's front faces cover its back ones; from inside, or with the near plane
+    cutting the front faces away, the back faces are what keeps the light in.
+
+    Parameters
+    ----------
+    eye : array_like, shape (3,)
+        The shadow camera's position (the light's apex).
+    near_reach : float
+        Farthest distance of the near plane's corners from ``eye``.
+    bmin, bmax : ndarray, shape (B, 3)
+        The boxes (:func:`frame_boxes`).
+
+    Returns
+    -------
+    bool
+    """
+    e = np.asarray(eye, float)
+    lo, hi = bmin.astype(float) - near_reach, bmax.astype(float) + near_reach
+    return bool(np.any(np.all((e >= lo) & (e <= hi), axis=1)))
+
+
+def near_reach(lv) -> float:
+    """How far the near plane's corners of light ``lv``'s shadow camera lie from its apex
+    (aspect 1: ``near * sqrt(1 + 2 tan^2(fov / 2))``)."""
+    t = 1.0 / float(lv.proj[1, 1])
+    return float(lv.near) * float(np.sqrt(1.0 + 2.0 * t * t))
+
+
+def shadow_eye(lv) -> np.ndarray:
+    """The world position of light ``lv``'s shadow camera (from its view matrix: the pose
+    the map is drawn from, which the renderer's shadow hysteresis may keep)."""
+    v = np.asarray(lv.view, float)
+    return -(v[:3, :3].T @ v[:3, 3])
+
+
 @dataclass
 class _Slot:
     key: bytes | None
@@ -140,6 +187,9 @@ class ShadowPass(Pass):
         self._frame_no = 0
         self._aliased = 0                      # shadow_map0.. aliases set last frame
         self._mesh_bounds: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        # shadow_cull: the boxes' back faces culled for lights outside every box
+        self.cull = bool(getattr(settings, "shadow_cull", False))
+        self.last_culled = 0                   # maps drawn last frame with them culled
 
     # -- cache ------------------------------------------------------------------------
     def invalidate(self) -> None:
@@ -194,7 +244,13 @@ class ShadowPass(Pass):
         """Side of light ``lv``'s map: its own fitted size, else ``settings.shadow_size``."""
         return int(lv.shadow_size or self.settings.shadow_size)
 
-    def _draw(self, view, lv, target: str) -> None:
+    def cull_for(self, lv, boxes) -> bool:
+        """Whether light ``lv``'s map is drawn with the boxes' back faces culled: with
+        ``RenderSettings.shadow_cull``, for a light outside every box by more than its
+        near plane's reach (:func:`near_boxes`); the same map either way, less shading."""
+        return self.cull and not near_boxes(shadow_eye(lv), near_reach(lv), *boxes)
+
+    def _draw(self, view, lv, target: str, cull: bool = False) -> None:
         side = self.map_size(lv)
         size = (side, side)
         tex = self.targets.ensure(target, size, 1, DEPTH)
@@ -202,7 +258,8 @@ class ShadowPass(Pass):
         fbo.use()
         fbo.clear(depth=1.0)
         set_uniforms(self.prog, u_light_view_proj=lv.view_proj)
-        view.scene.draw(self.prog)
+        view.scene.draw(self.prog, cull_boxes=cull)
+        self.last_culled += int(cull)
         tex.compare_func = "<="      # sampler2DShadow: 1 where lit
         tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
         self.renders += 1
@@ -213,7 +270,7 @@ class ShadowPass(Pass):
 
         The polygon offset and depth test are restored even if drawing fails."""
         ctx = self.ctx
-        self.last_renders = self.last_hits = 0
+        self.last_renders = self.last_hits = self.last_culled = 0
         self._frame_no += 1
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = "<"
@@ -222,8 +279,9 @@ class ShadowPass(Pass):
             if getattr(self.settings, "shadow_cache", True):
                 self._execute_cached(frame, view)
             else:
+                boxes = frame_boxes(frame) if self.cull and view.lights else None
                 for lv in view.lights:
-                    self._draw(view, lv, lv.shadow_map)
+                    self._draw(view, lv, lv.shadow_map, self.cull and self.cull_for(lv, boxes))
         finally:
             ctx.polygon_offset = (0.0, 0.0)
             ctx.disable(moderngl.DEPTH_TEST)
@@ -250,7 +308,7 @@ class ShadowPass(Pass):
                 used.add(name)
                 assigned[i] = name
                 self._slots[name].key = None         # stays invalid if drawing fails
-                self._draw(view, lv, name)
+                self._draw(view, lv, name, self.cull and self.cull_for(lv, boxes))
                 self._slots[name].key = keys[i]
             s = self._slots[assigned[i]]
             s.last_used, s.owner = self._frame_no, owner
