@@ -33,8 +33,10 @@ Conventions every pass can rely on
 ----------------------------------
 - Target ``depth``: R32F **linear view depth in metres** (positive; background =
   ``view.far``). Target ``normal``: RGBA16F view-space unit normal in xyz (w = 1 on
-  geometry, 0 on background). ``albedo``: RGBA8 linear albedo. ``zbuffer``: the
-  hardware depth buffer of the G-buffer (depth24), attachable for depth tests.
+  geometry, 0 on background). ``albedo``: RGBA8 linear albedo (with
+  ``RenderSettings.albedo_in_depth`` RG32F, the depth and the albedo packed: read it
+  through ``Renderer.read``). ``zbuffer``: the hardware depth buffer of the G-buffer
+  (depth24), attachable for depth tests.
 - ``direct``: RGBA16F additive HDR direct light from the spotlights (rgb).
 - Shadow map of visible light ``i`` is target ``shadow_map{i}`` (depth24, comparison
   sampling enabled, bind it to a ``sampler2DShadow``), with its matrices in
