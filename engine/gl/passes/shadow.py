@@ -247,7 +247,10 @@ class ShadowPass(Pass):
     def cull_for(self, lv, boxes) -> bool:
         """Whether light ``lv``'s map is drawn with the boxes' back faces culled: with
         ``RenderSettings.shadow_cull``, for a light outside every box by more than its
-        near plane's reach (:func:`near_boxes`); the same map either way, less shading."""
+        near plane's reach (:func:`near_boxes`); the same map either way but at texels
+        where two faces tie, with less shading. Every box counts, in the shadow frustum
+        or not (conservative), so the choice is not part of the cache key: a box that
+        comes near the light from outside the frustum draws nothing into the map."""
         return self.cull and not near_boxes(shadow_eye(lv), near_reach(lv), *boxes)
 
     def _draw(self, view, lv, target: str, cull: bool = False) -> None:
