@@ -262,3 +262,30 @@ def test_noise_moves_with_time(gl_ctx, kit):
     beam = (a > 0.1 * a.max()) & (b > 0.1 * b.max())
     assert np.mean(a[beam] != b[beam]) > 0.5
     assert a[beam].mean() == pytest.approx(b[beam].mean(), rel=0.03)
+
+
+def test_near_volume_test_in_plain_floats_matches_the_light_frame_form():
+    from umbra.engine.gl.passes.volumetric import VOLUME_MARGIN, camera_near_volume
+
+    # camera_near_volume in plain floats against its definition in the light's frame
+    # (basis() @ offset): the same answer wherever the point is not within 1e-9 of the
+    # grown cone's surface
+    rng = np.random.default_rng(3)
+    agree = near = 0
+    for _ in range(400):
+        light = Spotlight(position=rng.uniform(-3, 3, 3), direction=rng.normal(size=3),
+                          outer_angle=rng.uniform(0.2, 1.3), inner_angle=0.1,
+                          range=rng.uniform(2, 9), intensity=1.0)
+        eye = light.position + rng.normal(size=3) * rng.uniform(0.1, 8)
+        margin = rng.uniform(0.0, 0.5)
+        local = light.basis() @ (eye - light.position)
+        r, z = float(np.hypot(local[0], local[1])), float(local[2])
+        side = (r - max(z, 0.0) * np.tan(light.outer_angle)) * np.cos(light.outer_angle)
+        top = float(light.range) * VOLUME_MARGIN + margin
+        slack = min(abs(z + margin), abs(z - top), abs(side - margin))
+        want = -margin <= z <= top and side <= margin
+        if slack > 1e-9:
+            assert camera_near_volume(light, tuple(eye), margin) == want
+            agree += 1
+            near += want
+    assert agree > 390 and 40 < near < agree - 40        # both answers, many times

@@ -39,6 +39,8 @@ draw with ``<=`` writes the AO with no light and an empty history texel elsewher
 
 from __future__ import annotations
 
+import math
+
 import moderngl
 import numpy as np
 
@@ -139,13 +141,15 @@ def camera_near_volume(light, eye, margin: float) -> bool:
     pass draws a fullscreen triangle instead (the ray/cone test in the shader rejects
     the pixels that miss).
     """
-    local = light.basis() @ (np.asarray(eye, float) - light.position)
-    r = float(np.hypot(local[0], local[1]))
-    z = float(local[2])
-    tan_a = float(np.tan(light.outer_angle))
+    # in plain floats (numpy's small-array calls were most of the pass's Python per light):
+    # z along the unit axis, r from the offset's length (the light frame is orthonormal)
+    p, a = light.position.tolist(), light.direction.tolist()
+    d0, d1, d2 = (float(e) - q for e, q in zip(eye, p))
+    z = a[0] * d0 + a[1] * d1 + a[2] * d2
+    r = math.sqrt(max(d0 * d0 + d1 * d1 + d2 * d2 - z * z, 0.0))
     rng = float(light.range) * VOLUME_MARGIN
     # distance to the cone surface measured perpendicular to it is >= (r - z tan) cos
-    side = (r - max(z, 0.0) * tan_a) * np.cos(light.outer_angle)
+    side = (r - max(z, 0.0) * math.tan(light.outer_angle)) * math.cos(light.outer_angle)
     return -margin <= z <= rng + margin and side <= margin
 
 
@@ -341,36 +345,39 @@ class VolumetricPass(Pass):
                      u_view_proj=view.view_proj, u_depth_size=(float(w), float(h)),
                      u_eye=np.asarray(view.eye, float), u_density=float(st.vl_density),
                      u_extinction=float(st.vl_extinction), u_phase_g=float(st.vl_phase_g),
-                     u_time=float(view.time))
+                     u_time=float(view.time), u_seed_shift=tuple(float(x) for x in view.seed_shift))
         stayed = matches.any(axis=0) if matches is not None else np.zeros(len(view.lights), bool)
         draws = [(lv.light, lv.shadow_map, lv.view_proj, False, bool(k))
                  for lv, k in zip(view.lights, stayed)]
         draws += [(light, None, np.eye(4, dtype=np.float32), True, False) for light in flag_only]
+        if flag_only:   # never sampled (flags only), but the unit must hold a depth texture
+            dummy = self.targets.ensure("vl_dummy_shadow_tmp", (1, 1), 1, "depth24")
+            dummy.compare_func = "<="
+        # the depth on unit 0 for every light, each light's shadow map on unit 1 (bound
+        # once each: a light's own uniforms are the only other change between draws)
+        bind_textures(self.prog, self.targets, u_depth="depth",
+                      u_shadow_map=draws[0][1] or "vl_dummy_shadow_tmp")
+        eye = tuple(float(v) for v in view.eye)
+        margin = NEAR_MARGIN * view.near
         try:
             for light, shadow_map, light_vp, only, same in draws:
-                if shadow_map is not None:
-                    bind_textures(self.prog, self.targets, u_depth="depth", u_shadow_map=shadow_map)
-                else:   # never sampled (flags only), but the unit must hold a depth texture
-                    dummy = self.targets.ensure("vl_dummy_shadow_tmp", (1, 1), 1, "depth24")
-                    dummy.compare_func = "<="
-                    bind_textures(self.prog, self.targets, u_depth="depth", u_shadow_map="vl_dummy_shadow_tmp")
+                self.targets.get(shadow_map or "vl_dummy_shadow_tmp").use(location=1)
                 # a light that matches one of last frame's stayed (flag-only lights: moved)
                 moved = self.temporal and not (view.history and same)
-                set_uniforms(self.prog, u_flag_only=int(only), u_moved=float(moved or only),
-                             u_seed_shift=tuple(float(x) for x in view.seed_shift))
                 rng = float(light.range) * VOLUME_MARGIN
                 rad = rng * float(np.tan(light.outer_angle))
-                near = camera_near_volume(light, view.eye, NEAR_MARGIN * view.near)
+                near = camera_near_volume(light, eye, margin)
                 set_uniforms(
                     self.prog,
+                    u_flag_only=int(only), u_moved=float(moved or only),
                     u_light_view_proj=light_vp,
-                    u_light_pos=np.asarray(light.position, float),
-                    u_light_axis=np.asarray(light.direction, float),
+                    u_light_pos=tuple(light.position.tolist()),
+                    u_light_axis=tuple(light.direction.tolist()),
                     u_volume_scale=(rad, rad, rng), u_fullscreen=int(near),
                     u_cos_outer=light.cos_outer, u_cos_inner=light.cos_inner,
                     u_sin_outer=float(np.sin(light.outer_angle)),
                     u_range=float(light.range), u_intensity=float(light.intensity),
-                    u_color=np.asarray(light.color, float),
+                    u_color=tuple(light.color.tolist()),
                 )
                 if near:
                     self.fullscreen_draws += 1
