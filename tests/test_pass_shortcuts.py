@@ -191,3 +191,119 @@ def test_render_views_of_the_direct_light_draw_it_at_full_size(view, scale):
     args = argparse.Namespace(quality="medium", no_ao=False, no_vl=False, view=view,
                               **{k: None for k in keys})
     assert make_settings(args, (64, 48)).direct_scale == scale
+
+
+def test_albedo_packed_beside_the_depth_gives_the_same_albedo_and_frame(gl_ctx):
+    from umbra.engine.frame import FrameDescription
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
+
+    # colours at the packing's edges: blue's top bit set and not (it travels in the
+    # sign bit), full and zero channels; faces of several orientations (hemisphere input)
+    boxes = np.array([BOX, ((1.0, 0.0, -2.0), (2.5, 2.0, -1.0)), ((-3.0, 0.0, 1.5), (-2.0, 0.7, 2.5)),
+                      ((-2.5, 0.0, -2.5), (-1.5, 1.2, -1.5))], float)
+    colors = np.array([(1.0, 0.0, 128 / 255), (0.0, 1.0, 127 / 255), (1.0, 1.0, 1.0), (0.2, 0.6, 0.9)])
+    fr = FrameDescription(camera=Camera(eye=(5.0, 6.0, 7.0), target=(0.0, 0.5, 0.0)),
+                          box_min=boxes[:, 0], box_max=boxes[:, 1], box_color=colors,
+                          spotlights=(LAMP,), floor_min=np.array([-6.0, -6.0]),
+                          floor_max=np.array([6.0, 6.0]), ambient=0.1)
+    got = {}
+    for packed in (False, True):
+        r = standard_renderer(gl_ctx, PRESETS["medium"].with_(width=96, height=64, albedo_in_depth=packed))
+        for _ in range(3):
+            r.render(fr)
+        spec = r.targets.spec("albedo")
+        got[packed] = dict(final=r.read("final")[..., :3], albedo=r.read("albedo"), depth=r.read("depth"),
+                           raw=r.targets.read("albedo"), spec=(spec.components, spec.dtype))
+        r.release()
+    old, new = got[False], got[True]
+    assert old["spec"] == (4, "f1") and new["spec"] == (2, "f4")
+    depth = old["depth"][..., 0]
+    geo = depth < 0.999 * depth.max()
+    assert 500 < geo.sum() < geo.size - 200                               # boxes, floor and sky
+    # every colour of the scene is there, blue on both sides of 128
+    blues = set(np.round(old["albedo"][geo][:, 2] * 255).astype(int))
+    assert {127, 128, 255} <= blues
+    # x: the linear depth but for its lowest bit; y: a normal finite float on geometry
+    bits = new["raw"][..., 0].view(np.uint32) ^ depth.view(np.uint32)
+    assert bits.max() <= 1 and bits[geo].any()                          # the input's low bit
+    y = new["raw"][..., 1]
+    assert np.all(np.isfinite(y)) and np.all(np.abs(y[geo]) >= np.finfo(np.float32).tiny)
+    assert len(np.unique(old["albedo"][geo][:, 3])) >= 3                  # faces of several shades
+    np.testing.assert_array_equal(new["albedo"][geo], old["albedo"][geo])
+    assert np.all(new["albedo"][~geo][:, :3] == 0.0)                      # the sky: black
+    # the resolve's depth a bit off at most: the same frame but for a rare rounding
+    diff = np.abs(new["final"] - old["final"])
+    assert diff.max() <= 1.01 / 255 and np.mean(diff > 0) < 0.01, (diff.max() * 255, np.mean(diff > 0))
+
+
+def test_the_debug_view_of_a_packed_albedo_shows_its_colours(gl_ctx, kit, monkeypatch):
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    import pygame
+
+    from umbra.engine.gl.renderer import standard_renderer
+    from umbra.engine.gl.settings import PRESETS
+    from umbra.game.view.hud import HudLayer
+
+    pygame.font.init()
+    size = (96, 64)
+    fr = kit.frame(TOP, boxes=[BOX], spotlights=[LAMP], color=(0.9, 0.3, 0.6))
+    r = standard_renderer(gl_ctx, PRESETS["medium"].with_(width=size[0], height=size[1], albedo_in_depth=True))
+    r.render(fr)
+    hud = HudLayer(gl_ctx, size)
+    fbo = gl_ctx.simple_framebuffer(size)
+    hud.show_view(fbo, r.targets.get("albedo"), "albedo")
+    shown = np.frombuffer(fbo.read(components=3), np.uint8).reshape(size[1], size[0], 3)[::-1]
+    want = np.round(r.read("albedo")[..., :3] * 255)
+    assert len(np.unique(want.reshape(-1, 3), axis=0)) >= 2               # the box and the floor
+    np.testing.assert_array_equal(shown, want)
+    fbo.release(), r.release()
+
+
+def test_shadow_maps_without_the_boxes_back_faces_are_the_same(gl_ctx, kit):
+    # boxes off the floor and apart (no two faces in one plane, where the draw order
+    # decides a tie), two lamps outside them
+    boxes = [((-0.5, 0.2, -0.5), (0.5, 1.0, 0.5)), ((1.0, 0.3, -2.0), (2.5, 2.0, -1.0)),
+             ((-3.0, 0.1, 1.5), (-2.0, 0.7, 2.5))]
+    lamp2 = Spotlight(position=(-2.0, 3.0, -2.0), direction=(0.5, -1.0, 0.6), outer_angle=np.radians(40),
+                      inner_angle=np.radians(25), range=9.0, intensity=10.0, color=(0.7, 0.8, 1.0))
+    fr = kit.frame(Camera(eye=(6.0, 5.0, 6.0), target=(0.0, 0.5, 0.0)), boxes=boxes, spotlights=[LAMP, lamp2])
+    got = {}
+    for cull in (False, True):
+        r = Renderer(gl_ctx, RenderSettings(width=96, height=64, shadow_size=256, shadow_cull=cull))
+        r.render(fr)
+        got[cull] = [r.read(f"shadow_map{i}") for i in range(2)], r.read("direct"), r.get("shadow").last_culled
+        r.release()
+    assert got[False][2] == 0 and got[True][2] == 2                      # both maps culled
+    for a, b in zip(got[False][0], got[True][0]):
+        near = a < np.quantile(a, 0.5)
+        assert np.count_nonzero(a < 1.0) > 1000 and near.sum() > 1000     # the maps see the scene
+        # where a front and a back face meet at a silhouette (the floor slab's rim) a
+        # texel may take the other's depth: a few texels, a few 1e-4 of the depth apart
+        diff = np.abs(a - b)
+        assert np.mean(diff > 0) < 0.01 and diff.max() < 5e-4, (np.mean(diff > 0), diff.max())
+    np.testing.assert_allclose(got[True][1], got[False][1], atol=2e-3)
+
+
+def test_a_lamp_inside_a_box_keeps_both_sides_of_the_boxes_in_its_shadow_map(gl_ctx, kit):
+    from umbra.engine.gl.passes.shadow import near_boxes
+
+    shell = ((-1.0, 0.0, -1.0), (1.0, 2.5, 1.0))                          # the lamp (y = 2) inside
+    inner = Spotlight(position=(0.0, 2.0, 0.0), direction=(0.2, -1.0, 0.1), outer_angle=np.radians(50),
+                      inner_angle=np.radians(30), range=8.0, intensity=14.0, color=(1.0, 1.0, 1.0))
+    fr = kit.frame(Camera(eye=(5.0, 6.0, 5.0), target=(0.0, 0.0, 0.0)), boxes=[shell], spotlights=[inner])
+    got = {}
+    for cull in (False, True):
+        r = Renderer(gl_ctx, RenderSettings(width=96, height=64, shadow_size=256, shadow_cull=cull))
+        r.render(fr)
+        got[cull] = r.read("shadow_map0"), r.read("direct"), r.get("shadow").last_culled
+        r.release()
+    assert got[True][2] == 0                                              # drawn with both sides
+    np.testing.assert_array_equal(got[True][0], got[False][0])
+    np.testing.assert_array_equal(got[True][1], got[False][1])
+    assert np.count_nonzero(got[True][0] < 1.0) == got[True][0].size      # the box all round
+    # the test itself: inside, and within the near plane's reach of a face, count as near
+    lo, hi = np.array([[-1.0, 0.0, -1.0]]), np.array([[1.0, 2.5, 1.0]])
+    assert near_boxes((0.0, 2.0, 0.0), 0.02, lo, hi)
+    assert near_boxes((0.0, 2.51, 0.0), 0.02, lo, hi)
+    assert not near_boxes((0.0, 2.6, 0.0), 0.02, lo, hi)
