@@ -6,12 +6,19 @@ have a level's own shapes (walls, routes, grids, lamps) in typed lists indexed b
 the fixed-shape ones (constants, guard speeds, bounds, exits, view cones) in arrays with
 a leading slot axis. The batch's worlds fall in runs of consecutive worlds on one level
 (``runs`` (R + 1,) the first world of each run and the end, ``slots`` (R,) each run's
-slot); each driver here calls the one-level kernel of
+slot); each driver here runs the one-level kernel of
 :mod:`umbra.game.world.compiled.move` / :mod:`~umbra.game.world.compiled.sight` in its
 ``_range`` form (worlds ``b0 .. b1 - 1`` of the whole arrays, constants ``cs[ci]``: no
-views to make, which cost about a microsecond a run) on each run with that run's tables. So a world's numbers are the one-level
+views to make, which cost about a microsecond a run) on each run with that run's tables,
+inlined into the driver (:func:`inlined`). So a world's numbers are the one-level
 kernel's, from its own rows and its own level's tables: the same bits as the world
 stepped alone (``tests/test_mixed_batch.py``), and no rule is written twice.
+
+With a new level every reset nearly every run is one world, so what a run costs beside
+its worlds' work counts: the kernel's call (its ~30 array arguments), the typed lists'
+items and the kernel's scratch arrays. The first is gone with the inlining (the step's
+drivers on 256 one-world runs 1.5 -> 1.2 ms, one thread, against 0.5 ms for one run of
+the same 256 worlds).
 """
 
 from __future__ import annotations
@@ -20,10 +27,25 @@ from numba import njit
 from numba.typed import List
 
 from umbra.game.world.compiled.common import JIT
-from umbra.game.world.compiled.move import advance_range, walk_range
-from umbra.game.world.compiled.sight import (decide_range, expose_range, light_culled_range,
-                                             light_range, look_range, place_rest_range,
-                                             sense_range)
+from umbra.game.world.compiled import move, sight
+
+
+def inlined(kernel):
+    """``kernel`` (a one-level kernel's ``_range`` form) compiled again from its own
+    Python function to be inlined where a driver calls it (numba's ``inline="always"``:
+    the same code, typed and inlined at the call, so the same operations and bits).
+
+    A call with more than 30 positional arguments is compiled by CPython as ``f(*args)``,
+    which numba's inliner refuses: such a call passes its last argument by keyword
+    (numba then unpacks both), as :func:`advance_mixed` does."""
+    return njit(inline="always", **JIT)(kernel.py_func)
+
+
+advance_range, walk_range = inlined(move.advance_range), inlined(move.walk_range)
+light_range, light_culled_range = inlined(sight.light_range), inlined(sight.light_culled_range)
+place_rest_range, expose_range = inlined(sight.place_rest_range), inlined(sight.expose_range)
+look_range, sense_range = inlined(sight.look_range), inlined(sight.sense_range)
+decide_range = inlined(sight.decide_range)
 
 
 @njit(**JIT)
@@ -37,7 +59,8 @@ def advance_mixed(runs, slots, cs, speed, lo, hi, walls, route,
         advance_range(runs[r], runs[r + 1], k, playing, inp, ppos0, gpos0, heading0, prog0,
                       state, timer0, searching, pause0, target, path_pts, path_len, wp,
                       speed[k], cs, lo[k], hi[k], walls[k], route[k], ppos, pvel, stance,
-                      noise, gpos, heading, prog, timer, d_look, d_goal)
+                      noise, gpos, heading, prog, timer, d_look,
+                      d_goal=d_goal)   # a keyword: over 30 arguments (see inlined)
 
 
 @njit(**JIT)
