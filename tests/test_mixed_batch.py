@@ -180,6 +180,25 @@ def test_mixed_observations_and_rewards_equal_each_worlds_own_observer(arenas, s
     assert res[3].all()   # truncated at 30 frames: the end rules ran per world
 
 
+def test_a_level_stack_counts_its_writes_and_the_mixed_observer_follows_them(arenas):
+    from umbra.game.rl.observe import MixedObserver, observer_of
+
+    st = LevelStack(arenas[0], 3)
+    mo = MixedObserver(st)
+    assert st.versions.tolist() == [0, 0, 0]
+    mixed = new_mixed_batch(st, [0, 1], [1, 2])
+    mo.observe(mixed)
+    st.put(1, arenas[2])   # slot 1 gets another level: the observer rebuilds it
+    st.put(2, arenas[3])
+    st.put(2, arenas[1])
+    assert st.versions.tolist() == [0, 1, 2]
+    mixed = new_mixed_batch(st, [1, 2, 0], [3, 4, 5])
+    got = mo.observe(mixed)
+    for i, (a, seed) in enumerate(((arenas[2], 3), (arenas[1], 4), (arenas[0], 5))):
+        want = observer_of(a).observe(new_batch(a, [seed]))
+        assert all(got[k][i].tobytes() == want[k][0].tobytes() for k in want)
+
+
 def test_level_slots_reuse_kept_levels_and_evict_the_least_recently_used_free_one(arenas):
     from umbra.game.rl.procgen import LevelSlots
 

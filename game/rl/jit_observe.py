@@ -19,6 +19,7 @@ from numba import njit
 from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING
 from umbra.game.world.compiled.common import JIT
 from umbra.game.world.compiled.common import max_, min_
+from umbra.game.world.compiled.mixed import inlined
 from umbra.game.world.compiled.sight import cone_, guard_light_, onb_
 
 
@@ -236,14 +237,15 @@ def observe_all_range(b0, b1, ppos, pvel, gpos, heading, state, meter, yaw, stan
                       # outputs
                       player, grows, patch, stance_o, expo_o, exit_o, lamps_o, r, terminated,
                       truncated):
-    """:func:`observe_all` for worlds ``b0 .. b1 - 1`` (:func:`observe_mixed`)."""
+    """:func:`observe_all` for worlds ``b0 .. b1 - 1`` (:func:`observe_mixed`); its three
+    parts inlined (:data:`finish_rows_`, :data:`observe_rows_`, :data:`rest_rows_`)."""
     if score:
-        finish_range(b0, b1, before_status, after_status, exposure, frame, stepped, max_steps,
+        finish_rows_(b0, b1, before_status, after_status, exposure, frame, stepped, max_steps,
                      terms, dt, r, terminated, truncated)
-    observe_range(b0, b1, ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, shape,
+    observe_rows_(b0, b1, ppos, pvel, gpos, heading, state, meter, yaw, alert_at, lo, cell, shape,
                   half, light_h, occ, light, cs, guards, cones, solids, n_lamps, lit, apex, axis,
                   player, grows, patch)
-    rest_range(b0, b1, ppos, stance, exposure, lamps_on, lo, cell, shape, half, exit_c,
+    rest_rows_(b0, b1, ppos, stance, exposure, lamps_on, lo, cell, shape, half, exit_c,
                switch_xz, has_switch, switch_lamps, lamp_light, patch, stance_o, expo_o, exit_o,
                lamps_o)
 
@@ -288,10 +290,22 @@ def observe_mixed(runs, slots, statics, ppos, pvel, gpos, heading, state, meter,
     for q in range(len(slots)):
         (alert_at, lo, cell, shape, half, light_h, occ, light, cs, guards, cones, solids,
          n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light) = statics[slots[q]]
-        observe_all_range(runs[q], runs[q + 1], ppos, pvel, gpos, heading, state, meter, yaw,
-                          stance, exposure, lamps_on, alert_at, lo, cell, shape, half,
-                          light_h, occ, light, cs, guards, cones, solids, n_lamps, exit_c,
-                          switch_xz, has_switch, switch_lamps, lamp_light, lit, apex, axis,
-                          score, before_status, after_status, frame, stepped, max_steps,
-                          terms, dt, player, grows, patch, stance_o, expo_o, exit_o, lamps_o,
-                          r, terminated, truncated)
+        all_rows_(runs[q], runs[q + 1], ppos, pvel, gpos, heading, state, meter, yaw,
+                  stance, exposure, lamps_on, alert_at, lo, cell, shape, half,
+                  light_h, occ, light, cs, guards, cones, solids, n_lamps, exit_c,
+                  switch_xz, has_switch, switch_lamps, lamp_light, lit, apex, axis,
+                  score, before_status, after_status, frame, stepped, max_steps,
+                  terms, dt, player, grows, patch, stance_o, expo_o, exit_o, lamps_o,
+                  r, terminated,
+                  truncated=truncated)   # a keyword: over 30 arguments (mixed.inlined)
+
+
+# Inlined where they are called (umbra.game.world.compiled.mixed.inlined: the same
+# functions, the same bits): a run of one world of a mixed batch (a new level every
+# reset) would otherwise pay four calls of some thirty array arguments each beside its
+# world's work, as much again as that work (256 one-world runs ~0.55 ms a call against
+# ~0.08 ms for one run of the same worlds).
+finish_rows_ = inlined(finish_range)
+observe_rows_ = inlined(observe_range)
+rest_rows_ = inlined(rest_range)
+all_rows_ = inlined(observe_all_range)

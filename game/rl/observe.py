@@ -363,7 +363,7 @@ class MixedObserver:
         self.statics = mixed.new_list(item)
         for _ in range(1, stack.capacity):
             mixed.append(self.statics, item)
-        self._arenas = [stack.first] * stack.capacity
+        self._versions = np.zeros(stack.capacity, np.int64)   # the stack's, when synced
 
     def spaces(self, flat: bool = True):
         """The first level's :meth:`Observer.spaces`."""
@@ -374,12 +374,14 @@ class MixedObserver:
         from umbra.game.world.compiled import mixed
         from umbra.game.world.compiled.stack import writable
 
+        stale = slots[self._versions[slots] != self.stack.versions[slots]]
+        if not len(stale):   # most steps: one comparison, no loop over the slots
+            return
         arenas = self.stack.arenas
-        for k in slots.tolist():
-            if self._arenas[k] is not arenas[k]:
-                ob = observer_of(arenas[k], self.patch, self.cell)
-                mixed.put(self.statics, k, writable(ob.static()))
-                self._arenas[k] = arenas[k]
+        for k in np.unique(stale).tolist():
+            ob = observer_of(arenas[k], self.patch, self.cell)
+            mixed.put(self.statics, k, writable(ob.static()))
+            self._versions[k] = self.stack.versions[k]
 
     def observe(self, b: WorldBatch) -> dict:
         """Observations of every world of the mixed batch ``b``."""

@@ -52,6 +52,13 @@ class LevelStack:
         it fixes the numbers of guards and lamps every level must have.
     capacity : int
         Number of slots.
+
+    Attributes
+    ----------
+    arenas : list of Arena
+        Each slot's level.
+    versions : ndarray of int64, shape (capacity,)
+        How many times :meth:`put` wrote each slot (0: still ``first``).
     """
 
     def __init__(self, first, capacity: int):
@@ -62,6 +69,9 @@ class LevelStack:
         self.n_guards, self.n_lamps, self.cull = first.n_guards, K.n_lamps, K.cull
         self.body_lo, self.body_hi = K.body_lo, K.body_hi
         self.arenas = [first] * self.capacity
+        # How many times each slot was written (put): what holds per-slot tables of its
+        # own (the mixed observer) finds the slots to rebuild in one comparison.
+        self.versions = np.zeros(self.capacity, np.int64)
         # Threads the mixed drivers of this stack's batches use (read once, when the
         # stack is made: an environment's setting is the one it was built with).
         self.threads = threads()
@@ -95,6 +105,7 @@ class LevelStack:
         stack see the new level in that slot from their next step)."""
         K = self._check(arena, self.first)
         self.arenas[slot] = arena
+        self.versions[slot] += 1
         for name in STACKED:
             getattr(self, name)[slot] = getattr(K, name)
         for name in LISTED:
