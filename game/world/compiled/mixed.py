@@ -26,8 +26,8 @@ from __future__ import annotations
 from numba import njit
 from numba.typed import List
 
-from umbra.game.world.compiled.common import JIT
 from umbra.game.world.compiled import move, sight
+from umbra.game.world.compiled.common import JIT
 
 
 def inlined(kernel):
