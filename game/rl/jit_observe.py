@@ -20,6 +20,7 @@ from umbra.game.world.batch import CAUGHT, ESCAPED, PLAYING
 from umbra.game.world.compiled.common import JIT
 from umbra.game.world.compiled.common import max_, min_
 from umbra.game.world.compiled.mixed import inlined
+from umbra.game.world.compiled.padded import statics_at
 from umbra.game.world.compiled.sight import cone_, guard_light_, onb_
 
 
@@ -286,10 +287,12 @@ def observe_mixed(runs, slots, statics, ppos, pvel, gpos, heading, state, meter,
                   expo_o, exit_o, lamps_o, r, terminated, truncated):
     """:func:`observe_all` for a batch of worlds on different levels, run by run
     (``runs`` (R + 1,) and ``slots`` (R,) as :mod:`umbra.game.world.compiled.mixed`
-    takes them; ``statics``: a typed list of each slot's 18 static arguments)."""
+    takes them; ``statics``: each slot's 18 static arguments, padded
+    (:class:`umbra.game.world.compiled.padded.Padded`'s ``tables``))."""
     for q in range(len(slots)):
         (alert_at, lo, cell, shape, half, light_h, occ, light, cs, guards, cones, solids,
-         n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light) = statics[slots[q]]
+         n_lamps, exit_c, switch_xz, has_switch, switch_lamps, lamp_light) = \
+            statics_at(statics, slots[q])
         all_rows_(runs[q], runs[q + 1], ppos, pvel, gpos, heading, state, meter, yaw,
                   stance, exposure, lamps_on, alert_at, lo, cell, shape, half,
                   light_h, occ, light, cs, guards, cones, solids, n_lamps, exit_c,

@@ -347,22 +347,20 @@ def buffers(B: int, G: int, N: int, L: int, lamps=None):
 class MixedObserver:
     """:class:`Observer` for mixed batches (worlds on the levels of one
     :class:`~umbra.game.world.compiled.stack.LevelStack`): each slot's observer's static
-    tables in a typed list, one kernel call for every world
+    tables in padded per-slot arrays (:class:`~umbra.game.world.compiled.padded.Padded`),
+    one kernel call for every world
     (:func:`umbra.game.rl.jit_observe.observe_mixed`), each world's numbers its own
     level's :class:`Observer`'s. A slot whose level changed is picked up at the next
     call. :meth:`spaces` are the stack's first level's (every level has the same)."""
 
     def __init__(self, stack, patch: int = 9, cell: float = 0.5):
-        from umbra.game.world.compiled import mixed
-        from umbra.game.world.compiled.stack import writable
+        from umbra.game.world.compiled.padded import Padded
 
         self.stack, self.patch, self.cell = stack, int(patch), float(cell)
         first = observer_of(stack.first, patch, cell)
         self.first, self.n_lamps = first, len(first.has_switch)
-        item = writable(first.static())
-        self.statics = mixed.new_list(item)
-        for _ in range(1, stack.capacity):
-            mixed.append(self.statics, item)
+        self._padded = Padded(first.static(), stack.capacity)
+        self.statics = self._padded.tables
         self._versions = np.zeros(stack.capacity, np.int64)   # the stack's, when synced
 
     def spaces(self, flat: bool = True):
@@ -371,17 +369,15 @@ class MixedObserver:
 
     def _sync(self, slots) -> None:
         """Bring the slots ``slots`` up to the stack's levels."""
-        from umbra.game.world.compiled import mixed
-        from umbra.game.world.compiled.stack import writable
-
         stale = slots[self._versions[slots] != self.stack.versions[slots]]
         if not len(stale):   # most steps: one comparison, no loop over the slots
             return
         arenas = self.stack.arenas
         for k in np.unique(stale).tolist():
             ob = observer_of(arenas[k], self.patch, self.cell)
-            mixed.put(self.statics, k, writable(ob.static()))
+            self._padded.put(k, ob.static())
             self._versions[k] = self.stack.versions[k]
+        self.statics = self._padded.tables   # a new pool where a level was bigger
 
     def observe(self, b: WorldBatch) -> dict:
         """Observations of every world of the mixed batch ``b``."""

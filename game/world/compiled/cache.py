@@ -22,6 +22,7 @@ SOURCES = ("game/world/compiled/common.py", "game/world/compiled/move.py",
            "game/world/compiled/mesh_walls.py", "game/world/compiled/sight.py",
            "game/world/compiled/gridline.py", "game/world/compiled/lamps.py",
            "game/world/compiled/paths.py", "game/world/compiled/mixed.py",
+           "game/world/compiled/padded.py",
            "game/rl/jit_observe.py", "game/rl/jit_step.py")
 """Every file with kernels, relative to the package root: an edit to any of them clears
 the cached kernels of all of them (the simple rule; a finer one would track calls)."""

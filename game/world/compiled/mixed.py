@@ -2,7 +2,8 @@
 
 A mixed batch (:class:`umbra.game.world.levelstack.Mix`) keeps its levels' tables in a
 :class:`~umbra.game.world.levelstack.LevelStack`: one slot per level, the tables that
-have a level's own shapes (walls, routes, grids, lamps) in typed lists indexed by slot,
+have a level's own shapes (walls, routes, grids, lamps) padded per slot
+(:mod:`umbra.game.world.compiled.padded`: each run's tables are views, ``*_at``),
 the fixed-shape ones (constants, guard speeds, bounds, exits, view cones) in arrays with
 a leading slot axis. The batch's worlds fall in runs of consecutive worlds on one level
 (``runs`` (R + 1,) the first world of each run and the end, ``slots`` (R,) each run's
@@ -15,19 +16,21 @@ kernel's, from its own rows and its own level's tables: the same bits as the wor
 stepped alone (``tests/test_mixed_batch.py``), and no rule is written twice.
 
 With a new level every reset nearly every run is one world, so what a run costs beside
-its worlds' work counts: the kernel's call (its ~30 array arguments), the typed lists'
-items and the kernel's scratch arrays. The first is gone with the inlining (the step's
-drivers on 256 one-world runs 1.5 -> 1.2 ms, one thread, against 0.5 ms for one run of
-the same 256 worlds).
+its worlds' work counts: the kernel's call (its ~30 array arguments), reading the
+run's tables and the kernel's scratch arrays. The first is gone with the inlining (the
+step's drivers on 256 one-world runs 1.5 -> 1.2 ms, one thread, against 0.5 ms for one
+run of the same 256 worlds), the second with the padded tables (views, where a typed
+list's items cost a reference count on each of ~100 arrays a run).
 """
 
 from __future__ import annotations
 
 from numba import njit
-from numba.typed import List
 
 from umbra.game.world.compiled import move, sight
 from umbra.game.world.compiled.common import JIT
+from umbra.game.world.compiled.padded import (culling_at, cones_at, grid_at, guards_at, lamps_at,
+                                              route_at, walls_at)
 
 
 def inlined(kernel):
@@ -58,8 +61,8 @@ def advance_mixed(runs, slots, cs, speed, lo, hi, walls, route,
         k = slots[r]
         advance_range(runs[r], runs[r + 1], k, playing, inp, ppos0, gpos0, heading0, prog0,
                       state, timer0, searching, pause0, target, path_pts, path_len, wp,
-                      speed[k], cs, lo[k], hi[k], walls[k], route[k], ppos, pvel, stance,
-                      noise, gpos, heading, prog, timer, d_look,
+                      speed[k], cs, lo[k], hi[k], walls_at(walls, k), route_at(route, k), ppos,
+                      pvel, stance, noise, gpos, heading, prog, timer, d_look,
                       d_goal=d_goal)   # a keyword: over 30 arguments (see inlined)
 
 
@@ -88,13 +91,15 @@ def light_mixed(runs, slots, cull, cs, guards, lamps, cones, boxes, solids, cull
         s, t, k = runs[r], runs[r + 1], slots[r]
         if cull:
             p = light_culled_range(s, t, k, playing, time, state, sweep0, gpos, heading, ppos,
-                                   stance, cs, guards[k], lamps[k], cones[k], boxes[k],
-                                   solids[k], body_lo, body_hi, culling[k], sweep, yaw, apex,
+                                   stance, cs, guards_at(guards, k), lamps_at(lamps, k),
+                                   cones_at(cones, k), grid_at(boxes, k), grid_at(solids, k),
+                                   body_lo, body_hi, culling_at(culling, k), sweep, yaw, apex,
                                    axis, points, e, pend)
         else:
             p = light_range(s, t, k, playing, time, state, sweep0, gpos, heading, ppos, stance,
-                            cs, guards[k], lamps[k], cones[k], boxes[k], solids[k], body_lo,
-                            body_hi, sweep, yaw, apex, axis, points, e, pend)
+                            cs, guards_at(guards, k), lamps_at(lamps, k), cones_at(cones, k),
+                            grid_at(boxes, k), grid_at(solids, k), body_lo, body_hi, sweep, yaw,
+                            apex, axis, points, e, pend)
         any_pend = any_pend or p
     return any_pend
 
@@ -104,8 +109,8 @@ def place_rest_mixed(runs, slots, cs, guards, solids, look_, gpos, heading, yaw,
     """:func:`umbra.game.world.compiled.sight.place_rest` run by run."""
     for r in range(len(slots)):
         k = slots[r]
-        place_rest_range(runs[r], runs[r + 1], k, look_, gpos, heading, yaw, cs, guards[k],
-                         solids[k], apex, axis)
+        place_rest_range(runs[r], runs[r + 1], k, look_, gpos, heading, yaw, cs,
+                         guards_at(guards, k), grid_at(solids, k), apex, axis)
 
 
 @njit(**JIT)
@@ -123,7 +128,8 @@ def look_mixed(runs, slots, cs, cos_view, boxes, body_lo, body_hi, playing, gpos
     for r in range(len(slots)):
         k = slots[r]
         if look_range(runs[r], runs[r + 1], k, playing, gpos, ppos, points, ept, apex, axis,
-                      cos_view[k], cs, boxes[k], body_lo, body_hi, want, los, close_d, pend):
+                      cos_view[k], cs, grid_at(boxes, k), body_lo, body_hi, want, los, close_d,
+                      pend):
             any_pend = True
     return any_pend
 
@@ -151,23 +157,3 @@ def decide_mixed(runs, slots, cs, exit_lo, exit_hi, playing, state, ppos, sees, 
                                exit_hi[k], cs, new_state, status, becomes, repath, give_up)
         any_b, any_r, any_g = any_b or b, any_r or p, any_g or g
     return any_b, any_r, any_g
-
-
-@njit(**JIT)
-def new_list(item):
-    """A typed list holding ``item`` (compiled once per item type, then cached)."""
-    out = List()
-    out.append(item)
-    return out
-
-
-@njit(**JIT)
-def append(lst, item):
-    """Append ``item`` to the typed list ``lst``."""
-    lst.append(item)
-
-
-@njit(**JIT)
-def put(lst, i, item):
-    """``lst[i] = item`` in the typed list ``lst``."""
-    lst[i] = item

@@ -1,9 +1,10 @@
 """Batches whose worlds play different levels: :class:`LevelStack` and :class:`Mix`.
 
 A :class:`LevelStack` holds the compiled step's tables (:class:`~umbra.game.world.compiled.tables.Kernels`)
-of up to ``capacity`` levels in slots: those whose shapes vary by level in numba typed
-lists, the rest in arrays with a leading slot axis (:mod:`umbra.game.world.compiled.mixed`
-says how the drivers read them). Every level of a stack has the same numbers of guards
+of up to ``capacity`` levels in slots: those whose shapes vary by level padded
+(:class:`~umbra.game.world.compiled.padded.Padded`: each array a pool with a leading slot
+axis and each slot's shape), the rest in arrays with a leading slot axis
+(:mod:`umbra.game.world.compiled.mixed` says how the drivers read them). Every level of a stack has the same numbers of guards
 and lamps (the batch's arrays are (B, G) and (B, L)), no switchable lamp (the lamp
 rules' tables stay one level's) and the same light culling; everything else (walls,
 routes, boxes, lamps, tuning, ambient, exit) is per level. :meth:`LevelStack.put` writes
@@ -19,27 +20,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from umbra.game.world.compiled import mixed
 from umbra.game.world.compiled.common import CONSTANTS
+from umbra.game.world.compiled.padded import Padded
 from umbra.game.world.compiled.tables import kernels_of
 from umbra.game.world.compiled.threads import threads
 
 LISTED = ("walls", "route", "guards", "lamps", "cones", "boxes", "solids", "culling")
-"""The :class:`~umbra.game.world.compiled.tables.Kernels` tables kept in typed lists."""
+"""The :class:`~umbra.game.world.compiled.tables.Kernels` tables whose shapes vary by
+level, kept padded (:class:`~umbra.game.world.compiled.padded.Padded`; the attribute of
+each name is its ``tables``, which the drivers read slot by slot)."""
 
 STACKED = ("guard_speed", "lo", "hi", "cos_view", "visibility", "exit_lo", "exit_hi")
 """The fixed-shape tables kept as arrays with a leading slot axis."""
-
-
-def writable(value):
-    """``value`` (an array or nested tuples of them and scalars) with every array
-    writable and contiguous: numba types a read-only array apart from a writable one,
-    and a typed list's items must share one type (copies only where needed)."""
-    if isinstance(value, tuple):
-        return tuple(writable(v) for v in value)
-    if isinstance(value, np.ndarray) and not (value.flags.writeable and value.flags.c_contiguous):
-        return np.array(value, order="C")
-    return value
 
 
 class LevelStack:
@@ -78,12 +70,10 @@ class LevelStack:
         for name in STACKED:
             v = np.asarray(getattr(K, name))
             setattr(self, name, np.ascontiguousarray(np.broadcast_to(v, (capacity,) + v.shape)))
+        self._padded = {}
         for name in LISTED:
-            item = writable(getattr(K, name))
-            lst = mixed.new_list(item)
-            for _ in range(1, capacity):
-                mixed.append(lst, item)
-            setattr(self, name, lst)
+            p = self._padded[name] = Padded(getattr(K, name), capacity)
+            setattr(self, name, p.tables)
         self._cs: dict[float, np.ndarray] = {}
 
     def _check(self, arena, first):
@@ -109,7 +99,9 @@ class LevelStack:
         for name in STACKED:
             getattr(self, name)[slot] = getattr(K, name)
         for name in LISTED:
-            mixed.put(getattr(self, name), slot, writable(getattr(K, name)))
+            p = self._padded[name]
+            p.put(slot, getattr(K, name))
+            setattr(self, name, p.tables)   # a new pool where the level was bigger
         for dt, cs in self._cs.items():
             cs[slot] = K.constants(dt)[0]
 

@@ -110,9 +110,9 @@ def warm_up(progress: Callable[[int, int, str], None] | None = None, arena=None)
 
 def warm_up_mixed(arena=None) -> float:
     """Compile or load the mixed batch's drivers (:mod:`umbra.game.world.compiled.mixed`)
-    and its typed lists by stepping two worlds in two slots of ``arena`` (default the
+    and its padded tables by stepping two worlds in two slots of ``arena`` (default the
     built-in level) once. Apart from :func:`warm_up`: only mixed batches
-    (``Umbra-Procgen-v0``'s vector env) need them, and loading the typed lists' code
+    (``Umbra-Procgen-v0``'s vector env) need them, and loading the drivers' code
     costs most of a second that the window's start has no use for. Returns seconds."""
     from umbra.game.level import load_level_text
     from umbra.game.world.arena import Arena

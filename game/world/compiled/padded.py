@@ -1,0 +1,173 @@
+"""Per-level tables of many levels in padded arrays with a leading slot axis.
+
+A :class:`~umbra.game.world.compiled.stack.LevelStack` keeps the tables whose shapes
+vary by level (walls, routes, lamps, grids; tuples of arrays and scalars, some nested)
+for every slot. :class:`Padded` holds one such table for ``capacity`` slots: each array
+of the table becomes a ``(capacity, size)`` pool, slot k's values flat in row k up to its
+own size, beside a ``(capacity, ndim)`` array of each slot's shape; each scalar a
+``(capacity,)`` array. The compiled ``*_at`` functions here give slot k's table back as
+the kernels take it: a tuple of C-contiguous views of the pools with the slot's own
+shapes (``pool[k, :size].reshape(shape)``) and its scalars, the same types and values
+as the level's own table, so the kernels run unchanged on them.
+
+Why: a typed list of tables (the form before) copies a slot's item and counts a
+reference on each of its arrays at every read; with a new level every reset each run of
+a mixed batch is one world on its own level, so a step read some 100 arrays' headers and
+reference counts for each of 256 worlds, scattered over 256 levels' memory: about 1 ms
+a step measured in the running env (0.4 ms in a tight loop), against ~2 ns a view here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from umbra.game.world.compiled.common import JIT
+
+
+def _rep(value, capacity: int):
+    """The padded form of one table (nested tuples kept; see :class:`Padded`)."""
+    if isinstance(value, tuple):
+        return tuple(_rep(v, capacity) for v in value)
+    if isinstance(value, np.ndarray):
+        pool = np.zeros((capacity, max(1, value.size)), value.dtype)
+        return (pool, np.zeros((capacity, value.ndim), np.int64))
+    return np.zeros(capacity, np.asarray(value).dtype)
+
+
+def _write(rep, value, slot: int, path=()):
+    """Write ``value`` into slot ``slot`` of ``rep``; returns the rep (a pool too small
+    for the value is replaced by a bigger one, the other slots copied over)."""
+    if isinstance(value, tuple):
+        if not isinstance(rep, tuple) or len(rep) != len(value):
+            raise ValueError(f"table item {path}: a tuple of {len(value)}, not the stack's form")
+        return tuple(_write(r, v, slot, path + (i,)) for i, (r, v) in enumerate(zip(rep, value)))
+    if isinstance(value, np.ndarray):
+        pool, shapes = rep
+        if value.dtype != pool.dtype or value.ndim != shapes.shape[1]:
+            raise ValueError(f"table item {path}: {value.dtype} {value.ndim}-d, the stack's "
+                             f"is {pool.dtype} {shapes.shape[1]}-d")
+        if value.size > pool.shape[1]:   # grow (rare: a bigger level than any before)
+            bigger = np.zeros((pool.shape[0], max(value.size, 2 * pool.shape[1])), pool.dtype)
+            bigger[:, :pool.shape[1]] = pool
+            pool = bigger
+        pool[slot, :value.size] = value.reshape(-1)
+        shapes[slot] = value.shape
+        return (pool, shapes)
+    rep[slot] = value
+    return rep
+
+
+class Padded:
+    """One table's values for ``capacity`` slots (module docstring).
+
+    Parameters
+    ----------
+    item : tuple
+        The table of every slot to start with (nested tuples of arrays and scalars;
+        each array's dtype and number of dimensions are fixed from it).
+    capacity : int
+        Number of slots.
+
+    Attributes
+    ----------
+    tables : tuple
+        What the compiled ``*_at`` functions take: ``item``'s nesting with each array
+        as ``(pool (capacity, size), shapes (capacity, ndim))`` and each scalar as a
+        ``(capacity,)`` array.
+    """
+
+    def __init__(self, item: tuple, capacity: int):
+        self.capacity = int(capacity)
+        self.tables = _rep(item, self.capacity)
+        for k in range(self.capacity):
+            self.put(k, item)
+
+    def put(self, slot: int, item: tuple) -> None:
+        """Write ``item`` into ``slot`` (``tables`` may then hold new, bigger pools)."""
+        if not 0 <= slot < self.capacity:
+            raise IndexError(f"slot {slot} out of 0..{self.capacity - 1}")
+        self.tables = _write(self.tables, item, int(slot))
+
+
+# -- slot k's table, compiled (inlined where the drivers call them) ---------------------
+@njit(inline="always", **JIT)
+def a1(p, k):
+    """Slot ``k``'s 1-d array of the pool and shapes ``p``."""
+    return p[0][k, :p[1][k, 0]]
+
+
+@njit(inline="always", **JIT)
+def a2(p, k):
+    """Slot ``k``'s 2-d array of the pool and shapes ``p``."""
+    s0, s1 = p[1][k, 0], p[1][k, 1]
+    return p[0][k, :s0 * s1].reshape((s0, s1))
+
+
+@njit(inline="always", **JIT)
+def a3(p, k):
+    """Slot ``k``'s 3-d array of the pool and shapes ``p``."""
+    s0, s1, s2 = p[1][k, 0], p[1][k, 1], p[1][k, 2]
+    return p[0][k, :s0 * s1 * s2].reshape((s0, s1, s2))
+
+
+@njit(inline="always", **JIT)
+def grid_at(t, k):
+    """A box grid (:func:`umbra.game.world.compiled.tables.grid_tuple`): boxes, solids."""
+    return (a2(t[0], k), a2(t[1], k), t[2][k], a1(t[3], k), t[4][k], a1(t[5], k), a1(t[6], k),
+            a1(t[7], k), a1(t[8], k))
+
+
+@njit(inline="always", **JIT)
+def walls_at(t, k):
+    """The walls (:class:`umbra.game.world.compiled.tables.Walls` and the mesh walls)."""
+    m = t[9]
+    return (a2(t[0], k), a2(t[1], k), t[2][k], a1(t[3], k), t[4][k], a1(t[5], k), a2(t[6], k),
+            a2(t[7], k), a2(t[8], k),
+            (a3(m[0], k), a3(m[1], k), a2(m[2], k), a2(m[3], k), a3(m[4], k), a2(m[5], k),
+             a2(m[6], k)))
+
+
+@njit(inline="always", **JIT)
+def route_at(t, k):
+    """The patrol routes' tables (``Routes.kernel_tables``)."""
+    return (a3(t[0], k), a2(t[1], k), a2(t[2], k), a2(t[3], k), a3(t[4], k), a2(t[5], k),
+            a1(t[6], k), a1(t[7], k), a1(t[8], k))
+
+
+@njit(inline="always", **JIT)
+def guards_at(t, k):
+    """The guards' tables (``guard_tables``: ten arrays of one row per guard)."""
+    return (a1(t[0], k), a1(t[1], k), a1(t[2], k), a1(t[3], k), a1(t[4], k), a1(t[5], k),
+            a1(t[6], k), a1(t[7], k), a1(t[8], k), a1(t[9], k))
+
+
+@njit(inline="always", **JIT)
+def lamps_at(t, k):
+    """The static lamps' positions, frames and ranges."""
+    return (a2(t[0], k), a3(t[1], k), a1(t[2], k))
+
+
+@njit(inline="always", **JIT)
+def cones_at(t, k):
+    """The lights' cone tables (``cone_tables``)."""
+    return (a1(t[0], k), a1(t[1], k), a1(t[2], k), a1(t[3], k), a1(t[4], k))
+
+
+@njit(inline="always", **JIT)
+def culling_at(t, k):
+    """The light culling's tables (``LampCells.as_tuple()``, the guards' placing
+    distances)."""
+    c = t[0]
+    return ((a1(c[0], k), c[1][k], a1(c[2], k), a1(c[3], k), a1(c[4], k), a1(c[5], k)),
+            a1(t[1], k))
+
+
+@njit(inline="always", **JIT)
+def statics_at(t, k):
+    """An :class:`umbra.game.rl.observe.Observer`'s 18 static arguments of
+    ``observe_all`` (``Observer.static()``)."""
+    return (t[0][k], a1(t[1], k), t[2][k], a1(t[3], k), t[4][k], t[5][k], a2(t[6], k),
+            a2(t[7], k), a1(t[8], k), guards_at(t[9], k), cones_at(t[10], k),
+            grid_at(t[11], k), t[12][k], a1(t[13], k), a2(t[14], k), a1(t[15], k),
+            a1(t[16], k), a3(t[17], k))
