@@ -25,37 +25,19 @@ from numba import njit
 from umbra.game.world.compiled.common import JIT
 
 
-def _rep(value, capacity: int):
-    """The padded form of one table (nested tuples kept; see :class:`Padded`)."""
-    if isinstance(value, tuple):
-        return tuple(_rep(v, capacity) for v in value)
-    if isinstance(value, np.ndarray):
-        pool = np.zeros((capacity, max(1, value.size)), value.dtype)
-        return (pool, np.zeros((capacity, value.ndim), np.int64))
-    return np.zeros(capacity, np.asarray(value).dtype)
+def _leaves(value, out: list) -> list:
+    """``value``'s arrays and scalars in depth-first order, appended to ``out``."""
+    for v in value:
+        if isinstance(v, tuple):
+            _leaves(v, out)
+        else:
+            out.append(v)
+    return out
 
 
-def _write(rep, value, slot: int, path=()):
-    """Write ``value`` into slot ``slot`` of ``rep``; returns the rep (a pool too small
-    for the value is replaced by a bigger one, the other slots copied over)."""
-    if isinstance(value, tuple):
-        if not isinstance(rep, tuple) or len(rep) != len(value):
-            raise ValueError(f"table item {path}: a tuple of {len(value)}, not the stack's form")
-        return tuple(_write(r, v, slot, path + (i,)) for i, (r, v) in enumerate(zip(rep, value)))
-    if isinstance(value, np.ndarray):
-        pool, shapes = rep
-        if value.dtype != pool.dtype or value.ndim != shapes.shape[1]:
-            raise ValueError(f"table item {path}: {value.dtype} {value.ndim}-d, the stack's "
-                             f"is {pool.dtype} {shapes.shape[1]}-d")
-        if value.size > pool.shape[1]:   # grow (rare: a bigger level than any before)
-            bigger = np.zeros((pool.shape[0], max(value.size, 2 * pool.shape[1])), pool.dtype)
-            bigger[:, :pool.shape[1]] = pool
-            pool = bigger
-        pool[slot, :value.size] = value.reshape(-1)
-        shapes[slot] = value.shape
-        return (pool, shapes)
-    rep[slot] = value
-    return rep
+def _nest(value, flat) -> tuple:
+    """``flat`` (an iterator of one entry per leaf) in ``value``'s nesting."""
+    return tuple(_nest(v, flat) if isinstance(v, tuple) else next(flat) for v in value)
 
 
 class Padded:
@@ -79,15 +61,48 @@ class Padded:
 
     def __init__(self, item: tuple, capacity: int):
         self.capacity = int(capacity)
-        self.tables = _rep(item, self.capacity)
+        self._form = item   # the nesting (its values are not read again)
+        # One entry per leaf: [pool, shapes] for an array, the (capacity,) values else.
+        self._reps = [[np.zeros((self.capacity, max(1, v.size)), v.dtype),
+                       np.zeros((self.capacity, v.ndim), np.int64)]
+                      if isinstance(v, np.ndarray) else
+                      np.zeros(self.capacity, np.asarray(v).dtype)
+                      for v in _leaves(item, [])]
+        self._tables()
         for k in range(self.capacity):
             self.put(k, item)
+
+    def _tables(self) -> None:
+        self.tables = _nest(self._form, iter(tuple(r) if isinstance(r, list) else r
+                                             for r in self._reps))
 
     def put(self, slot: int, item: tuple) -> None:
         """Write ``item`` into ``slot`` (``tables`` may then hold new, bigger pools)."""
         if not 0 <= slot < self.capacity:
             raise IndexError(f"slot {slot} out of 0..{self.capacity - 1}")
-        self.tables = _write(self.tables, item, int(slot))
+        flat = _leaves(item, [])
+        if len(flat) != len(self._reps):
+            raise ValueError(f"table item: {len(flat)} leaves, the stack's form has "
+                             f"{len(self._reps)}")
+        grown = False
+        for i, (rep, v) in enumerate(zip(self._reps, flat)):
+            if type(rep) is not list:
+                rep[slot] = v
+                continue
+            pool, shapes = rep
+            if type(v) is not np.ndarray or v.dtype != pool.dtype or v.ndim != shapes.shape[1]:
+                raise ValueError(f"table item {i}: not a {pool.dtype} {shapes.shape[1]}-d "
+                                 f"array as the stack's")
+            n = v.size
+            if n > pool.shape[1]:   # grow (rare: a bigger level than any before)
+                bigger = np.zeros((self.capacity, max(n, 2 * pool.shape[1])), pool.dtype)
+                bigger[:, :pool.shape[1]] = pool
+                rep[0] = pool = bigger
+                grown = True
+            pool[slot, :n] = v.reshape(-1)
+            shapes[slot] = v.shape
+        if grown:
+            self._tables()
 
 
 # -- slot k's table, compiled (inlined where the drivers call them) ---------------------
