@@ -9,7 +9,14 @@ episodes (slices 4x longer) and with 5 s episodes, and a pool of 16 levels (5 s)
 interleaved round by round (the same machine's moods for all); median and min of the
 rounds. The commit's kernels compile into the temporary folder first (a minute).
 
+``--calls`` times instead the two calls of a vector step that this work changed, the
+world step (``step_batch_lights``) and the observation (``MixedObserver.step``), on
+each tree's env after 100 steps of a new level every reset (60 s episodes): the same
+worlds in both trees (the same seeds and actions, the same bits), ``--rounds`` rounds of
+30 calls each, interleaved, in ``UMBRA_THREADS`` threads (default 1 here).
+
     python bench/procgen_ab.py [--base ee0a105] [--rounds 5] [--slice 1.0]
+    python bench/procgen_ab.py --calls [--rounds 6]
 """
 
 from __future__ import annotations
@@ -92,17 +99,63 @@ def measure_all(variants: dict, rounds: int, slice_s: float) -> dict:
     return rates
 
 
+def time_calls(pkgs: dict, rounds: int) -> None:
+    """Print the median and min ms of the world step and the observation calls of each
+    package's env (``--calls``; see the module docstring)."""
+    calls = {}
+    for tag, pkg in pkgs.items():
+        v = VecRow(pkg)
+        for _ in range(100):
+            v.tick()
+        env = v.env
+        step = importlib.import_module(f"{pkg}.game.world.compiled.step").step_batch_lights
+        DT = importlib.import_module(f"{pkg}.game.world.state").DT
+        rng = np.random.default_rng(0)
+        rows = np.column_stack([rng.uniform(-1, 1, (256, 2)), np.zeros((256, 3))])
+
+        def call(env=env, step=step, DT=DT, rows=rows):
+            b = env.batch
+            t0 = time.perf_counter()
+            after, lamps = step(b, rows)
+            t1 = time.perf_counter()
+            env.observer.step(b, after, env.reward_terms, DT, np.ones(256, bool),
+                              env.max_steps, lamps)
+            return t1 - t0, time.perf_counter() - t1
+
+        call()
+        calls[tag] = call
+    got = {k: [] for k in calls}
+    load0 = os.getloadavg()[0]
+    for _ in range(rounds):
+        for k, c in calls.items():
+            got[k] += [c() for _ in range(30)]
+    print(f"UMBRA_THREADS={os.environ['UMBRA_THREADS']}, load average {load0:.2f} at the "
+          f"start, {os.getloadavg()[0]:.2f} at the end; ms a call, median (min)")
+    print(f"{'tree':<14} {'world step':>14} {'observation':>14} {'both':>8}")
+    for k, v in got.items():
+        a = np.array(v) * 1e3
+        md, mn = np.median(a, 0), a.min(0)
+        print(f"{k:<14} {md[0]:>7.2f} ({mn[0]:.2f}) {md[1]:>7.2f} ({mn[1]:.2f}) "
+              f"{np.median(a.sum(1)):>8.2f}")
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--base", default="ee0a105", help="the commit to compare with")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--slice", type=float, default=1.0, help="seconds per row per round")
+    ap.add_argument("--calls", action="store_true",
+                    help="time the world step and observation calls instead of the rows")
     args = ap.parse_args(argv)
     from sim import MiniGrid
 
     with tempfile.TemporaryDirectory() as tmp:
         renamed_tree(args.base, Path(tmp))
         sys.path.insert(0, tmp)
+        if args.calls:
+            os.environ.setdefault("UMBRA_THREADS", "1")   # read when each stack is made
+            time_calls({args.base: NAME, "this tree": "umbra"}, args.rounds)
+            return
         rows = {"minigrid Empty-8x8": MiniGrid("MiniGrid-Empty-8x8-v0")}
         for label, kw in (("new level/reset, 60 s episodes", dict(slice_scale=4.0)),
                           ("new level/reset, 5 s episodes", dict(max_seconds=5.0)),
