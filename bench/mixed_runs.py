@@ -46,7 +46,9 @@ def main(argv=None) -> None:
     from umbra.game.world.state import DT
     from umbra.game.world.update import new_mixed_batch
 
-    row = GymEnv("Umbra-Procgen-v0", 256, stagger=True)
+    got = os.environ.get("UMBRA_THREADS")   # GymEnv sets it for the env it builds
+    row = GymEnv("Umbra-Procgen-v0", 256, stagger=True,
+                 threads=None if got is None else int(got))
     for _ in range(100):
         row.tick()
     env = row.env.unwrapped

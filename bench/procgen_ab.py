@@ -162,8 +162,8 @@ def main(argv=None) -> None:
                           ("pool 16, 5 s episodes", dict(max_seconds=5.0, num_levels=16))):
             for pkg, tag in ((NAME, args.base), ("umbra", "this tree")):
                 rows[f"{label}, {tag}"] = VecRow(pkg, **kw)
-        for v in rows.values():   # compile or load every kernel before measuring
-            for _ in range(3):
+        for v in rows.values():   # compile or load every kernel before measuring (the
+            for _ in range(40):     # copied tree compiles its own, some at a first path end)
                 v.tick()
         load0 = os.getloadavg()[0]
         rates = measure_all(rows, args.rounds, args.slice)
