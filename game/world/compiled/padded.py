@@ -69,8 +69,12 @@ class Padded:
                       np.zeros(self.capacity, np.asarray(v).dtype)
                       for v in _leaves(item, [])]
         self._tables()
-        for k in range(self.capacity):
-            self.put(k, item)
+        for rep, v in zip(self._reps, _leaves(item, [])):   # every slot holds ``item``
+            if type(rep) is list:
+                rep[0][:, :v.size] = v.reshape(-1)
+                rep[1][:] = v.shape
+            else:
+                rep[:] = v
 
     def _tables(self) -> None:
         self.tables = _nest(self._form, iter(tuple(r) if isinstance(r, list) else r

@@ -4,11 +4,11 @@ A :class:`LevelStack` holds the compiled step's tables (:class:`~umbra.game.worl
 of up to ``capacity`` levels in slots: those whose shapes vary by level padded
 (:class:`~umbra.game.world.compiled.padded.Padded`: each array a pool with a leading slot
 axis and each slot's shape), the rest in arrays with a leading slot axis
-(:mod:`umbra.game.world.compiled.mixed` says how the drivers read them). Every level of a stack has the same numbers of guards
-and lamps (the batch's arrays are (B, G) and (B, L)), no switchable lamp (the lamp
-rules' tables stay one level's) and the same light culling; everything else (walls,
-routes, boxes, lamps, tuning, ambient, exit) is per level. :meth:`LevelStack.put` writes
-a level into a slot in place.
+(:mod:`umbra.game.world.compiled.mixed` says how the drivers read them). Every level of
+a stack has the same numbers of guards and lamps (the batch's arrays are (B, G) and
+(B, L)), no switchable lamp (the lamp rules' tables stay one level's) and the same light
+culling; everything else (walls, routes, boxes, lamps, tuning, ambient, exit) is per
+level. :meth:`LevelStack.put` writes a level into a slot in place.
 
 A :class:`Mix` is what a mixed :class:`~umbra.game.world.batch.WorldBatch` holds where
 a one-level batch holds its arena: the stack and each world's slot (``lv`` (B,)), and
