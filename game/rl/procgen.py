@@ -46,6 +46,8 @@ from umbra.game.world.state import DT, MAX_SEED, STATUSES
 
 MAX_LEVEL_SEED = 2**31 - 1
 
+_STATUS_NAMES = np.array(STATUSES, dtype=object)   # status code -> its name
+
 KEPT_LEVELS = 64
 """Levels the vector env keeps built beyond those its worlds play (least recently used
 out first)."""
@@ -243,7 +245,7 @@ class UmbraProcgenVectorEnv(VectorEnv):
     def _infos(self):
         b = self.batch
         ones = np.ones(self.num_envs, bool)
-        status = np.array([STATUSES[s] for s in b.status], dtype=object)
+        status = _STATUS_NAMES[b.status]   # one take, not a Python loop over the worlds
         return {"world_seed": b.seed.copy(), "_world_seed": ones,
                 "frame": b.frame.copy(), "_frame": ones.copy(),
                 "status": status, "_status": ones.copy(),
