@@ -9,6 +9,8 @@ step again and again, rounds interleaved, milliseconds a call:
   one world, 256 levels' tables;
 * "1 level, 256 runs": 256 fresh worlds of one of those levels, each in its own slot of
   a stack whose every slot holds that level: 256 runs of one world;
+* "1 level, 256 runs, 2 slots": the same worlds alternating between slots 0 and 1 (256
+  runs of one world on two slots' tables, which stay in the caches);
 * "1 level, 1 run": the same worlds all in slot 0: one run of 256 worlds.
 
 The second minus the third is what 256 runs cost beyond one (a driver's per-run glue:
@@ -61,6 +63,8 @@ def main(argv=None) -> None:
     batches = {"256 levels": (real, env.observer),
                "1 level, 256 runs": (new_mixed_batch(one, np.arange(256), np.arange(256)),
                                      obs_one),
+               "1 level, 256 runs, 2 slots": (
+                   new_mixed_batch(one, np.arange(256) % 2, np.arange(256)), obs_one),
                "1 level, 1 run": (new_mixed_batch(one, np.zeros(256, int), np.arange(256)),
                                   obs_one)}
     rng = np.random.default_rng(0)
@@ -78,11 +82,11 @@ def main(argv=None) -> None:
                 times[name].append((t1 - t0, time.perf_counter() - t1))
     print(f"threads {one.threads}, load average {load0:.2f} at the start, "
           f"{os.getloadavg()[0]:.2f} at the end; ms a call, median (min)")
-    print(f"{'batch':<20} {'step':>14} {'observation':>14}")
+    print(f"{'batch':<28} {'step':>14} {'observation':>14}")
     for name, t in times.items():
         a = np.array(t) * 1e3
         md, mn = np.median(a, 0), np.min(a, 0)
-        print(f"{name:<20} {md[0]:>7.2f} ({mn[0]:.2f}) {md[1]:>7.2f} ({mn[1]:.2f})")
+        print(f"{name:<28} {md[0]:>7.2f} ({mn[0]:.2f}) {md[1]:>7.2f} ({mn[1]:.2f})")
 
 
 if __name__ == "__main__":
