@@ -71,3 +71,20 @@ def test_a_table_of_another_form_is_refused(arenas):
         p.put(0, kernels_of(arenas[0]).cones)
     with pytest.raises(IndexError):
         p.put(2, kernels_of(arenas[0]).lamps)
+
+
+def test_shaped_is_reshape_as_a_view():
+    from numba import njit
+
+    @njit
+    def views(pool, k, a, b, c):
+        return pd.shaped(pool[k, :a * b * c], (a, b, c)), pd.shaped(pool[k, :a * b], (a, b))
+
+    pool = np.arange(2 * 60, dtype=float).reshape(2, 60)
+    for a, b, c in ((3, 4, 5), (0, 3, 2), (1, 1, 7)):
+        three, two = views(pool, 1, a, b, c)
+        assert three.shape == (a, b, c) and three.flags.c_contiguous
+        assert np.array_equal(three, pool[1, :a * b * c].reshape(a, b, c))
+        assert np.array_equal(two, pool[1, :a * b].reshape(a, b))
+        if three.size:
+            assert np.shares_memory(three, pool)

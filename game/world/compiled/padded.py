@@ -20,7 +20,11 @@ a step measured in the running env (0.4 ms in a tight loop), against ~2 ns a vie
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.core.imputils import impl_ret_borrowed
+from numba.extending import intrinsic
+from numba.np.arrayobj import make_array, populate_array
 
 from umbra.game.world.compiled.common import JIT
 
@@ -110,6 +114,36 @@ class Padded:
 
 
 # -- slot k's table, compiled (inlined where the drivers call them) ---------------------
+@intrinsic
+def shaped(typingctx, a, shape):
+    """A C-contiguous view with ``shape`` (a tuple of ints whose product is ``len(a)``)
+    of the 1-d C-contiguous array ``a``: ``a.reshape(shape)`` without its checks and
+    general case (numba's reshape costs ~35 ns, a run reads some 30 such views; this
+    ~1.5 ns). The caller guarantees the product (:func:`a2`, :func:`a3`)."""
+    if not (isinstance(a, types.Array) and a.ndim == 1 and a.layout == "C"
+            and isinstance(shape, types.UniTuple) and isinstance(shape.dtype, types.Integer)):
+        return None
+    nd = shape.count
+    out_type = a.copy(ndim=nd, layout="C")
+
+    def codegen(context, builder, sig, args):
+        ary = make_array(sig.args[0])(context, builder, args[0])
+        out = make_array(out_type)(context, builder)
+        dims = [context.cast(builder, d, shape.dtype, types.intp)
+                for d in cgutils.unpack_tuple(builder, args[1], nd)]
+        strides, step = [], ary.itemsize
+        for d in reversed(dims):   # C order: the last axis steps one item
+            strides.insert(0, step)
+            step = builder.mul(step, d)
+        populate_array(out, data=ary.data, shape=cgutils.pack_array(builder, dims),
+                       strides=cgutils.pack_array(builder, strides), itemsize=ary.itemsize,
+                       meminfo=ary.meminfo, parent=ary.parent)
+        # A view: it shares (and counts a reference on) the pool's memory.
+        return impl_ret_borrowed(context, builder, out_type, out._getvalue())
+
+    return out_type(a, shape), codegen
+
+
 @njit(inline="always", **JIT)
 def a1(p, k):
     """Slot ``k``'s 1-d array of the pool and shapes ``p``."""
@@ -120,14 +154,14 @@ def a1(p, k):
 def a2(p, k):
     """Slot ``k``'s 2-d array of the pool and shapes ``p``."""
     s0, s1 = p[1][k, 0], p[1][k, 1]
-    return p[0][k, :s0 * s1].reshape((s0, s1))
+    return shaped(p[0][k, :s0 * s1], (s0, s1))
 
 
 @njit(inline="always", **JIT)
 def a3(p, k):
     """Slot ``k``'s 3-d array of the pool and shapes ``p``."""
     s0, s1, s2 = p[1][k, 0], p[1][k, 1], p[1][k, 2]
-    return p[0][k, :s0 * s1 * s2].reshape((s0, s1, s2))
+    return shaped(p[0][k, :s0 * s1 * s2], (s0, s1, s2))
 
 
 @njit(inline="always", **JIT)
