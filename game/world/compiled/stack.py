@@ -1,13 +1,14 @@
 """Batches whose worlds play different levels: :class:`LevelStack` and :class:`Mix`.
 
 A :class:`LevelStack` holds the compiled step's tables (:class:`~umbra.game.world.compiled.tables.Kernels`)
-of up to ``capacity`` levels in slots: those whose shapes vary by level in numba typed
-lists, the rest in arrays with a leading slot axis (:mod:`umbra.game.world.compiled.mixed`
-says how the drivers read them). Every level of a stack has the same numbers of guards
-and lamps (the batch's arrays are (B, G) and (B, L)), no switchable lamp (the lamp
-rules' tables stay one level's) and the same light culling; everything else (walls,
-routes, boxes, lamps, tuning, ambient, exit) is per level. :meth:`LevelStack.put` writes
-a level into a slot in place.
+of up to ``capacity`` levels in slots: those whose shapes vary by level padded
+(:class:`~umbra.game.world.compiled.padded.Padded`: each array a pool with a leading slot
+axis and each slot's shape), the rest in arrays with a leading slot axis
+(:mod:`umbra.game.world.compiled.mixed` says how the drivers read them). Every level of
+a stack has the same numbers of guards and lamps (the batch's arrays are (B, G) and
+(B, L)), no switchable lamp (the lamp rules' tables stay one level's) and the same light
+culling; everything else (walls, routes, boxes, lamps, tuning, ambient, exit) is per
+level. :meth:`LevelStack.put` writes a level into a slot in place.
 
 A :class:`Mix` is what a mixed :class:`~umbra.game.world.batch.WorldBatch` holds where
 a one-level batch holds its arena: the stack and each world's slot (``lv`` (B,)), and
@@ -19,27 +20,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from umbra.game.world.compiled import mixed
 from umbra.game.world.compiled.common import CONSTANTS
+from umbra.game.world.compiled.padded import Padded
 from umbra.game.world.compiled.tables import kernels_of
 from umbra.game.world.compiled.threads import threads
 
 LISTED = ("walls", "route", "guards", "lamps", "cones", "boxes", "solids", "culling")
-"""The :class:`~umbra.game.world.compiled.tables.Kernels` tables kept in typed lists."""
+"""The :class:`~umbra.game.world.compiled.tables.Kernels` tables whose shapes vary by
+level, kept padded (:class:`~umbra.game.world.compiled.padded.Padded`; the attribute of
+each name is its ``tables``, which the drivers read slot by slot)."""
 
 STACKED = ("guard_speed", "lo", "hi", "cos_view", "visibility", "exit_lo", "exit_hi")
 """The fixed-shape tables kept as arrays with a leading slot axis."""
-
-
-def writable(value):
-    """``value`` (an array or nested tuples of them and scalars) with every array
-    writable and contiguous: numba types a read-only array apart from a writable one,
-    and a typed list's items must share one type (copies only where needed)."""
-    if isinstance(value, tuple):
-        return tuple(writable(v) for v in value)
-    if isinstance(value, np.ndarray) and not (value.flags.writeable and value.flags.c_contiguous):
-        return np.array(value, order="C")
-    return value
 
 
 class LevelStack:
@@ -52,6 +44,13 @@ class LevelStack:
         it fixes the numbers of guards and lamps every level must have.
     capacity : int
         Number of slots.
+
+    Attributes
+    ----------
+    arenas : list of Arena
+        Each slot's level.
+    versions : ndarray of int64, shape (capacity,)
+        How many times :meth:`put` wrote each slot (0: still ``first``).
     """
 
     def __init__(self, first, capacity: int):
@@ -62,18 +61,19 @@ class LevelStack:
         self.n_guards, self.n_lamps, self.cull = first.n_guards, K.n_lamps, K.cull
         self.body_lo, self.body_hi = K.body_lo, K.body_hi
         self.arenas = [first] * self.capacity
+        # How many times each slot was written (put): what holds per-slot tables of its
+        # own (the mixed observer) finds the slots to rebuild in one comparison.
+        self.versions = np.zeros(self.capacity, np.int64)
         # Threads the mixed drivers of this stack's batches use (read once, when the
         # stack is made: an environment's setting is the one it was built with).
         self.threads = threads()
         for name in STACKED:
             v = np.asarray(getattr(K, name))
             setattr(self, name, np.ascontiguousarray(np.broadcast_to(v, (capacity,) + v.shape)))
+        self._padded = {}
         for name in LISTED:
-            item = writable(getattr(K, name))
-            lst = mixed.new_list(item)
-            for _ in range(1, capacity):
-                mixed.append(lst, item)
-            setattr(self, name, lst)
+            p = self._padded[name] = Padded(getattr(K, name), capacity)
+            setattr(self, name, p.tables)
         self._cs: dict[float, np.ndarray] = {}
 
     def _check(self, arena, first):
@@ -95,10 +95,13 @@ class LevelStack:
         stack see the new level in that slot from their next step)."""
         K = self._check(arena, self.first)
         self.arenas[slot] = arena
+        self.versions[slot] += 1
         for name in STACKED:
             getattr(self, name)[slot] = getattr(K, name)
         for name in LISTED:
-            mixed.put(getattr(self, name), slot, writable(getattr(K, name)))
+            p = self._padded[name]
+            p.put(slot, getattr(K, name))
+            setattr(self, name, p.tables)   # a new pool where the level was bigger
         for dt, cs in self._cs.items():
             cs[slot] = K.constants(dt)[0]
 
