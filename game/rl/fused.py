@@ -16,8 +16,9 @@ path request, in Python: a few guards a step over hundreds of worlds), and a thi
 :func:`~umbra.game.rl.jit_step.walk_` first, then every run's ``after_walk``). A world
 whose step needs Python later on (a guard gives up a search, it may need a new path, a
 mesh may block a ray) leaves the kernel with its code: :meth:`FusedStep.step` (one env)
-then returns None having changed nothing and the caller runs the batched step; :meth:`FusedStep.step_some` (a vector env) returns the others'
-results and the list of those left, which the caller steps with the batched step
+then returns None having changed nothing and the caller runs the batched step;
+:meth:`FusedStep.step_some` (a vector env) returns the others' results and the list of
+those left, which the caller steps with the batched step
 (:class:`umbra.game.rl.rejoin.Rejoin`). A lamp a guard may come for (or one on its way)
 sends every world to the batched step. So every state, observation and reward is the
 batched step's, bit for bit (``tests/test_gym_fused.py``). ``path_ends=False`` keeps the
@@ -27,8 +28,8 @@ A vector env's batch of at least twice
 :data:`umbra.game.world.compiled.threads.MIN_PART` worlds is cut into runs
 (:func:`~umbra.game.world.compiled.threads.parts_of`, at most
 :func:`~umbra.game.world.compiled.threads.threads` of them) whose kernel calls run in
-threads at the same time: the kernels release the GIL and a
-world's stages touch only its own rows, so the bits are those of one call.
+threads at the same time: the kernels release the GIL and a world's stages touch only
+its own rows, so the bits are those of one call.
 """
 
 from __future__ import annotations
@@ -123,9 +124,10 @@ class FusedStep:
         Frames until ``truncated``.
     dt : float
     path_ends : bool
-        Guards at the end of their path are handled between the two kernels (their
-        random draws and path requests in Python, :func:`~umbra.game.world.compiled.events.path_ends`,
-        as the batched step does), so their worlds stay in the fused step (default);
+        Guards at the end of their path are handled between the kernels (their random
+        draws and path requests in Python,
+        :func:`~umbra.game.world.compiled.events.path_ends`, as the batched step does), so
+        their worlds stay in the fused step (default);
         False: those worlds leave it for the batched step (the form before, kept for
         ``bench/sim.py`` to compare).
     """

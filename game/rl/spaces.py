@@ -6,8 +6,9 @@ dtype round trip): more than a step of one Umbra world. :class:`FlatDict` draws 
 distribution (a bounded ``Box`` uniform in its bounds, a ``Discrete`` or
 ``MultiDiscrete`` uniform over its values) from ``random(k)`` of the space's own
 ``np_random`` (one call for a block of samples), so ``space.seed(s)`` then ``sample()``
-repeats its sequence (a different sequence from gymnasium's own, the same distribution). Everything else, ``contains``,
-``seed``, equality, is :class:`~gymnasium.spaces.Dict`'s. :func:`batched` is its
+repeats its sequence (a different sequence from gymnasium's own, the same
+distribution). Everything else, ``contains``, ``seed``, equality, is
+:class:`~gymnasium.spaces.Dict`'s. :func:`batched` is its
 vector form (``gymnasium.vector.utils.batch_space`` of the subspaces, the same class).
 
 :func:`lean` says whether the environments built now use it and the fused one-world
@@ -69,9 +70,10 @@ class FlatDict(spaces.Dict):
         Samples whose numbers are drawn in one generator call (default 64 where a sample
         has at most 16 numbers, one environment's action; else 1): the same samples in
         the same order as drawn one at a time (``block=1``, in Python floats where there
-        are at most 16 numbers, as before blocks), ``block`` samples ahead of time. At one environment a sample's own generator call and arrays,
-        made between two steps that have taken the caches, cost three times what the
-        block's share does (13 against 4 us measured in the env's loop).
+        are at most 16 numbers, as before blocks), ``block`` samples ahead of time. At
+        one environment a sample's own generator call and arrays, made between two steps
+        that have taken the caches, cost ten times what the block's share does (13
+        against 1.2 us, timed in the env's loop).
 
     Raises
     ------

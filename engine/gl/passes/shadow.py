@@ -284,7 +284,7 @@ class ShadowPass(Pass):
             else:
                 boxes = frame_boxes(frame) if self.cull and view.lights else None
                 for lv in view.lights:
-                    self._draw(view, lv, lv.shadow_map, self.cull and self.cull_for(lv, boxes))
+                    self._draw(view, lv, lv.shadow_map, self.cull_for(lv, boxes))
         finally:
             ctx.polygon_offset = (0.0, 0.0)
             ctx.disable(moderngl.DEPTH_TEST)
@@ -311,7 +311,7 @@ class ShadowPass(Pass):
                 used.add(name)
                 assigned[i] = name
                 self._slots[name].key = None         # stays invalid if drawing fails
-                self._draw(view, lv, name, self.cull and self.cull_for(lv, boxes))
+                self._draw(view, lv, name, self.cull_for(lv, boxes))
                 self._slots[name].key = keys[i]
             s = self._slots[assigned[i]]
             s.last_used, s.owner = self._frame_no, owner
